@@ -1,0 +1,624 @@
+"""Load, validate and override the model file: TOML with units and provenance in, an immutable SI `Model` out.
+
+The model file (``models/suv_idle.toml``) is the single source of truth. Every numeric leaf is
+``{ value = "<number> <unit>", source = "..." }`` or ``{ value = [...], unit = "...", source = "..." }``;
+units are parsed and dimension-checked with pint and converted to SI here, so nothing downstream sees a unit.
+Overrides address leaves by dotted key (``radiator.bushing.stiffness``), as DESIGN.md's CLI does.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+__all__ = [
+    "BODY_NAMES",
+    "DESIGN_VARIABLES",
+    "DOFS",
+    "Body",
+    "Connector",
+    "Excitation",
+    "FloorJoint",
+    "Model",
+    "ModelError",
+    "Override",
+    "Seat",
+    "Solver",
+    "DEFAULT_MODEL_PATH",
+    "load",
+    "parse_override",
+]
+
+DEFAULT_MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "suv_idle.toml"
+
+BODY_NAMES = ("powertrain", "radiator", "intercooler", "front_floor", "middle_floor", "rear_floor")
+GROUND = "ground"
+
+#: The paper's 13 independent coordinates (sec.3), in the order the MJCF declares them. For the middle and
+#: rear floors the MJCF hinges are relative to the parent segment (linear map to the paper's absolute angles
+#: in ``linear``/``lagrange``).
+DOFS = (
+    ("powertrain", "z"), ("powertrain", "rx"), ("powertrain", "ry"),
+    ("radiator", "z"), ("radiator", "rx"),
+    ("intercooler", "z"),
+    ("front_floor", "z"), ("front_floor", "rx"), ("front_floor", "ry"),
+    ("middle_floor", "rx"), ("middle_floor", "ry"),
+    ("rear_floor", "rx"), ("rear_floor", "ry"),
+)
+
+#: The eight design variables of the paper's sec.5 (Table 4), as override keys.
+DESIGN_VARIABLES = (
+    "radiator.mass",
+    "radiator.bushing.stiffness",
+    "radiator.hose_upper.stiffness",
+    "radiator.hose_lower.stiffness",
+    "intercooler.mass",
+    "intercooler.bushing.stiffness",
+    "intercooler.hose_upper.stiffness",
+    "intercooler.hose_lower.stiffness",
+)
+
+INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
+CONNECTOR_KINDS = ("mount", "bushing", "hose", "suspension")
+FLOOR_JOINTS = {"c1": ("front_floor", "middle_floor"), "c2": ("middle_floor", "rear_floor")}
+
+
+class ModelError(ValueError):
+    """A model file or override that cannot be used; the message is one line naming the file/key."""
+
+
+# --------------------------------------------------------------------------------------------- schema
+@dataclass(frozen=True)
+class _Num:
+    """A numeric leaf: SI unit its value converts to, and its shape (None = any length)."""
+
+    si: str
+    shape: tuple[int | None, ...] = ()
+    check: str = "finite"  # finite | positive | nonnegative | unit_fraction | integer
+
+
+@dataclass(frozen=True)
+class _Str:
+    choices: tuple[str, ...] | None = None
+
+
+_BODY = {
+    "mass": _Num("kg", (), "positive"),
+    "inertia": _Num("kg*m^2", (6,)),
+    "com": _Num("m", (3,)),
+    "size": _Num("m", (3,), "positive"),
+    "measurement_points": _Num("m", (None, 3)),
+}
+_CONNECTOR = {
+    "kind": _Str(CONNECTOR_KINDS),
+    "body_a": _Str((GROUND,) + BODY_NAMES),
+    "body_b": _Str(BODY_NAMES),
+    "stiffness": _Num("N/m", (), "nonnegative"),
+    "damping": _Num("N*s/m", (), "nonnegative"),
+    "points": _Num("m", (None, 3)),
+    "directions": _Num("", (None, 3)),
+}
+_FLOOR_JOINT = {
+    "parent": _Str(BODY_NAMES),
+    "child": _Str(BODY_NAMES),
+    "point": _Num("m", (3,)),
+    "bending_stiffness": _Num("N*m/rad", (), "nonnegative"),
+    "torsion_stiffness": _Num("N*m/rad", (), "nonnegative"),
+    "bending_damping": _Num("N*m*s/rad", (), "nonnegative"),
+    "torsion_damping": _Num("N*m*s/rad", (), "nonnegative"),
+}
+_SECTIONS = {
+    "excitation": {
+        "frequency": _Num("Hz", (), "positive"),
+        "pressure": _Num("Pa", (), "positive"),
+        "piston_area": _Num("m^2", (), "positive"),
+        "crank_radius": _Num("m", (), "positive"),
+        "rod_length": _Num("m", (), "positive"),
+        "fraction": _Num("", (), "unit_fraction"),
+    },
+    "seat": {
+        "body": _Str(BODY_NAMES),
+        "point": _Num("m", (3,)),
+        "level_reference": _Num("m/s^2", (), "positive"),
+    },
+    "solver": {
+        "integrator": _Str(INTEGRATORS),
+        "steps_per_period": _Num("", (), "integer"),
+        "window_periods": _Num("", (), "integer"),
+        "tolerance_db": _Num("", (), "positive"),
+        "max_duration": _Num("s", (), "positive"),
+        "connector_length": _Num("m", (), "positive"),
+    },
+}
+
+
+# ------------------------------------------------------------------------------------------ dataclasses
+def _frozen(a: Any) -> np.ndarray:
+    arr = np.array(a, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Body:
+    """A rigid body of Table 1: mass (kg), inertia tensor about the mass centre (kg·m², global axes), positions (m)."""
+
+    name: str
+    mass: float
+    inertia: np.ndarray
+    com: np.ndarray
+    size: np.ndarray
+    measurement_points: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Connector:
+    """A group of identical spring-dampers (e.g. the 4 radiator bushings) of Table 2.
+
+    ``stiffness`` (N/m) and ``damping`` (N·s/m) are per instance; instance i acts between ``body_a`` and
+    ``body_b`` at ``points[i]`` (m) along the unit vector ``directions[i]``.
+    """
+
+    key: str
+    kind: str
+    body_a: str
+    body_b: str
+    stiffness: float
+    damping: float
+    points: np.ndarray
+    directions: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return len(self.points)
+
+
+@dataclass(frozen=True, eq=False)
+class FloorJoint:
+    """A revolute-type floor joint (C1 or C2): bending about y and torsion about x, N·m/rad and N·m·s/rad."""
+
+    key: str
+    parent: str
+    child: str
+    point: np.ndarray
+    bending_stiffness: float
+    torsion_stiffness: float
+    bending_damping: float
+    torsion_damping: float
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """Gas-torque parameters of the paper's eqs. 5–6 in SI (Hz, Pa, m², m, m, fraction)."""
+
+    frequency: float
+    pressure: float
+    piston_area: float
+    crank_radius: float
+    rod_length: float
+    fraction: float
+
+
+@dataclass(frozen=True, eq=False)
+class Seat:
+    """The driver-seat point on a floor segment and the dB reference of its acceleration level (m/s²)."""
+
+    body: str
+    point: np.ndarray
+    level_reference: float
+
+
+@dataclass(frozen=True)
+class Solver:
+    """Time-domain settings: integrator, steps per excitation period, FFT window, tolerance (dB), limits."""
+
+    integrator: str
+    steps_per_period: int
+    window_periods: int
+    tolerance_db: float
+    max_duration: float
+    connector_length: float
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """The validated model in SI units. Build with :func:`load`; derive variants with :meth:`with_overrides`."""
+
+    bodies: Mapping[str, Body]
+    connectors: tuple[Connector, ...]
+    floor_joints: tuple[FloorJoint, ...]
+    excitation: Excitation
+    seat: Seat
+    solver: Solver
+    values: Mapping[str, Any] = field(repr=False)
+    provenance: Mapping[str, str] = field(repr=False)
+    decisions: Mapping[str, str] = field(repr=False)
+    source: str = ""
+
+    def connector(self, key: str) -> Connector:
+        for c in self.connectors:
+            if c.key == key:
+                return c
+        raise KeyError(key)
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of the resolved SI values: two models with the same digest are the same model."""
+        return _digest(self.values)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Resolved values (SI) keyed by dotted path, JSON-ready."""
+        return {k: _jsonable(v) for k, v in self.values.items()}
+
+    def with_overrides(self, overrides: Iterable["Override"]) -> "Model":
+        """A new model with ``--set``/``--scale`` overrides applied in order (no file is re-read)."""
+        values = dict(self.values)
+        for o in overrides:
+            _apply(values, o, self.source)
+        return _build(values, dict(self.provenance), dict(self.decisions), self.source)
+
+    def with_values(self, changes: Mapping[str, Any]) -> "Model":
+        """A new model with SI values replaced by key: the fast path for studies (no unit parsing)."""
+        values = dict(self.values)
+        for key, v in changes.items():
+            if key not in values:
+                raise ModelError(f"{self.source}: {key}: unknown key")
+            values[key] = v if isinstance(v, str) else _frozen(v)
+        return _build(values, dict(self.provenance), dict(self.decisions), self.source)
+
+    def scaled(self, factors: Mapping[str, float]) -> "Model":
+        """A new model with values multiplied by factors (mass factors scale the inertia tensor too)."""
+        return self.with_overrides(Override("scale", k, float(f)) for k, f in factors.items())
+
+
+@dataclass(frozen=True)
+class Override:
+    """One ``--set KEY=VALUE`` (value: a string with unit, or an SI number) or ``--scale KEY=FACTOR``."""
+
+    op: str  # "set" | "scale"
+    key: str
+    value: Any
+
+
+def parse_override(op: str, text: str) -> Override:
+    """Parse the CLI form ``KEY=VALUE`` of ``--set`` or ``--scale``."""
+    key, sep, value = text.partition("=")
+    key, value = key.strip(), value.strip()
+    if not sep or not key or not value:
+        raise ModelError(f"--{op} {text!r}: expected KEY=VALUE")
+    if op == "scale":
+        try:
+            factor = float(value)
+        except ValueError:
+            raise ModelError(f"--scale {key}: factor {value!r} is not a number") from None
+        if not math.isfinite(factor):
+            raise ModelError(f"--scale {key}: factor must be finite, got {value}")
+        return Override("scale", key, factor)
+    return Override("set", key, value)
+
+
+# ------------------------------------------------------------------------------------------ loading
+@functools.lru_cache(maxsize=1)
+def _ureg():
+    import pint  # slow to import: only when a file or an override with units is read
+
+    return pint.UnitRegistry()
+
+
+_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?nan|[-+]?inf)\s*(.*?)\s*$", re.I)
+
+
+@functools.lru_cache(maxsize=256)
+def _unit_factor(unit: str, si: str) -> float | str:
+    """Factor from ``unit`` to ``si``, or the reason it has none (cached: pint is slow per call)."""
+    import pint
+
+    ureg = _ureg()
+    try:
+        u = ureg.Unit(unit) if unit else ureg.dimensionless
+    except pint.UndefinedUnitError:
+        return f"unknown unit {unit!r}"
+    except Exception:  # pint raises assorted errors on malformed unit strings
+        return f"malformed unit {unit!r}"
+    target = ureg.Unit(si) if si else ureg.dimensionless
+    try:
+        return float(ureg.Quantity(1.0, u).to(target).magnitude)
+    except pint.DimensionalityError:
+        return f"unit {unit or 'dimensionless'!r} has the wrong dimension, expected {si or 'dimensionless'!r}"
+
+
+def _to_si(magnitude: Any, unit: str, spec: _Num, where: str) -> np.ndarray:
+    factor = _unit_factor(unit, spec.si)
+    if isinstance(factor, str):
+        raise ModelError(f"{where}: {factor}")
+    try:
+        arr = np.asarray(magnitude, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"{where}: value must be numbers") from None
+    return arr * factor
+
+
+def _parse_scalar_text(text: str, spec: _Num, where: str) -> np.ndarray:
+    m = _NUMBER.match(text)
+    if not m:
+        raise ModelError(f"{where}: {text!r} is not '<number> <unit>'")
+    return _to_si(float(m.group(1)), m.group(2), spec, where)
+
+
+def _parse_vector_text(text: str, spec: _Num, where: str) -> np.ndarray:
+    close = text.rfind("]")
+    if not text.lstrip().startswith("[") or close < 0:
+        raise ModelError(f"{where}: {text!r} is not '[numbers...] <unit>'")
+    try:
+        numbers = json.loads(text[: close + 1])
+    except json.JSONDecodeError:
+        raise ModelError(f"{where}: {text[:close + 1]!r} is not a list of numbers") from None
+    return _to_si(numbers, text[close + 1:].strip(), spec, where)
+
+
+def _leaf(raw: Any, spec: _Num | _Str, where: str) -> tuple[Any, str]:
+    """Parse one leaf of the file into (SI value, provenance)."""
+    if isinstance(spec, _Str):
+        if not isinstance(raw, str):
+            raise ModelError(f"{where}: expected a string, got {type(raw).__name__}")
+        return raw, "file"
+    if not isinstance(raw, dict):
+        raise ModelError(f"{where}: expected {{ value = ..., source = ... }}, got {type(raw).__name__}")
+    extra = set(raw) - {"value", "unit", "source"}
+    if extra:
+        raise ModelError(f"{where}: unknown key {sorted(extra)[0]!r}")
+    if "value" not in raw:
+        raise ModelError(f"{where}: missing 'value'")
+    source = raw.get("source")
+    if not isinstance(source, str) or not source.strip():
+        raise ModelError(f"{where}: missing 'source' (every number needs a provenance)")
+    value = raw["value"]
+    if isinstance(value, str):
+        if "unit" in raw:
+            raise ModelError(f"{where}: give the unit inside the value string or in 'unit', not both")
+        si = _parse_scalar_text(value, spec, where)
+    elif isinstance(value, list):
+        unit = raw.get("unit")
+        if not isinstance(unit, str):
+            raise ModelError(f"{where}: a list value needs a 'unit' string ('' for dimensionless)")
+        if not all(isinstance(x, (int, float)) or (isinstance(x, list) and all(
+                isinstance(y, (int, float)) and not isinstance(y, bool) for y in x)) for x in value) or any(
+                isinstance(x, bool) for x in value):
+            raise ModelError(f"{where}: value must be a list of numbers (or of lists of numbers)")
+        try:
+            si = _to_si(value, unit, spec, where)
+        except ModelError:
+            raise
+    else:
+        raise ModelError(f"{where}: value must be a string '<number> <unit>' or a list, got {type(value).__name__}")
+    return _check_num(si, spec, where), source
+
+
+def _check_num(si: np.ndarray, spec: _Num, where: str) -> np.ndarray:
+    if si.ndim != len(spec.shape) or any(w is not None and w != n for w, n in zip(spec.shape, si.shape)):
+        want = "a number" if not spec.shape else "shape (" + ", ".join("n" if s is None else str(s) for s in spec.shape) + ")"
+        raise ModelError(f"{where}: expected {want}, got shape {si.shape}")
+    if si.size == 0:
+        raise ModelError(f"{where}: is empty")
+    if not np.all(np.isfinite(si)):
+        raise ModelError(f"{where}: must be finite, got {si.tolist()}")
+    if spec.check == "positive" and np.any(si <= 0):
+        raise ModelError(f"{where}: must be positive, got {_fmt(si)}")
+    if spec.check == "nonnegative" and np.any(si < 0):
+        raise ModelError(f"{where}: must not be negative, got {_fmt(si)}")
+    if spec.check == "unit_fraction" and not (0 < si <= 1):
+        raise ModelError(f"{where}: must be in (0, 1], got {_fmt(si)}")
+    if spec.check == "integer" and (si < 1 or si != round(float(si))):
+        raise ModelError(f"{where}: must be a positive whole number, got {_fmt(si)}")
+    return _frozen(si)
+
+
+def _fmt(si: np.ndarray) -> str:
+    return f"{float(si):g}" if si.ndim == 0 else str(si.tolist())
+
+
+def _walk_table(table: Any, schema: Mapping[str, Any], prefix: str, where: str,
+                values: dict, prov: dict) -> None:
+    if not isinstance(table, dict):
+        raise ModelError(f"{where}: {prefix}: expected a table")
+    for key in table:
+        if key not in schema:
+            raise ModelError(f"{where}: {prefix}.{key}: unknown key")
+    for key, spec in schema.items():
+        if key not in table:
+            raise ModelError(f"{where}: {prefix}.{key}: missing")
+        values[f"{prefix}.{key}"], source = _leaf(table[key], spec, f"{where}: {prefix}.{key}")
+        prov[f"{prefix}.{key}"] = source
+
+
+def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict]:
+    values: dict[str, Any] = {}
+    prov: dict[str, str] = {}
+    known = {"meta", "decisions", "floor_joints", "suspension", *BODY_NAMES, *_SECTIONS}
+    for key in doc:
+        if key not in known:
+            raise ModelError(f"{where}: {key}: unknown key")
+    for key in ("meta", "floor_joints", "suspension", *BODY_NAMES, *_SECTIONS):
+        if key not in doc:
+            raise ModelError(f"{where}: {key}: missing section")
+    decisions = doc.get("decisions", {})
+    if not isinstance(decisions, dict) or not all(isinstance(v, str) for v in decisions.values()):
+        raise ModelError(f"{where}: decisions: every decision must be a string")
+    meta = doc["meta"]
+    if not isinstance(meta, dict) or meta.get("schema") != 1:
+        raise ModelError(f"{where}: meta.schema: this version reads schema 1")
+    for name, schema in _SECTIONS.items():
+        _walk_table(doc[name], schema, name, where, values, prov)
+    for name in BODY_NAMES:
+        table = doc[name]
+        if not isinstance(table, dict):
+            raise ModelError(f"{where}: {name}: expected a table")
+        _walk_table({k: v for k, v in table.items() if k in _BODY or not isinstance(v, dict) or "kind" not in v},
+                    _BODY, name, where, values, prov)
+        for group, sub in table.items():
+            if isinstance(sub, dict) and "kind" in sub:
+                _walk_table(sub, _CONNECTOR, f"{name}.{group}", where, values, prov)
+    susp = doc["suspension"]
+    if not isinstance(susp, dict) or not susp:
+        raise ModelError(f"{where}: suspension: expected tables of springs")
+    for group, sub in susp.items():
+        _walk_table(sub, _CONNECTOR, f"suspension.{group}", where, values, prov)
+    joints = doc["floor_joints"]
+    if not isinstance(joints, dict):
+        raise ModelError(f"{where}: floor_joints: expected a table")
+    for key in joints:
+        if key not in FLOOR_JOINTS:
+            raise ModelError(f"{where}: floor_joints.{key}: unknown key (the floor has joints c1 and c2)")
+    for key in FLOOR_JOINTS:
+        if key not in joints:
+            raise ModelError(f"{where}: floor_joints.{key}: missing")
+        _walk_table(joints[key], _FLOOR_JOINT, f"floor_joints.{key}", where, values, prov)
+    return values, prov, dict(decisions)
+
+
+def load(path: str | Path | None = None, overrides: Iterable[Override] = ()) -> Model:
+    """Read, validate and convert a model file to SI; then apply ``overrides`` in order.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The model file; default ``models/suv_idle.toml``.
+    overrides : iterable of Override
+        ``--set``/``--scale`` overrides (see :func:`parse_override`).
+
+    Raises
+    ------
+    ModelError
+        On any problem, with a one-line message naming the file and key.
+    """
+    path = Path(path) if path is not None else DEFAULT_MODEL_PATH
+    where = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ModelError(f"{where}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelError(f"{where}: cannot read: {exc.__class__.__name__}") from None
+    if not text.strip():
+        raise ModelError(f"{where}: the file is empty")
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"{where}: malformed TOML: {exc}") from None
+    values, prov, decisions = _parse_tree(doc, where)
+    model = _build(values, prov, decisions, where)
+    overrides = list(overrides)
+    return model.with_overrides(overrides) if overrides else model
+
+
+# ------------------------------------------------------------------------------------------ overrides
+def _spec_for(key: str) -> _Num | _Str:
+    head, _, leaf = key.rpartition(".")
+    section = head.split(".")[0]
+    if section in _SECTIONS:
+        return _SECTIONS[section][leaf]
+    if section == "floor_joints":
+        return _FLOOR_JOINT[leaf]
+    if head in BODY_NAMES:
+        return _BODY[leaf]
+    return _CONNECTOR[leaf]
+
+
+def _apply(values: dict, o: Override, where: str) -> None:
+    label = f"--{o.op} {o.key}"
+    if o.key not in values:
+        raise ModelError(f"{label}: unknown key (not in {where})")
+    spec = _spec_for(o.key)
+    if o.op == "set":
+        if isinstance(spec, _Str):
+            values[o.key] = o.value
+            return
+        if isinstance(o.value, str):
+            text = o.value.strip()
+            si = _parse_vector_text(text, spec, label) if text.startswith("[") else _parse_scalar_text(text, spec, label)
+        else:
+            si = np.asarray(o.value, dtype=float)
+        values[o.key] = _check_num(si, spec, label)
+    elif o.op == "scale":
+        if isinstance(spec, _Str):
+            raise ModelError(f"{label}: is not a number and cannot be scaled")
+        values[o.key] = _check_num(values[o.key] * float(o.value), spec, label)
+        if o.key.endswith(".mass"):  # a scaled part keeps its shape: inertia scales with its mass
+            ikey = o.key[: -len("mass")] + "inertia"
+            values[ikey] = _frozen(values[ikey] * float(o.value))
+    else:  # pragma: no cover - programming error
+        raise ValueError(o.op)
+
+
+# ------------------------------------------------------------------------------------------ building
+def _inertia_tensor(v: np.ndarray) -> np.ndarray:
+    """Table 1 order [Ix, Iy, Iz, Ixy, Iyz, Izx] → symmetric 3×3 (products used as tensor elements)."""
+    ix, iy, iz, ixy, iyz, izx = v
+    return np.array([[ix, ixy, izx], [ixy, iy, iyz], [izx, iyz, iz]])
+
+
+def _build(values: dict, prov: dict, decisions: dict, where: str) -> Model:
+    bodies = {}
+    for name in BODY_NAMES:
+        tensor = _inertia_tensor(values[f"{name}.inertia"])
+        eig = np.linalg.eigvalsh(tensor)
+        if eig[0] <= 0:
+            raise ModelError(f"{where}: {name}.inertia: not positive definite (principal moments {np.round(eig, 6).tolist()})")
+        if eig[0] + eig[1] < eig[2] * (1 - 1e-9):
+            raise ModelError(f"{where}: {name}.inertia: principal moments {np.round(eig, 6).tolist()} "
+                             "violate the triangle inequality (no rigid body has them)")
+        bodies[name] = Body(name, float(values[f"{name}.mass"]), _frozen(tensor), values[f"{name}.com"],
+                            values[f"{name}.size"], values[f"{name}.measurement_points"])
+    connectors = []
+    groups = sorted({k.rsplit(".", 1)[0] for k in values if k.endswith(".kind")})
+    for g in groups:
+        points, dirs = values[f"{g}.points"], values[f"{g}.directions"]
+        if len(points) != len(dirs):
+            raise ModelError(f"{where}: {g}.directions: {len(dirs)} directions for {len(points)} points")
+        norms = np.linalg.norm(dirs, axis=1)
+        if np.any(norms < 1e-9):
+            raise ModelError(f"{where}: {g}.directions: a direction is the zero vector")
+        a, b = values[f"{g}.body_a"], values[f"{g}.body_b"]
+        if a == b:
+            raise ModelError(f"{where}: {g}: body_a and body_b are both {a!r}")
+        connectors.append(Connector(g, values[f"{g}.kind"], a, b, float(values[f"{g}.stiffness"]),
+                                    float(values[f"{g}.damping"]), points, _frozen(dirs / norms[:, None])))
+    joints = []
+    for key, (parent, child) in FLOOR_JOINTS.items():
+        p = f"floor_joints.{key}"
+        if (values[f"{p}.parent"], values[f"{p}.child"]) != (parent, child):
+            raise ModelError(f"{where}: {p}: must join {parent} (parent) to {child} (child)")
+        joints.append(FloorJoint(key, parent, child, values[f"{p}.point"],
+                                 *(float(values[f"{p}.{n}"]) for n in (
+                                     "bending_stiffness", "torsion_stiffness", "bending_damping", "torsion_damping"))))
+    ex = Excitation(*(float(values[f"excitation.{n}"]) for n in _SECTIONS["excitation"]))
+    seat = Seat(values["seat.body"], values["seat.point"], float(values["seat.level_reference"]))
+    s = "solver."
+    solver = Solver(values[s + "integrator"], int(values[s + "steps_per_period"]), int(values[s + "window_periods"]),
+                    float(values[s + "tolerance_db"]), float(values[s + "max_duration"]),
+                    float(values[s + "connector_length"]))
+    if solver.steps_per_period < 8:
+        raise ModelError(f"{where}: solver.steps_per_period: at least 8 steps per excitation period are needed")
+    if solver.max_duration < 3 * solver.window_periods / ex.frequency:
+        raise ModelError(f"{where}: solver.max_duration: shorter than three FFT windows")
+    return Model(MappingProxyType(bodies), tuple(connectors), tuple(joints), ex, seat, solver,
+                 MappingProxyType(values), MappingProxyType(prov), MappingProxyType(decisions), where)
+
+
+def _jsonable(v: Any) -> Any:
+    return v.tolist() if isinstance(v, np.ndarray) else v
+
+
+def _digest(values: Mapping[str, Any]) -> str:
+    canon = json.dumps({k: _jsonable(values[k]) for k in sorted(values)}, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canon.encode()).hexdigest()

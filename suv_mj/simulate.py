@@ -1,0 +1,166 @@
+"""Time-domain idle runs in MuJoCo: the gas torque drives the model from rest until the seat level settles.
+
+The run proceeds window by window (``solver.window_periods`` excitation periods, each of
+``solver.steps_per_period`` steps) through ``mujoco.rollout``; it has converged when the seat level of two
+successive windows agrees within ``solver.tolerance_db``. A run that has not settled by
+``solver.max_duration`` is reported as not converged (never silently), and a run whose state stops being
+finite raises :class:`DivergedError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import mjcf, spectrum
+from .excitation import gas_torque_amplitude
+from .model import Model
+
+__all__ = ["DivergedError", "HarmonicRun", "harmonic_run", "idle", "rollout", "zoh_samples"]
+
+
+class DivergedError(RuntimeError):
+    """The simulated state became non-finite or grew without bound."""
+
+
+def zoh_samples(amplitude: float, frequency: float, dt: float, start: int, count: int) -> np.ndarray:
+    """Per-step controls that reproduce amplitude·sin(2πft) through MuJoCo's zero-order hold.
+
+    MuJoCo holds a control constant over a step. Sampling at each step's midpoint removes the hold's
+    half-step delay, and dividing by sinc(ωdt/2) undoes its amplitude loss, so the held signal's
+    fundamental equals the continuous sine exactly (its images lie near the sampling rate and above).
+    """
+    w = 2.0 * math.pi * frequency
+    k = np.arange(start, start + count)
+    gain = 1.0 / np.sinc(w * dt / (2.0 * math.pi))  # np.sinc(x) = sin(πx)/(πx)
+    return amplitude * gain * np.sin(w * (k + 0.5) * dt)
+
+
+def rollout(mj_model, data, initial_state: np.ndarray, control: np.ndarray):
+    """``mujoco.rollout`` of one trajectory: (states after each step, sensordata at each step)."""
+    from mujoco import rollout as _rollout
+
+    state, sensordata = _rollout.rollout(mj_model, data, initial_state[None, :], control[None, :, None])
+    return state[0], sensordata[0]
+
+
+@dataclass(frozen=True, eq=False)
+class HarmonicRun:
+    """A time-domain run under a harmonic drive, with its converged harmonic at the drive frequency.
+
+    Attributes
+    ----------
+    time : (n,) s, at the start of each step; ``drive`` (n,) the applied torque/force samples (N·m or N);
+    seat_accel : (n, 3) m/s², accelerometer at the seat (or probe) site, site frame = global at rest;
+    seat_disp : (n,) m, vertical displacement of the site; qpos : (n, nq) joint coordinates (m, rad).
+    amplitude : complex, peak complex amplitude (m/s²) of the vertical acceleration in the last window;
+    level_db : dB re the model's reference; window_db : level of each window; converged : bool.
+    """
+
+    time: np.ndarray
+    drive: np.ndarray
+    seat_accel: np.ndarray
+    seat_disp: np.ndarray
+    qpos: np.ndarray
+    frequency_hz: float
+    dt: float
+    amplitude: complex
+    level_db: float
+    window_db: tuple[float, ...]
+    converged: bool
+    message: str
+
+    @property
+    def duration(self) -> float:
+        return len(self.time) * self.dt
+
+
+def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float | None = None,
+                 max_duration: float | None = None, min_windows: int = 3) -> HarmonicRun:
+    """Drive ``mj_model``'s actuator with amplitude·sin(2πft) from rest until the seat level converges.
+
+    Parameters
+    ----------
+    model : Model
+        Supplies the solver settings, the drive frequency (default ``excitation.frequency``) and the dB reference.
+    mj_model : mujoco.MjModel
+        Compiled by :func:`suv_mj.mjcf.compile_model` (its time step must be 1/(f·steps_per_period)).
+    amplitude : float
+        Peak of the drive, N·m (or N for a slide joint).
+    min_windows : int
+        Windows simulated before convergence is judged (the first one holds the start-up transient).
+    """
+    import mujoco
+
+    s = model.solver
+    f = model.excitation.frequency if frequency is None else frequency
+    spp, periods = s.steps_per_period, s.window_periods
+    dt = 1.0 / (f * spp)
+    if not math.isclose(mj_model.opt.timestep, dt, rel_tol=1e-9):
+        raise ValueError(f"mj_model time step {mj_model.opt.timestep} s is not 1/(f·steps_per_period) = {dt} s")
+    window = periods * spp
+    max_windows = max(min_windows + 1, int((max_duration or s.max_duration) / (window * dt)))
+    data = mujoco.MjData(mj_model)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(mj_model, spec))
+    mujoco.mj_getState(mj_model, data, state, spec)
+    nq = mj_model.nq
+    accel_adr = mj_model.sensor(mjcf.SEAT_ACCEL).adr[0]
+    pos_adr = mj_model.sensor(mjcf.SEAT_POS).adr[0]
+    z0 = None
+    chunks: dict[str, list[np.ndarray]] = {"drive": [], "accel": [], "disp": [], "qpos": []}
+    levels: list[float] = []
+    amp = 0j
+    converged = False
+    for w in range(max_windows):
+        ctrl = zoh_samples(amplitude, f, dt, w * window, window)
+        states, sens = rollout(mj_model, data, state, ctrl)
+        if not np.all(np.isfinite(states)) or not np.all(np.isfinite(sens)):
+            raise DivergedError(f"the simulation diverged (non-finite state) in window {w + 1} "
+                                f"at t <= {(w + 1) * window * dt:.3f} s")
+        if z0 is None:
+            data0 = mujoco.MjData(mj_model)
+            mujoco.mj_forward(mj_model, data0)
+            z0 = data0.sensordata[pos_adr + 2]
+        # sensordata[k] belongs to the state at the start of step k: the previous window's last state + this one's.
+        qpos = np.vstack([state[1:1 + nq], states[:-1, 1:1 + nq]])
+        state = states[-1].copy()
+        accel = sens[:, accel_adr:accel_adr + 3]
+        chunks["drive"].append(ctrl)
+        chunks["accel"].append(accel)
+        chunks["disp"].append(sens[:, pos_adr + 2] - z0)
+        chunks["qpos"].append(qpos)
+        amp = spectrum.harmonic(accel[:, 2], periods)
+        levels.append(spectrum.level_db(amp, model.seat.level_reference) if amp != 0 else -math.inf)
+        if np.max(np.abs(states[:, 1:1 + nq])) > 1.0:
+            raise DivergedError(f"the simulation diverged: a coordinate exceeded 1 m or 1 rad by "
+                                f"t = {(w + 1) * window * dt:.3f} s (the model is linear about rest)")
+        if w + 1 >= min_windows and abs(levels[-1] - levels[-2]) < s.tolerance_db:
+            converged = True
+            break
+    n = sum(len(c) for c in chunks["drive"])
+    duration = n * dt
+    if converged:
+        message = f"converged after {duration:.2f} s ({len(levels)} windows of {periods} periods)"
+    else:
+        message = (f"NOT converged after {duration:.2f} s: the last two windows differ by "
+                   f"{abs(levels[-1] - levels[-2]):.3f} dB (tolerance {s.tolerance_db} dB); "
+                   "raise solver.max_duration")
+    return HarmonicRun(
+        time=np.arange(n) * dt,
+        drive=np.concatenate(chunks["drive"]),
+        seat_accel=np.vstack(chunks["accel"]),
+        seat_disp=np.concatenate(chunks["disp"]),
+        qpos=np.vstack(chunks["qpos"]),
+        frequency_hz=f, dt=dt, amplitude=amp, level_db=levels[-1], window_db=tuple(levels),
+        converged=converged, message=message,
+    )
+
+
+def idle(model: Model, mj_model=None, **kwargs) -> HarmonicRun:
+    """The idle run: the gas torque (eq. 6, 1 %) on the powertrain pitch at 27.7 Hz, from rest."""
+    if mj_model is None:
+        mj_model = mjcf.compile_model(model)
+    return harmonic_run(model, mj_model, gas_torque_amplitude(model.excitation), **kwargs)
