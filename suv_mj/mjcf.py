@@ -40,7 +40,7 @@ def joint_name(body: str, dof: str) -> str:
 
 
 def _f(x: float) -> str:
-    return format(float(x), ".12g")
+    return format(float(x), ".15g")
 
 
 def _v(a: Iterable[float]) -> str:

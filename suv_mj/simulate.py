@@ -38,10 +38,24 @@ def zoh_samples(amplitude: float, frequency: float, dt: float, start: int, count
     return amplitude * gain * np.sin(w * (k + 0.5) * dt)
 
 
+def _instability_warnings(data) -> int:
+    import mujoco
+
+    return sum(int(data.warning[w].number) for w in (mujoco.mjtWarning.mjWARN_BADQACC,
+                                                      mujoco.mjtWarning.mjWARN_BADQVEL,
+                                                      mujoco.mjtWarning.mjWARN_BADQPOS))
+
+
+def _quiet_warning(message: str) -> None:
+    """MuJoCo's warnings would print to stderr; instabilities are detected and reported by this module instead."""
+
+
 def rollout(mj_model, data, initial_state: np.ndarray, control: np.ndarray):
     """``mujoco.rollout`` of one trajectory: (states after each step, sensordata at each step)."""
+    import mujoco
     from mujoco import rollout as _rollout
 
+    mujoco.set_mju_user_warning(_quiet_warning)
     state, sensordata = _rollout.rollout(mj_model, data, initial_state[None, :], control[None, :, None])
     return state[0], sensordata[0]
 
@@ -117,9 +131,11 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
     for w in range(max_windows):
         ctrl = zoh_samples(amplitude, f, dt, w * window, window)
         states, sens = rollout(mj_model, data, state, ctrl)
-        if not np.all(np.isfinite(states)) or not np.all(np.isfinite(sens)):
-            raise DivergedError(f"the simulation diverged (non-finite state) in window {w + 1} "
-                                f"at t <= {(w + 1) * window * dt:.3f} s")
+        # MuJoCo resets an unstable state to rest and only warns: count its warnings, never trust the reset.
+        if _instability_warnings(data) or not np.all(np.isfinite(states)) or not np.all(np.isfinite(sens)):
+            raise DivergedError(f"the simulation diverged (unstable or non-finite state) by t = "
+                                f"{(w + 1) * window * dt:.3f} s with {s.integrator} at {spp} steps per period; "
+                                "raise solver.steps_per_period or use RK4")
         if z0 is None:
             data0 = mujoco.MjData(mj_model)
             mujoco.mj_forward(mj_model, data0)

@@ -1,0 +1,82 @@
+"""Time domain against closed forms (one free DOF) and against the frequency domain (the whole model)."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from suv_mj import linear, mjcf, simulate, spectrum
+from suv_mj.model import Override
+
+# Intercooler on 3 bushings + 2 hoses, all vertical (paper Table 2, erratum 3): k, c, m typed from the paper.
+K = 3 * 55.2e3 + 10.2e3 + 13.6e3
+C = 3 * 54.4 + 150.3 + 189.8
+M = 5.0
+UNDAMPED = [Override("set", f"intercooler.{p}.damping", 0.0) for p in ("bushing", "hose_upper", "hose_lower")]
+
+
+def _intercooler_only(model):
+    return mjcf.compile_model(model, free=["intercooler.z"], drive="intercooler.z",
+                              probe=("intercooler", model.bodies["intercooler"].com))
+
+
+def test_single_dof_rings_at_sqrt_k_over_m(model):
+    m = model.with_overrides(UNDAMPED)
+    mjm = _intercooler_only(m)
+    d = mujoco.MjData(mjm)
+    d.qpos[0] = 1e-4
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(mjm, spec))
+    mujoco.mj_getState(mjm, d, state, spec)
+    nstep = 4000
+    states, _ = simulate.rollout(mjm, d, state, np.zeros(nstep))
+    z = np.concatenate([[1e-4], states[:, 1]])
+    t = np.arange(nstep + 1) * mjm.opt.timestep
+    up = np.nonzero((z[:-1] < 0) & (z[1:] >= 0))[0]
+    crossings = t[up] - z[up] / (z[up + 1] - z[up]) * mjm.opt.timestep
+    f = 1.0 / np.mean(np.diff(crossings))
+    assert f == pytest.approx(math.sqrt(K / M) / (2 * math.pi), rel=1e-4)  # 31.0 Hz, Table 3
+    assert f == pytest.approx(31.0, abs=0.05)
+
+
+def test_single_dof_steady_state_amplitude(model):
+    mjm = _intercooler_only(model)
+    F0 = 10.0
+    run = simulate.harmonic_run(model, mjm, F0)
+    w = 2 * math.pi * model.excitation.frequency
+    exact = F0 / abs(K - M * w**2 + 1j * w * C)
+    assert run.converged
+    # Displacement: the accelerometer of a directly forced body also sees the held (mid-step) force.
+    window = model.solver.window_periods * model.solver.steps_per_period
+    amp = abs(spectrum.harmonic(run.seat_disp[-window:], model.solver.window_periods))
+    assert abs(spectrum.level_db(amp, 1e-12) - spectrum.level_db(exact, 1e-12)) < 0.01
+
+
+def test_idle_time_domain_matches_frequency_domain(model):
+    run = simulate.idle(model)
+    fd, amp = linear.seat_level(model)
+    assert run.converged
+    assert abs(run.level_db - fd) < 0.1
+    assert abs(abs(run.amplitude) / abs(amp) - 1) < 0.01
+
+
+def test_window_is_whole_periods(model):
+    run = simulate.idle(model)
+    spp, periods = model.solver.steps_per_period, model.solver.window_periods
+    assert run.dt == pytest.approx(1 / (model.excitation.frequency * spp))
+    assert len(run.time) % (spp * periods) == 0
+
+
+def test_not_converged_is_reported(model):
+    m = model.with_overrides([Override("set", "solver.tolerance_db", 1e-9)])
+    run = simulate.idle(m, max_duration=4 * m.solver.window_periods / m.excitation.frequency)
+    assert not run.converged and "NOT converged" in run.message
+
+
+def test_divergence_is_detected(model):
+    # Negative hinge stiffness is refused by the loader; an unstable explicit step is the realistic fault.
+    m = model.with_overrides([Override("set", "solver.integrator", "Euler"), Override("set", "solver.steps_per_period", 8),
+                              Override("scale", "powertrain.roll_mount.stiffness", 400.0)])
+    with pytest.raises(simulate.DivergedError):
+        simulate.idle(m)
