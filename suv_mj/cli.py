@@ -7,14 +7,9 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 __all__ = ["main"]
-
-PAPER_TABLE3 = {  # paper Table 3: (simulation, experiment) Hz — the reference this model is judged against
-    "powertrain.bounce": (6.7, 4.8), "powertrain.pitch": (15.3, 13.0), "powertrain.roll": (21.1, 18.5),
-    "radiator.bounce": (19.4, 20.0), "radiator.roll": (30.3, 30.3), "intercooler.bounce": (31.0, 29.3),
-    "floor.bounce": (1.2, 3.2), "floor.pitch": (1.7, 3.7), "floor.bending": (25.2, 23.8), "floor.torsion": (28.0, 28.4),
-}
-
 
 class UsageError(Exception):
     """Bad command-line input (exit status 2)."""
@@ -45,7 +40,13 @@ def _parser() -> argparse.ArgumentParser:
     idle.add_argument("--no-record", action="store_true", help="skip the Rerun recording")
     ex = sub.add_parser("export-mjcf", parents=[common], help="write the generated MJCF")
     ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write")
-    sub.add_parser("modes", parents=[common], help="natural frequencies vs the paper's Table 3")
+    modes = sub.add_parser("modes", parents=[common], help="natural frequencies (MuJoCo, Lagrange) vs Table 3")
+    modes.add_argument("--energy", action="store_true",
+                       help="add energy shares per mode and modal contributions at the idle frequency")
+    frf = sub.add_parser("frf", parents=[common],
+                         help="seat acceleration per unit torque, 0.5-50 Hz (CSV + PNG); overrides give a second curve")
+    frf.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
+    frf.add_argument("--points", type=int, default=2000, help="number of frequencies (default 2000)")
     return p
 
 
@@ -61,18 +62,23 @@ def _progress(msg: str) -> None:
 
 
 def _mode_rows(model, sys_=None):
-    from . import linear, modeid
+    """Mode table rows (DESIGN.md keys) sorted by frequency, with the Lagrange and paper columns beside them."""
+    from . import lagrange, linear, modeid, paper
 
     sys_ = linear.linearize(model) if sys_ is None else sys_
     md = linear.modes(sys_)
     ids = modeid.identify(model, sys_, md)
-    return [{"id": i, "frequency_hz": float(f), "damping_ratio": float(z)}
-            for i, f, z in zip(ids, md.frequency_hz, md.damping_ratio)], sys_
+    ref = lagrange.natural_frequencies(lagrange.assemble(model))
+    rows = []
+    for k in np.argsort(md.frequency_hz):
+        sim, exp = paper.TABLE3.get(ids[k], (None, None))
+        rows.append({"id": ids[k], "frequency_hz": float(md.frequency_hz[k]), "damping_ratio": float(md.damping_ratio[k]),
+                     "lagrange_frequency_hz": float(ref[len(rows)]), "paper_simulation_hz": sim,
+                     "paper_experiment_hz": exp})
+    return rows, sys_, md, ids
 
 
 def cmd_idle(args) -> int:
-    import numpy as np
-
     from . import linear, mjcf, record, simulate
     from .excitation import gas_torque_amplitude
     from .io import atomic_write_json, atomic_write_text
@@ -84,7 +90,7 @@ def cmd_idle(args) -> int:
         _progress(f"model {model.source} (digest {model.digest[:12]}); simulating the idle run from rest ...")
     mj_model = mjcf.compile_model(model)
     run = simulate.idle(model, mj_model)
-    rows, sys_ = _mode_rows(model)
+    rows, sys_, _, _ = _mode_rows(model)
     fd_db, fd_amp = linear.seat_level(model, sys_)
     summary = {
         "seat_level_db": run.level_db,
@@ -144,21 +150,82 @@ def cmd_export_mjcf(args) -> int:
 
 
 def cmd_modes(args) -> int:
+    from .energy import modal_energy
+
     model = _load(args)
-    rows, _ = _mode_rows(model)
+    rows, sys_, md, ids = _mode_rows(model)
+    energy = modal_energy(model, sys_, md, ids) if args.energy else None
     if args.json:
-        print(json.dumps({"modes": rows}))
+        out = {"modes": rows}
+        if energy is not None:
+            out["energy"] = {
+                "bodies": list(energy.bodies), "elements": list(energy.elements),
+                "modes": {energy.ids[i]: {
+                    "kinetic": dict(zip(energy.bodies, energy.kinetic[i].tolist())),
+                    "strain": dict(zip(energy.elements, energy.strain[i].tolist())),
+                    "dissipation": dict(zip(energy.elements, energy.dissipation[i].tolist())),
+                    "contribution": [energy.contribution[i].real, energy.contribution[i].imag]}
+                    for i in range(len(energy.ids))}}
+        print(json.dumps(out))
         return 0
-    print(f"{'mode':22s} {'ours Hz':>8s} {'zeta':>6s} {'paper sim':>9s} {'diff %':>7s} {'paper exp':>9s}")
-    for r in sorted(rows, key=lambda r: r["frequency_hz"]):
-        sim, exp = PAPER_TABLE3.get(r["id"], (None, None))
-        diff = f"{100 * (r['frequency_hz'] / sim - 1):+7.1f}" if sim else " " * 7
-        print(f"{r['id']:22s} {r['frequency_hz']:8.2f} {r['damping_ratio']:6.3f} "
-              f"{sim if sim else '':>9} {diff} {exp if exp else '':>9}")
+    print(f"{'mode':20s} {'MuJoCo Hz':>9s} {'Lagrange':>9s} {'zeta':>6s} {'paper sim':>9s} {'diff %':>7s} "
+          f"{'paper exp':>9s} {'diff %':>7s}")
+    for r in rows:
+        cols = []
+        for ref in (r["paper_simulation_hz"], r["paper_experiment_hz"]):
+            cols += [f"{ref:9.1f}" if ref else " " * 9, f"{100 * (r['frequency_hz'] / ref - 1):+7.1f}" if ref else " " * 7]
+        print(f"{r['id']:20s} {r['frequency_hz']:9.3f} {r['lagrange_frequency_hz']:9.3f} {r['damping_ratio']:6.3f} "
+              + " ".join(cols))
+    if energy is not None:
+        print()
+        print(energy.table())
     return 0
 
 
-COMMANDS = {"idle": cmd_idle, "export-mjcf": cmd_export_mjcf, "modes": cmd_modes}
+def cmd_frf(args) -> int:
+    from . import linear
+    from .excitation import gas_torque_amplitude
+    from .io import atomic_write_text
+    from .plots import frf_figure
+    from .runs import RunFolder
+
+    from .model import load
+
+    variant = _load(args)
+    base = load(args.model) if args.overrides else variant
+    if not 10 <= args.points <= 10**6:
+        raise UsageError(f"--points {args.points}: choose between 10 and 1000000")
+    folder = RunFolder(args.out)
+    f = np.linspace(0.5, 50.0, args.points)
+    curves = {"baseline": linear.frf(linear.linearize(base), f)}
+    if args.overrides:
+        curves["variant"] = linear.frf(linear.linearize(variant), f)
+    f_idle = base.excitation.frequency
+    levels = {name: float(linear.seat_level(m)[0]) for name, m in (("baseline", base), ("variant", variant))
+              if name in curves}
+    with folder:
+        cols = [f] + [x for h in curves.values() for x in (np.abs(h), np.degrees(np.angle(h)))]
+        header = "frequency_hz," + ",".join(f"{n}_abs_m_s2_per_Nm,{n}_phase_deg" for n in curves)
+        atomic_write_text(folder.path / "frf.csv", header + "\n" + "\n".join(
+            ",".join(f"{x:.9g}" for x in row) for row in np.column_stack(cols)) + "\n")
+        label = " ".join(f"--{op} {t}" for op, t in args.overrides)
+        fig = frf_figure(f, curves, f_idle, variant_label=label)
+        fig.savefig(folder.path / ".frf.png.tmp", format="png", dpi=120)
+        (folder.path / ".frf.png.tmp").rename(folder.path / "frf.png")
+    out = {"frequency_hz": f_idle, "gas_torque_amplitude_Nm": gas_torque_amplitude(base.excitation),
+           **{f"{k}_db": v for k, v in levels.items()}, "run_dir": str(folder.target)}
+    if "variant_db" in out:
+        out["delta_db"] = out["variant_db"] - out["baseline_db"]
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"FRF seat acceleration / gas torque, 0.5-50 Hz, {args.points} points: {folder.target}/frf.png, frf.csv")
+        for k, v in levels.items():
+            print(f"  {k}: seat level at {f_idle:g} Hz {v:.2f} dB")
+    return 0
+
+
+COMMANDS = {"idle": cmd_idle, "export-mjcf": cmd_export_mjcf, "modes": cmd_modes, "frf": cmd_frf}
 
 
 def main(argv: list[str] | None = None) -> int:

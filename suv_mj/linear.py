@@ -21,7 +21,8 @@ from .excitation import gas_torque_amplitude
 from .model import DOFS, Model
 from .spectrum import level_db
 
-__all__ = ["LinearSystem", "Modes", "frf", "linearize", "modes", "seat_level"]
+__all__ = ["LinearSystem", "Modes", "dof_names", "frf", "linearize", "modal_contributions", "modes",
+           "paper_coordinates", "seat_level"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,6 +155,42 @@ def modes(sys: LinearSystem) -> Modes:
     lam_m = lam[pick]
     zeta = -lam_m.real / np.abs(lam_m)
     return Modes(freq, phi, zeta, np.abs(lam_m.imag) / (2 * np.pi), vec[:, pick])
+
+
+def modal_contributions(sys: LinearSystem, md: Modes, frequency_hz: float) -> np.ndarray:
+    """Complex contribution of each mode of ``md`` to the seat FRF at ``frequency_hz``; they sum to :func:`frf`.
+
+    The damped system is decomposed into its 26 eigenvalues; each eigenvector (and so its conjugate) is given
+    to the undamped mode it resembles most (mass-weighted MAC of the displacement parts). The direct
+    feedthrough D, if any, is not a mode and is left out (it is zero for the seat).
+    """
+    A = sys.state_matrix
+    n = len(sys.M)
+    b = np.concatenate([np.zeros(n), np.linalg.solve(sys.M, sys.B)])
+    lam, V = np.linalg.eig(A)
+    terms = (sys.c_accel @ V) * np.linalg.solve(V, b) / (2j * np.pi * frequency_hz - lam)
+    disp = V[:n]
+    mac = np.abs(md.shapes.T @ sys.M @ disp) ** 2 / (
+        np.einsum("ij,ij->j", md.shapes, sys.M @ md.shapes)[:, None]
+        * np.real(np.einsum("ij,ij->j", disp.conj(), sys.M @ disp))[None, :])
+    owner = np.argmax(mac, axis=0)
+    return np.array([terms[owner == r].sum() for r in range(md.shapes.shape[1])])
+
+
+def paper_coordinates(model: Model) -> np.ndarray:
+    """T (13×13): the paper's absolute coordinates = T @ MuJoCo coordinates.
+
+    MuJoCo's middle and rear floor hinges are relative to the parent segment; the paper's θ_2, θ_3 are absolute:
+    θ_2 = θ_1 + θ_2,rel and θ_3 = θ_1 + θ_2,rel + θ_3,rel (linearised, about x and y separately).
+    """
+    names = dof_names()
+    T = np.eye(len(names))
+    chain = {"middle_floor": ("front_floor",), "rear_floor": ("front_floor", "middle_floor")}
+    for child, parents in chain.items():
+        for axis in ("rx", "ry"):
+            for parent in parents:
+                T[names.index(f"{child}.{axis}"), names.index(f"{parent}.{axis}")] = 1.0
+    return T
 
 
 def frf(sys: LinearSystem, frequency_hz) -> np.ndarray:

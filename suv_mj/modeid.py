@@ -1,5 +1,5 @@
 """Name the 13 modes (``powertrain.bounce`` … ``floor.torsion``) from their energy distribution, and keep the
-names attached to the same shapes through a parameter sweep (MAC tracking).
+names attached to the same shapes through a parameter sweep (energy character first, MAC to break ties).
 
 Each mode is scored against each id by the share of energy that id stands for: kinetic energy in one
 body coordinate (powertrain/radiator/intercooler modes), strain energy in the suspension with the
@@ -68,20 +68,35 @@ def _scores(model: Model, sys: LinearSystem, shapes: np.ndarray) -> np.ndarray:
     return S
 
 
-def identify(model: Model, sys: LinearSystem, md: Modes) -> tuple[str, ...]:
-    """Id of each mode of ``md`` (same order as ``md.frequency_hz``)."""
+def identify(model: Model, sys: LinearSystem, md: Modes, previous: tuple[np.ndarray, tuple[str, ...]] | None = None,
+             mac_weight: float = 0.1) -> tuple[str, ...]:
+    """Id of each mode of ``md`` (same order as ``md.frequency_hz``).
+
+    Parameters
+    ----------
+    previous : (shapes, ids), optional
+        The previous step of a sweep. Its MAC against the new shapes is added to the energy scores with
+        ``mac_weight``: it decides between modes of the same kind (the two bending modes, floor bounce vs
+        pitch) and keeps names continuous, while the energy scores keep each name on its physical
+        character where modes veer (MAC alone follows the eigen-branch, which swaps character at a veering).
+    """
     from scipy.optimize import linear_sum_assignment
 
     S = _scores(model, sys, md.shapes)
+    if previous is not None:
+        shapes, ids_prev = previous
+        col = {k: i for i, k in enumerate(MODE_IDS)}
+        S[:, [col[i] for i in ids_prev]] += mac_weight * mac(sys.M, shapes, md.shapes).T
     rows, cols = linear_sum_assignment(-S)
     ids = [""] * len(rows)
     for r, c in zip(rows, cols):
         ids[r] = MODE_IDS[c]
-    # Of two modes with the same kind of energy, the lower is the first (bending, torsion), the higher the second.
-    for first, second in (("floor.bending", "floor.bending_2"), ("floor.torsion", "floor.torsion_2")):
-        i, j = ids.index(first), ids.index(second)
-        if md.frequency_hz[i] > md.frequency_hz[j]:
-            ids[i], ids[j] = second, first
+    if previous is None:
+        # Of two modes with the same kind of energy, the lower is the first (bending, torsion), the higher the second.
+        for first, second in (("floor.bending", "floor.bending_2"), ("floor.torsion", "floor.torsion_2")):
+            i, j = ids.index(first), ids.index(second)
+            if md.frequency_hz[i] > md.frequency_hz[j]:
+                ids[i], ids[j] = second, first
     return tuple(ids)
 
 
@@ -92,12 +107,6 @@ def mac(M: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return num / den
 
 
-def track(sys: LinearSystem, previous_shapes: np.ndarray, previous_ids, md: Modes) -> tuple[str, ...]:
-    """Ids for ``md`` that follow the shapes of the previous step of a sweep (maximum total MAC)."""
-    from scipy.optimize import linear_sum_assignment
-
-    rows, cols = linear_sum_assignment(-mac(sys.M, previous_shapes, md.shapes))
-    ids = [""] * md.shapes.shape[1]
-    for r, c in zip(rows, cols):
-        ids[c] = previous_ids[r]
-    return tuple(ids)
+def track(model: Model, sys: LinearSystem, previous_shapes: np.ndarray, previous_ids, md: Modes) -> tuple[str, ...]:
+    """Ids for ``md``, the next step of a sweep after (``previous_shapes``, ``previous_ids``)."""
+    return identify(model, sys, md, previous=(previous_shapes, tuple(previous_ids)))

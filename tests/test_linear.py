@@ -1,0 +1,121 @@
+"""MuJoCo's linearisation against the paper's constrained Lagrange formulation, closed forms and erratum 2."""
+
+import numpy as np
+import pytest
+
+from suv_mj import energy, lagrange, linear, modeid
+from suv_mj.model import Override
+
+
+@pytest.fixture(scope="module")
+def lin(model):
+    sys = linear.linearize(model)
+    return sys, linear.modes(sys)
+
+
+@pytest.fixture(scope="module")
+def lag(model):
+    return lagrange.assemble(model)
+
+
+def test_thirteen_frequencies_agree_with_lagrange(lin, lag):
+    _, md = lin
+    ref = lagrange.natural_frequencies(lag)
+    assert len(ref) == 13
+    np.testing.assert_allclose(md.frequency_hz, ref, rtol=1e-3)
+
+
+def test_frf_agrees_with_lagrange(model, lin, lag):
+    sys, _ = lin
+    f = np.linspace(1, 50, 200)
+    a, b = linear.frf(sys, f), lagrange.frf(lag, f)
+    assert np.max(np.abs(20 * np.log10(np.abs(a) / np.abs(b)))) < 0.2
+    idle = model.excitation.frequency
+    assert abs(linear.seat_level(model, sys)[0] - lagrange.seat_level(model, lag)[0]) < 0.05
+    assert abs(20 * np.log10(abs(linear.frf(sys, idle)[0] / lagrange.frf(lag, idle)[0]))) < 0.05
+
+
+def test_mode_shapes_in_paper_coordinates_match_lagrange(model, lin, lag):
+    """T·φ (MuJoCo, relative hinges → absolute angles) spans the same shape as eq. 26's eigenvector."""
+    sys, md = lin
+    _, Q = lagrange.natural_modes(lag)
+    idx = [lagrange.COORDINATES.index((b, c)) for b, c in
+           [tuple(n.split(".")) for n in linear.dof_names()]]
+    ours = linear.paper_coordinates(model) @ md.shapes
+    theirs = Q[idx]
+    for k in range(13):
+        cos = abs(ours[:, k] @ theirs[:, k]) / (np.linalg.norm(ours[:, k]) * np.linalg.norm(theirs[:, k]))
+        assert cos > 1 - 1e-6, f"mode {k}"
+
+
+def test_frequencies_do_not_depend_on_the_linearisation_step(model):
+    ref = linear.modes(linear.linearize(model, timestep=1e-5)).frequency_hz
+    for h in (1e-4, 1e-3, 3e-3):
+        np.testing.assert_allclose(linear.modes(linear.linearize(model, timestep=h)).frequency_hz, ref, rtol=1e-6)
+
+
+def test_closed_form_single_dof(model):
+    """Lock everything but the intercooler bounce: ω² = k/m with Table 2's springs (erratum 3's 31.0 Hz)."""
+    k, m = 3 * 55.2e3 + 10.2e3 + 13.6e3, 5.0
+    sys = linear.linearize(model)
+    i = sys.dof_names.index("intercooler.z")
+    assert sys.K[i, i] / sys.M[i, i] == pytest.approx(k / m, rel=1e-6)
+
+
+def test_erratum_2_floor_joint_units(model):
+    keys = [f"floor_joints.{j}.{kind}_stiffness" for j in ("c1", "c2") for kind in ("bending", "torsion")]
+    flexible = ("floor.bending", "floor.torsion")
+
+    def floor_modes(m):
+        sys = linear.linearize(m)
+        md = linear.modes(sys)
+        ids = modeid.identify(m, sys, md)
+        return {i: f for i, f in zip(ids, md.frequency_hz) if i in flexible}
+
+    as_n_m = floor_modes(model)  # the erratum's reading: N·m/rad
+    assert all(20 < f < 35 for f in as_n_m.values()), as_n_m
+    as_n_mm = floor_modes(model.with_overrides([Override("scale", k, 1e-3) for k in keys]))  # printed N·mm/rad
+    assert all(f < 5 for f in as_n_mm.values()), as_n_mm
+
+
+def test_mode_ids_follow_shapes_through_a_bushing_sweep(model):
+    """Radiator bushing 0.5×…2×: radiator bounce sweeps through the powertrain and floor modes; the ids stay."""
+    factors = np.geomspace(0.5, 2.0, 25)
+    prev = None
+    radiator_f = []
+    for s in factors:
+        m = model.with_overrides([Override("scale", "radiator.bushing.stiffness", s)])
+        sys = linear.linearize(m)
+        md = linear.modes(sys)
+        ids = modeid.identify(m, sys, md) if prev is None else modeid.track(m, sys, prev[0], prev[1], md)
+        assert sorted(ids) == sorted(modeid.MODE_IDS)
+        e = energy.modal_energy(m, sys, md, ids)
+        r = ids.index("radiator.bounce")
+        assert e.kinetic[r, energy.BODY_NAMES.index("radiator")] > 0.4
+        radiator_f.append(md.frequency_hz[r])
+        for mid in ("powertrain.pitch", "powertrain.roll"):
+            assert e.kinetic[ids.index(mid), 0] > 0.4  # still a powertrain mode
+        prev = (md.shapes, ids)
+    assert np.all(np.diff(radiator_f) > 0) and radiator_f[-1] / radiator_f[0] > 1.6
+
+
+def test_energy_shares_and_contributions(model, lin):
+    sys, md = lin
+    ids = modeid.identify(model, sys, md)
+    e = energy.modal_energy(model, sys, md, ids)
+    for table in (e.kinetic, e.strain, e.dissipation):
+        np.testing.assert_allclose(table.sum(axis=1), 1.0, rtol=1e-12)
+        assert table.min() > -1e-12
+    # shares reconstruct the whole: Σ strain elements = φᵀKφ exactly, so the floor hinges carry the bending mode
+    b = ids.index("floor.bending")
+    assert e.strain[b, e.elements.index("floor_joints.c1.bending")] + e.strain[b, e.elements.index("floor_joints.c2.bending")] > 0.5
+    total = linear.frf(sys, model.excitation.frequency)[0]
+    assert abs(e.contribution.sum() - total) < 1e-9 * abs(total)
+
+
+def test_identify_names_the_isolated_components(model, lin):
+    sys, md = lin
+    ids = dict(zip(modeid.identify(model, sys, md), md.frequency_hz))
+    # independent closed forms of nearly decoupled parts (within 10 %): intercooler on its springs
+    assert ids["intercooler.bounce"] == pytest.approx(31.0, rel=0.1)
+    assert ids["floor.bounce"] < 3 and ids["floor.pitch"] < 3
