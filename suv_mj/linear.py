@@ -48,6 +48,14 @@ class LinearSystem:
     dof_names: tuple[str, ...]
     timestep: float
 
+    def with_matrices(self, M: np.ndarray, K: np.ndarray, C: np.ndarray) -> "LinearSystem":
+        """The same geometry with other M, K, C; the seat output follows from qacc = M⁻¹(B u − K q − C v)."""
+        from dataclasses import replace
+
+        minv = np.linalg.inv(M)
+        c_accel = np.concatenate([-self.Jz_seat @ minv @ K, -self.Jz_seat @ minv @ C])
+        return replace(self, M=M, K=K, C=C, c_accel=c_accel, d_accel=float(self.Jz_seat @ minv @ self.B))
+
     @property
     def state_matrix(self) -> np.ndarray:
         """Continuous-time A (26×26) of x = [q, v]."""

@@ -147,6 +147,38 @@ def compile_model(model: Model, **kwargs):
     return mujoco.MjModel.from_xml_string(generate(model, **kwargs))
 
 
+def patch_model(mj_model, model: Model) -> None:
+    """Copy ``model``'s masses, inertias, stiffnesses and dampings into a compiled ``mj_model`` in place.
+
+    The what-if path for the time domain: no MJCF is regenerated or recompiled. ``mj_model`` must have
+    been compiled from a model with the same geometry and structure (all 13 joints).
+    """
+    import mujoco
+
+    for name, body in model.bodies.items():
+        b = mj_model.body(name)
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, b.iquat)
+        R = R.reshape(3, 3)
+        D = R.T @ body.inertia @ R  # in the compiled principal frame
+        if np.max(np.abs(D - np.diag(np.diag(D)))) > 1e-9 * np.max(np.abs(D)):
+            raise ValueError(f"{name}.inertia: its principal axes changed; regenerate the MJCF instead of patching")
+        b.mass[0] = body.mass
+        b.inertia[:] = np.diag(D)
+    for c in model.connectors:
+        for i in range(c.count):
+            t = mj_model.tendon(f"{c.key}.{i}").id
+            mj_model.tendon_stiffness[t] = c.stiffness
+            mj_model.tendon_damping[t] = c.damping
+    for j in model.floor_joints:
+        for axis, k, d in (("rx", j.torsion_stiffness, j.torsion_damping), ("ry", j.bending_stiffness, j.bending_damping)):
+            jnt = mj_model.joint(joint_name(j.child, axis))
+            jnt.stiffness[0] = k
+            mj_model.dof_damping[jnt.dofadr[0]] = d
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_setConst(mj_model, data)  # derived constants (e.g. body_invweight) follow the new inertias
+
+
 def write(model: Model, path: str | Path) -> Path:
     """Write the MJCF atomically (temporary file, then rename)."""
     from .io import atomic_write_text

@@ -548,16 +548,25 @@ def _apply(values: dict, o: Override, where: str) -> None:
             si = _parse_vector_text(text, spec, label) if text.startswith("[") else _parse_scalar_text(text, spec, label)
         else:
             si = np.asarray(o.value, dtype=float)
+        old = values[o.key]
         values[o.key] = _check_num(si, spec, label)
+        if o.key.endswith(".mass") and o.key[: -len(".mass")] in BODY_NAMES:
+            _scale_inertia(values, o.key, float(values[o.key]) / float(old))
     elif o.op == "scale":
         if isinstance(spec, _Str):
             raise ModelError(f"{label}: is not a number and cannot be scaled")
         values[o.key] = _check_num(values[o.key] * float(o.value), spec, label)
-        if o.key.endswith(".mass"):  # a scaled part keeps its shape: inertia scales with its mass
-            ikey = o.key[: -len("mass")] + "inertia"
-            values[ikey] = _frozen(values[ikey] * float(o.value))
+        if o.key.endswith(".mass") and o.key[: -len(".mass")] in BODY_NAMES:
+            _scale_inertia(values, o.key, float(o.value))
     else:  # pragma: no cover - programming error
         raise ValueError(o.op)
+
+
+def _scale_inertia(values: dict, mass_key: str, factor: float) -> None:
+    """A part made heavier keeps its shape: its inertia tensor scales with its mass (set the inertia after
+    the mass to override)."""
+    ikey = mass_key[: -len("mass")] + "inertia"
+    values[ikey] = _frozen(values[ikey] * factor)
 
 
 # ------------------------------------------------------------------------------------------ building

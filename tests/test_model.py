@@ -91,3 +91,8 @@ def test_file_level_errors(tmp_path, write_model):
         load(write_model(text="\n"))
     with pytest.raises(ModelError, match="malformed TOML"):
         load(write_model(text="[radiator\nmass = 3"))
+
+
+def test_set_mass_scales_inertia_too(model):
+    m = model.with_overrides([parse_override("set", "intercooler.mass=6 kg")])
+    np.testing.assert_allclose(m.bodies["intercooler"].inertia, 1.2 * model.bodies["intercooler"].inertia)
