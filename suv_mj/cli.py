@@ -40,6 +40,16 @@ def _parser() -> argparse.ArgumentParser:
     idle.add_argument("--no-record", action="store_true", help="skip the Rerun recording")
     ex = sub.add_parser("export-mjcf", parents=[common], help="write the generated MJCF")
     ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write")
+    cal = sub.add_parser("calibrate", parents=[common],
+                         help="fit the unpublished geometry to Tables 3 and 5; or sample what the fit leaves free")
+    cal.add_argument("--calibration", type=Path, default=None, help="calibration file (default models/calibration.toml)")
+    cal.add_argument("--starts", type=int, default=None, help="multi-start count (default: the file's)")
+    cal.add_argument("--max-evals", type=int, default=150, help="residual evaluations per start (default 150)")
+    cal.add_argument("--dry-run", action="store_true", help="report only; do not rewrite the model file")
+    cal.add_argument("--no-feasibility", action="store_true", help="skip the joint fit with excluded modes put back")
+    cal.add_argument("--uncertainty", type=int, default=None, metavar="N",
+                     help="no fit: sample N admitted geometries around the model as it is, report the spread")
+    cal.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     modes = sub.add_parser("modes", parents=[common], help="natural frequencies (MuJoCo, Lagrange) vs Table 3")
     modes.add_argument("--energy", action="store_true",
                        help="add energy shares per mode and modal contributions at the idle frequency")
@@ -47,6 +57,14 @@ def _parser() -> argparse.ArgumentParser:
                          help="seat acceleration per unit torque, 0.5-50 Hz (CSV + PNG); overrides give a second curve")
     frf.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
     frf.add_argument("--points", type=int, default=2000, help="number of frequencies (default 2000)")
+    sub.add_parser("ods", parents=[common],
+                   help="operating deflection shape at 27.7 Hz: peak amplitude and dominant motion of each body")
+    view = sub.add_parser("view", help="open a run's Rerun recording in the viewer")
+    view.add_argument("recording", type=Path, metavar="RUN_OR_RRD", help="a run folder or an .rrd file")
+    view.add_argument("--web", action="store_true", help="serve the web viewer and open it in the browser")
+    from .cli_studies import add_parsers  # whatif and the studies: their own module keeps this one small
+
+    add_parsers(sub, common, _Parser)
     return p
 
 
@@ -61,20 +79,21 @@ def _progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def _mode_rows(model, sys_=None):
+def _mode_rows(model, sys_=None, with_lagrange: bool = True):
     """Mode table rows (DESIGN.md keys) sorted by frequency, with the Lagrange and paper columns beside them."""
     from . import lagrange, linear, modeid, paper
 
     sys_ = linear.linearize(model) if sys_ is None else sys_
     md = linear.modes(sys_)
     ids = modeid.identify(model, sys_, md)
-    ref = lagrange.natural_frequencies(lagrange.assemble(model))
+    ref = lagrange.natural_frequencies(lagrange.assemble(model)) if with_lagrange else None
     rows = []
     for k in np.argsort(md.frequency_hz):
         sim, exp = paper.TABLE3.get(ids[k], (None, None))
-        rows.append({"id": ids[k], "frequency_hz": float(md.frequency_hz[k]), "damping_ratio": float(md.damping_ratio[k]),
-                     "lagrange_frequency_hz": float(ref[len(rows)]), "paper_simulation_hz": sim,
-                     "paper_experiment_hz": exp})
+        row = {"id": ids[k], "frequency_hz": float(md.frequency_hz[k]), "damping_ratio": float(md.damping_ratio[k])}
+        if ref is not None:
+            row["lagrange_frequency_hz"] = float(ref[len(rows)])
+        rows.append({**row, "paper_simulation_hz": sim, "paper_experiment_hz": exp})
     return rows, sys_, md, ids
 
 
@@ -90,7 +109,7 @@ def cmd_idle(args) -> int:
         _progress(f"model {model.source} (digest {model.digest[:12]}); simulating the idle run from rest ...")
     mj_model = mjcf.compile_model(model)
     run = simulate.idle(model, mj_model)
-    rows, sys_, _, _ = _mode_rows(model)
+    rows, sys_, _, _ = _mode_rows(model, with_lagrange=False)
     fd_db, fd_amp = linear.seat_level(model, sys_)
     summary = {
         "seat_level_db": run.level_db,
@@ -225,7 +244,129 @@ def cmd_frf(args) -> int:
     return 0
 
 
-COMMANDS = {"idle": cmd_idle, "export-mjcf": cmd_export_mjcf, "modes": cmd_modes, "frf": cmd_frf}
+def cmd_calibrate(args) -> int:
+    from . import calibrate as cal
+    from . import mjcf
+    from .io import atomic_write_text
+    from .model import DEFAULT_MODEL_PATH, load
+    from .runs import RunFolder
+
+    model = _load(args)
+    calib = cal.load_calibration(args.calibration)
+    folder = RunFolder(args.out)
+    if args.uncertainty is not None:
+        if not 1 <= args.uncertainty <= 100000:
+            raise UsageError(f"--uncertainty {args.uncertainty}: choose between 1 and 100000")
+        res = cal.uncertainty(model, calib, args.uncertainty,
+                              progress=None if args.json else lambda i, n: _progress(f"  sample {i}/{n}"))
+        with folder:
+            atomic_write_text(folder.path / "uncertainty.md", res.table())
+            cols = ["seat_level_db", "paper_optimum_delta_db", *res.untabulated_hz, *res.names]
+            data = np.column_stack([res.seat_level_db, res.paper_optimum_delta_db,
+                                    *res.untabulated_hz.values(), res.samples])
+            atomic_write_text(folder.path / "uncertainty.csv", ",".join(cols) + "\n" + "\n".join(
+                ",".join(f"{v:.8g}" for v in row) for row in data) + "\n")
+            res.plot().savefig(folder.path / ".uncertainty.png.tmp", format="png", dpi=110)
+            (folder.path / ".uncertainty.png.tmp").rename(folder.path / "uncertainty.png")
+        summary = {"samples": len(res.seat_level_db), "acceptance": res.acceptance,
+                   "seat_level_db": _spread(res.seat_level_db),
+                   "paper_optimum_delta_db": _spread(res.paper_optimum_delta_db),
+                   "untabulated_hz": {k: _spread(v) for k, v in res.untabulated_hz.items()},
+                   "run_dir": str(folder.target)}
+        print(json.dumps(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")
+        return 0
+    say = (lambda m: None) if args.json else (lambda m: _progress(f"  {m}"))
+    say(f"calibrating {len(calib.fitted)} parameters against Tables 3 and 5 ...")
+    res = cal.calibrate(model, calib, starts=args.starts, max_nfev=args.max_evals, progress=say)
+    report = res.report()
+    if calib.exclude and not args.no_feasibility:
+        say(f"feasibility: the joint fit with {', '.join(calib.exclude)} put back ...")
+        joint = cal.feasibility(model, calib, starts=1, max_nfev=args.max_evals)
+        report += ("\n## Feasibility of the excluded modes\n\n" + f"Excluded: {', '.join(calib.exclude)} — "
+                   f"{calib.exclude_reason}. The same fit with them put back:\n\n"
+                   + joint.report().split("\n", 2)[2] + "\nParameters on a bound in that fit: "
+                   f"{', '.join(joint.on_bound) or 'none'}.\n")
+    model_path = Path(args.model) if args.model else DEFAULT_MODEL_PATH
+    written = None
+    with folder:
+        atomic_write_text(folder.path / "calibration_report.md", report)
+        if not args.dry_run and not args.overrides:
+            text = cal.write_calibrated(model_path, model, res)
+            check = folder.path / "calibrated.toml"
+            atomic_write_text(check, text)
+            calibrated = load(check)  # the rewritten file must load before it replaces the model file
+            atomic_write_text(model_path, text)
+            if model_path.with_suffix(".xml").exists():
+                mjcf.write(calibrated, model_path.with_suffix(".xml"))
+            atomic_write_text(Path(calib.source).with_name("CALIBRATION.md"), report)
+            written = str(model_path)
+    out = {"cost": res.cost, "missed": list(res.missed()), "excluded": list(calib.exclude),
+           "table3_error": res.table3_error, "table5_error": res.table5_error, "on_bound": list(res.on_bound),
+           "pinned": list(res.pinned), "free": list(res.free), "written": written, "run_dir": str(folder.target)}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(report)
+        print(f"model file {'rewritten: ' + written if written else 'unchanged (--dry-run or overrides given)'}; "
+              f"run folder: {folder.target}")
+    return 0
+
+
+def _spread(v) -> dict:
+    return {"median": float(np.median(v)), "p5": float(np.percentile(v, 5)), "p95": float(np.percentile(v, 95)),
+            "min": float(np.min(v)), "max": float(np.max(v))}
+
+
+COMMANDS = {"idle": cmd_idle, "export-mjcf": cmd_export_mjcf, "modes": cmd_modes, "frf": cmd_frf,
+            "calibrate": cmd_calibrate}
+
+
+def cmd_ods(args) -> int:
+    from .ods import operating_deflection
+
+    model = _load(args)
+    result = operating_deflection(model)
+    if args.json:
+        print(json.dumps(result.to_json()))
+        return 0
+    w2 = (2 * np.pi * result.frequency_hz) ** 2
+    print(f"operating deflection shape at {result.frequency_hz:g} Hz "
+          f"(gas torque {result.torque_amplitude:.4g} N·m peak; peak over each body's measurement points)")
+    print(f"{'body':18s} {'peak (um)':>10s} {'accel (m/s^2)':>13s} {'point':>5s}  dominant motion")
+    for name, b in result.bodies.items():
+        label = f"floor ({b.segment})" if name == "floor" else name
+        print(f"{label:18s} {b.peak_amplitude_m * 1e6:10.3f} {b.peak_amplitude_m * w2:13.4g} {b.point:5d}  "
+              f"{b.dominant_motion}")
+    return 0
+
+
+def cmd_view(args) -> int:
+    from . import record
+
+    try:
+        path = record.find_recording(args.recording)
+    except record.RecordingError as exc:
+        raise UsageError(str(exc)) from None
+    _progress(f"opening {path} in the Rerun {'web ' if args.web else ''}viewer ...")
+    return record.open_viewer(path, web=args.web)
+
+
+COMMANDS.update({"ods": cmd_ods, "view": cmd_view})
+
+
+def cmd_whatif(args) -> int:
+    from .cli_studies import cmd_whatif as run
+
+    return run(args)
+
+
+def cmd_study(args) -> int:
+    from .cli_studies import cmd_study as run
+
+    return run(args)
+
+
+COMMANDS.update({"whatif": cmd_whatif, "study": cmd_study})
 
 
 def main(argv: list[str] | None = None) -> int:

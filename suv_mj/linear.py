@@ -89,6 +89,7 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6) -> Lin
     C = np.zeros((ns, 2 * nv))
     D = np.zeros((ns, nu))
     mujoco.mjd_transitionFD(mjm, data, eps, True, A, B, C, D)
+    mujoco.mj_forward(mjm, data)  # the finite differences leave perturbed kinematics behind: back to rest
     M = np.zeros((nv, nv))
     mujoco.mj_fullM(mjm, data, M)
     h = timestep
@@ -142,9 +143,11 @@ class Modes:
 
 def modes(sys: LinearSystem) -> Modes:
     """Undamped natural frequencies and shapes (K φ = ω² M φ), damping ratios from the damped system."""
-    import scipy.linalg as sla
-
-    w2, phi = sla.eigh(sys.K, sys.M)
+    # K φ = ω² M φ through the Cholesky factor M = L Lᵀ: a symmetric standard problem (numpy only).
+    L = np.linalg.cholesky(sys.M)
+    Linv = np.linalg.inv(L)
+    w2, psi = np.linalg.eigh(Linv @ sys.K @ Linv.T)
+    phi = Linv.T @ psi  # mass-normalised: φᵀ M φ = I
     order = np.argsort(w2)
     w2, phi = w2[order], phi[:, order]
     freq = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)

@@ -12,6 +12,7 @@ import functools
 import hashlib
 import json
 import math
+import os
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -318,9 +319,51 @@ def _ureg():
 _NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?nan|[-+]?inf)\s*(.*?)\s*$", re.I)
 
 
-@functools.lru_cache(maxsize=256)
+def _unit_cache_path() -> Path | None:
+    """Where pint's answers are remembered between runs (keyed by pint's version), or None if unknown."""
+    from importlib import metadata
+
+    try:
+        version = metadata.version("pint")
+    except metadata.PackageNotFoundError:  # pragma: no cover - broken install
+        return None
+    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return root / "suv-mj" / f"units-pint-{version}.json"
+
+
+@functools.lru_cache(maxsize=1)
+def _unit_cache() -> dict:
+    path = _unit_cache_path()
+    try:
+        data = json.loads(path.read_text()) if path else {}
+    except (OSError, ValueError):
+        data = {}
+    return data if isinstance(data, dict) else {}
+
+
 def _unit_factor(unit: str, si: str) -> float | str:
-    """Factor from ``unit`` to ``si``, or the reason it has none (cached: pint is slow per call)."""
+    """Factor from ``unit`` to ``si``, or the reason it has none.
+
+    pint decides every conversion; its answers are remembered in a small JSON file per pint version, so a
+    run whose units have all been seen before does not pay pint's import and registry start-up (~0.6 s).
+    """
+    cache = _unit_cache()
+    key = f"{unit}\x1f{si}"
+    if key not in cache:
+        cache[key] = _pint_factor(unit, si)
+        path = _unit_cache_path()
+        if path is not None:
+            try:
+                from .io import atomic_write_text
+
+                atomic_write_text(path, json.dumps(cache, sort_keys=True))
+            except OSError:  # a read-only home: just no cache
+                pass
+    return cache[key]
+
+
+@functools.lru_cache(maxsize=256)
+def _pint_factor(unit: str, si: str) -> float | str:
     import pint
 
     ureg = _ureg()

@@ -31,3 +31,19 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     return fig
+
+
+def uncertainty_figure(result):
+    """Histograms of the predictions over the admitted geometries (``calibrate.UncertaintyResult``)."""
+    plt = _pyplot()
+    panels = [("seat level at 27.7 Hz (dB)", result.seat_level_db),
+              ("paper optimum: level change (dB)", result.paper_optimum_delta_db),
+              *((f"{k} (Hz)", v) for k, v in result.untabulated_hz.items())]
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 3.2), constrained_layout=True)
+    for ax, (label, v) in zip(np.atleast_1d(axes), panels):
+        ax.hist(v, bins=max(5, min(30, len(v) // 4)), color="0.45")
+        ax.axvline(np.median(v), color="C3", lw=1.2)
+        ax.set_xlabel(label)
+    np.atleast_1d(axes)[0].set_ylabel("admitted geometries")
+    fig.suptitle(f"Spread over {len(result.seat_level_db)} geometries that meet the calibration targets")
+    return fig

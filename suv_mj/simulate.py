@@ -18,7 +18,7 @@ from . import mjcf, spectrum
 from .excitation import gas_torque_amplitude
 from .model import Model
 
-__all__ = ["DivergedError", "HarmonicRun", "harmonic_run", "idle", "rollout", "zoh_samples"]
+__all__ = ["DivergedError", "HarmonicRun", "harmonic_run", "idle", "rollout", "steady_state", "zoh_samples"]
 
 
 class DivergedError(RuntimeError):
@@ -71,6 +71,7 @@ class HarmonicRun:
     seat_disp : (n,) m, vertical displacement of the site; qpos : (n, nq) joint coordinates (m, rad).
     amplitude : complex, peak complex amplitude (m/s²) of the vertical acceleration in the last window;
     level_db : dB re the model's reference; window_db : level of each window; converged : bool.
+    qvel : (n, nv) joint velocities (m/s, rad/s) at the same instants as ``qpos``; None if not recorded.
     """
 
     time: np.ndarray
@@ -85,6 +86,7 @@ class HarmonicRun:
     window_db: tuple[float, ...]
     converged: bool
     message: str
+    qvel: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -92,7 +94,9 @@ class HarmonicRun:
 
 
 def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float | None = None,
-                 max_duration: float | None = None, min_windows: int = 3) -> HarmonicRun:
+                 max_duration: float | None = None, min_windows: int = 3,
+                 initial: tuple[np.ndarray, np.ndarray] | None = None,
+                 window_periods: int | None = None) -> HarmonicRun:
     """Drive ``mj_model``'s actuator with amplitude·sin(2πft) from rest until the seat level converges.
 
     Parameters
@@ -105,12 +109,17 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
         Peak of the drive, N·m (or N for a slide joint).
     min_windows : int
         Windows simulated before convergence is judged (the first one holds the start-up transient).
+    initial : (qpos, qvel), optional
+        Start from this state instead of rest (see :func:`steady_state`: the harmonic solution of the
+        linear path, from which a run needs only a few periods).
+    window_periods : int, optional
+        Periods per FFT window (default ``solver.window_periods``).
     """
     import mujoco
 
     s = model.solver
     f = model.excitation.frequency if frequency is None else frequency
-    spp, periods = s.steps_per_period, s.window_periods
+    spp, periods = s.steps_per_period, window_periods or s.window_periods
     dt = 1.0 / (f * spp)
     if not math.isclose(mj_model.opt.timestep, dt, rel_tol=1e-9):
         raise ValueError(f"mj_model time step {mj_model.opt.timestep} s is not 1/(f·steps_per_period) = {dt} s")
@@ -120,11 +129,13 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(mj_model, spec))
     mujoco.mj_getState(mj_model, data, state, spec)
-    nq = mj_model.nq
+    nq, nv = mj_model.nq, mj_model.nv
+    if initial is not None:  # qpos0 is all zeros (no free joints), so a displacement is the qpos itself
+        state[1:1 + nq], state[1 + nq:1 + nq + nv] = initial
     accel_adr = mj_model.sensor(mjcf.SEAT_ACCEL).adr[0]
     pos_adr = mj_model.sensor(mjcf.SEAT_POS).adr[0]
     z0 = None
-    chunks: dict[str, list[np.ndarray]] = {"drive": [], "accel": [], "disp": [], "qpos": []}
+    chunks: dict[str, list[np.ndarray]] = {"drive": [], "accel": [], "disp": [], "qpos": [], "qvel": []}
     levels: list[float] = []
     amp = 0j
     converged = False
@@ -142,12 +153,14 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
             z0 = data0.sensordata[pos_adr + 2]
         # sensordata[k] belongs to the state at the start of step k: the previous window's last state + this one's.
         qpos = np.vstack([state[1:1 + nq], states[:-1, 1:1 + nq]])
+        qvel = np.vstack([state[1 + nq:1 + nq + nv], states[:-1, 1 + nq:1 + nq + nv]])  # state = [t, qpos, qvel, ...]
         state = states[-1].copy()
         accel = sens[:, accel_adr:accel_adr + 3]
         chunks["drive"].append(ctrl)
         chunks["accel"].append(accel)
         chunks["disp"].append(sens[:, pos_adr + 2] - z0)
         chunks["qpos"].append(qpos)
+        chunks["qvel"].append(qvel)
         amp = spectrum.harmonic(accel[:, 2], periods)
         levels.append(spectrum.level_db(amp, model.seat.level_reference) if amp != 0 else -math.inf)
         if np.max(np.abs(states[:, 1:1 + nq])) > 1.0:
@@ -171,8 +184,21 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
         seat_disp=np.concatenate(chunks["disp"]),
         qpos=np.vstack(chunks["qpos"]),
         frequency_hz=f, dt=dt, amplitude=amp, level_db=levels[-1], window_db=tuple(levels),
-        converged=converged, message=message,
+        converged=converged, message=message, qvel=np.vstack(chunks["qvel"]),
     )
+
+
+def steady_state(model: Model, amplitude: float, frequency: float | None = None, sys=None):
+    """The state (qpos, qvel) at t = 0 of the harmonic response to amplitude·sin(2πft), from the linear path.
+
+    q(t) = Im(q̂ e^{iωt}) with q̂ = (K − ω²M + iωC)⁻¹ B·amplitude, so q(0) = Im q̂ and v(0) = ω Re q̂.
+    """
+    from . import linear
+
+    sys = linear.linearize(model) if sys is None else sys
+    w = 2 * math.pi * (model.excitation.frequency if frequency is None else frequency)
+    q_hat = np.linalg.solve(sys.K - w**2 * sys.M + 1j * w * sys.C, sys.B * amplitude)
+    return q_hat.imag.copy(), w * q_hat.real
 
 
 def idle(model: Model, mj_model=None, **kwargs) -> HarmonicRun:

@@ -80,3 +80,18 @@ def test_divergence_is_detected(model):
                               Override("scale", "powertrain.roll_mount.stiffness", 400.0)])
     with pytest.raises(simulate.DivergedError):
         simulate.idle(m)
+
+
+def test_steady_state_start_needs_only_a_few_periods(model):
+    """Started on the linear path's harmonic solution, the run is converged within two short windows and
+    agrees with the run from rest (the check) and with the frequency domain."""
+    from suv_mj.excitation import gas_torque_amplitude
+
+    amp = gas_torque_amplitude(model.excitation)
+    mjm = mjcf.compile_model(model)
+    fast = simulate.harmonic_run(model, mjm, amp, initial=simulate.steady_state(model, amp),
+                                 min_windows=2, window_periods=4)
+    assert fast.converged and fast.duration < 0.35
+    assert abs(fast.window_db[0] - fast.window_db[1]) < 0.01  # no start-up transient to speak of
+    assert abs(fast.level_db - simulate.idle(model, mjm).level_db) < 0.05
+    assert abs(fast.level_db - linear.seat_level(model)[0]) < 0.05

@@ -1,0 +1,206 @@
+"""Benchmarks: medians of repeated runs, each with its ratio to a baseline run in the same process.
+
+    uv run python scripts/bench.py [--json] [--repeat N] [--only NAME ...]
+
+Each benchmark returns rows of (name, median seconds, baseline name or None, extra dict). A ratio is
+always against a baseline measured in this same process on the same model, never against a number
+from another run or another machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+from typing import Callable
+
+import numpy as np
+
+BENCHES: dict[str, Callable] = {}
+
+
+def bench(fn: Callable) -> Callable:
+    BENCHES[fn.__name__] = fn
+    return fn
+
+
+def median_time(fn: Callable, repeat: int, warmup: int = 1) -> float:
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+@bench
+def linear_path(model, repeat):
+    """Linearisation + eigen solve, 2000-point FRF (vectorised vs a per-frequency loop), the Lagrange path."""
+    from suv_mj import lagrange, linear
+
+    sys_ = linear.linearize(model)
+    f = np.linspace(0.5, 50, 2000)
+    lag = lagrange.assemble(model)
+
+    def loop_frf():
+        A = sys_.state_matrix
+        n = len(sys_.M)
+        b = np.concatenate([np.zeros(n), np.linalg.solve(sys_.M, sys_.B)])
+        return [sys_.c_accel @ np.linalg.solve(2j * np.pi * x * np.eye(2 * n) - A, b) for x in f]
+
+    return [
+        ("linearize + modes", median_time(lambda: linear.modes(linear.linearize(model)), repeat), None, {}),
+        ("frf 2000 points, per-frequency solve (baseline)", median_time(loop_frf, repeat), None, {}),
+        ("frf 2000 points, vectorised", median_time(lambda: linear.frf(sys_, f), repeat),
+         "frf 2000 points, per-frequency solve (baseline)", {}),
+        ("lagrange assemble + eq. 26", median_time(lambda: lagrange.natural_frequencies(lagrange.assemble(model)), repeat),
+         None, {}),
+        ("lagrange eq. 30 FRF, 2000 points", median_time(lambda: lagrange.frf(lag, f), max(1, repeat // 3)),
+         "frf 2000 points, vectorised", {}),
+    ]
+
+
+@bench
+def what_if(model, repeat):
+    """One what-if: full path (regenerate MJCF, compile, linearise) vs the fast parametric path."""
+    from suv_mj import linear
+    from suv_mj.model import DESIGN_VARIABLES, Override
+    from suv_mj.parametric import ParametricSystem
+
+    ps = ParametricSystem.build(model)
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0.5, 2, (6561, 8)) * np.array([ps.present[k] for k in DESIGN_VARIABLES])
+    full = lambda: linear.seat_level(model.with_overrides([Override("set", DESIGN_VARIABLES[0], X[0, 0])]))  # noqa: E731
+    t_full = median_time(full, repeat)
+    t_fast = median_time(lambda: ps.seat_level({DESIGN_VARIABLES[0]: X[0, 0]}), repeat)
+    t_batch = median_time(lambda: ps.seat_levels(DESIGN_VARIABLES, X), max(1, repeat // 2))
+    return [
+        ("what-if, full path (baseline)", t_full, None, {}),
+        ("what-if, parametric path", t_fast, "what-if, full path (baseline)", {}),
+        ("6561 designs, parametric batch", t_batch, None, {"evaluations_per_s": 6561 / t_batch}),
+    ]
+
+
+@bench
+def time_domain(model, repeat):
+    """The idle run to convergence (MuJoCo rollout)."""
+    from suv_mj import mjcf, simulate
+
+    mjm = mjcf.compile_model(model)
+    return [("idle run to convergence (rollout, RK4)", median_time(lambda: simulate.idle(model, mjm), repeat), None, {})]
+
+
+@bench
+def end_to_end(model, repeat):
+    """`suv-mj idle` as a process, and the import time alone."""
+    def run(args):
+        subprocess.run([sys.executable, "-m", "suv_mj.cli", *args], check=True, capture_output=True)
+
+    t_import = median_time(lambda: subprocess.run([sys.executable, "-c", "import suv_mj.cli, suv_mj.model"],
+                                                  check=True), max(1, repeat // 2), warmup=1)
+    t_python = median_time(lambda: subprocess.run([sys.executable, "-c", "pass"], check=True), max(1, repeat // 2))
+    import tempfile
+
+    def idle():
+        with tempfile.TemporaryDirectory() as d:
+            run(["idle", "--out", f"{d}/run"])
+
+    return [
+        ("python start (baseline)", t_python, None, {}),
+        ("import suv_mj", t_import, "python start (baseline)", {}),
+        ("suv-mj idle end to end", median_time(idle, max(1, repeat // 3), warmup=1), "python start (baseline)", {}),
+    ]
+
+
+@bench
+def studies(model, repeat):
+    """Design studies: evaluations per second, the full 3^8 factorial (target < 2 s), the optimisation (< 10 s)."""
+    import tempfile
+
+    from scipy.optimize import differential_evolution
+
+    from suv_mj.parametric import ParametricSystem
+    from suv_mj.studies import arrays, doe, optimize
+    from suv_mj.studies.design import DesignSpace
+    from suv_mj.studies.runner import Evaluator
+
+    ps = ParametricSystem.build(model)
+    space = DesignSpace.table4(ps)
+    X = space.values(space.level_ratios(arrays.full_factorial(8)))
+    loop = lambda: [ps.seat_level(space.as_dict(x)) for x in X]  # noqa: E731
+    t_loop = median_time(loop, max(1, repeat // 3))
+    t_chunked = median_time(lambda: Evaluator(ps, progress=False).levels(X), repeat)
+
+    def stored():
+        with tempfile.TemporaryDirectory() as d, Evaluator(ps, store=f"{d}/s.sqlite", progress=False) as ev:
+            ev.levels(X)
+
+    t_stored = median_time(stored, max(1, repeat // 2))
+
+    def study():
+        with tempfile.TemporaryDirectory() as d:
+            doe.run(model, store=f"{d}/s.sqlite", progress=False, ps=ps)
+
+    t_doe = median_time(study, max(1, repeat // 2))
+    lo, hi = space.lower * space.present, space.upper * space.present
+
+    def de_one_at_a_time():  # the same search, one design per call: what vectorising through the batch saves
+        differential_evolution(lambda u: ps.seat_level(space.as_dict(lo + u * (hi - lo))), [(0, 1)] * 8, seed=0,
+                               popsize=15, maxiter=400, tol=1e-7, atol=0, updating="deferred", polish=False)
+
+    t_de_loop = median_time(de_one_at_a_time, 1, warmup=0)
+    t_opt = median_time(lambda: optimize.run(model, progress=False, confirm=False, ps=ps), max(1, repeat // 3))
+    t_opt_td = median_time(lambda: optimize.run(model, progress=False, ps=ps), 1, warmup=0)
+    n = len(X)
+    return [
+        ("3^8 factorial, one solve per design (baseline)", t_loop, None, {"evaluations_per_s": n / t_loop}),
+        ("3^8 factorial, chunked batch solves", t_chunked, "3^8 factorial, one solve per design (baseline)",
+         {"evaluations_per_s": n / t_chunked}),
+        ("3^8 factorial, chunked + SQLite store", t_stored, "3^8 factorial, one solve per design (baseline)",
+         {"evaluations_per_s": n / t_stored, "target_s": 2.0}),
+        ("study doe (L27 + 3^8 + ANOVA, stored)", t_doe, "3^8 factorial, one solve per design (baseline)",
+         {"target_s": 2.0}),
+        ("optimise: DE one design per call (baseline)", t_de_loop, None, {}),
+        ("study optimize (DE + polish, batched)", t_opt, "optimise: DE one design per call (baseline)",
+         {"target_s": 10.0}),
+        ("study optimize + time-domain confirmation", t_opt_td, "optimise: DE one design per call (baseline)",
+         {"target_s": 10.0}),
+    ]
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--repeat", type=int, default=7)
+    p.add_argument("--only", nargs="*", default=None, choices=sorted(BENCHES))
+    args = p.parse_args(argv)
+    from suv_mj.model import load
+
+    model = load()
+    rows = []
+    for name, fn in BENCHES.items():
+        if args.only and name not in args.only:
+            continue
+        print(f"[bench] {name} ...", file=sys.stderr, flush=True)
+        rows += fn(model, args.repeat)
+    times = {r[0]: r[1] for r in rows}
+    out = [{"name": n, "median_s": t, "baseline": b, "ratio_to_baseline": (t / times[b]) if b else None, **extra}
+           for n, t, b, extra in rows]
+    if args.json:
+        print(json.dumps({"repeat": args.repeat, "results": out}, indent=2))
+    else:
+        print(f"{'benchmark':52s} {'median':>12s} {'ratio':>10s}")
+        for r in out:
+            ratio = f"{r['ratio_to_baseline']:.3g}x" if r["ratio_to_baseline"] else ""
+            extra = ", ".join(f"{k}={v:.4g}" for k, v in r.items() if k not in ("name", "median_s", "baseline", "ratio_to_baseline"))
+            print(f"{r['name']:52s} {1e3 * r['median_s']:10.3f} ms {ratio:>10s} {extra}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,39 @@
+"""The paper's design studies (sec. 5) and what-if runs, on the fast linear path, one module per study.
+
+Every study has the same call shape (as SALib's sample/analyze functions do)::
+
+    result = <study>.run(model, *, store=None, workers=1, scheduler=None, progress=True, ...)
+    result.table()   # fixed-width text
+    result.plot()    # a matplotlib Figure (drawn by ``figures``; computing never draws)
+    result.to_dict() # JSON-ready; result.rows() the CSV table
+
+``store`` (a :class:`~suv_mj.studies.store.Store` or a path) keeps each evaluated design as it completes, so an
+interrupted study resumes with nothing lost or repeated; ``workers`` runs a local process pool and
+``scheduler`` an existing Dask distributed cluster (see :mod:`~suv_mj.studies.runner`).
+
+Modules: ``whatif``, ``added_mass`` (Fig. 18), ``parametric`` (Fig. 19), ``doe`` (L27 + 3^8, ANOVA, Fig. 20),
+``sensitivity`` (ANOVA ranking + Sobol), ``optimize`` (Tables 4, 5, Fig. 21), ``paths`` (transfer paths),
+``guide`` (the design guide); ``design``, ``store``, ``runner``, ``anova``, ``arrays``, ``figures`` support them.
+"""
+
+__all__ = [
+    "added_mass",
+    "anova",
+    "arrays",
+    "design",
+    "doe",
+    "figures",
+    "guide",
+    "optimize",
+    "parametric",
+    "paths",
+    "runner",
+    "sensitivity",
+    "store",
+    "whatif",
+    "StudyError",
+]
+
+
+class StudyError(ValueError):
+    """A study that cannot run as asked (bad cases file, unreachable scheduler, ...); one-line message."""

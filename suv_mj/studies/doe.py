@@ -1,0 +1,198 @@
+"""Three-level design of experiments with ANOVA (the paper's sec. 5 and Fig. 20).
+
+The eight variables at Table 4's lower / present / upper values (80/100/120 % for masses, 50/100/200 % for
+stiffnesses) on the standard L27 orthogonal array (the paper's "L117(3^8)" is not a standard array, erratum 6)
+and, since an evaluation costs microseconds, on the full 3^8 = 6561-run factorial as the reference. The
+ANOVA share of each variable is its main-effect sum of squares over the total (:mod:`.anova`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model import Model
+from ..parametric import ParametricSystem
+from . import arrays
+from ._common import evaluator
+from .anova import Anova, main_effects
+from .design import DesignSpace
+from .store import Store
+
+__all__ = ["DoeResult", "run"]
+
+
+@dataclass(frozen=True, eq=False)
+class DoeResult:
+    """Both designs, their seat levels (dB) and their ANOVA.
+
+    Attributes
+    ----------
+    keys : the eight variables; ``lower``, ``upper`` (p,) Table 4 bounds as ratios to present
+    l27_codes : (27, p) level codes 0/1/2 (lower/present/upper); ``l27_db`` (27,) levels
+    factorial_codes : (6561, p); ``factorial_db`` (6561,)
+    l27_anova, factorial_anova : :class:`~suv_mj.studies.anova.Anova`
+    """
+
+    frequency_hz: float
+    keys: tuple[str, ...]
+    present: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    baseline_db: float
+    l27_codes: np.ndarray
+    l27_db: np.ndarray
+    factorial_codes: np.ndarray
+    factorial_db: np.ndarray
+    l27_anova: Anova
+    factorial_anova: Anova
+    evaluations: dict
+
+    def ratios(self, codes) -> np.ndarray:
+        table = np.stack([self.lower, np.ones_like(self.lower), self.upper])
+        codes = np.asarray(codes, dtype=int)
+        return table[codes, np.arange(codes.shape[-1])]
+
+    @property
+    def best_factorial(self) -> tuple[np.ndarray, float]:
+        """(ratios, dB) of the lowest factorial run."""
+        i = int(np.argmin(self.factorial_db))
+        return self.ratios(self.factorial_codes[i]), float(self.factorial_db[i])
+
+    def rows(self) -> list[dict]:
+        """The L27 runs: codes, ratios and levels."""
+        R = self.ratios(self.l27_codes)
+        return [
+            {
+                "run": i + 1,
+                **{k: float(R[i, j]) for j, k in enumerate(self.keys)},
+                "seat_level_db": float(self.l27_db[i]),
+            }
+            for i in range(len(R))
+        ]
+
+    def factorial_rows(self) -> list[dict]:
+        R = self.ratios(self.factorial_codes)
+        return [
+            {
+                "run": i + 1,
+                **{k: float(R[i, j]) for j, k in enumerate(self.keys)},
+                "seat_level_db": float(self.factorial_db[i]),
+            }
+            for i in range(len(R))
+        ]
+
+    def anova_rows(self) -> list[dict]:
+        rows = []
+        for name, a in (("L27", self.l27_anova), ("full_factorial", self.factorial_anova)):
+            for j, k in enumerate(self.keys):
+                rows.append(
+                    {
+                        "design": name,
+                        "variable": k,
+                        "share_percent": float(a.share_percent[j]),
+                        "ss_db2": float(a.ss[j]),
+                        "dof": int(a.dof[j]),
+                        **{
+                            f"mean_db_{lv}": float(a.level_means[j, i])
+                            for i, lv in enumerate(("lower", "present", "upper"))
+                        },
+                    }
+                )
+            rows.append(
+                {
+                    "design": name,
+                    "variable": "interactions+error",
+                    "share_percent": a.residual_percent,
+                    "ss_db2": a.ss_total * a.residual_percent / 100,
+                    "dof": int(a.n - 1 - a.dof.sum()),
+                    "mean_db_lower": "",
+                    "mean_db_present": "",
+                    "mean_db_upper": "",
+                }
+            )
+        return rows
+
+    def to_dict(self) -> dict:
+        best_r, best_db = self.best_factorial
+        return {
+            "frequency_hz": self.frequency_hz,
+            "baseline_db": self.baseline_db,
+            "shares_l27": self.l27_anova.shares,
+            "shares_full_factorial": self.factorial_anova.shares,
+            "ranking_full_factorial": list(self.factorial_anova.ranking),
+            "residual_percent": {
+                "L27": self.l27_anova.residual_percent,
+                "full_factorial": self.factorial_anova.residual_percent,
+            },
+            "l27_runs": self.rows(),
+            "anova": self.anova_rows(),
+            "best_factorial": {"seat_level_db": best_db, "ratios": dict(zip(self.keys, best_r.tolist()))},
+            "evaluations": self.evaluations,
+        }
+
+    def table(self) -> str:
+        a, f = self.l27_anova, self.factorial_anova
+        lines = [
+            f"DOE at {self.frequency_hz:g} Hz: L27 orthogonal array and full 3^{len(self.keys)} factorial "
+            f"({len(self.factorial_db)} runs), levels lower/present/upper of Table 4 (Fig. 20)",
+            f"  baseline {self.baseline_db:.2f} dB; L27 runs {self.l27_db.min():.2f}..{self.l27_db.max():.2f} dB; "
+            f"factorial {self.factorial_db.min():.2f}..{self.factorial_db.max():.2f} dB",
+            f"{'variable':34s} {'L27 %':>7s} {'3^8 %':>7s}   mean dB at lower/present/upper (3^8)",
+        ]
+        for k in f.ranking:
+            j = self.keys.index(k)
+            m = f.level_means[j]
+            lines.append(
+                f"{k:34s} {a.share_percent[j]:7.2f} {f.share_percent[j]:7.2f}   {m[0]:.2f} / {m[1]:.2f} / {m[2]:.2f}"
+            )
+        lines.append(f"{'interactions + error':34s} {a.residual_percent:7.2f} {f.residual_percent:7.2f}")
+        r, db = self.best_factorial
+        lines.append(f"  best factorial run {db:.2f} dB at ratios " + ", ".join(f"{x:g}" for x in r))
+        return "\n".join(lines)
+
+    def plot(self):
+        from .figures import anova_figure
+
+        return anova_figure(self)
+
+
+def run(
+    model: Model,
+    *,
+    store: Store | str | Path | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    ps: ParametricSystem | None = None,
+) -> DoeResult:
+    """Evaluate the L27 array and the full factorial over Table 4's three levels; ANOVA of both."""
+    ps = ParametricSystem.build(model) if ps is None else ps
+    space = DesignSpace.table4(ps)
+    p = len(space.keys)
+    l27 = arrays.l27(p)
+    full = arrays.full_factorial(p)
+    X = space.values(np.vstack([np.ones((1, p)), space.level_ratios(l27), space.level_ratios(full)]))
+    with evaluator(
+        model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="doe", ps=ps
+    ) as ev:
+        y = ev.levels(X, desc="doe: L27 + 3^8")
+        stats = ev.stats.to_dict()
+    y_l27, y_full = y[1 : 1 + len(l27)], y[1 + len(l27) :]
+    return DoeResult(
+        model.excitation.frequency,
+        space.keys,
+        space.present,
+        space.lower,
+        space.upper,
+        float(y[0]),
+        l27,
+        y_l27,
+        full,
+        y_full,
+        main_effects(l27, y_l27, space.keys),
+        main_effects(full, y_full, space.keys),
+        stats,
+    )

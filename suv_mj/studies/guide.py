@@ -1,0 +1,108 @@
+"""The design guide printed with the studies: which variables matter, and where the part modes end up.
+
+It is derived from results only — the ANOVA shares and main-effect means, the Sobol' ranking, the optimum's
+values and modes, the transfer paths — never from numbers typed here; the idle frequency is the model's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["design_guide"]
+
+_PART_MODES = ("radiator.bounce", "radiator.roll", "intercooler.bounce")
+_LEVELS = ("lower", "present", "upper")
+
+
+def _side(f: float, idle: float) -> str:
+    d = f - idle
+    return f"{abs(d):.1f} Hz {'above' if d > 0 else 'below'} idle"
+
+
+def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share: float = 5.0) -> str:
+    """Plain-text guide from any of: the factorial's :class:`~.anova.Anova`, :class:`~.sensitivity.SobolIndices`,
+    an :class:`~.optimize.OptimizeResult` and a :class:`~.paths.PathsResult`.
+
+    Parameters
+    ----------
+    top_share : float
+        Variables with an ANOVA share at or above this (%) are named as the ones that matter.
+    """
+    lines = ["Design guide"]
+    if anova is not None:
+        sh = anova.shares
+        big = [k for k in anova.ranking if sh[k] >= top_share]
+        small = [k for k in anova.ranking if sh[k] < top_share]
+        lines.append(
+            f"- What matters: {', '.join(f'{k} ({sh[k]:.1f} %)' for k in big)}: together "
+            f"{sum(sh[k] for k in big):.0f} % of the variance of the seat level over Table 4's box "
+            f"(main effects of the 3^8 factorial; interactions {anova.residual_percent:.0f} %)."
+        )
+        if small:
+            lines.append(
+                f"- Little effect: {', '.join(small)} (each under {top_share:g} %, "
+                f"together {sum(sh[k] for k in small):.1f} %)."
+            )
+        for k in big:
+            m = anova.level_means[anova.factors.index(k)]
+            lines.append(
+                f"  {k}: lowest on average at its {_LEVELS[int(np.argmin(m))]} level "
+                f"({m[0]:.2f} / {m[1]:.2f} / {m[2]:.2f} dB at lower / present / upper)."
+            )
+        if sobol is not None:
+            same = tuple(sobol.ranking[: len(big)]) == tuple(big)
+            lines.append(
+                f"- Sobol' total indices rank {', '.join(sobol.ranking[: max(2, len(big))])} first"
+                + (" (the same order)." if same else " (another order than the ANOVA: interactions matter).")
+            )
+    if optimum is not None:
+        o = optimum
+        idle = o.frequency_hz
+        lines.append(
+            f"- The optimum lowers the seat level by {-o.delta_db:.2f} dB ({o.baseline_db:.2f} -> "
+            f"{o.optimum_db:.2f} dB); the paper's optimum (Table 4 ratios) changes it by "
+            f"{o.paper_db - o.baseline_db:+.2f} dB in this model."
+        )
+        bound = [
+            f"{k} at its {'upper' if abs(r - hi) < 1e-3 else 'lower'} bound"
+            for k, r, lo, hi in zip(o.keys, o.optimum_ratios, o.lower, o.upper)
+            if min(abs(r - lo), abs(r - hi)) < 1e-3
+        ]
+        inside = [
+            f"{k} {r:.2f}"
+            for k, r, lo, hi in zip(o.keys, o.optimum_ratios, o.lower, o.upper)
+            if min(abs(r - lo), abs(r - hi)) >= 1e-3
+        ]
+        if bound:
+            lines.append(
+                "  " + "; ".join(bound) + (f"; inside the box: {', '.join(inside)} (ratio)." if inside else ".")
+            )
+        lines.append(
+            f"- Part modes against the idle frequency {idle:g} Hz (present -> optimum; the paper's optimum in this model):"
+        )
+        for mid in _PART_MODES:
+            p, q, r = (o.modes_hz[n].get(mid) for n in ("present", "optimum", "paper"))
+            if p is not None:
+                lines.append(
+                    f"  {mid}: {p:.1f} Hz ({_side(p, idle)}) -> {q:.1f} Hz ({_side(q, idle)}); paper's {r:.1f} Hz"
+                )
+    if paths is not None:
+        first = paths.designs[0]
+        g0 = first.groups()
+        top = max(g0, key=lambda g: abs(g0[g]))
+        lines.append(
+            f"- Paths ({first.name}): {top} carry the most, {first.share_percent(g0[top]):+.0f} % of the seat "
+            "response along it; "
+            + ", ".join(f"{g} {first.share_percent(c):+.0f} %" for g, c in g0.items() if g != top)
+            + "."
+        )
+        for d in paths.designs[1:]:
+            g = d.groups()
+            cut = {k: abs(g[k]) - abs(g0[k]) for k in g}
+            most = min(cut, key=cut.get)
+            lines.append(
+                f"  {d.name}: seat {d.level_db - first.level_db:+.2f} dB; path magnitudes "
+                + ", ".join(f"{k} {20 * np.log10(abs(g[k]) / abs(g0[k])):+.1f} dB" for k in g)
+                + f"; the largest cut in m/s^2 is in the {most}."
+            )
+    return "\n".join(lines)

@@ -1,0 +1,350 @@
+"""Minimise the seat level over Table 4's box (the paper's sec. 5, Tables 4 and 5, Fig. 21).
+
+The paper used a commercial progressive quadratic response-surface method; here a global search
+(scipy's differential evolution, fixed seed, each generation one batched evaluation through the store)
+is followed by a local polish (L-BFGS-B with a central-difference gradient evaluated as one batch). The
+variables are scaled to the unit cube between their bounds, so masses (80–120 %) and stiffnesses
+(50–200 %) weigh alike. The optimum is confirmed by a MuJoCo time-domain run of the compiled model with the
+optimum patched in, and set beside the paper's own optimum (Table 4's ratios applied to this model).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .. import linear, mjcf, paper, simulate
+from ..model import Model
+from ..parametric import ParametricSystem
+from ._common import evaluator
+from .design import DesignSpace, named_modes, variant_model
+from .runner import progress_bar
+from .store import Store
+
+__all__ = ["BoxMinimum", "OptimizeResult", "minimize_box", "run"]
+
+FRF_HZ = (0.5, 50.0, 2000)  #: Fig. 21's frequency axis: start, stop (Hz), points
+TD_TOLERANCE_DB = 0.1  #: the time-domain run must confirm the frequency-domain optimum within this
+
+
+@dataclass(frozen=True)
+class BoxMinimum:
+    """Result of :func:`minimize_box`: ``x`` (p,), ``fun``, evaluations, generations, wall time (s)."""
+
+    x: np.ndarray
+    fun: float
+    nfev: int
+    generations: int
+    wall_s: float
+    message: str
+
+
+def _quiet(callback: Callable[[], object]) -> Callable:
+    """DE stops when its callback returns True; a progress bar's update() may return True, so swallow it."""
+
+    def cb(*args, **kwargs) -> bool:
+        callback()
+        return False
+
+    return cb
+
+
+def minimize_box(
+    fun: Callable[[np.ndarray], np.ndarray],
+    lower,
+    upper,
+    *,
+    seed: int = 0,
+    popsize: int = 15,
+    maxiter: int = 400,
+    tol: float = 1e-7,
+    polish: bool = True,
+    callback: Callable[[], None] | None = None,
+) -> BoxMinimum:
+    """Global minimum of a vectorised ``fun`` ((m, p) → (m,)) in the box [lower, upper].
+
+    Differential evolution (``scipy.optimize.differential_evolution``, ``vectorized=True``, deferred
+    updating, fixed ``seed``) on the unit cube, then L-BFGS-B from its best point with a batched
+    central-difference gradient; the better of the two is returned.
+    """
+    from scipy.optimize import differential_evolution, minimize
+
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    p = len(lo)
+    t0 = time.perf_counter()
+    count = {"n": 0}
+
+    def on_cube(U: np.ndarray) -> np.ndarray:  # (m, p) in [0, 1] → values
+        U = np.clip(np.atleast_2d(U), 0.0, 1.0)
+        count["n"] += len(U)
+        return np.asarray(fun(lo + U * (hi - lo)), dtype=float)
+
+    de = differential_evolution(
+        lambda U: on_cube(U.T),
+        [(0.0, 1.0)] * p,
+        seed=seed,
+        popsize=popsize,
+        maxiter=maxiter,
+        tol=tol,
+        atol=0.0,
+        vectorized=True,
+        updating="deferred",
+        polish=False,
+        callback=_quiet(callback) if callback else None,
+    )
+    best_u, best_f, msg = np.asarray(de.x), float(de.fun), str(de.message)
+    if polish:
+        h = 1e-6
+
+        def f_and_grad(u):
+            up, dn = np.clip(u + h * np.eye(p), 0, 1), np.clip(u - h * np.eye(p), 0, 1)
+            y = on_cube(np.vstack([u, up, dn]))
+            step = np.diag(up - dn)
+            return y[0], (y[1 : 1 + p] - y[1 + p :]) / np.where(step > 0, step, 1.0)
+
+        loc = minimize(
+            f_and_grad,
+            best_u,
+            jac=True,
+            method="L-BFGS-B",
+            bounds=[(0.0, 1.0)] * p,
+            options={"ftol": 1e-12, "gtol": 1e-9, "maxiter": 200},
+        )
+        if loc.fun < best_f:
+            best_u, best_f = np.clip(loc.x, 0, 1), float(loc.fun)
+            msg += "; polished by L-BFGS-B"
+    return BoxMinimum(lo + best_u * (hi - lo), best_f, count["n"], int(de.nit), time.perf_counter() - t0, msg)
+
+
+@dataclass(frozen=True, eq=False)
+class OptimizeResult:
+    """The optimum beside the present design and the paper's optimum (in this model).
+
+    Attributes
+    ----------
+    keys, present (p,) SI; lower, upper (p,) Table 4 bounds as ratios
+    baseline_db, optimum_db, paper_db : seat levels (dB) of present, our optimum, the paper's optimum
+    optimum_ratios, paper_ratios : (p,) ratios to present (Table 4 style)
+    time_domain_db : {"optimum": dB, "paper": dB} from MuJoCo runs with the designs patched in
+    modes_hz : {"present"|"optimum"|"paper": {mode id: Hz}} (Table 5 style)
+    frf_hz (n,), frf : {"present"|"optimum"|"paper": (n,) complex (m/s²)/(N·m)} (Fig. 21)
+    search : :class:`BoxMinimum`
+    """
+
+    frequency_hz: float
+    keys: tuple[str, ...]
+    present: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    baseline_db: float
+    optimum_ratios: np.ndarray
+    optimum_db: float
+    paper_ratios: np.ndarray
+    paper_db: float
+    time_domain_db: dict
+    modes_hz: dict
+    frf_hz: np.ndarray
+    frf: dict
+    search: BoxMinimum
+    evaluations: dict
+
+    @property
+    def delta_db(self) -> float:
+        return self.optimum_db - self.baseline_db
+
+    @property
+    def confirmed(self) -> bool:
+        """The time-domain level of the optimum agrees with the frequency-domain one within 0.1 dB."""
+        return abs(self.time_domain_db["optimum"] - self.optimum_db) <= TD_TOLERANCE_DB
+
+    def values(self, which: str = "optimum") -> dict[str, float]:
+        r = self.optimum_ratios if which == "optimum" else self.paper_ratios
+        return {k: float(v) for k, v in zip(self.keys, r * self.present)}
+
+    def rows(self) -> list[dict]:
+        """Table 4 style: per variable present / bounds / our optimum / the paper's optimum, SI and ratio."""
+        return [
+            {
+                "variable": k,
+                "present_si": float(self.present[j]),
+                "lower_si": float(self.lower[j] * self.present[j]),
+                "upper_si": float(self.upper[j] * self.present[j]),
+                "optimum_si": float(self.optimum_ratios[j] * self.present[j]),
+                "optimum_ratio": float(self.optimum_ratios[j]),
+                "paper_optimum_si": float(self.paper_ratios[j] * self.present[j]),
+                "paper_optimum_ratio": float(self.paper_ratios[j]),
+            }
+            for j, k in enumerate(self.keys)
+        ]
+
+    def mode_rows(self) -> list[dict]:
+        """Table 5 style: natural frequencies (Hz) of present / optimum / paper's optimum, with the paper's columns."""
+        m = self.modes_hz
+        return [
+            {
+                "id": i,
+                "present_hz": m["present"][i],
+                "optimum_hz": m["optimum"][i],
+                "paper_optimum_hz": m["paper"][i],
+                "paper_table5_present_hz": paper.TABLE3.get(i, (None,))[0],
+                "paper_table5_optimal_hz": paper.TABLE5_OPTIMAL.get(i),
+            }
+            for i in sorted(m["present"], key=m["present"].get)
+        ]
+
+    def to_dict(self) -> dict:
+        return {
+            "baseline_db": self.baseline_db,
+            "optimum_db": self.optimum_db,
+            "delta_db": self.delta_db,
+            "variables": {
+                k: {"value": v, "ratio": float(r)} for (k, v), r in zip(self.values().items(), self.optimum_ratios)
+            },
+            "paper_optimum": {
+                "seat_level_db": self.paper_db,
+                "delta_db": self.paper_db - self.baseline_db,
+                "variables": {
+                    k: {"value": v, "ratio": float(r)}
+                    for (k, v), r in zip(self.values("paper").items(), self.paper_ratios)
+                },
+            },
+            "time_domain_db": self.time_domain_db,
+            "confirmed_in_time_domain": self.confirmed,
+            "frequency_hz": self.frequency_hz,
+            "modes": self.mode_rows(),
+            "table4": self.rows(),
+            "search": {
+                "evaluations": self.search.nfev,
+                "generations": self.search.generations,
+                "wall_s": self.search.wall_s,
+                "message": self.search.message,
+            },
+            "evaluations": self.evaluations,
+        }
+
+    def table(self) -> str:
+        unit = lambda k: "kg" if k.endswith(".mass") else "N/m"  # noqa: E731
+        lines = [
+            f"Optimum in Table 4's box at {self.frequency_hz:g} Hz: {self.optimum_db:.2f} dB, "
+            f"{self.delta_db:+.2f} dB from the present {self.baseline_db:.2f} dB "
+            f"(time domain {self.time_domain_db['optimum']:.3f} dB: "
+            + ("confirmed" if self.confirmed else "NOT confirmed")
+            + f" within {TD_TOLERANCE_DB} dB)",
+            f"  the paper's optimum (Table 4 ratios) in this model: {self.paper_db:.2f} dB, "
+            f"{self.paper_db - self.baseline_db:+.2f} dB (time domain {self.time_domain_db['paper']:.3f} dB)",
+            f"  search: {self.search.nfev} evaluations, {self.search.generations} generations, {self.search.wall_s:.2f} s",
+            "",
+            "Table 4 style (SI; ratio to present in brackets)",
+            f"{'variable':34s} {'present':>11s} {'lower':>11s} {'upper':>11s} {'optimum':>19s} {'paper optimum':>19s}",
+        ]
+        for r in self.rows():
+            k = r["variable"]
+            lines.append(
+                f"{k:34s} {r['present_si']:11.5g} {r['lower_si']:11.5g} {r['upper_si']:11.5g} "
+                f"{r['optimum_si']:11.5g} ({r['optimum_ratio']:4.2f}) {r['paper_optimum_si']:11.5g} "
+                f"({r['paper_optimum_ratio']:4.2f})  {unit(k)}"
+            )
+        lines += [
+            "",
+            "Table 5 style: natural frequencies (Hz)",
+            f"{'mode':20s} {'present':>8s} {'optimum':>8s} {'paper opt':>9s} {'T5 present':>10s} {'T5 optimal':>10s}",
+        ]
+        for r in self.mode_rows():
+            t5p, t5o = r["paper_table5_present_hz"], r["paper_table5_optimal_hz"]
+            lines.append(
+                f"{r['id']:20s} {r['present_hz']:8.2f} {r['optimum_hz']:8.2f} {r['paper_optimum_hz']:9.2f} "
+                f"{t5p if t5p is not None else '':>10} {t5o if t5o is not None else '':>10}"
+            )
+        return "\n".join(lines)
+
+    def plot(self):
+        from .figures import optimize_figure
+
+        return optimize_figure(self)
+
+
+def run(
+    model: Model,
+    *,
+    store: Store | str | Path | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    seed: int = 0,
+    popsize: int = 15,
+    maxiter: int = 400,
+    tol: float = 1e-7,
+    confirm: bool = True,
+    ps: ParametricSystem | None = None,
+) -> OptimizeResult:
+    """Minimise the seat level in Table 4's box; report Tables 4 and 5 and Fig. 21 beside the paper's optimum.
+
+    Parameters
+    ----------
+    seed, popsize, maxiter, tol
+        Of the differential evolution (fixed seed: the same optimum every run).
+    confirm : bool
+        Run the optimum and the paper's optimum in MuJoCo's time domain (about 0.1 s each).
+    """
+    ps = ParametricSystem.build(model) if ps is None else ps
+    space = DesignSpace.table4(ps)
+    # One bar of generations (no total: the search stops when it converges), none per generation's batch.
+    with (
+        evaluator(
+            model, store=store, workers=workers, scheduler=scheduler, progress=False, study="optimize", ps=ps
+        ) as ev,
+        progress_bar(None, "optimize", progress, unit="gen") as bar,
+    ):
+        best = minimize_box(
+            ev.levels,
+            space.lower * space.present,
+            space.upper * space.present,
+            seed=seed,
+            popsize=popsize,
+            maxiter=maxiter,
+            tol=tol,
+            callback=lambda: bar.update(1),
+        )
+        paper_r = space.paper_optimum_ratios()
+        base_db, paper_db = ev.levels(space.values(np.vstack([np.ones(len(space.keys)), paper_r])))
+        stats = ev.stats.to_dict()
+    opt_r = best.x / space.present
+    designs = {"present": {}, "optimum": space.as_dict(best.x), "paper": space.as_dict(space.values(paper_r))}
+    modes, prev = {}, None
+    for name, values in designs.items():
+        nm, shapes = named_modes(ps, values, prev)
+        prev = prev or shapes  # name every design against the present one's shapes
+        modes[name] = dict(nm.frequency_hz)
+    f = np.linspace(*FRF_HZ[:2], FRF_HZ[2])
+    frf = {name: linear.frf(ps.system(values), f) for name, values in designs.items()}
+    td = {}
+    if confirm:
+        mjm = mjcf.compile_model(model)
+        for name in ("optimum", "paper"):
+            variant = variant_model(model, designs[name])
+            mjcf.patch_model(mjm, variant)
+            td[name] = simulate.idle(variant, mjm).level_db
+    else:
+        td = {"optimum": float("nan"), "paper": float("nan")}
+    return OptimizeResult(
+        model.excitation.frequency,
+        space.keys,
+        space.present,
+        space.lower,
+        space.upper,
+        float(base_db),
+        opt_r,
+        float(best.fun),
+        paper_r,
+        float(paper_db),
+        td,
+        modes,
+        f,
+        frf,
+        best,
+        stats,
+    )

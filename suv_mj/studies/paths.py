@@ -1,0 +1,236 @@
+"""Transfer-path analysis at the idle frequency: what each connector delivers into the floor, and its share.
+
+The coupled steady state under the gas torque is q̂ = Z⁻¹ B M_t, Z = K − ω²M + iωC. Each connector instance
+i is a spring-damper along its line of action: its elongation is Δ_i = r_i q̂ (r_i its row of elongation per
+coordinate) and its force f_i = (k_i + iωc_i) Δ_i. The receiver is the free floor — the three segments and
+their joints C1, C2, its own 7 coordinates, with no mount, bushing, hose or suspension at all — whose
+dynamic stiffness Z_R is assembled from the parametric parts with the source bodies' and every connector's
+parts removed. Its equations are Z_R q̂_R = −Σ_i r_i,R f_i (no other force reaches the floor), so the seat
+acceleration is exactly Σ_i H_i f_i with H_i = ω² J_seat Z_R⁻¹ r_i,R, the receiver's FRF from instance i's
+attachment point and direction to the seat. Hoses join the powertrain to the radiator and intercooler and
+never touch the floor: their r_i,R is zero and they are no path of their own (they feed the bushings).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from ..excitation import gas_torque_amplitude
+from ..model import Model
+from ..parametric import ParametricSystem
+from .design import DesignSpace
+from .store import Store
+
+__all__ = ["DesignPaths", "PathContribution", "PathsResult", "FLOOR", "analyse", "receiver", "run"]
+
+FLOOR = ("front_floor", "middle_floor", "rear_floor")
+
+
+@dataclass(frozen=True)
+class PathContribution:
+    """One connector instance into the floor at the idle frequency.
+
+    ``force`` (N, complex peak) along its line of action, ``frf`` ((m/s²)/N) of the free receiver from there
+    to the seat, ``contribution`` = frf·force (m/s²) to the seat's vertical acceleration.
+    """
+
+    connector: str
+    instance: int
+    group: str
+    force: complex
+    frf: complex
+    contribution: complex
+
+
+@dataclass(frozen=True, eq=False)
+class DesignPaths:
+    """All paths of one design; ``seat_amplitude`` is the coupled model's own seat response (m/s², complex)."""
+
+    name: str
+    values: Mapping[str, float]
+    seat_amplitude: complex
+    level_db: float
+    paths: tuple[PathContribution, ...]
+
+    @property
+    def total(self) -> complex:
+        """Σ of the path contributions; equals ``seat_amplitude`` to round-off."""
+        return complex(sum(p.contribution for p in self.paths))
+
+    def groups(self) -> dict[str, complex]:
+        out: dict[str, complex] = {}
+        for p in self.paths:
+            out[p.group] = out.get(p.group, 0j) + p.contribution
+        return out
+
+    def share_percent(self, c: complex) -> float:
+        """Projection of ``c`` on the total, in % of it: shares of all paths sum to 100 (negative = cancels)."""
+        a = self.seat_amplitude
+        return float(100.0 * (c * np.conj(a)).real / abs(a) ** 2)
+
+
+def receiver(ps: ParametricSystem, omega: float) -> tuple[np.ndarray, np.ndarray]:
+    """(floor coordinate indices (7,), Z_R (7×7 complex)) of the free floor at ``omega`` (rad/s).
+
+    Only the floor segments' mass parts and the floor joints' stiffness and damping parts enter.
+    """
+    names = ps.base.dof_names
+    R = np.array([i for i, n in enumerate(names) if n.split(".")[0] in FLOOR])
+    M = sum(P for k, P in ps.mass_parts.items() if k.split(".")[0] in FLOOR)
+    K = sum(ps.present[k] * P for k, P in ps.stiffness_parts.items() if k.startswith("floor_joints."))
+    C = sum(ps.present[k] * P for k, P in ps.damping_parts.items() if k.startswith("floor_joints."))
+    Z = K - omega**2 * M + 1j * omega * C
+    outside = np.setdiff1d(np.arange(len(names)), R)
+    if np.any(Z[np.ix_(R, outside)]) or np.any(Z[np.ix_(outside, R)]):  # pragma: no cover - structural
+        raise ValueError("the floor's parts reach outside the floor coordinates")
+    return R, Z[np.ix_(R, R)]
+
+
+def _group(model: Model, key: str) -> str:
+    c = model.connector(key)
+    return {"mount": "engine mounts", "suspension": "suspension"}.get(c.kind, key.replace(".", " ") + "s")
+
+
+def analyse(ps: ParametricSystem, values: Mapping[str, float] | None = None, name: str = "design") -> DesignPaths:
+    """Connector forces into the floor and their contributions to the seat for the design ``values`` (SI)."""
+    values = dict(values or {})
+    model = ps.model
+    w = 2 * np.pi * model.excitation.frequency
+    M, K, C = ps.matrices(values)
+    b = ps.base.B * gas_torque_amplitude(model.excitation)
+    q = np.linalg.solve(K - w**2 * M + 1j * w * C, b)
+    seat = complex(-(w**2) * ps.base.Jz_seat @ q)
+    R, ZR = receiver(ps, w)
+    if np.any(b[R]) or np.any(ps.base.Jz_seat[np.setdiff1d(np.arange(len(b)), R)]):  # pragma: no cover
+        raise ValueError("the gas torque must act off the floor and the seat must sit on it")
+    # H_i = ω² J_seat Z_R⁻¹ r_i,R for every i at once: one solve with the transposed receiver.
+    h = w**2 * np.linalg.solve(ZR.T, ps.base.Jz_seat[R])
+    paths = []
+    for c in model.connectors:
+        k = values.get(f"{c.key}.stiffness", ps.present[f"{c.key}.stiffness"])
+        d = values.get(f"{c.key}.damping", ps.present[f"{c.key}.damping"])
+        for i in range(c.count):
+            row = ps.base.connector_rows[f"{c.key}.{i}"]
+            if not np.any(row[R]):
+                continue  # a hose: powertrain to radiator or intercooler, not into the floor
+            f = (k + 1j * w * d) * complex(row @ q)
+            H = complex(h @ row[R])
+            paths.append(PathContribution(c.key, i, _group(model, c.key), f, H, H * f))
+    level = float(20 * np.log10(abs(seat) / np.sqrt(2) / model.seat.level_reference))
+    return DesignPaths(name, values, seat, level, tuple(paths))
+
+
+@dataclass(frozen=True, eq=False)
+class PathsResult:
+    """Paths of the present design, the paper's optimum (Table 4 ratios) and ours."""
+
+    frequency_hz: float
+    designs: tuple[DesignPaths, ...]
+
+    def design(self, name: str) -> DesignPaths:
+        return next(d for d in self.designs if d.name == name)
+
+    def rows(self) -> list[dict]:
+        rows = []
+        for d in self.designs:
+            for p in d.paths:
+                rows.append(
+                    {
+                        "design": d.name,
+                        "connector": p.connector,
+                        "instance": p.instance,
+                        "group": p.group,
+                        "force_abs_n": abs(p.force),
+                        "force_phase_deg": float(np.degrees(np.angle(p.force))),
+                        "frf_abs_m_s2_per_n": abs(p.frf),
+                        "contribution_re_m_s2": p.contribution.real,
+                        "contribution_im_m_s2": p.contribution.imag,
+                        "contribution_abs_m_s2": abs(p.contribution),
+                        "share_percent": d.share_percent(p.contribution),
+                    }
+                )
+        return rows
+
+    def to_dict(self) -> dict:
+        out = {"frequency_hz": self.frequency_hz, "designs": {}}
+        for d in self.designs:
+            out["designs"][d.name] = {
+                "seat_level_db": d.level_db,
+                "seat_amplitude": [d.seat_amplitude.real, d.seat_amplitude.imag],
+                "sum_of_paths": [d.total.real, d.total.imag],
+                "values": dict(d.values),
+                "groups": {
+                    g: {"contribution": [c.real, c.imag], "abs_m_s2": abs(c), "share_percent": d.share_percent(c)}
+                    for g, c in d.groups().items()
+                },
+            }
+        out["paths"] = self.rows()
+        return out
+
+    def table(self) -> str:
+        names = [d.name for d in self.designs]
+        groups = list(self.designs[0].groups())
+        lines = [
+            f"Transfer paths into the floor at {self.frequency_hz:g} Hz: contribution to the seat acceleration "
+            "(|m/s^2|, and % of the total along it)",
+            f"{'path':26s} " + " ".join(f"{n:>24s}" for n in names),
+        ]
+        for g in groups:
+            cells = []
+            for d in self.designs:
+                c = d.groups()[g]
+                cells.append(f"{abs(c):10.3e} {d.share_percent(c):+8.1f} %  ")
+            lines.append(f"{g:26s} " + " ".join(f"{c:>24s}" for c in cells))
+        lines.append(
+            f"{'seat (sum of paths)':26s} "
+            + " ".join(f"{abs(d.total):10.3e} {d.level_db:7.2f} dB " for d in self.designs)
+        )
+        lines.append("")
+        lines.append(f"{'connector force |F| (N)':26s} " + " ".join(f"{n:>24s}" for n in names))
+        keys = [(p.connector, p.instance) for p in self.designs[0].paths]
+        for j, (k, i) in enumerate(keys):
+            lines.append(
+                f"{k + '.' + str(i):26s} " + " ".join(f"{abs(d.paths[j].force):13.3f}{'':11s}" for d in self.designs)
+            )
+        return "\n".join(lines)
+
+    def plot(self):
+        from .figures import paths_figure
+
+        return paths_figure(self)
+
+
+def run(
+    model: Model,
+    *,
+    store: Store | str | Path | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    optimum=None,
+    ps: ParametricSystem | None = None,
+) -> PathsResult:
+    """Paths of the present design, the paper's optimum (Table 4 ratios) and ours.
+
+    ``optimum``: an :class:`~suv_mj.studies.optimize.OptimizeResult` or ``{key: SI value}``; if None the
+    optimisation runs first (through ``store``, so a resumed study does not search again).
+    """
+    ps = ParametricSystem.build(model) if ps is None else ps
+    space = DesignSpace.table4(ps)
+    if optimum is None:
+        from . import optimize
+
+        optimum = optimize.run(
+            model, store=store, workers=workers, scheduler=scheduler, progress=progress, confirm=False, ps=ps
+        )
+    ours = dict(optimum) if isinstance(optimum, Mapping) else optimum.values()
+    designs = (
+        analyse(ps, {}, "present"),
+        analyse(ps, space.as_dict(space.values(space.paper_optimum_ratios())), "paper"),
+        analyse(ps, ours, "optimum"),
+    )
+    return PathsResult(model.excitation.frequency, designs)

@@ -1,0 +1,178 @@
+"""Global sensitivity of the seat level to the eight variables: the ANOVA ranking and Sobol indices.
+
+The ranking and shares come from the main-effect ANOVA of the full 3^8 factorial over Table 4's levels (the
+paper ranks its variables the same way, from its orthogonal-array ANOVA). As a second opinion, Sobol
+indices (first order S1 and total ST) are estimated with SALib's Saltelli sampling over the Table 4 box,
+each variable uniform between its bounds in SI units; ST − S1 shows how much a variable acts through
+interactions, which a three-level main-effect ANOVA lumps into its residual.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..model import Model
+from ..parametric import ParametricSystem
+from . import doe
+from .anova import Anova
+from ._common import evaluator
+from .design import DesignSpace
+from .store import Store
+
+__all__ = ["SensitivityResult", "SobolIndices", "run", "sobol_indices"]
+
+
+@dataclass(frozen=True, eq=False)
+class SobolIndices:
+    """Sobol indices with their 95 % bootstrap half-widths; ``n_evaluations`` = N (p + 2)."""
+
+    names: tuple[str, ...]
+    S1: np.ndarray
+    S1_conf: np.ndarray
+    ST: np.ndarray
+    ST_conf: np.ndarray
+    n_evaluations: int
+
+    @property
+    def ranking(self) -> tuple[str, ...]:
+        return tuple(self.names[i] for i in np.argsort(-self.ST, kind="stable"))
+
+
+def sobol_indices(
+    fun: Callable[[np.ndarray], np.ndarray],
+    bounds: Sequence[tuple[float, float]],
+    names: Sequence[str] | None = None,
+    *,
+    n: int = 1024,
+    seed: int = 0,
+) -> SobolIndices:
+    """First-order and total Sobol indices of ``fun`` (vectorised: (m, p) → (m,)) over a box, with SALib.
+
+    Parameters
+    ----------
+    n : int
+        Base sample size N (a power of two); ``fun`` is evaluated N (p + 2) times (no second-order indices).
+    seed : int
+        Seeds both the scrambled Sobol' sequence and the bootstrap, so the result is reproducible.
+    """
+    from SALib.analyze import sobol as analyze
+    from SALib.sample import sobol as sample
+
+    names = tuple(names or (f"x{i + 1}" for i in range(len(bounds))))
+    problem = {"num_vars": len(bounds), "names": list(names), "bounds": [list(map(float, b)) for b in bounds]}
+    X = sample.sample(problem, n, calc_second_order=False, seed=seed)
+    Y = np.asarray(fun(X), dtype=float)
+    res = analyze.analyze(problem, Y, calc_second_order=False, seed=seed, print_to_console=False)
+    return SobolIndices(
+        names,
+        np.asarray(res["S1"]),
+        np.asarray(res["S1_conf"]),
+        np.asarray(res["ST"]),
+        np.asarray(res["ST_conf"]),
+        len(X),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class SensitivityResult:
+    """``ranking`` (most sensitive first) and ``shares`` (%) from the factorial ANOVA (``anova``); ``sobol`` the
+    second opinion; ``level_means`` {key: {lower, present, upper: mean dB}} of the factorial."""
+
+    frequency_hz: float
+    keys: tuple[str, ...]
+    ranking: tuple[str, ...]
+    shares: dict
+    residual_percent: float
+    level_means: dict
+    sobol: SobolIndices
+    evaluations: dict
+    anova: Anova
+
+    def rows(self) -> list[dict]:
+        s = self.sobol
+        return [
+            {
+                "rank": r + 1,
+                "variable": k,
+                "anova_share_percent": self.shares[k],
+                "sobol_S1": float(s.S1[s.names.index(k)]),
+                "sobol_S1_conf": float(s.S1_conf[s.names.index(k)]),
+                "sobol_ST": float(s.ST[s.names.index(k)]),
+                "sobol_ST_conf": float(s.ST_conf[s.names.index(k)]),
+                "sobol_rank": s.ranking.index(k) + 1,
+            }
+            for r, k in enumerate(self.ranking)
+        ]
+
+    def to_dict(self) -> dict:
+        s = self.sobol
+        return {
+            "ranking": list(self.ranking),
+            "shares": self.shares,
+            "residual_percent": self.residual_percent,
+            "frequency_hz": self.frequency_hz,
+            "sobol": {
+                "ranking": list(s.ranking),
+                "n_evaluations": s.n_evaluations,
+                **{
+                    f: {k: float(v) for k, v in zip(s.names, getattr(s, f))} for f in ("S1", "S1_conf", "ST", "ST_conf")
+                },
+            },
+            "level_means_db": self.level_means,
+            "evaluations": self.evaluations,
+        }
+
+    def table(self) -> str:
+        lines = [
+            f"Sensitivity of the seat level at {self.frequency_hz:g} Hz over Table 4's box",
+            f"{'rank':>4s} {'variable':34s} {'ANOVA %':>8s} {'Sobol S1':>9s} {'Sobol ST':>9s} {'ST rank':>7s}",
+        ]
+        for r in self.rows():
+            lines.append(
+                f"{r['rank']:4d} {r['variable']:34s} {r['anova_share_percent']:8.2f} "
+                f"{r['sobol_S1']:9.3f} {r['sobol_ST']:9.3f} {r['sobol_rank']:7d}"
+            )
+        lines.append(
+            f"     {'interactions + error (ANOVA)':34s} {self.residual_percent:8.2f}"
+            f"   (Sobol: {self.sobol.n_evaluations} evaluations, 95 % intervals in the JSON)"
+        )
+        return "\n".join(lines)
+
+    def plot(self):
+        from .figures import sensitivity_figure
+
+        return sensitivity_figure(self)
+
+
+def run(
+    model: Model,
+    *,
+    store: Store | str | Path | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    sobol_n: int = 1024,
+    seed: int = 0,
+    ps: ParametricSystem | None = None,
+    doe_result: doe.DoeResult | None = None,
+) -> SensitivityResult:
+    """ANOVA ranking of the full factorial (reused from ``doe_result`` if given) and Sobol indices (SALib)."""
+    ps = ParametricSystem.build(model) if ps is None else ps
+    space = DesignSpace.table4(ps)
+    d = doe_result or doe.run(model, store=store, workers=workers, scheduler=scheduler, progress=progress, ps=ps)
+    with evaluator(
+        model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="sensitivity", ps=ps
+    ) as ev:
+        bounds = list(zip(space.lower * space.present, space.upper * space.present))
+        sob = sobol_indices(lambda X: ev.levels(X, desc="sensitivity: Sobol"), bounds, space.keys, n=sobol_n, seed=seed)
+        stats = ev.stats.to_dict()
+    a = d.factorial_anova
+    stats = {k: stats[k] + d.evaluations[k] for k in stats} if doe_result is None else stats
+    means = {k: dict(zip(("lower", "present", "upper"), a.level_means[j].tolist())) for j, k in enumerate(a.factors)}
+    return SensitivityResult(
+        model.excitation.frequency, space.keys, a.ranking, a.shares, a.residual_percent, means, sob, stats, a
+    )

@@ -1,0 +1,125 @@
+"""The results store: one SQLite file (WAL mode) of evaluated designs, keyed by model digest and design hash.
+
+A study commits each chunk of designs in one transaction as it completes, so a study killed at any point
+keeps every finished chunk, and a resumed study evaluates only what is missing. ``INSERT OR IGNORE`` on the
+primary key makes two writers (two resumes of one study, two studies sharing a folder) safe: each design is
+stored once, whoever finishes it first; WAL lets readers go on while one of them writes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+import time
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+__all__ = ["Store", "design_hashes"]
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS results (
+    model    TEXT NOT NULL,   -- Model.digest: SHA-256 of every resolved SI value
+    design   TEXT NOT NULL,   -- SHA-256 of the design's keys and exact float64 values
+    keys     TEXT NOT NULL,   -- JSON list of the varied keys
+    x        TEXT NOT NULL,   -- JSON list of their SI values
+    level_db REAL NOT NULL,   -- seat level at the idle frequency, dB re the model's reference
+    amp_re   REAL NOT NULL,   -- complex seat acceleration amplitude (peak), m/s^2
+    amp_im   REAL NOT NULL,
+    study    TEXT NOT NULL,
+    created  REAL NOT NULL,   -- Unix time
+    PRIMARY KEY (model, design)
+) WITHOUT ROWID;
+"""
+_BATCH = 500  # designs per SELECT (well below SQLite's bound-variable limit)
+
+
+def design_hashes(keys: Sequence[str], X: np.ndarray) -> list[str]:
+    """SHA-256 per row of ``X`` (n×p, SI) over the keys and the exact float64 bytes of the values."""
+    head = json.dumps(list(keys)).encode()
+    rows = np.ascontiguousarray(np.atleast_2d(np.asarray(X, dtype="<f8")))
+    return [hashlib.sha256(head + r.tobytes()).hexdigest() for r in rows]
+
+
+class Store:
+    """Append-only results of evaluated designs in ``path`` (created if missing).
+
+    Use as a context manager, or call :meth:`close`. Safe to open from several processes at once.
+    """
+
+    def __init__(self, path: str | Path, *, timeout: float = 60.0):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._db = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
+        self._db.execute("PRAGMA journal_mode=WAL")
+        # NORMAL keeps every committed chunk through a killed process (only an OS crash could lose the last one).
+        self._db.execute("PRAGMA synchronous=NORMAL")
+        self._db.execute(f"PRAGMA busy_timeout={int(timeout * 1000)}")
+        self._db.executescript(_SCHEMA)
+
+    def __enter__(self) -> "Store":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._db is not None:
+            self._db.close()
+            self._db = None
+
+    def get(self, model: str, hashes: Sequence[str]) -> dict[str, tuple[float, complex]]:
+        """Stored ``{design hash: (level_db, amplitude)}`` for those of ``hashes`` that are stored."""
+        out: dict[str, tuple[float, complex]] = {}
+        for i in range(0, len(hashes), _BATCH):
+            part = list(hashes[i : i + _BATCH])
+            q = ",".join("?" * len(part))
+            for h, lv, re, im in self._db.execute(
+                f"SELECT design, level_db, amp_re, amp_im FROM results WHERE model = ? AND design IN ({q})",
+                [model, *part],
+            ):
+                out[h] = (lv, complex(re, im))
+        return out
+
+    def put(
+        self,
+        model: str,
+        study: str,
+        keys: Sequence[str],
+        X: np.ndarray,
+        hashes: Sequence[str],
+        levels: Iterable[float],
+        amplitudes: Iterable[complex],
+    ) -> None:
+        """Store one chunk of designs in one transaction (designs already stored are left as they are)."""
+        now = time.time()
+        kj = json.dumps(list(keys))
+        rows = [
+            (model, h, kj, json.dumps([float(v) for v in x]), float(lv), float(a.real), float(a.imag), study, now)
+            for h, x, lv, a in zip(hashes, np.atleast_2d(X), levels, amplitudes)
+        ]
+        # IMMEDIATE takes the write lock up front: a second writer waits (busy_timeout) instead of failing mid-way.
+        self._db.execute("BEGIN IMMEDIATE")
+        try:
+            self._db.executemany("INSERT OR IGNORE INTO results VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
+        except BaseException:
+            self._db.execute("ROLLBACK")
+            raise
+        self._db.execute("COMMIT")
+
+    def backup(self, path: str | Path) -> Path:
+        """A consistent copy of the whole store in ``path`` (SQLite's online backup: WAL content included)."""
+        dst = sqlite3.connect(path)
+        try:
+            self._db.backup(dst)
+        finally:
+            dst.close()
+        return Path(path)
+
+    def count(self, model: str | None = None) -> int:
+        """Number of stored designs (of one model digest, or all)."""
+        if model is None:
+            return self._db.execute("SELECT COUNT(*) FROM results").fetchone()[0]
+        return self._db.execute("SELECT COUNT(*) FROM results WHERE model = ?", (model,)).fetchone()[0]

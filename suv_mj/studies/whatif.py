@@ -1,0 +1,392 @@
+"""What-if runs: one variant (or a batch of named cases) against the baseline — seat level, Δ dB, mode shifts.
+
+A variant that changes only masses, inertias, stiffnesses or dampings is evaluated without any MJCF: the
+frequency-domain level and the modes come from the parametric system's matrices (an inertia that no longer
+scales with its mass is added as Jωᵀ ΔI Jω), and the time-domain level from a MuJoCo run of the baseline's
+compiled model with the variant's values patched in (:func:`suv_mj.mjcf.patch_model`). A variant that moves
+geometry (a point, a direction, a mass centre) changes the Jacobians: it is linearised and compiled anew,
+and the result says so.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .. import linear, mjcf, modeid, simulate
+from ..model import Model, ModelError, Override, parse_override
+from ..parametric import ParametricSystem
+from . import StudyError
+
+__all__ = ["Case", "WhatIf", "WhatIfBatch", "read_cases", "run", "run_cases"]
+
+
+@dataclass(frozen=True)
+class Case:
+    """A named variant: ``--set``/``--scale`` overrides applied in order to the baseline."""
+
+    name: str
+    overrides: tuple[Override, ...]
+
+    @property
+    def label(self) -> str:
+        return " ".join(f"--{o.op} {o.key}={o.value}" for o in self.overrides)
+
+
+@dataclass(frozen=True, eq=False)
+class WhatIf:
+    """Baseline vs variant at the idle frequency (DESIGN.md ``whatif`` keys, plus mode shifts).
+
+    Levels are dB re the model's reference (1 µm/s², ISO 1683). ``seat_level_db`` is the variant's
+    time-domain level (as ``suv-mj idle`` reports), ``baseline_db`` the baseline's, ``delta_db`` their
+    difference; ``frequency_domain_db`` / ``baseline_frequency_domain_db`` are the exact linear answers.
+    ``modes``: (id, baseline Hz, variant Hz) for every mode, ids from :mod:`suv_mj.modeid` (Table 3).
+    ``changes``: {key: (baseline SI, variant SI)}; ``fast``: False if the geometry changed and the MJCF was rebuilt.
+    """
+
+    name: str
+    label: str
+    frequency_hz: float
+    seat_level_db: float
+    seat_accel_amplitude: float
+    time_domain_db: float
+    frequency_domain_db: float
+    baseline_db: float
+    baseline_frequency_domain_db: float
+    delta_db: float
+    frequency_domain_delta_db: float
+    modes: tuple[tuple[str, float, float], ...]
+    changes: Mapping[str, tuple] = field(repr=False)
+    fast: bool = True
+    converged: bool = True
+
+    def to_dict(self) -> dict:
+        return {
+            "seat_level_db": self.seat_level_db,
+            "seat_accel_amplitude": self.seat_accel_amplitude,
+            "frequency_hz": self.frequency_hz,
+            "time_domain_db": self.time_domain_db,
+            "frequency_domain_db": self.frequency_domain_db,
+            "baseline_db": self.baseline_db,
+            "delta_db": self.delta_db,
+            "baseline_frequency_domain_db": self.baseline_frequency_domain_db,
+            "frequency_domain_delta_db": self.frequency_domain_delta_db,
+            "name": self.name,
+            "overrides": self.label,
+            "fast_path": self.fast,
+            "converged": self.converged,
+            "changes": {k: {"baseline": _plain(a), "variant": _plain(b)} for k, (a, b) in self.changes.items()},
+            "modes": [{"id": i, "baseline_hz": a, "variant_hz": b, "shift_hz": b - a} for i, a, b in self.modes],
+        }
+
+    def table(self, min_shift_hz: float = 0.01) -> str:
+        lines = [
+            f"what-if {self.name}: {self.label}",
+            f"  seat level at {self.frequency_hz:g} Hz: {self.seat_level_db:.2f} dB (baseline "
+            f"{self.baseline_db:.2f} dB, change {self.delta_db:+.2f} dB); amplitude {self.seat_accel_amplitude:.4g} m/s^2",
+            f"  time domain {self.time_domain_db:.3f} dB, frequency domain {self.frequency_domain_db:.3f} dB"
+            f" (change {self.frequency_domain_delta_db:+.3f} dB)"
+            + ("" if self.fast else "; geometry changed: MJCF rebuilt and re-linearised"),
+        ]
+        moved = [(i, a, b) for i, a, b in self.modes if abs(b - a) >= min_shift_hz]
+        if moved:
+            lines.append("  mode shifts:")
+            lines += [f"    {i:20s} {a:7.2f} -> {b:7.2f} Hz ({b - a:+.2f})" for i, a, b in moved]
+        else:
+            lines.append(f"  no mode moved by {min_shift_hz} Hz or more")
+        return "\n".join(lines)
+
+
+def _plain(v):
+    return v.tolist() if isinstance(v, np.ndarray) else v
+
+
+class _Baseline:
+    """What every case of a batch shares: the baseline's fast path, modes, time-domain run and compiled model."""
+
+    def __init__(self, model: Model, ps: ParametricSystem | None = None):
+        self.model = model
+        self.ps = ParametricSystem.build(model) if ps is None else ps
+        self.mj = mjcf.compile_model(model)
+        run = simulate.idle(model, self.mj)
+        self.td_db = run.level_db
+        self.fd_db, _ = linear.seat_level(model, self.ps.base)
+        self.md = linear.modes(self.ps.base)
+        self.ids = modeid.identify(model, self.ps.base, self.md)
+
+
+def _variant_system(base: _Baseline, variant: Model) -> tuple[linear.LinearSystem | None, dict]:
+    """The variant's LinearSystem from the baseline's parts, or None if it changed anything but M, K, C values."""
+    ps, m0 = base.ps, base.model
+    changed = {
+        k: (m0.values[k], variant.values[k])
+        for k in m0.values
+        if not np.array_equal(np.asarray(m0.values[k]), np.asarray(variant.values[k]))
+    }
+    values, inertia = {}, {}
+    for k, (_, new) in changed.items():
+        if k in ps.present:
+            values[k] = float(new)
+        elif k.endswith(".inertia") and k[: -len(".inertia")] in m0.bodies:
+            inertia[k[: -len(".inertia")]] = True
+        else:
+            return None, changed
+    M, K, C = ps.matrices(values)
+    for body in inertia:  # the fast path scales inertia with mass; add what the variant's inertia differs by
+        ratio = variant.bodies[body].mass / m0.bodies[body].mass
+        dI = variant.bodies[body].inertia - ratio * m0.bodies[body].inertia
+        jr = ps.base.body_jacobians[body][1]
+        M = M + jr.T @ dI @ jr
+    return ps.base.with_matrices(M, K, C), changed
+
+
+def _evaluate(base: _Baseline, case: Case) -> WhatIf:
+    try:
+        variant = base.model.with_overrides(case.overrides)
+    except ModelError as exc:
+        raise ModelError(f"case {case.name!r}: {exc}") from None
+    sys_, changed = _variant_system(base, variant)
+    fast = sys_ is not None
+    if fast:
+        mjm = base.mj
+        try:
+            mjcf.patch_model(mjm, variant)
+        except ValueError:  # an inertia whose principal axes turned: the compiled frame no longer fits
+            mjm = mjcf.compile_model(variant)
+    else:
+        sys_ = linear.linearize(variant)
+        mjm = mjcf.compile_model(variant)
+    run = simulate.idle(variant, mjm)
+    if mjm is base.mj:
+        mjcf.patch_model(mjm, base.model)  # leave the shared compiled model as the baseline
+    fd_db, _ = linear.seat_level(variant, sys_)
+    md = linear.modes(sys_)
+    ids = modeid.track(variant, sys_, base.md.shapes, base.ids, md)
+    base_hz = {i: float(f) for i, f in zip(base.ids, base.md.frequency_hz)}
+    var_hz = {i: float(f) for i, f in zip(ids, md.frequency_hz)}
+    modes = tuple((i, base_hz[i], var_hz[i]) for i in sorted(base_hz, key=base_hz.get))
+    return WhatIf(
+        case.name,
+        case.label,
+        variant.excitation.frequency,
+        run.level_db,
+        abs(run.amplitude),
+        run.level_db,
+        fd_db,
+        base.td_db,
+        base.fd_db,
+        run.level_db - base.td_db,
+        fd_db - base.fd_db,
+        modes,
+        changed,
+        fast,
+        run.converged,
+    )
+
+
+def run(
+    model: Model,
+    overrides: Sequence[Override],
+    *,
+    name: str = "variant",
+    ps: ParametricSystem | None = None,
+    progress: bool = False,
+) -> WhatIf:
+    """Baseline ``model`` vs ``model`` with ``overrides`` (``--set``/``--scale``), in both domains.
+
+    Parameters
+    ----------
+    model : Model
+        The baseline.
+    overrides : sequence of Override
+        Applied in order; see :func:`suv_mj.model.parse_override`.
+    ps : ParametricSystem, optional
+        The baseline's fast path, if already built.
+    """
+    return _evaluate(_Baseline(model, ps), Case(name, tuple(overrides)))
+
+
+@dataclass(frozen=True, eq=False)
+class WhatIfBatch:
+    """A batch of what-if cases against one baseline: one results table."""
+
+    cases: tuple[WhatIf, ...]
+
+    @property
+    def baseline_db(self) -> float:
+        return self.cases[0].baseline_db if self.cases else math.nan
+
+    def rows(self) -> list[dict]:
+        out = []
+        for c in self.cases:
+            d = c.to_dict()
+            row = {"name": c.name, "overrides": c.label}
+            row.update(
+                {
+                    k: d[k]
+                    for k in (
+                        "seat_level_db",
+                        "delta_db",
+                        "time_domain_db",
+                        "frequency_domain_db",
+                        "frequency_domain_delta_db",
+                        "baseline_db",
+                        "seat_accel_amplitude",
+                        "fast_path",
+                        "converged",
+                    )
+                }
+            )
+            for i, a, b in c.modes:
+                row[f"{i}_hz"] = b
+            out.append(row)
+        return out
+
+    def to_dict(self) -> dict:
+        return {"baseline_db": self.baseline_db, "cases": [c.to_dict() for c in self.cases]}
+
+    def table(self) -> str:
+        lines = [
+            f"baseline seat level {self.baseline_db:.2f} dB; {len(self.cases)} cases",
+            f"{'case':24s} {'level dB':>9s} {'change dB':>10s} {'FD dB':>9s}  overrides",
+        ]
+        lines += [
+            f"{c.name[:24]:24s} {c.seat_level_db:9.2f} {c.delta_db:+10.2f} {c.frequency_domain_db:9.3f}  {c.label}"
+            for c in self.cases
+        ]
+        return "\n".join(lines)
+
+
+def run_cases(model: Model, cases: Sequence[Case], *, progress: bool = True) -> WhatIfBatch:
+    """Every case against one baseline (built, simulated and identified once)."""
+    from .runner import progress_bar
+
+    for c in cases:  # every case must be valid before the first one runs
+        try:
+            model.with_overrides(c.overrides)
+        except ModelError as exc:
+            raise ModelError(f"case {c.name!r}: {exc}") from None
+    base = _Baseline(model)
+    out = []
+    with progress_bar(len(cases), "whatif", progress) as bar:
+        for c in cases:
+            out.append(_evaluate(base, c))
+            bar.update(1)
+    return WhatIfBatch(tuple(out))
+
+
+# ------------------------------------------------------------------------------------------ case files
+def read_cases(path: str | Path) -> list[Case]:
+    """Read named cases from a TOML or CSV file.
+
+    TOML: ``[[case]]`` tables with ``name`` and optional ``set`` / ``scale`` tables, e.g.
+    ``set = { "radiator.bushing.stiffness" = "106.6 N/mm" }``, ``scale = { "intercooler.mass" = 1.2 }``.
+    CSV: a ``name`` column and columns headed ``set:KEY`` or ``scale:KEY``; an empty cell leaves KEY as it is.
+
+    Raises
+    ------
+    StudyError
+        One line naming the file (and case or line) and what is wrong.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise StudyError(f"--cases {path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise StudyError(f"--cases {path}: cannot read ({exc.__class__.__name__})") from None
+    if path.suffix.lower() == ".toml":
+        cases = _toml_cases(path, text)
+    elif path.suffix.lower() == ".csv":
+        cases = _csv_cases(path, text)
+    else:
+        raise StudyError(f"--cases {path}: expected a .toml or .csv file")
+    if not cases:
+        raise StudyError(f"--cases {path}: no cases in the file")
+    names = [c.name for c in cases]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise StudyError(f"--cases {path}: case name {dup[0]!r} is used twice")
+    return cases
+
+
+def _override(op: str, key: str, value, where: str) -> Override:
+    if op == "scale" and isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = str(value)
+    if not isinstance(value, str):
+        raise StudyError(f"{where}: {op} {key}: expected a string with a unit (set) or a number (scale)")
+    try:
+        return parse_override(op, f"{key}={value}")
+    except ModelError as exc:
+        raise StudyError(f"{where}: {exc}") from None
+
+
+def _toml_cases(path: Path, text: str) -> list[Case]:
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(f"--cases {path}: malformed TOML: {exc}") from None
+    extra = set(doc) - {"case"}
+    if extra:
+        raise StudyError(f"--cases {path}: unknown key {sorted(extra)[0]!r} (cases are [[case]] tables)")
+    tables = doc.get("case", [])
+    if not isinstance(tables, list):
+        raise StudyError(f"--cases {path}: 'case' must be an array of tables ([[case]])")
+    cases = []
+    for n, t in enumerate(tables, 1):
+        where = f"--cases {path}: case {n}"
+        if not isinstance(t, dict) or not isinstance(t.get("name"), str) or not t["name"].strip():
+            raise StudyError(f"{where}: needs a name")
+        where = f"--cases {path}: case {t['name']!r}"
+        bad = set(t) - {"name", "set", "scale"}
+        if bad:
+            raise StudyError(f"{where}: unknown key {sorted(bad)[0]!r} (use name, set, scale)")
+        ovs = []
+        for op in ("set", "scale"):
+            sub = t.get(op, {})
+            if not isinstance(sub, dict):
+                raise StudyError(f"{where}: {op} must be a table of KEY = VALUE")
+            ovs += [_override(op, k, v, where) for k, v in sub.items()]
+        cases.append(Case(t["name"].strip(), tuple(ovs)))
+    return cases
+
+
+def _csv_cases(path: Path, text: str) -> list[Case]:
+    reader = csv.reader(io.StringIO(text))
+    try:
+        header = next(reader)
+    except StopIteration:
+        return []
+    header = [h.strip() for h in header]
+    if not header or header[0] != "name":
+        raise StudyError(f"--cases {path}: the first column must be 'name'")
+    cols = []
+    for h in header[1:]:
+        op, sep, key = h.partition(":")
+        if not sep or op not in ("set", "scale") or not key.strip():
+            raise StudyError(f"--cases {path}: column {h!r}: expected 'set:KEY' or 'scale:KEY'")
+        cols.append((op, key.strip()))
+    cases = []
+    for line, row in enumerate(reader, 2):
+        if not any(c.strip() for c in row):
+            continue
+        where = f"--cases {path}: line {line}"
+        if len(row) != len(header):
+            raise StudyError(f"{where}: {len(row)} cells for {len(header)} columns")
+        name = row[0].strip()
+        if not name:
+            raise StudyError(f"{where}: the case needs a name")
+        ovs = tuple(
+            _override(op, key, cell.strip(), f"{where} ({name!r})")
+            for (op, key), cell in zip(cols, row[1:])
+            if cell.strip()
+        )
+        cases.append(Case(name, ovs))
+    return cases

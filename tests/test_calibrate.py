@@ -1,0 +1,93 @@
+"""Calibration: the shipped model against the paper's Tables 3 and 5; a reduced fit converges from a prior."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from suv_mj import calibrate as cal
+from suv_mj import paper
+from suv_mj.model import ModelError
+
+
+
+@pytest.fixture(scope="module")
+def calib():
+    return cal.load_calibration()
+
+
+@pytest.fixture(scope="module")
+def shipped(model):
+    present = cal.frequencies(model)
+    optimal = cal.frequencies(cal.optimal_design(model))
+    return present, optimal
+
+
+def test_shipped_model_meets_table3(calib, shipped):
+    present, _ = shipped
+    for k, (sim, _) in paper.TABLE3.items():
+        if k in calib.exclude:
+            continue
+        assert abs(present[k] / sim - 1) <= calib.table3_tolerance + 1e-9, f"{k}: {present[k]:.2f} Hz vs Table 3 {sim} Hz"
+
+
+def test_shipped_model_meets_table5(calib, shipped):
+    _, optimal = shipped
+    for k, ref in paper.TABLE5_OPTIMAL.items():
+        if k in calib.exclude or k in calib.exclude_table5:
+            continue
+        assert abs(optimal[k] / ref - 1) <= calib.table5_tolerance + 1e-9, f"{k}: {optimal[k]:.2f} Hz vs Table 5 {ref} Hz"
+
+
+def test_shipped_geometry_inside_the_calibration_bounds(model, calib):
+    for p in calib.parameters:
+        v = cal._current(model, p)
+        assert p.lower - 1e-6 <= v <= p.upper + 1e-6, f"{p.name} = {v} outside [{p.lower}, {p.upper}]"
+
+
+def test_excluded_modes_are_documented(calib):
+    assert set(calib.exclude) <= set(paper.TABLE3) and calib.exclude_reason
+
+
+def test_why_table5_radiator_roll_is_not_fitted(calib, shipped):
+    """Table 4 doubles the radiator bushings, which carry its roll: the roll frequency rises far more than
+    the paper's 34.1/30.3 = 1.125 (the reason written in models/calibration.toml)."""
+    present, optimal = shipped
+    assert "radiator.roll" in calib.exclude_table5
+    assert optimal["radiator.roll"] / present["radiator.roll"] > 1.25 > 34.1 / 30.3
+
+
+def test_reduced_calibration_converges_from_a_prior(model, calib):
+    """Knock three pinned parameters off their calibrated values, then fit only them from there."""
+    names = ("powertrain.com.z", "roll_mount.z", "radiator.bushing.upper_tilt")
+    params = tuple(p for p in calib.parameters if p.name in names)
+    truth = np.array([cal._current(model, p) for p in params])
+    offset = np.array([0.3 * (p.upper - p.lower) for p in params]) * np.array([1, -1, 1])
+    start = np.clip(truth + offset, [p.lower for p in params], [p.upper for p in params])
+    reduced = replace(calib, parameters=tuple(replace(p, prior=float(x)) for p, x in zip(params, start)),
+                      regularization=0.0, starts=1)
+    before = cal.residuals(model, reduced, start)
+    result = cal.calibrate(cal.apply(model, params, start), reduced, starts=1, max_nfev=40)
+    fitted = cal.residuals(model, reduced, result.x)
+    assert np.sum(fitted**2) < 0.5 * np.sum(before**2)
+    span = np.array([p.upper - p.lower for p in params])
+    assert np.all(np.abs(result.x - truth) <= 0.05 * span), (result.x, truth)
+
+
+def test_apply_writes_tilts_and_signed_components(model, calib):
+    tilt = next(p for p in calib.parameters if p.kind == "tilt_yz" and p.sign < 0)
+    span = next(p for p in calib.parameters if p.signs)
+    m = cal.apply(model, (tilt, span), (30.0, 0.3))
+    assert cal._current(m, tilt) == pytest.approx(30.0)
+    d = np.asarray(m.values[tilt.key])[tilt.targets[0]]
+    assert d[1] < 0 and np.linalg.norm(d) == pytest.approx(1.0)
+    pts = np.asarray(m.values[span.key])
+    assert [pts[t] for t in span.targets] == pytest.approx([s * 0.3 for s in span.signs])
+
+
+def test_bad_calibration_file(tmp_path):
+    bad = tmp_path / "c.toml"
+    bad.write_text('[[parameter]]\nname="x"\nkey="powertrain.com"\nkind="component"\ntargets=[[0]]\n'
+                   'prior=2.0\nbounds=[0.0, 1.0]\nunit="m"\nreason="r"\n')
+    with pytest.raises(ModelError, match="not inside the bounds"):
+        cal.load_calibration(bad)

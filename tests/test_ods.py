@@ -1,0 +1,114 @@
+"""The ODS against the time domain (MuJoCo's kinematics of a simulated run), MuJoCo's point Jacobian, closed forms."""
+
+import json
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from suv_mj import cli, linear, mjcf, ods, simulate, spectrum
+from suv_mj.model import BODY_NAMES
+
+ODS_KEYS = {"powertrain", "radiator", "intercooler", "front_floor", "middle_floor", "rear_floor", "floor"}
+
+
+@pytest.fixture(scope="module")
+def system(model):
+    return linear.linearize(model)
+
+
+@pytest.fixture(scope="module")
+def deflection(model, system):
+    return ods.operating_deflection(model, system)
+
+
+def test_peak_displacement_closed_forms():
+    # A line (any phase), a circle, and an ellipse with axes 3 and 4 (peak = semi-major axis).
+    assert ods.peak_displacement(np.array([0.0, 2.0, 0.0]) * np.exp(0.7j)) == pytest.approx(2.0)
+    assert ods.peak_displacement(np.array([1.0, 1j, 0.0])) == pytest.approx(1.0)
+    assert ods.peak_displacement(np.array([3.0, 4j, 0.0])) == pytest.approx(4.0)
+    u = np.array([1 + 2j, -0.5 + 1j, 0.3 - 0.2j])  # against a brute-force sweep of the phase
+    theta = np.linspace(0, 2 * np.pi, 20001)
+    brute = np.max(np.linalg.norm(np.real(np.outer(np.exp(1j * theta), u)), axis=1))
+    assert ods.peak_displacement(u) == pytest.approx(brute, rel=1e-7)
+
+
+def test_point_jacobian_matches_mujoco(model, system):
+    mjm = mjcf.compile_model(model)
+    data = mujoco.MjData(mjm)
+    mujoco.mj_forward(mjm, data)
+    for body in BODY_NAMES:
+        for p in model.bodies[body].measurement_points:
+            jp, jr = np.zeros((3, mjm.nv)), np.zeros((3, mjm.nv))
+            mujoco.mj_jac(mjm, data, jp, jr, np.asarray(p, float), mjm.body(body).id)
+            # linearize() takes body Jacobians after mjd_transitionFD, i.e. at a configuration off rest by its
+            # finite-difference step (1e-6): the rear floor's differ from rest by ~6e-7 m/rad, hence the tolerance.
+            np.testing.assert_allclose(ods.point_jacobian(model, system, body, p), jp, atol=2e-6)
+
+
+def test_response_gives_the_frequency_domain_seat_level(model, system, deflection):
+    # Direct solve of the second-order system vs the state-space eigen-expansion of linear.frf.
+    w = 2 * math.pi * deflection.frequency_hz
+    seat = -(w**2) * system.Jz_seat @ deflection.response
+    assert seat == pytest.approx(linear.seat_level(model, system)[1], rel=1e-6)
+
+
+def test_ods_matches_time_domain_within_0p1_db(model, deflection):
+    """Peak displacement of every measurement point from a simulated run (MuJoCo sites), vs the linear ODS."""
+    mjm = mjcf.compile_model(model)
+    run = simulate.idle(model, mjm)
+    assert run.converged
+    periods = model.solver.window_periods
+    window = periods * model.solver.steps_per_period
+    data = mujoco.MjData(mjm)
+    mujoco.mj_kinematics(mjm, data)
+    rest = data.site_xpos.copy()
+    xpos = np.empty((window, mjm.nsite, 3))
+    for k, q in enumerate(run.qpos[-window:]):
+        data.qpos[:] = q
+        mujoco.mj_kinematics(mjm, data)
+        xpos[k] = data.site_xpos
+    theta = np.linspace(0, 2 * np.pi, 3601)
+    for body in BODY_NAMES:
+        peaks = []
+        for i in range(len(model.bodies[body].measurement_points)):
+            s = mjm.site(f"{body}.point.{i}").id
+            u = np.array([spectrum.harmonic(xpos[:, s, a] - rest[s, a], periods) for a in range(3)])
+            peaks.append(np.max(np.linalg.norm(np.real(np.outer(np.exp(1j * theta), u)), axis=1)))
+        td = max(peaks)
+        fd = deflection.bodies[body].peak_amplitude_m
+        assert abs(20 * math.log10(td / fd)) < 0.1, (body, td, fd)
+        # Symmetric points can tie: the point the ODS names must be a peak point of the time domain too.
+        assert abs(20 * math.log10(peaks[deflection.bodies[body].point] / td)) < 0.1, body
+
+
+def test_floor_is_the_largest_segment_and_motions_are_physical(deflection):
+    segs = {s: deflection.bodies[s].peak_amplitude_m for s in ods.FLOOR_SEGMENTS}
+    floor = deflection.bodies["floor"]
+    assert floor.peak_amplitude_m == max(segs.values()) and floor.segment == max(segs, key=segs.get)
+    # The intercooler has one coordinate (bounce); the radiator two (bounce, roll); the gas torque pitches the engine.
+    assert deflection.bodies["intercooler"].dominant_motion == "bounce"
+    assert deflection.bodies["radiator"].dominant_motion in ("bounce", "roll")
+    assert deflection.bodies["powertrain"].dominant_motion == "pitch"
+    for b in deflection.bodies.values():
+        assert b.dominant_motion == max(b.motion_amplitudes, key=b.motion_amplitudes.get)
+
+
+def test_ods_json(capsys):
+    assert cli.main(["ods", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["frequency_hz"] == pytest.approx(27.7)
+    assert set(out["bodies"]) == ODS_KEYS
+    for entry in out["bodies"].values():
+        assert set(entry) == {"peak_amplitude_m", "dominant_motion"}
+        assert 0 < entry["peak_amplitude_m"] < 1e-3
+    assert out["bodies"]["floor"] == out["bodies"][out["floor_segment"]]
+
+
+def test_ods_table_and_bad_override(capsys):
+    assert cli.main(["ods"]) == 0
+    assert "floor (" in capsys.readouterr().out
+    assert cli.main(["ods", "--set", "radiator.weight=3 kg"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "unknown key" in err
