@@ -156,6 +156,12 @@ def studies(model, repeat):
     t_de_loop = median_time(de_one_at_a_time, 1, warmup=0)
     t_opt = median_time(lambda: optimize.run(model, progress=False, confirm=False, ps=ps), max(1, repeat // 3))
     t_opt_td = median_time(lambda: optimize.run(model, progress=False, ps=ps), 1, warmup=0)
+
+    def opt_stored():  # as `suv-mj study optimize` runs it: every generation committed to SQLite
+        with tempfile.TemporaryDirectory() as d:
+            optimize.run(model, store=f"{d}/s.sqlite", progress=False, ps=ps)
+
+    t_opt_stored = median_time(opt_stored, 1, warmup=0)
     n = len(X)
     return [
         ("3^8 factorial, one solve per design (baseline)", t_loop, None, {"evaluations_per_s": n / t_loop}),
@@ -169,6 +175,8 @@ def studies(model, repeat):
         ("study optimize (DE + polish, batched)", t_opt, "optimise: DE one design per call (baseline)",
          {"target_s": 10.0}),
         ("study optimize + time-domain confirmation", t_opt_td, "optimise: DE one design per call (baseline)",
+         {"target_s": 10.0}),
+        ("study optimize + confirmation, stored", t_opt_stored, "optimise: DE one design per call (baseline)",
          {"target_s": 10.0}),
     ]
 

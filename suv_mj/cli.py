@@ -105,12 +105,14 @@ def cmd_idle(args) -> int:
 
     model = _load(args)
     folder = RunFolder(args.out)
+    # The linear path first: a degenerate model or an unstable time step is refused before anything runs.
+    rows, sys_, _, _ = _mode_rows(model, with_lagrange=False)
+    simulate.check_time_step(model, sys_)
+    fd_db, fd_amp = linear.seat_level(model, sys_)
     if not args.json:
         _progress(f"model {model.source} (digest {model.digest[:12]}); simulating the idle run from rest ...")
     mj_model = mjcf.compile_model(model)
-    run = simulate.idle(model, mj_model)
-    rows, sys_, _, _ = _mode_rows(model, with_lagrange=False)
-    fd_db, fd_amp = linear.seat_level(model, sys_)
+    run = simulate.idle(model, mj_model, sys=sys_)
     summary = {
         "seat_level_db": run.level_db,
         "seat_accel_amplitude": abs(run.amplitude),

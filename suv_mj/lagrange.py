@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .excitation import gas_torque_amplitude
-from .model import Model
+from .model import Model, ModelError
 from .spectrum import level_db
 
 __all__ = ["COORDINATES", "ConstrainedSystem", "assemble", "frf", "natural_frequencies", "natural_modes", "seat_level"]
@@ -105,14 +105,15 @@ def natural_modes(sys: ConstrainedSystem) -> tuple[np.ndarray, np.ndarray]:
 
     n, m = len(sys.M), len(sys.A_L)
     if np.linalg.matrix_rank(sys.A_L) < m:
-        raise ValueError("the constraint matrix A_L is singular: the floor joints do not fix the segments")
+        raise ModelError("the constraint matrix A_L is singular: the floor joints do not fix the segments")
     a = np.block([[sys.K, sys.A_L.T], [sys.A_L, np.zeros((m, m))]])
     b = np.block([[sys.M, np.zeros((n, m))], [np.zeros((m, n)), np.zeros((m, m))]])
     w2, vec = sla.eig(a, b)
     finite = np.isfinite(w2) & (np.abs(w2) < 1e12)
     w2, vec = w2[finite].real, vec[:n, finite].real
     if len(w2) != n - m:
-        raise ValueError(f"eq. 26 gave {len(w2)} finite roots, expected {n - m}: the constraints are singular")
+        raise ModelError(f"eq. 26 gave {len(w2)} finite roots, expected {n - m}: the model is degenerate "
+                         "(a rigid-body mode or singular constraints)")
     order = np.argsort(w2)
     return np.sqrt(np.clip(w2[order], 0.0, None)) / (2 * np.pi), vec[:, order]
 

@@ -18,10 +18,10 @@ import numpy as np
 
 from . import mjcf
 from .excitation import gas_torque_amplitude
-from .model import DOFS, Model
+from .model import DOFS, Model, ModelError
 from .spectrum import level_db
 
-__all__ = ["LinearSystem", "Modes", "dof_names", "frf", "linearize", "modal_contributions", "modes",
+__all__ = ["DegenerateModelError", "LinearSystem", "Modes", "dof_names", "fastest_decay_or_oscillation", "frf", "linearize", "modal_contributions", "modes",
            "paper_coordinates", "seat_level"]
 
 
@@ -141,8 +141,22 @@ class Modes:
     damped_shapes: np.ndarray
 
 
+class DegenerateModelError(ModelError):
+    """The model has a rigid-body (zero-frequency) mode: a stiffness that should hold a part is zero."""
+
+
+#: Below this a natural frequency is a rigid-body mode: nothing holds that motion.
+RIGID_BODY_HZ = 0.01
+
+
 def modes(sys: LinearSystem) -> Modes:
-    """Undamped natural frequencies and shapes (K φ = ω² M φ), damping ratios from the damped system."""
+    """Undamped natural frequencies and shapes (K φ = ω² M φ), damping ratios from the damped system.
+
+    Raises
+    ------
+    DegenerateModelError
+        If a mode has (almost) no stiffness, naming the coordinates that move in it.
+    """
     # K φ = ω² M φ through the Cholesky factor M = L Lᵀ: a symmetric standard problem (numpy only).
     L = np.linalg.cholesky(sys.M)
     Linv = np.linalg.inv(L)
@@ -151,6 +165,11 @@ def modes(sys: LinearSystem) -> Modes:
     order = np.argsort(w2)
     w2, phi = w2[order], phi[:, order]
     freq = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
+    if freq[0] < RIGID_BODY_HZ:
+        share = phi[:, 0] * (sys.M @ phi[:, 0])
+        moving = [sys.dof_names[i] for i in np.argsort(-np.abs(share))[:3] if abs(share[i]) > 0.05]
+        raise DegenerateModelError(f"the model has a rigid-body mode ({freq[0]:.2g} Hz) in {', '.join(moving)}: "
+                                   "a stiffness that holds it is zero or negligible")
     lam, vec = np.linalg.eig(sys.state_matrix)
     keep = lam.imag > 0
     if np.count_nonzero(keep) < len(freq):  # overdamped modes come as real pairs: keep the slower half
@@ -202,6 +221,11 @@ def paper_coordinates(model: Model) -> np.ndarray:
             for parent in parents:
                 T[names.index(f"{child}.{axis}"), names.index(f"{parent}.{axis}")] = 1.0
     return T
+
+
+def fastest_decay_or_oscillation(sys: LinearSystem) -> float:
+    """max |λ| (rad/s) over the damped system's eigenvalues: what limits an explicit integrator's step."""
+    return float(np.max(np.abs(np.linalg.eigvals(sys.state_matrix))))
 
 
 def frf(sys: LinearSystem, frequency_hz) -> np.ndarray:

@@ -36,7 +36,9 @@ __all__ = [
     "Seat",
     "Solver",
     "DEFAULT_MODEL_PATH",
+    "dumps",
     "load",
+    "loads",
     "parse_override",
 ]
 
@@ -81,11 +83,14 @@ class ModelError(ValueError):
 # --------------------------------------------------------------------------------------------- schema
 @dataclass(frozen=True)
 class _Num:
-    """A numeric leaf: SI unit its value converts to, and its shape (None = any length)."""
+    """A numeric leaf: the SI unit its value converts to, its shape (None = any length), its sign rule and
+    the plausible range of its magnitude in SI (``lo`` applies to positive quantities: smaller is refused)."""
 
     si: str
     shape: tuple[int | None, ...] = ()
     check: str = "finite"  # finite | positive | nonnegative | unit_fraction | integer
+    hi: float = math.inf
+    lo: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -93,52 +98,56 @@ class _Str:
     choices: tuple[str, ...] | None = None
 
 
+# Plausible ranges keep hostile or mistyped magnitudes (a mass of 1e30 kg, a unit off by 10^9) from reaching
+# the solvers; they are wide: a vehicle part, not this vehicle.
+_POSITION = _Num("m", (3,), hi=50.0)
+_POINTS = _Num("m", (None, 3), hi=50.0)
 _BODY = {
-    "mass": _Num("kg", (), "positive"),
-    "inertia": _Num("kg*m^2", (6,)),
-    "com": _Num("m", (3,)),
-    "size": _Num("m", (3,), "positive"),
-    "measurement_points": _Num("m", (None, 3)),
+    "mass": _Num("kg", (), "positive", hi=1e5, lo=1e-3),
+    "inertia": _Num("kg*m^2", (6,), hi=1e6),
+    "com": _POSITION,
+    "size": _Num("m", (3,), "positive", hi=50.0, lo=1e-4),
+    "measurement_points": _POINTS,
 }
 _CONNECTOR = {
     "kind": _Str(CONNECTOR_KINDS),
     "body_a": _Str((GROUND,) + BODY_NAMES),
     "body_b": _Str(BODY_NAMES),
-    "stiffness": _Num("N/m", (), "nonnegative"),
-    "damping": _Num("N*s/m", (), "nonnegative"),
-    "points": _Num("m", (None, 3)),
-    "directions": _Num("", (None, 3)),
+    "stiffness": _Num("N/m", (), "nonnegative", hi=1e10),
+    "damping": _Num("N*s/m", (), "nonnegative", hi=1e8),
+    "points": _POINTS,
+    "directions": _Num("", (None, 3), hi=1e3),
 }
 _FLOOR_JOINT = {
     "parent": _Str(BODY_NAMES),
     "child": _Str(BODY_NAMES),
-    "point": _Num("m", (3,)),
-    "bending_stiffness": _Num("N*m/rad", (), "nonnegative"),
-    "torsion_stiffness": _Num("N*m/rad", (), "nonnegative"),
-    "bending_damping": _Num("N*m*s/rad", (), "nonnegative"),
-    "torsion_damping": _Num("N*m*s/rad", (), "nonnegative"),
+    "point": _POSITION,
+    "bending_stiffness": _Num("N*m/rad", (), "nonnegative", hi=1e12),
+    "torsion_stiffness": _Num("N*m/rad", (), "nonnegative", hi=1e12),
+    "bending_damping": _Num("N*m*s/rad", (), "nonnegative", hi=1e10),
+    "torsion_damping": _Num("N*m*s/rad", (), "nonnegative", hi=1e10),
 }
 _SECTIONS = {
     "excitation": {
-        "frequency": _Num("Hz", (), "positive"),
-        "pressure": _Num("Pa", (), "positive"),
-        "piston_area": _Num("m^2", (), "positive"),
-        "crank_radius": _Num("m", (), "positive"),
-        "rod_length": _Num("m", (), "positive"),
+        "frequency": _Num("Hz", (), "positive", hi=1e3, lo=0.1),
+        "pressure": _Num("Pa", (), "positive", hi=1e9, lo=1.0),
+        "piston_area": _Num("m^2", (), "positive", hi=1.0, lo=1e-6),
+        "crank_radius": _Num("m", (), "positive", hi=10.0, lo=1e-4),
+        "rod_length": _Num("m", (), "positive", hi=10.0, lo=1e-4),
         "fraction": _Num("", (), "unit_fraction"),
     },
     "seat": {
         "body": _Str(BODY_NAMES),
-        "point": _Num("m", (3,)),
-        "level_reference": _Num("m/s^2", (), "positive"),
+        "point": _POSITION,
+        "level_reference": _Num("m/s^2", (), "positive", hi=1e3, lo=1e-12),
     },
     "solver": {
         "integrator": _Str(INTEGRATORS),
-        "steps_per_period": _Num("", (), "integer"),
-        "window_periods": _Num("", (), "integer"),
-        "tolerance_db": _Num("", (), "positive"),
-        "max_duration": _Num("s", (), "positive"),
-        "connector_length": _Num("m", (), "positive"),
+        "steps_per_period": _Num("", (), "integer", hi=1e5),
+        "window_periods": _Num("", (), "integer", hi=1e4),
+        "tolerance_db": _Num("", (), "positive", hi=10.0, lo=1e-12),
+        "max_duration": _Num("s", (), "positive", hi=3600.0, lo=1e-3),
+        "connector_length": _Num("m", (), "positive", hi=10.0, lo=1e-4),
     },
 }
 
@@ -463,6 +472,11 @@ def _check_num(si: np.ndarray, spec: _Num, where: str) -> np.ndarray:
         raise ModelError(f"{where}: must be in (0, 1], got {_fmt(si)}")
     if spec.check == "integer" and (si < 1 or si != round(float(si))):
         raise ModelError(f"{where}: must be a positive whole number, got {_fmt(si)}")
+    unit = spec.si or "(dimensionless)"
+    if np.any(np.abs(si) > spec.hi):
+        raise ModelError(f"{where}: {_fmt(si)} {unit} is beyond the plausible range (|value| <= {spec.hi:g} {unit})")
+    if spec.lo > 0 and np.any(si < spec.lo):
+        raise ModelError(f"{where}: {_fmt(si)} {unit} is below the plausible range (>= {spec.lo:g} {unit})")
     return _frozen(si)
 
 
@@ -500,6 +514,11 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict]:
     meta = doc["meta"]
     if not isinstance(meta, dict) or meta.get("schema") != 1:
         raise ModelError(f"{where}: meta.schema: this version reads schema 1")
+    for key, v in meta.items():
+        if key not in ("name", "schema", "description"):
+            raise ModelError(f"{where}: meta.{key}: unknown key")
+        if key != "schema" and not isinstance(v, str):
+            raise ModelError(f"{where}: meta.{key}: expected a string")
     for name, schema in _SECTIONS.items():
         _walk_table(doc[name], schema, name, where, values, prov)
     for name in BODY_NAMES:
@@ -529,6 +548,81 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict]:
     return values, prov, dict(decisions)
 
 
+def loads(text: str, source: str = "<string>", overrides: Iterable[Override] = ()) -> Model:
+    """:func:`load` from a string (``source`` names it in messages)."""
+    if not text.strip():
+        raise ModelError(f"{source}: the file is empty")
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"{source}: malformed TOML: {exc}") from None
+    values, prov, decisions = _parse_tree(doc, source)
+    model = _build(values, prov, decisions, source)
+    overrides = list(overrides)
+    return model.with_overrides(overrides) if overrides else model
+
+
+def dumps(model: Model) -> str:
+    """The model as a model file in SI units, with every provenance: :func:`loads` gives the same model back."""
+    doc: dict[str, Any] = {"meta": {"name": "suv_idle", "schema": 1,
+                                    "description": f"resolved from {model.source} (SI units)"},
+                           "decisions": dict(model.decisions)}
+    for key, v in model.values.items():
+        *path, leaf = key.split(".")
+        node = doc
+        for part in path:
+            node = node.setdefault(part, {})
+        spec = _spec_for(key)
+        if isinstance(spec, _Str):
+            node[leaf] = v
+        elif np.ndim(v) == 0:
+            node[leaf] = {"value": f"{float(v)!r} {spec.si}".strip(), "source": model.provenance.get(key, "file")}
+        else:
+            node[leaf] = {"value": np.asarray(v).tolist(), "unit": spec.si, "source": model.provenance.get(key, "file")}
+    return toml_dumps(doc)
+
+
+def toml_dumps(doc: Mapping[str, Any]) -> str:
+    """A small TOML writer for model-file shaped data: tables of scalars, lists and one-level inline tables."""
+    out: list[str] = []
+
+    def value(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, int):
+            return str(v)
+        if isinstance(v, float):
+            return "nan" if math.isnan(v) else ("inf" if v == math.inf else "-inf" if v == -math.inf else repr(v))
+        if isinstance(v, str):
+            return json.dumps(v, ensure_ascii=False)
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        if isinstance(v, dict):
+            return "{ " + ", ".join(f"{_toml_key(k)} = {value(x)}" for k, x in v.items()) + " }"
+        raise TypeError(f"cannot write {type(v).__name__} as TOML")
+
+    def table(name: str, node: Mapping[str, Any]) -> None:
+        leaves = {k: v for k, v in node.items() if not (isinstance(v, dict) and not _is_leaf_table(v))}
+        subs = {k: v for k, v in node.items() if k not in leaves}
+        if name and (leaves or not subs):
+            out.append(f"\n[{name}]")
+        for k, v in leaves.items():
+            out.append(f"{_toml_key(k)} = {value(v)}")
+        for k, v in subs.items():
+            table(f"{name}.{_toml_key(k)}" if name else _toml_key(k), v)
+
+    table("", doc)
+    return "\n".join(out).lstrip("\n") + "\n"
+
+
+def _is_leaf_table(v: Mapping[str, Any]) -> bool:
+    return "value" in v and not any(isinstance(x, dict) for x in v.values())
+
+
+def _toml_key(k: str) -> str:
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)
+
+
 def load(path: str | Path | None = None, overrides: Iterable[Override] = ()) -> Model:
     """Read, validate and convert a model file to SI; then apply ``overrides`` in order.
 
@@ -552,16 +646,7 @@ def load(path: str | Path | None = None, overrides: Iterable[Override] = ()) -> 
         raise ModelError(f"{where}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ModelError(f"{where}: cannot read: {exc.__class__.__name__}") from None
-    if not text.strip():
-        raise ModelError(f"{where}: the file is empty")
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"{where}: malformed TOML: {exc}") from None
-    values, prov, decisions = _parse_tree(doc, where)
-    model = _build(values, prov, decisions, where)
-    overrides = list(overrides)
-    return model.with_overrides(overrides) if overrides else model
+    return loads(text, where, overrides)
 
 
 # ------------------------------------------------------------------------------------------ overrides

@@ -16,13 +16,46 @@ import numpy as np
 
 from . import mjcf, spectrum
 from .excitation import gas_torque_amplitude
-from .model import Model
+from .model import Model, ModelError
 
-__all__ = ["DivergedError", "HarmonicRun", "harmonic_run", "idle", "rollout", "steady_state", "zoh_samples"]
+__all__ = ["DivergedError", "HarmonicRun", "STABLE_STEP", "TimeStepError", "check_time_step", "harmonic_run", "idle", "rollout", "steady_state", "zoh_samples"]
 
 
 class DivergedError(RuntimeError):
     """The simulated state became non-finite or grew without bound."""
+
+
+class TimeStepError(ModelError):
+    """The time step is outside the integrator's stability region for the model's fastest mode."""
+
+
+#: |λ|·dt beyond which each integrator is unstable on the model's fastest eigenvalue, with a 20 % margin:
+#: RK4's stability region reaches |λh| ≈ 2.8 along the imaginary axis; MuJoCo integrates spring forces
+#: explicitly in the Euler variants (semi-implicit Euler: ωh < 2).
+STABLE_STEP = {"RK4": 0.8 * 2.8, "Euler": 0.8 * 2.0, "implicit": 0.8 * 2.0, "implicitfast": 0.8 * 2.0}
+
+
+def check_time_step(model: Model, sys=None) -> float:
+    """Refuse a time step the integrator cannot take on this model; return |λ|max·dt.
+
+    Raises
+    ------
+    TimeStepError
+        With the number of steps per period that would be stable.
+    """
+    from . import linear
+
+    sys = linear.linearize(model) if sys is None else sys
+    lam = linear.fastest_decay_or_oscillation(sys)
+    s = model.solver
+    dt = 1.0 / (model.excitation.frequency * s.steps_per_period)
+    limit = STABLE_STEP[s.integrator]
+    if lam * dt > limit:
+        need = math.ceil(lam / (limit * model.excitation.frequency))
+        raise TimeStepError(f"solver.steps_per_period: {s.steps_per_period} steps per period (dt = {dt:.3g} s) is "
+                            f"unstable with {s.integrator} for the fastest mode (|λ| = {lam:.4g} rad/s, "
+                            f"|λ|·dt = {lam * dt:.2f} > {limit:.2f}); use at least {need}")
+    return lam * dt
 
 
 def zoh_samples(amplitude: float, frequency: float, dt: float, start: int, count: int) -> np.ndarray:
@@ -201,8 +234,12 @@ def steady_state(model: Model, amplitude: float, frequency: float | None = None,
     return q_hat.imag.copy(), w * q_hat.real
 
 
-def idle(model: Model, mj_model=None, **kwargs) -> HarmonicRun:
-    """The idle run: the gas torque (eq. 6, 1 %) on the powertrain pitch at 27.7 Hz, from rest."""
+def idle(model: Model, mj_model=None, *, sys=None, **kwargs) -> HarmonicRun:
+    """The idle run: the gas torque (eq. 6, 1 %) on the powertrain pitch at 27.7 Hz, from rest.
+
+    The time step is checked against the model's fastest mode first (:func:`check_time_step`).
+    """
+    check_time_step(model, sys)
     if mj_model is None:
         mj_model = mjcf.compile_model(model)
     return harmonic_run(model, mj_model, gas_torque_amplitude(model.excitation), **kwargs)

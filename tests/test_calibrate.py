@@ -91,3 +91,45 @@ def test_bad_calibration_file(tmp_path):
                    'prior=2.0\nbounds=[0.0, 1.0]\nunit="m"\nreason="r"\n')
     with pytest.raises(ModelError, match="not inside the bounds"):
         cal.load_calibration(bad)
+
+
+def test_uncertainty_samples_meet_the_targets(model, calib):
+    res = cal.uncertainty(model, calib, 4, seed=3)
+    assert res.samples.shape == (4, len(calib.parameters))
+    again = cal.uncertainty(model, calib, 4, seed=3)
+    np.testing.assert_array_equal(res.samples, again.samples)  # seeded: reproducible
+    for row in res.samples:
+        m = cal.apply(model, calib.parameters, row)
+        present = cal.frequencies(m)
+        for k, (sim, _) in paper.TABLE3.items():
+            if k not in calib.exclude:
+                assert abs(present[k] / sim - 1) <= calib.table3_tolerance + 1e-9
+    assert np.all(np.isfinite(res.seat_level_db)) and "seat level" in res.table()
+
+
+def test_calibrate_command_rewrites_a_model_file(tmp_path, model_text):
+    """End to end on a copy: a reduced calibration rewrites only the calibrated lines, and the file loads."""
+    import json
+    import subprocess
+    import sys
+
+    from suv_mj.model import DEFAULT_MODEL_PATH, load
+
+    model_file = tmp_path / "m.toml"
+    model_file.write_text(model_text)
+    calib_file = tmp_path / "c.toml"
+    full = DEFAULT_MODEL_PATH.with_name("calibration.toml").read_text()
+    head, params = full.split("[[parameter]]", 1)
+    keep = [p for p in params.split("[[parameter]]") if 'name = "roll_mount.z"' in p or 'name = "c2.x"' in p]
+    calib_file.write_text(head.replace("starts = 4", "starts = 1") + "".join("[[parameter]]" + p for p in keep))
+    proc = subprocess.run([sys.executable, "-m", "suv_mj.cli", "calibrate", "--model", str(model_file),
+                           "--calibration", str(calib_file), "--max-evals", "15", "--no-feasibility", "--json",
+                           "--out", str(tmp_path / "run")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["written"] == str(model_file)
+    changed = [a for a, b in zip(model_text.splitlines(), model_file.read_text().splitlines()) if a != b]
+    assert 1 <= len(changed) <= 2 and all("roll_mount" in line or "point =" in line for line in changed)
+    assert "calibrated (c.toml: " in model_file.read_text()
+    load(model_file)
+    assert (tmp_path / "CALIBRATION.md").exists() and (tmp_path / "run" / "calibration_report.md").exists()

@@ -100,3 +100,23 @@ def test_export_mjcf(tmp_path, capsys):
     out = tmp_path / "m.xml"
     assert cli.main(["export-mjcf", "--out", str(out)]) == 0
     assert out.read_text().startswith("<mujoco")
+
+
+def test_two_runs_at_once_get_separate_folders(tmp_path):
+    procs = [subprocess.Popen([sys.executable, "-m", "suv_mj.cli", "idle", "--no-record", "--json"], cwd=tmp_path,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = [json.loads(p.communicate(timeout=120)[0]) for p in procs]
+    assert all(p.returncode == 0 for p in procs)
+    folders = sorted(p.name for p in (tmp_path / "runs").iterdir())
+    assert len(folders) == 2 and outs[0]["run_dir"] != outs[1]["run_dir"]
+    assert all((tmp_path / "runs" / f / "summary.json").exists() for f in folders)
+    assert not [f for f in folders if f.startswith(".")]  # no temporary folder left behind
+
+
+def test_degenerate_model_is_refused(tmp_path, capsys):
+    """Zero suspension stiffness frees the body's bounce: refused with a message, not a number."""
+    code = cli.main(["idle", "--no-record", "--out", str(tmp_path / "r"),
+                     "--set", "suspension.front.stiffness=0 N/mm", "--set", "suspension.rear.stiffness=0 N/mm"])
+    err = capsys.readouterr().err
+    assert code == 2 and "rigid-body mode" in err and err.count("\n") == 1
+    assert not (tmp_path / "r").exists()

@@ -119,3 +119,24 @@ def test_identify_names_the_isolated_components(model, lin):
     # independent closed forms of nearly decoupled parts (within 10 %): intercooler on its springs
     assert ids["intercooler.bounce"] == pytest.approx(31.0, rel=0.1)
     assert ids["floor.bounce"] < 3 and ids["floor.pitch"] < 3
+
+
+def test_singular_constraints_are_refused(model):
+    from dataclasses import replace
+
+    from suv_mj.model import ModelError
+
+    sys = lagrange.assemble(model)
+    singular = replace(sys, A_L=np.vstack([sys.A_L[:5], sys.A_L[4:5]]))
+    with pytest.raises(ModelError, match="singular"):
+        lagrange.natural_modes(singular)
+
+
+def test_rigid_body_mode_is_refused(model):
+    from suv_mj.linear import DegenerateModelError
+
+    free = model.with_overrides([Override("set", "intercooler.bushing.stiffness", 0.0),
+                                 Override("set", "intercooler.hose_upper.stiffness", 0.0),
+                                 Override("set", "intercooler.hose_lower.stiffness", 0.0)])
+    with pytest.raises(DegenerateModelError, match="intercooler.z"):
+        linear.modes(linear.linearize(free))

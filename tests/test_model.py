@@ -96,3 +96,22 @@ def test_file_level_errors(tmp_path, write_model):
 def test_set_mass_scales_inertia_too(model):
     m = model.with_overrides([parse_override("set", "intercooler.mass=6 kg")])
     np.testing.assert_allclose(m.bodies["intercooler"].inertia, 1.2 * model.bodies["intercooler"].inertia)
+
+
+def test_unit_cache_spares_pint_and_agrees_with_it(tmp_path):
+    """The second load in a fresh process takes every unit from the cache (pint not imported), same values."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    code = ("import sys, json; from suv_mj.model import load; m = load(); "
+            "print(json.dumps({'pint': 'pint' in sys.modules, 'digest': m.digest}))")
+    first = json.loads(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                      check=True).stdout)
+    second = json.loads(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                       check=True).stdout)
+    assert first["pint"] and not second["pint"]
+    assert first["digest"] == second["digest"]
+    assert list(tmp_path.glob("suv-mj/units-pint-*.json"))

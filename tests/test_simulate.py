@@ -74,12 +74,43 @@ def test_not_converged_is_reported(model):
     assert not run.converged and "NOT converged" in run.message
 
 
+def _unstable(model):
+    # Negative stiffness is refused by the loader; an explicit step too long for the fastest mode is the
+    # realistic fault.
+    return model.with_overrides([Override("set", "solver.integrator", "Euler"),
+                                 Override("set", "solver.steps_per_period", 8),
+                                 Override("scale", "powertrain.roll_mount.stiffness", 400.0)])
+
+
+def test_unstable_time_step_is_refused_before_running(model):
+    with pytest.raises(simulate.TimeStepError, match="use at least"):
+        simulate.idle(_unstable(model))
+    assert simulate.check_time_step(model) < simulate.STABLE_STEP["RK4"]
+
+
 def test_divergence_is_detected(model):
-    # Negative hinge stiffness is refused by the loader; an unstable explicit step is the realistic fault.
-    m = model.with_overrides([Override("set", "solver.integrator", "Euler"), Override("set", "solver.steps_per_period", 8),
-                              Override("scale", "powertrain.roll_mount.stiffness", 400.0)])
+    """Past the guard (harmonic_run has none), MuJoCo's reset-on-instability is caught, not trusted."""
+    m = _unstable(model)
     with pytest.raises(simulate.DivergedError):
-        simulate.idle(m)
+        simulate.harmonic_run(m, mjcf.compile_model(m), 17.2)
+
+
+def test_guard_limit_matches_where_the_integrator_really_fails(model):
+    """The refused/accepted boundary is where the explicit step really goes unstable (within the margin)."""
+    from suv_mj.excitation import gas_torque_amplitude
+
+    m = _unstable(model)
+    lam_dt = None
+    try:
+        simulate.check_time_step(m)
+    except simulate.TimeStepError as exc:
+        lam_dt = exc
+    assert lam_dt is not None
+    need = int(str(lam_dt).rsplit(" ", 1)[1])
+    ok = m.with_overrides([Override("set", "solver.steps_per_period", need), Override("set", "solver.max_duration", 3.5)])
+    simulate.check_time_step(ok)
+    run = simulate.harmonic_run(ok, mjcf.compile_model(ok), gas_torque_amplitude(ok.excitation), max_duration=3.5)
+    assert np.isfinite(run.level_db)
 
 
 def test_steady_state_start_needs_only_a_few_periods(model):

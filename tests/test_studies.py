@@ -121,7 +121,7 @@ def _writer(path, start, stop):
     with Store(path) as s:
         for i in range(start, stop, 7):  # many small transactions, interleaved with the other writer
             X = np.array([[j, 2.0 * j] for j in range(i, min(i + 7, stop))], dtype=float)
-            s.put("m", "t", keys, X, design_hashes(keys, X), X[:, 0], X[:, 0] + 1j)
+            s.put("m", "t", keys, X, design_hashes("m", keys, X), X[:, 0], X[:, 0] + 1j)
 
 
 def test_two_writers_store_each_design_once(tmp_path):
@@ -136,16 +136,19 @@ def test_two_writers_store_each_design_once(tmp_path):
     with Store(path) as s:
         assert s.count() == 450 and s.count("m") == 450 and s.count("other") == 0
         X = np.array([[10.0, 20.0], [449.0, 898.0], [500.0, 1000.0]])
-        got = s.get("m", design_hashes(("a", "b"), X))
-        assert len(got) == 2 and got[design_hashes(("a", "b"), X[:1])[0]] == (10.0, 10 + 1j)
+        hashes = design_hashes("m", ("a", "b"), X)
+        got = s.get(hashes)
+        assert len(got) == 2 and got[hashes[0]] == (10.0, 10 + 1j)
+        assert s.get(design_hashes("other", ("a", "b"), X)) == {}  # another model's designs are other designs
 
 
 def test_design_hash_is_exact_and_keyed():
     X = np.array([[1.0, 2.0]])
-    h = design_hashes(("a", "b"), X)[0]
-    assert design_hashes(("a", "b"), X + [[0.0, 1e-12]])[0] != h
-    assert design_hashes(("b", "a"), X)[0] != h
-    assert design_hashes(("a", "b"), X.astype(np.float32).astype(float))[0] == h
+    h = design_hashes("m", ("a", "b"), X)[0]
+    assert design_hashes("m", ("a", "b"), X + [[0.0, 1e-12]])[0] != h
+    assert design_hashes("m", ("b", "a"), X)[0] != h
+    assert design_hashes("n", ("a", "b"), X)[0] != h
+    assert design_hashes("m", ("a", "b"), X.astype(np.float32).astype(float))[0] == h
 
 
 def test_a_progress_callback_does_not_stop_the_search():

@@ -175,12 +175,12 @@ class Evaluator:
         if X.shape[1] != len(self.keys):
             raise ValueError(f"designs have {X.shape[1]} columns for {len(self.keys)} keys")
         n = len(X)
-        hashes = design_hashes(self.keys, X)
-        first: dict[str, int] = {}
+        hashes = design_hashes(self.digest, self.keys, X)
+        first: dict[bytes, int] = {}
         for i, h in enumerate(hashes):
             first.setdefault(h, i)
         levels, amps = np.empty(n), np.empty(n, dtype=complex)
-        done = self.store.get(self.digest, list(first)) if self.store is not None else {}
+        done = self.store.get(list(first)) if self.store is not None else {}
         for h, (lv, a) in done.items():
             levels[first[h]], amps[first[h]] = lv, a
         todo = np.array([i for h, i in first.items() if h not in done], dtype=int)

@@ -1,4 +1,4 @@
-"""The results store: one SQLite file (WAL mode) of evaluated designs, keyed by model digest and design hash.
+"""The results store: one SQLite file (WAL mode) of evaluated designs, keyed by a hash of model and design.
 
 A study commits each chunk of designs in one transaction as it completes, so a study killed at any point
 keeps every finished chunk, and a resumed study evaluates only what is missing. ``INSERT OR IGNORE`` on the
@@ -20,27 +20,31 @@ import numpy as np
 __all__ = ["Store", "design_hashes"]
 
 _SCHEMA = """
+CREATE TABLE IF NOT EXISTS spaces (
+    id     INTEGER PRIMARY KEY,
+    model  TEXT NOT NULL,     -- Model.digest: SHA-256 of every resolved SI value
+    keys   TEXT NOT NULL,     -- JSON list of the varied keys, in the order of x
+    UNIQUE (model, keys)
+);
 CREATE TABLE IF NOT EXISTS results (
-    model    TEXT NOT NULL,   -- Model.digest: SHA-256 of every resolved SI value
-    design   TEXT NOT NULL,   -- SHA-256 of the design's keys and exact float64 values
-    keys     TEXT NOT NULL,   -- JSON list of the varied keys
-    x        TEXT NOT NULL,   -- JSON list of their SI values
-    level_db REAL NOT NULL,   -- seat level at the idle frequency, dB re the model's reference
-    amp_re   REAL NOT NULL,   -- complex seat acceleration amplitude (peak), m/s^2
+    design   BLOB PRIMARY KEY,  -- SHA-256 of the model digest, the keys and the design's exact float64 values
+    space    INTEGER NOT NULL REFERENCES spaces (id),
+    x        BLOB NOT NULL,     -- the SI values, little-endian float64 (numpy.frombuffer(x, '<f8'))
+    level_db REAL NOT NULL,     -- seat level at the idle frequency, dB re the model's reference
+    amp_re   REAL NOT NULL,     -- complex seat acceleration amplitude (peak), m/s^2
     amp_im   REAL NOT NULL,
     study    TEXT NOT NULL,
-    created  REAL NOT NULL,   -- Unix time
-    PRIMARY KEY (model, design)
-) WITHOUT ROWID;
+    created  REAL NOT NULL      -- Unix time
+);
 """
 _BATCH = 500  # designs per SELECT (well below SQLite's bound-variable limit)
 
 
-def design_hashes(keys: Sequence[str], X: np.ndarray) -> list[str]:
-    """SHA-256 per row of ``X`` (n×p, SI) over the keys and the exact float64 bytes of the values."""
-    head = json.dumps(list(keys)).encode()
+def design_hashes(model: str, keys: Sequence[str], X: np.ndarray) -> list[bytes]:
+    """SHA-256 per row of ``X`` (n×p, SI) over the model digest, the keys and the exact float64 bytes."""
+    head = (model + json.dumps(list(keys))).encode()
     rows = np.ascontiguousarray(np.atleast_2d(np.asarray(X, dtype="<f8")))
-    return [hashlib.sha256(head + r.tobytes()).hexdigest() for r in rows]
+    return [hashlib.sha256(head + r.tobytes()).digest() for r in rows]
 
 
 class Store:
@@ -53,11 +57,12 @@ class Store:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._db = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
+        self._db.execute(f"PRAGMA busy_timeout={int(timeout * 1000)}")
         self._db.execute("PRAGMA journal_mode=WAL")
         # NORMAL keeps every committed chunk through a killed process (only an OS crash could lose the last one).
         self._db.execute("PRAGMA synchronous=NORMAL")
-        self._db.execute(f"PRAGMA busy_timeout={int(timeout * 1000)}")
         self._db.executescript(_SCHEMA)
+        self._spaces: dict[tuple[str, str], int] = {}
 
     def __enter__(self) -> "Store":
         return self
@@ -70,18 +75,25 @@ class Store:
             self._db.close()
             self._db = None
 
-    def get(self, model: str, hashes: Sequence[str]) -> dict[str, tuple[float, complex]]:
+    def get(self, hashes: Sequence[bytes]) -> dict[bytes, tuple[float, complex]]:
         """Stored ``{design hash: (level_db, amplitude)}`` for those of ``hashes`` that are stored."""
-        out: dict[str, tuple[float, complex]] = {}
+        out: dict[bytes, tuple[float, complex]] = {}
         for i in range(0, len(hashes), _BATCH):
             part = list(hashes[i : i + _BATCH])
             q = ",".join("?" * len(part))
             for h, lv, re, im in self._db.execute(
-                f"SELECT design, level_db, amp_re, amp_im FROM results WHERE model = ? AND design IN ({q})",
-                [model, *part],
+                f"SELECT design, level_db, amp_re, amp_im FROM results WHERE design IN ({q})", part
             ):
                 out[h] = (lv, complex(re, im))
         return out
+
+    def _space(self, model: str, keys: Sequence[str]) -> int:
+        kj = json.dumps(list(keys))
+        if (model, kj) not in self._spaces:
+            self._db.execute("INSERT OR IGNORE INTO spaces (model, keys) VALUES (?, ?)", (model, kj))
+            (sid,) = self._db.execute("SELECT id FROM spaces WHERE model = ? AND keys = ?", (model, kj)).fetchone()
+            self._spaces[(model, kj)] = sid
+        return self._spaces[(model, kj)]
 
     def put(
         self,
@@ -89,23 +101,25 @@ class Store:
         study: str,
         keys: Sequence[str],
         X: np.ndarray,
-        hashes: Sequence[str],
+        hashes: Sequence[bytes],
         levels: Iterable[float],
         amplitudes: Iterable[complex],
     ) -> None:
         """Store one chunk of designs in one transaction (designs already stored are left as they are)."""
         now = time.time()
-        kj = json.dumps(list(keys))
-        rows = [
-            (model, h, kj, json.dumps([float(v) for v in x]), float(lv), float(a.real), float(a.imag), study, now)
-            for h, x, lv, a in zip(hashes, np.atleast_2d(X), levels, amplitudes)
-        ]
+        X = np.ascontiguousarray(np.atleast_2d(np.asarray(X, dtype="<f8")))
         # IMMEDIATE takes the write lock up front: a second writer waits (busy_timeout) instead of failing mid-way.
         self._db.execute("BEGIN IMMEDIATE")
         try:
-            self._db.executemany("INSERT OR IGNORE INTO results VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)", rows)
+            sid = self._space(model, keys)
+            rows = [
+                (h, sid, x.tobytes(), float(lv), float(a.real), float(a.imag), study, now)
+                for h, x, lv, a in zip(hashes, X, levels, amplitudes)
+            ]
+            self._db.executemany("INSERT OR IGNORE INTO results VALUES (?, ?, ?, ?, ?, ?, ?, ?)", rows)
         except BaseException:
             self._db.execute("ROLLBACK")
+            self._spaces.clear()  # a rolled-back space id may not exist
             raise
         self._db.execute("COMMIT")
 
@@ -122,4 +136,6 @@ class Store:
         """Number of stored designs (of one model digest, or all)."""
         if model is None:
             return self._db.execute("SELECT COUNT(*) FROM results").fetchone()[0]
-        return self._db.execute("SELECT COUNT(*) FROM results WHERE model = ?", (model,)).fetchone()[0]
+        return self._db.execute(
+            "SELECT COUNT(*) FROM results JOIN spaces ON results.space = spaces.id WHERE spaces.model = ?", (model,)
+        ).fetchone()[0]

@@ -1,0 +1,150 @@
+"""Property-based tests of the loader and the overrides (hypothesis): valid models round-trip; corrupted files
+and overrides are refused with a ModelError naming the key, never another exception; a bounded fuzz run."""
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from suv_mj import cli
+from suv_mj.model import DEFAULT_MODEL_PATH, ModelError, Override, dumps, loads, parse_override, toml_dumps
+
+DOC = tomllib.loads(DEFAULT_MODEL_PATH.read_text())
+FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+def _leaves(node, prefix=()):
+    """Paths of every numeric leaf table ({value, source}) of the model file."""
+    for k, v in node.items():
+        if isinstance(v, dict) and "value" in v:
+            yield prefix + (k,)
+        elif isinstance(v, dict):
+            yield from _leaves(v, prefix + (k,))
+
+
+def _get(doc, path):
+    for k in path:
+        doc = doc[k]
+    return doc
+
+
+LEAVES = sorted(_leaves({k: v for k, v in DOC.items() if k not in ("meta", "decisions")}))
+SCALARS = [p for p in LEAVES if isinstance(_get(DOC, p)["value"], str)]
+SI_FACTOR = {"kg": 1.0, "N/mm": 1e3, "kg/s": 1.0}  # to SI, for the units the valid variants use
+
+
+def _copy(doc):
+    return tomllib.loads(toml_dumps(doc))
+
+
+@FAST
+@given(path=st.sampled_from([p for p in SCALARS if p[-1] in ("mass", "stiffness", "damping")]),
+       factor=st.floats(0.5, 2.0))
+def test_valid_variants_load_and_round_trip(path, factor):
+    doc = _copy(DOC)
+    leaf = _get(doc, path)
+    number, _, unit = leaf["value"].partition(" ")
+    leaf["value"] = f"{float(number) * factor!r} {unit}"
+    model = loads(toml_dumps(doc), "variant.toml")
+    again = loads(dumps(model), "dumped.toml")
+    assert again.digest == model.digest
+    assert model.values[".".join(path)] == pytest.approx(float(number) * factor * SI_FACTOR[unit], rel=1e-12)
+
+
+CORRUPTIONS = {
+    "garbage": lambda leaf: {**leaf, "value": "twelve"},
+    "unit_typo": lambda leaf: {**leaf, "value": leaf["value"] + "x"} if isinstance(leaf["value"], str) else {**leaf, "unit": leaf["unit"] + "x"},
+    "wrong_dimension": lambda leaf: {**leaf, "value": "3 s*cd"} if isinstance(leaf["value"], str) else {**leaf, "unit": "s*cd"},
+    "nan": lambda leaf: {**leaf, "value": "nan " + leaf["value"].partition(" ")[2]} if isinstance(leaf["value"], str) else {**leaf, "value": [math.nan] * len(leaf["value"])},
+    "huge": lambda leaf: {**leaf, "value": "1e300 " + leaf["value"].partition(" ")[2]} if isinstance(leaf["value"], str) else {**leaf, "value": np.full(np.shape(leaf["value"]), 1e300).tolist()},
+    "no_source": lambda leaf: {k: v for k, v in leaf.items() if k != "source"},
+    "extra_key": lambda leaf: {**leaf, "colour": "red"},
+    "wrong_type": lambda leaf: {**leaf, "value": True},
+    "bare_number": lambda leaf: 42,
+    "empty_list": lambda leaf: {**leaf, "value": [], "unit": "m"} if not isinstance(leaf["value"], str) else {**leaf, "value": ""},
+}
+
+
+@FAST
+@given(path=st.sampled_from(LEAVES), kind=st.sampled_from(sorted(CORRUPTIONS)))
+def test_corrupted_leaf_is_refused_naming_the_key(path, kind):
+    doc = _copy(DOC)
+    parent = _get(doc, path[:-1])
+    parent[path[-1]] = CORRUPTIONS[kind](parent[path[-1]])
+    try:
+        text = toml_dumps(doc)
+    except TypeError:  # not representable in TOML: nothing to test
+        return
+    with pytest.raises(ModelError) as err:
+        loads(text, "corrupt.toml")
+    message = str(err.value)
+    assert "\n" not in message and message.startswith("corrupt.toml: ")
+    key = ".".join(path)
+    assert key in message or (kind == "extra_key" and f"{key}" in message), message
+
+
+@FAST
+@given(path=st.sampled_from(LEAVES))
+def test_missing_key_is_named(path):
+    doc = _copy(DOC)
+    del _get(doc, path[:-1])[path[-1]]
+    with pytest.raises(ModelError, match=r"missing|unknown|directions|points") as err:
+        loads(toml_dumps(doc), "m.toml")
+    assert ".".join(path[:-1]) in str(err.value) or path[-1] in str(err.value)
+
+
+@FAST
+@given(key=st.sampled_from([".".join(p) for p in SCALARS]),
+       text=st.one_of(st.text(max_size=12), st.sampled_from(["1e400 kg", "-0 N", "inf N/mm", "[1,2] m", "3 furlong"])))
+def test_overrides_never_raise_anything_but_model_error(model, key, text):
+    try:
+        model.with_overrides([parse_override("set", f"{key}={text}")])
+    except ModelError as exc:
+        assert "\n" not in str(exc)
+
+
+@settings(max_examples=200, deadline=None)
+@given(blob=st.text(max_size=400))
+def test_fuzz_arbitrary_text(blob):
+    """Bounded fuzz: any text is either a model or a ModelError, never a crash."""
+    try:
+        loads(blob, "fuzz.toml")
+    except ModelError:
+        pass
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(path=st.sampled_from(LEAVES), kind=st.sampled_from(["garbage", "nan", "huge", "unit_typo"]))
+def test_cli_exit_status_two_and_one_line(tmp_path_factory, capsys, path, kind):
+    doc = _copy(DOC)
+    parent = _get(doc, path[:-1])
+    parent[path[-1]] = CORRUPTIONS[kind](parent[path[-1]])
+    d = tmp_path_factory.mktemp("cli")
+    f = d / "bad.toml"
+    f.write_text(toml_dumps(doc))
+    assert cli.main(["modes", "--model", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and ".".join(path) in err
+
+
+def test_model_file_is_data_not_code(tmp_path):
+    """Nothing in the file is evaluated: an expression that would leave a file behind is only a bad unit."""
+    marker = tmp_path / "pwned"
+    evil = DEFAULT_MODEL_PATH.read_text().replace(
+        '"301.4 kg"', f'"301.4 __import__(\'os\').system(\'touch {marker}\')"', 1)
+    with pytest.raises(ModelError, match="powertrain.mass"):
+        loads(evil, "evil.toml")
+    assert not marker.exists()
+
+
+def test_no_key_can_name_a_file(tmp_path):
+    """The model file has no file paths at all: an attempt to add one is an unknown key."""
+    text = DEFAULT_MODEL_PATH.read_text().replace("[meta]\n", '[meta]\ninclude = "../../etc/passwd"\n', 1)
+    with pytest.raises(ModelError, match="meta.include: unknown key"):
+        loads(text, "m.toml")
+    text = DEFAULT_MODEL_PATH.read_text().replace("[seat]\n", '[seat]\nfile = "../../etc/passwd"\n', 1)
+    with pytest.raises(ModelError, match="seat.file: unknown key"):
+        loads(text, "m.toml")
