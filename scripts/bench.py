@@ -86,13 +86,119 @@ def what_if(model, repeat):
     ]
 
 
+def _level_error(model, fd_db, accel, spp) -> float:
+    """|level of the last ~1 s of whole periods of ``accel`` (``spp`` uniform samples per period) − the
+    frequency-domain level| (dB)."""
+    from suv_mj import spectrum
+
+    periods = int(model.excitation.frequency)
+    a = np.asarray(accel)[-periods * spp:]
+    return abs(spectrum.level_db(spectrum.harmonic(a, periods), model.seat.level_reference) - fd_db)
+
+
 @bench
 def time_domain(model, repeat):
-    """The idle run to convergence (MuJoCo rollout)."""
-    from suv_mj import mjcf, simulate
+    """10 s of idle: MuJoCo (Python loop, rollout) vs solve_ivp (RK45, LSODA) vs an exact-discretisation loop on
+    the same linear system, each at the coarsest setting that keeps the 27.7 Hz level within 0.1 dB; and the time
+    to a converged level from rest vs from the linear path's steady state."""
+    import mujoco
+    import scipy.linalg as sla
+    from scipy.integrate import solve_ivp
 
-    mjm = mjcf.compile_model(model)
-    return [("idle run to convergence (rollout, RK4)", median_time(lambda: simulate.idle(model, mjm), repeat), None, {})]
+    from suv_mj import linear, mjcf, simulate
+    from suv_mj.excitation import gas_torque_amplitude
+    from suv_mj.model import Override
+
+    T = 10.0
+    sys_ = linear.linearize(model)
+    fd_db = linear.seat_level(model, sys_)[0]
+    amp = gas_torque_amplitude(model.excitation)
+    f = model.excitation.frequency
+    w = 2 * np.pi * f
+    rows = []
+
+    # MuJoCo RK4: the fewest steps per period within 0.1 dB (the shipped model uses 36 for margin).
+    for spp in (8, 10, 12, 18, 24, 36):
+        m = model.with_overrides([Override("set", "solver.steps_per_period", spp)])
+        mjm = mjcf.compile_model(m)
+        dt = mjm.opt.timestep
+        n = int(round(T / dt))
+        ctrl = simulate.zoh_samples(amp, f, dt, 0, n)
+        data = mujoco.MjData(mjm)
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        x0 = np.empty(mujoco.mj_stateSize(mjm, spec))
+        mujoco.mj_getState(mjm, data, x0, spec)
+        adr = mjm.sensor(mjcf.SEAT_ACCEL).adr[0] + 2
+        _, sens = simulate.rollout(mjm, data, x0, ctrl)
+        if _level_error(m, fd_db, sens[:, adr], spp) < 0.1:
+            break
+
+    def python_loop():
+        d = mujoco.MjData(mjm)
+        out = np.empty(n)
+        for k in range(n):
+            d.ctrl[0] = ctrl[k]
+            mujoco.mj_step(mjm, d)
+            out[k] = d.sensordata[adr]
+        return out
+
+    t_rollout = median_time(lambda: simulate.rollout(mjm, mujoco.MjData(mjm), x0, ctrl), repeat)
+    t_loop = median_time(python_loop, max(1, repeat // 2))
+    rows += [(f"10 s idle, MuJoCo RK4 rollout ({spp} steps/period)", t_rollout, None,
+              {"sim_s_per_wall_s": T / t_rollout, "steps_per_s": n / t_rollout}),
+             (f"10 s idle, MuJoCo RK4 Python mj_step loop ({spp} steps/period)", t_loop,
+              f"10 s idle, MuJoCo RK4 rollout ({spp} steps/period)", {"steps_per_s": n / t_loop})]
+
+    A = sys_.state_matrix
+    nv = len(sys_.M)
+    b = np.concatenate([np.zeros(nv), np.linalg.solve(sys_.M, sys_.B)]) * amp
+    c = sys_.c_accel
+
+    def rhs(t, x):
+        return A @ x + b * np.sin(w * t)
+
+    t_eval = np.arange(int(round(T * f * 36))) / (36 * f)  # output on a whole-period grid for the FFT
+    for method in ("RK45", "LSODA"):
+        for rtol in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+            sol = solve_ivp(rhs, (0, T), np.zeros(2 * nv), method=method, rtol=rtol, atol=rtol * 1e-6,
+                            t_eval=t_eval)
+            if _level_error(model, fd_db, c @ sol.y, 36) < 0.1:
+                break
+        t_ivp = median_time(lambda: solve_ivp(rhs, (0, T), np.zeros(2 * nv), method=method, rtol=rtol,
+                                              atol=rtol * 1e-6, t_eval=t_eval), max(1, repeat // 2))
+        rows.append((f"10 s idle, solve_ivp {method} (rtol {rtol:g})", t_ivp,
+                     f"10 s idle, MuJoCo RK4 rollout ({spp} steps/period)", {"sim_s_per_wall_s": T / t_ivp}))
+
+    # Exact discretisation (zero-order hold of the sampled torque): x_{k+1} = Φ x_k + Γ u_k.
+    dt = 1.0 / (f * 36)
+    n_exact = int(round(T / dt))
+    aug = sla.expm(np.block([[A, b[:, None] / amp], [np.zeros((1, 2 * nv + 1))]]) * dt)
+    Phi, Gam = aug[:2 * nv, :2 * nv], aug[:2 * nv, -1]
+    u = simulate.zoh_samples(amp, f, dt, 0, n_exact)
+
+    def exact_loop():
+        x = np.zeros(2 * nv)
+        out = np.empty(n_exact)
+        for k in range(n_exact):
+            out[k] = c @ x
+            x = Phi @ x + Gam * u[k]
+        return out
+
+    t_exact = median_time(exact_loop, max(1, repeat // 2))
+    rows.append(("10 s idle, exact discretisation loop (36 steps/period)", t_exact,
+                 f"10 s idle, MuJoCo RK4 rollout ({spp} steps/period)", {}))
+
+    mjm36 = mjcf.compile_model(model)
+    t_rest = median_time(lambda: simulate.idle(model, mjm36, sys=sys_), repeat)
+
+    def steady():
+        init = simulate.steady_state(model, amp, sys=sys_)
+        return simulate.harmonic_run(model, mjm36, amp, initial=init, min_windows=2, window_periods=4)
+
+    t_steady = median_time(steady, repeat)
+    rows += [("converged idle level, from rest (baseline)", t_rest, None, {}),
+             ("converged idle level, from the steady state", t_steady, "converged idle level, from rest (baseline)", {})]
+    return rows
 
 
 @bench

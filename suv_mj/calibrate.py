@@ -88,11 +88,11 @@ class Calibration:
 
 def load_calibration(path: str | Path | None = None) -> Calibration:
     """Read and check the calibration file (prior inside bounds, known kinds)."""
+    from .io import read_text
+
     path = Path(path) if path is not None else DEFAULT_CALIBRATION
     try:
-        doc = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelError(f"{path}: no such file") from None
+        doc = tomllib.loads(read_text(path, str(path), ModelError))
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{path}: malformed TOML: {exc}") from None
     settings = doc.get("settings", {})

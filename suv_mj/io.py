@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["atomic_write_bytes", "atomic_write_json", "atomic_write_text", "to_jsonable"]
+__all__ = ["atomic_write_bytes", "atomic_write_json", "atomic_write_text", "read_text", "to_jsonable"]
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> Path:
@@ -49,3 +49,13 @@ def to_jsonable(obj: Any) -> Any:
 
 def atomic_write_json(path: Path, obj: Any) -> Path:
     return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2, sort_keys=False) + "\n")
+
+
+def read_text(path: Path, label: str, error: type[Exception]) -> str:
+    """The UTF-8 text of an input file, or ``error`` with one line: "<label>: no such file" / "cannot read"."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error(f"{label}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{label}: cannot read ({exc.__class__.__name__})") from None

@@ -76,7 +76,9 @@ def generate(model: Model, *, free: Iterable[str] | None = None, drive: str = DR
     etree.SubElement(root, "compiler", angle="radian", autolimits="true", inertiafromgeom="false")
     opt = etree.SubElement(root, "option", timestep=_f(1.0 / (model.excitation.frequency * s.steps_per_period)),
                            integrator=s.integrator, gravity="0 0 0")
-    etree.SubElement(opt, "flag", contact="disable")
+    # No contacts or constraints exist in this model; with auto-reset off an unstable step gives NaN, which the
+    # simulation reports, instead of a silent reset to rest.
+    etree.SubElement(opt, "flag", contact="disable", constraint="disable", autoreset="disable")
     visual = etree.SubElement(root, "visual")
     etree.SubElement(visual, "global", offwidth="1280", offheight="720")
     etree.SubElement(root, "statistic", center="-1.2 0 0.5", extent="4.5")

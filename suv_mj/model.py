@@ -638,15 +638,10 @@ def load(path: str | Path | None = None, overrides: Iterable[Override] = ()) -> 
     ModelError
         On any problem, with a one-line message naming the file and key.
     """
+    from .io import read_text
+
     path = Path(path) if path is not None else DEFAULT_MODEL_PATH
-    where = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ModelError(f"{where}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelError(f"{where}: cannot read: {exc.__class__.__name__}") from None
-    return loads(text, where, overrides)
+    return loads(read_text(path, str(path), ModelError), str(path), overrides)
 
 
 # ------------------------------------------------------------------------------------------ overrides

@@ -20,6 +20,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from ..io import read_text
 from .. import linear, mjcf, modeid, simulate
 from ..model import Model, ModelError, Override, parse_override
 from ..parametric import ParametricSystem
@@ -296,12 +297,7 @@ def read_cases(path: str | Path) -> list[Case]:
         One line naming the file (and case or line) and what is wrong.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise StudyError(f"--cases {path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise StudyError(f"--cases {path}: cannot read ({exc.__class__.__name__})") from None
+    text = read_text(path, f"--cases {path}", StudyError)
     if path.suffix.lower() == ".toml":
         cases = _toml_cases(path, text)
     elif path.suffix.lower() == ".csv":
