@@ -372,6 +372,7 @@ COMMANDS.update({"whatif": cmd_whatif, "study": cmd_study})
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``suv-mj`` with ``argv`` (default: the process arguments); returns the exit status (2: bad input)."""
     from .model import ModelError
     from .simulate import DivergedError
 

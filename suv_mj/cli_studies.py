@@ -72,6 +72,7 @@ def add_parsers(sub, common, parser_class) -> None:
 
 # ------------------------------------------------------------------------------------------ whatif
 def cmd_whatif(args) -> int:
+    """``suv-mj whatif``: one variant (``--set``/``--scale``) or a ``--cases`` file against the baseline."""
     from .cli import UsageError, _load
     from .io import atomic_write_json, atomic_write_text
     from .model import load, parse_override
@@ -136,6 +137,7 @@ def _staging(target: Path) -> Path:
 
 
 def cmd_study(args) -> int:
+    """``suv-mj study NAME``: run one design study into a run folder, resumable from its store."""
     import importlib
 
     from .cli import UsageError, _load

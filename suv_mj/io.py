@@ -31,6 +31,7 @@ def atomic_write_bytes(path: Path, data: bytes) -> Path:
 
 
 def atomic_write_text(path: Path, text: str) -> Path:
+    """:func:`atomic_write_bytes` of UTF-8 text."""
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
@@ -48,6 +49,7 @@ def to_jsonable(obj: Any) -> Any:
 
 
 def atomic_write_json(path: Path, obj: Any) -> Path:
+    """:func:`atomic_write_text` of ``obj`` as indented JSON (numpy values converted)."""
     return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2, sort_keys=False) + "\n")
 
 

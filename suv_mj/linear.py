@@ -69,6 +69,8 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6) -> Lin
 
     Parameters
     ----------
+    model : Model
+        The model; its MJCF is generated and compiled here (geometry changes need this, what-ifs do not).
     timestep : float
         Step h (s) of the linearised Euler step; the recovered continuous matrices do not depend on it
         (a test shows this), only the finite-difference error does.
@@ -251,4 +253,5 @@ def seat_level(model: Model, sys: LinearSystem | None = None) -> tuple[float, co
 
 
 def dof_names() -> tuple[str, ...]:
+    """MuJoCo's 13 joint names in the model's order (``powertrain.z`` … ``rear_floor.ry``)."""
     return tuple(mjcf.joint_name(b, d) for b, d in DOFS)

@@ -74,11 +74,15 @@ def identify(model: Model, sys: LinearSystem, md: Modes, previous: tuple[np.ndar
 
     Parameters
     ----------
+    model, sys, md
+        The model, its linear system and its modes (:func:`suv_mj.linear.modes`).
     previous : (shapes, ids), optional
         The previous step of a sweep. Its MAC against the new shapes is added to the energy scores with
         ``mac_weight``: it decides between modes of the same kind (the two bending modes, floor bounce vs
         pitch) and keeps names continuous, while the energy scores keep each name on its physical
         character where modes veer (MAC alone follows the eigen-branch, which swaps character at a veering).
+    mac_weight : float
+        Weight of the MAC against the energy scores (each in [0, 1]).
     """
     from scipy.optimize import linear_sum_assignment
 

@@ -129,6 +129,8 @@ def operating_deflection(model: Model, sys: linear.LinearSystem | None = None, *
 
     Parameters
     ----------
+    model : Model
+        Supplies the measurement points, the excitation and the geometry.
     sys : LinearSystem, optional
         :func:`suv_mj.linear.linearize` of ``model`` (computed when not given).
     frequency_hz : float, optional

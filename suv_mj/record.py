@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -238,6 +239,12 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
 
     Parameters
     ----------
+    model : Model
+        The model that ran (bodies, connectors, seat, the dB reference).
+    run : HarmonicRun
+        The time-domain run to record.
+    path : str or Path
+        The ``.rrd`` file to write.
     magnification : float
         Factor applied to displacements and rotations in the 3D scene of the run (stated in the recording).
     frame_stride : int
@@ -266,7 +273,8 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
     order = np.argsort(md.frequency_hz)
     mode_views = [(f"/modes/{ids[k]}", f"{ids[k]} {md.frequency_hz[k]:.2f} Hz") for k in order]
 
-    rec = rr.RecordingStream("suv_mj", recording_id=f"{model.digest[:16]}")
+    # A fresh id per recording: two runs of the same model opened together must not merge in the viewer.
+    rec = rr.RecordingStream("suv_mj", recording_id=str(uuid.uuid4()))
     try:
         rec.save(tmp, default_blueprint=blueprint(mode_views, magnification, ods_mag, f))
         rec.send_property("suv_mj", rr.AnyValues(magnification=magnification, ods_magnification=ods_mag,

@@ -14,6 +14,7 @@ __all__ = ["RunFolder", "package_versions"]
 
 
 def package_versions() -> dict[str, str]:
+    """Installed versions of this package and of what its numbers depend on (for summary.json)."""
     out = {}
     for name in ("suv-mj", "mujoco", "numpy", "scipy", "lxml", "rerun-sdk", "pint"):
         try:

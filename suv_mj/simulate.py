@@ -140,6 +140,10 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
         Compiled by :func:`suv_mj.mjcf.compile_model` (its time step must be 1/(f·steps_per_period)).
     amplitude : float
         Peak of the drive, N·m (or N for a slide joint).
+    frequency : float, optional
+        Drive frequency (Hz); default ``excitation.frequency``.
+    max_duration : float, optional
+        Give up after this much simulated time (s); default ``solver.max_duration``.
     min_windows : int
         Windows simulated before convergence is judged (the first one holds the start-up transient).
     initial : (qpos, qvel), optional

@@ -133,3 +133,18 @@ def test_calibrate_command_rewrites_a_model_file(tmp_path, model_text):
     assert "calibrated (c.toml: " in model_file.read_text()
     load(model_file)
     assert (tmp_path / "CALIBRATION.md").exists() and (tmp_path / "run" / "calibration_report.md").exists()
+
+
+def test_erratum_8_per_wheel_is_nearer_table3(model):
+    """Suspension 28.9/31.6 N/mm per wheel (as modelled) vs per axle (half per spring): per wheel is nearer Table 3."""
+    from suv_mj.model import Override
+
+    per_axle = model.with_overrides([Override("scale", "suspension.front.stiffness", 0.5),
+                                     Override("scale", "suspension.rear.stiffness", 0.5)])
+    wheel, axle = cal.frequencies(model), cal.frequencies(per_axle)
+    rigid = ("floor.bounce", "floor.pitch")
+    err = lambda f: sum(np.log(f[k] / paper.TABLE3[k][0]) ** 2 for k in rigid)  # noqa: E731
+    assert all(axle[k] < wheel[k] for k in rigid)
+    assert err(wheel) < 0.5 * err(axle), (wheel, axle)
+    # the body bounce, the paper's lowest mode, is the one per wheel gets close to (within 15 %)
+    assert abs(wheel["floor.bounce"] / 1.2 - 1) < 0.15 < abs(axle["floor.bounce"] / 1.2 - 1)

@@ -25,6 +25,8 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
 
     Parameters
     ----------
+    anova, sobol, optimum, paths
+        The study results to draw from; any may be None.
     top_share : float
         Variables with an ANOVA share at or above this (%) are named as the ones that matter.
     """

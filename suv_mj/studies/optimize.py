@@ -285,6 +285,8 @@ def run(
 
     Parameters
     ----------
+    model, store, workers, scheduler, progress, ps
+        The studies' common call shape (see :mod:`suv_mj.studies`).
     seed, popsize, maxiter, tol
         Of the differential evolution (fixed seed: the same optimum every run).
     confirm : bool

@@ -54,6 +54,12 @@ def sobol_indices(
 
     Parameters
     ----------
+    fun : callable
+        (m, p) array of designs → (m,) outputs.
+    bounds : sequence of (low, high)
+        The box, one pair per input.
+    names : sequence of str, optional
+        Input names (default x0, x1, ...).
     n : int
         Base sample size N (a power of two); ``fun`` is evaluated N (p + 2) times (no second-order indices).
     seed : int

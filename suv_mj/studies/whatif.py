@@ -206,10 +206,14 @@ def run(
     ----------
     model : Model
         The baseline.
+    name : str
+        The case's name in the results.
     overrides : sequence of Override
         Applied in order; see :func:`suv_mj.model.parse_override`.
     ps : ParametricSystem, optional
         The baseline's fast path, if already built.
+    progress : bool
+        Accepted for the studies' common call shape; one what-if takes well under a second, so no bar.
     """
     return _evaluate(_Baseline(model, ps), Case(name, tuple(overrides)))
 
