@@ -79,10 +79,31 @@ def what_if(model, repeat):
     t_full = median_time(full, repeat)
     t_fast = median_time(lambda: ps.seat_level({DESIGN_VARIABLES[0]: X[0, 0]}), repeat)
     t_batch = median_time(lambda: ps.seat_levels(DESIGN_VARIABLES, X), max(1, repeat // 2))
+    # The time domain of 20 what-ifs: one rollout over patched per-variant models from their steady states,
+    # against running each from rest.
+    import copy
+
+    from suv_mj import mjcf, simulate
+    from suv_mj.excitation import gas_torque_amplitude
+
+    base = mjcf.compile_model(model)
+    variants, mjms, systems = [], [], []
+    for row in X[:20]:
+        values = dict(zip(DESIGN_VARIABLES, row))
+        v = model.with_overrides([Override("set", k, x) for k, x in values.items()])
+        m = copy.copy(base)
+        mjcf.patch_model(m, v)
+        variants.append(v), mjms.append(m), systems.append(ps.system(values))
+    amp = gas_torque_amplitude(model.excitation)
+    t_serial = median_time(lambda: [simulate.idle(v, m) for v, m in zip(variants, mjms)], max(1, repeat // 3))
+    t_rollout = median_time(lambda: simulate.batch_levels(model, mjms, systems, amp), repeat)
     return [
         ("what-if, full path (baseline)", t_full, None, {}),
         ("what-if, parametric path", t_fast, "what-if, full path (baseline)", {}),
         ("6561 designs, parametric batch", t_batch, None, {"evaluations_per_s": 6561 / t_batch}),
+        ("20 what-ifs in the time domain, each from rest (baseline)", t_serial, None, {}),
+        ("20 what-ifs in the time domain, one rollout from steady states", t_rollout,
+         "20 what-ifs in the time domain, each from rest (baseline)", {}),
     ]
 
 

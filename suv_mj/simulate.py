@@ -18,7 +18,7 @@ from . import mjcf, spectrum
 from .excitation import gas_torque_amplitude
 from .model import Model, ModelError
 
-__all__ = ["DivergedError", "HarmonicRun", "STABLE_STEP", "TimeStepError", "check_time_step", "harmonic_run", "idle", "rollout", "steady_state", "zoh_samples"]
+__all__ = ["BatchLevel", "DivergedError", "HarmonicRun", "batch_levels", "STABLE_STEP", "TimeStepError", "check_time_step", "harmonic_run", "idle", "rollout", "steady_state", "zoh_samples"]
 
 
 class DivergedError(RuntimeError):
@@ -236,6 +236,67 @@ def steady_state(model: Model, amplitude: float, frequency: float | None = None,
     w = 2 * math.pi * (model.excitation.frequency if frequency is None else frequency)
     q_hat = np.linalg.solve(sys.K - w**2 * sys.M + 1j * w * sys.C, sys.B * amplitude)
     return q_hat.imag.copy(), w * q_hat.real
+
+
+@dataclass(frozen=True)
+class BatchLevel:
+    """One variant's converged level from :func:`batch_levels`: dB, complex amplitude (m/s²), converged."""
+
+    level_db: float
+    amplitude: complex
+    converged: bool
+
+
+def batch_levels(model: Model, mj_models, systems, amplitude: float, *, window_periods: int = 4) -> list[BatchLevel]:
+    """Seat levels of many variants in one ``mujoco.rollout`` call, each started at its steady state.
+
+    Parameters
+    ----------
+    model : Model
+        Supplies the solver settings, the drive frequency and the dB reference (shared by the variants).
+    mj_models : sequence of mujoco.MjModel
+        One compiled (or patched, :func:`suv_mj.mjcf.patch_model`) model per variant, all the same structure.
+    systems : sequence of LinearSystem
+        Each variant's linear system, for its steady-state start (:func:`steady_state`).
+    amplitude : float
+        Peak gas torque (N·m).
+    window_periods : int
+        Periods per FFT window; two windows are run and must agree within ``solver.tolerance_db``. A variant
+        that does not is rerun alone from rest (:func:`harmonic_run`), so no level is reported unconverged.
+    """
+    import mujoco
+    from mujoco import rollout as _rollout
+
+    s = model.solver
+    f = model.excitation.frequency
+    spp = s.steps_per_period
+    dt = 1.0 / (f * spp)
+    window = window_periods * spp
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    first = mj_models[0]
+    nq, nv = first.nq, first.nv
+    states = np.zeros((len(mj_models), mujoco.mj_stateSize(first, spec)))
+    for i, (mjm, sys) in enumerate(zip(mj_models, systems)):
+        data = mujoco.MjData(mjm)
+        mujoco.mj_getState(mjm, data, states[i], spec)
+        states[i, 1:1 + nq], states[i, 1 + nq:1 + nq + nv] = steady_state(model, amplitude, sys=sys)
+    ctrl = zoh_samples(amplitude, f, dt, 0, 2 * window)
+    mujoco.set_mju_user_warning(_quiet_warning)
+    datas = [mujoco.MjData(first) for _ in range(2)]
+    _, sens = _rollout.rollout(list(mj_models), datas, states, np.broadcast_to(ctrl[None, :, None],
+                                                                             (len(mj_models), 2 * window, 1)).copy())
+    adr = first.sensor(mjcf.SEAT_ACCEL).adr[0] + 2
+    out = []
+    for i, mjm in enumerate(mj_models):
+        a = sens[i, :, adr]
+        amps = [spectrum.harmonic(a[k * window:(k + 1) * window], window_periods) for k in range(2)]
+        lv = [spectrum.level_db(x, model.seat.level_reference) if x else -math.inf for x in amps]
+        if np.all(np.isfinite(a)) and abs(lv[1] - lv[0]) < s.tolerance_db:
+            out.append(BatchLevel(lv[1], amps[1], True))
+        else:  # not settled from the linear start (or diverged): the full run decides
+            run = harmonic_run(model, mjm, amplitude)
+            out.append(BatchLevel(run.level_db, run.amplitude, run.converged))
+    return out
 
 
 def idle(model: Model, mj_model=None, *, sys=None, **kwargs) -> HarmonicRun:

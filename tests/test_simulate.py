@@ -126,3 +126,27 @@ def test_steady_state_start_needs_only_a_few_periods(model):
     assert abs(fast.window_db[0] - fast.window_db[1]) < 0.01  # no start-up transient to speak of
     assert abs(fast.level_db - simulate.idle(model, mjm).level_db) < 0.05
     assert abs(fast.level_db - linear.seat_level(model)[0]) < 0.05
+
+
+def test_batched_variants_match_their_runs_from_rest(model):
+    """One rollout over per-variant patched models, each from its steady state, equals each run from rest."""
+    import copy
+
+    from suv_mj.excitation import gas_torque_amplitude
+    from suv_mj.model import DESIGN_VARIABLES
+    from suv_mj.parametric import ParametricSystem
+
+    ps = ParametricSystem.build(model)
+    base = mjcf.compile_model(model)
+    rng = np.random.default_rng(11)
+    variants, mjms, systems = [], [], []
+    for ratios in rng.uniform(0.5, 2.0, (4, len(DESIGN_VARIABLES))):
+        values = {k: ps.present[k] * r for k, r in zip(DESIGN_VARIABLES, ratios)}
+        v = model.with_overrides([Override("set", k, x) for k, x in values.items()])
+        m = copy.copy(base)
+        mjcf.patch_model(m, v)
+        variants.append(v), mjms.append(m), systems.append(ps.system(values))
+    batch = simulate.batch_levels(model, mjms, systems, gas_torque_amplitude(model.excitation))
+    for b, v, m in zip(batch, variants, mjms):
+        assert b.converged
+        assert abs(b.level_db - simulate.idle(v, m).level_db) < 0.05

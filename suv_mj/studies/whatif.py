@@ -20,8 +20,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..io import read_text
 from .. import linear, mjcf, modeid, simulate
+from ..excitation import gas_torque_amplitude
+from ..io import read_text
 from ..model import Model, ModelError, Override, parse_override
 from ..parametric import ParametricSystem
 from . import StudyError
@@ -148,7 +149,13 @@ def _variant_system(base: _Baseline, variant: Model) -> tuple[linear.LinearSyste
     return ps.base.with_matrices(M, K, C), changed
 
 
-def _evaluate(base: _Baseline, case: Case) -> WhatIf:
+def _prepare(base: _Baseline, case: Case, *, shared: bool = True):
+    """(variant, its LinearSystem, a compiled model holding it, changed keys, fast?) for one case.
+
+    ``shared``: patch the baseline's compiled model (restored by the caller); otherwise patch a copy.
+    """
+    import copy
+
     try:
         variant = base.model.with_overrides(case.overrides)
     except ModelError as exc:
@@ -156,7 +163,7 @@ def _evaluate(base: _Baseline, case: Case) -> WhatIf:
     sys_, changed = _variant_system(base, variant)
     fast = sys_ is not None
     if fast:
-        mjm = base.mj
+        mjm = base.mj if shared else copy.copy(base.mj)
         try:
             mjcf.patch_model(mjm, variant)
         except ValueError:  # an inertia whose principal axes turned: the compiled frame no longer fits
@@ -164,7 +171,15 @@ def _evaluate(base: _Baseline, case: Case) -> WhatIf:
     else:
         sys_ = linear.linearize(variant)
         mjm = mjcf.compile_model(variant)
-    run = simulate.idle(variant, mjm)
+    return variant, sys_, mjm, changed, fast
+
+
+def _evaluate(base: _Baseline, case: Case, td: simulate.BatchLevel | None = None) -> WhatIf:
+    """One case; ``td`` is its time-domain level when a batch has already run it."""
+    variant, sys_, mjm, changed, fast = _prepare(base, case, shared=td is None)
+    if td is None:
+        run = simulate.idle(variant, mjm)
+        td = simulate.BatchLevel(run.level_db, run.amplitude, run.converged)
     if mjm is base.mj:
         mjcf.patch_model(mjm, base.model)  # leave the shared compiled model as the baseline
     fd_db, _ = linear.seat_level(variant, sys_)
@@ -177,18 +192,18 @@ def _evaluate(base: _Baseline, case: Case) -> WhatIf:
         case.name,
         case.label,
         variant.excitation.frequency,
-        run.level_db,
-        abs(run.amplitude),
-        run.level_db,
+        td.level_db,
+        abs(td.amplitude),
+        td.level_db,
         fd_db,
         base.td_db,
         base.fd_db,
-        run.level_db - base.td_db,
+        td.level_db - base.td_db,
         fd_db - base.fd_db,
         modes,
         changed,
         fast,
-        run.converged,
+        td.converged,
     )
 
 
@@ -278,11 +293,16 @@ def run_cases(model: Model, cases: Sequence[Case], *, progress: bool = True) -> 
             model.with_overrides(c.overrides)
         except ModelError as exc:
             raise ModelError(f"case {c.name!r}: {exc}") from None
-    base = _Baseline(model)
+    base = _Baseline(model)  # the baseline runs from rest: the check of the steady-state starts below
+    # The time domain of every case in one mujoco.rollout call: per-case patched models, each started at
+    # its own linear steady state (exact), so two short windows suffice.
+    prepared = [_prepare(base, c, shared=False) for c in cases]
+    levels = simulate.batch_levels(model, [p[2] for p in prepared], [p[1] for p in prepared],
+                                   gas_torque_amplitude(model.excitation))
     out = []
     with progress_bar(len(cases), "whatif", progress) as bar:
-        for c in cases:
-            out.append(_evaluate(base, c))
+        for c, td in zip(cases, levels):
+            out.append(_evaluate(base, c, td))
             bar.update(1)
     return WhatIfBatch(tuple(out))
 
