@@ -59,6 +59,14 @@ def _parser() -> argparse.ArgumentParser:
     frf.add_argument("--points", type=int, default=2000, help="number of frequencies (default 2000)")
     sub.add_parser("ods", parents=[common],
                    help="operating deflection shape at 27.7 Hz: peak amplitude and dominant motion of each body")
+    rep = sub.add_parser("reproduce", parents=[common],
+                         help="regenerate reports/REPRODUCTION.md: the paper's tables and figures beside ours")
+    rep.add_argument("--out", type=Path, default=None, help="report folder (default reports/)")
+    rep.add_argument("--quick", action="store_true",
+                     help="a few seconds: no figures, Sobol indices or time-domain runs (the same numbers otherwise)")
+    rep.add_argument("--readme", type=Path, default=None,
+                     help="README whose reproduction block to refresh (default README.md, only without --out/--set/--scale)")
+    rep.add_argument("--no-readme", action="store_true", help="leave README.md alone")
     view = sub.add_parser("view", help="open a run's Rerun recording in the viewer")
     view.add_argument("recording", type=Path, metavar="RUN_OR_RRD", help="a run folder or an .rrd file")
     view.add_argument("--web", action="store_true", help="serve the web viewer and open it in the browser")
@@ -369,6 +377,53 @@ def cmd_study(args) -> int:
 
 
 COMMANDS.update({"whatif": cmd_whatif, "study": cmd_study})
+
+
+def cmd_reproduce(args) -> int:
+    from . import report
+
+    if args.readme is not None and args.no_readme:
+        raise UsageError("--readme and --no-readme: give one")
+    readme = args.readme
+    if readme is None and not (args.no_readme or args.out is not None or args.overrides):
+        readme = Path("README.md") if Path("README.md").is_file() else None  # the checkout's, run from its root
+    if readme is not None:  # refuse a README without the markers before anything runs
+        try:
+            report.readme_block(readme.read_text(encoding="utf-8"), str(readme))
+        except OSError as exc:
+            raise UsageError(f"--readme {readme}: cannot read ({exc.__class__.__name__})") from None
+        except report.ReportError as exc:
+            if args.readme is not None:
+                raise UsageError(str(exc)) from None
+            _progress(f"suv-mj: {exc}; README left alone")
+            readme = None
+    out_dir = Path("reports") if args.out is None else args.out
+    if out_dir.exists() and not out_dir.is_dir():
+        raise UsageError(f"--out {out_dir}: exists and is not a folder")
+    model = _load(args)
+    rep = report.build(model, quick=args.quick, progress=None if args.json else lambda m: _progress(f"  {m}"))
+    try:
+        path = rep.write(out_dir)
+        changed = report.refresh_readme(readme, rep.readme_block) if readme is not None else False
+    except report.ReportError as exc:
+        raise UsageError(str(exc)) from None
+    except OSError as exc:
+        raise UsageError(f"--out {out_dir}: cannot write the report ({exc.strerror or exc})") from None
+    out = {**rep.headline, "report": str(path), "figures": [str(out_dir / n) for n in rep.figures],
+           "quick": rep.quick, "readme": str(readme) if readme is not None else None, "readme_changed": changed}
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"seat level at {out['frequency_hz']:g} Hz: {out['seat_level_db']:.2f} dB; our optimum "
+          f"{out['optimum_db']:.2f} dB ({out['optimum_delta_db']:+.2f} dB); the paper's optimum in this model "
+          f"{out['paper_optimum_db']:.2f} dB ({out['paper_optimum_delta_db']:+.2f} dB)")
+    print(f"  report: {path} ({len(rep.figures)} figures{', quick' if rep.quick else ''})")
+    if readme is not None:
+        print(f"  {readme}: reproduction block {'refreshed' if changed else 'already current'}")
+    return 0
+
+
+COMMANDS.update({"reproduce": cmd_reproduce})
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -72,7 +72,9 @@ def sobol_indices(
     problem = {"num_vars": len(bounds), "names": list(names), "bounds": [list(map(float, b)) for b in bounds]}
     X = sample.sample(problem, n, calc_second_order=False, seed=seed)
     Y = np.asarray(fun(X), dtype=float)
-    res = analyze.analyze(problem, Y, calc_second_order=False, seed=seed, print_to_console=False)
+    # SALib's analyze treats a seed of 0 as "no seed" (its bootstrap would then draw from numpy's global
+    # generator): shift it, so every seed, 0 included, gives the same confidence intervals every run.
+    res = analyze.analyze(problem, Y, calc_second_order=False, seed=int(seed) + 1, print_to_console=False)
     return SobolIndices(
         names,
         np.asarray(res["S1"]),

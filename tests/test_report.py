@@ -1,0 +1,115 @@
+"""``suv-mj reproduce``: the committed report and the README's reproduction block are what the model gives today.
+
+A quick rendering (no figures, Sobol indices or time-domain runs; a few seconds) is made in a temporary folder,
+with a copy of README.md; each of its marked sections must be in the committed reports/REPRODUCTION.md word for
+word, and refreshing the README copy must change nothing. Its numbers are checked against independent
+references where there are any (the paper's Lagrange formulation, the paper's tables).
+"""
+
+import contextlib
+import difflib
+import io
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from suv_mj import cli, paper, report
+from suv_mj.model import DESIGN_VARIABLES
+
+ROOT = Path(__file__).resolve().parent.parent
+COMMITTED = ROOT / "reports" / report.REPORT_NAME
+REGENERATE = f"regenerate with `{report.REGENERATE}` from the repository root and commit reports/ and README.md"
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    """(JSON printed, fresh markdown, README copy after refresh) of ``suv-mj reproduce --quick``."""
+    tmp = tmp_path_factory.mktemp("reproduce")
+    readme = tmp / "README.md"
+    shutil.copy(ROOT / "README.md", readme)
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = cli.main(["reproduce", "--quick", "--json", "--out", str(tmp / "reports"), "--readme", str(readme)])
+    assert code == 0
+    out = json.loads(buf.getvalue())
+    return out, Path(out["report"]).read_text(encoding="utf-8"), readme.read_text(encoding="utf-8")
+
+
+def _diff(old: str, new: str, n: int = 12) -> str:
+    lines = list(difflib.unified_diff(old.splitlines(), new.splitlines(), "committed", "model today", lineterm="", n=0))
+    return "\n".join(lines[:n])
+
+
+def test_committed_report_matches_the_model(quick):
+    _, fresh, _ = quick
+    assert COMMITTED.exists(), f"{COMMITTED.relative_to(ROOT)} is missing: {REGENERATE}"
+    new = report.parse_sections(fresh)
+    old = report.parse_sections(COMMITTED.read_text(encoding="utf-8"))
+    assert {"header", "table3", "table4", "table5", "eq6", "ods", "errata", "assumptions"} <= set(new)
+    stale = [k for k in new if old.get(k) != new[k]]
+    detail = "\n\n".join(f"[{k}]\n" + _diff(old.get(k, ""), new[k]) for k in stale[:3])
+    assert not stale, f"reports/REPRODUCTION.md is out of date (sections {', '.join(stale)}): {REGENERATE}\n{detail}"
+
+
+def test_committed_report_has_its_figures():
+    text = COMMITTED.read_text(encoding="utf-8")
+    names = re.findall(r"!\[[^\]]*\]\(([^)]+\.png)\)", text)
+    assert len(names) >= 5, f"the committed report is not a full rendering (no figures): {REGENERATE}"
+    missing = [n for n in names if not (COMMITTED.parent / n).is_file()]
+    assert not missing, f"figures missing from reports/: {missing}: {REGENERATE}"
+
+
+def test_readme_block_matches_the_model(quick):
+    out, _, refreshed = quick
+    committed = report.readme_block((ROOT / "README.md").read_text(encoding="utf-8"))
+    fresh = report.readme_block(refreshed)
+    assert committed == fresh, f"README.md's reproduction block is out of date: {REGENERATE}\n{_diff(committed, fresh)}"
+    assert out["readme_changed"] is False
+
+
+def test_quick_json_and_numbers_against_references(quick):
+    out, fresh, _ = quick
+    assert out["quick"] is True and out["figures"] == []
+    for key in ("seat_level_db", "optimum_db", "optimum_delta_db", "paper_optimum_db", "paper_optimum_delta_db",
+                "report", "model_digest"):
+        assert key in out
+    assert out["optimum_delta_db"] < 0  # an optimum in a box that contains the present design cannot be worse
+    assert out["optimum_delta_db"] == pytest.approx(out["optimum_db"] - out["seat_level_db"], abs=1e-6)
+    # Independent references: the paper's own constrained formulation (eq. 26, eq. 30) and its Table 3.
+    assert out["lagrange_seat_level_db"] == pytest.approx(out["seat_level_db"], abs=1e-3)
+    assert set(out["table3"]) == set(paper.TABLE3)
+    for mid, row in out["table3"].items():
+        assert row["lagrange_frequency_hz"] == pytest.approx(row["frequency_hz"], rel=1e-5), mid
+        assert (row["paper_simulation_hz"], row["paper_experiment_hz"]) == paper.TABLE3[mid]
+    assert "Quick rendering" in fresh and "![" not in fresh
+
+
+def test_paper_table4_as_printed_gives_the_ratios_the_studies_use(model):
+    assert set(paper.TABLE4) == set(paper.TABLE4_RATIOS) == set(DESIGN_VARIABLES)
+    for key, (present, lo, hi, optimised) in paper.TABLE4.items():
+        if present is None:  # erratum 5: the radiator's present mass is Table 1's
+            present = model.bodies["radiator"].mass
+        assert paper.TABLE4_RATIOS[key] == pytest.approx(optimised / present, rel=1e-12), key
+        assert lo <= optimised <= hi, key
+
+
+def test_readme_block_replacement_leaves_the_rest_alone():
+    text = f"intro\n{report.README_BEGIN}\nold\n{report.README_END}\nrest\n"
+    new = report.replace_block(text, "fresh table")
+    assert new == f"intro\n{report.README_BEGIN}\nfresh table\n{report.README_END}\nrest\n"
+    assert report.readme_block(new) == "fresh table"
+    with pytest.raises(report.ReportError, match="no '<!-- reproduction:begin -->'"):
+        report.replace_block("no markers here", "x")
+
+
+def test_readme_without_markers_is_refused_before_anything_runs(tmp_path, capsys):
+    readme = tmp_path / "README.md"
+    readme.write_text("# a README without the markers\n")
+    out = tmp_path / "never"
+    assert cli.main(["reproduce", "--quick", "--out", str(out), "--readme", str(readme)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("suv-mj: error:") and len(err.strip().splitlines()) == 1 and "reproduction:begin" in err
+    assert not out.exists()
