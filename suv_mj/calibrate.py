@@ -12,6 +12,7 @@ geometries that keep every targeted mode within tolerance and reports the spread
 from __future__ import annotations
 
 import math
+import os
 import re
 import tomllib
 from dataclasses import dataclass, field, replace
@@ -227,12 +228,41 @@ class CalibrationResult:
         return "\n".join(lines) + "\n"
 
 
+def _start_key(model: Model, calib: Calibration, x0: np.ndarray, max_nfev: int) -> str:
+    """What a start's result depends on: the model, the fit's settings and parameters, its initial point."""
+    import hashlib
+    import json
+
+    spec = json.dumps([model.digest, repr(calib.parameters), calib.regularization, calib.table3_tolerance,
+                       calib.table5_tolerance, calib.exclude, calib.exclude_table5, max_nfev, x0.tolist()])
+    return hashlib.sha256(spec.encode()).hexdigest()
+
+
 def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, max_nfev: int = 200,
-              progress: Callable[[str], None] | None = None) -> CalibrationResult:
+              progress: Callable[[str], None] | None = None, checkpoint: str | Path | None = None
+              ) -> CalibrationResult:
     """Bounded multi-start least squares (scipy ``least_squares``, trust-region reflective), seeded.
 
     The first start is the prior; the others are drawn uniformly inside the bounds with ``calib.seed``.
+
+    Parameters
+    ----------
+    model : Model
+        The model whose unpublished quantities are fitted (its fitted values are replaced, not used).
+    calib : Calibration
+        Parameters, priors, bounds, tolerances and exclusions.
+    starts : int, optional
+        Number of starts (default ``calib.starts``).
+    max_nfev : int
+        Residual evaluations per start.
+    progress : callable, optional
+        Called with one line per finished start.
+    checkpoint : path, optional
+        A JSON-lines file that gets each start's result as it completes; starts already in it (same model,
+        settings and initial point) are not run again, so an interrupted calibration resumes.
     """
+    import json
+
     from scipy.optimize import least_squares
 
     params = calib.fitted
@@ -241,22 +271,41 @@ def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, ma
     rng = np.random.default_rng(calib.seed)
     x0s = [calib.prior()] + [lo + rng.random(len(lo)) * (hi - lo) for _ in range(n_starts - 1)]
     fun = lambda x: residuals(model, calib, x)  # noqa: E731
-    best, costs = None, []
+    done: dict[str, dict] = {}
+    if checkpoint is not None and Path(checkpoint).exists():
+        for line in Path(checkpoint).read_text().splitlines():
+            try:
+                rec = json.loads(line)
+                done[rec["key"]] = rec
+            except (ValueError, KeyError, TypeError):  # a line cut short by the crash: run that start again
+                continue
+    best_x, best_cost, costs = None, math.inf, []
     for i, x0 in enumerate(x0s):
-        try:
-            sol = least_squares(fun, x0, bounds=(lo, hi), x_scale=hi - lo, diff_step=1e-4, max_nfev=max_nfev)
-        except (ValueError, np.linalg.LinAlgError) as exc:  # a start in a degenerate corner: skip it
-            if progress:
-                progress(f"start {i + 1}/{len(x0s)}: failed ({exc})")
-            continue
-        costs.append(float(sol.cost))
+        key = _start_key(model, calib, x0, max_nfev)
+        if key in done:
+            x_i, cost = np.array(done[key]["x"], dtype=float), float(done[key]["cost"])
+            note = " (from the checkpoint)"
+        else:
+            try:
+                sol = least_squares(fun, x0, bounds=(lo, hi), x_scale=hi - lo, diff_step=1e-4, max_nfev=max_nfev)
+            except (ValueError, np.linalg.LinAlgError) as exc:  # a start in a degenerate corner: skip it
+                if progress:
+                    progress(f"start {i + 1}/{len(x0s)}: failed ({exc})")
+                continue
+            x_i, cost, note = sol.x, float(sol.cost), ""
+            if checkpoint is not None:
+                with open(checkpoint, "a", encoding="utf-8") as fh:  # one line per start, flushed at once
+                    fh.write(json.dumps({"key": key, "start": i, "x": x_i.tolist(), "cost": cost}) + "\n")
+                    fh.flush()
+                    os.fsync(fh.fileno())
+        costs.append(cost)
         if progress:
-            progress(f"start {i + 1}/{len(x0s)}: cost {sol.cost:.4g}")
-        if best is None or sol.cost < best.cost:
-            best = sol
-    if best is None:
+            progress(f"start {i + 1}/{len(x0s)}: cost {cost:.4g}{note}")
+        if cost < best_cost:
+            best_x, best_cost = x_i, cost
+    if best_x is None:
         raise ModelError(f"{calib.source}: no start of the calibration converged")
-    x = best.x
+    x = best_x
     fitted = apply(model, params, x)
     r3, r5 = _target_residuals(fitted)
     span = hi - lo
@@ -271,7 +320,7 @@ def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, ma
     pinned = tuple(p.name for p, w in zip(params, weight) if w > 0.5)
     free = tuple(p.name for p, w in zip(params, weight) if w <= 0.5)
     exp = lambda r: {k: math.expm1(v) for k, v in zip(paper.TABLE3, r)}  # noqa: E731
-    return CalibrationResult(calib, x, float(best.cost), exp(r3), {k: math.expm1(v) for k, v in
+    return CalibrationResult(calib, x, float(best_cost), exp(r3), {k: math.expm1(v) for k, v in
                              zip(paper.TABLE5_OPTIMAL, r5)}, on_bound, sv, pinned, free, tuple(costs))
 
 

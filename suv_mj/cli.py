@@ -50,6 +50,8 @@ def _parser() -> argparse.ArgumentParser:
     cal.add_argument("--uncertainty", type=int, default=None, metavar="N",
                      help="no fit: sample N admitted geometries around the model as it is, report the spread")
     cal.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
+    cal.add_argument("--resume", action="store_true",
+                     help="continue the interrupted calibration of --out DIR from its finished starts")
     modes = sub.add_parser("modes", parents=[common], help="natural frequencies (MuJoCo, Lagrange) vs Table 3")
     modes.add_argument("--energy", action="store_true",
                        help="add energy shares per mode and modal contributions at the idle frequency")
@@ -286,8 +288,19 @@ def cmd_calibrate(args) -> int:
         print(json.dumps(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")
         return 0
     say = (lambda m: None) if args.json else (lambda m: _progress(f"  {m}"))
+    # Each finished start is kept in a staging folder beside the run folder until the run folder exists.
+    from .cli_studies import _staging
+
+    if args.resume and args.out is None:
+        raise UsageError("--resume needs --out DIR: the run folder of the interrupted calibration")
+    staging = _staging(folder.target)
+    if staging.exists() and not args.resume:
+        raise UsageError(f"--out {folder.target}: an interrupted calibration is kept in {staging}; add --resume")
+    staging.mkdir(parents=True, exist_ok=True)
+    checkpoint = staging / "calibration_starts.jsonl"
     say(f"calibrating {len(calib.fitted)} parameters against Tables 3 and 5 ...")
-    res = cal.calibrate(model, calib, starts=args.starts, max_nfev=args.max_evals, progress=say)
+    res = cal.calibrate(model, calib, starts=args.starts, max_nfev=args.max_evals, progress=say,
+                        checkpoint=checkpoint)
     report = res.report()
     if calib.exclude and not args.no_feasibility:
         say(f"feasibility: the joint fit with {', '.join(calib.exclude)} put back ...")
@@ -300,6 +313,7 @@ def cmd_calibrate(args) -> int:
     written = None
     with folder:
         atomic_write_text(folder.path / "calibration_report.md", report)
+        atomic_write_text(folder.path / "calibration_starts.jsonl", checkpoint.read_text())
         if not args.dry_run and not args.overrides:
             text = cal.write_calibrated(model_path, model, res)
             check = folder.path / "calibrated.toml"
@@ -310,6 +324,9 @@ def cmd_calibrate(args) -> int:
                 mjcf.write(calibrated, model_path.with_suffix(".xml"))
             atomic_write_text(Path(calib.source).with_name("CALIBRATION.md"), report)
             written = str(model_path)
+    import shutil
+
+    shutil.rmtree(staging, ignore_errors=True)  # the run folder now holds the starts
     out = {"cost": res.cost, "missed": list(res.missed()), "excluded": list(calib.exclude),
            "table3_error": res.table3_error, "table5_error": res.table5_error, "on_bound": list(res.on_bound),
            "pinned": list(res.pinned), "free": list(res.free), "written": written, "run_dir": str(folder.target)}

@@ -148,3 +148,29 @@ def test_erratum_8_per_wheel_is_nearer_table3(model):
     assert err(wheel) < 0.5 * err(axle), (wheel, axle)
     # the body bounce, the paper's lowest mode, is the one per wheel gets close to (within 15 %)
     assert abs(wheel["floor.bounce"] / 1.2 - 1) < 0.15 < abs(axle["floor.bounce"] / 1.2 - 1)
+
+
+def test_calibration_resumes_from_its_checkpoint(model, calib, tmp_path):
+    """Finished starts are kept as they complete; a rerun takes them from the checkpoint, same result."""
+    params = tuple(p for p in calib.parameters if p.name in ("roll_mount.z", "c2.x"))
+    reduced = replace(calib, parameters=params, starts=2)
+    ck = tmp_path / "starts.jsonl"
+    first = cal.calibrate(model, reduced, max_nfev=10, checkpoint=ck)
+    lines = ck.read_text().splitlines()
+    assert len(lines) == 2
+    ck.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])  # a crash cut the second line short
+    notes = []
+    again = cal.calibrate(model, reduced, max_nfev=10, checkpoint=ck, progress=notes.append)
+    assert "from the checkpoint" in notes[0] and "from the checkpoint" not in notes[1]
+    np.testing.assert_allclose(again.x, first.x, rtol=1e-12)
+
+
+def test_calibrate_command_does_not_restart_an_interrupted_fit_silently(tmp_path, capsys):
+    from suv_mj import cli
+
+    out = tmp_path / "run"
+    (tmp_path / ".run.store").mkdir()
+    assert cli.main(["calibrate", "--dry-run", "--out", str(out)]) == 2
+    assert "add --resume" in capsys.readouterr().err
+    assert cli.main(["calibrate", "--resume"]) == 2
+    assert "--resume needs --out" in capsys.readouterr().err
