@@ -217,10 +217,9 @@ def cmd_frf(args) -> int:
     from . import linear
     from .excitation import gas_torque_amplitude
     from .io import atomic_write_text
+    from .model import load
     from .plots import frf_figure
     from .runs import RunFolder
-
-    from .model import load
 
     variant = _load(args)
     base = load(args.model) if args.overrides else variant
@@ -228,12 +227,11 @@ def cmd_frf(args) -> int:
         raise UsageError(f"--points {args.points}: choose between 10 and 1000000")
     folder = RunFolder(args.out)
     f = np.linspace(0.5, 50.0, args.points)
-    curves = {"baseline": linear.frf(linear.linearize(base), f)}
-    if args.overrides:
-        curves["variant"] = linear.frf(linear.linearize(variant), f)
+    models = {"baseline": base, **({"variant": variant} if args.overrides else {})}
+    systems = {name: linear.linearize(m) for name, m in models.items()}
+    curves = {name: linear.frf(sys_, f) for name, sys_ in systems.items()}
     f_idle = base.excitation.frequency
-    levels = {name: float(linear.seat_level(m)[0]) for name, m in (("baseline", base), ("variant", variant))
-              if name in curves}
+    levels = {name: float(linear.seat_level(models[name], sys_)[0]) for name, sys_ in systems.items()}
     with folder:
         cols = [f] + [x for h in curves.values() for x in (np.abs(h), np.degrees(np.angle(h)))]
         header = "frequency_hz," + ",".join(f"{n}_abs_m_s2_per_Nm,{n}_phase_deg" for n in curves)
