@@ -308,6 +308,25 @@ def studies(model, repeat):
     ]
 
 
+@bench
+def engine_sweep(model, repeat):
+    """1000 engine speeds in the frequency domain after the model is built (target 20 ms), vs one speed per call."""
+    from suv_mj import linear, sweep
+
+    sys_ = linear.linearize(model)
+    rpm = np.linspace(650.0, 1100.0, 1000)
+    t_one = median_time(lambda: [sweep.seat_levels(model, sys_, [r]) for r in rpm[::10]], repeat) * 10
+    t_levels = median_time(lambda: sweep.seat_levels(model, sys_, rpm), repeat)
+    t_full = median_time(lambda: sweep.sweep(model, rpm, sys=sys_), repeat)
+    return [
+        ("sweep: 1000 speeds, one call per speed (baseline)", t_one, None, {}),
+        ("sweep: 1000 speeds, levels (one eigen-decomposition)", t_levels,
+         "sweep: 1000 speeds, one call per speed (baseline)", {"target_s": 0.020}),
+        ("sweep: 1000 speeds + modes, ids, Campbell background", t_full,
+         "sweep: 1000 speeds, one call per speed (baseline)", {"target_s": 0.020}),
+    ]
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--json", action="store_true")

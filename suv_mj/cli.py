@@ -38,6 +38,9 @@ def _parser() -> argparse.ArgumentParser:
     idle = sub.add_parser("idle", parents=[common], help="idle run: simulate, FFT at 27.7 Hz, modal cross-check")
     idle.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     idle.add_argument("--no-record", action="store_true", help="skip the Rerun recording")
+    from .speed import add_rpm_option
+
+    add_rpm_option(idle)
     ex = sub.add_parser("export-mjcf", parents=[common], help="write the generated MJCF")
     ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write")
     cal = sub.add_parser("calibrate", parents=[common],
@@ -59,8 +62,10 @@ def _parser() -> argparse.ArgumentParser:
                          help="seat acceleration per unit torque, 0.5-50 Hz (CSV + PNG); overrides give a second curve")
     frf.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
     frf.add_argument("--points", type=int, default=2000, help="number of frequencies (default 2000)")
-    sub.add_parser("ods", parents=[common],
-                   help="operating deflection shape at 27.7 Hz: peak amplitude and dominant motion of each body")
+    add_rpm_option(frf)
+    ods = sub.add_parser("ods", parents=[common],
+                         help="operating deflection shape at 27.7 Hz: peak amplitude and dominant motion of each body")
+    add_rpm_option(ods)
     rep = sub.add_parser("reproduce", parents=[common],
                          help="regenerate reports/REPRODUCTION.md: the paper's tables and figures beside ours")
     rep.add_argument("--out", type=Path, default=None, help="report folder (default reports/)")
@@ -75,14 +80,19 @@ def _parser() -> argparse.ArgumentParser:
     from .cli_studies import add_parsers  # whatif and the studies: their own module keeps this one small
 
     add_parsers(sub, common, _Parser)
+    from .cli_sweep import add_parser as add_sweep
+
+    add_sweep(sub, common)
     return p
 
 
 def _load(args):
     from .model import load, parse_override
 
+    from .speed import at_engine_speed
+
     overrides = [parse_override(op, text) for op, text in args.overrides]
-    return load(args.model, overrides)
+    return at_engine_speed(load(args.model, overrides), getattr(args, "rpm", None))
 
 
 def _progress(msg: str) -> None:
@@ -221,8 +231,10 @@ def cmd_frf(args) -> int:
     from .plots import frf_figure
     from .runs import RunFolder
 
+    from .speed import at_engine_speed
+
     variant = _load(args)
-    base = load(args.model) if args.overrides else variant
+    base = at_engine_speed(load(args.model), args.rpm) if args.overrides else variant
     if not 10 <= args.points <= 10**6:
         raise UsageError(f"--points {args.points}: choose between 10 and 1000000")
     folder = RunFolder(args.out)
@@ -439,6 +451,15 @@ def cmd_reproduce(args) -> int:
 
 
 COMMANDS.update({"reproduce": cmd_reproduce})
+
+
+def cmd_sweep(args) -> int:
+    from .cli_sweep import cmd_sweep as run
+
+    return run(args)
+
+
+COMMANDS.update({"sweep": cmd_sweep})
 
 
 def main(argv: list[str] | None = None) -> int:

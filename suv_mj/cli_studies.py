@@ -43,6 +43,9 @@ def add_parsers(sub, common, parser_class) -> None:
         help="named cases, .toml ([[case]] name/set/scale) or .csv (name, set:KEY, scale:KEY columns)",
     )
     w.add_argument("--out", type=Path, default=None, help="run folder (batch default runs/<timestamp>)")
+    from .speed import add_rpm_option
+
+    add_rpm_option(w, band=True)
     run_opts = ArgumentParser(add_help=False)
     run_opts.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     run_opts.add_argument(
@@ -68,6 +71,11 @@ def add_parsers(sub, common, parser_class) -> None:
     )
     for name in ("sensitivity", "optimize"):
         parsers[name].add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    for name, parser in parsers.items():
+        add_rpm_option(parser, band=name == "optimize")
+    parsers["optimize"].add_argument(
+        "--band-objective", choices=("max", "mean"), default="max",
+        help="with --rpm-band: minimise the worst case (max, default) or the mean level over the band")
 
 
 # ------------------------------------------------------------------------------------------ whatif
@@ -77,6 +85,7 @@ def cmd_whatif(args) -> int:
     from .io import atomic_write_json, atomic_write_text
     from .model import load, parse_override
     from .runs import RunFolder
+    from .speed import at_engine_speed
     from .studies import StudyError, whatif
     from .studies._common import csv_text
 
@@ -88,9 +97,16 @@ def cmd_whatif(args) -> int:
         overrides = [parse_override(op, text) for op, text in args.overrides]
         _load(args)  # validates every override before anything runs
         folder = RunFolder(args.out) if args.out is not None else None
-        base = load(args.model)
+        base = at_engine_speed(load(args.model), args.rpm)
         result = whatif.run(base, overrides)
         out = result.to_dict()
+        band_text = ""
+        if args.rpm_band is not None:
+            from .sweep import band_summary
+
+            band = band_summary(base, base.with_overrides(overrides), args.rpm_band)
+            out.update(band.to_json())
+            band_text = band.table()
         if folder is not None:
             with folder:
                 atomic_write_json(folder.path / "whatif.json", {**out, **_provenance(args, base)})
@@ -99,6 +115,8 @@ def cmd_whatif(args) -> int:
             print(json.dumps(out))
         else:
             print(result.table())
+            if band_text:
+                print(band_text)
             if folder is not None:
                 print(f"  run folder: {folder.target}")
         return 0
@@ -106,7 +124,7 @@ def cmd_whatif(args) -> int:
         cases = whatif.read_cases(args.cases)
     except StudyError as exc:
         raise UsageError(str(exc)) from None
-    model = load(args.model)
+    model = at_engine_speed(load(args.model), args.rpm)
     folder = RunFolder(args.out)
     batch = whatif.run_cases(model, cases, progress=True)
     with folder:
@@ -228,6 +246,13 @@ def _run_study(args, module, model, store):
     if name == "doe":
         r = module.run(model, **kw)
         extra["guide"] = guide.design_guide(anova=r.factorial_anova)
+        return r, extra
+    if name == "optimize" and args.rpm_band is not None:
+        from .studies import robust
+
+        r = robust.run(model, band=args.rpm_band, objective=args.band_objective, seed=args.seed, **kw)
+        d = doe.run(model, **kw)
+        extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r.nominal)
         return r, extra
     if name == "optimize":
         r = module.run(model, seed=args.seed, **kw)

@@ -64,7 +64,7 @@ class LinearSystem:
         return np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ self.K, -minv @ self.C]])
 
 
-def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6) -> LinearSystem:
+def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6, submodel: dict | None = None) -> LinearSystem:
     """Linearise the MuJoCo model about rest with centred differences (``mjd_transitionFD``).
 
     Parameters
@@ -76,10 +76,12 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6) -> Lin
         (a test shows this), only the finite-difference error does.
     eps : float
         Finite-difference perturbation (m, rad, N·m).
+    submodel : dict, optional
+        ``free``/``drive``/``probe`` for :func:`suv_mj.mjcf.generate`: a locked sub-model (closed-form checks).
     """
     import mujoco
 
-    mjm = mjcf.compile_model(model)
+    mjm = mjcf.compile_model(model, **(submodel or {}))
     mjm.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
     mjm.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
     mjm.opt.timestep = timestep

@@ -72,6 +72,9 @@ DESIGN_VARIABLES = (
 )
 
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
+#: excitation.frequency may differ from order × engine_speed by this fraction (the paper rounds 27.67 Hz to
+#: 27.7 Hz, 0.12 %); more is an inconsistent file or override, refused.
+FREQUENCY_TOLERANCE = 0.01
 CONNECTOR_KINDS = ("mount", "bushing", "hose", "suspension")
 FLOOR_JOINTS = {"c1": ("front_floor", "middle_floor"), "c2": ("middle_floor", "rear_floor")}
 
@@ -135,6 +138,9 @@ _SECTIONS = {
         "crank_radius": _Num("m", (), "positive", hi=10.0, lo=1e-4),
         "rod_length": _Num("m", (), "positive", hi=10.0, lo=1e-4),
         "fraction": _Num("", (), "unit_fraction"),
+        # Crank speed in rad/s (pint reads "830 rpm" as 86.9 rad/s); 60-20000 rpm.
+        "engine_speed": _Num("rad/s", (), "positive", hi=2100.0, lo=6.0),
+        "order": _Num("", (), "positive", hi=48.0),
     },
     "seat": {
         "body": _Str(BODY_NAMES),
@@ -209,7 +215,8 @@ class FloorJoint:
 
 @dataclass(frozen=True)
 class Excitation:
-    """Gas-torque parameters of the paper's eqs. 5–6 in SI (Hz, Pa, m², m, m, fraction)."""
+    """Gas-torque parameters of the paper's eqs. 5–6 in SI (Hz, Pa, m², m, m, fraction), the engine speed
+    ω (rad/s) and the engine order of the excitation (2 for the four-cylinder gas torque of eq. 6)."""
 
     frequency: float
     pressure: float
@@ -217,6 +224,18 @@ class Excitation:
     crank_radius: float
     rod_length: float
     fraction: float
+    engine_speed: float
+    order: float
+
+    @property
+    def order_frequency(self) -> float:
+        """order × ω / 2π (Hz): the excitation frequency the engine speed gives (2 × 830/60 = 27.67 Hz)."""
+        return self.order * self.engine_speed / (2.0 * math.pi)
+
+    @property
+    def rpm(self) -> float:
+        """The engine speed in rpm."""
+        return self.engine_speed * 60.0 / (2.0 * math.pi)
 
 
 @dataclass(frozen=True, eq=False)
@@ -683,6 +702,9 @@ def _apply(values: dict, o: Override, where: str) -> None:
             _scale_inertia(values, o.key, float(o.value))
     else:  # pragma: no cover - programming error
         raise ValueError(o.op)
+    if o.key in ("excitation.engine_speed", "excitation.order"):  # the frequency follows the engine
+        values["excitation.frequency"] = _frozen(
+            float(values["excitation.order"]) * float(values["excitation.engine_speed"]) / (2.0 * math.pi))
 
 
 def _scale_inertia(values: dict, mass_key: str, factor: float) -> None:
@@ -734,6 +756,10 @@ def _build(values: dict, prov: dict, decisions: dict, where: str) -> Model:
                                  *(float(values[f"{p}.{n}"]) for n in (
                                      "bending_stiffness", "torsion_stiffness", "bending_damping", "torsion_damping"))))
     ex = Excitation(*(float(values[f"excitation.{n}"]) for n in _SECTIONS["excitation"]))
+    if abs(ex.frequency - ex.order_frequency) > FREQUENCY_TOLERANCE * ex.order_frequency:
+        raise ModelError(f"{where}: excitation.frequency: {ex.frequency:g} Hz is not order × engine speed "
+                         f"({ex.order:g} × {ex.rpm:.6g} rpm / 60 = {ex.order_frequency:.4g} Hz) within "
+                         f"{FREQUENCY_TOLERANCE:.0%}; change excitation.engine_speed (in rpm) or use --rpm")
     seat = Seat(values["seat.body"], values["seat.point"], float(values["seat.level_reference"]))
     s = "solver."
     solver = Solver(values[s + "integrator"], int(values[s + "steps_per_period"]), int(values[s + "window_periods"]),

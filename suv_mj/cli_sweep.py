@@ -1,0 +1,74 @@
+"""The ``suv-mj sweep`` command: seat level against engine speed (frequency domain; ``--time-domain`` adds a run-up)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["add_parser", "cmd_sweep"]
+
+DEFAULT_RPM = "650:1100"
+
+
+def add_parser(sub, common) -> None:
+    """Add ``sweep`` to the subparsers ``sub`` of the main parser (``common``: --model/--set/--scale/--json)."""
+    from .speed import _range_type
+
+    p = sub.add_parser("sweep", parents=[common],
+                       help="seat level vs engine speed (order frequency), band marked; CSV, PNG, JSON, Campbell view")
+    p.add_argument("--rpm", dest="sweep_rpm", type=_range_type("--rpm"), default=None, metavar="LOW:HIGH",
+                   help=f"engine speeds to sweep (default {DEFAULT_RPM})")
+    p.add_argument("--points", type=int, default=451, metavar="N", help="number of speeds (default 451: 1 rpm steps)")
+    p.add_argument("--rpm-band", type=_range_type("--rpm-band"), default=None, metavar="LOW:HIGH",
+                   help="the idle-speed band to mark and summarise (default: idle ± 50 rpm, 780:880)")
+    p.add_argument("--time-domain", action="store_true",
+                   help="also run the engine up through the speeds in MuJoCo and track the order")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="run-up duration (s); default: the recommended sweep rate over the speed range")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
+
+
+def cmd_sweep(args) -> int:
+    """``suv-mj sweep``: validate, sweep, write the folder, print."""
+    import math
+
+    from .cli import UsageError, _load
+    from .model import load
+    from .runs import RunFolder
+    from .speed import parse_rpm_range
+
+    if not 2 <= args.points <= 10**6:
+        raise UsageError(f"--points {args.points}: choose between 2 and 1000000")
+    rpm = args.sweep_rpm or parse_rpm_range(DEFAULT_RPM)
+    if args.duration is not None and not args.time_domain:
+        raise UsageError("--duration: only with --time-domain")
+    if args.duration is not None and not (math.isfinite(args.duration) and 0.5 <= args.duration <= 600):
+        raise UsageError(f"--duration {args.duration:g}: choose between 0.5 and 600 s")
+    variant = _load(args)
+    base = load(args.model) if args.overrides else variant
+    folder = RunFolder(args.out)
+    from . import sweep as sw
+
+    label = " ".join(f"--{op} {t}" for op, t in args.overrides)
+    result = sw.sweep(base, rpm, args.points, variant=variant if args.overrides else None, variant_label=label,
+                      band=args.rpm_band)
+    if args.time_domain:
+        from dataclasses import replace
+
+        from . import runup
+
+        duration = args.duration or (rpm[1] - rpm[0]) / runup.RECOMMENDED_RATE_RPM_S
+        if not args.json:
+            print(f"suv-mj: run-up {rpm[0]:g} -> {rpm[1]:g} rpm in {duration:g} s in MuJoCo ...", file=sys.stderr)
+        result = replace(result, runup=runup.run_up(variant, rpm, duration))
+    with folder:
+        result.save(folder.path)
+    out = {**result.to_json(), "run_dir": str(folder.target)}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(result.table())
+        print(f"  run folder: {folder.target} (sweep.csv, sweep.json, sweep.png, campbell.png"
+              + (", runup.csv)" if result.runup is not None else ")"))
+    return 0
