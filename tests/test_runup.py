@@ -1,0 +1,64 @@
+"""The MuJoCo run-up against the frequency-domain sweep: the tracker at a steady speed, the slow and the fast sweep."""
+
+import contextlib
+import io
+import json
+import math
+
+import numpy as np
+import pytest
+
+from suv_mj import cli, runup, sweep, linear
+
+
+def test_chirp_phase_is_the_integral_of_the_order_frequency():
+    t = np.linspace(0.0, 10.0, 20001)
+    phi = runup.chirp_phase(t, (650, 1100), 10.0, 2)
+    f = np.gradient(phi, t) / (2 * math.pi)
+    np.testing.assert_allclose(f[1:-1], 2 * (650 + 45 * t[1:-1]) / 60, rtol=1e-6)
+
+
+def test_tracker_recovers_a_known_chirp_amplitude_and_rejects_a_neighbour():
+    t = np.arange(0, 20.0, 1e-3)
+    phi = runup.chirp_phase(t, (650, 1100), 20.0, 2)
+    a = (1 + 0.5 * t / 20) * np.sin(phi + 0.3) + 0.7 * np.sin(2 * math.pi * 25.0 * t)  # plus a free vibration
+    idx, amp = runup.track_order(a, phi, 16)
+    # beyond the Hann main lobe (2 f / cycles ≈ 3 Hz) around the 25 Hz crossing
+    far = np.abs(2 * (650 + 22.5 * t[idx]) / 60 - 25.0) > 4.0
+    np.testing.assert_allclose(np.abs(amp[far]), 1 + 0.5 * t[idx][far] / 20, rtol=0.02)
+
+
+def test_steady_speed_run_equals_the_frequency_domain_level(model):
+    """No sweep (830 -> 830 rpm): what the tracker reports is the steady-state level, exactly."""
+    r = runup.run_up(model, (830, 830.0001), 3.0)
+    assert r.max_error_db < 0.02
+
+
+def test_slow_run_up_agrees_with_the_sweep_over_the_band(model):
+    """Acceptance: at the recommended rate the run-up agrees with the frequency-domain sweep within 0.5 dB."""
+    rate = runup.RECOMMENDED_RATE_RPM_S
+    r = runup.run_up(model, (760, 900), 140 / rate, band=(780, 880))
+    inside = (r.rpm >= 780) & (r.rpm <= 880)
+    assert inside.sum() > 100
+    ref = sweep.seat_levels(model, linear.linearize(model), r.rpm)  # independent of the run's own reference
+    assert np.max(np.abs(r.seat_level_db - ref)[inside]) < 0.5
+    assert r.band_error_db < 0.5
+
+
+def test_fast_run_up_lags_the_resonance(model):
+    """The sweep-rate effect is real: 40 x the recommended rate misses the curve by more than 1 dB."""
+    r = runup.run_up(model, (650, 1100), 450 / (40 * runup.RECOMMENDED_RATE_RPM_S))
+    assert r.max_error_db > 1.0
+
+
+def test_sweep_time_domain_cli(tmp_path):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = cli.main(["sweep", "--rpm", "800:860", "--points", "61", "--time-domain", "--duration", "6",
+                         "--out", str(tmp_path / "s"), "--json"])
+    assert code == 0
+    res = json.loads(out.getvalue())
+    td = res["time_domain"]
+    assert td["rate_rpm_s"] == pytest.approx(10.0)
+    assert td["max_error_db"] < 0.5
+    assert (tmp_path / "s" / "runup.csv").is_file()
