@@ -275,7 +275,8 @@ def _write(path: Path, args, model, result, extra) -> None:
 
     stem = STUDIES[args.study][0]
     atomic_write_text(path / f"{stem}.csv", csv_text(result.rows()))
-    for attr, suffix in (("anova_rows", "anova"), ("factorial_rows", "factorial"), ("mode_rows", "modes")):
+    for attr, suffix in (("anova_rows", "anova"), ("factorial_rows", "factorial"), ("mode_rows", "modes"),
+                         ("band_rows", "band")):
         if hasattr(result, attr):
             atomic_write_text(path / f"{stem}_{suffix}.csv", csv_text(getattr(result, attr)()))
     if hasattr(result, "frf"):

@@ -13,7 +13,7 @@ interrupted study resumes with nothing lost or repeated; ``workers`` runs a loca
 
 Modules: ``whatif``, ``added_mass`` (Fig. 18), ``parametric`` (Fig. 19), ``doe`` (L27 + 3^8, ANOVA, Fig. 20),
 ``sensitivity`` (ANOVA ranking + Sobol), ``optimize`` (Tables 4, 5, Fig. 21), ``paths`` (transfer paths),
-``guide`` (the design guide); ``design``, ``store``, ``runner``, ``anova``, ``arrays``, ``figures`` support them.
+``robust`` (the optimum over an idle-speed band), ``guide`` (the design guide); ``design``, ``store``, ``runner``, ``anova``, ``arrays``, ``figures`` support them.
 """
 
 __all__ = [
@@ -27,6 +27,7 @@ __all__ = [
     "optimize",
     "parametric",
     "paths",
+    "robust",
     "runner",
     "sensitivity",
     "store",

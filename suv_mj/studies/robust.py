@@ -1,0 +1,273 @@
+"""Robust design over the idle-speed band: minimise the worst case (or the mean) of the seat level over a band.
+
+Idle speed wanders with load by ±50–100 rpm, and a design tuned at 27.7 Hz may lose its gain a few rpm away.
+The band objective takes the seat level at every speed of the band (1 rpm steps, frequency f = order × N / 60,
+the gas torque amplitude of eq. 6 held constant) and minimises its maximum (default) or its arithmetic mean
+over Table 4's box, with the same search as the nominal optimum (:func:`suv_mj.studies.optimize.minimize_box`).
+Each design's FRF over the band comes from one batched eigen-decomposition of its 26×26 state matrix, so the
+whole band costs about as much as one frequency. The nominal optimum (at the idle frequency) and the paper's
+optimum are evaluated over the same band beside the present design.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from ..model import Model
+from ..parametric import ParametricSystem
+from ..excitation import gas_torque_amplitude
+from ..speed import order_frequency
+from . import optimize
+from .design import DesignSpace
+from .runner import progress_bar
+
+__all__ = ["BAND_POINTS", "SWEEP_RPM", "RobustResult", "band_levels", "run"]
+
+BAND_POINTS = 101  #: speeds over the band (1 rpm steps over 780–880 rpm)
+SWEEP_RPM = (650.0, 1100.0, 451)  #: the wider range over which "beats the present design by 3 dB" is measured
+DESIGNS = ("present", "nominal", "robust", "paper")
+
+
+def band_levels(ps: ParametricSystem, keys: Sequence[str], X: np.ndarray, rpm: np.ndarray) -> np.ndarray:
+    """Seat levels (dB) of each design (row of ``X``, SI values of ``keys``) at each speed ``rpm``: (m, n).
+
+    The designs' M, K, C are assembled from the per-part matrices; each state matrix is eigen-decomposed
+    once (batched) and its seat FRF evaluated at every order frequency, as :func:`suv_mj.linear.frf` does.
+    """
+    keys = list(keys)
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    M0, K0, C0 = ps.matrices()
+    m, n = len(X), len(M0)
+    M = np.broadcast_to(M0, (m, n, n)).copy()
+    K = np.broadcast_to(K0, (m, n, n)).copy()
+    C = np.broadcast_to(C0, (m, n, n)).copy()
+    for j, k in enumerate(keys):
+        delta = X[:, j] - ps.present[k]
+        if k in ps.mass_parts:
+            M += (delta / ps.present[k])[:, None, None] * ps.mass_parts[k]
+        elif k in ps.stiffness_parts:
+            K += delta[:, None, None] * ps.stiffness_parts[k]
+        else:
+            C += delta[:, None, None] * ps.damping_parts[k]
+    B, J = ps.base.B, ps.base.Jz_seat
+    minv = np.linalg.inv(M)
+    A = np.zeros((m, 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    A[:, n:, :n] = -minv @ K
+    A[:, n:, n:] = -minv @ C
+    b = np.concatenate([np.zeros((m, n)), minv @ B], axis=1)
+    Jm = np.einsum("j,mjk->mk", J, minv)
+    # seat acceleration = c·[q, v] + d·u
+    c = np.concatenate([-np.einsum("mj,mjk->mk", Jm, K), -np.einsum("mj,mjk->mk", Jm, C)], axis=1)
+    d = Jm @ B
+    lam, V = np.linalg.eig(A)
+    left = np.einsum("mi,mij->mj", c, V)
+    right = np.linalg.solve(V, b[..., None])[..., 0]
+    s = 2j * np.pi * np.asarray(order_frequency(ps.model, np.atleast_1d(rpm)))
+    H = np.einsum("mk,mfk->mf", left * right, 1.0 / (s[None, :, None] - lam[:, None, :])) + d[:, None]
+    amp = np.abs(H) * gas_torque_amplitude(ps.model.excitation)
+    return 20.0 * np.log10(amp / np.sqrt(2.0) / ps.model.seat.level_reference)
+
+
+def _summary(rpm: np.ndarray, y: np.ndarray, idle_db: float) -> dict:
+    k = int(np.argmax(y))
+    return {"idle_db": idle_db, "low_edge_db": float(y[0]), "high_edge_db": float(y[-1]), "worst_db": float(y[k]),
+            "worst_rpm": float(rpm[k]), "mean_db": float(y.mean())}
+
+
+@dataclass(frozen=True, eq=False)
+class RobustResult:
+    """The nominal optimum, the band optimum and the present and paper's designs over an idle-speed band.
+
+    Attributes
+    ----------
+    nominal : OptimizeResult
+        The idle-frequency optimum (with the paper's optimum and the time-domain confirmation).
+    objective : str
+        ``"max"`` (worst case over the band) or ``"mean"`` (arithmetic mean of the dB levels).
+    band_rpm : (low, high); rpm : (n,) the band's speeds (rpm)
+    ratios : {design: (p,) ratios to present} for ``present``, ``nominal``, ``robust``, ``paper``
+    levels : {design: (n,) dB over ``rpm``}; sweep_rpm, sweep_levels : the same over 650–1100 rpm
+    idle_db : {design: dB at the model's idle frequency}
+    search : BoxMinimum of the band search; ``kept_nominal``: the nominal optimum scored better on the band
+    objective than the search's best and is kept as the robust design
+    """
+
+    nominal: optimize.OptimizeResult
+    objective: str
+    band_rpm: tuple[float, float]
+    rpm: np.ndarray
+    ratios: dict
+    levels: dict
+    sweep_rpm: np.ndarray
+    sweep_levels: dict
+    idle_db: dict
+    search: optimize.BoxMinimum
+    kept_nominal: bool
+    idle_rpm: float
+
+    # What the study writer reads from an optimize result, delegated to the nominal one.
+    @property
+    def frf_hz(self):
+        return self.nominal.frf_hz
+
+    @property
+    def frf(self):
+        return self.nominal.frf
+
+    def mode_rows(self) -> list[dict]:
+        return self.nominal.mode_rows()
+
+    def design(self, name: str) -> dict:
+        """Levels of one design: at idle, the band edges, the worst point, the mean, and where it beats present."""
+        from ..sweep import beats_width
+
+        out = _summary(self.rpm, self.levels[name], self.idle_db[name])
+        delta = self.sweep_levels[name] - self.sweep_levels["present"]
+        lo, hi, width = beats_width(self.sweep_rpm, delta, self.idle_rpm)
+        step = float(self.sweep_rpm[1] - self.sweep_rpm[0])
+        out["beats_present_by_3db"] = {"low_rpm": None if np.isnan(lo) else lo, "high_rpm": None if np.isnan(hi) else hi,
+                                       "width_rpm": width, "total_rpm": float(np.count_nonzero(delta <= -3.0) * step)}
+        return out
+
+    def rows(self) -> list[dict]:
+        """Table 4 style rows of the nominal optimum, with the robust optimum beside them."""
+        return [{**r, "robust_optimum_si": float(self.ratios["robust"][j] * self.nominal.present[j]),
+                 "robust_optimum_ratio": float(self.ratios["robust"][j])}
+                for j, r in enumerate(self.nominal.rows())]
+
+    def band_rows(self) -> list[dict]:
+        """The level of each design at each speed of the band (dB)."""
+        return [{"rpm": float(r), **{f"{d}_db": float(self.levels[d][i]) for d in DESIGNS}}
+                for i, r in enumerate(self.rpm)]
+
+    def to_dict(self) -> dict:
+        keys, present = self.nominal.keys, self.nominal.present
+        robust = {k: {"value": float(r * p), "ratio": float(r)} for k, r, p in zip(keys, self.ratios["robust"], present)}
+        band = {
+            "rpm": self.rpm.tolist(),
+            "objective": self.objective,
+            "present_max_db": float(self.levels["present"].max()),
+            "optimum_max_db": float(self.levels["robust"].max()),
+            "present_mean_db": float(self.levels["present"].mean()),
+            "optimum_mean_db": float(self.levels["robust"].mean()),
+            "nominal_max_db": float(self.levels["nominal"].max()),
+            "nominal_mean_db": float(self.levels["nominal"].mean()),
+            "paper_max_db": float(self.levels["paper"].max()),
+            "paper_mean_db": float(self.levels["paper"].mean()),
+            "designs": {d: self.design(d) for d in DESIGNS},
+            "levels": {d: self.levels[d].tolist() for d in DESIGNS},
+            "robust_optimum": {"variables": robust, "kept_nominal": self.kept_nominal,
+                               "search": {"evaluations": self.search.nfev, "generations": self.search.generations,
+                                          "wall_s": self.search.wall_s, "message": self.search.message}},
+        }
+        return {**self.nominal.to_dict(), "band": band}
+
+    def band_table(self) -> str:
+        lo, hi = self.band_rpm
+        lines = [f"Over the idle-speed band {lo:g}-{hi:g} rpm (objective: {self.objective}; levels in dB)",
+                 f"{'design':10s} {'idle':>7s} {f'{lo:g} rpm':>9s} {f'{hi:g} rpm':>9s} {'worst':>7s} {'at rpm':>7s} "
+                 f"{'mean':>7s}  beats present by >= 3 dB"]
+        for d in DESIGNS:
+            s = self.design(d)
+            b = s["beats_present_by_3db"]
+            beat = "-" if d == "present" else (
+                (f"{b['low_rpm']:g}-{b['high_rpm']:g} rpm ({b['width_rpm']:g} rpm wide)" if b["low_rpm"] is not None
+                 else "not at idle") + f"; {b['total_rpm']:g} rpm of {self.sweep_rpm[0]:g}-{self.sweep_rpm[-1]:g} in all")
+            lines.append(f"{d:10s} {s['idle_db']:7.2f} {s['low_edge_db']:9.2f} {s['high_edge_db']:9.2f} "
+                         f"{s['worst_db']:7.2f} {s['worst_rpm']:7.0f} {s['mean_db']:7.2f}  {beat}")
+        if self.kept_nominal:
+            lines.append("  the nominal optimum scored best on the band objective: kept as the robust design")
+        return "\n".join(lines)
+
+    def table(self) -> str:
+        return self.nominal.table() + "\n\n" + self.band_table()
+
+    def plot(self):
+        """Seat level against engine speed of the four designs, the band shaded."""
+        from ..plots import _pyplot
+
+        plt = _pyplot()
+        fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+        ax.axvspan(*self.band_rpm, color="0.9", label=f"band {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm")
+        names = {"present": "present", "nominal": "nominal optimum (idle)", "robust": f"robust optimum ({self.objective})",
+                 "paper": "paper's optimum (Table 4)"}
+        for d in DESIGNS:
+            ax.plot(self.sweep_rpm, self.sweep_levels[d], lw=1.8 if d in ("present", "robust") else 1.2, label=names[d])
+        ax.axvline(self.idle_rpm, color="0.3", ls="--", lw=1)
+        ax.set_xlabel("engine speed (rpm)")
+        ax.set_ylabel("seat level (dB re 1 µm/s²)")
+        ax.set_xlim(self.sweep_rpm[0], self.sweep_rpm[-1])
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        return fig
+
+
+def run(
+    model: Model,
+    *,
+    band: Sequence[float] = (780.0, 880.0),
+    objective: str = "max",
+    store=None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = True,
+    seed: int = 0,
+    popsize: int = 15,
+    maxiter: int = 400,
+    tol: float = 1e-7,
+    confirm: bool = True,
+    ps: ParametricSystem | None = None,
+    nominal: optimize.OptimizeResult | None = None,
+) -> RobustResult:
+    """Nominal optimum at idle and robust optimum over ``band``, compared over the band.
+
+    Parameters
+    ----------
+    model, store, workers, scheduler, progress, ps
+        The studies' common call shape (see :mod:`suv_mj.studies`); the store serves the nominal search.
+    band : (low, high)
+        The idle-speed band (rpm).
+    objective : {"max", "mean"}
+        Minimise the worst case (default) or the arithmetic mean of the dB levels over the band.
+    seed, popsize, maxiter, tol
+        Of the differential evolution (as :func:`suv_mj.studies.optimize.run`).
+    confirm : bool
+        Confirm the nominal optimum in MuJoCo's time domain.
+    nominal : OptimizeResult, optional
+        The nominal optimum, if already found.
+    """
+    if objective not in ("max", "mean"):
+        raise ValueError(f"objective {objective!r}: max or mean")
+    ps = ParametricSystem.build(model) if ps is None else ps
+    if nominal is None:
+        nominal = optimize.run(model, store=store, workers=workers, scheduler=scheduler, progress=progress, seed=seed,
+                               popsize=popsize, maxiter=maxiter, tol=tol, confirm=confirm, ps=ps)
+    space = DesignSpace.table4(ps)
+    keys = space.keys
+    rpm = np.linspace(float(band[0]), float(band[1]), BAND_POINTS)
+    reduce = np.max if objective == "max" else np.mean
+
+    def fun(X):
+        return reduce(band_levels(ps, keys, X, rpm), axis=1)
+
+    with progress_bar(None, f"robust optimize ({objective} over {band[0]:g}-{band[1]:g} rpm)", progress,
+                      unit="gen") as bar:
+        best = optimize.minimize_box(fun, space.lower * space.present, space.upper * space.present, seed=seed,
+                                     popsize=popsize, maxiter=maxiter, tol=tol, callback=lambda: bar.update(1))
+    ratios = {"present": np.ones(len(keys)), "nominal": np.asarray(nominal.optimum_ratios),
+              "robust": best.x / space.present, "paper": space.paper_optimum_ratios()}
+    kept = float(fun(space.values(ratios["nominal"]))[0]) < best.fun
+    if kept:  # the search is global but not exact: never report a robust design worse than one we have
+        ratios["robust"] = ratios["nominal"].copy()
+    X = space.values(np.vstack([ratios[d] for d in DESIGNS]))
+    y = band_levels(ps, keys, X, rpm)
+    srpm = np.linspace(*SWEEP_RPM[:2], SWEEP_RPM[2])
+    ys = band_levels(ps, keys, X, srpm)
+    idle = ps.seat_levels(keys, X)
+    return RobustResult(nominal, objective, (float(band[0]), float(band[1])), rpm,
+                        ratios, dict(zip(DESIGNS, y)), srpm, dict(zip(DESIGNS, ys)),
+                        {d: float(v) for d, v in zip(DESIGNS, idle)}, best, kept, model.excitation.rpm)

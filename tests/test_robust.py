@@ -1,0 +1,70 @@
+"""Robust design over the idle-speed band: the band optimum against the nominal one, levels against MuJoCo."""
+
+import contextlib
+import io
+import json
+
+import numpy as np
+import pytest
+
+from suv_mj import cli, linear, sweep
+from suv_mj.parametric import ParametricSystem
+from suv_mj.studies import optimize, robust
+from suv_mj.studies.design import DesignSpace, variant_model
+
+
+@pytest.fixture(scope="module")
+def ps(model):
+    return ParametricSystem.build(model)
+
+
+@pytest.fixture(scope="module")
+def nominal(model, ps):
+    return optimize.run(model, progress=False, confirm=False, ps=ps)
+
+
+@pytest.fixture(scope="module")
+def result(model, ps, nominal):
+    return robust.run(model, band=(780, 880), progress=False, ps=ps, nominal=nominal, popsize=10, maxiter=80)
+
+
+def test_robust_worst_case_is_no_higher_than_the_nominal_optimum(result):
+    """Acceptance: over the band the robust optimum's worst case is no higher than the nominal optimum's."""
+    assert not result.kept_nominal  # the band search found it by itself
+    assert result.levels["robust"].max() <= result.levels["nominal"].max()
+    # and the nominal optimum is the better design exactly at the frequency it was tuned for
+    assert result.idle_db["nominal"] <= result.idle_db["robust"] + 1e-9
+
+
+def test_band_levels_match_mujoco_linearisations_of_the_designs(model, ps, result):
+    space = DesignSpace.table4(ps)
+    for name in ("present", "robust", "paper"):
+        variant = variant_model(model, space.as_dict(space.values(result.ratios[name])))
+        exact = sweep.seat_levels(variant, linear.linearize(variant), result.rpm)
+        np.testing.assert_allclose(result.levels[name], exact, atol=0.01)
+
+
+def test_mean_objective_beats_the_nominal_mean(model, ps, nominal):
+    r = robust.run(model, band=(780, 880), objective="mean", progress=False, ps=ps, nominal=nominal,
+                   popsize=10, maxiter=80)
+    assert r.levels["robust"].mean() <= r.levels["nominal"].mean() + 1e-9
+
+
+def test_band_json_and_widths(result):
+    band = result.to_dict()["band"]
+    for key in ("rpm", "present_max_db", "optimum_max_db", "present_mean_db", "optimum_mean_db"):
+        assert key in band
+    assert band["rpm"][0] == 780 and band["rpm"][-1] == 880
+    assert band["optimum_max_db"] == pytest.approx(max(band["levels"]["robust"]))
+    for d, s in band["designs"].items():
+        b = s["beats_present_by_3db"]
+        delta = result.sweep_levels[d] - result.sweep_levels["present"]
+        assert b["total_rpm"] == pytest.approx(np.count_nonzero(delta <= -3) * 1.0)
+        assert b["width_rpm"] <= b["total_rpm"]
+
+
+def test_study_optimize_rpm_band_cli_rejects_bad_band():
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = cli.main(["study", "optimize", "--rpm-band", "880:780", "--json"])
+    assert code == 2 and len(err.getvalue().strip().splitlines()) == 1
