@@ -68,3 +68,21 @@ def test_study_optimize_rpm_band_cli_rejects_bad_band():
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         code = cli.main(["study", "optimize", "--rpm-band", "880:780", "--json"])
     assert code == 2 and len(err.getvalue().strip().splitlines()) == 1
+
+
+def test_band_markdown_for_the_report(model, ps, nominal, result):
+    text = robust.band_markdown(model, nominal, (780, 880), ps=ps)
+    rows = [line for line in text.splitlines() if line.startswith("| ") and "---" not in line][1:]
+    assert [r.split("|")[1].strip() for r in rows] == ["present design", "our optimum",
+                                                       "the paper's optimum (Table 4 ratios)"]
+    worst = {r.split("|")[1].strip(): float(r.split("|")[5].split()[0]) for r in rows}
+    assert worst["our optimum"] == pytest.approx(result.levels["nominal"].max(), abs=0.005)
+    assert worst["present design"] == pytest.approx(result.levels["present"].max(), abs=0.005)
+
+
+def test_readme_band_table_is_current(model, ps, nominal):
+    from test_sweep import _readme_block
+
+    _, block = _readme_block()
+    table = robust.band_markdown(model, nominal, ps=ps).rstrip()
+    assert table in block, "README band block is stale: uv run python scripts/band_readme.py --write"

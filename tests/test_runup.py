@@ -62,3 +62,17 @@ def test_sweep_time_domain_cli(tmp_path):
     assert td["rate_rpm_s"] == pytest.approx(10.0)
     assert td["max_error_db"] < 0.5
     assert (tmp_path / "s" / "runup.csv").is_file()
+
+
+def test_readme_rate_table_rows(model):
+    """The README's sweep-rate rows at the recommended rate and at twice it, recomputed."""
+    from test_sweep import _readme_block
+
+    _, block = _readme_block()
+    rows = {float(r.split("|")[1]): (float(r.split("|")[2]), float(r.split("|")[3]))
+            for r in block.splitlines() if r.startswith("| ") and r.split("|")[1].strip().replace(".", "").isdigit()}
+    for rate in (runup.RECOMMENDED_RATE_RPM_S, 2 * runup.RECOMMENDED_RATE_RPM_S):
+        r = runup.run_up(model, (650, 1100), 450 / rate)
+        assert rows[rate][0] == pytest.approx(r.max_error_db, abs=0.006)
+        assert rows[rate][1] == pytest.approx(r.band_error_db, abs=0.006)
+    assert rows[runup.RECOMMENDED_RATE_RPM_S][0] < 0.5 < rows[2 * runup.RECOMMENDED_RATE_RPM_S][0]

@@ -124,3 +124,21 @@ def test_whatif_band_reports_worst_case_and_mean(model):
     assert res["band_max_db"] >= res["band_mean_db"]
     # the idle speed is in the band: the worst case is no lower than the idle level
     assert res["band_max_db"] >= res["frequency_domain_db"] - 1e-9
+
+
+def _readme_block():
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    spec = importlib.util.spec_from_file_location("band_readme", root / "scripts" / "band_readme.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    text = (root / "README.md").read_text(encoding="utf-8")
+    return mod, text.split(mod.BEGIN, 1)[1].split(mod.END, 1)[0]
+
+
+def test_readme_band_block_sweep_lines_are_current(model):
+    mod, block = _readme_block()
+    for line in mod.sweep_lines(model):
+        assert line in block, f"README band block is stale: uv run python scripts/band_readme.py --write\n{line}"

@@ -24,7 +24,7 @@ from . import optimize
 from .design import DesignSpace
 from .runner import progress_bar
 
-__all__ = ["BAND_POINTS", "SWEEP_RPM", "RobustResult", "band_levels", "run"]
+__all__ = ["BAND_POINTS", "SWEEP_RPM", "RobustResult", "band_levels", "band_markdown", "run"]
 
 BAND_POINTS = 101  #: speeds over the band (1 rpm steps over 780–880 rpm)
 SWEEP_RPM = (650.0, 1100.0, 451)  #: the wider range over which "beats the present design by 3 dB" is measured
@@ -271,3 +271,50 @@ def run(
     return RobustResult(nominal, objective, (float(band[0]), float(band[1])), rpm,
                         ratios, dict(zip(DESIGNS, y)), srpm, dict(zip(DESIGNS, ys)),
                         {d: float(v) for d, v in zip(DESIGNS, idle)}, best, kept, model.excitation.rpm)
+
+
+def band_markdown(model: Model, optimum: optimize.OptimizeResult, band: Sequence[float] = (780.0, 880.0), *,
+                  ps: ParametricSystem | None = None) -> str:
+    """A Markdown table for the reproduction report: present, our optimum and the paper's optimum over ``band``.
+
+    Parameters
+    ----------
+    model : Model
+        The model ``optimum`` was found on.
+    optimum : OptimizeResult
+        Our idle-frequency optimum (it carries the paper's optimum as ratios too).
+    band : (low, high)
+        The idle-speed band (rpm).
+    ps : ParametricSystem, optional
+        ``model``'s fast path, if already built.
+    """
+    from ..sweep import beats_width
+
+    ps = ParametricSystem.build(model) if ps is None else ps
+    space = DesignSpace.table4(ps)
+    rows = {"present design": np.ones(len(space.keys)), "our optimum": np.asarray(optimum.optimum_ratios),
+            "the paper's optimum (Table 4 ratios)": np.asarray(optimum.paper_ratios)}
+    X = space.values(np.vstack(list(rows.values())))
+    rpm = np.linspace(float(band[0]), float(band[1]), BAND_POINTS)
+    y = band_levels(ps, space.keys, X, rpm)
+    srpm = np.linspace(*SWEEP_RPM[:2], SWEEP_RPM[2])
+    ys = band_levels(ps, space.keys, X, srpm)
+    idle = ps.seat_levels(space.keys, X)
+    lo, hi = band
+    lines = [f"Seat level (dB re 1 µm/s²) over the idle-speed band {lo:g}-{hi:g} rpm (order {model.excitation.order:g}, "
+             f"{order_frequency(model, lo):.2f}-{order_frequency(model, hi):.2f} Hz; the gas torque amplitude held "
+             "constant); frequency domain, 1 rpm steps.", "",
+             f"| design | at {model.excitation.frequency:g} Hz | {lo:g} rpm | {hi:g} rpm | worst (rpm) | mean "
+             f"| beats present by ≥ 3 dB ({srpm[0]:g}-{srpm[-1]:g} rpm) |",
+             "|---|---:|---:|---:|---:|---:|---|"]
+    for k, name in enumerate(rows):
+        s = _summary(rpm, y[k], float(idle[k]))
+        if k == 0:
+            beat = "—"
+        else:
+            a, b, w = beats_width(srpm, ys[k] - ys[0], model.excitation.rpm)
+            total = float(np.count_nonzero(ys[k] - ys[0] <= -3.0) * (srpm[1] - srpm[0]))
+            beat = (f"{a:g}-{b:g} rpm around idle" if w > 0 or not np.isnan(a) else "not at idle") + f"; {total:g} rpm in all"
+        lines.append(f"| {name} | {s['idle_db']:.2f} | {s['low_edge_db']:.2f} | {s['high_edge_db']:.2f} | "
+                     f"{s['worst_db']:.2f} ({s['worst_rpm']:.0f}) | {s['mean_db']:.2f} | {beat} |")
+    return "\n".join(lines) + "\n"
