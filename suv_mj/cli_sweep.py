@@ -26,6 +26,7 @@ def add_parser(sub, common) -> None:
                    help="also run the engine up through the speeds in MuJoCo and track the order")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="run-up duration (s); default: the recommended sweep rate over the speed range")
+    p.add_argument("--no-record", action="store_true", help="with --time-domain: skip the run-up's Rerun recording")
     p.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
 
 
@@ -64,11 +65,15 @@ def cmd_sweep(args) -> int:
         result = replace(result, runup=runup.run_up(variant, rpm, duration))
     with folder:
         result.save(folder.path)
+        if result.runup is not None and not args.no_record:
+            from .runup_record import record_run_up
+
+            record_run_up(variant, result.runup, folder.path / "runup.rrd")
     out = {**result.to_json(), "run_dir": str(folder.target)}
     if args.json:
         print(json.dumps(out))
     else:
         print(result.table())
         print(f"  run folder: {folder.target} (sweep.csv, sweep.json, sweep.png, campbell.png"
-              + (", runup.csv)" if result.runup is not None else ")"))
+              + (", runup.csv" + ("" if args.no_record else ", runup.rrd") + ")" if result.runup is not None else ")"))
     return 0

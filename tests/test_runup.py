@@ -76,3 +76,23 @@ def test_readme_rate_table_rows(model):
         assert rows[rate][0] == pytest.approx(r.max_error_db, abs=0.006)
         assert rows[rate][1] == pytest.approx(r.band_error_db, abs=0.006)
     assert rows[runup.RECOMMENDED_RATE_RPM_S][0] < 0.5 < rows[2 * runup.RECOMMENDED_RATE_RPM_S][0]
+
+
+def test_run_up_recording_has_the_rpm_timeline_and_the_tracked_level(model, tmp_path):
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    from suv_mj import runup_record
+
+    r = runup.run_up(model, (800, 860), 6.0)
+    path = runup_record.record_run_up(model, r, tmp_path / "runup.rrd", frame_stride=64)
+    batches = [ch.to_record_batch() for ch in RrdReader(path).store().stream().to_chunks()
+               if ch.entity_path == "/levels/tracked" and not ch.is_static]
+    rpm = np.concatenate([b.column(runup_record.RPM_TIMELINE).cast(pa.int64()).to_numpy() for b in batches])
+    name = next(n for n in batches[0].schema.names if n.endswith("scalars"))
+    values = np.array([v[0] for b in batches for v in b.column(name).to_pylist()])
+    order = np.argsort(rpm, kind="stable")
+    np.testing.assert_array_equal(rpm[order], np.round(r.rpm).astype(int))
+    np.testing.assert_allclose(values[order], r.seat_level_db)
+    entities = {ch.entity_path for ch in RrdReader(path).store().stream().to_chunks()}
+    assert {"/vehicle/powertrain", "/vehicle/seat", "/levels/frequency_domain", "/signals/seat_accel_z"} <= entities

@@ -142,3 +142,11 @@ def test_readme_band_block_sweep_lines_are_current(model):
     mod, block = _readme_block()
     for line in mod.sweep_lines(model):
         assert line in block, f"README band block is stale: uv run python scripts/band_readme.py --write\n{line}"
+
+
+def test_idle_at_rpm_runs_at_the_order_frequency_in_both_domains(tmp_path):
+    code, out, _ = _cli("idle", "--rpm", "880", "--no-record", "--out", str(tmp_path / "idle"), "--json")
+    assert code == 0
+    res = json.loads(out)
+    assert res["frequency_hz"] == pytest.approx(2 * 880 / 60)
+    assert abs(res["time_domain_db"] - res["frequency_domain_db"]) < 0.1
