@@ -91,6 +91,8 @@ def cmd_whatif(args) -> int:
 
     if args.cases is not None and args.overrides:
         raise UsageError("whatif: give --cases FILE or --set/--scale overrides, not both")
+    if args.cases is not None and args.rpm_band is not None:
+        raise UsageError("whatif: --rpm-band works with --set/--scale, not with --cases")
     if args.cases is None and not args.overrides:
         raise UsageError("whatif: nothing to change: give --set KEY=VALUE or --scale KEY=FACTOR, or --cases FILE")
     if args.cases is None:
@@ -169,6 +171,8 @@ def cmd_study(args) -> int:
         raise UsageError("--workers and --scheduler: give one (the scheduler's workers do the work)")
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out DIR, the run folder the interrupted study was writing")
+    if getattr(args, "band_objective", "max") != "max" and getattr(args, "rpm_band", None) is None:
+        raise UsageError("--band-objective: only with --rpm-band LOW:HIGH")
     if getattr(args, "points", 2) < 2 or getattr(args, "sobol_n", 2) < 2:
         raise UsageError("--points / --sobol-n: at least 2")
     model = _load(args)
