@@ -244,6 +244,52 @@ def end_to_end(model, repeat):
     ]
 
 
+STARTUP_REFERENCE = 'uv run python -c "import mujoco, numpy"'
+#: The commands of the start-up targets (issue 14): each a median of ``repeat`` processes beside the reference.
+STARTUP_COMMANDS = {
+    "suv-mj idle (recording included)": (["idle", "--out", "{tmp}/run{i}"], 3.0),
+    "suv-mj whatif (one case)": (["whatif", "--scale", "radiator.mass=1.2"], 1.5),
+    "suv-mj modes": (["modes"], 1.5),
+}
+
+
+@bench
+def startup(model, repeat):
+    """Whole processes as a user starts them (``uv run``), each command beside ``uv run python -c "import mujoco,
+    numpy"``; the runs alternate, so that a slow spell of a shared machine hits both."""
+    import shutil
+    import tempfile
+
+    uv = shutil.which("uv")
+    prefix = [uv, "run", "--no-sync"] if uv else []  # --no-sync: time the start, not a dependency check
+    reference = [*prefix, "python", "-c", "import mujoco, numpy"] if uv else [sys.executable, "-c", "import mujoco, numpy"]
+    cli = [*prefix, "suv-mj"] if uv else [sys.executable, "-m", "suv_mj.cli"]
+    times = {name: [] for name in STARTUP_COMMANDS}
+    ref = []
+
+    def once(cmd):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        return time.perf_counter() - t0
+
+    with tempfile.TemporaryDirectory() as tmp:
+        n = max(5, repeat)
+        for i in range(n + 1):  # the first round warms the file cache and is not counted
+            r = once(reference)
+            row = {name: once([*cli, *(a.format(tmp=tmp, i=i) for a in argv)])
+                   for name, (argv, _) in STARTUP_COMMANDS.items()}
+            if i:
+                ref.append(r)
+                for name, t in row.items():
+                    times[name].append(t)
+    ref_name = f"{STARTUP_REFERENCE} (baseline)"
+    rows = [(ref_name, statistics.median(ref), None, {"runs": n})]
+    for name, (argv, target) in STARTUP_COMMANDS.items():
+        rows.append((name, statistics.median(times[name]), ref_name,
+                     {"runs": n, "target_ratio": target, "command": " ".join(["uv run suv-mj", *argv])}))
+    return rows
+
+
 @bench
 def studies(model, repeat):
     """Design studies: evaluations per second, the full 3^8 factorial (target < 2 s), the optimisation (< 10 s)."""
@@ -332,7 +378,7 @@ def main(argv=None) -> int:
         print(f"{'benchmark':52s} {'median':>12s} {'ratio':>10s}")
         for r in out:
             ratio = f"{r['ratio_to_baseline']:.3g}x" if r["ratio_to_baseline"] else ""
-            extra = ", ".join(f"{k}={v:.4g}" for k, v in r.items() if k not in ("name", "median_s", "baseline", "ratio_to_baseline"))
+            extra = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items() if k not in ("name", "median_s", "baseline", "ratio_to_baseline"))
             print(f"{r['name']:52s} {1e3 * r['median_s']:10.3f} ms {ratio:>10s} {extra}")
     return 0
 

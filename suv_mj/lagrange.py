@@ -119,8 +119,22 @@ def natural_modes(sys: ConstrainedSystem) -> tuple[np.ndarray, np.ndarray]:
 
 
 def natural_frequencies(sys: ConstrainedSystem) -> np.ndarray:
-    """Natural frequencies (Hz, ascending) of eq. 26."""
-    return natural_modes(sys)[0]
+    """Natural frequencies (Hz, ascending) of eq. 26, with the multipliers eliminated (numpy only).
+
+    Eq. 26's finite roots are those of the 13 unconstrained directions: with N an orthonormal basis of the
+    null space of A_L (Q = N z satisfies A_L Q = 0), (Nᵀ K N) z = ω² (Nᵀ M N) z. It gives the roots of
+    :func:`natural_modes` (a test compares them) without importing scipy, which costs more than the analysis.
+    """
+    n, m = len(sys.M), len(sys.A_L)
+    _, sv, vt = np.linalg.svd(sys.A_L)
+    if len(sv) < m or sv[-1] <= 1e-12 * sv[0]:
+        raise ModelError("the constraint matrix A_L is singular: the floor joints do not fix the segments")
+    N = vt[m:].T
+    L = np.linalg.cholesky(N.T @ sys.M @ N)
+    Linv = np.linalg.inv(L)
+    Kr = Linv @ (N.T @ sys.K @ N) @ Linv.T
+    w2 = np.linalg.eigvalsh((Kr + Kr.T) / 2)
+    return np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
 
 
 def frf(sys: ConstrainedSystem, frequency_hz) -> np.ndarray:

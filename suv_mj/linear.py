@@ -180,7 +180,7 @@ def modes(sys: LinearSystem) -> Modes:
     # Match each undamped mode to the damped eigenvector it resembles most (mass-weighted MAC).
     mac = np.abs(phi.T @ sys.M @ vec) ** 2 / (
         np.einsum("ij,ij->j", phi, sys.M @ phi)[:, None] * np.real(np.einsum("ij,ij->j", vec.conj(), sys.M @ vec))[None, :])
-    from scipy.optimize import linear_sum_assignment
+    from .assignment import linear_sum_assignment
 
     rows, cols = linear_sum_assignment(-mac)
     pick = cols[np.argsort(rows)]

@@ -84,7 +84,7 @@ def identify(model: Model, sys: LinearSystem, md: Modes, previous: tuple[np.ndar
     mac_weight : float
         Weight of the MAC against the energy scores (each in [0, 1]).
     """
-    from scipy.optimize import linear_sum_assignment
+    from .assignment import linear_sum_assignment
 
     S = _scores(model, sys, md.shapes)
     if previous is not None:

@@ -144,11 +144,13 @@ def rigid_transforms(com: np.ndarray, translation: np.ndarray, rotvec: np.ndarra
 
     x' = R x + t with t = c' − R·com puts the mass centre at ``translation`` c' and turns the box about it.
     """
-    from scipy.spatial.transform import Rotation
-
-    rot = Rotation.from_rotvec(rotvec)
-    com = np.array(com, float)  # a writable copy: the model's arrays are read-only, scipy wants writable ones
-    return translation - rot.apply(com), quaternions_xyzw(rotvec)
+    rotvec = np.asarray(rotvec, float)
+    com = np.asarray(com, float)
+    angle = np.linalg.norm(rotvec, axis=1)[:, None]
+    k = np.divide(rotvec, angle, out=np.zeros_like(rotvec), where=angle > 0)
+    # Rodrigues: R c = c cos θ + (k × c) sin θ + k (k·c)(1 − cos θ), for every row at once (numpy, no scipy)
+    rc = com * np.cos(angle) + np.cross(k, com) * np.sin(angle) + k * (k @ com)[:, None] * (1 - np.cos(angle))
+    return translation - rc, quaternions_xyzw(rotvec)
 
 
 # ------------------------------------------------------------------------------------------------ logging
@@ -233,6 +235,40 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
                          collapse_panels=False)
 
 
+def _without_pandas(fn):
+    """Run ``fn`` with pandas hidden from pyarrow unless it is loaded already.
+
+    pyarrow imports pandas (about 0.3 s, more than the rest of the recording) the first time Rerun converts a
+    Python list, only to ask whether it is a DataFrame; nothing logged here is. pyarrow then remembers "no
+    pandas" for implicit checks only: an explicit pandas conversion later retries the import and succeeds.
+    """
+    import functools
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        if "pandas" in sys.modules:
+            return fn(*args, **kwargs)
+        sys.meta_path.insert(0, _NoPandas)
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            sys.meta_path.remove(_NoPandas)
+
+    return wrapper
+
+
+class _NoPandas:
+    """An import finder under which ``import pandas`` raises ImportError (Cython's import reads a ``None`` in
+    ``sys.modules`` as the module itself, so a finder is the way to say "not installed")."""
+
+    @staticmethod
+    def find_spec(name, path=None, target=None):
+        if name == "pandas" or name.startswith("pandas."):
+            raise ModuleNotFoundError(f"No module named {name!r} (hidden while recording)", name=name)
+        return None
+
+
+@_without_pandas
 def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnification: float = 2000.0,
                frame_stride: int = 4, system: linear.LinearSystem | None = None) -> Path:
     """Write ``run`` as a Rerun recording at ``path`` (atomically), with its blueprint.

@@ -1,0 +1,93 @@
+"""Fast start: the numpy replacements on the idle path agree with scipy, and light commands import no heavy library."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from suv_mj import lagrange
+from suv_mj.assignment import linear_sum_assignment
+
+
+def _brute_force(C):
+    best = min(itertools.permutations(range(C.shape[1]), C.shape[0]), key=lambda p: C[range(len(p)), p].sum())
+    return np.array(best)
+
+
+def test_assignment_is_optimal_against_brute_force():
+    rng = np.random.default_rng(3)
+    for n in range(1, 7):
+        for _ in range(20):
+            C = rng.normal(size=(n, n + rng.integers(0, 2)))
+            rows, cols = linear_sum_assignment(C)
+            assert list(rows) == list(range(n)) and len(set(cols)) == n
+            assert C[rows, cols].sum() == pytest.approx(C[range(n), _brute_force(C)].sum(), abs=1e-12)
+
+
+def test_assignment_matches_scipy_on_13x13():
+    from scipy.optimize import linear_sum_assignment as scipy_lsa
+
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        C = rng.uniform(size=(13, 13))
+        assert list(linear_sum_assignment(C)[1]) == list(scipy_lsa(C)[1])
+
+
+def test_assignment_refuses_bad_input():
+    with pytest.raises(ValueError, match="rows"):
+        linear_sum_assignment(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="non-finite"):
+        linear_sum_assignment(np.array([[np.nan]]))
+
+
+def test_eq26_frequencies_by_null_space_equal_the_augmented_eigenproblem(model):
+    lag = lagrange.assemble(model)
+    reduced = lagrange.natural_frequencies(lag)
+    augmented = lagrange.natural_modes(lag)[0]  # scipy's generalised eigensolver on eq. 26 as written
+    np.testing.assert_allclose(reduced, augmented, rtol=1e-9)
+
+
+def test_eq26_frequencies_refuse_singular_constraints(model):
+    from dataclasses import replace
+
+    from suv_mj.model import ModelError
+
+    sys_ = lagrange.assemble(model)
+    singular = replace(sys_, A_L=np.vstack([sys_.A_L[:5], sys_.A_L[4:5]]))
+    with pytest.raises(ModelError, match="singular"):
+        lagrange.natural_frequencies(singular)
+
+
+def test_rigid_transforms_match_scipy_rotation():
+    from scipy.spatial.transform import Rotation
+
+    from suv_mj.record import rigid_transforms
+
+    rng = np.random.default_rng(5)
+    rotvec = np.vstack([rng.normal(size=(50, 3)), np.zeros((1, 3))])
+    com, c_new = np.array([0.3, -1.2, 0.5]), rng.normal(size=(51, 3))
+    t, q = rigid_transforms(com, c_new, rotvec)
+    rot = Rotation.from_rotvec(rotvec)
+    np.testing.assert_allclose(t, c_new - rot.apply(com), atol=1e-12)
+    np.testing.assert_allclose(np.abs(np.sum(q * rot.as_quat(), axis=1)), 1.0, atol=1e-12)  # same rotation
+
+
+HEAVY = ("scipy", "rerun", "pandas", "matplotlib")
+
+
+@pytest.mark.parametrize("argv", [["modes"], ["ods"], ["whatif", "--scale", "radiator.mass=1.2"],
+                                  ["idle", "--no-record", "--out", "{tmp}/run"]])
+def test_light_commands_import_no_heavy_library(argv, tmp_path):
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    code = ("import contextlib, io, json, sys\nfrom suv_mj.cli import main\n"
+            f"with contextlib.redirect_stdout(io.StringIO()):\n    rc = main({argv!r} + ['--json'])\n"
+            "print(json.dumps({'rc': rc, 'heavy': sorted({m.split('.')[0] for m in sys.modules} & set(%r))}))"
+            % (HEAVY,))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    res = json.loads(out.strip().splitlines()[-1])
+    assert res == {"rc": 0, "heavy": []}, argv
