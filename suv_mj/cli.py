@@ -91,79 +91,27 @@ def _progress(msg: str) -> None:
 
 def _mode_rows(model, sys_=None, with_lagrange: bool = True):
     """Mode table rows (DESIGN.md keys) sorted by frequency, with the Lagrange and paper columns beside them."""
-    from . import lagrange, linear, modeid, paper
+    from .context import AnalysisContext
+    from .idle_run import mode_rows
 
-    sys_ = linear.linearize(model) if sys_ is None else sys_
-    md = linear.modes(sys_)
-    ids = modeid.identify(model, sys_, md)
-    ref = lagrange.natural_frequencies(lagrange.assemble(model)) if with_lagrange else None
-    rows = []
-    for k in np.argsort(md.frequency_hz):
-        sim, exp = paper.TABLE3.get(ids[k], (None, None))
-        row = {"id": ids[k], "frequency_hz": float(md.frequency_hz[k]), "damping_ratio": float(md.damping_ratio[k])}
-        if ref is not None:
-            row["lagrange_frequency_hz"] = float(ref[len(rows)])
-        rows.append({**row, "paper_simulation_hz": sim, "paper_experiment_hz": exp})
-    return rows, sys_, md, ids
+    ctx = AnalysisContext(model, sys_)
+    return mode_rows(model, ctx, with_lagrange), ctx.system, ctx.modes, ctx.mode_ids
 
 
 def cmd_idle(args) -> int:
-    from . import linear, mjcf, record, simulate
-    from .excitation import gas_torque_amplitude
-    from .io import atomic_write_json, atomic_write_text
-    from .runs import RunFolder, package_versions
+    from .idle_run import idle
+    from .runs import RunFolder
 
     model = _load(args)
-    folder = RunFolder(args.out)
-    # The linear path first: a degenerate model or an unstable time step is refused before anything runs.
-    rows, sys_, _, _ = _mode_rows(model, with_lagrange=False)
-    simulate.check_time_step(model, sys_)
-    fd_db, fd_amp = linear.seat_level(model, sys_)
-    if not args.json:
-        _progress(f"model {model.source} (digest {model.digest[:12]}); simulating the idle run from rest ...")
-    mj_model = mjcf.compile_model(model)
-    run = simulate.idle(model, mj_model, sys=sys_)
-    summary = {
-        "seat_level_db": run.level_db,
-        "seat_accel_amplitude": abs(run.amplitude),
-        "frequency_hz": run.frequency_hz,
-        "time_domain_db": run.level_db,
-        "frequency_domain_db": fd_db,
-        "converged": run.converged,
-        "message": run.message,
-    }
-    with folder:
-        atomic_write_text(folder.path / "model.xml", mjcf.generate(model))
-        t = run.time
-        table = np.column_stack([t, run.drive, run.seat_accel, run.seat_disp])
-        header = "time_s,gas_torque_Nm,seat_accel_x_m_s2,seat_accel_y_m_s2,seat_accel_z_m_s2,seat_disp_z_m"
-        atomic_write_text(folder.path / "seat.csv",
-                          header + "\n" + "\n".join(",".join(f"{x:.9g}" for x in r) for r in table) + "\n")
-        if not args.no_record:
-            record.record_run(model, run, folder.path / "recording.rrd")
-        atomic_write_json(folder.path / "summary.json", {
-            **summary,
-            "window_db": list(run.window_db),
-            "simulated_time_s": run.duration,
-            "timestep_s": run.dt,
-            "integrator": model.solver.integrator,
-            "gas_torque_amplitude_Nm": gas_torque_amplitude(model.excitation),
-            "modes": rows,
-            "model": {"path": model.source, "digest": model.digest, "values": model.to_dict(),
-                      "provenance": dict(model.provenance)},
-            "overrides": [f"--{op} {text}" for op, text in args.overrides],
-            "versions": package_versions(),
-        })
-    summary["run_dir"] = str(folder.target)
+    folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
+    result = idle(model, overrides=[f"--{op} {text}" for op, text in args.overrides],
+                  progress=None if args.json else _progress)
+    result.save(folder, record=not args.no_record)
+    summary = {**result.summary(), "run_dir": str(folder.target)}
     if args.json:
         print(json.dumps(summary))
         return 0
-    print(f"seat level at {run.frequency_hz:g} Hz: {run.level_db:.2f} dB re 1 um/s^2 "
-          f"(vertical, amplitude {abs(run.amplitude):.4g} m/s^2)")
-    print(f"  time domain {run.level_db:.3f} dB, frequency domain {fd_db:.3f} dB "
-          f"(difference {run.level_db - fd_db:+.3f} dB); {run.message}")
-    low = sorted(rows, key=lambda r: r["frequency_hz"])[:6]
-    print("  lowest modes: " + ", ".join(f"{r['id']} {r['frequency_hz']:.2f} Hz" for r in low))
+    print(result.table())
     print(f"  run folder: {folder.target}")
     return 0
 

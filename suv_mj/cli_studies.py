@@ -212,10 +212,11 @@ def cmd_study(args) -> int:
 
 def _run_study(args, module, model, store):
     """Run the study (and what its design guide needs), all through the same store."""
-    from .parametric import ParametricSystem
+    from .context import AnalysisContext
     from .studies import doe, guide, optimize
 
-    ps = ParametricSystem.build(model)
+    ctx = AnalysisContext(model)  # compiled and linearised once for the whole study
+    ps = ctx.parametric
     kw = dict(store=store, workers=args.workers, scheduler=args.scheduler, progress=True, ps=ps)
     extra = {}
     name = args.study
@@ -230,7 +231,7 @@ def _run_study(args, module, model, store):
         extra["guide"] = guide.design_guide(anova=r.factorial_anova)
         return r, extra
     if name == "optimize":
-        r = module.run(model, seed=args.seed, **kw)
+        r = module.run(model, seed=args.seed, context=ctx, **kw)
         d = doe.run(model, **kw)
         extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r)
         return r, extra

@@ -64,7 +64,7 @@ class LinearSystem:
         return np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ self.K, -minv @ self.C]])
 
 
-def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6) -> LinearSystem:
+def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6, mj_model=None) -> LinearSystem:
     """Linearise the MuJoCo model about rest with centred differences (``mjd_transitionFD``).
 
     Parameters
@@ -76,10 +76,15 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6) -> Lin
         (a test shows this), only the finite-difference error does.
     eps : float
         Finite-difference perturbation (m, rad, N·m).
+    mj_model : mujoco.MjModel, optional
+        ``model`` already compiled (:func:`suv_mj.mjcf.compile_model`); a copy is linearised, so that a command
+        compiles once. Compiled here when not given.
     """
+    import copy
+
     import mujoco
 
-    mjm = mjcf.compile_model(model)
+    mjm = mjcf.compile_model(model) if mj_model is None else copy.copy(mj_model)
     mjm.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
     mjm.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
     mjm.opt.timestep = timestep
@@ -245,9 +250,12 @@ def frf(sys: LinearSystem, frequency_hz) -> np.ndarray:
     return (left * right) @ (1.0 / (s[None, :] - lam[:, None])) + sys.d_accel
 
 
-def seat_level(model: Model, sys: LinearSystem | None = None) -> tuple[float, complex]:
-    """Frequency-domain seat level at the idle frequency: (dB re the model's reference, complex amplitude m/s²)."""
-    sys = linearize(model) if sys is None else sys
+def seat_level(model: Model, sys: LinearSystem | None = None, *, context=None) -> tuple[float, complex]:
+    """Frequency-domain seat level at the idle frequency: (dB re the model's reference, complex amplitude m/s²).
+
+    ``context`` (:class:`suv_mj.context.AnalysisContext`) supplies the linear system when ``sys`` is not given.
+    """
+    sys = (context.system if context is not None else linearize(model)) if sys is None else sys
     amp = complex(frf(sys, model.excitation.frequency)[0]) * gas_torque_amplitude(model.excitation)
     return level_db(amp, model.seat.level_reference), amp
 

@@ -124,7 +124,7 @@ def _body(model: Model, sys: linear.LinearSystem, q: np.ndarray, name: str) -> t
 
 def operating_deflection(model: Model, sys: linear.LinearSystem | None = None, *,
                          frequency_hz: float | None = None,
-                         torque_amplitude: float | None = None) -> OperatingDeflection:
+                         torque_amplitude: float | None = None, context=None) -> OperatingDeflection:
     """The ODS of ``model`` at the idle frequency under the idle gas torque (eq. 6), from the linear path.
 
     Parameters
@@ -137,8 +137,11 @@ def operating_deflection(model: Model, sys: linear.LinearSystem | None = None, *
         Default ``model.excitation.frequency`` (27.7 Hz).
     torque_amplitude : float, optional
         Peak gas torque (N·m); default the model's idle gas torque.
+    context : AnalysisContext, optional
+        Supplies the linear system when ``sys`` is not given (:class:`suv_mj.context.AnalysisContext`).
     """
-    sys = linear.linearize(model) if sys is None else sys
+    if sys is None:
+        sys = context.system if context is not None else linear.linearize(model)
     f = model.excitation.frequency if frequency_hz is None else float(frequency_hz)
     mt = gas_torque_amplitude(model.excitation) if torque_amplitude is None else float(torque_amplitude)
     q = response(sys, f, mt)

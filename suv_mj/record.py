@@ -270,7 +270,7 @@ class _NoPandas:
 
 @_without_pandas
 def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnification: float = 2000.0,
-               frame_stride: int = 4, system: linear.LinearSystem | None = None) -> Path:
+               frame_stride: int = 4, system: linear.LinearSystem | None = None, context=None) -> Path:
     """Write ``run`` as a Rerun recording at ``path`` (atomically), with its blueprint.
 
     Parameters
@@ -287,19 +287,25 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
         Log every n-th step in the 3D scene (the signals are logged at every step).
     system : LinearSystem, optional
         :func:`suv_mj.linear.linearize` of ``model``, for the path forces, modes and ODS (computed if not given).
+    context : AnalysisContext, optional
+        :class:`suv_mj.context.AnalysisContext` of ``model``: its compiled model, linear system, modes and ids
+        are used instead of building them here.
     """
     import rerun as rr
 
-    sys_ = linear.linearize(model) if system is None else system
-    mjm = mjcf.compile_model(model)
+    if system is None:
+        system = context.system if context is not None else linear.linearize(model)
+    sys_ = system
+    mjm = context.mj_model if context is not None else mjcf.compile_model(model)
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     f = run.frequency_hz
     window = model.solver.window_periods * model.solver.steps_per_period
 
     # Modes and ODS first: their names and scale factors go into the blueprint and the info text.
-    md = linear.modes(sys_)
-    ids = modeid.identify(model, sys_, md)
+    same = context is not None and context.system is sys_  # the context's modes belong to this system
+    md = context.modes if same else linear.modes(sys_)
+    ids = context.mode_ids if same else modeid.identify(model, sys_, md)
     jac = np.stack([ods.point_jacobian(model, sys_, b, p) for b in BODY_NAMES
                     for p in model.bodies[b].measurement_points])  # (points, 3, 13)
     theta = 2 * np.pi * np.arange(PHASE_FRAMES) / PHASE_FRAMES

@@ -35,8 +35,11 @@ class TimeStepError(ModelError):
 STABLE_STEP = {"RK4": 0.8 * 2.8, "Euler": 0.8 * 2.0, "implicit": 0.8 * 2.0, "implicitfast": 0.8 * 2.0}
 
 
-def check_time_step(model: Model, sys=None) -> float:
+def check_time_step(model: Model, sys=None, *, context=None) -> float:
     """Refuse a time step the integrator cannot take on this model; return |λ|max·dt.
+
+    ``sys`` (or else ``context.system``, :class:`suv_mj.context.AnalysisContext`) is the model's linear system;
+    linearised here when neither is given.
 
     Raises
     ------
@@ -45,7 +48,8 @@ def check_time_step(model: Model, sys=None) -> float:
     """
     from . import linear
 
-    sys = linear.linearize(model) if sys is None else sys
+    if sys is None:
+        sys = context.system if context is not None else linear.linearize(model)
     lam = linear.fastest_decay_or_oscillation(sys)
     s = model.solver
     dt = 1.0 / (model.excitation.frequency * s.steps_per_period)
@@ -299,12 +303,13 @@ def batch_levels(model: Model, mj_models, systems, amplitude: float, *, window_p
     return out
 
 
-def idle(model: Model, mj_model=None, *, sys=None, **kwargs) -> HarmonicRun:
+def idle(model: Model, mj_model=None, *, sys=None, context=None, **kwargs) -> HarmonicRun:
     """The idle run: the gas torque (eq. 6, 1 %) on the powertrain pitch at 27.7 Hz, from rest.
 
-    The time step is checked against the model's fastest mode first (:func:`check_time_step`).
+    The time step is checked against the model's fastest mode first (:func:`check_time_step`). ``context``
+    (:class:`suv_mj.context.AnalysisContext`) supplies the compiled model and the linear system not given.
     """
-    check_time_step(model, sys)
+    check_time_step(model, sys, context=context)
     if mj_model is None:
-        mj_model = mjcf.compile_model(model)
+        mj_model = context.mj_model if context is not None else mjcf.compile_model(model)
     return harmonic_run(model, mj_model, gas_torque_amplitude(model.excitation), **kwargs)

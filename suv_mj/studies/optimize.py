@@ -280,6 +280,7 @@ def run(
     tol: float = 1e-7,
     confirm: bool = True,
     ps: ParametricSystem | None = None,
+    context=None,
 ) -> OptimizeResult:
     """Minimise the seat level in Table 4's box; report Tables 4 and 5 and Fig. 21 beside the paper's optimum.
 
@@ -291,8 +292,12 @@ def run(
         Of the differential evolution (fixed seed: the same optimum every run).
     confirm : bool
         Run the optimum and the paper's optimum in MuJoCo's time domain (about 0.1 s each).
+    context : AnalysisContext, optional
+        ``model``'s analyses (:class:`suv_mj.context.AnalysisContext`): its parametric system (when ``ps`` is
+        not given) and a copy of its compiled model for the confirmation.
     """
-    ps = ParametricSystem.build(model) if ps is None else ps
+    if ps is None:
+        ps = context.parametric if context is not None else ParametricSystem.build(model)
     space = DesignSpace.table4(ps)
     # One bar of generations (no total: the search stops when it converges), none per generation's batch.
     with (
@@ -325,11 +330,13 @@ def run(
     frf = {name: linear.frf(ps.system(values), f) for name, values in designs.items()}
     td = {}
     if confirm:
-        mjm = mjcf.compile_model(model)
+        import copy
+
+        mjm = copy.copy(context.mj_model) if context is not None else mjcf.compile_model(model)
         for name in ("optimum", "paper"):
             variant = variant_model(model, designs[name])
             mjcf.patch_model(mjm, variant)
-            td[name] = simulate.idle(variant, mjm).level_db
+            td[name] = simulate.idle(variant, mjm, sys=ps.system(designs[name])).level_db
     else:
         td = {"optimum": float("nan"), "paper": float("nan")}
     return OptimizeResult(

@@ -113,11 +113,14 @@ def _plain(v):
 class _Baseline:
     """What every case of a batch shares: the baseline's fast path, modes, time-domain run and compiled model."""
 
-    def __init__(self, model: Model, ps: ParametricSystem | None = None):
+    def __init__(self, model: Model, ps: ParametricSystem | None = None, context=None):
+        from ..context import AnalysisContext
+
+        ctx = AnalysisContext(model, None if ps is None else ps.base) if context is None else context
         self.model = model
-        self.ps = ParametricSystem.build(model) if ps is None else ps
-        self.mj = mjcf.compile_model(model)
-        run = simulate.idle(model, self.mj)
+        self.ps = ctx.parametric if ps is None else ps
+        self.mj = ctx.mj_model  # patched per case and restored: one compile per baseline
+        run = simulate.idle(model, self.mj, sys=self.ps.base)
         self.td_db = run.level_db
         self.fd_db, _ = linear.seat_level(model, self.ps.base)
         self.md = linear.modes(self.ps.base)
@@ -178,7 +181,7 @@ def _evaluate(base: _Baseline, case: Case, td: simulate.BatchLevel | None = None
     """One case; ``td`` is its time-domain level when a batch has already run it."""
     variant, sys_, mjm, changed, fast = _prepare(base, case, shared=td is None)
     if td is None:
-        run = simulate.idle(variant, mjm)
+        run = simulate.idle(variant, mjm, sys=sys_)
         td = simulate.BatchLevel(run.level_db, run.amplitude, run.converged)
     if mjm is base.mj:
         mjcf.patch_model(mjm, base.model)  # leave the shared compiled model as the baseline
@@ -214,6 +217,7 @@ def run(
     name: str = "variant",
     ps: ParametricSystem | None = None,
     progress: bool = False,
+    context=None,
 ) -> WhatIf:
     """Baseline ``model`` vs ``model`` with ``overrides`` (``--set``/``--scale``), in both domains.
 
@@ -229,8 +233,10 @@ def run(
         The baseline's fast path, if already built.
     progress : bool
         Accepted for the studies' common call shape; one what-if takes well under a second, so no bar.
+    context : AnalysisContext, optional
+        The baseline's analyses (:class:`suv_mj.context.AnalysisContext`), if already built.
     """
-    return _evaluate(_Baseline(model, ps), Case(name, tuple(overrides)))
+    return _evaluate(_Baseline(model, ps, context), Case(name, tuple(overrides)))
 
 
 @dataclass(frozen=True, eq=False)
