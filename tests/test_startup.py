@@ -91,3 +91,23 @@ def test_light_commands_import_no_heavy_library(argv, tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     res = json.loads(out.strip().splitlines()[-1])
     assert res == {"rc": 0, "heavy": []}, argv
+
+
+def test_evaluator_without_store_equals_the_stored_path_with_repeated_designs(model, tmp_path):
+    from suv_mj.parametric import ParametricSystem
+    from suv_mj.studies.design import DesignSpace
+    from suv_mj.studies.runner import Evaluator
+
+    ps = ParametricSystem.build(model)
+    space = DesignSpace.table4(ps)
+    rng = np.random.default_rng(7)
+    X = space.values(rng.uniform(space.lower, space.upper, (40, len(space.keys))))
+    X = np.vstack([X, X[[3, 0, 3]], -0.0 * X[:1] + X[:1]])  # repeats, in and out of order
+    plain = Evaluator(ps, progress=False)
+    lv, amp = plain.evaluate(X)
+    with Evaluator(ps, store=tmp_path / "s.sqlite", progress=False) as stored:
+        lv_s, amp_s = stored.evaluate(X)
+    np.testing.assert_array_equal(lv, lv_s)
+    np.testing.assert_array_equal(amp, amp_s)
+    np.testing.assert_allclose(lv, ps.seat_levels(space.keys, X), atol=1e-9)  # the plain batch of the same designs
+    assert plain.stats.to_dict() == stored.stats.to_dict() == {"evaluated": 40, "cached": 0}

@@ -175,15 +175,22 @@ class Evaluator:
         if X.shape[1] != len(self.keys):
             raise ValueError(f"designs have {X.shape[1]} columns for {len(self.keys)} keys")
         n = len(X)
-        hashes = design_hashes(self.digest, self.keys, X)
-        first: dict[bytes, int] = {}
-        for i, h in enumerate(hashes):
-            first.setdefault(h, i)
         levels, amps = np.empty(n), np.empty(n, dtype=complex)
-        done = self.store.get(list(first)) if self.store is not None else {}
-        for h, (lv, a) in done.items():
-            levels[first[h]], amps[first[h]] = lv, a
-        todo = np.array([i for h, i in first.items() if h not in done], dtype=int)
+        if self.store is not None:
+            hashes = design_hashes(self.digest, self.keys, X)
+            first: dict[bytes, int] = {}
+            for i, h in enumerate(hashes):
+                first.setdefault(h, i)
+            done = self.store.get(list(first))
+            for h, (lv, a) in done.items():
+                levels[first[h]], amps[first[h]] = lv, a
+            todo = np.array([i for h, i in first.items() if h not in done], dtype=int)
+            owner = np.array([first[h] for h in hashes], dtype=int)
+        else:  # no store, no hashes (they cost more than the solves): repeated rows found by their exact bytes
+            rows = np.ascontiguousarray(X, dtype="<f8").view(f"V{8 * X.shape[1]}").ravel()
+            _, index, inverse = np.unique(rows, return_index=True, return_inverse=True)
+            done, todo, owner = {}, np.sort(index), index[inverse.ravel()]
+            first = todo
         size = self.chunk_size
         if self._parallel and len(todo):  # give every worker something to do
             size = max(1, min(size, math.ceil(len(todo) / (2 * self._width))))
@@ -196,10 +203,7 @@ class Evaluator:
                 bar.update(len(idx))
                 if self.delay:
                     time.sleep(self.delay)
-        for i, h in enumerate(hashes):  # repeated designs within X take their first copy's result
-            j = first[h]
-            if j != i:
-                levels[i], amps[i] = levels[j], amps[j]
+        levels, amps = levels[owner], amps[owner]  # repeated designs within X take their first copy's result
         self.stats.evaluated += len(todo)
         self.stats.cached += len(done)
         return levels, amps
