@@ -19,7 +19,13 @@ from typing import Callable
 
 import numpy as np
 
+from suv_mj.bench_report import (BENCH_PATH, FAST_PATH_TOLERANCE_DB, STEPS_PER_PERIOD_CANDIDATES,
+                                 STEPS_PER_PERIOD_TOLERANCE_DB, fast_path_agreement, refresh_readme,
+                                 steps_per_period_error)
+
 BENCHES: dict[str, Callable] = {}
+#: Claims (accuracy, not timing) the running bench adds beside its table; the tests recompute each.
+CLAIMS: list[str] = []
 
 
 def bench(fn: Callable) -> Callable:
@@ -27,7 +33,13 @@ def bench(fn: Callable) -> Callable:
     return fn
 
 
-def median_time(fn: Callable, repeat: int, warmup: int = 1) -> float:
+class Timing(float):
+    """A median (s) that remembers how many runs it is the median of."""
+
+    runs: int = 1
+
+
+def median_time(fn: Callable, repeat: int, warmup: int = 1) -> Timing:
     for _ in range(warmup):
         fn()
     times = []
@@ -35,7 +47,9 @@ def median_time(fn: Callable, repeat: int, warmup: int = 1) -> float:
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    out = Timing(statistics.median(times))
+    out.runs = repeat
+    return out
 
 
 @bench
@@ -57,7 +71,7 @@ def linear_path(model, repeat):
         ("linearize + modes", median_time(lambda: linear.modes(linear.linearize(model)), repeat), None, {}),
         ("frf 2000 points, per-frequency solve (baseline)", median_time(loop_frf, repeat), None, {}),
         ("frf 2000 points, vectorised", median_time(lambda: linear.frf(sys_, f), repeat),
-         "frf 2000 points, per-frequency solve (baseline)", {}),
+         "frf 2000 points, per-frequency solve (baseline)", {"target_s": 0.02}),
         ("lagrange assemble + eq. 26", median_time(lambda: lagrange.natural_frequencies(lagrange.assemble(model)), repeat),
          None, {}),
         ("lagrange eq. 30 FRF, 2000 points", median_time(lambda: lagrange.frf(lag, f), max(1, repeat // 3)),
@@ -119,9 +133,9 @@ def _level_error(model, fd_db, accel, spp) -> float:
 
 @bench
 def time_domain(model, repeat):
-    """10 s of idle: MuJoCo (Python loop, rollout) vs solve_ivp (RK45, LSODA) vs an exact-discretisation loop on
-    the same linear system, each at the coarsest setting that keeps the 27.7 Hz level within 0.1 dB; and the time
-    to a converged level from rest vs from the linear path's steady state."""
+    """10 s of idle: MuJoCo (Python loop, rollout) and solve_ivp (RK45, LSODA), each at the coarsest setting that
+    keeps the 27.7 Hz level within 0.1 dB, and an exact-discretisation loop of the same linear system at MuJoCo's
+    step; and the time to a converged level from rest vs from the linear path's steady state."""
     import mujoco
     import scipy.linalg as sla
     from scipy.integrate import solve_ivp
@@ -139,20 +153,25 @@ def time_domain(model, repeat):
     rows = []
 
     # MuJoCo RK4: the fewest steps per period within 0.1 dB (the shipped model uses 36 for margin).
-    for spp in (8, 10, 12, 18, 24, 36):
-        m = model.with_overrides([Override("set", "solver.steps_per_period", spp)])
-        mjm = mjcf.compile_model(m)
-        dt = mjm.opt.timestep
-        n = int(round(T / dt))
-        ctrl = simulate.zoh_samples(amp, f, dt, 0, n)
-        data = mujoco.MjData(mjm)
-        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-        x0 = np.empty(mujoco.mj_stateSize(mjm, spec))
-        mujoco.mj_getState(mjm, data, x0, spec)
-        adr = mjm.sensor(mjcf.SEAT_ACCEL).adr[0] + 2
-        _, sens = simulate.rollout(mjm, data, x0, ctrl)
-        if _level_error(m, fd_db, sens[:, adr], spp) < 0.1:
+    errors = {}
+    for spp in STEPS_PER_PERIOD_CANDIDATES:
+        errors[spp] = steps_per_period_error(model, spp, T)
+        if abs(errors[spp]) < STEPS_PER_PERIOD_TOLERANCE_DB:
             break
+    CLAIMS.append(f"Steps per period: {spp} is the coarsest of {', '.join(map(str, STEPS_PER_PERIOD_CANDIDATES))} "
+                  f"whose 10 s RK4 run from rest gives the idle level within {STEPS_PER_PERIOD_TOLERANCE_DB:g} dB of "
+                  "the frequency-domain level (error " + ", ".join(f"{k}: {v:+.3f} dB" for k, v in errors.items())
+                  + f"); the shipped model runs {model.solver.steps_per_period} for margin.")
+    m = model.with_overrides([Override("set", "solver.steps_per_period", spp)])
+    mjm = mjcf.compile_model(m)
+    dt = mjm.opt.timestep
+    n = int(round(T / dt))
+    ctrl = simulate.zoh_samples(amp, f, dt, 0, n)
+    data = mujoco.MjData(mjm)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    x0 = np.empty(mujoco.mj_stateSize(mjm, spec))
+    mujoco.mj_getState(mjm, data, x0, spec)
+    adr = mjm.sensor(mjcf.SEAT_ACCEL).adr[0] + 2
 
     def python_loop():
         d = mujoco.MjData(mjm)
@@ -166,7 +185,7 @@ def time_domain(model, repeat):
     t_rollout = median_time(lambda: simulate.rollout(mjm, mujoco.MjData(mjm), x0, ctrl), repeat)
     t_loop = median_time(python_loop, max(1, repeat // 2))
     rows += [(f"10 s idle, MuJoCo RK4 rollout ({spp} steps/period)", t_rollout, None,
-              {"sim_s_per_wall_s": T / t_rollout, "steps_per_s": n / t_rollout}),
+              {"sim_s_per_wall_s": T / t_rollout, "steps_per_s": n / t_rollout, "target_s": 0.15}),
              (f"10 s idle, MuJoCo RK4 Python mj_step loop ({spp} steps/period)", t_loop,
               f"10 s idle, MuJoCo RK4 rollout ({spp} steps/period)", {"steps_per_s": n / t_loop})]
 
@@ -187,11 +206,11 @@ def time_domain(model, repeat):
                 break
         t_ivp = median_time(lambda: solve_ivp(rhs, (0, T), np.zeros(2 * nv), method=method, rtol=rtol,
                                               atol=rtol * 1e-6, t_eval=t_eval), max(1, repeat // 2))
-        rows.append((f"10 s idle, solve_ivp {method} (rtol {rtol:g})", t_ivp,
+        rows.append((f"10 s idle, solve_ivp {method}, loosest rtol within 0.1 dB ({rtol:g})", t_ivp,
                      f"10 s idle, MuJoCo RK4 rollout ({spp} steps/period)", {"sim_s_per_wall_s": T / t_ivp}))
 
-    # Exact discretisation (zero-order hold of the sampled torque): x_{k+1} = Φ x_k + Γ u_k.
-    dt = 1.0 / (f * 36)
+    # Exact discretisation (zero-order hold of the sampled torque): x_{k+1} = Φ x_k + Γ u_k, at MuJoCo's step.
+    dt = 1.0 / (f * spp)
     n_exact = int(round(T / dt))
     aug = sla.expm(np.block([[A, b[:, None] / amp], [np.zeros((1, 2 * nv + 1))]]) * dt)
     Phi, Gam = aug[:2 * nv, :2 * nv], aug[:2 * nv, -1]
@@ -206,7 +225,7 @@ def time_domain(model, repeat):
         return out
 
     t_exact = median_time(exact_loop, max(1, repeat // 2))
-    rows.append(("10 s idle, exact discretisation loop (36 steps/period)", t_exact,
+    rows.append((f"10 s idle, exact discretisation (expm) Python loop ({spp} steps/period)", t_exact,
                  f"10 s idle, MuJoCo RK4 rollout ({spp} steps/period)", {}))
 
     mjm36 = mjcf.compile_model(model)
@@ -217,31 +236,15 @@ def time_domain(model, repeat):
         return simulate.harmonic_run(model, mjm36, amp, initial=init, min_windows=2, window_periods=4)
 
     t_steady = median_time(steady, repeat)
-    rows += [("converged idle level, from rest (baseline)", t_rest, None, {}),
-             ("converged idle level, from the steady state", t_steady, "converged idle level, from rest (baseline)", {})]
+    rest_name = f"converged idle level, from rest ({model.solver.steps_per_period} steps/period, compiled model given)"
+    rows += [(rest_name, t_rest, None, {}),
+             (f"converged idle level, from the linear steady state (2 windows of 4 periods, same model)", t_steady,
+              rest_name, {"target_s": 0.05})]
+    agreement = fast_path_agreement(model)
+    CLAIMS.append("Fast paths against their references (tests hold them to these tolerances): "
+                  + "; ".join(f"{k}: largest |difference| {agreement[k]:.2g} dB (tolerance {tol:g} dB)"
+                              for k, tol in FAST_PATH_TOLERANCE_DB.items()) + ".")
     return rows
-
-
-@bench
-def end_to_end(model, repeat):
-    """`suv-mj idle` as a process, and the import time alone."""
-    def run(args):
-        subprocess.run([sys.executable, "-m", "suv_mj.cli", *args], check=True, capture_output=True)
-
-    t_import = median_time(lambda: subprocess.run([sys.executable, "-c", "import suv_mj.cli, suv_mj.model"],
-                                                  check=True), max(1, repeat // 2), warmup=1)
-    t_python = median_time(lambda: subprocess.run([sys.executable, "-c", "pass"], check=True), max(1, repeat // 2))
-    import tempfile
-
-    def idle():
-        with tempfile.TemporaryDirectory() as d:
-            run(["idle", "--out", f"{d}/run"])
-
-    return [
-        ("python start (baseline)", t_python, None, {}),
-        ("import suv_mj", t_import, "python start (baseline)", {}),
-        ("suv-mj idle end to end", median_time(idle, max(1, repeat // 3), warmup=1), "python start (baseline)", {}),
-    ]
 
 
 STARTUP_REFERENCE = 'uv run python -c "import mujoco, numpy"'
@@ -282,11 +285,23 @@ def startup(model, repeat):
                 ref.append(r)
                 for name, t in row.items():
                     times[name].append(t)
-    ref_name = f"{STARTUP_REFERENCE} (baseline)"
+    first = None
+    if uv:  # the quick start's first command, once, into a fresh environment (packages from uv's cache)
+        import os
+
+        with tempfile.TemporaryDirectory() as env:
+            t0 = time.perf_counter()
+            subprocess.run([uv, "sync", "--locked", "--compile-bytecode", "--quiet"], check=True, capture_output=True,
+                           env={**os.environ, "UV_PROJECT_ENVIRONMENT": f"{env}/venv"})
+            first = time.perf_counter() - t0
+    ref_name = f"`{STARTUP_REFERENCE}`"
     rows = [(ref_name, statistics.median(ref), None, {"runs": n})]
     for name, (argv, target) in STARTUP_COMMANDS.items():
-        rows.append((name, statistics.median(times[name]), ref_name,
-                     {"runs": n, "target_ratio": target, "command": " ".join(["uv run suv-mj", *argv])}))
+        rows.append((f"`{' '.join(['uv run suv-mj', *argv]).replace('{tmp}/run{i}', 'DIR')}`",
+                     statistics.median(times[name]), ref_name, {"target_ratio": target, "runs": n}))
+    if first is not None:
+        rows.append(("first `uv sync --locked --compile-bytecode` into a fresh environment, packages in uv's cache",
+                     first, None, {"runs": 1}))
     return rows
 
 
@@ -307,6 +322,7 @@ def studies(model, repeat):
     X = space.values(space.level_ratios(arrays.full_factorial(8)))
     loop = lambda: [ps.seat_level(space.as_dict(x)) for x in X]  # noqa: E731
     t_loop = median_time(loop, max(1, repeat // 3))
+    t_plain = median_time(lambda: ps.seat_levels(space.keys, X), repeat)
     t_chunked = median_time(lambda: Evaluator(ps, progress=False).levels(X), repeat)
 
     def stored():
@@ -338,8 +354,10 @@ def studies(model, repeat):
     n = len(X)
     return [
         ("3^8 factorial, one solve per design (baseline)", t_loop, None, {"evaluations_per_s": n / t_loop}),
-        ("3^8 factorial, chunked batch solves", t_chunked, "3^8 factorial, one solve per design (baseline)",
-         {"evaluations_per_s": n / t_chunked}),
+        ("3^8 factorial, one plain batch solve (no chunks, no store)", t_plain,
+         "3^8 factorial, one solve per design (baseline)", {"evaluations_per_s": n / t_plain}),
+        ("3^8 factorial, chunked batch solves, no store (designs not hashed)", t_chunked,
+         "3^8 factorial, one plain batch solve (no chunks, no store)", {"evaluations_per_s": n / t_chunked}),
         ("3^8 factorial, chunked + SQLite store", t_stored, "3^8 factorial, one solve per design (baseline)",
          {"evaluations_per_s": n / t_stored, "target_s": 2.0}),
         ("study doe (L27 + 3^8 + ANOVA, stored)", t_doe, "3^8 factorial, one solve per design (baseline)",
@@ -354,32 +372,88 @@ def studies(model, repeat):
     ]
 
 
+def _machine() -> dict:
+    import os
+    import platform
+
+    return {"system": f"{platform.system()} {platform.release()}", "machine": platform.machine(),
+            "processor": _cpu_name() or platform.processor(), "cpus": os.cpu_count(),
+            "python": platform.python_version()}
+
+
+def _cpu_name() -> str:
+    try:
+        for line in open("/proc/cpuinfo", encoding="utf-8"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return ""
+
+
+def _row(name, t, baseline, extra, times) -> dict:
+    extra = dict(extra)
+    row = {"name": name, "median_s": float(t), "runs": getattr(t, "runs", extra.pop("runs", None)),
+           "baseline": baseline, "ratio_to_baseline": (t / times[baseline]) if baseline else None}
+    for k in ("target_s", "target_ratio"):
+        if k in extra:
+            row[k] = extra.pop(k)
+    return {**row, "extra": extra}
+
+
 def main(argv=None) -> int:
+    import datetime
+    from pathlib import Path
+
+    from suv_mj.io import atomic_write_text
+    from suv_mj.runs import package_versions
+
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--repeat", type=int, default=7)
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--repeat", type=int, default=5)
     p.add_argument("--only", nargs="*", default=None, choices=sorted(BENCHES))
+    p.add_argument("--no-write", action="store_true",
+                   help="leave reports/bench.json and the README alone (default: update both with what ran)")
+    p.add_argument("--render", action="store_true", help="measure nothing: render the README from bench.json")
     args = p.parse_args(argv)
+    root = Path(__file__).resolve().parent.parent
+    bench_path, readme = root / BENCH_PATH, root / "README.md"
+    if args.render:
+        print(f"README.md {'refreshed' if refresh_readme(readme, json.loads(bench_path.read_text())) else 'current'}")
+        return 0
     from suv_mj.model import load
 
     model = load()
-    rows = []
+    benches = {}
     for name, fn in BENCHES.items():
         if args.only and name not in args.only:
             continue
         print(f"[bench] {name} ...", file=sys.stderr, flush=True)
-        rows += fn(model, args.repeat)
-    times = {r[0]: r[1] for r in rows}
-    out = [{"name": n, "median_s": t, "baseline": b, "ratio_to_baseline": (t / times[b]) if b else None, **extra}
-           for n, t, b, extra in rows]
+        CLAIMS.clear()
+        rows = fn(model, args.repeat)
+        times = {r[0]: r[1] for r in rows}
+        benches[name] = {"doc": " ".join(fn.__doc__.split()), "date": datetime.datetime.now(datetime.timezone.utc)
+                         .isoformat(timespec="seconds"), "machine": _machine(), "versions": package_versions(),
+                         "repeat": args.repeat, "rows": [_row(*r, times) for r in rows], "claims": list(CLAIMS)}
+    if not args.no_write:
+        data = json.loads(bench_path.read_text()) if bench_path.exists() else {"benches": {}}
+        merged = {n: benches.get(n, data["benches"].get(n)) for n in BENCHES if n in benches or n in data["benches"]}
+        data = {"schema": 1, "benches": merged}
+        atomic_write_text(bench_path, json.dumps(data, indent=1, ensure_ascii=False) + "\n")
+        changed = refresh_readme(readme, data)
+        print(f"[bench] wrote {BENCH_PATH}; README.md {'refreshed' if changed else 'current'}", file=sys.stderr)
     if args.json:
-        print(json.dumps({"repeat": args.repeat, "results": out}, indent=2))
-    else:
-        print(f"{'benchmark':52s} {'median':>12s} {'ratio':>10s}")
-        for r in out:
-            ratio = f"{r['ratio_to_baseline']:.3g}x" if r["ratio_to_baseline"] else ""
-            extra = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items() if k not in ("name", "median_s", "baseline", "ratio_to_baseline"))
-            print(f"{r['name']:52s} {1e3 * r['median_s']:10.3f} ms {ratio:>10s} {extra}")
+        print(json.dumps(benches, indent=1, ensure_ascii=False))
+        return 0
+    for name, b in benches.items():
+        print(f"{name}:")
+        for r in b["rows"]:
+            ratio = f"{r['ratio_to_baseline']:.3g}x {r['baseline']}" if r["baseline"] else ""
+            target = (f" (target <= {r['target_ratio']:g}x)" if "target_ratio" in r
+                      else f" (target <= {r['target_s']:g} s)" if "target_s" in r else "")
+            print(f"  {r['name']:60s} {1e3 * r['median_s']:10.1f} ms  {ratio}{target}")
+        for c in b["claims"]:
+            print(f"  {c}")
     return 0
 
 

@@ -819,7 +819,8 @@ def _readme(r: _Results) -> str:
 - Not fitted by the calibration (out of reach with plausible geometry): {excluded}."""
 
 
-def replace_block(text: str, block: str, where: str = "README.md") -> str:
+def replace_block(text: str, block: str, where: str = "README.md", *,
+                  markers: tuple[str, str] = (README_BEGIN, README_END)) -> str:
     """``text`` with what lies between :data:`README_BEGIN` and :data:`README_END` replaced by ``block``.
 
     Parameters
@@ -830,19 +831,23 @@ def replace_block(text: str, block: str, where: str = "README.md") -> str:
         The generated block (:attr:`Report.readme_block`).
     where : str
         Names the file in the error message.
+    markers : (str, str)
+        The begin and end markers (default: the reproduction block's).
 
     Raises
     ------
     ReportError
         If ``text`` has no pair of markers.
     """
-    i, j = text.find(README_BEGIN), text.find(README_END)
+    begin, end = markers
+    i, j = text.find(begin), text.find(end)
     if i < 0 or j < i:
-        raise ReportError(f"{where}: no '{README_BEGIN}' ... '{README_END}' block to refresh")
-    return text[: i + len(README_BEGIN)] + "\n" + block.strip() + "\n" + text[j:]
+        raise ReportError(f"{where}: no '{begin}' ... '{end}' block to refresh")
+    return text[: i + len(begin)] + "\n" + block.strip() + "\n" + text[j:]
 
 
-def readme_block(text: str, where: str = "README.md") -> str:
+def readme_block(text: str, where: str = "README.md", *,
+                 markers: tuple[str, str] = (README_BEGIN, README_END)) -> str:
     """The current content between the markers of ``text`` (stripped).
 
     Parameters
@@ -851,14 +856,17 @@ def readme_block(text: str, where: str = "README.md") -> str:
         The README's text.
     where : str
         Names the file in the error message (:class:`ReportError` if the markers are missing).
+    markers : (str, str)
+        The begin and end markers (default: the reproduction block's).
     """
-    i, j = text.find(README_BEGIN), text.find(README_END)
+    begin, end = markers
+    i, j = text.find(begin), text.find(end)
     if i < 0 or j < i:
-        raise ReportError(f"{where}: no '{README_BEGIN}' ... '{README_END}' block")
-    return text[i + len(README_BEGIN): j].strip()
+        raise ReportError(f"{where}: no '{begin}' ... '{end}' block")
+    return text[i + len(begin): j].strip()
 
 
-def refresh_readme(path: str | Path, block: str) -> bool:
+def refresh_readme(path: str | Path, block: str, *, markers: tuple[str, str] = (README_BEGIN, README_END)) -> bool:
     """Rewrite the generated block of the README at ``path`` (atomically, the rest untouched); True if it changed.
 
     Parameters
@@ -867,13 +875,15 @@ def refresh_readme(path: str | Path, block: str) -> bool:
         The README (it must hold :data:`README_BEGIN` … :data:`README_END`).
     block : str
         The generated block (:attr:`Report.readme_block`).
+    markers : (str, str)
+        The begin and end markers (default: the reproduction block's).
     """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ReportError(f"{path}: cannot read ({exc.__class__.__name__})") from None
-    new = replace_block(text, block, str(path))
+    new = replace_block(text, block, str(path), markers=markers)
     if new == text:
         return False
     atomic_write_text(path, new)
