@@ -11,13 +11,7 @@ import numpy as np
 
 __all__ = ["main"]
 
-class UsageError(Exception):
-    """Bad command-line input (exit status 2)."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, not usage + message
-        raise UsageError(message)
+from .cli_common import UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
 
 
 def _common() -> argparse.ArgumentParser:
@@ -76,17 +70,6 @@ def _parser() -> argparse.ArgumentParser:
 
     add_parsers(sub, common, _Parser)
     return p
-
-
-def _load(args):
-    from .model import load, parse_override
-
-    overrides = [parse_override(op, text) for op, text in args.overrides]
-    return load(args.model, overrides)
-
-
-def _progress(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
 
 
 def _mode_rows(model, sys_=None, with_lagrange: bool = True):

@@ -1,7 +1,7 @@
 """The ``suv-mj whatif`` and ``suv-mj study ...`` commands: parsers, run folders, resumable stores, printing.
 
 Kept apart from ``cli.py`` so that the main CLI stays small; ``cli.py`` registers these parsers and
-dispatches to :func:`cmd_whatif` and :func:`cmd_study`. A study stores each evaluated chunk in
+dispatches to :func:`cmd_whatif` and :func:`cmd_study`; what both share is in ``cli_common`` (never ``cli``). A study stores each evaluated chunk in
 ``<parent>/.<name>.store/store.sqlite`` while it runs; ``--resume`` picks that up after an interruption, and
 on success the store is copied into the run folder beside the tables and figures, and the staging removed.
 """
@@ -73,7 +73,7 @@ def add_parsers(sub, common, parser_class) -> None:
 # ------------------------------------------------------------------------------------------ whatif
 def cmd_whatif(args) -> int:
     """``suv-mj whatif``: one variant (``--set``/``--scale``) or a ``--cases`` file against the baseline."""
-    from .cli import UsageError, _load
+    from .cli_common import UsageError, _load
     from .io import atomic_write_json, atomic_write_text
     from .model import load, parse_override
     from .runs import RunFolder
@@ -140,7 +140,7 @@ def cmd_study(args) -> int:
     """``suv-mj study NAME``: run one design study into a run folder, resumable from its store."""
     import importlib
 
-    from .cli import UsageError, _load
+    from .cli_common import UsageError, _load
     from .runs import RunFolder
     from .studies import StudyError
     from .studies.store import Store

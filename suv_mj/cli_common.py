@@ -1,0 +1,32 @@
+"""What the command modules share: the usage error, the one-line parser, model loading, progress lines.
+
+``cli.py`` and ``cli_studies.py`` import this module; it imports neither, so the commands have no import cycle.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["UsageError"]
+
+
+class UsageError(Exception):
+    """Bad command-line input (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, not usage + message
+        raise UsageError(message)
+
+
+def _load(args):
+    """The model of ``--model`` with the ``--set``/``--scale`` overrides of ``args`` applied, validated."""
+    from .model import load, parse_override
+
+    overrides = [parse_override(op, text) for op, text in args.overrides]
+    return load(args.model, overrides)
+
+
+def _progress(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
