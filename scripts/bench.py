@@ -247,6 +247,54 @@ def time_domain(model, repeat):
     return rows
 
 
+@bench
+def recording(model, repeat):
+    """The idle run's Rerun recording, and what batch logging (``send_columns``) saves over one ``log`` per step
+    for the run's signals (gas torque, seat acceleration: one scalar per step each) and its 3D seat marker."""
+    import tempfile
+
+    import rerun as rr
+
+    from suv_mj import record
+    from suv_mj.idle_run import idle
+
+    result = idle(model)
+    run = result.run
+    t = run.time
+
+    def whole():
+        with tempfile.TemporaryDirectory() as d:
+            record.record_run(model, run, f"{d}/r.rrd", context=result.context)
+
+    def signals(batched):
+        with tempfile.TemporaryDirectory() as d:
+            rec = rr.RecordingStream("bench")
+            rec.save(f"{d}/s.rrd")
+            if batched:
+                times = [rr.TimeColumn("sim_time", duration=t)]
+                rec.send_columns("torque", indexes=times, columns=rr.Scalars.columns(scalars=run.drive))
+                rec.send_columns("seat", indexes=times, columns=rr.Scalars.columns(scalars=run.seat_accel[:, 2]))
+                rec.send_columns("marker", indexes=times, columns=rr.Points3D.columns(positions=run.seat_accel))
+            else:
+                for k, tk in enumerate(t):
+                    rec.set_time("sim_time", duration=tk)
+                    rec.log("torque", rr.Scalars(run.drive[k]))
+                    rec.log("seat", rr.Scalars(run.seat_accel[k, 2]))
+                    rec.log("marker", rr.Points3D([run.seat_accel[k]]))
+            rec.flush()
+            rec.disconnect()
+
+    steps = len(t)
+    one_by_one = f"{steps} steps x 3 entities, one `log` per step and entity (baseline)"
+    return [
+        ("`record.record_run` of the idle run (modes, ODS, 3D scenes, signals; context given)",
+         median_time(whole, repeat), None, {}),
+        (one_by_one, median_time(lambda: signals(False), max(1, repeat // 2)), None, {}),
+        (f"the same {steps} steps x 3 entities, one `send_columns` per entity", median_time(lambda: signals(True), repeat),
+         one_by_one, {}),
+    ]
+
+
 STARTUP_REFERENCE = 'uv run python -c "import mujoco, numpy"'
 #: The commands of the start-up targets (issue 14): each a median of ``repeat`` processes beside the reference.
 STARTUP_COMMANDS = {
