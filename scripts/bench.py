@@ -301,6 +301,7 @@ STARTUP_COMMANDS = {
     "suv-mj idle (recording included)": (["idle", "--out", "{tmp}/run{i}"], 3.0),
     "suv-mj whatif (one case)": (["whatif", "--scale", "radiator.mass=1.2"], 1.5),
     "suv-mj modes": (["modes"], 1.5),
+    "suv-mj idle --no-record": (["idle", "--no-record", "--out", "{tmp}/plain{i}"], None),  # the recording's share
 }
 
 
@@ -345,8 +346,9 @@ def startup(model, repeat):
     ref_name = f"`{STARTUP_REFERENCE}`"
     rows = [(ref_name, statistics.median(ref), None, {"runs": n})]
     for name, (argv, target) in STARTUP_COMMANDS.items():
-        rows.append((f"`{' '.join(['uv run suv-mj', *argv]).replace('{tmp}/run{i}', 'DIR')}`",
-                     statistics.median(times[name]), ref_name, {"target_ratio": target, "runs": n}))
+        label = " ".join(["uv run suv-mj", *argv]).replace("{tmp}/run{i}", "DIR").replace("{tmp}/plain{i}", "DIR")
+        rows.append((f"`{label}`", statistics.median(times[name]), ref_name,
+                     {"runs": n, **({"target_ratio": target} if target else {})}))
     if first is not None:
         rows.append(("first `uv sync --locked --compile-bytecode` into a fresh environment, packages in uv's cache",
                      first, None, {"runs": 1}))

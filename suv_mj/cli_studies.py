@@ -1,7 +1,7 @@
 """The ``suv-mj whatif`` and ``suv-mj study ...`` commands: parsers, run folders, resumable stores, printing.
 
 Kept apart from ``cli.py`` so that the main CLI stays small; ``cli.py`` registers these parsers and
-dispatches to :func:`cmd_whatif` and :func:`cmd_study`; what both share is in ``cli_common`` (never ``cli``). A study stores each evaluated chunk in
+dispatches to :func:`cmd_whatif` and :func:`cmd_study`. A study stores each evaluated chunk in
 ``<parent>/.<name>.store/store.sqlite`` while it runs; ``--resume`` picks that up after an interruption, and
 on success the store is copied into the run folder beside the tables and figures, and the staging removed.
 """
