@@ -81,7 +81,7 @@ def add_parsers(sub, common, parser_class) -> None:
 # ------------------------------------------------------------------------------------------ whatif
 def cmd_whatif(args) -> int:
     """``suv-mj whatif``: one variant (``--set``/``--scale``) or a ``--cases`` file against the baseline."""
-    from .cli import UsageError, _load
+    from .cli_common import UsageError, _load
     from .io import atomic_write_json, atomic_write_text
     from .model import load, parse_override
     from .runs import RunFolder
@@ -160,7 +160,7 @@ def cmd_study(args) -> int:
     """``suv-mj study NAME``: run one design study into a run folder, resumable from its store."""
     import importlib
 
-    from .cli import UsageError, _load
+    from .cli_common import UsageError, _load
     from .runs import RunFolder
     from .studies import StudyError
     from .studies.store import Store
@@ -234,10 +234,11 @@ def cmd_study(args) -> int:
 
 def _run_study(args, module, model, store):
     """Run the study (and what its design guide needs), all through the same store."""
-    from .parametric import ParametricSystem
+    from .context import AnalysisContext
     from .studies import doe, guide, optimize
 
-    ps = ParametricSystem.build(model)
+    ctx = AnalysisContext(model)  # compiled and linearised once for the whole study
+    ps = ctx.parametric
     kw = dict(store=store, workers=args.workers, scheduler=args.scheduler, progress=True, ps=ps)
     extra = {}
     name = args.study
@@ -259,7 +260,7 @@ def _run_study(args, module, model, store):
         extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r.nominal)
         return r, extra
     if name == "optimize":
-        r = module.run(model, seed=args.seed, **kw)
+        r = module.run(model, seed=args.seed, context=ctx, **kw)
         d = doe.run(model, **kw)
         extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r)
         return r, extra

@@ -34,7 +34,7 @@ def cmd_sweep(args) -> int:
     """``suv-mj sweep``: validate, sweep, write the folder, print."""
     import math
 
-    from .cli import UsageError, _load
+    from .cli_common import UsageError, _load
     from .model import load
     from .runs import RunFolder
     from .speed import parse_rpm_range
