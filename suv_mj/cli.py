@@ -39,7 +39,9 @@ def _parser() -> argparse.ArgumentParser:
     idle.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     idle.add_argument("--no-record", action="store_true", help="skip the Rerun recording")
     ex = sub.add_parser("export-mjcf", parents=[common], help="write the generated MJCF")
-    ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write")
+    ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write (a new file)")
+    ex.add_argument("--force", action="store_true",
+                    help="replace an existing regular .xml file (never a symlink, a device or a .toml)")
     cal = sub.add_parser("calibrate", parents=[common],
                          help="fit the unpublished geometry to Tables 3 and 5; or sample what the fit leaves free")
     cal.add_argument("--calibration", type=Path, default=None, help="calibration file (default models/calibration.toml)")
@@ -63,11 +65,13 @@ def _parser() -> argparse.ArgumentParser:
                    help="operating deflection shape at 27.7 Hz: peak amplitude and dominant motion of each body")
     rep = sub.add_parser("reproduce", parents=[common],
                          help="regenerate reports/REPRODUCTION.md: the paper's tables and figures beside ours")
-    rep.add_argument("--out", type=Path, default=None, help="report folder (default reports/)")
+    rep.add_argument("--out", type=Path, default=None, help="report folder, a new one (default runs/<timestamp>)")
+    rep.add_argument("--update", action="store_true",
+                     help="rewrite the committed reports/ and README.md's block (full rendering of the shipped model only)")
     rep.add_argument("--quick", action="store_true",
                      help="a few seconds: no figures, Sobol indices or time-domain runs (the same numbers otherwise)")
     rep.add_argument("--readme", type=Path, default=None,
-                     help="README whose reproduction block to refresh (default README.md, only without --out/--set/--scale)")
+                     help="README whose reproduction block to refresh (with --update: README.md)")
     rep.add_argument("--no-readme", action="store_true", help="leave README.md alone")
     view = sub.add_parser("view", help="open a run's Rerun recording in the viewer")
     view.add_argument("recording", type=Path, metavar="RUN_OR_RRD", help="a run folder or an .rrd file")
@@ -170,7 +174,13 @@ def cmd_idle(args) -> int:
 
 def cmd_export_mjcf(args) -> int:
     from . import mjcf
+    from .io import check_output_path, protected_roots
 
+    if args.out.suffix.lower() == ".toml":
+        raise UsageError(f"--out {args.out}: a .toml is a model file, not an MJCF target; give a .xml path")
+    # Refreshing models/<name>.xml is this command's documented job, when asked for with --force.
+    allow = (protected_roots().get("models/"),) if args.force and args.out.suffix.lower() == ".xml" else ()
+    check_output_path(args.out, "--out", "file", force=args.force, allow=tuple(a for a in allow if a))
     model = _load(args)
     path = mjcf.write(model, args.out)
     if args.json:
@@ -396,11 +406,24 @@ COMMANDS.update({"whatif": cmd_whatif, "study": cmd_study})
 
 def cmd_reproduce(args) -> int:
     from . import report
+    from .model import DEFAULT_MODEL_PATH
+    from .runs import RunFolder
 
     if args.readme is not None and args.no_readme:
         raise UsageError("--readme and --no-readme: give one")
+    other_model = args.model is not None and Path(args.model).resolve() != DEFAULT_MODEL_PATH.resolve()
+    if args.update:  # the committed report is the full rendering of the shipped model, nothing else
+        for flag, given in (("--set/--scale", bool(args.overrides)), ("--quick", args.quick),
+                            ("--out", args.out is not None), (f"--model {args.model}", other_model)):
+            if given:
+                raise UsageError(f"--update and {flag}: --update rewrites reports/ and README.md with the full "
+                                 f"rendering of the shipped model; drop {flag.split()[0]}, or drop --update to "
+                                 "write a run folder")
+    elif args.readme is not None and (args.overrides or other_model):
+        raise UsageError(f"--readme {args.readme} and --set/--scale/--model: the README block shows the shipped "
+                         "model; drop --readme (the report goes to a run folder)")
     readme = args.readme
-    if readme is None and not (args.no_readme or args.out is not None or args.overrides):
+    if readme is None and args.update and not args.no_readme:
         readme = Path("README.md") if Path("README.md").is_file() else None  # the checkout's, run from its root
     if readme is not None:  # refuse a README without the markers before anything runs
         try:
@@ -412,13 +435,22 @@ def cmd_reproduce(args) -> int:
                 raise UsageError(str(exc)) from None
             _progress(f"suv-mj: {exc}; README left alone")
             readme = None
-    out_dir = Path("reports") if args.out is None else args.out
-    if out_dir.exists() and not out_dir.is_dir():
-        raise UsageError(f"--out {out_dir}: exists and is not a folder")
+    if args.update:
+        out_dir, folder = Path("reports"), None
+        if out_dir.exists() and not out_dir.is_dir():
+            raise UsageError(f"{out_dir}: exists and is not a folder")
+    else:  # a new run folder, checked before anything runs; reports/ is written only with --update
+        folder = RunFolder(args.out)
+        out_dir = folder.target
     model = _load(args)
     rep = report.build(model, quick=args.quick, progress=None if args.json else lambda m: _progress(f"  {m}"))
     try:
-        path = rep.write(out_dir)
+        if folder is None:
+            path = rep.write(out_dir)
+        else:
+            with folder:
+                rep.write(folder.path)
+            path = folder.target / report.REPORT_NAME
         changed = report.refresh_readme(readme, rep.readme_block) if readme is not None else False
     except report.ReportError as exc:
         raise UsageError(str(exc)) from None
@@ -443,13 +475,14 @@ COMMANDS.update({"reproduce": cmd_reproduce})
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``suv-mj`` with ``argv`` (default: the process arguments); returns the exit status (2: bad input)."""
+    from .io import OutputPathError
     from .model import ModelError
     from .simulate import DivergedError
 
     try:
         args = _parser().parse_args(argv)
         return COMMANDS[args.command](args)
-    except (UsageError, ModelError, DivergedError, FileExistsError) as exc:
+    except (UsageError, ModelError, DivergedError, FileExistsError, OutputPathError) as exc:
         print(f"suv-mj: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -36,7 +36,12 @@ __all__ = [
     "Seat",
     "Solver",
     "DEFAULT_MODEL_PATH",
+    "DECISION_KEYS",
+    "PART_FREQUENCY_BAND",
+    "MAX_TIME_STEPS",
+    "SEAT_BOX_MARGIN",
     "dumps",
+    "part_frequencies",
     "load",
     "loads",
     "parse_override",
@@ -74,6 +79,8 @@ DESIGN_VARIABLES = (
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 CONNECTOR_KINDS = ("mount", "bushing", "hose", "suspension")
 FLOOR_JOINTS = {"c1": ("front_floor", "middle_floor"), "c2": ("middle_floor", "rear_floor")}
+#: The choices the paper leaves open that a model file's ``[decisions]`` table records (any other key is refused).
+DECISION_KEYS = ("suspension_stiffness", "products_of_inertia", "seat_segment", "level", "excitation_axis", "hoses")
 
 
 class ModelError(ValueError):
@@ -357,7 +364,7 @@ def _unit_factor(unit: str, si: str) -> float | str:
     run whose units have all been seen before does not pay pint's import and registry start-up (~0.6 s).
     """
     cache = _unit_cache()
-    key = f"{unit}\x1f{si}"
+    key = f"{unit}\x1f{si}" + ("\x1fcycles" if si == "Hz" else "")  # Hz: angular units in cycles (below)
     if key not in cache:
         cache[key] = _pint_factor(unit, si)
         path = _unit_cache_path()
@@ -383,10 +390,39 @@ def _pint_factor(unit: str, si: str) -> float | str:
     except Exception:  # pint raises assorted errors on malformed unit strings
         return f"malformed unit {unit!r}"
     target = ureg.Unit(si) if si else ureg.dimensionless
+    if si == "Hz":
+        return _cycles_factor(ureg, u, unit)
     try:
         return float(ureg.Quantity(1.0, u).to(target).magnitude)
     except pint.DimensionalityError:
         return f"unit {unit or 'dimensionless'!r} has the wrong dimension, expected {si or 'dimensionless'!r}"
+
+
+RPM_MESSAGE = ("rpm is an engine speed, not the excitation frequency (the gas torque's 2nd engine order); give the "
+               "excitation in Hz, or the engine speed with --rpm N or excitation.engine_speed")
+
+
+def _cycles_factor(ureg, u, unit: str) -> float | str:
+    """Factor from ``u`` to cycles per second, or the reason it has none.
+
+    pint counts the radian as dimensionless, so it would take 174 rad/s for 174 Hz and 850 rpm for 89 Hz; an
+    angular rate is converted here as ω/2π instead, and rpm is refused: it names an engine speed.
+    """
+    import pint
+
+    canon = str(u)
+    if "revolution" in canon or "rpm" in unit.lower():
+        return RPM_MESSAGE
+    q = ureg.Quantity(1.0, u)
+    angle = dict(q.to_root_units()._units).get("radian", 0)
+    try:
+        if angle == 1:
+            return float(q.to(ureg.radian / ureg.second).magnitude / (2.0 * math.pi))
+        if angle != 0:
+            raise pint.DimensionalityError(u, ureg.hertz)
+        return float(q.to(ureg.hertz).magnitude)
+    except pint.DimensionalityError:
+        return f"unit {unit or 'dimensionless'!r} has the wrong dimension, expected 'Hz'"
 
 
 def _to_si(magnitude: Any, unit: str, spec: _Num, where: str) -> np.ndarray:
@@ -423,7 +459,7 @@ def _leaf(raw: Any, spec: _Num | _Str, where: str) -> tuple[Any, str]:
     if isinstance(spec, _Str):
         if not isinstance(raw, str):
             raise ModelError(f"{where}: expected a string, got {type(raw).__name__}")
-        return raw, "file"
+        return _check_choice(raw, spec, where), "file"
     if not isinstance(raw, dict):
         raise ModelError(f"{where}: expected {{ value = ..., source = ... }}, got {type(raw).__name__}")
     extra = set(raw) - {"value", "unit", "source"}
@@ -454,6 +490,13 @@ def _leaf(raw: Any, spec: _Num | _Str, where: str) -> tuple[Any, str]:
     else:
         raise ModelError(f"{where}: value must be a string '<number> <unit>' or a list, got {type(value).__name__}")
     return _check_num(si, spec, where), source
+
+
+def _check_choice(text: str, spec: _Str, where: str) -> str:
+    """``text`` if it is one of the names ``spec`` allows (exactly: no case folding, no stripping)."""
+    if spec.choices is not None and text not in spec.choices:
+        raise ModelError(f"{where}: {text!r} is not one of {', '.join(spec.choices)}")
+    return text
 
 
 def _check_num(si: np.ndarray, spec: _Num, where: str) -> np.ndarray:
@@ -511,6 +554,9 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict]:
     decisions = doc.get("decisions", {})
     if not isinstance(decisions, dict) or not all(isinstance(v, str) for v in decisions.values()):
         raise ModelError(f"{where}: decisions: every decision must be a string")
+    for key in decisions:
+        if key not in DECISION_KEYS:
+            raise ModelError(f"{where}: decisions.{key}: unknown key (known: {', '.join(DECISION_KEYS)})")
     meta = doc["meta"]
     if not isinstance(meta, dict) or meta.get("schema") != 1:
         raise ModelError(f"{where}: meta.schema: this version reads schema 1")
@@ -638,10 +684,11 @@ def load(path: str | Path | None = None, overrides: Iterable[Override] = ()) -> 
     ModelError
         On any problem, with a one-line message naming the file and key.
     """
-    from .io import read_text
+    from .io import printable, read_text
 
     path = Path(path) if path is not None else DEFAULT_MODEL_PATH
-    return loads(read_text(path, str(path), ModelError), str(path), overrides)
+    # A file name with bytes that are not UTF-8 is shown escaped (messages, MJCF comment, JSON stay printable).
+    return loads(read_text(path, str(path), ModelError), printable(str(path)), overrides)
 
 
 # ------------------------------------------------------------------------------------------ overrides
@@ -664,7 +711,9 @@ def _apply(values: dict, o: Override, where: str) -> None:
     spec = _spec_for(o.key)
     if o.op == "set":
         if isinstance(spec, _Str):
-            values[o.key] = o.value
+            if not isinstance(o.value, str):
+                raise ModelError(f"{label}: expected a name, got {type(o.value).__name__}")
+            values[o.key] = _check_choice(o.value, spec, label)
             return
         if isinstance(o.value, str):
             text = o.value.strip()
@@ -733,8 +782,10 @@ def _build(values: dict, prov: dict, decisions: dict, where: str) -> Model:
         joints.append(FloorJoint(key, parent, child, values[f"{p}.point"],
                                  *(float(values[f"{p}.{n}"]) for n in (
                                      "bending_stiffness", "torsion_stiffness", "bending_damping", "torsion_damping"))))
+    _check_parts(bodies, connectors, joints, where)
     ex = Excitation(*(float(values[f"excitation.{n}"]) for n in _SECTIONS["excitation"]))
     seat = Seat(values["seat.body"], values["seat.point"], float(values["seat.level_reference"]))
+    _check_seat(seat, bodies[seat.body], where)
     s = "solver."
     solver = Solver(values[s + "integrator"], int(values[s + "steps_per_period"]), int(values[s + "window_periods"]),
                     float(values[s + "tolerance_db"]), float(values[s + "max_duration"]),
@@ -743,8 +794,82 @@ def _build(values: dict, prov: dict, decisions: dict, where: str) -> Model:
         raise ModelError(f"{where}: solver.steps_per_period: at least 8 steps per excitation period are needed")
     if solver.max_duration < 3 * solver.window_periods / ex.frequency:
         raise ModelError(f"{where}: solver.max_duration: shorter than three FFT windows")
+    least = 3 * solver.window_periods * solver.steps_per_period  # three windows: the shortest converged run
+    if least > MAX_TIME_STEPS:
+        raise ModelError(f"{where}: solver.steps_per_period: {solver.steps_per_period} steps per period make at least "
+                         f"{least:.3g} time steps (3 windows of {solver.window_periods} periods), more than the "
+                         f"{MAX_TIME_STEPS:.0e} a run may take; use fewer steps per period")
     return Model(MappingProxyType(bodies), tuple(connectors), tuple(joints), ex, seat, solver,
                  MappingProxyType(values), MappingProxyType(prov), MappingProxyType(decisions), where)
+
+
+#: A part's own natural frequency on its connectors (the others held still) outside this band (Hz) is a unit slip.
+PART_FREQUENCY_BAND = (0.1, 200.0)
+#: The most time steps the shortest converged idle run (three FFT windows) may take (36 steps per period: 3024).
+MAX_TIME_STEPS = 2_000_000
+#: A seat point farther than this (m) outside its body's box (mass centre ± size/2) is on the wrong body.
+SEAT_BOX_MARGIN = 0.3
+
+
+def part_frequencies(bodies: Mapping[str, Body], connectors: Iterable[Connector],
+                     joints: Iterable[FloorJoint] = ()) -> dict[str, dict[str, float]]:
+    """Each part's own natural frequencies (Hz) on its connectors with every other part held still.
+
+    Bounce: sqrt(Σk / m)/2π over the connectors' instances; roll (x) and pitch (y): sqrt(K/I)/2π with
+    K = Σ k ((r × d)·a)² about the mass centre plus the floor joints' torsion (x) or bending (y) stiffness.
+    A motion with no stiffness is left out (the rigid-body-mode check names it).
+
+    Returns
+    -------
+    dict
+        Body name → {"z", "rx", "ry"} → frequency in Hz (only the motions that have a stiffness).
+    """
+    out: dict[str, dict[str, float]] = {}
+    axes = {"rx": np.array([1.0, 0.0, 0.0]), "ry": np.array([0.0, 1.0, 0.0])}
+    for name, b in bodies.items():
+        k_z, k_rot = 0.0, {a: 0.0 for a in axes}
+        for c in connectors:
+            if name not in (c.body_a, c.body_b):
+                continue
+            k_z += c.stiffness * float(np.sum(c.directions[:, 2] ** 2))
+            arm = np.cross(c.points - b.com, c.directions)
+            for a, v in axes.items():
+                k_rot[a] += c.stiffness * float(np.sum((arm @ v) ** 2))
+        for j in joints:
+            if name in (j.parent, j.child):
+                k_rot["rx"] += j.torsion_stiffness
+                k_rot["ry"] += j.bending_stiffness
+        f = {}
+        if k_z > 0:
+            f["z"] = math.sqrt(k_z / b.mass) / (2 * math.pi)
+        for a, v in axes.items():
+            if k_rot[a] > 0:
+                f[a] = math.sqrt(k_rot[a] / float(v @ b.inertia @ v)) / (2 * math.pi)
+        out[name] = f
+    return out
+
+
+def _check_parts(bodies, connectors, joints, where: str) -> None:
+    """Refuse a part whose own frequency shows a unit slip (``"11.5 g"``, ``"53.3 kN/mm"``), naming its keys,
+    before the time-step guard would blame ``solver.steps_per_period`` for it."""
+    lo, hi = PART_FREQUENCY_BAND
+    for name, freqs in part_frequencies(bodies, connectors, joints).items():
+        for motion, f in freqs.items():
+            if lo <= f <= hi:
+                continue
+            own = [c for c in connectors if name in (c.body_a, c.body_b)]
+            stiff = max(own, key=lambda c: c.stiffness).key + ".stiffness" if own else "its floor joints"
+            inert = f"{name}.mass" if motion == "z" else f"{name}.inertia"
+            raise ModelError(f"{where}: {inert} or {stiff}: the {name} alone on its connectors would vibrate at "
+                             f"{f:.4g} Hz in {motion}, outside the plausible {lo:g}-{hi:g} Hz; check their units "
+                             f"({name}.mass {bodies[name].mass:.4g} kg)")
+
+
+def _check_seat(seat: Seat, body: Body, where: str) -> None:
+    gap = float(np.linalg.norm(np.maximum(np.abs(seat.point - body.com) - body.size / 2, 0.0)))
+    if gap > SEAT_BOX_MARGIN:
+        raise ModelError(f"{where}: seat.point: {gap:.3g} m outside the box of seat.body {seat.body!r} "
+                         f"(more than {SEAT_BOX_MARGIN:g} m); is it on another body?")
 
 
 def _jsonable(v: Any) -> Any:

@@ -27,17 +27,18 @@ def package_versions() -> dict[str, str]:
 class RunFolder:
     """Context manager: files go to ``.path`` (temporary); on success the folder is renamed to ``target``.
 
-    ``target`` None → ``runs/<UTC timestamp>``. An existing non-empty ``target`` is refused (nothing is
-    clobbered). On an exception the temporary folder is removed and the target is untouched.
+    ``target`` None → ``runs/<UTC timestamp>``. A target :func:`suv_mj.io.check_output_path` refuses (an
+    existing file or non-empty folder, a symlink, the package source, ``.git``, ``models/``, ``reports/``, an
+    unwritable parent) raises its ``OutputPathError`` naming ``option``. On an exception the temporary folder is removed and the target is untouched.
     """
 
-    def __init__(self, target: str | Path | None = None, root: str | Path = "runs"):
+    def __init__(self, target: str | Path | None = None, root: str | Path = "runs", option: str = "--out"):
         if target is None:
             stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%d-%H%M%S-%f")
             target = Path(root) / f"{stamp}-{os.getpid()}"
-        self.target = Path(target)
-        if self.target.exists() and (not self.target.is_dir() or any(self.target.iterdir())):
-            raise FileExistsError(f"--out {self.target}: exists and is not empty; choose a new folder")
+        from .io import check_output_path
+
+        self.target = check_output_path(target, option)  # refused here, before the command does any work
         self.path: Path | None = None
 
     def __enter__(self) -> "RunFolder":

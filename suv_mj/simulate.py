@@ -183,7 +183,7 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
         if _instability_warnings(data) or not np.all(np.isfinite(states)) or not np.all(np.isfinite(sens)):
             raise DivergedError(f"the simulation diverged (unstable or non-finite state) by t = "
                                 f"{(w + 1) * window * dt:.3f} s with {s.integrator} at {spp} steps per period; "
-                                "raise solver.steps_per_period or use RK4")
+                                "raise solver.steps_per_period" + ("" if s.integrator == "RK4" else " or use RK4"))
         if z0 is None:
             data0 = mujoco.MjData(mj_model)
             mujoco.mj_forward(mj_model, data0)
