@@ -76,6 +76,10 @@ def _parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="open a run's Rerun recording in the viewer")
     view.add_argument("recording", type=Path, metavar="RUN_OR_RRD", help="a run folder or an .rrd file")
     view.add_argument("--web", action="store_true", help="serve the web viewer and open it in the browser")
+    view.add_argument("--port", type=int, default=None,
+                      help="the viewer's server port (default: 9876, or a free one when that is taken)")
+    view.add_argument("--web-port", type=int, default=None,
+                      help="--web: the HTTP port of the web viewer (default: 9090, or a free one when that is taken)")
     from .cli_studies import add_parsers  # whatif and the studies: their own module keeps this one small
 
     add_parsers(sub, common, _Parser)
@@ -94,7 +98,7 @@ def _progress(msg: str) -> None:
 
 
 def _mode_rows(model, sys_=None, with_lagrange: bool = True):
-    """Mode table rows (DESIGN.md keys) sorted by frequency, with the Lagrange and paper columns beside them."""
+    """Mode table rows (the documented JSON keys) sorted by frequency, with the Lagrange and paper columns beside them."""
     from . import lagrange, linear, modeid, paper
 
     sys_ = linear.linearize(model) if sys_ is None else sys_
@@ -162,8 +166,10 @@ def cmd_idle(args) -> int:
     if args.json:
         print(json.dumps(summary))
         return 0
-    print(f"seat level at {run.frequency_hz:g} Hz: {run.level_db:.2f} dB re 1 um/s^2 "
-          f"(vertical, amplitude {abs(run.amplitude):.4g} m/s^2)")
+    from .spectrum import reference_text
+
+    print(f"seat level at {run.frequency_hz:g} Hz: {run.level_db:.2f} dB rms re {reference_text(model.seat.level_reference)} "
+          f"(vertical, amplitude {abs(run.amplitude):.4g} m/s^2 peak)")
     print(f"  time domain {run.level_db:.3f} dB, frequency domain {fd_db:.3f} dB "
           f"(difference {run.level_db - fd_db:+.3f} dB); {run.message}")
     low = sorted(rows, key=lambda r: r["frequency_hz"])[:6]
@@ -230,6 +236,7 @@ def cmd_frf(args) -> int:
     from .model import load
     from .plots import frf_figure
     from .runs import RunFolder
+    from .spectrum import reference_text
 
     variant = _load(args)
     base = load(args.model) if args.overrides else variant
@@ -260,7 +267,7 @@ def cmd_frf(args) -> int:
     else:
         print(f"FRF seat acceleration / gas torque, 0.5-50 Hz, {args.points} points: {folder.target}/frf.png, frf.csv")
         for k, v in levels.items():
-            print(f"  {k}: seat level at {f_idle:g} Hz {v:.2f} dB")
+            print(f"  {k}: seat level at {f_idle:g} Hz {v:.2f} dB rms re {reference_text(models[k].seat.level_reference)}")
     return 0
 
 
@@ -273,6 +280,11 @@ def cmd_calibrate(args) -> int:
 
     model = _load(args)
     calib = cal.load_calibration(args.calibration)
+    label = f"--calibration {args.calibration}" if args.calibration is not None else calib.source
+    if not calib.parameters:
+        raise UsageError(f"{label}: no [[parameter]] tables: nothing to calibrate (is it a model file?)")
+    if args.uncertainty is None and not calib.fitted:
+        raise UsageError(f"{label}: every parameter has fit = false: nothing to calibrate")
     folder = RunFolder(args.out)
     if args.uncertainty is not None:
         if not 1 <= args.uncertainty <= 100000:
@@ -382,8 +394,29 @@ def cmd_view(args) -> int:
         path = record.find_recording(args.recording)
     except record.RecordingError as exc:
         raise UsageError(str(exc)) from None
-    _progress(f"opening {path} in the Rerun {'web ' if args.web else ''}viewer ...")
-    return record.open_viewer(path, web=args.web)
+    from .ports import free_port, port_is_free
+
+    # A viewer already listening on the port would receive the recording and this command would exit 0
+    # without showing anything: a port asked for must be free, a default one that is taken is replaced.
+    extra = []
+    for option, given, default, flag in (("--port", args.port, 9876, "--port"),
+                                         ("--web-port", args.web_port, 9090, "--web-viewer-port")):
+        if flag == "--web-viewer-port" and not args.web:
+            if given is not None:
+                raise UsageError("--web-port: only with --web")
+            continue
+        if given is not None:
+            if not 1 <= given <= 65535:
+                raise UsageError(f"{option} {given}: a TCP port is 1-65535")
+            if not port_is_free(given):
+                raise UsageError(f"{option} {given}: the port is taken (another viewer or server listens on it); "
+                                 "choose another port or leave the option out")
+            port = given
+        else:
+            port = default if port_is_free(default) else free_port()
+        extra += [flag, str(port)]
+    _progress(f"opening {path} in the Rerun {'web ' if args.web else ''}viewer (port {extra[1]}) ...")
+    return record.open_viewer(path, web=args.web, extra_args=tuple(extra))
 
 
 COMMANDS.update({"ods": cmd_ods, "view": cmd_view})
@@ -477,12 +510,13 @@ def main(argv: list[str] | None = None) -> int:
     """Run ``suv-mj`` with ``argv`` (default: the process arguments); returns the exit status (2: bad input)."""
     from .io import OutputPathError
     from .model import ModelError
+    from .runs import BusyError
     from .simulate import DivergedError
 
     try:
         args = _parser().parse_args(argv)
         return COMMANDS[args.command](args)
-    except (UsageError, ModelError, DivergedError, FileExistsError, OutputPathError) as exc:
+    except (UsageError, ModelError, DivergedError, FileExistsError, OutputPathError, BusyError) as exc:
         print(f"suv-mj: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

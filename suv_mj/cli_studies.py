@@ -132,18 +132,19 @@ def _provenance(args, model) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ study
+#: Bounds of ``--sobol-n``: Saltelli's sampling is balanced at powers of two; below 64 base samples the
+#: first-order estimates of eight inputs scatter outside [0, 1] (1.19 and 1.57 at N = 3).
+SOBOL_MIN, SOBOL_MAX = 64, 2**16
+
+
 def _staging(target: Path) -> Path:
     return target.parent / f".{target.name}.store"
 
 
 def cmd_study(args) -> int:
     """``suv-mj study NAME``: run one design study into a run folder, resumable from its store."""
-    import importlib
-
     from .cli import UsageError, _load
-    from .runs import RunFolder
-    from .studies import StudyError
-    from .studies.store import Store
+    from .runs import RunFolder, RunLock
 
     if args.workers < 1:
         raise UsageError(f"--workers {args.workers}: must be at least 1")
@@ -151,10 +152,26 @@ def cmd_study(args) -> int:
         raise UsageError("--workers and --scheduler: give one (the scheduler's workers do the work)")
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out DIR, the run folder the interrupted study was writing")
-    if getattr(args, "points", 2) < 2 or getattr(args, "sobol_n", 2) < 2:
-        raise UsageError("--points / --sobol-n: at least 2")
+    if getattr(args, "points", 2) < 2:
+        raise UsageError("--points: at least 2")
+    n = getattr(args, "sobol_n", SOBOL_MIN)
+    if n < SOBOL_MIN or n & (n - 1) or n > SOBOL_MAX:
+        raise UsageError(f"--sobol-n {n}: Saltelli's estimator needs a power of two from {SOBOL_MIN} to {SOBOL_MAX} "
+                         f"(smaller samples give first-order indices outside [0, 1]); e.g. --sobol-n 1024")
     model = _load(args)
     folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
+    with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
+        return _study_locked(args, model, folder)
+
+
+def _study_locked(args, model, folder) -> int:
+    """The body of :func:`cmd_study`, run while the run folder's lock is held."""
+    import importlib
+
+    from .cli import UsageError
+    from .studies import StudyError
+    from .studies.store import Store
+
     staging = _staging(folder.target)
     if staging.exists() and not args.resume:
         raise UsageError(

@@ -16,7 +16,7 @@ from .model import Model
 
 __all__ = ["MODE_IDS", "PAPER_IDS", "identify", "track", "mac"]
 
-#: The ids of DESIGN.md; the floor has a second bending and a second torsion mode as well (two joints).
+#: The mode ids the CLI and JSON use; the floor has a second bending and a second torsion mode as well (two joints).
 MODE_IDS = (
     "powertrain.bounce", "powertrain.pitch", "powertrain.roll",
     "radiator.bounce", "radiator.roll", "intercooler.bounce",

@@ -3,7 +3,7 @@
 The model file (``models/suv_idle.toml``) is the single source of truth. Every numeric leaf is
 ``{ value = "<number> <unit>", source = "..." }`` or ``{ value = [...], unit = "...", source = "..." }``;
 units are parsed and dimension-checked with pint and converted to SI here, so nothing downstream sees a unit.
-Overrides address leaves by dotted key (``radiator.bushing.stiffness``), as DESIGN.md's CLI does.
+Overrides address leaves by dotted key (``radiator.bushing.stiffness``), as the CLI's --set and --scale do.
 """
 
 from __future__ import annotations

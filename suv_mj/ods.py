@@ -72,7 +72,7 @@ class OperatingDeflection:
     point_displacement: Mapping[str, np.ndarray]
 
     def to_json(self) -> dict:
-        """The ``suv-mj ods --json`` object (DESIGN.md keys)."""
+        """The ``suv-mj ods --json`` object (the documented JSON keys)."""
         return {"frequency_hz": self.frequency_hz,
                 "bodies": {k: {"peak_amplitude_m": v.peak_amplitude_m, "dominant_motion": v.dominant_motion}
                            for k, v in self.bodies.items()},

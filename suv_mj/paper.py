@@ -1,6 +1,6 @@
 """The paper's published results, for comparison only: nothing here feeds the model (the model file does).
 
-Values are typed from the paper's Tables 3–5 (see shared/PAPER.md); mode ids as in DESIGN.md.
+Values are typed from the paper's Tables 3–5 (errata in docs/errata.md); mode ids as in modeid.
 """
 
 from __future__ import annotations

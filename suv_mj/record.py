@@ -379,10 +379,11 @@ def find_recording(path: str | Path) -> Path:
     return p
 
 
-def open_viewer(path: str | Path, *, web: bool = False) -> int:
+def open_viewer(path: str | Path, *, web: bool = False, extra_args: tuple[str, ...] = ()) -> int:
     """Open ``path`` (an .rrd) in the Rerun viewer bundled with rerun-sdk and wait for it; its exit status.
 
-    ``web`` serves the web viewer instead and opens it in the browser.
+    ``web`` serves the web viewer instead and opens it in the browser; ``extra_args`` go to the Rerun CLI
+    (the ports ``suv-mj view`` chose).
     """
-    cmd = [sys.executable, "-m", "rerun_cli", str(path)] + (["--web-viewer"] if web else [])
+    cmd = [sys.executable, "-m", "rerun_cli", str(path)] + (["--web-viewer"] if web else []) + list(extra_args)
     return subprocess.call(cmd)

@@ -10,7 +10,7 @@ import tempfile
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["RunFolder", "package_versions"]
+__all__ = ["BusyError", "RunFolder", "RunLock", "package_versions"]
 
 
 def package_versions() -> dict[str, str]:
@@ -55,3 +55,51 @@ class RunFolder:
             self.target.rmdir()
         os.rename(self.path, self.target)
         self.path = self.target
+
+
+class BusyError(RuntimeError):
+    """Another process is writing the same run folder (its lock is held); one line naming ``--out``."""
+
+
+class RunLock:
+    """Context manager: an exclusive lock on ``<parent>/.<name>.lock`` for the run folder ``target``.
+
+    A study or calibration and its ``--resume`` started at the same time would share one staging store; the
+    second is refused with :class:`BusyError` ("is running") instead. The kernel drops the lock when its
+    process dies, so a killed run never leaves the folder locked; the file is removed on a clean exit.
+    """
+
+    def __init__(self, target: str | Path, option: str = "--out"):
+        self.target = Path(target)
+        self.path = self.target.parent / f".{self.target.name}.lock"
+        self.option = option
+        self._fd: int | None = None
+
+    def __enter__(self) -> "RunLock":
+        import fcntl
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            try:
+                pid = self.path.read_text().strip() or "?"
+            except OSError:
+                pid = "?"
+            raise BusyError(f"{self.option} {self.target}: is running in another process (pid {pid}); "
+                            "wait for it to finish, then --resume if it was interrupted") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        self._fd = fd
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if self._fd is None:
+            return
+        try:
+            self.path.unlink(missing_ok=True)  # while still holding it: a waiting run finds no stale file
+        finally:
+            os.close(self._fd)
+            self._fd = None

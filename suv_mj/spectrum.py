@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Spectrum", "amplitude_spectrum", "harmonic", "level_db"]
+__all__ = ["Spectrum", "amplitude_spectrum", "harmonic", "level_db", "reference_text"]
 
 
 def harmonic(signal: np.ndarray, periods: int) -> complex:
@@ -27,6 +27,20 @@ def harmonic(signal: np.ndarray, periods: int) -> complex:
 def level_db(amplitude: float, reference: float) -> float:
     """Level of a harmonic of peak ``amplitude``: 20·log10(rms / reference), rms = amplitude/√2."""
     return float(20.0 * np.log10(abs(amplitude) / np.sqrt(2.0) / reference))
+
+
+def reference_text(reference: float) -> str:
+    """The dB reference of an acceleration level as printed: ``"1 um/s^2"``, ``"1 m/s^2"``, ``"0.5 mm/s^2"``.
+
+    Parameters
+    ----------
+    reference : float
+        The reference acceleration (m/s²), ``seat.level_reference``.
+    """
+    for unit, scale in (("m/s^2", 1.0), ("mm/s^2", 1e-3), ("um/s^2", 1e-6), ("nm/s^2", 1e-9)):
+        if abs(reference) >= scale * (1 - 1e-12):
+            return f"{reference / scale:.6g} {unit}"
+    return f"{reference:.6g} m/s^2"
 
 
 @dataclass(frozen=True, eq=False)

@@ -85,7 +85,7 @@ def test_gas_torque_motor_on_powertrain_pitch(mjm):
 
 def test_committed_mjcf_matches_generator(model):
     committed = (ROOT / "models" / "suv_idle.xml").read_text()
-    assert committed == mjcf.generate(model), "models/suv_idle.xml is stale: run `uv run suv-mj export-mjcf --out models/suv_idle.xml`"
+    assert committed == mjcf.generate(model), "models/suv_idle.xml is stale: run `uv run suv-mj export-mjcf --out models/suv_idle.xml --force`"
 
 
 def test_committed_mjcf_compiles():

@@ -187,7 +187,7 @@ def test_failed_recording_leaves_nothing(model, recorded, tmp_path, monkeypatch)
 def test_view_resolves_run_folders_and_files(recorded, tmp_path, monkeypatch, capsys):
     _, path = recorded
     calls = []
-    monkeypatch.setattr(record, "open_viewer", lambda p, web=False: calls.append((p, web)) or 0)
+    monkeypatch.setattr(record, "open_viewer", lambda p, web=False, **kw: calls.append((p, web)) or 0)
     assert cli.main(["view", str(path.parent)]) == 0
     assert cli.main(["view", str(path), "--web"]) == 0
     assert calls == [(path, False), (path, True)]

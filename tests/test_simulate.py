@@ -79,7 +79,7 @@ def _unstable(model):
     # realistic fault.
     return model.with_overrides([Override("set", "solver.integrator", "Euler"),
                                  Override("set", "solver.steps_per_period", 8),
-                                 Override("scale", "powertrain.roll_mount.stiffness", 400.0)])
+                                 Override("scale", "powertrain.roll_mount.stiffness", 60.0)])  # 118 Hz: plausible
 
 
 def test_unstable_time_step_is_refused_before_running(model):

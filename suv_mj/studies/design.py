@@ -39,7 +39,7 @@ class DesignSpace:
     Attributes
     ----------
     keys : tuple of str
-        Override keys (DESIGN.md), default the eight of Table 4.
+        Override keys (dotted model-file keys), default the eight of Table 4.
     present : (p,) array
         Present values, SI (kg, N/m).
     lower, upper : (p,) arrays

@@ -23,6 +23,7 @@ import numpy as np
 from .. import linear, mjcf, modeid, simulate
 from ..excitation import gas_torque_amplitude
 from ..io import read_text
+from ..spectrum import reference_text
 from ..model import Model, ModelError, Override, parse_override
 from ..parametric import ParametricSystem
 from . import StudyError
@@ -44,7 +45,7 @@ class Case:
 
 @dataclass(frozen=True, eq=False)
 class WhatIf:
-    """Baseline vs variant at the idle frequency (DESIGN.md ``whatif`` keys, plus mode shifts).
+    """Baseline vs variant at the idle frequency (the documented ``whatif`` JSON keys, plus mode shifts).
 
     Levels are dB re the model's reference (1 µm/s², ISO 1683). ``seat_level_db`` is the variant's
     time-domain level (as ``suv-mj idle`` reports), ``baseline_db`` the baseline's, ``delta_db`` their
@@ -68,6 +69,7 @@ class WhatIf:
     changes: Mapping[str, tuple] = field(repr=False)
     fast: bool = True
     converged: bool = True
+    level_reference: float = 1e-6  # the variant's seat.level_reference (m/s²), for the printed label
 
     def to_dict(self) -> dict:
         return {
@@ -91,8 +93,9 @@ class WhatIf:
     def table(self, min_shift_hz: float = 0.01) -> str:
         lines = [
             f"what-if {self.name}: {self.label}",
-            f"  seat level at {self.frequency_hz:g} Hz: {self.seat_level_db:.2f} dB (baseline "
-            f"{self.baseline_db:.2f} dB, change {self.delta_db:+.2f} dB); amplitude {self.seat_accel_amplitude:.4g} m/s^2",
+            f"  seat level at {self.frequency_hz:g} Hz: {self.seat_level_db:.2f} dB rms re "
+            f"{reference_text(self.level_reference)} (baseline {self.baseline_db:.2f} dB, change {self.delta_db:+.2f} dB); "
+            f"amplitude {self.seat_accel_amplitude:.4g} m/s^2 peak",
             f"  time domain {self.time_domain_db:.3f} dB, frequency domain {self.frequency_domain_db:.3f} dB"
             f" (change {self.frequency_domain_delta_db:+.3f} dB)"
             + ("" if self.fast else "; geometry changed: MJCF rebuilt and re-linearised"),
@@ -204,6 +207,7 @@ def _evaluate(base: _Baseline, case: Case, td: simulate.BatchLevel | None = None
         changed,
         fast,
         td.converged,
+        variant.seat.level_reference,
     )
 
 
@@ -288,23 +292,38 @@ def run_cases(model: Model, cases: Sequence[Case], *, progress: bool = True) -> 
     """Every case against one baseline (built, simulated and identified once)."""
     from .runner import progress_bar
 
-    for c in cases:  # every case must be valid before the first one runs
+    shared = []
+    for row, c in enumerate(cases, 1):  # every case must be valid before the first one runs
         try:
-            model.with_overrides(c.overrides)
+            variant = model.with_overrides(c.overrides)
         except ModelError as exc:
-            raise ModelError(f"case {c.name!r}: {exc}") from None
+            raise ModelError(f"case {c.name!r} (row {row}): {exc}") from None
+        shared.append(_shares_drive(model, variant))
     base = _Baseline(model)  # the baseline runs from rest: the check of the steady-state starts below
-    # The time domain of every case in one mujoco.rollout call: per-case patched models, each started at
-    # its own linear steady state (exact), so two short windows suffice.
-    prepared = [_prepare(base, c, shared=False) for c in cases]
-    levels = simulate.batch_levels(model, [p[2] for p in prepared], [p[1] for p in prepared],
-                                   gas_torque_amplitude(model.excitation))
+    # The time domain of every case that keeps the baseline's drive, time step and dB reference in one
+    # mujoco.rollout call: per-case patched models, each started at its own linear steady state (exact), so
+    # two short windows suffice. A case that changes any of them runs alone, as a single what-if does.
+    batch = [c for c, ok in zip(cases, shared) if ok]
+    levels = {}
+    if batch:
+        prepared = [_prepare(base, c, shared=False) for c in batch]
+        levels = dict(zip((id(c) for c in batch), simulate.batch_levels(
+            model, [p[2] for p in prepared], [p[1] for p in prepared], gas_torque_amplitude(model.excitation))))
     out = []
     with progress_bar(len(cases), "whatif", progress) as bar:
-        for c, td in zip(cases, levels):
-            out.append(_evaluate(base, c, td))
+        for row, c in enumerate(cases, 1):
+            try:
+                out.append(_evaluate(base, c, levels.get(id(c))))
+            except (ModelError, simulate.DivergedError) as exc:
+                raise ModelError(f"case {c.name!r} (row {row}): {exc}") from None
             bar.update(1)
     return WhatIfBatch(tuple(out))
+
+
+def _shares_drive(model: Model, variant: Model) -> bool:
+    """Whether ``variant`` can join the baseline's batched rollout: same excitation, solver and dB reference."""
+    return (variant.excitation == model.excitation and variant.solver == model.solver
+            and variant.seat.level_reference == model.seat.level_reference)
 
 
 # ------------------------------------------------------------------------------------------ case files
