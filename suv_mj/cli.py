@@ -184,6 +184,8 @@ def cmd_export_mjcf(args) -> int:
 
     if args.out.suffix.lower() == ".toml":
         raise UsageError(f"--out {args.out}: a .toml is a model file, not an MJCF target; give a .xml path")
+    if args.out.suffix.lower() != ".xml":
+        raise UsageError(f"--out {args.out}: an MJCF file name ends in .xml")
     # Refreshing models/<name>.xml is this command's documented job, when asked for with --force.
     allow = (protected_roots().get("models/"),) if args.force and args.out.suffix.lower() == ".xml" else ()
     check_output_path(args.out, "--out", "file", force=args.force, allow=tuple(a for a in allow if a))

@@ -113,12 +113,15 @@ _MAX_NAME = 230  # file systems allow 255 bytes; the hidden temporary name besid
 
 def protected_roots() -> dict[str, Path]:
     """What no command writes into unless that is its documented job: the package source, and, in a checkout,
-    ``models/`` and ``reports/`` (a ``.git`` folder anywhere is refused as well)."""
+    ``models/``, ``reports/``, ``tests/``, ``scripts/``, ``docs/`` and the files beside them (README.md, ...);
+    a ``.git`` folder anywhere is refused as well."""
     pkg = Path(__file__).resolve().parent
     roots = {"the package source": pkg}
     root = pkg.parent
     if (root / "pyproject.toml").is_file():
-        roots.update({"models/": root / "models", "reports/": root / "reports"})
+        roots.update({"models/": root / "models", "reports/": root / "reports", "tests/": root / "tests",
+                      "scripts/": root / "scripts", "docs/": root / "docs"})
+        roots.update({f"the checkout's {p.name}": p for p in root.iterdir() if p.is_file()})  # README.md, ...
     return roots
 
 
