@@ -275,9 +275,7 @@ def cmd_frf(args) -> int:
 
 def cmd_calibrate(args) -> int:
     from . import calibrate as cal
-    from . import mjcf
     from .io import atomic_write_text
-    from .model import DEFAULT_MODEL_PATH, load
     from .runs import RunFolder
 
     model = _load(args)
@@ -310,11 +308,23 @@ def cmd_calibrate(args) -> int:
         print(json.dumps(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")
         return 0
     say = (lambda m: None) if args.json else (lambda m: _progress(f"  {m}"))
-    # Each finished start is kept in a staging folder beside the run folder until the run folder exists.
-    from .cli_studies import _staging
-
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out DIR: the run folder of the interrupted calibration")
+    from .runs import RunLock
+
+    with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
+        return _calibrate_locked(args, model, calib, folder, say)
+
+
+def _calibrate_locked(args, model, calib, folder, say) -> int:
+    """The fit of :func:`cmd_calibrate`, run while the run folder's lock is held."""
+    from . import calibrate as cal
+    from . import mjcf
+    from .cli_studies import _staging
+    from .io import atomic_write_text
+    from .model import DEFAULT_MODEL_PATH, load
+
+    # Each finished start is kept in a staging folder beside the run folder until the run folder exists.
     staging = _staging(folder.target)
     if staging.exists() and not args.resume:
         raise UsageError(f"--out {folder.target}: an interrupted calibration is kept in {staging}; add --resume")

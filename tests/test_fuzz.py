@@ -148,3 +148,87 @@ def test_no_key_can_name_a_file(tmp_path):
     text = DEFAULT_MODEL_PATH.read_text().replace("[seat]\n", '[seat]\nfile = "../../etc/passwd"\n', 1)
     with pytest.raises(ModelError, match="seat.file: unknown key"):
         loads(text, "m.toml")
+
+
+# ------------------------------------------------------------------------- names and output paths (issue 13)
+def _name_keys():
+    """Every string leaf of the model file that names something, with the names it may take."""
+    from suv_mj.model import BODY_NAMES, CONNECTOR_KINDS, INTEGRATORS
+
+    keys = {"seat.body": BODY_NAMES, "solver.integrator": INTEGRATORS}
+    for key, v in loads(DEFAULT_MODEL_PATH.read_text(), "m.toml").values.items():
+        if key.endswith(".kind"):
+            keys[key] = CONNECTOR_KINDS
+        elif key.endswith(".body_a"):
+            keys[key] = ("ground",) + BODY_NAMES
+        elif key.endswith(".body_b"):
+            keys[key] = BODY_NAMES
+    return keys
+
+
+NAME_KEYS = _name_keys()
+NAMES = st.one_of(st.text(max_size=16), st.sampled_from(
+    ["cabin", "frontfloor", "spring", "rk4", "RK4 ", " RK4", "Rk4", "ground", "Ground", "middle_floor\x00", "é"]),
+    st.sampled_from(sorted({n for v in NAME_KEYS.values() for n in v})))
+
+
+@FAST
+@given(key=st.sampled_from(sorted(NAME_KEYS)), name=NAMES)
+def test_names_are_one_of_their_choices_or_refused_naming_the_key(model, key, name):
+    """A name is accepted only if it is one of the key's choices (after --set's stripping), else one line naming the key."""
+    try:
+        m = model.with_overrides([parse_override("set", f"{key}={name}")])
+    except ModelError as exc:
+        assert "\n" not in str(exc) and key in str(exc)
+        return
+    assert m.values[key] in NAME_KEYS[key]
+
+
+@FAST
+@given(key=st.sampled_from(sorted(NAME_KEYS)), name=NAMES)
+def test_names_in_the_model_file_are_exact(key, name):
+    *path, leaf = key.split(".")
+    doc = _copy(DOC)
+    _get(doc, path)[leaf] = name
+    try:
+        m = loads(toml_dumps(doc), "m.toml")
+    except ModelError as exc:
+        assert "\n" not in str(exc)
+        return
+    assert name in NAME_KEYS[key] and m.values[key] == name
+
+
+_SEGMENT = st.one_of(st.text(st.characters(blacklist_categories=("Cs",), blacklist_characters="/\x00"),
+                             min_size=1, max_size=12),
+                     st.sampled_from(["..", ".", ".git", "n" * 260, "FILE", "LINK", "FIFO", "models"]))
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(parts=st.lists(_SEGMENT, min_size=1, max_size=4), kind=st.sampled_from(["dir", "file"]),
+       force=st.booleans())
+def test_output_path_check_refuses_or_accepts_and_never_writes(tmp_path_factory, parts, kind, force):
+    """Any output path is either accepted (and then creatable) or refused with one OutputPathError line naming
+    --out; the check itself creates, changes and removes nothing; a symlink, a FIFO or an existing file (without
+    --force) is never accepted."""
+    import os
+
+    from suv_mj import io
+
+    d = tmp_path_factory.mktemp("out")
+    (d / "FILE").write_text("mine")
+    (d / "LINK").symlink_to(d / "FILE")
+    os.mkfifo(d / "FIFO")
+    before = sorted((p.name, p.is_symlink()) for p in d.iterdir())
+    path = d.joinpath(*parts)
+    try:
+        got = io.check_output_path(path, "--out", kind, force=force)
+    except io.OutputPathError as exc:
+        assert str(exc).startswith("--out") and "\n" not in str(exc)
+    else:
+        assert got == path
+        assert not os.path.islink(path)
+        if os.path.lexists(path):
+            assert (kind == "dir" and path.is_dir() and not any(path.iterdir())) or (
+                kind == "file" and force and path.is_file())
+    assert sorted((p.name, p.is_symlink()) for p in d.iterdir()) == before
+    assert (d / "FILE").read_text() == "mine"

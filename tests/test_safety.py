@@ -392,7 +392,7 @@ def test_18_too_many_steps_per_period_is_refused_with_the_limit(work, capsys):
     from suv_mj.model import MAX_TIME_STEPS
 
     err = refused(capsys, ["idle", "--no-record", "--set", "solver.steps_per_period=100000"],
-                  "solver.steps_per_period", f"{MAX_TIME_STEPS:.0e}")
+                  "solver.steps_per_period", f"{MAX_TIME_STEPS:.0e}", f"{3 * 28 * 100000:.3g}")  # 3 windows of 28 periods
     assert "at least" in err
 
 
