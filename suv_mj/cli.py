@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -187,8 +188,11 @@ def cmd_export_mjcf(args) -> int:
     if args.out.suffix.lower() != ".xml":
         raise UsageError(f"--out {args.out}: an MJCF file name ends in .xml")
     # Refreshing models/<name>.xml is this command's documented job, when asked for with --force.
-    allow = (protected_roots().get("models/"),) if args.force and args.out.suffix.lower() == ".xml" else ()
-    check_output_path(args.out, "--out", "file", force=args.force, allow=tuple(a for a in allow if a))
+    models = protected_roots().get("models/")
+    inside = models is not None and args.out.resolve().parent == models  # models/<name>.xml, nothing deeper
+    if inside and not args.force:
+        raise UsageError(f"--out {args.out}: models/ holds the committed MJCF; add --force to refresh it")
+    check_output_path(args.out, "--out", "file", force=args.force, allow=(models,) if inside else ())
     model = _load(args)
     path = mjcf.write(model, args.out)
     if args.json:
@@ -286,6 +290,8 @@ def cmd_calibrate(args) -> int:
     if args.uncertainty is None and not calib.fitted:
         raise UsageError(f"{label}: every parameter has fit = false: nothing to calibrate")
     folder = RunFolder(args.out)
+    if args.uncertainty is None and not args.dry_run and not args.overrides:
+        _check_rewrites(args, calib)
     if args.uncertainty is not None:
         if not 1 <= args.uncertainty <= 100000:
             raise UsageError(f"--uncertainty {args.uncertainty}: choose between 1 and 100000")
@@ -369,6 +375,20 @@ def _calibrate_locked(args, model, calib, folder, say) -> int:
         print(f"model file {'rewritten: ' + written if written else 'unchanged (--dry-run or overrides given)'}; "
               f"run folder: {folder.target}")
     return 0
+
+
+def _check_rewrites(args, calib) -> None:
+    """Before the fit: the files a calibration rewrites (its documented job) must be regular files, never a
+    symlink (its target would be replaced by a plain file) or a device."""
+    from .io import check_output_path
+    from .model import DEFAULT_MODEL_PATH
+
+    model_path = Path(args.model) if args.model else DEFAULT_MODEL_PATH
+    targets = [("--model", model_path), ("--model", model_path.with_suffix(".xml")),
+               ("--calibration", Path(calib.source).with_name("CALIBRATION.md"))]
+    for option, path in targets:
+        if path == model_path or os.path.lexists(path):
+            check_output_path(path, option, "file", force=True, allow=(path.parent,))
 
 
 def _spread(v) -> dict:
@@ -467,9 +487,12 @@ def cmd_reproduce(args) -> int:
     elif args.readme is not None and (args.overrides or other_model):
         raise UsageError(f"--readme {args.readme} and --set/--scale/--model: the README block shows the shipped "
                          "model; drop --readme (the report goes to a run folder)")
+    checkout = DEFAULT_MODEL_PATH.resolve().parent.parent  # --update writes the checkout's reports/ and README
+    if args.update and not (checkout / "pyproject.toml").is_file():
+        raise UsageError(f"--update: {checkout} is not a source checkout; give --out DIR for a run folder")
     readme = args.readme
     if readme is None and args.update and not args.no_readme:
-        readme = Path("README.md") if Path("README.md").is_file() else None  # the checkout's, run from its root
+        readme = checkout / "README.md" if (checkout / "README.md").is_file() else None
     if readme is not None:  # refuse a README without the markers before anything runs
         try:
             report.readme_block(readme.read_text(encoding="utf-8"), str(readme))
@@ -481,7 +504,7 @@ def cmd_reproduce(args) -> int:
             _progress(f"suv-mj: {exc}; README left alone")
             readme = None
     if args.update:
-        out_dir, folder = Path("reports"), None
+        out_dir, folder = checkout / "reports", None
         if out_dir.exists() and not out_dir.is_dir():
             raise UsageError(f"{out_dir}: exists and is not a folder")
     else:  # a new run folder, checked before anything runs; reports/ is written only with --update

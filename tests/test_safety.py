@@ -451,3 +451,17 @@ def test_check_output_path_accepts_new_and_empty_folders(tmp_path):
 def test_model_error_for_a_bad_name_is_one_line():
     with pytest.raises(ModelError, match="seat.body: 'cabin' is not one of"):
         loads(SHIPPED.replace('body = "middle_floor"', 'body = "cabin"', 1), "m.toml")
+
+
+def test_1_calibrate_never_replaces_a_symlinked_model_file(work, capsys, monkeypatch):
+    """The sibling of item 1: calibrate rewrites its model file (its job), but never through a symlink."""
+    real = work / "real.toml"
+    real.write_text(SHIPPED)
+    link = work / "link.toml"
+    link.symlink_to(real)
+    no_work(monkeypatch)
+    from suv_mj import calibrate
+
+    monkeypatch.setattr(calibrate, "calibrate", lambda *a, **k: (_ for _ in ()).throw(AssertionError("fitted")))
+    refused(capsys, ["calibrate", "--model", link, "--out", work / "cal"], "--model", "symbolic link")
+    assert link.is_symlink() and real.read_text() == SHIPPED
