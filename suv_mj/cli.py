@@ -494,6 +494,9 @@ def cmd_reproduce(args) -> int:
     if readme is None and args.update and not args.no_readme:
         readme = checkout / "README.md" if (checkout / "README.md").is_file() else None
     if readme is not None:  # refuse a README without the markers before anything runs
+        from .io import check_output_path
+
+        check_output_path(readme, "--readme", "file", force=True, allow=(Path(readme).resolve().parent,))
         try:
             report.readme_block(readme.read_text(encoding="utf-8"), str(readme))
         except OSError as exc:

@@ -179,7 +179,9 @@ def test_names_are_one_of_their_choices_or_refused_naming_the_key(model, key, na
     try:
         m = model.with_overrides([parse_override("set", f"{key}={name}")])
     except ModelError as exc:
-        assert "\n" not in str(exc) and key in str(exc)
+        assert "\n" not in str(exc)
+        if name.strip() not in NAME_KEYS[key]:
+            assert key in str(exc)  # a valid name may still be refused for what it does (e.g. seat.point, body_a == body_b)
         return
     assert m.values[key] in NAME_KEYS[key]
 

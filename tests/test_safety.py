@@ -465,3 +465,11 @@ def test_1_calibrate_never_replaces_a_symlinked_model_file(work, capsys, monkeyp
     monkeypatch.setattr(calibrate, "calibrate", lambda *a, **k: (_ for _ in ()).throw(AssertionError("fitted")))
     refused(capsys, ["calibrate", "--model", link, "--out", work / "cal"], "--model", "symbolic link")
     assert link.is_symlink() and real.read_text() == SHIPPED
+
+
+def test_2_readme_through_a_symlink_is_refused(work, capsys):
+    real = work / "README.md"
+    real.write_text((ROOT / "README.md").read_text(encoding="utf-8"), encoding="utf-8")
+    link = work / "LINK.md"
+    link.symlink_to(real)
+    refused(capsys, ["reproduce", "--quick", "--readme", link, "--out", work / "rep"], "--readme", "symbolic link")
