@@ -546,7 +546,7 @@ COMMANDS.update({"reproduce": cmd_reproduce})
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``suv-mj`` with ``argv`` (default: the process arguments); returns the exit status (2: bad input)."""
-    from .io import OutputPathError
+    from .io import OutputPathError, printable
     from .model import ModelError
     from .runs import BusyError
     from .simulate import DivergedError
@@ -555,7 +555,7 @@ def main(argv: list[str] | None = None) -> int:
         args = _parser().parse_args(argv)
         return COMMANDS[args.command](args)
     except (UsageError, ModelError, DivergedError, FileExistsError, OutputPathError, BusyError) as exc:
-        print(f"suv-mj: error: {exc}", file=sys.stderr)
+        print(f"suv-mj: error: {printable(str(exc))}", file=sys.stderr)  # one line, whatever a name holds
         return 2
     except KeyboardInterrupt:
         print("suv-mj: interrupted", file=sys.stderr)

@@ -98,8 +98,11 @@ def read_text(path: Path, label: str, error: type[Exception]) -> str:
 
 
 def printable(text: str) -> str:
-    """``text`` with undecodable bytes of a file name (surrogate escapes) shown as ``\\xNN``, so it can be printed."""
-    return str(text).encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
+    """``text`` on one printable line: undecodable bytes of a file name (surrogate escapes) and control
+    characters (a newline in a name) are shown as ``\\xNN``, so a message naming it stays one line."""
+    text = str(text).encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
+    return "".join(c if c.isprintable() or c == " " else f"\\x{ord(c):02x}" if ord(c) < 256 else f"\\u{ord(c):04x}"
+                   for c in text)
 
 
 # ------------------------------------------------------------------------------------------ output paths
