@@ -287,6 +287,10 @@ def cmd_calibrate(args) -> int:
     label = f"--calibration {args.calibration}" if args.calibration is not None else calib.source
     if not calib.parameters:
         raise UsageError(f"{label}: no [[parameter]] tables: nothing to calibrate (is it a model file?)")
+    if args.starts is not None and not 1 <= args.starts <= 1000:
+        raise UsageError(f"--starts {args.starts}: choose between 1 and 1000")
+    if not 1 <= args.max_evals <= 100000:
+        raise UsageError(f"--max-evals {args.max_evals}: choose between 1 and 100000")
     if args.uncertainty is None and not calib.fitted:
         raise UsageError(f"{label}: every parameter has fit = false: nothing to calibrate")
     folder = RunFolder(args.out)

@@ -135,6 +135,8 @@ def _provenance(args, model) -> dict:
 #: Bounds of ``--sobol-n``: Saltelli's sampling is balanced at powers of two; below 64 base samples the
 #: first-order estimates of eight inputs scatter outside [0, 1] (1.19 and 1.57 at N = 3).
 SOBOL_MIN, SOBOL_MAX = 64, 2**16
+#: Values per parametric sweep: 8 variables × 2 ranges × points designs, each a 13-DOF solve.
+MAX_POINTS = 10001
 
 
 def _staging(target: Path) -> Path:
@@ -152,8 +154,10 @@ def cmd_study(args) -> int:
         raise UsageError("--workers and --scheduler: give one (the scheduler's workers do the work)")
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out DIR, the run folder the interrupted study was writing")
-    if getattr(args, "points", 2) < 2:
-        raise UsageError("--points: at least 2")
+    if not 2 <= getattr(args, "points", 2) <= MAX_POINTS:
+        raise UsageError(f"--points {args.points}: choose between 2 and {MAX_POINTS} values per sweep")
+    if not 0 <= getattr(args, "seed", 0) < 2**32:
+        raise UsageError(f"--seed {args.seed}: choose a seed between 0 and {2**32 - 1}")
     n = getattr(args, "sobol_n", SOBOL_MIN)
     if n < SOBOL_MIN or n & (n - 1) or n > SOBOL_MAX:
         raise UsageError(f"--sobol-n {n}: Saltelli's estimator needs a power of two from {SOBOL_MIN} to {SOBOL_MAX} "

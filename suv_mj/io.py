@@ -176,7 +176,10 @@ def check_output_path(path: str | Path, option: str = "--out", kind: str = "dir"
         raise OutputPathError(f"{option}: a path longer than 4000 bytes; choose a shorter one")
     if ".git" in path.parts:
         raise OutputPathError(f"{where}: inside a .git folder; choose another place")
-    resolved = path.resolve(strict=False)
+    try:
+        resolved = path.resolve(strict=False)
+    except (OSError, RuntimeError) as exc:  # a symlink loop
+        raise OutputPathError(f"{where}: cannot be resolved ({exc.__class__.__name__})") from None
     for sys_root in _SYSTEM_ROOTS:
         if _inside(resolved, Path(sys_root)):
             raise OutputPathError(f"{where}: inside {sys_root}, a system file system; choose another place")
@@ -199,7 +202,11 @@ def check_output_path(path: str | Path, option: str = "--out", kind: str = "dir"
         if kind == "dir":
             if not stat.S_ISDIR(st.st_mode):
                 raise OutputPathError(f"{where}: exists and is not a folder; choose a new folder")
-            if any(Path(path).iterdir()):
+            try:
+                empty = not any(Path(path).iterdir())
+            except OSError as exc:
+                raise OutputPathError(f"{where}: cannot be read ({exc.strerror or exc.__class__.__name__})") from None
+            if not empty:
                 raise OutputPathError(f"{where}: exists and is not empty; choose a new folder")
         else:
             if stat.S_ISDIR(st.st_mode):

@@ -473,3 +473,15 @@ def test_2_readme_through_a_symlink_is_refused(work, capsys):
     link = work / "LINK.md"
     link.symlink_to(real)
     refused(capsys, ["reproduce", "--quick", "--readme", link, "--out", work / "rep"], "--readme", "symbolic link")
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["calibrate", "--dry-run", "--starts", "0"], "--starts"),
+    (["calibrate", "--dry-run", "--max-evals", "0"], "--max-evals"),
+    (["study", "sensitivity", "--seed", "-1"], "--seed"),
+    (["study", "optimize", "--seed", str(2**32)], "--seed"),
+    (["study", "parametric", "--points", "100000000"], "--points"),
+])
+def test_siblings_numeric_options_are_refused_before_any_work(work, capsys, monkeypatch, argv, needle):
+    no_work(monkeypatch)
+    refused(capsys, [*argv, "--out", work / "run"], needle)
