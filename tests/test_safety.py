@@ -485,3 +485,11 @@ def test_2_readme_through_a_symlink_is_refused(work, capsys):
 def test_siblings_numeric_options_are_refused_before_any_work(work, capsys, monkeypatch, argv, needle):
     no_work(monkeypatch)
     refused(capsys, [*argv, "--out", work / "run"], needle)
+
+
+def test_11_a_case_with_an_unstable_time_step_is_refused_before_the_baseline_runs(work, capsys, monkeypatch):
+    cases = work / "cases.toml"
+    cases.write_text('[[case]]\nname = "coarse"\nset = { "solver.integrator" = "Euler", "solver.steps_per_period" = "8" }\n'
+                     'scale = { "powertrain.roll_mount.stiffness" = 60.0 }\n')
+    monkeypatch.setattr(simulate, "idle", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
+    refused(capsys, ["whatif", "--cases", cases, "--out", work / "b"], "case 'coarse' (row 1)", "use at least")

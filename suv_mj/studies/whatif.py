@@ -299,6 +299,11 @@ def run_cases(model: Model, cases: Sequence[Case], *, progress: bool = True) -> 
         except ModelError as exc:
             raise ModelError(f"case {c.name!r} (row {row}): {exc}") from None
         shared.append(_shares_drive(model, variant))
+        if not shared[-1]:  # its own time step: refused now, not after the baseline has run
+            try:
+                simulate.check_time_step(variant)
+            except ModelError as exc:
+                raise ModelError(f"case {c.name!r} (row {row}): {exc}") from None
     base = _Baseline(model)  # the baseline runs from rest: the check of the steady-state starts below
     # The time domain of every case that keeps the baseline's drive, time step and dB reference in one
     # mujoco.rollout call: per-case patched models, each started at its own linear steady state (exact), so
