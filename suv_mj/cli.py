@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -36,7 +37,9 @@ def _parser() -> argparse.ArgumentParser:
 
     add_rpm_option(idle)
     ex = sub.add_parser("export-mjcf", parents=[common], help="write the generated MJCF")
-    ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write")
+    ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write (a new file)")
+    ex.add_argument("--force", action="store_true",
+                    help="replace an existing regular .xml file (never a symlink, a device or a .toml)")
     cal = sub.add_parser("calibrate", parents=[common],
                          help="fit the unpublished geometry to Tables 3 and 5; or sample what the fit leaves free")
     cal.add_argument("--calibration", type=Path, default=None, help="calibration file (default models/calibration.toml)")
@@ -62,15 +65,21 @@ def _parser() -> argparse.ArgumentParser:
     add_rpm_option(ods)
     rep = sub.add_parser("reproduce", parents=[common],
                          help="regenerate reports/REPRODUCTION.md: the paper's tables and figures beside ours")
-    rep.add_argument("--out", type=Path, default=None, help="report folder (default reports/)")
+    rep.add_argument("--out", type=Path, default=None, help="report folder, a new one (default runs/<timestamp>)")
+    rep.add_argument("--update", action="store_true",
+                     help="rewrite the committed reports/ and README.md's block (full rendering of the shipped model only)")
     rep.add_argument("--quick", action="store_true",
                      help="a few seconds: no figures, Sobol indices or time-domain runs (the same numbers otherwise)")
     rep.add_argument("--readme", type=Path, default=None,
-                     help="README whose reproduction block to refresh (default README.md, only without --out/--set/--scale)")
+                     help="README whose reproduction block to refresh (with --update: README.md)")
     rep.add_argument("--no-readme", action="store_true", help="leave README.md alone")
     view = sub.add_parser("view", help="open a run's Rerun recording in the viewer")
     view.add_argument("recording", type=Path, metavar="RUN_OR_RRD", help="a run folder or an .rrd file")
     view.add_argument("--web", action="store_true", help="serve the web viewer and open it in the browser")
+    view.add_argument("--port", type=int, default=None,
+                      help="the viewer's server port (default: 9876, or a free one when that is taken)")
+    view.add_argument("--web-port", type=int, default=None,
+                      help="--web: the HTTP port of the web viewer (default: 9090, or a free one when that is taken)")
     from .cli_studies import add_parsers  # whatif and the studies: their own module keeps this one small
 
     add_parsers(sub, common, _Parser)
@@ -81,7 +90,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _mode_rows(model, sys_=None, with_lagrange: bool = True):
-    """Mode table rows (DESIGN.md keys) sorted by frequency, with the Lagrange and paper columns beside them."""
+    """Mode table rows (the documented JSON keys) sorted by frequency, with the Lagrange and paper columns beside them."""
     from .context import AnalysisContext
     from .idle_run import mode_rows
 
@@ -109,7 +118,18 @@ def cmd_idle(args) -> int:
 
 def cmd_export_mjcf(args) -> int:
     from . import mjcf
+    from .io import check_output_path, protected_roots
 
+    if args.out.suffix.lower() == ".toml":
+        raise UsageError(f"--out {args.out}: a .toml is a model file, not an MJCF target; give a .xml path")
+    if args.out.suffix.lower() != ".xml":
+        raise UsageError(f"--out {args.out}: an MJCF file name ends in .xml")
+    # Refreshing models/<name>.xml is this command's documented job, when asked for with --force.
+    models = protected_roots().get("models/")
+    inside = models is not None and args.out.resolve().parent == models  # models/<name>.xml, nothing deeper
+    if inside and not args.force:
+        raise UsageError(f"--out {args.out}: models/ holds the committed MJCF; add --force to refresh it")
+    check_output_path(args.out, "--out", "file", force=args.force, allow=(models,) if inside else ())
     model = _load(args)
     path = mjcf.write(model, args.out)
     if args.json:
@@ -159,6 +179,7 @@ def cmd_frf(args) -> int:
     from .model import load
     from .plots import frf_figure
     from .runs import RunFolder
+    from .spectrum import reference_text
 
     from .speed import at_engine_speed
 
@@ -191,20 +212,29 @@ def cmd_frf(args) -> int:
     else:
         print(f"FRF seat acceleration / gas torque, 0.5-50 Hz, {args.points} points: {folder.target}/frf.png, frf.csv")
         for k, v in levels.items():
-            print(f"  {k}: seat level at {f_idle:g} Hz {v:.2f} dB")
+            print(f"  {k}: seat level at {f_idle:g} Hz {v:.2f} dB rms re {reference_text(models[k].seat.level_reference)}")
     return 0
 
 
 def cmd_calibrate(args) -> int:
     from . import calibrate as cal
-    from . import mjcf
     from .io import atomic_write_text
-    from .model import DEFAULT_MODEL_PATH, load
     from .runs import RunFolder
 
     model = _load(args)
     calib = cal.load_calibration(args.calibration)
+    label = f"--calibration {args.calibration}" if args.calibration is not None else calib.source
+    if not calib.parameters:
+        raise UsageError(f"{label}: no [[parameter]] tables: nothing to calibrate (is it a model file?)")
+    if args.starts is not None and not 1 <= args.starts <= 1000:
+        raise UsageError(f"--starts {args.starts}: choose between 1 and 1000")
+    if not 1 <= args.max_evals <= 100000:
+        raise UsageError(f"--max-evals {args.max_evals}: choose between 1 and 100000")
+    if args.uncertainty is None and not calib.fitted:
+        raise UsageError(f"{label}: every parameter has fit = false: nothing to calibrate")
     folder = RunFolder(args.out)
+    if args.uncertainty is None and not args.dry_run and not args.overrides:
+        _check_rewrites(args, calib)
     if args.uncertainty is not None:
         if not 1 <= args.uncertainty <= 100000:
             raise UsageError(f"--uncertainty {args.uncertainty}: choose between 1 and 100000")
@@ -227,11 +257,23 @@ def cmd_calibrate(args) -> int:
         print(json.dumps(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")
         return 0
     say = (lambda m: None) if args.json else (lambda m: _progress(f"  {m}"))
-    # Each finished start is kept in a staging folder beside the run folder until the run folder exists.
-    from .cli_studies import _staging
-
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out DIR: the run folder of the interrupted calibration")
+    from .runs import RunLock
+
+    with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
+        return _calibrate_locked(args, model, calib, folder, say)
+
+
+def _calibrate_locked(args, model, calib, folder, say) -> int:
+    """The fit of :func:`cmd_calibrate`, run while the run folder's lock is held."""
+    from . import calibrate as cal
+    from . import mjcf
+    from .cli_studies import _staging
+    from .io import atomic_write_text
+    from .model import DEFAULT_MODEL_PATH, load
+
+    # Each finished start is kept in a staging folder beside the run folder until the run folder exists.
     staging = _staging(folder.target)
     if staging.exists() and not args.resume:
         raise UsageError(f"--out {folder.target}: an interrupted calibration is kept in {staging}; add --resume")
@@ -278,6 +320,20 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
+def _check_rewrites(args, calib) -> None:
+    """Before the fit: the files a calibration rewrites (its documented job) must be regular files, never a
+    symlink (its target would be replaced by a plain file) or a device."""
+    from .io import check_output_path
+    from .model import DEFAULT_MODEL_PATH
+
+    model_path = Path(args.model) if args.model else DEFAULT_MODEL_PATH
+    targets = [("--model", model_path), ("--model", model_path.with_suffix(".xml")),
+               ("--calibration", Path(calib.source).with_name("CALIBRATION.md"))]
+    for option, path in targets:
+        if path == model_path or os.path.lexists(path):
+            check_output_path(path, option, "file", force=True, allow=(path.parent,))
+
+
 def _spread(v) -> dict:
     return {"median": float(np.median(v)), "p5": float(np.percentile(v, 5)), "p95": float(np.percentile(v, 95)),
             "min": float(np.min(v)), "max": float(np.max(v))}
@@ -313,8 +369,29 @@ def cmd_view(args) -> int:
         path = record.find_recording(args.recording)
     except record.RecordingError as exc:
         raise UsageError(str(exc)) from None
-    _progress(f"opening {path} in the Rerun {'web ' if args.web else ''}viewer ...")
-    return record.open_viewer(path, web=args.web)
+    from .ports import free_port, port_is_free
+
+    # A viewer already listening on the port would receive the recording and this command would exit 0
+    # without showing anything: a port asked for must be free, a default one that is taken is replaced.
+    extra = []
+    for option, given, default, flag in (("--port", args.port, 9876, "--port"),
+                                         ("--web-port", args.web_port, 9090, "--web-viewer-port")):
+        if flag == "--web-viewer-port" and not args.web:
+            if given is not None:
+                raise UsageError("--web-port: only with --web")
+            continue
+        if given is not None:
+            if not 1 <= given <= 65535:
+                raise UsageError(f"{option} {given}: a TCP port is 1-65535")
+            if not port_is_free(given):
+                raise UsageError(f"{option} {given}: the port is taken (another viewer or server listens on it); "
+                                 "choose another port or leave the option out")
+            port = given
+        else:
+            port = default if port_is_free(default) else free_port()
+        extra += [flag, str(port)]
+    _progress(f"opening {path} in the Rerun {'web ' if args.web else ''}viewer (port {extra[1]}) ...")
+    return record.open_viewer(path, web=args.web, extra_args=tuple(extra))
 
 
 COMMANDS.update({"ods": cmd_ods, "view": cmd_view})
@@ -337,13 +414,32 @@ COMMANDS.update({"whatif": cmd_whatif, "study": cmd_study})
 
 def cmd_reproduce(args) -> int:
     from . import report
+    from .model import DEFAULT_MODEL_PATH
+    from .runs import RunFolder
 
     if args.readme is not None and args.no_readme:
         raise UsageError("--readme and --no-readme: give one")
+    other_model = args.model is not None and Path(args.model).resolve() != DEFAULT_MODEL_PATH.resolve()
+    if args.update:  # the committed report is the full rendering of the shipped model, nothing else
+        for flag, given in (("--set/--scale", bool(args.overrides)), ("--quick", args.quick),
+                            ("--out", args.out is not None), (f"--model {args.model}", other_model)):
+            if given:
+                raise UsageError(f"--update and {flag}: --update rewrites reports/ and README.md with the full "
+                                 f"rendering of the shipped model; drop {flag.split()[0]}, or drop --update to "
+                                 "write a run folder")
+    elif args.readme is not None and (args.overrides or other_model):
+        raise UsageError(f"--readme {args.readme} and --set/--scale/--model: the README block shows the shipped "
+                         "model; drop --readme (the report goes to a run folder)")
+    checkout = DEFAULT_MODEL_PATH.resolve().parent.parent  # --update writes the checkout's reports/ and README
+    if args.update and not (checkout / "pyproject.toml").is_file():
+        raise UsageError(f"--update: {checkout} is not a source checkout; give --out DIR for a run folder")
     readme = args.readme
-    if readme is None and not (args.no_readme or args.out is not None or args.overrides):
-        readme = Path("README.md") if Path("README.md").is_file() else None  # the checkout's, run from its root
+    if readme is None and args.update and not args.no_readme:
+        readme = checkout / "README.md" if (checkout / "README.md").is_file() else None
     if readme is not None:  # refuse a README without the markers before anything runs
+        from .io import check_output_path
+
+        check_output_path(readme, "--readme", "file", force=True, allow=(Path(readme).resolve().parent,))
         try:
             report.readme_block(readme.read_text(encoding="utf-8"), str(readme))
         except OSError as exc:
@@ -353,13 +449,22 @@ def cmd_reproduce(args) -> int:
                 raise UsageError(str(exc)) from None
             _progress(f"suv-mj: {exc}; README left alone")
             readme = None
-    out_dir = Path("reports") if args.out is None else args.out
-    if out_dir.exists() and not out_dir.is_dir():
-        raise UsageError(f"--out {out_dir}: exists and is not a folder")
+    if args.update:
+        out_dir, folder = checkout / "reports", None
+        if out_dir.exists() and not out_dir.is_dir():
+            raise UsageError(f"{out_dir}: exists and is not a folder")
+    else:  # a new run folder, checked before anything runs; reports/ is written only with --update
+        folder = RunFolder(args.out)
+        out_dir = folder.target
     model = _load(args)
     rep = report.build(model, quick=args.quick, progress=None if args.json else lambda m: _progress(f"  {m}"))
     try:
-        path = rep.write(out_dir)
+        if folder is None:
+            path = rep.write(out_dir)
+        else:
+            with folder:
+                rep.write(folder.path)
+            path = folder.target / report.REPORT_NAME
         changed = report.refresh_readme(readme, rep.readme_block) if readme is not None else False
     except report.ReportError as exc:
         raise UsageError(str(exc)) from None
@@ -393,14 +498,16 @@ COMMANDS.update({"sweep": cmd_sweep})
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``suv-mj`` with ``argv`` (default: the process arguments); returns the exit status (2: bad input)."""
+    from .io import OutputPathError, printable
     from .model import ModelError
+    from .runs import BusyError
     from .simulate import DivergedError
 
     try:
         args = _parser().parse_args(argv)
         return COMMANDS[args.command](args)
-    except (UsageError, ModelError, DivergedError, FileExistsError) as exc:
-        print(f"suv-mj: error: {exc}", file=sys.stderr)
+    except (UsageError, ModelError, DivergedError, FileExistsError, OutputPathError, BusyError) as exc:
+        print(f"suv-mj: error: {printable(str(exc))}", file=sys.stderr)  # one line, whatever a name holds
         return 2
     except KeyboardInterrupt:
         print("suv-mj: interrupted", file=sys.stderr)

@@ -152,18 +152,21 @@ def _provenance(args, model) -> dict:
 
 
 # ------------------------------------------------------------------------------------------ study
+#: Bounds of ``--sobol-n``: Saltelli's sampling is balanced at powers of two; below 64 base samples the
+#: first-order estimates of eight inputs scatter outside [0, 1] (1.19 and 1.57 at N = 3).
+SOBOL_MIN, SOBOL_MAX = 64, 2**16
+#: Values per parametric sweep: 8 variables × 2 ranges × points designs, each a 13-DOF solve.
+MAX_POINTS = 10001
+
+
 def _staging(target: Path) -> Path:
     return target.parent / f".{target.name}.store"
 
 
 def cmd_study(args) -> int:
     """``suv-mj study NAME``: run one design study into a run folder, resumable from its store."""
-    import importlib
-
     from .cli_common import UsageError, _load
-    from .runs import RunFolder
-    from .studies import StudyError
-    from .studies.store import Store
+    from .runs import RunFolder, RunLock
 
     if args.workers < 1:
         raise UsageError(f"--workers {args.workers}: must be at least 1")
@@ -173,10 +176,28 @@ def cmd_study(args) -> int:
         raise UsageError("--resume needs --out DIR, the run folder the interrupted study was writing")
     if getattr(args, "band_objective", "max") != "max" and getattr(args, "rpm_band", None) is None:
         raise UsageError("--band-objective: only with --rpm-band LOW:HIGH")
-    if getattr(args, "points", 2) < 2 or getattr(args, "sobol_n", 2) < 2:
-        raise UsageError("--points / --sobol-n: at least 2")
+    if not 2 <= getattr(args, "points", 2) <= MAX_POINTS:
+        raise UsageError(f"--points {args.points}: choose between 2 and {MAX_POINTS} values per sweep")
+    if not 0 <= getattr(args, "seed", 0) < 2**32:
+        raise UsageError(f"--seed {args.seed}: choose a seed between 0 and {2**32 - 1}")
+    n = getattr(args, "sobol_n", SOBOL_MIN)
+    if n < SOBOL_MIN or n & (n - 1) or n > SOBOL_MAX:
+        raise UsageError(f"--sobol-n {n}: Saltelli's estimator needs a power of two from {SOBOL_MIN} to {SOBOL_MAX} "
+                         f"(smaller samples give first-order indices outside [0, 1]); e.g. --sobol-n 1024")
     model = _load(args)
     folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
+    with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
+        return _study_locked(args, model, folder)
+
+
+def _study_locked(args, model, folder) -> int:
+    """The body of :func:`cmd_study`, run while the run folder's lock is held."""
+    import importlib
+
+    from .cli_common import UsageError
+    from .studies import StudyError
+    from .studies.store import Store
+
     staging = _staging(folder.target)
     if staging.exists() and not args.resume:
         raise UsageError(

@@ -25,7 +25,7 @@ SEAT_CSV_HEADER = "time_s,gas_torque_Nm,seat_accel_x_m_s2,seat_accel_y_m_s2,seat
 
 
 def mode_rows(model: Model, context: AnalysisContext | None = None, with_lagrange: bool = True) -> list[dict]:
-    """Mode table rows (DESIGN.md keys) sorted by frequency, with the Lagrange and paper columns beside them."""
+    """Mode table rows (the documented JSON keys) sorted by frequency, with the Lagrange and paper columns beside them."""
     from . import lagrange, paper
 
     ctx = AnalysisContext(model) if context is None else context
@@ -67,7 +67,7 @@ class IdleResult:
     context: AnalysisContext | None = field(default=None, repr=False)
 
     def summary(self) -> dict:
-        """The ``suv-mj idle --json`` keys (DESIGN.md), without ``run_dir``."""
+        """The ``suv-mj idle --json`` keys (README, Commands), without ``run_dir``."""
         run = self.run
         return {"seat_level_db": run.level_db, "seat_accel_amplitude": abs(run.amplitude),
                 "frequency_hz": run.frequency_hz, "time_domain_db": run.level_db,
@@ -102,9 +102,11 @@ class IdleResult:
         """The lines ``suv-mj idle`` prints (without the run folder)."""
         run, fd_db = self.run, self.frequency_domain_db
         low = sorted(self.modes, key=lambda r: r["frequency_hz"])[:6]
+        from .spectrum import reference_text
+
         return "\n".join([
-            f"seat level at {run.frequency_hz:g} Hz: {run.level_db:.2f} dB re 1 um/s^2 "
-            f"(vertical, amplitude {abs(run.amplitude):.4g} m/s^2)",
+            f"seat level at {run.frequency_hz:g} Hz: {run.level_db:.2f} dB rms re "
+            f"{reference_text(self.model.seat.level_reference)} (vertical, amplitude {abs(run.amplitude):.4g} m/s^2 peak)",
             f"  time domain {run.level_db:.3f} dB, frequency domain {fd_db:.3f} dB "
             f"(difference {run.level_db - fd_db:+.3f} dB); {run.message}",
             "  lowest modes: " + ", ".join(f"{r['id']} {r['frequency_hz']:.2f} Hz" for r in low)])

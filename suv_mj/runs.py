@@ -10,7 +10,7 @@ import tempfile
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["RunFolder", "package_versions"]
+__all__ = ["BusyError", "RunFolder", "RunLock", "package_versions"]
 
 
 def package_versions() -> dict[str, str]:
@@ -27,17 +27,18 @@ def package_versions() -> dict[str, str]:
 class RunFolder:
     """Context manager: files go to ``.path`` (temporary); on success the folder is renamed to ``target``.
 
-    ``target`` None → ``runs/<UTC timestamp>``. An existing non-empty ``target`` is refused (nothing is
-    clobbered). On an exception the temporary folder is removed and the target is untouched.
+    ``target`` None → ``runs/<UTC timestamp>``. A target :func:`suv_mj.io.check_output_path` refuses (an
+    existing file or non-empty folder, a symlink, the package source, ``.git``, ``models/``, ``reports/``, an
+    unwritable parent) raises its ``OutputPathError`` naming ``option``. On an exception the temporary folder is removed and the target is untouched.
     """
 
-    def __init__(self, target: str | Path | None = None, root: str | Path = "runs"):
+    def __init__(self, target: str | Path | None = None, root: str | Path = "runs", option: str = "--out"):
         if target is None:
             stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%d-%H%M%S-%f")
             target = Path(root) / f"{stamp}-{os.getpid()}"
-        self.target = Path(target)
-        if self.target.exists() and (not self.target.is_dir() or any(self.target.iterdir())):
-            raise FileExistsError(f"--out {self.target}: exists and is not empty; choose a new folder")
+        from .io import check_output_path
+
+        self.target = check_output_path(target, option)  # refused here, before the command does any work
         self.path: Path | None = None
 
     def __enter__(self) -> "RunFolder":
@@ -54,3 +55,51 @@ class RunFolder:
             self.target.rmdir()
         os.rename(self.path, self.target)
         self.path = self.target
+
+
+class BusyError(RuntimeError):
+    """Another process is writing the same run folder (its lock is held); one line naming ``--out``."""
+
+
+class RunLock:
+    """Context manager: an exclusive lock on ``<parent>/.<name>.lock`` for the run folder ``target``.
+
+    A study or calibration and its ``--resume`` started at the same time would share one staging store; the
+    second is refused with :class:`BusyError` ("is running") instead. The kernel drops the lock when its
+    process dies, so a killed run never leaves the folder locked; the file is removed on a clean exit.
+    """
+
+    def __init__(self, target: str | Path, option: str = "--out"):
+        self.target = Path(target)
+        self.path = self.target.parent / f".{self.target.name}.lock"
+        self.option = option
+        self._fd: int | None = None
+
+    def __enter__(self) -> "RunLock":
+        import fcntl
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            try:
+                pid = self.path.read_text().strip() or "?"
+            except OSError:
+                pid = "?"
+            raise BusyError(f"{self.option} {self.target}: is running in another process (pid {pid}); "
+                            "wait for it to finish, then --resume if it was interrupted") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        self._fd = fd
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if self._fd is None:
+            return
+        try:
+            self.path.unlink(missing_ok=True)  # while still holding it: a waiting run finds no stale file
+        finally:
+            os.close(self._fd)
+            self._fd = None

@@ -17,7 +17,7 @@ ORDER = ("base", "model", "mjcf", "analyses", "studies", "outputs", "cli")
 LAYERS = {
     # leaves that import nothing of the package: files, units of output, small numerics, the paper's tables
     "suv_mj.io": "base", "suv_mj.runs": "base", "suv_mj.plots": "base", "suv_mj.spectrum": "base",
-    "suv_mj.assignment": "base", "suv_mj.paper": "base",
+    "suv_mj.assignment": "base", "suv_mj.paper": "base", "suv_mj.ports": "base",
     "suv_mj.model": "model", "suv_mj.excitation": "model", "suv_mj.speed": "model",
     "suv_mj.mjcf": "mjcf",
     "suv_mj.linear": "analyses", "suv_mj.simulate": "analyses", "suv_mj.lagrange": "analyses",
