@@ -22,9 +22,10 @@ from . import linear, mjcf, modeid, ods, spectrum
 from .model import BODY_NAMES, Model
 from .simulate import HarmonicRun
 
-__all__ = ["DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_TIMELINE", "PHASE_FRAMES", "PLAYBACK_SPEED", "RECORDING_NAME",
-           "TIMELINE", "RecordingError", "Scene", "blueprint", "body_poses", "find_recording", "floor_forces",
-           "open_viewer", "quaternions_xyzw", "record_run", "rigid_transforms", "scene_kinematics"]
+__all__ = ["DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "MODE_TIMELINE", "PHASE_FPS", "PHASE_FRAMES",
+           "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
+           "body_poses", "connector_anchors", "find_recording", "floor_forces", "open_viewer", "quaternions_xyzw",
+           "record_run", "rigid_transforms", "scene_kinematics"]
 
 TIMELINE = "sim_time"
 MODE_TIMELINE = "mode_phase"
@@ -38,6 +39,13 @@ FORCE_PATHS = {"mount": "mounts", "bushing": "bushings", "suspension": "suspensi
 RECORDING_NAME = "recording.rrd"
 #: Playback speed stored in the blueprint (fraction of real time).
 PLAYBACK_SPEED = 0.05
+#: Seconds a viewer takes to play one cycle of a mode or of the ODS on the ``mode_phase`` timeline.
+MODE_CYCLE_S = 2.0
+#: Frame rate stored for the sequence timeline ``mode_phase``: the viewer plays fps × speed frames a second, and
+#: the one speed that slows ``sim_time`` to 1/20 would otherwise freeze the modes (0.6 frames/s at 12 FPS).
+PHASE_FPS = PHASE_FRAMES / (MODE_CYCLE_S * PLAYBACK_SPEED)
+#: Lowest level drawn in the spectrum plot, below its peak (dB).
+SPECTRUM_RANGE_DB = 80.0
 SPECTRUM_MAX_HZ = 100.0  # the band a reviewer needs: rigid modes to a few idle harmonics
 
 _KIND_LABEL = {"mount": "powertrain mounts", "bushing": "radiator/intercooler bushings", "hose": "hoses",
@@ -55,8 +63,8 @@ class Scene:
     """Magnified 3D geometry for each row of a qpos array.
 
     ``poses`` ``{body: (translation (n,3) m, rotation vector (n,3) rad)}`` of each body's mass centre;
-    ``connectors`` (n, m, 2, 3) end points a, b (m) of the m connector instances ``connector_names``
-    (``<connector key>.<i>``) of kinds ``connector_kinds``; ``seat`` (n, 3) position (m) of the seat site.
+    ``connectors`` (n, m, 2, 3) end points a, b (m), on ``body_a`` and ``body_b``, of the m connector instances
+    ``connector_names`` (``<connector key>.<i>``) of kinds ``connector_kinds``; ``seat`` (n, 3) position (m) of the seat site.
     Displacements and rotations relative to rest are multiplied by ``magnification``.
     """
 
@@ -68,11 +76,36 @@ class Scene:
     magnification: float
 
 
+def connector_anchors(model: Model) -> tuple[np.ndarray, tuple[tuple[str, str], ...]]:
+    """Where each connector instance is drawn at rest: a point on each of the two bodies it joins.
+
+    A connector acts at one point along its line of action; the model gives no second attachment. Each end is
+    drawn at the point of its body's box nearest to the connector's point (the point itself when it lies inside
+    the box), so the line visibly runs from one body to the other; an end on the ground sits where the line of
+    action meets the ground plane z = 0. Returns the end points (m, 2, 3) in metres (ends a, b on ``body_a``,
+    ``body_b``) and the two body names of each instance.
+    """
+    pts, owners = [], []
+    for c in model.connectors:
+        for p, e in zip(c.points, c.directions):
+            ends = []
+            for body in (c.body_a, c.body_b):
+                if body in model.bodies:
+                    b = model.bodies[body]
+                    ends.append(np.clip(p, b.com - b.size / 2, b.com + b.size / 2))
+                else:  # the ground: follow the line of action down to z = 0 (straight down if it is horizontal)
+                    ends.append(p - p[2] / e[2] * e if abs(e[2]) > 1e-9 else np.array([p[0], p[1], 0.0]))
+            pts.append(ends)
+            owners.append((c.body_a, c.body_b))
+    return np.array(pts, float), tuple(owners)
+
+
 def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, mj_model=None) -> Scene:
     """Body poses, connector end points and the seat for each row of ``qpos`` (m, rad), magnified about rest.
 
     MuJoCo's own forward kinematics (``mj_kinematics``) places every body and site; the magnification is
-    applied afterwards, so the scene is the true (µm) motion scaled up, not a linearisation of it.
+    applied afterwards, so the scene is the true (µm) motion scaled up, not a linearisation of it. Each
+    connector is drawn between its :func:`connector_anchors`, each end carried by its own body.
     ``mj_model`` (compiled from ``model``) saves a compile when several scenes are built.
     """
     import mujoco
@@ -81,14 +114,18 @@ def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, mj_mo
     data = mujoco.MjData(mjm)
     names = tuple(f"{c.key}.{i}" for c in model.connectors for i in range(c.count))
     kinds = tuple(c.kind for c in model.connectors for _ in range(c.count))
-    ends = np.array([[mjm.site(f"{n}.{e}").id for e in "ab"] for n in names])
+    anchors, owners = connector_anchors(model)
+    end_body = np.array([[mjm.body(b).id if b in model.bodies else 0 for b in pair] for pair in owners])  # 0: world
     seat_id = mjm.site("seat").id
     mujoco.mj_kinematics(mjm, data)
-    rest_sites = data.site_xpos.copy()
+    rest_seat = data.site_xpos[seat_id].copy()
+    rot0 = data.xmat[end_body].reshape(*end_body.shape, 3, 3)
+    local = np.einsum("mekj,mek->mej", rot0, anchors - data.xpos[end_body])  # anchors in their bodies' frames
     ids = {b: mjm.body(b).id for b in BODY_NAMES}
     n = len(qpos)
     poses = {b: (np.empty((n, 3)), np.empty((n, 3))) for b in BODY_NAMES}
-    sites = np.empty((n, mjm.nsite, 3))
+    ends = np.empty((n, *anchors.shape))
+    seat = np.empty((n, 3))
     rotvec = np.empty(3)
     for k, q in enumerate(qpos):
         data.qpos[:] = q
@@ -98,9 +135,12 @@ def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, mj_mo
             poses[b][0][k] = com + magnification * (data.xpos[i] - com)
             mujoco.mju_quat2Vel(rotvec, data.xquat[i], 1.0)
             poses[b][1][k] = magnification * rotvec
-        sites[k] = data.site_xpos
-    sites = rest_sites + magnification * (sites - rest_sites)
-    return Scene(poses, sites[:, ends], names, kinds, sites[:, seat_id], magnification)
+        rot = data.xmat[end_body].reshape(*end_body.shape, 3, 3)
+        ends[k] = data.xpos[end_body] + np.einsum("mejk,mek->mej", rot, local)
+        seat[k] = data.site_xpos[seat_id]
+    ends = anchors + magnification * (ends - anchors)
+    seat = rest_seat + magnification * (seat - rest_seat)
+    return Scene(poses, ends, names, kinds, seat, magnification)
 
 
 def body_poses(model: Model, qpos: np.ndarray, magnification: float):
@@ -187,50 +227,136 @@ def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels
 
 
 def _mode_table(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) -> str:
+    """The mode table as monospaced text: it fits a small view, where markdown headings and tables do not."""
     from .paper import TABLE3
 
     f = model.excitation.frequency
     contrib = linear.modal_contributions(sys, md, f)
-    total = abs(contrib.sum())  # as energy.py: |mode's term| / |seat response|; terms may cancel, shares exceed 100 %
-    lines = ["# Modes (undamped natural frequencies, as the paper's eq. 26)", "",
-             f"Animated on the `{MODE_TIMELINE}` timeline: one cycle in {PHASE_FRAMES} frames, each shape scaled "
-             f"so its most-moving measurement point moves {DISPLAY_AMPLITUDE * 1e3:g} mm.", "",
-             f"| mode | Hz | damping ratio | paper sim. Hz | contribution to the seat response at {f:g} Hz |",
-             "|---|---|---|---|---|"]
+    total = abs(contrib.sum())  # as energy.py: |mode's term| / |seat response|
+    lines = [f"{'mode':18s} {'Hz':>6s} {'zeta':>6s} {'paper':>6s} {'share':>7s} {'phase':>6s}",
+             f"{'':18s} {'':6s} {'':6s} {'Hz':>6s} {'|%|':>7s} {'deg':>6s}"]
     for k in np.argsort(md.frequency_hz):
         paper = TABLE3.get(ids[k], (None, None))[0]
-        lines.append(f"| `modes/{ids[k]}` | {md.frequency_hz[k]:.2f} | {md.damping_ratio[k]:.3f} | "
-                     f"{'' if paper is None else f'{paper:.1f}'} | {100 * abs(contrib[k]) / total:.1f} % |")
+        lines.append(f"{ids[k]:18s} {md.frequency_hz[k]:6.2f} {md.damping_ratio[k]:6.3f} "
+                     f"{'' if paper is None else f'{paper:.1f}':>6s} {100 * abs(contrib[k]) / total:7.1f} "
+                     f"{np.degrees(np.angle(contrib[k] / contrib.sum())):+6.0f}")
+    lines += ["", f"share: each mode's complex contribution to the seat",
+              f"response at {f:g} Hz, magnitude and phase relative to",
+              "the total. The contributions partly cancel, so the",
+              "magnitudes add up to more than 100 %.",
+              "paper: the paper's simulated frequency (Table 3).",
+              "Hz: undamped natural frequency (eq. 26).",
+              f"Shapes animate on the {MODE_TIMELINE} timeline."]
     return "\n".join(lines)
 
 
-def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnification: float, frequency_hz: float):
-    """The stored layout: 3D tabs (run, ODS, each mode) and the mode list left; signals and spectrum right.
+def _mode_rows_json(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) -> list[dict]:
+    """The mode table's rows as values (stored beside the text, so that a reader need not parse it)."""
+    from .paper import TABLE3
 
-    ``modes``: (entity path, view name) per mode, in the order the tabs should appear.
+    contrib = linear.modal_contributions(sys, md, model.excitation.frequency)
+    rel = contrib / contrib.sum()
+    return [{"id": ids[k], "frequency_hz": float(md.frequency_hz[k]), "damping_ratio": float(md.damping_ratio[k]),
+             "paper_hz": TABLE3.get(ids[k], (None, None))[0], "share_percent": float(100 * abs(rel[k])),
+             "share_phase_deg": float(np.degrees(np.angle(rel[k])))} for k in np.argsort(md.frequency_hz)]
+
+
+def _camera(model: Model):
+    """A front-three-quarter eye (front left, above) aimed at the front end: powertrain, radiator, intercooler."""
+    import rerun.blueprint as rrb
+
+    front = [model.bodies[b] for b in ("powertrain", "radiator", "intercooler", "front_floor")]
+    lo = np.min([b.com - b.size / 2 for b in front], axis=0)
+    hi = np.max([b.com + b.size / 2 for b in front], axis=0)
+    target = (lo + hi) / 2
+    # +x is forward and +y left: stand ahead and to the left of the front end, about 3 m away, 30° above.
+    eye = target + 2.6 * np.array([np.cos(np.radians(35)), np.sin(np.radians(35)), 0.6])
+    return rrb.EyeControls3D(position=eye.tolist(), look_target=target.tolist(), eye_up=[0.0, 0.0, 1.0])
+
+
+def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnification: float, frequency_hz: float,
+              model: Model | None = None, force_range: tuple[float, float] | None = None):
+    """The stored layout: 3D tabs (run, ODS, each mode) over the mode table and notes; signals and spectrum right.
+
+    ``modes``: (entity path, view name) per mode, in the order the tabs should appear. ``model`` places the
+    3D camera (front three-quarter view of the front end); ``force_range`` (N) the force plot's y axis, with
+    room above the data for its legend. The side panels start collapsed; ``mode_phase`` plays one cycle in
+    :data:`MODE_CYCLE_S` s at the speed that slows ``sim_time`` to :data:`PLAYBACK_SPEED`.
     """
     import rerun.blueprint as rrb
 
+    eye = {"eye_controls": _camera(model)} if model is not None else {}
     scenes = rrb.Tabs(
-        rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion x{magnification:g})"),
-        rrb.Spatial3DView(origin="/ods", name=f"ODS {frequency_hz:g} Hz (x{ods_magnification:.0f}, {MODE_TIMELINE})"),
-        *[rrb.Spatial3DView(origin=path, name=name) for path, name in modes],
+        rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion x{magnification:g}, timeline {TIMELINE})",
+                          **eye),
+        rrb.Spatial3DView(origin="/ods", name=f"ODS {frequency_hz:g} Hz (x{ods_magnification:.0f}, "
+                                              f"timeline {MODE_TIMELINE})", **eye),
+        *[rrb.Spatial3DView(origin=path, name=f"{name} (timeline {MODE_TIMELINE})", **eye) for path, name in modes],
         active_tab=0, name="3D")
-    notes = rrb.Horizontal(rrb.TextDocumentView(origin="/modes", contents="$origin", name="Mode list"),
-                           rrb.TextDocumentView(origin="/info", name="About this recording"), column_shares=[3, 2])
-    left = rrb.Vertical(scenes, notes, row_shares=[3, 1])
+    notes = rrb.Horizontal(
+        rrb.TextDocumentView(origin="/modes", contents="$origin", name="Mode table",
+                             format_options=rrb.archetypes.TextDocumentFormat(monospace=True, word_wrap=False)),
+        rrb.TextDocumentView(origin="/info", name="About this recording"), column_shares=[3, 2])
+    left = rrb.Vertical(scenes, notes, row_shares=[3, 2])
+    hidden = rrb.PlotLegend(visible=False)  # one series each: the title names it
     right = rrb.Vertical(
-        rrb.TimeSeriesView(origin="/signals/seat_accel_z", name="Seat vertical acceleration (m/s²)"),
-        rrb.TimeSeriesView(origin="/signals/gas_torque", name="Gas torque (N·m)"),
-        rrb.TimeSeriesView(origin="/forces", name="Vertical force into the floor by path (N)"),
-        rrb.BarChartView(origin="/spectrum",
-                         name=f"Seat spectrum, last window (m/s² peak); idle {frequency_hz:g} Hz in red"),
+        rrb.TimeSeriesView(origin="/signals/seat_accel_z", name="Seat vertical acceleration (m/s²)",
+                           plot_legend=hidden),
+        rrb.TimeSeriesView(origin="/signals/gas_torque", name="Gas torque (N·m)", plot_legend=hidden),
+        rrb.TimeSeriesView(origin="/forces", name="Vertical force into the floor by path (N)",
+                           plot_legend=rrb.PlotLegend("RightTop"),
+                           **({"axis_y": rrb.ScalarAxis(range=force_range)} if force_range else {})),
+        rrb.Spatial2DView(origin="/spectrum", name=f"Seat spectrum, last window (dB re 1 µm/s² rms, Hz); idle "
+                                                   f"{frequency_hz:g} Hz in red",
+                          visual_bounds=rrb.VisualBounds2D(x_range=[-14.0, SPECTRUM_MAX_HZ + 6],
+                                                           y_range=[-_SPECTRUM_SCALE * SPECTRUM_RANGE_DB - 9, 7.0])),
     )
-    # 27.7 Hz is a blur at real time: play at 1/20 (1.4 cycles/s), and a mode cycle in 2 s.
     return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[3, 2]),
-                         rrb.TimePanel(timeline=TIMELINE, playback_speed=PLAYBACK_SPEED, fps=PHASE_FRAMES / 2,
-                                       loop_mode="all"),
-                         collapse_panels=False)
+                         rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
+                         rrb.TimePanel(state="collapsed", timeline=TIMELINE, playback_speed=PLAYBACK_SPEED,
+                                       fps=PHASE_FPS, loop_mode="all"))
+
+
+_SPECTRUM_SCALE = 0.4  # plot units per dB: 100 Hz wide, 32 units high for 80 dB
+
+
+def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, reference: float, idle_hz: float) -> None:
+    """The seat spectrum in dB as a 2D plot (BarChartView has no log axis, axis titles or series names).
+
+    Plot coordinates: x in Hz, y = −(level − floor)·scale (2D views point y down). The levels themselves are
+    stored as values beside the drawing (``frequency_hz``, ``level_db``, ``unit``).
+    """
+    import rerun as rr
+
+    level = np.array([spectrum.level_db(max(a, 1e-300), reference) for a in amplitude])  # rms, as the seat level
+    top = 10 * np.ceil(level.max() / 10)
+    floor = top - SPECTRUM_RANGE_DB
+    y = -_SPECTRUM_SCALE * (np.clip(level, floor, None) - floor)
+    unit = f"dB re {reference * 1e6:g} µm/s² (rms)"
+    grey, h = [150, 150, 150], _SPECTRUM_SCALE * SPECTRUM_RANGE_DB
+    rec.log("spectrum/seat_accel_z", rr.LineStrips2D([np.column_stack([frequency_hz, y])], colors=[[90, 140, 230]],
+                                                     radii=[0.25], labels=["seat z"]),
+            rr.AnyValues(frequency_hz=frequency_hz, level_db=level, unit=unit), static=True)
+    idle = int(np.argmin(np.abs(frequency_hz - idle_hz)))
+    rec.log("spectrum/idle_frequency", rr.LineStrips2D([[[idle_hz, 0.0], [idle_hz, -h]]], colors=[[230, 20, 20]],
+                                                       radii=[0.35]),
+            rr.Points2D([[idle_hz, y[idle]]], colors=[[230, 20, 20]], radii=[1.0],
+                        labels=[f"idle {idle_hz:g} Hz: {level[idle]:.1f} dB"], show_labels=True),
+            rr.AnyValues(frequency_hz=[float(frequency_hz[idle])], level_db=[float(level[idle])], unit=unit),
+            static=True)
+    xt = np.arange(0, SPECTRUM_MAX_HZ + 1, 20)
+    yt = np.arange(floor, top + 1, 20)
+    frame = [[[0, 0], [0, -h], [SPECTRUM_MAX_HZ, -h]]]
+    ticks = [[[x, 0], [x, -h]] for x in xt[1:]] + [[[0, -_SPECTRUM_SCALE * (v - floor)],
+                                                    [SPECTRUM_MAX_HZ, -_SPECTRUM_SCALE * (v - floor)]] for v in yt[:-1]]
+    rec.log("spectrum/axes", rr.LineStrips2D(frame + ticks, colors=[grey] + [[70, 70, 70]] * len(ticks),
+                                             radii=[0.2] + [0.08] * len(ticks)), static=True)
+    rec.log("spectrum/axes/labels", rr.Points2D(
+        [[x, 3.0] for x in xt] + [[-7.0, -_SPECTRUM_SCALE * (v - floor)] for v in yt] + [[SPECTRUM_MAX_HZ, 6.0]],
+        radii=[0.01], colors=[grey],
+        labels=[f"{x:g}" for x in xt] + [f"{v:g}" for v in yt] + ["Hz"], show_labels=True), static=True)
+    rec.log("spectrum/axes/unit", rr.Points2D([[-7.0, -h - 4.0]], radii=[0.01], colors=[grey], labels=["dB"],
+                                              show_labels=True), static=True)
 
 
 def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnification: float = 2000.0,
@@ -276,7 +402,11 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
     # A fresh id per recording: two runs of the same model opened together must not merge in the viewer.
     rec = rr.RecordingStream("suv_mj", recording_id=str(uuid.uuid4()))
     try:
-        rec.save(tmp, default_blueprint=blueprint(mode_views, magnification, ods_mag, f))
+        qvel = run.qvel if run.qvel is not None else np.gradient(run.qpos, run.dt, axis=0)
+        forces = floor_forces(model, sys_, run.qpos, qvel)
+        peak = float(max(np.max(np.abs(v)) for v in forces.values()))
+        rec.save(tmp, default_blueprint=blueprint(mode_views, magnification, ods_mag, f, model=model,
+                                                  force_range=(-1.1 * peak, 2.0 * peak)))
         rec.send_property("suv_mj", rr.AnyValues(magnification=magnification, ods_magnification=ods_mag,
                                                  mode_display_amplitude_m=DISPLAY_AMPLITUDE, frequency_hz=f,
                                                  seat_level_db=run.level_db, model_digest=model.digest))
@@ -289,7 +419,8 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             f"- ODS at {f:g} Hz (`ods`): linear steady state under the same gas torque, magnified "
             f"x{ods_mag:.4g} (largest point {peak_ods * 1e6:.3g} µm → {DISPLAY_AMPLITUDE * 1e3:g} mm); "
             f"modes (`modes/<id>`) scaled to {DISPLAY_AMPLITUDE * 1e3:g} mm. Both animate one cycle on the "
-            f"`{MODE_TIMELINE}` timeline: select it in the time panel.\n"
+            f"`{MODE_TIMELINE}` timeline (one cycle in {MODE_CYCLE_S:g} s): pick it in the time panel at the "
+            f"bottom and press play.\n"
             f"- Connectors: orange mounts, green bushings, blue hoses, purple suspension.\n"
             f"- Forces: vertical force (N, +up) each path carries into the floor.\n"
             f"- Model digest {model.digest[:16]} ({Path(model.source).name}).", media_type="text/markdown"),
@@ -302,9 +433,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
                                               [220, 40, 40])):
             rec.log(entity, rr.SeriesLines(names=[name], colors=[colour]), static=True)
             rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=values))
-        qvel = run.qvel if run.qvel is not None else np.gradient(run.qpos, run.dt, axis=0)
         # One entity, one series per path: a row of three scalars costs less than three rows (about 30 B each).
-        forces = floor_forces(model, sys_, run.qpos, qvel)
         kinds = {v: k for k, v in FORCE_PATHS.items()}
         first = {p: next(f"{c.key}.0" for c in model.connectors if c.kind == kinds[p]) for p in forces}
         colours = [_rgb(mjm.tendon_rgba[mjm.tendon(first[p]).id]) for p in forces]
@@ -315,13 +444,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
         last = run.seat_accel[-window:, 2] if len(t) >= window else run.seat_accel[:, 2]
         spec = spectrum.amplitude_spectrum(last, run.dt)
         band = spec.frequency_hz <= SPECTRUM_MAX_HZ
-        df = float(spec.frequency_hz[1])
-        idle = int(np.argmin(np.abs(spec.frequency_hz - f)))
-        rec.log("spectrum/seat_accel_z", rr.BarChart(spec.amplitude[band], abscissa=spec.frequency_hz[band],
-                                                     widths=np.full(int(band.sum()), df), color=[70, 110, 200]),
-                static=True)
-        rec.log("spectrum/idle_frequency", rr.BarChart([spec.amplitude[idle]], abscissa=[spec.frequency_hz[idle]],
-                                                       widths=[df], color=[230, 20, 20]), static=True)
+        _log_spectrum(rec, spec.frequency_hz[band], spec.amplitude[band], model.seat.level_reference, f)
 
         frames = slice(None, None, frame_stride)
         _log_scene(rec, "vehicle", model, scene_kinematics(model, run.qpos[frames], magnification, mjm),
@@ -329,7 +452,10 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
                    extra=[rr.AnyValues(magnification=magnification, frame_stride=frame_stride)])
 
         phase = [rr.TimeColumn(MODE_TIMELINE, sequence=np.arange(PHASE_FRAMES))]
-        rec.log("modes", rr.TextDocument(_mode_table(model, sys_, md, ids), media_type="text/markdown"), static=True)
+        rows = _mode_rows_json(model, sys_, md, ids)
+        rec.log("modes", rr.TextDocument(_mode_table(model, sys_, md, ids), media_type="text/plain"),
+                rr.AnyValues(**{k: [r[k] if r[k] is not None else float("nan") for r in rows] for k in rows[0]}),
+                static=True)
         tiny = 1e-6  # m: shapes are posed at µm scale (linear regime) and magnified to the display amplitude
         for k in order:
             phi = md.shapes[:, k]

@@ -141,35 +141,114 @@ def test_forces_balance_the_floor_inertia(model, recorded, chunks):
     assert abs(f_hat / ma_hat - 1) < 0.01
 
 
-def test_spectrum_marks_the_idle_frequency(model, recorded, chunks):
-    """The marked bar sits on the idle frequency with the run's converged seat amplitude; the spectrum holds it."""
+def test_spectrum_in_db_marks_the_idle_frequency(model, recorded, chunks):
+    """The spectrum is stored in dB (rms, the seat level's definition) with its unit; the idle line holds the level."""
     run, _ = recorded
-    mark_f = _static(chunks, "/spectrum/idle_frequency", "BarChart:abscissa")[0]["buffer"]
-    mark_a = _static(chunks, "/spectrum/idle_frequency", "BarChart:values")[0]["buffer"]
+    mark_f = _static(chunks, "/spectrum/idle_frequency", "frequency_hz")
+    mark_db = _static(chunks, "/spectrum/idle_frequency", "level_db")
     assert mark_f == [pytest.approx(model.excitation.frequency)]
-    assert mark_a == [pytest.approx(abs(run.amplitude), rel=1e-9)]
-    freq = np.array(_static(chunks, "/spectrum/seat_accel_z", "BarChart:abscissa")[0]["buffer"])
-    amp = np.array(_static(chunks, "/spectrum/seat_accel_z", "BarChart:values")[0]["buffer"])
-    assert amp[np.argmin(np.abs(freq - mark_f[0]))] == pytest.approx(mark_a[0]) == amp.max()
+    # 20 log10(|A|/√2 / a_ref), written out here rather than through spectrum.level_db
+    want = 20 * math.log10(abs(run.amplitude) / math.sqrt(2) / model.seat.level_reference)
+    assert mark_db == [pytest.approx(want, abs=1e-9)] and mark_db[0] == pytest.approx(run.level_db, abs=1e-9)
+    unit = _static(chunks, "/spectrum/seat_accel_z", "unit")
+    assert unit[0].startswith("dB re 1 µm/s²")
+    freq = np.array(_static(chunks, "/spectrum/seat_accel_z", "frequency_hz"))
+    db = np.array(_static(chunks, "/spectrum/seat_accel_z", "level_db"))
+    assert freq[-1] <= record.SPECTRUM_MAX_HZ < freq[-1] + 2 * freq[1] and freq[0] == 0
+    assert db[np.argmin(np.abs(freq - mark_f[0]))] == pytest.approx(mark_db[0]) == db.max()
+    # the drawing: the strip's heights are the levels above the plot's floor, x in Hz; the idle line is at 27.7 Hz
+    (strip,) = _static(chunks, "/spectrum/seat_accel_z", "LineStrips2D:strips")
+    xy = np.array(strip, float)
+    assert np.allclose(xy[:, 0], freq)
+    floor = 10 * math.ceil(db.max() / 10) - record.SPECTRUM_RANGE_DB
+    height = -xy[:, 1]
+    above = db > floor
+    assert above.sum() >= 2 and np.allclose(height[above], record._SPECTRUM_SCALE * (db[above] - floor), rtol=1e-5)
+    assert np.allclose(height[~above], 0.0)
+    (line,) = _static(chunks, "/spectrum/idle_frequency", "LineStrips2D:strips")
+    assert all(p[0] == pytest.approx(model.excitation.frequency) for p in line)
+    labels = _static(chunks, "/spectrum/axes/labels", "Points2D:labels")
+    assert "Hz" in labels and "0" in labels and "100" in labels
+    assert _static(chunks, "/spectrum/axes/unit", "Points2D:labels") == ["dB"]
+    assert f"idle {model.excitation.frequency:g} Hz" in _static(chunks, "/spectrum/idle_frequency",
+                                                                 "Points2D:labels")[0]
 
 
-def test_blueprint_and_magnification_are_stored(recorded, chunks):
-    reader = RrdReader(recorded[1])
-    (rec,), blueprints = reader.recordings(), reader.blueprints()
-    assert len(blueprints) == 1 and blueprints[0].application_id == rec.application_id
-    names, timeline = [], None
-    for ch in reader.store(store=blueprints[0]).stream().to_chunks():
+def test_connectors_join_the_two_bodies(model, recorded, chunks):
+    """Every drawn connector end lies on its own body's box in every frame (through the recorded box transforms)."""
+    run, _ = recorded
+    _, strips = _column(chunks, "/vehicle/connectors", "LineStrips3D:strips")
+    owners = [(c.body_a, c.body_b) for c in model.connectors for _ in range(c.count)]
+    poses = {b: (_column(chunks, f"/vehicle/{b}", "Transform3D:translation")[1],
+                 _column(chunks, f"/vehicle/{b}", "Transform3D:quaternion")[1]) for b in BODY_NAMES}
+    lengths = []
+    for j in range(0, len(strips), max(1, len(strips) // 30)):
+        for i, (ends, pair) in enumerate(zip(strips[j], owners)):
+            ends = np.array(ends, float)
+            lengths.append(np.linalg.norm(ends[1] - ends[0]))
+            for end, body in zip(ends, pair):
+                if body not in model.bodies:
+                    assert end[2] == pytest.approx(0.0, abs=1e-9), (i, body)  # on the ground plane
+                    continue
+                t = np.array(poses[body][0][j][0], float)
+                q = np.array(poses[body][1][j][0], float)
+                rest = _rotate(q * [-1, -1, -1, 1], end - t)  # back to where the box is drawn at rest
+                b = model.bodies[body]
+                assert np.all(np.abs(rest - b.com) <= b.size / 2 + 1e-3), (j, i, body)
+    # joined, not stubs: the hoses reach from powertrain to radiator/intercooler, more than the 0.1 m site spacing
+    hoses = [k for k, c in enumerate(c for c in model.connectors for _ in range(c.count)) if c.kind == "hose"]
+    assert hoses and all(lengths[k] > 0.12 for k in hoses)
+
+
+def test_mode_table_rows(model, chunks):
+    """One row per mode in frequency order, the paper's Table 3 value beside it; the complex shares sum to 100 %."""
+    from suv_mj import paper
+
+    sys_ = linear.linearize(model)
+    md = linear.modes(sys_)
+    ids = _static(chunks, "/modes", "id")
+    freq = _static(chunks, "/modes", "frequency_hz")
+    assert sorted(ids) == sorted(modeid.MODE_IDS) and np.allclose(freq, np.sort(md.frequency_hz))
+    for i, p in zip(ids, _static(chunks, "/modes", "paper_hz")):
+        want = paper.TABLE3.get(i, (None, None))[0]
+        assert (math.isnan(p) and want is None) or p == pytest.approx(want)
+    share = np.array(_static(chunks, "/modes", "share_percent"))
+    phase = np.radians(_static(chunks, "/modes", "share_phase_deg"))
+    assert abs(np.sum(share * np.exp(1j * phase)) - 100) < 1e-6 and share.sum() > 100
+    text = _static(chunks, "/modes", "TextDocument:text")[0]
+    assert _static(chunks, "/modes", "TextDocument:media_type")[0] == "text/plain"
+    lines = text.splitlines()
+    for i, f in zip(ids, freq):
+        assert any(line.startswith(i + " ") and f"{f:.2f}" in line for line in lines)
+    assert "cancel" in text and max(len(line) for line in lines) <= 60
+
+
+def _blueprint_columns(path):
+    reader = RrdReader(path)
+    out = {}
+    for ch in reader.store(store=reader.blueprints()[0]).stream().to_chunks():
         b = ch.to_record_batch()
-        if "ViewBlueprint:display_name" in b.schema.names:
-            names += [x[0] for x in b.column("ViewBlueprint:display_name").to_pylist()]
-        if "TimePanelBlueprint:timeline" in b.schema.names:
-            timeline = b.column("TimePanelBlueprint:timeline").to_pylist()[0][0]
-    assert timeline == record.TIMELINE
-    assert f"Idle run (motion x{MAG:g})" in names and "Mode list" in names
-    assert any(n.startswith("Seat spectrum") for n in names) and any(n.startswith("Seat vertical") for n in names)
-    assert sum(n.split()[0] in modeid.MODE_IDS for n in names) == len(modeid.MODE_IDS)
-    assert _static(chunks, "/__properties/suv_mj", "magnification") == [MAG]
-    assert f"magnified x{MAG:g}" in _static(chunks, "/info", "TextDocument:text")[0]
+        for n in b.schema.names:
+            out.setdefault((ch.entity_path, n), []).extend(b.column(n).to_pylist())
+    return out
+
+
+def test_playback_plays_a_mode_cycle_in_two_seconds(model, recorded):
+    """The viewer plays fps x speed frames a second on a sequence timeline, speed x real time on sim_time."""
+    cols = _blueprint_columns(recorded[1])
+    fps = cols[("/time_panel", "TimePanelBlueprint:fps")][0][0]
+    speed = cols[("/time_panel", "TimePanelBlueprint:playback_speed")][0][0]
+    assert record.PHASE_FRAMES / (fps * speed) == pytest.approx(2.0, rel=1e-6)
+    assert 1 / (model.excitation.frequency * speed) == pytest.approx(0.72, abs=0.01)  # an idle cycle in 0.7 s
+    assert cols[("/time_panel", "TimePanelBlueprint:timeline")][0][0] == record.TIMELINE
+    for panel in ("/blueprint_panel", "/selection_panel", "/time_panel"):
+        key = "PanelBlueprint:state" if panel != "/time_panel" else "TimePanelBlueprint:state"
+        assert cols[(panel, key)][0][0] == 2  # collapsed
+    # the camera stands ahead of the front end (+x forward), to the side and above, looking back at it
+    eyes = [v[0][0] for (e, n), v in cols.items() if n == "EyeControls3D:position"]
+    targets = [v[0][0] for (e, n), v in cols.items() if n == "EyeControls3D:look_target"]
+    assert eyes and all(e[0] > model.bodies["radiator"].com[0] + 1 for e in eyes)
+    assert all(abs(e[1]) > 1 and e[2] > t[2] + 1 for e, t in zip(eyes, targets))
 
 
 def test_failed_recording_leaves_nothing(model, recorded, tmp_path, monkeypatch):
