@@ -275,16 +275,19 @@ def _camera(model: Model):
 
 
 def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnification: float, frequency_hz: float,
-              model: Model | None = None, force_range: tuple[float, float] | None = None):
+              model: Model | None = None, force_range: tuple[float, float] | None = None, active: str | None = None):
     """The stored layout: 3D tabs (run, ODS, each mode) over the mode table and notes; signals and spectrum right.
 
     ``modes``: (entity path, view name) per mode, in the order the tabs should appear. ``model`` places the
     3D camera (front three-quarter view of the front end); ``force_range`` (N) the force plot's y axis, with
     room above the data for its legend. The side panels start collapsed; ``mode_phase`` plays one cycle in
-    :data:`MODE_CYCLE_S` s at the speed that slows ``sim_time`` to :data:`PLAYBACK_SPEED`.
+    :data:`MODE_CYCLE_S` s at the speed that slows ``sim_time`` to :data:`PLAYBACK_SPEED`. ``active`` (``"/ods"``
+    or a mode's path) opens that tab instead of the idle run, playing on ``mode_phase`` (for screenshots).
     """
     import rerun.blueprint as rrb
 
+    tabs = ["/vehicle", "/ods", *(path for path, _ in modes)]
+    on_modes = active is not None and active != "/vehicle"
     eye = {"eye_controls": _camera(model)} if model is not None else {}
     scenes = rrb.Tabs(
         rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion x{magnification:g}, timeline {TIMELINE})",
@@ -292,7 +295,7 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
         rrb.Spatial3DView(origin="/ods", name=f"ODS {frequency_hz:g} Hz (x{ods_magnification:.0f}, "
                                               f"timeline {MODE_TIMELINE})", **eye),
         *[rrb.Spatial3DView(origin=path, name=f"{name} (timeline {MODE_TIMELINE})", **eye) for path, name in modes],
-        active_tab=0, name="3D")
+        active_tab=tabs.index(active) if active else 0, name="3D")
     notes = rrb.Horizontal(
         rrb.TextDocumentView(origin="/modes", contents="$origin", name="Mode table",
                              format_options=rrb.archetypes.TextDocumentFormat(monospace=True, word_wrap=False)),
@@ -313,8 +316,9 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
     )
     return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[3, 2]),
                          rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
-                         rrb.TimePanel(state="collapsed", timeline=TIMELINE, playback_speed=PLAYBACK_SPEED,
-                                       fps=PHASE_FPS, loop_mode="all"))
+                         rrb.TimePanel(state="collapsed", timeline=MODE_TIMELINE if on_modes else TIMELINE,
+                                       playback_speed=PLAYBACK_SPEED, fps=PHASE_FPS, loop_mode="all",
+                                       **({"play_state": "playing"} if on_modes else {})))
 
 
 _SPECTRUM_SCALE = 0.4  # plot units per dB: 100 Hz wide, 32 units high for 80 dB
@@ -323,7 +327,8 @@ _SPECTRUM_SCALE = 0.4  # plot units per dB: 100 Hz wide, 32 units high for 80 dB
 def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, reference: float, idle_hz: float) -> None:
     """The seat spectrum in dB as a 2D plot (BarChartView has no log axis, axis titles or series names).
 
-    Plot coordinates: x in Hz, y = −(level − floor)·scale (2D views point y down). The levels themselves are
+    Plot coordinates: x in Hz, y = −(level − floor)·scale (2D views point y down); line widths in UI points
+    (negative radii), so that they do not grow when the view is maximised. The levels themselves are
     stored as values beside the drawing (``frequency_hz``, ``level_db``, ``unit``).
     """
     import rerun as rr
@@ -335,22 +340,22 @@ def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, referenc
     unit = f"dB re {reference * 1e6:g} µm/s² (rms)"
     grey, h = [150, 150, 150], _SPECTRUM_SCALE * SPECTRUM_RANGE_DB
     rec.log("spectrum/seat_accel_z", rr.LineStrips2D([np.column_stack([frequency_hz, y])], colors=[[90, 140, 230]],
-                                                     radii=[0.25], labels=["seat z"]),
+                                                     radii=[-1.5], labels=["seat z (dB)"]),
             rr.AnyValues(frequency_hz=frequency_hz, level_db=level, unit=unit), static=True)
     idle = int(np.argmin(np.abs(frequency_hz - idle_hz)))
     rec.log("spectrum/idle_frequency", rr.LineStrips2D([[[idle_hz, 0.0], [idle_hz, -h]]], colors=[[230, 20, 20]],
-                                                       radii=[0.35]),
-            rr.Points2D([[idle_hz, y[idle]]], colors=[[230, 20, 20]], radii=[1.0],
+                                                       radii=[-1.5]),
+            rr.Points2D([[idle_hz, y[idle]]], colors=[[230, 20, 20]], radii=[-4.0],
                         labels=[f"idle {idle_hz:g} Hz: {level[idle]:.1f} dB"], show_labels=True),
             rr.AnyValues(frequency_hz=[float(frequency_hz[idle])], level_db=[float(level[idle])], unit=unit),
             static=True)
     xt = np.arange(0, SPECTRUM_MAX_HZ + 1, 20)
     yt = np.arange(floor, top + 1, 20)
-    frame = [[[0, 0], [0, -h], [SPECTRUM_MAX_HZ, -h]]]
+    frame = [[[0, -h], [0, 0], [SPECTRUM_MAX_HZ, 0]]]  # left and bottom axes (y = 0 is the floor level)
     ticks = [[[x, 0], [x, -h]] for x in xt[1:]] + [[[0, -_SPECTRUM_SCALE * (v - floor)],
-                                                    [SPECTRUM_MAX_HZ, -_SPECTRUM_SCALE * (v - floor)]] for v in yt[:-1]]
+                                                    [SPECTRUM_MAX_HZ, -_SPECTRUM_SCALE * (v - floor)]] for v in yt[1:]]
     rec.log("spectrum/axes", rr.LineStrips2D(frame + ticks, colors=[grey] + [[70, 70, 70]] * len(ticks),
-                                             radii=[0.2] + [0.08] * len(ticks)), static=True)
+                                             radii=[-1.0] + [-0.5] * len(ticks)), static=True)
     rec.log("spectrum/axes/labels", rr.Points2D(
         [[x, 3.0] for x in xt] + [[-7.0, -_SPECTRUM_SCALE * (v - floor)] for v in yt] + [[SPECTRUM_MAX_HZ, 6.0]],
         radii=[0.01], colors=[grey],
