@@ -141,6 +141,8 @@ def cmd_idle(args) -> int:
                           header + "\n" + "\n".join(",".join(f"{x:.9g}" for x in r) for r in table) + "\n")
         if not args.no_record:
             record.record_run(model, run, folder.path / "recording.rrd")
+        from .plots import idle_figure, save_figure  # the run at a glance, for a machine without a viewer
+        save_figure(idle_figure(run, model.seat.level_reference, model.solver.tolerance_db), folder.path / "idle.png")
         atomic_write_json(folder.path / "summary.json", {
             **summary,
             "window_db": list(run.window_db),
@@ -250,7 +252,7 @@ def cmd_frf(args) -> int:
     else:
         print(f"FRF seat acceleration / gas torque, 0.5-50 Hz, {args.points} points: {folder.target}/frf.png, frf.csv")
         for k, v in levels.items():
-            print(f"  {k}: seat level at {f_idle:g} Hz {v:.2f} dB")
+            print(f"  {'present' if k == 'baseline' else k}: seat level at {f_idle:g} Hz {v:.2f} dB")
     return 0
 
 

@@ -20,7 +20,8 @@ def test_idle_json_and_run_folder(tmp_path, capsys):
     assert IDLE_KEYS <= set(result)
     assert result["frequency_hz"] == pytest.approx(27.7)
     assert abs(result["time_domain_db"] - result["frequency_domain_db"]) < 0.1
-    assert sorted(p.name for p in out.iterdir()) == ["model.xml", "recording.rrd", "seat.csv", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["idle.png", "model.xml", "recording.rrd", "seat.csv",
+                                                     "summary.json"]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["model"]["digest"] and summary["versions"]["mujoco"]
     assert summary["seat_level_db"] == result["seat_level_db"]

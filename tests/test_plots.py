@@ -1,0 +1,108 @@
+"""Figures: labels, short legends, nothing drawn outside its axes or the figure; the idle figure's numbers."""
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from suv_mj import linear, plots, simulate
+
+
+def _texts(fig):
+    """(artist, its axes or None) for every visible text the figure draws: titles, labels, notes, legends."""
+    out = [(t, None) for t in fig.texts]
+    for ax in fig.axes:
+        out += [(t, ax) for t in ax.texts]
+        out += [(t, None) for t in (ax.title, ax.xaxis.label, ax.yaxis.label) if t.get_text()]
+        if ax.get_legend() is not None:
+            out.append((ax.get_legend(), ax))
+    return [(t, ax) for t, ax in out if t.get_visible()]
+
+
+def _check_layout(fig):
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    box = fig.bbox
+    for t, ax in _texts(fig):
+        e = t.get_window_extent(r)
+        assert box.x0 - 1 <= e.x0 and e.x1 <= box.x1 + 1 and box.y0 - 1 <= e.y0 and e.y1 <= box.y1 + 1, t
+        if ax is not None:  # annotations and legends sit inside their axes
+            a = ax.get_window_extent(r)
+            assert a.x0 - 1 <= e.x0 and e.x1 <= a.x1 + 1 and a.y0 - 1 <= e.y0 and e.y1 <= a.y1 + 1, t
+    for ax in fig.axes:
+        if ax.get_legend() is not None:
+            for t in ax.get_legend().get_texts():
+                assert len(t.get_text()) <= plots.MAX_LEGEND_LABEL
+    words = " ".join(t.get_text() for t, _ in _texts(fig) if hasattr(t, "get_text"))
+    words += " ".join(x.get_text() for ax in fig.axes if ax.get_legend() for x in ax.get_legend().get_texts())
+    assert "baseline" not in words
+    return words
+
+
+def test_frf_figure_db_phase_zoom_and_a_short_variant_label(model):
+    f = np.linspace(0.5, 50, 400)
+    sys_ = linear.linearize(model)
+    h = linear.frf(sys_, f)
+    overrides = "--scale radiator.bushing.stiffness=0.7 --set powertrain.engine_mount.stiffness='300 N/mm'"
+    fig = plots.frf_figure(f, {"baseline": h, "variant": 1.1 * h}, 27.7, variant_label=overrides)
+    words = _check_layout(fig)
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["present", "variant"]
+    assert overrides in " ".join(t.get_text() for t in fig.texts).replace("\n", " ")
+    assert "dB" in ax.get_ylabel() and "idle 27.7 Hz" in words
+    # magnitudes in dB re 1 µm/s² per N·m, written out here; the variant sits 20 log10(1.1) dB above
+    y0, y1 = (line.get_ydata() for line in ax.get_lines()[:2])
+    assert np.allclose(y0, 20 * np.log10(np.abs(h) / 1e-6)) and np.allclose(y1 - y0, 20 * math.log10(1.1))
+    assert len(fig.axes) == 4
+    phase = [a for a in fig.axes if "phase" in a.get_ylabel()][0]
+    assert np.allclose(phase.get_lines()[0].get_ydata(), np.degrees(np.angle(h)))
+    zoom = [a for a in fig.axes if "±" in a.get_title()][0]
+    lo, hi = zoom.get_xlim()
+    assert lo == pytest.approx(22.7) and hi == pytest.approx(32.7)
+    assert np.all(np.abs(zoom.get_lines()[0].get_xdata() - 27.7) <= 5)
+
+
+def test_frf_figure_without_db_or_panels_and_long_names(model):
+    f = np.linspace(0.5, 50, 100)
+    h = linear.frf(linear.linearize(model), f)
+    fig = plots.frf_figure(f, {"present": h, "x" * 80: h}, 27.7, db=False, phase=False, zoom_hz=None)
+    _check_layout(fig)
+    assert len(fig.axes) == 1 and fig.axes[0].get_yscale() == "log"
+
+
+def test_idle_figure(model):
+    run = simulate.idle(model)
+    fig = plots.idle_figure(run, model.seat.level_reference, model.solver.tolerance_db)
+    words = _check_layout(fig)
+    a1, a2, a3 = fig.axes
+    assert "m/s²" in a1.get_ylabel() and "N·m" in a2.get_ylabel() and "dB" in a3.get_ylabel()
+    assert a3.get_xlabel() == "frequency (Hz)" and a3.get_xlim()[1] == 100
+    assert "idle 27.7 Hz" in words and "converged" in a1.get_title()
+    assert len(a1.patches) == len(run.window_db)  # one shaded span per FFT window
+    for level in run.window_db:
+        assert f"{level:.2f} dB" in words
+    # the spectrum's peak is the converged harmonic, as a level: 20 log10(|A| / √2 / 1 µm/s²)
+    fx, fy = a3.get_lines()[0].get_data()
+    k = np.argmax(fy)
+    assert fx[k] == pytest.approx(27.7, abs=1e-6)
+    assert fy[k] == pytest.approx(20 * math.log10(abs(run.amplitude) / math.sqrt(2) / 1e-6), abs=1e-6)
+    assert np.array_equal(a1.get_lines()[0].get_ydata(), run.seat_accel[:, 2])
+
+
+def test_uncertainty_histogram_counts_are_integers():
+    rng = np.random.default_rng(0)
+    result = SimpleNamespace(seat_level_db=rng.normal(85, 0.3, 7), paper_optimum_delta_db=rng.normal(-8, 0.5, 7),
+                             untabulated_hz={"floor.roll": rng.normal(2.2, 0.1, 7)})
+    fig = plots.uncertainty_figure(result)
+    fig.canvas.draw()
+    for ax in fig.axes:
+        ticks = [t for t in ax.get_yticks() if ax.get_ylim()[0] <= t <= ax.get_ylim()[1]]
+        assert len(ticks) >= 2 and all(float(t).is_integer() for t in ticks)
+
+
+def test_save_figure_is_atomic(tmp_path):
+    plt = plots._pyplot()
+    fig, _ = plt.subplots()
+    path = plots.save_figure(fig, tmp_path / "x.png")
+    assert path.read_bytes()[:4] == b"\x89PNG" and sorted(p.name for p in tmp_path.iterdir()) == ["x.png"]
