@@ -359,10 +359,13 @@ def cmd_ods(args) -> int:
     w2 = (2 * np.pi * result.frequency_hz) ** 2
     print(f"operating deflection shape at {result.frequency_hz:g} Hz "
           f"(gas torque {result.torque_amplitude:.4g} N·m peak; peak over each body's measurement points)")
-    print(f"{'body':18s} {'peak (um)':>10s} {'accel (m/s^2)':>13s} {'point':>5s}  dominant motion")
+    from .ods import point_name
+
+    print(f"{'body':26s} {'peak (um)':>10s} {'accel (m/s^2)':>13s}  {'at measurement point':24s} dominant motion")
     for name, b in result.bodies.items():
         label = f"floor ({b.segment})" if name == "floor" else name
-        print(f"{label:18s} {b.peak_amplitude_m * 1e6:10.3f} {b.peak_amplitude_m * w2:13.4g} {b.point:5d}  "
+        where = f"{b.point} {point_name(model.bodies[b.segment].measurement_points, b.point)}"
+        print(f"{label:26s} {b.peak_amplitude_m * 1e6:10.3f} {b.peak_amplitude_m * w2:13.4g}  {where:24s} "
               f"{b.dominant_motion}")
     return 0
 

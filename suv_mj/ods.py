@@ -21,7 +21,7 @@ from .excitation import gas_torque_amplitude
 from .model import BODY_NAMES, Model
 
 __all__ = ["FLOOR_SEGMENTS", "MOTIONS", "BodyDeflection", "OperatingDeflection", "operating_deflection",
-           "peak_displacement", "point_jacobian", "response"]
+           "peak_displacement", "point_jacobian", "point_name", "response"]
 
 #: The three floor segments; the ODS's ``floor`` entry is the largest of them.
 FLOOR_SEGMENTS = ("front_floor", "middle_floor", "rear_floor")
@@ -78,6 +78,21 @@ class OperatingDeflection:
                            for k, v in self.bodies.items()},
                 "floor_segment": self.bodies["floor"].segment,
                 "gas_torque_amplitude_Nm": self.torque_amplitude}
+
+
+def point_name(points: np.ndarray, index: int) -> str:
+    """Where measurement point ``index`` of ``points`` (n, 3) m sits among them: "front left upper" and so on.
+
+    Vehicle axes: +x forward, +y left, +z up; each word compares the point with the middle of the points along
+    one axis and is left out where the points do not differ along it (the radiator's points share one x).
+    """
+    p = np.asarray(points, float)
+    mid = (p.min(axis=0) + p.max(axis=0)) / 2
+    words = []
+    for axis, (plus, minus) in enumerate((("front", "rear"), ("left", "right"), ("upper", "lower"))):
+        if np.ptp(p[:, axis]) > 1e-9:
+            words.append(plus if p[index, axis] > mid[axis] else minus)
+    return " ".join(words) or "centre"
 
 
 def _skew(r: np.ndarray) -> np.ndarray:

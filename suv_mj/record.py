@@ -45,7 +45,7 @@ MODE_CYCLE_S = 2.0
 #: the one speed that slows ``sim_time`` to 1/20 would otherwise freeze the modes (0.6 frames/s at 12 FPS).
 PHASE_FPS = PHASE_FRAMES / (MODE_CYCLE_S * PLAYBACK_SPEED)
 #: Lowest level drawn in the spectrum plot, below its peak (dB).
-SPECTRUM_RANGE_DB = 80.0
+SPECTRUM_RANGE_DB = 100.0
 SPECTRUM_MAX_HZ = 100.0  # the band a reviewer needs: rigid modes to a few idle harmonics
 
 _KIND_LABEL = {"mount": "powertrain mounts", "bushing": "radiator/intercooler bushings", "hose": "hoses",
@@ -321,7 +321,7 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
                                        **({"play_state": "playing"} if on_modes else {})))
 
 
-_SPECTRUM_SCALE = 0.4  # plot units per dB: 100 Hz wide, 32 units high for 80 dB
+_SPECTRUM_SCALE = 0.32  # plot units per dB: 100 Hz wide, 32 units high for 100 dB
 
 
 def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, reference: float, idle_hz: float) -> None:

@@ -71,7 +71,7 @@ class AddedMassResult:
     def table(self) -> str:
         b = self.baseline_modes_hz
         lines = [
-            f"Added mass at {self.frequency_hz:g} Hz (Fig. 18): baseline {self.baseline_db:.2f} dB; "
+            f"Added mass at {self.frequency_hz:g} Hz (Fig. 18): present {self.baseline_db:.2f} dB; "
             + ", ".join(f"{k} {b[k]:.1f} Hz" for k in _MODES),
             f"{'body':12s} {'added kg':>8s} {'level dB':>9s} {'change dB':>10s} "
             + " ".join(f"{k:>19s}" for k in _MODES),

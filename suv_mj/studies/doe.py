@@ -138,7 +138,7 @@ class DoeResult:
         lines = [
             f"DOE at {self.frequency_hz:g} Hz: L27 orthogonal array and full 3^{len(self.keys)} factorial "
             f"({len(self.factorial_db)} runs), levels lower/present/upper of Table 4 (Fig. 20)",
-            f"  baseline {self.baseline_db:.2f} dB; L27 runs {self.l27_db.min():.2f}..{self.l27_db.max():.2f} dB; "
+            f"  present {self.baseline_db:.2f} dB; L27 runs {self.l27_db.min():.2f}..{self.l27_db.max():.2f} dB; "
             f"factorial {self.factorial_db.min():.2f}..{self.factorial_db.max():.2f} dB",
             f"{'variable':34s} {'L27 %':>7s} {'3^8 %':>7s}   mean dB at lower/present/upper (3^8)",
         ]
@@ -150,7 +150,8 @@ class DoeResult:
             )
         lines.append(f"{'interactions + error':34s} {a.residual_percent:7.2f} {f.residual_percent:7.2f}")
         r, db = self.best_factorial
-        lines.append(f"  best factorial run {db:.2f} dB at ratios " + ", ".join(f"{x:g}" for x in r))
+        lines.append(f"best factorial run: {db:.2f} dB, at these ratios to present")
+        lines += [f"  {k:32s} {x:g}" for k, x in zip(self.keys, r)]
         return "\n".join(lines)
 
     def plot(self):

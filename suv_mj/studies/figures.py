@@ -132,7 +132,7 @@ def optimize_figure(result):
     from ..plots import frf_figure
 
     curves = {
-        "baseline": result.frf["present"],
+        "present": result.frf["present"],
         f"optimum ({result.delta_db:+.2f} dB)": result.frf["optimum"],
         f"paper's optimum ({result.paper_db - result.baseline_db:+.2f} dB)": result.frf["paper"],
     }

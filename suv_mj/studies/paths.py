@@ -124,6 +124,10 @@ def analyse(ps: ParametricSystem, values: Mapping[str, float] | None = None, nam
     return DesignPaths(name, values, seat, level, tuple(paths))
 
 
+_TABLE_ORDER = ("present", "optimum", "paper")
+_DESIGN_TITLES = {"paper": "paper optimum"}
+
+
 @dataclass(frozen=True, eq=False)
 class PathsResult:
     """Paths of the present design, the paper's optimum (Table 4 ratios) and ours."""
@@ -172,30 +176,29 @@ class PathsResult:
         return out
 
     def table(self) -> str:
-        names = [d.name for d in self.designs]
-        groups = list(self.designs[0].groups())
+        order = [d for n in _TABLE_ORDER for d in self.designs if d.name == n]
+        order += [d for d in self.designs if d not in order]  # as ``optimize``: present, optimum, paper
+        names = [_DESIGN_TITLES.get(d.name, d.name) for d in order]
+        keys = [(p.connector, p.instance) for p in order[0].paths]
+        groups = list(order[0].groups())
+        w = max(26, *(len(f"{k}.{i}") for k, i in keys), *(len(g) for g in groups)) + 1
+        cw = 24
         lines = [
             f"Transfer paths into the floor at {self.frequency_hz:g} Hz: contribution to the seat acceleration "
             "(|m/s^2|, and % of the total along it)",
-            f"{'path':26s} " + " ".join(f"{n:>24s}" for n in names),
+            f"{'path':{w}s}" + "".join(f"{n:>{cw}s}" for n in names),
         ]
         for g in groups:
-            cells = []
-            for d in self.designs:
-                c = d.groups()[g]
-                cells.append(f"{abs(c):10.3e} {d.share_percent(c):+8.1f} %  ")
-            lines.append(f"{g:26s} " + " ".join(f"{c:>24s}" for c in cells))
-        lines.append(
-            f"{'seat (sum of paths)':26s} "
-            + " ".join(f"{abs(d.total):10.3e} {d.level_db:7.2f} dB " for d in self.designs)
-        )
+            cells = [f"{abs(d.groups()[g]):10.3e} {d.share_percent(d.groups()[g]):+8.1f} %" for d in order]
+            lines.append(f"{g:{w}s}" + "".join(f"{c:>{cw}s}" for c in cells))
+        lines.append(f"{'seat (sum of paths)':{w}s}"
+                     + "".join(f"{f'{abs(d.total):10.3e} {d.level_db:7.2f} dB':>{cw}s}" for d in order))
         lines.append("")
-        lines.append(f"{'connector force |F| (N)':26s} " + " ".join(f"{n:>24s}" for n in names))
-        keys = [(p.connector, p.instance) for p in self.designs[0].paths]
-        for j, (k, i) in enumerate(keys):
-            lines.append(
-                f"{k + '.' + str(i):26s} " + " ".join(f"{abs(d.paths[j].force):13.3f}{'':11s}" for d in self.designs)
-            )
+        lines.append(f"{'connector force |F| (N)':{w}s}" + "".join(f"{n:>{cw}s}" for n in names))
+        index = {(p.connector, p.instance): j for j, p in enumerate(order[0].paths)}
+        for k, i in keys:
+            j = index[(k, i)]
+            lines.append(f"{k + '.' + str(i):{w}s}" + "".join(f"{abs(d.paths[j].force):>{cw}.3f}" for d in order))
         return "\n".join(lines)
 
     def plot(self):

@@ -91,7 +91,7 @@ class WhatIf:
     def table(self, min_shift_hz: float = 0.01) -> str:
         lines = [
             f"what-if {self.name}: {self.label}",
-            f"  seat level at {self.frequency_hz:g} Hz: {self.seat_level_db:.2f} dB (baseline "
+            f"  seat level at {self.frequency_hz:g} Hz: {self.seat_level_db:.2f} dB (present "
             f"{self.baseline_db:.2f} dB, change {self.delta_db:+.2f} dB); amplitude {self.seat_accel_amplitude:.4g} m/s^2",
             f"  time domain {self.time_domain_db:.3f} dB, frequency domain {self.frequency_domain_db:.3f} dB"
             f" (change {self.frequency_domain_delta_db:+.3f} dB)"
@@ -274,7 +274,7 @@ class WhatIfBatch:
 
     def table(self) -> str:
         lines = [
-            f"baseline seat level {self.baseline_db:.2f} dB; {len(self.cases)} cases",
+            f"present seat level {self.baseline_db:.2f} dB; {len(self.cases)} cases",
             f"{'case':24s} {'level dB':>9s} {'change dB':>10s} {'FD dB':>9s}  overrides",
         ]
         lines += [
