@@ -55,6 +55,9 @@ def _parser() -> argparse.ArgumentParser:
     modes = sub.add_parser("modes", parents=[common], help="natural frequencies (MuJoCo, Lagrange) vs Table 3")
     modes.add_argument("--energy", action="store_true",
                        help="add energy shares per mode and modal contributions at the idle frequency")
+    modes.add_argument("--out", type=Path, default=None, metavar="DIR",
+                       help="also write the shapes (CSV per coordinate and measurement point), the AutoMAC and a "
+                            "PNG per mode into this new folder")
     frf = sub.add_parser("frf", parents=[common],
                          help="seat acceleration per unit torque, 0.5-50 Hz (CSV + PNG); overrides give a second curve")
     frf.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
@@ -188,6 +191,13 @@ def cmd_modes(args) -> int:
     model = _load(args)
     rows, sys_, md, ids = _mode_rows(model)
     energy = modal_energy(model, sys_, md, ids) if args.energy else None
+    if args.out is not None:  # shapes outside the viewer: mode_export.py says what each file holds
+        from .mode_export import mode_shapes
+        from .runs import RunFolder
+
+        with RunFolder(args.out) as folder:
+            mode_shapes(model, sys_).save(folder.path)
+        _progress(f"mode shapes, AutoMAC and figures: {folder.target}")
     if args.json:
         out = {"modes": rows}
         if energy is not None:

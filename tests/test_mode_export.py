@@ -1,0 +1,74 @@
+"""`modes --out`: shapes per coordinate and measurement point against MuJoCo's kinematics, the AutoMAC, figures."""
+
+import csv
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from suv_mj import cli, linear, mjcf, mode_export, modeid
+
+
+@pytest.fixture(scope="module")
+def shapes(model):
+    return mode_export.mode_shapes(model)
+
+
+def test_shapes_are_the_mass_normalised_modes(model, shapes):
+    sys_ = linear.linearize(model)
+    M, K = sys_.M, sys_.K
+    phi = shapes.shapes
+    assert np.allclose(phi.T @ M @ phi, np.eye(phi.shape[1]), atol=1e-9)
+    w2 = (2 * np.pi * shapes.frequency_hz) ** 2
+    assert np.allclose(K @ phi, M @ phi * w2, rtol=1e-6, atol=1e-6 * np.abs(K).max())
+    assert sorted(shapes.ids) == sorted(modeid.MODE_IDS) and np.all(np.diff(shapes.frequency_hz) > 0)
+
+
+def test_point_displacements_match_mujoco_sites(model, shapes):
+    """u = J φ against MuJoCo's own sites at the measurement points, moved by a small multiple of φ."""
+    mjm = mjcf.compile_model(model)
+    data = mujoco.MjData(mjm)
+    mujoco.mj_kinematics(mjm, data)
+    rest = data.site_xpos.copy()
+    eps = 1e-7
+    for k in range(len(shapes.ids)):
+        data.qpos[:] = eps * shapes.shapes[:, k]
+        mujoco.mj_kinematics(mjm, data)
+        for (body, n, _, p), u in zip(shapes.points, shapes.displacements[k]):
+            s = mjm.site(f"{body}.point.{n}").id
+            assert np.allclose(rest[s], p, atol=1e-9)
+            assert np.allclose((data.site_xpos[s] - rest[s]) / eps, u, rtol=1e-4, atol=1e-6 * np.abs(u).max())
+
+
+def test_modes_out_writes_csv_mac_and_figures(model, tmp_path, capsys):
+    out = tmp_path / "shapes"
+    assert cli.main(["modes", "--json", "--out", str(out)]) == 0
+    json.loads(capsys.readouterr().out)  # stdout stays one JSON object
+    names = {p.name for p in out.iterdir()}
+    assert {"shapes.csv", "points.csv", "mac.csv", "mac.txt"} <= names
+    assert {f"mode_{i}.png" for i in modeid.MODE_IDS} <= names
+    with (out / "shapes.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert set(rows[0]) >= set(linear.dof_names()) and len(rows) == len(modeid.MODE_IDS)
+    with (out / "points.csv").open() as fh:
+        pts = list(csv.DictReader(fh))
+    n_points = sum(len(b.measurement_points) for b in model.bodies.values())
+    assert len(pts) == n_points * len(rows)
+    # the AutoMAC, recomputed here from points.csv
+    u = np.array([[float(p[c]) for c in ("ux", "uy", "uz")] for p in pts]).reshape(len(rows), -1)
+    mac = (u @ u.T) ** 2 / np.outer(np.sum(u * u, 1), np.sum(u * u, 1))
+    with (out / "mac.csv").open() as fh:
+        table = np.array([[float(x) for x in r[1:]] for r in list(csv.reader(fh))[1:]])
+    assert np.allclose(table, mac, atol=1e-6) and np.allclose(np.diag(table), 1)
+    assert cli.main(["modes", "--out", str(out)]) == 2  # an existing folder is never written into
+    assert "not empty" in capsys.readouterr().err
+
+
+def test_mode_figure_labels(shapes):
+    from tests.test_plots import _check_layout
+
+    fig = shapes.figure(0)
+    _check_layout(fig)
+    assert shapes.ids[0] in fig._suptitle.get_text()
+    assert [a.get_title() for a in fig.axes] == ["side view", "top view"]
