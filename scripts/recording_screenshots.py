@@ -25,6 +25,12 @@ def _shot(files: list[Path], out: Path, home: Path) -> None:
            "--window-size", SIZE, "--screenshot-to", str(out)]
     subprocess.run(cmd, check=True, timeout=180, env={**os.environ, "HOME": str(home)},
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    from PIL import Image
+
+    # The viewer saves at 2x pixel density: halve it and keep 256 colours, a few hundred kB for the README.
+    with Image.open(out) as im:
+        small = im.convert("RGB").resize((im.width // 2, im.height // 2), Image.LANCZOS)
+    small.quantize(256, method=Image.Quantize.FASTOCTREE).save(out, optimize=True)
     print(f"wrote {out}")
 
 

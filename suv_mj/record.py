@@ -50,6 +50,12 @@ SPECTRUM_MAX_HZ = 100.0  # the band a reviewer needs: rigid modes to a few idle 
 
 _KIND_LABEL = {"mount": "powertrain mounts", "bushing": "radiator/intercooler bushings", "hose": "hoses",
                "suspension": "suspension"}
+#: Where each body's name is written, in half box sizes from its centre: the front end is crowded, so the labels
+#: go to faces that the front-three-quarter camera sees apart (above the powertrain, in front of the coolers,
+#: on the floors' left sides).
+_LABEL_AT = {"powertrain": np.array([0.0, 0.0, 1.15]), "radiator": np.array([1.0, 0.0, 1.2]),
+             "intercooler": np.array([1.0, 0.0, -1.4]), "front_floor": np.array([0.0, 1.0, -1.0]),
+             "middle_floor": np.array([0.0, 1.0, 1.0]), "rear_floor": np.array([0.0, 1.0, 1.0])}
 _SOLID = {"powertrain", "radiator", "intercooler"}  # floors drawn see-through so connectors and seat stay visible
 
 
@@ -209,9 +215,13 @@ def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels
     for name in BODY_NAMES:
         body = model.bodies[name]
         fill = "Solid" if name in _SOLID else "TransparentFillMajorWireframe"
-        rec.log(f"{root}/{name}", rr.Boxes3D(
-            centers=[body.com], half_sizes=[body.size / 2], colors=[_rgb(mjm.geom_rgba[mjm.geom(f"{name}.box").id])],
-            fill_mode=fill, labels=[name] if labels else None), static=True)
+        colour = _rgb(mjm.geom_rgba[mjm.geom(f"{name}.box").id])
+        rec.log(f"{root}/{name}", rr.Boxes3D(centers=[body.com], half_sizes=[body.size / 2], colors=[colour],
+                                             fill_mode=fill), static=True)
+        if labels:  # a child entity, so the label rides on the body's transform, off the crowded box centres
+            rec.log(f"{root}/{name}/label", rr.Points3D([body.com + _LABEL_AT[name] * body.size / 2], radii=[0.01],
+                                                        colors=[colour], labels=[name], show_labels=True),
+                    static=True)
         t, q = rigid_transforms(body.com, *scene.poses[name])
         rec.send_columns(f"{root}/{name}", indexes=index, columns=rr.Transform3D.columns(translation=t, quaternion=q))
     tendons = [mjm.tendon(c).id for c in scene.connector_names]  # MuJoCo 4's views hide rgba/width: use the arrays
@@ -233,20 +243,16 @@ def _mode_table(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) -
     f = model.excitation.frequency
     contrib = linear.modal_contributions(sys, md, f)
     total = abs(contrib.sum())  # as energy.py: |mode's term| / |seat response|
-    lines = [f"{'mode':18s} {'Hz':>6s} {'zeta':>6s} {'paper':>6s} {'share':>7s} {'phase':>6s}",
-             f"{'':18s} {'':6s} {'':6s} {'Hz':>6s} {'|%|':>7s} {'deg':>6s}"]
+    lines = [f"{'mode':18s} {'Hz':>6s} {'zeta':>6s} {'paper':>6s} {'|share|':>7s} {'phase':>6s}"]
     for k in np.argsort(md.frequency_hz):
         paper = TABLE3.get(ids[k], (None, None))[0]
         lines.append(f"{ids[k]:18s} {md.frequency_hz[k]:6.2f} {md.damping_ratio[k]:6.3f} "
-                     f"{'' if paper is None else f'{paper:.1f}':>6s} {100 * abs(contrib[k]) / total:7.1f} "
-                     f"{np.degrees(np.angle(contrib[k] / contrib.sum())):+6.0f}")
-    lines += ["", f"share: each mode's complex contribution to the seat",
-              f"response at {f:g} Hz, magnitude and phase relative to",
-              "the total. The contributions partly cancel, so the",
-              "magnitudes add up to more than 100 %.",
-              "paper: the paper's simulated frequency (Table 3).",
-              "Hz: undamped natural frequency (eq. 26).",
-              f"Shapes animate on the {MODE_TIMELINE} timeline."]
+                     f"{'' if paper is None else f'{paper:.1f}':>6s} {100 * abs(contrib[k]) / total:6.1f}% "
+                     f"{np.degrees(np.angle(contrib[k] / contrib.sum())):+5.0f}°")
+    lines += ["", f"share: complex contribution to the seat response at",
+              f"{f:g} Hz, relative to the total; the terms partly cancel,",
+              "so the |share| column adds up to more than 100 %.",
+              "Hz: undamped (eq. 26); paper: Table 3, simulated."]
     return "\n".join(lines)
 
 
@@ -270,7 +276,7 @@ def _camera(model: Model):
     hi = np.max([b.com + b.size / 2 for b in front], axis=0)
     target = (lo + hi) / 2
     # +x is forward and +y left: stand ahead and to the left of the front end, about 3 m away, 30° above.
-    eye = target + 2.6 * np.array([np.cos(np.radians(35)), np.sin(np.radians(35)), 0.6])
+    eye = target + 2.3 * np.array([np.cos(np.radians(35)), np.sin(np.radians(35)), 0.6])
     return rrb.EyeControls3D(position=eye.tolist(), look_target=target.tolist(), eye_up=[0.0, 0.0, 1.0])
 
 
