@@ -74,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
                   "ods": _playing(model, "/ods", f"ODS {model.excitation.frequency:g} Hz (timeline mode_phase)"),
                   "spectrum": rrb.Blueprint(rrb.Spatial2DView(
                       origin="/spectrum", name="Seat spectrum, last window (dB re 1 µm/s² rms, Hz)",
-                      visual_bounds=rrb.VisualBounds2D(x_range=[-14.0, 106.0], y_range=[-record._SPECTRUM_SCALE * record.SPECTRUM_RANGE_DB - 9, 7.0])),
+                      visual_bounds=rrb.VisualBounds2D(
+                          x_range=[-14.0, 106.0], y_range=[-record._SPECTRUM_SCALE * record.SPECTRUM_RANGE_DB - 9, 7.0])),
                       collapse_panels=True)}
         _shot([rrd], out / "recording_default.png", tmp)
         for name, bp in states.items():

@@ -37,7 +37,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     idle = sub.add_parser("idle", parents=[common], help="idle run: simulate, FFT at 27.7 Hz, modal cross-check")
     idle.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
-    idle.add_argument("--no-record", action="store_true", help="skip the Rerun recording")
+    idle.add_argument("--no-record", action="store_true", help="skip the Rerun recording and idle.png")
     ex = sub.add_parser("export-mjcf", parents=[common], help="write the generated MJCF")
     ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write")
     cal = sub.add_parser("calibrate", parents=[common],
@@ -144,8 +144,8 @@ def cmd_idle(args) -> int:
                           header + "\n" + "\n".join(",".join(f"{x:.9g}" for x in r) for r in table) + "\n")
         if not args.no_record:
             record.record_run(model, run, folder.path / "recording.rrd")
-        from .plots import idle_figure, save_figure  # the run at a glance, for a machine without a viewer
-        save_figure(idle_figure(run, model.seat.level_reference, model.solver.tolerance_db), folder.path / "idle.png")
+            from .plots import save_idle_figure  # the run at a glance, for a machine without a viewer
+            save_idle_figure(model, run, folder.path / "idle.png")
         atomic_write_json(folder.path / "summary.json", {
             **summary,
             "window_db": list(run.window_db),

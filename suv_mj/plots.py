@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["DESIGN_LABELS", "FRF_REFERENCE", "MAX_LEGEND_LABEL", "frf_figure", "idle_figure", "save_figure",
-           "uncertainty_figure"]
+           "save_idle_figure", "uncertainty_figure"]
 
 #: The label every figure gives a design: one name for one design ("present", never "baseline").
 DESIGN_LABELS = {"baseline": "present", "present": "present", "optimum": "optimum", "paper": "paper's optimum"}
@@ -195,6 +195,11 @@ def idle_figure(run, level_reference: float, tolerance_db: float | None = None, 
     a3.set_title(f"Seat spectrum of the last window ({w * run.dt:.2f} s, rectangular)", fontsize=10)
     a3.grid(True, alpha=0.3)
     return fig
+
+
+def save_idle_figure(model, run, path: str | Path) -> Path:
+    """:func:`idle_figure` of ``run`` with ``model``'s dB reference and convergence tolerance, saved at ``path``."""
+    return save_figure(idle_figure(run, model.seat.level_reference, model.solver.tolerance_db), path)
 
 
 def uncertainty_figure(result):

@@ -70,7 +70,8 @@ class Scene:
 
     ``poses`` ``{body: (translation (n,3) m, rotation vector (n,3) rad)}`` of each body's mass centre;
     ``connectors`` (n, m, 2, 3) end points a, b (m), on ``body_a`` and ``body_b``, of the m connector instances
-    ``connector_names`` (``<connector key>.<i>``) of kinds ``connector_kinds``; ``seat`` (n, 3) position (m) of the seat site.
+    ``connector_names`` (``<connector key>.<i>``) of kinds ``connector_kinds``; ``seat`` (n, 3) position (m) of the
+    seat site.
     Displacements and rotations relative to rest are multiplied by ``magnification``.
     """
 
