@@ -129,6 +129,9 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
         if phase:
             ax_zph.set_yticks([-180, -90, 0, 90, 180])
             plt.setp(ax_z.get_xticklabels(), visible=False)
+    if db:  # room below the curves for the legend, so that it covers no data
+        lo, hi = min(np.min(line.get_ydata()) for line in ax.get_lines()[:len(curves)]), ax.get_ylim()[1]
+        ax.set_ylim(lo - (0.12 + 0.07 * len(curves)) * (hi - lo), hi)
     ax.legend(loc="lower left", fontsize=9, framealpha=0.9)
     ax.set_title("Seat vertical acceleration per unit gas torque")
     if variant_label and "variant" in curves:

@@ -20,7 +20,7 @@ def _texts(fig):
     return [(t, ax) for t, ax in out if t.get_visible()]
 
 
-def _check_layout(fig):
+def _check_layout(fig, cover_check=True):
     fig.canvas.draw()
     r = fig.canvas.get_renderer()
     box = fig.bbox
@@ -34,6 +34,13 @@ def _check_layout(fig):
         if ax.get_legend() is not None:
             for t in ax.get_legend().get_texts():
                 assert len(t.get_text()) <= plots.MAX_LEGEND_LABEL
+            if cover_check:  # no curve point under the legend
+                legend = ax.get_legend().get_window_extent(r)
+                for line in ax.get_lines():
+                    xy = line.get_transform().transform(np.column_stack(line.get_data()))
+                    inside = ((xy[:, 0] > legend.x0) & (xy[:, 0] < legend.x1)
+                              & (xy[:, 1] > legend.y0) & (xy[:, 1] < legend.y1))
+                    assert not np.any(inside), line.get_label()
     words = " ".join(t.get_text() for t, _ in _texts(fig) if hasattr(t, "get_text"))
     words += " ".join(x.get_text() for ax in fig.axes if ax.get_legend() for x in ax.get_legend().get_texts())
     assert "baseline" not in words

@@ -244,6 +244,10 @@ def test_playback_plays_a_mode_cycle_in_two_seconds(model, recorded):
     for panel in ("/blueprint_panel", "/selection_panel", "/time_panel"):
         key = "PanelBlueprint:state" if panel != "/time_panel" else "TimePanelBlueprint:state"
         assert cols[(panel, key)][0][0] == 2  # collapsed
+    # it opens on the idle run: the 3D tabs' active tab is the view of /vehicle
+    (active,) = [v[0][0] for (e, n), v in cols.items() if n == "ContainerBlueprint:active_tab"]
+    assert cols[("/" + active, "ViewBlueprint:display_name")][0][0].startswith("Idle run")
+    assert cols[("/" + active, "ViewBlueprint:space_origin")][0][0] == "/vehicle"
     # the camera stands ahead of the front end (+x forward), to the side and above, looking back at it
     eyes = [v[0][0] for (e, n), v in cols.items() if n == "EyeControls3D:position"]
     targets = [v[0][0] for (e, n), v in cols.items() if n == "EyeControls3D:look_target"]
