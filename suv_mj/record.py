@@ -364,9 +364,10 @@ def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, referenc
     rec.log("spectrum/axes", rr.LineStrips2D(frame + ticks, colors=[grey] + [[70, 70, 70]] * len(ticks),
                                              radii=[-1.0] + [-0.5] * len(ticks)), static=True)
     rec.log("spectrum/axes/labels", rr.Points2D(
-        [[x, 3.0] for x in xt] + [[-7.0, -_SPECTRUM_SCALE * (v - floor)] for v in yt] + [[SPECTRUM_MAX_HZ, 6.0]],
+        [[x, 3.0] for x in xt] + [[-7.0, -_SPECTRUM_SCALE * (v - floor)] for v in yt],
         radii=[0.01], colors=[grey],
-        labels=[f"{x:g}" for x in xt] + [f"{v:g}" for v in yt] + ["Hz"], show_labels=True), static=True)
+        labels=[f"{x:g}" for x in xt[:-1]] + [f"{xt[-1]:g} Hz"] + [f"{v:g}" for v in yt], show_labels=True),
+        static=True)
     rec.log("spectrum/axes/unit", rr.Points2D([[-7.0, -h - 4.0]], radii=[0.01], colors=[grey], labels=["dB"],
                                               show_labels=True), static=True)
 

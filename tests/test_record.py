@@ -168,7 +168,7 @@ def test_spectrum_in_db_marks_the_idle_frequency(model, recorded, chunks):
     (line,) = _static(chunks, "/spectrum/idle_frequency", "LineStrips2D:strips")
     assert all(p[0] == pytest.approx(model.excitation.frequency) for p in line)
     labels = _static(chunks, "/spectrum/axes/labels", "Points2D:labels")
-    assert "Hz" in labels and "0" in labels and "100" in labels
+    assert "0" in labels and "100 Hz" in labels  # the unit on the axis's last tick
     assert _static(chunks, "/spectrum/axes/unit", "Points2D:labels") == ["dB"]
     assert f"idle {model.excitation.frequency:g} Hz" in _static(chunks, "/spectrum/idle_frequency",
                                                                  "Points2D:labels")[0]

@@ -145,11 +145,13 @@ def paths_figure(result):
     """Each path's contribution along the total (% of it) per design, and each connector's force."""
     plt = _pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.4), constrained_layout=True)
+    rank = {"present": 0, "optimum": 1, "paper": 2}  # the order of the tables: present, optimum, paper
+    designs = sorted(result.designs, key=lambda d: rank.get(d.name, 3))
     groups = list(result.designs[0].groups())
     _bars(
         a1,
         groups,
-        {d.name: [d.share_percent(d.groups()[g]) for g in groups] for d in result.designs},
+        {d.name: [d.share_percent(d.groups()[g]) for g in groups] for d in designs},
         "contribution along the seat response (%)",
     )
     a1.axhline(0, color="0.3", lw=0.8)
@@ -158,7 +160,7 @@ def paths_figure(result):
     _bars(
         a2,
         [_short(x) for x in labels],
-        {d.name: [abs(p.force) for p in d.paths] for d in result.designs},
+        {d.name: [abs(p.force) for p in d.paths] for d in designs},
         "connector force amplitude (N)",
     )
     a2.set_yscale("log")
