@@ -32,7 +32,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     idle = sub.add_parser("idle", parents=[common], help="idle run: simulate, FFT at 27.7 Hz, modal cross-check")
     idle.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
-    idle.add_argument("--no-record", action="store_true", help="skip the Rerun recording")
+    idle.add_argument("--no-record", action="store_true", help="skip the Rerun recording and idle.png")
     from .speed import add_rpm_option
 
     add_rpm_option(idle)
@@ -55,6 +55,9 @@ def _parser() -> argparse.ArgumentParser:
     modes = sub.add_parser("modes", parents=[common], help="natural frequencies (MuJoCo, Lagrange) vs Table 3")
     modes.add_argument("--energy", action="store_true",
                        help="add energy shares per mode and modal contributions at the idle frequency")
+    modes.add_argument("--out", type=Path, default=None, metavar="DIR",
+                       help="also write the shapes (CSV per coordinate and measurement point), the AutoMAC and a "
+                            "PNG per mode into this new folder")
     frf = sub.add_parser("frf", parents=[common],
                          help="seat acceleration per unit torque, 0.5-50 Hz (CSV + PNG); overrides give a second curve")
     frf.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
@@ -145,6 +148,13 @@ def cmd_modes(args) -> int:
     model = _load(args)
     rows, sys_, md, ids = _mode_rows(model)
     energy = modal_energy(model, sys_, md, ids) if args.energy else None
+    if args.out is not None:  # shapes outside the viewer: mode_export.py says what each file holds
+        from .mode_export import mode_shapes
+        from .runs import RunFolder
+
+        with RunFolder(args.out) as folder:
+            mode_shapes(model, sys_).save(folder.path)
+        _progress(f"mode shapes, AutoMAC and figures: {folder.target}")
     if args.json:
         out = {"modes": rows}
         if energy is not None:
@@ -212,7 +222,7 @@ def cmd_frf(args) -> int:
     else:
         print(f"FRF seat acceleration / gas torque, 0.5-50 Hz, {args.points} points: {folder.target}/frf.png, frf.csv")
         for k, v in levels.items():
-            print(f"  {k}: seat level at {f_idle:g} Hz {v:.2f} dB rms re {reference_text(models[k].seat.level_reference)}")
+            print(f"  {'present' if k == 'baseline' else k}: seat level at {f_idle:g} Hz {v:.2f} dB rms re {reference_text(models[k].seat.level_reference)}")
     return 0
 
 
@@ -354,10 +364,13 @@ def cmd_ods(args) -> int:
     w2 = (2 * np.pi * result.frequency_hz) ** 2
     print(f"operating deflection shape at {result.frequency_hz:g} Hz "
           f"(gas torque {result.torque_amplitude:.4g} N·m peak; peak over each body's measurement points)")
-    print(f"{'body':18s} {'peak (um)':>10s} {'accel (m/s^2)':>13s} {'point':>5s}  dominant motion")
+    from .ods import point_name
+
+    print(f"{'body':26s} {'peak (um)':>10s} {'accel (m/s^2)':>13s}  {'at measurement point':24s} dominant motion")
     for name, b in result.bodies.items():
         label = f"floor ({b.segment})" if name == "floor" else name
-        print(f"{label:18s} {b.peak_amplitude_m * 1e6:10.3f} {b.peak_amplitude_m * w2:13.4g} {b.point:5d}  "
+        where = f"{b.point} {point_name(model.bodies[b.segment].measurement_points, b.point)}"
+        print(f"{label:26s} {b.peak_amplitude_m * 1e6:10.3f} {b.peak_amplitude_m * w2:13.4g}  {where:24s} "
               f"{b.dominant_motion}")
     return 0
 

@@ -112,7 +112,7 @@ class IdleResult:
             "  lowest modes: " + ", ".join(f"{r['id']} {r['frequency_hz']:.2f} Hz" for r in low)])
 
     def save(self, folder, *, record: bool = True) -> Path:
-        """Write the run folder: ``model.xml``, ``seat.csv``, ``recording.rrd`` (unless not ``record``),
+        """Write the run folder: ``model.xml``, ``seat.csv``, ``recording.rrd`` and ``idle.png`` (unless not ``record``),
         ``summary.json``; atomically (see :class:`suv_mj.runs.RunFolder`). Returns the folder.
 
         ``folder``: a new or empty folder (path), or a :class:`~suv_mj.runs.RunFolder` already checked.
@@ -127,6 +127,9 @@ class IdleResult:
             atomic_write_text(rf.path / "seat.csv", self.seat_csv())
             if record:
                 rec.record_run(self.model, self.run, rf.path / rec.RECORDING_NAME, context=self.context)
+                from .plots import save_idle_figure  # the run at a glance, for a machine without a viewer
+
+                save_idle_figure(self.model, self.run, rf.path / "idle.png")
             atomic_write_json(rf.path / "summary.json", self.to_json())
         return rf.target
 

@@ -25,7 +25,7 @@ LAYERS = {
     "suv_mj.parametric": "analyses", "suv_mj.context": "analyses", "suv_mj.calibrate": "analyses",
     "suv_mj.studies": "studies", "suv_mj.sweep": "studies", "suv_mj.runup": "studies",
     "suv_mj.record": "outputs", "suv_mj.report": "outputs", "suv_mj.idle_run": "outputs",
-    "suv_mj.bench_report": "outputs", "suv_mj.runup_record": "outputs",
+    "suv_mj.bench_report": "outputs", "suv_mj.runup_record": "outputs", "suv_mj.mode_export": "outputs",
     "suv_mj.cli": "cli", "suv_mj.cli_common": "cli", "suv_mj.cli_studies": "cli", "suv_mj.cli_sweep": "cli",
     "suv_mj": "cli",  # the package's face: ``suv_mj.idle`` calls the pipeline
 }

@@ -94,7 +94,7 @@ class WhatIf:
         lines = [
             f"what-if {self.name}: {self.label}",
             f"  seat level at {self.frequency_hz:g} Hz: {self.seat_level_db:.2f} dB rms re "
-            f"{reference_text(self.level_reference)} (baseline {self.baseline_db:.2f} dB, change {self.delta_db:+.2f} dB); "
+            f"{reference_text(self.level_reference)} (present {self.baseline_db:.2f} dB, change {self.delta_db:+.2f} dB); "
             f"amplitude {self.seat_accel_amplitude:.4g} m/s^2 peak",
             f"  time domain {self.time_domain_db:.3f} dB, frequency domain {self.frequency_domain_db:.3f} dB"
             f" (change {self.frequency_domain_delta_db:+.3f} dB)"
@@ -284,7 +284,7 @@ class WhatIfBatch:
 
     def table(self) -> str:
         lines = [
-            f"baseline seat level {self.baseline_db:.2f} dB; {len(self.cases)} cases",
+            f"present seat level {self.baseline_db:.2f} dB; {len(self.cases)} cases",
             f"{'case':24s} {'level dB':>9s} {'change dB':>10s} {'FD dB':>9s}  overrides",
         ]
         lines += [
