@@ -75,6 +75,9 @@ def _parser() -> argparse.ArgumentParser:
     from .cli_studies import add_parsers  # whatif and the studies: their own module keeps this one small
 
     add_parsers(sub, common, _Parser)
+    from . import cli_lab  # --point, --vars, --uff, hammer, compare-test, compare: the NVH lab's module
+
+    cli_lab.add_parsers(sub, common, _Parser)
     return p
 
 
@@ -113,7 +116,10 @@ def cmd_idle(args) -> int:
     from .io import atomic_write_json, atomic_write_text
     from .runs import RunFolder, package_versions
 
+    from . import cli_lab
+
     model = _load(args)
+    pts, uff = cli_lab.points_from(args, model), cli_lab.check_uff_destination(args)
     folder = RunFolder(args.out)
     # The linear path first: a degenerate model or an unstable time step is refused before anything runs.
     rows, sys_, _, _ = _mode_rows(model, with_lagrange=False)
@@ -131,6 +137,7 @@ def cmd_idle(args) -> int:
         "frequency_domain_db": fd_db,
         "converged": run.converged,
         "message": run.message,
+        **cli_lab.point_summary(model, sys_, pts, run),
     }
     with folder:
         atomic_write_text(folder.path / "model.xml", mjcf.generate(model))
@@ -155,6 +162,8 @@ def cmd_idle(args) -> int:
             "versions": package_versions(),
         })
     summary["run_dir"] = str(folder.target)
+    if uff is not None:
+        summary["uff"] = cli_lab.write_idle_uff(uff, model, run)
     if args.json:
         print(json.dumps(summary))
         return 0
@@ -162,6 +171,8 @@ def cmd_idle(args) -> int:
           f"(vertical, amplitude {abs(run.amplitude):.4g} m/s^2)")
     print(f"  time domain {run.level_db:.3f} dB, frequency domain {fd_db:.3f} dB "
           f"(difference {run.level_db - fd_db:+.3f} dB); {run.message}")
+    for line in cli_lab.point_lines(summary):
+        print(line)
     low = sorted(rows, key=lambda r: r["frequency_hz"])[:6]
     print("  lowest modes: " + ", ".join(f"{r['id']} {r['frequency_hz']:.2f} Hz" for r in low))
     print(f"  run folder: {folder.target}")
@@ -221,8 +232,11 @@ def cmd_frf(args) -> int:
     from .plots import frf_figure
     from .runs import RunFolder
 
+    from . import cli_lab
+
     variant = _load(args)
     base = load(args.model) if args.overrides else variant
+    pts, uff = cli_lab.points_from(args, base), cli_lab.check_uff_destination(args)
     if not 10 <= args.points <= 10**6:
         raise UsageError(f"--points {args.points}: choose between 10 and 1000000")
     folder = RunFolder(args.out)
@@ -245,12 +259,17 @@ def cmd_frf(args) -> int:
            **{f"{k}_db": v for k, v in levels.items()}, "run_dir": str(folder.target)}
     if "variant_db" in out:
         out["delta_db"] = out["variant_db"] - out["baseline_db"]
+    out.update(cli_lab.frf_points(models, systems, pts))
+    if uff is not None:
+        out["uff"] = cli_lab.write_frf_uff(uff, models, systems, pts, f)
     if args.json:
         print(json.dumps(out))
     else:
         print(f"FRF seat acceleration / gas torque, 0.5-50 Hz, {args.points} points: {folder.target}/frf.png, frf.csv")
         for k, v in levels.items():
             print(f"  {k}: seat level at {f_idle:g} Hz {v:.2f} dB")
+        for line in cli_lab.point_lines(out):
+            print(line)
     return 0
 
 

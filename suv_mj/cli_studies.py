@@ -85,12 +85,15 @@ def cmd_whatif(args) -> int:
     if args.cases is None and not args.overrides:
         raise UsageError("whatif: nothing to change: give --set KEY=VALUE or --scale KEY=FACTOR, or --cases FILE")
     if args.cases is None:
+        from .cli_lab import point_lines, points_from, whatif_points
+
         overrides = [parse_override(op, text) for op, text in args.overrides]
-        _load(args)  # validates every override before anything runs
+        variant = _load(args)  # validates every override before anything runs
         folder = RunFolder(args.out) if args.out is not None else None
         base = load(args.model)
+        pts = points_from(args, base)
         result = whatif.run(base, overrides)
-        out = result.to_dict()
+        out = {**result.to_dict(), **whatif_points(base, variant, pts)}
         if folder is not None:
             with folder:
                 atomic_write_json(folder.path / "whatif.json", {**out, **_provenance(args, base)})
@@ -99,6 +102,8 @@ def cmd_whatif(args) -> int:
             print(json.dumps(out))
         else:
             print(result.table())
+            for line in point_lines(out):
+                print(line)
             if folder is not None:
                 print(f"  run folder: {folder.target}")
         return 0
@@ -215,10 +220,16 @@ def _run_study(args, module, model, store):
     from .parametric import ParametricSystem
     from .studies import doe, guide, optimize
 
-    ps = ParametricSystem.build(model)
+    from .cli_lab import study_objective, study_space
+
+    target = study_objective(args, model)  # --point: the objective (default the driver seat, vertical)
+    ps = ParametricSystem.build(model, sys=None if target is None else _retargeted(model, target))
+    space = study_space(args, ps)  # --vars: the design variables (default Table 4's eight)
     kw = dict(store=store, workers=args.workers, scheduler=args.scheduler, progress=True, ps=ps)
     extra = {}
     name = args.study
+    if space is not None:
+        kw["space"] = space
     if name == "parametric":
         return module.run(model, points=args.points, **kw), extra
     if name == "sensitivity":
@@ -230,17 +241,25 @@ def _run_study(args, module, model, store):
         extra["guide"] = guide.design_guide(anova=r.factorial_anova)
         return r, extra
     if name == "optimize":
-        r = module.run(model, seed=args.seed, **kw)
+        probe = None if target is None else (target.body, target.position, target.direction)
+        r = module.run(model, seed=args.seed, probe=probe, **kw)
         d = doe.run(model, **kw)
         extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r)
         return r, extra
     if name == "paths":
+        kw.pop("space", None)
         o = optimize.run(model, confirm=False, **kw)
         r = module.run(model, optimum=o, **kw)
         d = doe.run(model, **kw)
         extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=o, paths=r)
         return r, extra
     return module.run(model, **kw), extra
+
+
+def _retargeted(model, target):
+    from . import linear, points
+
+    return points.retarget(model, linear.linearize(model), target)
 
 
 def _write(path: Path, args, model, result, extra) -> None:

@@ -13,7 +13,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .. import linear, modeid
-from ..model import DESIGN_VARIABLES, Model, Override
+from ..model import DESIGN_VARIABLES, Model, ModelError, Override
 from ..paper import TABLE4_RATIOS
 from ..parametric import ParametricSystem
 
@@ -59,6 +59,44 @@ class DesignSpace:
         hi = np.array([MASS_BOUNDS[1] if k.endswith(".mass") else STIFFNESS_BOUNDS[1] for k in keys])
         return cls(keys, present, lo, hi)
 
+    @classmethod
+    def from_specs(cls, ps: ParametricSystem, specs: Sequence[str]) -> "DesignSpace":
+        """The space of ``--vars KEY[:LO:HI]`` options: any mass, stiffness or damping of ``ps``.
+
+        LO, HI are ratios to present (default Table 4's: 0.8–1.2 for a mass, 0.5–2 otherwise).
+
+        Raises
+        ------
+        ModelError
+            One line naming the option: an unknown key, malformed or empty bounds, a key given twice.
+        """
+        keys, lo, hi = [], [], []
+        for text in specs:
+            key, *bounds = [t.strip() for t in text.split(":")]
+            if key not in ps.present:
+                near = [k for k in ps.keys if key.split(".")[0] in k][:6] or list(ps.keys)[:6]
+                raise ModelError(f"--vars {text}: {key!r} is not a mass, stiffness or damping of the model "
+                                 f"(e.g. {', '.join(near)})")
+            if key in keys:
+                raise ModelError(f"--vars {text}: {key} is given twice")
+            if bounds and len(bounds) != 2:
+                raise ModelError(f"--vars {text}: expected KEY or KEY:LO:HI (ratios to present)")
+            if bounds:
+                try:
+                    a, b = float(bounds[0]), float(bounds[1])
+                except ValueError:
+                    raise ModelError(f"--vars {text}: LO and HI must be numbers (ratios to present)") from None
+            else:
+                a, b = MASS_BOUNDS if key.endswith(".mass") else STIFFNESS_BOUNDS
+            if not (np.isfinite(a) and np.isfinite(b) and 0 < a < b):
+                raise ModelError(f"--vars {text}: need 0 < LO < HI (ratios to present)")
+            if ps.present[key] <= 0:
+                raise ModelError(f"--vars {text}: its present value is 0, so ratios to it cannot vary it")
+            keys.append(key)
+            lo.append(a)
+            hi.append(b)
+        return cls(tuple(keys), np.array([ps.present[k] for k in keys]), np.array(lo), np.array(hi))
+
     def values(self, ratios) -> np.ndarray:
         """Ratios to present (n×p or p) → SI values."""
         return np.asarray(ratios, dtype=float) * self.present
@@ -73,8 +111,11 @@ class DesignSpace:
         return table[codes, np.arange(codes.shape[1])]
 
     def paper_optimum_ratios(self) -> np.ndarray:
-        """Table 4's optimised column as ratios to its present column (erratum 3), in ``keys`` order."""
-        return np.array([TABLE4_RATIOS[k] for k in self.keys])
+        """Table 4's optimised column as ratios to its present column (erratum 3), in ``keys`` order.
+
+        A ``--vars`` key the paper did not vary stays at present (ratio 1) in the paper's optimum.
+        """
+        return np.array([TABLE4_RATIOS.get(k, 1.0) for k in self.keys])
 
     def as_dict(self, values) -> dict[str, float]:
         return {k: float(v) for k, v in zip(self.keys, np.asarray(values, dtype=float))}

@@ -140,7 +140,7 @@ class DoeResult:
             f"({len(self.factorial_db)} runs), levels lower/present/upper of Table 4 (Fig. 20)",
             f"  baseline {self.baseline_db:.2f} dB; L27 runs {self.l27_db.min():.2f}..{self.l27_db.max():.2f} dB; "
             f"factorial {self.factorial_db.min():.2f}..{self.factorial_db.max():.2f} dB",
-            f"{'variable':34s} {'L27 %':>7s} {'3^8 %':>7s}   mean dB at lower/present/upper (3^8)",
+            f"{'variable':34s} {'L27 %':>7s} {f'3^{len(self.keys)} %':>7s}   mean dB at lower/present/upper (3^{len(self.keys)})",
         ]
         for k in f.ranking:
             j = self.keys.index(k)
@@ -167,18 +167,20 @@ def run(
     scheduler: str | None = None,
     progress: bool = True,
     ps: ParametricSystem | None = None,
+    space: DesignSpace | None = None,
 ) -> DoeResult:
     """Evaluate the L27 array and the full factorial over Table 4's three levels; ANOVA of both."""
     ps = ParametricSystem.build(model) if ps is None else ps
-    space = DesignSpace.table4(ps)
+    space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
     p = len(space.keys)
     l27 = arrays.l27(p)
     full = arrays.full_factorial(p)
     X = space.values(np.vstack([np.ones((1, p)), space.level_ratios(l27), space.level_ratios(full)]))
     with evaluator(
-        model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="doe", ps=ps
+        model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="doe", ps=ps,
+        keys=space.keys,
     ) as ev:
-        y = ev.levels(X, desc="doe: L27 + 3^8")
+        y = ev.levels(X, desc=f"doe: L27 + 3^{p}")
         stats = ev.stats.to_dict()
     y_l27, y_full = y[1 : 1 + len(l27)], y[1 + len(l27) :]
     return DoeResult(

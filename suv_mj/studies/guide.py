@@ -37,8 +37,8 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         small = [k for k in anova.ranking if sh[k] < top_share]
         lines.append(
             f"- What matters: {', '.join(f'{k} ({sh[k]:.1f} %)' for k in big)}: together "
-            f"{sum(sh[k] for k in big):.0f} % of the variance of the seat level over Table 4's box "
-            f"(main effects of the 3^8 factorial; interactions {anova.residual_percent:.0f} %)."
+            f"{sum(sh[k] for k in big):.0f} % of the variance of the seat level over the design box "
+            f"(main effects of the 3^{len(anova.ranking)} factorial; interactions {anova.residual_percent:.0f} %)."
         )
         if small:
             lines.append(

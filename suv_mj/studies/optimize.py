@@ -17,8 +17,8 @@ from typing import Callable
 
 import numpy as np
 
-from .. import linear, mjcf, paper, simulate
-from ..model import Model
+from .. import linear, mjcf, paper, points, simulate
+from ..model import DESIGN_VARIABLES, Model
 from ..parametric import ParametricSystem
 from ._common import evaluator
 from .design import DesignSpace, named_modes, variant_model
@@ -229,7 +229,7 @@ class OptimizeResult:
     def table(self) -> str:
         unit = lambda k: "kg" if k.endswith(".mass") else "N/m"  # noqa: E731
         lines = [
-            f"Optimum in Table 4's box at {self.frequency_hz:g} Hz: {self.optimum_db:.2f} dB, "
+            f"Optimum in {'Table 4' if set(self.keys) == set(DESIGN_VARIABLES) else 'the --vars'} box at {self.frequency_hz:g} Hz: {self.optimum_db:.2f} dB, "
             f"{self.delta_db:+.2f} dB from the present {self.baseline_db:.2f} dB "
             f"(time domain {self.time_domain_db['optimum']:.3f} dB: "
             + ("confirmed" if self.confirmed else "NOT confirmed")
@@ -280,6 +280,8 @@ def run(
     tol: float = 1e-7,
     confirm: bool = True,
     ps: ParametricSystem | None = None,
+    space: DesignSpace | None = None,
+    probe=None,
 ) -> OptimizeResult:
     """Minimise the seat level in Table 4's box; report Tables 4 and 5 and Fig. 21 beside the paper's optimum.
 
@@ -291,13 +293,19 @@ def run(
         Of the differential evolution (fixed seed: the same optimum every run).
     confirm : bool
         Run the optimum and the paper's optimum in MuJoCo's time domain (about 0.1 s each).
+    space : DesignSpace, optional
+        The design variables and their bounds (default Table 4's eight, ``--vars`` otherwise).
+    probe : (body, position, direction), optional
+        The objective point when it is not the seat (``ps`` must be retargeted to it,
+        :func:`suv_mj.points.retarget`): the time-domain runs measure there along ``direction``.
     """
     ps = ParametricSystem.build(model) if ps is None else ps
-    space = DesignSpace.table4(ps)
+    space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
     # One bar of generations (no total: the search stops when it converges), none per generation's batch.
     with (
         evaluator(
-            model, store=store, workers=workers, scheduler=scheduler, progress=False, study="optimize", ps=ps
+            model, store=store, workers=workers, scheduler=scheduler, progress=False, study="optimize", ps=ps,
+            keys=space.keys,
         ) as ev,
         progress_bar(None, "optimize", progress, unit="gen") as bar,
     ):
@@ -325,11 +333,12 @@ def run(
     frf = {name: linear.frf(ps.system(values), f) for name, values in designs.items()}
     td = {}
     if confirm:
-        mjm = mjcf.compile_model(model)
+        mjm = mjcf.compile_model(model) if probe is None else mjcf.compile_model(model, probe=probe[:2])
         for name in ("optimum", "paper"):
             variant = variant_model(model, designs[name])
             mjcf.patch_model(mjm, variant)
-            td[name] = simulate.idle(variant, mjm).level_db
+            run_ = simulate.idle(variant, mjm)
+            td[name] = run_.level_db if probe is None else points.run_level(variant, run_, probe[2])
     else:
         td = {"optimum": float("nan"), "paper": float("nan")}
     return OptimizeResult(

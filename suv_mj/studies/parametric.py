@@ -121,12 +121,13 @@ def run(
     progress: bool = True,
     points: int = 41,
     ps: ParametricSystem | None = None,
+    space: DesignSpace | None = None,
 ) -> ParametricResult:
     """Sweep each variable over 0.5–1.5 and over its Table 4 bounds with ``points`` values, others at present."""
     if points < 2:
         raise ValueError("points: at least 2")
     ps = ParametricSystem.build(model) if ps is None else ps
-    space = DesignSpace.table4(ps)
+    space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
     p = len(space.keys)
     span = np.linspace(*PARAMETRIC_RANGE, points)
     bounds = np.stack([np.linspace(lo, hi, points) for lo, hi in zip(space.lower, space.upper)])
@@ -138,7 +139,8 @@ def run(
             blocks.append(ratios)
     X = space.values(np.vstack([np.ones((1, p))] + blocks))
     with evaluator(
-        model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="parametric", ps=ps
+        model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="parametric", ps=ps,
+        keys=space.keys,
     ) as ev:
         y = ev.levels(X)
         stats = ev.stats.to_dict()

@@ -167,13 +167,16 @@ def run(
     seed: int = 0,
     ps: ParametricSystem | None = None,
     doe_result: doe.DoeResult | None = None,
+    space: DesignSpace | None = None,
 ) -> SensitivityResult:
     """ANOVA ranking of the full factorial (reused from ``doe_result`` if given) and Sobol indices (SALib)."""
     ps = ParametricSystem.build(model) if ps is None else ps
-    space = DesignSpace.table4(ps)
-    d = doe_result or doe.run(model, store=store, workers=workers, scheduler=scheduler, progress=progress, ps=ps)
+    space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
+    d = doe_result or doe.run(model, store=store, workers=workers, scheduler=scheduler, progress=progress, ps=ps,
+                                   space=space)
     with evaluator(
-        model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="sensitivity", ps=ps
+        model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="sensitivity", ps=ps,
+        keys=space.keys,
     ) as ev:
         bounds = list(zip(space.lower * space.present, space.upper * space.present))
         sob = sobol_indices(lambda X: ev.levels(X, desc="sensitivity: Sobol"), bounds, space.keys, n=sobol_n, seed=seed)
