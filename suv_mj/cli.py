@@ -78,6 +78,7 @@ def _parser() -> argparse.ArgumentParser:
     from . import cli_lab  # --point, --vars, --uff, hammer, compare-test, compare: the NVH lab's module
 
     cli_lab.add_parsers(sub, common, _Parser)
+    COMMANDS.update(cli_lab.COMMANDS)
     return p
 
 
@@ -194,9 +195,14 @@ def cmd_export_mjcf(args) -> int:
 def cmd_modes(args) -> int:
     from .energy import modal_energy
 
+    from . import cli_lab
+
     model = _load(args)
+    uff = cli_lab.check_uff_destination(args)
     rows, sys_, md, ids = _mode_rows(model)
     energy = modal_energy(model, sys_, md, ids) if args.energy else None
+    if uff is not None:
+        cli_lab.write_modes_uff(uff, model, sys_, md, ids)
     if args.json:
         out = {"modes": rows}
         if energy is not None:

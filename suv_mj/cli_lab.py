@@ -10,8 +10,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-__all__ = ["COMMANDS", "add_parsers", "check_uff_destination", "frf_points", "point_lines", "point_summary", "points_from",
-           "study_objective", "study_space", "whatif_points"]
+__all__ = ["COMMANDS", "add_parsers", "check_uff_destination", "cmd_compare_test", "frf_points", "point_lines", "point_summary", "points_from",
+           "study_objective", "study_space", "whatif_points", "write_frf_uff", "write_idle_uff",
+           "write_modes_uff"]
 
 #: Commands that take ``--point``, and the study subcommands that take ``--point`` and ``--vars``.
 POINT_COMMANDS = ("idle", "frf", "whatif")
@@ -35,10 +36,13 @@ def add_parsers(sub, common, parser_class) -> None:
     choices = sub.choices
     for name in POINT_COMMANDS:
         _point_option(choices[name])
-    if False:  # UFF: part 3
-      _uff_option(choices["modes"], "the measurement points (dataset 15) and the 13 mode shapes (dataset 55)")
-      _uff_option(choices["frf"], "the seat (and --point) FRFs (dataset 58)")
-      _uff_option(choices["idle"], "the seat time history (dataset 58)")
+    _uff_option(choices["modes"], "the measurement points (dataset 15) and the 13 mode shapes (dataset 55)")
+    _uff_option(choices["frf"], "the seat (and --point) FRFs (dataset 58)")
+    _uff_option(choices["idle"], "the seat time history (dataset 58)")
+    ct = sub.add_parser("compare-test", parents=[common],
+                        help="a measured UFF file (FRFs 58 or modes 55) against the model: overlay, MAC, table")
+    ct.add_argument("uff_file", type=Path, metavar="PATH.uff", help="the test's universal file")
+    ct.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     study = choices["study"]
     studies = next(a for a in study._actions if a.dest == "study").choices
     for name, p in studies.items():
@@ -146,8 +150,102 @@ def check_uff_destination(args) -> Path | None:
     return path
 
 
+def write_modes_uff(path: Path, model, sys_, md, ids) -> str:
+    """``modes --uff``: the nodes (dataset 15) and the 13 mode shapes at them (dataset 55), mass-normalised."""
+    from . import labtest, uff
+
+    nodes = uff.nodes(model)
+    shapes = labtest.model_shapes(model, sys_, md.shapes, nodes)
+    order = sorted(range(len(ids)), key=lambda k: md.frequency_hz[k])
+    sets = [uff.geometry_set(nodes)] + uff.mode_sets(nodes, shapes[order], md.frequency_hz[order],
+                                                     md.damping_ratio[order], [ids[k] for k in order])
+    return str(uff.write(path, sets))
+
+
+def write_frf_uff(path: Path, models: dict, systems: dict, points, f) -> str:
+    """``frf --uff``: the nodes (15) and, per model, the seat and each axis-aligned ``--point`` FRF (58)."""
+    from . import labtest, uff
+
+    base = models["baseline"]
+    nodes = uff.nodes(base, points)
+    by_num = {n.number: n for n in nodes}
+    targets = [(uff.SEAT_NODE, 3)] + [(uff.SEAT_NODE + k, uff.direction_code(p.direction))
+                                      for k, p in enumerate(points, start=1)]
+    sets = [uff.geometry_set(nodes)]
+    for name, m in models.items():
+        for num, d in targets:
+            if d == 0:
+                continue  # a vector direction has no UFF code; its level is in the JSON
+            h = labtest.transfer(m, systems[name], by_num[num], d, None, 0, f)
+            sets.append(uff.frf_set(f"{name} {by_num[num].label}"[:80], f, h, (num, d), uff.GAS_TORQUE_REF))
+    return str(uff.write(path, sets))
+
+
+def write_idle_uff(path: Path, model, run) -> str:
+    """``idle --uff``: the seat's vertical acceleration and the gas torque as time histories (58, type 1)."""
+    from . import uff
+
+    sets = [uff.geometry_set(uff.nodes(model)),
+            uff.time_set("seat accel z", run.time, run.seat_accel[:, 2], (uff.SEAT_NODE, 3)),
+            uff.time_set("gas torque", run.time, run.drive, uff.GAS_TORQUE_REF, spec=13, unit="N*m")]
+    return str(uff.write(path, sets))
+
+
+def cmd_compare_test(args) -> int:
+    """``suv-mj compare-test PATH.uff``: measured FRFs or modes against the model at the matching points."""
+    import json
+
+    from . import labtest, uff
+    from .cli import _load
+    from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
+    from .runs import RunFolder
+
+    model = _load(args)
+    content = uff.read(args.uff_file)
+    result = labtest.compare(model, content, source=str(args.uff_file))
+    folder = RunFolder(args.out)
+    with folder:
+        atomic_write_json(folder.path / "compare_test.json", result.to_json())
+        atomic_write_text(folder.path / "compare_test.txt", result.table() + "\n")
+        atomic_write_bytes(folder.path / "compare_test.png", _png(result.plot()))
+    out = {**result.to_json(), "run_dir": str(folder.target)}
+    if args.json:
+        print(json.dumps(_clean(out)))
+    else:
+        print(result.table())
+        print(f"  run folder: {folder.target}")
+    return 0
+
+
+def _png(fig) -> bytes:
+    import io
+
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _clean(obj):
+    """NaN/inf → None, so that ``--json`` stays valid JSON."""
+    import math
+
+    from .io import to_jsonable
+
+    obj = to_jsonable(obj)
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
 def _progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-COMMANDS: dict = {}
+COMMANDS: dict = {"compare-test": cmd_compare_test}

@@ -19,10 +19,13 @@ from .excitation import gas_torque_amplitude
 from .model import Model, ModelError
 from .spectrum import level_db
 
-__all__ = ["BOX_TOLERANCE", "Point", "PointLevel", "box_distance", "levels", "parse_point", "retarget", "row",
+__all__ = ["BOX_TOLERANCE", "Point", "PointLevel", "box_distance", "box_tolerance", "levels", "parse_point", "retarget", "row",
            "run_level", "seat_point", "time_domain_level"]
 
-#: How far (m) outside its body's box a point may lie: mounts and seats sit on a box face, not inside it.
+#: How far (m) outside its body's box a point may always lie. The boxes are for display (edges ``size`` about the
+#: mass centre, which calibration moves), and the model file's own measurement points lie up to 0.45 m outside
+#: them, so a point may also lie up to half the box's largest edge outside: a gross check (the wrong body, a
+#: typing error of metres), not a surface test.
 BOX_TOLERANCE = 0.10
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
@@ -62,6 +65,11 @@ def box_distance(model: Model, body: str, position) -> float:
     return float(np.linalg.norm(np.clip(excess, 0.0, None)))
 
 
+def box_tolerance(model: Model, body: str) -> float:
+    """How far (m) outside ``body``'s box a point fixed to it may lie (see :data:`BOX_TOLERANCE`)."""
+    return max(BOX_TOLERANCE, 0.5 * float(np.max(model.bodies[body].size)))
+
+
 def parse_point(text: str, model: Model, *, option: str = "--point") -> Point:
     """Parse ``BODY:x,y,z[:DIRECTION]`` (m; DIRECTION ``x``, ``y``, ``z`` or ``dx,dy,dz``; default ``z``).
 
@@ -69,7 +77,7 @@ def parse_point(text: str, model: Model, *, option: str = "--point") -> Point:
     ------
     ModelError
         One line naming ``option``: unknown body, malformed numbers, a zero direction, or a point more than
-        :data:`BOX_TOLERANCE` outside the body's box.
+        :func:`box_tolerance` outside the body's box.
     """
     parts = text.split(":")
     if len(parts) not in (2, 3):
@@ -94,10 +102,10 @@ def parse_point(text: str, model: Model, *, option: str = "--point") -> Point:
         if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) == 0:
             raise ModelError(f"{option} {text}: the direction must be x, y, z or a non-zero vector dx,dy,dz")
         d = d / np.linalg.norm(d)
-    gap = box_distance(model, body, pos)
-    if gap > BOX_TOLERANCE:
+    gap, limit = box_distance(model, body, pos), box_tolerance(model, body)
+    if gap > limit:
         raise ModelError(f"{option} {text}: the point is {gap:.3f} m outside the {body} box "
-                         f"(at most {BOX_TOLERANCE} m): is it on that body?")
+                         f"(at most {limit:.2f} m): is it on that body?")
     return Point(body, pos, d, text)
 
 
