@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-__all__ = ["COMMANDS", "add_parsers", "check_uff_destination", "cmd_compare_test", "frf_points", "point_lines", "point_summary", "points_from",
+__all__ = ["COMMANDS", "add_parsers", "check_uff_destination", "cmd_compare_test", "cmd_hammer", "frf_points", "point_lines", "point_summary", "points_from",
            "study_objective", "study_space", "whatif_points", "write_frf_uff", "write_idle_uff",
            "write_modes_uff"]
 
@@ -43,6 +43,16 @@ def add_parsers(sub, common, parser_class) -> None:
                         help="a measured UFF file (FRFs 58 or modes 55) against the model: overlay, MAC, table")
     ct.add_argument("uff_file", type=Path, metavar="PATH.uff", help="the test's universal file")
     ct.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
+    hm = sub.add_parser("hammer", parents=[common],
+                        help="virtual modal test: force pulses in MuJoCo, H1 FRFs (pyFRF), LSCF modes (sdypy-EMA), MAC")
+    hm.add_argument("--at", default=None, metavar="BODY:x,y,z[:DIR]",
+                    help="hammer point and direction (default: the driver seat, vertical)")
+    hm.add_argument("--contact", type=float, default=3.0, metavar="MS", help="half-sine contact time (ms, default 3)")
+    hm.add_argument("--hits", type=int, default=4, help="hits averaged (default 4)")
+    hm.add_argument("--noise", type=float, default=0.005, help="measurement noise, relative RMS (default 0.005)")
+    hm.add_argument("--seed", type=int, default=0, help="random seed of force levels and noise (default 0)")
+    hm.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
+    _uff_option(hm, "the measurement points (15) and the H1 FRFs (58)")
     study = choices["study"]
     studies = next(a for a in study._actions if a.dest == "study").choices
     for name, p in studies.items():
@@ -217,6 +227,48 @@ def cmd_compare_test(args) -> int:
     return 0
 
 
+def cmd_hammer(args) -> int:
+    """``suv-mj hammer``: the virtual hammer test, its mode table beside Table 3, PNG and JSON."""
+    import json
+
+    import numpy as np
+
+    from . import hammer, linear, uff
+    from .cli import _load
+    from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
+    from .points import parse_point, seat_point
+    from .runs import RunFolder
+
+    model = _load(args)
+    dest = check_uff_destination(args)
+    point = parse_point(args.at, model, option="--at") if args.at else seat_point(model)
+    settings = hammer.HammerSettings(contact_s=args.contact * 1e-3, hits=args.hits, noise=args.noise, seed=args.seed)
+    settings.check()
+    folder = RunFolder(args.out)
+    if not args.json:
+        _progress(f"hammer at {point.label}: {settings.hits} hits of {args.contact:g} ms, simulating and identifying ...")
+    result = hammer.hammer_test(model, point, settings, sys=linear.linearize(model))
+    with folder:
+        atomic_write_json(folder.path / "hammer.json", _clean(result.to_json()))
+        atomic_write_text(folder.path / "hammer.txt", result.table() + "\n")
+        atomic_write_bytes(folder.path / "hammer.png", _png(result.plot()))
+        f = result.frequency_hz
+        keep = f <= 50.0
+        cols = [f[keep]] + [x for h in result.frf for x in (np.abs(h[keep]), np.degrees(np.angle(h[keep])))]
+        head = "frequency_hz," + ",".join(f"n{n}d{d}_abs_m_s2_per_N,n{n}d{d}_phase_deg" for n, d in result.channels)
+        atomic_write_text(folder.path / "hammer_frf.csv", head + "\n" + "\n".join(
+            ",".join(f"{x:.7g}" for x in row) for row in np.column_stack(cols)) + "\n")
+    out = {**result.to_json(), "run_dir": str(folder.target)}
+    if dest is not None:
+        out["uff"] = str(uff.write(dest, result.uff_sets()))
+    if args.json:
+        print(json.dumps(_clean(out)))
+    else:
+        print(result.table())
+        print(f"  run folder: {folder.target}" + (f"; UFF {out['uff']}" if dest is not None else ""))
+    return 0
+
+
 def _png(fig) -> bytes:
     import io
 
@@ -248,4 +300,4 @@ def _progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-COMMANDS: dict = {"compare-test": cmd_compare_test}
+COMMANDS: dict = {"compare-test": cmd_compare_test, "hammer": cmd_hammer}

@@ -1,0 +1,76 @@
+"""The virtual hammer test: MuJoCo time domain → H1 FRFs → LSCF modes, against the linear model."""
+
+import json
+
+import numpy as np
+import pytest
+
+from suv_mj import cli, hammer, labtest, linear, points, uff
+
+pytest.importorskip("sdypy.EMA")
+pytest.importorskip("pyFRF")
+
+
+@pytest.fixture(scope="module")
+def sys_(model):
+    return linear.linearize(model)
+
+
+@pytest.fixture(scope="module")
+def seat_test(model, sys_):
+    return hammer.hammer_test(model, points.seat_point(model), hammer.HammerSettings(hits=2), sys=sys_)
+
+
+def test_time_domain_frfs_match_the_linear_model(model, sys_, seat_test):
+    """H1 from MuJoCo's time histories against the frequency-domain transfer of the linearised model."""
+    r = seat_test
+    nodes = {n.number: n for n in r.nodes}
+    hit = nodes[r.channels[0][0]]
+    band = (r.frequency_hz > 0.5) & (r.frequency_hz < 40)
+    f = r.frequency_hz[band][::8]
+    errors = []
+    for (num, d), h in zip(r.channels, r.frf):
+        model_h = labtest.transfer(model, sys_, nodes[num], d, hit, 3, f)
+        ok = np.abs(model_h) > 1e-3 * np.abs(model_h).max() if np.abs(model_h).max() > 0 else np.zeros(len(f), bool)
+        if ok.any():
+            errors.append(np.median(np.abs(20 * np.log10(np.abs(h[band][::8][ok]) / np.abs(model_h[ok])))))
+    assert len(errors) > 50 and np.median(errors) < 0.05 and max(errors) < 0.5
+
+
+def test_modes_identified_from_the_seat_hit(seat_test):
+    by_id = {m.id: m for m in seat_test.modes}
+    # The well-separated modes the seat excites: within 1 % of the linear pole and MAC >= 0.9 with their own mode.
+    for i in ("floor.bounce", "powertrain.bounce", "powertrain.pitch", "floor.bending"):
+        m = by_id[i]
+        assert m.excited and m.meets_acceptance, m
+        assert abs(m.damping_ratio / m.model_damping_ratio - 1) < 0.05
+    assert all(m.status == "not excited at the hammer point" for m in seat_test.modes if not m.excited)
+    out = seat_test.to_json()
+    assert {"frequency_hz", "damping_ratio", "matched_id", "model_frequency_hz", "mac"} <= set(out["modes"][0])
+    assert json.loads(json.dumps(out)) == out
+
+
+def test_a_powertrain_hit_excites_what_the_seat_does_not(model, sys_, seat_test):
+    """The powertrain's roll barely reaches the seat; hit off-centre on the powertrain itself and it is excited."""
+    assert not {m.id: m for m in seat_test.modes}["powertrain.roll"].excited
+    p = points.parse_point("powertrain:0.58,0.45,0.92", model)
+    s = hammer.HammerSettings(hits=1, duration_s=4.0)
+    r = hammer.hammer_test(model, p, s, sys=sys_)
+    roll = {m.id: m for m in r.modes}["powertrain.roll"]
+    assert roll.excited and roll.identified and abs(roll.frequency_error_percent) < 1.0
+
+
+def test_hammer_cli(tmp_path, capsys):
+    out, dest = tmp_path / "h", tmp_path / "h.uff"
+    assert cli.main(["hammer", "--json", "--hits", "1", "--out", str(out), "--uff", str(dest)]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["uff"] == str(dest) and res["settings"]["contact_s"] == pytest.approx(3e-3)
+    assert sorted(p.name for p in out.iterdir()) == ["hammer.json", "hammer.png", "hammer.txt", "hammer_frf.csv"]
+    frfs = uff.read(dest).functions
+    assert len(frfs) == res["channels"] and frfs[0].ref == frfs[0].rsp  # the driving point first
+    assert cli.main(["hammer", "--hits", "1", "--out", str(tmp_path / "again"), "--uff", str(dest)]) == 2
+    assert cli.main(["hammer", "--contact", "0.1", "--out", str(tmp_path / "x")]) == 2
+    assert cli.main(["hammer", "--at", "radiator:9,9,9", "--out", str(tmp_path / "y")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 3 and "--uff" in err[0] and "--contact" in err[1] and "--at" in err[2]
+    assert not (tmp_path / "again").exists() and not (tmp_path / "x").exists()
