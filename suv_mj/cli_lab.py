@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-__all__ = ["COMMANDS", "add_parsers", "check_uff_destination", "cmd_compare_test", "cmd_hammer", "frf_points", "point_lines", "point_summary", "points_from",
+__all__ = ["COMMANDS", "add_parsers", "check_uff_destination", "cmd_compare", "cmd_compare_test", "cmd_hammer", "frf_points", "point_lines", "point_summary", "points_from",
            "study_objective", "study_space", "whatif_points", "write_frf_uff", "write_idle_uff",
            "write_modes_uff"]
 
@@ -53,6 +53,11 @@ def add_parsers(sub, common, parser_class) -> None:
     hm.add_argument("--seed", type=int, default=0, help="random seed of force levels and noise (default 0)")
     hm.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     _uff_option(hm, "the measurement points (15) and the H1 FRFs (58)")
+    cmp_ = sub.add_parser("compare", help="differences between two run folders: levels, modes by id, FRF, model keys")
+    cmp_.add_argument("run_a", type=Path, metavar="RUN_A", help="the first run folder (the reference)")
+    cmp_.add_argument("run_b", type=Path, metavar="RUN_B", help="the second run folder")
+    cmp_.add_argument("--out", type=Path, default=None, help="folder for compare.json/.png/.txt (default runs/<timestamp>)")
+    cmp_.add_argument("--json", action="store_true", help="print one JSON object on stdout, nothing else")
     study = choices["study"]
     studies = next(a for a in study._actions if a.dest == "study").choices
     for name, p in studies.items():
@@ -269,6 +274,29 @@ def cmd_hammer(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    """``suv-mj compare RUN_A RUN_B``: print, plot and save the differences between two run folders."""
+    import json
+
+    from .compare import compare
+    from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
+    from .runs import RunFolder
+
+    result = compare(args.run_a, args.run_b)
+    folder = RunFolder(args.out)
+    with folder:
+        atomic_write_json(folder.path / "compare.json", _clean(result.to_json()))
+        atomic_write_text(folder.path / "compare.txt", result.table() + "\n")
+        atomic_write_bytes(folder.path / "compare.png", _png(result.plot()))
+    out = {**result.to_json(), "run_dir": str(folder.target)}
+    if args.json:
+        print(json.dumps(_clean(out)))
+    else:
+        print(result.table())
+        print(f"  run folder: {folder.target}")
+    return 0
+
+
 def _png(fig) -> bytes:
     import io
 
@@ -300,4 +328,4 @@ def _progress(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-COMMANDS: dict = {"compare-test": cmd_compare_test, "hammer": cmd_hammer}
+COMMANDS: dict = {"compare-test": cmd_compare_test, "hammer": cmd_hammer, "compare": cmd_compare}
