@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model import DESIGN_VARIABLES
+
 __all__ = ["design_guide"]
 
 _PART_MODES = ("radiator.bounce", "radiator.roll", "intercooler.bounce")
@@ -35,9 +37,10 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         sh = anova.shares
         big = [k for k in anova.ranking if sh[k] >= top_share]
         small = [k for k in anova.ranking if sh[k] < top_share]
+        box = "Table 4's box" if set(anova.ranking) == set(DESIGN_VARIABLES) else "the --vars box"
         lines.append(
             f"- What matters: {', '.join(f'{k} ({sh[k]:.1f} %)' for k in big)}: together "
-            f"{sum(sh[k] for k in big):.0f} % of the variance of the seat level over the design box "
+            f"{sum(sh[k] for k in big):.0f} % of the variance of the seat level over {box} "
             f"(main effects of the 3^{len(anova.ranking)} factorial; interactions {anova.residual_percent:.0f} %)."
         )
         if small:
