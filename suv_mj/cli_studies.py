@@ -200,6 +200,7 @@ def cmd_study(args) -> int:
     out = {
         **result.to_dict(),
         **({"guide": extra["guide"]} if extra.get("guide") else {}),
+        **({"objective": extra["objective"]} if extra.get("objective") else {}),
         "run_dir": str(folder.target),
     }
     if args.json:
@@ -226,7 +227,7 @@ def _run_study(args, module, model, store):
     ps = ParametricSystem.build(model, sys=None if target is None else _retargeted(model, target))
     space = study_space(args, ps)  # --vars: the design variables (default Table 4's eight)
     kw = dict(store=store, workers=args.workers, scheduler=args.scheduler, progress=True, ps=ps)
-    extra = {}
+    extra = {} if target is None else {"objective": target.to_json()}
     name = args.study
     if space is not None:
         kw["space"] = space
@@ -285,7 +286,8 @@ def _write(path: Path, args, model, result, extra) -> None:
     atomic_write_text(path / f"{stem}.txt", text)
     atomic_write_json(
         path / f"{stem}.json",
-        {**result.to_dict(), **({"guide": extra["guide"]} if extra.get("guide") else {}), **_provenance(args, model)},
+        {**result.to_dict(), **({"guide": extra["guide"]} if extra.get("guide") else {}),
+         **({"objective": extra["objective"]} if extra.get("objective") else {}), **_provenance(args, model)},
     )
     import io
 

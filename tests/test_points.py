@@ -91,5 +91,6 @@ def test_study_objective_at_a_point(tmp_path, capsys, model):
     assert moved["baseline_db"] == pytest.approx(points.levels(model, sys_, [points.parse_point(rear, model)])[0].level_db,
                                                  abs=1e-6)
     assert moved["confirmed_in_time_domain"]
+    assert moved["objective"]["direction"] == [1.0, 0.0, 0.0] and "objective" not in default
     assert cli.main([*argv, "--out", str(tmp_path / "d"), "--point", SEAT, "--point", rear]) == 2
     assert "one objective" in capsys.readouterr().err
