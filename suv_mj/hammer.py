@@ -45,8 +45,10 @@ class HammerSettings:
 
     ``contact_s`` pulse length (half-sine), ``peak_force_n``, ``sample_rate`` (Hz, also MuJoCo's step),
     ``duration_s`` per hit, ``hits`` averaged, ``noise`` relative RMS measurement noise, ``seed``,
-    ``band_hz`` (low, high) of the identification, ``max_order`` of LSCF's polynomial,
-    ``excitation_threshold`` share below which a mode counts as not excited.
+    ``band_hz`` (low, high) shown and identified, ``bands_hz`` the LSCF bands (low Hz, high Hz, polynomial
+    order, FRF form fitted), ``max_order`` a cap on the order, ``stability`` (frequency, damping) tolerances of
+    sdypy's stability chart, ``zero_padding`` factor of the FFT, ``fit_unexcited`` whether LSFD also takes the
+    poles of modes counted as not excited, ``excitation_threshold`` share below which a mode is not excited.
     """
 
     contact_s: float = 3e-3
@@ -344,9 +346,14 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
     J = np.array(rows)
     rng = np.random.default_rng(settings.seed)
     forces, accels = _simulate(model, point, settings, J, rng)
-    frf = pyFRF.FRF(sampling_freq=int(round(settings.sample_rate)), exc=forces[:, None, :], resp=accels, exc_type="f",
-                    resp_type="a", window="none", frf_estimator="H1",
-                    fft_len=settings.zero_padding * forces.shape[1])
+    # Zero-padded here, not through pyFRF's fft_len: pyFRF detrends each segment (scipy.signal.csd's
+    # detrend='constant'), and the mean of a transient removed over the unpadded record leaks into every
+    # interpolated line of a padded FFT; removed over the padded record it touches only 0 Hz.
+    pad = (settings.zero_padding - 1) * forces.shape[1]
+    forces_p = np.pad(forces, ((0, 0), (0, pad)))
+    accels_p = np.pad(accels, ((0, 0), (0, 0), (0, pad)))
+    frf = pyFRF.FRF(sampling_freq=int(round(settings.sample_rate)), exc=forces_p[:, None, :], resp=accels_p,
+                    exc_type="f", resp_type="a", window="none", frf_estimator="H1")
     f = frf.get_f_axis()
     with np.errstate(all="ignore"):
         H = frf.get_FRF(frf_form="accelerance")[:, 0, :]

@@ -39,11 +39,13 @@ def test_time_domain_frfs_match_the_linear_model(model, sys_, seat_test):
 
 def test_modes_identified_from_the_seat_hit(seat_test):
     by_id = {m.id: m for m in seat_test.modes}
-    # The well-separated modes the seat excites: within 1 % of the linear pole and MAC >= 0.9 with their own mode.
-    for i in ("floor.bounce", "powertrain.bounce", "powertrain.pitch", "floor.bending"):
+    # Within 1 % of the linear pole and MAC >= 0.9 with their own mode: the floor's rigid modes (heavily damped,
+    # within 0.2 Hz of each other), the powertrain's bounce and pitch, the floor bending.
+    for i in ("floor.bounce", "floor.pitch", "floor.roll", "powertrain.bounce", "powertrain.pitch", "floor.bending"):
         m = by_id[i]
         assert m.excited and m.meets_acceptance, m
-        assert abs(m.damping_ratio / m.model_damping_ratio - 1) < 0.05
+        # Damping: close for the separated modes; the floor's pitch and roll (ζ ≈ 0.3, 0.16 Hz apart) share it.
+        assert abs(m.damping_ratio / m.model_damping_ratio - 1) < (0.2 if i in ("floor.pitch", "floor.roll") else 0.05)
     assert all(m.status == "not excited at the hammer point" for m in seat_test.modes if not m.excited)
     out = seat_test.to_json()
     assert {"frequency_hz", "damping_ratio", "matched_id", "model_frequency_hz", "mac"} <= set(out["modes"][0])
