@@ -103,6 +103,7 @@ class HammerMode:
     matched_id: str | None
     mac: float | None
     paper_experiment_hz: float | None
+    outside_band: bool = False
 
     @property
     def identified(self) -> bool:
@@ -134,8 +135,12 @@ class HammerMode:
         if not self.excited:
             return "not excited at the hammer point"
         if self.frequency_hz is None:
-            return "excited, not identified"
-        return "identified" if self.meets_acceptance else "identified, outside 1 % / MAC 0.9"
+            return "excited, outside the identification band" if self.outside_band else "excited, not identified"
+        if self.meets_acceptance:
+            return "identified"
+        if abs(self.frequency_error_percent) > 1.0:
+            return "identified, frequency off by more than 1 %"
+        return "identified, MAC below 0.9" if self.matched_id == self.id else f"identified, MAC-matched to {self.matched_id}"
 
 
 @dataclass(frozen=True, eq=False)
@@ -423,7 +428,7 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
         modes.append(HammerMode(ids[k], float(md.frequency_hz[k]), float(pole_hz[k]), float(md.damping_ratio[k]),
                                 float(share[k]), bool(excited[k]), fk[0] if fk else None, fk[1] if fk else None,
                                 fk[2] if fk else None, fk[3] if fk else None,
-                                paper.TABLE3.get(ids[k], (None, None))[1]))
+                                paper.TABLE3.get(ids[k], (None, None))[1], not lo < pole_hz[k] < hi))
     return HammerTest(settings, point, nodes, tuple(channels), f, H, coh, forces[0], tuple(modes), tuple(poles),
                       time.perf_counter() - t0)
 
