@@ -202,9 +202,9 @@ def cmd_modes(args) -> int:
     rows, sys_, md, ids = _mode_rows(model)
     energy = modal_energy(model, sys_, md, ids) if args.energy else None
     if uff is not None:
-        cli_lab.write_modes_uff(uff, model, sys_, md, ids)
+        uff = cli_lab.write_modes_uff(uff, model, sys_, md, ids)
     if args.json:
-        out = {"modes": rows}
+        out = {"modes": rows, **({"uff": uff} if uff is not None else {})}
         if energy is not None:
             out["energy"] = {
                 "bodies": list(energy.bodies), "elements": list(energy.elements),

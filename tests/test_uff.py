@@ -25,7 +25,7 @@ def test_modes_round_trip(tmp_path, model, linearised, capsys):
     sys_, md, ids = linearised
     path = tmp_path / "modes.uff"
     assert cli.main(["modes", "--json", "--uff", str(path)]) == 0
-    capsys.readouterr()
+    assert json.loads(capsys.readouterr().out)["uff"] == str(path)
     (geom,) = _sets(path, 15)
     nodes = uff.nodes(model)
     assert list(geom["node_nums"]) == [n.number for n in nodes]
