@@ -89,6 +89,10 @@ def _parser() -> argparse.ArgumentParser:
     from .cli_sweep import add_parser as add_sweep
 
     add_sweep(sub, common)
+    from . import cli_lab  # --point, --vars, --uff, hammer, compare-test, compare: the NVH lab's module
+
+    cli_lab.add_parsers(sub, common, _Parser)
+    COMMANDS.update(cli_lab.COMMANDS)
     return p
 
 
@@ -105,16 +109,24 @@ def cmd_idle(args) -> int:
     from .idle_run import idle
     from .runs import RunFolder
 
+    from . import cli_lab
+
     model = _load(args)
+    pts, uff = cli_lab.points_from(args, model), cli_lab.check_uff_destination(args)
     folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
     result = idle(model, overrides=[f"--{op} {text}" for op, text in args.overrides],
                   progress=None if args.json else _progress)
-    result.save(folder, record=not args.no_record)
-    summary = {**result.summary(), "run_dir": str(folder.target)}
+    points = cli_lab.point_summary(model, result.context.system, pts, result.run)
+    result.save(folder, record=not args.no_record, extra=points)
+    summary = {**result.summary(), **points, "run_dir": str(folder.target)}
+    if uff is not None:
+        summary["uff"] = cli_lab.write_idle_uff(uff, model, result.run)
     if args.json:
         print(json.dumps(summary))
         return 0
     print(result.table())
+    for line in cli_lab.point_lines(summary):
+        print(line)
     print(f"  run folder: {folder.target}")
     return 0
 
@@ -145,7 +157,10 @@ def cmd_export_mjcf(args) -> int:
 def cmd_modes(args) -> int:
     from .energy import modal_energy
 
+    from . import cli_lab
+
     model = _load(args)
+    uff = cli_lab.check_uff_destination(args)
     rows, sys_, md, ids = _mode_rows(model)
     energy = modal_energy(model, sys_, md, ids) if args.energy else None
     if args.out is not None:  # shapes outside the viewer: mode_export.py says what each file holds
@@ -155,8 +170,10 @@ def cmd_modes(args) -> int:
         with RunFolder(args.out) as folder:
             mode_shapes(model, sys_).save(folder.path)
         _progress(f"mode shapes, AutoMAC and figures: {folder.target}")
+    if uff is not None:
+        uff = cli_lab.write_modes_uff(uff, model, sys_, md, ids)
     if args.json:
-        out = {"modes": rows}
+        out = {"modes": rows, **({"uff": uff} if uff is not None else {})}
         if energy is not None:
             out["energy"] = {
                 "bodies": list(energy.bodies), "elements": list(energy.elements),
@@ -193,8 +210,11 @@ def cmd_frf(args) -> int:
 
     from .speed import at_engine_speed
 
+    from . import cli_lab
+
     variant = _load(args)
     base = at_engine_speed(load(args.model), args.rpm) if args.overrides else variant
+    pts, uff = cli_lab.points_from(args, base), cli_lab.check_uff_destination(args)
     if not 10 <= args.points <= 10**6:
         raise UsageError(f"--points {args.points}: choose between 10 and 1000000")
     folder = RunFolder(args.out)
@@ -217,12 +237,17 @@ def cmd_frf(args) -> int:
            **{f"{k}_db": v for k, v in levels.items()}, "run_dir": str(folder.target)}
     if "variant_db" in out:
         out["delta_db"] = out["variant_db"] - out["baseline_db"]
+    out.update(cli_lab.frf_points(models, systems, pts))
+    if uff is not None:
+        out["uff"] = cli_lab.write_frf_uff(uff, models, systems, pts, f)
     if args.json:
         print(json.dumps(out))
     else:
         print(f"FRF seat acceleration / gas torque, 0.5-50 Hz, {args.points} points: {folder.target}/frf.png, frf.csv")
         for k, v in levels.items():
             print(f"  {'present' if k == 'baseline' else k}: seat level at {f_idle:g} Hz {v:.2f} dB rms re {reference_text(models[k].seat.level_reference)}")
+        for line in cli_lab.point_lines(out):
+            print(line)
     return 0
 
 

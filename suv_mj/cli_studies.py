@@ -96,12 +96,15 @@ def cmd_whatif(args) -> int:
     if args.cases is None and not args.overrides:
         raise UsageError("whatif: nothing to change: give --set KEY=VALUE or --scale KEY=FACTOR, or --cases FILE")
     if args.cases is None:
+        from .cli_lab import point_lines, points_from, whatif_points
+
         overrides = [parse_override(op, text) for op, text in args.overrides]
-        _load(args)  # validates every override before anything runs
+        variant = _load(args)  # validates every override before anything runs
         folder = RunFolder(args.out) if args.out is not None else None
         base = at_engine_speed(load(args.model), args.rpm)
+        pts = points_from(args, base)
         result = whatif.run(base, overrides)
-        out = result.to_dict()
+        out = {**result.to_dict(), **whatif_points(base, variant, pts)}
         band_text = ""
         if args.rpm_band is not None:
             from .sweep import band_summary
@@ -119,6 +122,8 @@ def cmd_whatif(args) -> int:
             print(result.table())
             if band_text:
                 print(band_text)
+            for line in point_lines(out):
+                print(line)
             if folder is not None:
                 print(f"  run folder: {folder.target}")
         return 0
@@ -238,6 +243,7 @@ def _study_locked(args, model, folder) -> int:
     out = {
         **result.to_dict(),
         **({"guide": extra["guide"]} if extra.get("guide") else {}),
+        **({"objective": extra["objective"]} if extra.get("objective") else {}),
         "run_dir": str(folder.target),
     }
     if args.json:
@@ -255,14 +261,23 @@ def _study_locked(args, model, folder) -> int:
 
 def _run_study(args, module, model, store):
     """Run the study (and what its design guide needs), all through the same store."""
+    from . import points
     from .context import AnalysisContext
+    from .parametric import ParametricSystem
     from .studies import doe, guide, optimize
 
+    from .cli_lab import study_objective, study_space
+
+    target = study_objective(args, model)  # --point: the objective (default the driver seat, vertical)
     ctx = AnalysisContext(model)  # compiled and linearised once for the whole study
-    ps = ctx.parametric
+    ps = ctx.parametric if target is None else ParametricSystem.build(
+        model, sys=points.retarget(model, ctx.system, target))
+    space = study_space(args, ps)  # --vars: the design variables (default Table 4's eight)
     kw = dict(store=store, workers=args.workers, scheduler=args.scheduler, progress=True, ps=ps)
-    extra = {}
+    extra = {} if target is None else {"objective": target.to_json()}
     name = args.study
+    if space is not None:
+        kw["space"] = space
     if name == "parametric":
         return module.run(model, points=args.points, **kw), extra
     if name == "sensitivity":
@@ -281,11 +296,13 @@ def _run_study(args, module, model, store):
         extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r.nominal)
         return r, extra
     if name == "optimize":
-        r = module.run(model, seed=args.seed, context=ctx, **kw)
+        probe = None if target is None else (target.body, target.position, target.direction)
+        r = module.run(model, seed=args.seed, probe=probe, context=ctx, **kw)
         d = doe.run(model, **kw)
         extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r)
         return r, extra
     if name == "paths":
+        kw.pop("space", None)
         o = optimize.run(model, confirm=False, **kw)
         r = module.run(model, optimum=o, **kw)
         d = doe.run(model, **kw)
@@ -318,7 +335,8 @@ def _write(path: Path, args, model, result, extra) -> None:
     atomic_write_text(path / f"{stem}.txt", text)
     atomic_write_json(
         path / f"{stem}.json",
-        {**result.to_dict(), **({"guide": extra["guide"]} if extra.get("guide") else {}), **_provenance(args, model)},
+        {**result.to_dict(), **({"guide": extra["guide"]} if extra.get("guide") else {}),
+         **({"objective": extra["objective"]} if extra.get("objective") else {}), **_provenance(args, model)},
     )
     import io
 

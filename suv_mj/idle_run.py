@@ -111,11 +111,12 @@ class IdleResult:
             f"(difference {run.level_db - fd_db:+.3f} dB); {run.message}",
             "  lowest modes: " + ", ".join(f"{r['id']} {r['frequency_hz']:.2f} Hz" for r in low)])
 
-    def save(self, folder, *, record: bool = True) -> Path:
+    def save(self, folder, *, record: bool = True, extra: dict | None = None) -> Path:
         """Write the run folder: ``model.xml``, ``seat.csv``, ``recording.rrd`` and ``idle.png`` (unless not ``record``),
         ``summary.json``; atomically (see :class:`suv_mj.runs.RunFolder`). Returns the folder.
 
-        ``folder``: a new or empty folder (path), or a :class:`~suv_mj.runs.RunFolder` already checked.
+        ``folder``: a new or empty folder (path), or a :class:`~suv_mj.runs.RunFolder` already checked;
+        ``extra``: keys added to ``summary.json`` (``--point`` levels, say).
         """
         from . import mjcf, record as rec
         from .io import atomic_write_json, atomic_write_text
@@ -130,7 +131,7 @@ class IdleResult:
                 from .plots import save_idle_figure  # the run at a glance, for a machine without a viewer
 
                 save_idle_figure(self.model, self.run, rf.path / "idle.png")
-            atomic_write_json(rf.path / "summary.json", self.to_json())
+            atomic_write_json(rf.path / "summary.json", {**self.to_json(), **(extra or {})})
         return rf.target
 
 

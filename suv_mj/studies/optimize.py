@@ -17,8 +17,8 @@ from typing import Callable
 
 import numpy as np
 
-from .. import linear, mjcf, paper, simulate
-from ..model import Model
+from .. import linear, mjcf, paper, points, simulate
+from ..model import DESIGN_VARIABLES, Model
 from ..parametric import ParametricSystem
 from ._common import evaluator
 from .design import DesignSpace, named_modes, variant_model
@@ -229,7 +229,7 @@ class OptimizeResult:
     def table(self) -> str:
         unit = lambda k: "kg" if k.endswith(".mass") else "N/m"  # noqa: E731
         lines = [
-            f"Optimum in Table 4's box at {self.frequency_hz:g} Hz: {self.optimum_db:.2f} dB, "
+            f"Optimum in {'Table 4' if set(self.keys) == set(DESIGN_VARIABLES) else 'the --vars'} box at {self.frequency_hz:g} Hz: {self.optimum_db:.2f} dB, "
             f"{self.delta_db:+.2f} dB from the present {self.baseline_db:.2f} dB "
             f"(time domain {self.time_domain_db['optimum']:.3f} dB: "
             + ("confirmed" if self.confirmed else "NOT confirmed")
@@ -281,6 +281,8 @@ def run(
     confirm: bool = True,
     ps: ParametricSystem | None = None,
     context=None,
+    space: DesignSpace | None = None,
+    probe=None,
 ) -> OptimizeResult:
     """Minimise the seat level in Table 4's box; report Tables 4 and 5 and Fig. 21 beside the paper's optimum.
 
@@ -295,14 +297,20 @@ def run(
     context : AnalysisContext, optional
         ``model``'s analyses (:class:`suv_mj.context.AnalysisContext`): its parametric system (when ``ps`` is
         not given) and a copy of its compiled model for the confirmation.
+    space : DesignSpace, optional
+        The design variables and their bounds (default Table 4's eight, ``--vars`` otherwise).
+    probe : (body, position, direction), optional
+        The objective point when it is not the seat (``ps`` must be retargeted to it,
+        :func:`suv_mj.points.retarget`): the time-domain runs measure there along ``direction``.
     """
     if ps is None:
         ps = context.parametric if context is not None else ParametricSystem.build(model)
-    space = DesignSpace.table4(ps)
+    space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
     # One bar of generations (no total: the search stops when it converges), none per generation's batch.
     with (
         evaluator(
-            model, store=store, workers=workers, scheduler=scheduler, progress=False, study="optimize", ps=ps
+            model, store=store, workers=workers, scheduler=scheduler, progress=False, study="optimize", ps=ps,
+            keys=space.keys,
         ) as ev,
         progress_bar(None, "optimize", progress, unit="gen") as bar,
     ):
@@ -332,11 +340,17 @@ def run(
     if confirm:
         import copy
 
-        mjm = copy.copy(context.mj_model) if context is not None else mjcf.compile_model(model)
+        if probe is None:
+            mjm = copy.copy(context.mj_model) if context is not None else mjcf.compile_model(model)
+        else:
+            mjm = mjcf.compile_model(model, probe=probe[:2])
         for name in ("optimum", "paper"):
             variant = variant_model(model, designs[name])
             mjcf.patch_model(mjm, variant)
-            td[name] = simulate.idle(variant, mjm, sys=ps.system(designs[name])).level_db
+            if probe is None:
+                td[name] = simulate.idle(variant, mjm, sys=ps.system(designs[name])).level_db
+            else:
+                td[name] = points.run_level(variant, simulate.idle(variant, mjm), probe[2])
     else:
         td = {"optimum": float("nan"), "paper": float("nan")}
     return OptimizeResult(
