@@ -67,6 +67,9 @@ class Calibration:
     exclude: tuple[str, ...] = ()
     exclude_table5: tuple[str, ...] = ()
     exclude_reason: str = ""
+    claim_weight: float = 0.0
+    claim_tolerance_db: float = 1.0
+    floor_claim_db: float = -7.0
     source: str = ""
 
     def targeted(self) -> tuple[np.ndarray, np.ndarray]:
@@ -116,7 +119,7 @@ def load_calibration(path: str | Path | None = None) -> Calibration:
             raise ModelError(f"{where} ({par.name}): prior {par.prior} is not inside the bounds [{lo}, {hi}]")
         params.append(par)
     known = {"seed", "starts", "regularization", "table3_tolerance", "table5_tolerance", "exclude", "exclude_table5",
-             "exclude_reason"}
+             "exclude_reason", "claim_weight", "claim_tolerance_db", "floor_claim_db"}
     for k in settings:
         if k not in known:
             raise ModelError(f"{path}: settings.{k}: unknown key")
@@ -132,26 +135,47 @@ def load_calibration(path: str | Path | None = None) -> Calibration:
 def apply(model: Model, params: Sequence[Parameter], x: Sequence[float]) -> Model:
     """The model with parameter values ``x`` written into it (geometry changes: fast, no unit parsing)."""
     changes: dict[str, np.ndarray] = {}
+    # A direction is e = (sin a cos b, sin b, cos a cos b): a = tilt in x-z, b = lean toward y. A tilt the
+    # parameters leave out keeps the angle the model has, so a lone tilt_yz or tilt_xz is the plain
+    # vertical turned in its plane, as before, and the two compose when both are freed.
+    angles: dict[tuple[str, tuple[int, ...]], list[float]] = {}
     for p, v in zip(params, x):
         arr = changes.get(p.key)
         if arr is None:
-            arr = np.array(model.values[p.key], dtype=float)
+            arr = changes[p.key] = np.array(model.values[p.key], dtype=float)
         for t, sign in zip(p.targets, p.target_signs()):
             if p.kind == "component":
                 arr[t] = sign * v
-            else:
-                a = math.radians(v)
-                arr[t] = ([0.0, sign * math.sin(a), math.cos(a)] if p.kind == "tilt_yz"
-                          else [sign * math.sin(a), 0.0, math.cos(a)])
-        changes[p.key] = arr
+                continue
+            ab = angles.get((p.key, t))
+            if ab is None:
+                ab = angles[(p.key, t)] = list(_angles(arr[t]))
+            ab[0 if p.kind == "tilt_xz" else 1] = sign * math.radians(v)
+    for (key, t), (a, b) in angles.items():
+        changes[key][t] = [math.sin(a) * math.cos(b), math.sin(b), math.cos(a) * math.cos(b)]
     return model.with_values(changes)
 
 
-def frequencies(model: Model) -> dict[str, float]:
-    """Natural frequencies (Hz) by mode id."""
-    sys_ = linear.linearize(model)
-    md = linear.modes(sys_)
-    return dict(zip(modeid.identify(model, sys_, md), md.frequency_hz.tolist()))
+def _angles(e: np.ndarray) -> tuple[float, float]:
+    """(tilt in x-z, lean toward y) of the unit direction ``e``, radians (inverse of :func:`apply`'s map)."""
+    e = np.asarray(e, dtype=float) / np.linalg.norm(e)
+    return math.atan2(e[0], e[2]), math.asin(max(-1.0, min(1.0, e[1])))
+
+
+def frequencies(model: Model, *, mujoco: bool = False) -> dict[str, float]:
+    """Natural frequencies (Hz) by mode id: from the fast numpy assembly, or MuJoCo's linearisation.
+
+    The two agree to about 1e-10 (``tests/test_assembly.py``); the fit uses the fast one.
+    """
+    from .assembly import assemble
+
+    sys_ = linear.linearize(model) if mujoco else assemble(model)
+    L = np.linalg.cholesky(sys_.M)
+    Linv = np.linalg.inv(L)
+    w2, psi = np.linalg.eigh(Linv @ sys_.K @ Linv.T)  # undamped modes only: the tables are eq. 26's roots
+    f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
+    md = linear.Modes(f, Linv.T @ psi, np.zeros_like(f), f, np.zeros((len(f), len(f)), complex))
+    return dict(zip(modeid.identify(model, sys_, md), f.tolist()))
 
 
 def optimal_design(model: Model) -> Model:
@@ -178,9 +202,27 @@ def residuals(model: Model, calib: Calibration, x: np.ndarray, *, only: Sequence
     t3, t5 = calib.targeted()
     if only is not None:
         t3 = t5 = np.array([k in only for k in paper.TABLE3])
-    r3, r5 = _target_residuals(apply(model, params, x))
+    m = apply(model, params, x)
+    r3, r5 = _target_residuals(m)
     prior = calib.regularization * (np.asarray(x) - calib.prior(params)) / (hi - lo)
-    return np.concatenate([r3[t3] / calib.table3_tolerance, r5[t5] / calib.table5_tolerance, prior])
+    out = [r3[t3] / calib.table3_tolerance, r5[t5] / calib.table5_tolerance]
+    if calib.claim_weight > 0:
+        out.append(calib.claim_weight * claim_residuals(m, calib))
+    return np.concatenate(out + [prior])
+
+
+def claim_residuals(model: Model, calib: Calibration) -> np.ndarray:
+    """The design claim as residuals (in units of ``calib.claim_tolerance_db``), before the claim's weight.
+
+    Seat change minus −9 dB; cabin-floor change above ``floor_claim_db`` (one-sided); seat change moving
+    by more than 1 dB under 5 cm seat moves (one-sided).
+    """
+    from .claim import CLAIM_DB, claim
+
+    c = claim(model)
+    tol = calib.claim_tolerance_db
+    return np.array([(c.seat_delta_db - CLAIM_DB) / tol, max(0.0, c.floor_delta_db - calib.floor_claim_db) / tol,
+                     max(0.0, c.seat_spread_db - 1.0) / tol])
 
 
 @dataclass(frozen=True, eq=False)
@@ -233,14 +275,17 @@ def _start_key(model: Model, calib: Calibration, x0: np.ndarray, max_nfev: int) 
     import hashlib
     import json
 
-    spec = json.dumps([model.digest, repr(calib.parameters), calib.regularization, calib.table3_tolerance,
-                       calib.table5_tolerance, calib.exclude, calib.exclude_table5, max_nfev, x0.tolist()])
+    spec = [model.digest, repr(calib.parameters), calib.regularization, calib.table3_tolerance,
+            calib.table5_tolerance, calib.exclude, calib.exclude_table5, max_nfev, x0.tolist()]
+    if calib.claim_weight > 0:  # keeps the keys of modal-only checkpoints as they were
+        spec += [calib.claim_weight, calib.claim_tolerance_db, calib.floor_claim_db]
+    spec = json.dumps(spec)
     return hashlib.sha256(spec.encode()).hexdigest()
 
 
 def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, max_nfev: int = 200,
-              progress: Callable[[str], None] | None = None, checkpoint: str | Path | None = None
-              ) -> CalibrationResult:
+              progress: Callable[[str], None] | None = None, checkpoint: str | Path | None = None,
+              x0: np.ndarray | None = None, bar: bool = False) -> CalibrationResult:
     """Bounded multi-start least squares (scipy ``least_squares``, trust-region reflective), seeded.
 
     The first start is the prior; the others are drawn uniformly inside the bounds with ``calib.seed``.
@@ -260,6 +305,10 @@ def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, ma
     checkpoint : path, optional
         A JSON-lines file that gets each start's result as it completes; starts already in it (same model,
         settings and initial point) are not run again, so an interrupted calibration resumes.
+    x0 : array, optional
+        The first start (default: the prior); the others are drawn as always.
+    bar : bool
+        Show a tqdm progress bar on stderr (starts, with the evaluations of the running one).
     """
     import json
 
@@ -269,8 +318,21 @@ def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, ma
     lo, hi = calib.bounds()
     n_starts = calib.starts if starts is None else starts
     rng = np.random.default_rng(calib.seed)
-    x0s = [calib.prior()] + [lo + rng.random(len(lo)) * (hi - lo) for _ in range(n_starts - 1)]
-    fun = lambda x: residuals(model, calib, x)  # noqa: E731
+    first = calib.prior() if x0 is None else np.clip(np.asarray(x0, dtype=float), lo, hi)
+    x0s = [first] + [lo + rng.random(len(lo)) * (hi - lo) for _ in range(n_starts - 1)]
+    evals = [0]
+    pbar = None
+    if bar:
+        from tqdm import tqdm
+
+        pbar = tqdm(total=len(x0s), unit="start", desc="calibrate", leave=False, dynamic_ncols=True)
+
+    def fun(x):
+        evals[0] += 1
+        if pbar is not None and evals[0] % 64 == 0:
+            pbar.set_postfix_str(f"{evals[0]} evaluations", refresh=True)
+        return residuals(model, calib, x)
+
     done: dict[str, dict] = {}
     if checkpoint is not None and Path(checkpoint).exists():
         for line in Path(checkpoint).read_text().splitlines():
@@ -299,10 +361,14 @@ def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, ma
                     fh.flush()
                     os.fsync(fh.fileno())
         costs.append(cost)
+        if pbar is not None:
+            pbar.update(1)
         if progress:
             progress(f"start {i + 1}/{len(x0s)}: cost {cost:.4g}{note}")
         if cost < best_cost:
             best_x, best_cost = x_i, cost
+    if pbar is not None:
+        pbar.close()
     if best_x is None:
         raise ModelError(f"{calib.source}: no start of the calibration converged")
     x = best_x
@@ -479,5 +545,5 @@ def _current(model: Model, p: Parameter) -> float:
     v, sign = arr[p.targets[0]], p.target_signs()[0]
     if p.kind == "component":
         return float(sign * v)
-    horizontal = v[1] if p.kind == "tilt_yz" else v[0]
-    return math.degrees(math.atan2(sign * horizontal, v[2]))
+    a, b = _angles(v)
+    return math.degrees(sign * (b if p.kind == "tilt_yz" else a))
