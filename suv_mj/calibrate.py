@@ -239,6 +239,7 @@ class CalibrationResult:
     pinned: tuple[str, ...]
     free: tuple[str, ...]
     starts: tuple[float, ...] = field(default=())
+    claim: dict = field(default_factory=dict)
 
     def missed(self) -> tuple[str, ...]:
         """Targeted (not excluded) modes outside their tolerance in either table."""
@@ -267,6 +268,13 @@ class CalibrationResult:
                   f"{int(np.sum(self.singular_values > 1))} combinations are confined by the data (value > 1).", "",
                   f"Pinned by the data (weight > 0.5 in those combinations): {', '.join(self.pinned) or 'none'}.", "",
                   f"Left free by the data (held by the prior): {', '.join(self.free) or 'none'}."]
+        if self.claim:
+            k = self.claim
+            lines += ["", f"Design claim (Table 4's optimum, target -9 dB at the seat, cabin floor <= "
+                      f"{c.floor_claim_db:g} dB; claim weight {c.claim_weight:g}): seat change "
+                      f"{k['seat_delta_db']:+.2f} dB, cabin-floor RMS change {k['floor_delta_db']:+.2f} dB, "
+                      f"seat change moves by at most {k['seat_spread_db']:.2f} dB for 5 cm seat moves; "
+                      f"present seat level {k['seat_db']:.2f} dB."]
         return "\n".join(lines) + "\n"
 
 
@@ -386,8 +394,11 @@ def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, ma
     pinned = tuple(p.name for p, w in zip(params, weight) if w > 0.5)
     free = tuple(p.name for p, w in zip(params, weight) if w <= 0.5)
     exp = lambda r: {k: math.expm1(v) for k, v in zip(paper.TABLE3, r)}  # noqa: E731
+    from .claim import claim
+
     return CalibrationResult(calib, x, float(best_cost), exp(r3), {k: math.expm1(v) for k, v in
-                             zip(paper.TABLE5_OPTIMAL, r5)}, on_bound, sv, pinned, free, tuple(costs))
+                             zip(paper.TABLE5_OPTIMAL, r5)}, on_bound, sv, pinned, free, tuple(costs),
+                             claim(fitted).to_json())
 
 
 def _jacobian(fun: Callable, x: np.ndarray, lo: np.ndarray, hi: np.ndarray, rel: float = 0.005) -> np.ndarray:

@@ -16,7 +16,7 @@ import numpy as np
 from .excitation import gas_torque_amplitude
 from .model import Model
 
-__all__ = ["CLAIM_DB", "CabinFloor", "Claim", "cabin_floor", "cabin_grid", "claim", "SEAT_MOVE"]
+__all__ = ["CLAIM_DB", "CabinFloor", "Claim", "cabin_floor", "cabin_floor_change", "cabin_grid", "claim", "SEAT_MOVE"]
 
 #: The paper's headline: its optimum lowers the driver-seat level by 9 dB (sec.5).
 CLAIM_DB = -9.0
@@ -78,6 +78,21 @@ def cabin_floor(model: Model, sys=None) -> CabinFloor:
     w = 2 * np.pi * model.excitation.frequency
     a = -(w**2) * _z_rows(model, "middle_floor", pts) @ q
     return CabinFloor(_level(a, model.seat.level_reference), tuple(map(tuple, pts.tolist())))
+
+
+def cabin_floor_change(base: Model, overrides) -> dict:
+    """``{"cabin_floor_db": variant level, "cabin_floor_delta_db": variant − base}`` (dB) for ``whatif --json``.
+
+    Parameters
+    ----------
+    base : Model
+        The present design.
+    overrides : iterable of Override
+        The variant's ``--set``/``--scale`` changes (geometry included: each model is assembled anew).
+    """
+    variant = base.with_overrides(list(overrides))
+    b, v = cabin_floor(base).level_db, cabin_floor(variant).level_db
+    return {"cabin_floor_db": v, "cabin_floor_delta_db": v - b}
 
 
 @dataclass(frozen=True)

@@ -52,6 +52,9 @@ def _parser() -> argparse.ArgumentParser:
     cal.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     cal.add_argument("--resume", action="store_true",
                      help="continue the interrupted calibration of --out DIR from its finished starts")
+    cal.add_argument("--pareto", action="store_true",
+                     help="no fit of the model: sweep the design claim's weight, write the Pareto front "
+                          "(models/pareto.json, pareto.png, the section of CALIBRATION.md) unless --dry-run")
     modes = sub.add_parser("modes", parents=[common], help="natural frequencies (MuJoCo, Lagrange) vs Table 3")
     modes.add_argument("--energy", action="store_true",
                        help="add energy shares per mode and modal contributions at the idle frequency")
@@ -254,6 +257,14 @@ def cmd_frf(args) -> int:
     return 0
 
 
+def _kept_section(notes: Path) -> str:
+    """The generated Pareto section of ``notes``, kept when the calibration report above it is rewritten."""
+    from .tradeoff import SECTION
+
+    text = notes.read_text() if notes.exists() else ""
+    return text[text.index(SECTION):] if SECTION in text else ""
+
+
 def cmd_calibrate(args) -> int:
     from . import calibrate as cal
     from . import mjcf
@@ -286,6 +297,12 @@ def cmd_calibrate(args) -> int:
         print(json.dumps(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")
         return 0
     say = (lambda m: None) if args.json else (lambda m: _progress(f"  {m}"))
+    if args.pareto:
+        from .tradeoff import write_front
+
+        out = write_front(model, calib, folder, write_models=not args.dry_run, progress=say)
+        print(json.dumps(out) if args.json else out["table"] + f"\nrun folder: {folder.target}")
+        return 0
     # Each finished start is kept in a staging folder beside the run folder until the run folder exists.
     from .cli_studies import _staging
 
@@ -298,7 +315,7 @@ def cmd_calibrate(args) -> int:
     checkpoint = staging / "calibration_starts.jsonl"
     say(f"calibrating {len(calib.fitted)} parameters against Tables 3 and 5 ...")
     res = cal.calibrate(model, calib, starts=args.starts, max_nfev=args.max_evals, progress=say,
-                        checkpoint=checkpoint)
+                        checkpoint=checkpoint, bar=not args.json)
     report = res.report()
     if calib.exclude and not args.no_feasibility:
         say(f"feasibility: the joint fit with {', '.join(calib.exclude)} put back ...")
@@ -320,7 +337,10 @@ def cmd_calibrate(args) -> int:
             atomic_write_text(model_path, text)
             if model_path.with_suffix(".xml").exists():
                 mjcf.write(calibrated, model_path.with_suffix(".xml"))
-            atomic_write_text(Path(calib.source).with_name("CALIBRATION.md"), report)
+            from .tradeoff import calibration_notes
+
+            notes = calibration_notes(Path(calib.source))
+            atomic_write_text(notes, report + _kept_section(notes))
             written = str(model_path)
     import shutil
 

@@ -91,6 +91,9 @@ def cmd_whatif(args) -> int:
         base = load(args.model)
         result = whatif.run(base, overrides)
         out = result.to_dict()
+        from .claim import cabin_floor_change
+
+        out.update(cabin_floor_change(base, overrides))  # the claim's second measure (issue 12)
         if folder is not None:
             with folder:
                 atomic_write_json(folder.path / "whatif.json", {**out, **_provenance(args, base)})

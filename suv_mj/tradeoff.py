@@ -1,7 +1,7 @@
 """The trade-off between the modal tables and the paper's design claim: a Pareto front over the claim's weight.
 
 Each point of the front is the calibration refitted with the claim (−9 dB at the seat for Table 4's
-optimum, cabin floor ≤ −7 dB) at one weight, warm-started from the previous weight's geometry; for each
+optimum, cabin floor ≤ −7 dB) at one weight (the better of a start from the prior and one from the previous weight's optimum); for each
 it records the worst Table 3 / Table 5 error, the claim's two measures and the optimal design's radiator
 and intercooler bounce frequencies, which carry the conflict.
 """
@@ -19,10 +19,10 @@ import numpy as np
 from .calibrate import Calibration, _target_residuals, apply, calibrate, frequencies, optimal_design
 from .model import Model
 
-__all__ = ["ParetoFront", "ParetoPoint", "pareto", "point"]
+__all__ = ["SECTION", "ParetoFront", "ParetoPoint", "calibration_notes", "pareto", "point", "section", "write_front"]
 
 #: The claim weights swept by default: 0 is the modal-only calibration.
-WEIGHTS = (0.0, 0.03, 0.1, 0.3, 1.0, 3.0)
+WEIGHTS = (0.0, 0.1, 0.3, 1.0, 3.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -122,7 +122,7 @@ class ParetoFront:
 
 def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS, *, max_nfev: int = 60,
            progress: Callable[[str], None] | None = None) -> ParetoFront:
-    """Refit at each claim weight (one start each, warm-started from the previous weight's optimum).
+    """Refit at each claim weight (from the prior and from the previous weight's optimum; the better is kept).
 
     Parameters
     ----------
@@ -138,11 +138,16 @@ def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS,
         Called with one line per finished weight.
     """
     pts = []
-    x0 = calib.prior()
+    warm = None
     for w in sorted(weights):
         c = replace(calib, claim_weight=float(w))
-        res = calibrate(model, c, starts=1, max_nfev=max_nfev, x0=x0)
-        x0 = res.x
+        # Two starts per weight, the better kept: the prior, and the previous weight's optimum (the cost has
+        # several basins; either start alone can stay in one that the other leaves).
+        res = calibrate(model, c, starts=1, max_nfev=max_nfev)
+        if warm is not None:
+            other = calibrate(model, c, starts=1, max_nfev=max_nfev, x0=warm)
+            res = other if other.cost < res.cost else res
+        warm = res.x
         pts.append(point(model, c, res.x, w))
         if progress:
             p = pts[-1]
@@ -151,3 +156,67 @@ def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS,
     if not all(math.isfinite(p.seat_delta_db) for p in pts):  # pragma: no cover - a degenerate geometry
         raise ValueError("a point of the front is not finite")
     return ParetoFront(tuple(pts))
+
+
+#: The heading that starts the generated Pareto section of CALIBRATION.md (everything after it is generated).
+SECTION = "## Trade-off: the modal tables against the design claim (generated)"
+
+
+def calibration_notes(calibration_path: str | Path) -> Path:
+    """Where the calibration report of ``calibration_path`` goes: CALIBRATION.md, or CALIBRATION_<name>.md."""
+    p = Path(calibration_path)
+    suffix = p.stem.removeprefix("calibration")
+    return p.with_name(f"CALIBRATION{suffix}.md")
+
+
+def section(front: ParetoFront, figure: str = "pareto.png") -> str:
+    """The generated Markdown section: the table, the figure and the conflicts the front shows."""
+    meets = [p for p in front.points if p.claim_distance_db <= 1.0 and p.floor_delta_db <= -7.0]
+    seat_only = [p for p in front.points if p.claim_distance_db <= 1.0 and p.floor_delta_db > -7.0]
+    lines = [SECTION, "", "Each row refits the calibration (the better of a start from the prior and one from the previous row's geometry) with the claim's residuals "
+             "weighted as shown; weight 0 fits Tables 3 and 5 only. Errors are over the fitted modes. "
+             "Regenerate with `suv-mj calibrate --pareto`.", "", front.table(), f"![Pareto front]({figure})", ""]
+    if meets:
+        rad = [p.radiator_bounce_opt_hz for p in meets]
+        ic = [p.intercooler_bounce_opt_hz for p in meets]
+        lines.append(f"Every model of the front that meets the claim both ways (seat within 1 dB of -9 dB, cabin "
+                     f"floor <= -7 dB; {len(meets)} of {len(front.points)}) puts the optimal design's radiator "
+                     f"bounce at {min(rad):.1f}-{max(rad):.1f} Hz, where Table 5 says 26.7 Hz, and its "
+                     f"intercooler bounce at {min(ic):.1f}-{max(ic):.1f} Hz, where Table 5 says 28.9 Hz; its "
+                     f"worst Table 5 error is {100 * min(p.table5_max for p in meets):.1f} % or more "
+                     f"(Table 3 stays within {100 * max(p.table3_max for p in meets):.2f} %).")
+    else:
+        lines.append("No model of the front meets the claim both ways (seat within 1 dB of -9 dB and cabin "
+                     "floor <= -7 dB).")
+    if seat_only:
+        lines.append("")
+        lines.append(f"{len(seat_only)} model(s) reach the seat-point claim with the cabin floor only at "
+                     f"{', '.join(f'{p.floor_delta_db:+.1f}' for p in seat_only)} dB and Table 5 within "
+                     f"{100 * max(p.table5_max for p in seat_only):.1f} %: the seat point alone can be tuned "
+                     "to the claim without the floor following, which is why the claim is measured both ways.")
+    return "\n".join(lines) + "\n"
+
+
+def write_front(model: Model, calib: Calibration, folder, *, write_models: bool = True,
+                progress: Callable[[str], None] | None = None) -> dict:
+    """Sweep (``pareto``), save it in the run ``folder``; with ``write_models`` also next to the calibration file
+    (``pareto.json``, ``pareto.png``) and as the generated section of its CALIBRATION notes."""
+    from .io import atomic_write_text
+
+    front = pareto(model, calib, progress=progress)
+    here = Path(calib.source).parent
+    with folder:
+        front.save(folder.path / "pareto.json")
+        atomic_write_text(folder.path / "pareto.md", section(front))
+        front.plot().savefig(folder.path / "pareto.png", dpi=110)
+    written = []
+    if write_models:
+        front.save(here / "pareto.json")
+        front.plot().savefig(here / "pareto.png", dpi=110)
+        notes = calibration_notes(calib.source)
+        text = notes.read_text() if notes.exists() else ""
+        text = text[: text.index(SECTION)] if SECTION in text else text
+        atomic_write_text(notes, text.rstrip("\n") + "\n\n" + section(front))
+        written = [str(here / "pareto.json"), str(here / "pareto.png"), str(notes)]
+    return {"table": front.table(), "written": written, "run_dir": str(folder.target),
+            "points": front.to_json()["points"]}
