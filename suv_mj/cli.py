@@ -300,7 +300,9 @@ def cmd_calibrate(args) -> int:
     if args.pareto:
         from .tradeoff import write_front
 
-        out = write_front(model, calib, folder, write_models=not args.dry_run, progress=say)
+        second = (Path(args.model) if args.model else DEFAULT_MODEL_PATH).with_name("suv_idle_modal.toml")
+        out = write_front(model, calib, folder, write_models=not args.dry_run, progress=say,
+                          modal=load(second) if second.exists() else None)
         print(json.dumps(out) if args.json else out["table"] + f"\nrun folder: {folder.target}")
         return 0
     # Each finished start is kept in a staging folder beside the run folder until the run folder exists.

@@ -586,6 +586,12 @@ def _guide(r: _Results) -> Section:
     return Section("guide", "## Design guide\n\nDerived from the results above (`studies.guide`).\n\n```\n" + text + "\n```")
 
 
+def _design_claim(r: _Results) -> Section:
+    from .tradeoff import report_section
+
+    return Section("design_claim", report_section())
+
+
 def _ods(r: _Results) -> Section:
     o = r.ods
     w2 = (2 * math.pi * o.frequency_hz) ** 2
@@ -941,7 +947,7 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     if not quick:
         sections.append(_figure("paths_fig", "Transfer paths", "paths.png",
                                 "Path contributions along the seat response, and the forces into the floor."))
-    sections += [_guide(r), _ods(r)]
+    sections += [_guide(r), _ods(r), _design_claim(r)]
     if not quick:
         sections += [_time_domain(r),
                      _figure("frf_check", "FRF cross-check", "frf_mujoco_lagrange.png",

@@ -19,7 +19,8 @@ import numpy as np
 from .calibrate import Calibration, _target_residuals, apply, calibrate, frequencies, optimal_design
 from .model import Model
 
-__all__ = ["SECTION", "ParetoFront", "ParetoPoint", "calibration_notes", "pareto", "point", "section", "write_front"]
+__all__ = ["SECTION", "ParetoFront", "ParetoPoint", "calibration_notes", "implied_hose_share", "mechanism", "pareto", "point",
+           "report_section", "section", "write_front"]
 
 #: The claim weights swept by default: 0 is the modal-only calibration.
 WEIGHTS = (0.0, 0.1, 0.3, 1.0, 3.0, 10.0)
@@ -165,12 +166,44 @@ SECTION = "## Trade-off: the modal tables against the design claim (generated)"
 def calibration_notes(calibration_path: str | Path) -> Path:
     """Where the calibration report of ``calibration_path`` goes: CALIBRATION.md, or CALIBRATION_<name>.md."""
     p = Path(calibration_path)
-    suffix = p.stem.removeprefix("calibration")
-    return p.with_name(f"CALIBRATION{suffix}.md")
+    return p.with_name(f"CALIBRATION_{p.stem[12:]}.md" if p.stem.startswith("calibration_") else "CALIBRATION.md")
 
 
-def section(front: ParetoFront, figure: str = "pareto.png") -> str:
-    """The generated Markdown section: the table, the figure and the conflicts the front shows."""
+def implied_hose_share() -> float:
+    """Share of the radiator's present bounce stiffness in its hoses that Table 5's 19.4 → 26.7 Hz implies.
+
+    One degree of freedom: f² ∝ (k_b + k_h)/m; Table 4 doubles k_b, scales the hoses by their stiffness-
+    weighted ratio ρ and the mass by μ, so (26.7/19.4)² μ = (2 k_b + ρ k_h)/(k_b + k_h), solved for
+    k_h/(k_b + k_h) with Table 2's hose stiffnesses weighting ρ.
+    """
+    from . import paper
+
+    r2 = (paper.TABLE5_OPTIMAL["radiator.bounce"] / paper.TABLE3["radiator.bounce"][0]) ** 2
+    mu = paper.TABLE4_RATIOS["radiator.mass"]
+    ku, kl = 5.0, 12.8  # Table 2 (N/mm): upper and lower radiator hoses
+    rho = (ku * paper.TABLE4_RATIOS["radiator.hose_upper.stiffness"]
+           + kl * paper.TABLE4_RATIOS["radiator.hose_lower.stiffness"]) / (ku + kl)
+    h_over_b = (2 - r2 * mu) / (r2 * mu - rho)
+    return h_over_b / (1 + h_over_b)
+
+
+def mechanism(model: Model) -> dict[str, tuple[float, float]]:
+    """Seat and cabin-floor change (dB) of each Table 4 ratio alone, and of the radiator's and intercooler's sets."""
+    from . import paper
+    from .claim import claim
+
+    out = {k: claim(model, ratios={k: r}) for k, r in paper.TABLE4_RATIOS.items()}
+    for part in ("radiator", "intercooler"):
+        out[f"{part} (all its ratios)"] = claim(model, ratios={k: r for k, r in paper.TABLE4_RATIOS.items()
+                                                               if k.startswith(part + ".")})
+    out["all (the paper's optimum)"] = claim(model)
+    return {k: (c.seat_delta_db, c.floor_delta_db) for k, c in out.items()}
+
+
+def section(front: ParetoFront, figure: str = "pareto.png", default: Model | None = None,
+            modal: Model | None = None) -> str:
+    """The generated Markdown section: the table, the figure, the conflicts the front shows and, given both
+    shipped models, the mechanism and the measurement that decides between them."""
     meets = [p for p in front.points if p.claim_distance_db <= 1.0 and p.floor_delta_db <= -7.0]
     seat_only = [p for p in front.points if p.claim_distance_db <= 1.0 and p.floor_delta_db > -7.0]
     lines = [SECTION, "", "Each row refits the calibration (the better of a start from the prior and one from the previous row's geometry) with the claim's residuals "
@@ -194,20 +227,46 @@ def section(front: ParetoFront, figure: str = "pareto.png") -> str:
                      f"{', '.join(f'{p.floor_delta_db:+.1f}' for p in seat_only)} dB and Table 5 within "
                      f"{100 * max(p.table5_max for p in seat_only):.1f} %: the seat point alone can be tuned "
                      "to the claim without the floor following, which is why the claim is measured both ways.")
+    share = implied_hose_share()
+    lines += ["", f"Why they conflict: Table 5 raises the radiator bounce only by 26.7/19.4 = {26.7 / 19.4:.3f} "
+              f"when Table 4 doubles its bushings; with one degree of freedom that says the hoses carry "
+              f"{100 * share:.0f} % of the radiator's present bounce stiffness, i.e. hoses with a vertical line "
+              "of action. A hose with a vertical line of action drives the radiator from the powertrain, so "
+              "that stiffer bushings pass more engine force to the front end; the claim needs the opposite, a "
+              "radiator decoupled from the engine in bounce (fore-aft hoses), riding on its bushings as a "
+              "vibration absorber on the front end tuned near the idle frequency. Then the bushings alone "
+              "set its bounce, and doubling them raises it by more (Table 5's ratio is not reached)."]
+    if default is not None and modal is not None:
+        from .discriminate import table
+
+        md, mm = mechanism(default), mechanism(modal)
+        lines += ["", "### Mechanism: each of Table 4's ratios alone (seat / cabin-floor change, dB)", "",
+                  "| change | default (claim) | modal |", "|---|---|---|"]
+        for k in md:
+            lines.append(f"| {k} | {md[k][0]:+.2f} / {md[k][1]:+.2f} | {mm[k][0]:+.2f} / {mm[k][1]:+.2f} |")
+        lines += ["", "### The measurement that decides between the two models", "",
+                  "Predictions of the default (`models/suv_idle.toml`) and the modal-only model "
+                  "(`models/suv_idle_modal.toml`), present design at idle unless stated:", "",
+                  table(default, modal)]
     return "\n".join(lines) + "\n"
 
 
-def write_front(model: Model, calib: Calibration, folder, *, write_models: bool = True,
-                progress: Callable[[str], None] | None = None) -> dict:
+def write_front(model: Model, calib: Calibration, folder, *, write_models: bool = True, modal: Model | None = None,
+                progress: Callable[[str], None] | None = None, front: ParetoFront | None = None) -> dict:
     """Sweep (``pareto``), save it in the run ``folder``; with ``write_models`` also next to the calibration file
-    (``pareto.json``, ``pareto.png``) and as the generated section of its CALIBRATION notes."""
+    (``pareto.json``, ``pareto.png``) and as the generated section of its CALIBRATION notes.
+
+    ``modal``: the second model, for the mechanism and deciding-measurement tables; ``front``: an existing
+    sweep to write instead of running one.
+    """
     from .io import atomic_write_text
 
-    front = pareto(model, calib, progress=progress)
+    front = pareto(model, calib, progress=progress) if front is None else front
+    text_of = lambda: section(front, default=model, modal=modal)  # noqa: E731
     here = Path(calib.source).parent
     with folder:
         front.save(folder.path / "pareto.json")
-        atomic_write_text(folder.path / "pareto.md", section(front))
+        atomic_write_text(folder.path / "pareto.md", text_of())
         front.plot().savefig(folder.path / "pareto.png", dpi=110)
     written = []
     if write_models:
@@ -216,7 +275,52 @@ def write_front(model: Model, calib: Calibration, folder, *, write_models: bool 
         notes = calibration_notes(calib.source)
         text = notes.read_text() if notes.exists() else ""
         text = text[: text.index(SECTION)] if SECTION in text else text
-        atomic_write_text(notes, text.rstrip("\n") + "\n\n" + section(front))
+        atomic_write_text(notes, text.rstrip("\n") + "\n\n" + text_of())
         written = [str(here / "pareto.json"), str(here / "pareto.png"), str(notes)]
     return {"table": front.table(), "written": written, "run_dir": str(folder.target),
             "points": front.to_json()["points"]}
+
+
+def _summary(model: Model, calib: Calibration) -> dict[str, str]:
+    from .claim import cabin_floor, claim
+
+    m = model
+    r3, r5 = (np.expm1(r) for r in _target_residuals(m))
+    t3, t5 = calib.targeted()
+    c = claim(m)
+    opt = frequencies(optimal_design(m))
+    return {"present seat level (dB)": f"{c.seat_db:.2f}",
+            "present cabin-floor level (dB)": f"{cabin_floor(m).level_db:.2f}",
+            "paper's optimum: seat change (dB)": f"{c.seat_delta_db:+.2f}",
+            "paper's optimum: cabin-floor change (dB)": f"{c.floor_delta_db:+.2f}",
+            "seat change under 5 cm seat moves, spread (dB)": f"{c.seat_spread_db:.2f}",
+            "worst Table 3 error, fitted modes": f"{100 * np.max(np.abs(r3[t3])):.2f} %",
+            "worst Table 5 error, fitted modes": f"{100 * np.max(np.abs(r5[t5])):.2f} %",
+            "optimum radiator / intercooler bounce (Table 5: 26.7 / 28.9 Hz)":
+                f"{opt['radiator.bounce']:.1f} / {opt['intercooler.bounce']:.1f} Hz"}
+
+
+def report_section(models_dir: str | Path | None = None) -> str:
+    """Markdown for the reproduction report: the two shipped calibrations side by side, and the Pareto front."""
+    from .model import DEFAULT_MODEL_PATH, load
+
+    here = Path(models_dir) if models_dir is not None else DEFAULT_MODEL_PATH.parent
+    pairs = {"default (claim)": ("suv_idle.toml", "calibration.toml"),
+             "modal only": ("suv_idle_modal.toml", "calibration_modal.toml")}
+    cols = {}
+    from .calibrate import load_calibration
+
+    for name, (mf, cf) in pairs.items():
+        cols[name] = _summary(load(here / mf), load_calibration(here / cf))
+    lines = ["## The design claim: two calibrations", "",
+             "The paper's optimum lowers the seat level by 9 dB in its model. `models/suv_idle.toml` (default) is "
+             "calibrated to that claim beside Tables 3 and 5; `models/suv_idle_modal.toml` to the tables only "
+             "(details, mechanism and the measurement that decides between them: "
+             "[CALIBRATION.md](../models/CALIBRATION.md)).", "",
+             "| | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for k in next(iter(cols.values())):
+        lines.append(f"| {k} | " + " | ".join(c[k] for c in cols.values()) + " |")
+    if (here / "pareto.json").exists():
+        lines += ["", "Pareto front between the modal tables and the claim (`suv-mj calibrate --pareto`):", "",
+                  ParetoFront.load(here / "pareto.json").table()]
+    return "\n".join(lines) + "\n"

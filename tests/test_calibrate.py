@@ -31,12 +31,26 @@ def test_shipped_model_meets_table3(calib, shipped):
         assert abs(present[k] / sim - 1) <= calib.table3_tolerance + 1e-9, f"{k}: {present[k]:.2f} Hz vs Table 3 {sim} Hz"
 
 
-def test_shipped_model_meets_table5(calib, shipped):
-    _, optimal = shipped
+def test_modal_model_meets_table5():
+    """The modal-only calibration (models/suv_idle_modal.toml) meets Table 5's fitted modes."""
+    from suv_mj.model import DEFAULT_MODEL_PATH, load
+
+    calib = cal.load_calibration(DEFAULT_MODEL_PATH.with_name("calibration_modal.toml"))
+    optimal = cal.frequencies(cal.optimal_design(load(DEFAULT_MODEL_PATH.with_name("suv_idle_modal.toml"))))
     for k, ref in paper.TABLE5_OPTIMAL.items():
         if k in calib.exclude or k in calib.exclude_table5:
             continue
         assert abs(optimal[k] / ref - 1) <= calib.table5_tolerance + 1e-9, f"{k}: {optimal[k]:.2f} Hz vs Table 5 {ref} Hz"
+
+
+def test_default_model_misses_table5_only_where_the_claim_conflicts(calib, shipped):
+    """The claim-fitting default misses Table 5 only in the radiator and intercooler bounce (CALIBRATION.md's
+    Pareto front), and by missing them the optimum's radiator bounce lies above 27.7 Hz, the intercooler's near it."""
+    _, optimal = shipped
+    missed = {k for k, ref in paper.TABLE5_OPTIMAL.items() if k not in calib.exclude + calib.exclude_table5
+              and abs(optimal[k] / ref - 1) > calib.table5_tolerance}
+    assert missed <= {"radiator.bounce", "intercooler.bounce"}
+    assert optimal["radiator.bounce"] > 27.7 > paper.TABLE5_OPTIMAL["radiator.bounce"]
 
 
 def test_shipped_geometry_inside_the_calibration_bounds(model, calib):

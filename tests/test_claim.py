@@ -72,7 +72,7 @@ def test_calibrated_lines_are_what_the_calibration_writes(shipped):
     x = np.array([cal._current(model, p) for p in calib.fitted])
     res = cal.CalibrationResult(calib, x, 0.0, {}, {}, (), np.zeros(0), (), ())
     assert cal.write_calibrated(model_path, model, res) == model_path.read_text()
-    notes = tradeoff.calibration_notes(calib.source).read_text()
+    notes = tradeoff.calibration_notes(calib.source).read_text().split("\n## ")[0]  # the fit, not its appendices
     table = dict(re.findall(r"^\| ([\w.]+) \| [-\d.e]+ \| ([-\d.e]+)(?: \(on a bound\))? \| \[", notes, re.M))
     for p, v in zip(calib.fitted, x):
         assert float(table[p.name]) == pytest.approx(v, rel=1e-3, abs=1e-6), p.name
