@@ -335,8 +335,9 @@ def cmd_calibrate(args) -> int:
             text = cal.write_calibrated(model_path, model, res)
             check = folder.path / "calibrated.toml"
             atomic_write_text(check, text)
-            calibrated = load(check)  # the rewritten file must load before it replaces the model file
+            load(check)  # the rewritten file must load before it replaces the model file
             atomic_write_text(model_path, text)
+            calibrated = load(model_path)  # the MJCF names the model file it came from
             if model_path.with_suffix(".xml").exists():
                 mjcf.write(calibrated, model_path.with_suffix(".xml"))
             from .tradeoff import calibration_notes

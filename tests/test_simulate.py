@@ -16,13 +16,22 @@ M = 5.0
 UNDAMPED = [Override("set", f"intercooler.{p}.damping", 0.0) for p in ("bushing", "hose_upper", "hose_lower")]
 
 
+@pytest.fixture(scope="module")
+def modal():
+    """The modal-only model: its intercooler springs are all vertical, as the closed forms here assume (the
+    default's are tilted by the claim calibration; tests/test_linear.py checks that case in closed form)."""
+    from suv_mj.model import DEFAULT_MODEL_PATH, load
+
+    return load(DEFAULT_MODEL_PATH.with_name("suv_idle_modal.toml"))
+
+
 def _intercooler_only(model):
     return mjcf.compile_model(model, free=["intercooler.z"], drive="intercooler.z",
                               probe=("intercooler", model.bodies["intercooler"].com))
 
 
-def test_single_dof_rings_at_sqrt_k_over_m(model):
-    m = model.with_overrides(UNDAMPED)
+def test_single_dof_rings_at_sqrt_k_over_m(modal):
+    m = modal.with_overrides(UNDAMPED)
     mjm = _intercooler_only(m)
     d = mujoco.MjData(mjm)
     d.qpos[0] = 1e-4
@@ -40,7 +49,8 @@ def test_single_dof_rings_at_sqrt_k_over_m(model):
     assert f == pytest.approx(31.0, abs=0.05)
 
 
-def test_single_dof_steady_state_amplitude(model):
+def test_single_dof_steady_state_amplitude(modal):
+    model = modal
     mjm = _intercooler_only(model)
     F0 = 10.0
     run = simulate.harmonic_run(model, mjm, F0)
