@@ -20,7 +20,7 @@ from .calibrate import Calibration, _target_residuals, apply, calibrate, frequen
 from .model import Model
 
 __all__ = ["SECTION", "ParetoFront", "ParetoPoint", "calibration_notes", "implied_hose_share", "mechanism", "pareto", "point",
-           "report_section", "section", "write_front"]
+           "bushing_sweep", "report_section", "section", "write_front"]
 
 #: The claim weights swept by default: 0 is the modal-only calibration.
 WEIGHTS = (0.0, 0.1, 0.3, 1.0, 3.0, 10.0)
@@ -44,8 +44,8 @@ class ParetoPoint:
 
     @property
     def claim_distance_db(self) -> float:
-        """|seat change − (−9 dB)|."""
-        return abs(self.seat_delta_db + 9.0)
+        """How far the point is from the claim: max(|seat change + 9 dB|, cabin-floor change above −7 dB)."""
+        return max(abs(self.seat_delta_db + 9.0), self.floor_delta_db + 7.0)
 
 
 def point(model: Model, calib: Calibration, x: Sequence[float], weight: float) -> ParetoPoint:
@@ -98,7 +98,7 @@ class ParetoFront:
         return "\n".join(lines) + "\n"
 
     def plot(self):
-        """Figure: modal evidence (worst Table 5 error) against the claim's distance from −9 dB."""
+        """Figure: modal evidence (worst Table 3 / Table 5 errors) against the distance from the claim."""
         import matplotlib
 
         matplotlib.use("Agg")
@@ -113,7 +113,7 @@ class ParetoFront:
                         fontsize=7)
         ax.axhline(3, color="grey", lw=0.6, ls=":")
         ax.axhline(2, color="grey", lw=0.6, ls=":")
-        ax.set_xlabel("distance of the seat change from the paper's -9 dB (dB)")
+        ax.set_xlabel("distance from the claim: max(|seat change + 9|, cabin-floor change + 7) (dB)")
         ax.set_ylabel("frequency error (%)")
         ax.set_title("Modal tables vs the design claim (fitted modes)")
         ax.legend()
@@ -200,6 +200,19 @@ def mechanism(model: Model) -> dict[str, tuple[float, float]]:
     return {k: (c.seat_delta_db, c.floor_delta_db) for k, c in out.items()}
 
 
+def bushing_sweep(model: Model, factors: Sequence[float] = (1.0, 1.4, 1.6, 1.8, 1.9, 2.0, 2.1, 2.2, 2.4, 2.8)
+                  ) -> list[tuple[float, float, float, float]]:
+    """(ratio, seat change dB, cabin-floor change dB, radiator bounce Hz) for the radiator bushings scaled alone."""
+    from .claim import claim
+
+    rows = []
+    for f in factors:
+        c = claim(model, ratios={"radiator.bushing.stiffness": f})
+        hz = frequencies(model.scaled({"radiator.bushing.stiffness": f}))["radiator.bounce"]
+        rows.append((float(f), c.seat_delta_db, c.floor_delta_db, hz))
+    return rows
+
+
 def section(front: ParetoFront, figure: str = "pareto.png", default: Model | None = None,
             modal: Model | None = None) -> str:
     """The generated Markdown section: the table, the figure, the conflicts the front shows and, given both
@@ -207,35 +220,50 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
     meets = [p for p in front.points if p.claim_distance_db <= 1.0 and p.floor_delta_db <= -7.0]
     seat_only = [p for p in front.points if p.claim_distance_db <= 1.0 and p.floor_delta_db > -7.0]
     lines = [SECTION, "", "Each row refits the calibration (the better of a start from the prior and one from the previous row's geometry) with the claim's residuals "
-             "weighted as shown; weight 0 fits Tables 3 and 5 only. Errors are over the fitted modes. "
+             "weighted as shown; weight 0 fits Tables 3 and 5 only. Errors are over the fitted modes; the figure's "
+             "distance from the claim is max(|seat change + 9 dB|, cabin-floor change + 7 dB). "
              "Regenerate with `suv-mj calibrate --pareto`.", "", front.table(), f"![Pareto front]({figure})", ""]
+    rng = lambda v: f"{min(v):.1f}" if f"{min(v):.1f}" == f"{max(v):.1f}" else f"{min(v):.1f}-{max(v):.1f}"  # noqa: E731
     if meets:
         rad = [p.radiator_bounce_opt_hz for p in meets]
         ic = [p.intercooler_bounce_opt_hz for p in meets]
         lines.append(f"Every model of the front that meets the claim both ways (seat within 1 dB of -9 dB, cabin "
                      f"floor <= -7 dB; {len(meets)} of {len(front.points)}) puts the optimal design's radiator "
-                     f"bounce at {min(rad):.1f}-{max(rad):.1f} Hz, where Table 5 says 26.7 Hz, and its "
-                     f"intercooler bounce at {min(ic):.1f}-{max(ic):.1f} Hz, where Table 5 says 28.9 Hz; its "
-                     f"worst Table 5 error is {100 * min(p.table5_max for p in meets):.1f} % or more "
-                     f"(Table 3 stays within {100 * max(p.table3_max for p in meets):.2f} %).")
+                     f"bounce at {rng(rad)} Hz, where Table 5 says 26.7 Hz, and its intercooler bounce at "
+                     f"{rng(ic)} Hz, where Table 5 says 28.9 Hz: its worst Table 5 error is "
+                     f"{100 * min(p.table5_max for p in meets):.1f} % or more, while Table 3 stays within "
+                     f"{100 * max(p.table3_max for p in meets):.2f} %.")
     else:
         lines.append("No model of the front meets the claim both ways (seat within 1 dB of -9 dB and cabin "
                      "floor <= -7 dB).")
     if seat_only:
-        lines.append("")
-        lines.append(f"{len(seat_only)} model(s) reach the seat-point claim with the cabin floor only at "
-                     f"{', '.join(f'{p.floor_delta_db:+.1f}' for p in seat_only)} dB and Table 5 within "
-                     f"{100 * max(p.table5_max for p in seat_only):.1f} %: the seat point alone can be tuned "
-                     "to the claim without the floor following, which is why the claim is measured both ways.")
+        lines += ["", "Models that reach the seat-point claim but not the cabin floor: " + "; ".join(
+            f"weight {p.weight:g}: floor {p.floor_delta_db:+.1f} dB, seat change moving by {p.seat_spread_db:.2f} dB "
+            f"under 5 cm seat moves, Table 5 worst {100 * p.table5_max:.1f} %" for p in seat_only) + "."]
+        modal_ok = [p for p in seat_only if p.table5_max <= 0.03]
+        if modal_ok and all(p.seat_spread_db > 1.0 for p in modal_ok):
+            lines.append("Those that keep Table 5 within 3 % do it with the seat near a nodal line of the floor's "
+                         "27.7 Hz shape (the seat change moves by more than 1 dB within 5 cm): the seat point "
+                         "alone fakes the claim, which is why it is measured over the cabin floor as well.")
     share = implied_hose_share()
-    lines += ["", f"Why they conflict: Table 5 raises the radiator bounce only by 26.7/19.4 = {26.7 / 19.4:.3f} "
-              f"when Table 4 doubles its bushings; with one degree of freedom that says the hoses carry "
-              f"{100 * share:.0f} % of the radiator's present bounce stiffness, i.e. hoses with a vertical line "
-              "of action. A hose with a vertical line of action drives the radiator from the powertrain, so "
-              "that stiffer bushings pass more engine force to the front end; the claim needs the opposite, a "
-              "radiator decoupled from the engine in bounce (fore-aft hoses), riding on its bushings as a "
-              "vibration absorber on the front end tuned near the idle frequency. Then the bushings alone "
-              "set its bounce, and doubling them raises it by more (Table 5's ratio is not reached)."]
+    lines += ["", "Why they conflict. Above its bounce frequency the radiator moves in antiphase with the front "
+              "end it sits on, and the force of its bushings works against the engine's force through the mounts; "
+              "below it, in phase, the two add up. The paper's optimum lowers the seat level only if it puts the "
+              "radiator bounce a little above the idle frequency (27.7 Hz), and with the engine not driving the "
+              "radiator vertically (hoses with a fore-aft line of action). Table 5 puts it at 26.7 Hz, just below "
+              f"idle, and its small rise (26.7/19.4 = {26.7 / 19.4:.3f} for doubled bushings) says, with one "
+              f"degree of freedom, that the hoses carry {100 * share:.0f} % of the radiator's bounce stiffness, "
+              "i.e. hoses with a vertical line of action, which drive the radiator from the engine. Either of "
+              "these makes doubling the bushings raise the seat level instead."]
+    if default is not None:
+        lines += ["", "### The radiator bushings alone (default model)", "",
+                  "| bushing stiffness ratio | seat change (dB) | cabin-floor change (dB) | radiator bounce (Hz) |",
+                  "|---|---|---|---|"]
+        for f, seat, floor, hz in bushing_sweep(default):
+            lines.append(f"| {f:.1f} | {seat:+.2f} | {floor:+.2f} | {hz:.2f} |")
+        lines += ["", "The level falls steeply where the radiator bounce passes 1-2 Hz above the idle frequency: "
+                  "the paper's optimum sits on the flank of that notch, so the 9 dB hangs on the bushing "
+                  "stiffness to within a few per cent."]
     if default is not None and modal is not None:
         from .discriminate import table
 

@@ -86,8 +86,9 @@ def test_pareto_table_is_generated():
     stored points are what their geometries give."""
     front = tradeoff.ParetoFront.load(MODELS / "pareto.json")
     notes = (MODELS / "CALIBRATION.md").read_text()
-    assert notes[notes.index(tradeoff.SECTION):] == tradeoff.section(front)
     model, calib = load(MODELS / "suv_idle.toml"), cal.load_calibration(MODELS / "calibration.toml")
+    generated = tradeoff.section(front, default=model, modal=load(MODELS / "suv_idle_modal.toml"))
+    assert notes[notes.index(tradeoff.SECTION):] == generated
     for p in (front.points[0], front.points[-1]):
         again = tradeoff.point(model, calib, p.x, p.weight)
         for k in ("table3_max", "table5_max", "seat_delta_db", "floor_delta_db", "radiator_bounce_opt_hz"):
