@@ -465,6 +465,7 @@ class UncertaintyResult:
     paper_optimum_delta_db: np.ndarray
     untabulated_hz: dict
     acceptance: float
+    paper_optimum_floor_delta_db: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def table(self) -> str:
         def row(label, v, unit):
@@ -474,6 +475,8 @@ class UncertaintyResult:
                  "| prediction | median | 5 % | 95 % | min | max | unit |", "|---|---|---|---|---|---|---|",
                  row("seat level at 27.7 Hz", self.seat_level_db, "dB"),
                  row("paper optimum (Table 4 ratios), level change", self.paper_optimum_delta_db, "dB")]
+        if len(self.paper_optimum_floor_delta_db):
+            lines.append(row("paper optimum, cabin-floor RMS change", self.paper_optimum_floor_delta_db, "dB"))
         for k, v in self.untabulated_hz.items():
             lines.append(row(f"{k} (not in the tables)", v, "Hz"))
         return "\n".join(lines) + "\n"
@@ -507,7 +510,8 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, step: float = 0.02,
     ``n`` accepted samples are returned.
     ``model`` must already hold the calibrated values (the walk starts from it).
     """
-    from .parametric import ParametricSystem
+    from .assembly import assemble
+    from .claim import claim
 
     params = calib.parameters
     lo, hi = calib.bounds(params)
@@ -517,7 +521,8 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, step: float = 0.02,
     reference = tuple(np.abs(np.expm1(r)) for r in _target_residuals(start))
     if not _within(start, calib, reference):  # pragma: no cover - cannot fail by construction
         raise ModelError("the starting model is not admitted")
-    rows, levels, deltas, extra = [], [], [], {k: [] for k in ("floor.roll", "floor.bending_2", "floor.torsion_2")}
+    rows, levels, deltas, floor = [], [], [], []
+    extra = {k: [] for k in ("floor.roll", "floor.bending_2", "floor.torsion_2")}
     tried = accepted_recent = 0
     while len(rows) < n and tried < 50 * n:
         tried += 1
@@ -533,21 +538,20 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, step: float = 0.02,
             continue
         x = y
         accepted_recent += 1
-        sys_ = linear.linearize(m)
+        sys_ = assemble(m)  # the numpy assembly: MuJoCo's linearisation to 1e-10, without a compile
         md = linear.modes(sys_)
         ids = modeid.identify(m, sys_, md)
-        ps = ParametricSystem.build(m, sys_)
-        base = ps.seat_level()
-        opt = ps.seat_level(ps.ratios_to_values(paper.TABLE4_RATIOS))
+        c = claim(m, sys_)
         rows.append(y)
-        levels.append(base)
-        deltas.append(opt - base)
+        levels.append(c.seat_db)
+        deltas.append(c.seat_delta_db)
+        floor.append(c.floor_delta_db)
         for k in extra:
             extra[k].append(md.frequency_hz[ids.index(k)])
         if progress:
             progress(len(rows), n)
     return UncertaintyResult(tuple(p.name for p in params), np.array(rows), np.array(levels), np.array(deltas),
-                             {k: np.array(v) for k, v in extra.items()}, len(rows) / max(tried, 1))
+                             {k: np.array(v) for k, v in extra.items()}, len(rows) / max(tried, 1), np.array(floor))
 
 
 def _current(model: Model, p: Parameter) -> float:

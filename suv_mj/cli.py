@@ -282,8 +282,9 @@ def cmd_calibrate(args) -> int:
                               progress=None if args.json else lambda i, n: _progress(f"  sample {i}/{n}"))
         with folder:
             atomic_write_text(folder.path / "uncertainty.md", res.table())
-            cols = ["seat_level_db", "paper_optimum_delta_db", *res.untabulated_hz, *res.names]
-            data = np.column_stack([res.seat_level_db, res.paper_optimum_delta_db,
+            cols = ["seat_level_db", "paper_optimum_delta_db", "paper_optimum_floor_delta_db", *res.untabulated_hz,
+                    *res.names]
+            data = np.column_stack([res.seat_level_db, res.paper_optimum_delta_db, res.paper_optimum_floor_delta_db,
                                     *res.untabulated_hz.values(), res.samples])
             atomic_write_text(folder.path / "uncertainty.csv", ",".join(cols) + "\n" + "\n".join(
                 ",".join(f"{v:.8g}" for v in row) for row in data) + "\n")
@@ -292,6 +293,7 @@ def cmd_calibrate(args) -> int:
         summary = {"samples": len(res.seat_level_db), "acceptance": res.acceptance,
                    "seat_level_db": _spread(res.seat_level_db),
                    "paper_optimum_delta_db": _spread(res.paper_optimum_delta_db),
+                   "paper_optimum_floor_delta_db": _spread(res.paper_optimum_floor_delta_db),
                    "untabulated_hz": {k: _spread(v) for k, v in res.untabulated_hz.items()},
                    "run_dir": str(folder.target)}
         print(json.dumps(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")

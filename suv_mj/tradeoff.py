@@ -23,7 +23,7 @@ __all__ = ["SECTION", "ParetoFront", "ParetoPoint", "calibration_notes", "implie
            "bushing_sweep", "report_section", "section", "write_front"]
 
 #: The claim weights swept by default: 0 is the modal-only calibration.
-WEIGHTS = (0.0, 0.1, 0.3, 1.0, 3.0, 10.0)
+WEIGHTS = (0.0, 0.1, 0.3, 0.5, 0.7, 1.0, 3.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -272,6 +272,16 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
                   "| change | default (claim) | modal |", "|---|---|---|"]
         for k in md:
             lines.append(f"| {k} | {md[k][0]:+.2f} / {md[k][1]:+.2f} | {mm[k][0]:+.2f} / {mm[k][1]:+.2f} |")
+        single = [k for k in md if "(" not in k]
+        matter = [k for k in single if abs(md[k][0]) >= 1.0]
+        small = [k for k in single if abs(md[k][0]) < 1.0]
+        lines += ["", "Design guide (default model): what matters is "
+                  + (", ".join(f"{k} ({md[k][0]:+.1f} dB alone)" for k in matter) or "no single change")
+                  + "; each of the others moves the seat level by less than 1 dB alone ("
+                  + ", ".join(small) + "). The mechanism is the radiator as a vibration absorber on the front "
+                  "end: its bushings set its bounce frequency relative to the idle frequency, its hoses (fore-aft "
+                  "in this geometry) no longer feed engine motion into it, and the intercooler, already near the "
+                  "idle frequency, adds little."]
         lines += ["", "### The measurement that decides between the two models", "",
                   "Predictions of the default (`models/suv_idle.toml`) and the modal-only model "
                   "(`models/suv_idle_modal.toml`), present design at idle unless stated:", "",
@@ -328,8 +338,9 @@ def _summary(model: Model, calib: Calibration) -> dict[str, str]:
                 f"{opt['radiator.bounce']:.1f} / {opt['intercooler.bounce']:.1f} Hz"}
 
 
-def report_section(models_dir: str | Path | None = None) -> str:
-    """Markdown for the reproduction report: the two shipped calibrations side by side, and the Pareto front."""
+def report_section(models_dir: str | Path | None = None, samples: int = 40) -> str:
+    """Markdown for the reproduction report: the two shipped calibrations side by side, the Pareto front, and
+    the spread of the claim over ``samples`` geometries that keep the default's fitted modes in tolerance."""
     from .model import DEFAULT_MODEL_PATH, load
 
     here = Path(models_dir) if models_dir is not None else DEFAULT_MODEL_PATH.parent
@@ -351,4 +362,12 @@ def report_section(models_dir: str | Path | None = None) -> str:
     if (here / "pareto.json").exists():
         lines += ["", "Pareto front between the modal tables and the claim (`suv-mj calibrate --pareto`):", "",
                   ParetoFront.load(here / "pareto.json").table()]
+    if samples:
+        from .calibrate import uncertainty
+
+        calib = load_calibration(here / "calibration.toml")
+        res = uncertainty(load(here / "suv_idle.toml"), calib, samples)
+        lines += ["", "How firmly the tables hold the claim: geometries around the default that keep every fitted "
+                  f"mode in tolerance (`suv-mj calibrate --uncertainty`, all {len(calib.parameters)} parameters):",
+                  "", res.table()]
     return "\n".join(lines) + "\n"
