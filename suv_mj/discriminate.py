@@ -14,7 +14,7 @@ import numpy as np
 
 from .model import Model
 
-__all__ = ["Predictions", "predictions", "table"]
+__all__ = ["Predictions", "decisive", "predictions", "table"]
 
 
 @dataclass(frozen=True)
@@ -78,3 +78,12 @@ def table(a: Model, b: Model, names: tuple[str, str] = ("default", "modal")) -> 
         vb = pb[k][0]
         lines.append(f"| {k} | {va:.2f} | {vb:.2f} | {va - vb:+.2f} | {unit} |")
     return "\n".join(lines) + "\n"
+
+
+def decisive(a: Model, b: Model) -> tuple[str, float, float]:
+    """The relative level (dB, independent of the torque share and the dB reference) the two models put furthest
+    apart: (quantity, value in ``a``, value in ``b``)."""
+    pa, pb = predictions(a).values, predictions(b).values
+    rel = [k for k, (_, unit) in pa.items() if unit == "dB" and "minus seat" in k]
+    k = max(rel, key=lambda q: abs(pa[q][0] - pb[q][0]))
+    return k, pa[k][0], pb[k][0]

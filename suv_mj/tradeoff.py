@@ -1,9 +1,9 @@
 """The trade-off between the modal tables and the paper's design claim: a Pareto front over the claim's weight.
 
 Each point of the front is the calibration refitted with the claim (−9 dB at the seat for Table 4's
-optimum, cabin floor ≤ −7 dB) at one weight (the better of a start from the prior and one from the previous weight's optimum); for each
-it records the worst Table 3 / Table 5 error, the claim's two measures and the optimal design's radiator
-and intercooler bounce frequencies, which carry the conflict.
+optimum, cabin floor ≤ −7 dB) at one weight (the better of a start from the prior and one from the
+previous weight's optimum); each records the worst Table 3 / Table 5 error, the claim's two measures and
+the optimal design's radiator and intercooler bounce frequencies, which carry the conflict.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ import numpy as np
 from .calibrate import Calibration, _target_residuals, apply, calibrate, frequencies, optimal_design
 from .model import Model
 
-__all__ = ["SECTION", "ParetoFront", "ParetoPoint", "calibration_notes", "implied_hose_share", "mechanism", "pareto", "point",
-           "bushing_sweep", "report_section", "section", "write_front"]
+__all__ = ["SECTION", "WEIGHTS", "ParetoFront", "ParetoPoint", "bushing_sweep", "calibration_notes",
+           "implied_hose_share", "mechanism", "pareto", "point", "report_section", "section", "write_front"]
 
 #: The claim weights swept by default: 0 is the modal-only calibration.
 WEIGHTS = (0.0, 0.1, 0.3, 0.5, 0.7, 1.0, 3.0, 10.0)
@@ -265,7 +265,7 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
                   "the paper's optimum sits on the flank of that notch, so the 9 dB hangs on the bushing "
                   "stiffness to within a few per cent."]
     if default is not None and modal is not None:
-        from .discriminate import table
+        from .discriminate import decisive, table
 
         md, mm = mechanism(default), mechanism(modal)
         lines += ["", "### Mechanism: each of Table 4's ratios alone (seat / cabin-floor change, dB)", "",
@@ -286,6 +286,12 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
                   "Predictions of the default (`models/suv_idle.toml`) and the modal-only model "
                   "(`models/suv_idle_modal.toml`), present design at idle unless stated:", "",
                   table(default, modal)]
+        k, va, vb = decisive(default, modal)
+        lines += [f"The decisive one: the {k} — {va:.1f} dB in the default, {vb:.1f} dB in the modal model, "
+                  f"{abs(va - vb):.1f} dB apart. Two accelerometers at idle measure it (a level difference, so "
+                  "neither the unpublished share of the gas torque nor the dB reference enters). A static "
+                  "stiffness test of a radiator hose along x and along z tells the same story: the default "
+                  "puts nearly all of its stiffness along x, the modal model all along z."]
     return "\n".join(lines) + "\n"
 
 

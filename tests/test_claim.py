@@ -94,3 +94,14 @@ def test_pareto_table_is_generated():
         for k in ("table3_max", "table5_max", "seat_delta_db", "floor_delta_db", "radiator_bounce_opt_hz"):
             assert getattr(again, k) == pytest.approx(getattr(p, k), rel=1e-9, abs=1e-9), k
     assert (MODELS / "pareto.png").exists()
+
+
+def test_deciding_measurement_matches_mujoco(model):
+    """The engine-mount active-side level (numpy) equals MuJoCo's with the accelerometer moved there."""
+    from suv_mj import discriminate
+
+    p = model.connector("powertrain.engine_mount").points[0]
+    k = "engine-mount active side (powertrain) minus seat, vertical acceleration at idle"
+    ours = discriminate.predictions(model).values[k][0]
+    probe = model.with_values({"seat.body": "powertrain", "seat.point": p})
+    assert ours == pytest.approx(linear.seat_level(probe)[0] - linear.seat_level(model)[0], abs=1e-6)

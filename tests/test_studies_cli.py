@@ -53,6 +53,11 @@ def test_study_optimize_and_sensitivity_json(tmp_path, capsys):
     o = json.loads(capsys.readouterr().out)
     assert {"baseline_db", "optimum_db", "delta_db", "variables"} <= set(o)
     assert set(o["variables"]) == set(DESIGN_VARIABLES) and o["confirmed_in_time_domain"]
+    from suv_mj import claim
+    from suv_mj.model import load
+
+    # Issue 12: the optimiser reaches at least the paper's optimum (Table 4's ratios, the claim's -9 dB).
+    assert o["delta_db"] <= claim.claim(load()).seat_delta_db + 1e-6
     assert {
         "optimize.csv",
         "optimize.json",
