@@ -217,8 +217,8 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
             modal: Model | None = None) -> str:
     """The generated Markdown section: the table, the figure, the conflicts the front shows and, given both
     shipped models, the mechanism and the measurement that decides between them."""
-    meets = [p for p in front.points if p.claim_distance_db <= 1.0 and p.floor_delta_db <= -7.0]
-    seat_only = [p for p in front.points if p.claim_distance_db <= 1.0 and p.floor_delta_db > -7.0]
+    meets = [p for p in front.points if abs(p.seat_delta_db + 9.0) <= 1.0 and p.floor_delta_db <= -7.0]
+    seat_only = [p for p in front.points if abs(p.seat_delta_db + 9.0) <= 1.0 and p.floor_delta_db > -7.0]
     lines = [SECTION, "", "Each row refits the calibration (the better of a start from the prior and one from the previous row's geometry) with the claim's residuals "
              "weighted as shown; weight 0 fits Tables 3 and 5 only. Errors are over the fitted modes; the figure's "
              "distance from the claim is max(|seat change + 9 dB|, cabin-floor change + 7 dB). "
