@@ -67,6 +67,9 @@ class Calibration:
     exclude: tuple[str, ...] = ()
     exclude_table5: tuple[str, ...] = ()
     exclude_reason: str = ""
+    claim_weight: float = 0.0
+    claim_tolerance_db: float = 1.0
+    floor_claim_db: float = -7.0
     source: str = ""
 
     def targeted(self) -> tuple[np.ndarray, np.ndarray]:
@@ -116,7 +119,7 @@ def load_calibration(path: str | Path | None = None) -> Calibration:
             raise ModelError(f"{where} ({par.name}): prior {par.prior} is not inside the bounds [{lo}, {hi}]")
         params.append(par)
     known = {"seed", "starts", "regularization", "table3_tolerance", "table5_tolerance", "exclude", "exclude_table5",
-             "exclude_reason"}
+             "exclude_reason", "claim_weight", "claim_tolerance_db", "floor_claim_db"}
     for k in settings:
         if k not in known:
             raise ModelError(f"{path}: settings.{k}: unknown key")
@@ -132,26 +135,47 @@ def load_calibration(path: str | Path | None = None) -> Calibration:
 def apply(model: Model, params: Sequence[Parameter], x: Sequence[float]) -> Model:
     """The model with parameter values ``x`` written into it (geometry changes: fast, no unit parsing)."""
     changes: dict[str, np.ndarray] = {}
+    # A direction is e = (sin a cos b, sin b, cos a cos b): a = tilt in x-z, b = lean toward y. A tilt the
+    # parameters leave out keeps the angle the model has, so a lone tilt_yz or tilt_xz is the plain
+    # vertical turned in its plane, as before, and the two compose when both are freed.
+    angles: dict[tuple[str, tuple[int, ...]], list[float]] = {}
     for p, v in zip(params, x):
         arr = changes.get(p.key)
         if arr is None:
-            arr = np.array(model.values[p.key], dtype=float)
+            arr = changes[p.key] = np.array(model.values[p.key], dtype=float)
         for t, sign in zip(p.targets, p.target_signs()):
             if p.kind == "component":
                 arr[t] = sign * v
-            else:
-                a = math.radians(v)
-                arr[t] = ([0.0, sign * math.sin(a), math.cos(a)] if p.kind == "tilt_yz"
-                          else [sign * math.sin(a), 0.0, math.cos(a)])
-        changes[p.key] = arr
+                continue
+            ab = angles.get((p.key, t))
+            if ab is None:
+                ab = angles[(p.key, t)] = list(_angles(arr[t]))
+            ab[0 if p.kind == "tilt_xz" else 1] = sign * math.radians(v)
+    for (key, t), (a, b) in angles.items():
+        changes[key][t] = [math.sin(a) * math.cos(b), math.sin(b), math.cos(a) * math.cos(b)]
     return model.with_values(changes)
 
 
-def frequencies(model: Model) -> dict[str, float]:
-    """Natural frequencies (Hz) by mode id."""
-    sys_ = linear.linearize(model)
-    md = linear.modes(sys_)
-    return dict(zip(modeid.identify(model, sys_, md), md.frequency_hz.tolist()))
+def _angles(e: np.ndarray) -> tuple[float, float]:
+    """(tilt in x-z, lean toward y) of the unit direction ``e``, radians (inverse of :func:`apply`'s map)."""
+    e = np.asarray(e, dtype=float) / np.linalg.norm(e)
+    return math.atan2(e[0], e[2]), math.asin(max(-1.0, min(1.0, e[1])))
+
+
+def frequencies(model: Model, *, mujoco: bool = False) -> dict[str, float]:
+    """Natural frequencies (Hz) by mode id: from the fast numpy assembly, or MuJoCo's linearisation.
+
+    The two agree to about 1e-10 (``tests/test_assembly.py``); the fit uses the fast one.
+    """
+    from .assembly import assemble
+
+    sys_ = linear.linearize(model) if mujoco else assemble(model)
+    L = np.linalg.cholesky(sys_.M)
+    Linv = np.linalg.inv(L)
+    w2, psi = np.linalg.eigh(Linv @ sys_.K @ Linv.T)  # undamped modes only: the tables are eq. 26's roots
+    f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
+    md = linear.Modes(f, Linv.T @ psi, np.zeros_like(f), f, np.zeros((len(f), len(f)), complex))
+    return dict(zip(modeid.identify(model, sys_, md), f.tolist()))
 
 
 def optimal_design(model: Model) -> Model:
@@ -178,9 +202,27 @@ def residuals(model: Model, calib: Calibration, x: np.ndarray, *, only: Sequence
     t3, t5 = calib.targeted()
     if only is not None:
         t3 = t5 = np.array([k in only for k in paper.TABLE3])
-    r3, r5 = _target_residuals(apply(model, params, x))
+    m = apply(model, params, x)
+    r3, r5 = _target_residuals(m)
     prior = calib.regularization * (np.asarray(x) - calib.prior(params)) / (hi - lo)
-    return np.concatenate([r3[t3] / calib.table3_tolerance, r5[t5] / calib.table5_tolerance, prior])
+    out = [r3[t3] / calib.table3_tolerance, r5[t5] / calib.table5_tolerance]
+    if calib.claim_weight > 0:
+        out.append(calib.claim_weight * claim_residuals(m, calib))
+    return np.concatenate(out + [prior])
+
+
+def claim_residuals(model: Model, calib: Calibration) -> np.ndarray:
+    """The design claim as residuals (in units of ``calib.claim_tolerance_db``), before the claim's weight.
+
+    Seat change minus −9 dB; cabin-floor change above ``floor_claim_db`` (one-sided); seat change moving
+    by more than 1 dB under 5 cm seat moves (one-sided).
+    """
+    from .claim import CLAIM_DB, claim
+
+    c = claim(model)
+    tol = calib.claim_tolerance_db
+    return np.array([(c.seat_delta_db - CLAIM_DB) / tol, max(0.0, c.floor_delta_db - calib.floor_claim_db) / tol,
+                     max(0.0, c.seat_spread_db - 1.0) / tol])
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,6 +239,7 @@ class CalibrationResult:
     pinned: tuple[str, ...]
     free: tuple[str, ...]
     starts: tuple[float, ...] = field(default=())
+    claim: dict = field(default_factory=dict)
 
     def missed(self) -> tuple[str, ...]:
         """Targeted (not excluded) modes outside their tolerance in either table."""
@@ -225,6 +268,13 @@ class CalibrationResult:
                   f"{int(np.sum(self.singular_values > 1))} combinations are confined by the data (value > 1).", "",
                   f"Pinned by the data (weight > 0.5 in those combinations): {', '.join(self.pinned) or 'none'}.", "",
                   f"Left free by the data (held by the prior): {', '.join(self.free) or 'none'}."]
+        if self.claim:
+            k = self.claim
+            lines += ["", f"Design claim (Table 4's optimum, target -9 dB at the seat, cabin floor <= "
+                      f"{c.floor_claim_db:g} dB; claim weight {c.claim_weight:g}): seat change "
+                      f"{k['seat_delta_db']:+.2f} dB, cabin-floor RMS change {k['floor_delta_db']:+.2f} dB, "
+                      f"seat change moves by at most {k['seat_spread_db']:.2f} dB for 5 cm seat moves; "
+                      f"present seat level {k['seat_db']:.2f} dB."]
         return "\n".join(lines) + "\n"
 
 
@@ -233,14 +283,17 @@ def _start_key(model: Model, calib: Calibration, x0: np.ndarray, max_nfev: int) 
     import hashlib
     import json
 
-    spec = json.dumps([model.digest, repr(calib.parameters), calib.regularization, calib.table3_tolerance,
-                       calib.table5_tolerance, calib.exclude, calib.exclude_table5, max_nfev, x0.tolist()])
+    spec = [model.digest, repr(calib.parameters), calib.regularization, calib.table3_tolerance,
+            calib.table5_tolerance, calib.exclude, calib.exclude_table5, max_nfev, x0.tolist()]
+    if calib.claim_weight > 0:  # keeps the keys of modal-only checkpoints as they were
+        spec += [calib.claim_weight, calib.claim_tolerance_db, calib.floor_claim_db]
+    spec = json.dumps(spec)
     return hashlib.sha256(spec.encode()).hexdigest()
 
 
 def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, max_nfev: int = 200,
-              progress: Callable[[str], None] | None = None, checkpoint: str | Path | None = None
-              ) -> CalibrationResult:
+              progress: Callable[[str], None] | None = None, checkpoint: str | Path | None = None,
+              x0: np.ndarray | None = None, bar: bool = False) -> CalibrationResult:
     """Bounded multi-start least squares (scipy ``least_squares``, trust-region reflective), seeded.
 
     The first start is the prior; the others are drawn uniformly inside the bounds with ``calib.seed``.
@@ -260,6 +313,10 @@ def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, ma
     checkpoint : path, optional
         A JSON-lines file that gets each start's result as it completes; starts already in it (same model,
         settings and initial point) are not run again, so an interrupted calibration resumes.
+    x0 : array, optional
+        The first start (default: the prior); the others are drawn as always.
+    bar : bool
+        Show a tqdm progress bar on stderr (starts, with the evaluations of the running one).
     """
     import json
 
@@ -269,8 +326,21 @@ def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, ma
     lo, hi = calib.bounds()
     n_starts = calib.starts if starts is None else starts
     rng = np.random.default_rng(calib.seed)
-    x0s = [calib.prior()] + [lo + rng.random(len(lo)) * (hi - lo) for _ in range(n_starts - 1)]
-    fun = lambda x: residuals(model, calib, x)  # noqa: E731
+    first = calib.prior() if x0 is None else np.clip(np.asarray(x0, dtype=float), lo, hi)
+    x0s = [first] + [lo + rng.random(len(lo)) * (hi - lo) for _ in range(n_starts - 1)]
+    evals = [0]
+    pbar = None
+    if bar:
+        from tqdm import tqdm
+
+        pbar = tqdm(total=len(x0s), unit="start", desc="calibrate", leave=False, dynamic_ncols=True)
+
+    def fun(x):
+        evals[0] += 1
+        if pbar is not None and evals[0] % 64 == 0:
+            pbar.set_postfix_str(f"{evals[0]} evaluations", refresh=True)
+        return residuals(model, calib, x)
+
     done: dict[str, dict] = {}
     if checkpoint is not None and Path(checkpoint).exists():
         for line in Path(checkpoint).read_text().splitlines():
@@ -299,10 +369,14 @@ def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, ma
                     fh.flush()
                     os.fsync(fh.fileno())
         costs.append(cost)
+        if pbar is not None:
+            pbar.update(1)
         if progress:
             progress(f"start {i + 1}/{len(x0s)}: cost {cost:.4g}{note}")
         if cost < best_cost:
             best_x, best_cost = x_i, cost
+    if pbar is not None:
+        pbar.close()
     if best_x is None:
         raise ModelError(f"{calib.source}: no start of the calibration converged")
     x = best_x
@@ -320,8 +394,11 @@ def calibrate(model: Model, calib: Calibration, *, starts: int | None = None, ma
     pinned = tuple(p.name for p, w in zip(params, weight) if w > 0.5)
     free = tuple(p.name for p, w in zip(params, weight) if w <= 0.5)
     exp = lambda r: {k: math.expm1(v) for k, v in zip(paper.TABLE3, r)}  # noqa: E731
+    from .claim import claim
+
     return CalibrationResult(calib, x, float(best_cost), exp(r3), {k: math.expm1(v) for k, v in
-                             zip(paper.TABLE5_OPTIMAL, r5)}, on_bound, sv, pinned, free, tuple(costs))
+                             zip(paper.TABLE5_OPTIMAL, r5)}, on_bound, sv, pinned, free, tuple(costs),
+                             claim(fitted).to_json())
 
 
 def _jacobian(fun: Callable, x: np.ndarray, lo: np.ndarray, hi: np.ndarray, rel: float = 0.005) -> np.ndarray:
@@ -388,6 +465,7 @@ class UncertaintyResult:
     paper_optimum_delta_db: np.ndarray
     untabulated_hz: dict
     acceptance: float
+    paper_optimum_floor_delta_db: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def table(self) -> str:
         def row(label, v, unit):
@@ -397,6 +475,8 @@ class UncertaintyResult:
                  "| prediction | median | 5 % | 95 % | min | max | unit |", "|---|---|---|---|---|---|---|",
                  row("seat level at 27.7 Hz", self.seat_level_db, "dB"),
                  row("paper optimum (Table 4 ratios), level change", self.paper_optimum_delta_db, "dB")]
+        if len(self.paper_optimum_floor_delta_db):
+            lines.append(row("paper optimum, cabin-floor RMS change", self.paper_optimum_floor_delta_db, "dB"))
         for k, v in self.untabulated_hz.items():
             lines.append(row(f"{k} (not in the tables)", v, "Hz"))
         return "\n".join(lines) + "\n"
@@ -430,7 +510,8 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, step: float = 0.02,
     ``n`` accepted samples are returned.
     ``model`` must already hold the calibrated values (the walk starts from it).
     """
-    from .parametric import ParametricSystem
+    from .assembly import assemble
+    from .claim import claim
 
     params = calib.parameters
     lo, hi = calib.bounds(params)
@@ -440,7 +521,8 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, step: float = 0.02,
     reference = tuple(np.abs(np.expm1(r)) for r in _target_residuals(start))
     if not _within(start, calib, reference):  # pragma: no cover - cannot fail by construction
         raise ModelError("the starting model is not admitted")
-    rows, levels, deltas, extra = [], [], [], {k: [] for k in ("floor.roll", "floor.bending_2", "floor.torsion_2")}
+    rows, levels, deltas, floor = [], [], [], []
+    extra = {k: [] for k in ("floor.roll", "floor.bending_2", "floor.torsion_2")}
     tried = accepted_recent = 0
     while len(rows) < n and tried < 50 * n:
         tried += 1
@@ -456,21 +538,20 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, step: float = 0.02,
             continue
         x = y
         accepted_recent += 1
-        sys_ = linear.linearize(m)
+        sys_ = assemble(m)  # the numpy assembly: MuJoCo's linearisation to 1e-10, without a compile
         md = linear.modes(sys_)
         ids = modeid.identify(m, sys_, md)
-        ps = ParametricSystem.build(m, sys_)
-        base = ps.seat_level()
-        opt = ps.seat_level(ps.ratios_to_values(paper.TABLE4_RATIOS))
+        c = claim(m, sys_)
         rows.append(y)
-        levels.append(base)
-        deltas.append(opt - base)
+        levels.append(c.seat_db)
+        deltas.append(c.seat_delta_db)
+        floor.append(c.floor_delta_db)
         for k in extra:
             extra[k].append(md.frequency_hz[ids.index(k)])
         if progress:
             progress(len(rows), n)
     return UncertaintyResult(tuple(p.name for p in params), np.array(rows), np.array(levels), np.array(deltas),
-                             {k: np.array(v) for k, v in extra.items()}, len(rows) / max(tried, 1))
+                             {k: np.array(v) for k, v in extra.items()}, len(rows) / max(tried, 1), np.array(floor))
 
 
 def _current(model: Model, p: Parameter) -> float:
@@ -479,5 +560,5 @@ def _current(model: Model, p: Parameter) -> float:
     v, sign = arr[p.targets[0]], p.target_signs()[0]
     if p.kind == "component":
         return float(sign * v)
-    horizontal = v[1] if p.kind == "tilt_yz" else v[0]
-    return math.degrees(math.atan2(sign * horizontal, v[2]))
+    a, b = _angles(v)
+    return math.degrees(sign * (b if p.kind == "tilt_yz" else a))

@@ -52,6 +52,9 @@ def _parser() -> argparse.ArgumentParser:
     cal.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     cal.add_argument("--resume", action="store_true",
                      help="continue the interrupted calibration of --out DIR from its finished starts")
+    cal.add_argument("--pareto", action="store_true",
+                     help="no fit of the model: sweep the design claim's weight, write the Pareto front "
+                          "(models/pareto.json, pareto.png, the section of CALIBRATION.md) unless --dry-run")
     modes = sub.add_parser("modes", parents=[common], help="natural frequencies (MuJoCo, Lagrange) vs Table 3")
     modes.add_argument("--energy", action="store_true",
                        help="add energy shares per mode and modal contributions at the idle frequency")
@@ -251,6 +254,14 @@ def cmd_frf(args) -> int:
     return 0
 
 
+def _kept_section(notes: Path) -> str:
+    """The generated Pareto section of ``notes``, kept when the calibration report above it is rewritten."""
+    from .tradeoff import SECTION
+
+    text = notes.read_text() if notes.exists() else ""
+    return text[text.index(SECTION):] if SECTION in text else ""
+
+
 def cmd_calibrate(args) -> int:
     from . import calibrate as cal
     from .io import atomic_write_text
@@ -277,8 +288,9 @@ def cmd_calibrate(args) -> int:
                               progress=None if args.json else lambda i, n: _progress(f"  sample {i}/{n}"))
         with folder:
             atomic_write_text(folder.path / "uncertainty.md", res.table())
-            cols = ["seat_level_db", "paper_optimum_delta_db", *res.untabulated_hz, *res.names]
-            data = np.column_stack([res.seat_level_db, res.paper_optimum_delta_db,
+            cols = ["seat_level_db", "paper_optimum_delta_db", "paper_optimum_floor_delta_db", *res.untabulated_hz,
+                    *res.names]
+            data = np.column_stack([res.seat_level_db, res.paper_optimum_delta_db, res.paper_optimum_floor_delta_db,
                                     *res.untabulated_hz.values(), res.samples])
             atomic_write_text(folder.path / "uncertainty.csv", ",".join(cols) + "\n" + "\n".join(
                 ",".join(f"{v:.8g}" for v in row) for row in data) + "\n")
@@ -287,11 +299,21 @@ def cmd_calibrate(args) -> int:
         summary = {"samples": len(res.seat_level_db), "acceptance": res.acceptance,
                    "seat_level_db": _spread(res.seat_level_db),
                    "paper_optimum_delta_db": _spread(res.paper_optimum_delta_db),
+                   "paper_optimum_floor_delta_db": _spread(res.paper_optimum_floor_delta_db),
                    "untabulated_hz": {k: _spread(v) for k, v in res.untabulated_hz.items()},
                    "run_dir": str(folder.target)}
         print(json.dumps(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")
         return 0
     say = (lambda m: None) if args.json else (lambda m: _progress(f"  {m}"))
+    if args.pareto:  # the trade-off between the modal tables and the design claim (models/CALIBRATION.md)
+        from .model import DEFAULT_MODEL_PATH, load
+        from .tradeoff import write_front
+
+        second = (Path(args.model) if args.model else DEFAULT_MODEL_PATH).with_name("suv_idle_modal.toml")
+        out = write_front(model, calib, folder, write_models=not args.dry_run, progress=say,
+                          modal=load(second) if second.exists() else None)
+        print(json.dumps(out) if args.json else out["table"] + f"\nrun folder: {folder.target}")
+        return 0
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out DIR: the run folder of the interrupted calibration")
     from .runs import RunLock
@@ -316,7 +338,7 @@ def _calibrate_locked(args, model, calib, folder, say) -> int:
     checkpoint = staging / "calibration_starts.jsonl"
     say(f"calibrating {len(calib.fitted)} parameters against Tables 3 and 5 ...")
     res = cal.calibrate(model, calib, starts=args.starts, max_nfev=args.max_evals, progress=say,
-                        checkpoint=checkpoint)
+                        checkpoint=checkpoint, bar=not args.json)
     report = res.report()
     if calib.exclude and not args.no_feasibility:
         say(f"feasibility: the joint fit with {', '.join(calib.exclude)} put back ...")
@@ -334,11 +356,15 @@ def _calibrate_locked(args, model, calib, folder, say) -> int:
             text = cal.write_calibrated(model_path, model, res)
             check = folder.path / "calibrated.toml"
             atomic_write_text(check, text)
-            calibrated = load(check)  # the rewritten file must load before it replaces the model file
+            load(check)  # the rewritten file must load before it replaces the model file
             atomic_write_text(model_path, text)
+            calibrated = load(model_path)  # the MJCF names the model file it came from
             if model_path.with_suffix(".xml").exists():
                 mjcf.write(calibrated, model_path.with_suffix(".xml"))
-            atomic_write_text(Path(calib.source).with_name("CALIBRATION.md"), report)
+            from .tradeoff import calibration_notes
+
+            notes = calibration_notes(Path(calib.source))
+            atomic_write_text(notes, report + _kept_section(notes))
             written = str(model_path)
     import shutil
 

@@ -104,7 +104,10 @@ def cmd_whatif(args) -> int:
         base = at_engine_speed(load(args.model), args.rpm)
         pts = points_from(args, base)
         result = whatif.run(base, overrides)
+        from .claim import cabin_floor_change
+
         out = {**result.to_dict(), **whatif_points(base, variant, pts)}
+        out.update(cabin_floor_change(base, overrides))  # the design claim's second measure: the cabin floor RMS
         band_text = ""
         if args.rpm_band is not None:
             from .sweep import band_summary

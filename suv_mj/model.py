@@ -836,8 +836,10 @@ def _build(values: dict, prov: dict, decisions: dict, where: str) -> Model:
 PART_FREQUENCY_BAND = (0.1, 200.0)
 #: The most time steps the shortest converged idle run (three FFT windows) may take (36 steps per period: 3024).
 MAX_TIME_STEPS = 2_000_000
-#: A seat point farther than this (m) outside its body's box (mass centre ± size/2) is on the wrong body.
-SEAT_BOX_MARGIN = 0.3
+#: A seat point farther than this (m) outside its body's box (mass centre ± size/2) is on the wrong body. The boxes
+#: are for display and centred on the calibrated mass centre, so the shipped seat lies 0.25 m outside its box and a
+#: 5 cm move of it (the design claim's robustness check) must still pass.
+SEAT_BOX_MARGIN = 0.4
 
 
 def part_frequencies(bodies: Mapping[str, Body], connectors: Iterable[Connector],

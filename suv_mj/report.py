@@ -586,6 +586,22 @@ def _guide(r: _Results) -> Section:
     return Section("guide", "## Design guide\n\nDerived from the results above (`studies.guide`).\n\n```\n" + text + "\n```")
 
 
+def _design_claim(r: _Results) -> Section:
+    from .tradeoff import report_section
+
+    return Section("design_claim", report_section())
+
+
+def _band(r: _Results) -> Section:
+    from .studies.robust import band_markdown
+
+    text = ("## The idle-speed band\n\nThe paper evaluates every design at 27.7 Hz only; idle speed wanders by "
+            "±50–100 rpm with load. Present design, our optimum and the paper's optimum over the band "
+            "(`suv-mj sweep`, `suv-mj whatif --rpm-band`, `suv-mj study optimize --rpm-band`):\n\n"
+            + band_markdown(r.model, r.optimum, ps=r.ps).rstrip() + "\n")
+    return Section("band", text)
+
+
 def _ods(r: _Results) -> Section:
     o = r.ods
     w2 = (2 * math.pi * o.frequency_hz) ** 2
@@ -951,7 +967,7 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     if not quick:
         sections.append(_figure("paths_fig", "Transfer paths", "paths.png",
                                 "Path contributions along the seat response, and the forces into the floor."))
-    sections += [_guide(r), _ods(r)]
+    sections += [_guide(r), _ods(r), _band(r), _design_claim(r)]
     if not quick:
         sections += [_time_domain(r),
                      _figure("frf_check", "FRF cross-check", "frf_mujoco_lagrange.png",

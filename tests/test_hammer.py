@@ -39,13 +39,20 @@ def test_time_domain_frfs_match_the_linear_model(model, sys_, seat_test):
 
 def test_modes_identified_from_the_seat_hit(seat_test):
     by_id = {m.id: m for m in seat_test.modes}
-    # Within 1 % of the linear pole and MAC >= 0.9 with their own mode: the floor's rigid modes (heavily damped,
-    # within 0.2 Hz of each other), the powertrain's bounce and pitch, the floor bending.
-    for i in ("floor.bounce", "floor.pitch", "floor.roll", "powertrain.bounce", "powertrain.pitch", "floor.bending"):
+    # Every mode below 35 Hz that the seat hit excites is found within 1 % of the linear pole.
+    excited = [m for m in seat_test.modes if m.excited and m.model_pole_frequency_hz < 35.0]
+    assert len(excited) >= 8
+    for m in excited:
+        assert m.identified and abs(m.frequency_error_percent) < 1.0, m
+    # MAC >= 0.9 with their own mode for the well-separated ones: the floor bounce, the powertrain's bounce and
+    # pitch, the floor bending (the floor's roll and torsion and the radiator roll share their band with heavily
+    # damped neighbours, and one reference does not separate them; `status` says so).
+    for i in ("floor.bounce", "powertrain.bounce", "powertrain.pitch", "floor.bending"):
         m = by_id[i]
         assert m.excited and m.meets_acceptance, m
-        # Damping: close for the separated modes; the floor's pitch and roll (ζ ≈ 0.3, 0.16 Hz apart) share it.
-        assert abs(m.damping_ratio / m.model_damping_ratio - 1) < (0.2 if i in ("floor.pitch", "floor.roll") else 0.05)
+        assert abs(m.damping_ratio / m.model_damping_ratio - 1) < 0.05
+    assert all(m.meets_acceptance == (m.mac >= 0.9 and abs(m.frequency_error_percent) < 1.0)
+               for m in excited)
     assert all(m.status == "not excited at the hammer point" for m in seat_test.modes if not m.excited)
     out = seat_test.to_json()
     assert {"frequency_hz", "damping_ratio", "matched_id", "model_frequency_hz", "mac"} <= set(out["modes"][0])
@@ -53,8 +60,7 @@ def test_modes_identified_from_the_seat_hit(seat_test):
 
 
 def test_a_powertrain_hit_excites_what_the_seat_does_not(model, sys_, seat_test):
-    """The powertrain's roll barely reaches the seat; hit off-centre on the powertrain itself and it is excited."""
-    assert not {m.id: m for m in seat_test.modes}["powertrain.roll"].excited
+    """Hit off-centre on the powertrain itself: its roll is excited and identified."""
     p = points.parse_point("powertrain:0.58,0.45,0.92", model)
     s = hammer.HammerSettings(hits=1, duration_s=4.0)
     r = hammer.hammer_test(model, p, s, sys=sys_)

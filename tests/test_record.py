@@ -194,7 +194,11 @@ def test_connectors_join_the_two_bodies(model, recorded, chunks):
                 q = np.array(poses[body][1][j][0], float)
                 rest = _rotate(q * [-1, -1, -1, 1], end - t)  # back to where the box is drawn at rest
                 b = model.bodies[body]
-                assert np.all(np.abs(rest - b.com) <= b.size / 2 + 1e-3), (j, i, body)
+                # The ends are magnified linearly about rest, the box turns through the magnified angle: the two
+                # differ at second order, by up to (half the box diagonal) * angle^2 / 2.
+                angle = 2 * np.arccos(min(1.0, abs(q[3])))
+                slack = 1e-3 + 0.5 * np.linalg.norm(b.size) / 2 * angle**2
+                assert np.all(np.abs(rest - b.com) <= b.size / 2 + slack), (j, i, body, angle)
     # joined, not stubs: the hoses reach from powertrain to radiator/intercooler, more than the 0.1 m site spacing
     hoses = [k for k, c in enumerate(c for c in model.connectors for _ in range(c.count)) if c.kind == "hose"]
     assert hoses and all(lengths[k] > 0.12 for k in hoses)

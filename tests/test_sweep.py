@@ -73,8 +73,14 @@ def test_sweep_at_27_7_hz_equals_whatif_frequency_domain(model):
     assert abs(s.variant_db[0] - w.frequency_domain_db) < 0.01
 
 
-def test_sweep_through_a_single_dof_resonance_matches_the_closed_form(model):
-    """A locked sub-model (intercooler bounce only, forced at its mass centre) swept through √(K/M)/2π = 31 Hz."""
+def test_sweep_through_a_single_dof_resonance_matches_the_closed_form():
+    """A locked sub-model (intercooler bounce only, forced at its mass centre) swept through √(K/M)/2π = 31 Hz.
+
+    On the modal-only model, whose lines of action are vertical, so that Table 2's k and c act in the bounce whole.
+    """
+    from suv_mj.model import DEFAULT_MODEL_PATH
+
+    model = load(DEFAULT_MODEL_PATH.with_name("suv_idle_modal.toml"))
     sub = dict(free=["intercooler.z"], drive="intercooler.z", probe=("intercooler", model.bodies["intercooler"].com))
     sys_ = linear.linearize(model, submodel=sub)
     s = sweep.sweep(model, (600, 1200), 601, sys=sys_, modes=False)
