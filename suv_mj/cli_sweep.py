@@ -27,6 +27,9 @@ def add_parser(sub, common) -> None:
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="run-up duration (s); default: the recommended sweep rate over the speed range")
     p.add_argument("--no-record", action="store_true", help="with --time-domain: skip the run-up's Rerun recording")
+    p.add_argument("--point", dest="response_points", action="append", default=[], metavar="BODY:x,y,z[:DIR]",
+                   help="sweep the level at this point (m, global at rest) in direction DIR (x, y, z or dx,dy,dz; "
+                        "default z) instead of the seat's")
     p.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
 
 
@@ -48,12 +51,27 @@ def cmd_sweep(args) -> int:
         raise UsageError(f"--duration {args.duration:g}: choose between 0.5 and 600 s")
     variant = _load(args)
     base = load(args.model) if args.overrides else variant
+    from .cli_lab import points_from
+
+    pts = points_from(args, base)
+    if len(pts) > 1:
+        raise UsageError("--point: a sweep follows one response; give --point once")
+    if pts and args.time_domain:
+        raise UsageError("--point: the run-up (--time-domain) tracks the seat's accelerometer; sweep a point "
+                         "in the frequency domain only")
     folder = RunFolder(args.out)
     from . import sweep as sw
 
+    systems = {}
+    if pts:  # the response at the point: the linear systems' output row moved there
+        from . import linear, points
+
+        systems = {"sys": points.retarget(base, linear.linearize(base), pts[0])}
+        if args.overrides:
+            systems["variant_sys"] = points.retarget(variant, linear.linearize(variant), pts[0])
     label = " ".join(f"--{op} {t}" for op, t in args.overrides)
     result = sw.sweep(base, rpm, args.points, variant=variant if args.overrides else None, variant_label=label,
-                      band=args.rpm_band)
+                      band=args.rpm_band, **systems)
     if args.time_domain:
         from dataclasses import replace
 
@@ -69,11 +87,13 @@ def cmd_sweep(args) -> int:
             from .runup_record import record_run_up
 
             record_run_up(variant, result.runup, folder.path / "runup.rrd")
-    out = {**result.to_json(), "run_dir": str(folder.target)}
+    out = {**result.to_json(), **({"point": pts[0].to_json()} if pts else {}), "run_dir": str(folder.target)}
     if args.json:
         print(json.dumps(out))
     else:
         print(result.table())
+        if pts:
+            print(f"  response at --point {pts[0].label} (the seat_level_db columns hold its level)")
         print(f"  run folder: {folder.target} (sweep.csv, sweep.json, sweep.png, campbell.png"
               + (", runup.csv" + ("" if args.no_record else ", runup.rrd") + ")" if result.runup is not None else ")"))
     return 0

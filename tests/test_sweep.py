@@ -156,3 +156,27 @@ def test_idle_at_rpm_runs_at_the_order_frequency_in_both_domains(tmp_path):
     res = json.loads(out)
     assert res["frequency_hz"] == pytest.approx(2 * 880 / 60)
     assert abs(res["time_domain_db"] - res["frequency_domain_db"]) < 0.1
+
+
+def test_sweep_at_a_point(model, tmp_path):
+    """--point: at the seat it is the seat sweep; elsewhere it equals the point's level computed by solving the
+    steady state at each speed (points.levels), not through the sweep's eigen-decomposition."""
+    from suv_mj import points
+
+    seat = f"{model.seat.body}:" + ",".join(f"{x:.12g}" for x in model.seat.point)
+    code, out, _ = _cli("sweep", "--rpm", "780:880", "--points", "11", "--point", seat, "--json",
+                        "--out", str(tmp_path / "a"))
+    plain = sweep.sweep(model, (780, 880), 11, modes=False)
+    assert code == 0
+    np.testing.assert_allclose(json.loads(out)["seat_level_db"], plain.seat_level_db, atol=1e-9)
+    text = "rear_floor:-2.3,-0.5,0.4:x"
+    code, out, _ = _cli("sweep", "--rpm", "780:880", "--points", "11", "--point", text, "--json",
+                        "--out", str(tmp_path / "b"))
+    res = json.loads(out)
+    p = points.parse_point(text, model)
+    sys_ = linear.linearize(model)
+    ref = [points.levels(model, sys_, [p], frequency_hz=f)[0].level_db for f in res["frequency_hz"]]
+    np.testing.assert_allclose(res["seat_level_db"], ref, atol=1e-6)
+    assert res["point"]["body"] == "rear_floor"
+    code, out, err = _cli("sweep", "--point", text, "--point", seat, "--out", str(tmp_path / "c"))
+    assert code == 2 and "--point" in err and not (tmp_path / "c").exists()
