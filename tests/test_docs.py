@@ -5,6 +5,7 @@ import importlib
 import inspect
 import pkgutil
 import re
+from pathlib import Path
 
 import pytest
 
@@ -47,3 +48,52 @@ def test_public_callables_are_documented(qualname, obj):
     params = [p for p in inspect.signature(obj).parameters if p not in ("self", "cls") and not p.startswith("_")]
     missing = [p for p in params if p not in names and f"**{p}" not in section and f"*{p}" not in section]
     assert not missing, f"{qualname}: parameters not documented: {missing}"
+
+
+def test_readme_idle_example_matches_the_shipped_model():
+    """The Quick start's sample output of `suv-mj idle` holds the shipped model's numbers (it is typed, so tested)."""
+    import re
+
+    from suv_mj import linear, model as model_mod, modeid
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    m = re.search(r"seat level at ([\d.]+) Hz: ([\d.]+) dB rms re 1 um/s\^2 \(vertical, amplitude ([\d.]+) m/s\^2 peak\)\n"
+                  r"  time domain ([\d.]+) dB, frequency domain ([\d.]+) dB.*\n  lowest modes: (.*)\n", readme)
+    assert m, "README: the sample output of suv-mj idle is missing"
+    model = model_mod.load()
+    sys_ = linear.linearize(model)
+    fd_db, amp = linear.seat_level(model, sys_)
+    assert float(m.group(1)) == pytest.approx(model.excitation.frequency)
+    assert float(m.group(2)) == pytest.approx(fd_db, abs=0.01)
+    assert float(m.group(3)) == pytest.approx(abs(amp), rel=1e-3)
+    assert float(m.group(4)) == pytest.approx(fd_db, abs=0.01)
+    assert float(m.group(5)) == pytest.approx(fd_db, abs=0.0005)
+    md = linear.modes(sys_)
+    freq = dict(zip(modeid.identify(model, sys_, md), md.frequency_hz))
+    for mode_id, hz in re.findall(r"([a-z_.0-9]+) ([\d.]+) Hz", m.group(6)):
+        assert float(hz) == pytest.approx(freq[mode_id], abs=0.005), mode_id
+
+
+def test_readme_integrator_table_errors_are_current():
+    """The README's integrator table (scripts/integrator_study.py --write): every error recomputed, the default's
+    within a tenth of the convergence tolerance. Wall times are not checked."""
+    import importlib.util
+    import re
+
+    from suv_mj import linear, model as model_mod
+
+    root = Path(__file__).resolve().parent.parent
+    spec = importlib.util.spec_from_file_location("integrator_study", root / "scripts" / "integrator_study.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    text = (root / "README.md").read_text(encoding="utf-8")
+    block = text[text.index(study.MARKERS[0]):text.index(study.MARKERS[1])]
+    rows = re.findall(r"\| \**(\w+)\** \| \**(\d+)\** \| [^|]+ \| \**([+-][\d.]+|diverged)\** \|", block)
+    assert [(i, int(s)) for i, s, _ in rows] == list(study.README_ROWS)
+    base = model_mod.load()
+    exact, _ = linear.seat_level(base)
+    for integrator, spp, err in rows:
+        got, _, _ = study.level_error(base, integrator, int(spp), exact)
+        assert float(err) == pytest.approx(got, abs=2e-4), (integrator, spp)
+    got, _, _ = study.level_error(base, base.solver.integrator, base.solver.steps_per_period, exact)
+    assert abs(got) < base.solver.tolerance_db / 10
