@@ -341,7 +341,32 @@ def _summary(model: Model, calib: Calibration) -> dict[str, str]:
             "worst Table 3 error, fitted modes": f"{100 * np.max(np.abs(r3[t3])):.2f} %",
             "worst Table 5 error, fitted modes": f"{100 * np.max(np.abs(r5[t5])):.2f} %",
             "optimum radiator / intercooler bounce (Table 5: 26.7 / 28.9 Hz)":
-                f"{opt['radiator.bounce']:.1f} / {opt['intercooler.bounce']:.1f} Hz"}
+                f"{opt['radiator.bounce']:.1f} / {opt['intercooler.bounce']:.1f} Hz",
+            **_studies_summary(m)}
+
+
+def _studies_summary(model: Model) -> dict[str, str]:
+    """Our optimum, the sensitivity ranking and the ODS of ``model``: the blind predictions the two calibrations
+    make differently (the paper's own ranking and ODS are not targets)."""
+    from .ods import operating_deflection
+    from .parametric import ParametricSystem
+    from .studies import doe, optimize
+
+    ps = ParametricSystem.build(model)
+    o = optimize.run(model, confirm=False, progress=False, ps=ps)
+    anova = doe.run(model, progress=False, ps=ps).factorial_anova
+    top = sorted(zip(anova.factors, anova.share_percent), key=lambda t: -t[1])[:3]
+    ods = operating_deflection(model, ps.system())
+    parts = ("powertrain", "radiator", "intercooler")
+    moving = max(parts, key=lambda b: ods.bodies[b].peak_amplitude_m)
+    floor = ods.bodies["floor"]
+    return {"our optimum in Table 4's box: seat change (dB)": f"{o.delta_db:+.2f}",
+            "sensitivity ranking, full-factorial ANOVA (top 3, share)":
+                "<br>".join(f"`{k}` {v:.0f} %" for k, v in top),
+            "ODS at idle: floor (largest segment, dominant motion, peak)":
+                f"{floor.segment}, {floor.dominant_motion}, {1e6 * floor.peak_amplitude_m:.2f} µm",
+            "ODS at idle: the front-end part moving most (dominant motion, peak)":
+                f"{moving}, {ods.bodies[moving].dominant_motion}, {1e6 * ods.bodies[moving].peak_amplitude_m:.2f} µm"}
 
 
 def report_section(models_dir: str | Path | None = None, samples: int = 40) -> str:
