@@ -208,21 +208,26 @@ def write_idle_uff(path: Path, model, run) -> str:
 
 def cmd_compare_test(args) -> int:
     """``suv-mj compare-test PATH.uff``: measured FRFs or modes against the model at the matching points."""
-    import json
-
     from . import labtest, uff
     from .cli_common import _load
-    from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
     from .runs import RunFolder
 
     model = _load(args)
+    folder = RunFolder(args.out)  # the output is checked before the file is read and compared
     content = uff.read(args.uff_file)
-    result = labtest.compare(model, content, source=str(args.uff_file))
-    folder = RunFolder(args.out)
+    return _save_and_print(args, folder, "compare_test", labtest.compare(model, content, source=str(args.uff_file)))
+
+
+def _save_and_print(args, folder, stem: str, result) -> int:
+    """Write ``result``'s JSON, table and figure as ``stem``.json/.txt/.png into ``folder``; print JSON or the table."""
+    import json
+
+    from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
+
     with folder:
-        atomic_write_json(folder.path / "compare_test.json", result.to_json())
-        atomic_write_text(folder.path / "compare_test.txt", result.table() + "\n")
-        atomic_write_bytes(folder.path / "compare_test.png", _png(result.plot()))
+        atomic_write_json(folder.path / f"{stem}.json", _clean(result.to_json()))
+        atomic_write_text(folder.path / f"{stem}.txt", result.table() + "\n")
+        atomic_write_bytes(folder.path / f"{stem}.png", _png(result.plot()))
     out = {**result.to_json(), "run_dir": str(folder.target)}
     if args.json:
         print(json.dumps(_clean(out)))
@@ -276,25 +281,11 @@ def cmd_hammer(args) -> int:
 
 def cmd_compare(args) -> int:
     """``suv-mj compare RUN_A RUN_B``: print, plot and save the differences between two run folders."""
-    import json
-
     from .compare import compare
-    from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
     from .runs import RunFolder
 
-    result = compare(args.run_a, args.run_b)
     folder = RunFolder(args.out)
-    with folder:
-        atomic_write_json(folder.path / "compare.json", _clean(result.to_json()))
-        atomic_write_text(folder.path / "compare.txt", result.table() + "\n")
-        atomic_write_bytes(folder.path / "compare.png", _png(result.plot()))
-    out = {**result.to_json(), "run_dir": str(folder.target)}
-    if args.json:
-        print(json.dumps(_clean(out)))
-    else:
-        print(result.table())
-        print(f"  run folder: {folder.target}")
-    return 0
+    return _save_and_print(args, folder, "compare", compare(args.run_a, args.run_b))
 
 
 def _png(fig) -> bytes:

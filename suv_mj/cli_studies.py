@@ -294,7 +294,8 @@ def _run_study(args, module, model, store):
     if name == "optimize" and args.rpm_band is not None:
         from .studies import robust
 
-        r = robust.run(model, band=args.rpm_band, objective=args.band_objective, seed=args.seed, **kw)
+        probe = None if target is None else (target.body, target.position, target.direction)
+        r = robust.run(model, band=args.rpm_band, objective=args.band_objective, seed=args.seed, probe=probe, **kw)
         d = doe.run(model, **kw)
         extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r.nominal)
         return r, extra

@@ -86,3 +86,12 @@ def test_readme_band_table_is_current(model, ps, nominal):
     _, block = _readme_block()
     table = robust.band_markdown(model, nominal, ps=ps).rstrip()
     assert table in block, "README band block is stale: uv run python scripts/band_readme.py --write"
+
+
+def test_robust_search_over_chosen_variables(model, ps):
+    """--vars with --rpm-band: the robust search runs over the chosen variables, and its worst case is no higher
+    than the nominal optimum's over the same variables."""
+    space = DesignSpace.from_specs(ps, ["powertrain.engine_mount.stiffness:0.5:2"])
+    r = robust.run(model, space=space, ps=ps, progress=False, confirm=False, popsize=6, maxiter=30)
+    assert len(r.ratios["robust"]) == 1
+    assert np.max(r.levels["robust"]) <= np.max(r.levels["nominal"]) + 1e-9

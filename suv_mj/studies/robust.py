@@ -222,6 +222,8 @@ def run(
     confirm: bool = True,
     ps: ParametricSystem | None = None,
     nominal: optimize.OptimizeResult | None = None,
+    space: DesignSpace | None = None,
+    probe=None,
 ) -> RobustResult:
     """Nominal optimum at idle and robust optimum over ``band``, compared over the band.
 
@@ -239,14 +241,20 @@ def run(
         Confirm the nominal optimum in MuJoCo's time domain.
     nominal : OptimizeResult, optional
         The nominal optimum, if already found.
+    space : DesignSpace, optional
+        The design variables and their bounds (default Table 4's eight; ``--vars``).
+    probe : (body, position, direction), optional
+        The objective point when it is not the seat (``ps`` retargeted to it), for the nominal optimum's
+        time-domain confirmation (see :func:`suv_mj.studies.optimize.run`).
     """
     if objective not in ("max", "mean"):
         raise ValueError(f"objective {objective!r}: max or mean")
     ps = ParametricSystem.build(model) if ps is None else ps
     if nominal is None:
         nominal = optimize.run(model, store=store, workers=workers, scheduler=scheduler, progress=progress, seed=seed,
-                               popsize=popsize, maxiter=maxiter, tol=tol, confirm=confirm, ps=ps)
-    space = DesignSpace.table4(ps)
+                               popsize=popsize, maxiter=maxiter, tol=tol, confirm=confirm, ps=ps, space=space,
+                               probe=probe)
+    space = DesignSpace.table4(ps) if space is None else space
     keys = space.keys
     rpm = np.linspace(float(band[0]), float(band[1]), BAND_POINTS)
     reduce = np.max if objective == "max" else np.mean
