@@ -108,9 +108,16 @@ class ParetoFront:
         d = [p.claim_distance_db for p in self.points]
         ax.plot(d, [100 * p.table5_max for p in self.points], "o-", label="worst Table 5 error")
         ax.plot(d, [100 * p.table3_max for p in self.points], "s--", label="worst Table 3 error")
+        labels: list[tuple[float, float, list[str]]] = []  # weights whose points nearly coincide share one label
         for p, x in zip(self.points, d):
-            ax.annotate(f"w={p.weight:g}", (x, 100 * p.table5_max), textcoords="offset points", xytext=(4, 4),
-                        fontsize=7)
+            y = 100 * p.table5_max
+            near = [lab for lab in labels if abs(lab[0] - x) < 0.25 and abs(lab[1] - y) < 0.5]
+            if near:
+                near[0][2].append(f"{p.weight:g}")
+            else:
+                labels.append((x, y, [f"{p.weight:g}"]))
+        for x, y, ws in labels:
+            ax.annotate("w=" + ", ".join(ws), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
         ax.axhline(3, color="grey", lw=0.6, ls=":")
         ax.axhline(2, color="grey", lw=0.6, ls=":")
         ax.set_xlabel("distance from the claim: max(|seat change + 9|, cabin-floor change + 7) (dB)")
