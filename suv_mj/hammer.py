@@ -14,9 +14,14 @@ rectangular window on force and response: the record is long enough that every m
 (the slowest, the floor bounce at about 1 Hz with 17 % damping, to under 1 % of its start), so no exponential
 window is needed and the identified damping is not biased by one.
 
-Modes: sdypy-EMA's LSCF on all channels together (one common denominator); poles chosen headless with
-``select_closest_poles`` near the linear system's pole frequencies, modal constants by LSFD, and each
-identified mode matched by MAC to the model's linear modes. A test identifies the damped system's poles, so
+Modes: sdypy-EMA's LSCF on all channels together (one common denominator), band by band; in each band one
+pole per linear pole frequency, excited or not (a headless pick in place of the stability chart's; sdypy's
+``select_closest_poles`` gives the chart), then the modal constants by LSFD with the poles of every band and
+lower and upper residuals, and each identified mode matched by MAC to the model's linear modes. Every pole
+goes into LSFD because a pole left out, however weakly excited, puts its response onto its neighbours' constants:
+on this model the heavily damped floor pitch (ζ 0.27) next to the floor roll and the intercooler bounce
+(ζ 0.26) next to the radiator roll. The upper band ends above the second floor torsion (about 43 Hz): an edge
+just below a mode biases LSCF's poles of the modes under it. A test identifies the damped system's poles, so
 its frequency is compared with |λ|/2π of the linear system's damped eigenvalue (the undamped frequency of
 eq. 26 is listed beside it). A mode the hammer point barely excites (its share of the response at its own
 frequency below ``excitation_threshold``) is reported as not excited instead of being forced out of the noise.
@@ -33,7 +38,7 @@ from . import linear, mjcf, modeid, paper, uff
 from .model import Model, ModelError
 from .points import Point
 
-#: The FRFs are written to UFF up to this frequency (Hz): the identification band and some margin.
+#: The FRFs are written to UFF up to this frequency (Hz): the identification band.
 UFF_MAX_HZ = 50.0
 
 __all__ = ["UFF_MAX_HZ", "HammerMode", "HammerSettings", "HammerTest", "hammer_test", "pulse"]
@@ -47,8 +52,8 @@ class HammerSettings:
     ``duration_s`` per hit, ``hits`` averaged, ``noise`` relative RMS measurement noise, ``seed``,
     ``band_hz`` (low, high) shown and identified, ``bands_hz`` the LSCF bands (low Hz, high Hz, polynomial
     order, FRF form fitted), ``max_order`` a cap on the order, ``stability`` (frequency, damping) tolerances of
-    sdypy's stability chart, ``zero_padding`` factor of the FFT, ``fit_unexcited`` whether LSFD also takes the
-    poles of modes counted as not excited, ``excitation_threshold`` share below which a mode is not excited.
+    sdypy's stability chart, ``zero_padding`` factor of the FFT, ``excitation_threshold`` share below which a
+    mode is not excited (its pole is still fitted, but it is not reported as identified).
     """
 
     contact_s: float = 3e-3
@@ -58,11 +63,10 @@ class HammerSettings:
     hits: int = 4
     noise: float = 0.005
     seed: int = 0
-    band_hz: tuple = (0.3, 40.0)
-    bands_hz: tuple = ((0.3, 4.0, 16, "accelerance"), (4.0, 40.0, 40, "receptance"))
+    band_hz: tuple = (0.3, 50.0)
+    bands_hz: tuple = ((0.3, 4.0, 16, "accelerance"), (4.0, 50.0, 40, "receptance"))
     stability: tuple = (0.002, 0.1)
     zero_padding: int = 4
-    fit_unexcited: bool = False
     max_order: int = 40
     excitation_threshold: float = 0.2
 
@@ -166,7 +170,7 @@ class HammerTest:
                              "sample_rate_hz": s.sample_rate, "duration_s": s.duration_s, "hits": s.hits,
                              "noise_relative_rms": s.noise, "seed": s.seed, "window": "rectangular (none)",
                              "averaging": f"linear over {s.hits} hits", "estimator": "H1 (pyFRF)",
-                             "identification": "LSCF + LSFD (sdypy-EMA), select_closest_poles", "band_hz": list(s.band_hz),
+                             "identification": "LSCF per band + LSFD with the poles of every band (sdypy-EMA)", "band_hz": list(s.band_hz),
                              "max_order": s.max_order, "excitation_threshold": s.excitation_threshold},
                 "channels": len(self.channels), "modes": [m.to_json() for m in self.modes],
                 "identified": sum(m.identified for m in self.modes),
@@ -323,6 +327,7 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
     import contextlib
     import io
     import time
+    import types
     import warnings
 
     import pyFRF
@@ -377,11 +382,14 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
     found: dict[int, tuple] = {}
     poles = []
     model_cols = J @ md.damped_shapes  # the damped system's complex shapes at the channels (channels × 13)
+    # 1. Poles, band by band: LSCF, then near every model pole in the band the nearest physical pole, excited
+    # or not. A test engineer keeps every stable pole of the chart, not only those of the modes of interest:
+    # LSFD needs them all (a missing neighbour's response is forced onto the modes kept).
+    picked = []  # (model mode k, LSCF pole, Hz, damping ratio)
+    fits = []  # (band low, band high, form, sdypy model)
     for blo, bhi, band_order, form in settings.bands_hz:
-        # Every model pole in the band is fitted (LSFD needs them all, excited or not: a missing neighbour's
-        # response would be forced onto the modes kept); only the excited ones are reported as identified.
         mine = [k for k in order if blo <= pole_hz[k] < bhi]
-        if not any(k in targets for k in mine):
+        if not mine:
             continue
         sel = f <= bhi  # LSCF takes the lines from 0 Hz and fits from ``lower``
         # LSCF's polynomial order must stay well below the number of lines (its Toeplitz blocks come from an
@@ -397,31 +405,29 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
             ema.get_poles(method="lscf", show_progress=False)
             guess = [float(pole_hz[k]) for k in mine]
             ema.select_closest_poles(guess, f_window=4, fn_temp=settings.stability[0], xi_temp=settings.stability[1])  # sdypy's stability check (f_stable) and its own pick
-            picks = _nearest_pole(ema, guess)
-            # Two guesses may land on one pole; LSFD with a pole twice is singular. Keep each pole once, for the
-            # guess nearest to it; the other guess found nothing of its own.
-            owner: dict[tuple, int] = {}
-            for i, pk in enumerate(picks):
-                if pk is None:
-                    continue
-                j = owner.get(pk[0])
-                if j is None or abs(pk[1] - guess[i]) < abs(picks[j][1] - guess[j]):
-                    owner[pk[0]] = i
-            keep = sorted(i for i in owner.values() if mine[i] in targets or settings.fit_unexcited)
-            if not keep:
-                continue
-            fn = np.array([picks[i][1] for i in keep])
-            xi = np.array([picks[i][2] for i in keep])
-            ema.pole_ind = np.array([picks[i][0] for i in keep], dtype=int)
-            _, A = ema.get_constants(method="lsfd")
+        picks = _nearest_pole(ema, guess)
+        for i, pk in enumerate(picks):
+            if pk is not None:
+                (o, idx), fn, xi = pk
+                picked.append((mine[i], ema.all_poles[o][idx], fn, xi))
         poles += _stable_poles(ema)
-        mac = labtest.mac_matrix(A, model_cols)  # (identified, 13)
-        for col, i in enumerate(keep):
-            k = mine[i]
-            j = int(np.argmax(mac[col]))
-            # select_closest_poles returns the nearest stable pole, however far: beyond 10 % it is another one.
-            if k in targets and abs(fn[col] / pole_hz[k] - 1) < 0.1:
-                found[k] = (float(fn[col]), float(xi[col]), ids[j], float(mac[col, j]))
+        fits.append((blo, bhi, ema))
+    # 2. Modal constants, band by band, by LSFD with the poles of every band (the modes outside a band are
+    # known, so they are fitted as modes rather than left to the residuals; its own lower and upper residuals
+    # take what lies beyond all of them). A mode's constants come from the band that holds its pole.
+    if picked and fits:
+        every = types.SimpleNamespace(all_poles=[np.array([p[1] for p in picked])],
+                                      pole_ind=np.array([[0, i] for i in range(len(picked))], dtype=int))
+        for blo, bhi, ema in fits:
+            with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
+                warnings.simplefilter("ignore")
+                _, A = ema.get_constants(method="lsfd", whose_poles=every)
+            mac = labtest.mac_matrix(A, model_cols)  # (identified, 13)
+            for col, (k, _, fn, xi) in enumerate(picked):
+                j = int(np.argmax(mac[col]))
+                # select_closest_poles returns the nearest stable pole, however far: beyond 10 % it is another one.
+                if blo <= pole_hz[k] < bhi and k in targets and abs(fn / pole_hz[k] - 1) < 0.1:
+                    found[k] = (float(fn), float(xi), ids[j], float(mac[col, j]))
     modes = []
     for k in order:
         fk = found.get(k)
@@ -434,26 +440,35 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
 
 
 def _nearest_pole(ema, guess, tolerance: float = 0.1) -> list:
-    """Per guessed frequency: ((order, index) into ``ema.all_poles``, Hz, damping ratio) of the nearest pole.
+    """Per guessed frequency: ((order, index) into ``ema.all_poles``, Hz, damping ratio) of its pole.
 
-    Taken from LSCF's highest order among the physical poles (decaying, positive frequency) within
-    ``tolerance`` of the guess; None where there is none. ``select_closest_poles`` (run before, for sdypy's
-    stability chart) moves each guess to the mean of the stable poles within ±2 Hz before it picks, which on
-    this model's clusters (three modes within 1.7 Hz at 30–32 Hz) lands between modes, and its stability test
-    (frequency and damping steady between orders) rejects the heavily damped modes (ζ up to 0.3) altogether.
+    Taken from LSCF's highest order among the physical poles (decaying, positive frequency), one pole per
+    guess: the guesses and poles are paired by the assignment of least summed relative frequency distance, so
+    two close guesses (radiator roll and intercooler bounce, 0.8 % apart) do not both take the nearer pole
+    and leave the other one out of LSFD. None where the pole paired lies beyond ``tolerance`` of the guess.
+    ``select_closest_poles`` (run before, for sdypy's stability chart) moves each guess to the mean of the
+    stable poles within ±2 Hz before it picks, which on this model's clusters (three modes within 1.7 Hz at
+    30–32 Hz) lands between modes, and its stability test (frequency and damping steady between orders)
+    rejects the heavily damped modes (ζ up to 0.3) altogether.
     """
+    from .assignment import linear_sum_assignment
+
     top = len(ema.all_poles) - 1
     cand = np.asarray(ema.all_poles[top])
-    phys = (cand.imag > 0) & (cand.real < 0)
-    fr = np.where(phys, np.abs(cand) / (2 * math.pi), np.inf)
+    phys = np.flatnonzero((cand.imag > 0) & (cand.real < 0))
+    fr = np.abs(cand[phys]) / (2 * math.pi)
+    g = np.asarray(guess, float)
+    far = 10.0  # a pairing's cost beyond the tolerance: taken only where nothing nearer is left
+    cost = np.minimum(np.abs(fr[None, :] / g[:, None] - 1), far)
+    cost = np.hstack([cost, np.full((len(g), len(g)), far)])  # "no pole" columns, so that rows ≤ columns
+    _, cols = linear_sum_assignment(cost)
     out = []
-    for g in guess:
-        k = int(np.argmin(np.abs(fr - g)))
-        if not np.isfinite(fr[k]) or abs(fr[k] / g - 1) >= tolerance:
+    for i, c in enumerate(cols):
+        if c >= len(phys) or cost[i, c] >= tolerance:
             out.append(None)
             continue
-        p = cand[k]
-        out.append(((top, k), float(fr[k]), float(-p.real / abs(p))))
+        p = cand[phys[c]]
+        out.append(((top, int(phys[c])), float(fr[c]), float(-p.real / abs(p))))
     return out
 
 

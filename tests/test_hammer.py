@@ -38,21 +38,19 @@ def test_time_domain_frfs_match_the_linear_model(model, sys_, seat_test):
 
 
 def test_modes_identified_from_the_seat_hit(seat_test):
+    """Issue 17's acceptance: every mode below 35 Hz the hit excites, within 1 % of the linear pole, MAC ≥ 0.9."""
     by_id = {m.id: m for m in seat_test.modes}
-    # Every mode below 35 Hz that the seat hit excites is found within 1 % of the linear pole.
     excited = [m for m in seat_test.modes if m.excited and m.model_pole_frequency_hz < 35.0]
-    assert len(excited) >= 8
+    # the seat hit excites the floor's rigid and flexible modes and the parts on it, the clustered 25–31 Hz
+    # modes (floor torsion and radiator roll beside the heavily damped intercooler bounce) among them
+    assert len(excited) >= 10 and {"floor.roll", "floor.torsion", "radiator.roll"} <= {m.id for m in excited}
     for m in excited:
-        assert m.identified and abs(m.frequency_error_percent) < 1.0, m
-    # MAC >= 0.9 with their own mode for the well-separated ones: the floor bounce, the powertrain's bounce and
-    # pitch, the floor bending (the floor's roll and torsion and the radiator roll share their band with heavily
-    # damped neighbours, and one reference does not separate them; `status` says so).
+        assert m.identified and abs(m.frequency_error_percent) <= 1.0, m
+        assert m.matched_id == m.id and m.mac >= 0.9, m
+        assert m.meets_acceptance and m.status == "identified", m
+    # the damping too, where a mode stands alone in its band
     for i in ("floor.bounce", "powertrain.bounce", "powertrain.pitch", "floor.bending"):
-        m = by_id[i]
-        assert m.excited and m.meets_acceptance, m
-        assert abs(m.damping_ratio / m.model_damping_ratio - 1) < 0.05
-    assert all(m.meets_acceptance == (m.mac >= 0.9 and abs(m.frequency_error_percent) < 1.0)
-               for m in excited)
+        assert abs(by_id[i].damping_ratio / by_id[i].model_damping_ratio - 1) < 0.05, by_id[i]
     assert all(m.status == "not excited at the hammer point" for m in seat_test.modes if not m.excited)
     out = seat_test.to_json()
     assert {"frequency_hz", "damping_ratio", "matched_id", "model_frequency_hz", "mac"} <= set(out["modes"][0])
@@ -66,6 +64,21 @@ def test_a_powertrain_hit_excites_what_the_seat_does_not(model, sys_, seat_test)
     r = hammer.hammer_test(model, p, s, sys=sys_)
     roll = {m.id: m for m in r.modes}["powertrain.roll"]
     assert roll.excited and roll.identified and abs(roll.frequency_error_percent) < 1.0
+
+
+def test_each_guess_gets_its_own_pole():
+    """Two close guesses do not both take the nearer pole: the one-to-one pairing leaves none out of LSFD."""
+    import math
+    import types
+
+    w = 2 * math.pi
+    poles = np.array([(-0.08 + 1j) * 30.24 * w, (-0.23 + 1j) * 30.89 * w, (-0.05 + 1j) * 27.8 * w,
+                      (-0.1 - 1j) * 30.5 * w, (0.01 + 1j) * 30.5 * w])  # a conjugate and a growing pole: not physical
+    ema = types.SimpleNamespace(all_poles=[poles[:2], poles])
+    picks = hammer._nearest_pole(ema, [30.28, 30.52, 27.88, 40.0])
+    # from the highest order; 30.28 Hz takes the pole nearest to both, 30.52 Hz the next; 40 Hz: none within 10 %
+    assert [p[0] for p in picks[:3]] == [(1, 0), (1, 1), (1, 2)] and picks[3] is None
+    assert picks[1][1] == pytest.approx(abs(poles[1]) / w) and picks[1][2] == pytest.approx(0.23 / math.hypot(0.23, 1))
 
 
 def test_hammer_cli(tmp_path, capsys):
