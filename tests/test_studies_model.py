@@ -108,11 +108,16 @@ def test_whatif_delta_equals_two_full_path_runs(model):
         parse_override("set", "radiator.bushing.stiffness=106.6 N/mm"),
         parse_override("scale", "intercooler.mass=1.2"),
     ]
-    w = whatif.run(model, ovs)
+    w = whatif.run(model, ovs, from_rest=True)  # the patched compiled model runs as a fresh compile does
     variant = model.with_overrides(ovs)
     td_base = simulate.idle(model, mjcf.compile_model(model)).level_db
     td_var = simulate.idle(variant, mjcf.compile_model(variant)).level_db
     assert w.fast and w.delta_db == pytest.approx(td_var - td_base, abs=1e-9)
+    # the default starts both runs at their linear steady states: MuJoCo settles there within the tolerance
+    steady = whatif.run(model, ovs)
+    tol = model.solver.tolerance_db
+    assert steady.converged and steady.baseline_db == pytest.approx(td_base, abs=tol)
+    assert steady.seat_level_db == pytest.approx(td_var, abs=tol)
     fd = linear.seat_level(variant)[0] - linear.seat_level(model)[0]
     assert w.frequency_domain_delta_db == pytest.approx(fd, abs=1e-3)
     d = w.to_dict()

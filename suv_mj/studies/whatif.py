@@ -116,15 +116,17 @@ def _plain(v):
 class _Baseline:
     """What every case of a batch shares: the baseline's fast path, modes, time-domain run and compiled model."""
 
-    def __init__(self, model: Model, ps: ParametricSystem | None = None, context=None):
+    def __init__(self, model: Model, ps: ParametricSystem | None = None, context=None, *, from_rest: bool = True):
         from ..context import AnalysisContext
 
         ctx = AnalysisContext(model, None if ps is None else ps.base) if context is None else context
         self.model = model
         self.ps = ctx.parametric if ps is None else ps
         self.mj = ctx.mj_model  # patched per case and restored: one compile per baseline
-        run = simulate.idle(model, self.mj, sys=self.ps.base)
-        self.td_db = run.level_db
+        if from_rest:
+            self.td_db = simulate.idle(model, self.mj, sys=self.ps.base).level_db
+        else:
+            self.td_db = _steady_level(model, self.mj, self.ps.base).level_db
         self.fd_db, _ = linear.seat_level(model, self.ps.base)
         self.md = linear.modes(self.ps.base)
         self.ids = modeid.identify(model, self.ps.base, self.md)
@@ -180,12 +182,26 @@ def _prepare(base: _Baseline, case: Case, *, shared: bool = True):
     return variant, sys_, mjm, changed, fast
 
 
-def _evaluate(base: _Baseline, case: Case, td: simulate.BatchLevel | None = None) -> WhatIf:
-    """One case; ``td`` is its time-domain level when a batch has already run it."""
+def _steady_level(model: Model, mj_model, sys_: linear.LinearSystem) -> simulate.BatchLevel:
+    """``model``'s time-domain level from its linear steady state (:func:`suv_mj.simulate.batch_levels`).
+
+    MuJoCo still integrates the dynamics: a start that is not MuJoCo's harmonic solution (a linearisation that
+    disagrees with it) leaves a transient, the two windows then differ and the run is redone from rest.
+    """
+    simulate.check_time_step(model, sys_)
+    return simulate.batch_levels(model, [mj_model], [sys_], gas_torque_amplitude(model.excitation))[0]
+
+
+def _evaluate(base: _Baseline, case: Case, td: simulate.BatchLevel | None = None, *,
+              from_rest: bool = True) -> WhatIf:
+    """One case; ``td`` is its time-domain level when a batch has already run it; ``from_rest``: otherwise
+    the case runs from its linear steady state (:func:`_steady_level`)."""
     variant, sys_, mjm, changed, fast = _prepare(base, case, shared=td is None)
-    if td is None:
+    if td is None and from_rest:
         run = simulate.idle(variant, mjm, sys=sys_)
         td = simulate.BatchLevel(run.level_db, run.amplitude, run.converged)
+    elif td is None:
+        td = _steady_level(variant, mjm, sys_)
     if mjm is base.mj:
         mjcf.patch_model(mjm, base.model)  # leave the shared compiled model as the baseline
     fd_db, _ = linear.seat_level(variant, sys_)
@@ -222,6 +238,7 @@ def run(
     ps: ParametricSystem | None = None,
     progress: bool = False,
     context=None,
+    from_rest: bool = False,
 ) -> WhatIf:
     """Baseline ``model`` vs ``model`` with ``overrides`` (``--set``/``--scale``), in both domains.
 
@@ -239,8 +256,14 @@ def run(
         Accepted for the studies' common call shape; one what-if takes well under a second, so no bar.
     context : AnalysisContext, optional
         The baseline's analyses (:class:`suv_mj.context.AnalysisContext`), if already built.
+    from_rest : bool
+        Run both time-domain levels from rest (3 s of idle each, as ``suv-mj idle``) instead of from their
+        linear steady states (two short windows each; a start that MuJoCo's dynamics do not hold is redone
+        from rest). The two agree within the convergence tolerance; ``suv-mj whatif`` starts from the steady
+        state, so that one case costs little more than the process start.
     """
-    return _evaluate(_Baseline(model, ps, context), Case(name, tuple(overrides)))
+    return _evaluate(_Baseline(model, ps, context, from_rest=from_rest), Case(name, tuple(overrides)),
+                     from_rest=from_rest)
 
 
 @dataclass(frozen=True, eq=False)
