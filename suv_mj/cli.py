@@ -96,15 +96,6 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _mode_rows(model, sys_=None, with_lagrange: bool = True):
-    """Mode table rows (the documented JSON keys) sorted by frequency, with the Lagrange and paper columns beside them."""
-    from .context import AnalysisContext
-    from .idle_run import mode_rows
-
-    ctx = AnalysisContext(model, sys_)
-    return mode_rows(model, ctx, with_lagrange), ctx.system, ctx.modes, ctx.mode_ids
-
-
 def cmd_idle(args) -> int:
     from .idle_run import idle
     from .runs import RunFolder
@@ -155,59 +146,34 @@ def cmd_export_mjcf(args) -> int:
 
 
 def cmd_modes(args) -> int:
-    from .energy import modal_energy
+    from .mode_table import mode_table
 
     from . import cli_lab
 
     model = _load(args)
     uff = cli_lab.check_uff_destination(args)
-    rows, sys_, md, ids = _mode_rows(model)
-    energy = modal_energy(model, sys_, md, ids) if args.energy else None
+    result = mode_table(model, energy=args.energy)
     if args.out is not None:  # shapes outside the viewer: mode_export.py says what each file holds
-        from .mode_export import mode_shapes
         from .runs import RunFolder
 
         with RunFolder(args.out) as folder:
-            mode_shapes(model, sys_).save(folder.path)
+            result.save(folder.path)
         _progress(f"mode shapes, AutoMAC and figures: {folder.target}")
     if uff is not None:
-        uff = cli_lab.write_modes_uff(uff, model, sys_, md, ids)
+        ctx = result.context
+        uff = cli_lab.write_modes_uff(uff, model, ctx.system, ctx.modes, ctx.mode_ids)
     if args.json:
-        out = {"modes": rows, **({"uff": uff} if uff is not None else {})}
-        if energy is not None:
-            out["energy"] = {
-                "bodies": list(energy.bodies), "elements": list(energy.elements),
-                "modes": {energy.ids[i]: {
-                    "kinetic": dict(zip(energy.bodies, energy.kinetic[i].tolist())),
-                    "strain": dict(zip(energy.elements, energy.strain[i].tolist())),
-                    "dissipation": dict(zip(energy.elements, energy.dissipation[i].tolist())),
-                    "contribution": [energy.contribution[i].real, energy.contribution[i].imag]}
-                    for i in range(len(energy.ids))}}
-        print(json.dumps(out))
+        out = result.to_json()
+        print(json.dumps({"modes": out.pop("modes"), **({"uff": uff} if uff is not None else {}), **out}))
         return 0
-    print(f"{'mode':20s} {'MuJoCo Hz':>9s} {'Lagrange':>9s} {'zeta':>6s} {'paper sim':>9s} {'diff %':>7s} "
-          f"{'paper exp':>9s} {'diff %':>7s}")
-    for r in rows:
-        cols = []
-        for ref in (r["paper_simulation_hz"], r["paper_experiment_hz"]):
-            cols += [f"{ref:9.1f}" if ref else " " * 9, f"{100 * (r['frequency_hz'] / ref - 1):+7.1f}" if ref else " " * 7]
-        print(f"{r['id']:20s} {r['frequency_hz']:9.3f} {r['lagrange_frequency_hz']:9.3f} {r['damping_ratio']:6.3f} "
-              + " ".join(cols))
-    if energy is not None:
-        print()
-        print(energy.table())
+    print(result.table())
     return 0
 
 
 def cmd_frf(args) -> int:
-    from . import linear
-    from .excitation import gas_torque_amplitude
-    from .io import atomic_write_text
+    from .frf_run import frf_run
     from .model import load
-    from .plots import frf_figure
     from .runs import RunFolder
-    from .spectrum import reference_text
-
     from .speed import at_engine_speed
 
     from . import cli_lab
@@ -218,34 +184,18 @@ def cmd_frf(args) -> int:
     if not 10 <= args.points <= 10**6:
         raise UsageError(f"--points {args.points}: choose between 10 and 1000000")
     folder = RunFolder(args.out)
-    f = np.linspace(0.5, 50.0, args.points)
-    models = {"baseline": base, **({"variant": variant} if args.overrides else {})}
-    systems = {name: linear.linearize(m) for name, m in models.items()}
-    curves = {name: linear.frf(sys_, f) for name, sys_ in systems.items()}
-    f_idle = base.excitation.frequency
-    levels = {name: float(linear.seat_level(models[name], sys_)[0]) for name, sys_ in systems.items()}
+    result = frf_run(base, variant if args.overrides else None, points=args.points,
+                     variant_label=" ".join(f"--{op} {t}" for op, t in args.overrides))
     with folder:
-        cols = [f] + [x for h in curves.values() for x in (np.abs(h), np.degrees(np.angle(h)))]
-        header = "frequency_hz," + ",".join(f"{n}_abs_m_s2_per_Nm,{n}_phase_deg" for n in curves)
-        atomic_write_text(folder.path / "frf.csv", header + "\n" + "\n".join(
-            ",".join(f"{x:.9g}" for x in row) for row in np.column_stack(cols)) + "\n")
-        label = " ".join(f"--{op} {t}" for op, t in args.overrides)
-        fig = frf_figure(f, curves, f_idle, variant_label=label)
-        fig.savefig(folder.path / ".frf.png.tmp", format="png", dpi=120)
-        (folder.path / ".frf.png.tmp").rename(folder.path / "frf.png")
-    out = {"frequency_hz": f_idle, "gas_torque_amplitude_Nm": gas_torque_amplitude(base.excitation),
-           **{f"{k}_db": v for k, v in levels.items()}, "run_dir": str(folder.target)}
-    if "variant_db" in out:
-        out["delta_db"] = out["variant_db"] - out["baseline_db"]
-    out.update(cli_lab.frf_points(models, systems, pts))
+        result.save(folder.path)
+    out = {**result.to_json(), "run_dir": str(folder.target)}
+    out.update(cli_lab.frf_points(result.models, result.systems, pts))
     if uff is not None:
-        out["uff"] = cli_lab.write_frf_uff(uff, models, systems, pts, f)
+        out["uff"] = cli_lab.write_frf_uff(uff, result.models, result.systems, pts, result.frequency_hz)
     if args.json:
         print(json.dumps(out))
     else:
-        print(f"FRF seat acceleration / gas torque, 0.5-50 Hz, {args.points} points: {folder.target}/frf.png, frf.csv")
-        for k, v in levels.items():
-            print(f"  {'present' if k == 'baseline' else k}: seat level at {f_idle:g} Hz {v:.2f} dB rms re {reference_text(models[k].seat.level_reference)}")
+        print(result.table(args.points, str(folder.target)))
         for line in cli_lab.point_lines(out):
             print(line)
     return 0
@@ -381,22 +331,8 @@ COMMANDS = {"idle": cmd_idle, "export-mjcf": cmd_export_mjcf, "modes": cmd_modes
 def cmd_ods(args) -> int:
     from .ods import operating_deflection
 
-    model = _load(args)
-    result = operating_deflection(model)
-    if args.json:
-        print(json.dumps(result.to_json()))
-        return 0
-    w2 = (2 * np.pi * result.frequency_hz) ** 2
-    print(f"operating deflection shape at {result.frequency_hz:g} Hz "
-          f"(gas torque {result.torque_amplitude:.4g} N·m peak; peak over each body's measurement points)")
-    from .ods import point_name
-
-    print(f"{'body':26s} {'peak (um)':>10s} {'accel (m/s^2)':>13s}  {'at measurement point':24s} dominant motion")
-    for name, b in result.bodies.items():
-        label = f"floor ({b.segment})" if name == "floor" else name
-        where = f"{b.point} {point_name(model.bodies[b.segment].measurement_points, b.point)}"
-        print(f"{label:26s} {b.peak_amplitude_m * 1e6:10.3f} {b.peak_amplitude_m * w2:13.4g}  {where:24s} "
-              f"{b.dominant_motion}")
+    result = operating_deflection(_load(args))
+    print(json.dumps(result.to_json()) if args.json else result.table())
     return 0
 
 

@@ -10,7 +10,7 @@ would report as the largest excursion.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Mapping
 
@@ -70,6 +70,21 @@ class OperatingDeflection:
     response: np.ndarray
     bodies: Mapping[str, BodyDeflection]
     point_displacement: Mapping[str, np.ndarray]
+    #: Each entry's peak measurement point, named where it sits among its body's points (:func:`point_name`).
+    point_names: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+
+    def table(self) -> str:
+        """The lines ``suv-mj ods`` prints: each body's peak displacement (µm), its acceleration (m/s²), where."""
+        w2 = (2 * np.pi * self.frequency_hz) ** 2
+        lines = [f"operating deflection shape at {self.frequency_hz:g} Hz "
+                 f"(gas torque {self.torque_amplitude:.4g} N·m peak; peak over each body's measurement points)",
+                 f"{'body':26s} {'peak (um)':>10s} {'accel (m/s^2)':>13s}  {'at measurement point':24s} dominant motion"]
+        for name, b in self.bodies.items():
+            label = f"floor ({b.segment})" if name == "floor" else name
+            where = f"{b.point} {self.point_names.get(name, '')}"
+            lines.append(f"{label:26s} {b.peak_amplitude_m * 1e6:10.3f} {b.peak_amplitude_m * w2:13.4g}  {where:24s} "
+                         f"{b.dominant_motion}")
+        return "\n".join(lines)
 
     def to_json(self) -> dict:
         """The ``suv-mj ods --json`` object (the documented JSON keys)."""
@@ -168,4 +183,5 @@ def operating_deflection(model: Model, sys: linear.LinearSystem | None = None, *
     q.setflags(write=False)
     for u in points.values():
         u.setflags(write=False)
-    return OperatingDeflection(f, mt, q, MappingProxyType(bodies), MappingProxyType(points))
+    names = {k: point_name(model.bodies[b.segment].measurement_points, b.point) for k, b in bodies.items()}
+    return OperatingDeflection(f, mt, q, MappingProxyType(bodies), MappingProxyType(points), MappingProxyType(names))

@@ -27,7 +27,7 @@ LAYERS = {
     "suv_mj.studies": "studies", "suv_mj.sweep": "studies", "suv_mj.runup": "studies",
     "suv_mj.record": "outputs", "suv_mj.report": "outputs", "suv_mj.idle_run": "outputs",
     "suv_mj.bench_report": "outputs", "suv_mj.runup_record": "outputs", "suv_mj.mode_export": "outputs",
-    "suv_mj.compare": "outputs",
+    "suv_mj.compare": "outputs", "suv_mj.mode_table": "outputs", "suv_mj.frf_run": "outputs",
     "suv_mj.cli": "cli", "suv_mj.cli_common": "cli", "suv_mj.cli_studies": "cli", "suv_mj.cli_sweep": "cli", "suv_mj.cli_lab": "cli",
     "suv_mj": "cli",  # the package's face: ``suv_mj.idle`` calls the pipeline
 }
