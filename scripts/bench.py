@@ -429,15 +429,17 @@ def engine_sweep(model, repeat):
 
     sys_ = linear.linearize(model)
     rpm = np.linspace(650.0, 1100.0, 1000)
-    t_one = median_time(lambda: [sweep.seat_levels(model, sys_, [r]) for r in rpm[::10]], repeat) * 10
+    per_tenth = median_time(lambda: [sweep.seat_levels(model, sys_, [r]) for r in rpm[::10]], repeat)
+    t_one = Timing(per_tenth * 10)  # every tenth speed timed, scaled to the 1000: each call costs the same
+    t_one.runs = per_tenth.runs
     t_levels = median_time(lambda: sweep.seat_levels(model, sys_, rpm), repeat)
     t_full = median_time(lambda: sweep.sweep(model, rpm, sys=sys_), repeat)
     return [
-        ("sweep: 1000 speeds, one call per speed (baseline)", t_one, None, {}),
+        ("sweep: 1000 speeds, one call per speed (baseline; 100 of them timed, x10)", t_one, None, {}),
         ("sweep: 1000 speeds, levels (one eigen-decomposition)", t_levels,
-         "sweep: 1000 speeds, one call per speed (baseline)", {"target_s": 0.020}),
+         "sweep: 1000 speeds, one call per speed (baseline; 100 of them timed, x10)", {"target_s": 0.020}),
         ("sweep: 1000 speeds + modes, ids, Campbell background", t_full,
-         "sweep: 1000 speeds, one call per speed (baseline)", {"target_s": 0.020}),
+         "sweep: 1000 speeds, one call per speed (baseline; 100 of them timed, x10)", {"target_s": 0.020}),
     ]
 
 
