@@ -82,12 +82,11 @@ def add_parsers(sub, common, parser_class) -> None:
 def cmd_whatif(args) -> int:
     """``suv-mj whatif``: one variant (``--set``/``--scale``) or a ``--cases`` file against the baseline."""
     from .cli_common import UsageError, _load
-    from .io import atomic_write_json, atomic_write_text
+    from .io import atomic_write_json
     from .model import load, parse_override
     from .runs import RunFolder
     from .speed import at_engine_speed
     from .studies import StudyError, whatif
-    from .studies._common import csv_text
 
     if args.cases is not None and args.overrides:
         raise UsageError("whatif: give --cases FILE or --set/--scale overrides, not both")
@@ -135,8 +134,7 @@ def cmd_whatif(args) -> int:
     folder = RunFolder(args.out)
     batch = whatif.run_cases(model, cases, progress=True)
     with folder:
-        atomic_write_text(folder.path / "whatif.csv", csv_text(batch.rows()))
-        atomic_write_json(folder.path / "whatif.json", {**batch.to_dict(), **_provenance(args, model)})
+        batch.save(folder.path, _provenance(args, model))
     out = {**batch.to_dict(), "run_dir": str(folder.target)}
     if args.json:
         print(json.dumps(out))

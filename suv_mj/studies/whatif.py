@@ -305,6 +305,17 @@ class WhatIfBatch:
     def to_dict(self) -> dict:
         return {"baseline_db": self.baseline_db, "cases": [c.to_dict() for c in self.cases]}
 
+    def save(self, folder: str | Path, extra: Mapping | None = None) -> Path:
+        """Write ``whatif.csv`` (:meth:`rows`) and ``whatif.json`` (:meth:`to_dict` and ``extra``, the run's
+        provenance say) into ``folder``, each atomically. Returns ``folder``."""
+        from ..io import atomic_write_json, atomic_write_text
+        from ._common import csv_text
+
+        folder = Path(folder)
+        atomic_write_text(folder / "whatif.csv", csv_text(self.rows()))
+        atomic_write_json(folder / "whatif.json", {**self.to_dict(), **(extra or {})})
+        return folder
+
     def table(self) -> str:
         lines = [
             f"present seat level {self.baseline_db:.2f} dB; {len(self.cases)} cases",
