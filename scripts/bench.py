@@ -307,13 +307,18 @@ STARTUP_COMMANDS = {
 
 @bench
 def startup(model, repeat):
-    """Whole processes as a user starts them (``uv run``), each command beside ``uv run python -c "import mujoco,
-    numpy"``; the runs alternate, so that a slow spell of a shared machine hits both."""
+    """Whole processes as a user starts them (``uv run``) after the quick start (packages and the project's own
+    modules compiled to bytecode), each command beside ``uv run python -c "import mujoco, numpy"``; the runs
+    alternate, so that a slow spell of a shared machine hits both."""
     import shutil
     import tempfile
+    from pathlib import Path
 
     uv = shutil.which("uv")
     prefix = [uv, "run", "--no-sync"] if uv else []  # --no-sync: time the start, not a dependency check
+    # The quick start's second step: where PYTHONDONTWRITEBYTECODE is set, nothing else compiles suv_mj itself.
+    subprocess.run([*prefix, "python", "-m", "compileall", "-q", str(Path(__file__).resolve().parent.parent / "suv_mj")]
+                   if uv else [sys.executable, "-m", "compileall", "-q", "suv_mj"], check=True, capture_output=True)
     reference = [*prefix, "python", "-c", "import mujoco, numpy"] if uv else [sys.executable, "-c", "import mujoco, numpy"]
     cli = [*prefix, "suv-mj"] if uv else [sys.executable, "-m", "suv_mj.cli"]
     times = {name: [] for name in STARTUP_COMMANDS}

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main"]
+__all__ = ["entry", "main"]
 
 from .cli_common import UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
 
@@ -488,5 +488,25 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
+def entry() -> None:
+    """The ``suv-mj`` console script: :func:`main` with the process arguments, then the exit without teardown.
+
+    Tearing down the interpreter (finalising Rerun, matplotlib, MuJoCo and their modules) takes 0.1-0.3 s and
+    finalises nothing a command still needs: every file a command writes is complete and renamed into place
+    before :func:`main` returns, and the package starts no thread and registers no exit hook. The exit hooks of
+    the libraries run first all the same; only the module teardown is skipped. From Python, call :func:`main`.
+    """
+    import atexit
+
+    code = main()
+    atexit._run_exitfuncs()  # Rerun's shutdown, matplotlib's figures: as a normal exit runs them
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # a closed pipe: the exit status says the output did not arrive
+        code = code or 120
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    entry()
