@@ -111,3 +111,36 @@ def test_evaluator_without_store_equals_the_stored_path_with_repeated_designs(mo
     np.testing.assert_array_equal(amp, amp_s)
     np.testing.assert_allclose(lv, ps.seat_levels(space.keys, X), atol=1e-9)  # the plain batch of the same designs
     assert plain.stats.to_dict() == stored.stats.to_dict() == {"evaluated": 40, "cached": 0}
+
+
+def test_console_entry_keeps_every_output_and_the_exit_status(tmp_path):
+    """``entry`` skips the interpreter's teardown: the run folder, stdout and the status must all still arrive."""
+    code = "from suv_mj.cli import entry; entry()"
+    run = subprocess.run([sys.executable, "-c", code, "idle", "--json", "--out", str(tmp_path / "run")],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    summary = json.loads(run.stdout)
+    on_disk = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert on_disk["seat_level_db"] == summary["seat_level_db"]
+    from suv_mj import record
+
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["idle.png", "model.xml", record.RECORDING_NAME,
+                                                                   "seat.csv", "summary.json"]
+    assert (tmp_path / "run" / "idle.png").read_bytes()[:4] == b"\x89PNG"
+    from rerun.chunk import RrdReader
+
+    from suv_mj import simulate
+    from suv_mj.model import load
+
+    def rows(path):  # rows per entity: a recording cut short by the exit would miss some
+        out = {}
+        for ch in RrdReader(path).store().stream().to_chunks():
+            out[ch.entity_path] = out.get(ch.entity_path, 0) + ch.to_record_batch().num_rows
+        return out
+
+    model = load()
+    here = record.record_run(model, simulate.idle(model), tmp_path / "here.rrd")
+    assert rows(tmp_path / "run" / record.RECORDING_NAME) == rows(here)
+    bad = subprocess.run([sys.executable, "-c", code, "whatif", "--scale", "nosuch.key=2"], capture_output=True,
+                         text=True)
+    assert bad.returncode == 2 and bad.stdout == "" and bad.stderr.count("\n") == 1
