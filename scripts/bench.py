@@ -307,13 +307,18 @@ STARTUP_COMMANDS = {
 
 @bench
 def startup(model, repeat):
-    """Whole processes as a user starts them (``uv run``), each command beside ``uv run python -c "import mujoco,
-    numpy"``; the runs alternate, so that a slow spell of a shared machine hits both."""
+    """Whole processes as a user starts them (``uv run``) after the quick start (packages and the project's own
+    modules compiled to bytecode), each command beside ``uv run python -c "import mujoco, numpy"``; the runs
+    alternate, so that a slow spell of a shared machine hits both."""
     import shutil
     import tempfile
+    from pathlib import Path
 
     uv = shutil.which("uv")
     prefix = [uv, "run", "--no-sync"] if uv else []  # --no-sync: time the start, not a dependency check
+    # The quick start's second step: where PYTHONDONTWRITEBYTECODE is set, nothing else compiles suv_mj itself.
+    subprocess.run([*prefix, "python", "-m", "compileall", "-q", str(Path(__file__).resolve().parent.parent / "suv_mj")]
+                   if uv else [sys.executable, "-m", "compileall", "-q", "suv_mj"], check=True, capture_output=True)
     reference = [*prefix, "python", "-c", "import mujoco, numpy"] if uv else [sys.executable, "-c", "import mujoco, numpy"]
     cli = [*prefix, "suv-mj"] if uv else [sys.executable, "-m", "suv_mj.cli"]
     times = {name: [] for name in STARTUP_COMMANDS}
@@ -429,15 +434,17 @@ def engine_sweep(model, repeat):
 
     sys_ = linear.linearize(model)
     rpm = np.linspace(650.0, 1100.0, 1000)
-    t_one = median_time(lambda: [sweep.seat_levels(model, sys_, [r]) for r in rpm[::10]], repeat) * 10
+    per_tenth = median_time(lambda: [sweep.seat_levels(model, sys_, [r]) for r in rpm[::10]], repeat)
+    t_one = Timing(per_tenth * 10)  # every tenth speed timed, scaled to the 1000: each call costs the same
+    t_one.runs = per_tenth.runs
     t_levels = median_time(lambda: sweep.seat_levels(model, sys_, rpm), repeat)
     t_full = median_time(lambda: sweep.sweep(model, rpm, sys=sys_), repeat)
     return [
-        ("sweep: 1000 speeds, one call per speed (baseline)", t_one, None, {}),
+        ("sweep: 1000 speeds, one call per speed (baseline; 100 of them timed, x10)", t_one, None, {}),
         ("sweep: 1000 speeds, levels (one eigen-decomposition)", t_levels,
-         "sweep: 1000 speeds, one call per speed (baseline)", {"target_s": 0.020}),
+         "sweep: 1000 speeds, one call per speed (baseline; 100 of them timed, x10)", {"target_s": 0.020}),
         ("sweep: 1000 speeds + modes, ids, Campbell background", t_full,
-         "sweep: 1000 speeds, one call per speed (baseline)", {"target_s": 0.020}),
+         "sweep: 1000 speeds, one call per speed (baseline; 100 of them timed, x10)", {"target_s": 0.020}),
     ]
 
 

@@ -111,3 +111,68 @@ def test_evaluator_without_store_equals_the_stored_path_with_repeated_designs(mo
     np.testing.assert_array_equal(amp, amp_s)
     np.testing.assert_allclose(lv, ps.seat_levels(space.keys, X), atol=1e-9)  # the plain batch of the same designs
     assert plain.stats.to_dict() == stored.stats.to_dict() == {"evaluated": 40, "cached": 0}
+
+
+def test_console_entry_keeps_every_output_and_the_exit_status(tmp_path):
+    """``entry`` skips the interpreter's teardown: the run folder, stdout and the status must all still arrive."""
+    code = "from suv_mj.cli import entry; entry()"
+    run = subprocess.run([sys.executable, "-c", code, "idle", "--json", "--out", str(tmp_path / "run")],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    summary = json.loads(run.stdout)
+    on_disk = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert on_disk["seat_level_db"] == summary["seat_level_db"]
+    from suv_mj import record
+
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["idle.png", "model.xml", record.RECORDING_NAME,
+                                                                   "seat.csv", "summary.json"]
+    assert (tmp_path / "run" / "idle.png").read_bytes()[:4] == b"\x89PNG"
+    from rerun.chunk import RrdReader
+
+    from suv_mj import simulate
+    from suv_mj.model import load
+
+    def rows(path):  # rows per entity: a recording cut short by the exit would miss some
+        out = {}
+        for ch in RrdReader(path).store().stream().to_chunks():
+            out[ch.entity_path] = out.get(ch.entity_path, 0) + ch.to_record_batch().num_rows
+        return out
+
+    model = load()
+    here = record.record_run(model, simulate.idle(model), tmp_path / "here.rrd")
+    assert rows(tmp_path / "run" / record.RECORDING_NAME) == rows(here)
+    bad = subprocess.run([sys.executable, "-c", code, "whatif", "--scale", "nosuch.key=2"], capture_output=True,
+                         text=True)
+    assert bad.returncode == 2 and bad.stdout == "" and bad.stderr.count("\n") == 1
+
+
+def test_figure_drawn_beside_the_recording_is_the_one_drawn_after_it(model, tmp_path):
+    from suv_mj import plots, simulate
+    from suv_mj.idle_run import _beside
+
+    run = simulate.idle(model)
+    order = []
+    _beside(lambda: order.append("work"), lambda: plots.save_idle_figure(model, run, tmp_path / "beside.png"))
+    plots.save_idle_figure(model, run, tmp_path / "after.png")
+    assert order == ["work"]  # the work ran once, here
+    assert (tmp_path / "beside.png").read_bytes() == (tmp_path / "after.png").read_bytes()
+
+
+def test_a_figure_that_fails_beside_is_drawn_here(tmp_path):
+    import os
+
+    from suv_mj.idle_run import _beside
+
+    here = os.getpid()
+    calls = []
+
+    def figure():
+        if os.getpid() != here:
+            raise RuntimeError("the copy fails")
+        calls.append(os.getpid())
+        (tmp_path / "f.txt").write_text("drawn here")
+
+    _beside(lambda: None, figure)
+    assert calls == [here] and (tmp_path / "f.txt").read_text() == "drawn here"
+    with pytest.raises(ZeroDivisionError):  # the work's own error reaches the caller; the copy is stopped
+        _beside(lambda: 1 / 0, lambda: None)
