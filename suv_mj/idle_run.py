@@ -127,49 +127,12 @@ class IdleResult:
             atomic_write_text(rf.path / "model.xml", mjcf.generate(self.model))
             atomic_write_text(rf.path / "seat.csv", self.seat_csv())
             if record:
+                rec.record_run(self.model, self.run, rf.path / rec.RECORDING_NAME, context=self.context)
                 from .plots import save_idle_figure  # the run at a glance, for a machine without a viewer
 
-                _beside(lambda: rec.record_run(self.model, self.run, rf.path / rec.RECORDING_NAME,
-                                               context=self.context),
-                        lambda: save_idle_figure(self.model, self.run, rf.path / "idle.png"))
+                save_idle_figure(self.model, self.run, rf.path / "idle.png")
             atomic_write_json(rf.path / "summary.json", {**self.to_json(), **(extra or {})})
         return rf.target
-
-
-def _beside(work: Callable[[], object], figure: Callable[[], object]) -> None:
-    """Run ``work`` here and ``figure`` (which writes one file) beside it, in a forked copy of this process.
-
-    Rerun's import and the recording take about as long as matplotlib's import and the drawing, and neither needs
-    the other: on a second core they overlap. The copy shares nothing back but its exit status; if it fails, or
-    where there is no ``fork`` or no second core, ``figure`` runs here after ``work``, so the file is always the
-    same (byte for byte: the same arrays drawn by the same code).
-    """
-    import os
-    import sys
-
-    if not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2:
-        work()
-        figure()
-        return
-    pid = os.fork()
-    if pid == 0:  # the copy: draw, then leave at once (no exit hooks, no flush of the parent's buffered output)
-        code = 1
-        try:
-            figure()
-            code = 0
-        except BaseException:
-            pass
-        finally:
-            os._exit(code)
-    try:
-        work()
-    except BaseException:
-        os.kill(pid, 9)
-        os.waitpid(pid, 0)
-        raise
-    _, status = os.waitpid(pid, 0)
-    if status != 0:
-        figure()
 
 
 def idle(model: Model, *, context: AnalysisContext | None = None, overrides: Sequence[str] = (),

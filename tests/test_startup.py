@@ -144,35 +144,3 @@ def test_console_entry_keeps_every_output_and_the_exit_status(tmp_path):
     bad = subprocess.run([sys.executable, "-c", code, "whatif", "--scale", "nosuch.key=2"], capture_output=True,
                          text=True)
     assert bad.returncode == 2 and bad.stdout == "" and bad.stderr.count("\n") == 1
-
-
-def test_figure_drawn_beside_the_recording_is_the_one_drawn_after_it(model, tmp_path):
-    from suv_mj import plots, simulate
-    from suv_mj.idle_run import _beside
-
-    run = simulate.idle(model)
-    order = []
-    _beside(lambda: order.append("work"), lambda: plots.save_idle_figure(model, run, tmp_path / "beside.png"))
-    plots.save_idle_figure(model, run, tmp_path / "after.png")
-    assert order == ["work"]  # the work ran once, here
-    assert (tmp_path / "beside.png").read_bytes() == (tmp_path / "after.png").read_bytes()
-
-
-def test_a_figure_that_fails_beside_is_drawn_here(tmp_path):
-    import os
-
-    from suv_mj.idle_run import _beside
-
-    here = os.getpid()
-    calls = []
-
-    def figure():
-        if os.getpid() != here:
-            raise RuntimeError("the copy fails")
-        calls.append(os.getpid())
-        (tmp_path / "f.txt").write_text("drawn here")
-
-    _beside(lambda: None, figure)
-    assert calls == [here] and (tmp_path / "f.txt").read_text() == "drawn here"
-    with pytest.raises(ZeroDivisionError):  # the work's own error reaches the caller; the copy is stopped
-        _beside(lambda: 1 / 0, lambda: None)
