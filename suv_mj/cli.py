@@ -512,6 +512,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("suv-mj: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `suv-mj modes | head`: the reader went away; say nothing more on that pipe
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, AttributeError, ValueError):  # no file descriptor behind sys.stdout
+            pass
+        return 141  # 128 + SIGPIPE, as a shell tool killed by it reports
 
 
 def entry() -> None:

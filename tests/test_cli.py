@@ -121,3 +121,19 @@ def test_degenerate_model_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "rigid-body mode" in err and err.count("\n") == 1
     assert not (tmp_path / "r").exists()
+
+
+def test_a_closed_pipe_ends_quietly(monkeypatch, capsys):
+    """`suv-mj modes | head -1`: the reader goes away; no traceback, the SIGPIPE status."""
+    from suv_mj import cli as cli_mod
+
+    class Closed:
+        def write(self, text):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self):
+            pass
+
+    monkeypatch.setattr("sys.stdout", Closed())
+    assert cli_mod.main(["modes"]) == 141
+    assert "Traceback" not in capsys.readouterr().err
