@@ -122,6 +122,8 @@ def cmd_whatif(args) -> int:
             print(json.dumps(out))
         else:
             print(result.table())
+            print(f"  cabin floor (RMS over the middle floor): {out['cabin_floor_db']:.2f} dB "
+                  f"(change {out['cabin_floor_delta_db']:+.2f} dB)")
             if band_text:
                 print(band_text)
             for line in point_lines(out):
