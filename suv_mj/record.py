@@ -13,6 +13,7 @@ import os
 import subprocess
 import sys
 import uuid
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,7 +26,7 @@ from .simulate import HarmonicRun
 __all__ = ["DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "MODE_TIMELINE", "PHASE_FPS", "PHASE_FRAMES",
            "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
            "body_poses", "connector_anchors", "find_recording", "floor_forces", "open_viewer", "quaternions_xyzw",
-           "record_run", "rigid_transforms", "scene_kinematics"]
+           "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
 
 TIMELINE = "sim_time"
 MODE_TIMELINE = "mode_phase"
@@ -437,7 +438,6 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
     sys_ = system
     mjm = context.mj_model if context is not None else mjcf.compile_model(model)
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     f = run.frequency_hz
     window = model.solver.window_periods * model.solver.steps_per_period
 
@@ -454,9 +454,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
     order = np.argsort(md.frequency_hz)
     mode_views = [(f"/modes/{ids[k]}", f"{ids[k]} {md.frequency_hz[k]:.2f} Hz") for k in order]
 
-    # A fresh id per recording: two runs of the same model opened together must not merge in the viewer.
-    rec = rr.RecordingStream("suv_mj", recording_id=str(uuid.uuid4()))
-    try:
+    with recording_file(path, "suv_mj") as (rec, tmp):
         qvel = run.qvel if run.qvel is not None else np.gradient(run.qpos, run.dt, axis=0)
         forces = floor_forces(model, sys_, run.qpos, qvel)
         peak = float(max(np.max(np.abs(v)) for v in forces.values()))
@@ -524,6 +522,23 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
         q = np.real(np.outer(np.exp(1j * theta), deflection.response))
         _log_scene(rec, "ods", model, scene_kinematics(model, q, ods_mag, mjm), phase, mjm, labels=False,
                    extra=[rr.AnyValues(frequency_hz=f, magnification=ods_mag, peak_amplitude_m=peak_ods)])
+    return path
+
+
+@contextmanager
+def recording_file(path: Path, application: str):
+    """A Rerun recording stream saved to a hidden temporary beside ``path``, renamed to ``path`` when the block
+    ends normally and removed when it raises: a recording appears whole or not at all.
+
+    Yields ``(stream, temporary path)``; the block calls ``stream.save(temporary, default_blueprint=...)``.
+    A fresh recording id each time: two runs of the same model opened together must not merge in the viewer.
+    """
+    import rerun as rr
+
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    rec = rr.RecordingStream(application, recording_id=str(uuid.uuid4()))
+    try:
+        yield rec, tmp
         rec.flush()
         rec.disconnect()
         tmp.replace(path)
@@ -531,7 +546,6 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
         rec.disconnect()
         tmp.unlink(missing_ok=True)
         raise
-    return path
 
 
 # ------------------------------------------------------------------------------------------------ viewing

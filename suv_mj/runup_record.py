@@ -8,8 +8,6 @@ panel plots the tracked level and the frequency-domain curve against engine spee
 
 from __future__ import annotations
 
-import os
-import uuid
 from pathlib import Path
 
 import numpy as np
@@ -46,10 +44,9 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
     import rerun as rr
     import rerun.blueprint as rrb
 
-    from .record import rigid_transforms, scene_kinematics
+    from .record import recording_file, rigid_transforms, scene_kinematics
 
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     bp = rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="/vehicle", name=f"Run-up (motion x{magnification:g})"),
@@ -60,8 +57,7 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
             ),
             column_shares=[3, 2]),
         rrb.TimePanel(timeline=RPM_TIMELINE), collapse_panels=False)
-    rec = rr.RecordingStream("suv_mj_runup", recording_id=str(uuid.uuid4()))
-    try:
+    with recording_file(path, "suv_mj_runup") as (rec, tmp):
         rec.save(tmp, default_blueprint=bp)
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("info", rr.TextDocument(
@@ -97,11 +93,4 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
         rec.log("vehicle/seat", rr.Points3D.from_fields(colors=[[230, 20, 20]], radii=[0.03], labels=["seat"]),
                 static=True)
         rec.send_columns("vehicle/seat", indexes=sub, columns=rr.Points3D.columns(positions=scene.seat))
-        rec.flush()
-        rec.disconnect()
-        tmp.replace(path)
-    except BaseException:
-        rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        raise
     return path
