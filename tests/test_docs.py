@@ -97,3 +97,13 @@ def test_readme_integrator_table_errors_are_current():
         assert float(err) == pytest.approx(got, abs=2e-4), (integrator, spp)
     got, _, _ = study.level_error(base, base.solver.integrator, base.solver.steps_per_period, exact)
     assert abs(got) < base.solver.tolerance_db / 10
+
+
+def test_readme_module_table_names_every_module():
+    """The README's "How it is built" table names every module of the package (a new one needs its line)."""
+    root = Path(__file__).resolve().parent.parent
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    table = readme[readme.index("| module | job |"):readme.index("### Integrator and time step")]
+    missing = [p.name for p in sorted((root / "suv_mj").glob("*.py"))
+               if p.name != "__init__.py" and f"`{p.name}`" not in table]
+    assert not missing, f"README module table lacks: {', '.join(missing)}"
