@@ -450,13 +450,13 @@ def engine_sweep(model, repeat):
 
 @bench
 def calibration(model, repeat):
-    """The full multi-start calibration of the shipped default (models/calibration.toml: its starts, 80 residual
-    evaluations each, the fast numpy assembly inside; target 5 min on this machine), run once: it takes minutes."""
+    """The full multi-start calibration of the shipped default (models/calibration.toml: its starts and residual
+    evaluations per start, the fast numpy assembly inside; target 5 min on this machine), run once: it takes minutes."""
     from suv_mj import calibrate as cal
 
     calib = cal.load_calibration()
-    t = median_time(lambda: cal.calibrate(model, calib, max_nfev=80), 1, warmup=0)
-    return [(f"calibrate: {calib.starts} starts x 80 evaluations, {len(calib.fitted)} parameters", t, None,
+    t = median_time(lambda: cal.calibrate(model, calib, max_nfev=calib.max_evals), 1, warmup=0)
+    return [(f"calibrate: {calib.starts} starts x {calib.max_evals} evaluations, {len(calib.fitted)} parameters", t, None,
              {"target_s": 300.0})]
 
 

@@ -61,6 +61,7 @@ class Calibration:
     parameters: tuple[Parameter, ...]
     seed: int = 1
     starts: int = 6
+    max_evals: int = 150
     regularization: float = 0.02
     table3_tolerance: float = 0.02
     table5_tolerance: float = 0.03
@@ -118,7 +119,7 @@ def load_calibration(path: str | Path | None = None) -> Calibration:
         if not (lo <= par.prior <= hi) or lo >= hi:
             raise ModelError(f"{where} ({par.name}): prior {par.prior} is not inside the bounds [{lo}, {hi}]")
         params.append(par)
-    known = {"seed", "starts", "regularization", "table3_tolerance", "table5_tolerance", "exclude", "exclude_table5",
+    known = {"seed", "starts", "max_evals", "regularization", "table3_tolerance", "table5_tolerance", "exclude", "exclude_table5",
              "exclude_reason", "claim_weight", "claim_tolerance_db", "floor_claim_db"}
     for k in settings:
         if k not in known:

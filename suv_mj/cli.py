@@ -44,7 +44,8 @@ def _parser() -> argparse.ArgumentParser:
                          help="fit the unpublished geometry to Tables 3 and 5; or sample what the fit leaves free")
     cal.add_argument("--calibration", type=Path, default=None, help="calibration file (default models/calibration.toml)")
     cal.add_argument("--starts", type=int, default=None, help="multi-start count (default: the file's)")
-    cal.add_argument("--max-evals", type=int, default=150, help="residual evaluations per start (default 150)")
+    cal.add_argument("--max-evals", type=int, default=None,
+                     help="residual evaluations per start (default: the calibration file's max_evals, else 150)")
     cal.add_argument("--dry-run", action="store_true", help="report only; do not rewrite the model file")
     cal.add_argument("--no-feasibility", action="store_true", help="skip the joint fit with excluded modes put back")
     cal.add_argument("--uncertainty", type=int, default=None, metavar="N",
@@ -224,6 +225,8 @@ def cmd_calibrate(args) -> int:
         raise UsageError(f"{label}: no [[parameter]] tables: nothing to calibrate (is it a model file?)")
     if args.starts is not None and not 1 <= args.starts <= 1000:
         raise UsageError(f"--starts {args.starts}: choose between 1 and 1000")
+    if args.max_evals is None:
+        args.max_evals = calib.max_evals  # the file says what fitted the shipped model, so a rerun repeats it
     if not 1 <= args.max_evals <= 100000:
         raise UsageError(f"--max-evals {args.max_evals}: choose between 1 and 100000")
     if args.uncertainty is None and not calib.fitted:
