@@ -46,6 +46,12 @@ def test_whatif_batch_writes_one_table(tmp_path, capsys):
     assert sorted(p.name for p in out.iterdir()) == ["whatif.csv", "whatif.json"]
     lines = (out / "whatif.csv").read_text().splitlines()
     assert lines[0].startswith("name,overrides,seat_level_db,delta_db") and len(lines) == 3
+    # the cabin floor per case, as a single whatif gives it
+    assert cli.main(["whatif", "--set", "radiator.bushing.stiffness=106.6 N/mm", "--json"]) == 0
+    single = json.loads(capsys.readouterr().out)
+    for k in ("cabin_floor_db", "cabin_floor_delta_db"):
+        assert res["cases"][0][k] == pytest.approx(single[k], abs=1e-9)
+    assert "cabin_floor_delta_db" in lines[0]
 
 
 def test_study_optimize_and_sensitivity_json(tmp_path, capsys):

@@ -268,17 +268,25 @@ def run(
 
 @dataclass(frozen=True, eq=False)
 class WhatIfBatch:
-    """A batch of what-if cases against one baseline: one results table."""
+    """A batch of what-if cases against one baseline: one results table.
+
+    ``cabin_floor``: per case, ``{"cabin_floor_db", "cabin_floor_delta_db"}`` (the design claim's second
+    measure, :func:`suv_mj.claim.cabin_floor_change`), as a single ``whatif --json`` gives it.
+    """
 
     cases: tuple[WhatIf, ...]
+    cabin_floor: tuple[dict, ...] = ()
 
     @property
     def baseline_db(self) -> float:
         return self.cases[0].baseline_db if self.cases else math.nan
 
+    def _floor(self, i: int) -> dict:
+        return self.cabin_floor[i] if i < len(self.cabin_floor) else {}
+
     def rows(self) -> list[dict]:
         out = []
-        for c in self.cases:
+        for n, c in enumerate(self.cases):
             d = c.to_dict()
             row = {"name": c.name, "overrides": c.label}
             row.update(
@@ -297,13 +305,15 @@ class WhatIfBatch:
                     )
                 }
             )
+            row.update(self._floor(n))
             for i, a, b in c.modes:
                 row[f"{i}_hz"] = b
             out.append(row)
         return out
 
     def to_dict(self) -> dict:
-        return {"baseline_db": self.baseline_db, "cases": [c.to_dict() for c in self.cases]}
+        return {"baseline_db": self.baseline_db,
+                "cases": [{**c.to_dict(), **self._floor(n)} for n, c in enumerate(self.cases)]}
 
     def save(self, folder: str | Path, extra: Mapping | None = None) -> Path:
         """Write ``whatif.csv`` (:meth:`rows`) and ``whatif.json`` (:meth:`to_dict` and ``extra``, the run's
@@ -362,7 +372,9 @@ def run_cases(model: Model, cases: Sequence[Case], *, progress: bool = True) -> 
             except (ModelError, simulate.DivergedError) as exc:
                 raise ModelError(f"case {c.name!r} (row {row}): {exc}") from None
             bar.update(1)
-    return WhatIfBatch(tuple(out))
+    from ..claim import cabin_floor_change
+
+    return WhatIfBatch(tuple(out), tuple(cabin_floor_change(model, c.overrides) for c in cases))
 
 
 def _shares_drive(model: Model, variant: Model) -> bool:
