@@ -44,19 +44,21 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
     import rerun as rr
     import rerun.blueprint as rrb
 
-    from .record import recording_file, rigid_transforms, scene_kinematics
+    from .record import _camera, recording_file, rigid_transforms, scene_kinematics
 
     path = Path(path)
     bp = rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="/vehicle", name=f"Run-up (motion x{magnification:g})"),
+            rrb.Spatial3DView(origin="/vehicle", name=f"Run-up (motion x{magnification:g})",
+                              eye_controls=_camera(model)),
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="/levels", name="Seat order level (dB re 1 µm/s²): tracked vs frequency domain"),
                 rrb.TimeSeriesView(origin="/signals", name="Seat vertical acceleration (m/s²)"),
                 rrb.TextDocumentView(origin="/info", name="About this recording"),
             ),
             column_shares=[3, 2]),
-        rrb.TimePanel(timeline=RPM_TIMELINE), collapse_panels=False)
+        rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(timeline=RPM_TIMELINE))  # the time panel stays open: the rpm timeline is the point
     with recording_file(path, "suv_mj_runup") as (rec, tmp):
         rec.save(tmp, default_blueprint=bp)
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
