@@ -80,7 +80,7 @@ def cabin_floor(model: Model, sys=None) -> CabinFloor:
     return CabinFloor(_level(a, model.seat.level_reference), tuple(map(tuple, pts.tolist())))
 
 
-def cabin_floor_change(base: Model, overrides) -> dict:
+def cabin_floor_change(base: Model, overrides, *, base_db: float | None = None) -> dict:
     """``{"cabin_floor_db": variant level, "cabin_floor_delta_db": variant − base}`` (dB) for ``whatif --json``.
 
     Parameters
@@ -89,9 +89,12 @@ def cabin_floor_change(base: Model, overrides) -> dict:
         The present design.
     overrides : iterable of Override
         The variant's ``--set``/``--scale`` changes (geometry included: each model is assembled anew).
+    base_db : float, optional
+        ``base``'s cabin-floor level (dB) if already known (a batch of cases against one present design).
     """
     variant = base.with_overrides(list(overrides))
-    b, v = cabin_floor(base).level_db, cabin_floor(variant).level_db
+    b = cabin_floor(base).level_db if base_db is None else base_db
+    v = cabin_floor(variant).level_db
     return {"cabin_floor_db": v, "cabin_floor_delta_db": v - b}
 
 

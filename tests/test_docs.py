@@ -86,8 +86,9 @@ def test_readme_integrator_table_errors_are_current():
     spec = importlib.util.spec_from_file_location("integrator_study", root / "scripts" / "integrator_study.py")
     study = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(study)
-    text = (root / "README.md").read_text(encoding="utf-8")
-    block = text[text.index(study.MARKERS[0]):text.index(study.MARKERS[1])]
+    from suv_mj.report import readme_block
+
+    block = readme_block((root / "README.md").read_text(encoding="utf-8"), markers=study.MARKERS)
     rows = re.findall(r"\| \**(\w+)\** \| \**(\d+)\** \| [^|]+ \| \**([+-][\d.]+|diverged)\** \|", block)
     assert [(i, int(s)) for i, s, _ in rows] == list(study.README_ROWS)
     base = model_mod.load()

@@ -372,9 +372,10 @@ def run_cases(model: Model, cases: Sequence[Case], *, progress: bool = True) -> 
             except (ModelError, simulate.DivergedError) as exc:
                 raise ModelError(f"case {c.name!r} (row {row}): {exc}") from None
             bar.update(1)
-    from ..claim import cabin_floor_change
+    from ..claim import cabin_floor, cabin_floor_change
 
-    return WhatIfBatch(tuple(out), tuple(cabin_floor_change(model, c.overrides) for c in cases))
+    base_db = cabin_floor(model).level_db  # once: every case is compared with the same present design
+    return WhatIfBatch(tuple(out), tuple(cabin_floor_change(model, c.overrides, base_db=base_db) for c in cases))
 
 
 def _shares_drive(model: Model, variant: Model) -> bool:
