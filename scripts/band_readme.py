@@ -19,7 +19,7 @@ README = Path(__file__).resolve().parent.parent / "README.md"
 
 def sweep_lines(model) -> list[str]:
     """The frequency-domain part: the present design over 650-1100 rpm and the band, the crossings."""
-    from suv_mj import sweep
+    from suv_mj.analyses import sweep
 
     s = sweep.sweep(model, (650, 1100), 451)
     j = s.to_json()
@@ -34,7 +34,7 @@ def sweep_lines(model) -> list[str]:
 
 
 def rate_lines(model) -> list[str]:
-    from suv_mj import runup
+    from suv_mj.analyses import runup
 
     st = runup.rate_study(model)
     lines = ["| sweep rate (rpm/s) | max error 650-1100 rpm (dB) | max error 780-880 rpm (dB) |", "|---:|---:|---:|"]
@@ -46,7 +46,7 @@ def rate_lines(model) -> list[str]:
 
 
 def design_lines(model) -> list[str]:
-    from suv_mj.parametric import ParametricSystem
+    from suv_mj.dynamics.parametric import ParametricSystem
     from suv_mj.studies import optimize, robust
 
     ps = ParametricSystem.build(model)

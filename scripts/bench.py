@@ -19,9 +19,10 @@ from typing import Callable
 
 import numpy as np
 
-from suv_mj.bench_report import (BENCH_PATH, FAST_PATH_TOLERANCE_DB, STEPS_PER_PERIOD_CANDIDATES,
-                                 STEPS_PER_PERIOD_TOLERANCE_DB, fast_path_agreement, refresh_readme,
-                                 steps_per_period_error)
+from suv_mj.paper.bench_report import (
+    BENCH_PATH, FAST_PATH_TOLERANCE_DB, STEPS_PER_PERIOD_CANDIDATES, STEPS_PER_PERIOD_TOLERANCE_DB,
+    fast_path_agreement, refresh_readme, steps_per_period_error,
+)
 
 BENCHES: dict[str, Callable] = {}
 #: Claims (accuracy, not timing) the running bench adds beside its table; the tests recompute each.
@@ -55,7 +56,7 @@ def median_time(fn: Callable, repeat: int, warmup: int = 1) -> Timing:
 @bench
 def linear_path(model, repeat):
     """Linearisation + eigen solve, 2000-point FRF (vectorised vs a per-frequency loop), the Lagrange path."""
-    from suv_mj import lagrange, linear
+    from suv_mj.dynamics import lagrange, linear
 
     sys_ = linear.linearize(model)
     f = np.linspace(0.5, 50, 2000)
@@ -82,9 +83,9 @@ def linear_path(model, repeat):
 @bench
 def what_if(model, repeat):
     """One what-if: full path (regenerate MJCF, compile, linearise) vs the fast parametric path."""
-    from suv_mj import linear
+    from suv_mj.dynamics import linear
     from suv_mj.model import DESIGN_VARIABLES, Override
-    from suv_mj.parametric import ParametricSystem
+    from suv_mj.dynamics.parametric import ParametricSystem
 
     ps = ParametricSystem.build(model)
     rng = np.random.default_rng(0)
@@ -97,8 +98,8 @@ def what_if(model, repeat):
     # against running each from rest.
     import copy
 
-    from suv_mj import mjcf, simulate
-    from suv_mj.excitation import gas_torque_amplitude
+    from suv_mj.dynamics import mjcf, simulate
+    from suv_mj.model.excitation import gas_torque_amplitude
 
     base = mjcf.compile_model(model)
     variants, mjms, systems = [], [], []
@@ -124,7 +125,7 @@ def what_if(model, repeat):
 def _level_error(model, fd_db, accel, spp) -> float:
     """|level of the last ~1 s of whole periods of ``accel`` (``spp`` uniform samples per period) − the
     frequency-domain level| (dB)."""
-    from suv_mj import spectrum
+    from suv_mj.dynamics import spectrum
 
     periods = int(model.excitation.frequency)
     a = np.asarray(accel)[-periods * spp:]
@@ -140,8 +141,8 @@ def time_domain(model, repeat):
     import scipy.linalg as sla
     from scipy.integrate import solve_ivp
 
-    from suv_mj import linear, mjcf, simulate
-    from suv_mj.excitation import gas_torque_amplitude
+    from suv_mj.dynamics import linear, mjcf, simulate
+    from suv_mj.model.excitation import gas_torque_amplitude
     from suv_mj.model import Override
 
     T = 10.0
@@ -255,8 +256,8 @@ def recording(model, repeat):
 
     import rerun as rr
 
-    from suv_mj import record
-    from suv_mj.idle_run import idle
+    from suv_mj.recording import record
+    from suv_mj.analyses.idle_run import idle
 
     result = idle(model)
     run = result.run
@@ -367,7 +368,7 @@ def studies(model, repeat):
 
     from scipy.optimize import differential_evolution
 
-    from suv_mj.parametric import ParametricSystem
+    from suv_mj.dynamics.parametric import ParametricSystem
     from suv_mj.studies import arrays, doe, optimize
     from suv_mj.studies.design import DesignSpace
     from suv_mj.studies.runner import Evaluator
@@ -430,7 +431,8 @@ def studies(model, repeat):
 @bench
 def engine_sweep(model, repeat):
     """1000 engine speeds in the frequency domain after the model is built (target 20 ms), vs one speed per call."""
-    from suv_mj import linear, sweep
+    from suv_mj.dynamics import linear
+    from suv_mj.analyses import sweep
 
     sys_ = linear.linearize(model)
     rpm = np.linspace(650.0, 1100.0, 1000)
@@ -452,7 +454,7 @@ def engine_sweep(model, repeat):
 def calibration(model, repeat):
     """The full multi-start calibration of the shipped default (models/calibration.toml: its starts and residual
     evaluations per start, the fast numpy assembly inside; target 5 min on this machine), run once: it takes minutes."""
-    from suv_mj import calibrate as cal
+    from suv_mj.calibration import calibrate as cal
 
     calib = cal.load_calibration()
     t = median_time(lambda: cal.calibrate(model, calib, max_nfev=calib.max_evals), 1, warmup=0)
@@ -493,8 +495,8 @@ def main(argv=None) -> int:
     import datetime
     from pathlib import Path
 
-    from suv_mj.io import atomic_write_text
-    from suv_mj.runs import package_versions
+    from suv_mj.util.io import atomic_write_text
+    from suv_mj.util.runs import package_versions
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--json", action="store_true", help="print the results as JSON")

@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from suv_mj import linear, mjcf, simulate
+from suv_mj.dynamics import linear, mjcf, simulate
 from suv_mj.model import Override, load
 
 #: The rows the README shows: (integrator, steps per period).
@@ -66,7 +66,7 @@ def main(argv=None) -> int:
             print(f"{integrator:14s} {spp:12d} {1e3 * dt:7.3f} {'diverged' if err is None else f'{err:+9.4f}':>9s} "
                   f"{wall:7.3f}")
     if args.write:
-        from suv_mj.report import refresh_readme
+        from suv_mj.paper.report import refresh_readme
 
         readme = Path(__file__).resolve().parent.parent / "README.md"
         changed = refresh_readme(readme, readme_table(base), markers=MARKERS)

@@ -38,7 +38,7 @@ def _playing(model, origin: str, name: str):
     """One animated scene beside the mode table, playing on ``mode_phase``."""
     import rerun.blueprint as rrb
 
-    from suv_mj import record
+    from suv_mj.recording import record
 
     return rrb.Blueprint(
         rrb.Horizontal(rrb.Spatial3DView(origin=origin, name=name, eye_controls=record._camera(model)),
@@ -54,7 +54,9 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
     import rerun.blueprint as rrb
 
-    from suv_mj import linear, modeid, ods, record, simulate
+    from suv_mj.dynamics import linear, simulate
+    from suv_mj.analyses import modeid, ods
+    from suv_mj.recording import record
     from suv_mj.model import load
 
     out = Path((argv or sys.argv[1:] or ["docs"])[0])

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from suv_mj import assembly, calibrate, lagrange, linear
+from suv_mj.dynamics import assembly, lagrange, linear
+from suv_mj.calibration import calibrate
 
 
 @pytest.fixture(scope="module")

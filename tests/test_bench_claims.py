@@ -10,7 +10,7 @@ import re
 
 import pytest
 
-from suv_mj import bench_report
+from suv_mj.paper import bench_report
 from conftest import ROOT
 
 

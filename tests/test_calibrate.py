@@ -5,8 +5,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from suv_mj import calibrate as cal
-from suv_mj import paper
+from suv_mj.calibration import calibrate as cal
+from suv_mj.paper import tables as paper
 from suv_mj.model import ModelError
 
 
@@ -180,7 +180,7 @@ def test_calibration_resumes_from_its_checkpoint(model, calib, tmp_path):
 
 
 def test_calibrate_command_does_not_restart_an_interrupted_fit_silently(tmp_path, capsys):
-    from suv_mj import cli
+    from suv_mj.cli import app as cli
 
     out = tmp_path / "run"
     (tmp_path / ".run.store").mkdir()

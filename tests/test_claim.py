@@ -7,10 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from suv_mj import calibrate as cal
-from suv_mj import claim, cli, linear, paper, tradeoff
+from suv_mj.calibration import calibrate as cal
+from suv_mj.paper import claim, tables as paper, tradeoff
+from suv_mj.cli import app as cli
+from suv_mj.dynamics import linear
 from suv_mj.model import load
-from suv_mj.parametric import ParametricSystem
+from suv_mj.dynamics.parametric import ParametricSystem
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
 SHIPPED = {"default": (MODELS / "suv_idle.toml", MODELS / "calibration.toml"),
@@ -98,7 +100,7 @@ def test_pareto_table_is_generated():
 
 def test_deciding_measurement_matches_mujoco(model):
     """The engine-mount active-side level (numpy) equals MuJoCo's with the accelerometer moved there."""
-    from suv_mj import discriminate
+    from suv_mj.paper import discriminate
 
     p = model.connector("powertrain.engine_mount").points[0]
     k = "engine-mount active side (powertrain) minus seat, vertical acceleration at idle"

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from suv_mj import cli
+from suv_mj.cli import app as cli
 from suv_mj.model import DEFAULT_MODEL_PATH
 
 IDLE_KEYS = {"seat_level_db", "seat_accel_amplitude", "frequency_hz", "time_domain_db", "frequency_domain_db"}
@@ -125,7 +125,7 @@ def test_degenerate_model_is_refused(tmp_path, capsys):
 
 def test_a_closed_pipe_ends_quietly(monkeypatch, capsys):
     """`suv-mj modes | head -1`: the reader goes away; no traceback, the SIGPIPE status."""
-    from suv_mj import cli as cli_mod
+    from suv_mj.cli import app as cli_mod
 
     class Closed:
         def write(self, text):

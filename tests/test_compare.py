@@ -5,7 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from suv_mj import cli, linear, modeid
+from suv_mj.cli import app as cli
+from suv_mj.dynamics import linear
+from suv_mj.analyses import modeid
 from suv_mj.model import Override
 
 

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 import suv_mj
-from suv_mj import cli, linear, mjcf
-from suv_mj.context import AnalysisContext
+from suv_mj.cli import app as cli
+from suv_mj.dynamics import linear, mjcf
+from suv_mj.analyses.context import AnalysisContext
 from suv_mj.model import Override, load
 
 

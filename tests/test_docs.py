@@ -18,7 +18,7 @@ MODULES = sorted(m.name for m in pkgutil.walk_packages(suv_mj.__path__, "suv_mj.
 def test_module_docstring_and_all(name):
     mod = importlib.import_module(name)
     assert (mod.__doc__ or "").strip(), f"{name} has no docstring"
-    if name.endswith(("cli", "cli_studies")) or name.split(".")[-1].startswith("_"):
+    if name.split(".")[-1].startswith("_"):
         return
     assert hasattr(mod, "__all__"), f"{name} has no __all__"
     for public in mod.__all__:
@@ -54,7 +54,9 @@ def test_readme_idle_example_matches_the_shipped_model():
     """The Quick start's sample output of `suv-mj idle` holds the shipped model's numbers (it is typed, so tested)."""
     import re
 
-    from suv_mj import linear, model as model_mod, modeid
+    from suv_mj.dynamics import linear
+    from suv_mj.model import file as model_mod
+    from suv_mj.analyses import modeid
 
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
     m = re.search(r"seat level at ([\d.]+) Hz: ([\d.]+) dB rms re 1 um/s\^2 \(vertical, amplitude ([\d.]+) m/s\^2 peak\)\n"
@@ -80,13 +82,14 @@ def test_readme_integrator_table_errors_are_current():
     import importlib.util
     import re
 
-    from suv_mj import linear, model as model_mod
+    from suv_mj.dynamics import linear
+    from suv_mj.model import file as model_mod
 
     root = Path(__file__).resolve().parent.parent
     spec = importlib.util.spec_from_file_location("integrator_study", root / "scripts" / "integrator_study.py")
     study = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(study)
-    from suv_mj.report import readme_block
+    from suv_mj.paper.report import readme_block
 
     block = readme_block((root / "README.md").read_text(encoding="utf-8"), markers=study.MARKERS)
     rows = re.findall(r"\| \**(\w+)\** \| \**(\d+)\** \| [^|]+ \| \**([+-][\d.]+|diverged)\** \|", block)
@@ -101,10 +104,13 @@ def test_readme_integrator_table_errors_are_current():
 
 
 def test_readme_module_table_names_every_module():
-    """The README's "How it is built" table names every module of the package (a new one needs its line)."""
+    """The README's "How it is built" table names every module of every folder (a new one needs its line)."""
     root = Path(__file__).resolve().parent.parent
     readme = (root / "README.md").read_text(encoding="utf-8")
     table = readme[readme.index("| module | job |"):readme.index("### Integrator and time step")]
-    missing = [p.name for p in sorted((root / "suv_mj").glob("*.py"))
-               if p.name != "__init__.py" and f"`{p.name}`" not in table]
+    pkg = root / "suv_mj"
+    missing = [str(p.relative_to(pkg)) for p in sorted(pkg.glob("*/*.py"))
+               if p.name not in ("__init__.py", "__main__.py") and p.parent.name != "studies"
+               and f"`{p.relative_to(pkg).as_posix()}`" not in table]
+    missing += [f"{d.name}/" for d in sorted(pkg.iterdir()) if (d / "__init__.py").is_file() and f"{d.name}/" not in table]
     assert not missing, f"README module table lacks: {', '.join(missing)}"

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from suv_mj.excitation import (cylinder_torque, engine_torque, full_gas_torque_amplitude, gas_torque,
-                               gas_torque_amplitude)
+from suv_mj.model.excitation import (
+    cylinder_torque, engine_torque, full_gas_torque_amplitude, gas_torque, gas_torque_amplitude,
+)
 
 
 def test_four_cylinder_sum_cancels_first_order_and_equals_eq6():

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from suv_mj import cli
+from suv_mj.cli import app as cli
 from suv_mj.model import DEFAULT_MODEL_PATH, ModelError, Override, dumps, loads, parse_override, toml_dumps
 
 DOC = tomllib.loads(DEFAULT_MODEL_PATH.read_text())
@@ -214,7 +214,7 @@ def test_output_path_check_refuses_or_accepts_and_never_writes(tmp_path_factory,
     --force) is never accepted."""
     import os
 
-    from suv_mj import io
+    from suv_mj.util import io
 
     d = tmp_path_factory.mktemp("out")
     (d / "FILE").write_text("mine")

@@ -5,7 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from suv_mj import cli, hammer, labtest, linear, points, uff
+from suv_mj.cli import app as cli
+from suv_mj.lab import hammer, labtest, uff
+from suv_mj.dynamics import linear
+from suv_mj.analyses import points
 
 pytest.importorskip("sdypy.EMA")
 pytest.importorskip("pyFRF")

@@ -1,7 +1,9 @@
-"""The import graph of the package: data flows one way, model → mjcf → analyses → studies → outputs → cli.
+"""The import graph of the package, by folder: data flows one way, util → model → dynamics → analyses →
+studies | lab | calibration → recording → paper → cli → the package's face.
 
 Every import of a ``suv_mj`` module counts, at module level or inside a function (a deferred import is still a
-dependency). No module may import one of a higher layer, and the graph may have no cycle.
+dependency). A module may import its own folder and the folders of lower layers; the three folders of one layer
+(studies, lab, calibration) do not import each other; the graph has no cycle.
 """
 
 from __future__ import annotations
@@ -9,28 +11,21 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-import pytest
-
 PACKAGE = Path(__file__).resolve().parent.parent / "suv_mj"
-ORDER = ("base", "model", "mjcf", "analyses", "studies", "outputs", "cli")
-#: The layer of every module. A new module needs an entry here: the layer whose modules it may import.
-LAYERS = {
-    # leaves that import nothing of the package: files, units of output, small numerics, the paper's tables
-    "suv_mj.io": "base", "suv_mj.runs": "base", "suv_mj.plots": "base", "suv_mj.spectrum": "base",
-    "suv_mj.assignment": "base", "suv_mj.paper": "base", "suv_mj.ports": "base",
-    "suv_mj.model": "model", "suv_mj.excitation": "model", "suv_mj.speed": "model",
-    "suv_mj.mjcf": "mjcf",
-    "suv_mj.linear": "analyses", "suv_mj.simulate": "analyses", "suv_mj.lagrange": "analyses",
-    "suv_mj.modeid": "analyses", "suv_mj.ods": "analyses", "suv_mj.energy": "analyses",
-    "suv_mj.parametric": "analyses", "suv_mj.context": "analyses", "suv_mj.calibrate": "analyses",
-    "suv_mj.assembly": "analyses", "suv_mj.claim": "analyses", "suv_mj.discriminate": "analyses",
-    "suv_mj.points": "analyses", "suv_mj.uff": "analyses", "suv_mj.labtest": "analyses", "suv_mj.hammer": "analyses",
-    "suv_mj.studies": "studies", "suv_mj.sweep": "studies", "suv_mj.tradeoff": "studies", "suv_mj.runup": "studies",
-    "suv_mj.record": "outputs", "suv_mj.report": "outputs", "suv_mj.idle_run": "outputs",
-    "suv_mj.bench_report": "outputs", "suv_mj.runup_record": "outputs", "suv_mj.mode_export": "outputs",
-    "suv_mj.compare": "outputs", "suv_mj.mode_table": "outputs", "suv_mj.frf_run": "outputs",
-    "suv_mj.cli": "cli", "suv_mj.cli_common": "cli", "suv_mj.cli_studies": "cli", "suv_mj.cli_sweep": "cli", "suv_mj.cli_lab": "cli",
-    "suv_mj": "cli",  # the package's face: ``suv_mj.idle`` calls the pipeline
+#: The layers, lowest first; the folders of one layer are independent of each other.
+LAYERS = (("util",), ("model",), ("dynamics",), ("analyses",), ("studies", "lab", "calibration"), ("recording",),
+          ("paper",), ("cli",), ("",))
+RANK = {folder: i for i, layer in enumerate(LAYERS) for folder in layer}
+#: Imports across the layers that the issue "Any vehicle" removes (the paper's tables and claim below paper/).
+KNOWN_UPWARD = {
+    ("suv_mj.analyses.idle_run", "suv_mj.paper.tables"),
+    ("suv_mj.lab.hammer", "suv_mj.paper.tables"),
+    ("suv_mj.studies.design", "suv_mj.paper.tables"),
+    ("suv_mj.studies.optimize", "suv_mj.paper.tables"),
+    ("suv_mj.studies.whatif", "suv_mj.paper.claim"),
+    ("suv_mj.calibration.calibrate", "suv_mj.paper.claim"),
+    ("suv_mj.calibration.calibrate", "suv_mj.paper.tables"),
+    ("suv_mj.recording.record", "suv_mj.paper.tables"),
 }
 
 
@@ -45,9 +40,8 @@ def _exists(name: str) -> bool:
 
 
 def _graph() -> dict[str, set[str]]:
-    files = sorted(PACKAGE.glob("*.py")) + sorted(PACKAGE.glob("studies/*.py"))
     graph = {}
-    for path in files:
+    for path in sorted(PACKAGE.rglob("*.py")):
         mod = _module_name(path)
         pkg = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
         deps = set()
@@ -59,7 +53,7 @@ def _graph() -> dict[str, set[str]]:
                 else:
                     target = node.module or ""
                 if target == "suv_mj" or target.startswith("suv_mj."):
-                    for alias in node.names:  # "from . import linear" imports the module suv_mj.linear
+                    for alias in node.names:  # "from ..dynamics import linear" imports suv_mj.dynamics.linear
                         sub = f"{target}.{alias.name}"
                         deps.add(sub if _exists(sub) else target)
             elif isinstance(node, ast.Import):
@@ -68,28 +62,25 @@ def _graph() -> dict[str, set[str]]:
     return graph
 
 
-def _layer(mod: str) -> str:
-    if mod in LAYERS:
-        return LAYERS[mod]
-    if mod.startswith("suv_mj.studies."):
-        return "studies"
-    raise KeyError(mod)
+def _folder(mod: str) -> str:
+    parts = mod.split(".")
+    return parts[1] if len(parts) > 1 else ""
 
 
-def test_every_module_has_a_layer():
-    unknown = [m for m in _graph() if m not in LAYERS and not m.startswith("suv_mj.studies.")]
-    assert not unknown, (f"modules without a layer: {', '.join(unknown)}; add each to LAYERS in "
-                         f"tests/test_imports.py with the layer it belongs to ({' → '.join(ORDER)})")
+def test_every_folder_has_a_layer():
+    unknown = sorted({_folder(m) for m in _graph()} - set(RANK))
+    assert not unknown, f"folders without a layer: {unknown}; add each to LAYERS in tests/test_imports.py"
+    loose = sorted(m for m in _graph() if m.count(".") == 1 and not (PACKAGE / _folder(m) / "__init__.py").is_file())
+    assert not loose, f"modules outside the layer folders: {loose}"
 
 
 def _upward(graph) -> list[str]:
     out = []
     for mod, deps in graph.items():
-        if mod not in LAYERS and not mod.startswith("suv_mj.studies."):
-            continue  # reported by test_every_module_has_a_layer
         for dep in deps:
-            if ORDER.index(_layer(dep)) > ORDER.index(_layer(mod)):
-                out.append(f"{mod} ({_layer(mod)}) imports {dep} ({_layer(dep)})")
+            a, b = _folder(mod), _folder(dep)
+            if a != b and RANK[b] >= RANK[a] and (mod, dep) not in KNOWN_UPWARD:
+                out.append(f"{mod} ({a or 'suv_mj'}) imports {dep} ({b or 'suv_mj'})")
     return sorted(out)
 
 
@@ -111,9 +102,16 @@ def _cycles(graph) -> list[str]:
     return cycles
 
 
-def test_nothing_imports_upward():
+def test_nothing_imports_upward_or_sideways():
     upward = _upward(_graph())
-    assert not upward, "upward imports:\n" + "\n".join(upward)
+    assert not upward, "imports against the layers:\n" + "\n".join(upward)
+
+
+def test_known_upward_imports_still_exist():
+    """The list of known exceptions only shrinks: an entry whose import is gone must be removed."""
+    graph = _graph()
+    stale = sorted(f"{a} -> {b}" for a, b in KNOWN_UPWARD if b not in graph.get(a, ()))
+    assert not stale, "remove from KNOWN_UPWARD: " + ", ".join(stale)
 
 
 def test_no_import_cycles():
@@ -121,7 +119,9 @@ def test_no_import_cycles():
     assert not cycles, "import cycles:\n" + "\n".join(cycles)
 
 
-def test_the_checks_find_a_planted_cycle_and_upward_import():
-    planted = {"suv_mj.model": {"suv_mj.linear"}, "suv_mj.linear": {"suv_mj.model"}}
-    assert _cycles(planted) == ["suv_mj.linear → suv_mj.model → suv_mj.linear"]
-    assert _upward(planted) == ["suv_mj.model (model) imports suv_mj.linear (analyses)"]
+def test_the_checks_find_a_planted_cycle_and_upward_and_sideways_imports():
+    planted = {"suv_mj.model.file": {"suv_mj.dynamics.linear"}, "suv_mj.dynamics.linear": {"suv_mj.model.file"},
+               "suv_mj.lab.hammer": {"suv_mj.studies.runner"}}
+    assert _cycles(planted) == ["suv_mj.dynamics.linear → suv_mj.model.file → suv_mj.dynamics.linear"]
+    assert _upward(planted) == ["suv_mj.lab.hammer (lab) imports suv_mj.studies.runner (studies)",
+                                "suv_mj.model.file (model) imports suv_mj.dynamics.linear (dynamics)"]

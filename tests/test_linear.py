@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from suv_mj import energy, lagrange, linear, modeid
+from suv_mj.analyses import energy, modeid
+from suv_mj.dynamics import lagrange, linear
 from suv_mj.model import Override
 
 
@@ -141,7 +142,7 @@ def test_singular_constraints_are_refused(model):
 
 
 def test_rigid_body_mode_is_refused(model):
-    from suv_mj.linear import DegenerateModelError
+    from suv_mj.dynamics.linear import DegenerateModelError
 
     free = model.with_overrides([Override("set", "intercooler.bushing.stiffness", 0.0),
                                  Override("set", "intercooler.hose_upper.stiffness", 0.0),

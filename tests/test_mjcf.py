@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from suv_mj import mjcf
+from suv_mj.dynamics import mjcf
 from suv_mj.model import DEFAULT_MODEL_PATH
 
 from conftest import ROOT

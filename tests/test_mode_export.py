@@ -7,7 +7,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from suv_mj import cli, linear, mjcf, mode_export, modeid
+from suv_mj.cli import app as cli
+from suv_mj.dynamics import linear, mjcf
+from suv_mj.analyses import mode_export, modeid
 
 
 @pytest.fixture(scope="module")

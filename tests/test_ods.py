@@ -7,7 +7,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from suv_mj import cli, linear, mjcf, ods, simulate, spectrum
+from suv_mj.cli import app as cli
+from suv_mj.dynamics import linear, mjcf, simulate, spectrum
+from suv_mj.analyses import ods
 from suv_mj.model import BODY_NAMES
 
 ODS_KEYS = {"powertrain", "radiator", "intercooler", "front_floor", "middle_floor", "rear_floor", "floor"}

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from suv_mj import linear, mjcf, simulate
+from suv_mj.dynamics import linear, mjcf, simulate
 from suv_mj.model import DESIGN_VARIABLES, ModelError, Override
-from suv_mj.parametric import ParametricSystem
+from suv_mj.dynamics.parametric import ParametricSystem
 
 
 @pytest.fixture(scope="module")

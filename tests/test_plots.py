@@ -6,7 +6,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from suv_mj import linear, plots, simulate
+from suv_mj.dynamics import linear, simulate
+from suv_mj.analyses import plots
 
 
 def _texts(fig):

@@ -5,7 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from suv_mj import cli, linear, mjcf, points, simulate
+from suv_mj.cli import app as cli
+from suv_mj.dynamics import linear, mjcf, simulate
+from suv_mj.analyses import points
 from suv_mj.model import ModelError
 
 SEAT = "middle_floor:-0.75,0.38,0.35"

@@ -8,7 +8,10 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from suv_mj import cli, linear, mjcf, modeid, record, simulate, spectrum
+from suv_mj.cli import app as cli
+from suv_mj.dynamics import linear, mjcf, simulate, spectrum
+from suv_mj.analyses import modeid
+from suv_mj.recording import record
 from suv_mj.model import BODY_NAMES
 
 MAG = 2000.0
@@ -206,7 +209,7 @@ def test_connectors_join_the_two_bodies(model, recorded, chunks):
 
 def test_mode_table_rows(model, chunks):
     """One row per mode in frequency order, the paper's Table 3 value beside it; the complex shares sum to 100 %."""
-    from suv_mj import paper
+    from suv_mj.paper import tables as paper
 
     sys_ = linear.linearize(model)
     md = linear.modes(sys_)

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from suv_mj import cli, paper, report
+from suv_mj.cli import app as cli
+from suv_mj.paper import tables as paper, report
 from suv_mj.model import DESIGN_VARIABLES
 
 ROOT = Path(__file__).resolve().parent.parent

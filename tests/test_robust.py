@@ -7,8 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from suv_mj import cli, linear, sweep
-from suv_mj.parametric import ParametricSystem
+from suv_mj.cli import app as cli
+from suv_mj.dynamics import linear
+from suv_mj.analyses import sweep
+from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.studies import optimize, robust
 from suv_mj.studies.design import DesignSpace, variant_model
 

@@ -8,7 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from suv_mj import cli, runup, sweep, linear
+from suv_mj.cli import app as cli
+from suv_mj.analyses import runup, sweep
+from suv_mj.dynamics import linear
 
 
 def test_chirp_phase_is_the_integral_of_the_order_frequency():
@@ -82,7 +84,7 @@ def test_run_up_recording_has_the_rpm_timeline_and_the_tracked_level(model, tmp_
     import pyarrow as pa
     from rerun.chunk import RrdReader
 
-    from suv_mj import runup_record
+    from suv_mj.recording import runup_record
 
     r = runup.run_up(model, (800, 860), 6.0)
     path = runup_record.record_run_up(model, r, tmp_path / "runup.rrd", frame_stride=64)

@@ -17,9 +17,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from suv_mj import cli, io, linear, simulate
+from suv_mj.cli import app as cli
+from suv_mj.util import io
+from suv_mj.dynamics import linear, simulate
 from suv_mj.model import DEFAULT_MODEL_PATH, ModelError, Override, load, loads, parse_override
-from suv_mj.runs import RunLock
+from suv_mj.util.runs import RunLock
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = DEFAULT_MODEL_PATH.read_text()
@@ -347,7 +349,7 @@ def test_13_part_frequencies_of_the_shipped_model_are_plausible(model):
 
 # ------------------------------------------------------------------------- 14. divergence advice
 def test_14_divergence_advice_does_not_offer_the_integrator_in_use(model):
-    from suv_mj import mjcf
+    from suv_mj.dynamics import mjcf
 
     for integrator in ("RK4", "Euler"):
         m = model.with_overrides([Override("set", "solver.integrator", integrator),
@@ -398,7 +400,7 @@ def test_18_too_many_steps_per_period_is_refused_with_the_limit(work, capsys):
 
 # ------------------------------------------------------------------------- 19. viewer port
 def test_19_view_refuses_a_taken_port_and_replaces_a_taken_default(work, capsys, monkeypatch):
-    from suv_mj import record
+    from suv_mj.recording import record
 
     rrd = work / "recording.rrd"
     rrd.write_bytes(b"RRF2" + b"\0" * 64)
@@ -412,7 +414,7 @@ def test_19_view_refuses_a_taken_port_and_replaces_a_taken_default(work, capsys,
         refused(capsys, ["view", rrd, "--port", port], "--port", str(port), "taken")
         refused(capsys, ["view", rrd, "--web", "--web-port", port], "--web-port", "taken")
         assert calls == []
-        from suv_mj import ports
+        from suv_mj.util import ports
 
         monkeypatch.setattr(ports, "port_is_free", lambda p, host="127.0.0.1": p != 9876 and p != port)
         assert cli.main(["view", str(rrd)]) == 0
@@ -460,7 +462,7 @@ def test_1_calibrate_never_replaces_a_symlinked_model_file(work, capsys, monkeyp
     link = work / "link.toml"
     link.symlink_to(real)
     no_work(monkeypatch)
-    from suv_mj import calibrate
+    from suv_mj.calibration import calibrate
 
     monkeypatch.setattr(calibrate, "calibrate", lambda *a, **k: (_ for _ in ()).throw(AssertionError("fitted")))
     refused(capsys, ["calibrate", "--model", link, "--out", work / "cal"], "--model", "symbolic link")

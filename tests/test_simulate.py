@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from suv_mj import linear, mjcf, simulate, spectrum
+from suv_mj.dynamics import linear, mjcf, simulate, spectrum
 from suv_mj.model import Override
 
 # Intercooler on 3 bushings + 2 hoses, all vertical (paper Table 2, erratum 3): k, c, m typed from the paper.
@@ -107,7 +107,7 @@ def test_divergence_is_detected(model):
 
 def test_guard_limit_matches_where_the_integrator_really_fails(model):
     """The refused/accepted boundary is where the explicit step really goes unstable (within the margin)."""
-    from suv_mj.excitation import gas_torque_amplitude
+    from suv_mj.model.excitation import gas_torque_amplitude
 
     m = _unstable(model)
     lam_dt = None
@@ -126,7 +126,7 @@ def test_guard_limit_matches_where_the_integrator_really_fails(model):
 def test_steady_state_start_needs_only_a_few_periods(model):
     """Started on the linear path's harmonic solution, the run is converged within two short windows and
     agrees with the run from rest (the check) and with the frequency domain."""
-    from suv_mj.excitation import gas_torque_amplitude
+    from suv_mj.model.excitation import gas_torque_amplitude
 
     amp = gas_torque_amplitude(model.excitation)
     mjm = mjcf.compile_model(model)
@@ -142,9 +142,9 @@ def test_batched_variants_match_their_runs_from_rest(model):
     """One rollout over per-variant patched models, each from its steady state, equals each run from rest."""
     import copy
 
-    from suv_mj.excitation import gas_torque_amplitude
+    from suv_mj.model.excitation import gas_torque_amplitude
     from suv_mj.model import DESIGN_VARIABLES
-    from suv_mj.parametric import ParametricSystem
+    from suv_mj.dynamics.parametric import ParametricSystem
 
     ps = ParametricSystem.build(model)
     base = mjcf.compile_model(model)

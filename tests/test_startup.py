@@ -10,8 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from suv_mj import lagrange
-from suv_mj.assignment import linear_sum_assignment
+from suv_mj.dynamics import lagrange
+from suv_mj.util.assignment import linear_sum_assignment
 
 
 def _brute_force(C):
@@ -66,7 +66,7 @@ def test_eq26_frequencies_refuse_singular_constraints(model):
 def test_rigid_transforms_match_scipy_rotation():
     from scipy.spatial.transform import Rotation
 
-    from suv_mj.record import rigid_transforms
+    from suv_mj.recording.record import rigid_transforms
 
     rng = np.random.default_rng(5)
     rotvec = np.vstack([rng.normal(size=(50, 3)), np.zeros((1, 3))])
@@ -94,7 +94,7 @@ def test_light_commands_import_no_heavy_library(argv, tmp_path):
 
 
 def test_evaluator_without_store_equals_the_stored_path_with_repeated_designs(model, tmp_path):
-    from suv_mj.parametric import ParametricSystem
+    from suv_mj.dynamics.parametric import ParametricSystem
     from suv_mj.studies.design import DesignSpace
     from suv_mj.studies.runner import Evaluator
 
@@ -122,14 +122,14 @@ def test_console_entry_keeps_every_output_and_the_exit_status(tmp_path):
     summary = json.loads(run.stdout)
     on_disk = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert on_disk["seat_level_db"] == summary["seat_level_db"]
-    from suv_mj import record
+    from suv_mj.recording import record
 
     assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["idle.png", "model.xml", record.RECORDING_NAME,
                                                                    "seat.csv", "summary.json"]
     assert (tmp_path / "run" / "idle.png").read_bytes()[:4] == b"\x89PNG"
     from rerun.chunk import RrdReader
 
-    from suv_mj import simulate
+    from suv_mj.dynamics import simulate
     from suv_mj.model import load
 
     def rows(path):  # rows per entity: a recording cut short by the exit would miss some

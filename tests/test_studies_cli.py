@@ -11,9 +11,9 @@ import time
 import numpy as np
 import pytest
 
-from suv_mj import cli
+from suv_mj.cli import app as cli
 from suv_mj.model import DESIGN_VARIABLES
-from suv_mj.parametric import ParametricSystem
+from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.studies import doe, parametric
 from suv_mj.studies.runner import CHUNK_DELAY_ENV
 
@@ -59,7 +59,7 @@ def test_study_optimize_and_sensitivity_json(tmp_path, capsys):
     o = json.loads(capsys.readouterr().out)
     assert {"baseline_db", "optimum_db", "delta_db", "variables"} <= set(o)
     assert set(o["variables"]) == set(DESIGN_VARIABLES) and o["confirmed_in_time_domain"]
-    from suv_mj import claim
+    from suv_mj.paper import claim
     from suv_mj.model import load
 
     # Issue 12: the optimiser reaches at least the paper's optimum (Table 4's ratios, the claim's -9 dB).

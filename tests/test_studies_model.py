@@ -4,9 +4,10 @@ run of a freshly compiled model) and against each other."""
 import numpy as np
 import pytest
 
-from suv_mj import linear, mjcf, paper, simulate
+from suv_mj.dynamics import linear, mjcf, simulate
+from suv_mj.paper import tables as paper
 from suv_mj.model import DESIGN_VARIABLES, ModelError, Override, parse_override
-from suv_mj.parametric import ParametricSystem
+from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.studies import StudyError, added_mass, doe, optimize, parametric, paths, runner, whatif
 from suv_mj.studies.design import DesignSpace, variant_model
 

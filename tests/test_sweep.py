@@ -8,10 +8,12 @@ import math
 import numpy as np
 import pytest
 
-from suv_mj import cli, linear, sweep
-from suv_mj.excitation import gas_torque_amplitude
+from suv_mj.cli import app as cli
+from suv_mj.dynamics import linear
+from suv_mj.analyses import sweep
+from suv_mj.model.excitation import gas_torque_amplitude
 from suv_mj.model import ModelError, load, parse_override
-from suv_mj.speed import at_engine_speed, order_frequency
+from suv_mj.model.speed import at_engine_speed, order_frequency
 from suv_mj.studies import whatif
 
 # The intercooler alone on 3 bushings + 2 hoses, all vertical (paper Table 2, erratum 3): typed from the paper.
@@ -161,7 +163,7 @@ def test_idle_at_rpm_runs_at_the_order_frequency_in_both_domains(tmp_path):
 def test_sweep_at_a_point(model, tmp_path):
     """--point: at the seat it is the seat sweep; elsewhere it equals the point's level computed by solving the
     steady state at each speed (points.levels), not through the sweep's eigen-decomposition."""
-    from suv_mj import points
+    from suv_mj.analyses import points
 
     seat = f"{model.seat.body}:" + ",".join(f"{x:.12g}" for x in model.seat.point)
     code, out, _ = _cli("sweep", "--rpm", "780:880", "--points", "11", "--point", seat, "--json",

@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from suv_mj import cli, ods
+from suv_mj.cli import app as cli
+from suv_mj.analyses import ods
 from suv_mj.studies import doe, paths
 
 

@@ -5,7 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from suv_mj import cli, labtest, linear, modeid, uff
+from suv_mj.cli import app as cli
+from suv_mj.lab import labtest, uff
+from suv_mj.dynamics import linear
+from suv_mj.analyses import modeid
 
 pyuff = pytest.importorskip("pyuff")
 

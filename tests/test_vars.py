@@ -5,9 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from suv_mj import cli, linear
+from suv_mj.cli import app as cli
+from suv_mj.dynamics import linear
 from suv_mj.model import DESIGN_VARIABLES, ModelError
-from suv_mj.parametric import ParametricSystem
+from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.studies.design import DesignSpace
 
 MOUNT = "powertrain.engine_mount.stiffness"

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import csv
-import io
 from pathlib import Path
-from typing import Sequence
 
+from ..util.io import csv_text  # noqa: F401  (re-exported for the studies)
 from ..model import Model
-from ..parametric import ParametricSystem
+from ..dynamics.parametric import ParametricSystem
 from .runner import Evaluator
 from .store import Store
 
@@ -31,13 +29,3 @@ def evaluator(
     return Evaluator(ps, store=store, workers=workers, scheduler=scheduler, progress=progress, study=study, **kw)
 
 
-def csv_text(rows: Sequence[dict]) -> str:
-    """Rows (dicts with the same keys) as CSV text, floats with 9 significant digits."""
-    if not rows:
-        return ""
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in r.items()})
-    return buf.getvalue()

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import DESIGN_VARIABLES, Model
-from ..parametric import ParametricSystem
+from ..dynamics.parametric import ParametricSystem
 from ._common import evaluator
 from .design import DesignSpace, named_modes
 from .store import Store

@@ -12,10 +12,11 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .. import linear, modeid
+from ..dynamics import linear
+from ..analyses import modeid
 from ..model import DESIGN_VARIABLES, Model, ModelError, Override
-from ..paper import TABLE4_RATIOS
-from ..parametric import ParametricSystem
+from ..paper.tables import TABLE4_RATIOS
+from ..dynamics.parametric import ParametricSystem
 
 __all__ = [
     "MASS_BOUNDS",
@@ -139,7 +140,7 @@ def named_modes(
     values: Mapping[str, float] | None = None,
     previous: tuple[np.ndarray, tuple[str, ...]] | None = None,
 ) -> tuple[NamedModes, tuple]:
-    """Modes of the design ``values`` (SI by key) from the fast path, named by :func:`suv_mj.modeid.identify`.
+    """Modes of the design ``values`` (SI by key) from the fast path, named by :func:`suv_mj.analyses.modeid.identify`.
 
     Returns the named modes and ``(shapes, ids)`` to pass as ``previous`` to the next design of a sweep.
     """

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import Model
-from ..parametric import ParametricSystem
+from ..dynamics.parametric import ParametricSystem
 from . import arrays
 from ._common import evaluator
 from .anova import Anova, main_effects

@@ -1,7 +1,7 @@
 """Figures of the studies (matplotlib, no display): each takes a study result and returns a Figure.
 
 Drawing only: every number is computed by the study modules. The FRF comparison reuses
-:func:`suv_mj.plots.frf_figure`.
+:func:`suv_mj.analyses.plots.frf_figure`.
 """
 
 from __future__ import annotations
@@ -129,7 +129,7 @@ def sensitivity_figure(result):
 
 def optimize_figure(result):
     """Seat FRF of the present design, our optimum and the paper's optimum (Fig. 21)."""
-    from ..plots import frf_figure
+    from ..analyses.plots import frf_figure
 
     curves = {
         "present": result.frf["present"],

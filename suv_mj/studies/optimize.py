@@ -17,9 +17,11 @@ from typing import Callable
 
 import numpy as np
 
-from .. import linear, mjcf, paper, points, simulate
+from ..dynamics import linear, mjcf, simulate
+from ..paper import tables as paper
+from ..analyses import points
 from ..model import DESIGN_VARIABLES, Model
-from ..parametric import ParametricSystem
+from ..dynamics.parametric import ParametricSystem
 from ._common import evaluator
 from .design import DesignSpace, named_modes, variant_model
 from .runner import progress_bar
@@ -295,13 +297,13 @@ def run(
     confirm : bool
         Run the optimum and the paper's optimum in MuJoCo's time domain (about 0.1 s each).
     context : AnalysisContext, optional
-        ``model``'s analyses (:class:`suv_mj.context.AnalysisContext`): its parametric system (when ``ps`` is
+        ``model``'s analyses (:class:`suv_mj.analyses.context.AnalysisContext`): its parametric system (when ``ps`` is
         not given) and a copy of its compiled model for the confirmation.
     space : DesignSpace, optional
         The design variables and their bounds (default Table 4's eight, ``--vars`` otherwise).
     probe : (body, position, direction), optional
         The objective point when it is not the seat (``ps`` must be retargeted to it,
-        :func:`suv_mj.points.retarget`): the time-domain runs measure there along ``direction``.
+        :func:`suv_mj.analyses.points.retarget`): the time-domain runs measure there along ``direction``.
     """
     if ps is None:
         ps = context.parametric if context is not None else ParametricSystem.build(model)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import Model
-from ..parametric import ParametricSystem
+from ..dynamics.parametric import ParametricSystem
 from ._common import evaluator
 from .design import PARAMETRIC_RANGE, DesignSpace
 from .store import Store

@@ -19,9 +19,9 @@ from typing import Mapping
 
 import numpy as np
 
-from ..excitation import gas_torque_amplitude
+from ..model.excitation import gas_torque_amplitude
 from ..model import Model
-from ..parametric import ParametricSystem
+from ..dynamics.parametric import ParametricSystem
 from .design import DesignSpace
 from .store import Store
 

@@ -17,9 +17,9 @@ from typing import Sequence
 import numpy as np
 
 from ..model import Model
-from ..parametric import ParametricSystem
-from ..excitation import gas_torque_amplitude
-from ..speed import order_frequency
+from ..dynamics.parametric import ParametricSystem
+from ..model.excitation import gas_torque_amplitude
+from ..model.speed import order_frequency
 from . import optimize
 from .design import DesignSpace
 from .runner import progress_bar
@@ -35,7 +35,7 @@ def band_levels(ps: ParametricSystem, keys: Sequence[str], X: np.ndarray, rpm: n
     """Seat levels (dB) of each design (row of ``X``, SI values of ``keys``) at each speed ``rpm``: (m, n).
 
     The designs' M, K, C are assembled from the per-part matrices; each state matrix is eigen-decomposed
-    once (batched) and its seat FRF evaluated at every order frequency, as :func:`suv_mj.linear.frf` does.
+    once (batched) and its seat FRF evaluated at every order frequency, as :func:`suv_mj.dynamics.linear.frf` does.
     """
     keys = list(keys)
     X = np.atleast_2d(np.asarray(X, dtype=float))
@@ -123,7 +123,7 @@ class RobustResult:
 
     def design(self, name: str) -> dict:
         """Levels of one design: at idle, the band edges, the worst point, the mean, and where it beats present."""
-        from ..sweep import beats_width
+        from ..analyses.sweep import beats_width
 
         out = _summary(self.rpm, self.levels[name], self.idle_db[name])
         delta = self.sweep_levels[name] - self.sweep_levels["present"]
@@ -188,7 +188,7 @@ class RobustResult:
 
     def plot(self):
         """Seat level against engine speed of the four designs, the band shaded."""
-        from ..plots import _pyplot
+        from ..analyses.plots import _pyplot
 
         plt = _pyplot()
         fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
@@ -296,7 +296,7 @@ def band_markdown(model: Model, optimum: optimize.OptimizeResult, band: Sequence
     ps : ParametricSystem, optional
         ``model``'s fast path, if already built.
     """
-    from ..sweep import beats_width
+    from ..analyses.sweep import beats_width
 
     ps = ParametricSystem.build(model) if ps is None else ps
     space = DesignSpace.table4(ps)

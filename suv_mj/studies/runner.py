@@ -1,7 +1,7 @@
 """Evaluate batches of designs on the fast path in chunks, serially, on a local process pool or a Dask cluster.
 
 A design is one row of SI values of the varied keys; its result is the complex seat acceleration amplitude
-at the idle frequency (and its level in dB) from :meth:`suv_mj.parametric.ParametricSystem.seat_amplitudes`:
+at the idle frequency (and its level in dB) from :meth:`suv_mj.dynamics.parametric.ParametricSystem.seat_amplitudes`:
 one batched complex solve per chunk, never an MJCF. Designs already in the store are not evaluated again;
 each finished chunk is committed to the store before the next result is taken, so nothing is lost when a
 study is killed. The store is written by this (the calling) process only: workers compute, never write.
@@ -21,7 +21,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from ..model import DESIGN_VARIABLES, Excitation, Seat
-from ..parametric import ParametricSystem
+from ..dynamics.parametric import ParametricSystem
 from . import StudyError
 from .store import Store, design_hashes
 

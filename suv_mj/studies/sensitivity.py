@@ -16,7 +16,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..model import Model
-from ..parametric import ParametricSystem
+from ..dynamics.parametric import ParametricSystem
 from . import doe
 from .anova import Anova
 from ._common import evaluator

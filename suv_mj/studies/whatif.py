@@ -3,7 +3,7 @@
 A variant that changes only masses, inertias, stiffnesses or dampings is evaluated without any MJCF: the
 frequency-domain level and the modes come from the parametric system's matrices (an inertia that no longer
 scales with its mass is added as Jωᵀ ΔI Jω), and the time-domain level from a MuJoCo run of the baseline's
-compiled model with the variant's values patched in (:func:`suv_mj.mjcf.patch_model`). A variant that moves
+compiled model with the variant's values patched in (:func:`suv_mj.dynamics.mjcf.patch_model`). A variant that moves
 geometry (a point, a direction, a mass centre) changes the Jacobians: it is linearised and compiled anew,
 and the result says so.
 """
@@ -20,12 +20,13 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .. import linear, mjcf, modeid, simulate
-from ..excitation import gas_torque_amplitude
-from ..io import read_text
-from ..spectrum import reference_text
+from ..dynamics import linear, mjcf, simulate
+from ..analyses import modeid
+from ..model.excitation import gas_torque_amplitude
+from ..util.io import read_text
+from ..dynamics.spectrum import reference_text
 from ..model import Model, ModelError, Override, parse_override
-from ..parametric import ParametricSystem
+from ..dynamics.parametric import ParametricSystem
 from . import StudyError
 
 __all__ = ["Case", "WhatIf", "WhatIfBatch", "read_cases", "run", "run_cases"]
@@ -50,7 +51,7 @@ class WhatIf:
     Levels are dB re the model's reference (1 µm/s², ISO 1683). ``seat_level_db`` is the variant's
     time-domain level (as ``suv-mj idle`` reports), ``baseline_db`` the baseline's, ``delta_db`` their
     difference; ``frequency_domain_db`` / ``baseline_frequency_domain_db`` are the exact linear answers.
-    ``modes``: (id, baseline Hz, variant Hz) for every mode, ids from :mod:`suv_mj.modeid` (Table 3).
+    ``modes``: (id, baseline Hz, variant Hz) for every mode, ids from :mod:`suv_mj.analyses.modeid` (Table 3).
     ``changes``: {key: (baseline SI, variant SI)}; ``fast``: False if the geometry changed and the MJCF was rebuilt.
     """
 
@@ -117,7 +118,7 @@ class _Baseline:
     """What every case of a batch shares: the baseline's fast path, modes, time-domain run and compiled model."""
 
     def __init__(self, model: Model, ps: ParametricSystem | None = None, context=None, *, from_rest: bool = True):
-        from ..context import AnalysisContext
+        from ..analyses.context import AnalysisContext
 
         ctx = AnalysisContext(model, None if ps is None else ps.base) if context is None else context
         self.model = model
@@ -183,7 +184,7 @@ def _prepare(base: _Baseline, case: Case, *, shared: bool = True):
 
 
 def _steady_level(model: Model, mj_model, sys_: linear.LinearSystem) -> simulate.BatchLevel:
-    """``model``'s time-domain level from its linear steady state (:func:`suv_mj.simulate.batch_levels`).
+    """``model``'s time-domain level from its linear steady state (:func:`suv_mj.dynamics.simulate.batch_levels`).
 
     MuJoCo still integrates the dynamics: a start that is not MuJoCo's harmonic solution (a linearisation that
     disagrees with it) leaves a transient, the two windows then differ and the run is redone from rest.
@@ -255,7 +256,7 @@ def run(
     progress : bool
         Accepted for the studies' common call shape; one what-if takes well under a second, so no bar.
     context : AnalysisContext, optional
-        The baseline's analyses (:class:`suv_mj.context.AnalysisContext`), if already built.
+        The baseline's analyses (:class:`suv_mj.analyses.context.AnalysisContext`), if already built.
     from_rest : bool
         Run both time-domain levels from rest (3 s of idle each, as ``suv-mj idle``) instead of from their
         linear steady states (two short windows each; a start that MuJoCo's dynamics do not hold is redone
@@ -271,7 +272,7 @@ class WhatIfBatch:
     """A batch of what-if cases against one baseline: one results table.
 
     ``cabin_floor``: per case, ``{"cabin_floor_db", "cabin_floor_delta_db"}`` (the design claim's second
-    measure, :func:`suv_mj.claim.cabin_floor_change`), as a single ``whatif --json`` gives it.
+    measure, :func:`suv_mj.paper.claim.cabin_floor_change`), as a single ``whatif --json`` gives it.
     """
 
     cases: tuple[WhatIf, ...]
@@ -318,8 +319,8 @@ class WhatIfBatch:
     def save(self, folder: str | Path, extra: Mapping | None = None) -> Path:
         """Write ``whatif.csv`` (:meth:`rows`) and ``whatif.json`` (:meth:`to_dict` and ``extra``, the run's
         provenance say) into ``folder``, each atomically. Returns ``folder``."""
-        from ..io import atomic_write_json, atomic_write_text
-        from ._common import csv_text
+        from ..util.io import atomic_write_json, atomic_write_text
+        from ..util.io import csv_text
 
         folder = Path(folder)
         atomic_write_text(folder / "whatif.csv", csv_text(self.rows()))
@@ -372,7 +373,7 @@ def run_cases(model: Model, cases: Sequence[Case], *, progress: bool = True) -> 
             except (ModelError, simulate.DivergedError) as exc:
                 raise ModelError(f"case {c.name!r} (row {row}): {exc}") from None
             bar.update(1)
-    from ..claim import cabin_floor, cabin_floor_change
+    from ..paper.claim import cabin_floor, cabin_floor_change
 
     base_db = cabin_floor(model).level_db  # once: every case is compared with the same present design
     return WhatIfBatch(tuple(out), tuple(cabin_floor_change(model, c.overrides, base_db=base_db) for c in cases))

@@ -1,0 +1,84 @@
+"""Modal energy tables, as commercial vibration tools print them, and modal contributions to the seat response.
+
+Per undamped mode φ: the share of kinetic energy in each body (½ φᵀ M_b φ), of strain energy in each
+connector group and floor hinge (½ k Δ²) and of energy dissipated per cycle in each (π ω c Δ²). Each kind
+sums to 100 % over its elements because M, K and C are exactly the sums of those elements.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics import linear
+from ..model import BODY_NAMES, Model
+
+__all__ = ["ModalEnergy", "modal_energy"]
+
+
+@dataclass(frozen=True, eq=False)
+class ModalEnergy:
+    """Energy shares (fractions, rows = modes) and modal contributions at the idle frequency.
+
+    ``kinetic`` (n_modes × 6) over ``bodies``; ``strain`` and ``dissipation`` (n_modes × n_elements) over
+    ``elements`` (connector groups, then ``<joint>.bending`` / ``<joint>.torsion`` hinges);
+    ``contribution`` (n_modes,) complex seat acceleration per N·m of gas torque at ``frequency_hz``.
+    """
+
+    ids: tuple[str, ...]
+    frequency_hz: np.ndarray
+    bodies: tuple[str, ...]
+    elements: tuple[str, ...]
+    kinetic: np.ndarray
+    strain: np.ndarray
+    dissipation: np.ndarray
+    contribution: np.ndarray
+    idle_frequency_hz: float
+
+    def table(self) -> str:
+        """A fixed-width text table of the dominant shares of every mode."""
+        lines = []
+        total = self.contribution.sum()
+        for i in np.argsort(self.frequency_hz):
+            share = abs(self.contribution[i]) / abs(total) * 100 if total else 0.0
+            lines.append(f"{self.ids[i]} {self.frequency_hz[i]:.2f} Hz — contribution at "
+                         f"{self.idle_frequency_hz:g} Hz: |{share:.1f} %| of the seat response")
+            for label, names, row in (("kinetic", self.bodies, self.kinetic[i]),
+                                      ("strain", self.elements, self.strain[i]),
+                                      ("dissipated", self.elements, self.dissipation[i])):
+                top = np.argsort(row)[::-1][:4]
+                parts = ", ".join(f"{names[j]} {100 * row[j]:.1f}%" for j in top if row[j] >= 0.005)
+                lines.append(f"    {label:10s} {parts}")
+        return "\n".join(lines)
+
+
+def modal_energy(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) -> ModalEnergy:
+    """Energy shares of the modes ``md`` (named ``ids``) and their contributions at the idle frequency."""
+    phi = md.shapes
+    kin = []
+    for body in BODY_NAMES:
+        jp, jr = sys.body_jacobians[body]
+        b = model.bodies[body]
+        kin.append(b.mass * np.sum((jp @ phi) ** 2, axis=0) + np.einsum("im,ij,jm->m", jr @ phi, b.inertia, jr @ phi))
+    kinetic = np.array(kin).T
+    names, k_list, c_list = [], [], []
+    for c in model.connectors:
+        rows = np.array([sys.connector_rows[f"{c.key}.{i}"] for i in range(c.count)])
+        d2 = np.sum((rows @ phi) ** 2, axis=0)
+        names.append(c.key)
+        k_list.append(c.stiffness * d2)
+        c_list.append(c.damping * d2)
+    dofs = sys.dof_names
+    for j in model.floor_joints:
+        for kind, axis, k, cd in (("bending", "ry", j.bending_stiffness, j.bending_damping),
+                                  ("torsion", "rx", j.torsion_stiffness, j.torsion_damping)):
+            d2 = phi[dofs.index(f"{j.child}.{axis}")] ** 2
+            names.append(f"floor_joints.{j.key}.{kind}")
+            k_list.append(k * d2)
+            c_list.append(cd * d2)
+    strain, diss = np.array(k_list).T, np.array(c_list).T
+    norm = lambda a: a / np.maximum(a.sum(axis=1, keepdims=True), 1e-300)  # noqa: E731
+    f = model.excitation.frequency
+    return ModalEnergy(tuple(ids), md.frequency_hz, BODY_NAMES, tuple(names), norm(kinetic), norm(strain),
+                       norm(diss), linear.modal_contributions(sys, md, f), f)

@@ -1,0 +1,116 @@
+"""The ``suv-mj frf`` pipeline as a library call: :func:`frf_run` returns an :class:`FrfResult` that prints,
+serialises and saves itself (``frf.csv``, ``frf.png``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from ..model import Model
+
+__all__ = ["FrfResult", "frf_run"]
+
+
+@dataclass(frozen=True, eq=False)
+class FrfResult:
+    """Seat acceleration per unit gas torque of the present design and, with overrides, a variant.
+
+    Attributes
+    ----------
+    frequency_hz : ndarray
+        The frequencies (Hz), 0.5-50 Hz.
+    models : Mapping[str, Model]
+        ``baseline`` and, if any, ``variant``.
+    systems : Mapping[str, LinearSystem]
+        Each model's linear system (one linearisation per model).
+    curves : Mapping[str, ndarray]
+        Complex FRF (m/s² per N·m) per model at ``frequency_hz``.
+    levels_db : Mapping[str, float]
+        Seat level at the idle frequency per model (dB re the model's reference, 1 µm/s²).
+    variant_label : str
+        The ``--set``/``--scale`` options that made the variant (the figure's legend).
+    """
+
+    frequency_hz: np.ndarray
+    models: Mapping[str, Model]
+    systems: Mapping[str, object] = field(repr=False)
+    curves: Mapping[str, np.ndarray] = field(repr=False)
+    levels_db: Mapping[str, float]
+    variant_label: str = ""
+
+    @property
+    def idle_hz(self) -> float:
+        """The idle (excitation) frequency of the baseline (Hz)."""
+        return self.models["baseline"].excitation.frequency
+
+    def to_json(self) -> dict:
+        """The ``suv-mj frf --json`` keys without ``run_dir`` (README, Commands)."""
+        from ..model.excitation import gas_torque_amplitude
+
+        out = {"frequency_hz": self.idle_hz,
+               "gas_torque_amplitude_Nm": gas_torque_amplitude(self.models["baseline"].excitation),
+               **{f"{k}_db": v for k, v in self.levels_db.items()}}
+        if "variant_db" in out:
+            out["delta_db"] = out["variant_db"] - out["baseline_db"]
+        return out
+
+    def csv(self) -> str:
+        """``frf.csv``: frequency, then magnitude (m/s² per N·m) and phase (degrees) per model."""
+        cols = [self.frequency_hz] + [x for h in self.curves.values() for x in (np.abs(h), np.degrees(np.angle(h)))]
+        header = "frequency_hz," + ",".join(f"{n}_abs_m_s2_per_Nm,{n}_phase_deg" for n in self.curves)
+        return header + "\n" + "\n".join(",".join(f"{x:.9g}" for x in row) for row in np.column_stack(cols)) + "\n"
+
+    def plot(self):
+        """The magnitude, phase and idle-zoom figure (:func:`suv_mj.analyses.plots.frf_figure`)."""
+        from .plots import frf_figure
+
+        return frf_figure(self.frequency_hz, dict(self.curves), self.idle_hz, variant_label=self.variant_label)
+
+    def save(self, folder: str | Path) -> Path:
+        """Write ``frf.csv`` and ``frf.png`` (120 dpi) into ``folder``, each atomically. Returns ``folder``."""
+        from ..util.io import atomic_write_text
+
+        folder = Path(folder)
+        atomic_write_text(folder / "frf.csv", self.csv())
+        self.plot().savefig(folder / ".frf.png.tmp", format="png", dpi=120)
+        (folder / ".frf.png.tmp").rename(folder / "frf.png")
+        return folder
+
+    def table(self, n_points: int | None = None, target: str = "") -> str:
+        """The lines ``suv-mj frf`` prints; ``target``: the run folder named in the first line."""
+        from ..dynamics.spectrum import reference_text
+
+        n = len(self.frequency_hz) if n_points is None else n_points
+        lines = [f"FRF seat acceleration / gas torque, 0.5-50 Hz, {n} points: {target}/frf.png, frf.csv"]
+        for k, v in self.levels_db.items():
+            lines.append(f"  {'present' if k == 'baseline' else k}: seat level at {self.idle_hz:g} Hz {v:.2f} dB "
+                         f"rms re {reference_text(self.models[k].seat.level_reference)}")
+        return "\n".join(lines)
+
+
+def frf_run(baseline: Model, variant: Model | None = None, *, points: int = 2000,
+            variant_label: str = "") -> FrfResult:
+    """The seat FRF, 0.5-50 Hz, of ``baseline`` and (if given) ``variant``, linearised once each; no file is written.
+
+    Parameters
+    ----------
+    baseline : Model
+        The present design.
+    variant : Model, optional
+        The design with ``--set``/``--scale`` overrides.
+    points : int
+        Number of frequencies, evenly spaced.
+    variant_label : str
+        How the variant was made, for the figure.
+    """
+    from ..dynamics import linear
+
+    f = np.linspace(0.5, 50.0, points)
+    models = {"baseline": baseline, **({"variant": variant} if variant is not None else {})}
+    systems = {name: linear.linearize(m) for name, m in models.items()}
+    curves = {name: linear.frf(s, f) for name, s in systems.items()}
+    levels = {name: float(linear.seat_level(models[name], s)[0]) for name, s in systems.items()}
+    return FrfResult(f, models, systems, curves, levels, variant_label)

@@ -1,0 +1,187 @@
+"""Operating deflection shape (ODS) at the idle frequency: how far each body's measurement points move, and how.
+
+The steady-state response of the linear system to the gas torque is q̂ = (K − ω²M + iωC)⁻¹ B M_t. A point fixed
+to a body moves by u = J_p q̂ (complex, global axes), with the point Jacobian J_p = J_com − [r]× J_ω built from
+the body's mass-centre Jacobians (r = point − mass centre, at rest). Over one cycle u traces an ellipse;
+its peak displacement is the ellipse's semi-major axis, which is what an accelerometer array at that point
+would report as the largest excursion.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+
+from ..dynamics import linear
+from ..model.excitation import gas_torque_amplitude
+from ..model import BODY_NAMES, Model
+
+__all__ = ["FLOOR_SEGMENTS", "MOTIONS", "BodyDeflection", "OperatingDeflection", "operating_deflection",
+           "peak_displacement", "point_jacobian", "point_name", "response"]
+
+#: The three floor segments; the ODS's ``floor`` entry is the largest of them.
+FLOOR_SEGMENTS = ("front_floor", "middle_floor", "rear_floor")
+#: Rigid-body motion components of a body, in vehicle axes: translations x, y, z (bounce) and rotations
+#: about x (roll), y (pitch), z (yaw).
+MOTIONS = ("x", "y", "bounce", "roll", "pitch", "yaw")
+
+
+@dataclass(frozen=True)
+class BodyDeflection:
+    """One body's share of the ODS.
+
+    Attributes
+    ----------
+    peak_amplitude_m : float
+        Largest peak displacement (m) over the body's measurement points.
+    dominant_motion : str
+        The rigid-body component (one of :data:`MOTIONS`) that moves the measurement points most.
+    point : int
+        Index of the measurement point with the peak (into ``Body.measurement_points``).
+    motion_amplitudes : Mapping[str, float]
+        Peak displacement (m) each motion component alone gives at the measurement points: the translation
+        amplitude for x/y/bounce, the rotation amplitude times the largest lever arm for roll/pitch/yaw.
+    segment : str
+        The body this entry describes (differs from the key only for ``floor``).
+    """
+
+    peak_amplitude_m: float
+    dominant_motion: str
+    point: int
+    motion_amplitudes: Mapping[str, float]
+    segment: str
+
+
+@dataclass(frozen=True, eq=False)
+class OperatingDeflection:
+    """The ODS at ``frequency_hz`` under a gas torque of ``torque_amplitude`` (N·m, peak).
+
+    ``response`` (13,) complex peak amplitudes of MuJoCo's coordinates (m, rad); ``bodies`` the six bodies and
+    ``floor`` (the largest segment); ``point_displacement`` per body, (n_points, 3) complex displacement of
+    each measurement point (m, global axes).
+    """
+
+    frequency_hz: float
+    torque_amplitude: float
+    response: np.ndarray
+    bodies: Mapping[str, BodyDeflection]
+    point_displacement: Mapping[str, np.ndarray]
+    #: Each entry's peak measurement point, named where it sits among its body's points (:func:`point_name`).
+    point_names: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+
+    def table(self) -> str:
+        """The lines ``suv-mj ods`` prints: each body's peak displacement (µm), its acceleration (m/s²), where."""
+        w2 = (2 * np.pi * self.frequency_hz) ** 2
+        lines = [f"operating deflection shape at {self.frequency_hz:g} Hz "
+                 f"(gas torque {self.torque_amplitude:.4g} N·m peak; peak over each body's measurement points)",
+                 f"{'body':26s} {'peak (um)':>10s} {'accel (m/s^2)':>13s}  {'at measurement point':24s} dominant motion"]
+        for name, b in self.bodies.items():
+            label = f"floor ({b.segment})" if name == "floor" else name
+            where = f"{b.point} {self.point_names.get(name, '')}"
+            lines.append(f"{label:26s} {b.peak_amplitude_m * 1e6:10.3f} {b.peak_amplitude_m * w2:13.4g}  {where:24s} "
+                         f"{b.dominant_motion}")
+        return "\n".join(lines)
+
+    def to_json(self) -> dict:
+        """The ``suv-mj ods --json`` object (the documented JSON keys)."""
+        return {"frequency_hz": self.frequency_hz,
+                "bodies": {k: {"peak_amplitude_m": v.peak_amplitude_m, "dominant_motion": v.dominant_motion}
+                           for k, v in self.bodies.items()},
+                "floor_segment": self.bodies["floor"].segment,
+                "gas_torque_amplitude_Nm": self.torque_amplitude}
+
+
+def point_name(points: np.ndarray, index: int) -> str:
+    """Where measurement point ``index`` of ``points`` (n, 3) m sits among them: "front left upper" and so on.
+
+    Vehicle axes: +x forward, +y left, +z up; each word compares the point with the middle of the points along
+    one axis and is left out where the points do not differ along it (the radiator's points share one x).
+    """
+    p = np.asarray(points, float)
+    mid = (p.min(axis=0) + p.max(axis=0)) / 2
+    words = []
+    for axis, (plus, minus) in enumerate((("front", "rear"), ("left", "right"), ("upper", "lower"))):
+        if np.ptp(p[:, axis]) > 1e-9:
+            words.append(plus if p[index, axis] > mid[axis] else minus)
+    return " ".join(words) or "centre"
+
+
+def _skew(r: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+def point_jacobian(model: Model, sys: linear.LinearSystem, body: str, point) -> np.ndarray:
+    """(3×13) displacement (m) of a point fixed to ``body`` per coordinate; ``point`` global at rest (m)."""
+    jp, jr = sys.body_jacobians[body]
+    r = np.asarray(point, float) - model.bodies[body].com
+    return jp - _skew(r) @ jr  # v_p = v_com + ω × r = v_com − [r]× ω
+
+
+def response(sys: linear.LinearSystem, frequency_hz: float, torque_amplitude: float) -> np.ndarray:
+    """Complex peak amplitude q̂ (13,) of the coordinates (m, rad) under a harmonic gas torque (N·m, peak)."""
+    w = 2.0 * math.pi * frequency_hz
+    return np.linalg.solve(sys.K - w**2 * sys.M + 1j * w * sys.C, sys.B * torque_amplitude)
+
+
+def peak_displacement(u: np.ndarray) -> np.ndarray:
+    """Peak of |Re(u e^{iθ})| over θ: the semi-major axis (m) of the ellipse a complex vector traces.
+
+    ``u`` (..., 3) complex; returns (...,). With a = Re u, b = Im u, |u(θ)|² = ½(a² + b²) + ½(a² − b²)cos 2θ
+    − (a·b) sin 2θ, whose maximum is ½(a² + b²) + √(¼(a² − b²)² + (a·b)²).
+    """
+    a, b = u.real, u.imag
+    aa, bb, ab = (a * a).sum(-1), (b * b).sum(-1), (a * b).sum(-1)
+    return np.sqrt(0.5 * (aa + bb) + np.sqrt(0.25 * (aa - bb) ** 2 + ab**2))
+
+
+def _body(model: Model, sys: linear.LinearSystem, q: np.ndarray, name: str) -> tuple[BodyDeflection, np.ndarray]:
+    body = model.bodies[name]
+    u = np.array([point_jacobian(model, sys, name, p) @ q for p in body.measurement_points])
+    peaks = peak_displacement(u)
+    jp, jr = sys.body_jacobians[name]
+    trans, rot = np.abs(jp @ q), np.abs(jr @ q)
+    r = body.measurement_points - body.com
+    # Lever arm of each point about each axis through the mass centre: its distance from that axis.
+    lever = np.sqrt(np.sum(r**2, axis=1)[:, None] - r**2).max(axis=0)
+    amps = dict(zip(MOTIONS, [float(x) for x in np.concatenate([trans, rot * lever])]))
+    k = int(np.argmax(peaks))
+    return BodyDeflection(float(peaks[k]), max(amps, key=amps.get), k, MappingProxyType(amps), name), u
+
+
+def operating_deflection(model: Model, sys: linear.LinearSystem | None = None, *,
+                         frequency_hz: float | None = None,
+                         torque_amplitude: float | None = None, context=None) -> OperatingDeflection:
+    """The ODS of ``model`` at the idle frequency under the idle gas torque (eq. 6), from the linear path.
+
+    Parameters
+    ----------
+    model : Model
+        Supplies the measurement points, the excitation and the geometry.
+    sys : LinearSystem, optional
+        :func:`suv_mj.dynamics.linear.linearize` of ``model`` (computed when not given).
+    frequency_hz : float, optional
+        Default ``model.excitation.frequency`` (27.7 Hz).
+    torque_amplitude : float, optional
+        Peak gas torque (N·m); default the model's idle gas torque.
+    context : AnalysisContext, optional
+        Supplies the linear system when ``sys`` is not given (:class:`suv_mj.analyses.context.AnalysisContext`).
+    """
+    if sys is None:
+        sys = context.system if context is not None else linear.linearize(model)
+    f = model.excitation.frequency if frequency_hz is None else float(frequency_hz)
+    mt = gas_torque_amplitude(model.excitation) if torque_amplitude is None else float(torque_amplitude)
+    q = response(sys, f, mt)
+    bodies, points = {}, {}
+    for name in BODY_NAMES:
+        bodies[name], points[name] = _body(model, sys, q, name)
+    largest = max(FLOOR_SEGMENTS, key=lambda s: bodies[s].peak_amplitude_m)
+    bodies["floor"] = bodies[largest]
+    q.setflags(write=False)
+    for u in points.values():
+        u.setflags(write=False)
+    names = {k: point_name(model.bodies[b.segment].measurement_points, b.point) for k, b in bodies.items()}
+    return OperatingDeflection(f, mt, q, MappingProxyType(bodies), MappingProxyType(points), MappingProxyType(names))

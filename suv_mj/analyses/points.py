@@ -1,0 +1,173 @@
+"""Responses anywhere: the acceleration level at any point fixed to a body, in any direction, from the linear system.
+
+A point p fixed to body b moves by u = J_p q with J_p = J_com − [r]× J_ω (r = p − mass centre, at rest;
+:func:`suv_mj.analyses.ods.point_jacobian`); its acceleration along the unit vector d is d·J_p q̈. So a point is one row
+``d @ J_p`` (13,), the same kind of row as the seat's vertical displacement row of
+:class:`~suv_mj.dynamics.linear.LinearSystem` (``Jz_seat``), and a system whose output is moved to the point
+(:func:`retarget`) gives that point's FRF, level and fast-path studies with no other change.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..dynamics import linear
+from ..model.excitation import gas_torque_amplitude
+from ..model import Model, ModelError
+from ..dynamics.spectrum import level_db
+
+__all__ = ["BOX_TOLERANCE", "Point", "PointLevel", "box_distance", "box_tolerance", "levels", "parse_point", "retarget", "row",
+           "run_level", "seat_point", "time_domain_level"]
+
+#: How far (m) outside its body's box a point may always lie. The boxes are for display (edges ``size`` about the
+#: mass centre, which calibration moves), and the model file's own measurement points lie up to 0.45 m outside
+#: them, so a point may also lie up to half the box's largest edge outside: a gross check (the wrong body, a
+#: typing error of metres), not a surface test.
+BOX_TOLERANCE = 0.10
+_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+@dataclass(frozen=True, eq=False)
+class Point:
+    """A response point: ``body``, ``position`` (3,) global at rest (m), unit ``direction`` (3,), ``label``."""
+
+    body: str
+    position: np.ndarray
+    direction: np.ndarray
+    label: str
+
+    def to_json(self) -> dict:
+        return {"label": self.label, "body": self.body, "position_m": [float(x) for x in self.position],
+                "direction": [float(x) for x in self.direction]}
+
+
+@dataclass(frozen=True)
+class PointLevel:
+    """Frequency-domain response at one point: ``level_db`` (re the model's reference), peak ``amplitude`` (m/s²)."""
+
+    point: Point
+    frequency_hz: float
+    amplitude: complex
+    level_db: float
+
+    def to_json(self) -> dict:
+        return {**self.point.to_json(), "frequency_hz": self.frequency_hz, "level_db": self.level_db,
+                "accel_amplitude_m_s2": abs(self.amplitude)}
+
+
+def box_distance(model: Model, body: str, position) -> float:
+    """Distance (m) of ``position`` from ``body``'s box (edges ``size`` about its mass centre); 0 inside."""
+    b = model.bodies[body]
+    excess = np.abs(np.asarray(position, float) - b.com) - np.asarray(b.size, float) / 2
+    return float(np.linalg.norm(np.clip(excess, 0.0, None)))
+
+
+def box_tolerance(model: Model, body: str) -> float:
+    """How far (m) outside ``body``'s box a point fixed to it may lie (see :data:`BOX_TOLERANCE`)."""
+    return max(BOX_TOLERANCE, 0.5 * float(np.max(model.bodies[body].size)))
+
+
+def parse_point(text: str, model: Model, *, option: str = "--point") -> Point:
+    """Parse ``BODY:x,y,z[:DIRECTION]`` (m; DIRECTION ``x``, ``y``, ``z`` or ``dx,dy,dz``; default ``z``).
+
+    Raises
+    ------
+    ModelError
+        One line naming ``option``: unknown body, malformed numbers, a zero direction, or a point more than
+        :func:`box_tolerance` outside the body's box.
+    """
+    parts = text.split(":")
+    if len(parts) not in (2, 3):
+        raise ModelError(f"{option} {text}: expected BODY:x,y,z[:DIRECTION]")
+    body, where = parts[0].strip(), parts[1]
+    if body not in model.bodies:
+        raise ModelError(f"{option} {text}: unknown body {body!r} (one of {', '.join(model.bodies)})")
+    try:
+        pos = np.array([float(v) for v in where.split(",")])
+    except ValueError:
+        raise ModelError(f"{option} {text}: the position must be three numbers x,y,z in metres") from None
+    if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+        raise ModelError(f"{option} {text}: the position must be three finite numbers x,y,z in metres")
+    dtext = parts[2].strip().lower() if len(parts) == 3 else "z"
+    if dtext in _AXES:
+        d = np.array(_AXES[dtext])
+    else:
+        try:
+            d = np.array([float(v) for v in dtext.split(",")])
+        except ValueError:
+            d = np.zeros(0)
+        if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) == 0:
+            raise ModelError(f"{option} {text}: the direction must be x, y, z or a non-zero vector dx,dy,dz")
+        d = d / np.linalg.norm(d)
+    gap, limit = box_distance(model, body, pos), box_tolerance(model, body)
+    if gap > limit:
+        raise ModelError(f"{option} {text}: the point is {gap:.3f} m outside the {body} box "
+                         f"(at most {limit:.2f} m): is it on that body?")
+    return Point(body, pos, d, text)
+
+
+def seat_point(model: Model) -> Point:
+    """The driver seat of the model file, vertical: the default response point and study objective."""
+    return Point(model.seat.body, np.asarray(model.seat.point, float), np.array(_AXES["z"]), "seat")
+
+
+def row(model: Model, sys: linear.LinearSystem, point: Point) -> np.ndarray:
+    """(13,) displacement (m) of ``point`` along its direction per coordinate (m, rad)."""
+    from .ods import point_jacobian
+
+    return point.direction @ point_jacobian(model, sys, point.body, point.position)
+
+
+def retarget(model: Model, sys: linear.LinearSystem, point: Point) -> linear.LinearSystem:
+    """``sys`` with its output (the ``Jz_seat`` row and the acceleration output) moved to ``point``."""
+    r = row(model, sys, point)
+    return replace(sys, Jz_seat=r).with_matrices(sys.M, sys.K, sys.C)
+
+
+def levels(model: Model, sys: linear.LinearSystem, points, frequency_hz: float | None = None) -> list[PointLevel]:
+    """Level of each point's acceleration under the gas torque at ``frequency_hz`` (default the idle frequency).
+
+    The steady-state response q̂ = (K − ω²M + iωC)⁻¹ B M_t (eq. 6) once, then a = −ω² (row · q̂) per point.
+    """
+    from .ods import response
+
+    f = model.excitation.frequency if frequency_hz is None else float(frequency_hz)
+    q = response(sys, f, gas_torque_amplitude(model.excitation))
+    w2 = (2 * math.pi * f) ** 2
+    out = []
+    for p in points:
+        a = complex(-w2 * row(model, sys, p) @ q)
+        out.append(PointLevel(p, f, a, level_db(a, model.seat.level_reference)))
+    return out
+
+
+def time_domain_level(model: Model, sys: linear.LinearSystem, point: Point, run, periods: int | None = None) -> float:
+    """Level (dB) at ``point`` from a time-domain run (:class:`~suv_mj.dynamics.simulate.HarmonicRun`).
+
+    The point's displacement is row · q over the run's last ``periods`` excitation periods (default
+    ``solver.window_periods``; linear kinematics, as the model); its harmonic at the drive frequency times −ω²
+    is the acceleration amplitude.
+    """
+    from ..dynamics.spectrum import harmonic
+
+    periods = model.solver.window_periods if periods is None else int(periods)
+    samples = int(round(periods / (run.frequency_hz * run.dt)))
+    x = np.asarray(run.qpos)[-samples:] @ row(model, sys, point)
+    a = -((2 * math.pi * run.frequency_hz) ** 2) * harmonic(x, periods)
+    return level_db(a, model.seat.level_reference)
+
+
+def run_level(model: Model, run, direction, periods: int | None = None) -> float:
+    """Level (dB) along ``direction`` of a time-domain run's accelerometer (``run.seat_accel``, global axes at rest).
+
+    The harmonic at the drive frequency over the last ``periods`` periods (default ``solver.window_periods``).
+    """
+    from ..dynamics.spectrum import harmonic
+
+    periods = model.solver.window_periods if periods is None else int(periods)
+    samples = int(round(periods / (run.frequency_hz * run.dt)))
+    a = harmonic(np.asarray(run.seat_accel)[-samples:] @ np.asarray(direction, float), periods)
+    return level_db(a, model.seat.level_reference)

@@ -1,0 +1,295 @@
+"""An engine run-up in MuJoCo's time domain, and order tracking of the seat response along it.
+
+The gas torque is a chirp M(t) = M₀ sin φ(t) whose phase is the integral of the instantaneous order frequency,
+φ(t) = 2π ∫₀ᵗ order · N(τ)/60 dτ, with the engine speed N rising linearly from N₀ to N₁ rpm over the run
+(eq. 6's amplitude M₀ is kept constant, as in the sweep). The run starts in the steady state of N₀, so no
+start-up transient is left to decay.
+
+The seat's order level is tracked with the time-variant discrete Fourier transform (TVDFT) of Blough, Brown and
+Vold (“The time variant discrete Fourier transform as an order tracking method”, SAE Technical Paper 972006,
+1997): a DFT over a short window whose kernel follows the measured phase, e^{−iφ(t)}, instead of a fixed
+frequency. Here the window spans a whole number of order cycles and is a Hann window in phase, so the
+conjugate term and neighbouring orders cancel; the samples are weighted by dφ so that the sum is a quadrature
+over phase. What remains differs from the frequency-domain curve only through the sweep itself: the response
+lags a resonance that is passed quickly (the sweep-rate effect quantified by :func:`rate_study`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from ..dynamics import linear, mjcf, simulate
+from ..model.excitation import gas_torque_amplitude
+from ..model import Model
+from ..model.speed import default_band
+
+__all__ = ["RECOMMENDED_RATE_RPM_S", "TRACK_CYCLES", "RateStudy", "RunUp", "chirp_phase", "rate_study",
+           "run_up", "track_order"]
+
+#: Order cycles per TVDFT window: at 27.7 Hz, 0.58 s. Fewer lets the free response at nearby natural
+#: frequencies (25.2 and 28.0 Hz) leak into the order; more smears the level over more speed.
+TRACK_CYCLES = 16
+#: The sweep rate (rpm/s) recommended for a run-up that reproduces the frequency-domain curve within 0.5 dB
+#: over the whole 650-1100 rpm range; chosen from ``scripts/runup_rates.py`` (README, "The idle-speed band").
+RECOMMENDED_RATE_RPM_S = 10.0
+
+
+def chirp_phase(t, rpm: Sequence[float], duration: float, order: float) -> np.ndarray:
+    """φ(t) (rad) of the order under a speed rising linearly from ``rpm[0]`` to ``rpm[1]`` over ``duration`` s."""
+    t = np.asarray(t, dtype=float)
+    n0, n1 = float(rpm[0]), float(rpm[1])
+    return 2.0 * math.pi * order / 60.0 * (n0 * t + 0.5 * (n1 - n0) / duration * t**2)
+
+
+def track_order(signal: np.ndarray, phase: np.ndarray, cycles: int = TRACK_CYCLES, step_cycles: float = 1.0):
+    """Complex order amplitude (peak) along a run by the TVDFT (Blough, Brown & Vold 1997).
+
+    Parameters
+    ----------
+    signal : (n,) array
+        The response, sampled at the instants of ``phase``.
+    phase : (n,) array
+        The order's phase φ (rad) at each sample, increasing.
+    cycles : int
+        Window length in order cycles (a Hann window in phase).
+    step_cycles : float
+        Spacing of the window centres, in cycles.
+
+    Returns
+    -------
+    centre_index : (m,) int array
+        The sample nearest each window's centre.
+    amplitude : (m,) complex array
+        The order's complex peak amplitude there (signal units).
+    """
+    half = math.pi * cycles
+    dphi = np.gradient(phase)  # quadrature weight: the phase each sample covers
+    centres = np.arange(phase[0] + half, phase[-1] - half, 2.0 * math.pi * step_cycles)
+    lo = np.searchsorted(phase, centres - half)
+    hi = np.searchsorted(phase, centres + half)
+    z = signal * np.exp(-1j * phase)
+    idx, amp = [], []
+    for c, a, b in zip(centres, lo, hi):
+        x = (phase[a:b] - c) / half
+        w = 0.5 * (1.0 + np.cos(math.pi * x)) * dphi[a:b]
+        # a sin φ = (e^{iφ} − e^{−iφ}) / 2i: the demodulated mean is A / 2i; report the peak amplitude A·e^{iθ}
+        amp.append(2j * np.sum(w * z[a:b]) / np.sum(w))
+        idx.append(a + int(np.argmin(np.abs(phase[a:b] - c))))
+    return np.array(idx, dtype=int), np.array(amp, dtype=complex)
+
+
+@dataclass(frozen=True, eq=False)
+class RunUp:
+    """A MuJoCo run-up and its tracked order level beside the exact frequency-domain level at the same speeds.
+
+    Attributes
+    ----------
+    rpm_range : (low, high)
+        Start and end speed (rpm); ``duration`` (s); ``rate_rpm_s`` = (high − low) / duration.
+    time, rpm, frequency_hz : (m,) arrays
+        Centre of each tracking window: time (s), engine speed (rpm), order frequency (Hz).
+    seat_level_db : (m,) array
+        Tracked order level of the seat (dB re 1 µm/s²).
+    frequency_domain_db : (m,) array
+        The sweep's level at the same speeds (:func:`suv_mj.analyses.sweep.seat_levels`).
+    band_rpm : (low, high)
+        The band over which ``band_error_db`` (max |tracked − frequency domain|) is taken.
+    dt : float
+        Time step (s); ``cycles`` the TVDFT window in order cycles.
+    trace_time, trace_rpm, trace_seat_accel, trace_qpos : arrays
+        The run sampled at every step (s, rpm, m/s², joint coordinates), for recordings.
+    """
+
+    rpm_range: tuple[float, float]
+    duration: float
+    time: np.ndarray
+    rpm: np.ndarray
+    frequency_hz: np.ndarray
+    seat_level_db: np.ndarray
+    frequency_domain_db: np.ndarray
+    band_rpm: tuple[float, float]
+    dt: float
+    cycles: int
+    trace_time: np.ndarray = field(repr=False)
+    trace_rpm: np.ndarray = field(repr=False)
+    trace_seat_accel: np.ndarray = field(repr=False)
+    trace_qpos: np.ndarray = field(repr=False)
+
+    @property
+    def rate_rpm_s(self) -> float:
+        return (self.rpm_range[1] - self.rpm_range[0]) / self.duration
+
+    @property
+    def error_db(self) -> np.ndarray:
+        return self.seat_level_db - self.frequency_domain_db
+
+    @property
+    def max_error_db(self) -> float:
+        """max |tracked − frequency domain| over every tracked speed (dB)."""
+        return float(np.max(np.abs(self.error_db)))
+
+    @property
+    def band_error_db(self) -> float:
+        """max |tracked − frequency domain| over the band's tracked speeds (dB); nan if none lies in it."""
+        inside = (self.rpm >= self.band_rpm[0]) & (self.rpm <= self.band_rpm[1])
+        return float(np.max(np.abs(self.error_db[inside]))) if inside.any() else float("nan")
+
+    def to_json(self) -> dict:
+        return {"rpm_range": list(self.rpm_range), "duration_s": self.duration, "rate_rpm_s": self.rate_rpm_s,
+                "timestep_s": self.dt, "tracking": f"TVDFT, Hann window of {self.cycles} order cycles",
+                "rpm": self.rpm.tolist(), "seat_level_db": self.seat_level_db.tolist(),
+                "frequency_domain_db": self.frequency_domain_db.tolist(), "max_error_db": self.max_error_db,
+                "band_rpm": list(self.band_rpm),
+                "band_error_db": None if math.isnan(self.band_error_db) else self.band_error_db}
+
+    def rows(self) -> list[dict]:
+        return [{"time_s": float(t), "rpm": float(r), "frequency_hz": float(f), "tracked_db": float(y),
+                 "frequency_domain_db": float(x)}
+                for t, r, f, y, x in zip(self.time, self.rpm, self.frequency_hz, self.seat_level_db,
+                                         self.frequency_domain_db)]
+
+    def table(self) -> str:
+        band = "" if math.isnan(self.band_error_db) else (
+            f", {self.band_error_db:.2f} dB over {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm")
+        return (f"  MuJoCo run-up {self.rpm_range[0]:g} -> {self.rpm_range[1]:g} rpm in {self.duration:g} s "
+                f"({self.rate_rpm_s:.3g} rpm/s, dt {self.dt * 1e3:.3f} ms), order tracked by TVDFT "
+                f"({self.cycles} cycles): max |tracked - frequency domain| {self.max_error_db:.2f} dB{band}")
+
+
+def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float | None = None, *,
+           band: Sequence[float] | None = None, cycles: int = TRACK_CYCLES, sys: linear.LinearSystem | None = None,
+           mj_model=None) -> RunUp:
+    """Run the engine up from ``rpm[0]`` to ``rpm[1]`` in MuJoCo and track the seat's order level.
+
+    Parameters
+    ----------
+    model : Model
+        The design; its solver settings give the integrator and the steps per period (at the top speed).
+    rpm : (low, high)
+        Start and end engine speed (rpm); the speed rises linearly.
+    duration : float, optional
+        Run time (s); default (high − low) / :data:`RECOMMENDED_RATE_RPM_S`.
+    band : (low, high), optional
+        Band of ``band_error_db``; default the model's idle speed ± 50 rpm.
+    cycles : int
+        TVDFT window in order cycles.
+    sys : LinearSystem, optional
+        ``model``'s linearisation (the steady-state start and the frequency-domain reference).
+    mj_model : mujoco.MjModel, optional
+        Compiled ``model``; its time step is set here.
+    """
+    import mujoco
+
+    from .sweep import seat_levels
+
+    n0, n1 = float(rpm[0]), float(rpm[1])
+    duration = (n1 - n0) / RECOMMENDED_RATE_RPM_S if duration is None else float(duration)
+    order = model.excitation.order
+    sys = linear.linearize(model) if sys is None else sys
+    mjm = mjcf.compile_model(model) if mj_model is None else mj_model
+    # The step resolves the fastest order frequency with the model's steps per period.
+    f_top = order * max(n0, n1) / 60.0
+    dt = 1.0 / (f_top * model.solver.steps_per_period)
+    lam = linear.fastest_decay_or_oscillation(sys)
+    if lam * dt > simulate.STABLE_STEP[model.solver.integrator]:
+        raise simulate.TimeStepError(f"run-up: dt = {dt:.3g} s is unstable for the fastest mode; "
+                                     "raise solver.steps_per_period")
+    mjm.opt.timestep = dt
+    n = int(math.ceil(duration / dt))
+    t = np.arange(n) * dt
+    amp = gas_torque_amplitude(model.excitation)
+    # MuJoCo holds each control over its step: the midpoint sample with the hold's gain undone at the
+    # instantaneous frequency gives the continuous chirp's fundamental (see simulate.zoh_samples).
+    mid = (np.arange(n) + 0.5) * dt
+    f_mid = order / 60.0 * (n0 + (n1 - n0) * mid / duration)
+    ctrl = amp * np.sin(chirp_phase(mid, (n0, n1), duration, order)) / np.sinc(f_mid * dt)
+    data = mujoco.MjData(mjm)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(mjm, spec))
+    mujoco.mj_getState(mjm, data, state, spec)
+    nq, nv = mjm.nq, mjm.nv
+    state[1:1 + nq], state[1 + nq:1 + nq + nv] = simulate.steady_state(model, amp, order * n0 / 60.0, sys)
+    states, sens = simulate.rollout(mjm, data, state, ctrl)
+    if not np.all(np.isfinite(sens)):
+        raise simulate.DivergedError("run-up: the simulated state is not finite")
+    adr = mjm.sensor(mjcf.SEAT_ACCEL).adr[0]
+    accel = sens[:, adr:adr + 3]
+    idx, a = track_order(accel[:, 2], chirp_phase(t, (n0, n1), duration, order), cycles)
+    speed = n0 + (n1 - n0) * t / duration
+    level = 20.0 * np.log10(np.abs(a) / math.sqrt(2.0) / model.seat.level_reference)
+    band = default_band(model) if band is None else (float(band[0]), float(band[1]))
+    qpos = np.vstack([state[1:1 + nq][None, :], states[:-1, 1:1 + nq]])  # at the start of each step
+    return RunUp((n0, n1), duration, t[idx], speed[idx], order * speed[idx] / 60.0, level,
+                 seat_levels(model, sys, speed[idx]), band, dt, cycles, t, speed, accel, qpos)
+
+
+@dataclass(frozen=True)
+class RateStudy:
+    """Run-up error against sweep rate: max |tracked − frequency domain| (dB) over the range and the band.
+
+    ``agree_below_rpm_s``: the rate (rpm/s, log-interpolated) below which the full-range error stays within
+    ``tolerance_db``; None if no tested rate reaches it.
+    """
+
+    rpm_range: tuple[float, float]
+    band_rpm: tuple[float, float]
+    rates_rpm_s: tuple[float, ...]
+    max_error_db: tuple[float, ...]
+    band_error_db: tuple[float, ...]
+    tolerance_db: float
+    agree_below_rpm_s: float | None
+
+    def to_json(self) -> dict:
+        return {"rpm_range": list(self.rpm_range), "band_rpm": list(self.band_rpm), "rates_rpm_s": list(self.rates_rpm_s),
+                "max_error_db": list(self.max_error_db), "band_error_db": list(self.band_error_db),
+                "tolerance_db": self.tolerance_db, "agree_below_rpm_s": self.agree_below_rpm_s}
+
+    def table(self) -> str:
+        lines = [f"run-up {self.rpm_range[0]:g}-{self.rpm_range[1]:g} rpm: max |tracked - frequency domain| (dB)",
+                 f"{'rate rpm/s':>11s} {'whole range':>12s} {'band ' + '-'.join(f'{b:g}' for b in self.band_rpm):>14s}"]
+        lines += [f"{r:11.3g} {e:12.3f} {b:14.3f}" for r, e, b in zip(self.rates_rpm_s, self.max_error_db, self.band_error_db)]
+        if self.agree_below_rpm_s is not None:
+            lines.append(f"agreement within {self.tolerance_db} dB over the whole range below about "
+                         f"{self.agree_below_rpm_s:.3g} rpm/s")
+        return "\n".join(lines)
+
+
+def rate_study(model: Model, rates: Sequence[float] = (5, 10, 20, 50, 100, 200, 500), *,
+               rpm: Sequence[float] = (650.0, 1100.0), band: Sequence[float] | None = None,
+               tolerance_db: float = 0.5) -> RateStudy:
+    """Run-ups at several sweep rates (rpm/s): the sweep-rate effect and the rate where it falls within tolerance.
+
+    Parameters
+    ----------
+    model : Model
+        The design.
+    rates : sequence of float
+        Sweep rates (rpm/s), each one run-up over ``rpm``.
+    rpm : (low, high)
+        Speed range (rpm).
+    band : (low, high), optional
+        The idle-speed band; default idle ± 50 rpm.
+    tolerance_db : float
+        The agreement asked for (dB).
+    """
+    sys = linear.linearize(model)
+    mjm = mjcf.compile_model(model)
+    rates = tuple(sorted(float(r) for r in rates))
+    runs = [run_up(model, rpm, (rpm[1] - rpm[0]) / r, band=band, sys=sys, mj_model=mjm) for r in rates]
+    err = tuple(r.max_error_db for r in runs)
+    below = None
+    for k in range(len(rates) - 1):
+        if err[k] <= tolerance_db < err[k + 1]:
+            x = np.log([rates[k], rates[k + 1]])
+            y = np.log([err[k], err[k + 1]])
+            below = float(np.exp(x[0] + (math.log(tolerance_db) - y[0]) * (x[1] - x[0]) / (y[1] - y[0])))
+            break
+    else:
+        if err and err[-1] <= tolerance_db:
+            below = rates[-1]
+    return RateStudy((float(rpm[0]), float(rpm[1])), runs[0].band_rpm, rates, err,
+                     tuple(r.band_error_db for r in runs), tolerance_db, below)

@@ -1,0 +1,338 @@
+"""Seat level against engine speed, exact in the frequency domain: the idle-speed band and the Campbell view.
+
+At N rpm the gas torque excites the ``excitation.order``-th order, f = order × N / 60 Hz (830 rpm → 27.67 Hz);
+its amplitude (eq. 6, 1 %) is taken as the same at every speed (the assumption stated in the model file). The
+seat level at each speed is 20 log10(|H(f)| M / √2 / a_ref) with H the seat FRF of the linearised model
+(:func:`suv_mj.dynamics.linear.frf`: one eigen-decomposition for all speeds), so a sweep costs one linearisation and
+a matrix product, and every point is what ``whatif``'s frequency-domain level would give at that speed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..dynamics import linear
+from ..model.excitation import gas_torque_amplitude
+from ..model import Model
+from ..model.speed import default_band, order_frequency
+
+__all__ = ["BandSummary", "SweepResult", "band_levels", "band_summary", "beats_width", "seat_levels", "sweep"]
+
+#: Frequency axis of the Campbell view (Hz): the FRF background and the natural frequencies drawn on it.
+CAMPBELL_HZ = (0.5, 50.0, 400)
+#: Speeds per band evaluation (``band_levels``): 1 rpm steps over a 100 rpm band.
+BAND_POINTS = 101
+
+
+def seat_levels(model: Model, sys: linear.LinearSystem, rpm) -> np.ndarray:
+    """Seat level (dB re ``seat.level_reference``) at each engine speed ``rpm`` under the order's gas torque.
+
+    Parameters
+    ----------
+    model : Model
+        Supplies the engine order, the gas torque amplitude (eq. 6) and the dB reference.
+    sys : LinearSystem
+        ``model``'s linearisation (or a variant's, :meth:`~suv_mj.dynamics.parametric.ParametricSystem.system`).
+    rpm : array_like
+        Engine speeds (rpm).
+    """
+    h = linear.frf(sys, order_frequency(model, np.atleast_1d(rpm)))
+    amp = np.abs(h) * gas_torque_amplitude(model.excitation)
+    return 20.0 * np.log10(amp / np.sqrt(2.0) / model.seat.level_reference)
+
+
+def band_levels(model: Model, sys: linear.LinearSystem, band: Sequence[float], points: int = BAND_POINTS) -> tuple:
+    """(rpm, levels dB) on ``points`` evenly spaced speeds over ``band`` = (low, high) rpm, ends included."""
+    rpm = np.linspace(float(band[0]), float(band[1]), points)
+    return rpm, seat_levels(model, sys, rpm)
+
+
+def beats_width(rpm: np.ndarray, delta_db: np.ndarray, idle_rpm: float, margin_db: float = 3.0) -> tuple:
+    """The speed interval around ``idle_rpm`` where ``delta_db`` ≤ −``margin_db`` throughout: (low, high, width) rpm.
+
+    The interval is the connected run of grid points containing the point nearest idle; (nan, nan, 0) if the
+    design does not beat the present one by ``margin_db`` at idle.
+    """
+    ok = np.asarray(delta_db) <= -margin_db
+    i = int(np.argmin(np.abs(rpm - idle_rpm)))
+    if not ok[i]:
+        return float("nan"), float("nan"), 0.0
+    lo = i
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    hi = i
+    while hi < len(ok) - 1 and ok[hi + 1]:
+        hi += 1
+    return float(rpm[lo]), float(rpm[hi]), float(rpm[hi] - rpm[lo])
+
+
+@dataclass(frozen=True)
+class BandSummary:
+    """Worst case and mean of the seat level over an idle-speed band, for a variant and its baseline (dB).
+
+    The mean is the arithmetic mean of the dB levels over evenly spaced speeds (each speed of the band
+    equally likely); the worst case is the maximum over them (1 rpm steps by default).
+    """
+
+    band_rpm: tuple[float, float]
+    band_max_db: float
+    band_mean_db: float
+    worst_rpm: float
+    baseline_band_max_db: float
+    baseline_band_mean_db: float
+    baseline_worst_rpm: float
+
+    def to_json(self) -> dict:
+        return {"rpm_band": list(self.band_rpm), "band_max_db": self.band_max_db, "band_mean_db": self.band_mean_db,
+                "band_worst_rpm": self.worst_rpm, "baseline_band_max_db": self.baseline_band_max_db,
+                "baseline_band_mean_db": self.baseline_band_mean_db, "baseline_band_worst_rpm": self.baseline_worst_rpm}
+
+    def table(self) -> str:
+        lo, hi = self.band_rpm
+        return (f"  over {lo:g}-{hi:g} rpm: worst {self.band_max_db:.2f} dB at {self.worst_rpm:g} rpm "
+                f"(baseline {self.baseline_band_max_db:.2f} dB at {self.baseline_worst_rpm:g} rpm, change "
+                f"{self.band_max_db - self.baseline_band_max_db:+.2f} dB); mean {self.band_mean_db:.2f} dB "
+                f"(baseline {self.baseline_band_mean_db:.2f} dB, change {self.band_mean_db - self.baseline_band_mean_db:+.2f} dB)")
+
+
+def band_summary(base: Model, variant: Model, band: Sequence[float], *, points: int = BAND_POINTS) -> BandSummary:
+    """Worst case and mean over ``band`` (rpm) of ``variant`` and ``base``, in the frequency domain."""
+    rb, yb = band_levels(base, linear.linearize(base), band, points)
+    rv, yv = band_levels(variant, linear.linearize(variant), band, points)
+    return BandSummary((float(band[0]), float(band[1])), float(yv.max()), float(yv.mean()), float(rv[np.argmax(yv)]),
+                       float(yb.max()), float(yb.mean()), float(rb[np.argmax(yb)]))
+
+
+@dataclass(frozen=True, eq=False)
+class SweepResult:
+    """Seat level against engine speed (frequency domain), optionally a variant's and a MuJoCo run-up beside it.
+
+    Attributes
+    ----------
+    rpm, frequency_hz, seat_level_db : (n,) arrays
+        Engine speed (rpm), order frequency (Hz), the present design's seat level (dB re 1 µm/s²).
+    variant_db : (n,) array or None
+        The ``--set``/``--scale`` variant's level; ``variant_label`` its overrides.
+    band_rpm : (low, high)
+        The idle-speed band that figures mark (rpm); ``idle_rpm`` the model's idle speed, ``order`` the engine order.
+    modes : tuple of (mode id, natural frequency Hz)
+        The present design's modes, for the Campbell view.
+    campbell_hz, campbell_db : (m,) arrays
+        Seat level (dB) the order's gas torque would give at each frequency: the Campbell view's background.
+    runup : RunUp or None
+        The time-domain run-up (:mod:`suv_mj.analyses.runup`), if one was run.
+    """
+
+    rpm: np.ndarray
+    frequency_hz: np.ndarray
+    seat_level_db: np.ndarray
+    variant_db: np.ndarray | None
+    variant_label: str
+    band_rpm: tuple[float, float]
+    idle_rpm: float
+    order: float
+    modes: tuple[tuple[str, float], ...]
+    campbell_hz: np.ndarray = field(repr=False)
+    campbell_db: np.ndarray = field(repr=False)
+    runup: object | None = None
+
+    @property
+    def delta_db(self) -> np.ndarray | None:
+        return None if self.variant_db is None else self.variant_db - self.seat_level_db
+
+    def crossings(self) -> list[dict]:
+        """Modes whose natural frequency the order line crosses within the sweep: id, Hz and the speed (rpm)."""
+        lo, hi = self.frequency_hz[0], self.frequency_hz[-1]
+        return [{"id": i, "frequency_hz": f, "rpm": 60.0 * f / self.order,
+                 "in_band": bool(self.band_rpm[0] <= 60.0 * f / self.order <= self.band_rpm[1])}
+                for i, f in self.modes if lo <= f <= hi]
+
+    def _band(self, y: np.ndarray) -> dict:
+        inside = (self.rpm >= self.band_rpm[0]) & (self.rpm <= self.band_rpm[1])
+        if not inside.any():
+            return {"max_db": None, "mean_db": None, "worst_rpm": None}
+        k = np.flatnonzero(inside)[np.argmax(y[inside])]
+        return {"max_db": float(y[k]), "mean_db": float(y[inside].mean()), "worst_rpm": float(self.rpm[k])}
+
+    def to_json(self) -> dict:
+        out = {"rpm": self.rpm.tolist(), "frequency_hz": self.frequency_hz.tolist(),
+               "seat_level_db": self.seat_level_db.tolist(), "order": self.order, "idle_rpm": self.idle_rpm,
+               "rpm_band": list(self.band_rpm), "band": self._band(self.seat_level_db),
+               "crossings": self.crossings()}
+        if self.variant_db is not None:
+            out.update({"variant_db": self.variant_db.tolist(), "delta_db": self.delta_db.tolist(),
+                        "variant": self.variant_label, "variant_band": self._band(self.variant_db)})
+        if self.runup is not None:
+            out["time_domain"] = self.runup.to_json()
+        return out
+
+    def rows(self) -> list[dict]:
+        rows = []
+        for k in range(len(self.rpm)):
+            r = {"rpm": float(self.rpm[k]), "frequency_hz": float(self.frequency_hz[k]),
+                 "seat_level_db": float(self.seat_level_db[k])}
+            if self.variant_db is not None:
+                r.update(variant_db=float(self.variant_db[k]), delta_db=float(self.delta_db[k]))
+            rows.append(r)
+        return rows
+
+    def table(self) -> str:
+        b = self._band(self.seat_level_db)
+        lines = [f"seat level vs engine speed, {self.rpm[0]:g}-{self.rpm[-1]:g} rpm ({len(self.rpm)} speeds, "
+                 f"order {self.order:g}: {self.frequency_hz[0]:.2f}-{self.frequency_hz[-1]:.2f} Hz), frequency domain"]
+        k = int(np.argmax(self.seat_level_db))
+        lines.append(f"  present: {self.seat_level_db.min():.2f} to {self.seat_level_db.max():.2f} dB "
+                     f"(peak at {self.rpm[k]:g} rpm, {self.frequency_hz[k]:.2f} Hz)")
+        if b["max_db"] is not None:
+            lines.append(f"  band {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm: worst {b['max_db']:.2f} dB at "
+                         f"{b['worst_rpm']:g} rpm, mean {b['mean_db']:.2f} dB")
+        if self.variant_db is not None:
+            v = self._band(self.variant_db)
+            lines.append(f"  variant ({self.variant_label}): change {self.delta_db.min():+.2f} to "
+                         f"{self.delta_db.max():+.2f} dB over the sweep"
+                         + (f"; band worst {v['max_db']:.2f} dB, mean {v['mean_db']:.2f} dB" if v["max_db"] is not None else ""))
+        cross = self.crossings()
+        if cross:
+            lines.append("  the order line crosses: " + ", ".join(
+                f"{c['id']} {c['frequency_hz']:.2f} Hz at {c['rpm']:.0f} rpm" + (" (in band)" if c["in_band"] else "")
+                for c in cross))
+        if self.runup is not None:
+            lines.append(self.runup.table())
+        return "\n".join(lines)
+
+    def plot(self):
+        """Seat level against engine speed (present, variant, run-up), the band shaded and the idle speed marked."""
+        from .plots import _pyplot
+
+        plt = _pyplot()
+        fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+        ax.axvspan(*self.band_rpm, color="0.9", label=f"idle band {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm")
+        ax.plot(self.rpm, self.seat_level_db, lw=1.8, label="present (frequency domain)")
+        if self.variant_db is not None:
+            ax.plot(self.rpm, self.variant_db, lw=1.4, label=f"variant ({self.variant_label})")
+        if self.runup is not None:
+            r = self.runup
+            ax.plot(r.rpm, r.seat_level_db, "k.", ms=2.5,
+                    label=f"MuJoCo run-up, {r.rate_rpm_s:.3g} rpm/s (order tracked)")
+        ax.axvline(self.idle_rpm, color="0.3", ls="--", lw=1)
+        ax.text(self.idle_rpm, ax.get_ylim()[1], f" idle {self.idle_rpm:g} rpm", va="top", ha="left", fontsize=9)
+        ax.set_xlabel("engine speed (rpm)")
+        ax.set_ylabel(f"seat level, order {self.order:g} (dB re 1 µm/s²)")
+        ax.set_xlim(self.rpm[0], self.rpm[-1])
+        top = ax.secondary_xaxis("top", functions=(lambda r: self.order * r / 60.0, lambda f: 60.0 * f / self.order))
+        top.set_xlabel("order frequency (Hz)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        return fig
+
+    def campbell(self):
+        """The Campbell view: seat level over frequency × engine speed, the order line and the modes by id."""
+        from .plots import _pyplot
+
+        plt = _pyplot()
+        fig, ax = plt.subplots(figsize=(8, 5.5), constrained_layout=True)
+        # The level a harmonic torque of the gas torque's amplitude would give at each frequency: the
+        # background is the same at every speed; the order line picks the level that speed gets.
+        r = np.linspace(self.rpm[0], self.rpm[-1], 2)
+        img = ax.pcolormesh(r, self.campbell_hz, np.tile(self.campbell_db[:, None], (1, 2)), shading="gouraud",
+                            cmap="viridis")
+        fig.colorbar(img, ax=ax, label="seat level under a torque of the gas-torque amplitude (dB re 1 µm/s²)")
+        ax.plot(self.rpm, self.frequency_hz, color="w", lw=2.2, label=f"order {self.order:g}")
+        for k in (1, 4):
+            if k != self.order:
+                ax.plot(self.rpm, k * self.rpm / 60.0, color="w", lw=0.8, ls=":", alpha=0.7)
+                ax.text(self.rpm[-1], k * self.rpm[-1] / 60.0, f" {k}", color="w", fontsize=8, va="center",
+                        ha="right", clip_on=True)
+        shown = [(i, f) for i, f in self.modes if self.campbell_hz[0] <= f <= self.campbell_hz[-1]]
+        gap, last = 0.028 * (self.campbell_hz[-1] - self.campbell_hz[0]), -np.inf
+        for i, f in shown:  # labels pushed apart so that close modes stay readable
+            ax.axhline(f, color="C1", lw=0.7, alpha=0.8)
+            last = max(f, last + gap)
+            ax.text(self.rpm[-1], last, f"{i} {f:.1f} Hz ", color="w", fontsize=7, va="center", ha="right",
+                    bbox=dict(fc="k", alpha=0.35, lw=0, pad=0.8))
+        for c in self.crossings():
+            ax.plot([c["rpm"]], [c["frequency_hz"]], "o", mfc="none", mec="r", ms=7)
+        ax.axvspan(*self.band_rpm, color="w", alpha=0.15)
+        ax.axvline(self.idle_rpm, color="w", ls="--", lw=1)
+        ax.set_xlabel("engine speed (rpm)")
+        ax.set_ylabel("frequency (Hz)")
+        ax.set_ylim(self.campbell_hz[0], self.campbell_hz[-1])
+        ax.set_xlim(self.rpm[0], self.rpm[-1])
+        ax.set_title("Campbell view: order line crossing the natural frequencies (circles)", fontsize=10)
+        ax.legend(loc="upper left", fontsize=8)
+        return fig
+
+    def save(self, folder: str | Path) -> list[Path]:
+        """Write ``sweep.csv``, ``sweep.json``, ``sweep.png`` and ``campbell.png`` (and ``runup.csv``) into ``folder``."""
+        import io
+
+        from ..util.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+        from ..util.io import csv_text
+
+        folder = Path(folder)
+        written = [folder / "sweep.csv", folder / "sweep.json"]
+        atomic_write_text(written[0], csv_text(self.rows()))
+        atomic_write_json(written[1], self.to_json())
+        if self.runup is not None:
+            written.append(folder / "runup.csv")
+            atomic_write_text(written[-1], csv_text(self.runup.rows()))
+        import matplotlib.pyplot as plt
+
+        for name, make in (("sweep.png", self.plot), ("campbell.png", self.campbell)):
+            buf = io.BytesIO()
+            fig = make()
+            fig.savefig(buf, format="png", dpi=110)
+            plt.close(fig)
+            atomic_write_bytes(folder / name, buf.getvalue())
+            written.append(folder / name)
+        return written
+
+
+def sweep(model: Model, rpm: Sequence[float] = (650.0, 1100.0), points: int = 451, *, variant: Model | None = None,
+          variant_label: str = "", band: Sequence[float] | None = None, sys: linear.LinearSystem | None = None,
+          variant_sys: linear.LinearSystem | None = None, modes: bool = True) -> SweepResult:
+    """Seat level of ``model`` (and ``variant``) at ``points`` engine speeds evenly spaced over ``rpm``.
+
+    Parameters
+    ----------
+    model : Model
+        The present design.
+    rpm : (low, high)
+        Engine speeds (rpm), ends included; a sequence of more than two values is taken as the speeds themselves.
+    points : int
+        Number of speeds (with a (low, high) range).
+    variant : Model, optional
+        A ``--set``/``--scale`` variant, swept beside (``variant_db``, ``delta_db``).
+    variant_label : str
+        Names the variant in tables and figures (its overrides).
+    band : (low, high), optional
+        The idle-speed band (rpm) to mark; default the model's idle speed ± 50 rpm.
+    sys, variant_sys : LinearSystem, optional
+        The linearisations, if already built.
+    modes : bool
+        Compute the natural frequencies and mode ids (for the Campbell view and the crossings).
+    """
+    from . import modeid
+
+    rpm = np.asarray(rpm, dtype=float)
+    speeds = np.linspace(rpm[0], rpm[1], int(points)) if rpm.size == 2 else rpm
+    sys = linear.linearize(model) if sys is None else sys
+    y = seat_levels(model, sys, speeds)
+    yv = None
+    if variant is not None:
+        variant_sys = linear.linearize(variant) if variant_sys is None else variant_sys
+        yv = seat_levels(variant, variant_sys, speeds)
+    named: tuple = ()
+    if modes:
+        md = linear.modes(sys)
+        named = tuple(sorted(zip(modeid.identify(model, sys, md), map(float, md.frequency_hz)), key=lambda x: x[1]))
+    fc = np.linspace(*CAMPBELL_HZ[:2], CAMPBELL_HZ[2])
+    amp = np.abs(linear.frf(sys, fc)) * gas_torque_amplitude(model.excitation)
+    dbc = 20.0 * np.log10(amp / np.sqrt(2.0) / model.seat.level_reference)
+    band = default_band(model) if band is None else (float(band[0]), float(band[1]))
+    return SweepResult(speeds, order_frequency(model, speeds), y, yv, variant_label, band, model.excitation.rpm,
+                       model.excitation.order, named, fc, dbc)

@@ -1,0 +1,549 @@
+"""The ``suv-mj`` command line: parse, run, print; bad input exits with status 2 and one line on stderr."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["entry", "main"]
+
+from .common import UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
+
+
+def _common() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--model", type=Path, default=None, help="model file (default: models/suv_idle.toml)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], type=lambda s: ("set", s),
+                   metavar="KEY=VALUE", help="override a value, with its unit: --set radiator.bushing.stiffness='60 N/mm'")
+    p.add_argument("--scale", dest="overrides", action="append", type=lambda s: ("scale", s),
+                   metavar="KEY=FACTOR", help="multiply a value (a mass scales its inertia too): --scale radiator.mass=1.2")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout, nothing else")
+    return p
+
+
+def _parser() -> argparse.ArgumentParser:
+    common = _common()
+    p = _Parser(prog="suv-mj", description="13-DOF idle-vibration model of a diesel SUV on MuJoCo")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    idle = sub.add_parser("idle", parents=[common], help="idle run: simulate, FFT at 27.7 Hz, modal cross-check")
+    idle.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
+    idle.add_argument("--no-record", action="store_true", help="skip the Rerun recording and idle.png")
+    from ..model.speed import add_rpm_option
+
+    add_rpm_option(idle)
+    ex = sub.add_parser("export-mjcf", parents=[common], help="write the generated MJCF")
+    ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write (a new file)")
+    ex.add_argument("--force", action="store_true",
+                    help="replace an existing regular .xml file (never a symlink, a device or a .toml)")
+    cal = sub.add_parser("calibrate", parents=[common],
+                         help="fit the unpublished geometry to Tables 3 and 5; or sample what the fit leaves free")
+    cal.add_argument("--calibration", type=Path, default=None, help="calibration file (default models/calibration.toml)")
+    cal.add_argument("--starts", type=int, default=None, help="multi-start count (default: the file's)")
+    cal.add_argument("--max-evals", type=int, default=None,
+                     help="residual evaluations per start (default: the calibration file's max_evals, else 150)")
+    cal.add_argument("--dry-run", action="store_true", help="report only; do not rewrite the model file")
+    cal.add_argument("--no-feasibility", action="store_true", help="skip the joint fit with excluded modes put back")
+    cal.add_argument("--uncertainty", type=int, default=None, metavar="N",
+                     help="no fit: sample N admitted geometries around the model as it is, report the spread")
+    cal.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
+    cal.add_argument("--resume", action="store_true",
+                     help="continue the interrupted calibration of --out DIR from its finished starts")
+    cal.add_argument("--pareto", action="store_true",
+                     help="no fit of the model: sweep the design claim's weight, write the Pareto front "
+                          "(models/pareto.json, pareto.png, the section of CALIBRATION.md) unless --dry-run")
+    modes = sub.add_parser("modes", parents=[common], help="natural frequencies (MuJoCo, Lagrange) vs Table 3")
+    modes.add_argument("--energy", action="store_true",
+                       help="add energy shares per mode and modal contributions at the idle frequency")
+    modes.add_argument("--out", type=Path, default=None, metavar="DIR",
+                       help="also write the shapes (CSV per coordinate and measurement point), the AutoMAC and a "
+                            "PNG per mode into this new folder")
+    frf = sub.add_parser("frf", parents=[common],
+                         help="seat acceleration per unit torque, 0.5-50 Hz (CSV + PNG); overrides give a second curve")
+    frf.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
+    frf.add_argument("--points", type=int, default=2000, help="number of frequencies (default 2000)")
+    add_rpm_option(frf)
+    ods = sub.add_parser("ods", parents=[common],
+                         help="operating deflection shape at 27.7 Hz: peak amplitude and dominant motion of each body")
+    add_rpm_option(ods)
+    rep = sub.add_parser("reproduce", parents=[common],
+                         help="regenerate reports/REPRODUCTION.md: the paper's tables and figures beside ours")
+    rep.add_argument("--out", type=Path, default=None, help="report folder, a new one (default runs/<timestamp>)")
+    rep.add_argument("--update", action="store_true",
+                     help="rewrite the committed reports/ and README.md's block (full rendering of the shipped model only)")
+    rep.add_argument("--quick", action="store_true",
+                     help="a few seconds: no figures, Sobol indices or time-domain runs (the same numbers otherwise)")
+    rep.add_argument("--readme", type=Path, default=None,
+                     help="README whose reproduction block to refresh (with --update: README.md)")
+    rep.add_argument("--no-readme", action="store_true", help="leave README.md alone")
+    view = sub.add_parser("view", help="open a run's Rerun recording in the viewer")
+    view.add_argument("recording", type=Path, metavar="RUN_OR_RRD", help="a run folder or an .rrd file")
+    view.add_argument("--web", action="store_true", help="serve the web viewer and open it in the browser")
+    view.add_argument("--port", type=int, default=None,
+                      help="the viewer's server port (default: 9876, or a free one when that is taken)")
+    view.add_argument("--web-port", type=int, default=None,
+                      help="--web: the HTTP port of the web viewer (default: 9090, or a free one when that is taken)")
+    from .studies import add_parsers  # whatif and the studies: their own module keeps this one small
+
+    add_parsers(sub, common, _Parser)
+    from .sweep import add_parser as add_sweep
+
+    add_sweep(sub, common)
+    from . import lab as cli_lab  # --point, --vars, --uff, hammer, compare-test, compare: the NVH lab's module
+
+    cli_lab.add_parsers(sub, common, _Parser)
+    COMMANDS.update(cli_lab.COMMANDS)
+    return p
+
+
+def cmd_idle(args) -> int:
+    from ..analyses.idle_run import idle
+    from ..util.runs import RunFolder
+
+    from . import lab as cli_lab
+
+    model = _load(args)
+    pts, uff = cli_lab.points_from(args, model), cli_lab.check_uff_destination(args)
+    folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
+    result = idle(model, overrides=[f"--{op} {text}" for op, text in args.overrides],
+                  progress=None if args.json else _progress)
+    points = cli_lab.point_summary(model, result.context.system, pts, result.run)
+    from ..recording.record import save_idle_recording
+
+    result.save(folder, record=not args.no_record, extra=points, recorder=save_idle_recording)
+    summary = {**result.summary(), **points, "run_dir": str(folder.target)}
+    if uff is not None:
+        summary["uff"] = cli_lab.write_idle_uff(uff, model, result.run)
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    print(result.table())
+    for line in cli_lab.point_lines(summary):
+        print(line)
+    print(f"  run folder: {folder.target}")
+    return 0
+
+
+def cmd_export_mjcf(args) -> int:
+    from ..dynamics import mjcf
+    from ..util.io import check_output_path, protected_roots
+
+    if args.out.suffix.lower() == ".toml":
+        raise UsageError(f"--out {args.out}: a .toml is a model file, not an MJCF target; give a .xml path")
+    if args.out.suffix.lower() != ".xml":
+        raise UsageError(f"--out {args.out}: an MJCF file name ends in .xml")
+    # Refreshing models/<name>.xml is this command's documented job, when asked for with --force.
+    models = protected_roots().get("models/")
+    inside = models is not None and args.out.resolve().parent == models  # models/<name>.xml, nothing deeper
+    if inside and not args.force:
+        raise UsageError(f"--out {args.out}: models/ holds the committed MJCF; add --force to refresh it")
+    check_output_path(args.out, "--out", "file", force=args.force, allow=(models,) if inside else ())
+    model = _load(args)
+    path = mjcf.write(model, args.out)
+    if args.json:
+        print(json.dumps({"path": str(path), "digest": model.digest}))
+    else:
+        print(f"wrote {path}")
+    return 0
+
+
+def cmd_modes(args) -> int:
+    from ..analyses.mode_table import mode_table
+
+    from . import lab as cli_lab
+
+    model = _load(args)
+    uff = cli_lab.check_uff_destination(args)
+    result = mode_table(model, energy=args.energy)
+    if args.out is not None:  # shapes outside the viewer: mode_export.py says what each file holds
+        from ..util.runs import RunFolder
+
+        with RunFolder(args.out) as folder:
+            result.save(folder.path)
+        _progress(f"mode shapes, AutoMAC and figures: {folder.target}")
+    if uff is not None:
+        ctx = result.context
+        uff = cli_lab.write_modes_uff(uff, model, ctx.system, ctx.modes, ctx.mode_ids)
+    if args.json:
+        out = result.to_json()
+        print(json.dumps({"modes": out.pop("modes"), **({"uff": uff} if uff is not None else {}), **out}))
+        return 0
+    print(result.table())
+    return 0
+
+
+def cmd_frf(args) -> int:
+    from ..analyses.frf_run import frf_run
+    from ..model import load
+    from ..util.runs import RunFolder
+    from ..model.speed import at_engine_speed
+
+    from . import lab as cli_lab
+
+    variant = _load(args)
+    base = at_engine_speed(load(args.model), args.rpm) if args.overrides else variant
+    pts, uff = cli_lab.points_from(args, base), cli_lab.check_uff_destination(args)
+    if not 10 <= args.points <= 10**6:
+        raise UsageError(f"--points {args.points}: choose between 10 and 1000000")
+    folder = RunFolder(args.out)
+    result = frf_run(base, variant if args.overrides else None, points=args.points,
+                     variant_label=" ".join(f"--{op} {t}" for op, t in args.overrides))
+    with folder:
+        result.save(folder.path)
+    out = {**result.to_json(), "run_dir": str(folder.target)}
+    out.update(cli_lab.frf_points(result.models, result.systems, pts))
+    if uff is not None:
+        out["uff"] = cli_lab.write_frf_uff(uff, result.models, result.systems, pts, result.frequency_hz)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(result.table(args.points, str(folder.target)))
+        for line in cli_lab.point_lines(out):
+            print(line)
+    return 0
+
+
+def _kept_section(notes: Path) -> str:
+    """The generated Pareto section of ``notes``, kept when the calibration report above it is rewritten."""
+    from ..paper.tradeoff import SECTION
+
+    text = notes.read_text() if notes.exists() else ""
+    return text[text.index(SECTION):] if SECTION in text else ""
+
+
+def cmd_calibrate(args) -> int:
+    from ..calibration import calibrate as cal
+    from ..util.io import atomic_write_text
+    from ..util.runs import RunFolder
+
+    model = _load(args)
+    calib = cal.load_calibration(args.calibration)
+    label = f"--calibration {args.calibration}" if args.calibration is not None else calib.source
+    if not calib.parameters:
+        raise UsageError(f"{label}: no [[parameter]] tables: nothing to calibrate (is it a model file?)")
+    if args.starts is not None and not 1 <= args.starts <= 1000:
+        raise UsageError(f"--starts {args.starts}: choose between 1 and 1000")
+    if args.max_evals is None:
+        args.max_evals = calib.max_evals  # the file says what fitted the shipped model, so a rerun repeats it
+    if not 1 <= args.max_evals <= 100000:
+        raise UsageError(f"--max-evals {args.max_evals}: choose between 1 and 100000")
+    if args.uncertainty is None and not calib.fitted:
+        raise UsageError(f"{label}: every parameter has fit = false: nothing to calibrate")
+    folder = RunFolder(args.out)
+    if args.uncertainty is None and not args.dry_run and not args.overrides:
+        _check_rewrites(args, calib)
+    if args.uncertainty is not None:
+        if not 1 <= args.uncertainty <= 100000:
+            raise UsageError(f"--uncertainty {args.uncertainty}: choose between 1 and 100000")
+        res = cal.uncertainty(model, calib, args.uncertainty,
+                              progress=None if args.json else lambda i, n: _progress(f"  sample {i}/{n}"))
+        with folder:
+            atomic_write_text(folder.path / "uncertainty.md", res.table())
+            cols = ["seat_level_db", "paper_optimum_delta_db", "paper_optimum_floor_delta_db", *res.untabulated_hz,
+                    *res.names]
+            data = np.column_stack([res.seat_level_db, res.paper_optimum_delta_db, res.paper_optimum_floor_delta_db,
+                                    *res.untabulated_hz.values(), res.samples])
+            atomic_write_text(folder.path / "uncertainty.csv", ",".join(cols) + "\n" + "\n".join(
+                ",".join(f"{v:.8g}" for v in row) for row in data) + "\n")
+            res.plot().savefig(folder.path / ".uncertainty.png.tmp", format="png", dpi=110)
+            (folder.path / ".uncertainty.png.tmp").rename(folder.path / "uncertainty.png")
+        summary = {"samples": len(res.seat_level_db), "acceptance": res.acceptance,
+                   "seat_level_db": _spread(res.seat_level_db),
+                   "paper_optimum_delta_db": _spread(res.paper_optimum_delta_db),
+                   "paper_optimum_floor_delta_db": _spread(res.paper_optimum_floor_delta_db),
+                   "untabulated_hz": {k: _spread(v) for k, v in res.untabulated_hz.items()},
+                   "run_dir": str(folder.target)}
+        print(json.dumps(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")
+        return 0
+    say = (lambda m: None) if args.json else (lambda m: _progress(f"  {m}"))
+    if args.pareto:  # the trade-off between the modal tables and the design claim (models/CALIBRATION.md)
+        from ..model import DEFAULT_MODEL_PATH, load
+        from ..paper.tradeoff import write_front
+
+        second = (Path(args.model) if args.model else DEFAULT_MODEL_PATH).with_name("suv_idle_modal.toml")
+        out = write_front(model, calib, folder, write_models=not args.dry_run, progress=say,
+                          modal=load(second) if second.exists() else None)
+        print(json.dumps(out) if args.json else out["table"] + f"\nrun folder: {folder.target}")
+        return 0
+    if args.resume and args.out is None:
+        raise UsageError("--resume needs --out DIR: the run folder of the interrupted calibration")
+    from ..util.runs import RunLock
+
+    with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
+        return _calibrate_locked(args, model, calib, folder, say)
+
+
+def _calibrate_locked(args, model, calib, folder, say) -> int:
+    """The fit of :func:`cmd_calibrate`, run while the run folder's lock is held."""
+    from ..calibration import calibrate as cal
+    from ..dynamics import mjcf
+    from .studies import _staging
+    from ..util.io import atomic_write_text
+    from ..model import DEFAULT_MODEL_PATH, load
+
+    # Each finished start is kept in a staging folder beside the run folder until the run folder exists.
+    staging = _staging(folder.target)
+    if staging.exists() and not args.resume:
+        raise UsageError(f"--out {folder.target}: an interrupted calibration is kept in {staging}; add --resume")
+    staging.mkdir(parents=True, exist_ok=True)
+    checkpoint = staging / "calibration_starts.jsonl"
+    say(f"calibrating {len(calib.fitted)} parameters against Tables 3 and 5 ...")
+    res = cal.calibrate(model, calib, starts=args.starts, max_nfev=args.max_evals, progress=say,
+                        checkpoint=checkpoint, bar=not args.json)
+    report = res.report()
+    if calib.exclude and not args.no_feasibility:
+        say(f"feasibility: the joint fit with {', '.join(calib.exclude)} put back ...")
+        joint = cal.feasibility(model, calib, starts=1, max_nfev=args.max_evals)
+        report += ("\n## Feasibility of the excluded modes\n\n" + f"Excluded: {', '.join(calib.exclude)} — "
+                   f"{calib.exclude_reason}. The same fit with them put back:\n\n"
+                   + joint.report().split("\n", 2)[2] + "\nParameters on a bound in that fit: "
+                   f"{', '.join(joint.on_bound) or 'none'}.\n")
+    model_path = Path(args.model) if args.model else DEFAULT_MODEL_PATH
+    written = None
+    with folder:
+        atomic_write_text(folder.path / "calibration_report.md", report)
+        atomic_write_text(folder.path / "calibration_starts.jsonl", checkpoint.read_text())
+        if not args.dry_run and not args.overrides:
+            text = cal.write_calibrated(model_path, model, res)
+            check = folder.path / "calibrated.toml"
+            atomic_write_text(check, text)
+            load(check)  # the rewritten file must load before it replaces the model file
+            atomic_write_text(model_path, text)
+            calibrated = load(model_path)  # the MJCF names the model file it came from
+            if model_path.with_suffix(".xml").exists():
+                mjcf.write(calibrated, model_path.with_suffix(".xml"))
+            from ..paper.tradeoff import calibration_notes
+
+            notes = calibration_notes(Path(calib.source))
+            atomic_write_text(notes, report + _kept_section(notes))
+            written = str(model_path)
+    import shutil
+
+    shutil.rmtree(staging, ignore_errors=True)  # the run folder now holds the starts
+    out = {"cost": res.cost, "missed": list(res.missed()), "excluded": list(calib.exclude),
+           "table3_error": res.table3_error, "table5_error": res.table5_error, "on_bound": list(res.on_bound),
+           "pinned": list(res.pinned), "free": list(res.free), "written": written, "run_dir": str(folder.target)}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(report)
+        print(f"model file {'rewritten: ' + written if written else 'unchanged (--dry-run or overrides given)'}; "
+              f"run folder: {folder.target}")
+    return 0
+
+
+def _check_rewrites(args, calib) -> None:
+    """Before the fit: the files a calibration rewrites (its documented job) must be regular files, never a
+    symlink (its target would be replaced by a plain file) or a device."""
+    from ..util.io import check_output_path
+    from ..model import DEFAULT_MODEL_PATH
+
+    model_path = Path(args.model) if args.model else DEFAULT_MODEL_PATH
+    targets = [("--model", model_path), ("--model", model_path.with_suffix(".xml")),
+               ("--calibration", Path(calib.source).with_name("CALIBRATION.md"))]
+    for option, path in targets:
+        if path == model_path or os.path.lexists(path):
+            check_output_path(path, option, "file", force=True, allow=(path.parent,))
+
+
+def _spread(v) -> dict:
+    return {"median": float(np.median(v)), "p5": float(np.percentile(v, 5)), "p95": float(np.percentile(v, 95)),
+            "min": float(np.min(v)), "max": float(np.max(v))}
+
+
+COMMANDS = {"idle": cmd_idle, "export-mjcf": cmd_export_mjcf, "modes": cmd_modes, "frf": cmd_frf,
+            "calibrate": cmd_calibrate}
+
+
+def cmd_ods(args) -> int:
+    from ..analyses.ods import operating_deflection
+
+    result = operating_deflection(_load(args))
+    print(json.dumps(result.to_json()) if args.json else result.table())
+    return 0
+
+
+def cmd_view(args) -> int:
+    from ..recording import record
+
+    try:
+        path = record.find_recording(args.recording)
+    except record.RecordingError as exc:
+        raise UsageError(str(exc)) from None
+    from ..util.ports import free_port, port_is_free
+
+    # A viewer already listening on the port would receive the recording and this command would exit 0
+    # without showing anything: a port asked for must be free, a default one that is taken is replaced.
+    extra = []
+    for option, given, default, flag in (("--port", args.port, 9876, "--port"),
+                                         ("--web-port", args.web_port, 9090, "--web-viewer-port")):
+        if flag == "--web-viewer-port" and not args.web:
+            if given is not None:
+                raise UsageError("--web-port: only with --web")
+            continue
+        if given is not None:
+            if not 1 <= given <= 65535:
+                raise UsageError(f"{option} {given}: a TCP port is 1-65535")
+            if not port_is_free(given):
+                raise UsageError(f"{option} {given}: the port is taken (another viewer or server listens on it); "
+                                 "choose another port or leave the option out")
+            port = given
+        else:
+            port = default if port_is_free(default) else free_port()
+        extra += [flag, str(port)]
+    _progress(f"opening {path} in the Rerun {'web ' if args.web else ''}viewer (port {extra[1]}) ...")
+    return record.open_viewer(path, web=args.web, extra_args=tuple(extra))
+
+
+COMMANDS.update({"ods": cmd_ods, "view": cmd_view})
+
+
+def cmd_whatif(args) -> int:
+    from .studies import cmd_whatif as run
+
+    return run(args)
+
+
+def cmd_study(args) -> int:
+    from .studies import cmd_study as run
+
+    return run(args)
+
+
+COMMANDS.update({"whatif": cmd_whatif, "study": cmd_study})
+
+
+def cmd_reproduce(args) -> int:
+    from ..paper import report
+    from ..model import DEFAULT_MODEL_PATH
+    from ..util.runs import RunFolder
+
+    if args.readme is not None and args.no_readme:
+        raise UsageError("--readme and --no-readme: give one")
+    other_model = args.model is not None and Path(args.model).resolve() != DEFAULT_MODEL_PATH.resolve()
+    if args.update:  # the committed report is the full rendering of the shipped model, nothing else
+        for flag, given in (("--set/--scale", bool(args.overrides)), ("--quick", args.quick),
+                            ("--out", args.out is not None), (f"--model {args.model}", other_model)):
+            if given:
+                raise UsageError(f"--update and {flag}: --update rewrites reports/ and README.md with the full "
+                                 f"rendering of the shipped model; drop {flag.split()[0]}, or drop --update to "
+                                 "write a run folder")
+    elif args.readme is not None and (args.overrides or other_model):
+        raise UsageError(f"--readme {args.readme} and --set/--scale/--model: the README block shows the shipped "
+                         "model; drop --readme (the report goes to a run folder)")
+    checkout = DEFAULT_MODEL_PATH.resolve().parent.parent  # --update writes the checkout's reports/ and README
+    if args.update and not (checkout / "pyproject.toml").is_file():
+        raise UsageError(f"--update: {checkout} is not a source checkout; give --out DIR for a run folder")
+    readme = args.readme
+    if readme is None and args.update and not args.no_readme:
+        readme = checkout / "README.md" if (checkout / "README.md").is_file() else None
+    if readme is not None:  # refuse a README without the markers before anything runs
+        from ..util.io import check_output_path
+
+        check_output_path(readme, "--readme", "file", force=True, allow=(Path(readme).resolve().parent,))
+        try:
+            report.readme_block(readme.read_text(encoding="utf-8"), str(readme))
+        except OSError as exc:
+            raise UsageError(f"--readme {readme}: cannot read ({exc.__class__.__name__})") from None
+        except report.ReportError as exc:
+            if args.readme is not None:
+                raise UsageError(str(exc)) from None
+            _progress(f"suv-mj: {exc}; README left alone")
+            readme = None
+    if args.update:
+        out_dir, folder = checkout / "reports", None
+        if out_dir.exists() and not out_dir.is_dir():
+            raise UsageError(f"{out_dir}: exists and is not a folder")
+    else:  # a new run folder, checked before anything runs; reports/ is written only with --update
+        folder = RunFolder(args.out)
+        out_dir = folder.target
+    model = _load(args)
+    rep = report.build(model, quick=args.quick, progress=None if args.json else lambda m: _progress(f"  {m}"))
+    try:
+        if folder is None:
+            path = rep.write(out_dir)
+        else:
+            with folder:
+                rep.write(folder.path)
+            path = folder.target / report.REPORT_NAME
+        changed = report.refresh_readme(readme, rep.readme_block) if readme is not None else False
+    except report.ReportError as exc:
+        raise UsageError(str(exc)) from None
+    except OSError as exc:
+        raise UsageError(f"--out {out_dir}: cannot write the report ({exc.strerror or exc})") from None
+    out = {**rep.headline, "report": str(path), "figures": [str(out_dir / n) for n in rep.figures],
+           "quick": rep.quick, "readme": str(readme) if readme is not None else None, "readme_changed": changed}
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"seat level at {out['frequency_hz']:g} Hz: {out['seat_level_db']:.2f} dB; our optimum "
+          f"{out['optimum_db']:.2f} dB ({out['optimum_delta_db']:+.2f} dB); the paper's optimum in this model "
+          f"{out['paper_optimum_db']:.2f} dB ({out['paper_optimum_delta_db']:+.2f} dB)")
+    print(f"  report: {path} ({len(rep.figures)} figures{', quick' if rep.quick else ''})")
+    if readme is not None:
+        print(f"  {readme}: reproduction block {'refreshed' if changed else 'already current'}")
+    return 0
+
+
+COMMANDS.update({"reproduce": cmd_reproduce})
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import cmd_sweep as run
+
+    return run(args)
+
+
+COMMANDS.update({"sweep": cmd_sweep})
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``suv-mj`` with ``argv`` (default: the process arguments); returns the exit status (2: bad input)."""
+    from ..util.io import OutputPathError, printable
+    from ..model import ModelError
+    from ..util.runs import BusyError
+    from ..dynamics.simulate import DivergedError
+
+    try:
+        args = _parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except (UsageError, ModelError, DivergedError, FileExistsError, OutputPathError, BusyError) as exc:
+        print(f"suv-mj: error: {printable(str(exc))}", file=sys.stderr)  # one line, whatever a name holds
+        return 2
+    except KeyboardInterrupt:
+        print("suv-mj: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # `suv-mj modes | head`: the reader went away; say nothing more on that pipe
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, AttributeError, ValueError):  # no file descriptor behind sys.stdout
+            pass
+        return 141  # 128 + SIGPIPE, as a shell tool killed by it reports
+
+
+def entry() -> None:
+    """The ``suv-mj`` console script: :func:`main` with the process arguments, then the exit without teardown.
+
+    Tearing down the interpreter (finalising Rerun, matplotlib, MuJoCo and their modules) takes 0.1-0.3 s and
+    finalises nothing a command still needs: every file a command writes is complete and renamed into place
+    before :func:`main` returns, and the package starts no thread and registers no exit hook. The exit hooks of
+    the libraries run first all the same; only the module teardown is skipped. From Python, call :func:`main`.
+    """
+    import atexit
+
+    code = main()
+    atexit._run_exitfuncs()  # Rerun's shutdown, matplotlib's figures: as a normal exit runs them
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # a closed pipe: the exit status says the output did not arrive
+        code = code or 120
+    os._exit(code)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    entry()

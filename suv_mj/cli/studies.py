@@ -1,0 +1,353 @@
+"""The ``suv-mj whatif`` and ``suv-mj study ...`` commands: parsers, run folders, resumable stores, printing.
+
+Kept apart from ``app.py`` so that the main CLI stays small; ``app.py`` registers these parsers and
+dispatches to :func:`cmd_whatif` and :func:`cmd_study`. A study stores each evaluated chunk in
+``<parent>/.<name>.store/store.sqlite`` while it runs; ``--resume`` picks that up after an interruption, and
+on success the store is copied into the run folder beside the tables and figures, and the staging removed.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+from pathlib import Path
+
+__all__ = ["STUDIES", "add_parsers", "cmd_study", "cmd_whatif"]
+
+#: study name → (module under suv_mj.studies, help)
+STUDIES = {
+    "added-mass": ("added_mass", "radiator +1..4 kg, intercooler +0.5..2 kg at 27.7 Hz (Fig. 18)"),
+    "parametric": ("parametric", "each variable over 0.5-1.5 and over its Table 4 bounds, others present (Fig. 19)"),
+    "doe": ("doe", "L27 orthogonal array and full 3^8 factorial at Table 4's levels, ANOVA shares (Fig. 20)"),
+    "sensitivity": ("sensitivity", "ranking and shares from the factorial ANOVA, Sobol indices (SALib) beside them"),
+    "optimize": ("optimize", "minimise the seat level in Table 4's box; Tables 4, 5 and Fig. 21, the paper's optimum"),
+    "paths": ("paths", "connector forces into the floor and their contributions to the seat, three designs"),
+}
+
+
+def add_parsers(sub, common, parser_class) -> None:
+    """Add ``whatif`` and ``study`` to the subparsers ``sub`` of the main parser."""
+    from argparse import ArgumentParser
+
+    w = sub.add_parser(
+        "whatif",
+        parents=[common],
+        help="baseline vs variant: seat level, change in dB, mode shifts; --cases FILE for a batch",
+    )
+    w.add_argument(
+        "--cases",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="named cases, .toml ([[case]] name/set/scale) or .csv (name, set:KEY, scale:KEY columns)",
+    )
+    w.add_argument("--out", type=Path, default=None, help="run folder (batch default runs/<timestamp>)")
+    from ..model.speed import add_rpm_option
+
+    add_rpm_option(w, band=True)
+    run_opts = ArgumentParser(add_help=False)
+    run_opts.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
+    run_opts.add_argument(
+        "--resume", action="store_true", help="continue the interrupted study of --out DIR from its stored results"
+    )
+    run_opts.add_argument("--workers", type=int, default=1, metavar="N", help="local worker processes (default 1)")
+    run_opts.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run the chunks on an existing Dask distributed scheduler, e.g. tcp://host:8786",
+    )
+    s = sub.add_parser("study", help="the paper's design studies (sec. 5)")
+    studies = s.add_subparsers(dest="study", required=True, parser_class=parser_class, metavar="STUDY")
+    parsers = {name: studies.add_parser(name, parents=[common, run_opts], help=h) for name, (_, h) in STUDIES.items()}
+    parsers["parametric"].add_argument("--points", type=int, default=41, help="values per sweep (default 41)")
+    parsers["sensitivity"].add_argument(
+        "--sobol-n",
+        type=int,
+        default=1024,
+        metavar="N",
+        help="Sobol base sample (power of two; N*10 evaluations; default 1024)",
+    )
+    for name in ("sensitivity", "optimize"):
+        parsers[name].add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    for name, parser in parsers.items():
+        add_rpm_option(parser, band=name == "optimize")
+    parsers["optimize"].add_argument(
+        "--band-objective", choices=("max", "mean"), default="max",
+        help="with --rpm-band: minimise the worst case (max, default) or the mean level over the band")
+
+
+# ------------------------------------------------------------------------------------------ whatif
+def cmd_whatif(args) -> int:
+    """``suv-mj whatif``: one variant (``--set``/``--scale``) or a ``--cases`` file against the baseline."""
+    from .common import UsageError, _load
+    from ..util.io import atomic_write_json
+    from ..model import load, parse_override
+    from ..util.runs import RunFolder
+    from ..model.speed import at_engine_speed
+    from ..studies import StudyError, whatif
+
+    if args.cases is not None and args.overrides:
+        raise UsageError("whatif: give --cases FILE or --set/--scale overrides, not both")
+    if args.cases is not None and args.rpm_band is not None:
+        raise UsageError("whatif: --rpm-band works with --set/--scale, not with --cases")
+    if args.cases is None and not args.overrides:
+        raise UsageError("whatif: nothing to change: give --set KEY=VALUE or --scale KEY=FACTOR, or --cases FILE")
+    if args.cases is None:
+        from .lab import point_lines, points_from, whatif_points
+
+        overrides = [parse_override(op, text) for op, text in args.overrides]
+        variant = _load(args)  # validates every override before anything runs
+        folder = RunFolder(args.out) if args.out is not None else None
+        base = at_engine_speed(load(args.model), args.rpm)
+        pts = points_from(args, base)
+        result = whatif.run(base, overrides)
+        from ..paper.claim import cabin_floor_change
+
+        out = {**result.to_dict(), **whatif_points(base, variant, pts)}
+        out.update(cabin_floor_change(base, overrides))  # the design claim's second measure: the cabin floor RMS
+        band_text = ""
+        if args.rpm_band is not None:
+            from ..analyses.sweep import band_summary
+
+            band = band_summary(base, base.with_overrides(overrides), args.rpm_band)
+            out.update(band.to_json())
+            band_text = band.table()
+        if folder is not None:
+            with folder:
+                atomic_write_json(folder.path / "whatif.json", {**out, **_provenance(args, base)})
+            out["run_dir"] = str(folder.target)
+        if args.json:
+            print(json.dumps(out))
+        else:
+            print(result.table())
+            print(f"  cabin floor (RMS over the middle floor): {out['cabin_floor_db']:.2f} dB "
+                  f"(change {out['cabin_floor_delta_db']:+.2f} dB)")
+            if band_text:
+                print(band_text)
+            for line in point_lines(out):
+                print(line)
+            if folder is not None:
+                print(f"  run folder: {folder.target}")
+        return 0
+    try:
+        cases = whatif.read_cases(args.cases)
+    except StudyError as exc:
+        raise UsageError(str(exc)) from None
+    model = at_engine_speed(load(args.model), args.rpm)
+    folder = RunFolder(args.out)
+    batch = whatif.run_cases(model, cases, progress=True)
+    with folder:
+        batch.save(folder.path, _provenance(args, model))
+    out = {**batch.to_dict(), "run_dir": str(folder.target)}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(batch.table())
+        print(f"  run folder: {folder.target} (whatif.csv, whatif.json)")
+    return 0
+
+
+def _provenance(args, model) -> dict:
+    from ..util.runs import package_versions
+
+    return {
+        "model": {"path": model.source, "digest": model.digest},
+        "overrides": [f"--{op} {text}" for op, text in args.overrides],
+        "versions": package_versions(),
+    }
+
+
+# ------------------------------------------------------------------------------------------ study
+#: Bounds of ``--sobol-n``: Saltelli's sampling is balanced at powers of two; below 64 base samples the
+#: first-order estimates of eight inputs scatter outside [0, 1] (1.19 and 1.57 at N = 3).
+SOBOL_MIN, SOBOL_MAX = 64, 2**16
+#: Values per parametric sweep: 8 variables × 2 ranges × points designs, each a 13-DOF solve.
+MAX_POINTS = 10001
+
+
+def _staging(target: Path) -> Path:
+    return target.parent / f".{target.name}.store"
+
+
+def cmd_study(args) -> int:
+    """``suv-mj study NAME``: run one design study into a run folder, resumable from its store."""
+    from .common import UsageError, _load
+    from ..util.runs import RunFolder, RunLock
+
+    if args.workers < 1:
+        raise UsageError(f"--workers {args.workers}: must be at least 1")
+    if args.scheduler is not None and args.workers != 1:
+        raise UsageError("--workers and --scheduler: give one (the scheduler's workers do the work)")
+    if args.resume and args.out is None:
+        raise UsageError("--resume needs --out DIR, the run folder the interrupted study was writing")
+    if getattr(args, "band_objective", "max") != "max" and getattr(args, "rpm_band", None) is None:
+        raise UsageError("--band-objective: only with --rpm-band LOW:HIGH")
+    if not 2 <= getattr(args, "points", 2) <= MAX_POINTS:
+        raise UsageError(f"--points {args.points}: choose between 2 and {MAX_POINTS} values per sweep")
+    if not 0 <= getattr(args, "seed", 0) < 2**32:
+        raise UsageError(f"--seed {args.seed}: choose a seed between 0 and {2**32 - 1}")
+    n = getattr(args, "sobol_n", SOBOL_MIN)
+    if n < SOBOL_MIN or n & (n - 1) or n > SOBOL_MAX:
+        raise UsageError(f"--sobol-n {n}: Saltelli's estimator needs a power of two from {SOBOL_MIN} to {SOBOL_MAX} "
+                         f"(smaller samples give first-order indices outside [0, 1]); e.g. --sobol-n 1024")
+    model = _load(args)
+    folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
+    with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
+        return _study_locked(args, model, folder)
+
+
+def _study_locked(args, model, folder) -> int:
+    """The body of :func:`cmd_study`, run while the run folder's lock is held."""
+    import importlib
+
+    from .common import UsageError
+    from ..studies import StudyError
+    from ..studies.store import Store
+
+    staging = _staging(folder.target)
+    if staging.exists() and not args.resume:
+        raise UsageError(
+            f"--out {folder.target}: an interrupted study left its results in {staging}; "
+            "add --resume to continue it, or remove that folder"
+        )
+    resumed = staging.exists()
+    staging.mkdir(parents=True, exist_ok=True)
+    store_path = staging / "store.sqlite"
+    module = importlib.import_module(f"suv_mj.studies.{STUDIES[args.study][0]}")
+    store = Store(store_path)
+    try:
+        if resumed:
+            print(f"suv-mj: resuming from {store.count(model.digest)} stored designs in {store_path}", file=sys.stderr)
+        result, extra = _run_study(args, module, model, store)
+    except BaseException as exc:
+        kept = store.count()
+        store.close()
+        if not kept:
+            shutil.rmtree(staging, ignore_errors=True)  # nothing to resume: leave nothing behind
+        if isinstance(exc, StudyError):
+            raise UsageError(str(exc)) from None
+        if isinstance(exc, KeyboardInterrupt) and kept:
+            print(f"suv-mj: {kept} evaluated designs kept in {store_path}; add --resume to continue", file=sys.stderr)
+        raise
+    try:
+        with folder:
+            _write(folder.path, args, model, result, extra)
+            store.backup(folder.path / "store.sqlite")
+    except OSError as exc:
+        raise UsageError(
+            f"--out {folder.target}: cannot finish the run folder ({exc.strerror or exc}); "
+            "was the study finished by another run?"
+        ) from None
+    finally:
+        store.close()
+    shutil.rmtree(staging, ignore_errors=True)
+    out = {
+        **result.to_dict(),
+        **({"guide": extra["guide"]} if extra.get("guide") else {}),
+        **({"objective": extra["objective"]} if extra.get("objective") else {}),
+        "run_dir": str(folder.target),
+    }
+    if args.json:
+        from ..util.io import to_jsonable
+
+        print(json.dumps(to_jsonable(out)))
+    else:
+        print(result.table())
+        if extra.get("guide"):
+            print()
+            print(extra["guide"])
+        print(f"\n  run folder: {folder.target}")
+    return 0
+
+
+def _run_study(args, module, model, store):
+    """Run the study (and what its design guide needs), all through the same store."""
+    from ..analyses import points
+    from ..analyses.context import AnalysisContext
+    from ..dynamics.parametric import ParametricSystem
+    from ..studies import doe, guide, optimize
+
+    from .lab import study_objective, study_space
+
+    target = study_objective(args, model)  # --point: the objective (default the driver seat, vertical)
+    ctx = AnalysisContext(model)  # compiled and linearised once for the whole study
+    ps = ctx.parametric if target is None else ParametricSystem.build(
+        model, sys=points.retarget(model, ctx.system, target))
+    space = study_space(args, ps)  # --vars: the design variables (default Table 4's eight)
+    kw = dict(store=store, workers=args.workers, scheduler=args.scheduler, progress=True, ps=ps)
+    extra = {} if target is None else {"objective": target.to_json()}
+    name = args.study
+    if space is not None:
+        kw["space"] = space
+    if name == "parametric":
+        return module.run(model, points=args.points, **kw), extra
+    if name == "sensitivity":
+        r = module.run(model, sobol_n=args.sobol_n, seed=args.seed, **kw)
+        extra["guide"] = guide.design_guide(anova=r.anova, sobol=r.sobol)
+        return r, extra
+    if name == "doe":
+        r = module.run(model, **kw)
+        extra["guide"] = guide.design_guide(anova=r.factorial_anova)
+        return r, extra
+    if name == "optimize" and args.rpm_band is not None:
+        from ..studies import robust
+
+        probe = None if target is None else (target.body, target.position, target.direction)
+        r = robust.run(model, band=args.rpm_band, objective=args.band_objective, seed=args.seed, probe=probe, **kw)
+        d = doe.run(model, **kw)
+        extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r.nominal)
+        return r, extra
+    if name == "optimize":
+        probe = None if target is None else (target.body, target.position, target.direction)
+        r = module.run(model, seed=args.seed, probe=probe, context=ctx, **kw)
+        d = doe.run(model, **kw)
+        extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r)
+        return r, extra
+    if name == "paths":
+        kw.pop("space", None)
+        o = optimize.run(model, confirm=False, **kw)
+        r = module.run(model, optimum=o, **kw)
+        d = doe.run(model, **kw)
+        extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=o, paths=r)
+        return r, extra
+    return module.run(model, **kw), extra
+
+
+def _write(path: Path, args, model, result, extra) -> None:
+    """The study's tables (CSV), JSON, text and figure, each written atomically."""
+    from ..util.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+    from ..util.io import csv_text
+
+    stem = STUDIES[args.study][0]
+    atomic_write_text(path / f"{stem}.csv", csv_text(result.rows()))
+    for attr, suffix in (("anova_rows", "anova"), ("factorial_rows", "factorial"), ("mode_rows", "modes"),
+                         ("band_rows", "band")):
+        if hasattr(result, attr):
+            atomic_write_text(path / f"{stem}_{suffix}.csv", csv_text(getattr(result, attr)()))
+    if hasattr(result, "frf"):
+        import numpy as np
+
+        cols = [result.frf_hz] + [x for h in result.frf.values() for x in (np.abs(h), np.degrees(np.angle(h)))]
+        header = "frequency_hz," + ",".join(f"{n}_abs_m_s2_per_Nm,{n}_phase_deg" for n in result.frf)
+        atomic_write_text(
+            path / f"{stem}_frf.csv",
+            header + "\n" + "\n".join(",".join(f"{x:.9g}" for x in row) for row in np.column_stack(cols)) + "\n",
+        )
+    text = result.table() + (("\n\n" + extra["guide"]) if extra.get("guide") else "") + "\n"
+    atomic_write_text(path / f"{stem}.txt", text)
+    atomic_write_json(
+        path / f"{stem}.json",
+        {**result.to_dict(), **({"guide": extra["guide"]} if extra.get("guide") else {}),
+         **({"objective": extra["objective"]} if extra.get("objective") else {}), **_provenance(args, model)},
+    )
+    import io
+
+    buf = io.BytesIO()
+    fig = result.plot()
+    fig.savefig(buf, format="png", dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    atomic_write_bytes(path / f"{stem}.png", buf.getvalue())

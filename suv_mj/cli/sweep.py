@@ -1,0 +1,100 @@
+"""The ``suv-mj sweep`` command: seat level against engine speed (frequency domain; ``--time-domain`` adds a run-up)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+__all__ = ["add_parser", "cmd_sweep"]
+
+DEFAULT_RPM = "650:1100"
+
+
+def add_parser(sub, common) -> None:
+    """Add ``sweep`` to the subparsers ``sub`` of the main parser (``common``: --model/--set/--scale/--json)."""
+    from ..model.speed import _range_type
+
+    p = sub.add_parser("sweep", parents=[common],
+                       help="seat level vs engine speed (order frequency), band marked; CSV, PNG, JSON, Campbell view")
+    p.add_argument("--rpm", dest="sweep_rpm", type=_range_type("--rpm"), default=None, metavar="LOW:HIGH",
+                   help=f"engine speeds to sweep (default {DEFAULT_RPM})")
+    p.add_argument("--points", type=int, default=451, metavar="N", help="number of speeds (default 451: 1 rpm steps)")
+    p.add_argument("--rpm-band", type=_range_type("--rpm-band"), default=None, metavar="LOW:HIGH",
+                   help="the idle-speed band to mark and summarise (default: idle ± 50 rpm, 780:880)")
+    p.add_argument("--time-domain", action="store_true",
+                   help="also run the engine up through the speeds in MuJoCo and track the order")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="run-up duration (s); default: the recommended sweep rate over the speed range")
+    p.add_argument("--no-record", action="store_true", help="with --time-domain: skip the run-up's Rerun recording")
+    p.add_argument("--point", dest="response_points", action="append", default=[], metavar="BODY:x,y,z[:DIR]",
+                   help="sweep the level at this point (m, global at rest) in direction DIR (x, y, z or dx,dy,dz; "
+                        "default z) instead of the seat's")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
+
+
+def cmd_sweep(args) -> int:
+    """``suv-mj sweep``: validate, sweep, write the folder, print."""
+    import math
+
+    from .common import UsageError, _load
+    from ..model import load
+    from ..util.runs import RunFolder
+    from ..model.speed import parse_rpm_range
+
+    if not 2 <= args.points <= 10**6:
+        raise UsageError(f"--points {args.points}: choose between 2 and 1000000")
+    rpm = args.sweep_rpm or parse_rpm_range(DEFAULT_RPM)
+    if args.duration is not None and not args.time_domain:
+        raise UsageError("--duration: only with --time-domain")
+    if args.duration is not None and not (math.isfinite(args.duration) and 0.5 <= args.duration <= 600):
+        raise UsageError(f"--duration {args.duration:g}: choose between 0.5 and 600 s")
+    variant = _load(args)
+    base = load(args.model) if args.overrides else variant
+    from .lab import points_from
+
+    pts = points_from(args, base)
+    if len(pts) > 1:
+        raise UsageError("--point: a sweep follows one response; give --point once")
+    if pts and args.time_domain:
+        raise UsageError("--point: the run-up (--time-domain) tracks the seat's accelerometer; sweep a point "
+                         "in the frequency domain only")
+    folder = RunFolder(args.out)
+    from ..analyses import sweep as sw
+
+    systems = {}
+    if pts:  # the response at the point: the linear systems' output row moved there
+        from ..dynamics import linear
+        from ..analyses import points
+
+        systems = {"sys": points.retarget(base, linear.linearize(base), pts[0])}
+        if args.overrides:
+            systems["variant_sys"] = points.retarget(variant, linear.linearize(variant), pts[0])
+    label = " ".join(f"--{op} {t}" for op, t in args.overrides)
+    result = sw.sweep(base, rpm, args.points, variant=variant if args.overrides else None, variant_label=label,
+                      band=args.rpm_band, **systems)
+    if args.time_domain:
+        from dataclasses import replace
+
+        from ..analyses import runup
+
+        duration = args.duration or (rpm[1] - rpm[0]) / runup.RECOMMENDED_RATE_RPM_S
+        if not args.json:
+            print(f"suv-mj: run-up {rpm[0]:g} -> {rpm[1]:g} rpm in {duration:g} s in MuJoCo ...", file=sys.stderr)
+        result = replace(result, runup=runup.run_up(variant, rpm, duration))
+    with folder:
+        result.save(folder.path)
+        if result.runup is not None and not args.no_record:
+            from ..recording.runup_record import record_run_up
+
+            record_run_up(variant, result.runup, folder.path / "runup.rrd")
+    out = {**result.to_json(), **({"point": pts[0].to_json()} if pts else {}), "run_dir": str(folder.target)}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(result.table())
+        if pts:
+            print(f"  response at --point {pts[0].label} (the seat_level_db columns hold its level)")
+        print(f"  run folder: {folder.target} (sweep.csv, sweep.json, sweep.png, campbell.png"
+              + (", runup.csv" + ("" if args.no_record else ", runup.rrd") + ")" if result.runup is not None else ")"))
+    return 0

@@ -1,0 +1,135 @@
+"""The fast what-if path: M, K, C as sums of per-part matrices, built once from MuJoCo's Jacobians.
+
+With the geometry fixed, the linear model is affine in every mass, stiffness and damping:
+M = Σ_b s_b M_b (a body's mass and inertia scale together), K = Σ_g k_g G_g + Σ_h k_h e_h e_hᵀ and
+C likewise, where G_g = Σ_i r_iᵀ r_i sums the elongation rows of a connector group's instances and e_h picks
+a floor hinge. So a variant costs a few 13×13 sums and one complex solve at the idle frequency — no MJCF, no
+compile, no finite differences — and thousands of variants are one batched ``numpy.linalg.solve``.
+A change of geometry (a point, a direction, a mass centre) changes the Jacobians: build a new system.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from . import linear
+from ..model.excitation import gas_torque_amplitude
+from ..model import Model, ModelError
+
+__all__ = ["ParametricSystem"]
+
+
+@dataclass(frozen=True, eq=False)
+class ParametricSystem:
+    """Per-part matrices of ``model`` and the present value of each parameter they scale.
+
+    Build with :meth:`build`. Parameters are model keys: ``<body>.mass``, ``<group>.stiffness``,
+    ``<group>.damping``, ``floor_joints.<c>.<bending|torsion>_<stiffness|damping>``.
+    """
+
+    model: Model
+    base: linear.LinearSystem
+    mass_parts: Mapping[str, np.ndarray]
+    stiffness_parts: Mapping[str, np.ndarray]
+    damping_parts: Mapping[str, np.ndarray]
+    present: Mapping[str, float]
+
+    @classmethod
+    def build(cls, model: Model, sys: linear.LinearSystem | None = None) -> "ParametricSystem":
+        sys = linear.linearize(model) if sys is None else sys
+        mass, stiff, damp, present = {}, {}, {}, {}
+        for name, body in model.bodies.items():
+            jp, jr = sys.body_jacobians[name]
+            mass[f"{name}.mass"] = body.mass * jp.T @ jp + jr.T @ body.inertia @ jr
+            present[f"{name}.mass"] = body.mass
+        for c in model.connectors:
+            rows = np.array([sys.connector_rows[f"{c.key}.{i}"] for i in range(c.count)])
+            G = rows.T @ rows
+            stiff[f"{c.key}.stiffness"], damp[f"{c.key}.damping"] = G, G
+            present[f"{c.key}.stiffness"], present[f"{c.key}.damping"] = c.stiffness, c.damping
+        for j in model.floor_joints:
+            for kind, axis in (("bending", "ry"), ("torsion", "rx")):
+                e = np.zeros(len(sys.M))
+                e[sys.dof_names.index(f"{j.child}.{axis}")] = 1.0
+                p = f"floor_joints.{j.key}.{kind}"
+                stiff[f"{p}_stiffness"], damp[f"{p}_damping"] = np.outer(e, e), np.outer(e, e)
+                present[f"{p}_stiffness"] = getattr(j, f"{kind}_stiffness")
+                present[f"{p}_damping"] = getattr(j, f"{kind}_damping")
+        return cls(model, sys, mass, stiff, damp, present)
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        return tuple(self.present)
+
+    def _check(self, keys: Sequence[str]) -> None:
+        for k in keys:
+            if k not in self.present:
+                raise ModelError(f"{k}: not a mass, stiffness or damping of this model (the fast path varies only those)")
+
+    def matrices(self, values: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """M, K, C (13×13, SI) with ``values`` (SI, by key) replacing the present ones."""
+        values = dict(values or {})
+        self._check(list(values))
+        v = {**self.present, **values}
+        M = sum(v[k] / self.present[k] * P for k, P in self.mass_parts.items())
+        K = sum(v[k] * P for k, P in self.stiffness_parts.items())
+        C = sum(v[k] * P for k, P in self.damping_parts.items())
+        return M, K, C
+
+    def system(self, values: Mapping[str, float] | None = None) -> linear.LinearSystem:
+        """A :class:`~suv_mj.dynamics.linear.LinearSystem` of the variant, for modes, FRFs and energy tables."""
+        M, K, C = self.matrices(values)
+        return self.base.with_matrices(M, K, C)
+
+    def seat_amplitudes(self, keys: Sequence[str], values: np.ndarray, frequency_hz: float | None = None) -> np.ndarray:
+        """Complex seat acceleration amplitudes (m/s²) under the gas torque for a batch of designs.
+
+        Parameters
+        ----------
+        keys : sequence of str
+            The p parameters that vary.
+        values : (n, p) array
+            SI values, one design per row; parameters not in ``keys`` stay at present.
+        frequency_hz : float, optional
+            Default: the idle frequency.
+        """
+        keys = list(keys)
+        self._check(keys)
+        X = np.atleast_2d(np.asarray(values, dtype=float))
+        if X.shape[1] != len(keys):
+            raise ValueError(f"values has {X.shape[1]} columns for {len(keys)} keys")
+        w = 2 * np.pi * (self.model.excitation.frequency if frequency_hz is None else frequency_hz)
+        M0, K0, C0 = self.matrices()
+        Z = np.broadcast_to(K0 - w**2 * M0 + 1j * w * C0, (len(X), *M0.shape)).copy()
+        for j, k in enumerate(keys):
+            delta = X[:, j] - self.present[k]
+            if k in self.mass_parts:
+                Z += (-(w**2) * delta / self.present[k])[:, None, None] * self.mass_parts[k]
+            else:
+                part = self.stiffness_parts.get(k)
+                Z += (delta if part is not None else 1j * w * delta)[:, None, None] * (
+                    part if part is not None else self.damping_parts[k])
+        rhs = np.broadcast_to(self.base.B * gas_torque_amplitude(self.model.excitation), (len(X), len(M0)))
+        q = np.linalg.solve(Z, rhs[..., None])[..., 0]
+        return -(w**2) * q @ self.base.Jz_seat
+
+    def seat_levels(self, keys: Sequence[str], values: np.ndarray) -> np.ndarray:
+        """Seat levels (dB re the model's reference) at the idle frequency for a batch of designs."""
+        a = np.abs(self.seat_amplitudes(keys, values))
+        return 20 * np.log10(a / np.sqrt(2) / self.model.seat.level_reference)
+
+    def seat_level(self, values: Mapping[str, float] | None = None) -> float:
+        """Seat level (dB) of one design given as ``{key: SI value}``."""
+        values = dict(values or {})
+        if not values:
+            values = {self.keys[0]: self.present[self.keys[0]]}
+        return float(self.seat_levels(list(values), np.array([list(values.values())]))[0])
+
+    def ratios_to_values(self, ratios: Mapping[str, float]) -> dict[str, float]:
+        """``{key: ratio to present}`` → ``{key: SI value}``."""
+        self._check(list(ratios))
+        return {k: r * self.present[k] for k, r in ratios.items()}
+

@@ -1,0 +1,486 @@
+"""A virtual hammer test in MuJoCo's time domain: force pulses, accelerations, H1 FRFs (pyFRF), LSCF modes (sdypy-EMA).
+
+The paper validated its model with a vertical hammer test of the assembled vehicle (Table 3's experiment column).
+Here the hammer is a half-sine force pulse of ``contact_s`` (default 3 ms: a rubber-tipped modal hammer on sheet
+metal, flat spectrum to about 1/contact_s ≈ 300 Hz) applied through MuJoCo's ``xfrc_applied`` at a point and
+direction (vertical by default) of one body, as a force at the body's mass centre plus its moment about it
+(lever arm at rest). The model is stepped with RK4 at ``sample_rate`` from rest for ``duration_s`` per hit; each
+step's generalised accelerations give every measurement point's acceleration through its rest point Jacobian
+(:func:`suv_mj.analyses.ods.point_jacobian`; the model is linear about rest). Each hit has its own force level (±20 %)
+and independent white measurement noise on the force and every channel (``noise`` times the channel's RMS).
+
+FRFs: pyFRF's H1 estimator (cross spectrum over the force's auto spectrum), averaged linearly over the hits,
+rectangular window on force and response: the record is long enough that every mode has decayed within it
+(the slowest, the floor bounce at about 1 Hz with 17 % damping, to under 1 % of its start), so no exponential
+window is needed and the identified damping is not biased by one.
+
+Modes: sdypy-EMA's LSCF on all channels together (one common denominator), band by band; in each band one
+pole per linear pole frequency, excited or not (a headless pick in place of the stability chart's; sdypy's
+``select_closest_poles`` gives the chart), then the modal constants by LSFD with the poles of every band and
+lower and upper residuals, and each identified mode matched by MAC to the model's linear modes. Every pole
+goes into LSFD because a pole left out, however weakly excited, puts its response onto its neighbours' constants:
+on this model the heavily damped floor pitch (ζ 0.27) next to the floor roll and the intercooler bounce
+(ζ 0.26) next to the radiator roll. The upper band ends above the second floor torsion (about 43 Hz): an edge
+just below a mode biases LSCF's poles of the modes under it. A test identifies the damped system's poles, so
+its frequency is compared with |λ|/2π of the linear system's damped eigenvalue (the undamped frequency of
+eq. 26 is listed beside it). A mode the hammer point barely excites (its share of the response at its own
+frequency below ``excitation_threshold``) is reported as not excited instead of being forced out of the noise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics import linear, mjcf
+from ..analyses import modeid
+from ..paper import tables as paper
+from . import uff
+from ..model import Model, ModelError
+from ..analyses.points import Point
+
+#: The FRFs are written to UFF up to this frequency (Hz): the identification band.
+UFF_MAX_HZ = 50.0
+
+__all__ = ["UFF_MAX_HZ", "HammerMode", "HammerSettings", "HammerTest", "hammer_test", "pulse"]
+
+
+@dataclass(frozen=True)
+class HammerSettings:
+    """How the virtual test is run (SI).
+
+    ``contact_s`` pulse length (half-sine), ``peak_force_n``, ``sample_rate`` (Hz, also MuJoCo's step),
+    ``duration_s`` per hit, ``hits`` averaged, ``noise`` relative RMS measurement noise, ``seed``,
+    ``band_hz`` (low, high) shown and identified, ``bands_hz`` the LSCF bands (low Hz, high Hz, polynomial
+    order, FRF form fitted), ``max_order`` a cap on the order, ``stability`` (frequency, damping) tolerances of
+    sdypy's stability chart, ``zero_padding`` factor of the FFT, ``excitation_threshold`` share below which a
+    mode is not excited (its pole is still fitted, but it is not reported as identified).
+    """
+
+    contact_s: float = 3e-3
+    peak_force_n: float = 200.0
+    sample_rate: float = 2000.0
+    duration_s: float = 8.0
+    hits: int = 4
+    noise: float = 0.005
+    seed: int = 0
+    band_hz: tuple = (0.3, 50.0)
+    bands_hz: tuple = ((0.3, 4.0, 16, "accelerance"), (4.0, 50.0, 40, "receptance"))
+    stability: tuple = (0.002, 0.1)
+    zero_padding: int = 4
+    max_order: int = 40
+    excitation_threshold: float = 0.2
+
+    def check(self) -> None:
+        """Refuse settings the test cannot run with (ModelError, one line)."""
+        if not 5e-4 <= self.contact_s <= 0.05:
+            raise ModelError(f"--contact {self.contact_s * 1e3:g} ms: choose 0.5-50 ms")
+        if self.contact_s * self.sample_rate < 4:
+            raise ModelError(f"--contact {self.contact_s * 1e3:g} ms: under 4 samples at {self.sample_rate:g} Hz")
+        if not 1 <= self.hits <= 100:
+            raise ModelError(f"--hits {self.hits}: choose 1-100")
+        if not 0 <= self.noise < 1:
+            raise ModelError(f"--noise {self.noise}: choose 0 <= noise < 1 (relative RMS)")
+        if not 1.0 <= self.duration_s <= 120.0:
+            raise ModelError(f"--duration {self.duration_s}: choose 1-120 s")
+
+
+def pulse(settings: HammerSettings) -> np.ndarray:
+    """Force samples (N) of one hit: a half-sine of ``contact_s`` at the start of the record, zero after."""
+    n = int(round(settings.duration_s * settings.sample_rate))
+    t = np.arange(n) / settings.sample_rate
+    f = np.where(t < settings.contact_s, np.sin(np.pi * t / settings.contact_s), 0.0)
+    return settings.peak_force_n * f
+
+
+@dataclass(frozen=True)
+class HammerMode:
+    """One model mode and what the test made of it (frequencies Hz, damping ratios, MAC; None where not found)."""
+
+    id: str
+    model_frequency_hz: float
+    model_pole_frequency_hz: float
+    model_damping_ratio: float
+    excitation: float
+    excited: bool
+    frequency_hz: float | None
+    damping_ratio: float | None
+    matched_id: str | None
+    mac: float | None
+    paper_experiment_hz: float | None
+    outside_band: bool = False
+
+    @property
+    def identified(self) -> bool:
+        return self.frequency_hz is not None
+
+    @property
+    def frequency_error_percent(self) -> float | None:
+        if self.frequency_hz is None:
+            return None
+        return 100 * (self.frequency_hz / self.model_pole_frequency_hz - 1)
+
+    def to_json(self) -> dict:
+        return {"id": self.id, "frequency_hz": self.frequency_hz, "damping_ratio": self.damping_ratio,
+                "matched_id": self.matched_id, "model_frequency_hz": self.model_frequency_hz,
+                "model_pole_frequency_hz": self.model_pole_frequency_hz, "model_damping_ratio": self.model_damping_ratio,
+                "mac": self.mac, "frequency_error_percent": self.frequency_error_percent,
+                "excitation_share": self.excitation, "excited": self.excited,
+                "status": self.status, "meets_acceptance": self.meets_acceptance,
+                "paper_experiment_hz": self.paper_experiment_hz}
+
+    @property
+    def meets_acceptance(self) -> bool:
+        """Identified within 1 % of the linear pole frequency, matched to its own model mode with MAC ≥ 0.9."""
+        return (self.frequency_hz is not None and abs(self.frequency_error_percent) <= 1.0
+                and self.matched_id == self.id and self.mac >= 0.9)
+
+    @property
+    def status(self) -> str:
+        if not self.excited:
+            return "not excited at the hammer point"
+        if self.frequency_hz is None:
+            return "excited, outside the identification band" if self.outside_band else "excited, not identified"
+        if self.meets_acceptance:
+            return "identified"
+        if abs(self.frequency_error_percent) > 1.0:
+            return "identified, frequency off by more than 1 %"
+        return "identified, MAC below 0.9" if self.matched_id == self.id else f"identified, MAC-matched to {self.matched_id}"
+
+
+@dataclass(frozen=True, eq=False)
+class HammerTest:
+    """The virtual test: settings, the hit, channels, H1 FRFs, the stability data and the mode table."""
+
+    settings: HammerSettings
+    point: Point
+    nodes: tuple
+    channels: tuple  # (node number, direction code) per FRF row
+    frequency_hz: np.ndarray
+    frf: np.ndarray  # (channels, frequencies) accelerance (m/s²)/N
+    coherence: np.ndarray
+    force: np.ndarray  # first hit's force (N)
+    modes: tuple
+    poles: tuple  # (order, frequency Hz, damping) of the stable poles for the chart
+    wall_s: float
+
+    def to_json(self) -> dict:
+        s = self.settings
+        return {"point": self.point.to_json(),
+                "settings": {"contact_s": s.contact_s, "pulse": "half-sine", "peak_force_n": s.peak_force_n,
+                             "sample_rate_hz": s.sample_rate, "duration_s": s.duration_s, "hits": s.hits,
+                             "noise_relative_rms": s.noise, "seed": s.seed, "window": "rectangular (none)",
+                             "averaging": f"linear over {s.hits} hits", "estimator": "H1 (pyFRF)",
+                             "identification": "LSCF per band + LSFD with the poles of every band (sdypy-EMA)", "band_hz": list(s.band_hz),
+                             "max_order": s.max_order, "excitation_threshold": s.excitation_threshold},
+                "channels": len(self.channels), "modes": [m.to_json() for m in self.modes],
+                "identified": sum(m.identified for m in self.modes),
+                "meeting_acceptance": [m.id for m in self.modes if m.meets_acceptance],
+                "excited_below_35_hz": [m.id for m in self.modes if m.excited and m.model_pole_frequency_hz < 35],
+                "not_excited": [m.id for m in self.modes if not m.excited], "wall_s": self.wall_s}
+
+    def table(self) -> str:
+        lines = [f"hammer at {self.point.label} ({self.settings.contact_s * 1e3:g} ms half-sine, "
+                 f"{self.settings.hits} hits, {len(self.channels)} channels, H1, LSCF)",
+                 f"{'mode':20s} {'test Hz':>8s} {'model Hz':>8s} {'diff %':>7s} {'zeta test':>9s} {'zeta model':>10s} "
+                 f"{'MAC':>6s} {'matched':20s} {'paper exp':>9s}  status"]
+        for m in self.modes:
+            def num(x, fmt):
+                return format(x, fmt) if x is not None else " " * len(format(0.0, fmt))
+            lines.append(f"{m.id:20s} {num(m.frequency_hz, '8.3f')} {m.model_pole_frequency_hz:8.3f} "
+                         f"{num(m.frequency_error_percent, '+7.2f')} {num(m.damping_ratio, '9.4f')} "
+                         f"{m.model_damping_ratio:10.4f} {num(m.mac, '6.3f')} {(m.matched_id or ''):20s} "
+                         f"{m.paper_experiment_hz if m.paper_experiment_hz is not None else '':>9}  {m.status}")
+        lines.append("model Hz: |λ|/2π of the damped linear system's pole (what a test identifies); paper exp: Table 3")
+        return "\n".join(lines)
+
+    def plot(self):
+        """FRFs (every channel, grey; the driving point black) with the identified poles, and the stability chart."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (ax, st) = plt.subplots(2, 1, figsize=(9, 7), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+        f = self.frequency_hz
+        band = (f >= self.settings.band_hz[0]) & (f <= self.settings.band_hz[1])
+        for row in self.frf:
+            ax.semilogy(f[band], np.abs(row[band]), color="0.75", lw=0.5)
+        ax.semilogy(f[band], np.abs(self.frf[0][band]), color="k", lw=1.0, label="driving point")
+        for m in self.modes:
+            if m.frequency_hz is not None:
+                ax.axvline(m.frequency_hz, color="C3", lw=0.8, ls="--")
+                ax.text(m.frequency_hz, ax.get_ylim()[1], m.id, rotation=90, fontsize=6, va="top", ha="right")
+        ax.set(ylabel="|accelerance| (m/s² per N)", title=f"virtual hammer test at {self.point.label}: H1 FRFs")
+        ax.legend(fontsize=7)
+        if self.poles:
+            o, pf, _ = np.array(self.poles).T
+            st.plot(pf, o, "o", ms=2, color="C0", label="stable poles")
+        for m in self.modes:
+            if m.frequency_hz is not None:
+                st.axvline(m.frequency_hz, color="C3", lw=0.8, ls="--")
+        st.set(xlabel="frequency (Hz)", ylabel="model order", title="stability chart (LSCF)")
+        fig.tight_layout()
+        return fig
+
+    def uff_sets(self) -> list[dict]:
+        """Geometry (15) and the H1 FRFs (58, per N at the hammer node along its direction)."""
+        sets = [uff.geometry_set(self.nodes)]
+        ref = (self.nodes[-1].number, uff.direction_code(self.point.direction))
+        keep = self.frequency_hz <= UFF_MAX_HZ  # above it the response is below the measurement noise
+        for (num, d), h in zip(self.channels, self.frf):
+            sets.append(uff.frf_set(f"hammer {num}:{d}", self.frequency_hz[keep], h[keep], (num, d), ref,
+                                    ref_unit="N", note="H1"))
+        return sets
+
+
+def _excitation(sys: linear.LinearSystem, md: linear.Modes, b: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per model mode: (share of the response at its own pole frequency, |λ|/2π of its pole).
+
+    The damped system's eigenvectors are given to the undamped mode they resemble (as
+    :func:`suv_mj.dynamics.linear.modal_contributions`); share = Σ_ch |H_k|² / Σ_ch |H|² at that mode's frequency.
+    """
+    n = len(sys.M)
+    A = sys.state_matrix
+    lam, V = np.linalg.eig(A)
+    bb = np.concatenate([np.zeros(n), np.linalg.solve(sys.M, b)])
+    right = np.linalg.solve(V, bb)
+    disp = V[:n]
+    mac = np.abs(md.shapes.T @ sys.M @ disp) ** 2 / (
+        np.einsum("ij,ij->j", md.shapes, sys.M @ md.shapes)[:, None]
+        * np.real(np.einsum("ij,ij->j", disp.conj(), sys.M @ disp))[None, :])
+    owner = np.argmax(mac, axis=0)
+    share, pole_hz = np.zeros(len(md.frequency_hz)), np.zeros(len(md.frequency_hz))
+    for k in range(len(md.frequency_hz)):
+        mine = np.flatnonzero(owner == k)
+        up = mine[np.argmax(lam[mine].imag)] if len(mine) else None
+        pole_hz[k] = abs(lam[up]) / (2 * math.pi) if up is not None else md.frequency_hz[k]
+        s = 2j * math.pi * (abs(lam[up].imag) / (2 * math.pi) if up is not None else md.frequency_hz[k])
+        # displacement response per mode at s, then acceleration = s² × displacement at the channels
+        terms = (C @ disp) * right[None, :] / (s - lam)[None, :]
+        total = np.abs(terms.sum(axis=1)) ** 2
+        part = np.abs(terms[:, mine].sum(axis=1)) ** 2
+        share[k] = float(part.sum() / total.sum()) if total.sum() > 0 else 0.0
+    return share, pole_hz
+
+
+def _simulate(model: Model, point: Point, settings: HammerSettings, J: np.ndarray, rng) -> tuple[np.ndarray, np.ndarray]:
+    """(forces (hits, n) N, accelerations (hits, channels, n) m/s²) with noise, from MuJoCo at RK4."""
+    import mujoco
+
+    mjm = mjcf.compile_model(model)
+    mjm.opt.timestep = 1.0 / settings.sample_rate
+    mjm.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    data = mujoco.MjData(mjm)
+    bid = mjm.body(point.body).id
+    lever = point.position - model.bodies[point.body].com
+    shape = pulse(settings)
+    n = len(shape)
+    hits_f, hits_a = [], []
+    from mujoco import rollout as _rollout
+
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    for _ in range(settings.hits):
+        level = 1.0 + 0.2 * (2 * rng.random() - 1)
+        force = level * shape
+        mujoco.mj_resetData(mjm, data)
+        qvel = np.zeros((n + 1, mjm.nv))
+        steps = int(np.flatnonzero(force)[-1]) + 1
+        for k in range(steps):  # the contact: force and moment about the mass centre on the body, step by step
+            F = force[k] * point.direction
+            data.xfrc_applied[bid, :3] = F
+            data.xfrc_applied[bid, 3:] = np.cross(lever, F)
+            mujoco.mj_step(mjm, data)
+            qvel[k + 1] = data.qvel
+        data.xfrc_applied[bid] = 0.0
+        state = np.empty(mujoco.mj_stateSize(mjm, spec))
+        mujoco.mj_getState(mjm, data, state, spec)
+        states, _ = _rollout.rollout(mjm, mujoco.MjData(mjm), state[None, :], np.zeros((1, n - steps, mjm.nu)))
+        qvel[steps + 1:] = states[0][:, 1 + mjm.nq:1 + mjm.nq + mjm.nv]
+        # Each step's mean acceleration, (v_{k+1} − v_k)/dt: over the step the force is held at f_k, so mean
+        # response and held force carry the same hold filter and H1 sees the system itself (to sinc² < 0.1 %).
+        qacc = np.diff(qvel, axis=0) * settings.sample_rate
+        a = np.einsum("cj,nj->cn", J, qacc)
+        if not np.all(np.isfinite(a)):
+            from ..dynamics.simulate import DivergedError
+
+            raise DivergedError("the hammer run diverged: lower --contact or raise the sample rate")
+        hits_f.append(force + settings.noise * np.std(force) * rng.standard_normal(n))
+        hits_a.append(a + settings.noise * a.std(axis=1, keepdims=True) * rng.standard_normal(a.shape))
+    return np.array(hits_f), np.array(hits_a)
+
+
+def hammer_test(model: Model, point: Point, settings: HammerSettings | None = None,
+                sys: linear.LinearSystem | None = None) -> HammerTest:
+    """Run the virtual hammer test at ``point`` and identify the modes.
+
+    Parameters
+    ----------
+    model : Model
+        The model; its measurement points (every body's, and the seat) are the channels, x, y and z each.
+    point : Point
+        Where and in which direction the hammer hits (:func:`suv_mj.analyses.points.parse_point`).
+    settings : HammerSettings, optional
+        Pulse, sampling, hits, noise, identification band (defaults as in the class).
+    sys : LinearSystem, optional
+        :func:`suv_mj.dynamics.linear.linearize` of ``model``, for the Jacobians and the linear modes it is matched to.
+    """
+    import contextlib
+    import io
+    import time
+    import types
+    import warnings
+
+    import pyFRF
+    from sdypy import EMA
+
+    from . import labtest
+    from ..analyses.ods import point_jacobian
+
+    settings = settings or HammerSettings()
+    settings.check()
+    t0 = time.perf_counter()
+    sys = linear.linearize(model) if sys is None else sys
+    md = linear.modes(sys)
+    ids = modeid.identify(model, sys, md)
+    hit_node = uff.Node(uff.SEAT_NODE + 99, point.body, point.position, f"hammer {point.label}")
+    nodes = tuple(uff.nodes(model)) + (hit_node,)
+    meas = [nd for nd in nodes if not nd.label.endswith("mass centre") and nd is not hit_node]
+    # Channel 0: the driving point along the hammer's direction; then x, y, z at every measurement point.
+    rows = [point.direction @ point_jacobian(model, sys, point.body, point.position)]
+    channels = [(hit_node.number, uff.direction_code(point.direction))]
+    for nd in meas:
+        Jp = point_jacobian(model, sys, nd.body, nd.position)
+        for k in range(3):
+            rows.append(Jp[k])
+            channels.append((nd.number, k + 1))
+    J = np.array(rows)
+    rng = np.random.default_rng(settings.seed)
+    forces, accels = _simulate(model, point, settings, J, rng)
+    # Zero-padded here, not through pyFRF's fft_len: pyFRF detrends each segment (scipy.signal.csd's
+    # detrend='constant'), and the mean of a transient removed over the unpadded record leaks into every
+    # interpolated line of a padded FFT; removed over the padded record it touches only 0 Hz.
+    pad = (settings.zero_padding - 1) * forces.shape[1]
+    forces_p = np.pad(forces, ((0, 0), (0, pad)))
+    accels_p = np.pad(accels, ((0, 0), (0, 0), (0, pad)))
+    frf = pyFRF.FRF(sampling_freq=int(round(settings.sample_rate)), exc=forces_p[:, None, :], resp=accels_p,
+                    exc_type="f", resp_type="a", window="none", frf_estimator="H1")
+    f = frf.get_f_axis()
+    with np.errstate(all="ignore"):
+        H = frf.get_FRF(frf_form="accelerance")[:, 0, :]
+        coh = np.real(frf.get_coherence()).reshape(len(channels), -1)
+    # pyFRF converts to receptance and back: 0/0 at 0 Hz, where an accelerance is 0.
+    H = np.where(np.isfinite(H), H, 0.0)
+    with np.errstate(all="ignore"):
+        R = np.where(f > 0, H / (2j * np.pi * np.where(f > 0, f, 1.0)) ** 2, 0.0)
+    coh = np.where(np.isfinite(coh), coh, 0.0)
+    lo, hi = settings.band_hz
+    band = (f >= lo) & (f <= hi)
+    share, pole_hz = _excitation(sys, md, rows[0], J)
+    excited = share >= settings.excitation_threshold
+    order = np.argsort(md.frequency_hz)
+    targets = [k for k in order if excited[k] and lo < pole_hz[k] < hi]
+    found: dict[int, tuple] = {}
+    poles = []
+    model_cols = J @ md.damped_shapes  # the damped system's complex shapes at the channels (channels × 13)
+    # 1. Poles, band by band: LSCF, then near every model pole in the band the nearest physical pole, excited
+    # or not. A test engineer keeps every stable pole of the chart, not only those of the modes of interest:
+    # LSFD needs them all (a missing neighbour's response is forced onto the modes kept).
+    picked = []  # (model mode k, LSCF pole, Hz, damping ratio)
+    fits = []  # (band low, band high, form, sdypy model)
+    for blo, bhi, band_order, form in settings.bands_hz:
+        mine = [k for k in order if blo <= pole_hz[k] < bhi]
+        if not mine:
+            continue
+        sel = f <= bhi  # LSCF takes the lines from 0 Hz and fits from ``lower``
+        # LSCF's polynomial order must stay well below the number of lines (its Toeplitz blocks come from an
+        # inverse FFT of the band): a quarter of 2·(lines − 1), even.
+        n_poly = int(max(4, min(band_order, (2 * (int(sel.sum()) - 1)) // 8 * 2)))
+        with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
+            warnings.simplefilter("ignore")
+            # Above the floor's rigid modes the FRFs are fitted as receptance (accelerance / (iω)²), whose falling
+            # high end conditions LSCF better on this model's heavily damped modes; below 4 Hz as accelerance,
+            # because dividing by ω² there magnifies the estimate's small errors near 0 Hz.
+            ema = EMA.Model(frf=(R if form == "receptance" else H)[:, sel], freq=f[sel], lower=blo, upper=bhi,
+                            pol_order_high=n_poly, frf_form=form)
+            ema.get_poles(method="lscf", show_progress=False)
+            guess = [float(pole_hz[k]) for k in mine]
+            ema.select_closest_poles(guess, f_window=4, fn_temp=settings.stability[0], xi_temp=settings.stability[1])  # sdypy's stability check (f_stable) and its own pick
+        picks = _nearest_pole(ema, guess)
+        for i, pk in enumerate(picks):
+            if pk is not None:
+                (o, idx), fn, xi = pk
+                picked.append((mine[i], ema.all_poles[o][idx], fn, xi))
+        poles += _stable_poles(ema)
+        fits.append((blo, bhi, ema))
+    # 2. Modal constants, band by band, by LSFD with the poles of every band (the modes outside a band are
+    # known, so they are fitted as modes rather than left to the residuals; its own lower and upper residuals
+    # take what lies beyond all of them). A mode's constants come from the band that holds its pole.
+    if picked and fits:
+        every = types.SimpleNamespace(all_poles=[np.array([p[1] for p in picked])],
+                                      pole_ind=np.array([[0, i] for i in range(len(picked))], dtype=int))
+        for blo, bhi, ema in fits:
+            with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
+                warnings.simplefilter("ignore")
+                _, A = ema.get_constants(method="lsfd", whose_poles=every)
+            mac = labtest.mac_matrix(A, model_cols)  # (identified, 13)
+            for col, (k, _, fn, xi) in enumerate(picked):
+                j = int(np.argmax(mac[col]))
+                # select_closest_poles returns the nearest stable pole, however far: beyond 10 % it is another one.
+                if blo <= pole_hz[k] < bhi and k in targets and abs(fn / pole_hz[k] - 1) < 0.1:
+                    found[k] = (float(fn), float(xi), ids[j], float(mac[col, j]))
+    modes = []
+    for k in order:
+        fk = found.get(k)
+        modes.append(HammerMode(ids[k], float(md.frequency_hz[k]), float(pole_hz[k]), float(md.damping_ratio[k]),
+                                float(share[k]), bool(excited[k]), fk[0] if fk else None, fk[1] if fk else None,
+                                fk[2] if fk else None, fk[3] if fk else None,
+                                paper.TABLE3.get(ids[k], (None, None))[1], not lo < pole_hz[k] < hi))
+    return HammerTest(settings, point, nodes, tuple(channels), f, H, coh, forces[0], tuple(modes), tuple(poles),
+                      time.perf_counter() - t0)
+
+
+def _nearest_pole(ema, guess, tolerance: float = 0.1) -> list:
+    """Per guessed frequency: ((order, index) into ``ema.all_poles``, Hz, damping ratio) of its pole.
+
+    Taken from LSCF's highest order among the physical poles (decaying, positive frequency), one pole per
+    guess: the guesses and poles are paired by the assignment of least summed relative frequency distance, so
+    two close guesses (radiator roll and intercooler bounce, 0.8 % apart) do not both take the nearer pole
+    and leave the other one out of LSFD. None where the pole paired lies beyond ``tolerance`` of the guess.
+    ``select_closest_poles`` (run before, for sdypy's stability chart) moves each guess to the mean of the
+    stable poles within ±2 Hz before it picks, which on this model's clusters (three modes within 1.7 Hz at
+    30–32 Hz) lands between modes, and its stability test (frequency and damping steady between orders)
+    rejects the heavily damped modes (ζ up to 0.3) altogether.
+    """
+    from ..util.assignment import linear_sum_assignment
+
+    top = len(ema.all_poles) - 1
+    cand = np.asarray(ema.all_poles[top])
+    phys = np.flatnonzero((cand.imag > 0) & (cand.real < 0))
+    fr = np.abs(cand[phys]) / (2 * math.pi)
+    g = np.asarray(guess, float)
+    far = 10.0  # a pairing's cost beyond the tolerance: taken only where nothing nearer is left
+    cost = np.minimum(np.abs(fr[None, :] / g[:, None] - 1), far)
+    cost = np.hstack([cost, np.full((len(g), len(g)), far)])  # "no pole" columns, so that rows ≤ columns
+    _, cols = linear_sum_assignment(cost)
+    out = []
+    for i, c in enumerate(cols):
+        if c >= len(phys) or cost[i, c] >= tolerance:
+            out.append(None)
+            continue
+        p = cand[phys[c]]
+        out.append(((top, int(phys[c])), float(fr[c]), float(-p.real / abs(p))))
+    return out
+
+
+def _stable_poles(ema) -> list[tuple]:
+    """(order, frequency, damping) of the poles ``select_closest_poles`` found stable, for the chart."""
+    fs = getattr(ema, "f_stable", None)
+    if fs is None:
+        return []
+    out = []
+    for i, j in zip(*np.nonzero(fs > 0)):  # the conjugate poles (negative frequencies) are not charted
+        out.append((int(j), float(fs[i, j]), 0.0))
+    return out

@@ -1,0 +1,235 @@
+"""The model against a modal test read from UFF: FRFs at the matching points, MAC matrix and frequency table of modes.
+
+A test node is matched by the file's geometry (dataset 15 or 2411): a node at the position of one of this
+project's own nodes (:func:`suv_mj.lab.uff.nodes`, within 1 mm, whatever its number) is on that node's body; any
+other is fixed to the body whose box is nearest (:func:`suv_mj.analyses.points.box_distance`, within
+:func:`suv_mj.analyses.points.box_tolerance`; boxes overlap where parts sit close, so a foreign file should put its nodes
+on the intended body's box). A file without geometry is read with this project's node numbers. A measured FRF
+is compared with the model's at its response node and direction, per unit of its reference: the gas torque (node 100, direction 5) or a force at the
+reference node along its direction. Modes are compared by MAC over the translations the test gives at its nodes
+(MAC = |φ_tᵀ φ_m|² / (φ_tᵀφ_t · φ_mᵀφ_m), real shapes); each test mode is paired with the model mode of largest MAC.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics import linear
+from . import uff
+from ..model import Model
+from ..analyses.points import box_distance, box_tolerance
+
+__all__ = ["FrfComparison", "ModePair", "TestComparison", "compare", "mac_matrix", "match_nodes", "model_shapes",
+           "transfer"]
+
+
+def match_nodes(model: Model, content: uff.UffContent) -> dict[int, uff.Node]:
+    """Test node number → model :class:`~suv_mj.lab.uff.Node` (body and position); unmatched nodes are left out."""
+    own = {n.number: n for n in uff.nodes(model)}
+    if not content.geometry:
+        return own
+    out = {}
+    for num, pos in content.geometry.items():
+        same = [n for n in own.values() if np.linalg.norm(n.position - pos) < 1e-3]
+        if same:  # at one of this project's own nodes (a file it wrote, or a test on its geometry): body known
+            nd = own.get(num) if num in own and own[num] in same else same[0]
+            out[num] = uff.Node(num, nd.body, nd.position, nd.label)
+            continue
+        gaps = {b: box_distance(model, b, pos) for b in model.bodies}
+        body = min(gaps, key=gaps.get)
+        if gaps[body] <= box_tolerance(model, body):
+            out[num] = uff.Node(num, body, np.asarray(pos, float), f"test node {num}")
+    return out
+
+
+def model_shapes(model: Model, sys: linear.LinearSystem, shapes: np.ndarray, node_list) -> np.ndarray:
+    """(n_modes, n_nodes, 3) translations (m) of each node in each mode of ``shapes`` (13×n_modes)."""
+    from ..analyses.ods import point_jacobian
+
+    J = np.array([point_jacobian(model, sys, nd.body, nd.position) for nd in node_list])  # (n, 3, 13)
+    return np.einsum("nik,km->mni", J, shapes)
+
+
+def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """MAC between the columns of ``a`` (n×p) and ``b`` (n×q), real or complex: (p×q) in [0, 1]."""
+    num = np.abs(a.conj().T @ b) ** 2
+    return num / np.outer(np.real(np.einsum("ij,ij->j", a.conj(), a)), np.real(np.einsum("ij,ij->j", b.conj(), b)))
+
+
+def transfer(model: Model, sys: linear.LinearSystem, rsp: uff.Node, rsp_dir: int, ref: uff.Node | None,
+             ref_dir: int, frequency_hz) -> np.ndarray:
+    """Model accelerance at ``rsp`` along ``rsp_dir``: per N·m of gas torque (``ref`` None) or per N at ``ref``."""
+    from ..analyses.ods import point_jacobian
+
+    f = np.atleast_1d(np.asarray(frequency_hz, float))
+    c = uff.direction_vector(rsp_dir) @ point_jacobian(model, sys, rsp.body, rsp.position)
+    if ref is None:
+        b = sys.B
+    else:
+        b = uff.direction_vector(ref_dir) @ point_jacobian(model, sys, ref.body, ref.position)
+    w = 2 * math.pi * f
+    Z = sys.K[None] - (w**2)[:, None, None] * sys.M[None] + 1j * w[:, None, None] * sys.C[None]
+    q = np.linalg.solve(Z, np.broadcast_to(b, (len(f), len(b)))[..., None])[..., 0]
+    return -(w**2) * (q @ c)
+
+
+@dataclass(frozen=True, eq=False)
+class FrfComparison:
+    """One measured FRF beside the model's: ``frequency_hz``, ``measured``, ``model`` (complex), ``error_db``."""
+
+    name: str
+    rsp: tuple[int, int]
+    ref: tuple[int, int]
+    frequency_hz: np.ndarray
+    measured: np.ndarray
+    model: np.ndarray
+
+    @property
+    def error_db(self) -> float:
+        """Median |20 log10(|measured| / |model|)| over the lines with both non-zero (dB)."""
+        ok = (np.abs(self.measured) > 0) & (np.abs(self.model) > 0)
+        return float(np.median(np.abs(20 * np.log10(np.abs(self.measured[ok]) / np.abs(self.model[ok]))))) if ok.any() \
+            else math.nan
+
+
+@dataclass(frozen=True)
+class ModePair:
+    """A test mode and the model mode of largest MAC with it."""
+
+    test_name: str
+    test_frequency_hz: float
+    test_damping_ratio: float
+    model_id: str
+    model_frequency_hz: float
+    model_damping_ratio: float
+    mac: float
+
+    def to_json(self) -> dict:
+        return {"test_name": self.test_name, "test_frequency_hz": self.test_frequency_hz,
+                "test_damping_ratio": self.test_damping_ratio, "matched_id": self.model_id,
+                "model_frequency_hz": self.model_frequency_hz, "model_damping_ratio": self.model_damping_ratio,
+                "mac": self.mac, "frequency_error_percent": 100 * (self.test_frequency_hz / self.model_frequency_hz - 1)}
+
+
+@dataclass(frozen=True, eq=False)
+class TestComparison:
+    """Result of :func:`compare`: ``frfs``, ``mac`` (test × model), ``model_ids``, ``pairs``, unmatched nodes."""
+
+    __test__ = False  # not a pytest class
+
+    source: str
+    frfs: tuple
+    mac: np.ndarray
+    test_names: tuple
+    model_ids: tuple
+    pairs: tuple
+    unmatched_nodes: tuple
+    skipped: tuple
+
+    def to_json(self) -> dict:
+        return {"source": self.source,
+                "frfs": [{"name": c.name, "response": list(c.rsp), "reference": list(c.ref), "points": len(c.frequency_hz),
+                          "median_abs_error_db": c.error_db} for c in self.frfs],
+                "modes": [p.to_json() for p in self.pairs],
+                "mac": {"test": list(self.test_names), "model": list(self.model_ids),
+                        "matrix": [[float(x) for x in r] for r in self.mac]},
+                "unmatched_nodes": list(self.unmatched_nodes), "skipped_datasets": list(self.skipped)}
+
+    def table(self) -> str:
+        lines = [f"compare-test {self.source}: {len(self.frfs)} FRFs, {len(self.pairs)} modes"
+                 + (f"; {len(self.unmatched_nodes)} nodes on no body: {self.unmatched_nodes[:8]}" if self.unmatched_nodes else "")]
+        for c in self.frfs:
+            lines.append(f"  FRF {c.name} (node {c.rsp[0]} dir {c.rsp[1]} / ref {c.ref[0]} dir {c.ref[1]}): "
+                         f"median |error| {c.error_db:.3f} dB over {len(c.frequency_hz)} lines")
+        if self.pairs:
+            lines.append(f"  {'test mode':22s} {'test Hz':>8s} {'model id':20s} {'model Hz':>8s} {'diff %':>7s} "
+                         f"{'zeta test':>9s} {'zeta model':>10s} {'MAC':>6s}")
+            for p in self.pairs:
+                d = p.to_json()["frequency_error_percent"]
+                lines.append(f"  {p.test_name[:22]:22s} {p.test_frequency_hz:8.3f} {p.model_id:20s} {p.model_frequency_hz:8.3f} "
+                             f"{d:+7.2f} {p.test_damping_ratio:9.4f} {p.model_damping_ratio:10.4f} {p.mac:6.3f}")
+        return "\n".join(lines)
+
+    def plot(self):
+        """FRF overlay (measured vs model) and the MAC matrix, as one figure."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        panels = (1 if self.frfs else 0) + (1 if self.pairs else 0)
+        fig, axes = plt.subplots(1, max(panels, 1), figsize=(6.5 * max(panels, 1), 4.5), squeeze=False)
+        k = 0
+        if self.frfs:
+            ax = axes[0, k]
+            for i, c in enumerate(self.frfs[:12]):
+                col = f"C{i % 10}"
+                ax.semilogy(c.frequency_hz, np.abs(c.measured), color=col, lw=1.0, label=f"{c.name} test")
+                ax.semilogy(c.frequency_hz, np.abs(c.model), color=col, lw=1.0, ls="--")
+            ax.set(xlabel="frequency (Hz)", ylabel="|accelerance| (m/s² per N·m or N)",
+                   title="FRFs: test (solid) and model (dashed)")
+            ax.legend(fontsize=6)
+            k += 1
+        if self.pairs:
+            ax = axes[0, k]
+            im = ax.imshow(self.mac, vmin=0, vmax=1, cmap="viridis", aspect="auto")
+            ax.set_yticks(range(len(self.test_names)), [n[:18] for n in self.test_names], fontsize=6)
+            ax.set_xticks(range(len(self.model_ids)), self.model_ids, rotation=90, fontsize=6)
+            ax.set_title("MAC: test modes × model modes")
+            fig.colorbar(im, ax=ax)
+        fig.tight_layout()
+        return fig
+
+
+def compare(model: Model, content: uff.UffContent, *, source: str = "", sys: linear.LinearSystem | None = None
+            ) -> TestComparison:
+    """Compare the FRFs (dataset 58, type 4) and modes (dataset 55) of ``content`` with ``model``.
+
+    Raises
+    ------
+    UffError
+        If the file holds no FRF and no mode, or no FRF/mode node lies on a body of the model.
+    """
+    from ..analyses import modeid
+
+    sys = linear.linearize(model) if sys is None else sys
+    nodes = match_nodes(model, content)
+    used = {f.rsp[0] for f in content.functions if f.func_type == 4} | {int(n) for m in content.modes for n in m.node_nums}
+    unmatched = tuple(sorted(n for n in used if n not in nodes))
+    frfs = []
+    for f in content.functions:
+        if f.func_type != 4 or f.rsp[0] not in nodes or abs(f.rsp[1]) not in (1, 2, 3):
+            continue
+        gas = f.ref == uff.GAS_TORQUE_REF
+        if not gas and (f.ref[0] not in nodes or abs(f.ref[1]) not in (1, 2, 3)):
+            continue
+        h = transfer(model, sys, nodes[f.rsp[0]], f.rsp[1], None if gas else nodes[f.ref[0]], f.ref[1], f.x)
+        frfs.append(FrfComparison(f.name, f.rsp, f.ref, f.x, np.asarray(f.data, complex), h))
+    md = linear.modes(sys)
+    ids = modeid.identify(model, sys, md)
+    pairs, mac, names = [], np.zeros((0, len(ids))), []
+    if content.modes:
+        rows = []
+        for m in content.modes:
+            keep = [i for i, n in enumerate(m.node_nums) if int(n) in nodes]
+            if not keep:
+                continue
+            sub = [nodes[int(m.node_nums[i])] for i in keep]
+            phi = model_shapes(model, sys, md.shapes, sub).reshape(len(ids), -1).T  # (3n, 13)
+            rows.append(mac_matrix(m.shape[keep].reshape(-1, 1), phi)[0])
+            names.append(m.name or f"mode {len(names) + 1}")
+        mac = np.array(rows) if rows else mac
+        recs = [m for m in content.modes if any(int(n) in nodes for n in m.node_nums)]
+        for r, m, name in zip(mac, recs, names):
+            j = int(np.argmax(r))
+            pairs.append(ModePair(name, m.frequency_hz, m.damping_ratio, ids[j], float(md.frequency_hz[j]),
+                                  float(md.damping_ratio[j]), float(r[j])))
+    if not frfs and not pairs:
+        raise uff.UffError(f"{source or 'the file'}: no FRF (dataset 58) or mode (dataset 55) at a point on the model "
+                           f"({len(content.functions)} functions, {len(content.modes)} modes, "
+                           f"{len(unmatched)} unmatched nodes)")
+    return TestComparison(source, tuple(frfs), mac, tuple(names), tuple(ids), tuple(pairs), unmatched,
+                          tuple(content.skipped))

@@ -1,0 +1,220 @@
+"""Universal File Format (UFF) exchange with a test lab through ``pyuff``: geometry (15), modes (55), functions (58).
+
+Node numbers: body ``i`` of the model (in file order, from 1) has its mass centre at node ``100·i`` and its
+measurement points at ``100·i + 1, 2, …``; the driver seat is node 900 and ``--point`` responses 901, 902, ….
+Directions follow UFF: 1, 2, 3 = +X, +Y, +Z, 4, 5, 6 = rotations about them, negative for the opposite sense;
+a point measured along a vector that is no axis is written with direction 0 and the vector in its ID line 4.
+Everything is SI: m, m/s², N, N·m, Hz, s. The gas torque is the reference of the model's FRFs: node 100 (the
+powertrain's mass centre), direction 5 (about +Y, the pitch coordinate it drives, eq. 11).
+A file is written whole to a temporary name beside ``path`` and then linked to ``path``, which fails if
+``path`` exists: a user's file is never overwritten, and no half-written file is left under ``path``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..model import Model, ModelError
+
+__all__ = ["GAS_TORQUE_REF", "SEAT_NODE", "FunctionRecord", "ModeRecord", "Node", "UffContent", "UffError",
+           "direction_code", "direction_vector", "frf_set", "geometry_set", "mode_sets", "nodes", "read",
+           "time_set", "write"]
+
+SEAT_NODE = 900
+GAS_TORQUE_REF = (100, 5)  #: (node, direction) of the gas torque: the powertrain's mass centre, about +Y
+
+
+class UffError(ModelError):
+    """A UFF file that cannot be written or read as asked (one line, exit 2 at the CLI)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Node:
+    """A numbered point: ``number``, ``body`` it is fixed to, ``position`` (3,) m global at rest, ``label``."""
+
+    number: int
+    body: str
+    position: np.ndarray
+    label: str
+
+
+def nodes(model: Model, extra=()) -> list[Node]:
+    """The model's nodes: every body's mass centre and measurement points, the seat, then the ``extra`` points."""
+    out = []
+    for i, (name, b) in enumerate(model.bodies.items(), start=1):
+        out.append(Node(100 * i, name, np.asarray(b.com, float), f"{name} mass centre"))
+        for k, p in enumerate(b.measurement_points, start=1):
+            out.append(Node(100 * i + k, name, np.asarray(p, float), f"{name} point {k}"))
+    out.append(Node(SEAT_NODE, model.seat.body, np.asarray(model.seat.point, float), "driver seat"))
+    for k, p in enumerate(extra, start=1):
+        out.append(Node(SEAT_NODE + k, p.body, np.asarray(p.position, float), p.label))
+    return out
+
+
+def direction_code(direction) -> int:
+    """UFF direction of a unit vector: ±1, ±2, ±3 along an axis, 0 for any other vector."""
+    d = np.asarray(direction, float)
+    k = int(np.argmax(np.abs(d)))
+    if np.isclose(abs(d[k]), 1.0) and np.allclose(np.delete(d, k), 0.0):
+        return int(np.sign(d[k]) * (k + 1))
+    return 0
+
+
+def direction_vector(code: int) -> np.ndarray:
+    """Unit vector of a translational UFF direction code (±1, ±2, ±3)."""
+    if abs(code) not in (1, 2, 3):
+        raise UffError(f"direction {code}: only translations (±1, ±2, ±3) can be compared")
+    v = np.zeros(3)
+    v[abs(code) - 1] = np.sign(code)
+    return v
+
+
+def geometry_set(node_list) -> dict:
+    """Dataset 15 (nodes) of ``node_list``."""
+    import pyuff
+
+    n = len(node_list)
+    pos = np.array([nd.position for nd in node_list], float)
+    return pyuff.prepare_15(node_nums=np.array([nd.number for nd in node_list]), def_cs=np.zeros(n, int),
+                            disp_cs=np.zeros(n, int), color=np.ones(n, int), x=pos[:, 0], y=pos[:, 1], z=pos[:, 2])
+
+
+def mode_sets(node_list, shapes: np.ndarray, frequency_hz, damping_ratio, ids, *, title: str = "suv-mj") -> list[dict]:
+    """Dataset 55 (normal modes) per mode: translations (m per unit modal coordinate) at each node.
+
+    ``shapes`` (n_modes, n_nodes, 3), real; modal mass 1 (mass-normalised shapes).
+    """
+    import pyuff
+
+    nums = np.array([nd.number for nd in node_list])
+    out = []
+    for k, (f, z, name) in enumerate(zip(frequency_hz, damping_ratio, ids)):
+        s = np.asarray(shapes[k], float)
+        out.append(pyuff.prepare_55(model_type=1, id1=str(name), id2=title, id3="normal mode, mass-normalised",
+                                    id4="translations m", id5="NONE", analysis_type=2, data_ch=2, spec_data_type=8,
+                                    data_type=2, n_data_per_node=3, r1=s[:, 0], r2=s[:, 1], r3=s[:, 2],
+                                    node_nums=nums, load_case=1, mode_n=k + 1, modal_m=1.0, freq=float(f),
+                                    modal_damp_vis=float(z), modal_damp_his=0.0))
+    return out
+
+
+def frf_set(name: str, frequency_hz, H, rsp: tuple[int, int], ref: tuple[int, int], *, ref_unit: str = "N*m",
+            note: str = "NONE") -> dict:
+    """Dataset 58, function type 4 (FRF): acceleration (m/s²) per reference unit (N·m or N), complex, double."""
+    import pyuff
+
+    return pyuff.prepare_58(binary=1, id1=name, id2="suv-mj", id3="accelerance", id4=note, id5="NONE", func_type=4,
+                            rsp_ent_name=name[:10], rsp_node=int(rsp[0]), rsp_dir=int(rsp[1]), ref_ent_name="ref",
+                            ref_node=int(ref[0]), ref_dir=int(ref[1]), abscissa_spacing=1,
+                            abscissa_spec_data_type=18, abscissa_axis_units_lab="Hz", ordinate_spec_data_type=12,
+                            ordinate_axis_units_lab="m/s^2", orddenom_spec_data_type=13,
+                            orddenom_axis_units_lab=ref_unit, x=np.asarray(frequency_hz, float),
+                            data=np.asarray(H, complex))
+
+
+def time_set(name: str, time_s, values, rsp: tuple[int, int], *, spec: int = 12, unit: str = "m/s^2",
+             note: str = "NONE") -> dict:
+    """Dataset 58, function type 1 (time response), real, double; ``spec`` 12 acceleration, 13 force."""
+    import pyuff
+
+    t = np.asarray(time_s, float)
+    return pyuff.prepare_58(binary=1, id1=name, id2="suv-mj", id3="time response", id4=note, id5="NONE", func_type=1,
+                            rsp_ent_name=name[:10], rsp_node=int(rsp[0]), rsp_dir=int(rsp[1]), ref_ent_name="NONE",
+                            ref_node=0, ref_dir=0, abscissa_spacing=1, abscissa_spec_data_type=17,
+                            abscissa_axis_units_lab="s", ordinate_spec_data_type=spec, ordinate_axis_units_lab=unit,
+                            orddenom_spec_data_type=0, x=t, data=np.asarray(values, float))
+
+
+def write(path, datasets) -> Path:
+    """Write ``datasets`` (pyuff dicts) to the new file ``path``; refuse (UffError) if it exists."""
+    import pyuff
+
+    path = Path(path)
+    if path.exists() or path.is_symlink():
+        raise UffError(f"--uff {path}: exists; choose a new file (an existing file is never overwritten)")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        pyuff.UFF(str(tmp)).write_sets(list(datasets), mode="overwrite")
+        try:
+            os.link(tmp, path)  # fails if path appeared meanwhile: never replaces it
+        except FileExistsError:
+            raise UffError(f"--uff {path}: exists; choose a new file (an existing file is never overwritten)") from None
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+@dataclass(frozen=True, eq=False)
+class FunctionRecord:
+    """One dataset 58: ``name``, ``func_type`` (1 time, 4 FRF), response and reference (node, direction), ``x``, ``data``."""
+
+    name: str
+    func_type: int
+    rsp: tuple[int, int]
+    ref: tuple[int, int]
+    x: np.ndarray
+    data: np.ndarray
+    note: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class ModeRecord:
+    """One dataset 55: ``name``, ``frequency_hz``, ``damping_ratio``, ``node_nums`` (n,), ``shape`` (n, 3)."""
+
+    name: str
+    frequency_hz: float
+    damping_ratio: float
+    node_nums: np.ndarray
+    shape: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class UffContent:
+    """What :func:`read` found: ``geometry`` {node: position (3,) m}, ``functions`` (58), ``modes`` (55)."""
+
+    geometry: dict = field(default_factory=dict)
+    functions: tuple = ()
+    modes: tuple = ()
+    skipped: tuple = ()
+
+
+def read(path) -> UffContent:
+    """Read datasets 15/2411 (geometry), 55 (modes) and 58 (functions) of a UFF file; others are listed as skipped.
+
+    Raises
+    ------
+    UffError
+        The file is missing or pyuff cannot read it.
+    """
+    import pyuff
+
+    path = Path(path)
+    if not path.is_file():
+        raise UffError(f"{path}: no such UFF file")
+    try:
+        sets = pyuff.UFF(str(path)).read_sets()
+    except Exception as exc:  # pyuff raises bare Exceptions for malformed files
+        raise UffError(f"{path}: not a readable UFF file ({exc.__class__.__name__}: {str(exc)[:80]})") from None
+    if isinstance(sets, dict):
+        sets = [sets]
+    geom, funcs, modes, skipped = {}, [], [], []
+    for s in sets:
+        t = s.get("type")
+        if t in (15, 2411):
+            for n, x, y, z in zip(s["node_nums"], s["x"], s["y"], s["z"]):
+                geom[int(n)] = np.array([x, y, z], float)
+        elif t == 58:
+            funcs.append(FunctionRecord(str(s.get("id1", "")).strip(), int(s["func_type"]),
+                                        (int(s["rsp_node"]), int(s["rsp_dir"])), (int(s["ref_node"]), int(s["ref_dir"])),
+                                        np.asarray(s["x"], float), np.asarray(s["data"]), str(s.get("id4", "")).strip()))
+        elif t == 55:
+            shape = np.column_stack([np.real(np.asarray(s.get(f"r{k}", np.zeros(len(s["node_nums"]))))) for k in (1, 2, 3)])
+            modes.append(ModeRecord(str(s.get("id1", "")).strip(), float(s["freq"]), float(s.get("modal_damp_vis", 0.0)),
+                                    np.asarray(s["node_nums"], int), shape))
+        else:
+            skipped.append(t)
+    return UffContent(geom, tuple(funcs), tuple(modes), tuple(skipped))

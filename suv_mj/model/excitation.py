@@ -1,0 +1,44 @@
+"""The engine's gas torque (paper eqs. 5–6): one cylinder, the four-cylinder sum, and the idle excitation.
+
+With ω the crankshaft speed, one cylinder gives M = P A r (sin ωt + (r/2l) sin 2ωt) (eq. 5). Four cylinders
+firing in two pairs 180° apart cancel the first order and leave M_t = (2 P A r² / l) sin 2ωt (eq. 6). The
+paper excites the model with 1 % of that at the idle frequency 2ω = 2π·27.7 Hz (erratum 1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import Excitation
+
+__all__ = ["cylinder_torque", "engine_torque", "gas_torque", "gas_torque_amplitude", "full_gas_torque_amplitude"]
+
+
+def cylinder_torque(t, crank_speed: float, pressure: float, piston_area: float, crank_radius: float,
+                    rod_length: float, phase: float = 0.0):
+    """Gas torque of one cylinder, eq. 5 (N·m); ``crank_speed`` ω in rad/s, ``phase`` in crank radians."""
+    theta = crank_speed * np.asarray(t, dtype=float) + phase
+    return pressure * piston_area * crank_radius * (
+        np.sin(theta) + crank_radius / (2.0 * rod_length) * np.sin(2.0 * theta))
+
+
+def engine_torque(t, crank_speed: float, pressure: float, piston_area: float, crank_radius: float,
+                  rod_length: float):
+    """Sum of eq. 5 over four cylinders in two pairs 180° apart (cylinders 1, 4 at 0; 2, 3 at π), N·m."""
+    return sum(cylinder_torque(t, crank_speed, pressure, piston_area, crank_radius, rod_length, phase)
+               for phase in (0.0, np.pi, np.pi, 0.0))
+
+
+def full_gas_torque_amplitude(ex: Excitation) -> float:
+    """2 P A r² / l of eq. 6 (N·m): the second-order amplitude of the whole gas torque."""
+    return 2.0 * ex.pressure * ex.piston_area * ex.crank_radius ** 2 / ex.rod_length
+
+
+def gas_torque_amplitude(ex: Excitation) -> float:
+    """The exciting share of eq. 6 (N·m): ``fraction`` × 2PAr²/l (the paper: 1 % → 17.2 N·m)."""
+    return ex.fraction * full_gas_torque_amplitude(ex)
+
+
+def gas_torque(t, ex: Excitation):
+    """Excitation M(t) = amplitude · sin(2π f t), f = ``ex.frequency`` (27.7 Hz = 2ω), N·m."""
+    return gas_torque_amplitude(ex) * np.sin(2.0 * np.pi * ex.frequency * np.asarray(t, dtype=float))

@@ -1,0 +1,1003 @@
+"""The reproduction report (issue 7): the paper's tables and figures regenerated beside ours, in one document.
+
+:func:`build` runs the analyses and the studies on one model and renders ``REPRODUCTION.md`` — Table 3
+(paper simulation / experiment, ours in MuJoCo and in the paper's own Lagrange formulation), Tables 4 and 5
+(the paper's optimum and ours, the level change each achieves in this model), the gas torque of eq. 6, the
+added-mass, parametric, ANOVA and FRF studies (Figs. 18–21 analogues), the operating deflection shape at the
+idle frequency, the transfer paths, and every erratum, decision and assumption with its provenance.
+Nothing in the report is typed here: the paper's numbers come from :mod:`suv_mj.paper.tables` and the model file,
+ours from the analyses. Titles and sentences are text; every number is formatted from a computed value.
+
+The markdown is cut into marked sections (``<!-- section:KEY -->`` … ``<!-- /section:KEY -->``). A quick
+rendering (``quick=True``) leaves out only what is slow — the figures, the Sobol indices and the MuJoCo
+time-domain runs — and its sections are byte for byte those of the full rendering, so a test can render it
+in a few seconds and compare it with the committed report (:func:`parse_sections`). The numeric content is
+deterministic (fixed seeds, no timings, no evaluation counts) and independent of machine speed.
+
+This module sits above the analyses and the studies; nothing below imports it.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from ..model import excitation
+from ..dynamics import lagrange, linear
+from ..analyses import modeid
+from . import tables as paper
+from ..util.io import atomic_write_bytes, atomic_write_text
+from ..model import DEFAULT_MODEL_PATH, DOFS, Model, ModelError, dumps
+
+__all__ = [
+    "FIGURE_DPI",
+    "README_BEGIN",
+    "README_END",
+    "REGENERATE",
+    "REPORT_NAME",
+    "Report",
+    "ReportError",
+    "Section",
+    "build",
+    "parse_sections",
+    "readme_block",
+    "refresh_readme",
+    "replace_block",
+]
+
+REPORT_NAME = "REPRODUCTION.md"  #: the report's file name inside the output folder
+README_BEGIN = "<!-- reproduction:begin -->"  #: README.md markers around the generated headline block
+README_END = "<!-- reproduction:end -->"
+REGENERATE = "uv run suv-mj reproduce --update"  #: the command that regenerates the report and the README block
+FIGURE_DPI = 100  #: keeps each PNG near 100 kB
+_REPO = DEFAULT_MODEL_PATH.resolve().parent.parent
+_SECTION = re.compile(r"<!-- section:(?P<key>[\w.-]+) -->\n(?P<body>.*?)<!-- /section:(?P=key) -->", re.S)
+_MD_LINK_TO_CALIBRATION = "../models/CALIBRATION.md"  # from reports/REPRODUCTION.md
+
+
+class ReportError(ValueError):
+    """A README without the reproduction markers, or an output path that cannot be written; one line."""
+
+
+@dataclass(frozen=True)
+class Section:
+    """One marked part of the report: ``key`` (marker name), ``markdown`` (heading included).
+
+    ``quick`` False: only in the full rendering (figures, Sobol indices, time-domain runs).
+    """
+
+    key: str
+    markdown: str
+    quick: bool = True
+
+    def render(self) -> str:
+        return f"<!-- section:{self.key} -->\n{self.markdown.rstrip()}\n<!-- /section:{self.key} -->\n"
+
+
+@dataclass(frozen=True, eq=False)
+class Report:
+    """The rendered report: markdown text, PNG figures as bytes (file name → data), the headline numbers.
+
+    Attributes
+    ----------
+    markdown : str
+        ``REPRODUCTION.md``.
+    figures : Mapping[str, bytes]
+        PNG files by name (empty for a quick rendering).
+    sections : tuple of Section
+        The sections the markdown is made of, in order.
+    readme_block : str
+        The generated block that goes between :data:`README_BEGIN` and :data:`README_END` of README.md.
+    headline : dict
+        JSON-ready headline numbers (seat levels in dB, Table 3 by mode id in Hz).
+    quick : bool
+        Whether this is the quick rendering.
+    """
+
+    markdown: str
+    figures: Mapping[str, bytes]
+    sections: tuple[Section, ...]
+    readme_block: str
+    headline: dict
+    quick: bool
+
+    def write(self, out: str | Path) -> Path:
+        """Write the figures, then ``REPRODUCTION.md``, each atomically, into the folder ``out``; return the
+        markdown's path. The markdown goes last, so a reader never sees it linking a figure not yet written."""
+        out = Path(out)
+        if out.exists() and not out.is_dir():
+            raise ReportError(f"--out {out}: exists and is not a folder")
+        for name, data in self.figures.items():
+            atomic_write_bytes(out / name, data)
+        return atomic_write_text(out / REPORT_NAME, self.markdown)
+
+
+# ------------------------------------------------------------------------------------------ formatting
+def _num(x: float, digits: int = 2) -> str:
+    """Fixed-point text of ``x``; −0 is written 0, so a value that rounds to zero never flips sign in a diff."""
+    v = round(float(x), digits)
+    return f"{(0.0 if v == 0 else v):.{digits}f}"
+
+
+def _signed(x: float, digits: int = 2) -> str:
+    v = round(float(x), digits)
+    return f"{(0.0 if v == 0 else v):+.{digits}f}".replace("-", "−")
+
+
+def _pct(ours: float, ref: float | None, digits: int = 1) -> str:
+    return "" if ref is None else _signed(100.0 * (ours / ref - 1.0), digits) + " %"
+
+
+def _g(x: float) -> str:
+    """A number in its shortest form (Python's ``g``): counts, settings, the model's round inputs."""
+    return f"{x:g}"
+
+
+def _p(x: float | None) -> str:
+    """A value of the paper's Tables 3–5, printed as the paper prints them (one decimal); – where none."""
+    return "–" if x is None else f"{x:.1f}"
+
+
+def _array(a) -> str:
+    """A (nested) array on one line, 4 significant digits: fits a table cell."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 0:
+        return f"{float(a):.4g}"
+    return "[" + ", ".join(_array(x) for x in a) + "]"
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[str]], align: str | None = None) -> str:
+    align = align or "l" + "r" * (len(header) - 1)
+    rule = ["---:" if a == "r" else "---" for a in align]
+    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join(rule) + " |"]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _bound_within(x: float, steps=(0.001, 0.01, 0.1, 1.0)) -> str:
+    """The smallest of ``steps`` that bounds |x|: a statement that round-off cannot change."""
+    for s in steps:
+        if abs(x) < s:
+            return f"{s:g}" if s >= 1e-3 else f"1e{round(math.log10(s))}"
+    return _g(float(f"{abs(x):.2g}"))
+
+
+def _display(key: str, si: float) -> tuple[float, str]:
+    """A design variable in Table 4's units: kg, or N/mm for stiffnesses."""
+    return (si, "kg") if key.endswith(".mass") else (si / 1e3, "N/mm")
+
+
+def _model_name(model: Model) -> str:
+    """The model file relative to the repository (so the report does not depend on where it is checked out)."""
+    p = Path(model.source)
+    try:
+        return p.resolve().relative_to(_REPO).as_posix()
+    except (ValueError, OSError):
+        return p.name
+
+
+# ------------------------------------------------------------------------------------------ analyses
+@dataclass(frozen=True, eq=False)
+class _Results:
+    """Everything the report shows, computed once (private: the report is the public result)."""
+
+    model: Model
+    calibration: object
+    sys: linear.LinearSystem
+    md: linear.Modes
+    ids: tuple[str, ...]
+    lagrange_hz: np.ndarray  # per MuJoCo mode (matched by shape)
+    lagrange_mac: np.ndarray
+    seat_db: float
+    lagrange_seat_db: float
+    ps: object
+    added_mass: object
+    parametric: object
+    doe: object
+    optimum: object
+    paths: object
+    ods: object
+    errata_evidence: dict
+    sensitivity: object = None
+    idle_run: object = None
+    frf_hz: np.ndarray | None = None
+    frf: dict = field(default_factory=dict)
+
+
+def _lagrange_by_shape(model: Model, sys: linear.LinearSystem, md: linear.Modes) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 26's roots, each given to the MuJoCo mode whose shape it has (mass-weighted MAC, optimal assignment).
+
+    The Lagrange eigenvectors live in the paper's 19 coordinates with absolute floor angles; the 13 independent
+    ones are mapped to MuJoCo's (relative floor hinges) through :func:`suv_mj.dynamics.linear.paper_coordinates`.
+    Returns (frequency in Hz, MAC) per MuJoCo mode.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    if tuple(sys.dof_names) != linear.dof_names():  # pragma: no cover - structural
+        raise ModelError("the MJCF's joints are not in DOFS order: cannot compare mode shapes with eq. 26")
+    freq, Q = lagrange.natural_modes(lagrange.assemble(model))
+    q13 = Q[[lagrange.COORDINATES.index(d) for d in DOFS]]
+    shapes = np.linalg.solve(linear.paper_coordinates(model), q13)
+    mac = modeid.mac(sys.M, md.shapes, shapes)
+    rows, cols = linear_sum_assignment(-mac)
+    order = np.argsort(rows)
+    return freq[cols[order]], mac[rows[order], cols[order]]
+
+
+def _errata_evidence(model: Model, ps) -> dict:
+    """Numbers that show why errata 2, 3 and 8 are decided as they are (all computed on this model)."""
+    from ..studies.design import named_modes
+
+    out = {}
+    joints = [k for k in ps.present if k.startswith("floor_joints.") and k.endswith("_stiffness")]
+    # Erratum 2: the printed unit read literally (N·mm/rad) is 10⁻³ of the N·m/rad the model uses.
+    literal, _ = named_modes(ps, {k: ps.present[k] * 1e-3 for k in joints})
+    out["joints_literal_hz"] = {m: literal.frequency_hz[m] for m in ("floor.bending", "floor.torsion")}
+    # Erratum 8: per axle means each of the two springs of an axle carries half the printed stiffness.
+    springs = [f"{c.key}.stiffness" for c in model.connectors if c.kind == "suspension"]
+    per_axle, _ = named_modes(ps, {k: ps.present[k] * 0.5 for k in springs})
+    out["per_axle_hz"] = {m: per_axle.frequency_hz[m] for m in ("floor.bounce", "floor.pitch")}
+    out["suspension_keys"] = springs
+    # Erratum 3: the intercooler on its bushings and hoses, all in bounce: f = √(Σk / m) / 2π.
+    ic = model.bodies["intercooler"].mass
+    parts = [c for c in model.connectors if "intercooler" in (c.body_a, c.body_b)]
+    k_table2 = sum(c.stiffness * c.count for c in parts)
+    t4 = paper.TABLE4
+    k_table4 = sum(t4[f"{c.key}.stiffness"][0] * 1e3 * c.count for c in parts if f"{c.key}.stiffness" in t4)
+    out["intercooler_hz"] = {"table2": math.sqrt(k_table2 / ic) / (2 * math.pi),
+                             "table4": math.sqrt(k_table4 / ic) / (2 * math.pi)}
+    return out
+
+
+def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], None]) -> _Results:
+    from ..dynamics.parametric import ParametricSystem
+    from ..studies import added_mass, doe, optimize, parametric, paths
+    from ..analyses.ods import operating_deflection
+
+    say("modes: MuJoCo (mjd_transitionFD) and the paper's Lagrange formulation (eq. 26)")
+    sys_ = linear.linearize(model)
+    md = linear.modes(sys_)
+    ids = modeid.identify(model, sys_, md)
+    lag_hz, lag_mac = _lagrange_by_shape(model, sys_, md)
+    seat_db = linear.seat_level(model, sys_)[0]
+    lag_db = lagrange.seat_level(model)[0]
+    ps = ParametricSystem.build(model, sys_)
+    kw = dict(progress=False, ps=ps)
+    say("studies: added mass, parametric, DOE (L27 + 3^8)")
+    am = added_mass.run(model, **kw)
+    par = parametric.run(model, **kw)
+    d = doe.run(model, **kw)
+    say("optimisation in Table 4's box" + ("" if quick else ", confirmed in MuJoCo's time domain"))
+    opt = optimize.run(model, confirm=not quick, **kw)
+    pth = paths.run(model, optimum=opt, **kw)
+    ods = operating_deflection(model, sys_)
+    extra = {}
+    if not quick:
+        from ..dynamics import simulate
+        from ..studies import sensitivity
+
+        say("Sobol indices (SALib) and the idle run in MuJoCo's time domain")
+        extra["sensitivity"] = sensitivity.run(model, doe_result=d, **kw)
+        extra["idle_run"] = simulate.idle(model, sys=sys_)
+        f = np.linspace(*optimize.FRF_HZ[:2], optimize.FRF_HZ[2])
+        extra["frf_hz"] = f
+        extra["frf"] = {"MuJoCo (linearised MJCF)": linear.frf(sys_, f),
+                        "Lagrange (eq. 30, 19 coordinates)": lagrange.frf(lagrange.assemble(model), f)}
+    return _Results(model, calibration, sys_, md, ids, lag_hz, lag_mac, float(seat_db), float(lag_db), ps, am, par,
+                    d, opt, pth, ods, _errata_evidence(model, ps), **extra)
+
+
+# ------------------------------------------------------------------------------------------ sections
+def _header(r: _Results) -> Section:
+    m = r.model
+    text = f"""# Reproduction report: the paper beside this model
+
+*"Idle Vibration Reduction of a Diesel Sport Utility Vehicle"* — its 13-DOF idle model rebuilt on MuJoCo.
+Generated by `{REGENERATE}` from `{_model_name(m)}` (digest `{m.digest[:16]}`); do not edit by hand. The paper's
+numbers come from `suv_mj/paper/tables.py` (its Tables 3–5 and eq. 6; the errata in `docs/errata.md`) and the model file, ours
+from the analyses. A test renders the report again (`--quick`) and fails when this file no longer matches the model.
+
+Seat level: vertical acceleration of the driver-seat floor at the idle frequency {_g(m.excitation.frequency)} Hz,
+20·log10(a_rms / {_g(m.seat.level_reference * 1e6)} µm/s²) (ISO 1683; decision `level` below)."""
+    return Section("header", text)
+
+
+def _headline(r: _Results) -> Section:
+    o = r.optimum
+    rows = [
+        ["present design, MuJoCo (frequency domain)", _num(r.seat_db), ""],
+        ["present design, Lagrange (eq. 30)", _num(r.lagrange_seat_db), _signed(r.lagrange_seat_db - r.seat_db)],
+        ["the paper's optimum (Table 4 ratios, erratum 3), in this model", _num(o.paper_db),
+         _signed(o.paper_db - o.baseline_db)],
+        ["our optimum in Table 4's box", _num(o.optimum_db), _signed(o.delta_db)],
+    ]
+    text = "## Headline\n\n" + _table(["design", "seat level (dB)", "change (dB)"], rows)
+    return Section("headline", text)
+
+
+def _status(mode: str, err: float, tol: float, excluded: Sequence[str]) -> str:
+    if mode in excluded:
+        return "not fitted (excluded)"
+    return f"ok (±{_g(100 * tol)} %)" if abs(err) <= tol else f"missed (±{_g(100 * tol)} %)"
+
+
+def _table3(r: _Results) -> Section:
+    cal = r.calibration
+    freq = dict(zip(r.ids, r.md.frequency_hz))
+    lag = dict(zip(r.ids, r.lagrange_hz))
+    rows = []
+    extra = [i for i in modeid.MODE_IDS if i not in paper.TABLE3]
+    for mid in list(paper.TABLE3) + extra:
+        f, fl = freq[mid], lag[mid]
+        sim, exp = paper.TABLE3.get(mid, (None, None))
+        status = "" if sim is None else _status(mid, f / sim - 1, cal.table3_tolerance, cal.exclude)
+        rows.append([f"`{mid}`", _p(sim), _p(exp), _num(f), _num(fl),
+                     _pct(f, sim), _pct(f, exp), status or "not in the paper"])
+    worst = float(np.max(np.abs(r.lagrange_hz - r.md.frequency_hz)))
+    fitted = [m for m in paper.TABLE3 if m not in cal.exclude]
+    worst_fit = max(abs(freq[m] / paper.TABLE3[m][0] - 1) for m in fitted)
+    text = f"""## Table 3 — natural frequencies (Hz)
+
+Undamped natural frequencies (eq. 26: damping neglected). *Ours, MuJoCo*: the generated MJCF linearised with
+`mjd_transitionFD`, modes named by their energy (`modeid`). *Ours, Lagrange*: the paper's own formulation —
+19 coordinates, 6 constraints, eq. 26 — with no MuJoCo in it (`suv_mj/dynamics/lagrange.py`), each root given to the MuJoCo mode of
+the same shape (mass-weighted MAC, lowest {_num(float(np.min(r.lagrange_mac)), 4)}). The differences are ours
+(MuJoCo) against the paper's simulation and experiment columns. The calibration fits the unpublished geometry to
+the simulation column within ±{_g(100 * cal.table3_tolerance)} %.
+
+{_table(["mode", "paper simulation", "paper experiment", "ours, MuJoCo", "ours, Lagrange", "vs simulation",
+         "vs experiment", "calibration"], rows, "lrrrrrrl")}
+
+MuJoCo and the Lagrange model agree within {_bound_within(worst)} Hz on all {len(r.ids)} modes. The fitted modes
+meet the simulation column within {_num(100 * worst_fit)} %. The paper tabulates ten modes; the model also has
+{', '.join(f'`{m}`' for m in extra)} (two floor joints give a second bending and a second torsion mode)."""
+    return Section("table3", text)
+
+
+def _table4(r: _Results) -> Section:
+    o = r.optimum
+    rows = []
+    for row in o.rows():
+        k = row["variable"]
+        t4 = paper.TABLE4[k]
+        unit = _display(k, 1.0)[1]
+        present, _ = _display(k, row["present_si"])
+        applied, _ = _display(k, row["paper_optimum_si"])
+        ours, _ = _display(k, row["optimum_si"])
+        lo, _ = _display(k, row["lower_si"])
+        hi, _ = _display(k, row["upper_si"])
+        j = o.keys.index(k)
+        at = ("lower bound" if abs(o.optimum_ratios[j] - o.lower[j]) < 1e-3 else
+              "upper bound" if abs(o.optimum_ratios[j] - o.upper[j]) < 1e-3 else "inside")
+        rows.append([f"`{k}`", unit, _p(t4[0]), f"{_p(t4[1])} – {_p(t4[2])}", _p(t4[3]),
+                     _num(row["paper_optimum_ratio"], 3), _num(present, 2), f"{_num(lo, 2)} – {_num(hi, 2)}",
+                     _num(applied, 2), _num(ours, 2), _num(row["optimum_ratio"], 3), at])
+    best_r, best_db = r.doe.best_factorial
+    levels = [
+        ["present (Table 2 values)", _num(o.baseline_db), ""],
+        ["the paper's optimum, Table 4's ratios applied to Table 2 (erratum 3)", _num(o.paper_db),
+         _signed(o.paper_db - o.baseline_db)],
+        ["our optimum (differential evolution, fixed seed, polished by L-BFGS-B)", _num(o.optimum_db),
+         _signed(o.delta_db)],
+        [f"best of the {len(r.doe.factorial_db)} runs of the 3^{len(o.keys)} factorial (Table 4's three levels)",
+         _num(best_db), _signed(best_db - o.baseline_db)],
+    ]
+    text = f"""## Table 4 — design variables: the paper's optimum and ours
+
+Left: Table 4 as printed (`paper.TABLE4`; the radiator's present mass is missing, erratum 5). Its "present"
+column disagrees with Table 2 for the hoses and the intercooler bushing (erratum 3), so the paper's optimum is
+applied as its ratio (optimised / present) to the model's Table 2 values. Right: this model — present values,
+Table 4's box as ratios to them (erratum 4), the paper's optimum so applied, and our optimum (the seat level
+minimised in the box, `suv_mj.studies.optimize`).
+
+{_table(["variable", "unit", "T4 present", "T4 bounds", "T4 optimised", "T4 ratio", "model present",
+         "model bounds", "paper's optimum applied", "our optimum", "our ratio", "our optimum is"], rows,
+        "llrrrrrrrrrl")}
+
+The level change each achieves in this model (frequency domain, the fast linear path):
+
+{_table(["design", "seat level (dB)", "change (dB)"], levels)}
+
+The paper states how much its optimum lowers the seat level (not in our digest of it: a blind prediction); in
+this model the paper's optimum changes the level by {_signed(o.paper_db - o.baseline_db)} dB and ours by
+{_signed(o.delta_db)} dB."""
+    return Section("table4", text)
+
+
+def _table5(r: _Results) -> Section:
+    cal = r.calibration
+    m = r.optimum.modes_hz
+    rows = []
+    excluded = tuple(cal.exclude) + tuple(cal.exclude_table5)
+    for mid, opt in paper.TABLE5_OPTIMAL.items():
+        pres = paper.TABLE3[mid][0]
+        applied = m["paper"][mid]
+        rows.append([f"`{mid}`", _p(pres), _p(opt), _num(m["present"][mid]), _num(applied), _pct(applied, opt),
+                     _status(mid, applied / opt - 1, cal.table5_tolerance, excluded), _num(m["optimum"][mid])])
+    text = f"""## Table 5 — natural frequencies of the present and optimal designs (Hz)
+
+The paper's columns (its Table 5 present column repeats Table 3's simulation column), beside this model's present
+design, the paper's optimum applied to it (Table 4's ratios, erratum 3) and our optimum; modes are named against
+the present design's shapes. The calibration fits the paper's optimum column within ±{_g(100 * cal.table5_tolerance)} %.
+
+{_table(["mode", "paper present", "paper optimal", "ours present", "ours, paper's optimum", "vs paper optimal",
+         "calibration", "ours, our optimum"], rows, "lrrrrrlr")}"""
+    return Section("table5", text)
+
+
+def _eq6(r: _Results) -> Section:
+    ex = r.model.excitation
+    full = excitation.full_gas_torque_amplitude(ex)
+    amp = excitation.gas_torque_amplitude(ex)
+    two_omega = 2 * math.pi * ex.frequency  # the idle excitation is 2ω (second order)
+    omega = two_omega / 2
+    # Eq. 5 summed over the four cylinders, sampled over one crank revolution: its harmonics by FFT.
+    n = 720
+    t = np.arange(n) / n * (2 * math.pi / omega)
+    spec = np.fft.rfft(excitation.engine_torque(t, omega, ex.pressure, ex.piston_area, ex.crank_radius,
+                                                ex.rod_length)) * 2 / n
+    p6 = paper.EQ6
+    rows = [
+        ["inputs (model file, `paper:eq.6`)", "", f"P = {_g(ex.pressure / 1e6)} N/mm², A = {_g(ex.piston_area * 1e6)} mm², "
+         f"r = {_g(ex.crank_radius * 1e3)} mm, l = {_g(ex.rod_length * 1e3)} mm"],
+        ["2PAr²/l (eq. 6)", f"{_g(p6['full_amplitude_Nmm'] / 1e6)} × 10⁶ N·mm", f"{_num(full * 1e3 / 1e6, 4)} × 10⁶ N·mm"],
+        ["eq. 5 over four cylinders (FFT): 2nd order", "", f"{_num(abs(spec[2]) * 1e3 / 1e6, 4)} × 10⁶ N·mm"],
+        ["eq. 5 over four cylinders (FFT): 1st order", "cancels", f"{_num(abs(spec[1]), 3)} N·m"],
+        [f"exciting share ({_g(100 * ex.fraction)} %)", f"{_g(p6['amplitude_Nm'])} N·m", f"{_num(amp, 2)} N·m"],
+        ["idle speed", f"{_g(p6['idle_rpm'])} rpm", f"{_num(60 * omega / (2 * math.pi), 1)} rpm (from 2ω = 2π·{_g(ex.frequency)} Hz)"],
+        ["excitation frequency", f"{_g(ex.frequency)} Hz", f"{_g(ex.frequency)} Hz"],
+        ["crank speed ω", "", f"{_num(omega, 2)} rad/s"],
+        ["excitation 2ω (erratum 1)", f"{_g(p6['two_omega_printed_rad_s'])} rad/s",
+         f"{_num(two_omega, 2)} rad/s (the printed value is 2·2π·{_g(ex.frequency)} = {_num(2 * two_omega, 2)} rad/s)"],
+    ]
+    text = f"""## Eq. 6 — the gas torque
+
+Four cylinders firing in two pairs 180° apart cancel eq. 5's first order and leave M_t = (2PAr²/l) sin 2ωt; the
+model drives the powertrain pitch θ_Py (erratum 7) with {_g(100 * ex.fraction)} % of it (`suv_mj.model.excitation`).
+
+{_table(["quantity", "paper", "ours"], rows, "lrl")}"""
+    return Section("eq6", text)
+
+
+def _added_mass(r: _Results) -> Section:
+    a = r.added_mass
+    modes = ("radiator.bounce", "radiator.roll", "intercooler.bounce")
+    rows = [["none (present)", "0", _num(a.baseline_db), "", *(_num(a.baseline_modes_hz[k]) for k in modes)]]
+    for row in a.rows():
+        rows.append([row["body"], _g(row["added_mass_kg"]), _num(row["seat_level_db"]), _signed(row["delta_db"]),
+                     *(_num(row[k + "_hz"]) for k in modes)])
+    text = f"""## Added-mass check (Fig. 18 analogue)
+
+Blocks on the radiator and the intercooler (the paper's masses, `studies.added_mass`), each body's inertia grown in
+proportion. The paper reports only that its measured and simulated trends agree (its figure values are not in the
+text).
+
+{_table(["block on", "added (kg)", "seat level (dB)", "change (dB)", *(f"`{k}` (Hz)" for k in modes)], rows)}"""
+    return Section("added_mass", text)
+
+
+def _parametric(r: _Results) -> Section:
+    p = r.parametric
+    rows = []
+    for s in sorted(p.summary(), key=lambda s: -s["range_in_bounds_db"]):
+        rows.append([f"`{s['variable']}`", _num(s["db_at_0.5"]), _num(s["db_at_1.5"]),
+                     f"{_num(s['lower_bound_ratio'])} – {_num(s['upper_bound_ratio'])}", _num(s["db_at_lower_bound"]),
+                     _num(s["db_at_upper_bound"]), _num(s["best_ratio_in_bounds"]), _num(s["range_in_bounds_db"])])
+    r0, r1 = p.span_ratios[0], p.span_ratios[-1]
+    text = f"""## One-at-a-time parametric study (Fig. 19 analogue)
+
+Each variable swept over {_g(r0)}–{_g(r1)} of present (Fig. 19's span) and over its Table 4 bounds
+({len(p.span_ratios)} values each), the others at present; baseline {_num(p.baseline_db)} dB. Ordered by the range
+each spans inside its bounds.
+
+{_table(["variable", f"dB at {_g(r0)}", f"dB at {_g(r1)}", "bounds (ratio)", "dB at lower", "dB at upper",
+         "best ratio in bounds", "range in bounds (dB)"], rows)}"""
+    return Section("parametric", text)
+
+
+def _anova(r: _Results) -> Section:
+    d = r.doe
+    a, f = d.l27_anova, d.factorial_anova
+    rows = []
+    for rank, k in enumerate(f.ranking, 1):
+        j = d.keys.index(k)
+        m = f.level_means[j]
+        rows.append([str(rank), f"`{k}`", _num(a.share_percent[j]), _num(f.share_percent[j]),
+                     f"{_num(m[0])} / {_num(m[1])} / {_num(m[2])}"])
+    rows.append(["", "interactions + error", _num(a.residual_percent), _num(f.residual_percent), ""])
+    text = f"""## DOE and ANOVA (Fig. 20 analogue) — sensitivity ranking and shares
+
+Table 4's three levels (lower / present / upper) on the standard L27 orthogonal array (the paper's "L117(3^8)" is
+not a standard array, erratum 6) and on the full 3^{len(d.keys)} factorial ({len(d.factorial_db)} runs), the
+reference. Share: each variable's main-effect sum of squares over the total. The ranking (most sensitive first) is
+the factorial's, as `suv-mj study sensitivity` reports it. L27 runs span {_num(d.l27_db.min())} to
+{_num(d.l27_db.max())} dB, the factorial {_num(d.factorial_db.min())} to {_num(d.factorial_db.max())} dB.
+
+{_table(["rank", "variable", "L27 share (%)", "3^8 share (%)", "3^8 mean dB at lower / present / upper"], rows)}"""
+    return Section("anova", text)
+
+
+def _sobol(r: _Results) -> Section:
+    s = r.sensitivity.sobol
+    rows = [[str(i + 1), f"`{k}`", _num(s.S1[s.names.index(k)], 3), _num(s.S1_conf[s.names.index(k)], 3),
+             _num(s.ST[s.names.index(k)], 3), _num(s.ST_conf[s.names.index(k)], 3)] for i, k in enumerate(s.ranking)]
+    text = f"""## Sobol indices (second opinion on the ranking)
+
+First-order and total Sobol indices of the seat level over Table 4's box (each variable uniform between its bounds;
+SALib's Saltelli sampling, {s.n_evaluations} evaluations, fixed seed; ± the 95 % bootstrap half-width). ST − S1 is
+what a variable does through interactions, which the three-level ANOVA leaves in its residual.
+
+{_table(["ST rank", "variable", "S1", "± S1", "ST", "± ST"], rows)}"""
+    return Section("sobol", text, quick=False)
+
+
+def _frf_table(r: _Results) -> Section:
+    o = r.optimum
+    f, idle = o.frf_hz, r.model.excitation.frequency
+    designs = {"present": {}, "paper": o.values("paper"), "optimum": o.values("optimum")}
+    labels = {"present": "present", "paper": "the paper's optimum", "optimum": "our optimum"}
+    rows = []
+    for name, values in designs.items():
+        h = np.abs(o.frf[name])
+        k = int(np.argmax(h))
+        at_idle = abs(complex(linear.frf(r.ps.system(values), idle)[0]))  # exactly at idle, off the plotted grid
+        rows.append([labels[name], _num(at_idle * 1e3, 4), _num(f[k]), _num(h[k] * 1e3, 3)])
+    text = f"""## Frequency response, present vs optimal designs (Fig. 21 analogue)
+
+Seat vertical acceleration per unit gas torque, {_g(f[0])}–{_g(f[-1])} Hz ({len(f)} points), for the present
+design, the paper's optimum and ours (`studies.optimize`).
+
+{_table(["design", f"at {_g(idle)} Hz ((mm/s²)/(N·m))", "largest peak at (Hz)", "peak ((mm/s²)/(N·m))"], rows)}"""
+    return Section("fig21_table", text)
+
+
+def _paths(r: _Results) -> Section:
+    p = r.paths
+    names = {"present": "present", "paper": "paper's optimum", "optimum": "our optimum"}
+    groups = list(p.designs[0].groups())
+    rows = []
+    for g in groups:
+        cells = []
+        for d in p.designs:
+            c = d.groups()[g]
+            cells.append(f"{_num(abs(c) * 1e3, 3)} ({_signed(d.share_percent(c), 1)} %)")
+        rows.append([g, *cells])
+    rows.append(["seat (sum of paths)", *(f"{_num(abs(d.total) * 1e3, 3)} ({_num(d.level_db)} dB)" for d in p.designs)])
+    text = f"""## Transfer paths at {_g(p.frequency_hz)} Hz
+
+What each path delivers into the free floor, as its contribution to the seat's vertical acceleration
+(`studies.paths`): |contribution| in mm/s², and in brackets its projection on the total in % (the shares sum to
+100; negative: it cancels part of the others). Hoses join the powertrain to the radiator and intercooler and feed
+their bushings; they are no path of their own.
+
+{_table(["path", *(names.get(d.name, d.name) for d in p.designs)], rows)}"""
+    return Section("paths", text)
+
+
+def _guide(r: _Results) -> Section:
+    from ..studies.guide import design_guide
+
+    text = design_guide(anova=r.doe.factorial_anova, optimum=r.optimum, paths=r.paths)
+    return Section("guide", "## Design guide\n\nDerived from the results above (`studies.guide`).\n\n```\n" + text + "\n```")
+
+
+def _design_claim(r: _Results) -> Section:
+    from .tradeoff import report_section
+
+    return Section("design_claim", report_section())
+
+
+def _band(r: _Results) -> Section:
+    from ..studies.robust import band_markdown
+
+    text = ("## The idle-speed band\n\nThe paper evaluates every design at 27.7 Hz only; idle speed wanders by "
+            "±50–100 rpm with load. Present design, our optimum and the paper's optimum over the band "
+            "(`suv-mj sweep`, `suv-mj whatif --rpm-band`, `suv-mj study optimize --rpm-band`):\n\n"
+            + band_markdown(r.model, r.optimum, ps=r.ps).rstrip() + "\n")
+    return Section("band", text)
+
+
+def _ods(r: _Results) -> Section:
+    o = r.ods
+    w2 = (2 * math.pi * o.frequency_hz) ** 2
+    rows = []
+    for name, b in o.bodies.items():
+        label = f"floor (largest segment: {b.segment})" if name == "floor" else name
+        rows.append([label, _num(b.peak_amplitude_m * 1e6, 3), _num(b.peak_amplitude_m * w2 * 1e3, 2), str(b.point),
+                     b.dominant_motion])
+    text = f"""## Operating deflection shape at {_g(o.frequency_hz)} Hz
+
+The steady response to the gas torque ({_num(o.torque_amplitude, 2)} N·m peak) on the linear path (`suv_mj.analyses.ods`):
+each body's largest peak displacement over its measurement points (the corners where the paper's ODS test put
+accelerometers; positions assumed, see below), the acceleration it means, and the rigid-body motion that moves
+those points most.
+
+{_table(["body", "peak displacement (µm)", "peak acceleration (mm/s²)", "at point (index)", "dominant motion"], rows, "lrrrl")}"""
+    return Section("ods", text)
+
+
+def _time_domain(r: _Results) -> Section:
+    run, o = r.idle_run, r.optimum
+    rows = [
+        ["present", _num(run.level_db, 3), _num(r.seat_db, 3), _signed(run.level_db - r.seat_db, 3)],
+        ["the paper's optimum", _num(o.time_domain_db["paper"], 3), _num(o.paper_db, 3),
+         _signed(o.time_domain_db["paper"] - o.paper_db, 3)],
+        ["our optimum", _num(o.time_domain_db["optimum"], 3), _num(o.optimum_db, 3),
+         _signed(o.time_domain_db["optimum"] - o.optimum_db, 3)],
+    ]
+    h = list(r.frf.values())
+    rel = float(np.max(np.abs(h[0] - h[1]) / np.abs(h[1])))
+    text = f"""## Time domain and eq. 30 cross-checks
+
+MuJoCo's time-domain runs (`{r.model.solver.integrator}`, {r.model.solver.steps_per_period} steps per excitation period, FFT
+windows of whole periods until two agree within {_g(r.model.solver.tolerance_db)} dB) against the frequency-domain
+levels; the present run {run.message}.
+
+{_table(["design", "time domain (dB)", "frequency domain (dB)", "difference (dB)"], rows)}
+
+The seat FRF of the linearised MJCF and the paper's constrained FRF (eq. 30) agree within {_bound_within(rel, (1e-6, 1e-4, 1e-2, 1.0))}
+(relative) over {_g(r.frf_hz[0])}–{_g(r.frf_hz[-1])} Hz (figure below)."""
+    return Section("time_domain", text, quick=False)
+
+
+# Short names of the paper's errata (docs/errata.md); each decision below is generated.
+_ERRATA = {
+    1: "angular frequency of the excitation",
+    2: "floor-joint stiffness units",
+    3: "Table 2 vs Table 4 present values",
+    4: "bounds of Table 4",
+    5: "radiator mass missing from Table 4",
+    6: '"L117(3^8)" is not a standard array',
+    7: "axis of the gas torque",
+    8: "suspension stiffness per wheel or per axle",
+}
+
+
+#: Where the code (not the model file) carries an erratum's decision.
+_ERRATA_CODE = {
+    3: ("`suv_mj/studies/design.py` (ratios)",),
+    4: ("`suv_mj/studies/design.py`",),
+    5: ("`radiator.mass` (Table 1)",),
+    6: ("`suv_mj/studies/arrays.py`",),
+    7: ("`suv_mj/dynamics/mjcf.py` (motor on the powertrain's y hinge)",),
+}
+
+
+def _cites(text: str, n: int) -> bool:
+    return re.search(rf"erratum[: ]?{n}\b", text, re.I) is not None
+
+
+def _errata(r: _Results) -> Section:
+    from ..studies import arrays
+    from ..studies.design import MASS_BOUNDS, PARAMETRIC_RANGE, STIFFNESS_BOUNDS
+
+    m, ev = r.model, r.errata_evidence
+    freq = dict(zip(r.ids, r.md.frequency_hz))
+    ex = m.excitation
+    rad = m.bodies["radiator"].mass
+    t4 = paper.TABLE4["radiator.mass"]
+    p = len(r.doe.keys)
+    evidence = {
+        1: f"the excitation is 2ω = 2π·{_g(ex.frequency)} Hz = {_num(2 * math.pi * ex.frequency, 2)} rad/s "
+           f"(the printed {_g(paper.EQ6['two_omega_printed_rad_s'])} rad/s is 2·2π·{_g(ex.frequency)})",
+        2: f"N·m/rad: floor bending / torsion at {_num(freq['floor.bending'])} / {_num(freq['floor.torsion'])} Hz "
+           f"(Table 3: {_p(paper.TABLE3['floor.bending'][0])} / {_p(paper.TABLE3['floor.torsion'][0])}); read as "
+           f"N·mm/rad they fall to {_num(ev['joints_literal_hz']['floor.bending'])} / "
+           f"{_num(ev['joints_literal_hz']['floor.torsion'])} Hz",
+        3: f"Table 2 is the present design, Table 4 applies as ratios: the intercooler on Table 2's bushings and hoses "
+           f"bounces at √(Σk/m)/2π = {_num(ev['intercooler_hz']['table2'])} Hz (Table 3: "
+           f"{_p(paper.TABLE3['intercooler.bounce'][0])}), on Table 4's present values at "
+           f"{_num(ev['intercooler_hz']['table4'])} Hz",
+        4: f"masses {_g(100 * MASS_BOUNDS[0])}–{_g(100 * MASS_BOUNDS[1])} %, stiffnesses "
+           f"{_g(100 * STIFFNESS_BOUNDS[0])}–{_g(100 * STIFFNESS_BOUNDS[1])} % of present (`studies.design`); the "
+           f"one-at-a-time sweep spans {_g(PARAMETRIC_RANGE[0])}–{_g(PARAMETRIC_RANGE[1])} (Fig. 19)",
+        5: f"present radiator mass {_g(rad)} kg from the model file (`{m.provenance['radiator.mass']}`); Table 4's "
+           f"bounds {_g(t4[1])}–{_g(t4[2])} kg are {_num(100 * t4[1] / rad, 0)}–{_num(100 * t4[2] / rad, 0)} % of it",
+        6: f"the standard L27 array ({len(r.doe.l27_db)} runs; columns {', '.join(map(str, arrays.L27_COLUMNS[:p]))} "
+           f"of L27(3^13)) and the full 3^{p} = {len(r.doe.factorial_db)}-run factorial as the reference",
+        7: "the gas torque drives the powertrain's y hinge (pitch θ_Py), MJCF motor actuator",
+        8: f"per wheel: floor bounce / pitch at {_num(freq['floor.bounce'])} / {_num(freq['floor.pitch'])} Hz; per "
+           f"axle they would be {_num(ev['per_axle_hz']['floor.bounce'])} / {_num(ev['per_axle_hz']['floor.pitch'])} "
+           f"Hz (Table 3: {_p(paper.TABLE3['floor.bounce'][0])} / {_p(paper.TABLE3['floor.pitch'][0])})",
+    }
+    rows = []
+    for n, title in _ERRATA.items():
+        cited = [f"decision `{k}`" for k, v in m.decisions.items() if _cites(v, n)]
+        cited += [f"`{k}`" for k, v in m.provenance.items() if _cites(v, n)]
+        rows.append([str(n), title, evidence[n], ", ".join(cited + list(_ERRATA_CODE.get(n, ())))])
+    text = f"""## Errata and decisions
+
+### Errata of the paper (see `docs/errata.md`)
+
+Each decision with the evidence for it (computed on this model) and where the model file cites it.
+
+{_table(["#", "erratum", "decision and evidence", "cited by"], rows, "rlll")}
+
+### Decisions (`[decisions]` of the model file)
+
+{_table(["decision", "as written in the model file"], ([f"`{k}`", v] for k, v in m.decisions.items()), "ll")}"""
+    return Section("errata", text)
+
+
+def _leaf_values(model: Model) -> dict[str, str]:
+    """Every numeric leaf as text in SI with its unit, through the model's own round-trip writer."""
+    doc = tomllib.loads(dumps(model))
+    out = {}
+    for key in model.values:
+        node = doc
+        for part in key.split("."):
+            node = node[part]
+        if not isinstance(node, dict):
+            continue
+        v = node["value"]
+        if isinstance(v, str):
+            num, _, unit = v.partition(" ")
+            out[key] = f"{float(num):.6g} {unit}".strip()
+        else:
+            out[key] = f"{_array(v)} {node.get('unit', '')}".strip()
+    return out
+
+
+def _assumptions(r: _Results) -> Section:
+    m, cal = r.model, r.calibration
+    values = _leaf_values(m)
+
+    def rows(pred):
+        return [[f"`{k}`", values[k].replace("|", "\\|"), src] for k, src in m.provenance.items()
+                if k in values and pred(src)]
+
+    calibrated = rows(lambda s: s.startswith("calibrated"))
+    assumed = rows(lambda s: re.search(r"\bassumed\b", s) is not None)
+    errata = rows(lambda s: re.search(r"\berratum\b", s, re.I) is not None)
+    excluded = ", ".join(f"`{k}`" for k in cal.exclude) or "none"
+    excluded5 = ", ".join(f"`{k}`" for k in cal.exclude_table5) or "none"
+    text = f"""## Assumptions, calibration and provenance (from the model file)
+
+Every value of the model file whose provenance is an erratum, a calibration or an assumption, in SI units as the
+model holds it, with its provenance as written.
+
+### Calibration
+
+The unpublished geometry is fitted to Table 3's simulation column (±{_g(100 * cal.table3_tolerance)} %) and, with
+Table 4's ratios applied, to Table 5's optimal column (±{_g(100 * cal.table5_tolerance)} %), from the priors and
+bounds of `models/calibration.toml` (seed {cal.seed}); the fit, its identifiability and the feasibility of the
+excluded modes are in [models/CALIBRATION.md]({_MD_LINK_TO_CALIBRATION}).
+
+- Excluded from Tables 3 and 5: {excluded}; from Table 5 only: {excluded5} — {cal.exclude_reason}.
+
+{_table(["key", "value (SI)", "provenance"], calibrated, "lll")}
+
+### Values that follow an erratum
+
+{_table(["key", "value (SI)", "provenance"], errata, "lll")}
+
+### Assumptions (not published)
+
+{_table(["key", "value (SI)", "provenance"], assumed, "lll")}"""
+    return Section("assumptions", text)
+
+
+def _figure(key: str, title: str, name: str, caption: str) -> Section:
+    return Section(key, f"![{title}]({name})\n\n*{caption}*", quick=False)
+
+
+# ------------------------------------------------------------------------------------------ figures
+def _png(fig) -> bytes:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    # No software/date metadata: the same numbers give the same bytes, so git sees no change.
+    fig.savefig(buf, format="png", dpi=FIGURE_DPI, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _figures(r: _Results) -> dict[str, bytes]:
+    from ..analyses.plots import frf_figure
+
+    figs = {
+        "fig18_added_mass.png": r.added_mass.plot(),
+        "fig19_parametric.png": r.parametric.plot(),
+        "fig20_anova.png": r.doe.plot(),
+        "fig21_frf.png": r.optimum.plot(),
+        "sensitivity.png": r.sensitivity.plot(),
+        "paths.png": r.paths.plot(),
+    }
+    fig = frf_figure(r.frf_hz, r.frf, r.model.excitation.frequency)
+    ax = fig.axes[0]
+    ax.set_title("Seat FRF: MuJoCo vs the paper's constrained Lagrange model (eq. 30)")
+    ax.get_lines()[1].set_linestyle("--")  # the curves coincide: dashes let the one beneath show
+    ax.legend()
+    figs["frf_mujoco_lagrange.png"] = fig
+    return {name: _png(f) for name, f in figs.items()}
+
+
+# ------------------------------------------------------------------------------------------ README
+def _readme(r: _Results) -> str:
+    freq = dict(zip(r.ids, r.md.frequency_hz))
+    o = r.optimum
+    rows = [[f"`{mid}`", _p(sim), _p(exp), _num(freq[mid]), _pct(freq[mid], sim)]
+            for mid, (sim, exp) in paper.TABLE3.items()]
+    excluded = ", ".join(f"`{k}`" for k in r.calibration.exclude)
+    return f"""{_table(["mode (Table 3)", "paper simulation (Hz)", "paper experiment (Hz)", "ours, MuJoCo (Hz)",
+                        "ours vs simulation"], rows)}
+
+- Seat level at {_g(r.model.excitation.frequency)} Hz, present design: **{_num(r.seat_db)} dB** re {_g(r.model.seat.level_reference * 1e6)} µm/s²
+  (the paper's own Lagrange formulation, eq. 30: {_num(r.lagrange_seat_db)} dB).
+- Our optimum in Table 4's box: **{_num(o.optimum_db)} dB ({_signed(o.delta_db)} dB)**.
+- The paper's optimum (Table 4's ratios applied to Table 2, erratum 3) in this model: {_num(o.paper_db)} dB
+  ({_signed(o.paper_db - o.baseline_db)} dB).
+- Not fitted by the calibration (out of reach with plausible geometry): {excluded}."""
+
+
+def replace_block(text: str, block: str, where: str = "README.md", *,
+                  markers: tuple[str, str] = (README_BEGIN, README_END)) -> str:
+    """``text`` with what lies between :data:`README_BEGIN` and :data:`README_END` replaced by ``block``.
+
+    Parameters
+    ----------
+    text : str
+        The README's text.
+    block : str
+        The generated block (:attr:`Report.readme_block`).
+    where : str
+        Names the file in the error message.
+    markers : (str, str)
+        The begin and end markers (default: the reproduction block's).
+
+    Raises
+    ------
+    ReportError
+        If ``text`` has no pair of markers.
+    """
+    begin, end = markers
+    i, j = text.find(begin), text.find(end)
+    if i < 0 or j < i:
+        raise ReportError(f"{where}: no '{begin}' ... '{end}' block to refresh")
+    return text[: i + len(begin)] + "\n" + block.strip() + "\n" + text[j:]
+
+
+def readme_block(text: str, where: str = "README.md", *,
+                 markers: tuple[str, str] = (README_BEGIN, README_END)) -> str:
+    """The current content between the markers of ``text`` (stripped).
+
+    Parameters
+    ----------
+    text : str
+        The README's text.
+    where : str
+        Names the file in the error message (:class:`ReportError` if the markers are missing).
+    markers : (str, str)
+        The begin and end markers (default: the reproduction block's).
+    """
+    begin, end = markers
+    i, j = text.find(begin), text.find(end)
+    if i < 0 or j < i:
+        raise ReportError(f"{where}: no '{begin}' ... '{end}' block")
+    return text[i + len(begin): j].strip()
+
+
+def refresh_readme(path: str | Path, block: str, *, markers: tuple[str, str] = (README_BEGIN, README_END)) -> bool:
+    """Rewrite the generated block of the README at ``path`` (atomically, the rest untouched); True if it changed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The README (it must hold :data:`README_BEGIN` … :data:`README_END`).
+    block : str
+        The generated block (:attr:`Report.readme_block`).
+    markers : (str, str)
+        The begin and end markers (default: the reproduction block's).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ReportError(f"{path}: cannot read ({exc.__class__.__name__})") from None
+    new = replace_block(text, block, str(path), markers=markers)
+    if new == text:
+        return False
+    atomic_write_text(path, new)
+    return True
+
+
+def parse_sections(markdown: str) -> dict[str, str]:
+    """The marked sections of a rendered report, key → text (what the staleness test compares).
+
+    Parameters
+    ----------
+    markdown : str
+        A rendered ``REPRODUCTION.md`` (:attr:`Report.markdown` or the committed file).
+    """
+    return {m["key"]: m["body"] for m in _SECTION.finditer(markdown)}
+
+
+# ------------------------------------------------------------------------------------------ build
+def build(model: Model, *, quick: bool = False, calibration=None,
+          progress: Callable[[str], None] | None = None) -> Report:
+    """Run the analyses and studies on ``model`` and render the reproduction report.
+
+    Parameters
+    ----------
+    model : Model
+        The model (normally the shipped ``models/suv_idle.toml``).
+    quick : bool
+        Leave out what is slow — the figures, the Sobol indices (SALib), the MuJoCo time-domain runs. Every
+        section a quick rendering has is identical to the full rendering's (same seeds, same code path).
+    calibration : suv_mj.calibration.calibrate.Calibration, optional
+        Where the targets, tolerances and exclusions come from; default ``models/calibration.toml``.
+    progress : callable, optional
+        Called with one line per stage (the CLI prints them on stderr).
+
+    Returns
+    -------
+    Report
+        Markdown, figures as PNG bytes, the README block and the headline numbers; :meth:`Report.write` saves it.
+    """
+    from ..calibration.calibrate import load_calibration
+
+    say = progress or (lambda msg: None)
+    cal = load_calibration() if calibration is None else calibration
+    r = _compute(model, quick=quick, calibration=cal, say=say)
+    sections = [_header(r), _headline(r), _table3(r), _table4(r), _table5(r), _eq6(r), _added_mass(r)]
+    if not quick:
+        sections.append(_figure("fig18", "Fig. 18 analogue", "fig18_added_mass.png",
+                                "Seat level against the added block mass (Fig. 18 analogue)."))
+    sections.append(_parametric(r))
+    if not quick:
+        sections.append(_figure("fig19", "Fig. 19 analogue", "fig19_parametric.png",
+                                "Seat level along each one-at-a-time sweep (Fig. 19 analogue)."))
+    sections.append(_anova(r))
+    if not quick:
+        sections += [_figure("fig20", "Fig. 20 analogue", "fig20_anova.png",
+                             "ANOVA shares, L27 beside the full factorial (Fig. 20 analogue)."),
+                     _sobol(r),
+                     _figure("sensitivity_fig", "Sensitivity", "sensitivity.png",
+                             "ANOVA shares beside Sobol' first-order and total indices.")]
+    sections.append(_frf_table(r))
+    if not quick:
+        sections.append(_figure("fig21", "Fig. 21 analogue", "fig21_frf.png",
+                                "Seat FRF of the present design, our optimum and the paper's optimum (Fig. 21 analogue)."))
+    sections += [_paths(r)]
+    if not quick:
+        sections.append(_figure("paths_fig", "Transfer paths", "paths.png",
+                                "Path contributions along the seat response, and the forces into the floor."))
+    sections += [_guide(r), _ods(r), _band(r), _design_claim(r)]
+    if not quick:
+        sections += [_time_domain(r),
+                     _figure("frf_check", "FRF cross-check", "frf_mujoco_lagrange.png",
+                             "Seat FRF: the linearised MJCF against the paper's constrained FRF (eq. 30).")]
+    sections += [_errata(r), _assumptions(r)]
+    rendering = ("*Quick rendering (`--quick`): the figures, the Sobol indices and the time-domain runs are left "
+                 f"out; `{REGENERATE}` writes them all.*\n" if quick else
+                 "*Full rendering: all sections and figures.*\n")
+    parts = [sections[0].render(), rendering] + [s.render() for s in sections[1:]]
+    markdown = "\n".join(parts)
+    figures = {} if quick else _figures(r)
+    return Report(markdown, MappingProxyType(figures), tuple(sections), _readme(r), _headline_json(r), quick)
+
+
+def _headline_json(r: _Results) -> dict:
+    o = r.optimum
+    freq = dict(zip(r.ids, r.md.frequency_hz))
+    lag = dict(zip(r.ids, r.lagrange_hz))
+    return {
+        "model_digest": r.model.digest,
+        "frequency_hz": r.model.excitation.frequency,
+        "seat_level_db": r.seat_db,
+        "lagrange_seat_level_db": r.lagrange_seat_db,
+        "optimum_db": o.optimum_db,
+        "optimum_delta_db": o.delta_db,
+        "paper_optimum_db": o.paper_db,
+        "paper_optimum_delta_db": o.paper_db - o.baseline_db,
+        "table3": {mid: {"paper_simulation_hz": sim, "paper_experiment_hz": exp, "frequency_hz": float(freq[mid]),
+                         "lagrange_frequency_hz": float(lag[mid])} for mid, (sim, exp) in paper.TABLE3.items()},
+    }

@@ -1,0 +1,411 @@
+"""The trade-off between the modal tables and the paper's design claim: a Pareto front over the claim's weight.
+
+Each point of the front is the calibration refitted with the claim (−9 dB at the seat for Table 4's
+optimum, cabin floor ≤ −7 dB) at one weight (the better of a start from the prior and one from the
+previous weight's optimum); each records the worst Table 3 / Table 5 error, the claim's two measures and
+the optimal design's radiator and intercooler bounce frequencies, which carry the conflict.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..calibration.calibrate import Calibration, _target_residuals, apply, calibrate, frequencies, optimal_design
+from ..model import Model
+
+__all__ = ["SECTION", "WEIGHTS", "ParetoFront", "ParetoPoint", "bushing_sweep", "calibration_notes",
+           "implied_hose_share", "mechanism", "pareto", "point", "report_section", "section", "write_front"]
+
+#: The claim weights swept by default: 0 is the modal-only calibration.
+WEIGHTS = (0.0, 0.1, 0.3, 0.5, 0.7, 1.0, 3.0, 10.0)
+
+
+@dataclass(frozen=True)
+class ParetoPoint:
+    """One calibration of the sweep: errors (fractions), claim measures (dB), optimum frequencies (Hz)."""
+
+    weight: float
+    table3_max: float
+    table5_max: float
+    table5_radiator_bounce: float
+    table5_intercooler_bounce: float
+    seat_delta_db: float
+    floor_delta_db: float
+    seat_spread_db: float
+    radiator_bounce_opt_hz: float
+    intercooler_bounce_opt_hz: float
+    x: tuple[float, ...]
+
+    @property
+    def claim_distance_db(self) -> float:
+        """How far the point is from the claim: max(|seat change + 9 dB|, cabin-floor change above −7 dB)."""
+        return max(abs(self.seat_delta_db + 9.0), self.floor_delta_db + 7.0)
+
+
+def point(model: Model, calib: Calibration, x: Sequence[float], weight: float) -> ParetoPoint:
+    """Evaluate the geometry ``x`` (``calib.fitted`` order): the row of the front it gives."""
+    from .claim import claim
+
+    m = apply(model, calib.fitted, x)
+    r3, r5 = (np.expm1(r) for r in _target_residuals(m))
+    t3, t5 = calib.targeted()
+    opt = frequencies(optimal_design(m))
+    c = claim(m)
+    from . import tables as paper
+
+    k5 = list(paper.TABLE5_OPTIMAL)
+    return ParetoPoint(float(weight), float(np.max(np.abs(r3[t3]))), float(np.max(np.abs(r5[t5]))),
+                       float(r5[k5.index("radiator.bounce")]), float(r5[k5.index("intercooler.bounce")]),
+                       c.seat_delta_db, c.floor_delta_db, c.seat_spread_db, opt["radiator.bounce"],
+                       opt["intercooler.bounce"], tuple(float(v) for v in x))
+
+
+@dataclass(frozen=True)
+class ParetoFront:
+    """The sweep's points, weight ascending."""
+
+    points: tuple[ParetoPoint, ...]
+
+    def to_json(self) -> dict:
+        return {"points": [{**p.__dict__, "x": list(p.x)} for p in self.points]}
+
+    def save(self, path: str | Path) -> Path:
+        from ..util.io import atomic_write_text
+
+        return atomic_write_text(Path(path), json.dumps(self.to_json(), indent=1) + "\n")
+
+    @classmethod
+    def load(cls, path: str | Path) -> "ParetoFront":
+        doc = json.loads(Path(path).read_text())
+        return cls(tuple(ParetoPoint(**{**p, "x": tuple(p["x"])}) for p in doc["points"]))
+
+    def table(self) -> str:
+        """Markdown table of the front (generated; CALIBRATION.md and the report embed it)."""
+        lines = ["| claim weight | worst Table 3 error | worst Table 5 error | Table 5 radiator bounce "
+                 "| Table 5 intercooler bounce | seat Δ (dB) | cabin floor Δ (dB) | seat Δ spread, 5 cm (dB) "
+                 "| optimum radiator / intercooler bounce (Hz) |", "|---|---|---|---|---|---|---|---|---|"]
+        for p in self.points:
+            lines.append(f"| {p.weight:g} | {100 * p.table3_max:.2f} % | {100 * p.table5_max:.2f} % "
+                         f"| {100 * p.table5_radiator_bounce:+.1f} % | {100 * p.table5_intercooler_bounce:+.1f} % "
+                         f"| {p.seat_delta_db:+.2f} | {p.floor_delta_db:+.2f} | {p.seat_spread_db:.2f} "
+                         f"| {p.radiator_bounce_opt_hz:.1f} / {p.intercooler_bounce_opt_hz:.1f} |")
+        return "\n".join(lines) + "\n"
+
+    def plot(self):
+        """Figure: modal evidence (worst Table 3 / Table 5 errors) against the distance from the claim."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        d = [p.claim_distance_db for p in self.points]
+        ax.plot(d, [100 * p.table5_max for p in self.points], "o-", label="worst Table 5 error")
+        ax.plot(d, [100 * p.table3_max for p in self.points], "s--", label="worst Table 3 error")
+        labels: list[tuple[float, float, list[str]]] = []  # weights whose points nearly coincide share one label
+        for p, x in zip(self.points, d):
+            y = 100 * p.table5_max
+            near = [lab for lab in labels if abs(lab[0] - x) < 0.25 and abs(lab[1] - y) < 0.5]
+            if near:
+                near[0][2].append(f"{p.weight:g}")
+            else:
+                labels.append((x, y, [f"{p.weight:g}"]))
+        for x, y, ws in labels:
+            ax.annotate("w=" + ", ".join(ws), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+        ax.axhline(3, color="grey", lw=0.6, ls=":")
+        ax.axhline(2, color="grey", lw=0.6, ls=":")
+        ax.set_xlabel("distance from the claim: max(|seat change + 9|, cabin-floor change + 7) (dB)")
+        ax.set_ylabel("frequency error (%)")
+        ax.set_title("Modal tables vs the design claim (fitted modes)")
+        ax.legend()
+        fig.tight_layout()
+        return fig
+
+
+def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS, *, max_nfev: int = 60,
+           progress: Callable[[str], None] | None = None) -> ParetoFront:
+    """Refit at each claim weight (from the prior and from the previous weight's optimum; the better is kept).
+
+    Parameters
+    ----------
+    model : Model
+        The model whose unpublished quantities are fitted.
+    calib : Calibration
+        The calibration; its ``claim_weight`` is replaced by each weight in turn.
+    weights : sequence of float
+        Claim weights, ascending (0: Tables 3 and 5 only).
+    max_nfev : int
+        Residual evaluations per fit.
+    progress : callable, optional
+        Called with one line per finished weight.
+    """
+    pts = []
+    warm = None
+    for w in sorted(weights):
+        c = replace(calib, claim_weight=float(w))
+        # Two starts per weight, the better kept: the prior, and the previous weight's optimum (the cost has
+        # several basins; either start alone can stay in one that the other leaves).
+        res = calibrate(model, c, starts=1, max_nfev=max_nfev)
+        if warm is not None:
+            other = calibrate(model, c, starts=1, max_nfev=max_nfev, x0=warm)
+            res = other if other.cost < res.cost else res
+        warm = res.x
+        pts.append(point(model, c, res.x, w))
+        if progress:
+            p = pts[-1]
+            progress(f"weight {w:g}: seat {p.seat_delta_db:+.2f} dB, floor {p.floor_delta_db:+.2f} dB, "
+                     f"Table 5 worst {100 * p.table5_max:.1f} %")
+    if not all(math.isfinite(p.seat_delta_db) for p in pts):  # pragma: no cover - a degenerate geometry
+        raise ValueError("a point of the front is not finite")
+    return ParetoFront(tuple(pts))
+
+
+#: The heading that starts the generated Pareto section of CALIBRATION.md (everything after it is generated).
+SECTION = "## Trade-off: the modal tables against the design claim (generated)"
+
+
+def calibration_notes(calibration_path: str | Path) -> Path:
+    """Where the calibration report of ``calibration_path`` goes: CALIBRATION.md, or CALIBRATION_<name>.md."""
+    p = Path(calibration_path)
+    return p.with_name(f"CALIBRATION_{p.stem[12:]}.md" if p.stem.startswith("calibration_") else "CALIBRATION.md")
+
+
+def implied_hose_share() -> float:
+    """Share of the radiator's present bounce stiffness in its hoses that Table 5's 19.4 → 26.7 Hz implies.
+
+    One degree of freedom: f² ∝ (k_b + k_h)/m; Table 4 doubles k_b, scales the hoses by their stiffness-
+    weighted ratio ρ and the mass by μ, so (26.7/19.4)² μ = (2 k_b + ρ k_h)/(k_b + k_h), solved for
+    k_h/(k_b + k_h) with Table 2's hose stiffnesses weighting ρ.
+    """
+    from . import tables as paper
+
+    r2 = (paper.TABLE5_OPTIMAL["radiator.bounce"] / paper.TABLE3["radiator.bounce"][0]) ** 2
+    mu = paper.TABLE4_RATIOS["radiator.mass"]
+    ku, kl = 5.0, 12.8  # Table 2 (N/mm): upper and lower radiator hoses
+    rho = (ku * paper.TABLE4_RATIOS["radiator.hose_upper.stiffness"]
+           + kl * paper.TABLE4_RATIOS["radiator.hose_lower.stiffness"]) / (ku + kl)
+    h_over_b = (2 - r2 * mu) / (r2 * mu - rho)
+    return h_over_b / (1 + h_over_b)
+
+
+def mechanism(model: Model) -> dict[str, tuple[float, float]]:
+    """Seat and cabin-floor change (dB) of each Table 4 ratio alone, and of the radiator's and intercooler's sets."""
+    from . import tables as paper
+    from .claim import claim
+
+    out = {k: claim(model, ratios={k: r}) for k, r in paper.TABLE4_RATIOS.items()}
+    for part in ("radiator", "intercooler"):
+        out[f"{part} (all its ratios)"] = claim(model, ratios={k: r for k, r in paper.TABLE4_RATIOS.items()
+                                                               if k.startswith(part + ".")})
+    out["all (the paper's optimum)"] = claim(model)
+    return {k: (c.seat_delta_db, c.floor_delta_db) for k, c in out.items()}
+
+
+def bushing_sweep(model: Model, factors: Sequence[float] = (1.0, 1.4, 1.6, 1.8, 1.9, 2.0, 2.1, 2.2, 2.4, 2.8)
+                  ) -> list[tuple[float, float, float, float]]:
+    """(ratio, seat change dB, cabin-floor change dB, radiator bounce Hz) for the radiator bushings scaled alone."""
+    from .claim import claim
+
+    rows = []
+    for f in factors:
+        c = claim(model, ratios={"radiator.bushing.stiffness": f})
+        hz = frequencies(model.scaled({"radiator.bushing.stiffness": f}))["radiator.bounce"]
+        rows.append((float(f), c.seat_delta_db, c.floor_delta_db, hz))
+    return rows
+
+
+def section(front: ParetoFront, figure: str = "pareto.png", default: Model | None = None,
+            modal: Model | None = None) -> str:
+    """The generated Markdown section: the table, the figure, the conflicts the front shows and, given both
+    shipped models, the mechanism and the measurement that decides between them."""
+    meets = [p for p in front.points if abs(p.seat_delta_db + 9.0) <= 1.0 and p.floor_delta_db <= -7.0]
+    seat_only = [p for p in front.points if abs(p.seat_delta_db + 9.0) <= 1.0 and p.floor_delta_db > -7.0]
+    lines = [SECTION, "", "Each row refits the calibration (the better of a start from the prior and one from the previous row's geometry) with the claim's residuals "
+             "weighted as shown; weight 0 fits Tables 3 and 5 only. Errors are over the fitted modes; the figure's "
+             "distance from the claim is max(|seat change + 9 dB|, cabin-floor change + 7 dB). "
+             "Regenerate with `suv-mj calibrate --pareto`.", "", front.table(), f"![Pareto front]({figure})", ""]
+    rng = lambda v: f"{min(v):.1f}" if f"{min(v):.1f}" == f"{max(v):.1f}" else f"{min(v):.1f}-{max(v):.1f}"  # noqa: E731
+    if meets:
+        rad = [p.radiator_bounce_opt_hz for p in meets]
+        ic = [p.intercooler_bounce_opt_hz for p in meets]
+        lines.append(f"Every model of the front that meets the claim both ways (seat within 1 dB of -9 dB, cabin "
+                     f"floor <= -7 dB; {len(meets)} of {len(front.points)}) puts the optimal design's radiator "
+                     f"bounce at {rng(rad)} Hz, where Table 5 says 26.7 Hz, and its intercooler bounce at "
+                     f"{rng(ic)} Hz, where Table 5 says 28.9 Hz: its worst Table 5 error is "
+                     f"{100 * min(p.table5_max for p in meets):.1f} % or more, while Table 3 stays within "
+                     f"{100 * max(p.table3_max for p in meets):.2f} %.")
+    else:
+        lines.append("No model of the front meets the claim both ways (seat within 1 dB of -9 dB and cabin "
+                     "floor <= -7 dB).")
+    if seat_only:
+        lines += ["", "Models that reach the seat-point claim but not the cabin floor: " + "; ".join(
+            f"weight {p.weight:g}: floor {p.floor_delta_db:+.1f} dB, seat change moving by {p.seat_spread_db:.2f} dB "
+            f"under 5 cm seat moves, Table 5 worst {100 * p.table5_max:.1f} %" for p in seat_only) + "."]
+        modal_ok = [p for p in seat_only if p.table5_max <= 0.03]
+        if modal_ok and all(p.seat_spread_db > 1.0 for p in modal_ok):
+            lines.append("Those that keep Table 5 within 3 % do it with the seat near a nodal line of the floor's "
+                         "27.7 Hz shape (the seat change moves by more than 1 dB within 5 cm): the seat point "
+                         "alone fakes the claim, which is why it is measured over the cabin floor as well.")
+    share = implied_hose_share()
+    lines += ["", "Why they conflict. Above its bounce frequency the radiator moves in antiphase with the front "
+              "end it sits on, and the force of its bushings works against the engine's force through the mounts; "
+              "below it, in phase, the two add up. The paper's optimum lowers the seat level only if it puts the "
+              "radiator bounce a little above the idle frequency (27.7 Hz), and with the engine not driving the "
+              "radiator vertically (hoses with a fore-aft line of action). Table 5 puts it at 26.7 Hz, just below "
+              f"idle, and its small rise (26.7/19.4 = {26.7 / 19.4:.3f} for doubled bushings) says, with one "
+              f"degree of freedom, that the hoses carry {100 * share:.0f} % of the radiator's bounce stiffness, "
+              "i.e. hoses with a vertical line of action, which drive the radiator from the engine. Either of "
+              "these makes doubling the bushings raise the seat level instead."]
+    if default is not None:
+        lines += ["", "### The radiator bushings alone (default model)", "",
+                  "| bushing stiffness ratio | seat change (dB) | cabin-floor change (dB) | radiator bounce (Hz) |",
+                  "|---|---|---|---|"]
+        for f, seat, floor, hz in bushing_sweep(default):
+            lines.append(f"| {f:.1f} | {seat:+.2f} | {floor:+.2f} | {hz:.2f} |")
+        lines += ["", "The level falls steeply where the radiator bounce passes 1-2 Hz above the idle frequency: "
+                  "the paper's optimum sits on the flank of that notch, so the 9 dB hangs on the bushing "
+                  "stiffness to within a few per cent."]
+    if default is not None and modal is not None:
+        from .discriminate import decisive, table
+
+        md, mm = mechanism(default), mechanism(modal)
+        lines += ["", "### Mechanism: each of Table 4's ratios alone (seat / cabin-floor change, dB)", "",
+                  "| change | default (claim) | modal |", "|---|---|---|"]
+        for k in md:
+            lines.append(f"| {k} | {md[k][0]:+.2f} / {md[k][1]:+.2f} | {mm[k][0]:+.2f} / {mm[k][1]:+.2f} |")
+        single = [k for k in md if "(" not in k]
+        matter = [k for k in single if abs(md[k][0]) >= 1.0]
+        small = [k for k in single if abs(md[k][0]) < 1.0]
+        lines += ["", "Design guide (default model): what matters is "
+                  + (", ".join(f"{k} ({md[k][0]:+.1f} dB alone)" for k in matter) or "no single change")
+                  + "; each of the others moves the seat level by less than 1 dB alone ("
+                  + ", ".join(small) + "). The mechanism is the radiator as a vibration absorber on the front "
+                  "end: its bushings set its bounce frequency relative to the idle frequency, its hoses (fore-aft "
+                  "in this geometry) no longer feed engine motion into it, and the intercooler, already near the "
+                  "idle frequency, adds little."]
+        lines += ["", "### The measurement that decides between the two models", "",
+                  "Predictions of the default (`models/suv_idle.toml`) and the modal-only model "
+                  "(`models/suv_idle_modal.toml`), present design at idle unless stated:", "",
+                  table(default, modal)]
+        k, va, vb = decisive(default, modal)
+        lines += [f"The decisive one: the {k} — {va:.1f} dB in the default, {vb:.1f} dB in the modal model, "
+                  f"{abs(va - vb):.1f} dB apart. Two accelerometers at idle measure it (a level difference, so "
+                  "neither the unpublished share of the gas torque nor the dB reference enters). A static "
+                  "stiffness test of a radiator hose along x and along z tells the same story: the default "
+                  "puts nearly all of its stiffness along x, the modal model all along z."]
+    return "\n".join(lines) + "\n"
+
+
+def write_front(model: Model, calib: Calibration, folder, *, write_models: bool = True, modal: Model | None = None,
+                progress: Callable[[str], None] | None = None, front: ParetoFront | None = None) -> dict:
+    """Sweep (``pareto``), save it in the run ``folder``; with ``write_models`` also next to the calibration file
+    (``pareto.json``, ``pareto.png``) and as the generated section of its CALIBRATION notes.
+
+    ``modal``: the second model, for the mechanism and deciding-measurement tables; ``front``: an existing
+    sweep to write instead of running one.
+    """
+    from ..util.io import atomic_write_text
+
+    front = pareto(model, calib, progress=progress) if front is None else front
+    text_of = lambda: section(front, default=model, modal=modal)  # noqa: E731
+    here = Path(calib.source).parent
+    with folder:
+        front.save(folder.path / "pareto.json")
+        atomic_write_text(folder.path / "pareto.md", text_of())
+        front.plot().savefig(folder.path / "pareto.png", dpi=110)
+    written = []
+    if write_models:
+        front.save(here / "pareto.json")
+        front.plot().savefig(here / "pareto.png", dpi=110)
+        notes = calibration_notes(calib.source)
+        text = notes.read_text() if notes.exists() else ""
+        text = text[: text.index(SECTION)] if SECTION in text else text
+        atomic_write_text(notes, text.rstrip("\n") + "\n\n" + text_of())
+        written = [str(here / "pareto.json"), str(here / "pareto.png"), str(notes)]
+    return {"table": front.table(), "written": written, "run_dir": str(folder.target),
+            "points": front.to_json()["points"]}
+
+
+def _summary(model: Model, calib: Calibration) -> dict[str, str]:
+    from .claim import cabin_floor, claim
+
+    m = model
+    r3, r5 = (np.expm1(r) for r in _target_residuals(m))
+    t3, t5 = calib.targeted()
+    c = claim(m)
+    opt = frequencies(optimal_design(m))
+    return {"present seat level (dB)": f"{c.seat_db:.2f}",
+            "present cabin-floor level (dB)": f"{cabin_floor(m).level_db:.2f}",
+            "paper's optimum: seat change (dB)": f"{c.seat_delta_db:+.2f}",
+            "paper's optimum: cabin-floor change (dB)": f"{c.floor_delta_db:+.2f}",
+            "seat change under 5 cm seat moves, spread (dB)": f"{c.seat_spread_db:.2f}",
+            "worst Table 3 error, fitted modes": f"{100 * np.max(np.abs(r3[t3])):.2f} %",
+            "worst Table 5 error, fitted modes": f"{100 * np.max(np.abs(r5[t5])):.2f} %",
+            "optimum radiator / intercooler bounce (Table 5: 26.7 / 28.9 Hz)":
+                f"{opt['radiator.bounce']:.1f} / {opt['intercooler.bounce']:.1f} Hz",
+            **_studies_summary(m)}
+
+
+def _studies_summary(model: Model) -> dict[str, str]:
+    """Our optimum, the sensitivity ranking and the ODS of ``model``: the blind predictions the two calibrations
+    make differently (the paper's own ranking and ODS are not targets)."""
+    from ..analyses.ods import operating_deflection
+    from ..dynamics.parametric import ParametricSystem
+    from ..studies import doe, optimize
+
+    ps = ParametricSystem.build(model)
+    o = optimize.run(model, confirm=False, progress=False, ps=ps)
+    anova = doe.run(model, progress=False, ps=ps).factorial_anova
+    top = sorted(zip(anova.factors, anova.share_percent), key=lambda t: -t[1])[:3]
+    ods = operating_deflection(model, ps.system())
+    parts = ("powertrain", "radiator", "intercooler")
+    moving = max(parts, key=lambda b: ods.bodies[b].peak_amplitude_m)
+    floor = ods.bodies["floor"]
+    return {"our optimum in Table 4's box: seat change (dB)": f"{o.delta_db:+.2f}",
+            "sensitivity ranking, full-factorial ANOVA (top 3, share)":
+                "<br>".join(f"`{k}` {v:.0f} %" for k, v in top),
+            "ODS at idle: floor (largest segment, dominant motion, peak)":
+                f"{floor.segment}, {floor.dominant_motion}, {1e6 * floor.peak_amplitude_m:.2f} µm",
+            "ODS at idle: the front-end part moving most (dominant motion, peak)":
+                f"{moving}, {ods.bodies[moving].dominant_motion}, {1e6 * ods.bodies[moving].peak_amplitude_m:.2f} µm"}
+
+
+def report_section(models_dir: str | Path | None = None, samples: int = 40) -> str:
+    """Markdown for the reproduction report: the two shipped calibrations side by side, the Pareto front, and
+    the spread of the claim over ``samples`` geometries that keep the default's fitted modes in tolerance."""
+    from ..model import DEFAULT_MODEL_PATH, load
+
+    here = Path(models_dir) if models_dir is not None else DEFAULT_MODEL_PATH.parent
+    pairs = {"default (claim)": ("suv_idle.toml", "calibration.toml"),
+             "modal only": ("suv_idle_modal.toml", "calibration_modal.toml")}
+    cols = {}
+    from ..calibration.calibrate import load_calibration
+
+    for name, (mf, cf) in pairs.items():
+        cols[name] = _summary(load(here / mf), load_calibration(here / cf))
+    lines = ["## The design claim: two calibrations", "",
+             "The paper's optimum lowers the seat level by 9 dB in its model. `models/suv_idle.toml` (default) is "
+             "calibrated to that claim beside Tables 3 and 5; `models/suv_idle_modal.toml` to the tables only "
+             "(details, mechanism and the measurement that decides between them: "
+             "[CALIBRATION.md](../models/CALIBRATION.md)).", "",
+             "| | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for k in next(iter(cols.values())):
+        lines.append(f"| {k} | " + " | ".join(c[k] for c in cols.values()) + " |")
+    if (here / "pareto.json").exists():
+        lines += ["", "Pareto front between the modal tables and the claim (`suv-mj calibrate --pareto`):", "",
+                  ParetoFront.load(here / "pareto.json").table()]
+    if samples:
+        from ..calibration.calibrate import uncertainty
+
+        calib = load_calibration(here / "calibration.toml")
+        res = uncertainty(load(here / "suv_idle.toml"), calib, samples)
+        lines += ["", "How firmly the tables hold the claim: geometries around the default that keep every fitted "
+                  f"mode in tolerance (`suv-mj calibrate --uncertainty`, all {len(calib.parameters)} parameters):",
+                  "", res.table()]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,591 @@
+"""Rerun recordings (.rrd) of a run: the vehicle in 3D, signals, seat spectrum, mode shapes and the ODS, with a layout.
+
+One recording holds, on the ``sim_time`` timeline, the bodies (boxes) and connectors (lines coloured by kind)
+moving with the simulated motion magnified by a stated factor, the gas torque, the seat acceleration and the
+vertical force each path carries into the floor; as static data the seat spectrum with the idle frequency
+marked and the mode list; on the ``mode_phase`` timeline (one cycle in :data:`PHASE_FRAMES` frames) every mode
+shape and the operating deflection shape at the idle frequency. A stored blueprint lays these out.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..dynamics import linear, mjcf, spectrum
+from ..analyses import modeid, ods
+from ..model import BODY_NAMES, Model
+from ..dynamics.simulate import HarmonicRun
+
+__all__ = ["save_idle_recording", "DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "MODE_TIMELINE", "PHASE_FPS", "PHASE_FRAMES",
+           "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
+           "body_poses", "connector_anchors", "find_recording", "floor_forces", "open_viewer", "quaternions_xyzw",
+           "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
+
+TIMELINE = "sim_time"
+MODE_TIMELINE = "mode_phase"
+#: Frames per animated cycle of a mode shape or of the ODS.
+PHASE_FRAMES = 24
+#: Peak displacement (m) of the most-moving measurement point in the mode-shape and ODS animations.
+DISPLAY_AMPLITUDE = 0.15
+#: Path name of each connector kind that ends on the floor (hoses join powertrain to radiator/intercooler).
+FORCE_PATHS = {"mount": "mounts", "bushing": "bushings", "suspension": "suspension"}
+#: The file name of the recording in a run folder.
+RECORDING_NAME = "recording.rrd"
+#: Playback speed stored in the blueprint (fraction of real time).
+PLAYBACK_SPEED = 0.05
+#: Seconds a viewer takes to play one cycle of a mode or of the ODS on the ``mode_phase`` timeline.
+MODE_CYCLE_S = 2.0
+#: Frame rate stored for the sequence timeline ``mode_phase``: the viewer plays fps × speed frames a second, and
+#: the one speed that slows ``sim_time`` to 1/20 would otherwise freeze the modes (0.6 frames/s at 12 FPS).
+PHASE_FPS = PHASE_FRAMES / (MODE_CYCLE_S * PLAYBACK_SPEED)
+#: Lowest level drawn in the spectrum plot, below its peak (dB).
+SPECTRUM_RANGE_DB = 100.0
+SPECTRUM_MAX_HZ = 100.0  # the band a reviewer needs: rigid modes to a few idle harmonics
+
+_KIND_LABEL = {"mount": "powertrain mounts", "bushing": "radiator/intercooler bushings", "hose": "hoses",
+               "suspension": "suspension"}
+#: Where each body's name is written, in half box sizes from its centre: the front end is crowded, so the labels
+#: go to faces that the front-three-quarter camera sees apart (above the powertrain, in front of the coolers,
+#: on the floors' left sides).
+_LABEL_AT = {"powertrain": np.array([0.0, 0.0, 1.15]), "radiator": np.array([1.0, 0.0, 1.2]),
+             "intercooler": np.array([1.0, 0.0, -1.4]), "front_floor": np.array([0.0, 1.0, -1.0]),
+             "middle_floor": np.array([0.0, 1.0, 1.0]), "rear_floor": np.array([0.0, 1.0, 1.0])}
+_SOLID = {"powertrain", "radiator", "intercooler"}  # floors drawn see-through so connectors and seat stay visible
+
+
+class RecordingError(ValueError):
+    """A path that is not a recording or a run folder holding one."""
+
+
+# ------------------------------------------------------------------------------------------------ kinematics
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """Magnified 3D geometry for each row of a qpos array.
+
+    ``poses`` ``{body: (translation (n,3) m, rotation vector (n,3) rad)}`` of each body's mass centre;
+    ``connectors`` (n, m, 2, 3) end points a, b (m), on ``body_a`` and ``body_b``, of the m connector instances
+    ``connector_names`` (``<connector key>.<i>``) of kinds ``connector_kinds``; ``seat`` (n, 3) position (m) of the
+    seat site.
+    Displacements and rotations relative to rest are multiplied by ``magnification``.
+    """
+
+    poses: dict
+    connectors: np.ndarray
+    connector_names: tuple[str, ...]
+    connector_kinds: tuple[str, ...]
+    seat: np.ndarray
+    magnification: float
+
+
+def connector_anchors(model: Model) -> tuple[np.ndarray, tuple[tuple[str, str], ...]]:
+    """Where each connector instance is drawn at rest: a point on each of the two bodies it joins.
+
+    A connector acts at one point along its line of action; the model gives no second attachment. Each end is
+    drawn at the point of its body's box nearest to the connector's point (the point itself when it lies inside
+    the box), so the line visibly runs from one body to the other; an end on the ground sits where the line of
+    action meets the ground plane z = 0. Returns the end points (m, 2, 3) in metres (ends a, b on ``body_a``,
+    ``body_b``) and the two body names of each instance.
+    """
+    pts, owners = [], []
+    for c in model.connectors:
+        for p, e in zip(c.points, c.directions):
+            ends = []
+            for body in (c.body_a, c.body_b):
+                if body in model.bodies:
+                    b = model.bodies[body]
+                    ends.append(np.clip(p, b.com - b.size / 2, b.com + b.size / 2))
+                else:  # the ground: follow the line of action down to z = 0 (straight down if it is horizontal)
+                    ends.append(p - p[2] / e[2] * e if abs(e[2]) > 1e-9 else np.array([p[0], p[1], 0.0]))
+            pts.append(ends)
+            owners.append((c.body_a, c.body_b))
+    return np.array(pts, float), tuple(owners)
+
+
+def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, mj_model=None) -> Scene:
+    """Body poses, connector end points and the seat for each row of ``qpos`` (m, rad), magnified about rest.
+
+    MuJoCo's own forward kinematics (``mj_kinematics``) places every body and site; the magnification is
+    applied afterwards, so the scene is the true (µm) motion scaled up, not a linearisation of it. Each
+    connector is drawn between its :func:`connector_anchors`, each end carried by its own body.
+    ``mj_model`` (compiled from ``model``) saves a compile when several scenes are built.
+    """
+    import mujoco
+
+    mjm = mjcf.compile_model(model) if mj_model is None else mj_model
+    data = mujoco.MjData(mjm)
+    names = tuple(f"{c.key}.{i}" for c in model.connectors for i in range(c.count))
+    kinds = tuple(c.kind for c in model.connectors for _ in range(c.count))
+    anchors, owners = connector_anchors(model)
+    end_body = np.array([[mjm.body(b).id if b in model.bodies else 0 for b in pair] for pair in owners])  # 0: world
+    seat_id = mjm.site("seat").id
+    mujoco.mj_kinematics(mjm, data)
+    rest_seat = data.site_xpos[seat_id].copy()
+    rot0 = data.xmat[end_body].reshape(*end_body.shape, 3, 3)
+    local = np.einsum("mekj,mek->mej", rot0, anchors - data.xpos[end_body])  # anchors in their bodies' frames
+    ids = {b: mjm.body(b).id for b in BODY_NAMES}
+    n = len(qpos)
+    poses = {b: (np.empty((n, 3)), np.empty((n, 3))) for b in BODY_NAMES}
+    ends = np.empty((n, *anchors.shape))
+    seat = np.empty((n, 3))
+    rotvec = np.empty(3)
+    for k, q in enumerate(qpos):
+        data.qpos[:] = q
+        mujoco.mj_kinematics(mjm, data)
+        for b, i in ids.items():
+            com = model.bodies[b].com
+            poses[b][0][k] = com + magnification * (data.xpos[i] - com)
+            mujoco.mju_quat2Vel(rotvec, data.xquat[i], 1.0)
+            poses[b][1][k] = magnification * rotvec
+        rot = data.xmat[end_body].reshape(*end_body.shape, 3, 3)
+        ends[k] = data.xpos[end_body] + np.einsum("mejk,mek->mej", rot, local)
+        seat[k] = data.site_xpos[seat_id]
+    ends = anchors + magnification * (ends - anchors)
+    seat = rest_seat + magnification * (seat - rest_seat)
+    return Scene(poses, ends, names, kinds, seat, magnification)
+
+
+def body_poses(model: Model, qpos: np.ndarray, magnification: float):
+    """Magnified global poses of the six bodies for each row of ``qpos``.
+
+    Returns ``{body: (translation (n,3) m, rotation-vector (n,3) rad)}``: displacement and rotation
+    relative to rest multiplied by ``magnification``, so that µm motions are visible.
+    """
+    return scene_kinematics(model, qpos, magnification).poses
+
+
+def floor_forces(model: Model, sys: linear.LinearSystem, qpos: np.ndarray, qvel: np.ndarray) -> dict[str, np.ndarray]:
+    """Vertical force (N, +z up) each path carries into the floor, for each row of ``qpos``/``qvel``.
+
+    A connector's tension is k·ΔL + c·dΔL/dt (MuJoCo's tendon force with the opposite sign), with ΔL = J q
+    from the linear connector rows. It pulls its ``body_a`` end along the unit vector a→b and its ``body_b``
+    end back; the floor is ``body_a`` of mounts and bushings and ``body_b`` of the suspension springs.
+    Returns ``{"mounts", "bushings", "suspension"}`` → (n,).
+    """
+    out = {p: np.zeros(len(qpos)) for p in FORCE_PATHS.values()}
+    for c in model.connectors:
+        if c.kind not in FORCE_PATHS:
+            continue
+        sign = 1.0 if c.body_a in ods.FLOOR_SEGMENTS else -1.0 if c.body_b in ods.FLOOR_SEGMENTS else 0.0
+        for i in range(c.count):
+            row = sys.connector_rows[f"{c.key}.{i}"]
+            tension = c.stiffness * (qpos @ row) + c.damping * (qvel @ row)
+            out[FORCE_PATHS[c.kind]] += sign * c.directions[i][2] * tension
+    return out
+
+
+def quaternions_xyzw(rotvec: np.ndarray) -> np.ndarray:
+    """Unit quaternions (n, 4), Rerun's x, y, z, w order, of rotation vectors (n, 3) rad."""
+    angle = np.linalg.norm(rotvec, axis=1)
+    axis = np.divide(rotvec, angle[:, None], out=np.zeros_like(rotvec), where=angle[:, None] > 0)
+    return np.column_stack([axis * np.sin(angle / 2)[:, None], np.cos(angle / 2)])
+
+
+def rigid_transforms(com: np.ndarray, translation: np.ndarray, rotvec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rerun ``Transform3D`` (translation (n,3), quaternion xyzw (n,4)) moving a box drawn at rest about ``com``.
+
+    x' = R x + t with t = c' − R·com puts the mass centre at ``translation`` c' and turns the box about it.
+    """
+    rotvec = np.asarray(rotvec, float)
+    com = np.asarray(com, float)
+    angle = np.linalg.norm(rotvec, axis=1)[:, None]
+    k = np.divide(rotvec, angle, out=np.zeros_like(rotvec), where=angle > 0)
+    # Rodrigues: R c = c cos θ + (k × c) sin θ + k (k·c)(1 − cos θ), for every row at once (numpy, no scipy)
+    rc = com * np.cos(angle) + np.cross(k, com) * np.sin(angle) + k * (k @ com)[:, None] * (1 - np.cos(angle))
+    return translation - rc, quaternions_xyzw(rotvec)
+
+
+# ------------------------------------------------------------------------------------------------ logging
+def _rgb(rgba) -> list[int]:
+    return [int(round(255 * float(x))) for x in rgba]
+
+
+def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels: bool, extra=()) -> None:
+    """Log a scene under ``root``: the bodies as boxes, the connectors as lines coloured by kind, the seat.
+
+    Each box is drawn at rest (static) and moved by its entity's Transform3D (temporal), so that on any other
+    timeline it stays at rest instead of collapsing to the origin. Few entities per scene on purpose: every
+    static chunk costs about 1.6 kB in the file.
+    """
+    import rerun as rr
+
+    rec.log(root, rr.ViewCoordinates.RIGHT_HAND_Z_UP, *extra, static=True)
+    for name in BODY_NAMES:
+        body = model.bodies[name]
+        fill = "Solid" if name in _SOLID else "TransparentFillMajorWireframe"
+        colour = _rgb(mjm.geom_rgba[mjm.geom(f"{name}.box").id])
+        rec.log(f"{root}/{name}", rr.Boxes3D(centers=[body.com], half_sizes=[body.size / 2], colors=[colour],
+                                             fill_mode=fill), static=True)
+        if labels:  # a child entity, so the label rides on the body's transform, off the crowded box centres
+            rec.log(f"{root}/{name}/label", rr.Points3D([body.com + _LABEL_AT[name] * body.size / 2], radii=[0.01],
+                                                        colors=[colour], labels=[name], show_labels=True),
+                    static=True)
+        t, q = rigid_transforms(body.com, *scene.poses[name])
+        rec.send_columns(f"{root}/{name}", indexes=index, columns=rr.Transform3D.columns(translation=t, quaternion=q))
+    tendons = [mjm.tendon(c).id for c in scene.connector_names]  # MuJoCo 4's views hide rgba/width: use the arrays
+    rec.log(f"{root}/connectors", rr.LineStrips3D.from_fields(
+        colors=[_rgb(mjm.tendon_rgba[t]) for t in tendons], radii=[float(mjm.tendon_width[t]) for t in tendons],
+        labels=list(scene.connector_names), show_labels=False), static=True)
+    n, m = scene.connectors.shape[:2]
+    rec.send_columns(f"{root}/connectors", indexes=index,
+                     columns=rr.LineStrips3D.columns(strips=scene.connectors.reshape(n * m, 2, 3)).partition([m] * n))
+    rec.log(f"{root}/seat", rr.Points3D.from_fields(colors=[[230, 20, 20]], radii=[0.03], labels=["seat"]),
+            static=True)
+    rec.send_columns(f"{root}/seat", indexes=index, columns=rr.Points3D.columns(positions=scene.seat))
+
+
+def _mode_table(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) -> str:
+    """The mode table as monospaced text: it fits a small view, where markdown headings and tables do not."""
+    from ..paper.tables import TABLE3
+
+    f = model.excitation.frequency
+    contrib = linear.modal_contributions(sys, md, f)
+    total = abs(contrib.sum())  # as energy.py: |mode's term| / |seat response|
+    lines = [f"{'mode':18s} {'Hz':>6s} {'zeta':>6s} {'paper':>6s} {'|share|':>7s} {'phase':>6s}"]
+    for k in np.argsort(md.frequency_hz):
+        paper = TABLE3.get(ids[k], (None, None))[0]
+        lines.append(f"{ids[k]:18s} {md.frequency_hz[k]:6.2f} {md.damping_ratio[k]:6.3f} "
+                     f"{'' if paper is None else f'{paper:.1f}':>6s} {100 * abs(contrib[k]) / total:6.1f}% "
+                     f"{np.degrees(np.angle(contrib[k] / contrib.sum())):+5.0f}°")
+    lines += ["", f"share: complex contribution to the seat response at",
+              f"{f:g} Hz, relative to the total; the terms partly cancel,",
+              "so the |share| column adds up to more than 100 %.",
+              "Hz: undamped (eq. 26); paper: Table 3, simulated."]
+    return "\n".join(lines)
+
+
+def _mode_rows_json(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) -> list[dict]:
+    """The mode table's rows as values (stored beside the text, so that a reader need not parse it)."""
+    from ..paper.tables import TABLE3
+
+    contrib = linear.modal_contributions(sys, md, model.excitation.frequency)
+    rel = contrib / contrib.sum()
+    return [{"id": ids[k], "frequency_hz": float(md.frequency_hz[k]), "damping_ratio": float(md.damping_ratio[k]),
+             "paper_hz": TABLE3.get(ids[k], (None, None))[0], "share_percent": float(100 * abs(rel[k])),
+             "share_phase_deg": float(np.degrees(np.angle(rel[k])))} for k in np.argsort(md.frequency_hz)]
+
+
+def _camera(model: Model):
+    """A front-three-quarter eye (front left, above) aimed at the front end: powertrain, radiator, intercooler."""
+    import rerun.blueprint as rrb
+
+    front = [model.bodies[b] for b in ("powertrain", "radiator", "intercooler", "front_floor")]
+    lo = np.min([b.com - b.size / 2 for b in front], axis=0)
+    hi = np.max([b.com + b.size / 2 for b in front], axis=0)
+    target = (lo + hi) / 2
+    # +x is forward and +y left: stand ahead and to the left of the front end, about 3 m away, 30° above.
+    eye = target + 2.3 * np.array([np.cos(np.radians(35)), np.sin(np.radians(35)), 0.6])
+    return rrb.EyeControls3D(position=eye.tolist(), look_target=target.tolist(), eye_up=[0.0, 0.0, 1.0])
+
+
+def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnification: float, frequency_hz: float,
+              model: Model | None = None, force_range: tuple[float, float] | None = None, active: str | None = None):
+    """The stored layout: 3D tabs (run, ODS, each mode) over the mode table and notes; signals and spectrum right.
+
+    ``modes``: (entity path, view name) per mode, in the order the tabs should appear. ``model`` places the
+    3D camera (front three-quarter view of the front end); ``force_range`` (N) the force plot's y axis, with
+    room above the data for its legend. The side panels start collapsed; ``mode_phase`` plays one cycle in
+    :data:`MODE_CYCLE_S` s at the speed that slows ``sim_time`` to :data:`PLAYBACK_SPEED`. ``active`` (``"/ods"``
+    or a mode's path) opens that tab instead of the idle run, playing on ``mode_phase`` (for screenshots).
+    """
+    import rerun.blueprint as rrb
+
+    tabs = ["/vehicle", "/ods", *(path for path, _ in modes)]
+    on_modes = active is not None and active != "/vehicle"
+    eye = {"eye_controls": _camera(model)} if model is not None else {}
+    scenes = rrb.Tabs(
+        rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion x{magnification:g}, timeline {TIMELINE})",
+                          **eye),
+        rrb.Spatial3DView(origin="/ods", name=f"ODS {frequency_hz:g} Hz (x{ods_magnification:.0f}, "
+                                              f"timeline {MODE_TIMELINE})", **eye),
+        *[rrb.Spatial3DView(origin=path, name=f"{name} (timeline {MODE_TIMELINE})", **eye) for path, name in modes],
+        active_tab=tabs.index(active) if active else 0, name="3D")
+    notes = rrb.Horizontal(
+        rrb.TextDocumentView(origin="/modes", contents="$origin", name="Mode table",
+                             format_options=rrb.archetypes.TextDocumentFormat(monospace=True, word_wrap=False)),
+        rrb.TextDocumentView(origin="/info", name="About this recording"), column_shares=[3, 2])
+    left = rrb.Vertical(scenes, notes, row_shares=[3, 2])
+    hidden = rrb.PlotLegend(visible=False)  # one series each: the title names it
+    right = rrb.Vertical(
+        rrb.TimeSeriesView(origin="/signals/seat_accel_z", name="Seat vertical acceleration (m/s²)",
+                           plot_legend=hidden),
+        rrb.TimeSeriesView(origin="/signals/gas_torque", name="Gas torque (N·m)", plot_legend=hidden),
+        rrb.TimeSeriesView(origin="/forces", name="Vertical force into the floor by path (N)",
+                           plot_legend=rrb.PlotLegend("RightTop"),
+                           **({"axis_y": rrb.ScalarAxis(range=force_range)} if force_range else {})),
+        rrb.Spatial2DView(origin="/spectrum", name=f"Seat spectrum, last window (dB re 1 µm/s² rms, Hz); idle "
+                                                   f"{frequency_hz:g} Hz in red",
+                          visual_bounds=rrb.VisualBounds2D(x_range=[-14.0, SPECTRUM_MAX_HZ + 6],
+                                                           y_range=[-_SPECTRUM_SCALE * SPECTRUM_RANGE_DB - 9, 7.0])),
+    )
+    return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[3, 2]),
+                         rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
+                         rrb.TimePanel(state="collapsed", timeline=MODE_TIMELINE if on_modes else TIMELINE,
+                                       playback_speed=PLAYBACK_SPEED, fps=PHASE_FPS, loop_mode="all",
+                                       **({"play_state": "playing"} if on_modes else {})))
+
+
+_SPECTRUM_SCALE = 0.32  # plot units per dB: 100 Hz wide, 32 units high for 100 dB
+
+
+def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, reference: float, idle_hz: float) -> None:
+    """The seat spectrum in dB as a 2D plot (BarChartView has no log axis, axis titles or series names).
+
+    Plot coordinates: x in Hz, y = −(level − floor)·scale (2D views point y down); line widths in UI points
+    (negative radii), so that they do not grow when the view is maximised. The levels themselves are
+    stored as values beside the drawing (``frequency_hz``, ``level_db``, ``unit``).
+    """
+    import rerun as rr
+
+    level = np.array([spectrum.level_db(max(a, 1e-300), reference) for a in amplitude])  # rms, as the seat level
+    top = 10 * np.ceil(level.max() / 10)
+    floor = top - SPECTRUM_RANGE_DB
+    y = -_SPECTRUM_SCALE * (np.clip(level, floor, None) - floor)
+    unit = f"dB re {reference * 1e6:g} µm/s² (rms)"
+    grey, h = [150, 150, 150], _SPECTRUM_SCALE * SPECTRUM_RANGE_DB
+    rec.log("spectrum/seat_accel_z", rr.LineStrips2D([np.column_stack([frequency_hz, y])], colors=[[90, 140, 230]],
+                                                     radii=[-1.5], labels=["seat z (dB)"]),
+            rr.AnyValues(frequency_hz=frequency_hz, level_db=level, unit=unit), static=True)
+    idle = int(np.argmin(np.abs(frequency_hz - idle_hz)))
+    rec.log("spectrum/idle_frequency", rr.LineStrips2D([[[idle_hz, 0.0], [idle_hz, -h]]], colors=[[230, 20, 20]],
+                                                       radii=[-1.5]),
+            rr.Points2D([[idle_hz, y[idle]]], colors=[[230, 20, 20]], radii=[-4.0],
+                        labels=[f"idle {idle_hz:g} Hz: {level[idle]:.1f} dB"], show_labels=True),
+            rr.AnyValues(frequency_hz=[float(frequency_hz[idle])], level_db=[float(level[idle])], unit=unit),
+            static=True)
+    xt = np.arange(0, SPECTRUM_MAX_HZ + 1, 20)
+    yt = np.arange(floor, top + 1, 20)
+    frame = [[[0, -h], [0, 0], [SPECTRUM_MAX_HZ, 0]]]  # left and bottom axes (y = 0 is the floor level)
+    ticks = [[[x, 0], [x, -h]] for x in xt[1:]] + [[[0, -_SPECTRUM_SCALE * (v - floor)],
+                                                    [SPECTRUM_MAX_HZ, -_SPECTRUM_SCALE * (v - floor)]] for v in yt[1:]]
+    rec.log("spectrum/axes", rr.LineStrips2D(frame + ticks, colors=[grey] + [[70, 70, 70]] * len(ticks),
+                                             radii=[-1.0] + [-0.5] * len(ticks)), static=True)
+    rec.log("spectrum/axes/labels", rr.Points2D(
+        [[x, 3.0] for x in xt] + [[-7.0, -_SPECTRUM_SCALE * (v - floor)] for v in yt],
+        radii=[0.01], colors=[grey],
+        labels=[f"{x:g}" for x in xt[:-1]] + [f"{xt[-1]:g} Hz"] + [f"{v:g}" for v in yt], show_labels=True),
+        static=True)
+    rec.log("spectrum/axes/unit", rr.Points2D([[-7.0, -h - 4.0]], radii=[0.01], colors=[grey], labels=["dB"],
+                                              show_labels=True), static=True)
+
+
+def _without_pandas(fn):
+    """Run ``fn`` with pandas hidden from pyarrow unless it is loaded already.
+
+    pyarrow imports pandas (about 0.3 s, more than the rest of the recording) the first time Rerun converts a
+    Python list, only to ask whether it is a DataFrame; nothing logged here is. pyarrow then remembers "no
+    pandas" for implicit checks only: an explicit pandas conversion later retries the import and succeeds.
+    """
+    import functools
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        if "pandas" in sys.modules:
+            return fn(*args, **kwargs)
+        sys.meta_path.insert(0, _NoPandas)
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            sys.meta_path.remove(_NoPandas)
+
+    return wrapper
+
+
+class _NoPandas:
+    """An import finder under which ``import pandas`` raises ImportError (Cython's import reads a ``None`` in
+    ``sys.modules`` as the module itself, so a finder is the way to say "not installed")."""
+
+    @staticmethod
+    def find_spec(name, path=None, target=None):
+        if name == "pandas" or name.startswith("pandas."):
+            raise ModuleNotFoundError(f"No module named {name!r} (hidden while recording)", name=name)
+        return None
+
+
+@_without_pandas
+def save_idle_recording(result, folder: str | Path) -> Path:
+    """``recording.rrd`` of an idle result (:class:`~suv_mj.analyses.idle_run.IdleResult`) in ``folder``: the
+    recorder ``IdleResult.save`` takes, so that ``suv-mj idle``'s run folder holds the recording."""
+    return record_run(result.model, result.run, Path(folder) / RECORDING_NAME, context=result.context)
+
+
+def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnification: float = 2000.0,
+               frame_stride: int = 4, system: linear.LinearSystem | None = None, context=None) -> Path:
+    """Write ``run`` as a Rerun recording at ``path`` (atomically), with its blueprint.
+
+    Parameters
+    ----------
+    model : Model
+        The model that ran (bodies, connectors, seat, the dB reference).
+    run : HarmonicRun
+        The time-domain run to record.
+    path : str or Path
+        The ``.rrd`` file to write.
+    magnification : float
+        Factor applied to displacements and rotations in the 3D scene of the run (stated in the recording).
+    frame_stride : int
+        Log every n-th step in the 3D scene (the signals are logged at every step).
+    system : LinearSystem, optional
+        :func:`suv_mj.dynamics.linear.linearize` of ``model``, for the path forces, modes and ODS (computed if not given).
+    context : AnalysisContext, optional
+        :class:`suv_mj.analyses.context.AnalysisContext` of ``model``: its compiled model, linear system, modes and ids
+        are used instead of building them here.
+    """
+    import rerun as rr
+
+    if system is None:
+        system = context.system if context is not None else linear.linearize(model)
+    sys_ = system
+    mjm = context.mj_model if context is not None else mjcf.compile_model(model)
+    path = Path(path)
+    f = run.frequency_hz
+    window = model.solver.window_periods * model.solver.steps_per_period
+
+    # Modes and ODS first: their names and scale factors go into the blueprint and the info text.
+    same = context is not None and context.system is sys_  # the context's modes belong to this system
+    md = context.modes if same else linear.modes(sys_)
+    ids = context.mode_ids if same else modeid.identify(model, sys_, md)
+    jac = np.stack([ods.point_jacobian(model, sys_, b, p) for b in BODY_NAMES
+                    for p in model.bodies[b].measurement_points])  # (points, 3, 13)
+    theta = 2 * np.pi * np.arange(PHASE_FRAMES) / PHASE_FRAMES
+    deflection = ods.operating_deflection(model, sys_, frequency_hz=f)
+    peak_ods = max(b.peak_amplitude_m for b in deflection.bodies.values())
+    ods_mag = DISPLAY_AMPLITUDE / peak_ods
+    order = np.argsort(md.frequency_hz)
+    mode_views = [(f"/modes/{ids[k]}", f"{ids[k]} {md.frequency_hz[k]:.2f} Hz") for k in order]
+
+    with recording_file(path, "suv_mj") as (rec, tmp):
+        qvel = run.qvel if run.qvel is not None else np.gradient(run.qpos, run.dt, axis=0)
+        forces = floor_forces(model, sys_, run.qpos, qvel)
+        peak = float(max(np.max(np.abs(v)) for v in forces.values()))
+        rec.save(tmp, default_blueprint=blueprint(mode_views, magnification, ods_mag, f, model=model,
+                                                  force_range=(-1.1 * peak, 2.0 * peak)))
+        rec.send_property("suv_mj", rr.AnyValues(magnification=magnification, ods_magnification=ods_mag,
+                                                 mode_display_amplitude_m=DISPLAY_AMPLITUDE, frequency_hz=f,
+                                                 seat_level_db=run.level_db, model_digest=model.digest))
+        rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log("info", rr.TextDocument(
+            f"# suv-mj idle run at {f:g} Hz\n\n"
+            f"- **3D motion magnified x{magnification:g}** (`vehicle`, timeline `{TIMELINE}`: one frame every "
+            f"{frame_stride} of the {len(run.time)} steps of {run.dt * 1e3:.3g} ms; signals at every step).\n"
+            f"- Seat level {run.level_db:.2f} dB re {model.seat.level_reference:g} m/s² ({run.message}).\n"
+            f"- ODS at {f:g} Hz (`ods`): linear steady state under the same gas torque, magnified "
+            f"x{ods_mag:.4g} (largest point {peak_ods * 1e6:.3g} µm → {DISPLAY_AMPLITUDE * 1e3:g} mm); "
+            f"modes (`modes/<id>`) scaled to {DISPLAY_AMPLITUDE * 1e3:g} mm. Both animate one cycle on the "
+            f"`{MODE_TIMELINE}` timeline (one cycle in {MODE_CYCLE_S:g} s): pick it in the time panel at the "
+            f"bottom and press play.\n"
+            f"- Connectors: orange mounts, green bushings, blue hoses, purple suspension.\n"
+            f"- Forces: vertical force (N, +up) each path carries into the floor.\n"
+            f"- Model digest {model.digest[:16]} ({Path(model.source).name}).", media_type="text/markdown"),
+            static=True)
+
+        t = run.time
+        times = [rr.TimeColumn(TIMELINE, duration=t)]
+        for entity, values, name, colour in (("signals/gas_torque", run.drive, "gas torque (N·m)", [90, 90, 90]),
+                                             ("signals/seat_accel_z", run.seat_accel[:, 2], "seat z (m/s²)",
+                                              [220, 40, 40])):
+            rec.log(entity, rr.SeriesLines(names=[name], colors=[colour]), static=True)
+            rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=values))
+        # One entity, one series per path: a row of three scalars costs less than three rows (about 30 B each).
+        kinds = {v: k for k, v in FORCE_PATHS.items()}
+        first = {p: next(f"{c.key}.0" for c in model.connectors if c.kind == kinds[p]) for p in forces}
+        colours = [_rgb(mjm.tendon_rgba[mjm.tendon(first[p]).id]) for p in forces]
+        rec.log("forces", rr.SeriesLines(names=[_KIND_LABEL[kinds[p]] for p in forces], colors=colours), static=True)
+        rec.send_columns("forces", indexes=times, columns=rr.Scalars.columns(
+            scalars=np.column_stack(list(forces.values())).ravel()).partition([len(forces)] * len(t)))
+
+        last = run.seat_accel[-window:, 2] if len(t) >= window else run.seat_accel[:, 2]
+        spec = spectrum.amplitude_spectrum(last, run.dt)
+        band = spec.frequency_hz <= SPECTRUM_MAX_HZ
+        _log_spectrum(rec, spec.frequency_hz[band], spec.amplitude[band], model.seat.level_reference, f)
+
+        frames = slice(None, None, frame_stride)
+        _log_scene(rec, "vehicle", model, scene_kinematics(model, run.qpos[frames], magnification, mjm),
+                   [rr.TimeColumn(TIMELINE, duration=t[frames])], mjm, labels=True,
+                   extra=[rr.AnyValues(magnification=magnification, frame_stride=frame_stride)])
+
+        phase = [rr.TimeColumn(MODE_TIMELINE, sequence=np.arange(PHASE_FRAMES))]
+        rows = _mode_rows_json(model, sys_, md, ids)
+        rec.log("modes", rr.TextDocument(_mode_table(model, sys_, md, ids), media_type="text/plain"),
+                rr.AnyValues(**{k: [r[k] if r[k] is not None else float("nan") for r in rows] for k in rows[0]}),
+                static=True)
+        tiny = 1e-6  # m: shapes are posed at µm scale (linear regime) and magnified to the display amplitude
+        for k in order:
+            phi = md.shapes[:, k]
+            peak = float(np.max(np.linalg.norm(jac @ phi, axis=1)))
+            q = np.outer(np.sin(theta), phi * tiny / peak)
+            values = rr.AnyValues(mode_id=ids[k], frequency_hz=float(md.frequency_hz[k]),
+                                  damping_ratio=float(md.damping_ratio[k]),
+                                  name=f"{ids[k]} {md.frequency_hz[k]:.2f} Hz", display_amplitude_m=DISPLAY_AMPLITUDE)
+            _log_scene(rec, f"modes/{ids[k]}", model, scene_kinematics(model, q, DISPLAY_AMPLITUDE / tiny, mjm), phase,
+                       mjm, labels=False, extra=[values])
+        q = np.real(np.outer(np.exp(1j * theta), deflection.response))
+        _log_scene(rec, "ods", model, scene_kinematics(model, q, ods_mag, mjm), phase, mjm, labels=False,
+                   extra=[rr.AnyValues(frequency_hz=f, magnification=ods_mag, peak_amplitude_m=peak_ods)])
+    return path
+
+
+@contextmanager
+def recording_file(path: Path, application: str):
+    """A Rerun recording stream saved to a hidden temporary beside ``path``, renamed to ``path`` when the block
+    ends normally and removed when it raises: a recording appears whole or not at all.
+
+    Yields ``(stream, temporary path)``; the block calls ``stream.save(temporary, default_blueprint=...)``.
+    A fresh recording id each time: two runs of the same model opened together must not merge in the viewer.
+    """
+    import rerun as rr
+
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    rec = rr.RecordingStream(application, recording_id=str(uuid.uuid4()))
+    try:
+        yield rec, tmp
+        rec.flush()
+        rec.disconnect()
+        tmp.replace(path)
+    except BaseException:
+        rec.disconnect()
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+# ------------------------------------------------------------------------------------------------ viewing
+def find_recording(path: str | Path) -> Path:
+    """The .rrd to open for ``path``: the file itself, or a run folder's ``recording.rrd``.
+
+    Raises
+    ------
+    RecordingError
+        When ``path`` does not exist, is a folder without a recording, or is not a Rerun file.
+    """
+    p = Path(path)
+    if p.is_dir():
+        if not (p / RECORDING_NAME).is_file():
+            raise RecordingError(f"{path}: run folder has no {RECORDING_NAME} (was it run with --no-record?)")
+        p = p / RECORDING_NAME
+    elif not p.exists():
+        raise RecordingError(f"{path}: no such recording or run folder")
+    try:
+        with p.open("rb") as fh:
+            magic = fh.read(4)
+    except OSError as exc:
+        raise RecordingError(f"{p}: cannot read: {exc.__class__.__name__}") from None
+    if not magic.startswith(b"RRF"):  # every .rrd starts with Rerun's file magic
+        raise RecordingError(f"{p}: not a Rerun recording (.rrd)")
+    return p
+
+
+def open_viewer(path: str | Path, *, web: bool = False, extra_args: tuple[str, ...] = ()) -> int:
+    """Open ``path`` (an .rrd) in the Rerun viewer bundled with rerun-sdk and wait for it; its exit status.
+
+    ``web`` serves the web viewer instead and opens it in the browser; ``extra_args`` go to the Rerun CLI
+    (the ports ``suv-mj view`` chose).
+    """
+    cmd = [sys.executable, "-m", "rerun_cli", str(path)] + (["--web-viewer"] if web else []) + list(extra_args)
+    return subprocess.call(cmd)

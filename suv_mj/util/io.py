@@ -1,0 +1,252 @@
+"""Atomic file output: a reader never sees a half-written file, a crash never leaves one."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+__all__ = ["MAX_INPUT_BYTES", "OutputPathError", "atomic_write_bytes", "atomic_write_json", "atomic_write_text",
+           "check_output_path", "csv_text", "printable", "protected_roots", "read_text", "to_jsonable"]
+
+#: Input files (model, calibration, cases) larger than this are refused unread: they are a few kB.
+MAX_INPUT_BYTES = 1_000_000
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> Path:
+    """Write ``data`` to a temporary file beside ``path``, fsync it, then rename it over ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual permissions
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    """:func:`atomic_write_bytes` of UTF-8 text."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Numpy scalars/arrays and nested containers → plain JSON types."""
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+def atomic_write_json(path: Path, obj: Any) -> Path:
+    """:func:`atomic_write_text` of ``obj`` as indented JSON (numpy values converted)."""
+    return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2, sort_keys=False) + "\n")
+
+
+def read_text(path: Path, label: str, error: type[Exception]) -> str:
+    """The UTF-8 text of an input file, or ``error`` with one line: "<label>: no such file" / "cannot read".
+
+    Only a regular file of at most :data:`MAX_INPUT_BYTES` is read: a device (``/dev/zero``), a FIFO or a
+    folder is refused before a byte is read, so an endless input can neither grow the process nor block it.
+    """
+    import stat
+
+    label = printable(label)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise error(f"{label}: no such file") from None
+    except (OSError, ValueError) as exc:
+        raise error(f"{label}: cannot read ({exc.__class__.__name__})") from None
+    if not stat.S_ISREG(st.st_mode):
+        what = "a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode) else "not a regular file"
+        raise error(f"{label}: is {what}; give a regular file")
+    if st.st_size > MAX_INPUT_BYTES:
+        raise error(f"{label}: {st.st_size} bytes, larger than the {MAX_INPUT_BYTES} bytes an input file may have")
+    try:
+        with open(path, "rb") as fh:  # the size may have changed since stat: read one byte past the cap at most
+            data = fh.read(MAX_INPUT_BYTES + 1)
+    except OSError as exc:
+        raise error(f"{label}: cannot read ({exc.__class__.__name__})") from None
+    if len(data) > MAX_INPUT_BYTES:
+        raise error(f"{label}: larger than the {MAX_INPUT_BYTES} bytes an input file may have")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise error(f"{label}: cannot read (not UTF-8 text)") from None
+
+
+def printable(text: str) -> str:
+    """``text`` on one printable line: undecodable bytes of a file name (surrogate escapes) and control
+    characters (a newline in a name) are shown as ``\\xNN``, so a message naming it stays one line."""
+    text = str(text).encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
+    return "".join(c if c.isprintable() or c == " " else f"\\x{ord(c):02x}" if ord(c) < 256 else f"\\u{ord(c):04x}"
+                   for c in text)
+
+
+# ------------------------------------------------------------------------------------------ output paths
+class OutputPathError(ValueError):
+    """An output path that must not or cannot be written; the message is one line naming the option."""
+
+
+_SYSTEM_ROOTS = ("/proc", "/sys", "/dev")
+_MAX_NAME = 230  # file systems allow 255 bytes; the hidden temporary name beside it needs the rest
+
+
+def protected_roots() -> dict[str, Path]:
+    """What no command writes into unless that is its documented job: the package source, and, in a checkout,
+    ``models/``, ``reports/``, ``tests/``, ``scripts/``, ``docs/`` and the files beside them (README.md, ...);
+    a ``.git`` folder anywhere is refused as well."""
+    pkg = Path(__file__).resolve().parents[1]
+    roots = {"the package source": pkg}
+    root = pkg.parent
+    if (root / "pyproject.toml").is_file():
+        roots.update({"models/": root / "models", "reports/": root / "reports", "tests/": root / "tests",
+                      "scripts/": root / "scripts", "docs/": root / "docs"})
+        roots.update({f"the checkout's {p.name}": p for p in root.iterdir() if p.is_file()})  # README.md, ...
+    return roots
+
+
+def _inside(path: Path, root: Path) -> bool:
+    return path == root or root in path.parents
+
+
+def check_output_path(path: str | Path, option: str = "--out", kind: str = "dir", *, force: bool = False,
+                      allow: tuple[str | Path, ...] = ()) -> Path:
+    """Refuse, before any work starts, an output the command must not or cannot write; return it as a Path.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output: a folder to be created (``kind="dir"``; an existing empty folder is accepted) or a file
+        (``kind="file"``).
+    option : str
+        The option that gave it, named in the message (``--out``).
+    kind : {"dir", "file"}
+        What will be written there.
+    force : bool
+        ``kind="file"`` only: an existing regular file may be replaced (never a symlink or a device).
+    allow : tuple of str or Path
+        Protected folders this command may write into because that is its documented job and it was asked.
+
+    Raises
+    ------
+    OutputPathError
+        One line naming ``option``: an existing file or non-empty folder, a symlink, a non-regular file, a path
+        inside the package source, ``.git``, ``models/`` or ``reports/``, a system file system, a name that is
+        too long or not UTF-8, a file used as a folder, or a parent that cannot be written.
+    """
+    import stat
+
+    raw = str(path)
+    shown = printable(raw)
+    where = f"{option} {shown}"
+    if not raw.strip():
+        raise OutputPathError(f"{option}: empty path")
+    try:
+        raw.encode("utf-8")
+    except UnicodeEncodeError:
+        raise OutputPathError(f"{where}: the name is not valid UTF-8; choose another name") from None
+    path = Path(raw)
+    for part in path.parts:
+        if len(os.fsencode(part)) > _MAX_NAME:
+            raise OutputPathError(f"{where[:80]}...: a name longer than {_MAX_NAME} bytes; choose a shorter one")
+    if len(os.fsencode(raw)) > 4000:
+        raise OutputPathError(f"{option}: a path longer than 4000 bytes; choose a shorter one")
+    if ".git" in path.parts:
+        raise OutputPathError(f"{where}: inside a .git folder; choose another place")
+    try:
+        resolved = path.resolve(strict=False)
+    except (OSError, RuntimeError) as exc:  # a symlink loop
+        raise OutputPathError(f"{where}: cannot be resolved ({exc.__class__.__name__})") from None
+    for sys_root in _SYSTEM_ROOTS:
+        if _inside(resolved, Path(sys_root)):
+            raise OutputPathError(f"{where}: inside {sys_root}, a system file system; choose another place")
+    allowed = [Path(a).resolve(strict=False) for a in allow]
+    for what, root in protected_roots().items():
+        if _inside(resolved, root) and not any(_inside(resolved, a) for a in allowed):
+            raise OutputPathError(f"{where}: inside {what} ({root}), which this command does not write; "
+                                  "choose another place")
+    if os.path.islink(path):
+        raise OutputPathError(f"{where}: is a symbolic link; give a new path (its target is never replaced)")
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        st = None
+    except NotADirectoryError:
+        st = None  # a file used as a parent folder: named below
+    except OSError as exc:
+        raise OutputPathError(f"{where}: cannot be used ({exc.strerror or exc.__class__.__name__})") from None
+    if st is not None:
+        if kind == "dir":
+            if not stat.S_ISDIR(st.st_mode):
+                raise OutputPathError(f"{where}: exists and is not a folder; choose a new folder")
+            try:
+                empty = not any(Path(path).iterdir())
+            except OSError as exc:
+                raise OutputPathError(f"{where}: cannot be read ({exc.strerror or exc.__class__.__name__})") from None
+            if not empty:
+                raise OutputPathError(f"{where}: exists and is not empty; choose a new folder")
+        else:
+            if stat.S_ISDIR(st.st_mode):
+                raise OutputPathError(f"{where}: is a folder; give a file name")
+            if not stat.S_ISREG(st.st_mode):
+                raise OutputPathError(f"{where}: exists and is not a regular file; it is never replaced")
+            if not force:
+                raise OutputPathError(f"{where}: exists; add --force to replace it, or choose a new name")
+    # The nearest existing ancestor must be a folder this process can create files in.
+    parent = Path(os.path.abspath(path)).parent
+    while True:
+        try:
+            pst = os.stat(parent)
+            break
+        except FileNotFoundError:
+            parent = parent.parent
+        except NotADirectoryError:
+            parent = parent.parent
+        except OSError as exc:
+            raise OutputPathError(f"{where}: cannot be used ({exc.strerror or exc.__class__.__name__})") from None
+    if not stat.S_ISDIR(pst.st_mode):
+        raise OutputPathError(f"{where}: {printable(str(parent))} is a file, not a folder")
+    try:  # os.access says yes to root on a read-only file system: try it
+        probe = tempfile.mkdtemp(prefix=".suv-mj-probe.", dir=parent)
+        os.rmdir(probe)
+    except OSError as exc:
+        raise OutputPathError(f"{where}: cannot write in {printable(str(parent))} "
+                              f"({exc.strerror or exc.__class__.__name__})") from None
+    return path
+
+
+def csv_text(rows: Sequence[dict]) -> str:
+    """Rows (dicts with the same keys) as CSV text, floats with 9 significant digits."""
+    if not rows:
+        return ""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in r.items()})
+    return buf.getvalue()
