@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from suv_mj.util.numbers import fixed
 
 BEGIN, END = "<!-- band:begin -->", "<!-- band:end -->"
 README = Path(__file__).resolve().parent.parent / "README.md"
@@ -25,11 +26,11 @@ def sweep_lines(model) -> list[str]:
     j = s.to_json()
     k = int(s.seat_level_db.argmax())
     b = j["band"]
-    cross = ", ".join(f"`{c['id']}` {c['frequency_hz']:.2f} Hz at {c['rpm']:.0f} rpm" + (" (in the band)" if c["in_band"] else "")
+    cross = ", ".join(f"`{c['id']}` {fixed(c['frequency_hz'])} Hz at {fixed(c['rpm'], 0)} rpm" + (" (in the band)" if c["in_band"] else "")
                       for c in j["crossings"])
-    return [f"- Present design, 650-1100 rpm: {s.seat_level_db.min():.2f} to {s.seat_level_db.max():.2f} dB, "
-            f"peak at {s.rpm[k]:.0f} rpm ({s.frequency_hz[k]:.2f} Hz); over the band {s.band_rpm[0]:g}-{s.band_rpm[1]:g} rpm "
-            f"worst {b['max_db']:.2f} dB at {b['worst_rpm']:.0f} rpm, mean {b['mean_db']:.2f} dB.",
+    return [f"- Present design, 650-1100 rpm: {fixed(s.seat_level_db.min())} to {fixed(s.seat_level_db.max())} dB, "
+            f"peak at {fixed(s.rpm[k], 0)} rpm ({fixed(s.frequency_hz[k])} Hz); over the band {s.band_rpm[0]:g}-{s.band_rpm[1]:g} rpm "
+            f"worst {fixed(b['max_db'])} dB at {fixed(b['worst_rpm'], 0)} rpm, mean {fixed(b['mean_db'])} dB.",
             f"- The 2nd-order line crosses {cross}."]
 
 
@@ -38,8 +39,8 @@ def rate_lines(model) -> list[str]:
 
     st = runup.rate_study(model)
     lines = ["| sweep rate (rpm/s) | max error 650-1100 rpm (dB) | max error 780-880 rpm (dB) |", "|---:|---:|---:|"]
-    lines += [f"| {r:g} | {e:.2f} | {b:.2f} |" for r, e, b in zip(st.rates_rpm_s, st.max_error_db, st.band_error_db)]
-    lines += ["", f"Below about {st.agree_below_rpm_s:.1f} rpm/s the run-up agrees with the frequency-domain sweep within "
+    lines += [f"| {r:g} | {fixed(e)} | {fixed(b)} |" for r, e, b in zip(st.rates_rpm_s, st.max_error_db, st.band_error_db)]
+    lines += ["", f"Below about {fixed(st.agree_below_rpm_s, 1)} rpm/s the run-up agrees with the frequency-domain sweep within "
               f"{st.tolerance_db} dB over the whole range; the recommended (default) rate is "
               f"{runup.RECOMMENDED_RATE_RPM_S:g} rpm/s."]
     return lines
@@ -54,9 +55,9 @@ def design_lines(model) -> list[str]:
     r = robust.run(model, progress=False, ps=ps, nominal=nominal)
     d = r.design("robust")
     return [robust.band_markdown(model, nominal, ps=ps).rstrip(), "",
-            f"The robust optimum (`study optimize --rpm-band 780:880`, worst case): {d['idle_db']:.2f} dB at "
-            f"{model.excitation.frequency:g} Hz, worst {d['worst_db']:.2f} dB at {d['worst_rpm']:.0f} rpm, mean "
-            f"{d['mean_db']:.2f} dB over the band."]
+            f"The robust optimum (`study optimize --rpm-band 780:880`, worst case): {fixed(d['idle_db'])} dB at "
+            f"{model.excitation.frequency:g} Hz, worst {fixed(d['worst_db'])} dB at {fixed(d['worst_rpm'], 0)} rpm, mean "
+            f"{fixed(d['mean_db'])} dB over the band."]
 
 
 def block(model) -> str:

@@ -23,6 +23,7 @@ from suv_mj.paper.bench_report import (
     BENCH_PATH, FAST_PATH_TOLERANCE_DB, STEPS_PER_PERIOD_CANDIDATES, STEPS_PER_PERIOD_TOLERANCE_DB,
     fast_path_agreement, refresh_readme, steps_per_period_error,
 )
+from suv_mj.util.numbers import signed
 
 BENCHES: dict[str, Callable] = {}
 #: Claims (accuracy, not timing) the running bench adds beside its table; the tests recompute each.
@@ -161,7 +162,7 @@ def time_domain(model, repeat):
             break
     CLAIMS.append(f"Steps per period: {spp} is the coarsest of {', '.join(map(str, STEPS_PER_PERIOD_CANDIDATES))} "
                   f"whose 10 s RK4 run from rest gives the idle level within {STEPS_PER_PERIOD_TOLERANCE_DB:g} dB of "
-                  "the frequency-domain level (error " + ", ".join(f"{k}: {v:+.3f} dB" for k, v in errors.items())
+                  "the frequency-domain level (error " + ", ".join(f"{k}: {signed(v, 3)} dB" for k, v in errors.items())
                   + f"); the shipped model runs {model.solver.steps_per_period} for margin.")
     m = model.with_overrides([Override("set", "solver.steps_per_period", spp)])
     mjm = mjcf.compile_model(m)

@@ -14,6 +14,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from suv_mj.util.numbers import fixed
 
 __all__ = ["main"]
 
@@ -69,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
         sys_ = linear.linearize(model)
         md = linear.modes(sys_)
         ids = modeid.identify(model, sys_, md)
-        views = [(f"/modes/{ids[k]}", f"{ids[k]} {md.frequency_hz[k]:.2f} Hz") for k in np.argsort(md.frequency_hz)]
+        views = [(f"/modes/{ids[k]}", f"{ids[k]} {fixed(md.frequency_hz[k])} Hz") for k in np.argsort(md.frequency_hz)]
         peak = max(b.peak_amplitude_m for b in ods.operating_deflection(model, sys_).bodies.values())
         args = (views, 2000.0, record.DISPLAY_AMPLITUDE / peak, model.excitation.frequency)
         states = {"mode": _playing(model, "/modes/floor.bending", "floor.bending (timeline mode_phase)"),

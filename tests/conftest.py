@@ -1,14 +1,38 @@
-"""Shared fixtures: the shipped model (loaded once) and helpers to write corrupted copies of it."""
+"""Shared fixtures: the shipped model (loaded once) and helpers to write corrupted copies of it.
+
+The suite writes nothing outside temporary folders: the unit cache, matplotlib's configuration and Hypothesis's
+example database go to a session folder (subprocesses inherit the environment), and the tests' helpers live in
+``tests/helpers.py``.
+"""
 
 from __future__ import annotations
 
+import os
+import sys
+import tempfile
 from pathlib import Path
 
 import pytest
 
-from suv_mj.model import DEFAULT_MODEL_PATH, load
+_SCRATCH = Path(tempfile.mkdtemp(prefix="suv-mj-tests-"))
+os.environ["XDG_CACHE_HOME"] = str(_SCRATCH / "cache")  # pint's unit cache (model/file.py), never ~/.cache
+os.environ["MPLCONFIGDIR"] = str(_SCRATCH / "matplotlib")
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # ``import helpers`` from any test module
+
+from hypothesis import settings  # noqa: E402
+
+settings.register_profile("suv-mj", database=None, deadline=None)  # no .hypothesis/ folder in the checkout
+settings.load_profile("suv-mj")
+
+from suv_mj.model import DEFAULT_MODEL_PATH, load  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
+def pytest_sessionfinish(session, exitstatus):
+    import shutil
+
+    shutil.rmtree(_SCRATCH, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from helpers import assert_same_document
 from suv_mj.calibration import calibrate as cal
 from suv_mj.paper import claim, tables as paper, tradeoff
 from suv_mj.cli import app as cli
@@ -90,7 +91,8 @@ def test_pareto_table_is_generated():
     notes = (MODELS / "CALIBRATION.md").read_text()
     model, calib = load(MODELS / "suv_idle.toml"), cal.load_calibration(MODELS / "calibration.toml")
     generated = tradeoff.section(front, default=model, modal=load(MODELS / "suv_idle_modal.toml"))
-    assert notes[notes.index(tradeoff.SECTION):] == generated
+    assert_same_document(generated, notes[notes.index(tradeoff.SECTION):], "models/CALIBRATION.md's Pareto section",
+                         "uv run suv-mj calibrate --pareto")
     for p in (front.points[0], front.points[-1]):
         again = tradeoff.point(model, calib, p.x, p.weight)
         for k in ("table3_max", "table5_max", "seat_delta_db", "floor_delta_db", "radiator_bounce_opt_hz"):

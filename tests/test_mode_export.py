@@ -68,7 +68,7 @@ def test_modes_out_writes_csv_mac_and_figures(model, tmp_path, capsys):
 
 
 def test_mode_figure_labels(shapes):
-    from tests.test_plots import _check_layout
+    from helpers import check_figure_layout as _check_layout
 
     fig = shapes.figure(0)
     _check_layout(fig)

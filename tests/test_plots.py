@@ -9,43 +9,7 @@ import pytest
 from suv_mj.dynamics import linear, simulate
 from suv_mj.analyses import plots
 
-
-def _texts(fig):
-    """(artist, its axes or None) for every visible text the figure draws: titles, labels, notes, legends."""
-    out = [(t, None) for t in fig.texts]
-    for ax in fig.axes:
-        out += [(t, ax) for t in ax.texts]
-        out += [(t, None) for t in (ax.title, ax.xaxis.label, ax.yaxis.label) if t.get_text()]
-        if ax.get_legend() is not None:
-            out.append((ax.get_legend(), ax))
-    return [(t, ax) for t, ax in out if t.get_visible()]
-
-
-def _check_layout(fig, cover_check=True):
-    fig.canvas.draw()
-    r = fig.canvas.get_renderer()
-    box = fig.bbox
-    for t, ax in _texts(fig):
-        e = t.get_window_extent(r)
-        assert box.x0 - 1 <= e.x0 and e.x1 <= box.x1 + 1 and box.y0 - 1 <= e.y0 and e.y1 <= box.y1 + 1, t
-        if ax is not None:  # annotations and legends sit inside their axes
-            a = ax.get_window_extent(r)
-            assert a.x0 - 1 <= e.x0 and e.x1 <= a.x1 + 1 and a.y0 - 1 <= e.y0 and e.y1 <= a.y1 + 1, t
-    for ax in fig.axes:
-        if ax.get_legend() is not None:
-            for t in ax.get_legend().get_texts():
-                assert len(t.get_text()) <= plots.MAX_LEGEND_LABEL
-            if cover_check:  # no curve point under the legend
-                legend = ax.get_legend().get_window_extent(r)
-                for line in ax.get_lines():
-                    xy = line.get_transform().transform(np.column_stack(line.get_data()))
-                    inside = ((xy[:, 0] > legend.x0) & (xy[:, 0] < legend.x1)
-                              & (xy[:, 1] > legend.y0) & (xy[:, 1] < legend.y1))
-                    assert not np.any(inside), line.get_label()
-    words = " ".join(t.get_text() for t, _ in _texts(fig) if hasattr(t, "get_text"))
-    words += " ".join(x.get_text() for ax in fig.axes if ax.get_legend() for x in ax.get_legend().get_texts())
-    assert "baseline" not in words
-    return words
+from helpers import check_figure_layout as _check_layout
 
 
 def test_frf_figure_db_phase_zoom_and_a_short_variant_label(model):

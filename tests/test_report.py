@@ -2,12 +2,12 @@
 
 A quick rendering (no figures, Sobol indices or time-domain runs; a few seconds) is made in a temporary folder,
 with a copy of README.md; each of its marked sections must be in the committed reports/REPRODUCTION.md word for
-word, and refreshing the README copy must change nothing. Its numbers are checked against independent
+word (each number within one unit of its last printed digit, as on a machine that rounds otherwise), and
+the refreshed README copy must be the committed one in the same sense. Its numbers are checked against independent
 references where there are any (the paper's Lagrange formulation, the paper's tables).
 """
 
 import contextlib
-import difflib
 import io
 import json
 import re
@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from helpers import assert_same_document, document_differences
 from suv_mj.cli import app as cli
 from suv_mj.paper import tables as paper, report
 from suv_mj.model import DESIGN_VARIABLES
@@ -39,19 +40,14 @@ def quick(tmp_path_factory):
     return out, Path(out["report"]).read_text(encoding="utf-8"), readme.read_text(encoding="utf-8")
 
 
-def _diff(old: str, new: str, n: int = 12) -> str:
-    lines = list(difflib.unified_diff(old.splitlines(), new.splitlines(), "committed", "model today", lineterm="", n=0))
-    return "\n".join(lines[:n])
-
-
 def test_committed_report_matches_the_model(quick):
     _, fresh, _ = quick
     assert COMMITTED.exists(), f"{COMMITTED.relative_to(ROOT)} is missing: {REGENERATE}"
     new = report.parse_sections(fresh)
     old = report.parse_sections(COMMITTED.read_text(encoding="utf-8"))
     assert {"header", "table3", "table4", "table5", "eq6", "ods", "errata", "assumptions"} <= set(new)
-    stale = [k for k in new if old.get(k) != new[k]]
-    detail = "\n\n".join(f"[{k}]\n" + _diff(old.get(k, ""), new[k]) for k in stale[:3])
+    stale = [k for k in new if k not in old or document_differences(old[k], new[k])]
+    detail = "\n\n".join(f"[{k}]\n" + "\n".join(document_differences(old.get(k, ""), new[k])) for k in stale[:3])
     assert not stale, f"reports/REPRODUCTION.md is out of date (sections {', '.join(stale)}): {REGENERATE}\n{detail}"
 
 
@@ -67,8 +63,7 @@ def test_readme_block_matches_the_model(quick):
     out, _, refreshed = quick
     committed = report.readme_block((ROOT / "README.md").read_text(encoding="utf-8"))
     fresh = report.readme_block(refreshed)
-    assert committed == fresh, f"README.md's reproduction block is out of date: {REGENERATE}\n{_diff(committed, fresh)}"
-    assert out["readme_changed"] is False
+    assert_same_document(committed, fresh, "README.md's reproduction block", REGENERATE)
 
 
 def test_quick_json_and_numbers_against_references(quick):

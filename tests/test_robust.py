@@ -83,11 +83,12 @@ def test_band_markdown_for_the_report(model, ps, nominal, result):
 
 
 def test_readme_band_table_is_current(model, ps, nominal):
-    from test_sweep import _readme_block
+    from helpers import assert_lines_in_document, band_script_and_block
 
-    _, block = _readme_block()
+    _, block = band_script_and_block()
     table = robust.band_markdown(model, nominal, ps=ps).rstrip()
-    assert table in block, "README band block is stale: uv run python scripts/band_readme.py --write"
+    assert_lines_in_document(table.splitlines(), block, "README band block",
+                             "uv run python scripts/band_readme.py --write")
 
 
 def test_robust_search_over_chosen_variables(model, ps):

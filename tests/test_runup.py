@@ -68,9 +68,9 @@ def test_sweep_time_domain_cli(tmp_path):
 
 def test_readme_rate_table_rows(model):
     """The README's sweep-rate rows at the recommended rate and at twice it, recomputed."""
-    from test_sweep import _readme_block
+    from helpers import band_script_and_block
 
-    _, block = _readme_block()
+    _, block = band_script_and_block()
     rows = {float(r.split("|")[1]): (float(r.split("|")[2]), float(r.split("|")[3]))
             for r in block.splitlines() if r.startswith("| ") and r.split("|")[1].strip().replace(".", "").isdigit()}
     for rate in (runup.RECOMMENDED_RATE_RPM_S, 2 * runup.RECOMMENDED_RATE_RPM_S):

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from helpers import owned_tree, tree_digest
 from suv_mj.cli import app as cli
 from suv_mj.util import io
 from suv_mj.dynamics import linear, simulate
@@ -27,23 +28,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = DEFAULT_MODEL_PATH.read_text()
 
 
-def _tree(*roots: Path) -> dict[str, str]:
-    """Every file and link under ``roots``: path → content digest (or link target / kind)."""
-    out = {}
-    for root in roots:
-        paths = [root] if not root.is_dir() or root.is_symlink() else [root, *root.rglob("*")]
-        for p in paths:
-            if p.is_symlink():
-                out[str(p)] = "-> " + os.readlink(p)
-            elif p.is_file():
-                out[str(p)] = hashlib.sha256(p.read_bytes()).hexdigest()
-            elif p.exists():
-                out[str(p)] = "dir" if p.is_dir() else "special"
-    return out
-
-
-def _owned() -> dict[str, str]:
-    return _tree(ROOT / "models", ROOT / "reports", ROOT / "README.md", ROOT / "suv_mj")
+_tree, _owned = tree_digest, owned_tree
 
 
 @pytest.fixture

@@ -134,22 +134,12 @@ def test_whatif_band_reports_worst_case_and_mean(model):
     assert res["band_max_db"] >= res["frequency_domain_db"] - 1e-9
 
 
-def _readme_block():
-    import importlib.util
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parent.parent
-    spec = importlib.util.spec_from_file_location("band_readme", root / "scripts" / "band_readme.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    text = (root / "README.md").read_text(encoding="utf-8")
-    return mod, text.split(mod.BEGIN, 1)[1].split(mod.END, 1)[0]
-
-
 def test_readme_band_block_sweep_lines_are_current(model):
-    mod, block = _readme_block()
-    for line in mod.sweep_lines(model):
-        assert line in block, f"README band block is stale: uv run python scripts/band_readme.py --write\n{line}"
+    from helpers import assert_lines_in_document, band_script_and_block
+
+    mod, block = band_script_and_block()
+    assert_lines_in_document(mod.sweep_lines(model), block, "README band block",
+                             "uv run python scripts/band_readme.py --write")
 
 
 def test_idle_at_rpm_runs_at_the_order_frequency_in_both_domains(tmp_path):

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..dynamics import linear
 from ..model import BODY_NAMES, Model
+from ..util.numbers import fixed
 
 __all__ = ["ModalEnergy", "modal_energy"]
 
@@ -42,13 +43,13 @@ class ModalEnergy:
         total = self.contribution.sum()
         for i in np.argsort(self.frequency_hz):
             share = abs(self.contribution[i]) / abs(total) * 100 if total else 0.0
-            lines.append(f"{self.ids[i]} {self.frequency_hz[i]:.2f} Hz — contribution at "
-                         f"{self.idle_frequency_hz:g} Hz: |{share:.1f} %| of the seat response")
+            lines.append(f"{self.ids[i]} {fixed(self.frequency_hz[i])} Hz — contribution at "
+                         f"{self.idle_frequency_hz:g} Hz: |{fixed(share, 1)} %| of the seat response")
             for label, names, row in (("kinetic", self.bodies, self.kinetic[i]),
                                       ("strain", self.elements, self.strain[i]),
                                       ("dissipated", self.elements, self.dissipation[i])):
                 top = np.argsort(row)[::-1][:4]
-                parts = ", ".join(f"{names[j]} {100 * row[j]:.1f}%" for j in top if row[j] >= 0.005)
+                parts = ", ".join(f"{names[j]} {fixed(100 * row[j], 1)}%" for j in top if row[j] >= 0.005)
                 lines.append(f"    {label:10s} {parts}")
         return "\n".join(lines)
 

@@ -10,6 +10,7 @@ from typing import Mapping
 import numpy as np
 
 from ..model import Model
+from ..util.numbers import fixed
 
 __all__ = ["FrfResult", "frf_run"]
 
@@ -86,7 +87,7 @@ class FrfResult:
         n = len(self.frequency_hz) if n_points is None else n_points
         lines = [f"FRF seat acceleration / gas torque, 0.5-50 Hz, {n} points: {target}/frf.png, frf.csv"]
         for k, v in self.levels_db.items():
-            lines.append(f"  {'present' if k == 'baseline' else k}: seat level at {self.idle_hz:g} Hz {v:.2f} dB "
+            lines.append(f"  {'present' if k == 'baseline' else k}: seat level at {self.idle_hz:g} Hz {fixed(v)} dB "
                          f"rms re {reference_text(self.models[k].seat.level_reference)}")
         return "\n".join(lines)
 

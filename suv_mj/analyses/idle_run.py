@@ -17,6 +17,7 @@ import numpy as np
 from .context import AnalysisContext
 from ..model import Model
 from ..dynamics.simulate import HarmonicRun
+from ..util.numbers import fixed, signed
 
 __all__ = ["IdleResult", "idle", "mode_rows"]
 
@@ -106,11 +107,11 @@ class IdleResult:
         from ..dynamics.spectrum import reference_text
 
         return "\n".join([
-            f"seat level at {run.frequency_hz:g} Hz: {run.level_db:.2f} dB rms re "
+            f"seat level at {run.frequency_hz:g} Hz: {fixed(run.level_db)} dB rms re "
             f"{reference_text(self.model.seat.level_reference)} (vertical, amplitude {abs(run.amplitude):.4g} m/s^2 peak)",
-            f"  time domain {run.level_db:.3f} dB, frequency domain {fd_db:.3f} dB "
-            f"(difference {run.level_db - fd_db:+.3f} dB); {run.message}",
-            "  lowest modes: " + ", ".join(f"{r['id']} {r['frequency_hz']:.2f} Hz" for r in low)])
+            f"  time domain {fixed(run.level_db, 3)} dB, frequency domain {fixed(fd_db, 3)} dB "
+            f"(difference {signed(run.level_db - fd_db, 3)} dB); {run.message}",
+            "  lowest modes: " + ", ".join(f"{r['id']} {fixed(r['frequency_hz'])} Hz" for r in low)])
 
     def save(self, folder, *, record: bool = True, extra: dict | None = None,
              recorder: Callable[["IdleResult", Path], None] | None = None) -> Path:

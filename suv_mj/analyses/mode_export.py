@@ -22,6 +22,7 @@ import numpy as np
 from ..dynamics import linear
 from . import modeid, ods
 from ..model import BODY_NAMES, Model
+from ..util.numbers import fixed
 
 __all__ = ["DISPLAY_AMPLITUDE", "ModeShapes", "mode_shapes"]
 
@@ -90,8 +91,8 @@ class ModeShapes:
             ax.set_xlabel("x (m), forward +")
             ax.set_ylabel(label)
             ax.grid(True, alpha=0.3)
-        fig.suptitle(f"Mode {self.ids[k]}: {self.frequency_hz[k]:.2f} Hz, damping ratio "
-                     f"{self.damping_ratio[k]:.3f} (grey: rest; largest point motion drawn "
+        fig.suptitle(f"Mode {self.ids[k]}: {fixed(self.frequency_hz[k])} Hz, damping ratio "
+                     f"{fixed(self.damping_ratio[k], 3)} (grey: rest; largest point motion drawn "
                      f"{DISPLAY_AMPLITUDE * 1e3:g} mm; dots: measurement points)", fontsize=10)
         axes[0].set_title("side view", fontsize=9)
         axes[1].set_title("top view", fontsize=9)
@@ -121,7 +122,7 @@ class ModeShapes:
                             + ",".join(f"{x:.9g}" for x in u))
         text("points.csv", "\n".join(rows) + "\n")
         text("mac.csv", "mode," + ",".join(self.ids) + "\n" + "".join(
-            f"{i}," + ",".join(f"{x:.6f}" for x in row) + "\n" for i, row in zip(self.ids, self.mac)))
+            f"{i}," + ",".join(f"{fixed(x, 6)}" for x in row) + "\n" for i, row in zip(self.ids, self.mac)))
         text("mac.txt", self.mac_table() + "\n")
         for k, i in enumerate(self.ids):
             written.append(save_figure(self.figure(k), folder / f"mode_{i}.png", dpi=100))

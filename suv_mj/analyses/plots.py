@@ -6,6 +6,7 @@ import textwrap
 from pathlib import Path
 
 import numpy as np
+from ..util.numbers import fixed
 
 __all__ = ["DESIGN_LABELS", "FRF_REFERENCE", "MAX_LEGEND_LABEL", "frf_figure", "idle_figure", "save_figure",
            "save_idle_figure", "uncertainty_figure"]
@@ -172,11 +173,11 @@ def idle_figure(run, level_reference: float, tolerance_db: float | None = None, 
         last = i >= n_win - 2
         for a in (a1, a2):
             a.axvspan(t0, t1, color="C2" if last and run.converged else "0.5", alpha=0.18 if last else 0.07, lw=0)
-        a1.annotate(f"{level:.2f} dB", xy=((t0 + t1) / 2, 1), xycoords=("data", "axes fraction"),
+        a1.annotate(f"{fixed(level)} dB", xy=((t0 + t1) / 2, 1), xycoords=("data", "axes fraction"),
                     xytext=(0, -3), textcoords="offset points", ha="center", va="top", fontsize=8)
     state = "converged" if run.converged else "NOT converged"
     tol = f" within {tolerance_db:g} dB" if tolerance_db is not None else ""
-    a1.set_title(f"Idle run at {run.frequency_hz:g} Hz: seat level {run.level_db:.2f} dB re "
+    a1.set_title(f"Idle run at {run.frequency_hz:g} Hz: seat level {fixed(run.level_db)} dB re "
                  f"{level_reference * 1e6:g} µm/s² ({state}{tol})\nFFT windows shaded with their levels; "
                  f"the last two, compared for convergence, {'green' if run.converged else 'darker'}", fontsize=10)
     a1.set_ylabel("seat vertical\nacceleration (m/s²)")
@@ -195,7 +196,7 @@ def idle_figure(run, level_reference: float, tolerance_db: float | None = None, 
     a3.set_xlim(0, max_hz)
     a3.set_xlabel("frequency (Hz)")
     a3.set_ylabel(f"seat level\n(dB re {level_reference * 1e6:g} µm/s² rms)")
-    a3.set_title(f"Seat spectrum of the last window ({w * run.dt:.2f} s, rectangular)", fontsize=10)
+    a3.set_title(f"Seat spectrum of the last window ({fixed(w * run.dt)} s, rectangular)", fontsize=10)
     a3.grid(True, alpha=0.3)
     return fig
 

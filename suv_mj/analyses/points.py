@@ -18,6 +18,7 @@ from ..dynamics import linear
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
 from ..dynamics.spectrum import level_db
+from ..util.numbers import fixed
 
 __all__ = ["BOX_TOLERANCE", "Point", "PointLevel", "box_distance", "box_tolerance", "levels", "parse_point", "retarget", "row",
            "run_level", "seat_point", "time_domain_level"]
@@ -104,8 +105,8 @@ def parse_point(text: str, model: Model, *, option: str = "--point") -> Point:
         d = d / np.linalg.norm(d)
     gap, limit = box_distance(model, body, pos), box_tolerance(model, body)
     if gap > limit:
-        raise ModelError(f"{option} {text}: the point is {gap:.3f} m outside the {body} box "
-                         f"(at most {limit:.2f} m): is it on that body?")
+        raise ModelError(f"{option} {text}: the point is {fixed(gap, 3)} m outside the {body} box "
+                         f"(at most {fixed(limit)} m): is it on that body?")
     return Point(body, pos, d, text)
 
 

@@ -26,6 +26,7 @@ from ..dynamics import linear, mjcf, simulate
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model
 from ..model.speed import default_band
+from ..util.numbers import fixed
 
 __all__ = ["RECOMMENDED_RATE_RPM_S", "TRACK_CYCLES", "RateStudy", "RunUp", "chirp_phase", "rate_study",
            "run_up", "track_order"]
@@ -154,10 +155,10 @@ class RunUp:
 
     def table(self) -> str:
         band = "" if math.isnan(self.band_error_db) else (
-            f", {self.band_error_db:.2f} dB over {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm")
+            f", {fixed(self.band_error_db)} dB over {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm")
         return (f"  MuJoCo run-up {self.rpm_range[0]:g} -> {self.rpm_range[1]:g} rpm in {self.duration:g} s "
-                f"({self.rate_rpm_s:.3g} rpm/s, dt {self.dt * 1e3:.3f} ms), order tracked by TVDFT "
-                f"({self.cycles} cycles): max |tracked - frequency domain| {self.max_error_db:.2f} dB{band}")
+                f"({self.rate_rpm_s:.3g} rpm/s, dt {fixed(self.dt * 1e3, 3)} ms), order tracked by TVDFT "
+                f"({self.cycles} cycles): max |tracked - frequency domain| {fixed(self.max_error_db)} dB{band}")
 
 
 def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float | None = None, *,

@@ -19,6 +19,7 @@ from ..dynamics import linear
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model
 from ..model.speed import default_band, order_frequency
+from ..util.numbers import fixed, signed
 
 __all__ = ["BandSummary", "SweepResult", "band_levels", "band_summary", "beats_width", "seat_levels", "sweep"]
 
@@ -93,10 +94,10 @@ class BandSummary:
 
     def table(self) -> str:
         lo, hi = self.band_rpm
-        return (f"  over {lo:g}-{hi:g} rpm: worst {self.band_max_db:.2f} dB at {self.worst_rpm:g} rpm "
-                f"(baseline {self.baseline_band_max_db:.2f} dB at {self.baseline_worst_rpm:g} rpm, change "
-                f"{self.band_max_db - self.baseline_band_max_db:+.2f} dB); mean {self.band_mean_db:.2f} dB "
-                f"(baseline {self.baseline_band_mean_db:.2f} dB, change {self.band_mean_db - self.baseline_band_mean_db:+.2f} dB)")
+        return (f"  over {lo:g}-{hi:g} rpm: worst {fixed(self.band_max_db)} dB at {self.worst_rpm:g} rpm "
+                f"(baseline {fixed(self.baseline_band_max_db)} dB at {self.baseline_worst_rpm:g} rpm, change "
+                f"{signed(self.band_max_db - self.baseline_band_max_db)} dB); mean {fixed(self.band_mean_db)} dB "
+                f"(baseline {fixed(self.baseline_band_mean_db)} dB, change {signed(self.band_mean_db - self.baseline_band_mean_db)} dB)")
 
 
 def band_summary(base: Model, variant: Model, band: Sequence[float], *, points: int = BAND_POINTS) -> BandSummary:
@@ -183,22 +184,22 @@ class SweepResult:
     def table(self) -> str:
         b = self._band(self.seat_level_db)
         lines = [f"seat level vs engine speed, {self.rpm[0]:g}-{self.rpm[-1]:g} rpm ({len(self.rpm)} speeds, "
-                 f"order {self.order:g}: {self.frequency_hz[0]:.2f}-{self.frequency_hz[-1]:.2f} Hz), frequency domain"]
+                 f"order {self.order:g}: {fixed(self.frequency_hz[0])}-{fixed(self.frequency_hz[-1])} Hz), frequency domain"]
         k = int(np.argmax(self.seat_level_db))
-        lines.append(f"  present: {self.seat_level_db.min():.2f} to {self.seat_level_db.max():.2f} dB "
-                     f"(peak at {self.rpm[k]:g} rpm, {self.frequency_hz[k]:.2f} Hz)")
+        lines.append(f"  present: {fixed(self.seat_level_db.min())} to {fixed(self.seat_level_db.max())} dB "
+                     f"(peak at {self.rpm[k]:g} rpm, {fixed(self.frequency_hz[k])} Hz)")
         if b["max_db"] is not None:
-            lines.append(f"  band {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm: worst {b['max_db']:.2f} dB at "
-                         f"{b['worst_rpm']:g} rpm, mean {b['mean_db']:.2f} dB")
+            lines.append(f"  band {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm: worst {fixed(b['max_db'])} dB at "
+                         f"{b['worst_rpm']:g} rpm, mean {fixed(b['mean_db'])} dB")
         if self.variant_db is not None:
             v = self._band(self.variant_db)
-            lines.append(f"  variant ({self.variant_label}): change {self.delta_db.min():+.2f} to "
-                         f"{self.delta_db.max():+.2f} dB over the sweep"
-                         + (f"; band worst {v['max_db']:.2f} dB, mean {v['mean_db']:.2f} dB" if v["max_db"] is not None else ""))
+            lines.append(f"  variant ({self.variant_label}): change {signed(self.delta_db.min())} to "
+                         f"{signed(self.delta_db.max())} dB over the sweep"
+                         + (f"; band worst {fixed(v['max_db'])} dB, mean {fixed(v['mean_db'])} dB" if v["max_db"] is not None else ""))
         cross = self.crossings()
         if cross:
             lines.append("  the order line crosses: " + ", ".join(
-                f"{c['id']} {c['frequency_hz']:.2f} Hz at {c['rpm']:.0f} rpm" + (" (in band)" if c["in_band"] else "")
+                f"{c['id']} {fixed(c['frequency_hz'])} Hz at {fixed(c['rpm'], 0)} rpm" + (" (in band)" if c["in_band"] else "")
                 for c in cross))
         if self.runup is not None:
             lines.append(self.runup.table())
@@ -252,7 +253,7 @@ class SweepResult:
         for i, f in shown:  # labels pushed apart so that close modes stay readable
             ax.axhline(f, color="C1", lw=0.7, alpha=0.8)
             last = max(f, last + gap)
-            ax.text(self.rpm[-1], last, f"{i} {f:.1f} Hz ", color="w", fontsize=7, va="center", ha="right",
+            ax.text(self.rpm[-1], last, f"{i} {fixed(f, 1)} Hz ", color="w", fontsize=7, va="center", ha="right",
                     bbox=dict(fc="k", alpha=0.35, lw=0, pad=0.8))
         for c in self.crossings():
             ax.plot([c["rpm"]], [c["frequency_hz"]], "o", mfc="none", mec="r", ms=7)

@@ -25,6 +25,7 @@ from ..dynamics import linear
 from ..analyses import modeid
 from ..paper import tables as paper
 from ..model import Model, ModelError, Override
+from ..util.numbers import fixed, signed
 
 __all__ = ["Calibration", "CalibrationResult", "Parameter", "UncertaintyResult", "apply", "calibrate",
            "frequencies", "load_calibration", "residuals", "uncertainty", "write_calibrated"]
@@ -261,7 +262,7 @@ class CalibrationResult:
             e3, e5 = self.table3_error[k], self.table5_error[k]
             v3 = ("ok" if abs(e3) <= c.table3_tolerance else "MISSED") + ("" if a else " (not fitted)")
             v5 = ("ok" if abs(e5) <= c.table5_tolerance else "MISSED") + ("" if b else " (not fitted)")
-            lines.append(f"| {k} | {100 * e3:+.2f} % | {v3} | {100 * e5:+.2f} % | {v5} |")
+            lines.append(f"| {k} | {signed(100 * e3)} % | {v3} | {signed(100 * e5)} % | {v5} |")
         lines += ["", "| parameter | prior | calibrated | bounds | unit |", "|---|---|---|---|---|"]
         for p, v in zip(c.fitted, self.x):
             flag = " (on a bound)" if p.name in self.on_bound else ""
@@ -275,9 +276,9 @@ class CalibrationResult:
             k = self.claim
             lines += ["", f"Design claim (Table 4's optimum, target -9 dB at the seat, cabin floor <= "
                       f"{c.floor_claim_db:g} dB; claim weight {c.claim_weight:g}): seat change "
-                      f"{k['seat_delta_db']:+.2f} dB, cabin-floor RMS change {k['floor_delta_db']:+.2f} dB, "
-                      f"seat change moves by at most {k['seat_spread_db']:.2f} dB for 5 cm seat moves; "
-                      f"present seat level {k['seat_db']:.2f} dB."]
+                      f"{signed(k['seat_delta_db'])} dB, cabin-floor RMS change {signed(k['floor_delta_db'])} dB, "
+                      f"seat change moves by at most {fixed(k['seat_spread_db'])} dB for 5 cm seat moves; "
+                      f"present seat level {fixed(k['seat_db'])} dB."]
         return "\n".join(lines) + "\n"
 
 
@@ -472,9 +473,9 @@ class UncertaintyResult:
 
     def table(self) -> str:
         def row(label, v, unit):
-            return (f"| {label} | {np.median(v):.3f} | {np.percentile(v, 5):.3f} | {np.percentile(v, 95):.3f} "
-                    f"| {np.min(v):.3f} | {np.max(v):.3f} | {unit} |")
-        lines = [f"{len(self.seat_level_db)} admitted geometries (acceptance {100 * self.acceptance:.0f} %)", "",
+            return (f"| {label} | {fixed(np.median(v), 3)} | {fixed(np.percentile(v, 5), 3)} | {fixed(np.percentile(v, 95), 3)} "
+                    f"| {fixed(np.min(v), 3)} | {fixed(np.max(v), 3)} | {unit} |")
+        lines = [f"{len(self.seat_level_db)} admitted geometries (acceptance {fixed(100 * self.acceptance, 0)} %)", "",
                  "| prediction | median | 5 % | 95 % | min | max | unit |", "|---|---|---|---|---|---|---|",
                  row("seat level at 27.7 Hz", self.seat_level_db, "dB"),
                  row("paper optimum (Table 4 ratios), level change", self.paper_optimum_delta_db, "dB")]

@@ -13,6 +13,7 @@ import numpy as np
 __all__ = ["entry", "main"]
 
 from .common import UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
+from ..util.numbers import fixed, signed
 
 
 def _common() -> argparse.ArgumentParser:
@@ -480,9 +481,9 @@ def cmd_reproduce(args) -> int:
     if args.json:
         print(json.dumps(out))
         return 0
-    print(f"seat level at {out['frequency_hz']:g} Hz: {out['seat_level_db']:.2f} dB; our optimum "
-          f"{out['optimum_db']:.2f} dB ({out['optimum_delta_db']:+.2f} dB); the paper's optimum in this model "
-          f"{out['paper_optimum_db']:.2f} dB ({out['paper_optimum_delta_db']:+.2f} dB)")
+    print(f"seat level at {out['frequency_hz']:g} Hz: {fixed(out['seat_level_db'])} dB; our optimum "
+          f"{fixed(out['optimum_db'])} dB ({signed(out['optimum_delta_db'])} dB); the paper's optimum in this model "
+          f"{fixed(out['paper_optimum_db'])} dB ({signed(out['paper_optimum_delta_db'])} dB)")
     print(f"  report: {path} ({len(rep.figures)} figures{', quick' if rep.quick else ''})")
     if readme is not None:
         print(f"  {readme}: reproduction block {'refreshed' if changed else 'already current'}")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from ..util.numbers import fixed, signed
 
 __all__ = ["COMMANDS", "add_parsers", "check_uff_destination", "cmd_compare", "cmd_compare_test", "cmd_hammer", "frf_points", "point_lines", "point_summary", "points_from",
            "study_objective", "study_space", "whatif_points", "write_frf_uff", "write_idle_uff",
@@ -96,9 +97,9 @@ def point_lines(summary: dict) -> list[str]:
     """Printed lines for :func:`point_summary`'s rows."""
     out = []
     for r in summary.get("points", []):
-        td = f", time domain {r['time_domain_db']:.3f} dB" if "time_domain_db" in r else ""
-        extra = f", variant {r['variant_db']:.2f} dB ({r['delta_db']:+.2f} dB)" if "variant_db" in r else ""
-        out.append(f"  point {r['label']}: {r['level_db']:.2f} dB (amplitude {r['accel_amplitude_m_s2']:.4g} m/s^2"
+        td = f", time domain {fixed(r['time_domain_db'], 3)} dB" if "time_domain_db" in r else ""
+        extra = f", variant {fixed(r['variant_db'])} dB ({signed(r['delta_db'])} dB)" if "variant_db" in r else ""
+        out.append(f"  point {r['label']}: {fixed(r['level_db'])} dB (amplitude {r['accel_amplitude_m_s2']:.4g} m/s^2"
                    f"{td}){extra}")
     return out
 

@@ -12,6 +12,7 @@ import json
 import shutil
 import sys
 from pathlib import Path
+from ..util.numbers import fixed, signed
 
 __all__ = ["STUDIES", "add_parsers", "cmd_study", "cmd_whatif"]
 
@@ -122,8 +123,8 @@ def cmd_whatif(args) -> int:
             print(json.dumps(out))
         else:
             print(result.table())
-            print(f"  cabin floor (RMS over the middle floor): {out['cabin_floor_db']:.2f} dB "
-                  f"(change {out['cabin_floor_delta_db']:+.2f} dB)")
+            print(f"  cabin floor (RMS over the middle floor): {fixed(out['cabin_floor_db'])} dB "
+                  f"(change {signed(out['cabin_floor_delta_db'])} dB)")
             if band_text:
                 print(band_text)
             for line in point_lines(out):

@@ -17,6 +17,7 @@ import numpy as np
 from . import mjcf, spectrum
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
+from ..util.numbers import fixed
 
 __all__ = ["BatchLevel", "DivergedError", "HarmonicRun", "batch_levels", "STABLE_STEP", "TimeStepError", "check_time_step", "harmonic_run", "idle", "rollout", "steady_state", "zoh_samples"]
 
@@ -58,7 +59,7 @@ def check_time_step(model: Model, sys=None, *, context=None) -> float:
         need = math.ceil(lam / (limit * model.excitation.frequency))
         raise TimeStepError(f"solver.steps_per_period: {s.steps_per_period} steps per period (dt = {dt:.3g} s) is "
                             f"unstable with {s.integrator} for the fastest mode (|λ| = {lam:.4g} rad/s, "
-                            f"|λ|·dt = {lam * dt:.2f} > {limit:.2f}); use at least {need}")
+                            f"|λ|·dt = {fixed(lam * dt)} > {fixed(limit)}); use at least {need}")
     return lam * dt
 
 
@@ -186,7 +187,7 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
         # MuJoCo resets an unstable state to rest and only warns: count its warnings, never trust the reset.
         if _instability_warnings(data) or not np.all(np.isfinite(states)) or not np.all(np.isfinite(sens)):
             raise DivergedError(f"the simulation diverged (unstable or non-finite state) by t = "
-                                f"{(w + 1) * window * dt:.3f} s with {s.integrator} at {spp} steps per period; "
+                                f"{fixed((w + 1) * window * dt, 3)} s with {s.integrator} at {spp} steps per period; "
                                 "raise solver.steps_per_period" + ("" if s.integrator == "RK4" else " or use RK4"))
         if z0 is None:
             data0 = mujoco.MjData(mj_model)
@@ -206,17 +207,17 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
         levels.append(spectrum.level_db(amp, model.seat.level_reference) if amp != 0 else -math.inf)
         if np.max(np.abs(states[:, 1:1 + nq])) > 1.0:
             raise DivergedError(f"the simulation diverged: a coordinate exceeded 1 m or 1 rad by "
-                                f"t = {(w + 1) * window * dt:.3f} s (the model is linear about rest)")
+                                f"t = {fixed((w + 1) * window * dt, 3)} s (the model is linear about rest)")
         if w + 1 >= min_windows and abs(levels[-1] - levels[-2]) < s.tolerance_db:
             converged = True
             break
     n = sum(len(c) for c in chunks["drive"])
     duration = n * dt
     if converged:
-        message = f"converged after {duration:.2f} s ({len(levels)} windows of {periods} periods)"
+        message = f"converged after {fixed(duration)} s ({len(levels)} windows of {periods} periods)"
     else:
-        message = (f"NOT converged after {duration:.2f} s: the last two windows differ by "
-                   f"{abs(levels[-1] - levels[-2]):.3f} dB (tolerance {s.tolerance_db} dB); "
+        message = (f"NOT converged after {fixed(duration)} s: the last two windows differ by "
+                   f"{fixed(abs(levels[-1] - levels[-2]), 3)} dB (tolerance {s.tolerance_db} dB); "
                    "raise solver.max_duration")
     return HarmonicRun(
         time=np.arange(n) * dt,

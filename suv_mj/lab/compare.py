@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import ModelError
+from ..util.numbers import fixed, signed
 
 __all__ = ["RunComparison", "RunContents", "compare", "read_run"]
 
@@ -158,7 +159,7 @@ class RunComparison:
     def table(self) -> str:
         lines = [f"compare {self.a.path} -> {self.b.path}"]
         for k, (a, b) in self.levels.items():
-            lines.append(f"  {k:22s} {a:9.3f} -> {b:9.3f} dB ({b - a:+.3f} dB)")
+            lines.append(f"  {k:22s} {a:9.3f} -> {b:9.3f} dB ({signed(b - a, 3)} dB)")
         if self.modes:
             lines.append(f"  {'mode':20s} {'A Hz':>8s} {'B Hz':>8s} {'diff %':>7s}")
             for k, (a, b) in self.modes.items():
@@ -168,7 +169,7 @@ class RunComparison:
                 lines.append(f"  {k:20s} {fa} {fb} {d}")
         fd = self.frf_difference_db()
         if fd is not None:
-            lines.append(f"  FRF: |difference| max {fd['max_db']:.3f} dB, median {fd['median_db']:.3f} dB")
+            lines.append(f"  FRF: |difference| max {fixed(fd['max_db'], 3)} dB, median {fixed(fd['median_db'], 3)} dB")
         if self.a.digest and self.b.digest and self.a.digest == self.b.digest:
             lines.append("  model: the same (digest)")
         elif self.model:

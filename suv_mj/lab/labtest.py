@@ -21,6 +21,7 @@ from ..dynamics import linear
 from . import uff
 from ..model import Model
 from ..analyses.points import box_distance, box_tolerance
+from ..util.numbers import fixed
 
 __all__ = ["FrfComparison", "ModePair", "TestComparison", "compare", "mac_matrix", "match_nodes", "model_shapes",
            "transfer"]
@@ -143,7 +144,7 @@ class TestComparison:
                  + (f"; {len(self.unmatched_nodes)} nodes on no body: {self.unmatched_nodes[:8]}" if self.unmatched_nodes else "")]
         for c in self.frfs:
             lines.append(f"  FRF {c.name} (node {c.rsp[0]} dir {c.rsp[1]} / ref {c.ref[0]} dir {c.ref[1]}): "
-                         f"median |error| {c.error_db:.3f} dB over {len(c.frequency_hz)} lines")
+                         f"median |error| {fixed(c.error_db, 3)} dB over {len(c.frequency_hz)} lines")
         if self.pairs:
             lines.append(f"  {'test mode':22s} {'test Hz':>8s} {'model id':20s} {'model Hz':>8s} {'diff %':>7s} "
                          f"{'zeta test':>9s} {'zeta model':>10s} {'MAC':>6s}")

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import Model, Override
+from ..util.numbers import fixed
 
 __all__ = ["BENCH_PATH", "FAST_PATH_TOLERANCE_DB", "README_BEGIN", "README_END", "STEPS_PER_PERIOD_CANDIDATES",
            "STEPS_PER_PERIOD_TOLERANCE_DB", "fast_path_agreement", "load", "readme_block", "refresh_readme",
@@ -105,9 +106,9 @@ def load(path: str | Path = BENCH_PATH) -> dict:
 
 def _time(s: float) -> str:
     if s >= 1.0:
-        return f"{s:.2f} s"
+        return f"{fixed(s)} s"
     if s >= 0.01:
-        return f"{1e3 * s:.0f} ms"
+        return f"{fixed(1e3 * s, 0)} ms"
     return f"{1e3 * s:.2g} ms"
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import Model
+from ..util.numbers import fixed, signed
 
 __all__ = ["Predictions", "decisive", "predictions", "table"]
 
@@ -76,7 +77,7 @@ def table(a: Model, b: Model, names: tuple[str, str] = ("default", "modal")) -> 
     lines = [f"| quantity | {names[0]} | {names[1]} | difference | unit |", "|---|---|---|---|---|"]
     for k, (va, unit) in pa.items():
         vb = pb[k][0]
-        lines.append(f"| {k} | {va:.2f} | {vb:.2f} | {va - vb:+.2f} | {unit} |")
+        lines.append(f"| {k} | {fixed(va)} | {fixed(vb)} | {signed(va - vb)} | {unit} |")
     return "\n".join(lines) + "\n"
 
 

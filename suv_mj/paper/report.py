@@ -36,6 +36,7 @@ from ..analyses import modeid
 from . import tables as paper
 from ..util.io import atomic_write_bytes, atomic_write_text
 from ..model import DEFAULT_MODEL_PATH, DOFS, Model, ModelError, dumps
+from ..util.numbers import MINUS, fixed, signed
 
 __all__ = [
     "FIGURE_DPI",
@@ -122,14 +123,12 @@ class Report:
 
 # ------------------------------------------------------------------------------------------ formatting
 def _num(x: float, digits: int = 2) -> str:
-    """Fixed-point text of ``x``; −0 is written 0, so a value that rounds to zero never flips sign in a diff."""
-    v = round(float(x), digits)
-    return f"{(0.0 if v == 0 else v):.{digits}f}"
+    """Fixed-point text of ``x`` (:func:`suv_mj.util.numbers.fixed`: a value that rounds to zero is 0)."""
+    return fixed(x, digits)
 
 
 def _signed(x: float, digits: int = 2) -> str:
-    v = round(float(x), digits)
-    return f"{(0.0 if v == 0 else v):+.{digits}f}".replace("-", "−")
+    return signed(x, digits, MINUS)
 
 
 def _pct(ours: float, ref: float | None, digits: int = 1) -> str:
@@ -143,7 +142,7 @@ def _g(x: float) -> str:
 
 def _p(x: float | None) -> str:
     """A value of the paper's Tables 3–5, printed as the paper prints them (one decimal); – where none."""
-    return "–" if x is None else f"{x:.1f}"
+    return "–" if x is None else f"{fixed(x, 1)}"
 
 
 def _array(a) -> str:

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..calibration.calibrate import Calibration, _target_residuals, apply, calibrate, frequencies, optimal_design
 from ..model import Model
+from ..util.numbers import fixed, signed
 
 __all__ = ["SECTION", "WEIGHTS", "ParetoFront", "ParetoPoint", "bushing_sweep", "calibration_notes",
            "implied_hose_share", "mechanism", "pareto", "point", "report_section", "section", "write_front"]
@@ -91,10 +92,10 @@ class ParetoFront:
                  "| Table 5 intercooler bounce | seat Δ (dB) | cabin floor Δ (dB) | seat Δ spread, 5 cm (dB) "
                  "| optimum radiator / intercooler bounce (Hz) |", "|---|---|---|---|---|---|---|---|---|"]
         for p in self.points:
-            lines.append(f"| {p.weight:g} | {100 * p.table3_max:.2f} % | {100 * p.table5_max:.2f} % "
-                         f"| {100 * p.table5_radiator_bounce:+.1f} % | {100 * p.table5_intercooler_bounce:+.1f} % "
-                         f"| {p.seat_delta_db:+.2f} | {p.floor_delta_db:+.2f} | {p.seat_spread_db:.2f} "
-                         f"| {p.radiator_bounce_opt_hz:.1f} / {p.intercooler_bounce_opt_hz:.1f} |")
+            lines.append(f"| {p.weight:g} | {fixed(100 * p.table3_max)} % | {fixed(100 * p.table5_max)} % "
+                         f"| {signed(100 * p.table5_radiator_bounce, 1)} % | {signed(100 * p.table5_intercooler_bounce, 1)} % "
+                         f"| {signed(p.seat_delta_db)} | {signed(p.floor_delta_db)} | {fixed(p.seat_spread_db)} "
+                         f"| {fixed(p.radiator_bounce_opt_hz, 1)} / {fixed(p.intercooler_bounce_opt_hz, 1)} |")
         return "\n".join(lines) + "\n"
 
     def plot(self):
@@ -159,8 +160,8 @@ def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS,
         pts.append(point(model, c, res.x, w))
         if progress:
             p = pts[-1]
-            progress(f"weight {w:g}: seat {p.seat_delta_db:+.2f} dB, floor {p.floor_delta_db:+.2f} dB, "
-                     f"Table 5 worst {100 * p.table5_max:.1f} %")
+            progress(f"weight {w:g}: seat {signed(p.seat_delta_db)} dB, floor {signed(p.floor_delta_db)} dB, "
+                     f"Table 5 worst {fixed(100 * p.table5_max, 1)} %")
     if not all(math.isfinite(p.seat_delta_db) for p in pts):  # pragma: no cover - a degenerate geometry
         raise ValueError("a point of the front is not finite")
     return ParetoFront(tuple(pts))
@@ -230,7 +231,7 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
              "weighted as shown; weight 0 fits Tables 3 and 5 only. Errors are over the fitted modes; the figure's "
              "distance from the claim is max(|seat change + 9 dB|, cabin-floor change + 7 dB). "
              "Regenerate with `suv-mj calibrate --pareto`.", "", front.table(), f"![Pareto front]({figure})", ""]
-    rng = lambda v: f"{min(v):.1f}" if f"{min(v):.1f}" == f"{max(v):.1f}" else f"{min(v):.1f}-{max(v):.1f}"  # noqa: E731
+    rng = lambda v: f"{fixed(min(v), 1)}" if f"{fixed(min(v), 1)}" == f"{fixed(max(v), 1)}" else f"{fixed(min(v), 1)}-{fixed(max(v), 1)}"  # noqa: E731
     if meets:
         rad = [p.radiator_bounce_opt_hz for p in meets]
         ic = [p.intercooler_bounce_opt_hz for p in meets]
@@ -238,15 +239,15 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
                      f"floor <= -7 dB; {len(meets)} of {len(front.points)}) puts the optimal design's radiator "
                      f"bounce at {rng(rad)} Hz, where Table 5 says 26.7 Hz, and its intercooler bounce at "
                      f"{rng(ic)} Hz, where Table 5 says 28.9 Hz: its worst Table 5 error is "
-                     f"{100 * min(p.table5_max for p in meets):.1f} % or more, while Table 3 stays within "
-                     f"{100 * max(p.table3_max for p in meets):.2f} %.")
+                     f"{fixed(100 * min(p.table5_max for p in meets), 1)} % or more, while Table 3 stays within "
+                     f"{fixed(100 * max(p.table3_max for p in meets))} %.")
     else:
         lines.append("No model of the front meets the claim both ways (seat within 1 dB of -9 dB and cabin "
                      "floor <= -7 dB).")
     if seat_only:
         lines += ["", "Models that reach the seat-point claim but not the cabin floor: " + "; ".join(
-            f"weight {p.weight:g}: floor {p.floor_delta_db:+.1f} dB, seat change moving by {p.seat_spread_db:.2f} dB "
-            f"under 5 cm seat moves, Table 5 worst {100 * p.table5_max:.1f} %" for p in seat_only) + "."]
+            f"weight {p.weight:g}: floor {signed(p.floor_delta_db, 1)} dB, seat change moving by {fixed(p.seat_spread_db)} dB "
+            f"under 5 cm seat moves, Table 5 worst {fixed(100 * p.table5_max, 1)} %" for p in seat_only) + "."]
         modal_ok = [p for p in seat_only if p.table5_max <= 0.03]
         if modal_ok and all(p.seat_spread_db > 1.0 for p in modal_ok):
             lines.append("Those that keep Table 5 within 3 % do it with the seat near a nodal line of the floor's "
@@ -258,8 +259,8 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
               "below it, in phase, the two add up. The paper's optimum lowers the seat level only if it puts the "
               "radiator bounce a little above the idle frequency (27.7 Hz), and with the engine not driving the "
               "radiator vertically (hoses with a fore-aft line of action). Table 5 puts it at 26.7 Hz, just below "
-              f"idle, and its small rise (26.7/19.4 = {26.7 / 19.4:.3f} for doubled bushings) says, with one "
-              f"degree of freedom, that the hoses carry {100 * share:.0f} % of the radiator's bounce stiffness, "
+              f"idle, and its small rise (26.7/19.4 = {fixed(26.7 / 19.4, 3)} for doubled bushings) says, with one "
+              f"degree of freedom, that the hoses carry {fixed(100 * share, 0)} % of the radiator's bounce stiffness, "
               "i.e. hoses with a vertical line of action, which drive the radiator from the engine. Either of "
               "these makes doubling the bushings raise the seat level instead."]
     if default is not None:
@@ -267,7 +268,7 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
                   "| bushing stiffness ratio | seat change (dB) | cabin-floor change (dB) | radiator bounce (Hz) |",
                   "|---|---|---|---|"]
         for f, seat, floor, hz in bushing_sweep(default):
-            lines.append(f"| {f:.1f} | {seat:+.2f} | {floor:+.2f} | {hz:.2f} |")
+            lines.append(f"| {fixed(f, 1)} | {signed(seat)} | {signed(floor)} | {fixed(hz)} |")
         lines += ["", "The level falls steeply where the radiator bounce passes 1-2 Hz above the idle frequency: "
                   "the paper's optimum sits on the flank of that notch, so the 9 dB hangs on the bushing "
                   "stiffness to within a few per cent."]
@@ -278,12 +279,12 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
         lines += ["", "### Mechanism: each of Table 4's ratios alone (seat / cabin-floor change, dB)", "",
                   "| change | default (claim) | modal |", "|---|---|---|"]
         for k in md:
-            lines.append(f"| {k} | {md[k][0]:+.2f} / {md[k][1]:+.2f} | {mm[k][0]:+.2f} / {mm[k][1]:+.2f} |")
+            lines.append(f"| {k} | {signed(md[k][0])} / {signed(md[k][1])} | {signed(mm[k][0])} / {signed(mm[k][1])} |")
         single = [k for k in md if "(" not in k]
         matter = [k for k in single if abs(md[k][0]) >= 1.0]
         small = [k for k in single if abs(md[k][0]) < 1.0]
         lines += ["", "Design guide (default model): what matters is "
-                  + (", ".join(f"{k} ({md[k][0]:+.1f} dB alone)" for k in matter) or "no single change")
+                  + (", ".join(f"{k} ({signed(md[k][0], 1)} dB alone)" for k in matter) or "no single change")
                   + "; each of the others moves the seat level by less than 1 dB alone ("
                   + ", ".join(small) + "). The mechanism is the radiator as a vibration absorber on the front "
                   "end: its bushings set its bounce frequency relative to the idle frequency, its hoses (fore-aft "
@@ -294,8 +295,8 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
                   "(`models/suv_idle_modal.toml`), present design at idle unless stated:", "",
                   table(default, modal)]
         k, va, vb = decisive(default, modal)
-        lines += [f"The decisive one: the {k} — {va:.1f} dB in the default, {vb:.1f} dB in the modal model, "
-                  f"{abs(va - vb):.1f} dB apart. Two accelerometers at idle measure it (a level difference, so "
+        lines += [f"The decisive one: the {k} — {fixed(va, 1)} dB in the default, {fixed(vb, 1)} dB in the modal model, "
+                  f"{fixed(abs(va - vb), 1)} dB apart. Two accelerometers at idle measure it (a level difference, so "
                   "neither the unpublished share of the gas torque nor the dB reference enters). A static "
                   "stiffness test of a radiator hose along x and along z tells the same story: the default "
                   "puts nearly all of its stiffness along x, the modal model all along z."]
@@ -340,15 +341,15 @@ def _summary(model: Model, calib: Calibration) -> dict[str, str]:
     t3, t5 = calib.targeted()
     c = claim(m)
     opt = frequencies(optimal_design(m))
-    return {"present seat level (dB)": f"{c.seat_db:.2f}",
-            "present cabin-floor level (dB)": f"{cabin_floor(m).level_db:.2f}",
-            "paper's optimum: seat change (dB)": f"{c.seat_delta_db:+.2f}",
-            "paper's optimum: cabin-floor change (dB)": f"{c.floor_delta_db:+.2f}",
-            "seat change under 5 cm seat moves, spread (dB)": f"{c.seat_spread_db:.2f}",
-            "worst Table 3 error, fitted modes": f"{100 * np.max(np.abs(r3[t3])):.2f} %",
-            "worst Table 5 error, fitted modes": f"{100 * np.max(np.abs(r5[t5])):.2f} %",
+    return {"present seat level (dB)": f"{fixed(c.seat_db)}",
+            "present cabin-floor level (dB)": f"{fixed(cabin_floor(m).level_db)}",
+            "paper's optimum: seat change (dB)": f"{signed(c.seat_delta_db)}",
+            "paper's optimum: cabin-floor change (dB)": f"{signed(c.floor_delta_db)}",
+            "seat change under 5 cm seat moves, spread (dB)": f"{fixed(c.seat_spread_db)}",
+            "worst Table 3 error, fitted modes": f"{fixed(100 * np.max(np.abs(r3[t3])))} %",
+            "worst Table 5 error, fitted modes": f"{fixed(100 * np.max(np.abs(r5[t5])))} %",
             "optimum radiator / intercooler bounce (Table 5: 26.7 / 28.9 Hz)":
-                f"{opt['radiator.bounce']:.1f} / {opt['intercooler.bounce']:.1f} Hz",
+                f"{fixed(opt['radiator.bounce'], 1)} / {fixed(opt['intercooler.bounce'], 1)} Hz",
             **_studies_summary(m)}
 
 
@@ -367,13 +368,13 @@ def _studies_summary(model: Model) -> dict[str, str]:
     parts = ("powertrain", "radiator", "intercooler")
     moving = max(parts, key=lambda b: ods.bodies[b].peak_amplitude_m)
     floor = ods.bodies["floor"]
-    return {"our optimum in Table 4's box: seat change (dB)": f"{o.delta_db:+.2f}",
+    return {"our optimum in Table 4's box: seat change (dB)": f"{signed(o.delta_db)}",
             "sensitivity ranking, full-factorial ANOVA (top 3, share)":
-                "<br>".join(f"`{k}` {v:.0f} %" for k, v in top),
+                "<br>".join(f"`{k}` {fixed(v, 0)} %" for k, v in top),
             "ODS at idle: floor (largest segment, dominant motion, peak)":
-                f"{floor.segment}, {floor.dominant_motion}, {1e6 * floor.peak_amplitude_m:.2f} µm",
+                f"{floor.segment}, {floor.dominant_motion}, {fixed(1e6 * floor.peak_amplitude_m)} µm",
             "ODS at idle: the front-end part moving most (dominant motion, peak)":
-                f"{moving}, {ods.bodies[moving].dominant_motion}, {1e6 * ods.bodies[moving].peak_amplitude_m:.2f} µm"}
+                f"{moving}, {ods.bodies[moving].dominant_motion}, {fixed(1e6 * ods.bodies[moving].peak_amplitude_m)} µm"}
 
 
 def report_section(models_dir: str | Path | None = None, samples: int = 40) -> str:

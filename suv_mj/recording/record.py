@@ -23,6 +23,7 @@ from ..dynamics import linear, mjcf, spectrum
 from ..analyses import modeid, ods
 from ..model import BODY_NAMES, Model
 from ..dynamics.simulate import HarmonicRun
+from ..util.numbers import fixed
 
 __all__ = ["save_idle_recording", "DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "MODE_TIMELINE", "PHASE_FPS", "PHASE_FRAMES",
            "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
@@ -252,7 +253,7 @@ def _mode_table(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) -
     for k in np.argsort(md.frequency_hz):
         paper = TABLE3.get(ids[k], (None, None))[0]
         lines.append(f"{ids[k]:18s} {md.frequency_hz[k]:6.2f} {md.damping_ratio[k]:6.3f} "
-                     f"{'' if paper is None else f'{paper:.1f}':>6s} {100 * abs(contrib[k]) / total:6.1f}% "
+                     f"{'' if paper is None else f'{fixed(paper, 1)}':>6s} {100 * abs(contrib[k]) / total:6.1f}% "
                      f"{np.degrees(np.angle(contrib[k] / contrib.sum())):+5.0f}°")
     lines += ["", f"share: complex contribution to the seat response at",
               f"{f:g} Hz, relative to the total; the terms partly cancel,",
@@ -303,7 +304,7 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
     scenes = rrb.Tabs(
         rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion x{magnification:g}, timeline {TIMELINE})",
                           **eye),
-        rrb.Spatial3DView(origin="/ods", name=f"ODS {frequency_hz:g} Hz (x{ods_magnification:.0f}, "
+        rrb.Spatial3DView(origin="/ods", name=f"ODS {frequency_hz:g} Hz (x{fixed(ods_magnification, 0)}, "
                                               f"timeline {MODE_TIMELINE})", **eye),
         *[rrb.Spatial3DView(origin=path, name=f"{name} (timeline {MODE_TIMELINE})", **eye) for path, name in modes],
         active_tab=tabs.index(active) if active else 0, name="3D")
@@ -357,7 +358,7 @@ def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, referenc
     rec.log("spectrum/idle_frequency", rr.LineStrips2D([[[idle_hz, 0.0], [idle_hz, -h]]], colors=[[230, 20, 20]],
                                                        radii=[-1.5]),
             rr.Points2D([[idle_hz, y[idle]]], colors=[[230, 20, 20]], radii=[-4.0],
-                        labels=[f"idle {idle_hz:g} Hz: {level[idle]:.1f} dB"], show_labels=True),
+                        labels=[f"idle {idle_hz:g} Hz: {fixed(level[idle], 1)} dB"], show_labels=True),
             rr.AnyValues(frequency_hz=[float(frequency_hz[idle])], level_db=[float(level[idle])], unit=unit),
             static=True)
     xt = np.arange(0, SPECTRUM_MAX_HZ + 1, 20)
@@ -459,7 +460,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
     peak_ods = max(b.peak_amplitude_m for b in deflection.bodies.values())
     ods_mag = DISPLAY_AMPLITUDE / peak_ods
     order = np.argsort(md.frequency_hz)
-    mode_views = [(f"/modes/{ids[k]}", f"{ids[k]} {md.frequency_hz[k]:.2f} Hz") for k in order]
+    mode_views = [(f"/modes/{ids[k]}", f"{ids[k]} {fixed(md.frequency_hz[k])} Hz") for k in order]
 
     with recording_file(path, "suv_mj") as (rec, tmp):
         qvel = run.qvel if run.qvel is not None else np.gradient(run.qpos, run.dt, axis=0)
@@ -475,7 +476,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             f"# suv-mj idle run at {f:g} Hz\n\n"
             f"- **3D motion magnified x{magnification:g}** (`vehicle`, timeline `{TIMELINE}`: one frame every "
             f"{frame_stride} of the {len(run.time)} steps of {run.dt * 1e3:.3g} ms; signals at every step).\n"
-            f"- Seat level {run.level_db:.2f} dB re {model.seat.level_reference:g} m/s² ({run.message}).\n"
+            f"- Seat level {fixed(run.level_db)} dB re {model.seat.level_reference:g} m/s² ({run.message}).\n"
             f"- ODS at {f:g} Hz (`ods`): linear steady state under the same gas torque, magnified "
             f"x{ods_mag:.4g} (largest point {peak_ods * 1e6:.3g} µm → {DISPLAY_AMPLITUDE * 1e3:g} mm); "
             f"modes (`modes/<id>`) scaled to {DISPLAY_AMPLITUDE * 1e3:g} mm. Both animate one cycle on the "
@@ -523,7 +524,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             q = np.outer(np.sin(theta), phi * tiny / peak)
             values = rr.AnyValues(mode_id=ids[k], frequency_hz=float(md.frequency_hz[k]),
                                   damping_ratio=float(md.damping_ratio[k]),
-                                  name=f"{ids[k]} {md.frequency_hz[k]:.2f} Hz", display_amplitude_m=DISPLAY_AMPLITUDE)
+                                  name=f"{ids[k]} {fixed(md.frequency_hz[k])} Hz", display_amplitude_m=DISPLAY_AMPLITUDE)
             _log_scene(rec, f"modes/{ids[k]}", model, scene_kinematics(model, q, DISPLAY_AMPLITUDE / tiny, mjm), phase,
                        mjm, labels=False, extra=[values])
         q = np.real(np.outer(np.exp(1j * theta), deflection.response))

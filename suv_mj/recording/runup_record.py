@@ -14,6 +14,7 @@ import numpy as np
 
 from ..model import BODY_NAMES, Model
 from ..analyses.runup import RunUp
+from ..util.numbers import fixed
 
 __all__ = ["RPM_TIMELINE", "record_run_up"]
 
@@ -69,7 +70,7 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
             f"against engine speed.\n"
             f"- `levels/tracked`: the seat's order level tracked by the TVDFT ({run.cycles}-cycle Hann window "
             f"following the phase); `levels/frequency_domain`: the exact steady-state level at the same speed. "
-            f"Largest difference {run.max_error_db:.2f} dB.\n"
+            f"Largest difference {fixed(run.max_error_db)} dB.\n"
             f"- **3D motion magnified x{magnification:g}**, one frame every {frame_stride} steps of "
             f"{run.dt * 1e3:.3g} ms.\n- Model digest {model.digest[:16]}.", media_type="text/markdown"), static=True)
         for name, colour in (("tracked", [220, 40, 40]), ("frequency_domain", [40, 90, 200])):

@@ -17,6 +17,7 @@ from ..dynamics.parametric import ParametricSystem
 from ._common import evaluator
 from .design import DesignSpace, named_modes
 from .store import Store
+from ..util.numbers import fixed
 
 __all__ = ["AddedMassResult", "RADIATOR_BLOCKS_KG", "INTERCOOLER_BLOCKS_KG", "run"]
 
@@ -71,8 +72,8 @@ class AddedMassResult:
     def table(self) -> str:
         b = self.baseline_modes_hz
         lines = [
-            f"Added mass at {self.frequency_hz:g} Hz (Fig. 18): present {self.baseline_db:.2f} dB; "
-            + ", ".join(f"{k} {b[k]:.1f} Hz" for k in _MODES),
+            f"Added mass at {self.frequency_hz:g} Hz (Fig. 18): present {fixed(self.baseline_db)} dB; "
+            + ", ".join(f"{k} {fixed(b[k], 1)} Hz" for k in _MODES),
             f"{'body':12s} {'added kg':>8s} {'level dB':>9s} {'change dB':>10s} "
             + " ".join(f"{k:>19s}" for k in _MODES),
         ]

@@ -20,6 +20,7 @@ from ._common import evaluator
 from .anova import Anova, main_effects
 from .design import DesignSpace
 from .store import Store
+from ..util.numbers import fixed
 
 __all__ = ["DoeResult", "run"]
 
@@ -138,19 +139,19 @@ class DoeResult:
         lines = [
             f"DOE at {self.frequency_hz:g} Hz: L27 orthogonal array and full 3^{len(self.keys)} factorial "
             f"({len(self.factorial_db)} runs), levels lower/present/upper of Table 4 (Fig. 20)",
-            f"  present {self.baseline_db:.2f} dB; L27 runs {self.l27_db.min():.2f}..{self.l27_db.max():.2f} dB; "
-            f"factorial {self.factorial_db.min():.2f}..{self.factorial_db.max():.2f} dB",
+            f"  present {fixed(self.baseline_db)} dB; L27 runs {fixed(self.l27_db.min())}..{fixed(self.l27_db.max())} dB; "
+            f"factorial {fixed(self.factorial_db.min())}..{fixed(self.factorial_db.max())} dB",
             f"{'variable':34s} {'L27 %':>7s} {f'3^{len(self.keys)} %':>7s}   mean dB at lower/present/upper (3^{len(self.keys)})",
         ]
         for k in f.ranking:
             j = self.keys.index(k)
             m = f.level_means[j]
             lines.append(
-                f"{k:34s} {a.share_percent[j]:7.2f} {f.share_percent[j]:7.2f}   {m[0]:.2f} / {m[1]:.2f} / {m[2]:.2f}"
+                f"{k:34s} {a.share_percent[j]:7.2f} {f.share_percent[j]:7.2f}   {fixed(m[0])} / {fixed(m[1])} / {fixed(m[2])}"
             )
         lines.append(f"{'interactions + error':34s} {a.residual_percent:7.2f} {f.residual_percent:7.2f}")
         r, db = self.best_factorial
-        lines.append(f"best factorial run: {db:.2f} dB, at these ratios to present")
+        lines.append(f"best factorial run: {fixed(db)} dB, at these ratios to present")
         lines += [f"  {k:32s} {x:g}" for k, x in zip(self.keys, r)]
         return "\n".join(lines)
 

@@ -7,6 +7,7 @@ Drawing only: every number is computed by the study modules. The FRF comparison 
 from __future__ import annotations
 
 import numpy as np
+from ..util.numbers import signed
 
 __all__ = [
     "added_mass_figure",
@@ -133,8 +134,8 @@ def optimize_figure(result):
 
     curves = {
         "present": result.frf["present"],
-        f"optimum ({result.delta_db:+.2f} dB)": result.frf["optimum"],
-        f"paper's optimum ({result.paper_db - result.baseline_db:+.2f} dB)": result.frf["paper"],
+        f"optimum ({signed(result.delta_db)} dB)": result.frf["optimum"],
+        f"paper's optimum ({signed(result.paper_db - result.baseline_db)} dB)": result.frf["paper"],
     }
     fig = frf_figure(result.frf_hz, curves, result.frequency_hz)
     fig.axes[0].set_title("Present vs optimal design (Fig. 21)")

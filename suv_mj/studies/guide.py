@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import DESIGN_VARIABLES
+from ..util.numbers import fixed, signed
 
 __all__ = ["design_guide"]
 
@@ -18,7 +19,7 @@ _LEVELS = ("lower", "present", "upper")
 
 def _side(f: float, idle: float) -> str:
     d = f - idle
-    return f"{abs(d):.1f} Hz {'above' if d > 0 else 'below'} idle"
+    return f"{fixed(abs(d), 1)} Hz {'above' if d > 0 else 'below'} idle"
 
 
 def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share: float = 5.0) -> str:
@@ -39,20 +40,20 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         small = [k for k in anova.ranking if sh[k] < top_share]
         box = "Table 4's box" if set(anova.ranking) == set(DESIGN_VARIABLES) else "the --vars box"
         lines.append(
-            f"- What matters: {', '.join(f'{k} ({sh[k]:.1f} %)' for k in big)}: together "
-            f"{sum(sh[k] for k in big):.0f} % of the variance of the seat level over {box} "
-            f"(main effects of the 3^{len(anova.ranking)} factorial; interactions {anova.residual_percent:.0f} %)."
+            f"- What matters: {', '.join(f'{k} ({fixed(sh[k], 1)} %)' for k in big)}: together "
+            f"{fixed(sum(sh[k] for k in big), 0)} % of the variance of the seat level over {box} "
+            f"(main effects of the 3^{len(anova.ranking)} factorial; interactions {fixed(anova.residual_percent, 0)} %)."
         )
         if small:
             lines.append(
                 f"- Little effect: {', '.join(small)} (each under {top_share:g} %, "
-                f"together {sum(sh[k] for k in small):.1f} %)."
+                f"together {fixed(sum(sh[k] for k in small), 1)} %)."
             )
         for k in big:
             m = anova.level_means[anova.factors.index(k)]
             lines.append(
                 f"  {k}: lowest on average at its {_LEVELS[int(np.argmin(m))]} level "
-                f"({m[0]:.2f} / {m[1]:.2f} / {m[2]:.2f} dB at lower / present / upper)."
+                f"({fixed(m[0])} / {fixed(m[1])} / {fixed(m[2])} dB at lower / present / upper)."
             )
         if sobol is not None:
             same = tuple(sobol.ranking[: len(big)]) == tuple(big)
@@ -64,9 +65,9 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         o = optimum
         idle = o.frequency_hz
         lines.append(
-            f"- The optimum lowers the seat level by {-o.delta_db:.2f} dB ({o.baseline_db:.2f} -> "
-            f"{o.optimum_db:.2f} dB); the paper's optimum (Table 4 ratios) changes it by "
-            f"{o.paper_db - o.baseline_db:+.2f} dB in this model."
+            f"- The optimum lowers the seat level by {fixed(-o.delta_db)} dB ({fixed(o.baseline_db)} -> "
+            f"{fixed(o.optimum_db)} dB); the paper's optimum (Table 4 ratios) changes it by "
+            f"{signed(o.paper_db - o.baseline_db)} dB in this model."
         )
         bound = [
             f"{k} at its {'upper' if abs(r - hi) < 1e-3 else 'lower'} bound"
@@ -74,7 +75,7 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
             if min(abs(r - lo), abs(r - hi)) < 1e-3
         ]
         inside = [
-            f"{k} {r:.2f}"
+            f"{k} {fixed(r)}"
             for k, r, lo, hi in zip(o.keys, o.optimum_ratios, o.lower, o.upper)
             if min(abs(r - lo), abs(r - hi)) >= 1e-3
         ]
@@ -89,16 +90,16 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
             p, q, r = (o.modes_hz[n].get(mid) for n in ("present", "optimum", "paper"))
             if p is not None:
                 lines.append(
-                    f"  {mid}: {p:.1f} Hz ({_side(p, idle)}) -> {q:.1f} Hz ({_side(q, idle)}); paper's {r:.1f} Hz"
+                    f"  {mid}: {fixed(p, 1)} Hz ({_side(p, idle)}) -> {fixed(q, 1)} Hz ({_side(q, idle)}); paper's {fixed(r, 1)} Hz"
                 )
     if paths is not None:
         first = paths.designs[0]
         g0 = first.groups()
         top = max(g0, key=lambda g: abs(g0[g]))
         lines.append(
-            f"- Paths ({first.name}): {top} carry the most, {first.share_percent(g0[top]):+.0f} % of the seat "
+            f"- Paths ({first.name}): {top} carry the most, {signed(first.share_percent(g0[top]), 0)} % of the seat "
             "response along it; "
-            + ", ".join(f"{g} {first.share_percent(c):+.0f} %" for g, c in g0.items() if g != top)
+            + ", ".join(f"{g} {signed(first.share_percent(c), 0)} %" for g, c in g0.items() if g != top)
             + "."
         )
         for d in paths.designs[1:]:
@@ -106,8 +107,8 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
             cut = {k: abs(g[k]) - abs(g0[k]) for k in g}
             most = min(cut, key=cut.get)
             lines.append(
-                f"  {d.name}: seat {d.level_db - first.level_db:+.2f} dB; path magnitudes "
-                + ", ".join(f"{k} {20 * np.log10(abs(g[k]) / abs(g0[k])):+.1f} dB" for k in g)
+                f"  {d.name}: seat {signed(d.level_db - first.level_db)} dB; path magnitudes "
+                + ", ".join(f"{k} {signed(20 * np.log10(abs(g[k]) / abs(g0[k])), 1)} dB" for k in g)
                 + f"; the largest cut in m/s^2 is in the {most}."
             )
     return "\n".join(lines)

@@ -26,6 +26,7 @@ from ._common import evaluator
 from .design import DesignSpace, named_modes, variant_model
 from .runner import progress_bar
 from .store import Store
+from ..util.numbers import fixed, signed
 
 __all__ = ["BoxMinimum", "OptimizeResult", "minimize_box", "run"]
 
@@ -231,14 +232,14 @@ class OptimizeResult:
     def table(self) -> str:
         unit = lambda k: "kg" if k.endswith(".mass") else "N/m"  # noqa: E731
         lines = [
-            f"Optimum in {'Table 4' if set(self.keys) == set(DESIGN_VARIABLES) else 'the --vars'} box at {self.frequency_hz:g} Hz: {self.optimum_db:.2f} dB, "
-            f"{self.delta_db:+.2f} dB from the present {self.baseline_db:.2f} dB "
-            f"(time domain {self.time_domain_db['optimum']:.3f} dB: "
+            f"Optimum in {'Table 4' if set(self.keys) == set(DESIGN_VARIABLES) else 'the --vars'} box at {self.frequency_hz:g} Hz: {fixed(self.optimum_db)} dB, "
+            f"{signed(self.delta_db)} dB from the present {fixed(self.baseline_db)} dB "
+            f"(time domain {fixed(self.time_domain_db['optimum'], 3)} dB: "
             + ("confirmed" if self.confirmed else "NOT confirmed")
             + f" within {TD_TOLERANCE_DB} dB)",
-            f"  the paper's optimum (Table 4 ratios) in this model: {self.paper_db:.2f} dB, "
-            f"{self.paper_db - self.baseline_db:+.2f} dB (time domain {self.time_domain_db['paper']:.3f} dB)",
-            f"  search: {self.search.nfev} evaluations, {self.search.generations} generations, {self.search.wall_s:.2f} s",
+            f"  the paper's optimum (Table 4 ratios) in this model: {fixed(self.paper_db)} dB, "
+            f"{signed(self.paper_db - self.baseline_db)} dB (time domain {fixed(self.time_domain_db['paper'], 3)} dB)",
+            f"  search: {self.search.nfev} evaluations, {self.search.generations} generations, {fixed(self.search.wall_s)} s",
             "",
             "Table 4 style (SI; ratio to present in brackets)",
             f"{'variable':34s} {'present':>11s} {'lower':>11s} {'upper':>11s} {'optimum':>19s} {'paper optimum':>19s}",

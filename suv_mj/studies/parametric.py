@@ -16,6 +16,7 @@ from ..dynamics.parametric import ParametricSystem
 from ._common import evaluator
 from .design import PARAMETRIC_RANGE, DesignSpace
 from .store import Store
+from ..util.numbers import fixed
 
 __all__ = ["ParametricResult", "run"]
 
@@ -94,7 +95,7 @@ class ParametricResult:
 
     def table(self) -> str:
         lines = [
-            f"One-at-a-time study at {self.frequency_hz:g} Hz (Fig. 19): present {self.baseline_db:.2f} dB",
+            f"One-at-a-time study at {self.frequency_hz:g} Hz (Fig. 19): present {fixed(self.baseline_db)} dB",
             f"{'variable':34s} {'@0.5':>7s} {'@1.5':>7s} {'@lower':>7s} {'@upper':>7s} {'best ratio':>10s} "
             f"{'best dB':>8s} {'range dB':>8s}",
         ]

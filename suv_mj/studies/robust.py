@@ -23,6 +23,7 @@ from ..model.speed import order_frequency
 from . import optimize
 from .design import DesignSpace
 from .runner import progress_bar
+from ..util.numbers import fixed
 
 __all__ = ["BAND_POINTS", "SWEEP_RPM", "RobustResult", "band_levels", "band_markdown", "run"]
 
@@ -310,7 +311,7 @@ def band_markdown(model: Model, optimum: optimize.OptimizeResult, band: Sequence
     idle = ps.seat_levels(space.keys, X)
     lo, hi = band
     lines = [f"Seat level (dB re 1 µm/s²) over the idle-speed band {lo:g}-{hi:g} rpm (order {model.excitation.order:g}, "
-             f"{order_frequency(model, lo):.2f}-{order_frequency(model, hi):.2f} Hz; the gas torque amplitude held "
+             f"{fixed(order_frequency(model, lo))}-{fixed(order_frequency(model, hi))} Hz; the gas torque amplitude held "
              "constant); frequency domain, 1 rpm steps.", "",
              f"| design | at {model.excitation.frequency:g} Hz | {lo:g} rpm | {hi:g} rpm | worst (rpm) | mean "
              f"| beats present by ≥ 3 dB ({srpm[0]:g}-{srpm[-1]:g} rpm) |",
@@ -323,6 +324,6 @@ def band_markdown(model: Model, optimum: optimize.OptimizeResult, band: Sequence
             a, b, w = beats_width(srpm, ys[k] - ys[0], model.excitation.rpm)
             total = float(np.count_nonzero(ys[k] - ys[0] <= -3.0) * (srpm[1] - srpm[0]))
             beat = (f"{a:g}-{b:g} rpm around idle" if w > 0 or not np.isnan(a) else "not at idle") + f"; {total:g} rpm in all"
-        lines.append(f"| {name} | {s['idle_db']:.2f} | {s['low_edge_db']:.2f} | {s['high_edge_db']:.2f} | "
-                     f"{s['worst_db']:.2f} ({s['worst_rpm']:.0f}) | {s['mean_db']:.2f} | {beat} |")
+        lines.append(f"| {name} | {fixed(s['idle_db'])} | {fixed(s['low_edge_db'])} | {fixed(s['high_edge_db'])} | "
+                     f"{fixed(s['worst_db'])} ({fixed(s['worst_rpm'], 0)}) | {fixed(s['mean_db'])} | {beat} |")
     return "\n".join(lines) + "\n"

@@ -28,6 +28,7 @@ from ..dynamics.spectrum import reference_text
 from ..model import Model, ModelError, Override, parse_override
 from ..dynamics.parametric import ParametricSystem
 from . import StudyError
+from ..util.numbers import fixed, signed
 
 __all__ = ["Case", "WhatIf", "WhatIfBatch", "read_cases", "run", "run_cases"]
 
@@ -94,17 +95,17 @@ class WhatIf:
     def table(self, min_shift_hz: float = 0.01) -> str:
         lines = [
             f"what-if {self.name}: {self.label}",
-            f"  seat level at {self.frequency_hz:g} Hz: {self.seat_level_db:.2f} dB rms re "
-            f"{reference_text(self.level_reference)} (present {self.baseline_db:.2f} dB, change {self.delta_db:+.2f} dB); "
+            f"  seat level at {self.frequency_hz:g} Hz: {fixed(self.seat_level_db)} dB rms re "
+            f"{reference_text(self.level_reference)} (present {fixed(self.baseline_db)} dB, change {signed(self.delta_db)} dB); "
             f"amplitude {self.seat_accel_amplitude:.4g} m/s^2 peak",
-            f"  time domain {self.time_domain_db:.3f} dB, frequency domain {self.frequency_domain_db:.3f} dB"
-            f" (change {self.frequency_domain_delta_db:+.3f} dB)"
+            f"  time domain {fixed(self.time_domain_db, 3)} dB, frequency domain {fixed(self.frequency_domain_db, 3)} dB"
+            f" (change {signed(self.frequency_domain_delta_db, 3)} dB)"
             + ("" if self.fast else "; geometry changed: MJCF rebuilt and re-linearised"),
         ]
         moved = [(i, a, b) for i, a, b in self.modes if abs(b - a) >= min_shift_hz]
         if moved:
             lines.append("  mode shifts:")
-            lines += [f"    {i:20s} {a:7.2f} -> {b:7.2f} Hz ({b - a:+.2f})" for i, a, b in moved]
+            lines += [f"    {i:20s} {a:7.2f} -> {b:7.2f} Hz ({signed(b - a)})" for i, a, b in moved]
         else:
             lines.append(f"  no mode moved by {min_shift_hz} Hz or more")
         return "\n".join(lines)
@@ -329,7 +330,7 @@ class WhatIfBatch:
 
     def table(self) -> str:
         lines = [
-            f"present seat level {self.baseline_db:.2f} dB; {len(self.cases)} cases",
+            f"present seat level {fixed(self.baseline_db)} dB; {len(self.cases)} cases",
             f"{'case':24s} {'level dB':>9s} {'change dB':>10s} {'FD dB':>9s}  overrides",
         ]
         lines += [
