@@ -5,6 +5,8 @@ from __future__ import annotations
 import textwrap
 from pathlib import Path
 
+from ..util.figures import save_figure
+
 import numpy as np
 from ..util.numbers import fixed
 
@@ -20,26 +22,9 @@ MAX_LEGEND_LABEL = 40
 
 
 def _pyplot():
-    import matplotlib
+    from ..util.figures import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
-    """Write ``fig`` as a PNG at ``path`` atomically (a hidden temporary file, then a rename) and close it."""
-    plt = _pyplot()
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        fig.savefig(tmp, format="png", dpi=dpi)
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)
-        plt.close(fig)
-    return path
+    return pyplot()
 
 
 def _mark_idle(ax, idle_hz: float, label: bool = True) -> None:

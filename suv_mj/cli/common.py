@@ -8,10 +8,12 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..util.errors import SuvMjError
+
 __all__ = ["UsageError"]
 
 
-class UsageError(Exception):
+class UsageError(SuvMjError):
     """Bad command-line input (exit status 2)."""
 
 

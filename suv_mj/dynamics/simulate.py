@@ -18,11 +18,12 @@ from . import mjcf, spectrum
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
 from ..util.numbers import fixed
+from ..util.errors import SuvMjError
 
 __all__ = ["BatchLevel", "DivergedError", "HarmonicRun", "batch_levels", "STABLE_STEP", "TimeStepError", "check_time_step", "harmonic_run", "idle", "rollout", "steady_state", "zoh_samples"]
 
 
-class DivergedError(RuntimeError):
+class DivergedError(SuvMjError, RuntimeError):
     """The simulated state became non-finite or grew without bound."""
 
 

@@ -21,6 +21,7 @@ from types import MappingProxyType
 from typing import Any, Iterable, Mapping
 
 import numpy as np
+from ..util.errors import SuvMjError
 
 __all__ = [
     "BODY_NAMES",
@@ -86,7 +87,7 @@ FLOOR_JOINTS = {"c1": ("front_floor", "middle_floor"), "c2": ("middle_floor", "r
 DECISION_KEYS = ("suspension_stiffness", "products_of_inertia", "seat_segment", "level", "excitation_axis", "hoses")
 
 
-class ModelError(ValueError):
+class ModelError(SuvMjError, ValueError):
     """A model file or override that cannot be used; the message is one line naming the file/key."""
 
 

@@ -37,6 +37,7 @@ from . import tables as paper
 from ..util.io import atomic_write_bytes, atomic_write_text
 from ..model import DEFAULT_MODEL_PATH, DOFS, Model, ModelError, dumps
 from ..util.numbers import MINUS, fixed, signed
+from ..util.errors import SuvMjError
 
 __all__ = [
     "FIGURE_DPI",
@@ -64,7 +65,7 @@ _SECTION = re.compile(r"<!-- section:(?P<key>[\w.-]+) -->\n(?P<body>.*?)<!-- /se
 _MD_LINK_TO_CALIBRATION = "../models/CALIBRATION.md"  # from reports/REPRODUCTION.md
 
 
-class ReportError(ValueError):
+class ReportError(SuvMjError, ValueError):
     """A README without the reproduction markers, or an output path that cannot be written; one line."""
 
 

@@ -24,6 +24,7 @@ from ..analyses import modeid, ods
 from ..model import BODY_NAMES, Model
 from ..dynamics.simulate import HarmonicRun
 from ..util.numbers import fixed
+from ..util.errors import SuvMjError
 
 __all__ = ["save_idle_recording", "DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "MODE_TIMELINE", "PHASE_FPS", "PHASE_FRAMES",
            "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
@@ -62,7 +63,7 @@ _LABEL_AT = {"powertrain": np.array([0.0, 0.0, 1.15]), "radiator": np.array([1.0
 _SOLID = {"powertrain", "radiator", "intercooler"}  # floors drawn see-through so connectors and seat stay visible
 
 
-class RecordingError(ValueError):
+class RecordingError(SuvMjError, ValueError):
     """A path that is not a recording or a run folder holding one."""
 
 

@@ -16,6 +16,8 @@ Modules: ``whatif``, ``added_mass`` (Fig. 18), ``parametric`` (Fig. 19), ``doe``
 ``robust`` (the optimum over an idle-speed band), ``guide`` (the design guide); ``design``, ``store``, ``runner``, ``anova``, ``arrays``, ``figures`` support them.
 """
 
+from ..util.errors import SuvMjError
+
 __all__ = [
     "added_mass",
     "anova",
@@ -36,5 +38,5 @@ __all__ = [
 ]
 
 
-class StudyError(ValueError):
+class StudyError(SuvMjError, ValueError):
     """A study that cannot run as asked (bad cases file, unreachable scheduler, ...); one-line message."""

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
+from .errors import SuvMjError
 
 __all__ = ["MAX_INPUT_BYTES", "OutputPathError", "atomic_write_bytes", "atomic_write_json", "atomic_write_text",
            "check_output_path", "csv_text", "printable", "protected_roots", "read_text", "to_jsonable"]
@@ -108,7 +109,7 @@ def printable(text: str) -> str:
 
 
 # ------------------------------------------------------------------------------------------ output paths
-class OutputPathError(ValueError):
+class OutputPathError(SuvMjError, ValueError):
     """An output path that must not or cannot be written; the message is one line naming the option."""
 
 

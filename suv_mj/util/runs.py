@@ -9,6 +9,7 @@ import shutil
 import tempfile
 from importlib import metadata
 from pathlib import Path
+from .errors import SuvMjError
 
 __all__ = ["BusyError", "RunFolder", "RunLock", "package_versions"]
 
@@ -57,7 +58,7 @@ class RunFolder:
         self.path = self.target
 
 
-class BusyError(RuntimeError):
+class BusyError(SuvMjError, RuntimeError):
     """Another process is writing the same run folder (its lock is held); one line naming ``--out``."""
 
 
