@@ -1,9 +1,10 @@
 """The import graph of the package, by folder: data flows one way, util → model → dynamics → analyses →
-studies | lab | calibration → recording → paper → cli → the package's face.
+studies | lab → calibration → recording → paper → cli → the package's face.
 
 Every import of a ``suv_mj`` module counts, at module level or inside a function (a deferred import is still a
-dependency). A module may import its own folder and the folders of lower layers; the three folders of one layer
-(studies, lab, calibration) do not import each other; the graph has no cycle.
+dependency). A module may import its own folder and the folders of lower layers; the two folders of one layer
+(studies, lab) do not import each other; calibration, which updates a model against the lab's tests, sits above
+the lab; the graph has no cycle.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "suv_mj"
 #: The layers, lowest first; the folders of one layer are independent of each other.
-LAYERS = (("util",), ("model",), ("dynamics",), ("analyses",), ("studies", "lab", "calibration"), ("recording",),
+LAYERS = (("util",), ("model",), ("dynamics",), ("analyses",), ("studies", "lab"), ("calibration",), ("recording",),
           ("paper",), ("cli",), ("",))
 RANK = {folder: i for i, layer in enumerate(LAYERS) for folder in layer}
 #: Imports across the layers that the issue "Any vehicle" removes (the paper's tables and claim below paper/).

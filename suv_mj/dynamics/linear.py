@@ -21,7 +21,7 @@ from ..model.excitation import gas_torque_amplitude
 from ..model import DOFS, Model, ModelError
 from .spectrum import level_db
 
-__all__ = ["DegenerateModelError", "LinearSystem", "Modes", "dof_names", "fastest_decay_or_oscillation", "frf", "linearize", "modal_contributions", "modes",
+__all__ = ["DegenerateModelError", "LinearSystem", "Modes", "dof_names", "dynamic_stiffness", "steady_state", "fastest_decay_or_oscillation", "frf", "linearize", "modal_contributions", "modes",
            "paper_coordinates", "seat_level"]
 
 
@@ -232,6 +232,32 @@ def paper_coordinates(model: Model) -> np.ndarray:
             for parent in parents:
                 T[names.index(f"{child}.{axis}"), names.index(f"{parent}.{axis}")] = 1.0
     return T
+
+
+def dynamic_stiffness(M: np.ndarray, K: np.ndarray, C: np.ndarray, frequency_hz) -> np.ndarray:
+    """Z(ω) = K − ω²M + iωC, the inverse of the receptance H(ω) of the paper's eq. 29, at ω = 2π f.
+
+    One frequency gives an n×n matrix; an array of frequencies a (len × n × n) stack. The one definition of the
+    harmonic solve: every steady state, FRF and transfer path of the package goes through it.
+    """
+    w = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
+    if w.ndim == 0:
+        return K - w**2 * M + 1j * w * C
+    return K[None] - (w**2)[:, None, None] * M[None] + 1j * w[:, None, None] * C[None]
+
+
+def steady_state(sys: LinearSystem, frequency_hz, force: np.ndarray) -> np.ndarray:
+    """Complex amplitudes of the coordinates (m, rad) under the harmonic generalised ``force`` at ``frequency_hz``.
+
+    q̂ = Z(ω)⁻¹ f (:func:`dynamic_stiffness`); ``force`` (n,) or (n, k) in N, N·m; an array of frequencies gives a
+    leading frequency axis.
+    """
+    Z = dynamic_stiffness(sys.M, sys.K, sys.C, frequency_hz)
+    f = np.asarray(force)
+    if Z.ndim == 3:
+        f = np.broadcast_to(f, (Z.shape[0], *f.shape))
+        return np.linalg.solve(Z, f[..., None])[..., 0] if f.ndim == 2 else np.linalg.solve(Z, f)
+    return np.linalg.solve(Z, f)
 
 
 def fastest_decay_or_oscillation(sys: LinearSystem) -> float:
