@@ -33,7 +33,7 @@ def _get(doc, path):
 
 LEAVES = sorted(_leaves({k: v for k, v in DOC.items() if k not in ("meta", "decisions")}))
 SCALARS = [p for p in LEAVES if isinstance(_get(DOC, p)["value"], str)]
-SI_FACTOR = {"kg": 1.0, "N/mm": 1e3, "kg/s": 1.0}  # to SI, for the units the valid variants use
+SI_FACTOR = {"kg": 1.0, "N/mm": 1e3, "kg/s": 1.0, "N*m/rad": 1.0, "N*m*s/rad": 1.0}  # to SI, for the units the valid variants use
 
 
 def _copy(doc):
@@ -86,8 +86,11 @@ def test_corrupted_leaf_is_refused_naming_the_key(path, kind):
     assert key in message or (kind == "extra_key" and f"{key}" in message), message
 
 
+REQUIRED = [p for p in LEAVES if p[0] != "design"]  # a design variable or added-mass block may be left out
+
+
 @FAST
-@given(path=st.sampled_from(LEAVES))
+@given(path=st.sampled_from(REQUIRED))
 def test_missing_key_is_named(path):
     doc = _copy(DOC)
     del _get(doc, path[:-1])[path[-1]]

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import mjcf
 from ..model.excitation import gas_torque_amplitude
-from ..model import DOFS, Model, ModelError
+from ..model import Model, ModelError
 from .spectrum import level_db
 
 __all__ = ["DegenerateModelError", "LinearSystem", "Modes", "dof_names", "dynamic_stiffness", "steady_state", "fastest_decay_or_oscillation", "frf", "linearize", "modal_contributions", "modes",
@@ -27,13 +27,13 @@ __all__ = ["DegenerateModelError", "LinearSystem", "Modes", "dof_names", "dynami
 
 @dataclass(frozen=True, eq=False)
 class LinearSystem:
-    """Second-order linear model in MuJoCo's 13 coordinates (m, rad; relative floor hinges).
+    """Second-order linear model in MuJoCo's n coordinates (m, rad; a joint child's hinges relative to its parent).
 
-    ``M``, ``K``, ``C`` (13×13, SI), ``B`` (13,) generalised force per N·m of gas torque,
-    ``c_accel`` (26,) / ``d_accel`` the seat vertical acceleration as C·[q, v] + D·u (m/s² per state / N·m),
-    ``Jz_seat`` (13,) the seat's vertical displacement per coordinate, ``body_jacobians`` per body
-    (translational 3×13 at the mass centre, rotational 3×13), ``connector_rows`` per connector instance
-    (its elongation per coordinate), ``dof_names``.
+    ``M``, ``K``, ``C`` (n×n, SI), ``B`` (n,) generalised force per unit of the drive (N·m or N),
+    ``c_accel`` (2n,) / ``d_accel`` the seat vertical acceleration as C·[q, v] + D·u (m/s² per state / drive),
+    ``Jz_seat`` (n,) the seat's vertical displacement per coordinate, ``body_jacobians`` per body
+    (translational 3×n at the mass centre, rotational 3×n), ``connector_rows`` per connector instance
+    (its elongation per coordinate), ``dof_names`` (``model.structure.coordinates`` for the full model).
     """
 
     M: np.ndarray
@@ -139,10 +139,10 @@ def _tendon_jacobian(mjm, data) -> np.ndarray:
 class Modes:
     """Modes of the linear system.
 
-    ``frequency_hz`` (13,) undamped natural frequencies (eq. 26: damping neglected), ascending;
-    ``shapes`` (13×13) mass-normalised real mode shapes in MuJoCo coordinates (columns);
-    ``damping_ratio`` (13,) from the damped system's eigenvalues, matched to the undamped modes by MAC;
-    ``damped_shapes`` (13×13 complex) displacement parts of the damped eigenvectors.
+    ``frequency_hz`` (n,) undamped natural frequencies (eq. 26: damping neglected), ascending;
+    ``shapes`` (n×n) mass-normalised real mode shapes in MuJoCo coordinates (columns);
+    ``damping_ratio`` (n,) from the damped system's eigenvalues, matched to the undamped modes by MAC;
+    ``damped_shapes`` (n×n complex) displacement parts of the damped eigenvectors.
     """
 
     frequency_hz: np.ndarray
@@ -219,18 +219,20 @@ def modal_contributions(sys: LinearSystem, md: Modes, frequency_hz: float) -> np
 
 
 def paper_coordinates(model: Model) -> np.ndarray:
-    """T (13×13): the paper's absolute coordinates = T @ MuJoCo coordinates.
+    """T (n×n): the paper's absolute coordinates = T @ MuJoCo coordinates.
 
-    MuJoCo's middle and rear floor hinges are relative to the parent segment; the paper's θ_2, θ_3 are absolute:
-    θ_2 = θ_1 + θ_2,rel and θ_3 = θ_1 + θ_2,rel + θ_3,rel (linearised, about x and y separately).
+    A joint child's MuJoCo hinges are relative to its parent; the paper's angles are absolute: a child's angle
+    about an axis is the sum of the relative angles about that axis down its chain (θ_2 = θ_1 + θ_2,rel,
+    θ_3 = θ_1 + θ_2,rel + θ_3,rel for the paper's floor; linearised, each axis apart).
     """
-    names = dof_names()
-    T = np.eye(len(names))
-    chain = {"middle_floor": ("front_floor",), "rear_floor": ("front_floor", "middle_floor")}
-    for child, parents in chain.items():
-        for axis in ("rx", "ry"):
-            for parent in parents:
-                T[names.index(f"{child}.{axis}"), names.index(f"{parent}.{axis}")] = 1.0
+    from .kinematics import rotation_jacobian
+
+    st = model.structure
+    T = np.eye(st.size)
+    for i, name in enumerate(st.coordinates):
+        body, _, axis = name.rpartition(".")
+        if st.is_joint_child(body):
+            T[i] = rotation_jacobian(model, body)[("rx", "ry", "rz").index(axis)]
     return T
 
 
@@ -290,6 +292,11 @@ def seat_level(model: Model, sys: LinearSystem | None = None, *, context=None) -
     return level_db(amp, model.seat.level_reference), amp
 
 
-def dof_names() -> tuple[str, ...]:
-    """MuJoCo's 13 joint names in the model's order (``powertrain.z`` … ``rear_floor.ry``)."""
-    return tuple(mjcf.joint_name(b, d) for b, d in DOFS)
+def dof_names(model: Model | None = None) -> tuple[str, ...]:
+    """MuJoCo's joint names in the model's order (``model.structure.coordinates``); without a model (deprecated),
+    those of the shipped default model."""
+    if model is None:
+        from ..model.file import _default_model
+
+        model = _default_model()
+    return model.structure.coordinates

@@ -1,11 +1,13 @@
-"""Generate the MJCF of the 13-DOF model from a `Model` (lxml), and compile it.
+"""Generate the MJCF of a `Model` (lxml) from its declared structure, and compile it.
 
-Bodies sit at their mass centres with axes parallel to the global frame. Powertrain, radiator, intercooler
-and the front floor are children of the world; the middle floor hangs from the front floor by two hinges at
-C1 and the rear floor from the middle floor at C2 (paper sec.3), whose joint stiffness/damping carry the
-floor-joint k_b, k_t. Mounts, bushings, hoses and suspension springs are spatial tendons between two sites
-on their line of action, with the rest length as spring length (no preload). Gravity is off: the model is
-linear about static equilibrium, as in the paper.
+Bodies sit at their mass centres with axes parallel to the global frame. A root body (no joint above it) is a
+child of the world with one joint per motion its ``dofs`` name (slides along x, y, z, hinges about x, y, z through
+its mass centre); a joint's child is nested in its parent's body with one hinge per rotation the joint frees, at
+the joint's point, whose stiffness and damping are the joint's (the paper's floor: the middle floor hangs from the
+front floor at C1, the rear floor from the middle floor at C2, bending and torsion hinges). Joints are named
+``<body>.<axis>``. Connectors (mounts, bushings, hoses, suspension springs) are spatial tendons between two sites
+on their line of action, with the rest length as spring length (no preload). Gravity is off: the model is linear
+about static equilibrium, as in the paper.
 """
 
 from __future__ import annotations
@@ -16,27 +18,49 @@ from typing import Iterable
 import numpy as np
 from lxml import etree
 
-from ..model import BODY_NAMES, DOFS, Model
+from ..model import GROUND, Model
 
-__all__ = ["DRIVE_JOINT", "SEAT_ACCEL", "SEAT_POS", "compile_model", "generate", "joint_name", "write"]
+__all__ = ["SEAT_ACCEL", "SEAT_POS", "body_colours", "compile_model", "generate", "joint_name", "patch_model", "write"]
 
-DRIVE_JOINT = "powertrain.ry"  # the gas torque acts on the powertrain pitch coordinate (eq. 11, erratum 7)
 SEAT_ACCEL = "seat.accel"
 SEAT_POS = "seat.pos"
 
-_AXES = {"z": ("slide", "0 0 1"), "rx": ("hinge", "1 0 0"), "ry": ("hinge", "0 1 0")}
-_PARENT = {"middle_floor": "front_floor", "rear_floor": "middle_floor"}
-_COLOURS = {
-    "powertrain": "0.35 0.35 0.40 0.9", "radiator": "0.75 0.30 0.20 0.9", "intercooler": "0.20 0.45 0.75 0.9",
-    "front_floor": "0.60 0.62 0.55 0.5", "middle_floor": "0.55 0.60 0.62 0.5", "rear_floor": "0.62 0.58 0.55 0.5",
-}
+_AXES = {"x": ("slide", "1 0 0"), "y": ("slide", "0 1 0"), "z": ("slide", "0 0 1"),
+         "rx": ("hinge", "1 0 0"), "ry": ("hinge", "0 1 0"), "rz": ("hinge", "0 0 1")}
+#: Display colours, by order of appearance: parts that hang on connectors alone drawn solid, bodies of a joint
+#: tree (a body floor in segments) translucent, so that connectors and the seat behind them stay visible.
+_SOLID_COLOURS = ("0.35 0.35 0.40 0.9", "0.75 0.30 0.20 0.9", "0.20 0.45 0.75 0.9", "0.30 0.60 0.30 0.9",
+                  "0.70 0.55 0.15 0.9", "0.55 0.30 0.60 0.9", "0.25 0.60 0.65 0.9", "0.65 0.40 0.35 0.9")
+_TREE_COLOURS = ("0.60 0.62 0.55 0.5", "0.55 0.60 0.62 0.5", "0.62 0.58 0.55 0.5", "0.58 0.55 0.62 0.5",
+                 "0.55 0.62 0.58 0.5", "0.62 0.55 0.55 0.5")
 _TENDON_RGBA = {"mount": "0.9 0.6 0.1 1", "bushing": "0.1 0.7 0.3 1", "hose": "0.2 0.5 0.9 1",
                 "suspension": "0.6 0.2 0.7 1"}
 
 
 def joint_name(body: str, dof: str) -> str:
-    """MJCF name of a coordinate, e.g. ``powertrain.ry``; floor hinges are relative to the parent segment."""
+    """MJCF name of a coordinate, e.g. ``powertrain.ry``; a joint child's hinges are relative to its parent."""
     return f"{body}.{dof}"
+
+
+def __getattr__(name: str):
+    if name == "DRIVE_JOINT":  # deprecated: the paper's drive; read model.excitation.drive
+        from ..model.file import _default_model
+
+        return _default_model().excitation.drive
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def body_colours(model: Model) -> dict[str, str]:
+    """The display colour (MJCF rgba) of each body: solid for parts on connectors, translucent in a joint tree."""
+    st = model.structure
+    in_tree = {b for b in st.bodies if b in st.joint_of or b in st.parent.values()}
+    out, solid, tree = {}, 0, 0
+    for b in st.bodies:
+        if b in in_tree:
+            out[b], tree = _TREE_COLOURS[tree % len(_TREE_COLOURS)], tree + 1
+        else:
+            out[b], solid = _SOLID_COLOURS[solid % len(_SOLID_COLOURS)], solid + 1
+    return out
 
 
 def _f(x: float) -> str:
@@ -47,7 +71,7 @@ def _v(a: Iterable[float]) -> str:
     return " ".join(_f(x) for x in a)
 
 
-def generate(model: Model, *, free: Iterable[str] | None = None, drive: str = DRIVE_JOINT,
+def generate(model: Model, *, free: Iterable[str] | None = None, drive: str | None = None,
              probe: tuple[str, Iterable[float]] | None = None) -> str:
     """The MJCF document for ``model`` as a string.
 
@@ -56,21 +80,23 @@ def generate(model: Model, *, free: Iterable[str] | None = None, drive: str = DR
     model : Model
         The validated model.
     free : iterable of str, optional
-        Joint names to keep (default: all 13). Left-out coordinates are locked (their joint is omitted), for
-        sub-models with closed-form answers.
-    drive : str
-        The joint the ``gas_torque`` motor acts on; default the powertrain pitch hinge.
+        Joint names to keep (default: all of ``model.structure.coordinates``). Left-out coordinates are locked
+        (their joint is omitted), for sub-models with closed-form answers.
+    drive : str, optional
+        The joint the ``gas_torque`` motor acts on; default the model's drive (``excitation.drive``).
     probe : (body, point), optional
         Put the accelerometer site at this global point on this body instead of the driver seat.
     """
-    free_set = {joint_name(b, d) for b, d in DOFS} if free is None else set(free)
-    unknown = free_set - {joint_name(b, d) for b, d in DOFS}
+    st = model.structure
+    drive = st.drive if drive is None else drive
+    free_set = set(st.coordinates) if free is None else set(free)
+    unknown = free_set - set(st.coordinates)
     if unknown:
         raise ValueError(f"unknown joints: {sorted(unknown)}")
     if drive not in free_set:
         raise ValueError(f"the driven joint {drive} is locked")
     s = model.solver
-    root = etree.Element("mujoco", model="suv_idle")
+    root = etree.Element("mujoco", model=model.name or "model")
     root.append(etree.Comment(f" generated by suv_mj.dynamics.mjcf from {Path(model.source).name} "
                               f"(model digest {model.digest[:16]}); edit the TOML, not this file "))
     etree.SubElement(root, "compiler", angle="radian", autolimits="true", inertiafromgeom="false")
@@ -91,31 +117,31 @@ def generate(model: Model, *, free: Iterable[str] | None = None, drive: str = DR
     etree.SubElement(world, "light", pos="0 0 6", dir="0 0 -1", directional="true")
     etree.SubElement(world, "geom", name="ground", type="plane", size="6 3 0.05", pos="-1.3 0 0",
                      rgba="0.85 0.85 0.85 1", group="0")
-    elements = {"ground": world}
-    origin = {"ground": np.zeros(3)}
-    joints = {j.child: j for j in model.floor_joints}
-    for name in BODY_NAMES:
+    elements = {GROUND: world}
+    origin = {GROUND: np.zeros(3)}
+    joints = {j.child: j for j in model.joints}
+    colours = body_colours(model)
+    for name in st.bodies:  # depth first: a parent is written before the bodies that hang from it
         body = model.bodies[name]
-        parent = _PARENT.get(name, "ground")
+        parent = st.parent.get(name, GROUND)
         el = etree.SubElement(elements[parent], "body", name=name, pos=_v(body.com - origin[parent]))
         elements[name], origin[name] = el, body.com
         # Joints before inertial and geoms keeps the file in MuJoCo's canonical order.
-        for dof in [d for b, d in DOFS if b == name]:
+        for dof in st.dofs[name]:
             jname = joint_name(name, dof)
             if jname not in free_set:
                 continue
             jtype, axis = _AXES[dof]
             attrs = {"name": jname, "type": jtype, "axis": axis}
-            if name in joints:  # a floor hinge at C1/C2: torsion about x, bending about y
+            if name in joints:  # a joint's hinge, at the joint's point, with the joint's stiffness and damping
                 j = joints[name]
-                k, c = ((j.torsion_stiffness, j.torsion_damping) if dof == "rx"
-                        else (j.bending_stiffness, j.bending_damping))
-                attrs.update(pos=_v(j.point - body.com), stiffness=_f(k), damping=_f(c))
+                h = j.hinges[dof]
+                attrs.update(pos=_v(j.point - body.com), stiffness=_f(h.stiffness), damping=_f(h.damping))
             etree.SubElement(el, "joint", **attrs)
         I = body.inertia
         etree.SubElement(el, "inertial", pos="0 0 0", mass=_f(body.mass),
                          fullinertia=_v([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]))
-        etree.SubElement(el, "geom", name=f"{name}.box", type="box", size=_v(body.size / 2), rgba=_COLOURS[name])
+        etree.SubElement(el, "geom", name=f"{name}.box", type="box", size=_v(body.size / 2), rgba=colours[name])
         for i, p in enumerate(body.measurement_points):
             etree.SubElement(el, "site", name=f"{name}.point.{i}", pos=_v(p - body.com))
 
@@ -153,7 +179,7 @@ def patch_model(mj_model, model: Model) -> None:
     """Copy ``model``'s masses, inertias, stiffnesses and dampings into a compiled ``mj_model`` in place.
 
     The what-if path for the time domain: no MJCF is regenerated or recompiled. ``mj_model`` must have
-    been compiled from a model with the same geometry and structure (all 13 joints).
+    been compiled from a model with the same geometry and structure (all its joints).
     """
     import mujoco
 
@@ -172,11 +198,11 @@ def patch_model(mj_model, model: Model) -> None:
             t = mj_model.tendon(f"{c.key}.{i}").id
             mj_model.tendon_stiffness[t] = c.stiffness
             mj_model.tendon_damping[t] = c.damping
-    for j in model.floor_joints:
-        for axis, k, d in (("rx", j.torsion_stiffness, j.torsion_damping), ("ry", j.bending_stiffness, j.bending_damping)):
+    for j in model.joints:
+        for axis, h in j.hinges.items():
             jnt = mj_model.joint(joint_name(j.child, axis))
-            jnt.stiffness[0] = k
-            mj_model.dof_damping[jnt.dofadr[0]] = d
+            jnt.stiffness[0] = h.stiffness
+            mj_model.dof_damping[jnt.dofadr[0]] = h.damping
     data = mujoco.MjData(mj_model)
     mujoco.mj_setConst(mj_model, data)  # derived constants (e.g. body_invweight) follow the new inertias
 

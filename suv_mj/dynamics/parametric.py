@@ -3,7 +3,7 @@
 With the geometry fixed, the linear model is affine in every mass, stiffness and damping:
 M = Σ_b s_b M_b (a body's mass and inertia scale together), K = Σ_g k_g G_g + Σ_h k_h e_h e_hᵀ and
 C likewise, where G_g = Σ_i r_iᵀ r_i sums the elongation rows of a connector group's instances and e_h picks
-a floor hinge. So a variant costs a few 13×13 sums and one complex solve at the idle frequency — no MJCF, no
+a joint hinge. So a variant costs a few n×n sums and one complex solve at the idle frequency — no MJCF, no
 compile, no finite differences — and thousands of variants are one batched ``numpy.linalg.solve``.
 A change of geometry (a point, a direction, a mass centre) changes the Jacobians: build a new system.
 """
@@ -18,6 +18,8 @@ import numpy as np
 from . import linear
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
+from ..model.file import KeyMapping
+from ..model.schema1 import canonical_key
 
 __all__ = ["ParametricSystem"]
 
@@ -27,7 +29,8 @@ class ParametricSystem:
     """Per-part matrices of ``model`` and the present value of each parameter they scale.
 
     Build with :meth:`build`. Parameters are model keys: ``<body>.mass``, ``<group>.stiffness``,
-    ``<group>.damping``, ``floor_joints.<c>.<bending|torsion>_<stiffness|damping>``.
+    ``<group>.damping``, ``joints.<j>.<axis>.<stiffness|damping>``; the four mappings also accept schema 1's
+    spelling of the joint keys (``floor_joints.<c>.<bending|torsion>_<stiffness|damping>``).
     """
 
     model: Model
@@ -50,15 +53,14 @@ class ParametricSystem:
             G = rows.T @ rows
             stiff[f"{c.key}.stiffness"], damp[f"{c.key}.damping"] = G, G
             present[f"{c.key}.stiffness"], present[f"{c.key}.damping"] = c.stiffness, c.damping
-        for j in model.floor_joints:
-            for kind, axis in (("bending", "ry"), ("torsion", "rx")):
+        for j in model.joints:
+            for axis, h in j.hinges.items():
                 e = np.zeros(len(sys.M))
                 e[sys.dof_names.index(f"{j.child}.{axis}")] = 1.0
-                p = f"floor_joints.{j.key}.{kind}"
-                stiff[f"{p}_stiffness"], damp[f"{p}_damping"] = np.outer(e, e), np.outer(e, e)
-                present[f"{p}_stiffness"] = getattr(j, f"{kind}_stiffness")
-                present[f"{p}_damping"] = getattr(j, f"{kind}_damping")
-        return cls(model, sys, mass, stiff, damp, present)
+                p = f"joints.{j.key}.{axis}"
+                stiff[f"{p}.stiffness"], damp[f"{p}.damping"] = np.outer(e, e), np.outer(e, e)
+                present[f"{p}.stiffness"], present[f"{p}.damping"] = h.stiffness, h.damping
+        return cls(model, sys, KeyMapping(mass), KeyMapping(stiff), KeyMapping(damp), KeyMapping(present))
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -70,8 +72,8 @@ class ParametricSystem:
                 raise ModelError(f"{k}: not a mass, stiffness or damping of this model (the fast path varies only those)")
 
     def matrices(self, values: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """M, K, C (13×13, SI) with ``values`` (SI, by key) replacing the present ones."""
-        values = dict(values or {})
+        """M, K, C (n×n, SI) with ``values`` (SI, by key) replacing the present ones."""
+        values = {canonical_key(k): v for k, v in (values or {}).items()}
         self._check(list(values))
         v = {**self.present, **values}
         M = sum(v[k] / self.present[k] * P for k, P in self.mass_parts.items())
@@ -96,7 +98,7 @@ class ParametricSystem:
         frequency_hz : float, optional
             Default: the idle frequency.
         """
-        keys = list(keys)
+        keys = [canonical_key(k) for k in keys]
         self._check(keys)
         X = np.atleast_2d(np.asarray(values, dtype=float))
         if X.shape[1] != len(keys):

@@ -1,11 +1,21 @@
 """The vehicle as data: the model file (TOML with units and provenance) loaded into an immutable SI `Model`.
 
-The loader lives in :mod:`~suv_mj.model.file`; this package exports its public names, so ``from suv_mj.model.file import
-load`` is the one import a user needs.
+The loader lives in :mod:`~suv_mj.model.file`, the structure it builds (bodies, coordinates, the kinematic tree of
+joints, the drive) in :mod:`~suv_mj.model.structure`; this package exports their public names, so
+``from suv_mj.model import load`` is the one import a user needs.
 """
 
 from .file import *  # noqa: F401,F403
 from .file import __all__ as _file_all
-from .file import CONNECTOR_KINDS, GROUND, INTEGRATORS, toml_dumps  # noqa: F401
+from .file import CONNECTOR_KINDS, INTEGRATORS, toml_dumps  # noqa: F401
+from .structure import AXES, GROUND, Structure  # noqa: F401
 
-__all__ = [*_file_all, "CONNECTOR_KINDS", "GROUND", "INTEGRATORS", "toml_dumps"]
+__all__ = [*_file_all, "AXES", "CONNECTOR_KINDS", "GROUND", "INTEGRATORS", "Structure", "toml_dumps"]
+
+
+def __getattr__(name: str):
+    """Deprecated constants naming the paper's vehicle (``BODY_NAMES``, ``DOFS``, ``DESIGN_VARIABLES``,
+    ``FLOOR_JOINTS``), computed from the shipped default model; read the model's structure instead."""
+    from . import file
+
+    return file.__getattr__(name)

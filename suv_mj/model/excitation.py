@@ -30,15 +30,26 @@ def engine_torque(t, crank_speed: float, pressure: float, piston_area: float, cr
 
 
 def full_gas_torque_amplitude(ex: Excitation) -> float:
-    """2 P A r² / l of eq. 6 (N·m): the second-order amplitude of the whole gas torque."""
+    """2 P A r² / l of eq. 6 (N·m): the second-order amplitude of the whole gas torque.
+
+    Raises
+    ------
+    ValueError
+        When the file gives the drive's amplitude instead of eq. 6's inputs.
+    """
+    if ex.pressure is None:
+        raise ValueError("the model gives excitation.amplitude, not the gas-torque inputs of eq. 6")
     return 2.0 * ex.pressure * ex.piston_area * ex.crank_radius ** 2 / ex.rod_length
 
 
 def gas_torque_amplitude(ex: Excitation) -> float:
-    """The exciting share of eq. 6 (N·m): ``fraction`` × 2PAr²/l (the paper: 1 % → 17.2 N·m)."""
+    """The drive's amplitude (N·m, or N on a translation): ``excitation.amplitude`` when the file gives it, else the
+    exciting share of eq. 6, ``fraction`` × 2PAr²/l (the paper: 1 % → 17.2 N·m)."""
+    if ex.amplitude is not None:
+        return ex.amplitude
     return ex.fraction * full_gas_torque_amplitude(ex)
 
 
 def gas_torque(t, ex: Excitation):
-    """Excitation M(t) = amplitude · sin(2π f t), f = ``ex.frequency`` (27.7 Hz = 2ω), N·m."""
+    """Excitation M(t) = amplitude · sin(2π f t), f = ``ex.frequency`` (27.7 Hz = 2ω), N·m (N on a translation)."""
     return gas_torque_amplitude(ex) * np.sin(2.0 * np.pi * ex.frequency * np.asarray(t, dtype=float))

@@ -1,8 +1,11 @@
 """Load, validate and override the model file: TOML with units and provenance in, an immutable SI `Model` out.
 
-The model file (``models/suv_idle.toml``) is the single source of truth. Every numeric leaf is
-``{ value = "<number> <unit>", source = "..." }`` or ``{ value = [...], unit = "...", source = "..." }``;
-units are parsed and dimension-checked with pint and converted to SI here, so nothing downstream sees a unit.
+The model file (``models/suv_idle.toml``, schema 2; docs/model-file.md lists every key) is the single source of
+truth: it declares the bodies with their motions, the joints, the connectors, the drive, the design variables and
+every number. Every numeric leaf is ``{ value = "<number> <unit>", source = "..." }`` or
+``{ value = [...], unit = "...", source = "..." }``; units are parsed and dimension-checked with pint and converted
+to SI here, so nothing downstream sees a unit. The structure is built and checked on load
+(:mod:`~suv_mj.model.structure`); a schema-1 file is converted on load (:mod:`~suv_mj.model.schema1`).
 Overrides address leaves by dotted key (``radiator.bushing.stiffness``), as the CLI's --set and --scale do.
 """
 
@@ -18,21 +21,25 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Iterable, Mapping
+from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
 from ..util.errors import SuvMjError
+from . import schema1
+from .structure import AXES, GROUND, ROTATIONS, TRANSLATIONS, Structure, StructureError, axis_vector
+from .structure import build as build_structure
 
 __all__ = [
-    "BODY_NAMES",
-    "DESIGN_VARIABLES",
-    "DOFS",
     "Body",
     "Connector",
+    "DesignVariable",
     "Excitation",
     "FloorJoint",
+    "Hinge",
+    "Joint",
     "Model",
     "ModelError",
+    "ModeHint",
     "Override",
     "Seat",
     "Solver",
@@ -40,6 +47,7 @@ __all__ = [
     "DECISION_KEYS",
     "PART_FREQUENCY_BAND",
     "MAX_TIME_STEPS",
+    "SCHEMA",
     "SEAT_BOX_MARGIN",
     "dumps",
     "part_frequencies",
@@ -49,42 +57,44 @@ __all__ = [
 ]
 
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parents[2] / "models" / "suv_idle.toml"
-
-BODY_NAMES = ("powertrain", "radiator", "intercooler", "front_floor", "middle_floor", "rear_floor")
-GROUND = "ground"
-
-#: The paper's 13 independent coordinates (sec.3), in the order the MJCF declares them. For the middle and
-#: rear floors the MJCF hinges are relative to the parent segment (linear map to the paper's absolute angles
-#: in ``linear``/``lagrange``).
-DOFS = (
-    ("powertrain", "z"), ("powertrain", "rx"), ("powertrain", "ry"),
-    ("radiator", "z"), ("radiator", "rx"),
-    ("intercooler", "z"),
-    ("front_floor", "z"), ("front_floor", "rx"), ("front_floor", "ry"),
-    ("middle_floor", "rx"), ("middle_floor", "ry"),
-    ("rear_floor", "rx"), ("rear_floor", "ry"),
-)
-
-#: The eight design variables of the paper's sec.5 (Table 4), as override keys.
-DESIGN_VARIABLES = (
-    "radiator.mass",
-    "radiator.bushing.stiffness",
-    "radiator.hose_upper.stiffness",
-    "radiator.hose_lower.stiffness",
-    "intercooler.mass",
-    "intercooler.bushing.stiffness",
-    "intercooler.hose_upper.stiffness",
-    "intercooler.hose_lower.stiffness",
-)
+#: The schema this version writes; schema 1 is converted on load.
+SCHEMA = 2
 
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 #: excitation.frequency may differ from order × engine_speed by this fraction (the paper rounds 27.67 Hz to
 #: 27.7 Hz, 0.12 %); more is an inconsistent file or override, refused.
 FREQUENCY_TOLERANCE = 0.01
 CONNECTOR_KINDS = ("mount", "bushing", "hose", "suspension")
-FLOOR_JOINTS = {"c1": ("front_floor", "middle_floor"), "c2": ("middle_floor", "rear_floor")}
 #: The choices the paper leaves open that a model file's ``[decisions]`` table records (any other key is refused).
 DECISION_KEYS = ("suspension_stiffness", "products_of_inertia", "seat_segment", "level", "excitation_axis", "hoses")
+#: Top-level tables that are not bodies or connector groups.
+SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "mode_names")
+#: The gas-torque inputs of the paper's eq. 6; a file gives these or ``excitation.amplitude``.
+GAS_TORQUE_KEYS = ("pressure", "piston_area", "crank_radius", "rod_length", "fraction")
+
+
+def __getattr__(name: str):
+    """Deprecated constants of the one vehicle schema 1 knew, computed from the shipped default model.
+
+    ``BODY_NAMES``, ``DOFS``, ``DESIGN_VARIABLES`` and ``FLOOR_JOINTS`` name the paper's vehicle; code that runs on
+    any vehicle reads ``model.structure``, ``model.design`` and ``model.joints`` instead.
+    """
+    if name in _DEPRECATED:
+        return _DEPRECATED[name](_default_model())
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+_DEPRECATED = {
+    "BODY_NAMES": lambda m: tuple(m.bodies),  # deprecated: model.bodies
+    "DOFS": lambda m: tuple(tuple(c.split(".")) for c in m.structure.coordinates),  # deprecated: model.structure
+    "DESIGN_VARIABLES": lambda m: tuple(v.key for v in m.design),  # deprecated: model.design
+    "FLOOR_JOINTS": lambda m: {j.key: (j.parent, j.child) for j in m.joints},  # deprecated: model.joints
+}
+
+
+@functools.lru_cache(maxsize=1)
+def _default_model() -> "Model":
+    return load(DEFAULT_MODEL_PATH)
 
 
 class ModelError(SuvMjError, ValueError):
@@ -109,11 +119,20 @@ class _Str:
     choices: tuple[str, ...] | None = None
 
 
+@dataclass(frozen=True)
+class _Names:
+    """A list of names, each one of ``choices``, none twice (a body's ``dofs``): part of the structure, not
+    overridable."""
+
+    choices: tuple[str, ...]
+
+
 # Plausible ranges keep hostile or mistyped magnitudes (a mass of 1e30 kg, a unit off by 10^9) from reaching
 # the solvers; they are wide: a vehicle part, not this vehicle.
 _POSITION = _Num("m", (3,), hi=50.0)
 _POINTS = _Num("m", (None, 3), hi=50.0)
 _BODY = {
+    "dofs": _Names(AXES),
     "mass": _Num("kg", (), "positive", hi=1e5, lo=1e-3),
     "inertia": _Num("kg*m^2", (6,), hi=1e6),
     "com": _POSITION,
@@ -122,36 +141,41 @@ _BODY = {
 }
 _CONNECTOR = {
     "kind": _Str(CONNECTOR_KINDS),
-    "body_a": _Str((GROUND,) + BODY_NAMES),
-    "body_b": _Str(BODY_NAMES),
+    "body_a": _Str(),
+    "body_b": _Str(),
     "stiffness": _Num("N/m", (), "nonnegative", hi=1e10),
     "damping": _Num("N*s/m", (), "nonnegative", hi=1e8),
     "points": _POINTS,
     "directions": _Num("", (None, 3), hi=1e3),
 }
-_FLOOR_JOINT = {
-    "parent": _Str(BODY_NAMES),
-    "child": _Str(BODY_NAMES),
+_JOINT = {
+    "parent": _Str(),
+    "child": _Str(),
     "point": _POSITION,
-    "bending_stiffness": _Num("N*m/rad", (), "nonnegative", hi=1e12),
-    "torsion_stiffness": _Num("N*m/rad", (), "nonnegative", hi=1e12),
-    "bending_damping": _Num("N*m*s/rad", (), "nonnegative", hi=1e10),
-    "torsion_damping": _Num("N*m*s/rad", (), "nonnegative", hi=1e10),
 }
+_HINGE = {
+    "stiffness": _Num("N*m/rad", (), "nonnegative", hi=1e12),
+    "damping": _Num("N*m*s/rad", (), "nonnegative", hi=1e10),
+}
+_EXCITATION = {
+    "drive": _Str(),
+    "frequency": _Num("Hz", (), "positive", hi=1e3, lo=0.1),
+    "pressure": _Num("Pa", (), "positive", hi=1e9, lo=1.0),
+    "piston_area": _Num("m^2", (), "positive", hi=1.0, lo=1e-6),
+    "crank_radius": _Num("m", (), "positive", hi=10.0, lo=1e-4),
+    "rod_length": _Num("m", (), "positive", hi=10.0, lo=1e-4),
+    "fraction": _Num("", (), "unit_fraction"),
+    # Crank speed in rad/s (pint reads "830 rpm" as 86.9 rad/s); 60-20000 rpm.
+    "engine_speed": _Num("rad/s", (), "positive", hi=2100.0, lo=6.0),
+    "order": _Num("", (), "positive", hi=48.0),
+}
+#: The drive's amplitude when it is given directly: a torque on a rotation, a force on a translation.
+_AMPLITUDE = {"rotation": _Num("N*m", (), "positive", hi=1e6, lo=1e-9),
+              "translation": _Num("N", (), "positive", hi=1e7, lo=1e-9)}
 _SECTIONS = {
-    "excitation": {
-        "frequency": _Num("Hz", (), "positive", hi=1e3, lo=0.1),
-        "pressure": _Num("Pa", (), "positive", hi=1e9, lo=1.0),
-        "piston_area": _Num("m^2", (), "positive", hi=1.0, lo=1e-6),
-        "crank_radius": _Num("m", (), "positive", hi=10.0, lo=1e-4),
-        "rod_length": _Num("m", (), "positive", hi=10.0, lo=1e-4),
-        "fraction": _Num("", (), "unit_fraction"),
-        # Crank speed in rad/s (pint reads "830 rpm" as 86.9 rad/s); 60-20000 rpm.
-        "engine_speed": _Num("rad/s", (), "positive", hi=2100.0, lo=6.0),
-        "order": _Num("", (), "positive", hi=48.0),
-    },
+    "excitation": _EXCITATION,
     "seat": {
-        "body": _Str(BODY_NAMES),
+        "body": _Str(),
         "point": _POSITION,
         "level_reference": _Num("m/s^2", (), "positive", hi=1e3, lo=1e-12),
     },
@@ -164,6 +188,10 @@ _SECTIONS = {
         "connector_length": _Num("m", (), "positive", hi=10.0, lo=1e-4),
     },
 }
+_DESIGN_BOUNDS = _Num("", (2,), "positive", hi=1e3, lo=1e-6)
+_ADDED_MASS = _Num("kg", (None,), "positive", hi=1e4, lo=1e-6)
+_HINT_KEYS = ("kinetic", "strain", "pattern", "order")
+_MODE_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*$")
 
 
 # ------------------------------------------------------------------------------------------ dataclasses
@@ -175,7 +203,8 @@ def _frozen(a: Any) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Body:
-    """A rigid body of Table 1: mass (kg), inertia tensor about the mass centre (kg·m², global axes), positions (m)."""
+    """A rigid body: mass (kg), inertia tensor about the mass centre (kg·m², global axes), positions (m) and the
+    motions it has (``dofs``, global axes, :data:`~suv_mj.model.structure.AXES` order)."""
 
     name: str
     mass: float
@@ -183,6 +212,7 @@ class Body:
     com: np.ndarray
     size: np.ndarray
     measurement_points: np.ndarray
+    dofs: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -207,33 +237,66 @@ class Connector:
         return len(self.points)
 
 
+@dataclass(frozen=True)
+class Hinge:
+    """One rotation a joint frees: its stiffness (N·m/rad) and damping (N·m·s/rad)."""
+
+    stiffness: float
+    damping: float
+
+
 @dataclass(frozen=True, eq=False)
-class FloorJoint:
-    """A revolute-type floor joint (C1 or C2): bending about y and torsion about x, N·m/rad and N·m·s/rad."""
+class Joint:
+    """A joint: ``child`` hangs from ``parent`` (a body or ground) at ``point`` (m), turning relative to it by the
+    ``hinges`` (axis → :class:`Hinge`, axes of ``rx``, ``ry``, ``rz``); every other relative motion is locked."""
 
     key: str
     parent: str
     child: str
     point: np.ndarray
-    bending_stiffness: float
-    torsion_stiffness: float
-    bending_damping: float
-    torsion_damping: float
+    hinges: Mapping[str, Hinge]
+
+    def _hinge(self, axis: str) -> Hinge:
+        return self.hinges.get(axis, Hinge(0.0, 0.0))
+
+    # Deprecated: the paper's floor-joint names (bending about y, torsion about x); read ``hinges`` instead.
+    @property
+    def bending_stiffness(self) -> float:
+        return self._hinge("ry").stiffness
+
+    @property
+    def torsion_stiffness(self) -> float:
+        return self._hinge("rx").stiffness
+
+    @property
+    def bending_damping(self) -> float:
+        return self._hinge("ry").damping
+
+    @property
+    def torsion_damping(self) -> float:
+        return self._hinge("rx").damping
+
+
+#: Deprecated name of :class:`Joint` (schema 1's floor joints).
+FloorJoint = Joint
 
 
 @dataclass(frozen=True)
 class Excitation:
-    """Gas-torque parameters of the paper's eqs. 5–6 in SI (Hz, Pa, m², m, m, fraction), the engine speed
-    ω (rad/s) and the engine order of the excitation (2 for the four-cylinder gas torque of eq. 6)."""
+    """The drive: the coordinate it acts on (``drive``, ``<body>.<axis>``), its frequency (Hz), the engine speed
+    ω (rad/s) and order, and its amplitude: ``amplitude`` (N·m, or N on a translation) when the file gives it,
+    else the gas-torque inputs of the paper's eqs. 5–6 in SI (Pa, m², m, m, fraction)."""
 
     frequency: float
-    pressure: float
-    piston_area: float
-    crank_radius: float
-    rod_length: float
-    fraction: float
+    pressure: float | None
+    piston_area: float | None
+    crank_radius: float | None
+    rod_length: float | None
+    fraction: float | None
     engine_speed: float
     order: float
+    drive: str = ""
+    amplitude: float | None = None
 
     @property
     def order_frequency(self) -> float:
@@ -248,7 +311,7 @@ class Excitation:
 
 @dataclass(frozen=True, eq=False)
 class Seat:
-    """The driver-seat point on a floor segment and the dB reference of its acceleration level (m/s²)."""
+    """The driver-seat point on a body and the dB reference of its acceleration level (m/s²)."""
 
     body: str
     point: np.ndarray
@@ -267,13 +330,82 @@ class Solver:
     connector_length: float
 
 
+@dataclass(frozen=True)
+class DesignVariable:
+    """A design variable of the studies: a model key (a mass, stiffness or damping) and its bounds as ratios to
+    its present value, with their provenance."""
+
+    key: str
+    lower: float
+    upper: float
+    source: str
+
+
+@dataclass(frozen=True)
+class ModeHint:
+    """A hint naming a mode: the mode ``name`` is the ``order``-th mode whose energy is mostly ``kinetic`` in the
+    listed body coordinates or ``strain`` in the listed joint hinges (``joints.<j>.<axis>``) and connector groups,
+    optionally with the deflection ``pattern`` (one sign per connector instance of ``strain``, in file order)."""
+
+    name: str
+    kinetic: tuple[str, ...] = ()
+    strain: tuple[str, ...] = ()
+    pattern: tuple[float, ...] = ()
+    order: int = 1
+
+
+class KeyMapping(Mapping):
+    """A read-only mapping by model key that also accepts schema 1's spelling of the joint keys
+    (:func:`~suv_mj.model.schema1.canonical_key`); it lists the schema-2 keys."""
+
+    __slots__ = ("_data",)
+
+    def __init__(self, data: Mapping[str, Any]):
+        self._data = data
+
+    def __getitem__(self, key: str) -> Any:
+        try:
+            return self._data[key]
+        except KeyError:
+            return self._data[schema1.canonical_key(key)]
+
+    def __contains__(self, key: object) -> bool:
+        return isinstance(key, str) and (key in self._data or schema1.canonical_key(key) in self._data)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __repr__(self) -> str:
+        return f"KeyMapping({dict(self._data)!r})"
+
+
+@dataclass(frozen=True)
+class _Study:
+    """What the file declares for the studies and the naming, carried unchanged through overrides."""
+
+    design: tuple[DesignVariable, ...] = ()
+    added_mass: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
+    added_mass_source: Mapping[str, str] = field(default_factory=dict)
+    mode_hints: tuple[ModeHint, ...] = ()
+    name: str = ""
+    description: str = ""
+
+
 @dataclass(frozen=True, eq=False)
 class Model:
-    """The validated model in SI units. Build with :func:`load`; derive variants with :meth:`with_overrides`."""
+    """The validated model in SI units. Build with :func:`load`; derive variants with :meth:`with_overrides`.
+
+    ``structure`` (:class:`~suv_mj.model.structure.Structure`) holds the bodies' coordinates in MJCF order, the
+    kinematic tree of ``joints``, the drive coordinate; ``design`` the design variables, ``added_mass`` the
+    added-mass blocks (kg) per body, ``mode_hints`` the file's mode-name hints.
+    """
 
     bodies: Mapping[str, Body]
     connectors: tuple[Connector, ...]
-    floor_joints: tuple[FloorJoint, ...]
+    joints: tuple[Joint, ...]
     excitation: Excitation
     seat: Seat
     solver: Solver
@@ -281,12 +413,50 @@ class Model:
     provenance: Mapping[str, str] = field(repr=False)
     decisions: Mapping[str, str] = field(repr=False)
     source: str = ""
+    structure: Structure | None = field(default=None, repr=False)
+    study: _Study = field(default_factory=_Study, repr=False)
+
+    @property
+    def design(self) -> tuple[DesignVariable, ...]:
+        """The design variables the file declares (``[design.variables]``), in file order."""
+        return self.study.design
+
+    @property
+    def added_mass(self) -> Mapping[str, tuple[float, ...]]:
+        """The added-mass blocks (kg) per body (``[design.added_mass]``)."""
+        return self.study.added_mass
+
+    @property
+    def mode_hints(self) -> tuple[ModeHint, ...]:
+        """The file's mode-name hints (``[mode_names]``), in file order."""
+        return self.study.mode_hints
+
+    @property
+    def name(self) -> str:
+        """``meta.name`` of the file."""
+        return self.study.name
+
+    @property
+    def floor_joints(self) -> tuple[Joint, ...]:
+        """Deprecated (the paper's floor joints): the joints that free exactly rx and ry; read ``joints``."""
+        return tuple(j for j in self.joints if set(j.hinges) == {"rx", "ry"})
+
+    def joint(self, key: str) -> Joint:
+        for j in self.joints:
+            if j.key == key:
+                return j
+        raise KeyError(key)
 
     def connector(self, key: str) -> Connector:
         for c in self.connectors:
             if c.key == key:
                 return c
         raise KeyError(key)
+
+    @staticmethod
+    def canonical_key(key: str) -> str:
+        """Schema 2's spelling of a model key (schema 1's joint keys are aliases, :mod:`~suv_mj.model.schema1`)."""
+        return schema1.canonical_key(key)
 
     @property
     def digest(self) -> str:
@@ -302,16 +472,17 @@ class Model:
         values = dict(self.values)
         for o in overrides:
             _apply(values, o, self.source)
-        return _build(values, dict(self.provenance), dict(self.decisions), self.source)
+        return _build(values, dict(self.provenance), dict(self.decisions), self.source, self.study)
 
     def with_values(self, changes: Mapping[str, Any]) -> "Model":
         """A new model with SI values replaced by key: the fast path for studies (no unit parsing)."""
         values = dict(self.values)
         for key, v in changes.items():
+            key = schema1.canonical_key(key)
             if key not in values:
                 raise ModelError(f"{self.source}: {key}: unknown key")
-            values[key] = v if isinstance(v, str) else _frozen(v)
-        return _build(values, dict(self.provenance), dict(self.decisions), self.source)
+            values[key] = v if isinstance(v, (str, tuple)) else _frozen(v)
+        return _build(values, dict(self.provenance), dict(self.decisions), self.source, self.study)
 
     def scaled(self, factors: Mapping[str, float]) -> "Model":
         """A new model with values multiplied by factors (mass factors scale the inertia tensor too)."""
@@ -547,8 +718,21 @@ def _fmt(si: np.ndarray) -> str:
     return f"{float(si):g}" if si.ndim == 0 else str(si.tolist())
 
 
+def _names(raw: Any, spec: _Names, where: str) -> tuple[str, ...]:
+    """A list of names, each one of the spec's choices, none twice."""
+    if not isinstance(raw, list) or not all(isinstance(x, str) for x in raw):
+        raise ModelError(f"{where}: expected a list of names ({', '.join(spec.choices)})")
+    for x in raw:
+        if x not in spec.choices:
+            raise ModelError(f"{where}: {x!r} is not one of {', '.join(spec.choices)}")
+    if len(set(raw)) != len(raw):
+        twice = next(x for x in raw if raw.count(x) > 1)
+        raise ModelError(f"{where}: {twice!r} is listed twice")
+    return tuple(raw)
+
+
 def _walk_table(table: Any, schema: Mapping[str, Any], prefix: str, where: str,
-                values: dict, prov: dict) -> None:
+                values: dict, prov: dict, optional: Iterable[str] = ()) -> None:
     if not isinstance(table, dict):
         raise ModelError(f"{where}: {prefix}: expected a table")
     for key in table:
@@ -556,19 +740,158 @@ def _walk_table(table: Any, schema: Mapping[str, Any], prefix: str, where: str,
             raise ModelError(f"{where}: {prefix}.{key}: unknown key")
     for key, spec in schema.items():
         if key not in table:
+            if key in optional:
+                continue
             raise ModelError(f"{where}: {prefix}.{key}: missing")
-        values[f"{prefix}.{key}"], source = _leaf(table[key], spec, f"{where}: {prefix}.{key}")
+        if isinstance(spec, _Names):
+            values[f"{prefix}.{key}"], source = _names(table[key], spec, f"{where}: {prefix}.{key}"), "file"
+        else:
+            values[f"{prefix}.{key}"], source = _leaf(table[key], spec, f"{where}: {prefix}.{key}")
         prov[f"{prefix}.{key}"] = source
 
 
-def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict]:
+def _is_connector(v: Any) -> bool:
+    return isinstance(v, dict) and "kind" in v
+
+
+def _classify(doc: dict, where: str) -> tuple[list[str], list[str]]:
+    """The top-level tables that are bodies (they have body keys) and connector groups (tables of connectors)."""
+    bodies, groups = [], []
+    for key, v in doc.items():
+        if key in SECTIONS:
+            continue
+        if key == GROUND:
+            raise ModelError(f"{where}: {key}: 'ground' names the fixed world; a body needs another name")
+        if isinstance(v, dict) and any(k in _BODY for k in v):
+            bodies.append(key)
+        elif isinstance(v, dict) and v and all(_is_connector(x) for x in v.values()):
+            groups.append(key)
+        else:
+            raise ModelError(f"{where}: {key}: unknown key (a body table has dofs, mass, inertia, com, size and "
+                             "measurement_points; a connector group holds connector tables with a kind)")
+    if not bodies:
+        raise ModelError(f"{where}: the file declares no body (a table with dofs, mass, inertia, com, size, "
+                         "measurement_points)")
+    return bodies, groups
+
+
+def _parse_excitation(table: Any, where: str, values: dict, prov: dict) -> None:
+    if not isinstance(table, dict):
+        raise ModelError(f"{where}: excitation: expected a table")
+    if "drive" not in table:
+        raise ModelError(f"{where}: excitation.drive: missing (the coordinate the excitation acts on, e.g. "
+                         "\"powertrain.ry\")")
+    schema = dict(_EXCITATION)
+    drive = table["drive"]
+    axis = drive.rpartition(".")[2] if isinstance(drive, str) else ""
+    schema["amplitude"] = _AMPLITUDE["translation" if axis in TRANSLATIONS else "rotation"]
+    given = [k for k in GAS_TORQUE_KEYS if k in table]
+    if "amplitude" in table and given:
+        raise ModelError(f"{where}: excitation.amplitude: give either the amplitude or the gas-torque inputs of "
+                         f"eq. 6 ({', '.join(GAS_TORQUE_KEYS)}), not both (excitation.{given[0]} is given too)")
+    optional = GAS_TORQUE_KEYS if "amplitude" in table else ("amplitude",)
+    _walk_table(table, schema, "excitation", where, values, prov, optional)
+
+
+def _parse_joints(table: Any, bodies: list[str], where: str, values: dict, prov: dict) -> None:
+    if not isinstance(table, dict):
+        raise ModelError(f"{where}: joints: expected tables [joints.<name>]")
+    for key, j in table.items():
+        p = f"joints.{key}"
+        if not isinstance(j, dict):
+            raise ModelError(f"{where}: {p}: expected a table with parent, child, point and its hinges")
+        hinges = [a for a in j if isinstance(j[a], dict) and "value" not in j[a]]
+        for a in hinges:
+            if a not in ROTATIONS:
+                raise ModelError(f"{where}: {p}.{a}: a joint frees rotations only: its hinge tables are "
+                                 f"{', '.join(ROTATIONS)}" + (" (the joint point keeps parent and child together)"
+                                                              if a in TRANSLATIONS else ""))
+        _walk_table({k: v for k, v in j.items() if k not in hinges}, _JOINT, p, where, values, prov)
+        if not hinges:
+            raise ModelError(f"{where}: {p}: frees no rotation: give at least one hinge table "
+                             f"[{p}.rx], [{p}.ry] or [{p}.rz] with its stiffness and damping")
+        for a in ROTATIONS:  # in axis order, as the child's coordinates
+            if a in hinges:
+                _walk_table(j[a], _HINGE, f"{p}.{a}", where, values, prov)
+
+
+def _parse_design(table: Any, where: str) -> tuple[list, dict, dict]:
+    """``[design]``: ``variables`` (key → bounds as ratios to present) and ``added_mass`` (body → blocks, kg)."""
+    if not isinstance(table, dict):
+        raise ModelError(f"{where}: design: expected a table")
+    for key in table:
+        if key not in ("variables", "added_mass"):
+            raise ModelError(f"{where}: design.{key}: unknown key (known: variables, added_mass)")
+    variables, added, added_source = [], {}, {}
+    for key, raw in _table(table.get("variables", {}), "design.variables", where).items():
+        bounds, source = _leaf(raw, _DESIGN_BOUNDS, f"{where}: design.variables.{key}")
+        if not bounds[0] < bounds[1]:
+            raise ModelError(f"{where}: design.variables.{key}: the bounds {bounds.tolist()} must rise (lower < upper, "
+                             "ratios to present)")
+        variables.append(DesignVariable(key, float(bounds[0]), float(bounds[1]), source))
+    for body, raw in _table(table.get("added_mass", {}), "design.added_mass", where).items():
+        blocks, source = _leaf(raw, _ADDED_MASS, f"{where}: design.added_mass.{body}")
+        added[body], added_source[body] = tuple(float(x) for x in blocks), source
+    return variables, added, added_source
+
+
+def _table(v: Any, prefix: str, where: str) -> dict:
+    if not isinstance(v, dict):
+        raise ModelError(f"{where}: {prefix}: expected a table")
+    return v
+
+
+def _parse_hints(table: Any, where: str) -> list[ModeHint]:
+    """``[mode_names]``: mode name → ``{ kinetic = ..., strain = ..., pattern = [...], order = n }``."""
+    out = []
+    for name, raw in _table(table, "mode_names", where).items():
+        p = f"mode_names.{name}"
+        if not _MODE_NAME.match(name):
+            raise ModelError(f"{where}: {p}: a mode name is words of letters, digits and _ joined by dots")
+        if not isinstance(raw, dict):
+            raise ModelError(f"{where}: {p}: expected {{ kinetic = ... }} or {{ strain = ... }}")
+        for key in raw:
+            if key not in _HINT_KEYS:
+                raise ModelError(f"{where}: {p}.{key}: unknown key (known: {', '.join(_HINT_KEYS)})")
+        if ("kinetic" in raw) == ("strain" in raw):
+            raise ModelError(f"{where}: {p}: give one of kinetic (body coordinates) or strain (joint hinges, "
+                             "connector groups)")
+        kind = "kinetic" if "kinetic" in raw else "strain"
+        targets = raw[kind] if isinstance(raw[kind], list) else [raw[kind]]
+        if not targets or not all(isinstance(t, str) for t in targets):
+            raise ModelError(f"{where}: {p}.{kind}: expected a name or a list of names")
+        pattern = raw.get("pattern", [])
+        if kind == "kinetic" and pattern:
+            raise ModelError(f"{where}: {p}.pattern: a pattern goes with strain in connector groups")
+        if not isinstance(pattern, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                    and math.isfinite(x) for x in pattern):
+            raise ModelError(f"{where}: {p}.pattern: expected a list of numbers (one sign per connector instance)")
+        order = raw.get("order", 1)
+        if isinstance(order, bool) or not isinstance(order, int) or order < 1:
+            raise ModelError(f"{where}: {p}.order: expected a whole number of at least 1")
+        out.append(ModeHint(name, tuple(targets) if kind == "kinetic" else (),
+                            tuple(targets) if kind == "strain" else (), tuple(float(x) for x in pattern), order))
+    return out
+
+
+def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, _Study]:
     values: dict[str, Any] = {}
     prov: dict[str, str] = {}
-    known = {"meta", "decisions", "floor_joints", "suspension", *BODY_NAMES, *_SECTIONS}
-    for key in doc:
-        if key not in known:
-            raise ModelError(f"{where}: {key}: unknown key")
-    for key in ("meta", "floor_joints", "suspension", *BODY_NAMES, *_SECTIONS):
+    meta = doc.get("meta")
+    if not isinstance(meta, dict):
+        raise ModelError(f"{where}: meta: missing section")
+    if meta.get("schema") == 1:
+        doc = schema1.convert(doc)
+        meta = doc["meta"]
+    elif meta.get("schema") != SCHEMA:
+        raise ModelError(f"{where}: meta.schema: this version reads schema {SCHEMA} (and converts schema 1)")
+    for key, v in meta.items():
+        if key not in ("name", "schema", "description"):
+            raise ModelError(f"{where}: meta.{key}: unknown key")
+        if key != "schema" and not isinstance(v, str):
+            raise ModelError(f"{where}: meta.{key}: expected a string")
+    bodies, groups = _classify(doc, where)
+    for key in ("excitation", "seat", "solver"):
         if key not in doc:
             raise ModelError(f"{where}: {key}: missing section")
     decisions = doc.get("decisions", {})
@@ -577,41 +900,30 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict]:
     for key in decisions:
         if key not in DECISION_KEYS:
             raise ModelError(f"{where}: decisions.{key}: unknown key (known: {', '.join(DECISION_KEYS)})")
-    meta = doc["meta"]
-    if not isinstance(meta, dict) or meta.get("schema") != 1:
-        raise ModelError(f"{where}: meta.schema: this version reads schema 1")
-    for key, v in meta.items():
-        if key not in ("name", "schema", "description"):
-            raise ModelError(f"{where}: meta.{key}: unknown key")
-        if key != "schema" and not isinstance(v, str):
-            raise ModelError(f"{where}: meta.{key}: expected a string")
-    for name, schema in _SECTIONS.items():
-        _walk_table(doc[name], schema, name, where, values, prov)
-    for name in BODY_NAMES:
+    _parse_excitation(doc["excitation"], where, values, prov)
+    for name in ("seat", "solver"):
+        _walk_table(doc[name], _SECTIONS[name], name, where, values, prov)
+    for name in bodies:
         table = doc[name]
-        if not isinstance(table, dict):
-            raise ModelError(f"{where}: {name}: expected a table")
-        _walk_table({k: v for k, v in table.items() if k in _BODY or not isinstance(v, dict) or "kind" not in v},
-                    _BODY, name, where, values, prov)
+        if "dofs" not in table:
+            raise ModelError(f"{where}: {name}.dofs: missing: a body lists the motions it has, any of "
+                             f"{', '.join(AXES)} (global axes), e.g. dofs = [\"z\", \"rx\", \"ry\"]")
+        if table["dofs"] == []:
+            raise ModelError(f"{where}: {name}.dofs: no dofs: a body needs at least one motion of "
+                             f"{', '.join(AXES)}; a part that does not move belongs to the body it is fixed to")
+        _walk_table({k: v for k, v in table.items() if not _is_connector(v)}, _BODY, name, where, values, prov)
         for group, sub in table.items():
-            if isinstance(sub, dict) and "kind" in sub:
+            if _is_connector(sub):
                 _walk_table(sub, _CONNECTOR, f"{name}.{group}", where, values, prov)
-    susp = doc["suspension"]
-    if not isinstance(susp, dict) or not susp:
-        raise ModelError(f"{where}: suspension: expected tables of springs")
-    for group, sub in susp.items():
-        _walk_table(sub, _CONNECTOR, f"suspension.{group}", where, values, prov)
-    joints = doc["floor_joints"]
-    if not isinstance(joints, dict):
-        raise ModelError(f"{where}: floor_joints: expected a table")
-    for key in joints:
-        if key not in FLOOR_JOINTS:
-            raise ModelError(f"{where}: floor_joints.{key}: unknown key (the floor has joints c1 and c2)")
-    for key in FLOOR_JOINTS:
-        if key not in joints:
-            raise ModelError(f"{where}: floor_joints.{key}: missing")
-        _walk_table(joints[key], _FLOOR_JOINT, f"floor_joints.{key}", where, values, prov)
-    return values, prov, dict(decisions)
+    for name in groups:
+        for group, sub in doc[name].items():
+            _walk_table(sub, _CONNECTOR, f"{name}.{group}", where, values, prov)
+    _parse_joints(doc.get("joints", {}), bodies, where, values, prov)
+    variables, added, added_source = _parse_design(doc.get("design", {}), where)
+    hints = _parse_hints(doc.get("mode_names", {}), where)
+    study = _Study(tuple(variables), MappingProxyType(added), MappingProxyType(added_source), tuple(hints),
+                   meta.get("name", ""), meta.get("description", ""))
+    return values, prov, dict(decisions), study
 
 
 def loads(text: str, source: str = "<string>", overrides: Iterable[Override] = ()) -> Model:
@@ -622,15 +934,17 @@ def loads(text: str, source: str = "<string>", overrides: Iterable[Override] = (
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{source}: malformed TOML: {exc}") from None
-    values, prov, decisions = _parse_tree(doc, source)
-    model = _build(values, prov, decisions, source)
+    values, prov, decisions, study = _parse_tree(doc, source)
+    model = _build(values, prov, decisions, source, study)
     overrides = list(overrides)
     return model.with_overrides(overrides) if overrides else model
 
 
 def dumps(model: Model) -> str:
-    """The model as a model file in SI units, with every provenance: :func:`loads` gives the same model back."""
-    doc: dict[str, Any] = {"meta": {"name": "suv_idle", "schema": 1,
+    """The model as a model file (schema 2) in SI units, with every provenance: :func:`loads` gives the same model
+    back."""
+    st = model.study
+    doc: dict[str, Any] = {"meta": {"name": st.name or "model", "schema": SCHEMA,
                                     "description": f"resolved from {model.source} (SI units)"},
                            "decisions": dict(model.decisions)}
     for key, v in model.values.items():
@@ -638,13 +952,27 @@ def dumps(model: Model) -> str:
         node = doc
         for part in path:
             node = node.setdefault(part, {})
-        spec = _spec_for(key)
+        spec = _spec_for(key, model.values)
         if isinstance(spec, _Str):
             node[leaf] = v
+        elif isinstance(spec, _Names):
+            node[leaf] = list(v)
         elif np.ndim(v) == 0:
             node[leaf] = {"value": f"{float(v)!r} {spec.si}".strip(), "source": model.provenance.get(key, "file")}
         else:
             node[leaf] = {"value": np.asarray(v).tolist(), "unit": spec.si, "source": model.provenance.get(key, "file")}
+    design: dict[str, Any] = {}
+    if st.design:
+        design["variables"] = {d.key: {"value": [d.lower, d.upper], "unit": "", "source": d.source} for d in st.design}
+    if st.added_mass:
+        design["added_mass"] = {b: {"value": list(v), "unit": "kg", "source": st.added_mass_source[b]}
+                                for b, v in st.added_mass.items()}
+    if design:
+        doc["design"] = design
+    if st.mode_hints:
+        doc["mode_names"] = {h.name: {k: v for k, v in (
+            ("kinetic", list(h.kinetic)), ("strain", list(h.strain)), ("pattern", list(h.pattern)),
+            ("order", h.order)) if v and not (k == "order" and v == 1)} for h in st.mode_hints}
     return toml_dumps(doc)
 
 
@@ -712,50 +1040,62 @@ def load(path: str | Path | None = None, overrides: Iterable[Override] = ()) -> 
 
 
 # ------------------------------------------------------------------------------------------ overrides
-def _spec_for(key: str) -> _Num | _Str:
+def _bodies_of(values: Mapping[str, Any]) -> list[str]:
+    """The body names of a values mapping, in file order (each body has a ``dofs`` key)."""
+    return [k[: -len(".dofs")] for k in values if k.endswith(".dofs")]
+
+
+def _spec_for(key: str, values: Mapping[str, Any]) -> _Num | _Str | _Names:
     head, _, leaf = key.rpartition(".")
     section = head.split(".")[0]
-    if section in _SECTIONS:
-        return _SECTIONS[section][leaf]
-    if section == "floor_joints":
-        return _FLOOR_JOINT[leaf]
-    if head in BODY_NAMES:
+    if head == "excitation" and leaf == "amplitude":
+        axis = str(values.get("excitation.drive", "")).rpartition(".")[2]
+        return _AMPLITUDE["translation" if axis in TRANSLATIONS else "rotation"]
+    if head in _SECTIONS:
+        return _SECTIONS[head][leaf]
+    if section == "joints":
+        return _HINGE[leaf] if head.count(".") == 2 else _JOINT[leaf]
+    if f"{head}.dofs" in values:
         return _BODY[leaf]
     return _CONNECTOR[leaf]
 
 
 def _apply(values: dict, o: Override, where: str) -> None:
     label = f"--{o.op} {o.key}"
-    if o.key not in values:
+    key = schema1.canonical_key(o.key)
+    if key not in values:
         raise ModelError(f"{label}: unknown key (not in {where})")
-    spec = _spec_for(o.key)
+    spec = _spec_for(key, values)
+    body_mass = key.endswith(".mass") and f"{key[: -len('.mass')]}.dofs" in values
+    if isinstance(spec, _Names):
+        raise ModelError(f"{label}: a body's motions are the model's structure: edit the model file to change them")
     if o.op == "set":
         if isinstance(spec, _Str):
             if not isinstance(o.value, str):
                 raise ModelError(f"{label}: expected a name, got {type(o.value).__name__}")
-            values[o.key] = _check_choice(o.value, spec, label)
+            values[key] = _check_choice(o.value, spec, label)
             return
         if isinstance(o.value, str):
             text = o.value.strip()
             si = _parse_vector_text(text, spec, label) if text.startswith("[") else _parse_scalar_text(text, spec, label)
         else:
             si = np.asarray(o.value, dtype=float)
-        old = values[o.key]
-        values[o.key] = _check_num(si, spec, label)
-        if o.key.endswith(".mass") and o.key[: -len(".mass")] in BODY_NAMES:
-            _scale_inertia(values, o.key, float(values[o.key]) / float(old))
+        old = values[key]
+        values[key] = _check_num(si, spec, label)
+        if body_mass:
+            _scale_inertia(values, key, float(values[key]) / float(old))
     elif o.op == "scale":
         if isinstance(spec, _Str):
             raise ModelError(f"{label}: is not a number and cannot be scaled")
-        values[o.key] = _check_num(values[o.key] * float(o.value), spec, label)
-        if o.key.endswith(".mass") and o.key[: -len(".mass")] in BODY_NAMES:
-            _scale_inertia(values, o.key, float(o.value))
+        values[key] = _check_num(values[key] * float(o.value), spec, label)
+        if body_mass:
+            _scale_inertia(values, key, float(o.value))
     else:  # pragma: no cover - programming error
         raise ValueError(o.op)
-    if o.key in ("excitation.engine_speed", "excitation.order"):  # the frequency follows the engine
+    if key in ("excitation.engine_speed", "excitation.order"):  # the frequency follows the engine
         values["excitation.frequency"] = _frozen(
             float(values["excitation.order"]) * float(values["excitation.engine_speed"]) / (2.0 * math.pi))
-    elif o.key == "excitation.frequency":  # and an engine speed follows an overridden frequency (same order)
+    elif key == "excitation.frequency":  # and an engine speed follows an overridden frequency (same order)
         values["excitation.engine_speed"] = _frozen(
             float(values["excitation.frequency"]) * 2.0 * math.pi / float(values["excitation.order"]))
 
@@ -774,9 +1114,17 @@ def _inertia_tensor(v: np.ndarray) -> np.ndarray:
     return np.array([[ix, ixy, izx], [ixy, iy, iyz], [izx, iyz, iz]])
 
 
-def _build(values: dict, prov: dict, decisions: dict, where: str) -> Model:
+def _body_name(name: str, known: Iterable[str], key: str, where: str, ground: bool) -> str:
+    if name in known or (ground and name == GROUND):
+        return name
+    choices = ", ".join(known) + ("; or ground" if ground else "")
+    raise ModelError(f"{where}: {key}: {name!r} is not one of the model's bodies ({choices})")
+
+
+def _build(values: dict, prov: dict, decisions: dict, where: str, study: _Study) -> Model:
+    names = _bodies_of(values)
     bodies = {}
-    for name in BODY_NAMES:
+    for name in names:
         tensor = _inertia_tensor(values[f"{name}.inertia"])
         eig = np.linalg.eigvalsh(tensor)
         if eig[0] <= 0:
@@ -784,8 +1132,9 @@ def _build(values: dict, prov: dict, decisions: dict, where: str) -> Model:
         if eig[0] + eig[1] < eig[2] * (1 - 1e-9):
             raise ModelError(f"{where}: {name}.inertia: principal moments {np.round(eig, 6).tolist()} "
                              "violate the triangle inequality (no rigid body has them)")
+        dofs = tuple(a for a in AXES if a in values[f"{name}.dofs"])
         bodies[name] = Body(name, float(values[f"{name}.mass"]), _frozen(tensor), values[f"{name}.com"],
-                            values[f"{name}.size"], values[f"{name}.measurement_points"])
+                            values[f"{name}.size"], values[f"{name}.measurement_points"], dofs)
     connectors = []
     groups = sorted({k.rsplit(".", 1)[0] for k in values if k.endswith(".kind")})
     for g in groups:
@@ -795,26 +1144,31 @@ def _build(values: dict, prov: dict, decisions: dict, where: str) -> Model:
         norms = np.linalg.norm(dirs, axis=1)
         if np.any(norms < 1e-9):
             raise ModelError(f"{where}: {g}.directions: a direction is the zero vector")
-        a, b = values[f"{g}.body_a"], values[f"{g}.body_b"]
+        a = _body_name(values[f"{g}.body_a"], names, f"{g}.body_a", where, ground=True)
+        b = _body_name(values[f"{g}.body_b"], names, f"{g}.body_b", where, ground=False)
         if a == b:
             raise ModelError(f"{where}: {g}: body_a and body_b are both {a!r}")
         connectors.append(Connector(g, values[f"{g}.kind"], a, b, float(values[f"{g}.stiffness"]),
                                     float(values[f"{g}.damping"]), points, _frozen(dirs / norms[:, None])))
     joints = []
-    for key, (parent, child) in FLOOR_JOINTS.items():
-        p = f"floor_joints.{key}"
-        if (values[f"{p}.parent"], values[f"{p}.child"]) != (parent, child):
-            raise ModelError(f"{where}: {p}: must join {parent} (parent) to {child} (child)")
-        joints.append(FloorJoint(key, parent, child, values[f"{p}.point"],
-                                 *(float(values[f"{p}.{n}"]) for n in (
-                                     "bending_stiffness", "torsion_stiffness", "bending_damping", "torsion_damping"))))
+    for key in [k[len("joints."): -len(".parent")] for k in values if k.startswith("joints.") and k.endswith(".parent")]:
+        p = f"joints.{key}"
+        hinges = {a: Hinge(float(values[f"{p}.{a}.stiffness"]), float(values[f"{p}.{a}.damping"]))
+                  for a in ROTATIONS if f"{p}.{a}.stiffness" in values}
+        joints.append(Joint(key, values[f"{p}.parent"], values[f"{p}.child"], values[f"{p}.point"],
+                            MappingProxyType(hinges)))
+    try:
+        structure = build_structure({n: bodies[n].dofs for n in names},
+                                    [(j.key, j.parent, j.child, tuple(j.hinges), j.point) for j in joints],
+                                    {n: bodies[n].com for n in names}, values["excitation.drive"])
+    except StructureError as exc:
+        raise ModelError(f"{where}: {exc}") from None
+    bodies = {n: bodies[n] for n in structure.bodies}  # MJCF order
+    _check_restrained(structure, bodies, connectors, joints, where)
     _check_parts(bodies, connectors, joints, where)
-    ex = Excitation(*(float(values[f"excitation.{n}"]) for n in _SECTIONS["excitation"]))
-    if abs(ex.frequency - ex.order_frequency) > FREQUENCY_TOLERANCE * ex.order_frequency:
-        raise ModelError(f"{where}: excitation.frequency: {ex.frequency:g} Hz is not order × engine speed "
-                         f"({ex.order:g} × {ex.rpm:.6g} rpm / 60 = {ex.order_frequency:.4g} Hz) within "
-                         f"{FREQUENCY_TOLERANCE:.0%}; change excitation.engine_speed (in rpm) or use --rpm")
-    seat = Seat(values["seat.body"], values["seat.point"], float(values["seat.level_reference"]))
+    ex = _excitation(values, structure, where)
+    seat = Seat(_body_name(values["seat.body"], names, "seat.body", where, ground=False), values["seat.point"],
+                float(values["seat.level_reference"]))
     _check_seat(seat, bodies[seat.body], where)
     s = "solver."
     solver = Solver(values[s + "integrator"], int(values[s + "steps_per_period"]), int(values[s + "window_periods"]),
@@ -829,8 +1183,23 @@ def _build(values: dict, prov: dict, decisions: dict, where: str) -> Model:
         raise ModelError(f"{where}: solver.steps_per_period: {solver.steps_per_period} steps per period make at least "
                          f"{least:.3g} time steps (3 windows of {solver.window_periods} periods), more than the "
                          f"{MAX_TIME_STEPS:.0e} a run may take; use fewer steps per period")
+    _check_study(study, values, bodies, connectors, joints, structure, where)
     return Model(MappingProxyType(bodies), tuple(connectors), tuple(joints), ex, seat, solver,
-                 MappingProxyType(values), MappingProxyType(prov), MappingProxyType(decisions), where)
+                 KeyMapping(MappingProxyType(values)), KeyMapping(MappingProxyType(prov)), MappingProxyType(decisions), where,
+                 structure, study)
+
+
+def _excitation(values: Mapping[str, Any], structure: Structure, where: str) -> Excitation:
+    g = {k: float(values[f"excitation.{k}"]) if f"excitation.{k}" in values else None for k in GAS_TORQUE_KEYS}
+    amplitude = float(values["excitation.amplitude"]) if "excitation.amplitude" in values else None
+    ex = Excitation(float(values["excitation.frequency"]), g["pressure"], g["piston_area"], g["crank_radius"],
+                    g["rod_length"], g["fraction"], float(values["excitation.engine_speed"]),
+                    float(values["excitation.order"]), structure.drive, amplitude)
+    if abs(ex.frequency - ex.order_frequency) > FREQUENCY_TOLERANCE * ex.order_frequency:
+        raise ModelError(f"{where}: excitation.frequency: {ex.frequency:g} Hz is not order × engine speed "
+                         f"({ex.order:g} × {ex.rpm:.6g} rpm / 60 = {ex.order_frequency:.4g} Hz) within "
+                         f"{FREQUENCY_TOLERANCE:.0%}; change excitation.engine_speed (in rpm) or use --rpm")
+    return ex
 
 
 #: A part's own natural frequency on its connectors (the others held still) outside this band (Hz) is a unit slip.
@@ -844,39 +1213,41 @@ SEAT_BOX_MARGIN = 0.4
 
 
 def part_frequencies(bodies: Mapping[str, Body], connectors: Iterable[Connector],
-                     joints: Iterable[FloorJoint] = ()) -> dict[str, dict[str, float]]:
+                     joints: Iterable[Joint] = ()) -> dict[str, dict[str, float]]:
     """Each part's own natural frequencies (Hz) on its connectors with every other part held still.
 
-    Bounce: sqrt(Σk / m)/2π over the connectors' instances; roll (x) and pitch (y): sqrt(K/I)/2π with
-    K = Σ k ((r × d)·a)² about the mass centre plus the floor joints' torsion (x) or bending (y) stiffness.
-    A motion with no stiffness is left out (the rigid-body-mode check names it).
+    Along a translation axis a: sqrt(Σ k (d·a)² / m)/2π over the connectors' instances; about a rotation axis:
+    sqrt(K/I)/2π with K = Σ k ((r × d)·a)² about the mass centre plus the stiffness of the joint hinges about that
+    axis of the joints the body is part of. Computed for the body's own motions (``dofs``; a body with none given,
+    for the bounce and the two tilts); a motion with no stiffness is left out.
 
     Returns
     -------
     dict
-        Body name → {"z", "rx", "ry"} → frequency in Hz (only the motions that have a stiffness).
+        Body name → axis (``"z"``, ``"rx"``, …) → frequency in Hz (only the motions that have a stiffness).
     """
     out: dict[str, dict[str, float]] = {}
-    axes = {"rx": np.array([1.0, 0.0, 0.0]), "ry": np.array([0.0, 1.0, 0.0])}
+    connectors, joints = list(connectors), list(joints)
     for name, b in bodies.items():
-        k_z, k_rot = 0.0, {a: 0.0 for a in axes}
+        axes = b.dofs or ("z", "rx", "ry")
+        k = {a: 0.0 for a in axes}
         for c in connectors:
             if name not in (c.body_a, c.body_b):
                 continue
-            k_z += c.stiffness * float(np.sum(c.directions[:, 2] ** 2))
             arm = np.cross(c.points - b.com, c.directions)
-            for a, v in axes.items():
-                k_rot[a] += c.stiffness * float(np.sum((arm @ v) ** 2))
+            for a in axes:
+                v = axis_vector(a)
+                k[a] += c.stiffness * float(np.sum(((c.directions if a in TRANSLATIONS else arm) @ v) ** 2))
         for j in joints:
             if name in (j.parent, j.child):
-                k_rot["rx"] += j.torsion_stiffness
-                k_rot["ry"] += j.bending_stiffness
+                for a, h in j.hinges.items():
+                    if a in k:
+                        k[a] += h.stiffness
         f = {}
-        if k_z > 0:
-            f["z"] = math.sqrt(k_z / b.mass) / (2 * math.pi)
-        for a, v in axes.items():
-            if k_rot[a] > 0:
-                f[a] = math.sqrt(k_rot[a] / float(v @ b.inertia @ v)) / (2 * math.pi)
+        for a in axes:
+            inertia = b.mass if a in TRANSLATIONS else float(axis_vector(a) @ b.inertia @ axis_vector(a))
+            if k[a] > 0:
+                f[a] = math.sqrt(k[a] / inertia) / (2 * math.pi)
         out[name] = f
     return out
 
@@ -890,11 +1261,105 @@ def _check_parts(bodies, connectors, joints, where: str) -> None:
             if lo <= f <= hi:
                 continue
             own = [c for c in connectors if name in (c.body_a, c.body_b)]
-            stiff = max(own, key=lambda c: c.stiffness).key + ".stiffness" if own else "its floor joints"
-            inert = f"{name}.mass" if motion == "z" else f"{name}.inertia"
+            stiff = max(own, key=lambda c: c.stiffness).key + ".stiffness" if own else "its joints"
+            inert = f"{name}.mass" if motion in TRANSLATIONS else f"{name}.inertia"
             raise ModelError(f"{where}: {inert} or {stiff}: the {name} alone on its connectors would vibrate at "
                              f"{f:.4g} Hz in {motion}, outside the plausible {lo:g}-{hi:g} Hz; check their units "
                              f"({name}.mass {bodies[name].mass:.4g} kg)")
+
+
+def _check_restrained(structure: Structure, bodies: Mapping[str, Body], connectors, joints, where: str) -> None:
+    """Refuse a motion that no connector or joint restrains, naming the body and the direction.
+
+    Each connector instance and each joint hinge counts with unit stiffness: the structure, not its values, must
+    hold every combination of the coordinates (a stiffness set to zero is the linear analysis's rigid-body mode).
+    """
+    key = (structure.coordinates, tuple(map(tuple, (b.com for b in bodies.values()))),
+           tuple((c.body_a, c.body_b, c.points.tobytes(), c.directions.tobytes()) for c in connectors),
+           tuple((j.child, j.point.tobytes(), tuple(j.hinges)) for j in joints))
+    message = _unrestrained(key, structure, bodies, connectors)
+    if message:
+        raise ModelError(f"{where}: {message}")
+
+
+_RESTRAINT_CACHE: dict = {}
+
+
+def _unrestrained(key, structure: Structure, bodies: Mapping[str, Body], connectors) -> str:
+    if key in _RESTRAINT_CACHE:
+        return _RESTRAINT_CACHE[key]
+    n = structure.size
+    scale = np.ones(n)  # rotations in metres at the body's size, so that both kinds of column weigh alike
+    for i, c in enumerate(structure.coordinates):
+        body, _, axis = c.rpartition(".")
+        if axis in ROTATIONS:
+            scale[i] = max(float(np.linalg.norm(bodies[body].size)), 1e-3)
+    rows = [e @ (structure.point_jacobian(c.body_b, p) - structure.point_jacobian(c.body_a, p))
+            for c in connectors for p, e in zip(c.points, c.directions)]
+    for body in structure.joint_of:  # each hinge of a joint child: its own coordinate
+        for axis in structure.dofs[body]:
+            rows.append(np.eye(n)[structure.index(f"{body}.{axis}")])
+    R = np.array(rows).reshape(-1, n) / scale[None, :] if rows else np.zeros((0, n))
+    K = R.T @ R
+    w, v = np.linalg.eigh(K)
+    message = ""
+    if w[0] <= 1e-9 * max(w[-1], 1e-300) or len(rows) == 0:
+        message = _free_motion(structure, bodies, v[:, 0] / scale)
+    if len(_RESTRAINT_CACHE) > 256:
+        _RESTRAINT_CACHE.clear()
+    _RESTRAINT_CACHE[key] = message
+    return message
+
+
+def _free_motion(structure: Structure, bodies: Mapping[str, Body], q: np.ndarray) -> str:
+    """'`body` can move along y' for the body and direction that move most in the free motion ``q``."""
+    best = (-1.0, "", "")
+    for name, b in bodies.items():
+        t = structure.point_jacobian(name, b.com) @ q
+        r = structure.rotation_jacobian(name) @ q * max(float(np.linalg.norm(b.size)), 1e-3)
+        for vec, kind in ((t, "move along"), (r, "turn about")):
+            i = int(np.argmax(np.abs(vec)))
+            if abs(vec[i]) > best[0] + 1e-12:
+                best = (abs(vec[i]), name, f"{kind} {'xyz'[i]}")
+    _, name, motion = best
+    return f"{name} can {motion}: no connector or joint restrains it"
+
+
+def _check_study(study: _Study, values: Mapping[str, Any], bodies, connectors, joints, structure, where: str) -> None:
+    """The design variables, the added-mass blocks and the mode-name hints name things the model has."""
+    variable_keys = {f"{b}.mass" for b in bodies}
+    variable_keys |= {f"{c.key}.{q}" for c in connectors for q in ("stiffness", "damping")}
+    variable_keys |= {f"joints.{j.key}.{a}.{q}" for j in joints for a in j.hinges for q in ("stiffness", "damping")}
+    seen: dict[str, str] = {}
+    for d in study.design:
+        key = schema1.canonical_key(d.key)
+        if key not in variable_keys:
+            raise ModelError(f"{where}: design.variables.{d.key}: not a mass, stiffness or damping of the model "
+                             "(<body>.mass, <connector>.stiffness|damping, joints.<j>.<axis>.stiffness|damping)")
+        if key in seen:
+            raise ModelError(f"{where}: design.variables.{d.key}: the same variable as design.variables.{seen[key]}")
+        seen[key] = d.key
+    for body in study.added_mass:
+        if body not in bodies:
+            raise ModelError(f"{where}: design.added_mass.{body}: {body!r} is not a body of the model "
+                             f"(bodies: {', '.join(bodies)})")
+    hinges = {f"joints.{j.key}.{a}" for j in joints for a in j.hinges}
+    groups = {c.key: c.count for c in connectors}
+    for h in study.mode_hints:
+        p = f"mode_names.{h.name}"
+        for t in h.kinetic:
+            if t not in structure.coordinates:
+                raise ModelError(f"{where}: {p}.kinetic: {t!r} is not a body coordinate of the model "
+                                 f"(e.g. {', '.join(structure.coordinates[:3])})")
+        for t in h.strain:
+            if t not in hinges and t not in groups:
+                raise ModelError(f"{where}: {p}.strain: {t!r} is neither a joint hinge (joints.<j>.<axis>) nor a "
+                                 "connector group of the model")
+        if h.pattern:
+            count = sum(groups.get(t, 0) for t in h.strain)
+            if any(t in hinges for t in h.strain) or len(h.pattern) != count:
+                raise ModelError(f"{where}: {p}.pattern: {len(h.pattern)} signs for the {count} connector instances "
+                                 "of strain (a pattern goes with connector groups only)")
 
 
 def _check_seat(seat: Seat, body: Body, where: str) -> None:

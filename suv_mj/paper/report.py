@@ -237,7 +237,7 @@ def _errata_evidence(model: Model, ps) -> dict:
     from ..studies.design import named_modes
 
     out = {}
-    joints = [k for k in ps.present if k.startswith("floor_joints.") and k.endswith("_stiffness")]
+    joints = [k for k in ps.present if k.startswith("joints.") and k.endswith(".stiffness")]
     # Erratum 2: the printed unit read literally (N·mm/rad) is 10⁻³ of the N·m/rad the model uses.
     literal, _ = named_modes(ps, {k: ps.present[k] * 1e-3 for k in joints})
     out["joints_literal_hz"] = {m: literal.frequency_hz[m] for m in ("floor.bending", "floor.torsion")}

@@ -81,8 +81,8 @@ def receiver(ps: ParametricSystem, omega: float) -> tuple[np.ndarray, np.ndarray
     names = ps.base.dof_names
     R = np.array([i for i, n in enumerate(names) if n.split(".")[0] in FLOOR])
     M = sum(P for k, P in ps.mass_parts.items() if k.split(".")[0] in FLOOR)
-    K = sum(ps.present[k] * P for k, P in ps.stiffness_parts.items() if k.startswith("floor_joints."))
-    C = sum(ps.present[k] * P for k, P in ps.damping_parts.items() if k.startswith("floor_joints."))
+    K = sum(ps.present[k] * P for k, P in ps.stiffness_parts.items() if k.startswith("joints."))
+    C = sum(ps.present[k] * P for k, P in ps.damping_parts.items() if k.startswith("joints."))
     Z = K - omega**2 * M + 1j * omega * C
     outside = np.setdiff1d(np.arange(len(names)), R)
     if np.any(Z[np.ix_(R, outside)]) or np.any(Z[np.ix_(outside, R)]):  # pragma: no cover - structural
