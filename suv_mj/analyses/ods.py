@@ -110,15 +110,19 @@ def point_name(points: np.ndarray, index: int) -> str:
     return " ".join(words) or "centre"
 
 
-def _skew(r: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-
-
 def point_jacobian(model: Model, sys: linear.LinearSystem, body: str, point) -> np.ndarray:
-    """(3×13) displacement (m) of a point fixed to ``body`` per coordinate; ``point`` global at rest (m)."""
-    jp, jr = sys.body_jacobians[body]
-    r = np.asarray(point, float) - model.bodies[body].com
-    return jp - _skew(r) @ jr  # v_p = v_com + ω × r = v_com − [r]× ω
+    """(3×n) displacement (m) of a point fixed to ``body`` per coordinate of ``sys``; ``point`` global at rest (m).
+
+    A thin alias of the one point Jacobian, :func:`suv_mj.dynamics.kinematics.point_jacobian`, restricted to the
+    coordinates ``sys`` has (a locked coordinate of a sub-model stays zero).
+    """
+    from ..dynamics.kinematics import point_jacobian as jacobian
+
+    J = jacobian(model, body, point)
+    names = model.structure.coordinates
+    if tuple(sys.dof_names) == names:
+        return J
+    return J[:, [names.index(n) for n in sys.dof_names]]
 
 
 def response(sys: linear.LinearSystem, frequency_hz: float, torque_amplitude: float) -> np.ndarray:
