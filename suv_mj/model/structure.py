@@ -119,21 +119,35 @@ class Structure:
     def point_jacobian(self, body: str, point) -> np.ndarray:
         """(3 × n) displacement (m) of the material point ``point`` (global at rest, m) of ``body`` per coordinate.
 
-        :data:`GROUND` gives zeros.
+        :data:`GROUND` gives zeros. u = J(0) − [p]× J_r: the Jacobian is affine in the point, so each body's two
+        parts are built once per structure.
         """
-        J = np.zeros((3, self.size))
         if body == GROUND:
-            return J
-        p = np.asarray(point, dtype=float)
-        for b in self.chain(body):
-            arm = p - self.pivot[b]
-            for axis in self.dofs[b]:
-                i = self._index[f"{b}.{axis}"]
-                if axis in TRANSLATIONS:
-                    J[TRANSLATIONS.index(axis), i] = 1.0
-                else:
-                    J[:, i] = np.cross(axis_vector(axis), arm)  # θ × (p − pivot)
-        return J
+            return np.zeros((3, self.size))
+        origin, rotation = self._maps(body)
+        return origin - _skew(np.asarray(point, dtype=float)) @ rotation
+
+    def _maps(self, body: str) -> tuple[np.ndarray, np.ndarray]:
+        """(J(0), J_r) of ``body``: its point Jacobian at the global origin and its rotation Jacobian."""
+        cache = self.__dict__.setdefault("_maps_cache", {})
+        if body not in cache:
+            J = np.zeros((3, self.size))
+            for b in self.chain(body):
+                for axis in self.dofs[b]:
+                    i = self._index[f"{b}.{axis}"]
+                    if axis in TRANSLATIONS:
+                        J[TRANSLATIONS.index(axis), i] = 1.0
+                    else:
+                        J[:, i] = np.cross(axis_vector(axis), -self.pivot[b])  # θ × (0 − pivot)
+            J.setflags(write=False)
+            rotation = self.rotation_jacobian(body)
+            rotation.setflags(write=False)
+            cache[body] = (J, rotation)
+        return cache[body]
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 def build(dofs: Mapping[str, Iterable[str]], joints: Iterable[tuple[str, str, str, Iterable[str], np.ndarray]],
