@@ -197,6 +197,74 @@ damping = {{ value = "1 N*m*s/rad", source = "test" }}
     np.testing.assert_allclose(point_jacobian(model, "arm", c2)[2], [1.0, -L], atol=1e-12)
 
 
+def _hinge(name, parent, child, point, axis, k):
+    return f"""[joints.{name}]
+parent = "{parent}"
+child = "{child}"
+point = {{ value = {_v(point)}, unit = "m", source = "test" }}
+[joints.{name}.{axis}]
+stiffness = {{ value = "{k} N*m/rad", source = "test" }}
+damping = {{ value = "2 N*m*s/rad", source = "test" }}
+"""
+
+
+@pytest.mark.parametrize("child_first", [False, True])
+def test_a_body_hung_from_the_ground_and_the_tree_order(child_first):
+    """A lever on a hinge about y to the ground at P (stiffness kθ) with a vertical spring k at distance d beyond
+    its mass centre (r from P): ω² = (kθ + k (r + d)²) / (I_y + m r²). A root body declared after the lever in the
+    file order decides the order of the roots (the lever hangs from the ground, so it is one); a second, independent
+    root (a block on a spring) sits beside it. MuJoCo's FRF for a drive on the hinge equals the constrained
+    formulation's."""
+    m, iy, kt, k, r, d, mb, kb = 8.0, 0.3, 500.0, 4.0e3, 0.4, 0.2, 5.0, 2.0e4
+    P = np.array([1.0, 0.0, 0.3])
+    com = P + [r, 0, 0]
+    lever = _body("lever", m, [0.2, iy, 0.25, 0, 0, 0], com, ["ry"])
+    block = _body("block", mb, [0.1, 0.1, 0.1, 0, 0, 0], [0, 1, 0.3], ["z"])
+    springs = _springs("lever.end", "ground", "lever", k, [P + [r + d, 0, 0]], [[0, 0, 1]]) + \
+        _springs("block.spring", "ground", "block", kb, [[0, 1, 0.3]], [[0, 0, 1]])
+    text = _vehicle(block + lever if not child_first else lever + block, springs, _hinge("pin", "ground", "lever", P, "ry", kt),
+                    drive="lever.ry", seat="lever", point=tuple(com))
+    model = loads(text, "lever.toml")
+    assert model.structure.coordinates == (("lever.ry", "block.z") if child_first else ("block.z", "lever.ry"))
+    expected = np.sort([math.sqrt((kt + k * (r + d) ** 2) / (iy + m * r**2)), math.sqrt(kb / mb)]) / (2 * math.pi)
+    sys = linear.linearize(model)
+    np.testing.assert_allclose(linear.modes(sys).frequency_hz, expected, rtol=1e-8)
+    lag = lagrange.assemble(model)
+    np.testing.assert_allclose(lagrange.natural_frequencies(lag), expected, rtol=1e-10)
+    f = np.linspace(0.5, 40, 80)
+    assert np.max(_db(lagrange.frf(lag, f), linear.frf(sys, f))) < 1e-6
+
+
+def test_a_drive_on_a_translation_takes_a_force():
+    com = np.array([0.0, 0.0, 0.5])
+    corners = [com + [sx * 0.2, sy * 0.2, 0] for sx in (-1, 1) for sy in (-1, 1)]
+    text = _vehicle(_body("block", 20.0, [1, 1, 1, 0, 0, 0], com, ["z"]),
+                    _springs("block.mount", "ground", "block", 1.0e4, corners, [[0, 0, 1]] * 4), drive="block.z",
+                    point=tuple(com))
+    with pytest.raises(ModelError, match="excitation.amplitude: unit 'N\\*m' has the wrong dimension, expected 'N'"):
+        loads(text, "block.toml")
+    model = loads(text.replace('"10 N*m"', '"10 N"'), "block.toml")
+    sys = linear.linearize(model)
+    w = 2 * math.pi * 20.0
+    # one mass on springs: a = −ω² F / (K − ω² M)
+    expected = -(w**2) * 10.0 / (4.0e4 - w**2 * 20.0)
+    level, amp = linear.seat_level(model, sys)
+    assert abs(abs(amp) - abs(expected)) < 1e-3 * abs(expected)
+
+
+@pytest.mark.parametrize("hint,needle", [
+    ('"powertrain.bounce" = { kinetic = "powertrain.x" }', "mode_names.powertrain.bounce.kinetic: 'powertrain.x'"),
+    ('"test.bounce" = { strain = ["suspension.front"], pattern = [1, 1, 1, 1] }', "4 signs for the 2 connector"),
+    ('"test.bending" = { strain = ["joints.c9.ry"] }', "'joints.c9.ry' is neither"),
+    ('"test.bending" = { kinetic = "front_floor.z", strain = ["joints.c1.ry"] }', "give one of kinetic"),
+    ('"floor bending" = { strain = ["joints.c1.ry"] }', "a mode name is words"),
+])
+def test_bad_mode_name_hints_are_refused(write_model, hint, needle):
+    line = '"powertrain.bounce" = { kinetic = "powertrain.z" }\n'
+    with pytest.raises(ModelError, match=needle.replace(".", "\\.").replace("(", "\\(").replace("[", "\\[")):
+        load(write_model(line, hint + "\n"))
+
+
 # ------------------------------------------------------------------------- schema 1 and the public joint keys
 def test_schema1_file_loads_as_the_same_model(model):
     old = loads(SCHEMA1, "schema1.toml")

@@ -382,7 +382,7 @@ class KeyMapping(Mapping):
         return f"KeyMapping({dict(self._data)!r})"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Study:
     """What the file declares for the studies and the naming, carried unchanged through overrides."""
 
@@ -750,8 +750,9 @@ def _walk_table(table: Any, schema: Mapping[str, Any], prefix: str, where: str,
         prov[f"{prefix}.{key}"] = source
 
 
-def _is_connector(v: Any) -> bool:
-    return isinstance(v, dict) and "kind" in v
+def _is_connector(key: str, v: Any) -> bool:
+    """A sub-table of a body or group that is not one of its leaves: a connector table (its ``kind`` checked)."""
+    return isinstance(v, dict) and key not in _BODY and "value" not in v
 
 
 def _classify(doc: dict, where: str) -> tuple[list[str], list[str]]:
@@ -764,7 +765,8 @@ def _classify(doc: dict, where: str) -> tuple[list[str], list[str]]:
             raise ModelError(f"{where}: {key}: 'ground' names the fixed world; a body needs another name")
         if isinstance(v, dict) and any(k in _BODY for k in v):
             bodies.append(key)
-        elif isinstance(v, dict) and v and all(_is_connector(x) for x in v.values()):
+        elif isinstance(v, dict) and v and all(_is_connector(k, x) for k, x in v.items()) and any(
+                "kind" in x for x in v.values()):
             groups.append(key)
         else:
             raise ModelError(f"{where}: {key}: unknown key (a body table has dofs, mass, inertia, com, size and "
@@ -911,9 +913,9 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, _Study]:
         if table["dofs"] == []:
             raise ModelError(f"{where}: {name}.dofs: no dofs: a body needs at least one motion of "
                              f"{', '.join(AXES)}; a part that does not move belongs to the body it is fixed to")
-        _walk_table({k: v for k, v in table.items() if not _is_connector(v)}, _BODY, name, where, values, prov)
+        _walk_table({k: v for k, v in table.items() if not _is_connector(k, v)}, _BODY, name, where, values, prov)
         for group, sub in table.items():
-            if _is_connector(sub):
+            if _is_connector(group, sub):
                 _walk_table(sub, _CONNECTOR, f"{name}.{group}", where, values, prov)
     for name in groups:
         for group, sub in doc[name].items():
