@@ -6,6 +6,7 @@ Tests import this module, never each other.
 from __future__ import annotations
 
 import difflib
+import json
 import hashlib
 import math
 import os
@@ -155,3 +156,131 @@ def assert_lines_in_document(lines, document: str, what: str, fix: str = "") -> 
     have = document.splitlines()
     missing = [line for line in lines if not any(not document_differences(line, h) for h in have)]
     assert not missing, f"{what} is out of date{': ' + fix if fix else ''}\nmissing: " + "\n".join(missing)
+
+
+# ------------------------------------------------------------------------- small model files for the tests
+def toml_list(x) -> str:
+    """A number list as TOML (and JSON) writes it."""
+    return json.dumps(np.asarray(x, dtype=float).tolist())
+
+
+def vehicle_text(bodies: str, connectors: str, joints: str = "", drive: str = "block.ry", seat: str = "block",
+                 point=(0.1, 0.1, 0.1)) -> str:
+    """A small model file around ``bodies``, ``connectors`` and ``joints`` (TOML text), driven by a torque."""
+    src = 'source = "test"'
+    return f"""[meta]
+name = "test"
+schema = 2
+[excitation]
+drive = "{drive}"
+frequency = {{ value = "20 Hz", {src} }}
+engine_speed = {{ value = "600 rpm", {src} }}
+order = {{ value = "2", {src} }}
+amplitude = {{ value = "10 N*m", {src} }}
+[seat]
+body = "{seat}"
+point = {{ value = {toml_list(point)}, unit = "m", {src} }}
+level_reference = {{ value = "1 um/s^2", {src} }}
+[solver]
+integrator = "RK4"
+steps_per_period = {{ value = "40", {src} }}
+window_periods = {{ value = "20", {src} }}
+tolerance_db = {{ value = "0.05", {src} }}
+max_duration = {{ value = "30 s", {src} }}
+connector_length = {{ value = "100 mm", {src} }}
+{bodies}
+{connectors}
+{joints}
+"""
+
+
+def body_table(name, mass, inertia, com, dofs):
+    """A body table of a small test vehicle (a 0.4 m display box, its mass centre as measurement point)."""
+    src = 'source = "test"'
+    return f"""[{name}]
+dofs = {json.dumps(list(dofs))}
+mass = {{ value = "{mass} kg", {src} }}
+inertia = {{ value = {toml_list(inertia)}, unit = "kg*m^2", {src} }}
+com = {{ value = {toml_list(com)}, unit = "m", {src} }}
+size = {{ value = [0.4, 0.4, 0.4], unit = "m", {src} }}
+measurement_points = {{ value = [{toml_list(com)}], unit = "m", {src} }}
+"""
+
+
+def springs_table(key, a, b, k, points, directions, kind="mount"):
+    """A connector group of a small test vehicle (stiffness N/m, damping 1 kg/s per instance)."""
+    src = 'source = "test"'
+    return f"""[{key}]
+kind = "{kind}"
+body_a = "{a}"
+body_b = "{b}"
+stiffness = {{ value = "{k} N/m", {src} }}
+damping = {{ value = "1 kg/s", {src} }}
+points = {{ value = {toml_list(points)}, unit = "m", {src} }}
+directions = {{ value = {toml_list(directions)}, unit = "", {src} }}
+"""
+
+
+def hinge_table(name, parent, child, point, axis, k):
+    """A joint with one hinge (stiffness N·m/rad) of a small test vehicle."""
+    return f"""[joints.{name}]
+parent = "{parent}"
+child = "{child}"
+point = {{ value = {toml_list(point)}, unit = "m", source = "test" }}
+[joints.{name}.{axis}]
+stiffness = {{ value = "{k} N*m/rad", source = "test" }}
+damping = {{ value = "2 N*m*s/rad", source = "test" }}
+"""
+
+
+def random_vehicle(seed: int) -> str:
+    """A model file of a random structure the schema allows: 2–5 bodies, each a root with a random set of motions
+    or a joint's child (of the ground or of an earlier body) with a random set of hinges, held by isotropic mounts
+    (three springs at a point) to the ground or to another body at random points, the drive on a random coordinate.
+    The bodies are written in a random order (a child may come before its parent)."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 6))
+    names = [f"part{i}" for i in range(n)]
+    parts, joints, mounts, coords = [], [], [], []
+    for i, name in enumerate(names):
+        mass = float(rng.uniform(5, 50))
+        box = rng.uniform(0.2, 0.8, 3)
+        inertia = mass * (box[[1, 0, 0]] ** 2 + box[[2, 2, 1]] ** 2) / 12
+        com = rng.uniform(-1, 1, 3) + [0, 0, 1.5]
+        hang = i > 0 and rng.random() < 0.5
+        if hang:
+            parent = names[int(rng.integers(0, i))] if rng.random() < 0.8 else "ground"
+            axes = [a for a in ("rx", "ry", "rz") if rng.random() < 0.6] or ["ry"]
+            point = com + rng.uniform(-0.4, 0.4, 3)
+            table = f"""[joints.j{i}]
+parent = "{parent}"
+child = "{name}"
+point = {{ value = {toml_list(point)}, unit = "m", source = "test" }}
+"""
+            for a in axes:
+                table += f"""[joints.j{i}.{a}]
+stiffness = {{ value = "{rng.uniform(1e3, 1e4):.6g} N*m/rad", source = "test" }}
+damping = {{ value = "{rng.uniform(1, 20):.6g} N*m*s/rad", source = "test" }}
+"""
+            joints.append(table)
+            dofs = axes
+        else:
+            dofs = [a for a in ("x", "y", "z", "rx", "ry", "rz") if rng.random() < 0.6] or ["z"]
+        coords += [f"{name}.{a}" for a in dofs]
+        parts.append(body_table(name, round(mass, 3), [*np.round(inertia, 4), 0, 0, 0], np.round(com, 3), dofs)
+                     .replace("[0.4, 0.4, 0.4]", toml_list(np.round(box, 3))))
+        for m in range(3):  # three isotropic mounts, each at its own point
+            other = "ground" if (i == 0 or rng.random() < 0.5) else names[int(rng.integers(0, i))]
+            point = np.round(com + rng.uniform(-0.3, 0.3, 3), 3)
+            k = mass * (2 * math.pi * rng.uniform(4, 15)) ** 2 / 9
+            mounts.append(springs_table(f"{name}.mount{m}", other, name, round(k, 1), [point] * 3, np.eye(3)))
+    order = rng.permutation(n)
+    body_text = "".join(parts[j] for j in order)
+    drive = coords[int(rng.integers(0, len(coords)))]
+    seat = names[int(rng.integers(0, n))]
+    com = next(line for line in parts[names.index(seat)].splitlines() if line.startswith("com"))
+    point = np.array(json.loads(com.split("value = ", 1)[1].split(", unit")[0])) + [0.05, 0.05, 0.0]  # off-centre
+    text = vehicle_text(body_text, "".join(mounts), "".join(joints), drive=drive, seat=seat, point=tuple(point))
+    if drive.rpartition(".")[2] in ("x", "y", "z"):
+        text = text.replace('"10 N*m"', '"10 N"')
+    return text

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from suv_mj.dynamics import assembly, linear
-from suv_mj.model import GROUND, load
-from helpers import MODELS
+from suv_mj.model import GROUND, load, loads
+from helpers import MODELS, random_vehicle
 
 SHIPPED = ["suv_idle.toml", "suv_idle_modal.toml", "examples/suv_6dof_powertrain.toml", "examples/compact_3cyl.toml"]
 
@@ -100,3 +100,13 @@ def test_exudyn_eigenvalues_match_ours(name):
     assert len(theirs) == len(mujoco) == model.structure.size
     np.testing.assert_allclose(theirs ** 2, numpy_ ** 2, rtol=1e-6)
     np.testing.assert_allclose(theirs ** 2, mujoco ** 2, rtol=1e-6, atol=1e-10 * mujoco[-1] ** 2)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_exudyn_eigenvalues_of_random_structures(seed):
+    """Random trees of bodies, joints (to the ground too) and mounts, as tests/test_structure.py builds them."""
+    model = loads(random_vehicle(seed), f"random{seed}.toml")
+    numpy_ = linear.modes(assembly.assemble(model)).frequency_hz
+    theirs = exudyn_frequencies(model)
+    assert len(theirs) == model.structure.size
+    np.testing.assert_allclose(theirs ** 2, numpy_ ** 2, rtol=1e-6)

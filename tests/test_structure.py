@@ -8,13 +8,12 @@ the same model; bad structure is refused with one line naming the key, before an
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
 
-from helpers import MODELS
+from helpers import MODELS, body_table, hinge_table, random_vehicle, springs_table, toml_list, vehicle_text
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import assembly, lagrange, linear, mjcf, simulate
 from suv_mj.dynamics.kinematics import point_jacobian
@@ -22,11 +21,6 @@ from suv_mj.model import DEFAULT_MODEL_PATH, ModelError, Override, load, loads
 
 SHIPPED = ["suv_idle.toml", "suv_idle_modal.toml", "examples/suv_6dof_powertrain.toml", "examples/compact_3cyl.toml"]
 SCHEMA1 = (MODELS.parent / "tests" / "data" / "suv_idle_schema1.toml").read_text()
-
-
-def _v(x) -> str:
-    """A number list as TOML (and JSON) writes it."""
-    return json.dumps(np.asarray(x, dtype=float).tolist())
 
 
 def _db(a, b):
@@ -89,61 +83,6 @@ def test_examples_declare_other_structures():
 
 
 # ------------------------------------------------------------------------- closed forms
-def _vehicle(bodies: str, connectors: str, joints: str = "", drive: str = "block.ry", seat: str = "block",
-             point=(0.1, 0.1, 0.1)) -> str:
-    """A small model file around ``bodies``, ``connectors`` and ``joints`` (TOML text), driven by a torque."""
-    src = 'source = "test"'
-    return f"""[meta]
-name = "test"
-schema = 2
-[excitation]
-drive = "{drive}"
-frequency = {{ value = "20 Hz", {src} }}
-engine_speed = {{ value = "600 rpm", {src} }}
-order = {{ value = "2", {src} }}
-amplitude = {{ value = "10 N*m", {src} }}
-[seat]
-body = "{seat}"
-point = {{ value = {_v(point)}, unit = "m", {src} }}
-level_reference = {{ value = "1 um/s^2", {src} }}
-[solver]
-integrator = "RK4"
-steps_per_period = {{ value = "40", {src} }}
-window_periods = {{ value = "20", {src} }}
-tolerance_db = {{ value = "0.05", {src} }}
-max_duration = {{ value = "30 s", {src} }}
-connector_length = {{ value = "100 mm", {src} }}
-{bodies}
-{connectors}
-{joints}
-"""
-
-
-def _body(name, mass, inertia, com, dofs):
-    src = 'source = "test"'
-    return f"""[{name}]
-dofs = {json.dumps(list(dofs))}
-mass = {{ value = "{mass} kg", {src} }}
-inertia = {{ value = {_v(inertia)}, unit = "kg*m^2", {src} }}
-com = {{ value = {_v(com)}, unit = "m", {src} }}
-size = {{ value = [0.4, 0.4, 0.4], unit = "m", {src} }}
-measurement_points = {{ value = [{_v(com)}], unit = "m", {src} }}
-"""
-
-
-def _springs(key, a, b, k, points, directions, kind="mount"):
-    src = 'source = "test"'
-    return f"""[{key}]
-kind = "{kind}"
-body_a = "{a}"
-body_b = "{b}"
-stiffness = {{ value = "{k} N/m", {src} }}
-damping = {{ value = "1 kg/s", {src} }}
-points = {{ value = {_v(points)}, unit = "m", {src} }}
-directions = {{ value = {_v(directions)}, unit = "", {src} }}
-"""
-
-
 def test_rigid_body_with_six_motions_on_symmetric_mounts():
     """Eight isotropic mounts at the corners (±a, ±b, ±c) of a box around the mass centre: the elastic centre is
     the mass centre, so the six motions decouple: ω² = 8k/m along each axis, 8k(b² + c²)/Ix about x, and so on."""
@@ -152,8 +91,8 @@ def test_rigid_body_with_six_motions_on_symmetric_mounts():
     corners = [com + [sx * a, sy * b, sz * c] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
     points = [p for p in corners for _ in range(3)]
     dirs = [d for _ in corners for d in np.eye(3)]
-    text = _vehicle(_body("block", m, [*I, 0, 0, 0], com, ["x", "y", "z", "rx", "ry", "rz"]),
-                    _springs("mounts.corner", "ground", "block", k, points, dirs), point=tuple(com + 0.1))
+    text = vehicle_text(body_table("block", m, [*I, 0, 0, 0], com, ["x", "y", "z", "rx", "ry", "rz"]),
+                    springs_table("mounts.corner", "ground", "block", k, points, dirs), point=tuple(com + 0.1))
     model = loads(text, "block.toml")
     expected = np.sort(np.sqrt(np.array([8 * k / m] * 3 + [8 * k * (b**2 + c**2) / I[0], 8 * k * (a**2 + c**2) / I[1],
                                                               8 * k * (a**2 + b**2) / I[2]])) / (2 * math.pi))
@@ -169,18 +108,18 @@ def test_two_body_chain_on_a_joint():
     m1, m2, i2, k1, k2, kt, L = 30.0, 12.0, 0.8, 3.0e4, 1.5e4, 2.0e3, 0.5
     P = np.array([0.0, 0.0, 0.5])
     c2 = P + [L, 0, 0]
-    bodies = _body("base", m1, [2, 2, 2, 0, 0, 0], [0, 0, 0.5], ["z"]) + _body("arm", m2, [0.5, i2, 0.9, 0, 0, 0], c2, ["ry"])
-    springs = _springs("base.spring", "ground", "base", k1, [[0, 0, 0.5]], [[0, 0, 1]]) + \
-        _springs("arm.spring", "ground", "arm", k2, [c2], [[0, 0, 1]])
+    bodies = body_table("base", m1, [2, 2, 2, 0, 0, 0], [0, 0, 0.5], ["z"]) + body_table("arm", m2, [0.5, i2, 0.9, 0, 0, 0], c2, ["ry"])
+    springs = springs_table("base.spring", "ground", "base", k1, [[0, 0, 0.5]], [[0, 0, 1]]) + \
+        springs_table("arm.spring", "ground", "arm", k2, [c2], [[0, 0, 1]])
     joint = f"""[joints.hinge]
 parent = "base"
 child = "arm"
-point = {{ value = {_v(P)}, unit = "m", source = "test" }}
+point = {{ value = {toml_list(P)}, unit = "m", source = "test" }}
 [joints.hinge.ry]
 stiffness = {{ value = "{kt} N*m/rad", source = "test" }}
 damping = {{ value = "1 N*m*s/rad", source = "test" }}
 """
-    model = loads(_vehicle(bodies, springs, joint, drive="arm.ry", seat="arm", point=tuple(c2)), "chain.toml")
+    model = loads(vehicle_text(bodies, springs, joint, drive="arm.ry", seat="arm", point=tuple(c2)), "chain.toml")
     M = np.array([[m1 + m2, -m2 * L], [-m2 * L, m2 * L**2 + i2]])
     K = np.array([[k1 + k2, -k2 * L], [-k2 * L, kt + k2 * L**2]])
     # det(K − λM) = 0: a λ² + b λ + c = 0
@@ -197,17 +136,6 @@ damping = {{ value = "1 N*m*s/rad", source = "test" }}
     np.testing.assert_allclose(point_jacobian(model, "arm", c2)[2], [1.0, -L], atol=1e-12)
 
 
-def _hinge(name, parent, child, point, axis, k):
-    return f"""[joints.{name}]
-parent = "{parent}"
-child = "{child}"
-point = {{ value = {_v(point)}, unit = "m", source = "test" }}
-[joints.{name}.{axis}]
-stiffness = {{ value = "{k} N*m/rad", source = "test" }}
-damping = {{ value = "2 N*m*s/rad", source = "test" }}
-"""
-
-
 @pytest.mark.parametrize("child_first", [False, True])
 def test_a_body_hung_from_the_ground_and_the_tree_order(child_first):
     """A lever on a hinge about y to the ground at P (stiffness kθ) with a vertical spring k at distance d beyond
@@ -218,11 +146,11 @@ def test_a_body_hung_from_the_ground_and_the_tree_order(child_first):
     m, iy, kt, k, r, d, mb, kb = 8.0, 0.3, 500.0, 4.0e3, 0.4, 0.2, 5.0, 2.0e4
     P = np.array([1.0, 0.0, 0.3])
     com = P + [r, 0, 0]
-    lever = _body("lever", m, [0.2, iy, 0.25, 0, 0, 0], com, ["ry"])
-    block = _body("block", mb, [0.1, 0.1, 0.1, 0, 0, 0], [0, 1, 0.3], ["z"])
-    springs = _springs("lever.end", "ground", "lever", k, [P + [r + d, 0, 0]], [[0, 0, 1]]) + \
-        _springs("block.spring", "ground", "block", kb, [[0, 1, 0.3]], [[0, 0, 1]])
-    text = _vehicle(block + lever if not child_first else lever + block, springs, _hinge("pin", "ground", "lever", P, "ry", kt),
+    lever = body_table("lever", m, [0.2, iy, 0.25, 0, 0, 0], com, ["ry"])
+    block = body_table("block", mb, [0.1, 0.1, 0.1, 0, 0, 0], [0, 1, 0.3], ["z"])
+    springs = springs_table("lever.end", "ground", "lever", k, [P + [r + d, 0, 0]], [[0, 0, 1]]) + \
+        springs_table("block.spring", "ground", "block", kb, [[0, 1, 0.3]], [[0, 0, 1]])
+    text = vehicle_text(block + lever if not child_first else lever + block, springs, hinge_table("pin", "ground", "lever", P, "ry", kt),
                     drive="lever.ry", seat="lever", point=tuple(com))
     model = loads(text, "lever.toml")
     assert model.structure.coordinates == (("lever.ry", "block.z") if child_first else ("block.z", "lever.ry"))
@@ -238,8 +166,8 @@ def test_a_body_hung_from_the_ground_and_the_tree_order(child_first):
 def test_a_drive_on_a_translation_takes_a_force():
     com = np.array([0.0, 0.0, 0.5])
     corners = [com + [sx * 0.2, sy * 0.2, 0] for sx in (-1, 1) for sy in (-1, 1)]
-    text = _vehicle(_body("block", 20.0, [1, 1, 1, 0, 0, 0], com, ["z"]),
-                    _springs("block.mount", "ground", "block", 1.0e4, corners, [[0, 0, 1]] * 4), drive="block.z",
+    text = vehicle_text(body_table("block", 20.0, [1, 1, 1, 0, 0, 0], com, ["z"]),
+                    springs_table("block.mount", "ground", "block", 1.0e4, corners, [[0, 0, 1]] * 4), drive="block.z",
                     point=tuple(com))
     with pytest.raises(ModelError, match="excitation.amplitude: unit 'N\\*m' has the wrong dimension, expected 'N'"):
         loads(text, "block.toml")
@@ -263,6 +191,24 @@ def test_bad_mode_name_hints_are_refused(write_model, hint, needle):
     line = '"powertrain.bounce" = { kinetic = "powertrain.z" }\n'
     with pytest.raises(ModelError, match=needle.replace(".", "\\.").replace("(", "\\(").replace("[", "\\[")):
         load(write_model(line, hint + "\n"))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_structures_agree_in_three_formulations(seed):
+    model = loads(random_vehicle(seed), f"random{seed}.toml")
+    sys, asm, lag = linear.linearize(model), assembly.assemble(model), lagrange.assemble(model)
+    f_mj, f_np = linear.modes(sys).frequency_hz, linear.modes(asm).frequency_hz
+    np.testing.assert_allclose(lagrange.natural_frequencies(lag), f_np, rtol=1e-8)
+    np.testing.assert_allclose(f_mj ** 2, f_np ** 2, rtol=2e-8, atol=1e-10 * f_np[-1] ** 2)
+    # Below the lowest mode the acceleration FRF is quasi-static, a small sum of large modal terms, where MuJoCo's
+    # finite-difference floor shows (a few 1e-6 dB at 0.5 Hz): MuJoCo is compared from 2 Hz, the exact two everywhere.
+    f = np.linspace(0.5, 40, 80)
+    h_mj, h_np, h_lag = linear.frf(sys, f), linear.frf(asm, f), lagrange.frf(lag, f)
+    live = np.abs(h_np) > 1e-10  # (m/s²)/(N·m); a seat the drive does not reach reads zero in all three
+    if live.any():
+        assert np.max(_db(h_lag[live], h_np[live])) < 1e-6
+        assert np.max(_db(h_mj[live & (f >= 2)], h_np[live & (f >= 2)]), initial=0.0) < 1e-6
+    assert np.max(np.abs(h_lag[~live]), initial=0.0) < 1e-9 and np.max(np.abs(h_mj[~live]), initial=0.0) < 1e-9
 
 
 # ------------------------------------------------------------------------- schema 1 and the public joint keys
