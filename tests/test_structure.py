@@ -172,6 +172,11 @@ def test_a_drive_on_a_translation_takes_a_force():
     with pytest.raises(ModelError, match="excitation.amplitude: unit 'N\\*m' has the wrong dimension, expected 'N'"):
         loads(text, "block.toml")
     model = loads(text.replace('"10 N*m"', '"10 N"'), "block.toml")
+    gas = 'pressure = { value = "9 MPa", source = "t" }\npiston_area = { value = "50 cm^2", source = "t" }\n' \
+          'crank_radius = { value = "40 mm", source = "t" }\nrod_length = { value = "140 mm", source = "t" }\n' \
+          'fraction = { value = "1 %", source = "t" }\n'
+    with pytest.raises(ModelError, match="excitation.drive: 'block.z' is a translation"):
+        loads(text.replace('amplitude = { value = "10 N*m", source = "test" }\n', gas), "block.toml")
     sys = linear.linearize(model)
     w = 2 * math.pi * 20.0
     # one mass on springs: a = −ω² F / (K − ω² M)

@@ -1194,6 +1194,9 @@ def _build(values: dict, prov: dict, decisions: dict, where: str, study: _Study)
 def _excitation(values: Mapping[str, Any], structure: Structure, where: str) -> Excitation:
     g = {k: float(values[f"excitation.{k}"]) if f"excitation.{k}" in values else None for k in GAS_TORQUE_KEYS}
     amplitude = float(values["excitation.amplitude"]) if "excitation.amplitude" in values else None
+    if amplitude is None and structure.drive.rpartition(".")[2] in TRANSLATIONS:
+        raise ModelError(f"{where}: excitation.drive: {structure.drive!r} is a translation, and the gas torque of eq. 6 "
+                         "is a torque: drive a rotation, or give excitation.amplitude as a force (N)")
     ex = Excitation(float(values["excitation.frequency"]), g["pressure"], g["piston_area"], g["crank_radius"],
                     g["rod_length"], g["fraction"], float(values["excitation.engine_speed"]),
                     float(values["excitation.order"]), structure.drive, amplitude)
