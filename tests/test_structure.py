@@ -17,7 +17,7 @@ from helpers import MODELS, body_table, hinge_table, random_vehicle, springs_tab
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import assembly, lagrange, linear, mjcf, simulate
 from suv_mj.dynamics.kinematics import point_jacobian
-from suv_mj.model import DEFAULT_MODEL_PATH, ModelError, Override, load, loads
+from suv_mj.model import DEFAULT_MODEL_PATH, ModelError, Override, dumps, load, loads
 
 SHIPPED = ["suv_idle.toml", "suv_idle_modal.toml", "examples/suv_6dof_powertrain.toml", "examples/compact_3cyl.toml"]
 SCHEMA1 = (MODELS.parent / "tests" / "data" / "suv_idle_schema1.toml").read_text()
@@ -63,6 +63,14 @@ def test_time_domain_matches_frequency_domain(shipped):
     run = simulate.idle(model, sys=sys)
     assert run.converged, run.message
     assert abs(run.level_db - linear.seat_level(model, sys)[0]) < 0.05, name
+
+
+def test_every_shipped_model_round_trips_through_dumps(shipped):
+    name, model, _ = shipped
+    again = loads(dumps(model), "dumped.toml")
+    assert again.digest == model.digest and again.structure.coordinates == model.structure.coordinates
+    assert again.design == model.design and again.mode_hints == model.mode_hints
+    assert dict(again.added_mass) == dict(model.added_mass)
 
 
 def test_the_papers_model_keeps_thirteen_coordinates(model):
