@@ -323,7 +323,7 @@ def test_bad_structure_is_refused_before_any_work(tmp_path, capsys, model_text, 
     assert not out.exists()
 
 
-def test_restraint_is_structural_a_zero_stiffness_is_the_linear_analysis_s(model):
+def test_a_zero_stiffness_passes_the_restraint_check_and_is_a_rigid_body_mode(model):
     """A stiffness set to zero leaves the structure restrained (the load passes); the linear analysis then names
     the rigid-body mode, as before."""
     free = model.with_overrides([Override("set", "intercooler.bushing.stiffness", 0.0),
