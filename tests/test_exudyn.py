@@ -7,13 +7,11 @@ freed rotation with a torsional spring; each connector instance is an Exudyn spr
 points as MuJoCo's tendon. Exudyn's undamped eigenvalues of the constrained system (``ComputeODE2Eigenvalues``,
 null-space projection of the constraints) are compared with MuJoCo's linearisation.
 
-Exudyn is a test-only dependency (``uv sync --group crosscheck``; ``.ci/run`` installs it): without it the test is
-skipped, except under CI, where it must run.
+Exudyn is a test-only dependency (the ``dev`` group, which ``uv run pytest`` installs): the comparison always runs.
 """
 
 from __future__ import annotations
 
-import os
 
 import numpy as np
 import pytest
@@ -24,14 +22,7 @@ from helpers import MODELS, random_vehicle
 
 SHIPPED = ["suv_idle.toml", "suv_idle_modal.toml", "examples/suv_6dof_powertrain.toml", "examples/compact_3cyl.toml"]
 
-try:
-    import exudyn as exu
-except ImportError:  # pragma: no cover - the dependency group is not installed
-    exu = None
-    if os.environ.get("CI"):
-        raise RuntimeError("CI runs the Exudyn comparison: `uv sync --group crosscheck` (see .ci/run)") from None
-
-pytestmark = pytest.mark.skipif(exu is None, reason="Exudyn is not installed (uv sync --group crosscheck)")
+import exudyn as exu
 
 _LOCK = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
 
