@@ -98,6 +98,8 @@ def _parser() -> argparse.ArgumentParser:
 
     cli_lab.add_parsers(sub, common, _Parser)
     COMMANDS.update(cli_lab.COMMANDS)
+    from . import update as cli_update  # suv-mj update: the model against a modal test
+    COMMANDS.update(cli_update.add_parser(sub, common))
     return p
 
 

@@ -44,7 +44,8 @@ from ..analyses.points import Point
 #: The FRFs are written to UFF up to this frequency (Hz): the identification band.
 UFF_MAX_HZ = 50.0
 
-__all__ = ["UFF_MAX_HZ", "HammerMode", "HammerSettings", "HammerTest", "hammer_test", "pulse"]
+__all__ = ["UFF_MAX_HZ", "HammerMode", "HammerSettings", "HammerTest", "Identification", "hammer_test", "identify",
+           "pulse"]
 
 
 @dataclass(frozen=True)
@@ -327,16 +328,10 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
     sys : LinearSystem, optional
         :func:`suv_mj.dynamics.linear.linearize` of ``model``, for the Jacobians and the linear modes it is matched to.
     """
-    import contextlib
-    import io
     import time
-    import types
-    import warnings
 
     import pyFRF
-    from sdypy import EMA
 
-    from . import labtest
     from ..analyses.ods import point_jacobian
 
     settings = settings or HammerSettings()
@@ -373,16 +368,68 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
         coh = np.real(frf.get_coherence()).reshape(len(channels), -1)
     # pyFRF converts to receptance and back: 0/0 at 0 Hz, where an accelerance is 0.
     H = np.where(np.isfinite(H), H, 0.0)
-    with np.errstate(all="ignore"):
-        R = np.where(f > 0, H / (2j * np.pi * np.where(f > 0, f, 1.0)) ** 2, 0.0)
     coh = np.where(np.isfinite(coh), coh, 0.0)
     lo, hi = settings.band_hz
-    band = (f >= lo) & (f <= hi)
-    share, pole_hz = _excitation(sys, md, rows[0], J)
+    ident = identify(f, H, sys, md, ids, rows[0], J, settings)
+    share, pole_hz, excited, found, poles = ident.share, ident.pole_hz, ident.excited, ident.found, ident.poles
+    order = np.argsort(md.frequency_hz)
+    modes = []
+    for k in order:
+        fk = found.get(k)
+        modes.append(HammerMode(ids[k], float(md.frequency_hz[k]), float(pole_hz[k]), float(md.damping_ratio[k]),
+                                float(share[k]), bool(excited[k]), fk[0] if fk else None, fk[1] if fk else None,
+                                fk[2] if fk else None, fk[3] if fk else None,
+                                paper.TABLE3.get(ids[k], (None, None))[1], not lo < pole_hz[k] < hi))
+    return HammerTest(settings, point, nodes, tuple(channels), f, H, coh, forces[0], tuple(modes), tuple(poles),
+                      time.perf_counter() - t0)
+
+
+@dataclass(frozen=True, eq=False)
+class Identification:
+    """What LSCF and LSFD made of a set of FRFs, per model mode ``k`` (the index into ``md``).
+
+    ``found`` {k: (Hz, damping ratio, id of the model mode of largest MAC, that MAC)} of the modes identified;
+    ``shapes`` {k: complex modal constants at the channels} of the same modes; ``share``, ``pole_hz``, ``excited``
+    per model mode (:func:`_excitation`); ``poles`` (order, Hz, damping) of the stability chart.
+    """
+
+    found: dict
+    shapes: dict
+    share: np.ndarray
+    pole_hz: np.ndarray
+    excited: np.ndarray
+    poles: tuple
+
+
+def identify(f: np.ndarray, H: np.ndarray, sys: linear.LinearSystem, md: linear.Modes, ids, b: np.ndarray,
+             J: np.ndarray, settings: HammerSettings, *, tolerance: float = 0.1, stable_only: bool = False
+             ) -> Identification:
+    """The modes of the accelerances ``H`` (channels × lines at ``f`` Hz) by LSCF per band and LSFD (sdypy-EMA).
+
+    The model (``sys``, its modes ``md`` named ``ids``) guides the pick, as a test engineer's pre-test analysis
+    does: its input ``b`` (13,) at the reference and the channels' rows ``J`` (channels × 13) give which modes
+    the reference excites and the shapes the identified ones are matched to by MAC; near each of its poles the
+    nearest physical LSCF pole within ``tolerance`` is taken. ``stable_only``: only poles that the lower orders
+    repeat (:func:`_stable`) are candidates, for a test whose modes may lie far from the model's (an update).
+    """
+    import contextlib
+    import io
+    import types
+    import warnings
+
+    from sdypy import EMA
+
+    from . import labtest
+
+    with np.errstate(all="ignore"):
+        R = np.where(f > 0, H / (2j * np.pi * np.where(f > 0, f, 1.0)) ** 2, 0.0)
+    lo, hi = settings.band_hz
+    share, pole_hz = _excitation(sys, md, b, J)
     excited = share >= settings.excitation_threshold
     order = np.argsort(md.frequency_hz)
     targets = [k for k in order if excited[k] and lo < pole_hz[k] < hi]
     found: dict[int, tuple] = {}
+    shapes: dict[int, np.ndarray] = {}
     poles = []
     model_cols = J @ md.damped_shapes  # the damped system's complex shapes at the channels (channels × 13)
     # 1. Poles, band by band: LSCF, then near every model pole in the band the nearest physical pole, excited
@@ -408,7 +455,7 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
             ema.get_poles(method="lscf", show_progress=False)
             guess = [float(pole_hz[k]) for k in mine]
             ema.select_closest_poles(guess, f_window=4, fn_temp=settings.stability[0], xi_temp=settings.stability[1])  # sdypy's stability check (f_stable) and its own pick
-        picks = _nearest_pole(ema, guess)
+        picks = _nearest_pole(ema, guess, tolerance, stable_only)
         for i, pk in enumerate(picks):
             if pk is not None:
                 (o, idx), fn, xi = pk
@@ -429,20 +476,13 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
             for col, (k, _, fn, xi) in enumerate(picked):
                 j = int(np.argmax(mac[col]))
                 # select_closest_poles returns the nearest stable pole, however far: beyond 10 % it is another one.
-                if blo <= pole_hz[k] < bhi and k in targets and abs(fn / pole_hz[k] - 1) < 0.1:
+                if blo <= pole_hz[k] < bhi and k in targets and abs(fn / pole_hz[k] - 1) < tolerance:
                     found[k] = (float(fn), float(xi), ids[j], float(mac[col, j]))
-    modes = []
-    for k in order:
-        fk = found.get(k)
-        modes.append(HammerMode(ids[k], float(md.frequency_hz[k]), float(pole_hz[k]), float(md.damping_ratio[k]),
-                                float(share[k]), bool(excited[k]), fk[0] if fk else None, fk[1] if fk else None,
-                                fk[2] if fk else None, fk[3] if fk else None,
-                                paper.TABLE3.get(ids[k], (None, None))[1], not lo < pole_hz[k] < hi))
-    return HammerTest(settings, point, nodes, tuple(channels), f, H, coh, forces[0], tuple(modes), tuple(poles),
-                      time.perf_counter() - t0)
+                    shapes[k] = A[:, col]
+    return Identification(found, shapes, share, pole_hz, excited, tuple(poles))
 
 
-def _nearest_pole(ema, guess, tolerance: float = 0.1) -> list:
+def _nearest_pole(ema, guess, tolerance: float = 0.1, stable_only: bool = False) -> list:
     """Per guessed frequency: ((order, index) into ``ema.all_poles``, Hz, damping ratio) of its pole.
 
     Taken from LSCF's highest order among the physical poles (decaying, positive frequency), one pole per
@@ -459,6 +499,8 @@ def _nearest_pole(ema, guess, tolerance: float = 0.1) -> list:
     top = len(ema.all_poles) - 1
     cand = np.asarray(ema.all_poles[top])
     phys = np.flatnonzero((cand.imag > 0) & (cand.real < 0))
+    if stable_only:
+        phys = phys[_stable(ema, cand[phys])]
     fr = np.abs(cand[phys]) / (2 * math.pi)
     g = np.asarray(guess, float)
     far = 10.0  # a pairing's cost beyond the tolerance: taken only where nothing nearer is left
@@ -473,6 +515,26 @@ def _nearest_pole(ema, guess, tolerance: float = 0.1) -> list:
         p = cand[phys[c]]
         out.append(((top, int(phys[c])), float(fr[c]), float(-p.real / abs(p))))
     return out
+
+
+def _stable(ema, poles: np.ndarray, orders: int = 10, df: float = 0.01, dz: float = 0.2) -> np.ndarray:
+    """Which of the highest order's ``poles`` at least half of the ``orders`` orders below repeat, within ``df``
+    in frequency and ``dz`` in damping ratio (relative): a physical pole stays where it is as the order grows,
+    a computational one moves. Measured on the hammer's seat test of a model with its modes moved by up to 6 %:
+    every mode's pole repeats in 9 or 10 of 10 orders, every spurious pole in at most 1."""
+    f0, z0 = np.abs(poles) / (2 * math.pi), -poles.real / np.abs(poles)
+    count = np.zeros(len(poles), int)
+    lower = ema.all_poles[max(0, len(ema.all_poles) - 1 - orders):-1]
+    for q in lower:
+        q = np.asarray(q)
+        q = q[(q.imag > 0) & (q.real < 0)]
+        if not len(q):
+            continue
+        fq, zq = np.abs(q) / (2 * math.pi), -q.real / np.abs(q)
+        near = np.abs(fq[None, :] / f0[:, None] - 1)
+        j = np.argmin(near, axis=1)
+        count += (near[np.arange(len(poles)), j] < df) & (np.abs(zq[j] / z0 - 1) < dz)
+    return count >= max(1, len(lower)) / 2
 
 
 def _stable_poles(ema) -> list[tuple]:

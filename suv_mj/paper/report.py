@@ -4,7 +4,8 @@
 (paper simulation / experiment, ours in MuJoCo and in the paper's own Lagrange formulation), Tables 4 and 5
 (the paper's optimum and ours, the level change each achieves in this model), the gas torque of eq. 6, the
 added-mass, parametric, ANOVA and FRF studies (Figs. 18–21 analogues), the operating deflection shape at the
-idle frequency, the transfer paths, and every erratum, decision and assumption with its provenance.
+idle frequency, the transfer paths, the model updated against the paper's own modal test (Table 3's experiment
+column, :mod:`suv_mj.paper.paper_test`), and every erratum, decision and assumption with its provenance.
 Nothing in the report is typed here: the paper's numbers come from :mod:`suv_mj.paper.tables` and the model file,
 ours from the analyses. Titles and sentences are text; every number is formatted from a computed value.
 
@@ -595,6 +596,12 @@ def _design_claim(r: _Results) -> Section:
     return Section("design_claim", report_section())
 
 
+def _paper_test(r: _Results) -> Section:
+    from .paper_test import report_section
+
+    return Section("paper_test", report_section(r.model))
+
+
 def _band(r: _Results) -> Section:
     from ..studies.robust import band_markdown
 
@@ -970,7 +977,7 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     if not quick:
         sections.append(_figure("paths_fig", "Transfer paths", "paths.png",
                                 "Path contributions along the seat response, and the forces into the floor."))
-    sections += [_guide(r), _ods(r), _band(r), _design_claim(r)]
+    sections += [_guide(r), _ods(r), _band(r), _design_claim(r), _paper_test(r)]
     if not quick:
         sections += [_time_domain(r),
                      _figure("frf_check", "FRF cross-check", "frf_mujoco_lagrange.png",

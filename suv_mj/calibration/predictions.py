@@ -1,0 +1,65 @@
+"""The design quantities an update re-predicts: the present seat level, a given design's change, our optimum's change.
+
+The paper's optimum is data of the paper, not of this layer: the caller gives its ratios to present (Table 4's,
+from :mod:`suv_mj.paper.tables`), and they are applied to whichever model is predicted. Our optimum is a
+``study optimize`` of that model (Table 4's box, frequency domain, no time-domain confirmation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+__all__ = ["NULL_DB", "DesignPrediction", "predict"]
+
+#: A seat level below this (dB re 1 µm/s²) is a null of the seat response (the seat point on a node of the
+#: response at exactly the idle frequency), which no real seat point or engine speed holds: its number is
+#: round-off, so it is printed as a null, not as a level.
+NULL_DB = 20.0
+
+
+@dataclass(frozen=True)
+class DesignPrediction:
+    """Seat level (dB) of the present design; level change (dB) of the given design and of our optimum."""
+
+    seat_level_db: float
+    paper_optimum_delta_db: float | None
+    optimum_db: float
+    optimum_delta_db: float
+
+    @property
+    def optimum_is_null(self) -> bool:
+        return self.optimum_db < NULL_DB
+
+    def to_dict(self) -> dict:
+        return {"seat_level_db": self.seat_level_db, "paper_optimum_delta_db": self.paper_optimum_delta_db,
+                "optimum_db": self.optimum_db, "optimum_delta_db": self.optimum_delta_db}
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> "DesignPrediction":
+        return cls(float(d["seat_level_db"]), None if d["paper_optimum_delta_db"] is None
+                   else float(d["paper_optimum_delta_db"]), float(d["optimum_db"]), float(d["optimum_delta_db"]))
+
+
+def predict(model, *, paper_ratios: Mapping[str, float] | None = None) -> DesignPrediction:
+    """The design quantities of ``model`` (fast numpy assembly, parametric path).
+
+    Parameters
+    ----------
+    model : Model
+        The model to predict with.
+    paper_ratios : mapping, optional
+        ``{key: ratio to present}`` of a design (the paper's optimum, Table 4's ratios); None: not predicted.
+    """
+    from ..dynamics.assembly import assemble
+    from ..dynamics.parametric import ParametricSystem
+    from ..studies import optimize
+
+    ps = ParametricSystem.build(model, assemble(model))
+    base = ps.seat_level()
+    paper = None
+    if paper_ratios:
+        paper = ps.seat_level(ps.ratios_to_values(dict(paper_ratios))) - base
+    opt = optimize.run(model, progress=False, confirm=False, ps=ps)
+    return DesignPrediction(float(base), None if paper is None else float(paper), float(opt.optimum_db),
+                            float(opt.optimum_db - base))

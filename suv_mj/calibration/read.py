@@ -1,0 +1,56 @@
+"""Read a test file, whichever kind it is: a TOML frequency table, or a UFF file of modes or of FRFs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .frequency_table import read_table
+from .modal_test import ModalTest, UpdateError
+from .uff_test import read_uff_test
+
+__all__ = ["file_digest", "read_test"]
+
+
+def file_digest(path: str | Path) -> str:
+    """SHA-256 of a file's bytes."""
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def read_test(path: str | Path, model, sys, md, ids, *, frequency_tolerance: float | None = None,
+              label: str | None = None) -> ModalTest:
+    """The modal test in ``path``: a ``.toml`` frequency table, else a UFF file (modes 55, or FRFs 58 identified).
+
+    Parameters
+    ----------
+    path : path
+        The test file.
+    model, sys, md, ids
+        The model before the update, its linear system, modes and mode ids (they match the test's nodes to
+        bodies, give the channels' rows, the known mode ids and the EMA's pre-test guesses).
+    frequency_tolerance : float, optional
+        Relative one-sigma frequency uncertainty (default: the table's ``tolerance``, else 1 %).
+    label : str, optional
+        How messages, the result and the updated model's provenance name the file (default: the path as given).
+
+    Raises
+    ------
+    UpdateError
+        A missing or malformed file, an unknown mode id, a file with no usable mode (one line, naming the file).
+    """
+    from ..util.io import printable
+
+    path = Path(path)
+    label = printable(str(path)) if label is None else label
+    if not path.is_file():
+        raise UpdateError(f"{label}: no such test file" if not path.exists() else f"{label}: is not a regular file")
+    if path.suffix.lower() == ".toml":
+        test = read_table(path, ids, label=label)
+    else:
+        test = read_uff_test(path, model, sys, md, ids, label=label)
+    from dataclasses import replace
+
+    if frequency_tolerance is not None:
+        test = replace(test, frequency_tolerance=float(frequency_tolerance))
+    return replace(test, digest=file_digest(path))

@@ -1,0 +1,140 @@
+"""A modal test from a UFF file: mode shapes (dataset 55) as they are, or FRFs (dataset 58) identified first.
+
+The file's nodes are matched to the model's bodies by their geometry (:func:`suv_mj.lab.labtest.match_nodes`:
+one of this project's nodes within 1 mm, else the nearest body box); a node on no body is left out and named
+in the notes. A file with mode shapes is read as measured modes (the real part of each shape; an axis whose
+entries are all zero in every mode was not measured and is left out). A file with FRFs (accelerance per unit of
+its reference: a force at a node along an axis, or the gas torque) is identified through the lab's EMA path
+(:func:`suv_mj.lab.hammer.identify`: LSCF per band, LSFD modal constants), guided by the model before the
+update as a pre-test analysis; only the reference with the most FRFs is used. A file with both uses its modes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .modal_test import ModalTest, TestMode, UpdateError
+
+__all__ = ["EMA_WINDOW", "read_uff_test"]
+
+EMA_WINDOW = 0.25  #: an identified pole lies within this relative distance of the model pole that guides its pick
+
+
+def read_uff_test(path: Path, model, sys, md, ids, *, label: str | None = None) -> ModalTest:
+    """The modal test of a UFF file (see the module's docstring).
+
+    Raises
+    ------
+    UpdateError
+        The file cannot be read, or it holds no mode or FRF at a node on the model.
+    """
+    from ..lab import labtest, uff
+
+    label = label or str(path)
+    try:
+        content = uff.read(path)
+    except uff.UffError as exc:
+        raise UpdateError(str(exc)) from None
+    if not (content.geometry or content.functions or content.modes or content.skipped):
+        raise UpdateError(f"{label}: not a universal file: pyuff finds no dataset in it")
+    nodes = labtest.match_nodes(model, content)
+    skipped = tuple(sorted({int(t) for t in content.skipped if t is not None}))
+    notes = (f"datasets skipped: {', '.join(map(str, skipped))}",) if skipped else ()
+    if content.modes:
+        return _from_modes(label, content, nodes, model, sys, ids, notes)
+    frfs = [f for f in content.functions if f.func_type == 4]
+    if frfs:
+        return _from_frfs(label, frfs, nodes, model, sys, md, ids, notes)
+    raise UpdateError(f"{label}: no mode shape (dataset 55) and no FRF (dataset 58, function type 4) in the file "
+                      f"({len(content.functions)} other functions, datasets {list(skipped) or 'none'} skipped)")
+
+
+def _row(model, sys, node, direction: int) -> np.ndarray:
+    """The model's displacement at ``node`` along the UFF ``direction`` per coordinate (13,)."""
+    from ..analyses.ods import point_jacobian
+    from ..lab import uff
+
+    return uff.direction_vector(direction) @ point_jacobian(model, sys, node.body, node.position)
+
+
+def _unmatched(numbers, nodes) -> tuple[str, ...]:
+    out = sorted({int(n) for n in numbers if int(n) not in nodes})
+    return (f"nodes on no body of the model, left out: {', '.join(map(str, out[:12]))}"
+            + (f" and {len(out) - 12} more" if len(out) > 12 else ""),) if out else ()
+
+
+def _from_modes(label, content, nodes, model, sys, ids, notes) -> ModalTest:
+    records = content.modes
+    common = set(int(n) for n in records[0].node_nums)
+    for rec in records[1:]:
+        common &= {int(n) for n in rec.node_nums}
+    keep = sorted(n for n in common if n in nodes)
+    if not keep:
+        raise UpdateError(f"{label}: no node of its {len(records)} mode shapes lies on a body of the model "
+                          "(dataset 15 gives the node positions; see compare-test)")
+    shapes = []
+    for rec in records:
+        where = {int(n): i for i, n in enumerate(rec.node_nums)}
+        shapes.append(np.array([rec.shape[where[n]] for n in keep], float))  # (nodes, 3)
+    stack = np.array(shapes)  # (modes, nodes, 3)
+    measured = [(i, d) for i in range(len(keep)) for d in range(3) if np.any(stack[:, i, d] != 0)]
+    if not measured:
+        raise UpdateError(f"{label}: every mode shape is zero at the nodes on the model: no usable mode")
+    channels = tuple((keep[i], d + 1) for i, d in measured)
+    rows = np.array([_row(model, sys, nodes[n], d) for n, d in channels])
+    modes = []
+    for rec, s in zip(records, stack):
+        if not (np.isfinite(rec.frequency_hz) and rec.frequency_hz > 0):
+            raise UpdateError(f"{label}: mode {rec.name or '?'}: frequency {rec.frequency_hz} is not positive")
+        vec = np.array([s[i, d] for i, d in measured])
+        modes.append(TestMode(rec.name or f"mode {len(modes) + 1}", float(rec.frequency_hz),
+                              float(rec.damping_ratio) if rec.damping_ratio else None,
+                              vec if np.any(vec != 0) else None, rec.name if rec.name in ids else None))
+    modes.sort(key=lambda t: t.frequency_hz)
+    notes = notes + _unmatched([n for r in records for n in r.node_nums], nodes)
+    return ModalTest(label, "modes", tuple(modes), channels, rows, notes=notes)
+
+
+def _from_frfs(label, frfs, nodes, model, sys, md, ids, notes) -> ModalTest:
+    from ..lab import hammer, uff
+    from ..util.numbers import fixed
+
+    usable = [f for f in frfs if f.rsp[0] in nodes and abs(f.rsp[1]) in (1, 2, 3)]
+    by_ref: dict[tuple, list] = {}
+    for f in usable:
+        if f.ref == uff.GAS_TORQUE_REF or (f.ref[0] in nodes and abs(f.ref[1]) in (1, 2, 3)):
+            by_ref.setdefault(f.ref, []).append(f)
+    if not by_ref:
+        raise UpdateError(f"{label}: none of its {len(frfs)} FRFs has its response and reference at nodes on the "
+                          "model along an axis: no usable mode")
+    ref = max(by_ref, key=lambda r: len(by_ref[r]))
+    group = by_ref[ref]
+    if len(by_ref) > 1:
+        notes = notes + (f"FRFs of {len(by_ref) - 1} other references left out (the EMA path takes one reference)",)
+    f0 = group[0].x
+    for f in group[1:]:
+        if len(f.x) != len(f0) or not np.allclose(f.x, f0, rtol=1e-9, atol=1e-12):
+            raise UpdateError(f"{label}: FRF {f.name!r} has other frequency lines than {group[0].name!r}: the EMA "
+                              "path needs one frequency axis")
+    if len(f0) < 16 or not np.all(np.isfinite(f0)) or np.any(np.diff(f0) <= 0):
+        raise UpdateError(f"{label}: the FRFs' frequency axis is not increasing or has under 16 lines")
+    channels = tuple((f.rsp[0], f.rsp[1]) for f in group)
+    rows = np.array([_row(model, sys, nodes[n], d) for n, d in channels])
+    b = sys.B if ref == uff.GAS_TORQUE_REF else _row(model, sys, nodes[ref[0]], ref[1])
+    H = np.array([np.asarray(f.data, complex) for f in group])
+    H = np.where(np.isfinite(H), H, 0.0)
+    # The modes of a test to update against may lie well away from the model's: only poles the stability chart
+    # holds (repeated by the lower orders) are candidates, and the window around each model pole is wider.
+    ident = hammer.identify(np.asarray(f0, float), H, sys, md, ids, b, rows, hammer.HammerSettings(),
+                            tolerance=EMA_WINDOW, stable_only=True)
+    modes = [TestMode(f"EMA {fixed(fn, 2)} Hz", fn, xi, np.asarray(ident.shapes[k]))
+             for k, (fn, xi, _, _) in ident.found.items()]
+    if not modes:
+        raise UpdateError(f"{label}: the EMA path (LSCF/LSFD) identified no mode in its {len(group)} FRFs: "
+                          "no usable mode")
+    modes.sort(key=lambda t: t.frequency_hz)
+    notes = notes + _unmatched([f.rsp[0] for f in frfs], nodes) + (
+        f"identified by LSCF/LSFD from {len(group)} FRFs (reference node {ref[0]}, direction {ref[1]})",)
+    return ModalTest(label, "frfs", tuple(modes), channels, rows, notes=notes)

@@ -1,0 +1,156 @@
+"""Update the model against a modal test: correlate, fit the chosen variables, correlate again, re-predict.
+
+:func:`variables` turns ``--vars KEY[:LO:HI]`` into the variables (the studies' spelling and default bounds; the
+bounds must contain the prior, ratio 1). :func:`update` pairs the test's modes with the model's
+(:mod:`~suv_mj.calibration.correlate`), fits (:mod:`~suv_mj.calibration.fit`), writes the updated model file's
+text (:mod:`~suv_mj.calibration.model_text`, provenance ``updated: <test file>``) and re-predicts the design
+quantities on the model before and after (:mod:`~suv_mj.calibration.predictions`). It returns an
+:class:`~suv_mj.calibration.update_result.UpdateResult`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from .checkpoint import append_record, read_records
+from .fit import FitSettings, fit
+from .modal_test import ModalTest, UpdateError
+
+__all__ = ["Variables", "correlation_of", "update", "variables"]
+
+
+class Variables:
+    """The update's variables: ``keys``, bounds ``lower``/``upper`` as ratios to the prior (LO ≤ 1 ≤ HI), and
+    ``setup``: the keys that describe the test's set-up rather than the vehicle (fitted, then put back to their
+    prior in the updated model and its re-predictions: the vehicle in service)."""
+
+    def __init__(self, keys, lower, upper, setup=()):
+        self.keys, self.lower, self.upper = tuple(keys), np.asarray(lower, float), np.asarray(upper, float)
+        self.setup = tuple(setup)
+
+
+def variables(ps, specs: Sequence[str], setup: Sequence[str] = ()) -> Variables:
+    """The variables of ``--vars`` options and of ``--setup`` options (the same spelling, KEY[:LO:HI]).
+
+    Without either, the model's design variables with Table 4's bounds (as the studies).
+
+    Raises
+    ------
+    ModelError
+        One line naming the option: an unknown key, malformed bounds, bounds that exclude the present value, a
+        key given twice.
+    """
+    from ..studies.design import DesignSpace
+
+    specs, setup = list(specs), list(setup)
+    if not specs and not setup:
+        space = DesignSpace.table4(ps)
+        texts = [("--vars", k) for k in space.keys]
+    else:
+        space = DesignSpace.from_specs(ps, specs + setup)
+        texts = [("--vars", t) for t in specs] + [("--setup", t) for t in setup]
+    for (option, text), k, a, b in zip(texts, space.keys, space.lower, space.upper):
+        if not a <= 1.0 <= b:
+            raise UpdateError(f"{option} {text}: the bounds {a:g}:{b:g} exclude the present value (ratio 1); an "
+                              f"update starts from the model file's value of {k}")
+    return Variables(space.keys, space.lower, space.upper, space.keys[len(specs):] if setup else ())
+
+
+def correlation_of(model, test: ModalTest, *, min_mac: float):
+    """The correlation of ``model`` (fast numpy assembly) with ``test``, its modes named by id."""
+    from ..analyses import modeid
+    from ..dynamics import linear
+    from ..dynamics.assembly import assemble
+    from .correlate import correlate, model_modes
+
+    sys_ = assemble(model)
+    md = linear.modes(sys_)
+    ids = modeid.identify(model, sys_, md)
+    return correlate(test, model_modes(test, sys_, md, ids), min_mac=min_mac)
+
+
+def _prediction(model, paper_ratios, done: dict, checkpoint, say):
+    """:func:`~suv_mj.calibration.predictions.predict`, kept in the checkpoint by model digest and ratios."""
+    from .predictions import DesignPrediction, predict
+
+    spec = json.dumps(["prediction", model.digest, sorted((paper_ratios or {}).items())])
+    key = hashlib.sha256(spec.encode()).hexdigest()
+    if key in done:
+        return DesignPrediction.from_dict(done[key]["prediction"])
+    say(f"design quantities of {model.digest[:12]}: seat level, the given design, study optimize ...")
+    pred = predict(model, paper_ratios=paper_ratios)
+    if checkpoint is not None:
+        append_record(checkpoint, {"key": key, "prediction": pred.to_dict()})
+    return pred
+
+
+def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | None = None,
+           paper_ratios: Mapping[str, float] | None = None, model_text: str | None = None, file_model=None,
+           checkpoint: str | Path | None = None, progress: Callable[[str], None] | None = None,
+           predict: bool = True):
+    """Update ``model`` against ``test`` by moving the variables of ``space``.
+
+    Parameters
+    ----------
+    model : Model
+        The model before the update (the model file with any ``--set``/``--scale``): the priors.
+    test : ModalTest
+        The measured modes (:func:`~suv_mj.calibration.read.read_test`).
+    space : Variables
+        The variables and their bounds (:func:`variables`); its ``setup`` keys are fitted to the test, then left
+        at their prior in the updated model, the model file and the predictions after (the vehicle in service).
+    settings : FitSettings, optional
+    paper_ratios : mapping, optional
+        ``{key: ratio to present}`` of the paper's optimum (Table 4's ratios; paper data, given by the caller),
+        re-predicted before and after; None: left out.
+    model_text, file_model : optional
+        The model file's text and the model it loads to (without overrides): the updated file is that text
+        with the changed lines rewritten. Default: the model written whole (:func:`suv_mj.model.dumps`).
+    checkpoint : path, optional
+        JSON-lines file of the finished rounds and predictions (resume).
+    progress : callable, optional
+        One line per stage and round.
+    predict : bool
+        Re-predict the design quantities before and after (two ``study optimize`` runs); False leaves them out.
+    """
+    from ..dynamics.assembly import assemble
+    from ..dynamics.parametric import ParametricSystem
+    from ..model import dumps, loads
+    from ..studies.design import variant_model
+    from .model_text import changed_keys, updated_text
+    from .update_result import UpdateResult
+
+    settings = settings or FitSettings()
+    say = progress or (lambda msg: None)
+    ps = ParametricSystem.build(model, assemble(model))
+    before = correlation_of(model, test, min_mac=settings.min_mac)
+    say(f"fitting {len(space.keys)} variables to {len(test.modes)} test modes "
+        f"({len(before.pairs)} paired before the update) ...")
+    result = fit(ps, space.keys, space.lower, space.upper, test, settings, checkpoint=checkpoint, progress=say)
+    fitted_values = dict(zip(result.keys, result.values.tolist()))
+    as_tested = variant_model(model, fitted_values)
+    updated = variant_model(model, {k: v for k, v in fitted_values.items() if k not in space.setup})
+    after = correlation_of(as_tested, test, min_mac=settings.min_mac)
+    done = read_records(checkpoint)
+    pred_before = _prediction(model, paper_ratios, done, checkpoint, say) if predict else None
+    pred_after = _prediction(updated, paper_ratios, done, checkpoint, say) if predict else None
+    file_model = model if file_model is None else file_model
+    note = f"updated: {test.source}"
+    fitted = set(changed_keys(model, updated))
+    provenance = {k: note if k in fitted else f"{model.provenance.get(k, 'file')}; set by --set/--scale before "
+                  f"the update" for k in changed_keys(file_model, updated)}
+    text = updated_text(model_text if model_text is not None else dumps(file_model), file_model, updated, provenance)
+    check = loads(text, "the updated model file")
+    for k, v in updated.values.items():
+        w = check.values[k]
+        if isinstance(v, str) or isinstance(w, str):
+            continue
+        if not np.allclose(np.asarray(w, float), np.asarray(v, float), rtol=1e-8, atol=1e-12):
+            raise UpdateError(f"the updated model file does not load back to the updated model ({k})")
+    return UpdateResult(test, result, before, after, pred_before, pred_after, text, updated, model.source,
+                        paper_ratios is not None, space.setup)
