@@ -463,6 +463,53 @@ def calibration(model, repeat):
              {"target_s": 300.0})]
 
 
+
+@bench
+def update(model, repeat):
+    """``suv-mj update`` with 8 variables on the default model (target 60 s on this machine): against the paper's
+    Table 3 experiment column (a TOML table: fit, correlation, the updated model file, two ``study optimize`` runs
+    for the re-predictions), and against a virtual hammer test's UFF file of a perturbed model (its FRFs
+    identified by LSCF/LSFD first; the hammer run that writes the file is not timed)."""
+    import tempfile
+    from pathlib import Path
+
+    from suv_mj.analyses import modeid
+    from suv_mj.analyses.points import seat_point
+    from suv_mj.calibration import update as up
+    from suv_mj.calibration.read import read_test
+    from suv_mj.dynamics import linear
+    from suv_mj.dynamics.assembly import assemble
+    from suv_mj.dynamics.parametric import ParametricSystem
+    from suv_mj.lab import hammer, uff
+    from suv_mj.model import DESIGN_VARIABLES, Override
+    from suv_mj.paper.paper_test import TEST_FILE
+    from suv_mj.paper.tables import TABLE4_RATIOS
+
+    root = Path(__file__).resolve().parent.parent
+    keys = ["suspension.front.stiffness:1:12", "suspension.rear.stiffness:1:12", "powertrain.engine_mount.stiffness:0.4:1.2",
+            "powertrain.transmission_mount.stiffness:0.4:1.2", "powertrain.roll_mount.stiffness:0.4:1.2",
+            "radiator.bushing.stiffness", "intercooler.bushing.stiffness", "floor_joints.c1.bending_stiffness:0.7:1.3"]
+    truth = model.with_overrides([Override("scale", k, f) for k, f in zip(DESIGN_VARIABLES, (1.05, 0.9, 1.1, 0.95,
+                                                                                         1.1, 0.9, 1.05, 1.1))])
+    folder = Path(tempfile.mkdtemp(prefix="bench-update-"))
+    path = uff.write(folder / "hammer.uff", hammer.hammer_test(truth, seat_point(truth), hammer.HammerSettings(
+        hits=1, noise=0.0)).uff_sets())
+
+    def run(test_path, specs):
+        sys_ = assemble(model)
+        md = linear.modes(sys_)
+        test = read_test(test_path, model, sys_, md, modeid.identify(model, sys_, md))
+        space = up.variables(ParametricSystem.build(model, sys_), specs)
+        return up.update(model, test, space, paper_ratios=TABLE4_RATIOS)
+
+    n = max(1, repeat // 5)
+    return [
+        ("update: paper's Table 3 experiment (TOML), 8 variables, with re-predictions",
+         median_time(lambda: run(root / TEST_FILE, keys), n, warmup=0), None, {"target_s": 60.0}),
+        ("update: hammer UFF (76 FRFs, EMA first), Table 4's 8 variables, with re-predictions",
+         median_time(lambda: run(path, list(DESIGN_VARIABLES)), n, warmup=0), None, {"target_s": 60.0}),
+    ]
+
 def _machine() -> dict:
     import os
     import platform

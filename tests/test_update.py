@@ -230,6 +230,24 @@ def test_an_interrupted_fit_resumes_to_the_uninterrupted_result(tmp_path, model)
     assert np.array_equal(again.values, whole.values) and again.evaluations == whole.evaluations
 
 
+def test_the_command_resumes_from_a_kept_checkpoint(tmp_path, capsys):
+    """The checkpoint of a finished run, kept as an interrupted run keeps it: --resume takes every stage from it."""
+    import shutil
+
+    argv = ["update", str(PAPER_TEST), "--vars", "radiator.bushing.stiffness", "--vars", "intercooler.bushing.stiffness"]
+    assert cli.main(argv + ["--out", str(tmp_path / "a"), "--json"]) == 0
+    first = json.loads(capsys.readouterr().out)
+    staging = tmp_path / ".b.store"
+    staging.mkdir()
+    shutil.copy(tmp_path / "a" / "update_checkpoint.jsonl", staging / "update_checkpoint.jsonl")
+    assert cli.main(argv + ["--out", str(tmp_path / "b"), "--resume"]) == 0
+    captured = capsys.readouterr()
+    assert "from the checkpoint" in captured.err and "design quantities of" not in captured.err  # nothing redone
+    again = json.loads((tmp_path / "b" / "update.json").read_text())
+    assert again["variables"] == first["variables"] and again["seat_level_db"] == first["seat_level_db"]
+    assert not staging.exists() and (tmp_path / "b" / "update_checkpoint.jsonl").is_file()
+
+
 def test_a_kept_checkpoint_needs_resume(tmp_path, capsys):
     out = tmp_path / "run"
     staging = tmp_path / ".run.store"
@@ -306,6 +324,8 @@ def _write(path, text):
     ("missing", "no such test file"),
     ("resume_no_out", "--resume needs --out"),
     ("max_evals", "--max-evals 0"),
+    ("out_in_models", "which this command does not write"),
+    ("out_a_file", "exists and is not a folder"),
 ])
 def test_bad_input_is_refused_before_any_work(tmp_path, model, capsys, case, expect):
     toml = "[test]\nsource = \"a lab\"\n\n[modes]\n"
@@ -348,6 +368,13 @@ def test_bad_input_is_refused_before_any_work(tmp_path, model, capsys, case, exp
         _write(test, toml + '"radiator.bounce" = "20 Hz"\n')
         extra = ["--max-evals", "0"]
     out = tmp_path / "run"
+    if case in ("out_in_models", "out_a_file"):
+        _write(test, toml + '"radiator.bounce" = "20 Hz"\n')
+        out = MODELS / "newrun" if case == "out_in_models" else _write(tmp_path / "mine.dat", "precious")
     argv = ["update", str(test), *var, *extra] + ([] if case == "resume_no_out" else ["--out", str(out)])
-    err = _one_line_refusal(capsys, argv, out)
+    if case == "out_a_file":
+        assert cli.main(argv) == 2 and out.read_text() == "precious"
+        err = capsys.readouterr().err
+    else:
+        err = _one_line_refusal(capsys, argv, out)
     assert expect in err

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..util.mac import mac
-from .modal_test import ModalTest
+from .modal_test import ModalTest, UpdateError
 
-__all__ = ["MIN_MAC", "FREQUENCY_WINDOW", "Correlation", "ModelModes", "Pair", "correlate", "model_modes"]
+__all__ = ["MIN_MAC", "FREQUENCY_WINDOW", "Correlation", "ModelModes", "Pair", "correlate", "model_modes", "no_pairs"]
 
 MIN_MAC = 0.5  #: a shape pair below this MAC is not the same mode
 FREQUENCY_WINDOW = 0.25  #: a mode paired by frequency alone lies within this relative distance
@@ -57,6 +57,8 @@ class Pair:
     model_frequency_hz: float
     mac: float | None
     by: str  # "MAC", "id" or "frequency"
+    index: int = -1  # the test mode's place in the test
+
 
     @property
     def frequency_error(self) -> float:
@@ -135,7 +137,7 @@ def correlate(test: ModalTest, mm: ModelModes, *, min_mac: float = MIN_MAC, wind
     pairs: dict[int, Pair] = {}
     for i, j in chosen.items():
         t = test.modes[i]
-        pairs[i] = Pair(t.name, mm.ids[j], t.frequency_hz, float(mm.frequency_hz[j]), float(macs[i, j]), "MAC")
+        pairs[i] = Pair(t.name, mm.ids[j], t.frequency_hz, float(mm.frequency_hz[j]), float(macs[i, j]), "MAC", i)
     taken = set(chosen.values())
     index = {k: j for j, k in enumerate(mm.ids)}
     for i, t in enumerate(test.modes):
@@ -144,7 +146,7 @@ def correlate(test: ModalTest, mm: ModelModes, *, min_mac: float = MIN_MAC, wind
         j = index[t.mode_id]
         if j not in taken:
             taken.add(j)
-            pairs[i] = Pair(t.name, t.mode_id, t.frequency_hz, float(mm.frequency_hz[j]), None, "id")
+            pairs[i] = Pair(t.name, t.mode_id, t.frequency_hz, float(mm.frequency_hz[j]), None, "id", i)
     for i, t in enumerate(test.modes):
         if i in pairs or t.shape is not None:
             continue
@@ -154,7 +156,7 @@ def correlate(test: ModalTest, mm: ModelModes, *, min_mac: float = MIN_MAC, wind
         j = min(free, key=lambda j: abs(math.log(mm.frequency_hz[j] / t.frequency_hz)))
         if abs(mm.frequency_hz[j] / t.frequency_hz - 1) <= window:
             taken.add(j)
-            pairs[i] = Pair(t.name, mm.ids[j], t.frequency_hz, float(mm.frequency_hz[j]), None, "frequency")
+            pairs[i] = Pair(t.name, mm.ids[j], t.frequency_hz, float(mm.frequency_hz[j]), None, "frequency", i)
     ordered = tuple(pairs[i] for i in sorted(pairs))
     unpaired_test = tuple(t.name for i, t in enumerate(test.modes) if i not in pairs)
     lo = min((t.frequency_hz for t in test.modes), default=0.0)
@@ -164,3 +166,9 @@ def correlate(test: ModalTest, mm: ModelModes, *, min_mac: float = MIN_MAC, wind
                            if j not in taken and lo * (1 - window) <= mm.frequency_hz[j] <= hi * (1 + window))
     return Correlation(ordered, unpaired_test, unpaired_model, macs, tuple(t.name for t in test.modes), mm.ids,
                        mm.frequency_hz)
+
+
+def no_pairs(source: str, min_mac: float = MIN_MAC) -> UpdateError:
+    """The error of a test none of whose modes pairs with a model mode."""
+    return UpdateError(f"{source}: no test mode pairs with a model mode (MAC >= {min_mac:g}, by mode id, or by "
+                       f"frequency within {100 * FREQUENCY_WINDOW:g} %): nothing to update against")

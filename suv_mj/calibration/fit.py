@@ -35,8 +35,9 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..dynamics import linear
+from ..util.numbers import significant
 from .checkpoint import append_record, read_records
-from .correlate import MIN_MAC, assign_by_shape, correlate, model_modes, shape_mac
+from .correlate import MIN_MAC, assign_by_shape, correlate, model_modes, no_pairs, shape_mac
 from .modal_test import ModalTest, UpdateError
 
 __all__ = ["FitSettings", "UpdateFit", "fit"]
@@ -82,6 +83,9 @@ class UpdateFit:
         Variables that ended within 0.1 % of the log range of a bound.
     converged : bool
         The last round converged with the pairs it started from.
+    residual_scale : float
+        s, the factor the uncertainties carry: the residuals' root mean square per degree of freedom (1 where
+        the test has no more residuals than variables).
     """
 
     keys: tuple[str, ...]
@@ -97,6 +101,7 @@ class UpdateFit:
     sigma: np.ndarray
     on_bound: tuple[str, ...]
     converged: bool
+    residual_scale: float = 1.0
 
     @property
     def ratios(self) -> np.ndarray:
@@ -113,13 +118,14 @@ class UpdateFit:
     def free(self) -> tuple[str, ...]:
         return tuple(k for k in self.keys if k not in self.pinned)
 
-    def combination_text(self, i: int, threshold: float = 0.25) -> str:
-        """The ``i``-th combination as ``+0.71 ln(key) −0.70 ln(key)`` (components above ``threshold``)."""
+    def combination_text(self, i: int, threshold: float = 0.25, minus: str = "-") -> str:
+        """The ``i``-th combination as ``+0.71 ln key -0.70 ln key`` (components above ``threshold``; ``minus``: the
+        minus sign)."""
         from ..util.numbers import signed
 
         v = self.combinations[i]
         v = v * (1 if v[np.argmax(np.abs(v))] > 0 else -1)  # the sign of a singular vector is arbitrary
-        parts = [f"{signed(c)} ln {k}" for c, k in sorted(zip(v, self.keys), key=lambda t: -abs(t[0]))
+        parts = [f"{signed(c, 2, minus)} ln {k}" for c, k in sorted(zip(v, self.keys), key=lambda t: -abs(t[0]))
                  if abs(c) >= threshold]
         return " ".join(parts)
 
@@ -154,9 +160,8 @@ class _Objective:
         """The round's pairs from the model at ``u``: shape pairs by MAC, the others by model mode id."""
         mm, ids = self.modes(u, True)
         corr = correlate(self.test, mm, min_mac=self.settings.min_mac)
-        name_index = {t.name: i for i, t in enumerate(self.test.modes)}
-        self.shaped = sorted(name_index[p.test_name] for p in corr.pairs if p.by == "MAC")
-        self.by_id = sorted((name_index[p.test_name], p.model_id) for p in corr.pairs if p.by != "MAC")
+        self.shaped = sorted(p.index for p in corr.pairs if p.by == "MAC")
+        self.by_id = sorted((p.index, p.model_id) for p in corr.pairs if p.by != "MAC")
         return tuple(self.shaped), tuple(self.by_id)
 
     def data(self, u) -> np.ndarray:
@@ -271,8 +276,7 @@ def fit(ps, keys: Sequence[str], lower, upper, test: ModalTest, settings: FitSet
     spent, rounds, converged, cost = 0, 0, False, math.nan
     pairs = obj.set_pairs(u)
     if not any(pairs):
-        raise UpdateError(f"{test.source}: no test mode pairs with a model mode (MAC >= {settings.min_mac:g}, by "
-                          "mode id, or by frequency within 25 %): nothing to update against")
+        raise no_pairs(test.source, settings.min_mac)
     while spent < settings.max_evals and rounds < settings.max_rounds:
         budget = min(settings.round_evals, settings.max_evals - spent)
         key = _round_key(ps.model.digest, test, keys, lo, hi, settings, u, pairs, budget)
@@ -298,7 +302,7 @@ def fit(ps, keys: Sequence[str], lower, upper, test: ModalTest, settings: FitSet
         cost = float(rec["cost"])
         new_pairs = obj.set_pairs(u)
         if progress:
-            progress(f"round {rounds}: cost {cost:.4g} after {spent} evaluations{note}")
+            progress(f"round {rounds}: cost {significant(cost, 4)} after {spent} evaluations{note}")
         converged = int(rec["status"]) > 0 and new_pairs == pairs
         stalled = not moved and new_pairs == pairs  # the next round would repeat this one exactly
         pairs = new_pairs
@@ -319,7 +323,8 @@ def fit(ps, keys: Sequence[str], lower, upper, test: ModalTest, settings: FitSet
     cov = s2 * np.linalg.inv(J.T @ J)
     sigma = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     on_bound = tuple(k for k, x, a, b in zip(keys, u, ulo, uhi) if min(x - a, b - x) < 1e-3 * (b - a))
-    return UpdateFit(keys, prior, prior * np.exp(u), lo, hi, cost, spent, rounds, sv, vt, sigma, on_bound, converged)
+    return UpdateFit(keys, prior, prior * np.exp(u), lo, hi, cost, spent, rounds, sv, vt, sigma, on_bound, converged,
+                     float(np.sqrt(s2)))
 
 
 def _complement(vt: np.ndarray, n: int) -> np.ndarray:

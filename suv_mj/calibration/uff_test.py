@@ -93,8 +93,21 @@ def _from_modes(label, content, nodes, model, sys, ids, notes) -> ModalTest:
                               float(rec.damping_ratio) if rec.damping_ratio else None,
                               vec if np.any(vec != 0) else None, rec.name if rec.name in ids else None))
     modes.sort(key=lambda t: t.frequency_hz)
+    modes = _unique_names(modes)
     notes = notes + _unmatched([n for r in records for n in r.node_nums], nodes)
     return ModalTest(label, "modes", tuple(modes), channels, rows, notes=notes)
+
+
+def _unique_names(modes: list) -> list:
+    """The modes with a name given twice told apart (``name (2)``): a table row per mode."""
+    from dataclasses import replace
+
+    seen: dict[str, int] = {}
+    out = []
+    for m in modes:
+        seen[m.name] = seen.get(m.name, 0) + 1
+        out.append(m if seen[m.name] == 1 else replace(m, name=f"{m.name} ({seen[m.name]})"))
+    return out
 
 
 def _from_frfs(label, frfs, nodes, model, sys, md, ids, notes) -> ModalTest:
@@ -134,7 +147,7 @@ def _from_frfs(label, frfs, nodes, model, sys, md, ids, notes) -> ModalTest:
     if not modes:
         raise UpdateError(f"{label}: the EMA path (LSCF/LSFD) identified no mode in its {len(group)} FRFs: "
                           "no usable mode")
-    modes.sort(key=lambda t: t.frequency_hz)
+    modes = _unique_names(sorted(modes, key=lambda t: t.frequency_hz))
     notes = notes + _unmatched([f.rsp[0] for f in frfs], nodes) + (
         f"identified by LSCF/LSFD from {len(group)} FRFs (reference node {ref[0]}, direction {ref[1]})",)
     return ModalTest(label, "frfs", tuple(modes), channels, rows, notes=notes)

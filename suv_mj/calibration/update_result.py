@@ -32,10 +32,6 @@ def unit_of(key: str) -> str:
     return "N*m*s/rad" if hinge else "N*s/m"
 
 
-def _pct(x: float) -> str:
-    return "" if x is None or not math.isfinite(x) else signed(100 * x, 2)
-
-
 def _mac(x) -> str:
     return "" if x is None else fixed(x, 3)
 
@@ -126,6 +122,7 @@ class UpdateResult:
                                                                  "optimum_db", "optimum_delta_db")},
             "setup": list(self.setup),
             "evaluations": f.evaluations, "rounds": f.rounds, "converged": f.converged, "cost": f.cost,
+            "residual_scale": f.residual_scale,
             "pairs": {"before": [p.to_dict() for p in self.before.pairs],
                       "after": [p.to_dict() for p in self.after.pairs]},
             "unpaired_model": {"before": list(self.before.unpaired_model), "after": list(self.after.unpaired_model)},
@@ -136,11 +133,11 @@ class UpdateResult:
     def correlation_rows(self) -> list[dict]:
         """One row per test mode: its pair before and after (model id, Hz, error, MAC), blank where unpaired."""
         rows = []
-        b = {p.test_name: p for p in self.before.pairs}
-        a = {p.test_name: p for p in self.after.pairs}
-        for t in self.test.modes:
+        b = {p.index: p for p in self.before.pairs}
+        a = {p.index: p for p in self.after.pairs}
+        for i, t in enumerate(self.test.modes):
             row = {"test_mode": t.name, "test_frequency_hz": t.frequency_hz}
-            for tag, p in (("before", b.get(t.name)), ("after", a.get(t.name))):
+            for tag, p in (("before", b.get(i)), ("after", a.get(i))):
                 row.update({f"{tag}_model_id": p.model_id if p else "",
                             f"{tag}_model_frequency_hz": p.model_frequency_hz if p else None,
                             f"{tag}_frequency_error_percent": 100 * p.frequency_error if p else None,
@@ -148,8 +145,8 @@ class UpdateResult:
             rows.append(row)
         return rows
 
-    def correlation_table(self) -> str:
-        """The correlation before and after, as markdown."""
+    def correlation_table(self, minus: str = "-") -> str:
+        """The correlation before and after, as markdown (``minus``: the minus sign, U+2212 in a report)."""
         head = ("| test mode | test (Hz) | model mode before | before (Hz) | error | MAC | model mode after | after (Hz) "
                 "| error | MAC |\n|---|---:|---|---:|---:|---:|---|---:|---:|---:|")
         lines = [head]
@@ -159,7 +156,7 @@ class UpdateResult:
                 hz = r[f"{tag}_model_frequency_hz"]
                 err = r[f"{tag}_frequency_error_percent"]
                 cells += [f"`{r[f'{tag}_model_id']}`" if r[f"{tag}_model_id"] else "unpaired",
-                          "" if hz is None else fixed(hz, 2), "" if err is None else signed(err, 1) + " %",
+                          "" if hz is None else fixed(hz, 2), "" if err is None else signed(err, 1, minus) + " %",
                           _mac(r[f"{tag}_mac"])]
             lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines)
@@ -171,8 +168,9 @@ class UpdateResult:
         for k, v in self.variables().items():
             flag = " (on a bound)" if v["on_bound"] else ""
             name = f"`{k}` (test set-up)" if v["setup"] else f"`{k}`"
-            sigma = "wider than its range" if v["uncertainty_percent"] is None else \
-                f"±{significant(v['uncertainty_percent'], 2)} %"
+            pct = v["uncertainty_percent"]
+            sigma = "wider than its range" if pct is None else \
+                f"±{fixed(pct, 0) if pct >= 10 else significant(pct, 2)} %"
             lines.append(f"| {name} | {significant(v['prior'])} {v['unit']} | {significant(v['updated'])} {v['unit']} | "
                          f"{fixed(v['ratio'], 3)}{flag} | {sigma} | "
                          f"{significant(v['lower_ratio'], 3)}–{significant(v['upper_ratio'], 3)} |")
@@ -182,7 +180,8 @@ class UpdateResult:
                          "updated model file and in the design quantities after the update (the vehicle in service).")
         return "\n".join(lines)
 
-    def identifiability_text(self) -> str:
+    def identifiability_text(self, minus: str = "-") -> str:
+        """The singular values, the combinations the test pins, the pinned and free variables, the residual scale."""
         f = self.fit
         sv = ", ".join(significant(s, 3) for s in f.singular_values)
         strong = [i for i, s in enumerate(f.singular_values) if s > 1]
@@ -190,25 +189,31 @@ class UpdateResult:
                  f"each variable): {sv}; {len(strong)} of {len(f.keys)} combinations are pinned by the test "
                  "(value > 1)."]
         for i in strong:
-            lines.append(f"- {significant(f.singular_values[i], 3)}: {f.combination_text(i)}")
+            lines.append(f"- {significant(f.singular_values[i], 3)}: {f.combination_text(i, minus=minus)}")
         lines.append(f"Pinned: {', '.join(f.pinned) or 'none'}. Left to the prior: {', '.join(f.free) or 'none'}.")
+        lines.append(f"The uncertainties are scaled by the residual's size, s = {significant(f.residual_scale, 3)} (1: "
+                     "residuals at their tolerance; above 1, a misfit the variables cannot remove widens them).")
         return "\n".join(lines)
 
-    def predictions_table(self) -> str:
+    def predictions_table(self, minus: str = "-") -> str:
+        """The design quantities before and after, as markdown."""
         pb, pa = self.prediction_before, self.prediction_after
         if pb is None or pa is None:
             return "Design quantities: not re-predicted."
+        def change(x: float) -> str:
+            return signed(x, 2, minus)
+
         rows = [("seat level at the idle frequency (dB)", pb.seat_level_db, pa.seat_level_db, fixed)]
         if self.has_paper_design:
             rows.append(("the paper's optimum (Table 4's ratios), change (dB)", pb.paper_optimum_delta_db,
-                         pa.paper_optimum_delta_db, signed))
+                         pa.paper_optimum_delta_db, change))
         lines = ["| design quantity | before | after |", "|---|---:|---:|"]
         for label, b, a, fmt in rows:
             lines.append(f"| {label} | {fmt(b)} | {fmt(a)} |")
         null = f"a null (below {NULL_DB:g} dB)"
         lines.append(f"| our optimum (study optimize), change (dB) | "
-                     f"{null if pb.optimum_is_null else signed(pb.optimum_delta_db)} | "
-                     f"{null if pa.optimum_is_null else signed(pa.optimum_delta_db)} |")
+                     f"{null if pb.optimum_is_null else change(pb.optimum_delta_db)} | "
+                     f"{null if pa.optimum_is_null else change(pa.optimum_delta_db)} |")
         return "\n".join(lines)
 
     def table(self) -> str:

@@ -44,6 +44,7 @@ def cmd_update(args) -> int:
     """Run ``suv-mj update`` (see the module's docstring)."""
     from ..analyses import modeid
     from ..calibration import update as up
+    from ..calibration.correlate import no_pairs
     from ..calibration.fit import FitSettings
     from ..calibration.modal_test import UpdateError
     from ..calibration.read import read_test
@@ -78,8 +79,7 @@ def cmd_update(args) -> int:
     test = read_test(args.test, model, sys_, md, ids)  # an EMA identification of FRFs takes a few seconds
     settings = FitSettings(max_evals=args.max_evals)
     if not up.correlation_of(model, test, min_mac=settings.min_mac).pairs:
-        raise UpdateError(f"{test.source}: no test mode pairs with a model mode (MAC >= {settings.min_mac:g}, by "
-                          "mode id, or by frequency within 25 %): nothing to update against")
+        raise no_pairs(test.source, settings.min_mac)
     say(f"test {test.source}: {len(test.modes)} modes ({test.kind})")
     from ..paper.tables import TABLE4_RATIOS
 

@@ -98,6 +98,8 @@ def report_section(model: Model) -> str:
         rows.append((f"`{key}`" + (" (test set-up)" if key in dict((s[0], s) for s in SETUP) else ""),
                      f"{lo:g}-{hi:g}", text if not seen else "as above"))
     sb, sa = res.before.summary(), res.after.summary()
+    left = sorted(res.after.pairs, key=lambda p: -abs(p.frequency_error))[:2]
+    worst = ", ".join(f"`{p.model_id}` {signed(100 * p.frequency_error, 1, MINUS)} %" for p in left)
     pb, pa = res.prediction_before, res.prediction_after
     c0, c1 = claim(model), claim(res.model)
 
@@ -121,10 +123,11 @@ def report_section(model: Model) -> str:
         f"{fixed(sb['frequency_error_max_percent'], 1)} %. After: rms {fixed(sa['frequency_error_rms_percent'], 1)} %, "
         f"largest {fixed(sa['frequency_error_max_percent'], 1)} % (the correlation after is the model as tested, on "
         "its fitted support).", "",
-        res.correlation_table(), "", res.variables_table(), "", res.identifiability_text(), "",
+        res.correlation_table(MINUS), "", f"The largest errors left: {worst}.", "", res.variables_table(), "",
+        res.identifiability_text(MINUS), "",
         "### What the update does to the design claim", "",
         "Re-predicted on the updated model in service (the fitted mounts, bushings and joints; the suspension put "
-        "back):", "", res.predictions_table(), "",
+        "back):", "", res.predictions_table(MINUS), "",
         f"The paper's optimum (Table 4's ratios) changes the seat level by {_db(pb.paper_optimum_delta_db)} dB in "
         f"the model before the update and by {_db(pa.paper_optimum_delta_db)} dB after it (the paper claims "
         f"{_db(CLAIM_DB)} dB); the cabin-floor RMS by {_db(c0.floor_delta_db)} dB before and "
@@ -132,4 +135,12 @@ def report_section(model: Model) -> str:
         f"{fixed(c0.seat_spread_db)} dB before and {fixed(c1.seat_spread_db)} dB after. Our optimum in Table 4's box: "
         f"{optimum(pb)} before, {optimum(pa)} after.",
     ]
+    moved = pa.paper_optimum_delta_db - pb.paper_optimum_delta_db
+    if abs(moved) > 1.0:
+        lines += ["", f"So the size of the paper's claim is not a property of Table 4's design alone: the stiffnesses "
+                  f"the test corrects move it by {_db(moved)} dB"
+                  + (f", and its seat change no longer holds within 1 dB for 5 cm seat moves (it did before)"
+                     if c1.seat_spread_db > 1.0 >= c0.seat_spread_db else "")
+                  + ". A measurement of the seat level with the paper's optimum fitted, not the modal test, would "
+                  "decide it."]
     return "\n".join(lines)
