@@ -249,10 +249,12 @@ class UpdateResult:
             ax.plot(x, y, "o", ms=6, label=f"{tag} the update", **style)
         lo, hi = (min(every) / 1.3, max(every) * 1.3) if every else (1.0, 50.0)
         mid = math.sqrt(lo * hi)
-        for p in self.after.pairs:  # names to the right of the points on the left half, to the left on the right
-            right = p.test_frequency_hz < mid
+        # Names to the right of the points on the left half, to the left on the right, and alternately below and
+        # above the points in frequency order, so that neighbours' names do not overlap.
+        for n, p in enumerate(sorted(self.after.pairs, key=lambda p: p.test_frequency_hz)):
+            right, dy = p.test_frequency_hz < mid, (-9 if n % 2 == 0 else 5)
             ax.annotate(p.model_id, (p.test_frequency_hz, p.model_frequency_hz), fontsize=6,
-                        xytext=(5, -9) if right else (-5, 5), ha="left" if right else "right",
+                        xytext=(5 if right else -5, dy), ha="left" if right else "right",
                         textcoords="offset points", annotation_clip=True)
         ax.plot([lo, hi], [lo, hi], color="0.5", lw=0.8, label="model = test")
         ax.set(xscale="log", yscale="log", xlim=(lo, hi), ylim=(lo, hi), xlabel="test frequency (Hz)",
@@ -273,7 +275,7 @@ class UpdateResult:
         if ax is not None:
             fig, panels = ax.figure, [("after", self.after, ax)]
         else:
-            fig, axes = plt.subplots(1, 2, figsize=(11, 4.8))
+            fig, axes = plt.subplots(1, 2, figsize=(11, 5.2), layout="constrained")  # room for the ids below
             panels = [("before", self.before, axes[0]), ("after", self.after, axes[1])]
         for tag, c, a in panels:
             order = np.argsort(c.model_frequency_hz)
