@@ -520,8 +520,9 @@ def _nearest_pole(ema, guess, tolerance: float = 0.1, stable_only: bool = False)
 def _stable(ema, poles: np.ndarray, orders: int = 10, df: float = 0.01, dz: float = 0.2) -> np.ndarray:
     """Which of the highest order's ``poles`` at least half of the ``orders`` orders below repeat, within ``df``
     in frequency and ``dz`` in damping ratio (relative): a physical pole stays where it is as the order grows,
-    a computational one moves. Measured on the hammer's seat test of a model with its modes moved by up to 6 %:
-    every mode's pole repeats in 9 or 10 of 10 orders, every spurious pole in at most 1."""
+    a computational one moves. Measured on the hammer's seat test of a model with its modes moved by up to 7 %:
+    every mode's pole repeats in 9 or 10 of 10 orders, all other poles but one in at most 1 (the pick,
+    one pole per model pole and the nearest, passes that one over)."""
     f0, z0 = np.abs(poles) / (2 * math.pi), -poles.real / np.abs(poles)
     count = np.zeros(len(poles), int)
     lower = ema.all_poles[max(0, len(ema.all_poles) - 1 - orders):-1]
