@@ -195,21 +195,25 @@ def _parts_variant(model, values: dict):
     checked model is :func:`suv_mj.studies.design.variant_model`, about 20 times slower, built once at the end)."""
     from dataclasses import replace
 
+    from ..model.schema1 import canonical_key
+
     bodies, connectors, joints = dict(model.bodies), {c.key: c for c in model.connectors}, \
-        {j.key: j for j in model.floor_joints}
+        {j.key: j for j in model.joints}
     for key, v in values.items():
+        key = canonical_key(key)
         head, _, leaf = key.rpartition(".")
         if leaf == "mass" and head in bodies:
             b = bodies[head]
             bodies[head] = replace(b, mass=v, inertia=b.inertia * (v / b.mass))
         elif head in connectors and leaf in ("stiffness", "damping"):
             connectors[head] = replace(connectors[head], **{leaf: v})
-        elif head.startswith("floor_joints.") and head.split(".", 1)[1] in joints:
-            j = head.split(".", 1)[1]
-            joints[j] = replace(joints[j], **{leaf: v})
+        elif head.startswith("joints.") and head.count(".") == 2 and head.split(".")[1] in joints:
+            _, name, axis = head.split(".")
+            j = joints[name]
+            joints[name] = replace(j, hinges={**j.hinges, axis: replace(j.hinges[axis], **{leaf: v})})
         else:  # pragma: no cover - the parametric path varies only these
             raise UpdateError(f"{key}: not a mass, stiffness or damping of a part")
-    return replace(model, bodies=bodies, connectors=tuple(connectors.values()), floor_joints=tuple(joints.values()))
+    return replace(model, bodies=bodies, connectors=tuple(connectors.values()), joints=tuple(joints.values()))
 
 
 def _round_key(model_digest: str, test: ModalTest, keys, lo, hi, settings: FitSettings, u0, pairs, budget) -> str:

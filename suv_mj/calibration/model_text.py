@@ -29,8 +29,8 @@ def changed_keys(before, after, rtol: float = 1e-12) -> tuple[str, ...]:
     out = []
     for key, v in after.values.items():
         w = before.values[key]
-        if isinstance(v, str) or isinstance(w, str):
-            continue
+        if isinstance(v, (str, tuple)) or isinstance(w, (str, tuple)):
+            continue  # names (kinds, bodies, a body's dofs), not numbers
         if not np.allclose(np.asarray(v, float), np.asarray(w, float), rtol=rtol, atol=0.0):
             out.append(key)
     return tuple(out)

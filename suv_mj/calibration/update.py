@@ -148,7 +148,7 @@ def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | 
     check = loads(text, "the updated model file")
     for k, v in updated.values.items():
         w = check.values[k]
-        if isinstance(v, str) or isinstance(w, str):
+        if isinstance(v, (str, tuple)) or isinstance(w, (str, tuple)):  # names, not numbers
             continue
         if not np.allclose(np.asarray(w, float), np.asarray(v, float), rtol=1e-8, atol=1e-12):
             raise UpdateError(f"the updated model file does not load back to the updated model ({k})")

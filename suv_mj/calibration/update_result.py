@@ -26,7 +26,7 @@ def unit_of(key: str) -> str:
     """The SI unit of a variable by its key (masses, stiffnesses and dampings)."""
     if key.endswith(".mass"):
         return "kg"
-    hinge = key.startswith("floor_joints.")
+    hinge = key.startswith(("floor_joints.", "joints."))
     if key.endswith("stiffness"):
         return "N*m/rad" if hinge else "N/m"
     return "N*m*s/rad" if hinge else "N*s/m"

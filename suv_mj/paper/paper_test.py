@@ -40,8 +40,8 @@ VARIABLES = (
     ("powertrain.roll_mount.stiffness", 0.4, 1.2, _MOUNTS),
     ("radiator.bushing.stiffness", 0.5, 2.0, _BUSHINGS),
     ("intercooler.bushing.stiffness", 0.5, 2.0, _BUSHINGS),
-    ("floor_joints.c1.bending_stiffness", 0.7, 1.3, _JOINTS),
-    ("floor_joints.c2.torsion_stiffness", 0.7, 1.3, _JOINTS),
+    ("joints.c1.ry.stiffness", 0.7, 1.3, _JOINTS),
+    ("joints.c2.rx.stiffness", 0.7, 1.3, _JOINTS),
 )
 _LEFT_ALONE = ("Not varied: the masses (powertrain, radiator and intercooler weighed, the floor from CAD: Table 1), "
                "the geometry (calibrated to Table 3's simulation column) and the dampings (the frequencies hardly "
