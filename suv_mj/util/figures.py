@@ -26,20 +26,27 @@ def subplots(ax=None, **kwargs):
     return pyplot().subplots(**kwargs)
 
 
-def to_png(fig, dpi: int = 120) -> bytes:
-    """The figure as PNG bytes (for a report that writes its files itself); the figure is closed."""
+def to_png(fig, dpi: int = 120, metadata: dict | None = None) -> bytes:
+    """The figure as PNG bytes (for a report that writes its files itself); the figure is closed.
+
+    ``metadata`` goes to the PNG's text chunks as matplotlib's ``savefig`` takes it: ``{"Software": None}`` leaves
+    out the matplotlib version, so that a committed figure keeps its bytes across matplotlib releases.
+    """
     import io
 
     buf = io.BytesIO()
     try:
-        fig.savefig(buf, format="png", dpi=dpi)
+        fig.savefig(buf, format="png", dpi=dpi, **({} if metadata is None else {"metadata": metadata}))
     finally:
         pyplot().close(fig)
     return buf.getvalue()
 
 
-def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
-    """Write ``fig`` as a PNG at ``path`` atomically (a hidden temporary file, then a rename) and close it."""
+def save_figure(fig, path: str | Path, dpi: int = 120, metadata: dict | None = None) -> Path:
+    """Write ``fig`` as a PNG at ``path`` atomically (a hidden temporary file, then a rename) and close it.
+
+    ``dpi`` and ``metadata`` as :func:`to_png`.
+    """
     from .io import atomic_write_bytes
 
-    return atomic_write_bytes(Path(path), to_png(fig, dpi))
+    return atomic_write_bytes(Path(path), to_png(fig, dpi, metadata))
