@@ -16,6 +16,7 @@ import numpy as np
 
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
+from .linear import dynamic_stiffness
 from .spectrum import level_db
 
 __all__ = ["COORDINATES", "ConstrainedSystem", "assemble", "frf", "natural_frequencies", "natural_modes", "seat_level"]
@@ -145,7 +146,7 @@ def frf(sys: ConstrainedSystem, frequency_hz) -> np.ndarray:
     out = []
     for f in np.atleast_1d(np.asarray(frequency_hz, dtype=float)):
         w = 2 * np.pi * f
-        H = np.linalg.inv(sys.K - w**2 * sys.M + 1j * w * sys.C)
+        H = np.linalg.inv(dynamic_stiffness(sys.M, sys.K, sys.C, f))
         AH = sys.A_L @ H
         Hc = H @ (np.eye(len(H)) - sys.A_L.T @ np.linalg.solve(AH @ sys.A_L.T, AH))
         out.append(-(w**2) * sys.seat_row @ (Hc @ sys.F))

@@ -20,6 +20,7 @@ from . import mjcf
 from ..model.excitation import gas_torque_amplitude
 from ..model import DOFS, Model, ModelError
 from .spectrum import level_db
+from ..util.mac import mac as mass_mac
 
 __all__ = ["DegenerateModelError", "LinearSystem", "Modes", "dof_names", "dynamic_stiffness", "steady_state", "fastest_decay_or_oscillation", "frf", "linearize", "modal_contributions", "modes",
            "paper_coordinates", "seat_level"]
@@ -187,8 +188,7 @@ def modes(sys: LinearSystem) -> Modes:
         keep = lam.imag >= 0
     lam, vec = lam[keep], vec[: len(freq), keep]
     # Match each undamped mode to the damped eigenvector it resembles most (mass-weighted MAC).
-    mac = np.abs(phi.T @ sys.M @ vec) ** 2 / (
-        np.einsum("ij,ij->j", phi, sys.M @ phi)[:, None] * np.real(np.einsum("ij,ij->j", vec.conj(), sys.M @ vec))[None, :])
+    mac = mass_mac(phi, vec, weight=sys.M)
     from ..util.assignment import linear_sum_assignment
 
     rows, cols = linear_sum_assignment(-mac)
@@ -211,10 +211,7 @@ def modal_contributions(sys: LinearSystem, md: Modes, frequency_hz: float) -> np
     lam, V = np.linalg.eig(A)
     terms = (sys.c_accel @ V) * np.linalg.solve(V, b) / (2j * np.pi * frequency_hz - lam)
     disp = V[:n]
-    mac = np.abs(md.shapes.T @ sys.M @ disp) ** 2 / (
-        np.einsum("ij,ij->j", md.shapes, sys.M @ md.shapes)[:, None]
-        * np.real(np.einsum("ij,ij->j", disp.conj(), sys.M @ disp))[None, :])
-    owner = np.argmax(mac, axis=0)
+    owner = np.argmax(mass_mac(md.shapes, disp, weight=sys.M), axis=0)
     return np.array([terms[owner == r].sum() for r in range(md.shapes.shape[1])])
 
 

@@ -10,7 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Spectrum", "amplitude_spectrum", "harmonic", "level_db", "reference_text"]
+from ..util.numbers import significant
+
+__all__ = ["Spectrum", "amplitude_spectrum", "db_ratio", "harmonic", "level_db", "reference_text"]
 
 
 def harmonic(signal: np.ndarray, periods: int) -> complex:
@@ -24,9 +26,25 @@ def harmonic(signal: np.ndarray, periods: int) -> complex:
     return complex(2.0 * np.fft.rfft(signal)[periods] / n)
 
 
-def level_db(amplitude: float, reference: float) -> float:
-    """Level of a harmonic of peak ``amplitude``: 20·log10(rms / reference), rms = amplitude/√2."""
-    return float(20.0 * np.log10(abs(amplitude) / np.sqrt(2.0) / reference))
+def level_db(amplitude, reference: float):
+    """Level (dB) of a harmonic of peak ``amplitude``: 20·log10(rms / reference), rms = |amplitude|/√2 (ISO 1683).
+
+    The one dB level of the package. ``amplitude``: a peak amplitude (complex or real, any unit) or an array of
+    them; ``reference``: the reference rms value in the same unit (``seat.level_reference``, 1 µm/s²). Returns a
+    float for one amplitude, an array for an array.
+    """
+    level = 20.0 * np.log10(np.abs(amplitude) / np.sqrt(2.0) / reference)
+    return float(level) if np.ndim(level) == 0 else level
+
+
+def db_ratio(value, reference):
+    """20·log10(|value| / |reference|) (dB): a level change between two amplitudes, or a magnitude against a
+    reference of the same kind (an FRF in dB re 1 (µm/s²)/(N·m)); no rms factor, as both sides share it.
+
+    Floats give a float, arrays an array.
+    """
+    ratio = 20.0 * np.log10(np.abs(value) / np.abs(reference))
+    return float(ratio) if np.ndim(ratio) == 0 else ratio
 
 
 def reference_text(reference: float) -> str:
@@ -39,8 +57,8 @@ def reference_text(reference: float) -> str:
     """
     for unit, scale in (("m/s^2", 1.0), ("mm/s^2", 1e-3), ("um/s^2", 1e-6), ("nm/s^2", 1e-9)):
         if abs(reference) >= scale * (1 - 1e-12):
-            return f"{reference / scale:.6g} {unit}"
-    return f"{reference:.6g} m/s^2"
+            return f"{significant(reference / scale, 6)} {unit}"
+    return f"{significant(reference, 6)} m/s^2"
 
 
 @dataclass(frozen=True, eq=False)

@@ -47,14 +47,20 @@ def _z_rows(model: Model, body: str, points: np.ndarray) -> np.ndarray:
 
 
 def _response(model: Model, M: np.ndarray, K: np.ndarray, C: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """Complex coordinate amplitudes under the gas torque at the idle frequency."""
-    w = 2 * np.pi * model.excitation.frequency
-    return np.linalg.solve(K - w**2 * M + 1j * w * C, B * gas_torque_amplitude(model.excitation))
+    """Complex coordinate amplitudes under the gas torque at the idle frequency (Z(ω)⁻¹ B M_t,
+    :func:`suv_mj.dynamics.linear.dynamic_stiffness`)."""
+    from ..dynamics.linear import dynamic_stiffness
+
+    Z = dynamic_stiffness(M, K, C, model.excitation.frequency)
+    return np.linalg.solve(Z, B * gas_torque_amplitude(model.excitation))
 
 
 def _level(a: np.ndarray, ref: float) -> float:
-    """20 log10(RMS over points and time / ref) of peak amplitudes ``a``."""
-    return float(20 * np.log10(np.sqrt(np.mean(np.abs(a) ** 2) / 2) / ref))
+    """The level (dB re ``ref``, rms over points and time) of peak amplitudes ``a``: the
+    :func:`~suv_mj.dynamics.spectrum.level_db` of their quadratic mean."""
+    from ..dynamics.spectrum import level_db
+
+    return level_db(np.sqrt(np.mean(np.abs(a) ** 2)), ref)
 
 
 @dataclass(frozen=True)
@@ -132,6 +138,7 @@ def claim(model: Model, sys=None, ratios: Mapping[str, float] | None = None) -> 
     from . import tables as paper
     from ..dynamics.assembly import assemble
     from ..dynamics.parametric import ParametricSystem
+    from ..dynamics.spectrum import db_ratio
 
     sys = assemble(model) if sys is None else sys
     ps = ParametricSystem.build(model, sys)
@@ -147,6 +154,6 @@ def claim(model: Model, sys=None, ratios: Mapping[str, float] | None = None) -> 
     ref = model.seat.level_reference
     w2 = (2 * np.pi * model.excitation.frequency) ** 2
     s0, s1 = np.abs(w2 * rows @ q0), np.abs(w2 * rows @ q1)
-    d = 20 * np.log10(s1 / s0)
+    d = db_ratio(s1, s0)
     return Claim(_level(s0[:1], ref), float(d[0]), _level(w2 * floor @ q0, ref),
                  _level(w2 * floor @ q1, ref) - _level(w2 * floor @ q0, ref), float(np.max(np.abs(d - d[0]))))
