@@ -23,7 +23,7 @@ def sweep_lines(model) -> list[str]:
     from suv_mj.analyses import sweep
 
     s = sweep.sweep(model, (650, 1100), 451)
-    j = s.to_json()
+    j = s.to_dict()
     k = int(s.seat_level_db.argmax())
     b = j["band"]
     cross = ", ".join(f"`{c['id']}` {fixed(c['frequency_hz'])} Hz at {fixed(c['rpm'], 0)} rpm" + (" (in the band)" if c["in_band"] else "")

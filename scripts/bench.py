@@ -99,6 +99,7 @@ def what_if(model, repeat):
     # against running each from rest.
     import copy
 
+    from suv_mj.analyses.context import AnalysisContext
     from suv_mj.dynamics import mjcf, simulate
     from suv_mj.model.excitation import gas_torque_amplitude
 
@@ -111,7 +112,8 @@ def what_if(model, repeat):
         mjcf.patch_model(m, v)
         variants.append(v), mjms.append(m), systems.append(ps.system(values))
     amp = gas_torque_amplitude(model.excitation)
-    t_serial = median_time(lambda: [simulate.idle(v, m) for v, m in zip(variants, mjms)], max(1, repeat // 3))
+    t_serial = median_time(lambda: [simulate.idle(v, context=AnalysisContext(v, None, m)) for v, m in zip(variants, mjms)],
+                           max(1, repeat // 3))
     t_rollout = median_time(lambda: simulate.batch_levels(model, mjms, systems, amp), repeat)
     return [
         ("what-if, full path (baseline)", t_full, None, {}),
@@ -142,6 +144,7 @@ def time_domain(model, repeat):
     import scipy.linalg as sla
     from scipy.integrate import solve_ivp
 
+    from suv_mj.analyses.context import AnalysisContext
     from suv_mj.dynamics import linear, mjcf, simulate
     from suv_mj.model.excitation import gas_torque_amplitude
     from suv_mj.model import Override
@@ -231,10 +234,10 @@ def time_domain(model, repeat):
                  f"10 s idle, MuJoCo RK4 rollout ({spp} steps/period)", {}))
 
     mjm36 = mjcf.compile_model(model)
-    t_rest = median_time(lambda: simulate.idle(model, mjm36, sys=sys_), repeat)
+    t_rest = median_time(lambda: simulate.idle(model, context=AnalysisContext(model, sys_, mjm36)), repeat)
 
     def steady():
-        init = simulate.steady_state(model, amp, sys=sys_)
+        init = simulate.steady_state(model, amp, context=AnalysisContext(model, sys_))
         return simulate.harmonic_run(model, mjm36, amp, initial=init, min_windows=2, window_periods=4)
 
     t_steady = median_time(steady, repeat)
@@ -434,6 +437,7 @@ def engine_sweep(model, repeat):
     """1000 engine speeds in the frequency domain after the model is built (target 20 ms), vs one speed per call."""
     from suv_mj.dynamics import linear
     from suv_mj.analyses import sweep
+    from suv_mj.analyses.context import AnalysisContext
 
     sys_ = linear.linearize(model)
     rpm = np.linspace(650.0, 1100.0, 1000)
@@ -441,7 +445,7 @@ def engine_sweep(model, repeat):
     t_one = Timing(per_tenth * 10)  # every tenth speed timed, scaled to the 1000: each call costs the same
     t_one.runs = per_tenth.runs
     t_levels = median_time(lambda: sweep.seat_levels(model, sys_, rpm), repeat)
-    t_full = median_time(lambda: sweep.sweep(model, rpm, sys=sys_), repeat)
+    t_full = median_time(lambda: sweep.sweep(model, rpm, context=AnalysisContext(model, sys_)), repeat)
     return [
         ("sweep: 1000 speeds, one call per speed (baseline; 100 of them timed, x10)", t_one, None, {}),
         ("sweep: 1000 speeds, levels (one eigen-decomposition)", t_levels,

@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+from suv_mj.analyses.context import AnalysisContext
 from suv_mj.dynamics import linear, mjcf, simulate
 from suv_mj.model import Override, load
 from suv_mj.util.numbers import fixed, signed
@@ -32,7 +33,7 @@ def level_error(base, integrator: str, spp: int, exact: float) -> tuple[float | 
     mjm = mjcf.compile_model(m)
     t0 = time.perf_counter()
     try:
-        err = simulate.idle(m, mjm).level_db - exact
+        err = simulate.idle(m, context=AnalysisContext(m, None, mjm)).level_db - exact
     except simulate.DivergedError:
         err = None
     return err, 1.0 / (m.excitation.frequency * spp), time.perf_counter() - t0

@@ -57,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from suv_mj.dynamics import linear, simulate
     from suv_mj.analyses import modeid, ods
+    from suv_mj.analyses.context import AnalysisContext
     from suv_mj.recording import record
     from suv_mj.model import load
 
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         md = linear.modes(sys_)
         ids = modeid.identify(model, sys_, md)
         views = [(f"/modes/{ids[k]}", f"{ids[k]} {fixed(md.frequency_hz[k])} Hz") for k in np.argsort(md.frequency_hz)]
-        peak = max(b.peak_amplitude_m for b in ods.operating_deflection(model, sys_).bodies.values())
+        peak = max(b.peak_amplitude_m for b in ods.operating_deflection(model, context=AnalysisContext(model, sys_)).bodies.values())
         args = (views, 2000.0, record.DISPLAY_AMPLITUDE / peak, model.excitation.frequency)
         states = {"mode": _playing(model, "/modes/floor.bending", "floor.bending (timeline mode_phase)"),
                   "ods": _playing(model, "/ods", f"ODS {model.excitation.frequency:g} Hz (timeline mode_phase)"),

@@ -24,7 +24,7 @@ def main(argv=None) -> int:
 
     study = runup.rate_study(load(), args.rates)
     if args.json:
-        print(json.dumps({**study.to_json(), "recommended_rpm_s": runup.RECOMMENDED_RATE_RPM_S}))
+        print(json.dumps({**study.to_dict(), "recommended_rpm_s": runup.RECOMMENDED_RATE_RPM_S}))
     else:
         print(study.table())
         print(f"recommended (suv_mj.analyses.runup.RECOMMENDED_RATE_RPM_S): {runup.RECOMMENDED_RATE_RPM_S:g} rpm/s")

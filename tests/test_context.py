@@ -58,7 +58,7 @@ def test_library_idle_equals_the_cli(model, tmp_path, capsys):
     for name in ("model.xml", "seat.csv"):
         assert (folder / name).read_text() == (tmp_path / "cli" / name).read_text()
     saved, cli_saved = (json.loads((d / "summary.json").read_text()) for d in (folder, tmp_path / "cli"))
-    assert saved == cli_saved == json.loads(json.dumps(result.to_json()))
+    assert saved == cli_saved == json.loads(json.dumps(result.to_dict()))
     with pytest.raises(AttributeError):  # frozen
         result.frequency_domain_db = 0.0
 

@@ -10,6 +10,7 @@ import pytest
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf, simulate, spectrum
 from suv_mj.analyses import ods
+from suv_mj.analyses.context import AnalysisContext
 from suv_mj.model import BODY_NAMES
 
 ODS_KEYS = {"powertrain", "radiator", "intercooler", "front_floor", "middle_floor", "rear_floor", "floor"}
@@ -22,7 +23,7 @@ def system(model):
 
 @pytest.fixture(scope="module")
 def deflection(model, system):
-    return ods.operating_deflection(model, system)
+    return ods.operating_deflection(model, context=AnalysisContext(model, system))
 
 
 def test_peak_displacement_closed_forms():
@@ -59,7 +60,7 @@ def test_response_gives_the_frequency_domain_seat_level(model, system, deflectio
 def test_ods_matches_time_domain_within_0p1_db(model, deflection):
     """Peak displacement of every measurement point from a simulated run (MuJoCo sites), vs the linear ODS."""
     mjm = mjcf.compile_model(model)
-    run = simulate.idle(model, mjm)
+    run = simulate.idle(model, context=AnalysisContext(model, None, mjm))
     assert run.converged
     periods = model.solver.window_periods
     window = periods * model.solver.steps_per_period

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from suv_mj.dynamics import linear, mjcf, simulate
+from suv_mj.dynamics.context import ModelContext
 from suv_mj.model import DESIGN_VARIABLES, ModelError, Override
 from suv_mj.dynamics.parametric import ParametricSystem
 
@@ -52,4 +53,5 @@ def test_patched_mjmodel_equals_recompiled(model):
     mjcf.patch_model(patched, variant)
     for field in ("body_mass", "body_inertia", "tendon_stiffness", "tendon_damping", "jnt_stiffness", "dof_damping"):
         np.testing.assert_allclose(getattr(patched, field), getattr(fresh, field), rtol=1e-12, atol=1e-12)
-    assert simulate.idle(variant, patched).level_db == pytest.approx(simulate.idle(variant, fresh).level_db, abs=1e-9)
+    assert simulate.idle(variant, context=ModelContext(variant, None, patched)).level_db == pytest.approx(
+        simulate.idle(variant, context=ModelContext(variant, None, fresh)).level_db, abs=1e-9)

@@ -8,6 +8,7 @@ import pytest
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf, simulate
 from suv_mj.analyses import points
+from suv_mj.analyses.context import AnalysisContext
 from suv_mj.model import ModelError
 
 SEAT = "middle_floor:-0.75,0.38,0.35"
@@ -20,7 +21,7 @@ def sys_(model):
 
 def test_seat_point_equals_the_seat_level(model, sys_):
     p = points.parse_point(SEAT, model)
-    assert points.levels(model, sys_, [p])[0].level_db == pytest.approx(linear.seat_level(model, sys_)[0], abs=1e-9)
+    assert points.levels(model, [p], context=AnalysisContext(model, sys_))[0].level_db == pytest.approx(linear.seat_level(model, sys_)[0], abs=1e-9)
     # The retargeted system's FRF is the seat FRF (its output row came from the accelerometer, this one from Jacobians).
     f = np.linspace(1, 50, 50)
     h0, h1 = linear.frf(sys_, f), linear.frf(points.retarget(model, sys_, p), f)
@@ -37,14 +38,14 @@ def test_moved_point_against_the_time_domain(model, sys_, spec, axis):
     held torque half a step early (its direct feedthrough), so there only the coordinates' harmonic is compared.
     """
     p = points.parse_point(spec, model)
-    fd = points.levels(model, sys_, [p])[0].level_db
+    fd = points.levels(model, [p], context=AnalysisContext(model, sys_))[0].level_db
     assert abs(fd - linear.seat_level(model, sys_)[0]) > 0.5  # it is not the seat's answer
     mjm = mjcf.compile_model(model, probe=(p.body, p.position))
-    run = simulate.idle(model, mjm, sys=sys_)
+    run = simulate.idle(model, context=AnalysisContext(model, sys_, mjm))
     assert run.converged
     if axis is not None:
         assert points.run_level(model, run, np.eye(3)[axis]) == pytest.approx(fd, abs=0.02)
-    assert points.time_domain_level(model, sys_, p, run) == pytest.approx(fd, abs=0.02)
+    assert points.time_domain_level(model, p, run, context=AnalysisContext(model, sys_)) == pytest.approx(fd, abs=0.02)
 
 
 def test_vector_direction_is_normalised_and_projects(model, sys_):
@@ -89,8 +90,7 @@ def test_study_objective_at_a_point(tmp_path, capsys, model):
     rear = "rear_floor:-2.3,-0.5,0.4:x"
     assert cli.main([*argv, "--out", str(tmp_path / "c"), "--point", rear]) == 0
     moved = json.loads(capsys.readouterr().out)
-    sys_ = linear.linearize(model)
-    assert moved["baseline_db"] == pytest.approx(points.levels(model, sys_, [points.parse_point(rear, model)])[0].level_db,
+    assert moved["baseline_db"] == pytest.approx(points.levels(model, [points.parse_point(rear, model)])[0].level_db,
                                                  abs=1e-6)
     assert moved["confirmed_in_time_domain"]
     assert moved["objective"]["direction"] == [1.0, 0.0, 0.0] and "objective" not in default

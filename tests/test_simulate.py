@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from suv_mj.dynamics import linear, mjcf, simulate, spectrum
+from suv_mj.dynamics.context import ModelContext
 from suv_mj.model import Override
 
 # Intercooler on 3 bushings + 2 hoses, all vertical (paper Table 2, erratum 3): k, c, m typed from the paper.
@@ -134,7 +135,7 @@ def test_steady_state_start_needs_only_a_few_periods(model):
                                  min_windows=2, window_periods=4)
     assert fast.converged and fast.duration < 0.35
     assert abs(fast.window_db[0] - fast.window_db[1]) < 0.01  # no start-up transient to speak of
-    assert abs(fast.level_db - simulate.idle(model, mjm).level_db) < 0.05
+    assert abs(fast.level_db - simulate.idle(model, context=ModelContext(model, None, mjm)).level_db) < 0.05
     assert abs(fast.level_db - linear.seat_level(model)[0]) < 0.05
 
 
@@ -159,4 +160,4 @@ def test_batched_variants_match_their_runs_from_rest(model):
     batch = simulate.batch_levels(model, mjms, systems, gas_torque_amplitude(model.excitation))
     for b, v, m in zip(batch, variants, mjms):
         assert b.converged
-        assert abs(b.level_db - simulate.idle(v, m).level_db) < 0.05
+        assert abs(b.level_db - simulate.idle(v, context=ModelContext(v, None, m)).level_db) < 0.05

@@ -4,7 +4,7 @@ run of a freshly compiled model) and against each other."""
 import numpy as np
 import pytest
 
-from suv_mj.dynamics import linear, mjcf, simulate
+from suv_mj.dynamics import linear, simulate
 from suv_mj.paper import tables as paper
 from suv_mj.model import DESIGN_VARIABLES, ModelError, Override, parse_override
 from suv_mj.dynamics.parametric import ParametricSystem
@@ -111,8 +111,8 @@ def test_whatif_delta_equals_two_full_path_runs(model):
     ]
     w = whatif.run(model, ovs, from_rest=True)  # the patched compiled model runs as a fresh compile does
     variant = model.with_overrides(ovs)
-    td_base = simulate.idle(model, mjcf.compile_model(model)).level_db
-    td_var = simulate.idle(variant, mjcf.compile_model(variant)).level_db
+    td_base = simulate.idle(model).level_db
+    td_var = simulate.idle(variant).level_db
     assert w.fast and w.delta_db == pytest.approx(td_var - td_base, abs=1e-9)
     # the default starts both runs at their linear steady states: MuJoCo settles there within the tolerance
     steady = whatif.run(model, ovs)

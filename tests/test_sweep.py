@@ -11,6 +11,7 @@ import pytest
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
 from suv_mj.analyses import sweep
+from suv_mj.analyses.context import AnalysisContext
 from suv_mj.model.excitation import gas_torque_amplitude
 from suv_mj.model import ModelError, load, parse_override
 from suv_mj.model.speed import at_engine_speed, order_frequency
@@ -85,7 +86,7 @@ def test_sweep_through_a_single_dof_resonance_matches_the_closed_form():
     model = load(DEFAULT_MODEL_PATH.with_name("suv_idle_modal.toml"))
     sub = dict(free=["intercooler.z"], drive="intercooler.z", probe=("intercooler", model.bodies["intercooler"].com))
     sys_ = linear.linearize(model, submodel=sub)
-    s = sweep.sweep(model, (600, 1200), 601, sys=sys_, modes=False)
+    s = sweep.sweep(model, (600, 1200), 601, context=AnalysisContext(model, sys_), modes=False)
     w = 2 * math.pi * s.frequency_hz
     exact = w**2 * gas_torque_amplitude(model.excitation) / np.abs(K - M * w**2 + 1j * w * C)
     ref = 20 * np.log10(exact / math.sqrt(2) / model.seat.level_reference)
@@ -166,8 +167,8 @@ def test_sweep_at_a_point(model, tmp_path):
                         "--out", str(tmp_path / "b"))
     res = json.loads(out)
     p = points.parse_point(text, model)
-    sys_ = linear.linearize(model)
-    ref = [points.levels(model, sys_, [p], frequency_hz=f)[0].level_db for f in res["frequency_hz"]]
+    ctx = AnalysisContext(model)
+    ref = [points.levels(model, [p], frequency_hz=f, context=ctx)[0].level_db for f in res["frequency_hz"]]
     np.testing.assert_allclose(res["seat_level_db"], ref, atol=1e-6)
     assert res["point"]["body"] == "rear_floor"
     code, out, err = _cli("sweep", "--point", text, "--point", seat, "--out", str(tmp_path / "c"))

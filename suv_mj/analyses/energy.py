@@ -8,12 +8,14 @@ sums to 100 % over its elements because M, K and C are exactly the sums of those
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from ..dynamics import linear
 from ..model import BODY_NAMES, Model
-from ..util.numbers import fixed
+from ..util.numbers import fixed, shortest
+from ..util.results import save_result
 
 __all__ = ["ModalEnergy", "modal_energy"]
 
@@ -37,6 +39,40 @@ class ModalEnergy:
     contribution: np.ndarray
     idle_frequency_hz: float
 
+    def to_dict(self) -> dict:
+        """The ``energy`` object of ``suv-mj modes --energy --json``: shares by body and element per mode id, and
+        each mode's contribution [re, im] ((m/s²)/(N·m))."""
+        return {"bodies": list(self.bodies), "elements": list(self.elements),
+                "modes": {self.ids[i]: {
+                    "kinetic": dict(zip(self.bodies, self.kinetic[i].tolist())),
+                    "strain": dict(zip(self.elements, self.strain[i].tolist())),
+                    "dissipation": dict(zip(self.elements, self.dissipation[i].tolist())),
+                    "contribution": [self.contribution[i].real, self.contribution[i].imag]}
+                    for i in range(len(self.ids))}}
+
+    def plot(self, ax=None):
+        """Kinetic energy share of each body per mode (stacked bars, modes by frequency)."""
+        from ..util.figures import subplots
+
+        fig, ax = subplots(ax, figsize=(9, 4.5), layout="constrained")
+        order = np.argsort(self.frequency_hz)
+        bottom = np.zeros(len(order))
+        for j, body in enumerate(self.bodies):
+            share = 100 * self.kinetic[order, j]
+            ax.bar(range(len(order)), share, bottom=bottom, label=body)
+            bottom += share
+        ax.set_xticks(range(len(order)), [f"{self.ids[i]}\n{fixed(self.frequency_hz[i])} Hz" for i in order],
+                      rotation=90, fontsize=7)
+        ax.set_ylabel("kinetic energy share (%)")
+        ax.set_ylim(0, 100)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+        return fig
+
+    def save(self, folder) -> Path:
+        """Write ``modal_energy.json``, ``modal_energy.txt`` and ``modal_energy.png`` into ``folder`` (a path or a
+        run folder; :func:`suv_mj.util.results.save_result`). Returns the folder."""
+        return save_result(self, folder, "modal_energy")
+
     def table(self) -> str:
         """A fixed-width text table of the dominant shares of every mode."""
         lines = []
@@ -44,7 +80,7 @@ class ModalEnergy:
         for i in np.argsort(self.frequency_hz):
             share = abs(self.contribution[i]) / abs(total) * 100 if total else 0.0
             lines.append(f"{self.ids[i]} {fixed(self.frequency_hz[i])} Hz — contribution at "
-                         f"{self.idle_frequency_hz:g} Hz: |{fixed(share, 1)} %| of the seat response")
+                         f"{shortest(self.idle_frequency_hz)} Hz: |{fixed(share, 1)} %| of the seat response")
             for label, names, row in (("kinetic", self.bodies, self.kinetic[i]),
                                       ("strain", self.elements, self.strain[i]),
                                       ("dissipated", self.elements, self.dissipation[i])):

@@ -9,8 +9,10 @@ from typing import Mapping
 
 import numpy as np
 
+from .context import AnalysisContext, context_of
 from ..model import Model
-from ..util.numbers import fixed
+from ..util.numbers import fixed, shortest, significant
+from ..util.results import Output
 
 __all__ = ["FrfResult", "frf_run"]
 
@@ -25,8 +27,8 @@ class FrfResult:
         The frequencies (Hz), 0.5-50 Hz.
     models : Mapping[str, Model]
         ``baseline`` and, if any, ``variant``.
-    systems : Mapping[str, LinearSystem]
-        Each model's linear system (one linearisation per model).
+    contexts : Mapping[str, AnalysisContext]
+        Each model's analyses (one compile and one linearisation per model); ``systems`` their linear systems.
     curves : Mapping[str, ndarray]
         Complex FRF (m/s² per N·m) per model at ``frequency_hz``.
     levels_db : Mapping[str, float]
@@ -37,7 +39,7 @@ class FrfResult:
 
     frequency_hz: np.ndarray
     models: Mapping[str, Model]
-    systems: Mapping[str, object] = field(repr=False)
+    contexts: Mapping[str, AnalysisContext] = field(repr=False)
     curves: Mapping[str, np.ndarray] = field(repr=False)
     levels_db: Mapping[str, float]
     variant_label: str = ""
@@ -47,7 +49,12 @@ class FrfResult:
         """The idle (excitation) frequency of the baseline (Hz)."""
         return self.models["baseline"].excitation.frequency
 
-    def to_json(self) -> dict:
+    @property
+    def systems(self) -> dict:
+        """Each model's :class:`~suv_mj.dynamics.linear.LinearSystem`, by name (``baseline``, ``variant``)."""
+        return {name: ctx.system for name, ctx in self.contexts.items()}
+
+    def to_dict(self) -> dict:
         """The ``suv-mj frf --json`` keys without ``run_dir`` (README, Commands)."""
         from ..model.excitation import gas_torque_amplitude
 
@@ -62,23 +69,26 @@ class FrfResult:
         """``frf.csv``: frequency, then magnitude (m/s² per N·m) and phase (degrees) per model."""
         cols = [self.frequency_hz] + [x for h in self.curves.values() for x in (np.abs(h), np.degrees(np.angle(h)))]
         header = "frequency_hz," + ",".join(f"{n}_abs_m_s2_per_Nm,{n}_phase_deg" for n in self.curves)
-        return header + "\n" + "\n".join(",".join(f"{x:.9g}" for x in row) for row in np.column_stack(cols)) + "\n"
+        return header + "\n" + "\n".join(",".join(significant(x, 9) for x in row) for row in np.column_stack(cols)) + "\n"
 
-    def plot(self):
-        """The magnitude, phase and idle-zoom figure (:func:`suv_mj.analyses.plots.frf_figure`)."""
+    def plot(self, ax=None):
+        """The magnitude, phase and idle-zoom figure (:func:`suv_mj.analyses.plots.frf_figure`); into ``ax``, the
+        full-band magnitude alone."""
         from .plots import frf_figure
 
-        return frf_figure(self.frequency_hz, dict(self.curves), self.idle_hz, variant_label=self.variant_label)
+        return frf_figure(self.frequency_hz, dict(self.curves), self.idle_hz, variant_label=self.variant_label, ax=ax)
 
-    def save(self, folder: str | Path) -> Path:
-        """Write ``frf.csv`` and ``frf.png`` (120 dpi) into ``folder``, each atomically. Returns ``folder``."""
+    def save(self, folder) -> Path:
+        """Write ``frf.csv`` and ``frf.png`` (120 dpi) into ``folder`` (a path or a run folder,
+        :class:`suv_mj.util.results.Output`), each atomically. Returns the folder."""
+        from ..util.figures import save_figure
         from ..util.io import atomic_write_text
 
-        folder = Path(folder)
-        atomic_write_text(folder / "frf.csv", self.csv())
-        self.plot().savefig(folder / ".frf.png.tmp", format="png", dpi=120)
-        (folder / ".frf.png.tmp").rename(folder / "frf.png")
-        return folder
+        out = Output(folder)
+        with out as path:
+            atomic_write_text(path / "frf.csv", self.csv())
+            save_figure(self.plot(), path / "frf.png", dpi=120)
+        return out.target
 
     def table(self, n_points: int | None = None, target: str = "") -> str:
         """The lines ``suv-mj frf`` prints; ``target``: the run folder named in the first line."""
@@ -87,13 +97,13 @@ class FrfResult:
         n = len(self.frequency_hz) if n_points is None else n_points
         lines = [f"FRF seat acceleration / gas torque, 0.5-50 Hz, {n} points: {target}/frf.png, frf.csv"]
         for k, v in self.levels_db.items():
-            lines.append(f"  {'present' if k == 'baseline' else k}: seat level at {self.idle_hz:g} Hz {fixed(v)} dB "
-                         f"rms re {reference_text(self.models[k].seat.level_reference)}")
+            lines.append(f"  {'present' if k == 'baseline' else k}: seat level at {shortest(self.idle_hz)} Hz "
+                         f"{fixed(v)} dB rms re {reference_text(self.models[k].seat.level_reference)}")
         return "\n".join(lines)
 
 
-def frf_run(baseline: Model, variant: Model | None = None, *, points: int = 2000,
-            variant_label: str = "") -> FrfResult:
+def frf_run(baseline: Model, variant: Model | None = None, *, points: int = 2000, variant_label: str = "",
+            context: AnalysisContext | None = None) -> FrfResult:
     """The seat FRF, 0.5-50 Hz, of ``baseline`` and (if given) ``variant``, linearised once each; no file is written.
 
     Parameters
@@ -106,12 +116,15 @@ def frf_run(baseline: Model, variant: Model | None = None, *, points: int = 2000
         Number of frequencies, evenly spaced.
     variant_label : str
         How the variant was made, for the figure.
+    context : AnalysisContext, optional
+        ``baseline``'s analyses, if already built.
     """
     from ..dynamics import linear
 
     f = np.linspace(0.5, 50.0, points)
     models = {"baseline": baseline, **({"variant": variant} if variant is not None else {})}
-    systems = {name: linear.linearize(m) for name, m in models.items()}
-    curves = {name: linear.frf(s, f) for name, s in systems.items()}
-    levels = {name: float(linear.seat_level(models[name], s)[0]) for name, s in systems.items()}
-    return FrfResult(f, models, systems, curves, levels, variant_label)
+    contexts = {"baseline": context_of(baseline, context),
+                **({"variant": AnalysisContext(variant)} if variant is not None else {})}
+    curves = {name: linear.frf(c.system, f) for name, c in contexts.items()}
+    levels = {name: float(linear.seat_level(models[name], c.system)[0]) for name, c in contexts.items()}
+    return FrfResult(f, models, contexts, curves, levels, variant_label)

@@ -14,10 +14,11 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .context import AnalysisContext
+from .context import AnalysisContext, context_of
 from ..model import Model
 from ..dynamics.simulate import HarmonicRun
-from ..util.numbers import fixed, signed
+from ..util.numbers import fixed, shortest, signed, significant
+from ..util.results import Output
 
 __all__ = ["IdleResult", "idle", "mode_rows"]
 
@@ -25,12 +26,12 @@ __all__ = ["IdleResult", "idle", "mode_rows"]
 SEAT_CSV_HEADER = "time_s,gas_torque_Nm,seat_accel_x_m_s2,seat_accel_y_m_s2,seat_accel_z_m_s2,seat_disp_z_m"
 
 
-def mode_rows(model: Model, context: AnalysisContext | None = None, with_lagrange: bool = True) -> list[dict]:
+def mode_rows(model: Model, *, context: AnalysisContext | None = None, with_lagrange: bool = True) -> list[dict]:
     """Mode table rows (the documented JSON keys) sorted by frequency, with the Lagrange and paper columns beside them."""
     from ..dynamics import lagrange
     from ..paper import tables as paper
 
-    ctx = AnalysisContext(model) if context is None else context
+    ctx = context_of(model, context)
     md, ids = ctx.modes, ctx.mode_ids
     ref = lagrange.natural_frequencies(lagrange.assemble(model)) if with_lagrange else None
     rows = []
@@ -75,7 +76,7 @@ class IdleResult:
                 "frequency_hz": run.frequency_hz, "time_domain_db": run.level_db,
                 "frequency_domain_db": self.frequency_domain_db, "converged": run.converged, "message": run.message}
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
         """The run folder's ``summary.json``: the summary, the run's settings, modes, model and versions."""
         from ..model.excitation import gas_torque_amplitude
         from ..util.runs import package_versions
@@ -98,7 +99,7 @@ class IdleResult:
         """``seat.csv``: time, gas torque, seat acceleration (x, y, z) and vertical displacement at every step."""
         run = self.run
         table = np.column_stack([run.time, run.drive, run.seat_accel, run.seat_disp])
-        return SEAT_CSV_HEADER + "\n" + "\n".join(",".join(f"{x:.9g}" for x in r) for r in table) + "\n"
+        return SEAT_CSV_HEADER + "\n" + "\n".join(",".join(significant(x, 9) for x in r) for r in table) + "\n"
 
     def table(self) -> str:
         """The lines ``suv-mj idle`` prints (without the run folder)."""
@@ -107,38 +108,45 @@ class IdleResult:
         from ..dynamics.spectrum import reference_text
 
         return "\n".join([
-            f"seat level at {run.frequency_hz:g} Hz: {fixed(run.level_db)} dB rms re "
-            f"{reference_text(self.model.seat.level_reference)} (vertical, amplitude {abs(run.amplitude):.4g} m/s^2 peak)",
+            f"seat level at {shortest(run.frequency_hz)} Hz: {fixed(run.level_db)} dB rms re "
+            f"{reference_text(self.model.seat.level_reference)} (vertical, amplitude "
+            f"{significant(abs(run.amplitude), 4)} m/s^2 peak)",
             f"  time domain {fixed(run.level_db, 3)} dB, frequency domain {fixed(fd_db, 3)} dB "
             f"(difference {signed(run.level_db - fd_db, 3)} dB); {run.message}",
             "  lowest modes: " + ", ".join(f"{r['id']} {fixed(r['frequency_hz'])} Hz" for r in low)])
 
+    def plot(self, ax=None):
+        """The run at a glance (``idle.png``: :func:`suv_mj.analyses.plots.idle_figure`); into ``ax``, its first panel:
+        the seat acceleration against time with the FFT windows and their levels."""
+        from .plots import idle_figure
+
+        m = self.model
+        return idle_figure(self.run, m.seat.level_reference, m.solver.tolerance_db, ax=ax)
+
     def save(self, folder, *, record: bool = True, extra: dict | None = None,
              recorder: Callable[["IdleResult", Path], None] | None = None) -> Path:
         """Write the run folder: ``model.xml``, ``seat.csv``, ``idle.png`` (unless not ``record``), ``summary.json``;
-        atomically (see :class:`suv_mj.util.runs.RunFolder`). Returns the folder.
+        atomically (:class:`suv_mj.util.results.Output`). Returns the folder.
 
-        ``folder``: a new or empty folder (path), or a :class:`~suv_mj.util.runs.RunFolder` already checked;
+        ``folder``: a new or empty folder (path), or a :class:`~suv_mj.util.runs.RunFolder`;
         ``extra``: keys added to ``summary.json`` (``--point`` levels, say); ``recorder``: called with the result
         and the folder being written, when ``record`` (the recording layer's
         :func:`~suv_mj.recording.record.save_idle_recording` writes ``recording.rrd``; this layer does not know it).
         """
         from ..dynamics import mjcf
+        from ..util.figures import save_figure
         from ..util.io import atomic_write_json, atomic_write_text
-        from ..util.runs import RunFolder
 
-        rf = folder if isinstance(folder, RunFolder) else RunFolder(folder)
-        with rf:
-            atomic_write_text(rf.path / "model.xml", mjcf.generate(self.model))
-            atomic_write_text(rf.path / "seat.csv", self.seat_csv())
+        out = Output(folder)
+        with out as path:
+            atomic_write_text(path / "model.xml", mjcf.generate(self.model))
+            atomic_write_text(path / "seat.csv", self.seat_csv())
             if record:
                 if recorder is not None:
-                    recorder(self, rf.path)
-                from .plots import save_idle_figure  # the run at a glance, for a machine without a viewer
-
-                save_idle_figure(self.model, self.run, rf.path / "idle.png")
-            atomic_write_json(rf.path / "summary.json", {**self.to_json(), **(extra or {})})
-        return rf.target
+                    recorder(self, path)
+                save_figure(self.plot(), path / "idle.png")  # the run at a glance, for a machine without a viewer
+            atomic_write_json(path / "summary.json", {**self.to_dict(), **(extra or {})})
+        return out.target
 
 
 def idle(model: Model, *, context: AnalysisContext | None = None, overrides: Sequence[str] = (),
@@ -163,9 +171,9 @@ def idle(model: Model, *, context: AnalysisContext | None = None, overrides: Seq
     """
     from ..dynamics import linear, simulate
 
-    ctx = AnalysisContext(model) if context is None else context
+    ctx = context_of(model, context)
     # The linear path first: a degenerate model or an unstable time step is refused before anything runs.
-    rows = mode_rows(model, ctx, with_lagrange=False)
+    rows = mode_rows(model, context=ctx, with_lagrange=False)
     simulate.check_time_step(model, context=ctx)
     fd_db, _ = linear.seat_level(model, context=ctx)
     if progress is not None:

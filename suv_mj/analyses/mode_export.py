@@ -7,8 +7,8 @@
 - ``points.csv``: one row per mode and measurement point: the point at rest and its displacement (x, y, z),
   u = J_p φ, with the point Jacobian of :func:`suv_mj.analyses.ods.point_jacobian`;
 - ``mac.csv`` / ``mac.txt``: the AutoMAC of the shapes seen at the measurement points,
-  MAC_ij = |u_iᵀ u_j|² / (u_iᵀ u_i · u_jᵀ u_j), as a modal test with accelerometers there would compute it:
-  off-diagonal terms near 1 mean those points cannot tell the two modes apart;
+  MAC_ij = |u_iᵀ u_j|² / (u_iᵀ u_i · u_jᵀ u_j) (:func:`suv_mj.util.mac.mac`), as a modal test with accelerometers
+  there would compute it: off-diagonal terms near 1 mean those points cannot tell the two modes apart;
 - ``mode_<id>.png``: the shape on the vehicle outline, side view (x–z) and top view (x–y), rest in grey.
 """
 
@@ -19,10 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dynamics import linear
-from . import modeid, ods
+from . import ods
+from .context import AnalysisContext, context_of
 from ..model import BODY_NAMES, Model
-from ..util.numbers import fixed
+from ..util.mac import mac
+from ..util.numbers import fixed, shortest, significant
+from ..util.results import Output
 
 __all__ = ["DISPLAY_AMPLITUDE", "ModeShapes", "mode_shapes"]
 
@@ -61,15 +63,44 @@ class ModeShapes:
         """The AutoMAC as a text table (percent)."""
         w = max(len(i) for i in self.ids)
         head = " " * (w + 1) + " ".join(f"{k:>4d}" for k in range(len(self.ids)))
-        rows = [f"{i:{w}s} " + " ".join(f"{100 * x:4.0f}" for x in row) + f"   {k} = {i}"
+        rows = [f"{i:{w}s} " + " ".join(f"{fixed(100 * x, 0):>4s}" for x in row) + f"   {k} = {i}"
                 for k, (i, row) in enumerate(zip(self.ids, self.mac))]
         return "\n".join(["AutoMAC (%) of the mode shapes at the measurement points", head, *rows])
 
+    def table(self) -> str:
+        """Each mode's frequency (Hz) and damping ratio, then the AutoMAC (:meth:`mac_table`)."""
+        w = max(len(i) for i in self.ids)
+        lines = [f"{'mode':{w}s} {'Hz':>8s} {'zeta':>6s}"]
+        lines += [f"{i:{w}s} {fixed(f, 3):>8s} {fixed(z, 3):>6s}"
+                  for i, f, z in zip(self.ids, self.frequency_hz, self.damping_ratio)]
+        return "\n".join(lines + ["", self.mac_table()])
+
+    def to_dict(self) -> dict:
+        """Ids, frequencies (Hz), damping ratios, the coordinates, the shapes (one list per mode, over
+        ``coordinates``) and the AutoMAC (rows by mode), as JSON-ready lists."""
+        return {"modes": [{"id": i, "frequency_hz": float(f), "damping_ratio": float(z),
+                           "shape": self.shapes[:, k].tolist()}
+                          for k, (i, f, z) in enumerate(zip(self.ids, self.frequency_hz, self.damping_ratio))],
+                "coordinates": list(self.coordinates), "mac": self.mac.tolist()}
+
+    def plot(self, ax=None):
+        """The AutoMAC at the measurement points as an image (%), modes by frequency."""
+        from ..util.figures import subplots
+
+        fig, ax = subplots(ax, figsize=(7, 6), layout="constrained")
+        img = ax.imshow(100 * self.mac, vmin=0, vmax=100, cmap="Greys")
+        fig.colorbar(img, ax=ax, label="MAC (%)")
+        ticks = range(len(self.ids))
+        ax.set_xticks(ticks, self.ids, rotation=90, fontsize=7)
+        ax.set_yticks(ticks, self.ids, fontsize=7)
+        ax.set_title("AutoMAC of the mode shapes at the measurement points", fontsize=10)
+        return fig
+
     def figure(self, k: int):
         """Mode ``k`` (by frequency) on the vehicle outline: side view (x–z) and top view (x–y)."""
-        from .plots import _pyplot
+        from ..util.figures import pyplot
 
-        plt = _pyplot()
+        plt = pyplot()
         phi = self.shapes[:, k]
         peak = float(np.max(np.linalg.norm(self.displacements[k], axis=1)))
         scale = DISPLAY_AMPLITUDE / peak
@@ -93,47 +124,45 @@ class ModeShapes:
             ax.grid(True, alpha=0.3)
         fig.suptitle(f"Mode {self.ids[k]}: {fixed(self.frequency_hz[k])} Hz, damping ratio "
                      f"{fixed(self.damping_ratio[k], 3)} (grey: rest; largest point motion drawn "
-                     f"{DISPLAY_AMPLITUDE * 1e3:g} mm; dots: measurement points)", fontsize=10)
+                     f"{shortest(DISPLAY_AMPLITUDE * 1e3)} mm; dots: measurement points)", fontsize=10)
         axes[0].set_title("side view", fontsize=9)
         axes[1].set_title("top view", fontsize=9)
         fig.legend(*axes[0].get_legend_handles_labels(), loc="outside right center", fontsize=8)
         return fig
 
-    def save(self, folder: str | Path) -> list[Path]:
-        """Write shapes.csv, points.csv, mac.csv, mac.txt and one mode_<id>.png per mode into ``folder``."""
+    def save(self, folder) -> Path:
+        """Write shapes.csv, points.csv, mac.csv, mac.txt and one mode_<id>.png per mode into ``folder`` (a path or
+        a run folder, :class:`suv_mj.util.results.Output`). Returns the folder."""
+        from ..util.figures import save_figure
         from ..util.io import atomic_write_text
-        from .plots import save_figure
 
-        folder = Path(folder)
-        written = []
-
-        def text(name, body):
-            atomic_write_text(folder / name, body)
-            written.append(folder / name)
-
-        head = "mode,frequency_hz,damping_ratio," + ",".join(self.coordinates)
-        text("shapes.csv", head + "\n" + "".join(
-            f"{i},{f:.9g},{z:.9g}," + ",".join(f"{x:.9g}" for x in self.shapes[:, k]) + "\n"
-            for k, (i, f, z) in enumerate(zip(self.ids, self.frequency_hz, self.damping_ratio))))
-        rows = ["mode,body,point,point_name,x_m,y_m,z_m,ux,uy,uz"]
-        for k, i in enumerate(self.ids):
-            for (body, n, name, p), u in zip(self.points, self.displacements[k]):
-                rows.append(f"{i},{body},{n},{name},{p[0]:.6g},{p[1]:.6g},{p[2]:.6g},"
-                            + ",".join(f"{x:.9g}" for x in u))
-        text("points.csv", "\n".join(rows) + "\n")
-        text("mac.csv", "mode," + ",".join(self.ids) + "\n" + "".join(
-            f"{i}," + ",".join(f"{fixed(x, 6)}" for x in row) + "\n" for i, row in zip(self.ids, self.mac)))
-        text("mac.txt", self.mac_table() + "\n")
-        for k, i in enumerate(self.ids):
-            written.append(save_figure(self.figure(k), folder / f"mode_{i}.png", dpi=100))
-        return written
+        out = Output(folder)
+        with out as path:
+            head = "mode,frequency_hz,damping_ratio," + ",".join(self.coordinates)
+            atomic_write_text(path / "shapes.csv", head + "\n" + "".join(
+                f"{i},{significant(f, 9)},{significant(z, 9)}," + ",".join(significant(x, 9) for x in self.shapes[:, k])
+                + "\n" for k, (i, f, z) in enumerate(zip(self.ids, self.frequency_hz, self.damping_ratio))))
+            rows = ["mode,body,point,point_name,x_m,y_m,z_m,ux,uy,uz"]
+            for k, i in enumerate(self.ids):
+                for (body, n, name, p), u in zip(self.points, self.displacements[k]):
+                    rows.append(f"{i},{body},{n},{name}," + ",".join(significant(x, 6) for x in p) + ","
+                                + ",".join(significant(x, 9) for x in u))
+            atomic_write_text(path / "points.csv", "\n".join(rows) + "\n")
+            atomic_write_text(path / "mac.csv", "mode," + ",".join(self.ids) + "\n" + "".join(
+                f"{i}," + ",".join(f"{fixed(x, 6)}" for x in row) + "\n" for i, row in zip(self.ids, self.mac)))
+            atomic_write_text(path / "mac.txt", self.mac_table() + "\n")
+            for k, i in enumerate(self.ids):
+                save_figure(self.figure(k), path / f"mode_{i}.png", dpi=100)
+        return out.target
 
 
-def mode_shapes(model: Model, sys: linear.LinearSystem | None = None) -> ModeShapes:
-    """The mode shapes of ``model`` at its coordinates and measurement points, with their AutoMAC."""
-    sys = linear.linearize(model) if sys is None else sys
-    md = linear.modes(sys)
-    ids = modeid.identify(model, sys, md)
+def mode_shapes(model: Model, *, context: AnalysisContext | None = None) -> ModeShapes:
+    """The mode shapes of ``model`` at its coordinates and measurement points, with their AutoMAC.
+
+    ``context``: ``model``'s analyses (linear system, modes and their ids), if already built.
+    """
+    ctx = context_of(model, context)
+    sys, md, ids = ctx.system, ctx.modes, ctx.mode_ids
     order = np.argsort(md.frequency_hz)
     points, jac = [], []
     for body in BODY_NAMES:
@@ -144,10 +173,8 @@ def mode_shapes(model: Model, sys: linear.LinearSystem | None = None) -> ModeSha
     jac = np.array(jac)  # (points, 3, 13)
     shapes = md.shapes[:, order]
     u = np.einsum("pcq,qm->mpc", jac, shapes)  # (modes, points, 3)
-    flat = u.reshape(len(order), -1)
-    cross = flat @ flat.T
-    mac = cross**2 / np.outer(np.diag(cross), np.diag(cross))
+    auto_mac = mac(u.reshape(len(order), -1).T, u.reshape(len(order), -1).T)
     corner_jac = {b: np.array([ods.point_jacobian(model, sys, b, c) for c in
                                _corners(model.bodies[b].com, model.bodies[b].size)]) for b in BODY_NAMES}
     return ModeShapes(model, tuple(ids[k] for k in order), md.frequency_hz[order], md.damping_ratio[order],
-                      tuple(sys.dof_names), shapes, tuple(points), u, mac, corner_jac)
+                      tuple(sys.dof_names), shapes, tuple(points), u, auto_mac, corner_jac)

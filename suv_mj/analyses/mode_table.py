@@ -6,9 +6,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .context import AnalysisContext
+from .context import AnalysisContext, context_of
 from .energy import ModalEnergy
 from ..model import Model
+from ..util.numbers import fixed, signed
 
 __all__ = ["ModeTable", "mode_table"]
 
@@ -35,19 +36,11 @@ class ModeTable:
     energy: ModalEnergy | None = None
     context: AnalysisContext | None = field(default=None, repr=False)
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
         """The ``suv-mj modes --json`` object: ``modes`` and, with energies, ``energy`` (README, Commands)."""
         out = {"modes": list(self.rows)}
-        e = self.energy
-        if e is not None:
-            out["energy"] = {
-                "bodies": list(e.bodies), "elements": list(e.elements),
-                "modes": {e.ids[i]: {
-                    "kinetic": dict(zip(e.bodies, e.kinetic[i].tolist())),
-                    "strain": dict(zip(e.elements, e.strain[i].tolist())),
-                    "dissipation": dict(zip(e.elements, e.dissipation[i].tolist())),
-                    "contribution": [e.contribution[i].real, e.contribution[i].imag]}
-                    for i in range(len(e.ids))}}
+        if self.energy is not None:
+            out["energy"] = self.energy.to_dict()
         return out
 
     def table(self) -> str:
@@ -57,21 +50,39 @@ class ModeTable:
         for r in self.rows:
             cols = []
             for ref in (r["paper_simulation_hz"], r["paper_experiment_hz"]):
-                cols += [f"{ref:9.1f}" if ref else " " * 9,
-                         f"{100 * (r['frequency_hz'] / ref - 1):+7.1f}" if ref else " " * 7]
-            lines.append(f"{r['id']:20s} {r['frequency_hz']:9.3f} {r['lagrange_frequency_hz']:9.3f} "
-                         f"{r['damping_ratio']:6.3f} " + " ".join(cols))
+                cols += [f"{fixed(ref, 1):>9s}" if ref else " " * 9,
+                         f"{signed(100 * (r['frequency_hz'] / ref - 1), 1):>7s}" if ref else " " * 7]
+            lines.append(f"{r['id']:20s} {fixed(r['frequency_hz'], 3):>9s} {fixed(r['lagrange_frequency_hz'], 3):>9s} "
+                         f"{fixed(r['damping_ratio'], 3):>6s} " + " ".join(cols))
         if self.energy is not None:
             lines += ["", self.energy.table()]
         return "\n".join(lines)
 
-    def save(self, folder: str | Path) -> Path:
-        """Write the mode shapes into ``folder`` (CSV per coordinate and measurement point, the AutoMAC, a PNG per
-        mode; :class:`suv_mj.analyses.mode_export.ModeShapes`). Returns ``folder``."""
+    def plot(self, ax=None):
+        """Each mode's frequency (Hz): MuJoCo, the Lagrange formulation (eq. 26) and Table 3's two columns."""
+        from ..util.figures import subplots
+
+        fig, ax = subplots(ax, figsize=(8, 4.5), layout="constrained")
+        y = range(len(self.rows))
+        ax.plot([r["frequency_hz"] for r in self.rows], y, "o", label="MuJoCo")
+        ax.plot([r["lagrange_frequency_hz"] for r in self.rows], y, "x", label="Lagrange (eq. 26)")
+        for key, mark, label in (("paper_simulation_hz", "s", "paper, simulation"),
+                                 ("paper_experiment_hz", "^", "paper, experiment")):
+            pts = [(r[key], k) for k, r in enumerate(self.rows) if r[key]]
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], mark, mfc="none", label=label)
+        ax.set_yticks(list(y), [r["id"] for r in self.rows], fontsize=8)
+        ax.invert_yaxis()
+        ax.set_xlabel("natural frequency (Hz, undamped)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        return fig
+
+    def save(self, folder) -> Path:
+        """Write the mode shapes into ``folder`` (a path or a run folder: CSV per coordinate and measurement point,
+        the AutoMAC, a PNG per mode; :meth:`suv_mj.analyses.mode_export.ModeShapes.save`). Returns the folder."""
         from .mode_export import mode_shapes
 
-        mode_shapes(self.model, self.context.system).save(Path(folder))
-        return Path(folder)
+        return mode_shapes(self.model, context=self.context).save(folder)
 
 
 def mode_table(model: Model, *, energy: bool = False, context: AnalysisContext | None = None) -> ModeTable:
@@ -89,7 +100,7 @@ def mode_table(model: Model, *, energy: bool = False, context: AnalysisContext |
     from .energy import modal_energy
     from .idle_run import mode_rows
 
-    ctx = AnalysisContext(model) if context is None else context
-    rows = tuple(mode_rows(model, ctx))
+    ctx = context_of(model, context)
+    rows = tuple(mode_rows(model, context=ctx))
     e = modal_energy(model, ctx.system, ctx.modes, ctx.mode_ids) if energy else None
     return ModeTable(model, rows, e, ctx)

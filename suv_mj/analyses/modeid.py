@@ -13,8 +13,9 @@ import numpy as np
 
 from ..dynamics.linear import LinearSystem, Modes
 from ..model import Model
+from ..util.mac import mac
 
-__all__ = ["MODE_IDS", "PAPER_IDS", "identify", "track", "mac"]
+__all__ = ["MODE_IDS", "PAPER_IDS", "identify", "track"]
 
 #: The mode ids the CLI and JSON use; the floor has a second bending and a second torsion mode as well (two joints).
 MODE_IDS = (
@@ -77,7 +78,7 @@ def identify(model: Model, sys: LinearSystem, md: Modes, previous: tuple[np.ndar
     model, sys, md
         The model, its linear system and its modes (:func:`suv_mj.dynamics.linear.modes`).
     previous : (shapes, ids), optional
-        The previous step of a sweep. Its MAC against the new shapes is added to the energy scores with
+        The previous step of a sweep. Its mass-weighted MAC (:func:`suv_mj.util.mac.mac`) against the new shapes is added to the energy scores with
         ``mac_weight``: it decides between modes of the same kind (the two bending modes, floor bounce vs
         pitch) and keeps names continuous, while the energy scores keep each name on its physical
         character where modes veer (MAC alone follows the eigen-branch, which swaps character at a veering).
@@ -90,7 +91,7 @@ def identify(model: Model, sys: LinearSystem, md: Modes, previous: tuple[np.ndar
     if previous is not None:
         shapes, ids_prev = previous
         col = {k: i for i, k in enumerate(MODE_IDS)}
-        S[:, [col[i] for i in ids_prev]] += mac_weight * mac(sys.M, shapes, md.shapes).T
+        S[:, [col[i] for i in ids_prev]] += mac_weight * mac(shapes, md.shapes, weight=sys.M).T
     rows, cols = linear_sum_assignment(-S)
     ids = [""] * len(rows)
     for r, c in zip(rows, cols):
@@ -102,13 +103,6 @@ def identify(model: Model, sys: LinearSystem, md: Modes, previous: tuple[np.ndar
             if md.frequency_hz[i] > md.frequency_hz[j]:
                 ids[i], ids[j] = second, first
     return tuple(ids)
-
-
-def mac(M: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Mass-weighted modal assurance criterion between the columns of ``a`` and ``b``."""
-    num = np.abs(a.T @ M @ b) ** 2
-    den = np.einsum("ij,ij->j", a, M @ a)[:, None] * np.einsum("ij,ij->j", b, M @ b)[None, :]
-    return num / den
 
 
 def track(model: Model, sys: LinearSystem, previous_shapes: np.ndarray, previous_ids, md: Modes) -> tuple[str, ...]:

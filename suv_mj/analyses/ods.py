@@ -1,6 +1,7 @@
 """Operating deflection shape (ODS) at the idle frequency: how far each body's measurement points move, and how.
 
-The steady-state response of the linear system to the gas torque is q̂ = (K − ω²M + iωC)⁻¹ B M_t. A point fixed
+The steady-state response of the linear system to the gas torque is q̂ = (K − ω²M + iωC)⁻¹ B M_t
+(:func:`suv_mj.dynamics.linear.steady_state`). A point fixed
 to a body moves by u = J_p q̂ (complex, global axes), with the point Jacobian J_p = J_com − [r]× J_ω built from
 the body's mass-centre Jacobians (r = point − mass centre, at rest). Over one cycle u traces an ellipse;
 its peak displacement is the ellipse's semi-major axis, which is what an accelerometer array at that point
@@ -9,16 +10,19 @@ would report as the largest excursion.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping
 
 import numpy as np
 
+from .context import AnalysisContext, context_of
 from ..dynamics import linear
 from ..model.excitation import gas_torque_amplitude
 from ..model import BODY_NAMES, Model
+from ..util.numbers import fixed, shortest, significant
+from ..util.results import save_result
 
 __all__ = ["FLOOR_SEGMENTS", "MOTIONS", "BodyDeflection", "OperatingDeflection", "operating_deflection",
            "peak_displacement", "point_jacobian", "point_name", "response"]
@@ -76,17 +80,39 @@ class OperatingDeflection:
     def table(self) -> str:
         """The lines ``suv-mj ods`` prints: each body's peak displacement (µm), its acceleration (m/s²), where."""
         w2 = (2 * np.pi * self.frequency_hz) ** 2
-        lines = [f"operating deflection shape at {self.frequency_hz:g} Hz "
-                 f"(gas torque {self.torque_amplitude:.4g} N·m peak; peak over each body's measurement points)",
+        lines = [f"operating deflection shape at {shortest(self.frequency_hz)} Hz "
+                 f"(gas torque {significant(self.torque_amplitude, 4)} N·m peak; peak over each body's measurement "
+                 "points)",
                  f"{'body':26s} {'peak (um)':>10s} {'accel (m/s^2)':>13s}  {'at measurement point':24s} dominant motion"]
         for name, b in self.bodies.items():
             label = f"floor ({b.segment})" if name == "floor" else name
             where = f"{b.point} {self.point_names.get(name, '')}"
-            lines.append(f"{label:26s} {b.peak_amplitude_m * 1e6:10.3f} {b.peak_amplitude_m * w2:13.4g}  {where:24s} "
-                         f"{b.dominant_motion}")
+            lines.append(f"{label:26s} {fixed(b.peak_amplitude_m * 1e6, 3):>10s} "
+                         f"{significant(b.peak_amplitude_m * w2, 4):>13s}  {where:24s} {b.dominant_motion}")
         return "\n".join(lines)
 
-    def to_json(self) -> dict:
+    def plot(self, ax=None):
+        """Each body's peak displacement (µm) over its measurement points, named with its dominant motion."""
+        from ..util.figures import subplots
+
+        fig, ax = subplots(ax, figsize=(8, 4), layout="constrained")
+        names = [k for k in self.bodies if k != "floor"]
+        peaks = [self.bodies[k].peak_amplitude_m * 1e6 for k in names]
+        bars = ax.bar(range(len(names)), peaks, color="C0")
+        ax.bar_label(bars, labels=[self.bodies[k].dominant_motion for k in names], fontsize=8)
+        ax.set_xticks(range(len(names)), names, fontsize=8)
+        ax.set_ylabel("peak displacement (µm)")
+        ax.set_title(f"Operating deflection shape at {shortest(self.frequency_hz)} Hz "
+                     f"(gas torque {significant(self.torque_amplitude, 4)} N·m peak)", fontsize=10)
+        ax.margins(y=0.15)
+        return fig
+
+    def save(self, folder) -> Path:
+        """Write ``ods.json`` (:meth:`to_dict`), ``ods.txt`` (:meth:`table`) and ``ods.png`` into ``folder`` (a path
+        or a run folder; :func:`suv_mj.util.results.save_result`). Returns the folder."""
+        return save_result(self, folder, "ods")
+
+    def to_dict(self) -> dict:
         """The ``suv-mj ods --json`` object (the documented JSON keys)."""
         return {"frequency_hz": self.frequency_hz,
                 "bodies": {k: {"peak_amplitude_m": v.peak_amplitude_m, "dominant_motion": v.dominant_motion}
@@ -122,9 +148,9 @@ def point_jacobian(model: Model, sys: linear.LinearSystem, body: str, point) -> 
 
 
 def response(sys: linear.LinearSystem, frequency_hz: float, torque_amplitude: float) -> np.ndarray:
-    """Complex peak amplitude q̂ (13,) of the coordinates (m, rad) under a harmonic gas torque (N·m, peak)."""
-    w = 2.0 * math.pi * frequency_hz
-    return np.linalg.solve(sys.K - w**2 * sys.M + 1j * w * sys.C, sys.B * torque_amplitude)
+    """Complex peak amplitude q̂ (13,) of the coordinates (m, rad) under a harmonic gas torque (N·m, peak):
+    :func:`suv_mj.dynamics.linear.steady_state` under the drive B·``torque_amplitude``."""
+    return linear.steady_state(sys, frequency_hz, sys.B * torque_amplitude)
 
 
 def peak_displacement(u: np.ndarray) -> np.ndarray:
@@ -152,26 +178,22 @@ def _body(model: Model, sys: linear.LinearSystem, q: np.ndarray, name: str) -> t
     return BodyDeflection(float(peaks[k]), max(amps, key=amps.get), k, MappingProxyType(amps), name), u
 
 
-def operating_deflection(model: Model, sys: linear.LinearSystem | None = None, *,
-                         frequency_hz: float | None = None,
-                         torque_amplitude: float | None = None, context=None) -> OperatingDeflection:
+def operating_deflection(model: Model, *, frequency_hz: float | None = None, torque_amplitude: float | None = None,
+                         context: AnalysisContext | None = None) -> OperatingDeflection:
     """The ODS of ``model`` at the idle frequency under the idle gas torque (eq. 6), from the linear path.
 
     Parameters
     ----------
     model : Model
         Supplies the measurement points, the excitation and the geometry.
-    sys : LinearSystem, optional
-        :func:`suv_mj.dynamics.linear.linearize` of ``model`` (computed when not given).
     frequency_hz : float, optional
         Default ``model.excitation.frequency`` (27.7 Hz).
     torque_amplitude : float, optional
         Peak gas torque (N·m); default the model's idle gas torque.
     context : AnalysisContext, optional
-        Supplies the linear system when ``sys`` is not given (:class:`suv_mj.analyses.context.AnalysisContext`).
+        ``model``'s analyses (its linear system), if already built (:class:`suv_mj.analyses.context.AnalysisContext`).
     """
-    if sys is None:
-        sys = context.system if context is not None else linear.linearize(model)
+    sys = context_of(model, context).system
     f = model.excitation.frequency if frequency_hz is None else float(frequency_hz)
     mt = gas_torque_amplitude(model.excitation) if torque_amplitude is None else float(torque_amplitude)
     q = response(sys, f, mt)

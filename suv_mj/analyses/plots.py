@@ -1,17 +1,19 @@
-"""Figures (matplotlib, no display needed): computing stays in the analysis modules, drawing is here."""
+"""Figures of the analyses (matplotlib, never a backend switch: :mod:`suv_mj.util.figures`): computing stays in the
+analysis modules, drawing is here; every PNG is written by :func:`suv_mj.util.figures.save_figure`."""
 
 from __future__ import annotations
 
 import textwrap
 from pathlib import Path
 
-from ..util.figures import save_figure
-
 import numpy as np
-from ..util.numbers import fixed
+
+from ..dynamics.spectrum import db_ratio
+from ..util.figures import save_figure
+from ..util.numbers import fixed, shortest
 
 __all__ = ["DESIGN_LABELS", "FRF_REFERENCE", "MAX_LEGEND_LABEL", "frf_figure", "idle_figure", "save_figure",
-           "save_idle_figure", "uncertainty_figure"]
+           "uncertainty_figure"]
 
 #: The label every figure gives a design: one name for one design ("present", never "baseline").
 DESIGN_LABELS = {"baseline": "present", "present": "present", "optimum": "optimum", "paper": "paper's optimum"}
@@ -31,17 +33,18 @@ def _mark_idle(ax, idle_hz: float, label: bool = True) -> None:
     """A dashed line at the idle frequency, named inside the top of the axes (never clipped by the frame)."""
     ax.axvline(idle_hz, color="0.3", ls="--", lw=1)
     if label:
-        ax.annotate(f"idle {idle_hz:g} Hz", xy=(idle_hz, 1), xycoords=("data", "axes fraction"),
+        ax.annotate(f"idle {shortest(idle_hz)} Hz", xy=(idle_hz, 1), xycoords=("data", "axes fraction"),
                     xytext=(3, -3), textcoords="offset points", va="top", ha="left", fontsize=9,
                     annotation_clip=True)
 
 
 def _db(h: np.ndarray) -> np.ndarray:
-    return 20 * np.log10(np.maximum(np.abs(h), 1e-300) / FRF_REFERENCE)
+    """|h| in dB re :data:`FRF_REFERENCE` (a zero drawn at −6000 dB instead of −inf)."""
+    return db_ratio(np.maximum(np.abs(h), 1e-300), FRF_REFERENCE)
 
 
 def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_label: str = "", *,
-               db: bool = True, phase: bool = True, zoom_hz: float | None = 5.0):
+               db: bool = True, phase: bool = True, zoom_hz: float | None = 5.0, ax=None):
     """Seat acceleration per unit gas torque (the paper's Fig. 21): magnitude, phase, and a zoom on idle ± 5 Hz.
 
     Parameters
@@ -62,21 +65,27 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
     zoom_hz : float or None
         Half-width (Hz) of the panel zoomed on the idle frequency, where a 1 dB design change is visible;
         None leaves it out.
+    ax : matplotlib Axes, optional
+        Draw the full-band magnitude alone into ``ax`` (no phase, no zoom, no note); its figure is returned.
 
     Returns
     -------
     matplotlib.figure.Figure
         ``fig.axes[0]`` is the full-band magnitude; the curves are its first lines, in ``curves`` order.
     """
-    plt = _pyplot()
-    zoom = zoom_hz is not None
-    rows, cols = (2 if phase else 1), (3 if zoom else 2)
-    fig = plt.figure(figsize=(10 if zoom else 8, 6.2 if phase else 4.2), layout="constrained")
-    gs = fig.add_gridspec(rows, cols, height_ratios=[3, 2] if phase else [1])
-    ax = fig.add_subplot(gs[0, :2])
-    ax_ph = fig.add_subplot(gs[1, :2], sharex=ax) if phase else None
-    ax_z = fig.add_subplot(gs[0, 2]) if zoom else None
-    ax_zph = fig.add_subplot(gs[1, 2], sharex=ax_z) if zoom and phase else None
+    own = ax is None
+    if own:
+        plt = _pyplot()
+        zoom = zoom_hz is not None
+        rows, cols = (2 if phase else 1), (3 if zoom else 2)
+        fig = plt.figure(figsize=(10 if zoom else 8, 6.2 if phase else 4.2), layout="constrained")
+        gs = fig.add_gridspec(rows, cols, height_ratios=[3, 2] if phase else [1])
+        ax = fig.add_subplot(gs[0, :2])
+        ax_ph = fig.add_subplot(gs[1, :2], sharex=ax) if phase else None
+        ax_z = fig.add_subplot(gs[0, 2]) if zoom else None
+        ax_zph = fig.add_subplot(gs[1, 2], sharex=ax_z) if zoom and phase else None
+    else:
+        fig, phase, zoom, ax_ph, ax_z, ax_zph = ax.figure, False, False, None, None, None
     labels = {}
     for name, h in curves.items():
         label = DESIGN_LABELS.get(name, name)
@@ -109,7 +118,7 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
     else:
         ax.set_xlabel("frequency (Hz)")
     if zoom:
-        ax_z.set_title(f"idle ± {zoom_hz:g} Hz", fontsize=10)
+        ax_z.set_title(f"idle ± {shortest(zoom_hz)} Hz", fontsize=10)
         ax_z.set_xlim(idle_hz - zoom_hz, idle_hz + zoom_hz)
         (ax_zph or ax_z).set_xlabel("frequency (Hz)")
         if phase:
@@ -120,14 +129,41 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
         ax.set_ylim(lo - (0.12 + 0.07 * len(curves)) * (hi - lo), hi)
     ax.legend(loc="lower left", fontsize=9, framealpha=0.9)
     ax.set_title("Seat vertical acceleration per unit gas torque")
-    if variant_label and "variant" in curves:
+    if own and variant_label and "variant" in curves:
         fig.text(0.01, 0.0, "\n".join(textwrap.wrap(f"variant: {variant_label}", 130)), fontsize=8, va="bottom",
                  ha="left")
         fig.get_layout_engine().set(rect=(0, 0.05, 1, 0.95))
     return fig
 
 
-def idle_figure(run, level_reference: float, tolerance_db: float | None = None, max_hz: float = 100.0):
+def _shade_windows(ax, run, *, levels: bool) -> None:
+    """Shade the FFT windows of ``run`` (the last two, compared for convergence, darker; green once converged);
+    with ``levels``, name each window's level inside the top of ``ax``."""
+    t, n_win = run.time, len(run.window_db)
+    w = len(t) // n_win if n_win else len(t)
+    start = len(t) - n_win * w
+    for i, level in enumerate(run.window_db):
+        t0, t1 = t[start + i * w], t[start + (i + 1) * w - 1] + run.dt
+        last = i >= n_win - 2
+        ax.axvspan(t0, t1, color="C2" if last and run.converged else "0.5", alpha=0.18 if last else 0.07, lw=0)
+        if levels:
+            ax.annotate(f"{fixed(level)} dB", xy=((t0 + t1) / 2, 1), xycoords=("data", "axes fraction"),
+                        xytext=(0, -3), textcoords="offset points", ha="center", va="top", fontsize=8)
+
+
+def _idle_time_panel(ax, run, level_reference: float, tolerance_db: float | None) -> None:
+    """The seat acceleration against time with its FFT windows and their levels (the first panel of idle.png)."""
+    ax.plot(run.time, run.seat_accel[:, 2], color="C3", lw=0.6)
+    _shade_windows(ax, run, levels=True)
+    state = "converged" if run.converged else "NOT converged"
+    tol = f" within {shortest(tolerance_db)} dB" if tolerance_db is not None else ""
+    ax.set_title(f"Idle run at {shortest(run.frequency_hz)} Hz: seat level {fixed(run.level_db)} dB re "
+                 f"{shortest(level_reference * 1e6)} µm/s² ({state}{tol})\nFFT windows shaded with their levels; "
+                 f"the last two, compared for convergence, {'green' if run.converged else 'darker'}", fontsize=10)
+    ax.set_ylabel("seat vertical\nacceleration (m/s²)")
+
+
+def idle_figure(run, level_reference: float, tolerance_db: float | None = None, max_hz: float = 100.0, *, ax=None):
     """The idle run at a glance: seat acceleration and gas torque against time, the seat spectrum in dB.
 
     Parameters
@@ -141,31 +177,26 @@ def idle_figure(run, level_reference: float, tolerance_db: float | None = None, 
         The convergence tolerance, quoted in the title.
     max_hz : float
         Upper end of the spectrum (Hz).
+    ax : matplotlib Axes, optional
+        Draw only the first panel (the seat acceleration with its windows) into ``ax``; its figure is returned.
     """
     from ..dynamics import spectrum
 
+    if ax is not None:
+        _idle_time_panel(ax, run, level_reference, tolerance_db)
+        ax.set_xlabel("time (s)")
+        ax.set_xlim(0, run.time[-1] + run.dt)
+        ax.grid(True, alpha=0.3)
+        return ax.figure
     plt = _pyplot()
     fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(9, 8), layout="constrained",
                                      gridspec_kw={"height_ratios": [3, 2, 3]})
     t, z = run.time, run.seat_accel[:, 2]
     n_win = len(run.window_db)
     w = len(t) // n_win if n_win else len(t)
-    start = len(t) - n_win * w
-    a1.plot(t, z, color="C3", lw=0.6)
+    _idle_time_panel(a1, run, level_reference, tolerance_db)
     a2.plot(t, run.drive, color="0.35", lw=0.6)
-    for i, level in enumerate(run.window_db):
-        t0, t1 = t[start + i * w], t[start + (i + 1) * w - 1] + run.dt
-        last = i >= n_win - 2
-        for a in (a1, a2):
-            a.axvspan(t0, t1, color="C2" if last and run.converged else "0.5", alpha=0.18 if last else 0.07, lw=0)
-        a1.annotate(f"{fixed(level)} dB", xy=((t0 + t1) / 2, 1), xycoords=("data", "axes fraction"),
-                    xytext=(0, -3), textcoords="offset points", ha="center", va="top", fontsize=8)
-    state = "converged" if run.converged else "NOT converged"
-    tol = f" within {tolerance_db:g} dB" if tolerance_db is not None else ""
-    a1.set_title(f"Idle run at {run.frequency_hz:g} Hz: seat level {fixed(run.level_db)} dB re "
-                 f"{level_reference * 1e6:g} µm/s² ({state}{tol})\nFFT windows shaded with their levels; "
-                 f"the last two, compared for convergence, {'green' if run.converged else 'darker'}", fontsize=10)
-    a1.set_ylabel("seat vertical\nacceleration (m/s²)")
+    _shade_windows(a2, run, levels=False)
     a2.set_ylabel("gas torque (N·m)")
     a2.set_xlabel("time (s)")
     for a in (a1, a2):
@@ -174,21 +205,16 @@ def idle_figure(run, level_reference: float, tolerance_db: float | None = None, 
         a.margins(y=0.25)
     spec = spectrum.amplitude_spectrum(z[-w:], run.dt)
     band = spec.frequency_hz <= max_hz
-    level = np.array([spectrum.level_db(max(a, 1e-300), level_reference) for a in spec.amplitude[band]])
+    level = spectrum.level_db(np.maximum(spec.amplitude[band], 1e-300), level_reference)
     a3.plot(spec.frequency_hz[band], level, color="C0", lw=1.2, marker=".", ms=3)
     a3.set_ylim(max(level.max() - 100, level.min()) - 5, level.max() + 10)
     _mark_idle(a3, run.frequency_hz)
     a3.set_xlim(0, max_hz)
     a3.set_xlabel("frequency (Hz)")
-    a3.set_ylabel(f"seat level\n(dB re {level_reference * 1e6:g} µm/s² rms)")
+    a3.set_ylabel(f"seat level\n(dB re {shortest(level_reference * 1e6)} µm/s² rms)")
     a3.set_title(f"Seat spectrum of the last window ({fixed(w * run.dt)} s, rectangular)", fontsize=10)
     a3.grid(True, alpha=0.3)
     return fig
-
-
-def save_idle_figure(model, run, path: str | Path) -> Path:
-    """:func:`idle_figure` of ``run`` with ``model``'s dB reference and convergence tolerance, saved at ``path``."""
-    return save_figure(idle_figure(run, model.seat.level_reference, model.solver.tolerance_db), path)
 
 
 def uncertainty_figure(result):

@@ -11,16 +11,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
+from .context import AnalysisContext, context_of
 from ..dynamics import linear
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
 from ..dynamics.spectrum import level_db
-from ..util.numbers import fixed
+from ..util.numbers import fixed, shortest, significant
+from ..util.results import save_result
 
-__all__ = ["BOX_TOLERANCE", "Point", "PointLevel", "box_distance", "box_tolerance", "levels", "parse_point", "retarget", "row",
+__all__ = ["BOX_TOLERANCE", "Point", "PointLevel", "PointLevels", "box_distance", "box_tolerance", "levels", "parse_point", "retarget", "row",
            "run_level", "seat_point", "time_domain_level"]
 
 #: How far (m) outside its body's box a point may always lie. The boxes are for display (edges ``size`` about the
@@ -40,7 +43,8 @@ class Point:
     direction: np.ndarray
     label: str
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
+        """``label``, ``body``, ``position_m``, ``direction``: the point as the JSON outputs name it."""
         return {"label": self.label, "body": self.body, "position_m": [float(x) for x in self.position],
                 "direction": [float(x) for x in self.direction]}
 
@@ -54,9 +58,61 @@ class PointLevel:
     amplitude: complex
     level_db: float
 
-    def to_json(self) -> dict:
-        return {**self.point.to_json(), "frequency_hz": self.frequency_hz, "level_db": self.level_db,
+    def to_dict(self) -> dict:
+        """The point's keys, ``frequency_hz``, ``level_db`` and ``accel_amplitude_m_s2`` (a ``--point`` JSON row)."""
+        return {**self.point.to_dict(), "frequency_hz": self.frequency_hz, "level_db": self.level_db,
                 "accel_amplitude_m_s2": abs(self.amplitude)}
+
+
+@dataclass(frozen=True, eq=False)
+class PointLevels:
+    """The levels at several points (:func:`levels`), in the order asked for; iterable and indexable as a tuple.
+
+    ``reference`` is the dB reference of the levels (m/s², ``seat.level_reference``).
+    """
+
+    levels: tuple[PointLevel, ...]
+    reference: float
+
+    def __iter__(self):
+        return iter(self.levels)
+
+    def __len__(self) -> int:
+        return len(self.levels)
+
+    def __getitem__(self, index):
+        return self.levels[index]
+
+    def to_dict(self) -> dict:
+        """``{"points": [...]}``: one :meth:`PointLevel.to_dict` row per point (the ``--point`` JSON key)."""
+        return {"points": [lv.to_dict() for lv in self.levels]}
+
+    def table(self) -> str:
+        """One line per point: its level (dB) and peak acceleration (m/s²) at its frequency."""
+        from ..dynamics.spectrum import reference_text
+
+        ref = reference_text(self.reference)
+        return "\n".join(f"  point {lv.point.label}: {fixed(lv.level_db)} dB rms re {ref} at "
+                         f"{shortest(lv.frequency_hz)} Hz (amplitude {significant(abs(lv.amplitude), 4)} m/s^2)"
+                         for lv in self.levels)
+
+    def plot(self, ax=None):
+        """The level at each point (dB), one bar per point, labelled as given."""
+        from ..dynamics.spectrum import reference_text
+        from ..util.figures import subplots
+
+        fig, ax = subplots(ax, figsize=(7, 3.5), layout="constrained")
+        bars = ax.bar(range(len(self.levels)), [lv.level_db for lv in self.levels], color="C0")
+        ax.bar_label(bars, labels=[fixed(lv.level_db) for lv in self.levels], fontsize=8)
+        ax.set_xticks(range(len(self.levels)), [lv.point.label for lv in self.levels], fontsize=8, rotation=15)
+        ax.set_ylabel(f"level (dB re {reference_text(self.reference)})")
+        ax.margins(y=0.15)
+        return fig
+
+    def save(self, folder) -> Path:
+        """Write ``points.json``, ``points.txt`` and ``points.png`` into ``folder`` (a path or a run folder;
+        :func:`suv_mj.util.results.save_result`). Returns the folder."""
+        return save_result(self, folder, "points")
 
 
 def box_distance(model: Model, body: str, position) -> float:
@@ -128,13 +184,16 @@ def retarget(model: Model, sys: linear.LinearSystem, point: Point) -> linear.Lin
     return replace(sys, Jz_seat=r).with_matrices(sys.M, sys.K, sys.C)
 
 
-def levels(model: Model, sys: linear.LinearSystem, points, frequency_hz: float | None = None) -> list[PointLevel]:
+def levels(model: Model, points, frequency_hz: float | None = None, *,
+           context: AnalysisContext | None = None) -> PointLevels:
     """Level of each point's acceleration under the gas torque at ``frequency_hz`` (default the idle frequency).
 
-    The steady-state response q̂ = (K − ω²M + iωC)⁻¹ B M_t (eq. 6) once, then a = −ω² (row · q̂) per point.
+    The steady-state response q̂ = (K − ω²M + iωC)⁻¹ B M_t (eq. 6; :func:`suv_mj.analyses.ods.response`) once,
+    then a = −ω² (row · q̂) per point. ``context``: ``model``'s analyses (its linear system), if already built.
     """
     from .ods import response
 
+    sys = context_of(model, context).system
     f = model.excitation.frequency if frequency_hz is None else float(frequency_hz)
     q = response(sys, f, gas_torque_amplitude(model.excitation))
     w2 = (2 * math.pi * f) ** 2
@@ -142,18 +201,20 @@ def levels(model: Model, sys: linear.LinearSystem, points, frequency_hz: float |
     for p in points:
         a = complex(-w2 * row(model, sys, p) @ q)
         out.append(PointLevel(p, f, a, level_db(a, model.seat.level_reference)))
-    return out
+    return PointLevels(tuple(out), model.seat.level_reference)
 
 
-def time_domain_level(model: Model, sys: linear.LinearSystem, point: Point, run, periods: int | None = None) -> float:
+def time_domain_level(model: Model, point: Point, run, periods: int | None = None, *,
+                      context: AnalysisContext | None = None) -> float:
     """Level (dB) at ``point`` from a time-domain run (:class:`~suv_mj.dynamics.simulate.HarmonicRun`).
 
     The point's displacement is row · q over the run's last ``periods`` excitation periods (default
     ``solver.window_periods``; linear kinematics, as the model); its harmonic at the drive frequency times −ω²
-    is the acceleration amplitude.
+    is the acceleration amplitude. ``context``: ``model``'s analyses (the point's row), if already built.
     """
     from ..dynamics.spectrum import harmonic
 
+    sys = context_of(model, context).system
     periods = model.solver.window_periods if periods is None else int(periods)
     samples = int(round(periods / (run.frequency_hz * run.dt)))
     x = np.asarray(run.qpos)[-samples:] @ row(model, sys, point)

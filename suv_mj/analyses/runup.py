@@ -18,15 +18,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
+from .context import AnalysisContext, context_of
 from ..dynamics import linear, mjcf, simulate
+from ..dynamics.spectrum import level_db
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model
 from ..model.speed import default_band
-from ..util.numbers import fixed
+from ..util.numbers import fixed, shortest, significant
+from ..util.results import save_result
 
 __all__ = ["RECOMMENDED_RATE_RPM_S", "TRACK_CYCLES", "RateStudy", "RunUp", "chirp_phase", "rate_study",
            "run_up", "track_order"]
@@ -139,7 +143,8 @@ class RunUp:
         inside = (self.rpm >= self.band_rpm[0]) & (self.rpm <= self.band_rpm[1])
         return float(np.max(np.abs(self.error_db[inside]))) if inside.any() else float("nan")
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
+        """The ``time_domain`` object of ``suv-mj sweep --time-domain --json``."""
         return {"rpm_range": list(self.rpm_range), "duration_s": self.duration, "rate_rpm_s": self.rate_rpm_s,
                 "timestep_s": self.dt, "tracking": f"TVDFT, Hann window of {self.cycles} order cycles",
                 "rpm": self.rpm.tolist(), "seat_level_db": self.seat_level_db.tolist(),
@@ -148,22 +153,47 @@ class RunUp:
                 "band_error_db": None if math.isnan(self.band_error_db) else self.band_error_db}
 
     def rows(self) -> list[dict]:
+        """``runup.csv``'s rows: time, speed, order frequency, tracked and frequency-domain levels."""
         return [{"time_s": float(t), "rpm": float(r), "frequency_hz": float(f), "tracked_db": float(y),
                  "frequency_domain_db": float(x)}
                 for t, r, f, y, x in zip(self.time, self.rpm, self.frequency_hz, self.seat_level_db,
                                          self.frequency_domain_db)]
 
     def table(self) -> str:
+        """The line ``suv-mj sweep --time-domain`` prints under the sweep."""
         band = "" if math.isnan(self.band_error_db) else (
-            f", {fixed(self.band_error_db)} dB over {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm")
-        return (f"  MuJoCo run-up {self.rpm_range[0]:g} -> {self.rpm_range[1]:g} rpm in {self.duration:g} s "
-                f"({self.rate_rpm_s:.3g} rpm/s, dt {fixed(self.dt * 1e3, 3)} ms), order tracked by TVDFT "
-                f"({self.cycles} cycles): max |tracked - frequency domain| {fixed(self.max_error_db)} dB{band}")
+            f", {fixed(self.band_error_db)} dB over {shortest(self.band_rpm[0])}-{shortest(self.band_rpm[1])} rpm")
+        return (f"  MuJoCo run-up {shortest(self.rpm_range[0])} -> {shortest(self.rpm_range[1])} rpm in "
+                f"{shortest(self.duration)} s ({significant(self.rate_rpm_s, 3)} rpm/s, dt {fixed(self.dt * 1e3, 3)} ms), "
+                f"order tracked by TVDFT ({self.cycles} cycles): max |tracked - frequency domain| "
+                f"{fixed(self.max_error_db)} dB{band}")
+
+    def plot(self, ax=None):
+        """The tracked order level against engine speed beside the frequency-domain level at the same speeds."""
+        from ..util.figures import subplots
+
+        fig, ax = subplots(ax, figsize=(8, 4.5), layout="constrained")
+        ax.axvspan(*self.band_rpm, color="0.9", label=f"band {shortest(self.band_rpm[0])}-{shortest(self.band_rpm[1])} rpm")
+        ax.plot(self.rpm, self.frequency_domain_db, lw=1.8, label="frequency domain")
+        ax.plot(self.rpm, self.seat_level_db, "k.", ms=2.5,
+                label=f"MuJoCo run-up, {significant(self.rate_rpm_s, 3)} rpm/s (TVDFT, {self.cycles} cycles)")
+        ax.set_xlabel("engine speed (rpm)")
+        ax.set_ylabel("seat order level (dB re 1 µm/s²)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+        return fig
+
+    def save(self, folder) -> Path:
+        """Write ``runup.csv`` (:meth:`rows`), ``runup.json``, ``runup.txt`` and ``runup.png`` into ``folder`` (a path
+        or a run folder; :func:`suv_mj.util.results.save_result`). Returns the folder."""
+        from ..util.io import csv_text
+
+        return save_result(self, folder, "runup", {"runup.csv": csv_text(self.rows())})
 
 
 def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float | None = None, *,
-           band: Sequence[float] | None = None, cycles: int = TRACK_CYCLES, sys: linear.LinearSystem | None = None,
-           mj_model=None) -> RunUp:
+           band: Sequence[float] | None = None, cycles: int = TRACK_CYCLES,
+           context: AnalysisContext | None = None) -> RunUp:
     """Run the engine up from ``rpm[0]`` to ``rpm[1]`` in MuJoCo and track the seat's order level.
 
     Parameters
@@ -178,11 +208,12 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
         Band of ``band_error_db``; default the model's idle speed ± 50 rpm.
     cycles : int
         TVDFT window in order cycles.
-    sys : LinearSystem, optional
-        ``model``'s linearisation (the steady-state start and the frequency-domain reference).
-    mj_model : mujoco.MjModel, optional
-        Compiled ``model``; its time step is set here.
+    context : AnalysisContext, optional
+        ``model``'s analyses, if already built: the linear system (the steady-state start and the
+        frequency-domain reference) and the compiled model (a copy of it runs, at the run-up's own step).
     """
+    import copy
+
     import mujoco
 
     from .sweep import seat_levels
@@ -190,14 +221,15 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
     n0, n1 = float(rpm[0]), float(rpm[1])
     duration = (n1 - n0) / RECOMMENDED_RATE_RPM_S if duration is None else float(duration)
     order = model.excitation.order
-    sys = linear.linearize(model) if sys is None else sys
-    mjm = mjcf.compile_model(model) if mj_model is None else mj_model
+    ctx = context_of(model, context)
+    sys = ctx.system
+    mjm = copy.copy(ctx.mj_model)  # the step is set below: the context's compiled model stays as it is
     # The step resolves the fastest order frequency with the model's steps per period.
     f_top = order * max(n0, n1) / 60.0
     dt = 1.0 / (f_top * model.solver.steps_per_period)
     lam = linear.fastest_decay_or_oscillation(sys)
     if lam * dt > simulate.STABLE_STEP[model.solver.integrator]:
-        raise simulate.TimeStepError(f"run-up: dt = {dt:.3g} s is unstable for the fastest mode; "
+        raise simulate.TimeStepError(f"run-up: dt = {significant(dt, 3)} s is unstable for the fastest mode; "
                                      "raise solver.steps_per_period")
     mjm.opt.timestep = dt
     n = int(math.ceil(duration / dt))
@@ -213,7 +245,7 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
     state = np.empty(mujoco.mj_stateSize(mjm, spec))
     mujoco.mj_getState(mjm, data, state, spec)
     nq, nv = mjm.nq, mjm.nv
-    state[1:1 + nq], state[1 + nq:1 + nq + nv] = simulate.steady_state(model, amp, order * n0 / 60.0, sys)
+    state[1:1 + nq], state[1 + nq:1 + nq + nv] = simulate.steady_state(model, amp, order * n0 / 60.0, context=ctx)
     states, sens = simulate.rollout(mjm, data, state, ctrl)
     if not np.all(np.isfinite(sens)):
         raise simulate.DivergedError("run-up: the simulated state is not finite")
@@ -221,7 +253,7 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
     accel = sens[:, adr:adr + 3]
     idx, a = track_order(accel[:, 2], chirp_phase(t, (n0, n1), duration, order), cycles)
     speed = n0 + (n1 - n0) * t / duration
-    level = 20.0 * np.log10(np.abs(a) / math.sqrt(2.0) / model.seat.level_reference)
+    level = level_db(a, model.seat.level_reference)
     band = default_band(model) if band is None else (float(band[0]), float(band[1]))
     qpos = np.vstack([state[1:1 + nq][None, :], states[:-1, 1:1 + nq]])  # at the start of each step
     return RunUp((n0, n1), duration, t[idx], speed[idx], order * speed[idx] / 60.0, level,
@@ -244,19 +276,44 @@ class RateStudy:
     tolerance_db: float
     agree_below_rpm_s: float | None
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
+        """The rate study as ``scripts/runup_rates.py --json`` prints it."""
         return {"rpm_range": list(self.rpm_range), "band_rpm": list(self.band_rpm), "rates_rpm_s": list(self.rates_rpm_s),
                 "max_error_db": list(self.max_error_db), "band_error_db": list(self.band_error_db),
                 "tolerance_db": self.tolerance_db, "agree_below_rpm_s": self.agree_below_rpm_s}
 
     def table(self) -> str:
-        lines = [f"run-up {self.rpm_range[0]:g}-{self.rpm_range[1]:g} rpm: max |tracked - frequency domain| (dB)",
-                 f"{'rate rpm/s':>11s} {'whole range':>12s} {'band ' + '-'.join(f'{b:g}' for b in self.band_rpm):>14s}"]
-        lines += [f"{r:11.3g} {e:12.3f} {b:14.3f}" for r, e, b in zip(self.rates_rpm_s, self.max_error_db, self.band_error_db)]
+        """The error (dB) at each sweep rate, over the whole range and over the band."""
+        lines = [f"run-up {shortest(self.rpm_range[0])}-{shortest(self.rpm_range[1])} rpm: max |tracked - frequency "
+                 "domain| (dB)",
+                 f"{'rate rpm/s':>11s} {'whole range':>12s} "
+                 f"{'band ' + '-'.join(shortest(b) for b in self.band_rpm):>14s}"]
+        lines += [f"{significant(r, 3):>11s} {fixed(e, 3):>12s} {fixed(b, 3):>14s}"
+                  for r, e, b in zip(self.rates_rpm_s, self.max_error_db, self.band_error_db)]
         if self.agree_below_rpm_s is not None:
             lines.append(f"agreement within {self.tolerance_db} dB over the whole range below about "
-                         f"{self.agree_below_rpm_s:.3g} rpm/s")
+                         f"{significant(self.agree_below_rpm_s, 3)} rpm/s")
         return "\n".join(lines)
+
+    def plot(self, ax=None):
+        """The run-up's error (dB) against the sweep rate (rpm/s), over the whole range and over the band."""
+        from ..util.figures import subplots
+
+        fig, ax = subplots(ax, figsize=(6, 4), layout="constrained")
+        ax.loglog(self.rates_rpm_s, self.max_error_db, "o-", label="whole range")
+        ax.loglog(self.rates_rpm_s, self.band_error_db, "s--",
+                  label=f"band {shortest(self.band_rpm[0])}-{shortest(self.band_rpm[1])} rpm")
+        ax.axhline(self.tolerance_db, color="0.4", lw=0.8, ls=":")
+        ax.set_xlabel("sweep rate (rpm/s)")
+        ax.set_ylabel("max |tracked - frequency domain| (dB)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+        return fig
+
+    def save(self, folder) -> Path:
+        """Write ``runup_rates.json``, ``runup_rates.txt`` and ``runup_rates.png`` into ``folder`` (a path or a run
+        folder; :func:`suv_mj.util.results.save_result`). Returns the folder."""
+        return save_result(self, folder, "runup_rates")
 
 
 def rate_study(model: Model, rates: Sequence[float] = (5, 10, 20, 50, 100, 200, 500), *,
@@ -277,10 +334,9 @@ def rate_study(model: Model, rates: Sequence[float] = (5, 10, 20, 50, 100, 200, 
     tolerance_db : float
         The agreement asked for (dB).
     """
-    sys = linear.linearize(model)
-    mjm = mjcf.compile_model(model)
+    ctx = AnalysisContext(model)
     rates = tuple(sorted(float(r) for r in rates))
-    runs = [run_up(model, rpm, (rpm[1] - rpm[0]) / r, band=band, sys=sys, mj_model=mjm) for r in rates]
+    runs = [run_up(model, rpm, (rpm[1] - rpm[0]) / r, band=band, context=ctx) for r in rates]
     err = tuple(r.max_error_db for r in runs)
     below = None
     for k in range(len(rates) - 1):

@@ -3,7 +3,8 @@
 At N rpm the gas torque excites the ``excitation.order``-th order, f = order × N / 60 Hz (830 rpm → 27.67 Hz);
 its amplitude (eq. 6, 1 %) is taken as the same at every speed (the assumption stated in the model file). The
 seat level at each speed is 20 log10(|H(f)| M / √2 / a_ref) with H the seat FRF of the linearised model
-(:func:`suv_mj.dynamics.linear.frf`: one eigen-decomposition for all speeds), so a sweep costs one linearisation and
+(:func:`suv_mj.dynamics.linear.frf`: one eigen-decomposition for all speeds; the level is
+:func:`suv_mj.dynamics.spectrum.level_db`), so a sweep costs one linearisation and
 a matrix product, and every point is what ``whatif``'s frequency-domain level would give at that speed.
 """
 
@@ -15,11 +16,14 @@ from typing import Sequence
 
 import numpy as np
 
+from .context import AnalysisContext, context_of
 from ..dynamics import linear
+from ..dynamics.spectrum import level_db
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model
 from ..model.speed import default_band, order_frequency
-from ..util.numbers import fixed, signed
+from ..util.numbers import fixed, shortest, signed, significant
+from ..util.results import Output, save_result
 
 __all__ = ["BandSummary", "SweepResult", "band_levels", "band_summary", "beats_width", "seat_levels", "sweep"]
 
@@ -42,8 +46,7 @@ def seat_levels(model: Model, sys: linear.LinearSystem, rpm) -> np.ndarray:
         Engine speeds (rpm).
     """
     h = linear.frf(sys, order_frequency(model, np.atleast_1d(rpm)))
-    amp = np.abs(h) * gas_torque_amplitude(model.excitation)
-    return 20.0 * np.log10(amp / np.sqrt(2.0) / model.seat.level_reference)
+    return level_db(np.abs(h) * gas_torque_amplitude(model.excitation), model.seat.level_reference)
 
 
 def band_levels(model: Model, sys: linear.LinearSystem, band: Sequence[float], points: int = BAND_POINTS) -> tuple:
@@ -87,17 +90,39 @@ class BandSummary:
     baseline_band_mean_db: float
     baseline_worst_rpm: float
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
+        """The ``whatif --rpm-band`` keys (README, The idle-speed band)."""
         return {"rpm_band": list(self.band_rpm), "band_max_db": self.band_max_db, "band_mean_db": self.band_mean_db,
                 "band_worst_rpm": self.worst_rpm, "baseline_band_max_db": self.baseline_band_max_db,
                 "baseline_band_mean_db": self.baseline_band_mean_db, "baseline_band_worst_rpm": self.baseline_worst_rpm}
 
     def table(self) -> str:
+        """The line ``whatif --rpm-band`` prints: worst case and mean over the band, beside the baseline's."""
         lo, hi = self.band_rpm
-        return (f"  over {lo:g}-{hi:g} rpm: worst {fixed(self.band_max_db)} dB at {self.worst_rpm:g} rpm "
-                f"(baseline {fixed(self.baseline_band_max_db)} dB at {self.baseline_worst_rpm:g} rpm, change "
-                f"{signed(self.band_max_db - self.baseline_band_max_db)} dB); mean {fixed(self.band_mean_db)} dB "
-                f"(baseline {fixed(self.baseline_band_mean_db)} dB, change {signed(self.band_mean_db - self.baseline_band_mean_db)} dB)")
+        return (f"  over {shortest(lo)}-{shortest(hi)} rpm: worst {fixed(self.band_max_db)} dB at "
+                f"{shortest(self.worst_rpm)} rpm (baseline {fixed(self.baseline_band_max_db)} dB at "
+                f"{shortest(self.baseline_worst_rpm)} rpm, change {signed(self.band_max_db - self.baseline_band_max_db)} dB); "
+                f"mean {fixed(self.band_mean_db)} dB (baseline {fixed(self.baseline_band_mean_db)} dB, change "
+                f"{signed(self.band_mean_db - self.baseline_band_mean_db)} dB)")
+
+    def plot(self, ax=None):
+        """Worst case and mean over the band (dB), the variant beside the baseline."""
+        from ..util.figures import subplots
+
+        fig, ax = subplots(ax, figsize=(5, 3.5), layout="constrained")
+        x = np.arange(2)
+        ax.bar(x - 0.2, [self.baseline_band_max_db, self.baseline_band_mean_db], 0.4, label="baseline")
+        ax.bar(x + 0.2, [self.band_max_db, self.band_mean_db], 0.4, label="variant")
+        ax.set_xticks(x, ["worst case", "mean"])
+        ax.set_ylabel("seat level (dB re 1 µm/s²)")
+        ax.set_title(f"Over {shortest(self.band_rpm[0])}-{shortest(self.band_rpm[1])} rpm", fontsize=10)
+        ax.legend(fontsize=8)
+        return fig
+
+    def save(self, folder) -> Path:
+        """Write ``band.json``, ``band.txt`` and ``band.png`` into ``folder`` (a path or a run folder;
+        :func:`suv_mj.util.results.save_result`). Returns the folder."""
+        return save_result(self, folder, "band")
 
 
 def band_summary(base: Model, variant: Model, band: Sequence[float], *, points: int = BAND_POINTS) -> BandSummary:
@@ -159,7 +184,8 @@ class SweepResult:
         k = np.flatnonzero(inside)[np.argmax(y[inside])]
         return {"max_db": float(y[k]), "mean_db": float(y[inside].mean()), "worst_rpm": float(self.rpm[k])}
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
+        """The ``suv-mj sweep --json`` keys (README, The idle-speed band) without ``run_dir``."""
         out = {"rpm": self.rpm.tolist(), "frequency_hz": self.frequency_hz.tolist(),
                "seat_level_db": self.seat_level_db.tolist(), "order": self.order, "idle_rpm": self.idle_rpm,
                "rpm_band": list(self.band_rpm), "band": self._band(self.seat_level_db),
@@ -168,10 +194,11 @@ class SweepResult:
             out.update({"variant_db": self.variant_db.tolist(), "delta_db": self.delta_db.tolist(),
                         "variant": self.variant_label, "variant_band": self._band(self.variant_db)})
         if self.runup is not None:
-            out["time_domain"] = self.runup.to_json()
+            out["time_domain"] = self.runup.to_dict()
         return out
 
     def rows(self) -> list[dict]:
+        """``sweep.csv``'s rows: speed, frequency, level (and the variant's level and change)."""
         rows = []
         for k in range(len(self.rpm)):
             r = {"rpm": float(self.rpm[k]), "frequency_hz": float(self.frequency_hz[k]),
@@ -182,15 +209,17 @@ class SweepResult:
         return rows
 
     def table(self) -> str:
+        """The lines ``suv-mj sweep`` prints."""
         b = self._band(self.seat_level_db)
-        lines = [f"seat level vs engine speed, {self.rpm[0]:g}-{self.rpm[-1]:g} rpm ({len(self.rpm)} speeds, "
-                 f"order {self.order:g}: {fixed(self.frequency_hz[0])}-{fixed(self.frequency_hz[-1])} Hz), frequency domain"]
+        lines = [f"seat level vs engine speed, {shortest(self.rpm[0])}-{shortest(self.rpm[-1])} rpm "
+                 f"({len(self.rpm)} speeds, order {shortest(self.order)}: {fixed(self.frequency_hz[0])}-"
+                 f"{fixed(self.frequency_hz[-1])} Hz), frequency domain"]
         k = int(np.argmax(self.seat_level_db))
         lines.append(f"  present: {fixed(self.seat_level_db.min())} to {fixed(self.seat_level_db.max())} dB "
-                     f"(peak at {self.rpm[k]:g} rpm, {fixed(self.frequency_hz[k])} Hz)")
+                     f"(peak at {shortest(self.rpm[k])} rpm, {fixed(self.frequency_hz[k])} Hz)")
         if b["max_db"] is not None:
-            lines.append(f"  band {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm: worst {fixed(b['max_db'])} dB at "
-                         f"{b['worst_rpm']:g} rpm, mean {fixed(b['mean_db'])} dB")
+            lines.append(f"  band {shortest(self.band_rpm[0])}-{shortest(self.band_rpm[1])} rpm: worst "
+                         f"{fixed(b['max_db'])} dB at {shortest(b['worst_rpm'])} rpm, mean {fixed(b['mean_db'])} dB")
         if self.variant_db is not None:
             v = self._band(self.variant_db)
             lines.append(f"  variant ({self.variant_label}): change {signed(self.delta_db.min())} to "
@@ -205,24 +234,25 @@ class SweepResult:
             lines.append(self.runup.table())
         return "\n".join(lines)
 
-    def plot(self):
+    def plot(self, ax=None):
         """Seat level against engine speed (present, variant, run-up), the band shaded and the idle speed marked."""
-        from .plots import _pyplot
+        from ..util.figures import subplots
 
-        plt = _pyplot()
-        fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
-        ax.axvspan(*self.band_rpm, color="0.9", label=f"idle band {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm")
+        fig, ax = subplots(ax, figsize=(8, 4.5), constrained_layout=True)
+        ax.axvspan(*self.band_rpm, color="0.9",
+                   label=f"idle band {shortest(self.band_rpm[0])}-{shortest(self.band_rpm[1])} rpm")
         ax.plot(self.rpm, self.seat_level_db, lw=1.8, label="present (frequency domain)")
         if self.variant_db is not None:
             ax.plot(self.rpm, self.variant_db, lw=1.4, label=f"variant ({self.variant_label})")
         if self.runup is not None:
             r = self.runup
             ax.plot(r.rpm, r.seat_level_db, "k.", ms=2.5,
-                    label=f"MuJoCo run-up, {r.rate_rpm_s:.3g} rpm/s (order tracked)")
+                    label=f"MuJoCo run-up, {significant(r.rate_rpm_s, 3)} rpm/s (order tracked)")
         ax.axvline(self.idle_rpm, color="0.3", ls="--", lw=1)
-        ax.text(self.idle_rpm, ax.get_ylim()[1], f" idle {self.idle_rpm:g} rpm", va="top", ha="left", fontsize=9)
+        ax.text(self.idle_rpm, ax.get_ylim()[1], f" idle {shortest(self.idle_rpm)} rpm", va="top", ha="left",
+                fontsize=9)
         ax.set_xlabel("engine speed (rpm)")
-        ax.set_ylabel(f"seat level, order {self.order:g} (dB re 1 µm/s²)")
+        ax.set_ylabel(f"seat level, order {shortest(self.order)} (dB re 1 µm/s²)")
         ax.set_xlim(self.rpm[0], self.rpm[-1])
         top = ax.secondary_xaxis("top", functions=(lambda r: self.order * r / 60.0, lambda f: 60.0 * f / self.order))
         top.set_xlabel("order frequency (Hz)")
@@ -232,17 +262,16 @@ class SweepResult:
 
     def campbell(self):
         """The Campbell view: seat level over frequency × engine speed, the order line and the modes by id."""
-        from .plots import _pyplot
+        from ..util.figures import subplots
 
-        plt = _pyplot()
-        fig, ax = plt.subplots(figsize=(8, 5.5), constrained_layout=True)
+        fig, ax = subplots(figsize=(8, 5.5), constrained_layout=True)
         # The level a harmonic torque of the gas torque's amplitude would give at each frequency: the
         # background is the same at every speed; the order line picks the level that speed gets.
         r = np.linspace(self.rpm[0], self.rpm[-1], 2)
         img = ax.pcolormesh(r, self.campbell_hz, np.tile(self.campbell_db[:, None], (1, 2)), shading="gouraud",
                             cmap="viridis")
         fig.colorbar(img, ax=ax, label="seat level under a torque of the gas-torque amplitude (dB re 1 µm/s²)")
-        ax.plot(self.rpm, self.frequency_hz, color="w", lw=2.2, label=f"order {self.order:g}")
+        ax.plot(self.rpm, self.frequency_hz, color="w", lw=2.2, label=f"order {shortest(self.order)}")
         for k in (1, 4):
             if k != self.order:
                 ax.plot(self.rpm, k * self.rpm / 60.0, color="w", lw=0.8, ls=":", alpha=0.7)
@@ -267,35 +296,26 @@ class SweepResult:
         ax.legend(loc="upper left", fontsize=8)
         return fig
 
-    def save(self, folder: str | Path) -> list[Path]:
-        """Write ``sweep.csv``, ``sweep.json``, ``sweep.png`` and ``campbell.png`` (and ``runup.csv``) into ``folder``."""
-        import io
+    def save(self, folder) -> Path:
+        """Write ``sweep.csv``, ``sweep.json``, ``sweep.png`` and ``campbell.png`` (and ``runup.csv``) into ``folder``
+        (a path or a run folder, :class:`suv_mj.util.results.Output`). Returns the folder."""
+        from ..util.figures import save_figure
+        from ..util.io import atomic_write_json, atomic_write_text, csv_text
 
-        from ..util.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-        from ..util.io import csv_text
-
-        folder = Path(folder)
-        written = [folder / "sweep.csv", folder / "sweep.json"]
-        atomic_write_text(written[0], csv_text(self.rows()))
-        atomic_write_json(written[1], self.to_json())
-        if self.runup is not None:
-            written.append(folder / "runup.csv")
-            atomic_write_text(written[-1], csv_text(self.runup.rows()))
-        import matplotlib.pyplot as plt
-
-        for name, make in (("sweep.png", self.plot), ("campbell.png", self.campbell)):
-            buf = io.BytesIO()
-            fig = make()
-            fig.savefig(buf, format="png", dpi=110)
-            plt.close(fig)
-            atomic_write_bytes(folder / name, buf.getvalue())
-            written.append(folder / name)
-        return written
+        out = Output(folder)
+        with out as path:
+            atomic_write_text(path / "sweep.csv", csv_text(self.rows()))
+            atomic_write_json(path / "sweep.json", self.to_dict())
+            if self.runup is not None:
+                atomic_write_text(path / "runup.csv", csv_text(self.runup.rows()))
+            for name, make in (("sweep.png", self.plot), ("campbell.png", self.campbell)):
+                save_figure(make(), path / name, dpi=110)
+        return out.target
 
 
 def sweep(model: Model, rpm: Sequence[float] = (650.0, 1100.0), points: int = 451, *, variant: Model | None = None,
-          variant_label: str = "", band: Sequence[float] | None = None, sys: linear.LinearSystem | None = None,
-          variant_sys: linear.LinearSystem | None = None, modes: bool = True) -> SweepResult:
+          variant_label: str = "", band: Sequence[float] | None = None, context: AnalysisContext | None = None,
+          variant_context: AnalysisContext | None = None, modes: bool = True) -> SweepResult:
     """Seat level of ``model`` (and ``variant``) at ``points`` engine speeds evenly spaced over ``rpm``.
 
     Parameters
@@ -312,28 +332,25 @@ def sweep(model: Model, rpm: Sequence[float] = (650.0, 1100.0), points: int = 45
         Names the variant in tables and figures (its overrides).
     band : (low, high), optional
         The idle-speed band (rpm) to mark; default the model's idle speed ± 50 rpm.
-    sys, variant_sys : LinearSystem, optional
-        The linearisations, if already built.
+    context, variant_context : AnalysisContext, optional
+        The analyses of ``model`` and ``variant`` (their linear systems, modes and ids), if already built; a
+        system retargeted to a point (:func:`suv_mj.analyses.points.retarget`) sweeps that point's level.
     modes : bool
         Compute the natural frequencies and mode ids (for the Campbell view and the crossings).
     """
-    from . import modeid
-
     rpm = np.asarray(rpm, dtype=float)
     speeds = np.linspace(rpm[0], rpm[1], int(points)) if rpm.size == 2 else rpm
-    sys = linear.linearize(model) if sys is None else sys
+    ctx = context_of(model, context)
+    sys = ctx.system
     y = seat_levels(model, sys, speeds)
     yv = None
     if variant is not None:
-        variant_sys = linear.linearize(variant) if variant_sys is None else variant_sys
-        yv = seat_levels(variant, variant_sys, speeds)
+        yv = seat_levels(variant, context_of(variant, variant_context).system, speeds)
     named: tuple = ()
     if modes:
-        md = linear.modes(sys)
-        named = tuple(sorted(zip(modeid.identify(model, sys, md), map(float, md.frequency_hz)), key=lambda x: x[1]))
+        named = tuple(sorted(zip(ctx.mode_ids, map(float, ctx.modes.frequency_hz)), key=lambda x: x[1]))
     fc = np.linspace(*CAMPBELL_HZ[:2], CAMPBELL_HZ[2])
-    amp = np.abs(linear.frf(sys, fc)) * gas_torque_amplitude(model.excitation)
-    dbc = 20.0 * np.log10(amp / np.sqrt(2.0) / model.seat.level_reference)
+    dbc = level_db(np.abs(linear.frf(sys, fc)) * gas_torque_amplitude(model.excitation), model.seat.level_reference)
     band = default_band(model) if band is None else (float(band[0]), float(band[1]))
     return SweepResult(speeds, order_frequency(model, speeds), y, yv, variant_label, band, model.excitation.rpm,
                        model.excitation.order, named, fc, dbc)

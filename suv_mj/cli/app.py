@@ -13,7 +13,7 @@ import numpy as np
 __all__ = ["entry", "main"]
 
 from .common import UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
-from ..util.numbers import fixed, signed
+from ..util.numbers import fixed, shortest, signed
 
 
 def _common() -> argparse.ArgumentParser:
@@ -112,7 +112,7 @@ def cmd_idle(args) -> int:
     folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
     result = idle(model, overrides=[f"--{op} {text}" for op, text in args.overrides],
                   progress=None if args.json else _progress)
-    points = cli_lab.point_summary(model, result.context.system, pts, result.run)
+    points = cli_lab.point_summary(model, result.context, pts, result.run)
     from ..recording.record import save_idle_recording
 
     result.save(folder, record=not args.no_record, extra=points, recorder=save_idle_recording)
@@ -163,14 +163,13 @@ def cmd_modes(args) -> int:
     if args.out is not None:  # shapes outside the viewer: mode_export.py says what each file holds
         from ..util.runs import RunFolder
 
-        with RunFolder(args.out) as folder:
-            result.save(folder.path)
-        _progress(f"mode shapes, AutoMAC and figures: {folder.target}")
+        folder = result.save(RunFolder(args.out))
+        _progress(f"mode shapes, AutoMAC and figures: {folder}")
     if uff is not None:
         ctx = result.context
         uff = cli_lab.write_modes_uff(uff, model, ctx.system, ctx.modes, ctx.mode_ids)
     if args.json:
-        out = result.to_json()
+        out = result.to_dict()
         print(json.dumps({"modes": out.pop("modes"), **({"uff": uff} if uff is not None else {}), **out}))
         return 0
     print(result.table())
@@ -193,10 +192,9 @@ def cmd_frf(args) -> int:
     folder = RunFolder(args.out)
     result = frf_run(base, variant if args.overrides else None, points=args.points,
                      variant_label=" ".join(f"--{op} {t}" for op, t in args.overrides))
-    with folder:
-        result.save(folder.path)
-    out = {**result.to_json(), "run_dir": str(folder.target)}
-    out.update(cli_lab.frf_points(result.models, result.systems, pts))
+    result.save(folder)
+    out = {**result.to_dict(), "run_dir": str(folder.target)}
+    out.update(cli_lab.frf_points(result.models, result.contexts, pts))
     if uff is not None:
         out["uff"] = cli_lab.write_frf_uff(uff, result.models, result.systems, pts, result.frequency_hz)
     if args.json:
@@ -364,7 +362,7 @@ def cmd_ods(args) -> int:
     from ..analyses.ods import operating_deflection
 
     result = operating_deflection(_load(args))
-    print(json.dumps(result.to_json()) if args.json else result.table())
+    print(json.dumps(result.to_dict()) if args.json else result.table())
     return 0
 
 
@@ -481,7 +479,7 @@ def cmd_reproduce(args) -> int:
     if args.json:
         print(json.dumps(out))
         return 0
-    print(f"seat level at {out['frequency_hz']:g} Hz: {fixed(out['seat_level_db'])} dB; our optimum "
+    print(f"seat level at {shortest(out['frequency_hz'])} Hz: {fixed(out['seat_level_db'])} dB; our optimum "
           f"{fixed(out['optimum_db'])} dB ({signed(out['optimum_delta_db'])} dB); the paper's optimum in this model "
           f"{fixed(out['paper_optimum_db'])} dB ({signed(out['paper_optimum_delta_db'])} dB)")
     print(f"  report: {path} ({len(rep.figures)} figures{', quick' if rep.quick else ''})")

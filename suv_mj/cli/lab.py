@@ -78,17 +78,17 @@ def points_from(args, model) -> list:
     return [parse_point(t, model) for t in getattr(args, "response_points", None) or []]
 
 
-def point_summary(model, sys_, points, run=None) -> dict:
+def point_summary(model, context, points, run=None) -> dict:
     """``{"points": [...]}`` with each point's frequency-domain level (and time-domain, given an idle ``run``)."""
     if not points:
         return {}
     from ..analyses.points import levels, time_domain_level
 
     rows = []
-    for lv in levels(model, sys_, points):
-        row = lv.to_json()
+    for lv in levels(model, points, context=context):
+        row = lv.to_dict()
         if run is not None:
-            row["time_domain_db"] = time_domain_level(model, sys_, lv.point, run)
+            row["time_domain_db"] = time_domain_level(model, lv.point, run, context=context)
         rows.append(row)
     return {"points": rows}
 
@@ -108,25 +108,24 @@ def whatif_points(base, variant, points) -> dict:
     """Baseline and variant levels at each point (frequency domain): ``{"points": [...]}``."""
     if not points:
         return {}
-    from ..dynamics import linear
     from ..analyses.points import levels
 
-    b = levels(base, linear.linearize(base), points)
-    v = levels(variant, linear.linearize(variant), points)
-    rows = [{**x.to_json(), "variant_db": y.level_db, "delta_db": y.level_db - x.level_db} for x, y in zip(b, v)]
+    b = levels(base, points)
+    v = levels(variant, points)
+    rows = [{**x.to_dict(), "variant_db": y.level_db, "delta_db": y.level_db - x.level_db} for x, y in zip(b, v)]
     return {"points": rows}
 
 
-def frf_points(models: dict, systems: dict, points) -> dict:
+def frf_points(models: dict, contexts: dict, points) -> dict:
     """``frf``'s ``{"points": [...]}``: each point's level in the baseline (and the variant, if any)."""
     if not points:
         return {}
     from ..analyses.points import levels
 
-    base = levels(models["baseline"], systems["baseline"], points)
-    rows = [x.to_json() for x in base]
+    base = levels(models["baseline"], points, context=contexts["baseline"])
+    rows = [x.to_dict() for x in base]
     if "variant" in models:
-        for r, y in zip(rows, levels(models["variant"], systems["variant"], points)):
+        for r, y in zip(rows, levels(models["variant"], points, context=contexts["variant"])):
             r.update(variant_db=y.level_db, delta_db=y.level_db - r["level_db"])
     return {"points": rows}
 

@@ -113,7 +113,7 @@ def cmd_whatif(args) -> int:
             from ..analyses.sweep import band_summary
 
             band = band_summary(base, base.with_overrides(overrides), args.rpm_band)
-            out.update(band.to_json())
+            out.update(band.to_dict())
             band_text = band.table()
         if folder is not None:
             with folder:
@@ -278,7 +278,7 @@ def _run_study(args, module, model, store):
         model, sys=points.retarget(model, ctx.system, target))
     space = study_space(args, ps)  # --vars: the design variables (default Table 4's eight)
     kw = dict(store=store, workers=args.workers, scheduler=args.scheduler, progress=True, ps=ps)
-    extra = {} if target is None else {"objective": target.to_json()}
+    extra = {} if target is None else {"objective": target.to_dict()}
     name = args.study
     if space is not None:
         kw["space"] = space

@@ -62,17 +62,19 @@ def cmd_sweep(args) -> int:
     folder = RunFolder(args.out)
     from ..analyses import sweep as sw
 
-    systems = {}
+    contexts = {}
     if pts:  # the response at the point: the linear systems' output row moved there
         from ..dynamics import linear
         from ..analyses import points
+        from ..analyses.context import AnalysisContext
 
-        systems = {"sys": points.retarget(base, linear.linearize(base), pts[0])}
+        contexts = {"context": AnalysisContext(base, points.retarget(base, linear.linearize(base), pts[0]))}
         if args.overrides:
-            systems["variant_sys"] = points.retarget(variant, linear.linearize(variant), pts[0])
+            contexts["variant_context"] = AnalysisContext(
+                variant, points.retarget(variant, linear.linearize(variant), pts[0]))
     label = " ".join(f"--{op} {t}" for op, t in args.overrides)
     result = sw.sweep(base, rpm, args.points, variant=variant if args.overrides else None, variant_label=label,
-                      band=args.rpm_band, **systems)
+                      band=args.rpm_band, **contexts)
     if args.time_domain:
         from dataclasses import replace
 
@@ -83,12 +85,12 @@ def cmd_sweep(args) -> int:
             print(f"suv-mj: run-up {rpm[0]:g} -> {rpm[1]:g} rpm in {duration:g} s in MuJoCo ...", file=sys.stderr)
         result = replace(result, runup=runup.run_up(variant, rpm, duration))
     with folder:
-        result.save(folder.path)
+        result.save(folder)
         if result.runup is not None and not args.no_record:
             from ..recording.runup_record import record_run_up
 
             record_run_up(variant, result.runup, folder.path / "runup.rrd")
-    out = {**result.to_json(), **({"point": pts[0].to_json()} if pts else {}), "run_dir": str(folder.target)}
+    out = {**result.to_dict(), **({"point": pts[0].to_dict()} if pts else {}), "run_dir": str(folder.target)}
     if args.json:
         print(json.dumps(out))
     else:

@@ -15,9 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import mjcf, spectrum
+from .context import ModelContext
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
-from ..util.numbers import fixed
+from ..util.numbers import fixed, significant
 from ..util.errors import SuvMjError
 
 __all__ = ["BatchLevel", "DivergedError", "HarmonicRun", "batch_levels", "STABLE_STEP", "TimeStepError", "check_time_step", "harmonic_run", "idle", "rollout", "steady_state", "zoh_samples"]
@@ -37,11 +38,15 @@ class TimeStepError(ModelError):
 STABLE_STEP = {"RK4": 0.8 * 2.8, "Euler": 0.8 * 2.0, "implicit": 0.8 * 2.0, "implicitfast": 0.8 * 2.0}
 
 
-def check_time_step(model: Model, sys=None, *, context=None) -> float:
+def _context(model: Model, context: ModelContext | None) -> ModelContext:
+    return ModelContext(model) if context is None else context
+
+
+def check_time_step(model: Model, *, context: ModelContext | None = None) -> float:
     """Refuse a time step the integrator cannot take on this model; return |λ|max·dt.
 
-    ``sys`` (or else ``context.system``, :class:`suv_mj.analyses.context.AnalysisContext`) is the model's linear system;
-    linearised here when neither is given.
+    ``context`` (:class:`suv_mj.analyses.context.AnalysisContext`) supplies the model's linear system; one is
+    built from ``model`` when none is given.
 
     Raises
     ------
@@ -50,16 +55,14 @@ def check_time_step(model: Model, sys=None, *, context=None) -> float:
     """
     from . import linear
 
-    if sys is None:
-        sys = context.system if context is not None else linear.linearize(model)
-    lam = linear.fastest_decay_or_oscillation(sys)
+    lam = linear.fastest_decay_or_oscillation(_context(model, context).system)
     s = model.solver
     dt = 1.0 / (model.excitation.frequency * s.steps_per_period)
     limit = STABLE_STEP[s.integrator]
     if lam * dt > limit:
         need = math.ceil(lam / (limit * model.excitation.frequency))
-        raise TimeStepError(f"solver.steps_per_period: {s.steps_per_period} steps per period (dt = {dt:.3g} s) is "
-                            f"unstable with {s.integrator} for the fastest mode (|λ| = {lam:.4g} rad/s, "
+        raise TimeStepError(f"solver.steps_per_period: {s.steps_per_period} steps per period (dt = {significant(dt, 3)} s) is "
+                            f"unstable with {s.integrator} for the fastest mode (|λ| = {significant(lam, 4)} rad/s, "
                             f"|λ|·dt = {fixed(lam * dt)} > {fixed(limit)}); use at least {need}")
     return lam * dt
 
@@ -231,17 +234,19 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
     )
 
 
-def steady_state(model: Model, amplitude: float, frequency: float | None = None, sys=None):
+def steady_state(model: Model, amplitude: float, frequency: float | None = None, *,
+                 context: ModelContext | None = None):
     """The state (qpos, qvel) at t = 0 of the harmonic response to amplitude·sin(2πft), from the linear path.
 
-    q(t) = Im(q̂ e^{iωt}) with q̂ = (K − ω²M + iωC)⁻¹ B·amplitude, so q(0) = Im q̂ and v(0) = ω Re q̂.
+    q(t) = Im(q̂ e^{iωt}) with q̂ = (K − ω²M + iωC)⁻¹ B·amplitude (:func:`suv_mj.dynamics.linear.steady_state`),
+    so q(0) = Im q̂ and v(0) = ω Re q̂. ``context`` supplies the linear system (built from ``model`` if not given).
     """
     from . import linear
 
-    sys = linear.linearize(model) if sys is None else sys
-    w = 2 * math.pi * (model.excitation.frequency if frequency is None else frequency)
-    q_hat = np.linalg.solve(sys.K - w**2 * sys.M + 1j * w * sys.C, sys.B * amplitude)
-    return q_hat.imag.copy(), w * q_hat.real
+    sys = _context(model, context).system
+    f = model.excitation.frequency if frequency is None else frequency
+    q_hat = linear.steady_state(sys, f, sys.B * amplitude)
+    return q_hat.imag.copy(), 2 * math.pi * f * q_hat.real
 
 
 @dataclass(frozen=True)
@@ -285,7 +290,8 @@ def batch_levels(model: Model, mj_models, systems, amplitude: float, *, window_p
     for i, (mjm, sys) in enumerate(zip(mj_models, systems)):
         data = mujoco.MjData(mjm)
         mujoco.mj_getState(mjm, data, states[i], spec)
-        states[i, 1:1 + nq], states[i, 1 + nq:1 + nq + nv] = steady_state(model, amplitude, sys=sys)
+        states[i, 1:1 + nq], states[i, 1 + nq:1 + nq + nv] = steady_state(
+            model, amplitude, context=ModelContext(model, sys, mjm))
     ctrl = zoh_samples(amplitude, f, dt, 0, 2 * window)
     mujoco.set_mju_user_warning(_quiet_warning)
     datas = [mujoco.MjData(first) for _ in range(2)]
@@ -305,13 +311,13 @@ def batch_levels(model: Model, mj_models, systems, amplitude: float, *, window_p
     return out
 
 
-def idle(model: Model, mj_model=None, *, sys=None, context=None, **kwargs) -> HarmonicRun:
+def idle(model: Model, *, context: ModelContext | None = None, **kwargs) -> HarmonicRun:
     """The idle run: the gas torque (eq. 6, 1 %) on the powertrain pitch at 27.7 Hz, from rest.
 
     The time step is checked against the model's fastest mode first (:func:`check_time_step`). ``context``
-    (:class:`suv_mj.analyses.context.AnalysisContext`) supplies the compiled model and the linear system not given.
+    (:class:`suv_mj.analyses.context.AnalysisContext`, or a variant's) supplies the compiled model that runs and
+    its linear system; one is built from ``model`` when none is given. ``kwargs`` go to :func:`harmonic_run`.
     """
-    check_time_step(model, sys, context=context)
-    if mj_model is None:
-        mj_model = context.mj_model if context is not None else mjcf.compile_model(model)
-    return harmonic_run(model, mj_model, gas_torque_amplitude(model.excitation), **kwargs)
+    ctx = _context(model, context)
+    check_time_step(model, context=ctx)
+    return harmonic_run(model, ctx.mj_model, gas_torque_amplitude(model.excitation), **kwargs)

@@ -168,7 +168,7 @@ class HammerTest:
 
     def to_json(self) -> dict:
         s = self.settings
-        return {"point": self.point.to_json(),
+        return {"point": self.point.to_dict(),
                 "settings": {"contact_s": s.contact_s, "pulse": "half-sine", "peak_force_n": s.peak_force_n,
                              "sample_rate_hz": s.sample_rate, "duration_s": s.duration_s, "hits": s.hits,
                              "noise_relative_rms": s.noise, "seed": s.seed, "window": "rectangular (none)",

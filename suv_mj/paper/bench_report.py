@@ -69,6 +69,7 @@ def fast_path_agreement(model: Model, designs: int = 5, seed: int = 0) -> dict[s
     """
     import copy
 
+    from ..analyses.context import AnalysisContext
     from ..dynamics import linear, mjcf, simulate
     from ..model.excitation import gas_torque_amplitude
     from ..model import DESIGN_VARIABLES
@@ -89,11 +90,12 @@ def fast_path_agreement(model: Model, designs: int = 5, seed: int = 0) -> dict[s
         systems.append(ps.system(dict(zip(DESIGN_VARIABLES, row))))
     amp = gas_torque_amplitude(model.excitation)
     batch = np.array([b.level_db for b in simulate.batch_levels(model, mjms, systems, amp)])
-    rest = np.array([simulate.idle(v, m, sys=s).level_db for v, m, s in zip(variants, mjms, systems)])
-    sys0 = ps.base
+    rest = np.array([simulate.idle(v, context=AnalysisContext(v, s, m)).level_db
+                     for v, m, s in zip(variants, mjms, systems)])
+    ctx0 = AnalysisContext(model, ps.base)
     steady = simulate.harmonic_run(model, mjcf.compile_model(model), amp, min_windows=2, window_periods=4,
-                                   initial=simulate.steady_state(model, amp, sys=sys0)).level_db
-    from_rest = simulate.idle(model, sys=sys0).level_db
+                                   initial=simulate.steady_state(model, amp, context=ctx0)).level_db
+    from_rest = simulate.idle(model, context=ctx0).level_db
     keys = list(FAST_PATH_TOLERANCE_DB)
     return {keys[0]: float(np.max(np.abs(fast - full))), keys[1]: float(np.max(np.abs(batch - rest))),
             keys[2]: float(abs(steady - from_rest))}

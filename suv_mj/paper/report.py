@@ -19,7 +19,6 @@ This module sits above the analyses and the studies; nothing below imports it.
 
 from __future__ import annotations
 
-import io
 import math
 import re
 import tomllib
@@ -36,7 +35,7 @@ from ..analyses import modeid
 from . import tables as paper
 from ..util.io import atomic_write_bytes, atomic_write_text
 from ..model import DEFAULT_MODEL_PATH, DOFS, Model, ModelError, dumps
-from ..util.numbers import MINUS, fixed, signed
+from ..util.numbers import MINUS, fixed, shortest, signed, significant
 from ..util.errors import SuvMjError
 
 __all__ = [
@@ -137,8 +136,8 @@ def _pct(ours: float, ref: float | None, digits: int = 1) -> str:
 
 
 def _g(x: float) -> str:
-    """A number in its shortest form (Python's ``g``): counts, settings, the model's round inputs."""
-    return f"{x:g}"
+    """A number in its shortest form (:func:`suv_mj.util.numbers.shortest`): counts, settings, round inputs."""
+    return shortest(x)
 
 
 def _p(x: float | None) -> str:
@@ -150,7 +149,7 @@ def _array(a) -> str:
     """A (nested) array on one line, 4 significant digits: fits a table cell."""
     a = np.asarray(a, dtype=float)
     if a.ndim == 0:
-        return f"{float(a):.4g}"
+        return significant(float(a), 4)
     return "[" + ", ".join(_array(x) for x in a) + "]"
 
 
@@ -166,8 +165,8 @@ def _bound_within(x: float, steps=(0.001, 0.01, 0.1, 1.0)) -> str:
     """The smallest of ``steps`` that bounds |x|: a statement that round-off cannot change."""
     for s in steps:
         if abs(x) < s:
-            return f"{s:g}" if s >= 1e-3 else f"1e{round(math.log10(s))}"
-    return _g(float(f"{abs(x):.2g}"))
+            return _g(s) if s >= 1e-3 else f"1e{round(math.log10(s))}"
+    return _g(float(significant(abs(x), 2)))
 
 
 def _display(key: str, si: float) -> tuple[float, str]:
@@ -221,12 +220,14 @@ def _lagrange_by_shape(model: Model, sys: linear.LinearSystem, md: linear.Modes)
     """
     from scipy.optimize import linear_sum_assignment
 
+    from ..util.mac import mac as mass_mac
+
     if tuple(sys.dof_names) != linear.dof_names():  # pragma: no cover - structural
         raise ModelError("the MJCF's joints are not in DOFS order: cannot compare mode shapes with eq. 26")
     freq, Q = lagrange.natural_modes(lagrange.assemble(model))
     q13 = Q[[lagrange.COORDINATES.index(d) for d in DOFS]]
     shapes = np.linalg.solve(linear.paper_coordinates(model), q13)
-    mac = modeid.mac(sys.M, md.shapes, shapes)
+    mac = mass_mac(md.shapes, shapes, weight=sys.M)
     rows, cols = linear_sum_assignment(-mac)
     order = np.argsort(rows)
     return freq[cols[order]], mac[rows[order], cols[order]]
@@ -260,12 +261,12 @@ def _errata_evidence(model: Model, ps) -> dict:
 def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], None]) -> _Results:
     from ..dynamics.parametric import ParametricSystem
     from ..studies import added_mass, doe, optimize, parametric, paths
+    from ..analyses.context import AnalysisContext
     from ..analyses.ods import operating_deflection
 
     say("modes: MuJoCo (mjd_transitionFD) and the paper's Lagrange formulation (eq. 26)")
-    sys_ = linear.linearize(model)
-    md = linear.modes(sys_)
-    ids = modeid.identify(model, sys_, md)
+    ctx = AnalysisContext(model)
+    sys_, md, ids = ctx.system, ctx.modes, ctx.mode_ids
     lag_hz, lag_mac = _lagrange_by_shape(model, sys_, md)
     seat_db = linear.seat_level(model, sys_)[0]
     lag_db = lagrange.seat_level(model)[0]
@@ -278,7 +279,7 @@ def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], Non
     say("optimisation in Table 4's box" + ("" if quick else ", confirmed in MuJoCo's time domain"))
     opt = optimize.run(model, confirm=not quick, **kw)
     pth = paths.run(model, optimum=opt, **kw)
-    ods = operating_deflection(model, sys_)
+    ods = operating_deflection(model, context=ctx)
     extra = {}
     if not quick:
         from ..dynamics import simulate
@@ -286,7 +287,7 @@ def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], Non
 
         say("Sobol indices (SALib) and the idle run in MuJoCo's time domain")
         extra["sensitivity"] = sensitivity.run(model, doe_result=d, **kw)
-        extra["idle_run"] = simulate.idle(model, sys=sys_)
+        extra["idle_run"] = simulate.idle(model, context=ctx)
         f = np.linspace(*optimize.FRF_HZ[:2], optimize.FRF_HZ[2])
         extra["frf_hz"] = f
         extra["frf"] = {"MuJoCo (linearised MJCF)": linear.frf(sys_, f),
@@ -740,7 +741,7 @@ def _leaf_values(model: Model) -> dict[str, str]:
         v = node["value"]
         if isinstance(v, str):
             num, _, unit = v.partition(" ")
-            out[key] = f"{float(num):.6g} {unit}".strip()
+            out[key] = f"{significant(float(num), 6)} {unit}".strip()
         else:
             out[key] = f"{_array(v)} {node.get('unit', '')}".strip()
     return out
@@ -791,13 +792,10 @@ def _figure(key: str, title: str, name: str, caption: str) -> Section:
 
 # ------------------------------------------------------------------------------------------ figures
 def _png(fig) -> bytes:
-    import matplotlib.pyplot as plt
+    from ..util.figures import to_png
 
-    buf = io.BytesIO()
     # No software/date metadata: the same numbers give the same bytes, so git sees no change.
-    fig.savefig(buf, format="png", dpi=FIGURE_DPI, metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
+    return to_png(fig, FIGURE_DPI, metadata={"Software": None})
 
 
 def _figures(r: _Results) -> dict[str, bytes]:

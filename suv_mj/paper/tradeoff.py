@@ -356,6 +356,7 @@ def _summary(model: Model, calib: Calibration) -> dict[str, str]:
 def _studies_summary(model: Model) -> dict[str, str]:
     """Our optimum, the sensitivity ranking and the ODS of ``model``: the blind predictions the two calibrations
     make differently (the paper's own ranking and ODS are not targets)."""
+    from ..analyses.context import AnalysisContext
     from ..analyses.ods import operating_deflection
     from ..dynamics.parametric import ParametricSystem
     from ..studies import doe, optimize
@@ -364,7 +365,7 @@ def _studies_summary(model: Model) -> dict[str, str]:
     o = optimize.run(model, confirm=False, progress=False, ps=ps)
     anova = doe.run(model, progress=False, ps=ps).factorial_anova
     top = sorted(zip(anova.factors, anova.share_percent), key=lambda t: -t[1])[:3]
-    ods = operating_deflection(model, ps.system())
+    ods = operating_deflection(model, context=AnalysisContext(model, ps.system()))
     parts = ("powertrain", "radiator", "intercooler")
     moving = max(parts, key=lambda b: ods.bodies[b].peak_amplitude_m)
     floor = ods.bodies["floor"]

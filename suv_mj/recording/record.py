@@ -19,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dynamics import linear, mjcf, spectrum
-from ..analyses import modeid, ods
+from ..dynamics import linear, spectrum
+from ..analyses import ods
+from ..analyses.context import AnalysisContext, context_of
 from ..model import BODY_NAMES, Model
 from ..dynamics.simulate import HarmonicRun
-from ..util.numbers import fixed
+from ..util.numbers import fixed, shortest, signed, significant
 from ..util.errors import SuvMjError
 
 __all__ = ["save_idle_recording", "DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "MODE_TIMELINE", "PHASE_FPS", "PHASE_FRAMES",
@@ -111,17 +112,19 @@ def connector_anchors(model: Model) -> tuple[np.ndarray, tuple[tuple[str, str], 
     return np.array(pts, float), tuple(owners)
 
 
-def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, mj_model=None) -> Scene:
+def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
+                     context: AnalysisContext | None = None) -> Scene:
     """Body poses, connector end points and the seat for each row of ``qpos`` (m, rad), magnified about rest.
 
     MuJoCo's own forward kinematics (``mj_kinematics``) places every body and site; the magnification is
     applied afterwards, so the scene is the true (µm) motion scaled up, not a linearisation of it. Each
     connector is drawn between its :func:`connector_anchors`, each end carried by its own body.
-    ``mj_model`` (compiled from ``model``) saves a compile when several scenes are built.
+    ``context`` (``model``'s analyses) supplies the compiled model, which saves a compile when several scenes are
+    built.
     """
     import mujoco
 
-    mjm = mjcf.compile_model(model) if mj_model is None else mj_model
+    mjm = context_of(model, context).mj_model
     data = mujoco.MjData(mjm)
     names = tuple(f"{c.key}.{i}" for c in model.connectors for i in range(c.count))
     kinds = tuple(c.kind for c in model.connectors for _ in range(c.count))
@@ -253,11 +256,11 @@ def _mode_table(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) -
     lines = [f"{'mode':18s} {'Hz':>6s} {'zeta':>6s} {'paper':>6s} {'|share|':>7s} {'phase':>6s}"]
     for k in np.argsort(md.frequency_hz):
         paper = TABLE3.get(ids[k], (None, None))[0]
-        lines.append(f"{ids[k]:18s} {md.frequency_hz[k]:6.2f} {md.damping_ratio[k]:6.3f} "
-                     f"{'' if paper is None else f'{fixed(paper, 1)}':>6s} {100 * abs(contrib[k]) / total:6.1f}% "
-                     f"{np.degrees(np.angle(contrib[k] / contrib.sum())):+5.0f}°")
-    lines += ["", f"share: complex contribution to the seat response at",
-              f"{f:g} Hz, relative to the total; the terms partly cancel,",
+        lines.append(f"{ids[k]:18s} {fixed(md.frequency_hz[k]):>6s} {fixed(md.damping_ratio[k], 3):>6s} "
+                     f"{'' if paper is None else f'{fixed(paper, 1)}':>6s} {fixed(100 * abs(contrib[k]) / total, 1):>6s}% "
+                     f"{signed(np.degrees(np.angle(contrib[k] / contrib.sum())), 0):>5s}°")
+    lines += ["", "share: complex contribution to the seat response at",
+              f"{shortest(f)} Hz, relative to the total; the terms partly cancel,",
               "so the |share| column adds up to more than 100 %.",
               "Hz: undamped (eq. 26); paper: Table 3, simulated."]
     return "\n".join(lines)
@@ -303,9 +306,9 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
     on_modes = active is not None and active != "/vehicle"
     eye = {"eye_controls": _camera(model)} if model is not None else {}
     scenes = rrb.Tabs(
-        rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion x{magnification:g}, timeline {TIMELINE})",
+        rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion x{shortest(magnification)}, timeline {TIMELINE})",
                           **eye),
-        rrb.Spatial3DView(origin="/ods", name=f"ODS {frequency_hz:g} Hz (x{fixed(ods_magnification, 0)}, "
+        rrb.Spatial3DView(origin="/ods", name=f"ODS {shortest(frequency_hz)} Hz (x{fixed(ods_magnification, 0)}, "
                                               f"timeline {MODE_TIMELINE})", **eye),
         *[rrb.Spatial3DView(origin=path, name=f"{name} (timeline {MODE_TIMELINE})", **eye) for path, name in modes],
         active_tab=tabs.index(active) if active else 0, name="3D")
@@ -323,7 +326,7 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
                            plot_legend=rrb.PlotLegend("RightTop"),
                            **({"axis_y": rrb.ScalarAxis(range=force_range)} if force_range else {})),
         rrb.Spatial2DView(origin="/spectrum", name=f"Seat spectrum, last window (dB re 1 µm/s² rms, Hz); idle "
-                                                   f"{frequency_hz:g} Hz in red",
+                                                   f"{shortest(frequency_hz)} Hz in red",
                           visual_bounds=rrb.VisualBounds2D(x_range=[-14.0, SPECTRUM_MAX_HZ + 6],
                                                            y_range=[-_SPECTRUM_SCALE * SPECTRUM_RANGE_DB - 9, 7.0])),
     )
@@ -346,11 +349,11 @@ def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, referenc
     """
     import rerun as rr
 
-    level = np.array([spectrum.level_db(max(a, 1e-300), reference) for a in amplitude])  # rms, as the seat level
+    level = spectrum.level_db(np.maximum(amplitude, 1e-300), reference)  # rms, as the seat level
     top = 10 * np.ceil(level.max() / 10)
     floor = top - SPECTRUM_RANGE_DB
     y = -_SPECTRUM_SCALE * (np.clip(level, floor, None) - floor)
-    unit = f"dB re {reference * 1e6:g} µm/s² (rms)"
+    unit = f"dB re {shortest(reference * 1e6)} µm/s² (rms)"
     grey, h = [150, 150, 150], _SPECTRUM_SCALE * SPECTRUM_RANGE_DB
     rec.log("spectrum/seat_accel_z", rr.LineStrips2D([np.column_stack([frequency_hz, y])], colors=[[90, 140, 230]],
                                                      radii=[-1.5], labels=["seat z (dB)"]),
@@ -359,7 +362,7 @@ def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, referenc
     rec.log("spectrum/idle_frequency", rr.LineStrips2D([[[idle_hz, 0.0], [idle_hz, -h]]], colors=[[230, 20, 20]],
                                                        radii=[-1.5]),
             rr.Points2D([[idle_hz, y[idle]]], colors=[[230, 20, 20]], radii=[-4.0],
-                        labels=[f"idle {idle_hz:g} Hz: {fixed(level[idle], 1)} dB"], show_labels=True),
+                        labels=[f"idle {shortest(idle_hz)} Hz: {fixed(level[idle], 1)} dB"], show_labels=True),
             rr.AnyValues(frequency_hz=[float(frequency_hz[idle])], level_db=[float(level[idle])], unit=unit),
             static=True)
     xt = np.arange(0, SPECTRUM_MAX_HZ + 1, 20)
@@ -372,7 +375,8 @@ def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, referenc
     rec.log("spectrum/axes/labels", rr.Points2D(
         [[x, 3.0] for x in xt] + [[-7.0, -_SPECTRUM_SCALE * (v - floor)] for v in yt],
         radii=[0.01], colors=[grey],
-        labels=[f"{x:g}" for x in xt[:-1]] + [f"{xt[-1]:g} Hz"] + [f"{v:g}" for v in yt], show_labels=True),
+        labels=[shortest(x) for x in xt[:-1]] + [f"{shortest(xt[-1])} Hz"] + [shortest(v) for v in yt],
+        show_labels=True),
         static=True)
     rec.log("spectrum/axes/unit", rr.Points2D([[-7.0, -h - 4.0]], radii=[0.01], colors=[grey], labels=["dB"],
                                               show_labels=True), static=True)
@@ -419,7 +423,7 @@ def save_idle_recording(result, folder: str | Path) -> Path:
 
 
 def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnification: float = 2000.0,
-               frame_stride: int = 4, system: linear.LinearSystem | None = None, context=None) -> Path:
+               frame_stride: int = 4, context: AnalysisContext | None = None) -> Path:
     """Write ``run`` as a Rerun recording at ``path`` (atomically), with its blueprint.
 
     Parameters
@@ -434,30 +438,24 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
         Factor applied to displacements and rotations in the 3D scene of the run (stated in the recording).
     frame_stride : int
         Log every n-th step in the 3D scene (the signals are logged at every step).
-    system : LinearSystem, optional
-        :func:`suv_mj.dynamics.linear.linearize` of ``model``, for the path forces, modes and ODS (computed if not given).
     context : AnalysisContext, optional
-        :class:`suv_mj.analyses.context.AnalysisContext` of ``model``: its compiled model, linear system, modes and ids
-        are used instead of building them here.
+        :class:`suv_mj.analyses.context.AnalysisContext` of ``model``: its compiled model, linear system (the path
+        forces, modes and ODS), modes and ids; built here when not given.
     """
     import rerun as rr
 
-    if system is None:
-        system = context.system if context is not None else linear.linearize(model)
-    sys_ = system
-    mjm = context.mj_model if context is not None else mjcf.compile_model(model)
+    ctx = context_of(model, context)
+    sys_, mjm = ctx.system, ctx.mj_model
     path = Path(path)
     f = run.frequency_hz
     window = model.solver.window_periods * model.solver.steps_per_period
 
     # Modes and ODS first: their names and scale factors go into the blueprint and the info text.
-    same = context is not None and context.system is sys_  # the context's modes belong to this system
-    md = context.modes if same else linear.modes(sys_)
-    ids = context.mode_ids if same else modeid.identify(model, sys_, md)
+    md, ids = ctx.modes, ctx.mode_ids
     jac = np.stack([ods.point_jacobian(model, sys_, b, p) for b in BODY_NAMES
                     for p in model.bodies[b].measurement_points])  # (points, 3, 13)
     theta = 2 * np.pi * np.arange(PHASE_FRAMES) / PHASE_FRAMES
-    deflection = ods.operating_deflection(model, sys_, frequency_hz=f)
+    deflection = ods.operating_deflection(model, frequency_hz=f, context=ctx)
     peak_ods = max(b.peak_amplitude_m for b in deflection.bodies.values())
     ods_mag = DISPLAY_AMPLITUDE / peak_ods
     order = np.argsort(md.frequency_hz)
@@ -474,14 +472,16 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
                                                  seat_level_db=run.level_db, model_digest=model.digest))
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("info", rr.TextDocument(
-            f"# suv-mj idle run at {f:g} Hz\n\n"
-            f"- **3D motion magnified x{magnification:g}** (`vehicle`, timeline `{TIMELINE}`: one frame every "
-            f"{frame_stride} of the {len(run.time)} steps of {run.dt * 1e3:.3g} ms; signals at every step).\n"
-            f"- Seat level {fixed(run.level_db)} dB re {model.seat.level_reference:g} m/s² ({run.message}).\n"
-            f"- ODS at {f:g} Hz (`ods`): linear steady state under the same gas torque, magnified "
-            f"x{ods_mag:.4g} (largest point {peak_ods * 1e6:.3g} µm → {DISPLAY_AMPLITUDE * 1e3:g} mm); "
-            f"modes (`modes/<id>`) scaled to {DISPLAY_AMPLITUDE * 1e3:g} mm. Both animate one cycle on the "
-            f"`{MODE_TIMELINE}` timeline (one cycle in {MODE_CYCLE_S:g} s): pick it in the time panel at the "
+            f"# suv-mj idle run at {shortest(f)} Hz\n\n"
+            f"- **3D motion magnified x{shortest(magnification)}** (`vehicle`, timeline `{TIMELINE}`: one frame every "
+            f"{frame_stride} of the {len(run.time)} steps of {significant(run.dt * 1e3, 3)} ms; signals at every "
+            f"step).\n"
+            f"- Seat level {fixed(run.level_db)} dB re {shortest(model.seat.level_reference)} m/s² ({run.message}).\n"
+            f"- ODS at {shortest(f)} Hz (`ods`): linear steady state under the same gas torque, magnified "
+            f"x{significant(ods_mag, 4)} (largest point {significant(peak_ods * 1e6, 3)} µm → "
+            f"{shortest(DISPLAY_AMPLITUDE * 1e3)} mm); modes (`modes/<id>`) scaled to {shortest(DISPLAY_AMPLITUDE * 1e3)} "
+            f"mm. Both animate one cycle on the "
+            f"`{MODE_TIMELINE}` timeline (one cycle in {shortest(MODE_CYCLE_S)} s): pick it in the time panel at the "
             f"bottom and press play.\n"
             f"- Connectors: orange mounts, green bushings, blue hoses, purple suspension.\n"
             f"- Forces: vertical force (N, +up) each path carries into the floor.\n"
@@ -509,7 +509,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
         _log_spectrum(rec, spec.frequency_hz[band], spec.amplitude[band], model.seat.level_reference, f)
 
         frames = slice(None, None, frame_stride)
-        _log_scene(rec, "vehicle", model, scene_kinematics(model, run.qpos[frames], magnification, mjm),
+        _log_scene(rec, "vehicle", model, scene_kinematics(model, run.qpos[frames], magnification, context=ctx),
                    [rr.TimeColumn(TIMELINE, duration=t[frames])], mjm, labels=True,
                    extra=[rr.AnyValues(magnification=magnification, frame_stride=frame_stride)])
 
@@ -526,10 +526,10 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             values = rr.AnyValues(mode_id=ids[k], frequency_hz=float(md.frequency_hz[k]),
                                   damping_ratio=float(md.damping_ratio[k]),
                                   name=f"{ids[k]} {fixed(md.frequency_hz[k])} Hz", display_amplitude_m=DISPLAY_AMPLITUDE)
-            _log_scene(rec, f"modes/{ids[k]}", model, scene_kinematics(model, q, DISPLAY_AMPLITUDE / tiny, mjm), phase,
-                       mjm, labels=False, extra=[values])
+            _log_scene(rec, f"modes/{ids[k]}", model, scene_kinematics(model, q, DISPLAY_AMPLITUDE / tiny, context=ctx),
+                       phase, mjm, labels=False, extra=[values])
         q = np.real(np.outer(np.exp(1j * theta), deflection.response))
-        _log_scene(rec, "ods", model, scene_kinematics(model, q, ods_mag, mjm), phase, mjm, labels=False,
+        _log_scene(rec, "ods", model, scene_kinematics(model, q, ods_mag, context=ctx), phase, mjm, labels=False,
                    extra=[rr.AnyValues(frequency_hz=f, magnification=ods_mag, peak_amplitude_m=peak_ods)])
     return path
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..model import BODY_NAMES, Model
 from ..analyses.runup import RunUp
-from ..util.numbers import fixed
+from ..util.numbers import fixed, shortest, significant
 
 __all__ = ["RPM_TIMELINE", "record_run_up"]
 
@@ -50,7 +50,7 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
     path = Path(path)
     bp = rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="/vehicle", name=f"Run-up (motion x{magnification:g})",
+            rrb.Spatial3DView(origin="/vehicle", name=f"Run-up (motion x{shortest(magnification)})",
                               eye_controls=_camera(model)),
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="/levels", name="Seat order level (dB re 1 µm/s²): tracked vs frequency domain"),
@@ -64,15 +64,15 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
         rec.save(tmp, default_blueprint=bp)
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("info", rr.TextDocument(
-            f"# suv-mj run-up {run.rpm_range[0]:g} → {run.rpm_range[1]:g} rpm in {run.duration:g} s "
-            f"({run.rate_rpm_s:.3g} rpm/s)\n\n"
+            f"# suv-mj run-up {shortest(run.rpm_range[0])} → {shortest(run.rpm_range[1])} rpm in "
+            f"{shortest(run.duration)} s ({significant(run.rate_rpm_s, 3)} rpm/s)\n\n"
             f"- Timelines: `sim_time` and `rpm` (engine speed, rounded to 1 rpm): pick `rpm` to see the levels "
             f"against engine speed.\n"
             f"- `levels/tracked`: the seat's order level tracked by the TVDFT ({run.cycles}-cycle Hann window "
             f"following the phase); `levels/frequency_domain`: the exact steady-state level at the same speed. "
             f"Largest difference {fixed(run.max_error_db)} dB.\n"
-            f"- **3D motion magnified x{magnification:g}**, one frame every {frame_stride} steps of "
-            f"{run.dt * 1e3:.3g} ms.\n- Model digest {model.digest[:16]}.", media_type="text/markdown"), static=True)
+            f"- **3D motion magnified x{shortest(magnification)}**, one frame every {frame_stride} steps of "
+            f"{significant(run.dt * 1e3, 3)} ms.\n- Model digest {model.digest[:16]}.", media_type="text/markdown"), static=True)
         for name, colour in (("tracked", [220, 40, 40]), ("frequency_domain", [40, 90, 200])):
             rec.log(f"levels/{name}", rr.SeriesLines(names=[name.replace("_", " ")], colors=[colour]), static=True)
         idx = _times(rr, run.time, run.rpm)

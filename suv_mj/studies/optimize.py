@@ -20,6 +20,7 @@ import numpy as np
 from ..dynamics import linear, mjcf, simulate
 from ..paper import tables as paper
 from ..analyses import points
+from ..analyses.context import AnalysisContext
 from ..model import DESIGN_VARIABLES, Model
 from ..dynamics.parametric import ParametricSystem
 from ._common import evaluator
@@ -351,9 +352,10 @@ def run(
             variant = variant_model(model, designs[name])
             mjcf.patch_model(mjm, variant)
             if probe is None:
-                td[name] = simulate.idle(variant, mjm, sys=ps.system(designs[name])).level_db
+                td[name] = simulate.idle(variant, context=AnalysisContext(variant, ps.system(designs[name]), mjm)).level_db
             else:
-                td[name] = points.run_level(variant, simulate.idle(variant, mjm), probe[2])
+                td[name] = points.run_level(variant, simulate.idle(variant, context=AnalysisContext(variant, None, mjm)),
+                                            probe[2])
     else:
         td = {"optimum": float("nan"), "paper": float("nan")}
     return OptimizeResult(

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..dynamics import linear, mjcf, simulate
 from ..analyses import modeid
+from ..analyses.context import AnalysisContext
 from ..model.excitation import gas_torque_amplitude
 from ..util.io import read_text
 from ..dynamics.spectrum import reference_text
@@ -119,14 +120,12 @@ class _Baseline:
     """What every case of a batch shares: the baseline's fast path, modes, time-domain run and compiled model."""
 
     def __init__(self, model: Model, ps: ParametricSystem | None = None, context=None, *, from_rest: bool = True):
-        from ..analyses.context import AnalysisContext
-
         ctx = AnalysisContext(model, None if ps is None else ps.base) if context is None else context
         self.model = model
         self.ps = ctx.parametric if ps is None else ps
         self.mj = ctx.mj_model  # patched per case and restored: one compile per baseline
         if from_rest:
-            self.td_db = simulate.idle(model, self.mj, sys=self.ps.base).level_db
+            self.td_db = simulate.idle(model, context=AnalysisContext(model, self.ps.base, self.mj)).level_db
         else:
             self.td_db = _steady_level(model, self.mj, self.ps.base).level_db
         self.fd_db, _ = linear.seat_level(model, self.ps.base)
@@ -190,7 +189,7 @@ def _steady_level(model: Model, mj_model, sys_: linear.LinearSystem) -> simulate
     MuJoCo still integrates the dynamics: a start that is not MuJoCo's harmonic solution (a linearisation that
     disagrees with it) leaves a transient, the two windows then differ and the run is redone from rest.
     """
-    simulate.check_time_step(model, sys_)
+    simulate.check_time_step(model, context=AnalysisContext(model, sys_))
     return simulate.batch_levels(model, [mj_model], [sys_], gas_torque_amplitude(model.excitation))[0]
 
 
@@ -200,7 +199,7 @@ def _evaluate(base: _Baseline, case: Case, td: simulate.BatchLevel | None = None
     the case runs from its linear steady state (:func:`_steady_level`)."""
     variant, sys_, mjm, changed, fast = _prepare(base, case, shared=td is None)
     if td is None and from_rest:
-        run = simulate.idle(variant, mjm, sys=sys_)
+        run = simulate.idle(variant, context=AnalysisContext(variant, sys_, mjm))
         td = simulate.BatchLevel(run.level_db, run.amplitude, run.converged)
     elif td is None:
         td = _steady_level(variant, mjm, sys_)
