@@ -60,7 +60,7 @@ def test_mujoco_numpy_and_constrained_formulation_agree(shipped):
 
 def test_time_domain_matches_frequency_domain(shipped):
     name, model, sys = shipped
-    run = simulate.idle(model, sys=sys)
+    run = simulate.idle(model)
     assert run.converged, run.message
     assert abs(run.level_db - linear.seat_level(model, sys)[0]) < 0.05, name
 
