@@ -155,3 +155,58 @@ def assert_lines_in_document(lines, document: str, what: str, fix: str = "") -> 
     have = document.splitlines()
     missing = [line for line in lines if not any(not document_differences(line, h) for h in have)]
     assert not missing, f"{what} is out of date{': ' + fix if fix else ''}\nmissing: " + "\n".join(missing)
+
+
+def refused(capsys, argv, *needles, where: Path | None = None) -> str:
+    """Run ``suv-mj argv`` in-process: exit 2, one stderr line naming every needle, no traceback, and nothing
+    created, changed or removed in ``where`` (default the working folder) or in what the user owns."""
+    from suv_mj.cli import app as cli
+
+    where = Path.cwd() if where is None else where
+    before, owned = tree_digest(where), owned_tree()
+    code = cli.main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith("suv-mj: error:") and len(err.strip().splitlines()) == 1, err
+    assert "Traceback" not in err
+    for n in needles:
+        assert n in err, (n, err)
+    assert tree_digest(where) == before, "a file was created, changed or removed"
+    assert owned_tree() == owned, "models/, reports/, README.md or the package source changed"
+    return err
+
+
+def no_work(monkeypatch):
+    """Make any computation fail loudly: a refusal must come before the work starts."""
+    from suv_mj.dynamics import linear, simulate
+
+    def boom(*a, **k):
+        raise AssertionError("the command computed before refusing its output")
+
+    monkeypatch.setattr(linear, "linearize", boom)
+    monkeypatch.setattr(simulate, "idle", boom)
+
+
+class held_elsewhere:
+    """Context manager: another process holds the run lock of ``target`` (:class:`suv_mj.util.runs.RunLock`)
+    until the block ends; ``as`` gives its pid. The other process releases the lock cleanly (no lock file left)."""
+
+    _CODE = ("import sys\nfrom suv_mj.util.runs import RunLock\n"
+             "with RunLock(sys.argv[1], sys.argv[2]):\n    print('held', flush=True)\n    sys.stdin.read()\n")
+
+    def __init__(self, target: Path, option: str = "--out"):
+        self.args = (str(target), option)
+
+    def __enter__(self) -> int:
+        import subprocess
+        import sys
+
+        self.proc = subprocess.Popen([sys.executable, "-c", self._CODE, *self.args], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True)
+        assert self.proc.stdout.readline().strip() == "held"
+        return self.proc.pid
+
+    def __exit__(self, *exc) -> None:
+        self.proc.stdin.close()
+        self.proc.wait(timeout=60)
+        self.proc.stdout.close()

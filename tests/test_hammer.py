@@ -55,7 +55,7 @@ def test_modes_identified_from_the_seat_hit(seat_test):
     for i in ("floor.bounce", "powertrain.bounce", "powertrain.pitch", "floor.bending"):
         assert abs(by_id[i].damping_ratio / by_id[i].model_damping_ratio - 1) < 0.05, by_id[i]
     assert all(m.status == "not excited at the hammer point" for m in seat_test.modes if not m.excited)
-    out = seat_test.to_json()
+    out = seat_test.to_dict()
     assert {"frequency_hz", "damping_ratio", "matched_id", "model_frequency_hz", "mac"} <= set(out["modes"][0])
     assert json.loads(json.dumps(out)) == out
 
@@ -90,8 +90,10 @@ def test_hammer_cli(tmp_path, capsys):
     res = json.loads(capsys.readouterr().out)
     assert res["uff"] == str(dest) and res["settings"]["contact_s"] == pytest.approx(3e-3)
     assert sorted(p.name for p in out.iterdir()) == ["hammer.json", "hammer.png", "hammer.txt", "hammer_frf.csv"]
-    frfs = uff.read(dest).functions
-    assert len(frfs) == res["channels"] and frfs[0].ref == frfs[0].rsp  # the driving point first
+    content = uff.read(dest)
+    frfs = content.functions  # the channels the structure cannot move (x on the radiator) are zero: left out
+    assert len(frfs) + len(content.dropped) == res["channels"] and frfs[0].ref == frfs[0].rsp  # driving point first
+    assert 0 < len(content.dropped) < len(frfs)
     assert cli.main(["hammer", "--hits", "1", "--out", str(tmp_path / "again"), "--uff", str(dest)]) == 2
     assert cli.main(["hammer", "--contact", "0.1", "--out", str(tmp_path / "x")]) == 2
     assert cli.main(["hammer", "--at", "radiator:9,9,9", "--out", str(tmp_path / "y")]) == 2

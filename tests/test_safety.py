@@ -8,7 +8,6 @@ byte-for-byte what they were.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import socket
@@ -17,12 +16,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import owned_tree, tree_digest
+from helpers import held_elsewhere, no_work, owned_tree, refused, tree_digest
 from suv_mj.cli import app as cli
 from suv_mj.util import io
 from suv_mj.dynamics import linear, simulate
 from suv_mj.model import DEFAULT_MODEL_PATH, ModelError, Override, load, loads, parse_override
-from suv_mj.util.runs import RunLock
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = DEFAULT_MODEL_PATH.read_text()
@@ -38,37 +36,11 @@ def work(tmp_path, monkeypatch):
     return tmp_path
 
 
-def refused(capsys, argv, *needles, where: Path | None = None) -> str:
-    """Run ``suv-mj argv``: exit 2, one stderr line naming every needle, nothing changed anywhere."""
-    where = Path.cwd() if where is None else where
-    before, owned = _tree(where), _owned()
-    code = cli.main([str(a) for a in argv])
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert err.startswith("suv-mj: error:") and len(err.strip().splitlines()) == 1, err
-    assert "Traceback" not in err
-    for n in needles:
-        assert n in err, (n, err)
-    assert _tree(where) == before, "a file was created, changed or removed"
-    assert _owned() == owned, "models/, reports/, README.md or the package source changed"
-    return err
-
-
 def variant(tmp: Path, old: str, new: str, name: str = "variant.toml") -> Path:
     assert old in SHIPPED, old
     p = tmp / name
     p.write_text(SHIPPED.replace(old, new, 1))
     return p
-
-
-def no_work(monkeypatch):
-    """Make any computation fail loudly: a refusal must come before the work starts."""
-
-    def boom(*a, **k):
-        raise AssertionError("the command computed before refusing its output")
-
-    monkeypatch.setattr(linear, "linearize", boom)
-    monkeypatch.setattr(simulate, "idle", boom)
 
 
 # ------------------------------------------------------------------------- 1. export-mjcf never clobbers
@@ -355,8 +327,8 @@ def test_15_unknown_decision_is_refused(work, capsys):
 def test_16_second_run_of_a_running_study_is_refused(work, capsys, monkeypatch):
     target = work / "study"
     no_work(monkeypatch)
-    with RunLock(target):
-        refused(capsys, ["study", "added-mass", "--out", target], "--out", "is running", str(os.getpid()))
+    with held_elsewhere(target) as pid:
+        refused(capsys, ["study", "added-mass", "--out", target], "--out", "is running", str(pid))
         refused(capsys, ["study", "added-mass", "--out", target, "--resume"], "is running")
     assert not (work / ".study.lock").exists() and not (work / ".study.store").exists()
 

@@ -20,7 +20,7 @@ from ..model import Model, ModelError
 from ..dynamics.spectrum import level_db
 from ..util.numbers import fixed
 
-__all__ = ["BOX_TOLERANCE", "Point", "PointLevel", "box_distance", "box_tolerance", "levels", "parse_point", "retarget", "row",
+__all__ = ["BOX_TOLERANCE", "DIRECTION_LENGTH", "Point", "PointLevel", "box_distance", "box_tolerance", "levels", "parse_point", "retarget", "row",
            "run_level", "seat_point", "time_domain_level"]
 
 #: How far (m) outside its body's box a point may always lie. The boxes are for display (edges ``size`` about the
@@ -28,6 +28,9 @@ __all__ = ["BOX_TOLERANCE", "Point", "PointLevel", "box_distance", "box_toleranc
 #: them, so a point may also lie up to half the box's largest edge outside: a gross check (the wrong body, a
 #: typing error of metres), not a surface test.
 BOX_TOLERANCE = 0.10
+#: Lengths a ``dx,dy,dz`` direction may have: it is normalised, so its scale means nothing, and beyond these its
+#: length overflows or underflows (1e308,1e308,0 would become the zero vector and a level of −inf dB).
+DIRECTION_LENGTH = (1e-6, 1e6)
 _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
 
@@ -102,10 +105,15 @@ def parse_point(text: str, model: Model, *, option: str = "--point") -> Point:
             d = np.zeros(0)
         if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) == 0:
             raise ModelError(f"{option} {text}: the direction must be x, y, z or a non-zero vector dx,dy,dz")
-        d = d / np.linalg.norm(d)
+        length = float(np.linalg.norm(d))
+        if not DIRECTION_LENGTH[0] <= length <= DIRECTION_LENGTH[1]:  # 1e308,1e308,0 overflows to a zero vector
+            raise ModelError(f"{option} {text}: the direction vector's length must lie between "
+                             f"{DIRECTION_LENGTH[0]:g} and {DIRECTION_LENGTH[1]:g} (it is normalised)")
+        d = d / length
     gap, limit = box_distance(model, body, pos), box_tolerance(model, body)
-    if gap > limit:
-        raise ModelError(f"{option} {text}: the point is {fixed(gap, 3)} m outside the {body} box "
+    if not gap <= limit:  # a gap that overflows (1e308 m) is refused as well
+        far = f"{fixed(gap, 3)} m" if math.isfinite(gap) else "far"
+        raise ModelError(f"{option} {text}: the point is {far} outside the {body} box "
                          f"(at most {fixed(limit)} m): is it on that body?")
     return Point(body, pos, d, text)
 

@@ -24,12 +24,14 @@ import numpy as np
 
 from ..dynamics import linear, mjcf, simulate
 from ..model.excitation import gas_torque_amplitude
-from ..model import Model
+from ..model import MAX_TIME_STEPS, Model
 from ..model.speed import default_band
-from ..util.numbers import fixed
+from ..util.errors import SuvMjError
+from ..util.numbers import fixed, significant
 
-__all__ = ["RECOMMENDED_RATE_RPM_S", "TRACK_CYCLES", "RateStudy", "RunUp", "chirp_phase", "rate_study",
-           "run_up", "track_order"]
+__all__ = ["MAX_DURATION_S", "MIN_DURATION_S", "MIN_TRACK_CYCLES", "RECOMMENDED_RATE_RPM_S", "TRACK_CYCLES",
+           "RateStudy", "RunUp", "RunUpError", "RunUpPlan", "chirp_phase", "plan_run_up", "rate_study", "run_up",
+           "track_order"]
 
 #: Order cycles per TVDFT window: at 27.7 Hz, 0.58 s. Fewer lets the free response at nearby natural
 #: frequencies (25.2 and 28.0 Hz) leak into the order; more smears the level over more speed.
@@ -37,6 +39,90 @@ TRACK_CYCLES = 16
 #: The sweep rate (rpm/s) recommended for a run-up that reproduces the frequency-domain curve within 0.5 dB
 #: over the whole 650-1100 rpm range; chosen from ``scripts/runup_rates.py`` (README, "The idle-speed band").
 RECOMMENDED_RATE_RPM_S = 10.0
+#: The run-up's length (s), whether given (``--duration``) or derived from the speed range at the recommended
+#: rate: the same bounds for both.
+MIN_DURATION_S, MAX_DURATION_S = 0.5, 600.0
+#: The shortest TVDFT window (order cycles): a run-up too short for :data:`TRACK_CYCLES` twice over tracks with
+#: half its cycles, down to this.
+MIN_TRACK_CYCLES = 4
+#: The chunk of steps simulated at a time: the rollout's full states live for one chunk only.
+CHUNK_STEPS = 50_000
+#: For the estimate before a run-up starts: steps per second of MuJoCo's RK4 rollout of this model on this
+#: project's 2-core machine (the ``time_domain`` bench group measures 4.3e4), and bytes kept per step (time,
+#: speed, 3 seat accelerations and 13 coordinates for the recording; the tracker's phase, weight and demodulated
+#: signal).
+STEPS_PER_SECOND = 4.0e4
+BYTES_PER_STEP = 8 * (2 + 3 + 13) + 8 * 4
+
+
+class RunUpError(SuvMjError, ValueError):
+    """A run-up that cannot be run as asked (too long, too many steps, too short to track): one line, exit 2."""
+
+
+@dataclass(frozen=True)
+class RunUpPlan:
+    """What a run-up will take, known before it starts: ``duration`` (s), ``dt`` (s), ``steps``, ``cycles`` (the
+    TVDFT window), and the estimates ``seconds`` (wall time) and ``bytes`` (memory)."""
+
+    duration: float
+    dt: float
+    steps: int
+    cycles: int
+    seconds: float
+    bytes: int
+
+    def estimate(self) -> str:
+        """"990 s simulated: 1.19e+07 steps of 83.3 us, about 5 min and 2.1 GB"."""
+        wall = f"{significant(self.seconds / 60, 2)} min" if self.seconds >= 90 else f"{significant(self.seconds, 2)} s"
+        mem = f"{significant(self.bytes / 1e9, 2)} GB" if self.bytes >= 1e9 else f"{significant(self.bytes / 1e6, 2)} MB"
+        return (f"{significant(self.duration, 4)} s simulated: {self.steps:.3g} steps of "
+                f"{significant(self.dt * 1e6, 3)} us, about {wall} and {mem}")
+
+
+def plan_run_up(model: Model, rpm: Sequence[float], duration: float | None = None, *, cycles: int = TRACK_CYCLES,
+                label: str | None = None) -> RunUpPlan:
+    """The run-up's length, step, steps and tracking window, checked before any work.
+
+    ``duration`` None: (high − low) / :data:`RECOMMENDED_RATE_RPM_S`. Given or derived, the duration must lie in
+    [:data:`MIN_DURATION_S`, :data:`MAX_DURATION_S`], the steps at most :data:`~suv_mj.model.MAX_TIME_STEPS` (the
+    limit of every run), and the run must hold two TVDFT windows of at least :data:`MIN_TRACK_CYCLES` cycles.
+
+    Raises
+    ------
+    RunUpError
+        One line naming ``label`` (default ``--duration S`` or, when derived, ``--rpm LOW:HIGH``) with the
+        estimate (time, memory) of what was asked.
+    """
+    n0, n1 = float(rpm[0]), float(rpm[1])
+    derived = duration is None
+    T = (n1 - n0) / RECOMMENDED_RATE_RPM_S if derived else float(duration)
+    if label is None:
+        label = f"--rpm {n0:g}:{n1:g}" if derived else f"--duration {T:g}"
+    how = f" (derived at the recommended {RECOMMENDED_RATE_RPM_S:g} rpm/s)" if derived else ""
+    if not math.isfinite(T) or T <= 0:
+        raise RunUpError(f"{label}: the run-up's duration must be a number of seconds, "
+                         f"{MIN_DURATION_S:g}-{MAX_DURATION_S:g} s")
+    f_top = model.excitation.order * max(n0, n1) / 60.0
+    dt = 1.0 / (f_top * model.solver.steps_per_period)
+    steps = int(math.ceil(T / dt))
+    plan = RunUpPlan(T, dt, steps, cycles, steps / STEPS_PER_SECOND, steps * BYTES_PER_STEP)
+    fix = "give --duration S or a narrower --rpm" if derived else "give a shorter --duration or a narrower --rpm"
+    if T > MAX_DURATION_S:
+        raise RunUpError(f"{label}: the run-up{how} lasts {plan.estimate()}; longer than the {MAX_DURATION_S:g} s "
+                         f"a run-up may take; {fix}")
+    if steps > MAX_TIME_STEPS:
+        raise RunUpError(f"{label}: the run-up{how} takes {plan.estimate()}; more than the {MAX_TIME_STEPS:.0e} "
+                         f"steps a run may take; {fix} (the step follows the top speed)")
+    if T < MIN_DURATION_S * (1 - 1e-12):
+        raise RunUpError(f"{label}: choose a run-up of {MIN_DURATION_S:g}-{MAX_DURATION_S:g} s")
+    total = model.excitation.order * T * (n0 + n1) / 120.0  # order cycles over the run: φ(T) / 2π
+    use = min(cycles, int(total // 2))
+    if use < MIN_TRACK_CYCLES:
+        need = 2 * MIN_TRACK_CYCLES * 120.0 / (model.excitation.order * (n0 + n1))
+        raise RunUpError(f"{label}: the run-up covers {significant(total, 3)} order cycles; tracking needs at least "
+                         f"{2 * MIN_TRACK_CYCLES} (--duration {significant(need, 3)} s or more at these speeds)")
+    return RunUpPlan(T, dt, steps, use, plan.seconds, plan.bytes)
+
 
 
 def chirp_phase(t, rpm: Sequence[float], duration: float, order: float) -> np.ndarray:
@@ -163,7 +249,7 @@ class RunUp:
 
 def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float | None = None, *,
            band: Sequence[float] | None = None, cycles: int = TRACK_CYCLES, sys: linear.LinearSystem | None = None,
-           mj_model=None) -> RunUp:
+           mj_model=None, progress=None) -> RunUp:
     """Run the engine up from ``rpm[0]`` to ``rpm[1]`` in MuJoCo and track the seat's order level.
 
     Parameters
@@ -177,53 +263,67 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
     band : (low, high), optional
         Band of ``band_error_db``; default the model's idle speed ± 50 rpm.
     cycles : int
-        TVDFT window in order cycles.
+        TVDFT window in order cycles (fewer, down to :data:`MIN_TRACK_CYCLES`, where the run is too short for two).
     sys : LinearSystem, optional
         ``model``'s linearisation (the steady-state start and the frequency-domain reference).
     mj_model : mujoco.MjModel, optional
         Compiled ``model``; its time step is set here.
+    progress : callable, optional
+        Called as ``progress(steps_done, steps)`` after each chunk of :data:`CHUNK_STEPS` steps.
+
+    Raises
+    ------
+    RunUpError
+        Before anything runs, where :func:`plan_run_up` refuses the size.
     """
     import mujoco
 
     from .sweep import seat_levels
 
     n0, n1 = float(rpm[0]), float(rpm[1])
-    duration = (n1 - n0) / RECOMMENDED_RATE_RPM_S if duration is None else float(duration)
+    plan = plan_run_up(model, (n0, n1), duration, cycles=cycles)
+    duration, dt, n, cycles = plan.duration, plan.dt, plan.steps, plan.cycles
     order = model.excitation.order
     sys = linear.linearize(model) if sys is None else sys
     mjm = mjcf.compile_model(model) if mj_model is None else mj_model
-    # The step resolves the fastest order frequency with the model's steps per period.
-    f_top = order * max(n0, n1) / 60.0
-    dt = 1.0 / (f_top * model.solver.steps_per_period)
     lam = linear.fastest_decay_or_oscillation(sys)
     if lam * dt > simulate.STABLE_STEP[model.solver.integrator]:
         raise simulate.TimeStepError(f"run-up: dt = {dt:.3g} s is unstable for the fastest mode; "
                                      "raise solver.steps_per_period")
     mjm.opt.timestep = dt
-    n = int(math.ceil(duration / dt))
     t = np.arange(n) * dt
     amp = gas_torque_amplitude(model.excitation)
-    # MuJoCo holds each control over its step: the midpoint sample with the hold's gain undone at the
-    # instantaneous frequency gives the continuous chirp's fundamental (see simulate.zoh_samples).
-    mid = (np.arange(n) + 0.5) * dt
-    f_mid = order / 60.0 * (n0 + (n1 - n0) * mid / duration)
-    ctrl = amp * np.sin(chirp_phase(mid, (n0, n1), duration, order)) / np.sinc(f_mid * dt)
     data = mujoco.MjData(mjm)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(mjm, spec))
     mujoco.mj_getState(mjm, data, state, spec)
     nq, nv = mjm.nq, mjm.nv
     state[1:1 + nq], state[1 + nq:1 + nq + nv] = simulate.steady_state(model, amp, order * n0 / 60.0, sys)
-    states, sens = simulate.rollout(mjm, data, state, ctrl)
-    if not np.all(np.isfinite(sens)):
-        raise simulate.DivergedError("run-up: the simulated state is not finite")
     adr = mjm.sensor(mjcf.SEAT_ACCEL).adr[0]
-    accel = sens[:, adr:adr + 3]
+    accel, qpos = np.empty((n, 3)), np.empty((n, nq))
+    # Chunk by chunk, so that the rollout's full states (every field of MuJoCo's state at every step) never
+    # exist for the whole run: what is kept is the seat's acceleration and the coordinates, per step.
+    for start in range(0, n, CHUNK_STEPS):
+        k = np.arange(start, min(n, start + CHUNK_STEPS))
+        # MuJoCo holds each control over its step: the midpoint sample with the hold's gain undone at the
+        # instantaneous frequency gives the continuous chirp's fundamental (see simulate.zoh_samples).
+        mid = (k + 0.5) * dt
+        f_mid = order / 60.0 * (n0 + (n1 - n0) * mid / duration)
+        ctrl = amp * np.sin(chirp_phase(mid, (n0, n1), duration, order)) / np.sinc(f_mid * dt)
+        states, sens = simulate.rollout(mjm, data, state, ctrl)
+        if not np.all(np.isfinite(sens)):
+            raise simulate.DivergedError("run-up: the simulated state is not finite")
+        accel[k] = sens[:, adr:adr + 3]
+        qpos[k[0]] = state[1:1 + nq]  # at the start of each step
+        qpos[k[1:]] = states[:-1, 1:1 + nq]
+        state = states[-1].copy()
+        del states, sens
+        if progress is not None:
+            progress(int(k[-1]) + 1, n)
     idx, a = track_order(accel[:, 2], chirp_phase(t, (n0, n1), duration, order), cycles)
     speed = n0 + (n1 - n0) * t / duration
     level = 20.0 * np.log10(np.abs(a) / math.sqrt(2.0) / model.seat.level_reference)
     band = default_band(model) if band is None else (float(band[0]), float(band[1]))
-    qpos = np.vstack([state[1:1 + nq][None, :], states[:-1, 1:1 + nq]])  # at the start of each step
     return RunUp((n0, n1), duration, t[idx], speed[idx], order * speed[idx] / 60.0, level,
                  seat_levels(model, sys, speed[idx]), band, dt, cycles, t, speed, accel, qpos)
 

@@ -126,6 +126,9 @@ class SweepResult:
         Seat level (dB) the order's gas torque would give at each frequency: the Campbell view's background.
     runup : RunUp or None
         The time-domain run-up (:mod:`suv_mj.analyses.runup`), if one was run.
+    response : str
+        What the levels measure, as the table and figures name it: ``"seat"``, or ``"point BODY:x,y,z"`` when the
+        systems' output was moved to a ``--point`` (the keys stay ``seat_level_db``).
     """
 
     rpm: np.ndarray
@@ -140,6 +143,7 @@ class SweepResult:
     campbell_hz: np.ndarray = field(repr=False)
     campbell_db: np.ndarray = field(repr=False)
     runup: object | None = None
+    response: str = "seat"
 
     @property
     def delta_db(self) -> np.ndarray | None:
@@ -183,7 +187,7 @@ class SweepResult:
 
     def table(self) -> str:
         b = self._band(self.seat_level_db)
-        lines = [f"seat level vs engine speed, {self.rpm[0]:g}-{self.rpm[-1]:g} rpm ({len(self.rpm)} speeds, "
+        lines = [f"{self.response} level vs engine speed, {self.rpm[0]:g}-{self.rpm[-1]:g} rpm ({len(self.rpm)} speeds, "
                  f"order {self.order:g}: {fixed(self.frequency_hz[0])}-{fixed(self.frequency_hz[-1])} Hz), frequency domain"]
         k = int(np.argmax(self.seat_level_db))
         lines.append(f"  present: {fixed(self.seat_level_db.min())} to {fixed(self.seat_level_db.max())} dB "
@@ -222,7 +226,7 @@ class SweepResult:
         ax.axvline(self.idle_rpm, color="0.3", ls="--", lw=1)
         ax.text(self.idle_rpm, ax.get_ylim()[1], f" idle {self.idle_rpm:g} rpm", va="top", ha="left", fontsize=9)
         ax.set_xlabel("engine speed (rpm)")
-        ax.set_ylabel(f"seat level, order {self.order:g} (dB re 1 µm/s²)")
+        ax.set_ylabel(f"{self.response[:40]} level, order {self.order:g} (dB re 1 µm/s²)")
         ax.set_xlim(self.rpm[0], self.rpm[-1])
         top = ax.secondary_xaxis("top", functions=(lambda r: self.order * r / 60.0, lambda f: 60.0 * f / self.order))
         top.set_xlabel("order frequency (Hz)")
@@ -241,7 +245,8 @@ class SweepResult:
         r = np.linspace(self.rpm[0], self.rpm[-1], 2)
         img = ax.pcolormesh(r, self.campbell_hz, np.tile(self.campbell_db[:, None], (1, 2)), shading="gouraud",
                             cmap="viridis")
-        fig.colorbar(img, ax=ax, label="seat level under a torque of the gas-torque amplitude (dB re 1 µm/s²)")
+        fig.colorbar(img, ax=ax, label=f"{self.response[:40]} level under a torque of the gas-torque amplitude "
+                                       "(dB re 1 µm/s²)")
         ax.plot(self.rpm, self.frequency_hz, color="w", lw=2.2, label=f"order {self.order:g}")
         for k in (1, 4):
             if k != self.order:

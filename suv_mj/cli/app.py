@@ -94,7 +94,10 @@ def _parser() -> argparse.ArgumentParser:
     from .sweep import add_parser as add_sweep
 
     add_sweep(sub, common)
-    from . import lab as cli_lab  # --point, --vars, --uff, hammer, compare-test, compare: the NVH lab's module
+    from .options import add_options  # --point, --vars, --uff on the commands above
+
+    add_options(sub)
+    from . import lab as cli_lab  # hammer, compare-test, compare: the NVH lab's commands
 
     cli_lab.add_parsers(sub, common, _Parser)
     COMMANDS.update(cli_lab.COMMANDS)
@@ -103,27 +106,30 @@ def _parser() -> argparse.ArgumentParser:
 
 def cmd_idle(args) -> int:
     from ..analyses.idle_run import idle
+    from ..util.io import json_text
     from ..util.runs import RunFolder
 
-    from . import lab as cli_lab
+    from . import options
 
     model = _load(args)
-    pts, uff = cli_lab.points_from(args, model), cli_lab.check_uff_destination(args)
-    folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
+    folder = RunFolder(args.out)  # refuses a non-empty folder, or one another run is writing, before anything runs
+    uff = options.check_uff_destination(args)
+    pts = options.points_from(args, model)
     result = idle(model, overrides=[f"--{op} {text}" for op, text in args.overrides],
                   progress=None if args.json else _progress)
-    points = cli_lab.point_summary(model, result.context.system, pts, result.run)
+    points = options.point_summary(model, result.context.system, pts, result.run)
+    json_text(points)  # a level that is not finite is refused before anything is written
     from ..recording.record import save_idle_recording
 
     result.save(folder, record=not args.no_record, extra=points, recorder=save_idle_recording)
     summary = {**result.summary(), **points, "run_dir": str(folder.target)}
     if uff is not None:
-        summary["uff"] = cli_lab.write_idle_uff(uff, model, result.run)
+        summary["uff"] = _write_uff(uff, "idle_datasets", model, result.run)
     if args.json:
-        print(json.dumps(summary))
+        print(json_text(summary))
         return 0
     print(result.table())
-    for line in cli_lab.point_lines(summary):
+    for line in options.point_lines(summary):
         print(line)
     print(f"  run folder: {folder.target}")
     return 0
@@ -146,7 +152,7 @@ def cmd_export_mjcf(args) -> int:
     model = _load(args)
     path = mjcf.write(model, args.out)
     if args.json:
-        print(json.dumps({"path": str(path), "digest": model.digest}))
+        print(_json({"path": str(path), "digest": model.digest}))
     else:
         print(f"wrote {path}")
     return 0
@@ -154,24 +160,24 @@ def cmd_export_mjcf(args) -> int:
 
 def cmd_modes(args) -> int:
     from ..analyses.mode_table import mode_table
+    from ..util.runs import RunFolder
 
-    from . import lab as cli_lab
+    from . import options
 
     model = _load(args)
-    uff = cli_lab.check_uff_destination(args)
+    folder = RunFolder(args.out) if args.out is not None else None  # checked and claimed before the work
+    uff = options.check_uff_destination(args)
     result = mode_table(model, energy=args.energy)
-    if args.out is not None:  # shapes outside the viewer: mode_export.py says what each file holds
-        from ..util.runs import RunFolder
-
-        with RunFolder(args.out) as folder:
+    if folder is not None:  # shapes outside the viewer: mode_export.py says what each file holds
+        with folder:
             result.save(folder.path)
         _progress(f"mode shapes, AutoMAC and figures: {folder.target}")
     if uff is not None:
         ctx = result.context
-        uff = cli_lab.write_modes_uff(uff, model, ctx.system, ctx.modes, ctx.mode_ids)
+        uff = _write_uff(uff, "modes_datasets", model, ctx.system, ctx.modes, ctx.mode_ids)
     if args.json:
         out = result.to_json()
-        print(json.dumps({"modes": out.pop("modes"), **({"uff": uff} if uff is not None else {}), **out}))
+        print(_json({"modes": out.pop("modes"), **({"uff": uff} if uff is not None else {}), **out}))
         return 0
     print(result.table())
     return 0
@@ -183,27 +189,31 @@ def cmd_frf(args) -> int:
     from ..util.runs import RunFolder
     from ..model.speed import at_engine_speed
 
-    from . import lab as cli_lab
+    from ..util.io import json_text
+
+    from . import options
 
     variant = _load(args)
     base = at_engine_speed(load(args.model), args.rpm) if args.overrides else variant
-    pts, uff = cli_lab.points_from(args, base), cli_lab.check_uff_destination(args)
     if not 10 <= args.points <= 10**6:
         raise UsageError(f"--points {args.points}: choose between 10 and 1000000")
     folder = RunFolder(args.out)
+    uff = options.check_uff_destination(args)
+    pts = options.points_from(args, base)
     result = frf_run(base, variant if args.overrides else None, points=args.points,
                      variant_label=" ".join(f"--{op} {t}" for op, t in args.overrides))
+    points = options.frf_points(result.models, result.systems, pts)
+    json_text(points)  # a level that is not finite is refused before anything is written
     with folder:
         result.save(folder.path)
-    out = {**result.to_json(), "run_dir": str(folder.target)}
-    out.update(cli_lab.frf_points(result.models, result.systems, pts))
+    out = {**result.to_json(), "run_dir": str(folder.target), **points}
     if uff is not None:
-        out["uff"] = cli_lab.write_frf_uff(uff, result.models, result.systems, pts, result.frequency_hz)
+        out["uff"] = _write_uff(uff, "frf_datasets", result.models, result.systems, pts, result.frequency_hz)
     if args.json:
-        print(json.dumps(out))
+        print(json_text(out))
     else:
         print(result.table(args.points, str(folder.target)))
-        for line in cli_lab.point_lines(out):
+        for line in options.point_lines(out):
             print(line)
     return 0
 
@@ -364,7 +374,7 @@ def cmd_ods(args) -> int:
     from ..analyses.ods import operating_deflection
 
     result = operating_deflection(_load(args))
-    print(json.dumps(result.to_json()) if args.json else result.table())
+    print(_json(result.to_json()) if args.json else result.table())
     return 0
 
 
@@ -479,7 +489,7 @@ def cmd_reproduce(args) -> int:
     out = {**rep.headline, "report": str(path), "figures": [str(out_dir / n) for n in rep.figures],
            "quick": rep.quick, "readme": str(readme) if readme is not None else None, "readme_changed": changed}
     if args.json:
-        print(json.dumps(out))
+        print(_json(out))
         return 0
     print(f"seat level at {out['frequency_hz']:g} Hz: {fixed(out['seat_level_db'])} dB; our optimum "
           f"{fixed(out['optimum_db'])} dB ({signed(out['optimum_delta_db'])} dB); the paper's optimum in this model "
@@ -502,17 +512,31 @@ def cmd_sweep(args) -> int:
 COMMANDS.update({"sweep": cmd_sweep})
 
 
+def _json(obj) -> str:
+    """The one JSON writer (:func:`suv_mj.util.io.json_text`): a number that is not finite is refused (exit 2)."""
+    from ..util.io import json_text
+
+    return json_text(obj)
+
+
+def _write_uff(path, datasets: str, *args) -> str:
+    """Write ``--uff``: the datasets :mod:`suv_mj.lab.exports` composes (``datasets`` names the function)."""
+    from ..lab import exports, uff
+
+    return str(uff.write(path, getattr(exports, datasets)(*args)))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``suv-mj`` with ``argv`` (default: the process arguments); returns the exit status (2: bad input)."""
-    from ..util.io import OutputPathError, printable
-    from ..model import ModelError
-    from ..util.runs import BusyError
-    from ..dynamics.simulate import DivergedError
+    from ..util.errors import SuvMjError
+    from ..util.io import printable
+    from ..util.runs import claims
 
     try:
         args = _parser().parse_args(argv)
-        return COMMANDS[args.command](args)
-    except (UsageError, ModelError, DivergedError, FileExistsError, OutputPathError, BusyError) as exc:
+        with claims():  # a run folder or --uff claimed and not completed is released, however the command ends
+            return COMMANDS[args.command](args)
+    except (SuvMjError, FileExistsError) as exc:  # every error the package raises on purpose: one line, exit 2
         print(f"suv-mj: error: {printable(str(exc))}", file=sys.stderr)  # one line, whatever a name holds
         return 2
     except KeyboardInterrupt:

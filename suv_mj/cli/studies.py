@@ -8,10 +8,10 @@ on success the store is copied into the run folder beside the tables and figures
 
 from __future__ import annotations
 
-import json
 import shutil
 import sys
 from pathlib import Path
+from ..util.io import json_text
 from ..util.numbers import fixed, signed
 
 __all__ = ["STUDIES", "add_parsers", "cmd_study", "cmd_whatif"]
@@ -96,7 +96,7 @@ def cmd_whatif(args) -> int:
     if args.cases is None and not args.overrides:
         raise UsageError("whatif: nothing to change: give --set KEY=VALUE or --scale KEY=FACTOR, or --cases FILE")
     if args.cases is None:
-        from .lab import point_lines, points_from, whatif_points
+        from .options import point_lines, points_from, whatif_points
 
         overrides = [parse_override(op, text) for op, text in args.overrides]
         variant = _load(args)  # validates every override before anything runs
@@ -120,7 +120,7 @@ def cmd_whatif(args) -> int:
                 atomic_write_json(folder.path / "whatif.json", {**out, **_provenance(args, base)})
             out["run_dir"] = str(folder.target)
         if args.json:
-            print(json.dumps(out))
+            print(json_text(out))
         else:
             print(result.table())
             print(f"  cabin floor (RMS over the middle floor): {fixed(out['cabin_floor_db'])} dB "
@@ -143,7 +143,7 @@ def cmd_whatif(args) -> int:
         batch.save(folder.path, _provenance(args, model))
     out = {**batch.to_dict(), "run_dir": str(folder.target)}
     if args.json:
-        print(json.dumps(out))
+        print(json_text(out))
     else:
         print(batch.table())
         print(f"  run folder: {folder.target} (whatif.csv, whatif.json)")
@@ -251,9 +251,7 @@ def _study_locked(args, model, folder) -> int:
         "run_dir": str(folder.target),
     }
     if args.json:
-        from ..util.io import to_jsonable
-
-        print(json.dumps(to_jsonable(out)))
+        print(json_text(out))
     else:
         print(result.table())
         if extra.get("guide"):
@@ -270,7 +268,7 @@ def _run_study(args, module, model, store):
     from ..dynamics.parametric import ParametricSystem
     from ..studies import doe, guide, optimize
 
-    from .lab import study_objective, study_space
+    from .options import study_objective, study_space
 
     target = study_objective(args, model)  # --point: the objective (default the driver seat, vertical)
     ctx = AnalysisContext(model)  # compiled and linearised once for the whole study

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -25,7 +24,8 @@ def add_parser(sub, common) -> None:
     p.add_argument("--time-domain", action="store_true",
                    help="also run the engine up through the speeds in MuJoCo and track the order")
     p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="run-up duration (s); default: the recommended sweep rate over the speed range")
+                   help="run-up duration, 0.5-600 s; default: the recommended sweep rate over the speed range "
+                        "(the same bounds)")
     p.add_argument("--no-record", action="store_true", help="with --time-domain: skip the run-up's Rerun recording")
     p.add_argument("--point", dest="response_points", action="append", default=[], metavar="BODY:x,y,z[:DIR]",
                    help="sweep the level at this point (m, global at rest) in direction DIR (x, y, z or dx,dy,dz; "
@@ -35,10 +35,9 @@ def add_parser(sub, common) -> None:
 
 def cmd_sweep(args) -> int:
     """``suv-mj sweep``: validate, sweep, write the folder, print."""
-    import math
-
     from .common import UsageError, _load
     from ..model import load
+    from ..util.io import json_text
     from ..util.runs import RunFolder
     from ..model.speed import parse_rpm_range
 
@@ -47,11 +46,14 @@ def cmd_sweep(args) -> int:
     rpm = args.sweep_rpm or parse_rpm_range(DEFAULT_RPM)
     if args.duration is not None and not args.time_domain:
         raise UsageError("--duration: only with --time-domain")
-    if args.duration is not None and not (math.isfinite(args.duration) and 0.5 <= args.duration <= 600):
-        raise UsageError(f"--duration {args.duration:g}: choose between 0.5 and 600 s")
     variant = _load(args)
     base = load(args.model) if args.overrides else variant
-    from .lab import points_from
+    plan = None
+    if args.time_domain:  # the run-up's size, given or derived from --rpm, is bounded before any work
+        from ..analyses import runup
+
+        plan = runup.plan_run_up(variant, rpm, args.duration)
+    from .options import points_from
 
     pts = points_from(args, base)
     if len(pts) > 1:
@@ -71,17 +73,17 @@ def cmd_sweep(args) -> int:
         if args.overrides:
             systems["variant_sys"] = points.retarget(variant, linear.linearize(variant), pts[0])
     label = " ".join(f"--{op} {t}" for op, t in args.overrides)
+    from dataclasses import replace
+
     result = sw.sweep(base, rpm, args.points, variant=variant if args.overrides else None, variant_label=label,
                       band=args.rpm_band, **systems)
-    if args.time_domain:
-        from dataclasses import replace
-
-        from ..analyses import runup
-
-        duration = args.duration or (rpm[1] - rpm[0]) / runup.RECOMMENDED_RATE_RPM_S
+    if pts:
+        result = replace(result, response=f"point {pts[0].label}")
+    if plan is not None:
         if not args.json:
-            print(f"suv-mj: run-up {rpm[0]:g} -> {rpm[1]:g} rpm in {duration:g} s in MuJoCo ...", file=sys.stderr)
-        result = replace(result, runup=runup.run_up(variant, rpm, duration))
+            print(f"suv-mj: run-up {rpm[0]:g} -> {rpm[1]:g} rpm in MuJoCo, {plan.estimate()} ...", file=sys.stderr)
+        result = replace(result, runup=_run_up(variant, rpm, plan.duration, not args.json))
+    json_text(result.to_json())  # a level that is not finite is refused before anything is written
     with folder:
         result.save(folder.path)
         if result.runup is not None and not args.no_record:
@@ -90,7 +92,7 @@ def cmd_sweep(args) -> int:
             record_run_up(variant, result.runup, folder.path / "runup.rrd")
     out = {**result.to_json(), **({"point": pts[0].to_json()} if pts else {}), "run_dir": str(folder.target)}
     if args.json:
-        print(json.dumps(out))
+        print(json_text(out))
     else:
         print(result.table())
         if pts:
@@ -98,3 +100,18 @@ def cmd_sweep(args) -> int:
         print(f"  run folder: {folder.target} (sweep.csv, sweep.json, sweep.png, campbell.png"
               + (", runup.csv" + ("" if args.no_record else ", runup.rrd") + ")" if result.runup is not None else ")"))
     return 0
+
+
+def _run_up(model, rpm, duration: float, bar: bool):
+    """The MuJoCo run-up with a progress bar on stderr (shown once it has taken a second)."""
+    from tqdm import tqdm
+
+    from ..analyses import runup
+
+    with tqdm(total=None, desc="run-up", unit="step", unit_scale=True, file=sys.stderr, delay=1.0, leave=False,
+              disable=not bar, dynamic_ncols=True) as pbar:
+        def progress(done: int, total: int) -> None:
+            pbar.total = total
+            pbar.update(done - pbar.n)
+
+        return runup.run_up(model, rpm, duration, progress=progress)

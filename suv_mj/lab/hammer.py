@@ -40,11 +40,17 @@ from ..paper import tables as paper
 from . import uff
 from ..model import Model, ModelError
 from ..analyses.points import Point
+from ..util.numbers import fixed, signed
 
 #: The FRFs are written to UFF up to this frequency (Hz): the identification band.
 UFF_MAX_HZ = 50.0
+#: Contact times a modal hammer has (s), both ends included: a steel tip (0.5 ms) to a soft rubber tip (50 ms).
+CONTACT_RANGE_S = (0.5e-3, 50e-3)
+#: Seeds of the force levels and the noise: the bounds of ``study --seed`` (numpy takes any integer of 0 or above).
+SEED_RANGE = (0, 2**32 - 1)
 
-__all__ = ["UFF_MAX_HZ", "HammerMode", "HammerSettings", "HammerTest", "hammer_test", "pulse"]
+__all__ = ["CONTACT_RANGE_S", "SEED_RANGE", "UFF_MAX_HZ", "HammerMode", "HammerSettings", "HammerTest",
+           "hammer_test", "pulse"]
 
 
 @dataclass(frozen=True)
@@ -75,24 +81,36 @@ class HammerSettings:
 
     def check(self) -> None:
         """Refuse settings the test cannot run with (ModelError, one line)."""
-        if not 5e-4 <= self.contact_s <= 0.05:
-            raise ModelError(f"--contact {self.contact_s * 1e3:g} ms: choose 0.5-50 ms")
-        if self.contact_s * self.sample_rate < 4:
-            raise ModelError(f"--contact {self.contact_s * 1e3:g} ms: under 4 samples at {self.sample_rate:g} Hz")
+        lo, hi = CONTACT_RANGE_S
+        ms = self.contact_s * 1e3
+        # Both ends belong to the range; a value given in ms and divided by 1000 may round just past one of them.
+        if not (math.isfinite(ms) and lo * 1e3 * (1 - 1e-12) <= ms <= hi * 1e3 * (1 + 1e-12)):
+            raise ModelError(f"--contact {ms:g} ms: choose {lo * 1e3:g}-{hi * 1e3:g} ms")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or \
+                not SEED_RANGE[0] <= self.seed <= SEED_RANGE[1]:
+            raise ModelError(f"--seed {self.seed}: choose a seed between {SEED_RANGE[0]} and {SEED_RANGE[1]}")
         if not 1 <= self.hits <= 100:
             raise ModelError(f"--hits {self.hits}: choose 1-100")
-        if not 0 <= self.noise < 1:
+        if not (math.isfinite(self.noise) and 0 <= self.noise < 1):
             raise ModelError(f"--noise {self.noise}: choose 0 <= noise < 1 (relative RMS)")
         if not 1.0 <= self.duration_s <= 120.0:
             raise ModelError(f"--duration {self.duration_s}: choose 1-120 s")
 
 
 def pulse(settings: HammerSettings) -> np.ndarray:
-    """Force samples (N) of one hit: a half-sine of ``contact_s`` at the start of the record, zero after."""
+    """Force samples (N) of one hit: a half-sine of ``contact_s`` at the start of the record, zero after.
+
+    Each sample is the pulse's mean over its sample interval, the force MuJoCo holds over that step: every
+    step delivers exactly the impulse of the continuous pulse in it, so a contact shorter than a sample (0.5 ms at
+    2 kHz) still delivers its whole impulse 2·F·T/π, and the response and the force record see the same held force.
+    """
     n = int(round(settings.duration_s * settings.sample_rate))
-    t = np.arange(n) / settings.sample_rate
-    f = np.where(t < settings.contact_s, np.sin(np.pi * t / settings.contact_s), 0.0)
-    return settings.peak_force_n * f
+    dt = 1.0 / settings.sample_rate
+    T = settings.contact_s
+    a = np.clip(np.arange(n) * dt, 0.0, T)
+    b = np.clip((np.arange(n) + 1) * dt, 0.0, T)
+    # ∫_a^b sin(πt/T) dt = T/π (cos(πa/T) − cos(πb/T)), divided by the interval dt
+    return settings.peak_force_n * T / np.pi * (np.cos(np.pi * a / T) - np.cos(np.pi * b / T)) / dt
 
 
 @dataclass(frozen=True)
@@ -122,7 +140,7 @@ class HammerMode:
             return None
         return 100 * (self.frequency_hz / self.model_pole_frequency_hz - 1)
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
         return {"id": self.id, "frequency_hz": self.frequency_hz, "damping_ratio": self.damping_ratio,
                 "matched_id": self.matched_id, "model_frequency_hz": self.model_frequency_hz,
                 "model_pole_frequency_hz": self.model_pole_frequency_hz, "model_damping_ratio": self.model_damping_ratio,
@@ -166,7 +184,7 @@ class HammerTest:
     poles: tuple  # (order, frequency Hz, damping) of the stable poles for the chart
     wall_s: float
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
         s = self.settings
         return {"point": self.point.to_json(),
                 "settings": {"contact_s": s.contact_s, "pulse": "half-sine", "peak_force_n": s.peak_force_n,
@@ -175,7 +193,7 @@ class HammerTest:
                              "averaging": f"linear over {s.hits} hits", "estimator": "H1 (pyFRF)",
                              "identification": "LSCF per band + LSFD with the poles of every band (sdypy-EMA)", "band_hz": list(s.band_hz),
                              "max_order": s.max_order, "excitation_threshold": s.excitation_threshold},
-                "channels": len(self.channels), "modes": [m.to_json() for m in self.modes],
+                "channels": len(self.channels), "modes": [m.to_dict() for m in self.modes],
                 "identified": sum(m.identified for m in self.modes),
                 "meeting_acceptance": [m.id for m in self.modes if m.meets_acceptance],
                 "excited_below_35_hz": [m.id for m in self.modes if m.excited and m.model_pole_frequency_hz < 35],
@@ -186,24 +204,29 @@ class HammerTest:
                  f"{self.settings.hits} hits, {len(self.channels)} channels, H1, LSCF)",
                  f"{'mode':20s} {'test Hz':>8s} {'model Hz':>8s} {'diff %':>7s} {'zeta test':>9s} {'zeta model':>10s} "
                  f"{'MAC':>6s} {'matched':20s} {'paper exp':>9s}  status"]
+        def num(x, width: int, digits: int, sign: bool = False) -> str:
+            text = "" if x is None else signed(x, digits) if sign else fixed(x, digits)
+            return f"{text:>{width}s}"
+
         for m in self.modes:
-            def num(x, fmt):
-                return format(x, fmt) if x is not None else " " * len(format(0.0, fmt))
-            lines.append(f"{m.id:20s} {num(m.frequency_hz, '8.3f')} {m.model_pole_frequency_hz:8.3f} "
-                         f"{num(m.frequency_error_percent, '+7.2f')} {num(m.damping_ratio, '9.4f')} "
-                         f"{m.model_damping_ratio:10.4f} {num(m.mac, '6.3f')} {(m.matched_id or ''):20s} "
+            lines.append(f"{m.id:20s} {num(m.frequency_hz, 8, 3)} {num(m.model_pole_frequency_hz, 8, 3)} "
+                         f"{num(m.frequency_error_percent, 7, 2, True)} {num(m.damping_ratio, 9, 4)} "
+                         f"{num(m.model_damping_ratio, 10, 4)} {num(m.mac, 6, 3)} {(m.matched_id or ''):20s} "
                          f"{m.paper_experiment_hz if m.paper_experiment_hz is not None else '':>9}  {m.status}")
         lines.append("model Hz: |λ|/2π of the damped linear system's pole (what a test identifies); paper exp: Table 3")
         return "\n".join(lines)
 
-    def plot(self):
-        """FRFs (every channel, grey; the driving point black) with the identified poles, and the stability chart."""
-        import matplotlib
+    def plot(self, ax=None):
+        """FRFs (every channel, grey; the driving point black) with the identified poles, and the stability chart
+        below; into ``ax``: the FRFs only."""
+        from ..util.figures import subplots
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, (ax, st) = plt.subplots(2, 1, figsize=(9, 7), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+        if ax is None:
+            fig, (ax, st) = subplots(nrows=2, ncols=1, figsize=(9, 7), sharex=True,
+                                     gridspec_kw={"height_ratios": [3, 2]})
+        else:
+            fig, ax = subplots(ax)
+            st = None
         f = self.frequency_hz
         band = (f >= self.settings.band_hz[0]) & (f <= self.settings.band_hz[1])
         for row in self.frf:
@@ -215,15 +238,38 @@ class HammerTest:
                 ax.text(m.frequency_hz, ax.get_ylim()[1], m.id, rotation=90, fontsize=6, va="top", ha="right")
         ax.set(ylabel="|accelerance| (m/s² per N)", title=f"virtual hammer test at {self.point.label}: H1 FRFs")
         ax.legend(fontsize=7)
-        if self.poles:
-            o, pf, _ = np.array(self.poles).T
-            st.plot(pf, o, "o", ms=2, color="C0", label="stable poles")
-        for m in self.modes:
-            if m.frequency_hz is not None:
-                st.axvline(m.frequency_hz, color="C3", lw=0.8, ls="--")
-        st.set(xlabel="frequency (Hz)", ylabel="model order", title="stability chart (LSCF)")
+        if st is None:
+            ax.set_xlabel("frequency (Hz)")
+        else:
+            if self.poles:
+                o, pf, _ = np.array(self.poles).T
+                st.plot(pf, o, "o", ms=2, color="C0", label="stable poles")
+            for m in self.modes:
+                if m.frequency_hz is not None:
+                    st.axvline(m.frequency_hz, color="C3", lw=0.8, ls="--")
+            st.set(xlabel="frequency (Hz)", ylabel="model order", title="stability chart (LSCF)")
         fig.tight_layout()
         return fig
+
+    def frf_csv(self) -> str:
+        """``hammer_frf.csv``: frequency (to :data:`UFF_MAX_HZ`), then magnitude and phase of every channel."""
+        f = self.frequency_hz
+        keep = f <= UFF_MAX_HZ
+        cols = [f[keep]] + [x for h in self.frf for x in (np.abs(h[keep]), np.degrees(np.angle(h[keep])))]
+        head = "frequency_hz," + ",".join(f"n{n}d{d}_abs_m_s2_per_N,n{n}d{d}_phase_deg" for n, d in self.channels)
+        return head + "\n" + "\n".join(",".join(f"{x:.7g}" for x in row) for row in np.column_stack(cols)) + "\n"
+
+    def save(self, folder) -> "Path":
+        """Write ``hammer.json``, ``hammer.txt``, ``hammer.png`` and ``hammer_frf.csv`` into ``folder``, each
+        atomically; returns ``folder``."""
+        from pathlib import Path
+
+        from ..util.io import atomic_write_text
+        from ..util.results import save_files
+
+        folder = save_files(self, Path(folder), "hammer")
+        atomic_write_text(folder / "hammer_frf.csv", self.frf_csv())
+        return folder
 
     def uff_sets(self) -> list[dict]:
         """Geometry (15) and the H1 FRFs (58, per N at the hammer node along its direction)."""
@@ -248,10 +294,9 @@ def _excitation(sys: linear.LinearSystem, md: linear.Modes, b: np.ndarray, C: np
     bb = np.concatenate([np.zeros(n), np.linalg.solve(sys.M, b)])
     right = np.linalg.solve(V, bb)
     disp = V[:n]
-    mac = np.abs(md.shapes.T @ sys.M @ disp) ** 2 / (
-        np.einsum("ij,ij->j", md.shapes, sys.M @ md.shapes)[:, None]
-        * np.real(np.einsum("ij,ij->j", disp.conj(), sys.M @ disp))[None, :])
-    owner = np.argmax(mac, axis=0)
+    from ..util.mac import mac
+
+    owner = np.argmax(mac(md.shapes, disp, weight=sys.M), axis=0)  # mass-weighted MAC, undamped × damped
     share, pole_hz = np.zeros(len(md.frequency_hz)), np.zeros(len(md.frequency_hz))
     for k in range(len(md.frequency_hz)):
         mine = np.flatnonzero(owner == k)
@@ -336,8 +381,8 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
     import pyFRF
     from sdypy import EMA
 
-    from . import labtest
     from ..analyses.ods import point_jacobian
+    from ..util.mac import mac as mac_of
 
     settings = settings or HammerSettings()
     settings.check()
@@ -425,7 +470,7 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
             with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
                 warnings.simplefilter("ignore")
                 _, A = ema.get_constants(method="lsfd", whose_poles=every)
-            mac = labtest.mac_matrix(A, model_cols)  # (identified, 13)
+            mac = mac_of(A, model_cols)  # (identified, 13)
             for col, (k, _, fn, xi) in enumerate(picked):
                 j = int(np.argmax(mac[col]))
                 # select_closest_poles returns the nearest stable pole, however far: beyond 10 % it is another one.

@@ -7,13 +7,14 @@ other is fixed to the body whose box is nearest (:func:`suv_mj.analyses.points.b
 on the intended body's box). A file without geometry is read with this project's node numbers. A measured FRF
 is compared with the model's at its response node and direction, per unit of its reference: the gas torque (node 100, direction 5) or a force at the
 reference node along its direction. Modes are compared by MAC over the translations the test gives at its nodes
-(MAC = |φ_tᵀ φ_m|² / (φ_tᵀφ_t · φ_mᵀφ_m), real shapes); each test mode is paired with the model mode of largest MAC.
+(:func:`suv_mj.util.mac.mac`, real shapes); each test mode is paired with the model mode of largest MAC.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -21,10 +22,10 @@ from ..dynamics import linear
 from . import uff
 from ..model import Model
 from ..analyses.points import box_distance, box_tolerance
-from ..util.numbers import fixed
+from ..util.mac import mac as shape_mac
+from ..util.numbers import fixed, signed
 
-__all__ = ["FrfComparison", "ModePair", "TestComparison", "compare", "mac_matrix", "match_nodes", "model_shapes",
-           "transfer"]
+__all__ = ["FrfComparison", "ModePair", "TestComparison", "compare", "match_nodes", "model_shapes", "transfer"]
 
 
 def match_nodes(model: Model, content: uff.UffContent) -> dict[int, uff.Node]:
@@ -54,12 +55,6 @@ def model_shapes(model: Model, sys: linear.LinearSystem, shapes: np.ndarray, nod
     return np.einsum("nik,km->mni", J, shapes)
 
 
-def mac_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """MAC between the columns of ``a`` (n×p) and ``b`` (n×q), real or complex: (p×q) in [0, 1]."""
-    num = np.abs(a.conj().T @ b) ** 2
-    return num / np.outer(np.real(np.einsum("ij,ij->j", a.conj(), a)), np.real(np.einsum("ij,ij->j", b.conj(), b)))
-
-
 def transfer(model: Model, sys: linear.LinearSystem, rsp: uff.Node, rsp_dir: int, ref: uff.Node | None,
              ref_dir: int, frequency_hz) -> np.ndarray:
     """Model accelerance at ``rsp`` along ``rsp_dir``: per N·m of gas torque (``ref`` None) or per N at ``ref``."""
@@ -72,9 +67,7 @@ def transfer(model: Model, sys: linear.LinearSystem, rsp: uff.Node, rsp_dir: int
     else:
         b = uff.direction_vector(ref_dir) @ point_jacobian(model, sys, ref.body, ref.position)
     w = 2 * math.pi * f
-    Z = sys.K[None] - (w**2)[:, None, None] * sys.M[None] + 1j * w[:, None, None] * sys.C[None]
-    q = np.linalg.solve(Z, np.broadcast_to(b, (len(f), len(b)))[..., None])[..., 0]
-    return -(w**2) * (q @ c)
+    return -(w**2) * (linear.steady_state(sys, f, b) @ c)
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,11 +82,12 @@ class FrfComparison:
     model: np.ndarray
 
     @property
-    def error_db(self) -> float:
-        """Median |20 log10(|measured| / |model|)| over the lines with both non-zero (dB)."""
+    def error_db(self) -> float | None:
+        """Median |20 log10(|measured| / |model|)| over the lines with both non-zero (dB); None if there is none
+        (every line at 0 Hz, where an accelerance is zero)."""
         ok = (np.abs(self.measured) > 0) & (np.abs(self.model) > 0)
         return float(np.median(np.abs(20 * np.log10(np.abs(self.measured[ok]) / np.abs(self.model[ok]))))) if ok.any() \
-            else math.nan
+            else None
 
 
 @dataclass(frozen=True)
@@ -108,7 +102,7 @@ class ModePair:
     model_damping_ratio: float
     mac: float
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
         return {"test_name": self.test_name, "test_frequency_hz": self.test_frequency_hz,
                 "test_damping_ratio": self.test_damping_ratio, "matched_id": self.model_id,
                 "model_frequency_hz": self.model_frequency_hz, "model_damping_ratio": self.model_damping_ratio,
@@ -129,60 +123,73 @@ class TestComparison:
     pairs: tuple
     unmatched_nodes: tuple
     skipped: tuple
+    dropped: tuple = ()
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
         return {"source": self.source,
                 "frfs": [{"name": c.name, "response": list(c.rsp), "reference": list(c.ref), "points": len(c.frequency_hz),
                           "median_abs_error_db": c.error_db} for c in self.frfs],
-                "modes": [p.to_json() for p in self.pairs],
+                "modes": [p.to_dict() for p in self.pairs],
                 "mac": {"test": list(self.test_names), "model": list(self.model_ids),
                         "matrix": [[float(x) for x in r] for r in self.mac]},
-                "unmatched_nodes": list(self.unmatched_nodes), "skipped_datasets": list(self.skipped)}
+                "unmatched_nodes": list(self.unmatched_nodes), "skipped_datasets": list(self.skipped),
+                "dropped_functions": list(self.dropped)}
 
     def table(self) -> str:
         lines = [f"compare-test {self.source}: {len(self.frfs)} FRFs, {len(self.pairs)} modes"
                  + (f"; {len(self.unmatched_nodes)} nodes on no body: {self.unmatched_nodes[:8]}" if self.unmatched_nodes else "")]
         for c in self.frfs:
+            err = "-" if c.error_db is None else fixed(c.error_db, 3)
             lines.append(f"  FRF {c.name} (node {c.rsp[0]} dir {c.rsp[1]} / ref {c.ref[0]} dir {c.ref[1]}): "
-                         f"median |error| {fixed(c.error_db, 3)} dB over {len(c.frequency_hz)} lines")
+                         f"median |error| {err} dB over {len(c.frequency_hz)} lines")
         if self.pairs:
             lines.append(f"  {'test mode':22s} {'test Hz':>8s} {'model id':20s} {'model Hz':>8s} {'diff %':>7s} "
                          f"{'zeta test':>9s} {'zeta model':>10s} {'MAC':>6s}")
             for p in self.pairs:
-                d = p.to_json()["frequency_error_percent"]
-                lines.append(f"  {p.test_name[:22]:22s} {p.test_frequency_hz:8.3f} {p.model_id:20s} {p.model_frequency_hz:8.3f} "
-                             f"{d:+7.2f} {p.test_damping_ratio:9.4f} {p.model_damping_ratio:10.4f} {p.mac:6.3f}")
+                d = p.to_dict()["frequency_error_percent"]
+                lines.append(f"  {p.test_name[:22]:22s} {fixed(p.test_frequency_hz, 3):>8s} {p.model_id:20s} "
+                             f"{fixed(p.model_frequency_hz, 3):>8s} {signed(d):>7s} {fixed(p.test_damping_ratio, 4):>9s} "
+                             f"{fixed(p.model_damping_ratio, 4):>10s} {fixed(p.mac, 3):>6s}")
+        if self.dropped:
+            lines.append(f"  left out, zero at every frequency: {len(self.dropped)} FRFs ({'; '.join(self.dropped[:4])}"
+                         + ("; ..." if len(self.dropped) > 4 else "") + ")")
         return "\n".join(lines)
 
-    def plot(self):
-        """FRF overlay (measured vs model) and the MAC matrix, as one figure."""
-        import matplotlib
+    def plot(self, ax=None):
+        """FRF overlay (measured vs model) and the MAC matrix side by side; into ``ax``: the first of them."""
+        from ..util.figures import subplots
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        panels = (1 if self.frfs else 0) + (1 if self.pairs else 0)
-        fig, axes = plt.subplots(1, max(panels, 1), figsize=(6.5 * max(panels, 1), 4.5), squeeze=False)
-        k = 0
-        if self.frfs:
-            ax = axes[0, k]
-            for i, c in enumerate(self.frfs[:12]):
-                col = f"C{i % 10}"
-                ax.semilogy(c.frequency_hz, np.abs(c.measured), color=col, lw=1.0, label=f"{c.name} test")
-                ax.semilogy(c.frequency_hz, np.abs(c.model), color=col, lw=1.0, ls="--")
-            ax.set(xlabel="frequency (Hz)", ylabel="|accelerance| (m/s² per N·m or N)",
-                   title="FRFs: test (solid) and model (dashed)")
-            ax.legend(fontsize=6)
-            k += 1
-        if self.pairs:
-            ax = axes[0, k]
-            im = ax.imshow(self.mac, vmin=0, vmax=1, cmap="viridis", aspect="auto")
-            ax.set_yticks(range(len(self.test_names)), [n[:18] for n in self.test_names], fontsize=6)
-            ax.set_xticks(range(len(self.model_ids)), self.model_ids, rotation=90, fontsize=6)
-            ax.set_title("MAC: test modes × model modes")
-            fig.colorbar(im, ax=ax)
+        panels = [k for k, there in (("frf", self.frfs), ("mac", self.pairs)) if there] or ["frf"]
+        if ax is None:
+            fig, axes = subplots(nrows=1, ncols=len(panels), figsize=(6.5 * len(panels), 4.5), squeeze=False)
+            axes = list(axes[0])
+        else:
+            fig, ax = subplots(ax)
+            axes, panels = [ax], panels[:1]
+        for ax, panel in zip(axes, panels):
+            if panel == "frf":
+                for i, c in enumerate(self.frfs[:12]):
+                    col = f"C{i % 10}"
+                    ax.semilogy(c.frequency_hz, np.abs(c.measured), color=col, lw=1.0, label=f"{c.name[:24]} test")
+                    ax.semilogy(c.frequency_hz, np.abs(c.model), color=col, lw=1.0, ls="--")
+                ax.set(xlabel="frequency (Hz)", ylabel="|accelerance| (m/s² per N·m or N)",
+                       title="FRFs: test (solid) and model (dashed)")
+                if self.frfs:
+                    ax.legend(fontsize=6)
+            else:
+                im = ax.imshow(self.mac, vmin=0, vmax=1, cmap="viridis", aspect="auto")
+                ax.set_yticks(range(len(self.test_names)), [n[:18] for n in self.test_names], fontsize=6)
+                ax.set_xticks(range(len(self.model_ids)), self.model_ids, rotation=90, fontsize=6)
+                ax.set_title("MAC: test modes × model modes")
+                fig.colorbar(im, ax=ax)
         fig.tight_layout()
         return fig
+
+    def save(self, folder: str | Path) -> Path:
+        """Write ``compare_test.json``, ``.txt`` and ``.png`` into ``folder``, each atomically; returns ``folder``."""
+        from ..util.results import save_files
+
+        return save_files(self, folder, "compare_test")
 
 
 def compare(model: Model, content: uff.UffContent, *, source: str = "", sys: linear.LinearSystem | None = None
@@ -220,7 +227,9 @@ def compare(model: Model, content: uff.UffContent, *, source: str = "", sys: lin
                 continue
             sub = [nodes[int(m.node_nums[i])] for i in keep]
             phi = model_shapes(model, sys, md.shapes, sub).reshape(len(ids), -1).T  # (3n, 13)
-            rows.append(mac_matrix(m.shape[keep].reshape(-1, 1), phi)[0])
+            test = m.shape[keep].reshape(-1)
+            scale = np.max(np.abs(test))  # MAC does not see the scale; a file's 1e300 must not overflow it
+            rows.append(shape_mac(test / scale if scale > 0 else test, phi)[0])
             names.append(m.name or f"mode {len(names) + 1}")
         mac = np.array(rows) if rows else mac
         recs = [m for m in content.modes if any(int(n) in nodes for n in m.node_nums)]
@@ -231,6 +240,6 @@ def compare(model: Model, content: uff.UffContent, *, source: str = "", sys: lin
     if not frfs and not pairs:
         raise uff.UffError(f"{source or 'the file'}: no FRF (dataset 58) or mode (dataset 55) at a point on the model "
                            f"({len(content.functions)} functions, {len(content.modes)} modes, "
-                           f"{len(unmatched)} unmatched nodes)")
+                           f"{len(content.dropped)} FRFs zero at every frequency, {len(unmatched)} unmatched nodes)")
     return TestComparison(source, tuple(frfs), mac, tuple(names), tuple(ids), tuple(pairs), unmatched,
-                          tuple(content.skipped))
+                          tuple(content.skipped), tuple(content.dropped))

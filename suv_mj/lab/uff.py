@@ -20,7 +20,7 @@ import numpy as np
 
 from ..model import Model, ModelError
 
-__all__ = ["GAS_TORQUE_REF", "SEAT_NODE", "FunctionRecord", "ModeRecord", "Node", "UffContent", "UffError",
+__all__ = ["GAS_TORQUE_REF", "MAX_FREQUENCY_HZ", "SEAT_NODE", "FunctionRecord", "ModeRecord", "Node", "UffContent", "UffError",
            "direction_code", "direction_vector", "frf_set", "geometry_set", "mode_sets", "nodes", "read",
            "time_set", "write"]
 
@@ -130,19 +130,28 @@ def time_set(name: str, time_s, values, rsp: tuple[int, int], *, spec: int = 12,
 
 
 def write(path, datasets) -> Path:
-    """Write ``datasets`` (pyuff dicts) to the new file ``path``; refuse (UffError) if it exists."""
+    """Write ``datasets`` (pyuff dicts) to the new file ``path``; refuse (UffError) if it exists.
+
+    The file is written whole to a hidden temporary name beside ``path`` and then linked to ``path``; a failure or
+    a Ctrl-C on the way (a :class:`KeyboardInterrupt`, whatever pyuff makes of it) leaves no file behind.
+    """
     import pyuff
 
+    from ..util.io import keep_interrupts, printable
+
     path = Path(path)
+    shown = printable(str(path))
     if path.exists() or path.is_symlink():
-        raise UffError(f"--uff {path}: exists; choose a new file (an existing file is never overwritten)")
+        raise UffError(f"--uff {shown}: exists; choose a new file (an existing file is never overwritten)")
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        pyuff.UFF(str(tmp)).write_sets(list(datasets), mode="overwrite")
-        try:
+        with keep_interrupts():
+            pyuff.UFF(str(tmp)).write_sets(list(datasets), mode="overwrite")
             os.link(tmp, path)  # fails if path appeared meanwhile: never replaces it
-        except FileExistsError:
-            raise UffError(f"--uff {path}: exists; choose a new file (an existing file is never overwritten)") from None
+    except FileExistsError:
+        raise UffError(f"--uff {shown}: exists; choose a new file (an existing file is never overwritten)") from None
+    except OSError as exc:
+        raise UffError(f"--uff {shown}: cannot be written ({exc.strerror or exc.__class__.__name__})") from None
     finally:
         tmp.unlink(missing_ok=True)
     return path
@@ -174,47 +183,132 @@ class ModeRecord:
 
 @dataclass(frozen=True, eq=False)
 class UffContent:
-    """What :func:`read` found: ``geometry`` {node: position (3,) m}, ``functions`` (58), ``modes`` (55)."""
+    """What :func:`read` found: ``geometry`` {node: position (3,) m}, ``functions`` (58), ``modes`` (55);
+    ``skipped`` the types of the datasets not read, ``dropped`` the FRFs left out because they are zero at every
+    frequency (a dead channel, or a direction the structure does not move in), each described."""
 
     geometry: dict = field(default_factory=dict)
     functions: tuple = ()
     modes: tuple = ()
     skipped: tuple = ()
+    dropped: tuple = ()
+
+
+#: Frequencies a UFF file may give (Hz): a 13-DOF vehicle model answers below 100 Hz, a lab measures to kHz.
+MAX_FREQUENCY_HZ = 1e6
 
 
 def read(path) -> UffContent:
     """Read datasets 15/2411 (geometry), 55 (modes) and 58 (functions) of a UFF file; others are listed as skipped.
 
+    Every dataset is validated as the model file is, before anything is compared: a missing field, an array of
+    the wrong length, a number that is not finite, a frequency at or below 0 Hz (a mode) or below 0 Hz (a
+    function), beyond :data:`MAX_FREQUENCY_HZ`, and a mode shape that is zero at every node are refused. An FRF
+    that is zero at every frequency is left out and listed in ``dropped`` (a file with nothing else to compare is
+    refused by :func:`suv_mj.lab.labtest.compare`).
+
     Raises
     ------
     UffError
-        The file is missing or pyuff cannot read it.
+        One line naming the file, the dataset (its position, type and name) and the field.
     """
     import pyuff
 
+    from ..util.io import MAX_RUN_FILE_BYTES, check_input_file, keep_interrupts, printable
+
     path = Path(path)
-    if not path.is_file():
-        raise UffError(f"{path}: no such UFF file")
+    shown = printable(str(path))
+    check_input_file(path, str(path), UffError, MAX_RUN_FILE_BYTES)
     try:
-        sets = pyuff.UFF(str(path)).read_sets()
+        with keep_interrupts():
+            sets = pyuff.UFF(str(path)).read_sets()
+    except KeyboardInterrupt:
+        raise
     except Exception as exc:  # pyuff raises bare Exceptions for malformed files
-        raise UffError(f"{path}: not a readable UFF file ({exc.__class__.__name__}: {str(exc)[:80]})") from None
+        raise UffError(f"{shown}: not a readable UFF file ({exc.__class__.__name__}: "
+                       f"{printable(str(exc))[:80]})") from None
     if isinstance(sets, dict):
         sets = [sets]
-    geom, funcs, modes, skipped = {}, [], [], []
-    for s in sets:
-        t = s.get("type")
+    if not sets:
+        raise UffError(f"{shown}: holds no dataset; a test file has geometry (15) and FRFs (58) or modes (55)")
+    geom, funcs, modes, skipped, dropped = {}, [], [], [], []
+    for i, s in enumerate(sets, start=1):
+        t = s.get("type") if isinstance(s, dict) else None
+        name = printable(str(s.get("id1", "")).strip())[:40] if isinstance(s, dict) else ""
+        where = f"{shown}: dataset {i} (type {t}{', ' + repr(name) if name else ''})"
         if t in (15, 2411):
-            for n, x, y, z in zip(s["node_nums"], s["x"], s["y"], s["z"]):
+            nums = _ints(s, "node_nums", where)
+            xyz = [_reals(s, k, where, len(nums)) for k in ("x", "y", "z")]
+            for n, x, y, z in zip(nums, *xyz):
                 geom[int(n)] = np.array([x, y, z], float)
         elif t == 58:
-            funcs.append(FunctionRecord(str(s.get("id1", "")).strip(), int(s["func_type"]),
-                                        (int(s["rsp_node"]), int(s["rsp_dir"])), (int(s["ref_node"]), int(s["ref_dir"])),
-                                        np.asarray(s["x"], float), np.asarray(s["data"]), str(s.get("id4", "")).strip()))
+            func_type = int(_ints(s, "func_type", where, 1)[0])
+            x = _reals(s, "x", where)
+            data = _numbers(s, "data", where, len(x))
+            label = "x (frequency, Hz)" if func_type == 4 else "x (abscissa)"
+            if func_type == 4:
+                _frequencies(x, f"{where}: {label}", zero_allowed=True)
+                if not np.any(data != 0):  # a dead channel (or one the model cannot move): nothing to compare
+                    dropped.append(f"dataset {i}{' (' + repr(name) + ')' if name else ''}: zero at every frequency")
+                    continue
+            rsp = tuple(int(_ints(s, k, where, 1)[0]) for k in ("rsp_node", "rsp_dir"))
+            ref = tuple(int(_ints(s, k, where, 1)[0]) for k in ("ref_node", "ref_dir"))
+            funcs.append(FunctionRecord(str(s.get("id1", "")).strip(), func_type, rsp, ref, x, data,
+                                        str(s.get("id4", "")).strip()))
         elif t == 55:
-            shape = np.column_stack([np.real(np.asarray(s.get(f"r{k}", np.zeros(len(s["node_nums"]))))) for k in (1, 2, 3)])
-            modes.append(ModeRecord(str(s.get("id1", "")).strip(), float(s["freq"]), float(s.get("modal_damp_vis", 0.0)),
-                                    np.asarray(s["node_nums"], int), shape))
+            nums = _ints(s, "node_nums", where)
+            freq = _reals(s, "freq", where, 1)
+            _frequencies(freq, f"{where}: freq (Hz)", zero_allowed=False)
+            damp = _reals(s, "modal_damp_vis", where, 1) if "modal_damp_vis" in s else np.zeros(1)
+            shape = np.column_stack([np.real(_numbers(s, f"r{k}", where, len(nums))) for k in (1, 2, 3)])
+            if not np.any(shape != 0):
+                raise UffError(f"{where}: r1, r2, r3: the mode shape is zero at every node")
+            modes.append(ModeRecord(str(s.get("id1", "")).strip(), float(freq[0]), float(damp[0]),
+                                    np.asarray(nums, int), shape))
         else:
             skipped.append(t)
-    return UffContent(geom, tuple(funcs), tuple(modes), tuple(skipped))
+    return UffContent(geom, tuple(funcs), tuple(modes), tuple(skipped), tuple(dropped))
+
+
+def _numbers(s: dict, key: str, where: str, length: int | None = None) -> np.ndarray:
+    """Field ``key`` of dataset ``s`` as a finite numeric array (of ``length`` values if given)."""
+    if key not in s:
+        raise UffError(f"{where}: {key}: missing")
+    try:
+        a = np.atleast_1d(np.asarray(s[key]))
+        if a.dtype.kind not in "biufc":
+            a = a.astype(float)
+    except (TypeError, ValueError):
+        raise UffError(f"{where}: {key}: not numbers") from None
+    if a.ndim != 1 or (length is not None and len(a) != length):
+        raise UffError(f"{where}: {key}: {a.size} values, expected {length if length is not None else 'a list'}")
+    if not a.size:
+        raise UffError(f"{where}: {key}: empty")
+    bad = ~np.isfinite(a)
+    if bad.any():
+        raise UffError(f"{where}: {key}: value {int(np.argmax(bad)) + 1} is {a[bad][0]} (not a finite number)")
+    return a
+
+
+def _reals(s: dict, key: str, where: str, length: int | None = None) -> np.ndarray:
+    a = _numbers(s, key, where, length)
+    if a.dtype.kind == "c":
+        if np.any(a.imag != 0):
+            raise UffError(f"{where}: {key}: complex values, expected real numbers")
+        a = a.real
+    return a.astype(float)
+
+
+def _ints(s: dict, key: str, where: str, length: int | None = None) -> np.ndarray:
+    a = _reals(s, key, where, length)
+    if np.any(a != np.round(a)) or np.any(np.abs(a) > 2**31):
+        raise UffError(f"{where}: {key}: expected whole numbers")
+    return a.astype(np.int64)
+
+
+def _frequencies(f: np.ndarray, where: str, *, zero_allowed: bool) -> None:
+    low = f < 0 if zero_allowed else f <= 0
+    if low.any():
+        raise UffError(f"{where}: {f[low][0]:g} Hz; a frequency must be {'0 or above' if zero_allowed else 'above 0'}")
+    if np.any(f > MAX_FREQUENCY_HZ):
+        raise UffError(f"{where}: {f.max():g} Hz is beyond the plausible range (<= {MAX_FREQUENCY_HZ:g} Hz)")

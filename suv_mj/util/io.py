@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -13,11 +15,15 @@ from typing import Any, Sequence
 import numpy as np
 from .errors import SuvMjError
 
-__all__ = ["MAX_INPUT_BYTES", "OutputPathError", "atomic_write_bytes", "atomic_write_json", "atomic_write_text",
-           "check_output_path", "csv_text", "printable", "protected_roots", "read_text", "to_jsonable"]
+__all__ = ["MAX_INPUT_BYTES", "MAX_RUN_FILE_BYTES", "NonFiniteError", "OutputPathError", "atomic_write_bytes",
+           "atomic_write_json", "atomic_write_text", "check_input_file", "check_output_path", "csv_text", "json_text", "keep_interrupts",
+           "printable", "protected_roots", "read_text", "to_jsonable"]
 
 #: Input files (model, calibration, cases) larger than this are refused unread: they are a few kB.
 MAX_INPUT_BYTES = 1_000_000
+#: A file of a run folder read back (``compare``: summary.json, frf.csv; a test's UFF file) may be this large:
+#: a ``whatif --cases`` table of 10,000 cases or an FRF of 10^6 lines is tens of MB.
+MAX_RUN_FILE_BYTES = 200_000_000
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> Path:
@@ -62,16 +68,78 @@ def to_jsonable(obj: Any) -> Any:
     return obj
 
 
+class NonFiniteError(SuvMjError, ValueError):
+    """A result holds a number that is not finite (NaN, ±infinity): it is never printed or written as a result."""
+
+
+def _finite_or_refuse(obj: Any, where: str) -> None:
+    """Raise :class:`NonFiniteError` naming the first key path of ``obj`` (plain JSON types) that is not finite."""
+    if isinstance(obj, float):
+        if not math.isfinite(obj):
+            raise NonFiniteError(f"{where or 'the result'}: the result is {obj} (not a finite number); it is not "
+                                 "printed or saved: check the inputs that lead to it (a zero or huge value, a "
+                                 "direction, a frequency)")
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            _finite_or_refuse(v, f"{where}.{k}" if where else str(k))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            _finite_or_refuse(v, f"{where}[{i}]")
+
+
+def json_text(obj: Any, *, indent: int | None = None) -> str:
+    """``obj`` as JSON text: the one JSON writer of the CLI's ``--json`` and of every run folder's JSON file.
+
+    Numpy values are converted (:func:`to_jsonable`); a number that is not finite is refused with
+    :class:`NonFiniteError` naming its key path (``points[0].level_db``), so neither NaN nor ±Infinity, which
+    are not JSON, is ever printed or written.
+    """
+    plain = to_jsonable(obj)
+    _finite_or_refuse(plain, "")
+    return json.dumps(plain, indent=indent, sort_keys=False, allow_nan=False)
+
+
 def atomic_write_json(path: Path, obj: Any) -> Path:
-    """:func:`atomic_write_text` of ``obj`` as indented JSON (numpy values converted)."""
-    return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2, sort_keys=False) + "\n")
+    """:func:`atomic_write_text` of ``obj`` as indented JSON (:func:`json_text`: numpy converted, finite only)."""
+    return atomic_write_text(path, json_text(obj, indent=2) + "\n")
 
 
-def read_text(path: Path, label: str, error: type[Exception]) -> str:
-    """The UTF-8 text of an input file, or ``error`` with one line: "<label>: no such file" / "cannot read".
+@contextlib.contextmanager
+def keep_interrupts():
+    """Within this block a Ctrl-C (SIGINT) is a :class:`KeyboardInterrupt`, whatever a library makes of it.
 
-    Only a regular file of at most :data:`MAX_INPUT_BYTES` is read: a device (``/dev/zero``), a FIFO or a
-    folder is refused before a byte is read, so an endless input can neither grow the process nor block it.
+    Some libraries (pyuff's writers) catch every exception and raise their own ``Exception`` instead, so an
+    interrupt would end in a traceback. The handler notes the signal before raising, and any exception that
+    leaves the block after one is raised as ``KeyboardInterrupt``. Outside the main thread the block does nothing.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    seen: list[int] = []
+
+    def on_sigint(signum, frame):
+        seen.append(signum)
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield
+    except BaseException:
+        if seen:
+            raise KeyboardInterrupt from None
+        raise
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def check_input_file(path: Path, label: str, error: type[Exception], limit: int = MAX_INPUT_BYTES) -> int:
+    """Refuse, before a byte is read, an input that is missing, not a regular file or over ``limit`` bytes.
+
+    A device (``/dev/zero``), a FIFO or a folder is refused, so an endless input can neither grow the process nor
+    block it. Returns the file's size; the error's one line starts with ``label``.
     """
     import stat
 
@@ -85,15 +153,25 @@ def read_text(path: Path, label: str, error: type[Exception]) -> str:
     if not stat.S_ISREG(st.st_mode):
         what = "a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode) else "not a regular file"
         raise error(f"{label}: is {what}; give a regular file")
-    if st.st_size > MAX_INPUT_BYTES:
-        raise error(f"{label}: {st.st_size} bytes, larger than the {MAX_INPUT_BYTES} bytes an input file may have")
+    if st.st_size > limit:
+        raise error(f"{label}: {st.st_size} bytes, larger than the {limit} bytes an input file may have")
+    return st.st_size
+
+
+def read_text(path: Path, label: str, error: type[Exception], limit: int = MAX_INPUT_BYTES) -> str:
+    """The UTF-8 text of an input file, or ``error`` with one line: "<label>: no such file" / "cannot read".
+
+    Only a regular file of at most ``limit`` bytes (:data:`MAX_INPUT_BYTES`) is read (:func:`check_input_file`).
+    """
+    check_input_file(path, label, error, limit)
+    label = printable(label)
     try:
         with open(path, "rb") as fh:  # the size may have changed since stat: read one byte past the cap at most
-            data = fh.read(MAX_INPUT_BYTES + 1)
+            data = fh.read(limit + 1)
     except OSError as exc:
         raise error(f"{label}: cannot read ({exc.__class__.__name__})") from None
-    if len(data) > MAX_INPUT_BYTES:
-        raise error(f"{label}: larger than the {MAX_INPUT_BYTES} bytes an input file may have")
+    if len(data) > limit:
+        raise error(f"{label}: larger than the {limit} bytes an input file may have")
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError:
@@ -136,7 +214,7 @@ def _inside(path: Path, root: Path) -> bool:
 
 
 def check_output_path(path: str | Path, option: str = "--out", kind: str = "dir", *, force: bool = False,
-                      allow: tuple[str | Path, ...] = ()) -> Path:
+                      allow: tuple[str | Path, ...] = (), can_force: bool = True) -> Path:
     """Refuse, before any work starts, an output the command must not or cannot write; return it as a Path.
 
     Parameters
@@ -152,6 +230,8 @@ def check_output_path(path: str | Path, option: str = "--out", kind: str = "dir"
         ``kind="file"`` only: an existing regular file may be replaced (never a symlink or a device).
     allow : tuple of str or Path
         Protected folders this command may write into because that is its documented job and it was asked.
+    can_force : bool
+        ``kind="file"``: whether the command has ``--force`` (the message for an existing file offers it).
 
     Raises
     ------
@@ -217,7 +297,9 @@ def check_output_path(path: str | Path, option: str = "--out", kind: str = "dir"
             if not stat.S_ISREG(st.st_mode):
                 raise OutputPathError(f"{where}: exists and is not a regular file; it is never replaced")
             if not force:
-                raise OutputPathError(f"{where}: exists; add --force to replace it, or choose a new name")
+                raise OutputPathError(f"{where}: exists; " + ("add --force to replace it, or choose a new name"
+                                                              if can_force else "choose a new name (an existing file "
+                                                              "is never overwritten)"))
     # The nearest existing ancestor must be a folder this process can create files in.
     parent = Path(os.path.abspath(path)).parent
     while True:

@@ -16,7 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
-__all__ = ["Result"]
+__all__ = ["Result", "save_files"]
 
 
 @runtime_checkable
@@ -30,3 +30,16 @@ class Result(Protocol):
     def plot(self, ax=None): ...
 
     def save(self, folder: str | Path) -> Path: ...
+
+
+def save_files(result: Result, folder: str | Path, stem: str, *, dpi: int = 110) -> Path:
+    """The usual files of a result, each written atomically into ``folder``: ``<stem>.json`` (``to_dict()``, finite
+    numbers only), ``<stem>.txt`` (``table()``) and ``<stem>.png`` (``plot()``); returns ``folder``."""
+    from .figures import save_figure
+    from .io import atomic_write_json, atomic_write_text
+
+    folder = Path(folder)
+    atomic_write_json(folder / f"{stem}.json", result.to_dict())
+    atomic_write_text(folder / f"{stem}.txt", result.table() + "\n")
+    save_figure(result.plot(), folder / f"{stem}.png", dpi=dpi)
+    return folder
