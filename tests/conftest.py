@@ -59,3 +59,10 @@ def write_model(tmp_path, model_text):
         return path
 
     return _write
+
+
+@pytest.fixture
+def work(tmp_path, monkeypatch):
+    """A temporary working folder (run folders default to runs/ inside it)."""
+    monkeypatch.chdir(tmp_path)
+    return tmp_path

@@ -19,6 +19,8 @@ from suv_mj.analyses.plots import MAX_LEGEND_LABEL
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ROOT / "models"
+#: The shipped model file's text, for tests that write a changed copy of it.
+SHIPPED_TEXT = (MODELS / "suv_idle.toml").read_text(encoding="utf-8")
 
 # A number as documents print it: optional sign (ASCII or U+2212), digits, decimals, exponent.
 _NUMBER = re.compile(r"(?<![\w.])([-+\u2212]?)(\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)(?![\w])")
@@ -210,3 +212,11 @@ class held_elsewhere:
         self.proc.stdin.close()
         self.proc.wait(timeout=60)
         self.proc.stdout.close()
+
+
+def variant(tmp: Path, old: str, new: str, name: str = "variant.toml") -> Path:
+    """A copy of the shipped model file in ``tmp`` with the first ``old`` replaced by ``new``."""
+    assert old in SHIPPED_TEXT, old
+    p = tmp / name
+    p.write_text(SHIPPED_TEXT.replace(old, new, 1))
+    return p

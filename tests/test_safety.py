@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import held_elsewhere, no_work, owned_tree, refused, tree_digest
+from helpers import held_elsewhere, no_work, owned_tree, refused, tree_digest, variant
 from suv_mj.cli import app as cli
 from suv_mj.util import io
 from suv_mj.dynamics import linear, simulate
@@ -27,20 +27,6 @@ SHIPPED = DEFAULT_MODEL_PATH.read_text()
 
 
 _tree, _owned = tree_digest, owned_tree
-
-
-@pytest.fixture
-def work(tmp_path, monkeypatch):
-    """A temporary working folder (run folders default to runs/ inside it)."""
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
-def variant(tmp: Path, old: str, new: str, name: str = "variant.toml") -> Path:
-    assert old in SHIPPED, old
-    p = tmp / name
-    p.write_text(SHIPPED.replace(old, new, 1))
-    return p
 
 
 # ------------------------------------------------------------------------- 1. export-mjcf never clobbers

@@ -18,7 +18,7 @@ from ..dynamics import linear
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
 from ..dynamics.spectrum import level_db
-from ..util.numbers import fixed
+from ..util.numbers import fixed, significant
 
 __all__ = ["BOX_TOLERANCE", "DIRECTION_LENGTH", "Point", "PointLevel", "box_distance", "box_tolerance", "levels", "parse_point", "retarget", "row",
            "run_level", "seat_point", "time_domain_level"]
@@ -65,8 +65,9 @@ class PointLevel:
 def box_distance(model: Model, body: str, position) -> float:
     """Distance (m) of ``position`` from ``body``'s box (edges ``size`` about its mass centre); 0 inside."""
     b = model.bodies[body]
-    excess = np.abs(np.asarray(position, float) - b.com) - np.asarray(b.size, float) / 2
-    return float(np.linalg.norm(np.clip(excess, 0.0, None)))
+    excess = np.clip(np.abs(np.asarray(position, float) - b.com) - np.asarray(b.size, float) / 2, 0.0, None)
+    scale = float(np.max(excess))
+    return scale * float(np.linalg.norm(excess / scale)) if 0 < scale < math.inf else scale  # no overflow
 
 
 def box_tolerance(model: Model, body: str) -> float:
@@ -105,14 +106,15 @@ def parse_point(text: str, model: Model, *, option: str = "--point") -> Point:
             d = np.zeros(0)
         if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) == 0:
             raise ModelError(f"{option} {text}: the direction must be x, y, z or a non-zero vector dx,dy,dz")
-        length = float(np.linalg.norm(d))
-        if not DIRECTION_LENGTH[0] <= length <= DIRECTION_LENGTH[1]:  # 1e308,1e308,0 overflows to a zero vector
+        scale = float(np.max(np.abs(d)))
+        length = scale * float(np.linalg.norm(d / scale))  # without overflow: 1e308,1e308,0 has a length
+        if not DIRECTION_LENGTH[0] <= length <= DIRECTION_LENGTH[1]:  # normalised, 1e308,1e308,0 would be zero
             raise ModelError(f"{option} {text}: the direction vector's length must lie between "
                              f"{DIRECTION_LENGTH[0]:g} and {DIRECTION_LENGTH[1]:g} (it is normalised)")
         d = d / length
     gap, limit = box_distance(model, body, pos), box_tolerance(model, body)
     if not gap <= limit:  # a gap that overflows (1e308 m) is refused as well
-        far = f"{fixed(gap, 3)} m" if math.isfinite(gap) else "far"
+        far = f"{fixed(gap, 3)} m" if gap < 1e3 else f"{significant(gap, 3)} m, far"
         raise ModelError(f"{option} {text}: the point is {far} outside the {body} box "
                          f"(at most {fixed(limit)} m): is it on that body?")
     return Point(body, pos, d, text)

@@ -532,9 +532,13 @@ def main(argv: list[str] | None = None) -> int:
     from ..util.io import printable
     from ..util.runs import claims
 
+    import numpy as np
+
     try:
         args = _parser().parse_args(argv)
-        with claims():  # a run folder or --uff claimed and not completed is released, however the command ends
+        # numpy's floating-point warnings would put more lines on stderr; a result that is not finite is refused
+        # by the JSON writer and the input checks instead, in one line.
+        with claims(), np.errstate(all="ignore"):  # a run folder or --uff claimed and not completed is released
             return COMMANDS[args.command](args)
     except (SuvMjError, FileExistsError) as exc:  # every error the package raises on purpose: one line, exit 2
         print(f"suv-mj: error: {printable(str(exc))}", file=sys.stderr)  # one line, whatever a name holds

@@ -170,13 +170,13 @@ def check_uff_destination(args) -> Path | None:
 
     check_output_path(path, "--uff", "file", can_force=False)
     shown = printable(str(path))
-    if not path.parent.is_dir():
-        raise UsageError(f"--uff {shown}: folder {printable(str(path.parent))} does not exist")
     out = getattr(args, "out", None)
     if out is not None:
         a, b = Path(path).resolve(), Path(out).resolve()
         if a == b or b in a.parents:
             raise UsageError(f"--uff {shown}: is the run folder of --out or inside it; give the UFF file a place "
                              "of its own")
+    if not path.parent.is_dir():
+        raise UsageError(f"--uff {shown}: folder {printable(str(path.parent))} does not exist")
     claim(path, "--uff")
     return path

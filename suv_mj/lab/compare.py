@@ -68,6 +68,8 @@ def _json(path: Path):
 
     try:
         return json.loads(text, parse_constant=not_finite)
+    except ModelError:
+        raise
     except ValueError as exc:
         raise ModelError(f"{_shown(path)}: not readable as JSON ({exc.__class__.__name__}: "
                          f"{str(exc).splitlines()[0][:80]})") from None

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..model import Model, ModelError
 
-__all__ = ["GAS_TORQUE_REF", "MAX_FREQUENCY_HZ", "SEAT_NODE", "FunctionRecord", "ModeRecord", "Node", "UffContent", "UffError",
+__all__ = ["GAS_TORQUE_REF", "MAX_FREQUENCY_HZ", "MAX_FRF_MAGNITUDE", "SEAT_NODE", "FunctionRecord", "ModeRecord", "Node", "UffContent", "UffError",
            "direction_code", "direction_vector", "frf_set", "geometry_set", "mode_sets", "nodes", "read",
            "time_set", "write"]
 
@@ -196,6 +196,8 @@ class UffContent:
 
 #: Frequencies a UFF file may give (Hz): a 13-DOF vehicle model answers below 100 Hz, a lab measures to kHz.
 MAX_FREQUENCY_HZ = 1e6
+#: The largest FRF magnitude a file may give (m/s² per N or N·m): pyuff writes an infinity as 1.8e308.
+MAX_FRF_MAGNITUDE = 1e20
 
 
 def read(path) -> UffContent:
@@ -243,11 +245,14 @@ def read(path) -> UffContent:
                 geom[int(n)] = np.array([x, y, z], float)
         elif t == 58:
             func_type = int(_ints(s, "func_type", where, 1)[0])
-            x = _reals(s, "x", where)
-            data = _numbers(s, "data", where, len(x))
             label = "x (frequency, Hz)" if func_type == 4 else "x (abscissa)"
+            x = _reals(s, "x", where, shown=label)
+            data = _numbers(s, "data", where, len(x))
             if func_type == 4:
                 _frequencies(x, f"{where}: {label}", zero_allowed=True)
+                if np.any(np.abs(data) > MAX_FRF_MAGNITUDE):
+                    raise UffError(f"{where}: data: {np.abs(data).max():.3g} is beyond the plausible range "
+                                   f"(|FRF| <= {MAX_FRF_MAGNITUDE:g}; an infinity written as a number?)")
                 if not np.any(data != 0):  # a dead channel (or one the model cannot move): nothing to compare
                     dropped.append(f"dataset {i}{' (' + repr(name) + ')' if name else ''}: zero at every frequency")
                     continue
@@ -257,7 +262,7 @@ def read(path) -> UffContent:
                                         str(s.get("id4", "")).strip()))
         elif t == 55:
             nums = _ints(s, "node_nums", where)
-            freq = _reals(s, "freq", where, 1)
+            freq = _reals(s, "freq", where, 1, shown="freq (Hz)")
             _frequencies(freq, f"{where}: freq (Hz)", zero_allowed=False)
             damp = _reals(s, "modal_damp_vis", where, 1) if "modal_damp_vis" in s else np.zeros(1)
             shape = np.column_stack([np.real(_numbers(s, f"r{k}", where, len(nums))) for k in (1, 2, 3)])
@@ -270,31 +275,33 @@ def read(path) -> UffContent:
     return UffContent(geom, tuple(funcs), tuple(modes), tuple(skipped), tuple(dropped))
 
 
-def _numbers(s: dict, key: str, where: str, length: int | None = None) -> np.ndarray:
-    """Field ``key`` of dataset ``s`` as a finite numeric array (of ``length`` values if given)."""
+def _numbers(s: dict, key: str, where: str, length: int | None = None, *, shown: str | None = None) -> np.ndarray:
+    """Field ``key`` of dataset ``s`` as a finite numeric array (of ``length`` values if given); the messages name
+    it ``shown`` (default ``key``)."""
+    where = f"{where}: {shown or key}"
     if key not in s:
-        raise UffError(f"{where}: {key}: missing")
+        raise UffError(f"{where}: missing")
     try:
         a = np.atleast_1d(np.asarray(s[key]))
         if a.dtype.kind not in "biufc":
             a = a.astype(float)
     except (TypeError, ValueError):
-        raise UffError(f"{where}: {key}: not numbers") from None
+        raise UffError(f"{where}: not numbers") from None
     if a.ndim != 1 or (length is not None and len(a) != length):
-        raise UffError(f"{where}: {key}: {a.size} values, expected {length if length is not None else 'a list'}")
+        raise UffError(f"{where}: {a.size} values, expected {length if length is not None else 'a list'}")
     if not a.size:
-        raise UffError(f"{where}: {key}: empty")
+        raise UffError(f"{where}: empty")
     bad = ~np.isfinite(a)
     if bad.any():
-        raise UffError(f"{where}: {key}: value {int(np.argmax(bad)) + 1} is {a[bad][0]} (not a finite number)")
+        raise UffError(f"{where}: value {int(np.argmax(bad)) + 1} is {a[bad][0]} (not a finite number)")
     return a
 
 
-def _reals(s: dict, key: str, where: str, length: int | None = None) -> np.ndarray:
-    a = _numbers(s, key, where, length)
+def _reals(s: dict, key: str, where: str, length: int | None = None, *, shown: str | None = None) -> np.ndarray:
+    a = _numbers(s, key, where, length, shown=shown)
     if a.dtype.kind == "c":
         if np.any(a.imag != 0):
-            raise UffError(f"{where}: {key}: complex values, expected real numbers")
+            raise UffError(f"{where}: {shown or key}: complex values, expected real numbers")
         a = a.real
     return a.astype(float)
 

@@ -124,7 +124,7 @@ _CONNECTOR = {
     "kind": _Str(CONNECTOR_KINDS),
     "body_a": _Str((GROUND,) + BODY_NAMES),
     "body_b": _Str(BODY_NAMES),
-    "stiffness": _Num("N/m", (), "nonnegative", hi=1e10),
+    "stiffness": _Num("N/m", (), "nonnegative", hi=1e10, lo=1.0),  # 0.001 N/mm; exactly 0: a rigid-body mode
     "damping": _Num("N*s/m", (), "nonnegative", hi=1e8),
     "points": _POINTS,
     "directions": _Num("", (None, 3), hi=1e3),
@@ -133,8 +133,8 @@ _FLOOR_JOINT = {
     "parent": _Str(BODY_NAMES),
     "child": _Str(BODY_NAMES),
     "point": _POSITION,
-    "bending_stiffness": _Num("N*m/rad", (), "nonnegative", hi=1e12),
-    "torsion_stiffness": _Num("N*m/rad", (), "nonnegative", hi=1e12),
+    "bending_stiffness": _Num("N*m/rad", (), "nonnegative", hi=1e12, lo=1.0),
+    "torsion_stiffness": _Num("N*m/rad", (), "nonnegative", hi=1e12, lo=1.0),
     "bending_damping": _Num("N*m*s/rad", (), "nonnegative", hi=1e10),
     "torsion_damping": _Num("N*m*s/rad", (), "nonnegative", hi=1e10),
 }
@@ -300,8 +300,20 @@ class Model:
     def with_overrides(self, overrides: Iterable["Override"]) -> "Model":
         """A new model with ``--set``/``--scale`` overrides applied in order (no file is re-read)."""
         values = dict(self.values)
+        given = {}  # the drive's keys as the overrides give them: one moves the others, two must agree
         for o in overrides:
             _apply(values, o, self.source)
+            if o.key in ("excitation.frequency", "excitation.engine_speed", "excitation.order"):
+                given[o.key] = float(values[o.key])
+        if "excitation.frequency" in given and len(given) > 1:
+            f = given["excitation.frequency"]
+            order = given.get("excitation.order", float(self.values["excitation.order"]))
+            speed = given.get("excitation.engine_speed", float(self.values["excitation.engine_speed"]))
+            of = order * speed / (2.0 * math.pi)
+            if abs(f - of) > FREQUENCY_TOLERANCE * of:
+                raise ModelError(f"--set excitation.frequency: {f:g} Hz is not order × engine speed ({order:g} × "
+                                 f"{speed * 30 / math.pi:.6g} rpm / 60 = {of:.4g} Hz) within {FREQUENCY_TOLERANCE:.0%}; "
+                                 "give the frequency or the engine speed (the other follows it), not both")
         return _build(values, dict(self.provenance), dict(self.decisions), self.source)
 
     def with_values(self, changes: Mapping[str, Any]) -> "Model":
@@ -538,7 +550,7 @@ def _check_num(si: np.ndarray, spec: _Num, where: str) -> np.ndarray:
     unit = spec.si or "(dimensionless)"
     if np.any(np.abs(si) > spec.hi):
         raise ModelError(f"{where}: {_fmt(si)} {unit} is beyond the plausible range (|value| <= {spec.hi:g} {unit})")
-    if spec.lo > 0 and np.any(si < spec.lo):
+    if spec.lo > 0 and np.any((si > 0) & (si < spec.lo)):  # an exact 0 of a nonnegative value is checked elsewhere
         raise ModelError(f"{where}: {_fmt(si)} {unit} is below the plausible range (>= {spec.lo:g} {unit})")
     return _frozen(si)
 
@@ -813,7 +825,8 @@ def _build(values: dict, prov: dict, decisions: dict, where: str) -> Model:
     if abs(ex.frequency - ex.order_frequency) > FREQUENCY_TOLERANCE * ex.order_frequency:
         raise ModelError(f"{where}: excitation.frequency: {ex.frequency:g} Hz is not order × engine speed "
                          f"({ex.order:g} × {ex.rpm:.6g} rpm / 60 = {ex.order_frequency:.4g} Hz) within "
-                         f"{FREQUENCY_TOLERANCE:.0%}; change excitation.engine_speed (in rpm) or use --rpm")
+                         f"{FREQUENCY_TOLERANCE:.0%}; a file gives both, so set excitation.engine_speed = "
+                         f"\"{ex.frequency * 60 / ex.order:.6g} rpm\" too (an override of one moves the other), or use --rpm")
     seat = Seat(values["seat.body"], values["seat.point"], float(values["seat.level_reference"]))
     _check_seat(seat, bodies[seat.body], where)
     s = "solver."
@@ -883,7 +896,22 @@ def part_frequencies(bodies: Mapping[str, Body], connectors: Iterable[Connector]
 
 def _check_parts(bodies, connectors, joints, where: str) -> None:
     """Refuse a part whose own frequency shows a unit slip (``"11.5 g"``, ``"53.3 kN/mm"``), naming its keys,
-    before the time-step guard would blame ``solver.steps_per_period`` for it."""
+    before the time-step guard would blame ``solver.steps_per_period`` for it; and a connector group that repeats
+    another under a new name (same kind and bodies, either way round, the same points and lines of action in any
+    order): a pasted copy that would double the part's stiffness."""
+    def lines(c):  # each instance as its point and its line of action (a direction and its opposite are one line)
+        d = c.directions * np.where(c.directions[np.arange(len(c.directions)), np.argmax(np.abs(c.directions), 1)]
+                                    < 0, -1.0, 1.0)[:, None]
+        rows = np.round(np.hstack([c.points, d]), 9)
+        return rows[np.lexsort(rows.T[::-1])]
+
+    for i, c in enumerate(connectors):
+        for other in connectors[:i]:
+            if (c.kind, {c.body_a, c.body_b}, len(c.points)) == (other.kind, {other.body_a, other.body_b},
+                                                                 len(other.points)) and \
+                    np.array_equal(lines(c), lines(other)):
+                raise ModelError(f"{where}: {c.key}: duplicates {other.key} (the same kind, bodies, points and "
+                                 "directions under another name, which would double its stiffness); remove one")
     lo, hi = PART_FREQUENCY_BAND
     for name, freqs in part_frequencies(bodies, connectors, joints).items():
         for motion, f in freqs.items():
