@@ -132,6 +132,8 @@ def test_2_compare_refuses_a_json_that_is_not_what_suv_mj_writes(work, capsys, t
     ("frequency_hz,baseline_abs_m_s2_per_Nm\n1,0.1\n1,0.2\n", "appears twice"),
     ("frequency_hz,baseline_abs_m_s2_per_Nm\n1,0.1\n2,0\n", "above 0"),
     ("frequency_hz,baseline_abs_m_s2_per_Nm\n-1,0.1\n2,0.2\n", "outside"),
+    ("frequency_hz,baseline_abs_m_s2_per_Nm\n1,1e-300\n2,0.2\n", "plausible range"),
+    ("frequency_hz,baseline_abs_m_s2_per_Nm\n1,1e300\n2,0.2\n", "plausible range"),
 ])
 def test_2_compare_refuses_an_frf_table_it_cannot_compare(work, capsys, text, needle):
     a = _run(work / "a", "frf.csv", "frequency_hz,baseline_abs_m_s2_per_Nm\n1,0.1\n2,0.2\n")
@@ -316,13 +318,10 @@ def test_3_a_swept_point_is_named_in_the_table_never_the_seat(work, capsys):
 
 # ------------------------------------------------------------------ 4. one lock for every run folder
 @pytest.mark.parametrize("argv", [
-    ["idle", "--no-record"], ["frf"], ["sweep"], ["sweep", "--time-domain"], ["modes"], ["ods_none"],
-    ["hammer"], ["compare", "A", "B"], ["compare-test", "x.uff"], ["reproduce", "--quick"],
+    ["idle", "--no-record"], ["frf"], ["sweep"], ["sweep", "--time-domain"], ["modes"], ["hammer"], ["compare", "A", "B"], ["compare-test", "x.uff"], ["reproduce", "--quick"],
     ["whatif", "--scale", "radiator.mass=1.1"], ["study", "doe"], ["study", "optimize"],
 ])
 def test_4_a_second_run_with_the_same_out_is_refused_at_once(work, capsys, monkeypatch, argv):
-    if argv == ["ods_none"]:
-        pytest.skip("ods writes no run folder")
     no_work(monkeypatch)
     monkeypatch.setattr(hammer, "hammer_test", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
     target = work / "out"

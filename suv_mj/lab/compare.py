@@ -21,7 +21,7 @@ import numpy as np
 from ..model import ModelError
 from ..util.numbers import fixed, signed, significant
 
-__all__ = ["MAX_FREQUENCY_HZ", "MAX_LEVEL_DB", "RunComparison", "RunContents", "align_frfs", "compare", "read_run"]
+__all__ = ["FRF_MAGNITUDE", "MAX_FREQUENCY_HZ", "MAX_LEVEL_DB", "RunComparison", "RunContents", "align_frfs", "compare", "read_run"]
 
 _LEVEL_KEYS = ("seat_level_db", "time_domain_db", "frequency_domain_db", "baseline_db", "optimum_db", "variant_db",
                "delta_db")
@@ -45,6 +45,8 @@ class RunContents:
 #: Plausible magnitudes of what a run folder holds: a level (dB re the model's reference) and a frequency (Hz).
 MAX_LEVEL_DB = 400.0
 MAX_FREQUENCY_HZ = 1e6
+#: Magnitudes an FRF table may hold (m/s² per N·m or N): their ratio stays a finite number of dB.
+FRF_MAGNITUDE = (1e-30, 1e20)
 
 
 def _shown(path: Path) -> str:
@@ -177,6 +179,10 @@ def _frf_csv(path: Path):
     if np.any(h <= 0):
         raise ModelError(f"{shown}: {head[col][:30]!r}: {h[h <= 0][0]:g} at {f[h <= 0][0]:g} Hz; a magnitude "
                          "must be above 0 (the FRFs are compared in dB)")
+    odd = (h < FRF_MAGNITUDE[0]) | (h > FRF_MAGNITUDE[1])
+    if odd.any():
+        raise ModelError(f"{shown}: {head[col][:30]!r}: {h[odd][0]:g} at {f[odd][0]:g} Hz is beyond the plausible "
+                         f"range ({FRF_MAGNITUDE[0]:g} to {FRF_MAGNITUDE[1]:g})")
     order = np.argsort(f, kind="stable")
     f, h = f[order], h[order]
     if np.any(np.diff(f) == 0):
