@@ -48,10 +48,10 @@ MIN_TRACK_CYCLES = 4
 #: The chunk of steps simulated at a time: the rollout's full states live for one chunk only.
 CHUNK_STEPS = 50_000
 #: For the estimate before a run-up starts: steps per second of MuJoCo's RK4 rollout of this model on this
-#: project's 2-core machine (the ``time_domain`` bench group measures 4.3e4), and bytes kept per step (time,
-#: speed, 3 seat accelerations and 13 coordinates for the recording; the tracker's phase, weight and demodulated
-#: signal).
-STEPS_PER_SECOND = 4.0e4
+#: project's 2-core machine, quiet (the ``time_domain`` bench group: 4.3e4) and shared (3.2e3 measured for a
+#: 10 s run-up at a load of 8); and bytes kept per step (time, speed, 3 seat accelerations and 13 coordinates for
+#: the recording; the tracker's phase, weight and demodulated signal).
+STEPS_PER_SECOND = (4.0e4, 3.0e3)
 BYTES_PER_STEP = 8 * (2 + 3 + 13) + 8 * 4
 
 
@@ -62,21 +62,25 @@ class RunUpError(SuvMjError, ValueError):
 @dataclass(frozen=True)
 class RunUpPlan:
     """What a run-up will take, known before it starts: ``duration`` (s), ``dt`` (s), ``steps``, ``cycles`` (the
-    TVDFT window), and the estimates ``seconds`` (wall time) and ``bytes`` (memory)."""
+    TVDFT window), and the estimates ``seconds`` (wall time on a quiet and on a shared machine) and ``bytes``
+    (memory)."""
 
     duration: float
     dt: float
     steps: int
     cycles: int
-    seconds: float
+    seconds: tuple[float, float]
     bytes: int
 
     def estimate(self) -> str:
-        """"990 s simulated: 1.19e+07 steps of 83.3 us, about 5 min and 2.1 GB"."""
-        wall = f"{significant(self.seconds / 60, 2)} min" if self.seconds >= 90 else f"{significant(self.seconds, 2)} s"
-        mem = f"{significant(self.bytes / 1e9, 2)} GB" if self.bytes >= 1e9 else f"{significant(self.bytes / 1e6, 2)} MB"
+        """What it takes, in words: ``990 s simulated: 1.19e+07 steps of 83.3 us, 5 min to 66 min and 2.1 GB``."""
+        def wall(t: float) -> str:
+            return (f"{significant(t, 2)} s" if t < 90 else f"{significant(t / 60, 2)} min" if t < 5400
+                    else f"{significant(t / 3600, 2)} h")
+
+        mem = f"{significant(self.bytes / 1e9, 2)} GB" if self.bytes >= 1e9 else f"{significant(self.bytes / 1e6, 3)} MB"
         return (f"{significant(self.duration, 4)} s simulated: {self.steps:.3g} steps of "
-                f"{significant(self.dt * 1e6, 3)} us, about {wall} and {mem}")
+                f"{significant(self.dt * 1e6, 3)} us, {wall(self.seconds[0])} to {wall(self.seconds[1])} and {mem}")
 
 
 def plan_run_up(model: Model, rpm: Sequence[float], duration: float | None = None, *, cycles: int = TRACK_CYCLES,
@@ -105,7 +109,7 @@ def plan_run_up(model: Model, rpm: Sequence[float], duration: float | None = Non
     f_top = model.excitation.order * max(n0, n1) / 60.0
     dt = 1.0 / (f_top * model.solver.steps_per_period)
     steps = int(math.ceil(T / dt))
-    plan = RunUpPlan(T, dt, steps, cycles, steps / STEPS_PER_SECOND, steps * BYTES_PER_STEP)
+    plan = RunUpPlan(T, dt, steps, cycles, tuple(steps / r for r in STEPS_PER_SECOND), steps * BYTES_PER_STEP)
     fix = "give --duration S or a narrower --rpm" if derived else "give a shorter --duration or a narrower --rpm"
     if T > MAX_DURATION_S:
         raise RunUpError(f"{label}: the run-up{how} lasts {plan.estimate()}; longer than the {MAX_DURATION_S:g} s "
