@@ -151,6 +151,9 @@ class SweepResult:
         Seat level (dB) the order's gas torque would give at each frequency: the Campbell view's background.
     runup : RunUp or None
         The time-domain run-up (:mod:`suv_mj.analyses.runup`), if one was run.
+    response : str
+        What the levels measure, as the table and figures name it: ``"seat"``, or ``"point BODY:x,y,z"`` when the
+        systems' output was moved to a ``--point`` (the keys stay ``seat_level_db``).
     """
 
     rpm: np.ndarray
@@ -165,6 +168,7 @@ class SweepResult:
     campbell_hz: np.ndarray = field(repr=False)
     campbell_db: np.ndarray = field(repr=False)
     runup: object | None = None
+    response: str = "seat"
 
     @property
     def delta_db(self) -> np.ndarray | None:
@@ -211,7 +215,7 @@ class SweepResult:
     def table(self) -> str:
         """The lines ``suv-mj sweep`` prints."""
         b = self._band(self.seat_level_db)
-        lines = [f"seat level vs engine speed, {shortest(self.rpm[0])}-{shortest(self.rpm[-1])} rpm "
+        lines = [f"{self.response} level vs engine speed, {shortest(self.rpm[0])}-{shortest(self.rpm[-1])} rpm "
                  f"({len(self.rpm)} speeds, order {shortest(self.order)}: {fixed(self.frequency_hz[0])}-"
                  f"{fixed(self.frequency_hz[-1])} Hz), frequency domain"]
         k = int(np.argmax(self.seat_level_db))
@@ -252,7 +256,7 @@ class SweepResult:
         ax.text(self.idle_rpm, ax.get_ylim()[1], f" idle {shortest(self.idle_rpm)} rpm", va="top", ha="left",
                 fontsize=9)
         ax.set_xlabel("engine speed (rpm)")
-        ax.set_ylabel(f"seat level, order {shortest(self.order)} (dB re 1 µm/s²)")
+        ax.set_ylabel(f"{self.response[:40]} level, order {shortest(self.order)} (dB re 1 µm/s²)")
         ax.set_xlim(self.rpm[0], self.rpm[-1])
         top = ax.secondary_xaxis("top", functions=(lambda r: self.order * r / 60.0, lambda f: 60.0 * f / self.order))
         top.set_xlabel("order frequency (Hz)")
@@ -270,7 +274,8 @@ class SweepResult:
         r = np.linspace(self.rpm[0], self.rpm[-1], 2)
         img = ax.pcolormesh(r, self.campbell_hz, np.tile(self.campbell_db[:, None], (1, 2)), shading="gouraud",
                             cmap="viridis")
-        fig.colorbar(img, ax=ax, label="seat level under a torque of the gas-torque amplitude (dB re 1 µm/s²)")
+        fig.colorbar(img, ax=ax, label=f"{self.response[:40]} level under a torque of the gas-torque amplitude "
+                                       "(dB re 1 µm/s²)")
         ax.plot(self.rpm, self.frequency_hz, color="w", lw=2.2, label=f"order {shortest(self.order)}")
         for k in (1, 4):
             if k != self.order:

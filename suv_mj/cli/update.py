@@ -8,7 +8,6 @@ folder until it is complete, saves the result and prints its table or its headli
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 __all__ = ["COMMANDS", "add_parser", "cmd_update"]
@@ -100,7 +99,9 @@ def cmd_update(args) -> int:
     out = {**result.headline(), "model_file": str(folder.target / result.model_file_name),
            "run_dir": str(folder.target)}
     if args.json:
-        print(json.dumps(out))
+        from ..util.io import json_text
+
+        print(json_text(out))
         return 0
     print(result.table())
     print(f"  updated model file: {out['model_file']}; run folder: {folder.target}")
