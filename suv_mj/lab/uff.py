@@ -232,7 +232,8 @@ def read(path) -> UffContent:
     if isinstance(sets, dict):
         sets = [sets]
     if not sets:
-        raise UffError(f"{shown}: holds no dataset; a test file has geometry (15) and FRFs (58) or modes (55)")
+        raise UffError(f"{shown}: not a universal file: pyuff finds no dataset in it; a test file has geometry "
+                       "(15) and FRFs (58) or modes (55)")
     geom, funcs, modes, skipped, dropped = {}, [], [], [], []
     for i, s in enumerate(sets, start=1):
         t = s.get("type") if isinstance(s, dict) else None
