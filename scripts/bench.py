@@ -429,6 +429,56 @@ def studies(model, repeat):
     ]
 
 
+#: The whatif --cases bench: cases in the file, and the variables each case scales (one row of a CSV per case).
+WHATIF_CASES = 10_000
+WHATIF_CASE_KEYS = ("radiator.mass", "radiator.bushing.stiffness", "intercooler.mass", "intercooler.hose_upper.stiffness")
+#: A child process that runs ``suv-mj`` with its arguments and writes its own peak resident memory (bytes) to a file.
+_PEAK_RSS_CHILD = """
+import resource, sys
+from suv_mj.cli.app import main
+code = main(sys.argv[2:])
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+open(sys.argv[1], "w").write(str(peak if sys.platform == "darwin" else peak * 1024))
+sys.exit(code)
+"""
+
+
+@bench
+def whatif_cases(model, repeat):
+    """``whatif --cases`` with 10,000 cases (target 60 s, at most 500 MB at any size), each a whole ``suv-mj`` process
+    with its peak memory, beside the check every case needs (its variant model built) in this process."""
+    import tempfile
+    from pathlib import Path
+
+    from suv_mj.model import parse_override
+
+    rng = np.random.default_rng(0)
+    ratios = rng.uniform(0.8, 1.2, (WHATIF_CASES, len(WHATIF_CASE_KEYS)))
+    with tempfile.TemporaryDirectory() as tmp:
+        cases = Path(tmp) / "cases.csv"
+        cases.write_text("name," + ",".join(f"scale:{k}" for k in WHATIF_CASE_KEYS) + "\n" + "".join(
+            f"case{i}," + ",".join(f"{x:.4f}" for x in row) + "\n" for i, row in enumerate(ratios)))
+        overrides = [[parse_override("scale", f"{k}={x:.4f}") for k, x in zip(WHATIF_CASE_KEYS, row)] for row in ratios]
+        t_check = median_time(lambda: [model.with_overrides(o) for o in overrides], 1, warmup=0)
+        peaks, times = [], []
+        for i in range(max(1, repeat // 3)):
+            out, peak = Path(tmp) / f"run{i}", Path(tmp) / f"peak{i}"
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", _PEAK_RSS_CHILD, str(peak), "whatif", "--cases", str(cases),
+                            "--out", str(out)], check=True, capture_output=True)
+            times.append(time.perf_counter() - t0)
+            peaks.append(int(peak.read_text()))
+    t_batch = Timing(statistics.median(times))
+    t_batch.runs = len(times)
+    check = f"{WHATIF_CASES} variant models built (the check each case needs), in this process (baseline)"
+    return [
+        (check, t_check, None, {"cases_per_s": WHATIF_CASES / t_check}),
+        (f"`suv-mj whatif --cases` of {WHATIF_CASES} cases (frequency domain), whole process", t_batch, check,
+         {"target_s": 60.0, "peak_rss_mb": max(peaks) / 1e6, "target_peak_rss_mb": 500,
+          "cases_per_s": WHATIF_CASES / t_batch}),
+    ]
+
+
 @bench
 def engine_sweep(model, repeat):
     """1000 engine speeds in the frequency domain after the model is built (target 20 ms), vs one speed per call."""

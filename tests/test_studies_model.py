@@ -8,7 +8,7 @@ from suv_mj.dynamics import linear, mjcf, simulate
 from suv_mj.paper import tables as paper
 from suv_mj.model import DESIGN_VARIABLES, ModelError, Override, parse_override
 from suv_mj.dynamics.parametric import ParametricSystem
-from suv_mj.studies import StudyError, added_mass, doe, optimize, parametric, paths, runner, whatif
+from suv_mj.studies import StudyError, added_mass, doe, optimize, parametric, paths, runner, whatif, whatif_batch
 from suv_mj.studies.design import DesignSpace, variant_model
 
 
@@ -186,4 +186,4 @@ def test_cases_files(tmp_path, model):
     bad = tmp_path / "bad.csv"
     bad.write_text("name,set:radiator.nothing\nx,1 kg\n")
     with pytest.raises(ModelError, match="case 'x'.*radiator.nothing"):
-        whatif.run_cases(model, whatif.read_cases(bad), progress=False)
+        whatif_batch.run(model, whatif.read_cases(bad), progress=False)

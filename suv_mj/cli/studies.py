@@ -43,6 +43,9 @@ def add_parsers(sub, common, parser_class) -> None:
         metavar="FILE",
         help="named cases, .toml ([[case]] name/set/scale) or .csv (name, set:KEY, scale:KEY columns)",
     )
+    w.add_argument("--time-domain", action="store_true",
+                   help="with --cases: confirm every case in MuJoCo's time domain (default: the exact frequency "
+                        "domain only; a single what-if always runs both)")
     w.add_argument("--out", type=Path, default=None, help="run folder (batch default runs/<timestamp>)")
     from ..model.speed import add_rpm_option
 
@@ -95,6 +98,8 @@ def cmd_whatif(args) -> int:
         raise UsageError("whatif: --rpm-band works with --set/--scale, not with --cases")
     if args.cases is None and not args.overrides:
         raise UsageError("whatif: nothing to change: give --set KEY=VALUE or --scale KEY=FACTOR, or --cases FILE")
+    if args.time_domain and args.cases is None:
+        raise UsageError("--time-domain: only with --cases FILE (a single what-if always runs in the time domain)")
     if args.cases is None:
         from .lab import point_lines, points_from, whatif_points
 
@@ -132,20 +137,22 @@ def cmd_whatif(args) -> int:
             if folder is not None:
                 print(f"  run folder: {folder.target}")
         return 0
+    from ..studies import whatif_batch
+
     try:
         cases = whatif.read_cases(args.cases)
     except StudyError as exc:
         raise UsageError(str(exc)) from None
     model = at_engine_speed(load(args.model), args.rpm)
     folder = RunFolder(args.out)
-    batch = whatif.run_cases(model, cases, progress=True)
+    try:
+        batch = whatif_batch.run(model, cases, progress=True, time_domain=args.time_domain)
+    except StudyError as exc:  # too many cases: refused before any work
+        raise UsageError(str(exc)) from None
     with folder:
-        batch.save(folder.path, _provenance(args, model))
-    out = {**batch.to_dict(), "run_dir": str(folder.target)}
-    if args.json:
-        print(json.dumps(out))
-    else:
-        print(batch.table())
+        batch.save(folder.path, _provenance(args, model), progress=True)
+    whatif_batch.print_batch(batch, as_json=args.json, extra={"run_dir": str(folder.target)})
+    if not args.json:
         print(f"  run folder: {folder.target} (whatif.csv, whatif.json)")
     return 0
 
@@ -176,11 +183,14 @@ def cmd_study(args) -> int:
     """``suv-mj study NAME``: run one design study into a run folder, resumable from its store."""
     from .common import UsageError, _load
     from ..util.runs import RunFolder, RunLock
+    from ..studies import StudyError, sizes
 
-    if args.workers < 1:
-        raise UsageError(f"--workers {args.workers}: must be at least 1")
     if args.scheduler is not None and args.workers != 1:
         raise UsageError("--workers and --scheduler: give one (the scheduler's workers do the work)")
+    try:
+        sizes.check_workers(args.workers)
+    except StudyError as exc:
+        raise UsageError(str(exc)) from None
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out DIR, the run folder the interrupted study was writing")
     if getattr(args, "band_objective", "max") != "max" and getattr(args, "rpm_band", None) is None:
@@ -195,16 +205,56 @@ def cmd_study(args) -> int:
                          f"(smaller samples give first-order indices outside [0, 1]); e.g. --sobol-n 1024")
     model = _load(args)
     folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
+    try:
+        plan = _plan(args, model)  # the method's limits, every size and the scheduler: checked before any work
+    except StudyError as exc:
+        raise UsageError(str(exc)) from None
     with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
-        return _study_locked(args, model, folder)
+        return _study_locked(args, model, folder, plan)
 
 
-def _study_locked(args, model, folder) -> int:
+def _plan(args, model) -> dict:
+    """What the study runs on (objective, context, fast path, design space), its sizes checked against its method's
+    limits, and the scheduler reached (a wrong address or one without workers is refused here)."""
+    from ..analyses import points
+    from ..analyses.context import AnalysisContext
+    from ..dynamics.parametric import ParametricSystem
+    from ..studies import StudyError, cluster, paths, robust, runner, sizes
+    from ..studies._common import objective_label
+    from ..studies.design import DesignSpace
+
+    from .lab import study_objective, study_space
+
+    target = study_objective(args, model)  # --point: the objective (default the driver seat, vertical)
+    if args.study == "paths" and target is not None and target.body not in paths.FLOOR:
+        raise StudyError(f"--point {target.label}: study paths needs a point on the floor ({', '.join(paths.FLOOR)}): "
+                         "the paths are the connector forces into the floor")
+    ctx = AnalysisContext(model)  # compiled and linearised once for the whole study
+    ps = ctx.parametric if target is None else ParametricSystem.build(
+        model, sys=points.retarget(model, ctx.system, target))
+    space = study_space(args, ps) or DesignSpace.table4(ps)  # --vars: the design variables (default Table 4's eight)
+    band = getattr(args, "rpm_band", None) if args.study == "optimize" else None
+    if args.study == "added-mass":
+        space = DesignSpace.table4(ps)  # its blocks go on the radiator and the intercooler
+    if band is None:
+        kernel = runner.probe_kernel(ps, space.keys)
+    else:  # the band objective: every design over the band's speeds
+        kernel = robust.band_kernel(ps, space.keys, band)
+    sizes.check_study(args.study, len(space.keys), points=getattr(args, "points", 41),
+                      sobol_n=getattr(args, "sobol_n", 1024), band=band is not None, kernel=kernel,
+                      present=space.present)
+    if args.scheduler is not None:
+        cluster.close(*cluster.connect(args.scheduler))
+    return {"target": target, "objective": objective_label(target), "context": ctx, "ps": ps, "space": space}
+
+
+def _study_locked(args, model, folder, plan) -> int:
     """The body of :func:`cmd_study`, run while the run folder's lock is held."""
     import importlib
 
     from .common import UsageError
     from ..studies import StudyError
+    from ..studies.cluster import ClusterError
     from ..studies.store import Store
 
     staging = _staging(folder.target)
@@ -221,20 +271,29 @@ def _study_locked(args, model, folder) -> int:
     try:
         if resumed:
             print(f"suv-mj: resuming from {store.count(model.digest)} stored designs in {store_path}", file=sys.stderr)
-        result, extra = _run_study(args, module, model, store)
+        result, extra = _run_study(args, module, model, store, plan)
     except BaseException as exc:
         kept = store.count()
         store.close()
         if not kept:
             shutil.rmtree(staging, ignore_errors=True)  # nothing to resume: leave nothing behind
+        if isinstance(exc, ClusterError):
+            resume = f"suv-mj study {args.study} --out {folder.target} --resume"
+            raise UsageError(
+                f"{exc}; the store is intact ({kept} evaluated designs in {store_path}): rerun the same command with "
+                f"--resume (`{resume}` and the same options) to continue" if kept else
+                f"{exc}; nothing had been stored yet: rerun the same command once the cluster is back"
+            ) from None
         if isinstance(exc, StudyError):
             raise UsageError(str(exc)) from None
         if isinstance(exc, KeyboardInterrupt) and kept:
             print(f"suv-mj: {kept} evaluated designs kept in {store_path}; add --resume to continue", file=sys.stderr)
         raise
+    extra = {**({"guide": extra["guide"]} if extra.get("guide") else {}),
+             **({"objective": extra["objective"]} if extra.get("objective") else {})}
     try:
         with folder:
-            _write(folder.path, args, model, result, extra)
+            result.save(folder.path, {**extra, **_provenance(args, model)})
             store.backup(folder.path / "store.sqlite")
     except OSError as exc:
         raise UsageError(
@@ -244,12 +303,7 @@ def _study_locked(args, model, folder) -> int:
     finally:
         store.close()
     shutil.rmtree(staging, ignore_errors=True)
-    out = {
-        **result.to_dict(),
-        **({"guide": extra["guide"]} if extra.get("guide") else {}),
-        **({"objective": extra["objective"]} if extra.get("objective") else {}),
-        "run_dir": str(folder.target),
-    }
+    out = {**result.to_dict(), **extra, "run_dir": str(folder.target)}
     if args.json:
         from ..util.io import to_jsonable
 
@@ -263,92 +317,51 @@ def _study_locked(args, model, folder) -> int:
     return 0
 
 
-def _run_study(args, module, model, store):
+def _run_study(args, module, model, store, plan):
     """Run the study (and what its design guide needs), all through the same store."""
-    from ..analyses import points
-    from ..analyses.context import AnalysisContext
-    from ..dynamics.parametric import ParametricSystem
-    from ..studies import doe, guide, optimize
+    from ..studies import doe, guide, optimize, sizes
 
-    from .lab import study_objective, study_space
-
-    target = study_objective(args, model)  # --point: the objective (default the driver seat, vertical)
-    ctx = AnalysisContext(model)  # compiled and linearised once for the whole study
-    ps = ctx.parametric if target is None else ParametricSystem.build(
-        model, sys=points.retarget(model, ctx.system, target))
-    space = study_space(args, ps)  # --vars: the design variables (default Table 4's eight)
+    target, objective, ctx, ps, space = (plan[k] for k in ("target", "objective", "context", "ps", "space"))
     kw = dict(store=store, workers=args.workers, scheduler=args.scheduler, progress=True, ps=ps)
     extra = {} if target is None else {"objective": target.to_json()}
     name = args.study
-    if space is not None:
-        kw["space"] = space
+
+    def guide_anova():
+        """The factorial ANOVA for the guide beside a search, where its 3^p runs fit (else why not)."""
+        p = len(space.keys)
+        if sizes.guide_factorial(p):
+            return doe.factorial_anova(model, space=space, **kw), ""
+        return None, (f"not computed beside the search (a 3^{p} factorial is {sizes.factorial_designs(p):,} designs, "
+                      f"more than the {sizes.GUIDE_FACTORIAL:,} the guide runs); study sensitivity ranks the variables")
+
+    if name == "added-mass":
+        return module.run(model, objective=objective, **kw), extra
     if name == "parametric":
-        return module.run(model, points=args.points, **kw), extra
+        return module.run(model, points=args.points, space=space, objective=objective, **kw), extra
     if name == "sensitivity":
-        r = module.run(model, sobol_n=args.sobol_n, seed=args.seed, **kw)
-        extra["guide"] = guide.design_guide(anova=r.anova, sobol=r.sobol)
+        r = module.run(model, sobol_n=args.sobol_n, seed=args.seed, space=space, objective=objective, **kw)
+        extra["guide"] = guide.design_guide(anova=r.anova, sobol=r.sobol, objective=objective)
         return r, extra
     if name == "doe":
-        r = module.run(model, **kw)
-        extra["guide"] = guide.design_guide(anova=r.factorial_anova)
+        r = module.run(model, space=space, objective=objective, **kw)
+        extra["guide"] = guide.design_guide(anova=r.factorial_anova, objective=objective)
         return r, extra
     if name == "optimize" and args.rpm_band is not None:
         from ..studies import robust
 
-        probe = None if target is None else (target.body, target.position, target.direction)
-        r = robust.run(model, band=args.rpm_band, objective=args.band_objective, seed=args.seed, probe=probe, **kw)
-        d = doe.run(model, **kw)
-        extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r.nominal)
+        r = robust.run(model, band=args.rpm_band, objective=args.band_objective, seed=args.seed, probe=target,
+                       space=space, **kw)
+        anova, why = guide_anova()
+        extra["guide"] = guide.design_guide(anova=anova, optimum=r.nominal, objective=objective, no_anova=why)
         return r, extra
     if name == "optimize":
-        probe = None if target is None else (target.body, target.position, target.direction)
-        r = module.run(model, seed=args.seed, probe=probe, context=ctx, **kw)
-        d = doe.run(model, **kw)
-        extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=r)
+        r = module.run(model, seed=args.seed, probe=target, context=ctx, space=space, **kw)
+        anova, why = guide_anova()
+        extra["guide"] = guide.design_guide(anova=anova, optimum=r, objective=objective, no_anova=why)
         return r, extra
-    if name == "paths":
-        kw.pop("space", None)
-        o = optimize.run(model, confirm=False, **kw)
-        r = module.run(model, optimum=o, **kw)
-        d = doe.run(model, **kw)
-        extra["guide"] = guide.design_guide(anova=d.factorial_anova, optimum=o, paths=r)
-        return r, extra
-    return module.run(model, **kw), extra
-
-
-def _write(path: Path, args, model, result, extra) -> None:
-    """The study's tables (CSV), JSON, text and figure, each written atomically."""
-    from ..util.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-    from ..util.io import csv_text
-
-    stem = STUDIES[args.study][0]
-    atomic_write_text(path / f"{stem}.csv", csv_text(result.rows()))
-    for attr, suffix in (("anova_rows", "anova"), ("factorial_rows", "factorial"), ("mode_rows", "modes"),
-                         ("band_rows", "band")):
-        if hasattr(result, attr):
-            atomic_write_text(path / f"{stem}_{suffix}.csv", csv_text(getattr(result, attr)()))
-    if hasattr(result, "frf"):
-        import numpy as np
-
-        cols = [result.frf_hz] + [x for h in result.frf.values() for x in (np.abs(h), np.degrees(np.angle(h)))]
-        header = "frequency_hz," + ",".join(f"{n}_abs_m_s2_per_Nm,{n}_phase_deg" for n in result.frf)
-        atomic_write_text(
-            path / f"{stem}_frf.csv",
-            header + "\n" + "\n".join(",".join(f"{x:.9g}" for x in row) for row in np.column_stack(cols)) + "\n",
-        )
-    text = result.table() + (("\n\n" + extra["guide"]) if extra.get("guide") else "") + "\n"
-    atomic_write_text(path / f"{stem}.txt", text)
-    atomic_write_json(
-        path / f"{stem}.json",
-        {**result.to_dict(), **({"guide": extra["guide"]} if extra.get("guide") else {}),
-         **({"objective": extra["objective"]} if extra.get("objective") else {}), **_provenance(args, model)},
-    )
-    import io
-
-    buf = io.BytesIO()
-    fig = result.plot()
-    fig.savefig(buf, format="png", dpi=110)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    atomic_write_bytes(path / f"{stem}.png", buf.getvalue())
+    # paths: the optimum of the --vars box, then the forces into the floor of the three designs
+    o = optimize.run(model, confirm=False, space=space, probe=target, context=ctx, **kw)
+    r = module.run(model, optimum=o, objective=objective, **kw)
+    anova, why = guide_anova()
+    extra["guide"] = guide.design_guide(anova=anova, optimum=o, paths=r, objective=objective, no_anova=why)
+    return r, extra

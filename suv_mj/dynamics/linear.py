@@ -22,7 +22,7 @@ from ..model import DOFS, Model, ModelError
 from .spectrum import level_db
 
 __all__ = ["DegenerateModelError", "LinearSystem", "Modes", "dof_names", "dynamic_stiffness", "steady_state", "fastest_decay_or_oscillation", "frf", "linearize", "modal_contributions", "modes",
-           "paper_coordinates", "seat_level"]
+           "natural_modes", "paper_coordinates", "seat_level"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -160,6 +160,23 @@ class DegenerateModelError(ModelError):
 RIGID_BODY_HZ = 0.01
 
 
+def natural_modes(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Undamped natural frequencies (Hz, ascending) and mass-normalised shapes (columns) of K φ = ω² M φ.
+
+    Through the Cholesky factor M = L Lᵀ: a symmetric standard problem (numpy only). Stacks of matrices
+    (…, n, n) give stacks of frequencies (…, n) and shapes (…, n, n): a batch of designs at once.
+    """
+    L = np.linalg.cholesky(M)
+    Linv = np.linalg.inv(L)
+    LinvT = np.swapaxes(Linv, -1, -2)
+    w2, psi = np.linalg.eigh(Linv @ K @ LinvT)
+    phi = LinvT @ psi  # mass-normalised: φᵀ M φ = I
+    order = np.argsort(w2, axis=-1)
+    w2 = np.take_along_axis(w2, order, axis=-1)
+    phi = np.take_along_axis(phi, order[..., None, :], axis=-1)
+    return np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi), phi
+
+
 def modes(sys: LinearSystem) -> Modes:
     """Undamped natural frequencies and shapes (K φ = ω² M φ), damping ratios from the damped system.
 
@@ -168,14 +185,7 @@ def modes(sys: LinearSystem) -> Modes:
     DegenerateModelError
         If a mode has (almost) no stiffness, naming the coordinates that move in it.
     """
-    # K φ = ω² M φ through the Cholesky factor M = L Lᵀ: a symmetric standard problem (numpy only).
-    L = np.linalg.cholesky(sys.M)
-    Linv = np.linalg.inv(L)
-    w2, psi = np.linalg.eigh(Linv @ sys.K @ Linv.T)
-    phi = Linv.T @ psi  # mass-normalised: φᵀ M φ = I
-    order = np.argsort(w2)
-    w2, phi = w2[order], phi[:, order]
-    freq = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
+    freq, phi = natural_modes(sys.M, sys.K)
     if freq[0] < RIGID_BODY_HZ:
         share = phi[:, 0] * (sys.M @ phi[:, 0])
         moving = [sys.dof_names[i] for i in np.argsort(-np.abs(share))[:3] if abs(share[i]) > 0.05]

@@ -4,7 +4,8 @@ With the geometry fixed, the linear model is affine in every mass, stiffness and
 M = Σ_b s_b M_b (a body's mass and inertia scale together), K = Σ_g k_g G_g + Σ_h k_h e_h e_hᵀ and
 C likewise, where G_g = Σ_i r_iᵀ r_i sums the elongation rows of a connector group's instances and e_h picks
 a floor hinge. So a variant costs a few 13×13 sums and one complex solve at the idle frequency — no MJCF, no
-compile, no finite differences — and thousands of variants are one batched ``numpy.linalg.solve``.
+compile, no finite differences — and thousands of variants are one batched ``numpy.linalg.solve`` of the dynamic
+stiffness :func:`suv_mj.dynamics.linear.dynamic_stiffness` (:meth:`ParametricSystem.responses`).
 A change of geometry (a point, a direction, a mass centre) changes the Jacobians: build a new system.
 """
 
@@ -15,7 +16,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from . import linear
+from . import linear, spectrum
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
 
@@ -84,8 +85,9 @@ class ParametricSystem:
         M, K, C = self.matrices(values)
         return self.base.with_matrices(M, K, C)
 
-    def seat_amplitudes(self, keys: Sequence[str], values: np.ndarray, frequency_hz: float | None = None) -> np.ndarray:
-        """Complex seat acceleration amplitudes (m/s²) under the gas torque for a batch of designs.
+    def stacked(self, keys: Sequence[str], values: np.ndarray,
+                mass_delta: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """M, K, C of a batch of designs, each (n, 13, 13) SI: the present matrices plus each part times its change.
 
         Parameters
         ----------
@@ -93,33 +95,50 @@ class ParametricSystem:
             The p parameters that vary.
         values : (n, p) array
             SI values, one design per row; parameters not in ``keys`` stay at present.
-        frequency_hz : float, optional
-            Default: the idle frequency.
+        mass_delta : (n, 13, 13) array, optional
+            Added to each design's M: an inertia that no longer scales with its mass (Jωᵀ ΔI Jω).
         """
         keys = list(keys)
         self._check(keys)
         X = np.atleast_2d(np.asarray(values, dtype=float))
         if X.shape[1] != len(keys):
             raise ValueError(f"values has {X.shape[1]} columns for {len(keys)} keys")
-        w = 2 * np.pi * (self.model.excitation.frequency if frequency_hz is None else frequency_hz)
         M0, K0, C0 = self.matrices()
-        Z = np.broadcast_to(K0 - w**2 * M0 + 1j * w * C0, (len(X), *M0.shape)).copy()
+        shape = (len(X), *M0.shape)
+        M, K, C = (np.broadcast_to(A, shape).copy() for A in (M0, K0, C0))
         for j, k in enumerate(keys):
             delta = X[:, j] - self.present[k]
-            if k in self.mass_parts:
-                Z += (-(w**2) * delta / self.present[k])[:, None, None] * self.mass_parts[k]
+            if k in self.mass_parts:  # a mass and its inertia scale together: the part is per unit of ratio
+                M += (delta / self.present[k])[:, None, None] * self.mass_parts[k]
+            elif k in self.stiffness_parts:
+                K += delta[:, None, None] * self.stiffness_parts[k]
             else:
-                part = self.stiffness_parts.get(k)
-                Z += (delta if part is not None else 1j * w * delta)[:, None, None] * (
-                    part if part is not None else self.damping_parts[k])
-        rhs = np.broadcast_to(self.base.B * gas_torque_amplitude(self.model.excitation), (len(X), len(M0)))
-        q = np.linalg.solve(Z, rhs[..., None])[..., 0]
-        return -(w**2) * q @ self.base.Jz_seat
+                C += delta[:, None, None] * self.damping_parts[k]
+        if mass_delta is not None:
+            M += mass_delta
+        return M, K, C
+
+    def responses(self, keys: Sequence[str], values: np.ndarray, frequency_hz: float | None = None,
+                  mass_delta: np.ndarray | None = None) -> np.ndarray:
+        """Complex coordinate amplitudes q̂ (n, 13) (m, rad) under the gas torque for a batch of designs.
+
+        One batched solve of Z(ω) q̂ = B·M_t with Z from :func:`suv_mj.dynamics.linear.dynamic_stiffness`
+        (``frequency_hz`` default: the idle frequency); ``keys``, ``values`` and ``mass_delta`` as :meth:`stacked`.
+        """
+        f = self.model.excitation.frequency if frequency_hz is None else frequency_hz
+        Z = linear.dynamic_stiffness(*self.stacked(keys, values, mass_delta), f)
+        rhs = np.broadcast_to(self.base.B * gas_torque_amplitude(self.model.excitation), Z.shape[:2])
+        return np.linalg.solve(Z, rhs[..., None])[..., 0]
+
+    def seat_amplitudes(self, keys: Sequence[str], values: np.ndarray, frequency_hz: float | None = None) -> np.ndarray:
+        """Complex seat acceleration amplitudes (m/s²) under the gas torque for a batch of designs: −ω² J_seat q̂ of
+        :meth:`responses` (``keys``, ``values`` as :meth:`stacked`; ``frequency_hz`` default the idle frequency)."""
+        f = self.model.excitation.frequency if frequency_hz is None else frequency_hz
+        return -((2 * np.pi * f) ** 2) * self.responses(keys, values, f) @ self.base.Jz_seat
 
     def seat_levels(self, keys: Sequence[str], values: np.ndarray) -> np.ndarray:
         """Seat levels (dB re the model's reference) at the idle frequency for a batch of designs."""
-        a = np.abs(self.seat_amplitudes(keys, values))
-        return 20 * np.log10(a / np.sqrt(2) / self.model.seat.level_reference)
+        return spectrum.level_db(self.seat_amplitudes(keys, values), self.model.seat.level_reference)
 
     def seat_level(self, values: Mapping[str, float] | None = None) -> float:
         """Seat level (dB) of one design given as ``{key: SI value}``."""

@@ -24,9 +24,13 @@ def harmonic(signal: np.ndarray, periods: int) -> complex:
     return complex(2.0 * np.fft.rfft(signal)[periods] / n)
 
 
-def level_db(amplitude: float, reference: float) -> float:
-    """Level of a harmonic of peak ``amplitude``: 20·log10(rms / reference), rms = amplitude/√2."""
-    return float(20.0 * np.log10(abs(amplitude) / np.sqrt(2.0) / reference))
+def level_db(amplitude, reference: float):
+    """Level of a harmonic of peak ``amplitude``: 20·log10(rms / reference), rms = amplitude/√2.
+
+    A scalar gives a float; an array of amplitudes (a batch of designs) gives an array of levels.
+    """
+    out = 20.0 * np.log10(np.abs(amplitude) / np.sqrt(2.0) / reference)
+    return float(out) if np.ndim(out) == 0 else out
 
 
 def reference_text(reference: float) -> str:

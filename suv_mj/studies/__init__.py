@@ -11,9 +11,14 @@ Every study has the same call shape (as SALib's sample/analyze functions do)::
 interrupted study resumes with nothing lost or repeated; ``workers`` runs a local process pool and
 ``scheduler`` an existing Dask distributed cluster (see :mod:`~suv_mj.studies.runner`).
 
-Modules: ``whatif``, ``added_mass`` (Fig. 18), ``parametric`` (Fig. 19), ``doe`` (L27 + 3^8, ANOVA, Fig. 20),
-``sensitivity`` (ANOVA ranking + Sobol), ``optimize`` (Tables 4, 5, Fig. 21), ``paths`` (transfer paths),
-``robust`` (the optimum over an idle-speed band), ``guide`` (the design guide); ``design``, ``store``, ``runner``, ``anova``, ``arrays``, ``figures`` support them.
+Every result keeps the contract of :mod:`suv_mj.util.results`: ``to_dict()``, ``table()``, ``plot(ax=None)`` and
+``save(folder)`` (the run folder's files of ``suv-mj study``).
+
+Modules: ``whatif`` (one variant) and ``whatif_batch`` (``--cases``, read by ``cases``), ``added_mass`` (Fig. 18),
+``parametric`` (Fig. 19), ``doe`` (L27 + 3^8, ANOVA, Fig. 20), ``sensitivity`` (ANOVA ranking + Sobol), ``optimize``
+(Tables 4, 5, Fig. 21), ``paths`` (transfer paths), ``robust`` (the optimum over an idle-speed band), ``guide`` (the
+design guide); ``design``, ``sizes`` (each method's limits and the bounds on designs and workers), ``store``,
+``runner``, ``cluster`` (a Dask scheduler reached with bounded waits), ``anova``, ``arrays``, ``figures`` support them.
 """
 
 from ..util.errors import SuvMjError
@@ -22,6 +27,8 @@ __all__ = [
     "added_mass",
     "anova",
     "arrays",
+    "cases",
+    "cluster",
     "design",
     "doe",
     "figures",
@@ -32,8 +39,10 @@ __all__ = [
     "robust",
     "runner",
     "sensitivity",
+    "sizes",
     "store",
     "whatif",
+    "whatif_batch",
     "StudyError",
 ]
 

@@ -14,10 +14,10 @@ import numpy as np
 
 from ..model import DESIGN_VARIABLES, Model
 from ..dynamics.parametric import ParametricSystem
-from ._common import evaluator
+from ._common import SEAT, evaluator, level_key, level_name, save_result
 from .design import DesignSpace, named_modes
 from .store import Store
-from ..util.numbers import fixed
+from ..util.numbers import fixed, signed
 
 __all__ = ["AddedMassResult", "RADIATOR_BLOCKS_KG", "INTERCOOLER_BLOCKS_KG", "run"]
 
@@ -44,16 +44,17 @@ class AddedMassResult:
     levels_db: dict
     modes_hz: dict
     evaluations: dict
+    objective: str = SEAT
 
     def rows(self) -> list[dict]:
-        rows = []
+        rows, key = [], level_key(self.objective)
         for body in self.added_kg:
             for m, lv, md in zip(self.added_kg[body], self.levels_db[body], self.modes_hz[body]):
                 rows.append(
                     {
                         "body": body,
                         "added_mass_kg": float(m),
-                        "seat_level_db": float(lv),
+                        key: float(lv),
                         "delta_db": float(lv - self.baseline_db),
                         **{f"{k}_hz": md[k] for k in _MODES},
                     }
@@ -71,23 +72,28 @@ class AddedMassResult:
 
     def table(self) -> str:
         b = self.baseline_modes_hz
+        key = level_key(self.objective)
         lines = [
-            f"Added mass at {self.frequency_hz:g} Hz (Fig. 18): present {fixed(self.baseline_db)} dB; "
-            + ", ".join(f"{k} {fixed(b[k], 1)} Hz" for k in _MODES),
+            f"Added mass at {self.frequency_hz:g} Hz (Fig. 18), {level_name(self.objective)}: present "
+            f"{fixed(self.baseline_db)} dB; " + ", ".join(f"{k} {fixed(b[k], 1)} Hz" for k in _MODES),
             f"{'body':12s} {'added kg':>8s} {'level dB':>9s} {'change dB':>10s} "
             + " ".join(f"{k:>19s}" for k in _MODES),
         ]
         for r in self.rows():
             lines.append(
-                f"{r['body']:12s} {r['added_mass_kg']:8.1f} {r['seat_level_db']:9.2f} {r['delta_db']:+10.2f} "
-                + " ".join(f"{r[k + '_hz']:16.2f} Hz" for k in _MODES)
+                f"{r['body']:12s} {fixed(r['added_mass_kg'], 1):>8s} {fixed(r[key]):>9s} {signed(r['delta_db']):>10s} "
+                + " ".join(f"{fixed(r[k + '_hz']):>16s} Hz" for k in _MODES)
             )
         return "\n".join(lines)
 
-    def plot(self):
+    def plot(self, ax=None):
         from .figures import added_mass_figure
 
-        return added_mass_figure(self)
+        return added_mass_figure(self, ax)
+
+    def save(self, folder, extra=None):
+        """``added_mass.csv``, ``added_mass.json``, ``added_mass.txt``, ``added_mass.png`` into ``folder``."""
+        return save_result(self, folder, "added_mass", extra)
 
 
 def run(
@@ -100,8 +106,9 @@ def run(
     radiator_kg=RADIATOR_BLOCKS_KG,
     intercooler_kg=INTERCOOLER_BLOCKS_KG,
     ps: ParametricSystem | None = None,
+    objective: str = SEAT,
 ) -> AddedMassResult:
-    """Seat level with each added block, the others parts as they are (Fig. 18)."""
+    """Seat level (or the ``objective`` point's, ``ps`` retargeted to it) with each added block (Fig. 18)."""
     ps = ParametricSystem.build(model) if ps is None else ps
     space = DesignSpace.table4(ps)
     added = {"radiator": np.asarray(radiator_kg, float), "intercooler": np.asarray(intercooler_kg, float)}
@@ -137,4 +144,5 @@ def run(
         levels,
         modes,
         stats,
+        objective,
     )

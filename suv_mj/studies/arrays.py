@@ -52,8 +52,9 @@ def l27(factors: int = 8) -> np.ndarray:
 
 
 def full_factorial(factors: int, levels: int = 3) -> np.ndarray:
-    """All levels**factors combinations of codes 0..levels−1 (the last factor varies fastest)."""
-    return np.array(list(itertools.product(range(levels), repeat=factors)), dtype=int)
+    """All levels**factors combinations of codes 0..levels−1 (the last factor varies fastest), as itertools.product
+    orders them; built as one integer array (no Python tuple per run)."""
+    return np.indices((levels,) * factors, dtype=int).reshape(factors, -1).T.copy()
 
 
 def is_orthogonal(codes: np.ndarray, strength: int = 2) -> bool:

@@ -4,6 +4,10 @@ The eight variables at Table 4's lower / present / upper values (80/100/120 % fo
 stiffnesses) on the standard L27 orthogonal array (the paper's "L117(3^8)" is not a standard array, erratum 6)
 and, since an evaluation costs microseconds, on the full 3^8 = 6561-run factorial as the reference. The
 ANOVA share of each variable is its main-effect sum of squares over the total (:mod:`.anova`).
+
+The L27 array takes at most eight variables as this package assigns its columns (:mod:`.arrays`); more
+``--vars`` are refused before anything is evaluated (:func:`suv_mj.studies.sizes.check_study`), and so is a
+factorial beyond the designs a study may evaluate.
 """
 
 from __future__ import annotations
@@ -15,14 +19,14 @@ import numpy as np
 
 from ..model import Model
 from ..dynamics.parametric import ParametricSystem
-from . import arrays
-from ._common import evaluator
+from . import arrays, sizes
+from ._common import SEAT, evaluator, level_key, level_name, save_result
 from .anova import Anova, main_effects
 from .design import DesignSpace
 from .store import Store
 from ..util.numbers import fixed
 
-__all__ = ["DoeResult", "run"]
+__all__ = ["DoeResult", "factorial_anova", "factorial_levels", "run"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,6 +39,7 @@ class DoeResult:
     l27_codes : (27, p) level codes 0/1/2 (lower/present/upper); ``l27_db`` (27,) levels
     factorial_codes : (6561, p); ``factorial_db`` (6561,)
     l27_anova, factorial_anova : :class:`~suv_mj.studies.anova.Anova`
+    objective : "seat", or the label of the ``--point`` whose level every number here is
     """
 
     frequency_hz: float
@@ -50,6 +55,7 @@ class DoeResult:
     l27_anova: Anova
     factorial_anova: Anova
     evaluations: dict
+    objective: str = SEAT
 
     def ratios(self, codes) -> np.ndarray:
         table = np.stack([self.lower, np.ones_like(self.lower), self.upper])
@@ -64,26 +70,16 @@ class DoeResult:
 
     def rows(self) -> list[dict]:
         """The L27 runs: codes, ratios and levels."""
-        R = self.ratios(self.l27_codes)
-        return [
-            {
-                "run": i + 1,
-                **{k: float(R[i, j]) for j, k in enumerate(self.keys)},
-                "seat_level_db": float(self.l27_db[i]),
-            }
-            for i in range(len(R))
-        ]
+        return self._runs(self.l27_codes, self.l27_db)
 
     def factorial_rows(self) -> list[dict]:
-        R = self.ratios(self.factorial_codes)
-        return [
-            {
-                "run": i + 1,
-                **{k: float(R[i, j]) for j, k in enumerate(self.keys)},
-                "seat_level_db": float(self.factorial_db[i]),
-            }
-            for i in range(len(R))
-        ]
+        """The factorial runs: ratios and levels."""
+        return self._runs(self.factorial_codes, self.factorial_db)
+
+    def _runs(self, codes, y) -> list[dict]:
+        R, key = self.ratios(codes), level_key(self.objective)
+        return [{"run": i + 1, **{k: float(R[i, j]) for j, k in enumerate(self.keys)}, key: float(y[i])}
+                for i in range(len(R))]
 
     def anova_rows(self) -> list[dict]:
         rows = []
@@ -130,15 +126,16 @@ class DoeResult:
             },
             "l27_runs": self.rows(),
             "anova": self.anova_rows(),
-            "best_factorial": {"seat_level_db": best_db, "ratios": dict(zip(self.keys, best_r.tolist()))},
+            "best_factorial": {level_key(self.objective): best_db, "ratios": dict(zip(self.keys, best_r.tolist()))},
             "evaluations": self.evaluations,
         }
 
     def table(self) -> str:
         a, f = self.l27_anova, self.factorial_anova
         lines = [
-            f"DOE at {self.frequency_hz:g} Hz: L27 orthogonal array and full 3^{len(self.keys)} factorial "
-            f"({len(self.factorial_db)} runs), levels lower/present/upper of Table 4 (Fig. 20)",
+            f"DOE of the {level_name(self.objective)} at {self.frequency_hz:g} Hz: L27 orthogonal array and full "
+            f"3^{len(self.keys)} factorial ({len(self.factorial_db)} runs), levels lower/present/upper of Table 4 "
+            "(Fig. 20)",
             f"  present {fixed(self.baseline_db)} dB; L27 runs {fixed(self.l27_db.min())}..{fixed(self.l27_db.max())} dB; "
             f"factorial {fixed(self.factorial_db.min())}..{fixed(self.factorial_db.max())} dB",
             f"{'variable':34s} {'L27 %':>7s} {f'3^{len(self.keys)} %':>7s}   mean dB at lower/present/upper (3^{len(self.keys)})",
@@ -155,10 +152,30 @@ class DoeResult:
         lines += [f"  {k:32s} {x:g}" for k, x in zip(self.keys, r)]
         return "\n".join(lines)
 
-    def plot(self):
+    def plot(self, ax=None):
         from .figures import anova_figure
 
-        return anova_figure(self)
+        return anova_figure(self, ax)
+
+    def save(self, folder, extra=None):
+        """``doe.csv`` (L27 runs), ``doe_factorial.csv``, ``doe_anova.csv``, ``doe.json``, ``doe.txt``, ``doe.png``."""
+        return save_result(self, folder, "doe", extra)
+
+
+def factorial_levels(ev, space: DesignSpace, *, l27: bool = True, desc: str | None = None):
+    """Levels of the present design, the L27 runs (if ``l27``) and the full 3^p factorial through ``ev``.
+
+    Returns ``(present dB, L27 codes or None, their dB or None, factorial codes, their dB)``.
+    """
+    p = len(space.keys)
+    codes = arrays.l27(p) if l27 else np.zeros((0, p), dtype=int)
+    full = arrays.full_factorial(p)
+    X = space.values(np.vstack([np.ones((1, p)), space.level_ratios(codes), space.level_ratios(full)]))
+    del full  # rebuilt below: the stacked designs are the peak, not three copies of them
+    y = ev.levels(X, desc=desc or f"3^{p} factorial")
+    del X
+    y_l27, y_full = y[1 : 1 + len(codes)], y[1 + len(codes) :]
+    return float(y[0]), (codes if l27 else None), (y_l27 if l27 else None), arrays.full_factorial(p), y_full
 
 
 def run(
@@ -170,28 +187,34 @@ def run(
     progress: bool = True,
     ps: ParametricSystem | None = None,
     space: DesignSpace | None = None,
+    objective: str = SEAT,
 ) -> DoeResult:
-    """Evaluate the L27 array and the full factorial over Table 4's three levels; ANOVA of both."""
+    """Evaluate the L27 array and the full factorial over Table 4's three levels; ANOVA of both.
+
+    ``objective``: "seat", or the label of the point ``ps`` is retargeted to (its name in tables and keys).
+
+    Raises
+    ------
+    StudyError
+        More variables than L27 takes, or a factorial beyond :data:`~suv_mj.studies.sizes.MAX_DESIGNS`.
+    """
     ps = ParametricSystem.build(model) if ps is None else ps
     space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
     p = len(space.keys)
-    l27 = arrays.l27(p)
-    full = arrays.full_factorial(p)
-    X = space.values(np.vstack([np.ones((1, p)), space.level_ratios(l27), space.level_ratios(full)]))
+    sizes.check_study("doe", p)
     with evaluator(
         model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="doe", ps=ps,
         keys=space.keys,
     ) as ev:
-        y = ev.levels(X, desc=f"doe: L27 + 3^{p}")
+        y0, l27, y_l27, full, y_full = factorial_levels(ev, space, desc=f"doe: L27 + 3^{p}")
         stats = ev.stats.to_dict()
-    y_l27, y_full = y[1 : 1 + len(l27)], y[1 + len(l27) :]
     return DoeResult(
         model.excitation.frequency,
         space.keys,
         space.present,
         space.lower,
         space.upper,
-        float(y[0]),
+        y0,
         l27,
         y_l27,
         full,
@@ -199,4 +222,18 @@ def run(
         main_effects(l27, y_l27, space.keys),
         main_effects(full, y_full, space.keys),
         stats,
+        objective,
     )
+
+
+def factorial_anova(model: Model, *, space: DesignSpace | None = None, **shape) -> Anova:
+    """Main-effect ANOVA of the full 3^p factorial alone (no L27): what the design guide beside a search draws on.
+
+    ``shape``: the studies' common call shape (``store``, ``workers``, ``scheduler``, ``progress``, ``ps``).
+    """
+    ps = shape.pop("ps", None) or ParametricSystem.build(model)
+    space = DesignSpace.table4(ps) if space is None else space
+    with evaluator(model, study="doe", ps=ps, keys=space.keys, **{"store": None, "workers": 1, "scheduler": None,
+                                                                    "progress": True, **shape}) as ev:
+        _, _, _, full, y = factorial_levels(ev, space, l27=False, desc=f"design guide: 3^{len(space.keys)} factorial")
+    return main_effects(full, y, space.keys)

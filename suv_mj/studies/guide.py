@@ -9,7 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import DESIGN_VARIABLES
+from ..dynamics.spectrum import level_db
 from ..util.numbers import fixed, signed
+from ._common import SEAT, level_name
 
 __all__ = ["design_guide"]
 
@@ -22,7 +24,8 @@ def _side(f: float, idle: float) -> str:
     return f"{fixed(abs(d), 1)} Hz {'above' if d > 0 else 'below'} idle"
 
 
-def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share: float = 5.0) -> str:
+def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share: float = 5.0,
+                 objective: str = SEAT, no_anova: str = "") -> str:
     """Plain-text guide from any of: the factorial's :class:`~.anova.Anova`, :class:`~.sensitivity.SobolIndices`,
     an :class:`~.optimize.OptimizeResult` and a :class:`~.paths.PathsResult`.
 
@@ -32,8 +35,15 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         The study results to draw from; any may be None.
     top_share : float
         Variables with an ANOVA share at or above this (%) are named as the ones that matter.
+    objective : str
+        What the levels measure: "seat", or a ``--point``'s label (named in every line).
+    no_anova : str
+        Why there is no ANOVA (a line in its place), when ``anova`` is None on purpose.
     """
     lines = ["Design guide"]
+    what = level_name(objective)
+    if anova is None and no_anova:
+        lines.append(f"- What matters: {no_anova}")
     if anova is not None:
         sh = anova.shares
         big = [k for k in anova.ranking if sh[k] >= top_share]
@@ -41,7 +51,7 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         box = "Table 4's box" if set(anova.ranking) == set(DESIGN_VARIABLES) else "the --vars box"
         lines.append(
             f"- What matters: {', '.join(f'{k} ({fixed(sh[k], 1)} %)' for k in big)}: together "
-            f"{fixed(sum(sh[k] for k in big), 0)} % of the variance of the seat level over {box} "
+            f"{fixed(sum(sh[k] for k in big), 0)} % of the variance of the {what} over {box} "
             f"(main effects of the 3^{len(anova.ranking)} factorial; interactions {fixed(anova.residual_percent, 0)} %)."
         )
         if small:
@@ -64,11 +74,18 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
     if optimum is not None:
         o = optimum
         idle = o.frequency_hz
+        change = (f"lowers the {what} by {fixed(-o.delta_db)} dB" if o.delta_db <= 0
+                  else f"raises the {what} by {fixed(o.delta_db)} dB")
         lines.append(
-            f"- The optimum lowers the seat level by {fixed(-o.delta_db)} dB ({fixed(o.baseline_db)} -> "
-            f"{fixed(o.optimum_db)} dB); the paper's optimum (Table 4 ratios) changes it by "
-            f"{signed(o.paper_db - o.baseline_db)} dB in this model."
+            f"- The optimum {change} ({fixed(o.baseline_db)} -> {fixed(o.optimum_db)} dB); the paper's optimum "
+            f"(Table 4 ratios) changes it by {signed(o.paper_db - o.baseline_db)} dB in this model."
         )
+        seat = o.seat() if hasattr(o, "seat") else None
+        if seat is not None:
+            lines.append(
+                f"  At the driver seat (not the objective) the optimum changes the level by {signed(seat['delta_db'])} dB "
+                f"({fixed(seat['baseline_db'])} -> {fixed(seat['optimum_db'])} dB)"
+                + (": the seat gets louder." if seat["delta_db"] > 0 else "."))
         bound = [
             f"{k} at its {'upper' if abs(r - hi) < 1e-3 else 'lower'} bound"
             for k, r, lo, hi in zip(o.keys, o.optimum_ratios, o.lower, o.upper)
@@ -97,8 +114,8 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         g0 = first.groups()
         top = max(g0, key=lambda g: abs(g0[g]))
         lines.append(
-            f"- Paths ({first.name}): {top} carry the most, {signed(first.share_percent(g0[top]), 0)} % of the seat "
-            "response along it; "
+            f"- Paths ({first.name}): {top} carry the most, {signed(first.share_percent(g0[top]), 0)} % of the "
+            f"{what.removesuffix(' level').replace('level at ', '')} response along it; "
             + ", ".join(f"{g} {signed(first.share_percent(c), 0)} %" for g, c in g0.items() if g != top)
             + "."
         )
@@ -107,8 +124,8 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
             cut = {k: abs(g[k]) - abs(g0[k]) for k in g}
             most = min(cut, key=cut.get)
             lines.append(
-                f"  {d.name}: seat {signed(d.level_db - first.level_db)} dB; path magnitudes "
-                + ", ".join(f"{k} {signed(20 * np.log10(abs(g[k]) / abs(g0[k])), 1)} dB" for k in g)
+                f"  {d.name}: {what} {signed(d.level_db - first.level_db)} dB; path magnitudes "
+                + ", ".join(f"{k} {signed(level_db(g[k], 1.0) - level_db(g0[k], 1.0), 1)} dB" for k in g)
                 + f"; the largest cut in m/s^2 is in the {most}."
             )
     return "\n".join(lines)

@@ -6,6 +6,10 @@ is followed by a local polish (L-BFGS-B with a central-difference gradient evalu
 variables are scaled to the unit cube between their bounds, so masses (80–120 %) and stiffnesses
 (50–200 %) weigh alike. The optimum is confirmed by a MuJoCo time-domain run of the compiled model with the
 optimum patched in, and set beside the paper's own optimum (Table 4's ratios applied to this model).
+
+With ``probe`` (``--point``) the objective is that point's level: every line then names the point, and the
+driver seat's level at the present design, the optimum and the paper's optimum is reported beside it
+(``seat``), since a design that quiets one point may make the seat louder.
 """
 
 from __future__ import annotations
@@ -22,11 +26,12 @@ from ..paper import tables as paper
 from ..analyses import points
 from ..model import DESIGN_VARIABLES, Model
 from ..dynamics.parametric import ParametricSystem
-from ._common import evaluator
+from . import sizes
+from ._common import SEAT, evaluator, level_key, level_name, objective_label, save_result
 from .design import DesignSpace, named_modes, variant_model
 from .runner import progress_bar
 from .store import Store
-from ..util.numbers import fixed, signed
+from ..util.numbers import fixed, signed, significant
 
 __all__ = ["BoxMinimum", "OptimizeResult", "minimize_box", "run"]
 
@@ -136,6 +141,10 @@ class OptimizeResult:
     modes_hz : {"present"|"optimum"|"paper": {mode id: Hz}} (Table 5 style)
     frf_hz (n,), frf : {"present"|"optimum"|"paper": (n,) complex (m/s²)/(N·m)} (Fig. 21)
     search : :class:`BoxMinimum`
+    objective : "seat", or the label of the ``--point`` whose level ``baseline_db``, ``optimum_db``, ``paper_db``,
+    ``time_domain_db`` and ``frf`` are
+    seat_db : {"present"|"optimum"|"paper": dB} the driver seat's level at each design when the objective is a
+    point (None at the seat)
     """
 
     frequency_hz: float
@@ -154,10 +163,21 @@ class OptimizeResult:
     frf: dict
     search: BoxMinimum
     evaluations: dict
+    objective: str = SEAT
+    seat_db: dict | None = None
 
     @property
     def delta_db(self) -> float:
         return self.optimum_db - self.baseline_db
+
+    def seat(self) -> dict | None:
+        """The driver seat at the present design, the optimum and the paper's optimum, when the objective is a
+        point: ``{baseline_db, optimum_db, delta_db, paper_db, paper_delta_db}`` (dB)."""
+        if self.seat_db is None:
+            return None
+        s = self.seat_db
+        return {"baseline_db": s["present"], "optimum_db": s["optimum"], "delta_db": s["optimum"] - s["present"],
+                "paper_db": s["paper"], "paper_delta_db": s["paper"] - s["present"]}
 
     @property
     def confirmed(self) -> bool:
@@ -207,8 +227,9 @@ class OptimizeResult:
             "variables": {
                 k: {"value": v, "ratio": float(r)} for (k, v), r in zip(self.values().items(), self.optimum_ratios)
             },
+            **({"seat": self.seat()} if self.seat_db is not None else {}),
             "paper_optimum": {
-                "seat_level_db": self.paper_db,
+                level_key(self.objective): self.paper_db,
                 "delta_db": self.paper_db - self.baseline_db,
                 "variables": {
                     k: {"value": v, "ratio": float(r)}
@@ -231,14 +252,24 @@ class OptimizeResult:
 
     def table(self) -> str:
         unit = lambda k: "kg" if k.endswith(".mass") else "N/m"  # noqa: E731
+        box = "Table 4's box" if set(self.keys) == set(DESIGN_VARIABLES) else "the --vars box"
+        what = level_name(self.objective)
         lines = [
-            f"Optimum in {'Table 4' if set(self.keys) == set(DESIGN_VARIABLES) else 'the --vars'} box at {self.frequency_hz:g} Hz: {fixed(self.optimum_db)} dB, "
+            f"Optimum of the {what} in {box} at {self.frequency_hz:g} Hz: {fixed(self.optimum_db)} dB, "
             f"{signed(self.delta_db)} dB from the present {fixed(self.baseline_db)} dB "
             f"(time domain {fixed(self.time_domain_db['optimum'], 3)} dB: "
             + ("confirmed" if self.confirmed else "NOT confirmed")
             + f" within {TD_TOLERANCE_DB} dB)",
-            f"  the paper's optimum (Table 4 ratios) in this model: {fixed(self.paper_db)} dB, "
+            f"  the paper's optimum (Table 4 ratios) in this model: {what} {fixed(self.paper_db)} dB, "
             f"{signed(self.paper_db - self.baseline_db)} dB (time domain {fixed(self.time_domain_db['paper'], 3)} dB)",
+        ]
+        seat = self.seat()
+        if seat is not None:
+            lines.append(
+                f"  the driver seat (not the objective): {fixed(seat['optimum_db'])} dB at the optimum, "
+                f"{signed(seat['delta_db'])} dB from the present {fixed(seat['baseline_db'])} dB; the paper's optimum "
+                f"{fixed(seat['paper_db'])} dB ({signed(seat['paper_delta_db'])} dB)")
+        lines += [
             f"  search: {self.search.nfev} evaluations, {self.search.generations} generations, {fixed(self.search.wall_s)} s",
             "",
             "Table 4 style (SI; ratio to present in brackets)",
@@ -247,9 +278,10 @@ class OptimizeResult:
         for r in self.rows():
             k = r["variable"]
             lines.append(
-                f"{k:34s} {r['present_si']:11.5g} {r['lower_si']:11.5g} {r['upper_si']:11.5g} "
-                f"{r['optimum_si']:11.5g} ({r['optimum_ratio']:4.2f}) {r['paper_optimum_si']:11.5g} "
-                f"({r['paper_optimum_ratio']:4.2f})  {unit(k)}"
+                f"{k:34s} {significant(r['present_si'], 5):>11s} {significant(r['lower_si'], 5):>11s} "
+                f"{significant(r['upper_si'], 5):>11s} {significant(r['optimum_si'], 5):>11s} "
+                f"({fixed(r['optimum_ratio'])}) {significant(r['paper_optimum_si'], 5):>11s} "
+                f"({fixed(r['paper_optimum_ratio'])})  {unit(k)}"
             )
         lines += [
             "",
@@ -259,15 +291,21 @@ class OptimizeResult:
         for r in self.mode_rows():
             t5p, t5o = r["paper_table5_present_hz"], r["paper_table5_optimal_hz"]
             lines.append(
-                f"{r['id']:20s} {r['present_hz']:8.2f} {r['optimum_hz']:8.2f} {r['paper_optimum_hz']:9.2f} "
-                f"{t5p if t5p is not None else '':>10} {t5o if t5o is not None else '':>10}"
+                f"{r['id']:20s} {fixed(r['present_hz']):>8s} {fixed(r['optimum_hz']):>8s} "
+                f"{fixed(r['paper_optimum_hz']):>9s} {t5p if t5p is not None else '':>10} "
+                f"{t5o if t5o is not None else '':>10}"
             )
         return "\n".join(lines)
 
-    def plot(self):
+    def plot(self, ax=None):
         from .figures import optimize_figure
 
-        return optimize_figure(self)
+        return optimize_figure(self, ax)
+
+    def save(self, folder, extra=None):
+        """``optimize.csv`` (Table 4), ``optimize_modes.csv`` (Table 5), ``optimize_frf.csv``, ``optimize.json``,
+        ``optimize.txt``, ``optimize.png`` (Fig. 21) into ``folder``."""
+        return save_result(self, folder, "optimize", extra)
 
 
 def run(
@@ -302,13 +340,26 @@ def run(
         not given) and a copy of its compiled model for the confirmation.
     space : DesignSpace, optional
         The design variables and their bounds (default Table 4's eight, ``--vars`` otherwise).
-    probe : (body, position, direction), optional
+    probe : Point or (body, position, direction), optional
         The objective point when it is not the seat (``ps`` must be retargeted to it,
-        :func:`suv_mj.analyses.points.retarget`): the time-domain runs measure there along ``direction``.
+        :func:`suv_mj.analyses.points.retarget`): the time-domain runs measure there along ``direction``, the
+        labels name it (a :class:`~suv_mj.analyses.points.Point`'s label), and the seat's level at each design is
+        reported beside it.
+
+    Raises
+    ------
+    StudyError
+        A search of more designs (at most) than :data:`~suv_mj.studies.sizes.MAX_DESIGNS`, before any evaluation.
     """
     if ps is None:
         ps = context.parametric if context is not None else ParametricSystem.build(model)
     space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
+    p = len(space.keys)
+    sizes.check_designs([("search (at most)", sizes.search_designs(p, popsize, maxiter))], p,
+                        option=f"study optimize with {p} --vars", advice="use fewer --vars")
+    objective = objective_label(probe)
+    if probe is not None:
+        probe = (probe.body, probe.position, probe.direction) if hasattr(probe, "body") else tuple(probe)
     # One bar of generations (no total: the search stops when it converges), none per generation's batch.
     with (
         evaluator(
@@ -339,6 +390,11 @@ def run(
         modes[name] = dict(nm.frequency_hz)
     f = np.linspace(*FRF_HZ[:2], FRF_HZ[2])
     frf = {name: linear.frf(ps.system(values), f) for name, values in designs.items()}
+    seat_db = None
+    if probe is not None:  # the seat beside the point: its own fast path (the model's, not retargeted)
+        seat_ps = context.parametric if context is not None else ParametricSystem.build(model)
+        y = seat_ps.seat_levels(space.keys, space.values(np.vstack([np.ones(p), opt_r, paper_r])))
+        seat_db = dict(zip(("present", "optimum", "paper"), map(float, y)))
     td = {}
     if confirm:
         import copy
@@ -373,4 +429,6 @@ def run(
         frf,
         best,
         stats,
+        objective,
+        seat_db,
     )

@@ -13,7 +13,8 @@ import numpy as np
 
 from ..model import Model
 from ..dynamics.parametric import ParametricSystem
-from ._common import evaluator
+from . import sizes
+from ._common import SEAT, evaluator, level_key, level_name, save_result
 from .design import PARAMETRIC_RANGE, DesignSpace
 from .store import Store
 from ..util.numbers import fixed
@@ -31,6 +32,7 @@ class ParametricResult:
     span_ratios : (n,) ratios 0.5–1.5; ``span_db`` (p, n) levels along them
     bound_ratios : (p, n) ratios from each variable's Table 4 lower to upper bound; ``bound_db`` (p, n)
     baseline_db : level of the present design
+    objective : "seat", or the label of the ``--point`` whose level every number here is
     """
 
     frequency_hz: float
@@ -42,9 +44,10 @@ class ParametricResult:
     bound_ratios: np.ndarray
     bound_db: np.ndarray
     evaluations: dict
+    objective: str = SEAT
 
     def rows(self) -> list[dict]:
-        rows = []
+        rows, key = [], level_key(self.objective)
         for j, k in enumerate(self.keys):
             for sweep, R, Y in (
                 ("span", np.broadcast_to(self.span_ratios, self.span_db.shape), self.span_db),
@@ -56,7 +59,7 @@ class ParametricResult:
                         "sweep": sweep,
                         "ratio": float(r),
                         "value_si": float(r * self.present[j]),
-                        "seat_level_db": float(y),
+                        key: float(y),
                         "delta_db": float(y - self.baseline_db),
                     }
                     for r, y in zip(R[j], Y[j])
@@ -95,22 +98,28 @@ class ParametricResult:
 
     def table(self) -> str:
         lines = [
-            f"One-at-a-time study at {self.frequency_hz:g} Hz (Fig. 19): present {fixed(self.baseline_db)} dB",
+            f"One-at-a-time study of the {level_name(self.objective)} at {self.frequency_hz:g} Hz (Fig. 19): "
+            f"present {fixed(self.baseline_db)} dB",
             f"{'variable':34s} {'@0.5':>7s} {'@1.5':>7s} {'@lower':>7s} {'@upper':>7s} {'best ratio':>10s} "
             f"{'best dB':>8s} {'range dB':>8s}",
         ]
         for r in sorted(self.summary(), key=lambda r: -r["range_in_bounds_db"]):
             lines.append(
-                f"{r['variable']:34s} {r['db_at_0.5']:7.2f} {r['db_at_1.5']:7.2f} {r['db_at_lower_bound']:7.2f} "
-                f"{r['db_at_upper_bound']:7.2f} {r['best_ratio_in_bounds']:10.2f} {r['best_db_in_bounds']:8.2f} "
-                f"{r['range_in_bounds_db']:8.2f}"
+                f"{r['variable']:34s} {fixed(r['db_at_0.5']):>7s} {fixed(r['db_at_1.5']):>7s} "
+                f"{fixed(r['db_at_lower_bound']):>7s} {fixed(r['db_at_upper_bound']):>7s} "
+                f"{fixed(r['best_ratio_in_bounds']):>10s} {fixed(r['best_db_in_bounds']):>8s} "
+                f"{fixed(r['range_in_bounds_db']):>8s}"
             )
         return "\n".join(lines)
 
-    def plot(self):
+    def plot(self, ax=None):
         from .figures import parametric_figure
 
-        return parametric_figure(self)
+        return parametric_figure(self, ax)
+
+    def save(self, folder, extra=None):
+        """``parametric.csv``, ``parametric.json``, ``parametric.txt``, ``parametric.png`` into ``folder``."""
+        return save_result(self, folder, "parametric", extra)
 
 
 def run(
@@ -123,13 +132,21 @@ def run(
     points: int = 41,
     ps: ParametricSystem | None = None,
     space: DesignSpace | None = None,
+    objective: str = SEAT,
 ) -> ParametricResult:
-    """Sweep each variable over 0.5–1.5 and over its Table 4 bounds with ``points`` values, others at present."""
+    """Sweep each variable over 0.5–1.5 and over its Table 4 bounds with ``points`` values, others at present.
+
+    Raises
+    ------
+    StudyError
+        Sweeps of more designs than :data:`~suv_mj.studies.sizes.MAX_DESIGNS` (before any evaluation).
+    """
     if points < 2:
         raise ValueError("points: at least 2")
     ps = ParametricSystem.build(model) if ps is None else ps
     space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
     p = len(space.keys)
+    sizes.check_study("parametric", p, points=points)
     span = np.linspace(*PARAMETRIC_RANGE, points)
     bounds = np.stack([np.linspace(lo, hi, points) for lo, hi in zip(space.lower, space.upper)])
     blocks = []
@@ -147,5 +164,6 @@ def run(
         stats = ev.stats.to_dict()
     curves = y[1:].reshape(2, p, points)
     return ParametricResult(
-        model.excitation.frequency, space.keys, space.present, float(y[0]), span, curves[0], bounds, curves[1], stats
+        model.excitation.frequency, space.keys, space.present, float(y[0]), span, curves[0], bounds, curves[1], stats,
+        objective,
     )

@@ -21,9 +21,13 @@ import numpy as np
 
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model
+from ..dynamics import linear, spectrum
 from ..dynamics.parametric import ParametricSystem
+from . import StudyError
+from ._common import SEAT, level_key, level_name, save_result
 from .design import DesignSpace
 from .store import Store
+from ..util.numbers import fixed, signed
 
 __all__ = ["DesignPaths", "PathContribution", "PathsResult", "FLOOR", "analyse", "receiver", "run"]
 
@@ -83,7 +87,7 @@ def receiver(ps: ParametricSystem, omega: float) -> tuple[np.ndarray, np.ndarray
     M = sum(P for k, P in ps.mass_parts.items() if k.split(".")[0] in FLOOR)
     K = sum(ps.present[k] * P for k, P in ps.stiffness_parts.items() if k.startswith("floor_joints."))
     C = sum(ps.present[k] * P for k, P in ps.damping_parts.items() if k.startswith("floor_joints."))
-    Z = K - omega**2 * M + 1j * omega * C
+    Z = linear.dynamic_stiffness(M, K, C, omega / (2 * np.pi))
     outside = np.setdiff1d(np.arange(len(names)), R)
     if np.any(Z[np.ix_(R, outside)]) or np.any(Z[np.ix_(outside, R)]):  # pragma: no cover - structural
         raise ValueError("the floor's parts reach outside the floor coordinates")
@@ -96,17 +100,27 @@ def _group(model: Model, key: str) -> str:
 
 
 def analyse(ps: ParametricSystem, values: Mapping[str, float] | None = None, name: str = "design") -> DesignPaths:
-    """Connector forces into the floor and their contributions to the seat for the design ``values`` (SI)."""
+    """Connector forces into the floor and their contributions to the seat (or the point ``ps`` is retargeted to)
+    for the design ``values`` (SI).
+
+    Raises
+    ------
+    StudyError
+        The response point is not on the floor (the paths are the forces into the floor).
+    """
     values = dict(values or {})
     model = ps.model
-    w = 2 * np.pi * model.excitation.frequency
-    M, K, C = ps.matrices(values)
+    f = model.excitation.frequency
+    w = 2 * np.pi * f
     b = ps.base.B * gas_torque_amplitude(model.excitation)
-    q = np.linalg.solve(K - w**2 * M + 1j * w * C, b)
+    q = linear.steady_state(ps.system(values), f, b)
     seat = complex(-(w**2) * ps.base.Jz_seat @ q)
     R, ZR = receiver(ps, w)
-    if np.any(b[R]) or np.any(ps.base.Jz_seat[np.setdiff1d(np.arange(len(b)), R)]):  # pragma: no cover
-        raise ValueError("the gas torque must act off the floor and the seat must sit on it")
+    if np.any(ps.base.Jz_seat[np.setdiff1d(np.arange(len(b)), R)]):
+        raise StudyError(f"study paths: the response point must be on the floor ({', '.join(FLOOR)}): the paths "
+                         "are the connector forces into the floor")
+    if np.any(b[R]):  # pragma: no cover - structural: the gas torque acts on the powertrain
+        raise ValueError("the gas torque must act off the floor")
     # H_i = ω² J_seat Z_R⁻¹ r_i,R for every i at once: one solve with the transposed receiver.
     h = w**2 * np.linalg.solve(ZR.T, ps.base.Jz_seat[R])
     paths = []
@@ -120,8 +134,7 @@ def analyse(ps: ParametricSystem, values: Mapping[str, float] | None = None, nam
             f = (k + 1j * w * d) * complex(row @ q)
             H = complex(h @ row[R])
             paths.append(PathContribution(c.key, i, _group(model, c.key), f, H, H * f))
-    level = float(20 * np.log10(abs(seat) / np.sqrt(2) / model.seat.level_reference))
-    return DesignPaths(name, values, seat, level, tuple(paths))
+    return DesignPaths(name, values, seat, spectrum.level_db(seat, model.seat.level_reference), tuple(paths))
 
 
 _TABLE_ORDER = ("present", "optimum", "paper")
@@ -134,6 +147,7 @@ class PathsResult:
 
     frequency_hz: float
     designs: tuple[DesignPaths, ...]
+    objective: str = SEAT
 
     def design(self, name: str) -> DesignPaths:
         return next(d for d in self.designs if d.name == name)
@@ -163,7 +177,7 @@ class PathsResult:
         out = {"frequency_hz": self.frequency_hz, "designs": {}}
         for d in self.designs:
             out["designs"][d.name] = {
-                "seat_level_db": d.level_db,
+                level_key(self.objective): d.level_db,
                 "seat_amplitude": [d.seat_amplitude.real, d.seat_amplitude.imag],
                 "sum_of_paths": [d.total.real, d.total.imag],
                 "values": dict(d.values),
@@ -183,28 +197,33 @@ class PathsResult:
         groups = list(order[0].groups())
         w = max(26, *(len(f"{k}.{i}") for k, i in keys), *(len(g) for g in groups)) + 1
         cw = 24
+        where = level_name(self.objective).removesuffix(" level").replace("level at ", "")
         lines = [
-            f"Transfer paths into the floor at {self.frequency_hz:g} Hz: contribution to the seat acceleration "
+            f"Transfer paths into the floor at {self.frequency_hz:g} Hz: contribution to the {where} acceleration "
             "(|m/s^2|, and % of the total along it)",
             f"{'path':{w}s}" + "".join(f"{n:>{cw}s}" for n in names),
         ]
         for g in groups:
-            cells = [f"{abs(d.groups()[g]):10.3e} {d.share_percent(d.groups()[g]):+8.1f} %" for d in order]
+            cells = [f"{abs(d.groups()[g]):10.3e} {signed(d.share_percent(d.groups()[g]), 1):>8s} %" for d in order]
             lines.append(f"{g:{w}s}" + "".join(f"{c:>{cw}s}" for c in cells))
-        lines.append(f"{'seat (sum of paths)':{w}s}"
-                     + "".join(f"{f'{abs(d.total):10.3e} {d.level_db:7.2f} dB':>{cw}s}" for d in order))
+        lines.append(f"{where + ' (sum of paths)':{w}s}"
+                     + "".join(f"{f'{abs(d.total):10.3e} {fixed(d.level_db):>7s} dB':>{cw}s}" for d in order))
         lines.append("")
         lines.append(f"{'connector force |F| (N)':{w}s}" + "".join(f"{n:>{cw}s}" for n in names))
         index = {(p.connector, p.instance): j for j, p in enumerate(order[0].paths)}
         for k, i in keys:
             j = index[(k, i)]
-            lines.append(f"{k + '.' + str(i):{w}s}" + "".join(f"{abs(d.paths[j].force):>{cw}.3f}" for d in order))
+            lines.append(f"{k + '.' + str(i):{w}s}" + "".join(f"{fixed(abs(d.paths[j].force), 3):>{cw}s}" for d in order))
         return "\n".join(lines)
 
-    def plot(self):
+    def plot(self, ax=None):
         from .figures import paths_figure
 
-        return paths_figure(self)
+        return paths_figure(self, ax)
+
+    def save(self, folder, extra=None):
+        """``paths.csv``, ``paths.json``, ``paths.txt``, ``paths.png`` into ``folder``."""
+        return save_result(self, folder, "paths", extra)
 
 
 def run(
@@ -216,6 +235,7 @@ def run(
     progress: bool = True,
     optimum=None,
     ps: ParametricSystem | None = None,
+    objective: str = SEAT,
 ) -> PathsResult:
     """Paths of the present design, the paper's optimum (Table 4 ratios) and ours.
 
@@ -236,4 +256,4 @@ def run(
         analyse(ps, space.as_dict(space.values(space.paper_optimum_ratios())), "paper"),
         analyse(ps, ours, "optimum"),
     )
-    return PathsResult(model.excitation.frequency, designs)
+    return PathsResult(model.excitation.frequency, designs, objective)

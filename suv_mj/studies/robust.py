@@ -17,15 +17,18 @@ from typing import Sequence
 import numpy as np
 
 from ..model import Model
+from ..dynamics import spectrum
 from ..dynamics.parametric import ParametricSystem
 from ..model.excitation import gas_torque_amplitude
 from ..model.speed import order_frequency
 from . import optimize
+from . import sizes
+from ._common import level_name, save_result
 from .design import DesignSpace
 from .runner import progress_bar
 from ..util.numbers import fixed
 
-__all__ = ["BAND_POINTS", "SWEEP_RPM", "RobustResult", "band_levels", "band_markdown", "run"]
+__all__ = ["BAND_POINTS", "SWEEP_RPM", "RobustResult", "band_kernel", "band_levels", "band_markdown", "run"]
 
 BAND_POINTS = 101  #: speeds over the band (1 rpm steps over 780–880 rpm)
 SWEEP_RPM = (650.0, 1100.0, 451)  #: the wider range over which "beats the present design by 3 dB" is measured
@@ -38,21 +41,8 @@ def band_levels(ps: ParametricSystem, keys: Sequence[str], X: np.ndarray, rpm: n
     The designs' M, K, C are assembled from the per-part matrices; each state matrix is eigen-decomposed
     once (batched) and its seat FRF evaluated at every order frequency, as :func:`suv_mj.dynamics.linear.frf` does.
     """
-    keys = list(keys)
-    X = np.atleast_2d(np.asarray(X, dtype=float))
-    M0, K0, C0 = ps.matrices()
-    m, n = len(X), len(M0)
-    M = np.broadcast_to(M0, (m, n, n)).copy()
-    K = np.broadcast_to(K0, (m, n, n)).copy()
-    C = np.broadcast_to(C0, (m, n, n)).copy()
-    for j, k in enumerate(keys):
-        delta = X[:, j] - ps.present[k]
-        if k in ps.mass_parts:
-            M += (delta / ps.present[k])[:, None, None] * ps.mass_parts[k]
-        elif k in ps.stiffness_parts:
-            K += delta[:, None, None] * ps.stiffness_parts[k]
-        else:
-            C += delta[:, None, None] * ps.damping_parts[k]
+    M, K, C = ps.stacked(keys, X)
+    m, n = M.shape[:2]
     B, J = ps.base.B, ps.base.Jz_seat
     minv = np.linalg.inv(M)
     A = np.zeros((m, 2 * n, 2 * n))
@@ -69,8 +59,14 @@ def band_levels(ps: ParametricSystem, keys: Sequence[str], X: np.ndarray, rpm: n
     right = np.linalg.solve(V, b[..., None])[..., 0]
     s = 2j * np.pi * np.asarray(order_frequency(ps.model, np.atleast_1d(rpm)))
     H = np.einsum("mk,mfk->mf", left * right, 1.0 / (s[None, :, None] - lam[:, None, :])) + d[:, None]
-    amp = np.abs(H) * gas_torque_amplitude(ps.model.excitation)
-    return 20.0 * np.log10(amp / np.sqrt(2.0) / ps.model.seat.level_reference)
+    return spectrum.level_db(H * gas_torque_amplitude(ps.model.excitation), ps.model.seat.level_reference)
+
+
+def band_kernel(ps: ParametricSystem, keys: Sequence[str], band: Sequence[float]):
+    """What one evaluation of the band objective costs, for :func:`suv_mj.studies.sizes.estimate`: the levels of
+    designs over the band's :data:`BAND_POINTS` speeds."""
+    rpm = np.linspace(float(band[0]), float(band[1]), BAND_POINTS)
+    return lambda X: band_levels(ps, keys, X, rpm)
 
 
 def _summary(rpm: np.ndarray, y: np.ndarray, idle_db: float) -> dict:
@@ -169,7 +165,8 @@ class RobustResult:
 
     def band_table(self) -> str:
         lo, hi = self.band_rpm
-        lines = [f"Over the idle-speed band {lo:g}-{hi:g} rpm (objective: {self.objective}; levels in dB)",
+        lines = [f"Over the idle-speed band {lo:g}-{hi:g} rpm ({level_name(self.nominal.objective)}s in dB; band "
+                 f"objective: {self.objective})",
                  f"{'design':10s} {'idle':>7s} {f'{lo:g} rpm':>9s} {f'{hi:g} rpm':>9s} {'worst':>7s} {'at rpm':>7s} "
                  f"{'mean':>7s}  beats present by >= 3 dB"]
         for d in DESIGNS:
@@ -178,8 +175,8 @@ class RobustResult:
             beat = "-" if d == "present" else (
                 (f"{b['low_rpm']:g}-{b['high_rpm']:g} rpm ({b['width_rpm']:g} rpm wide)" if b["low_rpm"] is not None
                  else "not at idle") + f"; {b['total_rpm']:g} rpm of {self.sweep_rpm[0]:g}-{self.sweep_rpm[-1]:g} in all")
-            lines.append(f"{d:10s} {s['idle_db']:7.2f} {s['low_edge_db']:9.2f} {s['high_edge_db']:9.2f} "
-                         f"{s['worst_db']:7.2f} {s['worst_rpm']:7.0f} {s['mean_db']:7.2f}  {beat}")
+            lines.append(f"{d:10s} {fixed(s['idle_db']):>7s} {fixed(s['low_edge_db']):>9s} {fixed(s['high_edge_db']):>9s} "
+                         f"{fixed(s['worst_db']):>7s} {fixed(s['worst_rpm'], 0):>7s} {fixed(s['mean_db']):>7s}  {beat}")
         if self.kept_nominal:
             lines.append("  the nominal optimum scored best on the band objective: kept as the robust design")
         return "\n".join(lines)
@@ -187,24 +184,16 @@ class RobustResult:
     def table(self) -> str:
         return self.nominal.table() + "\n\n" + self.band_table()
 
-    def plot(self):
-        """Seat level against engine speed of the four designs, the band shaded."""
-        from ..analyses.plots import _pyplot
+    def plot(self, ax=None):
+        """Level against engine speed of the four designs, the band shaded."""
+        from .figures import robust_figure
 
-        plt = _pyplot()
-        fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
-        ax.axvspan(*self.band_rpm, color="0.9", label=f"band {self.band_rpm[0]:g}-{self.band_rpm[1]:g} rpm")
-        names = {"present": "present", "nominal": "nominal optimum (idle)", "robust": f"robust optimum ({self.objective})",
-                 "paper": "paper's optimum (Table 4)"}
-        for d in DESIGNS:
-            ax.plot(self.sweep_rpm, self.sweep_levels[d], lw=1.8 if d in ("present", "robust") else 1.2, label=names[d])
-        ax.axvline(self.idle_rpm, color="0.3", ls="--", lw=1)
-        ax.set_xlabel("engine speed (rpm)")
-        ax.set_ylabel("seat level (dB re 1 µm/s²)")
-        ax.set_xlim(self.sweep_rpm[0], self.sweep_rpm[-1])
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        return fig
+        return robust_figure(self, ax)
+
+    def save(self, folder, extra=None):
+        """``optimize.csv`` and the nominal optimum's tables, ``optimize_band.csv``, ``optimize.json``, ``optimize.txt``,
+        ``optimize.png`` (level against engine speed) into ``folder``."""
+        return save_result(self, folder, "optimize", extra)
 
 
 def run(
@@ -251,6 +240,10 @@ def run(
     if objective not in ("max", "mean"):
         raise ValueError(f"objective {objective!r}: max or mean")
     ps = ParametricSystem.build(model) if ps is None else ps
+    p = len((DesignSpace.table4(ps) if space is None else space).keys)
+    sizes.check_designs([("nominal search (at most)", sizes.search_designs(p, popsize, maxiter)),
+                         (f"band search over {BAND_POINTS} speeds (at most)", sizes.search_designs(p, popsize, maxiter))],
+                        p, option=f"study optimize --rpm-band with {p} --vars", advice="use fewer --vars")
     if nominal is None:
         nominal = optimize.run(model, store=store, workers=workers, scheduler=scheduler, progress=progress, seed=seed,
                                popsize=popsize, maxiter=maxiter, tol=tol, confirm=confirm, ps=ps, space=space,

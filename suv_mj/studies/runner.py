@@ -5,15 +5,23 @@ at the idle frequency (and its level in dB) from :meth:`suv_mj.dynamics.parametr
 one batched complex solve per chunk, never an MJCF. Designs already in the store are not evaluated again;
 each finished chunk is committed to the store before the next result is taken, so nothing is lost when a
 study is killed. The store is written by this (the calling) process only: workers compute, never write.
+
+Faults are reported, not dumped: a local worker process that dies, a Dask scheduler that goes away and a
+cluster whose every worker is gone each end the evaluation with one :class:`~suv_mj.studies.cluster.ClusterError`
+line (the store keeps every chunk finished before). Local worker processes end with the process that started
+them, even when it is killed (Linux: ``PR_SET_PDEATHSIG``; everywhere: a watch on the parent's pid).
 """
 
 from __future__ import annotations
 
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Iterator, Sequence
@@ -21,15 +29,22 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from ..model import DESIGN_VARIABLES, Excitation, Seat
+from ..dynamics import spectrum
 from ..dynamics.parametric import ParametricSystem
-from . import StudyError
+from . import cluster, sizes
+from .cluster import ClusterError
 from .store import Store, design_hashes
 
-__all__ = ["CHUNK_DELAY_ENV", "CHUNK_SIZE", "EvalStats", "Evaluator", "Kernel", "progress_bar"]
+__all__ = ["CHUNK_DELAY_ENV", "CHUNK_SIZE", "EvalStats", "Evaluator", "HEALTH_S", "Kernel", "probe_kernel",
+           "progress_bar"]
 
 CHUNK_SIZE = 512  #: designs per chunk: one batched solve (~15 ms) and one store commit each
-#: Test-only slowdown hook: seconds to sleep after each committed chunk, so that a kill lands mid-study.
+#: Test-only slowdown hook: seconds each chunk's evaluation sleeps (where it runs: here, in a local worker or on a
+#: Dask worker), so that a kill lands mid-study.
 CHUNK_DELAY_ENV = "SUV_MJ_STUDY_CHUNK_DELAY"
+HEALTH_S = 2.0  #: with no chunk back for this long (s), the cluster is asked whether it still has workers
+_POLL_S = 0.02  # how often the finished chunks of a cluster are looked for
+_PARENT_POLL_S = 1.0  # how often a local worker checks that the process that started it is alive
 
 
 def progress_bar(total: int | None, desc: str, enabled: bool, **kw):
@@ -56,24 +71,54 @@ class Kernel:
 
     ps: ParametricSystem
     keys: tuple[str, ...]
+    delay: float = 0.0  # the test hook CHUNK_DELAY_ENV: seconds per chunk
 
     @classmethod
-    def from_system(cls, ps: ParametricSystem, keys: Sequence[str]) -> "Kernel":
-        return cls(replace(ps, model=_Physics(ps.model.excitation, ps.model.seat)), tuple(keys))
+    def from_system(cls, ps: ParametricSystem, keys: Sequence[str], delay: float = 0.0) -> "Kernel":
+        return cls(replace(ps, model=_Physics(ps.model.excitation, ps.model.seat)), tuple(keys), float(delay))
 
     def __call__(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(levels dB, complex amplitudes m/s²) of the designs ``X`` (n×p SI)."""
+        if self.delay:
+            time.sleep(self.delay)
         a = self.ps.seat_amplitudes(self.keys, X)
-        # as spectrum.level_db, vectorised: rms of the peak amplitude against the reference
-        return 20.0 * np.log10(np.abs(a) / math.sqrt(2.0) / self.ps.model.seat.level_reference), a
+        return spectrum.level_db(a, self.ps.model.seat.level_reference), a
 
 
 _WORKER_KERNEL: Kernel | None = None  # per worker process, set once by the pool initializer
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
-def _init_worker(kernel: Kernel) -> None:
+def _end_with_parent(parent: int, main_thread: bool) -> None:
+    """Make this worker process end when ``parent`` (the process that started the pool) ends, even by SIGKILL.
+
+    Linux delivers SIGTERM at the parent's death (``prctl(PR_SET_PDEATHSIG)``; asked only where the pool was made
+    on the parent's main thread, since the signal follows the thread that started the child); everywhere a
+    daemon thread checks once a second that the parent is still this process's parent.
+    """
+    if main_thread and sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+        except (OSError, AttributeError):  # no libc to ask: the watch below still ends this process
+            pass
+    if os.getppid() != parent:  # the parent died before the request took hold
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(_PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="suv-mj-parent-watch", daemon=True).start()
+
+
+def _init_worker(kernel: Kernel, parent: int | None = None, main_thread: bool = False) -> None:
     global _WORKER_KERNEL
     _WORKER_KERNEL = kernel
+    if parent is not None:
+        _end_with_parent(parent, main_thread)
 
 
 def _work(X: np.ndarray):
@@ -128,11 +173,11 @@ class Evaluator:
         chunk_size: int = CHUNK_SIZE,
         study: str = "study",
     ):
-        if int(workers) != workers or workers < 1:
-            raise StudyError(f"--workers {workers}: must be a whole number of at least 1")
+        workers = sizes.check_workers(workers)
+        self.delay = float(os.environ.get(CHUNK_DELAY_ENV) or 0.0)
         self.ps = ps
         self.keys = tuple(keys)
-        self.kernel = Kernel.from_system(ps, self.keys)
+        self.kernel = Kernel.from_system(ps, self.keys, self.delay)
         self.digest = ps.model.digest
         self._own_store = isinstance(store, (str, Path))
         self.store = Store(store) if self._own_store else store
@@ -142,9 +187,9 @@ class Evaluator:
         self.chunk_size = int(chunk_size)
         self.study = study
         self.stats = EvalStats()
-        self.delay = float(os.environ.get(CHUNK_DELAY_ENV) or 0.0)
         self._pool = None
         self._client = None
+        self._quiet = None
         self._kernel_future = None
 
     def __enter__(self) -> "Evaluator":
@@ -157,9 +202,9 @@ class Evaluator:
         if self._pool is not None:
             self._pool.shutdown(cancel_futures=True)
             self._pool = None
-        if self._client is not None:
-            self._client.close()
-            self._client = None
+        if self._client is not None or self._quiet is not None:
+            cluster.close(self._client, self._quiet)
+            self._client = self._quiet = None
         if self._own_store and self.store is not None:
             self.store.close()
             self.store = None
@@ -201,8 +246,6 @@ class Evaluator:
                     self.store.put(self.digest, self.study, self.keys, X[idx], [hashes[i] for i in idx], lv, a)
                 levels[idx], amps[idx] = lv, a
                 bar.update(len(idx))
-                if self.delay:
-                    time.sleep(self.delay)
         levels, amps = levels[owner], amps[owner]  # repeated designs within X take their first copy's result
         self.stats.evaluated += len(todo)
         self.stats.cached += len(done)
@@ -222,22 +265,74 @@ class Evaluator:
         if not chunks:
             return
         if self.scheduler is not None:
-            from distributed import as_completed as dask_completed
-
-            client = self._dask()
-            futures = {client.submit(_apply, self._kernel_future, X[c], pure=False): i for i, c in enumerate(chunks)}
-            for fut, (lv, a) in dask_completed(futures, loop=client.loop, with_results=True):
-                yield chunks[futures[fut]], lv, a
+            yield from self._dask_map(chunks, X)
         elif self.workers > 1:
             pool = self._local_pool()
             futures = {pool.submit(_work, X[c]): i for i, c in enumerate(chunks)}
-            for fut in as_completed(futures):
-                lv, a = fut.result()
-                yield chunks[futures[fut]], lv, a
+            try:
+                for fut in as_completed(futures):
+                    lv, a = fut.result()
+                    yield chunks[futures[fut]], lv, a
+            except BrokenProcessPool:
+                self._pool = None  # broken: nothing to shut down but the processes that are left
+                raise ClusterError(f"--workers {self.workers}: a worker process died before its chunk was done "
+                                   "(killed, or out of memory)") from None
         else:
             for c in chunks:
                 lv, a = self.kernel(X[c])
                 yield c, lv, a
+
+    def _dask_map(self, chunks, X) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """The chunks on the Dask cluster; a lost scheduler or the loss of every worker ends in one ClusterError."""
+        client = self._dask()
+        futures = {client.submit(_apply, self._kernel_future, X[c], pure=False): i for i, c in enumerate(chunks)}
+        pending, idle, quiet_since = dict(futures), 0.0, time.monotonic()
+        while pending:
+            done = [f for f in pending if f.done()]  # the client's loop thread updates them
+            if not done:
+                if time.monotonic() - quiet_since >= HEALTH_S:  # nothing back for a while: is anyone working?
+                    workers = self._worker_count()
+                    if workers is None:
+                        raise self._lost(None)
+                    idle = idle + HEALTH_S if workers == 0 else 0.0
+                    if idle >= cluster.WORKERS_WAIT_S:
+                        raise self._lost(0)
+                    quiet_since = time.monotonic()
+                time.sleep(_POLL_S)
+                continue
+            quiet_since, idle = time.monotonic(), 0.0
+            for fut in done:
+                del pending[fut]
+                if fut.status != "finished":
+                    raise self._lost(self._worker_count(), fut)
+                lv, a = fut.result()
+                yield chunks[futures[fut]], lv, a
+
+    def _worker_count(self) -> int | None:
+        """Workers the scheduler has now, or None if the scheduler does not answer within a few seconds."""
+        client = self._client
+        if client is None or client.status not in ("running", "connecting", "newly-created"):
+            return None
+        try:
+            return len(client.nthreads(callback_timeout=cluster.CONNECT_S / 2))
+        except Exception:  # the scheduler is gone (or hung): that is the answer
+            return None
+
+    def _lost(self, workers: int | None, fut=None) -> ClusterError:
+        """The one-line report of what the cluster lost (``workers``: the scheduler's count, None if it is gone)."""
+        where = f"--scheduler {self.scheduler}"
+        if workers is None:
+            return ClusterError(f"{where}: lost the scheduler mid-study")
+        if workers == 0:
+            return ClusterError(f"{where}: lost every worker mid-study (the scheduler has none left)")
+        try:
+            exc = fut.exception(timeout=cluster.CONNECT_S / 2) if fut is not None else None
+        except Exception as e:  # a cancelled future raises its cancellation here
+            exc = e
+        name = type(exc).__name__ if exc is not None else "cancelled"
+        if name in ("KilledWorker", "CancelledError", "FutureCancelledError", "cancelled"):
+            return ClusterError(f"{where}: lost the workers running a chunk ({name})")
+        raise exc  # an error inside the evaluation itself is a fault of this package: shown in full
 
     def _local_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
@@ -248,21 +343,26 @@ class Evaluator:
                 self.workers,
                 mp_context=multiprocessing.get_context("spawn"),
                 initializer=_init_worker,
-                initargs=(self.kernel,),
+                initargs=(self.kernel, os.getpid(), threading.current_thread() is threading.main_thread()),
             )
         return self._pool
 
     def _dask(self):
         if self._client is None:
-            try:
-                from distributed import Client
-
-                self._client = Client(self.scheduler, timeout="10s", set_as_default=False)
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise StudyError(
-                    f"--scheduler {self.scheduler}: cannot connect ({exc.__class__.__name__}: "
-                    f"{str(exc).splitlines()[0] if str(exc) else 'no answer'})"
-                ) from None
-            # The kernel goes to every worker once, not with every chunk.
-            self._kernel_future = self._client.scatter(self.kernel, broadcast=True)
+            self._client, self._quiet = cluster.connect(self.scheduler)
+            try:  # the kernel goes to every worker once, not with every chunk
+                self._kernel_future = self._client.scatter(self.kernel, broadcast=True, timeout=cluster.CONNECT_S)
+            except Exception:
+                raise self._lost(self._worker_count()) from None
         return self._client
+
+
+def probe_kernel(ps: ParametricSystem, keys: Sequence[str]):
+    """A kernel for :func:`suv_mj.studies.sizes.estimate`: designs evaluated as a study evaluates them (batched solve,
+    hashes, a store in memory), nothing written anywhere."""
+
+    def kernel(X):
+        with Evaluator(ps, keys=keys, store=Store(":memory:"), progress=False) as ev:
+            ev.levels(X)
+
+    return kernel

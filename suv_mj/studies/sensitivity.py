@@ -5,6 +5,9 @@ paper ranks its variables the same way, from its orthogonal-array ANOVA). As a s
 indices (first order S1 and total ST) are estimated with SALib's Saltelli sampling over the Table 4 box,
 each variable uniform between its bounds in SI units; ST − S1 shows how much a variable acts through
 interactions, which a three-level main-effect ANOVA lumps into its residual.
+
+The factorial grows as 3^p and the Sobol' sample as N (p + 2): a size beyond what a study may evaluate is
+refused before anything runs (:func:`suv_mj.studies.sizes.check_study`), with what would fit.
 """
 
 from __future__ import annotations
@@ -17,11 +20,12 @@ import numpy as np
 
 from ..model import Model
 from ..dynamics.parametric import ParametricSystem
-from . import doe
-from .anova import Anova
-from ._common import evaluator
+from . import doe, sizes
+from .anova import Anova, main_effects
+from ._common import SEAT, evaluator, level_name, save_result
 from .design import DesignSpace
 from .store import Store
+from ..util.numbers import fixed
 
 __all__ = ["SensitivityResult", "SobolIndices", "run", "sobol_indices"]
 
@@ -99,6 +103,7 @@ class SensitivityResult:
     sobol: SobolIndices
     evaluations: dict
     anova: Anova
+    objective: str = SEAT
 
     def rows(self) -> list[dict]:
         s = self.sobol
@@ -136,24 +141,28 @@ class SensitivityResult:
 
     def table(self) -> str:
         lines = [
-            f"Sensitivity of the seat level at {self.frequency_hz:g} Hz over Table 4's box",
+            f"Sensitivity of the {level_name(self.objective)} at {self.frequency_hz:g} Hz over Table 4's box",
             f"{'rank':>4s} {'variable':34s} {'ANOVA %':>8s} {'Sobol S1':>9s} {'Sobol ST':>9s} {'ST rank':>7s}",
         ]
         for r in self.rows():
             lines.append(
-                f"{r['rank']:4d} {r['variable']:34s} {r['anova_share_percent']:8.2f} "
-                f"{r['sobol_S1']:9.3f} {r['sobol_ST']:9.3f} {r['sobol_rank']:7d}"
+                f"{r['rank']:4d} {r['variable']:34s} {fixed(r['anova_share_percent']):>8s} "
+                f"{fixed(r['sobol_S1'], 3):>9s} {fixed(r['sobol_ST'], 3):>9s} {r['sobol_rank']:7d}"
             )
         lines.append(
-            f"     {'interactions + error (ANOVA)':34s} {self.residual_percent:8.2f}"
+            f"     {'interactions + error (ANOVA)':34s} {fixed(self.residual_percent):>8s}"
             f"   (Sobol: {self.sobol.n_evaluations} evaluations, 95 % intervals in the JSON)"
         )
         return "\n".join(lines)
 
-    def plot(self):
+    def plot(self, ax=None):
         from .figures import sensitivity_figure
 
-        return sensitivity_figure(self)
+        return sensitivity_figure(self, ax)
+
+    def save(self, folder, extra=None):
+        """``sensitivity.csv``, ``sensitivity.json``, ``sensitivity.txt``, ``sensitivity.png`` into ``folder``."""
+        return save_result(self, folder, "sensitivity", extra)
 
 
 def run(
@@ -168,22 +177,34 @@ def run(
     ps: ParametricSystem | None = None,
     doe_result: doe.DoeResult | None = None,
     space: DesignSpace | None = None,
+    objective: str = SEAT,
 ) -> SensitivityResult:
-    """ANOVA ranking of the full factorial (reused from ``doe_result`` if given) and Sobol indices (SALib)."""
+    """ANOVA ranking of the full factorial (reused from ``doe_result`` if given) and Sobol indices (SALib).
+
+    Raises
+    ------
+    StudyError
+        A factorial and Sobol' sample beyond :data:`~suv_mj.studies.sizes.MAX_DESIGNS` (before any evaluation).
+    """
     ps = ParametricSystem.build(model) if ps is None else ps
     space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
-    d = doe_result or doe.run(model, store=store, workers=workers, scheduler=scheduler, progress=progress, ps=ps,
-                                   space=space)
+    sizes.check_study("sensitivity", len(space.keys), sobol_n=sobol_n)
     with evaluator(
         model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="sensitivity", ps=ps,
         keys=space.keys,
     ) as ev:
+        if doe_result is None:
+            _, _, _, full, y_full = doe.factorial_levels(ev, space, l27=False,
+                                                         desc=f"sensitivity: 3^{len(space.keys)} factorial")
+            a = main_effects(full, y_full, space.keys)
+            del full, y_full
+        else:
+            a = doe_result.factorial_anova
         bounds = list(zip(space.lower * space.present, space.upper * space.present))
         sob = sobol_indices(lambda X: ev.levels(X, desc="sensitivity: Sobol"), bounds, space.keys, n=sobol_n, seed=seed)
         stats = ev.stats.to_dict()
-    a = d.factorial_anova
-    stats = {k: stats[k] + d.evaluations[k] for k in stats} if doe_result is None else stats
     means = {k: dict(zip(("lower", "present", "upper"), a.level_means[j].tolist())) for j, k in enumerate(a.factors)}
     return SensitivityResult(
-        model.excitation.frequency, space.keys, a.ranking, a.shares, a.residual_percent, means, sob, stats, a
+        model.excitation.frequency, space.keys, a.ranking, a.shares, a.residual_percent, means, sob, stats, a,
+        objective,
     )

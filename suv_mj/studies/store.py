@@ -4,6 +4,13 @@ A study commits each chunk of designs in one transaction as it completes, so a s
 keeps every finished chunk, and a resumed study evaluates only what is missing. ``INSERT OR IGNORE`` on the
 primary key makes two writers (two resumes of one study, two studies sharing a folder) safe: each design is
 stored once, whoever finishes it first; WAL lets readers go on while one of them writes.
+
+The write-ahead log is checkpointed into the database and truncated whenever it passes :data:`WAL_LIMIT`
+(and when the store is closed): the designs' random hash keys make every chunk rewrite index pages all over
+the file, so a log left to SQLite's automatic checkpoints grows to many times the database while a reader
+keeps a snapshot open. A reader that holds a transaction open pins the log (SQLite cannot move past its
+snapshot); the store then says so once on stderr and truncates the log at its first commit after the reader
+lets go.
 """
 
 from __future__ import annotations
@@ -11,13 +18,17 @@ from __future__ import annotations
 import hashlib
 import json
 import sqlite3
+import sys
 import time
 from pathlib import Path
 from typing import Iterable, Sequence
 
 import numpy as np
 
-__all__ = ["Store", "design_hashes"]
+__all__ = ["WAL_LIMIT", "Store", "design_hashes"]
+
+WAL_LIMIT = 8 * 2**20  #: bytes of write-ahead log past which the store checkpoints and truncates it
+_CHECKPOINT_WAIT_MS = 100  # how long a checkpoint waits for a reader to let go before it tries again next commit
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS spaces (
@@ -61,8 +72,12 @@ class Store:
         self._db.execute("PRAGMA journal_mode=WAL")
         # NORMAL keeps every committed chunk through a killed process (only an OS crash could lose the last one).
         self._db.execute("PRAGMA synchronous=NORMAL")
+        self._db.execute(f"PRAGMA journal_size_limit={WAL_LIMIT}")  # what a reset log is cut back to
         self._db.executescript(_SCHEMA)
         self._spaces: dict[tuple[str, str], int] = {}
+        self._timeout_ms = int(timeout * 1000)
+        self._wal = Path(f"{self.path}-wal")
+        self._pinned = False
 
     def __enter__(self) -> "Store":
         return self
@@ -72,8 +87,41 @@ class Store:
 
     def close(self) -> None:
         if self._db is not None:
-            self._db.close()
-            self._db = None
+            try:
+                self.checkpoint(force=True, quiet=True)
+            finally:
+                self._db.close()
+                self._db = None
+
+    def wal_bytes(self) -> int:
+        """Size of the write-ahead log now (0 when there is none)."""
+        try:
+            return self._wal.stat().st_size
+        except OSError:
+            return 0
+
+    def checkpoint(self, *, force: bool = False, quiet: bool = False) -> bool:
+        """Copy the log into the database and truncate it, if it passed :data:`WAL_LIMIT` (or ``force``).
+
+        Returns False if a reader's open transaction pinned the log (it is then left for the next commit); the
+        first time, unless ``quiet``, one line on stderr says so.
+        """
+        if not force and self.wal_bytes() <= WAL_LIMIT:
+            return True
+        self._db.execute(f"PRAGMA busy_timeout={_CHECKPOINT_WAIT_MS}")
+        try:
+            busy = self._db.execute("PRAGMA wal_checkpoint(TRUNCATE)").fetchone()[0]
+        except sqlite3.OperationalError:  # locked by another writer: it checkpoints in turn
+            busy = 1
+        finally:
+            self._db.execute(f"PRAGMA busy_timeout={self._timeout_ms}")
+        if busy and not self._pinned and not quiet:
+            self._pinned = True
+            print(f"suv-mj: another process holds a transaction open on {self.path}; its write-ahead log "
+                  f"({self.wal_bytes() / 1e6:.0f} MB) is truncated once that reader lets go", file=sys.stderr)
+        elif not busy:
+            self._pinned = False
+        return not busy
 
     def get(self, hashes: Sequence[bytes]) -> dict[bytes, tuple[float, complex]]:
         """Stored ``{design hash: (level_db, amplitude)}`` for those of ``hashes`` that are stored."""
@@ -122,6 +170,7 @@ class Store:
             self._spaces.clear()  # a rolled-back space id may not exist
             raise
         self._db.execute("COMMIT")
+        self.checkpoint()
 
     def backup(self, path: str | Path) -> Path:
         """A consistent copy of the whole store in ``path`` (SQLite's online backup: WAL content included)."""

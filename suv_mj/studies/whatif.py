@@ -5,15 +5,11 @@ frequency-domain level and the modes come from the parametric system's matrices 
 scales with its mass is added as Jωᵀ ΔI Jω), and the time-domain level from a MuJoCo run of the baseline's
 compiled model with the variant's values patched in (:func:`suv_mj.dynamics.mjcf.patch_model`). A variant that moves
 geometry (a point, a direction, a mass centre) changes the Jacobians: it is linearised and compiled anew,
-and the result says so.
+and the result says so. A batch of named cases (``whatif --cases``) is :mod:`suv_mj.studies.whatif_batch`.
 """
 
 from __future__ import annotations
 
-import csv
-import io
-import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -23,26 +19,13 @@ import numpy as np
 from ..dynamics import linear, mjcf, simulate
 from ..analyses import modeid
 from ..model.excitation import gas_torque_amplitude
-from ..util.io import read_text
 from ..dynamics.spectrum import reference_text
-from ..model import Model, ModelError, Override, parse_override
+from ..model import Model, ModelError, Override
 from ..dynamics.parametric import ParametricSystem
-from . import StudyError
+from .cases import Case, read_cases
 from ..util.numbers import fixed, signed
 
-__all__ = ["Case", "WhatIf", "WhatIfBatch", "read_cases", "run", "run_cases"]
-
-
-@dataclass(frozen=True)
-class Case:
-    """A named variant: ``--set``/``--scale`` overrides applied in order to the baseline."""
-
-    name: str
-    overrides: tuple[Override, ...]
-
-    @property
-    def label(self) -> str:
-        return " ".join(f"--{o.op} {o.key}={o.value}" for o in self.overrides)
+__all__ = ["Case", "WhatIf", "cabin_floor_levels", "read_cases", "run", "touched_keys"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,6 +93,19 @@ class WhatIf:
             lines.append(f"  no mode moved by {min_shift_hz} Hz or more")
         return "\n".join(lines)
 
+    def plot(self, ax=None):
+        """The mode shifts by mode id (Hz), the level change in the title."""
+        from .figures import whatif_figure
+
+        return whatif_figure(self, ax)
+
+    def save(self, folder: str | Path, extra: Mapping | None = None) -> Path:
+        """Write ``whatif.json`` (:meth:`to_dict` and ``extra``) into ``folder`` atomically. Returns ``folder``."""
+        from ..util.io import atomic_write_json
+
+        atomic_write_json(Path(folder) / "whatif.json", {**self.to_dict(), **(extra or {})})
+        return Path(folder)
+
 
 def _plain(v):
     return v.tolist() if isinstance(v, np.ndarray) else v
@@ -118,28 +114,51 @@ def _plain(v):
 class _Baseline:
     """What every case of a batch shares: the baseline's fast path, modes, time-domain run and compiled model."""
 
-    def __init__(self, model: Model, ps: ParametricSystem | None = None, context=None, *, from_rest: bool = True):
+    def __init__(self, model: Model, ps: ParametricSystem | None = None, context=None, *, from_rest: bool = True,
+                 time_domain: bool = True):
         from ..analyses.context import AnalysisContext
 
         ctx = AnalysisContext(model, None if ps is None else ps.base) if context is None else context
         self.model = model
         self.ps = ctx.parametric if ps is None else ps
-        self.mj = ctx.mj_model  # patched per case and restored: one compile per baseline
-        if from_rest:
+        self.context = ctx
+        self.td_db = None  # without the time domain (a batch that did not ask for it): no MuJoCo run at all
+        if time_domain and from_rest:
             self.td_db = simulate.idle(model, self.mj, sys=self.ps.base).level_db
-        else:
+        elif time_domain:
             self.td_db = _steady_level(model, self.mj, self.ps.base).level_db
         self.fd_db, _ = linear.seat_level(model, self.ps.base)
         self.md = linear.modes(self.ps.base)
         self.ids = modeid.identify(model, self.ps.base, self.md)
 
+    @property
+    def mj(self):
+        """The baseline's compiled model (compiled on first use), patched per case and restored: one compile."""
+        return self.context.mj_model
 
-def _variant_system(base: _Baseline, variant: Model) -> tuple[linear.LinearSystem | None, dict]:
-    """The variant's LinearSystem from the baseline's parts, or None if it changed anything but M, K, C values."""
+
+def touched_keys(model: Model, overrides) -> list[str]:
+    """The model keys ``overrides`` can change: their own keys, a mass's inertia, the frequency and engine speed
+    an excitation key moves (what :meth:`~suv_mj.model.Model.with_overrides` rewrites, no other)."""
+    keys = []
+    for o in overrides:
+        keys.append(o.key)
+        if o.key.endswith(".mass") and o.key[: -len(".mass")] in model.bodies:
+            keys.append(o.key[: -len("mass")] + "inertia")
+        if o.key.startswith("excitation."):
+            keys += ["excitation.frequency", "excitation.engine_speed"]
+    return list(dict.fromkeys(k for k in keys if k in model.values))
+
+
+def _variant_system(base: _Baseline, variant: Model, keys=None) -> tuple[linear.LinearSystem | None, dict]:
+    """The variant's LinearSystem from the baseline's parts, or None if it changed anything but M, K, C values.
+
+    ``keys``: the only keys that can differ (:func:`touched_keys`); default every key of the model.
+    """
     ps, m0 = base.ps, base.model
     changed = {
         k: (m0.values[k], variant.values[k])
-        for k in m0.values
+        for k in (m0.values if keys is None else keys)
         if not np.array_equal(np.asarray(m0.values[k]), np.asarray(variant.values[k]))
     }
     values, inertia = {}, {}
@@ -151,12 +170,21 @@ def _variant_system(base: _Baseline, variant: Model) -> tuple[linear.LinearSyste
         else:
             return None, changed
     M, K, C = ps.matrices(values)
-    for body in inertia:  # the fast path scales inertia with mass; add what the variant's inertia differs by
-        ratio = variant.bodies[body].mass / m0.bodies[body].mass
-        dI = variant.bodies[body].inertia - ratio * m0.bodies[body].inertia
-        jr = ps.base.body_jacobians[body][1]
-        M = M + jr.T @ dI @ jr
+    if inertia:
+        M = M + _inertia_delta(ps, m0, variant, inertia)
     return ps.base.with_matrices(M, K, C), changed
+
+
+def _inertia_delta(ps: ParametricSystem, base: Model, variant: Model, bodies) -> np.ndarray:
+    """Jωᵀ ΔI Jω over ``bodies``: the fast path scales a body's inertia with its mass, and this is what the
+    variant's inertia differs by from that (kg·m², in the 13 coordinates)."""
+    dM = np.zeros_like(ps.base.M)
+    for body in bodies:
+        ratio = variant.bodies[body].mass / base.bodies[body].mass
+        dI = variant.bodies[body].inertia - ratio * base.bodies[body].inertia
+        jr = ps.base.body_jacobians[body][1]
+        dM += jr.T @ dI @ jr
+    return dM
 
 
 def _prepare(base: _Baseline, case: Case, *, shared: bool = True):
@@ -268,116 +296,28 @@ def run(
                      from_rest=from_rest)
 
 
-@dataclass(frozen=True, eq=False)
-class WhatIfBatch:
-    """A batch of what-if cases against one baseline: one results table.
+def cabin_floor_levels(model: Model, q: np.ndarray) -> np.ndarray:
+    """Cabin-floor levels (dB) of coordinate amplitudes ``q`` (n, 13), each as :func:`suv_mj.paper.claim.cabin_floor`
+    measures one design: the RMS vertical acceleration over the cabin grid (the design claim's second measure)."""
+    from ..paper.claim import _level, _z_rows, cabin_grid
 
-    ``cabin_floor``: per case, ``{"cabin_floor_db", "cabin_floor_delta_db"}`` (the design claim's second
-    measure, :func:`suv_mj.paper.claim.cabin_floor_change`), as a single ``whatif --json`` gives it.
-    """
-
-    cases: tuple[WhatIf, ...]
-    cabin_floor: tuple[dict, ...] = ()
-
-    @property
-    def baseline_db(self) -> float:
-        return self.cases[0].baseline_db if self.cases else math.nan
-
-    def _floor(self, i: int) -> dict:
-        return self.cabin_floor[i] if i < len(self.cabin_floor) else {}
-
-    def rows(self) -> list[dict]:
-        out = []
-        for n, c in enumerate(self.cases):
-            d = c.to_dict()
-            row = {"name": c.name, "overrides": c.label}
-            row.update(
-                {
-                    k: d[k]
-                    for k in (
-                        "seat_level_db",
-                        "delta_db",
-                        "time_domain_db",
-                        "frequency_domain_db",
-                        "frequency_domain_delta_db",
-                        "baseline_db",
-                        "seat_accel_amplitude",
-                        "fast_path",
-                        "converged",
-                    )
-                }
-            )
-            row.update(self._floor(n))
-            for i, a, b in c.modes:
-                row[f"{i}_hz"] = b
-            out.append(row)
-        return out
-
-    def to_dict(self) -> dict:
-        return {"baseline_db": self.baseline_db,
-                "cases": [{**c.to_dict(), **self._floor(n)} for n, c in enumerate(self.cases)]}
-
-    def save(self, folder: str | Path, extra: Mapping | None = None) -> Path:
-        """Write ``whatif.csv`` (:meth:`rows`) and ``whatif.json`` (:meth:`to_dict` and ``extra``, the run's
-        provenance say) into ``folder``, each atomically. Returns ``folder``."""
-        from ..util.io import atomic_write_json, atomic_write_text
-        from ..util.io import csv_text
-
-        folder = Path(folder)
-        atomic_write_text(folder / "whatif.csv", csv_text(self.rows()))
-        atomic_write_json(folder / "whatif.json", {**self.to_dict(), **(extra or {})})
-        return folder
-
-    def table(self) -> str:
-        lines = [
-            f"present seat level {fixed(self.baseline_db)} dB; {len(self.cases)} cases",
-            f"{'case':24s} {'level dB':>9s} {'change dB':>10s} {'FD dB':>9s}  overrides",
-        ]
-        lines += [
-            f"{c.name[:24]:24s} {c.seat_level_db:9.2f} {c.delta_db:+10.2f} {c.frequency_domain_db:9.3f}  {c.label}"
-            for c in self.cases
-        ]
-        return "\n".join(lines)
+    rows = _z_rows(model, "middle_floor", cabin_grid(model))
+    a = -((2 * np.pi * model.excitation.frequency) ** 2) * np.atleast_2d(q) @ rows.T
+    return np.array([_level(x, model.seat.level_reference) for x in a])
 
 
-def run_cases(model: Model, cases: Sequence[Case], *, progress: bool = True) -> WhatIfBatch:
-    """Every case against one baseline (built, simulated and identified once)."""
-    from .runner import progress_bar
+def cabin_floor_change(model: Model, overrides, base_db: float) -> dict:
+    """The cabin floor of one variant (its geometry assembled anew), as a single ``whatif --json`` reports it."""
+    from ..paper.claim import cabin_floor_change as change
 
-    shared = []
-    for row, c in enumerate(cases, 1):  # every case must be valid before the first one runs
-        try:
-            variant = model.with_overrides(c.overrides)
-        except ModelError as exc:
-            raise ModelError(f"case {c.name!r} (row {row}): {exc}") from None
-        shared.append(_shares_drive(model, variant))
-        if not shared[-1]:  # its own time step: refused now, not after the baseline has run
-            try:
-                simulate.check_time_step(variant)
-            except ModelError as exc:
-                raise ModelError(f"case {c.name!r} (row {row}): {exc}") from None
-    base = _Baseline(model)  # the baseline runs from rest: the check of the steady-state starts below
-    # The time domain of every case that keeps the baseline's drive, time step and dB reference in one
-    # mujoco.rollout call: per-case patched models, each started at its own linear steady state (exact), so
-    # two short windows suffice. A case that changes any of them runs alone, as a single what-if does.
-    batch = [c for c, ok in zip(cases, shared) if ok]
-    levels = {}
-    if batch:
-        prepared = [_prepare(base, c, shared=False) for c in batch]
-        levels = dict(zip((id(c) for c in batch), simulate.batch_levels(
-            model, [p[2] for p in prepared], [p[1] for p in prepared], gas_torque_amplitude(model.excitation))))
-    out = []
-    with progress_bar(len(cases), "whatif", progress) as bar:
-        for row, c in enumerate(cases, 1):
-            try:
-                out.append(_evaluate(base, c, levels.get(id(c))))
-            except (ModelError, simulate.DivergedError) as exc:
-                raise ModelError(f"case {c.name!r} (row {row}): {exc}") from None
-            bar.update(1)
-    from ..paper.claim import cabin_floor, cabin_floor_change
+    return change(model, overrides, base_db=base_db)
 
-    base_db = cabin_floor(model).level_db  # once: every case is compared with the same present design
-    return WhatIfBatch(tuple(out), tuple(cabin_floor_change(model, c.overrides, base_db=base_db) for c in cases))
+
+def cabin_floor_db(model: Model) -> float:
+    """The present design's cabin-floor level (dB)."""
+    from ..paper.claim import cabin_floor
+
+    return cabin_floor(model).level_db
 
 
 def _shares_drive(model: Model, variant: Model) -> bool:
@@ -386,106 +326,3 @@ def _shares_drive(model: Model, variant: Model) -> bool:
             and variant.seat.level_reference == model.seat.level_reference)
 
 
-# ------------------------------------------------------------------------------------------ case files
-def read_cases(path: str | Path) -> list[Case]:
-    """Read named cases from a TOML or CSV file.
-
-    TOML: ``[[case]]`` tables with ``name`` and optional ``set`` / ``scale`` tables, e.g.
-    ``set = { "radiator.bushing.stiffness" = "106.6 N/mm" }``, ``scale = { "intercooler.mass" = 1.2 }``.
-    CSV: a ``name`` column and columns headed ``set:KEY`` or ``scale:KEY``; an empty cell leaves KEY as it is.
-
-    Raises
-    ------
-    StudyError
-        One line naming the file (and case or line) and what is wrong.
-    """
-    path = Path(path)
-    text = read_text(path, f"--cases {path}", StudyError)
-    if path.suffix.lower() == ".toml":
-        cases = _toml_cases(path, text)
-    elif path.suffix.lower() == ".csv":
-        cases = _csv_cases(path, text)
-    else:
-        raise StudyError(f"--cases {path}: expected a .toml or .csv file")
-    if not cases:
-        raise StudyError(f"--cases {path}: no cases in the file")
-    names = [c.name for c in cases]
-    dup = sorted({n for n in names if names.count(n) > 1})
-    if dup:
-        raise StudyError(f"--cases {path}: case name {dup[0]!r} is used twice")
-    return cases
-
-
-def _override(op: str, key: str, value, where: str) -> Override:
-    if op == "scale" and isinstance(value, (int, float)) and not isinstance(value, bool):
-        value = str(value)
-    if not isinstance(value, str):
-        raise StudyError(f"{where}: {op} {key}: expected a string with a unit (set) or a number (scale)")
-    try:
-        return parse_override(op, f"{key}={value}")
-    except ModelError as exc:
-        raise StudyError(f"{where}: {exc}") from None
-
-
-def _toml_cases(path: Path, text: str) -> list[Case]:
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise StudyError(f"--cases {path}: malformed TOML: {exc}") from None
-    extra = set(doc) - {"case"}
-    if extra:
-        raise StudyError(f"--cases {path}: unknown key {sorted(extra)[0]!r} (cases are [[case]] tables)")
-    tables = doc.get("case", [])
-    if not isinstance(tables, list):
-        raise StudyError(f"--cases {path}: 'case' must be an array of tables ([[case]])")
-    cases = []
-    for n, t in enumerate(tables, 1):
-        where = f"--cases {path}: case {n}"
-        if not isinstance(t, dict) or not isinstance(t.get("name"), str) or not t["name"].strip():
-            raise StudyError(f"{where}: needs a name")
-        where = f"--cases {path}: case {t['name']!r}"
-        bad = set(t) - {"name", "set", "scale"}
-        if bad:
-            raise StudyError(f"{where}: unknown key {sorted(bad)[0]!r} (use name, set, scale)")
-        ovs = []
-        for op in ("set", "scale"):
-            sub = t.get(op, {})
-            if not isinstance(sub, dict):
-                raise StudyError(f"{where}: {op} must be a table of KEY = VALUE")
-            ovs += [_override(op, k, v, where) for k, v in sub.items()]
-        cases.append(Case(t["name"].strip(), tuple(ovs)))
-    return cases
-
-
-def _csv_cases(path: Path, text: str) -> list[Case]:
-    reader = csv.reader(io.StringIO(text))
-    try:
-        header = next(reader)
-    except StopIteration:
-        return []
-    header = [h.strip() for h in header]
-    if not header or header[0] != "name":
-        raise StudyError(f"--cases {path}: the first column must be 'name'")
-    cols = []
-    for h in header[1:]:
-        op, sep, key = h.partition(":")
-        if not sep or op not in ("set", "scale") or not key.strip():
-            raise StudyError(f"--cases {path}: column {h!r}: expected 'set:KEY' or 'scale:KEY'")
-        cols.append((op, key.strip()))
-    cases = []
-    for line, row in enumerate(reader, 2):
-        if not any(c.strip() for c in row):
-            continue
-        where = f"--cases {path}: line {line}"
-        if len(row) != len(header):
-            raise StudyError(f"{where}: {len(row)} cells for {len(header)} columns")
-        name = row[0].strip()
-        if not name:
-            raise StudyError(f"{where}: the case needs a name")
-        ovs = tuple(
-            _override(op, key, cell.strip(), f"{where} ({name!r})")
-            for (op, key), cell in zip(cols, row[1:])
-            if cell.strip()
-        )
-        cases.append(Case(name, ovs))
-    return cases

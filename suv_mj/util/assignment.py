@@ -3,7 +3,9 @@
 The mode tables pair 13 modes with 13 ids or 13 eigenvectors by the assignment that maximises the summed
 score. ``scipy.optimize.linear_sum_assignment`` solves it, but importing ``scipy.optimize`` costs more than the
 whole modal analysis; this O(n³) shortest-augmenting-path form of Kuhn–Munkres (with row and column potentials)
-gives the same optimum for the small square problems of this package.
+gives the same optimum for the small square problems of this package. Where every row's least cost lies in a
+column of its own (strictly, no tie), that is the one optimum and is returned at once: tracking modes through a
+batch of small changes is mostly that case.
 """
 
 from __future__ import annotations
@@ -32,6 +34,11 @@ def linear_sum_assignment(cost) -> tuple[np.ndarray, np.ndarray]:
     if not np.all(np.isfinite(C)):
         raise ValueError("cost has non-finite entries")
     n, m = C.shape
+    best = np.argmin(C, axis=1)
+    if len(np.unique(best)) == n:  # each row's least cost in a column of its own: no assignment costs less
+        second = np.partition(C, 1, axis=1)[:, 1] if m > 1 else np.full(n, np.inf)
+        if np.all(C[np.arange(n), best] < second):  # and strictly so in every row: the one optimum (no tie)
+            return np.arange(n), best
     u, v = np.zeros(n + 1), np.zeros(m + 1)  # potentials; index 0 is the virtual start
     p = np.zeros(m + 1, dtype=int)  # p[j]: the row (1-based) holding column j, 0 for none
     way = np.zeros(m + 1, dtype=int)

@@ -8,12 +8,13 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 from .errors import SuvMjError
 
-__all__ = ["MAX_INPUT_BYTES", "OutputPathError", "atomic_write_bytes", "atomic_write_json", "atomic_write_text",
+__all__ = ["MAX_INPUT_BYTES", "OutputPathError", "atomic_write_bytes", "atomic_write_chunks", "atomic_write_json",
+           "atomic_write_text",
            "check_output_path", "csv_text", "printable", "protected_roots", "read_text", "to_jsonable"]
 
 #: Input files (model, calibration, cases) larger than this are refused unread: they are a few kB.
@@ -22,13 +23,20 @@ MAX_INPUT_BYTES = 1_000_000
 
 def atomic_write_bytes(path: Path, data: bytes) -> Path:
     """Write ``data`` to a temporary file beside ``path``, fsync it, then rename it over ``path``."""
+    return atomic_write_chunks(path, (data,))
+
+
+def atomic_write_chunks(path: Path, chunks: Iterable[bytes | str]) -> Path:
+    """:func:`atomic_write_bytes` of the concatenated ``chunks`` (bytes, or text written as UTF-8), written as they
+    come: a large table never has to exist in memory at once."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual permissions
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            for data in chunks:
+                fh.write(data.encode("utf-8") if isinstance(data, str) else data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
