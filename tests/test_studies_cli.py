@@ -152,8 +152,12 @@ def test_kill_mid_study_then_resume_loses_and_repeats_nothing(tmp_path, model):
     assert not store.parent.exists()
 
 
-def test_process_pool_and_dask_cluster_give_the_serial_result(model, tmp_path):
+def test_process_pool_and_dask_cluster_give_the_serial_result(model, tmp_path, monkeypatch):
     from distributed import LocalCluster
+
+    from suv_mj.studies import sizes
+
+    monkeypatch.setattr(sizes, "available_cpus", lambda: 2)  # two workers on any machine, even one of one CPU
 
     ps = ParametricSystem.build(model)
     ref = parametric.run(model, points=5, progress=False, ps=ps)

@@ -236,7 +236,8 @@ class OptimizeResult:
                     for (k, v), r in zip(self.values("paper").items(), self.paper_ratios)
                 },
             },
-            "time_domain_db": self.time_domain_db,
+            # without the confirmation (confirm=False) there is no time-domain level: null, never NaN
+            "time_domain_db": {k: (float(v) if np.isfinite(v) else None) for k, v in self.time_domain_db.items()},
             "confirmed_in_time_domain": self.confirmed,
             "frequency_hz": self.frequency_hz,
             "modes": self.mode_rows(),
@@ -257,11 +258,13 @@ class OptimizeResult:
         lines = [
             f"Optimum of the {what} in {box} at {self.frequency_hz:g} Hz: {fixed(self.optimum_db)} dB, "
             f"{signed(self.delta_db)} dB from the present {fixed(self.baseline_db)} dB "
-            f"(time domain {fixed(self.time_domain_db['optimum'], 3)} dB: "
-            + ("confirmed" if self.confirmed else "NOT confirmed")
-            + f" within {TD_TOLERANCE_DB} dB)",
+            + (f"(time domain {fixed(self.time_domain_db['optimum'], 3)} dB: "
+               + ("confirmed" if self.confirmed else "NOT confirmed") + f" within {TD_TOLERANCE_DB} dB)"
+               if np.isfinite(self.time_domain_db["optimum"]) else "(not run in the time domain)"),
             f"  the paper's optimum (Table 4 ratios) in this model: {what} {fixed(self.paper_db)} dB, "
-            f"{signed(self.paper_db - self.baseline_db)} dB (time domain {fixed(self.time_domain_db['paper'], 3)} dB)",
+            f"{signed(self.paper_db - self.baseline_db)} dB"
+            + (f" (time domain {fixed(self.time_domain_db['paper'], 3)} dB)" if np.isfinite(self.time_domain_db["paper"])
+               else ""),
         ]
         seat = self.seat()
         if seat is not None:

@@ -49,7 +49,7 @@ MAX_DESIGNS = 2**20
 #: The largest factorial the design guide beside a search (``optimize``, ``paths``) runs for its ANOVA shares.
 GUIDE_FACTORIAL = 3**10
 SOBOL_RESAMPLES = 100  #: SALib's bootstrap resamples for the Sobol' confidence intervals (its default)
-_PROBE = 512  # designs in the timing probe of :func:`estimate` (one chunk)
+_PROBE = 1024  # designs in the timing probe of :func:`estimate` (two chunks)
 
 
 def factorial_designs(p: int) -> int:
@@ -113,6 +113,8 @@ def _duration(s: float) -> str:
 
 
 def _megabytes(b: float) -> str:
+    if b >= 1e12:
+        return f"{b / 1e12:.1f} TB"
     return f"{b / 1e9:.1f} GB" if b >= 1e9 else f"{max(1, round(b / 1e6))} MB"
 
 
@@ -136,10 +138,13 @@ def estimate(designs: int, p: int, kernel: Callable[[np.ndarray], object] | None
     if kernel is not None:
         centre = np.ones(p) if present is None else np.asarray(present, float)
         X = centre * np.random.default_rng(0).uniform(0.8, 1.2, (_PROBE, p))
-        kernel(X[:8])  # warm the imports and caches, then time one chunk
-        t0 = time.perf_counter()
-        kernel(X)
-        seconds = (time.perf_counter() - t0) / _PROBE * designs
+        kernel(X[:8])  # warm the imports and caches, then time the probe twice: the faster is the machine's rate
+        best = math.inf
+        for _ in range(2):
+            t0 = time.perf_counter()
+            kernel(X)
+            best = min(best, time.perf_counter() - t0)
+        seconds = best / _PROBE * designs
     return Estimate(int(designs), seconds, rss_bytes() + design_bytes(p) * designs + extra_bytes)
 
 
@@ -202,10 +207,12 @@ def guide_factorial(p: int) -> bool:
 
 
 def _most_vars(fits: Callable[[int], bool], p: int) -> str:
-    q = p - 1
-    while q >= 1 and not fits(q):
-        q -= 1
-    return f"use at most {q} --vars" if q >= 1 else "use fewer --vars"
+    """"use at most Q --vars": the most variables below ``p`` that fit (every size grows with them)."""
+    lo, hi = 0, p - 1  # fits(lo) holds (or lo is 0); the answer is in [lo, hi]
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid - 1)
+    return f"use at most {lo} --vars" if lo >= 1 else "use fewer --vars"
 
 
 def study_parts(study: str, p: int, *, points: int = 41, sobol_n: int = 1024, popsize: int = 15,

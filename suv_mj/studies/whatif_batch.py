@@ -44,7 +44,7 @@ from .whatif import (WhatIf, _Baseline, _evaluate, _inertia_delta, _shares_drive
 __all__ = ["CHUNK", "MAX_CASES", "MAX_REBUILT_CASES", "MAX_TIME_DOMAIN_CASES", "TD_CHUNK", "WhatIfBatch",
            "check_size", "run"]
 
-MAX_CASES = 100_000  #: cases one batch may hold (about 1.5 min on this project's machine, frequency domain)
+MAX_CASES = 50_000  #: cases one batch may hold (a few minutes on this project's machine, frequency domain)
 MAX_TIME_DOMAIN_CASES = 20_000  #: cases the time domain confirms in one batch (about 2 min of MuJoCo)
 MAX_REBUILT_CASES = 500  #: cases that move geometry or change the drive: each is linearised anew
 CHUNK = 256  #: cases per batched frequency-domain solve
