@@ -50,7 +50,8 @@ def parse_address(address: str) -> tuple[str, int]:
                            f"give the scheduler's tcp://HOST:PORT address")
     rest = rest.rstrip("/")
     if rest.startswith("["):
-        host, _, tail = rest[1:].partition("]")
+        host, closed, tail = rest[1:].partition("]")
+        host = host if closed else ""
         port_text = tail.removeprefix(":") if tail.startswith(":") else ("" if not tail else None)
     else:
         host, _, port_text = rest.rpartition(":") if ":" in rest else (rest, "", "")

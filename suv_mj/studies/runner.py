@@ -43,6 +43,7 @@ CHUNK_SIZE = 512  #: designs per chunk: one batched solve (~15 ms) and one store
 #: Dask worker), so that a kill lands mid-study.
 CHUNK_DELAY_ENV = "SUV_MJ_STUDY_CHUNK_DELAY"
 HEALTH_S = 2.0  #: with no chunk back for this long (s), the cluster is asked whether it still has workers
+_LOSSES = ("KilledWorker", "CancelledError", "FutureCancelledError", "CommClosedError")  # what a lost worker raises
 _POLL_S = 0.02  # how often the finished chunks of a cluster are looked for
 _PARENT_POLL_S = 1.0  # how often a local worker checks that the process that started it is alive
 
@@ -303,9 +304,12 @@ class Evaluator:
             quiet_since, idle = time.monotonic(), 0.0
             for fut in done:
                 del pending[fut]
-                if fut.status != "finished":
-                    raise self._lost(self._worker_count(), fut)
-                lv, a = fut.result()
+                try:  # a finished chunk's result still lives on its worker: fetching it can fail too
+                    if fut.status != "finished":
+                        fut.result(timeout=cluster.CONNECT_S)  # raises what ended it
+                    lv, a = fut.result(timeout=cluster.CONNECT_S)
+                except Exception as exc:
+                    raise self._lost(self._settled_worker_count(), exc) from None
                 yield chunks[futures[fut]], lv, a
 
     def _worker_count(self) -> int | None:
@@ -318,21 +322,31 @@ class Evaluator:
         except Exception:  # the scheduler is gone (or hung): that is the answer
             return None
 
-    def _lost(self, workers: int | None, fut=None) -> ClusterError:
-        """The one-line report of what the cluster lost (``workers``: the scheduler's count, None if it is gone)."""
+    def _settled_worker_count(self) -> int | None:
+        """:meth:`_worker_count` once the scheduler has noticed a loss (it drops a killed worker within moments)."""
+        workers, deadline = self._worker_count(), time.monotonic() + HEALTH_S
+        while workers and time.monotonic() < deadline:
+            time.sleep(0.2)
+            workers = self._worker_count()
+        return workers
+
+    def _lost(self, workers: int | None, exc: BaseException | None = None) -> ClusterError:
+        """The one-line report of what the cluster lost (``workers``: the scheduler's count, None if it is gone).
+
+        ``exc``: what ended a chunk; an error raised by the evaluation itself (not a lost worker, connection or
+        cancellation) is a fault of this package and is raised as it is.
+        """
         where = f"--scheduler {self.scheduler}"
         if workers is None:
             return ClusterError(f"{where}: lost the scheduler mid-study")
         if workers == 0:
             return ClusterError(f"{where}: lost every worker mid-study (the scheduler has none left)")
-        try:
-            exc = fut.exception(timeout=cluster.CONNECT_S / 2) if fut is not None else None
-        except Exception as e:  # a cancelled future raises its cancellation here
-            exc = e
+        import asyncio
+
         name = type(exc).__name__ if exc is not None else "cancelled"
-        if name in ("KilledWorker", "CancelledError", "FutureCancelledError", "cancelled"):
-            return ClusterError(f"{where}: lost the workers running a chunk ({name})")
-        raise exc  # an error inside the evaluation itself is a fault of this package: shown in full
+        if exc is None or isinstance(exc, (OSError, TimeoutError, asyncio.CancelledError)) or name in _LOSSES:
+            return ClusterError(f"{where}: lost the workers running a chunk ({name}; {workers} left)")
+        raise exc
 
     def _local_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:

@@ -1,0 +1,326 @@
+"""Faults on a real Dask cluster on loopback and on local worker processes: each reported in one line (exit 2, no
+traceback) that says what was lost, that the store is intact and how to --resume; wrong addresses refused whatever
+answers on them; pool workers that end with their client; the store's write-ahead log kept bounded."""
+
+import json
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+from contextlib import contextmanager
+
+import numpy as np
+import pytest
+
+from suv_mj.cli import app as cli
+from suv_mj.studies import cluster, doe, sizes, store as store_mod
+from suv_mj.studies.runner import CHUNK_DELAY_ENV
+from suv_mj.studies.store import Store, design_hashes
+
+psutil = pytest.importorskip("psutil")  # distributed's own dependency
+
+
+@contextmanager
+def loopback_cluster(tmp_path, workers: int):
+    """A Dask scheduler and ``workers`` single-threaded workers (no nanny: a killed worker stays dead), each its own
+    process on 127.0.0.1; yields (address, scheduler process, worker processes)."""
+    sched_file = tmp_path / "scheduler.json"
+    log = open(tmp_path / "cluster.log", "w")
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                               "--port", "0", "--dashboard-address", ":0", "--scheduler-file", str(sched_file)],
+                              stdout=log, stderr=log)]
+    try:
+        deadline = time.monotonic() + 60
+        while not (sched_file.exists() and sched_file.read_text().strip()):
+            assert time.monotonic() < deadline and procs[0].poll() is None, "the scheduler did not start"
+            time.sleep(0.1)
+        address = json.loads(sched_file.read_text())["address"]
+        procs += [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+                                    "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"], stdout=log, stderr=log)
+                  for _ in range(workers)]
+        if workers:
+            from distributed import Client
+
+            with Client(address, timeout="30s", set_as_default=False) as c:
+                c.wait_for_workers(workers, timeout=60)
+        yield address, procs[0], procs[1:]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+            p.wait()
+        log.close()
+
+
+def _rows(path) -> int:
+    if not path.exists():
+        return 0
+    db = sqlite3.connect(path, timeout=5)
+    try:
+        return db.execute("SELECT COUNT(*) FROM results").fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+    finally:
+        db.close()
+
+
+def _study(argv, delay: float):
+    return subprocess.Popen([sys.executable, "-m", "suv_mj.cli", "study", *argv], env={**os.environ, CHUNK_DELAY_ENV:
+                            str(delay)}, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_rows(path, proc, n: int) -> None:
+    deadline = time.monotonic() + 120
+    while _rows(path) < n:
+        assert proc.poll() is None, f"the study ended before the fault: {proc.communicate()[1][-2000:]}"
+        assert time.monotonic() < deadline, "the study stored nothing"
+        time.sleep(0.1)
+
+
+def _one_error_line(err: str) -> str:
+    """The one error line of a study that ended on a fault (progress bars aside), with no traceback."""
+    assert "Traceback" not in err, err[-3000:]
+    lines = [line for line in err.replace("\r", "\n").splitlines() if line.startswith("suv-mj: error:")]
+    assert len(lines) == 1, err[-3000:]
+    others = [line for line in err.replace("\r", "\n").splitlines()
+              if line.strip() and not line.startswith("suv-mj: error:") and "design/s" not in line
+              and not line.lstrip().startswith("doe:")]
+    assert not others, others
+    return lines[0]
+
+
+# ------------------------------------------------------------------------------------------ losses mid-study
+@pytest.fixture(scope="module")
+def uninterrupted(model):
+    return doe.run(model, progress=False).factorial_db
+
+
+@pytest.mark.parametrize("lose", ["workers", "scheduler"])
+def test_a_lost_cluster_ends_in_one_line_and_the_study_resumes(tmp_path, uninterrupted, lose):
+    out, store = tmp_path / "doe", tmp_path / ".doe.store" / "store.sqlite"
+    with loopback_cluster(tmp_path, 2) as (address, scheduler, workers):
+        proc = _study(["doe", "--scheduler", address, "--out", str(out)], delay=0.25)
+        _wait_for_rows(store, proc, 2)
+        for p in (workers if lose == "workers" else [scheduler]):
+            p.kill()
+        _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, err[-3000:]
+    line = _one_error_line(err)
+    assert ("lost every worker" if lose == "workers" else "lost the scheduler") in line
+    assert "the store is intact" in line and f"--out {out} --resume" in line
+    kept = _rows(store)
+    assert kept >= 2 and not out.exists()
+    assert cli.main(["study", "doe", "--out", str(out), "--resume"]) == 0  # the store as it was: nothing lost
+    resumed = json.loads((out / "doe.json").read_text())
+    assert resumed["evaluations"]["cached"] == kept
+    y = np.loadtxt(out / "doe_factorial.csv", delimiter=",", skiprows=1, usecols=-1)
+    np.testing.assert_allclose(y, uninterrupted, rtol=0, atol=1e-6)  # the CSV's 9 digits
+
+
+def test_a_dead_local_worker_ends_in_one_line(tmp_path, monkeypatch):
+    if sizes.available_cpus() < 2:
+        pytest.skip("a pool of two workers needs two CPUs")
+    out, store = tmp_path / "doe", tmp_path / ".doe.store" / "store.sqlite"
+    proc = _study(["doe", "--workers", "2", "--out", str(out)], delay=0.3)
+    _wait_for_rows(store, proc, 2)
+    kids = [k for k in psutil.Process(proc.pid).children() if "spawn_main" in " ".join(k.cmdline())]
+    kids[0].kill()
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2
+    line = _one_error_line(err)
+    assert "--workers 2: a worker process died" in line and "the store is intact" in line and "--resume" in line
+
+
+# ------------------------------------------------------------------------------------------ wrong addresses
+@contextmanager
+def _server(answer):
+    """The port of a TCP server on loopback: ``answer`` bytes are sent to each connection, ``"silent"`` says nothing
+    (as an HTTP port, a dashboard's say), ``"close"`` closes each at once; ``"none"``: a port nothing listens on."""
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    port = srv.getsockname()[1]
+    if answer == "none":
+        srv.close()
+        yield port
+        return
+    srv.listen()
+    stop, held = threading.Event(), []
+
+    def serve():
+        srv.settimeout(0.2)
+        while not stop.is_set():
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                continue
+            if answer == "close":
+                conn.close()
+                continue
+            if answer != "silent":
+                conn.sendall(answer)
+            held.append(conn)
+
+    t = threading.Thread(target=serve, daemon=True)
+    t.start()
+    try:
+        yield port
+    finally:
+        stop.set()
+        t.join()
+        for c in held:
+            c.close()
+        srv.close()
+
+
+@pytest.mark.parametrize("answer,scheme,needle", [
+    ("silent", "tcp", "sends no Dask handshake within 1 s"),
+    (b"HTTP/1.1 400 Bad Request\r\n\r\n", "tcp", "answers, but not as a Dask scheduler (its answer begins 'HTTP/1.1"),
+    (b"SSH-2.0-OpenSSH_9.6\r\n", "tcp", "answers, but not as a Dask scheduler"),
+    ("close", "tcp", "without a Dask handshake"),
+    ("none", "tcp", "nothing listens"),
+    ("silent", "tls", "tls:// scheme is not supported"),
+    ("silent", "ucx", "ucx:// scheme is not supported"),
+    ("silent", "http", "http:// scheme is not supported"),
+])
+def test_a_wrong_address_is_refused_whatever_answers(tmp_path, capsys, monkeypatch, answer, scheme, needle):
+    monkeypatch.setattr(cluster, "CONNECT_S", 1.0)  # the default 10 s, shortened for the suite
+    monkeypatch.chdir(tmp_path)
+    with _server(answer) as port:
+        assert cli.main(["study", "doe", "--scheduler", f"{scheme}://127.0.0.1:{port}", "--out", "run"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and needle in err and f"--scheduler {scheme}://127.0.0.1:" in err
+    assert not list(tmp_path.iterdir())  # refused before any work: no run folder, no store
+
+
+def test_the_waits_on_an_address_are_bounded_within_30_s():
+    """A refused address costs at most the connection and the handshake wait (each CONNECT_S)."""
+    assert 2 * cluster.CONNECT_S <= 30 and cluster.WORKERS_WAIT_S <= 30
+
+
+@pytest.mark.parametrize("text", ["tcp://127.0.0.1:abc", "tcp://127.0.0.1:70000", "tcp://[::1", "tcp://host:1/x"])
+def test_a_malformed_address_is_refused(text):
+    with pytest.raises(cluster.ClusterError, match="--scheduler"):
+        cluster.parse_address(text)
+    assert cluster.parse_address("127.0.0.1:8786") == ("127.0.0.1", 8786)
+    assert cluster.parse_address("tcp://[::1]:9000") == ("::1", 9000)
+    assert cluster.parse_address("tcp://localhost") == ("localhost", cluster.DEFAULT_PORT)
+
+
+def test_a_scheduler_without_workers_says_so(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(cluster, "WORKERS_WAIT_S", 1.0)
+    work = tmp_path / "w"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    with loopback_cluster(tmp_path, 0) as (address, _, _):
+        assert cli.main(["study", "added-mass", "--scheduler", address, "--out", "run"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "the scheduler has no workers (waited 1 s)" in err
+    assert f"dask worker {address}" in err and not list(work.iterdir())
+
+
+# ------------------------------------------------------------------------------------------ orphans
+def test_pool_workers_end_with_their_killed_client(tmp_path):
+    if sizes.available_cpus() < 2:
+        pytest.skip("a pool of two workers needs two CPUs")
+    out, store = tmp_path / "doe", tmp_path / ".doe.store" / "store.sqlite"
+    proc = _study(["doe", "--workers", "2", "--out", str(out)], delay=0.5)
+    _wait_for_rows(store, proc, 1)
+    kids = [k for k in psutil.Process(proc.pid).children() if "spawn_main" in " ".join(k.cmdline())]
+    assert len(kids) == 2
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate()
+    _, alive = psutil.wait_procs(kids, timeout=15)
+    for k in alive:
+        k.kill()
+    assert not alive, "pool workers outlived their client"
+
+
+WATCHED_CHILD = """
+import sys, time
+from suv_mj.studies.runner import _end_with_parent
+_end_with_parent(int(sys.argv[1]), main_thread=False)  # the watch alone (no prctl)
+print("ready", flush=True)
+time.sleep(60)
+"""
+MIDDLE = """
+import subprocess, sys, os, time
+child = subprocess.Popen([sys.executable, "-c", sys.argv[1], str(os.getpid())], stdout=subprocess.PIPE, text=True)
+child.stdout.readline()
+print(child.pid, flush=True)
+time.sleep(60)
+"""
+
+
+def test_the_parent_watch_ends_a_worker_whose_parent_is_killed():
+    middle = subprocess.Popen([sys.executable, "-c", MIDDLE, WATCHED_CHILD], stdout=subprocess.PIPE, text=True)
+    child = psutil.Process(int(middle.stdout.readline()))
+    middle.kill()
+    middle.wait()
+    try:
+        child.wait(timeout=15)
+    except psutil.TimeoutExpired:
+        child.kill()
+        pytest.fail("the watched child outlived its parent")
+
+
+# ------------------------------------------------------------------------------------------ the WAL
+def _put(st: Store, rng, chunks: int) -> int:
+    peak = 0
+    for _ in range(chunks):
+        X = rng.uniform(size=(512, 8))
+        st.put("m", "s", list("abcdefgh"), X, design_hashes("m", "abcdefgh", X), np.zeros(512), np.zeros(512, complex))
+        peak = max(peak, st.wal_bytes())
+    return peak
+
+
+@pytest.mark.parametrize("reader", ["idle", "polling"])
+def test_the_wal_stays_bounded_beside_a_reader(tmp_path, monkeypatch, reader):
+    monkeypatch.setattr(store_mod, "WAL_LIMIT", 2**20)
+    path = tmp_path / "s.sqlite"
+    st = Store(path)
+    other = sqlite3.connect(path, timeout=5)
+    stop = threading.Event()
+
+    def poll():
+        r = sqlite3.connect(path, timeout=5)
+        while not stop.is_set():
+            r.execute("SELECT COUNT(*) FROM results").fetchone()
+        r.close()
+
+    t = threading.Thread(target=poll)
+    if reader == "polling":
+        t.start()
+    try:
+        peak = _put(st, np.random.default_rng(0), 40)
+    finally:
+        stop.set()
+        if reader == "polling":
+            t.join()
+    assert peak < 2**20 + 4 * 2**20  # the limit and what a chunk or two adds before the checkpoint
+    st.close()
+    other.close()
+    assert not (tmp_path / "s.sqlite-wal").exists() or (tmp_path / "s.sqlite-wal").stat().st_size == 0
+
+
+def test_a_reader_holding_a_transaction_is_named_and_the_wal_truncated_after(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(store_mod, "WAL_LIMIT", 2**20)
+    path = tmp_path / "s.sqlite"
+    st = Store(path)
+    rng = np.random.default_rng(0)
+    _put(st, rng, 2)
+    reader = sqlite3.connect(path, isolation_level=None)
+    reader.execute("BEGIN")
+    reader.execute("SELECT COUNT(*) FROM results").fetchone()  # a snapshot held open: the log cannot be reset
+    pinned = _put(st, rng, 20)
+    err = capsys.readouterr().err
+    assert pinned > 4 * 2**20 and err.count("holds a transaction open") == 1 and str(path) in err
+    reader.execute("COMMIT")
+    _put(st, rng, 1)  # the next commit after the reader let go checkpoints and truncates
+    assert st.wal_bytes() < 2**20
+    assert st.count() == 23 * 512
+    st.close()
+    reader.close()
