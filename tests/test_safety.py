@@ -277,7 +277,7 @@ def test_11_cases_file_may_change_the_excitation_frequency(work, capsys, model):
     cases = work / "cases.toml"
     cases.write_text('[[case]]\nname = "f28"\nset = { "excitation.frequency" = "28 Hz" }\n'
                      '[[case]]\nname = "heavy"\nset = { "radiator.mass" = "12 kg" }\n')
-    assert cli.main(["whatif", "--cases", str(cases), "--json", "--out", str(work / "batch")]) == 0
+    assert cli.main(["whatif", "--cases", str(cases), "--time-domain", "--json", "--out", str(work / "batch")]) == 0
     import json
 
     out = json.loads(capsys.readouterr().out)

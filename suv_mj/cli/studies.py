@@ -96,6 +96,9 @@ def cmd_whatif(args) -> int:
         raise UsageError("whatif: give --cases FILE or --set/--scale overrides, not both")
     if args.cases is not None and args.rpm_band is not None:
         raise UsageError("whatif: --rpm-band works with --set/--scale, not with --cases")
+    if args.cases is not None and getattr(args, "response_points", None):
+        raise UsageError("whatif: --point works with --set/--scale, not with --cases (a batch reports the seat and the "
+                         "cabin floor)")
     if args.cases is None and not args.overrides:
         raise UsageError("whatif: nothing to change: give --set KEY=VALUE or --scale KEY=FACTOR, or --cases FILE")
     if args.time_domain and args.cases is None:
@@ -205,11 +208,11 @@ def cmd_study(args) -> int:
                          f"(smaller samples give first-order indices outside [0, 1]); e.g. --sobol-n 1024")
     model = _load(args)
     folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
-    try:
-        plan = _plan(args, model)  # the method's limits, every size and the scheduler: checked before any work
-    except StudyError as exc:
-        raise UsageError(str(exc)) from None
     with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
+        try:
+            plan = _plan(args, model)  # the method's limits, every size and the scheduler: checked before any work
+        except StudyError as exc:
+            raise UsageError(str(exc)) from None
         return _study_locked(args, model, folder, plan)
 
 
