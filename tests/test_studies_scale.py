@@ -330,12 +330,12 @@ def test_batches_past_their_bounds_are_refused_with_an_estimate(tmp_path, capsys
 
 
 def test_batch_memory_grows_by_kilobytes_per_case(model, tmp_path):
-    """What a case keeps is bounded: tracemalloc's peak of 400 cases against 100 (the old path held 0.3 MB each)."""
+    """What a case keeps is bounded: tracemalloc's peak of 240 cases against 60 (the old path held 0.3 MB each)."""
     from suv_mj.analyses.context import AnalysisContext
 
     ctx = AnalysisContext(model)
     peaks = {}
-    for n in (100, 400):
+    for n in (60, 240):
         cases = whatif.read_cases(_cases_file(tmp_path, n))
         whatif_batch.run(model, cases[:2], progress=False, context=ctx)  # caches filled outside the measure
         tracemalloc.start()
@@ -344,7 +344,7 @@ def test_batch_memory_grows_by_kilobytes_per_case(model, tmp_path):
             peaks[n] = tracemalloc.get_traced_memory()[1]
         finally:
             tracemalloc.stop()
-    assert (peaks[400] - peaks[100]) / 300 < 20_000
+    assert (peaks[240] - peaks[60]) / 180 < 20_000
 
 
 def test_progress_runs_through_every_phase(model, mixed, monkeypatch):

@@ -57,11 +57,12 @@ class WhatIf:
     level_reference: float = 1e-6  # the variant's seat.level_reference (m/s²), for the printed label
 
     def to_dict(self) -> dict:
+        td = bool(np.isfinite(self.time_domain_db))  # a batch without the time domain has none: null, never NaN
         return {
             "seat_level_db": self.seat_level_db,
             "seat_accel_amplitude": self.seat_accel_amplitude,
             "frequency_hz": self.frequency_hz,
-            "time_domain_db": self.time_domain_db,
+            "time_domain_db": self.time_domain_db if td else None,
             "frequency_domain_db": self.frequency_domain_db,
             "baseline_db": self.baseline_db,
             "delta_db": self.delta_db,
@@ -70,7 +71,7 @@ class WhatIf:
             "name": self.name,
             "overrides": self.label,
             "fast_path": self.fast,
-            "converged": self.converged,
+            "converged": self.converged if td else None,
             "changes": {k: {"baseline": _plain(a), "variant": _plain(b)} for k, (a, b) in self.changes.items()},
             "modes": [{"id": i, "baseline_hz": a, "variant_hz": b, "shift_hz": b - a} for i, a, b in self.modes],
         }

@@ -138,8 +138,6 @@ class WhatIfBatch:
         """Case ``i`` as ``whatif --json`` gives one case (``time_domain_db`` and ``converged`` null without the
         time domain), with its cabin floor."""
         d = self.case(i).to_dict()
-        if not self.time_domain:
-            d["time_domain_db"] = d["converged"] = None
         d["cabin_floor_db"] = float(self.cabin_db[i])
         d["cabin_floor_delta_db"] = float(self.cabin_db[i] - self.baseline_cabin_db)
         return d
