@@ -42,6 +42,7 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
     """
     lines = ["Design guide"]
     what = level_name(objective)
+    where = "seat" if objective == SEAT else f"point {objective}"  # whose response the paths carry
     if anova is None and no_anova:
         lines.append(f"- What matters: {no_anova}")
     if anova is not None:
@@ -115,7 +116,7 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         top = max(g0, key=lambda g: abs(g0[g]))
         lines.append(
             f"- Paths ({first.name}): {top} carry the most, {signed(first.share_percent(g0[top]), 0)} % of the "
-            f"{what.removesuffix(' level').replace('level at ', '')} response along it; "
+            f"{where} response along it; "
             + ", ".join(f"{g} {signed(first.share_percent(c), 0)} %" for g, c in g0.items() if g != top)
             + "."
         )
@@ -124,7 +125,7 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
             cut = {k: abs(g[k]) - abs(g0[k]) for k in g}
             most = min(cut, key=cut.get)
             lines.append(
-                f"  {d.name}: {what} {signed(d.level_db - first.level_db)} dB; path magnitudes "
+                f"  {d.name}: {where} {signed(d.level_db - first.level_db)} dB; path magnitudes "
                 + ", ".join(f"{k} {signed(level_db(g[k], 1.0) - level_db(g0[k], 1.0), 1)} dB" for k in g)
                 + f"; the largest cut in m/s^2 is in the {most}."
             )
