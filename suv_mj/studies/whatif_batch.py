@@ -32,6 +32,7 @@ import numpy as np
 
 from ..dynamics import linear, mjcf, simulate, spectrum
 from ..analyses import modeid
+from ..analyses.context import AnalysisContext
 from ..model import Model, ModelError
 from ..model.excitation import gas_torque_amplitude
 from ..util.numbers import fixed, signed
@@ -316,8 +317,6 @@ def run(model: Model, cases: Sequence[Case], *, progress: bool = True, time_doma
         A case that cannot be built or run, naming the case and its row (before any level is computed, for a
         bad value).
     """
-    from ..analyses.context import AnalysisContext
-
     context = AnalysisContext(model) if context is None else context
     check_size(model, cases, time_domain=time_domain, ps_keys=context.parametric.present)
     base = _Baseline(model, context=context, time_domain=time_domain)
@@ -421,7 +420,7 @@ def _time_domain(base: _Baseline, cases, idx, td_db, td_amp, converged, progress
                 try:
                     variant = model.with_overrides(c.overrides)
                     sys_, _ = _variant_system(base, variant, touched_keys(model, c.overrides))
-                    simulate.check_time_step(variant, sys_)
+                    simulate.check_time_step(variant, context=AnalysisContext(variant, sys_))
                 except ModelError as exc:
                     raise _case_error(c, i + 1, exc) from None
                 mjm = copy.copy(base.mj)
