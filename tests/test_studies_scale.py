@@ -12,16 +12,18 @@ import pytest
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
 from suv_mj.dynamics.parametric import ParametricSystem
-from suv_mj.model import DESIGN_VARIABLES, parse_override
+from suv_mj.model import DEFAULT_MODEL_PATH, load, parse_override
 from suv_mj.studies import (StudyError, added_mass, doe, optimize, parametric, paths, robust, sensitivity, sizes,
                             whatif, whatif_batch)
 from suv_mj.studies.design import DesignSpace, variant_model
 from suv_mj.util.results import Result
 
+#: Table 4's eight design variables, as the shipped model file's ``[design]`` block declares them.
+TABLE4 = tuple(v.key for v in load(DEFAULT_MODEL_PATH).design)
 #: Model keys beyond Table 4's eight that --vars may add (masses, stiffnesses and dampings of the model).
 EXTRA = ("powertrain.engine_mount.stiffness", "powertrain.roll_mount.stiffness", "powertrain.transmission_mount.stiffness",
-         "suspension.front.stiffness", "suspension.rear.stiffness", "floor_joints.c1.bending_stiffness",
-         "floor_joints.c1.torsion_stiffness", "floor_joints.c2.bending_stiffness", "floor_joints.c2.torsion_stiffness")
+         "suspension.front.stiffness", "suspension.rear.stiffness", "joints.c1.ry.stiffness",
+         "joints.c1.rx.stiffness", "joints.c2.ry.stiffness", "joints.c2.rx.stiffness")
 
 
 #: "about 40 s and 350 MB": a refusal's estimate of what the refused size would take.
@@ -29,7 +31,7 @@ ESTIMATE = re.compile(r"about \d+(\.\d)? (s|min|h) and \d+(\.\d)? (MB|GB)")
 
 
 def _vars(p: int) -> list[str]:
-    keys = (list(DESIGN_VARIABLES) + list(EXTRA))[:p]
+    keys = (list(TABLE4) + list(EXTRA))[:p]
     return [a for k in keys for a in ("--vars", k)]
 
 
@@ -89,7 +91,7 @@ def test_search_sizes_grow_with_the_variables():
 def test_estimate_follows_the_designs_and_the_probe(model):
     ps = ParametricSystem.build(model)
     calls = []
-    est = sizes.estimate(10_000, 8, lambda X: calls.append(len(X)), present=[ps.present[k] for k in DESIGN_VARIABLES])
+    est = sizes.estimate(10_000, 8, lambda X: calls.append(len(X)), present=[ps.present[k] for k in TABLE4])
     assert calls == [8, 1024, 1024] and est.seconds is not None and est.seconds >= 0
     small, large = sizes.estimate(1000, 8), sizes.estimate(101_000, 8)
     assert large.bytes - small.bytes == pytest.approx(100_000 * sizes.design_bytes(8), rel=0.05)
@@ -103,7 +105,7 @@ def test_memory_estimate_holds_against_a_measured_study(model):
     ps = ParametricSystem.build(model)
     peaks = {}
     for p in (7, 8):
-        space = DesignSpace.from_specs(ps, list(DESIGN_VARIABLES[:p]))
+        space = DesignSpace.from_specs(ps, list(TABLE4[:p]))
         with doe.evaluator(model, store=Store(":memory:"), workers=1, scheduler=None, progress=False, study="t",
                            ps=ps, keys=space.keys) as ev:
             tracemalloc.start()
