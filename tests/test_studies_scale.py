@@ -302,6 +302,21 @@ def test_batch_streams_the_same_json_and_csv(mixed, tmp_path):
     json.dumps(streamed, allow_nan=False)
 
 
+def test_batch_json_refuses_a_number_that_is_not_finite(mixed, monkeypatch, tmp_path):
+    """The stream goes through the one strict JSON writer (json_text): a NaN is named with its case, never written."""
+    from suv_mj.util.io import NonFiniteError
+
+    _, batch = mixed
+    real = whatif_batch.WhatIfBatch.case_dict
+    monkeypatch.setattr(whatif_batch.WhatIfBatch, "case_dict",
+                        lambda self, i: {**real(self, i), "cabin_floor_db": math.nan} if i == 1 else real(self, i))
+    with pytest.raises(NonFiniteError, match=r"^cases\[1\] \(heavy\): cabin_floor_db: the result is nan"):
+        "".join(batch.json_chunks())
+    with pytest.raises(NonFiniteError):
+        batch.save(tmp_path)
+    assert not (tmp_path / "whatif.json").exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
 def _cases_file(tmp_path, n: int):
     rng = np.random.default_rng(1)
     path = tmp_path / f"c{n}.csv"

@@ -20,7 +20,6 @@ keeps its cases as columns, and writes and prints them as a stream.
 from __future__ import annotations
 
 import copy
-import json
 import math
 import sys
 import time
@@ -151,15 +150,20 @@ class WhatIfBatch:
         return {**self._head(), "cases": [self.case_dict(i) for i in range(len(self))]}
 
     def json_chunks(self, extra: Mapping | None = None, indent: int | None = None) -> Iterator[str]:
-        """The text of ``json.dumps({**to_dict(), **extra})``, piece by piece: a batch never exists as one string."""
-        from ..util.io import to_jsonable
+        """The text of ``json_text({**to_dict(), **extra})`` (:func:`suv_mj.util.io.json_text`: finite numbers only),
+        piece by piece: a batch never exists as one string."""
+        from ..util.io import NonFiniteError, json_text
 
-        head = {**self._head(), **to_jsonable(dict(extra or {}))}
+        head = {**self._head(), **dict(extra or {})}
         sep = ", " if indent is None else ",\n"
-        yield "{" + "".join(f"{json.dumps(k)}: {json.dumps(v, indent=indent)}{sep}" for k, v in head.items())
+        yield "{" + "".join(f"{json_text(str(k))}: {json_text(v, indent=indent)}{sep}" for k, v in head.items())
         yield '"cases": ['
         for i in range(len(self)):
-            yield ("" if i == 0 else sep) + json.dumps(self.case_dict(i), indent=indent)
+            try:
+                text = json_text(self.case_dict(i), indent=indent)
+            except NonFiniteError as exc:  # name the case: the key path alone is the same in every case
+                raise NonFiniteError(f"cases[{i}] ({self.names[i]}): {exc}") from None
+            yield ("" if i == 0 else sep) + text
         yield "]}\n"
 
     def rows(self) -> Iterator[dict]:
