@@ -213,6 +213,8 @@ def test_every_study_result_keeps_the_result_contract(model, tmp_path):
                                          progress=False),
     }
     from suv_mj.util.figures import pyplot, subplots
+    from suv_mj.util.io import OutputPathError
+    from suv_mj.util.runs import RunFolder
 
     for name, r in results.items():
         assert isinstance(r, Result), name
@@ -225,6 +227,11 @@ def test_every_study_result_keeps_the_result_contract(model, tmp_path):
         folder = tmp_path / name
         folder.mkdir()
         assert r.save(folder) == folder and any(folder.iterdir())
+        files = {p.name for p in folder.iterdir()}
+        run = tmp_path / f"{name}_run"  # core's one save: a run folder not yet open, opened and closed
+        assert r.save(RunFolder(run)) == run and {p.name for p in run.iterdir()} == files, name
+    with pytest.raises(OutputPathError, match="not empty"):  # a folder with files in it is never written into
+        results["whatif"].save(tmp_path / "doe")
     assert {"optimize.csv", "optimize.json", "optimize.png", "optimize_modes.csv", "optimize_frf.csv",
             "optimize.txt"} == {p.name for p in (tmp_path / "optimize").iterdir()}
 
@@ -313,8 +320,8 @@ def test_batch_json_refuses_a_number_that_is_not_finite(mixed, monkeypatch, tmp_
     with pytest.raises(NonFiniteError, match=r"^cases\[1\] \(heavy\): cabin_floor_db: the result is nan"):
         "".join(batch.json_chunks())
     with pytest.raises(NonFiniteError):
-        batch.save(tmp_path)
-    assert not (tmp_path / "whatif.json").exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+        batch.save(tmp_path / "run")
+    assert not list(tmp_path.iterdir())  # written whole or not at all: not even whatif.csv, no temporary file
 
 
 def _cases_file(tmp_path, n: int):

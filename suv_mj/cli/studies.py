@@ -153,7 +153,7 @@ def cmd_whatif(args) -> int:
     except StudyError as exc:  # too many cases: refused before any work
         raise UsageError(str(exc)) from None
     with folder:
-        batch.save(folder.path, _provenance(args, model), progress=True)
+        batch.save(folder, _provenance(args, model), progress=True)
     whatif_batch.print_batch(batch, as_json=args.json, extra={"run_dir": str(folder.target)})
     if not args.json:
         print(f"  run folder: {folder.target} (whatif.csv, whatif.json)")
@@ -296,7 +296,7 @@ def _study_locked(args, model, folder, plan) -> int:
              **({"objective": extra["objective"]} if extra.get("objective") else {})}
     try:
         with folder:
-            result.save(folder.path, {**extra, **_provenance(args, model)})
+            result.save(folder, {**extra, **_provenance(args, model)})
             store.backup(folder.path / "store.sqlite")
     except OSError as exc:
         raise UsageError(

@@ -54,35 +54,39 @@ def level_key(objective: str) -> str:
     return "seat_level_db" if objective == SEAT else "point_level_db"
 
 
-def save_result(result, folder: str | Path, stem: str, extra: Mapping | None = None) -> Path:
+def save_result(result, folder, stem: str, extra: Mapping | None = None) -> Path:
     """The run folder's files of a study result, each written atomically into ``folder``.
 
-    ``<stem>.csv`` (``rows()``), the further tables a result has (``anova_rows`` → ``<stem>_anova.csv``,
-    ``factorial_rows``, ``mode_rows``, ``band_rows``, and ``<stem>_frf.csv`` from ``frf``), ``<stem>.json``
-    (``to_dict()`` and ``extra``: the design guide, the objective, the provenance), ``<stem>.txt`` (``table()``
-    and the guide) and ``<stem>.png`` (``plot()``). Returns ``folder``.
+    ``folder``: a path (a new or empty folder, written whole or not at all) or a run folder, open or not
+    (:class:`suv_mj.util.results.Output`, the one rule of every ``save``). ``<stem>.csv`` (``rows()``), the further
+    tables a result has (``anova_rows`` → ``<stem>_anova.csv``, ``factorial_rows``, ``mode_rows``, ``band_rows``,
+    and ``<stem>_frf.csv`` from ``frf``), ``<stem>.json`` (``to_dict()`` and ``extra``: the design guide, the
+    objective, the provenance), ``<stem>.txt`` (``table()`` and the guide) and ``<stem>.png`` (``plot()``).
+    Returns the folder the files end up in.
     """
     import numpy as np
 
     from ..util.figures import save_figure
     from ..util.io import atomic_write_json, atomic_write_text
+    from ..util.results import Output
 
-    folder = Path(folder)
     extra = dict(extra or {})
-    atomic_write_text(folder / f"{stem}.csv", csv_text(result.rows()))
-    for attr, suffix in (("anova_rows", "anova"), ("factorial_rows", "factorial"), ("mode_rows", "modes"),
-                         ("band_rows", "band")):
-        if hasattr(result, attr):
-            atomic_write_text(folder / f"{stem}_{suffix}.csv", csv_text(getattr(result, attr)()))
-    if hasattr(result, "frf"):
-        cols = [result.frf_hz] + [x for h in result.frf.values() for x in (np.abs(h), np.degrees(np.angle(h)))]
-        header = "frequency_hz," + ",".join(f"{n}_abs_m_s2_per_Nm,{n}_phase_deg" for n in result.frf)
-        atomic_write_text(
-            folder / f"{stem}_frf.csv",
-            header + "\n" + "\n".join(",".join(f"{x:.9g}" for x in row) for row in np.column_stack(cols)) + "\n",
-        )
-    guide = extra.get("guide")
-    atomic_write_text(folder / f"{stem}.txt", result.table() + (f"\n\n{guide}" if guide else "") + "\n")
-    atomic_write_json(folder / f"{stem}.json", {**result.to_dict(), **extra})
-    save_figure(result.plot(), folder / f"{stem}.png", dpi=110)
-    return folder
+    out = Output(folder)
+    with out as path:
+        atomic_write_text(path / f"{stem}.csv", csv_text(result.rows()))
+        for attr, suffix in (("anova_rows", "anova"), ("factorial_rows", "factorial"), ("mode_rows", "modes"),
+                             ("band_rows", "band")):
+            if hasattr(result, attr):
+                atomic_write_text(path / f"{stem}_{suffix}.csv", csv_text(getattr(result, attr)()))
+        if hasattr(result, "frf"):
+            cols = [result.frf_hz] + [x for h in result.frf.values() for x in (np.abs(h), np.degrees(np.angle(h)))]
+            header = "frequency_hz," + ",".join(f"{n}_abs_m_s2_per_Nm,{n}_phase_deg" for n in result.frf)
+            atomic_write_text(
+                path / f"{stem}_frf.csv",
+                header + "\n" + "\n".join(",".join(f"{x:.9g}" for x in row) for row in np.column_stack(cols)) + "\n",
+            )
+        guide = extra.get("guide")
+        atomic_write_text(path / f"{stem}.txt", result.table() + (f"\n\n{guide}" if guide else "") + "\n")
+        atomic_write_json(path / f"{stem}.json", {**result.to_dict(), **extra})
+        save_figure(result.plot(), path / f"{stem}.png", dpi=110)
+    return out.target

@@ -101,12 +101,16 @@ class WhatIf:
 
         return whatif_figure(self, ax)
 
-    def save(self, folder: str | Path, extra: Mapping | None = None) -> Path:
-        """Write ``whatif.json`` (:meth:`to_dict` and ``extra``) into ``folder`` atomically. Returns ``folder``."""
+    def save(self, folder, extra: Mapping | None = None) -> Path:
+        """Write ``whatif.json`` (:meth:`to_dict` and ``extra``) into ``folder`` (a path or a run folder,
+        :class:`suv_mj.util.results.Output`) atomically. Returns the folder."""
         from ..util.io import atomic_write_json
+        from ..util.results import Output
 
-        atomic_write_json(Path(folder) / "whatif.json", {**self.to_dict(), **(extra or {})})
-        return Path(folder)
+        out = Output(folder)
+        with out as path:
+            atomic_write_json(path / "whatif.json", {**self.to_dict(), **(extra or {})})
+        return out.target
 
 
 def _plain(v):

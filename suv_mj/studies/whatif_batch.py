@@ -191,18 +191,20 @@ class WhatIfBatch:
             text = csv_text(rows)
             yield text if first else text.split("\n", 1)[1]
 
-    def save(self, folder: str | Path, extra: Mapping | None = None, *, progress: bool = False) -> Path:
+    def save(self, folder, extra: Mapping | None = None, *, progress: bool = False) -> Path:
         """Write ``whatif.csv`` (:meth:`rows`) and ``whatif.json`` (:meth:`to_dict` and ``extra``, the run's
-        provenance say) into ``folder``, each atomically and as a stream. Returns ``folder``."""
+        provenance say) into ``folder`` (a path or a run folder, :class:`suv_mj.util.results.Output`), each
+        atomically and as a stream. Returns the folder."""
         from ..util.io import atomic_write_chunks
+        from ..util.results import Output
 
-        folder = Path(folder)
-        with progress_bar(2, "whatif: writing", progress, unit="file") as bar:
-            atomic_write_chunks(folder / "whatif.csv", self._csv_chunks())
+        out = Output(folder)
+        with out as path, progress_bar(2, "whatif: writing", progress, unit="file") as bar:
+            atomic_write_chunks(path / "whatif.csv", self._csv_chunks())
             bar.update(1)
-            atomic_write_chunks(folder / "whatif.json", self.json_chunks(extra, indent=2))
+            atomic_write_chunks(path / "whatif.json", self.json_chunks(extra, indent=2))
             bar.update(1)
-        return folder
+        return out.target
 
     def table_lines(self) -> Iterator[str]:
         """The printed table, line by line."""
