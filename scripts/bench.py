@@ -85,16 +85,17 @@ def linear_path(model, repeat):
 def what_if(model, repeat):
     """One what-if: full path (regenerate MJCF, compile, linearise) vs the fast parametric path."""
     from suv_mj.dynamics import linear
-    from suv_mj.model import DESIGN_VARIABLES, Override
+    from suv_mj.model import Override
     from suv_mj.dynamics.parametric import ParametricSystem
 
+    design_keys = tuple(d.key for d in model.design)  # the paper's file declares Table 4's eight
     ps = ParametricSystem.build(model)
     rng = np.random.default_rng(0)
-    X = rng.uniform(0.5, 2, (6561, 8)) * np.array([ps.present[k] for k in DESIGN_VARIABLES])
-    full = lambda: linear.seat_level(model.with_overrides([Override("set", DESIGN_VARIABLES[0], X[0, 0])]))  # noqa: E731
+    X = rng.uniform(0.5, 2, (6561, 8)) * np.array([ps.present[k] for k in design_keys])
+    full = lambda: linear.seat_level(model.with_overrides([Override("set", design_keys[0], X[0, 0])]))  # noqa: E731
     t_full = median_time(full, repeat)
-    t_fast = median_time(lambda: ps.seat_level({DESIGN_VARIABLES[0]: X[0, 0]}), repeat)
-    t_batch = median_time(lambda: ps.seat_levels(DESIGN_VARIABLES, X), max(1, repeat // 2))
+    t_fast = median_time(lambda: ps.seat_level({design_keys[0]: X[0, 0]}), repeat)
+    t_batch = median_time(lambda: ps.seat_levels(design_keys, X), max(1, repeat // 2))
     # The time domain of 20 what-ifs: one rollout over patched per-variant models from their steady states,
     # against running each from rest.
     import copy
@@ -106,7 +107,7 @@ def what_if(model, repeat):
     base = mjcf.compile_model(model)
     variants, mjms, systems = [], [], []
     for row in X[:20]:
-        values = dict(zip(DESIGN_VARIABLES, row))
+        values = dict(zip(design_keys, row))
         v = model.with_overrides([Override("set", k, x) for k, x in values.items()])
         m = copy.copy(base)
         mjcf.patch_model(m, v)
@@ -378,7 +379,7 @@ def studies(model, repeat):
     from suv_mj.studies.runner import Evaluator
 
     ps = ParametricSystem.build(model)
-    space = DesignSpace.table4(ps)
+    space = DesignSpace.declared(ps)
     X = space.values(space.level_ratios(arrays.full_factorial(8)))
     loop = lambda: [ps.seat_level(space.as_dict(x)) for x in X]  # noqa: E731
     t_loop = median_time(loop, max(1, repeat // 3))
@@ -535,15 +536,16 @@ def update(model, repeat):
     from suv_mj.dynamics.assembly import assemble
     from suv_mj.dynamics.parametric import ParametricSystem
     from suv_mj.lab import hammer, uff
-    from suv_mj.model import DESIGN_VARIABLES, Override
+    from suv_mj.model import Override
     from suv_mj.paper.paper_test import TEST_FILE
     from suv_mj.paper.tables import TABLE4_RATIOS
 
     root = Path(__file__).resolve().parent.parent
     keys = ["suspension.front.stiffness:1:12", "suspension.rear.stiffness:1:12", "powertrain.engine_mount.stiffness:0.4:1.2",
             "powertrain.transmission_mount.stiffness:0.4:1.2", "powertrain.roll_mount.stiffness:0.4:1.2",
-            "radiator.bushing.stiffness", "intercooler.bushing.stiffness", "floor_joints.c1.bending_stiffness:0.7:1.3"]
-    truth = model.with_overrides([Override("scale", k, f) for k, f in zip(DESIGN_VARIABLES, (1.05, 0.9, 1.1, 0.95,
+            "radiator.bushing.stiffness", "intercooler.bushing.stiffness", "joints.c1.ry.stiffness:0.7:1.3"]
+    design_keys = tuple(d.key for d in model.design)
+    truth = model.with_overrides([Override("scale", k, f) for k, f in zip(design_keys, (1.05, 0.9, 1.1, 0.95,
                                                                                          1.1, 0.9, 1.05, 1.1))])
     folder = Path(tempfile.mkdtemp(prefix="bench-update-"))
     path = uff.write(folder / "hammer.uff", hammer.hammer_test(truth, seat_point(truth), hammer.HammerSettings(
@@ -561,7 +563,7 @@ def update(model, repeat):
         ("update: paper's Table 3 experiment (TOML), 8 variables, with re-predictions",
          median_time(lambda: run(root / TEST_FILE, keys), n, warmup=0), None, {"target_s": 60.0}),
         ("update: hammer UFF (76 FRFs, EMA first), Table 4's 8 variables, with re-predictions",
-         median_time(lambda: run(path, list(DESIGN_VARIABLES)), n, warmup=0), None, {"target_s": 60.0}),
+         median_time(lambda: run(path, list(design_keys)), n, warmup=0), None, {"target_s": 60.0}),
     ]
 
 def _machine() -> dict:

@@ -50,20 +50,26 @@ def idle(model, **kwargs):
     model : Model
         The model to run (:func:`load`).
     **kwargs
-        As :func:`suv_mj.analyses.idle_run.idle` (``context``, ``overrides``, ``progress``). No file is written:
-        ``.save(folder)`` writes the run folder ``suv-mj idle`` writes (``recorder=`` adds its recording).
+        As :func:`suv_mj.analyses.idle_run.idle` (``context``, ``overrides``, ``progress``, ``references``; on the
+        paper's vehicle Table 3 by default, as the command gives it). No file is written: ``.save(folder)`` writes the
+        run folder ``suv-mj idle`` writes (``recorder=`` adds its recording).
     """
     from .analyses.idle_run import idle as run
+    from .paper.vehicle import mode_references
 
+    kwargs.setdefault("references", mode_references(model))
     return run(model, **kwargs)
 
 
-def modes(model, *, energy: bool = False, context=None):
+def modes(model, *, energy: bool = False, context=None, references=None):
     """The ``suv-mj modes`` table: a :class:`~suv_mj.analyses.mode_table.ModeTable` (``energy`` adds the modal
-    energy shares and contributions; ``.save(folder)`` writes the mode shapes, AutoMAC and figures)."""
+    energy shares and contributions; ``.save(folder)`` writes the mode shapes, AutoMAC and figures; ``references``:
+    columns beside the modes, by default Table 3 on the paper's vehicle and none on another)."""
     from .analyses.mode_table import mode_table
+    from .paper.vehicle import mode_references
 
-    return mode_table(model, energy=energy, context=context)
+    refs = mode_references(model) if references is None else references
+    return mode_table(model, energy=energy, context=context, references=refs)
 
 
 def frf(model, variant=None, **kwargs):
@@ -121,10 +127,12 @@ def hammer(model, at: str | None = None, **settings):
         Where and in which direction the hammer hits, as ``--at`` gives it (``BODY:x,y,z[:DIR]``, metres);
         default the driver seat, vertical.
     **settings
-        Fields of :class:`~suv_mj.lab.hammer.HammerSettings` (``hits``, ``noise``, ``seed``, ...).
+        Fields of :class:`~suv_mj.lab.hammer.HammerSettings` (``hits``, ``noise``, ``seed``, ...). On the paper's
+        vehicle Table 3's experiment column is set beside the modes, as the command sets it.
     """
     from .analyses.points import parse_point, seat_point
     from .lab.hammer import HammerSettings, hammer_test
+    from .paper.vehicle import test_reference
 
     point = seat_point(model) if at is None else parse_point(at, model, option="at")
-    return hammer_test(model, point, HammerSettings(**settings))
+    return hammer_test(model, point, HammerSettings(**settings), reference=test_reference(model))

@@ -160,6 +160,21 @@ def assert_lines_in_document(lines, document: str, what: str, fix: str = "") -> 
     assert not missing, f"{what} is out of date{': ' + fix if fix else ''}\nmissing: " + "\n".join(missing)
 
 
+# ------------------------------------------------------------------------- the paper's vehicle
+#: The paper's 13 mode names, as its model files' ``[mode_names]`` give them: Table 3's ten and the three it does not
+#: tabulate (typed from the paper, not read from the package).
+PAPER_MODE_IDS = ("powertrain.bounce", "powertrain.pitch", "powertrain.roll", "radiator.bounce", "radiator.roll",
+                  "intercooler.bounce", "floor.bounce", "floor.pitch", "floor.roll", "floor.bending", "floor.torsion",
+                  "floor.bending_2", "floor.torsion_2")
+#: The paper's six bodies and its floor segments (sec. 3).
+PAPER_BODIES = ("powertrain", "radiator", "intercooler", "front_floor", "middle_floor", "rear_floor")
+PAPER_FLOOR = ("front_floor", "middle_floor", "rear_floor")
+#: Table 4's eight design variables, in the paper's order.
+TABLE4_KEYS = ("radiator.mass", "radiator.bushing.stiffness", "radiator.hose_upper.stiffness",
+               "radiator.hose_lower.stiffness", "intercooler.mass", "intercooler.bushing.stiffness",
+               "intercooler.hose_upper.stiffness", "intercooler.hose_lower.stiffness")
+
+
 # ------------------------------------------------------------------------- small model files for the tests
 def toml_list(x) -> str:
     """A number list as TOML (and JSON) writes it."""

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from suv_mj.dynamics import assembly, lagrange, linear
+from suv_mj.dynamics import assembly, kinematics, lagrange, linear
 from suv_mj.calibration import calibrate
 
 
@@ -38,8 +38,8 @@ def test_assembly_matches_the_lagrange_formulation(tilted):
 
 def test_point_jacobian_is_a_rigid_motion(model):
     """A small rotation of the rear floor about C2 moves C2 itself not at all, and a point 1 m behind it by 1 m·θ."""
-    i = linear.dof_names().index("rear_floor.ry")
-    c2 = model.floor_joints[1].point
-    assert np.allclose(assembly.point_jacobian(model, "rear_floor", c2)[:, i], 0)
-    j = assembly.point_jacobian(model, "rear_floor", c2 + [-1.0, 0, 0])[:, i]
+    i = linear.dof_names(model).index("rear_floor.ry")
+    c2 = model.joint("c2").point
+    assert np.allclose(kinematics.point_jacobian(model, "rear_floor", c2)[:, i], 0)
+    j = kinematics.point_jacobian(model, "rear_floor", c2 + [-1.0, 0, 0])[:, i]
     assert j == pytest.approx([0, 0, 1.0])  # θy × (−1, 0, 0) = (0, 0, θy)

@@ -114,3 +114,44 @@ def test_readme_module_table_names_every_module():
                and f"`{p.relative_to(pkg).as_posix()}`" not in table]
     missing += [f"{d.name}/" for d in sorted(pkg.iterdir()) if (d / "__init__.py").is_file() and f"{d.name}/" not in table]
     assert not missing, f"README module table lacks: {', '.join(missing)}"
+
+
+def test_the_model_your_own_vehicle_walk_through_runs(tmp_path, monkeypatch, capsys):
+    """README's walk-through, step by step as a user follows it: copy an example, edit a body, add a connector, run
+    ``modes``, ``idle`` and a ``whatif`` of the new part; each command succeeds and sees the new part."""
+    import shutil
+    import textwrap
+
+    from suv_mj.cli import app as cli
+    from suv_mj.model import load
+
+    root = Path(__file__).resolve().parent.parent
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    text = readme[readme.index("### Model your own vehicle"):readme.index("## How it is built")]
+    steps = re.split(r"\n(?=\d+\. )", text)[1:]
+    blocks = [[(kind, textwrap.dedent(body)) for kind, body in re.findall(r"```(\w+)\n(.*?)```", step, re.S)]
+              for step in steps]
+    (copy,), (edit,), (add,), (run,) = blocks
+    monkeypatch.chdir(tmp_path)
+    src, dst = copy[1].split()[1:]
+    shutil.copy(root / src, dst)
+    table = re.search(r"`\[(\w+)\]`", steps[1]).group(1)  # the body the edit names
+    model_text = Path(dst).read_text(encoding="utf-8")
+    head = model_text.index(f"[{table}]\n")
+    key = edit[1].split("=")[0].strip()
+    line = next(m for m in re.finditer(rf"^{key} = .*$", model_text, re.M) if m.start() > head)
+    model_text = model_text[:line.start()] + edit[1].strip() + model_text[line.end():]
+    Path(dst).write_text(model_text + "\n" + add[1], encoding="utf-8")
+    model = load(dst)
+    connector = re.search(r"^\[([\w.]+)\]", add[1], re.M).group(1)
+    assert model.bodies[table].mass == pytest.approx(14.0) and model.connector(connector).kind == "hose"
+    commands = [c.split() for c in run[1].strip().splitlines()]
+    assert [c[:3] for c in commands] == [["uv", "run", "suv-mj"]] * 3
+    outputs = []
+    for argv in commands:
+        capsys.readouterr()
+        assert cli.main(argv[3:]) == 0, capsys.readouterr().err
+        outputs.append(capsys.readouterr().out)
+    modes, idle, whatif = outputs
+    assert "cooling_module.bounce" in modes and "seat level at 20 Hz" in idle
+    assert "mode shifts:" in whatif and "cooling_module" in whatif

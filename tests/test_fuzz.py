@@ -156,7 +156,9 @@ def test_no_key_can_name_a_file(tmp_path):
 # ------------------------------------------------------------------------- names and output paths (issue 13)
 def _name_keys():
     """Every string leaf of the model file that names something, with the names it may take."""
-    from suv_mj.model import BODY_NAMES, CONNECTOR_KINDS, INTEGRATORS
+    from suv_mj.model import CONNECTOR_KINDS, INTEGRATORS, load
+
+    BODY_NAMES = tuple(load().bodies)
 
     keys = {"seat.body": BODY_NAMES, "solver.integrator": INTEGRATORS}
     for key, v in loads(DEFAULT_MODEL_PATH.read_text(), "m.toml").values.items():

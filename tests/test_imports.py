@@ -17,16 +17,10 @@ PACKAGE = Path(__file__).resolve().parent.parent / "suv_mj"
 LAYERS = (("util",), ("model",), ("dynamics",), ("analyses",), ("studies", "lab"), ("calibration",), ("recording",),
           ("paper",), ("cli",), ("",))
 RANK = {folder: i for i, layer in enumerate(LAYERS) for folder in layer}
-#: Imports across the layers that the issue "Any vehicle" removes (the paper's tables and claim below paper/).
+#: Imports across the layers that another engineer removes (calibration/ is being made paper-agnostic).
 KNOWN_UPWARD = {
-    ("suv_mj.analyses.idle_run", "suv_mj.paper.tables"),
-    ("suv_mj.lab.hammer", "suv_mj.paper.tables"),
-    ("suv_mj.studies.design", "suv_mj.paper.tables"),
-    ("suv_mj.studies.optimize", "suv_mj.paper.tables"),
-    ("suv_mj.studies.whatif", "suv_mj.paper.claim"),
     ("suv_mj.calibration.calibrate", "suv_mj.paper.claim"),
     ("suv_mj.calibration.calibrate", "suv_mj.paper.tables"),
-    ("suv_mj.recording.record", "suv_mj.paper.tables"),
 }
 
 
@@ -126,3 +120,14 @@ def test_the_checks_find_a_planted_cycle_and_upward_and_sideways_imports():
     assert _cycles(planted) == ["suv_mj.dynamics.linear → suv_mj.model.file → suv_mj.dynamics.linear"]
     assert _upward(planted) == ["suv_mj.lab.hammer (lab) imports suv_mj.studies.runner (studies)",
                                 "suv_mj.model.file (model) imports suv_mj.dynamics.linear (dynamics)"]
+
+
+def test_only_the_command_line_and_the_face_import_paper():
+    """What is specific to the paper reaches the generic commands through cli/ (and the package's face), which hand
+    it down as data: no module of the layers below imports paper/ (the calibration's entries aside, above)."""
+    graph = _graph()
+    users = sorted(f"{mod} imports {dep}" for mod, deps in graph.items() for dep in deps
+                   if _folder(dep) == "paper" and _folder(mod) not in ("paper", "cli", "")
+                   and (mod, dep) not in KNOWN_UPWARD)
+    assert not users, "paper/ imported below the command line:\n" + "\n".join(users)
+    assert any(_folder(dep) == "paper" for mod, deps in graph.items() if _folder(mod) == "cli" for dep in deps)

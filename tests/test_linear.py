@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from helpers import PAPER_MODE_IDS
 from suv_mj.analyses import energy, modeid
 from suv_mj.dynamics import lagrange, linear
 from suv_mj.model import Override
@@ -40,8 +41,8 @@ def test_mode_shapes_in_paper_coordinates_match_lagrange(model, lin, lag):
     """T·φ (MuJoCo, relative hinges → absolute angles) spans the same shape as eq. 26's eigenvector."""
     sys, md = lin
     _, Q = lagrange.natural_modes(lag)
-    idx = [lagrange.COORDINATES.index((b, c)) for b, c in
-           [tuple(n.split(".")) for n in linear.dof_names()]]
+    idx = [lagrange.coordinates(model).index((b, c)) for b, c in
+           [tuple(n.split(".")) for n in linear.dof_names(model)]]
     ours = linear.paper_coordinates(model) @ md.shapes
     theirs = Q[idx]
     for k in range(13):
@@ -95,12 +96,12 @@ def test_mode_ids_follow_shapes_through_a_bushing_sweep(model):
         sys = linear.linearize(m)
         md = linear.modes(sys)
         ids = modeid.identify(m, sys, md) if prev is None else modeid.track(m, sys, prev[0], prev[1], md)
-        assert sorted(ids) == sorted(modeid.MODE_IDS)
+        assert sorted(ids) == sorted(PAPER_MODE_IDS)
         e = energy.modal_energy(m, sys, md, ids)
         r = ids.index("radiator.bounce")
         # Where the radiator bounce veers past the powertrain roll or the intercooler bounce (which the claim
         # calibration puts near the idle frequency) the two modes share their energy nearly equally.
-        assert e.kinetic[r, energy.BODY_NAMES.index("radiator")] > 0.35
+        assert e.kinetic[r, e.bodies.index("radiator")] > 0.35
         radiator_f.append(md.frequency_hz[r])
         for mid in ("powertrain.pitch", "powertrain.roll"):
             assert e.kinetic[ids.index(mid), 0] > 0.35  # still a powertrain mode (half of a veering pair at worst)
@@ -117,7 +118,7 @@ def test_energy_shares_and_contributions(model, lin):
         assert table.min() > -1e-12
     # shares reconstruct the whole: Σ strain elements = φᵀKφ exactly, so the floor hinges carry the bending mode
     b = ids.index("floor.bending")
-    assert e.strain[b, e.elements.index("floor_joints.c1.bending")] + e.strain[b, e.elements.index("floor_joints.c2.bending")] > 0.5
+    assert e.strain[b, e.elements.index("joints.c1.ry")] + e.strain[b, e.elements.index("joints.c2.ry")] > 0.5
     total = linear.frf(sys, model.excitation.frequency)[0]
     assert abs(e.contribution.sum() - total) < 1e-9 * abs(total)
 

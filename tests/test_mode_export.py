@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from helpers import PAPER_MODE_IDS
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf
 from suv_mj.analyses import mode_export, modeid
@@ -24,7 +25,7 @@ def test_shapes_are_the_mass_normalised_modes(model, shapes):
     assert np.allclose(phi.T @ M @ phi, np.eye(phi.shape[1]), atol=1e-9)
     w2 = (2 * np.pi * shapes.frequency_hz) ** 2
     assert np.allclose(K @ phi, M @ phi * w2, rtol=1e-6, atol=1e-6 * np.abs(K).max())
-    assert sorted(shapes.ids) == sorted(modeid.MODE_IDS) and np.all(np.diff(shapes.frequency_hz) > 0)
+    assert sorted(shapes.ids) == sorted(PAPER_MODE_IDS) and np.all(np.diff(shapes.frequency_hz) > 0)
 
 
 def test_point_displacements_match_mujoco_sites(model, shapes):
@@ -49,10 +50,10 @@ def test_modes_out_writes_csv_mac_and_figures(model, tmp_path, capsys):
     json.loads(capsys.readouterr().out)  # stdout stays one JSON object
     names = {p.name for p in out.iterdir()}
     assert {"shapes.csv", "points.csv", "mac.csv", "mac.txt"} <= names
-    assert {f"mode_{i}.png" for i in modeid.MODE_IDS} <= names
+    assert {f"mode_{i}.png" for i in PAPER_MODE_IDS} <= names
     with (out / "shapes.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    assert set(rows[0]) >= set(linear.dof_names()) and len(rows) == len(modeid.MODE_IDS)
+    assert set(rows[0]) >= set(linear.dof_names(model)) and len(rows) == len(PAPER_MODE_IDS)
     with (out / "points.csv").open() as fh:
         pts = list(csv.DictReader(fh))
     n_points = sum(len(b.measurement_points) for b in model.bodies.values())

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from suv_mj.model import DESIGN_VARIABLES, ModelError, Override, load, parse_override
+from helpers import TABLE4_KEYS as DESIGN_VARIABLES
+from suv_mj.model import ModelError, Override, load, parse_override
 
 
 def test_si_conversion_and_provenance(model):

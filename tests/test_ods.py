@@ -11,7 +11,8 @@ from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf, simulate, spectrum
 from suv_mj.analyses import ods
 from suv_mj.analyses.context import AnalysisContext
-from suv_mj.model import BODY_NAMES
+from helpers import PAPER_BODIES as BODY_NAMES, PAPER_FLOOR
+from suv_mj.dynamics import kinematics
 
 ODS_KEYS = {"powertrain", "radiator", "intercooler", "front_floor", "middle_floor", "rear_floor", "floor"}
 
@@ -47,7 +48,7 @@ def test_point_jacobian_matches_mujoco(model, system):
             mujoco.mj_jac(mjm, data, jp, jr, np.asarray(p, float), mjm.body(body).id)
             # linearize() takes body Jacobians after mjd_transitionFD, i.e. at a configuration off rest by its
             # finite-difference step (1e-6): the rear floor's differ from rest by ~6e-7 m/rad, hence the tolerance.
-            np.testing.assert_allclose(ods.point_jacobian(model, system, body, p), jp, atol=2e-6)
+            np.testing.assert_allclose(kinematics.point_jacobian(model, body, p), jp, atol=2e-6)
 
 
 def test_response_gives_the_frequency_domain_seat_level(model, system, deflection):
@@ -87,7 +88,7 @@ def test_ods_matches_time_domain_within_0p1_db(model, deflection):
 
 
 def test_floor_is_the_largest_segment_and_motions_are_physical(deflection):
-    segs = {s: deflection.bodies[s].peak_amplitude_m for s in ods.FLOOR_SEGMENTS}
+    segs = {s: deflection.bodies[s].peak_amplitude_m for s in PAPER_FLOOR}
     floor = deflection.bodies["floor"]
     assert floor.peak_amplitude_m == max(segs.values()) and floor.segment == max(segs, key=segs.get)
     # The intercooler has one coordinate (bounce); the radiator two (bounce, roll); the gas torque pitches the engine.

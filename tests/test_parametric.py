@@ -5,7 +5,8 @@ import pytest
 
 from suv_mj.dynamics import linear, mjcf, simulate
 from suv_mj.dynamics.context import ModelContext
-from suv_mj.model import DESIGN_VARIABLES, ModelError, Override
+from helpers import TABLE4_KEYS as DESIGN_VARIABLES
+from suv_mj.model import ModelError, Override
 from suv_mj.dynamics.parametric import ParametricSystem
 
 

@@ -11,8 +11,9 @@ from rerun.chunk import RrdReader
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf, simulate, spectrum
 from suv_mj.analyses import modeid
+from suv_mj.paper.vehicle import mode_references
 from suv_mj.recording import record
-from suv_mj.model import BODY_NAMES
+from helpers import PAPER_BODIES as BODY_NAMES, PAPER_MODE_IDS
 
 MAG = 2000.0
 STRIDE = 4
@@ -22,7 +23,7 @@ STRIDE = 4
 def recorded(model, tmp_path_factory):
     run = simulate.idle(model)
     path = record.record_run(model, run, tmp_path_factory.mktemp("rec") / "recording.rrd",
-                             magnification=MAG, frame_stride=STRIDE)
+                             magnification=MAG, frame_stride=STRIDE, reference=mode_references(model)[0])
     return run, path
 
 
@@ -60,11 +61,11 @@ def test_entities_exist(model, chunks):
                 "/spectrum/seat_accel_z", "/spectrum/idle_frequency", "/vehicle/connectors", "/vehicle/seat",
                 "/ods/connectors"}
     expected |= {f"/vehicle/{b}" for b in BODY_NAMES} | {f"/ods/{b}" for b in BODY_NAMES}
-    expected |= {f"/modes/{m}" for m in modeid.MODE_IDS}
-    expected |= {f"/modes/{m}/{b}" for m in modeid.MODE_IDS for b in BODY_NAMES}
+    expected |= {f"/modes/{m}" for m in PAPER_MODE_IDS}
+    expected |= {f"/modes/{m}/{b}" for m in PAPER_MODE_IDS for b in BODY_NAMES}
     assert expected <= set(chunks)
     mode_entities = {p.split("/")[2] for p in chunks if p.startswith("/modes/")}
-    assert mode_entities == set(modeid.MODE_IDS)  # one entity per mode, nothing else under modes/
+    assert mode_entities == set(PAPER_MODE_IDS)  # one entity per mode, nothing else under modes/
 
 
 def test_row_counts_match_the_steps_logged(model, recorded, chunks):
@@ -83,7 +84,7 @@ def test_row_counts_match_the_steps_logged(model, recorded, chunks):
         assert len(t) == frames and np.all(np.abs(t - steps_ns[::STRIDE]) <= 1)
     t, strips = _column(chunks, "/vehicle/connectors", "LineStrips3D:strips")
     assert len(t) == frames and all(len(s) == n_conn for s in strips)
-    for m in modeid.MODE_IDS + ("..",):
+    for m in PAPER_MODE_IDS + ("..",):
         entity = "/ods/powertrain" if m == ".." else f"/modes/{m}/powertrain"
         t, _ = _column(chunks, entity, "Transform3D:translation", record.MODE_TIMELINE)
         assert list(t) == list(range(record.PHASE_FRAMES))
@@ -215,7 +216,7 @@ def test_mode_table_rows(model, chunks):
     md = linear.modes(sys_)
     ids = _static(chunks, "/modes", "id")
     freq = _static(chunks, "/modes", "frequency_hz")
-    assert sorted(ids) == sorted(modeid.MODE_IDS) and np.allclose(freq, np.sort(md.frequency_hz))
+    assert sorted(ids) == sorted(PAPER_MODE_IDS) and np.allclose(freq, np.sort(md.frequency_hz))
     for i, p in zip(ids, _static(chunks, "/modes", "paper_hz")):
         want = paper.TABLE3.get(i, (None, None))[0]
         assert (math.isnan(p) and want is None) or p == pytest.approx(want)

@@ -14,12 +14,13 @@ import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from helpers import assert_same_document, document_differences
 from suv_mj.cli import app as cli
 from suv_mj.paper import tables as paper, report
-from suv_mj.model import DESIGN_VARIABLES
+from helpers import TABLE4_KEYS as DESIGN_VARIABLES
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMITTED = ROOT / "reports" / report.REPORT_NAME
@@ -109,3 +110,35 @@ def test_readme_without_markers_is_refused_before_anything_runs(tmp_path, capsys
     err = capsys.readouterr().err
     assert err.startswith("suv-mj: error:") and len(err.strip().splitlines()) == 1 and "reproduction:begin" in err
     assert not out.exists()
+
+
+def test_readme_six_dof_block_matches_the_models(quick):
+    """The README's side-by-side of the paper's model and the six-motion powertrain is what the models give."""
+    from suv_mj.paper import six_dof
+
+    _, fresh, refreshed = quick
+    markers = (six_dof.README_BEGIN, six_dof.README_END)
+    committed = report.readme_block((ROOT / "README.md").read_text(encoding="utf-8"), markers=markers)
+    assert_same_document(committed, report.readme_block(refreshed, markers=markers), "README.md's six-dof block",
+                         REGENERATE)
+    assert "six_dof" in report.parse_sections(fresh)
+
+
+def test_six_dof_side_by_side_against_independent_references(model):
+    """The six-motion column against the numpy assembly and the paper's claim (no MuJoCo), and its pairs."""
+    from suv_mj.dynamics import assembly, linear
+    from suv_mj.model import load
+    from suv_mj.paper import claim, six_dof
+
+    s = six_dof.side_by_side(model)
+    free = load(six_dof.EXAMPLE_PATH)
+    for m, col in ((model, s.paper), (free, s.free)):
+        hz = np.sort(linear.modes(assembly.assemble(m)).frequency_hz)
+        # rtol 1e-6: the 0.14 Hz lateral powertrain mode's tiny stiffness is MuJoCo's finite differences' hardest
+        np.testing.assert_allclose(sorted(col.modes_hz.values()), hz, rtol=1e-6)
+        assert col.paper_optimum_delta_db == pytest.approx(claim.claim(m).seat_delta_db, abs=1e-6)
+        assert col.seat_db == pytest.approx(linear.seat_level(m, assembly.assemble(m))[0], abs=1e-6)
+    assert s.paper.paper_optimum_delta_db == pytest.approx(-9.0, abs=0.01)  # the claim the shipped model is fitted to
+    assert set(s.pairs) == set(s.paper.modes_hz) and len({f for f, _ in s.pairs.values()}) == len(s.pairs)
+    assert len(s.free.modes_hz) - len(s.pairs) == 3  # the three motions the paper locks, one mode each
+    assert min(mac for _, mac in s.pairs.values()) > 0.5

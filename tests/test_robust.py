@@ -11,6 +11,7 @@ from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
 from suv_mj.analyses import sweep
 from suv_mj.dynamics.parametric import ParametricSystem
+from suv_mj.paper.vehicle import paper_optimum
 from suv_mj.studies import optimize, robust
 from suv_mj.studies.design import DesignSpace, variant_model
 
@@ -22,7 +23,7 @@ def ps(model):
 
 @pytest.fixture(scope="module")
 def nominal(model, ps):
-    return optimize.run(model, progress=False, confirm=False, ps=ps)
+    return optimize.run(model, progress=False, confirm=False, ps=ps, reference=paper_optimum(model))
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +40,7 @@ def test_robust_worst_case_is_no_higher_than_the_nominal_optimum(result):
 
 
 def test_band_levels_match_mujoco_linearisations_of_the_designs(model, ps, result):
-    space = DesignSpace.table4(ps)
+    space = DesignSpace.declared(ps)
     for name in ("present", "robust", "paper"):
         variant = variant_model(model, space.as_dict(space.values(result.ratios[name])))
         exact = sweep.seat_levels(variant, linear.linearize(variant), result.rpm)

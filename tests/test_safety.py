@@ -281,7 +281,7 @@ def test_13_unit_slip_names_the_part_not_the_time_step(work, capsys, old, new, k
 def test_13_part_frequencies_of_the_shipped_model_are_plausible(model):
     from suv_mj.model import PART_FREQUENCY_BAND, part_frequencies
 
-    freqs = part_frequencies(model.bodies, model.connectors, model.floor_joints)
+    freqs = part_frequencies(model.bodies, model.connectors, model.joints)
     # Independent closed form for one part: the intercooler in bounce, √(Σk/m)/2π over its vertical springs.
     ic = model.bodies["intercooler"]
     k = sum(c.stiffness * float(np.sum(c.directions[:, 2] ** 2)) for c in model.connectors

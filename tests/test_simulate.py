@@ -144,7 +144,7 @@ def test_batched_variants_match_their_runs_from_rest(model):
     import copy
 
     from suv_mj.model.excitation import gas_torque_amplitude
-    from suv_mj.model import DESIGN_VARIABLES
+    from helpers import TABLE4_KEYS as DESIGN_VARIABLES
     from suv_mj.dynamics.parametric import ParametricSystem
 
     ps = ParametricSystem.build(model)

@@ -99,7 +99,7 @@ def test_evaluator_without_store_equals_the_stored_path_with_repeated_designs(mo
     from suv_mj.studies.runner import Evaluator
 
     ps = ParametricSystem.build(model)
-    space = DesignSpace.table4(ps)
+    space = DesignSpace.declared(ps)
     rng = np.random.default_rng(7)
     X = space.values(rng.uniform(space.lower, space.upper, (40, len(space.keys))))
     X = np.vstack([X, X[[3, 0, 3]], -0.0 * X[:1] + X[:1]])  # repeats, in and out of order

@@ -75,7 +75,7 @@ def test_every_shipped_model_round_trips_through_dumps(shipped):
 
 def test_the_papers_model_keeps_thirteen_coordinates(model):
     assert model.structure.size == 13 == mjcf.compile_model(model).nv
-    assert model.structure.coordinates == linear.dof_names()
+    assert model.structure.coordinates == linear.dof_names(model)
     assert len(lagrange.coordinates(model)) == 19 and len(lagrange.assemble(model).A_L) == 6
 
 

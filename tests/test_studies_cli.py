@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from suv_mj.cli import app as cli
-from suv_mj.model import DESIGN_VARIABLES
+from helpers import TABLE4_KEYS as DESIGN_VARIABLES
 from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.studies import doe, parametric
 from suv_mj.studies.runner import CHUNK_DELAY_ENV

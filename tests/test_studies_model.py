@@ -6,7 +6,9 @@ import pytest
 
 from suv_mj.dynamics import linear, simulate
 from suv_mj.paper import tables as paper
-from suv_mj.model import DESIGN_VARIABLES, ModelError, Override, parse_override
+from suv_mj.paper.vehicle import paper_optimum
+from helpers import TABLE4_KEYS as DESIGN_VARIABLES
+from suv_mj.model import ModelError, Override, parse_override
 from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.studies import StudyError, added_mass, doe, optimize, parametric, paths, runner, whatif, whatif_batch
 from suv_mj.studies.design import DesignSpace, variant_model
@@ -24,7 +26,7 @@ def doe_result(model, ps):
 
 @pytest.fixture(scope="module")
 def opt(model, ps):
-    return optimize.run(model, progress=False, ps=ps)
+    return optimize.run(model, progress=False, ps=ps, reference=paper_optimum(model))
 
 
 def _full_path_db(model, values):
@@ -49,7 +51,7 @@ def test_factorial_levels_equal_the_full_path(model, doe_result):
 
 
 def test_evaluator_reads_back_what_it_stored(ps, tmp_path):
-    space = DesignSpace.table4(ps)
+    space = DesignSpace.declared(ps)
     X = space.values(np.random.default_rng(0).uniform(space.lower, space.upper, (40, 8)))
     X = np.vstack([X, X[:5]])  # repeated designs are evaluated once
     with runner.Evaluator(ps, store=tmp_path / "s.sqlite", progress=False, chunk_size=16) as ev:
@@ -70,8 +72,8 @@ def test_optimum_is_no_worse_than_any_factorial_run_and_confirmed(model, opt, do
     assert np.all(opt.optimum_ratios >= opt.lower - 1e-12) and np.all(opt.optimum_ratios <= opt.upper + 1e-12)
     assert opt.optimum_db == pytest.approx(_full_path_db(model, opt.values()), abs=1e-3)
     assert opt.confirmed and abs(opt.time_domain_db["optimum"] - opt.optimum_db) < 0.1
-    np.testing.assert_allclose(opt.paper_ratios, [paper.TABLE4_RATIOS[k] for k in opt.keys])
-    assert opt.paper_db == pytest.approx(_full_path_db(model, opt.values("paper")), abs=1e-3)
+    np.testing.assert_allclose(opt.reference_ratios, [paper.TABLE4_RATIOS[k] for k in opt.keys])
+    assert opt.reference_db == pytest.approx(_full_path_db(model, opt.values("paper")), abs=1e-3)
     d = opt.to_dict()
     assert {"baseline_db", "optimum_db", "delta_db", "variables"} <= set(d)
     assert d["delta_db"] == pytest.approx(d["optimum_db"] - d["baseline_db"])

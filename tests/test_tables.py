@@ -4,6 +4,7 @@ import numpy as np
 
 from suv_mj.cli import app as cli
 from suv_mj.analyses import ods
+from suv_mj.paper.vehicle import paper_optimum
 from suv_mj.studies import doe, paths
 
 
@@ -21,7 +22,7 @@ def test_doe_best_run_names_its_variables(model):
 
 
 def test_paths_table_columns_align_in_the_optimize_order(model):
-    res = paths.run(model, optimum={}, progress=False)  # "optimum" = the present design: fast, still three columns
+    res = paths.run(model, optimum={}, progress=False, reference=paper_optimum(model))  # "optimum" = the present design: fast, still three columns
     text = res.table()
     lines = text.splitlines()
     header = lines[1].split()

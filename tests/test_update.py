@@ -23,7 +23,8 @@ from suv_mj.calibration.modal_test import ModalTest, TestMode
 from suv_mj.calibration.read import read_test
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
-from suv_mj.dynamics.assembly import assemble, point_jacobian
+from suv_mj.dynamics.assembly import assemble
+from suv_mj.dynamics.kinematics import point_jacobian
 from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.model import Override, load
 from suv_mj.paper import tables as paper

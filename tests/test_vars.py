@@ -7,7 +7,8 @@ import pytest
 
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
-from suv_mj.model import DESIGN_VARIABLES, ModelError
+from helpers import TABLE4_KEYS as DESIGN_VARIABLES
+from suv_mj.model import ModelError
 from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.studies.design import DesignSpace
 
@@ -19,10 +20,13 @@ def ps(model):
     return ParametricSystem.build(model)
 
 
-def test_specs_default_bounds_follow_table4(ps):
+def test_specs_default_bounds_follow_the_declared_ones_then_table4s(ps):
+    """A declared variable keeps the model file's bounds (Table 4's, typed here from the paper: 80-120 % for a mass,
+    50-200 % for a stiffness); an undeclared one gets the same defaults."""
     s = DesignSpace.from_specs(ps, list(DESIGN_VARIABLES))
-    t = DesignSpace.table4(ps)
-    assert s.keys == t.keys and np.array_equal(s.lower, t.lower) and np.array_equal(s.upper, t.upper)
+    t = DesignSpace.declared(ps)
+    assert s.keys == t.keys == DESIGN_VARIABLES and np.array_equal(s.lower, t.lower) and np.array_equal(s.upper, t.upper)
+    assert list(t.lower) == [0.8, 0.5, 0.5, 0.5, 0.8, 0.5, 0.5, 0.5] and list(t.upper) == [1.2, 2, 2, 2, 1.2, 2, 2, 2]
     m = DesignSpace.from_specs(ps, [f"{MOUNT}:0.7:1.4", "radiator.bushing.damping"])
     assert m.keys == (MOUNT, "radiator.bushing.damping")
     assert list(m.lower) == [0.7, 0.5] and list(m.upper) == [1.4, 2.0]

@@ -1,7 +1,7 @@
 """Modal energy tables, as commercial vibration tools print them, and modal contributions to the seat response.
 
 Per undamped mode φ: the share of kinetic energy in each body (½ φᵀ M_b φ), of strain energy in each
-connector group and floor hinge (½ k Δ²) and of energy dissipated per cycle in each (π ω c Δ²). Each kind
+connector group and joint hinge (½ k Δ²) and of energy dissipated per cycle in each (π ω c Δ²). Each kind
 sums to 100 % over its elements because M, K and C are exactly the sums of those elements.
 """
 
@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..dynamics import linear
-from ..model import BODY_NAMES, Model
+from ..model import Model
 from ..util.numbers import fixed, shortest
 from ..util.results import save_result
 
@@ -24,8 +24,8 @@ __all__ = ["ModalEnergy", "modal_energy"]
 class ModalEnergy:
     """Energy shares (fractions, rows = modes) and modal contributions at the idle frequency.
 
-    ``kinetic`` (n_modes × 6) over ``bodies``; ``strain`` and ``dissipation`` (n_modes × n_elements) over
-    ``elements`` (connector groups, then ``<joint>.bending`` / ``<joint>.torsion`` hinges);
+    ``kinetic`` (n_modes × n_bodies) over ``bodies``; ``strain`` and ``dissipation`` (n_modes × n_elements) over
+    ``elements`` (connector groups, then each joint's hinges ``joints.<j>.<axis>``, the model file's keys);
     ``contribution`` (n_modes,) complex seat acceleration per N·m of gas torque at ``frequency_hz``.
     """
 
@@ -94,7 +94,8 @@ def modal_energy(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) 
     """Energy shares of the modes ``md`` (named ``ids``) and their contributions at the idle frequency."""
     phi = md.shapes
     kin = []
-    for body in BODY_NAMES:
+    bodies = tuple(model.bodies)
+    for body in bodies:
         jp, jr = sys.body_jacobians[body]
         b = model.bodies[body]
         kin.append(b.mass * np.sum((jp @ phi) ** 2, axis=0) + np.einsum("im,ij,jm->m", jr @ phi, b.inertia, jr @ phi))
@@ -107,15 +108,14 @@ def modal_energy(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) 
         k_list.append(c.stiffness * d2)
         c_list.append(c.damping * d2)
     dofs = sys.dof_names
-    for j in model.floor_joints:
-        for kind, axis, k, cd in (("bending", "ry", j.bending_stiffness, j.bending_damping),
-                                  ("torsion", "rx", j.torsion_stiffness, j.torsion_damping)):
+    for j in model.joints:
+        for axis in model.structure.dofs[j.child]:  # the hinges the joint frees, rx, ry, rz in that order
             d2 = phi[dofs.index(f"{j.child}.{axis}")] ** 2
-            names.append(f"floor_joints.{j.key}.{kind}")
-            k_list.append(k * d2)
-            c_list.append(cd * d2)
-    strain, diss = np.array(k_list).T, np.array(c_list).T
+            names.append(f"joints.{j.key}.{axis}")
+            k_list.append(j.hinges[axis].stiffness * d2)
+            c_list.append(j.hinges[axis].damping * d2)
+    strain, diss = np.array(k_list).reshape(len(names), -1).T, np.array(c_list).reshape(len(names), -1).T
     norm = lambda a: a / np.maximum(a.sum(axis=1, keepdims=True), 1e-300)  # noqa: E731
     f = model.excitation.frequency
-    return ModalEnergy(tuple(ids), md.frequency_hz, BODY_NAMES, tuple(names), norm(kinetic), norm(strain),
+    return ModalEnergy(tuple(ids), md.frequency_hz, bodies, tuple(names), norm(kinetic), norm(strain),
                        norm(diss), linear.modal_contributions(sys, md, f), f)

@@ -95,7 +95,10 @@ class FrfResult:
         from ..dynamics.spectrum import reference_text
 
         n = len(self.frequency_hz) if n_points is None else n_points
-        lines = [f"FRF seat acceleration / gas torque, 0.5-50 Hz, {n} points: {target}/frf.png, frf.csv"]
+        from ..model.excitation import drive_name
+
+        drive = drive_name(self.models["baseline"].excitation)
+        lines = [f"FRF seat acceleration / {drive}, 0.5-50 Hz, {n} points: {target}/frf.png, frf.csv"]
         for k, v in self.levels_db.items():
             lines.append(f"  {'present' if k == 'baseline' else k}: seat level at {shortest(self.idle_hz)} Hz "
                          f"{fixed(v)} dB rms re {reference_text(self.models[k].seat.level_reference)}")

@@ -15,6 +15,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .context import AnalysisContext, context_of
+from .reference import ReferenceColumn
 from ..model import Model
 from ..dynamics.simulate import HarmonicRun
 from ..util.numbers import fixed, shortest, signed, significant
@@ -26,21 +27,21 @@ __all__ = ["IdleResult", "idle", "mode_rows"]
 SEAT_CSV_HEADER = "time_s,gas_torque_Nm,seat_accel_x_m_s2,seat_accel_y_m_s2,seat_accel_z_m_s2,seat_disp_z_m"
 
 
-def mode_rows(model: Model, *, context: AnalysisContext | None = None, with_lagrange: bool = True) -> list[dict]:
-    """Mode table rows (the documented JSON keys) sorted by frequency, with the Lagrange and paper columns beside them."""
+def mode_rows(model: Model, *, context: AnalysisContext | None = None, with_lagrange: bool = True,
+              references: Sequence[ReferenceColumn] = ()) -> list[dict]:
+    """Mode table rows (the documented JSON keys) sorted by frequency, with the Lagrange column and a column per
+    reference (:class:`~suv_mj.analyses.reference.ReferenceColumn`, ``None`` where it has no such mode) beside them."""
     from ..dynamics import lagrange
-    from ..paper import tables as paper
 
     ctx = context_of(model, context)
     md, ids = ctx.modes, ctx.mode_ids
     ref = lagrange.natural_frequencies(lagrange.assemble(model)) if with_lagrange else None
     rows = []
     for k in np.argsort(md.frequency_hz):
-        sim, exp = paper.TABLE3.get(ids[k], (None, None))
         row = {"id": ids[k], "frequency_hz": float(md.frequency_hz[k]), "damping_ratio": float(md.damping_ratio[k])}
         if ref is not None:
             row["lagrange_frequency_hz"] = float(ref[len(rows)])
-        rows.append({**row, "paper_simulation_hz": sim, "paper_experiment_hz": exp})
+        rows.append({**row, **{c.key: c.get(ids[k]) for c in references}})
     return rows
 
 
@@ -57,7 +58,7 @@ class IdleResult:
     frequency_domain_db : float
         The linear path's seat level at the idle frequency (dB).
     modes : tuple of dict
-        Mode rows (id, frequency_hz, damping_ratio, paper columns), ascending.
+        Mode rows (id, frequency_hz, damping_ratio, a column per reference), ascending.
     overrides : tuple of str
         The ``--set``/``--scale`` options that made ``model``, as given (for ``summary.json``).
     """
@@ -68,6 +69,7 @@ class IdleResult:
     modes: tuple
     overrides: tuple[str, ...] = ()
     context: AnalysisContext | None = field(default=None, repr=False)
+    references: tuple[ReferenceColumn, ...] = ()
 
     def summary(self) -> dict:
         """The ``suv-mj idle --json`` keys (README, Commands), without ``run_dir``."""
@@ -150,7 +152,7 @@ class IdleResult:
 
 
 def idle(model: Model, *, context: AnalysisContext | None = None, overrides: Sequence[str] = (),
-         progress: Callable[[str], None] | None = None) -> IdleResult:
+         progress: Callable[[str], None] | None = None, references: Sequence[ReferenceColumn] = ()) -> IdleResult:
     """The idle run of ``model`` with its cross-checks, as ``suv-mj idle`` computes it; no file is written.
 
     Parameters
@@ -163,6 +165,9 @@ def idle(model: Model, *, context: AnalysisContext | None = None, overrides: Seq
         The command-line options that made ``model``, kept for ``summary.json``.
     progress : callable, optional
         Called with one line before the time-domain run starts.
+    references : sequence of ReferenceColumn
+        Published frequencies set beside the modes in ``summary.json`` and the recording (the command composes
+        the paper's Table 3 for the paper's vehicle, :func:`suv_mj.paper.vehicle.mode_references`).
 
     Raises
     ------
@@ -173,10 +178,10 @@ def idle(model: Model, *, context: AnalysisContext | None = None, overrides: Seq
 
     ctx = context_of(model, context)
     # The linear path first: a degenerate model or an unstable time step is refused before anything runs.
-    rows = mode_rows(model, context=ctx, with_lagrange=False)
+    rows = mode_rows(model, context=ctx, with_lagrange=False, references=references)
     simulate.check_time_step(model, context=ctx)
     fd_db, _ = linear.seat_level(model, context=ctx)
     if progress is not None:
         progress(f"model {model.source} (digest {model.digest[:12]}); simulating the idle run from rest ...")
     run = simulate.idle(model, context=ctx)
-    return IdleResult(model, run, float(fd_db), tuple(rows), tuple(overrides), ctx)
+    return IdleResult(model, run, float(fd_db), tuple(rows), tuple(overrides), ctx, tuple(references))

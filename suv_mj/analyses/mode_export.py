@@ -5,7 +5,7 @@
 - ``shapes.csv``: one row per mode (id, frequency, damping ratio) and a column per MuJoCo coordinate
   (m or rad per unit modal coordinate; the shapes are mass-normalised, φᵀMφ = 1, in kg^-1/2 units);
 - ``points.csv``: one row per mode and measurement point: the point at rest and its displacement (x, y, z),
-  u = J_p φ, with the point Jacobian of :func:`suv_mj.analyses.ods.point_jacobian`;
+  u = J_p φ, with the point Jacobian of :func:`suv_mj.dynamics.kinematics.point_jacobian`;
 - ``mac.csv`` / ``mac.txt``: the AutoMAC of the shapes seen at the measurement points,
   MAC_ij = |u_iᵀ u_j|² / (u_iᵀ u_i · u_jᵀ u_j) (:func:`suv_mj.util.mac.mac`), as a modal test with accelerometers
   there would compute it: off-diagonal terms near 1 mean those points cannot tell the two modes apart;
@@ -21,7 +21,8 @@ import numpy as np
 
 from . import ods
 from .context import AnalysisContext, context_of
-from ..model import BODY_NAMES, Model
+from ..dynamics.kinematics import point_jacobian
+from ..model import Model
 from ..util.mac import mac
 from ..util.numbers import fixed, shortest, significant
 from ..util.results import Output
@@ -43,7 +44,7 @@ class ModeShapes:
     """The modes of a model at its coordinates and measurement points.
 
     ``ids`` (m,) mode ids by ascending frequency; ``frequency_hz``, ``damping_ratio`` (m,); ``coordinates``
-    the 13 MuJoCo joint names; ``shapes`` (13, m) mass-normalised; ``points`` list of (body, index, name,
+    the MuJoCo joint names; ``shapes`` (n, m) mass-normalised; ``points`` list of (body, index, name,
     rest position (3,) m); ``displacements`` (m, n_points, 3) of each point per unit modal coordinate;
     ``mac`` (m, m) AutoMAC at the measurement points.
     """
@@ -106,7 +107,7 @@ class ModeShapes:
         scale = DISPLAY_AMPLITUDE / peak
         fig, axes = plt.subplots(2, 1, figsize=(9, 6.4), layout="constrained")
         for ax, (i, j, label) in zip(axes, ((0, 2, "z (m)"), (0, 1, "y (m), left +"))):
-            for n, name in enumerate(BODY_NAMES):
+            for n, name in enumerate(self.model.bodies):
                 body = self.model.bodies[name]
                 rest = _corners(body.com, body.size)
                 moved = rest + scale * (self.jacobians[name] @ phi)
@@ -165,16 +166,16 @@ def mode_shapes(model: Model, *, context: AnalysisContext | None = None) -> Mode
     sys, md, ids = ctx.system, ctx.modes, ctx.mode_ids
     order = np.argsort(md.frequency_hz)
     points, jac = [], []
-    for body in BODY_NAMES:
+    for body in model.bodies:
         pts = model.bodies[body].measurement_points
         for n, p in enumerate(pts):
             points.append((body, n, ods.point_name(pts, n), np.asarray(p, float)))
-            jac.append(ods.point_jacobian(model, sys, body, p))
-    jac = np.array(jac)  # (points, 3, 13)
+            jac.append(point_jacobian(model, body, p))
+    jac = np.array(jac)  # (points, 3, coordinates)
     shapes = md.shapes[:, order]
     u = np.einsum("pcq,qm->mpc", jac, shapes)  # (modes, points, 3)
     auto_mac = mac(u.reshape(len(order), -1).T, u.reshape(len(order), -1).T)
-    corner_jac = {b: np.array([ods.point_jacobian(model, sys, b, c) for c in
-                               _corners(model.bodies[b].com, model.bodies[b].size)]) for b in BODY_NAMES}
+    corner_jac = {b: np.array([point_jacobian(model, b, c) for c in
+                               _corners(model.bodies[b].com, model.bodies[b].size)]) for b in model.bodies}
     return ModeShapes(model, tuple(ids[k] for k in order), md.frequency_hz[order], md.damping_ratio[order],
                       tuple(sys.dof_names), shapes, tuple(points), u, auto_mac, corner_jac)

@@ -20,15 +20,13 @@ import numpy as np
 from .context import AnalysisContext, context_of
 from ..dynamics import linear
 from ..model.excitation import gas_torque_amplitude
-from ..model import BODY_NAMES, Model
+from ..model import Model
 from ..util.numbers import fixed, shortest, significant
 from ..util.results import save_result
 
-__all__ = ["FLOOR_SEGMENTS", "MOTIONS", "BodyDeflection", "OperatingDeflection", "operating_deflection",
-           "peak_displacement", "point_jacobian", "point_name", "response"]
+__all__ = ["MOTIONS", "BodyDeflection", "OperatingDeflection", "operating_deflection", "peak_displacement",
+           "point_name", "response"]
 
-#: The three floor segments; the ODS's ``floor`` entry is the largest of them.
-FLOOR_SEGMENTS = ("front_floor", "middle_floor", "rear_floor")
 #: Rigid-body motion components of a body, in vehicle axes: translations x, y, z (bounce) and rotations
 #: about x (roll), y (pitch), z (yaw).
 MOTIONS = ("x", "y", "bounce", "roll", "pitch", "yaw")
@@ -64,8 +62,9 @@ class BodyDeflection:
 class OperatingDeflection:
     """The ODS at ``frequency_hz`` under a gas torque of ``torque_amplitude`` (N·m, peak).
 
-    ``response`` (13,) complex peak amplitudes of MuJoCo's coordinates (m, rad); ``bodies`` the six bodies and
-    ``floor`` (the largest segment); ``point_displacement`` per body, (n_points, 3) complex displacement of
+    ``response`` (n,) complex peak amplitudes of MuJoCo's coordinates (m, rad); ``bodies`` every body and
+    ``floor`` (the largest-moving body of the floor that carries the seat, :func:`suv_mj.analyses.cabin.floor_bodies`);
+    ``point_displacement`` per body, (n_points, 3) complex displacement of
     each measurement point (m, global axes).
     """
 
@@ -76,16 +75,21 @@ class OperatingDeflection:
     point_displacement: Mapping[str, np.ndarray]
     #: Each entry's peak measurement point, named where it sits among its body's points (:func:`point_name`).
     point_names: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+    #: The floor body that moves most (the ``floor`` entry; a body named ``floor`` keeps its own entry instead).
+    floor_segment: str = ""
+    #: What drives it and in which unit: the gas torque in N·m, or a force (N) on a translation.
+    drive: str = "gas torque"
+    unit: str = "N·m"
 
     def table(self) -> str:
         """The lines ``suv-mj ods`` prints: each body's peak displacement (µm), its acceleration (m/s²), where."""
         w2 = (2 * np.pi * self.frequency_hz) ** 2
         lines = [f"operating deflection shape at {shortest(self.frequency_hz)} Hz "
-                 f"(gas torque {significant(self.torque_amplitude, 4)} N·m peak; peak over each body's measurement "
+                 f"({self.drive} {significant(self.torque_amplitude, 4)} {self.unit} peak; peak over each body's measurement "
                  "points)",
                  f"{'body':26s} {'peak (um)':>10s} {'accel (m/s^2)':>13s}  {'at measurement point':24s} dominant motion"]
         for name, b in self.bodies.items():
-            label = f"floor ({b.segment})" if name == "floor" else name
+            label = f"floor ({b.segment})" if name == "floor" and b.segment != name else name
             where = f"{b.point} {self.point_names.get(name, '')}"
             lines.append(f"{label:26s} {fixed(b.peak_amplitude_m * 1e6, 3):>10s} "
                          f"{significant(b.peak_amplitude_m * w2, 4):>13s}  {where:24s} {b.dominant_motion}")
@@ -96,14 +100,14 @@ class OperatingDeflection:
         from ..util.figures import subplots
 
         fig, ax = subplots(ax, figsize=(8, 4), layout="constrained")
-        names = [k for k in self.bodies if k != "floor"]
+        names = [k for k in self.bodies if k != "floor" or self.bodies[k].segment == k]
         peaks = [self.bodies[k].peak_amplitude_m * 1e6 for k in names]
         bars = ax.bar(range(len(names)), peaks, color="C0")
         ax.bar_label(bars, labels=[self.bodies[k].dominant_motion for k in names], fontsize=8)
         ax.set_xticks(range(len(names)), names, fontsize=8)
         ax.set_ylabel("peak displacement (µm)")
         ax.set_title(f"Operating deflection shape at {shortest(self.frequency_hz)} Hz "
-                     f"(gas torque {significant(self.torque_amplitude, 4)} N·m peak)", fontsize=10)
+                     f"({self.drive} {significant(self.torque_amplitude, 4)} {self.unit} peak)", fontsize=10)
         ax.margins(y=0.15)
         return fig
 
@@ -117,7 +121,7 @@ class OperatingDeflection:
         return {"frequency_hz": self.frequency_hz,
                 "bodies": {k: {"peak_amplitude_m": v.peak_amplitude_m, "dominant_motion": v.dominant_motion}
                            for k, v in self.bodies.items()},
-                "floor_segment": self.bodies["floor"].segment,
+                "floor_segment": self.floor_segment,
                 "gas_torque_amplitude_Nm": self.torque_amplitude}
 
 
@@ -136,23 +140,8 @@ def point_name(points: np.ndarray, index: int) -> str:
     return " ".join(words) or "centre"
 
 
-def point_jacobian(model: Model, sys: linear.LinearSystem, body: str, point) -> np.ndarray:
-    """(3×n) displacement (m) of a point fixed to ``body`` per coordinate of ``sys``; ``point`` global at rest (m).
-
-    A thin alias of the one point Jacobian, :func:`suv_mj.dynamics.kinematics.point_jacobian`, restricted to the
-    coordinates ``sys`` has (a locked coordinate of a sub-model stays zero).
-    """
-    from ..dynamics.kinematics import point_jacobian as jacobian
-
-    J = jacobian(model, body, point)
-    names = model.structure.coordinates
-    if tuple(sys.dof_names) == names:
-        return J
-    return J[:, [names.index(n) for n in sys.dof_names]]
-
-
 def response(sys: linear.LinearSystem, frequency_hz: float, torque_amplitude: float) -> np.ndarray:
-    """Complex peak amplitude q̂ (13,) of the coordinates (m, rad) under a harmonic gas torque (N·m, peak):
+    """Complex peak amplitude q̂ (n,) of the coordinates (m, rad) under a harmonic gas torque (N·m, peak):
     :func:`suv_mj.dynamics.linear.steady_state` under the drive B·``torque_amplitude``."""
     return linear.steady_state(sys, frequency_hz, sys.B * torque_amplitude)
 
@@ -169,8 +158,10 @@ def peak_displacement(u: np.ndarray) -> np.ndarray:
 
 
 def _body(model: Model, sys: linear.LinearSystem, q: np.ndarray, name: str) -> tuple[BodyDeflection, np.ndarray]:
+    from ..dynamics.kinematics import point_jacobian
+
     body = model.bodies[name]
-    u = np.array([point_jacobian(model, sys, name, p) @ q for p in body.measurement_points])
+    u = np.array([point_jacobian(model, name, p) @ q for p in body.measurement_points])
     peaks = peak_displacement(u)
     jp, jr = sys.body_jacobians[name]
     trans, rot = np.abs(jp @ q), np.abs(jr @ q)
@@ -202,12 +193,18 @@ def operating_deflection(model: Model, *, frequency_hz: float | None = None, tor
     mt = gas_torque_amplitude(model.excitation) if torque_amplitude is None else float(torque_amplitude)
     q = response(sys, f, mt)
     bodies, points = {}, {}
-    for name in BODY_NAMES:
+    from .cabin import floor_bodies
+
+    for name in model.bodies:
         bodies[name], points[name] = _body(model, sys, q, name)
-    largest = max(FLOOR_SEGMENTS, key=lambda s: bodies[s].peak_amplitude_m)
-    bodies["floor"] = bodies[largest]
+    largest = max(floor_bodies(model), key=lambda s: bodies[s].peak_amplitude_m)
+    if "floor" not in model.bodies:
+        bodies["floor"] = bodies[largest]
     q.setflags(write=False)
     for u in points.values():
         u.setflags(write=False)
     names = {k: point_name(model.bodies[b.segment].measurement_points, b.point) for k, b in bodies.items()}
-    return OperatingDeflection(f, mt, q, MappingProxyType(bodies), MappingProxyType(points), MappingProxyType(names))
+    from ..model.excitation import drive_name, drive_unit
+
+    return OperatingDeflection(f, mt, q, MappingProxyType(bodies), MappingProxyType(points), MappingProxyType(names),
+                               largest, drive_name(model.excitation), drive_unit(model.excitation))

@@ -53,10 +53,10 @@ def read_uff_test(path: Path, model, sys, md, ids, *, label: str | None = None) 
 
 def _row(model, sys, node, direction: int) -> np.ndarray:
     """The model's displacement at ``node`` along the UFF ``direction`` per coordinate (13,)."""
-    from ..analyses.ods import point_jacobian
+    from ..dynamics.kinematics import point_jacobian
     from ..lab import uff
 
-    return uff.direction_vector(direction) @ point_jacobian(model, sys, node.body, node.position)
+    return uff.direction_vector(direction) @ point_jacobian(model, node.body, node.position)
 
 
 def _unmatched(numbers, nodes) -> tuple[str, ...]:
@@ -117,7 +117,7 @@ def _from_frfs(label, frfs, nodes, model, sys, md, ids, notes) -> ModalTest:
     usable = [f for f in frfs if f.rsp[0] in nodes and abs(f.rsp[1]) in (1, 2, 3)]
     by_ref: dict[tuple, list] = {}
     for f in usable:
-        if f.ref == uff.GAS_TORQUE_REF or (f.ref[0] in nodes and abs(f.ref[1]) in (1, 2, 3)):
+        if f.ref == uff.drive_reference(model) or (f.ref[0] in nodes and abs(f.ref[1]) in (1, 2, 3)):
             by_ref.setdefault(f.ref, []).append(f)
     if not by_ref:
         raise UpdateError(f"{label}: none of its {len(frfs)} FRFs has its response and reference at nodes on the "
@@ -135,7 +135,7 @@ def _from_frfs(label, frfs, nodes, model, sys, md, ids, notes) -> ModalTest:
         raise UpdateError(f"{label}: the FRFs' frequency axis is not increasing or has under 16 lines")
     channels = tuple((f.rsp[0], f.rsp[1]) for f in group)
     rows = np.array([_row(model, sys, nodes[n], d) for n, d in channels])
-    b = sys.B if ref == uff.GAS_TORQUE_REF else _row(model, sys, nodes[ref[0]], ref[1])
+    b = sys.B if ref == uff.drive_reference(model) else _row(model, sys, nodes[ref[0]], ref[1])
     H = np.array([np.asarray(f.data, complex) for f in group])
     H = np.where(np.isfinite(H), H, 0.0)
     # The modes of a test to update against may lie well away from the model's: only poles the stability chart

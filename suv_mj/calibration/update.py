@@ -49,7 +49,7 @@ def variables(ps, specs: Sequence[str], setup: Sequence[str] = ()) -> Variables:
 
     specs, setup = list(specs), list(setup)
     if not specs and not setup:
-        space = DesignSpace.table4(ps)
+        space = DesignSpace.declared(ps, study="update")
         texts = [("--vars", k) for k in space.keys]
     else:
         space = DesignSpace.from_specs(ps, specs + setup)

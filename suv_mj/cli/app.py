@@ -20,9 +20,9 @@ def _common() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument("--model", type=Path, default=None, help="model file (default: models/suv_idle.toml)")
     p.add_argument("--set", dest="overrides", action="append", default=[], type=lambda s: ("set", s),
-                   metavar="KEY=VALUE", help="override a value, with its unit: --set radiator.bushing.stiffness='60 N/mm'")
+                   metavar="KEY=VALUE", help="override a value, with its unit: --set <body>.<connector>.stiffness='60 N/mm'")
     p.add_argument("--scale", dest="overrides", action="append", type=lambda s: ("scale", s),
-                   metavar="KEY=FACTOR", help="multiply a value (a mass scales its inertia too): --scale radiator.mass=1.2")
+                   metavar="KEY=FACTOR", help="multiply a value (a mass scales its inertia too): --scale <body>.mass=1.2")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout, nothing else")
     return p
 
@@ -57,7 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     cal.add_argument("--pareto", action="store_true",
                      help="no fit of the model: sweep the design claim's weight, write the Pareto front "
                           "(models/pareto.json, pareto.png, the section of CALIBRATION.md) unless --dry-run")
-    modes = sub.add_parser("modes", parents=[common], help="natural frequencies (MuJoCo, Lagrange) vs Table 3")
+    modes = sub.add_parser("modes", parents=[common],
+                           help="natural frequencies (MuJoCo, Lagrange), named; beside Table 3 on the paper's vehicle")
     modes.add_argument("--energy", action="store_true",
                        help="add energy shares per mode and modal contributions at the idle frequency")
     modes.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -117,8 +118,10 @@ def cmd_idle(args) -> int:
     folder = RunFolder(args.out)  # refuses a non-empty folder, or one another run is writing, before anything runs
     uff = options.check_uff_destination(args)
     pts = options.points_from(args, model)
+    from ..paper.vehicle import mode_references  # Table 3 beside the modes in summary.json, on the paper's vehicle
+
     result = idle(model, overrides=[f"--{op} {text}" for op, text in args.overrides],
-                  progress=None if args.json else _progress)
+                  progress=None if args.json else _progress, references=mode_references(model))
     points = options.point_summary(model, result.context, pts, result.run)
     json_text(points)  # a level that is not finite is refused before anything is written
     from ..recording.record import save_idle_recording
@@ -169,7 +172,9 @@ def cmd_modes(args) -> int:
     model = _load(args)
     folder = RunFolder(args.out) if args.out is not None else None  # checked and claimed before the work
     uff = options.check_uff_destination(args)
-    result = mode_table(model, energy=args.energy)
+    from ..paper.vehicle import mode_references  # Table 3 beside the modes, on the paper's vehicle only
+
+    result = mode_table(model, energy=args.energy, references=mode_references(model))
     if folder is not None:  # shapes outside the viewer: mode_export.py says what each file holds
         _progress(f"mode shapes, AutoMAC and figures: {result.save(folder)}")
     if uff is not None:
@@ -472,6 +477,11 @@ def cmd_reproduce(args) -> int:
         folder = RunFolder(args.out)
         out_dir = folder.target
     model = _load(args)
+    from ..paper.vehicle import is_paper_vehicle
+
+    if not is_paper_vehicle(model):  # the paper's tables describe its own 13-coordinate model only
+        raise UsageError(f"--model {args.model}: reproduce renders the paper's tables beside the paper's vehicle; "
+                         f"{model.source} has another structure (its bodies, coordinates, joints or drive differ)")
     rep = report.build(model, quick=args.quick, progress=None if args.json else lambda m: _progress(f"  {m}"))
     try:
         if folder is None:
@@ -481,6 +491,11 @@ def cmd_reproduce(args) -> int:
                 rep.write(folder.path)
             path = folder.target / report.REPORT_NAME
         changed = report.refresh_readme(readme, rep.readme_block) if readme is not None else False
+        from ..paper import six_dof
+
+        if readme is not None and six_dof.README_BEGIN in Path(readme).read_text(encoding="utf-8"):
+            changed = report.refresh_readme(readme, rep.six_dof_block,
+                                            markers=(six_dof.README_BEGIN, six_dof.README_END)) or changed
     except report.ReportError as exc:
         raise UsageError(str(exc)) from None
     except OSError as exc:

@@ -51,7 +51,8 @@ def cmd_compare_test(args) -> int:
 
 
 def cmd_hammer(args) -> int:
-    """``suv-mj hammer``: the virtual hammer test, its mode table beside Table 3, PNG, JSON, CSV and ``--uff``."""
+    """``suv-mj hammer``: the virtual hammer test, its mode table (beside Table 3 on the paper's vehicle), PNG, JSON,
+    CSV and ``--uff``."""
     from ..lab import hammer, uff
     from ..dynamics import linear
     from .common import _load
@@ -67,7 +68,9 @@ def cmd_hammer(args) -> int:
     dest = check_uff_destination(args)
     if not args.json:
         _progress(f"hammer at {point.label}: {settings.hits} hits of {args.contact:g} ms, simulating and identifying ...")
-    result = hammer.hammer_test(model, point, settings, sys=linear.linearize(model))
+    from ..paper.vehicle import test_reference  # Table 3's experiment column, on the paper's vehicle only
+
+    result = hammer.hammer_test(model, point, settings, sys=linear.linearize(model), reference=test_reference(model))
     extra = {}
     with folder:  # the UFF file is written inside: an interruption leaves neither it nor the folder
         result.save(folder)

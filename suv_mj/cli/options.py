@@ -17,7 +17,7 @@ __all__ = ["POINT_COMMANDS", "UFF_COMMANDS", "VAR_STUDIES", "add_options", "chec
 
 #: Commands that take ``--point``, and the study subcommands that take ``--point`` and ``--vars``.
 POINT_COMMANDS = ("idle", "frf", "whatif")
-VAR_STUDIES = ("parametric", "doe", "sensitivity", "optimize")
+VAR_STUDIES = ("parametric", "doe", "sensitivity", "optimize", "paths")
 UFF_COMMANDS = ("modes", "frf", "idle")
 
 
@@ -38,7 +38,7 @@ def add_options(sub) -> None:
     choices = sub.choices
     for name in POINT_COMMANDS:
         _point_option(choices[name])
-    uff_option(choices["modes"], "the measurement points (dataset 15) and the 13 mode shapes (dataset 55)")
+    uff_option(choices["modes"], "the measurement points (dataset 15) and the mode shapes (dataset 55)")
     uff_option(choices["frf"], "the seat (and --point) FRFs (dataset 58)")
     uff_option(choices["idle"], "the seat time history (dataset 58)")
     study = choices["study"]
@@ -49,7 +49,8 @@ def add_options(sub) -> None:
         if name in VAR_STUDIES:
             p.add_argument("--vars", dest="vars", action="append", default=[], metavar="KEY[:LO:HI]",
                            help="a design variable (any mass, stiffness or damping) with bounds as ratios to present "
-                                "(default Table 4's: masses 0.8:1.2, others 0.5:2); repeatable; default Table 4's eight")
+                                "(default the model file's, else masses 0.8:1.2, others 0.5:2); repeatable; default "
+                                "the model file's [design.variables]")
 
 
 # ------------------------------------------------------------------------------------------ --point
@@ -144,7 +145,7 @@ def study_objective(args, model):
 
 
 def study_space(args, ps):
-    """The study's :class:`~suv_mj.studies.design.DesignSpace` from ``--vars`` (None: Table 4's eight)."""
+    """The study's :class:`~suv_mj.studies.design.DesignSpace` from ``--vars`` (None: the model file's variables)."""
     specs = getattr(args, "vars", None) or []
     if not specs:
         return None

@@ -18,12 +18,13 @@ __all__ = ["STUDIES", "add_parsers", "cmd_study", "cmd_whatif"]
 
 #: study name → (module under suv_mj.studies, help)
 STUDIES = {
-    "added-mass": ("added_mass", "radiator +1..4 kg, intercooler +0.5..2 kg at 27.7 Hz (Fig. 18)"),
-    "parametric": ("parametric", "each variable over 0.5-1.5 and over its Table 4 bounds, others present (Fig. 19)"),
-    "doe": ("doe", "L27 orthogonal array and full 3^8 factorial at Table 4's levels, ANOVA shares (Fig. 20)"),
+    "added-mass": ("added_mass", "the model file's added-mass blocks at the idle frequency (Fig. 18)"),
+    "parametric": ("parametric", "each variable over 0.5-1.5 and over its bounds, others present (Fig. 19)"),
+    "doe": ("doe", "L27 orthogonal array and full 3^p factorial at the box's levels, ANOVA shares (Fig. 20)"),
     "sensitivity": ("sensitivity", "ranking and shares from the factorial ANOVA, Sobol indices (SALib) beside them"),
-    "optimize": ("optimize", "minimise the seat level in Table 4's box; Tables 4, 5 and Fig. 21, the paper's optimum"),
-    "paths": ("paths", "connector forces into the floor and their contributions to the seat, three designs"),
+    "optimize": ("optimize", "minimise the seat level in the design box (Tables 4, 5, Fig. 21; the paper's optimum "
+                             "on its vehicle)"),
+    "paths": ("paths", "connector forces into the floor and their contributions to the seat, present and optimum"),
 }
 
 
@@ -62,7 +63,7 @@ def add_parsers(sub, common, parser_class) -> None:
         metavar="ADDRESS",
         help="run the chunks on an existing Dask distributed scheduler, e.g. tcp://host:8786",
     )
-    s = sub.add_parser("study", help="the paper's design studies (sec. 5)")
+    s = sub.add_parser("study", help="the design studies (the paper's sec. 5) on the model's design variables")
     studies = s.add_subparsers(dest="study", required=True, parser_class=parser_class, metavar="STUDY")
     parsers = {name: studies.add_parser(name, parents=[common, run_opts], help=h) for name, (_, h) in STUDIES.items()}
     parsers["parametric"].add_argument("--points", type=int, default=41, help="values per sweep (default 41)")
@@ -112,10 +113,10 @@ def cmd_whatif(args) -> int:
         base = at_engine_speed(load(args.model), args.rpm)
         pts = points_from(args, base)
         result = whatif.run(base, overrides)
-        from ..paper.claim import cabin_floor_change
+        from ..analyses.cabin import cabin_floor_change
 
         out = {**result.to_dict(), **whatif_points(base, variant, pts)}
-        out.update(cabin_floor_change(base, overrides))  # the design claim's second measure: the cabin floor RMS
+        out.update(cabin_floor_change(base, overrides))  # the RMS over the floor that carries the seat
         band_text = ""
         if args.rpm_band is not None:
             from ..analyses.sweep import band_summary
@@ -131,8 +132,13 @@ def cmd_whatif(args) -> int:
             print(json_text(out))
         else:
             print(result.table())
-            print(f"  cabin floor (RMS over the middle floor): {fixed(out['cabin_floor_db'])} dB "
-                  f"(change {signed(out['cabin_floor_delta_db'])} dB)")
+            where = base.seat.body.replace("_", " ")
+            if out["cabin_floor_db"] is None:
+                print(f"  cabin floor (RMS over the {where}): no vertical motion at its measurement points")
+            else:
+                print(f"  cabin floor (RMS over the {where}): {fixed(out['cabin_floor_db'])} dB "
+                      + (f"(change {signed(out['cabin_floor_delta_db'])} dB)" if out["cabin_floor_delta_db"] is not None
+                         else "(the present design's has no vertical motion)"))
             if band_text:
                 print(band_text)
             for line in point_lines(out):
@@ -222,23 +228,32 @@ def _plan(args, model) -> dict:
     from ..analyses import points
     from ..analyses.context import AnalysisContext
     from ..dynamics.parametric import ParametricSystem
-    from ..studies import StudyError, cluster, paths, robust, runner, sizes
+    from ..analyses.cabin import floor_bodies
+    from ..paper import vehicle
+    from ..studies import StudyError, cluster, robust, runner, sizes
     from ..studies._common import objective_label
     from ..studies.design import DesignSpace
 
     from .options import study_objective, study_space
 
     target = study_objective(args, model)  # --point: the objective (default the driver seat, vertical)
-    if args.study == "paths" and target is not None and target.body not in paths.FLOOR:
-        raise StudyError(f"--point {target.label}: study paths needs a point on the floor ({', '.join(paths.FLOOR)}): "
+    floor = floor_bodies(model)
+    if args.study == "paths" and target is not None and target.body not in floor:
+        raise StudyError(f"--point {target.label}: study paths needs a point on the floor ({', '.join(floor)}): "
                          "the paths are the connector forces into the floor")
     ctx = AnalysisContext(model)  # compiled and linearised once for the whole study
     ps = ctx.parametric if target is None else ParametricSystem.build(
         model, sys=points.retarget(model, ctx.system, target))
-    space = study_space(args, ps) or DesignSpace.table4(ps)  # --vars: the design variables (default Table 4's eight)
     band = getattr(args, "rpm_band", None) if args.study == "optimize" else None
-    if args.study == "added-mass":
-        space = DesignSpace.table4(ps)  # its blocks go on the radiator and the intercooler
+    if args.study == "added-mass":  # its blocks are the model file's; the study varies those bodies' masses
+        import numpy as np
+
+        from ..studies.added_mass import blocks
+
+        keys = tuple(f"{b}.mass" for b in blocks(model))  # none declared: refused here, before any work
+        space = DesignSpace(keys, np.array([ps.present[k] for k in keys]), np.ones(len(keys)), np.ones(len(keys)))
+    else:  # --vars, or the model file's design variables (Table 4's box on the paper's vehicle)
+        space = study_space(args, ps) or vehicle.design_space(ps, study=f"study {args.study}")
     if band is None:
         kernel = runner.probe_kernel(ps, space.keys)
     else:  # the band objective: every design over the band's speeds
@@ -248,7 +263,8 @@ def _plan(args, model) -> dict:
                       present=space.present)
     if args.scheduler is not None:
         cluster.close(*cluster.connect(args.scheduler))
-    return {"target": target, "objective": objective_label(target), "context": ctx, "ps": ps, "space": space}
+    return {"target": target, "objective": objective_label(target), "context": ctx, "ps": ps, "space": space,
+            "reference": vehicle.paper_optimum(model), "columns": vehicle.table5_columns(model)}
 
 
 def _study_locked(args, model, folder, plan) -> int:
@@ -323,6 +339,7 @@ def _run_study(args, module, model, store, plan):
     from ..studies import doe, guide, optimize, sizes
 
     target, objective, ctx, ps, space = (plan[k] for k in ("target", "objective", "context", "ps", "space"))
+    paper = dict(reference=plan["reference"], columns=plan["columns"])  # the paper's optimum and Table 5, on its vehicle
     kw = dict(store=store, workers=args.workers, scheduler=args.scheduler, progress=True, ps=ps)
     extra = {} if target is None else {"objective": target.to_dict()}
     name = args.study
@@ -341,27 +358,27 @@ def _run_study(args, module, model, store, plan):
         return module.run(model, points=args.points, space=space, objective=objective, **kw), extra
     if name == "sensitivity":
         r = module.run(model, sobol_n=args.sobol_n, seed=args.seed, space=space, objective=objective, **kw)
-        extra["guide"] = guide.design_guide(anova=r.anova, sobol=r.sobol, objective=objective)
+        extra["guide"] = guide.design_guide(anova=r.anova, sobol=r.sobol, objective=objective, box=space.label)
         return r, extra
     if name == "doe":
         r = module.run(model, space=space, objective=objective, **kw)
-        extra["guide"] = guide.design_guide(anova=r.factorial_anova, objective=objective)
+        extra["guide"] = guide.design_guide(anova=r.factorial_anova, objective=objective, box=space.label)
         return r, extra
     if name == "optimize" and args.rpm_band is not None:
         from ..studies import robust
 
         r = robust.run(model, band=args.rpm_band, objective=args.band_objective, seed=args.seed, probe=target,
-                       space=space, **kw)
+                       space=space, **paper, **kw)
         anova, why = guide_anova()
         extra["guide"] = guide.design_guide(anova=anova, optimum=r.nominal, objective=objective, no_anova=why)
         return r, extra
     if name == "optimize":
-        r = module.run(model, seed=args.seed, probe=target, context=ctx, space=space, **kw)
+        r = module.run(model, seed=args.seed, probe=target, context=ctx, space=space, **paper, **kw)
         anova, why = guide_anova()
         extra["guide"] = guide.design_guide(anova=anova, optimum=r, objective=objective, no_anova=why)
         return r, extra
     # paths: the optimum of the --vars box, then the forces into the floor of the three designs
-    o = optimize.run(model, confirm=False, space=space, probe=target, context=ctx, **kw)
+    o = optimize.run(model, confirm=False, space=space, probe=target, context=ctx, **paper, **kw)
     r = module.run(model, optimum=o, objective=objective, **kw)
     anova, why = guide_anova()
     extra["guide"] = guide.design_guide(anova=anova, optimum=o, paths=r, objective=objective, no_anova=why)

@@ -80,9 +80,10 @@ def cmd_update(args) -> int:
     if not up.correlation_of(model, test, min_mac=settings.min_mac).pairs:
         raise no_pairs(test.source, settings.min_mac)
     say(f"test {test.source}: {len(test.modes)} modes ({test.kind})")
-    from ..paper.tables import TABLE4_RATIOS
+    from ..paper.vehicle import paper_optimum
 
-    ratios = TABLE4_RATIOS if all(k in ps.present for k in TABLE4_RATIOS) else None
+    reference = paper_optimum(model)  # the paper's optimum, re-predicted on the paper's vehicle only
+    ratios = dict(reference.ratios) if reference is not None else None
     from ..util.runs import RunLock
 
     with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs

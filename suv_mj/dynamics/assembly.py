@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import body_jacobians, point_jacobian
+from . import kinematics
 from .linear import LinearSystem
 from ..model import Model
 
-__all__ = ["assemble", "point_jacobian"]
+__all__ = ["assemble"]
 
 
 def assemble(model: Model) -> LinearSystem:
@@ -24,7 +24,7 @@ def assemble(model: Model) -> LinearSystem:
     st = model.structure
     n = st.size
     M = np.zeros((n, n))
-    jac = body_jacobians(model)
+    jac = kinematics.body_jacobians(model)
     for name, body in model.bodies.items():
         jp, jr = jac[name]
         M += body.mass * jp.T @ jp + jr.T @ body.inertia @ jr
@@ -35,7 +35,8 @@ def assemble(model: Model) -> LinearSystem:
     for c in model.connectors:
         for i, (p, e) in enumerate(zip(c.points, c.directions)):
             # MuJoCo's tendon runs between sites p − half·e (on body_a) and p + half·e (on body_b).
-            r = e @ (point_jacobian(model, c.body_b, p + half * e) - point_jacobian(model, c.body_a, p - half * e))
+            jac_b = kinematics.point_jacobian(model, c.body_b, p + half * e)
+            r = e @ (jac_b - kinematics.point_jacobian(model, c.body_a, p - half * e))
             rows[f"{c.key}.{i}"] = r
             K += c.stiffness * np.outer(r, r)
             C += c.damping * np.outer(r, r)
@@ -46,7 +47,7 @@ def assemble(model: Model) -> LinearSystem:
             C[i, i] += h.damping
     B = np.zeros(n)
     B[st.index(st.drive)] = 1.0  # the drive acts on its coordinate's joint, as MuJoCo's motor does
-    Jz = point_jacobian(model, model.seat.body, model.seat.point)[2]
+    Jz = kinematics.point_jacobian(model, model.seat.body, model.seat.point)[2]
     minv = np.linalg.inv(M)
     c_accel = np.concatenate([-Jz @ minv @ K, -Jz @ minv @ C])
     return LinearSystem(M, K, C, B, c_accel, float(Jz @ minv @ B), Jz, jac, rows, st.coordinates, 1e-4)

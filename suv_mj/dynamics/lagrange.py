@@ -30,14 +30,6 @@ __all__ = ["ConstrainedSystem", "assemble", "coordinates", "frf", "natural_frequ
 _COMPONENT = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
 
 
-def __getattr__(name: str):
-    if name == "COORDINATES":  # deprecated: the paper's 19 coordinates; read ConstrainedSystem.coordinates
-        from ..model.file import _default_model
-
-        return coordinates(_default_model())
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 def _rotations(model: Model) -> dict[str, tuple[str, ...]]:
     """Each body's absolute rotation coordinates: a root's own, a joint child's freed ∪ its parent's."""
     st = model.structure

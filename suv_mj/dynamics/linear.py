@@ -299,11 +299,6 @@ def seat_level(model: Model, sys: LinearSystem | None = None, *, context=None) -
     return level_db(amp, model.seat.level_reference), amp
 
 
-def dof_names(model: Model | None = None) -> tuple[str, ...]:
-    """MuJoCo's joint names in the model's order (``model.structure.coordinates``); without a model (deprecated),
-    those of the shipped default model."""
-    if model is None:
-        from ..model.file import _default_model
-
-        model = _default_model()
+def dof_names(model: Model) -> tuple[str, ...]:
+    """MuJoCo's joint names in the model's order (``model.structure.coordinates``)."""
     return model.structure.coordinates

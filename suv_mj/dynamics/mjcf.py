@@ -42,14 +42,6 @@ def joint_name(body: str, dof: str) -> str:
     return f"{body}.{dof}"
 
 
-def __getattr__(name: str):
-    if name == "DRIVE_JOINT":  # deprecated: the paper's drive; read model.excitation.drive
-        from ..model.file import _default_model
-
-        return _default_model().excitation.drive
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 def body_colours(model: Model) -> dict[str, str]:
     """The display colour (MJCF rgba) of each body: solid for parts on connectors, translucent in a joint tree."""
     st = model.structure

@@ -6,7 +6,7 @@ metal, flat spectrum to about 1/contact_s ≈ 300 Hz) applied through MuJoCo's `
 direction (vertical by default) of one body, as a force at the body's mass centre plus its moment about it
 (lever arm at rest). The model is stepped with RK4 at ``sample_rate`` from rest for ``duration_s`` per hit; each
 step's generalised accelerations give every measurement point's acceleration through its rest point Jacobian
-(:func:`suv_mj.analyses.ods.point_jacobian`; the model is linear about rest). Each hit has its own force level (±20 %)
+(:func:`suv_mj.dynamics.kinematics.point_jacobian`; the model is linear about rest). Each hit has its own force level (±20 %)
 and independent white measurement noise on the force and every channel (``noise`` times the channel's RMS).
 
 FRFs: pyFRF's H1 estimator (cross spectrum over the force's auto spectrum), averaged linearly over the hits,
@@ -18,10 +18,12 @@ Modes: sdypy-EMA's LSCF on all channels together (one common denominator), band 
 pole per linear pole frequency, excited or not (a headless pick in place of the stability chart's; sdypy's
 ``select_closest_poles`` gives the chart), then the modal constants by LSFD with the poles of every band and
 lower and upper residuals, and each identified mode matched by MAC to the model's linear modes. Every pole
-goes into LSFD because a pole left out, however weakly excited, puts its response onto its neighbours' constants:
-on this model the heavily damped floor pitch (ζ 0.27) next to the floor roll and the intercooler bounce
-(ζ 0.26) next to the radiator roll. The upper band ends above the second floor torsion (about 43 Hz): an edge
-just below a mode biases LSCF's poles of the modes under it. A test identifies the damped system's poles, so
+goes into LSFD because a pole left out, however weakly excited, puts its response onto its neighbours' constants
+(on the paper's model the heavily damped floor pitch, ζ 0.27, next to the floor roll). The bands come from the
+model's own modes (:func:`identification_bands`): from a third of the lowest natural frequency to 15 % above the
+highest (an edge just below a mode biases LSCF's poles of the modes under it), split at the widest gap between
+consecutive modes where they lie at least a factor 2 apart (the body on its springs below it, fitted as
+accelerance; above it as receptance), each edge a round number; on the paper's model 0.3-4 Hz and 4-50 Hz. A test identifies the damped system's poles, so
 its frequency is compared with |λ|/2π of the linear system's damped eigenvalue (the undamped frequency of
 eq. 26 is listed beside it). A mode the hammer point barely excites (its share of the response at its own
 frequency below ``excitation_threshold``) is reported as not excited instead of being forced out of the noise.
@@ -36,21 +38,19 @@ import numpy as np
 
 from ..dynamics import linear, mjcf
 from ..analyses import modeid
-from ..paper import tables as paper
+from ..analyses.reference import ReferenceColumn
 from . import uff
 from ..model import Model, ModelError
 from ..analyses.points import Point
 from ..util.numbers import fixed, signed
 
-#: The FRFs are written to UFF up to this frequency (Hz): the identification band.
-UFF_MAX_HZ = 50.0
 #: Contact times a modal hammer has (s), both ends included: a steel tip (0.5 ms) to a soft rubber tip (50 ms).
 CONTACT_RANGE_S = (0.5e-3, 50e-3)
 #: Seeds of the force levels and the noise: the bounds of ``study --seed`` (numpy takes any integer of 0 or above).
 SEED_RANGE = (0, 2**32 - 1)
 
-__all__ = ["CONTACT_RANGE_S", "SEED_RANGE", "UFF_MAX_HZ", "HammerMode", "HammerSettings", "HammerTest",
-           "Identification", "hammer_test", "identify", "pulse"]
+__all__ = ["CONTACT_RANGE_S", "SEED_RANGE", "HammerMode", "HammerSettings", "HammerTest", "Identification",
+           "hammer_test", "identification_bands", "identify", "pulse"]
 
 
 @dataclass(frozen=True)
@@ -59,8 +59,9 @@ class HammerSettings:
 
     ``contact_s`` pulse length (half-sine), ``peak_force_n``, ``sample_rate`` (Hz, also MuJoCo's step),
     ``duration_s`` per hit, ``hits`` averaged, ``noise`` relative RMS measurement noise, ``seed``,
-    ``band_hz`` (low, high) shown and identified, ``bands_hz`` the LSCF bands (low Hz, high Hz, polynomial
-    order, FRF form fitted), ``max_order`` a cap on the order, ``stability`` (frequency, damping) tolerances of
+    ``band_hz`` (low, high) shown, identified and written to UFF, ``bands_hz`` the LSCF bands (low Hz, high Hz,
+    polynomial order, FRF form fitted) — both None: from the model's modes (:func:`identification_bands`) —,
+    ``max_order`` a cap on the order, ``stability`` (frequency, damping) tolerances of
     sdypy's stability chart, ``zero_padding`` factor of the FFT, ``excitation_threshold`` share below which a
     mode is not excited (its pole is still fitted, but it is not reported as identified).
     """
@@ -72,8 +73,8 @@ class HammerSettings:
     hits: int = 4
     noise: float = 0.005
     seed: int = 0
-    band_hz: tuple = (0.3, 50.0)
-    bands_hz: tuple = ((0.3, 4.0, 16, "accelerance"), (4.0, 50.0, 40, "receptance"))
+    band_hz: tuple | None = None
+    bands_hz: tuple | None = None
     stability: tuple = (0.002, 0.1)
     zero_padding: int = 4
     max_order: int = 40
@@ -127,7 +128,7 @@ class HammerMode:
     damping_ratio: float | None
     matched_id: str | None
     mac: float | None
-    paper_experiment_hz: float | None
+    reference_hz: float | None = None
     outside_band: bool = False
 
     @property
@@ -146,8 +147,7 @@ class HammerMode:
                 "model_pole_frequency_hz": self.model_pole_frequency_hz, "model_damping_ratio": self.model_damping_ratio,
                 "mac": self.mac, "frequency_error_percent": self.frequency_error_percent,
                 "excitation_share": self.excitation, "excited": self.excited,
-                "status": self.status, "meets_acceptance": self.meets_acceptance,
-                "paper_experiment_hz": self.paper_experiment_hz}
+                "status": self.status, "meets_acceptance": self.meets_acceptance}
 
     @property
     def meets_acceptance(self) -> bool:
@@ -183,6 +183,7 @@ class HammerTest:
     modes: tuple
     poles: tuple  # (order, frequency Hz, damping) of the stable poles for the chart
     wall_s: float
+    reference: ReferenceColumn | None = None  # a test's frequencies beside the modes (the paper's Table 3 experiment)
 
     def to_dict(self) -> dict:
         s = self.settings
@@ -193,17 +194,20 @@ class HammerTest:
                              "averaging": f"linear over {s.hits} hits", "estimator": "H1 (pyFRF)",
                              "identification": "LSCF per band + LSFD with the poles of every band (sdypy-EMA)", "band_hz": list(s.band_hz),
                              "max_order": s.max_order, "excitation_threshold": s.excitation_threshold},
-                "channels": len(self.channels), "modes": [m.to_dict() for m in self.modes],
+                "channels": len(self.channels),
+                "modes": [{**m.to_dict(), **({self.reference.key: m.reference_hz} if self.reference else {})}
+                          for m in self.modes],
                 "identified": sum(m.identified for m in self.modes),
                 "meeting_acceptance": [m.id for m in self.modes if m.meets_acceptance],
                 "excited_below_35_hz": [m.id for m in self.modes if m.excited and m.model_pole_frequency_hz < 35],
                 "not_excited": [m.id for m in self.modes if not m.excited], "wall_s": self.wall_s}
 
     def table(self) -> str:
+        ref = self.reference
         lines = [f"hammer at {self.point.label} ({self.settings.contact_s * 1e3:g} ms half-sine, "
                  f"{self.settings.hits} hits, {len(self.channels)} channels, H1, LSCF)",
                  f"{'mode':20s} {'test Hz':>8s} {'model Hz':>8s} {'diff %':>7s} {'zeta test':>9s} {'zeta model':>10s} "
-                 f"{'MAC':>6s} {'matched':20s} {'paper exp':>9s}  status"]
+                 f"{'MAC':>6s} {'matched':20s} " + (f"{ref.title:>9s}  " if ref else "") + "status"]
         def num(x, width: int, digits: int, sign: bool = False) -> str:
             text = "" if x is None else signed(x, digits) if sign else fixed(x, digits)
             return f"{text:>{width}s}"
@@ -212,8 +216,9 @@ class HammerTest:
             lines.append(f"{m.id:20s} {num(m.frequency_hz, 8, 3)} {num(m.model_pole_frequency_hz, 8, 3)} "
                          f"{num(m.frequency_error_percent, 7, 2, True)} {num(m.damping_ratio, 9, 4)} "
                          f"{num(m.model_damping_ratio, 10, 4)} {num(m.mac, 6, 3)} {(m.matched_id or ''):20s} "
-                         f"{m.paper_experiment_hz if m.paper_experiment_hz is not None else '':>9}  {m.status}")
-        lines.append("model Hz: |λ|/2π of the damped linear system's pole (what a test identifies); paper exp: Table 3")
+                         + (f"{m.reference_hz if m.reference_hz is not None else '':>9}  " if ref else "") + m.status)
+        lines.append("model Hz: |λ|/2π of the damped linear system's pole (what a test identifies)"
+                     + (f"; {ref.title}: {ref.source}" if ref else ""))
         return "\n".join(lines)
 
     def plot(self, ax=None):
@@ -252,9 +257,10 @@ class HammerTest:
         return fig
 
     def frf_csv(self) -> str:
-        """``hammer_frf.csv``: frequency (to :data:`UFF_MAX_HZ`), then magnitude and phase of every channel."""
+        """``hammer_frf.csv``: frequency (to the identification band's top), then magnitude and phase of every
+        channel."""
         f = self.frequency_hz
-        keep = f <= UFF_MAX_HZ
+        keep = f <= self.settings.band_hz[1]
         cols = [f[keep]] + [x for h in self.frf for x in (np.abs(h[keep]), np.degrees(np.angle(h[keep])))]
         head = "frequency_hz," + ",".join(f"n{n}d{d}_abs_m_s2_per_N,n{n}d{d}_phase_deg" for n, d in self.channels)
         return head + "\n" + "\n".join(",".join(f"{x:.7g}" for x in row) for row in np.column_stack(cols)) + "\n"
@@ -270,7 +276,7 @@ class HammerTest:
         """Geometry (15) and the H1 FRFs (58, per N at the hammer node along its direction)."""
         sets = [uff.geometry_set(self.nodes)]
         ref = (self.nodes[-1].number, uff.direction_code(self.point.direction))
-        keep = self.frequency_hz <= UFF_MAX_HZ  # above it the response is below the measurement noise
+        keep = self.frequency_hz <= self.settings.band_hz[1]  # above it the response is below the measurement noise
         for (num, d), h in zip(self.channels, self.frf):
             sets.append(uff.frf_set(f"hammer {num}:{d}", self.frequency_hz[keep], h[keep], (num, d), ref,
                                     ref_unit="N", note="H1"))
@@ -353,7 +359,7 @@ def _simulate(model: Model, point: Point, settings: HammerSettings, J: np.ndarra
 
 
 def hammer_test(model: Model, point: Point, settings: HammerSettings | None = None,
-                sys: linear.LinearSystem | None = None) -> HammerTest:
+                sys: linear.LinearSystem | None = None, reference: ReferenceColumn | None = None) -> HammerTest:
     """Run the virtual hammer test at ``point`` and identify the modes.
 
     Parameters
@@ -366,12 +372,15 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
         Pulse, sampling, hits, noise, identification band (defaults as in the class).
     sys : LinearSystem, optional
         :func:`suv_mj.dynamics.linear.linearize` of ``model``, for the Jacobians and the linear modes it is matched to.
+    reference : ReferenceColumn, optional
+        A test's frequencies by mode id to print beside the modes (the command gives the paper's Table 3
+        experiment column for the paper's vehicle).
     """
     import time
 
     import pyFRF
 
-    from ..analyses.ods import point_jacobian
+    from ..dynamics.kinematics import point_jacobian
 
     settings = settings or HammerSettings()
     settings.check()
@@ -379,14 +388,15 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
     sys = linear.linearize(model) if sys is None else sys
     md = linear.modes(sys)
     ids = modeid.identify(model, sys, md)
-    hit_node = uff.Node(uff.SEAT_NODE + 99, point.body, point.position, f"hammer {point.label}")
+    settings = identification_bands(settings, md.frequency_hz)
+    hit_node = uff.Node(uff.HAMMER_NODE, point.body, point.position, f"hammer {point.label}")
     nodes = tuple(uff.nodes(model)) + (hit_node,)
     meas = [nd for nd in nodes if not nd.label.endswith("mass centre") and nd is not hit_node]
     # Channel 0: the driving point along the hammer's direction; then x, y, z at every measurement point.
-    rows = [point.direction @ point_jacobian(model, sys, point.body, point.position)]
+    rows = [point.direction @ point_jacobian(model, point.body, point.position)]
     channels = [(hit_node.number, uff.direction_code(point.direction))]
     for nd in meas:
-        Jp = point_jacobian(model, sys, nd.body, nd.position)
+        Jp = point_jacobian(model, nd.body, nd.position)
         for k in range(3):
             rows.append(Jp[k])
             channels.append((nd.number, k + 1))
@@ -418,9 +428,55 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
         modes.append(HammerMode(ids[k], float(md.frequency_hz[k]), float(pole_hz[k]), float(md.damping_ratio[k]),
                                 float(share[k]), bool(excited[k]), fk[0] if fk else None, fk[1] if fk else None,
                                 fk[2] if fk else None, fk[3] if fk else None,
-                                paper.TABLE3.get(ids[k], (None, None))[1], not lo < pole_hz[k] < hi))
+                                reference.get(ids[k]) if reference else None, not lo < pole_hz[k] < hi))
     return HammerTest(settings, point, nodes, tuple(channels), f, H, coh, forces[0], tuple(modes), tuple(poles),
-                      time.perf_counter() - t0)
+                      time.perf_counter() - t0, reference)
+
+
+def _round(x: float, how) -> float:
+    """``x`` rounded by ``how`` (math.floor, math.ceil or round) to one significant digit: a band edge."""
+    e = math.floor(math.log10(x))
+    return float(how(x / 10.0**e) * 10.0**e) if e >= 0 else float(how(x * 10.0**-e) / 10.0**-e)
+
+
+def identification_bands(settings: HammerSettings, frequency_hz) -> HammerSettings:
+    """``settings`` with the identification band and the LSCF bands from the model's natural frequencies (Hz),
+    where they are not given.
+
+    The band runs from a third of the lowest frequency (rounded down to one significant digit; at least the
+    frequency of two cycles per record, rounded up) to 15 % above the highest (rounded up; at most a quarter of the
+    sample rate). It is split where two consecutive modes lie
+    furthest apart, if at least a factor 2: at their geometric mean rounded to one digit (two where one would
+    leave the gap); below the split the FRFs are fitted as accelerance (the body on its springs: dividing by ω²
+    there magnifies the estimate's errors near 0 Hz), above it as receptance. Each band's polynomial order is four
+    per mode in it, from 16 to ``max_order``. The paper's model gets 0.3-4 Hz (order 16) and 4-50 Hz (order 40).
+    """
+    from dataclasses import replace
+
+    f = np.sort(np.asarray(frequency_hz, float))
+    band = settings.band_hz
+    if band is None:
+        low = max(_round(f[0] / 3, math.floor), _round(2.0 / settings.duration_s, math.ceil))
+        band = (low, min(_round(1.15 * f[-1], math.ceil), settings.sample_rate / 4))
+    if settings.bands_hz is not None:
+        return replace(settings, band_hz=tuple(band))
+    inside = f[(f > band[0]) & (f < band[1])]
+    edges = [band[0], band[1]]
+    if len(inside) > 1:
+        ratio = inside[1:] / inside[:-1]
+        k = int(np.argmax(ratio))
+        if ratio[k] >= 2.0:
+            mean = math.sqrt(inside[k] * inside[k + 1])
+            split = _round(mean, round)
+            if not inside[k] < split < inside[k + 1]:
+                split = float(f"{mean:.2g}")
+            edges = [band[0], split, band[1]]
+    bands = []
+    for j, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
+        modes = int(np.sum((f >= lo) & (f < hi)))
+        form = "accelerance" if j == 0 and len(edges) == 3 else "receptance"
+        bands.append((lo, hi, int(min(settings.max_order, max(16, 4 * modes))), form))
+    return replace(settings, band_hz=tuple(band), bands_hz=tuple(bands))
 
 
 @dataclass(frozen=True, eq=False)
@@ -462,6 +518,7 @@ def identify(f: np.ndarray, H: np.ndarray, sys: linear.LinearSystem, md: linear.
 
     with np.errstate(all="ignore"):
         R = np.where(f > 0, H / (2j * np.pi * np.where(f > 0, f, 1.0)) ** 2, 0.0)
+    settings = identification_bands(settings, md.frequency_hz)  # the model's bands where the settings give none
     lo, hi = settings.band_hz
     share, pole_hz = _excitation(sys, md, b, J)
     excited = share >= settings.excitation_threshold

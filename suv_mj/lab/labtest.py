@@ -49,23 +49,23 @@ def match_nodes(model: Model, content: uff.UffContent) -> dict[int, uff.Node]:
 
 def model_shapes(model: Model, sys: linear.LinearSystem, shapes: np.ndarray, node_list) -> np.ndarray:
     """(n_modes, n_nodes, 3) translations (m) of each node in each mode of ``shapes`` (13×n_modes)."""
-    from ..analyses.ods import point_jacobian
+    from ..dynamics.kinematics import point_jacobian
 
-    J = np.array([point_jacobian(model, sys, nd.body, nd.position) for nd in node_list])  # (n, 3, 13)
+    J = np.array([point_jacobian(model, nd.body, nd.position) for nd in node_list])  # (n, 3, 13)
     return np.einsum("nik,km->mni", J, shapes)
 
 
 def transfer(model: Model, sys: linear.LinearSystem, rsp: uff.Node, rsp_dir: int, ref: uff.Node | None,
              ref_dir: int, frequency_hz) -> np.ndarray:
     """Model accelerance at ``rsp`` along ``rsp_dir``: per N·m of gas torque (``ref`` None) or per N at ``ref``."""
-    from ..analyses.ods import point_jacobian
+    from ..dynamics.kinematics import point_jacobian
 
     f = np.atleast_1d(np.asarray(frequency_hz, float))
-    c = uff.direction_vector(rsp_dir) @ point_jacobian(model, sys, rsp.body, rsp.position)
+    c = uff.direction_vector(rsp_dir) @ point_jacobian(model, rsp.body, rsp.position)
     if ref is None:
         b = sys.B
     else:
-        b = uff.direction_vector(ref_dir) @ point_jacobian(model, sys, ref.body, ref.position)
+        b = uff.direction_vector(ref_dir) @ point_jacobian(model, ref.body, ref.position)
     w = 2 * math.pi * f
     return -(w**2) * (linear.steady_state(sys, f, b) @ c)
 
@@ -212,7 +212,7 @@ def compare(model: Model, content: uff.UffContent, *, source: str = "", sys: lin
     for f in content.functions:
         if f.func_type != 4 or f.rsp[0] not in nodes or abs(f.rsp[1]) not in (1, 2, 3):
             continue
-        gas = f.ref == uff.GAS_TORQUE_REF
+        gas = f.ref == uff.drive_reference(model)
         if not gas and (f.ref[0] not in nodes or abs(f.ref[1]) not in (1, 2, 3)):
             continue
         h = transfer(model, sys, nodes[f.rsp[0]], f.rsp[1], None if gas else nodes[f.ref[0]], f.ref[1], f.x)

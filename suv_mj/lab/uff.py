@@ -1,11 +1,14 @@
 """Universal File Format (UFF) exchange with a test lab through ``pyuff``: geometry (15), modes (55), functions (58).
 
-Node numbers: body ``i`` of the model (in file order, from 1) has its mass centre at node ``100·i`` and its
-measurement points at ``100·i + 1, 2, …``; the driver seat is node 900 and ``--point`` responses 901, 902, ….
-Directions follow UFF: 1, 2, 3 = +X, +Y, +Z, 4, 5, 6 = rotations about them, negative for the opposite sense;
+Node numbers, for any number of bodies: the bodies in file order have blocks of 100 numbers, 100, 200, …, 800,
+then 1000, 1100, … (the 900 block is the response points'): body ``b``'s mass centre is its block's first node
+``100·b`` and its measurement points ``100·b + 1, 2, …`` (at most 99 a body); the driver seat is node 900,
+``--point`` responses 901, 902, … and the hammer's point 999. A body keeps its number when bodies are added after
+it. Directions follow UFF: 1, 2, 3 = +X, +Y, +Z, 4, 5, 6 = rotations about them, negative for the opposite sense;
 a point measured along a vector that is no axis is written with direction 0 and the vector in its ID line 4.
-Everything is SI: m, m/s², N, N·m, Hz, s. The gas torque is the reference of the model's FRFs: node 100 (the
-powertrain's mass centre), direction 5 (about +Y, the pitch coordinate it drives, eq. 11).
+Everything is SI: m, m/s², N, N·m, Hz, s. The drive is the reference of the model's FRFs (:func:`drive_reference`):
+the mass-centre node of the body it acts on, the direction of its coordinate (the paper's gas torque: node 100,
+the powertrain's mass centre, direction 5, about +Y).
 A file is written whole to a temporary name beside ``path`` and then linked to ``path``, which fails if
 ``path`` exists: a user's file is never overwritten, and no half-written file is left under ``path``.
 """
@@ -20,12 +23,14 @@ import numpy as np
 
 from ..model import Model, ModelError
 
-__all__ = ["GAS_TORQUE_REF", "MAX_FREQUENCY_HZ", "MAX_FRF_MAGNITUDE", "SEAT_NODE", "FunctionRecord", "ModeRecord", "Node", "UffContent", "UffError",
-           "direction_code", "direction_vector", "frf_set", "geometry_set", "mode_sets", "nodes", "read",
+__all__ = ["HAMMER_NODE", "MAX_POINTS_PER_BODY", "MAX_FREQUENCY_HZ", "MAX_FRF_MAGNITUDE", "SEAT_NODE", "FunctionRecord", "ModeRecord", "Node", "UffContent", "UffError",
+           "body_node", "direction_code", "direction_vector", "drive_reference", "frf_set", "geometry_set", "mode_sets", "nodes", "read",
            "time_set", "write"]
 
-SEAT_NODE = 900
-GAS_TORQUE_REF = (100, 5)  #: (node, direction) of the gas torque: the powertrain's mass centre, about +Y
+SEAT_NODE = 900  #: the driver seat; the ``--point`` responses follow it (901, 902, …)
+HAMMER_NODE = 999  #: the hammer's point of impact
+MAX_POINTS_PER_BODY = 99  #: measurement points a body's block of 100 node numbers holds
+_AXIS_CODES = {"x": 1, "y": 2, "z": 3, "rx": 4, "ry": 5, "rz": 6}
 
 
 class UffError(ModelError):
@@ -42,13 +47,37 @@ class Node:
     label: str
 
 
+def body_node(model: Model, body: str) -> int:
+    """The node of ``body``'s mass centre: 100 × its block (1-8 for the first eight bodies in file order, then 10,
+    11, …: the 900 block holds the seat, the ``--point`` responses and the hammer's point)."""
+    i = list(model.bodies).index(body) + 1
+    return 100 * (i if i < SEAT_NODE // 100 else i + 1)
+
+
+def drive_reference(model: Model) -> tuple[int, int]:
+    """(node, direction) of the drive, the reference of the model's FRFs: the mass-centre node of the body it acts
+    on and its coordinate's axis (1-3 translations, 4-6 rotations; the paper's gas torque: (100, 5))."""
+    body, _, axis = model.excitation.drive.rpartition(".")
+    return body_node(model, body), _AXIS_CODES[axis]
+
+
 def nodes(model: Model, extra=()) -> list[Node]:
-    """The model's nodes: every body's mass centre and measurement points, the seat, then the ``extra`` points."""
+    """The model's nodes: every body's mass centre and measurement points, the seat, then the ``extra`` points.
+
+    Raises
+    ------
+    UffError
+        A body with more measurement points than its block of node numbers holds (:data:`MAX_POINTS_PER_BODY`).
+    """
     out = []
-    for i, (name, b) in enumerate(model.bodies.items(), start=1):
-        out.append(Node(100 * i, name, np.asarray(b.com, float), f"{name} mass centre"))
+    for name, b in model.bodies.items():
+        base = body_node(model, name)
+        if len(b.measurement_points) > MAX_POINTS_PER_BODY:
+            raise UffError(f"{name}.measurement_points: {len(b.measurement_points)} points; UFF numbering gives a "
+                           f"body {MAX_POINTS_PER_BODY} (nodes {base + 1}-{base + MAX_POINTS_PER_BODY})")
+        out.append(Node(base, name, np.asarray(b.com, float), f"{name} mass centre"))
         for k, p in enumerate(b.measurement_points, start=1):
-            out.append(Node(100 * i + k, name, np.asarray(p, float), f"{name} point {k}"))
+            out.append(Node(base + k, name, np.asarray(p, float), f"{name} point {k}"))
     out.append(Node(SEAT_NODE, model.seat.body, np.asarray(model.seat.point, float), "driver seat"))
     for k, p in enumerate(extra, start=1):
         out.append(Node(SEAT_NODE + k, p.body, np.asarray(p.position, float), p.label))

@@ -12,10 +12,3 @@ from .structure import AXES, GROUND, Structure  # noqa: F401
 
 __all__ = [*_file_all, "AXES", "CONNECTOR_KINDS", "GROUND", "INTEGRATORS", "Structure", "toml_dumps"]
 
-
-def __getattr__(name: str):
-    """Deprecated constants naming the paper's vehicle (``BODY_NAMES``, ``DOFS``, ``DESIGN_VARIABLES``,
-    ``FLOOR_JOINTS``), computed from the shipped default model; read the model's structure instead."""
-    from . import file
-
-    return file.__getattr__(name)

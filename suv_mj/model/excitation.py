@@ -11,7 +11,8 @@ import numpy as np
 
 from . import Excitation
 
-__all__ = ["cylinder_torque", "engine_torque", "gas_torque", "gas_torque_amplitude", "full_gas_torque_amplitude"]
+__all__ = ["cylinder_torque", "drive_name", "drive_unit", "engine_torque", "gas_torque", "gas_torque_amplitude",
+           "full_gas_torque_amplitude"]
 
 
 def cylinder_torque(t, crank_speed: float, pressure: float, piston_area: float, crank_radius: float,
@@ -53,3 +54,16 @@ def gas_torque_amplitude(ex: Excitation) -> float:
 def gas_torque(t, ex: Excitation):
     """Excitation M(t) = amplitude · sin(2π f t), f = ``ex.frequency`` (27.7 Hz = 2ω), N·m (N on a translation)."""
     return gas_torque_amplitude(ex) * np.sin(2.0 * np.pi * ex.frequency * np.asarray(t, dtype=float))
+
+
+def drive_unit(ex: Excitation, ascii: bool = False) -> str:
+    """The drive's unit: ``N·m`` on a rotation (a torque), ``N`` on a translation (a force); ``ascii``: ``N*m``."""
+    if ex.drive.rpartition(".")[2].startswith("r"):
+        return "N*m" if ascii else "N·m"
+    return "N"
+
+
+def drive_name(ex: Excitation) -> str:
+    """What the drive is called in the lines the commands print: the ``gas torque`` on a rotation, the ``drive
+    force`` on a translation."""
+    return "gas torque" if drive_unit(ex) == "N·m" else "drive force"

@@ -34,7 +34,6 @@ __all__ = [
     "Connector",
     "DesignVariable",
     "Excitation",
-    "FloorJoint",
     "Hinge",
     "Joint",
     "Model",
@@ -71,30 +70,6 @@ DECISION_KEYS = ("suspension_stiffness", "products_of_inertia", "seat_segment", 
 SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "mode_names")
 #: The gas-torque inputs of the paper's eq. 6; a file gives these or ``excitation.amplitude``.
 GAS_TORQUE_KEYS = ("pressure", "piston_area", "crank_radius", "rod_length", "fraction")
-
-
-def __getattr__(name: str):
-    """Deprecated constants of the one vehicle schema 1 knew, computed from the shipped default model.
-
-    ``BODY_NAMES``, ``DOFS``, ``DESIGN_VARIABLES`` and ``FLOOR_JOINTS`` name the paper's vehicle; code that runs on
-    any vehicle reads ``model.structure``, ``model.design`` and ``model.joints`` instead.
-    """
-    if name in _DEPRECATED:
-        return _DEPRECATED[name](_default_model())
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-_DEPRECATED = {
-    "BODY_NAMES": lambda m: tuple(m.bodies),  # deprecated: model.bodies
-    "DOFS": lambda m: tuple(tuple(c.split(".")) for c in m.structure.coordinates),  # deprecated: model.structure
-    "DESIGN_VARIABLES": lambda m: tuple(v.key for v in m.design),  # deprecated: model.design
-    "FLOOR_JOINTS": lambda m: {j.key: (j.parent, j.child) for j in m.joints},  # deprecated: model.joints
-}
-
-
-@functools.lru_cache(maxsize=1)
-def _default_model() -> "Model":
-    return load(DEFAULT_MODEL_PATH)
 
 
 class ModelError(SuvMjError, ValueError):
@@ -256,29 +231,6 @@ class Joint:
     point: np.ndarray
     hinges: Mapping[str, Hinge]
 
-    def _hinge(self, axis: str) -> Hinge:
-        return self.hinges.get(axis, Hinge(0.0, 0.0))
-
-    # Deprecated: the paper's floor-joint names (bending about y, torsion about x); read ``hinges`` instead.
-    @property
-    def bending_stiffness(self) -> float:
-        return self._hinge("ry").stiffness
-
-    @property
-    def torsion_stiffness(self) -> float:
-        return self._hinge("rx").stiffness
-
-    @property
-    def bending_damping(self) -> float:
-        return self._hinge("ry").damping
-
-    @property
-    def torsion_damping(self) -> float:
-        return self._hinge("rx").damping
-
-
-#: Deprecated name of :class:`Joint` (schema 1's floor joints).
-FloorJoint = Joint
 
 
 @dataclass(frozen=True)
@@ -435,11 +387,6 @@ class Model:
     def name(self) -> str:
         """``meta.name`` of the file."""
         return self.study.name
-
-    @property
-    def floor_joints(self) -> tuple[Joint, ...]:
-        """Deprecated (the paper's floor joints): the joints that free exactly rx and ry; read ``joints``."""
-        return tuple(j for j in self.joints if set(j.hinges) == {"rx", "ry"})
 
     def joint(self, key: str) -> Joint:
         for j in self.joints:
@@ -794,8 +741,8 @@ def _parse_excitation(table: Any, where: str, values: dict, prov: dict) -> None:
     if not isinstance(table, dict):
         raise ModelError(f"{where}: excitation: expected a table")
     if "drive" not in table:
-        raise ModelError(f"{where}: excitation.drive: missing (the coordinate the excitation acts on, e.g. "
-                         "\"powertrain.ry\")")
+        raise ModelError(f"{where}: excitation.drive: missing (the coordinate the excitation acts on, "
+                         "<body>.<axis>: \"engine.ry\" for the pitch of a body named engine)")
     schema = dict(_EXCITATION)
     drive = table["drive"]
     axis = drive.rpartition(".")[2] if isinstance(drive, str) else ""

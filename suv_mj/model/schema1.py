@@ -14,12 +14,14 @@ import copy
 import re
 from typing import Any
 
-__all__ = ["canonical_key", "convert", "legacy_key"]
+__all__ = ["PAPER_DOFS", "PAPER_DRIVE", "canonical_key", "convert", "legacy_key"]
 
-# What schema 1 left to the code (its format, not a vehicle the code assumes): the structure every schema-1 file had.
-_DOFS = {"powertrain": ["z", "rx", "ry"], "radiator": ["z", "rx"], "intercooler": ["z"],
+# What schema 1 left to the code (its format, not a vehicle the code assumes): the structure every schema-1 file had,
+# the paper's (sec. 3): each body's coordinates and the drive. :mod:`suv_mj.paper.vehicle` recognises the paper's
+# vehicle by it.
+PAPER_DOFS = {"powertrain": ["z", "rx", "ry"], "radiator": ["z", "rx"], "intercooler": ["z"],
          "front_floor": ["z", "rx", "ry"], "middle_floor": ["rx", "ry"], "rear_floor": ["rx", "ry"]}
-_DRIVE = "powertrain.ry"
+PAPER_DRIVE = "powertrain.ry"
 _HINGE = {"bending": "ry", "torsion": "rx"}
 _DESIGN = {"radiator.mass": (0.8, 1.2), "radiator.bushing.stiffness": (0.5, 2.0),
            "radiator.hose_upper.stiffness": (0.5, 2.0), "radiator.hose_lower.stiffness": (0.5, 2.0),
@@ -63,11 +65,11 @@ def convert(doc: dict[str, Any]) -> dict[str, Any]:
     """
     out = copy.deepcopy(doc)
     out["meta"] = {**out.get("meta", {}), "schema": 2}
-    for body, dofs in _DOFS.items():
+    for body, dofs in PAPER_DOFS.items():
         if isinstance(out.get(body), dict):
             out[body] = {"dofs": list(dofs), **out[body]}
     if isinstance(out.get("excitation"), dict):
-        out["excitation"] = {"drive": _DRIVE, **out["excitation"]}
+        out["excitation"] = {"drive": PAPER_DRIVE, **out["excitation"]}
     joints = out.pop("floor_joints", None)
     if isinstance(joints, dict):
         new = {}

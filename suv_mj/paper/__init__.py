@@ -1,3 +1,3 @@
 """What is specific to the paper: its tables, the design claim, the Pareto front, the reproduction report, README blocks."""
 
-__all__ = ["bench_report", "claim", "discriminate", "report", "tables", "tradeoff"]
+__all__ = ["bench_report", "claim", "discriminate", "report", "six_dof", "tables", "tradeoff", "vehicle"]

@@ -72,14 +72,14 @@ def fast_path_agreement(model: Model, designs: int = 5, seed: int = 0) -> dict[s
     from ..analyses.context import AnalysisContext
     from ..dynamics import linear, mjcf, simulate
     from ..model.excitation import gas_torque_amplitude
-    from ..model import DESIGN_VARIABLES
     from ..dynamics.parametric import ParametricSystem
 
+    keys = tuple(d.key for d in model.design)  # Table 4's eight, as the paper's model file declares them
     ps = ParametricSystem.build(model)
     rng = np.random.default_rng(seed)
-    X = rng.uniform(0.5, 2.0, (designs, len(DESIGN_VARIABLES))) * np.array([ps.present[k] for k in DESIGN_VARIABLES])
-    fast = ps.seat_levels(DESIGN_VARIABLES, X)
-    variants = [model.with_overrides([Override("set", k, x) for k, x in zip(DESIGN_VARIABLES, row)]) for row in X]
+    X = rng.uniform(0.5, 2.0, (designs, len(keys))) * np.array([ps.present[k] for k in keys])
+    fast = ps.seat_levels(keys, X)
+    variants = [model.with_overrides([Override("set", k, x) for k, x in zip(keys, row)]) for row in X]
     full = np.array([linear.seat_level(v)[0] for v in variants])
     base = mjcf.compile_model(model)
     mjms, systems = [], []
@@ -87,7 +87,7 @@ def fast_path_agreement(model: Model, designs: int = 5, seed: int = 0) -> dict[s
         m = copy.copy(base)
         mjcf.patch_model(m, v)
         mjms.append(m)
-        systems.append(ps.system(dict(zip(DESIGN_VARIABLES, row))))
+        systems.append(ps.system(dict(zip(keys, row))))
     amp = gas_torque_amplitude(model.excitation)
     batch = np.array([b.level_db for b in simulate.batch_levels(model, mjms, systems, amp)])
     rest = np.array([simulate.idle(v, context=AnalysisContext(v, s, m)).level_db

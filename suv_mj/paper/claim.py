@@ -13,95 +13,41 @@ from typing import Mapping
 
 import numpy as np
 
-from ..model.excitation import gas_torque_amplitude
+from ..analyses import cabin
+from ..analyses.cabin import GRID, CabinFloor
 from ..model import Model
 
-__all__ = ["CLAIM_DB", "CabinFloor", "Claim", "cabin_floor", "cabin_floor_change", "cabin_grid", "claim", "SEAT_MOVE"]
+__all__ = ["CABIN_BODY", "CLAIM_DB", "CabinFloor", "Claim", "cabin_floor", "cabin_floor_change", "cabin_grid", "claim", "SEAT_MOVE"]
 
 #: The paper's headline: its optimum lowers the driver-seat level by 9 dB (sec.5).
 CLAIM_DB = -9.0
 #: How far the seat may move (m) without the claimed change moving by more than 1 dB (issue 12).
 SEAT_MOVE = 0.05
-_GRID = (7, 5)
+#: The claim's floor: the cabin (middle) floor, the segment the driver seat stands on (decision ``seat_segment``).
+CABIN_BODY = "middle_floor"
 
 
-def cabin_grid(model: Model, shape: tuple[int, int] = _GRID) -> np.ndarray:
-    """(n, 3) points on the cabin floor: a ``shape`` grid over the middle floor's measurement-point rectangle.
-
-    The rectangle is the cabin floor's corners of the model file (``middle_floor.measurement_points``),
-    shrunk by a tenth of each span so that no point sits on the joint line; height: their mean.
-    """
-    pts = np.asarray(model.bodies["middle_floor"].measurement_points, dtype=float)
-    lo, hi = pts[:, :2].min(axis=0), pts[:, :2].max(axis=0)
-    pad = 0.1 * (hi - lo)
-    xs = np.linspace(lo[0] + pad[0], hi[0] - pad[0], shape[0])
-    ys = np.linspace(lo[1] + pad[1], hi[1] - pad[1], shape[1])
-    X, Y = np.meshgrid(xs, ys, indexing="ij")
-    return np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, pts[:, 2].mean())])
+def cabin_grid(model: Model, shape: tuple[int, int] = GRID) -> np.ndarray:
+    """(n, 3) points on the cabin floor: a ``shape`` grid over the middle floor's measurement-point rectangle
+    (:func:`suv_mj.analyses.cabin.cabin_grid`), shrunk by a tenth of each span so that no point sits on the joint
+    line; height: their mean."""
+    return cabin.cabin_grid(model, CABIN_BODY, shape)
 
 
-def _z_rows(model: Model, body: str, points: np.ndarray) -> np.ndarray:
-    from ..dynamics.assembly import point_jacobian
-
-    return np.array([point_jacobian(model, body, p)[2] for p in points])
-
-
-def _response(model: Model, M: np.ndarray, K: np.ndarray, C: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """Complex coordinate amplitudes under the gas torque at the idle frequency (Z(ω)⁻¹ B M_t,
-    :func:`suv_mj.dynamics.linear.dynamic_stiffness`)."""
-    from ..dynamics.linear import dynamic_stiffness
-
-    Z = dynamic_stiffness(M, K, C, model.excitation.frequency)
-    return np.linalg.solve(Z, B * gas_torque_amplitude(model.excitation))
-
-
-def _level(a: np.ndarray, ref: float) -> float:
-    """The level (dB re ``ref``, rms over points and time) of peak amplitudes ``a``: the
-    :func:`~suv_mj.dynamics.spectrum.level_db` of their quadratic mean."""
-    from ..dynamics.spectrum import level_db
-
-    return level_db(np.sqrt(np.mean(np.abs(a) ** 2)), ref)
-
-
-@dataclass(frozen=True)
-class CabinFloor:
-    """RMS vertical acceleration level over the cabin-floor grid (dB re the seat's reference) and its points (m)."""
-
-    level_db: float
-    points: tuple[tuple[float, float, float], ...]
-
-    def to_json(self) -> dict:
-        return {"cabin_floor_db": self.level_db, "cabin_floor_points": len(self.points)}
+_z_rows = cabin.z_rows
+_response = cabin.response
+_level = cabin.level_of
 
 
 def cabin_floor(model: Model, sys=None) -> CabinFloor:
     """The cabin-floor level of ``model`` at the idle frequency (fast assembly unless ``sys`` is given)."""
-    from ..dynamics.assembly import assemble
-
-    sys = assemble(model) if sys is None else sys
-    pts = cabin_grid(model)
-    q = _response(model, sys.M, sys.K, sys.C, sys.B)
-    w = 2 * np.pi * model.excitation.frequency
-    a = -(w**2) * _z_rows(model, "middle_floor", pts) @ q
-    return CabinFloor(_level(a, model.seat.level_reference), tuple(map(tuple, pts.tolist())))
+    return cabin.cabin_floor(model, sys, CABIN_BODY)
 
 
 def cabin_floor_change(base: Model, overrides, *, base_db: float | None = None) -> dict:
-    """``{"cabin_floor_db": variant level, "cabin_floor_delta_db": variant − base}`` (dB) for ``whatif --json``.
-
-    Parameters
-    ----------
-    base : Model
-        The present design.
-    overrides : iterable of Override
-        The variant's ``--set``/``--scale`` changes (geometry included: each model is assembled anew).
-    base_db : float, optional
-        ``base``'s cabin-floor level (dB) if already known (a batch of cases against one present design).
-    """
-    variant = base.with_overrides(list(overrides))
-    b = cabin_floor(base).level_db if base_db is None else base_db
-    v = cabin_floor(variant).level_db
-    return {"cabin_floor_db": v, "cabin_floor_delta_db": v - b}
+    """``{"cabin_floor_db": variant level, "cabin_floor_delta_db": variant − base}`` (dB) over the middle floor
+    (:func:`suv_mj.analyses.cabin.cabin_floor_change`)."""
+    return cabin.cabin_floor_change(base, overrides, base_db=base_db, body=CABIN_BODY)
 
 
 @dataclass(frozen=True)
@@ -150,7 +96,7 @@ def claim(model: Model, sys=None, ratios: Mapping[str, float] | None = None) -> 
     moves = [np.zeros(3)] + [SEAT_MOVE * np.array([np.cos(t), np.sin(t), 0.0])
                              for t in np.linspace(0, 2 * np.pi, 8, endpoint=False)]
     rows = _z_rows(model, model.seat.body, np.array([seat + d for d in moves]))
-    floor = _z_rows(model, "middle_floor", cabin_grid(model))
+    floor = _z_rows(model, CABIN_BODY, cabin_grid(model))
     ref = model.seat.level_reference
     w2 = (2 * np.pi * model.excitation.frequency) ** 2
     s0, s1 = np.abs(w2 * rows @ q0), np.abs(w2 * rows @ q1)

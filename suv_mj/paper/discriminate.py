@@ -30,7 +30,7 @@ class Predictions:
 
 def _point_level(model: Model, sys, body: str, point) -> float:
     """Vertical acceleration level (dB re the seat reference) of a material point of ``body`` at idle."""
-    from ..dynamics.assembly import point_jacobian
+    from ..dynamics.kinematics import point_jacobian
     from .claim import _level, _response
 
     q = _response(model, sys.M, sys.K, sys.C, sys.B)

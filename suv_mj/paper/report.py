@@ -33,9 +33,10 @@ import numpy as np
 from ..model import excitation
 from ..dynamics import lagrange, linear
 from ..analyses import modeid
-from . import tables as paper
+from . import six_dof, tables as paper
+from . import vehicle
 from ..util.io import atomic_write_bytes, atomic_write_text
-from ..model import DEFAULT_MODEL_PATH, DOFS, Model, ModelError, dumps
+from ..model import DEFAULT_MODEL_PATH, Model, ModelError, dumps
 from ..util.numbers import MINUS, fixed, shortest, signed, significant
 from ..util.errors import SuvMjError
 
@@ -102,6 +103,9 @@ class Report:
         JSON-ready headline numbers (seat levels in dB, Table 3 by mode id in Hz).
     quick : bool
         Whether this is the quick rendering.
+    six_dof_block : str
+        The README's side-by-side block of the paper's model and the six-motion powertrain
+        (:mod:`suv_mj.paper.six_dof`, between its markers).
     """
 
     markdown: str
@@ -110,6 +114,7 @@ class Report:
     readme_block: str
     headline: dict
     quick: bool
+    six_dof_block: str = ""
 
     def write(self, out: str | Path) -> Path:
         """Write the figures, then ``REPRODUCTION.md``, each atomically, into the folder ``out``; return the
@@ -223,10 +228,11 @@ def _lagrange_by_shape(model: Model, sys: linear.LinearSystem, md: linear.Modes)
 
     from ..util.mac import mac as mass_mac
 
-    if tuple(sys.dof_names) != linear.dof_names():  # pragma: no cover - structural
-        raise ModelError("the MJCF's joints are not in DOFS order: cannot compare mode shapes with eq. 26")
+    if tuple(sys.dof_names) != model.structure.coordinates:  # pragma: no cover - structural
+        raise ModelError("the MJCF's joints are not in the structure's order: cannot compare mode shapes with eq. 26")
     freq, Q = lagrange.natural_modes(lagrange.assemble(model))
-    q13 = Q[[lagrange.COORDINATES.index(d) for d in DOFS]]
+    columns = lagrange.coordinates(model)
+    q13 = Q[[columns.index(tuple(c.rsplit(".", 1))) for c in model.structure.coordinates]]
     shapes = np.linalg.solve(linear.paper_coordinates(model), q13)
     mac = mass_mac(md.shapes, shapes, weight=sys.M)
     rows, cols = linear_sum_assignment(-mac)
@@ -272,13 +278,15 @@ def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], Non
     seat_db = linear.seat_level(model, sys_)[0]
     lag_db = lagrange.seat_level(model)[0]
     ps = ParametricSystem.build(model, sys_)
+    space = vehicle.design_space(ps, study="the reproduction report")
     kw = dict(progress=False, ps=ps)
     say("studies: added mass, parametric, DOE (L27 + 3^8)")
     am = added_mass.run(model, **kw)
-    par = parametric.run(model, **kw)
-    d = doe.run(model, **kw)
+    par = parametric.run(model, space=space, **kw)
+    d = doe.run(model, space=space, **kw)
     say("optimisation in Table 4's box" + ("" if quick else ", confirmed in MuJoCo's time domain"))
-    opt = optimize.run(model, confirm=not quick, **kw)
+    opt = optimize.run(model, confirm=not quick, space=space, reference=vehicle.paper_optimum(model),
+                       columns=vehicle.table5_columns(model), **kw)
     pth = paths.run(model, optimum=opt, **kw)
     ods = operating_deflection(model, context=ctx)
     extra = {}
@@ -287,7 +295,7 @@ def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], Non
         from ..studies import sensitivity
 
         say("Sobol indices (SALib) and the idle run in MuJoCo's time domain")
-        extra["sensitivity"] = sensitivity.run(model, doe_result=d, **kw)
+        extra["sensitivity"] = sensitivity.run(model, doe_result=d, space=space, **kw)
         extra["idle_run"] = simulate.idle(model, context=ctx)
         f = np.linspace(*optimize.FRF_HZ[:2], optimize.FRF_HZ[2])
         extra["frf_hz"] = f
@@ -317,8 +325,8 @@ def _headline(r: _Results) -> Section:
     rows = [
         ["present design, MuJoCo (frequency domain)", _num(r.seat_db), ""],
         ["present design, Lagrange (eq. 30)", _num(r.lagrange_seat_db), _signed(r.lagrange_seat_db - r.seat_db)],
-        ["the paper's optimum (Table 4 ratios, erratum 3), in this model", _num(o.paper_db),
-         _signed(o.paper_db - o.baseline_db)],
+        ["the paper's optimum (Table 4 ratios, erratum 3), in this model", _num(o.reference_db),
+         _signed(o.reference_db - o.baseline_db)],
         ["our optimum in Table 4's box", _num(o.optimum_db), _signed(o.delta_db)],
     ]
     text = "## Headline\n\n" + _table(["design", "seat level (dB)", "change (dB)"], rows)
@@ -336,7 +344,7 @@ def _table3(r: _Results) -> Section:
     freq = dict(zip(r.ids, r.md.frequency_hz))
     lag = dict(zip(r.ids, r.lagrange_hz))
     rows = []
-    extra = [i for i in modeid.MODE_IDS if i not in paper.TABLE3]
+    extra = [i for i in modeid.names(r.model) if i not in paper.TABLE3 and i in freq]
     for mid in list(paper.TABLE3) + extra:
         f, fl = freq[mid], lag[mid]
         sim, exp = paper.TABLE3.get(mid, (None, None))
@@ -385,8 +393,8 @@ def _table4(r: _Results) -> Section:
     best_r, best_db = r.doe.best_factorial
     levels = [
         ["present (Table 2 values)", _num(o.baseline_db), ""],
-        ["the paper's optimum, Table 4's ratios applied to Table 2 (erratum 3)", _num(o.paper_db),
-         _signed(o.paper_db - o.baseline_db)],
+        ["the paper's optimum, Table 4's ratios applied to Table 2 (erratum 3)", _num(o.reference_db),
+         _signed(o.reference_db - o.baseline_db)],
         ["our optimum (differential evolution, fixed seed, polished by L-BFGS-B)", _num(o.optimum_db),
          _signed(o.delta_db)],
         [f"best of the {len(r.doe.factorial_db)} runs of the 3^{len(o.keys)} factorial (Table 4's three levels)",
@@ -409,7 +417,7 @@ The level change each achieves in this model (frequency domain, the fast linear 
 {_table(["design", "seat level (dB)", "change (dB)"], levels)}
 
 The paper states how much its optimum lowers the seat level (not in our digest of it: a blind prediction); in
-this model the paper's optimum changes the level by {_signed(o.paper_db - o.baseline_db)} dB and ours by
+this model the paper's optimum changes the level by {_signed(o.reference_db - o.baseline_db)} dB and ours by
 {_signed(o.delta_db)} dB."""
     return Section("table4", text)
 
@@ -636,8 +644,8 @@ def _time_domain(r: _Results) -> Section:
     run, o = r.idle_run, r.optimum
     rows = [
         ["present", _num(run.level_db, 3), _num(r.seat_db, 3), _signed(run.level_db - r.seat_db, 3)],
-        ["the paper's optimum", _num(o.time_domain_db["paper"], 3), _num(o.paper_db, 3),
-         _signed(o.time_domain_db["paper"] - o.paper_db, 3)],
+        ["the paper's optimum", _num(o.time_domain_db["paper"], 3), _num(o.reference_db, 3),
+         _signed(o.time_domain_db["paper"] - o.reference_db, 3)],
         ["our optimum", _num(o.time_domain_db["optimum"], 3), _num(o.optimum_db, 3),
          _signed(o.time_domain_db["optimum"] - o.optimum_db, 3)],
     ]
@@ -685,9 +693,11 @@ def _cites(text: str, n: int) -> bool:
 
 def _errata(r: _Results) -> Section:
     from ..studies import arrays
-    from ..studies.design import MASS_BOUNDS, PARAMETRIC_RANGE, STIFFNESS_BOUNDS
+    from ..studies.design import PARAMETRIC_RANGE
 
     m, ev = r.model, r.errata_evidence
+    declared = {d.key: (d.lower, d.upper) for d in m.design}  # Table 4's bounds, as the model file declares them
+    mass_bounds, stiffness_bounds = declared["radiator.mass"], declared["radiator.bushing.stiffness"]
     freq = dict(zip(r.ids, r.md.frequency_hz))
     ex = m.excitation
     rad = m.bodies["radiator"].mass
@@ -704,8 +714,8 @@ def _errata(r: _Results) -> Section:
            f"bounces at √(Σk/m)/2π = {_num(ev['intercooler_hz']['table2'])} Hz (Table 3: "
            f"{_p(paper.TABLE3['intercooler.bounce'][0])}), on Table 4's present values at "
            f"{_num(ev['intercooler_hz']['table4'])} Hz",
-        4: f"masses {_g(100 * MASS_BOUNDS[0])}–{_g(100 * MASS_BOUNDS[1])} %, stiffnesses "
-           f"{_g(100 * STIFFNESS_BOUNDS[0])}–{_g(100 * STIFFNESS_BOUNDS[1])} % of present (`studies.design`); the "
+        4: f"masses {_g(100 * mass_bounds[0])}–{_g(100 * mass_bounds[1])} %, stiffnesses "
+           f"{_g(100 * stiffness_bounds[0])}–{_g(100 * stiffness_bounds[1])} % of present (`studies.design`); the "
            f"one-at-a-time sweep spans {_g(PARAMETRIC_RANGE[0])}–{_g(PARAMETRIC_RANGE[1])} (Fig. 19)",
         5: f"present radiator mass {_g(rad)} kg from the model file (`{m.provenance['radiator.mass']}`); Table 4's "
            f"bounds {_g(t4[1])}–{_g(t4[2])} kg are {_num(100 * t4[1] / rad, 0)}–{_num(100 * t4[2] / rad, 0)} % of it",
@@ -838,8 +848,8 @@ def _readme(r: _Results) -> str:
 - Seat level at {_g(r.model.excitation.frequency)} Hz, present design: **{_num(r.seat_db)} dB** re {_g(r.model.seat.level_reference * 1e6)} µm/s²
   (the paper's own Lagrange formulation, eq. 30: {_num(r.lagrange_seat_db)} dB).
 - Our optimum in Table 4's box: **{_num(o.optimum_db)} dB ({_signed(o.delta_db)} dB)**.
-- The paper's optimum (Table 4's ratios applied to Table 2, erratum 3) in this model: {_num(o.paper_db)} dB
-  ({_signed(o.paper_db - o.baseline_db)} dB).
+- The paper's optimum (Table 4's ratios applied to Table 2, erratum 3) in this model: {_num(o.reference_db)} dB
+  ({_signed(o.reference_db - o.baseline_db)} dB).
 - Not fitted by the calibration (out of reach with plausible geometry): {excluded}."""
 
 
@@ -980,14 +990,16 @@ def build(model: Model, *, quick: bool = False, calibration=None,
         sections += [_time_domain(r),
                      _figure("frf_check", "FRF cross-check", "frf_mujoco_lagrange.png",
                              "Seat FRF: the linearised MJCF against the paper's constrained FRF (eq. 30).")]
-    sections += [_errata(r), _assumptions(r)]
+    side = six_dof.side_by_side(model)  # what the paper's 3-DOF powertrain hides
+    sections += [Section("six_dof", six_dof.markdown(side)), _errata(r), _assumptions(r)]
     rendering = ("*Quick rendering (`--quick`): the figures, the Sobol indices and the time-domain runs are left "
                  f"out; `{REGENERATE}` writes them all.*\n" if quick else
                  "*Full rendering: all sections and figures.*\n")
     parts = [sections[0].render(), rendering] + [s.render() for s in sections[1:]]
     markdown = "\n".join(parts)
     figures = {} if quick else _figures(r)
-    return Report(markdown, MappingProxyType(figures), tuple(sections), _readme(r), _headline_json(r), quick)
+    return Report(markdown, MappingProxyType(figures), tuple(sections), _readme(r), _headline_json(r), quick,
+                  six_dof.readme_block(side))
 
 
 def _headline_json(r: _Results) -> dict:
@@ -1001,8 +1013,8 @@ def _headline_json(r: _Results) -> dict:
         "lagrange_seat_level_db": r.lagrange_seat_db,
         "optimum_db": o.optimum_db,
         "optimum_delta_db": o.delta_db,
-        "paper_optimum_db": o.paper_db,
-        "paper_optimum_delta_db": o.paper_db - o.baseline_db,
+        "paper_optimum_db": o.reference_db,
+        "paper_optimum_delta_db": o.reference_db - o.baseline_db,
         "table3": {mid: {"paper_simulation_hz": sim, "paper_experiment_hz": exp, "frequency_hz": float(freq[mid]),
                          "lagrange_frequency_hz": float(lag[mid])} for mid, (sim, exp) in paper.TABLE3.items()},
     }

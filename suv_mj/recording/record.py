@@ -21,8 +21,9 @@ import numpy as np
 
 from ..dynamics import linear, spectrum
 from ..analyses import ods
+from ..analyses.cabin import floor_bodies
 from ..analyses.context import AnalysisContext, context_of
-from ..model import BODY_NAMES, Model
+from ..model import CONNECTOR_KINDS, Model
 from ..dynamics.simulate import HarmonicRun
 from ..util.numbers import fixed, shortest, signed, significant
 from ..util.errors import SuvMjError
@@ -38,8 +39,9 @@ MODE_TIMELINE = "mode_phase"
 PHASE_FRAMES = 24
 #: Peak displacement (m) of the most-moving measurement point in the mode-shape and ODS animations.
 DISPLAY_AMPLITUDE = 0.15
-#: Path name of each connector kind that ends on the floor (hoses join powertrain to radiator/intercooler).
-FORCE_PATHS = {"mount": "mounts", "bushing": "bushings", "suspension": "suspension"}
+#: Path name of each connector kind: the forces into the floor are summed by kind (a kind with no connector into the
+#: floor, the paper's hoses, has no path).
+FORCE_PATHS = {"mount": "mounts", "bushing": "bushings", "hose": "hoses", "suspension": "suspension"}
 #: The file name of the recording in a run folder.
 RECORDING_NAME = "recording.rrd"
 #: Playback speed stored in the blueprint (fraction of real time).
@@ -53,15 +55,32 @@ PHASE_FPS = PHASE_FRAMES / (MODE_CYCLE_S * PLAYBACK_SPEED)
 SPECTRUM_RANGE_DB = 100.0
 SPECTRUM_MAX_HZ = 100.0  # the band a reviewer needs: rigid modes to a few idle harmonics
 
-_KIND_LABEL = {"mount": "powertrain mounts", "bushing": "radiator/intercooler bushings", "hose": "hoses",
-               "suspension": "suspension"}
-#: Where each body's name is written, in half box sizes from its centre: the front end is crowded, so the labels
-#: go to faces that the front-three-quarter camera sees apart (above the powertrain, in front of the coolers,
-#: on the floors' left sides).
-_LABEL_AT = {"powertrain": np.array([0.0, 0.0, 1.15]), "radiator": np.array([1.0, 0.0, 1.2]),
-             "intercooler": np.array([1.0, 0.0, -1.4]), "front_floor": np.array([0.0, 1.0, -1.0]),
-             "middle_floor": np.array([0.0, 1.0, 1.0]), "rear_floor": np.array([0.0, 1.0, 1.0])}
-_SOLID = {"powertrain", "radiator", "intercooler"}  # floors drawn see-through so connectors and seat stay visible
+
+
+def _path_label(model: Model, kind: str) -> str:
+    """A force path's legend: the kind, after the bodies off the floor its connectors join to it ("powertrain
+    mounts", "radiator/intercooler bushings" on the paper's vehicle; "suspension" from the ground)."""
+    floor = set(floor_bodies(model))
+    ends = [b for c in model.connectors if c.kind == kind for b in (c.body_a, c.body_b)
+            if ({c.body_a, c.body_b} & floor) and b not in floor and b in model.bodies]
+    plural = FORCE_PATHS[kind]
+    return f"{'/'.join(dict.fromkeys(ends))} {plural}" if ends else plural
+
+
+def _label_offsets(model: Model) -> dict[str, np.ndarray]:
+    """Where each body's name is written, in half box sizes from its centre: the front end is crowded, so the labels
+    go to faces the front-three-quarter camera sees apart — the first body off the floor above its box, the others
+    in front of theirs (alternately high and low), the floor's bodies on their left sides (the first low)."""
+    floor = floor_bodies(model)
+    out, off, on = {}, 0, 0
+    for name in model.bodies:
+        if name in floor:
+            out[name] = np.array([0.0, 1.0, -1.0 if on == 0 else 1.0])
+            on += 1
+        else:
+            out[name] = np.array([0.0, 0.0, 1.15]) if off == 0 else np.array([1.0, 0.0, 1.2 if off % 2 else -1.4])
+            off += 1
+    return out
 
 
 class RecordingError(SuvMjError, ValueError):
@@ -135,9 +154,9 @@ def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
     rest_seat = data.site_xpos[seat_id].copy()
     rot0 = data.xmat[end_body].reshape(*end_body.shape, 3, 3)
     local = np.einsum("mekj,mek->mej", rot0, anchors - data.xpos[end_body])  # anchors in their bodies' frames
-    ids = {b: mjm.body(b).id for b in BODY_NAMES}
+    ids = {b: mjm.body(b).id for b in model.bodies}
     n = len(qpos)
-    poses = {b: (np.empty((n, 3)), np.empty((n, 3))) for b in BODY_NAMES}
+    poses = {b: (np.empty((n, 3)), np.empty((n, 3))) for b in model.bodies}
     ends = np.empty((n, *anchors.shape))
     seat = np.empty((n, 3))
     rotvec = np.empty(3)
@@ -158,7 +177,7 @@ def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
 
 
 def body_poses(model: Model, qpos: np.ndarray, magnification: float):
-    """Magnified global poses of the six bodies for each row of ``qpos``.
+    """Magnified global poses of every body for each row of ``qpos``.
 
     Returns ``{body: (translation (n,3) m, rotation-vector (n,3) rad)}``: displacement and rotation
     relative to rest multiplied by ``magnification``, so that µm motions are visible.
@@ -171,14 +190,15 @@ def floor_forces(model: Model, sys: linear.LinearSystem, qpos: np.ndarray, qvel:
 
     A connector's tension is k·ΔL + c·dΔL/dt (MuJoCo's tendon force with the opposite sign), with ΔL = J q
     from the linear connector rows. It pulls its ``body_a`` end along the unit vector a→b and its ``body_b``
-    end back; the floor is ``body_a`` of mounts and bushings and ``body_b`` of the suspension springs.
-    Returns ``{"mounts", "bushings", "suspension"}`` → (n,).
+    end back; the floor (:func:`suv_mj.analyses.cabin.floor_bodies`) is its ``body_a`` or its ``body_b``.
+    Returns {path of a kind with a connector into the floor (:data:`FORCE_PATHS`, the paper's ``mounts``,
+    ``bushings``, ``suspension``)} → (n,).
     """
-    out = {p: np.zeros(len(qpos)) for p in FORCE_PATHS.values()}
-    for c in model.connectors:
-        if c.kind not in FORCE_PATHS:
-            continue
-        sign = 1.0 if c.body_a in ods.FLOOR_SEGMENTS else -1.0 if c.body_b in ods.FLOOR_SEGMENTS else 0.0
+    floor = set(floor_bodies(model))
+    into = [c for c in model.connectors if (c.body_a in floor) != (c.body_b in floor)]
+    out = {FORCE_PATHS[k]: np.zeros(len(qpos)) for k in CONNECTOR_KINDS if any(c.kind == k for c in into)}
+    for c in into:
+        sign = 1.0 if c.body_a in floor else -1.0
         for i in range(c.count):
             row = sys.connector_rows[f"{c.key}.{i}"]
             tension = c.stiffness * (qpos @ row) + c.damping * (qvel @ row)
@@ -222,14 +242,16 @@ def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels
     import rerun as rr
 
     rec.log(root, rr.ViewCoordinates.RIGHT_HAND_Z_UP, *extra, static=True)
-    for name in BODY_NAMES:
+    floor = floor_bodies(model)  # drawn see-through, so that the connectors and the seat stay visible
+    label_at = _label_offsets(model)
+    for name in model.bodies:
         body = model.bodies[name]
-        fill = "Solid" if name in _SOLID else "TransparentFillMajorWireframe"
+        fill = "TransparentFillMajorWireframe" if name in floor else "Solid"
         colour = _rgb(mjm.geom_rgba[mjm.geom(f"{name}.box").id])
         rec.log(f"{root}/{name}", rr.Boxes3D(centers=[body.com], half_sizes=[body.size / 2], colors=[colour],
                                              fill_mode=fill), static=True)
         if labels:  # a child entity, so the label rides on the body's transform, off the crowded box centres
-            rec.log(f"{root}/{name}/label", rr.Points3D([body.com + _LABEL_AT[name] * body.size / 2], radii=[0.01],
+            rec.log(f"{root}/{name}/label", rr.Points3D([body.com + label_at[name] * body.size / 2], radii=[0.01],
                                                         colors=[colour], labels=[name], show_labels=True),
                     static=True)
         t, q = rigid_transforms(body.com, *scene.poses[name])
@@ -246,42 +268,50 @@ def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels
     rec.send_columns(f"{root}/seat", indexes=index, columns=rr.Points3D.columns(positions=scene.seat))
 
 
-def _mode_table(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) -> str:
-    """The mode table as monospaced text: it fits a small view, where markdown headings and tables do not."""
-    from ..paper.tables import TABLE3
-
+def _mode_table(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids, reference=None) -> str:
+    """The mode table as monospaced text: it fits a small view, where markdown headings and tables do not.
+    ``reference``: a :class:`~suv_mj.analyses.reference.ReferenceColumn` beside the frequencies (the paper's Table 3,
+    simulated, on its vehicle)."""
     f = model.excitation.frequency
     contrib = linear.modal_contributions(sys, md, f)
     total = abs(contrib.sum())  # as energy.py: |mode's term| / |seat response|
-    lines = [f"{'mode':18s} {'Hz':>6s} {'zeta':>6s} {'paper':>6s} {'|share|':>7s} {'phase':>6s}"]
+    width = max([18, *(len(i) for i in ids)])
+    title = reference.title.split()[0] if reference is not None else None
+    lines = [f"{'mode':{width}s} {'Hz':>6s} {'zeta':>6s} " + (f"{title:>6s} " if title else "")
+             + f"{'|share|':>7s} {'phase':>6s}"]
     for k in np.argsort(md.frequency_hz):
-        paper = TABLE3.get(ids[k], (None, None))[0]
-        lines.append(f"{ids[k]:18s} {fixed(md.frequency_hz[k]):>6s} {fixed(md.damping_ratio[k], 3):>6s} "
-                     f"{'' if paper is None else f'{fixed(paper, 1)}':>6s} {fixed(100 * abs(contrib[k]) / total, 1):>6s}% "
+        ref = reference.get(ids[k]) if reference is not None else None
+        lines.append(f"{ids[k]:{width}s} {fixed(md.frequency_hz[k]):>6s} {fixed(md.damping_ratio[k], 3):>6s} "
+                     + (f"{'' if ref is None else f'{fixed(ref, 1)}':>6s} " if title else "")
+                     + f"{fixed(100 * abs(contrib[k]) / total, 1):>6s}% "
                      f"{signed(np.degrees(np.angle(contrib[k] / contrib.sum())), 0):>5s}°")
     lines += ["", "share: complex contribution to the seat response at",
               f"{shortest(f)} Hz, relative to the total; the terms partly cancel,",
               "so the |share| column adds up to more than 100 %.",
-              "Hz: undamped (eq. 26); paper: Table 3, simulated."]
+              "Hz: undamped (eq. 26)" + (f"; {title}: {reference.source}." if title else ".")]
     return "\n".join(lines)
 
 
-def _mode_rows_json(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) -> list[dict]:
+def _mode_rows_json(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids, reference=None) -> list[dict]:
     """The mode table's rows as values (stored beside the text, so that a reader need not parse it)."""
-    from ..paper.tables import TABLE3
-
     contrib = linear.modal_contributions(sys, md, model.excitation.frequency)
     rel = contrib / contrib.sum()
     return [{"id": ids[k], "frequency_hz": float(md.frequency_hz[k]), "damping_ratio": float(md.damping_ratio[k]),
-             "paper_hz": TABLE3.get(ids[k], (None, None))[0], "share_percent": float(100 * abs(rel[k])),
-             "share_phase_deg": float(np.degrees(np.angle(rel[k])))} for k in np.argsort(md.frequency_hz)]
+             **({f"{reference.title.split()[0]}_hz": reference.get(ids[k])} if reference is not None else {}),
+             "share_percent": float(100 * abs(rel[k])), "share_phase_deg": float(np.degrees(np.angle(rel[k])))}
+            for k in np.argsort(md.frequency_hz)]
 
 
 def _camera(model: Model):
-    """A front-three-quarter eye (front left, above) aimed at the front end: powertrain, radiator, intercooler."""
+    """A front-three-quarter eye (front left, above) aimed at the bodies off the floor and the floor bodies they
+    hang on (the paper's front end: powertrain, radiator, intercooler, front floor)."""
     import rerun.blueprint as rrb
 
-    front = [model.bodies[b] for b in ("powertrain", "radiator", "intercooler", "front_floor")]
+    floor = set(floor_bodies(model))
+    off = [b for b in model.bodies if b not in floor]
+    held = [b for c in model.connectors for b in (c.body_a, c.body_b)
+            if b in floor and ({c.body_a, c.body_b} - floor - {"ground"})]
+    front = [model.bodies[b] for b in dict.fromkeys(off + held)] or list(model.bodies.values())
     lo = np.min([b.com - b.size / 2 for b in front], axis=0)
     hi = np.max([b.com + b.size / 2 for b in front], axis=0)
     target = (lo + hi) / 2
@@ -419,11 +449,13 @@ class _NoPandas:
 def save_idle_recording(result, folder: str | Path) -> Path:
     """``recording.rrd`` of an idle result (:class:`~suv_mj.analyses.idle_run.IdleResult`) in ``folder``: the
     recorder ``IdleResult.save`` takes, so that ``suv-mj idle``'s run folder holds the recording."""
-    return record_run(result.model, result.run, Path(folder) / RECORDING_NAME, context=result.context)
+    refs = getattr(result, "references", ())
+    return record_run(result.model, result.run, Path(folder) / RECORDING_NAME, context=result.context,
+                      reference=refs[0] if refs else None)
 
 
 def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnification: float = 2000.0,
-               frame_stride: int = 4, context: AnalysisContext | None = None) -> Path:
+               frame_stride: int = 4, context: AnalysisContext | None = None, reference=None) -> Path:
     """Write ``run`` as a Rerun recording at ``path`` (atomically), with its blueprint.
 
     Parameters
@@ -441,6 +473,9 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
     context : AnalysisContext, optional
         :class:`suv_mj.analyses.context.AnalysisContext` of ``model``: its compiled model, linear system (the path
         forces, modes and ODS), modes and ids; built here when not given.
+    reference : ReferenceColumn, optional
+        Frequencies by mode id beside the mode table (the idle result's first reference: on the paper's vehicle,
+        Table 3's simulation column).
     """
     import rerun as rr
 
@@ -452,8 +487,10 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
 
     # Modes and ODS first: their names and scale factors go into the blueprint and the info text.
     md, ids = ctx.modes, ctx.mode_ids
-    jac = np.stack([ods.point_jacobian(model, sys_, b, p) for b in BODY_NAMES
-                    for p in model.bodies[b].measurement_points])  # (points, 3, 13)
+    from ..dynamics.kinematics import point_jacobian
+
+    jac = np.stack([point_jacobian(model, b, p) for b in model.bodies
+                    for p in model.bodies[b].measurement_points])  # (points, 3, coordinates)
     theta = 2 * np.pi * np.arange(PHASE_FRAMES) / PHASE_FRAMES
     deflection = ods.operating_deflection(model, frequency_hz=f, context=ctx)
     peak_ods = max(b.peak_amplitude_m for b in deflection.bodies.values())
@@ -464,7 +501,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
     with recording_file(path, "suv_mj") as (rec, tmp):
         qvel = run.qvel if run.qvel is not None else np.gradient(run.qpos, run.dt, axis=0)
         forces = floor_forces(model, sys_, run.qpos, qvel)
-        peak = float(max(np.max(np.abs(v)) for v in forces.values()))
+        peak = float(max((np.max(np.abs(v)) for v in forces.values()), default=0.0)) or 1.0
         rec.save(tmp, default_blueprint=blueprint(mode_views, magnification, ods_mag, f, model=model,
                                                   force_range=(-1.1 * peak, 2.0 * peak)))
         rec.send_property("suv_mj", rr.AnyValues(magnification=magnification, ods_magnification=ods_mag,
@@ -499,9 +536,11 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
         kinds = {v: k for k, v in FORCE_PATHS.items()}
         first = {p: next(f"{c.key}.0" for c in model.connectors if c.kind == kinds[p]) for p in forces}
         colours = [_rgb(mjm.tendon_rgba[mjm.tendon(first[p]).id]) for p in forces]
-        rec.log("forces", rr.SeriesLines(names=[_KIND_LABEL[kinds[p]] for p in forces], colors=colours), static=True)
-        rec.send_columns("forces", indexes=times, columns=rr.Scalars.columns(
-            scalars=np.column_stack(list(forces.values())).ravel()).partition([len(forces)] * len(t)))
+        if forces:  # a floor that no connector reaches (hung from the ground by a joint alone) has no path
+            rec.log("forces", rr.SeriesLines(names=[_path_label(model, kinds[p]) for p in forces], colors=colours),
+                    static=True)
+            rec.send_columns("forces", indexes=times, columns=rr.Scalars.columns(
+                scalars=np.column_stack(list(forces.values())).ravel()).partition([len(forces)] * len(t)))
 
         last = run.seat_accel[-window:, 2] if len(t) >= window else run.seat_accel[:, 2]
         spec = spectrum.amplitude_spectrum(last, run.dt)
@@ -514,8 +553,8 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
                    extra=[rr.AnyValues(magnification=magnification, frame_stride=frame_stride)])
 
         phase = [rr.TimeColumn(MODE_TIMELINE, sequence=np.arange(PHASE_FRAMES))]
-        rows = _mode_rows_json(model, sys_, md, ids)
-        rec.log("modes", rr.TextDocument(_mode_table(model, sys_, md, ids), media_type="text/plain"),
+        rows = _mode_rows_json(model, sys_, md, ids, reference)
+        rec.log("modes", rr.TextDocument(_mode_table(model, sys_, md, ids, reference), media_type="text/plain"),
                 rr.AnyValues(**{k: [r[k] if r[k] is not None else float("nan") for r in rows] for k in rows[0]}),
                 static=True)
         tiny = 1e-6  # m: shapes are posed at µm scale (linear regime) and magnified to the display amplitude

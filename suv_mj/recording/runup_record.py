@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import BODY_NAMES, Model
+from ..model import Model
 from ..analyses.runup import RunUp
 from ..util.numbers import fixed, shortest, significant
 
@@ -86,7 +86,7 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
         frames = slice(None, None, frame_stride)
         scene = scene_kinematics(model, run.trace_qpos[frames], magnification)
         sub = _times(rr, run.trace_time[frames], run.trace_rpm[frames])
-        for name in BODY_NAMES:
+        for name in model.bodies:
             body = model.bodies[name]
             rec.log(f"vehicle/{name}", rr.Boxes3D(centers=[body.com], half_sizes=[body.size / 2], labels=[name],
                                                   fill_mode="MajorWireframe"), static=True)

@@ -27,7 +27,8 @@ def evaluator(
     ps: ParametricSystem | None = None,
     **kw,
 ) -> Evaluator:
-    """The chunked, stored evaluator of ``model``'s fast path over Table 4's eight variables."""
+    """The chunked, stored evaluator of ``model``'s fast path (``keys=``: the varied keys, default the model file's
+    design variables)."""
     ps = ParametricSystem.build(model) if ps is None else ps
     return Evaluator(ps, store=store, workers=workers, scheduler=scheduler, progress=progress, study=study, **kw)
 

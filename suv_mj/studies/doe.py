@@ -1,7 +1,7 @@
 """Three-level design of experiments with ANOVA (the paper's sec. 5 and Fig. 20).
 
-The eight variables at Table 4's lower / present / upper values (80/100/120 % for masses, 50/100/200 % for
-stiffnesses) on the standard L27 orthogonal array (the paper's "L117(3^8)" is not a standard array, erratum 6)
+The design variables at their lower / present / upper values (the paper's: Table 4's 80/100/120 % for masses,
+50/100/200 % for stiffnesses) on the standard L27 orthogonal array (the paper's "L117(3^8)" is not a standard array, erratum 6)
 and, since an evaluation costs microseconds, on the full 3^8 = 6561-run factorial as the reference. The
 ANOVA share of each variable is its main-effect sum of squares over the total (:mod:`.anova`).
 
@@ -35,7 +35,7 @@ class DoeResult:
 
     Attributes
     ----------
-    keys : the eight variables; ``lower``, ``upper`` (p,) Table 4 bounds as ratios to present
+    keys : the design variables; ``lower``, ``upper`` (p,) their bounds as ratios to present
     l27_codes : (27, p) level codes 0/1/2 (lower/present/upper); ``l27_db`` (27,) levels
     factorial_codes : (6561, p); ``factorial_db`` (6561,)
     l27_anova, factorial_anova : :class:`~suv_mj.studies.anova.Anova`
@@ -56,6 +56,7 @@ class DoeResult:
     factorial_anova: Anova
     evaluations: dict
     objective: str = SEAT
+    box: str = "the design box"
 
     def ratios(self, codes) -> np.ndarray:
         table = np.stack([self.lower, np.ones_like(self.lower), self.upper])
@@ -134,7 +135,7 @@ class DoeResult:
         a, f = self.l27_anova, self.factorial_anova
         lines = [
             f"DOE of the {level_name(self.objective)} at {self.frequency_hz:g} Hz: L27 orthogonal array and full "
-            f"3^{len(self.keys)} factorial ({len(self.factorial_db)} runs), levels lower/present/upper of Table 4 "
+            f"3^{len(self.keys)} factorial ({len(self.factorial_db)} runs), levels lower/present/upper of {self.box} "
             "(Fig. 20)",
             f"  present {fixed(self.baseline_db)} dB; L27 runs {fixed(self.l27_db.min())}..{fixed(self.l27_db.max())} dB; "
             f"factorial {fixed(self.factorial_db.min())}..{fixed(self.factorial_db.max())} dB",
@@ -189,7 +190,7 @@ def run(
     space: DesignSpace | None = None,
     objective: str = SEAT,
 ) -> DoeResult:
-    """Evaluate the L27 array and the full factorial over Table 4's three levels; ANOVA of both.
+    """Evaluate the L27 array and the full factorial over the box's three levels; ANOVA of both.
 
     ``objective``: "seat", or the label of the point ``ps`` is retargeted to (its name in tables and keys).
 
@@ -199,7 +200,7 @@ def run(
         More variables than L27 takes, or a factorial beyond :data:`~suv_mj.studies.sizes.MAX_DESIGNS`.
     """
     ps = ParametricSystem.build(model) if ps is None else ps
-    space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
+    space = DesignSpace.declared(ps, study="study doe") if space is None else space  # or --vars
     p = len(space.keys)
     sizes.check_study("doe", p)
     with evaluator(
@@ -223,6 +224,7 @@ def run(
         main_effects(full, y_full, space.keys),
         stats,
         objective,
+        space.label,
     )
 
 
@@ -232,7 +234,7 @@ def factorial_anova(model: Model, *, space: DesignSpace | None = None, **shape) 
     ``shape``: the studies' common call shape (``store``, ``workers``, ``scheduler``, ``progress``, ``ps``).
     """
     ps = shape.pop("ps", None) or ParametricSystem.build(model)
-    space = DesignSpace.table4(ps) if space is None else space
+    space = DesignSpace.declared(ps, study="the design guide") if space is None else space
     with evaluator(model, study="doe", ps=ps, keys=space.keys, **{"store": None, "workers": 1, "scheduler": None,
                                                                     "progress": True, **shape}) as ev:
         _, _, _, full, y = factorial_levels(ev, space, l27=False, desc=f"design guide: 3^{len(space.keys)} factorial")

@@ -27,12 +27,7 @@ __all__ = [
 
 
 def _short(key: str) -> str:
-    return (
-        key.replace(".stiffness", " k")
-        .replace(".mass", " mass")
-        .replace("intercooler", "IC")
-        .replace("radiator", "rad")
-    )
+    return key.replace(".stiffness", " k").replace(".damping", " c").replace(".mass", " mass")
 
 
 def _level_label(result) -> str:
@@ -40,7 +35,7 @@ def _level_label(result) -> str:
 
 
 def added_mass_figure(result, ax=None):
-    """Level against the added block mass, radiator and intercooler (Fig. 18)."""
+    """Level against the added block mass on each body of the model's blocks (Fig. 18)."""
     fig, ax = subplots(ax, figsize=(6.5, 4), constrained_layout=True)
     for body, kg in result.added_kg.items():
         ax.plot(np.r_[0.0, kg], np.r_[result.baseline_db, result.levels_db[body]], "o-", label=body)
@@ -77,7 +72,7 @@ def parametric_figure(result, ax=None):
             a.axis("off")
             continue
         a.plot(result.span_ratios, result.span_db[j], lw=1.6, label="0.5–1.5")
-        a.plot(result.bound_ratios[j], result.bound_db[j], "--", lw=1.2, label="Table 4 bounds")
+        a.plot(result.bound_ratios[j], result.bound_db[j], "--", lw=1.2, label="design bounds")
         a.axvspan(result.bound_ratios[j, 0], result.bound_ratios[j, -1], color="0.9", zorder=0)
         a.axhline(result.baseline_db, color="0.5", lw=0.8)
         a.set_title(result.keys[j], fontsize=9)
@@ -143,15 +138,18 @@ def sensitivity_figure(result, ax=None):
 
 
 def optimize_figure(result, ax=None):
-    """FRF of the present design, our optimum and the paper's optimum at the objective (Fig. 21).
+    """FRF of the present design, our optimum and the reference design (the paper's optimum) at the objective
+    (Fig. 21).
 
     Given ``ax``, the magnitudes (m/s² per N·m, log axis) are drawn into it.
     """
     curves = {
         "present": result.frf["present"],
         f"optimum ({signed(result.delta_db)} dB)": result.frf["optimum"],
-        f"paper's optimum ({signed(result.paper_db - result.baseline_db)} dB)": result.frf["paper"],
     }
+    if result.reference is not None:
+        name = result.reference.short.removeprefix("the ")
+        curves[f"{name} ({signed(result.reference_db - result.baseline_db)} dB)"] = result.frf[result.reference.name]
     if ax is not None:
         fig, ax = subplots(ax)
         for name, h in curves.items():
@@ -178,7 +176,10 @@ def robust_figure(result, ax=None):
     fig, ax = subplots(ax, figsize=(8, 4.5), constrained_layout=True)
     ax.axvspan(*result.band_rpm, color="0.9", label=f"band {result.band_rpm[0]:g}-{result.band_rpm[1]:g} rpm")
     names = {"present": "present", "nominal": "nominal optimum (idle)",
-             "robust": f"robust optimum ({result.objective})", "paper": "paper's optimum (Table 4)"}
+             "robust": f"robust optimum ({result.objective})"}
+    ref = result.nominal.reference
+    if ref is not None:
+        names[ref.name] = ref.label.removeprefix("the ")
     for d, label in names.items():
         ax.plot(result.sweep_rpm, result.sweep_levels[d], lw=1.8 if d in ("present", "robust") else 1.2, label=label)
     ax.axvline(result.idle_rpm, color="0.3", ls="--", lw=1)
@@ -199,7 +200,7 @@ def paths_figure(result, ax=None):
         fig, (a1, a2) = subplots(None, ncols=2, figsize=(12, 4.4), constrained_layout=True)
     else:
         (fig, a1), a2 = subplots(ax), None
-    rank = {"present": 0, "optimum": 1, "paper": 2}  # the order of the tables: present, optimum, paper
+    rank = {"present": 0, "optimum": 1}  # the order of the tables: present, optimum, then the reference
     designs = sorted(result.designs, key=lambda d: rank.get(d.name, 3))
     groups = list(result.designs[0].groups())
     _bars(

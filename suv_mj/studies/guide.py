@@ -8,14 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model import DESIGN_VARIABLES
 from ..dynamics.spectrum import level_db
 from ..util.numbers import fixed, signed
 from ._common import SEAT, level_name
 
 __all__ = ["design_guide"]
 
-_PART_MODES = ("radiator.bounce", "radiator.roll", "intercooler.bounce")
 _LEVELS = ("lower", "present", "upper")
 
 
@@ -24,8 +22,17 @@ def _side(f: float, idle: float) -> str:
     return f"{fixed(abs(d), 1)} Hz {'above' if d > 0 else 'below'} idle"
 
 
+def _part_modes(keys, modes_hz) -> list[str]:
+    """The modes of the parts the design varies: each mode named ``<body>.…`` for a body whose mass or connectors
+    are variables (the first word of a key), body by body in the keys' order, each body's modes by frequency."""
+    out = []
+    for body in dict.fromkeys(k.split(".")[0] for k in keys if not k.startswith("joints.")):
+        out += sorted((m for m in modes_hz if m.startswith(f"{body}.")), key=modes_hz.get)
+    return out
+
+
 def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share: float = 5.0,
-                 objective: str = SEAT, no_anova: str = "") -> str:
+                 objective: str = SEAT, no_anova: str = "", box: str | None = None) -> str:
     """Plain-text guide from any of: the factorial's :class:`~.anova.Anova`, :class:`~.sensitivity.SobolIndices`,
     an :class:`~.optimize.OptimizeResult` and a :class:`~.paths.PathsResult`.
 
@@ -39,6 +46,8 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         What the levels measure: "seat", or a ``--point``'s label (named in every line).
     no_anova : str
         Why there is no ANOVA (a line in its place), when ``anova`` is None on purpose.
+    box : str, optional
+        What the design box is called (:attr:`~suv_mj.studies.design.DesignSpace.label`); default the optimum's.
     """
     lines = ["Design guide"]
     what = level_name(objective)
@@ -49,7 +58,7 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         sh = anova.shares
         big = [k for k in anova.ranking if sh[k] >= top_share]
         small = [k for k in anova.ranking if sh[k] < top_share]
-        box = "Table 4's box" if set(anova.ranking) == set(DESIGN_VARIABLES) else "the --vars box"
+        box = box or (optimum.box if optimum is not None else "the design box")
         lines.append(
             f"- What matters: {', '.join(f'{k} ({fixed(sh[k], 1)} %)' for k in big)}: together "
             f"{fixed(sum(sh[k] for k in big), 0)} % of the variance of the {what} over {box} "
@@ -77,9 +86,11 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
         idle = o.frequency_hz
         change = (f"lowers the {what} by {fixed(-o.delta_db)} dB" if o.delta_db <= 0
                   else f"raises the {what} by {fixed(o.delta_db)} dB")
+        ref = o.reference
         lines.append(
-            f"- The optimum {change} ({fixed(o.baseline_db)} -> {fixed(o.optimum_db)} dB); the paper's optimum "
-            f"(Table 4 ratios) changes it by {signed(o.paper_db - o.baseline_db)} dB in this model."
+            f"- The optimum {change} ({fixed(o.baseline_db)} -> {fixed(o.optimum_db)} dB)"
+            + (f"; {ref.label} changes it by {signed(o.reference_db - o.baseline_db)} dB in this model." if ref
+               else ".")
         )
         seat = o.seat() if hasattr(o, "seat") else None
         if seat is not None:
@@ -101,14 +112,16 @@ def design_guide(*, anova=None, sobol=None, optimum=None, paths=None, top_share:
             lines.append(
                 "  " + "; ".join(bound) + (f"; inside the box: {', '.join(inside)} (ratio)." if inside else ".")
             )
-        lines.append(
-            f"- Part modes against the idle frequency {idle:g} Hz (present -> optimum; the paper's optimum in this model):"
-        )
-        for mid in _PART_MODES:
-            p, q, r = (o.modes_hz[n].get(mid) for n in ("present", "optimum", "paper"))
+        parts = _part_modes(o.keys, o.modes_hz["present"])
+        if parts:
+            lines.append(f"- Part modes against the idle frequency {idle:g} Hz (present -> optimum"
+                         + (f"; {ref.short} in this model):" if ref else "):"))
+        for mid in parts:
+            p, q = (o.modes_hz[n].get(mid) for n in ("present", "optimum"))
             if p is not None:
                 lines.append(
-                    f"  {mid}: {fixed(p, 1)} Hz ({_side(p, idle)}) -> {fixed(q, 1)} Hz ({_side(q, idle)}); paper's {fixed(r, 1)} Hz"
+                    f"  {mid}: {fixed(p, 1)} Hz ({_side(p, idle)}) -> {fixed(q, 1)} Hz ({_side(q, idle)})"
+                    + (f"; {ref.name}'s {fixed(o.modes_hz[ref.name].get(mid), 1)} Hz" if ref else "")
                 )
     if paths is not None:
         first = paths.designs[0]

@@ -1,14 +1,16 @@
-"""Minimise the seat level over Table 4's box (the paper's sec. 5, Tables 4 and 5, Fig. 21).
+"""Minimise the seat level over the design box (the paper's sec. 5, Tables 4 and 5, Fig. 21), on any vehicle.
 
 The paper used a commercial progressive quadratic response-surface method; here a global search
 (scipy's differential evolution, fixed seed, each generation one batched evaluation through the store)
 is followed by a local polish (L-BFGS-B with a central-difference gradient evaluated as one batch). The
 variables are scaled to the unit cube between their bounds, so masses (80–120 %) and stiffnesses
 (50–200 %) weigh alike. The optimum is confirmed by a MuJoCo time-domain run of the compiled model with the
-optimum patched in, and set beside the paper's own optimum (Table 4's ratios applied to this model).
+optimum patched in, and set beside a reference design where one is given (the command line gives the paper's own
+optimum, Table 4's ratios applied to this model, for the paper's vehicle: :func:`suv_mj.paper.vehicle.paper_optimum`)
+and beside reference frequency columns (Table 5's for the paper's vehicle).
 
 With ``probe`` (``--point``) the objective is that point's level: every line then names the point, and the
-driver seat's level at the present design, the optimum and the paper's optimum is reported beside it
+driver seat's level at the present design, the optimum and the reference design is reported beside it
 (``seat``), since a design that quiets one point may make the seat louder.
 """
 
@@ -22,14 +24,14 @@ from typing import Callable
 import numpy as np
 
 from ..dynamics import linear, mjcf, simulate
-from ..paper import tables as paper
 from ..analyses import points
 from ..analyses.context import AnalysisContext
-from ..model import DESIGN_VARIABLES, Model
+from ..analyses.reference import ReferenceColumn
+from ..model import Model
 from ..dynamics.parametric import ParametricSystem
 from . import sizes
 from ._common import SEAT, evaluator, level_key, level_name, objective_label, save_result
-from .design import DesignSpace, named_modes, variant_model
+from .design import DesignSpace, ReferenceDesign, named_modes, variant_model
 from .runner import progress_bar
 from .store import Store
 from ..util.numbers import fixed, signed, significant
@@ -131,21 +133,25 @@ def minimize_box(
 
 @dataclass(frozen=True, eq=False)
 class OptimizeResult:
-    """The optimum beside the present design and the paper's optimum (in this model).
+    """The optimum beside the present design and a reference design (the paper's optimum, in this model).
 
     Attributes
     ----------
-    keys, present (p,) SI; lower, upper (p,) Table 4 bounds as ratios
-    baseline_db, optimum_db, paper_db : seat levels (dB) of present, our optimum, the paper's optimum
-    optimum_ratios, paper_ratios : (p,) ratios to present (Table 4 style)
-    time_domain_db : {"optimum": dB, "paper": dB} from MuJoCo runs with the designs patched in
-    modes_hz : {"present"|"optimum"|"paper": {mode id: Hz}} (Table 5 style)
-    frf_hz (n,), frf : {"present"|"optimum"|"paper": (n,) complex (m/s²)/(N·m)} (Fig. 21)
+    keys, present (p,) SI; lower, upper (p,) bounds as ratios
+    baseline_db, optimum_db, reference_db : seat levels (dB) of present, our optimum, the reference design (None
+    without one)
+    optimum_ratios, reference_ratios : (p,) ratios to present (Table 4 style)
+    time_domain_db : {"optimum": dB, <reference name>: dB} from MuJoCo runs with the designs patched in
+    modes_hz : {"present"|"optimum"|<reference name>: {mode id: Hz}} (Table 5 style)
+    frf_hz (n,), frf : {"present"|"optimum"|<reference name>: (n,) complex (m/s²)/(N·m)} (Fig. 21)
     search : :class:`BoxMinimum`
-    objective : "seat", or the label of the ``--point`` whose level ``baseline_db``, ``optimum_db``, ``paper_db``,
-    ``time_domain_db`` and ``frf`` are
-    seat_db : {"present"|"optimum"|"paper": dB} the driver seat's level at each design when the objective is a
-    point (None at the seat)
+    objective : "seat", or the label of the ``--point`` whose level ``baseline_db``, ``optimum_db``,
+    ``reference_db``, ``time_domain_db`` and ``frf`` are
+    seat_db : {"present"|"optimum"|<reference name>: dB} the driver seat's level at each design when the
+    objective is a point (None at the seat)
+    reference : the :class:`~suv_mj.studies.design.ReferenceDesign`, or None
+    columns : reference frequency columns beside the Table 5 style table (the paper's Table 3 and 5)
+    box : what the design box is called (:attr:`DesignSpace.label`)
     """
 
     frequency_hz: float
@@ -156,8 +162,8 @@ class OptimizeResult:
     baseline_db: float
     optimum_ratios: np.ndarray
     optimum_db: float
-    paper_ratios: np.ndarray
-    paper_db: float
+    reference_ratios: np.ndarray | None
+    reference_db: float | None
     time_domain_db: dict
     modes_hz: dict
     frf_hz: np.ndarray
@@ -166,19 +172,30 @@ class OptimizeResult:
     evaluations: dict
     objective: str = SEAT
     seat_db: dict | None = None
+    reference: ReferenceDesign | None = None
+    columns: tuple[ReferenceColumn, ...] = ()
+    box: str = "the design box"
 
     @property
     def delta_db(self) -> float:
         return self.optimum_db - self.baseline_db
 
+    @property
+    def designs(self) -> tuple[str, ...]:
+        """The designs reported: present, optimum and the reference's name where there is one."""
+        return ("present", "optimum") + ((self.reference.name,) if self.reference else ())
+
     def seat(self) -> dict | None:
-        """The driver seat at the present design, the optimum and the paper's optimum, when the objective is a
-        point: ``{baseline_db, optimum_db, delta_db, paper_db, paper_delta_db}`` (dB)."""
+        """The driver seat at the present design, the optimum and the reference, when the objective is a point:
+        ``{baseline_db, optimum_db, delta_db, <reference>_db, <reference>_delta_db}`` (dB)."""
         if self.seat_db is None:
             return None
         s = self.seat_db
-        return {"baseline_db": s["present"], "optimum_db": s["optimum"], "delta_db": s["optimum"] - s["present"],
-                "paper_db": s["paper"], "paper_delta_db": s["paper"] - s["present"]}
+        out = {"baseline_db": s["present"], "optimum_db": s["optimum"], "delta_db": s["optimum"] - s["present"]}
+        if self.reference:
+            n = self.reference.name
+            out.update({f"{n}_db": s[n], f"{n}_delta_db": s[n] - s["present"]})
+        return out
 
     @property
     def confirmed(self) -> bool:
@@ -186,11 +203,12 @@ class OptimizeResult:
         return abs(self.time_domain_db["optimum"] - self.optimum_db) <= TD_TOLERANCE_DB
 
     def values(self, which: str = "optimum") -> dict[str, float]:
-        r = self.optimum_ratios if which == "optimum" else self.paper_ratios
+        r = self.optimum_ratios if which == "optimum" else self.reference_ratios
         return {k: float(v) for k, v in zip(self.keys, r * self.present)}
 
     def rows(self) -> list[dict]:
-        """Table 4 style: per variable present / bounds / our optimum / the paper's optimum, SI and ratio."""
+        """Table 4 style: per variable present / bounds / our optimum / the reference design, SI and ratio."""
+        n = self.reference.name if self.reference else None
         return [
             {
                 "variable": k,
@@ -199,28 +217,29 @@ class OptimizeResult:
                 "upper_si": float(self.upper[j] * self.present[j]),
                 "optimum_si": float(self.optimum_ratios[j] * self.present[j]),
                 "optimum_ratio": float(self.optimum_ratios[j]),
-                "paper_optimum_si": float(self.paper_ratios[j] * self.present[j]),
-                "paper_optimum_ratio": float(self.paper_ratios[j]),
+                **({f"{n}_optimum_si": float(self.reference_ratios[j] * self.present[j]),
+                    f"{n}_optimum_ratio": float(self.reference_ratios[j])} if n else {}),
             }
             for j, k in enumerate(self.keys)
         ]
 
     def mode_rows(self) -> list[dict]:
-        """Table 5 style: natural frequencies (Hz) of present / optimum / paper's optimum, with the paper's columns."""
-        m = self.modes_hz
+        """Table 5 style: natural frequencies (Hz) of present / optimum / the reference design, with the reference
+        columns."""
+        m, n = self.modes_hz, self.reference.name if self.reference else None
         return [
             {
                 "id": i,
                 "present_hz": m["present"][i],
                 "optimum_hz": m["optimum"][i],
-                "paper_optimum_hz": m["paper"][i],
-                "paper_table5_present_hz": paper.TABLE3.get(i, (None,))[0],
-                "paper_table5_optimal_hz": paper.TABLE5_OPTIMAL.get(i),
+                **({f"{n}_optimum_hz": m[n][i]} if n else {}),
+                **{c.key: c.get(i) for c in self.columns},
             }
             for i in sorted(m["present"], key=m["present"].get)
         ]
 
     def to_dict(self) -> dict:
+        ref = self.reference
         return {
             "baseline_db": self.baseline_db,
             "optimum_db": self.optimum_db,
@@ -229,14 +248,14 @@ class OptimizeResult:
                 k: {"value": v, "ratio": float(r)} for (k, v), r in zip(self.values().items(), self.optimum_ratios)
             },
             **({"seat": self.seat()} if self.seat_db is not None else {}),
-            "paper_optimum": {
-                level_key(self.objective): self.paper_db,
-                "delta_db": self.paper_db - self.baseline_db,
+            **({f"{ref.name}_optimum": {
+                level_key(self.objective): self.reference_db,
+                "delta_db": self.reference_db - self.baseline_db,
                 "variables": {
                     k: {"value": v, "ratio": float(r)}
-                    for (k, v), r in zip(self.values("paper").items(), self.paper_ratios)
+                    for (k, v), r in zip(self.values(ref.name).items(), self.reference_ratios)
                 },
-            },
+            }} if ref else {}),
             # without the confirmation (confirm=False) there is no time-domain level: null, never NaN
             "time_domain_db": {k: (float(v) if np.isfinite(v) else None) for k, v in self.time_domain_db.items()},
             "confirmed_in_time_domain": self.confirmed,
@@ -254,50 +273,57 @@ class OptimizeResult:
 
     def table(self) -> str:
         unit = lambda k: "kg" if k.endswith(".mass") else "N/m"  # noqa: E731
-        box = "Table 4's box" if set(self.keys) == set(DESIGN_VARIABLES) else "the --vars box"
         what = level_name(self.objective)
+        ref = self.reference
+        n = ref.name if ref else None
         lines = [
-            f"Optimum of the {what} in {box} at {self.frequency_hz:g} Hz: {fixed(self.optimum_db)} dB, "
+            f"Optimum of the {what} in {self.box} at {self.frequency_hz:g} Hz: {fixed(self.optimum_db)} dB, "
             f"{signed(self.delta_db)} dB from the present {fixed(self.baseline_db)} dB "
             + (f"(time domain {fixed(self.time_domain_db['optimum'], 3)} dB: "
                + ("confirmed" if self.confirmed else "NOT confirmed") + f" within {TD_TOLERANCE_DB} dB)"
                if np.isfinite(self.time_domain_db["optimum"]) else "(not run in the time domain)"),
-            f"  the paper's optimum (Table 4 ratios) in this model: {what} {fixed(self.paper_db)} dB, "
-            f"{signed(self.paper_db - self.baseline_db)} dB"
-            + (f" (time domain {fixed(self.time_domain_db['paper'], 3)} dB)" if np.isfinite(self.time_domain_db["paper"])
-               else ""),
         ]
+        if ref:
+            lines.append(
+                f"  {ref.label} in this model: {what} {fixed(self.reference_db)} dB, "
+                f"{signed(self.reference_db - self.baseline_db)} dB"
+                + (f" (time domain {fixed(self.time_domain_db[n], 3)} dB)" if np.isfinite(self.time_domain_db[n])
+                   else ""))
         seat = self.seat()
         if seat is not None:
             lines.append(
                 f"  the driver seat (not the objective): {fixed(seat['optimum_db'])} dB at the optimum, "
-                f"{signed(seat['delta_db'])} dB from the present {fixed(seat['baseline_db'])} dB; the paper's optimum "
-                f"{fixed(seat['paper_db'])} dB ({signed(seat['paper_delta_db'])} dB)")
+                f"{signed(seat['delta_db'])} dB from the present {fixed(seat['baseline_db'])} dB"
+                + (f"; {ref.short} {fixed(seat[f'{n}_db'])} dB ({signed(seat[f'{n}_delta_db'])} dB)" if ref else ""))
+        width = max([34, *(len(k) for k in self.keys)])
         lines += [
             f"  search: {self.search.nfev} evaluations, {self.search.generations} generations, {fixed(self.search.wall_s)} s",
             "",
             "Table 4 style (SI; ratio to present in brackets)",
-            f"{'variable':34s} {'present':>11s} {'lower':>11s} {'upper':>11s} {'optimum':>19s} {'paper optimum':>19s}",
+            (f"{'variable':{width}s} {'present':>11s} {'lower':>11s} {'upper':>11s} {'optimum':>19s}"
+             + (f" {ref.title:>19s}" if ref else "")),
         ]
         for r in self.rows():
             k = r["variable"]
             lines.append(
-                f"{k:34s} {significant(r['present_si'], 5):>11s} {significant(r['lower_si'], 5):>11s} "
+                f"{k:{width}s} {significant(r['present_si'], 5):>11s} {significant(r['lower_si'], 5):>11s} "
                 f"{significant(r['upper_si'], 5):>11s} {significant(r['optimum_si'], 5):>11s} "
-                f"({fixed(r['optimum_ratio'])}) {significant(r['paper_optimum_si'], 5):>11s} "
-                f"({fixed(r['paper_optimum_ratio'])})  {unit(k)}"
+                f"({fixed(r['optimum_ratio'])}) "
+                + (f"{significant(r[f'{n}_optimum_si'], 5):>11s} ({fixed(r[f'{n}_optimum_ratio'])})  " if ref else " ")
+                + unit(k)
             )
+        wid = max([20, *(len(r["id"]) for r in self.mode_rows())])
         lines += [
             "",
             "Table 5 style: natural frequencies (Hz)",
-            f"{'mode':20s} {'present':>8s} {'optimum':>8s} {'paper opt':>9s} {'T5 present':>10s} {'T5 optimal':>10s}",
+            f"{'mode':{wid}s} {'present':>8s} {'optimum':>8s}" + (f" {f'{n} opt':>9s}" if ref else "")
+            + "".join(f" {c.title:>10s}" for c in self.columns),
         ]
         for r in self.mode_rows():
-            t5p, t5o = r["paper_table5_present_hz"], r["paper_table5_optimal_hz"]
             lines.append(
-                f"{r['id']:20s} {fixed(r['present_hz']):>8s} {fixed(r['optimum_hz']):>8s} "
-                f"{fixed(r['paper_optimum_hz']):>9s} {t5p if t5p is not None else '':>10} "
-                f"{t5o if t5o is not None else '':>10}"
+                f"{r['id']:{wid}s} {fixed(r['present_hz']):>8s} {fixed(r['optimum_hz']):>8s}"
+                + (f" {fixed(r[f'{n}_optimum_hz']):>9s}" if ref else "")
+                + "".join(f" {r[c.key] if r[c.key] is not None else '':>10}" for c in self.columns)
             )
         return "\n".join(lines)
 
@@ -328,8 +354,10 @@ def run(
     context=None,
     space: DesignSpace | None = None,
     probe=None,
+    reference: ReferenceDesign | None = None,
+    columns=(),
 ) -> OptimizeResult:
-    """Minimise the seat level in Table 4's box; report Tables 4 and 5 and Fig. 21 beside the paper's optimum.
+    """Minimise the seat level in the design box; report Tables 4 and 5 and Fig. 21 beside the reference design.
 
     Parameters
     ----------
@@ -338,26 +366,32 @@ def run(
     seed, popsize, maxiter, tol
         Of the differential evolution (fixed seed: the same optimum every run).
     confirm : bool
-        Run the optimum and the paper's optimum in MuJoCo's time domain (about 0.1 s each).
+        Run the optimum and the reference design in MuJoCo's time domain (about 0.1 s each).
     context : AnalysisContext, optional
         ``model``'s analyses (:class:`suv_mj.analyses.context.AnalysisContext`): its parametric system (when ``ps`` is
         not given) and a copy of its compiled model for the confirmation.
     space : DesignSpace, optional
-        The design variables and their bounds (default Table 4's eight, ``--vars`` otherwise).
+        The design variables and their bounds (default the model file's, :meth:`DesignSpace.declared`).
     probe : Point or (body, position, direction), optional
         The objective point when it is not the seat (``ps`` must be retargeted to it,
         :func:`suv_mj.analyses.points.retarget`): the time-domain runs measure there along ``direction``, the
         labels name it (a :class:`~suv_mj.analyses.points.Point`'s label), and the seat's level at each design is
         reported beside it.
+    reference : ReferenceDesign, optional
+        A design to set beside the optimum (the paper's optimum for the paper's vehicle,
+        :func:`suv_mj.paper.vehicle.paper_optimum`); none by default.
+    columns : sequence of ReferenceColumn
+        Reference frequencies beside the Table 5 style table (the paper's Table 3 and 5 for its vehicle).
 
     Raises
     ------
     StudyError
-        A search of more designs (at most) than :data:`~suv_mj.studies.sizes.MAX_DESIGNS`, before any evaluation.
+        A search of more designs (at most) than :data:`~suv_mj.studies.sizes.MAX_DESIGNS`, before any evaluation;
+        no design variables (the model declares none and no ``space`` is given).
     """
     if ps is None:
         ps = context.parametric if context is not None else ParametricSystem.build(model)
-    space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
+    space = DesignSpace.declared(ps, study="study optimize") if space is None else space
     p = len(space.keys)
     sizes.check_designs([("search (at most)", sizes.search_designs(p, popsize, maxiter))], p,
                         option=f"study optimize with {p} --vars", advice="use fewer --vars")
@@ -382,11 +416,14 @@ def run(
             tol=tol,
             callback=lambda: bar.update(1),
         )
-        paper_r = space.paper_optimum_ratios()
-        base_db, paper_db = ev.levels(space.values(np.vstack([np.ones(len(space.keys)), paper_r])))
+        ref_r = space.reference_ratios(reference) if reference else None
+        y = ev.levels(space.values(np.vstack([np.ones(len(space.keys))] + ([ref_r] if reference else []))))
+        base_db, ref_db = y[0], (y[1] if reference else None)
         stats = ev.stats.to_dict()
     opt_r = best.x / space.present
-    designs = {"present": {}, "optimum": space.as_dict(best.x), "paper": space.as_dict(space.values(paper_r))}
+    designs = {"present": {}, "optimum": space.as_dict(best.x)}
+    if reference:
+        designs[reference.name] = space.as_dict(space.values(ref_r))
     modes, prev = {}, None
     for name, values in designs.items():
         nm, shapes = named_modes(ps, values, prev)
@@ -397,8 +434,8 @@ def run(
     seat_db = None
     if probe is not None:  # the seat beside the point: its own fast path (the model's, not retargeted)
         seat_ps = context.parametric if context is not None else ParametricSystem.build(model)
-        y = seat_ps.seat_levels(space.keys, space.values(np.vstack([np.ones(p), opt_r, paper_r])))
-        seat_db = dict(zip(("present", "optimum", "paper"), map(float, y)))
+        y = seat_ps.seat_levels(space.keys, space.values(np.vstack([np.ones(p), opt_r] + ([ref_r] if reference else []))))
+        seat_db = dict(zip(designs, map(float, y)))
     td = {}
     if confirm:
         import copy
@@ -407,7 +444,7 @@ def run(
             mjm = copy.copy(context.mj_model) if context is not None else mjcf.compile_model(model)
         else:
             mjm = mjcf.compile_model(model, probe=probe[:2])
-        for name in ("optimum", "paper"):
+        for name in list(designs)[1:]:
             variant = variant_model(model, designs[name])
             mjcf.patch_model(mjm, variant)
             if probe is None:
@@ -416,7 +453,7 @@ def run(
                 td[name] = points.run_level(variant, simulate.idle(variant, context=AnalysisContext(variant, None, mjm)),
                                             probe[2])
     else:
-        td = {"optimum": float("nan"), "paper": float("nan")}
+        td = {name: float("nan") for name in list(designs)[1:]}
     return OptimizeResult(
         model.excitation.frequency,
         space.keys,
@@ -426,8 +463,8 @@ def run(
         float(base_db),
         opt_r,
         float(best.fun),
-        paper_r,
-        float(paper_db),
+        ref_r,
+        None if ref_db is None else float(ref_db),
         td,
         modes,
         f,
@@ -436,4 +473,7 @@ def run(
         stats,
         objective,
         seat_db,
+        reference,
+        tuple(columns),
+        space.label,
     )

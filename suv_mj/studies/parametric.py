@@ -1,7 +1,7 @@
 """One-at-a-time parametric study (the paper's Fig. 19): each design variable swept, the others at present.
 
 Each of the eight variables is swept over the normalised values 0.5–1.5 of present (Fig. 19's span) and over
-its Table 4 bounds (80–120 % for masses, 50–200 % for stiffnesses; erratum 4), ``points`` values each.
+its bounds (the model file's; the paper's Table 4: 80–120 % for masses, 50–200 % for stiffnesses, erratum 4), ``points`` values each.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ class ParametricResult:
     ----------
     keys : the eight variables; ``present`` (p,) SI
     span_ratios : (n,) ratios 0.5–1.5; ``span_db`` (p, n) levels along them
-    bound_ratios : (p, n) ratios from each variable's Table 4 lower to upper bound; ``bound_db`` (p, n)
+    bound_ratios : (p, n) ratios from each variable's lower to upper bound; ``bound_db`` (p, n)
     baseline_db : level of the present design
     objective : "seat", or the label of the ``--point`` whose level every number here is
     """
@@ -134,7 +134,7 @@ def run(
     space: DesignSpace | None = None,
     objective: str = SEAT,
 ) -> ParametricResult:
-    """Sweep each variable over 0.5–1.5 and over its Table 4 bounds with ``points`` values, others at present.
+    """Sweep each variable over 0.5–1.5 and over its bounds with ``points`` values, others at present.
 
     Raises
     ------
@@ -144,7 +144,7 @@ def run(
     if points < 2:
         raise ValueError("points: at least 2")
     ps = ParametricSystem.build(model) if ps is None else ps
-    space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
+    space = DesignSpace.declared(ps, study="study parametric") if space is None else space  # or --vars
     p = len(space.keys)
     sizes.check_study("parametric", p, points=points)
     span = np.linspace(*PARAMETRIC_RANGE, points)

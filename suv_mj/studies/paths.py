@@ -1,14 +1,15 @@
 """Transfer-path analysis at the idle frequency: what each connector delivers into the floor, and its share.
 
-The coupled steady state under the gas torque is q̂ = Z⁻¹ B M_t, Z = K − ω²M + iωC. Each connector instance
+The coupled steady state under the drive is q̂ = Z⁻¹ B M_t, Z = K − ω²M + iωC. Each connector instance
 i is a spring-damper along its line of action: its elongation is Δ_i = r_i q̂ (r_i its row of elongation per
-coordinate) and its force f_i = (k_i + iωc_i) Δ_i. The receiver is the free floor — the three segments and
-their joints C1, C2, its own 7 coordinates, with no mount, bushing, hose or suspension at all — whose
-dynamic stiffness Z_R is assembled from the parametric parts with the source bodies' and every connector's
-parts removed. Its equations are Z_R q̂_R = −Σ_i r_i,R f_i (no other force reaches the floor), so the seat
-acceleration is exactly Σ_i H_i f_i with H_i = ω² J_seat Z_R⁻¹ r_i,R, the receiver's FRF from instance i's
-attachment point and direction to the seat. Hoses join the powertrain to the radiator and intercooler and
-never touch the floor: their r_i,R is zero and they are no path of their own (they feed the bushings).
+coordinate) and its force f_i = (k_i + iωc_i) Δ_i. The receiver is the free floor — the body that carries the seat
+with the bodies jointed to it (:func:`suv_mj.analyses.cabin.floor_bodies`; the paper's three segments and their
+joints C1, C2), its own coordinates, with no connector at all — whose dynamic stiffness Z_R is assembled from the
+parametric parts with the source bodies' and every connector's parts removed. Its equations are
+Z_R q̂_R = −Σ_i r_i,R f_i (no other force reaches the floor), so the seat acceleration is exactly Σ_i H_i f_i with
+H_i = ω² J_seat Z_R⁻¹ r_i,R, the receiver's FRF from instance i's attachment point and direction to the seat. A
+connector between two bodies off the floor (the paper's hoses, powertrain to radiator and intercooler) never
+touches it: its r_i,R is zero and it is no path of its own (it feeds the paths of the bodies it joins).
 """
 
 from __future__ import annotations
@@ -19,19 +20,18 @@ from typing import Mapping
 
 import numpy as np
 
+from ..analyses.cabin import floor_bodies
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model
 from ..dynamics import linear, spectrum
 from ..dynamics.parametric import ParametricSystem
 from . import StudyError
 from ._common import SEAT, level_key, level_name, save_result
-from .design import DesignSpace
+from .design import ReferenceDesign
 from .store import Store
 from ..util.numbers import fixed, signed
 
-__all__ = ["DesignPaths", "PathContribution", "PathsResult", "FLOOR", "analyse", "receiver", "run"]
-
-FLOOR = ("front_floor", "middle_floor", "rear_floor")
+__all__ = ["DesignPaths", "PathContribution", "PathsResult", "analyse", "receiver", "run"]
 
 
 @dataclass(frozen=True)
@@ -78,15 +78,17 @@ class DesignPaths:
 
 
 def receiver(ps: ParametricSystem, omega: float) -> tuple[np.ndarray, np.ndarray]:
-    """(floor coordinate indices (7,), Z_R (7×7 complex)) of the free floor at ``omega`` (rad/s).
+    """(floor coordinate indices (r,), Z_R (r×r complex)) of the free floor at ``omega`` (rad/s).
 
-    Only the floor segments' mass parts and the floor joints' stiffness and damping parts enter.
+    Only the floor bodies' mass parts and their joints' stiffness and damping parts enter.
     """
+    floor = set(floor_bodies(ps.model))
     names = ps.base.dof_names
-    R = np.array([i for i, n in enumerate(names) if n.split(".")[0] in FLOOR])
-    M = sum(P for k, P in ps.mass_parts.items() if k.split(".")[0] in FLOOR)
-    K = sum(ps.present[k] * P for k, P in ps.stiffness_parts.items() if k.startswith("joints."))
-    C = sum(ps.present[k] * P for k, P in ps.damping_parts.items() if k.startswith("joints."))
+    R = np.array([i for i, n in enumerate(names) if n.rpartition(".")[0] in floor])
+    M = sum(P for k, P in ps.mass_parts.items() if k.removesuffix(".mass") in floor)
+    hinges = {f"joints.{j.key}" for j in ps.model.joints if j.child in floor}  # joints.<j>.<axis>.<quantity>
+    K = sum(ps.present[k] * P for k, P in ps.stiffness_parts.items() if k.rsplit(".", 2)[0] in hinges)
+    C = sum(ps.present[k] * P for k, P in ps.damping_parts.items() if k.rsplit(".", 2)[0] in hinges)
     Z = linear.dynamic_stiffness(M, K, C, omega / (2 * np.pi))
     outside = np.setdiff1d(np.arange(len(names)), R)
     if np.any(Z[np.ix_(R, outside)]) or np.any(Z[np.ix_(outside, R)]):  # pragma: no cover - structural
@@ -116,11 +118,14 @@ def analyse(ps: ParametricSystem, values: Mapping[str, float] | None = None, nam
     q = linear.steady_state(ps.system(values), f, b)
     seat = complex(-(w**2) * ps.base.Jz_seat @ q)
     R, ZR = receiver(ps, w)
+    floor = floor_bodies(model)
     if np.any(ps.base.Jz_seat[np.setdiff1d(np.arange(len(b)), R)]):
-        raise StudyError(f"study paths: the response point must be on the floor ({', '.join(FLOOR)}): the paths "
+        raise StudyError(f"study paths: the response point must be on the floor ({', '.join(floor)}): the paths "
                          "are the connector forces into the floor")
-    if np.any(b[R]):  # pragma: no cover - structural: the gas torque acts on the powertrain
-        raise ValueError("the gas torque must act off the floor")
+    if np.any(b[R]) or len(R) == len(b):
+        raise StudyError(f"study paths: the drive {model.excitation.drive} acts on the floor ({', '.join(floor)}), "
+                         "the body that carries the seat: the paths are the connector forces into the floor from "
+                         "the bodies off it, and this model has no source off the floor")
     # H_i = ω² J_seat Z_R⁻¹ r_i,R for every i at once: one solve with the transposed receiver.
     h = w**2 * np.linalg.solve(ZR.T, ps.base.Jz_seat[R])
     paths = []
@@ -130,24 +135,24 @@ def analyse(ps: ParametricSystem, values: Mapping[str, float] | None = None, nam
         for i in range(c.count):
             row = ps.base.connector_rows[f"{c.key}.{i}"]
             if not np.any(row[R]):
-                continue  # a hose: powertrain to radiator or intercooler, not into the floor
+                continue  # between two bodies off the floor (a hose, say): not into the floor
             f = (k + 1j * w * d) * complex(row @ q)
             H = complex(h @ row[R])
             paths.append(PathContribution(c.key, i, _group(model, c.key), f, H, H * f))
     return DesignPaths(name, values, seat, spectrum.level_db(seat, model.seat.level_reference), tuple(paths))
 
 
-_TABLE_ORDER = ("present", "optimum", "paper")
-_DESIGN_TITLES = {"paper": "paper optimum"}
+_TABLE_ORDER = ("present", "optimum")
 
 
 @dataclass(frozen=True, eq=False)
 class PathsResult:
-    """Paths of the present design, the paper's optimum (Table 4 ratios) and ours."""
+    """Paths of the present design, ours and the reference design (the paper's optimum) where one is given."""
 
     frequency_hz: float
     designs: tuple[DesignPaths, ...]
     objective: str = SEAT
+    reference: ReferenceDesign | None = None
 
     def design(self, name: str) -> DesignPaths:
         return next(d for d in self.designs if d.name == name)
@@ -191,8 +196,9 @@ class PathsResult:
 
     def table(self) -> str:
         order = [d for n in _TABLE_ORDER for d in self.designs if d.name == n]
-        order += [d for d in self.designs if d not in order]  # as ``optimize``: present, optimum, paper
-        names = [_DESIGN_TITLES.get(d.name, d.name) for d in order]
+        order += [d for d in self.designs if d not in order]  # as ``optimize``: present, optimum, the reference
+        ref = self.reference
+        names = [ref.title if ref is not None and d.name == ref.name else d.name for d in order]
         keys = [(p.connector, p.instance) for p in order[0].paths]
         groups = list(order[0].groups())
         w = max(26, *(len(f"{k}.{i}") for k, i in keys), *(len(g) for g in groups)) + 1
@@ -236,24 +242,27 @@ def run(
     optimum=None,
     ps: ParametricSystem | None = None,
     objective: str = SEAT,
+    reference: ReferenceDesign | None = None,
 ) -> PathsResult:
-    """Paths of the present design, the paper's optimum (Table 4 ratios) and ours.
+    """Paths of the present design, the reference design (the paper's optimum) where one is given, and ours.
 
     ``optimum``: an :class:`~suv_mj.studies.optimize.OptimizeResult` or ``{key: SI value}``; if None the
-    optimisation runs first (through ``store``, so a resumed study does not search again).
+    optimisation runs first (through ``store``, so a resumed study does not search again); ``reference``:
+    default the optimum's.
     """
     ps = ParametricSystem.build(model) if ps is None else ps
-    space = DesignSpace.table4(ps)
     if optimum is None:
         from . import optimize
 
         optimum = optimize.run(
-            model, store=store, workers=workers, scheduler=scheduler, progress=progress, confirm=False, ps=ps
+            model, store=store, workers=workers, scheduler=scheduler, progress=progress, confirm=False, ps=ps,
+            reference=reference,
         )
+    if reference is None and not isinstance(optimum, Mapping):
+        reference = optimum.reference
     ours = dict(optimum) if isinstance(optimum, Mapping) else optimum.values()
-    designs = (
-        analyse(ps, {}, "present"),
-        analyse(ps, space.as_dict(space.values(space.paper_optimum_ratios())), "paper"),
-        analyse(ps, ours, "optimum"),
-    )
-    return PathsResult(model.excitation.frequency, designs, objective)
+    designs = [analyse(ps, {}, "present")]
+    if reference is not None:
+        designs.append(analyse(ps, {k: r * ps.present[k] for k, r in reference.ratios.items()}, reference.name))
+    designs.append(analyse(ps, ours, "optimum"))
+    return PathsResult(model.excitation.frequency, tuple(designs), objective, reference)

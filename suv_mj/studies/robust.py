@@ -3,10 +3,11 @@
 Idle speed wanders with load by ±50–100 rpm, and a design tuned at 27.7 Hz may lose its gain a few rpm away.
 The band objective takes the seat level at every speed of the band (1 rpm steps, frequency f = order × N / 60,
 the gas torque amplitude of eq. 6 held constant) and minimises its maximum (default) or its arithmetic mean
-over Table 4's box, with the same search as the nominal optimum (:func:`suv_mj.studies.optimize.minimize_box`).
+over the design box, with the same search as the nominal optimum (:func:`suv_mj.studies.optimize.minimize_box`).
 Each design's FRF over the band comes from one batched eigen-decomposition of its 26×26 state matrix, so the
-whole band costs about as much as one frequency. The nominal optimum (at the idle frequency) and the paper's
-optimum are evaluated over the same band beside the present design.
+whole band costs about as much as one frequency. The nominal optimum (at the idle frequency) and the reference
+design (the paper's optimum, where the nominal optimum carries one) are evaluated over the same band beside the
+present design.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ __all__ = ["BAND_POINTS", "SWEEP_RPM", "RobustResult", "band_kernel", "band_leve
 
 BAND_POINTS = 101  #: speeds over the band (1 rpm steps over 780–880 rpm)
 SWEEP_RPM = (650.0, 1100.0, 451)  #: the wider range over which "beats the present design by 3 dB" is measured
-DESIGNS = ("present", "nominal", "robust", "paper")
+DESIGNS = ("present", "nominal", "robust")  #: the designs of every robust result; the reference design follows them
 
 
 def band_levels(ps: ParametricSystem, keys: Sequence[str], X: np.ndarray, rpm: np.ndarray) -> np.ndarray:
@@ -77,16 +78,16 @@ def _summary(rpm: np.ndarray, y: np.ndarray, idle_db: float) -> dict:
 
 @dataclass(frozen=True, eq=False)
 class RobustResult:
-    """The nominal optimum, the band optimum and the present and paper's designs over an idle-speed band.
+    """The nominal optimum, the band optimum and the present and reference designs over an idle-speed band.
 
     Attributes
     ----------
     nominal : OptimizeResult
-        The idle-frequency optimum (with the paper's optimum and the time-domain confirmation).
+        The idle-frequency optimum (with the reference design and the time-domain confirmation).
     objective : str
         ``"max"`` (worst case over the band) or ``"mean"`` (arithmetic mean of the dB levels).
     band_rpm : (low, high); rpm : (n,) the band's speeds (rpm)
-    ratios : {design: (p,) ratios to present} for ``present``, ``nominal``, ``robust``, ``paper``
+    ratios : {design: (p,) ratios to present} for ``present``, ``nominal``, ``robust`` and the reference's name
     levels : {design: (n,) dB over ``rpm``}; sweep_rpm, sweep_levels : the same over 650–1100 rpm
     idle_db : {design: dB at the model's idle frequency}
     search : BoxMinimum of the band search; ``kept_nominal``: the nominal optimum scored better on the band
@@ -105,6 +106,12 @@ class RobustResult:
     search: optimize.BoxMinimum
     kept_nominal: bool
     idle_rpm: float
+
+    @property
+    def designs(self) -> tuple[str, ...]:
+        """The designs compared: :data:`DESIGNS` and the nominal optimum's reference design, where it has one."""
+        ref = self.nominal.reference
+        return DESIGNS + ((ref.name,) if ref else ())
 
     # What the study writer reads from an optimize result, delegated to the nominal one.
     @property
@@ -138,7 +145,7 @@ class RobustResult:
 
     def band_rows(self) -> list[dict]:
         """The level of each design at each speed of the band (dB)."""
-        return [{"rpm": float(r), **{f"{d}_db": float(self.levels[d][i]) for d in DESIGNS}}
+        return [{"rpm": float(r), **{f"{d}_db": float(self.levels[d][i]) for d in self.designs}}
                 for i, r in enumerate(self.rpm)]
 
     def to_dict(self) -> dict:
@@ -153,10 +160,10 @@ class RobustResult:
             "optimum_mean_db": float(self.levels["robust"].mean()),
             "nominal_max_db": float(self.levels["nominal"].max()),
             "nominal_mean_db": float(self.levels["nominal"].mean()),
-            "paper_max_db": float(self.levels["paper"].max()),
-            "paper_mean_db": float(self.levels["paper"].mean()),
-            "designs": {d: self.design(d) for d in DESIGNS},
-            "levels": {d: self.levels[d].tolist() for d in DESIGNS},
+            **{f"{d}_{k}_db": float(f(self.levels[d])) for d in self.designs[len(DESIGNS):]
+               for k, f in (("max", np.max), ("mean", np.mean))},
+            "designs": {d: self.design(d) for d in self.designs},
+            "levels": {d: self.levels[d].tolist() for d in self.designs},
             "robust_optimum": {"variables": robust, "kept_nominal": self.kept_nominal,
                                "search": {"evaluations": self.search.nfev, "generations": self.search.generations,
                                           "wall_s": self.search.wall_s, "message": self.search.message}},
@@ -169,7 +176,7 @@ class RobustResult:
                  f"objective: {self.objective})",
                  f"{'design':10s} {'idle':>7s} {f'{lo:g} rpm':>9s} {f'{hi:g} rpm':>9s} {'worst':>7s} {'at rpm':>7s} "
                  f"{'mean':>7s}  beats present by >= 3 dB"]
-        for d in DESIGNS:
+        for d in self.designs:
             s = self.design(d)
             b = s["beats_present_by_3db"]
             beat = "-" if d == "present" else (
@@ -214,6 +221,8 @@ def run(
     nominal: optimize.OptimizeResult | None = None,
     space: DesignSpace | None = None,
     probe=None,
+    reference=None,
+    columns=(),
 ) -> RobustResult:
     """Nominal optimum at idle and robust optimum over ``band``, compared over the band.
 
@@ -232,23 +241,25 @@ def run(
     nominal : OptimizeResult, optional
         The nominal optimum, if already found.
     space : DesignSpace, optional
-        The design variables and their bounds (default Table 4's eight; ``--vars``).
+        The design variables and their bounds (default the model file's; ``--vars``).
     probe : (body, position, direction), optional
         The objective point when it is not the seat (``ps`` retargeted to it), for the nominal optimum's
         time-domain confirmation (see :func:`suv_mj.studies.optimize.run`).
+    reference, columns
+        The reference design and frequency columns of the nominal optimum (:func:`suv_mj.studies.optimize.run`).
     """
     if objective not in ("max", "mean"):
         raise ValueError(f"objective {objective!r}: max or mean")
     ps = ParametricSystem.build(model) if ps is None else ps
-    p = len((DesignSpace.table4(ps) if space is None else space).keys)
+    space = DesignSpace.declared(ps, study="study optimize --rpm-band") if space is None else space
+    p = len(space.keys)
     sizes.check_designs([("nominal search (at most)", sizes.search_designs(p, popsize, maxiter)),
                          (f"band search over {BAND_POINTS} speeds (at most)", sizes.search_designs(p, popsize, maxiter))],
                         p, option=f"study optimize --rpm-band with {p} --vars", advice="use fewer --vars")
     if nominal is None:
         nominal = optimize.run(model, store=store, workers=workers, scheduler=scheduler, progress=progress, seed=seed,
                                popsize=popsize, maxiter=maxiter, tol=tol, confirm=confirm, ps=ps, space=space,
-                               probe=probe)
-    space = DesignSpace.table4(ps) if space is None else space
+                               probe=probe, reference=reference, columns=columns)
     keys = space.keys
     rpm = np.linspace(float(band[0]), float(band[1]), BAND_POINTS)
     reduce = np.max if objective == "max" else np.mean
@@ -261,30 +272,33 @@ def run(
         best = optimize.minimize_box(fun, space.lower * space.present, space.upper * space.present, seed=seed,
                                      popsize=popsize, maxiter=maxiter, tol=tol, callback=lambda: bar.update(1))
     ratios = {"present": np.ones(len(keys)), "nominal": np.asarray(nominal.optimum_ratios),
-              "robust": best.x / space.present, "paper": space.paper_optimum_ratios()}
+              "robust": best.x / space.present}
+    if nominal.reference is not None:
+        ratios[nominal.reference.name] = space.reference_ratios(nominal.reference)
+    designs = tuple(ratios)
     kept = float(fun(space.values(ratios["nominal"]))[0]) < best.fun
     if kept:  # the search is global but not exact: never report a robust design worse than one we have
         ratios["robust"] = ratios["nominal"].copy()
-    X = space.values(np.vstack([ratios[d] for d in DESIGNS]))
+    X = space.values(np.vstack([ratios[d] for d in designs]))
     y = band_levels(ps, keys, X, rpm)
     srpm = np.linspace(*SWEEP_RPM[:2], SWEEP_RPM[2])
     ys = band_levels(ps, keys, X, srpm)
     idle = ps.seat_levels(keys, X)
     return RobustResult(nominal, objective, (float(band[0]), float(band[1])), rpm,
-                        ratios, dict(zip(DESIGNS, y)), srpm, dict(zip(DESIGNS, ys)),
-                        {d: float(v) for d, v in zip(DESIGNS, idle)}, best, kept, model.excitation.rpm)
+                        ratios, dict(zip(designs, y)), srpm, dict(zip(designs, ys)),
+                        {d: float(v) for d, v in zip(designs, idle)}, best, kept, model.excitation.rpm)
 
 
 def band_markdown(model: Model, optimum: optimize.OptimizeResult, band: Sequence[float] = (780.0, 880.0), *,
                   ps: ParametricSystem | None = None) -> str:
-    """A Markdown table for the reproduction report: present, our optimum and the paper's optimum over ``band``.
+    """A Markdown table for the reproduction report: present, our optimum and the reference design over ``band``.
 
     Parameters
     ----------
     model : Model
         The model ``optimum`` was found on.
     optimum : OptimizeResult
-        Our idle-frequency optimum (it carries the paper's optimum as ratios too).
+        Our idle-frequency optimum (it carries the reference design, the paper's optimum, as ratios too).
     band : (low, high)
         The idle-speed band (rpm).
     ps : ParametricSystem, optional
@@ -293,9 +307,10 @@ def band_markdown(model: Model, optimum: optimize.OptimizeResult, band: Sequence
     from ..analyses.sweep import beats_width
 
     ps = ParametricSystem.build(model) if ps is None else ps
-    space = DesignSpace.table4(ps)
-    rows = {"present design": np.ones(len(space.keys)), "our optimum": np.asarray(optimum.optimum_ratios),
-            "the paper's optimum (Table 4 ratios)": np.asarray(optimum.paper_ratios)}
+    space = DesignSpace(optimum.keys, optimum.present, optimum.lower, optimum.upper)
+    rows = {"present design": np.ones(len(space.keys)), "our optimum": np.asarray(optimum.optimum_ratios)}
+    if optimum.reference is not None:
+        rows[optimum.reference.label] = np.asarray(optimum.reference_ratios)
     X = space.values(np.vstack(list(rows.values())))
     rpm = np.linspace(float(band[0]), float(band[1]), BAND_POINTS)
     y = band_levels(ps, space.keys, X, rpm)

@@ -28,7 +28,7 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-from ..model import DESIGN_VARIABLES, Excitation, Seat
+from ..model import Excitation, Seat
 from ..dynamics import spectrum
 from ..dynamics.parametric import ParametricSystem
 from . import cluster, sizes
@@ -149,7 +149,7 @@ class Evaluator:
     ps : ParametricSystem
         The fast path of the model (its digest keys the store).
     keys : sequence of str
-        The varied keys, one per column of the designs (default: Table 4's eight).
+        The varied keys, one per column of the designs (default: the model file's design variables).
     store : Store, str, Path or None
         Where results are kept as they complete (None: nowhere).
     workers : int
@@ -166,7 +166,7 @@ class Evaluator:
         self,
         ps: ParametricSystem,
         *,
-        keys: Sequence[str] = DESIGN_VARIABLES,
+        keys: Sequence[str] | None = None,
         store: Store | str | Path | None = None,
         workers: int = 1,
         scheduler: str | None = None,
@@ -177,7 +177,7 @@ class Evaluator:
         workers = sizes.check_workers(workers)
         self.delay = float(os.environ.get(CHUNK_DELAY_ENV) or 0.0)
         self.ps = ps
-        self.keys = tuple(keys)
+        self.keys = tuple(d.key for d in ps.model.design) if keys is None else tuple(keys)
         self.kernel = Kernel.from_system(ps, self.keys, self.delay)
         self.digest = ps.model.digest
         self._own_store = isinstance(store, (str, Path))

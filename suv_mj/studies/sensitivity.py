@@ -1,8 +1,8 @@
-"""Global sensitivity of the seat level to the eight variables: the ANOVA ranking and Sobol indices.
+"""Global sensitivity of the seat level to the design variables: the ANOVA ranking and Sobol indices.
 
-The ranking and shares come from the main-effect ANOVA of the full 3^8 factorial over Table 4's levels (the
+The ranking and shares come from the main-effect ANOVA of the full 3^p factorial over the box's levels (the
 paper ranks its variables the same way, from its orthogonal-array ANOVA). As a second opinion, Sobol
-indices (first order S1 and total ST) are estimated with SALib's Saltelli sampling over the Table 4 box,
+indices (first order S1 and total ST) are estimated with SALib's Saltelli sampling over the box,
 each variable uniform between its bounds in SI units; ST − S1 shows how much a variable acts through
 interactions, which a three-level main-effect ANOVA lumps into its residual.
 
@@ -104,6 +104,7 @@ class SensitivityResult:
     evaluations: dict
     anova: Anova
     objective: str = SEAT
+    box: str = "the design box"
 
     def rows(self) -> list[dict]:
         s = self.sobol
@@ -141,7 +142,7 @@ class SensitivityResult:
 
     def table(self) -> str:
         lines = [
-            f"Sensitivity of the {level_name(self.objective)} at {self.frequency_hz:g} Hz over Table 4's box",
+            f"Sensitivity of the {level_name(self.objective)} at {self.frequency_hz:g} Hz over {self.box}",
             f"{'rank':>4s} {'variable':34s} {'ANOVA %':>8s} {'Sobol S1':>9s} {'Sobol ST':>9s} {'ST rank':>7s}",
         ]
         for r in self.rows():
@@ -187,7 +188,7 @@ def run(
         A factorial and Sobol' sample beyond :data:`~suv_mj.studies.sizes.MAX_DESIGNS` (before any evaluation).
     """
     ps = ParametricSystem.build(model) if ps is None else ps
-    space = DesignSpace.table4(ps) if space is None else space  # --vars: any masses, stiffnesses, dampings
+    space = DesignSpace.declared(ps, study="study sensitivity") if space is None else space  # or --vars
     sizes.check_study("sensitivity", len(space.keys), sobol_n=sobol_n)
     with evaluator(
         model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="sensitivity", ps=ps,
@@ -206,5 +207,5 @@ def run(
     means = {k: dict(zip(("lower", "present", "upper"), a.level_means[j].tolist())) for j, k in enumerate(a.factors)}
     return SensitivityResult(
         model.excitation.frequency, space.keys, a.ranking, a.shares, a.residual_percent, means, sob, stats, a,
-        objective,
+        objective, space.label,
     )

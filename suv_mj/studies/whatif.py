@@ -17,7 +17,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..dynamics import linear, mjcf, simulate
-from ..analyses import modeid
+from ..analyses import cabin, modeid
 from ..analyses.context import AnalysisContext
 from ..model.excitation import gas_torque_amplitude
 from ..dynamics.spectrum import reference_text
@@ -36,7 +36,7 @@ class WhatIf:
     Levels are dB re the model's reference (1 µm/s², ISO 1683). ``seat_level_db`` is the variant's
     time-domain level (as ``suv-mj idle`` reports), ``baseline_db`` the baseline's, ``delta_db`` their
     difference; ``frequency_domain_db`` / ``baseline_frequency_domain_db`` are the exact linear answers.
-    ``modes``: (id, baseline Hz, variant Hz) for every mode, ids from :mod:`suv_mj.analyses.modeid` (Table 3).
+    ``modes``: (id, baseline Hz, variant Hz) for every mode, ids from :mod:`suv_mj.analyses.modeid`.
     ``changes``: {key: (baseline SI, variant SI)}; ``fast``: False if the geometry changed and the MJCF was rebuilt.
     """
 
@@ -301,27 +301,19 @@ def run(
 
 
 def cabin_floor_levels(model: Model, q: np.ndarray) -> np.ndarray:
-    """Cabin-floor levels (dB) of coordinate amplitudes ``q`` (n, 13), each as :func:`suv_mj.paper.claim.cabin_floor`
-    measures one design: the RMS vertical acceleration over the cabin grid (the design claim's second measure)."""
-    from ..paper.claim import _level, _z_rows, cabin_grid
-
-    rows = _z_rows(model, "middle_floor", cabin_grid(model))
-    a = -((2 * np.pi * model.excitation.frequency) ** 2) * np.atleast_2d(q) @ rows.T
-    return np.array([_level(x, model.seat.level_reference) for x in a])
+    """Cabin-floor levels (dB) of coordinate amplitudes ``q`` (n, coordinates) over the seat's body
+    (:func:`suv_mj.analyses.cabin.cabin_floor_levels`)."""
+    return cabin.cabin_floor_levels(model, q)
 
 
 def cabin_floor_change(model: Model, overrides, base_db: float) -> dict:
     """The cabin floor of one variant (its geometry assembled anew), as a single ``whatif --json`` reports it."""
-    from ..paper.claim import cabin_floor_change as change
-
-    return change(model, overrides, base_db=base_db)
+    return cabin.cabin_floor_change(model, overrides, base_db=base_db)
 
 
 def cabin_floor_db(model: Model) -> float:
-    """The present design's cabin-floor level (dB)."""
-    from ..paper.claim import cabin_floor
-
-    return cabin_floor(model).level_db
+    """The present design's cabin-floor level (dB) over the seat's body."""
+    return cabin.cabin_floor(model).level_db
 
 
 def _shares_drive(model: Model, variant: Model) -> bool:

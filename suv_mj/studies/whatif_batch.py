@@ -31,6 +31,7 @@ import numpy as np
 
 from ..dynamics import linear, mjcf, simulate, spectrum
 from ..analyses import modeid
+from ..analyses.cabin import finite_or_none
 from ..analyses.context import AnalysisContext
 from ..model import Model, ModelError
 from ..model.excitation import gas_torque_amplitude
@@ -138,8 +139,8 @@ class WhatIfBatch:
         """Case ``i`` as ``whatif --json`` gives one case (``time_domain_db`` and ``converged`` null without the
         time domain), with its cabin floor."""
         d = self.case(i).to_dict()
-        d["cabin_floor_db"] = float(self.cabin_db[i])
-        d["cabin_floor_delta_db"] = float(self.cabin_db[i] - self.baseline_cabin_db)
+        d["cabin_floor_db"] = finite_or_none(self.cabin_db[i])  # null: no vertical motion over the seat's body
+        d["cabin_floor_delta_db"] = finite_or_none(self.cabin_db[i] - self.baseline_cabin_db)
         return d
 
     def _head(self) -> dict:
@@ -405,7 +406,8 @@ def run(model: Model, cases: Sequence[Case], *, progress: bool = True, time_doma
                                                  if time_domain else (math.nan, math.nan, False))
             variant_hz[i] = [b for _, _, b in r.modes]
             changes[i] = dict(r.changes)
-            cabin[i] = cabin_floor_change(model, c.overrides, base_cabin)["cabin_floor_db"]
+            level = cabin_floor_change(model, c.overrides, base_cabin)["cabin_floor_db"]
+            cabin[i] = math.nan if level is None else level
             bar.update(1)
     return WhatIfBatch(tuple(c.name for c in cases), tuple(c.label for c in cases), frequency, fd_db, fd_amp,
                        td_db, td_amp, converged, time_domain, base.fd_db, base.td_db, mode_ids,
