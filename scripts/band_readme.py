@@ -76,12 +76,13 @@ def main(argv=None) -> int:
     if not args.write:
         print(text)
         return 0
-    readme = README.read_text(encoding="utf-8")
-    if BEGIN not in readme or END not in readme:
-        print(f"{README}: no band markers", file=sys.stderr)
+    from suv_mj.util.blocks import BlockError, refresh_block
+
+    try:
+        refresh_block(README, text[len(BEGIN):-len(END)], markers=(BEGIN, END))
+    except BlockError as exc:
+        print(exc, file=sys.stderr)
         return 2
-    head, rest = readme.split(BEGIN, 1)
-    README.write_text(head + text + rest.split(END, 1)[1], encoding="utf-8")
     return 0
 
 

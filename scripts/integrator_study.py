@@ -67,10 +67,10 @@ def main(argv=None) -> int:
             print(f"{integrator:14s} {spp:12d} {1e3 * dt:7.3f} {'diverged' if err is None else f'{err:+9.4f}':>9s} "
                   f"{wall:7.3f}")
     if args.write:
-        from suv_mj.paper.report import refresh_readme
+        from suv_mj.util.blocks import refresh_block
 
         readme = Path(__file__).resolve().parent.parent / "README.md"
-        changed = refresh_readme(readme, readme_table(base), markers=MARKERS)
+        changed = refresh_block(readme, readme_table(base), markers=MARKERS)
         print(f"README.md {'refreshed' if changed else 'current'}", file=sys.stderr)
     return 0
 

@@ -34,6 +34,7 @@ from ..model import excitation
 from ..dynamics import lagrange, linear
 from ..analyses import modeid
 from . import tables as paper
+from ..util import blocks
 from ..util.io import atomic_write_bytes, atomic_write_text
 from ..model import DEFAULT_MODEL_PATH, DOFS, Model, ModelError, dumps
 from ..util.numbers import MINUS, fixed, signed
@@ -840,73 +841,19 @@ def _readme(r: _Results) -> str:
 
 def replace_block(text: str, block: str, where: str = "README.md", *,
                   markers: tuple[str, str] = (README_BEGIN, README_END)) -> str:
-    """``text`` with what lies between :data:`README_BEGIN` and :data:`README_END` replaced by ``block``.
-
-    Parameters
-    ----------
-    text : str
-        The README's text.
-    block : str
-        The generated block (:attr:`Report.readme_block`).
-    where : str
-        Names the file in the error message.
-    markers : (str, str)
-        The begin and end markers (default: the reproduction block's).
-
-    Raises
-    ------
-    ReportError
-        If ``text`` has no pair of markers.
-    """
-    begin, end = markers
-    i, j = text.find(begin), text.find(end)
-    if i < 0 or j < i:
-        raise ReportError(f"{where}: no '{begin}' ... '{end}' block to refresh")
-    return text[: i + len(begin)] + "\n" + block.strip() + "\n" + text[j:]
+    """:func:`suv_mj.util.blocks.replace_block` with the reproduction block's markers and :class:`ReportError`."""
+    return blocks.replace_block(text, block, where, markers=markers, error=ReportError)
 
 
 def readme_block(text: str, where: str = "README.md", *,
                  markers: tuple[str, str] = (README_BEGIN, README_END)) -> str:
-    """The current content between the markers of ``text`` (stripped).
-
-    Parameters
-    ----------
-    text : str
-        The README's text.
-    where : str
-        Names the file in the error message (:class:`ReportError` if the markers are missing).
-    markers : (str, str)
-        The begin and end markers (default: the reproduction block's).
-    """
-    begin, end = markers
-    i, j = text.find(begin), text.find(end)
-    if i < 0 or j < i:
-        raise ReportError(f"{where}: no '{begin}' ... '{end}' block")
-    return text[i + len(begin): j].strip()
+    """:func:`suv_mj.util.blocks.read_block` with the reproduction block's markers and :class:`ReportError`."""
+    return blocks.read_block(text, where, markers=markers, error=ReportError)
 
 
 def refresh_readme(path: str | Path, block: str, *, markers: tuple[str, str] = (README_BEGIN, README_END)) -> bool:
-    """Rewrite the generated block of the README at ``path`` (atomically, the rest untouched); True if it changed.
-
-    Parameters
-    ----------
-    path : str or Path
-        The README (it must hold :data:`README_BEGIN` … :data:`README_END`).
-    block : str
-        The generated block (:attr:`Report.readme_block`).
-    markers : (str, str)
-        The begin and end markers (default: the reproduction block's).
-    """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ReportError(f"{path}: cannot read ({exc.__class__.__name__})") from None
-    new = replace_block(text, block, str(path), markers=markers)
-    if new == text:
-        return False
-    atomic_write_text(path, new)
-    return True
+    """:func:`suv_mj.util.blocks.refresh_block` with the reproduction block's markers and :class:`ReportError`."""
+    return blocks.refresh_block(path, block, markers=markers, error=ReportError)
 
 
 def parse_sections(markdown: str) -> dict[str, str]:
@@ -932,7 +879,7 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     quick : bool
         Leave out what is slow — the figures, the Sobol indices (SALib), the MuJoCo time-domain runs. Every
         section a quick rendering has is identical to the full rendering's (same seeds, same code path).
-    calibration : suv_mj.calibration.calibrate.Calibration, optional
+    calibration : suv_mj.calibration.spec.Calibration, optional
         Where the targets, tolerances and exclusions come from; default ``models/calibration.toml``.
     progress : callable, optional
         Called with one line per stage (the CLI prints them on stderr).
@@ -942,7 +889,7 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     Report
         Markdown, figures as PNG bytes, the README block and the headline numbers; :meth:`Report.write` saves it.
     """
-    from ..calibration.calibrate import load_calibration
+    from ..calibration.spec import load_calibration
 
     say = progress or (lambda msg: None)
     cal = load_calibration() if calibration is None else calibration
