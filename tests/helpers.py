@@ -155,3 +155,22 @@ def assert_lines_in_document(lines, document: str, what: str, fix: str = "") -> 
     have = document.splitlines()
     missing = [line for line in lines if not any(not document_differences(line, h) for h in have)]
     assert not missing, f"{what} is out of date{': ' + fix if fix else ''}\nmissing: " + "\n".join(missing)
+
+
+def refused(capsys, argv, *needles, where: Path | None = None) -> str:
+    """Run ``suv-mj argv`` in-process: exit 2, one stderr line naming every needle, no traceback, and nothing
+    created, changed or removed in ``where`` (default: the working folder) or in what the user owns."""
+    from suv_mj.cli import app as cli
+
+    where = Path.cwd() if where is None else where
+    before, owned = tree_digest(where), owned_tree()
+    code = cli.main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith("suv-mj: error:") and len(err.strip().splitlines()) == 1, err
+    assert "Traceback" not in err
+    for n in needles:
+        assert n in err, (n, err)
+    assert tree_digest(where) == before, "a file was created, changed or removed"
+    assert owned_tree() == owned, "models/, reports/, README.md or the package source changed"
+    return err

@@ -7,8 +7,8 @@ import pytest
 
 from suv_mj.calibration import calibrate as cal
 from suv_mj.paper import tables as paper
+from suv_mj.paper.targets import optimal_design, paper_targets
 from suv_mj.model import ModelError
-
 
 
 @pytest.fixture(scope="module")
@@ -17,9 +17,14 @@ def calib():
 
 
 @pytest.fixture(scope="module")
+def targets(calib):
+    return paper_targets(calib)
+
+
+@pytest.fixture(scope="module")
 def shipped(model):
     present = cal.frequencies(model)
-    optimal = cal.frequencies(cal.optimal_design(model))
+    optimal = cal.frequencies(optimal_design(model))
     return present, optimal
 
 
@@ -36,7 +41,7 @@ def test_modal_model_meets_table5():
     from suv_mj.model import DEFAULT_MODEL_PATH, load
 
     calib = cal.load_calibration(DEFAULT_MODEL_PATH.with_name("calibration_modal.toml"))
-    optimal = cal.frequencies(cal.optimal_design(load(DEFAULT_MODEL_PATH.with_name("suv_idle_modal.toml"))))
+    optimal = cal.frequencies(optimal_design(load(DEFAULT_MODEL_PATH.with_name("suv_idle_modal.toml"))))
     for k, ref in paper.TABLE5_OPTIMAL.items():
         if k in calib.exclude or k in calib.exclude_table5:
             continue
@@ -55,7 +60,7 @@ def test_default_model_misses_table5_only_where_the_claim_conflicts(calib, shipp
 
 def test_shipped_geometry_inside_the_calibration_bounds(model, calib):
     for p in calib.parameters:
-        v = cal._current(model, p)
+        v = cal.current(model, p)
         assert p.lower - 1e-6 <= v <= p.upper + 1e-6, f"{p.name} = {v} outside [{p.lower}, {p.upper}]"
 
 
@@ -71,18 +76,18 @@ def test_why_table5_radiator_roll_is_not_fitted(calib, shipped):
     assert optimal["radiator.roll"] / present["radiator.roll"] > 1.25 > 34.1 / 30.3
 
 
-def test_reduced_calibration_converges_from_a_prior(model, calib):
+def test_reduced_calibration_converges_from_a_prior(model, calib, targets):
     """Knock three pinned parameters off their calibrated values, then fit only them from there."""
     names = ("powertrain.com.z", "roll_mount.z", "radiator.bushing.upper_tilt")
     params = tuple(p for p in calib.parameters if p.name in names)
-    truth = np.array([cal._current(model, p) for p in params])
+    truth = np.array([cal.current(model, p) for p in params])
     offset = np.array([0.3 * (p.upper - p.lower) for p in params]) * np.array([1, -1, 1])
     start = np.clip(truth + offset, [p.lower for p in params], [p.upper for p in params])
     reduced = replace(calib, parameters=tuple(replace(p, prior=float(x)) for p, x in zip(params, start)),
                       regularization=0.0, starts=1)
-    before = cal.residuals(model, reduced, start)
-    result = cal.calibrate(cal.apply(model, params, start), reduced, starts=1, max_nfev=40)
-    fitted = cal.residuals(model, reduced, result.x)
+    before = cal.residuals(model, reduced, start, targets=targets)
+    result = cal.calibrate(cal.apply(model, params, start), reduced, targets=targets, starts=1, max_nfev=40)
+    fitted = cal.residuals(model, reduced, result.x, targets=targets)
     assert np.sum(fitted**2) < 0.5 * np.sum(before**2)
     span = np.array([p.upper - p.lower for p in params])
     assert np.all(np.abs(result.x - truth) <= 0.05 * span), (result.x, truth)
@@ -92,25 +97,17 @@ def test_apply_writes_tilts_and_signed_components(model, calib):
     tilt = next(p for p in calib.parameters if p.kind == "tilt_yz" and p.sign < 0)
     span = next(p for p in calib.parameters if p.signs)
     m = cal.apply(model, (tilt, span), (30.0, 0.3))
-    assert cal._current(m, tilt) == pytest.approx(30.0)
+    assert cal.current(m, tilt) == pytest.approx(30.0)
     d = np.asarray(m.values[tilt.key])[tilt.targets[0]]
     assert d[1] < 0 and np.linalg.norm(d) == pytest.approx(1.0)
     pts = np.asarray(m.values[span.key])
     assert [pts[t] for t in span.targets] == pytest.approx([s * 0.3 for s in span.signs])
 
 
-def test_bad_calibration_file(tmp_path):
-    bad = tmp_path / "c.toml"
-    bad.write_text('[[parameter]]\nname="x"\nkey="powertrain.com"\nkind="component"\ntargets=[[0]]\n'
-                   'prior=2.0\nbounds=[0.0, 1.0]\nunit="m"\nreason="r"\n')
-    with pytest.raises(ModelError, match="not inside the bounds"):
-        cal.load_calibration(bad)
-
-
-def test_uncertainty_samples_meet_the_targets(model, calib):
-    res = cal.uncertainty(model, calib, 4, seed=3)
+def test_uncertainty_samples_meet_the_targets(model, calib, targets):
+    res = cal.uncertainty(model, calib, 4, seed=3, targets=targets)
     assert res.samples.shape == (4, len(calib.parameters))
-    again = cal.uncertainty(model, calib, 4, seed=3)
+    again = cal.uncertainty(model, calib, 4, seed=3, targets=targets)
     np.testing.assert_array_equal(res.samples, again.samples)  # seeded: reproducible
     for row in res.samples:
         m = cal.apply(model, calib.parameters, row)
@@ -118,35 +115,56 @@ def test_uncertainty_samples_meet_the_targets(model, calib):
         for k, (sim, _) in paper.TABLE3.items():
             if k not in calib.exclude:
                 assert abs(present[k] / sim - 1) <= calib.table3_tolerance + 1e-9
-    assert np.all(np.isfinite(res.seat_level_db)) and "seat level" in res.table()
+    assert np.all(np.isfinite(res.predictions["seat_level_db"])) and "seat level" in res.table()
 
 
-def test_calibrate_command_rewrites_a_model_file(tmp_path, model_text):
-    """End to end on a copy: a reduced calibration rewrites only the calibrated lines, and the file loads."""
+def _reduced_calibration(tmp_path) -> "Path":
+    """The shipped calibration file with two of its parameters (roll_mount.z, c2.x) and one start."""
+    from suv_mj.model import DEFAULT_MODEL_PATH
+
+    full = DEFAULT_MODEL_PATH.with_name("calibration.toml").read_text()
+    head, params = full.split("\n[[parameter]]", 1)
+    keep = [p for p in ("\n" + params).split("\n[[parameter]]") if 'name = "roll_mount.z"' in p or 'name = "c2.x"' in p]
+    path = tmp_path / "c.toml"
+    path.write_text(head.replace("starts = 4", "starts = 1") + "".join("\n[[parameter]]" + p for p in keep))
+    return path
+
+
+@pytest.mark.parametrize("geometry", ["detuned", "shipped"])
+def test_calibrate_command_rewrites_a_model_file_unless_the_rerun_agrees(tmp_path, model, model_text, geometry):
+    """End to end on a copy: a reduced calibration of a detuned model rewrites only the calibrated lines, and the
+    file loads; the same calibration of the shipped geometry agrees with it within the reproduction tolerances
+    and leaves every file as it is."""
     import json
     import subprocess
     import sys
+    from types import SimpleNamespace
 
     from suv_mj.model import DEFAULT_MODEL_PATH, load
 
+    calib_file = _reduced_calibration(tmp_path)
     model_file = tmp_path / "m.toml"
-    model_file.write_text(model_text)
-    calib_file = tmp_path / "c.toml"
-    full = DEFAULT_MODEL_PATH.with_name("calibration.toml").read_text()
-    head, params = full.split("[[parameter]]", 1)
-    keep = [p for p in params.split("[[parameter]]") if 'name = "roll_mount.z"' in p or 'name = "c2.x"' in p]
-    calib_file.write_text(head.replace("starts = 4", "starts = 1") + "".join("[[parameter]]" + p for p in keep))
+    text = model_text
+    if geometry == "detuned":  # roll mount and C2 moved far from their calibrated values
+        text = cal.write_calibrated(DEFAULT_MODEL_PATH, model, SimpleNamespace(
+            calibration=cal.load_calibration(calib_file), x=np.array([0.45, -1.5])))
+    model_file.write_text(text)
     proc = subprocess.run([sys.executable, "-m", "suv_mj.cli", "calibrate", "--model", str(model_file),
                            "--calibration", str(calib_file), "--max-evals", "15", "--no-feasibility", "--json",
                            "--out", str(tmp_path / "run")], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
-    assert out["written"] == str(model_file)
-    changed = [a for a, b in zip(model_text.splitlines(), model_file.read_text().splitlines()) if a != b]
+    assert (tmp_path / "run" / "calibration_report.md").exists()
+    if geometry == "shipped":
+        assert out["agrees_with_shipped"] is True and out["written"] is None, out["differences"]
+        assert model_file.read_text() == model_text and not (tmp_path / "CALIBRATION.md").exists()
+        return
+    assert out["agrees_with_shipped"] is False and out["written"] == str(model_file)
+    changed = [a for a, b in zip(text.splitlines(), model_file.read_text().splitlines()) if a != b]
     assert 1 <= len(changed) <= 2 and all("roll_mount" in line or "point =" in line for line in changed)
     assert "calibrated (c.toml: " in model_file.read_text()
     load(model_file)
-    assert (tmp_path / "CALIBRATION.md").exists() and (tmp_path / "run" / "calibration_report.md").exists()
+    assert (tmp_path / "CALIBRATION.md").exists()
 
 
 def test_erratum_8_per_wheel_is_nearer_table3(model):
@@ -164,17 +182,17 @@ def test_erratum_8_per_wheel_is_nearer_table3(model):
     assert abs(wheel["floor.bounce"] / 1.2 - 1) < 0.15 < abs(axle["floor.bounce"] / 1.2 - 1)
 
 
-def test_calibration_resumes_from_its_checkpoint(model, calib, tmp_path):
+def test_calibration_resumes_from_its_checkpoint(model, calib, targets, tmp_path):
     """Finished starts are kept as they complete; a rerun takes them from the checkpoint, same result."""
     params = tuple(p for p in calib.parameters if p.name in ("roll_mount.z", "c2.x"))
     reduced = replace(calib, parameters=params, starts=2)
     ck = tmp_path / "starts.jsonl"
-    first = cal.calibrate(model, reduced, max_nfev=10, checkpoint=ck)
+    first = cal.calibrate(model, reduced, targets=targets, max_nfev=10, checkpoint=ck)
     lines = ck.read_text().splitlines()
     assert len(lines) == 2
     ck.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])  # a crash cut the second line short
     notes = []
-    again = cal.calibrate(model, reduced, max_nfev=10, checkpoint=ck, progress=notes.append)
+    again = cal.calibrate(model, reduced, targets=targets, max_nfev=10, checkpoint=ck, progress=notes.append)
     assert "from the checkpoint" in notes[0] and "from the checkpoint" not in notes[1]
     np.testing.assert_allclose(again.x, first.x, rtol=1e-12)
 

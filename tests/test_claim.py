@@ -10,6 +10,7 @@ import pytest
 from helpers import assert_same_document
 from suv_mj.calibration import calibrate as cal
 from suv_mj.paper import claim, tables as paper, tradeoff
+from suv_mj.paper.targets import paper_targets
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
 from suv_mj.model import load
@@ -46,7 +47,7 @@ def test_cabin_floor_is_the_rms_of_mujoco_point_levels(model):
 
 def test_both_models_load_and_meet_table3(shipped):
     name, _, model, calib = shipped
-    t3, _ = calib.targeted()
+    t3 = paper_targets(calib).tables[0].fitted
     present = cal.frequencies(model, mujoco=True)
     for (k, (sim, _)), fitted in zip(paper.TABLE3.items(), t3):
         if fitted:
@@ -72,16 +73,16 @@ def test_calibrated_lines_are_what_the_calibration_writes(shipped):
     """Staleness: the model file is exactly what `write_calibrated` makes of its own calibrated values, and
     its calibration report (CALIBRATION*.md) gives those values and the cost the calibration's settings give."""
     name, model_path, model, calib = shipped
-    x = np.array([cal._current(model, p) for p in calib.fitted])
-    res = cal.CalibrationResult(calib, x, 0.0, {}, {}, (), np.zeros(0), (), ())
+    x = np.array([cal.current(model, p) for p in calib.fitted])
+    targets = paper_targets(calib)
+    res = cal.assess(model, calib, x, targets=targets, identifiability=False)
     assert cal.write_calibrated(model_path, model, res) == model_path.read_text()
     notes = tradeoff.calibration_notes(calib.source).read_text().split("\n## ")[0]  # the fit, not its appendices
     table = dict(re.findall(r"^\| ([\w.]+) \| [-\d.e]+ \| ([-\d.e]+)(?: \(on a bound\))? \| \[", notes, re.M))
     for p, v in zip(calib.fitted, x):
         assert float(table[p.name]) == pytest.approx(v, rel=1e-3, abs=1e-6), p.name
     cost = float(re.search(r"best cost ([-\d.e+]+)", notes).group(1))
-    r = cal.residuals(model, calib, x)
-    assert 0.5 * float(r @ r) == pytest.approx(cost, rel=2e-3)
+    assert res.cost == pytest.approx(cost, rel=2e-3)
 
 
 def test_pareto_table_is_generated():

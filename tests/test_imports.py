@@ -24,8 +24,6 @@ KNOWN_UPWARD = {
     ("suv_mj.studies.design", "suv_mj.paper.tables"),
     ("suv_mj.studies.optimize", "suv_mj.paper.tables"),
     ("suv_mj.studies.whatif", "suv_mj.paper.claim"),
-    ("suv_mj.calibration.calibrate", "suv_mj.paper.claim"),
-    ("suv_mj.calibration.calibrate", "suv_mj.paper.tables"),
     ("suv_mj.recording.record", "suv_mj.paper.tables"),
 }
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import owned_tree, tree_digest
+from helpers import owned_tree, refused, tree_digest
 from suv_mj.cli import app as cli
 from suv_mj.util import io
 from suv_mj.dynamics import linear, simulate
@@ -36,22 +36,6 @@ def work(tmp_path, monkeypatch):
     """A temporary working folder (run folders default to runs/ inside it)."""
     monkeypatch.chdir(tmp_path)
     return tmp_path
-
-
-def refused(capsys, argv, *needles, where: Path | None = None) -> str:
-    """Run ``suv-mj argv``: exit 2, one stderr line naming every needle, nothing changed anywhere."""
-    where = Path.cwd() if where is None else where
-    before, owned = _tree(where), _owned()
-    code = cli.main([str(a) for a in argv])
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert err.startswith("suv-mj: error:") and len(err.strip().splitlines()) == 1, err
-    assert "Traceback" not in err
-    for n in needles:
-        assert n in err, (n, err)
-    assert _tree(where) == before, "a file was created, changed or removed"
-    assert _owned() == owned, "models/, reports/, README.md or the package source changed"
-    return err
 
 
 def variant(tmp: Path, old: str, new: str, name: str = "variant.toml") -> Path:

@@ -11,7 +11,7 @@ import numpy as np
 from ..util.numbers import fixed
 
 __all__ = ["DESIGN_LABELS", "FRF_REFERENCE", "MAX_LEGEND_LABEL", "frf_figure", "idle_figure", "save_figure",
-           "save_idle_figure", "uncertainty_figure"]
+           "save_idle_figure"]
 
 #: The label every figure gives a design: one name for one design ("present", never "baseline").
 DESIGN_LABELS = {"baseline": "present", "present": "present", "optimum": "optimum", "paper": "paper's optimum"}
@@ -191,20 +191,3 @@ def save_idle_figure(model, run, path: str | Path) -> Path:
     return save_figure(idle_figure(run, model.seat.level_reference, model.solver.tolerance_db), path)
 
 
-def uncertainty_figure(result):
-    """Histograms of the predictions over the admitted geometries (``calibrate.UncertaintyResult``)."""
-    from matplotlib.ticker import MaxNLocator
-
-    plt = _pyplot()
-    panels = [("seat level at 27.7 Hz (dB)", result.seat_level_db),
-              ("paper optimum: level change (dB)", result.paper_optimum_delta_db),
-              *((f"{k} (Hz)", v) for k, v in result.untabulated_hz.items())]
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 3.2), constrained_layout=True)
-    for ax, (label, v) in zip(np.atleast_1d(axes), panels):
-        ax.hist(v, bins=max(5, min(30, len(v) // 4)), color="0.45")
-        ax.axvline(np.median(v), color="C3", lw=1.2)
-        ax.set_xlabel(label)
-        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts of geometries
-    np.atleast_1d(axes)[0].set_ylabel("admitted geometries")
-    fig.suptitle(f"Spread over {len(result.seat_level_db)} geometries that meet the calibration targets")
-    return fig

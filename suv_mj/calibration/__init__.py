@@ -1,3 +1,3 @@
-"""Fitting the model: the unpublished geometry to target frequencies, and what the targets leave free."""
+"""Fitting the model: the unpublished geometry to the caller's target frequencies, and what the targets leave free."""
 
 __all__ = ["calibrate"]

@@ -8,8 +8,6 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
 __all__ = ["entry", "main"]
 
 from .common import UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
@@ -41,22 +39,9 @@ def _parser() -> argparse.ArgumentParser:
     ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write (a new file)")
     ex.add_argument("--force", action="store_true",
                     help="replace an existing regular .xml file (never a symlink, a device or a .toml)")
-    cal = sub.add_parser("calibrate", parents=[common],
-                         help="fit the unpublished geometry to Tables 3 and 5; or sample what the fit leaves free")
-    cal.add_argument("--calibration", type=Path, default=None, help="calibration file (default models/calibration.toml)")
-    cal.add_argument("--starts", type=int, default=None, help="multi-start count (default: the file's)")
-    cal.add_argument("--max-evals", type=int, default=None,
-                     help="residual evaluations per start (default: the calibration file's max_evals, else 150)")
-    cal.add_argument("--dry-run", action="store_true", help="report only; do not rewrite the model file")
-    cal.add_argument("--no-feasibility", action="store_true", help="skip the joint fit with excluded modes put back")
-    cal.add_argument("--uncertainty", type=int, default=None, metavar="N",
-                     help="no fit: sample N admitted geometries around the model as it is, report the spread")
-    cal.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
-    cal.add_argument("--resume", action="store_true",
-                     help="continue the interrupted calibration of --out DIR from its finished starts")
-    cal.add_argument("--pareto", action="store_true",
-                     help="no fit of the model: sweep the design claim's weight, write the Pareto front "
-                          "(models/pareto.json, pareto.png, the section of CALIBRATION.md) unless --dry-run")
+    from .calibrate import add_parser as add_calibrate
+
+    add_calibrate(sub, common)
     modes = sub.add_parser("modes", parents=[common], help="natural frequencies (MuJoCo, Lagrange) vs Table 3")
     modes.add_argument("--energy", action="store_true",
                        help="add energy shares per mode and modal contributions at the idle frequency")
@@ -208,152 +193,10 @@ def cmd_frf(args) -> int:
     return 0
 
 
-def _kept_section(notes: Path) -> str:
-    """The generated Pareto section of ``notes``, kept when the calibration report above it is rewritten."""
-    from ..paper.tradeoff import SECTION
-
-    text = notes.read_text() if notes.exists() else ""
-    return text[text.index(SECTION):] if SECTION in text else ""
-
-
 def cmd_calibrate(args) -> int:
-    from ..calibration import calibrate as cal
-    from ..util.io import atomic_write_text
-    from ..util.runs import RunFolder
+    from .calibrate import cmd_calibrate as run
 
-    model = _load(args)
-    calib = cal.load_calibration(args.calibration)
-    label = f"--calibration {args.calibration}" if args.calibration is not None else calib.source
-    if not calib.parameters:
-        raise UsageError(f"{label}: no [[parameter]] tables: nothing to calibrate (is it a model file?)")
-    if args.starts is not None and not 1 <= args.starts <= 1000:
-        raise UsageError(f"--starts {args.starts}: choose between 1 and 1000")
-    if args.max_evals is None:
-        args.max_evals = calib.max_evals  # the file says what fitted the shipped model, so a rerun repeats it
-    if not 1 <= args.max_evals <= 100000:
-        raise UsageError(f"--max-evals {args.max_evals}: choose between 1 and 100000")
-    if args.uncertainty is None and not calib.fitted:
-        raise UsageError(f"{label}: every parameter has fit = false: nothing to calibrate")
-    folder = RunFolder(args.out)
-    if args.uncertainty is None and not args.dry_run and not args.overrides:
-        _check_rewrites(args, calib)
-    if args.uncertainty is not None:
-        if not 1 <= args.uncertainty <= 100000:
-            raise UsageError(f"--uncertainty {args.uncertainty}: choose between 1 and 100000")
-        res = cal.uncertainty(model, calib, args.uncertainty,
-                              progress=None if args.json else lambda i, n: _progress(f"  sample {i}/{n}"))
-        with folder:
-            atomic_write_text(folder.path / "uncertainty.md", res.table())
-            cols = ["seat_level_db", "paper_optimum_delta_db", "paper_optimum_floor_delta_db", *res.untabulated_hz,
-                    *res.names]
-            data = np.column_stack([res.seat_level_db, res.paper_optimum_delta_db, res.paper_optimum_floor_delta_db,
-                                    *res.untabulated_hz.values(), res.samples])
-            atomic_write_text(folder.path / "uncertainty.csv", ",".join(cols) + "\n" + "\n".join(
-                ",".join(f"{v:.8g}" for v in row) for row in data) + "\n")
-            res.plot().savefig(folder.path / ".uncertainty.png.tmp", format="png", dpi=110)
-            (folder.path / ".uncertainty.png.tmp").rename(folder.path / "uncertainty.png")
-        summary = {"samples": len(res.seat_level_db), "acceptance": res.acceptance,
-                   "seat_level_db": _spread(res.seat_level_db),
-                   "paper_optimum_delta_db": _spread(res.paper_optimum_delta_db),
-                   "paper_optimum_floor_delta_db": _spread(res.paper_optimum_floor_delta_db),
-                   "untabulated_hz": {k: _spread(v) for k, v in res.untabulated_hz.items()},
-                   "run_dir": str(folder.target)}
-        print(json.dumps(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")
-        return 0
-    say = (lambda m: None) if args.json else (lambda m: _progress(f"  {m}"))
-    if args.pareto:  # the trade-off between the modal tables and the design claim (models/CALIBRATION.md)
-        from ..model import DEFAULT_MODEL_PATH, load
-        from ..paper.tradeoff import write_front
-
-        second = (Path(args.model) if args.model else DEFAULT_MODEL_PATH).with_name("suv_idle_modal.toml")
-        out = write_front(model, calib, folder, write_models=not args.dry_run, progress=say,
-                          modal=load(second) if second.exists() else None)
-        print(json.dumps(out) if args.json else out["table"] + f"\nrun folder: {folder.target}")
-        return 0
-    if args.resume and args.out is None:
-        raise UsageError("--resume needs --out DIR: the run folder of the interrupted calibration")
-    from ..util.runs import RunLock
-
-    with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
-        return _calibrate_locked(args, model, calib, folder, say)
-
-
-def _calibrate_locked(args, model, calib, folder, say) -> int:
-    """The fit of :func:`cmd_calibrate`, run while the run folder's lock is held."""
-    from ..calibration import calibrate as cal
-    from ..dynamics import mjcf
-    from .studies import _staging
-    from ..util.io import atomic_write_text
-    from ..model import DEFAULT_MODEL_PATH, load
-
-    # Each finished start is kept in a staging folder beside the run folder until the run folder exists.
-    staging = _staging(folder.target)
-    if staging.exists() and not args.resume:
-        raise UsageError(f"--out {folder.target}: an interrupted calibration is kept in {staging}; add --resume")
-    staging.mkdir(parents=True, exist_ok=True)
-    checkpoint = staging / "calibration_starts.jsonl"
-    say(f"calibrating {len(calib.fitted)} parameters against Tables 3 and 5 ...")
-    res = cal.calibrate(model, calib, starts=args.starts, max_nfev=args.max_evals, progress=say,
-                        checkpoint=checkpoint, bar=not args.json)
-    report = res.report()
-    if calib.exclude and not args.no_feasibility:
-        say(f"feasibility: the joint fit with {', '.join(calib.exclude)} put back ...")
-        joint = cal.feasibility(model, calib, starts=1, max_nfev=args.max_evals)
-        report += ("\n## Feasibility of the excluded modes\n\n" + f"Excluded: {', '.join(calib.exclude)} — "
-                   f"{calib.exclude_reason}. The same fit with them put back:\n\n"
-                   + joint.report().split("\n", 2)[2] + "\nParameters on a bound in that fit: "
-                   f"{', '.join(joint.on_bound) or 'none'}.\n")
-    model_path = Path(args.model) if args.model else DEFAULT_MODEL_PATH
-    written = None
-    with folder:
-        atomic_write_text(folder.path / "calibration_report.md", report)
-        atomic_write_text(folder.path / "calibration_starts.jsonl", checkpoint.read_text())
-        if not args.dry_run and not args.overrides:
-            text = cal.write_calibrated(model_path, model, res)
-            check = folder.path / "calibrated.toml"
-            atomic_write_text(check, text)
-            load(check)  # the rewritten file must load before it replaces the model file
-            atomic_write_text(model_path, text)
-            calibrated = load(model_path)  # the MJCF names the model file it came from
-            if model_path.with_suffix(".xml").exists():
-                mjcf.write(calibrated, model_path.with_suffix(".xml"))
-            from ..paper.tradeoff import calibration_notes
-
-            notes = calibration_notes(Path(calib.source))
-            atomic_write_text(notes, report + _kept_section(notes))
-            written = str(model_path)
-    import shutil
-
-    shutil.rmtree(staging, ignore_errors=True)  # the run folder now holds the starts
-    out = {"cost": res.cost, "missed": list(res.missed()), "excluded": list(calib.exclude),
-           "table3_error": res.table3_error, "table5_error": res.table5_error, "on_bound": list(res.on_bound),
-           "pinned": list(res.pinned), "free": list(res.free), "written": written, "run_dir": str(folder.target)}
-    if args.json:
-        print(json.dumps(out))
-    else:
-        print(report)
-        print(f"model file {'rewritten: ' + written if written else 'unchanged (--dry-run or overrides given)'}; "
-              f"run folder: {folder.target}")
-    return 0
-
-
-def _check_rewrites(args, calib) -> None:
-    """Before the fit: the files a calibration rewrites (its documented job) must be regular files, never a
-    symlink (its target would be replaced by a plain file) or a device."""
-    from ..util.io import check_output_path
-    from ..model import DEFAULT_MODEL_PATH
-
-    model_path = Path(args.model) if args.model else DEFAULT_MODEL_PATH
-    targets = [("--model", model_path), ("--model", model_path.with_suffix(".xml")),
-               ("--calibration", Path(calib.source).with_name("CALIBRATION.md"))]
-    for option, path in targets:
-        if path == model_path or os.path.lexists(path):
-            check_output_path(path, option, "file", force=True, allow=(path.parent,))
-
-
-def _spread(v) -> dict:
-    return {"median": float(np.median(v)), "p5": float(np.percentile(v, 5)), "p95": float(np.percentile(v, 95)),
-            "min": float(np.min(v)), "max": float(np.max(v))}
+    return run(args)
 
 
 COMMANDS = {"idle": cmd_idle, "export-mjcf": cmd_export_mjcf, "modes": cmd_modes, "frf": cmd_frf,

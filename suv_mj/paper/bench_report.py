@@ -15,14 +15,18 @@ import numpy as np
 from ..model import Model, Override
 from ..util.numbers import fixed
 
-__all__ = ["BENCH_PATH", "FAST_PATH_TOLERANCE_DB", "README_BEGIN", "README_END", "STEPS_PER_PERIOD_CANDIDATES",
-           "STEPS_PER_PERIOD_TOLERANCE_DB", "fast_path_agreement", "load", "readme_block", "refresh_readme",
-           "render", "steps_per_period_error"]
+__all__ = ["BENCH_PATH", "DURATIONS", "DURATION_BEGIN", "DURATION_END", "FAST_PATH_TOLERANCE_DB", "README_BEGIN",
+           "README_END", "STEPS_PER_PERIOD_CANDIDATES", "STEPS_PER_PERIOD_TOLERANCE_DB", "durations",
+           "fast_path_agreement", "load", "readme_block", "refresh_readme", "render", "steps_per_period_error"]
 
 #: The benchmark file, relative to the repository root.
 BENCH_PATH = Path("reports") / "bench.json"
 README_BEGIN = "<!-- bench:begin -->"  #: README.md markers around the generated performance block
 README_END = "<!-- bench:end -->"
+#: README.md markers around the Calibration section's sentence on how long the calibration commands take.
+DURATION_BEGIN, DURATION_END = "<!-- calibration-time:begin -->", "<!-- calibration-time:end -->"
+#: The bench groups whose duration that sentence states, and the command each times.
+DURATIONS = {"calibration": "`suv-mj calibrate --no-feasibility`", "pareto": "`suv-mj calibrate --pareto`"}
 #: Steps per period tried, coarsest first, for the coarsest RK4 step that keeps the idle level within tolerance.
 STEPS_PER_PERIOD_CANDIDATES = (8, 10, 12, 18, 24, 36)
 STEPS_PER_PERIOD_TOLERANCE_DB = 0.1  #: dB
@@ -144,6 +148,21 @@ def render(data: dict) -> str:
     return "\n".join(lines).strip() + "\n"
 
 
+def durations(data: dict) -> str:
+    """The Calibration section's sentence: how long each command of :data:`DURATIONS` took in its bench group."""
+    parts = []
+    for name, command in DURATIONS.items():
+        bench = data["benches"].get(name)
+        if bench is None:
+            parts.append(f"{command}: not measured yet (`uv run python scripts/bench.py --only {name}`)")
+            continue
+        row = bench["rows"][0]
+        parts.append(f"{command} took {fixed(row['median_s'] / 60, 1)} min ({row['name']}; measured "
+                     f"{bench['date'][:10]} on {bench['machine']['cpus']} CPUs, the `{name}` group of the performance "
+                     "table)")
+    return "Duration: " + "; ".join(parts) + "."
+
+
 def readme_block(text: str, where: str = "README.md") -> str:
     """The current content between :data:`README_BEGIN` and :data:`README_END` in ``text`` (stripped).
 
@@ -152,15 +171,16 @@ def readme_block(text: str, where: str = "README.md") -> str:
     text : str
         The README's text.
     where : str
-        Names the file in the error message (:class:`suv_mj.paper.report.ReportError` if the markers are missing).
+        Names the file in the error message (:class:`suv_mj.util.blocks.BlockError` if the markers are missing).
     """
-    from . import report
+    from ..util.blocks import read_block
 
-    return report.readme_block(text, where, markers=(README_BEGIN, README_END))
+    return read_block(text, where, markers=(README_BEGIN, README_END))
 
 
 def refresh_readme(path: str | Path, data: dict) -> bool:
-    """Rewrite the performance block of the README at ``path`` from ``data`` (atomically); True if it changed.
+    """Rewrite the performance block of the README at ``path`` from ``data``, and the Calibration section's
+    durations (:func:`durations`) where the README has their markers (atomically); True if either changed.
 
     Parameters
     ----------
@@ -169,6 +189,9 @@ def refresh_readme(path: str | Path, data: dict) -> bool:
     data : dict
         The benchmark file's contents.
     """
-    from . import report
+    from ..util.blocks import refresh_block
 
-    return report.refresh_readme(path, render(data), markers=(README_BEGIN, README_END))
+    changed = refresh_block(path, render(data), markers=(README_BEGIN, README_END))
+    if DURATION_BEGIN in Path(path).read_text(encoding="utf-8"):
+        changed = refresh_block(path, durations(data), markers=(DURATION_BEGIN, DURATION_END)) or changed
+    return changed

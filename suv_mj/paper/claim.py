@@ -41,9 +41,15 @@ def cabin_grid(model: Model, shape: tuple[int, int] = _GRID) -> np.ndarray:
 
 
 def _z_rows(model: Model, body: str, points: np.ndarray) -> np.ndarray:
+    """Vertical rows of the point Jacobians of ``points`` (n, 3) on ``body``: the Jacobian is affine in the point,
+    so four evaluations give them all (the residuals of a calibration evaluate it at 44 points)."""
     from ..dynamics.assembly import point_jacobian
 
-    return np.array([point_jacobian(model, body, p)[2] for p in points])
+    points = np.asarray(points, dtype=float)
+    origin = points.mean(axis=0)
+    z0 = point_jacobian(model, body, origin)[2]
+    slope = np.array([point_jacobian(model, body, origin + e)[2] - z0 for e in np.eye(3)])
+    return z0 + (points - origin) @ slope
 
 
 def _response(model: Model, M: np.ndarray, K: np.ndarray, C: np.ndarray, B: np.ndarray) -> np.ndarray:

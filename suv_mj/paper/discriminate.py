@@ -42,7 +42,8 @@ def predictions(model: Model) -> Predictions:
     """The measurable predictions of ``model`` (present design unless stated)."""
     from . import tables as paper
     from ..dynamics.assembly import assemble
-    from ..calibration.calibrate import frequencies, optimal_design
+    from ..calibration.targets import frequencies
+    from .targets import optimal_design
     from .claim import claim
 
     sys = assemble(model)

@@ -1,35 +1,48 @@
 """The trade-off between the modal tables and the paper's design claim: a Pareto front over the claim's weight.
 
 Each point of the front is the calibration refitted with the claim (−9 dB at the seat for Table 4's
-optimum, cabin floor ≤ −7 dB) at one weight (the better of a start from the prior and one from the
-previous weight's optimum); each records the worst Table 3 / Table 5 error, the claim's two measures and
-the optimal design's radiator and intercooler bounce frequencies, which carry the conflict.
+optimum, cabin floor ≤ −7 dB) at one weight. The front is traced by continuation from the two shipped
+calibrations: one branch starts from the model's own geometry (fitted with the claim) at the largest weight and
+walks down, the other from the modal-only model's geometry (the prior without one) at weight 0 and walks up,
+each fit warm-started from the branch's previous weight; at each weight the better of the two is kept. Each
+fit is kept as it completes (a checkpoint per weight and branch), so an interrupted sweep resumes. Each point
+records the worst Table 3 / Table 5 error, the claim's measures and the optimal design's radiator and
+intercooler bounce frequencies, which carry the conflict.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
 
-from ..calibration.calibrate import Calibration, _target_residuals, apply, calibrate, frequencies, optimal_design
+from ..calibration.fit import least_squares_fit, residuals, start_key
+from ..calibration.geometry import apply, current
+from ..calibration.spec import Calibration
+from ..calibration.targets import frequencies
 from ..model import Model
 from ..util.numbers import fixed, signed
+from .targets import optimal_design, paper_targets
 
 __all__ = ["SECTION", "WEIGHTS", "ParetoFront", "ParetoPoint", "bushing_sweep", "calibration_notes",
-           "implied_hose_share", "mechanism", "pareto", "point", "report_section", "section", "write_front"]
+           "front_differences", "implied_hose_share", "mechanism", "pareto", "point", "report_section", "section",
+           "write_front"]
 
 #: The claim weights swept by default: 0 is the modal-only calibration.
 WEIGHTS = (0.0, 0.1, 0.3, 0.5, 0.7, 1.0, 3.0, 10.0)
+#: The two continuations of the sweep, in the order they run: from the modal-only geometry up, from the claim down.
+BRANCHES = ("modal", "claim")
 
 
 @dataclass(frozen=True)
 class ParetoPoint:
-    """One calibration of the sweep: errors (fractions), claim measures (dB), optimum frequencies (Hz)."""
+    """One calibration of the sweep: errors (fractions), claim measures (dB), optimum frequencies (Hz), the fit's
+    cost and the branch (``modal`` or ``claim``) whose fit it is."""
 
     weight: float
     table3_max: float
@@ -42,6 +55,8 @@ class ParetoPoint:
     radiator_bounce_opt_hz: float
     intercooler_bounce_opt_hz: float
     x: tuple[float, ...]
+    cost: float = 0.0
+    branch: str = ""
 
     @property
     def claim_distance_db(self) -> float:
@@ -49,37 +64,42 @@ class ParetoPoint:
         return max(abs(self.seat_delta_db + 9.0), self.floor_delta_db + 7.0)
 
 
-def point(model: Model, calib: Calibration, x: Sequence[float], weight: float) -> ParetoPoint:
+def point(model: Model, calib: Calibration, x: Sequence[float], weight: float, *, cost: float = 0.0,
+          branch: str = "") -> ParetoPoint:
     """Evaluate the geometry ``x`` (``calib.fitted`` order): the row of the front it gives."""
     from .claim import claim
 
     m = apply(model, calib.fitted, x)
-    r3, r5 = (np.expm1(r) for r in _target_residuals(m))
-    t3, t5 = calib.targeted()
+    targets = paper_targets(calib)
+    ev = targets.evaluate(m, extra=False)
+    (t3, t5), (r3, r5) = (t.fitted for t in targets.tables), ev.errors()
     opt = frequencies(optimal_design(m))
-    c = claim(m)
-    from . import tables as paper
-
-    k5 = list(paper.TABLE5_OPTIMAL)
+    c = claim(m, ev.system)
+    k5 = list(targets.tables[1].hz)
     return ParetoPoint(float(weight), float(np.max(np.abs(r3[t3]))), float(np.max(np.abs(r5[t5]))),
                        float(r5[k5.index("radiator.bounce")]), float(r5[k5.index("intercooler.bounce")]),
                        c.seat_delta_db, c.floor_delta_db, c.seat_spread_db, opt["radiator.bounce"],
-                       opt["intercooler.bounce"], tuple(float(v) for v in x))
+                       opt["intercooler.bounce"], tuple(float(v) for v in x), float(cost), branch)
 
 
 @dataclass(frozen=True)
 class ParetoFront:
-    """The sweep's points, weight ascending."""
+    """The sweep's points, weight ascending. Follows the result contract (``util/results.py``)."""
 
     points: tuple[ParetoPoint, ...]
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
         return {"points": [{**p.__dict__, "x": list(p.x)} for p in self.points]}
 
-    def save(self, path: str | Path) -> Path:
+    def save(self, folder: str | Path) -> Path:
+        """Write ``pareto.json`` and ``pareto.png`` into ``folder``; returns ``folder``."""
+        from ..util.figures import save_figure
         from ..util.io import atomic_write_text
 
-        return atomic_write_text(Path(path), json.dumps(self.to_json(), indent=1) + "\n")
+        folder = Path(folder)
+        atomic_write_text(folder / "pareto.json", json.dumps(self.to_dict(), indent=1) + "\n")
+        save_figure(self.plot(), folder / "pareto.png", dpi=110)
+        return folder
 
     @classmethod
     def load(cls, path: str | Path) -> "ParetoFront":
@@ -98,14 +118,11 @@ class ParetoFront:
                          f"| {fixed(p.radiator_bounce_opt_hz, 1)} / {fixed(p.intercooler_bounce_opt_hz, 1)} |")
         return "\n".join(lines) + "\n"
 
-    def plot(self):
+    def plot(self, ax=None):
         """Figure: modal evidence (worst Table 3 / Table 5 errors) against the distance from the claim."""
-        import matplotlib
+        from ..util.figures import subplots
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        fig, ax = subplots(ax, figsize=(6.4, 4.2), constrained_layout=True)
         d = [p.claim_distance_db for p in self.points]
         ax.plot(d, [100 * p.table5_max for p in self.points], "o-", label="worst Table 5 error")
         ax.plot(d, [100 * p.table3_max for p in self.points], "s--", label="worst Table 3 error")
@@ -125,43 +142,103 @@ class ParetoFront:
         ax.set_ylabel("frequency error (%)")
         ax.set_title("Modal tables vs the design claim (fitted modes)")
         ax.legend()
-        fig.tight_layout()
         return fig
 
 
-def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS, *, max_nfev: int = 60,
-           progress: Callable[[str], None] | None = None) -> ParetoFront:
-    """Refit at each claim weight (from the prior and from the previous weight's optimum; the better is kept).
+def front_differences(shipped: ParetoFront, rerun: ParetoFront) -> list[str]:
+    """Where ``rerun`` differs from ``shipped`` beyond the reproduction tolerances, point by point: the errors
+    (:data:`~suv_mj.calibration.reproducibility.ERROR_TOLERANCE`), the claim's measures (dB) and the optimum's
+    bounce frequencies (Hz); empty when the fronts agree."""
+    from ..calibration import reproducibility as tol
+
+    a = {p.weight: p for p in shipped.points}
+    b = {p.weight: p for p in rerun.points}
+    if sorted(a) != sorted(b):
+        return [f"weights: {sorted(a)} shipped, {sorted(b)} rerun"]
+    out = []
+    for w in sorted(a):
+        for keys, t in ((("table3_max", "table5_max", "table5_radiator_bounce", "table5_intercooler_bounce"),
+                         tol.ERROR_TOLERANCE), (("seat_delta_db", "floor_delta_db", "seat_spread_db"),
+                                                tol.LEVEL_TOLERANCE_DB),
+                        (("radiator_bounce_opt_hz", "intercooler_bounce_opt_hz"), tol.FREQUENCY_TOLERANCE_HZ)):
+            out += tol.differences({k: getattr(a[w], k) for k in keys}, {k: getattr(b[w], k) for k in keys}, t,
+                                   f"weight {w:g}: ")
+    return out
+
+
+def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS, *, modal: Model | None = None,
+           max_nfev: int = 60, progress: Callable[[str], None] | None = None, checkpoint: str | Path | None = None,
+           bar: bool = False) -> ParetoFront:
+    """Trace the front by continuation from two geometries (module docstring); the better fit per weight is kept.
 
     Parameters
     ----------
     model : Model
-        The model whose unpublished quantities are fitted.
+        The model whose unpublished quantities are fitted; its own geometry starts the ``claim`` branch.
     calib : Calibration
         The calibration; its ``claim_weight`` is replaced by each weight in turn.
     weights : sequence of float
-        Claim weights, ascending (0: Tables 3 and 5 only).
+        Claim weights (0: Tables 3 and 5 only).
+    modal : Model, optional
+        The modal-only calibration, whose geometry starts the ``modal`` branch (default: the prior).
     max_nfev : int
         Residual evaluations per fit.
     progress : callable, optional
-        Called with one line per finished weight.
+        Called with one line per finished fit, with the time left estimated from the fits so far.
+    checkpoint : path, optional
+        A JSON-lines file that gets each fit as it completes; fits already in it (same model, settings, weight
+        and start) are not run again, so an interrupted sweep resumes.
+    bar : bool
+        Show a tqdm progress bar on stderr (fits done, time left).
     """
+    from ..calibration.checkpoint import Checkpoint
+
+    ws = sorted({float(w) for w in weights})
+    lo, hi = calib.bounds()
+    anchors = {"claim": np.clip([current(model, p) for p in calib.fitted], lo, hi),
+               "modal": np.clip([current(modal, p) for p in calib.fitted], lo, hi) if modal is not None
+               else calib.prior()}
+    order = {"modal": ws, "claim": ws[::-1]}
+    base = paper_targets(calib)
+    done = Checkpoint(checkpoint)
+    total, finished, spent, fitted = 2 * len(ws), 0, 0.0, 0
+    pbar = None
+    if bar:
+        from tqdm import tqdm
+
+        pbar = tqdm(total=total, unit="fit", desc="pareto", leave=False, dynamic_ncols=True)
+    fits: dict[tuple[str, float], tuple[np.ndarray, float]] = {}
+    for branch in BRANCHES:
+        x = anchors[branch]
+        for w in order[branch]:
+            c, targets = replace(calib, claim_weight=w), base.with_weight(w)
+            k = start_key(model, c, targets, x, max_nfev)
+            rec = done.get(k)
+            t0 = time.perf_counter()
+            if rec is not None:
+                x, cost, note = np.array(rec["x"], dtype=float), float(rec["cost"]), " (from the checkpoint)"
+            else:
+                sol = least_squares_fit(lambda y: residuals(model, c, y, targets=targets), x, lo, hi, max_nfev)
+                x, cost, note = sol.x, float(sol.cost), ""
+                done.add(k, {"branch": branch, "weight": w, "x": x.tolist(), "cost": cost, "evaluations": int(sol.nfev),
+                             "status": int(sol.status), "seconds": round(time.perf_counter() - t0, 1)})
+                spent += time.perf_counter() - t0
+                fitted += 1
+            fits[(branch, w)] = (x, cost)
+            finished += 1
+            if pbar is not None:
+                pbar.update(1)
+            if progress:
+                left = (total - finished) * spent / fitted if fitted else 0.0
+                progress(f"{branch} branch, weight {w:g}: cost {cost:.4g}{note}; {finished}/{total} fits, "
+                         f"about {fixed(left / 60, 0)} min left")
+    if pbar is not None:
+        pbar.close()
     pts = []
-    warm = None
-    for w in sorted(weights):
-        c = replace(calib, claim_weight=float(w))
-        # Two starts per weight, the better kept: the prior, and the previous weight's optimum (the cost has
-        # several basins; either start alone can stay in one that the other leaves).
-        res = calibrate(model, c, starts=1, max_nfev=max_nfev)
-        if warm is not None:
-            other = calibrate(model, c, starts=1, max_nfev=max_nfev, x0=warm)
-            res = other if other.cost < res.cost else res
-        warm = res.x
-        pts.append(point(model, c, res.x, w))
-        if progress:
-            p = pts[-1]
-            progress(f"weight {w:g}: seat {signed(p.seat_delta_db)} dB, floor {signed(p.floor_delta_db)} dB, "
-                     f"Table 5 worst {fixed(100 * p.table5_max, 1)} %")
+    for w in ws:
+        branch = min(BRANCHES, key=lambda b: fits[(b, w)][1])  # the better fit; on a tie the modal branch
+        x, cost = fits[(branch, w)]
+        pts.append(point(model, calib, x, w, cost=cost, branch=branch))
     if not all(math.isfinite(p.seat_delta_db) for p in pts):  # pragma: no cover - a degenerate geometry
         raise ValueError("a point of the front is not finite")
     return ParetoFront(tuple(pts))
@@ -227,10 +304,13 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
     shipped models, the mechanism and the measurement that decides between them."""
     meets = [p for p in front.points if abs(p.seat_delta_db + 9.0) <= 1.0 and p.floor_delta_db <= -7.0]
     seat_only = [p for p in front.points if abs(p.seat_delta_db + 9.0) <= 1.0 and p.floor_delta_db > -7.0]
-    lines = [SECTION, "", "Each row refits the calibration (the better of a start from the prior and one from the previous row's geometry) with the claim's residuals "
-             "weighted as shown; weight 0 fits Tables 3 and 5 only. Errors are over the fitted modes; the figure's "
-             "distance from the claim is max(|seat change + 9 dB|, cabin-floor change + 7 dB). "
-             "Regenerate with `suv-mj calibrate --pareto`.", "", front.table(), f"![Pareto front]({figure})", ""]
+    lines = [SECTION, "", "Each row refits the calibration with the claim's residuals weighted as shown; weight 0 fits "
+             "Tables 3 and 5 only. The front is traced by continuation from the two shipped calibrations (the "
+             "default's geometry walking down from the largest weight, the modal-only model's walking up from 0, "
+             "each fit started from its branch's previous row), and each row is the better of the two fits. "
+             "Errors are over the fitted modes; the figure's distance from the claim is max(|seat change + 9 dB|, "
+             "cabin-floor change + 7 dB). Regenerate with `suv-mj calibrate --pareto`.", "", front.table(),
+             f"![Pareto front]({figure})", ""]
     rng = lambda v: f"{fixed(min(v), 1)}" if f"{fixed(min(v), 1)}" == f"{fixed(max(v), 1)}" else f"{fixed(min(v), 1)}-{fixed(max(v), 1)}"  # noqa: E731
     if meets:
         rad = [p.radiator_bounce_opt_hz for p in meets]
@@ -304,41 +384,48 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
 
 
 def write_front(model: Model, calib: Calibration, folder, *, write_models: bool = True, modal: Model | None = None,
-                progress: Callable[[str], None] | None = None, front: ParetoFront | None = None) -> dict:
+                progress: Callable[[str], None] | None = None, front: ParetoFront | None = None,
+                checkpoint: str | Path | None = None, bar: bool = False) -> dict:
     """Sweep (``pareto``), save it in the run ``folder``; with ``write_models`` also next to the calibration file
-    (``pareto.json``, ``pareto.png``) and as the generated section of its CALIBRATION notes.
+    (``pareto.json``, ``pareto.png``) and as the generated section of its CALIBRATION notes — unless the sweep
+    agrees with the shipped ``pareto.json`` within the reproduction tolerances (:func:`front_differences`): then
+    the shipped files are left as they are.
 
-    ``modal``: the second model, for the mechanism and deciding-measurement tables; ``front``: an existing
-    sweep to write instead of running one.
+    ``modal``: the second model, which starts the sweep's modal branch and feeds the mechanism and
+    deciding-measurement tables; ``front``: an existing sweep to write instead of running one; ``checkpoint``:
+    the sweep's checkpoint (:func:`pareto`).
     """
+    from ..util.blocks import refresh_block
     from ..util.io import atomic_write_text
 
-    front = pareto(model, calib, progress=progress) if front is None else front
-    text_of = lambda: section(front, default=model, modal=modal)  # noqa: E731
+    if front is None:
+        front = pareto(model, calib, modal=modal, progress=progress, checkpoint=checkpoint, bar=bar)
+    text = section(front, default=model, modal=modal)
     here = Path(calib.source).parent
     with folder:
-        front.save(folder.path / "pareto.json")
-        atomic_write_text(folder.path / "pareto.md", text_of())
-        front.plot().savefig(folder.path / "pareto.png", dpi=110)
-    written = []
+        front.save(folder.path)
+        atomic_write_text(folder.path / "pareto.md", text)
+    written, differs = [], None
     if write_models:
-        front.save(here / "pareto.json")
-        front.plot().savefig(here / "pareto.png", dpi=110)
-        notes = calibration_notes(calib.source)
-        text = notes.read_text() if notes.exists() else ""
-        text = text[: text.index(SECTION)] if SECTION in text else text
-        atomic_write_text(notes, text.rstrip("\n") + "\n\n" + text_of())
-        written = [str(here / "pareto.json"), str(here / "pareto.png"), str(notes)]
+        shipped = here / "pareto.json"
+        differs = front_differences(ParetoFront.load(shipped), front) if shipped.exists() else ["no shipped front"]
+        if differs:
+            front.save(here)
+            notes = calibration_notes(calib.source)
+            refresh_block(notes, text, markers=(SECTION, None), create=True)
+            written = [str(here / "pareto.json"), str(here / "pareto.png"), str(notes)]
     return {"table": front.table(), "written": written, "run_dir": str(folder.target),
-            "points": front.to_json()["points"]}
+            "agrees_with_shipped": differs == [] if differs is not None else None,
+            "differences": differs or [], "points": front.to_dict()["points"]}
 
 
 def _summary(model: Model, calib: Calibration) -> dict[str, str]:
     from .claim import cabin_floor, claim
 
     m = model
-    r3, r5 = (np.expm1(r) for r in _target_residuals(m))
-    t3, t5 = calib.targeted()
+    targets = paper_targets(calib)
+    ev = targets.evaluate(m, extra=False)
+    (t3, t5), (r3, r5) = (t.fitted for t in targets.tables), ev.errors()
     c = claim(m)
     opt = frequencies(optimal_design(m))
     return {"present seat level (dB)": f"{fixed(c.seat_db)}",
@@ -386,7 +473,7 @@ def report_section(models_dir: str | Path | None = None, samples: int = 40) -> s
     pairs = {"default (claim)": ("suv_idle.toml", "calibration.toml"),
              "modal only": ("suv_idle_modal.toml", "calibration_modal.toml")}
     cols = {}
-    from ..calibration.calibrate import load_calibration
+    from ..calibration.spec import load_calibration
 
     for name, (mf, cf) in pairs.items():
         cols[name] = _summary(load(here / mf), load_calibration(here / cf))
@@ -402,10 +489,10 @@ def report_section(models_dir: str | Path | None = None, samples: int = 40) -> s
         lines += ["", "Pareto front between the modal tables and the claim (`suv-mj calibrate --pareto`):", "",
                   ParetoFront.load(here / "pareto.json").table()]
     if samples:
-        from ..calibration.calibrate import uncertainty
+        from ..calibration.uncertainty import uncertainty
 
         calib = load_calibration(here / "calibration.toml")
-        res = uncertainty(load(here / "suv_idle.toml"), calib, samples)
+        res = uncertainty(load(here / "suv_idle.toml"), calib, samples, targets=paper_targets(calib))
         lines += ["", "How firmly the tables hold the claim: geometries around the default that keep every fitted "
                   f"mode in tolerance (`suv-mj calibrate --uncertainty`, all {len(calib.parameters)} parameters):",
                   "", res.table()]

@@ -1,0 +1,171 @@
+"""The geometries the targets admit: a bounded random walk from the calibrated model, and the spread it predicts."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+
+from ..analyses import modeid
+from ..dynamics import linear
+from ..model import Model, ModelError
+from ..util.numbers import fixed
+from .geometry import apply, current
+from .spec import Calibration
+from .targets import Targets
+
+__all__ = ["UncertaintyResult", "uncertainty", "within"]
+
+
+@dataclass(frozen=True, eq=False)
+class UncertaintyResult:
+    """Predictions over the admitted geometries: one row per accepted sample.
+
+    ``predictions``: key → values (the caller's, e.g. the seat level), labelled by ``labels`` (key → (row label,
+    unit)); ``untabulated_hz``: the modes no target table names (Hz). Follows the result contract.
+    """
+
+    names: tuple[str, ...]
+    samples: np.ndarray
+    predictions: Mapping[str, np.ndarray]
+    labels: Mapping[str, tuple[str, str]]
+    untabulated_hz: dict
+    acceptance: float
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    def _rows(self) -> list[tuple[str, np.ndarray, str]]:
+        rows = [(self.labels.get(k, (k, ""))[0], v, self.labels.get(k, (k, ""))[1])
+                for k, v in self.predictions.items() if len(v)]
+        return rows + [(f"{k} (not in the tables)", v, "Hz") for k, v in self.untabulated_hz.items()]
+
+    def table(self) -> str:
+        def row(label, v, unit):
+            return (f"| {label} | {fixed(np.median(v), 3)} | {fixed(np.percentile(v, 5), 3)} | {fixed(np.percentile(v, 95), 3)} "
+                    f"| {fixed(np.min(v), 3)} | {fixed(np.max(v), 3)} | {unit} |")
+        lines = [f"{len(self)} admitted geometries (acceptance {fixed(100 * self.acceptance, 0)} %)", "",
+                 "| prediction | median | 5 % | 95 % | min | max | unit |", "|---|---|---|---|---|---|---|"]
+        lines += [row(*r) for r in self._rows()]
+        return "\n".join(lines) + "\n"
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the count, the acceptance and each prediction's spread (median, 5 %, 95 %, min, max)."""
+        return {"samples": len(self), "acceptance": self.acceptance,
+                **{k: _spread(v) for k, v in self.predictions.items()},
+                "untabulated_hz": {k: _spread(v) for k, v in self.untabulated_hz.items()}}
+
+    def csv(self) -> str:
+        """One row per admitted geometry: the predictions, the untabulated modes, then the parameters."""
+        cols = [*self.predictions, *self.untabulated_hz, *self.names]
+        data = np.column_stack([*self.predictions.values(), *self.untabulated_hz.values(), self.samples])
+        return ",".join(cols) + "\n" + "\n".join(",".join(f"{v:.8g}" for v in row) for row in data) + "\n"
+
+    def plot(self, ax=None):
+        """Histograms of the predictions over the admitted geometries (one panel each; ``ax``: the first only)."""
+        from matplotlib.ticker import MaxNLocator
+
+        from ..util.figures import pyplot, subplots
+
+        panels = [(f"{label} ({unit})", v) for label, v, unit in self._rows()]
+        if ax is not None:
+            fig, axes = subplots(ax)
+            panels = panels[:1]
+        else:
+            fig, axes = pyplot().subplots(1, len(panels), figsize=(3.2 * len(panels), 3.2), constrained_layout=True)
+        for a, (label, v) in zip(np.atleast_1d(axes), panels):
+            a.hist(v, bins=max(5, min(30, len(v) // 4)), color="0.45")
+            a.axvline(np.median(v), color="C3", lw=1.2)
+            a.set_xlabel(label)
+            a.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts of geometries
+        np.atleast_1d(axes)[0].set_ylabel("admitted geometries")
+        fig.suptitle(f"Spread over {len(self)} geometries that meet the calibration targets")
+        return fig
+
+    def save(self, folder: str | Path) -> Path:
+        """Write ``uncertainty.md``, ``uncertainty.csv``, ``uncertainty.json`` and ``uncertainty.png``."""
+        from ..util.figures import save_figure
+        from ..util.io import atomic_write_text
+
+        folder = Path(folder)
+        atomic_write_text(folder / "uncertainty.md", self.table())
+        atomic_write_text(folder / "uncertainty.csv", self.csv())
+        atomic_write_text(folder / "uncertainty.json", json.dumps(self.to_dict(), indent=1) + "\n")
+        save_figure(self.plot(), folder / "uncertainty.png", dpi=110)
+        return folder
+
+
+def _spread(v) -> dict:
+    return {"median": float(np.median(v)), "p5": float(np.percentile(v, 5)), "p95": float(np.percentile(v, 95)),
+            "min": float(np.min(v)), "max": float(np.max(v))}
+
+
+def within(model: Model, targets: Targets, reference: tuple[np.ndarray, ...] | None = None) -> bool:
+    """Every fitted mode within its table's tolerance; a mode the calibration could not meet may not get worse
+    than it is in ``reference`` (its |errors| at the calibrated point, per table) plus half the tolerance."""
+    ev = targets.evaluate(model, extra=False)
+    for i, (t, e) in enumerate(zip(targets.tables, ev.errors())):
+        err = np.abs(e)
+        lim = np.full(len(err), t.tolerance)
+        if reference is not None:
+            lim = np.maximum(lim, reference[i] + t.tolerance / 2)
+        if not np.all(err[t.fitted] <= lim[t.fitted]):
+            return False
+    return True
+
+
+def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, step: float = 0.02,
+                seed: int | None = None, progress: Callable[[int, int], None] | None = None) -> UncertaintyResult:
+    """Bounded random walk over every listed parameter (fitted and unfitted), from the calibrated model.
+
+    A step moves each parameter by a normal draw of ``step`` × its range (reflected at the bounds; the step
+    adapts to keep about a quarter of the proposals) and is accepted when every fitted mode stays within
+    its tolerance (a mode the calibration could not meet may not get worse by more than half its tolerance);
+    ``n`` accepted samples are returned, each with ``targets.predict``'s predictions and the frequencies of the
+    modes no table names. ``model`` must already hold the calibrated values (the walk starts from it).
+    """
+    from ..dynamics.assembly import assemble
+
+    params = calib.parameters
+    lo, hi = calib.bounds(params)
+    x = np.array([current(model, p) for p in params])
+    rng = np.random.default_rng(calib.seed if seed is None else seed)
+    start = apply(model, params, x)
+    reference = tuple(np.abs(e) for e in targets.evaluate(start, extra=False).errors())
+    if not within(start, targets, reference):  # pragma: no cover - cannot fail by construction
+        raise ModelError("the starting model is not admitted")
+    rows: list[np.ndarray] = []
+    predictions: dict[str, list[float]] = {}
+    untabulated = [k for k in modeid.MODE_IDS if k not in targets.modes]
+    extra: dict[str, list[float]] = {k: [] for k in untabulated}
+    tried = accepted_recent = 0
+    while len(rows) < n and tried < 50 * n:
+        tried += 1
+        if tried % 20 == 0:  # keep the acceptance near a quarter: smaller steps when most are refused
+            step *= 0.6 if accepted_recent < 3 else (1.4 if accepted_recent > 10 else 1.0)
+            accepted_recent = 0
+        y = x + rng.normal(0.0, step, len(x)) * (hi - lo)
+        y = np.where(y < lo, 2 * lo - y, y)
+        y = np.where(y > hi, 2 * hi - y, y)
+        y = np.clip(y, lo, hi)
+        m = apply(model, params, y)
+        if not within(m, targets, reference):
+            continue
+        x = y
+        accepted_recent += 1
+        sys_ = assemble(m)  # the numpy assembly: MuJoCo's linearisation to 1e-10, without a compile
+        md = linear.modes(sys_)
+        ids = modeid.identify(m, sys_, md)
+        rows.append(y)
+        for k, v in (targets.predict(m, sys_) if targets.predict is not None else {}).items():
+            predictions.setdefault(k, []).append(float(v))
+        for k in extra:
+            extra[k].append(md.frequency_hz[ids.index(k)])
+        if progress:
+            progress(len(rows), n)
+    return UncertaintyResult(tuple(p.name for p in params), np.array(rows),
+                             {k: np.array(v) for k, v in predictions.items()}, dict(targets.labels),
+                             {k: np.array(v) for k, v in extra.items()}, len(rows) / max(tried, 1))

@@ -1,0 +1,146 @@
+"""Issue 20: calibration reproducible within stated tolerances, with verdicts that a rerun within them cannot flip,
+and a Pareto sweep that resumes and says how long it has left.
+
+A rerun on another machine is simulated by inputs that differ in their last digits: the model's values scaled by
+1 + 1e-13, which changes every rounding of the fit's path as a different BLAS would.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+from suv_mj.calibration import calibrate as cal
+from suv_mj.calibration import reproducibility as rep
+from suv_mj.model import DEFAULT_MODEL_PATH, load
+from suv_mj.paper import tradeoff
+from suv_mj.paper.targets import paper_targets
+
+SHIPPED = {"default": ("suv_idle.toml", "calibration.toml"), "modal": ("suv_idle_modal.toml", "calibration_modal.toml")}
+#: A small calibration for the tests: parameters the data pin, one start from the prior and one random.
+SMALL = ("powertrain.com.z", "roll_mount.z", "roll_mount.tilt", "radiator.bushing.half_span", "c2.x")
+
+
+@pytest.fixture(scope="module")
+def calib():
+    return cal.load_calibration()
+
+
+@pytest.fixture(scope="module")
+def small(calib):
+    return replace(calib, parameters=tuple(p for p in calib.parameters if p.name in SMALL), starts=2)
+
+
+def _perturbed(model, calib, rel=1e-13):
+    """The model with every fitted key's values scaled by 1 + rel: the same model to its last digits."""
+    keys = {p.key for p in calib.fitted}
+    return model.with_values({k: np.asarray(model.values[k], dtype=float) * (1 + rel) for k in keys})
+
+
+# ------------------------------------------------------------------------------------------------ verdicts
+def test_a_margin_inside_the_tolerance_is_reported_at_the_limit():
+    tol, band = 0.02, rep.ERROR_TOLERANCE
+    assert rep.verdict(0.02 - 2 * band, tol) == "ok" and rep.verdict(-0.02 - 2 * band, tol) == "MISSED"
+    for e in (0.0201, -0.0201, 0.0199, -0.02, 0.02 + 0.9 * band, 0.02 - 0.9 * band):
+        assert rep.verdict(e, tol) == "at the limit", e
+
+
+@given(st.floats(-0.2, 0.2), st.floats(-1.0, 1.0), st.sampled_from([0.02, 0.03, 0.05]))
+def test_a_rerun_within_the_tolerance_never_turns_ok_into_missed(e, frac, tol):
+    a, b = rep.verdict(e, tol), rep.verdict(e + frac * rep.ERROR_TOLERANCE, tol)
+    assert {a, b} != {"ok", "MISSED"}
+
+
+@pytest.mark.parametrize("which", sorted(SHIPPED))
+def test_the_shipped_verdicts_are_stable_at_the_measured_spread(which):
+    """Every verdict of a shipped calibration stays what it is when its error moves by a tenth of the tolerance,
+    ten times the spread measured between reruns (README): no shipped margin sits on a band edge."""
+    mf, cf = SHIPPED[which]
+    model, calib = load(DEFAULT_MODEL_PATH.with_name(mf)), cal.load_calibration(DEFAULT_MODEL_PATH.with_name(cf))
+    targets = paper_targets(calib)
+    res = cal.assess(model, calib, [cal.current(model, p) for p in calib.fitted], targets=targets, identifiability=False)
+    spread = rep.ERROR_TOLERANCE / 10
+    for t, err in zip(targets.tables, res.errors):
+        for k, e in err.items():
+            assert rep.verdict(e - spread, t.tolerance) == rep.verdict(e + spread, t.tolerance), (which, t.label, k, e)
+
+
+# ------------------------------------------------------------------------------------------------ the comparison
+def test_calibration_differences_accept_within_and_refuse_beyond_the_tolerance(model, small):
+    targets = paper_targets(small)
+    x = np.array([cal.current(model, p) for p in small.fitted])
+    a = cal.assess(model, small, x, targets=targets, identifiability=False)
+    span = np.array([p.upper - p.lower for p in small.fitted])
+    near = replace(a, x=x + 0.5 * rep.PARAMETER_TOLERANCE * span)
+    far = replace(a, x=x + np.eye(len(x))[2] * 2 * rep.PARAMETER_TOLERANCE * span)
+    assert rep.calibration_differences(a, near) == []
+    assert [d.split(":")[0] for d in rep.calibration_differences(a, far)] == [f"parameter {small.fitted[2].name}"]
+    off = replace(a, errors=({**a.errors[0], "floor.torsion": a.errors[0]["floor.torsion"] + 2 * rep.ERROR_TOLERANCE},
+                             a.errors[1]))
+    assert rep.calibration_differences(a, off)[0].startswith("Table 3 error floor.torsion")
+    assert rep.calibration_differences(a, replace(a, cost=a.cost * (1 + 2 * rep.COST_TOLERANCE)))[0].startswith("cost")
+    assert rep.calibration_differences(a, replace(a, cost=a.cost * (1 + 0.5 * rep.COST_TOLERANCE))) == []
+
+
+def test_a_rerun_whose_inputs_differ_in_their_last_digits_agrees_within_the_tolerance(model, small):
+    """The fit is chaotic in its last digits: the two runs differ, but by far less than the stated tolerances."""
+    targets = paper_targets(small)
+    a = cal.calibrate(model, small, targets=targets, starts=1, max_nfev=10)
+    b = cal.calibrate(_perturbed(model, small), small, targets=targets, starts=1, max_nfev=10)
+    assert rep.calibration_differences(a, b, levels=("seat_delta_db", "floor_delta_db")) == []
+
+
+# ------------------------------------------------------------------------------------------------ Pareto
+def test_pareto_front_resumes_from_its_checkpoint_and_estimates_the_time_left(model, small, tmp_path):
+    """A fit per weight and branch is kept as it completes; a rerun after a crash fits only what is missing and
+    gives the same front; each line says how many fits are done and the minutes left."""
+    small = replace(small, parameters=small.parameters[:2])
+    ck = tmp_path / "fits.jsonl"
+    notes: list[str] = []
+    first = tradeoff.pareto(model, small, (0.0, 3.0), max_nfev=6, checkpoint=ck, progress=notes.append)
+    lines = ck.read_text().splitlines()
+    assert len(lines) == 4 and all("min left" in n and "/4 fits" in n for n in notes)
+    ck.write_text("\n".join(lines[:2]) + "\n" + lines[2][: len(lines[2]) // 2])  # a crash cut the third line short
+    again: list[str] = []
+    second = tradeoff.pareto(model, small, (0.0, 3.0), max_nfev=6, checkpoint=ck, progress=again.append)
+    assert ["from the checkpoint" in n for n in again] == [True, True, False, False]
+    assert second.to_dict() == first.to_dict()
+    assert {p.branch for p in first.points} <= {"modal", "claim"}
+
+
+def test_front_differences_accept_within_and_refuse_beyond_the_tolerance():
+    front = tradeoff.ParetoFront.load(DEFAULT_MODEL_PATH.with_name("pareto.json"))
+    p = front.points[1]
+    near = tradeoff.ParetoFront(front.points[:1] + (replace(p, floor_delta_db=p.floor_delta_db
+                                                              + 0.5 * rep.LEVEL_TOLERANCE_DB),) + front.points[2:])
+    far = tradeoff.ParetoFront(front.points[:1] + (replace(p, table5_max=p.table5_max + 2 * rep.ERROR_TOLERANCE),)
+                               + front.points[2:])
+    assert tradeoff.front_differences(front, near) == []
+    assert [d.split(":")[0] for d in tradeoff.front_differences(front, far)] == [f"weight {p.weight:g}"]
+    assert tradeoff.front_differences(front, tradeoff.ParetoFront(front.points[1:]))[0].startswith("weights")
+
+
+# ------------------------------------------------------------------------------------------------ results
+def test_the_results_keep_the_result_contract(model, small, tmp_path):
+    from suv_mj.util.results import Result
+
+    targets = paper_targets(small)
+    res = cal.assess(model, small, [cal.current(model, p) for p in small.fitted], targets=targets, identifiability=False)
+    unc = cal.uncertainty(model, small, 1, targets=targets, seed=1)
+    front = tradeoff.ParetoFront.load(DEFAULT_MODEL_PATH.with_name("pareto.json"))
+    for r, files in ((res, ("calibration_report.md", "calibration.json")),
+                     (unc, ("uncertainty.md", "uncertainty.csv", "uncertainty.json", "uncertainty.png")),
+                     (front, ("pareto.json", "pareto.png"))):
+        assert isinstance(r, Result)
+        folder = tmp_path / type(r).__name__
+        folder.mkdir()
+        assert r.save(folder) == folder and sorted(p.name for p in folder.iterdir()) == sorted(files)
+        assert r.table() and r.to_dict()
+        fig = r.plot()
+        assert fig.axes
+    import json
+
+    assert json.loads(json.dumps(res.to_dict()))["table3_error"] == res.errors[0]
