@@ -454,30 +454,38 @@ def engine_sweep(model, repeat):
 @bench
 def calibration(model, repeat):
     """The full multi-start calibration of the shipped default (models/calibration.toml: its starts and residual
-    evaluations per start, the fast numpy assembly inside), as `suv-mj calibrate --no-feasibility` runs it; run
-    once: it takes minutes."""
+    evaluations per start, the fast numpy assembly inside, the finite differences in worker processes), as
+    `suv-mj calibrate --no-feasibility` runs it; run once: it takes minutes."""
     from suv_mj.calibration import calibrate as cal
+    from suv_mj.calibration.pool import available_workers
+    from suv_mj.cli.calibrate import DEFAULT_WORKERS
     from suv_mj.paper.targets import paper_targets
 
     calib = cal.load_calibration()
     targets = paper_targets(calib)
-    t = median_time(lambda: cal.calibrate(model, calib, targets=targets, max_nfev=calib.max_evals), 1, warmup=0)
-    return [(f"calibrate: {calib.starts} starts x {calib.max_evals} evaluations, {len(calib.fitted)} parameters", t, None,
-             {"target_s": 300.0})]
+    workers = min(available_workers(), DEFAULT_WORKERS)
+    t = median_time(lambda: cal.calibrate(model, calib, targets=targets, max_nfev=calib.max_evals, workers=workers), 1,
+                    warmup=0)
+    return [(f"calibrate: {calib.starts} starts x {calib.max_evals} evaluations, {len(calib.fitted)} parameters, "
+             f"{workers} worker processes", t, None, {"target_s": 300.0})]
 
 
 @bench
 def pareto(model, repeat):
     """The Pareto front between the modal tables and the design claim (`suv-mj calibrate --pareto`): 8 claim
-    weights, two warm-started continuations (target 10 min on this machine); run once: it takes minutes."""
+    weights, two warm-started continuations, the finite differences in worker processes as the command runs them
+    (target 10 min on this machine); run once: it takes minutes."""
     from suv_mj.calibration import calibrate as cal
+    from suv_mj.calibration.pool import available_workers
+    from suv_mj.cli.calibrate import DEFAULT_WORKERS
     from suv_mj.model import DEFAULT_MODEL_PATH, load
     from suv_mj.paper import tradeoff
 
     calib = cal.load_calibration()
     modal = load(DEFAULT_MODEL_PATH.with_name("suv_idle_modal.toml"))
-    t = median_time(lambda: tradeoff.pareto(model, calib, modal=modal), 1, warmup=0)
-    return [(f"calibrate --pareto: {len(tradeoff.WEIGHTS)} weights x {len(tradeoff.BRANCHES)} branches", t, None,
+    workers = min(available_workers(), DEFAULT_WORKERS)
+    t = median_time(lambda: tradeoff.pareto(model, calib, modal=modal, workers=workers), 1, warmup=0)
+    return [(f"calibrate --pareto: {len(tradeoff.WEIGHTS)} weights, two branches, {workers} worker processes", t, None,
              {"target_s": 600.0})]
 
 

@@ -130,11 +130,10 @@ def _reduced_calibration(tmp_path) -> "Path":
     return path
 
 
-@pytest.mark.parametrize("geometry", ["detuned", "shipped"])
-def test_calibrate_command_rewrites_a_model_file_unless_the_rerun_agrees(tmp_path, model, model_text, geometry):
+def test_calibrate_command_rewrites_a_model_file_and_a_rerun_leaves_it_as_it_is(tmp_path, model):
     """End to end on a copy: a reduced calibration of a detuned model rewrites only the calibrated lines, and the
-    file loads; the same calibration of the shipped geometry agrees with it within the reproduction tolerances
-    and leaves every file as it is."""
+    file loads; the same calibration run again agrees with what it wrote within the reproduction tolerances and
+    leaves every file as it is."""
     import json
     import subprocess
     import sys
@@ -144,27 +143,29 @@ def test_calibrate_command_rewrites_a_model_file_unless_the_rerun_agrees(tmp_pat
 
     calib_file = _reduced_calibration(tmp_path)
     model_file = tmp_path / "m.toml"
-    text = model_text
-    if geometry == "detuned":  # roll mount and C2 moved far from their calibrated values
-        text = cal.write_calibrated(DEFAULT_MODEL_PATH, model, SimpleNamespace(
-            calibration=cal.load_calibration(calib_file), x=np.array([0.45, -1.5])))
+    text = cal.write_calibrated(DEFAULT_MODEL_PATH, model, SimpleNamespace(  # roll mount and C2 far from calibrated
+        calibration=cal.load_calibration(calib_file), x=np.array([0.45, -1.5])))
     model_file.write_text(text)
-    proc = subprocess.run([sys.executable, "-m", "suv_mj.cli", "calibrate", "--model", str(model_file),
-                           "--calibration", str(calib_file), "--max-evals", "15", "--no-feasibility", "--json",
-                           "--out", str(tmp_path / "run")], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    out = json.loads(proc.stdout)
-    assert (tmp_path / "run" / "calibration_report.md").exists()
-    if geometry == "shipped":
-        assert out["agrees_with_shipped"] is True and out["written"] is None, out["differences"]
-        assert model_file.read_text() == model_text and not (tmp_path / "CALIBRATION.md").exists()
-        return
+
+    def run(out):
+        proc = subprocess.run([sys.executable, "-m", "suv_mj.cli", "calibrate", "--model", str(model_file),
+                               "--calibration", str(calib_file), "--max-evals", "15", "--no-feasibility", "--json",
+                               "--out", str(tmp_path / out)], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        assert (tmp_path / out / "calibration_report.md").exists()
+        return json.loads(proc.stdout)
+
+    out = run("first")
     assert out["agrees_with_shipped"] is False and out["written"] == str(model_file)
     changed = [a for a, b in zip(text.splitlines(), model_file.read_text().splitlines()) if a != b]
     assert 1 <= len(changed) <= 2 and all("roll_mount" in line or "point =" in line for line in changed)
     assert "calibrated (c.toml: " in model_file.read_text()
     load(model_file)
-    assert (tmp_path / "CALIBRATION.md").exists()
+    notes = (tmp_path / "CALIBRATION.md").read_text()
+    written = model_file.read_text()
+    again = run("again")
+    assert again["agrees_with_shipped"] is True and again["written"] is None, again["differences"]
+    assert model_file.read_text() == written and (tmp_path / "CALIBRATION.md").read_text() == notes
 
 
 def test_erratum_8_per_wheel_is_nearer_table3(model):

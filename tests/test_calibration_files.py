@@ -154,6 +154,9 @@ reason = "shock absorber"
     (["--pareto", "--no-feasibility"], ("--pareto and --no-feasibility",)),
     (["--resume"], ("--resume needs --out",)),
     (["--uncertainty", "0"], ("--uncertainty 0",)),
+    (["--uncertainty", "5", "--workers", "2"], ("--uncertainty and --workers",)),
+    (["--workers", "0"], ("--workers 0",)),
+    (["--workers", "100000"], ("--workers 100000", "the CPUs this process may use")),
 ])
 def test_options_that_cannot_go_together_are_refused(work, capsys, argv, needles):
     refused(capsys, ["calibrate", *argv], *needles)

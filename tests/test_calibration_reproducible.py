@@ -100,14 +100,15 @@ def test_pareto_front_resumes_from_its_checkpoint_and_estimates_the_time_left(mo
     small = replace(small, parameters=small.parameters[:2])
     ck = tmp_path / "fits.jsonl"
     notes: list[str] = []
-    first = tradeoff.pareto(model, small, (0.0, 3.0), max_nfev=6, checkpoint=ck, progress=notes.append)
+    first = tradeoff.pareto(model, small, (0.0, 3.0, 10.0), max_nfev=6, checkpoint=ck, progress=notes.append)
     lines = ck.read_text().splitlines()
-    assert len(lines) == 4 and all("min left" in n and "/4 fits" in n for n in notes)
-    ck.write_text("\n".join(lines[:2]) + "\n" + lines[2][: len(lines[2]) // 2])  # a crash cut the third line short
+    assert len(lines) == len(notes) >= 4 and all("min left" in n and "fits" in n for n in notes)
+    ck.write_text("\n".join(lines[:-2]) + "\n" + lines[-2][: len(lines[-2]) // 2])  # a crash cut a line short
     again: list[str] = []
-    second = tradeoff.pareto(model, small, (0.0, 3.0), max_nfev=6, checkpoint=ck, progress=again.append)
-    assert ["from the checkpoint" in n for n in again] == [True, True, False, False]
-    assert second.to_dict() == first.to_dict()
+    second = tradeoff.pareto(model, small, (0.0, 3.0, 10.0), max_nfev=6, checkpoint=ck, progress=again.append,
+                             workers=2)
+    assert ["from the checkpoint" in n for n in again] == [True] * (len(lines) - 2) + [False, False]
+    assert second.to_dict() == first.to_dict()  # two worker processes: the same numbers
     assert {p.branch for p in first.points} <= {"modal", "claim"}
 
 
@@ -144,3 +145,16 @@ def test_the_results_keep_the_result_contract(model, small, tmp_path):
     import json
 
     assert json.loads(json.dumps(res.to_dict()))["table3_error"] == res.errors[0]
+
+
+def test_the_readme_states_both_durations_from_the_bench_file():
+    """The Calibration section's durations are rendered from reports/bench.json (`scripts/bench.py --render`),
+    never typed: the calibration and Pareto groups, or a line saying which group to run."""
+    from helpers import ROOT, readme_between
+    from suv_mj.paper import bench_report
+
+    data = bench_report.load(ROOT / bench_report.BENCH_PATH)
+    block = readme_between(bench_report.DURATION_BEGIN, bench_report.DURATION_END).strip()
+    assert block == bench_report.durations(data), "run `uv run python scripts/bench.py --render`"
+    for name, command in bench_report.DURATIONS.items():
+        assert command in block and (f"`{name}` group" in block or f"--only {name}" in block)

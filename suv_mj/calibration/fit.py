@@ -18,6 +18,7 @@ import numpy as np
 from ..model import Model, ModelError
 from .checkpoint import Checkpoint, key
 from .geometry import apply
+from .pool import ResidualPool
 from .spec import Calibration, Parameter
 from .targets import Targets
 
@@ -125,22 +126,26 @@ class CalibrationResult:
         return folder
 
 
-def jacobian(fun: Callable, x: np.ndarray, lo: np.ndarray, hi: np.ndarray, rel: float = 0.005) -> np.ndarray:
-    """Central-difference Jacobian with steps of ``rel`` × each range (one-sided at a bound)."""
-    cols = []
+def jacobian(fun: Callable, x: np.ndarray, lo: np.ndarray, hi: np.ndarray, rel: float = 0.005,
+             pool: ResidualPool | None = None) -> np.ndarray:
+    """Central-difference Jacobian with steps of ``rel`` × each range (one-sided at a bound); the points are
+    evaluated through ``pool`` where one is given."""
+    pairs = []
     for i in range(len(x)):
         h = rel * (hi[i] - lo[i])
         a, b = x.copy(), x.copy()
         a[i], b[i] = max(lo[i], x[i] - h), min(hi[i], x[i] + h)
-        cols.append((fun(b) - fun(a)) / (b[i] - a[i]))
-    return np.array(cols).T
+        pairs += [b, a]
+    r = pool.map(fun, pairs) if pool is not None else [fun(y) for y in pairs]
+    return np.array([(r[2 * i] - r[2 * i + 1]) / (pairs[2 * i][i] - pairs[2 * i + 1][i]) for i in range(len(x))]).T
 
 
 def assess(model: Model, calib: Calibration, x: Sequence[float], *, targets: Targets, cost: float | None = None,
-           starts: Sequence[float] = (), identifiability: bool = True) -> CalibrationResult:
+           starts: Sequence[float] = (), identifiability: bool = True, workers: int = 1) -> CalibrationResult:
     """The result the geometry ``x`` (``calib.fitted`` order) gives: errors, extra measures, bound hits, and (with
     ``identifiability``) the Jacobian's singular values (frequency rows in tolerance units, columns per whole
-    range: a value above 1 is a combination the targets confine to less than its range)."""
+    range: a value above 1 is a combination the targets confine to less than its range); ``workers`` processes
+    evaluate the Jacobian's points."""
     params = calib.fitted
     x = np.asarray(x, dtype=float)
     lo, hi = calib.bounds()
@@ -153,7 +158,8 @@ def assess(model: Model, calib: Calibration, x: Sequence[float], *, targets: Tar
     on_bound = tuple(p.name for p, v, a, b in zip(params, x, lo, hi) if min(v - a, b - v) < 1e-3 * (b - a))
     sv, pinned, free = np.zeros(0), (), ()
     if identifiability:
-        J = jacobian(fun, x, lo, hi)
+        with ResidualPool(fun, workers) as pool:
+            J = jacobian(fun, x, lo, hi, pool=pool)
         J = J[: J.shape[0] - len(params)] * (hi - lo)[None, :]
         _, sv, vt = np.linalg.svd(J, full_matrices=False)
         weight = np.sqrt(np.sum((vt[sv > 1.0] ** 2), axis=0))
@@ -179,17 +185,20 @@ def start_key(model: Model, calib: Calibration, targets: Targets, x0: np.ndarray
     return key(model.digest, repr(calib.parameters), calib.regularization, targets.key(), max_nfev, x0.tolist())
 
 
-def least_squares_fit(fun: Callable, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_nfev: int):
-    """One bounded fit (scipy ``least_squares``, trust-region reflective) from ``x0``: the scipy result."""
+def least_squares_fit(fun: Callable, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_nfev: int,
+                      pool: ResidualPool | None = None):
+    """One bounded fit (scipy ``least_squares``, trust-region reflective) from ``x0``: the scipy result; the
+    finite differences go through ``pool`` where one is given (the same numbers, side by side)."""
     from scipy.optimize import least_squares
 
-    return least_squares(fun, x0, bounds=(lo, hi), x_scale=hi - lo, diff_step=1e-4, max_nfev=max_nfev)
+    return least_squares(fun, x0, bounds=(lo, hi), x_scale=hi - lo, diff_step=1e-4, max_nfev=max_nfev,
+                         workers=pool.map if pool is not None else None)
 
 
 def calibrate(model: Model, calib: Calibration, *, targets: Targets, starts: int | None = None,
               max_nfev: int = 200, progress: Callable[[str], None] | None = None,
-              checkpoint: str | Path | None = None, x0: np.ndarray | None = None, bar: bool = False
-              ) -> CalibrationResult:
+              checkpoint: str | Path | None = None, x0: np.ndarray | None = None, bar: bool = False,
+              workers: int = 1) -> CalibrationResult:
     """Bounded multi-start least squares toward ``targets``, seeded; the best start is assessed.
 
     The first start is the prior; the others are drawn uniformly inside the bounds with ``calib.seed``.
@@ -215,6 +224,9 @@ def calibrate(model: Model, calib: Calibration, *, targets: Targets, starts: int
         The first start (default: the prior); the others are drawn as always.
     bar : bool
         Show a tqdm progress bar on stderr (starts, the evaluations of the running one, the time left).
+    workers : int
+        Processes that evaluate the finite differences (:class:`~suv_mj.calibration.pool.ResidualPool`): the
+        same result as one, sooner where the CPUs are free.
     """
     lo, hi = calib.bounds()
     x0s = start_points(calib, calib.starts if starts is None else starts, x0)
@@ -225,14 +237,32 @@ def calibrate(model: Model, calib: Calibration, *, targets: Targets, starts: int
 
         pbar = tqdm(total=len(x0s), unit="start", desc="calibrate", leave=False, dynamic_ncols=True)
 
+    def raw(x):
+        return residuals(model, calib, x, targets=targets)
+
     def fun(x):
         evals[0] += 1
-        if pbar is not None and evals[0] % 64 == 0:
-            pbar.set_postfix_str(f"{evals[0]} evaluations", refresh=True)
-        return residuals(model, calib, x, targets=targets)
+        if pbar is not None:  # once per iteration: the finite differences go through the pool
+            pbar.set_postfix_str(f"{evals[0] + pool.evaluations} evaluations", refresh=True)
+        return raw(x)
 
     done = Checkpoint(checkpoint)
     best_x, best_cost, costs = None, math.inf, []
+    with ResidualPool(raw, workers) as pool:
+        costs = _starts(x0s, done, model, calib, targets, fun, lo, hi, max_nfev, pool, pbar, progress)
+    if pbar is not None:
+        pbar.close()
+    for x_i, cost in costs:
+        if cost < best_cost:
+            best_x, best_cost = x_i, cost
+    if best_x is None:
+        raise ModelError(f"{calib.source}: no start of the calibration converged")
+    return assess(model, calib, best_x, targets=targets, cost=best_cost, starts=[c for _, c in costs], workers=workers)
+
+
+def _starts(x0s, done, model, calib, targets, fun, lo, hi, max_nfev, pool, pbar, progress) -> list:
+    """(x, cost) of each start that converged, in order: from the checkpoint, or fitted and kept there."""
+    out = []
     for i, start in enumerate(x0s):
         k = start_key(model, calib, targets, start, max_nfev)
         rec = done.get(k)
@@ -240,7 +270,7 @@ def calibrate(model: Model, calib: Calibration, *, targets: Targets, starts: int
             x_i, cost, note = np.array(rec["x"], dtype=float), float(rec["cost"]), " (from the checkpoint)"
         else:
             try:
-                sol = least_squares_fit(fun, start, lo, hi, max_nfev)
+                sol = least_squares_fit(fun, start, lo, hi, max_nfev, pool)
             except (ValueError, np.linalg.LinAlgError) as exc:  # a start in a degenerate corner: skip it
                 if progress:
                     progress(f"start {i + 1}/{len(x0s)}: failed ({exc})")
@@ -248,29 +278,23 @@ def calibrate(model: Model, calib: Calibration, *, targets: Targets, starts: int
             x_i, cost, note = sol.x, float(sol.cost), ""
             done.add(k, {"start": i, "x": x_i.tolist(), "cost": cost, "evaluations": int(sol.nfev),
                          "status": int(sol.status)})
-        costs.append(cost)
+        out.append((x_i, cost))
         if pbar is not None:
             pbar.update(1)
         if progress:
             progress(f"start {i + 1}/{len(x0s)}: cost {cost:.4g}{note}")
-        if cost < best_cost:
-            best_x, best_cost = x_i, cost
-    if pbar is not None:
-        pbar.close()
-    if best_x is None:
-        raise ModelError(f"{calib.source}: no start of the calibration converged")
-    return assess(model, calib, best_x, targets=targets, cost=best_cost, starts=costs)
+    return out
 
 
 def feasibility(model: Model, calib: Calibration, *, targets: Targets, starts: int = 2,
-                max_nfev: int = 150) -> CalibrationResult:
+                max_nfev: int = 150, workers: int = 1) -> CalibrationResult:
     """The same fit with the excluded modes put back in: the evidence behind an exclusion.
 
     If the best compromise over all modes still misses the excluded ones badly, or drives parameters to
     their bounds, no plausible geometry meets them together with the rest.
     """
     return calibrate(model, replace(calib, exclude=(), exclude_table5=()), targets=targets.all_fitted(),
-                     starts=starts, max_nfev=max_nfev)
+                     starts=starts, max_nfev=max_nfev, workers=workers)
 
 
 def check_moves(model: Model, calib: Calibration, *, targets: Targets) -> None:

@@ -21,15 +21,15 @@ __all__ = ["COST_TOLERANCE", "ERROR_TOLERANCE", "FREQUENCY_TOLERANCE_HZ", "LEVEL
            "calibration_differences", "differences", "verdict"]
 
 #: A fitted parameter: a fraction of its range (bounds).
-PARAMETER_TOLERANCE = 0.01
-#: A frequency error (f/f_target − 1): absolute, as a fraction (0.001 is 0.1 percentage point).
-ERROR_TOLERANCE = 0.001
+PARAMETER_TOLERANCE = 1e-3
+#: A frequency error (f/f_target − 1): absolute, as a fraction (5e-4 is 0.05 percentage points).
+ERROR_TOLERANCE = 5e-4
 #: A level measure of an extra target (the design claim's seat and cabin-floor changes): dB.
-LEVEL_TOLERANCE_DB = 0.05
+LEVEL_TOLERANCE_DB = 0.01
 #: A frequency of a design (the optimum's bounce frequencies): Hz.
-FREQUENCY_TOLERANCE_HZ = 0.05
+FREQUENCY_TOLERANCE_HZ = 0.01
 #: The fit's cost (half the sum of squared residuals): relative.
-COST_TOLERANCE = 0.005
+COST_TOLERANCE = 1e-4
 
 
 def verdict(error: float, tolerance: float) -> str:

@@ -15,10 +15,12 @@ import numpy as np
 
 from .common import UsageError, _load, _progress
 
-__all__ = ["PARETO_MAX_EVALS", "add_parser", "cmd_calibrate"]
+__all__ = ["DEFAULT_WORKERS", "PARETO_MAX_EVALS", "add_parser", "cmd_calibrate"]
 
 #: Residual evaluations per warm-started fit of the Pareto sweep (``--max-evals`` with ``--pareto``).
 PARETO_MAX_EVALS = 60
+#: The most worker processes ``--workers`` takes by default (a fit's 63 finite differences gain little beyond).
+DEFAULT_WORKERS = 4
 #: The claim's measures a rerun must reproduce within the level tolerance (dB).
 _CLAIM_LEVELS = ("seat_delta_db", "floor_delta_db", "seat_spread_db")
 
@@ -39,6 +41,9 @@ def add_parser(sub, common) -> None:
     cal.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     cal.add_argument("--resume", action="store_true",
                      help="continue the interrupted calibration (or --pareto sweep) of --out DIR from its finished fits")
+    cal.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="processes that evaluate the fit's finite differences (default: the CPUs this process may "
+                          f"use, at most {DEFAULT_WORKERS}); the result is the same with any number")
     cal.add_argument("--pareto", action="store_true",
                      help="no fit of the model: sweep the design claim's weight, write the Pareto front "
                           "(models/pareto.json, pareto.png, the section of CALIBRATION.md) unless --dry-run")
@@ -46,9 +51,11 @@ def add_parser(sub, common) -> None:
 
 def _check_options(args) -> None:
     """Refuse the option combinations that cannot be meant, before anything is read."""
+    from ..calibration.pool import available_workers
+
     given = {"--starts": args.starts is not None, "--max-evals": args.max_evals is not None,
              "--resume": args.resume, "--no-feasibility": args.no_feasibility, "--dry-run": args.dry_run,
-             "--pareto": args.pareto}
+             "--pareto": args.pareto, "--workers": args.workers is not None}
     if args.uncertainty is not None:
         for flag, on in given.items():
             if on:
@@ -67,6 +74,11 @@ def _check_options(args) -> None:
         raise UsageError(f"--max-evals {args.max_evals}: choose between 1 and 100000")
     if args.uncertainty is not None and not 1 <= args.uncertainty <= 100000:
         raise UsageError(f"--uncertainty {args.uncertainty}: choose between 1 and 100000")
+    cpus = available_workers()
+    if args.workers is not None and not 1 <= args.workers <= cpus:
+        raise UsageError(f"--workers {args.workers}: choose between 1 and {cpus} (the CPUs this process may use)")
+    if args.workers is None:
+        args.workers = min(cpus, DEFAULT_WORKERS)
 
 
 def _calibration(args, model):
@@ -118,6 +130,8 @@ def cmd_calibrate(args) -> int:
         staging.mkdir(parents=True, exist_ok=True)
         (staging / "command").write_text(kind + "\n")
         say = (lambda m: None) if args.json else (lambda m: _progress(f"  {m}"))
+        say(f"each finished fit is kept: if interrupted, `calibrate{' --pareto' if args.pareto else ''} "
+            f"--out {folder.target} --resume` continues")
         if args.pareto:
             code = _pareto(args, model, calib, folder, staging, say, write=rewrite)
         else:
@@ -164,7 +178,7 @@ def _pareto(args, model, calib, folder, staging, say, *, write: bool) -> int:
     modal = load(second) if second.exists() else None
     say(f"Pareto front: {2 * len(WEIGHTS)} warm-started fits, each kept as it completes (--resume continues) ...")
     front = pareto(model, calib, modal=modal, max_nfev=args.max_evals or PARETO_MAX_EVALS, progress=say,
-                   checkpoint=staging / "pareto_fits.jsonl", bar=not args.json)
+                   checkpoint=staging / "pareto_fits.jsonl", bar=not args.json, workers=args.workers)
     out = write_front(model, calib, folder, write_models=write, modal=modal, front=front)
     if args.json:
         print(json.dumps(out))
@@ -203,11 +217,12 @@ def _fit(args, model, calib, targets, folder, staging, say, *, write: bool) -> i
     checkpoint = staging / "calibration_starts.jsonl"
     say(f"calibrating {len(calib.fitted)} parameters against Tables 3 and 5 ...")
     res = cal.calibrate(model, calib, targets=targets, starts=args.starts, max_nfev=max_evals, progress=say,
-                        checkpoint=checkpoint, bar=not args.json)
+                        checkpoint=checkpoint, bar=not args.json, workers=args.workers)
     appendix = ""
     if calib.exclude and not args.no_feasibility:
         say(f"feasibility: the joint fit with {', '.join(calib.exclude)} put back ...")
-        appendix = _feasibility(calib, cal.feasibility(model, calib, targets=targets, starts=1, max_nfev=max_evals))
+        appendix = _feasibility(calib, cal.feasibility(model, calib, targets=targets, starts=1, max_nfev=max_evals,
+                                                       workers=args.workers))
     report = res.report() + appendix
     differences, x_now = None, None
     if not args.overrides:  # the rerun against the geometry the model file holds now
@@ -239,7 +254,8 @@ def _fit(args, model, calib, targets, folder, staging, say, *, write: bool) -> i
             refresh_block(notes, report, markers=(None, SECTION), create=True)
             written = str(model_path)
         elif write and (not args.no_feasibility or not calib.exclude):  # a complete report only
-            shipped = cal.assess(model, calib, x_now, targets=targets, starts=res.starts).report() + appendix
+            shipped = cal.assess(model, calib, x_now, targets=targets, starts=res.starts,
+                                 workers=args.workers).report() + appendix
             now = read_block(notes.read_text(encoding="utf-8"), markers=(None, SECTION)) if notes.exists() else ""
             if words(now) != words(shipped.strip()):
                 refreshed = refresh_block(notes, shipped, markers=(None, SECTION), create=True)

@@ -2,9 +2,10 @@
 
 Each point of the front is the calibration refitted with the claim (−9 dB at the seat for Table 4's
 optimum, cabin floor ≤ −7 dB) at one weight. The front is traced by continuation from the two shipped
-calibrations: one branch starts from the model's own geometry (fitted with the claim) at the largest weight and
-walks down, the other from the modal-only model's geometry (the prior without one) at weight 0 and walks up,
-each fit warm-started from the branch's previous weight; at each weight the better of the two is kept. Each
+calibrations: one branch starts from the modal-only model's geometry (the prior without one) at weight 0 and
+walks up, the other from the model's own geometry (fitted with the claim) at the largest weight and walks down
+until the first branch fits better, each fit warm-started from the branch's previous weight; at each weight the
+better of the two is kept. Each
 fit is kept as it completes (a checkpoint per weight and branch), so an interrupted sweep resumes. Each point
 records the worst Table 3 / Table 5 error, the claim's measures and the optimal design's radiator and
 intercooler bounce frequencies, which carry the conflict.
@@ -168,8 +169,12 @@ def front_differences(shipped: ParetoFront, rerun: ParetoFront) -> list[str]:
 
 def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS, *, modal: Model | None = None,
            max_nfev: int = 60, progress: Callable[[str], None] | None = None, checkpoint: str | Path | None = None,
-           bar: bool = False) -> ParetoFront:
+           bar: bool = False, workers: int = 1) -> ParetoFront:
     """Trace the front by continuation from two geometries (module docstring); the better fit per weight is kept.
+
+    The modal branch walks up through every weight; the claim branch walks down and stops at the first weight
+    where the modal branch's fit is the better one (below it the claim's basin only loses more: its advantage is
+    the claim, whose weight falls).
 
     Parameters
     ----------
@@ -190,8 +195,11 @@ def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS,
         and start) are not run again, so an interrupted sweep resumes.
     bar : bool
         Show a tqdm progress bar on stderr (fits done, time left).
+    workers : int
+        Processes for each fit's finite differences (:class:`~suv_mj.calibration.pool.ResidualPool`).
     """
     from ..calibration.checkpoint import Checkpoint
+    from ..calibration.pool import ResidualPool
 
     ws = sorted({float(w) for w in weights})
     lo, hi = calib.bounds()
@@ -218,7 +226,9 @@ def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS,
             if rec is not None:
                 x, cost, note = np.array(rec["x"], dtype=float), float(rec["cost"]), " (from the checkpoint)"
             else:
-                sol = least_squares_fit(lambda y: residuals(model, c, y, targets=targets), x, lo, hi, max_nfev)
+                fun = lambda y, c=c, targets=targets: residuals(model, c, y, targets=targets)  # noqa: E731
+                with ResidualPool(fun, workers) as pool:
+                    sol = least_squares_fit(fun, x, lo, hi, max_nfev, pool)
                 x, cost, note = sol.x, float(sol.cost), ""
                 done.add(k, {"branch": branch, "weight": w, "x": x.tolist(), "cost": cost, "evaluations": int(sol.nfev),
                              "status": int(sol.status), "seconds": round(time.perf_counter() - t0, 1)})
@@ -226,17 +236,24 @@ def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS,
                 fitted += 1
             fits[(branch, w)] = (x, cost)
             finished += 1
+            stop = branch == "claim" and fits[("modal", w)][1] < cost and w != ws[0]
+            if stop:  # the modal branch fits the lower weights better: the claim branch ends here
+                total = finished
             if pbar is not None:
+                pbar.total = total
                 pbar.update(1)
             if progress:
                 left = (total - finished) * spent / fitted if fitted else 0.0
                 progress(f"{branch} branch, weight {w:g}: cost {cost:.4g}{note}; {finished}/{total} fits, "
-                         f"about {fixed(left / 60, 0)} min left")
+                         f"about {fixed(left / 60, 0)} min left" + ("; the modal branch is better from here down"
+                                                                     if stop else ""))
+            if stop:
+                break
     if pbar is not None:
         pbar.close()
     pts = []
     for w in ws:
-        branch = min(BRANCHES, key=lambda b: fits[(b, w)][1])  # the better fit; on a tie the modal branch
+        branch = min((b for b in BRANCHES if (b, w) in fits), key=lambda b: fits[(b, w)][1])  # a tie: modal
         x, cost = fits[(branch, w)]
         pts.append(point(model, calib, x, w, cost=cost, branch=branch))
     if not all(math.isfinite(p.seat_delta_db) for p in pts):  # pragma: no cover - a degenerate geometry
@@ -306,8 +323,9 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
     seat_only = [p for p in front.points if abs(p.seat_delta_db + 9.0) <= 1.0 and p.floor_delta_db > -7.0]
     lines = [SECTION, "", "Each row refits the calibration with the claim's residuals weighted as shown; weight 0 fits "
              "Tables 3 and 5 only. The front is traced by continuation from the two shipped calibrations (the "
-             "default's geometry walking down from the largest weight, the modal-only model's walking up from 0, "
-             "each fit started from its branch's previous row), and each row is the better of the two fits. "
+             "modal-only model's geometry walking up from 0, the default's walking down from the largest weight "
+             "until the first fits better, each fit started from its branch's previous row), and each row is the "
+             "better fit. "
              "Errors are over the fitted modes; the figure's distance from the claim is max(|seat change + 9 dB|, "
              "cabin-floor change + 7 dB). Regenerate with `suv-mj calibrate --pareto`.", "", front.table(),
              f"![Pareto front]({figure})", ""]
