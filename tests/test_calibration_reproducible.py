@@ -116,12 +116,18 @@ def test_front_differences_accept_within_and_refuse_beyond_the_tolerance():
     front = tradeoff.ParetoFront.load(DEFAULT_MODEL_PATH.with_name("pareto.json"))
     p = front.points[1]
     near = tradeoff.ParetoFront(front.points[:1] + (replace(p, floor_delta_db=p.floor_delta_db
-                                                              + 0.5 * rep.LEVEL_TOLERANCE_DB),) + front.points[2:])
-    far = tradeoff.ParetoFront(front.points[:1] + (replace(p, table5_max=p.table5_max + 2 * rep.ERROR_TOLERANCE),)
+                                                              + 0.5 * rep.SWEEP_LEVEL_TOLERANCE_DB),) + front.points[2:])
+    far = tradeoff.ParetoFront(front.points[:1] + (replace(p, table5_max=p.table5_max + 2 * rep.SWEEP_ERROR_TOLERANCE),)
                                + front.points[2:])
     assert tradeoff.front_differences(front, near) == []
     assert [d.split(":")[0] for d in tradeoff.front_differences(front, far)] == [f"weight {p.weight:g}"]
     assert tradeoff.front_differences(front, tradeoff.ParetoFront(front.points[1:]))[0].startswith("weights")
+    # a seat change near a nodal line (it moves by more than 0.5 dB under 5 cm seat moves) is held to its spread
+    shaky = replace(p, seat_spread_db=0.8)
+    for shift, agrees in ((1.0, True), (1.3, False)):
+        moved = replace(shaky, seat_delta_db=shaky.seat_delta_db + shift)
+        pair = [tradeoff.ParetoFront(front.points[:1] + (q,) + front.points[2:]) for q in (shaky, moved)]
+        assert (tradeoff.front_differences(*pair) == []) is agrees, shift
 
 
 # ------------------------------------------------------------------------------------------------ results

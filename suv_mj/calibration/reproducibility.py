@@ -18,7 +18,8 @@ from __future__ import annotations
 from typing import Mapping, Sequence
 
 __all__ = ["COST_TOLERANCE", "ERROR_TOLERANCE", "FREQUENCY_TOLERANCE_HZ", "LEVEL_TOLERANCE_DB", "PARAMETER_TOLERANCE",
-           "calibration_differences", "differences", "verdict"]
+           "SWEEP_ERROR_TOLERANCE", "SWEEP_FREQUENCY_TOLERANCE_HZ", "SWEEP_LEVEL_TOLERANCE_DB", "UNSTABLE_SEAT_SPREAD_DB",
+           "calibration_differences", "differences", "seat_tolerance_db", "verdict"]
 
 #: A fitted parameter: a fraction of its range (bounds).
 PARAMETER_TOLERANCE = 1e-3
@@ -31,6 +32,19 @@ FREQUENCY_TOLERANCE_HZ = 0.01
 #: The fit's cost (half the sum of squared residuals): relative.
 COST_TOLERANCE = 1e-4
 
+# A sweep over a weight (the Pareto front) chains its fits, each warm-started from the last, so the differences
+# in the last digits grow along the chain: its points are held to wider tolerances, again several times the
+# spread measured between two sweeps whose inputs differ in the last digit (README, Calibration).
+#: A frequency error of a point of a sweep (0.002 is 0.2 percentage points).
+SWEEP_ERROR_TOLERANCE = 2e-3
+#: A level measure of a point of a sweep (dB), where the seat change is stable under seat moves.
+SWEEP_LEVEL_TOLERANCE_DB = 0.2
+#: An optimum frequency of a point of a sweep (Hz).
+SWEEP_FREQUENCY_TOLERANCE_HZ = 0.1
+#: A seat change that moves by more than this under 5 cm seat moves (dB) sits near a nodal line of the floor: a
+#: fit may stop anywhere along that line, so its seat change and spread are held only to 1.5 times that spread.
+UNSTABLE_SEAT_SPREAD_DB = 0.5
+
 
 def verdict(error: float, tolerance: float) -> str:
     """``ok`` if ``|error|`` is below ``tolerance`` by more than :data:`ERROR_TOLERANCE`, ``MISSED`` if above it by
@@ -41,6 +55,12 @@ def verdict(error: float, tolerance: float) -> str:
     if margin > ERROR_TOLERANCE:
         return "MISSED"
     return "at the limit"
+
+
+def seat_tolerance_db(spread_db: float) -> float:
+    """How closely a sweep point's seat change (and its spread) must be reproduced, given how much it moves under
+    5 cm seat moves."""
+    return SWEEP_LEVEL_TOLERANCE_DB if spread_db <= UNSTABLE_SEAT_SPREAD_DB else 1.5 * spread_db
 
 
 def differences(expected: Mapping[str, float], actual: Mapping[str, float], tolerance: Mapping[str, float] | float,

@@ -147,9 +147,9 @@ class ParetoFront:
 
 
 def front_differences(shipped: ParetoFront, rerun: ParetoFront) -> list[str]:
-    """Where ``rerun`` differs from ``shipped`` beyond the reproduction tolerances, point by point: the errors
-    (:data:`~suv_mj.calibration.reproducibility.ERROR_TOLERANCE`), the claim's measures (dB) and the optimum's
-    bounce frequencies (Hz); empty when the fronts agree."""
+    """Where ``rerun`` differs from ``shipped`` beyond the sweep's reproduction tolerances, point by point: the
+    errors, the claim's measures (dB; the seat's change and spread near a nodal line to 1.5 times that spread) and the
+    optimum's bounce frequencies (Hz), :mod:`suv_mj.calibration.reproducibility`; empty when the fronts agree."""
     from ..calibration import reproducibility as tol
 
     a = {p.weight: p for p in shipped.points}
@@ -158,10 +158,12 @@ def front_differences(shipped: ParetoFront, rerun: ParetoFront) -> list[str]:
         return [f"weights: {sorted(a)} shipped, {sorted(b)} rerun"]
     out = []
     for w in sorted(a):
-        for keys, t in ((("table3_max", "table5_max", "table5_radiator_bounce", "table5_intercooler_bounce"),
-                         tol.ERROR_TOLERANCE), (("seat_delta_db", "floor_delta_db", "seat_spread_db"),
-                                                tol.LEVEL_TOLERANCE_DB),
-                        (("radiator_bounce_opt_hz", "intercooler_bounce_opt_hz"), tol.FREQUENCY_TOLERANCE_HZ)):
+        seat = tol.seat_tolerance_db(max(a[w].seat_spread_db, b[w].seat_spread_db))
+        groups = ((("table3_max", "table5_max", "table5_radiator_bounce", "table5_intercooler_bounce"),
+                   tol.SWEEP_ERROR_TOLERANCE), (("floor_delta_db",), tol.SWEEP_LEVEL_TOLERANCE_DB),
+                  (("seat_delta_db", "seat_spread_db"), seat),
+                  (("radiator_bounce_opt_hz", "intercooler_bounce_opt_hz"), tol.SWEEP_FREQUENCY_TOLERANCE_HZ))
+        for keys, t in groups:
             out += tol.differences({k: getattr(a[w], k) for k in keys}, {k: getattr(b[w], k) for k in keys}, t,
                                    f"weight {w:g}: ")
     return out
