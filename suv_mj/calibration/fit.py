@@ -272,6 +272,8 @@ def _starts(x0s, done, model, calib, targets, fun, lo, hi, max_nfev, pool, pbar,
             try:
                 sol = least_squares_fit(fun, start, lo, hi, max_nfev, pool)
             except (ValueError, np.linalg.LinAlgError) as exc:  # a start in a degenerate corner: skip it
+                if pbar is not None:
+                    pbar.clear()
                 if progress:
                     progress(f"start {i + 1}/{len(x0s)}: failed ({exc})")
                 continue
@@ -281,8 +283,11 @@ def _starts(x0s, done, model, calib, targets, fun, lo, hi, max_nfev, pool, pbar,
         out.append((x_i, cost))
         if pbar is not None:
             pbar.update(1)
+            pbar.clear()  # the line above the bar, not through it
         if progress:
             progress(f"start {i + 1}/{len(x0s)}: cost {cost:.4g}{note}")
+        if pbar is not None:
+            pbar.refresh()
     return out
 
 

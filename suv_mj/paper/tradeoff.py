@@ -246,9 +246,13 @@ def pareto(model: Model, calib: Calibration, weights: Sequence[float] = WEIGHTS,
                 pbar.update(1)
             if progress:
                 left = (total - finished) * spent / fitted if fitted else 0.0
+                if pbar is not None:  # the line above the bar, not through it
+                    pbar.clear()
                 progress(f"{branch} branch, weight {w:g}: cost {cost:.4g}{note}; {finished}/{total} fits, "
                          f"about {fixed(left / 60, 0)} min left" + ("; the modal branch is better from here down"
                                                                      if stop else ""))
+                if pbar is not None:
+                    pbar.refresh()
             if stop:
                 break
     if pbar is not None:
