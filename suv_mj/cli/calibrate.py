@@ -192,9 +192,13 @@ def _pareto(args, model, calib, folder, staging, say, *, write: bool) -> int:
     return 0
 
 
+#: The heading of the report's feasibility appendix.
+FEASIBILITY = "\n## Feasibility of the excluded modes\n"
+
+
 def _feasibility(calib, joint) -> str:
     """The report's appendix: the same fit with the excluded modes put back (the evidence behind the exclusion)."""
-    return ("\n## Feasibility of the excluded modes\n\n" + f"Excluded: {', '.join(calib.exclude)} — "
+    return (FEASIBILITY + f"\nExcluded: {', '.join(calib.exclude)} — "
             f"{calib.exclude_reason}. The same fit with them put back:\n\n" + joint.report().split("\n", 2)[2]
             + "\nParameters on a bound in that fit: " + f"{', '.join(joint.on_bound) or 'none'}.\n")
 
@@ -203,8 +207,9 @@ def _fit(args, model, calib, targets, folder, staging, say, *, write: bool) -> i
     """The fit, its feasibility appendix, the comparison with the geometry the model file holds, and the rewrite.
 
     A rerun that agrees with that geometry within the reproduction tolerances leaves the model file and its MJCF as
-    they are; CALIBRATION.md's report is then rewritten only if its words changed (a new verdict, a new line), and
-    from the model file's own geometry, so its numbers stay those of the shipped model."""
+    they are; CALIBRATION.md's report is then rewritten only if its words changed (a new verdict, a new line), from
+    the model file's own geometry, so its numbers stay those of the shipped model. Its feasibility appendix is kept:
+    a single start of a badly conditioned joint fit, evidence that is not reproduced to the tolerances."""
     from ..calibration import calibrate as cal
     from ..calibration.reproducibility import calibration_differences
     from ..dynamics import mjcf
@@ -253,12 +258,13 @@ def _fit(args, model, calib, targets, folder, staging, say, *, write: bool) -> i
                 mjcf.write(calibrated, model_path.with_suffix(".xml"))
             refresh_block(notes, report, markers=(None, SECTION), create=True)
             written = str(model_path)
-        elif write and (not args.no_feasibility or not calib.exclude):  # a complete report only
-            shipped = cal.assess(model, calib, x_now, targets=targets, starts=res.starts,
-                                 workers=args.workers).report() + appendix
+        elif write:
+            shipped = cal.assess(model, calib, x_now, targets=targets, starts=res.starts, workers=args.workers).report()
             now = read_block(notes.read_text(encoding="utf-8"), markers=(None, SECTION)) if notes.exists() else ""
-            if words(now) != words(shipped.strip()):
-                refreshed = refresh_block(notes, shipped, markers=(None, SECTION), create=True)
+            main, kept = (now + "\n").split(FEASIBILITY, 1) if FEASIBILITY in now else (now, None)
+            if words(main.strip()) != words(shipped.strip()) and (kept is not None or appendix or not calib.exclude):
+                tail = FEASIBILITY + kept.rstrip("\n") + "\n" if kept is not None else appendix
+                refreshed = refresh_block(notes, shipped + tail, markers=(None, SECTION), create=True)
     out = {**res.to_dict(), "written": written, "notes_refreshed": str(notes) if refreshed else None,
            "agrees_with_shipped": agrees, "differences": differences or [], "run_dir": str(folder.target)}
     out["excluded"] = list(calib.exclude)
