@@ -174,9 +174,17 @@ def _pareto(args, model, calib, folder, staging, say, *, write: bool) -> int:
     from ..model import DEFAULT_MODEL_PATH, load
     from ..paper.tradeoff import WEIGHTS, pareto, write_front
 
+    from ..calibration import calibrate as cal
+
     second = (Path(args.model) if args.model else DEFAULT_MODEL_PATH).with_name("suv_idle_modal.toml")
     modal = load(second) if second.exists() else None
-    say(f"Pareto front: {2 * len(WEIGHTS)} warm-started fits, each kept as it completes (--resume continues) ...")
+    try:
+        if modal is not None:
+            cal.check_against(calib, modal)  # its geometry starts the modal branch
+    except cal.CalibrationFileError:
+        say(f"{second} does not hold the calibration's keys: the modal branch starts from the prior")
+        modal = None
+    say(f"Pareto front: at most {2 * len(WEIGHTS)} warm-started fits ...")
     front = pareto(model, calib, modal=modal, max_nfev=args.max_evals or PARETO_MAX_EVALS, progress=say,
                    checkpoint=staging / "pareto_fits.jsonl", bar=not args.json, workers=args.workers)
     out = write_front(model, calib, folder, write_models=write, modal=modal, front=front)
