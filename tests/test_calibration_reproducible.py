@@ -164,3 +164,17 @@ def test_the_readme_states_both_durations_from_the_bench_file():
     assert block == bench_report.durations(data), "run `uv run python scripts/bench.py --render`"
     for name, command in bench_report.DURATIONS.items():
         assert command in block and (f"`{name}` group" in block or f"--only {name}" in block)
+
+
+def test_uncertainty_histogram_counts_are_integers():
+    """One panel per prediction and untabulated mode, each counting geometries on integer ticks."""
+    rng = np.random.default_rng(0)
+    res = cal.UncertaintyResult(("a",), rng.random((7, 1)), {"seat_level_db": rng.normal(85, 0.3, 7),
+                                                             "paper_optimum_delta_db": rng.normal(-8, 0.5, 7)},
+                                {"seat_level_db": ("seat level", "dB")}, {"floor.roll": rng.normal(2.2, 0.1, 7)}, 0.25)
+    fig = res.plot()
+    fig.canvas.draw()
+    assert len(fig.axes) == 3
+    for ax in fig.axes:
+        ticks = [t for t in ax.get_yticks() if ax.get_ylim()[0] <= t <= ax.get_ylim()[1]]
+        assert len(ticks) >= 2 and all(float(t).is_integer() for t in ticks)

@@ -1,7 +1,6 @@
 """Figures: labels, short legends, nothing drawn outside its axes or the figure; the idle figure's numbers."""
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -60,17 +59,6 @@ def test_idle_figure(model):
     assert fx[k] == pytest.approx(27.7, abs=1e-6)
     assert fy[k] == pytest.approx(20 * math.log10(abs(run.amplitude) / math.sqrt(2) / 1e-6), abs=1e-6)
     assert np.array_equal(a1.get_lines()[0].get_ydata(), run.seat_accel[:, 2])
-
-
-def test_uncertainty_histogram_counts_are_integers():
-    rng = np.random.default_rng(0)
-    result = SimpleNamespace(seat_level_db=rng.normal(85, 0.3, 7), paper_optimum_delta_db=rng.normal(-8, 0.5, 7),
-                             untabulated_hz={"floor.roll": rng.normal(2.2, 0.1, 7)})
-    fig = plots.uncertainty_figure(result)
-    fig.canvas.draw()
-    for ax in fig.axes:
-        ticks = [t for t in ax.get_yticks() if ax.get_ylim()[0] <= t <= ax.get_ylim()[1]]
-        assert len(ticks) >= 2 and all(float(t).is_integer() for t in ticks)
 
 
 def test_save_figure_is_atomic(tmp_path):
