@@ -1,337 +1,337 @@
-"""The fit of an update: masses, stiffnesses and dampings moved so that the model's modes match a test's.
+"""The fit: a bounded, seeded, multi-start least squares toward the caller's targets, and what the data pin down.
 
-The unknowns are the log-ratios u = ln(value / prior) of the chosen variables (priors: the model file's
-values), bounded by the ``--vars`` ratios. The residuals, in units of what the test can tell:
-
-- per pair, the frequency error ln(f_model / f_test) over the test's frequency tolerance (1 % unless the test
-  says otherwise);
-- per pair with shapes, (1 − MAC) over ``mac_tolerance``;
-- per variable, the pull toward the prior, ``regularization`` × u / ln(HI / LO): weak, it holds only what the
-  test leaves free.
-
-The model is the fast parametric path on the numpy assembly (:mod:`suv_mj.dynamics.parametric` on
-:func:`suv_mj.dynamics.assembly.assemble`; no MJCF). Bounded least squares (scipy's trust-region reflective)
-runs in rounds of ``round_evals`` evaluations: each round starts from the pairs of the model where the last
-ended (shape pairs are re-assigned at every evaluation, by greatest summed MAC; id and frequency pairs keep
-their model mode id), and each finished round is one line of the checkpoint, so an interrupted update
-resumes where it was and gives what an uninterrupted one gives. The fit stops when a round converges with the
-pairs it started from, or when ``max_evals`` are spent.
-
-At the end, the Jacobian of the test's residuals says what the test pins: its singular values with the columns
-per whole log range (as the calibration's: above 1, the test confines that combination of variables to less
-than its range), and, with the prior's rows, the covariance s²(JᵀJ)⁻¹ of u, where s² is the residual's mean
-square per degree of freedom when the test has more residuals than variables (else 1: the tolerances).
+Residuals are the targets' (:class:`~suv_mj.calibration.targets.Targets`: frequency errors in units of their
+tolerance, an extra target times its weight) and a weak pull toward the prior, which keeps the parameters the
+targets leave free where the prior put them. The Jacobian's singular vectors at the best fit then say which
+parameters the targets pin down and which they leave free.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
 
-from ..dynamics import linear
-from ..util.numbers import significant
-from .checkpoint import append_record, read_records
-from .correlate import MIN_MAC, assign_by_shape, correlate, model_modes, no_pairs, shape_mac
-from .modal_test import ModalTest, UpdateError
+from ..model import Model, ModelError
+from .checkpoint import Checkpoint, key
+from .geometry import apply
+from .pool import ResidualPool
+from .spec import Calibration, Parameter
+from .targets import Targets
 
-__all__ = ["FitSettings", "UpdateFit", "fit"]
+__all__ = ["CalibrationResult", "assess", "calibrate", "check_moves", "feasibility", "jacobian", "least_squares_fit",
+           "residuals", "start_key", "start_points"]
 
 
-@dataclass(frozen=True)
-class FitSettings:
-    """How the update fits: ``mac_tolerance`` (the unit of 1 − MAC), ``regularization`` (the prior's weight),
-    ``min_mac`` (shape pairs below it are not the same mode), ``max_evals`` (residual evaluations in all, as
-    scipy counts them), ``round_evals`` (per round, between checkpoints), ``max_rounds``."""
-
-    mac_tolerance: float = 0.1
-    regularization: float = 0.02
-    min_mac: float = MIN_MAC
-    max_evals: int = 400
-    round_evals: int = 60
-    max_rounds: int = 12
+def residuals(model: Model, calib: Calibration, x: np.ndarray, *, targets: Targets,
+              params: Sequence[Parameter] | None = None) -> np.ndarray:
+    """Least-squares residuals of the geometry ``x`` (``params`` order, default ``calib.fitted``): the targets'
+    residuals, then the pull to the prior (``calib.regularization`` per whole range)."""
+    params = calib.fitted if params is None else params
+    lo, hi = calib.bounds(params)
+    prior = calib.regularization * (np.asarray(x) - calib.prior(params)) / (hi - lo)
+    return np.concatenate([targets.residuals(apply(model, params, x)), prior])
 
 
 @dataclass(frozen=True, eq=False)
-class UpdateFit:
-    """The fitted variables and what the test says about them.
+class CalibrationResult:
+    """A fitted (or assessed) geometry: parameter values, per-mode errors per table (fractions), the extra
+    target's measures, bound hits and identifiability. Follows the result contract (``util/results.py``)."""
 
-    Attributes
-    ----------
-    keys : tuple of str
-        The variables.
-    prior, values : (p,) arrays
-        SI values before and after.
-    lower, upper : (p,) arrays
-        Bounds as ratios to the prior.
-    cost : float
-        Half the sum of squared residuals at the end (scipy's).
-    evaluations, rounds : int
-        Residual evaluations (as scipy counts them) and rounds.
-    singular_values : (p,) array
-        Of the test residuals' Jacobian, columns per whole log range, descending.
-    combinations : (p, p) array
-        The right singular vectors (rows), in the order of ``singular_values``.
-    sigma : (p,) array
-        One-sigma uncertainty of ln(value) (multiply by 100 for a per-cent uncertainty, small values).
-    on_bound : tuple of str
-        Variables that ended within 0.1 % of the log range of a bound.
-    converged : bool
-        The last round converged with the pairs it started from.
-    residual_scale : float
-        s, the factor the uncertainties carry: the residuals' root mean square per degree of freedom (1 where
-        the test has no more residuals than variables).
-    """
-
-    keys: tuple[str, ...]
-    prior: np.ndarray
-    values: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
+    calibration: Calibration
+    targets: Targets
+    x: np.ndarray
     cost: float
-    evaluations: int
-    rounds: int
-    singular_values: np.ndarray
-    combinations: np.ndarray
-    sigma: np.ndarray
+    errors: tuple[dict, ...]
     on_bound: tuple[str, ...]
-    converged: bool
-    residual_scale: float = 1.0
+    singular_values: np.ndarray
+    pinned: tuple[str, ...]
+    free: tuple[str, ...]
+    starts: tuple[float, ...] = field(default=())
+    extra: dict = field(default_factory=dict)
 
-    @property
-    def ratios(self) -> np.ndarray:
-        return self.values / self.prior
+    def error(self, table: str) -> dict:
+        """The errors (f/f_target − 1 by mode id) of the table named ``table``."""
+        return self.errors[[t.name for t in self.targets.tables].index(table)]
 
-    @property
-    def pinned(self) -> tuple[str, ...]:
-        """Variables with weight over 0.5 in the combinations the test confines (singular value > 1)."""
-        strong = self.singular_values > 1.0
-        weight = np.sqrt(np.sum(self.combinations[strong] ** 2, axis=0))
-        return tuple(k for k, w in zip(self.keys, weight) if w > 0.5)
+    def _verdicts(self) -> dict[str, list[str]]:
+        from .reproducibility import verdict
 
-    @property
-    def free(self) -> tuple[str, ...]:
-        return tuple(k for k in self.keys if k not in self.pinned)
+        out: dict[str, list[str]] = {"MISSED": [], "at the limit": []}
+        for t, err in zip(self.targets.tables, self.errors):
+            for k, fitted in zip(t.hz, t.fitted):
+                v = verdict(err[k], t.tolerance)
+                if fitted and v in out and k not in out[v]:
+                    out[v].append(k)
+        return out
 
-    def combination_text(self, i: int, threshold: float = 0.25, minus: str = "-") -> str:
-        """The ``i``-th combination as ``+0.71 ln key -0.70 ln key`` (components above ``threshold``; ``minus``: the
-        minus sign)."""
-        from ..util.numbers import signed
+    def missed(self) -> tuple[str, ...]:
+        """Fitted modes outside their tolerance in a table by more than the reproduction tolerance."""
+        return tuple(self._verdicts()["MISSED"])
 
-        v = self.combinations[i]
-        v = v * (1 if v[np.argmax(np.abs(v))] > 0 else -1)  # the sign of a singular vector is arbitrary
-        parts = [f"{signed(c, 2, minus)} ln {k}" for c, k in sorted(zip(v, self.keys), key=lambda t: -abs(t[0]))
-                 if abs(c) >= threshold]
-        return " ".join(parts)
+    def at_limit(self) -> tuple[str, ...]:
+        """Fitted modes whose margin to their tolerance is within the reproduction tolerance (either side)."""
+        return tuple(self._verdicts()["at the limit"])
 
+    def report(self) -> str:
+        """The calibration report (Markdown; the first part of CALIBRATION.md)."""
+        from .report import render
 
-class _Objective:
-    """The residuals of the log-ratios ``u`` for one round's pairs (see the module's docstring)."""
+        return render(self)
 
-    def __init__(self, ps, keys, prior, lo, hi, test: ModalTest, settings: FitSettings):
-        self.ps, self.keys, self.prior = ps, tuple(keys), np.asarray(prior, float)
-        self.log_lo, self.log_hi = np.log(lo), np.log(hi)
-        self.test, self.settings = test, settings
-        self.shaped: list[int] = []
-        self.by_id: list[tuple[int, str]] = []
-        self.evaluations = 0
+    def table(self) -> str:
+        return self.report()
 
-    def values(self, u) -> dict[str, float]:
-        return {k: float(v) for k, v in zip(self.keys, self.prior * np.exp(u))}
+    def to_dict(self) -> dict:
+        """JSON-ready: cost, missed and limit modes, errors per table (``<name>_error``), parameters, identifiability."""
+        out = {"cost": self.cost, "missed": list(self.missed()), "at_limit": list(self.at_limit()),
+               "excluded": list(self.targets.tables[0].excluded) if self.targets.tables else []}
+        for t, err in zip(self.targets.tables, self.errors):
+            out[f"{t.name}_error"] = dict(err)
+        out.update({"on_bound": list(self.on_bound), "pinned": list(self.pinned), "free": list(self.free),
+                    "parameters": {p.name: float(v) for p, v in zip(self.calibration.fitted, self.x)},
+                    "starts": list(self.starts), **({self.targets.extra.name: self.extra} if self.extra else {})})
+        return out
 
-    def modes(self, u, need_ids: bool):
-        """(model modes at the test's channels, the mode ids or None) of the design ``u``."""
-        values = self.values(u)
-        sys_ = self.ps.system(values)
-        md = linear.modes(sys_)
-        ids = None
-        if need_ids:
-            from ..analyses import modeid
+    def plot(self, ax=None):
+        """Figure: each table's error per mode against its tolerance band (excluded modes hollow)."""
+        from ..util.figures import subplots
 
-            ids = modeid.identify(_parts_variant(self.ps.model, values), sys_, md)
-        return model_modes(self.test, sys_, md, ids or tuple(f"mode {j}" for j in range(len(md.frequency_hz)))), ids
+        fig, ax = subplots(ax, figsize=(7.0, 3.6), constrained_layout=True)
+        modes = self.targets.modes
+        width = 0.8 / max(1, len(self.targets.tables))
+        for i, (t, err) in enumerate(zip(self.targets.tables, self.errors)):
+            pos = [modes.index(k) + (i - (len(self.targets.tables) - 1) / 2) * width for k in t.hz]
+            vals = [100 * err[k] for k in t.hz]
+            colors = [f"C{i}" if f else "none" for f in t.fitted]
+            ax.bar(pos, vals, width, color=colors, edgecolor=f"C{i}", label=f"{t.label} (band ±{100 * t.tolerance:g} %)")
+            ax.hlines([-100 * t.tolerance, 100 * t.tolerance], -0.5, len(modes) - 0.5, colors=f"C{i}", lw=0.7, ls=":")
+        ax.set_xticks(range(len(modes)), modes, rotation=60, ha="right", fontsize=7)
+        ax.set_ylabel("frequency error (%)")
+        ax.legend(fontsize=7)
+        return fig
 
-    def set_pairs(self, u) -> tuple:
-        """The round's pairs from the model at ``u``: shape pairs by MAC, the others by model mode id."""
-        mm, ids = self.modes(u, True)
-        corr = correlate(self.test, mm, min_mac=self.settings.min_mac)
-        self.shaped = sorted(p.index for p in corr.pairs if p.by == "MAC")
-        self.by_id = sorted((p.index, p.model_id) for p in corr.pairs if p.by != "MAC")
-        return tuple(self.shaped), tuple(self.by_id)
+    def save(self, folder: str | Path) -> Path:
+        """Write ``calibration_report.md`` and ``calibration.json`` into ``folder``; returns ``folder``."""
+        import json
 
-    def data(self, u) -> np.ndarray:
-        """The test's residuals (tolerance units)."""
-        self.evaluations += 1
-        mm, ids = self.modes(u, bool(self.by_id))
-        tol = self.test.frequency_tolerance
-        out = []
-        if self.shaped:
-            macs = shape_mac(self.test, mm)
-            pick = assign_by_shape(self.test, mm, macs, self.shaped)
-            for i in self.shaped:
-                j = pick[i]
-                out += [math.log(mm.frequency_hz[j] / self.test.modes[i].frequency_hz) / tol,
-                        (1.0 - macs[i, j]) / self.settings.mac_tolerance]
-        for i, mode_id in self.by_id:
-            j = ids.index(mode_id)
-            out.append(math.log(mm.frequency_hz[j] / self.test.modes[i].frequency_hz) / tol)
-        return np.array(out)
+        from ..util.io import atomic_write_text
 
-    def prior_rows(self, u) -> np.ndarray:
-        return self.settings.regularization * np.asarray(u) / (self.log_hi - self.log_lo)
-
-    def __call__(self, u) -> np.ndarray:
-        return np.concatenate([self.data(u), self.prior_rows(u)])
+        folder = Path(folder)
+        atomic_write_text(folder / "calibration_report.md", self.report())
+        atomic_write_text(folder / "calibration.json", json.dumps(self.to_dict(), indent=1) + "\n")
+        return folder
 
 
-def _parts_variant(model, values: dict):
-    """``model`` with the parts' masses, stiffnesses and dampings of ``values`` (SI, by the parametric path's
-    keys) replaced, for naming its modes: the parts only, without the loader's checks or its values table (the
-    checked model is :func:`suv_mj.studies.design.variant_model`, about 20 times slower, built once at the end)."""
-    from dataclasses import replace
-
-    from ..model.schema1 import canonical_key
-
-    bodies, connectors, joints = dict(model.bodies), {c.key: c for c in model.connectors}, \
-        {j.key: j for j in model.joints}
-    for key, v in values.items():
-        key = canonical_key(key)
-        head, _, leaf = key.rpartition(".")
-        if leaf == "mass" and head in bodies:
-            b = bodies[head]
-            bodies[head] = replace(b, mass=v, inertia=b.inertia * (v / b.mass))
-        elif head in connectors and leaf in ("stiffness", "damping"):
-            connectors[head] = replace(connectors[head], **{leaf: v})
-        elif head.startswith("joints.") and head.count(".") == 2 and head.split(".")[1] in joints:
-            _, name, axis = head.split(".")
-            j = joints[name]
-            joints[name] = replace(j, hinges={**j.hinges, axis: replace(j.hinges[axis], **{leaf: v})})
-        else:  # pragma: no cover - the parametric path varies only these
-            raise UpdateError(f"{key}: not a mass, stiffness or damping of a part")
-    return replace(model, bodies=bodies, connectors=tuple(connectors.values()), joints=tuple(joints.values()))
+def jacobian(fun: Callable, x: np.ndarray, lo: np.ndarray, hi: np.ndarray, rel: float = 0.005,
+             pool: ResidualPool | None = None) -> np.ndarray:
+    """Central-difference Jacobian with steps of ``rel`` × each range (one-sided at a bound); the points are
+    evaluated through ``pool`` where one is given."""
+    pairs = []
+    for i in range(len(x)):
+        h = rel * (hi[i] - lo[i])
+        a, b = x.copy(), x.copy()
+        a[i], b[i] = max(lo[i], x[i] - h), min(hi[i], x[i] + h)
+        pairs += [b, a]
+    r = pool.map(fun, pairs) if pool is not None else [fun(y) for y in pairs]
+    return np.array([(r[2 * i] - r[2 * i + 1]) / (pairs[2 * i][i] - pairs[2 * i + 1][i]) for i in range(len(x))]).T
 
 
-def _round_key(model_digest: str, test: ModalTest, keys, lo, hi, settings: FitSettings, u0, pairs, budget) -> str:
-    spec = [model_digest, test.digest, test.kind, test.frequency_tolerance, list(keys), list(map(float, lo)),
-            list(map(float, hi)), repr(settings), [float(x) for x in u0], [list(p) for p in pairs], int(budget)]
-    return hashlib.sha256(json.dumps(spec).encode()).hexdigest()
+def assess(model: Model, calib: Calibration, x: Sequence[float], *, targets: Targets, cost: float | None = None,
+           starts: Sequence[float] = (), identifiability: bool = True, workers: int = 1) -> CalibrationResult:
+    """The result the geometry ``x`` (``calib.fitted`` order) gives: errors, extra measures, bound hits, and (with
+    ``identifiability``) the Jacobian's singular values (frequency rows in tolerance units, columns per whole
+    range: a value above 1 is a combination the targets confine to less than its range); ``workers`` processes
+    evaluate the Jacobian's points."""
+    params = calib.fitted
+    x = np.asarray(x, dtype=float)
+    lo, hi = calib.bounds()
+    fun = lambda y: residuals(model, calib, y, targets=targets)  # noqa: E731
+    if cost is None:
+        r = fun(x)
+        cost = 0.5 * float(r @ r)
+    fitted = apply(model, params, x)
+    ev = targets.evaluate(fitted)
+    on_bound = tuple(p.name for p, v, a, b in zip(params, x, lo, hi) if min(v - a, b - v) < 1e-3 * (b - a))
+    sv, pinned, free = np.zeros(0), (), ()
+    if identifiability:
+        with ResidualPool(fun, workers) as pool:
+            J = jacobian(fun, x, lo, hi, pool=pool)
+        J = J[: J.shape[0] - len(params)] * (hi - lo)[None, :]
+        _, sv, vt = np.linalg.svd(J, full_matrices=False)
+        weight = np.sqrt(np.sum((vt[sv > 1.0] ** 2), axis=0))
+        pinned = tuple(p.name for p, w in zip(params, weight) if w > 0.5)
+        free = tuple(p.name for p, w in zip(params, weight) if w <= 0.5)
+    errors = tuple({k: float(v) for k, v in zip(t.hz, e)} for t, e in zip(targets.tables, ev.errors()))
+    extra = targets.extra.summary(fitted, ev.system) if targets.extra is not None else {}
+    return CalibrationResult(calib, targets, x, float(cost), errors, on_bound, sv, pinned, free, tuple(starts), extra)
 
 
-def _jacobian(fun: Callable, u: np.ndarray, lo: np.ndarray, hi: np.ndarray, h: float = 1e-3) -> np.ndarray:
-    """Differences in u with steps ``h`` in ln(value): central, or the one-sided of smaller size where the two
-    sides disagree (a mode id that changes hands within the step: the other side is the smooth one)."""
-    f0 = fun(u)
-    cols = []
-    for i in range(len(u)):
-        a, b = u.copy(), u.copy()
-        a[i], b[i] = max(lo[i], u[i] - h), min(hi[i], u[i] + h)
-        fa, fb = fun(a), fun(b)
-        back = (f0 - fa) / (u[i] - a[i]) if a[i] < u[i] else None
-        fwd = (fb - f0) / (b[i] - u[i]) if b[i] > u[i] else None
-        if back is None or fwd is None:
-            cols.append(fwd if back is None else back)
-            continue
-        central = (fb - fa) / (b[i] - a[i])
-        jump = np.abs(fwd - back) > 0.5 * np.maximum(np.abs(fwd), np.abs(back)) + 1e-6
-        cols.append(np.where(jump, np.where(np.abs(fwd) < np.abs(back), fwd, back), central))
-    return np.array(cols).T
+def start_points(calib: Calibration, n: int, x0: np.ndarray | None = None) -> list[np.ndarray]:
+    """The ``n`` initial points of a multi-start: ``x0`` (default the prior), then uniform draws inside the
+    bounds seeded by ``calib.seed``."""
+    lo, hi = calib.bounds()
+    rng = np.random.default_rng(calib.seed)
+    first = calib.prior() if x0 is None else np.clip(np.asarray(x0, dtype=float), lo, hi)
+    return [first] + [lo + rng.random(len(lo)) * (hi - lo) for _ in range(n - 1)]
 
 
-def fit(ps, keys: Sequence[str], lower, upper, test: ModalTest, settings: FitSettings | None = None, *,
-        checkpoint: str | Path | None = None, progress: Callable[[str], None] | None = None) -> UpdateFit:
-    """Fit the variables ``keys`` (bounds ``lower``/``upper`` as ratios to present) of ``ps.model`` to ``test``.
+def start_key(model: Model, calib: Calibration, targets: Targets, x0: np.ndarray, max_nfev: int) -> str:
+    """What a start's result depends on: the model, the parameters and the prior's pull, the targets, its
+    evaluation budget and initial point."""
+    return key(model.digest, repr(calib.parameters), calib.regularization, targets.key(), max_nfev, x0.tolist())
+
+
+def least_squares_fit(fun: Callable, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_nfev: int,
+                      pool: ResidualPool | None = None):
+    """One bounded fit (scipy ``least_squares``, trust-region reflective) from ``x0``: the scipy result; the
+    finite differences go through ``pool`` where one is given (the same numbers, side by side)."""
+    from scipy.optimize import least_squares
+
+    return least_squares(fun, x0, bounds=(lo, hi), x_scale=hi - lo, diff_step=1e-4, max_nfev=max_nfev,
+                         workers=pool.map if pool is not None else None)
+
+
+def calibrate(model: Model, calib: Calibration, *, targets: Targets, starts: int | None = None,
+              max_nfev: int = 200, progress: Callable[[str], None] | None = None,
+              checkpoint: str | Path | None = None, x0: np.ndarray | None = None, bar: bool = False,
+              workers: int = 1) -> CalibrationResult:
+    """Bounded multi-start least squares toward ``targets``, seeded; the best start is assessed.
+
+    The first start is the prior; the others are drawn uniformly inside the bounds with ``calib.seed``.
 
     Parameters
     ----------
-    ps : ParametricSystem
-        The model before the update, on the fast path (``ParametricSystem.build(model, assemble(model))``).
-    keys, lower, upper
-        The variables and their bounds (ratios to the prior, LO ≤ 1 ≤ HI).
-    test : ModalTest
-        The measured modes.
-    settings : FitSettings, optional
-    checkpoint : path, optional
-        A JSON-lines file that gets each round as it completes; rounds in it (same model, test, variables,
-        settings and start) are not run again.
+    model : Model
+        The model whose unpublished quantities are fitted (its fitted values are replaced, not used).
+    calib : Calibration
+        Parameters, priors, bounds and the prior's pull.
+    targets : Targets
+        What the fit aims at (the caller's: frequency tables, an extra target).
+    starts : int, optional
+        Number of starts (default ``calib.starts``).
+    max_nfev : int
+        Residual evaluations per start.
     progress : callable, optional
-        Called with one line per round.
+        Called with one line per finished start.
+    checkpoint : path, optional
+        A JSON-lines file that gets each start's result as it completes; starts already in it (same model,
+        settings, targets and initial point) are not run again, so an interrupted calibration resumes.
+    x0 : array, optional
+        The first start (default: the prior); the others are drawn as always.
+    bar : bool
+        Show a tqdm progress bar on stderr (starts, the evaluations of the running one, the time left).
+    workers : int
+        Processes that evaluate the finite differences (:class:`~suv_mj.calibration.pool.ResidualPool`): the
+        same result as one, sooner where the CPUs are free.
+    """
+    lo, hi = calib.bounds()
+    x0s = start_points(calib, calib.starts if starts is None else starts, x0)
+    evals = [0]
+    pbar = None
+    if bar:
+        from tqdm import tqdm
+
+        pbar = tqdm(total=len(x0s), unit="start", desc="calibrate", leave=False, dynamic_ncols=True)
+
+    def raw(x):
+        return residuals(model, calib, x, targets=targets)
+
+    def fun(x):
+        evals[0] += 1
+        if pbar is not None:  # once per iteration: the finite differences go through the pool
+            pbar.set_postfix_str(f"{evals[0] + pool.evaluations} evaluations", refresh=True)
+        return raw(x)
+
+    done = Checkpoint(checkpoint)
+    best_x, best_cost, costs = None, math.inf, []
+    with ResidualPool(raw, workers) as pool:
+        costs = _starts(x0s, done, model, calib, targets, fun, lo, hi, max_nfev, pool, pbar, progress)
+    if pbar is not None:
+        pbar.close()
+    for x_i, cost in costs:
+        if cost < best_cost:
+            best_x, best_cost = x_i, cost
+    if best_x is None:
+        raise ModelError(f"{calib.source}: no start of the calibration converged")
+    return assess(model, calib, best_x, targets=targets, cost=best_cost, starts=[c for _, c in costs], workers=workers)
+
+
+def _starts(x0s, done, model, calib, targets, fun, lo, hi, max_nfev, pool, pbar, progress) -> list:
+    """(x, cost) of each start that converged, in order: from the checkpoint, or fitted and kept there."""
+    out = []
+    for i, start in enumerate(x0s):
+        k = start_key(model, calib, targets, start, max_nfev)
+        rec = done.get(k)
+        if rec is not None:
+            x_i, cost, note = np.array(rec["x"], dtype=float), float(rec["cost"]), " (from the checkpoint)"
+        else:
+            try:
+                sol = least_squares_fit(fun, start, lo, hi, max_nfev, pool)
+            except (ValueError, np.linalg.LinAlgError) as exc:  # a start in a degenerate corner: skip it
+                if pbar is not None:
+                    pbar.clear()
+                if progress:
+                    progress(f"start {i + 1}/{len(x0s)}: failed ({exc})")
+                continue
+            x_i, cost, note = sol.x, float(sol.cost), ""
+            done.add(k, {"start": i, "x": x_i.tolist(), "cost": cost, "evaluations": int(sol.nfev),
+                         "status": int(sol.status)})
+        out.append((x_i, cost))
+        if pbar is not None:
+            pbar.update(1)
+            pbar.clear()  # the line above the bar, not through it
+        if progress:
+            progress(f"start {i + 1}/{len(x0s)}: cost {cost:.4g}{note}")
+        if pbar is not None:
+            pbar.refresh()
+    return out
+
+
+def feasibility(model: Model, calib: Calibration, *, targets: Targets, starts: int = 2,
+                max_nfev: int = 150, workers: int = 1) -> CalibrationResult:
+    """The same fit with the excluded modes put back in: the evidence behind an exclusion.
+
+    If the best compromise over all modes still misses the excluded ones badly, or drives parameters to
+    their bounds, no plausible geometry meets them together with the rest.
+    """
+    return calibrate(model, replace(calib, exclude=(), exclude_table5=()), targets=targets.all_fitted(),
+                     starts=starts, max_nfev=max_nfev, workers=workers)
+
+
+def check_moves(model: Model, calib: Calibration, *, targets: Targets) -> None:
+    """Refuse, before the fit, a fitted parameter that moves no target: the targets' residuals stay the same when
+    it goes to its farther bound, at the prior and at a random geometry inside the bounds (a point moved along
+    its own line of action, a mass centre of a body that only bounces, a key no target depends on). A parameter
+    declared ``inert`` must move nothing (the declaration is checked too).
 
     Raises
     ------
-    UpdateError
-        If no test mode pairs with a model mode.
+    CalibrationFileError
+        Naming the calibration file and the parameter.
     """
-    from scipy.optimize import least_squares
+    from .spec import CalibrationFileError
 
-    settings = settings or FitSettings()
-    keys = tuple(keys)
-    prior = np.array([ps.present[k] for k in keys], float)
-    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
-    obj = _Objective(ps, keys, prior, lo, hi, test, settings)
-    ulo, uhi = np.log(lo), np.log(hi)
-    span = uhi - ulo
-    u = np.zeros(len(keys))
-    done = read_records(checkpoint)
-    spent, rounds, converged, cost = 0, 0, False, math.nan
-    pairs = obj.set_pairs(u)
-    if not any(pairs):
-        raise no_pairs(test.source, settings.min_mac)
-    while spent < settings.max_evals and rounds < settings.max_rounds:
-        budget = min(settings.round_evals, settings.max_evals - spent)
-        key = _round_key(ps.model.digest, test, keys, lo, hi, settings, u, pairs, budget)
-        rec = done.get(key)
-        if rec is None:
-            # Solved in z = 1 + (u − LO)/(HI − LO) ∈ [1, 2]: each variable in units of its range, and away from 0,
-            # because trust-region reflective starts with a trust radius of |z0| (a start at 0 would crawl).
-            z0 = np.clip(1 + (u - ulo) / span, 1 + 1e-9, 2 - 1e-9)
-            sol = least_squares(lambda z: obj(ulo + (z - 1) * span), z0, bounds=(1.0, 2.0), diff_step=1e-5,
-                                max_nfev=budget)
-            sol.x = ulo + (sol.x - 1) * span
-            rec = {"key": key, "round": rounds, "u": sol.x.tolist(), "nfev": int(sol.nfev), "status": int(sol.status),
-                   "cost": float(sol.cost)}
-            if checkpoint is not None:
-                append_record(checkpoint, rec)
-            note = ""
-        else:
-            note = " (from the checkpoint)"
-        moved = not np.array_equal(np.asarray(rec["u"], float), u)
-        u = np.asarray(rec["u"], float)
-        spent += int(rec["nfev"])
-        rounds += 1
-        cost = float(rec["cost"])
-        new_pairs = obj.set_pairs(u)
-        if progress:
-            progress(f"round {rounds}: cost {significant(cost, 4)} after {spent} evaluations{note}")
-        converged = int(rec["status"]) > 0 and new_pairs == pairs
-        stalled = not moved and new_pairs == pairs  # the next round would repeat this one exactly
-        pairs = new_pairs
-        if converged or stalled or not any(pairs):
-            break
-    if not any(pairs):
-        raise UpdateError(f"{test.source}: the update lost every pair of test and model modes")
-    J = _jacobian(obj, u, ulo, uhi)
-    n = len(keys)
-    Jd = J[: J.shape[0] - n]
-    _, sv, vt = np.linalg.svd(Jd * span[None, :], full_matrices=False)
-    if len(sv) < n:  # fewer residuals than variables: the rest of the combinations are not seen at all
-        sv = np.concatenate([sv, np.zeros(n - len(sv))])
-        vt = np.vstack([vt, _complement(vt, n)])
-    r = obj.data(u)
-    dof = len(r) - n
-    s2 = float(r @ r / dof) if dof > 0 else 1.0
-    cov = s2 * np.linalg.inv(J.T @ J)
-    sigma = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    on_bound = tuple(k for k, x, a, b in zip(keys, u, ulo, uhi) if min(x - a, b - x) < 1e-3 * (b - a))
-    return UpdateFit(keys, prior, prior * np.exp(u), lo, hi, cost, spent, rounds, sv, vt, sigma, on_bound, converged,
-                     float(np.sqrt(s2)))
-
-
-def _complement(vt: np.ndarray, n: int) -> np.ndarray:
-    """An orthonormal basis of what the rows of ``vt`` leave out (n − rows vectors of length n)."""
-    q, _ = np.linalg.qr(np.vstack([vt, np.eye(n)]).T)
-    return q[:, len(vt):n].T
+    params = calib.fitted
+    lo, hi = calib.bounds(params)
+    rng = np.random.default_rng(calib.seed)
+    moved = np.zeros(len(params), dtype=bool)
+    for x in (calib.prior(params), lo + rng.random(len(lo)) * (hi - lo)):
+        base = targets.residuals(apply(model, params, x))
+        scale = 1e-9 * max(1.0, float(np.max(np.abs(base))))
+        for i, p in enumerate(params):
+            if moved[i]:
+                continue
+            y = x.copy()
+            y[i] = lo[i] if x[i] - lo[i] > hi[i] - x[i] else hi[i]
+            moved[i] = np.max(np.abs(targets.residuals(apply(model, params, y)) - base)) > scale
+    for p, m in zip(params, moved):
+        where = f"{calib.source}: parameter[{calib.parameters.index(p)}] ({p.name})"
+        if not m and not p.inert:
+            raise CalibrationFileError(f"{where}: moving {p.key} between its bounds changes no target (set fit = "
+                                       "false, or choose another key)")
+        if m and p.inert:
+            raise CalibrationFileError(f"{where}.inert: declared inert, but moving {p.key} changes the targets")

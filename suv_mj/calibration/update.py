@@ -2,7 +2,7 @@
 
 :func:`variables` turns ``--vars KEY[:LO:HI]`` into the variables (the studies' spelling and default bounds; the
 bounds must contain the prior, ratio 1). :func:`update` pairs the test's modes with the model's
-(:mod:`~suv_mj.calibration.correlate`), fits (:mod:`~suv_mj.calibration.fit`), writes the updated model file's
+(:mod:`~suv_mj.calibration.correlate`), fits (:mod:`~suv_mj.calibration.update_fit`), writes the updated model file's
 text (:mod:`~suv_mj.calibration.model_text`, provenance ``updated: <test file>``) and re-predicts the design
 quantities on the model before and after (:mod:`~suv_mj.calibration.predictions`). It returns an
 :class:`~suv_mj.calibration.update_result.UpdateResult`.
@@ -10,15 +10,13 @@ quantities on the model before and after (:mod:`~suv_mj.calibration.predictions`
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .checkpoint import append_record, read_records
-from .fit import FitSettings, fit
+from .checkpoint import Checkpoint, key
+from .update_fit import FitSettings, fit
 from .modal_test import ModalTest, UpdateError
 
 __all__ = ["Variables", "correlation_of", "update", "variables"]
@@ -74,18 +72,17 @@ def correlation_of(model, test: ModalTest, *, min_mac: float):
     return correlate(test, model_modes(test, sys_, md, ids), min_mac=min_mac)
 
 
-def _prediction(model, paper_ratios, done: dict, checkpoint, say):
+def _prediction(model, paper_ratios, done: Checkpoint, say):
     """:func:`~suv_mj.calibration.predictions.predict`, kept in the checkpoint by model digest and ratios."""
     from .predictions import DesignPrediction, predict
 
-    spec = json.dumps(["prediction", model.digest, sorted((paper_ratios or {}).items())])
-    key = hashlib.sha256(spec.encode()).hexdigest()
-    if key in done:
-        return DesignPrediction.from_dict(done[key]["prediction"])
+    k = key("prediction", model.digest, sorted((paper_ratios or {}).items()))
+    rec = done.get(k)
+    if rec is not None:
+        return DesignPrediction.from_dict(rec["prediction"])
     say(f"design quantities of {model.digest[:12]}: seat level, the given design, study optimize ...")
     pred = predict(model, paper_ratios=paper_ratios)
-    if checkpoint is not None:
-        append_record(checkpoint, {"key": key, "prediction": pred.to_dict()})
+    done.add(k, {"prediction": pred.to_dict()})
     return pred
 
 
@@ -136,9 +133,9 @@ def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | 
     as_tested = variant_model(model, fitted_values)
     updated = variant_model(model, {k: v for k, v in fitted_values.items() if k not in space.setup})
     after = correlation_of(as_tested, test, min_mac=settings.min_mac)
-    done = read_records(checkpoint)
-    pred_before = _prediction(model, paper_ratios, done, checkpoint, say) if predict else None
-    pred_after = _prediction(updated, paper_ratios, done, checkpoint, say) if predict else None
+    done = Checkpoint(checkpoint)
+    pred_before = _prediction(model, paper_ratios, done, say) if predict else None
+    pred_after = _prediction(updated, paper_ratios, done, say) if predict else None
     file_model = model if file_model is None else file_model
     note = f"updated: {test.source}"
     fitted = set(changed_keys(model, updated))

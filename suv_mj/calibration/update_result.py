@@ -15,7 +15,7 @@ import numpy as np
 
 from ..util.numbers import fixed, signed, significant
 from .correlate import Correlation
-from .fit import UpdateFit
+from .update_fit import UpdateFit
 from .modal_test import ModalTest
 from .predictions import NULL_DB, DesignPrediction
 
