@@ -168,6 +168,33 @@ def test_calibrate_command_rewrites_a_model_file_and_a_rerun_leaves_it_as_it_is(
     assert model_file.read_text() == written and (tmp_path / "CALIBRATION.md").read_text() == notes
 
 
+def test_a_joint_key_in_schema_1_spelling_is_the_schema_2_key(model, calib, tmp_path):
+    """A calibration file may spell a joint key as schema 1 did (floor_joints.c2.point): it is read as schema 2's
+    key (joints.c2.point), moves the same element, and its line is found in a schema-1 model file too
+    ([floor_joints.c2] point = ...), where the rewrite puts the calibrated value."""
+    from pathlib import Path
+
+    from suv_mj.model import DEFAULT_MODEL_PATH, load
+    from suv_mj.model import loads as load_text
+
+    text = DEFAULT_MODEL_PATH.with_name("calibration.toml").read_text()
+    legacy = tmp_path / "legacy.toml"
+    legacy.write_text(text.replace('key = "joints.c2.point"', 'key = "floor_joints.c2.point"'))
+    old = cal.load_calibration(legacy)
+    assert [p.key for p in old.parameters] == [p.key for p in calib.parameters]
+    c2 = [p for p in calib.parameters if p.name in ("c2.x", "c2.z")]
+    schema1 = Path(__file__).parent / "data" / "suv_idle_schema1.toml"
+    reduced = replace(old, parameters=tuple(p for p in old.parameters if p.name in ("c2.x", "c2.z")))
+    cal.check_rewritable(schema1, load(schema1), reduced)  # its [floor_joints.c2] point line is found
+    x = np.array([-1.80, 0.55])
+    res = cal.assess(model, reduced, x, targets=paper_targets(reduced), identifiability=False)
+    new = cal.write_calibrated(schema1, load(schema1), res)
+    line = next(s for s in new.split("[floor_joints.c2]")[1].splitlines() if s.startswith("point ="))
+    assert line.startswith("point = { value = [-1.8, 0, 0.55]") and "c2.x, c2.z" in line
+    assert np.allclose(load_text(new).values["joints.c2.point"], [-1.80, 0.0, 0.55])
+    assert np.allclose(cal.apply(model, c2, x).values["joints.c2.point"], [-1.80, 0.0, 0.55])
+
+
 def test_erratum_8_per_wheel_is_nearer_table3(model):
     """Suspension 28.9/31.6 N/mm per wheel (as modelled) vs per axle (half per spring): per wheel is nearer Table 3."""
     from suv_mj.model import Override

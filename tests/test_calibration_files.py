@@ -52,6 +52,9 @@ BAD_FILES = {
                               "parameter[2] (roll_mount.z).name: given twice"),
     "same element under another name": (GOOD + "\n[[parameter]]" + TWO.split("\n[[parameter]]")[1].replace(
         'name = "roll_mount.z"', 'name = "rod.height"'), "(rod.height).targets", "set by parameter 'roll_mount.z' too"),
+    "same element in schema 1's spelling": (GOOD + "\n[[parameter]]" + TWO.split("\n[[parameter]]")[2].replace(
+        'name = "c2.x"', 'name = "c2.length"').replace('"joints.c2.point"', '"floor_joints.c2.point"'),
+        "(c2.length).targets", "joints.c2.point[0] is set by parameter 'c2.x' too"),
     "starts = 0": (_swap("starts = 1", "starts = 0"), "settings.starts", "between 1 and 1000"),
     "negative tolerance": (_swap("table3_tolerance = 0.02", "table3_tolerance = -0.02"), "settings.table3_tolerance",
                            "above 0"),

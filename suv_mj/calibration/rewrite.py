@@ -9,6 +9,7 @@ from typing import Sequence
 import numpy as np
 
 from ..model import Model, ModelError
+from ..model.schema1 import canonical_key
 from ..util.numbers import significant
 from .geometry import apply
 from .spec import Calibration, CalibrationFileError
@@ -37,9 +38,9 @@ def _rewrite(text: str, calibrated: Model, calib: Calibration, label: str) -> tu
             table = header.group(1)
             continue
         m = _LEAF.match(line)
-        if not m or f"{table}.{m.group(1)}" not in keys:
+        key = canonical_key(f"{table}.{m.group(1)}") if m else ""  # a schema-1 file's [floor_joints.c1] too
+        if key not in keys:
             continue
-        key = f"{table}.{m.group(1)}"
         found.add(key)
         if m.group(3) not in ("m", ""):
             units[key] = m.group(3)

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..analyses.modeid import MODE_IDS
 from ..model import Model, ModelError
+from ..model.schema1 import canonical_key
 
 __all__ = ["DEFAULT_CALIBRATION", "KINDS", "Calibration", "CalibrationFileError", "Parameter", "check_against",
            "load_calibration"]
@@ -216,7 +217,9 @@ def _parameter(where: str, p: Any) -> Parameter:
             raise CalibrationFileError(f"{where}.{k}: must be true or false, not {_what(v)}")
     if inert and not fit:
         raise CalibrationFileError(f"{where}.inert: only a fitted parameter is declared inert (this one has fit = false)")
-    return Parameter(p["name"], p["key"], kind, tuple(tuple(t) for t in targets), prior, lo, hi, p["unit"],
+    # Schema 1's spelling of a joint key (floor_joints.c1.bending_damping) is schema 2's (joints.c1.ry.damping): one
+    # spelling, so that the same element under the two is seen as given twice and is written into the model once.
+    return Parameter(p["name"], canonical_key(p["key"]), kind, tuple(tuple(t) for t in targets), prior, lo, hi, p["unit"],
                      p["reason"], float(sign), fit, tuple(float(s) for s in signs), inert)
 
 
