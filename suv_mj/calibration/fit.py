@@ -114,16 +114,17 @@ class CalibrationResult:
         ax.legend(fontsize=7)
         return fig
 
-    def save(self, folder: str | Path) -> Path:
-        """Write ``calibration_report.md`` and ``calibration.json`` into ``folder``; returns ``folder``."""
-        import json
+    def save(self, folder) -> Path:
+        """Write ``calibration_report.md`` and ``calibration.json`` into ``folder`` (a new folder or a run folder,
+        :class:`~suv_mj.util.results.Output`); returns the folder."""
+        from ..util.io import atomic_write_json, atomic_write_text
+        from ..util.results import Output
 
-        from ..util.io import atomic_write_text
-
-        folder = Path(folder)
-        atomic_write_text(folder / "calibration_report.md", self.report())
-        atomic_write_text(folder / "calibration.json", json.dumps(self.to_dict(), indent=1) + "\n")
-        return folder
+        out = Output(folder)
+        with out as path:
+            atomic_write_text(path / "calibration_report.md", self.report())
+            atomic_write_json(path / "calibration.json", self.to_dict())
+        return out.target
 
 
 def jacobian(fun: Callable, x: np.ndarray, lo: np.ndarray, hi: np.ndarray, rel: float = 0.005,

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Mapping
 
@@ -85,17 +84,20 @@ class UncertaintyResult:
         fig.suptitle(f"Spread over {len(self)} geometries that meet the calibration targets")
         return fig
 
-    def save(self, folder: str | Path) -> Path:
-        """Write ``uncertainty.md``, ``uncertainty.csv``, ``uncertainty.json`` and ``uncertainty.png``."""
+    def save(self, folder) -> Path:
+        """Write ``uncertainty.md``, ``uncertainty.csv``, ``uncertainty.json`` and ``uncertainty.png`` into ``folder``
+        (a new folder or a run folder, :class:`~suv_mj.util.results.Output`); returns the folder."""
         from ..util.figures import save_figure
-        from ..util.io import atomic_write_text
+        from ..util.io import atomic_write_json, atomic_write_text
+        from ..util.results import Output
 
-        folder = Path(folder)
-        atomic_write_text(folder / "uncertainty.md", self.table())
-        atomic_write_text(folder / "uncertainty.csv", self.csv())
-        atomic_write_text(folder / "uncertainty.json", json.dumps(self.to_dict(), indent=1) + "\n")
-        save_figure(self.plot(), folder / "uncertainty.png", dpi=110)
-        return folder
+        out = Output(folder)
+        with out as path:
+            atomic_write_text(path / "uncertainty.md", self.table())
+            atomic_write_text(path / "uncertainty.csv", self.csv())
+            atomic_write_json(path / "uncertainty.json", self.to_dict())
+            save_figure(self.plot(), path / "uncertainty.png", dpi=110)
+        return out.target
 
 
 def _spread(v) -> dict:

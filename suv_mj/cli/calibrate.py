@@ -6,13 +6,13 @@ The paper's targets (:mod:`suv_mj.paper.targets`) are wired in here: the calibra
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 from pathlib import Path
 
 import numpy as np
 
+from ..util.io import json_text
 from .common import UsageError, _load, _progress
 
 __all__ = ["DEFAULT_WORKERS", "PARETO_MAX_EVALS", "add_parser", "cmd_calibrate"]
@@ -162,10 +162,10 @@ def _uncertainty(args, model, calib, targets, folder) -> int:
 
     res = cal.uncertainty(model, calib, args.uncertainty, targets=targets,
                           progress=None if args.json else lambda i, n: _progress(f"  sample {i}/{n}"))
-    with folder:
-        res.save(folder.path)
     summary = {**res.to_dict(), "run_dir": str(folder.target)}
-    print(json.dumps(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")
+    json_text(summary)  # a spread that is not finite is refused before anything is written
+    res.save(folder)
+    print(json_text(summary) if args.json else res.table() + f"\nrun folder: {folder.target}")
     return 0
 
 
@@ -189,7 +189,7 @@ def _pareto(args, model, calib, folder, staging, say, *, write: bool) -> int:
                    checkpoint=staging / "pareto_fits.jsonl", bar=not args.json, workers=args.workers)
     out = write_front(model, calib, folder, write_models=write, modal=modal, front=front)
     if args.json:
-        print(json.dumps(out))
+        print(json_text(out))
         return 0
     print(out["table"])
     if out["agrees_with_shipped"]:
@@ -251,7 +251,7 @@ def _fit(args, model, calib, targets, folder, staging, say, *, write: bool) -> i
     notes = calibration_notes(Path(calib.source))
     written, refreshed = None, False
     with folder:
-        res.save(folder.path)
+        res.save(folder)
         atomic_write_text(folder.path / "calibration_report.md", report)
         if checkpoint.exists():
             atomic_write_text(folder.path / "calibration_starts.jsonl", checkpoint.read_text())
@@ -277,7 +277,7 @@ def _fit(args, model, calib, targets, folder, staging, say, *, write: bool) -> i
            "agrees_with_shipped": agrees, "differences": differences or [], "run_dir": str(folder.target)}
     out["excluded"] = list(calib.exclude)
     if args.json:
-        print(json.dumps(out))
+        print(json_text(out))
         return 0
     print(report)
     if agrees:
