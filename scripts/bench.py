@@ -543,7 +543,6 @@ def pareto(model, repeat):
              {"target_s": 600.0})]
 
 
-
 @bench
 def update(model, repeat):
     """``suv-mj update`` with 8 variables on the default model (target 60 s on this machine): against the paper's

@@ -4,7 +4,6 @@ analysis modules, drawing is here; every PNG is written by :func:`suv_mj.util.fi
 from __future__ import annotations
 
 import textwrap
-from pathlib import Path
 
 import numpy as np
 

@@ -1,8 +1,9 @@
-"""Resumable fits: one JSON line per finished start (or Pareto weight), keyed by what its result depends on.
+"""Resumable work: one JSON line per finished stage, keyed by what its result depends on — a calibration's start,
+a Pareto weight, an update's round of the fit or its re-prediction of the design quantities.
 
-A line is appended and flushed to disk as soon as its fit ends; a rerun finds the lines whose key matches and
-does not fit them again, so an interrupted calibration resumes where it stopped. A line cut short by a crash
-is skipped (that fit runs again); a line of another model, other settings or another start is never used.
+A line is appended and flushed to disk as soon as its stage ends; a rerun finds the lines whose key matches and
+does not run them again, so an interrupted calibration or update resumes where it stopped. A line cut short by a
+crash is skipped (that stage runs again); a line of another model, other settings or another start is never used.
 """
 
 from __future__ import annotations
@@ -16,12 +17,12 @@ __all__ = ["Checkpoint", "key"]
 
 
 def key(*parts) -> str:
-    """SHA-256 of the JSON of ``parts``: everything a fit's result depends on."""
+    """SHA-256 of the JSON of ``parts``: everything a stage's result depends on."""
     return hashlib.sha256(json.dumps(list(parts)).encode()).hexdigest()
 
 
 class Checkpoint:
-    """The finished fits in a JSON-lines file (``path`` None: nothing is kept; every fit runs)."""
+    """The finished stages in a JSON-lines file (``path`` None: nothing is kept; every stage runs)."""
 
     def __init__(self, path: str | Path | None):
         self.path = None if path is None else Path(path)
