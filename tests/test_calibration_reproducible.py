@@ -148,6 +148,17 @@ def test_the_results_keep_the_result_contract(model, small, tmp_path):
         assert r.table() and r.to_dict()
         fig = r.plot()
         assert fig.axes
+    from suv_mj.util.io import OutputPathError
+    from suv_mj.util.runs import RunFolder
+
+    for r, name in ((res, "calibration.json"), (unc, "uncertainty.json")):  # core's one rule (util.results.Output)
+        with pytest.raises(OutputPathError, match="not empty"):
+            r.save(tmp_path / type(r).__name__)  # a folder with files in it is refused, not written into
+        with RunFolder(tmp_path / f"run-{type(r).__name__}") as run:  # an open run folder gets the files
+            r.save(run)
+            (run.path / "command.txt").write_text("mine\n")
+        assert (run.target / name).is_file() and (run.target / "command.txt").is_file()
+        assert r.save(tmp_path / f"new-{type(r).__name__}") == tmp_path / f"new-{type(r).__name__}"
     import json
 
     assert json.loads(json.dumps(res.to_dict()))["table3_error"] == res.errors[0]
