@@ -17,11 +17,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / "suv_mj"
 LAYERS = (("util",), ("model",), ("dynamics",), ("analyses",), ("studies", "lab"), ("calibration",), ("recording",),
           ("paper",), ("cli",), ("",))
 RANK = {folder: i for i, layer in enumerate(LAYERS) for folder in layer}
-#: Imports across the layers that another engineer removes (calibration/ is being made paper-agnostic).
-KNOWN_UPWARD = {
-    ("suv_mj.calibration.calibrate", "suv_mj.paper.claim"),
-    ("suv_mj.calibration.calibrate", "suv_mj.paper.tables"),
-}
+#: Imports across the layers allowed as exceptions: none is left.
+KNOWN_UPWARD: set[tuple[str, str]] = set()
 
 
 def _module_name(path: Path) -> str:

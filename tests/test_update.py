@@ -18,7 +18,7 @@ from helpers import MODELS, check_figure_layout
 from suv_mj.analyses import modeid
 from suv_mj.calibration import update as up
 from suv_mj.calibration.correlate import correlate, model_modes
-from suv_mj.calibration.fit import FitSettings, fit
+from suv_mj.calibration.update_fit import FitSettings, fit
 from suv_mj.calibration.modal_test import ModalTest, TestMode
 from suv_mj.calibration.read import read_test
 from suv_mj.cli import app as cli

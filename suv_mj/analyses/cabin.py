@@ -47,10 +47,15 @@ def cabin_grid(model: Model, body: str | None = None, shape: tuple[int, int] = G
 
 def z_rows(model: Model, body: str, points: np.ndarray) -> np.ndarray:
     """(n, n_coordinates) vertical displacement (m) of each of ``points`` (n, 3) on ``body`` per coordinate: the
-    vertical rows of the one point Jacobian (:func:`suv_mj.dynamics.kinematics.point_jacobian`)."""
+    vertical rows of the one point Jacobian (:func:`suv_mj.dynamics.kinematics.point_jacobian`). The Jacobian is
+    affine in the point, so four evaluations give them all (a calibration's residuals evaluate it at 44 points)."""
     from ..dynamics.kinematics import point_jacobian
 
-    return np.array([point_jacobian(model, body, p)[2] for p in np.asarray(points, dtype=float)])
+    points = np.asarray(points, dtype=float)
+    origin = points.mean(axis=0)
+    z0 = point_jacobian(model, body, origin)[2]
+    slope = np.array([point_jacobian(model, body, origin + e)[2] - z0 for e in np.eye(3)])
+    return z0 + (points - origin) @ slope
 
 
 def response(model: Model, M: np.ndarray, K: np.ndarray, C: np.ndarray, B: np.ndarray) -> np.ndarray:

@@ -4,7 +4,6 @@ analysis modules, drawing is here; every PNG is written by :func:`suv_mj.util.fi
 from __future__ import annotations
 
 import textwrap
-from pathlib import Path
 
 import numpy as np
 
@@ -12,8 +11,7 @@ from ..dynamics.spectrum import db_ratio
 from ..util.figures import save_figure
 from ..util.numbers import fixed, shortest
 
-__all__ = ["DESIGN_LABELS", "FRF_REFERENCE", "MAX_LEGEND_LABEL", "frf_figure", "idle_figure", "save_figure",
-           "uncertainty_figure"]
+__all__ = ["DESIGN_LABELS", "FRF_REFERENCE", "MAX_LEGEND_LABEL", "frf_figure", "idle_figure", "save_figure"]
 
 #: The label every figure gives a design: one name for one design ("present", never "baseline").
 DESIGN_LABELS = {"baseline": "present", "present": "present", "optimum": "optimum", "paper": "paper's optimum"}
@@ -214,23 +212,4 @@ def idle_figure(run, level_reference: float, tolerance_db: float | None = None, 
     a3.set_ylabel(f"seat level\n(dB re {shortest(level_reference * 1e6)} µm/s² rms)")
     a3.set_title(f"Seat spectrum of the last window ({fixed(w * run.dt)} s, rectangular)", fontsize=10)
     a3.grid(True, alpha=0.3)
-    return fig
-
-
-def uncertainty_figure(result):
-    """Histograms of the predictions over the admitted geometries (``calibrate.UncertaintyResult``)."""
-    from matplotlib.ticker import MaxNLocator
-
-    plt = _pyplot()
-    panels = [("seat level at 27.7 Hz (dB)", result.seat_level_db),
-              ("paper optimum: level change (dB)", result.paper_optimum_delta_db),
-              *((f"{k} (Hz)", v) for k, v in result.untabulated_hz.items())]
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 3.2), constrained_layout=True)
-    for ax, (label, v) in zip(np.atleast_1d(axes), panels):
-        ax.hist(v, bins=max(5, min(30, len(v) // 4)), color="0.45")
-        ax.axvline(np.median(v), color="C3", lw=1.2)
-        ax.set_xlabel(label)
-        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts of geometries
-    np.atleast_1d(axes)[0].set_ylabel("admitted geometries")
-    fig.suptitle(f"Spread over {len(result.seat_level_db)} geometries that meet the calibration targets")
     return fig

@@ -44,7 +44,7 @@ def cmd_update(args) -> int:
     from ..analyses import modeid
     from ..calibration import update as up
     from ..calibration.correlate import no_pairs
-    from ..calibration.fit import FitSettings
+    from ..calibration.update_fit import FitSettings
     from ..calibration.modal_test import UpdateError
     from ..calibration.read import read_test
     from ..dynamics import linear
