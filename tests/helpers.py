@@ -224,15 +224,15 @@ measurement_points = {{ value = [{toml_list(com)}], unit = "m", {src} }}
 """
 
 
-def springs_table(key, a, b, k, points, directions, kind="mount"):
-    """A connector group of a small test vehicle (stiffness N/m, damping 1 kg/s per instance)."""
+def springs_table(key, a, b, k, points, directions, kind="mount", damping=1.0):
+    """A connector group of a small test vehicle (stiffness N/m, damping kg/s per instance, default 1 kg/s)."""
     src = 'source = "test"'
     return f"""[{key}]
 kind = "{kind}"
 body_a = "{a}"
 body_b = "{b}"
 stiffness = {{ value = "{k} N/m", {src} }}
-damping = {{ value = "1 kg/s", {src} }}
+damping = {{ value = "{damping:.6g} kg/s", {src} }}
 points = {{ value = {toml_list(points)}, unit = "m", {src} }}
 directions = {{ value = {toml_list(directions)}, unit = "", {src} }}
 """
@@ -277,7 +277,7 @@ point = {{ value = {toml_list(point)}, unit = "m", source = "test" }}
             for a in axes:
                 table += f"""[joints.j{i}.{a}]
 stiffness = {{ value = "{rng.uniform(1e3, 1e4):.6g} N*m/rad", source = "test" }}
-damping = {{ value = "{rng.uniform(1, 20):.6g} N*m*s/rad", source = "test" }}
+damping = {{ value = "{10 * rng.uniform(1, 20):.6g} N*m*s/rad", source = "test" }}
 """
             joints.append(table)
             dofs = axes
@@ -290,7 +290,10 @@ damping = {{ value = "{rng.uniform(1, 20):.6g} N*m*s/rad", source = "test" }}
             other = "ground" if (i == 0 or rng.random() < 0.5) else names[int(rng.integers(0, i))]
             point = np.round(com + rng.uniform(-0.3, 0.3, 3), 3)
             k = mass * (2 * math.pi * rng.uniform(4, 15)) ** 2 / 9
-            mounts.append(springs_table(f"{name}.mount{m}", other, name, round(k, 1), [point] * 3, np.eye(3)))
+            c = 2 * 0.05 * math.sqrt(k * mass / 9)  # about 5 % of critical on its own: rubber, and a time domain
+            # whose start-up transient dies within a few windows (at 1 kg/s it beat for minutes)
+            mounts.append(springs_table(f"{name}.mount{m}", other, name, round(k, 1), [point] * 3, np.eye(3),
+                                        damping=c))
     order = rng.permutation(n)
     body_text = "".join(parts[j] for j in order)
     drive = coords[int(rng.integers(0, len(coords)))]

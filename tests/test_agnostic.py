@@ -19,9 +19,9 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parent.parent / "suv_mj"
 #: Where the paper's vehicle may be named: its own modules, and the conversion of the format that was only it.
 ALLOWED = ("paper/", "model/schema1.py")
-#: Modules another engineer is rewriting (calibration/ made paper-agnostic, issue 21): each entry must still be
-#: needed (a test fails when it no longer is), so the list only shrinks.
-KNOWN = {"calibration/calibrate.py"}
+#: Modules allowed to name the paper's vehicle while they are rewritten (none now): each entry must still be needed
+#: (a test fails when it no longer is), so the list only shrinks.
+KNOWN: set[str] = set()
 PAPER_BODIES = ("powertrain", "radiator", "intercooler", "front_floor", "middle_floor", "rear_floor")
 _WORDS = re.compile(r"(?<![A-Za-z0-9])(" + "|".join(PAPER_BODIES) + r")(?![A-Za-z0-9])", re.IGNORECASE)
 _IDS = re.compile(r"\bfloor\.(bounce|pitch|roll|bending|torsion)(_2)?\b|\bjoints\.c[12]\b")

@@ -28,7 +28,7 @@ from suv_mj.model import load, loads
 EXAMPLES = Path(__file__).resolve().parent.parent / "models" / "examples"
 #: Random vehicles and what each must have (checked, so that a change of the generator cannot drop a case).
 RANDOM = {0: "one-dof body, joints, a force drive", 9: "no joint, the seat on a root body, a force drive",
-          7: "one-dof bodies, the seat on a root body, a torque drive"}
+          33: "one-dof bodies, joints, the seat on a root body, a torque drive"}
 
 
 def _main(argv) -> tuple[int, str, str]:

@@ -141,7 +141,11 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, s
         raise ModelError("the starting model is not admitted")
     rows: list[np.ndarray] = []
     predictions: dict[str, list[float]] = {}
-    untabulated = [k for k in modeid.names(model) if k not in targets.modes]
+    start_sys = assemble(start)
+    start_modes = linear.modes(start_sys)
+    start_ids = modeid.identify(start, start_sys, start_modes)
+    # The names the starting model's modes have (in the candidates' order), each followed through the walk.
+    untabulated = [k for k in modeid.names(model) if k in start_ids and k not in targets.modes]
     extra: dict[str, list[float]] = {k: [] for k in untabulated}
     tried = accepted_recent = 0
     while len(rows) < n and tried < 50 * n:
@@ -161,6 +165,8 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, s
         sys_ = assemble(m)  # the numpy assembly: MuJoCo's linearisation to 1e-10, without a compile
         md = linear.modes(sys_)
         ids = modeid.identify(m, sys_, md)
+        if set(ids) != set(start_ids):  # a mode named anew by its energy: keep the start's names on its shapes
+            ids = modeid.track(m, sys_, start_modes.shapes, start_ids, md)
         rows.append(y)
         for k, v in (targets.predict(m, sys_) if targets.predict is not None else {}).items():
             predictions.setdefault(k, []).append(float(v))
