@@ -155,3 +155,47 @@ def test_the_model_your_own_vehicle_walk_through_runs(tmp_path, monkeypatch, cap
     modes, idle, whatif = outputs
     assert "cooling_module.bounce" in modes and "seat level at 20 Hz" in idle
     assert "mode shifts:" in whatif and "cooling_module" in whatif
+
+
+def _doc_rows(doc: str, heading: str) -> dict[str, str]:
+    """``key → unit cell`` of the table under the ``## heading…`` section of docs/model-file.md."""
+    start = doc.index(f"\n## {heading}")
+    section = doc[start:doc.find("\n## ", start + 1)]
+    rows = {}
+    for m in re.finditer(r"^\| `(?:… \.)?([a-z_]+)` \| ([^|]+) \|", section, re.M):
+        rows[m.group(1)] = m.group(2).strip()
+    return rows
+
+
+def test_the_model_file_reference_lists_every_key_the_loader_reads():
+    """docs/model-file.md has a row for every key of every table the loader reads (the loader's own key specs),
+    with a unit of the dimension the loader converts it to ("—" for a name or a dimensionless number)."""
+    import pint
+
+    from suv_mj.model import file
+
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "model-file.md").read_text(encoding="utf-8")
+    ureg = pint.UnitRegistry()
+    tables = {"Bodies": file._BODY, "Connectors": file._CONNECTOR, "Joints": {**file._JOINT, **file._HINGE},
+              "The drive": {**file._EXCITATION, "amplitude": file._AMPLITUDE["rotation"]},
+              "The response point": file._SECTIONS["seat"], "Time domain": file._SECTIONS["solver"],
+              "Mode names": dict.fromkeys(file._HINT_KEYS)}
+    assert file._SECTIONS["excitation"] is file._EXCITATION  # every section of the loader is in ``tables``
+    problems = []
+    for heading, specs in tables.items():
+        rows = _doc_rows(doc, heading)
+        for key, spec in specs.items():
+            if key not in rows:
+                problems.append(f"{heading}: no row for `{key}`")
+                continue
+            unit = getattr(spec, "si", "")
+            cell = rows[key].split(" (")[0].replace("·", "*").replace("²", "^2")
+            if cell in ("—", "dB"):  # a name, a count, a ratio or a level: no SI unit
+                if unit and key != "tolerance_db":
+                    problems.append(f"{heading}: `{key}` is in {unit}, the reference says {rows[key]!r}")
+            elif not unit or ureg(cell).dimensionality != ureg(unit).dimensionality:
+                problems.append(f"{heading}: `{key}` is in {unit or 'no unit'}, the reference says {rows[key]!r}")
+    for key in (*file.DECISION_KEYS, *(f"[{s}]" for s in file.SECTIONS if s != "joints")):
+        if f"`{key}`" not in doc:
+            problems.append(f"no mention of `{key}`")
+    assert not problems, "\n".join(problems)
