@@ -105,8 +105,12 @@ def readme_between(begin: str, end: str) -> str:
 
 
 def figure_texts(fig):
-    """(artist, its axes or None) for every visible text the figure draws: titles, labels, notes, legends."""
+    """(artist, its axes or None) for every visible text the figure draws: titles (the figure's too), labels,
+    notes, legends (the figure's too)."""
     out = [(t, None) for t in fig.texts]
+    if fig._suptitle is not None and fig._suptitle.get_text():
+        out.append((fig._suptitle, None))
+    out += [(legend, None) for legend in fig.legends]
     for ax in fig.axes:
         out += [(t, ax) for t in ax.texts]
         out += [(t, None) for t in (ax.title, ax.xaxis.label, ax.yaxis.label) if t.get_text()]
@@ -115,11 +119,24 @@ def figure_texts(fig):
     return [(t, ax) for t, ax in out if t.get_visible()]
 
 
+def _overlap(a, b, pad=0.5) -> bool:
+    return a.x0 + pad < b.x1 and b.x0 + pad < a.x1 and a.y0 + pad < b.y1 and b.y0 + pad < a.y1
+
+
 def check_figure_layout(fig, cover_check=True):
-    """Nothing drawn outside its axes or the figure, legends short and over no curve, no figure says "baseline"."""
+    """Nothing drawn outside its axes or the figure, legends short and over no curve, no figure says "baseline";
+    no two texts inside one axes (annotations, direct labels, its legend) overlap."""
     fig.canvas.draw()
     r = fig.canvas.get_renderer()
     box = fig.bbox
+    for ax in fig.axes:
+        inside = [t for t in ax.texts if t.get_visible() and t.get_text().strip()]
+        if ax.get_legend() is not None:
+            inside.append(ax.get_legend())
+        extents = [t.get_window_extent(r) for t in inside]
+        for i in range(len(inside)):
+            for j in range(i):
+                assert not _overlap(extents[i], extents[j]), (inside[i], inside[j])
     for t, ax in figure_texts(fig):
         e = t.get_window_extent(r)
         assert box.x0 - 1 <= e.x0 and e.x1 <= box.x1 + 1 and box.y0 - 1 <= e.y0 and e.y1 <= box.y1 + 1, t

@@ -11,6 +11,9 @@ from helpers import PAPER_MODE_IDS
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf
 from suv_mj.analyses import mode_export, modeid
+from suv_mj.util.figures import pyplot
+
+plt = pyplot()
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +74,26 @@ def test_modes_out_writes_csv_mac_and_figures(model, tmp_path, capsys):
 def test_mode_figure_labels(shapes):
     from helpers import check_figure_layout as _check_layout
 
-    fig = shapes.figure(0)
-    _check_layout(fig)
-    assert shapes.ids[0] in fig._suptitle.get_text()
-    assert [a.get_title() for a in fig.axes] == ["side view", "top view"]
+    for k in range(len(shapes.ids)):  # every title and legend inside the figure, for every mode
+        fig = shapes.figure(k)
+        _check_layout(fig)
+        assert shapes.ids[k] in fig._suptitle.get_text()
+        titles = [a.get_title() for a in fig.axes]
+        assert [t.split(" view")[0] for t in titles] == ["side", "top", "front", "isometric"]
+        plt.close(fig)
+
+
+def test_front_view_shows_roll(model, shapes):
+    """The floor's roll mode moves the points' z with their y: the front view (y–z) shows it, the side view
+    (x–z) cannot tell it from rest at the floor's centre line."""
+    k = shapes.ids.index("floor.roll")
+    fig = shapes.figure(k)
+    front = [a for a in fig.axes if a.get_title().startswith("front")][0]
+    dots = [ln for ln in front.get_lines() if ln.get_label() == "measurement points"][0]
+    y, z = dots.get_data()
+    rest = shapes.geometry.points
+    dz = z - rest[:, 2]
+    # left points (y > 0) and right points (y < 0) move in opposite directions: a rotation about x
+    left, right = rest[:, 1] > 0.3, rest[:, 1] < -0.3
+    assert np.sign(np.median(dz[left])) == -np.sign(np.median(dz[right])) != 0
+    plt.close(fig)

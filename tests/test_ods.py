@@ -116,3 +116,32 @@ def test_ods_table_and_bad_override(capsys):
     assert cli.main(["ods", "--set", "radiator.weight=3 kg"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "unknown key" in err
+
+
+def test_ods_out_writes_the_shape_figure_at_the_instant_of_largest_motion(model, deflection, tmp_path, capsys):
+    from helpers import check_figure_layout
+
+    out = tmp_path / "ods"
+    assert cli.main(["ods", "--json", "--out", str(out)]) == 0
+    json.loads(capsys.readouterr().out)  # stdout stays one JSON object
+    assert {p.name for p in out.iterdir()} == {"ods.json", "ods.txt", "ods.png", "ods_shape.png"}
+    assert cli.main(["ods", "--out", str(out)]) == 2  # an existing folder is never written into
+    assert "not empty" in capsys.readouterr().err
+    # the drawn instant: the largest sum of squared point displacements over the cycle, found here by brute force
+    geo = deflection.geometry
+    u = geo.displacements(deflection.response)
+    theta = np.linspace(0, 2 * np.pi, 3601)
+    energy = [np.sum((u * np.exp(1j * t)).real ** 2) for t in theta]
+    q = deflection.shape()
+    assert np.sum(geo.displacements(q) ** 2) == pytest.approx(max(energy), rel=1e-6)
+    fig = deflection.shape_plot()
+    words = check_figure_layout(fig)
+    assert "27.7 Hz" in fig._suptitle.get_text() and "µm" in fig._suptitle.get_text()
+    views = [a.get_title().split(" view")[0] for a in fig.axes]
+    assert views == ["side", "top", "front", "isometric"]
+    # the most-moving point is drawn 150 mm from rest in the side view's x–z plane at most
+    side = fig.axes[0]
+    dots = [ln for ln in side.get_lines() if ln.get_label() == "measurement points"][0]
+    x, z = dots.get_data()
+    assert np.max(np.hypot(x - geo.points[:, 0], z - geo.points[:, 2])) <= 0.15 + 1e-9
+    assert words

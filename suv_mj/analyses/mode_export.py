@@ -9,7 +9,8 @@
 - ``mac.csv`` / ``mac.txt``: the AutoMAC of the shapes seen at the measurement points,
   MAC_ij = |u_iᵀ u_j|² / (u_iᵀ u_i · u_jᵀ u_j) (:func:`suv_mj.util.mac.mac`), as a modal test with accelerometers
   there would compute it: off-diagonal terms near 1 mean those points cannot tell the two modes apart;
-- ``mode_<id>.png``: the shape on the vehicle outline, side view (x–z) and top view (x–y), rest in grey.
+- ``mode_<id>.png``: the shape on the vehicle outline in side, top, front and isometric views, rest in grey
+  (:mod:`suv_mj.analyses.shape_views`: roll and torsion show in the front and isometric views).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 
 from . import ods
 from .context import AnalysisContext, context_of
+from .shape_views import DISPLAY_AMPLITUDE, ShapeGeometry, shape_figure, shape_geometry
 from ..dynamics.kinematics import point_jacobian
 from ..model import Model
 from ..util.mac import mac
@@ -29,14 +31,6 @@ from ..util.results import Output
 
 __all__ = ["DISPLAY_AMPLITUDE", "ModeShapes", "mode_shapes"]
 
-#: Peak displacement (m) drawn for the most-moving measurement point in each figure.
-DISPLAY_AMPLITUDE = 0.15
-_EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]  # the 12 box edges
-
-
-def _corners(com: np.ndarray, size: np.ndarray) -> np.ndarray:
-    signs = np.array([[(i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)]) * 2.0 - 1.0
-    return com + signs * size / 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,7 +40,7 @@ class ModeShapes:
     ``ids`` (m,) mode ids by ascending frequency; ``frequency_hz``, ``damping_ratio`` (m,); ``coordinates``
     the MuJoCo joint names; ``shapes`` (n, m) mass-normalised; ``points`` list of (body, index, name,
     rest position (3,) m); ``displacements`` (m, n_points, 3) of each point per unit modal coordinate;
-    ``mac`` (m, m) AutoMAC at the measurement points.
+    ``mac`` (m, m) AutoMAC at the measurement points; ``geometry`` what the figures draw.
     """
 
     model: Model
@@ -58,7 +52,7 @@ class ModeShapes:
     points: tuple
     displacements: np.ndarray
     mac: np.ndarray
-    jacobians: dict
+    geometry: ShapeGeometry
 
     def mac_table(self) -> str:
         """The AutoMAC as a text table (percent)."""
@@ -98,38 +92,12 @@ class ModeShapes:
         return fig
 
     def figure(self, k: int):
-        """Mode ``k`` (by frequency) on the vehicle outline: side view (x–z) and top view (x–y)."""
-        from ..util.figures import pyplot
-
-        plt = pyplot()
-        phi = self.shapes[:, k]
-        peak = float(np.max(np.linalg.norm(self.displacements[k], axis=1)))
-        scale = DISPLAY_AMPLITUDE / peak
-        fig, axes = plt.subplots(2, 1, figsize=(9, 6.4), layout="constrained")
-        for ax, (i, j, label) in zip(axes, ((0, 2, "z (m)"), (0, 1, "y (m), left +"))):
-            for n, name in enumerate(self.model.bodies):
-                body = self.model.bodies[name]
-                rest = _corners(body.com, body.size)
-                moved = rest + scale * (self.jacobians[name] @ phi)
-                colour = f"C{n}"
-                for a, b in _EDGES:
-                    ax.plot(rest[[a, b], i], rest[[a, b], j], color="0.75", lw=0.8)
-                    ax.plot(moved[[a, b], i], moved[[a, b], j], color=colour, lw=1.4,
-                            label=name if (a, b) == _EDGES[0] else None)
-            pts = np.array([p[3] for p in self.points])
-            u = self.displacements[k] * scale
-            ax.plot(pts[:, i] + u[:, i], pts[:, j] + u[:, j], "k.", ms=4)
-            ax.set_aspect("equal", adjustable="datalim")
-            ax.set_xlabel("x (m), forward +")
-            ax.set_ylabel(label)
-            ax.grid(True, alpha=0.3)
-        fig.suptitle(f"Mode {self.ids[k]}: {fixed(self.frequency_hz[k])} Hz, damping ratio "
-                     f"{fixed(self.damping_ratio[k], 3)} (grey: rest; largest point motion drawn "
-                     f"{shortest(DISPLAY_AMPLITUDE * 1e3)} mm; dots: measurement points)", fontsize=10)
-        axes[0].set_title("side view", fontsize=9)
-        axes[1].set_title("top view", fontsize=9)
-        fig.legend(*axes[0].get_legend_handles_labels(), loc="outside right center", fontsize=8)
-        return fig
+        """Mode ``k`` (by frequency) on the vehicle outline: side, top, front and isometric views."""
+        return shape_figure(self.geometry, self.shapes[:, k],
+                            f"Mode {self.ids[k]}: {fixed(self.frequency_hz[k])} Hz, damping ratio "
+                            f"{fixed(self.damping_ratio[k], 3)}",
+                            f"grey: rest; largest point motion drawn {shortest(DISPLAY_AMPLITUDE * 1e3)} mm; "
+                            "dots: measurement points; crosses: joints")
 
     def save(self, folder) -> Path:
         """Write shapes.csv, points.csv, mac.csv, mac.txt and one mode_<id>.png per mode into ``folder`` (a path or
@@ -175,7 +143,6 @@ def mode_shapes(model: Model, *, context: AnalysisContext | None = None) -> Mode
     shapes = md.shapes[:, order]
     u = np.einsum("pcq,qm->mpc", jac, shapes)  # (modes, points, 3)
     auto_mac = mac(u.reshape(len(order), -1).T, u.reshape(len(order), -1).T)
-    corner_jac = {b: np.array([point_jacobian(model, b, c) for c in
-                               _corners(model.bodies[b].com, model.bodies[b].size)]) for b in model.bodies}
     return ModeShapes(model, tuple(ids[k] for k in order), md.frequency_hz[order], md.damping_ratio[order],
-                      tuple(sys.dof_names), shapes, tuple(points), u, auto_mac, corner_jac)
+                      tuple(sys.dof_names), shapes, tuple(points), u, auto_mac,
+                      shape_geometry(model))

@@ -18,6 +18,7 @@ from typing import Mapping
 import numpy as np
 
 from .context import AnalysisContext, context_of
+from .shape_views import DISPLAY_AMPLITUDE, ShapeGeometry, display_scale, peak_phase_shape, shape_figure, shape_geometry
 from ..dynamics import linear
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model
@@ -80,6 +81,8 @@ class OperatingDeflection:
     #: What drives it and in which unit: the gas torque in N·m, or a force (N) on a translation.
     drive: str = "gas torque"
     unit: str = "N·m"
+    #: What :meth:`shape_plot` draws (the model's boxes, points and joints); None: no shape figure.
+    geometry: ShapeGeometry | None = None
 
     def table(self) -> str:
         """The lines ``suv-mj ods`` prints: each body's peak displacement (µm), its acceleration (m/s²), where."""
@@ -111,10 +114,31 @@ class OperatingDeflection:
         ax.margins(y=0.15)
         return fig
 
+    def shape(self) -> np.ndarray:
+        """The real deflection (m, rad per coordinate) at the instant of the cycle when the measurement points are
+        furthest from rest (:func:`suv_mj.analyses.shape_views.peak_phase_shape`)."""
+        return peak_phase_shape(self.geometry, self.response)
+
+    def shape_plot(self):
+        """The deflection shape on the vehicle outline in side, top, front and isometric views, drawn at the
+        instant of largest motion and magnified so that the most-moving point moves 150 mm."""
+        q = self.shape()
+        peak = float(np.max(np.linalg.norm(self.geometry.displacements(q), axis=1)))
+        scale = display_scale(self.geometry, q)
+        return shape_figure(self.geometry, q,
+                            f"Operating deflection shape at {shortest(self.frequency_hz)} Hz ({self.drive} "
+                            f"{significant(self.torque_amplitude, 4)} {self.unit} peak), at the instant of largest "
+                            "motion",
+                            f"largest point motion {significant(peak * 1e6, 3)} µm, drawn "
+                            f"{shortest(DISPLAY_AMPLITUDE * 1e3)} mm (×{fixed(scale, 0)}); grey: rest; "
+                            "dots: measurement points; crosses: joints")
+
     def save(self, folder) -> Path:
-        """Write ``ods.json`` (:meth:`to_dict`), ``ods.txt`` (:meth:`table`) and ``ods.png`` into ``folder`` (a path
-        or a run folder; :func:`suv_mj.util.results.save_result`). Returns the folder."""
-        return save_result(self, folder, "ods")
+        """Write ``ods.json`` (:meth:`to_dict`), ``ods.txt`` (:meth:`table`), ``ods.png`` (:meth:`plot`) and, with
+        a geometry, ``ods_shape.png`` (:meth:`shape_plot`) into ``folder`` (a path or a run folder;
+        :func:`suv_mj.util.results.save_result`). Returns the folder."""
+        return save_result(self, folder, "ods",
+                           figures={"ods_shape.png": self.shape_plot} if self.geometry is not None else None)
 
     def to_dict(self) -> dict:
         """The ``suv-mj ods --json`` object (the documented JSON keys)."""
@@ -207,4 +231,5 @@ def operating_deflection(model: Model, *, frequency_hz: float | None = None, tor
     from ..model.excitation import drive_name, drive_unit
 
     return OperatingDeflection(f, mt, q, MappingProxyType(bodies), MappingProxyType(points), MappingProxyType(names),
-                               largest, drive_name(model.excitation), drive_unit(model.excitation))
+                               largest, drive_name(model.excitation), drive_unit(model.excitation),
+                               shape_geometry(model))

@@ -55,6 +55,9 @@ def _parser() -> argparse.ArgumentParser:
     add_rpm_option(frf)
     ods = sub.add_parser("ods", parents=[common],
                          help="operating deflection shape at 27.7 Hz: peak amplitude and dominant motion of each body")
+    ods.add_argument("--out", type=Path, default=None, metavar="DIR",
+                     help="also write ods.json, ods.txt, ods.png (peaks per body) and ods_shape.png (the shape in "
+                          "side, top, front and isometric views) into this new folder")
     add_rpm_option(ods)
     rep = sub.add_parser("reproduce", parents=[common],
                          help="regenerate reports/REPRODUCTION.md: the paper's tables and figures beside ours")
@@ -219,7 +222,13 @@ COMMANDS = {"idle": cmd_idle, "export-mjcf": cmd_export_mjcf, "modes": cmd_modes
 def cmd_ods(args) -> int:
     from ..analyses.ods import operating_deflection
 
-    result = operating_deflection(_load(args))
+    from ..util.runs import RunFolder
+
+    model = _load(args)
+    folder = RunFolder(args.out) if args.out is not None else None  # checked and claimed before the work
+    result = operating_deflection(model)
+    if folder is not None:
+        _progress(f"operating deflection shape and figures: {result.save(folder)}")
     print(_json(result.to_dict()) if args.json else result.table())
     return 0
 

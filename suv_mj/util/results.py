@@ -71,10 +71,12 @@ class Output:
             self._run.__exit__(exc_type, exc, tb)
 
 
-def save_result(result: Result, folder, stem: str, extra: dict[str, str] | None = None, dpi: int = 120) -> Path:
+def save_result(result: Result, folder, stem: str, extra: dict[str, str] | None = None, dpi: int = 120,
+                figures: dict | None = None) -> Path:
     """The common ``save``: ``<stem>.json`` (:meth:`~Result.to_dict`), ``<stem>.txt`` (:meth:`~Result.table`),
-    ``<stem>.png`` (:meth:`~Result.plot`, at ``dpi``) and each ``extra`` file (name → text) into ``folder``, a
-    path or a run folder (:class:`Output`), each written atomically. Returns the folder."""
+    ``<stem>.png`` (:meth:`~Result.plot`, at ``dpi``), each ``extra`` file (name → text) and each of ``figures``
+    (PNG name → a callable that returns the figure) into ``folder``, a path or a run folder (:class:`Output`),
+    each written atomically. Returns the folder."""
     from .figures import save_figure
     from .io import atomic_write_json, atomic_write_text
 
@@ -85,4 +87,6 @@ def save_result(result: Result, folder, stem: str, extra: dict[str, str] | None 
         atomic_write_json(path / f"{stem}.json", result.to_dict())
         atomic_write_text(path / f"{stem}.txt", result.table() + "\n")
         save_figure(result.plot(), path / f"{stem}.png", dpi=dpi)
+        for name, draw in (figures or {}).items():
+            save_figure(draw(), path / name, dpi=dpi)
     return out.target

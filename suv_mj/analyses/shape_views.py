@@ -1,0 +1,162 @@
+"""A deflection shape drawn on the vehicle outline in four views: side, top, front and isometric.
+
+Side (x–z) and top (x–y) views show bounce, pitch and yaw; roll and torsion (rotation about x) show only in the
+front view (y–z, looking rearward) and the isometric view. Each body is drawn as its box about its mass centre
+(rest in grey, moved in its colour), each joint child's hinge point as a cross, each measurement point as a dot.
+Any vehicle: the bodies come from ``model.bodies`` and the joints from ``model.structure``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from ..dynamics.kinematics import point_jacobian
+from ..model import Model
+
+__all__ = ["DISPLAY_AMPLITUDE", "VIEWS", "ShapeGeometry", "display_scale", "draw_view", "peak_phase_shape",
+           "shape_figure", "shape_geometry"]
+
+#: Peak displacement (m) drawn for the most-moving measurement point of a shape.
+DISPLAY_AMPLITUDE = 0.15
+_EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]  # the 12 box edges
+_AZIMUTH, _ELEVATION = np.radians(-50.0), np.radians(25.0)  # the isometric camera: front right, above
+_RIGHT = np.array([-np.sin(_AZIMUTH), np.cos(_AZIMUTH), 0.0])
+_UP = np.array([-np.sin(_ELEVATION) * np.cos(_AZIMUTH), -np.sin(_ELEVATION) * np.sin(_AZIMUTH), np.cos(_ELEVATION)])
+#: Each view: (title, horizontal axis, vertical axis, axis labels); an axis is a (3,) direction in vehicle axes.
+VIEWS = {
+    "side": ("side view (from the left)", np.eye(3)[0], np.eye(3)[2], ("x (m), forward +", "z (m)")),
+    "top": ("top view", np.eye(3)[0], np.eye(3)[1], ("x (m), forward +", "y (m), left +")),
+    "front": ("front view (looking rearward)", np.eye(3)[1], np.eye(3)[2], ("y (m), left +", "z (m)")),
+    "iso": ("isometric view (front right, above)", _RIGHT, _UP, ("", "")),
+}
+
+
+def _corners(com: np.ndarray, size: np.ndarray) -> np.ndarray:
+    signs = np.array([[(i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)]) * 2.0 - 1.0
+    return com + signs * size / 2
+
+
+@dataclass(frozen=True, eq=False)
+class ShapeGeometry:
+    """Rest positions (m) and Jacobians (m per coordinate) of what the views draw.
+
+    ``corners``: body → ((8, 3) box corners, (8, 3, n) their Jacobians); ``points``: (p, 3) measurement points
+    and ``point_jacobians`` (p, 3, n); ``joints``: joint key → ((3,) hinge point, (3, n) its Jacobian on the
+    child body).
+    """
+
+    corners: Mapping[str, tuple[np.ndarray, np.ndarray]]
+    points: np.ndarray
+    point_jacobians: np.ndarray
+    joints: Mapping[str, tuple[np.ndarray, np.ndarray]]
+
+    def displacements(self, q: np.ndarray) -> np.ndarray:
+        """(p, 3) displacement (m) of the measurement points under the coordinates ``q`` (real or complex)."""
+        return np.einsum("pcq,q->pc", self.point_jacobians, q)
+
+
+def shape_geometry(model: Model) -> ShapeGeometry:
+    """The boxes, measurement points and hinge points of ``model`` with their Jacobians."""
+    corners = {}
+    for name, body in model.bodies.items():
+        c = _corners(np.asarray(body.com, float), np.asarray(body.size, float))
+        corners[name] = (c, np.array([point_jacobian(model, name, p) for p in c]))
+    pts = [np.asarray(p, float) for b in model.bodies.values() for p in b.measurement_points]
+    jac = [point_jacobian(model, name, p) for name, b in model.bodies.items() for p in b.measurement_points]
+    s = model.structure
+    joints = {s.joint_of[b]: (np.asarray(s.pivot[b], float), point_jacobian(model, b, s.pivot[b]))
+              for b in s.bodies if s.is_joint_child(b)}
+    n = len(s.coordinates)
+    return ShapeGeometry(corners, np.array(pts).reshape(-1, 3), np.array(jac).reshape(-1, 3, n), joints)
+
+
+def peak_phase_shape(geometry: ShapeGeometry, q: np.ndarray) -> np.ndarray:
+    """The real shape Re(q e^{iθ}) at the instant θ when the measurement points are furthest from rest.
+
+    With u = J q, |Re(u e^{iθ})|² summed over the points is ½(a² + b²) + ½(a² − b²) cos 2θ − (a·b) sin 2θ
+    (a = Re u, b = Im u), largest at 2θ = atan2(−2a·b, a² − b²).
+    """
+    u = geometry.displacements(np.asarray(q, complex))
+    a, b = u.real.ravel(), u.imag.ravel()
+    theta = 0.5 * np.arctan2(-2 * (a @ b), a @ a - b @ b)
+    return (np.asarray(q, complex) * np.exp(1j * theta)).real
+
+
+def draw_view(ax, geometry: ShapeGeometry, q: np.ndarray, scale: float, view: str, *, labels: bool = True,
+              colours: Mapping[str, str] | None = None) -> None:
+    """Draw the shape ``q`` (real coordinates, m and rad) magnified ``scale`` times into ``ax`` as ``view``.
+
+    ``labels``: the axes' labels and ticks (the isometric view has neither: its axes are drawn as a triad);
+    ``colours``: body → colour (default the matplotlib cycle in body order). Lines are labelled by body, so
+    ``ax.get_legend_handles_labels()`` gives one entry per body (and the joints and the points).
+    """
+    title, h, v, (hl, vl) = VIEWS[view]
+    proj = np.column_stack([h, v])
+    for n, (name, (rest, jac)) in enumerate(geometry.corners.items()):
+        moved = rest + scale * (jac @ q)
+        r2, m2 = rest @ proj, moved @ proj
+        colour = (colours or {}).get(name, f"C{n % 10}")
+        for a, b in _EDGES:
+            ax.plot(r2[[a, b], 0], r2[[a, b], 1], color="0.78", lw=0.7)
+            ax.plot(m2[[a, b], 0], m2[[a, b], 1], color=colour, lw=1.3, label=name if (a, b) == _EDGES[0] else None)
+    pts = (geometry.points + scale * geometry.displacements(q)) @ proj
+    ax.plot(pts[:, 0], pts[:, 1], "k.", ms=3.5, label="measurement points")
+    if geometry.joints:
+        hinge = np.array([(p + scale * (j @ q)) @ proj for p, j in geometry.joints.values()])
+        ax.plot(hinge[:, 0], hinge[:, 1], "kx", ms=6, mew=1.5, label="joints (hinges)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(title, fontsize=9)
+    if view == "iso":
+        ax.set_xticks([])
+        ax.set_yticks([])
+        _triad(ax)
+    elif labels:
+        ax.set_xlabel(hl, fontsize=8)
+        ax.set_ylabel(vl, fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, alpha=0.3)
+    else:
+        ax.tick_params(labelsize=7)
+
+
+def _triad(ax) -> None:
+    """The vehicle axes x, y, z as arrows in the isometric view's lower left corner (axes fraction)."""
+    origin = np.array([0.12, 0.16])
+    for axis, name in zip(np.eye(3), "xyz"):
+        d = 0.11 * np.array([axis @ _RIGHT, axis @ _UP])
+        ax.annotate("", xy=origin + d, xytext=origin, xycoords="axes fraction",
+                    arrowprops={"arrowstyle": "->", "lw": 1})
+        ax.annotate(name, xy=origin + 1.3 * d, xycoords="axes fraction", ha="center", va="center", fontsize=8,
+                    color="0.2")
+
+
+def display_scale(geometry: ShapeGeometry, q: np.ndarray, amplitude: float = DISPLAY_AMPLITUDE) -> float:
+    """The magnification that draws the most-moving measurement point of the real shape ``q`` ``amplitude`` (m)
+    from rest (0 for a shape that moves no point)."""
+    peak = float(np.max(np.linalg.norm(geometry.displacements(q), axis=1)))
+    return amplitude / peak if peak > 0 else 0.0
+
+
+def shape_figure(geometry: ShapeGeometry, q: np.ndarray, title: str, note: str = "",
+                 amplitude: float = DISPLAY_AMPLITUDE):
+    """A real shape ``q`` in the four views: side and top on the left, front and isometric on the right.
+
+    The shape is magnified by :func:`display_scale` (its most-moving measurement point drawn ``amplitude`` m from
+    rest); ``title`` and ``note`` (the drawing's key) go on two lines above the views.
+    """
+    from ..util.figures import pyplot
+
+    scale = display_scale(geometry, q, amplitude)
+    fig = pyplot().figure(figsize=(12, 7.2), layout="constrained")
+    gs = fig.add_gridspec(2, 2, width_ratios=[2.2, 1])
+    side = fig.add_subplot(gs[0, 0])
+    axes = {"side": side, "top": fig.add_subplot(gs[1, 0], sharex=side),
+            "front": fig.add_subplot(gs[0, 1]), "iso": fig.add_subplot(gs[1, 1])}
+    for view, ax in axes.items():
+        draw_view(ax, geometry, q, scale, view)
+    fig.suptitle(title + ("\n" + note if note else ""), fontsize=10)
+    fig.legend(*side.get_legend_handles_labels(), loc="outside right center", fontsize=8)
+    return fig
