@@ -19,7 +19,7 @@ def test_frf_figure_db_phase_zoom_and_a_short_variant_label(model):
     fig = plots.frf_figure(f, {"baseline": h, "variant": 1.1 * h}, 27.7, variant_label=overrides)
     words = _check_layout(fig)
     ax = fig.axes[0]
-    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["present", "variant"]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["present", "radiator.bushing.stiffness ×0.7; powert…"]
     assert overrides in " ".join(t.get_text() for t in fig.texts).replace("\n", " ")
     assert "dB" in ax.get_ylabel() and "idle 27.7 Hz" in words
     # magnitudes in dB re 1 µm/s² per N·m, written out here; the variant sits 20 log10(1.1) dB above
@@ -66,3 +66,33 @@ def test_save_figure_is_atomic(tmp_path):
     fig, _ = plt.subplots()
     path = plots.save_figure(fig, tmp_path / "x.png")
     assert path.read_bytes()[:4] == b"\x89PNG" and sorted(p.name for p in tmp_path.iterdir()) == ["x.png"]
+
+
+def test_frf_figure_names_the_modes_and_labels_the_variant_by_what_changed(model):
+    from suv_mj.analyses.context import AnalysisContext
+
+    f = np.linspace(0.5, 50, 400)
+    ctx = AnalysisContext(model)
+    h = linear.frf(ctx.system, f)
+    modes = list(zip(ctx.mode_ids, ctx.modes.frequency_hz))
+    fig = plots.frf_figure(f, {"baseline": h, "variant": 1.1 * h}, 27.7, variant_label="--scale radiator.mass=1.2",
+                           modes={"baseline": modes, "variant": [(n, 1.05 * x) for n, x in modes]})
+    _check_layout(fig)
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["present", "radiator.mass ×1.2"]
+    strip = [a for a in fig.axes if a.get_ylabel().startswith("modes")][0]
+    named = {t.get_text(): t.xy[0] for t in strip.texts}
+    assert set(named) == set(ctx.mode_ids)  # every mode named, its leader line ending at its frequency
+    lo, hi = ax.get_xlim()
+    for name, x in zip(ctx.mode_ids, ctx.modes.frequency_hz):
+        assert named[name] == pytest.approx((x - lo) / (hi - lo))
+    assert "variant" in strip.get_ylabel()
+
+
+def test_spread_labels_keeps_the_gap_and_moves_little():
+    x = np.array([0.5, 0.1, 0.11, 0.12, 0.99])
+    y = plots.spread_labels(x, 0.05, 0.0, 1.0)
+    s = np.sort(y)
+    assert np.all(np.diff(s) >= 0.05 - 1e-12) and s[0] >= 0 and s[-1] <= 1
+    assert y[0] == 0.5 and y[1] == pytest.approx(0.1)
+    assert plots.variant_legend("--set a.b='3 N/mm' --scale c=2") == "a.b = 3 N/mm; c ×2"

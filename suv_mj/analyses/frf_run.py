@@ -72,11 +72,14 @@ class FrfResult:
         return header + "\n" + "\n".join(",".join(significant(x, 9) for x in row) for row in np.column_stack(cols)) + "\n"
 
     def plot(self, ax=None):
-        """The magnitude, phase and idle-zoom figure (:func:`suv_mj.analyses.plots.frf_figure`); into ``ax``, the
-        full-band magnitude alone."""
+        """The magnitude, phase and idle-zoom figure (:func:`suv_mj.analyses.plots.frf_figure`), the present
+        design's natural frequencies named above it and the variant's marked; into ``ax``, the full-band magnitude
+        alone."""
         from .plots import frf_figure
 
-        return frf_figure(self.frequency_hz, dict(self.curves), self.idle_hz, variant_label=self.variant_label, ax=ax)
+        modes = {name: list(zip(c.mode_ids, c.modes.frequency_hz)) for name, c in self.contexts.items()}
+        return frf_figure(self.frequency_hz, dict(self.curves), self.idle_hz, variant_label=self.variant_label, ax=ax,
+                          modes=modes)
 
     def save(self, folder) -> Path:
         """Write ``frf.csv`` and ``frf.png`` (120 dpi) into ``folder`` (a path or a run folder,

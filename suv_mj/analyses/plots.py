@@ -11,7 +11,8 @@ from ..dynamics.spectrum import db_ratio
 from ..util.figures import save_figure
 from ..util.numbers import fixed, shortest
 
-__all__ = ["DESIGN_LABELS", "FRF_REFERENCE", "MAX_LEGEND_LABEL", "frf_figure", "idle_figure", "save_figure"]
+__all__ = ["DESIGN_LABELS", "FRF_REFERENCE", "MAX_LEGEND_LABEL", "frf_figure", "idle_figure", "mark_modes",
+           "save_figure", "spread_labels", "variant_legend"]
 
 #: The label every figure gives a design: one name for one design ("present", never "baseline").
 DESIGN_LABELS = {"baseline": "present", "present": "present", "optimum": "optimum", "paper": "paper's optimum"}
@@ -36,13 +37,83 @@ def _mark_idle(ax, idle_hz: float, label: bool = True) -> None:
                     annotation_clip=True)
 
 
+def spread_labels(x: np.ndarray, gap: float, lo: float = 0.0, hi: float = 1.0) -> np.ndarray:
+    """Positions for labels wanted at ``x`` (any order) that keep at least ``gap`` between neighbours inside
+    [``lo``, ``hi``], each moved as little as this greedy pass allows (labels too many to fit are packed at ``gap``
+    from ``lo``)."""
+    x = np.asarray(x, float)
+    order = np.argsort(x, kind="stable")
+    y = np.clip(x[order], lo, hi)
+    for i in range(1, len(y)):
+        y[i] = max(y[i], y[i - 1] + gap)
+    if len(y) and y[-1] > hi:  # pushed past the end: pack from the end backwards, then from the start
+        y[-1] = hi
+        for i in range(len(y) - 2, -1, -1):
+            y[i] = min(y[i], y[i + 1] - gap)
+        if y[0] < lo:
+            y = lo + gap * np.arange(len(y))
+    out = np.empty_like(y)
+    out[order] = y
+    return out
+
+
+def mark_modes(ax, strip, modes, *, gap_in: float = 0.17, others=()) -> None:
+    """Natural frequencies as dotted lines in ``ax`` and named in ``strip`` (an axes above ``ax`` sharing its x):
+    each name stands at its frequency or, where names would touch, beside it with a leader line to it.
+
+    ``modes``: (name, frequency in Hz) pairs; ``others``: (design name, colour, frequencies) of other designs'
+    modes, drawn as small triangles at the strip's foot and named in the strip's label; ``gap_in``: the least
+    distance between names (inches).
+    """
+    lo, hi = ax.get_xlim()
+    shown = [(n, f) for n, f in modes if lo <= f <= hi]
+    for _, f in shown:
+        ax.axvline(f, color="0.55", ls=":", lw=0.8)
+    width_in = ax.get_position().width * ax.figure.get_figwidth()
+    frac = np.array([(f - lo) / (hi - lo) for _, f in shown])
+    at = spread_labels(frac, gap_in / width_in, 0.01, 0.99)
+    for (name, f), x, x0 in zip(shown, at, frac):
+        strip.annotate(name, xy=(x0, 0.0), xycoords="axes fraction", xytext=(x, 0.2), textcoords="axes fraction",
+                       rotation=90, ha="center", va="bottom", fontsize=7,
+                       arrowprops={"arrowstyle": "-", "color": "0.5", "lw": 0.6, "shrinkA": 0, "shrinkB": 0})
+    for _, colour, freqs in others:
+        inside = [f for f in freqs if lo <= f <= hi]
+        strip.plot(inside, np.full(len(inside), 0.06), "^", color=colour, ms=4, transform=strip.get_xaxis_transform(),
+                   clip_on=False)
+    strip.set_ylim(0, 1)
+    strip.set_yticks([])
+    for side in ("top", "right", "left"):
+        strip.spines[side].set_visible(False)
+    strip.tick_params(axis="x", labelbottom=False, length=0)
+    strip.set_ylabel("modes" + ("\n(▲: " + ", ".join(n for n, _, _ in others) + ")" if others else ""),
+                     fontsize=8, rotation=0, ha="right", va="center")
+
+
+def variant_legend(label: str) -> str:
+    """A variant's legend entry from its overrides: ``--scale K=F`` as "K ×F", ``--set K=V`` as "K = V",
+    shortened with "…" past :data:`MAX_LEGEND_LABEL` characters (the full text goes in the note below)."""
+    parts = []
+    for op, text in (w.split(" ", 1) for w in _split_overrides(label)):
+        key, _, value = text.partition("=")
+        parts.append(f"{key} ×{value}" if op == "--scale" else f"{key} = {value.strip(chr(39)).strip(chr(34))}")
+    text = "; ".join(parts) or label or "variant"
+    return text if len(text) <= MAX_LEGEND_LABEL else text[:MAX_LEGEND_LABEL - 1] + "…"
+
+
+def _split_overrides(label: str) -> list[str]:
+    """``"--scale a=1 --set b='2 N'"`` → ``["--scale a=1", "--set b='2 N'"]`` (an option and its value each)."""
+    import re
+
+    return [m.strip() for m in re.findall(r"--(?:set|scale) .*?(?= --(?:set|scale) |$)", label.strip())]
+
+
 def _db(h: np.ndarray) -> np.ndarray:
     """|h| in dB re :data:`FRF_REFERENCE` (a zero drawn at −6000 dB instead of −inf)."""
     return db_ratio(np.maximum(np.abs(h), 1e-300), FRF_REFERENCE)
 
 
 def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_label: str = "", *,
-               db: bool = True, phase: bool = True, zoom_hz: float | None = 5.0, ax=None):
+               db: bool = True, phase: bool = True, zoom_hz: float | None = 5.0, ax=None, modes: dict | None = None):
     """Seat acceleration per unit gas torque (the paper's Fig. 21): magnitude, phase, and a zoom on idle ± 5 Hz.
 
     Parameters
@@ -51,7 +122,7 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
         Frequencies (Hz).
     curves : dict
         ``{name: complex FRF (n,)}`` in (m/s²)/(N·m); ``"baseline"`` is drawn as "present", and ``"variant"``
-        keeps its short name with ``variant_label`` (its overrides) in a note below the axes.
+        is labelled with what changed (:func:`variant_legend`), its overrides in full in a note below the axes.
     idle_hz : float
         The idle frequency, marked in every panel.
     variant_label : str
@@ -64,7 +135,11 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
         Half-width (Hz) of the panel zoomed on the idle frequency, where a 1 dB design change is visible;
         None leaves it out.
     ax : matplotlib Axes, optional
-        Draw the full-band magnitude alone into ``ax`` (no phase, no zoom, no note); its figure is returned.
+        Draw the full-band magnitude alone into ``ax`` (no phase, no zoom, no note, no mode names); its figure
+        is returned.
+    modes : dict, optional
+        ``{curve name: [(mode id, frequency in Hz), ...]}``: the first curve's modes are dotted lines named in a
+        strip above the magnitude (and the zoom); the others' are triangles in their curve's colour.
 
     Returns
     -------
@@ -76,17 +151,18 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
         plt = _pyplot()
         zoom = zoom_hz is not None
         rows, cols = (2 if phase else 1), (3 if zoom else 2)
-        fig = plt.figure(figsize=(10 if zoom else 8, 6.2 if phase else 4.2), layout="constrained")
-        gs = fig.add_gridspec(rows, cols, height_ratios=[3, 2] if phase else [1])
-        ax = fig.add_subplot(gs[0, :2])
-        ax_ph = fig.add_subplot(gs[1, :2], sharex=ax) if phase else None
-        ax_z = fig.add_subplot(gs[0, 2]) if zoom else None
-        ax_zph = fig.add_subplot(gs[1, 2], sharex=ax_z) if zoom and phase else None
+        strip = 1 if modes else 0
+        fig = plt.figure(figsize=(10 if zoom else 8, (6.2 if phase else 4.2) + 1.5 * strip), layout="constrained")
+        gs = fig.add_gridspec(rows + strip, cols, height_ratios=([1.5] * strip) + ([3.1, 2.1] if phase else [4.2]))
+        ax = fig.add_subplot(gs[strip, :2])
+        ax_ph = fig.add_subplot(gs[strip + 1, :2], sharex=ax) if phase else None
+        ax_z = fig.add_subplot(gs[strip, 2]) if zoom else None
+        ax_zph = fig.add_subplot(gs[strip + 1, 2], sharex=ax_z) if zoom and phase else None
     else:
         fig, phase, zoom, ax_ph, ax_z, ax_zph = ax.figure, False, False, None, None, None
     labels = {}
     for name, h in curves.items():
-        label = DESIGN_LABELS.get(name, name)
+        label = variant_legend(variant_label) if name == "variant" and variant_label else DESIGN_LABELS.get(name, name)
         if len(label) > MAX_LEGEND_LABEL:
             label = label[:MAX_LEGEND_LABEL - 1] + "…"
         labels[name] = label
@@ -127,6 +203,23 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
         ax.set_ylim(lo - (0.12 + 0.07 * len(curves)) * (hi - lo), hi)
     ax.legend(loc="lower left", fontsize=9, framealpha=0.9)
     ax.set_title("Seat vertical acceleration per unit gas torque")
+    if own and modes:
+        first, *rest = list(modes)
+        colours = {name: line.get_color() for name, line in zip(curves, ax.get_lines())}
+        others = [(n if n == "variant" else labels.get(n, n), colours.get(n, "0.3"), [f for _, f in modes[n]])
+                  for n in rest]
+        for a in (ax, ax_z):
+            if a is not None:
+                s = fig.add_subplot(gs[0, :2] if a is ax else gs[0, 2], sharex=a)
+                mark_modes(a, s, modes[first], others=others)
+                if a is ax_z:
+                    s.set_ylabel("")
+        ax.set_title("")
+        fig.axes[-2 if zoom else -1].set_title("Seat vertical acceleration per unit gas torque; natural frequencies "
+                                               f"of the {labels.get(first, first)} design named", fontsize=10)
+        if zoom:
+            fig.axes[-1].set_title(ax_z.get_title(), fontsize=10)
+            ax_z.set_title("")
     if own and variant_label and "variant" in curves:
         fig.text(0.01, 0.0, "\n".join(textwrap.wrap(f"variant: {variant_label}", 130)), fontsize=8, va="bottom",
                  ha="left")
