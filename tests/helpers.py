@@ -133,7 +133,10 @@ def check_figure_layout(fig, cover_check=True):
         inside = [t for t in ax.texts if t.get_visible() and t.get_text().strip()]
         if ax.get_legend() is not None:
             inside.append(ax.get_legend())
-        extents = [t.get_window_extent(r) for t in inside]
+        from matplotlib.text import Text
+
+        # an annotation's own extent includes its arrow; the words are what must not touch
+        extents = [Text.get_window_extent(t, r) if isinstance(t, Text) else t.get_window_extent(r) for t in inside]
         for i in range(len(inside)):
             for j in range(i):
                 assert not _overlap(extents[i], extents[j]), (inside[i], inside[j])
