@@ -141,7 +141,8 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, s
         raise ModelError("the starting model is not admitted")
     rows: list[np.ndarray] = []
     predictions: dict[str, list[float]] = {}
-    untabulated = [k for k in modeid.names(model) if k not in targets.modes]
+    sys0 = assemble(start)  # the modes the starting model has (names() also lists the fallback names of a vehicle)
+    untabulated = [k for k in modeid.identify(start, sys0, linear.modes(sys0)) if k not in targets.modes]
     extra: dict[str, list[float]] = {k: [] for k in untabulated}
     tried = accepted_recent = 0
     while len(rows) < n and tried < 50 * n:
