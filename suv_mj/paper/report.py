@@ -116,6 +116,8 @@ class Report:
     headline: dict
     quick: bool
     six_dof_block: str = ""
+    #: ``figures.json``: the data of the pictures of the model (:mod:`suv_mj.paper.report_figures`), quick or not.
+    figure_data: str = ""
 
     def write(self, out: str | Path) -> Path:
         """Write the figures, then ``REPRODUCTION.md``, each atomically, into the folder ``out``; return the
@@ -125,6 +127,10 @@ class Report:
             raise ReportError(f"--out {out}: exists and is not a folder")
         for name, data in self.figures.items():
             atomic_write_bytes(out / name, data)
+        if self.figure_data:
+            from .report_figures import DATA_NAME
+
+            atomic_write_text(out / DATA_NAME, self.figure_data)
         return atomic_write_text(out / REPORT_NAME, self.markdown)
 
 
@@ -937,6 +943,11 @@ def build(model: Model, *, quick: bool = False, calibration=None,
         sections += [_time_domain(r),
                      _figure("frf_check", "FRF cross-check", "frf_mujoco_lagrange.png",
                              "Seat FRF: the linearised MJCF against the paper's constrained FRF (eq. 30).")]
+    from . import report_figures  # the pictures of the model: their own module
+
+    pictures = report_figures.figure_data(r)
+    if not quick:
+        sections += report_figures.sections(Section, _figure)
     side = six_dof.side_by_side(model)  # what the paper's 3-DOF powertrain hides
     sections += [Section("six_dof", six_dof.markdown(side)), _errata(r), _assumptions(r)]
     rendering = ("*Quick rendering (`--quick`): the figures, the Sobol indices and the time-domain runs are left "
@@ -944,9 +955,9 @@ def build(model: Model, *, quick: bool = False, calibration=None,
                  "*Full rendering: all sections and figures.*\n")
     parts = [sections[0].render(), rendering] + [s.render() for s in sections[1:]]
     markdown = "\n".join(parts)
-    figures = {} if quick else _figures(r)
+    figures = {} if quick else {**_figures(r), **{k: _png(f) for k, f in report_figures.figures(pictures).items()}}
     return Report(markdown, MappingProxyType(figures), tuple(sections), _readme(r), _headline_json(r), quick,
-                  six_dof.readme_block(side))
+                  six_dof.readme_block(side), report_figures.data_text(pictures))
 
 
 def _headline_json(r: _Results) -> dict:

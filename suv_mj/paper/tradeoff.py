@@ -13,6 +13,8 @@ intercooler bounce frequencies, which carry the conflict.
 
 from __future__ import annotations
 
+import functools
+
 import json
 import math
 import time
@@ -31,7 +33,7 @@ from ..util.numbers import fixed, signed
 from .targets import optimal_design, paper_targets
 
 __all__ = ["SECTION", "WEIGHTS", "ParetoFront", "ParetoPoint", "bushing_sweep", "calibration_notes",
-           "front_differences", "implied_hose_share", "mechanism", "pareto", "point", "report_section", "section",
+           "admitted_spread", "front_differences", "implied_hose_share", "mechanism", "pareto", "point", "report_section", "section",
            "write_front"]
 
 #: The claim weights swept by default: 0 is the modal-only calibration.
@@ -489,6 +491,19 @@ def _studies_summary(model: Model) -> dict[str, str]:
                 f"{moving}, {ods.bodies[moving].dominant_motion}, {fixed(1e6 * ods.bodies[moving].peak_amplitude_m)} µm"}
 
 
+@functools.lru_cache(maxsize=2)
+def admitted_spread(models_dir: Path, samples: int):
+    """The :func:`~suv_mj.calibration.uncertainty.uncertainty` sampling of the default calibration
+    (``models_dir``'s ``suv_idle.toml`` and ``calibration.toml``) over ``samples`` admitted geometries, computed once
+    per run (the report's table and its figure show the same samples)."""
+    from ..calibration.spec import load_calibration
+    from ..calibration.uncertainty import uncertainty
+    from ..model import load
+
+    calib = load_calibration(Path(models_dir) / "calibration.toml")
+    return uncertainty(load(Path(models_dir) / "suv_idle.toml"), calib, samples, targets=paper_targets(calib))
+
+
 def report_section(models_dir: str | Path | None = None, samples: int = 40) -> str:
     """Markdown for the reproduction report: the two shipped calibrations side by side, the Pareto front, and
     the spread of the claim over ``samples`` geometries that keep the default's fitted modes in tolerance."""
@@ -514,10 +529,8 @@ def report_section(models_dir: str | Path | None = None, samples: int = 40) -> s
         lines += ["", "Pareto front between the modal tables and the claim (`suv-mj calibrate --pareto`):", "",
                   ParetoFront.load(here / "pareto.json").table()]
     if samples:
-        from ..calibration.uncertainty import uncertainty
-
         calib = load_calibration(here / "calibration.toml")
-        res = uncertainty(load(here / "suv_idle.toml"), calib, samples, targets=paper_targets(calib))
+        res = admitted_spread(here, samples)
         lines += ["", "How firmly the tables hold the claim: geometries around the default that keep every fitted "
                   f"mode in tolerance (`suv-mj calibrate --uncertainty`, all {len(calib.parameters)} parameters):",
                   "", res.table()]

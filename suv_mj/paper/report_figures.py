@@ -1,0 +1,233 @@
+"""The reproduction report's pictures of the model itself: the idle-speed band, the mode shapes, the ODS, a MAC
+matrix and the calibration spread.
+
+:func:`figure_data` computes what each figure draws, rounded as the report prints numbers; it is cheap and runs in
+the quick rendering too, so that ``reports/figures.json`` (:func:`data_text`) can be compared with what the model
+gives today, number by number, where comparing PNG bytes would fail on another machine's fonts or BLAS.
+:func:`figures` draws them from the same inputs, :func:`sections` embeds them with a caption each. Any vehicle:
+bodies, modes and design variables come from the model and its studies; the paper's optimum appears only where the
+model is the paper's vehicle (:func:`suv_mj.paper.vehicle.paper_optimum`).
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Mapping
+
+import numpy as np
+
+from ..util.numbers import fixed, shortest
+
+__all__ = ["DATA_NAME", "BAND_RPM", "data_text", "figure_data", "figures", "sections"]
+
+DATA_NAME = "figures.json"  #: the committed data of the figures, beside REPRODUCTION.md
+BAND_RPM = (780.0, 880.0)  #: the idle-speed band the report marks (rpm)
+_SPREAD_SAMPLES = 40  #: geometries of the calibration spread (the design-claim section's table samples the same)
+
+
+def _round(values, digits: int) -> list:
+    """Floats as the report prints them (``digits`` decimals, never −0), so another BLAS changes the last digit at
+    most."""
+    return [float(fixed(v, digits)) for v in np.ravel(values)]
+
+
+def _unit_shape(v: np.ndarray) -> np.ndarray:
+    """``v`` over its largest magnitude, its largest component positive: a shape independent of an eigensolver's
+    sign and scale."""
+    k = int(np.argmax(np.abs(v)))
+    return v / v[k] if v[k] != 0 else v
+
+
+def figure_data(r) -> dict:
+    """What the report's figures draw, from the report's results ``r`` (:mod:`suv_mj.paper.report`): JSON-ready.
+
+    ``band``: seat level (dB) against engine speed of the present design, our optimum and (on the paper's vehicle)
+    the paper's optimum; ``modes``: frequencies (Hz) and unit shapes per coordinate; ``ods``: the deflection at the
+    instant of largest motion (unit shape) and its largest point motion (µm); ``mac``: the modes of the present
+    design against those of the paper's optimum (or our optimum) at the measurement points; ``spread``: the
+    calibration's spread of each prediction (median, 5 %, 95 %).
+    """
+    from ..analyses.context import AnalysisContext
+    from ..analyses.mode_export import mode_shapes
+    from ..studies import robust
+    from ..studies.design import DesignSpace, variant_model
+    from ..util.mac import mac
+
+    m, o = r.model, r.optimum
+    space = DesignSpace(o.keys, o.present, o.lower, o.upper)
+    designs = {"present": np.ones(len(o.keys)), "our optimum": np.asarray(o.optimum_ratios)}
+    if o.reference is not None:
+        designs[o.reference.label] = np.asarray(o.reference_ratios)
+    rpm = np.linspace(*robust.SWEEP_RPM[:2], robust.SWEEP_RPM[2])
+    levels = robust.band_levels(r.ps, space.keys, space.values(np.vstack(list(designs.values()))), rpm)
+    ctx = AnalysisContext(m, r.sys)
+    shapes = mode_shapes(m, context=ctx)
+    other_name = o.reference.label if o.reference is not None else "our optimum"
+    other = variant_model(m, o.values(o.reference.name if o.reference is not None else "optimum"))
+    other_shapes = mode_shapes(other)
+    u0 = shapes.displacements.reshape(len(shapes.ids), -1).T
+    u1 = other_shapes.displacements.reshape(len(other_shapes.ids), -1).T
+    q = r.ods.shape()
+    peak = float(np.max(np.linalg.norm(r.ods.geometry.displacements(q), axis=1)))
+    from .tradeoff import admitted_spread
+    from ..model import DEFAULT_MODEL_PATH
+
+    spread = admitted_spread(DEFAULT_MODEL_PATH.parent, _SPREAD_SAMPLES)
+    rows = spread._rows()
+    return {
+        "band": {"rpm": _round(rpm, 1), "band_rpm": list(BAND_RPM), "idle_rpm": float(m.excitation.rpm),
+                 "levels_db": {name: _round(y, 2) for name, y in zip(designs, levels)}},
+        "modes": {"ids": list(shapes.ids), "frequency_hz": _round(shapes.frequency_hz, 3),
+                  "coordinates": list(shapes.coordinates),
+                  "shapes": [_round(_unit_shape(shapes.shapes[:, k]), 4) for k in range(len(shapes.ids))]},
+        "ods": {"frequency_hz": float(r.ods.frequency_hz), "peak_um": float(fixed(peak * 1e6, 3)),
+                "shape": _round(_unit_shape(q), 4)},
+        "mac": {"rows": list(shapes.ids), "columns": list(other_shapes.ids), "against": other_name,
+                "rows_hz": _round(shapes.frequency_hz, 2), "columns_hz": _round(other_shapes.frequency_hz, 2),
+                "mac": [_round(row, 3) for row in mac(u0, u1)]},
+        "spread": {"samples": len(spread),
+                   "predictions": [{"label": label, "unit": unit, "median": float(fixed(np.median(v), 3)),
+                                    "p5": float(fixed(np.percentile(v, 5), 3)),
+                                    "p95": float(fixed(np.percentile(v, 95), 3))} for label, v, unit in rows]},
+        "_samples": {label: np.asarray(v) for label, v, _ in rows},  # drawn, not written (see data_text)
+        "_shapes": shapes, "_ods": r.ods,
+    }
+
+
+def data_text(data: Mapping) -> str:
+    """``figures.json``: the figures' data without the drawn-only parts (one number a line)."""
+    return json.dumps({k: v for k, v in data.items() if not k.startswith("_")}, indent=1, ensure_ascii=False) + "\n"
+
+
+# ------------------------------------------------------------------------------------------ drawing
+def _band_figure(d: Mapping):
+    from ..util.figures import pyplot
+
+    b = d["band"]
+    fig, ax = pyplot().subplots(figsize=(10, 4.8), layout="constrained")
+    lo, hi = b["band_rpm"]
+    ax.axvspan(lo, hi, color="0.9", label=f"idle band {shortest(lo)}–{shortest(hi)} rpm")
+    ax.axvline(b["idle_rpm"], color="0.3", ls="--", lw=1, label=f"idle {shortest(b['idle_rpm'])} rpm")
+    styles = {"present": {"color": "k", "lw": 1.8}, "our optimum": {"color": "C0", "lw": 1.4}}
+    for n, (name, y) in enumerate(b["levels_db"].items()):
+        ax.plot(b["rpm"], y, label=name, **styles.get(name, {"color": f"C{n + 1}", "lw": 1.4, "ls": "-."}))
+    ax.set_xlim(b["rpm"][0], b["rpm"][-1])
+    ax.set_xlabel("engine speed (rpm)")
+    ax.set_ylabel("seat level (dB re 1 µm/s²)")
+    ax.grid(True, alpha=0.3)
+    ax.set_title("Seat level over engine speed: the idle band and 830 rpm marked", fontsize=10)
+    fig.legend(loc="outside right upper", fontsize=8)
+    return fig
+
+
+def _modes_figure(d: Mapping):
+    from ..analyses.shape_views import DISPLAY_AMPLITUDE, display_scale, draw_view
+    from ..util.figures import pyplot
+
+    shapes = d["_shapes"]
+    n = len(shapes.ids)
+    cols = 4
+    rows = -(-n // cols)
+    fig, axes = pyplot().subplots(rows, cols, figsize=(12, 2.7 * rows), layout="constrained")
+    for k, ax in enumerate(np.ravel(axes)):
+        if k >= n:
+            ax.set_visible(False)
+            continue
+        q = shapes.shapes[:, k]
+        draw_view(ax, shapes.geometry, q, display_scale(shapes.geometry, q), "iso")
+        ax.set_title(f"{shapes.ids[k]}  {fixed(shapes.frequency_hz[k])} Hz", fontsize=9)
+    fig.suptitle(f"Mode shapes, isometric view (front right, above); grey: rest, largest point motion drawn "
+                 f"{shortest(DISPLAY_AMPLITUDE * 1e3)} mm", fontsize=10)
+    fig.legend(*np.ravel(axes)[0].get_legend_handles_labels(), loc="outside lower center", ncols=4, fontsize=8)
+    return fig
+
+
+def _mac_figure(d: Mapping):
+    from ..util.figures import pyplot
+
+    c = d["mac"]
+    a = np.array(c["mac"])
+    fig, ax = pyplot().subplots(figsize=(8.5, 7.5), layout="constrained")
+    img = ax.imshow(a, vmin=0, vmax=1, cmap="Greys")
+    fig.colorbar(img, ax=ax, label="MAC", shrink=0.8)
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if a[i, j] >= 0.1:
+                ax.text(j, i, fixed(a[i, j], 2), ha="center", va="center", fontsize=6,
+                        color="w" if a[i, j] > 0.6 else "k")
+    ax.set_xticks(range(a.shape[1]), [f"{i} {fixed(f, 1)}" for i, f in zip(c["columns"], c["columns_hz"])],
+                  rotation=90, fontsize=7)
+    ax.set_yticks(range(a.shape[0]), [f"{i} {fixed(f, 1)}" for i, f in zip(c["rows"], c["rows_hz"])], fontsize=7)
+    ax.set_xlabel(f"{c['against']} (Hz)")
+    ax.set_ylabel("present design (Hz)")
+    ax.set_title(f"MAC at the measurement points: the present design's modes (rows)\nagainst those of "
+                 f"{c['against']} (columns)", fontsize=10)
+    return fig
+
+
+def _spread_figure(d: Mapping):
+    from matplotlib.ticker import MaxNLocator
+
+    from ..util.figures import pyplot
+
+    s, samples = d["spread"], d["_samples"]
+    n = len(s["predictions"])
+    cols = 3
+    rows = -(-n // cols)
+    fig, axes = pyplot().subplots(rows, cols, figsize=(11, 3.0 * rows), layout="constrained")
+    for ax, p in zip(np.ravel(axes), s["predictions"]):
+        v = samples[p["label"]]
+        ax.axvspan(p["p5"], p["p95"], color="C0", alpha=0.15, label="5–95 %")
+        ax.hist(v, bins=max(5, min(30, len(v) // 4)), color="0.45", label="admitted geometries")
+        ax.axvline(p["median"], color="C3", lw=1.4, label="median")
+        ax.set_xlabel(f"{p['label']} ({p['unit']})", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_title(f"median {fixed(p['median'], 2)}, 5–95 %: {fixed(p['p5'], 2)} to {fixed(p['p95'], 2)}",
+                     fontsize=8)
+    for ax in np.ravel(axes)[n:]:
+        ax.set_visible(False)
+    np.ravel(axes)[0].set_ylabel("geometries", fontsize=8)
+    fig.suptitle(f"Calibration spread: {s['samples']} geometries that keep every fitted mode in tolerance "
+                 "(suv-mj calibrate --uncertainty)", fontsize=10)
+    fig.legend(*np.ravel(axes)[0].get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8)
+    return fig
+
+
+#: Each figure: file name, drawing function, title, caption.
+_FIGURES = (
+    ("band.png", _band_figure, "The idle-speed band",
+     "Seat level against engine speed (frequency domain, 1 rpm steps, gas torque held constant) for the present "
+     "design and the optima; the idle band shaded, the idle speed dashed."),
+    ("mode_shapes.png", _modes_figure, "Mode shapes",
+     "Every mode of the present design in the isometric view, so that roll and torsion show "
+     "(`suv-mj modes --out DIR` draws each in side, top, front and isometric views)."),
+    ("ods_shape.png", lambda d: d["_ods"].shape_plot(), "Operating deflection shape",
+     "The steady response to the gas torque at the excitation frequency, at the instant of largest motion "
+     "(`suv-mj ods --out DIR`)."),
+    ("mac.png", _mac_figure, "MAC matrix",
+     "The present design's modes against the optimum's at the measurement points: where the optimum moves, mixes "
+     "or keeps each mode."),
+    ("calibration_spread.png", _spread_figure, "Calibration spread",
+     "The predictions over the geometries that meet the calibration targets (the table in the design-claim "
+     "section): how far the tables pin each number."),
+)
+
+
+def figures(data: Mapping) -> dict:
+    """The figures, file name → matplotlib Figure, drawn from :func:`figure_data`."""
+    return {name: draw(data) for name, draw, _, _ in _FIGURES}
+
+
+def sections(section_type, figure_section) -> list:
+    """The report's sections that embed the figures: a heading, then each figure with its caption.
+
+    ``section_type`` and ``figure_section`` are :class:`suv_mj.paper.report.Section` and its figure helper
+    (passed in, so this module does not import the report it is part of).
+    """
+    out = [section_type("pictures", "## Pictures of the model\n\nGenerated with the report "
+                        f"(their data in [{DATA_NAME}]({DATA_NAME}), which a test compares with the model).",
+                        quick=False)]
+    for name, _, title, caption in _FIGURES:
+        out.append(figure_section(name.removesuffix(".png"), title, name, caption))
+    return out
