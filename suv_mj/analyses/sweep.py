@@ -242,12 +242,15 @@ class SweepResult:
         """Seat level against engine speed (present, variant, run-up), the band shaded and the idle speed marked."""
         from ..util.figures import subplots
 
-        fig, ax = subplots(ax, figsize=(8, 4.5), constrained_layout=True)
+        own = ax is None
+        fig, ax = subplots(ax, figsize=(10, 4.5), constrained_layout=True)
         ax.axvspan(*self.band_rpm, color="0.9",
                    label=f"idle band {shortest(self.band_rpm[0])}-{shortest(self.band_rpm[1])} rpm")
         ax.plot(self.rpm, self.seat_level_db, lw=1.8, label="present (frequency domain)")
         if self.variant_db is not None:
-            ax.plot(self.rpm, self.variant_db, lw=1.4, label=f"variant ({self.variant_label})")
+            from .plots import variant_legend
+
+            ax.plot(self.rpm, self.variant_db, lw=1.4, label=variant_legend(self.variant_label))
         if self.runup is not None:
             r = self.runup
             ax.plot(r.rpm, r.seat_level_db, "k.", ms=2.5,
@@ -261,44 +264,54 @@ class SweepResult:
         top = ax.secondary_xaxis("top", functions=(lambda r: self.order * r / 60.0, lambda f: 60.0 * f / self.order))
         top.set_xlabel("order frequency (Hz)")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        if own:  # beside the axes, so that it covers no curve
+            fig.legend(loc="outside right upper", fontsize=8)
+        else:
+            ax.legend(fontsize=8)
         return fig
 
     def campbell(self):
         """The Campbell view: seat level over frequency × engine speed, the order line and the modes by id."""
         from ..util.figures import subplots
 
-        fig, ax = subplots(figsize=(8, 5.5), constrained_layout=True)
+        fig, ax = subplots(figsize=(9, 6.5), constrained_layout=True)
         # The level a harmonic torque of the gas torque's amplitude would give at each frequency: the
         # background is the same at every speed; the order line picks the level that speed gets.
         r = np.linspace(self.rpm[0], self.rpm[-1], 2)
         img = ax.pcolormesh(r, self.campbell_hz, np.tile(self.campbell_db[:, None], (1, 2)), shading="gouraud",
                             cmap="viridis")
-        fig.colorbar(img, ax=ax, label=f"{self.response[:40]} level under a torque of the gas-torque amplitude "
+        fig.colorbar(img, ax=ax, label=f"{self.response[:40]} level under a torque of the\ngas-torque amplitude "
                                        "(dB re 1 µm/s²)")
-        ax.plot(self.rpm, self.frequency_hz, color="w", lw=2.2, label=f"order {shortest(self.order)}")
-        for k in (1, 4):
+        ax.plot(self.rpm, self.frequency_hz, color="w", lw=2.2, label=f"order {shortest(self.order)} (gas torque)")
+        for k, ls in ((1, ":"), (4, (0, (1, 3)))):
             if k != self.order:
-                ax.plot(self.rpm, k * self.rpm / 60.0, color="w", lw=0.8, ls=":", alpha=0.7)
-                ax.text(self.rpm[-1], k * self.rpm[-1] / 60.0, f" {k}", color="w", fontsize=8, va="center",
-                        ha="right", clip_on=True)
+                ax.plot(self.rpm, k * self.rpm / 60.0, color="w", lw=0.9, ls=ls, alpha=0.8, label=f"order {k}")
         shown = [(i, f) for i, f in self.modes if self.campbell_hz[0] <= f <= self.campbell_hz[-1]]
-        gap, last = 0.028 * (self.campbell_hz[-1] - self.campbell_hz[0]), -np.inf
-        for i, f in shown:  # labels pushed apart so that close modes stay readable
-            ax.axhline(f, color="C1", lw=0.7, alpha=0.8)
-            last = max(f, last + gap)
-            ax.text(self.rpm[-1], last, f"{i} {fixed(f, 1)} Hz ", color="w", fontsize=7, va="center", ha="right",
-                    bbox=dict(fc="k", alpha=0.35, lw=0, pad=0.8))
-        for c in self.crossings():
-            ax.plot([c["rpm"]], [c["frequency_hz"]], "o", mfc="none", mec="r", ms=7)
-        ax.axvspan(*self.band_rpm, color="w", alpha=0.15)
-        ax.axvline(self.idle_rpm, color="w", ls="--", lw=1)
+        gap, last = 0.028 * (self.campbell_hz[-1] - self.campbell_hz[0]), {True: -np.inf, False: -np.inf}
+        # A mode is named at the right edge, or at the left where its crossing circle sits near the right edge.
+        near_right = {c["id"] for c in self.crossings() if c["rpm"] > self.rpm[-1] - 0.22 * np.ptp(self.rpm)}
+        for n, (i, f) in enumerate(shown):  # labels pushed apart so that close modes stay readable
+            ax.axhline(f, color="C1", lw=0.7, alpha=0.8, label="natural frequency (named)" if n == 0 else None)
+            right = i not in near_right
+            last[right] = max(f, last[right] + gap)
+            ax.text(self.rpm[-1 if right else 0], last[right], f" {i} {fixed(f, 1)} Hz ", color="w", fontsize=7,
+                    va="center", ha="right" if right else "left", bbox=dict(fc="k", alpha=0.35, lw=0, pad=0.8))
+        for n, c in enumerate(self.crossings()):  # each crossing named by its speed, left of the circle
+            ax.plot([c["rpm"]], [c["frequency_hz"]], "o", mfc="none", mec="r", ms=7,
+                    label="order line crosses a mode (rpm)" if n == 0 else None)
+            ax.annotate(f"{fixed(c['rpm'], 0)}", xy=(c["rpm"], c["frequency_hz"]), xytext=(-6, 4),
+                        textcoords="offset points", ha="right", va="bottom", color="w", fontsize=7,
+                        bbox=dict(fc="k", alpha=0.35, lw=0, pad=0.6))
+        lo, hi = self.band_rpm
+        ax.axvspan(lo, hi, color="w", alpha=0.15, label=f"idle band {shortest(lo)}-{shortest(hi)} rpm")
+        ax.axvline(self.idle_rpm, color="w", ls="--", lw=1, label=f"idle {shortest(self.idle_rpm)} rpm")
         ax.set_xlabel("engine speed (rpm)")
         ax.set_ylabel("frequency (Hz)")
         ax.set_ylim(self.campbell_hz[0], self.campbell_hz[-1])
         ax.set_xlim(self.rpm[0], self.rpm[-1])
         ax.set_title("Campbell view: order line crossing the natural frequencies (circles)", fontsize=10)
-        ax.legend(loc="upper left", fontsize=8)
+        legend = fig.legend(loc="outside lower center", ncols=3, fontsize=8, facecolor="0.35", labelcolor="w")
+        legend.get_frame().set_alpha(1)
         return fig
 
     def save(self, folder) -> Path:
