@@ -142,3 +142,48 @@ def test_six_dof_side_by_side_against_independent_references(model):
     assert set(s.pairs) == set(s.paper.modes_hz) and len({f for f, _ in s.pairs.values()}) == len(s.pairs)
     assert len(s.free.modes_hz) - len(s.pairs) == 3  # the three motions the paper locks, one mode each
     assert min(mac for _, mac in s.pairs.values()) > 0.5
+
+
+def test_committed_figure_data_matches_the_model(quick):
+    """The pictures of the model (band, modes, ODS, MAC, calibration spread) are checked by their data, not their
+    bytes: reports/figures.json against what the quick rendering computes today."""
+    from suv_mj.paper import report_figures
+
+    out, _, _ = quick
+    fresh = (Path(out["report"]).parent / report_figures.DATA_NAME).read_text(encoding="utf-8")
+    committed = COMMITTED.parent / report_figures.DATA_NAME
+    assert committed.exists(), f"reports/{report_figures.DATA_NAME} is missing: {REGENERATE}"
+    assert_same_document(committed.read_text(encoding="utf-8"), fresh, f"reports/{report_figures.DATA_NAME}",
+                         REGENERATE)
+    data = json.loads(fresh)
+    assert set(data) == {"band", "modes", "ods", "mac", "spread"}
+    text = COMMITTED.read_text(encoding="utf-8")
+    for name in ("band.png", "mode_shapes.png", "ods_shape.png", "mac.png", "calibration_spread.png"):
+        assert f"]({name})" in text and (COMMITTED.parent / name).is_file(), name
+    # the band figure's present curve at 830 rpm (27.67 Hz) is the seat level a single run at that speed gives
+    from suv_mj.dynamics import linear
+    from suv_mj.model import load
+    from suv_mj.model.speed import at_engine_speed
+
+    b = data["band"]
+    k = b["rpm"].index(b["idle_rpm"])
+    m830 = at_engine_speed(load(), b["idle_rpm"])
+    assert b["levels_db"]["present"][k] == pytest.approx(linear.seat_level(m830, linear.linearize(m830))[0], abs=0.006)
+
+
+def test_report_figures_layout(model):
+    from helpers import check_figure_layout
+    from suv_mj.calibration.spec import load_calibration
+    from suv_mj.paper import report_figures
+    from suv_mj.util.figures import pyplot
+
+    r = report._compute(model, quick=True, calibration=load_calibration(), say=lambda m: None)
+    data = report_figures.figure_data(r)
+    for name, fig in report_figures.figures(data).items():
+        check_figure_layout(fig)
+        pyplot().close(fig)
+    # the MAC's diagonal-like entries: a design against itself would give 1; here the paper's optimum keeps the
+    # powertrain's bounce (its mounts are not design variables)
+    m = data["mac"]
+    i = m["rows"].index("powertrain.bounce")
+    assert max(m["mac"][i]) > 0.95

@@ -206,8 +206,8 @@ _FIGURES = (
      "The steady response to the gas torque at the excitation frequency, at the instant of largest motion "
      "(`suv-mj ods --out DIR`)."),
     ("mac.png", _mac_figure, "MAC matrix",
-     "The present design's modes against the optimum's at the measurement points: where the optimum moves, mixes "
-     "or keeps each mode."),
+     "The present design's modes against those of the paper's optimum (Table 4's ratios; our optimum on another "
+     "vehicle) at the measurement points: which modes the optimum keeps, moves or mixes."),
     ("calibration_spread.png", _spread_figure, "Calibration spread",
      "The predictions over the geometries that meet the calibration targets (the table in the design-claim "
      "section): how far the tables pin each number."),
@@ -229,5 +229,5 @@ def sections(section_type, figure_section) -> list:
                         f"(their data in [{DATA_NAME}]({DATA_NAME}), which a test compares with the model).",
                         quick=False)]
     for name, _, title, caption in _FIGURES:
-        out.append(figure_section(name.removesuffix(".png"), title, name, caption))
+        out.append(figure_section(name.removesuffix(".png") + "_fig", title, name, caption))
     return out
