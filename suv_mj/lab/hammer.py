@@ -222,38 +222,50 @@ class HammerTest:
         return "\n".join(lines)
 
     def plot(self, ax=None):
-        """FRFs (every channel, grey; the driving point black) with the identified poles, and the stability chart
-        below; into ``ax``: the FRFs only."""
-        from ..util.figures import subplots
+        """FRFs (every channel, grey; the driving point black) with the identified modes named above them, and the
+        stability chart below; into ``ax``: the FRFs only."""
+        from ..analyses.plots import mark_modes
+        from ..util.figures import pyplot, subplots
 
-        if ax is None:
-            fig, (ax, st) = subplots(nrows=2, ncols=1, figsize=(9, 7), sharex=True,
-                                     gridspec_kw={"height_ratios": [3, 2]})
+        own = ax is None
+        if own:
+            fig = pyplot().figure(figsize=(9.5, 8.2), layout="constrained")
+            gs = fig.add_gridspec(3, 1, height_ratios=[1.4, 3, 2])
+            ax = fig.add_subplot(gs[1])
+            st = fig.add_subplot(gs[2], sharex=ax)
         else:
             fig, ax = subplots(ax)
             st = None
         f = self.frequency_hz
         band = (f >= self.settings.band_hz[0]) & (f <= self.settings.band_hz[1])
-        for row in self.frf:
-            ax.semilogy(f[band], np.abs(row[band]), color="0.75", lw=0.5)
+        for k, row in enumerate(self.frf):
+            ax.semilogy(f[band], np.abs(row[band]), color="0.75", lw=0.5, label="other channels" if k == 1 else None)
         ax.semilogy(f[band], np.abs(self.frf[0][band]), color="k", lw=1.0, label="driving point")
-        for m in self.modes:
-            if m.frequency_hz is not None:
-                ax.axvline(m.frequency_hz, color="C3", lw=0.8, ls="--")
-                ax.text(m.frequency_hz, ax.get_ylim()[1], m.id, rotation=90, fontsize=6, va="top", ha="right")
-        ax.set(ylabel="|accelerance| (m/s² per N)", title=f"virtual hammer test at {self.point.label}: H1 FRFs")
-        ax.legend(fontsize=7)
+        ax.set_xlim(f[band][0], f[band][-1])
+        identified = [(m.id, m.frequency_hz) for m in self.modes if m.frequency_hz is not None]
+        ax.set(ylabel="|accelerance| (m/s² per N)")
+        title = f"virtual hammer test at {self.point.label}: H1 FRFs, identified modes (LSCF) named"
+        if own:
+            strip = fig.add_subplot(gs[0], sharex=ax)
+            mark_modes(ax, strip, identified)
+            strip.set_title(title, fontsize=10)
+        else:
+            for _, fr in identified:
+                ax.axvline(fr, color="C3", lw=0.8, ls="--")
+            ax.set_title(title, fontsize=10)
         if st is None:
             ax.set_xlabel("frequency (Hz)")
+            ax.legend(fontsize=7)
         else:
             if self.poles:
                 o, pf, _ = np.array(self.poles).T
                 st.plot(pf, o, "o", ms=2, color="C0", label="stable poles")
-            for m in self.modes:
-                if m.frequency_hz is not None:
-                    st.axvline(m.frequency_hz, color="C3", lw=0.8, ls="--")
-            st.set(xlabel="frequency (Hz)", ylabel="model order", title="stability chart (LSCF)")
-        fig.tight_layout()
+            for n, (_, fr) in enumerate(identified):
+                st.axvline(fr, color="0.55", ls=":", lw=0.8, label="identified modes" if n == 0 else None)
+            st.set(xlabel="frequency (Hz)", ylabel="model order")
+            st.set_title("stability chart (LSCF)", fontsize=10)
+            fig.legend(*[sum(x, []) for x in zip(ax.get_legend_handles_labels(), st.get_legend_handles_labels())],
+                       loc="outside right upper", fontsize=8)
         return fig
 
     def frf_csv(self) -> str:
