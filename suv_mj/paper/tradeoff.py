@@ -121,30 +121,46 @@ class ParetoFront:
                          f"| {fixed(p.radiator_bounce_opt_hz, 1)} / {fixed(p.intercooler_bounce_opt_hz, 1)} |")
         return "\n".join(lines) + "\n"
 
-    def plot(self, ax=None):
-        """Figure: modal evidence (worst Table 3 / Table 5 errors) against the distance from the claim."""
+    def plot(self, ax=None, tolerances: tuple[float, float] | None = None):
+        """Figure: modal evidence (worst Table 3 / Table 5 errors) against the distance from the claim, each point
+        named by its claim weight, the tables' tolerances (``tolerances``, fractions; default the shipped
+        calibration's) drawn and named."""
         from ..util.figures import subplots
 
-        fig, ax = subplots(ax, figsize=(6.4, 4.2), constrained_layout=True)
+        if tolerances is None:
+            from ..calibration.spec import load_calibration
+
+            c = load_calibration()
+            tolerances = (c.table3_tolerance, c.table5_tolerance)
+        own = ax is None
+        fig, ax = subplots(ax, figsize=(7.2, 4.8), constrained_layout=True)
         d = [p.claim_distance_db for p in self.points]
-        ax.plot(d, [100 * p.table5_max for p in self.points], "o-", label="worst Table 5 error")
-        ax.plot(d, [100 * p.table3_max for p in self.points], "s--", label="worst Table 3 error")
+        ax.plot(d, [100 * p.table5_max for p in self.points], "o-", color="C0", label="worst Table 5 error")
+        ax.plot(d, [100 * p.table3_max for p in self.points], "s--", color="C1", label="worst Table 3 error")
+        ax.axhline(100 * tolerances[1], color="C0", lw=0.7, ls=":", label=f"Table 5 tolerance ({fixed(100 * tolerances[1], 0)} %)")
+        ax.axhline(100 * tolerances[0], color="C1", lw=0.7, ls=":", label=f"Table 3 tolerance ({fixed(100 * tolerances[0], 0)} %)")
+        span_x = max(d) - min(d) or 1.0
+        span_y = max(100 * p.table5_max for p in self.points) or 1.0
         labels: list[tuple[float, float, list[str]]] = []  # weights whose points nearly coincide share one label
         for p, x in zip(self.points, d):
             y = 100 * p.table5_max
-            near = [lab for lab in labels if abs(lab[0] - x) < 0.25 and abs(lab[1] - y) < 0.5]
+            near = [lab for lab in labels if abs(lab[0] - x) < 0.06 * span_x and abs(lab[1] - y) < 0.08 * span_y]
             if near:
                 near[0][2].append(f"{p.weight:g}")
             else:
                 labels.append((x, y, [f"{p.weight:g}"]))
         for x, y, ws in labels:
-            ax.annotate("w=" + ", ".join(ws), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
-        ax.axhline(3, color="grey", lw=0.6, ls=":")
-        ax.axhline(2, color="grey", lw=0.6, ls=":")
-        ax.set_xlabel("distance from the claim: max(|seat change + 9|, cabin-floor change + 7) (dB)")
+            ax.annotate("claim weight " + ", ".join(ws), (x, y), textcoords="offset points", xytext=(6, 2),
+                        fontsize=7, va="bottom")
+        ax.set_xlim(min(d) - 0.04 * span_x, max(d) + 0.3 * span_x)  # room for the names at the right
+        ax.set_ylim(0, 1.12 * span_y)
+        ax.set_xlabel("distance from the claim: max(|seat change + 9|, cabin-floor change + 7) (dB)", fontsize=9)
         ax.set_ylabel("frequency error (%)")
         ax.set_title("Modal tables vs the design claim (fitted modes)")
-        ax.legend()
+        if own:
+            fig.legend(loc="outside lower center", ncols=2, fontsize=8)
+        else:
+            ax.legend(fontsize=8)
         return fig
 
 
