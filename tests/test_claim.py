@@ -110,3 +110,19 @@ def test_deciding_measurement_matches_mujoco(model):
     ours = discriminate.predictions(model).values[k][0]
     probe = model.with_values({"seat.body": "powertrain", "seat.point": p})
     assert ours == pytest.approx(linear.seat_level(probe)[0] - linear.seat_level(model)[0], abs=1e-6)
+
+
+def test_pareto_figure_names_every_point_and_tolerance():
+    from helpers import check_figure_layout
+    from suv_mj.calibration.spec import load_calibration
+
+    front = tradeoff.ParetoFront.load(MODELS / "pareto.json")
+    fig = front.plot()
+    check_figure_layout(fig)
+    named = " ".join(t.get_text() for t in fig.axes[0].texts)
+    for p in front.points:  # every claim weight appears in a point's name
+        assert re.search(rf"(weight |, ){re.escape(f'{p.weight:g}')}\b", named), p.weight
+    c = load_calibration()
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert f"Table 3 tolerance ({100 * c.table3_tolerance:.0f} %)" in labels
+    assert f"Table 5 tolerance ({100 * c.table5_tolerance:.0f} %)" in labels

@@ -100,3 +100,14 @@ def test_hammer_cli(tmp_path, capsys):
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 3 and "--uff" in err[0] and "--contact" in err[1] and "--at" in err[2]
     assert not (tmp_path / "again").exists() and not (tmp_path / "x").exists()
+
+
+def test_hammer_figure_names_the_identified_modes(seat_test):
+    from helpers import check_figure_layout
+
+    fig = seat_test.plot()
+    check_figure_layout(fig)
+    strip = [a for a in fig.axes if a.get_ylabel().startswith("modes")][0]
+    assert {t.get_text() for t in strip.texts} == {m.id for m in seat_test.modes if m.frequency_hz is not None}
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["other channels", "driving point", "stable poles", "identified modes"]

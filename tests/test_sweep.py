@@ -173,3 +173,21 @@ def test_sweep_at_a_point(model, tmp_path):
     assert res["point"]["body"] == "rear_floor"
     code, out, err = _cli("sweep", "--point", text, "--point", seat, "--out", str(tmp_path / "c"))
     assert code == 2 and "--point" in err and not (tmp_path / "c").exists()
+
+
+def test_campbell_and_sweep_figures_label_every_line_and_marker(model):
+    from helpers import check_figure_layout
+
+    res = sweep.sweep(model, (650, 1100))
+    fig = res.campbell()
+    check_figure_layout(fig)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert {"order 1", "order 4", "idle 830 rpm", "idle band 780-880 rpm"} <= set(labels)
+    assert any(lab.startswith("order 2") for lab in labels) and any("crosses" in lab for lab in labels)
+    ax = fig.axes[0]
+    words = [t.get_text() for t in ax.texts]
+    for c in res.crossings():  # every circle named by its speed, every mode by its id
+        assert f"{c['rpm']:.0f}" in words
+    for i, _ in res.modes:
+        assert any(w.strip().startswith(i + " ") for w in words), i
+    check_figure_layout(res.plot())
