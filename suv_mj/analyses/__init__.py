@@ -2,5 +2,5 @@
 
 __all__ = [
     "context", "energy", "frf_run", "idle_run", "mode_export", "mode_table", "modeid", "ods", "plots",
-    "points", "runup", "sweep",
+    "points", "runup", "shape_views", "sweep",
 ]
