@@ -126,7 +126,8 @@ def test_save_refuses_a_folder_with_files_and_writes_into_an_open_run_folder(res
         (folder.path / "extra.txt").write_text("x")
         assert r.save(folder) == tmp_path / "run"
         assert not (tmp_path / "run").exists()
-    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["extra.txt", "ods.json", "ods.png", "ods.txt"]
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["extra.txt", "ods.json", "ods.png", "ods.txt",
+                                                                   "ods_shape.png"]
     with pytest.raises(RuntimeError):  # a failure inside the block leaves nothing behind
         with Output(tmp_path / "failed") as path:
             (path / "half.txt").write_text("x")

@@ -249,13 +249,23 @@ class UpdateResult:
             ax.plot(x, y, "o", ms=6, label=f"{tag} the update", **style)
         lo, hi = (min(every) / 1.3, max(every) * 1.3) if every else (1.0, 50.0)
         mid = math.sqrt(lo * hi)
-        # Names to the right of the points on the left half, to the left on the right, and alternately below and
-        # above the points in frequency order, so that neighbours' names do not overlap.
-        for n, p in enumerate(sorted(self.after.pairs, key=lambda p: p.test_frequency_hz)):
-            right, dy = p.test_frequency_hz < mid, (-9 if n % 2 == 0 else 5)
-            ax.annotate(p.model_id, (p.test_frequency_hz, p.model_frequency_hz), fontsize=6,
-                        xytext=(5 if right else -5, dy), ha="left" if right else "right",
-                        textcoords="offset points", annotation_clip=True)
+        # Names below right of the points on the left half, above left on the right half (off the diagonal), each
+        # half's names spread apart vertically (axes fractions of the log axes) so that neighbours never overlap.
+        from ..analyses.plots import spread_labels
+
+        def frac(f):
+            return math.log(f / lo) / math.log(hi / lo)
+
+        pairs = sorted(self.after.pairs, key=lambda p: p.test_frequency_hz)
+        for right in (True, False):
+            group = [p for p in pairs if (p.test_frequency_hz < mid) == right]
+            ys = spread_labels([frac(p.model_frequency_hz) + (-0.05 if right else 0.05) for p in group], 0.035,
+                               0.02, 0.97)
+            for p, y in zip(group, ys):
+                x = frac(p.test_frequency_hz) + (0.03 if right else -0.03)
+                ax.annotate(p.model_id, (p.test_frequency_hz, p.model_frequency_hz), xytext=(x, y),
+                            textcoords="axes fraction", fontsize=6, ha="left" if right else "right", va="center",
+                            arrowprops={"arrowstyle": "-", "color": "0.6", "lw": 0.5, "shrinkA": 0, "shrinkB": 2})
         ax.plot([lo, hi], [lo, hi], color="0.5", lw=0.8, label="model = test")
         ax.set(xscale="log", yscale="log", xlim=(lo, hi), ylim=(lo, hi), xlabel="test frequency (Hz)",
                ylabel="model frequency (Hz, |λ|/2π)", title=f"test against model: {Path(self.test.source).name}"[:60])
