@@ -73,12 +73,12 @@ def mark_modes(ax, strip, modes, *, gap_in: float = 0.17, others=()) -> None:
     frac = np.array([(f - lo) / (hi - lo) for _, f in shown])
     at = spread_labels(frac, gap_in / width_in, 0.01, 0.99)
     for (name, f), x, x0 in zip(shown, at, frac):
-        strip.annotate(name, xy=(x0, 0.0), xycoords="axes fraction", xytext=(x, 0.2), textcoords="axes fraction",
+        strip.annotate(name, xy=(x0, 0.0), xycoords="axes fraction", xytext=(x, 0.1 + 0.07 * len(others)), textcoords="axes fraction",
                        rotation=90, ha="center", va="bottom", fontsize=7,
                        arrowprops={"arrowstyle": "-", "color": "0.5", "lw": 0.6, "shrinkA": 0, "shrinkB": 0})
-    for _, colour, freqs in others:
+    for k, (_, colour, freqs) in enumerate(others):  # one row of triangles per design, so that none hides another
         inside = [f for f in freqs if lo <= f <= hi]
-        strip.plot(inside, np.full(len(inside), 0.06), "^", color=colour, ms=4, transform=strip.get_xaxis_transform(),
+        strip.plot(inside, np.full(len(inside), 0.05 + 0.07 * k), "^", color=colour, ms=4, transform=strip.get_xaxis_transform(),
                    clip_on=False)
     strip.set_ylim(0, 1)
     strip.set_yticks([])
@@ -206,8 +206,8 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
     if own and modes:
         first, *rest = list(modes)
         colours = {name: line.get_color() for name, line in zip(curves, ax.get_lines())}
-        others = [(n if n == "variant" else labels.get(n, n), colours.get(n, "0.3"), [f for _, f in modes[n]])
-                  for n in rest]
+        others = [(n if n == "variant" else labels.get(n, n).split(" (")[0], colours.get(n, "0.3"),
+                   [f for _, f in modes[n]]) for n in rest]
         for a in (ax, ax_z):
             if a is not None:
                 s = fig.add_subplot(gs[0, :2] if a is ax else gs[0, 2], sharex=a)

@@ -163,11 +163,15 @@ def optimize_figure(result, ax=None):
         return fig
     from ..analyses.plots import frf_figure
 
-    fig = frf_figure(result.frf_hz, curves, result.frequency_hz)
+    # the present design's modes named above the curves, the other designs' as triangles in their colours
+    keys = ["present", "optimum"] + ([result.reference.name] if result.reference is not None else [])
+    modes = {label: sorted(result.modes_hz[k].items(), key=lambda t: t[1]) for label, k in zip(curves, keys)}
+    fig = frf_figure(result.frf_hz, curves, result.frequency_hz, modes=modes)
     title = "Present vs optimal design (Fig. 21)"
     if result.objective != "seat":
         title += f": FRF at point {result.objective}"
-    fig.axes[0].set_title(title)
+    strip = [a for a in fig.axes if a.get_ylabel().startswith("modes")][0]  # the title stands above the names
+    strip.set_title(title + "; natural frequencies of the present design named", fontsize=10)
     return fig
 
 
