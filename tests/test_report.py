@@ -182,6 +182,11 @@ def test_report_figures_layout(model):
     for name, fig in report_figures.figures(data).items():
         check_figure_layout(fig)
         pyplot().close(fig)
+    fig = r.optimum.plot()  # Fig. 21: every design's modes marked, the present's named
+    check_figure_layout(fig)
+    strip = [a for a in fig.axes if a.get_ylabel().startswith("modes")][0]
+    assert {t.get_text() for t in strip.texts} == set(r.optimum.modes_hz["present"])
+    pyplot().close(fig)
     # the MAC's diagonal-like entries: a design against itself would give 1; here the paper's optimum keeps the
     # powertrain's bounce (its mounts are not design variables)
     m = data["mac"]
