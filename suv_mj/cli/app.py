@@ -10,6 +10,7 @@ from pathlib import Path
 __all__ = ["entry", "main"]
 
 from .common import UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
+from .common import add_design_option, apply_design, override_words
 from ..util.numbers import fixed, shortest, signed
 
 
@@ -34,6 +35,7 @@ def _parser() -> argparse.ArgumentParser:
     from ..model.speed import add_rpm_option
 
     add_rpm_option(idle)
+    add_design_option(idle)
     ex = sub.add_parser("export-mjcf", parents=[common], help="write the generated MJCF")
     ex.add_argument("--out", type=Path, required=True, help="path of the .xml to write (a new file)")
     ex.add_argument("--force", action="store_true",
@@ -43,6 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     add_calibrate(sub, common)
     modes = sub.add_parser("modes", parents=[common],
                            help="natural frequencies (MuJoCo, Lagrange), named; beside Table 3 on the paper's vehicle")
+    add_design_option(modes)
     modes.add_argument("--energy", action="store_true",
                        help="add energy shares per mode and modal contributions at the idle frequency")
     modes.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -53,9 +56,11 @@ def _parser() -> argparse.ArgumentParser:
     frf.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
     frf.add_argument("--points", type=int, default=2000, help="number of frequencies (default 2000)")
     add_rpm_option(frf)
+    add_design_option(frf)
     ods = sub.add_parser("ods", parents=[common],
                          help="operating deflection shape at 27.7 Hz: peak amplitude and dominant motion of each body")
     add_rpm_option(ods)
+    add_design_option(ods)
     rep = sub.add_parser("reproduce", parents=[common],
                          help="regenerate reports/REPRODUCTION.md: the paper's tables and figures beside ours")
     rep.add_argument("--out", type=Path, default=None, help="report folder, a new one (default runs/<timestamp>)")
@@ -104,7 +109,7 @@ def cmd_idle(args) -> int:
     pts = options.points_from(args, model)
     from ..paper.vehicle import mode_references  # Table 3 beside the modes in summary.json, on the paper's vehicle
 
-    result = idle(model, overrides=[f"--{op} {text}" for op, text in args.overrides],
+    result = idle(model, overrides=override_words(args),
                   progress=None if args.json else _progress, references=mode_references(model))
     points = options.point_summary(model, result.context, pts, result.run)
     json_text(points)  # a level that is not finite is refused before anything is written
@@ -190,7 +195,7 @@ def cmd_frf(args) -> int:
     uff = options.check_uff_destination(args)
     pts = options.points_from(args, base)
     result = frf_run(base, variant if args.overrides else None, points=args.points,
-                     variant_label=" ".join(f"--{op} {t}" for op, t in args.overrides))
+                     variant_label=" ".join(override_words(args)))
     points = options.frf_points(result.models, result.contexts, pts)
     json_text(points)  # a level that is not finite is refused before anything is written
     result.save(folder)
@@ -392,6 +397,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         args = _parser().parse_args(argv)
+        apply_design(args)  # --design NAME: the model file's named design, checked before any work
         # numpy's floating-point warnings would put more lines on stderr; a result that is not finite is refused
         # by the JSON writer and the input checks instead, in one line.
         with claims(), np.errstate(all="ignore"):  # a run folder or --uff claimed and not completed is released

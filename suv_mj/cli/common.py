@@ -10,7 +10,7 @@ import sys
 
 from ..util.errors import SuvMjError
 
-__all__ = ["UsageError"]
+__all__ = ["UsageError", "add_design_option", "apply_design", "override_words"]
 
 
 class UsageError(SuvMjError):
@@ -20,6 +20,42 @@ class UsageError(SuvMjError):
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, not usage + message
         raise UsageError(message)
+
+
+def add_design_option(parser) -> None:
+    """``--design NAME``: a named design of the model file (``[designs.<name>]``) applied before ``--set``/``--scale``."""
+    parser.add_argument("--design", default=None, metavar="NAME",
+                        help="apply the model file's named design [designs.NAME] (its factors as --scale, before "
+                             "any --set/--scale), e.g. --design paper-optimum")
+
+
+def apply_design(args) -> None:
+    """Put the factors of ``--design NAME`` in front of ``args.overrides`` as ``--scale`` overrides, exact as the
+    model file holds them, and keep what the user typed for labels (:func:`override_words`).
+
+    A model without ``[designs]`` or a name it does not declare is refused (:class:`UsageError`, one line naming the
+    designs the file has), before any work.
+    """
+    from ..model import DEFAULT_MODEL_PATH, load
+
+    name = getattr(args, "design", None)
+    args.typed_overrides = list(getattr(args, "overrides", []) or [])
+    if name is None:
+        return
+    model = load(args.model)
+    designs = model.designs
+    where = args.model if args.model is not None else DEFAULT_MODEL_PATH.name
+    if name not in designs:
+        known = ", ".join(designs) if designs else "none: it has no [designs.<name>] table"
+        raise UsageError(f"--design {name}: not a design of {where} (designs: {known})")
+    args.overrides = [("scale", f"{k}={r!r}") for k, r in designs[name].ratios.items()] + args.typed_overrides
+
+
+def override_words(args) -> list[str]:
+    """What the user typed to make the variant: ``--design NAME`` and each ``--set``/``--scale``, in order."""
+    words = [f"--design {args.design}"] if getattr(args, "design", None) else []
+    typed = getattr(args, "typed_overrides", getattr(args, "overrides", []))
+    return words + [f"--{op} {text}" for op, text in typed]
 
 
 def _load(args):

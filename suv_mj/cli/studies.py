@@ -48,6 +48,9 @@ def add_parsers(sub, common, parser_class) -> None:
                    help="with --cases: confirm every case in MuJoCo's time domain (default: the exact frequency "
                         "domain only; a single what-if always runs both)")
     w.add_argument("--out", type=Path, default=None, help="run folder (batch default runs/<timestamp>)")
+    from .common import add_design_option
+
+    add_design_option(w)
     from ..model.speed import add_rpm_option
 
     add_rpm_option(w, band=True)
@@ -79,6 +82,10 @@ def add_parsers(sub, common, parser_class) -> None:
     for name, parser in parsers.items():
         add_rpm_option(parser, band=name == "optimize")
     parsers["optimize"].add_argument(
+        "--write-design", default=None, metavar="NAME",
+        help="write the optimum's factors into the model file (--model, default models/suv_idle.toml) as its named "
+             "design [designs.NAME], replacing that table only (then --design NAME applies it)")
+    parsers["optimize"].add_argument(
         "--band-objective", choices=("max", "mean"), default="max",
         help="with --rpm-band: minimise the worst case (max, default) or the mean level over the band")
 
@@ -94,14 +101,15 @@ def cmd_whatif(args) -> int:
     from ..studies import StudyError, whatif
 
     if args.cases is not None and args.overrides:
-        raise UsageError("whatif: give --cases FILE or --set/--scale overrides, not both")
+        raise UsageError("whatif: give --cases FILE or --design/--set/--scale overrides, not both")
     if args.cases is not None and args.rpm_band is not None:
         raise UsageError("whatif: --rpm-band works with --set/--scale, not with --cases")
     if args.cases is not None and getattr(args, "response_points", None):
         raise UsageError("whatif: --point works with --set/--scale, not with --cases (a batch reports the seat and the "
                          "cabin floor)")
     if args.cases is None and not args.overrides:
-        raise UsageError("whatif: nothing to change: give --set KEY=VALUE or --scale KEY=FACTOR, or --cases FILE")
+        raise UsageError("whatif: nothing to change: give --design NAME, --set KEY=VALUE or --scale KEY=FACTOR, "
+                         "or --cases FILE")
     if args.time_domain and args.cases is None:
         raise UsageError("--time-domain: only with --cases FILE (a single what-if always runs in the time domain)")
     if args.cases is None:
@@ -172,6 +180,7 @@ def _provenance(args, model) -> dict:
     return {
         "model": {"path": model.source, "digest": model.digest},
         "overrides": [f"--{op} {text}" for op, text in args.overrides],
+        **({"design": args.design} if getattr(args, "design", None) else {}),
         "versions": package_versions(),
     }
 
@@ -212,6 +221,7 @@ def cmd_study(args) -> int:
     if n < SOBOL_MIN or n & (n - 1) or n > SOBOL_MAX:
         raise UsageError(f"--sobol-n {n}: Saltelli's estimator needs a power of two from {SOBOL_MIN} to {SOBOL_MAX} "
                          f"(smaller samples give first-order indices outside [0, 1]); e.g. --sobol-n 1024")
+    design_file = _check_write_design(args)
     model = _load(args)
     folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
     with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
@@ -219,7 +229,42 @@ def cmd_study(args) -> int:
             plan = _plan(args, model)  # the method's limits, every size and the scheduler: checked before any work
         except StudyError as exc:
             raise UsageError(str(exc)) from None
-        return _study_locked(args, model, folder, plan)
+        return _study_locked(args, model, folder, plan, design_file)
+
+
+def _check_write_design(args):
+    """The model file ``--write-design NAME`` rewrites, checked before any work (None without the option)."""
+    import re
+
+    from .common import UsageError
+    from ..model import DEFAULT_MODEL_PATH
+
+    name = getattr(args, "write_design", None)
+    if name is None:
+        return None
+    if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", name):
+        raise UsageError(f"--write-design {name!r}: a design name is a letter, then letters, digits, _ and -")
+    for flag, given in (("--set/--scale/--design", bool(args.overrides)), ("--rpm-band", args.rpm_band is not None),
+                        ("--point", bool(getattr(args, "response_points", None))), ("--vars", bool(args.vars))):
+        if given:
+            raise UsageError(f"--write-design and {flag}: a named design holds the seat-level optimum of the model "
+                             "file as it is, over its declared design variables")
+    path = args.model if args.model is not None else DEFAULT_MODEL_PATH
+    if not path.is_file() or path.is_symlink() or path.suffix != ".toml":
+        raise UsageError(f"--write-design: {path} is not a regular model file (.toml) to write the design into")
+    return path
+
+
+def _write_design(args, path, result, space_label: str) -> str:
+    """Write the optimum's factors into the model file as ``[designs.<name>]``; return the line that says so."""
+    from ..model.designs import write_design
+
+    ratios = {k: float(r) for k, r in zip(result.keys, result.optimum_ratios)}
+    source = (f"computed: suv-mj study optimize --write-design {args.write_design} (the seat level at the idle "
+              f"frequency minimised in {space_label}, seed {args.seed}; ratio to the present value)")
+    write_design(path, args.write_design, ratios, source,
+                 f"the seat-level optimum in {space_label}, written by suv-mj study optimize")
+    return f"  named design [designs.{args.write_design}] written into {path} (--design {args.write_design})"
 
 
 def _plan(args, model) -> dict:
@@ -267,7 +312,7 @@ def _plan(args, model) -> dict:
             "reference": vehicle.paper_optimum(model), "columns": vehicle.table5_columns(model)}
 
 
-def _study_locked(args, model, folder, plan) -> int:
+def _study_locked(args, model, folder, plan, design_file=None) -> int:
     """The body of :func:`cmd_study`, run while the run folder's lock is held."""
     import importlib
 
@@ -322,7 +367,10 @@ def _study_locked(args, model, folder, plan) -> int:
     finally:
         store.close()
     shutil.rmtree(staging, ignore_errors=True)
+    written = _write_design(args, design_file, result, plan["space"].label) if design_file is not None else None
     out = {**result.to_dict(), **extra, "run_dir": str(folder.target)}
+    if written is not None:
+        out["design_written"] = {"name": args.write_design, "model": str(design_file)}
     if args.json:
         print(json_text(out))
     else:
@@ -331,6 +379,8 @@ def _study_locked(args, model, folder, plan) -> int:
             print()
             print(extra["guide"])
         print(f"\n  run folder: {folder.target}")
+        if written is not None:
+            print(written)
     return 0
 
 

@@ -31,11 +31,14 @@ def add_parser(sub, common) -> None:
                    help="sweep the level at this point (m, global at rest) in direction DIR (x, y, z or dx,dy,dz; "
                         "default z) instead of the seat's")
     p.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
+    from .common import add_design_option
+
+    add_design_option(p)
 
 
 def cmd_sweep(args) -> int:
     """``suv-mj sweep``: validate, sweep, write the folder, print."""
-    from .common import UsageError, _load
+    from .common import UsageError, _load, override_words
     from ..model import load
     from ..util.io import json_text
     from ..util.runs import RunFolder
@@ -74,7 +77,7 @@ def cmd_sweep(args) -> int:
         if args.overrides:
             contexts["variant_context"] = AnalysisContext(
                 variant, points.retarget(variant, linear.linearize(variant), pts[0]))
-    label = " ".join(f"--{op} {t}" for op, t in args.overrides)
+    label = " ".join(override_words(args))
     from dataclasses import replace
 
     result = sw.sweep(base, rpm, args.points, variant=variant if args.overrides else None, variant_label=label,

@@ -38,6 +38,7 @@ __all__ = [
     "Joint",
     "Model",
     "ModelError",
+    "NamedDesign",
     "ModeHint",
     "Override",
     "Seat",
@@ -67,7 +68,7 @@ CONNECTOR_KINDS = ("mount", "bushing", "hose", "suspension")
 #: The choices the paper leaves open that a model file's ``[decisions]`` table records (any other key is refused).
 DECISION_KEYS = ("suspension_stiffness", "products_of_inertia", "seat_segment", "level", "excitation_axis", "hoses")
 #: Top-level tables that are not bodies or connector groups.
-SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "mode_names")
+SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "designs", "mode_names")
 #: The gas-torque inputs of the paper's eq. 6; a file gives these or ``excitation.amplitude``.
 GAS_TORQUE_KEYS = ("pressure", "piston_area", "crank_radius", "rod_length", "fraction")
 
@@ -164,6 +165,8 @@ _SECTIONS = {
     },
 }
 _DESIGN_BOUNDS = _Num("", (2,), "positive", hi=1e3, lo=1e-6)
+_DESIGN_RATIO = _Num("", (), "positive", hi=1e3, lo=1e-6)
+_DESIGN_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
 _ADDED_MASS = _Num("kg", (None,), "positive", hi=1e4, lo=1e-6)
 _HINT_KEYS = ("kinetic", "strain", "pattern", "order")
 _MODE_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*$")
@@ -294,6 +297,17 @@ class DesignVariable:
 
 
 @dataclass(frozen=True)
+class NamedDesign:
+    """A named design of the file's ``[designs.<name>]``: factors on present values (``--design <name>`` applies
+    them as ``--scale``), each with its provenance, and a one-line description."""
+
+    name: str
+    ratios: Mapping[str, float]
+    sources: Mapping[str, str]
+    description: str = ""
+
+
+@dataclass(frozen=True)
 class ModeHint:
     """A hint naming a mode: the mode ``name`` is the ``order``-th mode whose energy is mostly ``kinetic`` in the
     listed body coordinates or ``strain`` in the listed joint hinges (``joints.<j>.<axis>``) and connector groups,
@@ -344,6 +358,7 @@ class _Study:
     mode_hints: tuple[ModeHint, ...] = ()
     name: str = ""
     description: str = ""
+    designs: Mapping[str, NamedDesign] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -377,6 +392,11 @@ class Model:
     def added_mass(self) -> Mapping[str, tuple[float, ...]]:
         """The added-mass blocks (kg) per body (``[design.added_mass]``)."""
         return self.study.added_mass
+
+    @property
+    def designs(self) -> Mapping[str, NamedDesign]:
+        """The named designs the file declares (``[designs.<name>]``), in file order: name → :class:`NamedDesign`."""
+        return self.study.designs
 
     @property
     def mode_hints(self) -> tuple[ModeHint, ...]:
@@ -797,6 +817,47 @@ def _parse_design(table: Any, where: str) -> tuple[list, dict, dict]:
     return variables, added, added_source
 
 
+def _parse_designs(table: Any, where: str) -> dict[str, NamedDesign]:
+    """``[designs.<name>]``: ``description`` and key → ``{ value = factor, unit = "", source = ... }``."""
+    out = {}
+    for name, raw in _table(table, "designs", where).items():
+        p = f"designs.{name}"
+        if not _DESIGN_NAME.match(name):
+            raise ModelError(f"{where}: {p}: a design name is a letter, then letters, digits, _ and -")
+        raw = _table(raw, p, where)
+        description = raw.get("description", "")
+        if not isinstance(description, str):
+            raise ModelError(f"{where}: {p}.description: expected a string")
+        ratios, sources = {}, {}
+        for key, leaf in raw.items():
+            if key == "description":
+                continue
+            ratios[key], sources[key] = _design_ratio(leaf, f"{where}: {p}.{key}")
+        if not ratios:
+            raise ModelError(f"{where}: {p}: changes nothing: give factors on present values, "
+                             "\"<key>\" = { value = 1.2, unit = \"\", source = \"...\" }")
+        out[name] = NamedDesign(name, MappingProxyType(ratios), MappingProxyType(sources), description)
+    return out
+
+
+def _design_ratio(raw: Any, where: str) -> tuple[float, str]:
+    """One factor of a named design: ``{ value = <number>, unit = "", source = ... }``, the number exact as written
+    (no unit parsing), positive and finite."""
+    if not isinstance(raw, dict) or set(raw) - {"value", "unit", "source"} or "value" not in raw:
+        raise ModelError(f"{where}: expected {{ value = <factor>, unit = \"\", source = ... }}")
+    v, unit, source = raw["value"], raw.get("unit", ""), raw.get("source")
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ModelError(f"{where}: value must be a finite number (a factor on the present value)")
+    if unit != "":
+        raise ModelError(f"{where}: unit must be \"\" (a factor on the present value is dimensionless)")
+    if not isinstance(source, str) or not source.strip():
+        raise ModelError(f"{where}: missing 'source' (every number needs a provenance)")
+    if not _DESIGN_RATIO.lo <= v <= _DESIGN_RATIO.hi:
+        raise ModelError(f"{where}: {v!r} is outside {_DESIGN_RATIO.lo:g}-{_DESIGN_RATIO.hi:g} (a factor on the "
+                         "present value)")
+    return float(v), source
+
+
 def _table(v: Any, prefix: str, where: str) -> dict:
     if not isinstance(v, dict):
         raise ModelError(f"{where}: {prefix}: expected a table")
@@ -883,8 +944,9 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, _Study]:
     _parse_joints(doc.get("joints", {}), bodies, where, values, prov)
     variables, added, added_source = _parse_design(doc.get("design", {}), where)
     hints = _parse_hints(doc.get("mode_names", {}), where)
+    designs = _parse_designs(doc.get("designs", {}), where)
     study = _Study(tuple(variables), MappingProxyType(added), MappingProxyType(added_source), tuple(hints),
-                   meta.get("name", ""), meta.get("description", ""))
+                   meta.get("name", ""), meta.get("description", ""), MappingProxyType(designs))
     return values, prov, dict(decisions), study
 
 
@@ -931,6 +993,10 @@ def dumps(model: Model) -> str:
                                 for b, v in st.added_mass.items()}
     if design:
         doc["design"] = design
+    if st.designs:
+        doc["designs"] = {d.name: {**({"description": d.description} if d.description else {}),
+                                   **{k: {"value": r, "unit": "", "source": d.sources[k]} for k, r in d.ratios.items()}}
+                          for d in st.designs.values()}
     if st.mode_hints:
         doc["mode_names"] = {h.name: {k: v for k, v in (
             ("kinetic", list(h.kinetic)), ("strain", list(h.strain)), ("pattern", list(h.pattern)),
@@ -1320,6 +1386,11 @@ def _check_study(study: _Study, values: Mapping[str, Any], bodies, connectors, j
         if key in seen:
             raise ModelError(f"{where}: design.variables.{d.key}: the same variable as design.variables.{seen[key]}")
         seen[key] = d.key
+    for d in study.designs.values():
+        for key in d.ratios:
+            if schema1.canonical_key(key) not in variable_keys:
+                raise ModelError(f"{where}: designs.{d.name}.{key}: not a mass, stiffness or damping of the model "
+                                 "(<body>.mass, <connector>.stiffness|damping, joints.<j>.<axis>.stiffness|damping)")
     for body in study.added_mass:
         if body not in bodies:
             raise ModelError(f"{where}: design.added_mass.{body}: {body!r} is not a body of the model "
