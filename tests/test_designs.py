@@ -1,0 +1,155 @@
+"""Named designs (``[designs.<name>]``, ``--design NAME``): exact factors from the model's data, one command away
+from the report's numbers, refused cleanly where a file declares none, and written by the optimiser's command."""
+
+import contextlib
+import io
+import json
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from helpers import TABLE4_KEYS, no_work, refused
+from suv_mj.cli import app as cli
+from suv_mj.model import ModelError, dumps, load, loads
+from suv_mj.model.designs import design_table, replace_design, write_design
+from suv_mj.paper import report, tables as paper
+from suv_mj.util.numbers import fixed
+
+ROOT = Path(__file__).resolve().parent.parent
+MODELS = ROOT / "models"
+SHIPPED = ("suv_idle.toml", "suv_idle_modal.toml")
+
+
+def _run(argv) -> dict:
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert cli.main([str(a) for a in argv]) == 0
+    return json.loads(buf.getvalue())
+
+
+def _report_row(section: str, label: str) -> list[str]:
+    """The cells of the committed report's row ``label`` in ``section``."""
+    text = report.parse_sections((ROOT / "reports" / report.REPORT_NAME).read_text(encoding="utf-8"))[section]
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if cells and cells[0] == label:
+            return cells
+    raise AssertionError(f"no row {label!r} in the report's {section} section")
+
+
+def _number(cell: str) -> str:
+    return cell.replace("−", "-")
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_paper_optimum_is_table4s_exact_ratios(name):
+    """The paper's optimum in the model file is Table 4's optimised / present, bit for bit, each with its source."""
+    d = load(MODELS / name).designs["paper-optimum"]
+    assert dict(d.ratios) == paper.TABLE4_RATIOS  # exact: no rounding to printed digits
+    for key, (present, _, _, optimised) in paper.TABLE4.items():
+        assert "paper:Table 4" in d.sources[key] and f"optimised {optimised:g}" in d.sources[key], key
+    assert tuple(d.ratios) == TABLE4_KEYS
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_our_optimum_is_what_the_optimiser_finds(name):
+    """``[designs.our-optimum]`` is the optimiser's optimum today (stale: rerun the command its source names)."""
+    from suv_mj.dynamics import linear
+    from suv_mj.studies import optimize
+
+    model = load(MODELS / name)
+    d = model.designs["our-optimum"]
+    assert all(s.startswith("computed: suv-mj study optimize --write-design our-optimum") for s in d.sources.values())
+    o = optimize.run(model, confirm=False, progress=False)
+    fix = f"regenerate with `uv run suv-mj study optimize --model models/{name} --write-design our-optimum`"
+    assert tuple(d.ratios) == o.keys, fix
+    np.testing.assert_allclose(list(d.ratios.values()), o.optimum_ratios, rtol=1e-3, atol=1e-3, err_msg=fix)
+    level = linear.seat_level(model.scaled(d.ratios))[0]
+    assert level == pytest.approx(o.optimum_db, abs=5e-3), fix
+
+
+def test_idle_and_whatif_give_the_reports_levels(tmp_path):
+    """One command each gives the report's numbers to its printed digits: ``idle --design`` its time-domain
+    levels, ``whatif --design`` its frequency-domain levels and changes."""
+    for name, label in (("paper-optimum", "the paper's optimum"), ("our-optimum", "our optimum")):
+        run = _run(["idle", "--design", name, "--no-record", "--json", "--out", tmp_path / name])
+        _, td, fd, _ = _report_row("time_domain", label)
+        assert fixed(run["time_domain_db"], 3) == _number(td), name
+        w = _run(["whatif", "--design", name, "--json"])
+        assert fixed(w["frequency_domain_db"], 3) == _number(fd), name
+        cells = _report_row("table4", f"{label} (`--design {name}`)")
+        assert fixed(w["frequency_domain_db"]) == _number(cells[1]), name
+        assert fixed(w["frequency_domain_delta_db"]) == _number(cells[2]).lstrip("+"), name
+
+
+def test_frf_ods_modes_and_sweep_take_a_design(tmp_path):
+    """--design on the other commands: the variant is the named design (the sweep labels it so)."""
+    ods = _run(["ods", "--design", "paper-optimum", "--json"])
+    base = _run(["ods", "--json"])
+    assert ods != base
+    frf = _run(["frf", "--design", "paper-optimum", "--points", "50", "--json", "--out", tmp_path / "frf"])
+    assert fixed(frf["variant_db"]) == fixed(_run(["whatif", "--design", "paper-optimum", "--json"])["frequency_domain_db"])
+    modes = _run(["modes", "--design", "paper-optimum", "--json"])
+    hz = {m["id"]: m["frequency_hz"] for m in modes["modes"]}
+    assert hz["radiator.bounce"] == pytest.approx(29.47, abs=0.01)  # Table 5 beside it: the report's 29.47 Hz
+    sweep = _run(["sweep", "--design", "our-optimum", "--points", "11", "--json", "--out", tmp_path / "sweep"])
+    assert "--design our-optimum" in json.dumps(sweep)
+
+
+@pytest.mark.parametrize("command", ["idle", "whatif", "frf", "ods", "sweep", "modes"])
+def test_unknown_design_is_refused_with_the_names(capsys, monkeypatch, tmp_path, command):
+    no_work(monkeypatch)
+    refused(capsys, [command, "--design", "nope"], "--design nope", "paper-optimum, our-optimum", where=tmp_path)
+
+
+def test_a_model_without_designs_is_refused(capsys, monkeypatch, tmp_path):
+    no_work(monkeypatch)
+    bare = MODELS / "examples" / "compact_3cyl.toml"
+    assert not load(bare).designs
+    refused(capsys, ["whatif", "--model", bare, "--design", "paper-optimum"], "--design paper-optimum",
+            "no [designs.<name>] table", where=tmp_path)
+
+
+def test_designs_are_validated_and_round_trip(model):
+    text = (MODELS / "suv_idle.toml").read_text()
+    back = loads(dumps(model))
+    assert {n: dict(d.ratios) for n, d in back.designs.items()} == {n: dict(d.ratios) for n, d in model.designs.items()}
+    bad_key = text + '\n[designs.odd]\n"radiator.colour" = { value = 1.1, unit = "", source = "x" }\n'
+    with pytest.raises(ModelError, match="designs.odd.radiator.colour: not a mass, stiffness or damping"):
+        loads(bad_key)
+    for value, needle in (("-1.0", "outside"), ('"1.1 kg"', "finite number"), ("1.1, unit = \"kg\"", "unit must")):
+        with pytest.raises(ModelError, match=needle):
+            loads(text + f'\n[designs.odd]\n"radiator.mass" = {{ value = {value}, source = "x" }}\n')
+    with pytest.raises(ModelError, match="missing 'source'"):
+        loads(text + '\n[designs.odd]\n"radiator.mass" = { value = 1.1, unit = "" }\n')
+
+
+def test_write_design_replaces_its_table_only(tmp_path):
+    path = tmp_path / "suv_idle.toml"
+    shutil.copy(MODELS / "suv_idle.toml", path)
+    before = path.read_text()
+    ratios = {"radiator.mass": 1.1, "intercooler.bushing.stiffness": 0.75}
+    write_design(path, "our-optimum", ratios, "computed: a test")
+    after = path.read_text()
+    m = load(path)
+    assert dict(m.designs["our-optimum"].ratios) == ratios
+    assert dict(m.designs["paper-optimum"].ratios) == paper.TABLE4_RATIOS and m.digest == load(MODELS / "suv_idle.toml").digest
+    head = before[:before.index("[designs.our-optimum]")]
+    assert after.startswith(head)  # every line before the table, comments included, as it was
+    new = write_design(path, "third", {"radiator.mass": 0.9}, "computed: a test")
+    assert list(load(new).designs) == ["paper-optimum", "our-optimum", "third"]
+    table = design_table("x", {"radiator.mass": 0.1 + 0.2}, "s")
+    assert "0.30000000000000004" in table  # the factor exact, not rounded
+    assert replace_design("a = 1\n", "x", table).endswith(table)
+    assert not list(tmp_path.glob(".*check*"))
+
+
+def test_write_design_is_refused_with_overrides(capsys, monkeypatch, tmp_path):
+    no_work(monkeypatch)
+    refused(capsys, ["study", "optimize", "--write-design", "mine", "--scale", "radiator.mass=1.1", "--out",
+                     tmp_path / "o"], "--write-design and --set/--scale/--design", where=tmp_path)
+    refused(capsys, ["study", "optimize", "--write-design", "a b", "--out", tmp_path / "o"], "--write-design",
+            where=tmp_path)
