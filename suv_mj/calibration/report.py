@@ -8,7 +8,10 @@ import numpy as np
 
 from ..util.numbers import shortest, signed, significant
 
-__all__ = ["render"]
+__all__ = ["FIT_LINE", "render"]
+
+#: How the line that states the fit's settings and cost starts (an appendix quotes a report from it on).
+FIT_LINE = "The fit: calibration file"
 
 
 def render(result) -> str:
@@ -16,7 +19,15 @@ def render(result) -> str:
     from .reproducibility import verdict
 
     c, targets = result.calibration, result.targets
-    lines = ["# Calibration report", "", f"calibration file: {Path(c.source).name}; seed {c.seed}; "
+    aims = [f"{t.label} (±{shortest(100 * t.tolerance)} %)" for t in targets.tables]
+    if targets.extra is not None and targets.extra.weight > 0:
+        aims.append(f"the {targets.extra.name} target (weight {shortest(targets.extra.weight)}, below)")
+    lines = ["# Calibration report", "",
+             f"What this is: the model's unpublished quantities (the {len(c.fitted)} fitted parameters of "
+             f"{Path(c.source).name}) fitted by least squares to {', '.join(aims[:-1]) + ' and ' if len(aims) > 1 else ''}"
+             f"{aims[-1]}. Every error below is a fitted target, not a prediction: ok means the fit meets its "
+             "tolerance, MISSED that it does not; a mode marked (not fitted) is left out of the fit.", "",
+             f"{FIT_LINE} {Path(c.source).name}; seed {c.seed}; "
              f"{len(result.starts)} starts; best cost {significant(result.cost, 4)} (costs of the starts: "
              f"{', '.join(significant(s, 3) for s in result.starts)})", ""]
     head = ["mode"] + [h for t in targets.tables for h in (f"{t.label} error", f"target {shortest(100 * t.tolerance)} %")]

@@ -204,10 +204,17 @@ def _pareto(args, model, calib, folder, staging, say, *, write: bool) -> int:
 FEASIBILITY = "\n## Feasibility of the excluded modes\n"
 
 
+def _from_fit_line(report: str) -> str:
+    """A calibration report from its line on the fit on (without its heading and what-it-is paragraph)."""
+    from ..calibration.report import FIT_LINE
+
+    return report[report.index(FIT_LINE):]
+
+
 def _feasibility(calib, joint) -> str:
     """The report's appendix: the same fit with the excluded modes put back (the evidence behind the exclusion)."""
     return (FEASIBILITY + f"\nExcluded: {', '.join(calib.exclude)} — "
-            f"{calib.exclude_reason}. The same fit with them put back:\n\n" + joint.report().split("\n", 2)[2]
+            f"{calib.exclude_reason}. The same fit with them put back:\n\n" + _from_fit_line(joint.report())
             + "\nParameters on a bound in that fit: " + f"{', '.join(joint.on_bound) or 'none'}.\n")
 
 

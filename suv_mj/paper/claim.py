@@ -17,10 +17,21 @@ from ..analyses import cabin
 from ..analyses.cabin import GRID, CabinFloor
 from ..model import Model
 
-__all__ = ["CABIN_BODY", "CLAIM_DB", "CabinFloor", "Claim", "cabin_floor", "cabin_floor_change", "cabin_grid", "claim", "SEAT_MOVE"]
+__all__ = ["CABIN_BODY", "CLAIM_DB", "CLAIM_ORIGIN", "FLOOR_BOUND_DB", "FLOOR_ORIGIN", "SEAT_SLACK_DB", "CabinFloor", "Claim", "cabin_floor", "cabin_floor_change", "cabin_grid", "claim", "SEAT_MOVE"]
 
 #: The paper's headline: its optimum lowers the driver-seat level by 9 dB (sec.5).
 CLAIM_DB = -9.0
+#: How far from :data:`CLAIM_DB` a seat change still meets the claim (dB; this project's acceptance, issue 12).
+SEAT_SLACK_DB = 1.0
+#: The one cabin-floor target: the RMS change over the cabin floor at most this (dB). Not the paper's: the paper
+#: gives the seat's −9 dB only; this project asks the claim to hold over the floor the seat stands on within 2 dB,
+#: so that a seat near a nodal line cannot fake it (issue 12's acceptance).
+FLOOR_BOUND_DB = -7.0
+#: Where each number of the claim comes from, in words (the report and the calibration notes print them).
+CLAIM_ORIGIN = "the paper's sec. 5: its optimum lowers the driver-seat level by 9 dB"
+FLOOR_ORIGIN = ("this project's acceptance bound (issue 12), not the paper's: the paper gives the seat's change only, "
+                "and the bound asks the claim to hold over the cabin floor within 2 dB, so that a seat near a nodal "
+                "line cannot fake it")
 #: How far the seat may move (m) without the claimed change moving by more than 1 dB (issue 12).
 SEAT_MOVE = 0.05
 #: The claim's floor: the cabin (middle) floor, the segment the driver seat stands on (decision ``seat_segment``).

@@ -17,14 +17,17 @@ from ..model import Model, Override
 from ..util.numbers import fixed, shortest, signed
 from . import tables as paper
 
-__all__ = ["PREDICTIONS", "claim_residuals", "optimal_design", "paper_targets"]
+__all__ = ["OUR_OPTIMUM", "PREDICTIONS", "claim_residuals", "optimal_design", "paper_targets"]
 
 #: What the uncertainty sampler predicts over the admitted geometries: key → (row label, unit).
 PREDICTIONS = MappingProxyType({
     "seat_level_db": ("seat level at 27.7 Hz", "dB"),
     "paper_optimum_delta_db": ("paper optimum (Table 4 ratios), level change", "dB"),
     "paper_optimum_floor_delta_db": ("paper optimum, cabin-floor RMS change", "dB"),
+    "our_optimum_delta_db": ("our optimum (its design held fixed, `--design our-optimum`), level change", "dB"),
 })
+#: The model file's named design the sampler also predicts, where the file declares it (``[designs.our-optimum]``).
+OUR_OPTIMUM = "our-optimum"
 
 
 def optimal_design(model: Model) -> Model:
@@ -47,14 +50,23 @@ def claim_residuals(model: Model, calib: Calibration, sys=None) -> np.ndarray:
 
 
 def _describe(calib: Calibration):
-    from .claim import CLAIM_DB
+    from .claim import CLAIM_DB, CLAIM_ORIGIN, FLOOR_BOUND_DB, FLOOR_ORIGIN, SEAT_SLACK_DB
 
     def describe(k: dict) -> str:
-        return (f"Design claim (Table 4's optimum, target {shortest(CLAIM_DB)} dB at the seat, cabin floor <= "
-                f"{shortest(calib.floor_claim_db)} dB; claim weight {shortest(calib.claim_weight)}): seat change "
-                f"{signed(k['seat_delta_db'])} dB, cabin-floor RMS change {signed(k['floor_delta_db'])} dB, "
-                f"seat change moves by at most {fixed(k['seat_spread_db'])} dB for 5 cm seat moves; "
-                f"present seat level {fixed(k['seat_db'])} dB.")
+        floor = k["floor_delta_db"]
+        verdict = "meets it" if floor <= FLOOR_BOUND_DB else "MISSED"
+        if calib.claim_weight == 0:
+            return (f"Design claim, not a target of this fit (claim weight 0): Table 4's optimum applied as ratios "
+                    f"changes the seat level by {signed(k['seat_delta_db'])} dB (the paper: {shortest(CLAIM_DB)} dB) "
+                    f"and the cabin-floor RMS by {signed(floor)} dB (the cabin-floor target: <= "
+                    f"{shortest(FLOOR_BOUND_DB)} dB); present seat level {fixed(k['seat_db'])} dB.")
+        return (f"Design claim, a fitted target (claim weight {shortest(calib.claim_weight)}; Table 4's optimum "
+                f"applied as ratios): the seat change {shortest(CLAIM_DB)} ± {shortest(SEAT_SLACK_DB)} dB "
+                f"({CLAIM_ORIGIN}) and the one cabin-floor target, RMS change <= {shortest(FLOOR_BOUND_DB)} dB "
+                f"({FLOOR_ORIGIN}; the fit aims at floor_claim_db = {shortest(calib.floor_claim_db)} dB, since its "
+                f"one-sided penalty stops short of its aim). Fitted: seat change {signed(k['seat_delta_db'])} dB, "
+                f"cabin-floor RMS change {signed(floor)} dB ({verdict}), seat change moves by at most "
+                f"{fixed(k['seat_spread_db'])} dB for 5 cm seat moves; present seat level {fixed(k['seat_db'])} dB.")
 
     return describe
 
@@ -63,8 +75,11 @@ def _predict(model: Model, sys) -> dict[str, float]:
     from .claim import claim
 
     c = claim(model, sys)
-    return {"seat_level_db": c.seat_db, "paper_optimum_delta_db": c.seat_delta_db,
-            "paper_optimum_floor_delta_db": c.floor_delta_db}
+    out = {"seat_level_db": c.seat_db, "paper_optimum_delta_db": c.seat_delta_db,
+           "paper_optimum_floor_delta_db": c.floor_delta_db}
+    if OUR_OPTIMUM in model.designs:  # not a target: how far the calibration's spread moves our optimum's gain
+        out["our_optimum_delta_db"] = claim(model, sys, ratios=model.designs[OUR_OPTIMUM].ratios).seat_delta_db
+    return out
 
 
 def paper_targets(calib: Calibration) -> Targets:

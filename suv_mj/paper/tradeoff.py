@@ -325,15 +325,20 @@ def section(front: ParetoFront, figure: str = "pareto.png", default: Model | Non
             modal: Model | None = None) -> str:
     """The generated Markdown section: the table, the figure, the conflicts the front shows and, given both
     shipped models, the mechanism and the measurement that decides between them."""
-    meets = [p for p in front.points if abs(p.seat_delta_db + 9.0) <= 1.0 and p.floor_delta_db <= -7.0]
-    seat_only = [p for p in front.points if abs(p.seat_delta_db + 9.0) <= 1.0 and p.floor_delta_db > -7.0]
+    from .claim import CLAIM_DB, FLOOR_BOUND_DB, FLOOR_ORIGIN, SEAT_SLACK_DB
+
+    seat_ok = [p for p in front.points if abs(p.seat_delta_db - CLAIM_DB) <= SEAT_SLACK_DB]
+    meets = [p for p in seat_ok if p.floor_delta_db <= FLOOR_BOUND_DB]
+    seat_only = [p for p in seat_ok if p.floor_delta_db > FLOOR_BOUND_DB]
     lines = [SECTION, "", "Each row refits the calibration with the claim's residuals weighted as shown; weight 0 fits "
              "Tables 3 and 5 only. The front is traced by continuation from the two shipped calibrations (the "
              "modal-only model's geometry walking up from 0, the default's walking down from the largest weight "
              "until the first fits better, each fit started from its branch's previous row), and each row is the "
              "better fit. "
              "Errors are over the fitted modes; the figure's distance from the claim is max(|seat change + 9 dB|, "
-             "cabin-floor change + 7 dB). Regenerate with `suv-mj calibrate --pareto`.", "", front.table(),
+             "cabin-floor change + 7 dB). The cabin-floor target, <= -7 dB, is " + FLOOR_ORIGIN + "; the fit aims at "
+             "`floor_claim_db` of the calibration file, a little below it, because its one-sided penalty stops "
+             "short of its aim. Regenerate with `suv-mj calibrate --pareto`.", "", front.table(),
              f"![Pareto front]({figure})", ""]
     rng = lambda v: f"{fixed(min(v), 1)}" if f"{fixed(min(v), 1)}" == f"{fixed(max(v), 1)}" else f"{fixed(min(v), 1)}-{fixed(max(v), 1)}"  # noqa: E731
     if meets:
