@@ -141,7 +141,8 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, s
         raise ModelError("the starting model is not admitted")
     rows: list[np.ndarray] = []
     predictions: dict[str, list[float]] = {}
-    untabulated = [k for k in modeid.names(model) if k not in targets.modes]
+    sys0 = assemble(start)  # the modes the calibrated model has (modeid.names is every id a mode could get)
+    untabulated = [k for k in modeid.identify(start, sys0, linear.modes(sys0)) if k not in targets.modes]
     extra: dict[str, list[float]] = {k: [] for k in untabulated}
     tried = accepted_recent = 0
     while len(rows) < n and tried < 50 * n:
@@ -165,7 +166,8 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, s
         for k, v in (targets.predict(m, sys_) if targets.predict is not None else {}).items():
             predictions.setdefault(k, []).append(float(v))
         for k in extra:
-            extra[k].append(md.frequency_hz[ids.index(k)])
+            if k in ids:  # a sample may name its modes otherwise: its frequency of this one is not known
+                extra[k].append(md.frequency_hz[ids.index(k)])
         if progress:
             progress(len(rows), n)
     return UncertaintyResult(tuple(p.name for p in params), np.array(rows),

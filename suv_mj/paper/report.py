@@ -62,6 +62,9 @@ README_BEGIN = "<!-- reproduction:begin -->"  #: README.md markers around the ge
 README_END = "<!-- reproduction:end -->"
 REGENERATE = "uv run suv-mj reproduce --update"  #: the command that regenerates the report and the README block
 FIGURE_DPI = 100  #: keeps each PNG near 100 kB
+SPREAD_SAMPLES = 40  #: admitted geometries of the calibration spread (the headline's 5–95 %)
+#: The named designs of the model file that the report's numbers are one command away from.
+PAPER_DESIGN, OUR_DESIGN = "paper-optimum", "our-optimum"
 _REPO = DEFAULT_MODEL_PATH.resolve().parent.parent
 _SECTION = re.compile(r"<!-- section:(?P<key>[\w.-]+) -->\n(?P<body>.*?)<!-- /section:(?P=key) -->", re.S)
 _MD_LINK_TO_CALIBRATION = "../models/CALIBRATION.md"  # from reports/REPRODUCTION.md
@@ -190,6 +193,44 @@ def _model_name(model: Model) -> str:
         return p.name
 
 
+def _spread_of(r, key: str) -> tuple[float, float] | None:
+    """The 5 % and 95 % points of the calibration spread of the prediction ``key`` (None: not predicted)."""
+    v = None if r.spread is None else r.spread.predictions.get(key)
+    return None if v is None or not len(v) else _spread(v)
+
+
+def _spread(v) -> tuple[float, float]:
+    """The 5 % and 95 % points of the samples ``v``."""
+    return float(np.percentile(v, 5)), float(np.percentile(v, 95))
+
+
+def _range(p: tuple[float, float] | None, unit: str = "dB", *, change: bool = False) -> str:
+    """A 5–95 % range as text: "78.22–80.96 dB", or "−12.83 to −5.60 dB" for a change."""
+    if p is None:
+        return "–"
+    if change:
+        return f"{_signed(p[0])} to {_signed(p[1])} {unit}"
+    return f"{_num(p[0])}–{_num(p[1])} {unit}"
+
+
+def _fitted_modes(cal, table: str) -> list[str]:
+    """The modes the calibration fits in ``table`` ("table3" or "table5"): the paper's, less its exclusions."""
+    if table == "table3":
+        return [m for m in paper.TABLE3 if m not in cal.exclude]
+    return [m for m in paper.TABLE5_OPTIMAL if m not in tuple(cal.exclude) + tuple(cal.exclude_table5)]
+
+
+def _table5_errors(r) -> dict[str, float]:
+    """The paper's optimum in this model against Table 5's optimal column: fractional error by mode id."""
+    applied = r.optimum.modes_hz["paper"]
+    return {m: applied[m] / opt - 1 for m, opt in paper.TABLE5_OPTIMAL.items()}
+
+
+def _untabulated(r) -> list[str]:
+    """The model's modes that no table of the paper names (no target can have used them)."""
+    return [i for i in modeid.names(r.model) if i not in paper.TABLE3 and i in r.ids]
+
+
 # ------------------------------------------------------------------------------------------ analyses
 @dataclass(frozen=True, eq=False)
 class _Results:
@@ -212,6 +253,7 @@ class _Results:
     paths: object
     ods: object
     errata_evidence: dict
+    spread: object = None  # the calibration spread (UncertaintyResult over SPREAD_SAMPLES admitted geometries)
     sensitivity: object = None
     idle_run: object = None
     frf_hz: np.ndarray | None = None
@@ -263,6 +305,13 @@ def _errata_evidence(model: Model, ps) -> dict:
     k_table4 = sum(t4[f"{c.key}.stiffness"][0] * 1e3 * c.count for c in parts if f"{c.key}.stiffness" in t4)
     out["intercooler_hz"] = {"table2": math.sqrt(k_table2 / ic) / (2 * math.pi),
                              "table4": math.sqrt(k_table4 / ic) / (2 * math.pi)}
+    # Why Table 5's radiator roll is not fitted: the bushings Table 4 doubles carry most of its roll stiffness.
+    key = "radiator.bushing.stiffness"
+    doubled, _ = named_modes(ps, {key: ps.present[key] * paper.TABLE4_RATIOS[key]})
+    out["radiator_roll_bushings_hz"] = doubled.frequency_hz["radiator.roll"]
+    # What Table 4's ratios rounded to the printed three decimals give instead of the exact ones.
+    rounded = {k: round(v, 3) for k, v in paper.TABLE4_RATIOS.items()}
+    out["rounded_ratios_db"] = float(linear.seat_level(model, ps.system(ps.ratios_to_values(rounded)))[0])
     return out
 
 
@@ -290,6 +339,11 @@ def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], Non
                        columns=vehicle.table5_columns(model), **kw)
     pth = paths.run(model, optimum=opt, **kw)
     ods = operating_deflection(model, context=ctx)
+    from ..calibration.uncertainty import uncertainty
+    from .targets import paper_targets
+
+    say(f"calibration spread: {SPREAD_SAMPLES} geometries that keep every fitted mode in tolerance")
+    spread = uncertainty(model, calibration, SPREAD_SAMPLES, targets=paper_targets(calibration))
     extra = {}
     if not quick:
         from ..dynamics import simulate
@@ -303,7 +357,7 @@ def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], Non
         extra["frf"] = {"MuJoCo (linearised MJCF)": linear.frf(sys_, f),
                         "Lagrange (eq. 30, 19 coordinates)": lagrange.frf(lagrange.assemble(model), f)}
     return _Results(model, calibration, sys_, md, ids, lag_hz, lag_mac, float(seat_db), float(lag_db), ps, am, par,
-                    d, opt, pth, ods, _errata_evidence(model, ps), **extra)
+                    d, opt, pth, ods, _errata_evidence(model, ps), spread, **extra)
 
 
 # ------------------------------------------------------------------------------------------ sections
@@ -321,16 +375,79 @@ Seat level: vertical acceleration of the driver-seat floor at the idle frequency
     return Section("header", text)
 
 
+def _verdict(r: _Results) -> Section:
+    """What reproduces, what was a target, what misses and why, what stayed blind: the report's first paragraph."""
+    from .claim import CLAIM_DB, FLOOR_BOUND_DB
+
+    cal, o = r.calibration, r.optimum
+    freq = dict(zip(r.ids, r.md.frequency_hz))
+    fit3 = _fitted_modes(cal, "table3")
+    worst3 = max(abs(freq[m] / paper.TABLE3[m][0] - 1) for m in fit3)
+    err5 = _table5_errors(r)
+    fit5 = _fitted_modes(cal, "table5")
+    missed5 = [m for m in fit5 if abs(err5[m]) > cal.table5_tolerance]
+    met5 = [m for m in fit5 if m not in missed5]
+    lag_hz = float(np.max(np.abs(r.lagrange_hz - r.md.frequency_hz)))
+    exp_err = max(abs(freq[m] / exp - 1) for m, (_, exp) in paper.TABLE3.items())
+    paper_exp_err = max(abs(sim / exp - 1) for sim, exp in paper.TABLE3.values())
+    excluded3 = ", ".join(f"`{m}` ({_pct(freq[m], paper.TABLE3[m][0])})" for m in cal.exclude)
+    excluded5 = ", ".join(f"`{m}` ({_signed(100 * err5[m], 1)} %)" for m in cal.exclude_table5)
+    untab = _untabulated(r)
+    spreads = {k: _spread(r.spread.untabulated_hz[k]) for k in untab} if r.spread is not None else {}
+    modes_spread = ", ".join(f"`{k}` {_num(freq[k])} Hz ({_range(spreads[k], 'Hz')})" if k in spreads
+                             else f"`{k}` {_num(freq[k])} Hz" for k in untab)
+    claim_db = o.reference_db - o.baseline_db
+    text = f"""## Verdict
+
+- **Reproduces.** Table 3's simulation column: the {len(fit3)} fitted modes within {_num(100 * worst3)} % (±{_g(100 * cal.table3_tolerance)} %).
+  That column is a fitted target (the unpublished geometry is calibrated to it), so this shows the paper's 13-DOF
+  model can be rebuilt, not that its frequencies are predicted. MuJoCo and this project's re-implementation of the
+  paper's Lagrange formulation (eqs. 26 and 30) agree within {_bound_within(lag_hz)} Hz on all {len(r.ids)} modes and
+  {_bound_within(abs(r.lagrange_seat_db - r.seat_db))} dB at the seat: a cross-check of the MuJoCo model on the same
+  fitted geometry, not a comparison with a published value.
+- **Fitted targets.** Table 3's simulation column (±{_g(100 * cal.table3_tolerance)} %), Table 5's optimal column
+  with Table 4's ratios (±{_g(100 * cal.table5_tolerance)} %) and the paper's design claim, its optimum lowering
+  the seat level by {_g(-CLAIM_DB)} dB (sec. 5; claim weight {_g(cal.claim_weight)}) with the cabin floor at
+  {_signed(FLOOR_BOUND_DB, 0)} dB or less (this project's bound). The default model gives {_signed(claim_db)} dB because
+  it is calibrated to it; geometries that fit the tables as well give {_range(_spread_of(r, "paper_optimum_delta_db"), change=True)}
+  (5–95 %). Table 5 is met in {len(met5)} of its {len(fit5)} fitted modes.
+- **Misses, and why.** Table 5: {", ".join(f"`{m}` {_signed(100 * err5[m], 1)} %" for m in missed5) or "none"}
+  (±{_g(100 * cal.table5_tolerance)} %): the claim and Table 5 pull the radiator apart — the {_g(-CLAIM_DB)} dB needs
+  the optimal radiator bounce just above the idle frequency, Table 5 puts it below (section "The design claim";
+  the modal-only model `models/suv_idle_modal.toml` meets Table 5 and not the claim). Not fitted: {excluded3} in
+  Tables 3 and 5 (no plausible geometry meets them with the rest: `models/CALIBRATION.md`, "Feasibility"), and
+  {excluded5} in Table 5 (section "Table 5"). Table 3's experiment column, which no target uses, is missed by up
+  to {_num(100 * exp_err, 1)} % — the paper's own model misses it by up to {_num(100 * paper_exp_err, 1)} %.
+- **Blind predictions** (no target or fit used them): our optimum (`{OUR_DESIGN}`), {_num(o.optimum_db)} dB
+  ({_signed(o.delta_db)} dB; its design held fixed, {_range(_spread_of(r, "our_optimum_delta_db"), change=True)} over
+  the calibration spread), with its narrow band (section "The idle-speed band"); the modes no table names:
+  {modes_spread}."""
+    return Section("verdict", text)
+
+
 def _headline(r: _Results) -> Section:
     o = r.optimum
+    seat = _spread_of(r, "seat_level_db")
     rows = [
-        ["present design, MuJoCo (frequency domain)", _num(r.seat_db), ""],
-        ["present design, Lagrange (eq. 30)", _num(r.lagrange_seat_db), _signed(r.lagrange_seat_db - r.seat_db)],
-        ["the paper's optimum (Table 4 ratios, erratum 3), in this model", _num(o.reference_db),
-         _signed(o.reference_db - o.baseline_db)],
-        ["our optimum in Table 4's box", _num(o.optimum_db), _signed(o.delta_db)],
+        ["present design, MuJoCo (frequency domain)", _num(r.seat_db), "", _range(seat),
+         "the fitted model's level (no target; it rests on the assumed 1 % torque share and the dB reference)",
+         "`suv-mj frf` (`suv-mj idle`: the time domain, section \"Time domain\")"],
+        ["present design, this project's re-implementation of the paper's Lagrange formulation (eq. 30)",
+         _num(r.lagrange_seat_db), _signed(r.lagrange_seat_db - r.seat_db), "the same geometry",
+         "cross-check on the same fitted geometry, not a published value (the paper prints no seat level)", "–"],
+        ["the paper's optimum (Table 4's exact ratios, erratum 3)", _num(o.reference_db),
+         _signed(o.reference_db - o.baseline_db), _range(_spread_of(r, "paper_optimum_delta_db"), change=True),
+         "fitted target: the calibration fits the paper's published −9 dB (sec. 5; claim weight "
+         f"{_g(r.calibration.claim_weight)})", f"`suv-mj whatif --design {PAPER_DESIGN}`"],
+        ["our optimum in Table 4's box", _num(o.optimum_db), _signed(o.delta_db),
+         _range(_spread_of(r, "our_optimum_delta_db"), change=True),
+         f"blind prediction (`{OUR_DESIGN}`): no target or fit used it", f"`suv-mj whatif --design {OUR_DESIGN}`"],
     ]
-    text = "## Headline\n\n" + _table(["design", "seat level (dB)", "change (dB)"], rows)
+    text = ("## Headline\n\nSeat level at the idle frequency. Calibration spread: 5–95 % over the "
+            f"{len(r.spread) if r.spread is not None else 0} geometries around the default that keep every fitted "
+            "mode in tolerance (section \"The design claim\"; of the change, for the optima, each design held fixed).\n\n"
+            + _table(["design", "seat level (dB)", "change (dB)", "calibration spread, 5–95 %", "what it is",
+                      "one command"], rows, "lrrrll"))
     return Section("headline", text)
 
 
@@ -361,15 +478,19 @@ Undamped natural frequencies (eq. 26: damping neglected). *Ours, MuJoCo*: the ge
 `mjd_transitionFD`, modes named by their energy (`modeid`). *Ours, Lagrange*: the paper's own formulation —
 19 coordinates, 6 constraints, eq. 26 — with no MuJoCo in it (`suv_mj/dynamics/lagrange.py`), each root given to the MuJoCo mode of
 the same shape (mass-weighted MAC, lowest {_num(float(np.min(r.lagrange_mac)), 4)}). The differences are ours
-(MuJoCo) against the paper's simulation and experiment columns. The calibration fits the unpublished geometry to
-the simulation column within ±{_g(100 * cal.table3_tolerance)} %.
+(MuJoCo) against the paper's simulation and experiment columns. The simulation column is a fitted target: the
+calibration fits the unpublished geometry to it within ±{_g(100 * cal.table3_tolerance)} %. The experiment column
+(the paper's hammer test) is no target: an independent comparison, updated against in section "The paper's modal
+test". The Lagrange column is this project's cross-check on the same fitted geometry, not a published value.
 
 {_table(["mode", "paper simulation", "paper experiment", "ours, MuJoCo", "ours, Lagrange", "vs simulation",
          "vs experiment", "calibration"], rows, "lrrrrrrl")}
 
 MuJoCo and the Lagrange model agree within {_bound_within(worst)} Hz on all {len(r.ids)} modes. The fitted modes
 meet the simulation column within {_num(100 * worst_fit)} %. The paper tabulates ten modes; the model also has
-{', '.join(f'`{m}`' for m in extra)} (two floor joints give a second bending and a second torsion mode)."""
+{', '.join(f'`{m}`' for m in extra)} (two floor joints give a second bending and a second torsion mode).
+Their frequencies are blind predictions ({', '.join(f'`{m}`' for m in extra)}): no table names them, so no target
+or fit used them."""
     return Section("table3", text)
 
 
@@ -394,10 +515,9 @@ def _table4(r: _Results) -> Section:
     best_r, best_db = r.doe.best_factorial
     levels = [
         ["present (Table 2 values)", _num(o.baseline_db), ""],
-        ["the paper's optimum, Table 4's ratios applied to Table 2 (erratum 3)", _num(o.reference_db),
+        [f"the paper's optimum (`--design {PAPER_DESIGN}`)", _num(o.reference_db),
          _signed(o.reference_db - o.baseline_db)],
-        ["our optimum (differential evolution, fixed seed, polished by L-BFGS-B)", _num(o.optimum_db),
-         _signed(o.delta_db)],
+        [f"our optimum (`--design {OUR_DESIGN}`)", _num(o.optimum_db), _signed(o.delta_db)],
         [f"best of the {len(r.doe.factorial_db)} runs of the 3^{len(o.keys)} factorial (Table 4's three levels)",
          _num(best_db), _signed(best_db - o.baseline_db)],
     ]
@@ -417,9 +537,18 @@ The level change each achieves in this model (frequency domain, the fast linear 
 
 {_table(["design", "seat level (dB)", "change (dB)"], levels)}
 
-The paper states how much its optimum lowers the seat level (not in our digest of it: a blind prediction); in
-this model the paper's optimum changes the level by {_signed(o.reference_db - o.baseline_db)} dB and ours by
-{_signed(o.delta_db)} dB."""
+The paper's optimum is Table 4's ratios applied to Table 2 (erratum 3); our optimum is found by differential
+evolution (fixed seed) polished by L-BFGS-B. The paper's optimum's {_signed(o.reference_db - o.baseline_db)} dB is a
+fitted target, not a prediction: the paper states that its optimum lowers the seat level by 9 dB (sec. 5), and the
+default model is calibrated to that statement (claim weight {_g(r.calibration.claim_weight)}, `models/calibration.toml`;
+section "The design claim"). Our optimum's {_signed(o.delta_db)} dB is a blind prediction (`{OUR_DESIGN}`): no target
+or fit used it.
+
+Both designs are named in the model file (`[designs.{PAPER_DESIGN}]`: Table 4's exact ratios; `[designs.{OUR_DESIGN}]`:
+written by `suv-mj study optimize --write-design {OUR_DESIGN}`), so each level above is one command away:
+`suv-mj whatif --design {PAPER_DESIGN}` (or `idle`, `frf`, `sweep`, `ods`, `modes` with the same option). Table 4's
+ratios rounded to the three decimals printed above give {_num(r.errata_evidence["rounded_ratios_db"])} dB instead of
+{_num(o.reference_db)} dB."""
     return Section("table4", text)
 
 
@@ -440,8 +569,46 @@ design, the paper's optimum applied to it (Table 4's ratios, erratum 3) and our 
 the present design's shapes. The calibration fits the paper's optimum column within ±{_g(100 * cal.table5_tolerance)} %.
 
 {_table(["mode", "paper present", "paper optimal", "ours present", "ours, paper's optimum", "vs paper optimal",
-         "calibration", "ours, our optimum"], rows, "lrrrrrlr")}"""
+         "calibration", "ours, our optimum"], rows, "lrrrrrlr")}
+
+{_table5_words(r)}"""
     return Section("table5", text)
+
+
+def _table5_words(r: _Results) -> str:
+    """The misses of Table 5 in words, and why ``exclude_table5`` leaves its modes out of the fit."""
+    cal, ev = r.calibration, r.errata_evidence
+    err = _table5_errors(r)
+    missed = [m for m in _fitted_modes(cal, "table5") if abs(err[m]) > cal.table5_tolerance]
+    m, present = r.optimum.modes_hz, r.optimum.modes_hz["present"]
+    parts = [c for c in r.model.connectors if "radiator" in (c.body_a, c.body_b)]
+    hoses = " and ".join(f"{_g(c.stiffness / 1e3)} N/mm" for c in parts if c.kind == "hose")
+    bushings = ", ".join(f"{c.count} × {_g(c.stiffness / 1e3)} N/mm" for c in parts if c.kind != "hose")
+    lines = []
+    if missed:
+        lines.append(
+            "Misses: " + ", ".join(f"`{k}` {_signed(100 * err[k], 1)} % ({_num(m['paper'][k])} Hz against "
+                                   f"{_p(paper.TABLE5_OPTIMAL[k])} Hz)" for k in missed)
+            + f", outside ±{_g(100 * cal.table5_tolerance)} %. They are what the design claim costs: a geometry that "
+            "gives the paper's −9 dB puts the optimal radiator bounce above the idle frequency, where Table 5 puts "
+            "it below (the trade-off in [models/CALIBRATION.md](../models/CALIBRATION.md)); the modal-only model "
+            "meets Table 5 and not the claim (section \"The design claim\").")
+    for k in cal.exclude_table5:
+        t3, t5 = paper.TABLE3[k][0], paper.TABLE5_OPTIMAL[k]
+        if k == "radiator.roll":
+            lines += ["", f"### Why `{k}` is not fitted in Table 5", "",
+                      f"Table 5 raises the radiator roll from {_p(t3)} to {_p(t5)} Hz (×{_num(t5 / t3, 3)}). Table 4 "
+                      "doubles the radiator bushings, which carry most of the radiator's roll stiffness: in this "
+                      f"model the bushings doubled alone raise it from {_num(present[k])} to "
+                      f"{_num(ev['radiator_roll_bushings_hz'])} Hz (×{_num(ev['radiator_roll_bushings_hz'] / present[k], 3)}), "
+                      f"and the paper's optimum to {_num(m['paper'][k])} Hz (×{_num(m['paper'][k] / present[k], 3)}; "
+                      f"√2 = {_num(math.sqrt(2), 3)} if the bushings carried all of it). A rise of ×{_num(t5 / t3, 3)} "
+                      "would need most of the roll stiffness in parts Table 4 leaves alone or halves, the hoses: "
+                      f"{hoses} against the bushings' {bushings} (Table 2); so the calibration reports this mode and "
+                      f"does not fit it (`exclude_table5`, {_signed(100 * err[k], 1)} % above)."]
+        else:  # pragma: no cover - the shipped calibration excludes the radiator roll only
+            lines += ["", f"`{k}` is reported in Table 5 and not fitted (`exclude_table5`)."]
+    return "\n".join(lines)
 
 
 def _eq6(r: _Results) -> Section:
@@ -532,8 +699,46 @@ reference. Share: each variable's main-effect sum of squares over the total. The
 the factorial's, as `suv-mj study sensitivity` reports it. L27 runs span {_num(d.l27_db.min())} to
 {_num(d.l27_db.max())} dB, the factorial {_num(d.factorial_db.min())} to {_num(d.factorial_db.max())} dB.
 
-{_table(["rank", "variable", "L27 share (%)", "3^8 share (%)", "3^8 mean dB at lower / present / upper"], rows)}"""
+{_table(["rank", "variable", "L27 share (%)", "3^8 share (%)", "3^8 mean dB at lower / present / upper"], rows)}
+
+{_aliasing_words(r)}"""
     return Section("anova", text)
+
+
+def _aliases(p: int) -> dict[int, tuple[int, int]]:
+    """Factor index → the two factors whose interaction its L27 column carries (column ≡ α·a + β·b mod 3 over
+    GF(3), up to scaling), for the ``p`` factors on :data:`suv_mj.studies.arrays.L27_COLUMNS`."""
+    from ..studies import arrays
+
+    gens = [np.array(arrays.L27_GENERATORS[c - 1]) for c in arrays.L27_COLUMNS[:p]]
+    out = {}
+    for k, g in enumerate(gens):
+        for i in range(p):
+            for j in range(i + 1, p):
+                if k in (i, j):
+                    continue
+                combos = ((a * gens[i] + b * gens[j]) % 3 for a in (1, 2) for b in (1, 2))
+                if any(np.array_equal(c, g) or np.array_equal(c, (2 * g) % 3) for c in combos):
+                    out.setdefault(k, (i, j))
+    return out
+
+
+def _aliasing_words(r: _Results) -> str:
+    """Where the L27 ranking departs from the factorial's, and the interaction its column is aliased with."""
+    d = r.doe
+    a, f = d.l27_anova.share_percent, d.factorial_anova.share_percent
+    j = int(np.argmax(np.abs(np.asarray(a) - np.asarray(f))))
+    k = d.keys[j]
+    alias = _aliases(len(d.keys)).get(j)
+    why = (f"its column of the L27 array is the interaction column of `{d.keys[alias[0]]}` × `{d.keys[alias[1]]}` "
+           "(over GF(3) it is a sum of their two columns), so the L27 credits that interaction to it"
+           if alias is not None else "the L27's 27 runs alias main effects with interactions")
+    return (f"The L27 and the factorial disagree on `{k}`: {_num(a[j])} % of the variance in the L27, "
+            f"{_num(f[j])} % in the full factorial. This is the array's aliasing, not a sensitivity: {why}. The seat "
+            f"level over the box is largely interactions ({_num(d.factorial_anova.residual_percent)} % of the "
+            f"factorial's variance, against {_num(d.l27_anova.residual_percent)} % the L27 leaves), and 27 runs cannot "
+            "tell them from main effects. Read the ranking from the factorial (or the Sobol indices below), not from "
+            "the L27.")
 
 
 def _sobol(r: _Results) -> Section:
@@ -597,13 +802,15 @@ def _guide(r: _Results) -> Section:
     from ..studies.guide import design_guide
 
     text = design_guide(anova=r.doe.factorial_anova, optimum=r.optimum, paths=r.paths)
-    return Section("guide", "## Design guide\n\nDerived from the results above (`studies.guide`).\n\n```\n" + text + "\n```")
+    intro = ("Derived from the results above (`studies.guide`). Its change for the paper's optimum is the fitted "
+             "target of the Table 4 section; the change for our optimum is a blind prediction (`" + OUR_DESIGN + "`).")
+    return Section("guide", "## Design guide\n\n" + intro + "\n\n```\n" + text + "\n```")
 
 
 def _design_claim(r: _Results) -> Section:
     from .tradeoff import report_section
 
-    return Section("design_claim", report_section())
+    return Section("design_claim", report_section(samples=SPREAD_SAMPLES, spread=r.spread))
 
 
 def _paper_test(r: _Results) -> Section:
@@ -618,8 +825,39 @@ def _band(r: _Results) -> Section:
     text = ("## The idle-speed band\n\nThe paper evaluates every design at 27.7 Hz only; idle speed wanders by "
             "±50–100 rpm with load. Present design, our optimum and the paper's optimum over the band "
             "(`suv-mj sweep`, `suv-mj whatif --rpm-band`, `suv-mj study optimize --rpm-band`):\n\n"
-            + band_markdown(r.model, r.optimum, ps=r.ps).rstrip() + "\n")
+            + band_markdown(r.model, r.optimum, _BAND, ps=r.ps).rstrip() + "\n\n" + _band_words(r) + "\n")
     return Section("band", text)
+
+
+_BAND = (780.0, 880.0)  #: the idle-speed band of the report (rpm): idle ± 50 rpm, as `suv-mj sweep` marks it
+
+
+def _band_words(r: _Results) -> str:
+    """Both optima as notches: the speed above idle where each gets worse than the present design."""
+    from ..studies.design import DesignSpace
+    from ..studies.robust import SWEEP_RPM, band_levels
+
+    o, idle = r.optimum, r.model.excitation.rpm
+    space = DesignSpace(o.keys, o.present, o.lower, o.upper)
+    designs = {"our optimum": np.asarray(o.optimum_ratios), "the paper's optimum": np.asarray(o.reference_ratios)}
+    rpm = np.arange(idle, SWEEP_RPM[1] + 1e-9, 0.1)
+    y = band_levels(r.ps, space.keys, space.values(np.vstack([np.ones(len(o.keys)), *designs.values()])), rpm)
+    parts = []
+    for k, name in enumerate(designs, 1):
+        diff = y[k] - y[0]
+        above = np.nonzero(diff >= 0.0)[0]
+        if not len(above) or above[0] == 0:
+            parts.append(f"{name} stays better than the present design from idle up to {_g(rpm[-1])} rpm")
+            continue
+        i = int(above[0])
+        x = rpm[i - 1] + (rpm[i] - rpm[i - 1]) * (-diff[i - 1]) / (diff[i] - diff[i - 1])
+        inside = " (inside the band)" if _BAND[0] <= x <= _BAND[1] else ""
+        parts.append(f"{name} is worse than the present design above {_num(x, 0)} rpm{inside}")
+    return ("Both optima are narrow notches tuned to the idle frequency: each beats the present design by 3 dB or "
+            "more over about 100 rpm around idle only (the last column), and the level rises steeply on either side "
+            "of the notch. Above idle, " + "; ".join(parts) + f" (idle {_num(idle, 0)} rpm; frequency domain, "
+            "0.1 rpm steps). A design study for a real idle, whose speed wanders with load, should minimise over the "
+            "band (`suv-mj study optimize --rpm-band`).")
 
 
 def _ods(r: _Results) -> Section:
@@ -660,9 +898,23 @@ levels; the present run {run.message}.
 
 {_table(["design", "time domain (dB)", "frequency domain (dB)", "difference (dB)"], rows)}
 
-The seat FRF of the linearised MJCF and the paper's constrained FRF (eq. 30) agree within {_bound_within(rel, (1e-6, 1e-4, 1e-2, 1.0))}
-(relative) over {_g(r.frf_hz[0])}–{_g(r.frf_hz[-1])} Hz (figure below)."""
+{_rounding_words(run.level_db, r.seat_db, r.model.solver.tolerance_db)}
+
+The seat FRF of the linearised MJCF and this project's re-implementation of the paper's constrained FRF (eq. 30)
+agree within {_bound_within(rel, (1e-6, 1e-4, 1e-2, 1.0))} (relative) over {_g(r.frf_hz[0])}–{_g(r.frf_hz[-1])} Hz
+(figure below): a cross-check on the same fitted geometry."""
     return Section("time_domain", text, quick=False)
+
+
+def _rounding_words(td: float, fd: float, tolerance: float) -> str:
+    """Why the same present design prints as two levels: ``suv-mj idle`` (time domain) and the frequency domain."""
+    a, b = _num(td), _num(fd)
+    where = (f"; printed with two decimals the two fall on either side of {_num((float(a) + float(b)) / 2, 3)} dB"
+             if a != b else "")
+    return (f"The present design is {_num(td, 3)} dB in the time domain, what `suv-mj idle` prints ({a} dB), and "
+            f"{_num(fd, 3)} dB in the frequency domain, what `whatif`, `frf`, the tables and the README print ({b} dB). "
+            f"They differ by {_signed(td - fd, 3)} dB: the FFT of a finite MuJoCo run against the exact steady state, "
+            f"within the solver's {_g(tolerance)} dB convergence tolerance{where}.")
 
 
 # Short names of the paper's errata (docs/errata.md); each decision below is generated.
@@ -786,11 +1038,15 @@ model holds it, with its provenance as written.
 ### Calibration
 
 The unpublished geometry is fitted to Table 3's simulation column (±{_g(100 * cal.table3_tolerance)} %) and, with
-Table 4's ratios applied, to Table 5's optimal column (±{_g(100 * cal.table5_tolerance)} %), from the priors and
-bounds of `models/calibration.toml` (seed {cal.seed}); the fit, its identifiability and the feasibility of the
-excluded modes are in [models/CALIBRATION.md]({_MD_LINK_TO_CALIBRATION}).
+Table 4's ratios applied, to Table 5's optimal column (±{_g(100 * cal.table5_tolerance)} %) and to the paper's
+design claim (claim weight {_g(cal.claim_weight)}), from the priors and bounds of `models/calibration.toml` (seed
+{cal.seed}); the fit, its identifiability and the feasibility of the excluded modes are in
+[models/CALIBRATION.md]({_MD_LINK_TO_CALIBRATION}).
 
-- Excluded from Tables 3 and 5: {excluded}; from Table 5 only: {excluded5} — {cal.exclude_reason}.
+- Excluded from Tables 3 and 5: {excluded} — {cal.exclude_reason}: the feasibility section of
+  [models/CALIBRATION.md]({_MD_LINK_TO_CALIBRATION}) refits with them put back.
+- Excluded from Table 5 only: {excluded5} — see "Why {excluded5} is not fitted in Table 5" in the Table 5 section
+  above.
 
 {_table(["key", "value (SI)", "provenance"], calibrated, "lll")}
 
@@ -839,19 +1095,42 @@ def _figures(r: _Results) -> dict[str, bytes]:
 # ------------------------------------------------------------------------------------------ README
 def _readme(r: _Results) -> str:
     freq = dict(zip(r.ids, r.md.frequency_hz))
-    o = r.optimum
-    rows = [[f"`{mid}`", _p(sim), _p(exp), _num(freq[mid]), _pct(freq[mid], sim)]
+    o, cal = r.optimum, r.calibration
+    rows = [[f"`{mid}`", _p(sim), _p(exp), _num(freq[mid]), _pct(freq[mid], sim),
+             "not fitted (excluded)" if mid in cal.exclude else "fitted target"]
             for mid, (sim, exp) in paper.TABLE3.items()]
-    excluded = ", ".join(f"`{k}`" for k in r.calibration.exclude)
+    err5 = _table5_errors(r)
+    excluded5 = tuple(cal.exclude) + tuple(cal.exclude_table5)
+    rows5 = [[f"`{mid}`", _p(opt), _num(o.modes_hz["paper"][mid]), _pct(o.modes_hz["paper"][mid], opt),
+              _status(mid, err5[mid], cal.table5_tolerance, excluded5)] for mid, opt in paper.TABLE5_OPTIMAL.items()]
+    missed = [m for m in _fitted_modes(cal, "table5") if abs(err5[m]) > cal.table5_tolerance]
+    ref = _g(r.model.seat.level_reference * 1e6)
+    roll_words = "; ".join(
+        f"Table 4's ratios raise it ×{_num(o.modes_hz['paper'][k] / o.modes_hz['present'][k], 3)} in this model, Table 5 "
+        f"asks ×{_num(paper.TABLE5_OPTIMAL[k] / paper.TABLE3[k][0], 3)}" for k in cal.exclude_table5)
     return f"""{_table(["mode (Table 3)", "paper simulation (Hz)", "paper experiment (Hz)", "ours, MuJoCo (Hz)",
-                        "ours vs simulation"], rows)}
+                        "ours vs simulation", "in the calibration"], rows, "lrrrrl")}
 
-- Seat level at {_g(r.model.excitation.frequency)} Hz, present design: **{_num(r.seat_db)} dB** re {_g(r.model.seat.level_reference * 1e6)} µm/s²
-  (the paper's own Lagrange formulation, eq. 30: {_num(r.lagrange_seat_db)} dB).
-- Our optimum in Table 4's box: **{_num(o.optimum_db)} dB ({_signed(o.delta_db)} dB)**.
-- The paper's optimum (Table 4's ratios applied to Table 2, erratum 3) in this model: {_num(o.reference_db)} dB
-  ({_signed(o.reference_db - o.baseline_db)} dB).
-- Not fitted by the calibration (out of reach with plausible geometry): {excluded}."""
+{_table(["mode (Table 5)", "paper, optimal design (Hz)", "ours, the paper's optimum (Hz)", "ours vs paper",
+         f"calibration (±{_g(100 * cal.table5_tolerance)} %)"], rows5, "lrrrl")}
+
+Table 5's misses: {", ".join(f"`{m}` {_signed(100 * err5[m], 1)} %" for m in missed) or "none"}, the price of the
+design claim (the report's Table 5 section and `models/CALIBRATION.md`). Calibration spread: 5–95 % over the
+{len(r.spread) if r.spread is not None else 0} geometries that fit the tables as well (the report's headline).
+
+- Seat level at {_g(r.model.excitation.frequency)} Hz, present design: **{_num(r.seat_db)} dB** re {ref} µm/s² (frequency
+  domain; spread {_range(_spread_of(r, "seat_level_db"))}). `suv-mj idle` prints the time-domain level, a few
+  thousandths of a dB apart (the report's time-domain section). This project's re-implementation of the paper's
+  Lagrange formulation (eq. 30) gives {_num(r.lagrange_seat_db)} dB on the same fitted geometry: a cross-check, not a
+  published value.
+- The paper's optimum (`--design {PAPER_DESIGN}`, Table 4's exact ratios applied to Table 2, erratum 3):
+  {_num(o.reference_db)} dB ({_signed(o.reference_db - o.baseline_db)} dB), a fitted target: the default model is
+  calibrated to the paper's −9 dB (claim weight {_g(cal.claim_weight)}); spread
+  {_range(_spread_of(r, "paper_optimum_delta_db"), change=True)}.
+- Our optimum in Table 4's box (`--design {OUR_DESIGN}`): **{_num(o.optimum_db)} dB ({_signed(o.delta_db)} dB)**, a
+  blind prediction (`{OUR_DESIGN}`; its design held fixed, spread {_range(_spread_of(r, "our_optimum_delta_db"), change=True)}).
+- Not fitted by the calibration: {", ".join(f"`{k}`" for k in cal.exclude)} (Tables 3 and 5: out of reach with
+  plausible geometry), {", ".join(f"`{k}`" for k in cal.exclude_table5)} (Table 5: {roll_words}; the report's Table 5 section)."""
 
 
 def replace_block(text: str, block: str, where: str = "README.md", *,
@@ -909,7 +1188,7 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     say = progress or (lambda msg: None)
     cal = load_calibration() if calibration is None else calibration
     r = _compute(model, quick=quick, calibration=cal, say=say)
-    sections = [_header(r), _headline(r), _table3(r), _table4(r), _table5(r), _eq6(r), _added_mass(r)]
+    sections = [_header(r), _verdict(r), _headline(r), _table3(r), _table4(r), _table5(r), _eq6(r), _added_mass(r)]
     if not quick:
         sections.append(_figure("fig18", "Fig. 18 analogue", "fig18_added_mass.png",
                                 "Seat level against the added block mass (Fig. 18 analogue)."))
@@ -962,6 +1241,8 @@ def _headline_json(r: _Results) -> dict:
         "optimum_delta_db": o.delta_db,
         "paper_optimum_db": o.reference_db,
         "paper_optimum_delta_db": o.reference_db - o.baseline_db,
+        "spread_5_95": {k: list(p) for k in ("seat_level_db", "paper_optimum_delta_db", "our_optimum_delta_db")
+                        if (p := _spread_of(r, k)) is not None},
         "table3": {mid: {"paper_simulation_hz": sim, "paper_experiment_hz": exp, "frequency_hz": float(freq[mid]),
                          "lagrange_frequency_hz": float(lag[mid])} for mid, (sim, exp) in paper.TABLE3.items()},
     }

@@ -494,9 +494,10 @@ def _studies_summary(model: Model) -> dict[str, str]:
                 f"{moving}, {ods.bodies[moving].dominant_motion}, {fixed(1e6 * ods.bodies[moving].peak_amplitude_m)} µm"}
 
 
-def report_section(models_dir: str | Path | None = None, samples: int = 40) -> str:
+def report_section(models_dir: str | Path | None = None, samples: int = 40, spread=None) -> str:
     """Markdown for the reproduction report: the two shipped calibrations side by side, the Pareto front, and
-    the spread of the claim over ``samples`` geometries that keep the default's fitted modes in tolerance."""
+    the spread of the claim over ``samples`` geometries that keep the default's fitted modes in tolerance
+    (``spread``: that :class:`~suv_mj.calibration.uncertainty.UncertaintyResult`, if the caller has it)."""
     from ..model import DEFAULT_MODEL_PATH, load
 
     here = Path(models_dir) if models_dir is not None else DEFAULT_MODEL_PATH.parent
@@ -518,11 +519,12 @@ def report_section(models_dir: str | Path | None = None, samples: int = 40) -> s
     if (here / "pareto.json").exists():
         lines += ["", "Pareto front between the modal tables and the claim (`suv-mj calibrate --pareto`):", "",
                   ParetoFront.load(here / "pareto.json").table()]
-    if samples:
+    if samples or spread is not None:
         from ..calibration.uncertainty import uncertainty
 
         calib = load_calibration(here / "calibration.toml")
-        res = uncertainty(load(here / "suv_idle.toml"), calib, samples, targets=paper_targets(calib))
+        res = spread if spread is not None else uncertainty(load(here / "suv_idle.toml"), calib, samples,
+                                                            targets=paper_targets(calib))
         lines += ["", "How firmly the tables hold the claim: geometries around the default that keep every fitted "
                   f"mode in tolerance (`suv-mj calibrate --uncertainty`, all {len(calib.parameters)} parameters):",
                   "", res.table()]
