@@ -142,3 +142,42 @@ def test_six_dof_side_by_side_against_independent_references(model):
     assert set(s.pairs) == set(s.paper.modes_hz) and len({f for f, _ in s.pairs.values()}) == len(s.pairs)
     assert len(s.free.modes_hz) - len(s.pairs) == 3  # the three motions the paper locks, one mode each
     assert min(mac for _, mac in s.pairs.values()) > 0.5
+
+
+def _blocks(text: str) -> list[str]:
+    """Paragraphs, list items and table rows of a Markdown text."""
+    return [b for b in re.split(r"\n\s*\n|\n(?=\s*- )|\n(?=\|)", text) if b.strip()]
+
+
+def test_blind_names_only_results_that_no_target_used():
+    """Every "blind" in the generated documents names at least one result, and none that a calibration target uses.
+
+    The targets come from the calibration's own definitions (`paper_targets` of `models/calibration.toml`): the
+    modes each table fits, and the named designs a table's ratios make (Table 5's, the paper's optimum).
+    """
+    from suv_mj.analyses import modeid
+    from suv_mj.calibration.spec import load_calibration
+    from suv_mj.model import load
+    from suv_mj.paper.targets import paper_targets
+
+    model, targets = load(), paper_targets(load_calibration())
+    used = {m for t in targets.tables for m, fitted in zip(t.hz, t.fitted) if fitted}
+    used |= {n for n, d in model.designs.items()
+             if any(t.ratios and dict(d.ratios) == dict(t.ratios) for t in targets.tables)}
+    assert {"radiator.bounce", "paper-optimum"} <= used  # the definitions are read, not typed here
+    known = set(modeid.names(model)) | set(model.designs)
+    documents = {"reports/REPRODUCTION.md": COMMITTED.read_text(encoding="utf-8"),
+                 "README.md's reproduction block": report.readme_block((ROOT / "README.md").read_text(encoding="utf-8"))}
+    for path in [*(ROOT / "docs").glob("*.md"), *(ROOT / "models").glob("CALIBRATION*.md")]:
+        documents[str(path.relative_to(ROOT))] = path.read_text(encoding="utf-8")
+    seen = 0
+    for where, text in documents.items():
+        for block in _blocks(text):
+            if not re.search(r"\bblind\b", block, re.I):
+                continue
+            seen += 1
+            words = {w for span in re.findall(r"`([^`]+)`", block) for w in re.split(r"[\s=,()\[\]]+", span)}
+            named = words & known
+            assert named - used, f"{where}: 'blind' names no result: {block[:200]!r}"
+            assert not named & used, f"{where}: 'blind' beside a target ({sorted(named & used)}): {block[:200]!r}"
+    assert seen >= 3  # the verdict, the headline and the README block at least

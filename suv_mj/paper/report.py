@@ -1215,7 +1215,7 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     if not quick:
         sections += [_time_domain(r),
                      _figure("frf_check", "FRF cross-check", "frf_mujoco_lagrange.png",
-                             "Seat FRF: the linearised MJCF against the paper's constrained FRF (eq. 30).")]
+                             "Seat FRF: the linearised MJCF against this project's re-implementation of the paper's constrained FRF (eq. 30), a cross-check.")]
     side = six_dof.side_by_side(model)  # what the paper's 3-DOF powertrain hides
     sections += [Section("six_dof", six_dof.markdown(side)), _errata(r), _assumptions(r)]
     rendering = ("*Quick rendering (`--quick`): the figures, the Sobol indices and the time-domain runs are left "
