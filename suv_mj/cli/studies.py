@@ -120,7 +120,7 @@ def cmd_whatif(args) -> int:
         folder = RunFolder(args.out) if args.out is not None else None
         base = at_engine_speed(load(args.model), args.rpm)
         pts = points_from(args, base)
-        result = whatif.run(base, overrides)
+        result = whatif.run(base, overrides, name=getattr(args, "design", None) or "variant")  # --design: its name
         from ..analyses.cabin import cabin_floor_change
 
         out = {**result.to_dict(), **whatif_points(base, variant, pts)}
