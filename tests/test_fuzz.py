@@ -58,7 +58,7 @@ CORRUPTIONS = {
     "garbage": lambda leaf: {**leaf, "value": "twelve"},
     "unit_typo": lambda leaf: {**leaf, "value": leaf["value"] + "x"} if isinstance(leaf["value"], str) else {**leaf, "unit": leaf["unit"] + "x"},
     "wrong_dimension": lambda leaf: {**leaf, "value": "3 s*cd"} if isinstance(leaf["value"], str) else {**leaf, "unit": "s*cd"},
-    "nan": lambda leaf: {**leaf, "value": "nan " + leaf["value"].partition(" ")[2]} if isinstance(leaf["value"], str) else {**leaf, "value": [math.nan] * len(leaf["value"])},
+    "nan": lambda leaf: {**leaf, "value": "nan " + leaf["value"].partition(" ")[2]} if isinstance(leaf["value"], str) else {**leaf, "value": [math.nan] * len(leaf["value"]) if isinstance(leaf["value"], list) else math.nan},
     "huge": lambda leaf: {**leaf, "value": "1e300 " + leaf["value"].partition(" ")[2]} if isinstance(leaf["value"], str) else {**leaf, "value": np.full(np.shape(leaf["value"]), 1e300).tolist()},
     "no_source": lambda leaf: {k: v for k, v in leaf.items() if k != "source"},
     "extra_key": lambda leaf: {**leaf, "colour": "red"},
@@ -86,7 +86,7 @@ def test_corrupted_leaf_is_refused_naming_the_key(path, kind):
     assert key in message or (kind == "extra_key" and f"{key}" in message), message
 
 
-REQUIRED = [p for p in LEAVES if p[0] != "design"]  # a design variable or added-mass block may be left out
+REQUIRED = [p for p in LEAVES if p[0] not in ("design", "designs")]  # design variables, blocks, named designs: optional
 
 
 @FAST
