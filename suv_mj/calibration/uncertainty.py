@@ -171,7 +171,8 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, s
         for k, v in (targets.predict(m, sys_) if targets.predict is not None else {}).items():
             predictions.setdefault(k, []).append(float(v))
         for k in extra:
-            extra[k].append(md.frequency_hz[ids.index(k)])
+            if k in ids:  # a sample may name its modes otherwise: its frequency of this one is not known
+                extra[k].append(md.frequency_hz[ids.index(k)])
         if progress:
             progress(len(rows), n)
     return UncertaintyResult(tuple(p.name for p in params), np.array(rows),

@@ -72,7 +72,8 @@ def figure_data(r) -> dict:
     from .tradeoff import admitted_spread
     from ..model import DEFAULT_MODEL_PATH
 
-    spread = admitted_spread(DEFAULT_MODEL_PATH.parent, _SPREAD_SAMPLES)
+    spread = r.spread if getattr(r, "spread", None) is not None else admitted_spread(DEFAULT_MODEL_PATH.parent,
+                                                                                        _SPREAD_SAMPLES)
     rows = spread._rows()
     return {
         "band": {"rpm": _round(rpm, 1), "band_rpm": list(BAND_RPM), "idle_rpm": float(m.excitation.rpm),
