@@ -1,8 +1,9 @@
 """Screenshots of an idle run's recording in the native Rerun viewer, for the README (needs xvfb-run).
 
-Writes docs/recording_default.png (the layout a new user sees), docs/recording_mode.png (a mode playing),
-docs/recording_ods.png (the ODS playing) and docs/recording_spectrum.png (the seat spectrum, maximised).
-Each state other than the default is a blueprint file (.rbl) opened beside the recording.
+Writes docs/recording_default.png (the layout a new user sees), docs/recording_mode.png (the same layout with a
+floor mode's tab picked), docs/recording_ods.png (with the ODS tab picked) and docs/recording_spectrum.png (the seat
+spectrum, maximised). Each state other than the default is a blueprint file (.rbl) opened beside the recording;
+each shot starts the viewer with a fresh home folder, so that no remembered layout or first-start notice shows.
 
     uv run python scripts/recording_screenshots.py [OUT_DIR]
 """
@@ -14,6 +15,9 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+import numpy as np
+
 from suv_mj.util.numbers import fixed
 
 __all__ = ["main"]
@@ -24,6 +28,7 @@ SIZE = "1600x1000"
 def _shot(files: list[Path], out: Path, home: Path) -> None:
     cmd = ["xvfb-run", "-a", "-s", f"-screen 0 {SIZE}x24", sys.executable, "-m", "rerun_cli", *map(str, files),
            "--window-size", SIZE, "--screenshot-to", str(out)]
+    home = Path(tempfile.mkdtemp(dir=home))  # a fresh viewer state for each shot: nothing remembered from the last
     subprocess.run(cmd, check=True, timeout=180, env={**os.environ, "HOME": str(home)},
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     from PIL import Image
@@ -35,28 +40,12 @@ def _shot(files: list[Path], out: Path, home: Path) -> None:
     print(f"wrote {out}")
 
 
-def _playing(model, origin: str, name: str):
-    """One animated scene beside the mode table, playing on ``mode_phase``."""
-    import rerun.blueprint as rrb
-
-    from suv_mj.recording import record
-
-    return rrb.Blueprint(
-        rrb.Horizontal(rrb.Spatial3DView(origin=origin, name=name, eye_controls=record._camera(model)),
-                       rrb.TextDocumentView(origin="/modes", contents="$origin", name="Mode table",
-                                            format_options=rrb.archetypes.TextDocumentFormat(monospace=True)),
-                       column_shares=[3, 2]),
-        rrb.TimePanel(state="collapsed", timeline=record.MODE_TIMELINE, playback_speed=record.PLAYBACK_SPEED,
-                      fps=record.PHASE_FPS, loop_mode="all", play_state="playing"), collapse_panels=True)
-
-
 def main(argv: list[str] | None = None) -> int:
     """Record the default idle run and screenshot four viewer states into ``argv[0]`` (default docs/)."""
-    import numpy as np
     import rerun.blueprint as rrb
 
-    from suv_mj.dynamics import linear, simulate
-    from suv_mj.analyses import modeid, ods
+    from suv_mj.dynamics import simulate
+    from suv_mj.analyses import ods
     from suv_mj.analyses.context import AnalysisContext
     from suv_mj.recording import record
     from suv_mj.model import load
@@ -64,18 +53,18 @@ def main(argv: list[str] | None = None) -> int:
     out = Path((argv or sys.argv[1:] or ["docs"])[0])
     out.mkdir(parents=True, exist_ok=True)
     model = load(None)
+    ctx = AnalysisContext(model)
     run = simulate.idle(model)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        rrd = record.record_run(model, run, tmp / "recording.rrd")
-        sys_ = linear.linearize(model)
-        md = linear.modes(sys_)
-        ids = modeid.identify(model, sys_, md)
+        rrd = record.record_run(model, run, tmp / "recording.rrd", context=ctx)
+        md, ids = ctx.modes, ctx.mode_ids
         views = [(f"/modes/{ids[k]}", f"{ids[k]} {fixed(md.frequency_hz[k])} Hz") for k in np.argsort(md.frequency_hz)]
-        peak = max(b.peak_amplitude_m for b in ods.operating_deflection(model, context=AnalysisContext(model, sys_)).bodies.values())
+        peak = max(b.peak_amplitude_m for b in ods.operating_deflection(model, context=ctx).bodies.values())
         args = (views, 2000.0, record.DISPLAY_AMPLITUDE / peak, model.excitation.frequency)
-        states = {"mode": _playing(model, "/modes/floor.bending", "floor.bending (timeline mode_phase)"),
-                  "ods": _playing(model, "/ods", f"ODS {model.excitation.frequency:g} Hz (timeline mode_phase)"),
+        # The recording's own layout with another tab picked: what a user sees after one or two clicks.
+        states = {"mode": record.blueprint(*args, model=model, active="/modes/floor.bending"),
+                  "ods": record.blueprint(*args, model=model, active="/ods"),
                   "spectrum": rrb.Blueprint(rrb.Spatial2DView(
                       origin="/spectrum", name="Seat spectrum, last window (dB re 1 µm/s² rms, Hz)",
                       visual_bounds=rrb.VisualBounds2D(

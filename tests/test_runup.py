@@ -87,7 +87,7 @@ def test_run_up_recording_has_the_rpm_timeline_and_the_tracked_level(model, tmp_
     from suv_mj.recording import runup_record
 
     r = runup.run_up(model, (800, 860), 6.0)
-    path = runup_record.record_run_up(model, r, tmp_path / "runup.rrd", frame_stride=64)
+    path = runup_record.record_run_up(model, r, tmp_path / "runup.rrd", frames_per_cycle=24)
     batches = [ch.to_record_batch() for ch in RrdReader(path).store().stream().to_chunks()
                if ch.entity_path == "/levels/tracked" and not ch.is_static]
     rpm = np.concatenate([b.column(runup_record.RPM_TIMELINE).cast(pa.int64()).to_numpy() for b in batches])

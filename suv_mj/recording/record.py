@@ -3,8 +3,9 @@
 One recording holds, on the ``sim_time`` timeline, the bodies (boxes) and connectors (lines coloured by kind)
 moving with the simulated motion magnified by a stated factor, the gas torque, the seat acceleration and the
 vertical force each path carries into the floor; as static data the seat spectrum with the idle frequency
-marked and the mode list; on the ``mode_phase`` timeline (one cycle in :data:`PHASE_FRAMES` frames) every mode
-shape and the operating deflection shape at the idle frequency. A stored blueprint lays these out.
+marked and the mode list; looped on the same timeline (one cycle in :data:`PHASE_FRAMES` frames) every mode
+shape and the operating deflection shape at the idle frequency. Bodies, joints and connectors are drawn where the
+model puts them (:mod:`suv_mj.recording.geometry`). A stored blueprint lays these out.
 """
 
 from __future__ import annotations
@@ -22,19 +23,19 @@ import numpy as np
 from ..dynamics import linear, spectrum
 from ..analyses import ods
 from ..analyses.cabin import floor_bodies
+from .geometry import body_boxes, hinge_axes
 from ..analyses.context import AnalysisContext, context_of
 from ..model import CONNECTOR_KINDS, Model
 from ..dynamics.simulate import HarmonicRun
 from ..util.numbers import fixed, shortest, signed, significant
 from ..util.errors import SuvMjError
 
-__all__ = ["save_idle_recording", "DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "MODE_TIMELINE", "PHASE_FPS", "PHASE_FRAMES",
+__all__ = ["save_idle_recording", "AGGREGATION", "DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "PHASE_FRAMES",
            "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
-           "body_poses", "connector_anchors", "find_recording", "floor_forces", "open_viewer", "quaternions_xyzw",
+           "body_poses", "connector_anchors", "find_recording", "floor_forces", "mode_groups", "open_viewer", "quaternions_xyzw",
            "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
 
 TIMELINE = "sim_time"
-MODE_TIMELINE = "mode_phase"
 #: Frames per animated cycle of a mode shape or of the ODS.
 PHASE_FRAMES = 24
 #: Peak displacement (m) of the most-moving measurement point in the mode-shape and ODS animations.
@@ -46,11 +47,12 @@ FORCE_PATHS = {"mount": "mounts", "bushing": "bushings", "hose": "hoses", "suspe
 RECORDING_NAME = "recording.rrd"
 #: Playback speed stored in the blueprint (fraction of real time).
 PLAYBACK_SPEED = 0.05
-#: Seconds a viewer takes to play one cycle of a mode or of the ODS on the ``mode_phase`` timeline.
+#: Seconds a viewer takes to play one cycle of a mode or of the ODS: they loop on ``sim_time`` beside the run, one
+#: cycle every ``MODE_CYCLE_S × PLAYBACK_SPEED`` simulated seconds, so that every tab plays on the one timeline.
 MODE_CYCLE_S = 2.0
-#: Frame rate stored for the sequence timeline ``mode_phase``: the viewer plays fps × speed frames a second, and
-#: the one speed that slows ``sim_time`` to 1/20 would otherwise freeze the modes (0.6 frames/s at 12 FPS).
-PHASE_FPS = PHASE_FRAMES / (MODE_CYCLE_S * PLAYBACK_SPEED)
+#: How series are drawn when a pixel holds many samples: its minimum and its maximum, the true envelope (Rerun's
+#: default averages the two, which draws an oscillation as a flat line near zero).
+AGGREGATION = "MinMax"
 #: Lowest level drawn in the spectrum plot, below its peak (dB).
 SPECTRUM_RANGE_DB = 100.0
 SPECTRUM_MAX_HZ = 100.0  # the band a reviewer needs: rigid modes to a few idle harmonics
@@ -107,28 +109,26 @@ class Scene:
     magnification: float
 
 
-def connector_anchors(model: Model) -> tuple[np.ndarray, tuple[tuple[str, str], ...]]:
-    """Where each connector instance is drawn at rest: a point on each of the two bodies it joins.
+def connector_anchors(model: Model, *, context: AnalysisContext | None = None
+                      ) -> tuple[np.ndarray, tuple[tuple[str, str], ...]]:
+    """Where each connector instance is drawn at rest: the two MJCF sites of its tendon, the spring MuJoCo
+    simulates.
 
-    A connector acts at one point along its line of action; the model gives no second attachment. Each end is
-    drawn at the point of its body's box nearest to the connector's point (the point itself when it lies inside
-    the box), so the line visibly runs from one body to the other; an end on the ground sits where the line of
-    action meets the ground plane z = 0. Returns the end points (m, 2, 3) in metres (ends a, b on ``body_a``,
-    ``body_b``) and the two body names of each instance.
+    The model gives a connector one point on its line of action; the MJCF places site a on ``body_a`` and site b
+    on ``body_b`` ``solver.connector_length`` apart along that line, centred on the point, so the line drawn has
+    the tendon's true length and ends (a ground end is a site of the world). Read from the compiled model
+    (``context``'s, or compiled here). Returns the end points (m, 2, 3) in metres (ends a, b) and the two body
+    names of each instance.
     """
-    pts, owners = [], []
-    for c in model.connectors:
-        for p, e in zip(c.points, c.directions):
-            ends = []
-            for body in (c.body_a, c.body_b):
-                if body in model.bodies:
-                    b = model.bodies[body]
-                    ends.append(np.clip(p, b.com - b.size / 2, b.com + b.size / 2))
-                else:  # the ground: follow the line of action down to z = 0 (straight down if it is horizontal)
-                    ends.append(p - p[2] / e[2] * e if abs(e[2]) > 1e-9 else np.array([p[0], p[1], 0.0]))
-            pts.append(ends)
-            owners.append((c.body_a, c.body_b))
-    return np.array(pts, float), tuple(owners)
+    import mujoco
+
+    mjm = context_of(model, context).mj_model
+    data = mujoco.MjData(mjm)
+    mujoco.mj_kinematics(mjm, data)
+    names = [f"{c.key}.{i}" for c in model.connectors for i in range(c.count)]
+    sites = np.array([[mjm.site(f"{n}.{end}").id for end in "ab"] for n in names], int).reshape(-1, 2)
+    owners = tuple((c.body_a, c.body_b) for c in model.connectors for _ in range(c.count))
+    return data.site_xpos[sites].copy(), owners
 
 
 def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
@@ -137,7 +137,7 @@ def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
 
     MuJoCo's own forward kinematics (``mj_kinematics``) places every body and site; the magnification is
     applied afterwards, so the scene is the true (µm) motion scaled up, not a linearisation of it. Each
-    connector is drawn between its :func:`connector_anchors`, each end carried by its own body.
+    connector is drawn between its tendon's two sites (:func:`connector_anchors`), each carried by its own body.
     ``context`` (``model``'s analyses) supplies the compiled model, which saves a compile when several scenes are
     built.
     """
@@ -147,13 +147,11 @@ def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
     data = mujoco.MjData(mjm)
     names = tuple(f"{c.key}.{i}" for c in model.connectors for i in range(c.count))
     kinds = tuple(c.kind for c in model.connectors for _ in range(c.count))
-    anchors, owners = connector_anchors(model)
-    end_body = np.array([[mjm.body(b).id if b in model.bodies else 0 for b in pair] for pair in owners])  # 0: world
+    sites = np.array([[mjm.site(f"{n}.{end}").id for end in "ab"] for n in names], int).reshape(-1, 2)
     seat_id = mjm.site("seat").id
     mujoco.mj_kinematics(mjm, data)
     rest_seat = data.site_xpos[seat_id].copy()
-    rot0 = data.xmat[end_body].reshape(*end_body.shape, 3, 3)
-    local = np.einsum("mekj,mek->mej", rot0, anchors - data.xpos[end_body])  # anchors in their bodies' frames
+    anchors = data.site_xpos[sites].copy()
     ids = {b: mjm.body(b).id for b in model.bodies}
     n = len(qpos)
     poses = {b: (np.empty((n, 3)), np.empty((n, 3))) for b in model.bodies}
@@ -168,12 +166,18 @@ def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
             poses[b][0][k] = com + magnification * (data.xpos[i] - com)
             mujoco.mju_quat2Vel(rotvec, data.xquat[i], 1.0)
             poses[b][1][k] = magnification * rotvec
-        rot = data.xmat[end_body].reshape(*end_body.shape, 3, 3)
-        ends[k] = data.xpos[end_body] + np.einsum("mejk,mek->mej", rot, local)
+        ends[k] = data.site_xpos[sites]
         seat[k] = data.site_xpos[seat_id]
     ends = anchors + magnification * (ends - anchors)
     seat = rest_seat + magnification * (seat - rest_seat)
     return Scene(poses, ends, names, kinds, seat, magnification)
+
+
+def _repeated(scene: Scene, times: int) -> Scene:
+    """``scene``'s frames played ``times`` times over (a cycle looped on a timeline)."""
+    return Scene({b: (np.tile(t, (times, 1)), np.tile(r, (times, 1))) for b, (t, r) in scene.poses.items()},
+                 np.tile(scene.connectors, (times, 1, 1, 1)), scene.connector_names, scene.connector_kinds,
+                 np.tile(scene.seat, (times, 1)), scene.magnification)
 
 
 def body_poses(model: Model, qpos: np.ndarray, magnification: float):
@@ -228,41 +232,68 @@ def rigid_transforms(com: np.ndarray, translation: np.ndarray, rotvec: np.ndarra
 
 
 # ------------------------------------------------------------------------------------------------ logging
+#: How the 3D scenes draw the vehicle (said in each recording's notes).
+_DRAWING = ("Bodies: see-through boxes spanning the points the model places on each body (measurement points, "
+            "joint points, the seat), grown to its declared size, so that jointed segments meet at their joints; "
+            "each joint a white point with a line along each hinge axis. Connectors: the tendon MuJoCo simulates, "
+            "a thick line between its two sites (`solver.connector_length` apart on its line of action), each end "
+            "marked in the colour of the body it is fixed to (grey: the ground).")
+_HINGE = "hinge"  # entity name of a joint under its child body
+_JOINT_RGB = [245, 245, 245]
+_GROUND_RGB = [150, 150, 150]
+_CONNECTOR_RADIUS = -3.0  # UI points: a connector is a thick line at any zoom
+_END_RADIUS = -5.0  # UI points: each connector end, in the colour of the body it is fixed to
+
+
 def _rgb(rgba) -> list[int]:
     return [int(round(255 * float(x))) for x in rgba]
 
 
 def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels: bool, extra=()) -> None:
-    """Log a scene under ``root``: the bodies as boxes, the connectors as lines coloured by kind, the seat.
+    """Log a scene under ``root``: the bodies as see-through boxes, their joints, the connectors as thick lines
+    coloured by kind with each end marked in its body's colour, the seat.
 
-    Each box is drawn at rest (static) and moved by its entity's Transform3D (temporal), so that on any other
-    timeline it stays at rest instead of collapsing to the origin. Few entities per scene on purpose: every
-    static chunk costs about 1.6 kB in the file.
+    Each box (:func:`suv_mj.recording.geometry.body_boxes`) is drawn at rest (static) and moved by its entity's
+    Transform3D (temporal), so that on any other timeline it stays at rest instead of collapsing to the origin; a
+    joint (a point and a line along each hinge axis) is a child of its child body, so it rides on that body.
+    Line widths and markers are in UI points (negative radii): they stay visible at any zoom. Few entities per
+    scene on purpose: every static chunk costs about 1.6 kB in the file.
     """
     import rerun as rr
 
     rec.log(root, rr.ViewCoordinates.RIGHT_HAND_Z_UP, *extra, static=True)
-    floor = floor_bodies(model)  # drawn see-through, so that the connectors and the seat stay visible
     label_at = _label_offsets(model)
+    boxes = body_boxes(model)
+    colour = {name: _rgb(mjm.geom_rgba[mjm.geom(f"{name}.box").id]) for name in model.bodies}
     for name in model.bodies:
-        body = model.bodies[name]
-        fill = "TransparentFillMajorWireframe" if name in floor else "Solid"
-        colour = _rgb(mjm.geom_rgba[mjm.geom(f"{name}.box").id])
-        rec.log(f"{root}/{name}", rr.Boxes3D(centers=[body.com], half_sizes=[body.size / 2], colors=[colour],
-                                             fill_mode=fill), static=True)
+        box = boxes[name]
+        rec.log(f"{root}/{name}", rr.Boxes3D(centers=[box.centre], half_sizes=[box.size / 2], colors=[colour[name]],
+                                             fill_mode="TransparentFillMajorWireframe", radii=[-1.5]), static=True)
         if labels:  # a child entity, so the label rides on the body's transform, off the crowded box centres
-            rec.log(f"{root}/{name}/label", rr.Points3D([body.com + label_at[name] * body.size / 2], radii=[0.01],
-                                                        colors=[colour], labels=[name], show_labels=True),
+            rec.log(f"{root}/{name}/label", rr.Points3D([box.centre + label_at[name] * box.size / 2], radii=[0.01],
+                                                        colors=[colour[name]], labels=[name], show_labels=True),
                     static=True)
-        t, q = rigid_transforms(body.com, *scene.poses[name])
+        t, q = rigid_transforms(model.bodies[name].com, *scene.poses[name])
         rec.send_columns(f"{root}/{name}", indexes=index, columns=rr.Transform3D.columns(translation=t, quaternion=q))
+    axes = hinge_axes(model)
+    for j in model.joints:
+        if j.child in model.bodies:
+            rec.log(f"{root}/{j.child}/{_HINGE}", rr.LineStrips3D(axes[j.key], colors=[_JOINT_RGB], radii=[-2.0]),
+                    rr.Points3D([j.point], colors=[_JOINT_RGB], radii=[-6.0],
+                                labels=[f"{j.key} ({', '.join(j.hinges)})"], show_labels=labels), static=True)
     tendons = [mjm.tendon(c).id for c in scene.connector_names]  # MuJoCo 4's views hide rgba/width: use the arrays
     rec.log(f"{root}/connectors", rr.LineStrips3D.from_fields(
-        colors=[_rgb(mjm.tendon_rgba[t]) for t in tendons], radii=[float(mjm.tendon_width[t]) for t in tendons],
+        colors=[_rgb(mjm.tendon_rgba[t]) for t in tendons], radii=[_CONNECTOR_RADIUS] * len(tendons),
         labels=list(scene.connector_names), show_labels=False), static=True)
     n, m = scene.connectors.shape[:2]
     rec.send_columns(f"{root}/connectors", indexes=index,
                      columns=rr.LineStrips3D.columns(strips=scene.connectors.reshape(n * m, 2, 3)).partition([m] * n))
+    owners = [b for c in model.connectors for _ in range(c.count) for b in (c.body_a, c.body_b)]
+    rec.log(f"{root}/connectors/ends", rr.Points3D.from_fields(
+        colors=[colour.get(b, _GROUND_RGB) for b in owners], radii=[_END_RADIUS]), static=True)
+    rec.send_columns(f"{root}/connectors/ends", indexes=index,
+                     columns=rr.Points3D.columns(positions=scene.connectors.reshape(n * m * 2, 3)).partition(
+                         [2 * m] * n))
     rec.log(f"{root}/seat", rr.Points3D.from_fields(colors=[[230, 20, 20]], radii=[0.03], labels=["seat"]),
             static=True)
     rec.send_columns(f"{root}/seat", indexes=index, columns=rr.Points3D.columns(positions=scene.seat))
@@ -320,28 +351,49 @@ def _camera(model: Model):
     return rrb.EyeControls3D(position=eye.tolist(), look_target=target.tolist(), eye_up=[0.0, 0.0, 1.0])
 
 
+def mode_groups(modes: list[tuple[str, str]]) -> dict[str, list[tuple[str, str]]]:
+    """The mode views grouped by the part of the mode id before its first dot (``floor``, ``powertrain``, ...),
+    in first-appearance order; each view named by the rest of its name (``bending 25.28 Hz``)."""
+    groups: dict[str, list[tuple[str, str]]] = {}
+    for path, name in modes:
+        mode_id = path.rsplit("/", 1)[-1]
+        group, _, _ = mode_id.partition(".")
+        groups.setdefault(group, []).append((path, name))
+    return {g: [(p, n[len(g) + 1:] if n.startswith(g + ".") else n) for p, n in views] for g, views in groups.items()}
+
+
 def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnification: float, frequency_hz: float,
               model: Model | None = None, force_range: tuple[float, float] | None = None, active: str | None = None):
-    """The stored layout: 3D tabs (run, ODS, each mode) over the mode table and notes; signals and spectrum right.
+    """The stored layout: 3D tabs (run, ODS, the modes by group) over the mode table and notes; signals and
+    spectrum right.
 
-    ``modes``: (entity path, view name) per mode, in the order the tabs should appear. ``model`` places the
-    3D camera (front three-quarter view of the front end); ``force_range`` (N) the force plot's y axis, with
-    room above the data for its legend. The side panels start collapsed; ``mode_phase`` plays one cycle in
-    :data:`MODE_CYCLE_S` s at the speed that slows ``sim_time`` to :data:`PLAYBACK_SPEED`. ``active`` (``"/ods"``
-    or a mode's path) opens that tab instead of the idle run, playing on ``mode_phase`` (for screenshots).
+    ``modes``: (entity path, view name) per mode, in the order the tabs should appear; one tab "Modes" holds a
+    tab per group (:func:`mode_groups`), each a tab strip of its modes, so that no strip is longer than a view. ``model`` places the 3D camera
+    (front three-quarter view of the front end); ``force_range`` (N) the force plot's y axis, with room above the
+    data for its legend. The side panels start collapsed; ``sim_time`` plays, looped, at :data:`PLAYBACK_SPEED`
+    from the start: every scene (the run, the ODS, the modes) is on it, so the tab a user picks animates and the
+    plots keep their data. ``active`` (``"/ods"`` or a mode's path) opens that tab instead of the idle run (for
+    screenshots).
     """
     import rerun.blueprint as rrb
 
-    tabs = ["/vehicle", "/ods", *(path for path, _ in modes)]
-    on_modes = active is not None and active != "/vehicle"
     eye = {"eye_controls": _camera(model)} if model is not None else {}
-    scenes = rrb.Tabs(
-        rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion x{shortest(magnification)}, timeline {TIMELINE})",
-                          **eye),
-        rrb.Spatial3DView(origin="/ods", name=f"ODS {shortest(frequency_hz)} Hz (x{fixed(ods_magnification, 0)}, "
-                                              f"timeline {MODE_TIMELINE})", **eye),
-        *[rrb.Spatial3DView(origin=path, name=f"{name} (timeline {MODE_TIMELINE})", **eye) for path, name in modes],
-        active_tab=tabs.index(active) if active else 0, name="3D")
+    top = ["/vehicle", "/ods"]
+    tabs = [rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion x{shortest(magnification)})", **eye),
+            rrb.Spatial3DView(origin="/ods", name=f"ODS {shortest(frequency_hz)} Hz (x{fixed(ods_magnification, 0)})",
+                              **eye)]
+    groups, active_group = [], 0
+    for i, (group, views) in enumerate(mode_groups(modes).items()):
+        paths = [p for p, _ in views]
+        if active in paths:
+            active_group = i
+        groups.append(rrb.Tabs(*[rrb.Spatial3DView(origin=p, name=n, **eye) for p, n in views],
+                               active_tab=paths.index(active) if active in paths else 0,
+                               name=f"{group} ({len(views)})"))
+    if groups:
+        tabs.append(rrb.Tabs(*groups, active_tab=active_group, name=f"Modes ({len(modes)})"))
+    active_top = top.index(active) if active in top else 2 if active is not None else 0
+    scenes = rrb.Tabs(*tabs, active_tab=active_top, name="3D")
     notes = rrb.Horizontal(
         rrb.TextDocumentView(origin="/modes", contents="$origin", name="Mode table",
                              format_options=rrb.archetypes.TextDocumentFormat(monospace=True, word_wrap=False)),
@@ -362,9 +414,8 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
     )
     return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[3, 2]),
                          rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
-                         rrb.TimePanel(state="collapsed", timeline=MODE_TIMELINE if on_modes else TIMELINE,
-                                       playback_speed=PLAYBACK_SPEED, fps=PHASE_FPS, loop_mode="all",
-                                       **({"play_state": "playing"} if on_modes else {})))
+                         rrb.TimePanel(state="collapsed", timeline=TIMELINE, playback_speed=PLAYBACK_SPEED,
+                                       loop_mode="all", play_state="playing"))
 
 
 _SPECTRUM_SCALE = 0.32  # plot units per dB: 100 Hz wide, 32 units high for 100 dB
@@ -517,10 +568,14 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             f"- ODS at {shortest(f)} Hz (`ods`): linear steady state under the same gas torque, magnified "
             f"x{significant(ods_mag, 4)} (largest point {significant(peak_ods * 1e6, 3)} µm → "
             f"{shortest(DISPLAY_AMPLITUDE * 1e3)} mm); modes (`modes/<id>`) scaled to {shortest(DISPLAY_AMPLITUDE * 1e3)} "
-            f"mm. Both animate one cycle on the "
-            f"`{MODE_TIMELINE}` timeline (one cycle in {shortest(MODE_CYCLE_S)} s): pick it in the time panel at the "
-            f"bottom and press play.\n"
+            f"mm. Every scene plays on the one timeline `{TIMELINE}`, looped from the start: pick a tab and it moves "
+            f"(the ODS and each mode loop one cycle in {PHASE_FRAMES} frames every "
+            f"{shortest(MODE_CYCLE_S * PLAYBACK_SPEED)} s simulated, {shortest(MODE_CYCLE_S)} s on screen at "
+            f"{shortest(PLAYBACK_SPEED)}x), and the plots keep their data.\n"
+            f"- {_DRAWING}\n"
             f"- Connectors: orange mounts, green bushings, blue hoses, purple suspension.\n"
+            f"- Plots: each pixel shows the minimum and the maximum of its samples ({AGGREGATION}), so an "
+            f"oscillation keeps its envelope at any zoom.\n"
             f"- Forces: vertical force (N, +up) each path carries into the floor.\n"
             f"- Model digest {model.digest[:16]} ({Path(model.source).name}).", media_type="text/markdown"),
             static=True)
@@ -530,15 +585,15 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
         for entity, values, name, colour in (("signals/gas_torque", run.drive, "gas torque (N·m)", [90, 90, 90]),
                                              ("signals/seat_accel_z", run.seat_accel[:, 2], "seat z (m/s²)",
                                               [220, 40, 40])):
-            rec.log(entity, rr.SeriesLines(names=[name], colors=[colour]), static=True)
+            rec.log(entity, rr.SeriesLines(names=[name], colors=[colour], aggregation_policy=AGGREGATION), static=True)
             rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=values))
         # One entity, one series per path: a row of three scalars costs less than three rows (about 30 B each).
         kinds = {v: k for k, v in FORCE_PATHS.items()}
         first = {p: next(f"{c.key}.0" for c in model.connectors if c.kind == kinds[p]) for p in forces}
         colours = [_rgb(mjm.tendon_rgba[mjm.tendon(first[p]).id]) for p in forces]
         if forces:  # a floor that no connector reaches (hung from the ground by a joint alone) has no path
-            rec.log("forces", rr.SeriesLines(names=[_path_label(model, kinds[p]) for p in forces], colors=colours),
-                    static=True)
+            rec.log("forces", rr.SeriesLines(names=[_path_label(model, kinds[p]) for p in forces], colors=colours,
+                                             aggregation_policy=[AGGREGATION] * len(forces)), static=True)
             rec.send_columns("forces", indexes=times, columns=rr.Scalars.columns(
                 scalars=np.column_stack(list(forces.values())).ravel()).partition([len(forces)] * len(t)))
 
@@ -552,7 +607,10 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
                    [rr.TimeColumn(TIMELINE, duration=t[frames])], mjm, labels=True,
                    extra=[rr.AnyValues(magnification=magnification, frame_stride=frame_stride)])
 
-        phase = [rr.TimeColumn(MODE_TIMELINE, sequence=np.arange(PHASE_FRAMES))]
+        # The modes and the ODS loop on sim_time over the whole run: a cycle of PHASE_FRAMES frames repeated.
+        cycle = MODE_CYCLE_S * PLAYBACK_SPEED
+        repeats = max(1, int(np.ceil(t[-1] / cycle)))
+        phase = [rr.TimeColumn(TIMELINE, duration=np.arange(repeats * PHASE_FRAMES) * cycle / PHASE_FRAMES)]
         rows = _mode_rows_json(model, sys_, md, ids, reference)
         rec.log("modes", rr.TextDocument(_mode_table(model, sys_, md, ids, reference), media_type="text/plain"),
                 rr.AnyValues(**{k: [r[k] if r[k] is not None else float("nan") for r in rows] for k in rows[0]}),
@@ -565,10 +623,12 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             values = rr.AnyValues(mode_id=ids[k], frequency_hz=float(md.frequency_hz[k]),
                                   damping_ratio=float(md.damping_ratio[k]),
                                   name=f"{ids[k]} {fixed(md.frequency_hz[k])} Hz", display_amplitude_m=DISPLAY_AMPLITUDE)
-            _log_scene(rec, f"modes/{ids[k]}", model, scene_kinematics(model, q, DISPLAY_AMPLITUDE / tiny, context=ctx),
+            _log_scene(rec, f"modes/{ids[k]}", model,
+                       _repeated(scene_kinematics(model, q, DISPLAY_AMPLITUDE / tiny, context=ctx), repeats),
                        phase, mjm, labels=False, extra=[values])
         q = np.real(np.outer(np.exp(1j * theta), deflection.response))
-        _log_scene(rec, "ods", model, scene_kinematics(model, q, ods_mag, context=ctx), phase, mjm, labels=False,
+        _log_scene(rec, "ods", model, _repeated(scene_kinematics(model, q, ods_mag, context=ctx), repeats), phase, mjm,
+                   labels=False,
                    extra=[rr.AnyValues(frequency_hz=f, magnification=ods_mag, peak_amplitude_m=peak_ods)])
     return path
 
