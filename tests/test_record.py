@@ -61,7 +61,8 @@ def test_entities_exist(model, chunks):
                 "/spectrum/seat_accel_z", "/spectrum/idle_frequency", "/vehicle/connectors", "/vehicle/seat",
                 "/ods/connectors"}
     expected |= {f"/vehicle/{b}" for b in BODY_NAMES} | {f"/ods/{b}" for b in BODY_NAMES}
-    expected |= {f"/modes/{m}" for m in PAPER_MODE_IDS}
+    expected |= {f"/modes/{m}" for m in PAPER_MODE_IDS} | {"/vehicle/connector_ends", "/ods/powertrain/connector_ends"}
+    expected |= {f"/{root}/{j.child}/hinge" for j in model.joints for root in ("vehicle", "ods")}
     expected |= {f"/modes/{m}/{b}" for m in PAPER_MODE_IDS for b in BODY_NAMES}
     assert expected <= set(chunks)
     mode_entities = {p.split("/")[2] for p in chunks if p.startswith("/modes/")}
@@ -84,10 +85,19 @@ def test_row_counts_match_the_steps_logged(model, recorded, chunks):
         assert len(t) == frames and np.all(np.abs(t - steps_ns[::STRIDE]) <= 1)
     t, strips = _column(chunks, "/vehicle/connectors", "LineStrips3D:strips")
     assert len(t) == frames and all(len(s) == n_conn for s in strips)
+    # the modes and the ODS loop on sim_time over the whole run, one cycle every MODE_CYCLE_S x speed seconds
+    cycle = record.MODE_CYCLE_S * record.PLAYBACK_SPEED
+    frames = math.ceil(run.time[-1] / cycle) * record.PHASE_FRAMES
     for m in PAPER_MODE_IDS + ("..",):
         entity = "/ods/powertrain" if m == ".." else f"/modes/{m}/powertrain"
-        t, _ = _column(chunks, entity, "Transform3D:translation", record.MODE_TIMELINE)
-        assert list(t) == list(range(record.PHASE_FRAMES))
+        t, trans = _column(chunks, entity, "Transform3D:translation")
+        assert len(t) == frames and t[-1] >= steps_ns[-1] - cycle * 1e9
+        np.testing.assert_allclose(np.diff(t), cycle / record.PHASE_FRAMES * 1e9, atol=1)
+        moves = np.array([row[0] for row in trans], float)
+        np.testing.assert_allclose(moves[: record.PHASE_FRAMES], moves[-record.PHASE_FRAMES:])  # whole cycles
+        _, strips = _column(chunks, entity.rsplit("/", 1)[0] + "/connectors", "LineStrips3D:strips")
+        ends = np.array(strips[: record.PHASE_FRAMES], float)
+        assert np.ptp(ends, axis=0).max() > 0.01, m  # it moves: some connector end by more than 10 mm
 
 
 def test_signals_equal_the_run(recorded, chunks):
@@ -106,7 +116,6 @@ def test_body_poses_equal_the_simulated_magnified_poses(model, recorded, chunks)
     rows = np.arange(0, len(run.time), STRIDE)
     for b in BODY_NAMES:
         com = model.bodies[b].com
-        assert np.allclose(_static(chunks, f"/vehicle/{b}", "Boxes3D:centers")[0], com, atol=1e-6)
         _, trans = _column(chunks, f"/vehicle/{b}", "Transform3D:translation")
         _, quat = _column(chunks, f"/vehicle/{b}", "Transform3D:quaternion")
         for k in rows[:: max(1, len(rows) // 40)]:  # 40 frames spread over the run
@@ -178,34 +187,94 @@ def test_spectrum_in_db_marks_the_idle_frequency(model, recorded, chunks):
                                                                  "Points2D:labels")[0]
 
 
-def test_connectors_join_the_two_bodies(model, recorded, chunks):
-    """Every drawn connector end lies on its own body's box in every frame (through the recorded box transforms)."""
+def test_connectors_are_drawn_as_the_simulated_tendons(model, recorded, chunks):
+    """Every connector is drawn between its tendon's two sites: at rest p -/+ L/2 e (written out here from the model
+    file's point, direction and connector_length), so its drawn length is the tendon's; in every frame each end is
+    its site carried by its own body (through the recorded transform), and each end is marked."""
     run, _ = recorded
     _, strips = _column(chunks, "/vehicle/connectors", "LineStrips3D:strips")
+    half = model.solver.connector_length / 2
+    rest = np.array([[p - half * e / np.linalg.norm(e), p + half * e / np.linalg.norm(e)]
+                     for c in model.connectors for p, e in zip(c.points, c.directions)])
     owners = [(c.body_a, c.body_b) for c in model.connectors for _ in range(c.count)]
     poses = {b: (_column(chunks, f"/vehicle/{b}", "Transform3D:translation")[1],
                  _column(chunks, f"/vehicle/{b}", "Transform3D:quaternion")[1]) for b in BODY_NAMES}
-    lengths = []
+    mounts = [k for k, c in enumerate(c for c in model.connectors for _ in range(c.count)) if c.kind == "mount"]
+    anchors, pairs = record.connector_anchors(model)
+    np.testing.assert_allclose(anchors, rest, atol=1e-9)
+    assert list(pairs) == owners
+    assert np.allclose(np.linalg.norm(anchors[mounts, 1] - anchors[mounts, 0], axis=1), 2 * half)  # not 1.5-24 mm
+    for body in dict.fromkeys(b for pair in owners for b in pair):  # each end marked, riding on its own body
+        entity = f"/vehicle/{body}/connector_ends" if body in model.bodies else "/vehicle/connector_ends"
+        want = [rest[i, e] for i, pair in enumerate(owners) for e in (0, 1) if pair[e] == body]
+        np.testing.assert_allclose(np.array(_static(chunks, entity, "Points3D:positions"), float), want, atol=1e-6)
     for j in range(0, len(strips), max(1, len(strips) // 30)):
-        for i, (ends, pair) in enumerate(zip(strips[j], owners)):
-            ends = np.array(ends, float)
-            lengths.append(np.linalg.norm(ends[1] - ends[0]))
-            for end, body in zip(ends, pair):
+        ends = np.array(strips[j], float)
+        for i, pair in enumerate(owners):
+            for e, body in enumerate(pair):
                 if body not in model.bodies:
-                    assert end[2] == pytest.approx(0.0, abs=1e-9), (i, body)  # on the ground plane
+                    assert np.allclose(ends[i, e], rest[i, e], atol=1e-9)  # a ground site does not move
                     continue
                 t = np.array(poses[body][0][j][0], float)
                 q = np.array(poses[body][1][j][0], float)
-                rest = _rotate(q * [-1, -1, -1, 1], end - t)  # back to where the box is drawn at rest
-                b = model.bodies[body]
+                carried = t + _rotate(q, rest[i, e])  # the rest site carried by the body's drawn pose
                 # The ends are magnified linearly about rest, the box turns through the magnified angle: the two
-                # differ at second order, by up to (half the box diagonal) * angle^2 / 2.
+                # differ at second order, by up to (distance to the mass centre) * angle^2 / 2.
                 angle = 2 * np.arccos(min(1.0, abs(q[3])))
-                slack = 1e-3 + 0.5 * np.linalg.norm(b.size) / 2 * angle**2
-                assert np.all(np.abs(rest - b.com) <= b.size / 2 + slack), (j, i, body, angle)
-    # joined, not stubs: the hoses reach from powertrain to radiator/intercooler, more than the 0.1 m site spacing
-    hoses = [k for k, c in enumerate(c for c in model.connectors for _ in range(c.count)) if c.kind == "hose"]
-    assert hoses and all(lengths[k] > 0.12 for k in hoses)
+                slack = 1e-4 + np.linalg.norm(rest[i, e] - model.bodies[body].com) * angle**2
+                assert np.linalg.norm(carried - ends[i, e]) <= slack, (j, i, body)
+
+
+def _box(chunks, entity):
+    centre = np.array(_static(chunks, entity, "Boxes3D:centers")[0], float)
+    half = np.array(_static(chunks, entity, "Boxes3D:half_sizes")[0], float)
+    return centre - half, centre + half
+
+
+def test_jointed_segments_meet_at_their_joints(model, recorded, chunks):
+    """Each joint's point lies on a face of its parent's box and on the facing face of its child's box, the two faces
+    in one plane (within 1 mm: no gap, no overlap), at rest and, through the recorded transforms, in every frame;
+    the joint is drawn at its point with a line along each hinge axis."""
+    assert model.joints
+    for j in model.joints:
+        (plo, phi), (clo, chi) = _box(chunks, f"/vehicle/{j.parent}"), _box(chunks, f"/vehicle/{j.child}")
+        p = np.asarray(j.point, float)
+        for lo, hi in ((plo, phi), (clo, chi)):
+            assert np.all(p >= lo - 1e-3) and np.all(p <= hi + 1e-3), j.key  # on or in each box
+        # the axis along which they meet: the child's face towards the parent = the parent's face towards it
+        gap = np.minimum(np.abs(chi - plo), np.abs(clo - phi))
+        a = int(np.argmin(gap))
+        assert gap[a] <= 1e-3 and min(abs(p[a] - plo[a]), abs(p[a] - phi[a])) <= 1e-3, j.key
+        assert min(abs(p[a] - clo[a]), abs(p[a] - chi[a])) <= 1e-3, j.key
+        overlap = min(phi[a], chi[a]) - max(plo[a], clo[a])
+        assert overlap <= 1e-3, (j.key, overlap)
+        hinge = f"/vehicle/{j.child}/hinge"
+        assert np.allclose(_static(chunks, hinge, "Points3D:positions")[0], p)
+        axes = np.array(_static(chunks, hinge, "LineStrips3D:strips"), float)
+        assert len(axes) == len(j.hinges) and np.allclose(axes.mean(axis=1), p)
+        # in motion: the joint's point carried by the parent and by the child stays one point (within 1 mm)
+        pt, pq = (_column(chunks, f"/vehicle/{j.parent}", f"Transform3D:{c}")[1] for c in ("translation", "quaternion"))
+        ct, cq = (_column(chunks, f"/vehicle/{j.child}", f"Transform3D:{c}")[1] for c in ("translation", "quaternion"))
+        for k in range(0, len(pt), max(1, len(pt) // 40)):
+            on_parent = np.array(pt[k][0], float) + _rotate(np.array(pq[k][0], float), p)
+            on_child = np.array(ct[k][0], float) + _rotate(np.array(cq[k][0], float), p)
+            assert np.linalg.norm(on_parent - on_child) <= 1e-3, (j.key, k)
+
+
+def test_the_seat_sits_on_its_body(model, chunks):
+    """The seat's body box holds the seat point (the cabin no longer floats above its own seat)."""
+    lo, hi = _box(chunks, f"/vehicle/{model.seat.body}")
+    assert np.all(model.seat.point >= lo - 1e-9) and np.all(model.seat.point <= hi + 1e-9)
+
+
+def test_every_series_keeps_its_envelope(chunks):
+    """Each plotted series is drawn with Rerun's MinMax aggregation (enum 5): a pixel shows its samples' minimum and
+    maximum, so a ±0.03 m/s² oscillation does not read ±0.0001 when zoomed out (the default averages the two)."""
+    series = {e for e, c in chunks.items() for b in c["static"] if "SeriesLines:names" in b.schema.names}
+    assert {"/signals/seat_accel_z", "/signals/gas_torque", "/forces"} <= series
+    for e in series:
+        policy = _static(chunks, e, "SeriesLines:aggregation_policy")
+        assert policy and set(policy) == {5}, e
 
 
 def test_mode_table_rows(model, chunks):
@@ -242,26 +311,51 @@ def _blueprint_columns(path):
     return out
 
 
-def test_playback_plays_a_mode_cycle_in_two_seconds(model, recorded):
-    """The viewer plays fps x speed frames a second on a sequence timeline, speed x real time on sim_time."""
+def _tabs(cols):
+    """{container entity: (display name, [children], active child)} of every Tabs container (kind 1)."""
+    out = {}
+    for (e, n), v in cols.items():
+        if n == "ContainerBlueprint:container_kind" and v[0][0] == 1:
+            name = cols.get((e, "ContainerBlueprint:display_name"), [[None]])[0][0]
+            out[e] = (name, cols[(e, "ContainerBlueprint:contents")][0], cols[(e, "ContainerBlueprint:active_tab")][0][0])
+    return out
+
+
+def test_layout_plays_every_tab_on_one_timeline(model, recorded):
+    """The recording opens playing sim_time, looped, at 0.05x (an idle cycle in 0.7 s, a mode cycle in 2 s); the
+    scenes are tabs of at most 7 entries (the run, the ODS, the modes grouped by their id's first part), so that a
+    mode moves as soon as its tab is picked and the plots beside it keep their data."""
     cols = _blueprint_columns(recorded[1])
-    fps = cols[("/time_panel", "TimePanelBlueprint:fps")][0][0]
-    speed = cols[("/time_panel", "TimePanelBlueprint:playback_speed")][0][0]
-    assert record.PHASE_FRAMES / (fps * speed) == pytest.approx(2.0, rel=1e-6)
-    assert 1 / (model.excitation.frequency * speed) == pytest.approx(0.72, abs=0.01)  # an idle cycle in 0.7 s
-    assert cols[("/time_panel", "TimePanelBlueprint:timeline")][0][0] == record.TIMELINE
+    panel = {n.split(":")[1]: v[0][0] for (e, n), v in cols.items() if e == "/time_panel"}
+    assert panel["timeline"] == record.TIMELINE and panel["play_state"] == 2 and panel["loop_mode"] == 3
+    assert 1 / (model.excitation.frequency * panel["playback_speed"]) == pytest.approx(0.72, abs=0.01)
+    assert record.MODE_CYCLE_S * record.PLAYBACK_SPEED == pytest.approx(0.1)
     for panel in ("/blueprint_panel", "/selection_panel", "/time_panel"):
         key = "PanelBlueprint:state" if panel != "/time_panel" else "TimePanelBlueprint:state"
         assert cols[(panel, key)][0][0] == 2  # collapsed
+    tabs = _tabs(cols)
+    assert all(len(children) <= 7 for _, children, _ in tabs.values())
+    views = {e: cols[(e, "ViewBlueprint:space_origin")][0][0] for (e, n) in cols if n == "ViewBlueprint:space_origin"}
+    tabbed = {"/" + c for _, children, _ in tabs.values() for c in children if c.startswith("view/")}
+    assert {views[v] for v in tabbed} == {"/vehicle", "/ods"} | {f"/modes/{m}" for m in PAPER_MODE_IDS}
+    groups = {name for name, _, _ in tabs.values()}
+    assert {"floor (7)", "powertrain (3)", "radiator (2)", "intercooler (1)", "Modes (13)", "3D"} <= groups
     # it opens on the idle run: the 3D tabs' active tab is the view of /vehicle
-    (active,) = [v[0][0] for (e, n), v in cols.items() if n == "ContainerBlueprint:active_tab"]
-    assert cols[("/" + active, "ViewBlueprint:display_name")][0][0].startswith("Idle run")
-    assert cols[("/" + active, "ViewBlueprint:space_origin")][0][0] == "/vehicle"
+    (top,) = [active for name, _, active in tabs.values() if name == "3D"]
+    assert cols[("/" + top, "ViewBlueprint:display_name")][0][0].startswith("Idle run")
+    assert views["/" + top] == "/vehicle"
     # the camera stands ahead of the front end (+x forward), to the side and above, looking back at it
     eyes = [v[0][0] for (e, n), v in cols.items() if n == "EyeControls3D:position"]
     targets = [v[0][0] for (e, n), v in cols.items() if n == "EyeControls3D:look_target"]
     assert eyes and all(e[0] > model.bodies["radiator"].com[0] + 1 for e in eyes)
     assert all(abs(e[1]) > 1 and e[2] > t[2] + 1 for e, t in zip(eyes, targets))
+
+
+def test_modes_are_grouped_by_the_first_part_of_their_id():
+    views = [("/modes/floor.bounce", "floor.bounce 1.1 Hz"), ("/modes/floor.bending", "floor.bending 25.3 Hz"),
+             ("/modes/radiator.roll", "radiator.roll 30.3 Hz")]
+    assert record.mode_groups(views) == {"floor": [views[0][:1] + ("bounce 1.1 Hz",), views[1][:1] + ("bending 25.3 Hz",)],
+                                         "radiator": [("/modes/radiator.roll", "roll 30.3 Hz")]}
 
 
 def test_failed_recording_leaves_nothing(model, recorded, tmp_path, monkeypatch):

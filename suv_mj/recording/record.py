@@ -120,15 +120,22 @@ def connector_anchors(model: Model, *, context: AnalysisContext | None = None
     (``context``'s, or compiled here). Returns the end points (m, 2, 3) in metres (ends a, b) and the two body
     names of each instance.
     """
+    return _sites_at_rest(model, context_of(model, context).mj_model)
+
+
+def _site_ids(model: Model, mjm) -> np.ndarray:
+    """MuJoCo ids (m, 2) of every connector instance's sites a and b (the tendon's ends, as mjcf names them)."""
+    names = [f"{c.key}.{i}" for c in model.connectors for i in range(c.count)]
+    return np.array([[mjm.site(f"{n}.{end}").id for end in "ab"] for n in names], int).reshape(-1, 2)
+
+
+def _sites_at_rest(model: Model, mjm) -> tuple[np.ndarray, tuple[tuple[str, str], ...]]:
     import mujoco
 
-    mjm = context_of(model, context).mj_model
     data = mujoco.MjData(mjm)
     mujoco.mj_kinematics(mjm, data)
-    names = [f"{c.key}.{i}" for c in model.connectors for i in range(c.count)]
-    sites = np.array([[mjm.site(f"{n}.{end}").id for end in "ab"] for n in names], int).reshape(-1, 2)
     owners = tuple((c.body_a, c.body_b) for c in model.connectors for _ in range(c.count))
-    return data.site_xpos[sites].copy(), owners
+    return data.site_xpos[_site_ids(model, mjm)].copy(), owners
 
 
 def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
@@ -147,7 +154,7 @@ def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
     data = mujoco.MjData(mjm)
     names = tuple(f"{c.key}.{i}" for c in model.connectors for i in range(c.count))
     kinds = tuple(c.kind for c in model.connectors for _ in range(c.count))
-    sites = np.array([[mjm.site(f"{n}.{end}").id for end in "ab"] for n in names], int).reshape(-1, 2)
+    sites = _site_ids(model, mjm)
     seat_id = mjm.site("seat").id
     mujoco.mj_kinematics(mjm, data)
     rest_seat = data.site_xpos[seat_id].copy()
@@ -239,6 +246,7 @@ _DRAWING = ("Bodies: see-through boxes spanning the points the model places on e
             "a thick line between its two sites (`solver.connector_length` apart on its line of action), each end "
             "marked in the colour of the body it is fixed to (grey: the ground).")
 _HINGE = "hinge"  # entity name of a joint under its child body
+_SITES = "connector_ends"  # entity name of the connector ends fixed to a body (or, under the scene, to the ground)
 _JOINT_RGB = [245, 245, 245]
 _GROUND_RGB = [150, 150, 150]
 _CONNECTOR_RADIUS = -3.0  # UI points: a connector is a thick line at any zoom
@@ -255,7 +263,8 @@ def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels
 
     Each box (:func:`suv_mj.recording.geometry.body_boxes`) is drawn at rest (static) and moved by its entity's
     Transform3D (temporal), so that on any other timeline it stays at rest instead of collapsing to the origin; a
-    joint (a point and a line along each hinge axis) is a child of its child body, so it rides on that body.
+    joint (a point and a line along each hinge axis) is a child of its child body, and each connector end's marker
+    a child of the body it is fixed to, so they ride on those bodies.
     Line widths and markers are in UI points (negative radii): they stay visible at any zoom. Few entities per
     scene on purpose: every static chunk costs about 1.6 kB in the file.
     """
@@ -288,12 +297,12 @@ def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels
     n, m = scene.connectors.shape[:2]
     rec.send_columns(f"{root}/connectors", indexes=index,
                      columns=rr.LineStrips3D.columns(strips=scene.connectors.reshape(n * m, 2, 3)).partition([m] * n))
-    owners = [b for c in model.connectors for _ in range(c.count) for b in (c.body_a, c.body_b)]
-    rec.log(f"{root}/connectors/ends", rr.Points3D.from_fields(
-        colors=[colour.get(b, _GROUND_RGB) for b in owners], radii=[_END_RADIUS]), static=True)
-    rec.send_columns(f"{root}/connectors/ends", indexes=index,
-                     columns=rr.Points3D.columns(positions=scene.connectors.reshape(n * m * 2, 3)).partition(
-                         [2 * m] * n))
+    # Each end's marker is static on its body (it rides on the body's transform, like the box): no data per frame.
+    anchors, owners = _sites_at_rest(model, mjm)
+    for body in dict.fromkeys(b for pair in owners for b in pair):
+        at = [anchors[i, e] for i, pair in enumerate(owners) for e in (0, 1) if pair[e] == body]
+        rec.log(f"{root}/{body}/{_SITES}" if body in model.bodies else f"{root}/{_SITES}",
+                rr.Points3D(at, colors=[colour.get(body, _GROUND_RGB)], radii=[_END_RADIUS]), static=True)
     rec.log(f"{root}/seat", rr.Points3D.from_fields(colors=[[230, 20, 20]], radii=[0.03], labels=["seat"]),
             static=True)
     rec.send_columns(f"{root}/seat", indexes=index, columns=rr.Points3D.columns(positions=scene.seat))
