@@ -49,6 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     from suv_mj.analyses.context import AnalysisContext
     from suv_mj.recording import record
     from suv_mj.model import load
+    from suv_mj.paper.vehicle import mode_references
 
     out = Path((argv or sys.argv[1:] or ["docs"])[0])
     out.mkdir(parents=True, exist_ok=True)
@@ -57,7 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     run = simulate.idle(model)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        rrd = record.record_run(model, run, tmp / "recording.rrd", context=ctx)
+        refs = mode_references(model)  # Table 3 beside the mode table, as suv-mj idle records it
+        rrd = record.record_run(model, run, tmp / "recording.rrd", context=ctx, reference=refs[0] if refs else None)
         md, ids = ctx.modes, ctx.mode_ids
         views = [(f"/modes/{ids[k]}", f"{ids[k]} {fixed(md.frequency_hz[k])} Hz") for k in np.argsort(md.frequency_hz)]
         peak = max(b.peak_amplitude_m for b in ods.operating_deflection(model, context=ctx).bodies.values())
