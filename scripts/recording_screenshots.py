@@ -3,7 +3,8 @@
 Writes docs/recording_default.png (the layout a new user sees), docs/recording_mode.png (the same layout with a
 floor mode's tab picked), docs/recording_ods.png (with the ODS tab picked) and docs/recording_spectrum.png (the seat
 spectrum, maximised). Each state other than the default is a blueprint file (.rbl) opened beside the recording;
-each shot starts the viewer with a fresh home folder, so that no remembered layout or first-start notice shows.
+each shot starts the viewer with a fresh home folder, so that no remembered layout or first-start notice shows,
+and with the pointer over the empty top bar, so that no hover tooltip shows.
 
     uv run python scripts/recording_screenshots.py [OUT_DIR]
 """
@@ -25,9 +26,21 @@ __all__ = ["main"]
 SIZE = "1600x1000"
 
 
+#: Where the X pointer is put before the viewer starts (pixels): over the empty middle of the top bar, so that no
+#: hover tooltip ("Hover position ...") opens over a view, as it does with the pointer left at the screen's centre.
+POINTER = (1150, 14)
+_WARP = ("import ctypes, os; x = ctypes.CDLL('libX11.so.6'); x.XOpenDisplay.restype = ctypes.c_void_p; "
+         "d = ctypes.c_void_p(x.XOpenDisplay(None)); x.XDefaultRootWindow.restype = ctypes.c_ulong; "
+         "x.XWarpPointer(d, ctypes.c_ulong(0), ctypes.c_ulong(x.XDefaultRootWindow(d)), 0, 0, 0, 0, {}, {}); "
+         "x.XFlush(d); x.XCloseDisplay(d)")
+
+
 def _shot(files: list[Path], out: Path, home: Path) -> None:
-    cmd = ["xvfb-run", "-a", "-s", f"-screen 0 {SIZE}x24", sys.executable, "-m", "rerun_cli", *map(str, files),
-           "--window-size", SIZE, "--screenshot-to", str(out)]
+    import shlex
+
+    viewer = [sys.executable, "-m", "rerun_cli", *map(str, files), "--window-size", SIZE, "--screenshot-to", str(out)]
+    warp = [sys.executable, "-c", _WARP.format(*POINTER)]
+    cmd = ["xvfb-run", "-a", "-s", f"-screen 0 {SIZE}x24", "sh", "-c", f"{shlex.join(warp)} && {shlex.join(viewer)}"]
     home = Path(tempfile.mkdtemp(dir=home))  # a fresh viewer state for each shot: nothing remembered from the last
     subprocess.run(cmd, check=True, timeout=180, env={**os.environ, "HOME": str(home)},
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -64,9 +77,12 @@ def main(argv: list[str] | None = None) -> int:
         views = [(f"/modes/{ids[k]}", f"{ids[k]} {fixed(md.frequency_hz[k])} Hz") for k in np.argsort(md.frequency_hz)]
         peak = max(b.peak_amplitude_m for b in ods.operating_deflection(model, context=ctx).bodies.values())
         args = (views, 2000.0, record.DISPLAY_AMPLITUDE / peak, model.excitation.frequency)
+        qvel = run.qvel if run.qvel is not None else np.gradient(run.qpos, run.dt, axis=0)
+        same = {"model": model,  # as record_run lays it out
+                "force_range": record.force_axis(record.floor_forces(model, ctx.system, run.qpos, qvel))}
         # The recording's own layout with another tab picked: what a user sees after one or two clicks.
-        states = {"mode": record.blueprint(*args, model=model, active="/modes/floor.bending"),
-                  "ods": record.blueprint(*args, model=model, active="/ods"),
+        states = {"mode": record.blueprint(*args, **same, active="/modes/floor.bending"),
+                  "ods": record.blueprint(*args, **same, active="/ods"),
                   "spectrum": rrb.Blueprint(rrb.Spatial2DView(
                       origin="/spectrum", name="Seat spectrum, last window (dB re 1 µm/s² rms, Hz)",
                       visual_bounds=rrb.VisualBounds2D(

@@ -317,7 +317,8 @@ def _tabs(cols):
     for (e, n), v in cols.items():
         if n == "ContainerBlueprint:container_kind" and v[0][0] == 1:
             name = cols.get((e, "ContainerBlueprint:display_name"), [[None]])[0][0]
-            out[e] = (name, cols[(e, "ContainerBlueprint:contents")][0], cols[(e, "ContainerBlueprint:active_tab")][0][0])
+            out[e] = (name, cols[(e, "ContainerBlueprint:contents")][0],
+                      cols[(e, "ContainerBlueprint:active_tab")][0][0])
     return out
 
 
@@ -354,7 +355,8 @@ def test_layout_plays_every_tab_on_one_timeline(model, recorded):
 def test_modes_are_grouped_by_the_first_part_of_their_id():
     views = [("/modes/floor.bounce", "floor.bounce 1.1 Hz"), ("/modes/floor.bending", "floor.bending 25.3 Hz"),
              ("/modes/radiator.roll", "radiator.roll 30.3 Hz")]
-    assert record.mode_groups(views) == {"floor": [views[0][:1] + ("bounce 1.1 Hz",), views[1][:1] + ("bending 25.3 Hz",)],
+    assert record.mode_groups(views) == {"floor": [("/modes/floor.bounce", "bounce 1.1 Hz"),
+                                                   ("/modes/floor.bending", "bending 25.3 Hz")],
                                          "radiator": [("/modes/radiator.roll", "roll 30.3 Hz")]}
 
 

@@ -5,14 +5,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from suv_mj.model import load
+from helpers import random_vehicle
+from suv_mj.model import load, loads
 from suv_mj.recording.geometry import HINGE_HALF_LENGTH, body_boxes, hinge_axes
 
 EXAMPLES = sorted((Path(__file__).parents[1] / "models" / "examples").glob("*.toml"))
 
 
-@pytest.fixture(scope="module", params=[None, *EXAMPLES], ids=lambda p: "default" if p is None else p.stem)
+RANDOM_SEEDS = (0, 7, 9)  # the random vehicles test_vehicles runs: joints, one-dof bodies, no joint
+
+
+@pytest.fixture(scope="module", params=[None, *EXAMPLES, *RANDOM_SEEDS],
+                ids=lambda p: "default" if p is None else f"random{p}" if isinstance(p, int) else p.stem)
 def vehicle(request):
+    if isinstance(request.param, int):
+        return loads(random_vehicle(request.param), f"random{request.param}")
     return load(request.param)
 
 
@@ -20,17 +27,18 @@ def test_jointed_boxes_meet_at_the_joint_point(vehicle):
     """Parent and child touch along one axis at the joint's point (within 1 mm), without overlapping, and the point
     lies on both boxes' faces."""
     boxes = body_boxes(vehicle)
-    assert vehicle.joints
-    for j in vehicle.joints:
+    for j in (j for j in vehicle.joints if j.parent in boxes):  # a joint to the ground has no parent box
         p, c = boxes[j.parent], boxes[j.child]
         point = np.asarray(j.point, float)
+        for box in (p, c):
+            assert np.all(point >= box.lower - 1e-3) and np.all(point <= box.upper + 1e-3), j.key
         meet = [a for a in range(3) if abs(p.upper[a] - c.lower[a]) <= 1e-3 or abs(c.upper[a] - p.lower[a]) <= 1e-3]
+        if vehicle.source.startswith("random"):  # a random joint may sit where no face can go through it
+            continue
         assert meet, j.key
         a = meet[0]
         assert min(abs(point[a] - p.lower[a]), abs(point[a] - p.upper[a])) <= 1e-3
         assert min(p.upper[a], c.upper[a]) - max(p.lower[a], c.lower[a]) <= 1e-3  # no overlap along it
-        for box in (p, c):
-            assert np.all(point >= box.lower - 1e-3) and np.all(point <= box.upper + 1e-3), j.key
 
 
 def test_boxes_hold_the_declared_points_and_size(vehicle):
@@ -42,7 +50,8 @@ def test_boxes_hold_the_declared_points_and_size(vehicle):
         box = boxes[name]
         assert np.all(box.size > 0)
         for point in body.measurement_points:
-            inside = [n for n, b in boxes.items() if np.all(point >= b.lower - 1e-9) and np.all(point <= b.upper + 1e-9)]
+            inside = [n for n, b in boxes.items()
+                      if np.all(point >= b.lower - 1e-9) and np.all(point <= b.upper + 1e-9)]
             assert name in inside or (name in jointed and inside), (name, point)
         if name not in jointed:
             assert np.all(box.size >= body.size - 1e-12)

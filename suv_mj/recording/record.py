@@ -32,8 +32,8 @@ from ..util.errors import SuvMjError
 
 __all__ = ["save_idle_recording", "AGGREGATION", "DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "PHASE_FRAMES",
            "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
-           "body_poses", "connector_anchors", "find_recording", "floor_forces", "mode_groups", "open_viewer", "quaternions_xyzw",
-           "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
+           "body_poses", "connector_anchors", "find_recording", "floor_forces", "force_axis", "mode_groups",
+           "open_viewer", "quaternions_xyzw", "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
 
 TIMELINE = "sim_time"
 #: Frames per animated cycle of a mode shape or of the ODS.
@@ -360,6 +360,12 @@ def _camera(model: Model):
     return rrb.EyeControls3D(position=eye.tolist(), look_target=target.tolist(), eye_up=[0.0, 0.0, 1.0])
 
 
+def force_axis(forces: dict[str, np.ndarray]) -> tuple[float, float]:
+    """The force plot's y range (N): the paths' largest |force| below, twice it above (room for the legend)."""
+    peak = float(max((np.max(np.abs(v)) for v in forces.values()), default=0.0)) or 1.0
+    return (-1.1 * peak, 2.0 * peak)
+
+
 def mode_groups(modes: list[tuple[str, str]]) -> dict[str, list[tuple[str, str]]]:
     """The mode views grouped by the part of the mode id before its first dot (``floor``, ``powertrain``, ...),
     in first-appearance order; each view named by the rest of its name (``bending 25.28 Hz``)."""
@@ -377,8 +383,8 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
     spectrum right.
 
     ``modes``: (entity path, view name) per mode, in the order the tabs should appear; one tab "Modes" holds a
-    tab per group (:func:`mode_groups`), each a tab strip of its modes, so that no strip is longer than a view. ``model`` places the 3D camera
-    (front three-quarter view of the front end); ``force_range`` (N) the force plot's y axis, with room above the
+    tab per group (:func:`mode_groups`), each a tab strip of its modes, so that no strip is longer than a view.
+    ``model`` places the 3D camera (front three-quarter view of the front end); ``force_range`` (N) the force plot's y axis, with room above the
     data for its legend. The side panels start collapsed; ``sim_time`` plays, looped, at :data:`PLAYBACK_SPEED`
     from the start: every scene (the run, the ODS, the modes) is on it, so the tab a user picks animates and the
     plots keep their data. ``active`` (``"/ods"`` or a mode's path) opens that tab instead of the idle run (for
@@ -561,9 +567,8 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
     with recording_file(path, "suv_mj") as (rec, tmp):
         qvel = run.qvel if run.qvel is not None else np.gradient(run.qpos, run.dt, axis=0)
         forces = floor_forces(model, sys_, run.qpos, qvel)
-        peak = float(max((np.max(np.abs(v)) for v in forces.values()), default=0.0)) or 1.0
         rec.save(tmp, default_blueprint=blueprint(mode_views, magnification, ods_mag, f, model=model,
-                                                  force_range=(-1.1 * peak, 2.0 * peak)))
+                                                  force_range=force_axis(forces)))
         rec.send_property("suv_mj", rr.AnyValues(magnification=magnification, ods_magnification=ods_mag,
                                                  mode_display_amplitude_m=DISPLAY_AMPLITUDE, frequency_hz=f,
                                                  seat_level_db=run.level_db, model_digest=model.digest))
