@@ -1,6 +1,7 @@
 """Screenshots of an idle run's recording in the native Rerun viewer, for the README (needs xvfb-run).
 
-Writes docs/recording_default.png (the layout a new user sees), docs/recording_mode.png (the same layout with a
+Writes docs/recording_default.png (the layout a new user sees), docs/recording_runup.png (the run-up's recording
+as it opens), docs/recording_mode.png (the same layout with a
 floor mode's tab picked), docs/recording_ods.png (with the ODS tab picked) and docs/recording_spectrum.png (the seat
 spectrum, maximised). Each state other than the default is a blueprint file (.rbl) opened beside the recording;
 each shot starts the viewer with a fresh home folder, so that no remembered layout or first-start notice shows,
@@ -58,9 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     import rerun.blueprint as rrb
 
     from suv_mj.dynamics import simulate
-    from suv_mj.analyses import ods
+    from suv_mj.analyses import ods, runup
     from suv_mj.analyses.context import AnalysisContext
-    from suv_mj.recording import record
+    from suv_mj.recording import record, runup_record
     from suv_mj.model import load
     from suv_mj.paper.vehicle import mode_references
 
@@ -89,6 +90,9 @@ def main(argv: list[str] | None = None) -> int:
                           x_range=[-14.0, 106.0], y_range=[-record._SPECTRUM_SCALE * record.SPECTRUM_RANGE_DB - 9, 7.0])),
                       collapse_panels=True)}
         _shot([rrd], out / "recording_default.png", tmp)
+        # the run-up as `suv-mj sweep --time-domain` records it (650-1100 rpm at the recommended rate), as it opens
+        _shot([runup_record.record_run_up(model, runup.run_up(model), tmp / "runup.rrd")], out / "recording_runup.png",
+              tmp)
         for name, bp in states.items():
             bp.save("suv_mj", tmp / f"{name}.rbl")
             _shot([rrd, tmp / f"{name}.rbl"], out / f"recording_{name}.png", tmp)
