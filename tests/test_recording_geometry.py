@@ -7,7 +7,7 @@ import pytest
 
 from helpers import random_vehicle
 from suv_mj.model import load, loads
-from suv_mj.recording.geometry import HINGE_HALF_LENGTH, body_boxes, hinge_axes
+from suv_mj.model.boxes import HINGE_HALF_LENGTH, body_boxes, hinge_axes
 
 EXAMPLES = sorted((Path(__file__).parents[1] / "models" / "examples").glob("*.toml"))
 

@@ -1,8 +1,8 @@
 """A deflection shape drawn on the vehicle outline in four views: side, top, front and isometric.
 
 Side (x–z) and top (x–y) views show bounce, pitch and yaw; roll and torsion (rotation about x) show only in the
-front view (y–z, looking rearward) and the isometric view. Each body is drawn as its box about its mass centre
-(rest in grey, moved in its colour), each joint child's hinge point as a cross, each measurement point as a dot.
+front view (y–z, looking rearward) and the isometric view. Each body is drawn as its box where the recordings draw it
+(:func:`suv_mj.model.boxes.body_boxes`: jointed segments meet at their joints; rest in grey, moved in its colour), each joint child's hinge point as a cross, each measurement point as a dot.
 Any vehicle: the bodies come from ``model.bodies`` and the joints from ``model.structure``.
 """
 
@@ -60,9 +60,11 @@ class ShapeGeometry:
 
 def shape_geometry(model: Model) -> ShapeGeometry:
     """The boxes, measurement points and hinge points of ``model`` with their Jacobians."""
+    from ..model.boxes import body_boxes
+
     corners = {}
-    for name, body in model.bodies.items():
-        c = _corners(np.asarray(body.com, float), np.asarray(body.size, float))
+    for name, box in body_boxes(model).items():  # where the recording draws them: jointed segments meet
+        c = _corners(box.centre, box.size)
         corners[name] = (c, np.array([point_jacobian(model, name, p) for p in c]))
     pts = [np.asarray(p, float) for b in model.bodies.values() for p in b.measurement_points]
     jac = [point_jacobian(model, name, p) for name, b in model.bodies.items() for p in b.measurement_points]

@@ -24,7 +24,7 @@ PREDICTIONS = MappingProxyType({
     "seat_level_db": ("seat level at 27.7 Hz", "dB"),
     "paper_optimum_delta_db": ("paper optimum (Table 4 ratios), level change", "dB"),
     "paper_optimum_floor_delta_db": ("paper optimum, cabin-floor RMS change", "dB"),
-    "our_optimum_delta_db": ("our optimum (its design held fixed, `--design our-optimum`), level change", "dB"),
+    "our_optimum_delta_db": ("our optimum (design held fixed), level change", "dB"),
 })
 #: The model file's named design the sampler also predicts, where the file declares it (``[designs.our-optimum]``).
 OUR_OPTIMUM = "our-optimum"

@@ -5,7 +5,7 @@ moving with the simulated motion magnified by a stated factor, the gas torque, t
 vertical force each path carries into the floor; as static data the seat spectrum with the idle frequency
 marked and the mode list; looped on the same timeline (one cycle in :data:`PHASE_FRAMES` frames) every mode
 shape and the operating deflection shape at the idle frequency. Bodies, joints and connectors are drawn where the
-model puts them (:mod:`suv_mj.recording.geometry`). A stored blueprint lays these out.
+model puts them (:mod:`suv_mj.model.boxes`). A stored blueprint lays these out.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 from ..dynamics import linear, spectrum
 from ..analyses import ods
 from ..analyses.cabin import floor_bodies
-from .geometry import body_boxes, hinge_axes
+from ..model.boxes import body_boxes, hinge_axes
 from ..analyses.context import AnalysisContext, context_of
 from ..model import CONNECTOR_KINDS, Model
 from ..dynamics.simulate import HarmonicRun
@@ -261,7 +261,7 @@ def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels
     """Log a scene under ``root``: the bodies as see-through boxes, their joints, the connectors as thick lines
     coloured by kind with each end marked in its body's colour, the seat.
 
-    Each box (:func:`suv_mj.recording.geometry.body_boxes`) is drawn at rest (static) and moved by its entity's
+    Each box (:func:`suv_mj.model.boxes.body_boxes`) is drawn at rest (static) and moved by its entity's
     Transform3D (temporal), so that on any other timeline it stays at rest instead of collapsing to the origin; a
     joint (a point and a line along each hinge axis) is a child of its child body, and each connector end's marker
     a child of the body it is fixed to, so they ride on those bodies.

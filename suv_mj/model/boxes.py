@@ -1,4 +1,4 @@
-"""Where a recording draws each body and joint at rest, from the geometry the model file declares.
+"""Where each body and joint is drawn at rest (recordings, mode figures), from the geometry the model file declares.
 
 A body's box is not centred on its calibrated mass centre (the calibration moves mass centres and joint points, not
 the parts): it spans the points the model places on that body (its measurement points, the points of the joints it
