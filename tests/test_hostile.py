@@ -633,3 +633,28 @@ def test_lab_results_keep_the_result_contract(work, small_hammer, model):
         run = work / f"{type(result).__name__}_run"  # core's one save: a run folder not yet open, opened and closed
         assert result.save(runs.RunFolder(run)) == run and {p.name for p in run.iterdir()} == files
     assert json.loads((work / "TestComparison" / "compare_test.json").read_text()) == test.to_dict()
+
+
+def test_a_sigterm_ends_the_command_as_a_ctrl_c_does_leaving_no_staging_folder_or_lock(tmp_path):
+    """`kill`, a batch system's time limit or a closed terminal send SIGTERM: the console script unwinds, removes
+    its half-made run folder and its lock, says so in one line and exits 143 (128 + 15), as a shell reports it."""
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    code = "import sys; from suv_mj.cli.app import entry; sys.argv[0] = 'suv-mj'; entry()"
+    proc = subprocess.Popen([sys.executable, "-c", code, "sweep", "--time-domain", "--duration", "600", "--no-record",
+                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(tmp_path.glob(".run.*.tmp")) and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        assert list(tmp_path.glob(".run.*.tmp")), "the run never started its staging folder"
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 143
+    assert err.strip().splitlines()[-1].endswith("suv-mj: terminated") and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no staging folder, no lock, no half-written run

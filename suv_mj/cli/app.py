@@ -384,15 +384,38 @@ def main(argv: list[str] | None = None) -> int:
     except (SuvMjError, FileExistsError) as exc:  # every error the package raises on purpose: one line, exit 2
         print(f"suv-mj: error: {printable(str(exc))}", file=sys.stderr)  # one line, whatever a name holds
         return 2
-    except KeyboardInterrupt:
-        print("suv-mj: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        terminated = isinstance(exc, Terminated)
+        print("suv-mj: terminated" if terminated else "suv-mj: interrupted", file=sys.stderr)
+        return 143 if terminated else 130  # 128 + the signal's number, as a shell reports it
     except BrokenPipeError:  # `suv-mj modes | head`: the reader went away; say nothing more on that pipe
         try:
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         except (OSError, AttributeError, ValueError):  # no file descriptor behind sys.stdout
             pass
         return 141  # 128 + SIGPIPE, as a shell tool killed by it reports
+
+
+class Terminated(KeyboardInterrupt):
+    """A SIGTERM received by the console script: unwinds as a Ctrl-C does, so a half-made run folder is removed."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    import signal
+
+    if os.getpid() != _MAIN_PID:  # a forked worker inherited the handler: it dies as SIGTERM asks
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        os.kill(os.getpid(), signal.SIGTERM)
+        return
+    # Once: a second SIGTERM (`uv run` forwards the one its process group got) must not break off the clean-up,
+    # and a clean-up that hangs (a worker pool whose workers died of the same signal) ends by SIGALRM in 10 s.
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    signal.alarm(10)
+    raise Terminated
+
+
+_MAIN_PID = os.getpid()
 
 
 def entry() -> None:
@@ -404,7 +427,13 @@ def entry() -> None:
     the libraries run first all the same; only the module teardown is skipped. From Python, call :func:`main`.
     """
     import atexit
+    import signal
 
+    global _MAIN_PID
+    _MAIN_PID = os.getpid()
+    # `kill`, a batch system's time limit or a closed terminal send SIGTERM: without a handler the process dies
+    # at once and leaves its staging folder (.<out>.<random>.tmp) and lock behind.
+    signal.signal(signal.SIGTERM, _on_sigterm)
     code = main()
     atexit._run_exitfuncs()  # Rerun's shutdown, matplotlib's figures: as a normal exit runs them
     try:
