@@ -34,6 +34,13 @@ DISPLAY_AMPLITUDE = 0.15
 _EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]  # the 12 box edges
 
 
+def _edge_path(corners: np.ndarray, i: int, j: int) -> tuple[np.ndarray, np.ndarray]:
+    """Coordinates ``i`` and ``j`` of a box's 12 edges as one polyline, a NaN between edges."""
+    seg = np.full((len(_EDGES), 3, 2), np.nan)
+    seg[:, :2] = corners[np.array(_EDGES)][:, :, [i, j]]
+    return seg[:, :, 0].ravel(), seg[:, :, 1].ravel()
+
+
 def _corners(com: np.ndarray, size: np.ndarray) -> np.ndarray:
     signs = np.array([[(i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)]) * 2.0 - 1.0
     return com + signs * size / 2
@@ -112,10 +119,9 @@ class ModeShapes:
                 rest = _corners(body.com, body.size)
                 moved = rest + scale * (self.jacobians[name] @ phi)
                 colour = f"C{n}"
-                for a, b in _EDGES:
-                    ax.plot(rest[[a, b], i], rest[[a, b], j], color="0.75", lw=0.8)
-                    ax.plot(moved[[a, b], i], moved[[a, b], j], color=colour, lw=1.4,
-                            label=name if (a, b) == _EDGES[0] else None)
+                # each box as one line of its 12 edges (NaN between them): two artists a body, not 24
+                ax.plot(*_edge_path(rest, i, j), color="0.75", lw=0.8)
+                ax.plot(*_edge_path(moved, i, j), color=colour, lw=1.4, label=name)
             pts = np.array([p[3] for p in self.points])
             u = self.displacements[k] * scale
             ax.plot(pts[:, i] + u[:, i], pts[:, j] + u[:, j], "k.", ms=4)
