@@ -77,7 +77,7 @@ def test_every_result_class_of_the_analyses_is_checked():
 
 
 @pytest.mark.parametrize("name", CLASSES)
-def test_result_keeps_the_contract(results, name, tmp_path):
+def test_result_keeps_the_contract(results, name, tmp_path, monkeypatch):
     import matplotlib
 
     from suv_mj.util.figures import pyplot
@@ -108,6 +108,13 @@ def test_result_keeps_the_contract(results, name, tmp_path):
     names = sorted(p.name for p in folder.iterdir())
     assert not [n for n in names if n.startswith(".")]  # no temporary file left
     assert all(p.stat().st_size > 0 for p in folder.iterdir())
+    from suv_mj.util import figures
+
+    def drawn_elsewhere(fig, dpi=120, metadata=None):  # the PNGs were rendered and checked by the save above
+        figures.pyplot().close(fig)
+        return b"PNG"
+
+    monkeypatch.setattr(figures, "to_png", drawn_elsewhere)
     assert r.save(RunFolder(tmp_path / "b")) == tmp_path / "b"  # a run folder not yet open is opened and closed
     assert sorted(p.name for p in (tmp_path / "b").iterdir()) == names
 
