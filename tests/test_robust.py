@@ -28,7 +28,8 @@ def nominal(model, ps):
 
 @pytest.fixture(scope="module")
 def result(model, ps, nominal):
-    return robust.run(model, band=(780, 880), progress=False, ps=ps, nominal=nominal, popsize=10, maxiter=80)
+    # a small search budget: the band search beats the nominal optimum's worst case by far more than it needs
+    return robust.run(model, band=(780, 880), progress=False, ps=ps, nominal=nominal, popsize=6, maxiter=30)
 
 
 def test_robust_worst_case_is_no_higher_than_the_nominal_optimum(result):
@@ -49,7 +50,8 @@ def test_band_levels_match_mujoco_linearisations_of_the_designs(model, ps, resul
 
 def test_mean_objective_beats_the_nominal_mean(model, ps, nominal):
     r = robust.run(model, band=(780, 880), objective="mean", progress=False, ps=ps, nominal=nominal,
-                   popsize=10, maxiter=80)
+                   popsize=6, maxiter=30)
+    assert not r.kept_nominal  # found by the search itself, not the fallback to the nominal optimum
     assert r.levels["robust"].mean() <= r.levels["nominal"].mean() + 1e-9
 
 
