@@ -166,6 +166,45 @@ def assert_lines_in_document(lines, document: str, what: str, fix: str = "") -> 
 PAPER_MODE_IDS = ("powertrain.bounce", "powertrain.pitch", "powertrain.roll", "radiator.bounce", "radiator.roll",
                   "intercooler.bounce", "floor.bounce", "floor.pitch", "floor.roll", "floor.bending", "floor.torsion",
                   "floor.bending_2", "floor.torsion_2")
+#: Table 3's simulation column (Hz), typed from the paper: the shipped model is calibrated to it.
+TABLE3_SIMULATION_HZ = {"powertrain.bounce": 6.7, "powertrain.pitch": 15.3, "powertrain.roll": 21.1,
+                        "radiator.bounce": 19.4, "radiator.roll": 30.3, "intercooler.bounce": 31.0,
+                        "floor.bounce": 1.2, "floor.pitch": 1.7, "floor.bending": 25.2, "floor.torsion": 28.0}
+#: The coordinate axis each of the paper's motion words stands for.
+_PAPER_MOTION_AXIS = {"bounce": "z", "pitch": "ry", "roll": "rx", "bending": "ry", "torsion": "rx"}
+
+
+def assert_paper_modes_named_by_their_shapes(coordinates, M, frequency_hz, shapes, ids, apart: float = 0.0) -> None:
+    """Each of the paper's mode names stands on its own shape, judged here from the mass-weighted shares
+    φᵢ(Mφ)ᵢ of the coordinates (not the package's energy naming): ``<part>.bounce|pitch|roll`` has its largest share
+    in ``<part>.z|ry|rx`` (the floor's rigid modes in the front floor's), ``floor.bending*`` / ``floor.torsion*`` in
+    a hinged segment's ``ry`` / ``rx``, and the second of each floor pair lies above the first. Two swapped names
+    fail here. ``apart``: check only the modes at least that relative distance in frequency from every other (two
+    veering modes share their shapes)."""
+    coordinates = list(coordinates)
+    shapes = np.asarray(shapes)
+    f = np.asarray(frequency_hz, dtype=float)
+    assert sorted(ids) == sorted(PAPER_MODE_IDS)
+    for k, name in enumerate(ids):
+        if np.any((np.abs(f - f[k]) < apart * f[k]) & (np.arange(len(f)) != k)):
+            continue
+        phi = shapes[:, k].real
+        share = phi * (np.asarray(M) @ phi)
+        top = coordinates[int(np.argmax(share))]
+        part, motion = name.split(".")
+        motion, _, second = motion.partition("_")
+        axis = _PAPER_MOTION_AXIS[motion]
+        if part != "floor":
+            assert top == f"{part}.{axis}", (name, top)
+        elif motion in ("bounce", "pitch", "roll"):
+            assert top == f"front_floor.{axis}", (name, top)
+        else:
+            assert top in (f"middle_floor.{axis}", f"rear_floor.{axis}"), (name, top)
+    hz = dict(zip(ids, frequency_hz))
+    for pair in ("floor.bending", "floor.torsion"):
+        assert hz[pair] < hz[pair + "_2"], pair
+
+
 #: The paper's six bodies and its floor segments (sec. 3).
 PAPER_BODIES = ("powertrain", "radiator", "intercooler", "front_floor", "middle_floor", "rear_floor")
 PAPER_FLOOR = ("front_floor", "middle_floor", "rear_floor")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from helpers import PAPER_MODE_IDS
+from helpers import PAPER_MODE_IDS, assert_paper_modes_named_by_their_shapes
 from suv_mj.analyses import energy, modeid
 from suv_mj.dynamics import lagrange, linear
 from suv_mj.model import Override
@@ -97,6 +97,8 @@ def test_mode_ids_follow_shapes_through_a_bushing_sweep(model):
         md = linear.modes(sys)
         ids = modeid.identify(m, sys, md) if prev is None else modeid.track(m, sys, prev[0], prev[1], md)
         assert sorted(ids) == sorted(PAPER_MODE_IDS)
+        # away from a veering (where two modes share their shapes) each name stands on its own shape
+        assert_paper_modes_named_by_their_shapes(sys.dof_names, sys.M, md.frequency_hz, md.shapes, ids, apart=0.15)
         e = energy.modal_energy(m, sys, md, ids)
         r = ids.index("radiator.bounce")
         # Where the radiator bounce veers past the powertrain roll or the intercooler bounce (which the claim

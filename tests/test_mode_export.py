@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from helpers import PAPER_MODE_IDS
+from helpers import PAPER_MODE_IDS, TABLE3_SIMULATION_HZ, assert_paper_modes_named_by_their_shapes
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf
 from suv_mj.analyses import mode_export, modeid
@@ -26,6 +26,9 @@ def test_shapes_are_the_mass_normalised_modes(model, shapes):
     w2 = (2 * np.pi * shapes.frequency_hz) ** 2
     assert np.allclose(K @ phi, M @ phi * w2, rtol=1e-6, atol=1e-6 * np.abs(K).max())
     assert sorted(shapes.ids) == sorted(PAPER_MODE_IDS) and np.all(np.diff(shapes.frequency_hz) > 0)
+    assert_paper_modes_named_by_their_shapes(sys_.dof_names, M, shapes.frequency_hz, phi, shapes.ids)
+    for name, hz in TABLE3_SIMULATION_HZ.items():  # the calibrated model keeps Table 3's simulation column
+        assert shapes.frequency_hz[shapes.ids.index(name)] == pytest.approx(hz, rel=0.08), name
 
 
 def test_point_displacements_match_mujoco_sites(model, shapes):
