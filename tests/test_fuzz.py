@@ -119,6 +119,63 @@ def test_fuzz_arbitrary_text(blob):
         pass
 
 
+# toml_dumps writes a key as JSON does (a character past U+FFFF as a surrogate pair) and DEL unescaped, neither of
+# which TOML allows; the model file's keys and names are ASCII, so the fuzz keeps to the rest of the BMP.
+_CHARS = st.characters(max_codepoint=0xFFFF, blacklist_categories=("Cs",), blacklist_characters="\x7f")
+_KEY = st.one_of(st.sampled_from(sorted({k for p in LEAVES for k in p} | {"value", "unit", "source", "kind"})),
+                 st.text(_CHARS, min_size=1, max_size=8))
+_SCALAR = st.one_of(st.booleans(), st.integers(-10**6, 10**6), st.floats(allow_nan=True, allow_infinity=True),
+                    st.text(_CHARS, max_size=12),
+                    st.sampled_from(["1 kg", "3 N/mm", "-2 m", "0.5", "[1, 2] m", "nan kg", "1e300 N*m/rad"]))
+_VALUE = st.recursive(_SCALAR, lambda inner: st.one_of(st.lists(inner, max_size=3),
+                                                       st.dictionaries(_KEY, inner, max_size=3)), max_leaves=6)
+
+
+def _mutated(draw_edits):
+    """The shipped document with a few edits: a leaf (or a whole table) replaced by a random TOML value, removed,
+    or an unknown key added; returns (document, the dotted paths edited)."""
+    doc, edited = _copy(DOC), []
+    for path, action, value in draw_edits:
+        parent = doc
+        for key in path[:-1]:  # an earlier edit may have removed or replaced a table on the way
+            parent = parent.get(key) if isinstance(parent, dict) else None
+        if not isinstance(parent, dict) or path[-1] not in parent:
+            continue
+        if action == "remove":
+            del parent[path[-1]]
+        elif action == "add":
+            parent[path[-1] + "_extra"] = value
+        else:
+            parent[path[-1]] = value
+        edited.append(".".join(path))
+    return doc, edited
+
+
+_TABLE_PATHS = sorted({p[:i] for p in LEAVES for i in range(1, len(p) + 1)})
+_EDITS = st.lists(st.tuples(st.sampled_from(_TABLE_PATHS), st.sampled_from(["replace", "remove", "add"]), _VALUE),
+                  min_size=1, max_size=3)
+
+
+@settings(max_examples=200, deadline=None)
+@given(doc=st.one_of(st.dictionaries(_KEY, _VALUE, min_size=1, max_size=4).map(lambda d: (d, None)), _EDITS.map(_mutated)))
+def test_fuzz_toml_documents_reach_the_schema(doc):
+    """Bounded fuzz past the TOML parser: random TOML documents and the shipped file with random edits are each
+    valid TOML, so every one is judged by the schema: one ModelError line that is not the parser's, or a model
+    (only an edit the schema allows, e.g. a design variable left out) that round-trips."""
+    doc, edited = doc
+    text = toml_dumps(doc)
+    assert toml_dumps(tomllib.loads(text)) == text  # the parser takes it as written: the schema is what is tested
+    try:
+        model = loads(text, "fuzz.toml")
+    except ModelError as exc:
+        message = str(exc)
+        assert message.startswith("fuzz.toml: ") and "\n" not in message, message
+        assert "malformed TOML" not in message and "the file is empty" not in message, message
+    else:
+        assert edited is not None, "a random document is not a model"
+        assert loads(dumps(model), "again.toml").digest == model.digest
+
+
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(path=st.sampled_from(LEAVES), kind=st.sampled_from(["garbage", "nan", "huge", "unit_typo"]))
 def test_cli_exit_status_two_and_one_line(tmp_path_factory, capsys, path, kind):
