@@ -21,8 +21,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # ``import helpers`` f
 
 from hypothesis import settings  # noqa: E402
 
-settings.register_profile("suv-mj", database=None, deadline=None)  # no .hypothesis/ folder in the checkout
-settings.load_profile("suv-mj")
+# No .hypothesis/ folder in the checkout, no deadline (a shared machine). ``ci``, the default, gives each property
+# 30 examples (tests that set their own count keep it); ``--hypothesis-profile thorough`` gives ten times as many.
+settings.register_profile("suv-mj", database=None, deadline=None)
+settings.register_profile("ci", settings.get_profile("suv-mj"), max_examples=30)
+settings.register_profile("thorough", settings.get_profile("suv-mj"), max_examples=300)
+settings.load_profile("ci")
 
 from suv_mj.model import DEFAULT_MODEL_PATH, load  # noqa: E402
 

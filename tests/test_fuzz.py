@@ -13,7 +13,9 @@ from suv_mj.cli import app as cli
 from suv_mj.model import DEFAULT_MODEL_PATH, ModelError, Override, dumps, loads, parse_override, toml_dumps
 
 DOC = tomllib.loads(DEFAULT_MODEL_PATH.read_text())
-FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+FAST = settings(suppress_health_check=[HealthCheck.function_scoped_fixture])  # the profile's examples (conftest.py)
+#: The fuzz past the parser (each example a whole model load): twice the profile's examples.
+FUZZ = settings(max_examples=2 * settings.default.max_examples)
 
 
 def _leaves(node, prefix=()):
@@ -156,7 +158,7 @@ _EDITS = st.lists(st.tuples(st.sampled_from(_TABLE_PATHS), st.sampled_from(["rep
                   min_size=1, max_size=3)
 
 
-@settings(max_examples=200, deadline=None)
+@FUZZ
 @given(doc=st.one_of(st.dictionaries(_KEY, _VALUE, min_size=1, max_size=4).map(lambda d: (d, None)), _EDITS.map(_mutated)))
 def test_fuzz_toml_documents_reach_the_schema(doc):
     """Bounded fuzz past the TOML parser: random TOML documents and the shipped file with random edits are each
