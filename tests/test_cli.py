@@ -6,6 +6,7 @@ import sys
 
 import pytest
 
+from helpers import TABLE3_SIMULATION_HZ
 from suv_mj.cli import app as cli
 from suv_mj.model import DEFAULT_MODEL_PATH
 
@@ -94,6 +95,12 @@ def test_modes_json(capsys):
     modes = json.loads(capsys.readouterr().out)["modes"]
     ids = {m["id"] for m in modes}
     assert len(modes) == 13 and {"powertrain.bounce", "floor.bending", "floor.torsion", "intercooler.bounce"} <= ids
+    # the names against Table 3's simulation column, to which the model is calibrated: each within 8 %, and every
+    # two tabulated modes in the paper's order (so no two names are swapped, not even 30.3 and 31.0 Hz)
+    hz = {m["id"]: m["frequency_hz"] for m in modes}
+    for name, paper in TABLE3_SIMULATION_HZ.items():
+        assert hz[name] == pytest.approx(paper, rel=0.08), name
+    assert sorted(TABLE3_SIMULATION_HZ, key=hz.get) == sorted(TABLE3_SIMULATION_HZ, key=TABLE3_SIMULATION_HZ.get)
     assert all(m["frequency_hz"] > 0 and 0 < m["damping_ratio"] < 1 for m in modes)
 
 

@@ -108,7 +108,7 @@ def test_sweep_follows_the_order_line_and_names_crossings(model):
         assert 650 <= c["rpm"] <= 1100
 
 
-def test_sweep_cli_writes_csv_png_json(tmp_path):
+def test_sweep_cli_writes_csv_png_json(tmp_path, model):
     out_dir = tmp_path / "sw"
     code, out, _ = _cli("sweep", "--rpm", "700:900", "--points", "21", "--scale", "radiator.mass=1.2",
                         "--out", str(out_dir), "--json")
@@ -117,6 +117,12 @@ def test_sweep_cli_writes_csv_png_json(tmp_path):
     assert {"rpm", "frequency_hz", "seat_level_db", "variant_db", "delta_db"} <= set(res)
     assert len(res["rpm"]) == 21
     np.testing.assert_allclose(np.array(res["variant_db"]) - res["seat_level_db"], res["delta_db"], atol=1e-9)
+    # at 830 rpm (on the grid): the idle levels of the model and the variant idling there, each linearised anew
+    i = res["rpm"].index(830)
+    variant = model.with_overrides([parse_override("scale", "radiator.mass=1.2")])
+    assert res["seat_level_db"][i] == pytest.approx(linear.seat_level(at_engine_speed(model, 830))[0], abs=1e-6)
+    assert res["variant_db"][i] == pytest.approx(linear.seat_level(at_engine_speed(variant, 830))[0], abs=1e-6)
+    np.testing.assert_allclose(res["frequency_hz"], np.array(res["rpm"]) * model.excitation.order / 60, rtol=1e-12)
     for name in ("sweep.csv", "sweep.json", "sweep.png", "campbell.png"):
         assert (out_dir / name).is_file()
     header = (out_dir / "sweep.csv").read_text().splitlines()[0]
