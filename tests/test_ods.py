@@ -99,6 +99,24 @@ def test_floor_is_the_largest_segment_and_motions_are_physical(deflection):
         assert b.dominant_motion == max(b.motion_amplitudes, key=b.motion_amplitudes.get)
 
 
+def test_motion_amplitudes_from_the_harmonic_response(model, system, deflection):
+    """The parts that are roots of the tree, from q̂ = Z(ω)⁻¹ B T: bounce |ẑ|, roll and pitch the rotation's
+    amplitude times the largest lever arm from the mass centre to a measurement point (y–z and x–z planes)."""
+    from suv_mj.model.excitation import gas_torque_amplitude
+
+    q = linear.steady_state(system, model.excitation.frequency, system.B * gas_torque_amplitude(model.excitation))
+    for name in ("powertrain", "radiator", "intercooler"):
+        body = model.bodies[name]
+        r = np.asarray(body.measurement_points) - body.com
+        lever = {"bounce": 1.0, "roll": np.hypot(r[:, 1], r[:, 2]).max(), "pitch": np.hypot(r[:, 0], r[:, 2]).max()}
+        got = deflection.bodies[name].motion_amplitudes
+        for motion, axis in (("bounce", "z"), ("roll", "rx"), ("pitch", "ry")):
+            coordinate = f"{name}.{axis}"
+            want = abs(q[system.dof_names.index(coordinate)]) * lever[motion] if coordinate in system.dof_names else 0.0
+            assert got[motion] == pytest.approx(want, rel=1e-9, abs=1e-15), (name, motion)
+        assert got["x"] == got["y"] == got["yaw"] == 0.0  # none of these parts moves so
+
+
 def test_ods_json(capsys):
     assert cli.main(["ods", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
