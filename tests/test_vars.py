@@ -65,7 +65,7 @@ def cli_override(ratio):
     return Override("scale", MOUNT, ratio)
 
 
-def test_parametric_doe_sensitivity_follow_vars(tmp_path, capsys):
+def test_parametric_doe_sensitivity_follow_vars(tmp_path, capsys, model):
     vars_ = ["--vars", f"{MOUNT}:0.5:2", "--vars", "radiator.mass"]
     assert cli.main(["study", "parametric", "--json", "--points", "5", *vars_, "--out", str(tmp_path / "p")]) == 0
     p = json.loads(capsys.readouterr().out)
@@ -75,5 +75,18 @@ def test_parametric_doe_sensitivity_follow_vars(tmp_path, capsys):
     s = json.loads(capsys.readouterr().out)
     text = json.dumps([p, d, s])
     assert MOUNT in text and "radiator.bushing.stiffness" not in text
+    # the levels against the full MJCF -> linearisation path of the model with the variables scaled
+    from suv_mj.model import Override
+
+    def full(ratios):
+        return linear.seat_level(model.with_overrides([Override("scale", k, r) for k, r in ratios.items()]))[0]
+
+    rows = [r for r in p["sweeps"] if r["variable"] == MOUNT]
+    assert rows and all(r["seat_level_db"] == pytest.approx(full({MOUNT: r["ratio"]}), abs=1e-6) for r in rows)
+    grid = {(a, b): full({MOUNT: a, "radiator.mass": b}) for a in (0.5, 1.0, 2.0) for b in (0.8, 1.0, 1.2)}
+    best = d["best_factorial"]
+    assert best["seat_level_db"] == pytest.approx(min(grid.values()), abs=1e-6)
+    assert (best["ratios"][MOUNT], best["ratios"]["radiator.mass"]) == pytest.approx(min(grid, key=grid.get))
+    assert d["evaluations"]["evaluated"] + d["evaluations"]["cached"] == len(grid)  # the 3^2 factorial, no more
     assert cli.main(["study", "doe", *vars_[:2], "--vars", "nothing.mass", "--out", str(tmp_path / "x")]) == 2
     assert "--vars nothing.mass" in capsys.readouterr().err and not (tmp_path / "x").exists()
