@@ -591,6 +591,41 @@ def update(model, repeat):
          median_time(lambda: run(path, list(design_keys)), n, warmup=0), None, {"target_s": 60.0}),
     ]
 
+#: The acceptance of issue 21: the full suite, as the README runs it, in at most this many seconds.
+SUITE_TARGET_S = 90.0
+
+
+@bench
+def suite(model, repeat):
+    """The full test suite as the README runs it (``uv run pytest``: pytest-xdist, a process per core) beside the
+    same suite in one process (``-n 0``); the runs alternate, so that a slow spell of a shared machine hits
+    both. Each row says how many tests passed and failed (a failing suite is timed too, and says so)."""
+    import re
+    import shutil
+    from pathlib import Path
+
+    uv = shutil.which("uv")
+    pytest = [uv, "run", "--no-sync", "pytest"] if uv else [sys.executable, "-m", "pytest"]
+    root = Path(__file__).resolve().parent.parent
+    variants = {"`uv run pytest` (pytest-xdist)": [], "`uv run pytest -n 0` (one process)": []}
+    counts: dict[str, dict] = {}
+
+    def once(name, extra):
+        t0 = time.perf_counter()
+        proc = subprocess.run([*pytest, "-p", "no:cacheprovider", *extra], cwd=root, capture_output=True, text=True)
+        t = time.perf_counter() - t0
+        tally = {k: int(v) for v, k in re.findall(r"(\d+) (passed|failed|errors?|skipped)", proc.stdout[-2000:])}
+        counts[name] = {"exit_status": proc.returncode, **tally}
+        return t
+
+    for _ in range(max(1, repeat // 5)):  # minutes a run: a fifth of the repeats, no warm-up run
+        for (name, times), extra in zip(variants.items(), ([], ["-n", "0"])):
+            times.append(once(name, extra))
+    (fast, t_fast), (one, t_one) = ((n, statistics.median(t)) for n, t in variants.items())
+    return [(one, t_one, None, {"runs": len(variants[one]), **counts[one]}),
+            (fast, t_fast, one, {"runs": len(variants[fast]), "target_s": SUITE_TARGET_S, **counts[fast]})]
+
+
 def _machine() -> dict:
     import os
     import platform

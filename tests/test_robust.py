@@ -55,11 +55,14 @@ def test_mean_objective_beats_the_nominal_mean(model, ps, nominal):
     assert r.levels["robust"].mean() <= r.levels["nominal"].mean() + 1e-9
 
 
-def test_band_json_and_widths(result):
+def test_band_json_and_widths(model, result):
     band = result.to_dict()["band"]
     for key in ("rpm", "present_max_db", "optimum_max_db", "present_mean_db", "optimum_mean_db"):
         assert key in band
     assert band["rpm"][0] == 780 and band["rpm"][-1] == 880
+    present = sweep.seat_levels(model, linear.linearize(model), np.asarray(band["rpm"]))  # MuJoCo's own linearisation
+    assert band["present_max_db"] == pytest.approx(present.max(), abs=0.01)
+    assert band["present_mean_db"] == pytest.approx(present.mean(), abs=0.01)
     assert band["optimum_max_db"] == pytest.approx(max(band["levels"]["robust"]))
     for d, s in band["designs"].items():
         b = s["beats_present_by_3db"]
