@@ -28,11 +28,19 @@ WHATIF_KEYS = {
 }
 
 
-def test_whatif_json(capsys):
+def test_whatif_json(capsys, model):
+    from suv_mj.dynamics import linear
+    from suv_mj.model import Override
+
     assert cli.main(["whatif", "--set", "radiator.bushing.stiffness=106.6 N/mm", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert WHATIF_KEYS <= set(out)
     assert out["delta_db"] == pytest.approx(out["seat_level_db"] - out["baseline_db"])
+    # the frequency-domain levels against the full MJCF -> linearisation path, the stiffness given here in SI
+    variant = model.with_overrides([Override("set", "radiator.bushing.stiffness", 106.6e3)])
+    assert out["baseline_frequency_domain_db"] == pytest.approx(linear.seat_level(model)[0], abs=1e-6)
+    assert out["frequency_domain_db"] == pytest.approx(linear.seat_level(variant)[0], abs=1e-6)
+    assert abs(out["baseline_db"] - out["baseline_frequency_domain_db"]) < 0.05  # the baseline's own time domain
     assert abs(out["time_domain_db"] - out["frequency_domain_db"]) < 0.05
 
 
