@@ -84,7 +84,7 @@ def test_each_guess_gets_its_own_pole():
     assert picks[1][1] == pytest.approx(abs(poles[1]) / w) and picks[1][2] == pytest.approx(0.23 / math.hypot(0.23, 1))
 
 
-def test_hammer_cli(tmp_path, capsys):
+def test_hammer_cli(tmp_path, capsys, model):
     out, dest = tmp_path / "h", tmp_path / "h.uff"
     assert cli.main(["hammer", "--json", "--hits", "1", "--out", str(out), "--uff", str(dest)]) == 0
     res = json.loads(capsys.readouterr().out)
@@ -94,6 +94,12 @@ def test_hammer_cli(tmp_path, capsys):
     frfs = content.functions  # the channels the structure cannot move (x on the radiator) are zero: left out
     assert len(frfs) + len(content.dropped) == res["channels"] and frfs[0].ref == frfs[0].rsp  # driving point first
     assert 0 < len(content.dropped) < len(frfs)
+    # exactly the directions in which a measurement point cannot move: the zero rows of its point Jacobian
+    from suv_mj.dynamics.kinematics import point_jacobian
+
+    still = sum(int(np.sum(np.all(point_jacobian(model, name, p) == 0, axis=1)))
+                for name, body in model.bodies.items() for p in body.measurement_points)
+    assert len(content.dropped) == still
     assert cli.main(["hammer", "--hits", "1", "--out", str(tmp_path / "again"), "--uff", str(dest)]) == 2
     assert cli.main(["hammer", "--contact", "0.1", "--out", str(tmp_path / "x")]) == 2
     assert cli.main(["hammer", "--at", "radiator:9,9,9", "--out", str(tmp_path / "y")]) == 2

@@ -117,14 +117,17 @@ def test_motion_amplitudes_from_the_harmonic_response(model, system, deflection)
         assert got["x"] == got["y"] == got["yaw"] == 0.0  # none of these parts moves so
 
 
-def test_ods_json(capsys):
+def test_ods_json(capsys, deflection):
     assert cli.main(["ods", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["frequency_hz"] == pytest.approx(27.7)
     assert set(out["bodies"]) == ODS_KEYS
-    for entry in out["bodies"].values():
+    for name, entry in out["bodies"].items():
         assert set(entry) == {"peak_amplitude_m", "dominant_motion"}
         assert 0 < entry["peak_amplitude_m"] < 1e-3
+        # the deflection checked against the time domain above (test_ods_matches_time_domain_within_0p1_db)
+        assert entry["peak_amplitude_m"] == pytest.approx(deflection.bodies[name].peak_amplitude_m, rel=1e-9)
+        assert entry["dominant_motion"] == deflection.bodies[name].dominant_motion
     assert out["bodies"]["floor"] == out["bodies"][out["floor_segment"]]
 
 
