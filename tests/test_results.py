@@ -157,6 +157,13 @@ def test_results_carry_the_commands_numbers(results, ctx):
     assert len(results["PointLevels"]) == 2 and [p.point.label for p in results["PointLevels"]][0] == "seat"
     frf = results["FrfResult"].to_dict()
     assert frf["delta_db"] == pytest.approx(frf["variant_db"] - frf["baseline_db"])
+    # at the idle frequency, times the paper's 17.2 N·m: the idle level, and the variant's own linearisation
+    from suv_mj.model import Override
+
+    variant = ctx.model.with_overrides([Override("scale", "radiator.mass", 1.2)])
+    assert frf["gas_torque_amplitude_Nm"] == pytest.approx(17.2, rel=5e-3)
+    assert frf["baseline_db"] == pytest.approx(idle.frequency_domain_db, abs=1e-9)
+    assert frf["variant_db"] == pytest.approx(linear.seat_level(variant)[0], abs=1e-6)
 
 
 def test_import_suv_mj_is_light_and_exports_the_api():
