@@ -39,6 +39,16 @@ def pytest_sessionfinish(session, exitstatus):
     shutil.rmtree(_SCRATCH, ignore_errors=True)
 
 
+#: The test files that take longest, longest first: run first, so that under pytest-xdist (a file per process at a time, in
+#: collection order) none of them starts last and leaves the other process idle at the end.
+LONGEST_FILES = ("test_vehicles.py", "test_hostile.py", "test_studies_scale.py", "test_results.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    first = {name: i for i, name in enumerate(LONGEST_FILES)}
+    items.sort(key=lambda item: first.get(item.path.name, len(first)))  # stable: the order within a file is kept
+
+
 @pytest.fixture(scope="session")
 def model():
     return load()

@@ -81,9 +81,14 @@ def vehicle(request, tmp_path_factory):
         path = EXAMPLES / f"{request.param}.toml"
     model = load(path)
     with pytest.MonkeyPatch.context() as mp:
+        import functools
+
         from suv_mj.recording import record
+        from suv_mj.studies import optimize
 
         mp.setattr(record, "open_viewer", lambda path, **kw: 0 if Path(path).is_file() else 1)
+        # the commands' plumbing, not the optimum: a small search budget for study optimize and study paths
+        mp.setattr(optimize, "run", functools.partial(optimize.run, popsize=6, maxiter=30))
         runs = _commands(model, path, d, example=not request.param.startswith("random"))
     return model, runs
 
