@@ -64,7 +64,7 @@ def test_bad_points_are_refused(model, text, words):
         points.parse_point(text, model)
 
 
-def test_idle_whatif_and_study_take_points(tmp_path, capsys):
+def test_idle_whatif_and_study_take_points(tmp_path, capsys, model, sys_):
     assert cli.main(["idle", "--no-record", "--json", "--out", str(tmp_path / "idle"), "--point", SEAT,
                      "--point", "rear_floor:-2.3,-0.5,0.4:x"]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -72,6 +72,12 @@ def test_idle_whatif_and_study_take_points(tmp_path, capsys):
     assert seat["level_db"] == pytest.approx(out["frequency_domain_db"], abs=1e-9)
     assert seat["time_domain_db"] == pytest.approx(out["time_domain_db"], abs=0.02)
     assert rear["direction"] == [1.0, 0.0, 0.0]
+    # the rear point's level is the one MuJoCo's moved accelerometer gives (test_moved_point_against_the_time_domain),
+    # and this run's own time domain agrees with it
+    ref = points.levels(model, [points.parse_point("rear_floor:-2.3,-0.5,0.4:x", model)],
+                        context=AnalysisContext(model, sys_))[0].level_db
+    assert rear["level_db"] == pytest.approx(ref, abs=1e-9) and abs(ref - seat["level_db"]) > 0.5
+    assert rear["time_domain_db"] == pytest.approx(ref, abs=0.02)
     assert cli.main(["whatif", "--json", "--scale", "radiator.mass=1.2", "--point", SEAT]) == 0
     w = json.loads(capsys.readouterr().out)
     assert w["points"][0]["delta_db"] == pytest.approx(w["frequency_domain_delta_db"], abs=1e-8)
