@@ -102,6 +102,15 @@ def test_modes_json(capsys):
         assert hz[name] == pytest.approx(paper, rel=0.08), name
     assert sorted(TABLE3_SIMULATION_HZ, key=hz.get) == sorted(TABLE3_SIMULATION_HZ, key=TABLE3_SIMULATION_HZ.get)
     assert all(m["frequency_hz"] > 0 and 0 < m["damping_ratio"] < 1 for m in modes)
+    # the damping ratios are those of the poles of the state matrix, -Re(s)/|s|, computed here with numpy
+    import numpy as np
+
+    from suv_mj.dynamics import linear
+    from suv_mj.model import load
+
+    poles = np.linalg.eigvals(linear.linearize(load()).state_matrix)
+    poles = poles[poles.imag > 0]
+    np.testing.assert_allclose(sorted(m["damping_ratio"] for m in modes), sorted(-poles.real / abs(poles)), atol=1e-9)
 
 
 def test_export_mjcf(tmp_path, capsys):
