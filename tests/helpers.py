@@ -192,7 +192,7 @@ def assert_paper_modes_named_by_their_shapes(coordinates, M, frequency_hz, shape
         share = phi * (np.asarray(M) @ phi)
         top = coordinates[int(np.argmax(share))]
         part, motion = name.split(".")
-        motion, _, second = motion.partition("_")
+        motion = motion.partition("_")[0]  # floor.bending_2 is a bending
         axis = _PAPER_MOTION_AXIS[motion]
         if part != "floor":
             assert top == f"{part}.{axis}", (name, top)
