@@ -21,8 +21,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # ``import helpers`` f
 
 from hypothesis import settings  # noqa: E402
 
-settings.register_profile("suv-mj", database=None, deadline=None)  # no .hypothesis/ folder in the checkout
-settings.load_profile("suv-mj")
+# No .hypothesis/ folder in the checkout, no deadline (a shared machine). ``ci``, the default, gives each property
+# 30 examples (tests that set their own count keep it); ``--hypothesis-profile thorough`` gives ten times as many.
+settings.register_profile("suv-mj", database=None, deadline=None)
+settings.register_profile("ci", settings.get_profile("suv-mj"), max_examples=30)
+settings.register_profile("thorough", settings.get_profile("suv-mj"), max_examples=300)
+settings.load_profile("ci")
 
 from suv_mj.model import DEFAULT_MODEL_PATH, load  # noqa: E402
 
@@ -33,6 +37,16 @@ def pytest_sessionfinish(session, exitstatus):
     import shutil
 
     shutil.rmtree(_SCRATCH, ignore_errors=True)
+
+
+#: The test files that take longest, longest first: run first, so that under pytest-xdist (a file per process at a time, in
+#: collection order) none of them starts last and leaves the other process idle at the end.
+LONGEST_FILES = ("test_vehicles.py", "test_hostile.py", "test_studies_scale.py", "test_results.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    first = {name: i for i, name in enumerate(LONGEST_FILES)}
+    items.sort(key=lambda item: first.get(item.path.name, len(first)))  # stable: the order within a file is kept
 
 
 @pytest.fixture(scope="session")

@@ -77,7 +77,7 @@ def test_every_result_class_of_the_analyses_is_checked():
 
 
 @pytest.mark.parametrize("name", CLASSES)
-def test_result_keeps_the_contract(results, name, tmp_path):
+def test_result_keeps_the_contract(results, name, tmp_path, monkeypatch):
     import matplotlib
 
     from suv_mj.util.figures import pyplot
@@ -108,6 +108,13 @@ def test_result_keeps_the_contract(results, name, tmp_path):
     names = sorted(p.name for p in folder.iterdir())
     assert not [n for n in names if n.startswith(".")]  # no temporary file left
     assert all(p.stat().st_size > 0 for p in folder.iterdir())
+    from suv_mj.util import figures
+
+    def drawn_elsewhere(fig, dpi=120, metadata=None):  # the PNGs were rendered and checked by the save above
+        figures.pyplot().close(fig)
+        return b"PNG"
+
+    monkeypatch.setattr(figures, "to_png", drawn_elsewhere)
     assert r.save(RunFolder(tmp_path / "b")) == tmp_path / "b"  # a run folder not yet open is opened and closed
     assert sorted(p.name for p in (tmp_path / "b").iterdir()) == names
 
@@ -151,6 +158,13 @@ def test_results_carry_the_commands_numbers(results, ctx):
     assert len(results["PointLevels"]) == 2 and [p.point.label for p in results["PointLevels"]][0] == "seat"
     frf = results["FrfResult"].to_dict()
     assert frf["delta_db"] == pytest.approx(frf["variant_db"] - frf["baseline_db"])
+    # at the idle frequency, times the paper's 17.2 N·m: the idle level, and the variant's own linearisation
+    from suv_mj.model import Override
+
+    variant = ctx.model.with_overrides([Override("scale", "radiator.mass", 1.2)])
+    assert frf["gas_torque_amplitude_Nm"] == pytest.approx(17.2, rel=5e-3)
+    assert frf["baseline_db"] == pytest.approx(idle.frequency_domain_db, abs=1e-9)
+    assert frf["variant_db"] == pytest.approx(linear.seat_level(variant)[0], abs=1e-6)
 
 
 def test_import_suv_mj_is_light_and_exports_the_api():

@@ -28,7 +28,8 @@ def nominal(model, ps):
 
 @pytest.fixture(scope="module")
 def result(model, ps, nominal):
-    return robust.run(model, band=(780, 880), progress=False, ps=ps, nominal=nominal, popsize=10, maxiter=80)
+    # a small search budget: the band search beats the nominal optimum's worst case by far more than it needs
+    return robust.run(model, band=(780, 880), progress=False, ps=ps, nominal=nominal, popsize=6, maxiter=30)
 
 
 def test_robust_worst_case_is_no_higher_than_the_nominal_optimum(result):
@@ -49,15 +50,19 @@ def test_band_levels_match_mujoco_linearisations_of_the_designs(model, ps, resul
 
 def test_mean_objective_beats_the_nominal_mean(model, ps, nominal):
     r = robust.run(model, band=(780, 880), objective="mean", progress=False, ps=ps, nominal=nominal,
-                   popsize=10, maxiter=80)
+                   popsize=6, maxiter=30)
+    assert not r.kept_nominal  # found by the search itself, not the fallback to the nominal optimum
     assert r.levels["robust"].mean() <= r.levels["nominal"].mean() + 1e-9
 
 
-def test_band_json_and_widths(result):
+def test_band_json_and_widths(model, result):
     band = result.to_dict()["band"]
     for key in ("rpm", "present_max_db", "optimum_max_db", "present_mean_db", "optimum_mean_db"):
         assert key in band
     assert band["rpm"][0] == 780 and band["rpm"][-1] == 880
+    present = sweep.seat_levels(model, linear.linearize(model), np.asarray(band["rpm"]))  # MuJoCo's own linearisation
+    assert band["present_max_db"] == pytest.approx(present.max(), abs=0.01)
+    assert band["present_mean_db"] == pytest.approx(present.mean(), abs=0.01)
     assert band["optimum_max_db"] == pytest.approx(max(band["levels"]["robust"]))
     for d, s in band["designs"].items():
         b = s["beats_present_by_3db"]

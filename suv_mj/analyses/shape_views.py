@@ -34,6 +34,13 @@ VIEWS = {
 }
 
 
+def _edge_path(corners2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A box's 12 projected edges (``corners2``: (8, 2)) as one polyline, a NaN between edges."""
+    seg = np.full((len(_EDGES), 3, 2), np.nan)
+    seg[:, :2] = corners2[np.array(_EDGES)]
+    return seg[:, :, 0].ravel(), seg[:, :, 1].ravel()
+
+
 def _corners(com: np.ndarray, size: np.ndarray) -> np.ndarray:
     signs = np.array([[(i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)]) * 2.0 - 1.0
     return com + signs * size / 2
@@ -101,9 +108,9 @@ def draw_view(ax, geometry: ShapeGeometry, q: np.ndarray, scale: float, view: st
         moved = rest + scale * (jac @ q)
         r2, m2 = rest @ proj, moved @ proj
         colour = (colours or {}).get(name, f"C{n % 10}")
-        for a, b in _EDGES:
-            ax.plot(r2[[a, b], 0], r2[[a, b], 1], color="0.78", lw=0.7)
-            ax.plot(m2[[a, b], 0], m2[[a, b], 1], color=colour, lw=1.3, label=name if (a, b) == _EDGES[0] else None)
+        # each box as one line of its 12 edges (NaN between them): two artists a body, not 24
+        ax.plot(*_edge_path(r2), color="0.78", lw=0.7)
+        ax.plot(*_edge_path(m2), color=colour, lw=1.3, label=name)
     pts = (geometry.points + scale * geometry.displacements(q)) @ proj
     ax.plot(pts[:, 0], pts[:, 1], "k.", ms=3.5, label="measurement points")
     if geometry.joints:
