@@ -437,12 +437,19 @@ def studies(model, repeat):
 WHATIF_CASES = 10_000
 WHATIF_CASE_KEYS = ("radiator.mass", "radiator.bushing.stiffness", "intercooler.mass", "intercooler.hose_upper.stiffness")
 #: A child process that runs ``suv-mj`` with its arguments and writes its own peak resident memory (bytes) to a file.
+#: On Linux the peak is VmHWM of /proc/self/status: getrusage's ru_maxrss survives exec, so a child of this process
+#: (which holds 10,000 variant models by then) would report this process's peak as its own.
 _PEAK_RSS_CHILD = """
 import resource, sys
 from suv_mj.cli.app import main
 code = main(sys.argv[2:])
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-open(sys.argv[1], "w").write(str(peak if sys.platform == "darwin" else peak * 1024))
+try:
+    line = next(x for x in open("/proc/self/status") if x.startswith("VmHWM:"))
+    peak = int(line.split()[1]) * 1024
+except (OSError, StopIteration):
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    peak = peak if sys.platform == "darwin" else peak * 1024
+open(sys.argv[1], "w").write(str(peak))
 sys.exit(code)
 """
 

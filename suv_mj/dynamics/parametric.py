@@ -11,6 +11,7 @@ A change of geometry (a point, a direction, a mass centre) changes the Jacobians
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -82,6 +83,14 @@ class ParametricSystem:
         C = sum(v[k] * P for k, P in self.damping_parts.items())
         return M, K, C
 
+    @functools.cached_property
+    def present_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """M, K, C (n×n, SI) of the present design, summed once (every batch starts from them)."""
+        matrices = self.matrices()
+        for A in matrices:  # shared by every batch: never written into
+            A.setflags(write=False)
+        return matrices
+
     def system(self, values: Mapping[str, float] | None = None) -> linear.LinearSystem:
         """A :class:`~suv_mj.dynamics.linear.LinearSystem` of the variant, for modes, FRFs and energy tables."""
         M, K, C = self.matrices(values)
@@ -105,7 +114,7 @@ class ParametricSystem:
         X = np.atleast_2d(np.asarray(values, dtype=float))
         if X.shape[1] != len(keys):
             raise ValueError(f"values has {X.shape[1]} columns for {len(keys)} keys")
-        M0, K0, C0 = self.matrices()
+        M0, K0, C0 = self.present_matrices
         shape = (len(X), *M0.shape)
         M, K, C = (np.broadcast_to(A, shape).copy() for A in (M0, K0, C0))
         for j, k in enumerate(keys):

@@ -38,6 +38,8 @@ def canonical_key(key: str) -> str:
     """Schema 2's spelling of a model key: ``floor_joints.<j>.<bending|torsion>_<stiffness|damping>`` →
     ``joints.<j>.<ry|rx>.<stiffness|damping>`` and ``floor_joints.<j>.<point|parent|child>`` → ``joints.<j>.…``;
     any other key as it is."""
+    if not key.startswith("floor_joints."):  # the fast path: every lookup of a model value passes here
+        return key
     m = _LEGACY.match(key)
     if not m:
         return key
