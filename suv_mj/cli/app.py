@@ -433,10 +433,6 @@ class Terminated(KeyboardInterrupt):
 def _on_sigterm(signum, frame) -> None:
     import signal
 
-    if os.getpid() != _MAIN_PID:  # a forked worker inherited the handler: it dies as SIGTERM asks
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        os.kill(os.getpid(), signal.SIGTERM)
-        return
     # Once: a second SIGTERM (`uv run` forwards the one its process group got) must not break off the clean-up,
     # and a clean-up that hangs (a worker pool whose workers died of the same signal) ends by SIGALRM in 10 s.
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -445,7 +441,12 @@ def _on_sigterm(signum, frame) -> None:
     raise Terminated
 
 
-_MAIN_PID = os.getpid()
+def _default_sigterm() -> None:
+    """In a forked worker: SIGTERM kills at once, as the pool's terminate() expects; a Python handler would wait
+    for the interpreter, which a worker blocked in a lock never reaches (the pool's join would then wait forever)."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def entry() -> None:
@@ -459,11 +460,10 @@ def entry() -> None:
     import atexit
     import signal
 
-    global _MAIN_PID
-    _MAIN_PID = os.getpid()
     # `kill`, a batch system's time limit or a closed terminal send SIGTERM: without a handler the process dies
     # at once and leaves its staging folder (.<out>.<random>.tmp) and lock behind.
     signal.signal(signal.SIGTERM, _on_sigterm)
+    os.register_at_fork(after_in_child=_default_sigterm)
     code = main()
     atexit._run_exitfuncs()  # Rerun's shutdown, matplotlib's figures: as a normal exit runs them
     try:
