@@ -244,7 +244,7 @@ def time_domain(model, repeat):
     t_steady = median_time(steady, repeat)
     rest_name = f"converged idle level, from rest ({model.solver.steps_per_period} steps/period, compiled model given)"
     rows += [(rest_name, t_rest, None, {}),
-             (f"converged idle level, from the linear steady state (2 windows of 4 periods, same model)", t_steady,
+             ("converged idle level, from the linear steady state (2 windows of 4 periods, same model)", t_steady,
               rest_name, {"target_s": 0.05})]
     agreement = fast_path_agreement(model)
     CLAIMS.append("Fast paths against their references (tests hold them to these tolerances): "

@@ -139,7 +139,7 @@ def report_section(model: Model) -> str:
     if abs(moved) > 1.0:
         lines += ["", f"So the size of the paper's claim is not a property of Table 4's design alone: the stiffnesses "
                   f"the test corrects move it by {_db(moved)} dB"
-                  + (f", and its seat change no longer holds within 1 dB for 5 cm seat moves (it did before)"
+                  + (", and its seat change no longer holds within 1 dB for 5 cm seat moves (it did before)"
                      if c1.seat_spread_db > 1.0 >= c0.seat_spread_db else "")
                   + ". A measurement of the seat level with the paper's optimum fitted, not the modal test, would "
                   "decide it."]

@@ -22,7 +22,6 @@ __all__ = ["DATA_NAME", "BAND_RPM", "data_text", "figure_data", "figures", "sect
 
 DATA_NAME = "figures.json"  #: the committed data of the figures, beside REPRODUCTION.md
 BAND_RPM = (780.0, 880.0)  #: the idle-speed band the report marks (rpm)
-_SPREAD_SAMPLES = 40  #: geometries of the calibration spread (the design-claim section's table samples the same)
 
 
 def _round(values, digits: int) -> list:
@@ -69,11 +68,7 @@ def figure_data(r) -> dict:
     u1 = other_shapes.displacements.reshape(len(other_shapes.ids), -1).T
     q = r.ods.shape()
     peak = float(np.max(np.linalg.norm(r.ods.geometry.displacements(q), axis=1)))
-    from .tradeoff import admitted_spread
-    from ..model import DEFAULT_MODEL_PATH
-
-    spread = r.spread if getattr(r, "spread", None) is not None else admitted_spread(DEFAULT_MODEL_PATH.parent,
-                                                                                        _SPREAD_SAMPLES)
+    spread = r.spread  # the report's own calibration spread: the headline and the design-claim table use it too
     rows = spread._rows()
     return {
         "band": {"rpm": _round(rpm, 1), "band_rpm": list(BAND_RPM), "idle_rpm": float(m.excitation.rpm),

@@ -13,8 +13,6 @@ intercooler bounce frequencies, which carry the conflict.
 
 from __future__ import annotations
 
-import functools
-
 import json
 import math
 import time
@@ -512,11 +510,9 @@ def _studies_summary(model: Model) -> dict[str, str]:
                 f"{moving}, {ods.bodies[moving].dominant_motion}, {fixed(1e6 * ods.bodies[moving].peak_amplitude_m)} µm"}
 
 
-@functools.lru_cache(maxsize=2)
 def admitted_spread(models_dir: Path, samples: int):
     """The :func:`~suv_mj.calibration.uncertainty.uncertainty` sampling of the default calibration
-    (``models_dir``'s ``suv_idle.toml`` and ``calibration.toml``) over ``samples`` admitted geometries, computed once
-    per run (the report's table and its figure show the same samples)."""
+    (``models_dir``'s ``suv_idle.toml`` and ``calibration.toml``) over ``samples`` admitted geometries."""
     from ..calibration.spec import load_calibration
     from ..calibration.uncertainty import uncertainty
     from ..model import load
