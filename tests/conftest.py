@@ -29,8 +29,58 @@ settings.register_profile("thorough", settings.get_profile("suv-mj"), max_exampl
 settings.load_profile("ci")
 
 from suv_mj.model import DEFAULT_MODEL_PATH, load  # noqa: E402
+from suv_mj.util import figures  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
+
+# ---------------------------------------------------------------- figures: drawn where a test looks at them
+# Drawing a PNG (matplotlib's layout and text) is a third of what the suite would spend, and most commands the tests
+# run write figures that the test never looks at. So a PNG is drawn for real in the tests marked ``figures`` (a test,
+# or a module by ``pytestmark``), which check the figures and the result contract of every class that saves one, and
+# everywhere with ``--draw-figures``; elsewhere ``to_png`` closes the figure and returns a one-pixel PNG. The figure
+# itself is still built in full by the code under test: only its rasterising is left out. Commands the tests run in a
+# subprocess always draw.
+_REAL_TO_PNG = figures.to_png
+_ONE_PIXEL_PNG = bytes.fromhex("89504e470d0a1a0a0000000d49484452000000010000000108060000001f15c4890000000d49444154789c"
+                               "63f8ffffff7f0009fb03fd2a86e38a0000000049454e44ae426082")
+_DRAW = {"all": False, "depth": 0}
+
+
+def _to_png(fig, dpi: int = 120, metadata: dict | None = None) -> bytes:
+    """``suv_mj.util.figures.to_png`` as the suite runs it (see above)."""
+    if _DRAW["all"] or _DRAW["depth"]:
+        return _REAL_TO_PNG(fig, dpi, metadata)
+    figures.pyplot().close(fig)
+    return _ONE_PIXEL_PNG
+
+
+def pytest_addoption(parser):
+    parser.addoption("--draw-figures", action="store_true",
+                     help="draw every PNG the tests write (by default only the tests marked figures draw theirs)")
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "figures: the test (or the module) draws the PNGs it writes, for real")
+    _DRAW["all"] = config.getoption("--draw-figures")
+    figures.to_png = _to_png
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _module_draws_figures(request):
+    """A module marked ``figures`` draws in its module fixtures too."""
+    marks = getattr(request.module, "pytestmark", [])
+    marked = any(m.name == "figures" for m in (marks if isinstance(marks, list) else [marks]))
+    _DRAW["depth"] += marked
+    yield
+    _DRAW["depth"] -= marked
+
+
+@pytest.fixture(autouse=True)
+def _test_draws_figures(request):
+    marked = request.node.get_closest_marker("figures") is not None
+    _DRAW["depth"] += marked
+    yield
+    _DRAW["depth"] -= marked
 
 
 def pytest_sessionfinish(session, exitstatus):

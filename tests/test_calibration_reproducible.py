@@ -131,6 +131,7 @@ def test_front_differences_accept_within_and_refuse_beyond_the_tolerance():
 
 
 # ------------------------------------------------------------------------------------------------ results
+@pytest.mark.figures
 def test_the_results_keep_the_result_contract(model, small, tmp_path):
     from suv_mj.util.results import Result
 

@@ -604,6 +604,7 @@ def test_6_a_uff_write_that_fails_is_one_line(work, capsys, monkeypatch):
 
 
 # ------------------------------------------------------------------ the lab's results keep the contract
+@pytest.mark.figures
 def test_lab_results_keep_the_result_contract(work, small_hammer, model):
     from suv_mj.lab import compare as cmp
     from suv_mj.lab import exports, labtest
@@ -644,8 +645,9 @@ def test_a_sigterm_ends_the_command_as_a_ctrl_c_does_leaving_no_staging_folder_o
 
     out = tmp_path / "run"
     code = "import sys; from suv_mj.cli.app import entry; sys.argv[0] = 'suv-mj'; entry()"
-    proc = subprocess.Popen([sys.executable, "-c", code, "sweep", "--time-domain", "--duration", "600", "--no-record",
-                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    # idle opens its staging folder before it simulates, so the signal comes in the middle of the work
+    proc = subprocess.Popen([sys.executable, "-c", code, "idle", "--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
         while not list(tmp_path.glob(".run.*.tmp")) and time.monotonic() < deadline and proc.poll() is None:

@@ -10,6 +10,8 @@ from suv_mj.analyses import plots
 
 from helpers import check_figure_layout as _check_layout
 
+pytestmark = pytest.mark.figures  # the figures are what these tests check: drawn for real
+
 
 def test_frf_figure_db_phase_zoom_and_a_short_variant_label(model):
     f = np.linspace(0.5, 50, 400)

@@ -28,17 +28,44 @@ REGENERATE = f"regenerate with `{report.REGENERATE}` from the repository root an
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    """(JSON printed, fresh markdown, README copy after refresh) of ``suv-mj reproduce --quick``."""
+def quick_run(tmp_path_factory):
+    """``suv-mj reproduce --quick --json --readme COPY`` in an empty folder and without ``--out`` (so into a new run
+    folder under runs/): (JSON printed, the folder, what the user owns before and after)."""
+    from helpers import owned_tree
+
     tmp = tmp_path_factory.mktemp("reproduce")
-    readme = tmp / "README.md"
-    shutil.copy(ROOT / "README.md", readme)
+    shutil.copy(ROOT / "README.md", tmp / "README.md")
+    owned = owned_tree()
     buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = cli.main(["reproduce", "--quick", "--json", "--out", str(tmp / "reports"), "--readme", str(readme)])
-    assert code == 0
-    out = json.loads(buf.getvalue())
-    return out, Path(out["report"]).read_text(encoding="utf-8"), readme.read_text(encoding="utf-8")
+    computed = []
+    real = report._compute
+
+    def keep(*a, **k):  # the results the report is rendered from, for the figure test below
+        computed.append(real(*a, **k))
+        return computed[-1]
+
+    with contextlib.redirect_stdout(buf), pytest.MonkeyPatch.context() as mp:
+        mp.chdir(tmp)
+        mp.setattr(report, "_compute", keep)
+        code = cli.main(["reproduce", "--quick", "--json", "--readme", str(tmp / "README.md")])
+    assert code == 0 and len(computed) == 1
+    return json.loads(buf.getvalue()), tmp, owned, owned_tree(), computed[0]
+
+
+@pytest.fixture(scope="module")
+def quick(quick_run):
+    """(JSON printed, fresh markdown, README copy after refresh) of ``suv-mj reproduce --quick``."""
+    out, tmp, *_ = quick_run
+    out = {**out, "report": str(tmp / out["report"])}  # printed relative to the folder it ran in
+    return out, Path(out["report"]).read_text(encoding="utf-8"), (tmp / "README.md").read_text(encoding="utf-8")
+
+
+def test_reproduce_writes_a_run_folder_by_default(quick_run):
+    out, tmp, owned_before, owned_after, _ = quick_run
+    assert owned_after == owned_before  # reports/ and README.md untouched without --update
+    runs = list((tmp / "runs").iterdir())
+    assert len(runs) == 1 and out["report"] == str(runs[0].relative_to(tmp) / "REPRODUCTION.md")
+    assert (runs[0] / "REPRODUCTION.md").is_file()
 
 
 def test_committed_report_matches_the_model(quick):
@@ -171,13 +198,12 @@ def test_committed_figure_data_matches_the_model(quick):
     assert b["levels_db"]["present"][k] == pytest.approx(linear.seat_level(m830, linear.linearize(m830))[0], abs=0.006)
 
 
-def test_report_figures_layout(model):
+def test_report_figures_layout(quick_run):
     from helpers import check_figure_layout
-    from suv_mj.calibration.spec import load_calibration
     from suv_mj.paper import report_figures
     from suv_mj.util.figures import pyplot
 
-    r = report._compute(model, quick=True, calibration=load_calibration(), say=lambda m: None)
+    r = quick_run[-1]  # what the quick report was rendered from
     data = report_figures.figure_data(r)
     for name, fig in report_figures.figures(data).items():
         check_figure_layout(fig)

@@ -76,6 +76,7 @@ def test_every_result_class_of_the_analyses_is_checked():
     assert found == set(CLASSES)
 
 
+@pytest.mark.figures
 @pytest.mark.parametrize("name", CLASSES)
 def test_result_keeps_the_contract(results, name, tmp_path, monkeypatch):
     import matplotlib

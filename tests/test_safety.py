@@ -73,12 +73,8 @@ def test_2_update_is_refused_with_anything_but_the_full_shipped_rendering(work, 
     refused(capsys, ["reproduce", "--update", *extra], "--update", needle)
 
 
-def test_2_reproduce_writes_a_run_folder_by_default(work, capsys):
-    owned = _owned()
-    assert cli.main(["reproduce", "--quick", "--json"]) == 0
-    assert _owned() == owned  # reports/ and README.md untouched without --update
-    runs = list((work / "runs").iterdir())
-    assert len(runs) == 1 and (runs[0] / "REPRODUCTION.md").is_file()
+# reproduce's default run folder: tests/test_report.py::test_reproduce_writes_a_run_folder_by_default (it shares
+# the report that file renders once)
 
 
 def test_2_reproduce_out_into_reports_is_refused(work, capsys):

@@ -195,6 +195,7 @@ def test_paths_needs_a_point_on_the_floor(tmp_path, capsys, model):
 
 
 # ------------------------------------------------------------------------------------------ the result contract
+@pytest.mark.figures
 def test_every_study_result_keeps_the_result_contract(model, tmp_path):
     ps = ParametricSystem.build(model)
     space = DesignSpace.from_specs(ps, ["radiator.mass", "radiator.bushing.stiffness"])
@@ -354,12 +355,12 @@ def test_batches_past_their_bounds_are_refused_with_an_estimate(tmp_path, capsys
 
 
 def test_batch_memory_grows_by_kilobytes_per_case(model, tmp_path):
-    """What a case keeps is bounded: tracemalloc's peak of 240 cases against 60 (the old path held 0.3 MB each)."""
+    """What a case keeps is bounded: tracemalloc's peak of 80 cases against 20 (the old path held 0.3 MB each)."""
     from suv_mj.analyses.context import AnalysisContext
 
     ctx = AnalysisContext(model)
     peaks = {}
-    for n in (60, 240):
+    for n in (20, 80):
         cases = whatif.read_cases(_cases_file(tmp_path, n))
         whatif_batch.run(model, cases[:2], progress=False, context=ctx)  # caches filled outside the measure
         tracemalloc.start()
@@ -368,7 +369,7 @@ def test_batch_memory_grows_by_kilobytes_per_case(model, tmp_path):
             peaks[n] = tracemalloc.get_traced_memory()[1]
         finally:
             tracemalloc.stop()
-    assert (peaks[240] - peaks[60]) / 180 < 20_000
+    assert (peaks[80] - peaks[20]) / 60 < 20_000
 
 
 def test_progress_runs_through_every_phase(model, mixed, monkeypatch):

@@ -258,6 +258,7 @@ def test_a_kept_checkpoint_needs_resume(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------------------------------ contract, file text
+@pytest.mark.figures
 def test_result_contract_figures_and_model_text(tmp_path, model):
     path = _pyuff_modes_file(tmp_path / "lab.uff", _perturbed(model, {"radiator.bushing.stiffness": 0.9}))
     test = _read(path, model)

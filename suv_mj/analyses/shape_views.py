@@ -156,16 +156,35 @@ def shape_figure(geometry: ShapeGeometry, q: np.ndarray, title: str, note: str =
     The shape is magnified by :func:`display_scale` (its most-moving measurement point drawn ``amplitude`` m from
     rest); ``title`` and ``note`` (the drawing's key) go on two lines above the views.
     """
+    from matplotlib.backends.backend_agg import RendererAgg
+
     from ..util.figures import pyplot
 
     scale = display_scale(geometry, q, amplitude)
-    fig = pyplot().figure(figsize=(12, 7.2), layout="constrained")
-    gs = fig.add_gridspec(2, 2, width_ratios=[2.2, 1])
+    width, height = _FIGURE_SIZE
+    # A fixed layout, not matplotlib's constrained one: the four views' decorations are the same for every shape,
+    # and a constrained figure is laid out in a drawing pass of its own before it is drawn (a mode figure took
+    # twice as long). Only the legend's width depends on the vehicle (its body names); it is measured below.
+    fig = pyplot().figure(figsize=_FIGURE_SIZE)
+    fig.suptitle(title + ("\n" + note if note else ""), fontsize=10, y=1 - 0.12 / height, va="top")
+    gs = fig.add_gridspec(2, 2, width_ratios=[2.2, 1], left=_MARGIN["left"] / width,
+                          bottom=_MARGIN["bottom"] / height, top=1 - _MARGIN["top"] / height)
     side = fig.add_subplot(gs[0, 0])
     axes = {"side": side, "top": fig.add_subplot(gs[1, 0], sharex=side),
             "front": fig.add_subplot(gs[0, 1]), "iso": fig.add_subplot(gs[1, 1])}
     for view, ax in axes.items():
         draw_view(ax, geometry, q, scale, view)
-    fig.suptitle(title + ("\n" + note if note else ""), fontsize=10)
-    fig.legend(*side.get_legend_handles_labels(), loc="outside right center", fontsize=8)
+    legend = fig.legend(*side.get_legend_handles_labels(), loc="center right", fontsize=8,
+                        bbox_to_anchor=(1 - 0.08 / width, 0.5))
+    legend_in = legend.get_window_extent(RendererAgg(width * fig.dpi, height * fig.dpi, fig.dpi)).width / fig.dpi
+    right = width - 0.08 - legend_in - _MARGIN["legend_gap"]
+    axes_w = (right - _MARGIN["left"] - _MARGIN["wspace"]) / 2  # gridspec spacing: a fraction of the mean width
+    axes_h = (height - _MARGIN["top"] - _MARGIN["bottom"] - _MARGIN["hspace"]) / 2
+    gs.update(right=right / width, wspace=_MARGIN["wspace"] / axes_w, hspace=_MARGIN["hspace"] / axes_h)
     return fig
+
+
+_FIGURE_SIZE = (12.0, 7.2)  # inches
+#: The shape figure's margins (inches): room for the two-line title and a view's title above the top row, tick
+#: labels and axis labels left of and below each view, and the gap between the views and the legend.
+_MARGIN = {"left": 0.62, "bottom": 0.5, "top": 0.85, "wspace": 0.72, "hspace": 0.72, "legend_gap": 0.15}
