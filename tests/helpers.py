@@ -5,7 +5,9 @@ Tests import this module, never each other.
 
 from __future__ import annotations
 
+import ast
 import difflib
+import functools
 import json
 import hashlib
 import math
@@ -91,6 +93,33 @@ def tree_digest(*roots: Path) -> dict[str, str]:
             elif p.exists():
                 out[str(p)] = "dir" if p.is_dir() else "special"
     return out
+
+
+@functools.lru_cache(maxsize=None)
+def _parsed(path: str, mtime_ns: int) -> tuple[ast.Module, tuple[ast.AST, ...]]:
+    import gc
+
+    # tens of thousands of new nodes would set off the collector's full passes over a test process's large heap
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        tree = ast.parse(Path(path).read_text(encoding="utf-8"), path)
+        return tree, tuple(ast.walk(tree))
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def source_nodes(path: Path) -> tuple[ast.AST, ...]:
+    """Every node of a Python file's syntax tree (``ast.walk`` order), parsed once a process while the file is
+    unchanged: the import-layer, one-definition and vehicle-agnostic tests all read the whole package. Do not
+    modify the nodes."""
+    return _parsed(str(path), Path(path).stat().st_mtime_ns)[1]
+
+
+def source_tree(path: Path) -> ast.Module:
+    """A Python file's syntax tree, parsed once a process while the file is unchanged (see :func:`source_nodes`)."""
+    return _parsed(str(path), Path(path).stat().st_mtime_ns)[0]
 
 
 def owned_tree() -> dict[str, str]:

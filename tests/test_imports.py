@@ -10,7 +10,10 @@ the lab; the graph has no cycle.
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
+
+from helpers import source_nodes
 
 PACKAGE = Path(__file__).resolve().parent.parent / "suv_mj"
 #: The layers, lowest first; the folders of one layer are independent of each other.
@@ -32,12 +35,22 @@ def _exists(name: str) -> bool:
 
 
 def _graph() -> dict[str, set[str]]:
+    """module → the suv_mj modules it imports (a fresh copy: tests may change it)."""
+    return {m: set(d) for m, d in _graph_once(_package_state()).items()}
+
+
+def _package_state() -> tuple:
+    return tuple((str(p), p.stat().st_mtime_ns) for p in sorted(PACKAGE.rglob("*.py")))
+
+
+@functools.lru_cache(maxsize=2)
+def _graph_once(state: tuple) -> dict[str, set[str]]:
     graph = {}
     for path in sorted(PACKAGE.rglob("*.py")):
         mod = _module_name(path)
         pkg = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
         deps = set()
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+        for node in source_nodes(path):
             if isinstance(node, ast.ImportFrom):
                 if node.level:
                     base = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]

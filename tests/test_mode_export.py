@@ -50,7 +50,6 @@ def test_point_displacements_match_mujoco_sites(model, shapes):
             assert np.allclose((data.site_xpos[s] - rest[s]) / eps, u, rtol=1e-4, atol=1e-6 * np.abs(u).max())
 
 
-@pytest.mark.figures
 def test_modes_out_writes_csv_mac_and_figures(model, tmp_path, capsys):
     out = tmp_path / "shapes"
     assert cli.main(["modes", "--json", "--out", str(out)]) == 0

@@ -139,7 +139,6 @@ def test_ods_table_and_bad_override(capsys):
     assert len(err.strip().splitlines()) == 1 and "unknown key" in err
 
 
-@pytest.mark.figures
 def test_ods_out_writes_the_shape_figure_at_the_instant_of_largest_motion(model, deflection, tmp_path, capsys):
     from helpers import check_figure_layout
 

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import suv_mj
+from helpers import source_nodes
 from suv_mj.analyses.context import AnalysisContext
 from suv_mj.util.results import Output, Result
 
@@ -76,8 +77,12 @@ def test_every_result_class_of_the_analyses_is_checked():
     assert found == set(CLASSES)
 
 
-@pytest.mark.figures
-@pytest.mark.parametrize("name", CLASSES)
+#: Each class's save draws its PNGs for real, except ModeTable's: ``ModeTable.save`` is ``ModeShapes.save`` (the same
+#: files from the same code), whose figures are drawn here once.
+DRAWN = [name if name == "ModeTable" else pytest.param(name, marks=pytest.mark.figures) for name in CLASSES]
+
+
+@pytest.mark.parametrize("name", DRAWN)
 def test_result_keeps_the_contract(results, name, tmp_path, monkeypatch):
     import matplotlib
 
@@ -222,7 +227,7 @@ def test_one_keyword_passes_state_computed_earlier():
 def _definitions(name: str) -> list[str]:
     out = []
     for path in sorted(PACKAGE.rglob("*.py")):
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        for node in source_nodes(path):
             if isinstance(node, ast.FunctionDef) and node.name == name:
                 out.append(str(path.relative_to(PACKAGE)))
     return out
@@ -290,7 +295,7 @@ def test_no_matplotlib_use_in_these_layers():
     paths = [p for folder in ("util", "dynamics", "analyses", "recording") for p in (PACKAGE / folder).rglob("*.py")]
     paths += [PACKAGE / "paper" / "report.py", PACKAGE / "paper" / "claim.py", PACKAGE / "__init__.py"]
     for path in paths:
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        for node in source_nodes(path):
             if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "use":
                 assert getattr(node.func.value, "id", "") != "matplotlib", path
 

@@ -108,7 +108,6 @@ def test_sweep_follows_the_order_line_and_names_crossings(model):
         assert 650 <= c["rpm"] <= 1100
 
 
-@pytest.mark.figures
 def test_sweep_cli_writes_csv_png_json(tmp_path, model):
     out_dir = tmp_path / "sw"
     code, out, _ = _cli("sweep", "--rpm", "700:900", "--points", "21", "--scale", "radiator.mass=1.2",
