@@ -77,6 +77,20 @@ def assert_same_document(expected: str, actual: str, what: str, fix: str = "") -
     assert not diffs, f"{what} is out of date{': ' + fix if fix else ''}\n" + "\n".join(diffs)
 
 
+_DIGESTS: dict[tuple, str] = {}
+
+
+def _file_digest(p: Path) -> str:
+    """The file's SHA-256, read again only when its inode, size, mtime or ctime changed: every write changes the
+    ctime, which no program can set back, so a file whose stat is the same still holds the bytes hashed before (the
+    safety tests digest the checkout's source, models/ and reports/ around hundreds of commands)."""
+    st = p.stat()
+    key = (str(p), st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+    if key not in _DIGESTS:
+        _DIGESTS[key] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return _DIGESTS[key]
+
+
 def tree_digest(*roots: Path) -> dict[str, str]:
     """Every file and link under ``roots``: path → content digest (or link target / kind); Python's bytecode
     caches (``__pycache__``, ``*.pyc``), which the interpreter writes as it imports, are left out."""
@@ -89,7 +103,7 @@ def tree_digest(*roots: Path) -> dict[str, str]:
             if p.is_symlink():
                 out[str(p)] = "-> " + os.readlink(p)
             elif p.is_file():
-                out[str(p)] = hashlib.sha256(p.read_bytes()).hexdigest()
+                out[str(p)] = _file_digest(p)
             elif p.exists():
                 out[str(p)] = "dir" if p.is_dir() else "special"
     return out
