@@ -1266,10 +1266,14 @@ def part_frequencies(bodies: Mapping[str, Body], connectors: Iterable[Connector]
         for c in connectors:
             if name not in (c.body_a, c.body_b):
                 continue
-            arm = np.cross(c.points - b.com, c.directions)
+            r, d = c.points - b.com, c.directions
             for a in axes:
-                v = axis_vector(a)
-                k[a] += c.stiffness * float(np.sum(((c.directions if a in TRANSLATIONS else arm) @ v) ** 2))
+                # the axis's component of d, or of the arm r × d (np.cross's own products, without its overhead:
+                # this runs for every model a study or a fit builds)
+                i = AXES.index(a) % 3
+                j, m = (i + 1) % 3, (i + 2) % 3
+                along = d[:, i] if a in TRANSLATIONS else r[:, j] * d[:, m] - r[:, m] * d[:, j]
+                k[a] += c.stiffness * float(np.sum(along ** 2))
         for j in joints:
             if name in (j.parent, j.child):
                 for a, h in j.hinges.items():
@@ -1295,11 +1299,18 @@ def _check_parts(bodies, connectors, joints, where: str) -> None:
         rows = np.round(np.hstack([c.points, d]), 9)
         return rows[np.lexsort(rows.T[::-1])]
 
+    memo: dict[int, np.ndarray] = {}  # each connector's lines computed once, not once per pair
+
+    def lines_of(i: int) -> np.ndarray:
+        if i not in memo:
+            memo[i] = lines(connectors[i])
+        return memo[i]
+
     for i, c in enumerate(connectors):
-        for other in connectors[:i]:
+        for h, other in enumerate(connectors[:i]):
             if (c.kind, {c.body_a, c.body_b}, len(c.points)) == (other.kind, {other.body_a, other.body_b},
                                                                  len(other.points)) and \
-                    np.array_equal(lines(c), lines(other)):
+                    np.array_equal(lines_of(i), lines_of(h)):
                 raise ModelError(f"{where}: {c.key}: duplicates {other.key} (the same kind, bodies, points and "
                                  "directions under another name, which would double its stiffness); remove one")
     lo, hi = PART_FREQUENCY_BAND
