@@ -121,7 +121,9 @@ def test_memory_estimate_holds_against_a_measured_study(model):
 def test_optimize_past_l27_runs_and_its_guide_says_why_it_has_no_anova(tmp_path, capsys, monkeypatch):
     """9 and 11 --vars: the search runs (its guide's 3^9 factorial too); at 11 the guide's factorial is left out."""
     real = optimize.minimize_box
-    monkeypatch.setattr(optimize, "minimize_box", lambda *a, **k: real(*a, **{**k, "maxiter": 3, "popsize": 4}))
+    # a small search budget, no L-BFGS-B polish: the test checks that the search runs past L27, not its optimum
+    monkeypatch.setattr(optimize, "minimize_box",
+                        lambda *a, **k: real(*a, **{**k, "maxiter": 3, "popsize": 4, "polish": False}))
     for p, needle in ((9, "of the 3^9 factorial"), (11, "not computed beside the search")):
         out = tmp_path / f"o{p}"
         assert cli.main(["study", "optimize", "--json", *_vars(p), "--out", str(out)]) == 0
@@ -153,8 +155,16 @@ def test_available_cpus_is_this_process_affinity():
 REAR = "rear_floor:-2.3,-0.5,0.4"
 
 
-def test_optimize_at_a_point_names_the_point_and_reports_the_seat(tmp_path, capsys, model):
+def test_optimize_at_a_point_names_the_point_and_reports_the_seat(tmp_path, capsys, model, monkeypatch):
     argv = ["study", "optimize", "--point", REAR, "--vars", "powertrain.engine_mount.stiffness:0.5:2"]
+    real, computed = optimize.run, []
+
+    def once(*a, **k):  # the text run prints the optimum the --json run computed (the same argv, a fixed seed)
+        if not computed:
+            computed.append(real(*a, **k))
+        return computed[0]
+
+    monkeypatch.setattr(optimize, "run", once)
     assert cli.main([*argv, "--json", "--out", str(tmp_path / "j")]) == 0
     o = json.loads(capsys.readouterr().out)
     values = {k: v["value"] for k, v in o["variables"].items()}
@@ -196,7 +206,7 @@ def test_paths_needs_a_point_on_the_floor(tmp_path, capsys, model):
 
 # ------------------------------------------------------------------------------------------ the result contract
 @pytest.mark.figures
-def test_every_study_result_keeps_the_result_contract(model, tmp_path):
+def test_every_study_result_keeps_the_result_contract(model, tmp_path, monkeypatch):
     ps = ParametricSystem.build(model)
     space = DesignSpace.from_specs(ps, ["radiator.mass", "radiator.bushing.stiffness"])
     kw = dict(progress=False, ps=ps)
@@ -213,9 +223,20 @@ def test_every_study_result_keeps_the_result_contract(model, tmp_path):
         "whatif_batch": whatif_batch.run(model, [whatif.Case("a", (parse_override("scale", "radiator.mass=1.1"),))],
                                          progress=False),
     }
+    from suv_mj.util import figures
     from suv_mj.util.figures import pyplot, subplots
     from suv_mj.util.io import OutputPathError
     from suv_mj.util.runs import RunFolder
+
+    draw, drawn = figures.to_png, []
+
+    def drawing(fig, *a, **k):  # each figure rasterised for real by the first save, and kept
+        drawn.append(draw(fig, *a, **k))
+        return drawn[-1]
+
+    def again(fig, *a, **k):  # the second save of the same result: the same figure, rasterised once already
+        pyplot().close(fig)
+        return drawn.pop(0)
 
     for name, r in results.items():
         assert isinstance(r, Result), name
@@ -227,10 +248,14 @@ def test_every_study_result_keeps_the_result_contract(model, tmp_path):
         pyplot().close(r.plot())
         folder = tmp_path / name
         folder.mkdir()
+        drawn.clear()
+        monkeypatch.setattr(figures, "to_png", drawing)
         assert r.save(folder) == folder and any(folder.iterdir())
         files = {p.name for p in folder.iterdir()}
         run = tmp_path / f"{name}_run"  # core's one save: a run folder not yet open, opened and closed
+        monkeypatch.setattr(figures, "to_png", again)
         assert r.save(RunFolder(run)) == run and {p.name for p in run.iterdir()} == files, name
+        assert not drawn, name  # as many figures as the first save drew
     with pytest.raises(OutputPathError, match="not empty"):  # a folder with files in it is never written into
         results["whatif"].save(tmp_path / "doe")
     assert {"optimize.csv", "optimize.json", "optimize.png", "optimize_modes.csv", "optimize_frf.csv",
