@@ -57,6 +57,16 @@ def _poles(md) -> np.ndarray:
     return md.damped_frequency_hz / np.sqrt(1 - md.damping_ratio ** 2)
 
 
+def _small_search(monkeypatch):
+    """The update's design quantities with a small optimiser budget, where a test checks their keys and plumbing,
+    not our optimum (the seat levels it checks do not come from the search)."""
+    from suv_mj.studies import optimize
+
+    real = optimize.minimize_box
+    monkeypatch.setattr(optimize, "minimize_box",
+                        lambda *a, **k: real(*a, **{**k, "maxiter": 3, "popsize": 4, "polish": False}))
+
+
 def _one_line_refusal(capsys, argv, out):
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
@@ -113,8 +123,9 @@ def _pyuff_modes_file(path, truth):
     return path
 
 
-def test_update_reads_mode_shapes_written_by_pyuff_itself(tmp_path, model, capsys):
+def test_update_reads_mode_shapes_written_by_pyuff_itself(tmp_path, model, capsys, monkeypatch):
     """Deliverable 5: a UFF file of another tool (pyuff's writer, its own node numbers), through the command."""
+    _small_search(monkeypatch)
     path = _pyuff_modes_file(tmp_path / "lab.uff", _perturbed(model))
     out = tmp_path / "run"
     argv = ["update", str(path), "--out", str(out), "--json"] + [a for k in TRUTH for a in ("--vars", k)]
@@ -231,10 +242,11 @@ def test_an_interrupted_fit_resumes_to_the_uninterrupted_result(tmp_path, model)
     assert np.array_equal(again.values, whole.values) and again.evaluations == whole.evaluations
 
 
-def test_the_command_resumes_from_a_kept_checkpoint(tmp_path, capsys):
+def test_the_command_resumes_from_a_kept_checkpoint(tmp_path, capsys, monkeypatch):
     """The checkpoint of a finished run, kept as an interrupted run keeps it: --resume takes every stage from it."""
     import shutil
 
+    _small_search(monkeypatch)
     argv = ["update", str(PAPER_TEST), "--vars", "radiator.bushing.stiffness", "--vars", "intercooler.bushing.stiffness"]
     assert cli.main(argv + ["--out", str(tmp_path / "a"), "--json"]) == 0
     first = json.loads(capsys.readouterr().out)
