@@ -5,6 +5,7 @@ Tests import this module, never each other.
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import json
 import hashlib
@@ -161,6 +162,53 @@ def check_figure_layout(fig, cover_check=True):
     words += " ".join(x.get_text() for ax in fig.axes if ax.get_legend() for x in ax.get_legend().get_texts())
     assert "baseline" not in words
     return words
+
+
+class FigureReplay:
+    """Each figure of a result rasterised once for real, and its PNG given again to the result's later saves.
+
+    A test that saves one result several times (into a folder, a run folder, a new folder) checks each save's files;
+    rasterising the same figure of the same data again is the same code path, so only the first save draws:
+    ``with replay.drawing(key): r.save(a)`` keeps its PNGs, ``with replay.again(key): r.save(b)`` gives them back in
+    order (the figure itself is still built by the code under test, then closed), and refuses a save that writes
+    more or fewer figures than the first.
+    """
+
+    def __init__(self):
+        self.drawn: dict = {}
+
+    @contextlib.contextmanager
+    def drawing(self, key):
+        import pytest
+        from suv_mj.util import figures
+
+        draw, pngs = figures.to_png, self.drawn.setdefault(key, [])
+
+        def keep(fig, *args, **kwargs):
+            pngs.append(draw(fig, *args, **kwargs))
+            return pngs[-1]
+
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(figures, "to_png", keep)
+            yield
+
+    @contextlib.contextmanager
+    def again(self, key):
+        import pytest
+        from suv_mj.util import figures
+
+        pngs, given = self.drawn[key], []
+
+        def replay(fig, *args, **kwargs):
+            figures.pyplot().close(fig)
+            assert len(given) < len(pngs), f"{key}: a later save writes more figures than the first"
+            given.append(pngs[len(given)])
+            return given[-1]
+
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(figures, "to_png", replay)
+            yield
+        assert len(given) == len(pngs), f"{key}: a later save writes fewer figures than the first"
 
 
 def band_script_and_block():

@@ -135,17 +135,21 @@ def test_front_differences_accept_within_and_refuse_beyond_the_tolerance():
 def test_the_results_keep_the_result_contract(model, small, tmp_path):
     from suv_mj.util.results import Result
 
+    from helpers import FigureReplay
+
     targets = paper_targets(small)
     res = cal.assess(model, small, [cal.current(model, p) for p in small.fitted], targets=targets, identifiability=False)
     unc = cal.uncertainty(model, small, 1, targets=targets, seed=1)
     front = tradeoff.ParetoFront.load(DEFAULT_MODEL_PATH.with_name("pareto.json"))
+    replay = FigureReplay()  # each figure rasterised for real by its result's first save, given again to the others
     for r, files in ((res, ("calibration_report.md", "calibration.json")),
                      (unc, ("uncertainty.md", "uncertainty.csv", "uncertainty.json", "uncertainty.png")),
                      (front, ("pareto.json", "pareto.png"))):
         assert isinstance(r, Result)
         folder = tmp_path / type(r).__name__
         folder.mkdir()
-        assert r.save(folder) == folder and sorted(p.name for p in folder.iterdir()) == sorted(files)
+        with replay.drawing(type(r).__name__):
+            assert r.save(folder) == folder and sorted(p.name for p in folder.iterdir()) == sorted(files)
         assert r.table() and r.to_dict()
         fig = r.plot()
         assert fig.axes
@@ -156,10 +160,12 @@ def test_the_results_keep_the_result_contract(model, small, tmp_path):
         with pytest.raises(OutputPathError, match="not empty"):
             r.save(tmp_path / type(r).__name__)  # a folder with files in it is refused, not written into
         with RunFolder(tmp_path / f"run-{type(r).__name__}") as run:  # an open run folder gets the files
-            r.save(run)
+            with replay.again(type(r).__name__):
+                r.save(run)
             (run.path / "command.txt").write_text("mine\n")
         assert (run.target / name).is_file() and (run.target / "command.txt").is_file()
-        assert r.save(tmp_path / f"new-{type(r).__name__}") == tmp_path / f"new-{type(r).__name__}"
+        with replay.again(type(r).__name__):
+            assert r.save(tmp_path / f"new-{type(r).__name__}") == tmp_path / f"new-{type(r).__name__}"
     import json
 
     assert json.loads(json.dumps(res.to_dict()))["table3_error"] == res.errors[0]

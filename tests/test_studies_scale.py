@@ -206,7 +206,7 @@ def test_paths_needs_a_point_on_the_floor(tmp_path, capsys, model):
 
 # ------------------------------------------------------------------------------------------ the result contract
 @pytest.mark.figures
-def test_every_study_result_keeps_the_result_contract(model, tmp_path, monkeypatch):
+def test_every_study_result_keeps_the_result_contract(model, tmp_path):
     ps = ParametricSystem.build(model)
     space = DesignSpace.from_specs(ps, ["radiator.mass", "radiator.bushing.stiffness"])
     kw = dict(progress=False, ps=ps)
@@ -223,21 +223,12 @@ def test_every_study_result_keeps_the_result_contract(model, tmp_path, monkeypat
         "whatif_batch": whatif_batch.run(model, [whatif.Case("a", (parse_override("scale", "radiator.mass=1.1"),))],
                                          progress=False),
     }
-    from suv_mj.util import figures
+    from helpers import FigureReplay
     from suv_mj.util.figures import pyplot, subplots
     from suv_mj.util.io import OutputPathError
     from suv_mj.util.runs import RunFolder
 
-    draw, drawn = figures.to_png, []
-
-    def drawing(fig, *a, **k):  # each figure rasterised for real by the first save, and kept
-        drawn.append(draw(fig, *a, **k))
-        return drawn[-1]
-
-    def again(fig, *a, **k):  # the second save of the same result: the same figure, rasterised once already
-        pyplot().close(fig)
-        return drawn.pop(0)
-
+    replay = FigureReplay()  # each figure rasterised for real by its result's first save
     for name, r in results.items():
         assert isinstance(r, Result), name
         json.dumps(r.to_dict(), allow_nan=False)  # no NaN or infinity (optimize without its confirmation too)
@@ -248,14 +239,12 @@ def test_every_study_result_keeps_the_result_contract(model, tmp_path, monkeypat
         pyplot().close(r.plot())
         folder = tmp_path / name
         folder.mkdir()
-        drawn.clear()
-        monkeypatch.setattr(figures, "to_png", drawing)
-        assert r.save(folder) == folder and any(folder.iterdir())
+        with replay.drawing(name):
+            assert r.save(folder) == folder and any(folder.iterdir())
         files = {p.name for p in folder.iterdir()}
         run = tmp_path / f"{name}_run"  # core's one save: a run folder not yet open, opened and closed
-        monkeypatch.setattr(figures, "to_png", again)
-        assert r.save(RunFolder(run)) == run and {p.name for p in run.iterdir()} == files, name
-        assert not drawn, name  # as many figures as the first save drew
+        with replay.again(name):
+            assert r.save(RunFolder(run)) == run and {p.name for p in run.iterdir()} == files, name
     with pytest.raises(OutputPathError, match="not empty"):  # a folder with files in it is never written into
         results["whatif"].save(tmp_path / "doe")
     assert {"optimize.csv", "optimize.json", "optimize.png", "optimize_modes.csv", "optimize_frf.csv",
