@@ -130,15 +130,14 @@ def _reduced_calibration(tmp_path) -> "Path":
     return path
 
 
-def test_calibrate_command_rewrites_a_model_file_and_a_rerun_leaves_it_as_it_is(tmp_path, model):
+def test_calibrate_command_rewrites_a_model_file_and_a_rerun_leaves_it_as_it_is(tmp_path, model, capsys):
     """End to end on a copy: a reduced calibration of a detuned model rewrites only the calibrated lines, and the
     file loads; the same calibration run again agrees with what it wrote within the reproduction tolerances and
     leaves every file as it is."""
     import json
-    import subprocess
-    import sys
     from types import SimpleNamespace
 
+    from suv_mj.cli import app as cli
     from suv_mj.model import DEFAULT_MODEL_PATH, load
 
     calib_file = _reduced_calibration(tmp_path)
@@ -147,13 +146,13 @@ def test_calibrate_command_rewrites_a_model_file_and_a_rerun_leaves_it_as_it_is(
         calibration=cal.load_calibration(calib_file), x=np.array([0.45, -1.5])))
     model_file.write_text(text)
 
-    def run(out):
-        proc = subprocess.run([sys.executable, "-m", "suv_mj.cli", "calibrate", "--model", str(model_file),
-                               "--calibration", str(calib_file), "--max-evals", "15", "--no-feasibility", "--json",
-                               "--out", str(tmp_path / out)], capture_output=True, text=True)
-        assert proc.returncode == 0, proc.stderr
+    def run(out):  # the command in this process (the command line, not a fresh interpreter, is what is tested)
+        code = cli.main(["calibrate", "--model", str(model_file), "--calibration", str(calib_file), "--max-evals", "15",
+                         "--no-feasibility", "--json", "--out", str(tmp_path / out)])
+        captured = capsys.readouterr()
+        assert code == 0, captured.err
         assert (tmp_path / out / "calibration_report.md").exists()
-        return json.loads(proc.stdout)
+        return json.loads(captured.out)
 
     out = run("first")
     assert out["agrees_with_shipped"] is False and out["written"] == str(model_file)
