@@ -164,6 +164,20 @@ def check_figure_layout(fig, cover_check=True):
     return words
 
 
+#: The optimiser budget of a test that checks a search's plumbing (it runs, its result is reported and saved, the
+#: pipeline around it), not its optimum: three generations of four members per variable, no L-BFGS-B polish.
+SMALL_SEARCH = {"maxiter": 3, "popsize": 4, "polish": False}
+
+
+def small_search(monkeypatch, **budget) -> None:
+    """Every search of the test (``suv_mj.studies.optimize.minimize_box``, whoever calls it) on ``budget``
+    (default :data:`SMALL_SEARCH`), whatever budget its caller asks for."""
+    from suv_mj.studies import optimize
+
+    real, budget = optimize.minimize_box, budget or SMALL_SEARCH
+    monkeypatch.setattr(optimize, "minimize_box", lambda *a, **k: real(*a, **{**k, **budget}))
+
+
 class FigureReplay:
     """Each figure of a result rasterised once for real, and its PNG given again to the result's later saves.
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import suv_mj
+from helpers import small_search
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf
 from suv_mj.analyses.context import AnalysisContext
@@ -40,8 +41,10 @@ def counts(monkeypatch):
     ["ods"],
     ["study", "optimize", "--out", "{tmp}/opt"],
 ], ids=["idle", "whatif", "whatif-out", "ods", "study-optimize"])
-def test_each_command_compiles_and_linearises_once(argv, counts, tmp_path, capsys):
+def test_each_command_compiles_and_linearises_once(argv, counts, tmp_path, capsys, monkeypatch):
     argv = [a.format(tmp=tmp_path) for a in argv]
+    if argv[0] == "study":  # what is counted is the pipeline around the search, not its optimum
+        small_search(monkeypatch)
     assert cli.main([*argv, "--json"]) == 0
     json.loads(capsys.readouterr().out)
     assert counts == {"compile": 1, "linearize": 1}, argv

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from helpers import small_search
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf, simulate
 from suv_mj.analyses import points
@@ -85,8 +86,10 @@ def test_idle_whatif_and_study_take_points(tmp_path, capsys, model, sys_):
     assert "--point middle_floor:9,9,9" in capsys.readouterr().err and not (tmp_path / "bad").exists()
 
 
-def test_study_objective_at_a_point(tmp_path, capsys, model):
+def test_study_objective_at_a_point(tmp_path, capsys, model, monkeypatch):
     """The default objective is the seat; a point moves it, and the optimum is confirmed there in MuJoCo."""
+    # the baselines, the objective and the time-domain confirmation at the design found are checked, not the optimum
+    small_search(monkeypatch)
     argv = ["study", "optimize", "--json", "--vars", "powertrain.engine_mount.stiffness"]
     assert cli.main([*argv, "--out", str(tmp_path / "a"), "--point", SEAT]) == 0
     at_seat = json.loads(capsys.readouterr().out)

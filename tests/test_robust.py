@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from helpers import small_search
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
 from suv_mj.analyses import sweep
@@ -51,8 +52,7 @@ def test_band_levels_match_mujoco_linearisations_of_the_designs(model, ps, resul
 def test_mean_objective_beats_the_nominal_mean(model, ps, nominal, monkeypatch):
     # a small search budget, without the L-BFGS-B polish: the differential evolution alone beats the nominal
     # optimum's mean by about 5 dB (the polish would add 1 dB at four times the cost)
-    real = optimize.minimize_box
-    monkeypatch.setattr(optimize, "minimize_box", lambda *a, **k: real(*a, **{**k, "polish": False}))
+    small_search(monkeypatch, polish=False)
     r = robust.run(model, band=(780, 880), objective="mean", progress=False, ps=ps, nominal=nominal,
                    popsize=6, maxiter=30)
     assert not r.kept_nominal  # found by the search itself, not the fallback to the nominal optimum

@@ -9,6 +9,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
+from helpers import small_search
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
 from suv_mj.dynamics.parametric import ParametricSystem
@@ -120,10 +121,7 @@ def test_memory_estimate_holds_against_a_measured_study(model):
 
 def test_optimize_past_l27_runs_and_its_guide_says_why_it_has_no_anova(tmp_path, capsys, monkeypatch):
     """9 and 11 --vars: the search runs (its guide's 3^9 factorial too); at 11 the guide's factorial is left out."""
-    real = optimize.minimize_box
-    # a small search budget, no L-BFGS-B polish: the test checks that the search runs past L27, not its optimum
-    monkeypatch.setattr(optimize, "minimize_box",
-                        lambda *a, **k: real(*a, **{**k, "maxiter": 3, "popsize": 4, "polish": False}))
+    small_search(monkeypatch)  # the test checks that the search runs past L27, not its optimum
     for p, needle in ((9, "of the 3^9 factorial"), (11, "not computed beside the search")):
         out = tmp_path / f"o{p}"
         assert cli.main(["study", "optimize", "--json", *_vars(p), "--out", str(out)]) == 0

@@ -14,7 +14,7 @@ import tomllib
 import numpy as np
 import pytest
 
-from helpers import MODELS, check_figure_layout
+from helpers import MODELS, check_figure_layout, small_search
 from suv_mj.analyses import modeid
 from suv_mj.calibration import update as up
 from suv_mj.calibration.correlate import correlate, model_modes
@@ -55,16 +55,6 @@ def _perturbed(model, factors=TRUTH):
 def _poles(md) -> np.ndarray:
     """|λ|/2π of each mode's damped pole, from its damped frequency and damping ratio."""
     return md.damped_frequency_hz / np.sqrt(1 - md.damping_ratio ** 2)
-
-
-def _small_search(monkeypatch):
-    """The update's design quantities with a small optimiser budget, where a test checks their keys and plumbing,
-    not our optimum (the seat levels it checks do not come from the search)."""
-    from suv_mj.studies import optimize
-
-    real = optimize.minimize_box
-    monkeypatch.setattr(optimize, "minimize_box",
-                        lambda *a, **k: real(*a, **{**k, "maxiter": 3, "popsize": 4, "polish": False}))
 
 
 def _one_line_refusal(capsys, argv, out):
@@ -125,7 +115,7 @@ def _pyuff_modes_file(path, truth):
 
 def test_update_reads_mode_shapes_written_by_pyuff_itself(tmp_path, model, capsys, monkeypatch):
     """Deliverable 5: a UFF file of another tool (pyuff's writer, its own node numbers), through the command."""
-    _small_search(monkeypatch)
+    small_search(monkeypatch)  # our optimum's keys and plumbing are checked; the seat levels do not come from it
     path = _pyuff_modes_file(tmp_path / "lab.uff", _perturbed(model))
     out = tmp_path / "run"
     argv = ["update", str(path), "--out", str(out), "--json"] + [a for k in TRUTH for a in ("--vars", k)]
@@ -246,7 +236,7 @@ def test_the_command_resumes_from_a_kept_checkpoint(tmp_path, capsys, monkeypatc
     """The checkpoint of a finished run, kept as an interrupted run keeps it: --resume takes every stage from it."""
     import shutil
 
-    _small_search(monkeypatch)
+    small_search(monkeypatch)  # our optimum's keys and plumbing are checked; the seat levels do not come from it
     argv = ["update", str(PAPER_TEST), "--vars", "radiator.bushing.stiffness", "--vars", "intercooler.bushing.stiffness"]
     assert cli.main(argv + ["--out", str(tmp_path / "a"), "--json"]) == 0
     first = json.loads(capsys.readouterr().out)
