@@ -138,12 +138,19 @@ class Structure:
                     if axis in TRANSLATIONS:
                         J[TRANSLATIONS.index(axis), i] = 1.0
                     else:
-                        J[:, i] = np.cross(axis_vector(axis), -self.pivot[b])  # θ × (0 − pivot)
+                        J[:, i] = _unit_cross(ROTATIONS.index(axis), -self.pivot[b])  # θ × (0 − pivot)
             J.setflags(write=False)
             rotation = self.rotation_jacobian(body)
             rotation.setflags(write=False)
             cache[body] = (J, rotation)
         return cache[body]
+
+
+def _unit_cross(k: int, w: np.ndarray) -> np.ndarray:
+    """e_k × w for the unit axis e_k: np.cross's own products and differences, bit for bit (signed zeros too),
+    without its per-call overhead (a structure is built for every model a study or a fit makes)."""
+    e = (1.0 if k == 0 else 0.0, 1.0 if k == 1 else 0.0, 1.0 if k == 2 else 0.0)
+    return np.array([e[1] * w[2] - e[2] * w[1], e[2] * w[0] - e[0] * w[2], e[0] * w[1] - e[1] * w[0]])
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
