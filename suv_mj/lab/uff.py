@@ -175,7 +175,11 @@ def write(path, datasets) -> Path:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         with keep_interrupts():
-            pyuff.UFF(str(tmp)).write_sets(list(datasets), mode="overwrite")
+            writer = pyuff.UFF(str(tmp))
+            # pyuff re-reads the whole file (its index of sets) after every set it writes, which makes a file of n
+            # sets cost n² reads; the writer is never read from, so the index is not kept: the bytes are the same.
+            writer.refresh = lambda: False
+            writer.write_sets(list(datasets), mode="overwrite")
             os.link(tmp, path)  # fails if path appeared meanwhile: never replaces it
     except FileExistsError:
         raise UffError(f"--uff {shown}: exists; choose a new file (an existing file is never overwritten)") from None
