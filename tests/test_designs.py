@@ -71,27 +71,33 @@ def test_our_optimum_is_what_the_optimiser_finds(name):
     assert level == pytest.approx(o.optimum_db, abs=5e-3), fix
 
 
-def test_idle_and_whatif_give_the_reports_levels(tmp_path):
+@pytest.fixture(scope="module")
+def design_whatif() -> dict:
+    """``whatif --design NAME --json`` of each shipped design, run once for the tests that read it."""
+    return {name: _run(["whatif", "--design", name, "--json"]) for name in ("paper-optimum", "our-optimum")}
+
+
+def test_idle_and_whatif_give_the_reports_levels(tmp_path, design_whatif):
     """One command each gives the report's numbers to its printed digits: ``idle --design`` its time-domain
     levels, ``whatif --design`` its frequency-domain levels and changes."""
     for name, label in (("paper-optimum", "the paper's optimum"), ("our-optimum", "our optimum")):
         run = _run(["idle", "--design", name, "--no-record", "--json", "--out", tmp_path / name])
         _, td, fd, _ = _report_row("time_domain", label)
         assert fixed(run["time_domain_db"], 3) == _number(td), name
-        w = _run(["whatif", "--design", name, "--json"])
+        w = design_whatif[name]
         assert fixed(w["frequency_domain_db"], 3) == _number(fd), name
         cells = _report_row("table4", f"{label} (`--design {name}`)")
         assert fixed(w["frequency_domain_db"]) == _number(cells[1]), name
         assert fixed(w["frequency_domain_delta_db"]) == _number(cells[2]).lstrip("+"), name
 
 
-def test_frf_ods_modes_and_sweep_take_a_design(tmp_path):
+def test_frf_ods_modes_and_sweep_take_a_design(tmp_path, design_whatif):
     """--design on the other commands: the variant is the named design (the sweep labels it so)."""
     ods = _run(["ods", "--design", "paper-optimum", "--json"])
     base = _run(["ods", "--json"])
     assert ods != base
     frf = _run(["frf", "--design", "paper-optimum", "--points", "50", "--json", "--out", tmp_path / "frf"])
-    assert fixed(frf["variant_db"]) == fixed(_run(["whatif", "--design", "paper-optimum", "--json"])["frequency_domain_db"])
+    assert fixed(frf["variant_db"]) == fixed(design_whatif["paper-optimum"]["frequency_domain_db"])
     modes = _run(["modes", "--design", "paper-optimum", "--json"])
     hz = {m["id"]: m["frequency_hz"] for m in modes["modes"]}
     assert hz["radiator.bounce"] == pytest.approx(29.47, abs=0.01)  # Table 5 beside it: the report's 29.47 Hz

@@ -28,12 +28,23 @@ WHATIF_KEYS = {
 }
 
 
-def test_whatif_json(capsys, model):
+@pytest.fixture(scope="module")
+def stiff_whatif() -> dict:
+    """``whatif --set radiator.bushing.stiffness=106.6 N/mm --json``, run once for the tests that read it."""
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert cli.main(["whatif", "--set", "radiator.bushing.stiffness=106.6 N/mm", "--json"]) == 0
+    return json.loads(buf.getvalue())
+
+
+def test_whatif_json(stiff_whatif, model):
     from suv_mj.dynamics import linear
     from suv_mj.model import Override
 
-    assert cli.main(["whatif", "--set", "radiator.bushing.stiffness=106.6 N/mm", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
+    out = stiff_whatif
     assert WHATIF_KEYS <= set(out)
     assert out["delta_db"] == pytest.approx(out["seat_level_db"] - out["baseline_db"])
     # the frequency-domain levels against the full MJCF -> linearisation path, the stiffness given here in SI
@@ -44,7 +55,7 @@ def test_whatif_json(capsys, model):
     assert abs(out["time_domain_db"] - out["frequency_domain_db"]) < 0.05
 
 
-def test_whatif_batch_writes_one_table(tmp_path, capsys):
+def test_whatif_batch_writes_one_table(tmp_path, capsys, stiff_whatif):
     cases = tmp_path / "cases.csv"
     cases.write_text("name,set:radiator.bushing.stiffness,scale:intercooler.mass\nstiff,106.6 N/mm,\nheavy,,1.2\n")
     out = tmp_path / "run"
@@ -55,8 +66,7 @@ def test_whatif_batch_writes_one_table(tmp_path, capsys):
     lines = (out / "whatif.csv").read_text().splitlines()
     assert lines[0].startswith("name,overrides,seat_level_db,delta_db") and len(lines) == 3
     # the cabin floor per case, as a single whatif gives it
-    assert cli.main(["whatif", "--set", "radiator.bushing.stiffness=106.6 N/mm", "--json"]) == 0
-    single = json.loads(capsys.readouterr().out)
+    single = stiff_whatif
     for k in ("cabin_floor_db", "cabin_floor_delta_db"):
         assert res["cases"][0][k] == pytest.approx(single[k], abs=1e-9)
     assert "cabin_floor_delta_db" in lines[0]
