@@ -9,6 +9,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
+from helpers import small_search
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
 from suv_mj.dynamics.parametric import ParametricSystem
@@ -120,8 +121,7 @@ def test_memory_estimate_holds_against_a_measured_study(model):
 
 def test_optimize_past_l27_runs_and_its_guide_says_why_it_has_no_anova(tmp_path, capsys, monkeypatch):
     """9 and 11 --vars: the search runs (its guide's 3^9 factorial too); at 11 the guide's factorial is left out."""
-    real = optimize.minimize_box
-    monkeypatch.setattr(optimize, "minimize_box", lambda *a, **k: real(*a, **{**k, "maxiter": 3, "popsize": 4}))
+    small_search(monkeypatch)  # the test checks that the search runs past L27, not its optimum
     for p, needle in ((9, "of the 3^9 factorial"), (11, "not computed beside the search")):
         out = tmp_path / f"o{p}"
         assert cli.main(["study", "optimize", "--json", *_vars(p), "--out", str(out)]) == 0
@@ -153,8 +153,16 @@ def test_available_cpus_is_this_process_affinity():
 REAR = "rear_floor:-2.3,-0.5,0.4"
 
 
-def test_optimize_at_a_point_names_the_point_and_reports_the_seat(tmp_path, capsys, model):
+def test_optimize_at_a_point_names_the_point_and_reports_the_seat(tmp_path, capsys, model, monkeypatch):
     argv = ["study", "optimize", "--point", REAR, "--vars", "powertrain.engine_mount.stiffness:0.5:2"]
+    real, computed = optimize.run, []
+
+    def once(*a, **k):  # the text run prints the optimum the --json run computed (the same argv, a fixed seed)
+        if not computed:
+            computed.append(real(*a, **k))
+        return computed[0]
+
+    monkeypatch.setattr(optimize, "run", once)
     assert cli.main([*argv, "--json", "--out", str(tmp_path / "j")]) == 0
     o = json.loads(capsys.readouterr().out)
     values = {k: v["value"] for k, v in o["variables"].items()}
@@ -213,10 +221,12 @@ def test_every_study_result_keeps_the_result_contract(model, tmp_path):
         "whatif_batch": whatif_batch.run(model, [whatif.Case("a", (parse_override("scale", "radiator.mass=1.1"),))],
                                          progress=False),
     }
+    from helpers import FigureReplay
     from suv_mj.util.figures import pyplot, subplots
     from suv_mj.util.io import OutputPathError
     from suv_mj.util.runs import RunFolder
 
+    replay = FigureReplay()  # each figure rasterised for real by its result's first save
     for name, r in results.items():
         assert isinstance(r, Result), name
         json.dumps(r.to_dict(), allow_nan=False)  # no NaN or infinity (optimize without its confirmation too)
@@ -227,10 +237,12 @@ def test_every_study_result_keeps_the_result_contract(model, tmp_path):
         pyplot().close(r.plot())
         folder = tmp_path / name
         folder.mkdir()
-        assert r.save(folder) == folder and any(folder.iterdir())
+        with replay.drawing(name):
+            assert r.save(folder) == folder and any(folder.iterdir())
         files = {p.name for p in folder.iterdir()}
         run = tmp_path / f"{name}_run"  # core's one save: a run folder not yet open, opened and closed
-        assert r.save(RunFolder(run)) == run and {p.name for p in run.iterdir()} == files, name
+        with replay.again(name):
+            assert r.save(RunFolder(run)) == run and {p.name for p in run.iterdir()} == files, name
     with pytest.raises(OutputPathError, match="not empty"):  # a folder with files in it is never written into
         results["whatif"].save(tmp_path / "doe")
     assert {"optimize.csv", "optimize.json", "optimize.png", "optimize_modes.csv", "optimize_frf.csv",

@@ -14,7 +14,7 @@ import tomllib
 import numpy as np
 import pytest
 
-from helpers import MODELS, check_figure_layout
+from helpers import MODELS, check_figure_layout, small_search
 from suv_mj.analyses import modeid
 from suv_mj.calibration import update as up
 from suv_mj.calibration.correlate import correlate, model_modes
@@ -113,8 +113,9 @@ def _pyuff_modes_file(path, truth):
     return path
 
 
-def test_update_reads_mode_shapes_written_by_pyuff_itself(tmp_path, model, capsys):
+def test_update_reads_mode_shapes_written_by_pyuff_itself(tmp_path, model, capsys, monkeypatch):
     """Deliverable 5: a UFF file of another tool (pyuff's writer, its own node numbers), through the command."""
+    small_search(monkeypatch)  # our optimum's keys and plumbing are checked; the seat levels do not come from it
     path = _pyuff_modes_file(tmp_path / "lab.uff", _perturbed(model))
     out = tmp_path / "run"
     argv = ["update", str(path), "--out", str(out), "--json"] + [a for k in TRUTH for a in ("--vars", k)]
@@ -231,10 +232,11 @@ def test_an_interrupted_fit_resumes_to_the_uninterrupted_result(tmp_path, model)
     assert np.array_equal(again.values, whole.values) and again.evaluations == whole.evaluations
 
 
-def test_the_command_resumes_from_a_kept_checkpoint(tmp_path, capsys):
+def test_the_command_resumes_from_a_kept_checkpoint(tmp_path, capsys, monkeypatch):
     """The checkpoint of a finished run, kept as an interrupted run keeps it: --resume takes every stage from it."""
     import shutil
 
+    small_search(monkeypatch)  # our optimum's keys and plumbing are checked; the seat levels do not come from it
     argv = ["update", str(PAPER_TEST), "--vars", "radiator.bushing.stiffness", "--vars", "intercooler.bushing.stiffness"]
     assert cli.main(argv + ["--out", str(tmp_path / "a"), "--json"]) == 0
     first = json.loads(capsys.readouterr().out)
