@@ -7,6 +7,7 @@ says "before any work", the computations are made to fail (:func:`helpers.no_wor
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -322,13 +323,23 @@ def test_3_a_swept_point_is_named_in_the_table_never_the_seat(work, capsys):
     ["idle", "--no-record"], ["frf"], ["sweep"], ["sweep", "--time-domain"], ["modes"], ["hammer"], ["compare", "A", "B"], ["compare-test", "x.uff"], ["reproduce", "--quick"],
     ["whatif", "--scale", "radiator.mass=1.1"], ["study", "doe"], ["study", "optimize"],
 ])
-def test_4_a_second_run_with_the_same_out_is_refused_at_once(work, capsys, monkeypatch, argv):
+def test_4_a_second_run_with_the_same_out_is_refused_at_once(work, capsys, monkeypatch, held_out, argv):
     no_work(monkeypatch)
     monkeypatch.setattr(hammer, "hammer_test", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
-    target = work / "out"
+    target, pid, held = held_out
+    refused(capsys, [*argv, "--out", target], "--out", "is running in another process", f"pid {pid}",
+            where=target.parent)  # the holder's lock file untouched, nothing beside it
+    assert sorted(p.name for p in target.parent.iterdir()) == held  # no lock file of its own, no .out.<random>.tmp
+    assert sorted(p.name for p in work.iterdir()) == []  # and nothing in the working folder
+
+
+@pytest.fixture(scope="module")
+def held_out(tmp_path_factory):
+    """(run folder, pid, what its parent holds): a run folder that one other process holds for every command of
+    test 4 (a holder started per command cost a Python start-up each; the lock it holds is the same)."""
+    target = tmp_path_factory.mktemp("held") / "out"
     with held_elsewhere(target) as pid:
-        refused(capsys, [*argv, "--out", target], "--out", "is running in another process", f"pid {pid}")
-    assert sorted(p.name for p in work.iterdir()) == []  # no lock file, no .out.<random>.tmp copy
+        yield target, pid, sorted(p.name for p in target.parent.iterdir())
 
 
 def test_4_the_run_lock_is_released_however_a_command_ends(work, capsys, monkeypatch):
@@ -558,7 +569,12 @@ def test_6_hammer_contact_outside_its_range_is_refused(work, capsys, monkeypatch
     refused(capsys, ["hammer", "--contact", str(ms), "--out", work / "h"], "--contact", "choose 0.5-50 ms")
 
 
-def test_6_hammer_with_a_half_millisecond_contact_runs(work, capsys):
+def test_6_hammer_with_a_half_millisecond_contact_runs(work, capsys, monkeypatch):
+    # records of 4 s instead of 8 (a quarter of the time): the one-step pulse of 0.5 ms is the point, and the two
+    # modes checked below meet the acceptance at 4 s as at 8 s (at 8 s floor.bounce and floor.roll meet it too)
+    real = hammer.hammer_test
+    monkeypatch.setattr(hammer, "hammer_test", lambda model, point, settings, **kw: real(
+        model, point, dataclasses.replace(settings, duration_s=4.0), **kw))
     assert cli.main(["hammer", "--contact", "0.5", "--hits", "1", "--json", "--out", str(work / "h")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["settings"]["contact_s"] == pytest.approx(5e-4)
@@ -569,7 +585,9 @@ def test_6_hammer_with_a_half_millisecond_contact_runs(work, capsys):
 def small_hammer(model):
     from suv_mj.analyses.points import seat_point
 
-    return hammer.hammer_test(model, seat_point(model), hammer.HammerSettings(hits=1))
+    # one hit of 4 s (the default record is 8 s): the Ctrl-C tests only write its UFF sets and the contract test
+    # checks its methods and files, none of which depends on the record's length
+    return hammer.hammer_test(model, seat_point(model), hammer.HammerSettings(hits=1, duration_s=4.0))
 
 
 @pytest.mark.parametrize("command", [["hammer"], ["modes"], ["frf", "--points", "50"]])
