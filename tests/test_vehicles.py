@@ -81,14 +81,22 @@ def vehicle(request, tmp_path_factory):
         path = EXAMPLES / f"{request.param}.toml"
     model = load(path)
     with pytest.MonkeyPatch.context() as mp:
+        import dataclasses
         import functools
 
+        from suv_mj.lab import hammer
         from suv_mj.recording import record
         from suv_mj.studies import optimize
 
         mp.setattr(record, "open_viewer", lambda path, **kw: 0 if Path(path).is_file() else 1)
         # the commands' plumbing, not the optimum: a small search budget for study optimize and study paths
         mp.setattr(optimize, "run", functools.partial(optimize.run, popsize=6, maxiter=30))
+        # the command's flow on this vehicle, not the identification's accuracy (test_hammer's): records of 4 s
+        # instead of 8 halve the simulation and the fit, and identify the same modes on the three vehicles that run
+        # hammer (11, 9 and 4 of them, by name, as at 8 s)
+        real_hammer = hammer.hammer_test
+        mp.setattr(hammer, "hammer_test", lambda model, point, settings=None, **kw: real_hammer(
+            model, point, dataclasses.replace(settings or hammer.HammerSettings(), duration_s=4.0), **kw))
         runs = _commands(model, path, d, example=not request.param.startswith("random"))
     return model, runs
 
