@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import sys
 from pathlib import Path
@@ -396,6 +397,14 @@ def _write_uff(path, datasets: str, *args) -> str:
     return str(uff.write(path, getattr(exports, datasets)(*args)))
 
 
+@functools.cache
+def _the_parser() -> argparse.ArgumentParser:
+    """:func:`_parser`, built once per process: building it costs about 35 ms (two dozen sub-commands), as much as a
+    quick command's work, and parsing leaves it as it was (a namespace of its own each time, list defaults copied
+    by :func:`main`)."""
+    return _parser()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``suv-mj`` with ``argv`` (default: the process arguments); returns the exit status (2: bad input)."""
     from ..util.errors import SuvMjError
@@ -405,7 +414,10 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
 
     try:
-        args = _parser().parse_args(argv)
+        args = _the_parser().parse_args(argv)
+        for key, value in vars(args).items():  # a list default (--set, --point, --vars) is the parser's own object
+            if isinstance(value, list):
+                setattr(args, key, list(value))
         apply_design(args)  # --design NAME: the model file's named design, checked before any work
         # numpy's floating-point warnings would put more lines on stderr; a result that is not finite is refused
         # by the JSON writer and the input checks instead, in one line.

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import functools
 import os
 import shutil
 import tempfile
@@ -25,13 +26,20 @@ __all__ = ["BusyError", "RunFolder", "RunLock", "claim", "claims", "package_vers
 
 def package_versions() -> dict[str, str]:
     """Installed versions of this package and of what its numbers depend on (for summary.json)."""
-    out = {}
+    return dict(_installed_versions())
+
+
+@functools.cache
+def _installed_versions() -> tuple[tuple[str, str], ...]:
+    """:func:`package_versions`, read once per process: each read parses seven packages' metadata (about 50 ms),
+    and the modules a process has imported are the ones it runs, whatever is installed later."""
+    out = []
     for name in ("suv-mj", "mujoco", "numpy", "scipy", "lxml", "rerun-sdk", "pint"):
         try:
-            out[name] = metadata.version(name)
+            out.append((name, metadata.version(name)))
         except metadata.PackageNotFoundError:  # pragma: no cover - broken install
-            out[name] = "not installed"
-    return out
+            out.append((name, "not installed"))
+    return tuple(out)
 
 
 class BusyError(SuvMjError, RuntimeError):
