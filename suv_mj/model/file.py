@@ -16,6 +16,7 @@ import hashlib
 import json
 import math
 import os
+import pickle
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -676,20 +677,24 @@ def _check_num(si: np.ndarray, spec: _Num, where: str) -> np.ndarray:
         raise ModelError(f"{where}: expected {want}, got shape {si.shape}")
     if si.size == 0:
         raise ModelError(f"{where}: is empty")
-    if not np.all(np.isfinite(si)):
+    # A scalar (most leaves) is checked as a float: the same comparisons without numpy's reductions (a model load
+    # checks a hundred leaves, and each reduction costs microseconds).
+    x = float(si) if si.ndim == 0 else None
+    if not (math.isfinite(x) if x is not None else np.all(np.isfinite(si))):
         raise ModelError(f"{where}: must be finite, got {si.tolist()}")
-    if spec.check == "positive" and np.any(si <= 0):
+    if spec.check == "positive" and (x <= 0 if x is not None else np.any(si <= 0)):
         raise ModelError(f"{where}: must be positive, got {_fmt(si)}")
-    if spec.check == "nonnegative" and np.any(si < 0):
+    if spec.check == "nonnegative" and (x < 0 if x is not None else np.any(si < 0)):
         raise ModelError(f"{where}: must not be negative, got {_fmt(si)}")
     if spec.check == "unit_fraction" and not (0 < si <= 1):
         raise ModelError(f"{where}: must be in (0, 1], got {_fmt(si)}")
     if spec.check == "integer" and (si < 1 or si != round(float(si))):
         raise ModelError(f"{where}: must be a positive whole number, got {_fmt(si)}")
     unit = spec.si or "(dimensionless)"
-    if np.any(np.abs(si) > spec.hi):
+    if abs(x) > spec.hi if x is not None else np.any(np.abs(si) > spec.hi):
         raise ModelError(f"{where}: {_fmt(si)} {unit} is beyond the plausible range (|value| <= {spec.hi:g} {unit})")
-    if spec.lo > 0 and np.any((si > 0) & (si < spec.lo)):  # an exact 0 of a nonnegative value is checked elsewhere
+    # an exact 0 of a nonnegative value is checked elsewhere
+    if spec.lo > 0 and (0 < x < spec.lo if x is not None else np.any((si > 0) & (si < spec.lo))):
         raise ModelError(f"{where}: {_fmt(si)} {unit} is below the plausible range (>= {spec.lo:g} {unit})")
     return _frozen(si)
 
@@ -950,12 +955,19 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, _Study]:
     return values, prov, dict(decisions), study
 
 
+@functools.lru_cache(maxsize=32)
+def _toml_document(text: str) -> bytes:
+    """``tomllib.loads(text)``, pickled: a command loads the same file several times (its own load, a variant's, a
+    study's), and unpickling the document is thirty times faster than parsing it again; each call gets a fresh copy."""
+    return pickle.dumps(tomllib.loads(text))
+
+
 def loads(text: str, source: str = "<string>", overrides: Iterable[Override] = ()) -> Model:
     """:func:`load` from a string (``source`` names it in messages)."""
     if not text.strip():
         raise ModelError(f"{source}: the file is empty")
     try:
-        doc = tomllib.loads(text)
+        doc = pickle.loads(_toml_document(text))
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{source}: malformed TOML: {exc}") from None
     values, prov, decisions, study = _parse_tree(doc, source)
