@@ -100,8 +100,10 @@ class IdleResult:
     def seat_csv(self) -> str:
         """``seat.csv``: time, gas torque, seat acceleration (x, y, z) and vertical displacement at every step."""
         run = self.run
-        table = np.column_stack([run.time, run.drive, run.seat_accel, run.seat_disp])
-        return SEAT_CSV_HEADER + "\n" + "\n".join(",".join(significant(x, 9) for x in r) for r in table) + "\n"
+        # + 0.0 turns -0.0 into 0.0; then one %-format a row gives significant(x, 9)'s digits, five times faster
+        table = np.column_stack([run.time, run.drive, run.seat_accel, run.seat_disp]) + 0.0
+        row = ",".join(["%.9g"] * table.shape[1])
+        return SEAT_CSV_HEADER + "\n" + "\n".join(row % tuple(r) for r in table.tolist()) + "\n"
 
     def table(self) -> str:
         """The lines ``suv-mj idle`` prints (without the run folder)."""
