@@ -78,9 +78,10 @@ class DoeResult:
         return self._runs(self.factorial_codes, self.factorial_db)
 
     def _runs(self, codes, y) -> list[dict]:
-        R, key = self.ratios(codes), level_key(self.objective)
-        return [{"run": i + 1, **{k: float(R[i, j]) for j, k in enumerate(self.keys)}, key: float(y[i])}
-                for i in range(len(R))]
+        R, key = np.asarray(self.ratios(codes), float), level_key(self.objective)
+        # rows as Python floats at once (tolist), not one numpy scalar a cell: the same values
+        return [{"run": i + 1, **dict(zip(self.keys, r, strict=True)), key: float(y[i])}
+                for i, r in enumerate(R.tolist())]
 
     def anova_rows(self) -> list[dict]:
         rows = []
