@@ -257,6 +257,19 @@ def _rgb(rgba) -> list[int]:
     return [int(round(255 * float(x))) for x in rgba]
 
 
+def _strips(strips: np.ndarray):
+    """Line strips (k, points, 3) as the Arrow array rerun makes of such an array, with the offsets from numpy:
+    rerun counts them in a Python loop over the strips, which was most of a recording's time (a connector a frame)."""
+    import pyarrow as pa
+    import rerun as rr
+    from rerun.encodings import Vec3DBatch
+
+    k, p = strips.shape[:2]
+    offsets = pa.array(np.arange(0, k * p + 1, p, dtype=np.int32), type=pa.int32())
+    points = Vec3DBatch(np.ascontiguousarray(strips).reshape(-1)).as_arrow_array()
+    return pa.ListArray.from_arrays(offsets, points, type=rr.components.LineStrip3DBatch._ARROW_DATATYPE)
+
+
 def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels: bool, extra=()) -> None:
     """Log a scene under ``root``: the bodies as see-through boxes, their joints, the connectors as thick lines
     coloured by kind with each end marked in its body's colour, the seat.
@@ -296,7 +309,8 @@ def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels
         labels=list(scene.connector_names), show_labels=False), static=True)
     n, m = scene.connectors.shape[:2]
     rec.send_columns(f"{root}/connectors", indexes=index,
-                     columns=rr.LineStrips3D.columns(strips=scene.connectors.reshape(n * m, 2, 3)).partition([m] * n))
+                     columns=rr.LineStrips3D.columns(strips=_strips(scene.connectors.reshape(n * m, 2, 3)))
+                     .partition([m] * n))
     # Each end's marker is static on its body (it rides on the body's transform, like the box): no data per frame.
     anchors, owners = _sites_at_rest(model, mjm)
     for body in dict.fromkeys(b for pair in owners for b in pair):
