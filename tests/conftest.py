@@ -14,6 +14,10 @@ from pathlib import Path
 
 import pytest
 
+# One BLAS thread a process: pytest-xdist already runs a process per core, and each process's BLAS starting a thread
+# per core as well only makes them wait for each other (set before numpy is first imported; subprocesses inherit it).
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 _SCRATCH = Path(tempfile.mkdtemp(prefix="suv-mj-tests-"))
 os.environ["XDG_CACHE_HOME"] = str(_SCRATCH / "cache")  # pint's unit cache (model/file.py), never ~/.cache
 os.environ["MPLCONFIGDIR"] = str(_SCRATCH / "matplotlib")

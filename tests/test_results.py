@@ -77,9 +77,10 @@ def test_every_result_class_of_the_analyses_is_checked():
     assert found == set(CLASSES)
 
 
-#: Each class's save draws its PNGs for real, except ModeTable's: ``ModeTable.save`` is ``ModeShapes.save`` (the same
-#: files from the same code), whose figures are drawn here once.
-DRAWN = [name if name == "ModeTable" else pytest.param(name, marks=pytest.mark.figures) for name in CLASSES]
+#: Each class's save draws its PNGs for real, except the mode figures: ``ModeTable.save`` is ``ModeShapes.save``, and
+#: every mode figure of this model is drawn and laid out in ``test_mode_export.py::test_mode_figure_labels``.
+DRAWN = [name if name in ("ModeTable", "ModeShapes") else pytest.param(name, marks=pytest.mark.figures)
+         for name in CLASSES]
 
 
 @pytest.mark.parametrize("name", DRAWN)
