@@ -138,7 +138,8 @@ def render(data: dict) -> str:
                   "| benchmark | median of runs | vs baseline | target |", "|---|---|---|---|"]
         times = {r["name"]: r["median_s"] for r in bench["rows"]}
         for r in bench["rows"]:
-            note = ", ".join(f"{k.replace('_', ' ')} {v:.3g}" for k, v in r.get("extra", {}).items()
+            note = ", ".join(f"{k.replace('_', ' ')} {v:d}" if isinstance(v, int)  # a count whole: "passed 1575"
+                             else f"{k.replace('_', ' ')} {v:.3g}" for k, v in r.get("extra", {}).items()
                              if isinstance(v, (int, float)) and not isinstance(v, bool))
             median = f"{_time(r['median_s'])} ({r['runs']})" + (f"; {note}" if note else "")
             ratio = r["median_s"] / times[r["baseline"]] if r.get("baseline") else None
