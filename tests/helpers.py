@@ -132,11 +132,6 @@ def source_nodes(path: Path) -> tuple[ast.AST, ...]:
     return _parsed(str(path), Path(path).stat().st_mtime_ns)[1]
 
 
-def source_tree(path: Path) -> ast.Module:
-    """A Python file's syntax tree, parsed once a process while the file is unchanged (see :func:`source_nodes`)."""
-    return _parsed(str(path), Path(path).stat().st_mtime_ns)[0]
-
-
 def owned_tree() -> dict[str, str]:
     """What the user owns in a checkout: models/, reports/, README.md and the package source."""
     return tree_digest(MODELS, ROOT / "reports", ROOT / "README.md", ROOT / "suv_mj")
@@ -266,6 +261,20 @@ class FigureReplay:
             mp.setattr(figures, "to_png", replay)
             yield
         assert len(given) == len(pngs), f"{key}: a later save writes fewer figures than the first"
+
+
+def blueprint_columns(path) -> dict:
+    """(entity path, component column) → every value the recording at ``path`` gives it in its blueprint."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(path)
+    out = {}
+    for ch in reader.store(store=reader.blueprints()[0]).stream().to_chunks():
+        b = ch.to_record_batch()
+        for n in b.schema.names:
+            if ":" in n:  # components only: the time columns need pandas to become datetimes
+                out.setdefault((ch.entity_path, n), []).extend(b.column(n).to_pylist())
+    return out
 
 
 def band_script_and_block():

@@ -13,7 +13,7 @@ from suv_mj.dynamics import linear, mjcf, simulate, spectrum
 from suv_mj.analyses import modeid
 from suv_mj.paper.vehicle import mode_references
 from suv_mj.recording import record
-from helpers import PAPER_BODIES as BODY_NAMES, PAPER_MODE_IDS
+from helpers import PAPER_BODIES as BODY_NAMES, PAPER_MODE_IDS, blueprint_columns
 
 MAG = 2000.0
 STRIDE = 4
@@ -300,17 +300,6 @@ def test_mode_table_rows(model, chunks):
     assert "cancel" in text and max(len(line) for line in lines) <= 60
 
 
-def _blueprint_columns(path):
-    reader = RrdReader(path)
-    out = {}
-    for ch in reader.store(store=reader.blueprints()[0]).stream().to_chunks():
-        b = ch.to_record_batch()
-        for n in b.schema.names:
-            if ":" in n:  # components only: the time columns need pandas to become datetimes
-                out.setdefault((ch.entity_path, n), []).extend(b.column(n).to_pylist())
-    return out
-
-
 def _tabs(cols):
     """{container entity: (display name, [children], active child)} of every Tabs container (kind 1)."""
     out = {}
@@ -326,7 +315,7 @@ def test_layout_plays_every_tab_on_one_timeline(model, recorded):
     """The recording opens playing sim_time, looped, at 0.05x (an idle cycle in 0.7 s, a mode cycle in 2 s); the
     scenes are tabs of at most 7 entries (the run, the ODS, the modes grouped by their id's first part), so that a
     mode moves as soon as its tab is picked and the plots beside it keep their data."""
-    cols = _blueprint_columns(recorded[1])
+    cols = blueprint_columns(recorded[1])
     panel = {n.split(":")[1]: v[0][0] for (e, n), v in cols.items() if e == "/time_panel"}
     assert panel["timeline"] == record.TIMELINE and panel["play_state"] == 2 and panel["loop_mode"] == 3
     assert 1 / (model.excitation.frequency * panel["playback_speed"]) == pytest.approx(0.72, abs=0.01)

@@ -7,6 +7,8 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
+from helpers import blueprint_columns
+
 from suv_mj.analyses import runup
 from suv_mj.cli import app as cli
 from suv_mj.model.speed import default_band
@@ -83,13 +85,7 @@ def test_3d_motion_is_a_stroboscope(model, chunks):
 
 
 def test_runup_layout_plays_rpm_with_units(recorded):
-    reader = RrdReader(recorded)
-    cols = {}
-    for ch in reader.store(store=reader.blueprints()[0]).stream().to_chunks():
-        b = ch.to_record_batch()
-        for n in b.schema.names:
-            if ":" in n:
-                cols.setdefault((ch.entity_path, n), []).extend(b.column(n).to_pylist())
+    cols = blueprint_columns(recorded)
     assert cols[("/time_panel", "TimePanelBlueprint:timeline")][0][0] == runup_record.RPM_TIMELINE
     names = [v[0][0] for (e, n), v in cols.items() if n == "ViewBlueprint:display_name"]
     plots = [n for n in names if "against engine speed" in n]

@@ -100,10 +100,11 @@ class IdleResult:
     def seat_csv(self) -> str:
         """``seat.csv``: time, gas torque, seat acceleration (x, y, z) and vertical displacement at every step."""
         run = self.run
-        # + 0.0 turns -0.0 into 0.0; then one %-format a row gives significant(x, 9)'s digits, five times faster
+        from ..util.io import csv_lines
+
+        # + 0.0 turns -0.0 into 0.0, so that the %g digits are significant(x, 9)'s
         table = np.column_stack([run.time, run.drive, run.seat_accel, run.seat_disp]) + 0.0
-        row = ",".join(["%.9g"] * table.shape[1])
-        return SEAT_CSV_HEADER + "\n" + "\n".join(row % tuple(r) for r in table.tolist()) + "\n"
+        return SEAT_CSV_HEADER + "\n" + csv_lines(table, 9) + "\n"
 
     def table(self) -> str:
         """The lines ``suv-mj idle`` prints (without the run folder)."""

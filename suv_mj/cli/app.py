@@ -26,7 +26,11 @@ def _common() -> argparse.ArgumentParser:
     return p
 
 
+@functools.cache
 def _parser() -> argparse.ArgumentParser:
+    """The ``suv-mj`` parser, built once per process: building it costs about 35 ms (two dozen sub-commands), as
+    much as a quick command's work, and parsing leaves it as it was (a namespace of its own each time, list
+    defaults copied by :func:`main`)."""
     common = _common()
     p = _Parser(prog="suv-mj", description="13-DOF idle-vibration model of a diesel SUV on MuJoCo")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -397,14 +401,6 @@ def _write_uff(path, datasets: str, *args) -> str:
     return str(uff.write(path, getattr(exports, datasets)(*args)))
 
 
-@functools.cache
-def _the_parser() -> argparse.ArgumentParser:
-    """:func:`_parser`, built once per process: building it costs about 35 ms (two dozen sub-commands), as much as a
-    quick command's work, and parsing leaves it as it was (a namespace of its own each time, list defaults copied
-    by :func:`main`)."""
-    return _parser()
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run ``suv-mj`` with ``argv`` (default: the process arguments); returns the exit status (2: bad input)."""
     from ..util.errors import SuvMjError
@@ -414,7 +410,7 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
 
     try:
-        args = _the_parser().parse_args(argv)
+        args = _parser().parse_args(argv)
         for key, value in vars(args).items():  # a list default (--set, --point, --vars) is the parser's own object
             if isinstance(value, list):
                 setattr(args, key, list(value))

@@ -275,8 +275,9 @@ class HammerTest:
         keep = f <= self.settings.band_hz[1]
         cols = [f[keep]] + [x for h in self.frf for x in (np.abs(h[keep]), np.degrees(np.angle(h[keep])))]
         head = "frequency_hz," + ",".join(f"n{n}d{d}_abs_m_s2_per_N,n{n}d{d}_phase_deg" for n, d in self.channels)
-        row = ",".join(["%.7g"] * len(cols))  # one %-format a row: the same digits as format(x, ".7g"), faster
-        return head + "\n" + "\n".join(row % tuple(r) for r in np.column_stack(cols).tolist()) + "\n"
+        from ..util.io import csv_lines
+
+        return head + "\n" + csv_lines(np.column_stack(cols), 7) + "\n"
 
     def save(self, folder) -> "Path":
         """Write ``hammer.json``, ``hammer.txt``, ``hammer.png`` and ``hammer_frf.csv`` into ``folder`` (a path or

@@ -17,7 +17,8 @@ from .errors import SuvMjError
 
 __all__ = ["MAX_INPUT_BYTES", "MAX_RUN_FILE_BYTES", "NonFiniteError", "OutputPathError", "atomic_write_bytes",
            "atomic_write_chunks", "atomic_write_json", "atomic_write_text", "check_input_file", "check_output_path",
-           "csv_text", "json_text", "keep_interrupts", "printable", "protected_roots", "read_text", "to_jsonable"]
+           "csv_lines", "csv_text", "json_text", "keep_interrupts", "printable", "protected_roots", "read_text",
+           "to_jsonable"]
 
 #: Input files (model, calibration, cases) larger than this are refused unread: they are a few kB.
 MAX_INPUT_BYTES = 1_000_000
@@ -328,6 +329,16 @@ def check_output_path(path: str | Path, option: str = "--out", kind: str = "dir"
         raise OutputPathError(f"{where}: cannot write in {printable(str(parent))} "
                               f"({exc.strerror or exc.__class__.__name__})") from None
     return path
+
+
+def csv_lines(table, digits: int) -> str:
+    """The rows of a 2-D numeric ``table`` as CSV lines (no header, no final newline), each number printed as
+    ``format(x, f".{digits}g")`` prints it; one %-format a row, several times faster than a format per number."""
+    import numpy as np
+
+    table = np.asarray(table)
+    row = ",".join([f"%.{digits}g"] * table.shape[1])
+    return "\n".join(row % tuple(r) for r in table.tolist())
 
 
 def csv_text(rows: Sequence[dict]) -> str:
