@@ -196,6 +196,14 @@ def test_a_wrong_address_is_refused_whatever_answers(tmp_path, capsys, monkeypat
     assert not list(tmp_path.iterdir())  # refused before any work: no run folder, no store
 
 
+@pytest.mark.parametrize("answer,gone", [("none", True), ("silent", False), ("close", False)])
+def test_a_scheduler_is_gone_only_where_its_port_refuses(answer, gone):
+    """How a study tells at once that its scheduler process ended: the port refuses; a port that accepts is not."""
+    with _server(answer) as port:
+        assert cluster.gone(f"tcp://127.0.0.1:{port}") is gone
+    assert cluster.gone("inproc://127.0.0.1/1/2") is False  # nothing to probe: the client's timeout decides
+
+
 def test_the_waits_on_an_address_are_bounded_within_30_s():
     """A refused address costs at most the connection and the handshake wait (each CONNECT_S)."""
     assert 2 * cluster.CONNECT_S <= 30 and cluster.WORKERS_WAIT_S <= 30

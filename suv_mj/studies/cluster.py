@@ -18,11 +18,14 @@ import struct
 
 from . import StudyError
 
-__all__ = ["CONNECT_S", "DEFAULT_PORT", "WORKERS_WAIT_S", "ClusterError", "connect", "parse_address", "probe"]
+__all__ = ["CONNECT_S", "DEFAULT_PORT", "GONE_S", "WORKERS_WAIT_S", "ClusterError", "connect", "gone", "parse_address",
+           "probe"]
 
 CONNECT_S = 10.0  #: seconds for the TCP connection, and again for the scheduler's handshake
 WORKERS_WAIT_S = 10.0  #: seconds a scheduler without workers is given to get one
 DEFAULT_PORT = 8786  #: Dask's scheduler port when an address names none
+#: seconds :func:`gone` waits for a refusal: a live host refuses a closed port at once, a dead one stays silent
+GONE_S = 0.5
 IN_PROCESS = "inproc"  #: the scheme of a cluster inside this process (Python use: ``LocalCluster(processes=False)``)
 _MAX_HANDSHAKE = 1 << 16  # a scheduler's handshake is about 60 bytes; a length beyond this is not one
 _LOGGERS = ("distributed", "tornado", "asyncio")
@@ -119,6 +122,21 @@ def probe(address: str, timeout: float | None = None) -> None:
         shown = head.decode("latin-1").encode("unicode_escape").decode("ascii")
         raise ClusterError(f"{where}: {host}:{port} answers, but not as a Dask scheduler (its answer begins "
                            f"'{shown}')")
+
+
+def gone(address: str, timeout: float = GONE_S) -> bool:
+    """Whether the host of ``address`` refuses a TCP connection to its port: nothing listens there any more (the
+    scheduler process has ended). False for anything else — an answer, silence (a host that is down sends no
+    refusal: the client's own timeout finds that), an address this module cannot probe (``inproc``).
+    """
+    try:
+        host, port = parse_address(address)
+        socket.create_connection((host, port), timeout=timeout).close()
+    except ConnectionRefusedError:
+        return True
+    except (ClusterError, OSError):
+        return False
+    return False
 
 
 class _Quiet:

@@ -313,10 +313,13 @@ class Evaluator:
                 yield chunks[futures[fut]], lv, a
 
     def _worker_count(self) -> int | None:
-        """Workers the scheduler has now, or None if the scheduler does not answer within a few seconds."""
+        """Workers the scheduler has now, or None if the scheduler is gone: its port refuses connections once the
+        client has lost its connection, or it does not answer within a few seconds."""
         client = self._client
         if client is None or client.status not in ("running", "connecting", "newly-created"):
             return None
+        if client.status != "running" and cluster.gone(self.scheduler):  # its comm closed, its port refuses:
+            return None  # the scheduler process has ended (asking it would only wait out the timeout below)
         try:
             return len(client.nthreads(callback_timeout=cluster.CONNECT_S / 2))
         except Exception:  # the scheduler is gone (or hung): that is the answer
