@@ -24,24 +24,51 @@ from suv_mj.studies.store import Store, design_hashes
 psutil = pytest.importorskip("psutil")  # distributed's own dependency
 
 
+CLUSTER = """
+import json, os, sys, time
+from distributed.cli import dask_scheduler, dask_worker  # imported once: each process below is forked from here
+
+def fork(command, argv):
+    pid = os.fork()
+    if pid == 0:
+        try:
+            command.main(argv)
+        finally:
+            os._exit(0)
+    return pid
+
+sched_file, workers = sys.argv[1], int(sys.argv[2])
+pids = [fork(dask_scheduler, ["--host", "127.0.0.1", "--port", "0", "--dashboard-address", ":0",
+                              "--scheduler-file", sched_file])]
+while not (os.path.exists(sched_file) and open(sched_file).read().strip()):
+    time.sleep(0.05)
+address = json.load(open(sched_file))["address"]
+pids += [fork(dask_worker, [address, "--nthreads", "1", "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"])
+         for _ in range(workers)]
+print(json.dumps([address, pids]), flush=True)
+for pid in pids:
+    os.waitpid(pid, 0)
+"""
+
+
 @contextmanager
 def loopback_cluster(tmp_path, workers: int):
     """A Dask scheduler and ``workers`` single-threaded workers (no nanny: a killed worker stays dead), each its own
-    process on 127.0.0.1; yields (address, scheduler process, worker processes)."""
-    sched_file = tmp_path / "scheduler.json"
+    process on 127.0.0.1; yields (address, scheduler process, worker processes).
+
+    The processes are forked from one that imported distributed once (an import costs about a second of CPU per
+    process); each is still a process of its own, killed alone."""
     log = open(tmp_path / "cluster.log", "w")
-    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                               "--port", "0", "--dashboard-address", ":0", "--scheduler-file", str(sched_file)],
-                              stdout=log, stderr=log)]
+    launcher = subprocess.Popen([sys.executable, "-c", CLUSTER, str(tmp_path / "scheduler.json"), str(workers)],
+                                stdout=subprocess.PIPE, stderr=log, text=True, start_new_session=True)
+    procs = []
     try:
-        deadline = time.monotonic() + 60
-        while not (sched_file.exists() and sched_file.read_text().strip()):
-            assert time.monotonic() < deadline and procs[0].poll() is None, "the scheduler did not start"
-            time.sleep(0.1)
-        address = json.loads(sched_file.read_text())["address"]
-        procs += [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
-                                    "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"], stdout=log, stderr=log)
-                  for _ in range(workers)]
+        ready = threading.Thread(target=lambda: procs.append(launcher.stdout.readline()), daemon=True)
+        ready.start()
+        ready.join(60)
+        assert procs and procs[0], "the scheduler did not start"
+        address, pids = json.loads(procs.pop())
+        procs = [psutil.Process(pid) for pid in pids]
         if workers:
             from distributed import Client
 
@@ -49,10 +76,8 @@ def loopback_cluster(tmp_path, workers: int):
                 c.wait_for_workers(workers, timeout=60)
         yield address, procs[0], procs[1:]
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.kill()
-            p.wait()
+        os.killpg(launcher.pid, signal.SIGKILL)  # the launcher and every process forked from it
+        launcher.communicate()
         log.close()
 
 
@@ -241,16 +266,34 @@ def test_pool_workers_end_with_their_killed_client(tmp_path):
     assert len(kids) == 2
     proc.send_signal(signal.SIGKILL)
     proc.communicate()
-    _, alive = psutil.wait_procs(kids, timeout=15)
+    alive = _alive_after(kids, timeout=15)
     for k in alive:
         k.kill()
     assert not alive, "pool workers outlived their client"
 
 
+def _alive_after(procs, timeout: float) -> list:
+    """Those of ``procs`` still running after up to ``timeout`` s. An orphan that has exited is ended here even while
+    it waits as a zombie for init to reap it (which init here does about once a second)."""
+    deadline, alive = time.monotonic() + timeout, list(procs)
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.05)
+        alive = [p for p in alive if _running(p)]
+    return alive
+
+
+def _running(p) -> bool:
+    try:
+        return p.status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
 WATCHED_CHILD = """
 import sys, time
-from suv_mj.studies.runner import _end_with_parent
-_end_with_parent(int(sys.argv[1]), main_thread=False)  # the watch alone (no prctl)
+from suv_mj.studies import runner
+runner._PARENT_POLL_S = 0.05  # the watch's loop as it is, polled more often than each second: the suite waits less
+runner._end_with_parent(int(sys.argv[1]), main_thread=False)  # the watch alone (no prctl)
 print("ready", flush=True)
 time.sleep(60)
 """
@@ -268,9 +311,7 @@ def test_the_parent_watch_ends_a_worker_whose_parent_is_killed():
     child = psutil.Process(int(middle.stdout.readline()))
     middle.kill()
     middle.wait()
-    try:
-        child.wait(timeout=15)
-    except psutil.TimeoutExpired:
+    if _alive_after([child], timeout=15):
         child.kill()
         pytest.fail("the watched child outlived its parent")
 
