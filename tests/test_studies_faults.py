@@ -244,14 +244,14 @@ def test_a_malformed_address_is_refused(text):
 
 
 def test_a_scheduler_without_workers_says_so(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(cluster, "WORKERS_WAIT_S", 1.0)
+    monkeypatch.setattr(cluster, "WORKERS_WAIT_S", 0.5)  # no worker ever joins this one
     work = tmp_path / "w"
     work.mkdir()
     monkeypatch.chdir(work)
     with loopback_cluster(tmp_path, 0) as (address, _, _):
         assert cli.main(["study", "added-mass", "--scheduler", address, "--out", "run"]) == 2
     err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "the scheduler has no workers (waited 1 s)" in err
+    assert len(err.strip().splitlines()) == 1 and "the scheduler has no workers (waited 0.5 s)" in err
     assert f"dask worker {address}" in err and not list(work.iterdir())
 
 
@@ -357,6 +357,9 @@ def test_the_wal_stays_bounded_beside_a_reader(tmp_path, monkeypatch, reader):
 
 def test_a_reader_holding_a_transaction_is_named_and_the_wal_truncated_after(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(store_mod, "WAL_LIMIT", 2**20)
+    # each commit past the limit tries a checkpoint that waits for the reader; this one holds its snapshot until
+    # told, so the wait (100 ms a commit) is in vain however long it is: 1 ms here
+    monkeypatch.setattr(store_mod, "_CHECKPOINT_WAIT_MS", 1)
     path = tmp_path / "s.sqlite"
     st = Store(path)
     rng = np.random.default_rng(0)
