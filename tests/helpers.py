@@ -81,32 +81,52 @@ def assert_same_document(expected: str, actual: str, what: str, fix: str = "") -
 _DIGESTS: dict[tuple, str] = {}
 
 
-def _file_digest(p: Path) -> str:
+def _file_digest(p: str, st: os.stat_result) -> str:
     """The file's SHA-256, read again only when its inode, size, mtime or ctime changed: every write changes the
     ctime, which no program can set back, so a file whose stat is the same still holds the bytes hashed before (the
     safety tests digest the checkout's source, models/ and reports/ around hundreds of commands)."""
-    st = p.stat()
-    key = (str(p), st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+    key = (p, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
     if key not in _DIGESTS:
-        _DIGESTS[key] = hashlib.sha256(p.read_bytes()).hexdigest()
+        _DIGESTS[key] = hashlib.sha256(Path(p).read_bytes()).hexdigest()
     return _DIGESTS[key]
+
+
+def _entry_digest(p: str, st: os.stat_result) -> str:
+    """What :func:`tree_digest` records of one path, from its lstat."""
+    import stat
+
+    if stat.S_ISLNK(st.st_mode):
+        return "-> " + os.readlink(p)
+    if stat.S_ISREG(st.st_mode):
+        return _file_digest(p, st)
+    return "dir" if stat.S_ISDIR(st.st_mode) else "special"
 
 
 def tree_digest(*roots: Path) -> dict[str, str]:
     """Every file and link under ``roots``: path → content digest (or link target / kind); Python's bytecode
-    caches (``__pycache__``, ``*.pyc``), which the interpreter writes as it imports, are left out."""
+    caches (``__pycache__``, ``*.pyc``), which the interpreter writes as it imports, are left out. Links to folders
+    are recorded, not followed. One ``scandir`` pass and one ``lstat`` per entry (the safety tests digest what the
+    user owns around hundreds of refusals)."""
     out = {}
-    for root in roots:
-        paths = [root] if not root.is_dir() or root.is_symlink() else [root, *root.rglob("*")]
-        for p in paths:
-            if "__pycache__" in p.parts or p.suffix == ".pyc":
-                continue
-            if p.is_symlink():
-                out[str(p)] = "-> " + os.readlink(p)
-            elif p.is_file():
-                out[str(p)] = _file_digest(p)
-            elif p.exists():
-                out[str(p)] = "dir" if p.is_dir() else "special"
+    for root in map(Path, roots):
+        if "__pycache__" in root.parts or root.suffix == ".pyc":
+            continue
+        try:
+            out[str(root)] = _entry_digest(str(root), os.lstat(root))
+        except FileNotFoundError:
+            continue
+        folders = [str(root)] if out[str(root)] == "dir" else []
+        while folders:
+            with os.scandir(folders.pop()) as entries:
+                for e in entries:
+                    if e.name == "__pycache__" or os.path.splitext(e.name)[1] == ".pyc":
+                        continue
+                    try:
+                        out[e.path] = _entry_digest(e.path, e.stat(follow_symlinks=False))
+                    except FileNotFoundError:  # removed meanwhile
+                        continue
+                    if out[e.path] == "dir":
+                        folders.append(e.path)
     return out
 
 

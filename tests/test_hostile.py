@@ -637,6 +637,9 @@ def test_lab_results_keep_the_result_contract(work, small_hammer, model):
     test = labtest.compare(model, uff.read(path), source=str(path), sys=sys_)
     a = _run(work / "a", "summary.json", GOOD)
     comparison = cmp.compare(a, a)
+    from helpers import FigureReplay
+
+    replay = FigureReplay()  # each figure rasterised for real by its result's first save, given again to the second
     for result, files in ((small_hammer, {"hammer.json", "hammer.txt", "hammer.png", "hammer_frf.csv"}),
                           (test, {"compare_test.json", "compare_test.txt", "compare_test.png"}),
                           (comparison, {"compare.json", "compare.txt", "compare.png"})):
@@ -648,9 +651,11 @@ def test_lab_results_keep_the_result_contract(work, small_hammer, model):
         pyplot().close(fig)
         folder = work / type(result).__name__
         folder.mkdir()
-        assert Path(result.save(folder)) == folder and {p.name for p in folder.iterdir()} == files
+        with replay.drawing(folder.name):
+            assert Path(result.save(folder)) == folder and {p.name for p in folder.iterdir()} == files
         run = work / f"{type(result).__name__}_run"  # core's one save: a run folder not yet open, opened and closed
-        assert result.save(runs.RunFolder(run)) == run and {p.name for p in run.iterdir()} == files
+        with replay.again(folder.name):
+            assert result.save(runs.RunFolder(run)) == run and {p.name for p in run.iterdir()} == files
     assert json.loads((work / "TestComparison" / "compare_test.json").read_text()) == test.to_dict()
 
 

@@ -434,3 +434,32 @@ def test_11_a_case_with_an_unstable_time_step_is_refused_before_the_baseline_run
                      'scale = { "powertrain.roll_mount.stiffness" = 60.0 }\n')
     monkeypatch.setattr(simulate, "idle", lambda *a, **k: (_ for _ in ()).throw(AssertionError("ran")))
     refused(capsys, ["whatif", "--cases", cases, "--out", work / "b"], "case 'coarse' (row 1)", "use at least")
+
+
+def test_the_tree_digest_sees_every_change_but_bytecode(tmp_path):
+    """What every refusal here is checked with: a rewrite of the same size and mtime, a new, removed or retargeted
+    link, a FIFO are each a change; bytecode caches (written by imports) are not; a linked folder is not entered."""
+    (tmp_path / "pkg" / "__pycache__").mkdir(parents=True)
+    (tmp_path / "pkg" / "mod.py").write_text("a = 1\n")
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "f.txt").write_text("x")
+    (tmp_path / "link").symlink_to(tmp_path / "out")
+    before = _tree(tmp_path)
+    assert before[str(tmp_path / "link")] == f"-> {tmp_path / 'out'}" and str(tmp_path / "link" / "f.txt") not in before
+    (tmp_path / "pkg" / "__pycache__" / "mod.cpython-311.pyc").write_bytes(b"\x00")
+    (tmp_path / "pkg" / "stale.pyc").write_bytes(b"\x00")
+    assert _tree(tmp_path) == before
+    st = (tmp_path / "pkg" / "mod.py").stat()
+    (tmp_path / "pkg" / "mod.py").write_text("a = 2\n")
+    os.utime(tmp_path / "pkg" / "mod.py", ns=(st.st_atime_ns, st.st_mtime_ns))  # same size, same mtime
+    assert _tree(tmp_path) != before
+    before = _tree(tmp_path)
+    (tmp_path / "link").unlink()
+    (tmp_path / "link").symlink_to(tmp_path / "pkg")
+    assert _tree(tmp_path) != before
+    before = _tree(tmp_path)
+    os.mkfifo(tmp_path / "out" / "pipe")
+    after = _tree(tmp_path)
+    assert after != before and after[str(tmp_path / "out" / "pipe")] == "special"
+    f = str(tmp_path / "out" / "f.txt")
+    assert _tree(tmp_path / "missing") == {} and _tree(Path(f)) == {f: before[f]}

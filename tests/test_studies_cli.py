@@ -137,7 +137,7 @@ def _count(path) -> int:
 def test_kill_mid_study_then_resume_loses_and_repeats_nothing(tmp_path, model):
     out = tmp_path / "doe"
     store = tmp_path / ".doe.store" / "store.sqlite"
-    env = {**os.environ, CHUNK_DELAY_ENV: "0.4"}
+    env = {**os.environ, CHUNK_DELAY_ENV: "0.2"}  # 11 chunks (over 2 s) still to go at the kill
     proc = subprocess.Popen(
         [sys.executable, "-m", "suv_mj.cli", "study", "doe", "--out", str(out)],
         env=env,
