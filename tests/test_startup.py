@@ -80,17 +80,31 @@ def test_rigid_transforms_match_scipy_rotation():
 HEAVY = ("scipy", "rerun", "pandas", "matplotlib")
 
 
-@pytest.mark.parametrize("argv", [["modes"], ["ods"], ["whatif", "--scale", "radiator.mass=1.2"],
-                                  ["idle", "--no-record", "--out", "{tmp}/run"]])
-def test_light_commands_import_no_heavy_library(argv, tmp_path):
-    argv = [a.format(tmp=tmp_path) for a in argv]
+LIGHT_COMMANDS = [["modes"], ["ods"], ["whatif", "--scale", "radiator.mass=1.2"],
+                  ["idle", "--no-record", "--out", "{tmp}/run"]]
+
+
+@pytest.fixture(scope="module")
+def light_imports(tmp_path_factory) -> list[dict]:
+    """Each light command's exit status and the heavy libraries imported once it has run, all of them run in turn
+    in one fresh interpreter (one start-up instead of four). Imports only accumulate, and whatever an earlier
+    command left cached was computed, and its libraries imported, while that command ran: a heavy import by any
+    command shows in its own entry (and in the later ones)."""
+    tmp = tmp_path_factory.mktemp("light")
+    commands = [[a.format(tmp=tmp) for a in argv] + ["--json"] for argv in LIGHT_COMMANDS]
     code = ("import contextlib, io, json, sys\nfrom suv_mj.cli import main\n"
-            f"with contextlib.redirect_stdout(io.StringIO()):\n    rc = main({argv!r} + ['--json'])\n"
-            "print(json.dumps({'rc': rc, 'heavy': sorted({m.split('.')[0] for m in sys.modules} & set(%r))}))"
+            f"for argv in {commands!r}:\n"
+            "    try:\n        with contextlib.redirect_stdout(io.StringIO()):\n            rc = main(argv)\n"
+            "    except BaseException as exc:\n        rc = repr(exc)\n"
+            "    print(json.dumps({'rc': rc, 'heavy': sorted({m.split('.')[0] for m in sys.modules} & set(%r))}))\n"
             % (HEAVY,))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    res = json.loads(out.strip().splitlines()[-1])
-    assert res == {"rc": 0, "heavy": []}, argv
+    return [json.loads(line) for line in out.strip().splitlines()[-len(commands):]]
+
+
+@pytest.mark.parametrize("index", range(len(LIGHT_COMMANDS)), ids=[a[0] for a in LIGHT_COMMANDS])
+def test_light_commands_import_no_heavy_library(light_imports, index):
+    assert light_imports[index] == {"rc": 0, "heavy": []}, LIGHT_COMMANDS[index]
 
 
 def test_evaluator_without_store_equals_the_stored_path_with_repeated_designs(model, tmp_path):
