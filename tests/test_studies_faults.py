@@ -24,7 +24,7 @@ from suv_mj.studies.store import Store, design_hashes
 psutil = pytest.importorskip("psutil")  # distributed's own dependency
 
 
-CLUSTER = """
+CLUSTERS = """
 import json, os, sys, time
 from distributed.cli import dask_scheduler, dask_worker  # imported once: each process below is forked from here
 
@@ -37,44 +37,54 @@ def fork(command, argv):
             os._exit(0)
     return pid
 
-sched_file, workers = sys.argv[1], int(sys.argv[2])
-pids = [fork(dask_scheduler, ["--host", "127.0.0.1", "--port", "0", "--dashboard-address", ":0",
-                              "--scheduler-file", sched_file])]
-while not (os.path.exists(sched_file) and open(sched_file).read().strip()):
-    time.sleep(0.05)
-address = json.load(open(sched_file))["address"]
-pids += [fork(dask_worker, [address, "--nthreads", "1", "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"])
-         for _ in range(workers)]
-print(json.dumps([address, pids]), flush=True)
-for pid in pids:
+folder, sizes = sys.argv[1], json.loads(sys.argv[2])
+files = {name: os.path.join(folder, f"{name}.json") for name in sizes}
+pids = {name: [fork(dask_scheduler, ["--host", "127.0.0.1", "--port", "0", "--dashboard-address", ":0",
+                                     "--scheduler-file", files[name]])] for name in sizes}
+out = {}
+for name, workers in sizes.items():
+    while not (os.path.exists(files[name]) and open(files[name]).read().strip()):
+        time.sleep(0.05)
+    address = json.load(open(files[name]))["address"]
+    pids[name] += [fork(dask_worker, [address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
+                                      "--host", "127.0.0.1"]) for _ in range(workers)]
+    out[name] = [address, pids[name]]
+print(json.dumps(out), flush=True)
+for pid in sum(pids.values(), []):
     os.waitpid(pid, 0)
 """
 
 
-@contextmanager
-def loopback_cluster(tmp_path, workers: int):
-    """A Dask scheduler and ``workers`` single-threaded workers (no nanny: a killed worker stays dead), each its own
-    process on 127.0.0.1; yields (address, scheduler process, worker processes).
+@pytest.fixture(scope="module")
+def clusters(tmp_path_factory):
+    """Dask clusters on 127.0.0.1, one per test that needs one: ``{name: (address, scheduler process, worker
+    processes)}``; ``workers`` and ``scheduler`` have two single-threaded workers each (no nanny: a killed worker
+    stays dead), ``none`` has none.
 
-    The processes are forked from one that imported distributed once (an import costs about a second of CPU per
-    process); each is still a process of its own, killed alone."""
-    log = open(tmp_path / "cluster.log", "w")
-    launcher = subprocess.Popen([sys.executable, "-c", CLUSTER, str(tmp_path / "scheduler.json"), str(workers)],
+    Every scheduler and worker is a process of its own, killed alone; all are forked from one process that
+    imported distributed once (an import costs about a second of CPU per process)."""
+    sizes = {"workers": 2, "scheduler": 2, "none": 0}
+    folder = tmp_path_factory.mktemp("clusters")
+    log = open(folder / "clusters.log", "w")
+    launcher = subprocess.Popen([sys.executable, "-c", CLUSTERS, str(folder), json.dumps(sizes)],
                                 stdout=subprocess.PIPE, stderr=log, text=True, start_new_session=True)
-    procs = []
     try:
-        ready = threading.Thread(target=lambda: procs.append(launcher.stdout.readline()), daemon=True)
+        answer = []
+        ready = threading.Thread(target=lambda: answer.append(launcher.stdout.readline()), daemon=True)
         ready.start()
         ready.join(60)
-        assert procs and procs[0], "the scheduler did not start"
-        address, pids = json.loads(procs.pop())
-        procs = [psutil.Process(pid) for pid in pids]
-        if workers:
-            from distributed import Client
+        assert answer and answer[0], "the schedulers did not start"
+        out = {}
+        for name, (address, pids) in json.loads(answer[0]).items():
+            procs = [psutil.Process(pid) for pid in pids]
+            out[name] = (address, procs[0], procs[1:])
+        from distributed import Client
 
-            with Client(address, timeout="30s", set_as_default=False) as c:
-                c.wait_for_workers(workers, timeout=60)
-        yield address, procs[0], procs[1:]
+        for name, workers in sizes.items():
+            if workers:
+                with Client(out[name][0], timeout="30s", set_as_default=False) as c:
+                    c.wait_for_workers(workers, timeout=60)
+        yield out
     finally:
         os.killpg(launcher.pid, signal.SIGKILL)  # the launcher and every process forked from it
         launcher.communicate()
@@ -125,14 +135,14 @@ def uninterrupted(model):
 
 
 @pytest.mark.parametrize("lose", ["workers", "scheduler"])
-def test_a_lost_cluster_ends_in_one_line_and_the_study_resumes(tmp_path, uninterrupted, lose):
+def test_a_lost_cluster_ends_in_one_line_and_the_study_resumes(tmp_path, uninterrupted, clusters, lose):
     out, store = tmp_path / "doe", tmp_path / ".doe.store" / "store.sqlite"
-    with loopback_cluster(tmp_path, 2) as (address, scheduler, workers):
-        proc = _study(["doe", "--scheduler", address, "--out", str(out)], delay=0.25)
-        _wait_for_rows(store, proc, 2)
-        for p in (workers if lose == "workers" else [scheduler]):
-            p.kill()
-        _, err = proc.communicate(timeout=120)
+    address, scheduler, workers = clusters[lose]
+    proc = _study(["doe", "--scheduler", address, "--out", str(out)], delay=0.25)
+    _wait_for_rows(store, proc, 2)
+    for p in (workers if lose == "workers" else [scheduler]):
+        p.kill()
+    _, err = proc.communicate(timeout=120)
     assert proc.returncode == 2, err[-3000:]
     line = _one_error_line(err)
     assert ("lost every worker" if lose == "workers" else "lost the scheduler") in line
@@ -243,16 +253,14 @@ def test_a_malformed_address_is_refused(text):
     assert cluster.parse_address("tcp://localhost") == ("localhost", cluster.DEFAULT_PORT)
 
 
-def test_a_scheduler_without_workers_says_so(tmp_path, capsys, monkeypatch):
+def test_a_scheduler_without_workers_says_so(tmp_path, capsys, monkeypatch, clusters):
     monkeypatch.setattr(cluster, "WORKERS_WAIT_S", 0.5)  # no worker ever joins this one
-    work = tmp_path / "w"
-    work.mkdir()
-    monkeypatch.chdir(work)
-    with loopback_cluster(tmp_path, 0) as (address, _, _):
-        assert cli.main(["study", "added-mass", "--scheduler", address, "--out", "run"]) == 2
+    monkeypatch.chdir(tmp_path)
+    address = clusters["none"][0]
+    assert cli.main(["study", "added-mass", "--scheduler", address, "--out", "run"]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "the scheduler has no workers (waited 0.5 s)" in err
-    assert f"dask worker {address}" in err and not list(work.iterdir())
+    assert f"dask worker {address}" in err and not list(tmp_path.iterdir())
 
 
 # ------------------------------------------------------------------------------------------ orphans
