@@ -212,7 +212,7 @@ def _server(answer):
 
 
 @pytest.mark.parametrize("answer,scheme,needle", [
-    ("silent", "tcp", "sends no Dask handshake within 1 s"),
+    ("silent", "tcp", "sends no Dask handshake within 0.5 s"),
     (b"HTTP/1.1 400 Bad Request\r\n\r\n", "tcp", "answers, but not as a Dask scheduler (its answer begins 'HTTP/1.1"),
     (b"SSH-2.0-OpenSSH_9.6\r\n", "tcp", "answers, but not as a Dask scheduler"),
     ("close", "tcp", "without a Dask handshake"),
@@ -222,7 +222,8 @@ def _server(answer):
     ("silent", "http", "http:// scheme is not supported"),
 ])
 def test_a_wrong_address_is_refused_whatever_answers(tmp_path, capsys, monkeypatch, answer, scheme, needle):
-    monkeypatch.setattr(cluster, "CONNECT_S", 1.0)  # the default 10 s, shortened for the suite
+    # the default 10 s, shortened for the suite; the silent port takes the whole wait, the others answer at once
+    monkeypatch.setattr(cluster, "CONNECT_S", 0.5 if answer == "silent" and scheme == "tcp" else 1.0)
     monkeypatch.chdir(tmp_path)
     with _server(answer) as port:
         assert cli.main(["study", "doe", "--scheduler", f"{scheme}://127.0.0.1:{port}", "--out", "run"]) == 2
