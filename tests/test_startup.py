@@ -15,8 +15,9 @@ from suv_mj.util.assignment import linear_sum_assignment
 
 
 def _brute_force(C):
-    best = min(itertools.permutations(range(C.shape[1]), C.shape[0]), key=lambda p: C[range(len(p)), p].sum())
-    return np.array(best)
+    """The cheapest assignment by trying every one (the costs of all of them summed at once, in itertools' order)."""
+    perms = np.array(list(itertools.permutations(range(C.shape[1]), C.shape[0])))
+    return perms[np.argmin(C[np.arange(C.shape[0]), perms].sum(axis=1))]
 
 
 def test_assignment_is_optimal_against_brute_force():
