@@ -165,7 +165,8 @@ def _overlap(a, b, pad=0.5) -> bool:
 def check_figure_layout(fig, cover_check=True):
     """Nothing drawn outside its axes or the figure, legends short and over no curve, no figure says "baseline";
     no two texts inside one axes (annotations, direct labels, its legend) overlap."""
-    fig.canvas.draw()
+    # the layout and every text's extent without rasterising (the same extents as a full draw, at half the cost)
+    fig.draw_without_rendering()
     r = fig.canvas.get_renderer()
     box = fig.bbox
     for ax in fig.axes:

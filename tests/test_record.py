@@ -37,13 +37,41 @@ def chunks(recorded):
     return out
 
 
+def _rows(column: pa.ChunkedArray):
+    """A column of (nested) lists as one numpy array of rows where every list at a depth has the same length (the
+    recording's scalars, translations, quaternions and connector strips), else as Python lists; the same values
+    either way (``to_pylist`` of a long column is most of what reading it back costs)."""
+    arr = column.combine_chunks()
+    shape = [len(arr)]
+    while pa.types.is_list(arr.type) or pa.types.is_fixed_size_list(arr.type) or pa.types.is_large_list(arr.type):
+        if arr.null_count:
+            return column.to_pylist()
+        lengths = np.unique(pa.compute.list_value_length(arr).to_numpy(zero_copy_only=False))
+        if len(lengths) > 1:
+            return column.to_pylist()
+        shape.append(int(lengths[0]) if len(lengths) else 0)
+        arr = arr.flatten()
+    if arr.null_count or not (pa.types.is_floating(arr.type) or pa.types.is_integer(arr.type)):
+        return column.to_pylist()
+    return arr.to_numpy(zero_copy_only=False).reshape(shape)
+
+
+_COLUMNS: dict = {}
+
+
 def _column(chunks, entity, name, timeline=record.TIMELINE):
-    """(times, values) of a temporal component column, concatenated over chunks and sorted by time."""
-    batches = [b for b in chunks[entity]["temporal"] if name in b.schema.names]
-    times = np.concatenate([b.column(timeline).cast(pa.int64()).to_numpy() for b in batches])
-    values = [v for b in batches for v in b.column(name).to_pylist()]
-    order = np.argsort(times, kind="stable")
-    return times[order], [values[i] for i in order]
+    """(times, values) of a temporal component column, concatenated over chunks and sorted by time (read once per
+    recording: several tests read the same columns)."""
+    key = (id(chunks), entity, name, timeline)
+    if key not in _COLUMNS:
+        batches = [b for b in chunks[entity]["temporal"] if name in b.schema.names]
+        times = np.concatenate([b.column(timeline).cast(pa.int64()).to_numpy() for b in batches])
+        values = _rows(pa.chunked_array([b.column(name) for b in batches]))
+        order = np.argsort(times, kind="stable")
+        _COLUMNS[key] = (chunks, times[order], values[order] if isinstance(values, np.ndarray)
+                         else [values[i] for i in order])
+    _, times, values = _COLUMNS[key]
+    return times.copy(), values.copy() if isinstance(values, np.ndarray) else list(values)
 
 
 def _static(chunks, entity, name):

@@ -83,14 +83,41 @@ DRAWN = [name if name in ("ModeTable", "ModeShapes") else pytest.param(name, mar
          for name in CLASSES]
 
 
+@pytest.fixture(scope="module")
+def small_modes():
+    """The two mode classes of a two-body vehicle with three modes, for the contract: what it checks is the class's
+    (frozen, JSON-ready, a table, a plot into the axes given, a save into a folder and into a run folder), which a
+    vehicle of three modes exercises as one of thirteen does, while each save builds a shape figure per mode (four
+    saves of the shipped model's thirteen were a third of this file's time). The shipped model's mode table is
+    checked for a printed minus zero in ``test_the_shipped_mode_table_prints_no_minus_zero``."""
+    from helpers import body_table, springs_table, vehicle_text
+    from suv_mj.analyses import mode_export
+    from suv_mj.model import loads
+
+    bodies = (body_table("block", 200, [20, 30, 40, 0, 0, 0], [0, 0, 0.5], ["z", "ry"])
+              + body_table("part", 20, [1, 1, 1, 0, 0, 0], [0.6, 0, 0.9], ["z"]))
+    connectors = (springs_table("block.mount", "ground", "block", 2e5, [[0.5, 0, 0.3], [-0.5, 0, 0.3]],
+                                [[0, 0, 1], [0, 0, 1]])
+                  + springs_table("part.bushing", "block", "part", 4e4, [[0.6, 0, 0.8]], [[0, 0, 1]]))
+    model = loads(vehicle_text(bodies, connectors, point=(0.1, 0.1, 0.7)), "small.toml")
+    return {"ModeTable": suv_mj.modes(model, energy=True), "ModeShapes": mode_export.mode_shapes(model)}
+
+
+def test_the_shipped_mode_table_prints_no_minus_zero(results):
+    """The shipped model's mode table, with the paper's columns beside it (the contract's runs on a small vehicle)."""
+    r = results["ModeTable"]
+    assert not NEGATIVE_ZERO.search(r.table()) and len(r.to_dict()["modes"]) == 13
+    json.dumps(r.to_dict(), allow_nan=False)
+
+
 @pytest.mark.parametrize("name", DRAWN)
-def test_result_keeps_the_contract(results, name, tmp_path, monkeypatch):
+def test_result_keeps_the_contract(results, small_modes, name, tmp_path, monkeypatch):
     import matplotlib
 
     from suv_mj.util.figures import pyplot
     from suv_mj.util.runs import RunFolder
 
-    r = results[name]
+    r = small_modes[name] if name in small_modes else results[name]
     assert type(r).__name__ == name and isinstance(r, Result)
     assert dataclasses.is_dataclass(r) and type(r).__dataclass_params__.frozen
     with pytest.raises(dataclasses.FrozenInstanceError):
