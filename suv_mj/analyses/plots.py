@@ -188,7 +188,7 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
         ax_ph.set_ylabel("phase (deg)")
         ax_ph.set_yticks([-180, -90, 0, 90, 180])
         ax_ph.set_xlabel("frequency (Hz)")
-        plt.setp(ax.get_xticklabels(), visible=False)
+        ax.tick_params(axis="x", labelbottom=False)  # (not setp on get_xticklabels: that places the ticks now)
     else:
         ax.set_xlabel("frequency (Hz)")
     if zoom:
@@ -197,7 +197,7 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
         (ax_zph or ax_z).set_xlabel("frequency (Hz)")
         if phase:
             ax_zph.set_yticks([-180, -90, 0, 90, 180])
-            plt.setp(ax_z.get_xticklabels(), visible=False)
+            ax_z.tick_params(axis="x", labelbottom=False)
     if db:  # room below the curves for the legend, so that it covers no data
         lo, hi = min(np.min(line.get_ydata()) for line in ax.get_lines()[:len(curves)]), ax.get_ylim()[1]
         ax.set_ylim(lo - (0.12 + 0.07 * len(curves)) * (hi - lo), hi)
