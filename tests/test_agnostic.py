@@ -28,40 +28,47 @@ _IDS = re.compile(r"\bfloor\.(bounce|pitch|roll|bending|torsion)(_2)?\b|\bjoints
 _TABLES = re.compile(r"\b(TABLE[345]\w*|EQ6)\b")
 
 
-def _documentation(tree: ast.AST) -> set[int]:
+def _documentation(nodes) -> set[int]:
     """ids of the string constants that are documentation: every bare string expression statement."""
     out = set()
-    for node in ast.walk(tree):
+    for node in nodes:
         if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant) and isinstance(node.value.value, str):
             out.add(id(node.value))
     return out
 
 
-def code_words(source: str, filename: str = "<source>") -> list[tuple[int, str]]:
-    """(line, text) of every piece of code in ``source``: non-documentation strings and every identifier."""
-    tree = ast.parse(source, filename)
-    docs = _documentation(tree)
+#: The field that holds a node's code text: strings, names, attributes, arguments, definitions, imports, keywords.
+_CODE_FIELDS = {ast.Constant: "value", ast.Name: "id", ast.Attribute: "attr", ast.arg: "arg", ast.FunctionDef: "name",
+                ast.AsyncFunctionDef: "name", ast.ClassDef: "name", ast.alias: "asname", ast.keyword: "arg"}
+
+
+def code_words(source: str | Path, filename: str = "<source>") -> list[tuple[int, str]]:
+    """(line, text) of every piece of code in ``source`` (text, or a file's path): non-documentation strings and
+    every identifier."""
+    if isinstance(source, Path):  # the package's files: parsed once a process (helpers.source_nodes)
+        from helpers import source_nodes
+
+        nodes = source_nodes(source)
+    else:
+        nodes = tuple(ast.walk(ast.parse(source, filename)))
+    docs = _documentation(nodes)
     out = []
-    for node in ast.walk(tree):
+    for node in nodes:  # one type lookup a node (the syntax tree's classes are not subclassed)
+        field = _CODE_FIELDS.get(type(node))
+        if field is None:
+            continue
         line = getattr(node, "lineno", 0)
-        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docs:
-            out.append((line, node.value))
-        elif isinstance(node, ast.Name):
-            out.append((line, node.id))
-        elif isinstance(node, ast.Attribute):
-            out.append((line, node.attr))
-        elif isinstance(node, ast.arg):
-            out.append((line, node.arg))
-        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
-            out.append((line, node.name))
-        elif isinstance(node, ast.alias):
+        if field == "value":
+            if isinstance(node.value, str) and id(node) not in docs:
+                out.append((line, node.value))
+        elif field == "asname":
             out.append((line, node.asname or node.name))
-        elif isinstance(node, ast.keyword) and node.arg:
-            out.append((line, node.arg))
+        elif getattr(node, field):
+            out.append((line, getattr(node, field)))
     return out
 
 
-def paper_names(source: str, filename: str = "<source>") -> list[str]:
+def paper_names(source: str | Path, filename: str = "<source>") -> list[str]:
     """Where ``source``'s code names the paper's vehicle or its tables: ``line: text`` per hit."""
     hits = []
     for line, text in code_words(source, filename):
@@ -85,7 +92,7 @@ def test_no_module_outside_paper_names_the_papers_vehicle():
     for rel, path in _modules():
         if rel in KNOWN:
             continue
-        hits = paper_names(path.read_text(encoding="utf-8"), str(path))
+        hits = paper_names(path)
         if hits:
             found[rel] = hits
     assert not found, "the paper's vehicle named outside paper/:\n" + "\n".join(
@@ -94,7 +101,7 @@ def test_no_module_outside_paper_names_the_papers_vehicle():
 
 def test_known_exceptions_still_exist():
     stale = sorted(rel for rel in KNOWN if not (PACKAGE / rel).is_file()
-                   or not paper_names((PACKAGE / rel).read_text(encoding="utf-8")))
+                   or not paper_names(PACKAGE / rel))
     assert not stale, "remove from KNOWN: " + ", ".join(stale)
 
 
