@@ -39,7 +39,11 @@ SI_FACTOR = {"kg": 1.0, "N/mm": 1e3, "kg/s": 1.0, "N*m/rad": 1.0, "N*m*s/rad": 1
 
 
 def _copy(doc):
-    return tomllib.loads(toml_dumps(doc))
+    """A deep copy of a parsed document (plain tables, lists, strings and numbers: copy.deepcopy gives what a TOML
+    round trip gives, at a tenth of the cost, and the fuzz below checks that round trip itself)."""
+    import copy
+
+    return copy.deepcopy(doc)
 
 
 @FAST
