@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import random_vehicle
+from helpers import random_vehicle, small_search
 from suv_mj.analyses import modeid
 from suv_mj.cli import app as cli
 from suv_mj.model import load, loads
@@ -82,15 +82,14 @@ def vehicle(request, tmp_path_factory):
     model = load(path)
     with pytest.MonkeyPatch.context() as mp:
         import dataclasses
-        import functools
 
         from suv_mj.lab import hammer
         from suv_mj.recording import record
-        from suv_mj.studies import optimize
 
         mp.setattr(record, "open_viewer", lambda path, **kw: 0 if Path(path).is_file() else 1)
-        # the commands' plumbing, not the optimum: a small search budget for study optimize and study paths
-        mp.setattr(optimize, "run", functools.partial(optimize.run, popsize=6, maxiter=30))
+        # the commands' plumbing, not the optimum: the small search budget for study optimize and study paths (its
+        # best design still beats the present one on every vehicle here, by 0.001 dB to 22 dB: delta_db below)
+        small_search(mp)
         # the command's flow on this vehicle, not the identification's accuracy (test_hammer's): records of 4 s
         # instead of 8 halve the simulation and the fit, and identify the same modes on the three vehicles that run
         # hammer (11, 9 and 4 of them, by name, as at 8 s)
