@@ -16,6 +16,8 @@ driver seat's level at the present design, the optimum and the reference design 
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +38,7 @@ from .runner import progress_bar
 from .store import Store
 from ..util.numbers import fixed, signed, significant
 
-__all__ = ["BoxMinimum", "OptimizeResult", "minimize_box", "run"]
+__all__ = ["BoxMinimum", "OptimizeResult", "minimize_box", "run", "shared_searches"]
 
 FRF_HZ = (0.5, 50.0, 2000)  #: Fig. 21's frequency axis: start, stop (Hz), points
 TD_TOLERANCE_DB = 0.1  #: the time-domain run must confirm the frequency-domain optimum within this
@@ -52,6 +54,40 @@ class BoxMinimum:
     generations: int
     wall_s: float
     message: str
+
+
+_SHARED: list[dict] = []  #: the searches of the innermost :func:`shared_searches` block, by :func:`_search_key`
+
+
+@contextlib.contextmanager
+def shared_searches():
+    """Within the block, :func:`run` searches an objective once: a second search of the same objective (the same
+    parametric system, bit for bit, and probe), box, seed and budget takes the first one's :class:`BoxMinimum`.
+
+    The search is deterministic (fixed seed), so the second would find the same optimum by the same evaluations;
+    the reproduction report searches the shipped model's Table 4 box twice (its Table 4 and its calibration
+    summary). The evaluation counts of the second result (``evaluations``) then leave out the search.
+    """
+    _SHARED.append({})
+    try:
+        yield
+    finally:
+        _SHARED.pop()
+
+
+def _search_key(ps: ParametricSystem, space: DesignSpace, probe, budget: tuple) -> str:
+    """SHA-256 of everything a search's outcome depends on: the model, the parametric system's matrices (a
+    MuJoCo linearisation and the numpy assembly differ in their last digits), the box, the probe, the budget."""
+    where = None if probe is None else (probe[0], *np.ravel(probe[1:]).astype(float).tolist())  # exact floats
+    h = hashlib.sha256(repr((ps.model.digest, space.keys, where, budget)).encode())
+    b = ps.base
+    for a in (b.M, b.K, b.C, b.B, b.c_accel, b.Jz_seat, space.lower, space.upper, space.present):
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    for parts in (ps.mass_parts, ps.stiffness_parts, ps.damping_parts):
+        for k in sorted(parts):
+            h.update(k.encode() + np.ascontiguousarray(parts[k], dtype=float).tobytes())
+    h.update(repr(sorted(ps.present.items())).encode())
+    return h.hexdigest()
 
 
 def _quiet(callback: Callable[[], object]) -> Callable:
@@ -406,16 +442,22 @@ def run(
         ) as ev,
         progress_bar(None, "optimize", progress, unit="gen") as bar,
     ):
-        best = minimize_box(
-            ev.levels,
-            space.lower * space.present,
-            space.upper * space.present,
-            seed=seed,
-            popsize=popsize,
-            maxiter=maxiter,
-            tol=tol,
-            callback=lambda: bar.update(1),
-        )
+        shared = _SHARED[-1] if _SHARED else None
+        key = _search_key(ps, space, probe, (seed, popsize, maxiter, tol)) if shared is not None else None
+        best = shared.get(key) if shared is not None else None
+        if best is None:
+            best = minimize_box(
+                ev.levels,
+                space.lower * space.present,
+                space.upper * space.present,
+                seed=seed,
+                popsize=popsize,
+                maxiter=maxiter,
+                tol=tol,
+                callback=lambda: bar.update(1),
+            )
+            if shared is not None:
+                shared[key] = best
         ref_r = space.reference_ratios(reference) if reference else None
         y = ev.levels(space.values(np.vstack([np.ones(len(space.keys))] + ([ref_r] if reference else []))))
         base_db, ref_db = y[0], (y[1] if reference else None)
