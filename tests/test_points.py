@@ -30,9 +30,25 @@ def test_seat_point_equals_the_seat_level(model, sys_):
 
 
 
+@pytest.fixture(scope="module")
+def probe_run(model, sys_):
+    """The MuJoCo idle run with the accelerometer moved to a point, once per body and position: the compiled model
+    holds the site, not the direction, so two directions at one point read one run."""
+    runs = {}
+
+    def run(p):
+        key = (p.body, tuple(p.position))
+        if key not in runs:
+            mjm = mjcf.compile_model(model, probe=(p.body, p.position))
+            runs[key] = simulate.idle(model, context=AnalysisContext(model, sys_, mjm))
+        return runs[key]
+
+    return run
+
+
 @pytest.mark.parametrize("spec, axis", [("rear_floor:-2.3,-0.5,0.4", 2), ("rear_floor:-2.3,-0.5,0.4:x", 0),
                                         ("powertrain:0.58,0.45,0.92", None)])
-def test_moved_point_against_the_time_domain(model, sys_, spec, axis):
+def test_moved_point_against_the_time_domain(model, sys_, probe_run, spec, axis):
     """MuJoCo with its accelerometer moved to the point (an MJCF site, not a Jacobian) gives the same level.
 
     On the powertrain, which the torque drives directly, the accelerometer at the start of a step sees the
@@ -41,8 +57,7 @@ def test_moved_point_against_the_time_domain(model, sys_, spec, axis):
     p = points.parse_point(spec, model)
     fd = points.levels(model, [p], context=AnalysisContext(model, sys_))[0].level_db
     assert abs(fd - linear.seat_level(model, sys_)[0]) > 0.5  # it is not the seat's answer
-    mjm = mjcf.compile_model(model, probe=(p.body, p.position))
-    run = simulate.idle(model, context=AnalysisContext(model, sys_, mjm))
+    run = probe_run(p)
     assert run.converged
     if axis is not None:
         assert points.run_level(model, run, np.eye(3)[axis]) == pytest.approx(fd, abs=0.02)
