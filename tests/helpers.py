@@ -540,3 +540,17 @@ def variant(tmp: Path, old: str, new: str, name: str = "variant.toml") -> Path:
     p = tmp / name
     p.write_text(SHIPPED_TEXT.replace(old, new, 1))
     return p
+
+
+_SEARCHES: dict = {}  # the searches shipped_search_shared() keeps for the whole test process
+
+
+def shipped_search_shared():
+    """``suv_mj.studies.optimize.shared_searches`` over one dict for the whole test process: the fixtures and tests
+    that search the shipped model's design box on the default budget (test_designs, test_robust,
+    test_studies_model, test_report's quick rendering) run that search once a process, whichever comes first. The
+    search is deterministic, so each gets the optimum its own search finds: the key holds the parametric system's
+    bytes, the box, the budget and the search function (a test's smaller budget is another key)."""
+    from suv_mj.studies import optimize
+
+    return optimize.shared_searches(_SEARCHES)

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import TABLE4_KEYS, no_work, refused
+from helpers import TABLE4_KEYS, no_work, refused, shipped_search_shared
 from suv_mj.cli import app as cli
 from suv_mj.model import ModelError, dumps, load, loads
 from suv_mj.model.designs import design_table, replace_design, write_design
@@ -63,7 +63,8 @@ def test_our_optimum_is_what_the_optimiser_finds(name):
     model = load(MODELS / name)
     d = model.designs["our-optimum"]
     assert all(s.startswith("computed: suv-mj study optimize --write-design our-optimum") for s in d.sources.values())
-    o = optimize.run(model, confirm=False, progress=False)
+    with shipped_search_shared():  # the shipped model's search, run once a process (helpers)
+        o = optimize.run(model, confirm=False, progress=False)
     fix = f"regenerate with `uv run suv-mj study optimize --model models/{name} --write-design our-optimum`"
     assert tuple(d.ratios) == o.keys, fix
     np.testing.assert_allclose(list(d.ratios.values()), o.optimum_ratios, rtol=1e-3, atol=1e-3, err_msg=fix)

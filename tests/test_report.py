@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import assert_same_document, document_differences
+from helpers import assert_same_document, document_differences, shipped_search_shared
 from suv_mj.cli import app as cli
 from suv_mj.paper import tables as paper, report
 from helpers import TABLE4_KEYS as DESIGN_VARIABLES
@@ -44,7 +44,8 @@ def quick_run(tmp_path_factory):
         computed.append(real(*a, **k))
         return computed[-1]
 
-    with contextlib.redirect_stdout(buf), pytest.MonkeyPatch.context() as mp:
+    # the shipped model's search in Table 4's box, run once a process (helpers): the test files that search it
+    with contextlib.redirect_stdout(buf), pytest.MonkeyPatch.context() as mp, shipped_search_shared():
         mp.chdir(tmp)
         mp.setattr(report, "_compute", keep)
         code = cli.main(["reproduce", "--quick", "--json", "--readme", str(tmp / "README.md")])

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from helpers import small_search
+from helpers import shipped_search_shared, small_search
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
 from suv_mj.analyses import sweep
@@ -24,7 +24,8 @@ def ps(model):
 
 @pytest.fixture(scope="module")
 def nominal(model, ps):
-    return optimize.run(model, progress=False, confirm=False, ps=ps, reference=paper_optimum(model))
+    with shipped_search_shared():  # the shipped model's search, run once a process (helpers)
+        return optimize.run(model, progress=False, confirm=False, ps=ps, reference=paper_optimum(model))
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import pytest
 from suv_mj.dynamics import linear, simulate
 from suv_mj.paper import tables as paper
 from suv_mj.paper.vehicle import paper_optimum
-from helpers import TABLE4_KEYS as DESIGN_VARIABLES
+from helpers import TABLE4_KEYS as DESIGN_VARIABLES, shipped_search_shared
 from suv_mj.model import ModelError, Override, parse_override
 from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.studies import StudyError, added_mass, doe, optimize, parametric, paths, runner, whatif, whatif_batch
@@ -26,7 +26,8 @@ def doe_result(model, ps):
 
 @pytest.fixture(scope="module")
 def opt(model, ps):
-    return optimize.run(model, progress=False, ps=ps, reference=paper_optimum(model))
+    with shipped_search_shared():  # the shipped model's search, run once a process (helpers)
+        return optimize.run(model, progress=False, ps=ps, reference=paper_optimum(model))
 
 
 def _full_path_db(model, values):

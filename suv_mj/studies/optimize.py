@@ -56,19 +56,22 @@ class BoxMinimum:
     message: str
 
 
-_SHARED: list[dict] = []  #: the searches of the innermost :func:`shared_searches` block, by :func:`_search_key`
+_SHARED: list[dict] = []  #: the searches of each open :func:`shared_searches` block
 
 
 @contextlib.contextmanager
-def shared_searches():
+def shared_searches(searches: dict | None = None):
     """Within the block, :func:`run` searches an objective once: a second search of the same objective (the same
-    parametric system, bit for bit, and probe), box, seed and budget takes the first one's :class:`BoxMinimum`.
+    parametric system, bit for bit, and probe), box, seed, budget and search function takes the first one's
+    :class:`BoxMinimum`.
 
     The search is deterministic (fixed seed), so the second would find the same optimum by the same evaluations;
     the reproduction report searches the shipped model's Table 4 box twice (its Table 4 and its calibration
-    summary). The evaluation counts of the second result (``evaluations``) then leave out the search.
+    summary). The evaluation counts of the second result (``evaluations``) then leave out the search. ``searches``
+    keeps them beyond the block (a later block given the same dict finds them); blocks nest, and a search run in
+    one is kept by every open block.
     """
-    _SHARED.append({})
+    _SHARED.append({} if searches is None else searches)
     try:
         yield
     finally:
@@ -442,9 +445,9 @@ def run(
         ) as ev,
         progress_bar(None, "optimize", progress, unit="gen") as bar,
     ):
-        shared = _SHARED[-1] if _SHARED else None
-        key = _search_key(ps, space, probe, (seed, popsize, maxiter, tol)) if shared is not None else None
-        best = shared.get(key) if shared is not None else None
+        # keyed by the search function too: a test's smaller budget (a stand-in minimize_box) is another search
+        key = (_search_key(ps, space, probe, (seed, popsize, maxiter, tol)), minimize_box) if _SHARED else None
+        best = next((found[key] for found in reversed(_SHARED) if key in found), None)
         if best is None:
             best = minimize_box(
                 ev.levels,
@@ -456,8 +459,8 @@ def run(
                 tol=tol,
                 callback=lambda: bar.update(1),
             )
-            if shared is not None:
-                shared[key] = best
+            for found in _SHARED:
+                found[key] = best
         ref_r = space.reference_ratios(reference) if reference else None
         y = ev.levels(space.values(np.vstack([np.ones(len(space.keys))] + ([ref_r] if reference else []))))
         base_db, ref_db = y[0], (y[1] if reference else None)
