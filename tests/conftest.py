@@ -39,11 +39,12 @@ ROOT = Path(__file__).resolve().parent.parent
 
 # ---------------------------------------------------------------- figures: drawn where a test looks at them
 # Drawing a PNG (matplotlib's layout and text) is a third of what the suite would spend, and most commands the tests
-# run write figures that the test never looks at. So a PNG is drawn for real in the tests marked ``figures`` (a test,
-# or a module by ``pytestmark``), which check the figures and the result contract of every class that saves one, and
-# everywhere with ``--draw-figures``; elsewhere ``to_png`` closes the figure and returns a one-pixel PNG. The figure
-# itself is still built in full by the code under test: only its rasterising is left out. Commands the tests run in a
-# subprocess always draw.
+# run write figures that the test never looks at. So a figure is drawn for real in the tests marked ``figures`` (a
+# test, or a module by ``pytestmark``), which check the figures and the result contract of every class that saves one:
+# rasterised by savefig at the PNG's resolution, all but the compression of its pixels into the PNG (PIL's, a fifth of
+# the time); everywhere with ``--draw-figures`` the PNGs are written in full. Elsewhere ``to_png`` closes the figure
+# and returns a one-pixel PNG: the figure itself is still built in full by the code under test, only its rasterising
+# is left out. Commands the tests run in a subprocess always write their PNGs in full.
 _REAL_TO_PNG = figures.to_png
 _ONE_PIXEL_PNG = bytes.fromhex("89504e470d0a1a0a0000000d49484452000000010000000108060000001f15c4890000000d49444154789c"
                                "63f8ffffff7f0009fb03fd2a86e38a0000000049454e44ae426082")
@@ -52,9 +53,17 @@ _DRAW = {"all": False, "depth": 0}
 
 def _to_png(fig, dpi: int = 120, metadata: dict | None = None) -> bytes:
     """``suv_mj.util.figures.to_png`` as the suite runs it (see above)."""
-    if _DRAW["all"] or _DRAW["depth"]:
+    if _DRAW["all"]:
         return _REAL_TO_PNG(fig, dpi, metadata)
-    figures.pyplot().close(fig)
+    if _DRAW["depth"]:  # every artist drawn into the PNG's pixels, as savefig does; only their compression is left out
+        import io
+
+        try:
+            fig.savefig(io.BytesIO(), format="rgba", dpi=dpi)
+        finally:
+            figures.pyplot().close(fig)
+    else:
+        figures.pyplot().close(fig)
     return _ONE_PIXEL_PNG
 
 
@@ -67,6 +76,22 @@ def pytest_configure(config):
     config.addinivalue_line("markers", "figures: the test (or the module) draws the PNGs it writes, for real")
     _DRAW["all"] = config.getoption("--draw-figures")
     figures.to_png = _to_png
+
+
+# ---------------------------------------------------------------- the longest files first
+#: The test files that take longest, longest first (seconds of one xdist run, measured when this list was made: 14,
+#: 13, 13, 11, 10, 8, 7, 7, 6, 5, 5, 5, 5, 4, 4). pytest-xdist gives each process a whole file (``--dist loadfile``)
+#: as it frees up, in collection order (``--no-loadscope-reorder``: not by the number of tests); long files first
+#: leave the short ones to even out the end. Only the files' order changes: tests keep their order in a file.
+LONGEST_FIRST = ("test_vehicles.py", "test_studies_faults.py", "test_hostile.py", "test_studies_scale.py",
+                 "test_report.py", "test_results.py", "test_studies_cli.py", "test_update.py", "test_hammer.py",
+                 "test_mode_export.py", "test_calibration_reproducible.py", "test_fuzz.py", "test_startup.py",
+                 "test_runup.py", "test_calibrate.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: the rest keep their order
 
 
 @pytest.fixture(scope="module", autouse=True)
