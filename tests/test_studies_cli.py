@@ -73,7 +73,10 @@ def test_whatif_batch_writes_one_table(tmp_path, capsys, stiff_whatif):
 
 
 def test_study_optimize_and_sensitivity_json(tmp_path, capsys):
-    assert cli.main(["study", "optimize", "--json", "--out", str(tmp_path / "opt")]) == 0
+    from helpers import shipped_search_shared
+
+    with shipped_search_shared():  # the shipped model's search, run once a process (helpers)
+        assert cli.main(["study", "optimize", "--json", "--out", str(tmp_path / "opt")]) == 0
     o = json.loads(capsys.readouterr().out)
     assert {"baseline_db", "optimum_db", "delta_db", "variables"} <= set(o)
     assert set(o["variables"]) == set(DESIGN_VARIABLES) and o["confirmed_in_time_domain"]
