@@ -55,14 +55,12 @@ def _to_png(fig, dpi: int = 120, metadata: dict | None = None) -> bytes:
     """``suv_mj.util.figures.to_png`` as the suite runs it (see above)."""
     if _DRAW["all"]:
         return _REAL_TO_PNG(fig, dpi, metadata)
-    if _DRAW["depth"]:  # every artist drawn into the PNG's pixels, as savefig does; only their compression is left out
-        import io
+    try:
+        if _DRAW["depth"]:  # every artist drawn into the PNG's pixels, as savefig does; only their compression is left out
+            import io
 
-        try:
             fig.savefig(io.BytesIO(), format="rgba", dpi=dpi)
-        finally:
-            figures.pyplot().close(fig)
-    else:
+    finally:
         figures.pyplot().close(fig)
     return _ONE_PIXEL_PNG
 
@@ -76,22 +74,6 @@ def pytest_configure(config):
     config.addinivalue_line("markers", "figures: the test (or the module) draws the PNGs it writes, for real")
     _DRAW["all"] = config.getoption("--draw-figures")
     figures.to_png = _to_png
-
-
-# ---------------------------------------------------------------- the longest files first
-#: The test files that take longest, longest first (seconds of one xdist run, measured when this list was made: 14,
-#: 13, 13, 11, 10, 8, 7, 7, 6, 5, 5, 5, 5, 4, 4). pytest-xdist gives each process a whole file (``--dist loadfile``)
-#: as it frees up, in collection order (``--no-loadscope-reorder``: not by the number of tests); long files first
-#: leave the short ones to even out the end. Only the files' order changes: tests keep their order in a file.
-LONGEST_FIRST = ("test_vehicles.py", "test_studies_faults.py", "test_hostile.py", "test_studies_scale.py",
-                 "test_report.py", "test_results.py", "test_studies_cli.py", "test_update.py", "test_hammer.py",
-                 "test_mode_export.py", "test_calibration_reproducible.py", "test_fuzz.py", "test_startup.py",
-                 "test_runup.py", "test_calibrate.py")
-
-
-def pytest_collection_modifyitems(config, items):
-    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: the rest keep their order
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -119,7 +101,8 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 #: The test files that take longest, longest first: run first, so that under pytest-xdist (a file per process at a time, in
-#: collection order) none of them starts last and leaves the other process idle at the end.
+#: collection order: ``--no-loadscope-reorder``, not by the number of tests) none of them starts last and leaves the
+#: other process idle at the end.
 LONGEST_FILES = ("test_vehicles.py", "test_hostile.py", "test_studies_scale.py", "test_results.py")
 
 

@@ -237,6 +237,19 @@ def small_search(monkeypatch, **budget) -> None:
     monkeypatch.setattr(optimize, "minimize_box", lambda *a, **k: real(*a, **{**k, **budget}))
 
 
+def short_hammer_records(monkeypatch, duration_s: float = 4.0) -> None:
+    """Every virtual hammer test of the test (``suv_mj.lab.hammer.hammer_test``, whoever calls it) on records of
+    ``duration_s`` seconds a hit instead of its settings' own, for tests of a command's flow rather than of the
+    identification's accuracy."""
+    import dataclasses
+
+    from suv_mj.lab import hammer
+
+    real = hammer.hammer_test
+    monkeypatch.setattr(hammer, "hammer_test", lambda model, point, settings=None, **kw: real(
+        model, point, dataclasses.replace(settings or hammer.HammerSettings(), duration_s=duration_s), **kw))
+
+
 class FigureReplay:
     """Each figure of a result rasterised once for real, and its PNG given again to the result's later saves.
 

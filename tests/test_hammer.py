@@ -85,13 +85,11 @@ def test_each_guess_gets_its_own_pole():
 
 
 def test_hammer_cli(tmp_path, capsys, model, monkeypatch):
-    import dataclasses
+    from helpers import short_hammer_records
 
     # the command's files and the UFF's channels, not the identification's accuracy (the tests above): records of
     # 4 s instead of 8 (the channels, the dropped directions and the files do not depend on the record's length)
-    real = hammer.hammer_test
-    monkeypatch.setattr(hammer, "hammer_test", lambda model, point, settings=None, **kw: real(
-        model, point, dataclasses.replace(settings or hammer.HammerSettings(), duration_s=4.0), **kw))
+    short_hammer_records(monkeypatch)
     out, dest = tmp_path / "h", tmp_path / "h.uff"
     assert cli.main(["hammer", "--json", "--hits", "1", "--out", str(out), "--uff", str(dest)]) == 0
     res = json.loads(capsys.readouterr().out)

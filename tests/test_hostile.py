@@ -7,7 +7,6 @@ says "before any work", the computations are made to fail (:func:`helpers.no_wor
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import os
@@ -17,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import SHIPPED_TEXT, held_elsewhere, no_work, refused, tree_digest, variant
+from helpers import SHIPPED_TEXT, held_elsewhere, no_work, refused, short_hammer_records, tree_digest, variant
 from suv_mj.analyses import runup
 from suv_mj.analyses.context import AnalysisContext
 from suv_mj.cli import app as cli
@@ -572,9 +571,7 @@ def test_6_hammer_contact_outside_its_range_is_refused(work, capsys, monkeypatch
 def test_6_hammer_with_a_half_millisecond_contact_runs(work, capsys, monkeypatch):
     # records of 4 s instead of 8 (a quarter of the time): the one-step pulse of 0.5 ms is the point, and the two
     # modes checked below meet the acceptance at 4 s as at 8 s (at 8 s floor.bounce and floor.roll meet it too)
-    real = hammer.hammer_test
-    monkeypatch.setattr(hammer, "hammer_test", lambda model, point, settings, **kw: real(
-        model, point, dataclasses.replace(settings, duration_s=4.0), **kw))
+    short_hammer_records(monkeypatch)
     assert cli.main(["hammer", "--contact", "0.5", "--hits", "1", "--json", "--out", str(work / "h")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["settings"]["contact_s"] == pytest.approx(5e-4)

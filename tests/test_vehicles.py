@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import random_vehicle, small_search
+from helpers import random_vehicle, short_hammer_records, small_search
 from suv_mj.analyses import modeid
 from suv_mj.cli import app as cli
 from suv_mj.model import load, loads
@@ -81,9 +81,6 @@ def vehicle(request, tmp_path_factory):
         path = EXAMPLES / f"{request.param}.toml"
     model = load(path)
     with pytest.MonkeyPatch.context() as mp:
-        import dataclasses
-
-        from suv_mj.lab import hammer
         from suv_mj.recording import record
 
         mp.setattr(record, "open_viewer", lambda path, **kw: 0 if Path(path).is_file() else 1)
@@ -93,9 +90,7 @@ def vehicle(request, tmp_path_factory):
         # the command's flow on this vehicle, not the identification's accuracy (test_hammer's): records of 4 s
         # instead of 8 halve the simulation and the fit, and identify the same modes on the three vehicles that run
         # hammer (11, 9 and 4 of them, by name, as at 8 s)
-        real_hammer = hammer.hammer_test
-        mp.setattr(hammer, "hammer_test", lambda model, point, settings=None, **kw: real_hammer(
-            model, point, dataclasses.replace(settings or hammer.HammerSettings(), duration_s=4.0), **kw))
+        short_hammer_records(mp)
         runs = _commands(model, path, d, example=not request.param.startswith("random"))
     return model, runs
 

@@ -1190,18 +1190,12 @@ def build(model: Model, *, quick: bool = False, calibration=None,
         Markdown, figures as PNG bytes, the README block and the headline numbers; :meth:`Report.write` saves it.
     """
     from ..calibration.spec import load_calibration
-
     from ..studies.optimize import shared_searches
 
     say = progress or (lambda msg: None)
     cal = load_calibration() if calibration is None else calibration
     with shared_searches():  # the design claim's summary searches the shipped model's box again: once is enough
-        return _build(model, quick, cal, say)
-
-
-def _build(model: Model, quick: bool, cal, say: Callable[[str], None]) -> Report:
-    """:func:`build`'s work, once its calibration and progress are resolved."""
-    r = _compute(model, quick=quick, calibration=cal, say=say)
+        r = _compute(model, quick=quick, calibration=cal, say=say)
     sections = [_header(r), _verdict(r), _headline(r), _table3(r), _table4(r), _table5(r), _eq6(r), _added_mass(r)]
     if not quick:
         sections.append(_figure("fig18", "Fig. 18 analogue", "fig18_added_mass.png",
