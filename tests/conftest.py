@@ -7,6 +7,7 @@ example database go to a session folder (subprocesses inherit the environment), 
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import tempfile
@@ -92,6 +93,29 @@ def _test_draws_figures(request):
     _DRAW["depth"] += marked
     yield
     _DRAW["depth"] -= marked
+
+
+# ---------------------------------------------------------------- the garbage collector: long-lived objects once
+# A test process holds some 400,000 objects once the suite is collected (the libraries, the test modules, their
+# parametrisations), and CPython's full collections scan them all again each time the heap has grown by a quarter:
+# about a tenth of a worker's time went to the collector. Frozen after collection, and again after each test file
+# (its module fixtures torn down and its garbage collected first), they are never scanned again; what a test creates
+# is collected as usual (reference counting, and the collector's young generations, polled ten times less often).
+def _collect_and_freeze() -> None:
+    gc.collect()
+    gc.freeze()
+
+
+def pytest_collection_finish(session):
+    gc.set_threshold(7000, 10, 10)
+    _collect_and_freeze()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_teardown(item, nextitem):
+    yield
+    if nextitem is None or nextitem.path != item.path:
+        _collect_and_freeze()
 
 
 def pytest_sessionfinish(session, exitstatus):

@@ -1272,20 +1272,14 @@ def part_frequencies(bodies: Mapping[str, Body], connectors: Iterable[Connector]
     """
     out: dict[str, dict[str, float]] = {}
     connectors, joints = list(connectors), list(joints)
+    arms = _arm_squares(tuple((name, b.dofs, b.com.tobytes()) for name, b in bodies.items()),
+                        tuple((c.body_a, c.body_b, c.points.tobytes(), c.directions.tobytes(), c.points.shape)
+                              for c in connectors))
     for name, b in bodies.items():
         axes = b.dofs or ("z", "rx", "ry")
         k = {a: 0.0 for a in axes}
-        for c in connectors:
-            if name not in (c.body_a, c.body_b):
-                continue
-            r, d = c.points - b.com, c.directions
-            for a in axes:
-                # the axis's component of d, or of the arm r × d (np.cross's own products, without its overhead:
-                # this runs for every model a study or a fit builds)
-                i = AXES.index(a) % 3
-                j, m = (i + 1) % 3, (i + 2) % 3
-                along = d[:, i] if a in TRANSLATIONS else r[:, j] * d[:, m] - r[:, m] * d[:, j]
-                k[a] += c.stiffness * float(np.sum(along ** 2))
+        for i, a, g in arms[name]:
+            k[a] += connectors[i].stiffness * g
         for j in joints:
             if name in (j.parent, j.child):
                 for a, h in j.hinges.items():
@@ -1300,31 +1294,40 @@ def part_frequencies(bodies: Mapping[str, Body], connectors: Iterable[Connector]
     return out
 
 
+@functools.lru_cache(maxsize=64)
+def _arm_squares(bodies: tuple, connectors: tuple) -> dict[str, tuple[tuple[int, str, float], ...]]:
+    """Body name → (connector index, axis, Σ (d·a)² or Σ ((r × d)·a)² over its instances) of :func:`part_frequencies`,
+    in the order it sums them: the geometry's part, computed once for every variant a study or a fit builds (only
+    the masses and stiffnesses change), the stiffness times it summed as before."""
+    out = {}
+    for name, dofs, com in bodies:
+        com = np.frombuffer(com)
+        terms = []
+        for i, (a_body, b_body, points, directions, shape) in enumerate(connectors):
+            if name not in (a_body, b_body):
+                continue
+            r, d = np.frombuffer(points).reshape(shape) - com, np.frombuffer(directions).reshape(shape)
+            for a in dofs or ("z", "rx", "ry"):
+                # the axis's component of d, or of the arm r × d (np.cross's own products, without its overhead)
+                ax = AXES.index(a) % 3
+                j, m = (ax + 1) % 3, (ax + 2) % 3
+                along = d[:, ax] if a in TRANSLATIONS else r[:, j] * d[:, m] - r[:, m] * d[:, j]
+                terms.append((i, a, float(np.sum(along ** 2))))
+        out[name] = tuple(terms)
+    return out
+
+
 def _check_parts(bodies, connectors, joints, where: str) -> None:
     """Refuse a part whose own frequency shows a unit slip (``"11.5 g"``, ``"53.3 kN/mm"``), naming its keys,
     before the time-step guard would blame ``solver.steps_per_period`` for it; and a connector group that repeats
     another under a new name (same kind and bodies, either way round, the same points and lines of action in any
     order): a pasted copy that would double the part's stiffness."""
-    def lines(c):  # each instance as its point and its line of action (a direction and its opposite are one line)
-        d = c.directions * np.where(c.directions[np.arange(len(c.directions)), np.argmax(np.abs(c.directions), 1)]
-                                    < 0, -1.0, 1.0)[:, None]
-        rows = np.round(np.hstack([c.points, d]), 9)
-        return rows[np.lexsort(rows.T[::-1])]
-
-    memo: dict[int, np.ndarray] = {}  # each connector's lines computed once, not once per pair
-
-    def lines_of(i: int) -> np.ndarray:
-        if i not in memo:
-            memo[i] = lines(connectors[i])
-        return memo[i]
-
-    for i, c in enumerate(connectors):
-        for h, other in enumerate(connectors[:i]):
-            if (c.kind, {c.body_a, c.body_b}, len(c.points)) == (other.kind, {other.body_a, other.body_b},
-                                                                 len(other.points)) and \
-                    np.array_equal(lines_of(i), lines_of(h)):
-                raise ModelError(f"{where}: {c.key}: duplicates {other.key} (the same kind, bodies, points and "
-                                 "directions under another name, which would double its stiffness); remove one")
+    pair = _duplicate_connectors(tuple((c.kind, c.body_a, c.body_b, c.points.tobytes(), c.directions.tobytes(),
+                                        c.points.shape) for c in connectors))
+    if pair is not None:
+        c, other = connectors[pair[0]], connectors[pair[1]]
+        raise ModelError(f"{where}: {c.key}: duplicates {other.key} (the same kind, bodies, points and "
+                         "directions under another name, which would double its stiffness); remove one")
     lo, hi = PART_FREQUENCY_BAND
     for name, freqs in part_frequencies(bodies, connectors, joints).items():
         for motion, f in freqs.items():
@@ -1336,6 +1339,31 @@ def _check_parts(bodies, connectors, joints, where: str) -> None:
             raise ModelError(f"{where}: {inert} or {stiff}: the {name} alone on its connectors would vibrate at "
                              f"{f:.4g} Hz in {motion}, outside the plausible {lo:g}-{hi:g} Hz; check their units "
                              f"({name}.mass {bodies[name].mass:.4g} kg)")
+
+
+@functools.lru_cache(maxsize=64)
+def _duplicate_connectors(connectors: tuple) -> tuple[int, int] | None:
+    """(i, h) of the first connector group ``i`` that repeats an earlier one ``h`` (same kind and bodies, either way
+    round, the same points and lines of action in any order), or None: it depends on the geometry alone, so it is
+    computed once for every variant a study or a fit builds."""
+    def lines(points, directions, shape):  # each instance as its point and its line of action (a direction and
+        p, d = np.frombuffer(points).reshape(shape), np.frombuffer(directions).reshape(shape)  # its opposite: one)
+        d = d * np.where(d[np.arange(len(d)), np.argmax(np.abs(d), 1)] < 0, -1.0, 1.0)[:, None]
+        rows = np.round(np.hstack([p, d]), 9)
+        return rows[np.lexsort(rows.T[::-1])]
+
+    memo: dict[int, np.ndarray] = {}  # each connector's lines computed once, not once per pair
+
+    def lines_of(i: int) -> np.ndarray:
+        if i not in memo:
+            memo[i] = lines(*connectors[i][3:])
+        return memo[i]
+
+    for i, (kind, a, b, _, _, shape) in enumerate(connectors):
+        for h, (kind_h, a_h, b_h, _, _, shape_h) in enumerate(connectors[:i]):
+            if (kind, {a, b}, shape[0]) == (kind_h, {a_h, b_h}, shape_h[0]) and np.array_equal(lines_of(i), lines_of(h)):
+                return i, h
+    return None
 
 
 def _check_restrained(structure: Structure, bodies: Mapping[str, Body], connectors, joints, where: str) -> None:
