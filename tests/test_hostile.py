@@ -569,9 +569,10 @@ def test_6_hammer_contact_outside_its_range_is_refused(work, capsys, monkeypatch
 
 
 def test_6_hammer_with_a_half_millisecond_contact_runs(work, capsys, monkeypatch):
-    # records of 4 s instead of 8 (a quarter of the time): the one-step pulse of 0.5 ms is the point, and the two
-    # modes checked below meet the acceptance at 4 s as at 8 s (at 8 s floor.bounce and floor.roll meet it too)
-    short_hammer_records(monkeypatch)
+    # records of 2 s instead of 8: the one-step pulse of 0.5 ms is the point, and the two modes checked below meet
+    # the acceptance at 2 s as at 4 s and 8 s (the same five modes at 2 s and 4 s; at 8 s floor.bounce and
+    # floor.roll meet it too)
+    short_hammer_records(monkeypatch, duration_s=2.0)
     assert cli.main(["hammer", "--contact", "0.5", "--hits", "1", "--json", "--out", str(work / "h")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["settings"]["contact_s"] == pytest.approx(5e-4)
@@ -582,9 +583,9 @@ def test_6_hammer_with_a_half_millisecond_contact_runs(work, capsys, monkeypatch
 def small_hammer(model):
     from suv_mj.analyses.points import seat_point
 
-    # one hit of 4 s (the default record is 8 s): the Ctrl-C tests only write its UFF sets and the contract test
+    # one hit of 2 s (the default record is 8 s): the Ctrl-C tests only write its UFF sets and the contract test
     # checks its methods and files, none of which depends on the record's length
-    return hammer.hammer_test(model, seat_point(model), hammer.HammerSettings(hits=1, duration_s=4.0))
+    return hammer.hammer_test(model, seat_point(model), hammer.HammerSettings(hits=1, duration_s=2.0))
 
 
 @pytest.mark.parametrize("command", [["hammer"], ["modes"], ["frf", "--points", "50"]])

@@ -234,11 +234,19 @@ def test_every_study_result_keeps_the_result_contract(model, tmp_path):
         fig, ax = subplots(None)
         assert r.plot(ax=ax) is fig, name  # drawn into the axes given
         pyplot().close(fig)
-        pyplot().close(r.plot())
         folder = tmp_path / name
         folder.mkdir()
-        with replay.drawing(name):
+        real_plot, alone = type(r).plot, []
+
+        def plot_alone(self, ax=None):  # the save's own plot() on a new figure: the one the PNG is drawn from
+            alone.append(ax is None)
+            return real_plot(self, ax) if ax is not None else real_plot(self)
+
+        with replay.drawing(name), pytest.MonkeyPatch.context() as mp:
+            mp.setattr(type(r), "plot", plot_alone)
             assert r.save(folder) == folder and any(folder.iterdir())
+        if not any(alone):  # a save that draws no figure (whatif's, the batch's): plot() on a new figure, on its own
+            pyplot().close(r.plot())
         files = {p.name for p in folder.iterdir()}
         run = tmp_path / f"{name}_run"  # core's one save: a run folder not yet open, opened and closed
         with replay.again(name):

@@ -87,10 +87,11 @@ def vehicle(request, tmp_path_factory):
         # the commands' plumbing, not the optimum: the small search budget for study optimize and study paths (its
         # best design still beats the present one on every vehicle here, by 0.001 dB to 22 dB: delta_db below)
         small_search(mp)
-        # the command's flow on this vehicle, not the identification's accuracy (test_hammer's): records of 4 s
-        # instead of 8 halve the simulation and the fit, and identify the same modes on the three vehicles that run
-        # hammer (11, 9 and 4 of them, by name, as at 8 s)
-        short_hammer_records(mp)
+        # the command's flow on this vehicle, not the identification's accuracy (test_hammer's): records of 2 s
+        # instead of 8 quarter the simulation and the fit, and still identify modes on each of the three vehicles
+        # that run hammer (9, 9 and 4 of them; 11, 9 and 4 at 4 s and 8 s: the paper-like vehicle's floor.pitch
+        # and floor.bending_2 need the longer record), every mode named by the vehicle's own ids as at 8 s
+        short_hammer_records(mp, duration_s=2.0)
         runs = _commands(model, path, d, example=not request.param.startswith("random"))
     return model, runs
 
