@@ -88,9 +88,9 @@ def vehicle(request, tmp_path_factory):
         # best design still beats the present one on every vehicle here, by 0.001 dB to 22 dB: delta_db below)
         small_search(mp)
         # the command's flow on this vehicle, not the identification's accuracy (test_hammer's): records of 2 s
-        # instead of 8 (a quarter of the simulated time, a shorter fit) still identify modes on each of the three vehicles
-        # that run hammer (9, 9 and 4 of them; 11, 9 and 4 at 4 s and 8 s: the paper-like vehicle's floor.pitch
-        # and floor.bending_2 need the longer record), every mode named by the vehicle's own ids as at 8 s
+        # instead of 8 (a quarter of the simulated time, a shorter fit) still identify modes on each of the three
+        # vehicles that run hammer (9, 9 and 4 of them; 11, 9 and 4 at 4 s and 8 s: the paper-like vehicle's
+        # floor.pitch and floor.bending_2 need the longer record), every mode named by the vehicle's own ids
         short_hammer_records(mp, duration_s=2.0)
         runs = _commands(model, path, d, example=not request.param.startswith("random"))
     return model, runs
