@@ -604,14 +604,14 @@ def test_6_ctrl_c_while_the_uff_is_written_exits_130_and_leaves_nothing(work, ca
             raise Exception("Cannot access the file") from exc
 
     monkeypatch.setattr(pyuff.UFF, "write_sets", interrupted)
-    before = tree_digest(work)
+    before, handler = tree_digest(work), signal.getsignal(signal.SIGINT)  # SIG_IGN in a job started with `&`
     code = cli.main([*command, "--out", str(work / "run"), "--uff", str(work / "x.uff")])
     err = capsys.readouterr().err
     assert code == 130 and err.strip().splitlines()[-1] == "suv-mj: interrupted" and "Traceback" not in err
     assert not (work / "x.uff").exists() and not list(work.glob(".x.uff*"))  # no partial file, no temporary
     if command == ["hammer"]:
         assert tree_digest(work) == before  # the UFF file is part of the run: no run folder either
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is handler  # the caller's handler given back
 
 
 def test_6_a_uff_write_that_fails_is_one_line(work, capsys, monkeypatch):
