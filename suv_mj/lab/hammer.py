@@ -15,8 +15,8 @@ rectangular window on force and response: the record is long enough that every m
 window is needed and the identified damping is not biased by one.
 
 Modes: sdypy-EMA's LSCF on all channels together (one common denominator), band by band; in each band one
-pole per linear pole frequency, excited or not (a headless pick in place of the stability chart's; sdypy's
-``select_closest_poles`` gives the chart), then the modal constants by LSFD with the poles of every band and
+pole per linear pole frequency, excited or not (a headless pick in place of the stability chart's; the chart
+is sdypy's, as its ``select_closest_poles`` computes it), then the modal constants by LSFD with the poles of every band and
 lower and upper residuals, and each identified mode matched by MAC to the model's linear modes. Every pole
 goes into LSFD because a pole left out, however weakly excited, puts its response onto its neighbours' constants
 (on the paper's model the heavily damped floor pitch, ζ 0.27, next to the floor roll). The bands come from the
@@ -427,8 +427,11 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
                     exc_type="f", resp_type="a", window="none", frf_estimator="H1")
     f = frf.get_f_axis()
     with np.errstate(all="ignore"):
-        H = frf.get_FRF(frf_form="accelerance")[:, 0, :]
-        coh = np.real(frf.get_coherence()).reshape(len(channels), -1)
+        # pyFRF's get_FRF(frf_form="accelerance") and get_coherence() (one input: |H1 / H2|) from one H1: each of
+        # them would compute it again from the spectra
+        H1 = frf.get_H1()
+        H = (H1 * np.power(1.j * frf.get_w_axis(), 2))[:, 0, :]
+        coh = np.real(np.abs(H1[:, 0, :] / frf.get_H2()[:, 0, :])).reshape(len(channels), -1)
     # pyFRF converts to receptance and back: 0/0 at 0 Hz, where an accelerance is 0.
     H = np.where(np.isfinite(H), H, 0.0)
     coh = np.where(np.isfinite(coh), coh, 0.0)
@@ -564,13 +567,12 @@ def identify(f: np.ndarray, H: np.ndarray, sys: linear.LinearSystem, md: linear.
                             pol_order_high=n_poly, frf_form=form)
             ema.get_poles(method="lscf", show_progress=False)
             guess = [float(pole_hz[k]) for k in mine]
-            ema.select_closest_poles(guess, f_window=4, fn_temp=settings.stability[0], xi_temp=settings.stability[1])  # sdypy's stability check (f_stable) and its own pick
         picks = _nearest_pole(ema, guess, tolerance, stable_only)
         for i, pk in enumerate(picks):
             if pk is not None:
                 (o, idx), fn, xi = pk
                 picked.append((mine[i], ema.all_poles[o][idx], fn, xi))
-        poles += _stable_poles(ema)
+        poles += _stable_poles(_stability_chart(ema.all_poles, *settings.stability))
         fits.append((blo, bhi, ema))
     # 2. Modal constants, band by band, by LSFD with the poles of every band (the modes outside a band are
     # known, so they are fitted as modes rather than left to the residuals; its own lower and upper residuals
@@ -585,7 +587,7 @@ def identify(f: np.ndarray, H: np.ndarray, sys: linear.LinearSystem, md: linear.
             mac = mac_of(A, model_cols)  # (identified, 13)
             for col, (k, _, fn, xi) in enumerate(picked):
                 j = int(np.argmax(mac[col]))
-                # select_closest_poles returns the nearest stable pole, however far: beyond 10 % it is another one.
+                # a pole paired beyond the tolerance (10 % by default) is another mode's.
                 if blo <= pole_hz[k] < bhi and k in targets and abs(fn / pole_hz[k] - 1) < tolerance:
                     found[k] = (float(fn), float(xi), ids[j], float(mac[col, j]))
                     shapes[k] = A[:, col]
@@ -648,11 +650,54 @@ def _stable(ema, poles: np.ndarray, orders: int = 10, df: float = 0.01, dz: floa
     return count >= max(1, len(lower)) / 2
 
 
-def _stable_poles(ema) -> list[tuple]:
-    """(order, frequency, damping) of the poles ``select_closest_poles`` found stable, for the chart."""
-    fs = getattr(ema, "f_stable", None)
-    if fs is None:
-        return []
+def _stability_chart(all_poles, err_fn: float, err_xi: float) -> np.ndarray:
+    """sdypy's stability chart of LSCF's poles, ``f_stable`` (Hz; 0 where a pole is not stable), as
+    ``sdypy.EMA.Model.select_closest_poles(..., fn_temp=err_fn, xi_temp=err_xi)`` computes it.
+
+    The same comparisons in the same order as ``sdypy.EMA.stabilization._stabilization`` (each order's poles
+    with their conjugates dropped, frequency and damping compared with the order before it within ``err_fn`` and
+    ``err_xi`` relative, the chart's empty entries set to 1e-10 as they are reached), so the same numbers, without
+    its loops over pole pairs in Python and without the pick of ``select_closest_poles`` (a least-squares search per
+    guess, whose result :func:`identify` does not use: :func:`_nearest_pole` picks).
+    """
+    nmax = len(all_poles)
+    fn_temp = np.zeros((2 * nmax, nmax))
+    xi_temp = np.zeros((2 * nmax, nmax))
+    test_fn = np.zeros((2 * nmax, nmax), dtype=int)
+    test_xi = np.zeros((2 * nmax, nmax), dtype=int)
+    with np.errstate(all="ignore"):
+        for n in range(nmax):
+            sr = np.array(all_poles[n])
+            fn = np.sign(np.imag(sr)) * np.abs(sr)  # sdypy.EMA.tools.complex_freq_to_freq_and_damp
+            fn[fn == 0] = -1e-10
+            xi = -sr.real / fn
+            fn /= 2 * np.pi
+            # _redundant_values: a pole within 1e-3 Hz of a later one (its conjugate) is dropped
+            i, j = np.tril_indices(len(fn), -1)
+            later = np.zeros((len(fn), len(fn)), dtype=int)
+            later[i, j] = np.abs(fn[i] - fn[j]) < 1e-3
+            keep = np.sum(later, axis=0) < 1
+            fn, xi = fn[keep], xi[keep]
+            if n == 1:
+                fn_temp[:len(fn), 0] = fn
+                xi_temp[:len(fn), 0] = xi
+            elif len(fn):
+                prev_f, prev_x = fn_temp[:, n - 2], xi_temp[:, n - 2]  # views: sdypy fills the zeros in place
+                prev_f[prev_f == 0] = 1e-10
+                prev_x[prev_x == 0] = 1e-10
+                near_f = np.abs((fn[:, None] - prev_f[None, :]) / prev_f[None, :]) < err_fn
+                near_x = np.abs((xi[:, None] - prev_x[None, :]) / prev_x[None, :]) < err_xi
+                fn_temp[:len(fn), n - 1] = fn
+                xi_temp[:len(fn), n - 1] = xi
+                test_fn[:len(fn), n - 1] = np.sum(near_f[:, :2 * n], axis=1)
+                test_xi[:len(fn), n - 1] = np.sum(near_x[:, :2 * n], axis=1)
+        f_stable = fn_temp * ((test_fn > 0) & (test_xi > 0) & (xi_temp > 0))
+    f_stable[f_stable != f_stable] = 0
+    return f_stable
+
+
+def _stable_poles(fs: np.ndarray) -> list[tuple]:
+    """(order, frequency, damping) of the poles of the stability chart ``fs`` (:func:`_stability_chart`)."""
     out = []
     for i, j in zip(*np.nonzero(fs > 0)):  # the conjugate poles (negative frequencies) are not charted
         out.append((int(j), float(fs[i, j]), 0.0))
