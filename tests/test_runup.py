@@ -53,17 +53,28 @@ def test_fast_run_up_lags_the_resonance(model):
     assert r.max_error_db > 1.0
 
 
-def test_sweep_time_domain_cli(tmp_path):
+@pytest.fixture(scope="module")
+def sweep_cli(tmp_path_factory):
+    """``sweep --time-domain`` run once: its exit status, JSON, run folder, and the run-up it computed (which the
+    recording test checks the command's ``runup.rrd`` against, instead of running and recording it again)."""
+    folder = tmp_path_factory.mktemp("sweep") / "s"
+    runs, real = [], runup.run_up
     out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        mp.setattr(runup, "run_up", lambda *a, **k: runs.append(real(*a, **k)) or runs[-1])
         code = cli.main(["sweep", "--rpm", "800:860", "--points", "61", "--time-domain", "--duration", "6",
-                         "--out", str(tmp_path / "s"), "--json"])
+                         "--out", str(folder), "--json"])
+    return code, out.getvalue(), folder, runs
+
+
+def test_sweep_time_domain_cli(sweep_cli):
+    code, out, folder, _ = sweep_cli
     assert code == 0
-    res = json.loads(out.getvalue())
+    res = json.loads(out)
     td = res["time_domain"]
     assert td["rate_rpm_s"] == pytest.approx(10.0)
     assert td["max_error_db"] < 0.5
-    assert (tmp_path / "s" / "runup.csv").is_file()
+    assert (folder / "runup.csv").is_file()
 
 
 def test_readme_rate_table_rows(model):
@@ -80,14 +91,18 @@ def test_readme_rate_table_rows(model):
     assert rows[runup.RECOMMENDED_RATE_RPM_S][0] < 0.5 < rows[2 * runup.RECOMMENDED_RATE_RPM_S][0]
 
 
-def test_run_up_recording_has_the_rpm_timeline_and_the_tracked_level(model, tmp_path):
+def test_run_up_recording_has_the_rpm_timeline_and_the_tracked_level(sweep_cli):
     import pyarrow as pa
     from rerun.chunk import RrdReader
 
     from suv_mj.recording import runup_record
 
-    r = runup.run_up(model, (800, 860), 6.0)
-    path = runup_record.record_run_up(model, r, tmp_path / "runup.rrd", frames_per_cycle=24)
+    # The recording ``sweep --time-domain`` wrote of its run-up (800 -> 860 rpm in 6 s of the shipped model,
+    # recorded by record_run_up at its 24 frames per cycle), against that run-up itself
+    code, _, folder, runs = sweep_cli
+    assert code == 0 and len(runs) == 1 and runup_record.STROBE_FRAMES == 24
+    r, path = runs[0], folder / "runup.rrd"
+    assert r.rpm_range == (800, 860) and r.duration == 6.0
     batches = [ch.to_record_batch() for ch in RrdReader(path).store().stream().to_chunks()
                if ch.entity_path == "/levels/tracked" and not ch.is_static]
     rpm = np.concatenate([b.column(runup_record.RPM_TIMELINE).cast(pa.int64()).to_numpy() for b in batches])
