@@ -423,8 +423,9 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
     pad = (settings.zero_padding - 1) * forces.shape[1]
     forces_p = np.pad(forces, ((0, 0), (0, pad)))
     accels_p = np.pad(accels, ((0, 0), (0, 0), (0, pad)))
+    # copy=False: the padded records are this function's own, and with no window pyFRF does not change them
     frf = pyFRF.FRF(sampling_freq=int(round(settings.sample_rate)), exc=forces_p[:, None, :], resp=accels_p,
-                    exc_type="f", resp_type="a", window="none", frf_estimator="H1")
+                    exc_type="f", resp_type="a", window="none", frf_estimator="H1", copy=False)
     f = frf.get_f_axis()
     with np.errstate(all="ignore"):
         # pyFRF's get_FRF(frf_form="accelerance") and get_coherence() (one input: |H1 / H2|) from one H1: each of
