@@ -27,7 +27,13 @@ def sys_(model):
 
 @pytest.fixture(scope="module")
 def seat_test(model, sys_):
-    return hammer.hammer_test(model, points.seat_point(model), hammer.HammerSettings(hits=2), sys=sys_)
+    # Records of 6 s instead of the default 8: the slowest mode (floor bounce, 1 Hz, zeta 0.18) has decayed to 0.2 %
+    # of its start by then (the record's own criterion is under 1 %), and what the tests check has converged. 8 s ->
+    # 6 s: FRF error against the linear model median 0.0137 -> 0.0122 dB, max 0.032 -> 0.024 dB; the same 10 modes
+    # excited below 35 Hz, each identified and matched, frequency error within 0.04 % points of the 8 s value (largest:
+    # floor.roll -0.20 -> -0.16 %), MAC within 0.002 (lowest: radiator.roll 0.959 -> 0.958), damping ratio within
+    # 0.8 % (floor.bounce 0.1795 -> 0.1787, model 0.1792). At 4 s the floor's rigid modes leak and miss by 1-5 %.
+    return hammer.hammer_test(model, points.seat_point(model), hammer.HammerSettings(hits=2, duration_s=6.0), sys=sys_)
 
 
 def test_time_domain_frfs_match_the_linear_model(model, sys_, seat_test):
