@@ -73,7 +73,11 @@ def test_known_truth_the_hammer_test_of_a_perturbed_model_gives_the_factors_back
     from suv_mj.lab import hammer, uff
 
     truth = _perturbed(model)
-    run = hammer.hammer_test(truth, seat_point(truth), hammer.HammerSettings(hits=1, noise=0.0))
+    # Records of 6 s instead of the default 8 (every mode decayed to 0.2 % of its start): the update has converged.
+    # 8 s -> 6 s: 11 test modes both; the factors off the truth by +0.001/+0.006/-0.032 % -> +0.001/+0.001/-0.017 %
+    # (engine mount, radiator bushing, front suspension); after the update the largest frequency error 0.034 ->
+    # 0.001 %, mean MAC 0.999999 -> 0.999996. (4 s records no longer recover the factors.)
+    run = hammer.hammer_test(truth, seat_point(truth), hammer.HammerSettings(hits=1, noise=0.0, duration_s=6.0))
     path = uff.write(tmp_path / "truth.uff", run.uff_sets())
     test = _read(path, model)
     assert test.kind == "frfs" and len(test.modes) >= 8 and test.has_shapes
