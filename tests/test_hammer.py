@@ -1,5 +1,7 @@
 """The virtual hammer test: MuJoCo time domain → H1 FRFs → LSCF modes, against the linear model."""
 
+import contextlib
+import io
 import json
 
 import numpy as np
@@ -72,11 +74,44 @@ def test_modes_identified_from_the_seat_hit(seat_test):
     assert json.loads(json.dumps(out)) == out
 
 
-def test_a_powertrain_hit_excites_what_the_seat_does_not(model, sys_, seat_test):
-    """Hit off-centre on the powertrain itself: its roll is excited and identified."""
-    p = points.parse_point("powertrain:0.58,0.45,0.92", model)
-    s = hammer.HammerSettings(hits=1, duration_s=4.0)
-    r = hammer.hammer_test(model, p, s, sys=sys_)
+#: Off-centre on the powertrain itself, vertical.
+POWERTRAIN_HIT = "powertrain:0.58,0.45,0.92"
+
+
+@pytest.fixture(scope="module")
+def powertrain_cli(tmp_path_factory):
+    """``hammer --at POWERTRAIN_HIT --hits 1 --json --out --uff`` run once, on records of 4 s: its exit status, JSON,
+    folders, and the (point, settings, result) of the one hammer test it ran, which the powertrain test checks
+    (the command's run of that hit, not a second run of it)."""
+    from helpers import short_hammer_records
+
+    tmp = tmp_path_factory.mktemp("hammer")
+    out, dest, runs, stdout = tmp / "h", tmp / "h.uff", [], io.StringIO()
+    real = hammer.hammer_test
+
+    def keep(model, point, settings=None, **kw):
+        runs.append((point, settings, real(model, point, settings, **kw)))
+        return runs[-1][2]
+
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(stdout):
+        mp.setattr(hammer, "hammer_test", keep)
+        # the command's files and the UFF's channels, not the identification's accuracy (the tests above): records of
+        # 4 s instead of 8 (the channels, the dropped directions and the files do not depend on the record's length)
+        short_hammer_records(mp)
+        code = cli.main(["hammer", "--json", "--at", POWERTRAIN_HIT, "--hits", "1", "--out", str(out),
+                         "--uff", str(dest)])
+    return code, stdout.getvalue(), tmp, out, dest, runs
+
+
+def test_a_powertrain_hit_excites_what_the_seat_does_not(model, powertrain_cli):
+    """Hit off-centre on the powertrain itself: its roll is excited and identified (1 hit, 4 s records: the run
+    ``hammer --at`` made in the command's fixture, checked to be that hit with those settings)."""
+    *_, runs = powertrain_cli
+    ((point, settings, r),) = runs
+    p = points.parse_point(POWERTRAIN_HIT, model)
+    assert (point.body, point.label) == (p.body, p.label)
+    assert np.array_equal(point.position, p.position) and np.array_equal(point.direction, p.direction)
+    assert settings == hammer.HammerSettings(hits=1, duration_s=4.0)
     roll = {m.id: m for m in r.modes}["powertrain.roll"]
     assert roll.excited and roll.identified and abs(roll.frequency_error_percent) < 1.0
 
@@ -96,15 +131,10 @@ def test_each_guess_gets_its_own_pole():
     assert picks[1][1] == pytest.approx(abs(poles[1]) / w) and picks[1][2] == pytest.approx(0.23 / math.hypot(0.23, 1))
 
 
-def test_hammer_cli(tmp_path, capsys, model, monkeypatch):
-    from helpers import short_hammer_records
-
-    # the command's files and the UFF's channels, not the identification's accuracy (the tests above): records of
-    # 4 s instead of 8 (the channels, the dropped directions and the files do not depend on the record's length)
-    short_hammer_records(monkeypatch)
-    out, dest = tmp_path / "h", tmp_path / "h.uff"
-    assert cli.main(["hammer", "--json", "--hits", "1", "--out", str(out), "--uff", str(dest)]) == 0
-    res = json.loads(capsys.readouterr().out)
+def test_hammer_cli(capsys, model, powertrain_cli):
+    code, stdout, tmp_path, out, dest, _ = powertrain_cli
+    assert code == 0
+    res = json.loads(stdout)
     assert res["uff"] == str(dest) and res["settings"]["contact_s"] == pytest.approx(3e-3)
     assert sorted(p.name for p in out.iterdir()) == ["hammer.json", "hammer.png", "hammer.txt", "hammer_frf.csv"]
     content = uff.read(dest)
