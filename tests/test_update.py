@@ -215,7 +215,9 @@ def test_an_interrupted_fit_resumes_to_the_uninterrupted_result(tmp_path, model)
     ps = ParametricSystem.build(model, assemble(model))
     keys = ["powertrain.engine_mount.stiffness", "powertrain.roll_mount.stiffness", "suspension.front.stiffness"]
     lo, hi = [0.4, 0.4, 1.0], [1.2, 1.2, 12.0]
-    settings = FitSettings(round_evals=8, max_evals=48)
+    # Three rounds of 8 evaluations (not six): the interrupted run keeps two, and the resumed run takes those two
+    # from the checkpoint and computes the third, which is all a resume does however many rounds follow.
+    settings = FitSettings(round_evals=8, max_evals=24)
     whole = fit(ps, keys, lo, hi, test, settings)
     assert whole.rounds >= 3
     checkpoint = tmp_path / "rounds.jsonl"
