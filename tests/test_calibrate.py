@@ -146,8 +146,10 @@ def test_calibrate_command_rewrites_a_model_file_and_a_rerun_leaves_it_as_it_is(
         calibration=cal.load_calibration(calib_file), x=np.array([0.45, -1.5])))
     model_file.write_text(text)
 
+    # --max-evals 6 (not 15): the rewrite and the rerun's agreement are checked, not the fit's optimum (both runs fit
+    # from the same prior on the same budget, so they agree whatever that budget is)
     def run(out):  # the command in this process (the command line, not a fresh interpreter, is what is tested)
-        code = cli.main(["calibrate", "--model", str(model_file), "--calibration", str(calib_file), "--max-evals", "15",
+        code = cli.main(["calibrate", "--model", str(model_file), "--calibration", str(calib_file), "--max-evals", "6",
                          "--no-feasibility", "--json", "--out", str(tmp_path / out)])
         captured = capsys.readouterr()
         assert code == 0, captured.err
@@ -214,12 +216,14 @@ def test_calibration_resumes_from_its_checkpoint(model, calib, targets, tmp_path
     params = tuple(p for p in calib.parameters if p.name in ("roll_mount.z", "c2.x"))
     reduced = replace(calib, parameters=params, starts=2)
     ck = tmp_path / "starts.jsonl"
-    first = cal.calibrate(model, reduced, targets=targets, max_nfev=10, checkpoint=ck)
+    # 4 evaluations a start (not 10): what is checked is the resume (the finished start taken from the checkpoint,
+    # the start whose line a crash cut fitted again to the same x), not where a fit ends
+    first = cal.calibrate(model, reduced, targets=targets, max_nfev=4, checkpoint=ck)
     lines = ck.read_text().splitlines()
     assert len(lines) == 2
     ck.write_text(lines[0] + "\n" + lines[1][: len(lines[1]) // 2])  # a crash cut the second line short
     notes = []
-    again = cal.calibrate(model, reduced, targets=targets, max_nfev=10, checkpoint=ck, progress=notes.append)
+    again = cal.calibrate(model, reduced, targets=targets, max_nfev=4, checkpoint=ck, progress=notes.append)
     assert "from the checkpoint" in notes[0] and "from the checkpoint" not in notes[1]
     np.testing.assert_allclose(again.x, first.x, rtol=1e-12)
 
