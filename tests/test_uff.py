@@ -24,11 +24,22 @@ def _sets(path, kind):
     return [s for s in pyuff.UFF(str(path)).read_sets() if s["type"] == kind]
 
 
-def test_modes_round_trip(tmp_path, model, linearised, capsys):
+@pytest.fixture(scope="module")
+def modes_uff(tmp_path_factory):
+    """``modes --json --uff`` run once: its exit status, JSON and file (read back here, compared in compare-test)."""
+    import contextlib
+    import io
+
+    path, out = tmp_path_factory.mktemp("modes") / "modes.uff", io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = cli.main(["modes", "--json", "--uff", str(path)])
+    return code, out.getvalue(), path
+
+
+def test_modes_round_trip(model, linearised, modes_uff):
     sys_, md, ids = linearised
-    path = tmp_path / "modes.uff"
-    assert cli.main(["modes", "--json", "--uff", str(path)]) == 0
-    assert json.loads(capsys.readouterr().out)["uff"] == str(path)
+    code, out, path = modes_uff
+    assert code == 0 and json.loads(out)["uff"] == str(path)
     (geom,) = _sets(path, 15)
     nodes = uff.nodes(model)
     assert list(geom["node_nums"]) == [n.number for n in nodes]
@@ -78,10 +89,9 @@ def test_uff_never_overwrites(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
 
 
-def test_compare_test_on_own_file(tmp_path, capsys):
-    path = tmp_path / "modes.uff"
-    assert cli.main(["modes", "--uff", str(path)]) == 0
-    capsys.readouterr()
+def test_compare_test_on_own_file(tmp_path, capsys, modes_uff):
+    code, _, path = modes_uff  # the file ``modes --uff`` wrote
+    assert code == 0
     assert cli.main(["compare-test", str(path), "--json", "--out", str(tmp_path / "c")]) == 0
     out = json.loads(capsys.readouterr().out)
     mac = np.array(out["mac"]["matrix"])
