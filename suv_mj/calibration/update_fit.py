@@ -187,10 +187,14 @@ class _Objective:
         return np.concatenate([self.data(u), self.prior_rows(u)])
 
 
-def _parts_variant(model, values: dict):
+def _parts_variant(model, values: dict, *, factors: bool = False):
     """``model`` with the parts' masses, stiffnesses and dampings of ``values`` (SI, by the parametric path's
     keys) replaced, for naming its modes: the parts only, without the loader's checks or its values table (the
-    checked model is :func:`suv_mj.studies.design.variant_model`, about 20 times slower, built once at the end)."""
+    checked model is :func:`suv_mj.studies.design.variant_model`, about 20 times slower, built once at the end).
+
+    ``factors``: ``values`` are factors on the present values, applied as ``Model.scaled`` applies them (a mass
+    factor on the inertia tensor too), so the parts are those of ``model.scaled(values)`` to the last digit.
+    """
     from dataclasses import replace
 
     from ..model.schema1 import canonical_key
@@ -202,14 +206,17 @@ def _parts_variant(model, values: dict):
         head, _, leaf = key.rpartition(".")
         if leaf == "mass" and head in bodies:
             b = bodies[head]
-            bodies[head] = replace(b, mass=v, inertia=b.inertia * (v / b.mass))
+            bodies[head] = replace(b, mass=b.mass * v if factors else v, inertia=b.inertia * (v if factors else v / b.mass))
         elif head in connectors and leaf in ("stiffness", "damping"):
-            connectors[head] = replace(connectors[head], **{leaf: v})
+            c = connectors[head]
+            connectors[head] = replace(c, **{leaf: getattr(c, leaf) * v if factors else v})
         elif head.startswith("joints.") and head.count(".") == 2 and head.split(".")[1] in joints:
             _, name, axis = head.split(".")
             j = joints[name]
-            joints[name] = replace(j, hinges={**j.hinges, axis: replace(j.hinges[axis], **{leaf: v})})
-        else:  # pragma: no cover - the parametric path varies only these
+            h = j.hinges[axis]
+            joints[name] = replace(j, hinges={**j.hinges, axis: replace(h, **{leaf: getattr(h, leaf) * v if factors
+                                                                               else v})})
+        else:  # the parametric path varies only these (a table's ratios may name another key)
             raise UpdateError(f"{key}: not a mass, stiffness or damping of a part")
     return replace(model, bodies=bodies, connectors=tuple(connectors.values()), joints=tuple(joints.values()))
 
