@@ -55,11 +55,15 @@ def test_a_rerun_within_the_tolerance_never_turns_ok_into_missed(e, frac, tol):
 
 
 @pytest.mark.parametrize("which", sorted(SHIPPED))
-def test_the_shipped_verdicts_are_stable_at_the_measured_spread(which):
+def test_the_shipped_verdicts_are_stable_at_the_measured_spread(which, request):
     """Every verdict of a shipped calibration stays what it is when its error moves by a tenth of the tolerance,
     ten times the spread measured between reruns (README): no shipped margin sits on a band edge."""
     mf, cf = SHIPPED[which]
-    model, calib = load(DEFAULT_MODEL_PATH.with_name(mf)), cal.load_calibration(DEFAULT_MODEL_PATH.with_name(cf))
+    if which == "default":  # the shipped model and calibration, as the session and this module loaded them
+        assert (mf, cf) == (DEFAULT_MODEL_PATH.name, "calibration.toml")
+        model, calib = request.getfixturevalue("model"), request.getfixturevalue("calib")
+    else:
+        model, calib = load(DEFAULT_MODEL_PATH.with_name(mf)), cal.load_calibration(DEFAULT_MODEL_PATH.with_name(cf))
     targets = paper_targets(calib)
     res = cal.assess(model, calib, [cal.current(model, p) for p in calib.fitted], targets=targets, identifiability=False)
     spread = rep.ERROR_TOLERANCE / 10
