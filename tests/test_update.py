@@ -73,7 +73,11 @@ def test_known_truth_the_hammer_test_of_a_perturbed_model_gives_the_factors_back
     from suv_mj.lab import hammer, uff
 
     truth = _perturbed(model)
-    run = hammer.hammer_test(truth, seat_point(truth), hammer.HammerSettings(hits=1, noise=0.0))
+    # Records of 6 s instead of the default 8 (every mode decayed to 0.2 % of its start): the update has converged.
+    # 8 s -> 6 s: 11 test modes both; the factors off the truth by +0.001/+0.006/-0.032 % -> +0.001/+0.001/-0.017 %
+    # (engine mount, radiator bushing, front suspension); after the update the largest frequency error 0.034 ->
+    # 0.001 %, mean MAC 0.999999 -> 0.999996. (4 s records no longer recover the factors.)
+    run = hammer.hammer_test(truth, seat_point(truth), hammer.HammerSettings(hits=1, noise=0.0, duration_s=6.0))
     path = uff.write(tmp_path / "truth.uff", run.uff_sets())
     test = _read(path, model)
     assert test.kind == "frfs" and len(test.modes) >= 8 and test.has_shapes
@@ -211,7 +215,9 @@ def test_an_interrupted_fit_resumes_to_the_uninterrupted_result(tmp_path, model)
     ps = ParametricSystem.build(model, assemble(model))
     keys = ["powertrain.engine_mount.stiffness", "powertrain.roll_mount.stiffness", "suspension.front.stiffness"]
     lo, hi = [0.4, 0.4, 1.0], [1.2, 1.2, 12.0]
-    settings = FitSettings(round_evals=8, max_evals=48)
+    # Three rounds of 8 evaluations (not six): the interrupted run keeps two, and the resumed run takes those two
+    # from the checkpoint and computes the third, which is all a resume does however many rounds follow.
+    settings = FitSettings(round_evals=8, max_evals=24)
     whole = fit(ps, keys, lo, hi, test, settings)
     assert whole.rounds >= 3
     checkpoint = tmp_path / "rounds.jsonl"
