@@ -124,10 +124,14 @@ def pytest_sessionfinish(session, exitstatus):
     shutil.rmtree(_SCRATCH, ignore_errors=True)
 
 
-#: The test files that take longest, longest first: run first, so that under pytest-xdist (a file per process at a time, in
-#: collection order: ``--no-loadscope-reorder``, not by the number of tests) none of them starts last and leaves the
-#: other process idle at the end.
-LONGEST_FILES = ("test_vehicles.py", "test_hostile.py", "test_studies_scale.py", "test_results.py")
+#: The test files that take longest, longest first (as a run of the suite on the 2-core machine timed them): run
+#: first, so that under pytest-xdist (a file per process at a time, in collection order: ``--no-loadscope-reorder``,
+#: not by the number of tests) the short files come last and fill in, and the two processes end together (the
+#: longest-processing-time-first rule). The other files follow in their own order.
+LONGEST_FILES = ("test_vehicles.py", "test_studies_scale.py", "test_studies_faults.py", "test_hostile.py",
+                 "test_report.py", "test_results.py", "test_fuzz.py", "test_update.py", "test_runup.py",
+                 "test_mode_export.py", "test_startup.py", "test_calibration_reproducible.py", "test_studies_cli.py",
+                 "test_hammer.py", "test_docs.py")
 
 
 def pytest_collection_modifyitems(config, items):
