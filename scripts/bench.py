@@ -600,13 +600,29 @@ def update(model, repeat):
 
 #: The acceptance of issue 21: the full suite, as the README runs it, in at most this many seconds.
 SUITE_TARGET_S = 90.0
+#: A fixed CPU workload, timed in a fresh process before each pair of suite runs: the machine's speed at the time of
+#: the suite's figures (a shared machine's speed varies by half from hour to hour, and the suite's time with it).
+REFERENCE_WORKLOAD = "20,000 MuJoCo steps of the shipped model and a million-term Python sum, in one process"
+_REFERENCE_CODE = """
+import time, mujoco
+from suv_mj.dynamics import mjcf
+from suv_mj.model import load
+m = mjcf.compile_model(load()); d = mujoco.MjData(m); t = time.perf_counter()
+for _ in range(20000):
+    mujoco.mj_step(m, d)
+s = 0
+for i in range(1000000):
+    s += i * i
+print(time.perf_counter() - t)
+"""
 
 
 @bench
 def suite(model, repeat):
     """The full test suite as the README runs it (``uv run pytest``: pytest-xdist, a process per core) beside the
     same suite in one process (``-n 0``); the runs alternate, so that a slow spell of a shared machine hits
-    both. Each row says how many tests passed and failed (a failing suite is timed too, and says so)."""
+    both, and a fixed CPU workload before each pair says how fast the machine was. Each row says how many tests
+    passed and failed (a failing suite is timed too, and says so)."""
     import re
     import shutil
     from pathlib import Path
@@ -625,11 +641,16 @@ def suite(model, repeat):
         counts[name] = {"exit_status": proc.returncode, **tally}
         return t
 
+    reference = []
     for _ in range(max(1, repeat // 5)):  # minutes a run: a fifth of the repeats, no warm-up run
+        reference.append(float(subprocess.run([sys.executable, "-c", _REFERENCE_CODE], cwd=root, check=True,
+                                              capture_output=True, text=True).stdout))
         for (name, times), extra in zip(variants.items(), ([], ["-n", "0"])):
             times.append(once(name, extra))
     (fast, t_fast), (one, t_one) = ((n, statistics.median(t)) for n, t in variants.items())
-    return [(one, t_one, None, {"runs": len(variants[one]), **counts[one]}),
+    return [(f"the machine's speed: a fixed CPU workload ({REFERENCE_WORKLOAD})", statistics.median(reference), None,
+             {"runs": len(reference), "each_s": [round(t, 3) for t in reference]}),
+            (one, t_one, None, {"runs": len(variants[one]), **counts[one]}),
             (fast, t_fast, one, {"runs": len(variants[fast]), "target_s": SUITE_TARGET_S, **counts[fast]})]
 
 
