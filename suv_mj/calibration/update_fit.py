@@ -204,18 +204,17 @@ def _parts_variant(model, values: dict, *, factors: bool = False):
     for key, v in values.items():
         key = canonical_key(key)
         head, _, leaf = key.rpartition(".")
+        new = (lambda old, v=v: old * v) if factors else (lambda old, v=v: v)  # the part's value, given or scaled
         if leaf == "mass" and head in bodies:
             b = bodies[head]
-            bodies[head] = replace(b, mass=b.mass * v if factors else v, inertia=b.inertia * (v if factors else v / b.mass))
+            bodies[head] = replace(b, mass=new(b.mass), inertia=b.inertia * (v if factors else v / b.mass))
         elif head in connectors and leaf in ("stiffness", "damping"):
-            c = connectors[head]
-            connectors[head] = replace(c, **{leaf: getattr(c, leaf) * v if factors else v})
+            connectors[head] = replace(connectors[head], **{leaf: new(getattr(connectors[head], leaf))})
         elif head.startswith("joints.") and head.count(".") == 2 and head.split(".")[1] in joints:
             _, name, axis = head.split(".")
             j = joints[name]
             h = j.hinges[axis]
-            joints[name] = replace(j, hinges={**j.hinges, axis: replace(h, **{leaf: getattr(h, leaf) * v if factors
-                                                                               else v})})
+            joints[name] = replace(j, hinges={**j.hinges, axis: replace(h, **{leaf: new(getattr(h, leaf))})})
         else:  # the parametric path varies only these (a table's ratios may name another key)
             raise UpdateError(f"{key}: not a mass, stiffness or damping of a part")
     return replace(model, bodies=bodies, connectors=tuple(connectors.values()), joints=tuple(joints.values()))

@@ -14,19 +14,19 @@ rectangular window on force and response: the record is long enough that every m
 (the slowest, the floor bounce at about 1 Hz with 17 % damping, to under 1 % of its start), so no exponential
 window is needed and the identified damping is not biased by one.
 
-Modes: sdypy-EMA's LSCF on all channels together (one common denominator), band by band; in each band one
-pole per linear pole frequency, excited or not (a headless pick in place of the stability chart's; the chart
-is sdypy's, as its ``select_closest_poles`` computes it), then the modal constants by LSFD with the poles of every band and
-lower and upper residuals, and each identified mode matched by MAC to the model's linear modes. Every pole
-goes into LSFD because a pole left out, however weakly excited, puts its response onto its neighbours' constants
-(on the paper's model the heavily damped floor pitch, ζ 0.27, next to the floor roll). The bands come from the
-model's own modes (:func:`identification_bands`): from a third of the lowest natural frequency to 15 % above the
-highest (an edge just below a mode biases LSCF's poles of the modes under it), split at the widest gap between
-consecutive modes where they lie at least a factor 2 apart (the body on its springs below it, fitted as
-accelerance; above it as receptance), each edge a round number; on the paper's model 0.3-4 Hz and 4-50 Hz. A test identifies the damped system's poles, so
-its frequency is compared with |λ|/2π of the linear system's damped eigenvalue (the undamped frequency of
-eq. 26 is listed beside it). A mode the hammer point barely excites (its share of the response at its own
-frequency below ``excitation_threshold``) is reported as not excited instead of being forced out of the noise.
+Modes: sdypy-EMA's LSCF on all channels together (one common denominator), band by band; in each band one pole per
+linear pole frequency, excited or not (a headless pick in place of the stability chart's; the chart is sdypy's, as
+its ``select_closest_poles`` computes it), then the modal constants by LSFD with the poles of every band and lower
+and upper residuals, and each identified mode matched by MAC to the model's linear modes. Every pole goes into
+LSFD because a pole left out, however weakly excited, puts its response onto its neighbours' constants (on the
+paper's model the heavily damped floor pitch, ζ 0.27, next to the floor roll). The bands come from the model's own
+modes (:func:`identification_bands`): from a third of the lowest natural frequency to 15 % above the highest (an
+edge just below a mode biases LSCF's poles of the modes under it), split at the widest gap between consecutive
+modes where they lie at least a factor 2 apart (the body on its springs below it, fitted as accelerance; above it
+as receptance), each edge a round number; on the paper's model 0.3-4 Hz and 4-50 Hz. A test identifies the damped
+system's poles, so its frequency is compared with |λ|/2π of the linear system's damped eigenvalue (the undamped
+frequency of eq. 26 is listed beside it). A mode the hammer point barely excites (its share of the response at its
+own frequency below ``excitation_threshold``) is reported as not excited instead of being forced out of the noise.
 """
 
 from __future__ import annotations

@@ -1346,8 +1346,8 @@ def _duplicate_connectors(connectors: tuple) -> tuple[int, int] | None:
     """(i, h) of the first connector group ``i`` that repeats an earlier one ``h`` (same kind and bodies, either way
     round, the same points and lines of action in any order), or None: it depends on the geometry alone, so it is
     computed once for every variant a study or a fit builds."""
-    def lines(points, directions, shape):  # each instance as its point and its line of action (a direction and
-        p, d = np.frombuffer(points).reshape(shape), np.frombuffer(directions).reshape(shape)  # its opposite: one)
+    def lines(points, directions, shape):  # each instance as its point and its line of action (d and -d: one line)
+        p, d = np.frombuffer(points).reshape(shape), np.frombuffer(directions).reshape(shape)
         d = d * np.where(d[np.arange(len(d)), np.argmax(np.abs(d), 1)] < 0, -1.0, 1.0)[:, None]
         rows = np.round(np.hstack([p, d]), 9)
         return rows[np.lexsort(rows.T[::-1])]
