@@ -37,7 +37,7 @@ def small(calib):
 def _perturbed(model, calib, rel=1e-13):
     """The model with every fitted key's values scaled by 1 + rel: the same model to its last digits."""
     keys = {p.key for p in calib.fitted}
-    return model.with_values({k: np.asarray(model.values[k], dtype=float) * (1 + rel) for k in keys})
+    return model.with_params({k: np.asarray(model.values[k], dtype=float) * (1 + rel) for k in keys})
 
 
 # ------------------------------------------------------------------------------------------------ verdicts

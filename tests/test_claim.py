@@ -40,7 +40,7 @@ def test_cabin_floor_is_the_rms_of_mujoco_point_levels(model):
     """The floor RMS from the assembly equals the power mean of MuJoCo seat levels with the seat at each grid point."""
     pts = claim.cabin_grid(model)
     assert len(pts) == 35
-    levels = [linear.seat_level(model.with_values({"seat.point": p}))[0] for p in pts]
+    levels = [linear.seat_level(model.with_params({"seat.point": p}))[0] for p in pts]
     rms = 10 * np.log10(np.mean(10 ** (np.array(levels) / 10)))
     assert claim.cabin_floor(model).level_db == pytest.approx(rms, abs=1e-6)
 
@@ -108,7 +108,7 @@ def test_deciding_measurement_matches_mujoco(model):
     p = model.connector("powertrain.engine_mount").points[0]
     k = "engine-mount active side (powertrain) minus seat, vertical acceleration at idle"
     ours = discriminate.predictions(model).values[k][0]
-    probe = model.with_values({"seat.body": "powertrain", "seat.point": p})
+    probe = model.with_params({"seat.body": "powertrain", "seat.point": p})
     assert ours == pytest.approx(linear.seat_level(probe)[0] - linear.seat_level(model)[0], abs=1e-6)
 
 

@@ -13,7 +13,7 @@ import pytest
 
 from helpers import TABLE4_KEYS, no_work, refused, shipped_search_shared
 from suv_mj.cli import app as cli
-from suv_mj.model import ModelError, dumps, load, loads
+from suv_mj.model import ModelError, ParamSet, dumps, load, loads
 from suv_mj.model.designs import design_table, replace_design, write_design
 from suv_mj.paper import report, tables as paper
 from suv_mj.util.numbers import fixed
@@ -68,7 +68,7 @@ def test_our_optimum_is_what_the_optimiser_finds(name):
     fix = f"regenerate with `uv run suv-mj study optimize --model models/{name} --write-design our-optimum`"
     assert tuple(d.ratios) == o.keys, fix
     np.testing.assert_allclose(list(d.ratios.values()), o.optimum_ratios, rtol=1e-3, atol=1e-3, err_msg=fix)
-    level = linear.seat_level(model.scaled(d.ratios))[0]
+    level = linear.seat_level(model.with_params(ParamSet.scaled(model, d.ratios)))[0]
     assert level == pytest.approx(o.optimum_db, abs=5e-3), fix
 
 

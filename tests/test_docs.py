@@ -172,15 +172,15 @@ def test_the_model_file_reference_lists_every_key_the_loader_reads():
     with a unit of the dimension the loader converts it to ("—" for a name or a dimensionless number)."""
     import pint
 
-    from suv_mj.model import file
+    from suv_mj.model import schema as file
 
     doc = (Path(__file__).resolve().parent.parent / "docs" / "model-file.md").read_text(encoding="utf-8")
     ureg = pint.UnitRegistry()
-    tables = {"Bodies": file._BODY, "Connectors": file._CONNECTOR, "Joints": {**file._JOINT, **file._HINGE},
-              "The drive": {**file._EXCITATION, "amplitude": file._AMPLITUDE["rotation"]},
-              "The response point": file._SECTIONS["seat"], "Time domain": file._SECTIONS["solver"],
-              "Mode names": dict.fromkeys(file._HINT_KEYS)}
-    assert file._SECTIONS["excitation"] is file._EXCITATION  # every section of the loader is in ``tables``
+    tables = {"Bodies": file.BODY, "Connectors": file.CONNECTOR, "Joints": {**file.JOINT, **file.HINGE},
+              "The drive": {**file.EXCITATION, "amplitude": file.AMPLITUDE["rotation"]},
+              "The response point": file.SECTION_SPECS["seat"], "Time domain": file.SECTION_SPECS["solver"],
+              "Mode names": dict.fromkeys(file.HINT_KEYS)}
+    assert file.SECTION_SPECS["excitation"] is file.EXCITATION  # every section of the loader is in ``tables``
     problems = []
     for heading, specs in tables.items():
         rows = _doc_rows(doc, heading)

@@ -14,7 +14,7 @@ from suv_mj.analyses import sweep
 from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.paper.vehicle import paper_optimum
 from suv_mj.studies import optimize, robust
-from suv_mj.studies.design import DesignSpace, variant_model
+from suv_mj.studies.design import DesignSpace
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +45,7 @@ def test_robust_worst_case_is_no_higher_than_the_nominal_optimum(result):
 def test_band_levels_match_mujoco_linearisations_of_the_designs(model, ps, result):
     space = DesignSpace.declared(ps)
     for name in ("present", "robust", "paper"):
-        variant = variant_model(model, space.as_dict(space.values(result.ratios[name])))
+        variant = model.with_params(space.as_dict(space.values(result.ratios[name])))
         exact = sweep.seat_levels(variant, linear.linearize(variant), result.rpm)
         np.testing.assert_allclose(result.levels[name], exact, atol=0.01)
 

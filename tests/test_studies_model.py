@@ -11,7 +11,7 @@ from helpers import TABLE4_KEYS as DESIGN_VARIABLES, shipped_search_shared
 from suv_mj.model import ModelError, Override, parse_override
 from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.studies import StudyError, added_mass, doe, optimize, parametric, paths, runner, whatif, whatif_batch
-from suv_mj.studies.design import DesignSpace, variant_model
+from suv_mj.studies.design import DesignSpace
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,7 @@ def opt(model, ps):
 
 
 def _full_path_db(model, values):
-    return linear.seat_level(variant_model(model, values))[0]
+    return linear.seat_level(model.with_params(values))[0]
 
 
 def test_factorial_levels_equal_the_full_path(model, doe_result):
@@ -89,7 +89,7 @@ def test_path_contributions_sum_to_the_coupled_seat_response(model, ps, opt, whi
     res = paths.run(model, optimum=opt, progress=False, ps=ps)
     d = res.design(which)
     values = d.values
-    coupled = linear.seat_level(variant_model(model, values))[1] if values else linear.seat_level(model)[1]
+    coupled = linear.seat_level(model.with_params(values))[1] if values else linear.seat_level(model)[1]
     assert abs(d.total - coupled) < 1e-6 * abs(coupled)
     assert abs(d.total - d.seat_amplitude) < 1e-9 * abs(coupled)
     kinds = {model.connector(p.connector).kind for p in d.paths}

@@ -16,7 +16,7 @@ from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.model import DEFAULT_MODEL_PATH, load, parse_override
 from suv_mj.studies import (StudyError, added_mass, doe, optimize, parametric, paths, robust, sensitivity, sizes,
                             whatif, whatif_batch)
-from suv_mj.studies.design import DesignSpace, variant_model
+from suv_mj.studies.design import DesignSpace
 from suv_mj.util.results import Result
 
 #: Table 4's eight design variables, as the shipped model file's ``[design]`` block declares them.
@@ -166,7 +166,7 @@ def test_optimize_at_a_point_names_the_point_and_reports_the_seat(tmp_path, caps
     assert cli.main([*argv, "--json", "--out", str(tmp_path / "j")]) == 0
     o = json.loads(capsys.readouterr().out)
     values = {k: v["value"] for k, v in o["variables"].items()}
-    seat_opt = linear.seat_level(variant_model(model, values))[0]  # the full path, independent of the study
+    seat_opt = linear.seat_level(model.with_params(values))[0]  # the full path, independent of the study
     seat_base = linear.seat_level(model)[0]
     assert o["seat"]["optimum_db"] == pytest.approx(seat_opt, abs=1e-3)
     assert o["seat"]["baseline_db"] == pytest.approx(seat_base, abs=1e-3)

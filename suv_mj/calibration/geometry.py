@@ -7,7 +7,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..model import Model
+from ..model import Model, ParamSet
 from .spec import Parameter
 
 __all__ = ["angles", "apply", "current"]
@@ -34,7 +34,7 @@ def apply(model: Model, params: Sequence[Parameter], x: Sequence[float]) -> Mode
             ab[0 if p.kind == "tilt_xz" else 1] = sign * math.radians(v)
     for (key, t), (a, b) in turned.items():
         changes[key][t] = [math.sin(a) * math.cos(b), math.sin(b), math.cos(a) * math.cos(b)]
-    return model.with_values(changes)
+    return model.with_params(ParamSet.of(model, changes, source="calibration"))
 
 
 def angles(e: np.ndarray) -> tuple[float, float]:

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..analyses import modeid
 from ..dynamics import linear
-from ..model import Model
+from ..model import Model, ParamSet
 
 __all__ = ["Evaluation", "ExtraTarget", "FrequencyTable", "Targets", "frequencies", "modal_frequencies"]
 
@@ -31,20 +31,6 @@ def modal_frequencies(model: Model, sys: linear.LinearSystem) -> dict[str, float
     f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
     md = linear.Modes(f, Linv.T @ psi, np.zeros_like(f), f, np.zeros((len(f), len(f)), complex))
     return dict(zip(modeid.identify(model, sys, md), f.tolist()))
-
-
-def _scaled_parts(model: Model, ratios: Mapping[str, float]) -> Model:
-    """``model.scaled(ratios)`` as the naming of its modes sees it (:func:`modal_frequencies`: the parts' masses,
-    inertias and stiffnesses, the structure and the hints), scaled as ``Model.scaled`` scales them, to the last digit,
-    without the loader's checks and a second build of the whole model per residual (a fifth of a fit's time); a ratio
-    of another key than a part's mass, stiffness or damping takes ``model.scaled`` itself."""
-    from .modal_test import UpdateError
-    from .update_fit import _parts_variant
-
-    try:
-        return _parts_variant(model, {k: float(f) for k, f in ratios.items()}, factors=True)
-    except UpdateError:
-        return model.scaled(ratios)
 
 
 def frequencies(model: Model, *, mujoco: bool = False) -> dict[str, float]:
@@ -161,7 +147,7 @@ class Targets:
         for t in self.tables:
             if t.ratios:
                 ps = ParametricSystem.build(model, sys) if ps is None else ps
-                hz = modal_frequencies(_scaled_parts(model, t.ratios), ps.system(ps.ratios_to_values(t.ratios)))
+                hz = modal_frequencies(model.with_params(ParamSet.scaled(model, t.ratios)), ps.system(ps.ratios_to_values(t.ratios)))
             else:
                 present = modal_frequencies(model, sys) if present is None else present
                 hz = present

@@ -118,7 +118,6 @@ def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | 
     from ..dynamics.assembly import assemble
     from ..dynamics.parametric import ParametricSystem
     from ..model import dumps, loads
-    from ..studies.design import variant_model
     from .model_text import changed_keys, updated_text
     from .update_result import UpdateResult
 
@@ -130,8 +129,8 @@ def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | 
         f"({len(before.pairs)} paired before the update) ...")
     result = fit(ps, space.keys, space.lower, space.upper, test, settings, checkpoint=checkpoint, progress=say)
     fitted_values = dict(zip(result.keys, result.values.tolist()))
-    as_tested = variant_model(model, fitted_values)
-    updated = variant_model(model, {k: v for k, v in fitted_values.items() if k not in space.setup})
+    as_tested = model.with_params(fitted_values)
+    updated = model.with_params({k: v for k, v in fitted_values.items() if k not in space.setup})
     after = correlation_of(as_tested, test, min_mac=settings.min_mac)
     done = Checkpoint(checkpoint)
     pred_before = _prediction(model, paper_ratios, done, say) if predict else None

@@ -151,7 +151,7 @@ class _Objective:
         if need_ids:
             from ..analyses import modeid
 
-            ids = modeid.identify(_parts_variant(self.ps.model, values), sys_, md)
+            ids = modeid.identify(self.ps.model.with_params(values), sys_, md)
         return model_modes(self.test, sys_, md, ids or tuple(f"mode {j}" for j in range(len(md.frequency_hz)))), ids
 
     def set_pairs(self, u) -> tuple:
@@ -185,39 +185,6 @@ class _Objective:
 
     def __call__(self, u) -> np.ndarray:
         return np.concatenate([self.data(u), self.prior_rows(u)])
-
-
-def _parts_variant(model, values: dict, *, factors: bool = False):
-    """``model`` with the parts' masses, stiffnesses and dampings of ``values`` (SI, by the parametric path's
-    keys) replaced, for naming its modes: the parts only, without the loader's checks or its values table (the
-    checked model is :func:`suv_mj.studies.design.variant_model`, about 20 times slower, built once at the end).
-
-    ``factors``: ``values`` are factors on the present values, applied as ``Model.scaled`` applies them (a mass
-    factor on the inertia tensor too), so the parts are those of ``model.scaled(values)`` to the last digit.
-    """
-    from dataclasses import replace
-
-    from ..model.schema1 import canonical_key
-
-    bodies, connectors, joints = dict(model.bodies), {c.key: c for c in model.connectors}, \
-        {j.key: j for j in model.joints}
-    for key, v in values.items():
-        key = canonical_key(key)
-        head, _, leaf = key.rpartition(".")
-        new = (lambda old, v=v: old * v) if factors else (lambda old, v=v: v)  # the part's value, given or scaled
-        if leaf == "mass" and head in bodies:
-            b = bodies[head]
-            bodies[head] = replace(b, mass=new(b.mass), inertia=b.inertia * (v if factors else v / b.mass))
-        elif head in connectors and leaf in ("stiffness", "damping"):
-            connectors[head] = replace(connectors[head], **{leaf: new(getattr(connectors[head], leaf))})
-        elif head.startswith("joints.") and head.count(".") == 2 and head.split(".")[1] in joints:
-            _, name, axis = head.split(".")
-            j = joints[name]
-            h = j.hinges[axis]
-            joints[name] = replace(j, hinges={**j.hinges, axis: replace(h, **{leaf: new(getattr(h, leaf))})})
-        else:  # the parametric path varies only these (a table's ratios may name another key)
-            raise UpdateError(f"{key}: not a mass, stiffness or damping of a part")
-    return replace(model, bodies=bodies, connectors=tuple(connectors.values()), joints=tuple(joints.values()))
 
 
 def _round_key(model_digest: str, test: ModalTest, keys, lo, hi, settings: FitSettings, u0, pairs, budget) -> str:

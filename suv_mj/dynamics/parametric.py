@@ -20,7 +20,7 @@ import numpy as np
 from . import linear, spectrum
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
-from ..model.file import KeyMapping
+from ..model.parts import KeyMapping
 from ..model.schema1 import canonical_key
 
 __all__ = ["ParametricSystem"]

@@ -12,7 +12,9 @@ import re
 from pathlib import Path
 from typing import Mapping
 
-from .file import ModelError, load, toml_dumps
+from .errors import ModelError
+from .file import load
+from .toml_writer import toml_dumps
 
 __all__ = ["design_table", "replace_design", "write_design"]
 

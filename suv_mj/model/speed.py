@@ -40,7 +40,7 @@ def at_engine_speed(model: Model, rpm: float | None) -> Model:
     """``model`` idling at ``rpm`` (engine speed and excitation frequency order × rpm / 60 together); None: as is."""
     if rpm is None:
         return model
-    return model.with_values({"excitation.engine_speed": float(rpm) * 2.0 * math.pi / 60.0,
+    return model.with_params({"excitation.engine_speed": float(rpm) * 2.0 * math.pi / 60.0,
                               "excitation.frequency": model.excitation.order * float(rpm) / 60.0})
 
 

@@ -49,7 +49,7 @@ def figure_data(r) -> dict:
     from ..analyses.context import AnalysisContext
     from ..analyses.mode_export import mode_shapes
     from ..studies import robust
-    from ..studies.design import DesignSpace, variant_model
+    from ..studies.design import DesignSpace
     from ..util.mac import mac
 
     m, o = r.model, r.optimum
@@ -62,7 +62,7 @@ def figure_data(r) -> dict:
     ctx = AnalysisContext(m, r.sys)
     shapes = mode_shapes(m, context=ctx)
     other_name = o.reference.label if o.reference is not None else "our optimum"
-    other = variant_model(m, o.values(o.reference.name if o.reference is not None else "optimum"))
+    other = m.with_params(o.values(o.reference.name if o.reference is not None else "optimum"))
     other_shapes = mode_shapes(other)
     u0 = shapes.displacements.reshape(len(shapes.ids), -1).T
     u1 = other_shapes.displacements.reshape(len(other_shapes.ids), -1).T

@@ -26,7 +26,7 @@ from ..calibration.fit import least_squares_fit, residuals, start_key
 from ..calibration.geometry import apply, current
 from ..calibration.spec import Calibration
 from ..calibration.targets import frequencies
-from ..model import Model
+from ..model import Model, ParamSet
 from ..util.numbers import fixed, signed
 from .targets import optimal_design, paper_targets
 
@@ -332,7 +332,7 @@ def bushing_sweep(model: Model, factors: Sequence[float] = (1.0, 1.4, 1.6, 1.8, 
     rows = []
     for f in factors:
         c = claim(model, ratios={"radiator.bushing.stiffness": f})
-        hz = frequencies(model.scaled({"radiator.bushing.stiffness": f}))["radiator.bounce"]
+        hz = frequencies(model.with_params(ParamSet.scaled(model, {"radiator.bushing.stiffness": f})))["radiator.bounce"]
         rows.append((float(f), c.seat_delta_db, c.floor_delta_db, hz))
     return rows
 

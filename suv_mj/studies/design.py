@@ -18,7 +18,7 @@ import numpy as np
 
 from ..dynamics import linear
 from ..analyses import modeid
-from ..model import Model, ModelError, Override
+from ..model import Model, ModelError
 from ..dynamics.parametric import ParametricSystem
 
 __all__ = [
@@ -29,7 +29,6 @@ __all__ = [
     "NamedModes",
     "ReferenceDesign",
     "named_modes",
-    "variant_model",
 ]
 
 #: ``--vars KEY`` without bounds, for a key the model file does not declare: a mass 80–120 % of present, any other
@@ -176,11 +175,6 @@ class DesignSpace:
         return {k: float(v) for k, v in zip(self.keys, np.asarray(values, dtype=float))}
 
 
-def variant_model(model: Model, values: Mapping[str, float]) -> Model:
-    """The model with SI ``values`` set by key (a mass keeps its inertia in proportion, as ``--set`` does)."""
-    return model.with_overrides([Override("set", k, float(v)) for k, v in values.items()])
-
-
 @dataclass(frozen=True)
 class NamedModes:
     """Undamped natural frequencies (Hz, eq. 26) and damping ratios of one design, by mode id."""
@@ -201,7 +195,7 @@ def named_modes(
     values = dict(values or {})
     sys_ = ps.system(values)
     md = linear.modes(sys_)
-    variant = variant_model(ps.model, values) if values else ps.model
+    variant = ps.model.with_params(values)
     ids = modeid.identify(variant, sys_, md, previous=previous)
     order = np.argsort(md.frequency_hz)
     nm = NamedModes(

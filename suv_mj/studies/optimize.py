@@ -33,7 +33,7 @@ from ..model import Model
 from ..dynamics.parametric import ParametricSystem
 from . import sizes
 from ._common import SEAT, evaluator, level_key, level_name, objective_label, save_result
-from .design import DesignSpace, ReferenceDesign, named_modes, variant_model
+from .design import DesignSpace, ReferenceDesign, named_modes
 from .runner import progress_bar
 from .store import Store
 from ..util.numbers import fixed, signed, significant
@@ -490,7 +490,7 @@ def run(
         else:
             mjm = mjcf.compile_model(model, probe=probe[:2])
         for name in list(designs)[1:]:
-            variant = variant_model(model, designs[name])
+            variant = model.with_params(designs[name])
             mjcf.patch_model(mjm, variant)
             if probe is None:
                 td[name] = simulate.idle(variant, context=AnalysisContext(variant, ps.system(designs[name]), mjm)).level_db

@@ -1,0 +1,142 @@
+"""The model file's schema: the descriptor of every leaf (its SI unit, shape, sign rule and plausible range) by table.
+
+The loader (:mod:`~suv_mj.model.file`) walks a file against these tables, :mod:`~suv_mj.model.units` converts and
+checks each leaf against its descriptor, and :mod:`~suv_mj.model.params` gives every resolved key its descriptor
+back (:func:`spec_for`): a key's unit and checks are written here once.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from .structure import AXES, TRANSLATIONS
+
+__all__ = ["ADDED_MASS", "AMPLITUDE", "BODY", "CONNECTOR", "CONNECTOR_KINDS", "DECISION_KEYS", "DESIGN_BOUNDS",
+           "DESIGN_NAME", "DESIGN_RATIO", "EXCITATION", "GAS_TORQUE_KEYS", "HINGE", "HINT_KEYS", "INTEGRATORS",
+           "JOINT", "MODE_NAME", "Names", "Num", "SCHEMA", "SECTIONS", "SECTION_SPECS", "Str", "spec_for"]
+
+#: The schema this version writes; schema 1 is converted on load.
+SCHEMA = 2
+INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
+CONNECTOR_KINDS = ("mount", "bushing", "hose", "suspension")
+#: The choices the paper leaves open that a model file's ``[decisions]`` table records (any other key is refused).
+DECISION_KEYS = ("suspension_stiffness", "products_of_inertia", "seat_segment", "level", "excitation_axis", "hoses")
+#: Top-level tables that are not bodies or connector groups.
+SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "designs", "mode_names")
+#: The gas-torque inputs of the paper's eq. 6; a file gives these or ``excitation.amplitude``.
+GAS_TORQUE_KEYS = ("pressure", "piston_area", "crank_radius", "rod_length", "fraction")
+
+
+@dataclass(frozen=True)
+class Num:
+    """A numeric leaf: the SI unit its value converts to, its shape (None = any length), its sign rule and
+    the plausible range of its magnitude in SI (``lo`` applies to positive quantities: smaller is refused)."""
+
+    si: str
+    shape: tuple[int | None, ...] = ()
+    check: str = "finite"  # finite | positive | nonnegative | unit_fraction | integer
+    hi: float = math.inf
+    lo: float = 0.0
+
+
+@dataclass(frozen=True)
+class Str:
+    """A name leaf, one of ``choices`` when they are given."""
+
+    choices: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
+class Names:
+    """A list of names, each one of ``choices``, none twice (a body's ``dofs``): part of the structure, not
+    overridable."""
+
+    choices: tuple[str, ...]
+
+
+# Plausible ranges keep hostile or mistyped magnitudes (a mass of 1e30 kg, a unit off by 10^9) from reaching
+# the solvers; they are wide: a vehicle part, not this vehicle.
+_POSITION = Num("m", (3,), hi=50.0)
+_POINTS = Num("m", (None, 3), hi=50.0)
+BODY = {
+    "dofs": Names(AXES),
+    "mass": Num("kg", (), "positive", hi=1e5, lo=1e-3),
+    "inertia": Num("kg*m^2", (6,), hi=1e6),
+    "com": _POSITION,
+    "size": Num("m", (3,), "positive", hi=50.0, lo=1e-4),
+    "measurement_points": _POINTS,
+}
+CONNECTOR = {
+    "kind": Str(CONNECTOR_KINDS),
+    "body_a": Str(),
+    "body_b": Str(),
+    "stiffness": Num("N/m", (), "nonnegative", hi=1e10, lo=1.0),  # 0.001 N/mm; exactly 0: a rigid-body mode
+    "damping": Num("N*s/m", (), "nonnegative", hi=1e8),
+    "points": _POINTS,
+    "directions": Num("", (None, 3), hi=1e3),
+}
+JOINT = {
+    "parent": Str(),
+    "child": Str(),
+    "point": _POSITION,
+}
+HINGE = {
+    "stiffness": Num("N*m/rad", (), "nonnegative", hi=1e12, lo=1.0),  # exactly 0: a free hinge, a rigid-body mode
+    "damping": Num("N*m*s/rad", (), "nonnegative", hi=1e10),
+}
+EXCITATION = {
+    "drive": Str(),
+    "frequency": Num("Hz", (), "positive", hi=1e3, lo=0.1),
+    "pressure": Num("Pa", (), "positive", hi=1e9, lo=1.0),
+    "piston_area": Num("m^2", (), "positive", hi=1.0, lo=1e-6),
+    "crank_radius": Num("m", (), "positive", hi=10.0, lo=1e-4),
+    "rod_length": Num("m", (), "positive", hi=10.0, lo=1e-4),
+    "fraction": Num("", (), "unit_fraction"),
+    # Crank speed in rad/s (pint reads "830 rpm" as 86.9 rad/s); 60-20000 rpm.
+    "engine_speed": Num("rad/s", (), "positive", hi=2100.0, lo=6.0),
+    "order": Num("", (), "positive", hi=48.0),
+}
+#: The drive's amplitude when it is given directly: a torque on a rotation, a force on a translation.
+AMPLITUDE = {"rotation": Num("N*m", (), "positive", hi=1e6, lo=1e-9),
+             "translation": Num("N", (), "positive", hi=1e7, lo=1e-9)}
+SECTION_SPECS = {
+    "excitation": EXCITATION,
+    "seat": {
+        "body": Str(),
+        "point": _POSITION,
+        "level_reference": Num("m/s^2", (), "positive", hi=1e3, lo=1e-12),
+    },
+    "solver": {
+        "integrator": Str(INTEGRATORS),
+        "steps_per_period": Num("", (), "integer", hi=1e5),
+        "window_periods": Num("", (), "integer", hi=1e4),
+        "tolerance_db": Num("", (), "positive", hi=10.0, lo=1e-12),
+        "max_duration": Num("s", (), "positive", hi=3600.0, lo=1e-3),
+        "connector_length": Num("m", (), "positive", hi=10.0, lo=1e-4),
+    },
+}
+DESIGN_BOUNDS = Num("", (2,), "positive", hi=1e3, lo=1e-6)
+DESIGN_RATIO = Num("", (), "positive", hi=1e3, lo=1e-6)
+DESIGN_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
+ADDED_MASS = Num("kg", (None,), "positive", hi=1e4, lo=1e-6)
+HINT_KEYS = ("kinetic", "strain", "pattern", "order")
+MODE_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*$")
+
+
+def spec_for(key: str, values: Mapping[str, Any]) -> Num | Str | Names:
+    """The descriptor of the resolved key ``key`` (schema 2's spelling) of a model whose values are ``values``."""
+    head, _, leaf = key.rpartition(".")
+    section = head.split(".")[0]
+    if head == "excitation" and leaf == "amplitude":
+        axis = str(values.get("excitation.drive", "")).rpartition(".")[2]
+        return AMPLITUDE["translation" if axis in TRANSLATIONS else "rotation"]
+    if head in SECTION_SPECS:
+        return SECTION_SPECS[head][leaf]
+    if section == "joints":
+        return HINGE[leaf] if head.count(".") == 2 else JOINT[leaf]
+    if f"{head}.dofs" in values:
+        return BODY[leaf]
+    return CONNECTOR[leaf]
