@@ -67,12 +67,13 @@ def linear_path(model, repeat):
         A = sys_.state_matrix
         n = len(sys_.M)
         b = np.concatenate([np.zeros(n), np.linalg.solve(sys_.M, sys_.B)])
-        return [sys_.c_accel @ np.linalg.solve(2j * np.pi * x * np.eye(2 * n) - A, b) for x in f]
+        rows = np.concatenate([sys_.Jz_seat, np.zeros(n)])  # the seat's displacement; acceleration = (iω)² × it
+        return [(2j * np.pi * x) ** 2 * rows @ np.linalg.solve(2j * np.pi * x * np.eye(2 * n) - A, b) for x in f]
 
     return [
         ("linearize + modes", median_time(lambda: linear.modes(linear.linearize(model)), repeat), None, {}),
         ("frf 2000 points, per-frequency solve (baseline)", median_time(loop_frf, repeat), None, {}),
-        ("frf 2000 points, vectorised", median_time(lambda: linear.frf(sys_, f), repeat),
+        ("frf 2000 points, vectorised", median_time(lambda: sys_.frf(f), repeat),
          "frf 2000 points, per-frequency solve (baseline)", {"target_s": 0.02}),
         ("lagrange assemble + eq. 26", median_time(lambda: lagrange.natural_frequencies(lagrange.assemble(model)), repeat),
          None, {}),
@@ -198,7 +199,7 @@ def time_domain(model, repeat):
     A = sys_.state_matrix
     nv = len(sys_.M)
     b = np.concatenate([np.zeros(nv), np.linalg.solve(sys_.M, sys_.B)]) * amp
-    c = sys_.c_accel
+    c = np.concatenate([np.zeros(nv), sys_.Jz_seat]) @ A  # the seat acceleration's state row (the drive adds none)
 
     def rhs(t, x):
         return A @ x + b * np.sin(w * t)
@@ -499,10 +500,10 @@ def engine_sweep(model, repeat):
 
     sys_ = linear.linearize(model)
     rpm = np.linspace(650.0, 1100.0, 1000)
-    per_tenth = median_time(lambda: [sweep.seat_levels(model, sys_, [r]) for r in rpm[::10]], repeat)
+    per_tenth = median_time(lambda: [linear.seat_level(model, sys_, rpm=[r]) for r in rpm[::10]], repeat)
     t_one = Timing(per_tenth * 10)  # every tenth speed timed, scaled to the 1000: each call costs the same
     t_one.runs = per_tenth.runs
-    t_levels = median_time(lambda: sweep.seat_levels(model, sys_, rpm), repeat)
+    t_levels = median_time(lambda: linear.seat_level(model, sys_, rpm=rpm), repeat)
     t_full = median_time(lambda: sweep.sweep(model, rpm, context=AnalysisContext(model, sys_)), repeat)
     return [
         ("sweep: 1000 speeds, one call per speed (baseline; 100 of them timed, x10)", t_one, None, {}),

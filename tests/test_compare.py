@@ -46,7 +46,7 @@ def test_compare_frf_runs(tmp_path, model, capsys):
     out = json.loads(capsys.readouterr().out)
     f = np.linspace(0.5, 50.0, 300)
     variant = model.with_overrides([Override("scale", "radiator.mass", 1.2)])
-    d = np.abs(20 * np.log10(np.abs(linear.frf(linear.linearize(variant), f)) / np.abs(linear.frf(linear.linearize(model), f))))
+    d = np.abs(20 * np.log10(np.abs(linear.linearize(variant).frf(f)) / np.abs(linear.linearize(model).frf(f))))
     assert out["frf"]["max_db"] == pytest.approx(d.max(), abs=1e-4)
     assert out["frf"]["median_db"] == pytest.approx(np.median(d), abs=1e-4)
 

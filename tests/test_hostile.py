@@ -162,13 +162,13 @@ def test_2_compare_aligns_frfs_by_frequency(work, capsys, model):
     """A descending or differently sampled frf.csv of the same model gives the answer of the ascending one."""
     sys_ = linear.linearize(model)
     f = np.linspace(0.5, 50.0, 400)
-    h = linear.frf(sys_, f)
+    h = sys_.frf(f)
     a = _frf_table(work / "a", f, h)
     same_desc = _frf_table(work / "desc", f[::-1], h[::-1])
     shuffled = np.random.default_rng(1).permutation(len(f))
     same_shuffled = _frf_table(work / "shuffled", f[shuffled], h[shuffled])
     g = np.linspace(0.3, 60.0, 1500)  # finer, wider, sampled elsewhere
-    finer = _frf_table(work / "finer", g, linear.frf(sys_, g))
+    finer = _frf_table(work / "finer", g, sys_.frf(g))
     for other, limit in ((same_desc, 1e-9), (same_shuffled, 1e-9), (finer, 0.05)):
         assert cli.main(["compare", str(a), str(other), "--json", "--out", str(work / f"c-{other.name}")]) == 0
         out = json.loads(capsys.readouterr().out)
@@ -178,7 +178,7 @@ def test_2_compare_aligns_frfs_by_frequency(work, capsys, model):
     assert cli.main(["compare", str(a), str(part), "--out", str(work / "c-part")]) == 0
     assert "over 20" in capsys.readouterr().out
     # none in common: said, in the table and the JSON
-    high = _frf_table(work / "high", np.linspace(60, 90, 50), linear.frf(sys_, np.linspace(60, 90, 50)))
+    high = _frf_table(work / "high", np.linspace(60, 90, 50), sys_.frf(np.linspace(60, 90, 50)))
     assert cli.main(["compare", str(a), str(high), "--json", "--out", str(work / "c-none")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["frf"] is None and "no common frequency band" in out["frf_note"]

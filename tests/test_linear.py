@@ -30,11 +30,11 @@ def test_thirteen_frequencies_agree_with_lagrange(lin, lag):
 def test_frf_agrees_with_lagrange(model, lin, lag):
     sys, _ = lin
     f = np.linspace(1, 50, 200)
-    a, b = linear.frf(sys, f), lagrange.frf(lag, f)
+    a, b = sys.frf(f), lagrange.frf(lag, f)
     assert np.max(np.abs(20 * np.log10(np.abs(a) / np.abs(b)))) < 0.2
     idle = model.excitation.frequency
-    assert abs(linear.seat_level(model, sys)[0] - lagrange.seat_level(model, lag)[0]) < 0.05
-    assert abs(20 * np.log10(abs(linear.frf(sys, idle)[0] / lagrange.frf(lag, idle)[0]))) < 0.05
+    assert abs(linear.seat_level(model, sys)[0] - linear.seat_level(model, lag)[0]) < 0.05
+    assert abs(20 * np.log10(abs(sys.frf(idle)[0] / lagrange.frf(lag, idle)[0]))) < 0.05
 
 
 def test_mode_shapes_in_paper_coordinates_match_lagrange(model, lin, lag):
@@ -121,7 +121,7 @@ def test_energy_shares_and_contributions(model, lin):
     # shares reconstruct the whole: Σ strain elements = φᵀKφ exactly, so the floor hinges carry the bending mode
     b = ids.index("floor.bending")
     assert e.strain[b, e.elements.index("joints.c1.ry")] + e.strain[b, e.elements.index("joints.c2.ry")] > 0.5
-    total = linear.frf(sys, model.excitation.frequency)[0]
+    total = sys.frf(model.excitation.frequency)[0]
     assert abs(e.contribution.sum() - total) < 1e-9 * abs(total)
 
 

@@ -16,7 +16,7 @@ pytestmark = pytest.mark.figures  # the figures are what these tests check: draw
 def test_frf_figure_db_phase_zoom_and_a_short_variant_label(model):
     f = np.linspace(0.5, 50, 400)
     sys_ = linear.linearize(model)
-    h = linear.frf(sys_, f)
+    h = sys_.frf(f)
     overrides = "--scale radiator.bushing.stiffness=0.7 --set powertrain.engine_mount.stiffness='300 N/mm'"
     fig = plots.frf_figure(f, {"baseline": h, "variant": 1.1 * h}, 27.7, variant_label=overrides)
     words = _check_layout(fig)
@@ -38,7 +38,7 @@ def test_frf_figure_db_phase_zoom_and_a_short_variant_label(model):
 
 def test_frf_figure_without_db_or_panels_and_long_names(model):
     f = np.linspace(0.5, 50, 100)
-    h = linear.frf(linear.linearize(model), f)
+    h = linear.linearize(model).frf(f)
     fig = plots.frf_figure(f, {"present": h, "x" * 80: h}, 27.7, db=False, phase=False, zoom_hz=None)
     _check_layout(fig)
     assert len(fig.axes) == 1 and fig.axes[0].get_yscale() == "log"
@@ -75,7 +75,7 @@ def test_frf_figure_names_the_modes_and_labels_the_variant_by_what_changed(model
 
     f = np.linspace(0.5, 50, 400)
     ctx = AnalysisContext(model)
-    h = linear.frf(ctx.system, f)
+    h = ctx.system.frf(f)
     modes = list(zip(ctx.mode_ids, ctx.modes.frequency_hz))
     fig = plots.frf_figure(f, {"baseline": h, "variant": 1.1 * h}, 27.7, variant_label="--scale radiator.mass=1.2",
                            modes={"baseline": modes, "variant": [(n, 1.05 * x) for n, x in modes]})

@@ -25,7 +25,7 @@ def test_seat_point_equals_the_seat_level(model, sys_):
     assert points.levels(model, [p], context=AnalysisContext(model, sys_))[0].level_db == pytest.approx(linear.seat_level(model, sys_)[0], abs=1e-9)
     # The retargeted system's FRF is the seat FRF (its output row came from the accelerometer, this one from Jacobians).
     f = np.linspace(1, 50, 50)
-    h0, h1 = linear.frf(sys_, f), linear.frf(points.retarget(model, sys_, p), f)
+    h0, h1 = sys_.frf(f), points.retarget(model, sys_, p).frf(f)
     assert np.max(np.abs(h1 - h0) / np.abs(h0)) < 1e-8
 
 

@@ -46,7 +46,7 @@ def test_band_levels_match_mujoco_linearisations_of_the_designs(model, ps, resul
     space = DesignSpace.declared(ps)
     for name in ("present", "robust", "paper"):
         variant = model.with_params(space.as_dict(space.values(result.ratios[name])))
-        exact = sweep.seat_levels(variant, linear.linearize(variant), result.rpm)
+        exact = linear.seat_level(variant, linear.linearize(variant), rpm=result.rpm)[0]
         np.testing.assert_allclose(result.levels[name], exact, atol=0.01)
 
 
@@ -65,7 +65,7 @@ def test_band_json_and_widths(model, result):
     for key in ("rpm", "present_max_db", "optimum_max_db", "present_mean_db", "optimum_mean_db"):
         assert key in band
     assert band["rpm"][0] == 780 and band["rpm"][-1] == 880
-    present = sweep.seat_levels(model, linear.linearize(model), np.asarray(band["rpm"]))  # MuJoCo's own linearisation
+    present = linear.seat_level(model, linear.linearize(model), rpm=np.asarray(band["rpm"]))[0]  # MuJoCo's own linearisation
     assert band["present_max_db"] == pytest.approx(present.max(), abs=0.01)
     assert band["present_mean_db"] == pytest.approx(present.mean(), abs=0.01)
     assert band["optimum_max_db"] == pytest.approx(max(band["levels"]["robust"]))

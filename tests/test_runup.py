@@ -42,7 +42,7 @@ def test_slow_run_up_agrees_with_the_sweep_over_the_band(model):
     r = runup.run_up(model, (760, 900), 140 / rate, band=(780, 880))
     inside = (r.rpm >= 780) & (r.rpm <= 880)
     assert inside.sum() > 100
-    ref = sweep.seat_levels(model, linear.linearize(model), r.rpm)  # independent of the run's own reference
+    ref = linear.seat_level(model, linear.linearize(model), rpm=r.rpm)[0]  # independent of the run's own reference
     assert np.max(np.abs(r.seat_level_db - ref)[inside]) < 0.5
     assert r.band_error_db < 0.5
 

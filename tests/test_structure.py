@@ -53,9 +53,9 @@ def test_mujoco_numpy_and_constrained_formulation_agree(shipped):
     if name != "examples/suv_6dof_powertrain.toml":
         np.testing.assert_allclose(f_mj, f_np, rtol=1e-8)
     f = np.linspace(0.5, 60.0, 240)
-    h_mj, h_np, h_lag = linear.frf(sys, f), linear.frf(asm, f), lagrange.frf(lag, f)
+    h_mj, h_np, h_lag = sys.frf(f), asm.frf(f), lagrange.frf(lag, f)
     assert np.max(_db(h_np, h_mj)) < 1e-6 and np.max(_db(h_lag, h_mj)) < 1e-6, name
-    assert abs(linear.seat_level(model, sys)[0] - lagrange.seat_level(model, lag)[0]) < 1e-6
+    assert abs(linear.seat_level(model, sys)[0] - linear.seat_level(model, lag)[0]) < 1e-6
 
 
 def test_time_domain_matches_frequency_domain(shipped):
@@ -168,7 +168,7 @@ def test_a_body_hung_from_the_ground_and_the_tree_order(child_first):
     lag = lagrange.assemble(model)
     np.testing.assert_allclose(lagrange.natural_frequencies(lag), expected, rtol=1e-10)
     f = np.linspace(0.5, 40, 80)
-    assert np.max(_db(lagrange.frf(lag, f), linear.frf(sys, f))) < 1e-6
+    assert np.max(_db(lagrange.frf(lag, f), sys.frf(f))) < 1e-6
 
 
 def test_a_drive_on_a_translation_takes_a_force():
@@ -216,7 +216,7 @@ def test_random_structures_agree_in_three_formulations(seed):
     # Below the lowest mode the acceleration FRF is quasi-static, a small sum of large modal terms, where MuJoCo's
     # finite-difference floor shows (a few 1e-6 dB at 0.5 Hz): MuJoCo is compared from 2 Hz, the exact two everywhere.
     f = np.linspace(0.5, 40, 80)
-    h_mj, h_np, h_lag = linear.frf(sys, f), linear.frf(asm, f), lagrange.frf(lag, f)
+    h_mj, h_np, h_lag = sys.frf(f), asm.frf(f), lagrange.frf(lag, f)
     live = np.abs(h_np) > 1e-10  # (m/s²)/(N·m); a seat the drive does not reach reads zero in all three
     if live.any():
         assert np.max(_db(h_lag[live], h_np[live])) < 1e-6

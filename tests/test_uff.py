@@ -65,7 +65,7 @@ def test_frf_and_idle_round_trip(tmp_path, model, linearised, capsys):
     assert (seat["rsp_node"], seat["rsp_dir"], seat["ref_node"], seat["ref_dir"]) == (900, 3, 100, 5)
     f = np.linspace(0.5, 50.0, 200)
     assert np.allclose(seat["x"], f)
-    h = linear.frf(sys_, f)  # the seat FRF of the accelerometer's output row, not the point Jacobian
+    h = sys_.frf(f)  # the seat FRF of the system's default output
     assert np.max(np.abs(seat["data"] - h) / np.abs(h)) < 1e-7
     assert rear["rsp_dir"] == 1
     path = tmp_path / "idle.uff"
@@ -121,7 +121,7 @@ def test_compare_test_on_a_hand_made_noisy_file(tmp_path, model, linearised, cap
                                      load_case=1, mode_n=i + 1, modal_m=1.0, freq=float(md.frequency_hz[k] * 1.01),
                                      modal_damp_vis=0.05, modal_damp_his=0.0))
     f = np.linspace(2, 45, 300)
-    h = linear.frf(sys_, f) * (1 + 0.05 * rng.standard_normal(len(f)))
+    h = sys_.frf(f) * (1 + 0.05 * rng.standard_normal(len(f)))
     seat_num = len(nums) + 1
     sets[0] = pyuff.prepare_15(node_nums=np.append(nums, seat_num), def_cs=np.zeros(len(nums) + 1, int),
                                disp_cs=np.zeros(len(nums) + 1, int), color=np.ones(len(nums) + 1, int),

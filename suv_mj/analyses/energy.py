@@ -118,4 +118,4 @@ def modal_energy(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids) 
     norm = lambda a: a / np.maximum(a.sum(axis=1, keepdims=True), 1e-300)  # noqa: E731
     f = model.excitation.frequency
     return ModalEnergy(tuple(ids), md.frequency_hz, bodies, tuple(names), norm(kinetic), norm(strain),
-                       norm(diss), linear.modal_contributions(sys, md, f), f)
+                       norm(diss), sys.modal_contributions(md, f), f)

@@ -131,6 +131,6 @@ def frf_run(baseline: Model, variant: Model | None = None, *, points: int = 2000
     models = {"baseline": baseline, **({"variant": variant} if variant is not None else {})}
     contexts = {"baseline": context_of(baseline, context),
                 **({"variant": AnalysisContext(variant)} if variant is not None else {})}
-    curves = {name: linear.frf(c.system, f) for name, c in contexts.items()}
+    curves = {name: c.system.frf(f) for name, c in contexts.items()}
     levels = {name: float(linear.seat_level(models[name], c.system)[0]) for name, c in contexts.items()}
     return FrfResult(f, models, contexts, curves, levels, variant_label)

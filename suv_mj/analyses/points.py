@@ -189,9 +189,8 @@ def row(model: Model, sys: linear.LinearSystem, point: Point) -> np.ndarray:
 
 
 def retarget(model: Model, sys: linear.LinearSystem, point: Point) -> linear.LinearSystem:
-    """``sys`` with its output (the ``Jz_seat`` row and the acceleration output) moved to ``point``."""
-    r = row(model, sys, point)
-    return replace(sys, Jz_seat=r).with_matrices(sys.M, sys.K, sys.C)
+    """``sys`` with its output (the ``Jz_seat`` row) moved to ``point``."""
+    return replace(sys, Jz_seat=row(model, sys, point))
 
 
 def levels(model: Model, points, frequency_hz: float | None = None, *,

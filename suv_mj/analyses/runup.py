@@ -190,7 +190,7 @@ class RunUp:
     seat_level_db : (m,) array
         Tracked order level of the seat (dB re 1 µm/s²).
     frequency_domain_db : (m,) array
-        The sweep's level at the same speeds (:func:`suv_mj.analyses.sweep.seat_levels`).
+        The sweep's level at the same speeds (:func:`suv_mj.dynamics.linear.seat_level`).
     band_rpm : (low, high)
         The band over which ``band_error_db`` (max |tracked − frequency domain|) is taken.
     dt : float
@@ -313,7 +313,6 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
 
     import mujoco
 
-    from .sweep import seat_levels
 
     n0, n1 = float(rpm[0]), float(rpm[1])
     plan = plan_run_up(model, (n0, n1), duration, cycles=cycles)
@@ -361,7 +360,7 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
     level = level_db(a, model.seat.level_reference)
     band = default_band(model) if band is None else (float(band[0]), float(band[1]))
     return RunUp((n0, n1), duration, t[idx], speed[idx], order * speed[idx] / 60.0, level,
-                 seat_levels(model, sys, speed[idx]), band, dt, cycles, t, speed, accel, qpos)
+                 linear.seat_level(model, sys, rpm=speed[idx])[0], band, dt, cycles, t, speed, accel, qpos)
 
 
 @dataclass(frozen=True)

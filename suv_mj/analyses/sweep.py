@@ -25,7 +25,7 @@ from ..model.speed import default_band, order_frequency
 from ..util.numbers import fixed, shortest, signed, significant
 from ..util.results import Output, save_result
 
-__all__ = ["BandSummary", "SweepResult", "band_levels", "band_summary", "beats_width", "seat_levels", "sweep"]
+__all__ = ["BandSummary", "SweepResult", "band_levels", "band_summary", "beats_width", "sweep"]
 
 #: Frequency axis of the Campbell view (Hz): the FRF background and the natural frequencies drawn on it.
 CAMPBELL_HZ = (0.5, 50.0, 400)
@@ -33,26 +33,10 @@ CAMPBELL_HZ = (0.5, 50.0, 400)
 BAND_POINTS = 101
 
 
-def seat_levels(model: Model, sys: linear.LinearSystem, rpm) -> np.ndarray:
-    """Seat level (dB re ``seat.level_reference``) at each engine speed ``rpm`` under the order's gas torque.
-
-    Parameters
-    ----------
-    model : Model
-        Supplies the engine order, the gas torque amplitude (eq. 6) and the dB reference.
-    sys : LinearSystem
-        ``model``'s linearisation (or a variant's, :meth:`~suv_mj.dynamics.parametric.ParametricSystem.system`).
-    rpm : array_like
-        Engine speeds (rpm).
-    """
-    h = linear.frf(sys, order_frequency(model, np.atleast_1d(rpm)))
-    return level_db(np.abs(h) * gas_torque_amplitude(model.excitation), model.seat.level_reference)
-
-
 def band_levels(model: Model, sys: linear.LinearSystem, band: Sequence[float], points: int = BAND_POINTS) -> tuple:
     """(rpm, levels dB) on ``points`` evenly spaced speeds over ``band`` = (low, high) rpm, ends included."""
     rpm = np.linspace(float(band[0]), float(band[1]), points)
-    return rpm, seat_levels(model, sys, rpm)
+    return rpm, linear.seat_level(model, sys, rpm=rpm)[0]
 
 
 def beats_width(rpm: np.ndarray, delta_db: np.ndarray, idle_rpm: float, margin_db: float = 3.0) -> tuple:
@@ -360,15 +344,15 @@ def sweep(model: Model, rpm: Sequence[float] = (650.0, 1100.0), points: int = 45
     speeds = np.linspace(rpm[0], rpm[1], int(points)) if rpm.size == 2 else rpm
     ctx = context_of(model, context)
     sys = ctx.system
-    y = seat_levels(model, sys, speeds)
+    y = linear.seat_level(model, sys, rpm=speeds)[0]
     yv = None
     if variant is not None:
-        yv = seat_levels(variant, context_of(variant, variant_context).system, speeds)
+        yv = linear.seat_level(variant, context_of(variant, variant_context).system, rpm=speeds)[0]
     named: tuple = ()
     if modes:
         named = tuple(sorted(zip(ctx.mode_ids, map(float, ctx.modes.frequency_hz)), key=lambda x: x[1]))
     fc = np.linspace(*CAMPBELL_HZ[:2], CAMPBELL_HZ[2])
-    dbc = level_db(np.abs(linear.frf(sys, fc)) * gas_torque_amplitude(model.excitation), model.seat.level_reference)
+    dbc = level_db(np.abs(sys.frf(fc)) * gas_torque_amplitude(model.excitation), model.seat.level_reference)
     band = default_band(model) if band is None else (float(band[0]), float(band[1]))
     return SweepResult(speeds, order_frequency(model, speeds), y, yv, variant_label, band, model.excitation.rpm,
                        model.excitation.order, named, fc, dbc)

@@ -48,6 +48,4 @@ def assemble(model: Model) -> LinearSystem:
     B = np.zeros(n)
     B[st.index(st.drive)] = 1.0  # the drive acts on its coordinate's joint, as MuJoCo's motor does
     Jz = kinematics.point_jacobian(model, model.seat.body, model.seat.point)[2]
-    minv = np.linalg.inv(M)
-    c_accel = np.concatenate([-Jz @ minv @ K, -Jz @ minv @ C])
-    return LinearSystem(M, K, C, B, c_accel, float(Jz @ minv @ B), Jz, jac, rows, st.coordinates, 1e-4)
+    return LinearSystem(M, K, C, B, Jz, jac, rows, st.coordinates, 1e-4)

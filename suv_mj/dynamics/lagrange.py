@@ -19,13 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.excitation import gas_torque_amplitude
 from ..model import GROUND, Model, ModelError
 from .linear import dynamic_stiffness
-from .spectrum import level_db
 
-__all__ = ["ConstrainedSystem", "assemble", "coordinates", "frf", "natural_frequencies", "natural_modes",
-           "seat_level"]
+__all__ = ["ConstrainedSystem", "assemble", "coordinates", "frf", "natural_frequencies", "natural_modes"]
 
 _COMPONENT = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
 
@@ -81,6 +78,11 @@ class ConstrainedSystem:
     F: np.ndarray
     seat_row: np.ndarray
     coordinates: tuple[tuple[str, str], ...] = ()
+
+    def frf(self, frequency_hz) -> np.ndarray:
+        """Eq. 30's seat acceleration per unit drive at each frequency (:func:`frf`): this system evaluates itself as
+        :class:`~suv_mj.dynamics.linear.LinearSystem` does, so :func:`suv_mj.dynamics.linear.seat_level` takes it."""
+        return frf(self, frequency_hz)
 
 
 def assemble(model: Model) -> ConstrainedSystem:
@@ -195,10 +197,3 @@ def frf(sys: ConstrainedSystem, frequency_hz) -> np.ndarray:
         Hc = H
         out.append(-(w**2) * sys.seat_row @ (Hc @ sys.F))
     return np.array(out)
-
-
-def seat_level(model: Model, sys: ConstrainedSystem | None = None) -> tuple[float, complex]:
-    """Seat level at the idle frequency by eq. 30: (dB re the model's reference, complex amplitude m/s²)."""
-    sys = assemble(model) if sys is None else sys
-    amp = complex(frf(sys, model.excitation.frequency)[0]) * gas_torque_amplitude(model.excitation)
-    return level_db(amp, model.seat.level_reference), amp

@@ -6,13 +6,17 @@ MuJoCo linearises one step of its semi-implicit Euler integrator with implicit d
     v' = v + h·M⁻¹(−K q − C v + B u),   q' = q + h·v'
     ⇒  M⁻¹K = −A_vq / h,   M⁻¹C = (I − A_vv) / h,   M⁻¹B = B_v / h,
 
-with no log-map and no dependence on h beyond the centred finite-difference error. Sensors are evaluated
-at the start of the step, so C and D of the sensors are already continuous-time output matrices.
+with no log-map and no dependence on h beyond the centred finite-difference error. Outputs are displacement rows
+(MuJoCo's own analytic site and body Jacobians): a point's velocity and acceleration follow as iω and (iω)² times
+its displacement (:meth:`LinearSystem.frf`). The system evaluates itself at any frequencies, outputs, inputs and
+stacks of designs; its modal sums go through one state-space decomposition
+(:class:`~suv_mj.dynamics.state_space.StateSpaceModes`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -20,29 +24,39 @@ from . import mjcf
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
 from .spectrum import level_db
+from .state_space import StateSpaceModes
 from ..util.mac import mac as mass_mac
 
-__all__ = ["DegenerateModelError", "LinearSystem", "Modes", "dof_names", "dynamic_stiffness", "steady_state", "fastest_decay_or_oscillation", "frf", "linearize", "modal_contributions", "modes",
-           "natural_modes", "paper_coordinates", "seat_level"]
+__all__ = ["DIRECT_FREQUENCIES", "DegenerateModelError", "LinearSystem", "Modes", "QUANTITIES", "dof_names",
+           "dynamic_stiffness", "fastest_decay_or_oscillation", "linearize", "modes", "natural_modes",
+           "paper_coordinates", "seat_level", "steady_state"]
+
+
+#: The output quantities of :meth:`LinearSystem.frf`, by the power of s = iω that turns displacement into each.
+QUANTITIES = {"displacement": 0, "velocity": 1, "acceleration": 2}
+#: Up to this many frequencies :meth:`LinearSystem.frf` solves the dynamic stiffness directly; beyond, it sums the
+#: modal terms of one eigen-decomposition (the two agree to rounding).
+DIRECT_FREQUENCIES = 8
 
 
 @dataclass(frozen=True, eq=False)
 class LinearSystem:
     """Second-order linear model in MuJoCo's n coordinates (m, rad; a joint child's hinges relative to its parent).
 
-    ``M``, ``K``, ``C`` (n×n, SI), ``B`` (n,) generalised force per unit of the drive (N·m or N),
-    ``c_accel`` (2n,) / ``d_accel`` the seat vertical acceleration as C·[q, v] + D·u (m/s² per state / drive),
-    ``Jz_seat`` (n,) the seat's vertical displacement per coordinate, ``body_jacobians`` per body
-    (translational 3×n at the mass centre, rotational 3×n), ``connector_rows`` per connector instance
-    (its elongation per coordinate), ``dof_names`` (``model.structure.coordinates`` for the full model).
+    ``M``, ``K``, ``C`` (n×n, SI; or stacks (…, n, n) of designs that share the geometry), ``B`` (n,) generalised
+    force per unit of the drive (N·m or N), ``Jz_seat`` (n,) the seat's vertical displacement per coordinate (the
+    default output), ``body_jacobians`` per body (translational 3×n at the mass centre, rotational 3×n),
+    ``connector_rows`` per connector instance (its elongation per coordinate), ``dof_names``
+    (``model.structure.coordinates`` for the full model).
+
+    The system evaluates itself: :meth:`frf` (any outputs, inputs, frequencies, designs), :meth:`modal` (the
+    state-space decomposition every modal sum of the package uses), :meth:`modal_contributions`.
     """
 
     M: np.ndarray
     K: np.ndarray
     C: np.ndarray
     B: np.ndarray
-    c_accel: np.ndarray
-    d_accel: float
     Jz_seat: np.ndarray
     body_jacobians: dict
     connector_rows: dict
@@ -50,19 +64,93 @@ class LinearSystem:
     timestep: float
 
     def with_matrices(self, M: np.ndarray, K: np.ndarray, C: np.ndarray) -> "LinearSystem":
-        """The same geometry with other M, K, C; the seat output follows from qacc = M⁻¹(B u − K q − C v)."""
+        """The same geometry (inputs, outputs, Jacobians) with other M, K, C, or stacks of them (a batch of designs)."""
         from dataclasses import replace
 
-        minv = np.linalg.inv(M)
-        c_accel = np.concatenate([-self.Jz_seat @ minv @ K, -self.Jz_seat @ minv @ C])
-        return replace(self, M=M, K=K, C=C, c_accel=c_accel, d_accel=float(self.Jz_seat @ minv @ self.B))
+        return replace(self, M=M, K=K, C=C)
 
-    @property
+    @cached_property
     def state_matrix(self) -> np.ndarray:
-        """Continuous-time A (26×26) of x = [q, v]."""
-        n = len(self.M)
-        minv = np.linalg.inv(self.M)
-        return np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ self.K, -minv @ self.C]])
+        """Continuous-time A (2n×2n, or a stack) of x = [q, v]."""
+        n = self.M.shape[-1]
+        A = np.zeros((*self.M.shape[:-2], 2 * n, 2 * n))
+        A[..., :n, n:] = np.eye(n)
+        A[..., n:, :n] = -np.linalg.solve(self.M, self.K)
+        A[..., n:, n:] = -np.linalg.solve(self.M, self.C)
+        return A
+
+    @cached_property
+    def modal(self) -> StateSpaceModes:
+        """The eigen-decomposition of :attr:`state_matrix` (:class:`~suv_mj.dynamics.state_space.StateSpaceModes`),
+        once per system."""
+        return StateSpaceModes.of(self.state_matrix)
+
+    def _io(self, outputs, inputs) -> tuple[np.ndarray, np.ndarray]:
+        J = self.Jz_seat[None, :] if outputs is None else np.atleast_2d(np.asarray(outputs, dtype=float))
+        F = self.B[:, None] if inputs is None else np.asarray(inputs, dtype=float)
+        return J, (F[:, None] if F.ndim == 1 else F)
+
+    def _state_io(self, J: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Displacement rows [J, 0] and input columns [0; M⁻¹F] of the state-space form."""
+        n = J.shape[-1]
+        rows = np.concatenate([J, np.zeros_like(J)], axis=-1)
+        minv_f = np.linalg.solve(self.M, np.broadcast_to(F, (*self.M.shape[:-2], n, F.shape[-1])))
+        return rows, np.concatenate([np.zeros_like(minv_f), minv_f], axis=-2)
+
+    def frf(self, frequency_hz, *, outputs=None, inputs=None, quantity: str = "acceleration",
+            method: str = "auto") -> np.ndarray:
+        """Frequency response of ``outputs`` to ``inputs`` (the paper's eq. 29 receptance, times (iω)^k).
+
+        H(ω) = (iω)^k J (K − ω²M + iωC)⁻¹ F, k = 0, 1, 2 for displacement, velocity, acceleration (m, m/s, m/s² per
+        unit input), in the style of python-control's ``frequency_response``.
+
+        Parameters
+        ----------
+        frequency_hz : float or (F,) array
+        outputs : (o, n) array, optional
+            Displacement rows (m per coordinate); default the seat's vertical (``Jz_seat``).
+        inputs : (n,) or (n, i) array, optional
+            Generalised forces per unit input; default the drive ``B`` (per N·m of gas torque).
+        quantity : {"acceleration", "velocity", "displacement"}
+        method : {"auto", "modal", "direct"}
+            ``modal`` sums the terms of one eigen-decomposition (:attr:`modal`), ``direct`` solves the dynamic
+            stiffness (:func:`dynamic_stiffness`) at each frequency; ``auto`` solves directly for up to
+            :data:`DIRECT_FREQUENCIES` frequencies.
+
+        Returns
+        -------
+        (…, F) complex for the default output and input (… the designs of a stacked system); (…, F, o, i) otherwise.
+        """
+        f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+        J, F = self._io(outputs, inputs)
+        s = 2j * np.pi * f
+        if method == "direct" or (method == "auto" and len(f) <= DIRECT_FREQUENCIES):
+            Z = dynamic_stiffness(self.M, self.K, self.C, f)  # (…, F, n, n)
+            q = np.linalg.solve(Z, np.broadcast_to(F, (*Z.shape[:-1], F.shape[-1])))  # (…, F, n, i)
+            H = J @ q
+        else:
+            H = self.modal.response(s, *self._state_io(J, F))
+        H = H * (s ** QUANTITIES[quantity])[:, None, None]
+        return H[..., 0, 0] if outputs is None and inputs is None else H
+
+    def modal_terms(self, s: complex, *, outputs=None, inputs=None) -> np.ndarray:
+        """(o, i, 2n): each pole's term of the displacement response of ``outputs`` to ``inputs`` (as :meth:`frf`)
+        at the complex frequency ``s``; they sum to the response (:meth:`StateSpaceModes.terms
+        <suv_mj.dynamics.state_space.StateSpaceModes.terms>`)."""
+        return self.modal.terms(s, *self._state_io(*self._io(outputs, inputs)))
+
+    def pole_owners(self, md: "Modes") -> np.ndarray:
+        """(2n,): the mode of ``md`` each pole's eigenvector resembles most (mass-weighted MAC of the displacement
+        parts): how the poles' terms are grouped into modes."""
+        return self.modal.owners(md.shapes, self.M)
+
+    def modal_contributions(self, md: "Modes", frequency_hz: float) -> np.ndarray:
+        """Complex contribution of each mode of ``md`` to the seat acceleration per unit drive at ``frequency_hz``;
+        they sum to :meth:`frf` (:meth:`modal_terms` grouped by :meth:`pole_owners`)."""
+        s = 2j * np.pi * float(frequency_hz)
+        terms = self.modal_terms(s)[0, 0] * s**2
+        owner = self.pole_owners(md)
+        return np.array([terms[owner == r].sum() for r in range(md.shapes.shape[1])])
 
 
 def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6, mj_model=None,
@@ -95,12 +183,10 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6, mj_mod
     mjm.opt.timestep = timestep
     data = mujoco.MjData(mjm)
     mujoco.mj_forward(mjm, data)
-    nv, nu, ns = mjm.nv, mjm.nu, mjm.nsensordata
+    nv, nu = mjm.nv, mjm.nu
     A = np.zeros((2 * nv, 2 * nv))
     B = np.zeros((2 * nv, nu))
-    C = np.zeros((ns, 2 * nv))
-    D = np.zeros((ns, nu))
-    mujoco.mjd_transitionFD(mjm, data, eps, True, A, B, C, D)
+    mujoco.mjd_transitionFD(mjm, data, eps, True, A, B, None, None)
     mujoco.mj_forward(mjm, data)  # the finite differences leave perturbed kinematics behind: back to rest
     M = np.zeros((nv, nv))
     mujoco.mj_fullM(mjm, data, M)
@@ -108,8 +194,6 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6, mj_mod
     K = -M @ A[nv:, :nv] / h
     Cd = M @ (np.eye(nv) - A[nv:, nv:]) / h
     Bq = M @ B[nv:, 0] / h
-    accel = mjm.sensor(mjcf.SEAT_ACCEL).adr[0] + 2
-    pos = mjm.sensor(mjcf.SEAT_POS).adr[0] + 2
     # Symmetrise away finite-difference noise: the exact K and C of this model are symmetric.
     K, Cd = (K + K.T) / 2, (Cd + Cd.T) / 2
     jac = {}
@@ -117,11 +201,12 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6, mj_mod
         jp, jr = np.zeros((3, nv)), np.zeros((3, nv))
         mujoco.mj_jacBodyCom(mjm, data, jp, jr, mjm.body(body).id)
         jac[body] = (jp, jr)
+    seat = np.zeros((3, nv))  # the seat site's Jacobian: exact, where the framepos sensor's differences are not
+    mujoco.mj_jacSite(mjm, data, seat, None, mjm.site("seat").id)
     ten_J = _tendon_jacobian(mjm, data)
     rows = {mjm.tendon(t).name: ten_J[t] for t in range(mjm.ntendon)}
     names = tuple(mjm.joint(j).name for j in range(mjm.njnt))
-    return LinearSystem(M, K, Cd, Bq, C[accel].copy(), float(D[accel, 0]), C[pos, :nv].copy(), jac, rows,
-                        names, h)
+    return LinearSystem(M, K, Cd, Bq, seat[2].copy(), jac, rows, names, h)
 
 
 def _tendon_jacobian(mjm, data) -> np.ndarray:
@@ -192,7 +277,7 @@ def modes(sys: LinearSystem) -> Modes:
         moving = [sys.dof_names[i] for i in np.argsort(-np.abs(share))[:3] if abs(share[i]) > 0.05]
         raise DegenerateModelError(f"the model has a rigid-body mode ({freq[0]:.2g} Hz) in {', '.join(moving)}: "
                                    "a stiffness that holds it is zero or negligible")
-    lam, vec = np.linalg.eig(sys.state_matrix)
+    lam, vec = sys.modal.poles, sys.modal.vectors
     keep = lam.imag > 0
     if np.count_nonzero(keep) < len(freq):  # overdamped modes come as real pairs: keep the slower half
         keep = lam.imag >= 0
@@ -206,23 +291,6 @@ def modes(sys: LinearSystem) -> Modes:
     lam_m = lam[pick]
     zeta = -lam_m.real / np.abs(lam_m)
     return Modes(freq, phi, zeta, np.abs(lam_m.imag) / (2 * np.pi), vec[:, pick])
-
-
-def modal_contributions(sys: LinearSystem, md: Modes, frequency_hz: float) -> np.ndarray:
-    """Complex contribution of each mode of ``md`` to the seat FRF at ``frequency_hz``; they sum to :func:`frf`.
-
-    The damped system is decomposed into its 26 eigenvalues; each eigenvector (and so its conjugate) is given
-    to the undamped mode it resembles most (mass-weighted MAC of the displacement parts). The direct
-    feedthrough D, if any, is not a mode and is left out (it is zero for the seat).
-    """
-    A = sys.state_matrix
-    n = len(sys.M)
-    b = np.concatenate([np.zeros(n), np.linalg.solve(sys.M, sys.B)])
-    lam, V = np.linalg.eig(A)
-    terms = (sys.c_accel @ V) * np.linalg.solve(V, b) / (2j * np.pi * frequency_hz - lam)
-    disp = V[:n]
-    owner = np.argmax(mass_mac(md.shapes, disp, weight=sys.M), axis=0)
-    return np.array([terms[owner == r].sum() for r in range(md.shapes.shape[1])])
 
 
 def paper_coordinates(model: Model) -> np.ndarray:
@@ -246,13 +314,15 @@ def paper_coordinates(model: Model) -> np.ndarray:
 def dynamic_stiffness(M: np.ndarray, K: np.ndarray, C: np.ndarray, frequency_hz) -> np.ndarray:
     """Z(ω) = K − ω²M + iωC, the inverse of the receptance H(ω) of the paper's eq. 29, at ω = 2π f.
 
-    One frequency gives an n×n matrix; an array of frequencies a (len × n × n) stack. The one definition of the
-    harmonic solve: every steady state, FRF and transfer path of the package goes through it.
+    One frequency gives an n×n matrix; an array of frequencies a (len × n × n) stack; stacked matrices (…, n, n) of
+    designs a leading design axis before the frequency's. The one definition of the harmonic solve: every steady
+    state, FRF and transfer path of the package goes through it.
     """
     w = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
     if w.ndim == 0:
         return K - w**2 * M + 1j * w * C
-    return K[None] - (w**2)[:, None, None] * M[None] + 1j * w[:, None, None] * C[None]
+    return (K[..., None, :, :] - (w**2)[:, None, None] * M[..., None, :, :]
+            + 1j * w[:, None, None] * C[..., None, :, :])
 
 
 def steady_state(sys: LinearSystem, frequency_hz, force: np.ndarray) -> np.ndarray:
@@ -271,31 +341,28 @@ def steady_state(sys: LinearSystem, frequency_hz, force: np.ndarray) -> np.ndarr
 
 def fastest_decay_or_oscillation(sys: LinearSystem) -> float:
     """max |λ| (rad/s) over the damped system's eigenvalues: what limits an explicit integrator's step."""
-    return float(np.max(np.abs(np.linalg.eigvals(sys.state_matrix))))
+    return float(np.max(np.abs(sys.modal.poles)))
 
 
-def frf(sys: LinearSystem, frequency_hz) -> np.ndarray:
-    """Seat vertical acceleration per unit gas torque, (m/s²)/(N·m), complex, at each frequency (vectorised).
+def seat_level(model: Model, sys=None, *, context=None, rpm=None):
+    """Frequency-domain seat level: (dB re the model's reference, complex amplitude m/s²) at the idle frequency, or
+    at the order frequency of each engine speed of ``rpm`` (the drive's amplitude held, as the band assumes).
 
-    H(ω) = C_a (iω I − A)⁻¹ B + D, evaluated through the eigen-decomposition of A once for all frequencies.
+    The one seat level of the package: the seat's vertical acceleration per unit drive (``sys.frf``:
+    :meth:`LinearSystem.frf`, or eq. 30's :meth:`suv_mj.dynamics.lagrange.ConstrainedSystem.frf`) times the drive's
+    amplitude (:func:`~suv_mj.model.excitation.gas_torque_amplitude`), in dB (:func:`~suv_mj.dynamics.spectrum.level_db`).
+    ``context`` (:class:`suv_mj.analyses.context.AnalysisContext`) supplies the linear system when ``sys`` is not
+    given. A stacked system (a batch of designs) gives a leading design axis, ``rpm`` a trailing speed axis.
     """
-    A = sys.state_matrix
-    n = len(sys.M)
-    b = np.concatenate([np.zeros(n), np.linalg.solve(sys.M, sys.B)])
-    lam, V = np.linalg.eig(A)
-    left = sys.c_accel @ V
-    right = np.linalg.solve(V, b)
-    s = 2j * np.pi * np.atleast_1d(np.asarray(frequency_hz, dtype=float))
-    return (left * right) @ (1.0 / (s[None, :] - lam[:, None])) + sys.d_accel
+    from ..model.speed import order_frequency
 
-
-def seat_level(model: Model, sys: LinearSystem | None = None, *, context=None) -> tuple[float, complex]:
-    """Frequency-domain seat level at the idle frequency: (dB re the model's reference, complex amplitude m/s²).
-
-    ``context`` (:class:`suv_mj.analyses.context.AnalysisContext`) supplies the linear system when ``sys`` is not given.
-    """
     sys = (context.system if context is not None else linearize(model)) if sys is None else sys
-    amp = complex(frf(sys, model.excitation.frequency)[0]) * gas_torque_amplitude(model.excitation)
+    f = model.excitation.frequency if rpm is None else order_frequency(model, np.atleast_1d(rpm))
+    amp = sys.frf(f) * gas_torque_amplitude(model.excitation)
+    if rpm is None:
+        amp = amp[..., 0]
+        if np.ndim(amp) == 0:
+            amp = complex(amp)
     return level_db(amp, model.seat.level_reference), amp
 
 

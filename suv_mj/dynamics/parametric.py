@@ -17,7 +17,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from . import linear, spectrum
+from . import linear
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
 from ..model.parts import KeyMapping
@@ -141,22 +141,26 @@ class ParametricSystem:
         rhs = np.broadcast_to(self.base.B * gas_torque_amplitude(self.model.excitation), Z.shape[:2])
         return np.linalg.solve(Z, rhs[..., None])[..., 0]
 
-    def seat_amplitudes(self, keys: Sequence[str], values: np.ndarray, frequency_hz: float | None = None) -> np.ndarray:
-        """Complex seat acceleration amplitudes (m/s²) under the gas torque for a batch of designs: −ω² J_seat q̂ of
-        :meth:`responses` (``keys``, ``values`` as :meth:`stacked`; ``frequency_hz`` default the idle frequency)."""
-        f = self.model.excitation.frequency if frequency_hz is None else frequency_hz
-        return -((2 * np.pi * f) ** 2) * self.responses(keys, values, f) @ self.base.Jz_seat
+    def stacked_system(self, keys: Sequence[str], values: np.ndarray,
+                       mass_delta: np.ndarray | None = None) -> linear.LinearSystem:
+        """The batch of designs of :meth:`stacked` as one stacked :class:`~suv_mj.dynamics.linear.LinearSystem`
+        (it evaluates all of them at once: :meth:`~suv_mj.dynamics.linear.LinearSystem.frf`,
+        :func:`~suv_mj.dynamics.linear.seat_level`)."""
+        return self.base.with_matrices(*self.stacked(keys, values, mass_delta))
+
+    def seat_amplitudes(self, keys: Sequence[str], values: np.ndarray) -> np.ndarray:
+        """Complex seat acceleration amplitudes (m/s²) at the idle frequency for a batch of designs
+        (:func:`~suv_mj.dynamics.linear.seat_level` of :meth:`stacked_system`)."""
+        return linear.seat_level(self.model, self.stacked_system(keys, values))[1]
 
     def seat_levels(self, keys: Sequence[str], values: np.ndarray) -> np.ndarray:
-        """Seat levels (dB re the model's reference) at the idle frequency for a batch of designs."""
-        return spectrum.level_db(self.seat_amplitudes(keys, values), self.model.seat.level_reference)
+        """Seat levels (dB re the model's reference) at the idle frequency for a batch of designs
+        (:func:`~suv_mj.dynamics.linear.seat_level` of :meth:`stacked_system`)."""
+        return linear.seat_level(self.model, self.stacked_system(keys, values))[0]
 
     def seat_level(self, values: Mapping[str, float] | None = None) -> float:
         """Seat level (dB) of one design given as ``{key: SI value}``."""
-        values = dict(values or {})
-        if not values:
-            values = {self.keys[0]: self.present[self.keys[0]]}
-        return float(self.seat_levels(list(values), np.array([list(values.values())]))[0])
+        return float(linear.seat_level(self.model, self.system(values))[0])
 
     def ratios_to_values(self, ratios: Mapping[str, float]) -> dict[str, float]:
         """``{key: ratio to present}`` → ``{key: SI value}``."""

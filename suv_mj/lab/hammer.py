@@ -301,25 +301,17 @@ def _excitation(sys: linear.LinearSystem, md: linear.Modes, b: np.ndarray, C: np
     """Per model mode: (share of the response at its own pole frequency, |λ|/2π of its pole).
 
     The damped system's eigenvectors are given to the undamped mode they resemble (as
-    :func:`suv_mj.dynamics.linear.modal_contributions`); share = Σ_ch |H_k|² / Σ_ch |H|² at that mode's frequency.
+    :meth:`suv_mj.dynamics.linear.LinearSystem.modal_contributions`); share = Σ_ch |H_k|² / Σ_ch |H|² at that mode's frequency.
     """
-    n = len(sys.M)
-    A = sys.state_matrix
-    lam, V = np.linalg.eig(A)
-    bb = np.concatenate([np.zeros(n), np.linalg.solve(sys.M, b)])
-    right = np.linalg.solve(V, bb)
-    disp = V[:n]
-    from ..util.mac import mac
-
-    owner = np.argmax(mac(md.shapes, disp, weight=sys.M), axis=0)  # mass-weighted MAC, undamped × damped
+    lam = sys.modal.poles
+    owner = sys.pole_owners(md)
     share, pole_hz = np.zeros(len(md.frequency_hz)), np.zeros(len(md.frequency_hz))
     for k in range(len(md.frequency_hz)):
         mine = np.flatnonzero(owner == k)
         up = mine[np.argmax(lam[mine].imag)] if len(mine) else None
         pole_hz[k] = abs(lam[up]) / (2 * math.pi) if up is not None else md.frequency_hz[k]
         s = 2j * math.pi * (abs(lam[up].imag) / (2 * math.pi) if up is not None else md.frequency_hz[k])
-        # displacement response per mode at s, then acceleration = s² × displacement at the channels
-        terms = (C @ disp) * right[None, :] / (s - lam)[None, :]
+        terms = sys.modal_terms(s, outputs=C, inputs=b)[:, 0, :]  # displacement per pole at the channels
         total = np.abs(terms.sum(axis=1)) ** 2
         part = np.abs(terms[:, mine].sum(axis=1)) ** 2
         share[k] = float(part.sum() / total.sum()) if total.sum() > 0 else 0.0

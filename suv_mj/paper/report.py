@@ -332,7 +332,7 @@ def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], Non
     sys_, md, ids = ctx.system, ctx.modes, ctx.mode_ids
     lag_hz, lag_mac = _lagrange_by_shape(model, sys_, md)
     seat_db = linear.seat_level(model, sys_)[0]
-    lag_db = lagrange.seat_level(model)[0]
+    lag_db = linear.seat_level(model, lagrange.assemble(model))[0]
     ps = ParametricSystem.build(model, sys_)
     space = vehicle.design_space(ps, study="the reproduction report")
     kw = dict(progress=False, ps=ps)
@@ -360,7 +360,7 @@ def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], Non
         extra["idle_run"] = simulate.idle(model, context=ctx)
         f = np.linspace(*optimize.FRF_HZ[:2], optimize.FRF_HZ[2])
         extra["frf_hz"] = f
-        extra["frf"] = {"MuJoCo (linearised MJCF)": linear.frf(sys_, f),
+        extra["frf"] = {"MuJoCo (linearised MJCF)": sys_.frf(f),
                         "Lagrange (eq. 30, 19 coordinates)": lagrange.frf(lagrange.assemble(model), f)}
     return _Results(model, calibration, sys_, md, ids, lag_hz, lag_mac, float(seat_db), float(lag_db), ps, am, par,
                     d, opt, pth, ods, _errata_evidence(model, ps), spread, **extra)
@@ -770,7 +770,7 @@ def _frf_table(r: _Results) -> Section:
     for name, values in designs.items():
         h = np.abs(o.frf[name])
         k = int(np.argmax(h))
-        at_idle = abs(complex(linear.frf(r.ps.system(values), idle)[0]))  # exactly at idle, off the plotted grid
+        at_idle = abs(complex(r.ps.system(values).frf(idle)[0]))  # exactly at idle, off the plotted grid
         rows.append([labels[name], _num(at_idle * 1e3, 4), _num(f[k]), _num(h[k] * 1e3, 3)])
     text = f"""## Frequency response, present vs optimal designs (Fig. 21 analogue)
 
@@ -841,13 +841,14 @@ _BAND = (780.0, 880.0)  #: the idle-speed band of the report (rpm): idle ± 50 r
 def _band_words(r: _Results) -> str:
     """Both optima as notches: the speed above idle where each gets worse than the present design."""
     from ..studies.design import DesignSpace
-    from ..studies.robust import SWEEP_RPM, band_levels
+    from ..studies.robust import SWEEP_RPM
 
     o, idle = r.optimum, r.model.excitation.rpm
     space = DesignSpace(o.keys, o.present, o.lower, o.upper)
     designs = {"our optimum": np.asarray(o.optimum_ratios), "the paper's optimum": np.asarray(o.reference_ratios)}
     rpm = np.arange(idle, SWEEP_RPM[1] + 1e-9, 0.1)
-    y = band_levels(r.ps, space.keys, space.values(np.vstack([np.ones(len(o.keys)), *designs.values()])), rpm)
+    y = linear.seat_level(r.ps.model, r.ps.stacked_system(
+        space.keys, space.values(np.vstack([np.ones(len(o.keys)), *designs.values()]))), rpm=rpm)[0]
     parts = []
     for k, name in enumerate(designs, 1):
         diff = y[k] - y[0]

@@ -47,6 +47,7 @@ def figure_data(r) -> dict:
     calibration's spread of each prediction (median, 5 %, 95 %).
     """
     from ..analyses.context import AnalysisContext
+    from ..dynamics import linear
     from ..analyses.mode_export import mode_shapes
     from ..studies import robust
     from ..studies.design import DesignSpace
@@ -58,7 +59,8 @@ def figure_data(r) -> dict:
     if o.reference is not None:
         designs[o.reference.label] = np.asarray(o.reference_ratios)
     rpm = np.linspace(*robust.SWEEP_RPM[:2], robust.SWEEP_RPM[2])
-    levels = robust.band_levels(r.ps, space.keys, space.values(np.vstack(list(designs.values()))), rpm)
+    levels = linear.seat_level(r.ps.model, r.ps.stacked_system(space.keys, space.values(np.vstack(list(designs.values())))),
+                               rpm=rpm)[0]
     ctx = AnalysisContext(m, r.sys)
     shapes = mode_shapes(m, context=ctx)
     other_name = o.reference.label if o.reference is not None else "our optimum"

@@ -327,7 +327,7 @@ def _mode_table(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids, r
     ``reference``: a :class:`~suv_mj.analyses.reference.ReferenceColumn` beside the frequencies (the paper's Table 3,
     simulated, on its vehicle)."""
     f = model.excitation.frequency
-    contrib = linear.modal_contributions(sys, md, f)
+    contrib = sys.modal_contributions(md, f)
     total = abs(contrib.sum())  # as energy.py: |mode's term| / |seat response|
     width = max([18, *(len(i) for i in ids)])
     title = reference.title.split()[0] if reference is not None else None
@@ -348,7 +348,7 @@ def _mode_table(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids, r
 
 def _mode_rows_json(model: Model, sys: linear.LinearSystem, md: linear.Modes, ids, reference=None) -> list[dict]:
     """The mode table's rows as values (stored beside the text, so that a reader need not parse it)."""
-    contrib = linear.modal_contributions(sys, md, model.excitation.frequency)
+    contrib = sys.modal_contributions(md, model.excitation.frequency)
     rel = contrib / contrib.sum()
     return [{"id": ids[k], "frequency_hz": float(md.frequency_hz[k]), "damping_ratio": float(md.damping_ratio[k]),
              **({f"{reference.title.split()[0]}_hz": reference.get(ids[k])} if reference is not None else {}),

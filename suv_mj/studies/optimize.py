@@ -84,7 +84,7 @@ def _search_key(ps: ParametricSystem, space: DesignSpace, probe, budget: tuple) 
     where = None if probe is None else (probe[0], *np.ravel(probe[1:]).astype(float).tolist())  # exact floats
     h = hashlib.sha256(repr((ps.model.digest, space.keys, where, budget)).encode())
     b = ps.base
-    for a in (b.M, b.K, b.C, b.B, b.c_accel, b.Jz_seat, space.lower, space.upper, space.present):
+    for a in (b.M, b.K, b.C, b.B, b.Jz_seat, space.lower, space.upper, space.present):
         h.update(np.ascontiguousarray(a, dtype=float).tobytes())
     for parts in (ps.mass_parts, ps.stiffness_parts, ps.damping_parts):
         for k in sorted(parts):
@@ -475,7 +475,7 @@ def run(
         prev = prev or shapes  # name every design against the present one's shapes
         modes[name] = dict(nm.frequency_hz)
     f = np.linspace(*FRF_HZ[:2], FRF_HZ[2])
-    frf = {name: linear.frf(ps.system(values), f) for name, values in designs.items()}
+    frf = {name: ps.system(values).frf(f) for name, values in designs.items()}
     seat_db = None
     if probe is not None:  # the seat beside the point: its own fast path (the model's, not retargeted)
         seat_ps = context.parametric if context is not None else ParametricSystem.build(model)

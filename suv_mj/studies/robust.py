@@ -18,7 +18,7 @@ from typing import Sequence
 import numpy as np
 
 from ..model import Model
-from ..dynamics import spectrum
+from ..dynamics import linear
 from ..dynamics.parametric import ParametricSystem
 from ..model.excitation import gas_torque_amplitude
 from ..model.speed import order_frequency
@@ -29,45 +29,18 @@ from .design import DesignSpace
 from .runner import progress_bar
 from ..util.numbers import fixed
 
-__all__ = ["BAND_POINTS", "SWEEP_RPM", "RobustResult", "band_kernel", "band_levels", "band_markdown", "run"]
+__all__ = ["BAND_POINTS", "SWEEP_RPM", "RobustResult", "band_kernel", "band_markdown", "run"]
 
 BAND_POINTS = 101  #: speeds over the band (1 rpm steps over 780–880 rpm)
 SWEEP_RPM = (650.0, 1100.0, 451)  #: the wider range over which "beats the present design by 3 dB" is measured
 DESIGNS = ("present", "nominal", "robust")  #: the designs of every robust result; the reference design follows them
 
 
-def band_levels(ps: ParametricSystem, keys: Sequence[str], X: np.ndarray, rpm: np.ndarray) -> np.ndarray:
-    """Seat levels (dB) of each design (row of ``X``, SI values of ``keys``) at each speed ``rpm``: (m, n).
-
-    The designs' M, K, C are assembled from the per-part matrices; each state matrix is eigen-decomposed
-    once (batched) and its seat FRF evaluated at every order frequency, as :func:`suv_mj.dynamics.linear.frf` does.
-    """
-    M, K, C = ps.stacked(keys, X)
-    m, n = M.shape[:2]
-    B, J = ps.base.B, ps.base.Jz_seat
-    minv = np.linalg.inv(M)
-    A = np.zeros((m, 2 * n, 2 * n))
-    A[:, :n, n:] = np.eye(n)
-    A[:, n:, :n] = -minv @ K
-    A[:, n:, n:] = -minv @ C
-    b = np.concatenate([np.zeros((m, n)), minv @ B], axis=1)
-    Jm = np.einsum("j,mjk->mk", J, minv)
-    # seat acceleration = c·[q, v] + d·u
-    c = np.concatenate([-np.einsum("mj,mjk->mk", Jm, K), -np.einsum("mj,mjk->mk", Jm, C)], axis=1)
-    d = Jm @ B
-    lam, V = np.linalg.eig(A)
-    left = np.einsum("mi,mij->mj", c, V)
-    right = np.linalg.solve(V, b[..., None])[..., 0]
-    s = 2j * np.pi * np.asarray(order_frequency(ps.model, np.atleast_1d(rpm)))
-    H = np.einsum("mk,mfk->mf", left * right, 1.0 / (s[None, :, None] - lam[:, None, :])) + d[:, None]
-    return spectrum.level_db(H * gas_torque_amplitude(ps.model.excitation), ps.model.seat.level_reference)
-
-
 def band_kernel(ps: ParametricSystem, keys: Sequence[str], band: Sequence[float]):
     """What one evaluation of the band objective costs, for :func:`suv_mj.studies.sizes.estimate`: the levels of
     designs over the band's :data:`BAND_POINTS` speeds."""
     rpm = np.linspace(float(band[0]), float(band[1]), BAND_POINTS)
-    return lambda X: band_levels(ps, keys, X, rpm)
+    return lambda X: linear.seat_level(ps.model, ps.stacked_system(keys, X), rpm=rpm)[0]
 
 
 def _summary(rpm: np.ndarray, y: np.ndarray, idle_db: float) -> dict:
@@ -265,7 +238,7 @@ def run(
     reduce = np.max if objective == "max" else np.mean
 
     def fun(X):
-        return reduce(band_levels(ps, keys, X, rpm), axis=1)
+        return reduce(linear.seat_level(ps.model, ps.stacked_system(keys, X), rpm=rpm)[0], axis=1)
 
     with progress_bar(None, f"robust optimize ({objective} over {band[0]:g}-{band[1]:g} rpm)", progress,
                       unit="gen") as bar:
@@ -280,9 +253,9 @@ def run(
     if kept:  # the search is global but not exact: never report a robust design worse than one we have
         ratios["robust"] = ratios["nominal"].copy()
     X = space.values(np.vstack([ratios[d] for d in designs]))
-    y = band_levels(ps, keys, X, rpm)
+    y = linear.seat_level(ps.model, ps.stacked_system(keys, X), rpm=rpm)[0]
     srpm = np.linspace(*SWEEP_RPM[:2], SWEEP_RPM[2])
-    ys = band_levels(ps, keys, X, srpm)
+    ys = linear.seat_level(ps.model, ps.stacked_system(keys, X), rpm=srpm)[0]
     idle = ps.seat_levels(keys, X)
     return RobustResult(nominal, objective, (float(band[0]), float(band[1])), rpm,
                         ratios, dict(zip(designs, y)), srpm, dict(zip(designs, ys)),
@@ -313,9 +286,9 @@ def band_markdown(model: Model, optimum: optimize.OptimizeResult, band: Sequence
         rows[optimum.reference.label] = np.asarray(optimum.reference_ratios)
     X = space.values(np.vstack(list(rows.values())))
     rpm = np.linspace(float(band[0]), float(band[1]), BAND_POINTS)
-    y = band_levels(ps, space.keys, X, rpm)
+    y = linear.seat_level(ps.model, ps.stacked_system(space.keys, X), rpm=rpm)[0]
     srpm = np.linspace(*SWEEP_RPM[:2], SWEEP_RPM[2])
-    ys = band_levels(ps, space.keys, X, srpm)
+    ys = linear.seat_level(ps.model, ps.stacked_system(space.keys, X), rpm=srpm)[0]
     idle = ps.seat_levels(space.keys, X)
     lo, hi = band
     lines = [f"Seat level (dB re 1 µm/s²) over the idle-speed band {lo:g}-{hi:g} rpm (order {model.excitation.order:g}, "
