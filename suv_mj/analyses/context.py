@@ -45,4 +45,5 @@ def context_of(model, context: ModelContext | None = None) -> AnalysisContext:
         return context
     built = vars(context)  # what it has built so far (cached properties), handed over without building more
     return AnalysisContext(context.model, built.get("system", context.system_given),
-                           built.get("mj_model", context.compiled_given))
+                           built.get("mj_model", context.compiled_given),
+                           built.get("parametric", context.parametric_given))

@@ -1,27 +1,50 @@
 """The dynamics of one model, each built once when first asked for: its compiled MuJoCo model, its linear system,
-its modes and its fast what-if path.
+its modes and its fast what-if path; and the one rule that decides how a variant of it is built.
 
 :class:`ModelContext` is the part of the analysis context (:class:`suv_mj.analyses.context.AnalysisContext`,
 which adds the mode names) that the dynamics layer reads. The time-domain runs of :mod:`suv_mj.dynamics.simulate`
 take it as ``context=`` and build one from the model when none is given; callers above pass the analysis context.
 
-A variant that changes only masses, stiffnesses or dampings (:meth:`ModelContext.variant`) reuses the Jacobians
-through the parametric system and a patched copy of the compiled model; a variant that moves geometry gets a
-context of its own.
+:meth:`ModelContext.plan` is the variant rule, written once: a variant that changes no geometry (only masses,
+inertias, stiffnesses, dampings, the drive, the solver's settings or the dB reference) takes its linear system
+from the parametric path (an inertia that no longer scales with its mass added as Jωᵀ ΔI Jω) and its compiled model
+is a patched copy (:func:`suv_mj.dynamics.mjcf.patch_model`); any other is compiled and linearised afresh.
+:meth:`ModelContext.variant` builds the variant's context by that rule; what-if batches read the same plan.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..model import Model, Override
+from ..model import Model, Override, ParamSet
 
-__all__ = ["ModelContext"]
+__all__ = ["ModelContext", "VariantPlan"]
 
+#: A change of one of these keys moves the compiled model's sites: not patchable, the variant is compiled anew.
+_SITE_KEYS = ("solver.connector_length",)
+
+
+@dataclass(frozen=True, eq=False)
+class VariantPlan:
+    """How a variant of a context's model is built (:meth:`ModelContext.plan`).
+
+    ``model``: the variant; ``changes``: {key: (present value, variant value)} of every key that differs;
+    ``fast``: its linear system comes from the parametric path (no geometry changed), else it is rebuilt;
+    ``values``: the parametric path's SI values (masses, stiffnesses, dampings) that differ; ``inertia``: the bodies
+    whose inertia no longer scales with their mass; ``shares_drive``: the drive, the solver's settings and the dB
+    reference are the present ones (the variant can join the present design's batches).
+    """
+
+    model: Model
+    changes: Mapping[str, tuple]
+    fast: bool
+    values: Mapping[str, float]
+    inertia: tuple[str, ...]
+    shares_drive: bool
 
 @dataclass(frozen=True, eq=False)
 class ModelContext:
@@ -35,11 +58,14 @@ class ModelContext:
         Its linear system when already known (a variant's, from the parametric path); linearised otherwise.
     compiled_given : mujoco.MjModel, optional
         Its compiled MuJoCo model when already known (a patched copy for a variant); compiled otherwise.
+    parametric_given : ParametricSystem, optional
+        Its parametric path when already built; built from ``system`` otherwise.
     """
 
     model: Model
     system_given: object = None
     compiled_given: object = None
+    parametric_given: object = None
 
     @cached_property
     def mj_model(self):
@@ -69,38 +95,71 @@ class ModelContext:
     @cached_property
     def parametric(self):
         """The :class:`~suv_mj.dynamics.parametric.ParametricSystem` on ``system``'s Jacobians."""
+        if self.parametric_given is not None:
+            return self.parametric_given
         from .parametric import ParametricSystem
 
         return ParametricSystem.build(self.model, self.system)
 
-    def variant(self, overrides: Sequence[Override]):
-        """The context (of this context's class) of ``model`` with ``overrides`` applied.
+    def plan(self, variant: "VariantPlan | ParamSet | Mapping[str, Any] | Sequence[Override] | Model") -> VariantPlan:
+        """The variant rule: how the variant (a :class:`~suv_mj.model.ParamSet`, SI values by key, ``--set``/
+        ``--scale`` overrides, or the variant :class:`~suv_mj.model.Model` itself) is built from this context."""
+        base = self.model
+        if isinstance(variant, VariantPlan):
+            return variant
+        if isinstance(variant, Model):
+            keys, model = tuple(base.values), variant
+        else:
+            p = variant if isinstance(variant, ParamSet) else (
+                ParamSet.of(base, variant) if isinstance(variant, Mapping) else ParamSet.from_overrides(base, variant))
+            keys, model = tuple(p), base.with_params(p)
+        changes = {k: (base.values[k], model.values[k]) for k in keys
+                   if not np.array_equal(np.asarray(base.values[k]), np.asarray(model.values[k]))}
+        roles = {base.params[k].role for k in changes}
+        fast = "geometry" not in roles and not any(k in changes for k in _SITE_KEYS)
+        present = self.parametric.present if fast and "part" in roles else {}
+        values = {k: float(new) for k, (_, new) in changes.items() if k in present}
+        inertia = tuple(b for b in base.bodies if f"{b}.inertia" in changes and not self._inertia_scaled(model, b))
+        return VariantPlan(model, changes, fast, values, inertia, not roles & {"drive", "solver", "seat"})
 
-        When they change only masses (with their inertias scaled alike), stiffnesses or dampings, the variant's
-        system comes from :attr:`parametric` (no linearisation) and its compiled model is a patched copy of
-        :attr:`mj_model` (no compile); otherwise the variant is compiled and linearised afresh.
-        """
+    def variant(self, variant: "VariantPlan | ParamSet | Mapping[str, Any] | Sequence[Override] | Model"):
+        """The context (of this context's class) of the variant, built as :meth:`plan` decides: on the fast path
+        its system is the parametric one and its compiled model a patched copy of :attr:`mj_model` (no compile, no
+        linearisation); otherwise it is compiled and linearised afresh."""
         import copy
 
         from . import mjcf
 
-        variant = self.model.with_overrides(overrides)
-        values = {}
-        for key in self.model.values:
-            if np.array_equal(np.asarray(self.model.values[key]), np.asarray(variant.values[key])):
-                continue
-            body = key[: -len(".inertia")] if key.endswith(".inertia") else None
-            if body in self.model.bodies and self._inertia_scaled(variant, body):
-                continue  # follows its mass, as the parametric path scales it
-            if key not in self.parametric.present:
-                return type(self)(variant)
-            values[key] = float(variant.values[key])
+        plan = self.plan(variant)
+        if not plan.fast:
+            return type(self)(plan.model)
         mjm = copy.copy(self.mj_model)
         try:
-            mjcf.patch_model(mjm, variant)
+            mjcf.patch_model(mjm, plan.model)
         except ValueError:  # an inertia whose principal axes turned: the compiled frame no longer fits
-            return type(self)(variant)
-        return type(self)(variant, self.parametric.system(values), mjm)
+            return type(self)(plan.model)
+        return type(self)(plan.model, self.variant_system(plan), mjm)
+
+    def variant_system(self, plan: VariantPlan):
+        """The linear system of a fast ``plan`` (:meth:`plan`): the parametric path's matrices, with the inertia of a
+        body that no longer scales with its mass added (Jωᵀ ΔI Jω)."""
+        if not plan.values and not plan.inertia:
+            return self.system
+        ps = self.parametric
+        M, K, C = ps.matrices(plan.values)
+        return ps.base.with_matrices(M + self.inertia_delta(plan), K, C) if plan.inertia else \
+            ps.base.with_matrices(M, K, C)
+
+    def inertia_delta(self, plan: VariantPlan) -> np.ndarray:
+        """Jωᵀ ΔI Jω (kg·m², n×n) over ``plan.inertia``: what the variant's inertias differ by from those the
+        parametric path scales with the masses."""
+        dM = np.zeros_like(self.system.M)
+        for body in plan.inertia:
+            ratio = plan.model.bodies[body].mass / self.model.bodies[body].mass
+            dI = plan.model.bodies[body].inertia - ratio * self.model.bodies[body].inertia
+            jr = self.system.body_jacobians[body][1]
+            dM += jr.T @ dI @ jr
+        return dM
 
     def _inertia_scaled(self, variant: Model, body: str) -> bool:
         ratio = variant.bodies[body].mass / self.model.bodies[body].mass

@@ -23,6 +23,9 @@ from ..model import GROUND, Model
 __all__ = ["SEAT_ACCEL", "SEAT_POS", "body_colours", "compile_model", "generate", "joint_name", "patch_model", "write"]
 
 SEAT_ACCEL = "seat.accel"
+#: MuJoCo's integrator enum of each ``solver.integrator``.
+_INTEGRATOR = {"RK4": "mjINT_RK4", "Euler": "mjINT_EULER", "implicit": "mjINT_IMPLICIT",
+               "implicitfast": "mjINT_IMPLICITFAST"}
 SEAT_POS = "seat.pos"
 
 _AXES = {"x": ("slide", "1 0 0"), "y": ("slide", "0 1 0"), "z": ("slide", "0 0 1"),
@@ -168,7 +171,8 @@ def compile_model(model: Model, **kwargs):
 
 
 def patch_model(mj_model, model: Model) -> None:
-    """Copy ``model``'s masses, inertias, stiffnesses and dampings into a compiled ``mj_model`` in place.
+    """Copy ``model``'s masses, inertias, stiffnesses, dampings, time step and integrator into a compiled
+    ``mj_model`` in place.
 
     The what-if path for the time domain: no MJCF is regenerated or recompiled. ``mj_model`` must have
     been compiled from a model with the same geometry and structure (all its joints).
@@ -195,6 +199,8 @@ def patch_model(mj_model, model: Model) -> None:
             jnt = mj_model.joint(joint_name(j.child, axis))
             jnt.stiffness[0] = h.stiffness
             mj_model.dof_damping[jnt.dofadr[0]] = h.damping
+    mj_model.opt.timestep = 1.0 / (model.excitation.frequency * model.solver.steps_per_period)
+    mj_model.opt.integrator = getattr(mujoco.mjtIntegrator, _INTEGRATOR[model.solver.integrator])
     data = mujoco.MjData(mj_model)
     mujoco.mj_setConst(mj_model, data)  # derived constants (e.g. body_invweight) follow the new inertias
 

@@ -25,7 +25,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..dynamics import linear, mjcf, simulate
+from ..dynamics import mjcf, simulate
 from ..analyses import points
 from ..analyses.context import AnalysisContext
 from ..analyses.reference import ReferenceColumn

@@ -20,7 +20,6 @@ import numpy as np
 from ..model import Model
 from ..dynamics import linear
 from ..dynamics.parametric import ParametricSystem
-from ..model.excitation import gas_torque_amplitude
 from ..model.speed import order_frequency
 from . import optimize
 from . import sizes

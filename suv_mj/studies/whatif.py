@@ -1,11 +1,10 @@
 """What-if runs: one variant (or a batch of named cases) against the baseline — seat level, Δ dB, mode shifts.
 
-A variant that changes only masses, inertias, stiffnesses or dampings is evaluated without any MJCF: the
-frequency-domain level and the modes come from the parametric system's matrices (an inertia that no longer
-scales with its mass is added as Jωᵀ ΔI Jω), and the time-domain level from a MuJoCo run of the baseline's
-compiled model with the variant's values patched in (:func:`suv_mj.dynamics.mjcf.patch_model`). A variant that moves
-geometry (a point, a direction, a mass centre) changes the Jacobians: it is linearised and compiled anew,
-and the result says so. A batch of named cases (``whatif --cases``) is :mod:`suv_mj.studies.whatif_batch`.
+Each variant is built by the one variant rule (:meth:`suv_mj.dynamics.context.ModelContext.plan`): one that changes
+no geometry is evaluated without any MJCF (the frequency-domain level and the modes from the parametric system's
+matrices, the time-domain level from a patched copy of the baseline's compiled model); one that moves geometry (a
+point, a direction, a mass centre) changes the Jacobians: it is linearised and compiled anew, and the result says
+so. A batch of named cases (``whatif --cases``) is :mod:`suv_mj.studies.whatif_batch`.
 """
 
 from __future__ import annotations
@@ -16,7 +15,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..dynamics import linear, mjcf, simulate
+from ..dynamics import linear, simulate
 from ..analyses import cabin, modeid
 from ..analyses.context import AnalysisContext
 from ..model.excitation import gas_torque_amplitude
@@ -26,7 +25,7 @@ from ..dynamics.parametric import ParametricSystem
 from .cases import Case, read_cases
 from ..util.numbers import fixed, signed
 
-__all__ = ["Case", "WhatIf", "cabin_floor_levels", "read_cases", "run", "touched_keys"]
+__all__ = ["Baseline", "Case", "WhatIf", "cabin_floor_levels", "evaluate", "read_cases", "run", "steady_level"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,130 +116,68 @@ def _plain(v):
     return v.tolist() if isinstance(v, np.ndarray) else v
 
 
-class _Baseline:
-    """What every case of a batch shares: the baseline's fast path, modes, time-domain run and compiled model."""
+class Baseline:
+    """What every case of a batch shares: the baseline's context (its compiled model, linear system and fast path,
+    built once), its modes and its levels."""
 
     def __init__(self, model: Model, ps: ParametricSystem | None = None, context=None, *, from_rest: bool = True,
                  time_domain: bool = True):
-        ctx = AnalysisContext(model, None if ps is None else ps.base) if context is None else context
+        ctx = AnalysisContext(model, None if ps is None else ps.base, parametric_given=ps) if context is None \
+            else context
         self.model = model
-        self.ps = ctx.parametric if ps is None else ps
         self.context = ctx
         self.td_db = None  # without the time domain (a batch that did not ask for it): no MuJoCo run at all
         if time_domain and from_rest:
-            self.td_db = simulate.idle(model, context=AnalysisContext(model, self.ps.base, self.mj)).level_db
+            self.td_db = simulate.idle(model, context=ctx).level_db
         elif time_domain:
-            self.td_db = _steady_level(model, self.mj, self.ps.base).level_db
-        self.fd_db, _ = linear.seat_level(model, self.ps.base)
-        self.md = linear.modes(self.ps.base)
-        self.ids = modeid.identify(model, self.ps.base, self.md)
+            self.td_db = steady_level(model, ctx).level_db
+        self.fd_db, _ = linear.seat_level(model, ctx.system)
+        self.md = ctx.modes
+        self.ids = ctx.mode_ids
+
+    @property
+    def ps(self) -> ParametricSystem:
+        """The baseline's parametric path (built on first use)."""
+        return self.context.parametric
 
     @property
     def mj(self):
-        """The baseline's compiled model (compiled on first use), patched per case and restored: one compile."""
+        """The baseline's compiled model (compiled on first use): every fast case patches a copy of it."""
         return self.context.mj_model
 
-
-def touched_keys(model: Model, overrides) -> list[str]:
-    """The model keys ``overrides`` can change: their own keys, a mass's inertia, the frequency and engine speed
-    an excitation key moves (what :meth:`~suv_mj.model.Model.with_overrides` rewrites, no other)."""
-    keys = []
-    for o in overrides:
-        keys.append(o.key)
-        if o.key.endswith(".mass") and o.key[: -len(".mass")] in model.bodies:
-            keys.append(o.key[: -len("mass")] + "inertia")
-        if o.key.startswith("excitation."):
-            keys += ["excitation.frequency", "excitation.engine_speed"]
-    return list(dict.fromkeys(k for k in keys if k in model.values))
-
-
-def _variant_system(base: _Baseline, variant: Model, keys=None) -> tuple[linear.LinearSystem | None, dict]:
-    """The variant's LinearSystem from the baseline's parts, or None if it changed anything but M, K, C values.
-
-    ``keys``: the only keys that can differ (:func:`touched_keys`); default every key of the model.
-    """
-    ps, m0 = base.ps, base.model
-    changed = {
-        k: (m0.values[k], variant.values[k])
-        for k in (m0.values if keys is None else keys)
-        if not np.array_equal(np.asarray(m0.values[k]), np.asarray(variant.values[k]))
-    }
-    values, inertia = {}, {}
-    for k, (_, new) in changed.items():
-        if k in ps.present:
-            values[k] = float(new)
-        elif k.endswith(".inertia") and k[: -len(".inertia")] in m0.bodies:
-            inertia[k[: -len(".inertia")]] = True
-        else:
-            return None, changed
-    M, K, C = ps.matrices(values)
-    if inertia:
-        M = M + _inertia_delta(ps, m0, variant, inertia)
-    return ps.base.with_matrices(M, K, C), changed
-
-
-def _inertia_delta(ps: ParametricSystem, base: Model, variant: Model, bodies) -> np.ndarray:
-    """Jωᵀ ΔI Jω over ``bodies``: the fast path scales a body's inertia with its mass, and this is what the
-    variant's inertia differs by from that (kg·m², in the 13 coordinates)."""
-    dM = np.zeros_like(ps.base.M)
-    for body in bodies:
-        ratio = variant.bodies[body].mass / base.bodies[body].mass
-        dI = variant.bodies[body].inertia - ratio * base.bodies[body].inertia
-        jr = ps.base.body_jacobians[body][1]
-        dM += jr.T @ dI @ jr
-    return dM
-
-
-def _prepare(base: _Baseline, case: Case, *, shared: bool = True):
-    """(variant, its LinearSystem, a compiled model holding it, changed keys, fast?) for one case.
-
-    ``shared``: patch the baseline's compiled model (restored by the caller); otherwise patch a copy.
-    """
-    import copy
-
-    try:
-        variant = base.model.with_overrides(case.overrides)
-    except ModelError as exc:
-        raise ModelError(f"case {case.name!r}: {exc}") from None
-    sys_, changed = _variant_system(base, variant)
-    fast = sys_ is not None
-    if fast:
-        mjm = base.mj if shared else copy.copy(base.mj)
+    def plan(self, case: Case):
+        """The case's :class:`~suv_mj.dynamics.context.VariantPlan` (the one variant rule), its errors naming it."""
         try:
-            mjcf.patch_model(mjm, variant)
-        except ValueError:  # an inertia whose principal axes turned: the compiled frame no longer fits
-            mjm = mjcf.compile_model(variant)
-    else:
-        sys_ = linear.linearize(variant)
-        mjm = mjcf.compile_model(variant)
-    return variant, sys_, mjm, changed, fast
+            return self.context.plan(case.overrides)
+        except ModelError as exc:
+            raise ModelError(f"case {case.name!r}: {exc}") from None
 
 
-def _steady_level(model: Model, mj_model, sys_: linear.LinearSystem) -> simulate.BatchLevel:
-    """``model``'s time-domain level from its linear steady state (:func:`suv_mj.dynamics.simulate.batch_levels`).
+def steady_level(model: Model, context) -> simulate.BatchLevel:
+    """``model``'s time-domain level from its linear steady state (:func:`suv_mj.dynamics.simulate.batch_levels`),
+    with ``context``'s compiled model and linear system.
 
     MuJoCo still integrates the dynamics: a start that is not MuJoCo's harmonic solution (a linearisation that
     disagrees with it) leaves a transient, the two windows then differ and the run is redone from rest.
     """
-    simulate.check_time_step(model, context=AnalysisContext(model, sys_))
-    return simulate.batch_levels(model, [mj_model], [sys_], gas_torque_amplitude(model.excitation))[0]
+    simulate.check_time_step(model, context=context)
+    return simulate.batch_levels(model, [context.mj_model], [context.system], gas_torque_amplitude(model.excitation))[0]
 
 
-def _evaluate(base: _Baseline, case: Case, td: simulate.BatchLevel | None = None, *,
-              from_rest: bool = True) -> WhatIf:
-    """One case; ``td`` is its time-domain level when a batch has already run it; ``from_rest``: otherwise
-    the case runs from its linear steady state (:func:`_steady_level`)."""
-    variant, sys_, mjm, changed, fast = _prepare(base, case, shared=td is None)
+def evaluate(base: Baseline, case: Case, td: simulate.BatchLevel | None = None, *, from_rest: bool = True) -> WhatIf:
+    """One case against ``base``; ``td`` is its time-domain level when a batch has already run it; ``from_rest``:
+    otherwise the case runs from rest (else from its linear steady state, :func:`steady_level`)."""
+    plan = base.plan(case)
+    variant = plan.model
+    ctx = base.context.variant(plan)
     if td is None and from_rest:
-        run = simulate.idle(variant, context=AnalysisContext(variant, sys_, mjm))
+        run = simulate.idle(variant, context=ctx)
         td = simulate.BatchLevel(run.level_db, run.amplitude, run.converged)
     elif td is None:
-        td = _steady_level(variant, mjm, sys_)
-    if mjm is base.mj:
-        mjcf.patch_model(mjm, base.model)  # leave the shared compiled model as the baseline
-    fd_db, _ = linear.seat_level(variant, sys_)
-    md = linear.modes(sys_)
-    ids = modeid.track(variant, sys_, base.md.shapes, base.ids, md)
+        td = steady_level(variant, ctx)
+    fd_db, _ = linear.seat_level(variant, ctx.system)
+    md = ctx.modes
+    ids = modeid.track(variant, ctx.system, base.md.shapes, base.ids, md)
     base_hz = {i: float(f) for i, f in zip(base.ids, base.md.frequency_hz)}
     var_hz = {i: float(f) for i, f in zip(ids, md.frequency_hz)}
     modes = tuple((i, base_hz[i], var_hz[i]) for i in sorted(base_hz, key=base_hz.get))
@@ -257,8 +194,8 @@ def _evaluate(base: _Baseline, case: Case, td: simulate.BatchLevel | None = None
         td.level_db - base.td_db,
         fd_db - base.fd_db,
         modes,
-        changed,
-        fast,
+        dict(plan.changes),
+        plan.fast,
         td.converged,
         variant.seat.level_reference,
     )
@@ -296,8 +233,8 @@ def run(
         from rest). The two agree within the convergence tolerance; ``suv-mj whatif`` starts from the steady
         state, so that one case costs little more than the process start.
     """
-    return _evaluate(_Baseline(model, ps, context, from_rest=from_rest), Case(name, tuple(overrides)),
-                     from_rest=from_rest)
+    return evaluate(Baseline(model, ps, context, from_rest=from_rest), Case(name, tuple(overrides)),
+                    from_rest=from_rest)
 
 
 def cabin_floor_levels(model: Model, q: np.ndarray) -> np.ndarray:
@@ -314,11 +251,3 @@ def cabin_floor_change(model: Model, overrides, base_db: float) -> dict:
 def cabin_floor_db(model: Model) -> float:
     """The present design's cabin-floor level (dB) over the seat's body."""
     return cabin.cabin_floor(model).level_db
-
-
-def _shares_drive(model: Model, variant: Model) -> bool:
-    """Whether ``variant`` can join the baseline's batched rollout: same excitation, solver and dB reference."""
-    return (variant.excitation == model.excitation and variant.solver == model.solver
-            and variant.seat.level_reference == model.seat.level_reference)
-
-

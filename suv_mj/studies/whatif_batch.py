@@ -19,7 +19,6 @@ keeps its cases as columns, and writes and prints them as a stream.
 
 from __future__ import annotations
 
-import copy
 import math
 import sys
 import time
@@ -39,8 +38,7 @@ from ..util.numbers import fixed, signed
 from . import StudyError, sizes
 from .cases import Case
 from .runner import progress_bar
-from .whatif import (WhatIf, _Baseline, _evaluate, _inertia_delta, _shares_drive, _variant_system,
-                     cabin_floor_change, cabin_floor_db, cabin_floor_levels, touched_keys)
+from .whatif import Baseline, WhatIf, cabin_floor_change, cabin_floor_db, cabin_floor_levels, evaluate
 
 __all__ = ["CHUNK", "MAX_CASES", "MAX_REBUILT_CASES", "MAX_TIME_DOMAIN_CASES", "TD_CHUNK", "WhatIfBatch",
            "check_size", "run"]
@@ -228,14 +226,13 @@ class WhatIfBatch:
 
 
 # ------------------------------------------------------------------------------------------ sizes
-def _rebuilt_by_keys(model: Model, ps_keys, case: Case) -> bool:
-    """Whether a case must be rebuilt, judged from its keys alone (before any model is built): it touches a key
-    that is neither a mass, stiffness or damping of the fast path nor a body's inertia."""
-    inertia = {f"{b}.inertia" for b in model.bodies}
-    return any(o.key not in ps_keys and o.key not in inertia for o in case.overrides)
+def _rebuilt_by_keys(model: Model, case: Case) -> bool:
+    """Whether a case is evaluated on its own, judged from its keys alone (before any model is built): it touches a
+    key that is not a part's mass, inertia, stiffness or damping (:class:`~suv_mj.model.Param` roles)."""
+    return any(o.key not in model.params or model.params[o.key].role != "part" for o in case.overrides)
 
 
-def check_size(model: Model, cases: Sequence[Case], *, time_domain: bool, ps_keys) -> None:
+def check_size(model: Model, cases: Sequence[Case], *, time_domain: bool) -> None:
     """Refuse a batch with more cases than it may hold, before any work, with the estimate of what it would take.
 
     Raises
@@ -244,7 +241,7 @@ def check_size(model: Model, cases: Sequence[Case], *, time_domain: bool, ps_key
         One line naming ``--cases`` (or ``--time-domain``), the count, the bound, the estimate and what would fit.
     """
     n = len(cases)
-    rebuilt = sum(_rebuilt_by_keys(model, ps_keys, c) for c in cases)
+    rebuilt = sum(_rebuilt_by_keys(model, c) for c in cases)
     over = [(n, MAX_CASES, "cases", "split the file")]
     if time_domain:
         over.append((n, MAX_TIME_DOMAIN_CASES, "cases in the time domain", "leave out --time-domain"))
@@ -325,8 +322,8 @@ def run(model: Model, cases: Sequence[Case], *, progress: bool = True, time_doma
         bad value).
     """
     context = AnalysisContext(model) if context is None else context
-    check_size(model, cases, time_domain=time_domain, ps_keys=context.parametric.present)
-    base = _Baseline(model, context=context, time_domain=time_domain)
+    check_size(model, cases, time_domain=time_domain)
+    base = Baseline(model, context=context, time_domain=time_domain)
     ps = base.ps
     n = len(cases)
     base_order = np.argsort(base.md.frequency_hz)
@@ -341,20 +338,18 @@ def run(model: Model, cases: Sequence[Case], *, progress: bool = True, time_doma
     with progress_bar(n, "whatif: checking cases", progress, unit="case") as bar:
         for i, c in enumerate(cases):
             try:
-                variant = model.with_overrides(c.overrides)
-                keys = touched_keys(model, c.overrides)
-                sys_, changes[i] = _variant_system(base, variant, keys)
-                if sys_ is None or not _shares_drive(model, variant):
+                plan = base.context.plan(c.overrides)
+                variant, changes[i] = plan.model, dict(plan.changes)
+                if not plan.fast or not plan.shares_drive:
                     rebuilt.append(i)
-                    if not _shares_drive(model, variant):  # its own time step: refused now, not after the batch
-                        simulate.check_time_step(variant)
+                    if not plan.shares_drive:  # its own time step: refused now, not after the batch
+                        simulate.check_time_step(variant, context=base.context.variant(plan))
                 else:
                     fast[i] = True
-                    values[i] = {k: float(new) for k, (_, new) in changes[i].items() if k in ps.present}
-                    bodies = [k[: -len(".inertia")] for k in changes[i] if k.endswith(".inertia")]
-                    dM = _inertia_delta(ps, model, variant, bodies) if bodies else None
-                    if dM is not None and np.abs(dM).max() > 1e-12 * np.abs(sys_.M).max():
-                        inertia[i] = dM  # an inertia of its own, not the one its mass scales (kept: rare)
+                    values[i] = dict(plan.values)
+                    if plan.inertia:
+                        inertia[i] = base.context.inertia_delta(plan)  # an inertia of its own (kept: rare)
+                    sys_ = base.context.variant_system(plan)
                     freq, shapes = linear.natural_modes(sys_.M, sys_.K)
                     if freq[0] < linear.RIGID_BODY_HZ:
                         linear.modes(sys_)  # raises its DegenerateModelError, naming the free coordinates
@@ -415,7 +410,7 @@ def run(model: Model, cases: Sequence[Case], *, progress: bool = True, time_doma
                        reference)
 
 
-def _time_domain(base: _Baseline, cases, idx, td_db, td_amp, converged, progress: bool) -> None:
+def _time_domain(base: Baseline, cases, idx, td_db, td_amp, converged, progress: bool) -> None:
     """The fast cases ``idx`` in MuJoCo's time domain, :data:`TD_CHUNK` patched models per rollout."""
     model = base.model
     amp = gas_torque_amplitude(model.excitation)
@@ -426,18 +421,12 @@ def _time_domain(base: _Baseline, cases, idx, td_db, td_amp, converged, progress
             for i in part:
                 c = cases[i]
                 try:
-                    variant = model.with_overrides(c.overrides)
-                    sys_, _ = _variant_system(base, variant, touched_keys(model, c.overrides))
-                    simulate.check_time_step(variant, context=AnalysisContext(variant, sys_))
+                    ctx = base.context.variant(c.overrides)
+                    simulate.check_time_step(ctx.model, context=ctx)
                 except ModelError as exc:
                     raise _case_error(c, i + 1, exc) from None
-                mjm = copy.copy(base.mj)
-                try:
-                    mjcf.patch_model(mjm, variant)
-                except ValueError:  # an inertia whose principal axes turned: the compiled frame no longer fits
-                    mjm = mjcf.compile_model(variant)
-                mjms.append(mjm)
-                systems.append(sys_)
+                mjms.append(ctx.mj_model)
+                systems.append(ctx.system)
             try:
                 levels = simulate.batch_levels(model, mjms, systems, amp)
             except simulate.DivergedError:  # find the case, to name it
@@ -452,17 +441,15 @@ def _time_domain(base: _Baseline, cases, idx, td_db, td_amp, converged, progress
             bar.update(len(part))
 
 
-def _rebuilt_case(base: _Baseline, case: Case, time_domain: bool) -> tuple[WhatIf, float]:
-    """A case off the fast path, as a single ``whatif`` runs it (the time domain from rest, where asked), and its
+def _rebuilt_case(base: Baseline, case: Case, time_domain: bool) -> tuple[WhatIf, float]:
+    """A case off the batch's path, as a single ``whatif`` runs it (the time domain from rest, where asked), and its
     frequency-domain amplitude (m/s²)."""
-    model = base.model
-    variant = model.with_overrides(case.overrides)
-    sys_, changed = _variant_system(base, variant, touched_keys(model, case.overrides))
-    fast = sys_ is not None
-    sys_ = linear.linearize(variant) if sys_ is None else sys_
+    plan = base.plan(case)
+    variant, changed, fast = plan.model, dict(plan.changes), plan.fast
+    sys_ = base.context.variant(plan).system
     fd_db, fd_amp = linear.seat_level(variant, sys_)
     if time_domain:
-        return _evaluate(base, case), abs(fd_amp)
+        return evaluate(base, case), abs(fd_amp)
     md = linear.modes(sys_)
     ids = modeid.track(variant, sys_, base.md.shapes, base.ids, md)
     base_hz = {i: float(f) for i, f in zip(base.ids, base.md.frequency_hz)}
