@@ -207,10 +207,15 @@ class ParamSet(Mapping):
         sources: dict[str, str] = {}
         frequency: dict[str, float] = {}  # the drive's keys as given: one moves the others, two must agree
         values, params = model.values, model.params
-        resolved = []
+        resolved, spelled = [], {}
         for op, key, value, source in steps:
             label = f"--{op} {key}" if labels else f"{model.source}: {key}"
-            resolved.append((op, params.resolve(key, label), value, source, label))
+            param = params.resolve(key, label)
+            if param.key in spelled:  # one value per parameter, whatever its spelling (schema 1's aliases)
+                raise ModelError(f"{label}: the same parameter as {spelled[param.key]} ({param.key}); give one value "
+                                 "per parameter")
+            spelled[param.key] = f"--{op} {key}" if labels else key
+            resolved.append((op, param, value, source, label))
         given = tuple(dict.fromkeys(param.key for _, param, _, _, _ in resolved))
         for op, param, value, source, label in resolved:
             key = param.key

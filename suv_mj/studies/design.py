@@ -132,8 +132,10 @@ class DesignSpace:
                 near = [k for k in ps.keys if key.split(".")[0] in k][:6] or list(ps.keys)[:6]
                 raise ModelError(f"--vars {text}: {key!r} is not a mass, stiffness or damping of the model "
                                  f"(e.g. {', '.join(near)})")
-            if key in keys:
-                raise ModelError(f"--vars {text}: {key} is given twice")
+            same = next((k for k in keys if Model.canonical_key(k) == Model.canonical_key(key)), None)
+            if same is not None:  # an alias is the same parameter (schema 1's joint keys)
+                raise ModelError(f"--vars {text}: {key} is given twice" if same == key else
+                                 f"--vars {text}: the same parameter as --vars {same} ({Model.canonical_key(key)})")
             if bounds and len(bounds) != 2:
                 raise ModelError(f"--vars {text}: expected KEY or KEY:LO:HI (ratios to present)")
             if bounds:
