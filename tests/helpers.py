@@ -588,3 +588,10 @@ def shipped_search_shared():
     from suv_mj.studies import optimize
 
     return optimize.shared_searches(_SEARCHES)
+
+
+def slow_env(delay: float) -> dict:
+    """The environment of a process whose study chunks each sleep ``delay`` seconds (``tests/slowdown``'s
+    sitecustomize, on ``PYTHONPATH``), so that a kill lands mid-study; the product has no such hook."""
+    path = os.pathsep.join(p for p in (str(Path(__file__).parent / "slowdown"), os.environ.get("PYTHONPATH")) if p)
+    return {**os.environ, "PYTHONPATH": path, "SUV_MJ_TEST_CHUNK_DELAY": str(delay)}

@@ -549,7 +549,7 @@ def test_6_the_run_up_runs_in_chunks_with_progress_and_the_same_answer(model, mo
     assert np.array_equal(chunked.seat_level_db, whole.seat_level_db)
     assert peak_chunked < peak_whole  # the rollout's full states never exist for the whole run
     plan = runup.plan_run_up(model, (650, 750), 4.0)
-    assert plan.steps == n and plan.bytes == n * runup.BYTES_PER_STEP
+    assert plan.steps == n and plan.bytes == n * 8 * (2 + 3 + model.structure.size + 4)
 
 
 @pytest.mark.parametrize("ms", [0.5, 0.5000000001, 3.0, 50.0])

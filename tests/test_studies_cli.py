@@ -13,9 +13,9 @@ import pytest
 
 from suv_mj.cli import app as cli
 from helpers import TABLE4_KEYS as DESIGN_VARIABLES
+from helpers import slow_env
 from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.studies import doe, parametric
-from suv_mj.studies.runner import CHUNK_DELAY_ENV
 
 WHATIF_KEYS = {
     "seat_level_db",
@@ -140,7 +140,7 @@ def _count(path) -> int:
 def test_kill_mid_study_then_resume_loses_and_repeats_nothing(tmp_path, model):
     out = tmp_path / "doe"
     store = tmp_path / ".doe.store" / "store.sqlite"
-    env = {**os.environ, CHUNK_DELAY_ENV: "0.2"}  # 11 chunks (over 2 s) still to go at the kill
+    env = slow_env(0.2)  # 11 chunks (over 2 s) still to go at the kill
     proc = subprocess.Popen(
         [sys.executable, "-m", "suv_mj.cli", "study", "doe", "--out", str(out)],
         env=env,

@@ -16,9 +16,9 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 
+from helpers import slow_env
 from suv_mj.cli import app as cli
 from suv_mj.studies import cluster, doe, sizes, store as store_mod
-from suv_mj.studies.runner import CHUNK_DELAY_ENV
 from suv_mj.studies.store import Store, design_hashes
 
 psutil = pytest.importorskip("psutil")  # distributed's own dependency
@@ -66,7 +66,8 @@ def clusters(tmp_path_factory):
     sizes = {"workers": 2, "scheduler": 2, "none": 0}
     folder = tmp_path_factory.mktemp("clusters")
     log = open(folder / "clusters.log", "w")
-    launcher = subprocess.Popen([sys.executable, "-c", CLUSTERS, str(folder), json.dumps(sizes)],
+    # the Dask workers are forked from the launcher: the chunks they evaluate sleep as the scheduler tests' studies
+    launcher = subprocess.Popen([sys.executable, "-c", CLUSTERS, str(folder), json.dumps(sizes)], env=slow_env(0.25),
                                 stdout=subprocess.PIPE, stderr=log, text=True, start_new_session=True)
     try:
         answer = []
@@ -104,8 +105,8 @@ def _rows(path) -> int:
 
 
 def _study(argv, delay: float):
-    return subprocess.Popen([sys.executable, "-m", "suv_mj.cli", "study", *argv], env={**os.environ, CHUNK_DELAY_ENV:
-                            str(delay)}, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen([sys.executable, "-m", "suv_mj.cli", "study", *argv], env=slow_env(delay),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def _wait_for_rows(path, proc, n: int) -> None:

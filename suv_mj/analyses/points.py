@@ -2,7 +2,7 @@
 
 A point p fixed to body b moves by u = J_p q with J_p = J_com − [r]× J_ω (r = p − mass centre, at rest;
 :func:`suv_mj.dynamics.kinematics.point_jacobian`); its acceleration along the unit vector d is d·J_p q̈. So a point is one row
-``d @ J_p`` (13,), the same kind of row as the seat's vertical displacement row of
+``d @ J_p`` (n,), the same kind of row as the seat's vertical displacement row of
 :class:`~suv_mj.dynamics.linear.LinearSystem` (``Jz_seat``), and a system whose output is moved to the point
 (:func:`retarget`) gives that point's FRF, level and fast-path studies with no other change.
 """
@@ -182,7 +182,7 @@ def seat_point(model: Model) -> Point:
 
 
 def row(model: Model, sys: linear.LinearSystem, point: Point) -> np.ndarray:
-    """(13,) displacement (m) of ``point`` along its direction per coordinate (m, rad)."""
+    """(n,) displacement (m) of ``point`` along its direction per coordinate (m, rad)."""
     from ..dynamics.kinematics import point_jacobian
 
     return point.direction @ point_jacobian(model, point.body, point.position)

@@ -53,10 +53,15 @@ MIN_TRACK_CYCLES = 4
 CHUNK_STEPS = 50_000
 #: For the estimate before a run-up starts: steps per second of MuJoCo's RK4 rollout of this model on this
 #: project's 2-core machine, quiet (the ``time_domain`` bench group: 4.3e4) and shared (3.2e3 measured for a
-#: 10 s run-up at a load of 8); and bytes kept per step (time, speed, 3 seat accelerations and 13 coordinates for
-#: the recording; the tracker's phase, weight and demodulated signal).
+#: 10 s run-up at a load of 8).
 STEPS_PER_SECOND = (4.0e4, 3.0e3)
-BYTES_PER_STEP = 8 * (2 + 3 + 13) + 8 * 4
+
+
+def bytes_per_step(model: Model) -> int:
+    """Bytes a run-up keeps per step of ``model``: time, speed, 3 seat accelerations and every coordinate for the
+    recording; the tracker's phase, weight and demodulated signal."""
+    return 8 * (2 + 3 + model.structure.size) + 8 * 4
+
 
 
 class RunUpError(SuvMjError, ValueError):
@@ -113,7 +118,7 @@ def plan_run_up(model: Model, rpm: Sequence[float], duration: float | None = Non
     f_top = model.excitation.order * max(n0, n1) / 60.0
     dt = 1.0 / (f_top * model.solver.steps_per_period)
     steps = int(math.ceil(T / dt))
-    plan = RunUpPlan(T, dt, steps, cycles, tuple(steps / r for r in STEPS_PER_SECOND), steps * BYTES_PER_STEP)
+    plan = RunUpPlan(T, dt, steps, cycles, tuple(steps / r for r in STEPS_PER_SECOND), steps * bytes_per_step(model))
     fix = "give --duration S or a narrower --rpm" if derived else "give a shorter --duration or a narrower --rpm"
     if T > MAX_DURATION_S:
         raise RunUpError(f"{label}: the run-up{how} lasts {plan.estimate()}; longer than the {MAX_DURATION_S:g} s "

@@ -4,7 +4,7 @@ Idle speed wanders with load by ±50–100 rpm, and a design tuned at 27.7 Hz ma
 The band objective takes the seat level at every speed of the band (1 rpm steps, frequency f = order × N / 60,
 the gas torque amplitude of eq. 6 held constant) and minimises its maximum (default) or its arithmetic mean
 over the design box, with the same search as the nominal optimum (:func:`suv_mj.studies.optimize.minimize_box`).
-Each design's FRF over the band comes from one batched eigen-decomposition of its 26×26 state matrix, so the
+Each design's FRF over the band comes from one batched eigen-decomposition of its state matrix (2n × 2n, n coordinates), so the
 whole band costs about as much as one frequency. The nominal optimum (at the idle frequency) and the reference
 design (the paper's optimum, where the nominal optimum carries one) are evaluated over the same band beside the
 present design.

@@ -35,13 +35,10 @@ from . import cluster, sizes
 from .cluster import ClusterError
 from .store import Store, design_hashes
 
-__all__ = ["CHUNK_DELAY_ENV", "CHUNK_SIZE", "EvalStats", "Evaluator", "HEALTH_S", "Kernel", "probe_kernel",
+__all__ = ["CHUNK_SIZE", "EvalStats", "Evaluator", "HEALTH_S", "Kernel", "probe_kernel",
            "progress_bar"]
 
 CHUNK_SIZE = 512  #: designs per chunk: one batched solve (~15 ms) and one store commit each
-#: Test-only slowdown hook: seconds each chunk's evaluation sleeps (where it runs: here, in a local worker or on a
-#: Dask worker), so that a kill lands mid-study.
-CHUNK_DELAY_ENV = "SUV_MJ_STUDY_CHUNK_DELAY"
 HEALTH_S = 2.0  #: with no chunk back for this long (s), the cluster is asked whether it still has workers
 _LOSSES = ("KilledWorker", "CancelledError", "FutureCancelledError", "CommClosedError")  # what a lost worker raises
 _POLL_S = 0.02  # how often the finished chunks of a cluster are looked for
@@ -72,16 +69,13 @@ class Kernel:
 
     ps: ParametricSystem
     keys: tuple[str, ...]
-    delay: float = 0.0  # the test hook CHUNK_DELAY_ENV: seconds per chunk
 
     @classmethod
-    def from_system(cls, ps: ParametricSystem, keys: Sequence[str], delay: float = 0.0) -> "Kernel":
-        return cls(replace(ps, model=_Physics(ps.model.excitation, ps.model.seat)), tuple(keys), float(delay))
+    def from_system(cls, ps: ParametricSystem, keys: Sequence[str]) -> "Kernel":
+        return cls(replace(ps, model=_Physics(ps.model.excitation, ps.model.seat)), tuple(keys))
 
     def __call__(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(levels dB, complex amplitudes m/s²) of the designs ``X`` (n×p SI)."""
-        if self.delay:
-            time.sleep(self.delay)
         a = self.ps.seat_amplitudes(self.keys, X)
         return spectrum.level_db(a, self.ps.model.seat.level_reference), a
 
@@ -175,10 +169,9 @@ class Evaluator:
         study: str = "study",
     ):
         workers = sizes.check_workers(workers)
-        self.delay = float(os.environ.get(CHUNK_DELAY_ENV) or 0.0)
         self.ps = ps
         self.keys = tuple(d.key for d in ps.model.design) if keys is None else tuple(keys)
-        self.kernel = Kernel.from_system(ps, self.keys, self.delay)
+        self.kernel = Kernel.from_system(ps, self.keys)
         self.digest = ps.model.digest
         self._own_store = isinstance(store, (str, Path))
         self.store = Store(store) if self._own_store else store

@@ -48,7 +48,7 @@ MAX_TIME_DOMAIN_CASES = 20_000  #: cases the time domain confirms in one batch (
 MAX_REBUILT_CASES = 500  #: cases that move geometry or change the drive: each is linearised anew
 CHUNK = 256  #: cases per batched frequency-domain solve
 TD_CHUNK = 64  #: cases per MuJoCo rollout (each holds a patched copy of the compiled model)
-_ROW_BYTES = 1500  # what a case keeps until the batch is written (name, label, changes, 13 modes, levels), about
+_ROW_BYTES = 1500  # what a case keeps until the batch is written (name, label, changes, a dozen modes, levels), about
 
 
 class _Undamped:
@@ -70,7 +70,7 @@ class WhatIfBatch:
     td_db, td_amplitude, converged : (n,) the time-domain level, amplitude and convergence (NaN / False where
         the time domain did not run); ``time_domain``: whether it ran
     baseline_fd_db, baseline_td_db : the present design's levels (the latter None without the time domain)
-    mode_ids : the 13 mode ids in the present design's order; ``baseline_hz`` (13,), ``variant_hz`` (n, 13)
+    mode_ids : the m mode ids in the present design's order; ``baseline_hz`` (m,), ``variant_hz`` (n, m)
     changes : (n,) {key: (present SI, variant SI)}; ``fast`` (n,) False where the case was rebuilt
     cabin_db : (n,) the cabin-floor level (dB), ``baseline_cabin_db`` the present design's
     level_reference : (n,) the dB reference of each case (m/s²)

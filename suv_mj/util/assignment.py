@@ -1,6 +1,6 @@
 """Optimal assignment (the Hungarian method) in numpy: which mode goes with which id, shape or eigenvector.
 
-The mode tables pair 13 modes with 13 ids or 13 eigenvectors by the assignment that maximises the summed
+The mode tables pair n modes with n ids or n eigenvectors by the assignment that maximises the summed
 score. ``scipy.optimize.linear_sum_assignment`` solves it, but importing ``scipy.optimize`` costs more than the
 whole modal analysis; this O(n³) shortest-augmenting-path form of Kuhn–Munkres (with row and column potentials)
 gives the same optimum for the small square problems of this package. Where every row's least cost lies in a
