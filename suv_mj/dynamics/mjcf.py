@@ -58,6 +58,15 @@ def body_colours(model: Model) -> dict[str, str]:
     return out
 
 
+def _extent(model: Model) -> tuple[np.ndarray, np.ndarray]:
+    """The corners (m, global) of the box that holds every body's box (mass centre ± size/2) and every point the
+    model places: the view, the camera's distance and the ground are sized from the vehicle, not one car."""
+    pts = [p for b in model.bodies.values() for p in (b.com - b.size / 2, b.com + b.size / 2, *b.measurement_points)]
+    pts += [p for c in model.connectors for p in c.points] + [j.point for j in model.joints] + [model.seat.point]
+    pts = np.array(pts, float)
+    return pts.min(axis=0), pts.max(axis=0)
+
+
 def _f(x: float) -> str:
     return format(float(x), ".15g")
 
@@ -102,7 +111,9 @@ def generate(model: Model, *, free: Iterable[str] | None = None, drive: str | No
     etree.SubElement(opt, "flag", contact="disable", constraint="disable", autoreset="disable")
     visual = etree.SubElement(root, "visual")
     etree.SubElement(visual, "global", offwidth="1280", offheight="720")
-    etree.SubElement(root, "statistic", center="-1.2 0 0.5", extent="4.5")
+    lo, hi = _extent(model)
+    centre = (lo + hi) / 2
+    etree.SubElement(root, "statistic", center=_v(np.round(centre, 3)), extent=_f(round(float(np.max(hi - lo)), 3)))
     default = etree.SubElement(root, "default")
     etree.SubElement(default, "geom", contype="0", conaffinity="0", group="1")
     etree.SubElement(default, "site", size="0.012", group="3")
@@ -110,8 +121,9 @@ def generate(model: Model, *, free: Iterable[str] | None = None, drive: str | No
 
     world = etree.SubElement(root, "worldbody")
     etree.SubElement(world, "light", pos="0 0 6", dir="0 0 -1", directional="true")
-    etree.SubElement(world, "geom", name="ground", type="plane", size="6 3 0.05", pos="-1.3 0 0",
-                     rgba="0.85 0.85 0.85 1", group="0")
+    half = np.round((hi[:2] - lo[:2]) / 2 + 0.5, 3)  # the vehicle's footprint and half a metre around it
+    etree.SubElement(world, "geom", name="ground", type="plane", size=_v([*half, 0.05]),
+                     pos=_v([*np.round(centre[:2], 3), 0.0]), rgba="0.85 0.85 0.85 1", group="0")
     elements = {GROUND: world}
     origin = {GROUND: np.zeros(3)}
     joints = {j.child: j for j in model.joints}

@@ -181,24 +181,12 @@ def evaluate(base: Baseline, case: Case, td: simulate.BatchLevel | None = None, 
     base_hz = {i: float(f) for i, f in zip(base.ids, base.md.frequency_hz)}
     var_hz = {i: float(f) for i, f in zip(ids, md.frequency_hz)}
     modes = tuple((i, base_hz[i], var_hz[i]) for i in sorted(base_hz, key=base_hz.get))
-    return WhatIf(
-        case.name,
-        case.label,
-        variant.excitation.frequency,
-        td.level_db,
-        abs(td.amplitude),
-        td.level_db,
-        fd_db,
-        base.td_db,
-        base.fd_db,
-        td.level_db - base.td_db,
-        fd_db - base.fd_db,
-        modes,
-        dict(plan.changes),
-        plan.fast,
-        td.converged,
-        variant.seat.level_reference,
-    )
+    return WhatIf(name=case.name, label=case.label, frequency_hz=variant.excitation.frequency,
+                  seat_level_db=td.level_db, seat_accel_amplitude=abs(td.amplitude), time_domain_db=td.level_db,
+                  frequency_domain_db=fd_db, baseline_db=base.td_db, baseline_frequency_domain_db=base.fd_db,
+                  delta_db=td.level_db - base.td_db, frequency_domain_delta_db=fd_db - base.fd_db, modes=modes,
+                  changes=dict(plan.changes), fast=plan.fast, converged=td.converged,
+                  level_reference=variant.seat.level_reference)
 
 
 def run(

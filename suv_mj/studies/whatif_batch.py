@@ -127,11 +127,13 @@ class WhatIfBatch:
         td = self.time_domain
         level = float(self.td_db[i] if td else self.fd_db[i])
         modes = tuple((k, float(a), float(b)) for k, a, b in zip(self.mode_ids, self.baseline_hz, self.variant_hz[i]))
-        return WhatIf(self.names[i], self.labels[i], float(self.frequency_hz[i]), level,
-                      float(self.td_amplitude[i] if td else self.fd_amplitude[i]), float(self.td_db[i]),
-                      float(self.fd_db[i]), self.baseline_db, self.baseline_fd_db, level - self.baseline_db,
-                      float(self.fd_db[i]) - self.baseline_fd_db, modes, self.changes[i], bool(self.fast[i]),
-                      bool(self.converged[i]), float(self.level_reference[i]))
+        return WhatIf(name=self.names[i], label=self.labels[i], frequency_hz=float(self.frequency_hz[i]),
+                      seat_level_db=level, seat_accel_amplitude=float(self.td_amplitude[i] if td else self.fd_amplitude[i]),
+                      time_domain_db=float(self.td_db[i]), frequency_domain_db=float(self.fd_db[i]),
+                      baseline_db=self.baseline_db, baseline_frequency_domain_db=self.baseline_fd_db,
+                      delta_db=level - self.baseline_db, frequency_domain_delta_db=float(self.fd_db[i]) - self.baseline_fd_db,
+                      modes=modes, changes=self.changes[i], fast=bool(self.fast[i]), converged=bool(self.converged[i]),
+                      level_reference=float(self.level_reference[i]))
 
     def case_dict(self, i: int) -> dict:
         """Case ``i`` as ``whatif --json`` gives one case (``time_domain_db`` and ``converged`` null without the
@@ -455,9 +457,11 @@ def _rebuilt_case(base: Baseline, case: Case, time_domain: bool) -> tuple[WhatIf
     base_hz = {i: float(f) for i, f in zip(base.ids, base.md.frequency_hz)}
     var_hz = {i: float(f) for i, f in zip(ids, md.frequency_hz)}
     modes = tuple((i, base_hz[i], var_hz[i]) for i in sorted(base_hz, key=base_hz.get))
-    return WhatIf(case.name, case.label, variant.excitation.frequency, fd_db, abs(fd_amp), math.nan, fd_db,
-                  base.fd_db, base.fd_db, fd_db - base.fd_db, fd_db - base.fd_db, modes, changed, fast, False,
-                  variant.seat.level_reference), abs(fd_amp)
+    return WhatIf(name=case.name, label=case.label, frequency_hz=variant.excitation.frequency, seat_level_db=fd_db,
+                  seat_accel_amplitude=abs(fd_amp), time_domain_db=math.nan, frequency_domain_db=fd_db,
+                  baseline_db=base.fd_db, baseline_frequency_domain_db=base.fd_db, delta_db=fd_db - base.fd_db,
+                  frequency_domain_delta_db=fd_db - base.fd_db, modes=modes, changes=changed, fast=fast,
+                  converged=False, level_reference=variant.seat.level_reference), abs(fd_amp)
 
 
 def print_batch(batch: WhatIfBatch, *, as_json: bool, extra: Mapping | None = None, out=None) -> None:
