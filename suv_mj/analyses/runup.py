@@ -53,10 +53,15 @@ MIN_TRACK_CYCLES = 4
 CHUNK_STEPS = 50_000
 #: For the estimate before a run-up starts: steps per second of MuJoCo's RK4 rollout of this model on this
 #: project's 2-core machine, quiet (the ``time_domain`` bench group: 4.3e4) and shared (3.2e3 measured for a
-#: 10 s run-up at a load of 8); and bytes kept per step (time, speed, 3 seat accelerations and 13 coordinates for
-#: the recording; the tracker's phase, weight and demodulated signal).
+#: 10 s run-up at a load of 8).
 STEPS_PER_SECOND = (4.0e4, 3.0e3)
-BYTES_PER_STEP = 8 * (2 + 3 + 13) + 8 * 4
+
+
+def bytes_per_step(model: Model) -> int:
+    """Bytes a run-up keeps per step of ``model``: time, speed, 3 seat accelerations and every coordinate for the
+    recording; the tracker's phase, weight and demodulated signal."""
+    return 8 * (2 + 3 + model.structure.size) + 8 * 4
+
 
 
 class RunUpError(SuvMjError, ValueError):
@@ -113,7 +118,7 @@ def plan_run_up(model: Model, rpm: Sequence[float], duration: float | None = Non
     f_top = model.excitation.order * max(n0, n1) / 60.0
     dt = 1.0 / (f_top * model.solver.steps_per_period)
     steps = int(math.ceil(T / dt))
-    plan = RunUpPlan(T, dt, steps, cycles, tuple(steps / r for r in STEPS_PER_SECOND), steps * BYTES_PER_STEP)
+    plan = RunUpPlan(T, dt, steps, cycles, tuple(steps / r for r in STEPS_PER_SECOND), steps * bytes_per_step(model))
     fix = "give --duration S or a narrower --rpm" if derived else "give a shorter --duration or a narrower --rpm"
     if T > MAX_DURATION_S:
         raise RunUpError(f"{label}: the run-up{how} lasts {plan.estimate()}; longer than the {MAX_DURATION_S:g} s "
@@ -190,7 +195,7 @@ class RunUp:
     seat_level_db : (m,) array
         Tracked order level of the seat (dB re 1 µm/s²).
     frequency_domain_db : (m,) array
-        The sweep's level at the same speeds (:func:`suv_mj.analyses.sweep.seat_levels`).
+        The sweep's level at the same speeds (:func:`suv_mj.dynamics.linear.seat_level`).
     band_rpm : (low, high)
         The band over which ``band_error_db`` (max |tracked − frequency domain|) is taken.
     dt : float
@@ -313,7 +318,6 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
 
     import mujoco
 
-    from .sweep import seat_levels
 
     n0, n1 = float(rpm[0]), float(rpm[1])
     plan = plan_run_up(model, (n0, n1), duration, cycles=cycles)
@@ -361,7 +365,7 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
     level = level_db(a, model.seat.level_reference)
     band = default_band(model) if band is None else (float(band[0]), float(band[1]))
     return RunUp((n0, n1), duration, t[idx], speed[idx], order * speed[idx] / 60.0, level,
-                 seat_levels(model, sys, speed[idx]), band, dt, cycles, t, speed, accel, qpos)
+                 linear.seat_level(model, sys, rpm=speed[idx])[0], band, dt, cycles, t, speed, accel, qpos)
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..dynamics import linear
 from ..analyses import modeid
-from ..model import Model, ModelError, Override
+from ..model import Model, ModelError
 from ..dynamics.parametric import ParametricSystem
 
 __all__ = [
@@ -29,7 +29,6 @@ __all__ = [
     "NamedModes",
     "ReferenceDesign",
     "named_modes",
-    "variant_model",
 ]
 
 #: ``--vars KEY`` without bounds, for a key the model file does not declare: a mass 80–120 % of present, any other
@@ -133,8 +132,10 @@ class DesignSpace:
                 near = [k for k in ps.keys if key.split(".")[0] in k][:6] or list(ps.keys)[:6]
                 raise ModelError(f"--vars {text}: {key!r} is not a mass, stiffness or damping of the model "
                                  f"(e.g. {', '.join(near)})")
-            if key in keys:
-                raise ModelError(f"--vars {text}: {key} is given twice")
+            same = next((k for k in keys if Model.canonical_key(k) == Model.canonical_key(key)), None)
+            if same is not None:  # an alias is the same parameter (schema 1's joint keys)
+                raise ModelError(f"--vars {text}: {key} is given twice" if same == key else
+                                 f"--vars {text}: the same parameter as --vars {same} ({Model.canonical_key(key)})")
             if bounds and len(bounds) != 2:
                 raise ModelError(f"--vars {text}: expected KEY or KEY:LO:HI (ratios to present)")
             if bounds:
@@ -176,11 +177,6 @@ class DesignSpace:
         return {k: float(v) for k, v in zip(self.keys, np.asarray(values, dtype=float))}
 
 
-def variant_model(model: Model, values: Mapping[str, float]) -> Model:
-    """The model with SI ``values`` set by key (a mass keeps its inertia in proportion, as ``--set`` does)."""
-    return model.with_overrides([Override("set", k, float(v)) for k, v in values.items()])
-
-
 @dataclass(frozen=True)
 class NamedModes:
     """Undamped natural frequencies (Hz, eq. 26) and damping ratios of one design, by mode id."""
@@ -201,7 +197,7 @@ def named_modes(
     values = dict(values or {})
     sys_ = ps.system(values)
     md = linear.modes(sys_)
-    variant = variant_model(ps.model, values) if values else ps.model
+    variant = ps.model.with_params(values)
     ids = modeid.identify(variant, sys_, md, previous=previous)
     order = np.argsort(md.frequency_hz)
     nm = NamedModes(
