@@ -31,8 +31,8 @@ def test_eq6_is_the_second_order_of_the_approximate_gas_torque_and_the_exact_dif
     assert c.exact / c.eq6 == pytest.approx(1 + LAM**2 / 4 + 15 * LAM**4 / 128, rel=2e-4)
 
     def torque(th):
-        return sum(P * A * R * math.sin(th + p) * (1 + LAM * math.cos(th + p) / math.sqrt(1 - (LAM * math.sin(th + p)) ** 2))
-                   for p in (0.0, math.pi, math.pi, 0.0))
+        return sum(P * A * R * math.sin(a) * (1 + LAM * math.cos(a) / math.sqrt(1 - (LAM * math.sin(a)) ** 2))
+                   for a in (th, th + math.pi, th + math.pi, th))
 
     second = quad(lambda th: torque(th) * math.sin(2 * th), 0, 2 * math.pi, limit=200)[0] / math.pi
     assert c.exact == pytest.approx(abs(second), rel=1e-9)
@@ -41,7 +41,8 @@ def test_eq6_is_the_second_order_of_the_approximate_gas_torque_and_the_exact_dif
 
 
 def test_the_reaction_on_the_block_is_minus_the_crank_torque_and_equals_the_papers_drive_about_minus_y():
-    spec = inline_engine(4, (1, 3, 4, 2), A, R, L, crankcase_pressure=0.0, crank_axis=(0, -1, 0), cylinder_axis=(0, 0, 1))
+    spec = inline_engine(4, (1, 3, 4, 2), A, R, L, crankcase_pressure=0.0, crank_axis=(0, -1, 0),
+                         cylinder_axis=(0, 0, 1))
     o = engine_orders(spec, PressureCurve.constant(P), W, max_order=4, exact=False)
     eq6 = 2 * P * A * R**2 / L
     # M_y(θ) = +eq6·sin 2θ, the paper's +M_t on the pitch: Re(ĉ e^{i2θ}) = eq6 sin 2θ ⇔ ĉ = −i·eq6

@@ -47,7 +47,8 @@ def test_irregularity_follows_the_flywheel_formula_and_a_declared_one_gives_its_
     # inertia torque would add its own swing to the gas torque's
     light = inline_engine(4, (1, 3, 4, 2), A, R, L)
     big = cyclic_speed(light, CURVE, W, inertia=20.0)
-    work = np.cumsum(gas_torque(light, CURVE, big.angle) - mean_gas_torque(light, CURVE)) * (4 * math.pi / big.angle.size)
+    excess = gas_torque(light, CURVE, big.angle) - mean_gas_torque(light, CURVE)
+    work = np.cumsum(excess) * (4 * math.pi / big.angle.size)
     assert big.irregularity == pytest.approx(np.ptp(work) / (20.0 * W**2), rel=1e-3)
     declared = cyclic_speed(ENGINE, CURVE, W, irregularity=0.08)
     assert declared.irregularity == pytest.approx(0.08, rel=1e-9)
@@ -81,7 +82,8 @@ def test_wander_spans_its_band_at_its_rate_and_a_table_integrates_exactly():
 @pytest.mark.parametrize("call, field", [
     (lambda: speed_table([0, 1, 2], [80, -5, 80]), "speed"), (lambda: speed_table([0, 2, 1], [80, 80, 80]), "speed"),
     (lambda: wander([0, 1], (90, 80), 1.0), "band"), (lambda: wander([0, 1], (80, 90), 0.0), "rate"),
-    (lambda: cyclic_speed(ENGINE, CURVE, W), "inertia"), (lambda: cyclic_speed(ENGINE, CURVE, W, inertia=-1), "inertia"),
+    (lambda: cyclic_speed(ENGINE, CURVE, W), "inertia"),
+    (lambda: cyclic_speed(ENGINE, CURVE, W, inertia=-1), "inertia"),
     (lambda: cyclic_speed(ENGINE, CURVE, W, irregularity=1.5), "irregularity"),
     (lambda: cyclic_speed(ENGINE, CURVE, -W, inertia=1), "mean_speed"),
     (lambda: crank_motion([0, 1, 2], lambda t: np.array([80, -1, 80])), "mean_speed"),

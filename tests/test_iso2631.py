@@ -102,8 +102,8 @@ def test_seat_vibration_of_three_axes():
     a = np.column_stack([0.01 * np.sin(2 * math.pi * 13.85 * t), 0.02 * np.sin(2 * math.pi * 6.925 * t),
                          0.1 * np.sin(2 * math.pi * 27.7 * t)])
     sv = seat_vibration(a, DT, method="periodic")
-    ref = [amp / math.sqrt(2) * abs(WEIGHTINGS[n].response(f)) for amp, f, n in ((0.01, 13.85, "Wd"), (0.02, 6.925, "Wd"),
-                                                                                  (0.1, 27.7, "Wk"))]
+    tones = ((0.01, 13.85, "Wd"), (0.02, 6.925, "Wd"), (0.1, 27.7, "Wk"))
+    ref = [amp / math.sqrt(2) * abs(WEIGHTINGS[n].response(f)) for amp, f, n in tones]
     np.testing.assert_allclose(sv.weighted_rms, ref, rtol=1e-9)
     assert sv.total == pytest.approx(math.sqrt(sum(r**2 for r in ref)), rel=1e-9)
     assert sv.factors == "comfort" and np.all(sv.mtvv_ratio < 1.5) and np.all(sv.mtvv_ratio > 0.99)

@@ -17,8 +17,8 @@ import numpy as np
 
 from ..util.numbers import significant
 
-__all__ = ["LinearSpectrum", "Spectrum", "amplitude_spectrum", "db_ratio", "harmonic", "level_db", "linear_spectrum",
-           "order_levels", "reference_text", "rms"]
+__all__ = ["LinearSpectrum", "Spectrum", "amplitude_spectrum", "bin_amplitudes", "db_ratio", "harmonic", "level_db",
+           "linear_spectrum", "order_levels", "reference_text", "rms"]
 
 
 def harmonic(signal: np.ndarray, periods: int) -> complex:
@@ -29,7 +29,14 @@ def harmonic(signal: np.ndarray, periods: int) -> complex:
     n = len(signal)
     if periods < 1 or n % periods:
         raise ValueError(f"window of {n} samples is not a whole number of {periods} periods")
-    return complex(2.0 * np.fft.rfft(signal)[periods] / n)
+    return complex(bin_amplitudes(signal, [periods])[0])
+
+
+def bin_amplitudes(signal, bins) -> np.ndarray:
+    """Complex amplitudes (peak) of the components completing each of ``bins`` whole cycles in ``signal`` (axis 0:
+    a window of whole cycles of every one, e.g. whole engine cycles for every order): 2·X[bin]/n."""
+    x = np.asarray(signal, dtype=float)
+    return 2.0 * np.fft.rfft(x, axis=0)[np.asarray(bins, dtype=int)] / x.shape[0]
 
 
 def level_db(amplitude, reference: float):
@@ -119,7 +126,8 @@ class LinearSpectrum:
         """Peak amplitude of a tone at ``frequency_hz`` (per column): √(Σ A_k² / ENBW) over the bins within
         ``bins`` of it. Hann's leakage beyond three bins holds under 1e-4 of the power (0.0005 dB)."""
         centre = frequency_hz / self.resolution_hz
-        k = np.arange(max(0, int(np.floor(centre)) - bins + 1), min(len(self.frequency_hz), int(np.ceil(centre)) + bins))
+        k = np.arange(max(0, int(np.floor(centre)) - bins + 1),
+                      min(len(self.frequency_hz), int(np.ceil(centre)) + bins))
         return np.sqrt(np.sum(self.amplitude[k] ** 2, axis=0) / self.enbw_bins)
 
 
