@@ -182,6 +182,7 @@ def test_cylinder_to_cylinder_variation_gives_half_orders_by_superposition():
     (dict(crank_axis=(0, 0, 0)), "crank_axis"), (dict(firing_intervals=(1, 1, 1, 1)), "firing_intervals"),
     (dict(cylinder_positions=(0, 1)), "cylinder_positions"), (dict(pressure_scale=(1, 1, -1, 1)), "pressure_scale"),
     (dict(counterweight_share=1.5), "counterweight_share"), (dict(piston_area=0), "piston_area"),
+    (dict(gas_share=2.0), "gas_share"),
     (dict(balance_shafts=(BalanceShaft(2),), cylinders=0), "cylinders"),
 ])
 def test_bad_engine_data_names_the_field(change, field):
@@ -197,3 +198,19 @@ def test_bad_engine_data_names_the_field(change, field):
 def test_bad_balance_shaft_names_the_field(kw, field):
     with pytest.raises(ValueError, match=rf"^{field}: "):
         BalanceShaft(**kw)
+
+
+def test_the_papers_drive_is_the_special_case_of_engine_data(model):
+    # eq. 5's kinematics, the constant P, a crankcase at 0, no masses, the paper's 1 % and a crank turning about −y:
+    # one 2nd order of 17.2 N·m on the pitch, M_y = 17.2 sin 2θ, nothing else (the model's own drive, eq. 6)
+    from suv_mj.model.excitation import gas_torque_amplitude
+
+    ex = model.excitation
+    spec = inline_engine(4, (1, 3, 4, 2), ex.piston_area, ex.crank_radius, ex.rod_length, crankcase_pressure=0.0,
+                         crank_axis=(0, -1, 0), gas_share=ex.fraction)
+    o = engine_orders(spec, PressureCurve.constant(ex.pressure), W, max_order=6, exact=False)
+    amp = gas_torque_amplitude(ex)
+    assert amp == pytest.approx(17.2, rel=5e-3)
+    np.testing.assert_allclose(o.moment[o.at(2)], [0, -1j * amp, 0], atol=1e-9 * amp)
+    others = np.delete(np.abs(o.moment), o.at(2), axis=0)
+    assert others.max() < 1e-9 * amp and np.abs(o.force).max() < 1e-9 * amp

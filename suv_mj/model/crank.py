@@ -17,7 +17,8 @@ centre O, in the powertrain frame (global at rest):
 - moment: the rocking couples Σ z_i e_a × F_i of those forces at their stations z_i along the crank, less the
   balancers' share, and about the crank axis −(T_g + T_i − T̄)·e_a: the crank train's torque, less the steady load
   T̄ (friction and accessories, taken as the cycle's mean gas torque, so that the idle holds its speed), acts on the
-  crank and its reaction on the block. This is −J·α of the crank train, whatever its inertia J.
+  crank and its reaction on the block. This is −J·α of the crank train, whatever its inertia J. The gas part is
+  scaled by ``gas_share`` (the paper's 1 %; 1 by default).
 
 Sign against the paper: eq. 6 applies +M_t to the powertrain pitch; the reaction on the block is −M_t about the
 sense the crank turns. With the crank turning about −y (``crank_axis`` (0, −1, 0)) the two are the same drive; for
@@ -72,7 +73,8 @@ class EngineWrench:
     ----------
     angle : (n,) rad, the crank angle θ. centre : (3,) m, the point O the moments are taken about.
     force : (n, 3) N, the whole force on the powertrain. moment : (n, 3) N·m, the whole moment about O.
-    gas_torque : (n,) N·m, Σ T_g on the crank (about e_a). inertia_torque : (n,) N·m, Σ T_i on the crank.
+    gas_torque : (n,) N·m, Σ T_g on the crank (about e_a; the whole of it, before ``gas_share``).
+    inertia_torque : (n,) N·m, Σ T_i on the crank.
     shaking_force : (n, 3) N, the masses' inertia forces before the balancers. rocking_moment : (n, 3) N·m, their
     couples about O before the balancers. load_torque : N·m, the steady T̄.
     """
@@ -93,7 +95,7 @@ class EngineWrench:
 
 
 def _masses(spec: EngineSpec, theta, omega, alpha, exact: bool):
-    """Per-cylinder kinematics: (dx/dθ (n, c), shaking force (n, 3), rocking moment (n, 3), inertia torque (n,))."""
+    """The moving masses at crank angles θ (n,): (shaking force (n, 3), rocking moment (n, 3), inertia torque (n,))."""
     ea, ec, et = spec.frame
     th = np.asarray(theta, dtype=float)[:, None] - spec.firing_angles[None, :]  # each cylinder's own angle
     _, dx, ddx = piston_motion(th, spec.crank_radius, spec.rod_length, exact)
@@ -110,7 +112,7 @@ def _masses(spec: EngineSpec, theta, omega, alpha, exact: bool):
     z = np.asarray(spec.cylinder_positions)[None, :, None] * ea
     rocking = np.cross(z, f).sum(axis=1)
     t_inertia = (-spec.reciprocating_mass * acc * dx).sum(axis=1)
-    return dx, f.sum(axis=1), rocking, t_inertia
+    return f.sum(axis=1), rocking, t_inertia
 
 
 def gas_torque(spec: EngineSpec, pressure, theta, exact: bool = True) -> np.ndarray:
@@ -146,12 +148,12 @@ def _balancer_wrench(spec: EngineSpec, theta, omega, exact: bool):
     if not spec.balance_shafts:
         return force, moment
     cyc = cycle_angles()
-    _, f_unit, m_unit, _ = _masses(spec, cyc, 1.0, 0.0, exact)  # at unit speed: inertia forces scale with ω²
+    f_unit, m_unit, _ = _masses(spec, cyc, 1.0, 0.0, exact)  # at unit speed: inertia forces scale with ω²
     w2 = np.broadcast_to(np.asarray(omega, dtype=float) ** 2, th.shape)[:, None]
     centre = np.asarray(spec.crank_centre)
     for shaft in spec.balance_shafts:
         k = np.array([shaft.order])
-        phase = np.exp(1j * 2 * shaft.order * th / 2)[:, None]
+        phase = np.exp(1j * shaft.order * th)[:, None]  # e^{ikθ/2}, k = 2·order
         fb = -shaft.share * w2 * np.real(_harmonics(f_unit, k)[0] * phase)
         mb = -shaft.share * w2 * np.real(_harmonics(m_unit, k)[0] * phase)
         if shaft.position is not None:
@@ -181,12 +183,12 @@ def engine_wrench(spec: EngineSpec, pressure, theta, omega, alpha=0.0, *, exact:
         N·m, the steady load T̄; default the cycle's mean gas torque (:func:`mean_gas_torque`).
     """
     th = np.atleast_1d(np.asarray(theta, dtype=float))
-    _, shaking, rocking, t_inertia = _masses(spec, th, omega, alpha, exact)
+    shaking, rocking, t_inertia = _masses(spec, th, omega, alpha, exact)
     t_gas = gas_torque(spec, pressure, th, exact)
     load = mean_gas_torque(spec, pressure, exact) if load_torque is None else float(load_torque)
     fb, mb = _balancer_wrench(spec, th, omega, exact)
     ea = np.asarray(spec.crank_axis)
-    moment = rocking + mb - (t_gas + t_inertia - load)[:, None] * ea
+    moment = rocking + mb - (spec.gas_share * (t_gas - load) + t_inertia)[:, None] * ea
     return EngineWrench(th, np.asarray(spec.crank_centre), shaking + fb, moment, t_gas, t_inertia, shaking, rocking,
                         load)
 

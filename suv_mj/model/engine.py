@@ -159,6 +159,9 @@ class EngineSpec:
         standard atmosphere for absolute pressure curves. The paper's eq. 5 takes P as the pressure difference
         itself: declare 0 there.
     balance_shafts : the engine's ideal balancers (:class:`BalanceShaft`).
+    gas_share : the share of the gas torque's reaction that reaches the powertrain (0 to 1; default 1). The paper
+        takes 1 % (eq. 6: "only 1–5 % of the gas torque excites vibration"); the inertia forces and torques are
+        never scaled, and the crank's own speed always follows the whole gas torque.
     """
 
     cylinders: int
@@ -179,6 +182,7 @@ class EngineSpec:
     phase_offset: tuple[float, ...] | None = None
     crankcase_pressure: float = 101325.0
     balance_shafts: tuple[BalanceShaft, ...] = field(default_factory=tuple)
+    gas_share: float = 1.0
 
     def __post_init__(self):
         self.validate()
@@ -232,6 +236,10 @@ class EngineSpec:
             raise ValueError("phase_offset: an offset must lie within one cycle (720 deg)")
         set_(self, "phase_offset", offset)
         set_(self, "crankcase_pressure", _non_negative(self.crankcase_pressure, "crankcase_pressure", "Pa"))
+        share = _finite(self.gas_share, "gas_share")
+        if not 0.0 <= share <= 1.0:
+            raise ValueError(f"gas_share: {share:g} must lie between 0 and 1")
+        set_(self, "gas_share", share)
         shafts = tuple(self.balance_shafts)
         for i, s in enumerate(shafts):
             if not isinstance(s, BalanceShaft):
