@@ -17,29 +17,43 @@ ENGINE = inline_engine(4, (1, 3, 4, 2), A, R, L, pitch=0.09, reciprocating_mass=
 CURVE = WiebeCombustion(16.5, 1.0e5, 1.05e5, 400.0, math.radians(-2), math.radians(40)).pressure_curve(A, R, L)
 
 
+def _smooth_pressure(angle):
+    """A smooth firing pulse (Pa) over a 1 bar base, periodic in 720°: the equation of motion below in closed form."""
+    a = np.mod(np.asarray(angle, dtype=float) + 2 * math.pi, 4 * math.pi) - 2 * math.pi
+    return 1e5 + 3e6 * np.exp(-((a - 0.2) / 0.4) ** 2)
+
+
 def test_cyclic_speed_follows_the_crank_trains_equation_of_motion():
-    # d/dt(J_eff θ̇) − ½ J_eff' θ̇² = T_g(θ) − T̄, integrated in time by scipy from the energy method's state at θ = 0
-    j = 0.25
-    cs = cyclic_speed(ENGINE, CURVE, W, inertia=j)
-    load = mean_gas_torque(ENGINE, CURVE)
+    # d/dt(J_eff θ̇) − ½ J_eff' θ̇² = T_g(θ) − T̄, written out here per cylinder (x' and x'' of the slider-crank by
+    # hand) and integrated in time by scipy from the energy method's state at θ = 0
+    j, m = 0.25, 0.8
+    cs = cyclic_speed(ENGINE, _smooth_pressure, W, inertia=j)
+    load = mean_gas_torque(ENGINE, _smooth_pressure)
+    phases = ENGINE.firing_angles
 
     def rhs(t, y):
-        th = y[0] - ENGINE.firing_angles
-        _, dx, ddx = piston_motion(th, R, L)
-        j_eff = j + 0.8 * np.sum(dx**2)
-        dj = 2 * 0.8 * np.sum(dx * ddx)
-        torque = float(gas_torque(ENGINE, CURVE, [y[0]])[0]) - load
+        torque, j_eff, dj = -load, j, 0.0
+        for phi in phases:
+            th = y[0] - phi
+            s, c = math.sin(th), math.cos(th)
+            root = math.sqrt(L**2 - (R * s) ** 2)
+            dx = -R * s - R**2 * s * c / root
+            ddx = -R * c - R**2 * math.cos(2 * th) / root - R**4 * (s * c) ** 2 / root**3
+            torque -= (float(_smooth_pressure(th)) - 101325.0) * A * dx
+            j_eff += m * dx**2
+            dj += 2 * m * dx * ddx
         return [y[1], (torque - 0.5 * dj * y[1] ** 2) / j_eff]
 
-    sol = solve_ivp(rhs, (0, cs.period), [0.0, cs.speed[0]], method="DOP853", rtol=1e-10, atol=1e-12,
+    sol = solve_ivp(rhs, (0, cs.period), [0.0, cs.speed[0]], method="DOP853", rtol=1e-9, atol=1e-10,
                     dense_output=True)
-    assert sol.y[0, -1] == pytest.approx(4 * math.pi, rel=2e-5)  # one cycle in 4π/ω̄: the mean speed by time
+    assert sol.y[0, -1] == pytest.approx(4 * math.pi, rel=1e-5)  # one cycle in 4π/ω̄: the mean speed by time
     t = np.linspace(0, cs.period, 200)
     th, w = sol.sol(t)
     np.testing.assert_allclose(cs.angle_at(t), th, atol=2e-5)
-    np.testing.assert_allclose(cs.at_angle(th, cs.speed), w, rtol=1e-4)
+    np.testing.assert_allclose(cs.at_angle(th, cs.speed), w, rtol=1e-5)
     acc = np.array([rhs(0, [a, b])[1] for a, b in zip(th, w)])
-    np.testing.assert_allclose(cs.at_angle(th, cs.acceleration), acc, atol=2e-3 * np.abs(acc).max())
+    np.testing.assert_allclose(cs.at_angle(th, cs.acceleration), acc, atol=1e-3 * np.abs(acc).max())
+    assert 0.01 < cs.irregularity < 0.5
 
 
 def test_irregularity_follows_the_flywheel_formula_and_a_declared_one_gives_its_inertia():
