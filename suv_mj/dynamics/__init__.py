@@ -1,3 +1,4 @@
 """The model's equations of motion: MJCF and MuJoCo, time-domain runs, linearisation, the numpy assembly, Lagrange."""
 
-__all__ = ["assembly", "context", "lagrange", "linear", "mjcf", "parametric", "simulate", "spectrum"]
+__all__ = ["assembly", "connector_mjcf", "context", "equilibrium", "frequency_dependent", "lagrange", "linear", "mjcf",
+           "network", "parametric", "realisation", "simulate", "spectrum"]

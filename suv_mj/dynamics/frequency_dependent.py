@@ -1,0 +1,129 @@
+"""The frequency domain with frequency-dependent connectors: K*(ω) exactly at every frequency, and modes by iteration.
+
+A connector group g with n instances enters the linear system as k_g·G_g (stiffness) and c_g·G_g (damping), with
+G_g = Σ_i J_iᵀJ_i its unit matrix (J_i the instance's line-of-action Jacobian: the relative displacement of its two
+sites along its direction per coordinate). With a characteristic K*_g(ω) (a table or a hydromount) the dynamic
+stiffness becomes
+
+    Z(ω) = K − ω²M + iωC + Σ_g (K*_g(ω) − k_g − iωc_g)·G_g,
+
+exact at each ω, which every FRF, sweep point and idle order can solve. The undamped modes of a frequency-dependent
+system are not defined by one eigenproblem; the documented approximation here is each mode at its own frequency:
+mode j solves (K + Σ_g (Re K*_g(f_j) − k_g)·G_g) φ = (2πf_j)² M φ, iterated from the constant rates' mode j to a
+fixed point (the shape followed by MAC), the storage stiffness at the mode's own frequency, the loss left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import linear
+from ..util.mac import mac
+
+__all__ = ["ConnectorGroup", "OwnFrequencyModes", "frequency_dependent_stiffness", "modes_at_own_frequency",
+           "unit_matrix"]
+
+
+def unit_matrix(jacobians) -> np.ndarray:
+    """G = Σ_i J_iᵀJ_i (n×n) from the instances' line-of-action Jacobians, an (instances × n) array."""
+    J = np.atleast_2d(np.asarray(jacobians, dtype=float))
+    return J.T @ J
+
+
+@dataclass(frozen=True, eq=False)
+class ConnectorGroup:
+    """A group with a characteristic: its unit matrix G (n×n), the constant stiffness k (N/m) and damping c
+    (N·s/m) per instance that K and C already hold, and the characteristic (``complex_stiffness(f)``, N/m)."""
+
+    unit: np.ndarray
+    stiffness: float
+    damping: float
+    characteristic: object
+
+    def correction(self, frequency_hz) -> np.ndarray:
+        """(K*(ω) − k − iωc), one value per frequency (N/m, complex)."""
+        f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+        return (np.asarray(self.characteristic.complex_stiffness(f), dtype=complex) - self.stiffness
+                - 2j * np.pi * f * self.damping)
+
+
+def frequency_dependent_stiffness(M: np.ndarray, K: np.ndarray, C: np.ndarray, frequency_hz,
+                                  groups: tuple[ConnectorGroup, ...]) -> np.ndarray:
+    """Z(ω) of the module docstring: :func:`suv_mj.dynamics.linear.dynamic_stiffness` plus each group's correction.
+
+    Parameters
+    ----------
+    M, K, C : (n, n) arrays
+        The linear system (kg, N/m, N·s/m and their rotational units), each group's constant rates included.
+    frequency_hz : float or array
+        Hz; one frequency gives an n×n matrix, an array a (len × n × n) stack.
+    groups : tuple of ConnectorGroup
+        The groups whose characteristic replaces their constant rates.
+    """
+    Z = linear.dynamic_stiffness(M, K, C, frequency_hz)
+    scalar = np.ndim(frequency_hz) == 0
+    Z = Z[None] if scalar else Z
+    Z = Z.astype(complex)
+    for g in groups:
+        Z = Z + g.correction(frequency_hz)[:, None, None] * g.unit[None]
+    return Z[0] if scalar else Z
+
+
+@dataclass(frozen=True, eq=False)
+class OwnFrequencyModes:
+    """Each mode at its own frequency: ``frequency_hz`` (m,), ``shapes`` (n × m, mass-normalised at their own
+    stiffness), ``iterations`` (m,) the fixed-point steps each took, ``constant_hz`` the constant rates' modes."""
+
+    frequency_hz: np.ndarray
+    shapes: np.ndarray
+    iterations: np.ndarray
+    constant_hz: np.ndarray
+
+
+def modes_at_own_frequency(M: np.ndarray, K: np.ndarray, groups: tuple[ConnectorGroup, ...], *,
+                           tolerance: float = 1e-9, max_iterations: int = 100) -> OwnFrequencyModes:
+    """The modes of the module docstring's approximation, by fixed-point iteration of each mode.
+
+    Parameters
+    ----------
+    M, K : (n, n) arrays
+        Mass and stiffness with each group's constant stiffness k_g·G_g in K.
+    groups : tuple of ConnectorGroup
+        The frequency-dependent groups.
+    tolerance : float
+        Relative change of a mode's frequency at which its iteration stops.
+    max_iterations : int
+        Steps allowed per mode.
+
+    Raises
+    ------
+    ValueError
+        When a mode's iteration does not settle (a storage stiffness that changes faster with frequency than the
+        mode can follow), naming the mode's index and its last two frequencies.
+    """
+    f0, shapes0 = linear.natural_modes(M, K)
+
+    def stiffness_at(f: float) -> np.ndarray:
+        out = K.copy()
+        for g in groups:
+            out = out + float(np.real(g.correction(f)[0])) * g.unit  # Re K*(f) − k: the storage stiffness
+        return out
+
+    freqs, shapes, its = np.empty(len(f0)), np.empty_like(shapes0), np.zeros(len(f0), int)
+    for j in range(len(f0)):
+        f, shape = float(f0[j]), shapes0[:, j]
+        for it in range(1, max_iterations + 1):
+            fj, sj = linear.natural_modes(M, stiffness_at(f))
+            pick = int(np.argmax(mac(shape, sj, M)[0]))
+            f_new, shape = float(fj[pick]), sj[:, pick]
+            done = abs(f_new - f) <= tolerance * max(f_new, 1e-12)
+            f = f_new
+            if done:
+                break
+        else:
+            raise ValueError(f"mode {j + 1}: its frequency did not settle in {max_iterations} steps "
+                             f"(last {f:.6g} Hz)")
+        freqs[j], shapes[:, j], its[j] = f, shape, it
+    return OwnFrequencyModes(freqs, shapes, its, np.asarray(f0))
