@@ -216,3 +216,36 @@ def test_block_on_progressive_mounts_under_gravity():
         expected = sorted([math.sqrt(2 * kt / m), math.sqrt(2 * kt * d**2 / iy)])
         np.testing.assert_allclose(eq.frequencies(), np.array(expected) / (2 * math.pi), rtol=1e-6)
     assert kt > 2.0e5  # preloaded into the progressive range: stiffer than at rest
+
+
+def test_a_hydromount_too_fast_for_the_step_is_refused_with_the_step_it_needs():
+    quick = Hydromount(**dict(TUNED.__dict__, decoupler_mass=0.05))  # a light plate: |λ| = 2.3e4 rad/s
+    with pytest.raises(RealisationError, match=r"^timestep: the hydromount's fluid nodes have \|λ\| = 2.282e\+04 "
+                                               r"rad/s, \|λ\|·dt = 22.9 > 2.24; they need dt ≤ 0.0982 ms$"):
+        realise(quick, DT)
+    fastest = np.abs(hydromount_network(quick).node_eigenvalues()).max()
+    assert realise(quick, 2.0 / fastest).branches == 2
+
+
+def test_small_displacement_preload_against_mujocos_equilibrium():
+    """The numpy preload solve (declared geometry's Jacobians, no MuJoCo) gives the equilibrium MuJoCo's Newton finds
+    on the rig: a block on two different curves and a linear hinge spring, under gravity and a mean force."""
+    from suv_mj.dynamics.equilibrium import preload
+
+    soft = ForceCurve([-0.01, 0.0, 0.01], [-1500.0, 0.0, 1500.0], compression_gap=0.004, compression_rate=8.0e5,
+                      tension_gap=0.004, tension_rate=8.0e5)
+    m, iy, g, mean = 200.0, 4.0, 9.81, -300.0
+    build_a = _on_curve(PROGRESSIVE, 0.0, offsets=((-0.3, 0.0),))
+
+    def build(t, el, org):
+        build_a(t, el, org)
+        force_curve_elements(t, el, org, "mount.1", "world", "block", BLOCK_AT + [0.4, 0.0, -0.05], [0, 0, 1.0], 0.1,
+                             soft)
+
+    mjm = rig(m, build, pitch_inertia=iy, gravity=g)
+    eq = static_equilibrium(mjm, ctrl=np.array([mean]))
+    rows = np.array([[1.0, 0.3], [1.0, -0.4]])  # extension per (z, θ) of the mounts at x = −0.3, +0.4 m
+    state = preload(np.zeros((2, 2)), rows, [PROGRESSIVE, soft], np.array([-m * g + mean, 0.0]))
+    np.testing.assert_allclose(state.q, eq.qpos, rtol=2e-3, atol=1e-7)  # small rotations: geometry to second order
+    np.testing.assert_allclose(rows.T @ state.force, [-m * g + mean, 0.0], atol=1e-6)
+    assert state.deflection[0] < -0.004 and state.deflection[1] < -0.004  # both on their progressive parts

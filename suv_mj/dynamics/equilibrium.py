@@ -5,6 +5,11 @@ the generalized force at rest, f(q) = qfrc_passive + qfrc_actuator − qfrc_bias
 by Newton's method with a central-difference Jacobian and a backtracking line search; f is piecewise linear for a
 force–deflection curve realised as deadband springs, so Newton ends in a few steps on the segment that holds the
 equilibrium. The tangent stiffness there, K_t = −∂f/∂q, and the mass matrix M(q) give the linearised frequencies.
+
+:func:`preload` is the small-displacement form, with no MuJoCo: the connectors' deflections x = J q under a static
+generalized load W (gravity, the mean drive torque) from K q + Σ_i J_iᵀ F_i(J_i q) = W, the Jacobians those of the
+declared geometry. It is what makes the declared geometry the loaded one (each tendon's free length offset by its
+static deflection), the paper's convention ("linear about static equilibrium") kept with curves that are not linear.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Equilibrium", "generalized_force", "static_equilibrium"]
+__all__ = ["Equilibrium", "Preload", "generalized_force", "preload", "static_equilibrium"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,7 +116,8 @@ def static_equilibrium(mj_model, *, ctrl: np.ndarray | None = None, qpos: np.nda
     while np.max(np.abs(f), initial=0.0) > limit:
         if it == max_iterations:
             raise ValueError(f"no static equilibrium after {it} Newton steps (largest force left "
-                             f"{np.max(np.abs(f)):.3g}); the load may exceed what the connectors can carry")
+                             f"{np.max(np.abs(f)):.3g}): the load may exceed what the connectors carry, or a "
+                             "connector's static deflection exceed its site spacing")
         step = np.linalg.lstsq(jacobian(q), -f, rcond=None)[0]
         norm, t = np.linalg.norm(f), 1.0
         while True:  # backtracking: a kink can make the full step overshoot
@@ -125,3 +131,68 @@ def static_equilibrium(mj_model, *, ctrl: np.ndarray | None = None, qpos: np.nda
     generalized_force(mj_model, data, q, ctrl)
     mujoco.mj_fullM(mj_model, data, M)
     return Equilibrium(q, float(np.max(np.abs(f), initial=0.0)), it, K, M)
+
+
+@dataclass(frozen=True, eq=False)
+class Preload:
+    """The small-displacement static state: ``q`` (n,) the coordinates under the load (m, rad), per connector
+    instance its ``deflection`` (m), ``force`` (N, tension) and ``tangent`` stiffness (N/m); ``iterations``."""
+
+    q: np.ndarray
+    deflection: np.ndarray
+    force: np.ndarray
+    tangent: np.ndarray
+    iterations: int
+
+
+def preload(stiffness: np.ndarray, rows: np.ndarray, curves, load: np.ndarray, *, tolerance: float = 1e-10,
+            max_iterations: int = 60) -> Preload:
+    """Solve K q + Σ_i J_iᵀ F_i(J_i q) = W by Newton's method (module docstring).
+
+    Parameters
+    ----------
+    stiffness : (n, n) array
+        K: everything linear (joint hinges, connectors with constant rates), N/m and N·m/rad.
+    rows : (m, n) array
+        J_i, each curve instance's extension per coordinate.
+    curves : sequence of ForceCurve
+        F_i, one per row.
+    load : (n,) array
+        W, the static generalized load (N, N·m): gravity and the mean drive torque.
+    tolerance : float
+        Accepted max |residual| relative to max |W|.
+    max_iterations : int
+        Newton steps allowed.
+
+    Raises
+    ------
+    ValueError
+        When no equilibrium is found.
+    """
+    K, J, W = (np.asarray(a, dtype=float) for a in (stiffness, rows, load))
+    J = J.reshape(len(curves), K.shape[0])
+    q = np.zeros(len(W))
+
+    def residual(q):
+        x = J @ q
+        F = np.array([c.force_at(xi) for c, xi in zip(curves, x)])
+        return K @ q + J.T @ F - W, x, F
+
+    r, x, F = residual(q)
+    limit = tolerance * max(1.0, float(np.max(np.abs(W), initial=0.0)))
+    it = 0
+    while np.max(np.abs(r), initial=0.0) > limit:
+        if it == max_iterations:
+            raise ValueError(f"no static equilibrium after {it} Newton steps (largest force left "
+                             f"{np.max(np.abs(r)):.3g})")
+        kt = np.array([c.tangent_stiffness(xi) for c, xi in zip(curves, x)])
+        step = np.linalg.solve(K + J.T @ (kt[:, None] * J), -r)
+        t = 1.0
+        while True:  # piecewise linear: a full step may cross a kink and overshoot
+            r_new, x_new, F_new = residual(q + t * step)
+            if np.linalg.norm(r_new) < np.linalg.norm(r) or t < 1e-6:
+                break
+            t *= 0.5
+        q, r, x, F, it = q + t * step, r_new, x_new, F_new, it + 1
+    kt = np.array([c.tangent_stiffness(xi) for c, xi in zip(curves, x)])
+    return Preload(q, x, F, kt, it)

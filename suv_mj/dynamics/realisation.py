@@ -242,6 +242,8 @@ def fit_network(characteristic, timestep: float, *, band: tuple[float, float] | 
     """
     started = time.perf_counter()
     if band is None:
+        if not hasattr(characteristic, "band"):
+            raise ValueError("band: required for a characteristic without a band of its own")
         band = characteristic.band
     lo, hi = float(band[0]), float(band[1])
     if not (0 < lo < hi and math.isfinite(hi)):
@@ -260,7 +262,11 @@ def fit_network(characteristic, timestep: float, *, band: tuple[float, float] | 
     f_check = np.union1d(np.geomspace(lo, hi, int(CHECK_POINTS_PER_DECADE * math.log10(hi / lo)) + 2), f)
     s_check, k_check = 2j * np.pi * f_check, np.asarray(characteristic.complex_stiffness(f_check), dtype=complex)
     tmin = timestep / node_rate
-    best = None
+    if tmin * 2 * np.pi * lo > 1.0:
+        raise RealisationError(f"timestep: {timestep:.4g} s is too coarse for the band from {lo:.4g} Hz: a node "
+                               f"integrable at that step is slower than the band (dt ≤ "
+                               f"{node_rate / (2 * np.pi * lo):.3g} s needed)")
+    best, stalled = None, 0
     for density in DENSITIES:
         tau, tm = _grid(2 * np.pi * lo, 2 * np.pi * hi, density, tmin)
         x = _nnls(s, k_ref, tau, tm)
@@ -273,10 +279,11 @@ def fit_network(characteristic, timestep: float, *, band: tuple[float, float] | 
         k_fit = params[0] + params[1] * s_check + _branches(s_check, *params[3:]) @ params[2]
         e_mag, e_deg = _errors(k_fit, k_check)
         score = max(e_mag.max() / magnitude_tolerance, e_deg.max() / loss_angle_tolerance)
+        stalled = stalled + 1 if best is not None and score > 0.9 * best[0] else 0
         if best is None or score < best[0]:
             best = (score, params, e_mag, e_deg)
-        if score <= 0.5:  # within half the tolerance: a denser grid would only add nodes
-            break
+        if score <= 0.5 or (stalled == 2 and best[0] > 1.0):  # within half the tolerance: a denser grid would
+            break  # only add nodes; or two denser grids that gained nothing: a third will not either
     score, params, e_mag, e_deg = best
     worst = f_check[int(np.argmax(np.maximum(e_mag / magnitude_tolerance, e_deg / loss_angle_tolerance)))]
     if score > 1.0:
@@ -329,7 +336,7 @@ def hydromount_network(mount: Hydromount) -> Network:
     return Network(tuple(nodes), tuple(links))
 
 
-def realise(characteristic, timestep: float, **kwargs) -> Realisation:
+def realise(characteristic, timestep: float, *, stability_limit: float = 0.8 * 2.8, **kwargs) -> Realisation:
     """The realisation MuJoCo integrates: a hydromount's own network (its error against its transfer function
     measured the same way, 0 to rounding), anything else fitted by :func:`fit_network`.
 
@@ -339,16 +346,30 @@ def realise(characteristic, timestep: float, **kwargs) -> Realisation:
         The connector's dynamic stiffness.
     timestep : float
         The MuJoCo step (s).
+    stability_limit : float
+        The largest |λ|·dt a hydromount's own nodes may have (default RK4's 2.8 with the 20 % margin of
+        :data:`suv_mj.dynamics.simulate.STABLE_STEP`): a faster decoupler is refused with the step it needs.
     **kwargs
-        For :func:`fit_network` (``band``, the tolerances, ``node_rate``); ``band`` for a hydromount's report.
+        For :func:`fit_network` (``band``, the tolerances, ``node_rate``); ``band`` for a hydromount's report
+        (default 1–200 Hz).
+
+    Raises
+    ------
+    RealisationError
+        A table no network matches, or a hydromount whose nodes are too fast for ``timestep``.
     """
-    if isinstance(characteristic, Hydromount):
-        started = time.perf_counter()
-        net = hydromount_network(characteristic)
-        lo, hi = kwargs.get("band", (1.0, 200.0))
-        f = np.geomspace(lo, hi, max(20, int(POINTS_PER_DECADE * math.log10(hi / lo)) + 1))
-        e_mag, e_deg = _errors(net.complex_stiffness(f), characteristic.complex_stiffness(f))
-        i = int(np.argmax(np.maximum(e_mag, e_deg)))
-        return Realisation(net, (lo, hi), float(timestep), float(e_mag.max()), float(e_deg.max()), float(f[i]),
-                           time.perf_counter() - started)
-    return fit_network(characteristic, timestep, **kwargs)
+    if not isinstance(characteristic, Hydromount):
+        return fit_network(characteristic, timestep, **kwargs)
+    started = time.perf_counter()
+    net = hydromount_network(characteristic)
+    fastest = float(np.abs(net.node_eigenvalues()).max())
+    if fastest * timestep > stability_limit:
+        raise RealisationError(f"timestep: the hydromount's fluid nodes have |λ| = {fastest:.4g} rad/s, |λ|·dt = "
+                               f"{fastest * timestep:.3g} > {stability_limit:.3g}; they need dt ≤ "
+                               f"{1e3 * stability_limit / fastest:.3g} ms")
+    lo, hi = kwargs.get("band", (1.0, 200.0))
+    f = np.geomspace(lo, hi, max(20, int(CHECK_POINTS_PER_DECADE * math.log10(hi / lo)) + 1))
+    e_mag, e_deg = _errors(net.complex_stiffness(f), characteristic.complex_stiffness(f))
+    i = int(np.argmax(np.maximum(e_mag, e_deg)))
+    return Realisation(net, (lo, hi), float(timestep), float(e_mag.max()), float(e_deg.max()), float(f[i]),
+                       time.perf_counter() - started)
