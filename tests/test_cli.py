@@ -116,7 +116,10 @@ def test_modes_json(capsys):
 def test_export_mjcf(tmp_path, capsys):
     out = tmp_path / "m.xml"
     assert cli.main(["export-mjcf", "--out", str(out)]) == 0
-    assert out.read_text().startswith("<mujoco")
+    from suv_mj.dynamics import mjcf
+    from suv_mj.model import load
+
+    assert out.read_text() == mjcf.generate(load())
 
 
 def test_two_runs_at_once_get_separate_folders(tmp_path):

@@ -27,9 +27,14 @@ def test_paper_numbers(model):
 
 
 def test_excitation_frequency_is_27_7_hz_not_2x(model):
-    # erratum 1: 2ω = 2π·27.7 = 174.0 rad/s, not 348.09 rad/s
+    """Erratum 1: the drive is at 2ω = 2π·27.7 = 174.0 rad/s, not at 348.09 rad/s (= 2 × 2π·27.7): over whole periods
+    of 27.7 Hz its whole amplitude is at 27.7 Hz and none at 55.4 Hz."""
+    from suv_mj.dynamics.spectrum import harmonic
+
     f = model.excitation.frequency
-    assert 2 * np.pi * f == pytest.approx(174.04, abs=0.01)
-    t = np.arange(0, 1, 1e-4)
-    spec = np.abs(np.fft.rfft(gas_torque(t, model.excitation)))
-    assert np.fft.rfftfreq(len(t), 1e-4)[np.argmax(spec)] == pytest.approx(27.7, abs=1.0)
+    assert f == 27.7 and 2 * np.pi * f == pytest.approx(174.04, abs=0.01)
+    periods, per = 20, 64
+    t = np.arange(periods * per) / (per * f)
+    m = gas_torque(t, model.excitation)
+    assert abs(harmonic(m, periods)) == pytest.approx(gas_torque_amplitude(model.excitation), rel=1e-12)
+    assert abs(harmonic(m, 2 * periods)) < 1e-12 * gas_torque_amplitude(model.excitation)

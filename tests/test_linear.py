@@ -125,12 +125,52 @@ def test_energy_shares_and_contributions(model, lin):
     assert abs(e.contribution.sum() - total) < 1e-9 * abs(total)
 
 
-def test_identify_names_the_isolated_components(model, lin):
+def _rigid_vehicle_modes(model):
+    """The vehicle locked into one rigid body (every body's mass and inertia about the joint mass centre) on its
+    suspension springs, in bounce, roll and pitch about that centre: (frequencies Hz, shapes as columns of z, rx·L,
+    ry·L with L the wheelbase's half), ascending. An independent model of the floor's rigid modes."""
+    mass = sum(b.mass for b in model.bodies.values())
+    c = sum(b.mass * b.com for b in model.bodies.values()) / mass
+    inertia = sum(b.inertia + b.mass * ((b.com - c) @ (b.com - c) * np.eye(3) - np.outer(b.com - c, b.com - c))
+                  for b in model.bodies.values())
+    M = np.diag([mass, 0, 0])
+    M[1:, 1:] = inertia[:2, :2]
+    K = np.zeros((3, 3))
+    points = []
+    for con in model.connectors:
+        if con.kind == "suspension":
+            for p, d in zip(con.points, con.directions):
+                r = p - c
+                row = np.array([d[2], d[2] * r[1] - d[1] * r[2], d[0] * r[2] - d[2] * r[0]])  # d·(t + θ × r)
+                K += con.stiffness * np.outer(row, row)
+                points.append(p)
+    w2, v = np.linalg.eig(np.linalg.solve(M, K))
+    order = np.argsort(w2.real)
+    half = np.ptp(np.array(points)[:, 0]) / 2
+    return np.sqrt(w2.real[order]) / (2 * np.pi), v[:, order] * np.array([1.0, half, half])[:, None]
+
+
+def test_identify_names_the_modes_as_independent_models_of_them_do(model, lin):
+    """The floor's rigid modes against a rigid vehicle on its springs, motion by motion (a swap of two names fails:
+    each name must sit on the mode whose frequency and dominant motion the rigid model gives); the intercooler's
+    bounce against its own closed form on its springs."""
+    from suv_mj.model import part_frequencies
+
     sys, md = lin
     ids = dict(zip(modeid.identify(model, sys, md), md.frequency_hz))
-    # independent closed forms of nearly decoupled parts (within 10 %): intercooler on its springs
-    assert ids["intercooler.bounce"] == pytest.approx(31.0, rel=0.1)
-    assert ids["floor.bounce"] < 3 and ids["floor.pitch"] < 3
+    hz, shapes = _rigid_vehicle_modes(model)
+    motion = {0: "bounce", 1: "roll", 2: "pitch"}  # z, rx, ry: the largest component names the rigid mode
+    for f, shape in zip(hz, shapes.T):
+        name = f"floor.{motion[int(np.argmax(np.abs(shape)))]}"
+        assert ids[name] == pytest.approx(f, rel=0.05), name
+    assert sorted(f"floor.{motion[int(np.argmax(np.abs(s)))]}" for s in shapes.T) == ["floor.bounce", "floor.pitch",
+                                                                                      "floor.roll"]
+    own = part_frequencies(model.bodies, model.connectors, model.joints)["intercooler"]["z"]
+    assert ids["intercooler.bounce"] == pytest.approx(own, rel=0.1)
+    # radiator.roll lies within 1 % of it: the shape tells them apart, the mode that moves the intercooler most
+    names = modeid.identify(model, sys, md)
+    z = sys.dof_names.index("intercooler.z")
+    assert names[int(np.argmax(np.abs(md.shapes[z])))] == "intercooler.bounce"
 
 
 def test_singular_constraints_are_refused(model):

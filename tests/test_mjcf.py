@@ -32,8 +32,14 @@ def mjm(model):
     return mjcf.compile_model(model)
 
 
-def test_thirteen_dofs(mjm):
-    assert mjm.nv == 13 and mjm.nq == 13 and mjm.nu == 1
+def test_thirteen_dofs(mjm, model):
+    """The paper's 13 independent coordinates (sec. 3, schema 1's structure) are MuJoCo's, one joint each."""
+    from suv_mj.model.schema1 import PAPER_DOFS
+
+    paper = tuple(f"{b}.{a}" for b in PAPER_DOFS for a in PAPER_DOFS[b])
+    assert len(paper) == 13 and set(model.structure.coordinates) == set(paper)
+    assert mjm.nv == mjm.nq == mjm.njnt == len(paper) and mjm.nu == 1
+    assert {mjm.joint(j).name for j in range(mjm.njnt)} == set(paper)
 
 
 @pytest.mark.parametrize("body", TABLE1)
@@ -88,8 +94,8 @@ def test_committed_mjcf_matches_generator(model):
     assert committed == mjcf.generate(model), "models/suv_idle.xml is stale: run `uv run suv-mj export-mjcf --out models/suv_idle.xml --force`"
 
 
-def test_committed_mjcf_compiles():
-    assert mujoco.MjModel.from_xml_path(str(DEFAULT_MODEL_PATH.with_suffix(".xml"))).nv == 13
+def test_committed_mjcf_compiles(model):
+    assert mujoco.MjModel.from_xml_path(str(DEFAULT_MODEL_PATH.with_suffix(".xml"))).nv == model.structure.size
 
 
 def test_locked_submodel_keeps_only_free_joints(model):

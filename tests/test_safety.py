@@ -36,7 +36,10 @@ def test_1_export_mjcf_refuses_an_existing_file(work, capsys):
     refused(capsys, ["export-mjcf", "--out", f], "--out", "exists", "--force")
     assert cli.main(["export-mjcf", "--out", str(work / "new.xml")]) == 0
     assert cli.main(["export-mjcf", "--out", str(f), "--force"]) == 0  # asked for: a regular file is replaced
-    assert f.read_text().startswith("<mujoco") or "<mujoco" in f.read_text()
+    from suv_mj.dynamics import mjcf
+    from suv_mj.model import load
+
+    assert f.read_text() == mjcf.generate(load())  # the generated MJCF, written whole
 
 
 @pytest.mark.parametrize("target", ["models/suv_idle.toml", "README.md"])

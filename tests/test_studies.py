@@ -48,14 +48,14 @@ def test_anova_refuses_an_unbalanced_design():
 
 # ------------------------------------------------------------------------------------------ arrays
 def test_l27_is_the_tabulated_array_and_orthogonal():
-    pydoe = pytest.importorskip("pyDOE3")
+    pytest.importorskip("pyDOE3")
     from pyDOE3.doe_taguchi import get_orthogonal_array
 
     ref = np.asarray(get_orthogonal_array("L27(2^1 3^12)"), dtype=int)
     ours = arrays.l27_full()
     assert ours.shape == (27, 13) and set(np.unique(ours)) == {0, 1, 2}
     np.testing.assert_array_equal(ours, ref - ref.min())
-    assert arrays.is_orthogonal(ours, 2) and pydoe
+    assert arrays.is_orthogonal(ours, 2)
     L = arrays.l27(8)
     assert L.shape == (27, 8) and arrays.is_orthogonal(L, 2)
     assert not arrays.is_orthogonal(ours, 3)  # 27 runs cannot hold all 3^3 combinations of every triple

@@ -82,7 +82,7 @@ class CabinFloor:
     level_db: float
     points: tuple[tuple[float, float, float], ...]
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
         return {"cabin_floor_db": self.level_db, "cabin_floor_points": len(self.points)}
 
 

@@ -9,10 +9,7 @@ so ``from suv_mj.calibration import calibrate as cal`` keeps working. The engine
 from __future__ import annotations
 
 from .fit import CalibrationResult, assess, calibrate, check_moves, feasibility, residuals, start_key
-from .fit import jacobian as _jacobian
-from .geometry import angles as _angles
 from .geometry import apply, current
-from .geometry import current as _current
 from .rewrite import check_rewritable, write_calibrated
 from .spec import DEFAULT_CALIBRATION, Calibration, CalibrationFileError, Parameter, check_against, load_calibration
 from .targets import ExtraTarget, FrequencyTable, Targets, frequencies, modal_frequencies
@@ -22,4 +19,4 @@ __all__ = ["DEFAULT_CALIBRATION", "Calibration", "CalibrationFileError", "Calibr
            "FrequencyTable", "Parameter", "Targets", "UncertaintyResult", "apply", "assess", "calibrate",
            "check_against", "check_moves", "check_rewritable", "current", "feasibility", "frequencies",
            "load_calibration", "modal_frequencies", "residuals", "start_key", "uncertainty", "within",
-           "write_calibrated", "_angles", "_current", "_jacobian"]
+           "write_calibrated"]
