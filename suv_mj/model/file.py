@@ -49,6 +49,7 @@ __all__ = [
     "PART_FREQUENCY_BAND",
     "MAX_TIME_STEPS",
     "SCHEMA",
+    "MEASUREMENT_BOX_MARGIN",
     "SEAT_BOX_MARGIN",
     "dumps",
     "part_frequencies",
@@ -1210,6 +1211,7 @@ def _build(values: dict, prov: dict, decisions: dict, where: str, study: _Study)
     seat = Seat(_body_name(values["seat.body"], names, "seat.body", where, ground=False), values["seat.point"],
                 float(values["seat.level_reference"]))
     _check_seat(seat, bodies[seat.body], where)
+    _check_measurement_points(bodies, where)
     s = "solver."
     solver = Solver(values[s + "integrator"], int(values[s + "steps_per_period"]), int(values[s + "window_periods"]),
                     float(values[s + "tolerance_db"]), float(values[s + "max_duration"]),
@@ -1254,6 +1256,12 @@ MAX_TIME_STEPS = 2_000_000
 #: are for display and centred on the calibrated mass centre, so the shipped seat lies 0.25 m outside its box and a
 #: 5 cm move of it (the design claim's robustness check) must still pass.
 SEAT_BOX_MARGIN = 0.4
+#: A measurement point farther outside its body's box (mass centre ± size/2) than this share of the body's largest
+#: size is on the wrong body or in the wrong unit. The boxes are centred on the calibrated mass centre, which the
+#: calibration moves by up to 0.8 m within a floor segment, so the shipped points lie up to 0.72 m (0.40 of the rear
+#: floor's 1.8 m) outside them with the mass centres anywhere in their calibration bounds; a point typed in mm, or
+#: with another body's coordinates, lies metres outside.
+MEASUREMENT_BOX_MARGIN = 0.5
 
 
 def part_frequencies(bodies: Mapping[str, Body], connectors: Iterable[Connector],
@@ -1470,6 +1478,17 @@ def _check_seat(seat: Seat, body: Body, where: str) -> None:
     if gap > SEAT_BOX_MARGIN:
         raise ModelError(f"{where}: seat.point: {gap:.3g} m outside the box of seat.body {seat.body!r} "
                          f"(more than {SEAT_BOX_MARGIN:g} m); is it on another body?")
+
+
+def _check_measurement_points(bodies: Mapping[str, Body], where: str) -> None:
+    for name, body in bodies.items():
+        margin = MEASUREMENT_BOX_MARGIN * float(np.max(body.size))
+        for i, p in enumerate(np.asarray(body.measurement_points, float).reshape(-1, 3)):
+            gap = float(np.linalg.norm(np.maximum(np.abs(p - body.com) - body.size / 2, 0.0)))
+            if gap > margin:
+                raise ModelError(f"{where}: {name}.measurement_points[{i}]: {gap:.3g} m outside the box of {name!r} "
+                                 f"(mass centre ± size/2; more than {margin:.3g} m, {MEASUREMENT_BOX_MARGIN:g} of its "
+                                 "largest size); is it on another body, or in mm?")
 
 
 def _jsonable(v: Any) -> Any:
