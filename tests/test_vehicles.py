@@ -133,10 +133,13 @@ def test_names_are_the_models_own(vehicle):
     rows = json.loads(runs["modes"][1])["modes"]
     ids = [r["id"] for r in rows]
     assert len(ids) == model.structure.size == len(set(ids))
-    own = set(model.structure.coordinates) | {f"joints.{j.key}.{a}" for j in model.joints for a in j.hinges}
+    elements = [*model.structure.coordinates, *(f"joints.{j.key}.{a}" for j in model.joints for a in j.hinges)]
+    own = set(elements) | {modeid.plain_name(model, e) for e in elements}
     assert set(ids) <= own | {h.name for h in model.mode_hints} and set(ids) <= set(modeid.names(model))
-    if not model.mode_hints:
-        assert set(ids) <= own
+    if not model.mode_hints:  # one convention, <part>.<motion>, in the paper's words
+        assert set(ids) <= {modeid.plain_name(model, e) for e in elements}
+        words = {*modeid.BODY_MOTIONS.values(), *modeid.JOINT_MOTIONS.values()}
+        assert all(i.rpartition(".")[2] in words for i in ids)
     assert all(np.diff([r["frequency_hz"] for r in rows]) >= 0)
     assert not any(k.startswith("paper") for r in rows for k in r)  # no paper column on another vehicle
     assert set(json.loads(runs["modes"][1])["energy"]["bodies"]) == set(model.bodies)

@@ -16,6 +16,13 @@ coordinates and joint hinges no hint already stands for, again by one assignment
 name is given twice, and a model with the same structure gets the same names. The paper's model files give a hint
 per mode, which names its 13 modes ``powertrain.bounce`` … ``floor.torsion_2``.
 
+A name without a hint follows the hints' convention, ``<part>.<motion>`` (:func:`plain_name`): a body coordinate
+is named by the body and its rigid motion (``powertrain.roll`` for ``powertrain.rx``, ``front_floor.bounce`` for
+``front_floor.z``: :data:`BODY_MOTIONS`), a joint hinge by the joint and its deformation (``b_pillar.torsion`` for
+``joints.b_pillar.rx``: :data:`JOINT_MOTIONS`; a joint to the ground turns its body, so roll, pitch and yaw). The
+words are the paper's, so a vehicle without hints reads like one with them, and the floor's roll and the engine's
+roll are told apart by their part.
+
 Through a sweep (:func:`track`), the names of the previous step are kept: the new modes are assigned to them by
 energy share plus a small weight of the mass-weighted MAC against the previous shapes, so a name stays on its
 physical character where two modes veer and MAC decides between modes of the same kind.
@@ -32,7 +39,24 @@ from ..model import Model
 from ..model.structure import ROTATIONS, TRANSLATIONS
 from ..util.mac import mac
 
-__all__ = ["Candidate", "candidates", "identify", "names", "track"]
+__all__ = ["BODY_MOTIONS", "JOINT_MOTIONS", "Candidate", "candidates", "identify", "names", "plain_name", "track"]
+
+#: The word for a body's rigid motion along or about each axis (vehicle axes: x forward, y left, z up).
+BODY_MOTIONS = {"x": "fore_aft", "y": "lateral", "z": "bounce", "rx": "roll", "ry": "pitch", "rz": "yaw"}
+#: The word for the deformation a joint's hinge about each axis takes (floor segments in a row along x): twist
+#: about the length, bending in the vertical plane, bending in the horizontal plane.
+JOINT_MOTIONS = {"rx": "torsion", "ry": "bending", "rz": "lateral_bending"}
+
+
+def plain_name(model: Model, element: str) -> str:
+    """The name a mode gets from ``element`` without a hint: ``<body>.<motion>`` for a body coordinate
+    ``<body>.<axis>``, ``<joint>.<motion>`` for a joint hinge ``joints.<joint>.<axis>`` (module docstring)."""
+    head, _, axis = element.rpartition(".")
+    if head.startswith("joints.") and head.removeprefix("joints.") in {j.key for j in model.joints}:
+        joint = next(j for j in model.joints if j.key == head.removeprefix("joints."))
+        words = BODY_MOTIONS if joint.parent not in model.bodies else JOINT_MOTIONS
+        return f"{joint.key}.{words[axis]}"
+    return f"{head}.{BODY_MOTIONS[axis]}"
 
 
 @dataclass(frozen=True)
@@ -59,14 +83,23 @@ class Candidate:
 
 def candidates(model: Model) -> tuple[Candidate, ...]:
     """Every name the modes of ``model`` can be given: the file's hints in file order, then each body coordinate
-    (MJCF order) and joint hinge (file order) that no hint already stands for or is named as."""
+    (MJCF order) and joint hinge (file order) that no hint already stands for, named by :func:`plain_name` (by
+    the element itself where that name is a hint's or another element's)."""
     hints = tuple(Candidate(h.name, tuple(h.kinetic), tuple(h.strain), tuple(h.pattern), h.order, True)
                   for h in model.mode_hints)
-    taken = {h.name for h in hints} | {h.kinetic[0] for h in hints if len(h.kinetic) == 1}
-    taken |= {h.strain[0] for h in hints if len(h.strain) == 1 and not h.pattern}
-    plain = [Candidate(c, kinetic=(c,)) for c in model.structure.coordinates]
-    plain += [Candidate(f"joints.{j.key}.{a}", strain=(f"joints.{j.key}.{a}",)) for j in model.joints for a in j.hinges]
-    return hints + tuple(c for c in plain if c.name not in taken)
+    covered = {h.kinetic[0] for h in hints if len(h.kinetic) == 1}
+    covered |= {h.strain[0] for h in hints if len(h.strain) == 1 and not h.pattern}
+    elements = [(c, "kinetic") for c in model.structure.coordinates]
+    elements += [(f"joints.{j.key}.{a}", "strain") for j in model.joints for a in j.hinges]
+    elements = [(e, kind) for e, kind in elements if e not in covered and e not in {h.name for h in hints}]
+    readable = [plain_name(model, e) for e, _ in elements]
+    taken = {h.name for h in hints}
+    plain = []
+    for (e, kind), name in zip(elements, readable):
+        name = name if name not in taken and readable.count(name) == 1 else e
+        taken.add(name)
+        plain.append(Candidate(name, **{kind: (e,)}))
+    return hints + tuple(plain)
 
 
 def names(model: Model) -> tuple[str, ...]:
