@@ -1,6 +1,7 @@
 """Screenshots of an idle run's recording in the native Rerun viewer, for the README (needs xvfb-run).
 
-Writes docs/recording_default.png (the layout a new user sees), docs/recording_runup.png (the run-up's recording
+Writes docs/recording_default.png (the layout a new user sees), docs/recording_compact.png (the same for the
+example compact car, models/examples/compact_3cyl.toml), docs/recording_runup.png (the run-up's recording
 as it opens), docs/recording_mode.png (the same layout with a
 floor mode's tab picked), docs/recording_ods.png (with the ODS tab picked) and docs/recording_spectrum.png (the seat
 spectrum, maximised). Each state other than the default is a blueprint file (.rbl) opened beside the recording;
@@ -25,6 +26,7 @@ from suv_mj.util.numbers import fixed
 __all__ = ["main"]
 
 SIZE = "1600x1000"
+COMPACT = Path(__file__).resolve().parents[1] / "models" / "examples" / "compact_3cyl.toml"
 
 
 #: Where the X pointer is put before the viewer starts (pixels): over the empty middle of the top bar, so that no
@@ -59,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     import rerun.blueprint as rrb
 
     from suv_mj.dynamics import simulate
-    from suv_mj.analyses import ods, runup
+    from suv_mj.analyses import runup
     from suv_mj.analyses.context import AnalysisContext
     from suv_mj.recording import record, runup_record
     from suv_mj.model import load
@@ -76,10 +78,9 @@ def main(argv: list[str] | None = None) -> int:
         rrd = record.record_run(model, run, tmp / "recording.rrd", context=ctx, reference=refs[0] if refs else None)
         md, ids = ctx.modes, ctx.mode_ids
         views = [(f"/modes/{ids[k]}", f"{ids[k]} {fixed(md.frequency_hz[k])} Hz") for k in np.argsort(md.frequency_hz)]
-        peak = max(b.peak_amplitude_m for b in ods.operating_deflection(model, context=ctx).bodies.values())
-        args = (views, 2000.0, record.DISPLAY_AMPLITUDE / peak, model.excitation.frequency)
+        args = (views, *record.display_magnifications(model, run, context=ctx), model.excitation.frequency)
         qvel = run.qvel if run.qvel is not None else np.gradient(run.qpos, run.dt, axis=0)
-        same = {"model": model,  # as record_run lays it out
+        same = {"model": model, "signal_ranges": record.signal_ranges(run),  # as record_run lays it out
                 "force_range": record.force_axis(record.floor_forces(model, ctx.system, run.qpos, qvel))}
         # The recording's own layout with another tab picked: what a user sees after one or two clicks.
         states = {"mode": record.blueprint(*args, **same, active="/modes/floor.bending"),
@@ -87,9 +88,13 @@ def main(argv: list[str] | None = None) -> int:
                   "spectrum": rrb.Blueprint(rrb.Spatial2DView(
                       origin="/spectrum", name="Seat spectrum, last window (dB re 1 µm/s² rms, Hz)",
                       visual_bounds=rrb.VisualBounds2D(
-                          x_range=[-14.0, 106.0], y_range=[-record._SPECTRUM_SCALE * record.SPECTRUM_RANGE_DB - 9, 7.0])),
+                          x_range=[-record._SPECTRUM_LABEL_COLUMN - 3, record.SPECTRUM_MAX_HZ + 6],
+                          y_range=[-record._SPECTRUM_SCALE * record.SPECTRUM_RANGE_DB - 9, 7.0])),
                       collapse_panels=True)}
         _shot([rrd], out / "recording_default.png", tmp)
+        compact = load(COMPACT)  # another vehicle: its own magnifications and framing, by the same rules
+        compact_rrd = record.record_run(compact, simulate.idle(compact), tmp / "compact.rrd")
+        _shot([compact_rrd], out / "recording_compact.png", tmp)
         # the run-up as `suv-mj sweep --time-domain` records it (650-1100 rpm at the recommended rate), as it opens
         _shot([runup_record.record_run_up(model, runup.run_up(model), tmp / "runup.rrd")], out / "recording_runup.png",
               tmp)

@@ -160,9 +160,9 @@ def test_ods_out_writes_the_shape_figure_at_the_instant_of_largest_motion(model,
     assert "27.7 Hz" in fig._suptitle.get_text() and "µm" in fig._suptitle.get_text()
     views = [a.get_title().split(" view")[0] for a in fig.axes]
     assert views == ["side", "top", "front", "isometric"]
-    # the most-moving point is drawn 150 mm from rest in the side view's x–z plane at most
+    # the most-moving point is drawn the vehicle's display amplitude from rest in the side view's x–z plane at most
     side = fig.axes[0]
     dots = [ln for ln in side.get_lines() if ln.get_label() == "measurement points"][0]
     x, z = dots.get_data()
-    assert np.max(np.hypot(x - geo.points[:, 0], z - geo.points[:, 2])) <= 0.15 + 1e-9
+    assert np.max(np.hypot(x - geo.points[:, 0], z - geo.points[:, 2])) <= geo.amplitude + 1e-9
     assert words

@@ -362,11 +362,25 @@ def test_layout_plays_every_tab_on_one_timeline(model, recorded):
     (top,) = [active for name, _, active in tabs.values() if name == "3D"]
     assert cols[("/" + top, "ViewBlueprint:display_name")][0][0].startswith("Idle run")
     assert views["/" + top] == "/vehicle"
-    # the camera stands ahead of the front end (+x forward), to the side and above, looking back at it
-    eyes = [v[0][0] for (e, n), v in cols.items() if n == "EyeControls3D:position"]
-    targets = [v[0][0] for (e, n), v in cols.items() if n == "EyeControls3D:look_target"]
-    assert eyes and all(e[0] > model.bodies["radiator"].com[0] + 1 for e in eyes)
-    assert all(abs(e[1]) > 1 and e[2] > t[2] + 1 for e, t in zip(eyes, targets))
+    # the camera stands ahead of the vehicle (+x forward), to its left and above, looking at its centre from
+    # CAMERA_DISTANCE vehicle lengths, every body's box within 35° of the line of sight (the screenshots: all in
+    # view; issue 33: the framing of the front end cut off the rear floor)
+    from suv_mj.analyses.shape_views import vehicle_box
+    from suv_mj.model.boxes import body_boxes
+
+    eyes = [np.array(v[0][0]) for (e, n), v in cols.items() if n == "EyeControls3D:position"]
+    targets = [np.array(v[0][0]) for (e, n), v in cols.items() if n == "EyeControls3D:look_target"]
+    box = vehicle_box(model)
+    corners = np.array([[(b.lower, b.upper)[(i >> a) & 1][a] for a in range(3)]
+                        for b in body_boxes(model).values() for i in range(8)])
+    assert eyes and len(eyes) == len(targets)
+    for eye, target in zip(eyes, targets):
+        np.testing.assert_allclose(target, box.centre, atol=1e-5)
+        assert eye[0] > box.centre[0] + 1 and eye[1] > box.upper[1] and eye[2] > box.upper[2] + 1
+        assert np.linalg.norm(eye - target) == pytest.approx(record.CAMERA_DISTANCE * box.size.max(), rel=1e-5)
+        sight = (target - eye) / np.linalg.norm(target - eye)
+        rays = (corners - eye) / np.linalg.norm(corners - eye, axis=1)[:, None]
+        assert np.degrees(np.arccos(np.clip(rays @ sight, -1, 1))).max() < 35
 
 
 def test_modes_are_grouped_by_the_first_part_of_their_id():

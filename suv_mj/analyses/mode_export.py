@@ -22,14 +22,14 @@ import numpy as np
 
 from . import ods
 from .context import AnalysisContext, context_of
-from .shape_views import DISPLAY_AMPLITUDE, ShapeGeometry, shape_figure, shape_geometry
+from .shape_views import ShapeGeometry, shape_figure, shape_geometry
 from ..dynamics.kinematics import point_jacobian
 from ..model import Model
 from ..util.mac import mac
-from ..util.numbers import fixed, shortest, significant
+from ..util.numbers import fixed, significant
 from ..util.results import Output
 
-__all__ = ["DISPLAY_AMPLITUDE", "ModeShapes", "mode_shapes"]
+__all__ = ["ModeShapes", "mode_shapes"]
 
 
 
@@ -96,7 +96,7 @@ class ModeShapes:
         return shape_figure(self.geometry, self.shapes[:, k],
                             f"Mode {self.ids[k]}: {fixed(self.frequency_hz[k])} Hz, damping ratio "
                             f"{fixed(self.damping_ratio[k], 3)}",
-                            f"grey: rest; largest point motion drawn {shortest(DISPLAY_AMPLITUDE * 1e3)} mm; "
+                            f"grey: rest; largest point motion drawn {fixed(self.geometry.amplitude * 1e3, 0)} mm; "
                             "dots: measurement points; crosses: joints")
 
     def save(self, folder) -> Path:

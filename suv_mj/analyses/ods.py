@@ -18,7 +18,8 @@ from typing import Mapping
 import numpy as np
 
 from .context import AnalysisContext, context_of
-from .shape_views import DISPLAY_AMPLITUDE, ShapeGeometry, display_scale, peak_phase_shape, shape_figure, shape_geometry
+from .shape_views import (ShapeGeometry, display_scale, magnification_text, peak_displacement, peak_phase_shape,
+                          shape_figure, shape_geometry)
 from ..dynamics import linear
 from ..model.excitation import gas_torque_amplitude
 from ..model import Model
@@ -119,19 +120,32 @@ class OperatingDeflection:
         furthest from rest (:func:`suv_mj.analyses.shape_views.peak_phase_shape`)."""
         return peak_phase_shape(self.geometry, self.response)
 
+    def peak_motion_m(self) -> float:
+        """The largest distance a measurement point moves from rest over the cycle (m): the largest of the bodies'
+        peak displacements, what :meth:`magnification` draws the vehicle's display amplitude."""
+        return max(b.peak_amplitude_m for b in self.bodies.values())
+
+    def magnification(self) -> float:
+        """The one magnification the ODS is drawn with, in the shape figure and in the recording: the vehicle's
+        display amplitude over :meth:`peak_motion_m` (:func:`suv_mj.analyses.shape_views.display_scale`)."""
+        return display_scale(self.geometry, self.response)
+
+    def display_note(self) -> str:
+        """The ODS's size and magnification in words, as the shape figure and the recording print them."""
+        return (f"largest point motion {significant(self.peak_motion_m() * 1e6, 3)} µm over the cycle, drawn "
+                f"{fixed(self.geometry.amplitude * 1e3, 0)} mm ({magnification_text(self.magnification())})")
+
     def shape_plot(self):
         """The deflection shape on the vehicle outline in side, top, front and isometric views, drawn at the
-        instant of largest motion and magnified so that the most-moving point moves 150 mm."""
+        instant of largest motion with :meth:`magnification` (the most-moving point's peak over the cycle drawn the
+        vehicle's display amplitude)."""
         q = self.shape()
-        peak = float(np.max(np.linalg.norm(self.geometry.displacements(q), axis=1)))
-        scale = display_scale(self.geometry, q)
         return shape_figure(self.geometry, q,
                             f"Operating deflection shape at {shortest(self.frequency_hz)} Hz ({self.drive} "
                             f"{significant(self.torque_amplitude, 4)} {self.unit} peak), at the instant of largest "
                             "motion",
-                            f"largest point motion {significant(peak * 1e6, 3)} µm, drawn "
-                            f"{shortest(DISPLAY_AMPLITUDE * 1e3)} mm (×{fixed(scale, 0)}); grey: rest; "
-                            "dots: measurement points; crosses: joints")
+                            f"{self.display_note()}; grey: rest; dots: measurement points; crosses: joints",
+                            scale=self.magnification())
 
     def save(self, folder) -> Path:
         """Write ``ods.json`` (:meth:`to_dict`), ``ods.txt`` (:meth:`table`), ``ods.png`` (:meth:`plot`) and, with
@@ -168,17 +182,6 @@ def response(sys: linear.LinearSystem, frequency_hz: float, torque_amplitude: fl
     """Complex peak amplitude q̂ (n,) of the coordinates (m, rad) under a harmonic gas torque (N·m, peak):
     :func:`suv_mj.dynamics.linear.steady_state` under the drive B·``torque_amplitude``."""
     return linear.steady_state(sys, frequency_hz, sys.B * torque_amplitude)
-
-
-def peak_displacement(u: np.ndarray) -> np.ndarray:
-    """Peak of |Re(u e^{iθ})| over θ: the semi-major axis (m) of the ellipse a complex vector traces.
-
-    ``u`` (..., 3) complex; returns (...,). With a = Re u, b = Im u, |u(θ)|² = ½(a² + b²) + ½(a² − b²)cos 2θ
-    − (a·b) sin 2θ, whose maximum is ½(a² + b²) + √(¼(a² − b²)² + (a·b)²).
-    """
-    a, b = u.real, u.imag
-    aa, bb, ab = (a * a).sum(-1), (b * b).sum(-1), (a * b).sum(-1)
-    return np.sqrt(0.5 * (aa + bb) + np.sqrt(0.25 * (aa - bb) ** 2 + ab**2))
 
 
 def _body(model: Model, sys: linear.LinearSystem, q: np.ndarray, name: str) -> tuple[BodyDeflection, np.ndarray]:

@@ -4,6 +4,12 @@ Side (x–z) and top (x–y) views show bounce, pitch and yaw; roll and torsion 
 front view (y–z, looking rearward) and the isometric view. Each body is drawn as its box where the recordings draw it
 (:func:`suv_mj.model.boxes.body_boxes`: jointed segments meet at their joints; rest in grey, moved in its colour), each joint child's hinge point as a cross, each measurement point as a dot.
 Any vehicle: the bodies come from ``model.bodies`` and the joints from ``model.structure``.
+
+One rule sizes every drawn motion (the mode and ODS figures here, and the recordings' 3D scenes): the largest
+motion of a measurement point is drawn :data:`DISPLAY_SHARE` of the vehicle's length (:func:`display_amplitude`),
+where a motion's size is the peak distance a point moves from rest over what is shown (:func:`peak_point_motion`:
+over the cycle of a harmonic shape, over the frames of a run), and its magnification is printed one way
+(:func:`magnification_text`).
 """
 
 from __future__ import annotations
@@ -15,12 +21,15 @@ import numpy as np
 
 from ..dynamics.kinematics import point_jacobian
 from ..model import Model
+from ..util.numbers import fixed, significant
 
-__all__ = ["DISPLAY_AMPLITUDE", "VIEWS", "ShapeGeometry", "display_scale", "draw_view", "peak_phase_shape",
-           "shape_figure", "shape_geometry"]
+__all__ = ["DISPLAY_SHARE", "VIEWS", "ShapeGeometry", "display_amplitude", "display_scale", "draw_view",
+           "magnification_text", "peak_displacement", "peak_phase_shape", "peak_point_motion", "shape_figure",
+           "shape_geometry", "vehicle_box"]
 
-#: Peak displacement (m) drawn for the most-moving measurement point of a shape.
-DISPLAY_AMPLITUDE = 0.15
+#: The largest motion of a measurement point is drawn this share of the vehicle's length (the longest edge of the
+#: box around every body's box): 3 %, 0.14 m on the paper's 4.7 m SUV, visible at a glance and well inside a body.
+DISPLAY_SHARE = 0.03
 _EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]  # the 12 box edges
 _AZIMUTH, _ELEVATION = np.radians(-50.0), np.radians(25.0)  # the isometric camera: front right, above
 _RIGHT = np.array([-np.sin(_AZIMUTH), np.cos(_AZIMUTH), 0.0])
@@ -52,21 +61,62 @@ class ShapeGeometry:
 
     ``corners``: body → ((8, 3) box corners, (8, 3, n) their Jacobians); ``points``: (p, 3) measurement points
     and ``point_jacobians`` (p, 3, n); ``joints``: joint key → ((3,) hinge point, (3, n) its Jacobian on the
-    child body).
+    child body); ``amplitude``: the vehicle's display amplitude (m, :func:`display_amplitude`).
     """
 
     corners: Mapping[str, tuple[np.ndarray, np.ndarray]]
     points: np.ndarray
     point_jacobians: np.ndarray
     joints: Mapping[str, tuple[np.ndarray, np.ndarray]]
+    amplitude: float
 
     def displacements(self, q: np.ndarray) -> np.ndarray:
-        """(p, 3) displacement (m) of the measurement points under the coordinates ``q`` (real or complex)."""
-        return np.einsum("pcq,q->pc", self.point_jacobians, q)
+        """(p, 3) displacement (m) of the measurement points under the coordinates ``q`` (real or complex; rows of
+        ``q`` give rows of (p, 3))."""
+        return np.einsum("pcq,...q->...pc", self.point_jacobians, q)
+
+
+def vehicle_box(model: Model):
+    """The box (:class:`suv_mj.model.boxes.Box`) around every body's drawn box: the vehicle's extent at rest."""
+    from ..model.boxes import Box, body_boxes
+
+    boxes = list(body_boxes(model).values())
+    return Box(np.min([b.lower for b in boxes], axis=0), np.max([b.upper for b in boxes], axis=0))
+
+
+def display_amplitude(model: Model) -> float:
+    """The distance (m) the most-moving measurement point of any drawn motion is drawn from rest: :data:`DISPLAY_SHARE`
+    of the vehicle's length (:func:`vehicle_box`'s longest edge), to the millimetre."""
+    return round(DISPLAY_SHARE * float(np.max(vehicle_box(model).size)), 3)
+
+
+def peak_displacement(u: np.ndarray) -> np.ndarray:
+    """Peak of |Re(u e^{iθ})| over θ: the semi-major axis (m) of the ellipse a complex vector traces.
+
+    ``u`` (..., 3) complex; returns (...,). With a = Re u, b = Im u, |u(θ)|² = ½(a² + b²) + ½(a² − b²)cos 2θ
+    − (a·b) sin 2θ, whose maximum is ½(a² + b²) + √(¼(a² − b²)² + (a·b)²).
+    """
+    a, b = u.real, u.imag
+    aa, bb, ab = (a * a).sum(-1), (b * b).sum(-1), (a * b).sum(-1)
+    return np.sqrt(0.5 * (aa + bb) + np.sqrt(0.25 * (aa - bb) ** 2 + ab**2))
+
+
+def peak_point_motion(geometry: ShapeGeometry, q: np.ndarray) -> float:
+    """The largest distance (m) a measurement point moves from rest under ``q``: over the cycle of a complex
+    amplitude (its ellipse's semi-major axis, :func:`peak_displacement`), at a real shape, or over the rows (frames)
+    of real coordinates relative to rest."""
+    u = geometry.displacements(np.asarray(q))
+    return float(np.max(peak_displacement(u) if np.iscomplexobj(u) else np.linalg.norm(u, axis=-1), initial=0.0))
+
+
+def magnification_text(magnification: float) -> str:
+    """How every figure, recording tab and note prints a magnification: ×7533, ×864, ×12.5."""
+    return f"×{fixed(magnification, 0) if magnification >= 100 else significant(magnification, 3)}"
 
 
 def shape_geometry(model: Model) -> ShapeGeometry:
-    """The boxes, measurement points and hinge points of ``model`` with their Jacobians."""
+    """The boxes, measurement points and hinge points of ``model`` with their Jacobians, and its display
+    amplitude."""
     from ..model.boxes import body_boxes
 
     corners = {}
@@ -79,7 +129,8 @@ def shape_geometry(model: Model) -> ShapeGeometry:
     joints = {s.joint_of[b]: (np.asarray(s.pivot[b], float), point_jacobian(model, b, s.pivot[b]))
               for b in s.bodies if s.is_joint_child(b)}
     n = len(s.coordinates)
-    return ShapeGeometry(corners, np.array(pts).reshape(-1, 3), np.array(jac).reshape(-1, 3, n), joints)
+    return ShapeGeometry(corners, np.array(pts).reshape(-1, 3), np.array(jac).reshape(-1, 3, n), joints,
+                         display_amplitude(model))
 
 
 def peak_phase_shape(geometry: ShapeGeometry, q: np.ndarray) -> np.ndarray:
@@ -142,25 +193,26 @@ def _triad(ax) -> None:
                     color="0.2")
 
 
-def display_scale(geometry: ShapeGeometry, q: np.ndarray, amplitude: float = DISPLAY_AMPLITUDE) -> float:
-    """The magnification that draws the most-moving measurement point of the real shape ``q`` ``amplitude`` (m)
-    from rest (0 for a shape that moves no point)."""
-    peak = float(np.max(np.linalg.norm(geometry.displacements(q), axis=1)))
-    return amplitude / peak if peak > 0 else 0.0
+def display_scale(geometry: ShapeGeometry, q: np.ndarray, amplitude: float | None = None) -> float:
+    """The magnification that draws the largest motion of a measurement point under ``q`` (:func:`peak_point_motion`:
+    a real shape, a complex amplitude over its cycle, or frames of coordinates) ``amplitude`` m from rest (default
+    the vehicle's, ``geometry.amplitude``; 0 for a motion that moves no point)."""
+    peak = peak_point_motion(geometry, q)
+    return (geometry.amplitude if amplitude is None else amplitude) / peak if peak > 0 else 0.0
 
 
-def shape_figure(geometry: ShapeGeometry, q: np.ndarray, title: str, note: str = "",
-                 amplitude: float = DISPLAY_AMPLITUDE):
+def shape_figure(geometry: ShapeGeometry, q: np.ndarray, title: str, note: str = "", scale: float | None = None):
     """A real shape ``q`` in the four views: side and top on the left, front and isometric on the right.
 
-    The shape is magnified by :func:`display_scale` (its most-moving measurement point drawn ``amplitude`` m from
-    rest); ``title`` and ``note`` (the drawing's key) go on two lines above the views.
+    The shape is magnified by ``scale`` (default :func:`display_scale`: its most-moving measurement point drawn the
+    vehicle's display amplitude from rest); ``title`` and ``note`` (the drawing's key) go on two lines above the
+    views.
     """
     from matplotlib.backends.backend_agg import RendererAgg
 
     from ..util.figures import pyplot
 
-    scale = display_scale(geometry, q, amplitude)
+    scale = display_scale(geometry, q) if scale is None else scale
     width, height = _FIGURE_SIZE
     # A fixed layout, not matplotlib's constrained one: the four views' decorations are the same for every shape,
     # and a constrained figure is laid out in a drawing pass of its own before it is drawn (a mode figure took

@@ -42,7 +42,8 @@ def figure_data(r) -> dict:
 
     ``band``: seat level (dB) against engine speed of the present design, our optimum and (on the paper's vehicle)
     the paper's optimum; ``modes``: frequencies (Hz) and unit shapes per coordinate; ``ods``: the deflection at the
-    instant of largest motion (unit shape) and its largest point motion (µm); ``mac``: the modes of the present
+    instant of largest motion (unit shape), the largest point motion over the cycle (µm) and the magnification it is
+    drawn with; ``mac``: the modes of the present
     design against those of the paper's optimum (or our optimum) at the measurement points; ``spread``: the
     calibration's spread of each prediction (median, 5 %, 95 %).
     """
@@ -67,7 +68,6 @@ def figure_data(r) -> dict:
     u0 = shapes.displacements.reshape(len(shapes.ids), -1).T
     u1 = other_shapes.displacements.reshape(len(other_shapes.ids), -1).T
     q = r.ods.shape()
-    peak = float(np.max(np.linalg.norm(r.ods.geometry.displacements(q), axis=1)))
     spread = r.spread  # the report's own calibration spread: the headline and the design-claim table use it too
     rows = spread._rows()
     return {
@@ -76,8 +76,8 @@ def figure_data(r) -> dict:
         "modes": {"ids": list(shapes.ids), "frequency_hz": _round(shapes.frequency_hz, 3),
                   "coordinates": list(shapes.coordinates),
                   "shapes": [_round(_unit_shape(shapes.shapes[:, k]), 4) for k in range(len(shapes.ids))]},
-        "ods": {"frequency_hz": float(r.ods.frequency_hz), "peak_um": float(fixed(peak * 1e6, 3)),
-                "shape": _round(_unit_shape(q), 4)},
+        "ods": {"frequency_hz": float(r.ods.frequency_hz), "peak_um": float(fixed(r.ods.peak_motion_m() * 1e6, 3)),
+                "magnification": float(fixed(r.ods.magnification(), 1)), "shape": _round(_unit_shape(q), 4)},
         "mac": {"rows": list(shapes.ids), "columns": list(other_shapes.ids), "against": other_name,
                 "rows_hz": _round(shapes.frequency_hz, 2), "columns_hz": _round(other_shapes.frequency_hz, 2),
                 "mac": [_round(row, 3) for row in mac(u0, u1)]},
@@ -117,7 +117,7 @@ def _band_figure(d: Mapping):
 
 
 def _modes_figure(d: Mapping):
-    from ..analyses.shape_views import DISPLAY_AMPLITUDE, display_scale, draw_view
+    from ..analyses.shape_views import display_scale, draw_view
     from ..util.figures import pyplot
 
     shapes = d["_shapes"]
@@ -133,7 +133,7 @@ def _modes_figure(d: Mapping):
         draw_view(ax, shapes.geometry, q, display_scale(shapes.geometry, q), "iso")
         ax.set_title(f"{shapes.ids[k]}  {fixed(shapes.frequency_hz[k])} Hz", fontsize=9)
     fig.suptitle(f"Mode shapes, isometric view (front right, above); grey: rest, largest point motion drawn "
-                 f"{shortest(DISPLAY_AMPLITUDE * 1e3)} mm", fontsize=10)
+                 f"{fixed(shapes.geometry.amplitude * 1e3, 0)} mm", fontsize=10)
     fig.legend(*np.ravel(axes)[0].get_legend_handles_labels(), loc="outside lower center", ncols=4, fontsize=8)
     return fig
 

@@ -25,21 +25,21 @@ from ..analyses import ods
 from ..analyses.cabin import floor_bodies
 from ..model.boxes import body_boxes, hinge_axes
 from ..analyses.context import AnalysisContext, context_of
+from ..analyses.shape_views import DISPLAY_SHARE, peak_point_motion, vehicle_box
 from ..model import CONNECTOR_KINDS, Model
 from ..dynamics.simulate import HarmonicRun
 from ..util.numbers import fixed, shortest, signed, significant
 from ..util.errors import SuvMjError
 
-__all__ = ["save_idle_recording", "AGGREGATION", "DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "PHASE_FRAMES",
+__all__ = ["save_idle_recording", "AGGREGATION", "FORCE_PATHS", "MODE_CYCLE_S", "PHASE_FRAMES",
            "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
-           "body_poses", "connector_anchors", "find_recording", "floor_forces", "force_axis", "mode_groups",
-           "open_viewer", "quaternions_xyzw", "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
+           "body_poses", "connector_anchors", "display_magnifications", "find_recording", "floor_forces", "force_axis",
+           "mode_groups",
+           "open_viewer", "second_harmonic", "signal_axis", "signal_ranges", "quaternions_xyzw", "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
 
 TIMELINE = "sim_time"
 #: Frames per animated cycle of a mode shape or of the ODS.
 PHASE_FRAMES = 24
-#: Peak displacement (m) of the most-moving measurement point in the mode-shape and ODS animations.
-DISPLAY_AMPLITUDE = 0.15
 #: Path name of each connector kind: the forces into the floor are summed by kind (a kind with no connector into the
 #: floor, the paper's hoses, has no path).
 FORCE_PATHS = {"mount": "mounts", "bushing": "bushings", "hose": "hoses", "suspension": "suspension"}
@@ -356,22 +356,34 @@ def _mode_rows_json(model: Model, sys: linear.LinearSystem, md: linear.Modes, id
             for k in np.argsort(md.frequency_hz)]
 
 
-def _camera(model: Model):
-    """A front-three-quarter eye (front left, above) aimed at the bodies off the floor and the floor bodies they
-    hang on (the paper's front end: powertrain, radiator, intercooler, front floor)."""
+#: The 3D eye's distance from the vehicle's centre, in vehicle lengths: the whole vehicle in view, front to rear.
+CAMERA_DISTANCE = 0.95
+
+
+def _camera(model: Model, distance: float = CAMERA_DISTANCE):
+    """A front-three-quarter eye (front left, above) aimed at the centre of the vehicle (:func:`vehicle_box`),
+    ``distance`` vehicle lengths away (:data:`CAMERA_DISTANCE` fits the idle layout's wide view; a narrower view
+    needs more), so that every body shows on any vehicle."""
     import rerun.blueprint as rrb
 
-    floor = set(floor_bodies(model))
-    off = [b for b in model.bodies if b not in floor]
-    held = [b for c in model.connectors for b in (c.body_a, c.body_b)
-            if b in floor and ({c.body_a, c.body_b} - floor - {"ground"})]
-    front = [model.bodies[b] for b in dict.fromkeys(off + held)] or list(model.bodies.values())
-    lo = np.min([b.com - b.size / 2 for b in front], axis=0)
-    hi = np.max([b.com + b.size / 2 for b in front], axis=0)
-    target = (lo + hi) / 2
-    # +x is forward and +y left: stand ahead and to the left of the front end, about 3 m away, 30° above.
-    eye = target + 2.3 * np.array([np.cos(np.radians(35)), np.sin(np.radians(35)), 0.6])
+    box = vehicle_box(model)
+    target = box.centre
+    # +x is forward and +y left: stand ahead of the vehicle and to its left, about 30° above it.
+    direction = np.array([np.cos(np.radians(55)), np.sin(np.radians(55)), 0.6])
+    eye = target + distance * float(np.max(box.size)) * direction / np.linalg.norm(direction)
     return rrb.EyeControls3D(position=eye.tolist(), look_target=target.tolist(), eye_up=[0.0, 0.0, 1.0])
+
+
+def signal_ranges(run: HarmonicRun) -> dict[str, tuple[float, float]]:
+    """The y ranges of an idle recording's signal plots (:func:`signal_axis`), by entity under ``/signals``."""
+    return {"seat_accel_z": signal_axis(run.seat_accel[:, 2]), "gas_torque": signal_axis(run.drive)}
+
+
+def signal_axis(values: np.ndarray) -> tuple[float, float]:
+    """A signal plot's y range: ±1.3 times its largest |value|, so that the gridlines on either side of zero, which
+    the viewer spaces in round steps, fall inside it (an automatic range of ±45 N·m showed the 0 line alone)."""
+    peak = float(np.max(np.abs(values), initial=0.0)) or 1.0
+    return (-1.3 * peak, 1.3 * peak)
 
 
 def force_axis(forces: dict[str, np.ndarray]) -> tuple[float, float]:
@@ -392,7 +404,8 @@ def mode_groups(modes: list[tuple[str, str]]) -> dict[str, list[tuple[str, str]]
 
 
 def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnification: float, frequency_hz: float,
-              model: Model | None = None, force_range: tuple[float, float] | None = None, active: str | None = None):
+              model: Model | None = None, force_range: tuple[float, float] | None = None, active: str | None = None,
+              signal_ranges: dict[str, tuple[float, float]] | None = None):
     """The stored layout: 3D tabs (run, ODS, the modes by group) over the mode table and notes; signals and
     spectrum right.
 
@@ -402,15 +415,17 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
     data for its legend. The side panels start collapsed; ``sim_time`` plays, looped, at :data:`PLAYBACK_SPEED`
     from the start: every scene (the run, the ODS, the modes) is on it, so the tab a user picks animates and the
     plots keep their data. ``active`` (``"/ods"`` or a mode's path) opens that tab instead of the idle run (for
-    screenshots).
+    screenshots); ``signal_ranges`` the y ranges of the signal plots by entity under ``/signals`` (:func:`signal_axis`).
     """
     import rerun.blueprint as rrb
 
     eye = {"eye_controls": _camera(model)} if model is not None else {}
     top = ["/vehicle", "/ods"]
-    tabs = [rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion x{shortest(magnification)})", **eye),
-            rrb.Spatial3DView(origin="/ods", name=f"ODS {shortest(frequency_hz)} Hz (x{fixed(ods_magnification, 0)})",
-                              **eye)]
+    from ..analyses.shape_views import magnification_text
+
+    tabs = [rrb.Spatial3DView(origin="/vehicle", name=f"Idle run (motion {magnification_text(magnification)})", **eye),
+            rrb.Spatial3DView(origin="/ods", name=f"ODS {shortest(frequency_hz)} Hz "
+                                                  f"({magnification_text(ods_magnification)})", **eye)]
     groups, active_group = [], 0
     for i, (group, views) in enumerate(mode_groups(modes).items()):
         paths = [p for p, _ in views]
@@ -429,16 +444,22 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
         rrb.TextDocumentView(origin="/info", name="About this recording"), column_shares=[3, 2])
     left = rrb.Vertical(scenes, notes, row_shares=[3, 2])
     hidden = rrb.PlotLegend(visible=False)  # one series each: the title names it
+    ranges = signal_ranges or {}
+
+    def axis(name):
+        return {"axis_y": rrb.ScalarAxis(range=ranges[name])} if name in ranges else {}
+
     right = rrb.Vertical(
         rrb.TimeSeriesView(origin="/signals/seat_accel_z", name="Seat vertical acceleration (m/s²)",
-                           plot_legend=hidden),
-        rrb.TimeSeriesView(origin="/signals/gas_torque", name="Gas torque (N·m)", plot_legend=hidden),
+                           plot_legend=hidden, **axis("seat_accel_z")),
+        rrb.TimeSeriesView(origin="/signals/gas_torque", name="Gas torque (N·m)", plot_legend=hidden,
+                           **axis("gas_torque")),
         rrb.TimeSeriesView(origin="/forces", name="Vertical force into the floor by path (N)",
                            plot_legend=rrb.PlotLegend("RightTop"),
                            **({"axis_y": rrb.ScalarAxis(range=force_range)} if force_range else {})),
         rrb.Spatial2DView(origin="/spectrum", name=f"Seat spectrum, last window (dB re 1 µm/s² rms, Hz); idle "
                                                    f"{shortest(frequency_hz)} Hz in red",
-                          visual_bounds=rrb.VisualBounds2D(x_range=[-14.0, SPECTRUM_MAX_HZ + 6],
+                          visual_bounds=rrb.VisualBounds2D(x_range=[-_SPECTRUM_LABEL_COLUMN - 3, SPECTRUM_MAX_HZ + 6],
                                                            y_range=[-_SPECTRUM_SCALE * SPECTRUM_RANGE_DB - 9, 7.0])),
     )
     return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[3, 2]),
@@ -466,7 +487,7 @@ def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, referenc
     unit = f"dB re {shortest(reference * 1e6)} µm/s² (rms)"
     grey, h = [150, 150, 150], _SPECTRUM_SCALE * SPECTRUM_RANGE_DB
     rec.log("spectrum/seat_accel_z", rr.LineStrips2D([np.column_stack([frequency_hz, y])], colors=[[90, 140, 230]],
-                                                     radii=[-1.5], labels=["seat z (dB)"]),
+                                                     radii=[-1.5]),  # the view's title names it: no label on it
             rr.AnyValues(frequency_hz=frequency_hz, level_db=level, unit=unit), static=True)
     idle = int(np.argmin(np.abs(frequency_hz - idle_hz)))
     rec.log("spectrum/idle_frequency", rr.LineStrips2D([[[idle_hz, 0.0], [idle_hz, -h]]], colors=[[230, 20, 20]],
@@ -475,21 +496,52 @@ def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, referenc
                         labels=[f"idle {shortest(idle_hz)} Hz: {fixed(level[idle], 1)} dB"], show_labels=True),
             rr.AnyValues(frequency_hz=[float(frequency_hz[idle])], level_db=[float(level[idle])], unit=unit),
             static=True)
+    harmonic = second_harmonic(frequency_hz, level, idle_hz)
+    if harmonic is not None:  # the time domain's own line at 2 × idle, named so that it is not taken for a mode
+        k, below = harmonic
+        rec.log("spectrum/second_harmonic", rr.Points2D(
+            [[frequency_hz[k], y[k]]], colors=[[230, 150, 40]], radii=[-3.0],
+            labels=[f"2 × idle: {fixed(level[k], 1)} dB (see About)"],
+            show_labels=True), rr.AnyValues(frequency_hz=[float(frequency_hz[k])], level_db=[float(level[k])],
+                                            below_idle_db=[below]),
+            static=True)
     xt = np.arange(0, SPECTRUM_MAX_HZ + 1, 20)
     yt = np.arange(floor, top + 1, 20)
-    frame = [[[0, -h], [0, 0], [SPECTRUM_MAX_HZ, 0]]]  # left and bottom axes (y = 0 is the floor level)
-    ticks = [[[x, 0], [x, -h]] for x in xt[1:]] + [[[0, -_SPECTRUM_SCALE * (v - floor)],
+    # Rerun writes a label under its anchor: each level's gridline runs out left to the label column, so that every
+    # label hangs under its own line (centred on it, a label would need a shift that depends on the zoom).
+    left = -_SPECTRUM_LABEL_COLUMN
+    frame = [[[0, -h], [0, 0], [SPECTRUM_MAX_HZ, 0]], [[left, 0], [0, 0]]]  # axes (y = 0 is the floor level)
+    ticks = [[[x, 0], [x, -h]] for x in xt[1:]] + [[[left, -_SPECTRUM_SCALE * (v - floor)],
                                                     [SPECTRUM_MAX_HZ, -_SPECTRUM_SCALE * (v - floor)]] for v in yt[1:]]
-    rec.log("spectrum/axes", rr.LineStrips2D(frame + ticks, colors=[grey] + [[70, 70, 70]] * len(ticks),
-                                             radii=[-1.0] + [-0.5] * len(ticks)), static=True)
+    rec.log("spectrum/axes", rr.LineStrips2D(frame + ticks, colors=[grey, grey] + [[70, 70, 70]] * len(ticks),
+                                             radii=[-1.0, -1.0] + [-0.5] * len(ticks)), static=True)
     rec.log("spectrum/axes/labels", rr.Points2D(
-        [[x, 3.0] for x in xt] + [[-7.0, -_SPECTRUM_SCALE * (v - floor)] for v in yt],
+        [[x, 3.0] for x in xt] + [[left / 2, -_SPECTRUM_SCALE * (v - floor)] for v in yt],
         radii=[0.01], colors=[grey],
         labels=[shortest(x) for x in xt[:-1]] + [f"{shortest(xt[-1])} Hz"] + [shortest(v) for v in yt],
         show_labels=True),
         static=True)
-    rec.log("spectrum/axes/unit", rr.Points2D([[-7.0, -h - 4.0]], radii=[0.01], colors=[grey], labels=["dB"],
+    rec.log("spectrum/axes/unit", rr.Points2D([[left / 2, -h - 4.0]], radii=[0.01], colors=[grey], labels=["dB"],
                                               show_labels=True), static=True)
+
+
+_SPECTRUM_LABEL_COLUMN = 12.0  # plot units left of the frequency axis's 0 where the level labels hang
+
+
+def second_harmonic(frequency_hz: np.ndarray, level_db: np.ndarray, idle_hz: float,
+                    stands_out_db: float = 6.0) -> tuple[int, float] | None:
+    """The spectrum's line at twice the idle frequency, where it stands ``stands_out_db`` above its neighbours:
+    (index, dB below the idle line), else None. The time domain has it and the linear model has not: MuJoCo's exact
+    kinematics (finite rotations, tendon lengths) make the response slightly nonlinear, and its second harmonic
+    grows as the square of the motion (README, The recording)."""
+    if 2 * idle_hz > frequency_hz[-1]:
+        return None
+    k = int(np.argmin(np.abs(frequency_hz - 2 * idle_hz)))
+    near = np.r_[level_db[max(0, k - 4):max(0, k - 1)], level_db[k + 2:k + 5]]
+    if not len(near) or level_db[k] < np.median(near) + stands_out_db:
+        return None
+    idle = int(np.argmin(np.abs(frequency_hz - idle_hz)))
+    return k, float(level_db[idle] - level_db[k])
 
 
 def _without_pandas(fn):
@@ -534,7 +586,21 @@ def save_idle_recording(result, folder: str | Path) -> Path:
                       reference=refs[0] if refs else None)
 
 
-def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnification: float = 2000.0,
+def display_magnifications(model: Model, run: HarmonicRun, *, frame_stride: int = 4,
+                           context: AnalysisContext | None = None) -> tuple[float, float]:
+    """The magnifications of an idle recording's run and of its ODS, by the one rule of the drawn motions
+    (:mod:`suv_mj.analyses.shape_views`): each draws its largest measurement-point motion the vehicle's display
+    amplitude, the run over the frames it shows (its start-up transient included), the ODS over its cycle (the
+    magnification its shape figure prints)."""
+    from ..analyses.shape_views import display_scale
+
+    ctx = context_of(model, context)
+    deflection = ods.operating_deflection(model, frequency_hz=run.frequency_hz, context=ctx)
+    frames = run.qpos[::frame_stride] - ctx.mj_model.qpos0
+    return display_scale(deflection.geometry, frames), deflection.magnification()
+
+
+def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnification: float | None = None,
                frame_stride: int = 4, context: AnalysisContext | None = None, reference=None) -> Path:
     """Write ``run`` as a Rerun recording at ``path`` (atomically), with its blueprint.
 
@@ -546,8 +612,10 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
         The time-domain run to record.
     path : str or Path
         The ``.rrd`` file to write.
-    magnification : float
-        Factor applied to displacements and rotations in the 3D scene of the run (stated in the recording).
+    magnification : float, optional
+        Factor applied to displacements and rotations in the 3D scene of the run (stated in the recording); default
+        the one rule's (:func:`display_magnifications`: the run's largest point motion drawn the vehicle's display
+        amplitude).
     frame_stride : int
         Log every n-th step in the 3D scene (the signals are logged at every step).
     context : AnalysisContext, optional
@@ -559,6 +627,8 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
     """
     import rerun as rr
 
+    from ..analyses.shape_views import magnification_text
+
     ctx = context_of(model, context)
     sys_, mjm = ctx.system, ctx.mj_model
     path = Path(path)
@@ -567,37 +637,51 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
 
     # Modes and ODS first: their names and scale factors go into the blueprint and the info text.
     md, ids = ctx.modes, ctx.mode_ids
-    from ..dynamics.kinematics import point_jacobian
-
-    jac = np.stack([point_jacobian(model, b, p) for b in model.bodies
-                    for p in model.bodies[b].measurement_points])  # (points, 3, coordinates)
-    theta = 2 * np.pi * np.arange(PHASE_FRAMES) / PHASE_FRAMES
     deflection = ods.operating_deflection(model, frequency_hz=f, context=ctx)
-    peak_ods = max(b.peak_amplitude_m for b in deflection.bodies.values())
-    ods_mag = DISPLAY_AMPLITUDE / peak_ods
+    geometry = deflection.geometry
+    amplitude = geometry.amplitude
+    frames = slice(None, None, frame_stride)
+    run_peak = float(np.max(np.linalg.norm(geometry.displacements(run.qpos[frames] - mjm.qpos0), axis=-1)))
+    run_mag, ods_mag = display_magnifications(model, run, frame_stride=frame_stride, context=ctx)
+    magnification = run_mag if magnification is None else float(magnification)
+    theta = 2 * np.pi * np.arange(PHASE_FRAMES) / PHASE_FRAMES
     order = np.argsort(md.frequency_hz)
     mode_views = [(f"/modes/{ids[k]}", f"{ids[k]} {fixed(md.frequency_hz[k])} Hz") for k in order]
+    length = float(np.max(vehicle_box(model).size))
 
+    last = run.seat_accel[-window:, 2] if len(run.time) >= window else run.seat_accel[:, 2]
+    spec = spectrum.amplitude_spectrum(last, run.dt)
+    band = spec.frequency_hz <= SPECTRUM_MAX_HZ
+    spec_hz, spec_amplitude = spec.frequency_hz[band], spec.amplitude[band]
+    harmonic = second_harmonic(spec_hz, spectrum.level_db(np.maximum(spec_amplitude, 1e-300),
+                                                          model.seat.level_reference), f)
+    harmonic_words = ("" if harmonic is None else
+                      f"; the line at 2 × idle ({shortest(2 * f)} Hz, in orange, {fixed(harmonic[1], 0)} dB below the "
+                      "idle line) is no mode: MuJoCo's exact kinematics (finite rotations and tendon lengths) make the "
+                      "time-domain response slightly nonlinear, and its second harmonic grows as the square of the "
+                      "motion; the linear model (ODS, whatif, frf) has none")
     with recording_file(path, "suv_mj") as (rec, tmp):
         qvel = run.qvel if run.qvel is not None else np.gradient(run.qpos, run.dt, axis=0)
         forces = floor_forces(model, sys_, run.qpos, qvel)
         rec.save(tmp, default_blueprint=blueprint(mode_views, magnification, ods_mag, f, model=model,
-                                                  force_range=force_axis(forces)))
+                                                  force_range=force_axis(forces), signal_ranges=signal_ranges(run)))
         rec.send_property("suv_mj", rr.AnyValues(magnification=magnification, ods_magnification=ods_mag,
-                                                 mode_display_amplitude_m=DISPLAY_AMPLITUDE, frequency_hz=f,
+                                                 display_amplitude_m=amplitude, frequency_hz=f,
                                                  seat_level_db=run.level_db, model_digest=model.digest))
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("info", rr.TextDocument(
             f"# suv-mj idle run at {shortest(f)} Hz\n\n"
-            f"- **3D motion magnified x{shortest(magnification)}** (`vehicle`, timeline `{TIMELINE}`: one frame every "
-            f"{frame_stride} of the {len(run.time)} steps of {significant(run.dt * 1e3, 3)} ms; signals at every "
-            f"step).\n"
+            f"- **3D motion magnified {magnification_text(magnification)}** (`vehicle`, timeline `{TIMELINE}`: one "
+            f"frame every {frame_stride} of the {len(run.time)} steps of {significant(run.dt * 1e3, 3)} ms; signals "
+            f"at every step): the run's largest point motion, {significant(run_peak * 1e6, 3)} µm (the start-up "
+            f"transient included), drawn {fixed(run_peak * magnification * 1e3, 0)} mm. Every drawn motion follows one "
+            f"rule: its largest measurement-point motion is drawn {fixed(amplitude * 1e3, 0)} mm, "
+            f"{shortest(100 * DISPLAY_SHARE)} % of the vehicle's {fixed(length, 2)} m length.\n"
             f"- Seat level {fixed(run.level_db)} dB re {shortest(model.seat.level_reference)} m/s² ({run.message}).\n"
-            f"- ODS at {shortest(f)} Hz (`ods`): linear steady state under the same gas torque, magnified "
-            f"x{significant(ods_mag, 4)} (largest point {significant(peak_ods * 1e6, 3)} µm → "
-            f"{shortest(DISPLAY_AMPLITUDE * 1e3)} mm); modes (`modes/<id>`) scaled to {shortest(DISPLAY_AMPLITUDE * 1e3)} "
-            f"mm. Every scene plays on the one timeline `{TIMELINE}`, looped from the start: pick a tab and it moves "
-            f"(the ODS and each mode loop one cycle in {PHASE_FRAMES} frames every "
+            f"- ODS at {shortest(f)} Hz (`ods`): linear steady state under the same gas torque, "
+            f"{deflection.display_note()}; modes (`modes/<id>`): largest point motion drawn "
+            f"{fixed(amplitude * 1e3, 0)} mm. Every scene plays on the one timeline `{TIMELINE}`, looped from the "
+            f"start: pick a tab and it moves (the ODS and each mode loop one cycle in {PHASE_FRAMES} frames every "
             f"{shortest(MODE_CYCLE_S * PLAYBACK_SPEED)} s simulated, {shortest(MODE_CYCLE_S)} s on screen at "
             f"{shortest(PLAYBACK_SPEED)}x), and the plots keep their data.\n"
             f"- {_DRAWING}\n"
@@ -605,6 +689,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             f"- Plots: each pixel shows the minimum and the maximum of its samples ({AGGREGATION}), so an "
             f"oscillation keeps its envelope at any zoom.\n"
             f"- Forces: vertical force (N, +up) each path carries into the floor.\n"
+            f"- Seat spectrum: the last FFT window in dB, the idle line in red{harmonic_words}.\n"
             f"- Model digest {model.digest[:16]} ({Path(model.source).name}).", media_type="text/markdown"),
             static=True)
 
@@ -625,12 +710,8 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             rec.send_columns("forces", indexes=times, columns=rr.Scalars.columns(
                 scalars=np.column_stack(list(forces.values())).ravel()).partition([len(forces)] * len(t)))
 
-        last = run.seat_accel[-window:, 2] if len(t) >= window else run.seat_accel[:, 2]
-        spec = spectrum.amplitude_spectrum(last, run.dt)
-        band = spec.frequency_hz <= SPECTRUM_MAX_HZ
-        _log_spectrum(rec, spec.frequency_hz[band], spec.amplitude[band], model.seat.level_reference, f)
+        _log_spectrum(rec, spec_hz, spec_amplitude, model.seat.level_reference, f)
 
-        frames = slice(None, None, frame_stride)
         _log_scene(rec, "vehicle", model, scene_kinematics(model, run.qpos[frames], magnification, context=ctx),
                    [rr.TimeColumn(TIMELINE, duration=t[frames])], mjm, labels=True,
                    extra=[rr.AnyValues(magnification=magnification, frame_stride=frame_stride)])
@@ -646,18 +727,19 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
         tiny = 1e-6  # m: shapes are posed at µm scale (linear regime) and magnified to the display amplitude
         for k in order:
             phi = md.shapes[:, k]
-            peak = float(np.max(np.linalg.norm(jac @ phi, axis=1)))
+            peak = peak_point_motion(geometry, phi)
             q = np.outer(np.sin(theta), phi * tiny / peak)
             values = rr.AnyValues(mode_id=ids[k], frequency_hz=float(md.frequency_hz[k]),
                                   damping_ratio=float(md.damping_ratio[k]),
-                                  name=f"{ids[k]} {fixed(md.frequency_hz[k])} Hz", display_amplitude_m=DISPLAY_AMPLITUDE)
+                                  name=f"{ids[k]} {fixed(md.frequency_hz[k])} Hz", display_amplitude_m=amplitude)
             _log_scene(rec, f"modes/{ids[k]}", model,
-                       _repeated(scene_kinematics(model, q, DISPLAY_AMPLITUDE / tiny, context=ctx), repeats),
+                       _repeated(scene_kinematics(model, q, amplitude / tiny, context=ctx), repeats),
                        phase, mjm, labels=False, extra=[values])
         q = np.real(np.outer(np.exp(1j * theta), deflection.response))
         _log_scene(rec, "ods", model, _repeated(scene_kinematics(model, q, ods_mag, context=ctx), repeats), phase, mjm,
                    labels=False,
-                   extra=[rr.AnyValues(frequency_hz=f, magnification=ods_mag, peak_amplitude_m=peak_ods)])
+                   extra=[rr.AnyValues(frequency_hz=f, magnification=ods_mag,
+                                       peak_amplitude_m=deflection.peak_motion_m())])
     return path
 
 

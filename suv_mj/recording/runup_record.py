@@ -20,15 +20,17 @@ from ..analyses.context import context_of
 from ..analyses.runup import RunUp, chirp_phase
 from ..model import Model
 from ..util.numbers import fixed, shortest, significant
-from .record import AGGREGATION, _DRAWING, _camera, _log_scene, recording_file, scene_kinematics
+from .record import AGGREGATION, _DRAWING, _camera, _log_scene, recording_file, scene_kinematics, signal_axis
 
-__all__ = ["RPM_TIMELINE", "STROBE_FPS", "STROBE_FRAMES", "record_run_up", "strobe_steps"]
+__all__ = ["RPM_TIMELINE", "RUNUP_CAMERA_DISTANCE", "STROBE_FPS", "STROBE_FRAMES", "record_run_up", "strobe_steps"]
 
 RPM_TIMELINE = "rpm"
 #: Frames per apparent cycle of the stroboscopic 3D motion (one frame per rpm).
 STROBE_FRAMES = 24
 #: Frames (rpm) a second the layout plays the ``rpm`` timeline at: one apparent cycle in 2 s.
 STROBE_FPS = 12.0
+#: The 3D eye's distance in vehicle lengths: the run-up's 3D view is about square, narrower than the idle layout's.
+RUNUP_CAMERA_DISTANCE = 1.5
 
 
 def _times(rr, t: np.ndarray, rpm: np.ndarray) -> list:
@@ -81,7 +83,7 @@ def _band_marks(rec, rr, low_db: float, high_db: float, band: tuple[float, float
                          columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
 
 
-def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: float = 2000.0,
+def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: float | None = None,
                   frames_per_cycle: int = STROBE_FRAMES) -> Path:
     """Write ``run`` as a Rerun recording at ``path`` (atomically).
 
@@ -93,51 +95,68 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
         The run-up (:func:`suv_mj.analyses.runup.run_up`).
     path : str or Path
         The ``.rrd`` file to write.
-    magnification : float
-        Factor on displacements and rotations in the 3D scene (stated in the recording).
+    magnification : float, optional
+        Factor on displacements and rotations in the 3D scene (stated in the recording); default the one rule of the
+        drawn motions (:mod:`suv_mj.analyses.shape_views`): the largest measurement-point motion over the frames shown
+        drawn the vehicle's display amplitude.
     frames_per_cycle : int
         Frames (rpm) per apparent cycle of the stroboscopic 3D motion (:func:`strobe_steps`).
     """
     import rerun as rr
     import rerun.blueprint as rrb
 
+    from ..analyses.shape_views import DISPLAY_SHARE, display_scale, magnification_text, shape_geometry
+
     path = Path(path)
     ctx = context_of(model)
+    steps, speeds = strobe_steps(model, run, frames_per_cycle)
+    geometry = shape_geometry(model)
+    shown = run.trace_qpos[steps] - ctx.mj_model.qpos0
+    motion = np.linalg.norm(geometry.displacements(shown), axis=-1).max(axis=-1)  # the largest point's, per frame
+    peak, at_rpm = float(motion.max()), int(speeds[int(np.argmax(motion))])
+    magnification = display_scale(geometry, shown) if magnification is None else float(magnification)
+    accel = run.trace_seat_accel[:, 2]
     levels = np.concatenate([run.seat_level_db, run.frequency_domain_db])
     low_db, high_db = 10 * math.floor(levels.min() / 10), 10 * math.ceil(levels.max() / 10)
     idle_rpm = model.excitation.rpm
     band = tuple(run.band_rpm)
-    speed = "engine speed (x axis, rpm)"
+    first = int(round(min(run.rpm_range)))
+    # the rpm timeline is a sequence, whose values the viewer writes with a # in front: said where it shows
+    speed = f"engine speed in rpm (#{first} = {first} rpm)"
     bp = rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="/vehicle", name=f"Run-up, stroboscopic: one frame per rpm "
-                                                      f"(motion x{shortest(magnification)})",
-                              eye_controls=_camera(model)),
+                                                      f"(motion {magnification_text(magnification)})",
+                              eye_controls=_camera(model, RUNUP_CAMERA_DISTANCE)),
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="/levels", name=f"Seat order level (dB re 1 µm/s²) against {speed}",
                                    axis_y=rrb.ScalarAxis(range=[low_db, high_db]),
                                    plot_legend=rrb.PlotLegend("RightTop")),
                 rrb.TimeSeriesView(origin="/signals", name=f"Seat vertical acceleration (m/s²) against {speed}",
-                                   plot_legend=rrb.PlotLegend(visible=False)),
+                                   axis_y=rrb.ScalarAxis(range=signal_axis(accel)),
+                                   plot_legend=rrb.PlotLegend("RightTop")),
                 rrb.TextDocumentView(origin="/info", name="About this recording"),
                 row_shares=[3, 2, 2]),
             column_shares=[3, 2]),
         rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
         rrb.TimePanel(state="collapsed", timeline=RPM_TIMELINE, fps=STROBE_FPS, loop_mode="all",
                       play_state="playing"))
-    steps, speeds = strobe_steps(model, run, frames_per_cycle)
     with recording_file(path, "suv_mj_runup") as (rec, tmp):
         rec.save(tmp, default_blueprint=bp)
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("info", rr.TextDocument(
             f"# suv-mj run-up {shortest(run.rpm_range[0])} → {shortest(run.rpm_range[1])} rpm in "
             f"{shortest(run.duration)} s ({significant(run.rate_rpm_s, 3)} rpm/s)\n\n"
-            f"- Timelines: `rpm` (engine speed, rounded to 1 rpm; the plots' x axis, in rpm) and `sim_time`.\n"
+            f"- Timelines: `rpm` (engine speed, rounded to 1 rpm; the plots' x axis, in rpm, each value written "
+            f"with a # as the viewer writes a sequence: #{first} is {first} rpm) and `sim_time`.\n"
             f"- `levels/tracked`: the seat's order level tracked by the TVDFT ({run.cycles}-cycle Hann window "
             f"following the phase); `levels/frequency_domain`: the exact steady-state level at the same speed. "
             f"Largest difference {fixed(run.max_error_db)} dB. Idle band {shortest(band[0])}-{shortest(band[1])} rpm "
             f"in green, idle {shortest(round(idle_rpm))} rpm in yellow.\n"
-            f"- **3D motion magnified x{shortest(magnification)}, stroboscopic**: one frame per rpm, each the "
+            f"- **3D motion magnified {magnification_text(magnification)}, stroboscopic**: the largest point "
+            f"motion of the frames shown, {significant(peak * 1e6, 3)} µm at {at_rpm} rpm, drawn "
+            f"{fixed(peak * magnification * 1e3, 0)} mm ({shortest(100 * DISPLAY_SHARE)} % of the vehicle's length, "
+            f"the rule of every drawn motion). One frame per rpm, each the "
             f"simulated motion at the step where the order's phase has advanced 1/{frames_per_cycle} cycle more "
             f"than at the frame before (within half an order cycle of passing that rpm): the vehicle shows its "
             f"operating shape at each speed, moving through one cycle every {frames_per_cycle} rpm "
@@ -157,8 +176,16 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
         full = _times(rr, run.trace_time, run.trace_rpm)
         rec.log("signals/seat_accel_z", rr.SeriesLines(names=["seat z (m/s²)"], colors=[[220, 40, 40]],
                                                        aggregation_policy=AGGREGATION), static=True)
-        rec.send_columns("signals/seat_accel_z", indexes=full,
-                         columns=rr.Scalars.columns(scalars=run.trace_seat_accel[:, 2]))
+        rec.send_columns("signals/seat_accel_z", indexes=full, columns=rr.Scalars.columns(scalars=accel))
+        # The viewer labels its gridlines in powers of ten only, too dense to label here: the envelope's peak is
+        # drawn and named instead, so that the plot says its own scale.
+        k = int(np.argmax(np.abs(accel)))
+        ends = np.round(run.trace_rpm[[0, -1]]).astype(np.int64)
+        rec.log("signals/peak", rr.SeriesLines(
+            names=[f"peak {significant(abs(accel[k]), 2)} m/s² ({int(round(run.trace_rpm[k]))} rpm)"],
+            colors=[[150, 150, 150]], widths=[1.0], aggregation_policy=AGGREGATION), static=True)
+        rec.send_columns("signals/peak", indexes=[rr.TimeColumn(RPM_TIMELINE, sequence=ends)],
+                         columns=rr.Scalars.columns(scalars=np.full(2, abs(accel[k]))))
         scene = scene_kinematics(model, run.trace_qpos[steps], magnification, context=ctx)
         index = [rr.TimeColumn("sim_time", duration=run.trace_time[steps]),
                  rr.TimeColumn(RPM_TIMELINE, sequence=speeds)]
