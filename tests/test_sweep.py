@@ -188,7 +188,8 @@ def test_campbell_and_sweep_figures_label_every_line_and_marker(model):
     fig = res.campbell()
     check_figure_layout(fig)
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert {"order 1", "order 4", "idle 830 rpm", "idle band 780-880 rpm"} <= set(labels)
+    assert {"order 4 (2 × 2)", "idle 830 rpm", "idle band 780-880 rpm"} <= set(labels)
+    assert not any(lab.startswith(("order 1 ", "order 1.5")) for lab in labels)  # no order the engine lacks
     assert any(lab.startswith("order 2") for lab in labels) and any("crosses" in lab for lab in labels)
     ax = fig.axes[0]
     words = [t.get_text() for t in ax.texts]
@@ -197,3 +198,16 @@ def test_campbell_and_sweep_figures_label_every_line_and_marker(model):
     for i, _ in res.modes:
         assert any(w.strip().startswith(i + " ") for w in words), i
     check_figure_layout(res.plot())
+
+
+def test_campbell_orders_are_multiples_of_the_models_order():
+    """The three-cylinder's exciting order is 1.5: its Campbell view draws orders 3 and 4.5, not 1 and 4."""
+    from pathlib import Path
+
+    from suv_mj.model import load
+
+    compact = load(Path(__file__).resolve().parents[1] / "models" / "examples" / "compact_3cyl.toml")
+    fig = sweep.sweep(compact, (600, 900)).campbell()  # order 4.5 enters the 50 Hz view below 667 rpm
+    labels = {t.get_text() for t in fig.legends[0].get_texts()}
+    orders = {lab.split()[1] for lab in labels if lab.startswith("order ") and lab.split()[1][0].isdigit()}
+    assert orders == {"1.5", "3", "4.5"} and "order 3 (2 × 1.5)" in labels

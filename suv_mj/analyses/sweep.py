@@ -27,6 +27,9 @@ from ..util.results import Output, save_result
 
 __all__ = ["BandSummary", "SweepResult", "band_levels", "band_summary", "beats_width", "seat_levels", "sweep"]
 
+#: The harmonics of the exciting order the Campbell view draws beside it, as multiples k of the model's order (the
+#: second and third: orders 4 and 6 of a four-cylinder's 2, orders 3 and 4.5 of a three-cylinder's 1.5).
+CAMPBELL_HARMONICS = (2, 3)
 #: Frequency axis of the Campbell view (Hz): the FRF background and the natural frequencies drawn on it.
 CAMPBELL_HZ = (0.5, 50.0, 400)
 #: Speeds per band evaluation (``band_levels``): 1 rpm steps over a 100 rpm band.
@@ -283,9 +286,10 @@ class SweepResult:
         fig.colorbar(img, ax=ax, label=f"{self.response[:40]} level under a torque of the\ngas-torque amplitude "
                                        "(dB re 1 µm/s²)")
         ax.plot(self.rpm, self.frequency_hz, color="w", lw=2.2, label=f"order {shortest(self.order)} (gas torque)")
-        for k, ls in ((1, ":"), (4, (0, (1, 3)))):
-            if k != self.order:
-                ax.plot(self.rpm, k * self.rpm / 60.0, color="w", lw=0.9, ls=ls, alpha=0.8, label=f"order {k}")
+        for k, ls in zip(CAMPBELL_HARMONICS, (":", (0, (1, 3)))):  # the exciting order's harmonics (k × order)
+            if k * self.order * self.rpm[0] / 60.0 <= self.campbell_hz[-1]:  # the line enters the view
+                ax.plot(self.rpm, k * self.order * self.rpm / 60.0, color="w", lw=0.9, ls=ls, alpha=0.8,
+                        label=f"order {shortest(k * self.order)} ({k} × {shortest(self.order)})")
         shown = [(i, f) for i, f in self.modes if self.campbell_hz[0] <= f <= self.campbell_hz[-1]]
         gap, last = 0.028 * (self.campbell_hz[-1] - self.campbell_hz[0]), {True: -np.inf, False: -np.inf}
         # A mode is named at the right edge, or at the left where its crossing circle sits near the right edge.
