@@ -3,6 +3,8 @@
 from dataclasses import replace
 
 import numpy as np
+
+from suv_mj.analyses import modeid
 import pytest
 
 from suv_mj.calibration import calibrate as cal
@@ -116,6 +118,30 @@ def test_uncertainty_samples_meet_the_targets(model, calib, targets):
             if k not in calib.exclude:
                 assert abs(present[k] / sim - 1) <= calib.table3_tolerance + 1e-9
     assert np.all(np.isfinite(res.predictions["seat_level_db"])) and "seat level" in res.table()
+
+
+def test_uncertainty_states_the_model_beside_its_alternatives(model, calib, targets):
+    """The walk keeps the calibrated model's own predictions (the claim computed afresh here, and its modes); each
+    row says how many alternatives lie below it and whether it lies inside their range; no percentile is printed.
+    A thinned walk keeps every k-th accepted step: as many samples, from a walk k times as long."""
+    from suv_mj.dynamics import linear
+    from suv_mj.paper.claim import claim
+
+    res = cal.uncertainty(model, calib, 4, seed=3, targets=targets)
+    c = claim(model)
+    assert res.start["seat_level_db"] == pytest.approx(c.seat_db, abs=1e-9)
+    assert res.start["paper_optimum_delta_db"] == pytest.approx(c.seat_delta_db, abs=1e-9)
+    freq = dict(zip(modeid.identify(model, linear.linearize(model), linear.modes(linear.linearize(model))),
+                    linear.modes(linear.linearize(model)).frequency_hz))
+    assert res.start["floor.bending_2"] == pytest.approx(freq["floor.bending_2"], rel=1e-6)
+    for row in res.rows():
+        v = res.predictions.get(row["key"], res.untabulated_hz.get(row["key"]))
+        assert row["below"] == int(np.sum(v < row["model"])) and row["inside"] == (v.min() <= row["model"] <= v.max())
+    text = res.table()
+    assert "the model" in text and "lowest" in text and "%" not in text.split("\n\n", 1)[1]
+    thinned = cal.uncertainty(model, calib, 4, seed=3, targets=targets, thin=3)
+    assert len(thinned) == 4 and not np.array_equal(thinned.samples, res.samples)
+    assert res.to_dict()["seat_level_db"]["below_model"] == res.rows()[0]["below"]
 
 
 def _reduced_calibration(tmp_path) -> "Path":

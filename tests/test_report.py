@@ -74,7 +74,7 @@ def test_committed_report_matches_the_model(quick):
     assert COMMITTED.exists(), f"{COMMITTED.relative_to(ROOT)} is missing: {REGENERATE}"
     new = report.parse_sections(fresh)
     old = report.parse_sections(COMMITTED.read_text(encoding="utf-8"))
-    assert {"header", "table3", "table4", "table5", "eq6", "ods", "errata", "assumptions"} <= set(new)
+    assert {"header", "table3", "table4", "table5", "eq6", "ods", "claims", "errata", "assumptions"} <= set(new)
     stale = [k for k in new if k not in old or document_differences(old[k], new[k])]
     detail = "\n\n".join(f"[{k}]\n" + "\n".join(document_differences(old.get(k, ""), new[k])) for k in stale[:3])
     assert not stale, f"reports/REPRODUCTION.md is out of date (sections {', '.join(stale)}): {REGENERATE}\n{detail}"
@@ -258,3 +258,53 @@ def test_blind_names_only_results_that_no_target_used():
             assert named - used, f"{where}: 'blind' names no result: {block[:200]!r}"
             assert not named & used, f"{where}: 'blind' beside a target ({sorted(named & used)}): {block[:200]!r}"
     assert seen >= 3  # the verdict, the headline and the README block at least
+
+
+def test_the_figure_claims_are_no_targets():
+    """Issue 33: the paper's figure claims are reported beside the model, never fitted. Nothing a calibration runs
+    imports the claims module; the targets are Table 3's simulation column, Table 5's optimal column and the −9 dB
+    design claim, exactly; and no setting or parameter of the calibration files names a figure claim."""
+    import ast
+    import tomllib
+
+    from suv_mj.calibration.spec import load_calibration
+    from suv_mj.paper.targets import paper_targets
+
+    fitting = [*(ROOT / "suv_mj" / "calibration").glob("*.py"), ROOT / "suv_mj" / "paper" / "targets.py",
+               ROOT / "suv_mj" / "paper" / "claim.py", ROOT / "suv_mj" / "paper" / "tradeoff.py",
+               ROOT / "suv_mj" / "cli" / "calibrate.py", ROOT / "suv_mj" / "cli" / "update.py"]
+    for path in fitting:
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        imported = {a.name for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom)) for a in n.names}
+        imported |= {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+        assert not any("figure_claims" in name for name in imported), path.name
+    for name in ("calibration.toml", "calibration_modal.toml"):
+        cal = load_calibration(ROOT / "models" / name)
+        targets = paper_targets(cal)
+        assert [t.name for t in targets.tables] == ["table3", "table5"]
+        assert dict(targets.tables[0].hz) == {k: sim for k, (sim, _) in paper.TABLE3.items()}
+        assert dict(targets.tables[1].hz) == paper.TABLE5_OPTIMAL
+        assert dict(targets.tables[1].ratios) == paper.TABLE4_RATIOS and targets.extra.name == "claim"
+        text = (ROOT / "models" / name).read_text(encoding="utf-8")
+        words = {str(k).lower() for k in tomllib.loads(text).get("settings", {})}
+        assert not any(w in " ".join(words) for w in ("fig", "ods", "anova", "guide", "anti"))
+
+
+def test_figure_claims_against_independent_references(quick_run):
+    """The claims' numbers checked where there is another way to them: the seat point's z level is the seat level
+    (eq. 30's path, linear.seat_level); the modal terms add up to the ODS (q̂ = Φ η); the verdicts are counted."""
+    from suv_mj.paper import figure_claims
+
+    r = quick_run[-1]
+    x, y, z = figure_claims._seat_axes_db(r)
+    assert z == pytest.approx(r.seat_db, abs=1e-9)
+    eta = np.linalg.solve(r.md.shapes, r.ods.response)
+    np.testing.assert_allclose(r.md.shapes @ eta, r.ods.response, rtol=1e-10, atol=1e-18)
+    terms = figure_claims._mode_terms(r.model, r.md, r.ods.response, "intercooler")
+    assert max(terms) >= r.ods.bodies["intercooler"].peak_amplitude_m / len(terms)  # some term carries it
+    rows = figure_claims.claims(r)
+    assert {c.verdict for c in rows} <= set(figure_claims.VERDICTS)
+    n = figure_claims.counts(rows)
+    assert sum(n.values()) == len(rows) >= 15
+    section = report.parse_sections(COMMITTED.read_text(encoding="utf-8")).get("claims", "")
+    assert f"{len(rows)} claims:" in section, f"the committed report has no claims section: {REGENERATE}"

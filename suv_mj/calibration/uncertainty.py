@@ -1,8 +1,14 @@
-"""The geometries the targets admit: a bounded random walk from the calibrated model, and the spread it predicts."""
+"""The geometries the targets admit: a bounded random walk from the calibrated model, and the spread it predicts.
+
+The walk's steps are correlated and its acceptance is a hard tolerance, not a likelihood: its samples are
+alternative geometries that fit the targets as well, not draws from a posterior. So the spread is stated as their
+range (lowest to highest) beside the calibrated model's own value and how many of them lie below it, never as
+percentiles or a credible interval (issue 33).
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping
 
@@ -33,6 +39,8 @@ class UncertaintyResult:
     labels: Mapping[str, tuple[str, str]]
     untabulated_hz: dict
     acceptance: float
+    #: The calibrated model's own value of each prediction and untabulated mode (the walk's start), by key.
+    start: Mapping[str, float] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.samples)
@@ -42,20 +50,44 @@ class UncertaintyResult:
                 for k, v in self.predictions.items() if len(v)]
         return rows + [(f"{k} (not in the tables)", v, "Hz") for k, v in self.untabulated_hz.items()]
 
+    def rows(self) -> list[dict]:
+        """One row per prediction: ``key``, ``label``, ``unit``, the model's value (``model``, None if unknown),
+        the alternatives' ``lowest`` and ``highest``, how many lie ``below`` the model's value, and whether the
+        model lies ``inside`` their range."""
+        keys = [k for k, v in self.predictions.items() if len(v)] + list(self.untabulated_hz)
+        out = []
+        for key, (label, v, unit) in zip(keys, self._rows()):
+            own = self.start.get(key)
+            out.append({"key": key, "label": label, "unit": unit, "model": own, "lowest": float(np.min(v)),
+                        "highest": float(np.max(v)), "samples": len(v),
+                        "below": None if own is None else int(np.sum(np.asarray(v) < own)),
+                        "inside": None if own is None else bool(np.min(v) <= own <= np.max(v))})
+        return out
+
     def table(self) -> str:
-        def row(label, v, unit):
-            return (f"| {label} | {fixed(np.median(v), 3)} | {fixed(np.percentile(v, 5), 3)} | {fixed(np.percentile(v, 95), 3)} "
-                    f"| {fixed(np.min(v), 3)} | {fixed(np.max(v), 3)} | {unit} |")
-        lines = [f"{len(self)} admitted geometries (acceptance {fixed(100 * self.acceptance, 0)} %)", "",
-                 "| prediction | median | 5 % | 95 % | min | max | unit |", "|---|---|---|---|---|---|---|"]
-        lines += [row(*r) for r in self._rows()]
+        def cell(x):
+            return "–" if x is None else fixed(x, 3)
+
+        lines = [f"{len(self)} alternative geometries that fit the tables as well: a bounded random walk from the "
+                 f"model (acceptance {fixed(100 * self.acceptance, 0)} %), whose steps are correlated, so their range "
+                 "is stated, not percentiles", "",
+                 "| prediction | the model | lowest | highest | alternatives below the model | unit |",
+                 "|---|---|---|---|---|---|"]
+        for r in self.rows():
+            below = "–" if r["below"] is None else f"{r['below']} of {r['samples']}"
+            lines.append(f"| {r['label']} | {cell(r['model'])} | {fixed(r['lowest'], 3)} | {fixed(r['highest'], 3)} | "
+                         f"{below} | {r['unit']} |")
         return "\n".join(lines) + "\n"
 
     def to_dict(self) -> dict:
-        """JSON-ready: the count, the acceptance and each prediction's spread (median, 5 %, 95 %, min, max)."""
+        """JSON-ready: the count, the acceptance and each prediction's spread (median, 5 %, 95 %, min, max: order
+        statistics of correlated samples, not a credible interval), the model's own value and how many lie below."""
+        own = {k: {"model": v, "below_model": int(np.sum(np.asarray(vals) < v))}
+               for k, vals in {**self.predictions, **self.untabulated_hz}.items()
+               if (v := self.start.get(k)) is not None and len(vals)}
         return {"samples": len(self), "acceptance": self.acceptance,
-                **{k: _spread(v) for k, v in self.predictions.items()},
-                "untabulated_hz": {k: _spread(v) for k, v in self.untabulated_hz.items()}}
+                **{k: {**_spread(v), **own.get(k, {})} for k, v in self.predictions.items()},
+                "untabulated_hz": {k: {**_spread(v), **own.get(k, {})} for k, v in self.untabulated_hz.items()}}
 
     def csv(self) -> str:
         """One row per admitted geometry: the predictions, the untabulated modes, then the parameters."""
@@ -75,13 +107,15 @@ class UncertaintyResult:
             panels = panels[:1]
         else:
             fig, axes = pyplot().subplots(1, len(panels), figsize=(3.2 * len(panels), 3.2), constrained_layout=True)
-        for a, (label, v) in zip(np.atleast_1d(axes), panels):
+        starts = [r["model"] for r in self.rows()]
+        for a, (label, v), own in zip(np.atleast_1d(axes), panels, starts):
             a.hist(v, bins=max(5, min(30, len(v) // 4)), color="0.45")
-            a.axvline(np.median(v), color="C3", lw=1.2)
+            if own is not None:  # the calibrated model, where the walk started
+                a.axvline(own, color="C3", lw=1.4, ls="--")
             a.set_xlabel(label)
             a.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts of geometries
         np.atleast_1d(axes)[0].set_ylabel("admitted geometries")
-        fig.suptitle(f"Spread over {len(self)} geometries that meet the calibration targets")
+        fig.suptitle(f"{len(self)} alternative geometries that fit the targets as well (dashed: the model)")
         return fig
 
     def save(self, folder) -> Path:
@@ -120,14 +154,17 @@ def within(model: Model, targets: Targets, reference: tuple[np.ndarray, ...] | N
 
 
 def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, step: float = 0.02,
-                seed: int | None = None, progress: Callable[[int, int], None] | None = None) -> UncertaintyResult:
+                seed: int | None = None, progress: Callable[[int, int], None] | None = None,
+                thin: int = 1) -> UncertaintyResult:
     """Bounded random walk over every listed parameter (fitted and unfitted), from the calibrated model.
 
     A step moves each parameter by a normal draw of ``step`` × its range (reflected at the bounds; the step
     adapts to keep about a quarter of the proposals) and is accepted when every fitted mode stays within
     its tolerance (a mode the calibration could not meet may not get worse by more than half its tolerance);
     ``n`` accepted samples are returned, each with ``targets.predict``'s predictions and the frequencies of the
-    modes no table names. ``model`` must already hold the calibrated values (the walk starts from it).
+    modes no table names. ``model`` must already hold the calibrated values (the walk starts from it); its own
+    values are kept as ``start``. ``thin`` keeps every ``thin``-th accepted step only (``n`` of ``n × thin``), so
+    that the samples are less alike: the walk goes farther for the same number.
     """
     from ..dynamics.assembly import assemble
 
@@ -146,9 +183,11 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, s
     start_ids = modeid.identify(start, start_sys, start_modes)
     # The names the starting model's modes have (in the candidates' order), each followed through the walk.
     untabulated = [k for k in modeid.names(model) if k in start_ids and k not in targets.modes]
+    own = {k: float(v) for k, v in (targets.predict(start, start_sys) if targets.predict is not None else {}).items()}
+    own |= {k: float(start_modes.frequency_hz[start_ids.index(k)]) for k in untabulated}
     extra: dict[str, list[float]] = {k: [] for k in untabulated}
-    tried = accepted_recent = 0
-    while len(rows) < n and tried < 50 * n:
+    tried = accepted_recent = accepted = 0
+    while len(rows) < n and tried < 50 * n * thin:
         tried += 1
         if tried % 20 == 0:  # keep the acceptance near a quarter: smaller steps when most are refused
             step *= 0.6 if accepted_recent < 3 else (1.4 if accepted_recent > 10 else 1.0)
@@ -162,6 +201,9 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, s
             continue
         x = y
         accepted_recent += 1
+        accepted += 1
+        if accepted % thin:
+            continue
         sys_ = assemble(m)  # the numpy assembly: MuJoCo's linearisation to 1e-10, without a compile
         md = linear.modes(sys_)
         ids = modeid.identify(m, sys_, md)
@@ -177,4 +219,4 @@ def uncertainty(model: Model, calib: Calibration, n: int, *, targets: Targets, s
             progress(len(rows), n)
     return UncertaintyResult(tuple(p.name for p in params), np.array(rows),
                              {k: np.array(v) for k, v in predictions.items()}, dict(targets.labels),
-                             {k: np.array(v) for k, v in extra.items()}, len(rows) / max(tried, 1))
+                             {k: np.array(v) for k, v in extra.items()}, accepted / max(tried, 1), own)

@@ -62,7 +62,10 @@ README_BEGIN = "<!-- reproduction:begin -->"  #: README.md markers around the ge
 README_END = "<!-- reproduction:end -->"
 REGENERATE = "uv run suv-mj reproduce --update"  #: the command that regenerates the report and the README block
 FIGURE_DPI = 100  #: keeps each PNG near 100 kB
-SPREAD_SAMPLES = 40  #: admitted geometries of the calibration spread (the headline's 5–95 %)
+SPREAD_SAMPLES = 40  #: alternative geometries of the calibration spread (the headline's lowest to highest)
+#: The full rendering's second walk: (geometries kept, one kept every so many accepted steps); too slow for the
+#: quick rendering the tests compare (about 7 s), it shows how far a longer walk goes from the default.
+LONG_WALK = (80, 5)
 #: The named designs of the model file that the report's numbers are one command away from.
 PAPER_DESIGN, OUR_DESIGN = "paper-optimum", "our-optimum"
 _REPO = DEFAULT_MODEL_PATH.resolve().parent.parent
@@ -200,23 +203,29 @@ def _model_name(model: Model) -> str:
 
 
 def _spread_of(r, key: str) -> tuple[float, float] | None:
-    """The 5 % and 95 % points of the calibration spread of the prediction ``key`` (None: not predicted)."""
+    """The lowest and highest value of the prediction ``key`` over the calibration spread's alternative geometries
+    (None: not predicted)."""
     v = None if r.spread is None else r.spread.predictions.get(key)
     return None if v is None or not len(v) else _spread(v)
 
 
 def _spread(v) -> tuple[float, float]:
-    """The 5 % and 95 % points of the samples ``v``."""
-    return float(np.percentile(v, 5)), float(np.percentile(v, 95))
+    """The lowest and highest of the samples ``v``: a correlated walk's samples give a range, not percentiles."""
+    return float(np.min(v)), float(np.max(v))
 
 
 def _range(p: tuple[float, float] | None, unit: str = "dB", *, change: bool = False) -> str:
-    """A 5–95 % range as text: "78.22–80.96 dB", or "−12.83 to −5.60 dB" for a change."""
+    """A range as text: "78.03–81.00 dB", or "−13.77 to −5.29 dB" for a change."""
     if p is None:
         return "–"
     if change:
         return f"{_signed(p[0])} to {_signed(p[1])} {unit}"
     return f"{_num(p[0])}–{_num(p[1])} {unit}"
+
+
+def _n_spread(r) -> int:
+    """How many alternative geometries the calibration spread holds."""
+    return len(r.spread) if r.spread is not None else 0
 
 
 def _fitted_modes(cal, table: str) -> list[str]:
@@ -260,6 +269,7 @@ class _Results:
     ods: object
     errata_evidence: dict
     spread: object = None  # the calibration spread (UncertaintyResult over SPREAD_SAMPLES admitted geometries)
+    long_spread: object = None  # the full rendering's longer, thinned walk (LONG_WALK)
     sensitivity: object = None
     idle_run: object = None
     frf_hz: np.ndarray | None = None
@@ -355,6 +365,9 @@ def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], Non
         from ..dynamics import simulate
         from ..studies import sensitivity
 
+        say(f"a longer calibration walk: every {LONG_WALK[1]}th of {LONG_WALK[0] * LONG_WALK[1]} steps")
+        extra["long_spread"] = uncertainty(model, calibration, LONG_WALK[0], targets=paper_targets(calibration),
+                                           thin=LONG_WALK[1])
         say("Sobol indices (SALib) and the idle run in MuJoCo's time domain")
         extra["sensitivity"] = sensitivity.run(model, doe_result=d, space=space, **kw)
         extra["idle_run"] = simulate.idle(model, context=ctx)
@@ -381,9 +394,11 @@ Seat level: vertical acceleration of the driver-seat floor at the idle frequency
     return Section("header", text)
 
 
-def _verdict(r: _Results) -> Section:
-    """What reproduces, what was a target, what misses and why, what stayed blind: the report's first paragraph."""
+def _verdict(r: _Results, found=()) -> Section:
+    """What reproduces, what was a target, what misses and why, what stayed blind, and how the paper's figure
+    claims fare (``found``: :func:`suv_mj.paper.figure_claims.claims`): the report's first paragraph."""
     from .claim import CLAIM_DB, FLOOR_BOUND_DB
+    from .figure_claims import counts
 
     cal, o = r.calibration, r.optimum
     freq = dict(zip(r.ids, r.md.frequency_hz))
@@ -415,8 +430,9 @@ def _verdict(r: _Results) -> Section:
   with Table 4's ratios (±{_g(100 * cal.table5_tolerance)} %) and the paper's design claim, its optimum lowering
   the seat level by {_g(-CLAIM_DB)} dB (sec. 5; claim weight {_g(cal.claim_weight)}) with the cabin floor at
   {_signed(FLOOR_BOUND_DB, 0)} dB or less (this project's bound). The default model gives {_signed(claim_db)} dB because
-  it is calibrated to it; geometries that fit the tables as well give {_range(_spread_of(r, "paper_optimum_delta_db"), change=True)}
-  (5–95 %). Table 5 is met in {len(met5)} of its {len(fit5)} fitted modes.
+  it is calibrated to it; {_n_spread(r)} other geometries that fit the tables as well give
+  {_range(_spread_of(r, "paper_optimum_delta_db"), change=True)} (lowest to highest; section "The design claim"). Table 5 is met in
+  {len(met5)} of its {len(fit5)} fitted modes.
 - **Misses, and why.** Table 5: {", ".join(f"`{m}` {_signed(100 * err5[m], 1)} %" for m in missed5) or "none"}
   (±{_g(100 * cal.table5_tolerance)} %): the claim and Table 5 pull the radiator apart — the {_g(-CLAIM_DB)} dB needs
   the optimal radiator bounce just above the idle frequency, Table 5 puts it below (section "The design claim";
@@ -426,8 +442,15 @@ def _verdict(r: _Results) -> Section:
   to {_num(100 * exp_err, 1)} % — the paper's own model misses it by up to {_num(100 * paper_exp_err, 1)} %.
 - **Blind predictions** (no target or fit used them): our optimum (`{OUR_DESIGN}`), {_num(o.optimum_db)} dB
   ({_signed(o.delta_db)} dB; its design held fixed, {_range(_spread_of(r, "our_optimum_delta_db"), change=True)} over
-  the calibration spread), with its narrow band (section "The idle-speed band"); the modes no table names:
-  {modes_spread}."""
+  the other geometries), with its narrow band (section "The idle-speed band"); the modes no table names:
+  {modes_spread}; where the default lies outside the other geometries' range, section "The design claim" says why."""
+    if found:
+        n = counts(found)
+        against = [c.figure for c in found if c.verdict == "disagrees"]
+        text += (f"\n- **The paper's figure claims** (section \"The paper's claims, one by one\"; no target uses them): "
+                 f"of {len(found)}, " + ", ".join(f"{v} {({'agrees': 'agree', 'disagrees': 'disagree'}.get(k, k) if v != 1 else k)}"
+                                                  for k, v in n.items())
+                 + (". It disagrees on: " + "; ".join(against) if against else "") + ".")
     return Section("verdict", text)
 
 
@@ -449,11 +472,12 @@ def _headline(r: _Results) -> Section:
          _range(_spread_of(r, "our_optimum_delta_db"), change=True),
          f"blind prediction (`{OUR_DESIGN}`): no target or fit used it", f"`suv-mj whatif --design {OUR_DESIGN}`"],
     ]
-    text = ("## Headline\n\nSeat level at the idle frequency. Calibration spread: 5–95 % over the "
-            f"{len(r.spread) if r.spread is not None else 0} geometries around the default that keep every fitted "
-            "mode in tolerance (section \"The design claim\"; of the change, for the optima, each design held fixed).\n\n"
-            + _table(["design", "seat level (dB)", "change (dB)", "calibration spread, 5–95 %", "what it is",
-                      "one command"], rows, "lrrrll"))
+    text = ("## Headline\n\nSeat level at the idle frequency. Other geometries: the lowest and highest over the "
+            f"{_n_spread(r)} alternative geometries that fit the tables as well, a bounded random walk from the default "
+            "(correlated steps, so a range, not percentiles; section \"The design claim\"; of the change, for the "
+            "optima, each design held fixed).\n\n"
+            + _table(["design", "seat level (dB)", "change (dB)", "other geometries that fit the tables as well",
+                      "what it is", "one command"], rows, "lrrrll"))
     return Section("headline", text)
 
 
@@ -558,24 +582,39 @@ ratios rounded to the three decimals printed above give {_num(r.errata_evidence[
     return Section("table4", text)
 
 
-def _table5(r: _Results) -> Section:
+def _table5(r: _Results, pictures: Mapping) -> Section:
+    from .report_figures import inseparable
+
     cal = r.calibration
     m = r.optimum.modes_hz
     rows = []
     excluded = tuple(cal.exclude) + tuple(cal.exclude_table5)
+    c = pictures["mac"]
+    close = inseparable(pictures)
     for mid, opt in paper.TABLE5_OPTIMAL.items():
         pres = paper.TABLE3[mid][0]
         applied = m["paper"][mid]
+        namesake = (_num(c["mac"][c["rows"].index(mid)][c["columns"].index(mid)])
+                    if mid in c["rows"] and mid in c["columns"] else "–")
         rows.append([f"`{mid}`", _p(pres), _p(opt), _num(m["present"][mid]), _num(applied), _pct(applied, opt),
-                     _status(mid, applied / opt - 1, cal.table5_tolerance, excluded), _num(m["optimum"][mid])])
+                     _status(mid, applied / opt - 1, cal.table5_tolerance, excluded), _num(m["optimum"][mid]),
+                     namesake + (" *" if mid in close else "")])
+    flagged = [f"`{a}` and `{b}` (AutoMAC {_num(v)})" for a, b, v in c["inseparable"]
+               if a in paper.TABLE5_OPTIMAL or b in paper.TABLE5_OPTIMAL]
     text = f"""## Table 5 — natural frequencies of the present and optimal designs (Hz)
 
 The paper's columns (its Table 5 present column repeats Table 3's simulation column), beside this model's present
 design, the paper's optimum applied to it (Table 4's ratios, erratum 3) and our optimum; modes are named against
-the present design's shapes. The calibration fits the paper's optimum column within ±{_g(100 * cal.table5_tolerance)} %.
+the present design's shapes, by their energy (`modeid`). The calibration fits the paper's optimum column within
+±{_g(100 * cal.table5_tolerance)} %. The last column is the MAC at the measurement points between the present mode
+and the paper's optimum's mode of the same name (the MAC figure's entry).
 
 {_table(["mode", "paper present", "paper optimal", "ours present", "ours, paper's optimum", "vs paper optimal",
-         "calibration", "ours, our optimum"], rows, "lrrrrrlr")}
+         "calibration", "ours, our optimum", "MAC with its namesake at the points"], rows, "lrrrrrlrr")}
+
+\\* The measurement points cannot separate {"; ".join(flagged) or "no two of these modes"}: their shapes at the
+points have an AutoMAC above {_g(c["automac_limit"])} (the MAC figure), so the points neither confirm nor deny that
+a flagged mode's namesake in the optimum is the same mode; its row compares frequencies by the energy names alone.
 
 {_table5_words(r)}"""
     return Section("table5", text)
@@ -811,6 +850,33 @@ def _guide(r: _Results) -> Section:
     intro = ("Derived from the results above (`studies.guide`). Its change for the paper's optimum is the fitted "
              "target of the Table 4 section; the change for our optimum is a blind prediction (`" + OUR_DESIGN + "`).")
     return Section("guide", "## Design guide\n\n" + intro + "\n\n```\n" + text + "\n```")
+
+
+def _long_walk(r: _Results) -> Section:
+    """The longer, thinned walk beside the report's: where the default lies when the walk goes farther."""
+    long, short = r.long_spread, {row["key"]: row for row in r.spread.rows()}
+    rows = []
+    for row in long.rows():
+        if row["model"] is None:
+            continue
+        s = short[row["key"]]
+        rows.append([row["label"], _num(row["model"], 3), f"{_num(s['lowest'], 3)} to {_num(s['highest'], 3)}",
+                     f"{s['below']} of {s['samples']}", f"{_num(row['lowest'], 3)} to {_num(row['highest'], 3)}",
+                     f"{row['below']} of {row['samples']}", row["unit"]])
+    moved = [row["label"] for row in long.rows() if row["model"] is not None and row["inside"]
+             and not short[row["key"]]["inside"]]
+    left = [row["label"] for row in long.rows() if row["model"] is not None and not row["inside"]]
+    text = (f"### A longer walk (full rendering only)\n\nThe same walk kept every {LONG_WALK[1]}th of "
+            f"{LONG_WALK[0] * LONG_WALK[1]} accepted steps ({len(long)} geometries, seed as above), so that it goes "
+            f"farther from the default. Beside the {len(r.spread)} of the section above:\n\n"
+            + _table(["prediction", "the default", f"{len(r.spread)} steps: range", "below the default",
+                      f"every {LONG_WALK[1]}th of {LONG_WALK[0] * LONG_WALK[1]}: range", "below the default", "unit"],
+                     rows, "lrrrrrl")
+            + "\n\n" + (f"Farther out the range takes in the default for {', '.join(moved)}: the short walk had not "
+                         "gone far enough. " if moved else "")
+            + (f"It leaves the default outside for {', '.join(left)}: there the default sits in the corner the design "
+               "claim holds it in." if left else "The default lies inside every range of the longer walk."))
+    return Section("long_walk", text, quick=False)
 
 
 def _design_claim(r: _Results) -> Section:
@@ -1121,20 +1187,20 @@ def _readme(r: _Results) -> str:
          f"calibration (±{_g(100 * cal.table5_tolerance)} %)"], rows5, "lrrrl")}
 
 Table 5's misses: {", ".join(f"`{m}` {_signed(100 * err5[m], 1)} %" for m in missed) or "none"}, the price of the
-design claim (the report's Table 5 section and `models/CALIBRATION.md`). Calibration spread: 5–95 % over the
-{len(r.spread) if r.spread is not None else 0} geometries that fit the tables as well (the report's headline).
+design claim (the report's Table 5 section and `models/CALIBRATION.md`). Spreads: the lowest and highest over the
+{_n_spread(r)} alternative geometries that fit the tables as well (the report's headline).
 
 - Seat level at {_g(r.model.excitation.frequency)} Hz, present design: **{_num(r.seat_db)} dB** re {ref} µm/s² (frequency
-  domain; spread {_range(_spread_of(r, "seat_level_db"))}). `suv-mj idle` prints the time-domain level, a few
+  domain; other geometries {_range(_spread_of(r, "seat_level_db"))}). `suv-mj idle` prints the time-domain level, a few
   thousandths of a dB apart (the report's time-domain section). This project's re-implementation of the paper's
   Lagrange formulation (eq. 30) gives {_num(r.lagrange_seat_db)} dB on the same fitted geometry: a cross-check, not a
   published value.
 - The paper's optimum (`--design {PAPER_DESIGN}`, Table 4's exact ratios applied to Table 2, erratum 3):
   {_num(o.reference_db)} dB ({_signed(o.reference_db - o.baseline_db)} dB), a fitted target: the default model is
-  calibrated to the paper's −9 dB (claim weight {_g(cal.claim_weight)}); spread
+  calibrated to the paper's −9 dB (claim weight {_g(cal.claim_weight)}); other geometries
   {_range(_spread_of(r, "paper_optimum_delta_db"), change=True)}.
 - Our optimum in Table 4's box (`--design {OUR_DESIGN}`): **{_num(o.optimum_db)} dB ({_signed(o.delta_db)} dB)**, a
-  blind prediction (`{OUR_DESIGN}`; its design held fixed, spread {_range(_spread_of(r, "our_optimum_delta_db"), change=True)}).
+  blind prediction (`{OUR_DESIGN}`; its design held fixed, other geometries {_range(_spread_of(r, "our_optimum_delta_db"), change=True)}).
 - Not fitted by the calibration: {", ".join(f"`{k}`" for k in cal.exclude)} (Tables 3 and 5: out of reach with
   plausible geometry), {", ".join(f"`{k}`" for k in cal.exclude_table5)} (Table 5: {roll_words}; the report's Table 5 section)."""
 
@@ -1196,7 +1262,14 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     cal = load_calibration() if calibration is None else calibration
     with shared_searches():  # the design claim's summary searches the shipped model's box again: once is enough
         r = _compute(model, quick=quick, calibration=cal, say=say)
-    sections = [_header(r), _verdict(r), _headline(r), _table3(r), _table4(r), _table5(r), _eq6(r), _added_mass(r)]
+    from . import report_figures  # the pictures of the model: their own module
+
+    pictures = report_figures.figure_data(r)
+    from . import figure_claims
+
+    found = figure_claims.claims(r)  # the paper's figure claims beside ours: never targets
+    sections = [_header(r), _verdict(r, found), _headline(r), _table3(r), _table4(r), _table5(r, pictures), _eq6(r),
+                _added_mass(r)]
     if not quick:
         sections.append(_figure("fig18", "Fig. 18 analogue", "fig18_added_mass.png",
                                 "Seat level against the added block mass (Fig. 18 analogue)."))
@@ -1219,14 +1292,14 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     if not quick:
         sections.append(_figure("paths_fig", "Transfer paths", "paths.png",
                                 "Path contributions along the seat response, and the forces into the floor."))
-    sections += [_guide(r), _ods(r), _band(r), _design_claim(r), _paper_test(r)]
+    sections += [_guide(r), _ods(r), Section("claims", figure_claims.markdown(found)), _band(r), _design_claim(r)]
+    if not quick:
+        sections.append(_long_walk(r))
+    sections.append(_paper_test(r))
     if not quick:
         sections += [_time_domain(r),
                      _figure("frf_check", "FRF cross-check", "frf_mujoco_lagrange.png",
                              "Seat FRF: the linearised MJCF against this project's re-implementation of the paper's constrained FRF (eq. 30), a cross-check.")]
-    from . import report_figures  # the pictures of the model: their own module
-
-    pictures = report_figures.figure_data(r)
     if not quick:
         sections += report_figures.sections(Section, _figure)
     side = six_dof.side_by_side(model)  # what the paper's 3-DOF powertrain hides
@@ -1254,8 +1327,8 @@ def _headline_json(r: _Results) -> dict:
         "optimum_delta_db": o.delta_db,
         "paper_optimum_db": o.reference_db,
         "paper_optimum_delta_db": o.reference_db - o.baseline_db,
-        "spread_5_95": {k: list(p) for k in ("seat_level_db", "paper_optimum_delta_db", "our_optimum_delta_db")
-                        if (p := _spread_of(r, k)) is not None},
+        "spread_range": {k: list(p) for k in ("seat_level_db", "paper_optimum_delta_db", "our_optimum_delta_db")
+                         if (p := _spread_of(r, k)) is not None},
         "table3": {mid: {"paper_simulation_hz": sim, "paper_experiment_hz": exp, "frequency_hz": float(freq[mid]),
                          "lagrange_frequency_hz": float(lag[mid])} for mid, (sim, exp) in paper.TABLE3.items()},
     }

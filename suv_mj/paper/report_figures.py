@@ -18,10 +18,14 @@ import numpy as np
 
 from ..util.numbers import fixed, shortest
 
-__all__ = ["DATA_NAME", "BAND_RPM", "data_text", "figure_data", "figures", "sections"]
+__all__ = ["AUTOMAC_LIMIT", "DATA_NAME", "BAND_RPM", "data_text", "figure_data", "figures", "inseparable", "sections"]
 
 DATA_NAME = "figures.json"  #: the committed data of the figures, beside REPRODUCTION.md
 BAND_RPM = (780.0, 880.0)  #: the idle-speed band the report marks (rpm)
+#: Two modes whose shapes at the measurement points have an AutoMAC above this cannot be told apart by those points:
+#: a MAC between designs (or against a test) may pair either with either. A well-placed point set keeps the
+#: off-diagonal AutoMAC near 0.1; above 0.5 a shape is more like the other mode than unlike it.
+AUTOMAC_LIMIT = 0.5
 
 
 def _round(values, digits: int) -> list:
@@ -67,9 +71,13 @@ def figure_data(r) -> dict:
     other_shapes = mode_shapes(other)
     u0 = shapes.displacements.reshape(len(shapes.ids), -1).T
     u1 = other_shapes.displacements.reshape(len(other_shapes.ids), -1).T
+    auto = mac(u0, u0)
+    n = len(shapes.ids)
+    close = [[shapes.ids[i], shapes.ids[j], float(fixed(auto[i, j], 3))] for i in range(n) for j in range(i + 1, n)
+             if auto[i, j] > AUTOMAC_LIMIT]
     q = r.ods.shape()
     spread = r.spread  # the report's own calibration spread: the headline and the design-claim table use it too
-    rows = spread._rows()
+    rows = spread.rows()
     return {
         "band": {"rpm": _round(rpm, 1), "band_rpm": list(BAND_RPM), "idle_rpm": float(m.excitation.rpm),
                  "levels_db": {name: _round(y, 2) for name, y in zip(designs, levels)}},
@@ -80,14 +88,25 @@ def figure_data(r) -> dict:
                 "magnification": float(fixed(r.ods.magnification(), 1)), "shape": _round(_unit_shape(q), 4)},
         "mac": {"rows": list(shapes.ids), "columns": list(other_shapes.ids), "against": other_name,
                 "rows_hz": _round(shapes.frequency_hz, 2), "columns_hz": _round(other_shapes.frequency_hz, 2),
-                "mac": [_round(row, 3) for row in mac(u0, u1)]},
+                "mac": [_round(row, 3) for row in mac(u0, u1)],
+                "automac_limit": AUTOMAC_LIMIT, "inseparable": sorted(close, key=lambda c: -c[2])},
         "spread": {"samples": len(spread),
-                   "predictions": [{"label": label, "unit": unit, "median": float(fixed(np.median(v), 3)),
-                                    "p5": float(fixed(np.percentile(v, 5), 3)),
-                                    "p95": float(fixed(np.percentile(v, 95), 3))} for label, v, unit in rows]},
-        "_samples": {label: np.asarray(v) for label, v, _ in rows},  # drawn, not written (see data_text)
+                   "predictions": [{"label": row["label"], "unit": row["unit"],
+                                    "model": None if row["model"] is None else float(fixed(row["model"], 3)),
+                                    "lowest": float(fixed(row["lowest"], 3)), "highest": float(fixed(row["highest"], 3)),
+                                    "below_model": row["below"]} for row in rows]},
+        "_samples": {label: np.asarray(v) for label, v, _ in spread._rows()},  # drawn, not written (see data_text)
         "_shapes": shapes, "_ods": r.ods,
     }
+
+
+def inseparable(data: Mapping) -> dict[str, list[tuple[str, float]]]:
+    """Each present mode the measurement points cannot separate from others: mode id → [(other id, AutoMAC)]."""
+    out: dict[str, list[tuple[str, float]]] = {}
+    for a, b, v in data["mac"]["inseparable"]:
+        out.setdefault(a, []).append((b, v))
+        out.setdefault(b, []).append((a, v))
+    return out
 
 
 def data_text(data: Mapping) -> str:
@@ -153,11 +172,19 @@ def _mac_figure(d: Mapping):
                         color="w" if a[i, j] > 0.6 else "k")
     ax.set_xticks(range(a.shape[1]), [f"{i} {fixed(f, 1)}" for i, f in zip(c["columns"], c["columns_hz"])],
                   rotation=90, fontsize=7)
-    ax.set_yticks(range(a.shape[0]), [f"{i} {fixed(f, 1)}" for i, f in zip(c["rows"], c["rows_hz"])], fontsize=7)
+    close = inseparable(d)
+    ax.set_yticks(range(a.shape[0]), [f"{'* ' if i in close else ''}{i} {fixed(f, 1)}"
+                                      for i, f in zip(c["rows"], c["rows_hz"])], fontsize=7)
+    for label in ax.get_yticklabels():
+        if label.get_text().startswith("* "):
+            label.set_color("C3")
     ax.set_xlabel(f"{c['against']} (Hz)")
     ax.set_ylabel("present design (Hz)")
     ax.set_title(f"MAC at the measurement points: the present design's modes (rows)\nagainst those of "
                  f"{c['against']} (columns)", fontsize=10)
+    pairs = "\n".join(f"{x} and {y} (AutoMAC {fixed(v, 2)})" for x, y, v in c["inseparable"]) or "none"
+    fig.suptitle(f"* the points cannot separate (AutoMAC above {shortest(c['automac_limit'])}):\n{pairs}",
+                 fontsize=8, color="C3", x=0.02, ha="left")
     return fig
 
 
@@ -173,20 +200,21 @@ def _spread_figure(d: Mapping):
     fig, axes = pyplot().subplots(rows, cols, figsize=(11, 3.0 * rows), layout="constrained")
     for ax, p in zip(np.ravel(axes), s["predictions"]):
         v = samples[p["label"]]
-        ax.axvspan(p["p5"], p["p95"], color="C0", alpha=0.15, label="5–95 %")
-        ax.hist(v, bins=max(5, min(30, len(v) // 4)), color="0.45", label="admitted geometries")
-        ax.axvline(p["median"], color="C3", lw=1.4, label="median")
+        ax.hist(v, bins=max(5, min(30, len(v) // 4)), color="0.45", label="other geometries")
+        if p["model"] is not None:  # the default model itself, where the walk started
+            ax.axvline(p["model"], color="C3", lw=1.6, ls="--", label="the default model")
         ax.set_xlabel(f"{p['label']} ({p['unit']})", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.set_title(f"median {fixed(p['median'], 2)}, 5–95 %: {fixed(p['p5'], 2)} to {fixed(p['p95'], 2)}",
-                     fontsize=8)
+        where = ("" if p["model"] is None else
+                 f"default {fixed(p['model'], 2)}, {p['below_model']} of {len(v)} below it; ")
+        ax.set_title(f"{where}range {fixed(p['lowest'], 2)} to {fixed(p['highest'], 2)}", fontsize=8)
     for ax in np.ravel(axes)[n:]:
         ax.set_visible(False)
     np.ravel(axes)[0].set_ylabel("geometries", fontsize=8)
-    fig.suptitle(f"Calibration spread: {s['samples']} geometries that keep every fitted mode in tolerance "
-                 "(suv-mj calibrate --uncertainty)", fontsize=10)
-    fig.legend(*np.ravel(axes)[0].get_legend_handles_labels(), loc="outside lower center", ncols=3, fontsize=8)
+    fig.suptitle(f"The default model (dashed) beside {s['samples']} other geometries that fit the tables as well\n"
+                 "(a bounded random walk from it, correlated steps: suv-mj calibrate --uncertainty)", fontsize=10)
+    fig.legend(*np.ravel(axes)[0].get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize=8)
     return fig
 
 
@@ -203,10 +231,14 @@ _FIGURES = (
      "(`suv-mj ods --out DIR`)."),
     ("mac.png", _mac_figure, "MAC matrix",
      "The present design's modes against those of the paper's optimum (Table 4's ratios; our optimum on another "
-     "vehicle) at the measurement points: which modes the optimum keeps, moves or mixes."),
+     "vehicle) at the measurement points: which modes the optimum keeps, moves or mixes. Rows marked * (red) are modes "
+     "the measurement points cannot separate from another (their shapes' AutoMAC at the points above the limit in "
+     "the figure, listed beneath it): a MAC of such a row may pair it with either mode, so its column match says "
+     "nothing about which one moved (Table 5 flags them too)."),
     ("calibration_spread.png", _spread_figure, "Calibration spread",
-     "The predictions over the geometries that meet the calibration targets (the table in the design-claim "
-     "section): how far the tables pin each number."),
+     "The default model's predictions (dashed) beside those of the other geometries that fit the tables as well "
+     "(the table in the design-claim section): how far the tables pin each number, and where the default, fitted "
+     "to the design claim too, sits among them."),
 )
 
 

@@ -549,7 +549,43 @@ def report_section(models_dir: str | Path | None = None, samples: int = 40, spre
     if samples or spread is not None:
         calib = load_calibration(here / "calibration.toml")
         res = spread if spread is not None else admitted_spread(here, samples)
-        lines += ["", "How firmly the tables hold the claim: geometries around the default that keep every fitted "
-                  f"mode in tolerance (`suv-mj calibrate --uncertainty`, all {len(calib.parameters)} parameters):",
-                  "", res.table()]
+        free = len(calib.parameters) - len(calib.fitted)
+        lines += ["", "How firmly the tables hold the claim: alternative geometries that keep every fitted mode in "
+                  "tolerance, reached by a bounded random walk from the default (`suv-mj calibrate --uncertainty`) "
+                  f"over all {len(calib.parameters)} parameters of `models/calibration.toml` (the "
+                  f"{len(calib.fitted)} the fit moves and the {free} it leaves at their priors: "
+                  f"{', '.join(f'`{p.name}`' for p in calib.parameters if p not in calib.fitted)}). Its acceptance is a "
+                  "tolerance, not a likelihood: these are not a posterior sample.",
+                  "", res.table(), _default_position(res)]
     return "\n".join(lines) + "\n"
+
+
+def _default_position(res) -> str:
+    """Where the default lies among the alternative geometries, prediction by prediction, and why where it lies
+    outside their range (issue 33: the default's own modes lay above all the samples)."""
+    from .claim import FLOOR_BOUND_DB
+
+    rows = [{**r, "label": r["label"].removesuffix(" (not in the tables)")} for r in res.rows() if r["model"] is not None]
+    inside = [r for r in rows if r["inside"]]
+    outside = [r for r in rows if not r["inside"]]
+    n = len(res)
+    words = []
+    if inside:
+        words.append("The default lies inside the alternatives' range for " + ", ".join(
+            f"{r['label']} ({r['below']} of {r['samples']} below it)" for r in inside) + ".")
+    if outside:
+        floor = res.predictions.get("paper_optimum_floor_delta_db")
+        own = res.start.get("paper_optimum_floor_delta_db")
+        held = ("" if floor is None or own is None else
+                f" The claim's mark on the default shows in its cabin floor: {int(np.sum(np.asarray(floor) <= own))} of "
+                f"the {n} change it by as much as the default does ({signed(own)} dB; the claim's bound "
+                f"{signed(FLOOR_BOUND_DB, 0)} dB).")
+        words.append(
+            "It lies outside it for " + ", ".join(
+                f"{r['label']} ({fixed(r['model'], 3)} {r['unit']}, {'above' if r['below'] == r['samples'] else 'below'} "
+                f"all {r['samples']})" for r in outside)
+            + ". The default is the one fit that also meets the design claim, which the walk does not hold (it asks "
+            "the tables only), and the fit pulls every parameter toward its prior: so the default sits in a corner "
+            "of the set the tables admit, not in its middle, and a walk of correlated steps leaves that corner and "
+            "explores only part of the set (a longer walk follows in the full rendering)." + held)
+    return "\n" + " ".join(words) if words else ""
