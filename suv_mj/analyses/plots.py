@@ -12,7 +12,7 @@ from ..util.figures import save_figure
 from ..util.numbers import fixed, shortest
 
 __all__ = ["DESIGN_LABELS", "FRF_REFERENCE", "MAX_LEGEND_LABEL", "frf_figure", "idle_figure", "mark_modes",
-           "save_figure", "spread_labels", "variant_legend"]
+           "save_figure", "second_harmonic", "spread_labels", "variant_legend"]
 
 #: The label every figure gives a design: one name for one design ("present", never "baseline").
 DESIGN_LABELS = {"baseline": "present", "present": "present", "optimum": "optimum", "paper": "paper's optimum"}
@@ -227,6 +227,22 @@ def frf_figure(frequency_hz: np.ndarray, curves: dict, idle_hz: float, variant_l
     return fig
 
 
+def second_harmonic(frequency_hz: np.ndarray, level_db: np.ndarray, idle_hz: float,
+                    stands_out_db: float = 6.0) -> tuple[int, float] | None:
+    """The spectrum's line at twice the idle frequency, where it stands ``stands_out_db`` above its neighbours:
+    (index, dB below the idle line), else None. The time domain has it and the linear model has not: MuJoCo's exact
+    kinematics (finite rotations, tendon lengths) make the response slightly nonlinear, and its second harmonic
+    grows as the square of the motion (README, The recording); idle.png and the recording name it."""
+    if 2 * idle_hz > frequency_hz[-1]:
+        return None
+    k = int(np.argmin(np.abs(frequency_hz - 2 * idle_hz)))
+    near = np.r_[level_db[max(0, k - 4):max(0, k - 1)], level_db[k + 2:k + 5]]
+    if not len(near) or level_db[k] < np.median(near) + stands_out_db:
+        return None
+    idle = int(np.argmin(np.abs(frequency_hz - idle_hz)))
+    return k, float(level_db[idle] - level_db[k])
+
+
 def _shade_windows(ax, run, *, levels: bool) -> None:
     """Shade the FFT windows of ``run`` (the last two, compared for convergence, darker; green once converged);
     with ``levels``, name each window's level inside the top of ``ax``."""
@@ -300,6 +316,12 @@ def idle_figure(run, level_reference: float, tolerance_db: float | None = None, 
     a3.plot(spec.frequency_hz[band], level, color="C0", lw=1.2, marker=".", ms=3)
     a3.set_ylim(max(level.max() - 100, level.min()) - 5, level.max() + 10)
     _mark_idle(a3, run.frequency_hz)
+    harmonic = second_harmonic(spec.frequency_hz[band], level, run.frequency_hz)
+    if harmonic is not None:  # the time domain's own line at 2 × idle: named, so that it is not taken for a mode
+        k, below = harmonic
+        a3.annotate(f"2 × idle, {fixed(below, 0)} dB below it:\nthe exact kinematics' nonlinearity",
+                    xy=(spec.frequency_hz[band][k], level[k]), xytext=(8, 6), textcoords="offset points",
+                    fontsize=7, color="C1", ha="left", va="bottom")
     a3.set_xlim(0, max_hz)
     a3.set_xlabel("frequency (Hz)")
     a3.set_ylabel(f"seat level\n(dB re {shortest(level_reference * 1e6)} µm/s² rms)")

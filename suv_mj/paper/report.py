@@ -440,7 +440,8 @@ def _verdict(r: _Results, found=()) -> Section:
   Tables 3 and 5 (no plausible geometry meets them with the rest: `models/CALIBRATION.md`, "Feasibility"), and
   {excluded5} in Table 5 (section "Table 5"). Table 3's experiment column, which no target uses, is missed by up
   to {_num(100 * exp_err, 1)} % — the paper's own model misses it by up to {_num(100 * paper_exp_err, 1)} %.
-- **Blind predictions** (no target or fit used them): our optimum (`{OUR_DESIGN}`), {_num(o.optimum_db)} dB
+- **Untested predictions** (blind: no target or fit used them, and no measurement exists to test them): our
+  optimum (`{OUR_DESIGN}`), {_num(o.optimum_db)} dB
   ({_signed(o.delta_db)} dB; its design held fixed, {_range(_spread_of(r, "our_optimum_delta_db"), change=True)} over
   the other geometries), with its narrow band (section "The idle-speed band"); the modes no table names:
   {modes_spread}; where the default lies outside the other geometries' range, section "The design claim" says why."""
@@ -1199,8 +1200,9 @@ design claim (the report's Table 5 section and `models/CALIBRATION.md`). Spreads
   {_num(o.reference_db)} dB ({_signed(o.reference_db - o.baseline_db)} dB), a fitted target: the default model is
   calibrated to the paper's −9 dB (claim weight {_g(cal.claim_weight)}); other geometries
   {_range(_spread_of(r, "paper_optimum_delta_db"), change=True)}.
-- Our optimum in Table 4's box (`--design {OUR_DESIGN}`): **{_num(o.optimum_db)} dB ({_signed(o.delta_db)} dB)**, a
-  blind prediction (`{OUR_DESIGN}`; its design held fixed, other geometries {_range(_spread_of(r, "our_optimum_delta_db"), change=True)}).
+- Our optimum in Table 4's box (`--design {OUR_DESIGN}`): {_num(o.optimum_db)} dB ({_signed(o.delta_db)} dB), a
+  blind prediction that nothing measured can test (`{OUR_DESIGN}`; its design held fixed, other geometries
+  {_range(_spread_of(r, "our_optimum_delta_db"), change=True)}).
 - Not fitted by the calibration: {", ".join(f"`{k}`" for k in cal.exclude)} (Tables 3 and 5: out of reach with
   plausible geometry), {", ".join(f"`{k}`" for k in cal.exclude_table5)} (Table 5: {roll_words}; the report's Table 5 section)."""
 

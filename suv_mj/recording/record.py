@@ -23,6 +23,7 @@ import numpy as np
 from ..dynamics import linear, spectrum
 from ..analyses import ods
 from ..analyses.cabin import floor_bodies
+from ..analyses.plots import second_harmonic
 from ..model.boxes import body_boxes, hinge_axes
 from ..analyses.context import AnalysisContext, context_of
 from ..analyses.shape_views import DISPLAY_SHARE, peak_point_motion, vehicle_box
@@ -35,7 +36,7 @@ __all__ = ["save_idle_recording", "AGGREGATION", "FORCE_PATHS", "MODE_CYCLE_S", 
            "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
            "body_poses", "connector_anchors", "display_magnifications", "find_recording", "floor_forces", "force_axis",
            "mode_groups",
-           "open_viewer", "second_harmonic", "signal_axis", "signal_ranges", "quaternions_xyzw", "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
+           "open_viewer", "signal_axis", "signal_ranges", "quaternions_xyzw", "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
 
 TIMELINE = "sim_time"
 #: Frames per animated cycle of a mode shape or of the ODS.
@@ -526,22 +527,6 @@ def _log_spectrum(rec, frequency_hz: np.ndarray, amplitude: np.ndarray, referenc
 
 
 _SPECTRUM_LABEL_COLUMN = 12.0  # plot units left of the frequency axis's 0 where the level labels hang
-
-
-def second_harmonic(frequency_hz: np.ndarray, level_db: np.ndarray, idle_hz: float,
-                    stands_out_db: float = 6.0) -> tuple[int, float] | None:
-    """The spectrum's line at twice the idle frequency, where it stands ``stands_out_db`` above its neighbours:
-    (index, dB below the idle line), else None. The time domain has it and the linear model has not: MuJoCo's exact
-    kinematics (finite rotations, tendon lengths) make the response slightly nonlinear, and its second harmonic
-    grows as the square of the motion (README, The recording)."""
-    if 2 * idle_hz > frequency_hz[-1]:
-        return None
-    k = int(np.argmin(np.abs(frequency_hz - 2 * idle_hz)))
-    near = np.r_[level_db[max(0, k - 4):max(0, k - 1)], level_db[k + 2:k + 5]]
-    if not len(near) or level_db[k] < np.median(near) + stands_out_db:
-        return None
-    idle = int(np.argmin(np.abs(frequency_hz - idle_hz)))
-    return k, float(level_db[idle] - level_db[k])
 
 
 def _without_pandas(fn):
