@@ -199,3 +199,20 @@ def test_the_model_file_reference_lists_every_key_the_loader_reads():
         if f"`{key}`" not in doc:
             problems.append(f"no mention of `{key}`")
     assert not problems, "\n".join(problems)
+
+
+def test_the_documented_display_rule_and_limits_are_the_codes():
+    """The README and docs/model-file.md state the drawn-motion share, the loader's measurement-point margin and the
+    AutoMAC limit in words: they are the constants the code uses."""
+    from suv_mj.analyses.shape_views import DISPLAY_SHARE
+    from suv_mj.model import MEASUREMENT_BOX_MARGIN
+    from suv_mj.paper.report_figures import AUTOMAC_LIMIT
+    from suv_mj.util.numbers import shortest
+
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    doc = (root / "docs" / "model-file.md").read_text(encoding="utf-8")
+    share = f"{shortest(100 * DISPLAY_SHARE)} % of the vehicle's length"
+    assert share in readme and share in doc
+    assert f"`MEASUREMENT_BOX_MARGIN` = {shortest(MEASUREMENT_BOX_MARGIN)}" in doc
+    assert f"AutoMAC above {shortest(AUTOMAC_LIMIT)}" in readme
