@@ -20,7 +20,7 @@ from ..util.numbers import fixed, shortest, signed
 from . import tables as paper
 
 __all__ = ["FIG19_STRONG", "FIG20_RANKING", "HARDLY_DB", "NEAR_IDLE_HZ", "NOTCH_DB", "VERDICTS", "FigureClaim", "claims",
-           "counts", "markdown"]
+           "count_words", "counts", "markdown"]
 
 #: The four verdicts, in the order the report counts them.
 VERDICTS = ("agrees", "partly", "disagrees", "not testable")
@@ -263,16 +263,25 @@ def _fig20(r) -> FigureClaim:
     same = next((i for i, (a, b) in enumerate(zip(FIG20_RANKING, ours)) if a != b), len(ours))
     third = FIG20_RANKING[2]
     j = d.keys.index(third)
+    l27_share, full_share = d.l27_anova.share_percent[j], d.factorial_anova.share_percent[j]
+    reason = (f"The paper's third, `{third}`, holds {_num(l27_share)} % of the variance in this model's L27 (ranked "
+              f"{l27.index(third) + 1}) and {_num(full_share)} % in the full factorial: the L27 aliasing artefact of "
+              "section \"DOE and ANOVA\" (its column carries the interaction of the two radiator variables), which an "
+              "orthogonal-array ANOVA, the paper's, reports as a main effect." if l27_share > 2 * full_share else "")
     return FigureClaim(
         "Fig. 20 (ANOVA)", "In decreasing order: " + " > ".join(f"`{k}`" for k in FIG20_RANKING)
         + " (sec. 5 and the conclusions).",
         "The full factorial's: " + " > ".join(f"`{k}`" for k in ours) + f". Spearman ρ {_num(rho)} against the "
         f"paper's (the L27's own ranking: ρ {_num(rho27)}); the first {same} agree.",
-        "agrees" if same == len(ours) else "partly" if same >= 2 else "disagrees",
-        f"The paper's third, `{third}`, holds {_num(d.l27_anova.share_percent[j])} % of the variance in this model's "
-        f"L27 (ranked {l27.index(third) + 1}) and {_num(d.factorial_anova.share_percent[j])} % in the full factorial: "
-        "the L27 aliasing artefact of section \"DOE and ANOVA\" (its column carries the interaction of the two "
-        "radiator variables), which an orthogonal-array ANOVA, the paper's, reports as a main effect.")
+        "agrees" if same == len(ours) else "partly" if same >= 2 else "disagrees", reason)
+
+
+def _meets_claim(r) -> bool:
+    """Whether this model gives the paper's −9 dB for its optimum (within the claim's slack): a model calibrated to
+    the claim, whose Fig. 21 misses are the claim's price."""
+    from .claim import CLAIM_DB, SEAT_SLACK_DB
+
+    return abs(r.optimum.reference_db - r.optimum.baseline_db - CLAIM_DB) <= SEAT_SLACK_DB
 
 
 def _notches(f: np.ndarray, h_db: np.ndarray, lo: float, hi: float) -> list[tuple[float, float]]:
@@ -316,8 +325,9 @@ def _fig21(r) -> list[FigureClaim]:
         reason = ((f"Its notch lies at {_num(notches[0][0])} Hz, {_sig(notches[0][0] - idle)} Hz from idle"
                    if notches else "It has no notch near idle")
                   + (f"; at idle only a {_num(shallow[0][1], 1)} dB dip ({_num(shallow[0][0])} Hz)" if shallow else "")
-                  + ". The calibration fits the paper's −9 dB at 27.7 Hz, not where a notch lies: the level falls "
-                  "9 dB without one at idle"
+                  + (". The calibration fits the paper's −9 dB at idle, not where a notch lies: the level changes "
+                     f"{_sig(o.reference_db - o.baseline_db)} dB there without one" if _meets_claim(r)
+                     else "")
                   + (f". Our optimum (`our-optimum`) has its notch at idle: {_num(ours_n[0][1], 1)} dB deep at "
                      f"{_num(ours_n[0][0])} Hz" if ours_n else "") + ".")
     rows.append(FigureClaim(
@@ -333,7 +343,8 @@ def _fig21(r) -> list[FigureClaim]:
         f"intercooler bounce {_num(ic)} Hz ({_sig(ic - idle)} Hz).",
         "agrees" if len(close) == 2 and rad < idle < ic else "partly" if close else "disagrees",
         "Both lie within 2 Hz of idle, but the radiator above it, where Table 5 puts it below: the price of the "
-        "design claim (section \"Table 5\"; `models/CALIBRATION.md`)." if len(close) == 2 and not rad < idle else ""))
+        "design claim (section \"Table 5\"; `models/CALIBRATION.md`)."
+        if len(close) == 2 and not rad < idle and _meets_claim(r) else ""))
     return rows
 
 
@@ -370,13 +381,17 @@ def counts(rows) -> dict[str, int]:
     return {v: sum(c.verdict == v for c in rows) for v in VERDICTS}
 
 
+def count_words(rows) -> str:
+    """The verdicts counted in words: "6 agree, 7 partly, 3 disagree, 2 not testable"."""
+    verbs = {"agrees": "agree", "disagrees": "disagree"}
+    return ", ".join(f"{v} {verbs.get(k, k) if v != 1 else k}" for k, v in counts(rows).items())
+
+
 def markdown(rows) -> str:
     """The report's section: a table of the claims and the verdicts counted."""
     def cell(text: str) -> str:
         return text.replace("|", "\\|")
 
-    n = counts(rows)
-    plural = {"agrees": "agree", "disagrees": "disagree"}
     lines = ["## The paper's claims, one by one", "",
              "What the paper says its figures show (its text; the figures themselves are not available), beside what "
              "this model computes, with a verdict and, where one can be shown, the reason. None of these claims is a "
@@ -384,6 +399,5 @@ def markdown(rows) -> str:
              "| figure | the paper (paraphrased, section) | this model | verdict | why |",
              "| --- | --- | --- | --- | --- |"]
     lines += [f"| {c.figure} | {cell(c.paper)} | {cell(c.ours)} | **{c.verdict}** | {cell(c.reason)} |" for c in rows]
-    lines += ["", f"{len(rows)} claims: " + ", ".join(f"{v} {plural.get(k, k) if v != 1 else k}" for k, v in n.items())
-              + "."]
+    lines += ["", f"{len(rows)} claims: {count_words(rows)}."]
     return "\n".join(lines)

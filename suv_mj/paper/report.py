@@ -223,6 +223,13 @@ def _range(p: tuple[float, float] | None, unit: str = "dB", *, change: bool = Fa
     return f"{_num(p[0])}–{_num(p[1])} {unit}"
 
 
+def _claim_counts(found) -> str:
+    """"of 18, 6 agree, …": the verdicts of the figure claims counted."""
+    from .figure_claims import count_words
+
+    return f"of {len(found)}, {count_words(found)}"
+
+
 def _n_spread(r) -> int:
     """How many alternative geometries the calibration spread holds."""
     return len(r.spread) if r.spread is not None else 0
@@ -398,7 +405,6 @@ def _verdict(r: _Results, found=()) -> Section:
     """What reproduces, what was a target, what misses and why, what stayed blind, and how the paper's figure
     claims fare (``found``: :func:`suv_mj.paper.figure_claims.claims`): the report's first paragraph."""
     from .claim import CLAIM_DB, FLOOR_BOUND_DB
-    from .figure_claims import counts
 
     cal, o = r.calibration, r.optimum
     freq = dict(zip(r.ids, r.md.frequency_hz))
@@ -446,12 +452,9 @@ def _verdict(r: _Results, found=()) -> Section:
   the other geometries), with its narrow band (section "The idle-speed band"); the modes no table names:
   {modes_spread}; where the default lies outside the other geometries' range, section "The design claim" says why."""
     if found:
-        n = counts(found)
         against = [c.figure for c in found if c.verdict == "disagrees"]
         text += (f"\n- **The paper's figure claims** (section \"The paper's claims, one by one\"; no target uses them): "
-                 f"of {len(found)}, " + ", ".join(f"{v} {({'agrees': 'agree', 'disagrees': 'disagree'}.get(k, k) if v != 1 else k)}"
-                                                  for k, v in n.items())
-                 + (". It disagrees on: " + "; ".join(against) if against else "") + ".")
+                 + _claim_counts(found) + (". It disagrees on: " + "; ".join(against) if against else "") + ".")
     return Section("verdict", text)
 
 
@@ -864,9 +867,12 @@ def _long_walk(r: _Results) -> Section:
         rows.append([row["label"], _num(row["model"], 3), f"{_num(s['lowest'], 3)} to {_num(s['highest'], 3)}",
                      f"{s['below']} of {s['samples']}", f"{_num(row['lowest'], 3)} to {_num(row['highest'], 3)}",
                      f"{row['below']} of {row['samples']}", row["unit"]])
-    moved = [row["label"] for row in long.rows() if row["model"] is not None and row["inside"]
+    def name(row):
+        return row["label"].removesuffix(" (not in the tables)")
+
+    moved = [name(row) for row in long.rows() if row["model"] is not None and row["inside"]
              and not short[row["key"]]["inside"]]
-    left = [row["label"] for row in long.rows() if row["model"] is not None and not row["inside"]]
+    left = [name(row) for row in long.rows() if row["model"] is not None and not row["inside"]]
     text = (f"### A longer walk (full rendering only)\n\nThe same walk kept every {LONG_WALK[1]}th of "
             f"{LONG_WALK[0] * LONG_WALK[1]} accepted steps ({len(long)} geometries, seed as above), so that it goes "
             f"farther from the default. Beside the {len(r.spread)} of the section above:\n\n"
@@ -1166,7 +1172,7 @@ def _figures(r: _Results) -> dict[str, bytes]:
 
 
 # ------------------------------------------------------------------------------------------ README
-def _readme(r: _Results) -> str:
+def _readme(r: _Results, found=()) -> str:
     freq = dict(zip(r.ids, r.md.frequency_hz))
     o, cal = r.optimum, r.calibration
     rows = [[f"`{mid}`", _p(sim), _p(exp), _num(freq[mid]), _pct(freq[mid], sim),
@@ -1204,7 +1210,10 @@ design claim (the report's Table 5 section and `models/CALIBRATION.md`). Spreads
   blind prediction that nothing measured can test (`{OUR_DESIGN}`; its design held fixed, other geometries
   {_range(_spread_of(r, "our_optimum_delta_db"), change=True)}).
 - Not fitted by the calibration: {", ".join(f"`{k}`" for k in cal.exclude)} (Tables 3 and 5: out of reach with
-  plausible geometry), {", ".join(f"`{k}`" for k in cal.exclude_table5)} (Table 5: {roll_words}; the report's Table 5 section)."""
+  plausible geometry), {", ".join(f"`{k}`" for k in cal.exclude_table5)} (Table 5: {roll_words}; the report's Table 5 section).""" + (
+        "" if not found else "\n- The paper's figure claims, beside this model (the report's section \"The paper's claims, one by "
+        "one\"; no target uses them): " + _claim_counts(found) + "; it disagrees on "
+        + ("; ".join(c.figure for c in found if c.verdict == "disagrees") or "none") + ".")
 
 
 def replace_block(text: str, block: str, where: str = "README.md", *,
@@ -1312,7 +1321,7 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     parts = [sections[0].render(), rendering] + [s.render() for s in sections[1:]]
     markdown = "\n".join(parts)
     figures = {} if quick else {**_figures(r), **{k: _png(f) for k, f in report_figures.figures(pictures).items()}}
-    return Report(markdown, MappingProxyType(figures), tuple(sections), _readme(r), _headline_json(r), quick,
+    return Report(markdown, MappingProxyType(figures), tuple(sections), _readme(r, found), _headline_json(r), quick,
                   six_dof.readme_block(side), report_figures.data_text(pictures))
 
 

@@ -381,10 +381,16 @@ def signal_ranges(run: HarmonicRun) -> dict[str, tuple[float, float]]:
 
 
 def signal_axis(values: np.ndarray) -> tuple[float, float]:
-    """A signal plot's y range: ±1.3 times its largest |value|, so that the gridlines on either side of zero, which
-    the viewer spaces in round steps, fall inside it (an automatic range of ±45 N·m showed the 0 line alone)."""
+    """A signal plot's y range, symmetric about zero, chosen so that the viewer labels gridlines on either side of it.
+
+    The viewer spaces its gridlines in powers of ten and labels a step only where about eight of them fit the plot:
+    a peak up to about three steps of its own power of ten gets ±1.3 times the peak (the steps labelled); a larger
+    one, which would show its zero line alone (±45 N·m did), gets ±1.1 times the next power of ten, labelled there.
+    """
     peak = float(np.max(np.abs(values), initial=0.0)) or 1.0
-    return (-1.3 * peak, 1.3 * peak)
+    step = 10.0 ** np.floor(np.log10(peak))
+    half = 1.3 * peak if 2.6 * peak / step <= 8.5 else 1.1 * 10 * step
+    return (-half, half)
 
 
 def force_axis(forces: dict[str, np.ndarray]) -> tuple[float, float]:
