@@ -1,11 +1,12 @@
 """The reproduction report (issue 7): the paper's tables and figures regenerated beside ours, in one document.
 
 :func:`build` runs the analyses and the studies on one model and renders ``REPRODUCTION.md`` — Table 3
-(paper simulation / experiment, ours in MuJoCo and in the paper's own Lagrange formulation), Tables 4 and 5
-(the paper's optimum and ours, the level change each achieves in this model), the gas torque of eq. 6, the
+(paper simulation / experiment, ours in MuJoCo and in this project's re-implementation of the paper's Lagrange
+formulation), Tables 4 and 5 (the paper's optimum and ours, the level change each achieves in this model), the gas torque of eq. 6, the
 added-mass, parametric, ANOVA and FRF studies (Figs. 18–21 analogues), the operating deflection shape at the
-idle frequency, the transfer paths, the model updated against the paper's own modal test (Table 3's experiment
-column, :mod:`suv_mj.paper.paper_test`), and every erratum, decision and assumption with its provenance.
+idle frequency, the transfer paths, the paper's figure claims one by one (:mod:`suv_mj.paper.figure_claims`), the
+model updated against the paper's own modal test (Table 3's experiment column, :mod:`suv_mj.paper.paper_test`), and
+every erratum, decision and assumption with its provenance.
 Nothing in the report is typed here: the paper's numbers come from :mod:`suv_mj.paper.tables` and the model file,
 ours from the analyses. Titles and sentences are text; every number is formatted from a computed value.
 
@@ -509,7 +510,7 @@ def _table3(r: _Results) -> Section:
     text = f"""## Table 3 — natural frequencies (Hz)
 
 Undamped natural frequencies (eq. 26: damping neglected). *Ours, MuJoCo*: the generated MJCF linearised with
-`mjd_transitionFD`, modes named by their energy (`modeid`). *Ours, Lagrange*: the paper's own formulation —
+`mjd_transitionFD`, modes named by their energy (`modeid`). *Ours, Lagrange*: this project's re-implementation of the paper's formulation —
 19 coordinates, 6 constraints, eq. 26 — with no MuJoCo in it (`suv_mj/dynamics/lagrange.py`), each root given to the MuJoCo mode of
 the same shape (mass-weighted MAC, lowest {_num(float(np.min(r.lagrange_mac)), 4)}). The differences are ours
 (MuJoCo) against the paper's simulation and experiment columns. The simulation column is a fitted target: the
