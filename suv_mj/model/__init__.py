@@ -12,7 +12,7 @@ is the one import a user needs.
 from .checks import MAX_TIME_STEPS, PART_FREQUENCY_BAND, part_frequencies
 from .errors import ModelError
 from .file import DEFAULT_MODEL_PATH, load, loads
-from .geometry import SEAT_BOX_MARGIN, Geometry
+from .geometry import MEASUREMENT_BOX_MARGIN, SEAT_BOX_MARGIN, Geometry
 from .model import Model
 from .params import Override, Param, ParamSet, parse_override
 from .parts import Body, Connector, DesignVariable, Excitation, Hinge, Joint, ModeHint, NamedDesign, Seat, Solver
@@ -21,7 +21,7 @@ from .structure import AXES, GROUND, Structure
 from .toml_writer import dumps, toml_dumps
 
 __all__ = ["AXES", "Body", "CONNECTOR_KINDS", "Connector", "DECISION_KEYS", "DEFAULT_MODEL_PATH", "DesignVariable",
-           "Excitation", "GROUND", "Geometry", "Hinge", "INTEGRATORS", "Joint", "MAX_TIME_STEPS", "ModeHint", "Model",
+           "Excitation", "GROUND", "Geometry", "Hinge", "INTEGRATORS", "Joint", "MAX_TIME_STEPS", "MEASUREMENT_BOX_MARGIN", "ModeHint", "Model",
            "ModelError", "NamedDesign", "Override", "PART_FREQUENCY_BAND", "Param", "ParamSet", "SCHEMA",
            "SEAT_BOX_MARGIN", "Seat", "Solver", "Structure", "dumps", "load", "loads", "parse_override",
            "part_frequencies", "toml_dumps"]

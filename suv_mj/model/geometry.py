@@ -21,7 +21,8 @@ from .structure import AXES, GROUND, ROTATIONS, TRANSLATIONS, Structure, Structu
 from .structure import build as build_structure
 from .units import frozen
 
-__all__ = ["BodyPlace", "ConnectorLine", "GEOMETRY_LEAVES", "Geometry", "JointPlace", "SEAT_BOX_MARGIN",
+__all__ = ["BodyPlace", "ConnectorLine", "GEOMETRY_LEAVES", "Geometry", "JointPlace", "MEASUREMENT_BOX_MARGIN",
+           "SEAT_BOX_MARGIN",
            "arm_squares", "bodies_of", "is_geometry_key"]
 
 #: The leaves that are geometry (the structure, places, points and lines of action), by the table they belong to;
@@ -34,6 +35,12 @@ GEOMETRY_LEAVES = {"body": ("dofs", "com", "size", "measurement_points"),
 #: are for display and centred on the calibrated mass centre, so the shipped seat lies 0.25 m outside its box and a
 #: 5 cm move of it (the design claim's robustness check) must still pass.
 SEAT_BOX_MARGIN = 0.4
+#: A measurement point farther outside its body's box (mass centre ± size/2) than this share of the body's largest
+#: size is on the wrong body or in the wrong unit. The boxes are centred on the calibrated mass centre, which the
+#: calibration moves by up to 0.8 m within a floor segment, so the shipped points lie up to 0.72 m (0.40 of the rear
+#: floor's 1.8 m) outside them with the mass centres anywhere in their calibration bounds; a point typed in mm, or
+#: with another body's coordinates, lies metres outside.
+MEASUREMENT_BOX_MARGIN = 0.5
 
 
 def bodies_of(values: Mapping[str, Any]) -> list[str]:
@@ -165,6 +172,18 @@ class Geometry:
         if gap > SEAT_BOX_MARGIN:
             raise ModelError(f"{where}: seat.point: {gap:.3g} m outside the box of seat.body {self.seat_body!r} "
                              f"(more than {SEAT_BOX_MARGIN:g} m); is it on another body?")
+
+    def check_measurement_points(self, where: str) -> None:
+        """Refuse a measurement point more than :data:`MEASUREMENT_BOX_MARGIN` of its body's largest size outside the
+        body's box, naming ``<body>.measurement_points[i]``."""
+        for name, body in self.bodies.items():
+            margin = MEASUREMENT_BOX_MARGIN * float(np.max(body.size))
+            for i, p in enumerate(np.asarray(body.measurement_points, float).reshape(-1, 3)):
+                gap = float(np.linalg.norm(np.maximum(np.abs(p - body.com) - body.size / 2, 0.0)))
+                if gap > margin:
+                    raise ModelError(f"{where}: {name}.measurement_points[{i}]: {gap:.3g} m outside the box of {name!r} "
+                                     f"(mass centre ± size/2; more than {margin:.3g} m, {MEASUREMENT_BOX_MARGIN:g} of "
+                                     "its largest size); is it on another body, or in mm?")
 
     @cached_property
     def arms(self) -> Mapping[str, tuple[tuple[int, str, float], ...]]:

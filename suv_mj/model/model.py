@@ -177,6 +177,7 @@ def build(values: Mapping[str, Any], prov: Mapping[str, str], decisions: Mapping
     ex = base.excitation if keep else excitation_of(values, geometry.structure, where)
     if base is None:
         geometry.check_seat(where)
+        geometry.check_measurement_points(where)
     seat = base.seat if base is not None and "seat.level_reference" not in changed else \
         Seat(geometry.seat_body, geometry.seat_point, float(values["seat.level_reference"]))
     solver = base.solver if keep else solver_of(values, ex, where)

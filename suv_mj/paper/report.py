@@ -1,11 +1,12 @@
 """The reproduction report (issue 7): the paper's tables and figures regenerated beside ours, in one document.
 
 :func:`build` runs the analyses and the studies on one model and renders ``REPRODUCTION.md`` — Table 3
-(paper simulation / experiment, ours in MuJoCo and in the paper's own Lagrange formulation), Tables 4 and 5
-(the paper's optimum and ours, the level change each achieves in this model), the gas torque of eq. 6, the
+(paper simulation / experiment, ours in MuJoCo and in this project's re-implementation of the paper's Lagrange
+formulation), Tables 4 and 5 (the paper's optimum and ours, the level change each achieves in this model), the gas torque of eq. 6, the
 added-mass, parametric, ANOVA and FRF studies (Figs. 18–21 analogues), the operating deflection shape at the
-idle frequency, the transfer paths, the model updated against the paper's own modal test (Table 3's experiment
-column, :mod:`suv_mj.paper.paper_test`), and every erratum, decision and assumption with its provenance.
+idle frequency, the transfer paths, the paper's figure claims one by one (:mod:`suv_mj.paper.figure_claims`), the
+model updated against the paper's own modal test (Table 3's experiment column, :mod:`suv_mj.paper.paper_test`), and
+every erratum, decision and assumption with its provenance.
 Nothing in the report is typed here: the paper's numbers come from :mod:`suv_mj.paper.tables` and the model file,
 ours from the analyses. Titles and sentences are text; every number is formatted from a computed value.
 
@@ -62,7 +63,10 @@ README_BEGIN = "<!-- reproduction:begin -->"  #: README.md markers around the ge
 README_END = "<!-- reproduction:end -->"
 REGENERATE = "uv run suv-mj reproduce --update"  #: the command that regenerates the report and the README block
 FIGURE_DPI = 100  #: keeps each PNG near 100 kB
-SPREAD_SAMPLES = 40  #: admitted geometries of the calibration spread (the headline's 5–95 %)
+SPREAD_SAMPLES = 40  #: alternative geometries of the calibration spread (the headline's lowest to highest)
+#: The full rendering's second walk: (geometries kept, one kept every so many accepted steps); too slow for the
+#: quick rendering the tests compare (about 7 s), it shows how far a longer walk goes from the default.
+LONG_WALK = (80, 5)
 #: The named designs of the model file that the report's numbers are one command away from.
 PAPER_DESIGN, OUR_DESIGN = "paper-optimum", "our-optimum"
 _REPO = DEFAULT_MODEL_PATH.resolve().parent.parent
@@ -200,23 +204,36 @@ def _model_name(model: Model) -> str:
 
 
 def _spread_of(r, key: str) -> tuple[float, float] | None:
-    """The 5 % and 95 % points of the calibration spread of the prediction ``key`` (None: not predicted)."""
+    """The lowest and highest value of the prediction ``key`` over the calibration spread's alternative geometries
+    (None: not predicted)."""
     v = None if r.spread is None else r.spread.predictions.get(key)
     return None if v is None or not len(v) else _spread(v)
 
 
 def _spread(v) -> tuple[float, float]:
-    """The 5 % and 95 % points of the samples ``v``."""
-    return float(np.percentile(v, 5)), float(np.percentile(v, 95))
+    """The lowest and highest of the samples ``v``: a correlated walk's samples give a range, not percentiles."""
+    return float(np.min(v)), float(np.max(v))
 
 
 def _range(p: tuple[float, float] | None, unit: str = "dB", *, change: bool = False) -> str:
-    """A 5–95 % range as text: "78.22–80.96 dB", or "−12.83 to −5.60 dB" for a change."""
+    """A range as text: "78.03–81.00 dB", or "−13.77 to −5.29 dB" for a change."""
     if p is None:
         return "–"
     if change:
         return f"{_signed(p[0])} to {_signed(p[1])} {unit}"
     return f"{_num(p[0])}–{_num(p[1])} {unit}"
+
+
+def _claim_counts(found) -> str:
+    """"of 18, 6 agree, …": the verdicts of the figure claims counted."""
+    from .figure_claims import count_words
+
+    return f"of {len(found)}, {count_words(found)}"
+
+
+def _n_spread(r) -> int:
+    """How many alternative geometries the calibration spread holds."""
+    return len(r.spread) if r.spread is not None else 0
 
 
 def _fitted_modes(cal, table: str) -> list[str]:
@@ -260,6 +277,7 @@ class _Results:
     ods: object
     errata_evidence: dict
     spread: object = None  # the calibration spread (UncertaintyResult over SPREAD_SAMPLES admitted geometries)
+    long_spread: object = None  # the full rendering's longer, thinned walk (LONG_WALK)
     sensitivity: object = None
     idle_run: object = None
     frf_hz: np.ndarray | None = None
@@ -355,6 +373,9 @@ def _compute(model: Model, *, quick: bool, calibration, say: Callable[[str], Non
         from ..dynamics import simulate
         from ..studies import sensitivity
 
+        say(f"a longer calibration walk: every {LONG_WALK[1]}th of {LONG_WALK[0] * LONG_WALK[1]} steps")
+        extra["long_spread"] = uncertainty(model, calibration, LONG_WALK[0], targets=paper_targets(calibration),
+                                           thin=LONG_WALK[1])
         say("Sobol indices (SALib) and the idle run in MuJoCo's time domain")
         extra["sensitivity"] = sensitivity.run(model, doe_result=d, space=space, **kw)
         extra["idle_run"] = simulate.idle(model, context=ctx)
@@ -381,8 +402,9 @@ Seat level: vertical acceleration of the driver-seat floor at the idle frequency
     return Section("header", text)
 
 
-def _verdict(r: _Results) -> Section:
-    """What reproduces, what was a target, what misses and why, what stayed blind: the report's first paragraph."""
+def _verdict(r: _Results, found=()) -> Section:
+    """What reproduces, what was a target, what misses and why, what stayed blind, and how the paper's figure
+    claims fare (``found``: :func:`suv_mj.paper.figure_claims.claims`): the report's first paragraph."""
     from .claim import CLAIM_DB, FLOOR_BOUND_DB
 
     cal, o = r.calibration, r.optimum
@@ -415,8 +437,9 @@ def _verdict(r: _Results) -> Section:
   with Table 4's ratios (±{_g(100 * cal.table5_tolerance)} %) and the paper's design claim, its optimum lowering
   the seat level by {_g(-CLAIM_DB)} dB (sec. 5; claim weight {_g(cal.claim_weight)}) with the cabin floor at
   {_signed(FLOOR_BOUND_DB, 0)} dB or less (this project's bound). The default model gives {_signed(claim_db)} dB because
-  it is calibrated to it; geometries that fit the tables as well give {_range(_spread_of(r, "paper_optimum_delta_db"), change=True)}
-  (5–95 %). Table 5 is met in {len(met5)} of its {len(fit5)} fitted modes.
+  it is calibrated to it; {_n_spread(r)} other geometries that fit the tables as well give
+  {_range(_spread_of(r, "paper_optimum_delta_db"), change=True)} (lowest to highest; section "The design claim"). Table 5 is met in
+  {len(met5)} of its {len(fit5)} fitted modes.
 - **Misses, and why.** Table 5: {", ".join(f"`{m}` {_signed(100 * err5[m], 1)} %" for m in missed5) or "none"}
   (±{_g(100 * cal.table5_tolerance)} %): the claim and Table 5 pull the radiator apart — the {_g(-CLAIM_DB)} dB needs
   the optimal radiator bounce just above the idle frequency, Table 5 puts it below (section "The design claim";
@@ -424,10 +447,15 @@ def _verdict(r: _Results) -> Section:
   Tables 3 and 5 (no plausible geometry meets them with the rest: `models/CALIBRATION.md`, "Feasibility"), and
   {excluded5} in Table 5 (section "Table 5"). Table 3's experiment column, which no target uses, is missed by up
   to {_num(100 * exp_err, 1)} % — the paper's own model misses it by up to {_num(100 * paper_exp_err, 1)} %.
-- **Blind predictions** (no target or fit used them): our optimum (`{OUR_DESIGN}`), {_num(o.optimum_db)} dB
+- **Untested predictions** (blind: no target or fit used them, and no measurement exists to test them): our
+  optimum (`{OUR_DESIGN}`), {_num(o.optimum_db)} dB
   ({_signed(o.delta_db)} dB; its design held fixed, {_range(_spread_of(r, "our_optimum_delta_db"), change=True)} over
-  the calibration spread), with its narrow band (section "The idle-speed band"); the modes no table names:
-  {modes_spread}."""
+  the other geometries), with its narrow band (section "The idle-speed band"); the modes no table names:
+  {modes_spread}; where the default lies outside the other geometries' range, section "The design claim" says why."""
+    if found:
+        against = [c.figure for c in found if c.verdict == "disagrees"]
+        text += (f"\n- **The paper's figure claims** (section \"The paper's claims, one by one\"; no target uses them): "
+                 + _claim_counts(found) + (". It disagrees on: " + "; ".join(against) if against else "") + ".")
     return Section("verdict", text)
 
 
@@ -449,11 +477,12 @@ def _headline(r: _Results) -> Section:
          _range(_spread_of(r, "our_optimum_delta_db"), change=True),
          f"blind prediction (`{OUR_DESIGN}`): no target or fit used it", f"`suv-mj whatif --design {OUR_DESIGN}`"],
     ]
-    text = ("## Headline\n\nSeat level at the idle frequency. Calibration spread: 5–95 % over the "
-            f"{len(r.spread) if r.spread is not None else 0} geometries around the default that keep every fitted "
-            "mode in tolerance (section \"The design claim\"; of the change, for the optima, each design held fixed).\n\n"
-            + _table(["design", "seat level (dB)", "change (dB)", "calibration spread, 5–95 %", "what it is",
-                      "one command"], rows, "lrrrll"))
+    text = ("## Headline\n\nSeat level at the idle frequency. Other geometries: the lowest and highest over the "
+            f"{_n_spread(r)} alternative geometries that fit the tables as well, a bounded random walk from the default "
+            "(correlated steps, so a range, not percentiles; section \"The design claim\"; of the change, for the "
+            "optima, each design held fixed).\n\n"
+            + _table(["design", "seat level (dB)", "change (dB)", "other geometries that fit the tables as well",
+                      "what it is", "one command"], rows, "lrrrll"))
     return Section("headline", text)
 
 
@@ -481,7 +510,7 @@ def _table3(r: _Results) -> Section:
     text = f"""## Table 3 — natural frequencies (Hz)
 
 Undamped natural frequencies (eq. 26: damping neglected). *Ours, MuJoCo*: the generated MJCF linearised with
-`mjd_transitionFD`, modes named by their energy (`modeid`). *Ours, Lagrange*: the paper's own formulation —
+`mjd_transitionFD`, modes named by their energy (`modeid`). *Ours, Lagrange*: this project's re-implementation of the paper's formulation —
 19 coordinates, 6 constraints, eq. 26 — with no MuJoCo in it (`suv_mj/dynamics/lagrange.py`), each root given to the MuJoCo mode of
 the same shape (mass-weighted MAC, lowest {_num(float(np.min(r.lagrange_mac)), 4)}). The differences are ours
 (MuJoCo) against the paper's simulation and experiment columns. The simulation column is a fitted target: the
@@ -558,24 +587,39 @@ ratios rounded to the three decimals printed above give {_num(r.errata_evidence[
     return Section("table4", text)
 
 
-def _table5(r: _Results) -> Section:
+def _table5(r: _Results, pictures: Mapping) -> Section:
+    from .report_figures import inseparable
+
     cal = r.calibration
     m = r.optimum.modes_hz
     rows = []
     excluded = tuple(cal.exclude) + tuple(cal.exclude_table5)
+    c = pictures["mac"]
+    close = inseparable(pictures)
     for mid, opt in paper.TABLE5_OPTIMAL.items():
         pres = paper.TABLE3[mid][0]
         applied = m["paper"][mid]
+        namesake = (_num(c["mac"][c["rows"].index(mid)][c["columns"].index(mid)])
+                    if mid in c["rows"] and mid in c["columns"] else "–")
         rows.append([f"`{mid}`", _p(pres), _p(opt), _num(m["present"][mid]), _num(applied), _pct(applied, opt),
-                     _status(mid, applied / opt - 1, cal.table5_tolerance, excluded), _num(m["optimum"][mid])])
+                     _status(mid, applied / opt - 1, cal.table5_tolerance, excluded), _num(m["optimum"][mid]),
+                     namesake + (" *" if mid in close else "")])
+    flagged = [f"`{a}` and `{b}` (AutoMAC {_num(v)})" for a, b, v in c["inseparable"]
+               if a in paper.TABLE5_OPTIMAL or b in paper.TABLE5_OPTIMAL]
     text = f"""## Table 5 — natural frequencies of the present and optimal designs (Hz)
 
 The paper's columns (its Table 5 present column repeats Table 3's simulation column), beside this model's present
 design, the paper's optimum applied to it (Table 4's ratios, erratum 3) and our optimum; modes are named against
-the present design's shapes. The calibration fits the paper's optimum column within ±{_g(100 * cal.table5_tolerance)} %.
+the present design's shapes, by their energy (`modeid`). The calibration fits the paper's optimum column within
+±{_g(100 * cal.table5_tolerance)} %. The last column is the MAC at the measurement points between the present mode
+and the paper's optimum's mode of the same name (the MAC figure's entry).
 
 {_table(["mode", "paper present", "paper optimal", "ours present", "ours, paper's optimum", "vs paper optimal",
-         "calibration", "ours, our optimum"], rows, "lrrrrrlr")}
+         "calibration", "ours, our optimum", "MAC with its namesake at the points"], rows, "lrrrrrlrr")}
+
+\\* The measurement points cannot separate {"; ".join(flagged) or "no two of these modes"}: their shapes at the
+points have an AutoMAC above {_g(c["automac_limit"])} (the MAC figure), so the points neither confirm nor deny that
+a flagged mode's namesake in the optimum is the same mode; its row compares frequencies by the energy names alone.
 
 {_table5_words(r)}"""
     return Section("table5", text)
@@ -811,6 +855,36 @@ def _guide(r: _Results) -> Section:
     intro = ("Derived from the results above (`studies.guide`). Its change for the paper's optimum is the fitted "
              "target of the Table 4 section; the change for our optimum is a blind prediction (`" + OUR_DESIGN + "`).")
     return Section("guide", "## Design guide\n\n" + intro + "\n\n```\n" + text + "\n```")
+
+
+def _long_walk(r: _Results) -> Section:
+    """The longer, thinned walk beside the report's: where the default lies when the walk goes farther."""
+    long, short = r.long_spread, {row["key"]: row for row in r.spread.rows()}
+    rows = []
+    for row in long.rows():
+        if row["model"] is None:
+            continue
+        s = short[row["key"]]
+        rows.append([row["label"], _num(row["model"], 3), f"{_num(s['lowest'], 3)} to {_num(s['highest'], 3)}",
+                     f"{s['below']} of {s['samples']}", f"{_num(row['lowest'], 3)} to {_num(row['highest'], 3)}",
+                     f"{row['below']} of {row['samples']}", row["unit"]])
+    def name(row):
+        return row["label"].removesuffix(" (not in the tables)")
+
+    moved = [name(row) for row in long.rows() if row["model"] is not None and row["inside"]
+             and not short[row["key"]]["inside"]]
+    left = [name(row) for row in long.rows() if row["model"] is not None and not row["inside"]]
+    text = (f"### A longer walk (full rendering only)\n\nThe same walk kept every {LONG_WALK[1]}th of "
+            f"{LONG_WALK[0] * LONG_WALK[1]} accepted steps ({len(long)} geometries, seed as above), so that it goes "
+            f"farther from the default. Beside the {len(r.spread)} of the section above:\n\n"
+            + _table(["prediction", "the default", f"{len(r.spread)} steps: range", "below the default",
+                      f"every {LONG_WALK[1]}th of {LONG_WALK[0] * LONG_WALK[1]}: range", "below the default", "unit"],
+                     rows, "lrrrrrl")
+            + "\n\n" + (f"Farther out the range takes in the default for {', '.join(moved)}: the short walk had not "
+                         "gone far enough. " if moved else "")
+            + (f"It leaves the default outside for {', '.join(left)}: there the default sits in the corner the design "
+               "claim holds it in." if left else "The default lies inside every range of the longer walk."))
+    return Section("long_walk", text, quick=False)
 
 
 def _design_claim(r: _Results) -> Section:
@@ -1100,7 +1174,7 @@ def _figures(r: _Results) -> dict[str, bytes]:
 
 
 # ------------------------------------------------------------------------------------------ README
-def _readme(r: _Results) -> str:
+def _readme(r: _Results, found=()) -> str:
     freq = dict(zip(r.ids, r.md.frequency_hz))
     o, cal = r.optimum, r.calibration
     rows = [[f"`{mid}`", _p(sim), _p(exp), _num(freq[mid]), _pct(freq[mid], sim),
@@ -1122,22 +1196,26 @@ def _readme(r: _Results) -> str:
          f"calibration (±{_g(100 * cal.table5_tolerance)} %)"], rows5, "lrrrl")}
 
 Table 5's misses: {", ".join(f"`{m}` {_signed(100 * err5[m], 1)} %" for m in missed) or "none"}, the price of the
-design claim (the report's Table 5 section and `models/CALIBRATION.md`). Calibration spread: 5–95 % over the
-{len(r.spread) if r.spread is not None else 0} geometries that fit the tables as well (the report's headline).
+design claim (the report's Table 5 section and `models/CALIBRATION.md`). Spreads: the lowest and highest over the
+{_n_spread(r)} alternative geometries that fit the tables as well (the report's headline).
 
 - Seat level at {_g(r.model.excitation.frequency)} Hz, present design: **{_num(r.seat_db)} dB** re {ref} µm/s² (frequency
-  domain; spread {_range(_spread_of(r, "seat_level_db"))}). `suv-mj idle` prints the time-domain level, a few
+  domain; other geometries {_range(_spread_of(r, "seat_level_db"))}). `suv-mj idle` prints the time-domain level, a few
   thousandths of a dB apart (the report's time-domain section). This project's re-implementation of the paper's
   Lagrange formulation (eq. 30) gives {_num(r.lagrange_seat_db)} dB on the same fitted geometry: a cross-check, not a
   published value.
 - The paper's optimum (`--design {PAPER_DESIGN}`, Table 4's exact ratios applied to Table 2, erratum 3):
   {_num(o.reference_db)} dB ({_signed(o.reference_db - o.baseline_db)} dB), a fitted target: the default model is
-  calibrated to the paper's −9 dB (claim weight {_g(cal.claim_weight)}); spread
+  calibrated to the paper's −9 dB (claim weight {_g(cal.claim_weight)}); other geometries
   {_range(_spread_of(r, "paper_optimum_delta_db"), change=True)}.
-- Our optimum in Table 4's box (`--design {OUR_DESIGN}`): **{_num(o.optimum_db)} dB ({_signed(o.delta_db)} dB)**, a
-  blind prediction (`{OUR_DESIGN}`; its design held fixed, spread {_range(_spread_of(r, "our_optimum_delta_db"), change=True)}).
+- Our optimum in Table 4's box (`--design {OUR_DESIGN}`): {_num(o.optimum_db)} dB ({_signed(o.delta_db)} dB), a
+  blind prediction that nothing measured can test (`{OUR_DESIGN}`; its design held fixed, other geometries
+  {_range(_spread_of(r, "our_optimum_delta_db"), change=True)}).
 - Not fitted by the calibration: {", ".join(f"`{k}`" for k in cal.exclude)} (Tables 3 and 5: out of reach with
-  plausible geometry), {", ".join(f"`{k}`" for k in cal.exclude_table5)} (Table 5: {roll_words}; the report's Table 5 section)."""
+  plausible geometry), {", ".join(f"`{k}`" for k in cal.exclude_table5)} (Table 5: {roll_words}; the report's Table 5 section).""" + (
+        "" if not found else "\n- The paper's figure claims, beside this model (the report's section \"The paper's claims, one by "
+        "one\"; no target uses them): " + _claim_counts(found) + "; it disagrees on "
+        + ("; ".join(c.figure for c in found if c.verdict == "disagrees") or "none") + ".")
 
 
 def replace_block(text: str, block: str, where: str = "README.md", *,
@@ -1197,7 +1275,14 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     cal = load_calibration() if calibration is None else calibration
     with shared_searches():  # the design claim's summary searches the shipped model's box again: once is enough
         r = _compute(model, quick=quick, calibration=cal, say=say)
-    sections = [_header(r), _verdict(r), _headline(r), _table3(r), _table4(r), _table5(r), _eq6(r), _added_mass(r)]
+    from . import report_figures  # the pictures of the model: their own module
+
+    pictures = report_figures.figure_data(r)
+    from . import figure_claims
+
+    found = figure_claims.claims(r)  # the paper's figure claims beside ours: never targets
+    sections = [_header(r), _verdict(r, found), _headline(r), _table3(r), _table4(r), _table5(r, pictures), _eq6(r),
+                _added_mass(r)]
     if not quick:
         sections.append(_figure("fig18", "Fig. 18 analogue", "fig18_added_mass.png",
                                 "Seat level against the added block mass (Fig. 18 analogue)."))
@@ -1220,14 +1305,14 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     if not quick:
         sections.append(_figure("paths_fig", "Transfer paths", "paths.png",
                                 "Path contributions along the seat response, and the forces into the floor."))
-    sections += [_guide(r), _ods(r), _band(r), _design_claim(r), _paper_test(r)]
+    sections += [_guide(r), _ods(r), Section("claims", figure_claims.markdown(found)), _band(r), _design_claim(r)]
+    if not quick:
+        sections.append(_long_walk(r))
+    sections.append(_paper_test(r))
     if not quick:
         sections += [_time_domain(r),
                      _figure("frf_check", "FRF cross-check", "frf_mujoco_lagrange.png",
                              "Seat FRF: the linearised MJCF against this project's re-implementation of the paper's constrained FRF (eq. 30), a cross-check.")]
-    from . import report_figures  # the pictures of the model: their own module
-
-    pictures = report_figures.figure_data(r)
     if not quick:
         sections += report_figures.sections(Section, _figure)
     side = six_dof.side_by_side(model)  # what the paper's 3-DOF powertrain hides
@@ -1238,7 +1323,7 @@ def build(model: Model, *, quick: bool = False, calibration=None,
     parts = [sections[0].render(), rendering] + [s.render() for s in sections[1:]]
     markdown = "\n".join(parts)
     figures = {} if quick else {**_figures(r), **{k: _png(f) for k, f in report_figures.figures(pictures).items()}}
-    return Report(markdown, MappingProxyType(figures), tuple(sections), _readme(r), _headline_json(r), quick,
+    return Report(markdown, MappingProxyType(figures), tuple(sections), _readme(r, found), _headline_json(r), quick,
                   six_dof.readme_block(side), report_figures.data_text(pictures))
 
 
@@ -1255,8 +1340,8 @@ def _headline_json(r: _Results) -> dict:
         "optimum_delta_db": o.delta_db,
         "paper_optimum_db": o.reference_db,
         "paper_optimum_delta_db": o.reference_db - o.baseline_db,
-        "spread_5_95": {k: list(p) for k in ("seat_level_db", "paper_optimum_delta_db", "our_optimum_delta_db")
-                        if (p := _spread_of(r, k)) is not None},
+        "spread_range": {k: list(p) for k in ("seat_level_db", "paper_optimum_delta_db", "our_optimum_delta_db")
+                         if (p := _spread_of(r, k)) is not None},
         "table3": {mid: {"paper_simulation_hz": sim, "paper_experiment_hz": exp, "frequency_hz": float(freq[mid]),
                          "lagrange_frequency_hz": float(lag[mid])} for mid, (sim, exp) in paper.TABLE3.items()},
     }
