@@ -7,7 +7,7 @@
   <visual>
     <global offwidth="1280" offheight="720"/>
   </visual>
-  <statistic center="-1.325 0 0.613" extent="4.451"/>
+  <statistic center="-1.44 0 0.613" extent="4.681"/>
   <default>
     <geom contype="0" conaffinity="0" group="1"/>
     <site size="0.012" group="3"/>
@@ -15,7 +15,7 @@
   </default>
   <worldbody>
     <light pos="0 0 6" dir="0 0 -1" directional="true"/>
-    <geom name="ground" type="plane" size="2.725 1.279 0.05" pos="-1.325 0 0" rgba="0.85 0.85 0.85 1" group="0"/>
+    <geom name="ground" type="plane" size="2.84 1.279 0.05" pos="-1.44 0 0" rgba="0.85 0.85 0.85 1" group="0"/>
     <body name="powertrain" pos="0.190062 0 0.630142">
       <joint name="powertrain.z" type="slide" axis="0 0 1"/>
       <joint name="powertrain.rx" type="hinge" axis="1 0 0"/>
