@@ -45,11 +45,6 @@ def cabin_grid(model: Model, shape: tuple[int, int] = GRID) -> np.ndarray:
     return cabin.cabin_grid(model, CABIN_BODY, shape)
 
 
-_z_rows = cabin.z_rows
-_response = cabin.response
-_level = cabin.level_of
-
-
 def cabin_floor(model: Model, sys=None) -> CabinFloor:
     """The cabin-floor level of ``model`` at the idle frequency (fast assembly unless ``sys`` is given)."""
     return cabin.cabin_floor(model, sys, CABIN_BODY)
@@ -76,7 +71,7 @@ class Claim:
     floor_delta_db: float
     seat_spread_db: float
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
         return {k: float(v) for k, v in self.__dict__.items()}
 
 
@@ -100,17 +95,17 @@ def claim(model: Model, sys=None, ratios: Mapping[str, float] | None = None) -> 
     sys = assemble(model) if sys is None else sys
     ps = ParametricSystem.build(model, sys)
     ratios = paper.TABLE4_RATIOS if ratios is None else ratios
-    q0 = _response(model, sys.M, sys.K, sys.C, sys.B)
+    q0 = cabin.response(model, sys.M, sys.K, sys.C, sys.B)
     M, K, C = ps.matrices(ps.ratios_to_values(ratios))
-    q1 = _response(model, M, K, C, sys.B)
+    q1 = cabin.response(model, M, K, C, sys.B)
     seat = np.asarray(model.seat.point, dtype=float)
     moves = [np.zeros(3)] + [SEAT_MOVE * np.array([np.cos(t), np.sin(t), 0.0])
                              for t in np.linspace(0, 2 * np.pi, 8, endpoint=False)]
-    rows = _z_rows(model, model.seat.body, np.array([seat + d for d in moves]))
-    floor = _z_rows(model, CABIN_BODY, cabin_grid(model))
+    rows = cabin.z_rows(model, model.seat.body, np.array([seat + d for d in moves]))
+    floor = cabin.z_rows(model, CABIN_BODY, cabin_grid(model))
     ref = model.seat.level_reference
     w2 = (2 * np.pi * model.excitation.frequency) ** 2
     s0, s1 = np.abs(w2 * rows @ q0), np.abs(w2 * rows @ q1)
     d = db_ratio(s1, s0)
-    return Claim(_level(s0[:1], ref), float(d[0]), _level(w2 * floor @ q0, ref),
-                 _level(w2 * floor @ q1, ref) - _level(w2 * floor @ q0, ref), float(np.max(np.abs(d - d[0]))))
+    return Claim(cabin.level_of(s0[:1], ref), float(d[0]), cabin.level_of(w2 * floor @ q0, ref),
+                 cabin.level_of(w2 * floor @ q1, ref) - cabin.level_of(w2 * floor @ q0, ref), float(np.max(np.abs(d - d[0]))))

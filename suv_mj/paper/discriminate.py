@@ -24,18 +24,18 @@ class Predictions:
 
     values: dict
 
-    def to_json(self) -> dict:
+    def to_dict(self) -> dict:
         return {k: v for k, (v, _) in self.values.items()}
 
 
 def _point_level(model: Model, sys, body: str, point) -> float:
     """Vertical acceleration level (dB re the seat reference) of a material point of ``body`` at idle."""
     from ..dynamics.kinematics import point_jacobian
-    from .claim import _level, _response
+    from ..analyses.cabin import level_of, response
 
-    q = _response(model, sys.M, sys.K, sys.C, sys.B)
+    q = response(model, sys.M, sys.K, sys.C, sys.B)
     w2 = (2 * np.pi * model.excitation.frequency) ** 2
-    return _level(np.array([w2 * point_jacobian(model, body, point)[2] @ q]), model.seat.level_reference)
+    return level_of(np.array([w2 * point_jacobian(model, body, point)[2] @ q]), model.seat.level_reference)
 
 
 def predictions(model: Model) -> Predictions:

@@ -92,6 +92,6 @@ def paper_targets(calib: Calibration) -> Targets:
                             tuple(calib.exclude) + tuple(calib.exclude_table5),
                             MappingProxyType(dict(paper.TABLE4_RATIOS)))
     extra = ExtraTarget("claim", calib.claim_weight, lambda m, s: claim_residuals(m, calib, s),
-                        lambda m, s: claim(m, s).to_json(), _describe(calib),
+                        lambda m, s: claim(m, s).to_dict(), _describe(calib),
                         (calib.claim_tolerance_db, calib.floor_claim_db))
     return Targets((table3, table5), extra, _predict, PREDICTIONS)

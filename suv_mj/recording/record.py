@@ -34,8 +34,8 @@ from ..util.errors import SuvMjError
 
 __all__ = ["save_idle_recording", "AGGREGATION", "FORCE_PATHS", "MODE_CYCLE_S", "PHASE_FRAMES",
            "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
-           "body_poses", "connector_anchors", "display_magnifications", "find_recording", "floor_forces", "force_axis",
-           "mode_groups",
+           "DRAWING", "camera", "connector_anchors", "display_magnifications", "find_recording", "floor_forces", "force_axis",
+           "log_scene", "mode_groups",
            "open_viewer", "signal_axis", "signal_ranges", "quaternions_xyzw", "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
 
 TIMELINE = "sim_time"
@@ -188,15 +188,6 @@ def _repeated(scene: Scene, times: int) -> Scene:
                  np.tile(scene.seat, (times, 1)), scene.magnification)
 
 
-def body_poses(model: Model, qpos: np.ndarray, magnification: float):
-    """Magnified global poses of every body for each row of ``qpos``.
-
-    Returns ``{body: (translation (n,3) m, rotation-vector (n,3) rad)}``: displacement and rotation
-    relative to rest multiplied by ``magnification``, so that µm motions are visible.
-    """
-    return scene_kinematics(model, qpos, magnification).poses
-
-
 def floor_forces(model: Model, sys: linear.LinearSystem, qpos: np.ndarray, qvel: np.ndarray) -> dict[str, np.ndarray]:
     """Vertical force (N, +z up) each path carries into the floor, for each row of ``qpos``/``qvel``.
 
@@ -241,7 +232,7 @@ def rigid_transforms(com: np.ndarray, translation: np.ndarray, rotvec: np.ndarra
 
 # ------------------------------------------------------------------------------------------------ logging
 #: How the 3D scenes draw the vehicle (said in each recording's notes).
-_DRAWING = ("Bodies: see-through boxes spanning the points the model places on each body (measurement points, "
+DRAWING = ("Bodies: see-through boxes spanning the points the model places on each body (measurement points, "
             "joint points, the seat), grown to its declared size, so that jointed segments meet at their joints; "
             "each joint a white point with a line along each hinge axis. Connectors: the tendon MuJoCo simulates, "
             "a thick line between its two sites (`solver.connector_length` apart on its line of action), each end "
@@ -271,7 +262,7 @@ def _strips(strips: np.ndarray):
     return pa.ListArray.from_arrays(offsets, points, type=rr.components.LineStrip3DBatch._ARROW_DATATYPE)
 
 
-def _log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels: bool, extra=()) -> None:
+def log_scene(rec, root: str, model: Model, scene: Scene, index, mjm, *, labels: bool, extra=()) -> None:
     """Log a scene under ``root``: the bodies as see-through boxes, their joints, the connectors as thick lines
     coloured by kind with each end marked in its body's colour, the seat.
 
@@ -361,7 +352,7 @@ def _mode_rows_json(model: Model, sys: linear.LinearSystem, md: linear.Modes, id
 CAMERA_DISTANCE = 0.95
 
 
-def _camera(model: Model, distance: float = CAMERA_DISTANCE):
+def camera(model: Model, distance: float = CAMERA_DISTANCE):
     """A front-three-quarter eye (front left, above) aimed at the centre of the vehicle (:func:`vehicle_box`),
     ``distance`` vehicle lengths away (:data:`CAMERA_DISTANCE` fits the idle layout's wide view; a narrower view
     needs more), so that every body shows on any vehicle."""
@@ -426,7 +417,7 @@ def blueprint(modes: list[tuple[str, str]], magnification: float, ods_magnificat
     """
     import rerun.blueprint as rrb
 
-    eye = {"eye_controls": _camera(model)} if model is not None else {}
+    eye = {"eye_controls": camera(model)} if model is not None else {}
     top = ["/vehicle", "/ods"]
     from ..analyses.shape_views import magnification_text
 
@@ -675,7 +666,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             f"start: pick a tab and it moves (the ODS and each mode loop one cycle in {PHASE_FRAMES} frames every "
             f"{shortest(MODE_CYCLE_S * PLAYBACK_SPEED)} s simulated, {shortest(MODE_CYCLE_S)} s on screen at "
             f"{shortest(PLAYBACK_SPEED)}x), and the plots keep their data.\n"
-            f"- {_DRAWING}\n"
+            f"- {DRAWING}\n"
             f"- Connectors: orange mounts, green bushings, blue hoses, purple suspension.\n"
             f"- Plots: each pixel shows the minimum and the maximum of its samples ({AGGREGATION}), so an "
             f"oscillation keeps its envelope at any zoom.\n"
@@ -703,7 +694,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
 
         _log_spectrum(rec, spec_hz, spec_amplitude, model.seat.level_reference, f)
 
-        _log_scene(rec, "vehicle", model, scene_kinematics(model, run.qpos[frames], magnification, context=ctx),
+        log_scene(rec, "vehicle", model, scene_kinematics(model, run.qpos[frames], magnification, context=ctx),
                    [rr.TimeColumn(TIMELINE, duration=t[frames])], mjm, labels=True,
                    extra=[rr.AnyValues(magnification=magnification, frame_stride=frame_stride)])
 
@@ -723,11 +714,11 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             values = rr.AnyValues(mode_id=ids[k], frequency_hz=float(md.frequency_hz[k]),
                                   damping_ratio=float(md.damping_ratio[k]),
                                   name=f"{ids[k]} {fixed(md.frequency_hz[k])} Hz", display_amplitude_m=amplitude)
-            _log_scene(rec, f"modes/{ids[k]}", model,
+            log_scene(rec, f"modes/{ids[k]}", model,
                        _repeated(scene_kinematics(model, q, amplitude / tiny, context=ctx), repeats),
                        phase, mjm, labels=False, extra=[values])
         q = np.real(np.outer(np.exp(1j * theta), deflection.response))
-        _log_scene(rec, "ods", model, _repeated(scene_kinematics(model, q, ods_mag, context=ctx), repeats), phase, mjm,
+        log_scene(rec, "ods", model, _repeated(scene_kinematics(model, q, ods_mag, context=ctx), repeats), phase, mjm,
                    labels=False,
                    extra=[rr.AnyValues(frequency_hz=f, magnification=ods_mag,
                                        peak_amplitude_m=deflection.peak_motion_m())])

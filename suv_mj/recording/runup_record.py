@@ -20,7 +20,7 @@ from ..analyses.context import context_of
 from ..analyses.runup import RunUp, chirp_phase
 from ..model import Model
 from ..util.numbers import fixed, shortest, significant
-from .record import AGGREGATION, _DRAWING, _camera, _log_scene, recording_file, scene_kinematics, signal_axis
+from .record import AGGREGATION, DRAWING, camera, log_scene, recording_file, scene_kinematics, signal_axis
 
 __all__ = ["RPM_TIMELINE", "RUNUP_CAMERA_DISTANCE", "STROBE_FPS", "STROBE_FRAMES", "record_run_up", "strobe_steps"]
 
@@ -127,7 +127,7 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
         rrb.Horizontal(
             rrb.Spatial3DView(origin="/vehicle", name=f"Run-up, stroboscopic: one frame per rpm "
                                                       f"(motion {magnification_text(magnification)})",
-                              eye_controls=_camera(model, RUNUP_CAMERA_DISTANCE)),
+                              eye_controls=camera(model, RUNUP_CAMERA_DISTANCE)),
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="/levels", name=f"Seat order level (dB re 1 µm/s²) against {speed}",
                                    axis_y=rrb.ScalarAxis(range=[low_db, high_db]),
@@ -162,7 +162,7 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
             f"operating shape at each speed, moving through one cycle every {frames_per_cycle} rpm "
             f"({shortest(frames_per_cycle / STROBE_FPS)} s at {shortest(STROBE_FPS)} rpm a second), not the true "
             f"speed of the motion.\n"
-            f"- {_DRAWING}\n"
+            f"- {DRAWING}\n"
             f"- Plots: each pixel shows the minimum and the maximum of its samples ({AGGREGATION}).\n"
             f"- Model digest {model.digest[:16]}.", media_type="text/markdown"), static=True)
         for name, colour in (("tracked", [220, 40, 40]), ("frequency_domain", [40, 90, 200])):
@@ -189,6 +189,6 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
         scene = scene_kinematics(model, run.trace_qpos[steps], magnification, context=ctx)
         index = [rr.TimeColumn("sim_time", duration=run.trace_time[steps]),
                  rr.TimeColumn(RPM_TIMELINE, sequence=speeds)]
-        _log_scene(rec, "vehicle", model, scene, index, ctx.mj_model, labels=True,
+        log_scene(rec, "vehicle", model, scene, index, ctx.mj_model, labels=True,
                    extra=[rr.AnyValues(magnification=magnification, frames_per_cycle=frames_per_cycle)])
     return path
