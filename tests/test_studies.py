@@ -162,3 +162,20 @@ def test_a_progress_callback_does_not_stop_the_search():
     best = minimize_box(quadratic, np.zeros(2), np.ones(2), seed=0, callback=tick)
     ref = minimize_box(quadratic, np.zeros(2), np.ones(2), seed=0)
     assert best.generations == ref.generations == len(calls) > 5
+
+
+def test_the_studies_write_their_design_guide_in_python(model, monkeypatch):
+    """The design guide comes with the study's result (`studies.optimize.run(model)` in Python gives it too), drawn
+    from that study's own numbers: the optimum's variables and the full factorial's ranking."""
+    from helpers import small_search
+    from suv_mj.studies import doe, optimize, paths
+
+    small_search(monkeypatch)
+    o = optimize.run(model, confirm=False, progress=False)
+    assert o.guide.startswith("Design guide") and o.to_dict()["guide"] == o.guide
+    assert o.guide_anova is not None and o.guide_anova.ranking[0] in o.guide
+    assert optimize.run(model, confirm=False, progress=False, guide=False).guide == ""
+    d = doe.run(model, progress=False)
+    assert d.guide.startswith("Design guide") and d.factorial_anova.ranking[0] in d.guide
+    p = paths.run(model, optimum=o, progress=False)
+    assert p.guide.startswith("Design guide") and "path" in p.guide.lower()

@@ -353,8 +353,7 @@ def _study_locked(args, model, folder, plan, design_file=None) -> int:
         if isinstance(exc, KeyboardInterrupt) and kept:
             print(f"suv-mj: {kept} evaluated designs kept in {store_path}; add --resume to continue", file=sys.stderr)
         raise
-    extra = {**({"guide": extra["guide"]} if extra.get("guide") else {}),
-             **({"objective": extra["objective"]} if extra.get("objective") else {})}
+    extra = {"objective": extra["objective"]} if extra.get("objective") else {}
     try:
         with folder:
             result.save(folder, {**extra, **_provenance(args, model)})
@@ -375,9 +374,9 @@ def _study_locked(args, model, folder, plan, design_file=None) -> int:
         print(json_text(out))
     else:
         print(result.table())
-        if extra.get("guide"):
+        if getattr(result, "guide", ""):
             print()
-            print(extra["guide"])
+            print(result.guide)
         print(f"\n  run folder: {folder.target}")
         if written is not None:
             print(written)
@@ -385,51 +384,29 @@ def _study_locked(args, model, folder, plan, design_file=None) -> int:
 
 
 def _run_study(args, module, model, store, plan):
-    """Run the study (and what its design guide needs), all through the same store."""
-    from ..studies import doe, guide, optimize, sizes
+    """Run the study (its design guide comes with its result), all through the same store."""
+    from ..studies import optimize
 
     target, objective, ctx, ps, space = (plan[k] for k in ("target", "objective", "context", "ps", "space"))
     paper = dict(reference=plan["reference"], columns=plan["columns"])  # the paper's optimum and Table 5, on its vehicle
     kw = dict(store=store, workers=args.workers, scheduler=args.scheduler, progress=True, ps=ps)
     extra = {} if target is None else {"objective": target.to_dict()}
     name = args.study
-
-    def guide_anova():
-        """The factorial ANOVA for the guide beside a search, where its 3^p runs fit (else why not)."""
-        p = len(space.keys)
-        if sizes.guide_factorial(p):
-            return doe.factorial_anova(model, space=space, **kw), ""
-        return None, (f"not computed beside the search (a 3^{p} factorial is {sizes.factorial_designs(p):,} designs, "
-                      f"more than the {sizes.GUIDE_FACTORIAL:,} the guide runs); study sensitivity ranks the variables")
-
     if name == "added-mass":
         return module.run(model, objective=objective, **kw), extra
     if name == "parametric":
         return module.run(model, points=args.points, space=space, objective=objective, **kw), extra
     if name == "sensitivity":
-        r = module.run(model, sobol_n=args.sobol_n, seed=args.seed, space=space, objective=objective, **kw)
-        extra["guide"] = guide.design_guide(anova=r.anova, sobol=r.sobol, objective=objective, box=space.label)
-        return r, extra
+        return module.run(model, sobol_n=args.sobol_n, seed=args.seed, space=space, objective=objective, **kw), extra
     if name == "doe":
-        r = module.run(model, space=space, objective=objective, **kw)
-        extra["guide"] = guide.design_guide(anova=r.factorial_anova, objective=objective, box=space.label)
-        return r, extra
+        return module.run(model, space=space, objective=objective, **kw), extra
     if name == "optimize" and args.rpm_band is not None:
         from ..studies import robust
 
-        r = robust.run(model, band=args.rpm_band, objective=args.band_objective, seed=args.seed, probe=target,
-                       space=space, **paper, **kw)
-        anova, why = guide_anova()
-        extra["guide"] = guide.design_guide(anova=anova, optimum=r.nominal, objective=objective, no_anova=why)
-        return r, extra
+        return robust.run(model, band=args.rpm_band, objective=args.band_objective, seed=args.seed, probe=target,
+                          space=space, **paper, **kw), extra
     if name == "optimize":
-        r = module.run(model, seed=args.seed, probe=target, context=ctx, space=space, **paper, **kw)
-        anova, why = guide_anova()
-        extra["guide"] = guide.design_guide(anova=anova, optimum=r, objective=objective, no_anova=why)
-        return r, extra
+        return module.run(model, seed=args.seed, probe=target, context=ctx, space=space, **paper, **kw), extra
     # paths: the optimum of the --vars box, then the forces into the floor of the three designs
     o = optimize.run(model, confirm=False, space=space, probe=target, context=ctx, **paper, **kw)
-    r = module.run(model, optimum=o, objective=objective, **kw)
-    anova, why = guide_anova()
-    extra["guide"] = guide.design_guide(anova=anova, optimum=o, paths=r, objective=objective, no_anova=why)
-    return r, extra
+    return module.run(model, optimum=o, objective=objective, **kw), extra

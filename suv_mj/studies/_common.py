@@ -61,8 +61,8 @@ def save_result(result, folder, stem: str, extra: Mapping | None = None) -> Path
     ``folder``: a path (a new or empty folder, written whole or not at all) or a run folder, open or not
     (:class:`suv_mj.util.results.Output`, the one rule of every ``save``). ``<stem>.csv`` (``rows()``), the further
     tables a result has (``anova_rows`` → ``<stem>_anova.csv``, ``factorial_rows``, ``mode_rows``, ``band_rows``,
-    and ``<stem>_frf.csv`` from ``frf``), ``<stem>.json`` (``to_dict()`` and ``extra``: the design guide, the
-    objective, the provenance), ``<stem>.txt`` (``table()`` and the guide) and ``<stem>.png`` (``plot()``).
+    and ``<stem>_frf.csv`` from ``frf``), ``<stem>.json`` (``to_dict()``, with the design guide where the
+    result has one, and ``extra``: the objective, the provenance), ``<stem>.txt`` (``table()`` and the guide) and ``<stem>.png`` (``plot()``).
     Returns the folder the files end up in.
     """
     import numpy as np
@@ -86,7 +86,7 @@ def save_result(result, folder, stem: str, extra: Mapping | None = None) -> Path
                 path / f"{stem}_frf.csv",
                 header + "\n" + "\n".join(",".join(f"{x:.9g}" for x in row) for row in np.column_stack(cols)) + "\n",
             )
-        guide = extra.get("guide")
+        guide = getattr(result, "guide", "")  # the result's own design guide, where its study writes one
         atomic_write_text(path / f"{stem}.txt", result.table() + (f"\n\n{guide}" if guide else "") + "\n")
         atomic_write_json(path / f"{stem}.json", {**result.to_dict(), **extra})
         save_figure(result.plot(), path / f"{stem}.png", dpi=110)

@@ -23,6 +23,7 @@ from . import arrays, sizes
 from ._common import SEAT, evaluator, level_key, level_name, save_result
 from .anova import Anova, main_effects
 from .design import DesignSpace
+from .guide import design_guide
 from .store import Store
 from ..util.numbers import fixed
 
@@ -57,6 +58,7 @@ class DoeResult:
     evaluations: dict
     objective: str = SEAT
     box: str = "the design box"
+    guide: str = ""
 
     def ratios(self, codes) -> np.ndarray:
         table = np.stack([self.lower, np.ones_like(self.lower), self.upper])
@@ -130,6 +132,7 @@ class DoeResult:
             "anova": self.anova_rows(),
             "best_factorial": {level_key(self.objective): best_db, "ratios": dict(zip(self.keys, best_r.tolist()))},
             "evaluations": self.evaluations,
+            **({"guide": self.guide} if self.guide else {}),
         }
 
     def table(self) -> str:
@@ -226,7 +229,19 @@ def run(
         stats,
         objective,
         space.label,
+        design_guide(anova=main_effects(full, y_full, space.keys), objective=objective, box=space.label),
     )
+
+
+def factorial_for_guide(model: Model, space: DesignSpace, **shape) -> tuple[Anova | None, str]:
+    """The full factorial's ANOVA for the design guide beside a search, where its 3^p runs fit
+    (:func:`~suv_mj.studies.sizes.guide_factorial`), else None and why not (a line of the guide); ``shape`` as
+    :func:`factorial_anova`."""
+    p = len(space.keys)
+    if sizes.guide_factorial(p):
+        return factorial_anova(model, space=space, **shape), ""
+    return None, (f"not computed beside the search (a 3^{p} factorial is {sizes.factorial_designs(p):,} designs, "
+                  f"more than the {sizes.GUIDE_FACTORIAL:,} the guide runs); study sensitivity ranks the variables")
 
 
 def factorial_anova(model: Model, *, space: DesignSpace | None = None, **shape) -> Anova:

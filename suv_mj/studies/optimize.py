@@ -34,6 +34,7 @@ from ..dynamics.parametric import ParametricSystem
 from . import sizes
 from ._common import SEAT, evaluator, level_key, level_name, objective_label, save_result
 from .design import DesignSpace, ReferenceDesign, named_modes
+from .guide import design_guide
 from .runner import progress_bar
 from .store import Store
 from ..util.numbers import fixed, signed, significant
@@ -214,6 +215,9 @@ class OptimizeResult:
     reference: ReferenceDesign | None = None
     columns: tuple[ReferenceColumn, ...] = ()
     box: str = "the design box"
+    guide: str = ""
+    guide_anova: object = None
+    guide_note: str = ""
 
     @property
     def delta_db(self) -> float:
@@ -308,6 +312,7 @@ class OptimizeResult:
                 "message": self.search.message,
             },
             "evaluations": self.evaluations,
+            **({"guide": self.guide} if self.guide else {}),
         }
 
     def table(self) -> str:
@@ -395,8 +400,10 @@ def run(
     probe=None,
     reference: ReferenceDesign | None = None,
     columns=(),
+    guide: bool = True,
 ) -> OptimizeResult:
-    """Minimise the seat level in the design box; report Tables 4 and 5 and Fig. 21 beside the reference design.
+    """Minimise the seat level in the design box; report Tables 4 and 5 and Fig. 21 beside the reference design,
+    and the design guide.
 
     Parameters
     ----------
@@ -421,6 +428,9 @@ def run(
         :func:`suv_mj.paper.vehicle.paper_optimum`); none by default.
     columns : sequence of ReferenceColumn
         Reference frequencies beside the Table 5 style table (the paper's Table 3 and 5 for its vehicle).
+    guide : bool
+        Write the design guide (:attr:`OptimizeResult.guide`), with the full factorial's ANOVA beside the search where
+        its 3^p designs fit (:func:`suv_mj.studies.doe.factorial_for_guide`, through the same store).
 
     Raises
     ------
@@ -499,7 +509,7 @@ def run(
                                             probe[2])
     else:
         td = {name: float("nan") for name in list(designs)[1:]}
-    return OptimizeResult(
+    result = OptimizeResult(
         model.excitation.frequency,
         space.keys,
         space.present,
@@ -522,3 +532,13 @@ def run(
         tuple(columns),
         space.label,
     )
+    if not guide:
+        return result
+    from dataclasses import replace
+
+    from .doe import factorial_for_guide
+
+    anova, why = factorial_for_guide(model, space, store=store, workers=workers, scheduler=scheduler,
+                                     progress=progress, ps=ps)
+    return replace(result, guide=design_guide(anova=anova, optimum=result, objective=objective, no_anova=why),
+                   guide_anova=anova, guide_note=why)

@@ -27,7 +27,7 @@ from ..dynamics import linear, spectrum
 from ..dynamics.parametric import ParametricSystem
 from . import StudyError
 from ._common import SEAT, level_key, level_name, save_result
-from .design import ReferenceDesign
+from .design import DesignSpace, ReferenceDesign
 from .store import Store
 from ..util.numbers import fixed, signed
 
@@ -153,6 +153,7 @@ class PathsResult:
     designs: tuple[DesignPaths, ...]
     objective: str = SEAT
     reference: ReferenceDesign | None = None
+    guide: str = ""
 
     def design(self, name: str) -> DesignPaths:
         return next(d for d in self.designs if d.name == name)
@@ -192,6 +193,8 @@ class PathsResult:
                 },
             }
         out["paths"] = self.rows()
+        if self.guide:
+            out["guide"] = self.guide
         return out
 
     def table(self) -> str:
@@ -243,12 +246,15 @@ def run(
     ps: ParametricSystem | None = None,
     objective: str = SEAT,
     reference: ReferenceDesign | None = None,
+    guide: bool = True,
 ) -> PathsResult:
-    """Paths of the present design, the reference design (the paper's optimum) where one is given, and ours.
+    """Paths of the present design, the reference design (the paper's optimum) where one is given, and ours; and the
+    design guide.
 
     ``optimum``: an :class:`~suv_mj.studies.optimize.OptimizeResult` or ``{key: SI value}``; if None the
     optimisation runs first (through ``store``, so a resumed study does not search again); ``reference``:
-    default the optimum's.
+    default the optimum's; ``guide``: write the design guide, from the optimum's ANOVA where it has one (else the
+    factorial is run for it, :func:`suv_mj.studies.doe.factorial_for_guide`).
     """
     ps = ParametricSystem.build(model) if ps is None else ps
     if optimum is None:
@@ -256,7 +262,7 @@ def run(
 
         optimum = optimize.run(
             model, store=store, workers=workers, scheduler=scheduler, progress=progress, confirm=False, ps=ps,
-            reference=reference,
+            reference=reference, guide=guide,
         )
     if reference is None and not isinstance(optimum, Mapping):
         reference = optimum.reference
@@ -265,4 +271,19 @@ def run(
     if reference is not None:
         designs.append(analyse(ps, {k: r * ps.present[k] for k, r in reference.ratios.items()}, reference.name))
     designs.append(analyse(ps, ours, "optimum"))
-    return PathsResult(model.excitation.frequency, tuple(designs), objective, reference)
+    result = PathsResult(model.excitation.frequency, tuple(designs), objective, reference)
+    if not guide:
+        return result
+    from dataclasses import replace
+
+    from .doe import factorial_for_guide
+    from .guide import design_guide
+
+    searched = not isinstance(optimum, Mapping)
+    anova, why = (optimum.guide_anova, optimum.guide_note) if searched and (optimum.guide_anova is not None
+                                                                              or optimum.guide_note) else \
+        factorial_for_guide(model, DesignSpace.declared(ps, study="study paths") if not searched else
+                            DesignSpace(optimum.keys, optimum.present, optimum.lower, optimum.upper),
+                            store=store, workers=workers, scheduler=scheduler, progress=progress, ps=ps)
+    return replace(result, guide=design_guide(anova=anova, optimum=optimum if searched else None, paths=result,
+                                              objective=objective, no_anova=why))

@@ -78,6 +78,7 @@ class RobustResult:
     search: optimize.BoxMinimum
     kept_nominal: bool
     idle_rpm: float
+    guide: str = ""
 
     @property
     def designs(self) -> tuple[str, ...]:
@@ -195,6 +196,7 @@ def run(
     probe=None,
     reference=None,
     columns=(),
+    guide: bool = True,
 ) -> RobustResult:
     """Nominal optimum at idle and robust optimum over ``band``, compared over the band.
 
@@ -219,6 +221,8 @@ def run(
         time-domain confirmation (see :func:`suv_mj.studies.optimize.run`).
     reference, columns
         The reference design and frequency columns of the nominal optimum (:func:`suv_mj.studies.optimize.run`).
+    guide : bool
+        Write the design guide (the nominal optimum's, :attr:`suv_mj.studies.optimize.OptimizeResult.guide`).
     """
     if objective not in ("max", "mean"):
         raise ValueError(f"objective {objective!r}: max or mean")
@@ -231,7 +235,7 @@ def run(
     if nominal is None:
         nominal = optimize.run(model, store=store, workers=workers, scheduler=scheduler, progress=progress, seed=seed,
                                popsize=popsize, maxiter=maxiter, tol=tol, confirm=confirm, ps=ps, space=space,
-                               probe=probe, reference=reference, columns=columns)
+                               probe=probe, reference=reference, columns=columns, guide=guide)
     keys = space.keys
     rpm = np.linspace(float(band[0]), float(band[1]), BAND_POINTS)
     reduce = np.max if objective == "max" else np.mean
@@ -258,7 +262,8 @@ def run(
     idle = ps.seat_levels(keys, X)
     return RobustResult(nominal, objective, (float(band[0]), float(band[1])), rpm,
                         ratios, dict(zip(designs, y)), srpm, dict(zip(designs, ys)),
-                        {d: float(v) for d, v in zip(designs, idle)}, best, kept, model.excitation.rpm)
+                        {d: float(v) for d, v in zip(designs, idle)}, best, kept, model.excitation.rpm,
+                        nominal.guide if guide else "")
 
 
 def band_markdown(model: Model, optimum: optimize.OptimizeResult, band: Sequence[float] = (780.0, 880.0), *,

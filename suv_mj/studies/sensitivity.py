@@ -24,6 +24,7 @@ from . import doe, sizes
 from .anova import Anova, main_effects
 from ._common import SEAT, evaluator, level_name, save_result
 from .design import DesignSpace
+from .guide import design_guide
 from .store import Store
 from ..util.numbers import fixed
 
@@ -105,6 +106,7 @@ class SensitivityResult:
     anova: Anova
     objective: str = SEAT
     box: str = "the design box"
+    guide: str = ""
 
     def rows(self) -> list[dict]:
         s = self.sobol
@@ -138,6 +140,7 @@ class SensitivityResult:
             },
             "level_means_db": self.level_means,
             "evaluations": self.evaluations,
+            **({"guide": self.guide} if self.guide else {}),
         }
 
     def table(self) -> str:
@@ -207,5 +210,5 @@ def run(
     means = {k: dict(zip(("lower", "present", "upper"), a.level_means[j].tolist())) for j, k in enumerate(a.factors)}
     return SensitivityResult(
         model.excitation.frequency, space.keys, a.ranking, a.shares, a.residual_percent, means, sob, stats, a,
-        objective, space.label,
+        objective, space.label, design_guide(anova=a, sobol=sob, objective=objective, box=space.label),
     )
