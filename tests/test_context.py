@@ -55,13 +55,17 @@ def test_library_idle_equals_the_cli(model, tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     result = suv_mj.idle(model)
     assert not (tmp_path / "lib").exists()
+    from suv_mj.analyses.linearity import linearity  # the command's one call beside the library's idle
+
+    check = linearity(model, context=result.context, run=result.run).to_dict()
+    assert out.pop("linearity") == check
     assert {**result.summary(), "run_dir": out["run_dir"]} == out
-    folder = result.save(tmp_path / "lib", record=False)
+    folder = result.save(tmp_path / "lib", record=False, extra={"linearity": check})
     assert sorted(p.name for p in folder.iterdir()) == ["model.xml", "seat.csv", "summary.json"]
     for name in ("model.xml", "seat.csv"):
         assert (folder / name).read_text() == (tmp_path / "cli" / name).read_text()
     saved, cli_saved = (json.loads((d / "summary.json").read_text()) for d in (folder, tmp_path / "cli"))
-    assert saved == cli_saved == json.loads(json.dumps(result.to_dict()))
+    assert saved == cli_saved == json.loads(json.dumps({**result.to_dict(), "linearity": check}))
     with pytest.raises(AttributeError):  # frozen
         result.frequency_domain_db = 0.0
 

@@ -45,7 +45,15 @@ class ModeTable:
         out = {"modes": list(self.rows)}
         if self.energy is not None:
             out["energy"] = self.energy.to_dict()
+        if self.approximation:
+            out["approximation"] = self.approximation
         return out
+
+    @property
+    def approximation(self) -> str:
+        """What the modes approximate, "" for a linear model's exact modes (with frequency-dependent connectors:
+        each mode at its own frequency, :data:`~suv_mj.dynamics.frequency_dependent.APPROXIMATION`)."""
+        return self.context.modes.approximation if self.context is not None else ""
 
     def table(self) -> str:
         """The lines ``suv-mj modes`` prints: frequency (Hz), damping ratio, and each reference with the difference
@@ -63,6 +71,10 @@ class ModeTable:
             lines.append(end(f"{r['id']:{width}s} {fixed(r['frequency_hz'], 3):>9s} "
                              f"{fixed(r['lagrange_frequency_hz'], 3):>9s} {fixed(r['damping_ratio'], 3):>6s} "
                              + " ".join(cols)))
+        if self.approximation:
+            lines.append(f"modes: {self.approximation}")
+        if self.model.characterised:
+            lines.append("Lagrange column: the connectors' constant rates (the reference of their characteristics)")
         if self.energy is not None:
             lines += ["", self.energy.table()]
         return "\n".join(lines)

@@ -11,7 +11,7 @@ from pathlib import Path
 __all__ = ["entry", "main"]
 
 from .common import UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
-from .common import add_design_option, apply_design, override_words
+from .common import add_design_option, apply_design, override_words, report_mounts
 from ..util.numbers import fixed, shortest, signed
 
 
@@ -120,6 +120,11 @@ def cmd_idle(args) -> int:
     result = idle(model, overrides=override_words(args),
                   progress=None if args.json else _progress, references=mode_references(model))
     points = options.point_summary(model, result.context, pts, result.run)
+    from ..analyses.linearity import linearity  # the seat level at 0.5x, 1x, 2x the drive
+
+    check = linearity(model, context=result.context, run=result.run)
+    mounts = report_mounts(model, quiet=True)
+    points = {**points, "linearity": check.to_dict(), **({"mounts": mounts.to_dict()} if mounts else {})}
     json_text(points)  # a level that is not finite is refused before anything is written
     from ..recording.record import save_idle_recording
 
@@ -131,6 +136,7 @@ def cmd_idle(args) -> int:
         print(json_text(summary))
         return 0
     print(result.table())
+    print(check.table())
     for line in options.point_lines(summary):
         print(line)
     print(f"  run folder: {folder.target}")

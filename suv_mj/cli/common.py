@@ -10,7 +10,7 @@ import sys
 
 from ..util.errors import SuvMjError
 
-__all__ = ["UsageError", "add_design_option", "apply_design", "override_words"]
+__all__ = ["UsageError", "add_design_option", "apply_design", "override_words", "report_mounts"]
 
 
 class UsageError(SuvMjError):
@@ -64,7 +64,26 @@ def _load(args):
     from ..model.speed import at_engine_speed
 
     overrides = [parse_override(op, text) for op, text in args.overrides]
-    return at_engine_speed(load(args.model, overrides), getattr(args, "rpm", None))
+    model = at_engine_speed(load(args.model, overrides), getattr(args, "rpm", None))
+    report_mounts(model, quiet=getattr(args, "json", False))
+    return model
+
+
+_REPORTED: set[str] = set()
+
+
+def report_mounts(model, *, quiet: bool = False):
+    """The model's connector characteristics as they load (:func:`suv_mj.analyses.mount_report.mount_report`: each
+    realisation's error, each static deflection; refused in one line where they cannot be met), printed on stderr
+    once per model unless ``quiet``; returns the report (None for a model without characteristics or ``[static]``)."""
+    from ..analyses.mount_report import mount_report
+
+    report = mount_report(model)
+    if report is not None and not quiet and model.digest not in _REPORTED:
+        _REPORTED.add(model.digest)
+        for line in report.table().splitlines():
+            _progress(f"suv-mj: {line}")
+    return report
 
 
 def _progress(msg: str) -> None:

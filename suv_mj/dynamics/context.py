@@ -10,6 +10,15 @@ inertias, stiffnesses, dampings, the drive, the solver's settings or the dB refe
 from the parametric path (an inertia that no longer scales with its mass added as Jωᵀ ΔI Jω) and its compiled model
 is a patched copy (:func:`suv_mj.dynamics.mjcf.patch_model`); any other is compiled and linearised afresh.
 :meth:`ModelContext.variant` builds the variant's context by that rule; what-if batches read the same plan.
+
+A model with connector characteristics (issue 35) is built afresh, not on the fast path, for a variant that changes
+anything of a characterised group (its stiffness or damping, which its characteristic follows, or the
+characteristic itself), its ``[static]`` loads, or the time step a realised network was made for; and, where a
+force curve carries a static load, any mass or stiffness (they move its operating point, and with it its tangent
+stiffness). Its frequency-domain system is the one :func:`suv_mj.dynamics.linear.linearize` makes without a compiled
+model (every connector one linear tendon, the groups' K*(ω) attached), :attr:`ModelContext.time_domain_system` the
+linearisation of the compiled model itself, realisations' nodes included: what the time step is checked on and what
+a run starts from.
 """
 
 from __future__ import annotations
@@ -83,6 +92,19 @@ class ModelContext:
             return self.system_given
         from . import linear
 
+        if self.model.characterised:  # every connector one linear tendon, the K*(ω) attached (not the nodes)
+            return linear.linearize(self.model)
+        return linear.linearize(self.model, mj_model=self.mj_model)
+
+    @cached_property
+    def time_domain_system(self):
+        """The linearisation of :attr:`mj_model` itself, in its own coordinates (the realised networks' internal
+        nodes among the model's): what the time step is checked on and what a run's steady state starts from;
+        :attr:`system` for a model without frequency-dependent connectors."""
+        if not any(c.characteristic.frequency_dependent for c in self.model.characterised):
+            return self.system
+        from . import linear
+
         return linear.linearize(self.model, mj_model=self.mj_model)
 
     @cached_property
@@ -116,7 +138,8 @@ class ModelContext:
         changes = {k: (base.values[k], model.values[k]) for k in keys
                    if not np.array_equal(np.asarray(base.values[k]), np.asarray(model.values[k]))}
         roles = {base.params[k].role for k in changes}
-        fast = "geometry" not in roles and not any(k in changes for k in _SITE_KEYS)
+        fast = "geometry" not in roles and not any(k in changes for k in _SITE_KEYS) and \
+            not _moves_characteristics(base, model, changes, roles)
         present = self.parametric.present if fast and "part" in roles else {}
         values = {k: float(new) for k, (_, new) in changes.items() if k in present}
         inertia = tuple(b for b in base.bodies if f"{b}.inertia" in changes and not self._inertia_scaled(model, b))
@@ -165,3 +188,23 @@ class ModelContext:
         ratio = variant.bodies[body].mass / self.model.bodies[body].mass
         return bool(np.allclose(variant.bodies[body].inertia, ratio * self.model.bodies[body].inertia,
                                 rtol=1e-12, atol=0.0))
+
+
+def _moves_characteristics(base: Model, variant: Model, changes: Mapping[str, tuple], roles: set) -> bool:
+    """Whether a variant changes what a characterised connector group is realised as (module docstring): then it
+    is compiled and linearised afresh."""
+    if not base.characterised:
+        return False
+    if roles & {"characteristic", "static"}:
+        return True
+    groups = {c.key for c in base.characterised}
+    if any(k.rpartition(".")[0] in groups for k in changes):
+        return True
+    from .realisation import timestep_of
+
+    if any(c.characteristic.frequency_dependent for c in base.characterised) and \
+            timestep_of(base) != timestep_of(variant):
+        return True
+    curves = any(not c.characteristic.frequency_dependent for c in base.characterised)
+    loaded = base.static is not None and base.static.loaded
+    return curves and loaded and any(k.endswith((".mass", ".stiffness")) for k in changes)

@@ -11,6 +11,12 @@ exact at each ω, which every FRF, sweep point and idle order can solve. The und
 system are not defined by one eigenproblem; the documented approximation here is each mode at its own frequency:
 mode j solves (K + Σ_g (Re K*_g(f_j) − k_g)·G_g) φ = (2πf_j)² M φ, iterated from the constant rates' mode j to a
 fixed point (the shape followed by MAC), the storage stiffness at the mode's own frequency, the loss left out.
+Its damping ratio is that of the damped system with every group's stiffness and equivalent viscous damping
+(Im K*_g(ω_j)/ω_j) taken at the mode's own frequency (:func:`own_frequency_modes`).
+
+A model's groups come from :func:`connector_groups` (the unit matrices from the linear system's connector rows);
+:class:`~suv_mj.dynamics.linear.LinearSystem` carries them (``frequency_dependent``), so that its
+:meth:`~suv_mj.dynamics.linear.LinearSystem.frf` and every level computed from it are exact at every frequency.
 """
 
 from __future__ import annotations
@@ -22,8 +28,12 @@ import numpy as np
 from . import linear
 from ..util.mac import mac
 
-__all__ = ["ConnectorGroup", "OwnFrequencyModes", "frequency_dependent_stiffness", "modes_at_own_frequency",
-           "unit_matrix"]
+__all__ = ["APPROXIMATION", "ConnectorGroup", "OwnFrequencyModes", "connector_groups", "frequency_dependent_stiffness",
+           "modes_at_own_frequency", "own_frequency_modes", "unit_matrix"]
+
+#: What the modes of a system with frequency-dependent connectors are (the mode table and its JSON say so).
+APPROXIMATION = ("each mode at its own frequency: the frequency-dependent connectors' storage stiffness Re K*(f) "
+                 "taken at the mode's frequency, found by fixed-point iteration; damping from Im K*(f)/ω there")
 
 
 def unit_matrix(jacobians) -> np.ndarray:
@@ -41,12 +51,37 @@ class ConnectorGroup:
     stiffness: float
     damping: float
     characteristic: object
+    key: str = ""
 
     def correction(self, frequency_hz) -> np.ndarray:
-        """(K*(ω) − k − iωc), one value per frequency (N/m, complex)."""
+        """(K*(ω) − k − iωc), one value per frequency (N/m, complex).
+
+        Raises
+        ------
+        suv_mj.model.ModelError
+            A frequency outside a table whose rows the file says to refuse beyond (``outside = "refuse"``), naming
+            the group's key.
+        """
         f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
-        return (np.asarray(self.characteristic.complex_stiffness(f), dtype=complex) - self.stiffness
-                - 2j * np.pi * f * self.damping)
+        try:
+            k = np.asarray(self.characteristic.complex_stiffness(f), dtype=complex)
+        except ValueError as exc:
+            from ..model import ModelError
+
+            raise ModelError(f"{self.key}.dynamic_stiffness.{exc}") from None
+        return k - self.stiffness - 2j * np.pi * f * self.damping
+
+
+def connector_groups(model, rows) -> tuple[ConnectorGroup, ...]:
+    """The frequency-dependent connector groups of ``model`` (a table or a hydromount), each with its unit matrix
+    from ``rows`` (instance name ``<key>.<i>`` → its elongation per coordinate: a linear system's
+    ``connector_rows``) and its constant rates."""
+    out = []
+    for c in model.characterised:
+        if c.characteristic.frequency_dependent:
+            G = unit_matrix([rows[f"{c.key}.{i}"] for i in range(c.count)])
+            out.append(ConnectorGroup(G, c.stiffness, c.damping, c.characteristic, c.key))
+    return tuple(out)
 
 
 def frequency_dependent_stiffness(M: np.ndarray, K: np.ndarray, C: np.ndarray, frequency_hz,
@@ -127,3 +162,41 @@ def modes_at_own_frequency(M: np.ndarray, K: np.ndarray, groups: tuple[Connector
                              f"(last {f:.6g} Hz)")
         freqs[j], shapes[:, j], its[j] = f, shape, it
     return OwnFrequencyModes(freqs, shapes, its, np.asarray(f0))
+
+
+def own_frequency_modes(sys):
+    """:class:`~suv_mj.dynamics.linear.Modes` of a system with frequency-dependent groups (``sys.frequency_dependent``)
+    by the module docstring's approximation (:data:`APPROXIMATION`): frequencies and shapes from
+    :func:`modes_at_own_frequency`; each mode's damping ratio, damped frequency and complex shape from the damped
+    system with the groups' K*(ω_j) at its own frequency (the pole whose shape resembles the mode's most)."""
+    from .linear import Modes
+    from .state_space import StateSpaceModes
+
+    groups = sys.frequency_dependent
+    own = modes_at_own_frequency(sys.M, sys.K, groups)
+    n = len(own.frequency_hz)
+    zeta, damped_hz, damped = np.empty(n), np.empty(n), np.empty((n, n), complex)
+    for j, f in enumerate(own.frequency_hz):
+        w = 2 * np.pi * max(float(f), 1e-9)
+        K, C = sys.K.copy(), sys.C.copy()
+        for g in groups:
+            corr = complex(g.correction(f)[0])
+            K, C = K + corr.real * g.unit, C + corr.imag / w * g.unit
+        ss = StateSpaceModes.of(_state_matrix(sys.M, K, C))
+        keep = ss.poles.imag >= 0
+        lam, vec = ss.poles[keep], ss.vectors[:n, keep]
+        pick = int(np.argmax(mac(own.shapes[:, j], vec, sys.M)[0]))
+        zeta[j], damped_hz[j], damped[:, j] = -lam[pick].real / abs(lam[pick]), abs(lam[pick].imag) / (2 * np.pi), \
+            vec[:, pick]
+    order = np.argsort(own.frequency_hz)
+    return Modes(own.frequency_hz[order], own.shapes[:, order], zeta[order], damped_hz[order], damped[:, order],
+                 APPROXIMATION)
+
+
+def _state_matrix(M, K, C):
+    n = len(M)
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -np.linalg.solve(M, K)
+    A[n:, n:] = -np.linalg.solve(M, C)
+    return A

@@ -47,10 +47,15 @@ class LinearSystem:
     force per unit of the drive (N·m or N), ``Jz_seat`` (n,) the seat's vertical displacement per coordinate (the
     default output), ``body_jacobians`` per body (translational 3×n at the mass centre, rotational 3×n),
     ``connector_rows`` per connector instance (its elongation per coordinate), ``dof_names``
-    (``model.structure.coordinates`` for the full model).
+    (``model.structure.coordinates`` for the full model), ``frequency_dependent`` the connector groups whose
+    dynamic stiffness K*(ω) replaces their constant rates (:class:`~suv_mj.dynamics.frequency_dependent.ConnectorGroup`;
+    empty for a model without such characteristics).
 
     The system evaluates itself: :meth:`frf` (any outputs, inputs, frequencies, designs), :meth:`modal` (the
-    state-space decomposition every modal sum of the package uses), :meth:`modal_contributions`.
+    state-space decomposition every modal sum of the package uses), :meth:`modal_contributions`. With
+    frequency-dependent groups, :meth:`dynamic_stiffness` adds each group's K*(ω) − k − iωc at every frequency and
+    :meth:`frf` solves it directly (the modal sums, :meth:`modal` and its contributions, are of the constant-rate
+    system).
     """
 
     M: np.ndarray
@@ -62,6 +67,19 @@ class LinearSystem:
     connector_rows: dict
     dof_names: tuple[str, ...]
     timestep: float
+    frequency_dependent: tuple = ()
+
+    def dynamic_stiffness(self, frequency_hz) -> np.ndarray:
+        """Z(ω) = K − ω²M + iωC (:func:`dynamic_stiffness`) plus each frequency-dependent group's (K*_g(ω) − k_g −
+        iωc_g)·G_g (:mod:`~suv_mj.dynamics.frequency_dependent`): exact at every frequency; shapes as there."""
+        Z = dynamic_stiffness(self.M, self.K, self.C, frequency_hz)
+        if not self.frequency_dependent:
+            return Z
+        f = np.asarray(frequency_hz, dtype=float)
+        for g in self.frequency_dependent:
+            corr = g.correction(f.ravel())
+            Z = Z + (corr[:, None, None] if f.ndim else corr[0]) * g.unit
+        return Z
 
     def with_matrices(self, M: np.ndarray, K: np.ndarray, C: np.ndarray) -> "LinearSystem":
         """The same geometry (inputs, outputs, Jacobians) with other M, K, C, or stacks of them (a batch of designs)."""
@@ -114,8 +132,8 @@ class LinearSystem:
         quantity : {"acceleration", "velocity", "displacement"}
         method : {"auto", "modal", "direct"}
             ``modal`` sums the terms of one eigen-decomposition (:attr:`modal`), ``direct`` solves the dynamic
-            stiffness (:func:`dynamic_stiffness`) at each frequency; ``auto`` solves directly for up to
-            :data:`DIRECT_FREQUENCIES` frequencies.
+            stiffness (:meth:`dynamic_stiffness`) at each frequency; ``auto`` solves directly for up to
+            :data:`DIRECT_FREQUENCIES` frequencies. A system with frequency-dependent groups always solves directly.
 
         Returns
         -------
@@ -124,8 +142,8 @@ class LinearSystem:
         f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
         J, F = self._io(outputs, inputs)
         s = 2j * np.pi * f
-        if method == "direct" or (method == "auto" and len(f) <= DIRECT_FREQUENCIES):
-            Z = dynamic_stiffness(self.M, self.K, self.C, f)  # (…, F, n, n)
+        if method == "direct" or self.frequency_dependent or (method == "auto" and len(f) <= DIRECT_FREQUENCIES):
+            Z = self.dynamic_stiffness(f)  # (…, F, n, n)
             q = np.linalg.solve(Z, np.broadcast_to(F, (*Z.shape[:-1], F.shape[-1])))  # (…, F, n, i)
             H = J @ q
         else:
@@ -168,7 +186,10 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6, mj_mod
         Finite-difference perturbation (m, rad, N·m).
     mj_model : mujoco.MjModel, optional
         ``model`` already compiled (:func:`suv_mj.dynamics.mjcf.compile_model`); a copy is linearised, so that a command
-        compiles once. Compiled here when not given.
+        compiles once: its own linearisation, the nodes of any realised characteristic included. Not given: the
+        model's frequency-domain system, compiled here with every connector as one linear tendon
+        (``realise=False``, a force curve at its tangent stiffness about the operating point) and the
+        frequency-dependent groups attached (``frequency_dependent``), so that its FRF is exact at every frequency.
     submodel : dict, optional
         ``free``/``drive``/``probe`` for :func:`suv_mj.dynamics.mjcf.generate`: a locked sub-model (closed-form checks);
         not with ``mj_model``.
@@ -177,7 +198,7 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6, mj_mod
 
     import mujoco
 
-    mjm = mjcf.compile_model(model, **(submodel or {})) if mj_model is None else copy.copy(mj_model)
+    mjm = mjcf.compile_model(model, realise=False, **(submodel or {})) if mj_model is None else copy.copy(mj_model)
     mjm.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
     mjm.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
     mjm.opt.timestep = timestep
@@ -206,7 +227,12 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6, mj_mod
     ten_J = _tendon_jacobian(mjm, data)
     rows = {mjm.tendon(t).name: ten_J[t] for t in range(mjm.ntendon)}
     names = tuple(mjm.joint(j).name for j in range(mjm.njnt))
-    return LinearSystem(M, K, Cd, Bq, seat[2].copy(), jac, rows, names, h)
+    groups = ()
+    if mj_model is None and model.characterised:
+        from .frequency_dependent import connector_groups
+
+        groups = connector_groups(model, rows)
+    return LinearSystem(M, K, Cd, Bq, seat[2].copy(), jac, rows, names, h, groups)
 
 
 def _tendon_jacobian(mjm, data) -> np.ndarray:
@@ -228,7 +254,9 @@ class Modes:
     ``frequency_hz`` (n,) undamped natural frequencies (eq. 26: damping neglected), ascending;
     ``shapes`` (n×n) mass-normalised real mode shapes in MuJoCo coordinates (columns);
     ``damping_ratio`` (n,) from the damped system's eigenvalues, matched to the undamped modes by MAC;
-    ``damped_shapes`` (n×n complex) displacement parts of the damped eigenvectors.
+    ``damped_shapes`` (n×n complex) displacement parts of the damped eigenvectors;
+    ``approximation``: "" for the exact modes of a linear system, else what they approximate (a system with
+    frequency-dependent connectors: :data:`~suv_mj.dynamics.frequency_dependent.APPROXIMATION`).
     """
 
     frequency_hz: np.ndarray
@@ -236,6 +264,7 @@ class Modes:
     damping_ratio: np.ndarray
     damped_frequency_hz: np.ndarray
     damped_shapes: np.ndarray
+    approximation: str = ""
 
 
 class DegenerateModelError(ModelError):
@@ -266,6 +295,9 @@ def natural_modes(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 def modes(sys: LinearSystem) -> Modes:
     """Undamped natural frequencies and shapes (K φ = ω² M φ), damping ratios from the damped system.
 
+    A system with frequency-dependent connector groups has no single eigenproblem: its modes are each mode at its
+    own frequency (:func:`suv_mj.dynamics.frequency_dependent.own_frequency_modes`, and ``approximation`` says so).
+
     Raises
     ------
     DegenerateModelError
@@ -277,6 +309,10 @@ def modes(sys: LinearSystem) -> Modes:
         moving = [sys.dof_names[i] for i in np.argsort(-np.abs(share))[:3] if abs(share[i]) > 0.05]
         raise DegenerateModelError(f"the model has a rigid-body mode ({freq[0]:.2g} Hz) in {', '.join(moving)}: "
                                    "a stiffness that holds it is zero or negligible")
+    if sys.frequency_dependent:
+        from .frequency_dependent import own_frequency_modes
+
+        return own_frequency_modes(sys)
     lam, vec = sys.modal.poles, sys.modal.vectors
     keep = lam.imag > 0
     if np.count_nonzero(keep) < len(freq):  # overdamped modes come as real pairs: keep the slower half
@@ -328,10 +364,11 @@ def dynamic_stiffness(M: np.ndarray, K: np.ndarray, C: np.ndarray, frequency_hz)
 def steady_state(sys: LinearSystem, frequency_hz, force: np.ndarray) -> np.ndarray:
     """Complex amplitudes of the coordinates (m, rad) under the harmonic generalised ``force`` at ``frequency_hz``.
 
-    q̂ = Z(ω)⁻¹ f (:func:`dynamic_stiffness`); ``force`` (n,) or (n, k) in N, N·m; an array of frequencies gives a
+    q̂ = Z(ω)⁻¹ f (:meth:`LinearSystem.dynamic_stiffness`, frequency-dependent connectors included); ``force`` (n,) or (n, k) in N, N·m; an array of frequencies gives a
     leading frequency axis.
     """
-    Z = dynamic_stiffness(sys.M, sys.K, sys.C, frequency_hz)
+    Z = sys.dynamic_stiffness(frequency_hz) if isinstance(sys, LinearSystem) else \
+        dynamic_stiffness(sys.M, sys.K, sys.C, frequency_hz)
     f = np.asarray(force)
     if Z.ndim == 3:
         f = np.broadcast_to(f, (Z.shape[0], *f.shape))

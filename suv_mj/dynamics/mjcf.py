@@ -8,6 +8,15 @@ front floor at C1, the rear floor from the middle floor at C2, bending and torsi
 ``<body>.<axis>``. Connectors (mounts, bushings, hoses, suspension springs) are spatial tendons between two sites
 on their line of action, with the rest length as spring length (no preload). Gravity is off: the model is linear
 about static equilibrium, as in the paper.
+
+A connector group with a characteristic (issue 35) is written as its realisation
+(:mod:`suv_mj.dynamics.connector_mjcf`): a table or a hydromount as its network, internal nodes on slides with
+their inerters as armature (:func:`suv_mj.dynamics.realisation.realisations`, made at the model's step); a force
+curve as deadband tendons about its operating point (:mod:`suv_mj.dynamics.operating_point`: the static loads are
+carried by the preloads at the declared geometry, so gravity stays off). ``realise=False`` writes every connector
+as one linear tendon instead, a curve's at its tangent stiffness there: the model the frequency domain linearises
+(the tables' K*(ω) then enter exactly, :mod:`suv_mj.dynamics.frequency_dependent`). A file without
+characteristics gives the same MJCF either way.
 """
 
 from __future__ import annotations
@@ -18,9 +27,10 @@ from typing import Iterable
 import numpy as np
 from lxml import etree
 
-from ..model import GROUND, Model
+from ..model import GROUND, Model, ModelError
 
-__all__ = ["SEAT_ACCEL", "SEAT_POS", "body_colours", "compile_model", "generate", "joint_name", "patch_model", "write"]
+__all__ = ["SEAT_ACCEL", "SEAT_POS", "body_colours", "compile_model", "coordinate_columns", "generate", "joint_name",
+           "patch_model", "write"]
 
 SEAT_ACCEL = "seat.accel"
 #: MuJoCo's integrator enum of each ``solver.integrator``.
@@ -76,7 +86,7 @@ def _v(a: Iterable[float]) -> str:
 
 
 def generate(model: Model, *, free: Iterable[str] | None = None, drive: str | None = None,
-             probe: tuple[str, Iterable[float]] | None = None) -> str:
+             probe: tuple[str, Iterable[float]] | None = None, realise: bool = True) -> str:
     """The MJCF document for ``model`` as a string.
 
     Parameters
@@ -90,6 +100,9 @@ def generate(model: Model, *, free: Iterable[str] | None = None, drive: str | No
         The joint the ``gas_torque`` motor acts on; default the model's drive (``excitation.drive``).
     probe : (body, point), optional
         Put the accelerometer site at this global point on this body instead of the driver seat.
+    realise : bool
+        Write each characteristic as its time-domain realisation (default); False: every connector as one linear
+        tendon (module docstring).
     """
     st = model.structure
     drive = st.drive if drive is None else drive
@@ -154,12 +167,17 @@ def generate(model: Model, *, free: Iterable[str] | None = None, drive: str | No
 
     half = s.connector_length / 2
     tendon = etree.SubElement(root, "tendon")
+    characteristics = _Characteristics(model) if model.characterised else None
     for c in model.connectors:
+        if c.characteristic is not None and realise:
+            characteristics.write(c, tendon, elements, origin, _TENDON_RGBA[c.kind])
+            continue
+        rates = characteristics.linear_rates(c) if c.characteristic is not None else [c.stiffness] * c.count
         for i, (p, e) in enumerate(zip(c.points, c.directions)):
             name = f"{c.key}.{i}"
             for end, body, sign in (("a", c.body_a, -1.0), ("b", c.body_b, 1.0)):
                 etree.SubElement(elements[body], "site", name=f"{name}.{end}", pos=_v(p + sign * half * e - origin[body]))
-            t = etree.SubElement(tendon, "spatial", name=name, stiffness=_f(c.stiffness), damping=_f(c.damping),
+            t = etree.SubElement(tendon, "spatial", name=name, stiffness=_f(rates[i]), damping=_f(c.damping),
                                  springlength=_f(s.connector_length), width="0.006", rgba=_TENDON_RGBA[c.kind])
             etree.SubElement(t, "site", site=f"{name}.a")
             etree.SubElement(t, "site", site=f"{name}.b")
@@ -175,6 +193,56 @@ def generate(model: Model, *, free: Iterable[str] | None = None, drive: str | No
     return etree.tostring(root, pretty_print=True, xml_declaration=False, encoding="unicode")
 
 
+class _Characteristics:
+    """The realisations of one model's characterised connector groups, made once per generated document."""
+
+    def __init__(self, model: Model):
+        from .operating_point import operating_point
+
+        self.model = model
+        self.point = operating_point(model)
+        self._networks = None
+
+    @property
+    def networks(self):
+        if self._networks is None:
+            from .realisation import realisations
+
+            self._networks = {k: r.network for k, r in realisations(self.model).items()}
+        return self._networks
+
+    def linear_rates(self, c) -> list[float]:
+        """Each instance's rate in the linear model: a curve's tangent at its operating point, else the group's
+        constant (reference) stiffness."""
+        if c.characteristic.frequency_dependent:
+            return [c.stiffness] * c.count
+        return [float(k) for k in self.point.tangent(c.key)]
+
+    def write(self, c, tendon, elements, origin, rgba: str) -> None:
+        """Each instance of group ``c`` as its realisation (:mod:`~suv_mj.dynamics.connector_mjcf`)."""
+        from .connector_mjcf import force_curve_elements, network_elements
+
+        length = self.model.solver.connector_length
+        law = c.characteristic.law
+        x0 = self.point.connectors[c.key].deflection
+        for i, (p, e) in enumerate(zip(c.points, c.directions)):
+            args = (tendon, elements, origin, f"{c.key}.{i}", c.body_a, c.body_b, p, e, length)
+            if c.characteristic.frequency_dependent:
+                network_elements(*args, self.networks[c.key], rgba=rgba)
+                continue
+            try:
+                force_curve_elements(*args, law.about(float(x0[i])), c.damping, rgba=rgba)
+            except ValueError as exc:
+                raise ModelError(f"{self.model.source}: solver.connector_length: {length:g} m is too short for "
+                                 f"{c.key}.force_curve about its operating point ({exc})") from None
+
+
+def coordinate_columns(mj_model, model: Model) -> np.ndarray:
+    """The qpos (= qvel) index of each of ``model``'s coordinates in ``mj_model`` (``model.structure.coordinates``
+    order): the realisations' node joints sit among them, in MuJoCo's depth-first body order."""
+    return np.array([mj_model.joint(name).qposadr[0] for name in model.structure.coordinates], dtype=int)
+
+
 def compile_model(model: Model, **kwargs):
     """Generate and compile: a ``mujoco.MjModel`` (kwargs as :func:`generate`)."""
     import mujoco
@@ -187,7 +255,9 @@ def patch_model(mj_model, model: Model) -> None:
     ``mj_model`` in place.
 
     The what-if path for the time domain: no MJCF is regenerated or recompiled. ``mj_model`` must have
-    been compiled from a model with the same geometry and structure (all its joints).
+    been compiled from a model with the same geometry and structure (all its joints). A connector group with a
+    characteristic keeps its compiled realisation (network nodes, deadband tendons): a variant that changes it, or
+    the time step its network was made for, is compiled anew (:meth:`suv_mj.dynamics.context.ModelContext.plan`).
     """
     import mujoco
 
@@ -202,6 +272,8 @@ def patch_model(mj_model, model: Model) -> None:
         b.mass[0] = body.mass
         b.inertia[:] = np.diag(D)
     for c in model.connectors:
+        if c.characteristic is not None:  # its realisation stays as compiled: a variant of it is compiled anew
+            continue
         for i in range(c.count):
             t = mj_model.tendon(f"{c.key}.{i}").id
             mj_model.tendon_stiffness[t] = c.stiffness

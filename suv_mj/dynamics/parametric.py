@@ -7,6 +7,11 @@ a joint hinge. So a variant costs a few n×n sums and one complex solve at the i
 compile, no finite differences — and thousands of variants are one batched ``numpy.linalg.solve`` of the dynamic
 stiffness :func:`suv_mj.dynamics.linear.dynamic_stiffness` (:meth:`ParametricSystem.responses`).
 A change of geometry (a point, a direction, a mass centre) changes the Jacobians: build a new system.
+
+With connector characteristics (issue 35) the base system's frequency-dependent groups stay in every variant's
+system and response (their K*(ω) at each frequency); the parameters of a characterised group, and where a force
+curve carries a static load every mass and stiffness (they move its operating point), are not affine: the fast path
+refuses them (:meth:`ParametricSystem.refused`), and a variant of them is built afresh.
 """
 
 from __future__ import annotations
@@ -50,9 +55,18 @@ class ParametricSystem:
             jp, jr = sys.body_jacobians[name]
             mass[f"{name}.mass"] = body.mass * jp.T @ jp + jr.T @ body.inertia @ jr
             present[f"{name}.mass"] = body.mass
+        point = None
         for c in model.connectors:
             rows = np.array([sys.connector_rows[f"{c.key}.{i}"] for i in range(c.count)])
             G = rows.T @ rows
+            if c.characteristic is not None and not c.characteristic.frequency_dependent:
+                from .operating_point import operating_point  # a curve's tangents at its operating point, as sys has
+
+                point = operating_point(model) if point is None else point
+                stiff[f"{c.key}.stiffness"] = rows.T @ (point.tangent(c.key)[:, None] / c.stiffness * rows)
+                damp[f"{c.key}.damping"] = G
+                present[f"{c.key}.stiffness"], present[f"{c.key}.damping"] = c.stiffness, c.damping
+                continue
             stiff[f"{c.key}.stiffness"], damp[f"{c.key}.damping"] = G, G
             present[f"{c.key}.stiffness"], present[f"{c.key}.damping"] = c.stiffness, c.damping
         for j in model.joints:
@@ -68,10 +82,30 @@ class ParametricSystem:
     def keys(self) -> tuple[str, ...]:
         return tuple(self.present)
 
+    @functools.cached_property
+    def refused(self) -> Mapping[str, str]:
+        """The parameters the fast path cannot vary on this model, each with the reason (module docstring)."""
+        out = {}
+        characterised = getattr(self.model, "characterised", ())  # a study's worker holds the model's physics only
+        for c in characterised:
+            for q in ("stiffness", "damping"):
+                out[f"{c.key}.{q}"] = (f"the group has a characteristic ({c.key}.{c.characteristic.table}) that "
+                                       "follows it; the fast path varies constant rates only")
+        static = getattr(self.model, "static", None)
+        if static is not None and static.loaded and any(not c.characteristic.frequency_dependent
+                                                        for c in characterised):
+            for k in self.present:
+                if k.endswith((".mass", ".stiffness")) and k not in out:
+                    out[k] = ("a force curve carries the static load: this value moves its operating point and its "
+                              "tangent stiffness; vary it with whatif (each case built afresh)")
+        return out
+
     def _check(self, keys: Sequence[str]) -> None:
         for k in keys:
             if k not in self.present:
                 raise ModelError(f"{k}: not a mass, stiffness or damping of this model (the fast path varies only those)")
+            if canonical_key(k) in self.refused:
+                raise ModelError(f"{k}: {self.refused[canonical_key(k)]}")
 
     def matrices(self, values: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """M, K, C (n×n, SI) with ``values`` (SI, by key) replacing the present ones."""
@@ -137,7 +171,7 @@ class ParametricSystem:
         (``frequency_hz`` default: the idle frequency); ``keys``, ``values`` and ``mass_delta`` as :meth:`stacked`.
         """
         f = self.model.excitation.frequency if frequency_hz is None else frequency_hz
-        Z = linear.dynamic_stiffness(*self.stacked(keys, values, mass_delta), f)
+        Z = self.base.with_matrices(*self.stacked(keys, values, mass_delta)).dynamic_stiffness(f)
         rhs = np.broadcast_to(self.base.B * gas_torque_amplitude(self.model.excitation), Z.shape[:2])
         return np.linalg.solve(Z, rhs[..., None])[..., 0]
 

@@ -32,7 +32,8 @@ import numpy as np
 from .network import Link, Network, Node
 from ..model.hydromount import Hydromount
 
-__all__ = ["Realisation", "RealisationError", "fit_network", "hydromount_network", "realise"]
+__all__ = ["Realisation", "RealisationError", "fit_network", "hydromount_network", "realise", "realisations",
+           "timestep_of"]
 
 #: Frequencies per decade at which a fit is made (besides the table's own rows), and at which it is judged.
 POINTS_PER_DECADE = 60
@@ -373,3 +374,55 @@ def realise(characteristic, timestep: float, *, stability_limit: float = 0.8 * 2
     i = int(np.argmax(np.maximum(e_mag, e_deg)))
     return Realisation(net, (lo, hi), float(timestep), float(e_mag.max()), float(e_deg.max()), float(f[i]),
                        time.perf_counter() - started)
+
+
+#: Realisations already made, by what they realise (law, band, step): a command asks for its model's several times.
+_MADE: dict[tuple, Realisation] = {}
+
+
+def timestep_of(model) -> float:
+    """The model's time step (s), 1/(excitation frequency × steps per period): what its realisations are made for."""
+    return 1.0 / (model.excitation.frequency * model.solver.steps_per_period)
+
+
+def _law_key(characteristic) -> tuple:
+    law = characteristic.law
+    if isinstance(law, Hydromount):
+        return ("hydromount", *(getattr(law, f) for f in law.__dataclass_fields__))
+    return ("table", law.frequency.tobytes(), law.magnitude.tobytes(), law.loss_angle.tobytes(), law.outside)
+
+
+def realisations(model) -> dict[str, Realisation]:
+    """The realisation of each frequency-dependent connector group of ``model`` (a table's fitted network, a
+    hydromount's own), made at the model's time step (:func:`timestep_of`) over the group's declared band, each
+    made once per law, band and step.
+
+    Raises
+    ------
+    suv_mj.model.ModelError
+        One line naming the group's key when no network meets 2 % in |K*| and 1° in δ over the band, or when a
+        hydromount's nodes are too fast for the step.
+    """
+    from ..model import ModelError
+
+    dt = timestep_of(model)
+    out = {}
+    for c in model.characterised:
+        ch = c.characteristic
+        if not ch.frequency_dependent:
+            continue
+        key = (_law_key(ch), ch.band, dt)
+        if key not in _MADE:
+            import scipy.optimize  # noqa: F401  (loaded first: the limit below applies to loaded libraries only)
+            from threadpoolctl import threadpool_limits
+
+            try:
+                # the fit's matrices are small: BLAS threads on a busy machine only wait for each other (10× slower)
+                with threadpool_limits(1, user_api="blas"):
+                    _MADE[key] = realise(ch.law, dt, band=ch.band)
+            except RealisationError as exc:
+                raise ModelError(f"{model.source}: {c.key}.{ch.table}: {exc}") from None
+            if len(_MADE) > 256:
+                _MADE.pop(next(iter(_MADE)))
+        out[c.key] = _MADE[key]
+    return out

@@ -55,7 +55,8 @@ def check_time_step(model: Model, *, context: ModelContext | None = None) -> flo
     """
     from . import linear
 
-    lam = linear.fastest_decay_or_oscillation(_context(model, context).system)
+    # the compiled model's own eigenvalues: a realised characteristic's internal nodes included
+    lam = linear.fastest_decay_or_oscillation(_context(model, context).time_domain_system)
     s = model.solver
     dt = 1.0 / (model.excitation.frequency * s.steps_per_period)
     limit = STABLE_STEP[s.integrator]
@@ -114,6 +115,9 @@ class HarmonicRun:
     amplitude : complex, peak complex amplitude (m/s²) of the vertical acceleration in the last window;
     level_db : dB re the model's reference; window_db : level of each window; converged : bool.
     qvel : (n, nv) joint velocities (m/s, rad/s) at the same instants as ``qpos``; None if not recorded.
+    state_qpos, state_qvel : (n, nq) the compiled model's whole joint state, where it has more joints than the model
+    has coordinates (the internal nodes of realised connector characteristics); ``qpos`` and ``qvel`` then hold the
+    model's coordinates only. None otherwise.
     """
 
     time: np.ndarray
@@ -129,6 +133,8 @@ class HarmonicRun:
     converged: bool
     message: str
     qvel: np.ndarray | None = None
+    state_qpos: np.ndarray | None = None
+    state_qvel: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -217,6 +223,11 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
             break
     n = sum(len(c) for c in chunks["drive"])
     duration = n * dt
+    qpos_all, qvel_all, full = np.vstack(chunks["qpos"]), np.vstack(chunks["qvel"]), {}
+    if nq > model.structure.size:  # a realised characteristic's nodes sit among the coordinates: keep both
+        cols = mjcf.coordinate_columns(mj_model, model)
+        full = {"state_qpos": qpos_all, "state_qvel": qvel_all}
+        qpos_all, qvel_all = qpos_all[:, cols], qvel_all[:, cols]
     if converged:
         message = f"converged after {fixed(duration)} s ({len(levels)} windows of {periods} periods)"
     else:
@@ -228,9 +239,9 @@ def harmonic_run(model: Model, mj_model, amplitude: float, *, frequency: float |
         drive=np.concatenate(chunks["drive"]),
         seat_accel=np.vstack(chunks["accel"]),
         seat_disp=np.concatenate(chunks["disp"]),
-        qpos=np.vstack(chunks["qpos"]),
+        qpos=qpos_all,
         frequency_hz=f, dt=dt, amplitude=amp, level_db=levels[-1], window_db=tuple(levels),
-        converged=converged, message=message, qvel=np.vstack(chunks["qvel"]),
+        converged=converged, message=message, qvel=qvel_all, **full,
     )
 
 
@@ -239,11 +250,13 @@ def steady_state(model: Model, amplitude: float, frequency: float | None = None,
     """The state (qpos, qvel) at t = 0 of the harmonic response to amplitude·sin(2πft), from the linear path.
 
     q(t) = Im(q̂ e^{iωt}) with q̂ = (K − ω²M + iωC)⁻¹ B·amplitude (:func:`suv_mj.dynamics.linear.steady_state`),
-    so q(0) = Im q̂ and v(0) = ω Re q̂. ``context`` supplies the linear system (built from ``model`` if not given).
+    so q(0) = Im q̂ and v(0) = ω Re q̂. ``context`` supplies the linear system (built from ``model`` if not given):
+    the compiled model's own (:attr:`~suv_mj.dynamics.context.ModelContext.time_domain_system`), in its joints'
+    order, a realised characteristic's internal nodes included.
     """
     from . import linear
 
-    sys = _context(model, context).system
+    sys = _context(model, context).time_domain_system
     f = model.excitation.frequency if frequency is None else frequency
     q_hat = linear.steady_state(sys, f, sys.B * amplitude)
     return q_hat.imag.copy(), 2 * math.pi * f * q_hat.real

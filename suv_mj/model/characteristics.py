@@ -181,11 +181,14 @@ class ForceCurve:
         if k_down != k_up:
             pts.append(0.0)
             dks.append(k_down - k_up)
+        tiny = 1e-9 * float(np.max(np.abs(slopes)))  # collinear rows computed in floating point are no kink
+        if abs(k_down - k_up) <= tiny:
+            pts, dks = [], []
         for i in range(1, len(x) - 1):
             if x[i] == 0:
                 continue
             outer, inner = (slopes[i], slopes[i - 1]) if x[i] > 0 else (slopes[i - 1], slopes[i])
-            if outer != inner:
+            if abs(outer - inner) > tiny:
                 pts.append(float(x[i]))
                 dks.append(float(outer - inner))
         if self.compression_gap is not None:
@@ -233,6 +236,16 @@ class ForceCurve:
         x = np.where(F < Fs[0], xs[0] + (F - Fs[0]) / self.tangent_stiffness(xs[0] - 1.0), x)
         x = np.where(F > Fs[-1], xs[-1] + (F - Fs[-1]) / self.tangent_stiffness(xs[-1] + 1.0), x)
         return float(x) if x.ndim == 0 else x
+
+    def about(self, deflection: float) -> "ForceCurve":
+        """The curve about the operating point x₀ = ``deflection`` (m): δ ↦ F(x₀ + δ) − F(x₀), itself a curve through
+        zero with the snubbers folded into its rows (the time domain realises a preloaded mount as this)."""
+        x0 = float(deflection)
+        _, pts, _ = self.kinks()
+        xs = np.unique(np.concatenate([pts, [x0]]))
+        span = max(float(xs[-1] - xs[0]), abs(x0), 1e-3)  # one row beyond each end: the end slopes continue
+        xs = np.concatenate([[xs[0] - span], xs, [xs[-1] + span]])
+        return ForceCurve(xs - x0, self.force_at(xs) - self.force_at(x0))
 
     @property
     def travel(self) -> tuple[float, float]:

@@ -20,6 +20,7 @@ from types import MappingProxyType
 from typing import Any, Iterable, Mapping
 
 from . import schema1
+from .characteristic_file import parse_characteristics, parse_static, split_characteristics
 from .errors import ModelError
 from .model import Model, build
 from .params import Override
@@ -52,6 +53,13 @@ def _walk_table(table: Any, schema: Mapping[str, Any], prefix: str, where: str,
         else:
             values[f"{prefix}.{key}"], source = parse_leaf(table[key], spec, f"{where}: {prefix}.{key}")
         prov[f"{prefix}.{key}"] = source
+
+
+def _walk_connector(table: Any, prefix: str, where: str, values: dict, prov: dict) -> None:
+    """A connector table: its leaves, then its characteristic sub-tables (:mod:`~suv_mj.model.characteristic_file`)."""
+    plain, subs = split_characteristics(table)
+    _walk_table(plain, CONNECTOR, prefix, where, values, prov)
+    parse_characteristics(subs, prefix, where, values, prov)
 
 
 def _is_connector(key: str, v: Any) -> bool:
@@ -248,6 +256,8 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, Study]:
         if key not in DECISION_KEYS:
             raise ModelError(f"{where}: decisions.{key}: unknown key (known: {', '.join(DECISION_KEYS)})")
     _parse_excitation(doc["excitation"], where, values, prov)
+    if "static" in doc:
+        parse_static(doc["static"], where, values, prov)
     for name in ("seat", "solver"):
         _walk_table(doc[name], SECTION_SPECS[name], name, where, values, prov)
     for name in bodies:
@@ -261,10 +271,10 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, Study]:
         _walk_table({k: v for k, v in table.items() if not _is_connector(k, v)}, BODY, name, where, values, prov)
         for group, sub in table.items():
             if _is_connector(group, sub):
-                _walk_table(sub, CONNECTOR, f"{name}.{group}", where, values, prov)
+                _walk_connector(sub, f"{name}.{group}", where, values, prov)
     for name in groups:
         for group, sub in doc[name].items():
-            _walk_table(sub, CONNECTOR, f"{name}.{group}", where, values, prov)
+            _walk_connector(sub, f"{name}.{group}", where, values, prov)
     _parse_joints(doc.get("joints", {}), bodies, where, values, prov)
     variables, added, added_source = _parse_design(doc.get("design", {}), where)
     hints = _parse_hints(doc.get("mode_names", {}), where)

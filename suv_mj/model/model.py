@@ -17,12 +17,13 @@ from types import MappingProxyType
 from typing import Any, Collection, Iterable, Mapping
 
 from . import schema1
+from .characteristic_parts import characteristic_of, static_of
 from .checks import (check_inertia, check_part_frequencies, check_study, excitation_of, inertia_tensor,
                      solver_of)
 from .geometry import Geometry, bodies_of
 from .params import Override, ParamSet, ParamTable
 from .parts import (Body, Connector, DesignVariable, Excitation, Hinge, Joint, KeyMapping, ModeHint, NamedDesign,
-                    Seat, Solver, Study)
+                    Seat, Solver, StaticLoad, Study)
 from .structure import Structure
 from .units import frozen
 
@@ -37,7 +38,7 @@ class Model:
     ``geometry`` holds the structure (:attr:`structure`: the bodies' coordinates in MJCF order, the kinematic tree
     of ``joints``, the drive coordinate), the places and the lines of action; ``values`` every resolved leaf (SI)
     by key, ``provenance`` its source; ``study`` the file's design variables, added-mass blocks, named designs and
-    mode-name hints.
+    mode-name hints; ``static`` the ``[static]`` loads (gravity, the mean drive torque), None without that table.
     """
 
     bodies: Mapping[str, Body]
@@ -52,6 +53,12 @@ class Model:
     source: str = ""
     geometry: Geometry | None = field(default=None, repr=False)
     study: Study = field(default_factory=Study, repr=False)
+    static: StaticLoad | None = field(default=None, repr=False)
+
+    @property
+    def characterised(self) -> tuple[Connector, ...]:
+        """The connector groups that declare a characteristic (a table, a hydromount or a force curve)."""
+        return tuple(c for c in self.connectors if c.characteristic is not None)
 
     @property
     def structure(self) -> Structure:
@@ -170,7 +177,7 @@ def build(values: Mapping[str, Any], prov: Mapping[str, str], decisions: Mapping
     else:
         geometry = base.geometry
     bodies = _bodies(values, geometry, where, base, changed)
-    connectors = _connectors(values, geometry, base, changed)
+    connectors = _connectors(values, geometry, base, changed, where)
     joints = _joints(values, geometry, base, changed)
     check_part_frequencies(bodies, connectors, joints, geometry.arms, where)
     keep = base is not None and not any(k.startswith(("excitation.", "solver.")) for k in changed)
@@ -182,8 +189,11 @@ def build(values: Mapping[str, Any], prov: Mapping[str, str], decisions: Mapping
     solver = base.solver if keep else solver_of(values, ex, where)
     if base is None:
         check_study(study, bodies, connectors, joints, geometry.structure, where)
+    static = base.static if base is not None and not any(k.startswith("static.") for k in changed) else \
+        static_of(values)
     return Model(MappingProxyType(bodies), connectors, joints, ex, seat, solver, KeyMapping(MappingProxyType(dict(values))),
-                 KeyMapping(MappingProxyType(dict(prov))), MappingProxyType(dict(decisions)), where, geometry, study)
+                 KeyMapping(MappingProxyType(dict(prov))), MappingProxyType(dict(decisions)), where, geometry, study,
+                 static)
 
 
 def _bodies(values, geometry: Geometry, where: str, base: Model | None, changed) -> dict[str, Body]:
@@ -200,14 +210,16 @@ def _bodies(values, geometry: Geometry, where: str, base: Model | None, changed)
     return out
 
 
-def _connectors(values, geometry: Geometry, base: Model | None, changed) -> tuple[Connector, ...]:
+def _connectors(values, geometry: Geometry, base: Model | None, changed, where: str) -> tuple[Connector, ...]:
     out = []
     for i, c in enumerate(geometry.connectors):
-        if base is not None and f"{c.key}.stiffness" not in changed and f"{c.key}.damping" not in changed:
+        if base is not None and not any(k.startswith(c.key + ".") and k.count(".") > c.key.count(".")
+                                        for k in changed):
             out.append(base.connectors[i])
             continue
         out.append(Connector(c.key, c.kind, c.body_a, c.body_b, float(values[f"{c.key}.stiffness"]),
-                             float(values[f"{c.key}.damping"]), c.points, c.directions))
+                             float(values[f"{c.key}.damping"]), c.points, c.directions,
+                             characteristic_of(values, c.key, c.kind, where)))
     return tuple(out)
 
 

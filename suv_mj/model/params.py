@@ -20,10 +20,11 @@ from typing import Any, Iterable, Iterator, Mapping
 import numpy as np
 
 from . import schema1
+from .characteristic_parts import characteristic_keys
 from .checks import FREQUENCY_TOLERANCE
 from .errors import ModelError
 from .geometry import is_geometry_key
-from .schema import Names, Num, Str, spec_for
+from .schema import CHARACTERISTICS, Flag, Names, Num, Str, spec_for
 from .units import check_choice, check_number, frozen, parse_scalar_text, parse_vector_text
 
 __all__ = ["FREQUENCY_KEYS", "Override", "Param", "ParamSet", "ParamTable", "parse_override"]
@@ -65,13 +66,15 @@ class Param:
 
     ``key``: its resolved (schema 2) key; ``spec``: its descriptor (SI unit, shape, checks); ``role``: ``part`` (a
     mass, inertia, stiffness or damping: the parametric path varies it), ``geometry`` (a point, direction, place or
-    connection: a variant gets a geometry of its own), ``drive``, ``solver`` or ``seat``; ``structure`` (a body's
-    motions: not a parameter a variant may change); ``provenance``: where the model's value comes from;
-    ``aliases``: other spellings of the key (schema 1's joint keys).
+    connection: a variant gets a geometry of its own), ``drive``, ``solver`` or ``seat``; ``characteristic`` (a
+    leaf of a connector group's dynamic-stiffness table, hydromount or force curve) and ``static`` (the ``[static]``
+    loads): a variant that changes one is built afresh; ``structure`` (a body's motions: not a parameter a variant
+    may change); ``provenance``: where the model's value comes from; ``aliases``: other spellings of the key
+    (schema 1's joint keys).
     """
 
     key: str
-    spec: Num | Str | Names
+    spec: Num | Str | Names | Flag
     role: str
     provenance: str = ""
     aliases: tuple[str, ...] = ()
@@ -89,6 +92,10 @@ class Param:
             if not isinstance(value, str):
                 raise ModelError(f"{where}: expected a name, got {type(value).__name__}")
             return check_choice(value, self.spec, where)
+        if isinstance(self.spec, Flag):
+            if isinstance(value, bool) or value in ("true", "false"):
+                return value if isinstance(value, bool) else value == "true"
+            raise ModelError(f"{where}: expected true or false, got {value!r}")
         if isinstance(value, str):
             text = value.strip()
             si = parse_vector_text(text, self.spec, where) if text.startswith("[") else \
@@ -106,6 +113,11 @@ def _role(key: str, values: Mapping[str, Any]) -> str:
         return "geometry"
     if head in ("excitation", "solver", "seat"):
         return {"excitation": "drive"}.get(head, head)
+    group, _, table = head.rpartition(".")
+    if table in CHARACTERISTICS and f"{group}.kind" in values:
+        return "characteristic"
+    if head == "static":
+        return "static"
     return "part" if leaf in _PART_LEAVES else "geometry"
 
 
@@ -236,11 +248,60 @@ class ParamSet(Mapping):
                 factor = float(value) if op == "scale" else float(new) / float(old)
                 work[ikey] = frozen(work.get(ikey, values[ikey]) * factor)
                 sources[ikey] = f"follows {key} ({source})"
+            group, _, leaf = key.rpartition(".")
+            if leaf in ("stiffness", "damping") and characteristic_keys(values, group):
+                _follow_characteristic(work, values, key, op, value, old, new, sources, source, given, label)
             if key in FREQUENCY_KEYS:
                 _follow_frequency(work, values, key, sources, source, given)
                 frequency[key] = float(work[key])
         _check_frequency(frequency, values)
         return cls(MappingProxyType(work), MappingProxyType(sources), given)
+
+
+#: What follows a connector group's stiffness or damping in its characteristic (``--scale <group>.stiffness=a``
+#: multiplies the whole characteristic by a: K*(ω) → a·K*(ω), a curve's forces → a × forces; ``--scale
+#: <group>.damping=b`` multiplies its dissipation by b). ``loss`` marks the table's loss stiffness K″ = |K*| sin δ.
+_FOLLOWS = {
+    ("dynamic_stiffness", "stiffness"): ("magnitude",),
+    ("dynamic_stiffness", "damping"): ("loss",),
+    ("hydromount", "stiffness"): ("rubber_stiffness", "rubber_damping", "chamber_stiffness", "bellows_stiffness",
+                                  "fluid_mass", "track_damping", "decoupler_mass", "decoupler_damping",
+                                  "decoupler_stiffness"),
+    ("hydromount", "damping"): ("rubber_damping", "track_damping", "decoupler_damping"),
+    ("force_curve", "stiffness"): ("force", "compression_rate", "tension_rate"),
+    ("force_curve", "damping"): (),  # the damper beside the curve is the group's damping itself
+}
+
+
+def _follow_characteristic(work: dict, values: Mapping[str, Any], key: str, op: str, value: Any, old: Any, new: Any,
+                           sources: dict, source: str, given: tuple[str, ...], label: str) -> None:
+    """A group's characteristic follows its stiffness or damping (:data:`_FOLLOWS`), unless the set gives it."""
+    group, _, leaf = key.rpartition(".")
+    table = characteristic_keys(values, group)[0]
+    if op == "scale":
+        factor = float(value)
+    elif float(old) > 0:
+        factor = float(new) / float(old)
+    else:
+        raise ModelError(f"{label}: the group's characteristic ({group}.{table}) cannot follow a {leaf} set from 0; "
+                         f"scale it, or set the {table}'s own values")
+    p = f"{group}.{table}"
+    get = lambda k: np.asarray(work.get(k, values[k]), dtype=float)  # noqa: E731
+    for name in _FOLLOWS[(table, leaf)]:
+        if name == "loss":
+            m, d = f"{p}.magnitude", f"{p}.loss_angle"
+            if m in given or d in given:
+                continue
+            k = get(m) * np.exp(1j * get(d))
+            k = k.real + 1j * factor * k.imag
+            updated = {m: np.abs(k), d: np.angle(k)}
+        elif f"{p}.{name}" in values and f"{p}.{name}" not in given:
+            updated = {f"{p}.{name}": get(f"{p}.{name}") * factor}
+        else:
+            continue
+        for k, v in updated.items():
+            work[k] = check_number(np.asarray(v, dtype=float), spec_for(k, values), label)
+            sources[k] = f"follows {key} ({source})"
 
 
 def _follow_frequency(work: dict, values: Mapping[str, Any], key: str, sources: dict, source: str,

@@ -15,8 +15,8 @@ import numpy as np
 
 from . import schema1
 
-__all__ = ["Body", "Connector", "DesignVariable", "Excitation", "Hinge", "Joint", "KeyMapping", "ModeHint",
-           "NamedDesign", "Seat", "Solver", "Study"]
+__all__ = ["Body", "Characteristic", "Connector", "DesignVariable", "Excitation", "Hinge", "Joint", "KeyMapping",
+           "ModeHint", "NamedDesign", "Seat", "Solver", "StaticLoad", "Study"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,11 +34,50 @@ class Body:
 
 
 @dataclass(frozen=True, eq=False)
+class Characteristic:
+    """A connector group's characteristic as its maker specifies it (issue 35), beside the constant rates.
+
+    ``table``: the model file's sub-table it comes from, ``dynamic_stiffness`` (a data sheet,
+    :class:`~suv_mj.model.characteristics.StiffnessTable`), ``hydromount`` (the parametric hydraulic mount,
+    :class:`~suv_mj.model.hydromount.Hydromount`) or ``force_curve`` (a force–deflection curve,
+    :class:`~suv_mj.model.characteristics.ForceCurve`), held in ``law``. ``band`` (Hz): the band over which its
+    time-domain realisation must match it (2 % in |K*|, 1° in δ); ``travel`` (m, compression limit < 0 < tension
+    limit) and ``beyond_travel`` (``error`` or ``warn``): what a static deflection beyond the travel gets.
+    """
+
+    table: str
+    law: Any = field(repr=False)
+    band: tuple[float, float] | None = None
+    travel: tuple[float, float] | None = None
+    beyond_travel: str = "error"
+
+    @property
+    def frequency_dependent(self) -> bool:
+        """A dynamic stiffness K*(ω) (a table or a hydromount), not a static curve."""
+        return self.table != "force_curve"
+
+    def complex_stiffness(self, frequency_hz):
+        """K*(f) (N/m, complex) of a frequency-dependent characteristic."""
+        return self.law.complex_stiffness(frequency_hz)
+
+    def static_stiffness(self) -> float:
+        """The stiffness (N/m) that carries a static load: a hydromount's K*(0), a table's storage stiffness at its
+        first row (a data sheet starts near the static rate), a curve's slope at rest."""
+        if self.table == "hydromount":
+            return float(self.law.static_stiffness)
+        if self.table == "dynamic_stiffness":
+            return float(np.real(self.law.complex_stiffness(self.law.frequency[0])))
+        return float(self.law.tangent_stiffness(0.0))
+
+
+@dataclass(frozen=True, eq=False)
 class Connector:
     """A group of identical spring-dampers (e.g. the 4 radiator bushings) of Table 2.
 
     ``stiffness`` (N/m) and ``damping`` (N·s/m) are per instance; instance i acts between ``body_a`` and
-    ``body_b`` at ``points[i]`` (m) along the unit vector ``directions[i]``.
+    ``body_b`` at ``points[i]`` (m) along the unit vector ``directions[i]``. ``characteristic``: the group's
+    :class:`Characteristic` when the file declares one (the constant rates are then its constant-rate
+    reference), else None.
     """
 
     key: str
@@ -49,10 +88,26 @@ class Connector:
     damping: float
     points: np.ndarray
     directions: np.ndarray
+    characteristic: Characteristic | None = None
 
     @property
     def count(self) -> int:
         return len(self.points)
+
+
+@dataclass(frozen=True)
+class StaticLoad:
+    """``[static]``: the loads of the static equilibrium: gravity (on or off, ``g`` m/s² along −z) and the mean drive
+    torque (N·m, N on a translation) on the drive coordinate."""
+
+    gravity: bool
+    g: float
+    mean_torque: float = 0.0
+
+    @property
+    def loaded(self) -> bool:
+        """Whether anything loads the connectors at rest."""
+        return (self.gravity and self.g > 0) or self.mean_torque != 0
 
 
 @dataclass(frozen=True)

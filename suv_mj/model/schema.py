@@ -14,9 +14,10 @@ from typing import Any, Mapping
 
 from .structure import AXES, TRANSLATIONS
 
-__all__ = ["ADDED_MASS", "AMPLITUDE", "BODY", "CONNECTOR", "CONNECTOR_KINDS", "DECISION_KEYS", "DESIGN_BOUNDS",
-           "DESIGN_NAME", "DESIGN_RATIO", "EXCITATION", "GAS_TORQUE_KEYS", "HINGE", "HINT_KEYS", "INTEGRATORS",
-           "JOINT", "MODE_NAME", "Names", "Num", "SCHEMA", "SECTIONS", "SECTION_SPECS", "Str", "spec_for"]
+__all__ = ["ADDED_MASS", "AMPLITUDE", "BODY", "CHARACTERISTICS", "CHARACTERISTIC_KINDS", "CONNECTOR",
+           "CONNECTOR_KINDS", "DECISION_KEYS", "DESIGN_BOUNDS", "DESIGN_NAME", "DESIGN_RATIO", "DYNAMIC_STIFFNESS",
+           "EXCITATION", "FORCE_CURVE", "Flag", "GAS_TORQUE_KEYS", "HINGE", "HINT_KEYS", "HYDROMOUNT", "INTEGRATORS",
+           "JOINT", "MODE_NAME", "Names", "Num", "SCHEMA", "SECTIONS", "SECTION_SPECS", "STATIC", "Str", "spec_for"]
 
 #: The schema this version writes; schema 1 is converted on load.
 SCHEMA = 2
@@ -25,7 +26,7 @@ CONNECTOR_KINDS = ("mount", "bushing", "hose", "suspension")
 #: The choices the paper leaves open that a model file's ``[decisions]`` table records (any other key is refused).
 DECISION_KEYS = ("suspension_stiffness", "products_of_inertia", "seat_segment", "level", "excitation_axis", "hoses")
 #: Top-level tables that are not bodies or connector groups.
-SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "designs", "mode_names")
+SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "designs", "mode_names", "static")
 #: The gas-torque inputs of the paper's eq. 6; a file gives these or ``excitation.amplitude``.
 GAS_TORQUE_KEYS = ("pressure", "piston_area", "crank_radius", "rod_length", "fraction")
 
@@ -47,6 +48,11 @@ class Str:
     """A name leaf, one of ``choices`` when they are given."""
 
     choices: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
+class Flag:
+    """A true/false leaf (TOML's ``true`` or ``false``; ``--set KEY=true|false``)."""
 
 
 @dataclass(frozen=True)
@@ -118,6 +124,54 @@ SECTION_SPECS = {
         "connector_length": Num("m", (), "positive", hi=10.0, lo=1e-4),
     },
 }
+# ---------------------------------------------------------------------------- connector characteristics (issue 35)
+# A connector group may declare one characteristic beside its constant stiffness and damping (which stay the
+# default and the constant-rate reference): a sub-table [<group>.<name>] of one of these, each leaf a key
+# <group>.<name>.<leaf>; a table's columns and a curve's points are array leaves (or a CSV file beside the model).
+_BAND = Num("Hz", (2,), "positive", hi=1e5, lo=1e-3)
+DYNAMIC_STIFFNESS = {
+    "frequency": Num("Hz", (None,), "positive", hi=1e5, lo=1e-3),
+    "magnitude": Num("N/m", (None,), "positive", hi=1e10, lo=1.0),
+    "loss_angle": Num("rad", (None,), hi=2 * math.pi),  # 0-90° is checked by the table, naming the row
+    "outside": Str(("hold", "refuse")),
+    "band": _BAND,
+}
+HYDROMOUNT = {
+    "rubber_stiffness": Num("N/m", (), "positive", hi=1e10, lo=1.0),
+    "rubber_damping": Num("N*s/m", (), "nonnegative", hi=1e8),
+    "chamber_stiffness": Num("N/m", (), "positive", hi=1e10, lo=1.0),
+    "bellows_stiffness": Num("N/m", (), "nonnegative", hi=1e10),
+    "fluid_mass": Num("kg", (), "positive", hi=1e5, lo=1e-6),
+    "track_damping": Num("N*s/m", (), "nonnegative", hi=1e8),
+    "decoupler_mass": Num("kg", (), "positive", hi=1e5, lo=1e-6),
+    "decoupler_damping": Num("N*s/m", (), "nonnegative", hi=1e8),
+    "decoupler_stiffness": Num("N/m", (), "nonnegative", hi=1e10),
+    "band": _BAND,
+}
+FORCE_CURVE = {
+    "deflection": Num("m", (None,), hi=10.0),
+    "force": Num("N", (None,), hi=1e8),
+    "compression_gap": Num("m", (), "positive", hi=10.0, lo=1e-6),
+    "compression_rate": Num("N/m", (), "positive", hi=1e10, lo=1.0),
+    "tension_gap": Num("m", (), "positive", hi=10.0, lo=1e-6),
+    "tension_rate": Num("N/m", (), "positive", hi=1e10, lo=1.0),
+    "travel": Num("m", (2,), hi=10.0),
+    "beyond_travel": Str(("error", "warn")),
+}
+#: The characteristic tables a connector group may hold, by sub-table name.
+CHARACTERISTICS = {"dynamic_stiffness": DYNAMIC_STIFFNESS, "hydromount": HYDROMOUNT, "force_curve": FORCE_CURVE}
+#: The connector kinds each characteristic is for: a data-sheet table on the rubber parts, a hydromount on an
+#: engine mount, a force curve on any spring along a line of action.
+CHARACTERISTIC_KINDS = {"dynamic_stiffness": ("mount", "bushing", "hose"), "hydromount": ("mount",),
+                        "force_curve": CONNECTOR_KINDS}
+#: ``[static]``: the loads of the static equilibrium the linear analyses linearise about.
+STATIC = {
+    "gravity": Flag(),
+    "g": Num("m/s^2", (), "positive", hi=100.0, lo=0.01),
+    "mean_torque": Num("N*m", (), hi=1e6),  # N on a translation drive (spec_for)
+}
+_MEAN_FORCE = Num("N", (), hi=1e7)
+
 DESIGN_BOUNDS = Num("", (2,), "positive", hi=1e3, lo=1e-6)
 DESIGN_RATIO = Num("", (), "positive", hi=1e3, lo=1e-6)
 DESIGN_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
@@ -126,13 +180,19 @@ HINT_KEYS = ("kinetic", "strain", "pattern", "order")
 MODE_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*$")
 
 
-def spec_for(key: str, values: Mapping[str, Any]) -> Num | Str | Names:
+def spec_for(key: str, values: Mapping[str, Any]) -> Num | Str | Names | Flag:
     """The descriptor of the resolved key ``key`` (schema 2's spelling) of a model whose values are ``values``."""
     head, _, leaf = key.rpartition(".")
     section = head.split(".")[0]
     if head == "excitation" and leaf == "amplitude":
         axis = str(values.get("excitation.drive", "")).rpartition(".")[2]
         return AMPLITUDE["translation" if axis in TRANSLATIONS else "rotation"]
+    if head == "static":
+        axis = str(values.get("excitation.drive", "")).rpartition(".")[2]
+        return _MEAN_FORCE if leaf == "mean_torque" and axis in TRANSLATIONS else STATIC[leaf]
+    group, _, table = head.rpartition(".")
+    if table in CHARACTERISTICS and f"{group}.kind" in values:
+        return CHARACTERISTICS[table][leaf]
     if head in SECTION_SPECS:
         return SECTION_SPECS[head][leaf]
     if section == "joints":

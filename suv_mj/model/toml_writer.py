@@ -10,7 +10,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .schema import SCHEMA, Names, Str, spec_for
+from .schema import SCHEMA, Flag, Names, Str, spec_for
 
 __all__ = ["dumps", "toml_dumps"]
 
@@ -30,6 +30,8 @@ def dumps(model) -> str:
         spec = spec_for(key, model.values)
         if isinstance(spec, Str):
             node[leaf] = v
+        elif isinstance(spec, Flag):
+            node[leaf] = bool(v)
         elif isinstance(spec, Names):
             node[leaf] = list(v)
         elif np.ndim(v) == 0:
