@@ -10,7 +10,8 @@ stiffness becomes
 exact at each ω, which every FRF, sweep point and idle order can solve. The undamped modes of a frequency-dependent
 system are not defined by one eigenproblem; the documented approximation here is each mode at its own frequency:
 mode j solves (K + Σ_g (Re K*_g(f_j) − k_g)·G_g) φ = (2πf_j)² M φ, iterated from the constant rates' mode j to a
-fixed point (the shape followed by MAC), the storage stiffness at the mode's own frequency, the loss left out.
+fixed point (each mode followed by its place in the frequency order), the storage stiffness at the mode's own
+frequency, the loss left out.
 Its damping ratio is that of the damped system with every group's stiffness and equivalent viscous damping
 (Im K*_g(ω_j)/ω_j) taken at the mode's own frequency (:func:`own_frequency_modes`).
 
@@ -119,7 +120,13 @@ class OwnFrequencyModes:
 
 def modes_at_own_frequency(M: np.ndarray, K: np.ndarray, groups: tuple[ConnectorGroup, ...], *,
                            tolerance: float = 1e-9, max_iterations: int = 100) -> OwnFrequencyModes:
-    """The modes of the module docstring's approximation, by fixed-point iteration of each mode.
+    """The modes of the module docstring's approximation: mode j (the j-th by frequency) solves
+    f = f_j(K(f)), f_j the j-th natural frequency of the stiffness at frequency f.
+
+    Each mode is followed by its place in the frequency order, not by its shape, so that two modes never end on one
+    shape where a stiffening connector moves one past another. The fixed-point iteration f ← f_j(K(f)) from the
+    constant rates' f_j is used while it contracts; otherwise the root of f_j(K(f)) − f is bracketed and found by
+    Brent's method (f_j(K(f)) is continuous in f and bounded where the characteristic is).
 
     Parameters
     ----------
@@ -130,14 +137,15 @@ def modes_at_own_frequency(M: np.ndarray, K: np.ndarray, groups: tuple[Connector
     tolerance : float
         Relative change of a mode's frequency at which its iteration stops.
     max_iterations : int
-        Steps allowed per mode.
+        Fixed-point steps tried per mode before the bracketed root.
 
     Raises
     ------
     ValueError
-        When a mode's iteration does not settle (a storage stiffness that changes faster with frequency than the
-        mode can follow), naming the mode's index and its last two frequencies.
+        When no frequency solves a mode's equation (naming the mode's index).
     """
+    from scipy.optimize import brentq
+
     f0, shapes0 = linear.natural_modes(M, K)
 
     def stiffness_at(f: float) -> np.ndarray:
@@ -146,21 +154,33 @@ def modes_at_own_frequency(M: np.ndarray, K: np.ndarray, groups: tuple[Connector
             out = out + float(np.real(g.correction(f)[0])) * g.unit  # Re K*(f) − k: the storage stiffness
         return out
 
+    def own(j: int, f: float):
+        fj, sj = linear.natural_modes(M, stiffness_at(f))
+        return float(fj[j]), sj[:, j]
+
     freqs, shapes, its = np.empty(len(f0)), np.empty_like(shapes0), np.zeros(len(f0), int)
     for j in range(len(f0)):
-        f, shape = float(f0[j]), shapes0[:, j]
-        for it in range(1, max_iterations + 1):
-            fj, sj = linear.natural_modes(M, stiffness_at(f))
-            pick = int(np.argmax(mac(shape, sj, M)[0]))
-            f_new, shape = float(fj[pick]), sj[:, pick]
-            done = abs(f_new - f) <= tolerance * max(f_new, 1e-12)
-            f = f_new
-            if done:
+        f, steps, done = max(float(f0[j]), 1e-6), 0, False
+        last = np.inf
+        for steps in range(1, max_iterations + 1):
+            f_new, _ = own(j, f)
+            change = abs(f_new - f)
+            done = change <= tolerance * max(f_new, 1e-12)
+            if done or change >= last:  # settled, or not contracting: bracket the root instead
+                f = f_new
                 break
-        else:
-            raise ValueError(f"mode {j + 1}: its frequency did not settle in {max_iterations} steps "
-                             f"(last {f:.6g} Hz)")
-        freqs[j], shapes[:, j], its[j] = f, shape, it
+            f, last = f_new, change
+        if not done:
+            lo, hi = 1e-3 * max(float(f0[0]), 1e-3), max(f, float(f0[-1]), 1.0)
+            for _ in range(60):
+                if own(j, hi)[0] < hi:
+                    break
+                hi *= 2.0
+            else:
+                raise ValueError(f"mode {j + 1}: no frequency f solves f = f_{j + 1}(K(f)) below {hi:.4g} Hz")
+            f = brentq(lambda x: own(j, x)[0] - x, lo, hi, xtol=tolerance * hi, rtol=4 * np.finfo(float).eps)
+        freqs[j], its[j] = f, steps
+        shapes[:, j] = own(j, f)[1]
     return OwnFrequencyModes(freqs, shapes, its, np.asarray(f0))
 
 

@@ -72,6 +72,7 @@ class OperatingPoint:
     static: StaticLoad | None
     iterations: int = 0
     warnings: tuple[str, ...] = field(default=())
+    drive_unit: str = "N*m"
 
     @property
     def loaded(self) -> bool:
@@ -91,7 +92,7 @@ class OperatingPoint:
 
     def table(self, kinds: tuple[str, ...] = ("mount",)) -> str:
         """One line per group of ``kinds`` (and every group with a force curve): its static deflection."""
-        lines = [f"static equilibrium under {describe(self.static)}:"]
+        lines = [f"static equilibrium under {describe(self.static, self.drive_unit)}:"]
         for c in self.connectors.values():
             if c.kind not in kinds and c.travel is None:
                 continue
@@ -101,13 +102,14 @@ class OperatingPoint:
         return "\n".join(lines + [f"  warning: {w}" for w in self.warnings])
 
 
-def describe(static: StaticLoad | None) -> str:
-    """The static loads in words: "gravity (9.81 m/s^2) and a mean drive torque of 120 N·m"."""
+def describe(static: StaticLoad | None, unit: str = "N*m") -> str:
+    """The static loads in words: "gravity (9.81 m/s^2) and the mean drive torque 40 N*m" (``unit``: the drive's,
+    N on a translation)."""
     parts = []
     if static is not None and static.gravity:
         parts.append(f"gravity ({static.g:g} m/s^2)")
     if static is not None and static.mean_torque:
-        parts.append(f"the mean drive torque {static.mean_torque:g}")
+        parts.append(f"the mean drive torque {static.mean_torque:g} {unit}")
     return " and ".join(parts) if parts else "no static load"
 
 
@@ -153,6 +155,7 @@ def operating_point(model: Model) -> OperatingPoint:
             curve_rows += list(rows[c.key])
     W = static_load(model, sys)
     where = f"{model.source}: static"
+    unit = "N" if model.structure.drive.rpartition(".")[2] in ("x", "y", "z") else "N*m"
     try:
         if curves:
             state = preload(K, np.array(curve_rows), curves, W)
@@ -160,7 +163,7 @@ def operating_point(model: Model) -> OperatingPoint:
         else:
             q, iterations = (np.linalg.solve(K, W) if np.any(W) else np.zeros(len(W))), 0
     except (ValueError, np.linalg.LinAlgError) as exc:
-        raise ModelError(f"{where}: no static equilibrium under {describe(model.static)} ({exc}); a motion the load "
+        raise ModelError(f"{where}: no static equilibrium under {describe(model.static, unit)} ({exc}); a motion the load "
                          "drives may have no stiffness") from None
     states, warnings = {}, []
     for c in model.connectors:
@@ -176,12 +179,12 @@ def operating_point(model: Model) -> OperatingPoint:
         for i in st.beyond:
             lo, hi = st.travel
             line = (f"{c.key}.force_curve.travel: the static deflection of instance {i + 1} under "
-                    f"{describe(model.static)} is {1e3 * x[i]:+.3g} mm, beyond the travel {1e3 * lo:g} to {1e3 * hi:g} mm")
+                    f"{describe(model.static, unit)} is {1e3 * x[i]:+.3g} mm, beyond the travel {1e3 * lo:g} to {1e3 * hi:g} mm")
             if ch.beyond_travel == "error":
                 raise ModelError(f"{model.source}: {line} (it would sit on its snubber; declare beyond_travel = "
                                  "\"warn\" to run it there)")
             warnings.append(line)
-    out = OperatingPoint(q, W, states, model.static, iterations, tuple(warnings))
+    out = OperatingPoint(q, W, states, model.static, iterations, tuple(warnings), unit)
     if len(_CACHE) > 64:
         _CACHE.clear()
     _CACHE[model.digest] = out
