@@ -140,6 +140,7 @@ class IdleResult:
         """
         from ..dynamics import mjcf
         from ..util.figures import save_figure
+        from .mount_loops import save_mount_loops
         from ..util.io import atomic_write_json, atomic_write_text
 
         out = Output(folder)
@@ -150,6 +151,7 @@ class IdleResult:
                 if recorder is not None:
                     recorder(self, path)
                 save_figure(self.plot(), path / "idle.png")  # the run at a glance, for a machine without a viewer
+                save_mount_loops(self, path)  # each mount's force-deflection loop, for a model with characteristics
             atomic_write_json(path / "summary.json", {**self.to_dict(), **(extra or {})})
         return out.target
 

@@ -72,7 +72,7 @@ class MountReport:
         if ax is not None:
             fig, axes = ax.figure, None
         else:
-            fig, grid = subplots(2, max(1, len(keys)), figsize=(4.2 * max(1, len(keys)), 5.5), layout="constrained",
+            fig, grid = subplots(nrows=2, ncols=max(1, len(keys)), figsize=(4.2 * max(1, len(keys)), 5.5), layout="constrained",
                                  squeeze=False)
         for j, key in enumerate(keys):
             r = self.realisations[key]

@@ -326,7 +326,7 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
     ctx = context_of(model, context)
     sys = ctx.system
     mjm = copy.copy(ctx.mj_model)  # the step is set below: the context's compiled model stays as it is
-    lam = linear.fastest_decay_or_oscillation(sys)
+    lam = linear.fastest_decay_or_oscillation(ctx.time_domain_system)  # a realised mount's nodes included
     if lam * dt > simulate.STABLE_STEP[model.solver.integrator]:
         raise simulate.TimeStepError(f"run-up: dt = {significant(dt, 3)} s is unstable for the fastest mode; "
                                      "raise solver.steps_per_period")
@@ -360,6 +360,8 @@ def run_up(model: Model, rpm: Sequence[float] = (650.0, 1100.0), duration: float
         del states, sens
         if progress is not None:
             progress(int(k[-1]) + 1, n)
+    if nq > model.structure.size:  # a realised characteristic's nodes sit among the coordinates
+        qpos = qpos[:, mjcf.coordinate_columns(mjm, model)]
     idx, a = track_order(accel[:, 2], chirp_phase(t, (n0, n1), duration, order), cycles)
     speed = n0 + (n1 - n0) * t / duration
     level = level_db(a, model.seat.level_reference)

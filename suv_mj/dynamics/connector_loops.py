@@ -61,6 +61,8 @@ class ConnectorLoops:
     def plot(self, ax=None, *, groups: Sequence[str] | None = None, last: float | None = None):
         """The loops, force against deflection: one panel per group (``groups``, default all), every instance; the
         last ``last`` seconds of the run only, where given (the steady state without the start)."""
+        from matplotlib.ticker import MaxNLocator
+
         from ..util.figures import subplots
 
         keys = list(self.deflection) if groups is None else list(groups)
@@ -70,7 +72,7 @@ class ConnectorLoops:
         else:
             cols = min(3, max(1, len(keys)))
             rows = -(-len(keys) // cols)
-            fig, grid = subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), layout="constrained", squeeze=False)
+            fig, grid = subplots(nrows=rows, ncols=cols, figsize=(4.2 * cols, 3.4 * rows), layout="constrained", squeeze=False)
             axes = list(grid.ravel())
             for extra in axes[len(keys):]:
                 extra.set_visible(False)
@@ -82,6 +84,7 @@ class ConnectorLoops:
                 a.plot(1e3 * np.asarray(self.static_deflection[k]), self.static_force[k], "k+", ms=8,
                        label="static point")
             a.set_title(k, fontsize=9)
+            a.xaxis.set_major_locator(MaxNLocator(4))  # long tick labels (µm motions about a static point) apart
             a.set_xlabel("deflection (mm, extension > 0)")
             a.set_ylabel("force (N, tension > 0)")
             a.grid(True, alpha=0.3)

@@ -10,7 +10,9 @@ the site spacing ``length``. Both builders put the two end sites where the gener
   damping and stiffness; its body keeps only a token mass (:data:`NODE_MASS`, MuJoCo refuses a massless moving
   body), so the node loads neither body's inertia. A link between two terminals of one chain of slides is a fixed
   tendon on their joints (exactly linear); a link across the two ends is a spatial tendon between their sites
-  (rest length ``length``), as a plain connector is.
+  (rest length ``length``), as a plain connector is, and the first such carries the instance's own name
+  (``<group key>.<i>``, as a plain connector's tendon: its elongation, its colour), a force-free one added where the
+  network has none.
 - :func:`force_curve_elements`: the curve as a sum of spatial tendons between the end sites, each a deadband
   spring (MuJoCo's two-valued ``springlength``: no force between the two lengths, the tendon's stiffness beyond
   them): one linear tendon of the slope at zero (carrying the connector's damping) and one a kink
@@ -130,8 +132,15 @@ def network_elements(tendon: etree._Element, elements: Mapping[str, etree._Eleme
         bodies.append(body.get("name"))
         joints.append(joint)
     tendons = []
+    across = next((k for k, ln in enumerate(network.links) if {ln.i, ln.j} == {0, 1}), None)
+    if across is None:  # the instance's own tendon between its end sites, as a plain connector has (no force)
+        el = etree.SubElement(tendon, "spatial", name=name, stiffness="0", damping="0", springlength=_f(length),
+                              width="0.006", rgba=rgba)
+        for end in ("a", "b"):
+            etree.SubElement(el, "site", site=f"{name}.{end}")
+        tendons.append(name)
     for k, link in enumerate(network.links):
-        tname = f"{name}.link{k}"
+        tname = name if k == across else f"{name}.link{k}"
         attrs = {"name": tname, "stiffness": _f(link.stiffness), "damping": _f(link.damping)}
         if network.root(link.i) == network.root(link.j):
             el = etree.SubElement(tendon, "fixed", springlength="0", **attrs)

@@ -29,6 +29,7 @@ from ..model import CONNECTOR_KINDS, Model
 from ..dynamics.simulate import HarmonicRun
 from ..util.numbers import fixed, shortest, signed, significant
 from ..util.errors import SuvMjError
+from .mount_record import log_mount_loops
 
 __all__ = ["save_idle_recording", "AGGREGATION", "DISPLAY_AMPLITUDE", "FORCE_PATHS", "MODE_CYCLE_S", "PHASE_FRAMES",
            "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
@@ -161,12 +162,15 @@ def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
     anchors = data.site_xpos[sites].copy()
     ids = {b: mjm.body(b).id for b in model.bodies}
     n = len(qpos)
+    from ..dynamics.mjcf import coordinate_columns  # a realised mount's nodes among the joints: the bodies' own
+
+    cols = coordinate_columns(mjm, model) if mjm.nq > np.shape(qpos)[1] else slice(None)
     poses = {b: (np.empty((n, 3)), np.empty((n, 3))) for b in model.bodies}
     ends = np.empty((n, *anchors.shape))
     seat = np.empty((n, 3))
     rotvec = np.empty(3)
     for k, q in enumerate(qpos):
-        data.qpos[:] = q
+        data.qpos[cols] = q
         mujoco.mj_kinematics(mjm, data)
         for b, i in ids.items():
             com = model.bodies[b].com
@@ -625,6 +629,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
             rec.send_columns("forces", indexes=times, columns=rr.Scalars.columns(
                 scalars=np.column_stack(list(forces.values())).ravel()).partition([len(forces)] * len(t)))
 
+        log_mount_loops(rec, model, run, mjm, TIMELINE)  # each mount's force-deflection loop (characteristics)
         last = run.seat_accel[-window:, 2] if len(t) >= window else run.seat_accel[:, 2]
         spec = spectrum.amplitude_spectrum(last, run.dt)
         band = spec.frequency_hz <= SPECTRUM_MAX_HZ
