@@ -346,3 +346,18 @@ def test_a_fast_variant_of_a_model_with_a_table_keeps_its_k_star_and_runs_in_one
     levels = simulate.batch_levels(m, [ctx.mj_model, var.mj_model], [ctx.system, var.system], amp)
     assert levels[1].level_db == pytest.approx(simulate.idle(plan.model, context=fresh).level_db, abs=0.02)
     assert levels[0].level_db == pytest.approx(simulate.idle(m, context=ctx).level_db, abs=0.02)
+
+
+def test_the_readme_mounts_block_holds_the_examples_frequency_domain_numbers():
+    """The README's mounts block (scripts/mount_readme.py --write): its frequency-domain lines recomputed."""
+    import importlib.util
+
+    from helpers import ROOT, assert_lines_in_document, readme_between
+
+    spec = importlib.util.spec_from_file_location("mount_readme", ROOT / "scripts" / "mount_readme.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    constant, hydro, _ = script.models()
+    assert_lines_in_document(script.frequency_lines(constant, hydro), readme_between(script.BEGIN, script.END),
+                             "README's mounts block", "uv run python scripts/mount_readme.py --write")
+    assert (ROOT / "docs" / "mount_frf.png").read_bytes()[:4] == b"\x89PNG"
