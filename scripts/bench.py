@@ -254,6 +254,102 @@ def time_domain(model, repeat):
     return rows
 
 
+def _hydromount_suv_text(model) -> str:
+    """The shipped model file with each mount group given a hydraulic mount's data sheet (0.5 Hz rows to 60 Hz,
+    2 Hz to 100 Hz; loss peak 56° near 8 Hz), scaled so that its storage stiffness at the idle frequency is the
+    group's Table 2 rate."""
+    from suv_mj.model import DEFAULT_MODEL_PATH
+    from suv_mj.model.hydromount import Hydromount
+
+    shape = Hydromount(rubber_stiffness=2.0e5, rubber_damping=100.0, chamber_stiffness=3.4e5, bellows_stiffness=4.0e3,
+                       fluid_mass=80.0, track_damping=4000.0)
+    rows = np.concatenate([np.arange(2.0, 60.0, 0.5), np.arange(60.0, 101.0, 2.0)])
+    text = DEFAULT_MODEL_PATH.read_text(encoding="utf-8")
+    for c in model.connectors:
+        if c.kind != "mount":
+            continue
+        k = shape.complex_stiffness(rows) * c.stiffness / shape.complex_stiffness(model.excitation.frequency).real
+        text += (f"\n[{c.key}.dynamic_stiffness]\n"
+                 f'frequency = {{ value = {json.dumps(rows.tolist())}, unit = "Hz", source = "bench" }}\n'
+                 f'magnitude = {{ value = {json.dumps(np.abs(k).tolist())}, unit = "N/m", source = "bench" }}\n'
+                 f'loss_angle = {{ value = {json.dumps(np.degrees(np.angle(k)).tolist())}, unit = "deg", '
+                 'source = "bench" }\n')
+    return text
+
+
+@bench
+def mounts(model, repeat):
+    """Mounts as their makers specify them (issue 35): a 10 s idle from rest, MuJoCo RK4 rollout at the shipped 36
+    steps per period, of the SUV with hydraulic-mount data sheets on its three mount groups (fitted networks), with
+    progressive mounts and snubbers (models/examples/suv_progressive_mounts.toml, deadband tendons), and with both
+    (data sheets on the engine and transmission mounts, the progressive roll mount), each against the linear
+    model's run (target <= 3x); and the realisation's fit per connector group (target <= 1 s)."""
+    import mujoco
+
+    from suv_mj.analyses.context import AnalysisContext
+    from suv_mj.dynamics import realisation, simulate
+    from suv_mj.model import load, loads
+    from suv_mj.model.excitation import gas_torque_amplitude
+
+    root = __import__("pathlib").Path(__file__).resolve().parent.parent
+    hydro_text = _hydromount_suv_text(model)
+    progressive = load(root / "models" / "examples" / "suv_progressive_mounts.toml")
+    hydro = loads(hydro_text, "bench: hydromount SUV")
+    prog_text = (root / "models" / "examples" / "suv_progressive_mounts.toml").read_text(encoding="utf-8")
+    both_text = _section(hydro_text, "powertrain.roll_mount.dynamic_stiffness", drop=True) + \
+        _section(prog_text, "powertrain.roll_mount.force_curve") + _section(prog_text, "static")
+    both = loads(both_text, "bench: both")
+    amp = gas_torque_amplitude(model.excitation)
+    T = 10.0
+    runs = []
+    for label, m in (("linear (the shipped model)", model), ("hydromount data sheets, 3 groups", hydro),
+                     ("progressive mounts and snubbers, 3 groups", progressive),
+                     ("data sheets on 2 groups, a progressive roll mount", both)):
+        ctx = AnalysisContext(m)
+        mjm = ctx.mj_model
+        dt = mjm.opt.timestep
+        ctrl = simulate.zoh_samples(amp, m.excitation.frequency, dt, 0, int(round(T / dt)))
+        spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        x0 = np.empty(mujoco.mj_stateSize(mjm, spec))
+        mujoco.mj_getState(mjm, mujoco.MjData(mjm), x0, spec)
+        runs.append((f"10 s idle, RK4 rollout: {label}", lambda mjm=mjm, x0=x0, ctrl=ctrl: simulate.rollout(
+            mjm, mujoco.MjData(mjm), x0, ctrl), {"nv": int(mjm.nv), "lambda_dt": simulate.check_time_step(m, context=ctx)}))
+    times = {name: [] for name, _, _ in runs}
+    for _ in range(1 + repeat):  # interleaved, so that a busy machine slows all four alike; the first round warms up
+        for name, run, _ in runs:
+            t0 = time.perf_counter()
+            run()
+            times[name].append(time.perf_counter() - t0)
+    rows, first = [], runs[0][0]
+    for name, _, extra in runs:
+        t = Timing(statistics.median(times[name][1:]))
+        t.runs = repeat
+        rows.append((name, t, None if name == first else first, extra if name == first else {**extra, "target_ratio": 3.0}))
+    dt = realisation.timestep_of(hydro)
+    for c in hydro.characterised:
+        law, band = c.characteristic.law, c.characteristic.band
+
+        def fit():
+            from threadpoolctl import threadpool_limits
+
+            with threadpool_limits(1, user_api="blas"):
+                return realisation.realise(law, dt, band=band)
+
+        r = fit()
+        rows.append((f"realisation fit, {c.key} (data sheet, {len(law.frequency)} rows)", median_time(fit, repeat),
+                     None, {"target_s": 1.0, "nodes": r.branches, "magnitude_error": r.magnitude_error,
+                            "loss_angle_error_deg": r.loss_angle_error}))
+    return rows
+
+
+def _section(text: str, table: str, drop: bool = False) -> str:
+    """The ``[table]`` section of a model file's text (to the next table), or, with ``drop``, the text without it."""
+    start = text.index(f"\n[{table}]\n")
+    end = text.find("\n[", start + 2)
+    end = len(text) if end < 0 else end
+    return text[:start] + text[end:] if drop else text[start:end] + "\n"
+
+
 @bench
 def recording(model, repeat):
     """The idle run's Rerun recording, and what batch logging (``send_columns``) saves over one ``log`` per step
