@@ -354,6 +354,8 @@ def _simulate(model: Model, point: Point, settings: HammerSettings, J: np.ndarra
         # Each step's mean acceleration, (v_{k+1} − v_k)/dt: over the step the force is held at f_k, so mean
         # response and held force carry the same hold filter and H1 sees the system itself (to sinc² < 0.1 %).
         qacc = np.diff(qvel, axis=0) * settings.sample_rate
+        if mjm.nv > J.shape[1]:  # a realised mount's internal nodes sit among the coordinates
+            qacc = qacc[:, mjcf.coordinate_columns(mjm, model)]
         a = np.einsum("cj,nj->cn", J, qacc)
         if not np.all(np.isfinite(a)):
             from ..dynamics.simulate import DivergedError
