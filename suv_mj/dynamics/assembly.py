@@ -30,14 +30,10 @@ def assemble(model: Model) -> LinearSystem:
         M += body.mass * jp.T @ jp + jr.T @ body.inertia @ jr
     K = np.zeros((n, n))
     C = np.zeros((n, n))
-    rows = {}
-    half = model.solver.connector_length / 2
+    rows = kinematics.connector_rows(model)  # MuJoCo's tendon runs between sites p ∓ half·e on body_a and body_b
     for c in model.connectors:
-        for i, (p, e) in enumerate(zip(c.points, c.directions)):
-            # MuJoCo's tendon runs between sites p − half·e (on body_a) and p + half·e (on body_b).
-            jac_b = kinematics.point_jacobian(model, c.body_b, p + half * e)
-            r = e @ (jac_b - kinematics.point_jacobian(model, c.body_a, p - half * e))
-            rows[f"{c.key}.{i}"] = r
+        for i in range(c.count):
+            r = rows[f"{c.key}.{i}"]
             K += c.stiffness * np.outer(r, r)
             C += c.damping * np.outer(r, r)
     for j in model.joints:

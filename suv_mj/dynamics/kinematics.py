@@ -13,7 +13,7 @@ import numpy as np
 
 from ..model import Model
 
-__all__ = ["body_jacobians", "point_jacobian", "rotation_jacobian"]
+__all__ = ["body_jacobians", "connector_rows", "point_jacobian", "rotation_jacobian"]
 
 
 def point_jacobian(model: Model, body: str, point) -> np.ndarray:
@@ -33,3 +33,15 @@ def body_jacobians(model: Model) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Each body's (translation at its mass centre, rotation) Jacobians, 3 × n each."""
     return {name: (point_jacobian(model, name, b.com), rotation_jacobian(model, name))
             for name, b in model.bodies.items()}
+
+
+def connector_rows(model: Model) -> dict[str, np.ndarray]:
+    """Each connector instance's elongation (m) per coordinate, by instance name ``<group>.<i>``: e·(J_b − J_a) at
+    MuJoCo's two sites p ± (L/2)·e (L = ``solver.connector_length``), as its tendon's Jacobian."""
+    half = model.solver.connector_length / 2
+    rows = {}
+    for c in model.connectors:
+        for i, (p, e) in enumerate(zip(c.points, c.directions)):
+            rows[f"{c.key}.{i}"] = e @ (point_jacobian(model, c.body_b, p + half * e)
+                                        - point_jacobian(model, c.body_a, p - half * e))
+    return rows

@@ -6,7 +6,10 @@ MuJoCo linearises one step of its semi-implicit Euler integrator with implicit d
     v' = v + h·M⁻¹(−K q − C v + B u),   q' = q + h·v'
     ⇒  M⁻¹K = −A_vq / h,   M⁻¹C = (I − A_vv) / h,   M⁻¹B = B_v / h,
 
-with no log-map and no dependence on h beyond the centred finite-difference error. Outputs are displacement rows
+with no log-map and no dependence on h beyond the centred finite-difference error. A model with frequency-dependent
+connectors (issue 35) is linearised with every connector one linear tendon and carries each such group's
+K*(ω) − k − iωc on its unit matrix (:class:`ConnectorGroup`), exactly at every frequency; its modes are each at its own
+frequency (:func:`own_frequency_modes`; :mod:`suv_mj.dynamics.frequency_dependent` documents the formulas). Outputs are displacement rows
 (MuJoCo's own analytic site and body Jacobians): a point's velocity and acceleration follow as iω and (iω)² times
 its displacement (:meth:`LinearSystem.frf`). The system evaluates itself at any frequencies, outputs, inputs and
 stacks of designs; its modal sums go through one state-space decomposition
@@ -27,9 +30,10 @@ from .spectrum import level_db
 from .state_space import StateSpaceModes
 from ..util.mac import mac as mass_mac
 
-__all__ = ["DIRECT_FREQUENCIES", "DegenerateModelError", "LinearSystem", "Modes", "QUANTITIES", "dof_names",
-           "dynamic_stiffness", "fastest_decay_or_oscillation", "linearize", "modes", "natural_modes",
-           "paper_coordinates", "seat_level", "steady_state"]
+__all__ = ["APPROXIMATION", "ConnectorGroup", "DIRECT_FREQUENCIES", "DegenerateModelError", "LinearSystem", "Modes",
+           "OwnFrequencyModes", "QUANTITIES", "connector_groups", "dof_names", "dynamic_stiffness",
+           "fastest_decay_or_oscillation", "linearize", "modes", "modes_at_own_frequency", "natural_modes",
+           "own_frequency_modes", "paper_coordinates", "seat_level", "steady_state", "unit_matrix"]
 
 
 #: The output quantities of :meth:`LinearSystem.frf`, by the power of s = iω that turns displacement into each.
@@ -53,7 +57,7 @@ class LinearSystem:
 
     The system evaluates itself: :meth:`frf` (any outputs, inputs, frequencies, designs), :meth:`modal` (the
     state-space decomposition every modal sum of the package uses), :meth:`modal_contributions`. With
-    frequency-dependent groups, :meth:`dynamic_stiffness` adds each group's K*(ω) − k − iωc at every frequency and
+    frequency-dependent groups, :meth:`dynamic_stiffness_at` adds each group's K*(ω) − k − iωc at every frequency and
     :meth:`frf` solves it directly (the modal sums, :meth:`modal` and its contributions, are of the constant-rate
     system).
     """
@@ -69,7 +73,7 @@ class LinearSystem:
     timestep: float
     frequency_dependent: tuple = ()
 
-    def dynamic_stiffness(self, frequency_hz) -> np.ndarray:
+    def dynamic_stiffness_at(self, frequency_hz) -> np.ndarray:
         """Z(ω) = K − ω²M + iωC (:func:`dynamic_stiffness`) plus each frequency-dependent group's (K*_g(ω) − k_g −
         iωc_g)·G_g (:mod:`~suv_mj.dynamics.frequency_dependent`): exact at every frequency; shapes as there."""
         Z = dynamic_stiffness(self.M, self.K, self.C, frequency_hz)
@@ -132,7 +136,7 @@ class LinearSystem:
         quantity : {"acceleration", "velocity", "displacement"}
         method : {"auto", "modal", "direct"}
             ``modal`` sums the terms of one eigen-decomposition (:attr:`modal`), ``direct`` solves the dynamic
-            stiffness (:meth:`dynamic_stiffness`) at each frequency; ``auto`` solves directly for up to
+            stiffness (:meth:`dynamic_stiffness_at`) at each frequency; ``auto`` solves directly for up to
             :data:`DIRECT_FREQUENCIES` frequencies. A system with frequency-dependent groups always solves directly.
 
         Returns
@@ -143,7 +147,7 @@ class LinearSystem:
         J, F = self._io(outputs, inputs)
         s = 2j * np.pi * f
         if method == "direct" or self.frequency_dependent or (method == "auto" and len(f) <= DIRECT_FREQUENCIES):
-            Z = self.dynamic_stiffness(f)  # (…, F, n, n)
+            Z = self.dynamic_stiffness_at(f)  # (…, F, n, n)
             q = np.linalg.solve(Z, np.broadcast_to(F, (*Z.shape[:-1], F.shape[-1])))  # (…, F, n, i)
             H = J @ q
         else:
@@ -229,8 +233,6 @@ def linearize(model: Model, *, timestep: float = 1e-4, eps: float = 1e-6, mj_mod
     names = tuple(mjm.joint(j).name for j in range(mjm.njnt))
     groups = ()
     if mj_model is None and model.characterised:
-        from .frequency_dependent import connector_groups
-
         groups = connector_groups(model, rows)
     return LinearSystem(M, K, Cd, Bq, seat[2].copy(), jac, rows, names, h, groups)
 
@@ -310,8 +312,6 @@ def modes(sys: LinearSystem) -> Modes:
         raise DegenerateModelError(f"the model has a rigid-body mode ({freq[0]:.2g} Hz) in {', '.join(moving)}: "
                                    "a stiffness that holds it is zero or negligible")
     if sys.frequency_dependent:
-        from .frequency_dependent import own_frequency_modes
-
         return own_frequency_modes(sys)
     lam, vec = sys.modal.poles, sys.modal.vectors
     keep = lam.imag > 0
@@ -364,10 +364,10 @@ def dynamic_stiffness(M: np.ndarray, K: np.ndarray, C: np.ndarray, frequency_hz)
 def steady_state(sys: LinearSystem, frequency_hz, force: np.ndarray) -> np.ndarray:
     """Complex amplitudes of the coordinates (m, rad) under the harmonic generalised ``force`` at ``frequency_hz``.
 
-    q̂ = Z(ω)⁻¹ f (:meth:`LinearSystem.dynamic_stiffness`, frequency-dependent connectors included); ``force`` (n,) or (n, k) in N, N·m; an array of frequencies gives a
+    q̂ = Z(ω)⁻¹ f (:meth:`LinearSystem.dynamic_stiffness_at`, frequency-dependent connectors included); ``force`` (n,) or (n, k) in N, N·m; an array of frequencies gives a
     leading frequency axis.
     """
-    Z = sys.dynamic_stiffness(frequency_hz) if isinstance(sys, LinearSystem) else \
+    Z = sys.dynamic_stiffness_at(frequency_hz) if isinstance(sys, LinearSystem) else \
         dynamic_stiffness(sys.M, sys.K, sys.C, frequency_hz)
     f = np.asarray(force)
     if Z.ndim == 3:
@@ -406,3 +406,167 @@ def seat_level(model: Model, sys=None, *, context=None, rpm=None):
 def dof_names(model: Model) -> tuple[str, ...]:
     """MuJoCo's joint names in the model's order (``model.structure.coordinates``)."""
     return model.structure.coordinates
+
+
+# ------------------------------------------------ frequency-dependent connector groups (issue 35, frequency_dependent.py)
+#: What the modes of a system with frequency-dependent connectors are (the mode table and its JSON say so).
+APPROXIMATION = ("each mode at its own frequency: the frequency-dependent connectors' storage stiffness Re K*(f) "
+                 "taken at the mode's frequency, found by fixed-point iteration; damping from Im K*(f)/ω there")
+
+
+def unit_matrix(jacobians) -> np.ndarray:
+    """G = Σ_i J_iᵀJ_i (n×n) from the instances' line-of-action Jacobians, an (instances × n) array."""
+    J = np.atleast_2d(np.asarray(jacobians, dtype=float))
+    return J.T @ J
+
+
+@dataclass(frozen=True, eq=False)
+class ConnectorGroup:
+    """A group with a characteristic: its unit matrix G (n×n), the constant stiffness k (N/m) and damping c
+    (N·s/m) per instance that K and C already hold, and the characteristic (``complex_stiffness(f)``, N/m)."""
+
+    unit: np.ndarray
+    stiffness: float
+    damping: float
+    characteristic: object
+    key: str = ""
+
+    def correction(self, frequency_hz) -> np.ndarray:
+        """(K*(ω) − k − iωc), one value per frequency (N/m, complex).
+
+        Raises
+        ------
+        suv_mj.model.ModelError
+            A frequency outside a table whose rows the file says to refuse beyond (``outside = "refuse"``), naming
+            the group's key.
+        """
+        f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+        try:
+            k = np.asarray(self.characteristic.complex_stiffness(f), dtype=complex)
+        except ValueError as exc:
+            raise ModelError(f"{self.key}.dynamic_stiffness.{exc}") from None
+        return k - self.stiffness - 2j * np.pi * f * self.damping
+
+
+def connector_groups(model, rows) -> tuple[ConnectorGroup, ...]:
+    """The frequency-dependent connector groups of ``model`` (a table or a hydromount), each with its unit matrix
+    from ``rows`` (instance name ``<key>.<i>`` → its elongation per coordinate: a linear system's
+    ``connector_rows``) and its constant rates."""
+    out = []
+    for c in model.characterised:
+        if c.characteristic.frequency_dependent:
+            G = unit_matrix([rows[f"{c.key}.{i}"] for i in range(c.count)])
+            out.append(ConnectorGroup(G, c.stiffness, c.damping, c.characteristic, c.key))
+    return tuple(out)
+
+
+@dataclass(frozen=True, eq=False)
+class OwnFrequencyModes:
+    """Each mode at its own frequency: ``frequency_hz`` (m,), ``shapes`` (n × m, mass-normalised at their own
+    stiffness), ``iterations`` (m,) the fixed-point steps each took, ``constant_hz`` the constant rates' modes."""
+
+    frequency_hz: np.ndarray
+    shapes: np.ndarray
+    iterations: np.ndarray
+    constant_hz: np.ndarray
+
+
+def modes_at_own_frequency(M: np.ndarray, K: np.ndarray, groups: tuple[ConnectorGroup, ...], *,
+                           tolerance: float = 1e-9, max_iterations: int = 100) -> OwnFrequencyModes:
+    """The modes of the module docstring's approximation: mode j (the j-th by frequency) solves
+    f = f_j(K(f)), f_j the j-th natural frequency of the stiffness at frequency f.
+
+    Each mode is followed by its place in the frequency order, not by its shape, so that two modes never end on one
+    shape where a stiffening connector moves one past another. The fixed-point iteration f ← f_j(K(f)) from the
+    constant rates' f_j is used while it contracts; otherwise the root of f_j(K(f)) − f is bracketed and found by
+    Brent's method (f_j(K(f)) is continuous in f and bounded where the characteristic is).
+
+    Parameters
+    ----------
+    M, K : (n, n) arrays
+        Mass and stiffness with each group's constant stiffness k_g·G_g in K.
+    groups : tuple of ConnectorGroup
+        The frequency-dependent groups.
+    tolerance : float
+        Relative change of a mode's frequency at which its iteration stops.
+    max_iterations : int
+        Fixed-point steps tried per mode before the bracketed root.
+
+    Raises
+    ------
+    ValueError
+        When no frequency solves a mode's equation (naming the mode's index).
+    """
+    from scipy.optimize import brentq
+
+    f0, shapes0 = natural_modes(M, K)
+
+    def stiffness_at(f: float) -> np.ndarray:
+        out = K.copy()
+        for g in groups:
+            out = out + float(np.real(g.correction(f)[0])) * g.unit  # Re K*(f) − k: the storage stiffness
+        return out
+
+    def own(j: int, f: float):
+        fj, sj = natural_modes(M, stiffness_at(f))
+        return float(fj[j]), sj[:, j]
+
+    freqs, shapes, its = np.empty(len(f0)), np.empty_like(shapes0), np.zeros(len(f0), int)
+    for j in range(len(f0)):
+        f, steps, done = max(float(f0[j]), 1e-6), 0, False
+        last = np.inf
+        for steps in range(1, max_iterations + 1):
+            f_new, _ = own(j, f)
+            change = abs(f_new - f)
+            done = change <= tolerance * max(f_new, 1e-12)
+            if done or change >= last:  # settled, or not contracting: bracket the root instead
+                f = f_new
+                break
+            f, last = f_new, change
+        if not done:
+            lo, hi = 1e-3 * max(float(f0[0]), 1e-3), max(f, float(f0[-1]), 1.0)
+            for _ in range(60):
+                if own(j, hi)[0] < hi:
+                    break
+                hi *= 2.0
+            else:
+                raise ValueError(f"mode {j + 1}: no frequency f solves f = f_{j + 1}(K(f)) below {hi:.4g} Hz")
+            f = brentq(lambda x: own(j, x)[0] - x, lo, hi, xtol=tolerance * hi, rtol=4 * np.finfo(float).eps)
+        freqs[j], its[j] = f, steps
+        shapes[:, j] = own(j, f)[1]
+    return OwnFrequencyModes(freqs, shapes, its, np.asarray(f0))
+
+
+def own_frequency_modes(sys):
+    """:class:`~suv_mj.dynamics.linear.Modes` of a system with frequency-dependent groups (``sys.frequency_dependent``)
+    by the module docstring's approximation (:data:`APPROXIMATION`): frequencies and shapes from
+    :func:`modes_at_own_frequency`; each mode's damping ratio, damped frequency and complex shape from the damped
+    system with the groups' K*(ω_j) at its own frequency (the pole whose shape resembles the mode's most)."""
+    groups = sys.frequency_dependent
+    own = modes_at_own_frequency(sys.M, sys.K, groups)
+    n = len(own.frequency_hz)
+    zeta, damped_hz, damped = np.empty(n), np.empty(n), np.empty((n, n), complex)
+    for j, f in enumerate(own.frequency_hz):
+        w = 2 * np.pi * max(float(f), 1e-9)
+        K, C = sys.K.copy(), sys.C.copy()
+        for g in groups:
+            corr = complex(g.correction(f)[0])
+            K, C = K + corr.real * g.unit, C + corr.imag / w * g.unit
+        ss = StateSpaceModes.of(_state_matrix(sys.M, K, C))
+        keep = ss.poles.imag >= 0
+        lam, vec = ss.poles[keep], ss.vectors[:n, keep]
+        pick = int(np.argmax(mass_mac(own.shapes[:, j], vec, sys.M)[0]))
+        zeta[j], damped_hz[j], damped[:, j] = -lam[pick].real / abs(lam[pick]), abs(lam[pick].imag) / (2 * np.pi), \
+            vec[:, pick]
+    order = np.argsort(own.frequency_hz)
+    return Modes(own.frequency_hz[order], own.shapes[:, order], zeta[order], damped_hz[order], damped[:, order],
+                 APPROXIMATION)
+
+
+def _state_matrix(M, K, C):
+    n = len(M)
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -np.linalg.solve(M, K)
+    A[n:, n:] = -np.linalg.solve(M, C)
+    return A

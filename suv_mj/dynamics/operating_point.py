@@ -113,17 +113,21 @@ def describe(static: StaticLoad | None, unit: str = "N*m") -> str:
     return " and ".join(parts) if parts else "no static load"
 
 
-def static_load(model: Model, system) -> np.ndarray:
-    """W (n,): the generalized static load of ``model``'s ``[static]`` (N, N·m) on ``system``'s coordinates:
-    −g Σ_b m_b J_b,z (the mass centres' vertical rows) and the mean drive torque on the drive coordinate."""
-    W = np.zeros(len(system.B))
+def static_load(model: Model) -> np.ndarray:
+    """W (n,): the generalized static load of ``model``'s ``[static]`` (N, N·m) on its coordinates: −g Σ_b m_b J_b,z
+    (the mass centres' vertical rows) and the mean drive torque on the drive coordinate."""
+    from .kinematics import point_jacobian
+
+    st = model.structure
+    W = np.zeros(st.size)
     s = model.static
     if s is None:
         return W
     if s.gravity:
         for name, body in model.bodies.items():
-            W -= s.g * body.mass * system.body_jacobians[name][0][2]
-    return W + s.mean_torque * system.B
+            W -= s.g * body.mass * point_jacobian(model, name, body.com)[2]
+    W[st.index(st.drive)] += s.mean_torque  # the drive acts on its coordinate's joint, as MuJoCo's motor does
+    return W
 
 
 def operating_point(model: Model) -> OperatingPoint:
@@ -138,22 +142,26 @@ def operating_point(model: Model) -> OperatingPoint:
     hit = _CACHE.get(model.digest)
     if hit is not None:
         return hit
-    from . import assembly
     from .equilibrium import preload
+    from .kinematics import connector_rows
 
-    sys = assembly.assemble(model)  # the declared geometry's rows and Jacobians, the constant rates in K
-    rows = {c.key: np.array([sys.connector_rows[f"{c.key}.{i}"] for i in range(c.count)]) for c in model.connectors}
-    K = sys.K.copy()
+    st = model.structure
+    by_instance = connector_rows(model)  # the declared geometry's lines of action
+    rows = {c.key: np.array([by_instance[f"{c.key}.{i}"] for i in range(c.count)]) for c in model.connectors}
+    K = np.zeros((st.size, st.size))  # what carries the static load linearly: constant rates, static rates, hinges
     curves, curve_rows = [], []
-    for c in model.characterised:
-        G = rows[c.key].T @ rows[c.key]
-        K -= c.stiffness * G  # the reference rate out; what carries the static load in
-        if c.characteristic.frequency_dependent:
-            K += c.characteristic.static_stiffness() * G
-        else:
-            curves += [c.characteristic.law] * c.count
+    for c in model.connectors:
+        ch = c.characteristic
+        if ch is not None and not ch.frequency_dependent:
+            curves += [ch.law] * c.count
             curve_rows += list(rows[c.key])
-    W = static_load(model, sys)
+            continue
+        K += (c.stiffness if ch is None else ch.static_stiffness()) * rows[c.key].T @ rows[c.key]
+    for j in model.joints:
+        for axis, h in j.hinges.items():
+            i = st.index(f"{j.child}.{axis}")
+            K[i, i] += h.stiffness
+    W = static_load(model)
     where = f"{model.source}: static"
     unit = "N" if model.structure.drive.rpartition(".")[2] in ("x", "y", "z") else "N*m"
     try:

@@ -171,7 +171,7 @@ class ParametricSystem:
         (``frequency_hz`` default: the idle frequency); ``keys``, ``values`` and ``mass_delta`` as :meth:`stacked`.
         """
         f = self.model.excitation.frequency if frequency_hz is None else frequency_hz
-        Z = self.base.with_matrices(*self.stacked(keys, values, mass_delta)).dynamic_stiffness(f)
+        Z = self.base.with_matrices(*self.stacked(keys, values, mass_delta)).dynamic_stiffness_at(f)
         rhs = np.broadcast_to(self.base.B * gas_torque_amplitude(self.model.excitation), Z.shape[:2])
         return np.linalg.solve(Z, rhs[..., None])[..., 0]
 
