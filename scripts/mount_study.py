@@ -3,8 +3,9 @@
     uv run python scripts/mount_study.py            # printed
     uv run python scripts/mount_study.py --write    # also write reports/mount_study.json
 
-The model file cannot declare characteristics yet (phase 2), so this script gives every connector group of kind
-``mount`` one by editing the generated MJCF: each instance's tendon is replaced by
+Phase 1's study, kept as it was measured: it gives every connector group of kind ``mount`` a characteristic by
+editing the generated MJCF (a model file now declares them itself, docs/model-file.md, and
+``scripts/bench.py --only mounts`` measures the same through it): each instance's tendon is replaced by
 
 - ``hydro``: the fitted network of a hydromount-shaped data sheet (loss peak 56° near 8 Hz), scaled so that its
   storage stiffness at the idle frequency is the group's constant stiffness;

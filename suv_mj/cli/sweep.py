@@ -95,7 +95,11 @@ def cmd_sweep(args) -> int:
             from ..recording.runup_record import record_run_up
 
             record_run_up(variant, result.runup, folder.path / "runup.rrd")
-    out = {**result.to_dict(), **({"point": pts[0].to_dict()} if pts else {}), "run_dir": str(folder.target)}
+    from .common import report_mounts
+
+    mounts = report_mounts(variant, quiet=True)  # each realisation's error and static deflection, as loaded
+    out = {**result.to_dict(), **({"point": pts[0].to_dict()} if pts else {}),
+           **({"mounts": mounts.to_dict()} if mounts is not None else {}), "run_dir": str(folder.target)}
     if args.json:
         print(json_text(out))
     else:
