@@ -74,6 +74,14 @@ def test_readme_idle_example_matches_the_shipped_model():
     freq = dict(zip(modeid.identify(model, sys_, md), md.frequency_hz))
     for mode_id, hz in re.findall(r"([a-z_.0-9]+) ([\d.]+) Hz", m.group(6)):
         assert float(hz) == pytest.approx(freq[mode_id], abs=0.005), mode_id
+    lin = re.search(r"\n  linearity: seat level at 0.5x, 1x, 2x drive ([\d.]+), ([\d.]+), ([\d.]+) dB; departure from "
+                    r"linear scaling ([-+][\d.]+), ([-+][\d.]+) dB \(linear\)\n", readme)
+    assert lin, "README: the sample output's linearity line is missing"
+    import math
+
+    for level, factor in zip(lin.groups()[:3], (0.5, 1.0, 2.0)):  # the linear model: the level scales exactly
+        assert float(level) == pytest.approx(float(m.group(4)) + 20 * math.log10(factor), abs=0.006)
+    assert [abs(float(d)) for d in lin.groups()[3:]] == [0.0, 0.0]
 
 
 def test_readme_integrator_table_errors_are_current():
