@@ -17,7 +17,8 @@ refuses them (:meth:`ParametricSystem.refused`), and a variant of them is built 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -37,7 +38,9 @@ class ParametricSystem:
 
     Build with :meth:`build`. Parameters are model keys: ``<body>.mass``, ``<group>.stiffness``,
     ``<group>.damping``, ``joints.<j>.<axis>.<stiffness|damping>``; the four mappings also accept schema 1's
-    spelling of the joint keys (``floor_joints.<c>.<bending|torsion>_<stiffness|damping>``).
+    spelling of the joint keys (``floor_joints.<c>.<bending|torsion>_<stiffness|damping>``). ``refused``: the
+    parameters this path cannot vary on this model, each with the reason (module docstring); :meth:`check` refuses
+    them in one line.
     """
 
     model: Model
@@ -46,6 +49,7 @@ class ParametricSystem:
     stiffness_parts: Mapping[str, np.ndarray]
     damping_parts: Mapping[str, np.ndarray]
     present: Mapping[str, float]
+    refused: Mapping[str, str] = field(default_factory=dict)
 
     @classmethod
     def build(cls, model: Model, sys: linear.LinearSystem | None = None) -> "ParametricSystem":
@@ -76,29 +80,17 @@ class ParametricSystem:
                 p = f"joints.{j.key}.{axis}"
                 stiff[f"{p}.stiffness"], damp[f"{p}.damping"] = np.outer(e, e), np.outer(e, e)
                 present[f"{p}.stiffness"], present[f"{p}.damping"] = h.stiffness, h.damping
-        return cls(model, sys, KeyMapping(mass), KeyMapping(stiff), KeyMapping(damp), KeyMapping(present))
+        return cls(model, sys, KeyMapping(mass), KeyMapping(stiff), KeyMapping(damp), KeyMapping(present),
+                   MappingProxyType(_refused(model, present)))
 
     @property
     def keys(self) -> tuple[str, ...]:
         return tuple(self.present)
 
-    @functools.cached_property
-    def refused(self) -> Mapping[str, str]:
-        """The parameters the fast path cannot vary on this model, each with the reason (module docstring)."""
-        out = {}
-        characterised = getattr(self.model, "characterised", ())  # a study's worker holds the model's physics only
-        for c in characterised:
-            for q in ("stiffness", "damping"):
-                out[f"{c.key}.{q}"] = (f"the group has a characteristic ({c.key}.{c.characteristic.table}) that "
-                                       "follows it; the fast path varies constant rates only")
-        static = getattr(self.model, "static", None)
-        if static is not None and static.loaded and any(not c.characteristic.frequency_dependent
-                                                        for c in characterised):
-            for k in self.present:
-                if k.endswith((".mass", ".stiffness")) and k not in out:
-                    out[k] = ("a force curve carries the static load: this value moves its operating point and its "
-                              "tangent stiffness; vary it with whatif (each case built afresh)")
-        return out
+    def check(self, keys: Sequence[str]) -> None:
+        """Refuse (:class:`~suv_mj.model.ModelError`, one line) a key that is not a parameter of this path or that it
+        cannot vary on this model (:attr:`refused`)."""
+        self._check(keys)
 
     def _check(self, keys: Sequence[str]) -> None:
         for k in keys:
@@ -201,3 +193,20 @@ class ParametricSystem:
         self._check(list(ratios))
         return {k: r * self.present[k] for k, r in ratios.items()}
 
+
+
+def _refused(model: Model, present: Mapping[str, float]) -> dict[str, str]:
+    """The parameters the fast path cannot vary on ``model`` (module docstring), each with the reason."""
+    out = {}
+    for c in model.characterised:
+        for q in ("stiffness", "damping"):
+            out[f"{c.key}.{q}"] = (f"the group has a characteristic ({c.key}.{c.characteristic.table}) that follows "
+                                   "it; the fast path varies constant rates only")
+    static = model.static
+    if static is not None and static.loaded and any(not c.characteristic.frequency_dependent
+                                                    for c in model.characterised):
+        for k in present:
+            if k.endswith((".mass", ".stiffness")) and k not in out:
+                out[k] = ("a force curve carries the static load: this value moves its operating point and its "
+                          "tangent stiffness; vary it with whatif (each case built afresh)")
+    return out

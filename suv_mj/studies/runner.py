@@ -72,6 +72,7 @@ class Kernel:
 
     @classmethod
     def from_system(cls, ps: ParametricSystem, keys: Sequence[str]) -> "Kernel":
+        ps.check(keys)  # a key the fast path cannot vary on this model is refused here, not in a worker
         return cls(replace(ps, model=_Physics(ps.model.excitation, ps.model.seat)), tuple(keys))
 
     def __call__(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
