@@ -145,6 +145,10 @@ def test_scaling_a_groups_stiffness_scales_its_whole_characteristic_and_is_built
     assert not ctx.plan({"block.mount.stiffness": 3e5}).fast  # a characterised group: compiled anew
     with pytest.raises(ModelError, match="block.mount.stiffness: the group has a characteristic"):
         ctx.parametric.matrices({"block.mount.stiffness": 3e5})
+    loaded = AnalysisContext(loads(block(curve(), static=GRAVITY)))  # a curve under a static load: every mass and
+    with pytest.raises(ModelError, match="^block.mass: a force curve carries the static load"):  # stiffness moves
+        loaded.parametric.check(["block.mass"])  # its operating point
+    assert not loaded.plan({"block.mass": 31.0}).fast and loaded.plan({"block.mount.damping": 90.0}).fast is False
     c = loads(block(curve())).with_overrides([parse_override("scale", "block.mount.stiffness=2")])
     np.testing.assert_allclose(c.connectors[0].characteristic.law.force, 2 * np.array(CURVE[1]))
 
@@ -219,6 +223,12 @@ def test_a_mass_on_a_tabulated_connector_frf_and_mujocos_steady_state_at_five_fr
     H = ctx.system.frf(f, quantity="displacement")  # per N of the drive, at the block
     assert np.max(np.abs(_db(H) - _db(exact))) < 0.01
     assert np.max(np.abs(_db(linear.steady_state(ctx.system, f, ctx.system.B)[..., 0]) - _db(exact))) < 0.01
+    from suv_mj.analyses import sweep
+
+    rpm = np.array([150.0, 300.0, 450.0, 750.0, 1200.0])  # order 2: the same five frequencies, through the sweep
+    levels = sweep.sweep(m, rpm, context=ctx, modes=False).seat_level_db
+    accel = 100.0 * exact * (2 * np.pi * f) ** 2
+    np.testing.assert_allclose(levels, 20 * np.log10(np.abs(accel) / np.sqrt(2) / 1e-6), atol=0.01)
     assert ctx.time_domain_system.M.shape[0] == ctx.mj_model.nv > 1  # the network's nodes
     import copy
 
