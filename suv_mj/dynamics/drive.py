@@ -57,7 +57,9 @@ def order_response(system, frequency_hz, force, moment, body: str, probe_jacobia
     ``frequency_hz`` (K,)."""
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     q = generalised_force(system, body, force, moment)
-    z = dynamic_stiffness(system.M, system.K, system.C, f)
+    # a LinearSystem adds its frequency-dependent connectors' K*(ω) at each order's frequency (issue 35)
+    z = system.dynamic_stiffness_at(f) if hasattr(system, "dynamic_stiffness_at") else \
+        dynamic_stiffness(system.M, system.K, system.C, f)
     q_hat = np.linalg.solve(z, q[..., None])[..., 0]
     return -((2 * np.pi * f) ** 2)[:, None] * (q_hat @ np.asarray(probe_jacobian).T)
 
