@@ -209,6 +209,15 @@ def test_a_characteristic_on_a_kind_that_cannot_take_it_and_a_preload_beyond_the
     path.write_text(block(curve(), static="[static]\ngravity = true\n"))
     err = refused(capsys, ["modes", "--model", path])
     assert err.strip().startswith(f"suv-mj: error: {path}: static.g: missing")
+    steep = f"""[block.mount.dynamic_stiffness]
+frequency = {{ value = [1, 10, 100], unit = "Hz", {SRC} }}
+magnitude = {{ value = [100, 200, 400], unit = "N/mm", {SRC} }}
+loss_angle = {{ value = [1, 1, 1], unit = "deg", {SRC} }}
+"""  # stiffens twofold a decade with no loss: no causal mount does (Bode's gain-phase relation)
+    path.write_text(block(steep))
+    err = refused(capsys, ["modes", "--model", path])
+    assert err.startswith(f"suv-mj: error: {path}: block.mount.dynamic_stiffness: no spring–damper–inerter network "
+                          "matches it within 2 % and 1° over 1–100 Hz (best: ") and "Bode's gain–phase relation" in err
 
 
 # --------------------------------------------------------------------------------------------- the frequency domain
