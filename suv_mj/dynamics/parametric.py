@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -81,7 +80,7 @@ class ParametricSystem:
                 stiff[f"{p}.stiffness"], damp[f"{p}.damping"] = np.outer(e, e), np.outer(e, e)
                 present[f"{p}.stiffness"], present[f"{p}.damping"] = h.stiffness, h.damping
         return cls(model, sys, KeyMapping(mass), KeyMapping(stiff), KeyMapping(damp), KeyMapping(present),
-                   MappingProxyType(_refused(model, present)))
+                   KeyMapping(_refused(model, present)))  # picklable: a study ships it to its workers
 
     @property
     def keys(self) -> tuple[str, ...]:
