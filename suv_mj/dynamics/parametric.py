@@ -7,12 +7,17 @@ a joint hinge. So a variant costs a few n×n sums and one complex solve at the i
 compile, no finite differences — and thousands of variants are one batched ``numpy.linalg.solve`` of the dynamic
 stiffness :func:`suv_mj.dynamics.linear.dynamic_stiffness` (:meth:`ParametricSystem.responses`).
 A change of geometry (a point, a direction, a mass centre) changes the Jacobians: build a new system.
+
+With connector characteristics (issue 35) the base system's frequency-dependent groups stay in every variant's
+system and response (their K*(ω) at each frequency); the parameters of a characterised group, and where a force
+curve carries a static load every mass and stiffness (they move its operating point), are not affine: the fast path
+refuses them (:meth:`ParametricSystem.refused`), and a variant of them is built afresh.
 """
 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -32,7 +37,9 @@ class ParametricSystem:
 
     Build with :meth:`build`. Parameters are model keys: ``<body>.mass``, ``<group>.stiffness``,
     ``<group>.damping``, ``joints.<j>.<axis>.<stiffness|damping>``; the four mappings also accept schema 1's
-    spelling of the joint keys (``floor_joints.<c>.<bending|torsion>_<stiffness|damping>``).
+    spelling of the joint keys (``floor_joints.<c>.<bending|torsion>_<stiffness|damping>``). ``refused``: the
+    parameters this path cannot vary on this model, each with the reason (module docstring); :meth:`check` refuses
+    them in one line.
     """
 
     model: Model
@@ -41,6 +48,7 @@ class ParametricSystem:
     stiffness_parts: Mapping[str, np.ndarray]
     damping_parts: Mapping[str, np.ndarray]
     present: Mapping[str, float]
+    refused: Mapping[str, str] = field(default_factory=dict)
 
     @classmethod
     def build(cls, model: Model, sys: linear.LinearSystem | None = None) -> "ParametricSystem":
@@ -50,9 +58,18 @@ class ParametricSystem:
             jp, jr = sys.body_jacobians[name]
             mass[f"{name}.mass"] = body.mass * jp.T @ jp + jr.T @ body.inertia @ jr
             present[f"{name}.mass"] = body.mass
+        point = None
         for c in model.connectors:
             rows = np.array([sys.connector_rows[f"{c.key}.{i}"] for i in range(c.count)])
             G = rows.T @ rows
+            if c.characteristic is not None and not c.characteristic.frequency_dependent:
+                from .operating_point import operating_point  # a curve's tangents at its operating point, as sys has
+
+                point = operating_point(model) if point is None else point
+                stiff[f"{c.key}.stiffness"] = rows.T @ (point.tangent(c.key)[:, None] / c.stiffness * rows)
+                damp[f"{c.key}.damping"] = G
+                present[f"{c.key}.stiffness"], present[f"{c.key}.damping"] = c.stiffness, c.damping
+                continue
             stiff[f"{c.key}.stiffness"], damp[f"{c.key}.damping"] = G, G
             present[f"{c.key}.stiffness"], present[f"{c.key}.damping"] = c.stiffness, c.damping
         for j in model.joints:
@@ -62,16 +79,24 @@ class ParametricSystem:
                 p = f"joints.{j.key}.{axis}"
                 stiff[f"{p}.stiffness"], damp[f"{p}.damping"] = np.outer(e, e), np.outer(e, e)
                 present[f"{p}.stiffness"], present[f"{p}.damping"] = h.stiffness, h.damping
-        return cls(model, sys, KeyMapping(mass), KeyMapping(stiff), KeyMapping(damp), KeyMapping(present))
+        return cls(model, sys, KeyMapping(mass), KeyMapping(stiff), KeyMapping(damp), KeyMapping(present),
+                   KeyMapping(_refused(model, present)))  # picklable: a study ships it to its workers
 
     @property
     def keys(self) -> tuple[str, ...]:
         return tuple(self.present)
 
+    def check(self, keys: Sequence[str]) -> None:
+        """Refuse (:class:`~suv_mj.model.ModelError`, one line) a key that is not a parameter of this path or that it
+        cannot vary on this model (:attr:`refused`)."""
+        self._check(keys)
+
     def _check(self, keys: Sequence[str]) -> None:
         for k in keys:
             if k not in self.present:
                 raise ModelError(f"{k}: not a mass, stiffness or damping of this model (the fast path varies only those)")
+            if canonical_key(k) in self.refused:
+                raise ModelError(f"{k}: {self.refused[canonical_key(k)]}")
 
     def matrices(self, values: Mapping[str, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """M, K, C (n×n, SI) with ``values`` (SI, by key) replacing the present ones."""
@@ -137,7 +162,7 @@ class ParametricSystem:
         (``frequency_hz`` default: the idle frequency); ``keys``, ``values`` and ``mass_delta`` as :meth:`stacked`.
         """
         f = self.model.excitation.frequency if frequency_hz is None else frequency_hz
-        Z = linear.dynamic_stiffness(*self.stacked(keys, values, mass_delta), f)
+        Z = self.base.with_matrices(*self.stacked(keys, values, mass_delta)).dynamic_stiffness_at(f)
         rhs = np.broadcast_to(self.base.B * gas_torque_amplitude(self.model.excitation), Z.shape[:2])
         return np.linalg.solve(Z, rhs[..., None])[..., 0]
 
@@ -167,3 +192,20 @@ class ParametricSystem:
         self._check(list(ratios))
         return {k: r * self.present[k] for k, r in ratios.items()}
 
+
+
+def _refused(model: Model, present: Mapping[str, float]) -> dict[str, str]:
+    """The parameters the fast path cannot vary on ``model`` (module docstring), each with the reason."""
+    out = {}
+    for c in model.characterised:
+        for q in ("stiffness", "damping"):
+            out[f"{c.key}.{q}"] = (f"the group has a characteristic ({c.key}.{c.characteristic.table}) that follows "
+                                   "it; the fast path varies constant rates only")
+    static = model.static
+    if static is not None and static.loaded and any(not c.characteristic.frequency_dependent
+                                                    for c in model.characterised):
+        for k in present:
+            if k.endswith((".mass", ".stiffness")) and k not in out:
+                out[k] = ("a force curve carries the static load: this value moves its operating point and its "
+                          "tangent stiffness; vary it with whatif (each case built afresh)")
+    return out
