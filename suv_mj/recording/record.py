@@ -36,7 +36,7 @@ from .mount_record import log_mount_loops
 __all__ = ["save_idle_recording", "AGGREGATION", "FORCE_PATHS", "MODE_CYCLE_S", "PHASE_FRAMES",
            "PLAYBACK_SPEED", "RECORDING_NAME", "SPECTRUM_RANGE_DB", "TIMELINE", "RecordingError", "Scene", "blueprint",
            "DRAWING", "camera", "connector_anchors", "display_magnifications", "find_recording", "floor_forces", "force_axis",
-           "log_scene", "mode_groups",
+           "log_scene", "mode_groups", "rest_coordinates",
            "open_viewer", "signal_axis", "signal_ranges", "quaternions_xyzw", "record_run", "recording_file", "rigid_transforms", "scene_kinematics"]
 
 TIMELINE = "sim_time"
@@ -138,6 +138,13 @@ def _sites_at_rest(model: Model, mjm) -> tuple[np.ndarray, tuple[tuple[str, str]
     mujoco.mj_kinematics(mjm, data)
     owners = tuple((c.body_a, c.body_b) for c in model.connectors for _ in range(c.count))
     return data.site_xpos[_site_ids(model, mjm)].copy(), owners
+
+
+def rest_coordinates(model: Model, mj_model) -> np.ndarray:
+    """The rest position of ``model``'s coordinates in ``mj_model`` (its ``qpos0`` without the realisations' nodes)."""
+    from ..dynamics.mjcf import coordinate_columns
+
+    return mj_model.qpos0[coordinate_columns(mj_model, model)]
 
 
 def scene_kinematics(model: Model, qpos: np.ndarray, magnification: float, *,
@@ -582,7 +589,7 @@ def display_magnifications(model: Model, run: HarmonicRun, *, frame_stride: int 
 
     ctx = context_of(model, context)
     deflection = ods.operating_deflection(model, frequency_hz=run.frequency_hz, context=ctx)
-    frames = run.qpos[::frame_stride] - ctx.mj_model.qpos0
+    frames = run.qpos[::frame_stride] - rest_coordinates(model, ctx.mj_model)
     return display_scale(deflection.geometry, frames), deflection.magnification()
 
 
@@ -627,7 +634,7 @@ def record_run(model: Model, run: HarmonicRun, path: str | Path, *, magnificatio
     geometry = deflection.geometry
     amplitude = geometry.amplitude
     frames = slice(None, None, frame_stride)
-    run_peak = float(np.max(np.linalg.norm(geometry.displacements(run.qpos[frames] - mjm.qpos0), axis=-1)))
+    run_peak = float(np.max(np.linalg.norm(geometry.displacements(run.qpos[frames] - rest_coordinates(model, mjm)), axis=-1)))
     run_mag, ods_mag = display_magnifications(model, run, frame_stride=frame_stride, context=ctx)
     magnification = run_mag if magnification is None else float(magnification)
     theta = 2 * np.pi * np.arange(PHASE_FRAMES) / PHASE_FRAMES

@@ -20,7 +20,8 @@ from ..analyses.context import context_of
 from ..analyses.runup import RunUp, chirp_phase
 from ..model import Model
 from ..util.numbers import fixed, shortest, significant
-from .record import AGGREGATION, DRAWING, camera, log_scene, recording_file, scene_kinematics, signal_axis
+from .record import (AGGREGATION, DRAWING, camera, log_scene, recording_file, rest_coordinates, scene_kinematics,
+                     signal_axis)
 
 __all__ = ["RPM_TIMELINE", "RUNUP_CAMERA_DISTANCE", "STROBE_FPS", "STROBE_FRAMES", "record_run_up", "strobe_steps"]
 
@@ -111,7 +112,7 @@ def record_run_up(model: Model, run: RunUp, path: str | Path, *, magnification: 
     ctx = context_of(model)
     steps, speeds = strobe_steps(model, run, frames_per_cycle)
     geometry = shape_geometry(model)
-    shown = run.trace_qpos[steps] - ctx.mj_model.qpos0
+    shown = run.trace_qpos[steps] - rest_coordinates(model, ctx.mj_model)
     motion = np.linalg.norm(geometry.displacements(shown), axis=-1).max(axis=-1)  # the largest point's, per frame
     peak, at_rpm = float(motion.max()), int(speeds[int(np.argmax(motion))])
     magnification = display_scale(geometry, shown) if magnification is None else float(magnification)
