@@ -1,92 +1,159 @@
-"""The README's known-truth block of ``suv-mj update``: the factors recovered from virtual hammer tests, with noise.
+"""Known-truth tests of ``suv-mj update`` on three vehicles: the factors recovered, and the coverage of the 95 % intervals.
 
-    uv run python scripts/update_truth.py                # print the block
-    uv run python scripts/update_truth.py --write        # replace it in README.md (between the update-truth markers)
-    uv run python scripts/update_truth.py --seeds 10     # more noisy tests (default 5)
+    uv run python scripts/update_truth.py                      # run (or resume) and print the README block
+    uv run python scripts/update_truth.py --write              # ... and write it into README.md and reports/
+    uv run python scripts/update_truth.py --seeds 20 --workers 2
 
-The shipped model is perturbed by known factors (the parts of tests/test_update.py's known-truth test), the
-virtual hammer (lab/hammer: MuJoCo, 3 ms pulses at the driver seat) tests the perturbed model, its FRFs are
-written to UFF, and the unperturbed model is updated against that file (EMA first, then the fit). Once without
-noise (one hit: the test asserts this recovery), then with the hammer's default measurement noise (0.5 % RMS on
-force and every channel, 4 hits averaged) for each seed. Every number in the block is computed here.
+Each vehicle's model is perturbed by known factors (``TRUTHS``), the virtual hammer (lab/hammer: MuJoCo, 3 ms pulses
+at the driver seat, H1 FRFs) tests the perturbed model, its FRFs go through UFF and the EMA path, and the
+unperturbed model is updated against them (``calibration.known_truth``). Once without noise (one hit), then for
+each of ``--seeds`` seeds at 0.5 % and 2 % measurement noise (four hits averaged). A variable counts toward the
+coverage where the update labelled it identified or weakly identified (a variable not identified is held at its
+prior and has no interval); the coverage is the share of those (seed, variable) pairs whose truth lies inside the
+reported 95 % interval. Every result is a line of ``<out>/results.jsonl`` as it completes: a run that is stopped
+resumes where it was. ``--write`` puts the table between the README's update-truth markers and the figures into
+``reports/update_truth.json``; every number there is computed here.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
-import tempfile
+import time
 from pathlib import Path
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: one BLAS thread a process (see README)
 
-from suv_mj.util.numbers import fixed, signed
+import numpy as np  # noqa: E402
 
 BEGIN, END = "<!-- update-truth:begin -->", "<!-- update-truth:end -->"
-README = Path(__file__).resolve().parent.parent / "README.md"
-TRUTH = {"powertrain.engine_mount.stiffness": 1.15, "radiator.bushing.stiffness": 0.88,
-         "suspension.front.stiffness": 1.2}
+ROOT = Path(__file__).resolve().parent.parent
+README, REPORT = ROOT / "README.md", ROOT / "reports" / "update_truth.json"
+#: vehicle (model file) → the factors its test vehicle differs by.
+TRUTHS = {
+    "models/suv_idle.toml": {"powertrain.engine_mount.stiffness": 1.15, "radiator.bushing.stiffness": 0.88,
+                             "suspension.front.stiffness": 1.2},
+    "models/examples/compact_3cyl.toml": {"cooling_module.bushing_lower.stiffness": 0.9,
+                                          "powertrain.torque_rod.stiffness": 1.15,
+                                          "joints.b_pillar.ry.stiffness": 1.1},
+    "models/tests/pickup_ladder_frame.toml": {"cab.mount.stiffness": 1.12, "powertrain.front_mount.stiffness": 0.9,
+                                              "suspension.rear.stiffness": 1.1, "joints.frame_2.rx.stiffness": 0.92},
+}
+NOISES = (0.005, 0.02)
 
 
-def recovered(model, noise: float, hits: int, seed: int) -> np.ndarray:
-    """The ratios an update recovers from one virtual hammer test of the perturbed model (order of TRUTH)."""
-    from suv_mj.analyses import modeid
-    from suv_mj.analyses.points import seat_point
-    from suv_mj.calibration import update as up
-    from suv_mj.calibration.read import read_test
-    from suv_mj.dynamics import linear
-    from suv_mj.dynamics.assembly import assemble
-    from suv_mj.dynamics.parametric import ParametricSystem
-    from suv_mj.lab import hammer, uff
-    from suv_mj.model import Override
+def one(job: tuple) -> dict:
+    """One known-truth test: (vehicle, noise, seed) → its recovery as a JSON-ready dict."""
+    from suv_mj.calibration import known_truth as kt
+    from suv_mj.model import load
 
-    truth = model.with_overrides([Override("scale", k, f) for k, f in TRUTH.items()])
-    run = hammer.hammer_test(truth, seat_point(truth), hammer.HammerSettings(hits=hits, noise=noise, seed=seed))
-    with tempfile.TemporaryDirectory() as tmp:
-        path = uff.write(Path(tmp) / "truth.uff", run.uff_sets())
-        sys_ = assemble(model)
-        md = linear.modes(sys_)
-        test = read_test(path, model, sys_, md, modeid.identify(model, sys_, md))
-    space = up.variables(ParametricSystem.build(model, sys_), list(TRUTH))
-    res = up.update(model, test, space, predict=False)
-    return np.array([dict(zip(res.fit.keys, res.fit.ratios))[k] for k in TRUTH])
+    vehicle, noise, seed = job
+    t0 = time.perf_counter()
+    model = load(ROOT / vehicle)
+    factors = TRUTHS[vehicle]
+    test = kt.hammer_truth(model, factors, noise=noise, seed=seed)
+    rec = kt.recover(model, test, factors)
+    return {"vehicle": vehicle, "noise": noise, "seed": seed, **rec.to_dict(), "test_modes": len(test.modes),
+            "wall_s": time.perf_counter() - t0}
 
 
-def block(model, seeds: int, progress=None) -> str:
-    say = progress or (lambda m: None)
-    say("noise-free test ...")
-    clean = recovered(model, 0.0, 1, 0)
-    noisy = []
-    for s in range(seeds):
-        say(f"noisy test, seed {s} ...")
-        noisy.append(recovered(model, 0.005, 4, s))
-    noisy = np.array(noisy)
-    err = 100 * (noisy / np.array(list(TRUTH.values())) - 1)
+def run(out: Path, seeds: int, workers: int) -> list[dict]:
+    """Every job not yet in ``out/results.jsonl``, on ``workers`` processes; all the results."""
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "results.jsonl"
+    done = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+    have = {(d["vehicle"], d["noise"], d["seed"]) for d in done}
+    jobs = [(v, 0.0, 0) for v in TRUTHS] + [(v, n, s) for n in NOISES for v in TRUTHS for s in range(seeds)]
+    todo = [j for j in jobs if j not in have]
+    print(f"{len(jobs) - len(todo)} of {len(jobs)} known-truth tests done; {len(todo)} to run", file=sys.stderr)
+    if todo:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(workers) as pool, open(path, "a", encoding="utf-8") as fh:
+            for k, res in enumerate(pool.map(one, todo), 1):
+                fh.write(json.dumps(res) + "\n")
+                fh.flush()
+                done.append(res)
+                print(f"[{k}/{len(todo)}] {Path(res['vehicle']).stem} noise {100 * res['noise']:g} % seed "
+                      f"{res['seed']}: {res['wall_s']:.0f} s", file=sys.stderr, flush=True)
+    keep = {(v, n, s) for v, n, s in jobs}
+    return [d for d in done if (d["vehicle"], d["noise"], d["seed"]) in keep]
+
+
+def summary(results: list[dict]) -> dict:
+    """Per vehicle: the noise-free errors and labels, and per noise level the coverage and the errors."""
+    out = {}
+    for vehicle in TRUTHS:
+        rows = [r for r in results if r["vehicle"] == vehicle]
+        clean = next(r for r in rows if r["noise"] == 0)
+        v = {"keys": clean["keys"], "truth": clean["truth"], "noise_free": {
+            "ratio": clean["ratio"], "labels": clean["labels"],
+            "error_percent": [100 * (r / t - 1) for r, t in zip(clean["ratio"], clean["truth"])]}}
+        for noise in NOISES:
+            noisy = [r for r in rows if r["noise"] == noise]
+            counted = inside = 0
+            errors = []
+            for r in noisy:
+                for lab, ratio, truth, (lo, hi) in zip(r["labels"], r["ratio"], r["truth"], r["interval"]):
+                    if lab == "not identified":
+                        continue
+                    counted += 1
+                    inside += lo <= truth <= hi
+                    errors.append(100 * (ratio / truth - 1))
+            labels = {k: sum(r["labels"][i] != "not identified" for r in noisy) for i, k in enumerate(clean["keys"])}
+            v[f"noise_{noise}"] = {"seeds": len(noisy), "counted": counted, "inside": inside,
+                                   "coverage_percent": 100 * inside / counted if counted else None,
+                                   "largest_error_percent": max(errors, key=abs) if errors else None,
+                                   "seen": labels}
+        out[vehicle] = v
+    return out
+
+
+def block(s: dict) -> str:
+    from suv_mj.util.numbers import fixed, signed
+
     lines = ["Generated by `uv run python scripts/update_truth.py --write`; do not edit by hand.", "",
-             f"| variable | true factor | recovered, no noise | with noise: mean | scatter (1σ) | largest error "
-             f"({seeds} tests) |", "|---|---:|---:|---:|---:|---:|"]
-    for i, (k, f) in enumerate(TRUTH.items()):
-        lines.append(f"| `{k}` | {fixed(f, 3)} | {fixed(clean[i], 4)} | {fixed(noisy[:, i].mean(), 4)} | "
-                     f"{fixed(err[:, i].std(ddof=1) if seeds > 1 else 0.0, 2)} % | "
-                     f"{signed(err[np.argmax(np.abs(err[:, i])), i], 2)} % |")
+             "| vehicle | variable | true factor | noise-free: recovered (label) | 0.5 % noise: seen in | "
+             "2 % noise: seen in |", "|---|---|---:|---|---:|---:|"]
+    for vehicle, v in s.items():
+        for i, k in enumerate(v["keys"]):
+            nf = v["noise_free"]
+            cells = [f"{fixed(nf['ratio'][i], 4)} ({nf['labels'][i]}, {signed(nf['error_percent'][i], 2)} %)"]
+            for noise in NOISES:
+                d = v[f"noise_{noise}"]
+                cells.append(f"{d['seen'][k]} of {d['seeds']} seeds")
+            lines.append(f"| `{Path(vehicle).stem}` | `{k}` | {fixed(v['truth'][i], 3)} | " + " | ".join(cells) + " |")
+    lines += ["", "| vehicle | noise | (seed, variable) pairs seen | truth inside the 95 % interval | largest error |",
+              "|---|---:|---:|---:|---:|"]
+    for vehicle, v in s.items():
+        for noise in NOISES:
+            d = v[f"noise_{noise}"]
+            cov = "" if d["coverage_percent"] is None else f"{d['inside']} ({fixed(d['coverage_percent'], 0)} %)"
+            big = "" if d["largest_error_percent"] is None else f"{signed(d['largest_error_percent'], 2)} %"
+            lines.append(f"| `{Path(vehicle).stem}` | {fixed(100 * noise, 1)} % | {d['counted']} | {cov} | {big} |")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--write", action="store_true", help="replace the block in README.md")
-    p.add_argument("--seeds", type=int, default=5, help="noisy tests (default 5)")
+    p.add_argument("--write", action="store_true", help="replace the README block and write reports/update_truth.json")
+    p.add_argument("--seeds", type=int, default=20, help="noisy tests per vehicle and noise level (default 20)")
+    p.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    p.add_argument("--out", type=Path, default=ROOT / "runs" / "update_truth", help="results folder (resumable)")
     args = p.parse_args(argv)
-    from suv_mj.model import load
+    s = summary(run(args.out, args.seeds, args.workers))
+    text = block(s)
+    print(text)
+    if args.write:
+        from suv_mj.paper.report import refresh_readme
+        from suv_mj.util.io import atomic_write_text
 
-    text = block(load(), args.seeds, progress=lambda m: print(m, file=sys.stderr, flush=True))
-    if not args.write:
-        print(text)
-        return 0
-    from suv_mj.paper.report import refresh_readme
-
-    changed = refresh_readme(README, text, markers=(BEGIN, END))
-    print(f"README.md {'refreshed' if changed else 'current'}", file=sys.stderr)
+        atomic_write_text(REPORT, json.dumps({"seeds": args.seeds, "noises": list(NOISES), "vehicles": s}, indent=1)
+                          + "\n")
+        changed = refresh_readme(README, text, markers=(BEGIN, END))
+        print(f"README.md {'refreshed' if changed else 'current'}; wrote {REPORT.relative_to(ROOT)}", file=sys.stderr)
     return 0
 
 

@@ -115,7 +115,8 @@ def test_compare_test_on_a_hand_made_noisy_file(tmp_path, model, linearised, cap
     picked = [k for k in np.argsort(md.frequency_hz) if md.frequency_hz[k] < 35]
     for i, k in enumerate(picked):
         s = shapes[k] + 0.05 * np.abs(shapes[k]).max() * rng.standard_normal(shapes[k].shape)
-        sets.append(pyuff.prepare_55(model_type=1, id1=f"test mode {i + 1}", id2="lab", id3="NONE", id4="NONE",
+        # the undamped natural frequencies, and the ID line says so (uff.UNDAMPED_MARK): compared like with like
+        sets.append(pyuff.prepare_55(model_type=1, id1=f"test mode {i + 1}", id2="lab", id3="NONE", id4=uff.UNDAMPED_MARK,
                                      id5="NONE", analysis_type=2, data_ch=2, spec_data_type=8, data_type=2,
                                      n_data_per_node=3, r1=s[:, 0], r2=s[:, 1], r3=s[:, 2], node_nums=nums,
                                      load_case=1, mode_n=i + 1, modal_m=1.0, freq=float(md.frequency_hz[k] * 1.01),

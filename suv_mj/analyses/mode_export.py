@@ -29,7 +29,11 @@ from ..util.mac import mac
 from ..util.numbers import fixed, shortest, significant
 from ..util.results import Output
 
-__all__ = ["DISPLAY_AMPLITUDE", "ModeShapes", "mode_shapes"]
+__all__ = ["DISPLAY_AMPLITUDE", "INLINE_SHAPE_NUMBERS", "ModeShapes", "mode_shapes"]
+
+#: ``modes --json`` carries the shapes at the measurement points inline up to this many numbers (points × 3 ×
+#: modes); beyond, it names the file ``--shapes FILE`` would write them to instead.
+INLINE_SHAPE_NUMBERS = 20000
 
 
 
@@ -77,6 +81,17 @@ class ModeShapes:
                            "shape": self.shapes[:, k].tolist()}
                           for k, (i, f, z) in enumerate(zip(self.ids, self.frequency_hz, self.damping_ratio))],
                 "coordinates": list(self.coordinates), "mac": self.mac.tolist()}
+
+    def point_shapes(self) -> dict:
+        """The shapes at the measurement points, JSON-ready, for correlating outside the tool: ``points`` (body,
+        index, name, rest position in m) and per mode id its ``frequency_hz`` (undamped, eq. 26), ``damping_ratio``
+        and ``shape`` ([ux, uy, uz] per point, m per unit modal coordinate, mass-normalised)."""
+        return {"units": "m per unit modal coordinate (mass-normalised, φᵀMφ = 1); frequency_hz undamped (eq. 26)",
+                "points": [{"body": b, "index": n, "name": name, "position_m": [float(x) for x in p]}
+                           for b, n, name, p in self.points],
+                "modes": [{"id": i, "frequency_hz": float(f), "damping_ratio": float(z),
+                           "shape": [[float(x) for x in u] for u in self.displacements[k]]}
+                          for k, (i, f, z) in enumerate(zip(self.ids, self.frequency_hz, self.damping_ratio))]}
 
     def plot(self, ax=None):
         """The AutoMAC at the measurement points as an image (%), modes by frequency."""

@@ -1,29 +1,28 @@
 """Test against model: the model's modes as a test sees them, and the pairs of test and model modes.
 
-A test identifies the damped system's poles, so a model mode's frequency here is |λ|/2π of the damped pole that
-belongs to it (as the hammer compares); its shape at the test's channels is the real (undamped, mass-normalised)
-shape for a test with real shapes, the damped system's complex shape for one with complex shapes (an identified
-FRF test). Pairs: where the test has shapes, the assignment of test to model modes of greatest summed MAC (a
-small pull toward the nearer frequency breaks ties), kept where MAC ≥ ``min_mac``; a mode without a shape goes
-with the model mode of its id (a frequency table) or else the unpaired model mode of nearest frequency within
-``window``.
+A model mode's frequency is of the test's kind (:attr:`~suv_mj.calibration.modal_test.ModalTest.frequency`): |λ|/2π
+of the damped pole that belongs to it for a test's identified poles (as the hammer compares), the undamped natural
+frequency for a test that gives those (an FE solver's, ``modes --uff``). Its shape at the test's channels is the
+real (undamped, mass-normalised) shape for a test with real shapes, the damped system's complex shape for one with
+complex shapes (complex modes, an identified FRF test). Pairs: a mode the test names by id goes with that model
+mode (the test says which mode it is, whatever its frequency); every other mode by the rule of
+:mod:`suv_mj.lab.pairing`, the one ``hammer`` and ``compare-test`` use: within the frequency window (±30 %) and,
+with a shape, MAC ≥ ``min_mac``, the assignment of greatest summed MAC. A test mode left unpaired says why.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..lab.pairing import FREQUENCY_WINDOW, MIN_MAC, pair_modes, window_text
 from ..util.mac import mac
 from .modal_test import ModalTest, UpdateError
 
-__all__ = ["MIN_MAC", "FREQUENCY_WINDOW", "Correlation", "ModelModes", "Pair", "correlate", "model_modes", "no_pairs"]
-
-MIN_MAC = 0.5  #: a shape pair below this MAC is not the same mode
-FREQUENCY_WINDOW = 0.25  #: a mode paired by frequency alone lies within this relative distance
-_FREQUENCY_PULL = 0.1  #: weight of |ln(f_model / f_test)| beside MAC in the shape assignment
+__all__ = ["MIN_MAC", "FREQUENCY_WINDOW", "Correlation", "ModelModes", "Pair", "correlate", "model_modes", "no_pairs",
+           "shape_mac"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,9 +35,10 @@ class ModelModes:
 
 
 def model_modes(test: ModalTest, sys, md, ids) -> ModelModes:
-    """The modes ``md`` (named ``ids``) of the linear system ``sys`` at the channels of ``test``."""
+    """The modes ``md`` (named ``ids``) of the linear system ``sys`` at the channels of ``test``: their frequencies
+    of the test's kind (the damped pole |λ|/2π, or the undamped natural frequency: like with like)."""
     zeta = np.clip(md.damping_ratio, 0.0, 0.999999)
-    pole = md.damped_frequency_hz / np.sqrt(1.0 - zeta**2)
+    pole = md.damped_frequency_hz / np.sqrt(1.0 - zeta**2) if test.frequency == "damped" else md.frequency_hz
     complex_test = any(m.shape is not None and np.iscomplexobj(m.shape) for m in test.modes)
     if len(test.channels):
         shapes = test.rows @ (md.damped_shapes if complex_test else md.shapes)
@@ -73,7 +73,8 @@ class Pair:
 
 @dataclass(frozen=True, eq=False)
 class Correlation:
-    """The pairs, the test modes left unpaired, the model modes left unpaired, and the MAC matrix (test × model)."""
+    """The pairs, the test modes left unpaired (and why), the model modes left unpaired, and the MAC matrix (test
+    × model)."""
 
     pairs: tuple[Pair, ...]
     unpaired_test: tuple[str, ...]
@@ -82,6 +83,7 @@ class Correlation:
     test_names: tuple[str, ...]
     model_ids: tuple[str, ...]
     model_frequency_hz: np.ndarray
+    reasons: dict = field(default_factory=dict)  # test mode name → why it is unpaired
 
     @property
     def frequency_error_rms(self) -> float:
@@ -99,11 +101,12 @@ class Correlation:
         return float(np.mean(v)) if v else None
 
     def summary(self) -> dict:
-        """The headline numbers: pair count, frequency errors (%), mean MAC, unpaired test modes."""
+        """The headline numbers: pair count, frequency errors (%), mean MAC, unpaired test modes (and why)."""
         mean = self.mean_mac
         return {"pairs": len(self.pairs), "frequency_error_rms_percent": 100 * self.frequency_error_rms,
                 "frequency_error_max_percent": 100 * self.frequency_error_max, "mean_mac": mean,
-                "unpaired_test": list(self.unpaired_test)}
+                "unpaired_test": list(self.unpaired_test),
+                "unpaired_reasons": {k: self.reasons[k] for k in self.unpaired_test if k in self.reasons}}
 
 
 def shape_mac(test: ModalTest, mm: ModelModes) -> np.ndarray:
@@ -115,60 +118,40 @@ def shape_mac(test: ModalTest, mm: ModelModes) -> np.ndarray:
     return out
 
 
-def assign_by_shape(test: ModalTest, mm: ModelModes, macs: np.ndarray, which) -> dict[int, int]:
-    """Test mode index → model mode index, for the test modes ``which`` (with shapes): the greatest summed MAC."""
-    from ..util.assignment import linear_sum_assignment
-
-    which = list(which)
-    if not which:
-        return {}
-    ft = np.array([test.modes[i].frequency_hz for i in which])
-    cost = -macs[which] + _FREQUENCY_PULL * np.abs(np.log(mm.frequency_hz[None, :] / ft[:, None]))
-    rows, cols = linear_sum_assignment(cost)
-    return {which[r]: int(c) for r, c in zip(rows, cols)}
-
-
 def correlate(test: ModalTest, mm: ModelModes, *, min_mac: float = MIN_MAC, window: float = FREQUENCY_WINDOW
               ) -> Correlation:
     """Pair the modes of ``test`` with the model's (see the module's docstring)."""
     macs = shape_mac(test, mm)
-    shaped = [i for i, t in enumerate(test.modes) if t.shape is not None]
-    chosen = {i: j for i, j in assign_by_shape(test, mm, macs, shaped).items() if macs[i, j] >= min_mac}
-    pairs: dict[int, Pair] = {}
-    for i, j in chosen.items():
-        t = test.modes[i]
-        pairs[i] = Pair(t.name, mm.ids[j], t.frequency_hz, float(mm.frequency_hz[j]), float(macs[i, j]), "MAC", i)
-    taken = set(chosen.values())
     index = {k: j for j, k in enumerate(mm.ids)}
-    for i, t in enumerate(test.modes):
-        if i in pairs or t.shape is not None or t.mode_id is None or t.mode_id not in index:
-            continue
-        j = index[t.mode_id]
-        if j not in taken:
-            taken.add(j)
+    pairs: dict[int, Pair] = {}
+    for i, t in enumerate(test.modes):  # named by id: the test says which mode it is
+        if t.mode_id is not None and t.mode_id in index and t.shape is None:
+            j = index[t.mode_id]
             pairs[i] = Pair(t.name, t.mode_id, t.frequency_hz, float(mm.frequency_hz[j]), None, "id", i)
-    for i, t in enumerate(test.modes):
-        if i in pairs or t.shape is not None:
-            continue
-        free = [j for j in range(len(mm.ids)) if j not in taken]
-        if not free:
-            continue
-        j = min(free, key=lambda j: abs(math.log(mm.frequency_hz[j] / t.frequency_hz)))
-        if abs(mm.frequency_hz[j] / t.frequency_hz - 1) <= window:
-            taken.add(j)
-            pairs[i] = Pair(t.name, mm.ids[j], t.frequency_hz, float(mm.frequency_hz[j]), None, "frequency", i)
+    rest = [i for i in range(len(test.modes)) if i not in pairs]
+    rule = pair_modes([test.modes[i].frequency_hz for i in rest], mm.frequency_hz, macs[rest],
+                      shaped=[test.modes[i].shape is not None for i in rest], window=window, min_mac=min_mac,
+                      model_names=mm.ids, taken=[index[p.model_id] for p in pairs.values()])
+    for r, j in rule.pairs:
+        i = rest[r]
+        t = test.modes[i]
+        shaped = t.shape is not None
+        pairs[i] = Pair(t.name, mm.ids[j], t.frequency_hz, float(mm.frequency_hz[j]),
+                        float(macs[i, j]) if shaped else None, "MAC" if shaped else "frequency", i)
+    reasons = {test.modes[rest[r]].name: why for r, why in rule.test_reasons.items()}
     ordered = tuple(pairs[i] for i in sorted(pairs))
     unpaired_test = tuple(t.name for i, t in enumerate(test.modes) if i not in pairs)
+    taken = {p.model_id for p in ordered}
     lo = min((t.frequency_hz for t in test.modes), default=0.0)
     hi = max((t.frequency_hz for t in test.modes), default=0.0)
     # The model modes inside the test's band that no test mode took: what the test did not see.
     unpaired_model = tuple(mm.ids[j] for j in np.argsort(mm.frequency_hz)
-                           if j not in taken and lo * (1 - window) <= mm.frequency_hz[j] <= hi * (1 + window))
+                           if mm.ids[j] not in taken and lo * (1 - window) <= mm.frequency_hz[j] <= hi * (1 + window))
     return Correlation(ordered, unpaired_test, unpaired_model, macs, tuple(t.name for t in test.modes), mm.ids,
-                       mm.frequency_hz)
+                       mm.frequency_hz, reasons)
 
 
-def no_pairs(source: str, min_mac: float = MIN_MAC) -> UpdateError:
+def no_pairs(source: str, min_mac: float = MIN_MAC, window: float = FREQUENCY_WINDOW) -> UpdateError:
     """The error of a test none of whose modes pairs with a model mode."""
-    return UpdateError(f"{source}: no test mode pairs with a model mode (MAC >= {min_mac:g}, by mode id, or by "
-                       f"frequency within {100 * FREQUENCY_WINDOW:g} %): nothing to update against")
+    return UpdateError(f"{source}: no test mode pairs with a model mode (by mode id, or within {window_text(window)} "
+                       f"of its frequency and, with a shape, MAC >= {min_mac:g}): nothing to update against")

@@ -6,6 +6,8 @@ The file::
     description = "what was measured, how"             # optional
     source = "where the numbers come from"             # required: the provenance of every value
     tolerance = "1 %"                                  # optional: one-sigma frequency uncertainty (default 1 %)
+    frequency = "damped"                               # optional: "damped" (the default: the damped poles
+                                                       # |λ|/2π a test identifies) or "undamped" (eq. 26's)
 
     [modes]
     "powertrain.bounce" = { value = "4.8 Hz", source = "paper:Table 3 (experiment)" }   # source optional
@@ -21,13 +23,13 @@ import re
 import tomllib
 from pathlib import Path
 
-from .modal_test import ModalTest, TestMode, UpdateError
+from .modal_test import FREQUENCY_KINDS, ModalTest, TestMode, UpdateError
 
 __all__ = ["read_table"]
 
 _HZ = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*Hz\s*$")
 _PERCENT = re.compile(r"^\s*((?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*%\s*$")
-_TEST_KEYS = ("description", "source", "tolerance")
+_TEST_KEYS = ("description", "source", "tolerance", "frequency")
 
 
 def read_table(path: Path, ids, *, label: str | None = None) -> ModalTest:
@@ -51,7 +53,7 @@ def read_table(path: Path, ids, *, label: str | None = None) -> ModalTest:
 
     label = label or str(path)
     try:
-        doc = tomllib.loads(read_text(path, label, UpdateError))
+        doc = tomllib.loads(read_text(path, label, UpdateError, strip_bom=True))
     except tomllib.TOMLDecodeError as exc:
         raise UpdateError(f"{label}: malformed TOML: {exc}") from None
     for key in doc:
@@ -68,10 +70,19 @@ def read_table(path: Path, ids, *, label: str | None = None) -> ModalTest:
         raise UpdateError(f"{label}: test.source: missing (where the measured frequencies come from)")
     tolerance = 0.01
     if "tolerance" in head:
-        m = _PERCENT.match(str(head["tolerance"]))
-        if not m or not 0 < float(m.group(1)) < 100:
-            raise UpdateError(f"{label}: test.tolerance: {head['tolerance']!r} is not a percentage such as \"1 %\"")
-        tolerance = float(m.group(1)) / 100
+        raw = head["tolerance"]
+        m = _PERCENT.match(raw) if isinstance(raw, str) else None
+        if not m:
+            raise UpdateError(f"{label}: test.tolerance: {raw!r} is not a percentage such as \"1 %\"")
+        value = float(m.group(1))
+        if not (math.isfinite(value) and 0 < value < 100):
+            raise UpdateError(f"{label}: test.tolerance: {raw!r} must lie between 0 % and 100 % (a one-sigma "
+                              "frequency uncertainty; 0 % would trust the numbers beyond their printed digits)")
+        tolerance = value / 100
+    kind = head.get("frequency", "damped")
+    if kind not in FREQUENCY_KINDS:
+        raise UpdateError(f"{label}: test.frequency: {kind!r} is not one of {', '.join(map(repr, FREQUENCY_KINDS))} "
+                          "(damped: the poles |λ|/2π a test identifies; undamped: the natural frequencies of eq. 26)")
     table = doc.get("modes")
     if not isinstance(table, dict) or not table:
         raise UpdateError(f"{label}: modes: no measured mode (a [modes] table of \"<mode id>\" = "
@@ -96,7 +107,7 @@ def read_table(path: Path, ids, *, label: str | None = None) -> ModalTest:
         modes.append(TestMode(mode_id, f, mode_id=mode_id))
     modes.sort(key=lambda t: t.frequency_hz)
     return ModalTest(label, "frequencies", tuple(modes), frequency_tolerance=tolerance,
-                     notes=(f"source: {source.strip()}",))
+                     notes=(f"source: {source.strip()}",), frequency=kind)
 
 
 def _flatten(table: dict, prefix: str = ""):

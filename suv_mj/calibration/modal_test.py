@@ -16,7 +16,10 @@ import numpy as np
 
 from ..model import ModelError
 
-__all__ = ["ModalTest", "TestMode", "UpdateError"]
+__all__ = ["FREQUENCY_KINDS", "ModalTest", "TestMode", "UpdateError"]
+
+#: What a test's frequencies can be: the damped system's poles (a test's) or the undamped natural frequencies.
+FREQUENCY_KINDS = ("damped", "undamped")
 
 
 class UpdateError(ModelError):
@@ -27,7 +30,9 @@ class UpdateError(ModelError):
 class TestMode:
     """One measured mode: ``name`` (the test's label), ``frequency_hz``, ``damping_ratio`` (None: not given),
     ``shape`` at the test's channels (real or complex; None: frequency only), ``mode_id`` the model mode id the
-    test names it by (None: paired by shape or by frequency)."""
+    test names it by (None: paired by shape or by frequency), ``frequency_sigma`` the relative one-sigma
+    uncertainty of its frequency where the test knows it (an identification's), else None (the test's
+    tolerance)."""
 
     __test__ = False  # not a pytest class
 
@@ -36,6 +41,7 @@ class TestMode:
     damping_ratio: float | None = None
     shape: np.ndarray | None = None
     mode_id: str | None = None
+    frequency_sigma: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +67,10 @@ class ModalTest:
         What was left out of the file and why (nodes on no body, skipped datasets, other references).
     digest : str
         SHA-256 of the file's bytes (what a checkpoint of the update depends on).
+    frequency : str
+        What the frequencies are: ``"damped"`` (|λ|/2π of the damped system's pole, what a test identifies; the
+        default) or ``"undamped"`` (the undamped natural frequency of eq. 26, what an FE solver or ``modes --uff``
+        gives). The update compares the model's frequency of the same kind.
     """
 
     __test__ = False
@@ -73,7 +83,14 @@ class ModalTest:
     frequency_tolerance: float = 0.01
     notes: tuple[str, ...] = ()
     digest: str = ""
+    frequency: str = "damped"
 
     @property
     def has_shapes(self) -> bool:
         return any(m.shape is not None for m in self.modes)
+
+    def sigma(self, i: int) -> float:
+        """The relative one-sigma uncertainty of mode ``i``'s frequency: its own where the test gives one, and
+        never below the test's tolerance's floor (a thousandth of it: the numbers' own precision)."""
+        own = self.modes[i].frequency_sigma
+        return self.frequency_tolerance if own is None else max(own, 1e-3 * self.frequency_tolerance)

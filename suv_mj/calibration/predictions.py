@@ -2,7 +2,8 @@
 
 The paper's optimum is data of the paper, not of this layer: the caller gives its ratios to present (Table 4's,
 from :mod:`suv_mj.paper.tables`), and they are applied to whichever model is predicted. Our optimum is a
-``study optimize`` of that model (Table 4's box, frequency domain, no time-domain confirmation).
+``study optimize`` of that model (its declared design box, frequency domain, no time-domain confirmation); a model
+file without ``[design.variables]`` has no design box, and its optimum is not predicted (None).
 """
 
 from __future__ import annotations
@@ -20,16 +21,17 @@ NULL_DB = 20.0
 
 @dataclass(frozen=True)
 class DesignPrediction:
-    """Seat level (dB) of the present design; level change (dB) of the given design and of our optimum."""
+    """Seat level (dB) of the present design; level change (dB) of the given design and of our optimum (None where
+    the model declares no design box)."""
 
     seat_level_db: float
     paper_optimum_delta_db: float | None
-    optimum_db: float
-    optimum_delta_db: float
+    optimum_db: float | None
+    optimum_delta_db: float | None
 
     @property
     def optimum_is_null(self) -> bool:
-        return self.optimum_db < NULL_DB
+        return self.optimum_db is not None and self.optimum_db < NULL_DB
 
     def to_dict(self) -> dict:
         return {"seat_level_db": self.seat_level_db, "paper_optimum_delta_db": self.paper_optimum_delta_db,
@@ -37,11 +39,14 @@ class DesignPrediction:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> "DesignPrediction":
-        return cls(float(d["seat_level_db"]), None if d["paper_optimum_delta_db"] is None
-                   else float(d["paper_optimum_delta_db"]), float(d["optimum_db"]), float(d["optimum_delta_db"]))
+        def opt(x):
+            return None if x is None else float(x)
+
+        return cls(float(d["seat_level_db"]), opt(d["paper_optimum_delta_db"]), opt(d["optimum_db"]),
+                   opt(d["optimum_delta_db"]))
 
 
-def predict(model, *, paper_ratios: Mapping[str, float] | None = None) -> DesignPrediction:
+def predict(model, *, paper_ratios: Mapping[str, float] | None = None, progress: bool = False) -> DesignPrediction:
     """The design quantities of ``model`` (fast numpy assembly, parametric path).
 
     Parameters
@@ -50,6 +55,8 @@ def predict(model, *, paper_ratios: Mapping[str, float] | None = None) -> Design
         The model to predict with.
     paper_ratios : mapping, optional
         ``{key: ratio to present}`` of a design (the paper's optimum, Table 4's ratios); None: not predicted.
+    progress : bool
+        The optimisation's progress bar on stderr (work over a second).
     """
     from ..dynamics.assembly import assemble
     from ..dynamics.parametric import ParametricSystem
@@ -60,6 +67,8 @@ def predict(model, *, paper_ratios: Mapping[str, float] | None = None) -> Design
     paper = None
     if paper_ratios:
         paper = ps.seat_level(ps.ratios_to_values(dict(paper_ratios))) - base
-    opt = optimize.run(model, progress=False, confirm=False, ps=ps)
+    if not model.design:
+        return DesignPrediction(float(base), None if paper is None else float(paper), None, None)
+    opt = optimize.run(model, progress=progress, confirm=False, ps=ps)
     return DesignPrediction(float(base), None if paper is None else float(paper), float(opt.optimum_db),
                             float(opt.optimum_db - base))

@@ -8,7 +8,11 @@ from .frequency_table import read_table
 from .modal_test import ModalTest, UpdateError
 from .uff_test import read_uff_test
 
-__all__ = ["file_digest", "read_test"]
+__all__ = ["PLAUSIBLE_FACTOR", "check_against_model", "file_digest", "read_test"]
+
+#: A test frequency further than this factor below the model's lowest mode or above its highest is not a mode of
+#: this vehicle (a test of another one, or a unit slip: Hz for rad/s, kHz for Hz).
+PLAUSIBLE_FACTOR = 10.0
 
 
 def file_digest(path: str | Path) -> str:
@@ -53,4 +57,32 @@ def read_test(path: str | Path, model, sys, md, ids, *, frequency_tolerance: flo
 
     if frequency_tolerance is not None:
         test = replace(test, frequency_tolerance=float(frequency_tolerance))
+    check_against_model(test, md.frequency_hz, label)
     return replace(test, digest=file_digest(path))
+
+
+def check_against_model(test: ModalTest, model_hz, label: str) -> None:
+    """Refuse a test the model cannot be updated against, before any work: more test modes than the model has
+    modes (a test of another vehicle), or a frequency outside any plausible range for the model (more than
+    :data:`PLAUSIBLE_FACTOR` below its lowest mode or above its highest, or not a finite positive number).
+
+    Raises
+    ------
+    UpdateError
+        One line naming the file and the mode.
+    """
+    import math
+
+    lo, hi = float(min(model_hz)), float(max(model_hz))
+    if len(test.modes) > len(model_hz):
+        raise UpdateError(f"{label}: {len(test.modes)} test modes, more than the {len(model_hz)} the model has: a "
+                          "test of another vehicle? (compare-test shows which of its modes pair with this model)")
+    for t in test.modes:
+        f = t.frequency_hz
+        where = f"modes.{t.mode_id}" if test.kind == "frequencies" else f"mode {t.name!r}"
+        if not (math.isfinite(f) and f > 0):
+            raise UpdateError(f"{label}: {where}: {f!r} Hz is not a positive frequency")
+        if not lo / PLAUSIBLE_FACTOR <= f <= hi * PLAUSIBLE_FACTOR:
+            raise UpdateError(f"{label}: {where}: {f:.4g} Hz lies more than {PLAUSIBLE_FACTOR:g} times outside the "
+                              f"model's modes ({lo:.3g}-{hi:.3g} Hz): not a mode of this vehicle (a test of another "
+                              "one, or a unit slip?)")

@@ -35,31 +35,47 @@ class Variables:
 def variables(ps, specs: Sequence[str], setup: Sequence[str] = ()) -> Variables:
     """The variables of ``--vars`` options and of ``--setup`` options (the same spelling, KEY[:LO:HI]).
 
-    Without either, the model's design variables with Table 4's bounds (as the studies).
+    Without either, the model's design variables with their declared bounds (as the studies). Any model file
+    takes ``--vars``: a key without bounds gets its declared bounds where the file declares it, else the
+    studies' defaults.
 
     Raises
     ------
     ModelError
-        One line naming the option: an unknown key, malformed bounds, bounds that exclude the present value, a
-        key given twice.
+        One line naming where the fault is: the option (``--vars`` or ``--setup``) for an unknown key, malformed
+        bounds, bounds that exclude the present value, a key given twice; the model file's
+        ``design.variables.<key>`` for declared bounds that exclude it.
     """
     from ..studies.design import DesignSpace
 
     specs, setup = list(specs), list(setup)
     if not specs and not setup:
         space = DesignSpace.declared(ps, study="update")
-        texts = [("--vars", k) for k in space.keys]
+        where = [f"{ps.model.source}: design.variables.{k}" for k in space.keys]
     else:
-        space = DesignSpace.from_specs(ps, specs + setup)
-        texts = [("--vars", t) for t in specs] + [("--setup", t) for t in setup]
-    for (option, text), k, a, b in zip(texts, space.keys, space.lower, space.upper):
+        parts = [DesignSpace.from_specs(ps, specs, option="--vars"), DesignSpace.from_specs(ps, setup, option="--setup")]
+        seen = {}
+        for option, texts, part in zip(("--vars", "--setup"), (specs, setup), parts):
+            for text, k in zip(texts, part.keys):
+                canon = ps.model.canonical_key(k)
+                if canon in seen:
+                    raise UpdateError(f"{option} {text}: {k} is given twice (also {seen[canon]})")
+                seen[canon] = f"{option} {text}"
+        space = DesignSpace(parts[0].keys + parts[1].keys, np.concatenate([parts[0].present, parts[1].present]),
+                            np.concatenate([parts[0].lower, parts[1].lower]),
+                            np.concatenate([parts[0].upper, parts[1].upper]))
+        declared = {ps.model.canonical_key(d.key) for d in ps.model.design}
+        where = [f"{ps.model.source}: design.variables.{t.split(':')[0].strip()} (the bounds of {option} {t})"
+                 if ":" not in t and ps.model.canonical_key(t.strip()) in declared else f"{option} {t}"
+                 for option, texts in (("--vars", specs), ("--setup", setup)) for t in texts]
+    for text, k, a, b in zip(where, space.keys, space.lower, space.upper):
         if not a <= 1.0 <= b:
-            raise UpdateError(f"{option} {text}: the bounds {a:g}:{b:g} exclude the present value (ratio 1); an "
+            raise UpdateError(f"{text}: the bounds {a:g}:{b:g} exclude the present value (ratio 1); an "
                               f"update starts from the model file's value of {k}")
     return Variables(space.keys, space.lower, space.upper, space.keys[len(specs):] if setup else ())
 
 
-def correlation_of(model, test: ModalTest, *, min_mac: float):
+def correlation_of(model, test: ModalTest, *, min_mac: float, window: float | None = None):
     """The correlation of ``model`` (fast numpy assembly) with ``test``, its modes named by id."""
     from ..analyses import modeid
     from ..dynamics import linear
@@ -69,10 +85,13 @@ def correlation_of(model, test: ModalTest, *, min_mac: float):
     sys_ = assemble(model)
     md = linear.modes(sys_)
     ids = modeid.identify(model, sys_, md)
-    return correlate(test, model_modes(test, sys_, md, ids), min_mac=min_mac)
+    from ..lab.pairing import FREQUENCY_WINDOW
+
+    return correlate(test, model_modes(test, sys_, md, ids), min_mac=min_mac,
+                     window=FREQUENCY_WINDOW if window is None else window)
 
 
-def _prediction(model, paper_ratios, done: Checkpoint, say):
+def _prediction(model, paper_ratios, done: Checkpoint, say, bars: bool = False):
     """:func:`~suv_mj.calibration.predictions.predict`, kept in the checkpoint by model digest and ratios."""
     from .predictions import DesignPrediction, predict
 
@@ -81,7 +100,7 @@ def _prediction(model, paper_ratios, done: Checkpoint, say):
     if rec is not None:
         return DesignPrediction.from_dict(rec["prediction"])
     say(f"design quantities of {model.digest[:12]}: seat level, the given design, study optimize ...")
-    pred = predict(model, paper_ratios=paper_ratios)
+    pred = predict(model, paper_ratios=paper_ratios, progress=bars)
     done.add(k, {"prediction": pred.to_dict()})
     return pred
 
@@ -89,7 +108,7 @@ def _prediction(model, paper_ratios, done: Checkpoint, say):
 def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | None = None,
            paper_ratios: Mapping[str, float] | None = None, model_text: str | None = None, file_model=None,
            checkpoint: str | Path | None = None, progress: Callable[[str], None] | None = None,
-           predict: bool = True):
+           predict: bool = True, progress_bars: bool = False):
     """Update ``model`` against ``test`` by moving the variables of ``space``.
 
     Parameters
@@ -114,6 +133,8 @@ def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | 
         One line per stage and round.
     predict : bool
         Re-predict the design quantities before and after (two ``study optimize`` runs); False leaves them out.
+    progress_bars : bool
+        The re-predictions' progress bars on stderr.
     """
     from ..dynamics.assembly import assemble
     from ..dynamics.parametric import ParametricSystem
@@ -125,17 +146,23 @@ def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | 
     settings = settings or FitSettings()
     say = progress or (lambda msg: None)
     ps = ParametricSystem.build(model, assemble(model))
-    before = correlation_of(model, test, min_mac=settings.min_mac)
+    before = correlation_of(model, test, min_mac=settings.min_mac, window=settings.window)
     say(f"fitting {len(space.keys)} variables to {len(test.modes)} test modes "
         f"({len(before.pairs)} paired before the update) ...")
     result = fit(ps, space.keys, space.lower, space.upper, test, settings, checkpoint=checkpoint, progress=say)
-    fitted_values = dict(zip(result.keys, result.values.tolist()))
+    # the variables the test does not see keep their prior (exactly: the fit held them there)
+    fitted_values = {k: v for k, v, lab in zip(result.keys, result.values.tolist(), result.labels)
+                     if lab != "not identified"}
     as_tested = variant_model(model, fitted_values)
     updated = variant_model(model, {k: v for k, v in fitted_values.items() if k not in space.setup})
-    after = correlation_of(as_tested, test, min_mac=settings.min_mac)
+    after = correlation_of(as_tested, test, min_mac=settings.min_mac, window=settings.window)
     done = Checkpoint(checkpoint)
-    pred_before = _prediction(model, paper_ratios, done, say) if predict else None
-    pred_after = _prediction(updated, paper_ratios, done, say) if predict else None
+    pred_before = _prediction(model, paper_ratios, done, say, progress_bars) if predict else None
+    pred_after = _prediction(updated, paper_ratios, done, say, progress_bars) if predict else None
+    from .update_verdict import design_warnings, verdict
+
+    warnings = design_warnings(pred_before, pred_after, has_paper_design=paper_ratios is not None)
+    judged = verdict(result, test, after, ParametricSystem.build(as_tested, assemble(as_tested)), warnings=warnings)
     file_model = model if file_model is None else file_model
     note = f"updated: {test.source}"
     fitted = set(changed_keys(model, updated))
@@ -150,4 +177,4 @@ def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | 
         if not np.allclose(np.asarray(w, float), np.asarray(v, float), rtol=1e-8, atol=1e-12):
             raise UpdateError(f"the updated model file does not load back to the updated model ({k})")
     return UpdateResult(test, result, before, after, pred_before, pred_after, text, updated, model.source,
-                        paper_ratios is not None, space.setup)
+                        paper_ratios is not None, space.setup, judged)

@@ -32,6 +32,10 @@ def unit_of(key: str) -> str:
     return "N*m*s/rad" if hinge else "N*s/m"
 
 
+def _pct(x) -> str:
+    return "-" if x is None or not math.isfinite(x) else f"{fixed(x, 2)} %"
+
+
 def _mac(x) -> str:
     return "" if x is None else fixed(x, 3)
 
@@ -59,6 +63,9 @@ class UpdateResult:
     setup : tuple of str
         Variables of the test's set-up: fitted (``fit``, the correlation after), left at their prior in
         ``model``, ``model_text`` and ``prediction_after`` (the vehicle in service).
+    verdict : Verdict
+        Explained or not, what is left, the parameters that could explain it, the design consequences
+        (:mod:`suv_mj.calibration.update_verdict`).
     """
 
     test: ModalTest
@@ -72,6 +79,7 @@ class UpdateResult:
     prior_source: str
     has_paper_design: bool = False
     setup: tuple = ()
+    verdict: object = None
 
     @property
     def model_file_name(self) -> str:
@@ -82,12 +90,16 @@ class UpdateResult:
     def variables(self) -> dict:
         f = self.fit
         out = {}
+        interval = f.interval
         for i, k in enumerate(f.keys):
             # An uncertainty wider than the variable's whole log range is the prior's, not the test's: None.
             sig = float(f.sigma[i])
-            pct = 100 * math.expm1(sig) if sig <= math.log(f.upper[i] / f.lower[i]) else None
+            wide = sig > math.log(f.upper[i] / f.lower[i])
+            pct = None if wide else 100 * math.expm1(sig)
             out[k] = {"prior": float(f.prior[i]), "updated": float(f.values[i]), "ratio": float(f.ratios[i]),
-                      "uncertainty_percent": pct, "lower_ratio": float(f.lower[i]),
+                      "uncertainty_percent": pct,
+                      "interval_95": None if wide else [float(interval[i, 0]), float(interval[i, 1])],
+                      "identifiability": f.labels[i], "lower_ratio": float(f.lower[i]),
                       "upper_ratio": float(f.upper[i]), "on_bound": k in f.on_bound, "unit": unit_of(k),
                       "setup": k in self.setup}
         return out
@@ -97,9 +109,10 @@ class UpdateResult:
         ``singular_values``, ``pinned``, ``free``, ``pinned_combinations``, ``seat_level_db``,
         ``paper_optimum_delta_db``, ``optimum_db``, ``optimum_delta_db`` (each ``{before, after}``), ``setup``,
         ``evaluations``, ``rounds``, ``converged``, ``cost`` (NaN written as None)."""
-        keep = ("test", "kind", "test_modes", "variables", "before", "after", "singular_values", "pinned", "free",
-                "pinned_combinations", "seat_level_db", "paper_optimum_delta_db", "optimum_db", "optimum_delta_db",
-                "setup", "evaluations", "rounds", "converged", "cost")
+        keep = ("verdict", "test", "kind", "frequency", "test_modes", "variables", "before", "after",
+                "singular_values", "pinned", "weakly_identified", "free", "pinned_combinations", "seat_level_db",
+                "paper_optimum_delta_db", "optimum_db", "optimum_delta_db", "setup", "evaluations", "rounds",
+                "converged", "cost", "residual_scale", "interval_quantile")
         d = self.to_dict()
         return {k: d[k] for k in keep}
 
@@ -112,17 +125,19 @@ class UpdateResult:
         pb, pa = (p.to_dict() if p is not None else dict.fromkeys(("seat_level_db", "paper_optimum_delta_db",
                   "optimum_db", "optimum_delta_db")) for p in (self.prediction_before, self.prediction_after))
         return {
-            "test": self.test.source, "kind": self.test.kind, "test_modes": len(self.test.modes),
+            "verdict": self.verdict.to_dict() if self.verdict is not None else None,
+            "test": self.test.source, "kind": self.test.kind, "frequency": self.test.frequency,
+            "test_modes": len(self.test.modes),
             "variables": self.variables(),
             "before": self.before.summary(), "after": self.after.summary(),
             "singular_values": [float(s) for s in f.singular_values],
-            "pinned": list(f.pinned), "free": list(f.free),
+            "pinned": list(f.pinned), "weakly_identified": list(f.weak), "free": list(f.free),
             "pinned_combinations": [self.fit.combination_text(i) for i, s in enumerate(f.singular_values) if s > 1],
             **{k: {"before": pb[k], "after": pa[k]} for k in ("seat_level_db", "paper_optimum_delta_db",
                                                                  "optimum_db", "optimum_delta_db")},
             "setup": list(self.setup),
             "evaluations": f.evaluations, "rounds": f.rounds, "converged": f.converged, "cost": f.cost,
-            "residual_scale": f.residual_scale,
+            "residual_scale": f.residual_scale, "interval_quantile": f.quantile,
             "pairs": {"before": [p.to_dict() for p in self.before.pairs],
                       "after": [p.to_dict() for p in self.after.pairs]},
             "unpaired_model": {"before": list(self.before.unpaired_model), "after": list(self.after.unpaired_model)},
@@ -163,16 +178,18 @@ class UpdateResult:
 
     def variables_table(self) -> str:
         """The variables: prior, updated, ratio, one-sigma uncertainty, bounds, as markdown."""
-        lines = ["| variable | prior | updated | ratio | uncertainty (1σ) | bounds (ratio) |",
-                 "|---|---:|---:|---:|---:|---|"]
+        lines = ["| variable | prior | updated | ratio | uncertainty (1σ) | 95 % interval (ratio) | what the test says "
+                 "| bounds (ratio) |", "|---|---:|---:|---:|---:|---|---|---|"]
         for k, v in self.variables().items():
-            flag = " (on a bound)" if v["on_bound"] else ""
             name = f"`{k}` (test set-up)" if v["setup"] else f"`{k}`"
             pct = v["uncertainty_percent"]
             sigma = "wider than its range" if pct is None else \
                 f"±{fixed(pct, 0) if pct >= 10 else significant(pct, 2)} %"
+            iv = v["interval_95"]
+            interval = "" if iv is None else f"{fixed(iv[0], 3)}–{fixed(iv[1], 3)}"
+            label = v["identifiability"] + (" (held at its prior)" if v["identifiability"] == "not identified" else "")
             lines.append(f"| {name} | {significant(v['prior'])} {v['unit']} | {significant(v['updated'])} {v['unit']} | "
-                         f"{fixed(v['ratio'], 3)}{flag} | {sigma} | "
+                         f"{fixed(v['ratio'], 3)} | {sigma} | {interval} | {label} | "
                          f"{significant(v['lower_ratio'], 3)}–{significant(v['upper_ratio'], 3)} |")
         if self.setup:
             lines.append("")
@@ -190,9 +207,16 @@ class UpdateResult:
                  "(value > 1)."]
         for i in strong:
             lines.append(f"- {significant(f.singular_values[i], 3)}: {f.combination_text(i, minus=minus)}")
-        lines.append(f"Pinned: {', '.join(f.pinned) or 'none'}. Left to the prior: {', '.join(f.free) or 'none'}.")
-        lines.append(f"The uncertainties are scaled by the residual's size, s = {significant(f.residual_scale, 3)} (1: "
-                     "residuals at their tolerance; above 1, a misfit the variables cannot remove widens them).")
+        from .update_fit import IDENTIFIED_SHARE, WEAK_SHARE
+
+        bound = [k for k in f.keys if k in f.on_bound]
+        lines.append(f"Identified (1σ at most {100 * IDENTIFIED_SHARE:g} % of the log range): {', '.join(f.pinned) or 'none'}. "
+                     f"Weakly identified (at most {100 * WEAK_SHARE:g} %): {', '.join(f.weak) or 'none'}. "
+                     f"Not identified, held at the prior and written unchanged: {', '.join(f.free) or 'none'}. "
+                     f"Driven to a bound: {', '.join(bound) or 'none'}.")
+        lines.append(f"Uncertainty: the residual-scaled Gauss–Newton covariance s²(JᵀJ)⁻¹, s = "
+                     f"{significant(f.residual_scale, 3)} (1: the residuals within their stated uncertainties; above "
+                     f"1, a misfit the variables cannot remove widens them); 95 % intervals ±{fixed(f.quantile, 2)} σ.")
         return "\n".join(lines)
 
     def predictions_table(self, minus: str = "-") -> str:
@@ -200,8 +224,15 @@ class UpdateResult:
         pb, pa = self.prediction_before, self.prediction_after
         if pb is None or pa is None:
             return "Design quantities: not re-predicted."
+        null = f"a null (below {NULL_DB:g} dB)"
+
         def change(x: float) -> str:
             return signed(x, 2, minus)
+
+        def opt(p):
+            if p.optimum_delta_db is None:
+                return "not predicted (no design box)"
+            return null if p.optimum_is_null else change(p.optimum_delta_db)
 
         rows = [("seat level at the idle frequency (dB)", pb.seat_level_db, pa.seat_level_db, fixed)]
         if self.has_paper_design:
@@ -210,25 +241,24 @@ class UpdateResult:
         lines = ["| design quantity | before | after |", "|---|---:|---:|"]
         for label, b, a, fmt in rows:
             lines.append(f"| {label} | {fmt(b)} | {fmt(a)} |")
-        null = f"a null (below {NULL_DB:g} dB)"
-        lines.append(f"| our optimum (study optimize), change (dB) | "
-                     f"{null if pb.optimum_is_null else change(pb.optimum_delta_db)} | "
-                     f"{null if pa.optimum_is_null else change(pa.optimum_delta_db)} |")
+        lines.append(f"| our optimum (study optimize), change (dB) | {opt(pb)} | {opt(pa)} |")
         return "\n".join(lines)
 
     def table(self) -> str:
         f, t = self.fit, self.test
         status = "converged" if f.converged else "stopped at its budget"
-        out = [f"update against {t.source} ({t.kind}: {len(t.modes)} test modes, frequency tolerance "
-               f"{significant(100 * t.frequency_tolerance, 3)} %): {len(f.keys)} variables, {f.rounds} rounds, "
-               f"{f.evaluations} evaluations, {status}", ""]
+        out = (self.verdict.lines() if self.verdict is not None else []) + [
+            f"update against {t.source} ({t.kind}, {t.frequency} frequencies: {len(t.modes)} test modes, frequency "
+            f"tolerance {significant(100 * t.frequency_tolerance, 3)} %): {len(f.keys)} variables, {f.rounds} rounds, "
+            f"{f.evaluations} evaluations, {status}", ""]
         out += [f"note: {n}" for n in t.notes]
         for tag, c in (("before", self.before), ("after", self.after)):
             s = c.summary()
             mean = "" if s["mean_mac"] is None else f", mean MAC {fixed(s['mean_mac'], 3)}"
-            out.append(f"{tag}: {s['pairs']} pairs, frequency error rms {fixed(s['frequency_error_rms_percent'], 2)} %, "
-                       f"max {fixed(s['frequency_error_max_percent'], 2)} %{mean}; unpaired test modes: "
-                       f"{', '.join(c.unpaired_test) or 'none'}; model modes in the band the test did not pair: "
+            unpaired = "; ".join(f"{n} ({c.reasons[n]})" if n in c.reasons else n for n in c.unpaired_test)
+            out.append(f"{tag}: {s['pairs']} pairs, frequency error rms {_pct(s['frequency_error_rms_percent'])}, "
+                       f"max {_pct(s['frequency_error_max_percent'])}{mean}; unpaired test modes: "
+                       f"{unpaired or 'none'}; model modes in the band the test did not pair: "
                        f"{', '.join(c.unpaired_model) or 'none'}")
         out += ["", self.correlation_table(), "", self.variables_table(), "", self.identifiability_text(), "",
                 self.predictions_table()]

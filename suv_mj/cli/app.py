@@ -56,6 +56,9 @@ def _parser() -> argparse.ArgumentParser:
     modes.add_argument("--out", type=Path, default=None, metavar="DIR",
                        help="also write the shapes (CSV per coordinate and measurement point), the AutoMAC and a "
                             "PNG per mode into this new folder")
+    modes.add_argument("--shapes", type=Path, default=None, metavar="FILE",
+                       help="write the mode shapes at the measurement points as JSON into this new file (--json "
+                            "carries them inline where they are small)")
     frf = sub.add_parser("frf", parents=[common],
                          help="seat acceleration per unit torque, 0.5-50 Hz (CSV + PNG); overrides give a second curve")
     frf.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
@@ -169,6 +172,7 @@ def cmd_modes(args) -> int:
     model = _load(args)
     folder = RunFolder(args.out) if args.out is not None else None  # checked and claimed before the work
     uff = options.check_uff_destination(args)
+    shapes_file = options.check_output_file(args.shapes, "--shapes") if getattr(args, "shapes", None) else None
     from ..paper.vehicle import mode_references  # Table 3 beside the modes, on the paper's vehicle only
 
     result = mode_table(model, energy=args.energy, references=mode_references(model))
@@ -177,9 +181,10 @@ def cmd_modes(args) -> int:
     if uff is not None:
         ctx = result.context
         uff = _write_uff(uff, "modes_datasets", model, ctx.system, ctx.modes, ctx.mode_ids)
+    extra = options.mode_shapes_output(model, result.context, shapes_file, args.json)
     if args.json:
         out = result.to_dict()
-        print(_json({"modes": out.pop("modes"), **({"uff": uff} if uff is not None else {}), **out}))
+        print(_json({"modes": out.pop("modes"), **({"uff": uff} if uff is not None else {}), **out, **extra}))
         return 0
     print(result.table())
     return 0

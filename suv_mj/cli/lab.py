@@ -20,8 +20,10 @@ def add_parsers(sub, common, parser_class) -> None:
                         help="a measured UFF file (FRFs 58 or modes 55) against the model: overlay, MAC, table")
     ct.add_argument("uff_file", type=Path, metavar="PATH.uff", help="the test's universal file")
     ct.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
+    _pairing_options(ct)
     hm = sub.add_parser("hammer", parents=[common],
-                        help="virtual modal test: force pulses in MuJoCo, H1 FRFs (pyFRF), LSCF modes (sdypy-EMA), MAC")
+                        help="virtual modal test: force pulses in MuJoCo, H1 FRFs (pyFRF), the modes they hold "
+                             "(LSCF stabilisation charts, LSFD), paired with the model's")
     hm.add_argument("--at", default=None, metavar="BODY:x,y,z[:DIR]",
                     help="hammer point and direction (default: the driver seat, vertical)")
     hm.add_argument("--contact", type=float, default=3.0, metavar="MS",
@@ -31,11 +33,32 @@ def add_parsers(sub, common, parser_class) -> None:
     hm.add_argument("--seed", type=int, default=0, help="random seed of force levels and noise (default 0)")
     hm.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     uff_option(hm, "the measurement points (15) and the H1 FRFs (58)")
+    _pairing_options(hm)
     cmp_ = sub.add_parser("compare", help="differences between two run folders: levels, modes by id, FRF, model keys")
     cmp_.add_argument("run_a", type=Path, metavar="RUN_A", help="the first run folder (the reference)")
     cmp_.add_argument("run_b", type=Path, metavar="RUN_B", help="the second run folder")
     cmp_.add_argument("--out", type=Path, default=None, help="folder for compare.json/.png/.txt (default runs/<timestamp>)")
     cmp_.add_argument("--json", action="store_true", help="print one JSON object on stdout, nothing else")
+
+
+def _pairing_options(p) -> None:
+    """``--frequency-window PCT`` and ``--min-mac X``: the pairing rule of test and model modes (lab.pairing)."""
+    p.add_argument("--frequency-window", type=float, default=30.0, metavar="PCT",
+                   help="a test mode and a model mode pair only within this frequency window (per cent, default 30)")
+    p.add_argument("--min-mac", type=float, default=0.5,
+                   help="a test mode with a shape pairs only with a model mode of at least this MAC (default 0.5)")
+
+
+def _check_pairing(args) -> tuple[float, float]:
+    import math
+
+    from .common import UsageError
+
+    if not (math.isfinite(args.frequency_window) and 1 <= args.frequency_window <= 100):
+        raise UsageError(f"--frequency-window {args.frequency_window:g}: choose 1-100 (per cent)")
+    if not (math.isfinite(args.min_mac) and 0 < args.min_mac <= 1):
+        raise UsageError(f"--min-mac {args.min_mac:g}: choose 0 < MAC <= 1")
+    return args.frequency_window / 100, args.min_mac
 
 
 def cmd_compare_test(args) -> int:
@@ -44,10 +67,12 @@ def cmd_compare_test(args) -> int:
     from .common import _load
     from ..util.runs import RunFolder
 
+    window, min_mac = _check_pairing(args)
     model = _load(args)
     folder = RunFolder(args.out)  # the output is checked (and claimed) before the file is read and compared
     content = uff.read(args.uff_file)
-    return _save_and_print(args, folder, labtest.compare(model, content, source=str(args.uff_file)))
+    return _save_and_print(args, folder, labtest.compare(model, content, source=str(args.uff_file), window=window,
+                                                         min_mac=min_mac))
 
 
 def cmd_hammer(args) -> int:
@@ -60,9 +85,11 @@ def cmd_hammer(args) -> int:
     from ..analyses.points import parse_point, seat_point
     from ..util.runs import RunFolder
 
+    window, min_mac = _check_pairing(args)
     model = _load(args)
     point = parse_point(args.at, model, option="--at") if args.at else seat_point(model)
-    settings = hammer.HammerSettings(contact_s=args.contact * 1e-3, hits=args.hits, noise=args.noise, seed=args.seed)
+    settings = hammer.HammerSettings(contact_s=args.contact * 1e-3, hits=args.hits, noise=args.noise, seed=args.seed,
+                                     window=window, min_mac=min_mac)
     settings.check()  # --contact, --seed (the bounds of study --seed), --hits, --noise: before any work
     folder = RunFolder(args.out)
     dest = check_uff_destination(args)

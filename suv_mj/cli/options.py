@@ -156,30 +156,53 @@ def study_space(args, ps):
 
 # ------------------------------------------------------------------------------------------ --uff
 def check_uff_destination(args) -> Path | None:
-    """The ``--uff`` path of ``args`` checked as ``--out`` is, and claimed; None without ``--uff``.
+    """The ``--uff`` path of ``args`` checked as ``--out`` is, and claimed; None without ``--uff``
+    (:func:`check_output_file`)."""
+    path = getattr(args, "uff", None)
+    return None if path is None else check_output_file(path, "--uff", getattr(args, "out", None))
 
-    The one check every ``--uff`` goes through, before any work (:func:`suv_mj.util.io.check_output_path`, file
+
+def check_output_file(path: Path, option: str, out: Path | None = None) -> Path:
+    """A new output file of ``option`` checked as ``--out`` is, and claimed.
+
+    The one check every such file goes through, before any work (:func:`suv_mj.util.io.check_output_path`, file
     kind: never into the package source, ``models/``, ``.git``, a system file system, an existing file, an
     over-long name or a folder that cannot be written), then: its folder must exist, it must not be the run
     folder of ``--out`` or lie inside it, and no other run may be writing it (its lock is held until the command
     ends, :func:`suv_mj.util.runs.claim`).
     """
-    path = getattr(args, "uff", None)
-    if path is None:
-        return None
     from .common import UsageError
     from ..util.io import check_output_path, printable
     from ..util.runs import claim
 
-    check_output_path(path, "--uff", "file", can_force=False)
+    path = Path(path)
+    check_output_path(path, option, "file", can_force=False)
     shown = printable(str(path))
-    out = getattr(args, "out", None)
     if out is not None:
         a, b = Path(path).resolve(), Path(out).resolve()
         if a == b or b in a.parents:
-            raise UsageError(f"--uff {shown}: is the run folder of --out or inside it; give the UFF file a place "
-                             "of its own")
+            raise UsageError(f"{option} {shown}: is the run folder of --out or inside it; give the file a place of its "
+                             "own")
     if not path.parent.is_dir():
-        raise UsageError(f"--uff {shown}: folder {printable(str(path.parent))} does not exist")
-    claim(path, "--uff")
+        raise UsageError(f"{option} {shown}: folder {printable(str(path.parent))} does not exist")
+    claim(path, option)
     return path
+
+
+def mode_shapes_output(model, context, path: Path | None, inline: bool) -> dict:
+    """``modes``' shapes at the measurement points: written to ``path`` (``--shapes``) if given, and for ``--json``
+    the keys to add: ``shapes`` inline where they hold at most
+    :data:`suv_mj.analyses.mode_export.INLINE_SHAPE_NUMBERS` numbers, else ``shapes_file`` or a note."""
+    from ..analyses.mode_export import INLINE_SHAPE_NUMBERS, mode_shapes
+    from ..util.io import atomic_write_text, json_text
+
+    if path is None and not inline:
+        return {}
+    shapes = mode_shapes(model, context=context).point_shapes()
+    if path is not None:
+        atomic_write_text(path, json_text(shapes) + "\n")
+        return {"shapes_file": str(path)}
+    numbers = sum(3 * len(m["shape"]) for m in shapes["modes"])
+    if numbers <= INLINE_SHAPE_NUMBERS:
+        return {"shapes": shapes}
+    return {"shapes_note": f"{numbers} numbers, more than {INLINE_SHAPE_NUMBERS} inline: give --shapes FILE"}

@@ -33,6 +33,12 @@ def add_parser(sub, common) -> dict:
                         "fitted like --vars, then left at its prior in the updated model and its re-predictions")
     p.add_argument("--max-evals", type=int, default=400,
                    help="residual evaluations of the fit in all (default 400)")
+    p.add_argument("--frequency-window", type=float, default=30.0, metavar="PCT",
+                   help="a test mode and a model mode pair only within this frequency window (per cent, default 30)")
+    p.add_argument("--min-mac", type=float, default=0.5,
+                   help="a test mode with a shape pairs only with a model mode of at least this MAC (default 0.5)")
+    p.add_argument("--no-repredict", action="store_true",
+                   help="leave out the design quantities re-predicted before and after (two study optimize runs)")
     p.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     p.add_argument("--resume", action="store_true",
                    help="continue the interrupted update of --out DIR from its checkpoint")
@@ -55,14 +61,20 @@ def cmd_update(args) -> int:
     from ..util.runs import RunFolder
     from .common import UsageError, _load
 
+    import math
+
     if not 1 <= args.max_evals <= 100000:
         raise UsageError(f"--max-evals {args.max_evals}: choose between 1 and 100000")
+    if not (math.isfinite(args.frequency_window) and 1 <= args.frequency_window <= 100):
+        raise UsageError(f"--frequency-window {args.frequency_window:g}: choose 1-100 (per cent)")
+    if not (math.isfinite(args.min_mac) and 0 < args.min_mac <= 1):
+        raise UsageError(f"--min-mac {args.min_mac:g}: choose 0 < MAC <= 1")
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out DIR: the run folder of the interrupted update")
     model = _load(args)
     model_path = Path(args.model) if args.model is not None else DEFAULT_MODEL_PATH
     file_model = load(model_path) if args.overrides else model
-    text = read_text(model_path, str(model_path), UpdateError)
+    text = read_text(model_path, str(model_path), UpdateError, strip_bom=True)
     sys_ = assemble(model)
     ps = ParametricSystem.build(model, sys_)
     space = up.variables(ps, args.vars, args.setup)
@@ -76,9 +88,9 @@ def cmd_update(args) -> int:
     ids = modeid.identify(model, sys_, md)
     say = (lambda m: None) if args.json else _say
     test = read_test(args.test, model, sys_, md, ids)  # an EMA identification of FRFs takes a few seconds
-    settings = FitSettings(max_evals=args.max_evals)
-    if not up.correlation_of(model, test, min_mac=settings.min_mac).pairs:
-        raise no_pairs(test.source, settings.min_mac)
+    settings = FitSettings(max_evals=args.max_evals, window=args.frequency_window / 100, min_mac=args.min_mac)
+    if not up.correlation_of(model, test, min_mac=settings.min_mac, window=settings.window).pairs:
+        raise no_pairs(test.source, settings.min_mac, settings.window)
     say(f"test {test.source}: {len(test.modes)} modes ({test.kind})")
     from ..paper.vehicle import paper_optimum
 
@@ -90,7 +102,8 @@ def cmd_update(args) -> int:
         staging.mkdir(parents=True, exist_ok=True)
         checkpoint = staging / _CHECKPOINT
         result = up.update(model, test, space, settings=settings, paper_ratios=ratios, model_text=text,
-                           file_model=file_model, checkpoint=checkpoint, progress=say)
+                           file_model=file_model, checkpoint=checkpoint, progress=say,
+                           predict=not args.no_repredict, progress_bars=not args.json)
         with folder:
             result.save(folder.path)
             atomic_write_bytes(folder.path / _CHECKPOINT, checkpoint.read_bytes())

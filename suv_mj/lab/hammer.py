@@ -1,4 +1,4 @@
-"""A virtual hammer test in MuJoCo's time domain: force pulses, accelerations, H1 FRFs (pyFRF), LSCF modes (sdypy-EMA).
+"""A virtual hammer test in MuJoCo's time domain: force pulses, accelerations, H1 FRFs (pyFRF), the modes they hold.
 
 The paper validated its model with a vertical hammer test of the assembled vehicle (Table 3's experiment column).
 Here the hammer is a half-sine force pulse of ``contact_s`` (default 3 ms: a rubber-tipped modal hammer on sheet
@@ -14,19 +14,16 @@ rectangular window on force and response: the record is long enough that every m
 (the slowest, the floor bounce at about 1 Hz with 17 % damping, to under 1 % of its start), so no exponential
 window is needed and the identified damping is not biased by one.
 
-Modes: sdypy-EMA's LSCF on all channels together (one common denominator), band by band; in each band one pole per
-linear pole frequency, excited or not (a headless pick in place of the stability chart's; the chart is sdypy's, as
-its ``select_closest_poles`` computes it), then the modal constants by LSFD with the poles of every band and lower
-and upper residuals, and each identified mode matched by MAC to the model's linear modes. Every pole goes into
-LSFD because a pole left out, however weakly excited, puts its response onto its neighbours' constants (on the
-paper's model the heavily damped floor pitch, ζ 0.27, next to the floor roll). The bands come from the model's own
-modes (:func:`identification_bands`): from a third of the lowest natural frequency to 15 % above the highest (an
-edge just below a mode biases LSCF's poles of the modes under it), split at the widest gap between consecutive
-modes where they lie at least a factor 2 apart (the body on its springs below it, fitted as accelerance; above it
-as receptance), each edge a round number; on the paper's model 0.3-4 Hz and 4-50 Hz. A test identifies the damped
-system's poles, so its frequency is compared with |λ|/2π of the linear system's damped eigenvalue (the undamped
-frequency of eq. 26 is listed beside it). A mode the hammer point barely excites (its share of the response at its
-own frequency below ``excitation_threshold``) is reported as not excited instead of being forced out of the noise.
+Modes: from the FRFs alone (:mod:`suv_mj.lab.identification` on :mod:`suv_mj.lab.ema`): stabilisation charts of
+LSCF in two staggered grids of bands, the stable poles both grids hold, modal constants by LSFD around each; then
+each identified mode is paired with a model mode by frequency (within ±30 %) and shape (MAC ≥ 0.5) together, the
+rule ``compare-test`` and ``update`` use. The model plans the test (the analysed band: from a third of the lowest
+natural frequency to 15 % above the highest, :func:`identification_bands`; which modes the hit excites) and names
+what was found; it never picks a pole. A test identifies the damped system's poles, so a mode's frequency is
+compared with |λ|/2π of the linear system's damped eigenvalue (the undamped frequency of eq. 26 is listed beside
+it). A mode is identified when its pole lies within 0.5 % of the model's and its shape has MAC ≥ 0.95 with the
+model's; otherwise its status says why not (not excited at the hammer point, outside the band, no identified mode
+pairs with it, or one that blends it with an overlapping neighbour the test did not find).
 """
 
 from __future__ import annotations
@@ -42,15 +39,22 @@ from ..analyses.reference import ReferenceColumn
 from . import uff
 from ..model import Model, ModelError
 from ..analyses.points import Point
-from ..util.numbers import fixed, signed
+from ..util.numbers import fixed, signed, significant
+from .ema import EmaSettings
+from .identification import Identification, analysed_band, identify
+from .pairing import FREQUENCY_WINDOW, MIN_MAC
 
 #: Contact times a modal hammer has (s), both ends included: a steel tip (0.5 ms) to a soft rubber tip (50 ms).
 CONTACT_RANGE_S = (0.5e-3, 50e-3)
 #: Seeds of the force levels and the noise: the bounds of ``study --seed`` (numpy takes any integer of 0 or above).
 SEED_RANGE = (0, 2**32 - 1)
 
-__all__ = ["CONTACT_RANGE_S", "SEED_RANGE", "HammerMode", "HammerSettings", "HammerTest", "Identification",
-           "hammer_test", "identification_bands", "identify", "pulse"]
+#: The acceptance of an identified mode: its pole within this of the model's (relative), its MAC at least this.
+ACCEPT_FREQUENCY = 0.005
+ACCEPT_MAC = 0.95
+
+__all__ = ["ACCEPT_FREQUENCY", "ACCEPT_MAC", "CONTACT_RANGE_S", "SEED_RANGE", "HammerMode", "HammerSettings",
+           "HammerTest", "Identification", "hammer_test", "identification_bands", "identify", "pulse"]
 
 
 @dataclass(frozen=True)
@@ -59,11 +63,10 @@ class HammerSettings:
 
     ``contact_s`` pulse length (half-sine), ``peak_force_n``, ``sample_rate`` (Hz, also MuJoCo's step),
     ``duration_s`` per hit, ``hits`` averaged, ``noise`` relative RMS measurement noise, ``seed``,
-    ``band_hz`` (low, high) shown, identified and written to UFF, ``bands_hz`` the LSCF bands (low Hz, high Hz,
-    polynomial order, FRF form fitted) — both None: from the model's modes (:func:`identification_bands`) —,
-    ``max_order`` a cap on the order, ``stability`` (frequency, damping) tolerances of
-    sdypy's stability chart, ``zero_padding`` factor of the FFT, ``excitation_threshold`` share below which a
-    mode is not excited (its pole is still fitted, but it is not reported as identified).
+    ``band_hz`` (low, high) shown, identified and written to UFF (None: from the model's modes,
+    :func:`identification_bands`), ``ema`` how the modes are identified (:class:`~suv_mj.lab.ema.EmaSettings`),
+    ``window`` and ``min_mac`` the pairing rule (relative frequency window, least MAC), ``zero_padding`` factor of
+    the FFT, ``excitation_threshold`` share below which a mode is not excited at the hammer point.
     """
 
     contact_s: float = 3e-3
@@ -74,10 +77,10 @@ class HammerSettings:
     noise: float = 0.005
     seed: int = 0
     band_hz: tuple | None = None
-    bands_hz: tuple | None = None
-    stability: tuple = (0.002, 0.1)
+    ema: EmaSettings = EmaSettings()
+    window: float = FREQUENCY_WINDOW
+    min_mac: float = MIN_MAC
     zero_padding: int = 4
-    max_order: int = 40
     excitation_threshold: float = 0.2
 
     def check(self) -> None:
@@ -96,6 +99,10 @@ class HammerSettings:
             raise ModelError(f"--noise {self.noise}: choose 0 <= noise < 1 (relative RMS)")
         if not 1.0 <= self.duration_s <= 120.0:
             raise ModelError(f"--duration {self.duration_s}: choose 1-120 s")
+        if not (math.isfinite(self.window) and 0.01 <= self.window <= 1.0):
+            raise ModelError(f"--frequency-window {100 * self.window:g}: choose 1-100 (%)")
+        if not (math.isfinite(self.min_mac) and 0.0 < self.min_mac <= 1.0):
+            raise ModelError(f"--min-mac {self.min_mac:g}: choose 0 < MAC <= 1")
 
 
 def pulse(settings: HammerSettings) -> np.ndarray:
@@ -130,6 +137,8 @@ class HammerMode:
     mac: float | None
     reference_hz: float | None = None
     outside_band: bool = False
+    reason: str | None = None
+    frequency_sigma: float | None = None
 
     @property
     def identified(self) -> bool:
@@ -147,25 +156,29 @@ class HammerMode:
                 "model_pole_frequency_hz": self.model_pole_frequency_hz, "model_damping_ratio": self.model_damping_ratio,
                 "mac": self.mac, "frequency_error_percent": self.frequency_error_percent,
                 "excitation_share": self.excitation, "excited": self.excited,
+                "frequency_uncertainty_percent": None if self.frequency_sigma is None else 100 * self.frequency_sigma,
                 "status": self.status, "meets_acceptance": self.meets_acceptance}
 
     @property
     def meets_acceptance(self) -> bool:
-        """Identified within 1 % of the linear pole frequency, matched to its own model mode with MAC ≥ 0.9."""
-        return (self.frequency_hz is not None and abs(self.frequency_error_percent) <= 1.0
-                and self.matched_id == self.id and self.mac >= 0.9)
+        """Identified within 0.5 % of the linear pole frequency, its shape MAC ≥ 0.95 with its own model mode
+        (:data:`ACCEPT_FREQUENCY`, :data:`ACCEPT_MAC`)."""
+        return (self.frequency_hz is not None and abs(self.frequency_error_percent) <= 100 * ACCEPT_FREQUENCY
+                and self.mac is not None and self.mac >= ACCEPT_MAC)
 
     @property
     def status(self) -> str:
-        if not self.excited:
-            return "not excited at the hammer point"
         if self.frequency_hz is None:
-            return "excited, outside the identification band" if self.outside_band else "excited, not identified"
+            if self.outside_band:
+                return "excited, outside the identification band" if self.excited else "outside the identification band"
+            if not self.excited:
+                return "not excited at the hammer point"
+            return f"excited, not identified: {self.reason}" if self.reason else "excited, not identified"
         if self.meets_acceptance:
             return "identified"
-        if abs(self.frequency_error_percent) > 1.0:
-            return "identified, frequency off by more than 1 %"
-        return "identified, MAC below 0.9" if self.matched_id == self.id else f"identified, MAC-matched to {self.matched_id}"
+        if abs(self.frequency_error_percent) > 100 * ACCEPT_FREQUENCY:
+            return f"identified, frequency off by more than {100 * ACCEPT_FREQUENCY:g} %"
+        return f"identified, MAC below {ACCEPT_MAC:g}"
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,6 +197,8 @@ class HammerTest:
     poles: tuple  # (order, frequency Hz, damping) of the stable poles for the chart
     wall_s: float
     reference: ReferenceColumn | None = None  # a test's frequencies beside the modes (the paper's Table 3 experiment)
+    bands: tuple = ()  # the identification's bands (lab.ema.EmaBand), both grids
+    unpaired: tuple = ()  # (Hz, why) of the identified modes no model mode took
 
     def to_dict(self) -> dict:
         s = self.settings
@@ -192,15 +207,20 @@ class HammerTest:
                              "sample_rate_hz": s.sample_rate, "duration_s": s.duration_s, "hits": s.hits,
                              "noise_relative_rms": s.noise, "seed": s.seed, "window": "rectangular (none)",
                              "averaging": f"linear over {s.hits} hits", "estimator": "H1 (pyFRF)",
-                             "identification": "LSCF per band + LSFD with the poles of every band (sdypy-EMA)", "band_hz": list(s.band_hz),
-                             "max_order": s.max_order, "excitation_threshold": s.excitation_threshold},
+                             "identification": "LSCF stabilisation charts in two staggered grids of bands, the "
+                                               "poles both hold, LSFD around each (lab.ema)",
+                             "band_hz": list(s.band_hz), "max_order": s.ema.max_order,
+                             "frequency_window_percent": 100 * s.window, "min_mac": s.min_mac,
+                             "excitation_threshold": s.excitation_threshold},
                 "channels": len(self.channels),
                 "modes": [{**m.to_dict(), **({self.reference.key: m.reference_hz} if self.reference else {})}
                           for m in self.modes],
                 "identified": sum(m.identified for m in self.modes),
                 "meeting_acceptance": [m.id for m in self.modes if m.meets_acceptance],
                 "excited_below_35_hz": [m.id for m in self.modes if m.excited and m.model_pole_frequency_hz < 35],
-                "not_excited": [m.id for m in self.modes if not m.excited], "wall_s": self.wall_s}
+                "not_excited": [m.id for m in self.modes if not m.excited],
+                "bands": [b.to_dict() for b in self.bands],
+                "unpaired": [{"frequency_hz": fr, "reason": why} for fr, why in self.unpaired], "wall_s": self.wall_s}
 
     def table(self) -> str:
         ref = self.reference
@@ -219,6 +239,12 @@ class HammerTest:
                          + (f"{m.reference_hz if m.reference_hz is not None else '':>9}  " if ref else "") + m.status)
         lines.append("model Hz: |λ|/2π of the damped linear system's pole (what a test identifies)"
                      + (f"; {ref.title}: {ref.source}" if ref else ""))
+        for fr, why in self.unpaired:
+            lines.append(f"identified at {fixed(fr, 3)} Hz, paired with no model mode: {why}")
+        if self.bands:
+            lines.append("bands (LSCF stabilisation charts; grid 2 staggered by half a band): "
+                         + "; ".join(f"{significant(b.low_hz, 3)}-{significant(b.high_hz, 3)} Hz order {b.order}, "
+                                     f"{b.stable} stable, {len(b.kept)} kept" for b in self.bands if b.grid == 1))
         return "\n".join(lines)
 
     def plot(self, ax=None):
@@ -295,35 +321,6 @@ class HammerTest:
             sets.append(uff.frf_set(f"hammer {num}:{d}", self.frequency_hz[keep], h[keep], (num, d), ref,
                                     ref_unit="N", note="H1"))
         return sets
-
-
-def _excitation(sys: linear.LinearSystem, md: linear.Modes, b: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per model mode: (share of the response at its own pole frequency, |λ|/2π of its pole).
-
-    The damped system's eigenvectors are given to the undamped mode they resemble (as
-    :func:`suv_mj.dynamics.linear.modal_contributions`); share = Σ_ch |H_k|² / Σ_ch |H|² at that mode's frequency.
-    """
-    n = len(sys.M)
-    A = sys.state_matrix
-    lam, V = np.linalg.eig(A)
-    bb = np.concatenate([np.zeros(n), np.linalg.solve(sys.M, b)])
-    right = np.linalg.solve(V, bb)
-    disp = V[:n]
-    from ..util.mac import mac
-
-    owner = np.argmax(mac(md.shapes, disp, weight=sys.M), axis=0)  # mass-weighted MAC, undamped × damped
-    share, pole_hz = np.zeros(len(md.frequency_hz)), np.zeros(len(md.frequency_hz))
-    for k in range(len(md.frequency_hz)):
-        mine = np.flatnonzero(owner == k)
-        up = mine[np.argmax(lam[mine].imag)] if len(mine) else None
-        pole_hz[k] = abs(lam[up]) / (2 * math.pi) if up is not None else md.frequency_hz[k]
-        s = 2j * math.pi * (abs(lam[up].imag) / (2 * math.pi) if up is not None else md.frequency_hz[k])
-        # displacement response per mode at s, then acceleration = s² × displacement at the channels
-        terms = (C @ disp) * right[None, :] / (s - lam)[None, :]
-        total = np.abs(terms.sum(axis=1)) ** 2
-        part = np.abs(terms[:, mine].sum(axis=1)) ** 2
-        share[k] = float(part.sum() / total.sum()) if total.sum() > 0 else 0.0
-    return share, pole_hz
 
 
 def _simulate(model: Model, point: Point, settings: HammerSettings, J: np.ndarray, rng) -> tuple[np.ndarray, np.ndarray]:
@@ -437,8 +434,13 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
     H = np.where(np.isfinite(H), H, 0.0)
     coh = np.where(np.isfinite(coh), coh, 0.0)
     lo, hi = settings.band_hz
-    ident = identify(f, H, sys, md, ids, rows[0], J, settings)
-    share, pole_hz, excited, found, poles = ident.share, ident.pole_hz, ident.excited, ident.found, ident.poles
+    ident = identify(f, H, sys, md, ids, rows[0], J, settings.band_hz, ema=settings.ema,
+                     excitation_threshold=settings.excitation_threshold, window=settings.window,
+                     min_mac=settings.min_mac,
+                     # noise-free, a pole that wanders by more than the acceptance is not reported as identified;
+                     # with noise a mode is reported with its uncertainty
+                     max_sigma=ACCEPT_FREQUENCY if settings.noise == 0 else None)
+    share, pole_hz, excited, found = ident.share, ident.pole_hz, ident.excited, ident.found
     order = np.argsort(md.frequency_hz)
     modes = []
     for k in order:
@@ -446,260 +448,19 @@ def hammer_test(model: Model, point: Point, settings: HammerSettings | None = No
         modes.append(HammerMode(ids[k], float(md.frequency_hz[k]), float(pole_hz[k]), float(md.damping_ratio[k]),
                                 float(share[k]), bool(excited[k]), fk[0] if fk else None, fk[1] if fk else None,
                                 fk[2] if fk else None, fk[3] if fk else None,
-                                reference.get(ids[k]) if reference else None, not lo < pole_hz[k] < hi))
-    return HammerTest(settings, point, nodes, tuple(channels), f, H, coh, forces[0], tuple(modes), tuple(poles),
-                      time.perf_counter() - t0, reference)
-
-
-def _round(x: float, how) -> float:
-    """``x`` rounded by ``how`` (math.floor, math.ceil or round) to one significant digit: a band edge."""
-    e = math.floor(math.log10(x))
-    return float(how(x / 10.0**e) * 10.0**e) if e >= 0 else float(how(x * 10.0**-e) / 10.0**-e)
+                                reference.get(ids[k]) if reference else None, not lo < pole_hz[k] < hi,
+                                ident.reasons.get(k), ident.sigma.get(k)))
+    unpaired = tuple((m.frequency_hz, why) for m, why in ident.unpaired)
+    return HammerTest(settings, point, nodes, tuple(channels), f, H, coh, forces[0], tuple(modes), ident.poles,
+                      time.perf_counter() - t0, reference, ident.ema.bands, unpaired)
 
 
 def identification_bands(settings: HammerSettings, frequency_hz) -> HammerSettings:
-    """``settings`` with the identification band and the LSCF bands from the model's natural frequencies (Hz),
-    where they are not given.
-
-    The band runs from a third of the lowest frequency (rounded down to one significant digit; at least the
-    frequency of two cycles per record, rounded up) to 15 % above the highest (rounded up; at most a quarter of the
-    sample rate). It is split where two consecutive modes lie
-    furthest apart, if at least a factor 2: at their geometric mean rounded to one digit (two where one would
-    leave the gap); below the split the FRFs are fitted as accelerance (the body on its springs: dividing by ω²
-    there magnifies the estimate's errors near 0 Hz), above it as receptance. Each band's polynomial order is four
-    per mode in it, from 16 to ``max_order``. The paper's model gets 0.3-4 Hz (order 16) and 4-50 Hz (order 40).
-    """
+    """``settings`` with the analysed band from the model's natural frequencies (Hz) where it is not given
+    (:func:`suv_mj.lab.identification.analysed_band`: a third of the lowest to 15 % above the highest, at most a
+    quarter of the sample rate; the paper's model 0.3-50 Hz). The bands inside it come from the data."""
     from dataclasses import replace
 
-    f = np.sort(np.asarray(frequency_hz, float))
-    band = settings.band_hz
-    if band is None:
-        low = max(_round(f[0] / 3, math.floor), _round(2.0 / settings.duration_s, math.ceil))
-        band = (low, min(_round(1.15 * f[-1], math.ceil), settings.sample_rate / 4))
-    if settings.bands_hz is not None:
-        return replace(settings, band_hz=tuple(band))
-    inside = f[(f > band[0]) & (f < band[1])]
-    edges = [band[0], band[1]]
-    if len(inside) > 1:
-        ratio = inside[1:] / inside[:-1]
-        k = int(np.argmax(ratio))
-        if ratio[k] >= 2.0:
-            mean = math.sqrt(inside[k] * inside[k + 1])
-            split = _round(mean, round)
-            if not inside[k] < split < inside[k + 1]:
-                split = float(f"{mean:.2g}")
-            edges = [band[0], split, band[1]]
-    bands = []
-    for j, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
-        modes = int(np.sum((f >= lo) & (f < hi)))
-        form = "accelerance" if j == 0 and len(edges) == 3 else "receptance"
-        bands.append((lo, hi, int(min(settings.max_order, max(16, 4 * modes))), form))
-    return replace(settings, band_hz=tuple(band), bands_hz=tuple(bands))
-
-
-@dataclass(frozen=True, eq=False)
-class Identification:
-    """What LSCF and LSFD made of a set of FRFs, per model mode ``k`` (the index into ``md``).
-
-    ``found`` {k: (Hz, damping ratio, id of the model mode of largest MAC, that MAC)} of the modes identified;
-    ``shapes`` {k: complex modal constants at the channels} of the same modes; ``share``, ``pole_hz``, ``excited``
-    per model mode (:func:`_excitation`); ``poles`` (order, Hz, damping) of the stability chart.
-    """
-
-    found: dict
-    shapes: dict
-    share: np.ndarray
-    pole_hz: np.ndarray
-    excited: np.ndarray
-    poles: tuple
-
-
-def identify(f: np.ndarray, H: np.ndarray, sys: linear.LinearSystem, md: linear.Modes, ids, b: np.ndarray,
-             J: np.ndarray, settings: HammerSettings, *, tolerance: float = 0.1, stable_only: bool = False
-             ) -> Identification:
-    """The modes of the accelerances ``H`` (channels × lines at ``f`` Hz) by LSCF per band and LSFD (sdypy-EMA).
-
-    The model (``sys``, its modes ``md`` named ``ids``) guides the pick, as a test engineer's pre-test analysis
-    does: its input ``b`` (13,) at the reference and the channels' rows ``J`` (channels × 13) give which modes
-    the reference excites and the shapes the identified ones are matched to by MAC; near each of its poles the
-    nearest physical LSCF pole within ``tolerance`` is taken. ``stable_only``: only poles that the lower orders
-    repeat (:func:`_stable`) are candidates, for a test whose modes may lie far from the model's (an update).
-    """
-    import contextlib
-    import io
-    import types
-    import warnings
-
-    from sdypy import EMA
-
-    from ..util.mac import mac as mac_of
-
-    with np.errstate(all="ignore"):
-        R = np.where(f > 0, H / (2j * np.pi * np.where(f > 0, f, 1.0)) ** 2, 0.0)
-    settings = identification_bands(settings, md.frequency_hz)  # the model's bands where the settings give none
-    lo, hi = settings.band_hz
-    share, pole_hz = _excitation(sys, md, b, J)
-    excited = share >= settings.excitation_threshold
-    order = np.argsort(md.frequency_hz)
-    targets = [k for k in order if excited[k] and lo < pole_hz[k] < hi]
-    found: dict[int, tuple] = {}
-    shapes: dict[int, np.ndarray] = {}
-    poles = []
-    model_cols = J @ md.damped_shapes  # the damped system's complex shapes at the channels (channels × 13)
-    # 1. Poles, band by band: LSCF, then near every model pole in the band the nearest physical pole, excited
-    # or not. A test engineer keeps every stable pole of the chart, not only those of the modes of interest:
-    # LSFD needs them all (a missing neighbour's response is forced onto the modes kept).
-    picked = []  # (model mode k, LSCF pole, Hz, damping ratio)
-    fits = []  # (band low, band high, form, sdypy model)
-    for blo, bhi, band_order, form in settings.bands_hz:
-        mine = [k for k in order if blo <= pole_hz[k] < bhi]
-        if not mine:
-            continue
-        sel = f <= bhi  # LSCF takes the lines from 0 Hz and fits from ``lower``
-        # LSCF's polynomial order must stay well below the number of lines (its Toeplitz blocks come from an
-        # inverse FFT of the band): a quarter of 2·(lines − 1), even.
-        n_poly = int(max(4, min(band_order, (2 * (int(sel.sum()) - 1)) // 8 * 2)))
-        with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
-            warnings.simplefilter("ignore")
-            # Above the floor's rigid modes the FRFs are fitted as receptance (accelerance / (iω)²), whose falling
-            # high end conditions LSCF better on this model's heavily damped modes; below 4 Hz as accelerance,
-            # because dividing by ω² there magnifies the estimate's small errors near 0 Hz.
-            ema = EMA.Model(frf=(R if form == "receptance" else H)[:, sel], freq=f[sel], lower=blo, upper=bhi,
-                            pol_order_high=n_poly, frf_form=form)
-            ema.get_poles(method="lscf", show_progress=False)
-            guess = [float(pole_hz[k]) for k in mine]
-        picks = _nearest_pole(ema, guess, tolerance, stable_only)
-        for i, pk in enumerate(picks):
-            if pk is not None:
-                (o, idx), fn, xi = pk
-                picked.append((mine[i], ema.all_poles[o][idx], fn, xi))
-        poles += _stable_poles(_stability_chart(ema.all_poles, *settings.stability))
-        fits.append((blo, bhi, ema))
-    # 2. Modal constants, band by band, by LSFD with the poles of every band (the modes outside a band are
-    # known, so they are fitted as modes rather than left to the residuals; its own lower and upper residuals
-    # take what lies beyond all of them). A mode's constants come from the band that holds its pole.
-    if picked and fits:
-        every = types.SimpleNamespace(all_poles=[np.array([p[1] for p in picked])],
-                                      pole_ind=np.array([[0, i] for i in range(len(picked))], dtype=int))
-        for blo, bhi, ema in fits:
-            with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
-                warnings.simplefilter("ignore")
-                _, A = ema.get_constants(method="lsfd", whose_poles=every)
-            mac = mac_of(A, model_cols)  # (identified, 13)
-            for col, (k, _, fn, xi) in enumerate(picked):
-                j = int(np.argmax(mac[col]))
-                # a pole paired beyond the tolerance (10 % by default) is another mode's.
-                if blo <= pole_hz[k] < bhi and k in targets and abs(fn / pole_hz[k] - 1) < tolerance:
-                    found[k] = (float(fn), float(xi), ids[j], float(mac[col, j]))
-                    shapes[k] = A[:, col]
-    return Identification(found, shapes, share, pole_hz, excited, tuple(poles))
-
-
-def _nearest_pole(ema, guess, tolerance: float = 0.1, stable_only: bool = False) -> list:
-    """Per guessed frequency: ((order, index) into ``ema.all_poles``, Hz, damping ratio) of its pole.
-
-    Taken from LSCF's highest order among the physical poles (decaying, positive frequency), one pole per
-    guess: the guesses and poles are paired by the assignment of least summed relative frequency distance, so
-    two close guesses (radiator roll and intercooler bounce, 0.8 % apart) do not both take the nearer pole
-    and leave the other one out of LSFD. None where the pole paired lies beyond ``tolerance`` of the guess.
-    ``select_closest_poles`` (run before, for sdypy's stability chart) moves each guess to the mean of the
-    stable poles within ±2 Hz before it picks, which on this model's clusters (three modes within 1.7 Hz at
-    30–32 Hz) lands between modes, and its stability test (frequency and damping steady between orders)
-    rejects the heavily damped modes (ζ up to 0.3) altogether.
-    """
-    from ..util.assignment import linear_sum_assignment
-
-    top = len(ema.all_poles) - 1
-    cand = np.asarray(ema.all_poles[top])
-    phys = np.flatnonzero((cand.imag > 0) & (cand.real < 0))
-    if stable_only:
-        phys = phys[_stable(ema, cand[phys])]
-    fr = np.abs(cand[phys]) / (2 * math.pi)
-    g = np.asarray(guess, float)
-    far = 10.0  # a pairing's cost beyond the tolerance: taken only where nothing nearer is left
-    cost = np.minimum(np.abs(fr[None, :] / g[:, None] - 1), far)
-    cost = np.hstack([cost, np.full((len(g), len(g)), far)])  # "no pole" columns, so that rows ≤ columns
-    _, cols = linear_sum_assignment(cost)
-    out = []
-    for i, c in enumerate(cols):
-        if c >= len(phys) or cost[i, c] >= tolerance:
-            out.append(None)
-            continue
-        p = cand[phys[c]]
-        out.append(((top, int(phys[c])), float(fr[c]), float(-p.real / abs(p))))
-    return out
-
-
-def _stable(ema, poles: np.ndarray, orders: int = 10, df: float = 0.01, dz: float = 0.2) -> np.ndarray:
-    """Which of the highest order's ``poles`` at least half of the ``orders`` orders below repeat, within ``df``
-    in frequency and ``dz`` in damping ratio (relative): a physical pole stays where it is as the order grows,
-    a computational one moves. Measured on the hammer's seat test of a model with its modes moved by up to 7 %:
-    every mode's pole repeats in 9 or 10 of 10 orders, all other poles but one in at most 1 (the pick,
-    one pole per model pole and the nearest, passes that one over)."""
-    f0, z0 = np.abs(poles) / (2 * math.pi), -poles.real / np.abs(poles)
-    count = np.zeros(len(poles), int)
-    lower = ema.all_poles[max(0, len(ema.all_poles) - 1 - orders):-1]
-    for q in lower:
-        q = np.asarray(q)
-        q = q[(q.imag > 0) & (q.real < 0)]
-        if not len(q):
-            continue
-        fq, zq = np.abs(q) / (2 * math.pi), -q.real / np.abs(q)
-        near = np.abs(fq[None, :] / f0[:, None] - 1)
-        j = np.argmin(near, axis=1)
-        count += (near[np.arange(len(poles)), j] < df) & (np.abs(zq[j] / z0 - 1) < dz)
-    return count >= max(1, len(lower)) / 2
-
-
-def _stability_chart(all_poles, err_fn: float, err_xi: float) -> np.ndarray:
-    """sdypy's stability chart of LSCF's poles, ``f_stable`` (Hz; 0 where a pole is not stable), as
-    ``sdypy.EMA.Model.select_closest_poles(..., fn_temp=err_fn, xi_temp=err_xi)`` computes it.
-
-    The same comparisons in the same order as ``sdypy.EMA.stabilization._stabilization`` (each order's poles
-    with their conjugates dropped, frequency and damping compared with the order before it within ``err_fn`` and
-    ``err_xi`` relative, the chart's empty entries set to 1e-10 as they are reached), so the same numbers, without
-    its loops over pole pairs in Python and without the pick of ``select_closest_poles`` (a least-squares search per
-    guess, whose result :func:`identify` does not use: :func:`_nearest_pole` picks).
-    """
-    nmax = len(all_poles)
-    fn_temp = np.zeros((2 * nmax, nmax))
-    xi_temp = np.zeros((2 * nmax, nmax))
-    test_fn = np.zeros((2 * nmax, nmax), dtype=int)
-    test_xi = np.zeros((2 * nmax, nmax), dtype=int)
-    with np.errstate(all="ignore"):
-        for n in range(nmax):
-            sr = np.array(all_poles[n])
-            fn = np.sign(np.imag(sr)) * np.abs(sr)  # sdypy.EMA.tools.complex_freq_to_freq_and_damp
-            fn[fn == 0] = -1e-10
-            xi = -sr.real / fn
-            fn /= 2 * np.pi
-            # _redundant_values: a pole within 1e-3 Hz of a later one (its conjugate) is dropped
-            i, j = np.tril_indices(len(fn), -1)
-            later = np.zeros((len(fn), len(fn)), dtype=int)
-            later[i, j] = np.abs(fn[i] - fn[j]) < 1e-3
-            keep = np.sum(later, axis=0) < 1
-            fn, xi = fn[keep], xi[keep]
-            if n == 1:
-                fn_temp[:len(fn), 0] = fn
-                xi_temp[:len(fn), 0] = xi
-            elif len(fn):
-                prev_f, prev_x = fn_temp[:, n - 2], xi_temp[:, n - 2]  # views: sdypy fills the zeros in place
-                prev_f[prev_f == 0] = 1e-10
-                prev_x[prev_x == 0] = 1e-10
-                near_f = np.abs((fn[:, None] - prev_f[None, :]) / prev_f[None, :]) < err_fn
-                near_x = np.abs((xi[:, None] - prev_x[None, :]) / prev_x[None, :]) < err_xi
-                fn_temp[:len(fn), n - 1] = fn
-                xi_temp[:len(fn), n - 1] = xi
-                test_fn[:len(fn), n - 1] = np.sum(near_f[:, :2 * n], axis=1)
-                test_xi[:len(fn), n - 1] = np.sum(near_x[:, :2 * n], axis=1)
-        f_stable = fn_temp * ((test_fn > 0) & (test_xi > 0) & (xi_temp > 0))
-    f_stable[f_stable != f_stable] = 0
-    return f_stable
-
-
-def _stable_poles(fs: np.ndarray) -> list[tuple]:
-    """(order, frequency, damping) of the poles of the stability chart ``fs`` (:func:`_stability_chart`)."""
-    out = []
-    for i, j in zip(*np.nonzero(fs > 0)):  # the conjugate poles (negative frequencies) are not charted
-        out.append((int(j), float(fs[i, j]), 0.0))
-    return out
+    if settings.band_hz is not None:
+        return settings
+    return replace(settings, band_hz=analysed_band(frequency_hz, settings.duration_s, settings.sample_rate / 4))

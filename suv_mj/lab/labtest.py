@@ -7,7 +7,10 @@ other is fixed to the body whose box is nearest (:func:`suv_mj.analyses.points.b
 on the intended body's box). A file without geometry is read with this project's node numbers. A measured FRF
 is compared with the model's at its response node and direction, per unit of its reference: the gas torque (node 100, direction 5) or a force at the
 reference node along its direction. Modes are compared by MAC over the translations the test gives at its nodes
-(:func:`suv_mj.util.mac.mac`, real shapes); each test mode is paired with the model mode of largest MAC.
+(:func:`suv_mj.util.mac.mac`: real shapes against the undamped modes, complex ones against the damped system's) and
+paired by the rule of :mod:`suv_mj.lab.pairing` (the one ``hammer`` and ``update`` use): within a frequency window
+(±30 %) of the model's frequency of the same kind (the damped pole |λ|/2π, or the undamped natural frequency where
+the file says so) and MAC ≥ 0.5, the assignment of greatest summed MAC; a test mode left unpaired says why.
 """
 
 from __future__ import annotations
@@ -124,6 +127,7 @@ class TestComparison:
     unmatched_nodes: tuple
     skipped: tuple
     dropped: tuple = ()
+    unpaired: tuple = ()  # (test mode, why) of the test modes no model mode took
 
     def to_dict(self) -> dict:
         return {"source": self.source,
@@ -133,7 +137,8 @@ class TestComparison:
                 "mac": {"test": list(self.test_names), "model": list(self.model_ids),
                         "matrix": [[float(x) for x in r] for r in self.mac]},
                 "unmatched_nodes": list(self.unmatched_nodes), "skipped_datasets": list(self.skipped),
-                "dropped_functions": list(self.dropped)}
+                "dropped_functions": list(self.dropped),
+                "unpaired_modes": [{"test_name": n, "reason": why} for n, why in self.unpaired]}
 
     def table(self) -> str:
         lines = [f"compare-test {self.source}: {len(self.frfs)} FRFs, {len(self.pairs)} modes"
@@ -150,6 +155,8 @@ class TestComparison:
                 lines.append(f"  {p.test_name[:22]:22s} {fixed(p.test_frequency_hz, 3):>8s} {p.model_id:20s} "
                              f"{fixed(p.model_frequency_hz, 3):>8s} {signed(d):>7s} {fixed(p.test_damping_ratio, 4):>9s} "
                              f"{fixed(p.model_damping_ratio, 4):>10s} {fixed(p.mac, 3):>6s}")
+        for n, why in self.unpaired:
+            lines.append(f"  test mode {n[:40]}: unpaired, {why}")
         if self.dropped:
             lines.append(f"  left out, zero at every frequency: {len(self.dropped)} FRFs ({'; '.join(self.dropped[:4])}"
                          + ("; ..." if len(self.dropped) > 4 else "") + ")")
@@ -193,9 +200,11 @@ class TestComparison:
         return save_result(self, folder, "compare_test", dpi=110)
 
 
-def compare(model: Model, content: uff.UffContent, *, source: str = "", sys: linear.LinearSystem | None = None
-            ) -> TestComparison:
+def compare(model: Model, content: uff.UffContent, *, source: str = "", sys: linear.LinearSystem | None = None,
+            window: float | None = None, min_mac: float | None = None) -> TestComparison:
     """Compare the FRFs (dataset 58, type 4) and modes (dataset 55) of ``content`` with ``model``.
+
+    ``window`` and ``min_mac``: the pairing rule (default ±30 %, 0.5).
 
     Raises
     ------
@@ -203,6 +212,7 @@ def compare(model: Model, content: uff.UffContent, *, source: str = "", sys: lin
         If the file holds no FRF and no mode, or no FRF/mode node lies on a body of the model.
     """
     from ..analyses import modeid
+    from .pairing import FREQUENCY_WINDOW, MIN_MAC, pair_modes
 
     sys = linear.linearize(model) if sys is None else sys
     nodes = match_nodes(model, content)
@@ -219,28 +229,42 @@ def compare(model: Model, content: uff.UffContent, *, source: str = "", sys: lin
         frfs.append(FrfComparison(f.name, f.rsp, f.ref, f.x, np.asarray(f.data, complex), h))
     md = linear.modes(sys)
     ids = modeid.identify(model, sys, md)
-    pairs, mac, names = [], np.zeros((0, len(ids))), []
+    pairs, mac, names, unpaired = [], np.zeros((0, len(ids))), [], []
+    zeta = np.clip(md.damping_ratio, 0.0, 0.999999)
+    pole = md.damped_frequency_hz / np.sqrt(1 - zeta**2)
     if content.modes:
-        rows = []
+        rows, recs = [], []
         for m in content.modes:
             keep = [i for i, n in enumerate(m.node_nums) if int(n) in nodes]
             if not keep:
                 continue
             sub = [nodes[int(m.node_nums[i])] for i in keep]
-            phi = model_shapes(model, sys, md.shapes, sub).reshape(len(ids), -1).T  # (3n, 13)
+            complex_mode = np.iscomplexobj(m.shape) and np.any(np.imag(m.shape) != 0)
+            phi = model_shapes(model, sys, md.damped_shapes if complex_mode else md.shapes, sub)
+            phi = phi.reshape(len(ids), -1).T  # (3n, modes)
             test = m.shape[keep].reshape(-1)
             scale = np.max(np.abs(test))  # MAC does not see the scale; a file's 1e300 must not overflow it
             rows.append(shape_mac(test / scale if scale > 0 else test, phi)[0])
             names.append(m.name or f"mode {len(names) + 1}")
+            recs.append(m)
         mac = np.array(rows) if rows else mac
-        recs = [m for m in content.modes if any(int(n) in nodes for n in m.node_nums)]
-        for r, m, name in zip(mac, recs, names):
-            j = int(np.argmax(r))
-            pairs.append(ModePair(name, m.frequency_hz, m.damping_ratio, ids[j], float(md.frequency_hz[j]),
-                                  float(md.damping_ratio[j]), float(r[j])))
-    if not frfs and not pairs:
+        # like with like: a model frequency of the kind each test mode gives
+        for kind in ("damped", "undamped"):
+            mine = [i for i, m in enumerate(recs) if m.frequency == kind]
+            if not mine:
+                continue
+            model_hz = pole if kind == "damped" else md.frequency_hz
+            rule = pair_modes([recs[i].frequency_hz for i in mine], model_hz, mac[mine],
+                              window=FREQUENCY_WINDOW if window is None else window,
+                              min_mac=MIN_MAC if min_mac is None else min_mac, model_names=ids)
+            for r, j in rule.pairs:
+                m = recs[mine[r]]
+                pairs.append(ModePair(names[mine[r]], m.frequency_hz, m.damping_ratio, ids[j], float(model_hz[j]),
+                                      float(md.damping_ratio[j]), float(mac[mine[r], j])))
+            unpaired += [(names[mine[r]], why) for r, why in rule.test_reasons.items()]
+    if not frfs and not pairs and not unpaired:
         raise uff.UffError(f"{source or 'the file'}: no FRF (dataset 58) or mode (dataset 55) at a point on the model "
                            f"({len(content.functions)} functions, {len(content.modes)} modes, "
                            f"{len(content.dropped)} FRFs zero at every frequency, {len(unmatched)} unmatched nodes)")
     return TestComparison(source, tuple(frfs), mac, tuple(names), tuple(ids), tuple(pairs), unmatched,
-                          tuple(content.skipped), tuple(content.dropped))
+                          tuple(content.skipped), tuple(content.dropped), tuple(unpaired))

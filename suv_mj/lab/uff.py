@@ -23,7 +23,8 @@ import numpy as np
 
 from ..model import Model, ModelError
 
-__all__ = ["HAMMER_NODE", "MAX_POINTS_PER_BODY", "MAX_FREQUENCY_HZ", "MAX_FRF_MAGNITUDE", "SEAT_NODE", "FunctionRecord", "ModeRecord", "Node", "UffContent", "UffError",
+__all__ = ["HAMMER_NODE", "MAX_POINTS_PER_BODY", "MAX_FREQUENCY_HZ", "MAX_FRF_MAGNITUDE", "SEAT_NODE", "UNDAMPED_MARK",
+           "FunctionRecord", "ModeRecord", "Node", "UffContent", "UffError",
            "body_node", "direction_code", "direction_vector", "drive_reference", "frf_set", "geometry_set", "mode_sets", "nodes", "read",
            "time_set", "write"]
 
@@ -112,10 +113,17 @@ def geometry_set(node_list) -> dict:
                             disp_cs=np.zeros(n, int), color=np.ones(n, int), x=pos[:, 0], y=pos[:, 1], z=pos[:, 2])
 
 
+#: The words in an ID line of a normal-mode dataset 55 that say its frequencies are the undamped natural ones
+#: (an FE solver's eigenvalues, eq. 26; what ``modes --uff`` writes). Without them a normal mode's frequency is
+#: taken as a test gives it: the damped system's pole |λ|/2π.
+UNDAMPED_MARK = "undamped natural frequency"
+
+
 def mode_sets(node_list, shapes: np.ndarray, frequency_hz, damping_ratio, ids, *, title: str = "suv-mj") -> list[dict]:
     """Dataset 55 (normal modes) per mode: translations (m per unit modal coordinate) at each node.
 
-    ``shapes`` (n_modes, n_nodes, 3), real; modal mass 1 (mass-normalised shapes).
+    ``shapes`` (n_modes, n_nodes, 3), real; modal mass 1 (mass-normalised shapes). The frequencies are the undamped
+    natural frequencies (eq. 26), and ID line 4 says so (:data:`UNDAMPED_MARK`).
     """
     import pyuff
 
@@ -124,7 +132,7 @@ def mode_sets(node_list, shapes: np.ndarray, frequency_hz, damping_ratio, ids, *
     for k, (f, z, name) in enumerate(zip(frequency_hz, damping_ratio, ids)):
         s = np.asarray(shapes[k], float)
         out.append(pyuff.prepare_55(model_type=1, id1=str(name), id2=title, id3="normal mode, mass-normalised",
-                                    id4="translations m", id5="NONE", analysis_type=2, data_ch=2, spec_data_type=8,
+                                    id4=f"translations m; {UNDAMPED_MARK}", id5="NONE", analysis_type=2, data_ch=2, spec_data_type=8,
                                     data_type=2, n_data_per_node=3, r1=s[:, 0], r2=s[:, 1], r3=s[:, 2],
                                     node_nums=nums, load_case=1, mode_n=k + 1, modal_m=1.0, freq=float(f),
                                     modal_damp_vis=float(z), modal_damp_his=0.0))
@@ -205,13 +213,17 @@ class FunctionRecord:
 
 @dataclass(frozen=True, eq=False)
 class ModeRecord:
-    """One dataset 55: ``name``, ``frequency_hz``, ``damping_ratio``, ``node_nums`` (n,), ``shape`` (n, 3)."""
+    """One dataset 55: ``name``, ``frequency_hz``, ``damping_ratio``, ``node_nums`` (n,), ``shape`` (n, 3; complex
+    for a complex mode), ``frequency`` (``"damped"``: the damped system's pole |λ|/2π, what a test identifies and
+    a complex eigenvalue gives; ``"undamped"``: the undamped natural frequency, marked so in an ID line of a
+    normal mode, :data:`UNDAMPED_MARK`)."""
 
     name: str
     frequency_hz: float
     damping_ratio: float
     node_nums: np.ndarray
     shape: np.ndarray
+    frequency: str = "damped"
 
 
 @dataclass(frozen=True, eq=False)
@@ -295,18 +307,39 @@ def read(path) -> UffContent:
             funcs.append(FunctionRecord(str(s.get("id1", "")).strip(), func_type, rsp, ref, x, data,
                                         str(s.get("id4", "")).strip()))
         elif t == 55:
-            nums = _ints(s, "node_nums", where)
-            freq = _reals(s, "freq", where, 1, shown="freq (Hz)")
-            _frequencies(freq, f"{where}: freq (Hz)", zero_allowed=False)
-            damp = _reals(s, "modal_damp_vis", where, 1) if "modal_damp_vis" in s else np.zeros(1)
-            shape = np.column_stack([np.real(_numbers(s, f"r{k}", where, len(nums))) for k in (1, 2, 3)])
-            if not np.any(shape != 0):
-                raise UffError(f"{where}: r1, r2, r3: the mode shape is zero at every node")
-            modes.append(ModeRecord(str(s.get("id1", "")).strip(), float(freq[0]), float(damp[0]),
-                                    np.asarray(nums, int), shape))
+            modes.append(_mode_record(s, where))
         else:
             skipped.append(t)
     return UffContent(geom, tuple(funcs), tuple(modes), tuple(skipped), tuple(dropped))
+
+
+def _mode_record(s: dict, where: str) -> ModeRecord:
+    """Dataset 55 as a mode: a normal mode (analysis type 2: ``freq`` in Hz, viscous damping ratio) or a complex
+    mode (3 or 7: the eigenvalue λ in rad/s gives |λ|/2π and −Re λ/|λ|; its shape stays complex)."""
+    nums = _ints(s, "node_nums", where)
+    kind = int(_ints(s, "analysis_type", where, 1)[0]) if "analysis_type" in s else 2
+    if kind in (3, 7):
+        eig = complex(_numbers(s, "eig", where, 1, shown="eig (eigenvalue, rad/s)")[0])
+        if not (eig.real <= 0 and eig.imag != 0):
+            raise UffError(f"{where}: eig (eigenvalue, rad/s): {eig:.4g} is not the pole of a vibration (its real "
+                           "part must be 0 or below, its imaginary part not 0)")
+        freq = np.array([abs(eig) / (2 * np.pi)])
+        _frequencies(freq, f"{where}: eig (eigenvalue, rad/s)", zero_allowed=False)
+        damp = float(-eig.real / abs(eig))
+        shape = np.column_stack([_numbers(s, f"r{k}", where, len(nums)).astype(complex) for k in (1, 2, 3)])
+        frequency = "damped"
+    elif kind == 2:
+        freq = _reals(s, "freq", where, 1, shown="freq (Hz)")
+        _frequencies(freq, f"{where}: freq (Hz)", zero_allowed=False)
+        damp = float(_reals(s, "modal_damp_vis", where, 1)[0]) if "modal_damp_vis" in s else 0.0
+        shape = np.column_stack([np.real(_numbers(s, f"r{k}", where, len(nums))) for k in (1, 2, 3)])
+        marks = " ".join(str(s.get(f"id{k}", "")) for k in range(1, 6)).lower()
+        frequency = "undamped" if UNDAMPED_MARK in marks else "damped"
+    else:
+        raise UffError(f"{where}: analysis_type: {kind}; a mode shape is a normal mode (2) or a complex mode (3, 7)")
+    if not np.any(shape != 0):
+        raise UffError(f"{where}: r1, r2, r3: the mode shape is zero at every node")
+    return ModeRecord(str(s.get("id1", "")).strip(), float(freq[0]), damp, np.asarray(nums, int), shape, frequency)
 
 
 def _numbers(s: dict, key: str, where: str, length: int | None = None, *, shown: str | None = None) -> np.ndarray:

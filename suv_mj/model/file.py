@@ -894,12 +894,21 @@ def _parse_hints(table: Any, where: str) -> list[ModeHint]:
         if not isinstance(pattern, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
                                                     and math.isfinite(x) for x in pattern):
             raise ModelError(f"{where}: {p}.pattern: expected a list of numbers (one sign per connector instance)")
+        _check_signs(pattern, f"{where}: {p}.pattern")
         order = raw.get("order", 1)
         if isinstance(order, bool) or not isinstance(order, int) or order < 1:
             raise ModelError(f"{where}: {p}.order: expected a whole number of at least 1")
         out.append(ModeHint(name, tuple(targets) if kind == "kinetic" else (),
                             tuple(targets) if kind == "strain" else (), tuple(float(x) for x in pattern), order))
     return out
+
+
+def _check_signs(pattern: list, where: str) -> None:
+    """A deflection pattern is one sign per connector instance: each entry 1 or -1 (a 0 or a weight has no
+    direction to project a mode on)."""
+    for i, x in enumerate(pattern):
+        if x not in (1, -1):
+            raise ModelError(f"{where}[{i}]: {x!r}; a pattern holds signs, 1 or -1, one per connector instance")
 
 
 def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, _Study]:
@@ -1076,7 +1085,7 @@ def load(path: str | Path | None = None, overrides: Iterable[Override] = ()) -> 
 
     path = Path(path) if path is not None else DEFAULT_MODEL_PATH
     # A file name with bytes that are not UTF-8 is shown escaped (messages, MJCF comment, JSON stay printable).
-    return loads(read_text(path, str(path), ModelError), printable(str(path)), overrides)
+    return loads(read_text(path, str(path), ModelError, strip_bom=True), printable(str(path)), overrides)
 
 
 # ------------------------------------------------------------------------------------------ overrides

@@ -83,12 +83,36 @@ def _db(x: float) -> str:
     return signed(x, 2, MINUS)
 
 
+def _suspects(suspects, minus: str) -> str:
+    return "; ".join(f"`{x.key}` ×{fixed(x.ratio, 2)} ({fixed(100 * x.share, 0)} % of the misfit)" for x in suspects)
+
+
+def _support_sentence(suspects, ratio) -> str:
+    """What the ranking says of the test vehicle's support: computed from it, said only where it holds."""
+    if not suspects:
+        return ""
+    top = suspects[0]
+    if top.key.startswith("suspension.") and top.key.endswith(".stiffness") and top.ratio > 2:
+        return (f" A suspension stiffness leads, at ×{fixed(top.ratio, 1)}, a factor no suspension has: the floor's "
+                f"rigid modes lie {ratio['floor.bounce']} and {ratio['floor.pitch']} times above the model's, and "
+                "only a support several times stiffer than the car's suspension puts them there. The prime suspect "
+                "is the test vehicle's support (the suspension blocked, the car on its tyres), which the paper does "
+                "not describe.")
+    return f" `{top.key}` leads."
+
+
 def report_section(model: Model) -> str:
-    """Markdown for the reproduction report: the update of ``model`` against Table 3's experiment column."""
+    """Markdown for the reproduction report: the update of ``model`` against Table 3's experiment column, and the
+    honest verdict on it (what the model would need, what an update within physical bounds reaches, what that does
+    to the design claim)."""
     from ..calibration.predictions import NULL_DB
+    from ..calibration.update_verdict import EXPLAINED_SIGMA, explaining_parameters
+    from ..dynamics.assembly import assemble
+    from ..dynamics.parametric import ParametricSystem
     from .claim import CLAIM_DB, claim
 
     res = run(model)
+    v = res.verdict
     b = {p.test_name: p for p in res.before.pairs}
     ratio = {k: fixed(b[k].test_frequency_hz / b[k].model_frequency_hz, 1) for k in ("floor.bounce", "floor.pitch")}
     rows = []
@@ -98,10 +122,13 @@ def report_section(model: Model) -> str:
         rows.append((f"`{key}`" + (" (test set-up)" if key in dict((s[0], s) for s in SETUP) else ""),
                      f"{lo:g}-{hi:g}", text if not seen else "as above"))
     sb, sa = res.before.summary(), res.after.summary()
-    left = sorted(res.after.pairs, key=lambda p: -abs(p.frequency_error))[:2]
-    worst = ", ".join(f"`{p.model_id}` {signed(100 * p.frequency_error, 1, MINUS)} %" for p in left)
+    before_suspects = explaining_parameters(ParametricSystem.build(model, assemble(model)), res.test, res.before)
     pb, pa = res.prediction_before, res.prediction_after
     c0, c1 = claim(model), claim(res.model)
+    labels = res.variables()
+    held = [k for k, x in labels.items() if x["identifiability"] == "not identified"]
+    weak = [k for k, x in labels.items() if x["identifiability"] == "weakly identified"]
+    bound = [k for k, x in labels.items() if x["identifiability"].startswith("driven")]
 
     def optimum(p) -> str:
         if p.optimum_is_null:
@@ -113,21 +140,45 @@ def report_section(model: Model) -> str:
         "## The paper's modal test: the model updated against Table 3's experiment column", "",
         "The paper's model misses its own impact-hammer test (Table 3, experiment column) by up to "
         f"{fixed(sb['frequency_error_max_percent'], 0)} %, and so does ours (frequencies below are |λ|/2π of the "
-        "damped poles, what a test identifies). `suv-mj update` moves chosen stiffnesses within physical bounds "
-        f"until the model matches the test (`{TEST_FILE}`, tolerance "
-        f"{fixed(100 * res.test.frequency_tolerance, 1)} %, regularised toward the model file's values):", "",
+        "damped poles, what a test identifies: the table's `frequency = \"damped\"`, its default).", "",
+        "### Which variables the model would need", "",
+        "Ranked over every mass and stiffness of the model (not only those an engineer would choose), the share of "
+        "the misfit before any update that changing each parameter alone would remove, with the factor it would "
+        f"take: {_suspects(before_suspects, MINUS)}." + _support_sentence(before_suspects, ratio), "",
+        "### What an update within physical bounds reaches", "",
+        f"`suv-mj update` moves chosen stiffnesses within physical bounds (`{TEST_FILE}`, tolerance "
+        f"{fixed(100 * res.test.frequency_tolerance, 1)} %, regularised toward the model file's values), the "
+        "support as the test's set-up:", "",
         "```", command(), "```", "",
         "| variable | bounds (ratio) | why |", "|---|---|---|",
         *[f"| {a} | {lo_hi} | {why} |" for a, lo_hi, why in rows], "", _LEFT_ALONE, "",
-        f"Before the update: frequency error rms {fixed(sb['frequency_error_rms_percent'], 1)} %, largest "
-        f"{fixed(sb['frequency_error_max_percent'], 1)} %. After: rms {fixed(sa['frequency_error_rms_percent'], 1)} %, "
-        f"largest {fixed(sa['frequency_error_max_percent'], 1)} % (the correlation after is the model as tested, on "
-        "its fitted support).", "",
-        res.correlation_table(MINUS), "", f"The largest errors left: {worst}.", "", res.variables_table(), "",
+        f"**Verdict: {v.headline().replace('-', MINUS)}.** Before the update the frequency error is rms "
+        f"{fixed(sb['frequency_error_rms_percent'], 1)} %, largest {fixed(sb['frequency_error_max_percent'], 1)} %; "
+        f"after it rms {fixed(v.rms_percent, 1)} %, largest {fixed(v.max_percent, 1)} % (the model as tested, on "
+        f"its fitted support), against a test tolerance of {fixed(100 * res.test.frequency_tolerance, 1)} %: "
+        f"the test is explained only where every mode lies within {EXPLAINED_SIGMA:g} sigma. The largest residuals "
+        "left: " + ", ".join(f"`{n}` {signed(e, 1, MINUS)} % ({fixed(x, 1)} sigma)" for n, e, x in v.worst) + "."
+        + (f" Driven to a bound: {', '.join(f'`{k}`' for k in bound)}." if bound else "")
+        + (f" The parameters that could explain the rest, each alone: {_suspects(v.suspects, MINUS)}."
+           if v.suspects else ""), "",
+        res.correlation_table(MINUS), "", res.variables_table(), "",
+        f"Not identified, held at the prior and written unchanged: {', '.join(f'`{k}`' for k in held) or 'none'} "
+        "(the test cannot tell them from the variables they move with). Weakly identified: "
+        f"{', '.join(f'`{k}`' for k in weak) or 'none'}"
+        + (f": the misfit the variables cannot remove (s = {fixed(res.fit.residual_scale, 1)} times the tolerance) "
+           "widens their intervals" if res.fit.residual_scale > 1 and weak else "")
+        + (f". Identified: {', '.join(f'`{k}`' for k in res.fit.pinned)}." if res.fit.pinned
+           else ". No variable is identified by this test."), "",
         res.identifiability_text(MINUS), "",
-        "### What the update does to the design claim", "",
+        "### What that does to the design claim", "",
         "Re-predicted on the updated model in service (the fitted mounts, bushings and joints; the suspension put "
         "back):", "", res.predictions_table(MINUS), "",
+    ]
+    if v.warnings:
+        lines += ["The update's own warnings, which it prints first:", ""]
+        lines += [f"- {w.replace('-', MINUS) if False else w}" for w in v.warnings]
+        lines += [""]
+    lines += [
         f"The paper's optimum (Table 4's ratios) changes the seat level by {_db(pb.paper_optimum_delta_db)} dB in "
         f"the model before the update and by {_db(pa.paper_optimum_delta_db)} dB after it (the paper claims "
         f"{_db(CLAIM_DB)} dB); the cabin-floor RMS by {_db(c0.floor_delta_db)} dB before and "
@@ -136,11 +187,14 @@ def report_section(model: Model) -> str:
         f"{optimum(pb)} before, {optimum(pa)} after.",
     ]
     moved = pa.paper_optimum_delta_db - pb.paper_optimum_delta_db
-    if abs(moved) > 1.0:
-        lines += ["", f"So the size of the paper's claim is not a property of Table 4's design alone: the stiffnesses "
-                  f"the test corrects move it by {_db(moved)} dB"
-                  + (", and its seat change no longer holds within 1 dB for 5 cm seat moves (it did before)"
-                     if c1.seat_spread_db > 1.0 >= c0.seat_spread_db else "")
-                  + ". A measurement of the seat level with the paper's optimum fitted, not the modal test, would "
-                  "decide it."]
+    pinned = len(res.fit.pinned)
+    lines += ["", f"So the consequence is this: the update {'explains' if v.explained else 'does not explain'} the "
+              f"test ({pinned} of {len(res.fit.keys)} variables identified, the misfit {fixed(v.rms_percent, 1)} % "
+              f"rms), and it moves the paper's optimum's effect by {_db(moved)} dB and the present seat level by "
+              f"{_db(pa.seat_level_db - pb.seat_level_db)} dB."]
+    if not v.explained and abs(moved) > 1.0:
+        lines[-1] += (f" The paper's design claim ({_db(CLAIM_DB)} dB) rests on the model before the update, and "
+                      "Table 3's experiment column can neither confirm nor refute it: a measurement of the seat level "
+                      "with the paper's optimum fitted would decide it, and a modal test with mode shapes and its "
+                      "support described would tell the variables apart.")
     return "\n".join(lines)

@@ -40,7 +40,7 @@ def read_cases(path: str | Path) -> list[Case]:
         One line naming the file (and case or line) and what is wrong.
     """
     path = Path(path)
-    text = read_text(path, f"--cases {path}", StudyError)
+    text = read_text(path, f"--cases {path}", StudyError, strip_bom=True)
     if path.suffix.lower() == ".toml":
         cases = _toml_cases(path, text)
     elif path.suffix.lower() == ".csv":

@@ -114,8 +114,9 @@ class DesignSpace:
                    np.array([d.upper for d in design]), label)
 
     @classmethod
-    def from_specs(cls, ps: ParametricSystem, specs: Sequence[str]) -> "DesignSpace":
-        """The space of ``--vars KEY[:LO:HI]`` options: any mass, stiffness or damping of ``ps``.
+    def from_specs(cls, ps: ParametricSystem, specs: Sequence[str], *, option: str = "--vars") -> "DesignSpace":
+        """The space of ``--vars KEY[:LO:HI]`` options: any mass, stiffness or damping of ``ps`` (``option``: how
+        the messages name the option, ``--setup`` for ``update``'s).
 
         LO, HI are ratios to present; without them the model file's bounds of a declared variable, else 0.8–1.2 for
         a mass and 0.5–2 otherwise (:data:`DEFAULT_MASS_RATIOS`, :data:`DEFAULT_RATIOS`).
@@ -131,24 +132,24 @@ class DesignSpace:
             key, *bounds = [t.strip() for t in text.split(":")]
             if key not in ps.present:
                 near = [k for k in ps.keys if key.split(".")[0] in k][:6] or list(ps.keys)[:6]
-                raise ModelError(f"--vars {text}: {key!r} is not a mass, stiffness or damping of the model "
+                raise ModelError(f"{option} {text}: {key!r} is not a mass, stiffness or damping of the model "
                                  f"(e.g. {', '.join(near)})")
             if key in keys:
-                raise ModelError(f"--vars {text}: {key} is given twice")
+                raise ModelError(f"{option} {text}: {key} is given twice")
             if bounds and len(bounds) != 2:
-                raise ModelError(f"--vars {text}: expected KEY or KEY:LO:HI (ratios to present)")
+                raise ModelError(f"{option} {text}: expected KEY or KEY:LO:HI (ratios to present)")
             if bounds:
                 try:
                     a, b = float(bounds[0]), float(bounds[1])
                 except ValueError:
-                    raise ModelError(f"--vars {text}: LO and HI must be numbers (ratios to present)") from None
+                    raise ModelError(f"{option} {text}: LO and HI must be numbers (ratios to present)") from None
             else:
                 a, b = declared.get(ps.model.canonical_key(key),
                                     DEFAULT_MASS_RATIOS if key.endswith(".mass") else DEFAULT_RATIOS)
             if not (np.isfinite(a) and np.isfinite(b) and 0 < a < b):
-                raise ModelError(f"--vars {text}: need 0 < LO < HI (ratios to present)")
+                raise ModelError(f"{option} {text}: need 0 < LO < HI (ratios to present)")
             if ps.present[key] <= 0:
-                raise ModelError(f"--vars {text}: its present value is 0, so ratios to it cannot vary it")
+                raise ModelError(f"{option} {text}: its present value is 0, so ratios to it cannot vary it")
             keys.append(key)
             lo.append(a)
             hi.append(b)

@@ -166,10 +166,13 @@ def check_input_file(path: Path, label: str, error: type[Exception], limit: int 
     return st.st_size
 
 
-def read_text(path: Path, label: str, error: type[Exception], limit: int = MAX_INPUT_BYTES) -> str:
+def read_text(path: Path, label: str, error: type[Exception], limit: int = MAX_INPUT_BYTES, *,
+              strip_bom: bool = False) -> str:
     """The UTF-8 text of an input file, or ``error`` with one line: "<label>: no such file" / "cannot read".
 
     Only a regular file of at most ``limit`` bytes (:data:`MAX_INPUT_BYTES`) is read (:func:`check_input_file`).
+    ``strip_bom``: a leading byte-order mark (a spreadsheet's or an editor's "UTF-8 with BOM") is the encoding's,
+    not the text's, and is left out (for a file that is parsed; one that is rewritten keeps its bytes).
     """
     check_input_file(path, label, error, limit)
     label = printable(label)
@@ -181,7 +184,7 @@ def read_text(path: Path, label: str, error: type[Exception], limit: int = MAX_I
     if len(data) > limit:
         raise error(f"{label}: larger than the {limit} bytes an input file may have")
     try:
-        return data.decode("utf-8")
+        return data.decode("utf-8-sig" if strip_bom else "utf-8")
     except UnicodeDecodeError:
         raise error(f"{label}: cannot read (not UTF-8 text)") from None
 
