@@ -389,3 +389,175 @@ def test_bad_input_is_refused_before_any_work(tmp_path, model, capsys, case, exp
     else:
         err = _one_line_refusal(capsys, argv, out)
     assert expect in err
+
+
+# ------------------------------------------------------------------------------------------ like with like
+def _complex_modes_file(path, truth):
+    """The truth's damped modes as complex modes (UFF 55, analysis type 3: the eigenvalue in rad/s, complex
+    shapes), as modal-analysis software exports them, at the measurement points."""
+    sys_ = assemble(truth)
+    md = linear.modes(sys_)
+    points = [(name, p) for name, b in truth.bodies.items() for p in b.measurement_points]
+    J = np.array([point_jacobian(truth, body, p) for body, p in points])
+    shapes = np.einsum("nik,km->mni", J, md.damped_shapes)
+    nums = np.arange(1, len(points) + 1)
+    xyz = np.array([p for _, p in points])
+    lam = -md.damping_ratio * _poles(md) * 2 * np.pi + 1j * md.damped_frequency_hz * 2 * np.pi
+    sets = [pyuff.prepare_15(node_nums=nums, def_cs=np.zeros(len(nums), int), disp_cs=np.zeros(len(nums), int),
+                             color=np.ones(len(nums), int), x=xyz[:, 0], y=xyz[:, 1], z=xyz[:, 2])]
+    for k in np.argsort(md.frequency_hz)[:10]:
+        s = shapes[k]
+        sets.append(pyuff.prepare_55(model_type=1, id1=f"cmode {k}", id2="x", id3="x", id4="x", id5="x",
+                                     analysis_type=3, data_ch=2, spec_data_type=8, data_type=5, n_data_per_node=3,
+                                     r1=s[:, 0], r2=s[:, 1], r3=s[:, 2], node_nums=nums, load_case=1,
+                                     mode_n=int(k) + 1, eig=complex(lam[k]), modal_a=0j, modal_b=0j))
+    pyuff.UFF(str(path)).write_sets(sets, mode="overwrite")
+    return path
+
+
+@pytest.mark.parametrize("kind", ["modes --uff (undamped, marked so)", "complex modes (eigenvalues)"])
+def test_the_models_own_modes_fed_back_give_the_factors_to_a_thousandth(tmp_path, model, kind):
+    """Like with like: the truth's own modes, written as `modes --uff` writes them (undamped natural frequencies,
+    the ID line says so) or as complex modes (analysis type 3: the damped poles), give the factors within 0.1 %."""
+    from suv_mj.lab import exports, uff
+
+    truth = _perturbed(model)
+    if kind.startswith("modes"):
+        sys_ = assemble(truth)
+        md = linear.modes(sys_)
+        path = uff.write(tmp_path / "own.uff", exports.modes_datasets(truth, sys_, md, modeid.identify(truth, sys_, md)))
+    else:
+        path = _complex_modes_file(tmp_path / "own.uff", truth)
+    test = _read(path, model)
+    assert test.frequency == ("undamped" if kind.startswith("modes") else "damped")
+    space = up.variables(ParametricSystem.build(model, assemble(model)), list(TRUTH))
+    res = up.update(model, test, space, predict=False)
+    for key, ratio in zip(res.fit.keys, res.fit.ratios):
+        assert ratio == pytest.approx(TRUTH[key], rel=1e-3), key
+    assert res.verdict.explained
+
+
+def test_pyuffs_own_complex_mode_sample_is_read_from_its_eigenvalue():
+    """pyuff's sample of a complex mode (its repository's `data/uff55 sample_test record10.uff`, MIT licence): the
+    frequency |λ|/2π and damping −Re λ/|λ| of the eigenvalue −0.1111 + 41.11 j rad/s, its shape complex."""
+    from helpers import ROOT
+    from suv_mj.lab import uff
+
+    (rec,) = uff.read(ROOT / "tests" / "data" / "uff55 sample_test record10.uff").modes
+    lam = complex(-0.1111111, 41.11111)
+    assert rec.frequency_hz == pytest.approx(abs(lam) / (2 * math.pi), rel=1e-6)
+    assert rec.damping_ratio == pytest.approx(0.1111111 / abs(lam), rel=1e-5)
+    assert rec.frequency == "damped" and np.iscomplexobj(rec.shape) and rec.shape[0, 1] == pytest.approx(0.1111111 + 0.09111111j)
+
+
+# ------------------------------------------------------------------------------------------ labels
+def test_a_variable_the_test_cannot_see_stays_at_its_prior_and_is_written_unchanged(tmp_path, model):
+    """A damping beside the known truth: the frequencies hardly see it; it is labelled not identified, held at its
+    prior exactly, and the updated model file keeps its line."""
+    path = _pyuff_modes_file(tmp_path / "lab.uff", _perturbed(model))
+    test = _read(path, model)
+    keys = list(TRUTH) + ["intercooler.hose_upper.damping"]
+    space = up.variables(ParametricSystem.build(model, assemble(model)), keys)
+    res = up.update(model, test, space, model_text=(MODELS / "suv_idle.toml").read_text(), predict=False)
+    v = res.variables()["intercooler.hose_upper.damping"]
+    assert v["identifiability"] == "not identified" and v["ratio"] == 1.0 and v["uncertainty_percent"] is None
+    assert res.model.values["intercooler.hose_upper.damping"] == model.values["intercooler.hose_upper.damping"]
+    assert "intercooler.hose_upper.damping" in res.fit.free and "intercooler.hose_upper.damping" not in res.fit.pinned
+    assert "150.3 kg/s" in res.model_text and res.model_text.count("updated:") == len(TRUTH)
+    for key in TRUTH:  # seen (the suspension only weakly, with the file's default 1 % tolerance), and moved
+        assert res.fit.label(key) in ("identified", "weakly identified"), key
+        assert res.variables()[key]["ratio"] == pytest.approx(TRUTH[key], rel=1e-3)
+
+
+def test_the_95_percent_intervals_cover_the_truth_on_synthetic_tests(model):
+    """The coverage of the stated method (the residual-scaled Gauss–Newton covariance) on the truth's own modes with
+    1 % noise on every frequency (stated as their uncertainty), 12 seeds: the truth inside the 95 % interval for at
+    least 90 % of the (seed, variable) pairs. The hammer's runs over 20 seeds and three vehicles are
+    scripts/update_truth.py's (README: Known truth)."""
+    from suv_mj.calibration import known_truth as kt
+
+    inside = total = 0
+    for seed in range(12):
+        rec = kt.recover(model, kt.synthetic_truth(model, TRUTH, noise=0.01, seed=seed, max_hz=50.0), TRUTH)
+        assert all(lab in ("identified", "weakly identified") for lab in rec.labels)
+        inside += int(rec.inside.sum())
+        total += len(rec.keys)
+    assert inside >= 0.9 * total, (inside, total)
+
+
+# ------------------------------------------------------------------------------------------ verdict
+def test_the_verdict_names_the_support_and_the_consequences_on_the_papers_test(model, monkeypatch):
+    """Table 3's experiment column with two mount stiffnesses as variables: the variables cannot explain it; the
+    modes with the largest residuals are the floor's rigid ones, and of every parameter of the model the suspension's
+    stiffnesses (the test vehicle's support) would explain the most; the design consequences come first."""
+    small_search(monkeypatch)
+    test = _read(PAPER_TEST, model)
+    space = up.variables(ParametricSystem.build(model, assemble(model)),
+                         ["powertrain.engine_mount.stiffness:0.4:1.2", "radiator.bushing.stiffness"])
+    res = up.update(model, test, space, settings=FitSettings(max_evals=60), paper_ratios=paper.TABLE4_RATIOS)
+    v = res.verdict
+    assert not v.explained and {w[0] for w in v.worst[:2]} == {"floor.bounce", "floor.pitch"}
+    assert v.suspects[0].key.startswith("suspension.") and v.suspects[0].ratio > 2 and not v.suspects[0].chosen
+    table = res.table().splitlines()
+    assert table[len(v.warnings)].startswith("the variables cannot explain this test")
+    assert all(line.startswith("warning: ") for line in table[:len(v.warnings)])
+    d = res.to_dict()["verdict"]
+    assert d["explained"] is False and d["could_explain"][0]["key"] == v.suspects[0].key
+
+
+def test_design_consequences_are_stated(model):
+    """A re-predicted seat level 3 dB away, or a design's change turning sign, is a warning (closed cases)."""
+    from suv_mj.calibration.predictions import DesignPrediction
+    from suv_mj.calibration.update_verdict import design_warnings
+
+    a = DesignPrediction(78.8, -9.0, 63.8, -15.0)
+    assert design_warnings(a, DesignPrediction(79.5, -8.0, 64.0, -15.5), has_paper_design=True) == ()
+    w = design_warnings(a, DesignPrediction(60.2, 3.45, 50.0, -10.2), has_paper_design=True)
+    assert len(w) == 3 and "-18.60 dB" in w[0] and "turns from -9.00 dB to +3.45 dB" in w[1] and "-10.20 dB" in w[2]
+
+
+# ------------------------------------------------------------------------------------------ plumbing
+def test_vars_on_a_file_without_design_variables_and_no_repredict(tmp_path, capsys, monkeypatch):
+    """`--vars` works on any model file: without [design.variables] the update runs to the end (our optimum is not
+    predicted: the file has no design box); `--no-repredict` leaves the design quantities out."""
+    small_search(monkeypatch)
+    text = (MODELS / "examples" / "compact_3cyl.toml").read_text(encoding="utf-8")
+    bare = tmp_path / "bare.toml"
+    bare.write_text(text[:text.index("[design.variables]")] + text[text.index("[design.added_mass]"):],
+                    encoding="utf-8")
+    m = load(bare)
+    assert not m.design
+    sys_, md, ids = _prior(m)
+    f = float(_poles(md)[ids.index("cooling_module.bounce")])
+    table = tmp_path / "t.toml"
+    table.write_text(f'[test]\nsource = "a lab"\n[modes]\n"cooling_module.bounce" = "{1.04 * f:.6f} Hz"\n',
+                     encoding="utf-8")
+    argv = ["update", str(table), "--model", str(bare), "--vars", "cooling_module.bushing_lower.stiffness", "--json"]
+    assert cli.main(argv + ["--out", str(tmp_path / "a")]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["optimum_delta_db"] == {"before": None, "after": None} and res["seat_level_db"]["after"] is not None
+    assert cli.main(argv + ["--out", str(tmp_path / "b"), "--no-repredict"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["seat_level_db"] == {"before": None, "after": None}
+    assert res["variables"]["cooling_module.bushing_lower.stiffness"]["ratio"] > 1.02
+
+
+def test_modes_json_carries_the_shapes_at_the_measurement_points(model, capsys, tmp_path):
+    """`modes --json`: the shapes at every measurement point (what an engineer correlates outside the tool), equal to
+    J_p φ of the modes; `--shapes FILE` writes them to a new file."""
+    assert cli.main(["modes", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    shapes = d["shapes"]
+    sys_, md, ids = _prior(model)
+    points = [(name, p) for name, b in model.bodies.items() for p in b.measurement_points]
+    assert len(shapes["points"]) == len(points)
+    for mode in shapes["modes"][:3]:
+        k = ids.index(mode["id"])
+        u = np.array([point_jacobian(model, b, p) @ md.shapes[:, k] for b, p in points])
+        s = np.sign(u.ravel() @ np.array(mode["shape"]).ravel())
+        assert np.allclose(np.array(mode["shape"]), s * u, atol=1e-9)
+    out = tmp_path / "shapes.json"
+    assert cli.main(["modes", "--json", "--shapes", str(out)]) == 0
+    assert json.loads(capsys.readouterr().out)["shapes_file"] == str(out)
+    assert json.loads(out.read_text())["modes"][0]["id"] == shapes["modes"][0]["id"]
+    assert cli.main(["modes", "--shapes", str(out)]) == 2  # never over a file
