@@ -556,7 +556,10 @@ def update(model, repeat):
     """``suv-mj update`` with 8 variables on the default model (target 60 s on this machine): against the paper's
     Table 3 experiment column (a TOML table: fit, correlation, the updated model file, two ``study optimize`` runs
     for the re-predictions), and against a virtual hammer test's UFF file of a perturbed model (its FRFs
-    identified by LSCF/LSFD first; the hammer run that writes the file is not timed)."""
+    identified from the data first; the hammer run that writes the file is not timed). Then one variable on a model
+    of 200 bodies (600 coordinates) against its own modes, in a fresh process each (time and peak memory, target 60
+    s and 500 MB): without the re-predictions, and the re-predictions' own time as the command estimates it
+    beforehand."""
     import tempfile
     from pathlib import Path
 
@@ -587,16 +590,130 @@ def update(model, repeat):
         sys_ = assemble(model)
         md = linear.modes(sys_)
         test = read_test(test_path, model, sys_, md, modeid.identify(model, sys_, md))
-        space = up.variables(ParametricSystem.build(model, sys_), specs)
+        space = up.variables(ParametricSystem.build(model, sys_, keys=()), specs)
         return up.update(model, test, space, paper_ratios=TABLE4_RATIOS)
 
     n = max(1, repeat // 5)
-    return [
+    rows = [
         ("update: paper's Table 3 experiment (TOML), 8 variables, with re-predictions",
          median_time(lambda: run(root / TEST_FILE, keys), n, warmup=0), None, {"target_s": 60.0}),
-        ("update: hammer UFF (76 FRFs, EMA first), Table 4's 8 variables, with re-predictions",
+        ("update: hammer UFF (76 FRFs, identified first), Table 4's 8 variables, with re-predictions",
          median_time(lambda: run(path, list(design_keys)), n, warmup=0), None, {"target_s": 60.0}),
     ]
+    big = folder / "chain_200.toml"
+    big.write_text(many_bodies(200), encoding="utf-8")
+    from suv_mj.calibration import known_truth as kt
+    from suv_mj.lab import exports
+    from suv_mj.model import load
+
+    chain = kt.truth_model(load(big), {"body1.link.stiffness": 1.1})  # the test: its truth's 10 lowest modes
+    ts = assemble(chain)
+    tmd = linear.modes(ts)
+    modes = uff.write(folder / "chain_modes.uff",
+                      exports.modes_datasets(chain, ts, tmd, modeid.identify(chain, ts, tmd))[:11])
+    probe = subprocess.run([sys.executable, "-c", _BIG_UPDATE, str(big), str(modes)], capture_output=True,
+                           text=True, check=True)
+    got = json.loads(probe.stdout.strip().splitlines()[-1])
+    t = Timing(got["update_s"])
+    rows.append(("update: 200 bodies (600 coordinates), 1 variable, its 10 lowest modes, --no-repredict", t, None,
+                 {"target_s": 60.0, "peak_rss_mb": got["peak_rss_mb"], "read_s": got["read_s"],
+                  "target_peak_mb": 500.0, "repredict_estimate_s": got["repredict_estimate_s"]}))
+    return rows
+
+
+def many_bodies(n: int) -> str:
+    """A model file of ``n`` bodies in a chain (z, rx, ry each: 3n coordinates), each on four ground springs and
+    joined to the next by two: the size of a detailed body model, for the update's scaling."""
+    src = 'source = "assumed: bench — a chain of equal bodies"'
+    out = [f'''[meta]
+name = "chain_{n}"
+schema = 2
+description = "bench: {n} bodies in a chain on springs"
+
+[excitation]
+drive = "body0.ry"
+frequency = {{ value = "25 Hz", {src} }}
+engine_speed = {{ value = "750 rpm", {src} }}
+order = {{ value = "2", {src} }}
+amplitude = {{ value = "10 N*m", {src} }}
+
+[seat]
+body = "body0"
+point = {{ value = [0, 0.2, 1.0], unit = "m", {src} }}
+level_reference = {{ value = "1 um/s^2", {src} }}
+
+[solver]
+integrator = "RK4"
+steps_per_period = {{ value = "40", {src} }}
+window_periods = {{ value = "25", {src} }}
+tolerance_db = {{ value = "0.05", {src} }}
+max_duration = {{ value = "30 s", {src} }}
+connector_length = {{ value = "100 mm", {src} }}
+''']
+    rng = np.random.default_rng(0)
+    for i in range(n):
+        x = round(-0.2 * i, 3)
+        m = 20 * (1 + 0.3 * rng.random())
+        out.append(f'''[body{i}]
+dofs = ["z", "rx", "ry"]
+mass = {{ value = "{m:.4f} kg", {src} }}
+inertia = {{ value = [1.1, 0.15, 1.2, 0, 0, 0], unit = "kg*m^2", {src} }}
+com = {{ value = [{x}, 0, 1.0], unit = "m", {src} }}
+size = {{ value = [0.2, 0.8, 0.2], unit = "m", {src} }}
+measurement_points = {{ value = [[{round(x + 0.08, 3)}, 0.35, 1.0], [{round(x - 0.08, 3)}, -0.35, 1.0]], unit = "m", {src} }}
+
+[body{i}.ground]
+kind = "suspension"
+body_a = "ground"
+body_b = "body{i}"
+stiffness = {{ value = "{1.5e4 * (1 + 0.5 * rng.random()):.1f} N/m", {src} }}
+damping = {{ value = "30 kg/s", {src} }}
+points = {{ value = [[{round(x + 0.08, 3)}, 0.3, 0.9], [{round(x + 0.08, 3)}, -0.3, 0.9], [{round(x - 0.08, 3)}, 0.3, 0.9], [{round(x - 0.08, 3)}, -0.3, 0.9]], unit = "m", {src} }}
+directions = {{ value = [[0, 0, 1], [0, 0, 1], [0, 0, 1], [0, 0, 1]], unit = "", {src} }}
+''')
+        if i:
+            out.append(f'''[body{i}.link]
+kind = "mount"
+body_a = "body{i - 1}"
+body_b = "body{i}"
+stiffness = {{ value = "4e4 N/m", {src} }}
+damping = {{ value = "40 kg/s", {src} }}
+points = {{ value = [[{round(x + 0.1, 3)}, 0.3, 1.0], [{round(x + 0.1, 3)}, -0.3, 1.0]], unit = "m", {src} }}
+directions = {{ value = [[0, 0, 1], [0, 0, 1]], unit = "", {src} }}
+''')
+    out.append(f'''[design.variables]
+"body0.ground.stiffness" = {{ value = [0.5, 2.0], unit = "", {src} }}
+"body1.link.stiffness" = {{ value = [0.5, 2.0], unit = "", {src} }}
+''')
+    return "\n".join(out)
+
+
+#: The 200-body update in a process of its own: its time, its peak memory, and the re-predictions' estimate.
+_BIG_UPDATE = """
+import json, resource, sys, time
+from pathlib import Path
+from suv_mj.model import load
+from suv_mj.analyses import modeid
+from suv_mj.calibration import update as up
+from suv_mj.calibration.predictions import estimate_seconds
+from suv_mj.calibration.read import read_test
+from suv_mj.dynamics import linear
+from suv_mj.dynamics.assembly import assemble
+from suv_mj.dynamics.parametric import ParametricSystem
+model, path = load(sys.argv[1]), Path(sys.argv[2])
+t0 = time.perf_counter()
+sys_ = assemble(model)
+md = linear.modes(sys_)
+test = read_test(path, model, sys_, md, modeid.identify(model, sys_, md))
+t1 = time.perf_counter()
+up.update(model, test, up.variables(ParametricSystem.build(model, sys_, keys=()), ["body1.link.stiffness"]), predict=False)
+t2 = time.perf_counter()
+est = estimate_seconds(model)
+# VmHWM: the peak resident set of this program (ru_maxrss would count the parent's pages from before the exec)
+hwm = [line for line in open("/proc/self/status") if line.startswith("VmHWM")]
+peak = int(hwm[0].split()[1]) / 1e3 if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+print(json.dumps({"read_s": t1 - t0, "update_s": t2 - t1, "repredict_estimate_s": est, "peak_rss_mb": peak}))
+"""
 
 #: The acceptance of issue 21: the full suite, as the README runs it, in at most this many seconds.
 SUITE_TARGET_S = 90.0

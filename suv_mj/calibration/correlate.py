@@ -21,8 +21,14 @@ from ..lab.pairing import FREQUENCY_WINDOW, MIN_MAC, pair_modes, window_text
 from ..util.mac import mac
 from .modal_test import ModalTest, UpdateError
 
-__all__ = ["MIN_MAC", "FREQUENCY_WINDOW", "Correlation", "ModelModes", "Pair", "correlate", "model_modes", "no_pairs",
-           "shape_mac"]
+__all__ = ["FULL_EIGEN", "MIN_MAC", "FREQUENCY_WINDOW", "Correlation", "ModelModes", "Pair", "correlate",
+           "model_modes", "no_pairs", "shape_mac", "test_band_modes"]
+
+#: Up to this many coordinates the damped modes come from the whole state matrix; beyond, from the undamped modes up
+#: to three times the test's highest frequency (at least 24 of them, at most 4 per test mode and 24), with the
+#: damping projected on them (the
+#: state matrix of 2n × 2n costs seconds a solve at 600 coordinates, the projection milliseconds).
+FULL_EIGEN = 150
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,6 +51,37 @@ def model_modes(test: ModalTest, sys, md, ids) -> ModelModes:
     else:
         shapes = np.zeros((0, len(ids)))
     return ModelModes(tuple(ids), np.asarray(pole, float), shapes)
+
+
+def test_band_modes(sys, test: ModalTest):
+    """The modes of the linear system ``sys`` a test can be compared with (:class:`~suv_mj.dynamics.linear.Modes`):
+    every mode (:func:`suv_mj.dynamics.linear.modes`) up to :data:`FULL_EIGEN` coordinates; beyond, the undamped
+    modes up to three times the test's highest frequency (at least 24, at most four per test mode and 24 more),
+    their damped poles and shapes from the
+    damping projected on them (Φᵀ C Φ: exact where the damping couples them to none of the modes above)."""
+    from ..dynamics import linear
+
+    n = len(sys.M)
+    if n <= FULL_EIGEN:
+        return linear.modes(sys)
+    freq, phi = linear.natural_modes(sys.M, sys.K)
+    top = max((m.frequency_hz for m in test.modes), default=freq[-1])
+    k = int(min(n, max(24, np.searchsorted(freq, 3 * top) + 1), 4 * len(test.modes) + 24))
+    freq, phi = freq[:k], phi[:, :k]
+    w2 = (2 * math.pi * freq) ** 2
+    A = np.block([[np.zeros((k, k)), np.eye(k)], [-np.diag(w2), -(phi.T @ sys.C @ phi)]])
+    lam, vec = np.linalg.eig(A)
+    keep = lam.imag > 0
+    if np.count_nonzero(keep) < k:
+        keep = lam.imag >= 0
+    lam, q = lam[keep], vec[:k, keep]
+    # each undamped mode's damped pole: the eigenvector with the most of it (the modal coordinates are orthonormal)
+    from ..util.assignment import linear_sum_assignment
+
+    rows, cols = linear_sum_assignment(-np.abs(q[:, : len(lam)]) ** 2 / np.sum(np.abs(q) ** 2, axis=0))
+    pick = cols[np.argsort(rows)][:k]
+    lam, q = lam[pick], q[:, pick]
+    return linear.Modes(freq, phi, -lam.real / np.abs(lam), np.abs(lam.imag) / (2 * math.pi), phi @ q)
 
 
 @dataclass(frozen=True)

@@ -72,3 +72,29 @@ def predict(model, *, paper_ratios: Mapping[str, float] | None = None, progress:
     opt = optimize.run(model, progress=progress, confirm=False, ps=ps)
     return DesignPrediction(float(base), None if paper is None else float(paper), float(opt.optimum_db),
                             float(opt.optimum_db - base))
+
+
+def estimate_seconds(model) -> float | None:
+    """At most how long the re-predictions of an update take on this machine (s): two ``study optimize`` searches
+    of the model's design box at their largest budget (:func:`suv_mj.studies.sizes.search_designs`), at the rate
+    probed on a few designs now; None without a design box. Differential evolution stops earlier when it
+    converges: an upper bound, said before the work."""
+    import time
+
+    import numpy as np
+
+    from ..dynamics.assembly import assemble
+    from ..dynamics.parametric import ParametricSystem
+    from ..studies import sizes
+
+    if not model.design:
+        return None
+    keys = [d.key for d in model.design]
+    ps = ParametricSystem.build(model, assemble(model), keys=keys)
+    # a probe of a few designs at a time (a batch of the studies' size would take gigabytes on a large model)
+    X = np.array([ps.present[k] for k in keys]) * np.random.default_rng(0).uniform(0.9, 1.1, (4, len(keys)))
+    ps.seat_levels(keys, X[:1])
+    t0 = time.perf_counter()
+    ps.seat_levels(keys, X)
+    rate = (time.perf_counter() - t0) / len(X)
+    return 2 * rate * sizes.search_designs(len(keys))

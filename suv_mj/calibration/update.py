@@ -75,17 +75,19 @@ def variables(ps, specs: Sequence[str], setup: Sequence[str] = ()) -> Variables:
     return Variables(space.keys, space.lower, space.upper, space.keys[len(specs):] if setup else ())
 
 
-def correlation_of(model, test: ModalTest, *, min_mac: float, window: float | None = None):
+def correlation_of(model, test: ModalTest, *, min_mac: float, window: float | None = None, sys=None):
     """The correlation of ``model`` (fast numpy assembly) with ``test``, its modes named by id."""
     from ..analyses import modeid
     from ..dynamics import linear
     from ..dynamics.assembly import assemble
     from .correlate import correlate, model_modes
 
-    sys_ = assemble(model)
-    md = linear.modes(sys_)
-    ids = modeid.identify(model, sys_, md)
     from ..lab.pairing import FREQUENCY_WINDOW
+    from .correlate import test_band_modes
+
+    sys_ = assemble(model) if sys is None else sys
+    md = test_band_modes(sys_, test)
+    ids = modeid.identify(model, sys_, md)
 
     return correlate(test, model_modes(test, sys_, md, ids), min_mac=min_mac,
                      window=FREQUENCY_WINDOW if window is None else window)
@@ -145,8 +147,9 @@ def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | 
 
     settings = settings or FitSettings()
     say = progress or (lambda msg: None)
-    ps = ParametricSystem.build(model, assemble(model))
-    before = correlation_of(model, test, min_mac=settings.min_mac, window=settings.window)
+    sys_ = assemble(model)
+    ps = ParametricSystem.build(model, sys_, keys=space.keys)  # the chosen variables' parts only
+    before = correlation_of(model, test, min_mac=settings.min_mac, window=settings.window, sys=sys_)
     say(f"fitting {len(space.keys)} variables to {len(test.modes)} test modes "
         f"({len(before.pairs)} paired before the update) ...")
     result = fit(ps, space.keys, space.lower, space.upper, test, settings, checkpoint=checkpoint, progress=say)
@@ -155,14 +158,16 @@ def update(model, test: ModalTest, space: Variables, *, settings: FitSettings | 
                      if lab != "not identified"}
     as_tested = variant_model(model, fitted_values)
     updated = variant_model(model, {k: v for k, v in fitted_values.items() if k not in space.setup})
-    after = correlation_of(as_tested, test, min_mac=settings.min_mac, window=settings.window)
+    sys_tested = assemble(as_tested)
+    after = correlation_of(as_tested, test, min_mac=settings.min_mac, window=settings.window, sys=sys_tested)
     done = Checkpoint(checkpoint)
     pred_before = _prediction(model, paper_ratios, done, say, progress_bars) if predict else None
     pred_after = _prediction(updated, paper_ratios, done, say, progress_bars) if predict else None
     from .update_verdict import design_warnings, verdict
 
     warnings = design_warnings(pred_before, pred_after, has_paper_design=paper_ratios is not None)
-    judged = verdict(result, test, after, ParametricSystem.build(as_tested, assemble(as_tested)), warnings=warnings)
+    judged = verdict(result, test, after, lambda: ParametricSystem.build(as_tested, sys_tested, keys=()),
+                     warnings=warnings)
     file_model = model if file_model is None else file_model
     note = f"updated: {test.source}"
     fitted = set(changed_keys(model, updated))

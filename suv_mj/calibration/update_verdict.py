@@ -99,12 +99,12 @@ class Verdict:
 def explaining_parameters(ps, test, corr, chosen=()) -> tuple[Suspect, ...]:
     """The masses and stiffnesses of ``ps.model`` (the model as tested) that alone would remove the largest share
     of the frequency misfit of the pairs ``corr`` against ``test`` (see the module's docstring)."""
-    from ..dynamics import linear
+    from .correlate import test_band_modes
 
     if not corr.pairs:
         return ()
     M, K, C = ps.present_matrices
-    md = linear.modes(ps.base.with_matrices(M, K, C))
+    md = test_band_modes(ps.base.with_matrices(M, K, C), test)
     ids = list(corr.model_ids)  # the correlation's names of this model's modes, in the modes' order
     cols = [ids.index(p.model_id) for p in corr.pairs]
     phi, w2 = md.shapes[:, cols], (2 * math.pi * md.frequency_hz[cols]) ** 2
@@ -114,12 +114,24 @@ def explaining_parameters(ps, test, corr, chosen=()) -> tuple[Suspect, ...]:
     if rr <= 0:
         return ()
     out = []
+    from ..dynamics.parametric import ParametricSystem
+
+    keys = [k for k in ps.keys if k.endswith((".mass", ".stiffness"))]
+    for start in range(0, len(keys), 64):  # the parts a chunk at a time: a large model's would fill the memory
+        chunk = ParametricSystem.build(ps.model, ps.base, keys=keys[start:start + 64])
+        out += _suspects_of(chunk, phi, w2, sigma, r, rr, chosen)
+    out.sort(key=lambda s: -s.share)
+    return tuple(out[:_SUSPECTS])
+
+
+def _suspects_of(ps, phi, w2, sigma, r, rr, chosen) -> list[Suspect]:
+    out = []
     for k, P in list(ps.stiffness_parts.items()) + list(ps.mass_parts.items()):
         mass = k in ps.mass_parts
         scaled = P if mass else ps.present[k] * P  # p ∂M/∂p (the part at present) or p ∂K/∂p
         if ps.present[k] == 0:
             continue
-        quad = np.einsum("im,ij,jm->m", phi, scaled, phi)
+        quad = np.sum(phi * (scaled @ phi), axis=0)
         g = (-0.5 * quad if mass else 0.5 * quad / w2) / sigma  # d ln f / d ln p, in the residuals' units
         gg = float(g @ g)
         if gg <= 1e-12 * len(g):
@@ -128,8 +140,7 @@ def explaining_parameters(ps, test, corr, chosen=()) -> tuple[Suspect, ...]:
         share = float(g @ r) ** 2 / (gg * rr)
         if share >= _SUSPECT_SHARE and abs(step) < math.log(20):
             out.append(Suspect(k, math.exp(step), share, k in set(chosen)))
-    out.sort(key=lambda s: -s.share)
-    return tuple(out[:_SUSPECTS])
+    return out
 
 
 def design_warnings(before, after, *, has_paper_design: bool) -> tuple[str, ...]:
@@ -164,8 +175,8 @@ def design_warnings(before, after, *, has_paper_design: bool) -> tuple[str, ...]
 
 
 def verdict(fit, test, after, ps_tested, *, warnings=()) -> Verdict:
-    """The verdict of ``fit`` (UpdateFit) on ``test`` with the correlation ``after`` (the model as tested, its
-    parametric system ``ps_tested``)."""
+    """The verdict of ``fit`` (UpdateFit) on ``test`` with the correlation ``after`` (the model as tested; its
+    parametric system ``ps_tested``, or a callable that builds it: needed only when the test is not explained)."""
     worst = []
     inside = True
     left = {n for n, _ in getattr(fit, "excluded", ())}
@@ -180,6 +191,8 @@ def verdict(fit, test, after, ps_tested, *, warnings=()) -> Verdict:
     explained = inside and not fit.on_bound and bool(kept)
     from dataclasses import replace
 
+    if not explained and callable(ps_tested):
+        ps_tested = ps_tested()
     suspects = () if explained else explaining_parameters(ps_tested, test, replace(after, pairs=tuple(kept)),
                                                            fit.keys)
     rms = 100 * float(np.sqrt(np.mean(np.square(e)))) if e else math.nan

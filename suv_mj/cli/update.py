@@ -76,7 +76,7 @@ def cmd_update(args) -> int:
     file_model = load(model_path) if args.overrides else model
     text = read_text(model_path, str(model_path), UpdateError, strip_bom=True)
     sys_ = assemble(model)
-    ps = ParametricSystem.build(model, sys_)
+    ps = ParametricSystem.build(model, sys_, keys=())  # the keys and present values: what the options are checked by
     space = up.variables(ps, args.vars, args.setup)
     folder = RunFolder(args.out)  # refuses an existing, non-empty folder or a protected place before any work
     from .studies import _staging
@@ -92,6 +92,15 @@ def cmd_update(args) -> int:
     if not up.correlation_of(model, test, min_mac=settings.min_mac, window=settings.window).pairs:
         raise no_pairs(test.source, settings.min_mac, settings.window)
     say(f"test {test.source}: {len(test.modes)} modes ({test.kind})")
+    if not args.no_repredict:  # say beforehand what the re-predictions will take where it is long
+        from ..calibration.predictions import estimate_seconds
+
+        seconds = estimate_seconds(model)
+        if seconds is not None and seconds > 20:
+            from ..studies.sizes import Estimate
+
+            _say(f"re-predictions (two study optimize searches of the design box): at most "
+                 f"{Estimate(0, seconds, 0).text().split(' and ')[0]} on this machine; --no-repredict leaves them out")
     from ..paper.vehicle import paper_optimum
 
     reference = paper_optimum(model)  # the paper's optimum, re-predicted on the paper's vehicle only

@@ -43,26 +43,38 @@ class ParametricSystem:
     present: Mapping[str, float]
 
     @classmethod
-    def build(cls, model: Model, sys: linear.LinearSystem | None = None) -> "ParametricSystem":
+    def build(cls, model: Model, sys: linear.LinearSystem | None = None, *,
+              keys: Sequence[str] | None = None) -> "ParametricSystem":
+        """The per-part matrices of every parameter, or with ``keys`` of those only (a fit of a few variables on a
+        large model: every key keeps its present value, the batch methods add the chosen parts' changes to the
+        system's own M, K, C, and :meth:`matrices` takes only ``keys``)."""
         sys = linear.linearize(model) if sys is None else sys
+        want = None if keys is None else {canonical_key(k) for k in keys}
         mass, stiff, damp, present = {}, {}, {}, {}
         for name, body in model.bodies.items():
-            jp, jr = sys.body_jacobians[name]
-            mass[f"{name}.mass"] = body.mass * jp.T @ jp + jr.T @ body.inertia @ jr
             present[f"{name}.mass"] = body.mass
+            if want is None or f"{name}.mass" in want:
+                jp, jr = sys.body_jacobians[name]
+                mass[f"{name}.mass"] = body.mass * jp.T @ jp + jr.T @ body.inertia @ jr
         for c in model.connectors:
-            rows = np.array([sys.connector_rows[f"{c.key}.{i}"] for i in range(c.count)])
-            G = rows.T @ rows
-            stiff[f"{c.key}.stiffness"], damp[f"{c.key}.damping"] = G, G
             present[f"{c.key}.stiffness"], present[f"{c.key}.damping"] = c.stiffness, c.damping
+            if want is None or {f"{c.key}.stiffness", f"{c.key}.damping"} & want:
+                rows = np.array([sys.connector_rows[f"{c.key}.{i}"] for i in range(c.count)])
+                G = rows.T @ rows
+                stiff[f"{c.key}.stiffness"], damp[f"{c.key}.damping"] = G, G
         for j in model.joints:
             for axis, h in j.hinges.items():
-                e = np.zeros(len(sys.M))
-                e[sys.dof_names.index(f"{j.child}.{axis}")] = 1.0
                 p = f"joints.{j.key}.{axis}"
-                stiff[f"{p}.stiffness"], damp[f"{p}.damping"] = np.outer(e, e), np.outer(e, e)
                 present[f"{p}.stiffness"], present[f"{p}.damping"] = h.stiffness, h.damping
-        return cls(model, sys, KeyMapping(mass), KeyMapping(stiff), KeyMapping(damp), KeyMapping(present))
+                if want is None or {f"{p}.stiffness", f"{p}.damping"} & want:
+                    e = np.zeros(len(sys.M))
+                    e[sys.dof_names.index(f"{j.child}.{axis}")] = 1.0
+                    stiff[f"{p}.stiffness"], damp[f"{p}.damping"] = np.outer(e, e), np.outer(e, e)
+        out = cls(model, sys, KeyMapping(mass), KeyMapping(stiff), KeyMapping(damp), KeyMapping(present))
+        if want is not None:  # the parts left out are in the system's own matrices: start every batch from them
+            object.__setattr__(out, "present_matrices", (sys.M, sys.K, sys.C))
+            object.__setattr__(out, "_partial", True)
+        return out
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -77,6 +89,10 @@ class ParametricSystem:
         """M, K, C (n×n, SI) with ``values`` (SI, by key) replacing the present ones."""
         values = {canonical_key(k): v for k, v in (values or {}).items()}
         self._check(list(values))
+        if getattr(self, "_partial", False):  # built for a few keys: the system's matrices plus their changes
+            keys = list(values)
+            M, K, C = self.stacked(keys, np.array([[values[k] for k in keys]])) if keys else self.present_matrices
+            return (M[0], K[0], C[0]) if keys else tuple(A.copy() for A in self.present_matrices)
         v = {**self.present, **values}
         M = sum(v[k] / self.present[k] * P for k, P in self.mass_parts.items())
         K = sum(v[k] * P for k, P in self.stiffness_parts.items())
