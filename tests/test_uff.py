@@ -149,3 +149,23 @@ def test_compare_test_bad_files(tmp_path, capsys):
     bad.write_text("not a universal file\n")
     assert cli.main(["compare-test", str(bad)]) == 2
     assert capsys.readouterr().err.count("\n") == 2
+
+
+def test_compare_test_pairs_by_frequency_and_shape_and_says_why_not(tmp_path, model, capsys):
+    """compare-test pairs by the rule of hammer and update: a mode whose shape is the model's but whose frequency
+    lies three times away is no pair, and says why."""
+    from suv_mj.lab import exports
+
+    sys_ = linear.linearize(model)
+    md = linear.modes(sys_)
+    ids = modeid.identify(model, sys_, md)
+    sets = exports.modes_datasets(model, sys_, md, ids)[:4]  # geometry and the three lowest modes (undamped, marked)
+    sets[3] = {**sets[3], "freq": 3.0 * sets[3]["freq"]}
+    path = uff.write(tmp_path / "far.uff", sets)
+    assert cli.main(["compare-test", str(path), "--json", "--out", str(tmp_path / "c")]) == 0
+    out = json.loads(capsys.readouterr().out)
+    order = np.argsort(md.frequency_hz)
+    assert [m["matched_id"] for m in out["modes"]] == [ids[k] for k in order[:2]]
+    assert all(m["frequency_error_percent"] == pytest.approx(0.0, abs=1e-3) for m in out["modes"])  # 6 digits in UFF
+    (far,) = out["unpaired_modes"]
+    assert far["test_name"] == ids[order[2]] and far["reason"].startswith("no model mode within ±30 % has MAC")
