@@ -76,7 +76,9 @@ def test_modes_identified_from_the_seat_hit(seat_test):
     out = seat_test.to_dict()
     assert {"frequency_hz", "damping_ratio", "matched_id", "model_frequency_hz", "mac",
             "frequency_uncertainty_percent"} <= set(out["modes"][0])
-    assert out["bands"] and {"grid", "low_hz", "high_hz", "order", "stable_poles", "modes_hz"} <= set(out["bands"][0])
+    assert out["bands"] and {"grid", "low_hz", "high_hz", "order", "model_order", "stable_poles",
+                             "modes_hz"} <= set(out["bands"][0])
+    assert all(b["model_order"] <= b["order"] for b in out["bands"]) and any(b["modes_hz"] for b in out["bands"])
     assert json.loads(json.dumps(out)) == out
 
 

@@ -1,7 +1,10 @@
 """Experimental modal analysis of a set of FRFs, from the data alone: stabilisation charts, stable poles, LSFD.
 
 The analysed band is covered twice, by two grids of bands staggered by half a band (octaves by default: 0.3-0.6,
-0.6-1.2, ... and 0.42-0.85, 0.85-1.7, ...), each band fitted with some margin beyond its edges. In each band the
+0.6-1.2, ... and 0.42-0.85, 0.85-1.7, ...), each band fitted with some margin beyond its edges. The grids are fixed;
+what they hold comes from the data: which poles are stable, which band a pole is taken from (the one in which it
+lies more centrally, where its edges least disturb it), and each band's model order (the order by which its stable
+poles are all stable). In each band the
 FRFs (as receptance) go through LSCF (the least-squares complex-frequency estimator with one common denominator,
 Guillaume et al. 2003) at every model order from 1 to the band's top order, in a frequency-shifted z-domain
 (z = exp(j(ω − ω_c)T), the band mapped onto the unit circle, so the polynomial basis stays well conditioned at
@@ -79,9 +82,10 @@ class EmaMode:
 
 @dataclass(frozen=True)
 class EmaBand:
-    """One band of a grid: ``grid`` (1 or 2), ``low_hz``/``high_hz`` (its edges), ``fit_hz`` (the lines fitted),
-    ``order`` (LSCF's top order there), ``stable`` (stable poles in the fit), ``kept`` (frequencies of the modes
-    it gave, Hz)."""
+    """One band of a grid: ``grid`` (1 or 2), ``low_hz``/``high_hz`` (its edges),
+    ``fit_hz`` (the lines fitted), ``order`` (LSCF's top order there), ``stable`` (stable poles in the fit),
+    ``kept`` (frequencies of the modes it gave, Hz), ``model_order`` (the order by which every stable pole of the
+    band's own is stable: the band's model order)."""
 
     grid: int
     low_hz: float
@@ -90,10 +94,12 @@ class EmaBand:
     order: int
     stable: int
     kept: tuple = ()
+    model_order: int = 0
 
     def to_dict(self) -> dict:
         return {"grid": self.grid, "low_hz": self.low_hz, "high_hz": self.high_hz, "fit_hz": list(self.fit_hz),
-                "order": self.order, "stable_poles": self.stable, "modes_hz": list(self.kept)}
+                "order": self.order, "model_order": self.model_order, "stable_poles": self.stable,
+                "modes_hz": list(self.kept)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -275,17 +281,19 @@ def _chart(f, H, R, edges, grid: int, s: EmaSettings, chart: list) -> tuple[list
         flo, fhi = max(lo / (1 + s.margin), f[1]), min(hi * (1 + s.margin), f[-1])
         orders = lscf_poles(f, R, flo, fhi, s.max_order)
         st = stable_poles(orders, flo, fhi, s.min_stable, s.max_damping)
-        mine = []
+        mine, first = [], 0
         for est, spread, count, tr in st:
             fr = abs(est) / (2 * math.pi)
             if lo <= fr < hi:
+                first = max(first, tr[0][0] + 1 + s.min_stable - 1)  # the order by which this pole is stable
                 centre = abs(math.log(fr / math.sqrt(lo * hi)) / math.log(hi / lo))  # 0 at the centre, 0.5 at an edge
                 mine.append({"pole": est, "spread": spread, "count": count, "centre": centre, "band": (lo, hi),
                              "grid": grid})
                 if grid == 1:
                     chart += [(k + 1, abs(x) / (2 * math.pi)) for k, x in tr]
         found += mine
-        bands.append(dict(grid=grid, low_hz=lo, high_hz=hi, fit_hz=(flo, fhi), order=len(orders), stable=len(st)))
+        bands.append(dict(grid=grid, low_hz=lo, high_hz=hi, fit_hz=(flo, fhi), order=len(orders), stable=len(st),
+                          model_order=first))
     return found, bands
 
 
@@ -386,5 +394,6 @@ def identify_modes(f: np.ndarray, H: np.ndarray, band_hz: tuple, settings: EmaSe
     for d in bands_a + bands_b:
         mine = tuple(round(m.frequency_hz, 4) for m in modes if m.identified and d["low_hz"] <= m.frequency_hz
                      < d["high_hz"] and m.band == (d["low_hz"], d["high_hz"]))
-        reports.append(EmaBand(d["grid"], d["low_hz"], d["high_hz"], tuple(d["fit_hz"]), d["order"], d["stable"], mine))
+        reports.append(EmaBand(d["grid"], d["low_hz"], d["high_hz"], tuple(d["fit_hz"]), d["order"], d["stable"], mine,
+                               d["model_order"]))
     return EmaResult(tuple(modes), tuple(reports), tuple(chart), (lo, hi))

@@ -243,8 +243,9 @@ class HammerTest:
             lines.append(f"identified at {fixed(fr, 3)} Hz, paired with no model mode: {why}")
         if self.bands:
             lines.append("bands (LSCF stabilisation charts; grid 2 staggered by half a band): "
-                         + "; ".join(f"{significant(b.low_hz, 3)}-{significant(b.high_hz, 3)} Hz order {b.order}, "
-                                     f"{b.stable} stable, {len(b.kept)} kept" for b in self.bands if b.grid == 1))
+                         + "; ".join(f"{significant(b.low_hz, 3)}-{significant(b.high_hz, 3)} Hz model order "
+                                     f"{b.model_order} (of {b.order}), {b.stable} stable, {len(b.kept)} kept"
+                                     for b in self.bands if b.grid == 1))
         return "\n".join(lines)
 
     def plot(self, ax=None):
