@@ -91,3 +91,26 @@ def test_pairing_needs_frequency_and_shape_together(case):
         r = pair_modes([2.3, 33.0, 36.0, 60.0, 1.0], model_hz)
         assert r.pairs == ((0, 0), (1, 1), (2, 2)) and set(r.test_reasons) == {3, 4}
         assert "no model mode within ±30 %" in r.test_reasons[3]
+
+
+def test_the_shifted_lscf_finds_the_poles_sdypys_lscf_finds():
+    """An independent implementation as reference: sdypy-EMA's LSCF (real coefficients, z over 0 Hz to the band's
+    top) on the same exactly rational FRFs finds the same physical poles at its stable orders."""
+    EMA = pytest.importorskip("sdypy.EMA")
+    import contextlib
+    import io
+    import warnings
+
+    poles = _poles([10.0, 13.0, 17.5], [0.02, 0.05, 0.03])
+    A = np.array([[1.0, 0.5, 0.8], [0.3, -1.0, 0.6]])
+    f = np.arange(0, 40, 1 / 16)
+    R = _frfs(poles, A, f) / (2j * np.pi * np.where(f > 0, f, 1)) ** 2
+    sel = f <= 25
+    with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
+        warnings.simplefilter("ignore")
+        model = EMA.Model(frf=R[:, sel], freq=f[sel], lower=5.0, upper=25.0, pol_order_high=8, frf_form="receptance")
+        model.get_poles(method="lscf", show_progress=False)
+    theirs = np.asarray(model.all_poles[-1])
+    ours = ema.lscf_poles(f, R, 5.0, 25.0, 10)[-1]
+    for q in poles:
+        assert np.min(np.abs(theirs - q)) / abs(q) < 1e-5 and np.min(np.abs(ours - q)) / abs(q) < 1e-5

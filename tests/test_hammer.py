@@ -15,10 +15,8 @@ from suv_mj.analyses import points
 
 @pytest.fixture(scope="module", autouse=True)
 def _ema():
-    """The module's tests skip without sdypy-EMA or pyFRF, as an import-time skip would, but a process that collects
-    the module without running it (a pytest-xdist worker) does not import them (sdypy.EMA brings matplotlib's pyplot,
-    scipy.optimize and a Tk backend: about 2 s)."""
-    pytest.importorskip("sdypy.EMA")
+    """The module's tests skip without pyFRF, as an import-time skip would, but a process that collects the module
+    without running it (a pytest-xdist worker) does not import it."""
     pytest.importorskip("pyFRF")
 
 

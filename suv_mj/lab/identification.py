@@ -155,7 +155,7 @@ def identify(f: np.ndarray, H: np.ndarray, sys, md, ids, b: np.ndarray, J: np.nd
             sigma[k] = m.frequency_sigma
             continue
         reasons[k] = why
-        unpaired.append((m, f"its model mode {ids[k]} " + why))
+        unpaired.append((m, f"its model mode {ids[k]}: " + why))
     for k, why in pairing.model_reasons.items():
         reasons.setdefault(k, why.replace("test mode", "identified mode"))
     return Identification(found, shapes, sigma, share, pole_hz, zeta, excited, reasons, tuple(unpaired), result,
