@@ -52,18 +52,13 @@ def excitation_shares(sys, md, b: np.ndarray, C: np.ndarray) -> tuple[np.ndarray
     """Per model mode: (share of the response at its own pole frequency, |λ|/2π of its pole, the damped pole's
     damping ratio), and ``cross`` (modes × modes): mode j's share of the response at mode k's frequency.
 
-    The damped system's eigenvectors are given to the undamped mode they resemble (as
-    :func:`suv_mj.dynamics.linear.modal_contributions`); share = Σ_ch |H_j|² / Σ_ch |H|² at that mode's frequency,
-    H the displacement response at the channels ``C`` to the input ``b``.
+    The damped system's poles are given to the undamped mode they resemble (:meth:`LinearSystem.pole_owners
+    <suv_mj.dynamics.linear.LinearSystem.pole_owners>`, as its modal contributions are); share = Σ_ch |H_j|² / Σ_ch |H|²
+    at that mode's frequency, H the displacement response at the channels ``C`` to the input ``b``
+    (:meth:`~suv_mj.dynamics.linear.LinearSystem.modal_terms`).
     """
-    from ..util.mac import mac
-
-    n = len(sys.M)
-    lam, V = np.linalg.eig(sys.state_matrix)
-    bb = np.concatenate([np.zeros(n), np.linalg.solve(sys.M, b)])
-    right = np.linalg.solve(V, bb)
-    disp = V[:n]
-    owner = np.argmax(mac(md.shapes, disp, weight=sys.M), axis=0)  # mass-weighted MAC, undamped × damped
+    lam = sys.modal.poles
+    owner = sys.pole_owners(md)
     m = len(md.frequency_hz)
     share, pole_hz, zeta, cross = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros((m, m))
     for k in range(m):
@@ -72,7 +67,7 @@ def excitation_shares(sys, md, b: np.ndarray, C: np.ndarray) -> tuple[np.ndarray
         pole_hz[k] = abs(lam[up]) / (2 * math.pi) if up is not None else md.frequency_hz[k]
         zeta[k] = -lam[up].real / abs(lam[up]) if up is not None else md.damping_ratio[k]
         s = 2j * math.pi * (abs(lam[up].imag) / (2 * math.pi) if up is not None else md.frequency_hz[k])
-        terms = (C @ disp) * right[None, :] / (s - lam)[None, :]
+        terms = sys.modal_terms(s, outputs=C, inputs=b)[:, 0, :]  # displacement per pole at the channels
         total = float(np.sum(np.abs(terms.sum(axis=1)) ** 2))
         for j in range(m):
             part = np.abs(terms[:, owner == j].sum(axis=1)) ** 2
