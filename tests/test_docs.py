@@ -179,7 +179,9 @@ def test_the_model_file_reference_lists_every_key_the_loader_reads():
     tables = {"Bodies": file.BODY, "Connectors": file.CONNECTOR, "Joints": {**file.JOINT, **file.HINGE},
               "The drive": {**file.EXCITATION, "amplitude": file.AMPLITUDE["rotation"]},
               "The response point": file.SECTION_SPECS["seat"], "Time domain": file.SECTION_SPECS["solver"],
-              "Mode names": dict.fromkeys(file.HINT_KEYS)}
+              "Mode names": dict.fromkeys(file.HINT_KEYS), "Components": file.COMPONENT,
+              "The engine": {**file.ENGINE, **file.BALANCE_SHAFT, **file.PRESSURE}, "The crank's speed": file.SPEED,
+              "Transients": file.TRANSIENT}
     assert file.SECTION_SPECS["excitation"] is file.EXCITATION  # every section of the loader is in ``tables``
     problems = []
     for heading, specs in tables.items():

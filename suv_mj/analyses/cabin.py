@@ -94,7 +94,11 @@ def cabin_floor(model: Model, sys=None, body: str | None = None) -> CabinFloor:
     body = body or model.seat.body
     sys = assemble(model) if sys is None else sys
     pts = cabin_grid(model, body)
-    q = response(model, sys.M, sys.K, sys.C, sys.B)
+    from ..dynamics.orders import main_force
+    from ..dynamics.linear import dynamic_stiffness
+
+    # the main order's drive (B·M_t for the paper's, an engine's wrench otherwise): the same numbers as response()
+    q = np.linalg.solve(dynamic_stiffness(sys.M, sys.K, sys.C, model.excitation.frequency), main_force(model, sys))
     w = 2 * np.pi * model.excitation.frequency
     a = -(w**2) * z_rows(model, body, pts) @ q
     return CabinFloor(level_of(a, model.seat.level_reference), tuple(map(tuple, pts.tolist())))

@@ -56,10 +56,10 @@ class FrfResult:
 
     def to_dict(self) -> dict:
         """The ``suv-mj frf --json`` keys without ``run_dir`` (README, Commands)."""
-        from ..model.excitation import gas_torque_amplitude
+        from ..dynamics.orders import drive_amplitude
 
         out = {"frequency_hz": self.idle_hz,
-               "gas_torque_amplitude_Nm": gas_torque_amplitude(self.models["baseline"].excitation),
+               "gas_torque_amplitude_Nm": drive_amplitude(self.models["baseline"], self.contexts["baseline"].system),
                **{f"{k}_db": v for k, v in self.levels_db.items()}}
         if "variant_db" in out:
             out["delta_db"] = out["variant_db"] - out["baseline_db"]

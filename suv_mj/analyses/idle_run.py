@@ -15,6 +15,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .context import AnalysisContext, context_of
+from .idle_common import mode_rows, save_run_folder
 from .reference import ReferenceColumn
 from ..model import Model
 from ..dynamics.simulate import HarmonicRun
@@ -25,24 +26,6 @@ __all__ = ["IdleResult", "idle", "mode_rows"]
 
 #: Columns of ``seat.csv``.
 SEAT_CSV_HEADER = "time_s,gas_torque_Nm,seat_accel_x_m_s2,seat_accel_y_m_s2,seat_accel_z_m_s2,seat_disp_z_m"
-
-
-def mode_rows(model: Model, *, context: AnalysisContext | None = None, with_lagrange: bool = True,
-              references: Sequence[ReferenceColumn] = ()) -> list[dict]:
-    """Mode table rows (the documented JSON keys) sorted by frequency, with the Lagrange column and a column per
-    reference (:class:`~suv_mj.analyses.reference.ReferenceColumn`, ``None`` where it has no such mode) beside them."""
-    from ..dynamics import lagrange
-
-    ctx = context_of(model, context)
-    md, ids = ctx.modes, ctx.mode_ids
-    ref = lagrange.natural_frequencies(lagrange.assemble(model)) if with_lagrange else None
-    rows = []
-    for k in np.argsort(md.frequency_hz):
-        row = {"id": ids[k], "frequency_hz": float(md.frequency_hz[k]), "damping_ratio": float(md.damping_ratio[k])}
-        if ref is not None:
-            row["lagrange_frequency_hz"] = float(ref[len(rows)])
-        rows.append({**row, **{c.key: c.get(ids[k]) for c in references}})
-    return rows
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,20 +121,7 @@ class IdleResult:
         and the folder being written, when ``record`` (the recording layer's
         :func:`~suv_mj.recording.record.save_idle_recording` writes ``recording.rrd``; this layer does not know it).
         """
-        from ..dynamics import mjcf
-        from ..util.figures import save_figure
-        from ..util.io import atomic_write_json, atomic_write_text
-
-        out = Output(folder)
-        with out as path:
-            atomic_write_text(path / "model.xml", mjcf.generate(self.model))
-            atomic_write_text(path / "seat.csv", self.seat_csv())
-            if record:
-                if recorder is not None:
-                    recorder(self, path)
-                save_figure(self.plot(), path / "idle.png")  # the run at a glance, for a machine without a viewer
-            atomic_write_json(path / "summary.json", {**self.to_dict(), **(extra or {})})
-        return out.target
+        return save_run_folder(self, folder, "idle.png", record=record, extra=extra, recorder=recorder)
 
 
 def idle(model: Model, *, context: AnalysisContext | None = None, overrides: Sequence[str] = (),
@@ -179,6 +149,10 @@ def idle(model: Model, *, context: AnalysisContext | None = None, overrides: Seq
     """
     from ..dynamics import linear, simulate
 
+    if model.excitation.has_orders:  # an engine or components (issue 34): every order, the seat in three axes
+        from .idle_axes import idle_axes
+
+        return idle_axes(model, context=context, overrides=overrides, progress=progress, references=references)
     ctx = context_of(model, context)
     # The linear path first: a degenerate model or an unstable time step is refused before anything runs.
     rows = mode_rows(model, context=ctx, with_lagrange=False, references=references)

@@ -20,7 +20,8 @@ import numpy as np
 from .context import AnalysisContext, context_of
 from .shape_views import DISPLAY_AMPLITUDE, ShapeGeometry, display_scale, peak_phase_shape, shape_figure, shape_geometry
 from ..dynamics import linear
-from ..model.excitation import gas_torque_amplitude
+from ..dynamics.orders import drive_amplitude, main_force
+from ..model.speed import rpm_for_frequency
 from ..model import Model
 from ..util.numbers import fixed, shortest, significant
 from ..util.results import save_result
@@ -214,8 +215,13 @@ def operating_deflection(model: Model, *, frequency_hz: float | None = None, tor
     """
     sys = context_of(model, context).system
     f = model.excitation.frequency if frequency_hz is None else float(frequency_hz)
-    mt = gas_torque_amplitude(model.excitation) if torque_amplitude is None else float(torque_amplitude)
-    q = response(sys, f, mt)
+    if torque_amplitude is None:  # the model's own drive at its main order (an engine's wrench, or B·M_t)
+        mt = drive_amplitude(model, sys)
+        q = linear.steady_state(sys, f, main_force(model, sys, rpm=None if frequency_hz is None else
+                                                   rpm_for_frequency(model, f)))
+    else:
+        mt = float(torque_amplitude)
+        q = response(sys, f, mt)
     bodies, points = {}, {}
     from .cabin import floor_bodies
 

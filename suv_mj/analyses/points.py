@@ -17,7 +17,8 @@ import numpy as np
 
 from .context import AnalysisContext, context_of
 from ..dynamics import linear
-from ..model.excitation import gas_torque_amplitude
+from ..dynamics.orders import main_force
+from ..model.speed import rpm_for_frequency
 from ..model import Model, ModelError
 from ..dynamics.spectrum import level_db
 from ..util.numbers import fixed, shortest, significant
@@ -204,7 +205,8 @@ def levels(model: Model, points, frequency_hz: float | None = None, *,
 
     sys = context_of(model, context).system
     f = model.excitation.frequency if frequency_hz is None else float(frequency_hz)
-    q = response(sys, f, gas_torque_amplitude(model.excitation))
+    q = linear.steady_state(sys, f, main_force(model, sys, rpm=None if frequency_hz is None else
+                                               rpm_for_frequency(model, f)))
     w2 = (2 * math.pi * f) ** 2
     out = []
     for p in points:

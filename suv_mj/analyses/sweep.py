@@ -352,7 +352,10 @@ def sweep(model: Model, rpm: Sequence[float] = (650.0, 1100.0), points: int = 45
     if modes:
         named = tuple(sorted(zip(ctx.mode_ids, map(float, ctx.modes.frequency_hz)), key=lambda x: x[1]))
     fc = np.linspace(*CAMPBELL_HZ[:2], CAMPBELL_HZ[2])
-    dbc = level_db(np.abs(sys.frf(fc)) * gas_torque_amplitude(model.excitation), model.seat.level_reference)
+    if model.excitation.has_orders:  # the main order's drive at the speed whose order falls at each frequency
+        dbc = linear.seat_level(model, sys, rpm=60.0 * fc / model.excitation.order)[0]
+    else:
+        dbc = level_db(np.abs(sys.frf(fc)) * gas_torque_amplitude(model.excitation), model.seat.level_reference)
     band = default_band(model) if band is None else (float(band[0]), float(band[1]))
     return SweepResult(speeds, order_frequency(model, speeds), y, yv, variant_label, band, model.excitation.rpm,
                        model.excitation.order, named, fc, dbc)

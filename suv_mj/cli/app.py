@@ -101,6 +101,8 @@ def _parser() -> argparse.ArgumentParser:
     COMMANDS.update(cli_lab.COMMANDS)
     from . import update as cli_update  # suv-mj update: the model against a modal test
     COMMANDS.update(cli_update.add_parser(sub, common))
+    from . import transient as cli_transient  # suv-mj transient: start, stop, ac-on on an engine model
+    COMMANDS.update(cli_transient.add_parser(sub, common))
     return p
 
 
@@ -117,13 +119,21 @@ def cmd_idle(args) -> int:
     pts = options.points_from(args, model)
     from ..paper.vehicle import mode_references  # Table 3 beside the modes in summary.json, on the paper's vehicle
 
-    result = idle(model, overrides=override_words(args),
-                  progress=None if args.json else _progress, references=mode_references(model))
-    points = options.point_summary(model, result.context, pts, result.run)
-    json_text(points)  # a level that is not finite is refused before anything is written
-    from ..recording.record import save_idle_recording
+    if model.excitation.has_orders:  # an engine or components (issue 34): every order, the seat in three axes
+        from ..analyses.idle_axes import idle_axes
+        from ..recording.axes import save_axes_recording as recorder
 
-    result.save(folder, record=not args.no_record, extra=points, recorder=save_idle_recording)
+        result = idle_axes(model, overrides=override_words(args), progress=None if args.json else _progress,
+                           references=mode_references(model), points=pts)
+        points = {"points": [p.to_dict() for p in result.points]} if result.points else {}
+    else:
+        from ..recording.record import save_idle_recording as recorder
+
+        result = idle(model, overrides=override_words(args),
+                      progress=None if args.json else _progress, references=mode_references(model))
+        points = options.point_summary(model, result.context, pts, result.run)
+    json_text({**result.summary(), **points})  # a level that is not finite is refused before anything is written
+    result.save(folder, record=not args.no_record, extra=points, recorder=recorder)
     summary = {**result.summary(), **points, "run_dir": str(folder.target)}
     if uff is not None:
         summary["uff"] = _write_uff(uff, "idle_datasets", model, result.run)
@@ -205,7 +215,7 @@ def cmd_frf(args) -> int:
     result = frf_run(base, variant if args.overrides else None, points=args.points,
                      variant_label=" ".join(override_words(args)))
     points = options.frf_points(result.models, result.contexts, pts)
-    json_text(points)  # a level that is not finite is refused before anything is written
+    json_text({**result.summary(), **points})  # a level that is not finite is refused before anything is written
     result.save(folder)
     out = {**result.to_dict(), "run_dir": str(folder.target), **points}
     if uff is not None:

@@ -17,6 +17,8 @@ Q = J_pᵀF + J_rᵀM (the body's mass-centre Jacobians of :attr:`LinearSystem.b
 ``xfrc_applied``), q̂ = Z(ω)⁻¹Q (:func:`suv_mj.dynamics.linear.dynamic_stiffness`), and a point's acceleration
 â = −ω² J_point q̂, J_point = J_p − [r]× J_r for r from the mass centre to the point: each order by superposition.
 Complex amplitudes follow :func:`suv_mj.dynamics.spectrum.harmonic`: w(t) = Re(ŵ e^{iωt}).
+
+A model's own excitation as generalised forces per order is :mod:`suv_mj.dynamics.orders`.
 """
 
 from __future__ import annotations
@@ -129,3 +131,4 @@ def seat_orders(mj_model, sensordata, periods) -> np.ndarray:
     in ``sensordata`` (a window of whole engine cycles), per axis (:func:`suv_mj.dynamics.spectrum.bin_amplitudes`)."""
     adr = mj_model.sensor(mjcf.SEAT_ACCEL).adr[0]
     return spectrum.bin_amplitudes(np.asarray(sensordata)[:, adr:adr + 3], np.rint(periods).astype(int))
+

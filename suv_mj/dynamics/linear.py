@@ -21,7 +21,6 @@ from functools import cached_property
 import numpy as np
 
 from . import mjcf
-from ..model.excitation import gas_torque_amplitude
 from ..model import Model, ModelError
 from .spectrum import level_db
 from .state_space import StateSpaceModes
@@ -354,13 +353,13 @@ def seat_level(model: Model, sys=None, *, context=None, rpm=None):
     ``context`` (:class:`suv_mj.analyses.context.AnalysisContext`) supplies the linear system when ``sys`` is not
     given. A stacked system (a batch of designs) gives a leading design axis, ``rpm`` a trailing speed axis.
     """
-    from ..model.speed import order_frequency
+    from .orders import order_drive
 
     sys = (context.system if context is not None else linearize(model)) if sys is None else sys
-    f = model.excitation.frequency if rpm is None else order_frequency(model, np.atleast_1d(rpm))
-    amp = sys.frf(f) * gas_torque_amplitude(model.excitation)
+    # the main order's vertical seat response: H·B·amplitude for the paper's drive, every input of an engine's
+    amp = order_drive(model, sys, rpm=None if rpm is None else np.atleast_1d(rpm),
+                      orders=[model.excitation.order]).response(sys)[..., 0, 0]
     if rpm is None:
-        amp = amp[..., 0]
         if np.ndim(amp) == 0:
             amp = complex(amp)
     return level_db(amp, model.seat.level_reference), amp

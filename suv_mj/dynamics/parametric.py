@@ -18,7 +18,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from . import linear
-from ..model.excitation import gas_torque_amplitude
+from .orders import main_force
 from ..model import Model, ModelError
 from ..model.parts import KeyMapping
 from ..model.schema1 import canonical_key
@@ -133,12 +133,14 @@ class ParametricSystem:
                   mass_delta: np.ndarray | None = None) -> np.ndarray:
         """Complex coordinate amplitudes q̂ (b, n) (m, rad) under the gas torque for a batch of designs.
 
-        One batched solve of Z(ω) q̂ = B·M_t with Z from :func:`suv_mj.dynamics.linear.dynamic_stiffness`
+        One batched solve of Z(ω) q̂ = Q with Q the main order's drive (:func:`suv_mj.dynamics.orders.main_force`:
+        B·M_t for the paper's drive) and Z from :func:`suv_mj.dynamics.linear.dynamic_stiffness`
         (``frequency_hz`` default: the idle frequency); ``keys``, ``values`` and ``mass_delta`` as :meth:`stacked`.
         """
         f = self.model.excitation.frequency if frequency_hz is None else frequency_hz
         Z = linear.dynamic_stiffness(*self.stacked(keys, values, mass_delta), f)
-        rhs = np.broadcast_to(self.base.B * gas_torque_amplitude(self.model.excitation), Z.shape[:2])
+        rhs = np.broadcast_to(main_force(self.model, self.base, rpm=None if frequency_hz is None else
+                                         60.0 * f / self.model.excitation.order), Z.shape[:2])
         return np.linalg.solve(Z, rhs[..., None])[..., 0]
 
     def stacked_system(self, keys: Sequence[str], values: np.ndarray,

@@ -9,12 +9,14 @@ They read the parts (:mod:`~suv_mj.model.parts`) and the geometry (:mod:`~suv_mj
 from __future__ import annotations
 
 import math
+from types import MappingProxyType
 from typing import Any, Iterable, Mapping
 
 import numpy as np
 
 from . import schema1
 from .errors import ModelError
+from .drive_parts import drive_parts_of
 from .geometry import BodyPlace, arm_squares
 from .parts import Body, Connector, Excitation, Joint, Solver, Study
 from .schema import GAS_TORQUE_KEYS
@@ -107,12 +109,18 @@ def excitation_of(values: Mapping[str, Any], structure: Structure, where: str) -
     """The drive of the resolved ``values``, refused when its frequency is not order × engine speed."""
     g = {k: float(values[f"excitation.{k}"]) if f"excitation.{k}" in values else None for k in GAS_TORQUE_KEYS}
     amplitude = float(values["excitation.amplitude"]) if "excitation.amplitude" in values else None
-    if amplitude is None and structure.drive.rpartition(".")[2] in TRANSLATIONS:
+    orders = drive_parts_of(values, structure, where)  # components, engine, speed, transients (issue 34)
+    if amplitude is None and g["pressure"] is None and orders.engine is None and not orders.components:
+        raise ModelError(f"{where}: excitation.amplitude: missing (or eq. 6's gas-torque inputs)")
+    if amplitude is None and structure.drive.rpartition(".")[2] in TRANSLATIONS and orders.engine is None \
+            and not orders.components:
         raise ModelError(f"{where}: excitation.drive: {structure.drive!r} is a translation, and the gas torque of eq. 6 "
                          "is a torque: drive a rotation, or give excitation.amplitude as a force (N)")
     ex = Excitation(float(values["excitation.frequency"]), g["pressure"], g["piston_area"], g["crank_radius"],
                     g["rod_length"], g["fraction"], float(values["excitation.engine_speed"]),
-                    float(values["excitation.order"]), structure.drive, amplitude)
+                    float(values["excitation.order"]), structure.drive, amplitude, orders.components, orders.engine,
+                    orders.speed, MappingProxyType(dict(orders.transients or {})), orders.max_order,
+                    orders.steps_per_order_period)
     if abs(ex.frequency - ex.order_frequency) > FREQUENCY_TOLERANCE * ex.order_frequency:
         raise ModelError(f"{where}: excitation.frequency: {ex.frequency:g} Hz is not order × engine speed "
                          f"({ex.order:g} × {ex.rpm:.6g} rpm / 60 = {ex.order_frequency:.4g} Hz) within "

@@ -46,6 +46,9 @@ def full_gas_torque_amplitude(ex: Excitation) -> float:
 def gas_torque_amplitude(ex: Excitation) -> float:
     """The drive's amplitude (N·m, or N on a translation): ``excitation.amplitude`` when the file gives it, else the
     exciting share of eq. 6, ``fraction`` × 2PAr²/l (the paper: 1 % → 17.2 N·m)."""
+    if ex.has_orders:
+        raise ValueError("the excitation is its components' and engine's orders (issue 34): their main-order drive "
+                         "is suv_mj.dynamics.orders.main_force, not the paper's single amplitude")
     if ex.amplitude is not None:
         return ex.amplitude
     return ex.fraction * full_gas_torque_amplitude(ex)

@@ -19,7 +19,8 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Iterable, Mapping
 
-from . import schema1
+from . import drive_tables, schema1
+from .drive_tables import DRIVE_TABLES
 from .errors import ModelError
 from .model import Model, build
 from .params import Override
@@ -81,12 +82,14 @@ def _classify(doc: dict, where: str) -> tuple[list[str], list[str]]:
     return bodies, groups
 
 
-def _parse_excitation(table: Any, where: str, values: dict, prov: dict) -> None:
+def _parse_excitation(table: Any, where: str, values: dict, prov: dict, folder: Path | None = None) -> None:
     if not isinstance(table, dict):
         raise ModelError(f"{where}: excitation: expected a table")
     if "drive" not in table:
         raise ModelError(f"{where}: excitation.drive: missing (the coordinate the excitation acts on, "
                          "<body>.<axis>: \"engine.ry\" for the pitch of a body named engine)")
+    subs = {k: table[k] for k in DRIVE_TABLES if k in table}
+    table = {k: v for k, v in table.items() if k not in subs}
     schema = dict(EXCITATION)
     drive = table["drive"]
     axis = drive.rpartition(".")[2] if isinstance(drive, str) else ""
@@ -96,7 +99,9 @@ def _parse_excitation(table: Any, where: str, values: dict, prov: dict) -> None:
         raise ModelError(f"{where}: excitation.amplitude: give either the amplitude or the gas-torque inputs of "
                          f"eq. 6 ({', '.join(GAS_TORQUE_KEYS)}), not both (excitation.{given[0]} is given too)")
     optional = GAS_TORQUE_KEYS if "amplitude" in table else ("amplitude",)
+    optional = drive_tables.optional_keys(table, subs, optional, where)
     _walk_table(table, schema, "excitation", where, values, prov, optional)
+    drive_tables.parse(subs, where, values, prov, folder)
 
 
 def _parse_joints(table: Any, bodies: list[str], where: str, values: dict, prov: dict) -> None:
@@ -221,7 +226,7 @@ def _parse_hints(table: Any, where: str) -> list[ModeHint]:
     return out
 
 
-def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, Study]:
+def _parse_tree(doc: dict, where: str, folder: Path | None = None) -> tuple[dict, dict, dict, Study]:
     values: dict[str, Any] = {}
     prov: dict[str, str] = {}
     meta = doc.get("meta")
@@ -247,7 +252,7 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, Study]:
     for key in decisions:
         if key not in DECISION_KEYS:
             raise ModelError(f"{where}: decisions.{key}: unknown key (known: {', '.join(DECISION_KEYS)})")
-    _parse_excitation(doc["excitation"], where, values, prov)
+    _parse_excitation(doc["excitation"], where, values, prov, folder)
     for name in ("seat", "solver"):
         _walk_table(doc[name], SECTION_SPECS[name], name, where, values, prov)
     for name in bodies:
@@ -266,6 +271,7 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, Study]:
         for group, sub in doc[name].items():
             _walk_table(sub, CONNECTOR, f"{name}.{group}", where, values, prov)
     _parse_joints(doc.get("joints", {}), bodies, where, values, prov)
+    drive_tables.parse_transients(doc.get("transients", {}), where, values, prov, folder)
     variables, added, added_source = _parse_design(doc.get("design", {}), where)
     hints = _parse_hints(doc.get("mode_names", {}), where)
     designs = _parse_designs(doc.get("designs", {}), where)
@@ -281,15 +287,16 @@ def _toml_document(text: str) -> bytes:
     return pickle.dumps(tomllib.loads(text))
 
 
-def loads(text: str, source: str = "<string>", overrides: Iterable[Override] = ()) -> Model:
-    """:func:`load` from a string (``source`` names it in messages)."""
+def loads(text: str, source: str = "<string>", overrides: Iterable[Override] = (), folder: Path | None = None) -> Model:
+    """:func:`load` from a string (``source`` names it in messages; ``folder``: where the CSV files the file names
+    are read from, default the current folder)."""
     if not text.strip():
         raise ModelError(f"{source}: the file is empty")
     try:
         doc = pickle.loads(_toml_document(text))
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{source}: malformed TOML: {exc}") from None
-    values, prov, decisions, study = _parse_tree(doc, source)
+    values, prov, decisions, study = _parse_tree(doc, source, folder)
     model = build(values, prov, decisions, source, study)
     overrides = list(overrides)
     return model.with_overrides(overrides) if overrides else model
@@ -315,4 +322,4 @@ def load(path: str | Path | None = None, overrides: Iterable[Override] = ()) -> 
 
     path = Path(path) if path is not None else DEFAULT_MODEL_PATH
     # A file name with bytes that are not UTF-8 is shown escaped (messages, MJCF comment, JSON stay printable).
-    return loads(read_text(path, str(path), ModelError), printable(str(path)), overrides)
+    return loads(read_text(path, str(path), ModelError), printable(str(path)), overrides, path.parent)

@@ -173,7 +173,7 @@ def build(values: Mapping[str, Any], prov: Mapping[str, str], decisions: Mapping
     connectors = _connectors(values, geometry, base, changed)
     joints = _joints(values, geometry, base, changed)
     check_part_frequencies(bodies, connectors, joints, geometry.arms, where)
-    keep = base is not None and not any(k.startswith(("excitation.", "solver.")) for k in changed)
+    keep = base is not None and not any(k.startswith(("excitation.", "solver.", "transients.")) for k in changed)
     ex = base.excitation if keep else excitation_of(values, geometry.structure, where)
     if base is None:
         geometry.check_seat(where)

@@ -104,6 +104,8 @@ def _role(key: str, values: Mapping[str, Any]) -> str:
         return "structure"
     if is_geometry_key(key, values):
         return "geometry"
+    if head.startswith(("excitation.", "transients.")):  # the engine, its speed, components, transients: no K, M, C
+        return "drive"
     if head in ("excitation", "solver", "seat"):
         return {"excitation": "drive"}.get(head, head)
     return "part" if leaf in _PART_LEAVES else "geometry"

@@ -92,6 +92,20 @@ class Excitation:
     order: float
     drive: str = ""
     amplitude: float | None = None
+    # Issue 34 (opt-in per file): harmonic components, the engine, its speed, the transients, and the orders the idle
+    # keeps (:mod:`~suv_mj.model.drive_parts`); empty for a file with the paper's single drive.
+    components: tuple = ()
+    engine: Any = None
+    speed: Any = None
+    transients: Mapping[str, Any] = field(default_factory=dict, compare=False)
+    max_order: float | None = None
+    steps_per_order_period: int = 24
+
+    @property
+    def has_orders(self) -> bool:
+        """Whether the file declares components or an engine: the excitation is then their engine orders (the seat
+        in three axes), not the paper's single drive on ``drive``."""
+        return bool(self.components) or self.engine is not None
 
     @property
     def order_frequency(self) -> float:

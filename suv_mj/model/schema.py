@@ -14,9 +14,11 @@ from typing import Any, Mapping
 
 from .structure import AXES, TRANSLATIONS
 
-__all__ = ["ADDED_MASS", "AMPLITUDE", "BODY", "CONNECTOR", "CONNECTOR_KINDS", "DECISION_KEYS", "DESIGN_BOUNDS",
-           "DESIGN_NAME", "DESIGN_RATIO", "EXCITATION", "GAS_TORQUE_KEYS", "HINGE", "HINT_KEYS", "INTEGRATORS",
-           "JOINT", "MODE_NAME", "Names", "Num", "SCHEMA", "SECTIONS", "SECTION_SPECS", "Str", "spec_for"]
+__all__ = ["ADDED_MASS", "AMPLITUDE", "BALANCE_SHAFT", "BODY", "COMPONENT", "CONNECTOR", "CONNECTOR_KINDS",
+           "DECISION_KEYS", "DESIGN_BOUNDS", "DESIGN_NAME", "DESIGN_RATIO", "ENGINE", "EXCITATION", "EXCITATION_TABLES",
+           "GAS_TORQUE_KEYS", "HINGE", "HINT_KEYS", "INTEGRATORS", "JOINT", "KINEMATICS", "MODE_NAME", "Names", "Num",
+           "PRESSURE", "SCHEMA", "SECTIONS", "SECTION_SPECS", "SPEED", "Str", "TRANSIENT", "TRANSIENT_NAME",
+           "spec_for"]
 
 #: The schema this version writes; schema 1 is converted on load.
 SCHEMA = 2
@@ -25,7 +27,8 @@ CONNECTOR_KINDS = ("mount", "bushing", "hose", "suspension")
 #: The choices the paper leaves open that a model file's ``[decisions]`` table records (any other key is refused).
 DECISION_KEYS = ("suspension_stiffness", "products_of_inertia", "seat_segment", "level", "excitation_axis", "hoses")
 #: Top-level tables that are not bodies or connector groups.
-SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "designs", "mode_names")
+SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "designs", "mode_names",
+            "transients")
 #: The gas-torque inputs of the paper's eq. 6; a file gives these or ``excitation.amplitude``.
 GAS_TORQUE_KEYS = ("pressure", "piston_area", "crank_radius", "rod_length", "fraction")
 
@@ -98,7 +101,83 @@ EXCITATION = {
     # Crank speed in rad/s (pint reads "830 rpm" as 86.9 rad/s); 60-20000 rpm.
     "engine_speed": Num("rad/s", (), "positive", hi=2100.0, lo=6.0),
     "order": Num("", (), "positive", hi=48.0),
+    # With components or an engine (issue 34): the highest order the idle keeps, and the time step it takes.
+    "max_order": Num("", (), "positive", hi=24.0),
+    "steps_per_order_period": Num("", (), "integer", hi=1e4),
 }
+#: The engine's kinematics: the exact slider-crank, or eq. 5's first order in r/l.
+KINEMATICS = ("exact", "eq5")
+#: ``[excitation.components.<name>]``: a harmonic generalised force of one engine order on one coordinate.
+COMPONENT = {
+    "coordinate": Str(),
+    "order": Num("", (), "positive", hi=48.0),
+    "amplitude": Num("N*m", (), "positive", hi=1e6, lo=1e-9),  # a force (N) on a translation: spec_for
+    "phase": Num("rad", (), "finite", hi=1e3),
+}
+_ANGLES = Num("rad", (None,), "finite", hi=1e3)
+#: ``[excitation.engine]``: the crank train, cylinders and masses (:class:`suv_mj.model.engine.EngineSpec`).
+ENGINE = {
+    "cylinders": Num("", (), "integer", hi=24.0),
+    "firing_order": Num("", (None,), "positive", hi=24.0),
+    "piston_area": EXCITATION["piston_area"],
+    "crank_radius": EXCITATION["crank_radius"],
+    "rod_length": EXCITATION["rod_length"],
+    "cylinder_positions": Num("m", (None,), "finite", hi=10.0),
+    "crank_centre": _POSITION,
+    "crank_axis": Num("", (3,), "finite", hi=1e3),
+    "cylinder_axis": Num("", (3,), "finite", hi=1e3),
+    "reciprocating_mass": Num("kg", (), "nonnegative", hi=1e3),
+    "rotating_mass": Num("kg", (), "nonnegative", hi=1e3),
+    "counterweight_share": Num("", (), "nonnegative", hi=1.0),
+    "firing_intervals": _ANGLES,
+    "bank_angles": _ANGLES,
+    "pressure_scale": Num("", (None,), "nonnegative", hi=10.0),
+    "phase_offset": _ANGLES,
+    "crankcase_pressure": Num("Pa", (), "nonnegative", hi=1e7),
+    "gas_share": Num("", (), "nonnegative", hi=1.0),
+    "kinematics": Str(KINEMATICS),
+}
+#: ``[excitation.engine.balance_shafts.<name>]``: an ideal balancer of one order.
+BALANCE_SHAFT = {
+    "order": Num("", (), "positive", hi=24.0),
+    "share": Num("", (), "nonnegative", hi=1.0),
+    "position": _POSITION,
+}
+#: ``[excitation.engine.pressure]``: a table (or ``file``), a constant, or the Wiebe burn's inputs.
+PRESSURE = {
+    "angle": _ANGLES,
+    "pressure": Num("Pa", (None,), "nonnegative", hi=1e9),
+    "constant": Num("Pa", (), "nonnegative", hi=1e9),
+    "peak": Num("Pa", (), "positive", hi=1e9, lo=1.0),
+    "compression_ratio": Num("", (), "positive", hi=100.0),
+    "intake_pressure": Num("Pa", (), "positive", hi=1e8),
+    "exhaust_pressure": Num("Pa", (), "positive", hi=1e8),
+    "heat_release": Num("J", (), "nonnegative", hi=1e6),
+    "start": Num("rad", (), "finite", hi=10.0),
+    "duration": Num("rad", (), "positive", hi=20.0),
+    "efficiency": Num("", (), "positive", hi=100.0),
+    "form": Num("", (), "finite", hi=100.0),
+    "gamma": Num("", (), "positive", hi=3.0),
+}
+#: ``[excitation.speed]``: the crank's cyclic irregularity, a slow wander, or a measured speed–time table.
+SPEED = {
+    "crank_inertia": Num("kg*m^2", (), "positive", hi=1e3, lo=1e-6),
+    "irregularity": Num("", (), "positive", hi=1.0),
+    "wander_band": Num("rad/s", (2,), "positive", hi=2100.0),
+    "wander_rate": Num("rad/s^2", (), "positive", hi=1e5),
+    "time": Num("s", (None,), "finite", hi=1e5),
+    "speed": Num("rad/s", (None,), "nonnegative", hi=2100.0),
+}
+#: ``[transients.<name>]``: speed–time and torque–time profiles (``suv-mj transient <name>``).
+TRANSIENT = {
+    "time": Num("s", (None,), "finite", hi=600.0),
+    "speed": Num("rad/s", (None,), "nonnegative", hi=2100.0),
+    "torque": Num("N*m", (None,), "finite", hi=1e5),
+}
+TRANSIENT_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
+#: The excitation's sub-tables and the transients, by the head of their keys: the descriptors :func:`spec_for` gives.
+EXCITATION_TABLES = {"excitation.engine": ENGINE, "excitation.engine.pressure": PRESSURE,
+                     "excitation.speed": SPEED}
 #: The drive's amplitude when it is given directly: a torque on a rotation, a force on a translation.
 AMPLITUDE = {"rotation": Num("N*m", (), "positive", hi=1e6, lo=1e-9),
              "translation": Num("N", (), "positive", hi=1e7, lo=1e-9)}
@@ -133,6 +212,8 @@ def spec_for(key: str, values: Mapping[str, Any]) -> Num | Str | Names:
     if head == "excitation" and leaf == "amplitude":
         axis = str(values.get("excitation.drive", "")).rpartition(".")[2]
         return AMPLITUDE["translation" if axis in TRANSLATIONS else "rotation"]
+    if section in ("excitation", "transients") and head != "excitation":
+        return _drive_spec(head, leaf, values)
     if head in SECTION_SPECS:
         return SECTION_SPECS[head][leaf]
     if section == "joints":
@@ -140,3 +221,20 @@ def spec_for(key: str, values: Mapping[str, Any]) -> Num | Str | Names:
     if f"{head}.dofs" in values:
         return BODY[leaf]
     return CONNECTOR[leaf]
+
+
+def _drive_spec(head: str, leaf: str, values: Mapping[str, Any]) -> Num | Str:
+    """The descriptor of a leaf of the excitation's sub-tables (components, engine, balance shafts, pressure,
+    speed) or of a transient."""
+    if head in EXCITATION_TABLES:
+        return EXCITATION_TABLES[head][leaf]
+    if head.startswith("excitation.components."):
+        if leaf == "amplitude":
+            axis = str(values.get(f"{head}.coordinate", "")).rpartition(".")[2]
+            return AMPLITUDE["translation" if axis in TRANSLATIONS else "rotation"]
+        return COMPONENT[leaf]
+    if head.startswith("excitation.engine.balance_shafts."):
+        return BALANCE_SHAFT[leaf]
+    if head.startswith("transients."):
+        return TRANSIENT[leaf]
+    raise KeyError(f"{head}.{leaf}")

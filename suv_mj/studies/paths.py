@@ -21,7 +21,7 @@ from typing import Mapping
 import numpy as np
 
 from ..analyses.cabin import floor_bodies
-from ..model.excitation import gas_torque_amplitude
+from ..dynamics.orders import main_force
 from ..model import Model
 from ..dynamics import linear, spectrum
 from ..dynamics.parametric import ParametricSystem
@@ -114,7 +114,7 @@ def analyse(ps: ParametricSystem, values: Mapping[str, float] | None = None, nam
     model = ps.model
     f = model.excitation.frequency
     w = 2 * np.pi * f
-    b = ps.base.B * gas_torque_amplitude(model.excitation)
+    b = main_force(model, ps.base)
     q = linear.steady_state(ps.system(values), f, b)
     seat = complex(-(w**2) * ps.base.Jz_seat @ q)
     R, ZR = receiver(ps, w)
