@@ -106,6 +106,10 @@ def plan_run_up(model: Model, rpm: Sequence[float], duration: float | None = Non
         One line naming ``label`` (default ``--duration S`` or, when derived, ``--rpm LOW:HIGH``) with the
         estimate (time, memory) of what was asked.
     """
+    if model.excitation.has_orders:  # issue 34: an engine's run-up is a transient of all its orders
+        raise RunUpError(f"{model.source}: sweep --time-domain drives the paper's single torque through the motor; this "
+                         "model's excitation is its engine's orders: declare the run-up as [transients.<name>] (a "
+                         "speed ramp) and run suv-mj transient <name>")
     n0, n1 = float(rpm[0]), float(rpm[1])
     derived = duration is None
     T = (n1 - n0) / RECOMMENDED_RATE_RPM_S if derived else float(duration)

@@ -48,6 +48,7 @@ def add_parsers(sub, common, parser_class) -> None:
                    help="with --cases: confirm every case in MuJoCo's time domain (default: the exact frequency "
                         "domain only; a single what-if always runs both)")
     w.add_argument("--out", type=Path, default=None, help="run folder (batch default runs/<timestamp>)")
+    w.add_argument("--objective", default=None, metavar="WHAT", help=_OBJECTIVE_HELP + " (reported beside the seat level)")
     from .common import add_design_option
 
     add_design_option(w)
@@ -85,9 +86,23 @@ def add_parsers(sub, common, parser_class) -> None:
         "--write-design", default=None, metavar="NAME",
         help="write the optimum's factors into the model file (--model, default models/suv_idle.toml) as its named "
              "design [designs.NAME], replacing that table only (then --design NAME applies it)")
+    for name in ("parametric", "optimize"):
+        parsers[name].add_argument("--objective", default=None, metavar="WHAT", help=_OBJECTIVE_HELP)
+    parsers["parametric"].add_argument(
+        "--time-domain", action="store_true",
+        help="every design in MuJoCo's time domain (batched rollouts, every order of an engine model) instead of the "
+             "frequency domain; at most 20000 designs")
+    parsers["parametric"].add_argument("--threads", type=int, default=2, metavar="N",
+                                       help="with --time-domain: rollout threads per batch (default 2)")
     parsers["optimize"].add_argument(
         "--band-objective", choices=("max", "mean"), default="max",
         help="with --rpm-band: minimise the worst case (max, default) or the mean level over the band")
+
+
+_OBJECTIVE_HELP = ("seat (default: the main order's vertical seat level), order:K (engine order K at the seat) or "
+                   "weighted-rms (the ISO 2631-1 vibration total value at the seat, three axes, as a level)")
+#: The most designs a time-domain study evaluates (each a few seconds simulated).
+MAX_TIME_DOMAIN_DESIGNS = 20000
 
 
 # ------------------------------------------------------------------------------------------ whatif
@@ -112,6 +127,9 @@ def cmd_whatif(args) -> int:
                          "or --cases FILE")
     if args.time_domain and args.cases is None:
         raise UsageError("--time-domain: only with --cases FILE (a single what-if always runs in the time domain)")
+    if args.objective is not None and args.cases is not None:
+        raise UsageError("whatif: --objective works with --set/--scale, not with --cases (a batch reports the seat and "
+                         "the cabin floor)")
     if args.cases is None:
         from .options import point_lines, points_from, whatif_points
 
@@ -120,11 +138,16 @@ def cmd_whatif(args) -> int:
         folder = RunFolder(args.out) if args.out is not None else None
         base = at_engine_speed(load(args.model), args.rpm)
         pts = points_from(args, base)
+        from ..studies.objectives import objective_change, parse_objective
+
+        quantity = parse_objective(args.objective, base)  # checked before any work
         result = whatif.run(base, overrides, name=getattr(args, "design", None) or "variant")  # --design: its name
         from ..analyses.cabin import cabin_floor_change
 
         out = {**result.to_dict(), **whatif_points(base, variant, pts)}
         out.update(cabin_floor_change(base, overrides))  # the RMS over the floor that carries the seat
+        if quantity is not None:
+            out.update(objective_change(base, variant, quantity))
         band_text = ""
         if args.rpm_band is not None:
             from ..analyses.sweep import band_summary
@@ -149,6 +172,10 @@ def cmd_whatif(args) -> int:
                          else "(the present design's has no vertical motion)"))
             if band_text:
                 print(band_text)
+            if quantity is not None:
+                o = out["objective"]
+                print(f"  {o['label']}: {fixed(o['baseline_db'])} dB -> {fixed(o['variant_db'])} dB "
+                      f"(change {signed(o['delta_db'])} dB, frequency domain)")
             for line in point_lines(out):
                 print(line)
             if folder is not None:
@@ -282,6 +309,17 @@ def _plan(args, model) -> dict:
     from .options import study_objective, study_space
 
     target = study_objective(args, model)  # --point: the objective (default the driver seat, vertical)
+    from ..studies.objectives import parse_objective
+
+    quantity = parse_objective(getattr(args, "objective", None), model)
+    if quantity is not None and quantity.kind == "weighted" and target is not None:
+        raise StudyError(f"--objective weighted-rms and --point {target.label}: the weighted r.m.s. is the seat's, in "
+                         "three axes; drop one")
+    if quantity is not None and getattr(args, "rpm_band", None) is not None:
+        raise StudyError("--objective and --rpm-band: the band objective is the seat level over the band; drop one")
+    if getattr(args, "time_domain", False) and target is not None:
+        raise StudyError(f"--time-domain and --point {target.label}: the time domain reads the seat's accelerometer; "
+                         "drop --point")
     floor = floor_bodies(model)
     if args.study == "paths" and target is not None and target.body not in floor:
         raise StudyError(f"--point {target.label}: study paths needs a point on the floor ({', '.join(floor)}): "
@@ -306,9 +344,17 @@ def _plan(args, model) -> dict:
     sizes.check_study(args.study, len(space.keys), points=getattr(args, "points", 41),
                       sobol_n=getattr(args, "sobol_n", 1024), band=band is not None, kernel=kernel,
                       present=space.present)
+    if getattr(args, "time_domain", False):
+        designs = 1 + 2 * len(space.keys) * args.points
+        if designs > MAX_TIME_DOMAIN_DESIGNS:
+            raise StudyError(f"study parametric --time-domain: {designs:,} designs, more than the "
+                             f"{MAX_TIME_DOMAIN_DESIGNS:,} a time-domain study evaluates; use fewer --points or --vars")
+        if not 1 <= args.threads <= 64:
+            raise StudyError(f"--threads {args.threads}: choose 1-64 rollout threads")
     if args.scheduler is not None:
         cluster.close(*cluster.connect(args.scheduler))
     return {"target": target, "objective": objective_label(target), "context": ctx, "ps": ps, "space": space,
+            "quantity": quantity,
             "reference": vehicle.paper_optimum(model), "columns": vehicle.table5_columns(model)}
 
 
@@ -405,7 +451,8 @@ def _run_study(args, module, model, store, plan):
     if name == "added-mass":
         return module.run(model, objective=objective, **kw), extra
     if name == "parametric":
-        return module.run(model, points=args.points, space=space, objective=objective, **kw), extra
+        return module.run(model, points=args.points, space=space, objective=objective, quantity=plan["quantity"],
+                          time_domain=args.time_domain, threads=args.threads, **kw), extra
     if name == "sensitivity":
         r = module.run(model, sobol_n=args.sobol_n, seed=args.seed, space=space, objective=objective, **kw)
         extra["guide"] = guide.design_guide(anova=r.anova, sobol=r.sobol, objective=objective, box=space.label)
@@ -423,7 +470,8 @@ def _run_study(args, module, model, store, plan):
         extra["guide"] = guide.design_guide(anova=anova, optimum=r.nominal, objective=objective, no_anova=why)
         return r, extra
     if name == "optimize":
-        r = module.run(model, seed=args.seed, probe=target, context=ctx, space=space, **paper, **kw)
+        r = module.run(model, seed=args.seed, probe=target, context=ctx, space=space, quantity=plan["quantity"],
+                       **paper, **kw)
         anova, why = guide_anova()
         extra["guide"] = guide.design_guide(anova=anova, optimum=r, objective=objective, no_anova=why)
         return r, extra

@@ -30,8 +30,8 @@ from ..model import Model, ModelError
 from ..model.engine import CYCLE
 from ..util.numbers import fixed, significant
 
-__all__ = ["OrderRun", "TransientRun", "order_model", "order_timestep", "run_orders", "steady_order_start",
-           "transient_run"]
+__all__ = ["OrderRun", "TransientRun", "batch_main_levels", "batch_orders", "main_level", "order_model",
+           "order_timestep", "run_orders", "steady_order_start", "transient_run"]
 
 
 def order_timestep(model: Model, speed: float | None = None) -> tuple[float, int]:
@@ -397,7 +397,7 @@ def transient_run(model: Model, transient, *, context: ModelContext | None = Non
     checkpoint : callable, optional
         Called with the checkpoint dict after each chunk (the run folder saves it as it goes).
     """
-    from ..model.crank_speed import crank_motion, cyclic_speed
+    from ..model.crank_speed import crank_motion
 
     ex = model.excitation
     e = ex.engine
@@ -412,13 +412,10 @@ def transient_run(model: Model, transient, *, context: ModelContext | None = Non
     mjm = order_model(ctx.mj_model, dt)
     n = int(math.ceil(transient.duration / dt))
     t = (np.arange(-1, n + 1) + 0.5) * dt  # step midpoints, one beyond each end (the hold's pre-emphasis)
-    cyc = None
-    if ex.speed is not None and ex.speed.cyclic:
-        idle = 2 * math.pi * ex.frequency / ex.order
-        cyc = cyclic_speed(e.spec, e.pressure, idle, inertia=ex.speed.crank_inertia,
-                           irregularity=ex.speed.irregularity, exact=e.exact)
+    # The profile's mean speed alone: the cyclic irregularity's quasi-static scaling (its angle swing grows as
+    # 1/ω̄²) fails at cranking and run-down speeds, where it would turn the crank backwards.
     mean = np.interp(t, transient.time, transient.speed)
-    motion = crank_motion(t, np.clip(mean, 0.0, None), cyc)
+    motion = crank_motion(t, np.clip(mean, 0.0, None))
     torque = np.interp(t, transient.time, np.where(np.isnan(transient.torque), e.mean_gas_torque, transient.torque))
     t0 = e.mean_gas_torque
     scale = np.clip(torque / t0, 0.0, None) if t0 > 0 else np.ones_like(torque)
@@ -455,3 +452,95 @@ def transient_run(model: Model, transient, *, context: ModelContext | None = Non
     return TransientRun(transient.name, np.arange(n) * dt, dt, np.vstack(out["accel"]), np.vstack(out["qpos"]),
                         np.vstack(out["qvel"]), motion.speed[1:-1], torque[1:-1],
                         _generalised(rows, controls, system)[:, drive_col], start)
+
+
+def batch_orders(model, mj_models, systems, *, window_cycles: int = 2, warmup_cycles: int = 1, threads: int = 2,
+                 ) -> np.ndarray:
+    """(D, K, 3) complex m/s²: each design's seat acceleration per order over a window of whole cycles, all designs
+    in one ``mujoco.rollout`` call on ``threads`` threads, each started at its own frequency-domain steady state.
+
+    Parameters
+    ----------
+    model : Model
+        (or anything with its ``excitation``, ``solver`` and ``source``): the drive every design shares.
+    mj_models : sequence of mujoco.MjModel
+        One compiled (or patched) model per design, the same structure, time step :func:`order_timestep`'s.
+    systems : sequence of LinearSystem
+        Each design's linear system (its steady start; the first one's Jacobians map the drive).
+    window_cycles, warmup_cycles : int
+        720° cycles analysed, after the ones let settle.
+    threads : int
+        MjData instances, one per rollout thread.
+    """
+    import mujoco
+    from mujoco import rollout
+
+    first = mj_models[0]
+    base = systems[0]
+    d = orders.order_drive(model, base)
+    dt, per_cycle = order_timestep(model)
+    if not math.isclose(first.opt.timestep, dt, rel_tol=1e-9):
+        raise ValueError(f"mj_models' time step {first.opt.timestep} s is not the orders' {dt} s (order_model)")
+    controls = _Controls(model, first, base)
+    n = (warmup_cycles + window_cycles) * per_cycle
+    if model.excitation.speed is not None and model.excitation.speed.cyclic:
+        from ..model.crank_speed import cyclic_speed
+
+        e, sp = model.excitation.engine, model.excitation.speed
+        cyc = cyclic_speed(e.spec, e.pressure, 2 * math.pi * model.excitation.frequency / model.excitation.order,
+                           inertia=sp.crank_inertia, irregularity=sp.irregularity, exact=e.exact)
+        t = (np.arange(-1, n + 1) + 0.5) * dt
+        theta = cyc.angle_at(t)
+        u = controls.in_time(theta, cyc.at_angle(theta, cyc.speed), cyc.at_angle(theta, cyc.acceleration))
+    else:
+        u = controls.from_orders(d, dt, 0, n)
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    states = np.zeros((len(mj_models), mujoco.mj_stateSize(first, full)))
+    nq, nv = first.nq, first.nv
+    for i, (mjm, sys_) in enumerate(zip(mj_models, systems)):
+        mujoco.mj_getState(mjm, mujoco.MjData(mjm), states[i], full)
+        states[i, 1:1 + nq], states[i, 1 + nq:1 + nq + nv] = steady_order_start(d, sys_)
+    mujoco.set_mju_user_warning(_quiet)
+    datas = [mujoco.MjData(first) for _ in range(max(1, int(threads)))]
+    _, sens = rollout.rollout(list(mj_models), datas, states, u[None], control_spec=controls.spec)
+    adr = first.sensor(mjcf.SEAT_ACCEL).adr[0]
+    window = sens[:, warmup_cycles * per_cycle:, adr:adr + 3]
+    if not np.all(np.isfinite(window)):
+        from .simulate import DivergedError
+
+        raise DivergedError("a design's time-domain run diverged (not finite); raise excitation.steps_per_order_period")
+    bins = np.rint(2 * d.orders * window_cycles).astype(int)
+    return np.moveaxis(spectrum.bin_amplitudes(np.moveaxis(window, 1, 0), bins), 0, 1)
+
+
+def batch_main_levels(model, mj_models, systems, *, threads: int = 2) -> list:
+    """Each design's time-domain level of the main order at the seat (vertical), all in one rollout: an engine's
+    every order (:func:`batch_orders`, the copies' time step set to the orders'), or the paper's drive through the
+    motor (:func:`suv_mj.dynamics.simulate.batch_levels`); a list of :class:`~suv_mj.dynamics.simulate.BatchLevel`."""
+    from . import simulate
+
+    ex = model.excitation
+    if not ex.has_orders:
+        from ..model.excitation import gas_torque_amplitude
+
+        return simulate.batch_levels(model, mj_models, systems, gas_torque_amplitude(ex))
+    dt, _ = order_timestep(model)
+    td = batch_orders(model, [order_model(m, dt) for m in mj_models], systems, threads=threads)
+    k = orders.order_drive(model, systems[0]).at(ex.order)
+    ref = model.seat.level_reference
+    return [simulate.BatchLevel(spectrum.level_db(a, ref), complex(a), True) for a in td[:, k, 2]]
+
+
+def main_level(model: Model, context: ModelContext | None = None):
+    """The main order's time-domain seat level of one model: :func:`run_orders` for an engine (from its steady
+    state, until it settles), :func:`suv_mj.dynamics.simulate.idle` for the paper's drive (from rest); a
+    :class:`~suv_mj.dynamics.simulate.BatchLevel`."""
+    from . import simulate
+
+    if not model.excitation.has_orders:
+        run = simulate.idle(model, context=context)
+        return simulate.BatchLevel(run.level_db, run.amplitude, run.converged)
+    run = run_orders(model, context=context)
+    k = int(np.flatnonzero(np.isclose(run.orders, model.excitation.order))[0])
+    a = complex(run.seat_orders[k, 2])
+    return simulate.BatchLevel(spectrum.level_db(a, model.seat.level_reference), a, run.converged)

@@ -46,13 +46,21 @@ def objective_label(point=None) -> str:
 
 
 def level_name(objective: str) -> str:
-    """What a level measures, for labels: "seat level" or "level at point BODY:x,y,z"."""
-    return "seat level" if objective == SEAT else f"level at point {objective}"
+    """What a level measures, for labels: "seat level", "level at point BODY:x,y,z", or the level of an
+    ``--objective`` (:attr:`suv_mj.studies.objectives.Objective.label`: "level of order 4 at the seat")."""
+    if objective == SEAT:
+        return "seat level"
+    return f"level of {objective}" if objective.endswith(" at the seat") else f"level at point {objective}"
 
 
 def level_key(objective: str) -> str:
-    """The key of a level in rows and JSON: ``seat_level_db`` at the seat, ``point_level_db`` at a ``--point``."""
-    return "seat_level_db" if objective == SEAT else "point_level_db"
+    """The key of a level in rows and JSON: ``seat_level_db`` at the seat, ``point_level_db`` at a ``--point``,
+    ``order_level_db`` or ``weighted_rms_db`` for an ``--objective``."""
+    if objective == SEAT:
+        return "seat_level_db"
+    if objective.endswith(" at the seat"):
+        return "order_level_db" if objective.startswith("order ") else "weighted_rms_db"
+    return "point_level_db"
 
 
 def save_result(result, folder, stem: str, extra: Mapping | None = None) -> Path:

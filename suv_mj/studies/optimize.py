@@ -31,7 +31,7 @@ from ..analyses.context import AnalysisContext
 from ..analyses.reference import ReferenceColumn
 from ..model import Model
 from ..dynamics.parametric import ParametricSystem
-from . import sizes
+from . import StudyError, sizes
 from ._common import SEAT, evaluator, level_key, level_name, objective_label, save_result
 from .design import DesignSpace, ReferenceDesign, named_modes
 from .runner import progress_bar
@@ -395,6 +395,7 @@ def run(
     probe=None,
     reference: ReferenceDesign | None = None,
     columns=(),
+    quantity=None,
 ) -> OptimizeResult:
     """Minimise the seat level in the design box; report Tables 4 and 5 and Fig. 21 beside the reference design.
 
@@ -421,6 +422,9 @@ def run(
         :func:`suv_mj.paper.vehicle.paper_optimum`); none by default.
     columns : sequence of ReferenceColumn
         Reference frequencies beside the Table 5 style table (the paper's Table 3 and 5 for its vehicle).
+    quantity : Objective, optional
+        Minimise an order's level or the weighted r.m.s. (:mod:`suv_mj.studies.objectives`) instead of the seat
+        level; the confirmation then runs every order in batched rollouts, as it does on an engine model.
 
     Raises
     ------
@@ -434,14 +438,14 @@ def run(
     p = len(space.keys)
     sizes.check_designs([("search (at most)", sizes.search_designs(p, popsize, maxiter))], p,
                         option=f"study optimize with {p} --vars", advice="use fewer --vars")
-    objective = objective_label(probe)
+    objective = objective_label(probe) if quantity is None else quantity.label
     if probe is not None:
         probe = (probe.body, probe.position, probe.direction) if hasattr(probe, "body") else tuple(probe)
     # One bar of generations (no total: the search stops when it converges), none per generation's batch.
     with (
         evaluator(
             model, store=store, workers=workers, scheduler=scheduler, progress=False, study="optimize", ps=ps,
-            keys=space.keys,
+            keys=space.keys, quantity=quantity,
         ) as ev,
         progress_bar(None, "optimize", progress, unit="gen") as bar,
     ):
@@ -482,7 +486,17 @@ def run(
         y = seat_ps.seat_levels(space.keys, space.values(np.vstack([np.ones(p), opt_r] + ([ref_r] if reference else []))))
         seat_db = dict(zip(designs, map(float, y)))
     td = {}
-    if confirm:
+    if confirm and (model.excitation.has_orders or quantity is not None):  # every order in batched rollouts
+        if probe is not None:
+            raise StudyError("study optimize --point: the time-domain confirmation of an engine's orders or of an "
+                             "--objective reads the seat's accelerometer; drop --point (or --objective)")
+        from .time_kernel import time_kernel
+
+        names = list(designs)[1:]
+        rows = np.vstack([best.x] + ([space.values(ref_r)] if reference else []))
+        y, _ = time_kernel(model, ps, space.keys, quantity=quantity, context=context)(rows)
+        td = dict(zip(names, map(float, y)))
+    elif confirm:
         import copy
 
         if probe is None:

@@ -133,8 +133,15 @@ def run(
     ps: ParametricSystem | None = None,
     space: DesignSpace | None = None,
     objective: str = SEAT,
+    quantity=None,
+    time_domain: bool = False,
+    threads: int = 2,
 ) -> ParametricResult:
     """Sweep each variable over 0.5–1.5 and over its bounds with ``points`` values, others at present.
+
+    ``quantity`` (:class:`~suv_mj.studies.objectives.Objective`): an order's level or the weighted r.m.s. instead of
+    the seat level; ``time_domain``: every design in MuJoCo's time domain (batched rollouts on ``threads`` threads,
+    :mod:`~suv_mj.studies.time_kernel`) instead of the frequency domain.
 
     Raises
     ------
@@ -156,9 +163,16 @@ def run(
             ratios[:, j] = R[j]
             blocks.append(ratios)
     X = space.values(np.vstack([np.ones((1, p))] + blocks))
+    kernel = None
+    if time_domain:
+        from .time_kernel import time_kernel
+
+        kernel = time_kernel(model, ps, space.keys, quantity=quantity, threads=threads)
+    if quantity is not None:
+        objective = quantity.label
     with evaluator(
         model, store=store, workers=workers, scheduler=scheduler, progress=progress, study="parametric", ps=ps,
-        keys=space.keys,
+        keys=space.keys, quantity=quantity, kernel=kernel,
     ) as ev:
         y = ev.levels(X)
         stats = ev.stats.to_dict()

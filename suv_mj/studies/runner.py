@@ -65,17 +65,25 @@ class _Physics:
 
 @dataclass(frozen=True, eq=False)
 class Kernel:
-    """The picklable fast path shipped to workers: the parametric system and the order of the varied keys."""
+    """The picklable fast path shipped to workers: the parametric system, the order of the varied keys, and the
+    objective when it is not the seat level (:class:`~suv_mj.studies.objectives.Objective`; the seat's three
+    displacement rows for the weighted r.m.s.)."""
 
     ps: ParametricSystem
     keys: tuple[str, ...]
+    quantity: object = None
+    seat_rows: np.ndarray | None = None
 
     @classmethod
-    def from_system(cls, ps: ParametricSystem, keys: Sequence[str]) -> "Kernel":
-        return cls(replace(ps, model=_Physics(ps.model.excitation, ps.model.seat)), tuple(keys))
+    def from_system(cls, ps: ParametricSystem, keys: Sequence[str], quantity=None) -> "Kernel":
+        rows = None if quantity is None else ps.model.structure.point_jacobian(ps.model.seat.body, ps.model.seat.point)
+        return cls(replace(ps, model=_Physics(ps.model.excitation, ps.model.seat)), tuple(keys), quantity, rows)
 
     def __call__(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(levels dB, complex amplitudes m/s²) of the designs ``X`` (n×p SI)."""
+        if self.quantity is not None:
+            return self.quantity.evaluate(self.ps.model, self.ps.base, self.ps.stacked_system(self.keys, X),
+                                          self.seat_rows)
         a = self.ps.seat_amplitudes(self.keys, X)
         return spectrum.level_db(a, self.ps.model.seat.level_reference), a
 
@@ -154,6 +162,11 @@ class Evaluator:
         A progress bar on stderr for evaluations that take more than a second.
     study : str
         Label stored with each result.
+    quantity : Objective, optional
+        What each design's level is (:mod:`suv_mj.studies.objectives`); default the seat level.
+    kernel : callable, optional
+        Evaluates a chunk of designs instead of the fast path (a picklable
+        :class:`~suv_mj.studies.time_kernel.TimeKernel`: the time domain in batched rollouts).
     """
 
     def __init__(
@@ -167,12 +180,16 @@ class Evaluator:
         progress: bool = True,
         chunk_size: int = CHUNK_SIZE,
         study: str = "study",
+        quantity=None,
+        kernel=None,
     ):
         workers = sizes.check_workers(workers)
         self.ps = ps
         self.keys = tuple(d.key for d in ps.model.design) if keys is None else tuple(keys)
-        self.kernel = Kernel.from_system(ps, self.keys)
-        self.digest = ps.model.digest
+        self.kernel = Kernel.from_system(ps, self.keys, quantity) if kernel is None else kernel
+        # another objective, or the time domain, is another result of the same design: keyed apart in the store
+        tag = quantity if kernel is None else ("time domain", quantity)
+        self.digest = ps.model.digest if tag is None else _quantity_digest(ps.model.digest, tag)
         self._own_store = isinstance(store, (str, Path))
         self.store = Store(store) if self._own_store else store
         self.workers = int(workers)
@@ -365,6 +382,12 @@ class Evaluator:
             except Exception:
                 raise self._lost(self._worker_count()) from None
         return self._client
+
+
+def _quantity_digest(digest: str, quantity) -> str:
+    import hashlib
+
+    return hashlib.sha256(f"{digest}\x1f{quantity!r}".encode()).hexdigest()
 
 
 def probe_kernel(ps: ParametricSystem, keys: Sequence[str]):

@@ -15,10 +15,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..dynamics import linear, simulate
+from ..dynamics import linear, order_run, simulate
 from ..analyses import cabin, modeid
 from ..analyses.context import AnalysisContext
-from ..model.excitation import gas_torque_amplitude
 from ..dynamics.spectrum import reference_text
 from ..model import Model, ModelError, Override
 from ..dynamics.parametric import ParametricSystem
@@ -127,8 +126,8 @@ class Baseline:
         self.model = model
         self.context = ctx
         self.td_db = None  # without the time domain (a batch that did not ask for it): no MuJoCo run at all
-        if time_domain and from_rest:
-            self.td_db = simulate.idle(model, context=ctx).level_db
+        if time_domain and (from_rest or model.excitation.has_orders):  # an engine's orders: from steady state
+            self.td_db = order_run.main_level(model, ctx).level_db
         elif time_domain:
             self.td_db = steady_level(model, ctx).level_db
         self.fd_db, _ = linear.seat_level(model, ctx.system)
@@ -161,7 +160,7 @@ def steady_level(model: Model, context) -> simulate.BatchLevel:
     disagrees with it) leaves a transient, the two windows then differ and the run is redone from rest.
     """
     simulate.check_time_step(model, context=context)
-    return simulate.batch_levels(model, [context.mj_model], [context.system], gas_torque_amplitude(model.excitation))[0]
+    return order_run.batch_main_levels(model, [context.mj_model], [context.system])[0]
 
 
 def evaluate(base: Baseline, case: Case, td: simulate.BatchLevel | None = None, *, from_rest: bool = True) -> WhatIf:
@@ -170,9 +169,8 @@ def evaluate(base: Baseline, case: Case, td: simulate.BatchLevel | None = None, 
     plan = base.plan(case)
     variant = plan.model
     ctx = base.context.variant(plan)
-    if td is None and from_rest:
-        run = simulate.idle(variant, context=ctx)
-        td = simulate.BatchLevel(run.level_db, run.amplitude, run.converged)
+    if td is None and (from_rest or variant.excitation.has_orders):
+        td = order_run.main_level(variant, ctx)
     elif td is None:
         td = steady_level(variant, ctx)
     fd_db, _ = linear.seat_level(variant, ctx.system)

@@ -33,7 +33,7 @@ from ..analyses import modeid
 from ..analyses.cabin import finite_or_none
 from ..analyses.context import AnalysisContext
 from ..model import Model, ModelError
-from ..model.excitation import gas_torque_amplitude
+from ..dynamics import order_run
 from ..util.numbers import fixed, signed
 from . import StudyError, sizes
 from .cases import Case
@@ -415,7 +415,6 @@ def run(model: Model, cases: Sequence[Case], *, progress: bool = True, time_doma
 def _time_domain(base: Baseline, cases, idx, td_db, td_amp, converged, progress: bool) -> None:
     """The fast cases ``idx`` in MuJoCo's time domain, :data:`TD_CHUNK` patched models per rollout."""
     model = base.model
-    amp = gas_torque_amplitude(model.excitation)
     with progress_bar(len(idx), "whatif: time domain", progress, unit="case") as bar:
         for start in range(0, len(idx), TD_CHUNK):
             part = idx[start:start + TD_CHUNK]
@@ -430,11 +429,11 @@ def _time_domain(base: Baseline, cases, idx, td_db, td_amp, converged, progress:
                 mjms.append(ctx.mj_model)
                 systems.append(ctx.system)
             try:
-                levels = simulate.batch_levels(model, mjms, systems, amp)
+                levels = order_run.batch_main_levels(model, mjms, systems)
             except simulate.DivergedError:  # find the case, to name it
                 for i, mjm, sys_ in zip(part, mjms, systems):
                     try:
-                        simulate.batch_levels(model, [mjm], [sys_], amp)
+                        order_run.batch_main_levels(model, [mjm], [sys_])
                     except simulate.DivergedError as exc:
                         raise _case_error(cases[i], i + 1, exc) from None
                 raise
