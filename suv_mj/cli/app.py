@@ -215,7 +215,7 @@ def cmd_frf(args) -> int:
     result = frf_run(base, variant if args.overrides else None, points=args.points,
                      variant_label=" ".join(override_words(args)))
     points = options.frf_points(result.models, result.contexts, pts)
-    json_text({**result.summary(), **points})  # a level that is not finite is refused before anything is written
+    json_text(points)  # a level that is not finite is refused before anything is written
     result.save(folder)
     out = {**result.to_dict(), "run_dir": str(folder.target), **points}
     if uff is not None:

@@ -9,7 +9,6 @@ They read the parts (:mod:`~suv_mj.model.parts`) and the geometry (:mod:`~suv_mj
 from __future__ import annotations
 
 import math
-from types import MappingProxyType
 from typing import Any, Iterable, Mapping
 
 import numpy as np
@@ -119,7 +118,7 @@ def excitation_of(values: Mapping[str, Any], structure: Structure, where: str) -
     ex = Excitation(float(values["excitation.frequency"]), g["pressure"], g["piston_area"], g["crank_radius"],
                     g["rod_length"], g["fraction"], float(values["excitation.engine_speed"]),
                     float(values["excitation.order"]), structure.drive, amplitude, orders.components, orders.engine,
-                    orders.speed, MappingProxyType(dict(orders.transients or {})), orders.max_order,
+                    orders.speed, dict(orders.transients or {}), orders.max_order,
                     orders.steps_per_order_period)
     if abs(ex.frequency - ex.order_frequency) > FREQUENCY_TOLERANCE * ex.order_frequency:
         raise ModelError(f"{where}: excitation.frequency: {ex.frequency:g} Hz is not order × engine speed "

@@ -19,7 +19,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import ModelError
-from .structure import Structure, TRANSLATIONS
+from .structure import Structure
 
 __all__ = ["Component", "DEFAULT_MAX_ORDER", "DEFAULT_STEPS_PER_ORDER_PERIOD", "DriveParts", "EngineDrive",
            "SpeedProfile", "TRANSIENT_DEFAULTS", "Transient", "default_transient", "drive_parts_of", "is_order"]
@@ -278,7 +278,8 @@ def _engine(values, structure: Structure, where: str) -> EngineDrive:
     fraction = _get(values, "excitation.fraction", 1.0)
     try:
         spec = EngineSpec(
-            n, tuple(float(x) for x in values[f"{e}.firing_order"]), crank["piston_area"], crank["crank_radius"],
+            n, tuple(int(x) if float(x).is_integer() else float(x) for x in values[f"{e}.firing_order"]),
+            crank["piston_area"], crank["crank_radius"],
             crank["rod_length"], tuple(_get(values, f"{e}.cylinder_positions", np.zeros(n))),
             tuple(values[f"{e}.crank_centre"]), tuple(values[f"{e}.crank_axis"]), tuple(values[f"{e}.cylinder_axis"]),
             float(_get(values, f"{e}.reciprocating_mass", 0.0)), float(_get(values, f"{e}.rotating_mass", 0.0)),
@@ -288,9 +289,6 @@ def _engine(values, structure: Structure, where: str) -> EngineDrive:
             gas_share=float(_get(values, f"{e}.gas_share", fraction)))
     except ValueError as exc:
         raise _prefixed(exc, f"{e}.", where) from None
-    if any(not float(x).is_integer() for x in values[f"{e}.firing_order"]):
-        raise ModelError(f"{where}: {e}.firing_order: {np.asarray(values[f'{e}.firing_order']).tolist()} is not a "
-                         f"permutation of the cylinders 1..{n}")
     com, size = values[f"{body}.com"], values[f"{body}.size"]
     gap = float(np.linalg.norm(np.maximum(np.abs(np.asarray(spec.crank_centre) - com) - size / 2, 0.0)))
     if gap > ENGINE_BOX_MARGIN:
@@ -418,8 +416,3 @@ def drive_parts_of(values: Mapping[str, Any], structure: Structure, where: str) 
         raise ModelError(f"{where}: excitation.steps_per_order_period: at least 8 steps per period of the highest "
                          "order kept are needed")
     return DriveParts(components, engine, _speed(values, where), transients, max_order, steps)
-
-
-def translation(coordinate: str) -> bool:
-    """Whether ``coordinate`` (``<body>.<axis>``) is a translation (its amplitude a force)."""
-    return coordinate.rpartition(".")[2] in TRANSLATIONS

@@ -94,12 +94,12 @@ def _parse_excitation(table: Any, where: str, values: dict, prov: dict, folder: 
     drive = table["drive"]
     axis = drive.rpartition(".")[2] if isinstance(drive, str) else ""
     schema["amplitude"] = AMPLITUDE["translation" if axis in TRANSLATIONS else "rotation"]
+    optional = drive_tables.optional_keys(table, subs, GAS_TORQUE_KEYS if "amplitude" in table else ("amplitude",),
+                                          where)
     given = [k for k in GAS_TORQUE_KEYS if k in table]
     if "amplitude" in table and given:
         raise ModelError(f"{where}: excitation.amplitude: give either the amplitude or the gas-torque inputs of "
                          f"eq. 6 ({', '.join(GAS_TORQUE_KEYS)}), not both (excitation.{given[0]} is given too)")
-    optional = GAS_TORQUE_KEYS if "amplitude" in table else ("amplitude",)
-    optional = drive_tables.optional_keys(table, subs, optional, where)
     _walk_table(table, schema, "excitation", where, values, prov, optional)
     drive_tables.parse(subs, where, values, prov, folder)
 
