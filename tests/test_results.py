@@ -54,11 +54,26 @@ def results(model, ctx):
         "RateStudy": runup.rate_study(model, (20.0, 30.0), rpm=(800.0, 860.0)),
         "PointLevels": points.levels(model, [points.seat_point(model), points.parse_point("rear_floor:-2.3,-0.5,0.4:x",
                                                                                           model)], context=ctx),
+        **_engine_results(),
     }
 
 
+def _engine_results() -> dict:
+    """The three-axis idle and a transient of the compact car's engine (issue 34), short runs."""
+    from pathlib import Path
+
+    from suv_mj.analyses.idle_axes import idle_axes
+    from suv_mj.analyses.transient import transient
+    from suv_mj.model import load, parse_override
+
+    path = Path(__file__).resolve().parent.parent / "models" / "examples" / "compact_3cyl_engine.toml"
+    engine = load(path, [parse_override("set", "solver.window_periods=3"),
+                         parse_override("set", "transients.stop.time=[0, 0.05, 0.1, 0.15, 0.2, 0.25] s")])
+    return {"AxesIdleResult": idle_axes(engine), "TransientResult": transient(engine, "stop")}
+
+
 CLASSES = ("IdleResult", "ModeTable", "ModalEnergy", "ModeShapes", "FrfResult", "OperatingDeflection", "SweepResult",
-           "BandSummary", "RunUp", "RateStudy", "PointLevels")
+           "BandSummary", "RunUp", "RateStudy", "PointLevels", "AxesIdleResult", "TransientResult")
 
 
 def test_every_result_class_of_the_analyses_is_checked():
@@ -72,7 +87,7 @@ def test_every_result_class_of_the_analyses_is_checked():
         module = importlib.import_module(f"suv_mj.analyses.{name}")
         for cls_name, cls in vars(module).items():
             if inspect.isclass(cls) and cls.__module__ == module.__name__ and \
-                    (hasattr(cls, "to_dict") or hasattr(cls, "table")) and cls_name not in ("Point", "PointLevel"):
+                    (hasattr(cls, "to_dict") or hasattr(cls, "table")) and cls_name not in ("Point", "PointLevel", "PointAxes"):
                 found.add(cls_name)
     assert found == set(CLASSES)
 

@@ -1,3 +1,3 @@
 """Rerun recordings (.rrd) of the idle run and the run-up, with their layouts."""
 
-__all__ = ["record", "runup_record"]
+__all__ = ["axes", "record", "runup_record"]

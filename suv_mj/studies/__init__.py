@@ -18,7 +18,9 @@ Modules: ``whatif`` (one variant) and ``whatif_batch`` (``--cases``, read by ``c
 ``parametric`` (Fig. 19), ``doe`` (L27 + 3^8, ANOVA, Fig. 20), ``sensitivity`` (ANOVA ranking + Sobol), ``optimize``
 (Tables 4, 5, Fig. 21), ``paths`` (transfer paths), ``robust`` (the optimum over an idle-speed band), ``guide`` (the
 design guide); ``design``, ``sizes`` (each method's limits and the bounds on designs and workers), ``store``,
-``runner``, ``cluster`` (a Dask scheduler reached with bounded waits), ``anova``, ``arrays``, ``figures`` support them.
+``runner``, ``cluster`` (a Dask scheduler reached with bounded waits), ``anova``, ``arrays``, ``figures`` support them;
+``objectives`` (what a study minimises: the seat level, an order's level, the ISO 2631-1 weighted r.m.s.) and
+``time_kernel`` (designs in MuJoCo's time domain, batched rollouts) are issue 34's.
 """
 
 from ..util.errors import SuvMjError
@@ -33,6 +35,7 @@ __all__ = [
     "doe",
     "figures",
     "guide",
+    "objectives",
     "optimize",
     "parametric",
     "paths",
@@ -41,6 +44,7 @@ __all__ = [
     "sensitivity",
     "sizes",
     "store",
+    "time_kernel",
     "whatif",
     "whatif_batch",
     "StudyError",
