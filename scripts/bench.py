@@ -515,6 +515,146 @@ def engine_sweep(model, repeat):
 
 
 @bench
+def engine_orders(model, repeat):
+    """Issue 34's time domain of every order: a 10 s three-axis idle of the paper's SUV on its whole engine
+    (models/examples/suv_full_idle.toml, steady speed, 12 orders) against the paper's single tone; 1000 designs x 3 s
+    in batched rollouts (two threads) against a Python loop of single rollouts; MuJoCo's RK4 against scipy's DOP853
+    on the same linear equations at the same accuracy (every order and axis within 0.1 dB of the exact solution),
+    the single tone and every order, as the model's MJCF compiles and with its spatial tendons replaced by fixed ones
+    on their linearised rows (the same K and C) and the unused sites removed."""
+    import copy
+    import math
+    from pathlib import Path
+
+    import mujoco
+    from mujoco import rollout
+    from scipy.integrate import solve_ivp
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import profile_step as ps_
+
+    from suv_mj.analyses.context import AnalysisContext
+    from suv_mj.dynamics import drive, linear, mjcf, order_run, simulate
+    from suv_mj.model import ParamSet, loads
+    from suv_mj.model.excitation import gas_torque_amplitude
+
+    root = Path(__file__).resolve().parent.parent
+    text = (root / "models" / "examples" / "suv_full_idle.toml").read_text()
+    start = text.index("[excitation.speed]")
+    engine = loads(text[:start] + text[text.index("\n[", start + 1) + 1:], "suv_full_idle (steady)")
+    ectx = AnalysisContext(engine)
+    rows = []
+    # (1) 10 s, three axes, every order (rollout through xfrc_applied, 288 steps a cycle) vs the single tone
+    T = 10.0
+    mjm = mjcf.compile_model(model)
+    n = int(round(T / mjm.opt.timestep))
+    amp = gas_torque_amplitude(model.excitation)
+    ctrl = simulate.zoh_samples(amp, model.excitation.frequency, mjm.opt.timestep, 0, n)
+    data = mujoco.MjData(mjm)
+    x0 = np.empty(mujoco.mj_stateSize(mjm, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(mjm, data, x0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    single = f"10 s idle, the paper's single tone (rollout, {model.solver.steps_per_period} steps/period, baseline)"
+    rows.append((single, median_time(lambda: simulate.rollout(mjm, data, x0, ctrl), repeat), None, {}))
+    every = order_run.run_orders(engine, context=ectx, max_duration=T, window_cycles=1, converge=False)
+    t_every = median_time(lambda: order_run.run_orders(engine, context=ectx, max_duration=T, window_cycles=1,
+                                                       converge=False), repeat)
+    rows.append((f"10 s three-axis idle, every order 0.5-6 (suv_full_idle, {every.steps_per_cycle} steps a cycle, "
+                 f"{every.duration:.2f} s)", t_every, single, {"target_ratio": 3.0}))
+    # (2) 1000 designs x 3 s: one rollout per design in a Python loop vs batched rollouts on two threads
+    designs = int(__import__("os").environ.get("SUV_MJ_BENCH_DESIGNS", "1000"))  # fewer for a quick look
+    cycles = int(round(3.0 / (order_run.order_timestep(engine)[0] * order_run.order_timestep(engine)[1])))
+    dt = order_run.order_timestep(engine)[0]
+    base = order_run.order_model(ectx.mj_model, dt)
+    pps = ectx.parametric
+    keys = [d.key for d in engine.design]
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0.8, 1.2, (designs, len(keys))) * np.array([pps.present[k] for k in keys])
+    from suv_mj.studies.time_kernel import BATCH, time_kernel
+
+    kernel = time_kernel(engine, pps, keys, context=ectx, threads=2)
+    models = [kernel._patched(x) for x in X]  # noqa: SLF001 - the same patched models for both, built once
+    systems = [pps.system(dict(zip(keys, x))) for x in X]
+
+    def loop():
+        return [order_run.batch_orders(engine, [m], [s], window_cycles=cycles - 1, threads=1)
+                for m, s in zip(models, systems)]
+
+    def batched():
+        return [order_run.batch_orders(engine, models[i:i + BATCH], systems[i:i + BATCH], window_cycles=cycles - 1,
+                                       threads=2) for i in range(0, designs, BATCH)]
+
+    name = f"{designs} designs x {cycles * dt * (order_run.order_timestep(engine)[1]):.2f} s, a Python loop of single rollouts (baseline)"
+    t_loop = median_time(loop, 1, warmup=0)
+    t_batch = median_time(batched, 1, warmup=0)
+    rows += [(name, t_loop, None, {"per_design_ms": 1e3 * t_loop / designs}),
+             (f"{designs} designs, batched rollouts of {BATCH} on 2 threads", t_batch, name,
+              {"per_design_ms": 1e3 * t_batch / designs, "target_ratio": round(1 / 1.8, 3)})]
+    # (3) MuJoCo RK4 against DOP853 on the same linear equations at the same accuracy (profile_step's yardstick)
+    system = linear.linearize(model)
+    f2 = model.excitation.frequency
+    cycle_s = 2 * model.excitation.order / f2
+    rng = np.random.default_rng(3)
+    force = rng.normal(size=(12, 3)) * np.exp(2j * np.pi * rng.uniform(size=(12, 3)))
+    moment = 0.2 * rng.normal(size=(12, 3)) * np.exp(2j * np.pi * rng.uniform(size=(12, 3)))
+    freqs = ps_.ORDERS * f2 / model.excitation.order
+    problems = {"single tone": ps_.Problem(model, system, [f2], [system.B * amp / 1j]),
+                "every order": ps_.Problem(model, system, freqs, drive.generalised_force(system, "powertrain", force,
+                                                                                         moment))}
+    wrench = np.hstack([force, moment])
+    mujoco.set_mju_user_warning(lambda msg: None)
+
+    def mujoco_run(xml, kind):
+        m = mujoco.MjModel.from_xml_string(xml)
+        steps = int(round(ps_.DURATION / m.opt.timestep))
+        d = [mujoco.MjData(m)]
+        x = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+        mujoco.mj_getState(m, d[0], x, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        if kind == "single tone":
+            u = simulate.zoh_samples(amp, f2, m.opt.timestep, 0, steps)[None, :, None]
+            cs = mujoco.mjtState.mjSTATE_CTRL
+        else:
+            h = drive.hold_corrected(freqs, wrench, m.opt.timestep, 0, steps)
+            u, cs = drive.xfrc_controls(m, "powertrain", h[:, :3], h[:, 3:])[None], mujoco.mjtState.mjSTATE_XFRC_APPLIED
+
+        def go():
+            return rollout.rollout(m, d, x[None], u, control_spec=cs)[1][0]
+
+        adr = m.sensor(mjcf.SEAT_ACCEL).adr[0]
+        return go, go()[:, adr:adr + 3], m.opt.timestep
+
+    def error(prob, accel, dt):
+        t = np.arange(len(accel)) * dt
+        return ps_.error_db(ps_.levels(accel, dt, cycle_s), ps_.levels(prob.exact_accel(t), dt, cycle_s))
+
+    for kind, prob in problems.items():
+        for spp in ps_.RK4_STEPS:
+            go, accel, step = mujoco_run(ps_.variant_xml(model, spp), kind)
+            if error(prob, accel, step) < ps_.TOLERANCE_DB:
+                break
+        fast, accel_f, step_f = mujoco_run(ps_.variant_xml(model, spp, fixed_tendons=True, strip_sites=True), kind)
+        err_fast = error(prob, accel_f, step_f)
+        dt_out = 1 / (f2 * 36)
+        t_eval = np.arange(int(round(ps_.DURATION / dt_out))) * dt_out
+        for rtol in ps_.RTOLS:
+            def solve(rtol=rtol):
+                return solve_ivp(prob.rhs(), (0, t_eval[-1]), np.zeros(2 * prob.n), method="DOP853", rtol=rtol,
+                                 atol=rtol * 1e-6, t_eval=t_eval)
+
+            sol = solve()
+            xdot = np.array([prob.rhs()(t, x) for t, x in zip(sol.t, sol.y.T)])
+            if error(prob, xdot[:, prob.n:] @ prob.jp.T, dt_out) < ps_.TOLERANCE_DB:
+                break
+        ivp = f"10 s, {kind}: solve_ivp DOP853 on the linear equations, loosest rtol within 0.1 dB ({rtol:g}; baseline)"
+        target = 1.0 if kind == "single tone" else 0.5
+        rows += [(ivp, median_time(solve, max(1, repeat // 2)), None, {}),
+                 (f"10 s, {kind}: MuJoCo RK4 {spp} steps/period (coarsest within 0.1 dB), the model's MJCF",
+                  median_time(go, repeat), ivp, {"target_ratio": target}),
+                 (f"10 s, {kind}: MuJoCo RK4 {spp} steps/period, fixed tendons on the linearised rows, unused sites "
+                  f"removed (error {err_fast:.3f} dB)", median_time(fast, repeat), ivp, {"target_ratio": target})]
+    return rows
+
+
+@bench
 def calibration(model, repeat):
     """The full multi-start calibration of the shipped default (models/calibration.toml: its starts and residual
     evaluations per start, the fast numpy assembly inside, the finite differences in worker processes), as

@@ -110,3 +110,30 @@ def test_transient_command_writes_its_run_folder(work, capsys):
     assert s["transient"] == "ac-on" and s["declared"] and set(s["axes"]) == {"x", "y", "z"}
     assert {p.name for p in out.iterdir()} == {"model.xml", "transient.csv", "transient.json", "transient.txt"}
     assert not any(p.name.endswith(".transient.npz") for p in work.iterdir())  # the checkpoint goes once saved
+
+
+def test_the_readme_engine_block_and_its_prose_hold_the_models_numbers():
+    """The generated block's frequency-domain numbers (scripts/engine_readme.py) and the figures the section's
+    prose quotes, recomputed (the frequency domain only: the time-domain lines are the script's run)."""
+    from helpers import readme_between
+
+    from suv_mj.analyses.idle_axes import weighted_rms_estimate
+    from suv_mj.dynamics import linear, order_run, orders
+    from suv_mj.model import load
+    from suv_mj.model.crank_speed import cyclic_speed
+    from suv_mj.util.numbers import fixed, significant
+
+    full = load(ROOT / "models" / "examples" / "suv_full_idle.toml")
+    block = readme_between("<!-- engine:begin -->", "<!-- engine:end -->")
+    sys_ = linear.linearize(full)
+    assert f"frequency domain {fixed(linear.seat_level(full, sys_)[0], 3)} dB" in block
+    d = orders.order_drive(full, sys_)
+    aw = weighted_rms_estimate(d.frequency_hz, d.response(sys_, outputs=full.structure.point_jacobian(
+        full.seat.body, full.seat.point)))
+    assert "frequency domain " + "/".join(significant(x, 3) for x in aw) in block
+    readme = (ROOT / "README.md").read_text()
+    dt, per_cycle = order_run.order_timestep(full)
+    assert f"{per_cycle} steps a cycle, {fixed(dt * 1e3)} ms at 830 rpm" in readme
+    e = full.excitation.engine
+    delta = cyclic_speed(e.spec, e.pressure, 2 * math.pi * full.excitation.frequency / 2, inertia=0.25).irregularity
+    assert f"swing ({round(100 * delta)} % at idle for the SUV's diesel)" in readme

@@ -241,7 +241,7 @@ def _window_orders(accel: np.ndarray, orders: np.ndarray, cycles: int, periodic:
 
 def run_orders(model: Model, *, context: ModelContext | None = None, max_duration: float | None = None,
                window_cycles: int | None = None, warmup_cycles: int = 1, min_windows: int = 2,
-               progress: Callable[[float, float], None] | None = None) -> OrderRun:
+               progress: Callable[[float, float], None] | None = None, converge: bool = True) -> OrderRun:
     """The steady idle of ``model``'s orders in MuJoCo (module docstring): from the frequency domain's steady state,
     window by window, until the main order's vertical level settles.
 
@@ -262,6 +262,8 @@ def run_orders(model: Model, *, context: ModelContext | None = None, max_duratio
         Windows run before convergence is judged (two: the levels of two windows are compared).
     progress : callable, optional
         Called with (simulated s, max s) after each window.
+    converge : bool
+        Stop once two windows agree (default); False: run every window ``max_duration`` holds (a fixed length).
     """
     ex = model.excitation
     if not ex.has_orders:
@@ -287,7 +289,7 @@ def run_orders(model: Model, *, context: ModelContext | None = None, max_duratio
     cycles = window_cycles or max(1, int(round(model.solver.window_periods / (2 * ex.order))))
     window = cycles * per_cycle
     limit = max_duration or model.solver.max_duration
-    max_windows = max(min_windows, int((limit / dt - warmup_cycles * per_cycle) // window))
+    max_windows = max(min_windows, int(round(limit / dt - warmup_cycles * per_cycle) // window))
     controls = _Controls(model, mjm, system)
     roller = _Roller(mjm, steady_order_start(d, system), controls.spec)
     chunks = {"qpos": [], "qvel": [], "accel": [], "drive": [], "speed": []}
@@ -327,7 +329,8 @@ def run_orders(model: Model, *, context: ModelContext | None = None, max_duratio
             progress(roller.steps * dt, limit)
         if k + 1 >= min_windows and abs(levels[-1] - levels[-2]) < model.solver.tolerance_db:
             converged = True
-            break
+            if converge:
+                break
     n = roller.steps
     if converged:
         message = f"converged after {fixed(n * dt)} s ({len(levels)} windows of {cycles} cycles)"

@@ -19,7 +19,10 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ["TimeKernel", "time_kernel"]
+__all__ = ["BATCH", "TimeKernel", "time_kernel"]
+
+#: Designs per rollout call of a time-domain batch.
+BATCH = 32
 
 
 @dataclass(frozen=True)
@@ -72,11 +75,16 @@ class TimeKernel:
         return m
 
     def __call__(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(levels dB, complex amplitudes) of the designs ``X`` (n×p SI) in the time domain."""
+        """(levels dB, complex amplitudes) of the designs ``X`` (n×p SI) in the time domain, :data:`BATCH` designs a
+        rollout (a rollout keeps every state of every step: 32 designs × 3 s are some 60 MB)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        parts = [self._batch(X[i:i + BATCH]) for i in range(0, len(X), BATCH)]
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+    def _batch(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         from ..dynamics import simulate
         from ..dynamics.spectrum import level_db
 
-        X = np.atleast_2d(np.asarray(X, dtype=float))
         models = [self._patched(x) for x in X]
         systems = [self.ps.system(dict(zip(self.keys, x))) for x in X]
         ph = self.physics
