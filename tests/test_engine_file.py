@@ -151,3 +151,18 @@ def test_a_transient_on_a_vehicle_without_an_engine_is_refused(capsys, tmp_path,
 def test_an_unknown_transient_names_those_the_model_has(capsys, tmp_path, full_text):
     assert _refused(capsys, tmp_path, full_text, "transient", "warm-up") == (
         "transients.warm-up: not a transient of the model (transients: ac-on, start, stop)")
+
+
+def test_a_run_up_through_the_motor_is_refused_on_an_engine_model(capsys, tmp_path, full_text):
+    assert _refused(capsys, tmp_path, full_text, "sweep", "--time-domain") == (
+        "sweep --time-domain drives the paper's single torque through the motor; this model's excitation is its "
+        "engine's orders: declare the run-up as [transients.<name>] (a speed ramp) and run suv-mj transient <name>")
+
+
+def test_reproduce_is_refused_on_the_papers_vehicle_with_an_engine(capsys, tmp_path):
+    out = tmp_path / "rep"
+    assert cli.main(["reproduce", "--quick", "--model", str(FULL), "--out", str(out)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"suv-mj: error: --model {FULL}: reproduce renders the paper's tables of its single 2nd-order drive; {FULL} "
+        "declares an engine's orders (run suv-mj idle on it)")
+    assert not out.exists()

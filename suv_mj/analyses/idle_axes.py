@@ -151,7 +151,8 @@ class AxesIdleResult:
                              "record_s": (len(run.time) - run.warmup) * run.dt},
                 "speed": {"fluctuation": "cyclic" if sp is not None and sp.cyclic else "steady",
                           "min_rpm": float(np.min(run.speed)) * 30 / math.pi,
-                          "max_rpm": float(np.max(run.speed)) * 30 / math.pi},
+                          "max_rpm": float(np.max(run.speed)) * 30 / math.pi,
+                          "irregularity": float(np.ptp(run.speed[run.record]) / np.mean(run.speed[run.record]))},
                 "reference_m_s2": ref}
 
     def to_dict(self) -> dict:

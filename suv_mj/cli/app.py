@@ -353,6 +353,9 @@ def cmd_reproduce(args) -> int:
     if not is_paper_vehicle(model):  # the paper's tables describe its own 13-coordinate model only
         raise UsageError(f"--model {args.model}: reproduce renders the paper's tables beside the paper's vehicle; "
                          f"{model.source} has another structure (its bodies, coordinates, joints or drive differ)")
+    if model.excitation.has_orders:  # issue 34: the paper's tables are of its single drive
+        raise UsageError(f"--model {args.model}: reproduce renders the paper's tables of its single 2nd-order drive; "
+                         f"{model.source} declares an engine's orders (run suv-mj idle on it)")
     rep = report.build(model, quick=args.quick, progress=None if args.json else lambda m: _progress(f"  {m}"))
     try:
         if folder is None:
