@@ -116,7 +116,7 @@ BAD = {
         WIEBE, 'file = { value = "nope.csv", source = "t" }\n',
         "excitation.engine.pressure.file nope.csv: no such file"),
     "a transient's times that do not rise": (
-        "time = { value = [0, 0.3, 0.5, 1.0, 1.4, 2.5]", "time = { value = [0, 0.3, 0.3, 1.0, 1.4, 2.5]",
+        "time = { value = [0, 0.3, 0.5, 1, 1.4, 2.5]", "time = { value = [0, 0.3, 0.3, 1, 1.4, 2.5]",
         "transients.stop.time: the times must increase strictly (at least two)"),
     "an irregularity beside the crank inertia": (
         "[excitation.speed]\n", '[excitation.speed]\nirregularity = { value = "3 %", source = "t" }\n',

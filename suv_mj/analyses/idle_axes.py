@@ -39,6 +39,11 @@ SEGMENT_CYCLES = 4
 AXES_CSV_HEADER = ("time_s,drive_{unit},seat_accel_x_m_s2,seat_accel_y_m_s2,seat_accel_z_m_s2,crank_speed_rpm")
 
 
+def _finite(x) -> float | None:
+    """``x`` as a float, or None where an order has no response at all (its level −∞ dB: never NaN in JSON)."""
+    return float(x) if np.isfinite(x) else None
+
+
 def weighted_rms_estimate(frequency_hz, amplitudes) -> np.ndarray:
     """(3,) m/s²: the frequency domain's ISO 2631-1 weighted r.m.s. per axis of orders at ``frequency_hz`` (K,) with
     peak complex amplitudes ``amplitudes`` (K, 3): √(Σ_k |W(f_k)·â_k|² / 2), Wd on x and y, Wk on z."""
@@ -68,8 +73,9 @@ class PointAxes:
         return {**self.point.to_dict(), "frequency_hz": self.frequency_hz,
                 "level_db": spectrum.level_db(fd, self.reference), "accel_amplitude_m_s2": abs(fd),
                 "time_domain_db": spectrum.level_db(td, self.reference),
-                "axes": {a: {"level_db": spectrum.level_db(self.td[:, j], self.reference).tolist(),
-                             "frequency_domain_db": spectrum.level_db(self.fd[:, j], self.reference).tolist()}
+                "axes": {a: {"level_db": [_finite(x) for x in spectrum.level_db(self.td[:, j], self.reference)],
+                             "frequency_domain_db": [_finite(x) for x in spectrum.level_db(self.fd[:, j],
+                                                                                          self.reference)]}
                          for j, a in enumerate(AXES)}}
 
 
@@ -133,8 +139,8 @@ class AxesIdleResult:
         sp = self.model.excitation.speed
         axes = {}
         for j, a in enumerate(AXES):
-            axes[a] = {"orders": [{"order": float(o), "frequency_hz": float(f), "level_db": float(td[k, j]),
-                                   "frequency_domain_db": float(fd[k, j]), "departure_db": float(dep[k, j]),
+            axes[a] = {"orders": [{"order": float(o), "frequency_hz": float(f), "level_db": _finite(td[k, j]),
+                                   "frequency_domain_db": _finite(fd[k, j]), "departure_db": _finite(dep[k, j]),
                                    "amplitude_m_s2": float(abs(self.td[k, j]))}
                                   for k, (o, f) in enumerate(zip(self.orders, self.frequency_hz))],
                        "overall_rms_m_s2": float(self.overall_rms[j]),

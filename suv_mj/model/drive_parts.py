@@ -68,6 +68,15 @@ class EngineDrive:
     com: np.ndarray
     exact: bool = True
 
+    def __eq__(self, other) -> bool:  # by value (two loads of one file are the same engine), arrays exactly
+        return isinstance(other, EngineDrive) and (self.spec, self.body, self.exact) == (
+            other.spec, other.body, other.exact) and all(np.array_equal(a, b) for a, b in (
+                (self.com, other.com), (self.pressure.angle, other.pressure.angle),
+                (self.pressure.pressure, other.pressure.pressure)))
+
+    def __hash__(self) -> int:
+        return hash((self.body, self.spec.cylinders, float(self.pressure.peak)))
+
     @cached_property
     def mean_gas_torque(self) -> float:
         """N·m, the cycle's mean gas torque (all cylinders, before ``gas_share``): the idle's load."""
@@ -126,6 +135,16 @@ class SpeedProfile:
     wander_rate: float | None = None
     time: np.ndarray | None = None
     speed: np.ndarray | None = None
+
+    def __eq__(self, other) -> bool:  # by value, the table exactly
+        return isinstance(other, SpeedProfile) and (self.crank_inertia, self.irregularity, self.wander_band,
+                                                    self.wander_rate) == (other.crank_inertia, other.irregularity,
+                                                                          other.wander_band, other.wander_rate) and \
+            all((a is None and b is None) or (a is not None and b is not None and np.array_equal(a, b))
+                for a, b in ((self.time, other.time), (self.speed, other.speed)))
+
+    def __hash__(self) -> int:
+        return hash((self.crank_inertia, self.irregularity, self.wander_band, self.wander_rate))
 
     @property
     def periodic(self) -> bool:
