@@ -104,6 +104,8 @@ def _parser() -> argparse.ArgumentParser:
     COMMANDS.update(cli_lab.COMMANDS)
     from . import update as cli_update  # suv-mj update: the model against a modal test
     COMMANDS.update(cli_update.add_parser(sub, common))
+    from . import transient as cli_transient  # suv-mj transient: start, stop, ac-on on an engine model
+    COMMANDS.update(cli_transient.add_parser(sub, common))
     return p
 
 
@@ -120,18 +122,27 @@ def cmd_idle(args) -> int:
     pts = options.points_from(args, model)
     from ..paper.vehicle import mode_references  # Table 3 beside the modes in summary.json, on the paper's vehicle
 
-    result = idle(model, overrides=override_words(args),
-                  progress=None if args.json else _progress, references=mode_references(model))
-    points = options.point_summary(model, result.context, pts, result.run)
-    from ..analyses.linearity import linearity  # the seat level at 0.5x, 1x, 2x the drive
+    check = None
+    if model.excitation.has_orders:  # an engine or components (issue 34): every order, the seat in three axes
+        from ..analyses.idle_axes import idle_axes
+        from ..recording.axes import save_axes_recording as recorder
 
-    check = linearity(model, context=result.context, run=result.run)
+        result = idle_axes(model, overrides=override_words(args), progress=None if args.json else _progress,
+                           references=mode_references(model), points=pts)
+        points = {"points": [p.to_dict() for p in result.points]} if result.points else {}
+    else:
+        from ..analyses.linearity import linearity  # the seat level at 0.5x, 1x, 2x the drive
+        from ..recording.record import save_idle_recording as recorder
+
+        result = idle(model, overrides=override_words(args),
+                      progress=None if args.json else _progress, references=mode_references(model))
+        points = options.point_summary(model, result.context, pts, result.run)
+        check = linearity(model, context=result.context, run=result.run)
+        points["linearity"] = check.to_dict()
     mounts = report_mounts(model, quiet=True)
-    points = {**points, "linearity": check.to_dict(), **({"mounts": mounts.to_dict()} if mounts else {})}
-    json_text(points)  # a level that is not finite is refused before anything is written
-    from ..recording.record import save_idle_recording
-
-    result.save(folder, record=not args.no_record, extra=points, recorder=save_idle_recording)
+    points = {**points, **({"mounts": mounts.to_dict()} if mounts else {})}
+    json_text({**result.summary(), **points})  # a level that is not finite is refused before anything is written
+    result.save(folder, record=not args.no_record, extra=points, recorder=recorder)
     summary = {**result.summary(), **points, "run_dir": str(folder.target)}
     if uff is not None:
         summary["uff"] = _write_uff(uff, "idle_datasets", model, result.run)
@@ -139,7 +150,8 @@ def cmd_idle(args) -> int:
         print(json_text(summary))
         return 0
     print(result.table())
-    print(check.table())
+    if check is not None:
+        print(check.table())
     for line in options.point_lines(summary):
         print(line)
     print(f"  run folder: {folder.target}")
@@ -354,6 +366,9 @@ def cmd_reproduce(args) -> int:
     if not is_paper_vehicle(model):  # the paper's tables describe its own 13-coordinate model only
         raise UsageError(f"--model {args.model}: reproduce renders the paper's tables beside the paper's vehicle; "
                          f"{model.source} has another structure (its bodies, coordinates, joints or drive differ)")
+    if model.excitation.has_orders:  # issue 34: the paper's tables are of its single drive
+        raise UsageError(f"--model {args.model}: reproduce renders the paper's tables of its single 2nd-order drive; "
+                         f"{model.source} declares an engine's orders (run suv-mj idle on it)")
     rep = report.build(model, quick=args.quick, progress=None if args.json else lambda m: _progress(f"  {m}"))
     try:
         if folder is None:
