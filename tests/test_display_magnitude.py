@@ -24,8 +24,12 @@ from suv_mj.recording import record, runup_record
 from suv_mj.util.figures import pyplot
 
 ROOT = Path(__file__).resolve().parents[1]
-SHIPPED = sorted(p for p in [*ROOT.glob("models/*.toml"), *ROOT.glob("models/examples/*.toml")]
-                 if "[meta]" in p.read_text(encoding="utf-8"))
+ALL = sorted(p for p in [*ROOT.glob("models/*.toml"), *ROOT.glob("models/examples/*.toml")]
+             if "[meta]" in p.read_text(encoding="utf-8"))
+#: The vehicles driven by one harmonic (the paper's drive): idle and run-up recordings; the engine models record
+#: their three-axis idle (recording/axes.py) by the same rule.
+SHIPPED = [p for p in ALL if not load(p).excitation.has_orders]
+ENGINES = [p for p in ALL if load(p).excitation.has_orders]
 
 
 @pytest.fixture(scope="module", params=SHIPPED, ids=lambda p: p.stem)
@@ -141,3 +145,21 @@ def test_one_amplitude_and_one_magnification_for_the_ods_of_the_paper_vehicle(mo
     assert deflection.magnification() == pytest.approx(deflection.geometry.amplitude / peak, rel=1e-12)
     q = deflection.shape()  # the instant drawn moves no point farther than the cycle's peak
     assert np.max(np.linalg.norm(deflection.geometry.displacements(q), axis=1)) <= peak * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("path", ENGINES, ids=lambda p: p.stem)
+def test_an_engine_models_three_axis_recording_draws_its_largest_motion_the_documented_share(path, tmp_path):
+    from suv_mj.analyses.idle_axes import idle_axes
+    from suv_mj.analyses.shape_views import display_amplitude
+    from suv_mj.recording import axes
+
+    model = load(path)
+    result = idle_axes(model, max_duration=1.0, window_cycles=2)
+    rec = axes.record_axes(result, tmp_path / "axes.rrd")
+    motion = _drawn_motion(model, _chunks(rec), "vehicle", record.TIMELINE)
+    assert max(motion.values()) == pytest.approx(display_amplitude(model), rel=0.03), motion
+    assert all(d <= float(np.max(model.bodies[n].size)) for n, d in motion.items()), motion
+    (tab,) = [n for n in _view_names(rec) if n.startswith("Vehicle")]
+    mag = tab.split("motion ")[1].rstrip(")")
+    assert f"3D motion magnified {mag} " in _text(_chunks(rec), "/info")
+

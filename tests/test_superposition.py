@@ -50,11 +50,20 @@ def _with_components(text: str, model) -> str:
 
 
 def _departure(model):
-    """(time-domain orders, frequency-domain orders), (K, 3) complex m/s², of a short steady run."""
+    """(time-domain orders, frequency-domain orders), (K, 3) complex m/s², of a short steady run; the frequency
+    domain of the system MuJoCo integrates: on a model with realised mounts, their networks' (their fit to the
+    maker's data is issue 35's test), so that the comparison is of superposition alone."""
+    from suv_mj.dynamics.mjcf import coordinate_columns
+
     ctx = AnalysisContext(model)
     run = order_run.run_orders(model, context=ctx, window_cycles=4, min_windows=2)
     seat = model.structure.point_jacobian(model.seat.body, model.seat.point)
-    fd = orders.order_drive(model, ctx.system).response(ctx.system, outputs=seat)
+    system = ctx.time_domain_system
+    if len(system.M) != len(seat[0]):  # the nodes do not move the seat
+        rows = np.zeros((3, len(system.M)))
+        rows[:, coordinate_columns(ctx.mj_model, model)] = seat
+        seat = rows
+    fd = orders.order_drive(model, system).response(system, outputs=seat)
     return run.seat_orders, fd
 
 

@@ -80,9 +80,8 @@ class _Controls:
         self.nv, self.nbody = mjm.nv, mjm.nbody
         self.engine = ex.engine
         self.body = mjm.body(ex.engine.body).id if ex.engine is not None else None
-        names = system.dof_names
         self.components = ex.components
-        self.dofs = [names.index(c.coordinate) for c in ex.components]
+        self.dofs = [int(mjm.joint(c.coordinate).dofadr[0]) for c in ex.components]  # MuJoCo's own dof of each
 
     def rows(self, wrench: np.ndarray | None, components: np.ndarray | None) -> np.ndarray:
         """(n, nv + 6·nbody) rows of ``wrench`` (n, 6: force, moment about the body's mass centre) and the
@@ -269,7 +268,7 @@ def run_orders(model: Model, *, context: ModelContext | None = None, max_duratio
     if not ex.has_orders:
         raise ValueError("run_orders: the model's excitation declares no components and no engine")
     ctx = ModelContext(model) if context is None else context
-    system = ctx.system
+    system = ctx.time_domain_system  # in MuJoCo's own joints: a realised mount's nodes among the coordinates
     dt, per_cycle = order_timestep(model)
     _check_step(model, system, dt)
     mjm = order_model(ctx.mj_model, dt)
@@ -338,8 +337,10 @@ def run_orders(model: Model, *, context: ModelContext | None = None, max_duratio
         message = (f"NOT converged after {fixed(n * dt)} s: the last two windows differ by "
                    f"{fixed(abs(levels[-1] - levels[-2]), 3)} dB (tolerance {model.solver.tolerance_db} dB); raise "
                    "solver.max_duration")
+    cols = mjcf.coordinate_columns(mjm, model)  # the model's coordinates, without the realisations' nodes
     return OrderRun(np.arange(n) * dt, dt, per_cycle, warmup_cycles * per_cycle, np.vstack(chunks["accel"]),
-                    np.vstack(chunks["qpos"]), np.vstack(chunks["qvel"]), np.concatenate(chunks["drive"]),
+                    np.vstack(chunks["qpos"])[:, cols], np.vstack(chunks["qvel"])[:, cols],
+                    np.concatenate(chunks["drive"]),
                     np.concatenate(chunks["speed"]), d.orders, np.asarray(d.frequency_hz, dtype=float), cycles,
                     orders_amp, tuple(levels), converged, message, True)
 
@@ -408,7 +409,7 @@ def transient_run(model: Model, transient, *, context: ModelContext | None = Non
         raise ModelError(f"{model.source}: transient {transient.name}: the model declares no engine "
                          "([excitation.engine]); a transient runs the engine's speed and torque profiles")
     ctx = ModelContext(model) if context is None else context
-    system = ctx.system
+    system = ctx.time_domain_system  # in MuJoCo's own joints: a realised mount's nodes among the coordinates
     top = float(np.max(transient.speed))
     dt, _ = order_timestep(model, max(top, 1e-3))
     _check_step(model, system, dt)
@@ -452,8 +453,10 @@ def transient_run(model: Model, transient, *, context: ModelContext | None = Non
         if progress is not None:
             progress(done * dt, n * dt)
     drive_col = system.dof_names.index(ex.drive)
-    return TransientRun(transient.name, np.arange(n) * dt, dt, np.vstack(out["accel"]), np.vstack(out["qpos"]),
-                        np.vstack(out["qvel"]), motion.speed[1:-1], torque[1:-1],
+    cols = mjcf.coordinate_columns(mjm, model)  # the model's coordinates, without the realisations' nodes
+    return TransientRun(transient.name, np.arange(n) * dt, dt, np.vstack(out["accel"]),
+                        np.vstack(out["qpos"])[:, cols], np.vstack(out["qvel"])[:, cols], motion.speed[1:-1],
+                        torque[1:-1],
                         _generalised(rows, controls, system)[:, drive_col], start)
 
 
@@ -500,9 +503,13 @@ def batch_orders(model, mj_models, systems, *, window_cycles: int = 2, warmup_cy
     full = mujoco.mjtState.mjSTATE_FULLPHYSICS
     states = np.zeros((len(mj_models), mujoco.mj_stateSize(first, full)))
     nq, nv = first.nq, first.nv
+    cols = mjcf.coordinate_columns(first, model) if nq != len(base.M) else slice(None)
     for i, (mjm, sys_) in enumerate(zip(mj_models, systems)):
         mujoco.mj_getState(mjm, mujoco.MjData(mjm), states[i], full)
-        states[i, 1:1 + nq], states[i, 1 + nq:1 + nq + nv] = steady_order_start(d, sys_)
+        q, v = steady_order_start(d, sys_)
+        # a realised mount's nodes start at rest (the coordinates at their steady state): the warm-up cycles let
+        # the small start-up transient settle
+        states[i, 1:1 + nq][cols], states[i, 1 + nq:1 + nq + nv][cols] = q, v
     mujoco.set_mju_user_warning(_quiet)
     datas = [mujoco.MjData(first) for _ in range(max(1, int(threads)))]
     _, sens = rollout.rollout(list(mj_models), datas, states, u[None], control_spec=controls.spec)

@@ -16,7 +16,7 @@ import numpy as np
 from . import Model
 
 __all__ = ["IDLE_BAND_HALF_WIDTH_RPM", "RPM_RANGE", "add_rpm_option", "at_engine_speed", "default_band",
-           "order_frequency", "parse_rpm", "parse_rpm_range"]
+           "order_frequency", "parse_rpm", "parse_rpm_range", "rpm_for_frequency"]
 
 #: Engine speeds the commands accept (rpm): below 100 rpm the FFT windows outgrow ``solver.max_duration``.
 RPM_RANGE = (100.0, 10000.0)
@@ -28,6 +28,12 @@ def order_frequency(model: Model, rpm) -> np.ndarray | float:
     """Excitation frequency (Hz) of ``model``'s engine order at engine speed ``rpm``: order × rpm / 60."""
     f = model.excitation.order * np.asarray(rpm, dtype=float) / 60.0
     return float(f) if np.ndim(f) == 0 else f
+
+
+def rpm_for_frequency(model: Model, frequency_hz) -> np.ndarray | float:
+    """Engine speed (rpm) whose order frequency is ``frequency_hz``: 60 f / order."""
+    r = 60.0 * np.asarray(frequency_hz, dtype=float) / model.excitation.order
+    return float(r) if np.ndim(r) == 0 else r
 
 
 def at_engine_speed(model: Model, rpm: float | None) -> Model:

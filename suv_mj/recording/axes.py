@@ -16,14 +16,13 @@ import numpy as np
 from ..analyses.context import context_of
 from ..dynamics import spectrum
 from ..util.numbers import fixed, shortest, significant
-from .record import AGGREGATION, RECORDING_NAME, TIMELINE, _log_scene, recording_file, scene_kinematics
+from ..analyses.shape_views import magnification_text
+from .record import AGGREGATION, RECORDING_NAME, TIMELINE, log_scene, recording_file, rest_coordinates, scene_kinematics
 
-__all__ = ["AXIS_COLOURS", "MAGNIFICATION", "record_axes", "save_axes_recording", "save_transient_recording"]
+__all__ = ["AXIS_COLOURS", "record_axes", "run_magnification", "save_axes_recording", "save_transient_recording"]
 
 #: Series colours of the x, y and z axes.
 AXIS_COLOURS = ([40, 120, 220], [40, 170, 80], [220, 40, 40])
-#: Magnification of the 3D motion.
-MAGNIFICATION = 2000.0
 _FRAMES = 1500  # 3D frames at most in a recording (every n-th step)
 _SCALE = 0.32  # spectrum plot units per dB (as the idle recording's)
 
@@ -33,10 +32,10 @@ def _blueprint(spectra: float, magnification: float, model):
     0: a transient), the three spectra; otherwise the running r.m.s. and the crank's speed."""
     import rerun.blueprint as rrb
 
-    from .record import _camera
+    from .record import camera
 
-    scene = rrb.Spatial3DView(origin="/vehicle", name=f"Vehicle (motion x{shortest(magnification)})",
-                              eye_controls=_camera(model))
+    scene = rrb.Spatial3DView(origin="/vehicle", name=f"Vehicle (motion {magnification_text(magnification)})",
+                              eye_controls=camera(model))
     left = rrb.Vertical(scene, rrb.TextDocumentView(origin="/orders" if spectra else "/info",
                                                     name="Orders, three axes" if spectra else "About",
                                                     format_options=rrb.archetypes.TextDocumentFormat(
@@ -79,14 +78,27 @@ def _signals(rec, time: np.ndarray, accel: np.ndarray, extra: dict) -> None:
             rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=values))
 
 
-def _scene(rec, model, qpos: np.ndarray, time: np.ndarray, ctx, mjm) -> int:
+def _stride(time: np.ndarray) -> int:
+    return max(1, int(np.ceil(len(time) / _FRAMES)))
+
+
+def run_magnification(model, qpos: np.ndarray, time: np.ndarray, mjm) -> float:
+    """The magnification of a run's 3D scene by the one rule of the drawn motions
+    (:mod:`suv_mj.analyses.shape_views`): its largest measurement-point motion over the frames it shows drawn the
+    vehicle's display amplitude."""
+    from ..analyses.shape_views import display_scale, shape_geometry
+
+    return display_scale(shape_geometry(model), qpos[::_stride(time)] - rest_coordinates(model, mjm))
+
+
+def _scene(rec, model, qpos: np.ndarray, time: np.ndarray, ctx, mjm, magnification: float) -> int:
     import rerun as rr
 
-    stride = max(1, int(np.ceil(len(time) / _FRAMES)))
+    stride = _stride(time)
     frames = slice(None, None, stride)
-    _log_scene(rec, "vehicle", model, scene_kinematics(model, qpos[frames], MAGNIFICATION, context=ctx),
-               [rr.TimeColumn(TIMELINE, duration=time[frames])], mjm, labels=True,
-               extra=[rr.AnyValues(magnification=MAGNIFICATION, frame_stride=stride)])
+    log_scene(rec, "vehicle", model, scene_kinematics(model, qpos[frames], magnification, context=ctx),
+              [rr.TimeColumn(TIMELINE, duration=time[frames])], mjm, labels=True,
+              extra=[rr.AnyValues(magnification=magnification, frame_stride=stride)])
     return stride
 
 
@@ -125,12 +137,13 @@ def record_axes(result, path: str | Path) -> Path:
     mjm = ctx.mj_model
     path = Path(path)
     ref = model.seat.level_reference
+    magnification = run_magnification(model, run.qpos, run.time, mjm)
     with recording_file(path, "suv_mj") as (rec, tmp):
         ls = result.spectrum
         band = ls.frequency_hz <= 1.08 * float(result.frequency_hz[-1])
-        rec.save(tmp, default_blueprint=_blueprint(float(ls.frequency_hz[band][-1]), MAGNIFICATION, model))
+        rec.save(tmp, default_blueprint=_blueprint(float(ls.frequency_hz[band][-1]), magnification, model))
         s = result.summary()
-        rec.send_property("suv_mj", rr.AnyValues(magnification=MAGNIFICATION, seat_level_db=s["seat_level_db"],
+        rec.send_property("suv_mj", rr.AnyValues(magnification=magnification, seat_level_db=s["seat_level_db"],
                                                  vibration_total_value_m_s2=s["vibration_total_value_m_s2"],
                                                  model_digest=model.digest))
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -138,14 +151,15 @@ def record_axes(result, path: str | Path) -> Path:
         _signals(rec, run.time, run.seat_accel, {"signals/drive": (run.drive, "drive", [90, 90, 90]),
                                                  "signals/crank_speed_rpm": (run.speed * 30 / np.pi, "crank rpm",
                                                                              [150, 100, 40])})
-        stride = _scene(rec, model, run.qpos, run.time, ctx, mjm)
+        stride = _scene(rec, model, run.qpos, run.time, ctx, mjm, magnification)
         td = result.levels_db("td")
         for j, a in enumerate("xyz"):
             _spectrum(rec, a, AXIS_COLOURS[j], ls.frequency_hz[band],
                       spectrum.level_db(np.maximum(ls.amplitude[band, j], 1e-300), ref), result.orders,
                       result.frequency_hz, td[:, j])
         rec.log("info", rr.TextDocument(
-            f"# Seat in three axes: {model.name or model.source}\n\n- 3D motion magnified x{shortest(MAGNIFICATION)}, "
+            f"# Seat in three axes: {model.name or model.source}\n\n- 3D motion magnified {magnification_text(magnification)} "
+            "(its largest measurement-point motion drawn the vehicle's display amplitude), "
             f"one frame every {stride} steps of {significant(run.dt * 1e3, 3)} ms.\n- Orders "
             f"{shortest(result.orders[0])}-{shortest(result.orders[-1])}; spectra: Hann, "
             f"{ls.averages} averages of {fixed(ls.segment * ls.dt, 3)} s.", media_type="text/markdown"), static=True)
@@ -165,13 +179,14 @@ def save_transient_recording(result, folder: str | Path) -> Path:
     model, run = result.model, result.run
     ctx = context_of(model, result.context)
     path = Path(folder) / RECORDING_NAME
+    magnification = run_magnification(model, run.qpos, run.time, ctx.mj_model)
     with recording_file(path, "suv_mj") as (rec, tmp):
-        rec.save(tmp, default_blueprint=_blueprint(0.0, MAGNIFICATION, model))
+        rec.save(tmp, default_blueprint=_blueprint(0.0, magnification, model))
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("info", rr.TextDocument(result.table(), media_type="text/plain"), static=True)
         _signals(rec, run.time, run.seat_accel, {
             "signals/running_rms": (result.running_rms, [f"{a} ({w})" for a, w in zip("xyz", ("Wd", "Wd", "Wk"))],
                                     AXIS_COLOURS),
             "signals/crank_speed_rpm": (run.speed * 30 / np.pi, "crank rpm", [150, 100, 40])})
-        _scene(rec, model, run.qpos, run.time, ctx, ctx.mj_model)
+        _scene(rec, model, run.qpos, run.time, ctx, ctx.mj_model, magnification)
     return path
