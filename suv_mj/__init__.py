@@ -1,10 +1,10 @@
-"""suv-mj: a MuJoCo reproduction of a 13-DOF idle-vibration model of a diesel SUV (``suv-mj --help``).
+"""suv-mj: idle vibration of a vehicle on MuJoCo, from a model file (``suv-mj --help``; ``suv-mj models``).
 
 The public API, each name imported on first use (``import suv_mj`` loads no numerical library)::
 
     import suv_mj
 
-    model = suv_mj.load()                   # models/suv_idle.toml; suv_mj.load(path, overrides) for another
+    model = suv_mj.load()                   # the shipped suv_idle; suv_mj.load(path, overrides) for another
     r = suv_mj.idle(model)                  # the analyses: idle, modes, frf, ods, sweep, whatif, hammer
     print(r.table()); r.to_dict(); r.plot(); r.save("runs/mine")
     suv_mj.studies.optimize.run(model)      # the design studies, one module each

@@ -18,12 +18,13 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..model import Model, ModelError
+from ..model import shipped
 from ..model.schema1 import canonical_key
 
 __all__ = ["DEFAULT_CALIBRATION", "KINDS", "Calibration", "CalibrationFileError", "Parameter", "check_against",
            "load_calibration"]
 
-DEFAULT_CALIBRATION = Path(__file__).resolve().parents[2] / "models" / "calibration.toml"
+DEFAULT_CALIBRATION = shipped.models_dir() / "calibration.toml"  # package data, or the checkout's models/
 #: How a parameter's value maps into the model (see :class:`Parameter`).
 KINDS = ("component", "tilt_yz", "tilt_xz")
 

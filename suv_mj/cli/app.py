@@ -17,7 +17,9 @@ from ..util.numbers import fixed, shortest, signed
 
 def _common() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(add_help=False)
-    p.add_argument("--model", type=Path, default=None, help="model file (default: models/suv_idle.toml)")
+    p.add_argument("--model", type=Path, default=None, metavar="FILE_OR_NAME",
+                   help="a model file, or a shipped model by name (suv-mj models lists them); default: the shipped "
+                        "suv_idle")
     p.add_argument("--set", dest="overrides", action="append", default=[], type=lambda s: ("set", s),
                    metavar="KEY=VALUE", help="override a value, with its unit: --set <body>.<connector>.stiffness='60 N/mm'")
     p.add_argument("--scale", dest="overrides", action="append", type=lambda s: ("scale", s),
@@ -26,15 +28,39 @@ def _common() -> argparse.ArgumentParser:
     return p
 
 
+#: What ``suv-mj --help`` says the tool is: no vehicle's numbers, which the model file decides.
+DESCRIPTION = ("Idle vibration of a vehicle on MuJoCo, from a model file with units and provenance: the seat level "
+               "at the idle frequency, modes, FRFs, what-ifs, design studies and a virtual modal test. Without "
+               "--model the commands run the shipped default (a reproduction of a published diesel SUV); "
+               "suv-mj models lists the shipped models, suv-mj init starts a file for your own vehicle.")
+
+
+class _Version(argparse.Action):
+    """``--version``: the installed version, looked up only when asked."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .shipped import version
+
+        print(version())
+        parser.exit()
+
+
 @functools.cache
 def _parser() -> argparse.ArgumentParser:
     """The ``suv-mj`` parser, built once per process: building it costs about 35 ms (two dozen sub-commands), as
     much as a quick command's work, and parsing leaves it as it was (a namespace of its own each time, list
     defaults copied by :func:`main`)."""
     common = _common()
-    p = _Parser(prog="suv-mj", description="13-DOF idle-vibration model of a diesel SUV on MuJoCo")
+    p = _Parser(prog="suv-mj", description=DESCRIPTION)
+    p.add_argument("--version", action=_Version, help="print the version and exit")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    idle = sub.add_parser("idle", parents=[common], help="idle run: simulate, FFT at 27.7 Hz, modal cross-check")
+    from . import shipped as cli_shipped  # models, init: the shipped models, for a package installed anywhere
+
+    COMMANDS.update(cli_shipped.add_parsers(sub))
+    idle = sub.add_parser("idle", parents=[common], help="idle run at the model's excitation frequency: simulate, FFT, modal cross-check")
     idle.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     idle.add_argument("--no-record", action="store_true", help="skip the Rerun recording and idle.png")
     from ..model.speed import add_rpm_option
@@ -57,13 +83,15 @@ def _parser() -> argparse.ArgumentParser:
                        help="also write the shapes (CSV per coordinate and measurement point), the AutoMAC and a "
                             "PNG per mode into this new folder")
     frf = sub.add_parser("frf", parents=[common],
-                         help="seat acceleration per unit torque, 0.5-50 Hz (CSV + PNG); overrides give a second curve")
+                         help="seat acceleration per unit of the drive (torque or force), 0.5-50 Hz (CSV + PNG); "
+                              "overrides give a second curve")
     frf.add_argument("--out", type=Path, default=None, help="output folder (default runs/<timestamp>)")
     frf.add_argument("--points", type=int, default=2000, help="number of frequencies (default 2000)")
     add_rpm_option(frf)
     add_design_option(frf)
     ods = sub.add_parser("ods", parents=[common],
-                         help="operating deflection shape at 27.7 Hz: peak amplitude and dominant motion of each body")
+                         help="operating deflection shape at the model's excitation frequency: peak amplitude and dominant "
+                              "motion of each body")
     ods.add_argument("--out", type=Path, default=None, metavar="DIR",
                      help="also write ods.json, ods.txt, ods.png (peaks per body) and ods_shape.png (the shape in "
                           "side, top, front and isometric views) into this new folder")
@@ -311,9 +339,12 @@ def cmd_reproduce(args) -> int:
     elif args.readme is not None and (args.overrides or other_model):
         raise UsageError(f"--readme {args.readme} and --set/--scale/--model: the README block shows the shipped "
                          "model; drop --readme (the report goes to a run folder)")
-    checkout = DEFAULT_MODEL_PATH.resolve().parent.parent  # --update writes the checkout's reports/ and README
-    if args.update and not (checkout / "pyproject.toml").is_file():
-        raise UsageError(f"--update: {checkout} is not a source checkout; give --out DIR for a run folder")
+    from ..model import shipped
+
+    checkout = shipped.checkout()  # --update writes the checkout's reports/ and README
+    if args.update and checkout is None:
+        raise UsageError("--update: reproduce --update rewrites a source checkout's reports/ and README.md, and this "
+                         "is an installed package; drop --update to render the report into a run folder (--out DIR)")
     readme = args.readme
     if readme is None and args.update and not args.no_readme:
         readme = checkout / "README.md" if (checkout / "README.md").is_file() else None
@@ -414,6 +445,10 @@ def main(argv: list[str] | None = None) -> int:
         for key, value in vars(args).items():  # a list default (--set, --point, --vars) is the parser's own object
             if isinstance(value, list):
                 setattr(args, key, list(value))
+        if getattr(args, "model", None) is not None:  # a shipped model by name (--model compact_3cyl), or a path
+            from .shipped import resolve_model
+
+            args.model = resolve_model(args.model)
         apply_design(args)  # --design NAME: the model file's named design, checked before any work
         # numpy's floating-point warnings would put more lines on stderr; a result that is not finite is refused
         # by the JSON writer and the input checks instead, in one line.

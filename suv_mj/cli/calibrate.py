@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..util.io import json_text
-from .common import UsageError, _load, _progress
+from .common import UsageError, _load, _progress, refuse_installed
 
 __all__ = ["DEFAULT_WORKERS", "PARETO_MAX_EVALS", "add_parser", "cmd_calibrate"]
 
@@ -28,7 +28,8 @@ _CLAIM_LEVELS = ("seat_delta_db", "floor_delta_db", "seat_spread_db")
 def add_parser(sub, common) -> None:
     """Add ``calibrate`` to the subparsers ``sub`` of the main parser (``common``: --model/--set/--scale/--json)."""
     cal = sub.add_parser("calibrate", parents=[common],
-                         help="fit the unpublished geometry to Tables 3 and 5; or sample what the fit leaves free")
+                         help="fit the paper's unpublished geometry to its Tables 3 and 5 (the calibration file's targets); "
+                              "or sample what the fit leaves free")
     cal.add_argument("--calibration", type=Path, default=None, help="calibration file (default models/calibration.toml)")
     cal.add_argument("--starts", type=int, default=None, help="multi-start count (default: the file's)")
     cal.add_argument("--max-evals", type=int, default=None,
@@ -313,6 +314,10 @@ def _check_rewrites(args, calib, model) -> None:
     if args.pareto:
         here = Path(calib.source).parent
         targets += [("--calibration", here / "pareto.json"), ("--calibration", here / "pareto.png")]
+    for _, path in targets:  # the shipped files of an installed package are never rewritten
+        refuse_installed(path, "calibrate rewrites the model file, its MJCF and the calibration's report",
+                         "add --dry-run (the fit and its report go to the run folder), or calibrate your own files "
+                         "(suv-mj init my_car.toml, then --model my_car.toml and a copy of the calibration file)")
     for option, path in targets:
         if path == model_path or os.path.lexists(path):
             check_output_path(path, option, "file", force=True, allow=(path.parent,))

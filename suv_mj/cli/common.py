@@ -10,7 +10,7 @@ import sys
 
 from ..util.errors import SuvMjError
 
-__all__ = ["UsageError", "add_design_option", "apply_design", "override_words"]
+__all__ = ["UsageError", "add_design_option", "apply_design", "override_words", "refuse_installed"]
 
 
 class UsageError(SuvMjError):
@@ -56,6 +56,22 @@ def override_words(args) -> list[str]:
     words = [f"--design {args.design}"] if getattr(args, "design", None) else []
     typed = getattr(args, "typed_overrides", getattr(args, "overrides", []))
     return words + [f"--{op} {text}" for op, text in typed]
+
+
+def refuse_installed(path, job: str, instead: str) -> None:
+    """Refuse (:class:`UsageError`, one line) a rewrite of ``path`` when it is a file of the installed package: a
+    command whose documented job is to rewrite the checkout's own files (``job``: "calibrate rewrites ...") does so
+    only in a source checkout; ``instead`` says what to do (``--dry-run``, a copy from ``suv-mj init``)."""
+    from pathlib import Path
+
+    from ..model import shipped
+    from ..util.io import printable, protected_roots
+
+    package = protected_roots()["the package source"]
+    target = Path(path).resolve()
+    if shipped.checkout() is None and (target == package or package in target.parents):
+        raise UsageError(f"{job} in place: {printable(str(path))} is a file of the installed package, not of a "
+                         f"source checkout; {instead}")
 
 
 def _load(args):

@@ -18,12 +18,12 @@ __all__ = ["STUDIES", "add_parsers", "cmd_study", "cmd_whatif"]
 
 #: study name → (module under suv_mj.studies, help)
 STUDIES = {
-    "added-mass": ("added_mass", "the model file's added-mass blocks at the idle frequency (Fig. 18)"),
-    "parametric": ("parametric", "each variable over 0.5-1.5 and over its bounds, others present (Fig. 19)"),
-    "doe": ("doe", "L27 orthogonal array and full 3^p factorial at the box's levels, ANOVA shares (Fig. 20)"),
+    "added-mass": ("added_mass", "the model file's added-mass blocks at the idle frequency (as the paper's Fig. 18)"),
+    "parametric": ("parametric", "each variable over 0.5-1.5 and over its bounds, others present (as the paper's Fig. 19)"),
+    "doe": ("doe", "L27 orthogonal array and full 3^p factorial at the box's levels, ANOVA shares (as the paper's Fig. 20)"),
     "sensitivity": ("sensitivity", "ranking and shares from the factorial ANOVA, Sobol indices (SALib) beside them"),
-    "optimize": ("optimize", "minimise the seat level in the design box (Tables 4, 5, Fig. 21; the paper's optimum "
-                             "on its vehicle)"),
+    "optimize": ("optimize", "minimise the seat level in the design box (as the paper's Tables 4, 5 and "
+                             "Fig. 21; its optimum beside, on its vehicle)"),
     "paths": ("paths", "connector forces into the floor and their contributions to the seat, present and optimum"),
 }
 
@@ -83,7 +83,7 @@ def add_parsers(sub, common, parser_class) -> None:
         add_rpm_option(parser, band=name == "optimize")
     parsers["optimize"].add_argument(
         "--write-design", default=None, metavar="NAME",
-        help="write the optimum's factors into the model file (--model, default models/suv_idle.toml) as its named "
+        help="write the optimum's factors into the model file (--model, default the shipped suv_idle) as its named "
              "design [designs.NAME], replacing that table only (then --design NAME applies it)")
     parsers["optimize"].add_argument(
         "--band-objective", choices=("max", "mean"), default="max",
@@ -250,6 +250,11 @@ def _check_write_design(args):
             raise UsageError(f"--write-design and {flag}: a named design holds the seat-level optimum of the model "
                              "file as it is, over its declared design variables")
     path = args.model if args.model is not None else DEFAULT_MODEL_PATH
+    from .common import refuse_installed
+
+    refuse_installed(path, f"--write-design {name} rewrites the model file",
+                     "write the design into your own copy (suv-mj init my_car.toml --from NAME, then "
+                     "--model my_car.toml)")
     if not path.is_file() or path.is_symlink() or path.suffix != ".toml":
         raise UsageError(f"--write-design: {path} is not a regular model file (.toml) to write the design into")
     return path

@@ -20,7 +20,7 @@ def add_parser(sub, common) -> None:
                    help=f"engine speeds to sweep (default {DEFAULT_RPM})")
     p.add_argument("--points", type=int, default=451, metavar="N", help="number of speeds (default 451: 1 rpm steps)")
     p.add_argument("--rpm-band", type=_range_type("--rpm-band"), default=None, metavar="LOW:HIGH",
-                   help="the idle-speed band to mark and summarise (default: idle ± 50 rpm, 780:880)")
+                   help="the idle-speed band to mark and summarise (default: the model's idle speed ± 50 rpm)")
     p.add_argument("--time-domain", action="store_true",
                    help="also run the engine up through the speeds in MuJoCo and track the order")
     p.add_argument("--duration", type=float, default=None, metavar="S",

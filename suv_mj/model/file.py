@@ -26,7 +26,7 @@ from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
 from ..util.errors import SuvMjError
-from . import schema1
+from . import schema1, shipped
 from .structure import AXES, GROUND, ROTATIONS, TRANSLATIONS, Structure, StructureError, axis_vector
 from .structure import build as build_structure
 
@@ -57,7 +57,7 @@ __all__ = [
     "parse_override",
 ]
 
-DEFAULT_MODEL_PATH = Path(__file__).resolve().parents[2] / "models" / "suv_idle.toml"
+DEFAULT_MODEL_PATH = shipped.models_dir() / f"{shipped.DEFAULT_NAME}.toml"  # package data, or the checkout's models/
 #: The schema this version writes; schema 1 is converted on load.
 SCHEMA = 2
 

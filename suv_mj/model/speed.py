@@ -97,7 +97,7 @@ def add_rpm_option(parser: argparse.ArgumentParser, *, band: bool = False) -> No
     The one definition every command that takes an engine speed uses (idle, whatif, frf, ods, the studies).
     """
     parser.add_argument("--rpm", type=parse_rpm, default=None, metavar="N",
-                        help="idle at N rpm: the excitation at order × N / 60 Hz (default: the model's 27.7 Hz)")
+                        help="idle at N rpm: the excitation at order × N / 60 Hz (default: the model's excitation.engine_speed)")
     if band:
         parser.add_argument("--rpm-band", type=_range_type("--rpm-band"), default=None, metavar="LOW:HIGH",
-                            help="also evaluate over this idle-speed band (rpm), e.g. 780:880")
+                            help="also evaluate over this idle-speed band (rpm), LOW:HIGH around the model's idle speed")

@@ -15,10 +15,10 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 from .errors import SuvMjError
 
-__all__ = ["MAX_INPUT_BYTES", "MAX_RUN_FILE_BYTES", "NonFiniteError", "OutputPathError", "atomic_write_bytes",
-           "atomic_write_chunks", "atomic_write_json", "atomic_write_text", "check_input_file", "check_output_path",
-           "csv_lines", "csv_text", "json_text", "keep_interrupts", "printable", "protected_roots", "read_text",
-           "to_jsonable"]
+__all__ = ["MAX_INPUT_BYTES", "MAX_RUN_FILE_BYTES", "NonFiniteError", "OutputPathError", "atomic_create_text",
+           "atomic_write_bytes", "atomic_write_chunks", "atomic_write_json", "atomic_write_text", "check_input_file",
+           "check_output_path", "csv_lines", "csv_text", "json_text", "keep_interrupts", "printable",
+           "protected_roots", "read_text", "to_jsonable"]
 
 #: Input files (model, calibration, cases) larger than this are refused unread: they are a few kB.
 MAX_INPUT_BYTES = 1_000_000
@@ -49,6 +49,34 @@ def atomic_write_chunks(path: Path, chunks: Iterable[bytes | str]) -> Path:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    return path
+
+
+def atomic_create_text(path: Path, text: str) -> Path:
+    """Write UTF-8 ``text`` to ``path`` as a new file: whole or not at all, and never over a file that exists (one
+    made since the caller checked raises :class:`FileExistsError`, which the CLI reports in one line).
+
+    The text goes to a hidden temporary beside ``path`` first, which is then hard-linked to ``path`` (the link fails
+    if ``path`` exists); where the file system has no hard links, ``path`` is created exclusively and written.
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        os.chmod(tmp, 0o666 & ~_umask())
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(text.encode("utf-8"))
+            fh.flush()
+            os.fsync(fh.fileno())
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            raise FileExistsError(f"{printable(str(path))}: exists (made while this command ran); it is never "
+                                  "replaced") from None
+        except OSError:  # no hard links here (FAT, some network file systems)
+            with open(path, "xb") as fh:
+                fh.write(text.encode("utf-8"))
+    finally:
+        Path(tmp).unlink(missing_ok=True)
     return path
 
 
