@@ -241,9 +241,14 @@ def test_schema1_joint_keys_are_aliases(model):
     assert model.values["floor_joints.c2.torsion_stiffness"] == model.joint("c2").hinges["rx"].stiffness
 
 
-def test_a_schema_the_loader_does_not_know_is_refused(write_model):
-    with pytest.raises(ModelError, match="meta.schema: this version reads schema 2"):
-        load(write_model("schema = 2\n", "schema = 3\n"))
+@pytest.mark.parametrize("value", ["3", "true", "2.0", '"2"', "1.0", "false", "0"])
+def test_a_schema_the_loader_does_not_know_is_refused(write_model, value):
+    """Only the integers 2 and 1: ``true`` (which Python counts as 1) and ``2.0`` (equal to 2) are no schema."""
+    path = write_model("schema = 2\n", f"schema = {value}\n")
+    with pytest.raises(ModelError) as err:
+        load(path)
+    assert str(err.value) == (f"{path}: meta.schema: {value}: this version reads schema 2, the integer (schema = 2), "
+                              "and converts schema 1")
 
 
 # ------------------------------------------------------------------------- bad structure: exit 2, one line
@@ -297,7 +302,7 @@ damping = { value = "1 N*m*s/rad", source = "test" }
     ([('drive = "powertrain.ry"', 'drive = "intercooler.rx"')], ["excitation.drive", "intercooler has no 'rx'"]),
     # a body free to move along a direction that nothing restrains
     ([("[suspension.front]", _COMPRESSOR + "\n[suspension.front]")],
-     ["ac_compressor can move along y: no connector or joint restrains it"]),
+     ["bad.toml: ac_compressor.y is free: no connector or joint restrains it (ac_compressor can move along y)"]),
     # an inertia that is not positive definite
     ([("inertia = { value = [0.57, 0.33, 0.52,", "inertia = { value = [0.57, -0.33, 0.52,")],
      ["radiator.inertia", "not positive definite"]),
@@ -323,14 +328,19 @@ def test_bad_structure_is_refused_before_any_work(tmp_path, capsys, model_text, 
     assert not out.exists()
 
 
-def test_a_zero_stiffness_passes_the_restraint_check_and_is_a_rigid_body_mode(model):
-    """A stiffness set to zero leaves the structure restrained (the load passes); the linear analysis then names
-    the rigid-body mode, as before."""
-    free = model.with_overrides([Override("set", "intercooler.bushing.stiffness", 0.0),
-                                 Override("set", "intercooler.hose_upper.stiffness", 0.0),
-                                 Override("set", "intercooler.hose_lower.stiffness", 0.0)])
-    with pytest.raises(linear.DegenerateModelError, match="intercooler.z"):
-        linear.modes(assembly.assemble(free))
+def test_a_zero_stiffness_that_alone_holds_a_motion_is_refused_on_load_naming_its_keys(model):
+    """A stiffness set to zero leaves the structure restrained, and a rigid-body mode where nothing else holds the
+    motion: refused on load, naming the file, the keys and the coordinate they leave free (the linear analysis,
+    which finds the same rigid-body mode, knows no key)."""
+    zero = [Override("set", f"intercooler.{g}.stiffness", 0.0) for g in ("bushing", "hose_upper", "hose_lower")]
+    with pytest.raises(ModelError) as err:
+        model.with_overrides(zero)
+    assert str(err.value) == (
+        f"{model.source}: intercooler.bushing.stiffness, intercooler.hose_lower.stiffness and "
+        "intercooler.hose_upper.stiffness are 0, which leaves intercooler.z free: a rigid-body mode (intercooler can "
+        "move along z; nothing else restrains it); give them a stiffness")
+    free = model.with_overrides(zero[:2])  # one hose still holds it: a stiffness of zero elsewhere is fine
+    assert linear.modes(assembly.assemble(free)).frequency_hz[0] > 0.1
 
 
 def test_default_model_path_is_schema_2():

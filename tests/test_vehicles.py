@@ -50,7 +50,7 @@ def _commands(model, path: Path, d: Path, example: bool) -> dict:
         "frf": ["frf", "--points", 40, "--json", "--out", d / "frf", *m],
         "ods": ["ods", "--json", *m],
         "whatif": ["whatif", "--scale", f"{body}.mass=1.1", "--json", "--out", d / "whatif", *m],
-        "sweep": ["sweep", "--points", 20, "--no-record", "--json", "--out", d / "sweep", *m],
+        "sweep": ["sweep", "--points", 20, "--json", "--out", d / "sweep", *m],
         "parametric": ["study", "parametric", "--points", 3, "--json", "--out", d / "parametric", *vars_, *m],
         "doe": ["study", "doe", "--json", "--out", d / "doe", *vars_, *m],
         "sensitivity": ["study", "sensitivity", "--sobol-n", 64, "--json", "--out", d / "sensitivity", *vars_, *m],

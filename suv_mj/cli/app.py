@@ -10,13 +10,13 @@ from pathlib import Path
 
 __all__ = ["entry", "main"]
 
-from .common import UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
+from .common import _SEEN, UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
 from .common import add_design_option, apply_design, override_words
 from ..util.numbers import fixed, shortest, signed
 
 
 def _common() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(add_help=False)
+    p = _Parser(add_help=False)
     p.add_argument("--model", type=Path, default=None, metavar="FILE_OR_NAME",
                    help="a model file, or a shipped model by name (suv-mj models lists them); default: the shipped "
                         "suv_idle")
@@ -328,6 +328,8 @@ def cmd_reproduce(args) -> int:
 
     if args.readme is not None and args.no_readme:
         raise UsageError("--readme and --no-readme: give one")
+    if args.no_readme and not args.update:
+        raise UsageError("--no-readme: only with --update (without it the README is left alone anyway)")
     other_model = args.model is not None and Path(args.model).resolve() != DEFAULT_MODEL_PATH.resolve()
     if args.update:  # the committed report is the full rendering of the shipped model, nothing else
         for flag, given in (("--set/--scale", bool(args.overrides)), ("--quick", args.quick),
@@ -442,6 +444,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         args = _parser().parse_args(argv)
+        vars(args).pop(_SEEN, None)  # what the single-valued options were given (common._StoreOnce): checked
         for key, value in vars(args).items():  # a list default (--set, --point, --vars) is the parser's own object
             if isinstance(value, list):
                 setattr(args, key, list(value))

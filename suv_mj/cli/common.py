@@ -10,14 +10,44 @@ import sys
 
 from ..util.errors import SuvMjError
 
-__all__ = ["UsageError", "add_design_option", "apply_design", "override_words", "refuse_installed"]
+__all__ = ["UsageError", "add_design_option", "apply_design", "check_overrides", "override_words", "refuse_installed"]
 
 
 class UsageError(SuvMjError):
     """Bad command-line input (exit status 2)."""
 
 
+class _StoreOnce(argparse._StoreAction):
+    """An option that takes one value: given twice with two values, it is refused (argparse would keep the last in
+    silence: ``--design a --design b``, ``--rpm 800 --rpm 900``, ``--out a --out b``); twice with the same value
+    is the same request."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        seen = namespace.__dict__.setdefault(_SEEN, {})
+        if self.dest in seen and seen[self.dest][1] != values:
+            first, _ = seen[self.dest]
+            raise argparse.ArgumentError(self, f"given twice ({first} {_shown(seen[self.dest][1])}, then "
+                                               f"{option_string} {_shown(values)}); give it once")
+        seen[self.dest] = (option_string, values)
+        setattr(namespace, self.dest, values)
+
+
+#: Where :class:`_StoreOnce` notes what each option was given while one command line is parsed (removed after).
+_SEEN = "_options_given"
+
+
+def _shown(value) -> str:
+    from ..util.io import printable
+
+    return printable(str(value))
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.register("action", None, _StoreOnce)  # every single-valued option of every command
+        self.register("action", "store", _StoreOnce)
+
     def error(self, message: str):  # one line, not usage + message
         raise UsageError(message)
 
@@ -41,6 +71,7 @@ def apply_design(args) -> None:
     name = getattr(args, "design", None)
     args.typed_overrides = list(getattr(args, "overrides", []) or [])
     if name is None:
+        check_overrides(args)
         return
     model = load(args.model)
     designs = model.designs
@@ -48,7 +79,32 @@ def apply_design(args) -> None:
     if name not in designs:
         known = ", ".join(designs) if designs else "none: it has no [designs.<name>] table"
         raise UsageError(f"--design {name}: not a design of {where} (designs: {known})")
+    check_overrides(args, designs[name].ratios)
     args.overrides = [("scale", f"{k}={r!r}") for k, r in designs[name].ratios.items()] + args.typed_overrides
+
+
+#: The keys of the drive's speed: ``--rpm`` gives both (the engine speed, and the frequency from it).
+_SPEED_KEYS = ("excitation.engine_speed", "excitation.frequency")
+
+
+def check_overrides(args, design=()) -> None:
+    """Refuse a model key given twice (:class:`UsageError`): by ``--design NAME`` (its keys, ``design``) and a
+    ``--set``/``--scale``, or by two of those (two ``--scale`` would compound, a ``--set`` after another would
+    replace it, without a word); a schema-1 alias is the same key as its schema-2 spelling. And ``--rpm`` beside a
+    ``--set``/``--scale`` of the engine speed or the excitation frequency, which it would override in silence."""
+    from ..model.schema1 import canonical_key
+
+    seen = {canonical_key(k): f"--design {args.design}" for k in design}
+    for op, text in args.typed_overrides:
+        key = text.partition("=")[0].strip()
+        canon = canonical_key(key)
+        if canon in seen:
+            raise UsageError(f"--{op} {_shown(key)}: given twice ({_shown(seen[canon])}, then --{op} {_shown(text)}); "
+                             "give each key once")
+        seen[canon] = f"--{op} {text}"
+        if canon in _SPEED_KEYS and getattr(args, "rpm", None) is not None:
+            raise UsageError(f"--rpm and --{op} {_shown(key)}: both set the engine's speed (--rpm N sets "
+                             f"excitation.engine_speed and excitation.frequency); give one")
 
 
 def override_words(args) -> list[str]:

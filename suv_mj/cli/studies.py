@@ -30,8 +30,6 @@ STUDIES = {
 
 def add_parsers(sub, common, parser_class) -> None:
     """Add ``whatif`` and ``study`` to the subparsers ``sub`` of the main parser."""
-    from argparse import ArgumentParser
-
     w = sub.add_parser(
         "whatif",
         parents=[common],
@@ -54,7 +52,7 @@ def add_parsers(sub, common, parser_class) -> None:
     from ..model.speed import add_rpm_option
 
     add_rpm_option(w, band=True)
-    run_opts = ArgumentParser(add_help=False)
+    run_opts = parser_class(add_help=False)
     run_opts.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     run_opts.add_argument(
         "--resume", action="store_true", help="continue the interrupted study of --out DIR from its stored results"
@@ -223,7 +221,14 @@ def cmd_study(args) -> int:
                          f"(smaller samples give first-order indices outside [0, 1]); e.g. --sobol-n 1024")
     design_file = _check_write_design(args)
     model = _load(args)
+    if design_file is not None:  # the file it rewrites: writable, its [designs] replaceable in place
+        from ..model.designs import check_target
+
+        design_file = check_target(design_file, args.write_design)
     folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
+    if args.resume and not _staging(folder.target).exists():
+        raise UsageError(f"--resume: --out {folder.target} holds no interrupted study (no {_staging(folder.target).name} "
+                         "beside it: nothing to resume); drop --resume")
     with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
         try:
             plan = _plan(args, model)  # the method's limits, every size and the scheduler: checked before any work
@@ -244,11 +249,12 @@ def _check_write_design(args):
         return None
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", name):
         raise UsageError(f"--write-design {name!r}: a design name is a letter, then letters, digits, _ and -")
-    for flag, given in (("--set/--scale/--design", bool(args.overrides)), ("--rpm-band", args.rpm_band is not None),
+    for flag, given in (("--set/--scale/--design", bool(args.overrides)), ("--rpm", args.rpm is not None),
+                        ("--rpm-band", args.rpm_band is not None),
                         ("--point", bool(getattr(args, "response_points", None))), ("--vars", bool(args.vars))):
         if given:
             raise UsageError(f"--write-design and {flag}: a named design holds the seat-level optimum of the model "
-                             "file as it is, over its declared design variables")
+                             "file as it is (at its own idle speed), over its declared design variables")
     path = args.model if args.model is not None else DEFAULT_MODEL_PATH
     from .common import refuse_installed
 
@@ -260,15 +266,16 @@ def _check_write_design(args):
     return path
 
 
-def _write_design(args, path, result, space_label: str) -> str:
+def _write_design(args, target, result, space_label: str) -> str:
     """Write the optimum's factors into the model file as ``[designs.<name>]``; return the line that says so."""
     from ..model.designs import write_design
 
+    path = target.path
     ratios = {k: float(r) for k, r in zip(result.keys, result.optimum_ratios)}
     source = (f"computed: suv-mj study optimize --write-design {args.write_design} (the seat level at the idle "
               f"frequency minimised in {space_label}, seed {args.seed}; ratio to the present value)")
     write_design(path, args.write_design, ratios, source,
-                 f"the seat-level optimum in {space_label}, written by suv-mj study optimize")
+                 f"the seat-level optimum in {space_label}, written by suv-mj study optimize", target=target)
     return f"  named design [designs.{args.write_design}] written into {path} (--design {args.write_design})"
 
 
@@ -375,7 +382,7 @@ def _study_locked(args, model, folder, plan, design_file=None) -> int:
     written = _write_design(args, design_file, result, plan["space"].label) if design_file is not None else None
     out = {**result.to_dict(), **extra, "run_dir": str(folder.target)}
     if written is not None:
-        out["design_written"] = {"name": args.write_design, "model": str(design_file)}
+        out["design_written"] = {"name": args.write_design, "model": str(design_file.path)}
     if args.json:
         print(json_text(out))
     else:

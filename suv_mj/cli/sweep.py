@@ -49,6 +49,8 @@ def cmd_sweep(args) -> int:
     rpm = args.sweep_rpm or parse_rpm_range(DEFAULT_RPM)
     if args.duration is not None and not args.time_domain:
         raise UsageError("--duration: only with --time-domain")
+    if args.no_record and not args.time_domain:
+        raise UsageError("--no-record: only with --time-domain (the frequency-domain sweep writes no recording)")
     variant = _load(args)
     base = load(args.model) if args.overrides else variant
     plan = None

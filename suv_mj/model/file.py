@@ -26,7 +26,7 @@ from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
 from ..util.errors import SuvMjError
-from . import schema1, shipped
+from . import geometry, plausibility, restraint, schema1, shipped
 from .structure import AXES, GROUND, ROTATIONS, TRANSLATIONS, Structure, StructureError, axis_vector
 from .structure import build as build_structure
 
@@ -69,7 +69,8 @@ CONNECTOR_KINDS = ("mount", "bushing", "hose", "suspension")
 #: The choices the paper leaves open that a model file's ``[decisions]`` table records (any other key is refused).
 DECISION_KEYS = ("suspension_stiffness", "products_of_inertia", "seat_segment", "level", "excitation_axis", "hoses")
 #: Top-level tables that are not bodies or connector groups.
-SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "designs", "mode_names")
+SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "designs", "mode_names",
+            plausibility.SECTION)
 #: The gas-torque inputs of the paper's eq. 6; a file gives these or ``excitation.amplitude``.
 GAS_TORQUE_KEYS = ("pressure", "piston_area", "crank_radius", "rod_length", "fraction")
 
@@ -360,6 +361,7 @@ class _Study:
     name: str = ""
     description: str = ""
     designs: Mapping[str, NamedDesign] = field(default_factory=dict)
+    allowed: Mapping[str, str] = field(default_factory=dict)  # [plausibility]: part → why it is real
 
 
 @dataclass(frozen=True, eq=False)
@@ -598,6 +600,9 @@ def _cycles_factor(ureg, u, unit: str) -> float | str:
 
 
 def _to_si(magnitude: Any, unit: str, spec: _Num, where: str) -> np.ndarray:
+    if not unit and spec.si:  # a number without its unit: say so, not "wrong dimension, dimensionless"
+        raise ModelError(f"{where}: no unit: give the value with its unit ('<number> <unit>' in {spec.si} or any unit "
+                         "of that dimension)")
     factor = _unit_factor(unit, spec.si)
     if isinstance(factor, str):
         raise ModelError(f"{where}: {factor}")
@@ -908,11 +913,9 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, _Study]:
     meta = doc.get("meta")
     if not isinstance(meta, dict):
         raise ModelError(f"{where}: meta: missing section")
-    if meta.get("schema") == 1:
+    if _schema(meta, where) == 1:
         doc = schema1.convert(doc)
         meta = doc["meta"]
-    elif meta.get("schema") != SCHEMA:
-        raise ModelError(f"{where}: meta.schema: this version reads schema {SCHEMA} (and converts schema 1)")
     for key, v in meta.items():
         if key not in ("name", "schema", "description"):
             raise ModelError(f"{where}: meta.{key}: unknown key")
@@ -950,9 +953,23 @@ def _parse_tree(doc: dict, where: str) -> tuple[dict, dict, dict, _Study]:
     variables, added, added_source = _parse_design(doc.get("design", {}), where)
     hints = _parse_hints(doc.get("mode_names", {}), where)
     designs = _parse_designs(doc.get("designs", {}), where)
+    allowed, bad = plausibility.parse_allowed(doc.get(plausibility.SECTION, {}))
+    _refuse(bad, where)
     study = _Study(tuple(variables), MappingProxyType(added), MappingProxyType(added_source), tuple(hints),
-                   meta.get("name", ""), meta.get("description", ""), MappingProxyType(designs))
+                   meta.get("name", ""), meta.get("description", ""), MappingProxyType(designs),
+                   MappingProxyType(allowed))
     return values, prov, dict(decisions), study
+
+
+def _schema(meta: Mapping[str, Any], where: str) -> int:
+    """``meta.schema``: the integer 2, or 1 (converted); ``true`` (which Python counts as 1), ``2.0`` or ``"2"`` is
+    no schema number, and is refused rather than read as one."""
+    schema = meta.get("schema")
+    if type(schema) is int and schema in (1, SCHEMA):
+        return schema
+    given = "missing" if schema is None else json.dumps(schema)
+    raise ModelError(f"{where}: meta.schema: {given}: this version reads schema {SCHEMA}, the integer (schema = "
+                     f"{SCHEMA}), and converts schema 1")
 
 
 @functools.lru_cache(maxsize=32)
@@ -1009,6 +1026,8 @@ def dumps(model: Model) -> str:
         doc["designs"] = {d.name: {**({"description": d.description} if d.description else {}),
                                    **{k: {"value": r, "unit": "", "source": d.sources[k]} for k, r in d.ratios.items()}}
                           for d in st.designs.values()}
+    if st.allowed:
+        doc[plausibility.SECTION] = dict(st.allowed)
     if st.mode_hints:
         doc["mode_names"] = {h.name: {k: v for k, v in (
             ("kinetic", list(h.kinetic)), ("strain", list(h.strain)), ("pattern", list(h.pattern)),
@@ -1204,8 +1223,10 @@ def _build(values: dict, prov: dict, decisions: dict, where: str, study: _Study)
     except StructureError as exc:
         raise ModelError(f"{where}: {exc}") from None
     bodies = {n: bodies[n] for n in structure.bodies}  # MJCF order
+    _refuse(geometry.placement_message(bodies, connectors, joints, (values["seat.body"], values["seat.point"])), where)
     _check_restrained(structure, bodies, connectors, joints, where)
-    _check_parts(bodies, connectors, joints, where)
+    _refuse(restraint.zero_stiffness(structure, bodies, connectors, joints), where)
+    _check_parts(bodies, connectors, joints, where, study.allowed)
     ex = _excitation(values, structure, where)
     seat = Seat(_body_name(values["seat.body"], names, "seat.body", where, ground=False), values["seat.point"],
                 float(values["seat.level_reference"]))
@@ -1227,6 +1248,12 @@ def _build(values: dict, prov: dict, decisions: dict, where: str, study: _Study)
     return Model(MappingProxyType(bodies), tuple(connectors), tuple(joints), ex, seat, solver,
                  KeyMapping(MappingProxyType(values)), KeyMapping(MappingProxyType(prov)), MappingProxyType(decisions), where,
                  structure, study)
+
+
+def _refuse(message: str | None, where: str) -> None:
+    """Raise the message of a check of its own module (None: the check passed) as the file's ModelError."""
+    if message:
+        raise ModelError(f"{where}: {message}")
 
 
 def _excitation(values: Mapping[str, Any], structure: Structure, where: str) -> Excitation:
@@ -1317,28 +1344,20 @@ def _arm_squares(bodies: tuple, connectors: tuple) -> dict[str, tuple[tuple[int,
     return out
 
 
-def _check_parts(bodies, connectors, joints, where: str) -> None:
-    """Refuse a part whose own frequency shows a unit slip (``"11.5 g"``, ``"53.3 kN/mm"``), naming its keys,
-    before the time-step guard would blame ``solver.steps_per_period`` for it; and a connector group that repeats
-    another under a new name (same kind and bodies, either way round, the same points and lines of action in any
-    order): a pasted copy that would double the part's stiffness."""
+def _check_parts(bodies, connectors, joints, where: str, allowed: Mapping[str, str] = MappingProxyType({})) -> None:
+    """Refuse a part whose own frequency shows a unit slip (``"11.5 g"``, ``"53.3 kN/mm"``, a suspension in N/m),
+    naming its keys, before the time-step guard would blame ``solver.steps_per_period`` for it
+    (:mod:`~suv_mj.model.plausibility`: bodies, connector groups and hinges, both ways, ``[plausibility]`` accepting
+    a real part); and a connector group that repeats another under a new name (same kind and bodies, either way
+    round, the same points and lines of action in any order): a pasted copy that would double the part's stiffness."""
     pair = _duplicate_connectors(tuple((c.kind, c.body_a, c.body_b, c.points.tobytes(), c.directions.tobytes(),
                                         c.points.shape) for c in connectors))
     if pair is not None:
         c, other = connectors[pair[0]], connectors[pair[1]]
         raise ModelError(f"{where}: {c.key}: duplicates {other.key} (the same kind, bodies, points and "
                          "directions under another name, which would double its stiffness); remove one")
-    lo, hi = PART_FREQUENCY_BAND
-    for name, freqs in part_frequencies(bodies, connectors, joints).items():
-        for motion, f in freqs.items():
-            if lo <= f <= hi:
-                continue
-            own = [c for c in connectors if name in (c.body_a, c.body_b)]
-            stiff = max(own, key=lambda c: c.stiffness).key + ".stiffness" if own else "its joints"
-            inert = f"{name}.mass" if motion in TRANSLATIONS else f"{name}.inertia"
-            raise ModelError(f"{where}: {inert} or {stiff}: the {name} alone on its connectors would vibrate at "
-                             f"{f:.4g} Hz in {motion}, outside the plausible {lo:g}-{hi:g} Hz; check their units "
-                             f"({name}.mass {bodies[name].mass:.4g} kg)")
+    _refuse(plausibility.part_message(part_frequencies(bodies, connectors, joints), bodies, connectors, joints,
+                                      allowed, PART_FREQUENCY_BAND), where)
 
 
 @functools.lru_cache(maxsize=64)
@@ -1410,17 +1429,9 @@ def _unrestrained(key, structure: Structure, bodies: Mapping[str, Body], connect
 
 
 def _free_motion(structure: Structure, bodies: Mapping[str, Body], q: np.ndarray) -> str:
-    """'`body` can move along y' for the body and direction that move most in the free motion ``q``."""
-    best = (-1.0, "", "")
-    for name, b in bodies.items():
-        t = structure.point_jacobian(name, b.com) @ q
-        r = structure.rotation_jacobian(name) @ q * max(float(np.linalg.norm(b.size)), 1e-3)
-        for vec, kind in ((t, "move along"), (r, "turn about")):
-            i = int(np.argmax(np.abs(vec)))
-            if abs(vec[i]) > best[0] + 1e-12:
-                best = (abs(vec[i]), name, f"{kind} {'xyz'[i]}")
-    _, name, motion = best
-    return f"{name} can {motion}: no connector or joint restrains it"
+    """The free motion ``q`` named by the coordinates that move in it (``frame_front.x is free: …``): a body carried
+    along by a free parent moves as much as the parent, so its name would point at the wrong table."""
+    return restraint.free_motion(structure, bodies, q)
 
 
 def _check_study(study: _Study, values: Mapping[str, Any], bodies, connectors, joints, structure, where: str) -> None:

@@ -2,8 +2,9 @@
 
 A schema-1 file always described the paper's vehicle: six bodies with the paper's 13 coordinates, two floor
 joints c1 and c2 (bending about y, torsion about x), the gas torque on the powertrain pitch, Table 4's eight design
-variables and the paper's added-mass blocks; the code held that structure. :func:`convert` writes it into the
-document as schema 2 declares it, so a schema-1 file loads as the same model (same digest) as its schema-2 copy.
+variables, the paper's added-mass blocks and the names of its modes; the code held that structure. :func:`convert`
+writes it into the document as schema 2 declares it, so a schema-1 file loads as the same model as its schema-2 copy:
+the same digest, design variables, added-mass blocks and mode names (and so Table 3's columns beside them).
 :func:`canonical_key` maps the schema-1 spelling of the joint keys (``floor_joints.c1.bending_stiffness``), which the
 CLI and the README use, to schema 2's (``joints.c1.ry.stiffness``) for any model.
 """
@@ -28,6 +29,22 @@ _DESIGN = {"radiator.mass": (0.8, 1.2), "radiator.bushing.stiffness": (0.5, 2.0)
            "intercooler.mass": (0.8, 1.2), "intercooler.bushing.stiffness": (0.5, 2.0),
            "intercooler.hose_upper.stiffness": (0.5, 2.0), "intercooler.hose_lower.stiffness": (0.5, 2.0)}
 _ADDED_MASS = {"radiator": [1.0, 2.0, 3.0, 4.0], "intercooler": [0.5, 1.0, 1.5, 2.0]}
+# The names of the paper's modes (Table 3's ids), which the code gave them before schema 2 wrote them down as
+# [mode_names] hints: by the coordinate each moves most (kinetic) or the joints and springs it strains most, the
+# suspension's four springs in their file order (front left, front right, rear left, rear right).
+_SUSPENSION = ["suspension.front", "suspension.rear"]
+_MODE_NAMES = {
+    "powertrain.bounce": {"kinetic": "powertrain.z"}, "powertrain.pitch": {"kinetic": "powertrain.ry"},
+    "powertrain.roll": {"kinetic": "powertrain.rx"}, "radiator.bounce": {"kinetic": "radiator.z"},
+    "radiator.roll": {"kinetic": "radiator.rx"}, "intercooler.bounce": {"kinetic": "intercooler.z"},
+    "floor.bounce": {"strain": _SUSPENSION, "pattern": [1, 1, 1, 1]},
+    "floor.pitch": {"strain": _SUSPENSION, "pattern": [1, 1, -1, -1]},
+    "floor.roll": {"strain": _SUSPENSION, "pattern": [1, -1, 1, -1]},
+    "floor.bending": {"strain": ["joints.c1.ry", "joints.c2.ry"]},
+    "floor.torsion": {"strain": ["joints.c1.rx", "joints.c2.rx"]},
+    "floor.bending_2": {"strain": ["joints.c1.ry", "joints.c2.ry"], "order": 2},
+    "floor.torsion_2": {"strain": ["joints.c1.rx", "joints.c2.rx"], "order": 2},
+}
 _CONVERTED = "schema 1 (converted on load)"
 
 _LEGACY = re.compile(r"^floor_joints\.([^.]+)\.(?:(bending|torsion)_(stiffness|damping)|(point|parent|child))$")
@@ -87,6 +104,8 @@ def convert(doc: dict[str, Any]) -> dict[str, Any]:
             table.update({k: v for k, v in j.items() if k not in table and not re.match(r"(bending|torsion)_", k)})
             new[key] = table
         out["joints"] = new
+    if "mode_names" not in out:  # the names the code gave the paper's modes: Table 3's columns and update match them
+        out["mode_names"] = copy.deepcopy(_MODE_NAMES)
     if "design" not in out:
         out["design"] = {
             "variables": {k: {"value": list(b), "unit": "", "source": f"paper:Table 4, erratum:4; {_CONVERTED}"}

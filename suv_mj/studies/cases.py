@@ -49,11 +49,28 @@ def read_cases(path: str | Path) -> list[Case]:
         raise StudyError(f"--cases {path}: expected a .toml or .csv file")
     if not cases:
         raise StudyError(f"--cases {path}: no cases in the file")
-    names = [c.name for c in cases]
-    dup = sorted({n for n in names if names.count(n) > 1})
+    from collections import Counter
+
+    dup = sorted(n for n, k in Counter(c.name for c in cases).items() if k > 1)  # linear: a file may hold 50,000
     if dup:
         raise StudyError(f"--cases {path}: case name {dup[0]!r} is used twice")
     return cases
+
+
+def _once(overrides: list[Override], where: str) -> tuple[Override, ...]:
+    """``overrides`` if each model key appears once (a schema-1 alias is its schema-2 key): a key set and scaled,
+    or scaled twice, in one case would compound or replace in silence."""
+    from ..model.schema1 import canonical_key
+
+    seen: dict[str, Override] = {}
+    for o in overrides:
+        key = canonical_key(o.key)
+        if key in seen:
+            first = seen[key]
+            raise StudyError(f"{where}: {o.key}: given twice ({first.op} {first.key}, then {o.op} {o.key}); give "
+                             "each key once")
+        seen[key] = o
+    return tuple(overrides)
 
 
 def _override(op: str, key: str, value, where: str) -> Override:
@@ -93,7 +110,7 @@ def _toml_cases(path: Path, text: str) -> list[Case]:
             if not isinstance(sub, dict):
                 raise StudyError(f"{where}: {op} must be a table of KEY = VALUE")
             ovs += [_override(op, k, v, where) for k, v in sub.items()]
-        cases.append(Case(t["name"].strip(), tuple(ovs)))
+        cases.append(Case(t["name"].strip(), _once(ovs, where)))
     return cases
 
 
@@ -122,10 +139,10 @@ def _csv_cases(path: Path, text: str) -> list[Case]:
         name = row[0].strip()
         if not name:
             raise StudyError(f"{where}: the case needs a name")
-        ovs = tuple(
+        ovs = [
             _override(op, key, cell.strip(), f"{where} ({name!r})")
             for (op, key), cell in zip(cols, row[1:])
             if cell.strip()
-        )
-        cases.append(Case(name, ovs))
+        ]
+        cases.append(Case(name, _once(ovs, f"{where} ({name!r})")))
     return cases

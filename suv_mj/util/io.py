@@ -18,7 +18,7 @@ from .errors import SuvMjError
 __all__ = ["MAX_INPUT_BYTES", "MAX_RUN_FILE_BYTES", "NonFiniteError", "OutputPathError", "atomic_create_text",
            "atomic_write_bytes", "atomic_write_chunks", "atomic_write_json", "atomic_write_text", "check_input_file",
            "check_output_path", "csv_lines", "csv_text", "json_text", "keep_interrupts", "printable",
-           "protected_roots", "read_text", "to_jsonable"]
+           "protected_roots", "read_text", "rewrite_file", "to_jsonable"]
 
 #: Input files (model, calibration, cases) larger than this are refused unread: they are a few kB.
 MAX_INPUT_BYTES = 1_000_000
@@ -32,14 +32,22 @@ def atomic_write_bytes(path: Path, data: bytes) -> Path:
     return atomic_write_chunks(path, (data,))
 
 
-def atomic_write_chunks(path: Path, chunks: Iterable[bytes | str]) -> Path:
+def atomic_write_chunks(path: Path, chunks: Iterable[bytes | str], *, like: os.stat_result | None = None) -> Path:
     """:func:`atomic_write_bytes` of the concatenated ``chunks`` (bytes, or text written as UTF-8), written as they
-    come: a large table never has to exist in memory at once."""
+    come: a large table never has to exist in memory at once. ``like``: the ``os.stat`` of the file being replaced,
+    whose permission bits, owner and group the new file gets (else the usual permissions of a new file)."""
+    import stat
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual permissions
+        os.chmod(tmp, 0o666 & ~_umask() if like is None else stat.S_IMODE(like.st_mode))  # mkstemp makes 0600
+        if like is not None:
+            try:
+                os.chown(tmp, like.st_uid, like.st_gid)
+            except OSError:  # not allowed to give it the owner's group: it keeps the file's mode all the same
+                pass
         with os.fdopen(fd, "wb") as fh:
             for data in chunks:
                 fh.write(data.encode("utf-8") if isinstance(data, str) else data)
@@ -77,6 +85,37 @@ def atomic_create_text(path: Path, text: str) -> Path:
                 fh.write(text.encode("utf-8"))
     finally:
         Path(tmp).unlink(missing_ok=True)
+    return path
+
+
+def rewrite_file(path: Path, data: bytes) -> Path:
+    """Replace the contents of the user's existing file ``path`` with ``data``, keeping the file itself: its
+    permission bits, its owner and group, and every hard link to it.
+
+    A file with one link is replaced atomically (a temporary beside it given the file's mode and owner, then
+    renamed over it: a reader never sees half of it); a file with several links, or in a folder this process cannot
+    create files in, is rewritten in place (every link then sees the new text), with Ctrl-C and SIGTERM held until
+    the write is complete.
+    """
+    import signal
+    import threading
+
+    path = Path(path)
+    st = os.stat(path)
+    if st.st_nlink == 1 and os.access(path.parent, os.W_OK | os.X_OK):
+        return atomic_write_chunks(path, (data,), like=st)
+    held = threading.current_thread() is threading.main_thread()
+    signals = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, signals) if held else None
+    try:
+        with open(path, "r+b") as fh:
+            fh.write(data)
+            fh.truncate()
+            fh.flush()
+            os.fsync(fh.fileno())
+    finally:
+        if held:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
     return path
 
 
@@ -195,7 +234,8 @@ def check_input_file(path: Path, label: str, error: type[Exception], limit: int 
 
 
 def read_text(path: Path, label: str, error: type[Exception], limit: int = MAX_INPUT_BYTES) -> str:
-    """The UTF-8 text of an input file, or ``error`` with one line: "<label>: no such file" / "cannot read".
+    """The UTF-8 text of an input file (a leading byte-order mark dropped), or ``error`` with one line:
+    "<label>: no such file" / "cannot read".
 
     Only a regular file of at most ``limit`` bytes (:data:`MAX_INPUT_BYTES`) is read (:func:`check_input_file`).
     """
@@ -208,8 +248,8 @@ def read_text(path: Path, label: str, error: type[Exception], limit: int = MAX_I
         raise error(f"{label}: cannot read ({exc.__class__.__name__})") from None
     if len(data) > limit:
         raise error(f"{label}: larger than the {limit} bytes an input file may have")
-    try:
-        return data.decode("utf-8")
+    try:  # a byte-order mark (a spreadsheet's CSV, Notepad's TOML) is an encoding mark, not a first character
+        return data.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise error(f"{label}: cannot read (not UTF-8 text)") from None
 
