@@ -4,17 +4,21 @@ from the report's numbers, refused cleanly where a file declares none, and writt
 import contextlib
 import io
 import json
+import os
 import re
 import shutil
+import stat
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from helpers import TABLE4_KEYS, no_work, refused, shipped_search_shared
 from suv_mj.cli import app as cli
 from suv_mj.model import ModelError, dumps, load, loads
-from suv_mj.model.designs import design_table, replace_design, write_design
+from suv_mj.model.designs import check_target, design_table, replace_design, write_design
 from suv_mj.paper import report, tables as paper
 from suv_mj.util.numbers import fixed
 
@@ -160,3 +164,120 @@ def test_write_design_is_refused_with_overrides(capsys, monkeypatch, tmp_path):
                      tmp_path / "o"], "--write-design and --set/--scale/--design", where=tmp_path)
     refused(capsys, ["study", "optimize", "--write-design", "a b", "--out", tmp_path / "o"], "--write-design",
             where=tmp_path)
+
+
+# ------------------------------------------------------------------ --write-design keeps the user's file
+def _outside_table(data: bytes, name: str) -> bytes:
+    """The file's bytes without its ``[designs.<name>]`` table (header to the next table or the end)."""
+    lines = data.splitlines(keepends=True)
+    start = next((i for i, line in enumerate(lines) if line.rstrip(b"\r\n") == f"[designs.{name}]".encode()), None)
+    if start is None:
+        return data
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].lstrip().startswith(b"[")), len(lines))
+    return b"".join(lines[:start] + lines[end:])
+
+
+@pytest.mark.parametrize("name", ["our-optimum", "new-one"])  # a table replaced, a table appended
+@settings(suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(crlf=st.booleans(), bom=st.booleans(), final_newline=st.booleans(), mode=st.sampled_from([0o600, 0o640, 0o664,
+                                                                                                  0o755]),
+       links=st.integers(1, 3))
+def test_write_design_changes_nothing_but_its_table(tmp_path_factory, name, crlf, bom, final_newline, mode, links):
+    """Whatever the file's line endings (CRLF stays CRLF), byte-order mark, final newline, permission bits and hard
+    links: after the write, every byte outside the table is the file's own, the table has the file's line ending,
+    the mode and the inode are kept and every link reads the new text."""
+    folder = tmp_path_factory.mktemp("design")
+    text = (MODELS / "suv_idle.toml").read_text()
+    text = text if final_newline else text.rstrip("\n")
+    data = (b"\xef\xbb\xbf" if bom else b"") + text.replace("\n", "\r\n" if crlf else "\n").encode()
+    path = folder / "mine.toml"
+    path.write_bytes(data)
+    path.chmod(mode)
+    others = [folder / f"link{i}.toml" for i in range(1, links)]
+    for other in others:
+        os.link(path, other)
+    inode = path.stat().st_ino
+    ratios = {"radiator.mass": 0.9, "intercooler.bushing.stiffness": 1.5}
+    write_design(path, name, ratios, "computed: a test", target=check_target(path, name))
+    after = path.read_bytes()
+    assert _outside_table(after, name).rstrip(b"\r\n") == _outside_table(data, name).rstrip(b"\r\n")
+    assert after.startswith(b"\xef\xbb\xbf") == bom
+    assert (after.count(b"\r\n") == after.count(b"\n")) if crlf else b"\r" not in after
+    st_ = path.stat()
+    assert stat.S_IMODE(st_.st_mode) == mode and st_.st_nlink == links
+    assert links == 1 or st_.st_ino == inode  # hard-linked: rewritten in place, every link sees it
+    assert all(o.read_bytes() == after for o in others)
+    assert dict(load(path).designs[name].ratios) == ratios
+
+
+def test_write_design_refuses_a_read_only_file_before_the_work(capsys, monkeypatch, tmp_path):
+    path = tmp_path / "mine.toml"
+    shutil.copy(MODELS / "suv_idle.toml", path)
+    path.chmod(0o444)
+    no_work(monkeypatch)
+    err = refused(capsys, ["study", "optimize", "--model", path, "--write-design", "ours", "--out", tmp_path / "o"],
+                  where=tmp_path)
+    assert err == (f"suv-mj: error: {path}: is read-only (mode -r--r--r--); --write-design does not make it writable: "
+                   "make it writable yourself, or write into a copy\n")
+    assert stat.S_IMODE(path.stat().st_mode) == 0o444
+
+
+@pytest.mark.parametrize("designs,what", [
+    ('designs = { ours = { "radiator.mass" = { value = 1.1, unit = "", source = "x" } } }\n',
+     "its designs are an inline table (designs = { ... })"),
+    ('[designs]\nours = { "radiator.mass" = { value = 1.1, unit = "", source = "x" } }\n',
+     "its [designs] table holds its designs inline or as dotted keys"),
+    ('[designs]\nours."radiator.mass" = { value = 1.1, unit = "", source = "x" }\n',
+     "its [designs] table holds its designs inline or as dotted keys"),
+])
+def test_write_design_refuses_inline_designs_naming_the_users_file(capsys, monkeypatch, tmp_path, designs, what):
+    text = (MODELS / "suv_idle.toml").read_text()
+    text = text[:text.index("[designs.paper-optimum]")]
+    path = tmp_path / "inline.toml"
+    path.write_text(designs + text if designs.startswith("designs =") else text + designs)  # a top-level key first
+    load(path)  # a valid model file: only its form is one the command cannot rewrite in place
+    no_work(monkeypatch)
+    err = refused(capsys, ["study", "optimize", "--model", path, "--write-design", "ours", "--out", tmp_path / "o"],
+                  where=tmp_path)
+    assert err == (f"suv-mj: error: {path}: {what}; --write-design ours replaces a table [designs.ours] of its own: "
+                   "write each design as a [designs.<name>] table\n")
+
+
+def test_write_design_refuses_a_file_changed_while_the_study_ran(tmp_path):
+    path = tmp_path / "mine.toml"
+    shutil.copy(MODELS / "suv_idle.toml", path)
+    target = check_target(path, "ours")
+    path.write_text(path.read_text().replace('"11.5 kg"', '"11.6 kg"'))  # the user's edit meanwhile
+    edited = path.read_bytes()
+    with pytest.raises(ModelError) as err:
+        write_design(path, "ours", {"radiator.mass": 0.9}, "computed: a test", target=target)
+    assert str(err.value) == (f"{path}: changed while the study ran; [designs.ours] is not written (the optimum is in "
+                              "the run folder)")
+    assert path.read_bytes() == edited
+
+
+def test_write_design_on_the_command_line_keeps_a_crlf_hard_linked_file(tmp_path, monkeypatch, capsys):
+    """The command end to end (a small search): CRLF, mode 0640 and a second link kept; the rest byte for byte."""
+    from helpers import small_search
+
+    small_search(monkeypatch)
+    path, link = tmp_path / "crlf.toml", tmp_path / "link.toml"
+    data = (MODELS / "suv_idle.toml").read_text().replace("\n", "\r\n").encode()
+    path.write_bytes(data)
+    path.chmod(0o640)
+    os.link(path, link)
+    out = _run(["study", "optimize", "--model", path, "--write-design", "ours", "--json", "--out", tmp_path / "o"])
+    assert out["design_written"] == {"name": "ours", "model": str(path)}
+    after = path.read_bytes()
+    assert after.startswith(data.rstrip(b"\r\n")) and after.count(b"\r\n") == after.count(b"\n")
+    assert link.read_bytes() == after and stat.S_IMODE(path.stat().st_mode) == 0o640
+    assert list(load(path).designs["ours"].ratios) == list(TABLE4_KEYS)
+    capsys.readouterr()
+
+
+def test_write_design_is_refused_at_another_idle_speed(capsys, monkeypatch, tmp_path):
+    no_work(monkeypatch)
+    err = refused(capsys, ["study", "optimize", "--write-design", "mine", "--rpm", "900", "--out", tmp_path / "o"],
+                  where=tmp_path)
+    assert err == ("suv-mj: error: --write-design and --rpm: a named design holds the seat-level optimum of the model "
+                   "file as it is (at its own idle speed), over its declared design variables\n")
