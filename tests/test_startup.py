@@ -159,3 +159,68 @@ def test_console_entry_keeps_every_output_and_the_exit_status(tmp_path):
     bad = subprocess.run([sys.executable, "-c", code, "whatif", "--scale", "nosuch.key=2"], capture_output=True,
                          text=True)
     assert bad.returncode == 2 and bad.stdout == "" and bad.stderr.count("\n") == 1
+
+
+# ------------------------------------------------------------------ util.beside: one output written by a child
+def test_beside_runs_the_work_in_a_child_while_the_block_runs(tmp_path):
+    import os
+
+    from suv_mj.util.beside import Beside
+
+    out = tmp_path / "out.txt"
+    with Beside(lambda: out.write_text(str(os.getpid())), scratch=tmp_path) as b:
+        parent = os.getpid()
+    assert b.pid is not None and int(out.read_text()) == b.pid != parent  # written by the child
+
+
+def test_beside_does_the_work_here_where_the_child_could_not(tmp_path):
+    """A child whose work raised (or that died): the work is done again in this process, where its error shows, and
+    the child's temporary file is gone."""
+    import os
+
+    from suv_mj.util.beside import Beside
+
+    parent = os.getpid()
+    out = tmp_path / "out.txt"
+
+    def work():
+        if os.getpid() != parent:
+            (tmp_path / f".out.txt.{os.getpid()}.tmp").write_text("half")
+            os._exit(3)  # died midway, its temporary left behind
+        out.write_text("here")
+
+    with Beside(work, scratch=tmp_path):
+        pass
+    assert out.read_text() == "here" and sorted(p.name for p in tmp_path.iterdir()) == ["out.txt"]
+
+    def fails():
+        raise ValueError("the work's own error")
+
+    with pytest.raises(ValueError, match="the work's own error"):
+        with Beside(fails):
+            pass
+
+
+def test_beside_ends_the_child_when_the_block_raises(tmp_path):
+    import os
+    import time
+
+    from suv_mj.util.beside import Beside
+
+    started = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        with Beside(lambda: time.sleep(60)) as b:
+            raise KeyboardInterrupt
+    assert time.perf_counter() - started < 30  # not the child's 60 s
+    with pytest.raises(ChildProcessError):
+        os.waitpid(b.pid, os.WNOHANG)  # reaped: no zombie left
+
+
+def test_beside_without_fork_does_the_work_at_the_end_of_the_block(tmp_path, monkeypatch):
+    from suv_mj.util import beside
+
+    monkeypatch.setattr(beside, "_can_fork", lambda: False)
+    order = []
+    with beside.Beside(lambda: order.append("work")):
+        order.append("block")
+    assert order == ["block", "work"]

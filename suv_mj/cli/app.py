@@ -149,9 +149,14 @@ def cmd_idle(args) -> int:
                   progress=None if args.json else _progress, references=mode_references(model))
     points = options.point_summary(model, result.context, pts, result.run)
     json_text(points)  # a level that is not finite is refused before anything is written
-    from ..recording.record import save_idle_recording
+    if args.no_record:
+        result.save(folder, record=False, extra=points)
+    else:  # the recording is written by a child process beside idle.png and the rest (util/beside.py)
+        from ..recording.record import save_idle_recording
+        from ..util.beside import Beside
 
-    result.save(folder, record=not args.no_record, extra=points, recorder=save_idle_recording)
+        with folder, Beside(lambda: save_idle_recording(result, folder.path), scratch=folder.path):
+            result.save(folder, extra=points)  # idle.png, model.xml, seat.csv, summary.json
     summary = {**result.summary(), **points, "run_dir": str(folder.target)}
     if uff is not None:
         summary["uff"] = _write_uff(uff, "idle_datasets", model, result.run)
