@@ -66,9 +66,20 @@ def _fmt(p) -> str:
 
 
 # ------------------------------------------------------------------ every shipped and every admitted geometry loads
-@pytest.mark.parametrize("path", sorted(p for p in MODELS.rglob("*.toml") if "meta" in tomllib.loads(p.read_text())))
-def test_every_shipped_model_loads(path):
-    load(path)
+@pytest.mark.parametrize("path", sorted(MODELS.rglob("*.toml")), ids=lambda p: str(p.relative_to(MODELS)))
+def test_every_shipped_file_loads(path):
+    """Every model (models/, models/examples/), calibration and modal-test table (models/tests/) the package ships."""
+    doc = tomllib.loads(path.read_text())
+    if "meta" in doc:
+        load(path)
+    elif "settings" in doc:
+        cal.check_against(cal.load_calibration(path), load(MODELS / path.name.replace("calibration", "suv_idle")))
+    else:
+        from suv_mj.analyses.context import AnalysisContext
+        from suv_mj.calibration.frequency_table import read_table
+
+        test = read_table(path, AnalysisContext(load(MODELS / "suv_idle.toml")).mode_ids)
+        assert test.kind == "frequencies"
 
 
 @pytest.mark.parametrize("model_name,calibration", [("suv_idle", "calibration.toml"),
@@ -391,3 +402,10 @@ def test_a_schema1_file_gives_the_same_model_as_its_schema2_copy(capsys):
     assert mode_table(old, references=mode_references(old)).to_dict() == \
         mode_table(new, references=mode_references(new)).to_dict()
     assert [r.label for r in mode_references(old)] == [r.label for r in mode_references(new)]
+    from suv_mj.analyses.context import AnalysisContext
+    from suv_mj.calibration.frequency_table import read_table
+
+    test = MODELS / "tests" / "paper_table3_experiment.toml"  # the paper's update: its modes by the model's ids
+    a, b = read_table(test, AnalysisContext(old).mode_ids), read_table(test, AnalysisContext(new).mode_ids)
+    assert [(m.mode_id, m.frequency_hz) for m in a.modes] == [(m.mode_id, m.frequency_hz) for m in b.modes]
+    assert len(a.modes) == 10 and all(m.mode_id for m in a.modes)
