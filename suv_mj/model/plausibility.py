@@ -31,7 +31,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .structure import TRANSLATIONS, axis_vector
+from .structure import TRANSLATIONS
 
 __all__ = ["GYRATION_RATIO", "SECTION", "allowed_message", "connector_frequencies", "hinge_frequencies", "parse_allowed",
            "part_message"]
@@ -90,16 +90,18 @@ def connector_frequencies(bodies: Mapping, connectors) -> dict[str, tuple[float,
 
 def hinge_frequencies(bodies: Mapping, joints) -> dict[str, tuple[float, str, float]]:
     """``joints.<j>.<axis>`` → (its own frequency in Hz, the child, the child's moment of inertia about the hinge
-    axis through the joint's point in kg·m²). Hinges of zero stiffness are left out."""
+    axis through the joint's point in kg·m²: I_aa + m (|r|² − r_a²) with r from the point to the mass centre).
+    Hinges of zero stiffness are left out."""
     out = {}
     for j in joints:
         b = bodies[j.child]
-        arm = b.com - j.point
+        arm = (b.com - j.point).tolist()
+        r2 = sum(x * x for x in arm)
         for axis, h in j.hinges.items():
             if h.stiffness <= 0:
                 continue
-            a = axis_vector(axis)
-            inertia = float(a @ b.inertia @ a) + b.mass * float(np.sum(np.cross(arm, a) ** 2))
+            k = "xyz".index(axis[-1])
+            inertia = float(b.inertia[k, k]) + b.mass * (r2 - arm[k] ** 2)
             out[f"joints.{j.key}.{axis}"] = (math.sqrt(h.stiffness / inertia) / (2 * math.pi), j.child, inertia)
     return out
 
@@ -161,11 +163,12 @@ def _gyration_message(bodies: Mapping, allowed: Mapping[str, str]) -> str | None
     for name, b in bodies.items():
         if _accept(allowed, name):
             continue
-        s2 = np.asarray(b.size, dtype=float) ** 2
-        box = np.sqrt((s2.sum() - s2) / 12.0)  # about x: sqrt((b² + c²)/12)
+        s2 = [float(x) ** 2 for x in b.size]
+        inertia = b.inertia.diagonal().tolist()
         for i, axis in enumerate("xyz"):
-            r = math.sqrt(max(float(b.inertia[i, i]), 0.0) / b.mass)
-            ratio = r / box[i] if box[i] > 0 else math.inf
+            box = math.sqrt((sum(s2) - s2[i]) / 12.0)  # about x: sqrt((b² + c²)/12)
+            r = math.sqrt(max(inertia[i], 0.0) / b.mass)
+            ratio = r / box if box > 0 else math.inf
             if 1 / GYRATION_RATIO <= ratio <= GYRATION_RATIO:
                 continue
             dims = " x ".join(f"{x:.3g}" for x in b.size)
