@@ -145,3 +145,20 @@ def test_a_schema_that_is_not_the_integer_2_is_refused(work, capsys, monkeypatch
     assert refused(capsys, ["modes", "--model", work / "s.toml"]) == (
         f"suv-mj: error: {work / 's.toml'}: meta.schema: {value}: this version reads schema 2, the integer "
         "(schema = 2), and converts schema 1\n")
+
+
+@pytest.mark.parametrize("argv,rest", [
+    (["--scale", "suspension.front.stiffness=0.001"],
+     "suspension.front.stiffness: 28.9 N/m a line, 2 lines: alone it would carry front_floor (523.5 kg) at 0.05288 Hz, "
+     "outside the plausible 0.1-200 Hz; check its unit, or, for a real part, say why in [plausibility] "
+     "(\"suspension.front\" = \"<why it is real>\")"),
+    (["--set", "radiator.com=[0.78, 0, 6.4] m"],
+     "radiator.com: [0.78, 0, 6.4] m puts the box of radiator 5.36 m or more from every point the file places on it "
+     "(10, between [0.7177, -0.35, 0.345] m and [0.78, 0.35, 0.82] m; more than 0.5 m): a typing error in the mass "
+     "centre?"),
+])
+def test_a_model_the_overrides_make_implausible_is_refused_naming_them(work, capsys, monkeypatch, argv, rest):
+    """The file is fine: the refusal names the override that made the part implausible, not the file alone."""
+    no_work(monkeypatch)
+    err = refused(capsys, ["modes", *argv])
+    assert err == f"suv-mj: error: {MODELS / 'suv_idle.toml'} with --{argv[0][2:]} {argv[1]}: {rest}\n"

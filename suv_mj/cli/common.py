@@ -131,12 +131,26 @@ def refuse_installed(path, job: str, instead: str) -> None:
 
 
 def _load(args):
-    """The model of ``--model`` with the ``--set``/``--scale`` overrides of ``args`` applied, validated, at ``--rpm``."""
-    from ..model import load, parse_override
+    """The model of ``--model`` with the ``--set``/``--scale`` overrides of ``args`` applied, validated, at ``--rpm``.
+
+    A model the overrides make implausible (a part's frequency, a point, a zero stiffness) is refused naming them,
+    not the file alone: ``suv_idle.toml with --scale suspension.front.stiffness=0.001: …``.
+    """
+    from ..model import ModelError, load, parse_override
     from ..model.speed import at_engine_speed
+    from ..util.io import printable
 
     overrides = [parse_override(op, text) for op, text in args.overrides]
-    return at_engine_speed(load(args.model, overrides), getattr(args, "rpm", None))
+    try:
+        model = load(args.model, overrides)
+    except ModelError as exc:
+        base = load(args.model)  # the file's own error, if it has one, as it is
+        head = f"{base.source}: "
+        if not overrides or not str(exc).startswith(head):
+            raise
+        raise ModelError(f"{base.source} with {printable(' '.join(override_words(args)))}: "
+                         f"{str(exc)[len(head):]}") from None
+    return at_engine_speed(model, getattr(args, "rpm", None))
 
 
 def _progress(msg: str) -> None:
