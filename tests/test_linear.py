@@ -145,10 +145,13 @@ def test_singular_constraints_are_refused(model):
 
 
 def test_rigid_body_mode_is_refused(model):
+    """A system with nothing holding a coordinate has a rigid-body mode, named by the coordinate. (A model file whose
+    zero stiffnesses free it is refused on load already, naming the keys: test_structure.)"""
     from suv_mj.dynamics.linear import DegenerateModelError
 
-    free = model.with_overrides([Override("set", "intercooler.bushing.stiffness", 0.0),
-                                 Override("set", "intercooler.hose_upper.stiffness", 0.0),
-                                 Override("set", "intercooler.hose_lower.stiffness", 0.0)])
+    sys_ = linear.linearize(model)
+    i = sys_.dof_names.index("intercooler.z")
+    K = sys_.K.copy()
+    K[i, :] = K[:, i] = 0.0  # the intercooler's bushings and hoses without stiffness
     with pytest.raises(DegenerateModelError, match="intercooler.z"):
-        linear.modes(linear.linearize(free))
+        linear.modes(sys_.with_matrices(sys_.M, K, sys_.C))

@@ -24,7 +24,7 @@ from helpers import MODELS, body_table, hinge_table, no_work, refused, springs_t
 from suv_mj.calibration import calibrate as cal
 from suv_mj.calibration.geometry import apply
 from suv_mj.cli import app as cli
-from suv_mj.model import ModelError, load, loads, shipped, toml_dumps
+from suv_mj.model import dumps, load, loads, shipped, toml_dumps
 
 SHIPPED = {name: tomllib.loads(path.read_text()) for name, path in shipped.names().items()}
 SLOW = settings(suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -246,7 +246,7 @@ def test_a_stiff_real_part_is_refused_until_the_file_says_why(work, capsys, monk
                                             '255 Hz"\n'))
         m = load(accepted)
         assert m.study.allowed == {part: "a stiff mount, measured on the rig: 255 Hz"}
-        assert loads(__import__("suv_mj.model", fromlist=["dumps"]).dumps(m)).study.allowed == m.study.allowed
+        assert loads(dumps(m)).study.allowed == m.study.allowed  # written back by dumps
         assert cli.main(["modes", "--model", str(accepted), "--json"]) == 0
         capsys.readouterr()
 
