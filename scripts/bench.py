@@ -309,6 +309,9 @@ STARTUP_COMMANDS = {
     "suv-mj modes": (["modes"], 1.5),
     "suv-mj idle --no-record": (["idle", "--no-record", "--out", "{tmp}/plain{i}"], None),  # the recording's share
 }
+#: ``suv-mj idle`` as it ran before its recording moved to a child process (util/beside.py): everything in one.
+STARTUP_SERIAL = ("import sys; import suv_mj.util.beside as b; b._can_fork = lambda: False; "
+                  "sys.argv = ['suv-mj', *sys.argv[1:]]; from suv_mj.cli import entry; entry()")
 
 
 @bench
@@ -328,7 +331,8 @@ def startup(model, repeat):
     reference = [*prefix, "python", "-c", "import mujoco, numpy"] if uv else [sys.executable, "-c", "import mujoco, numpy"]
     cli = [*prefix, "suv-mj"] if uv else [sys.executable, "-m", "suv_mj.cli"]
     times = {name: [] for name in STARTUP_COMMANDS}
-    ref = []
+    ref, serial = [], []
+    python = [*prefix, "python"] if uv else [sys.executable]
 
     def once(cmd):
         t0 = time.perf_counter()
@@ -341,8 +345,10 @@ def startup(model, repeat):
             r = once(reference)
             row = {name: once([*cli, *(a.format(tmp=tmp, i=i) for a in argv)])
                    for name, (argv, _) in STARTUP_COMMANDS.items()}
+            s = once([*python, "-c", STARTUP_SERIAL, "idle", "--out", f"{tmp}/serial{i}"])
             if i:
                 ref.append(r)
+                serial.append(s)
                 for name, t in row.items():
                     times[name].append(t)
     first = None
@@ -360,6 +366,8 @@ def startup(model, repeat):
         label = " ".join(["uv run suv-mj", *argv]).replace("{tmp}/run{i}", "DIR").replace("{tmp}/plain{i}", "DIR")
         rows.append((f"`{label}`", statistics.median(times[name]), ref_name,
                      {"runs": n, **({"target_ratio": target} if target else {})}))
+    rows.append(("`uv run suv-mj idle --out DIR` with its recording in the command's own process (as before "
+                 "`util/beside.py`)", statistics.median(serial), ref_name, {"runs": n}))
     if first is not None:
         rows.append(("first `uv sync --locked --compile-bytecode` into a fresh environment, packages in uv's cache",
                      first, None, {"runs": 1}))
