@@ -197,6 +197,8 @@ def test_init_never_replaces_a_file(work, capsys):
                    "overwritten)\n")
     assert (work / "mine.toml").read_text() == "precious"
     assert refused(capsys, ["init", "mine.txt"]) == "suv-mj: error: init mine.txt: a model file name ends in .toml\n"
+    assert refused(capsys, ["init", "nowhere/mine.toml"]) == (
+        "suv-mj: error: init nowhere/mine.toml: folder nowhere does not exist\n")
     assert refused(capsys, ["init", "new.toml", "--from", "nosuch"]) == (
         "suv-mj: error: --from nosuch: no such file, and no shipped model has that name (shipped: suv_idle, "
         "suv_idle_modal, compact_3cyl, suv_6dof_powertrain; suv-mj models lists them)\n")

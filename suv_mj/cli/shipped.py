@@ -116,6 +116,8 @@ def cmd_init(args) -> int:
     if path.suffix.lower() != ".toml":
         raise UsageError(f"init {printable(str(path))}: a model file name ends in .toml")
     check_output_path(path, "init", "file", can_force=False)
+    if not path.parent.is_dir():
+        raise UsageError(f"init {printable(str(path))}: folder {printable(str(path.parent))} does not exist")
     name = args.template or shipped.DEFAULT_NAME
     source = resolve_model(name, "--from")
     template = source.stem if shipped.path_of(source.stem) == source else printable(str(source))
@@ -124,7 +126,12 @@ def cmd_init(args) -> int:
                              path.stem)
     except ModelError as exc:
         raise UsageError(f"--from {exc}") from None
-    atomic_create_text(path, text)
+    try:
+        atomic_create_text(path, text)
+    except OSError as exc:
+        if isinstance(exc, FileExistsError):
+            raise
+        raise UsageError(f"init {printable(str(path))}: cannot write ({exc.strerror or exc.__class__.__name__})") from None
     if args.json:
         from ..util.io import json_text
 
