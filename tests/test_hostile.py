@@ -668,9 +668,12 @@ def test_a_sigterm_ends_the_command_as_a_ctrl_c_does_leaving_no_staging_folder_o
 
     out = tmp_path / "run"
     code = "import sys; from suv_mj.cli.app import entry; sys.argv[0] = 'suv-mj'; entry()"
-    # idle opens its staging folder before it simulates, so the signal comes in the middle of the work
+    # the signal comes while the staging folder is being written: its figure takes 3 s longer to write (helpers'
+    # slow_env), so that a loaded machine cannot finish the run between the folder's appearing and the signal
+    from helpers import slow_env
+
     proc = subprocess.Popen([sys.executable, "-c", code, "idle", "--out", str(out)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, env=slow_env(save_delay=3.0))
     try:
         deadline = time.monotonic() + 120
         while not list(tmp_path.glob(".run.*.tmp")) and time.monotonic() < deadline and proc.poll() is None:

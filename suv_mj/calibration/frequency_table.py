@@ -53,7 +53,7 @@ def read_table(path: Path, ids, *, label: str | None = None) -> ModalTest:
 
     label = label or str(path)
     try:
-        doc = tomllib.loads(read_text(path, label, UpdateError, strip_bom=True))
+        doc = tomllib.loads(read_text(path, label, UpdateError))
     except tomllib.TOMLDecodeError as exc:
         raise UpdateError(f"{label}: malformed TOML: {exc}") from None
     for key in doc:

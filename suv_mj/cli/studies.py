@@ -18,20 +18,18 @@ __all__ = ["STUDIES", "add_parsers", "cmd_study", "cmd_whatif"]
 
 #: study name → (module under suv_mj.studies, help)
 STUDIES = {
-    "added-mass": ("added_mass", "the model file's added-mass blocks at the idle frequency (Fig. 18)"),
-    "parametric": ("parametric", "each variable over 0.5-1.5 and over its bounds, others present (Fig. 19)"),
-    "doe": ("doe", "L27 orthogonal array and full 3^p factorial at the box's levels, ANOVA shares (Fig. 20)"),
+    "added-mass": ("added_mass", "the model file's added-mass blocks at the idle frequency (as the paper's Fig. 18)"),
+    "parametric": ("parametric", "each variable over 0.5-1.5 and over its bounds, others present (as the paper's Fig. 19)"),
+    "doe": ("doe", "L27 orthogonal array and full 3^p factorial at the box's levels, ANOVA shares (as the paper's Fig. 20)"),
     "sensitivity": ("sensitivity", "ranking and shares from the factorial ANOVA, Sobol indices (SALib) beside them"),
-    "optimize": ("optimize", "minimise the seat level in the design box (Tables 4, 5, Fig. 21; the paper's optimum "
-                             "on its vehicle)"),
+    "optimize": ("optimize", "minimise the seat level in the design box (as the paper's Tables 4, 5 and "
+                             "Fig. 21; its optimum beside, on its vehicle)"),
     "paths": ("paths", "connector forces into the floor and their contributions to the seat, present and optimum"),
 }
 
 
 def add_parsers(sub, common, parser_class) -> None:
     """Add ``whatif`` and ``study`` to the subparsers ``sub`` of the main parser."""
-    from argparse import ArgumentParser
-
     w = sub.add_parser(
         "whatif",
         parents=[common],
@@ -55,7 +53,7 @@ def add_parsers(sub, common, parser_class) -> None:
     from ..model.speed import add_rpm_option
 
     add_rpm_option(w, band=True)
-    run_opts = ArgumentParser(add_help=False)
+    run_opts = parser_class(add_help=False)
     run_opts.add_argument("--out", type=Path, default=None, help="run folder (default runs/<timestamp>)")
     run_opts.add_argument(
         "--resume", action="store_true", help="continue the interrupted study of --out DIR from its stored results"
@@ -84,7 +82,7 @@ def add_parsers(sub, common, parser_class) -> None:
         add_rpm_option(parser, band=name == "optimize")
     parsers["optimize"].add_argument(
         "--write-design", default=None, metavar="NAME",
-        help="write the optimum's factors into the model file (--model, default models/suv_idle.toml) as its named "
+        help="write the optimum's factors into the model file (--model, default the shipped suv_idle) as its named "
              "design [designs.NAME], replacing that table only (then --design NAME applies it)")
     for name in ("parametric", "optimize"):
         parsers[name].add_argument("--objective", default=None, metavar="WHAT", help=_OBJECTIVE_HELP)
@@ -250,7 +248,14 @@ def cmd_study(args) -> int:
                          f"(smaller samples give first-order indices outside [0, 1]); e.g. --sobol-n 1024")
     design_file = _check_write_design(args)
     model = _load(args)
+    if design_file is not None:  # the file it rewrites: writable, its [designs] replaceable in place
+        from ..model.designs import check_target
+
+        design_file = check_target(design_file, args.write_design)
     folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
+    if args.resume and not _staging(folder.target).exists():
+        raise UsageError(f"--resume: --out {folder.target} holds no interrupted study (no {_staging(folder.target).name} "
+                         "beside it: nothing to resume); drop --resume")
     with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
         try:
             plan = _plan(args, model)  # the method's limits, every size and the scheduler: checked before any work
@@ -271,26 +276,33 @@ def _check_write_design(args):
         return None
     if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_-]*", name):
         raise UsageError(f"--write-design {name!r}: a design name is a letter, then letters, digits, _ and -")
-    for flag, given in (("--set/--scale/--design", bool(args.overrides)), ("--rpm-band", args.rpm_band is not None),
+    for flag, given in (("--set/--scale/--design", bool(args.overrides)), ("--rpm", args.rpm is not None),
+                        ("--rpm-band", args.rpm_band is not None),
                         ("--point", bool(getattr(args, "response_points", None))), ("--vars", bool(args.vars))):
         if given:
             raise UsageError(f"--write-design and {flag}: a named design holds the seat-level optimum of the model "
-                             "file as it is, over its declared design variables")
+                             "file as it is (at its own idle speed), over its declared design variables")
     path = args.model if args.model is not None else DEFAULT_MODEL_PATH
+    from .common import refuse_installed
+
+    refuse_installed(path, f"--write-design {name} rewrites the model file",
+                     "write the design into your own copy (suv-mj init my_car.toml --from NAME, then "
+                     "--model my_car.toml)")
     if not path.is_file() or path.is_symlink() or path.suffix != ".toml":
         raise UsageError(f"--write-design: {path} is not a regular model file (.toml) to write the design into")
     return path
 
 
-def _write_design(args, path, result, space_label: str) -> str:
+def _write_design(args, target, result, space_label: str) -> str:
     """Write the optimum's factors into the model file as ``[designs.<name>]``; return the line that says so."""
     from ..model.designs import write_design
 
+    path = target.path
     ratios = {k: float(r) for k, r in zip(result.keys, result.optimum_ratios)}
     source = (f"computed: suv-mj study optimize --write-design {args.write_design} (the seat level at the idle "
               f"frequency minimised in {space_label}, seed {args.seed}; ratio to the present value)")
     write_design(path, args.write_design, ratios, source,
-                 f"the seat-level optimum in {space_label}, written by suv-mj study optimize")
+                 f"the seat-level optimum in {space_label}, written by suv-mj study optimize", target=target)
     return f"  named design [designs.{args.write_design}] written into {path} (--design {args.write_design})"
 
 
@@ -415,7 +427,7 @@ def _study_locked(args, model, folder, plan, design_file=None) -> int:
     written = _write_design(args, design_file, result, plan["space"].label) if design_file is not None else None
     out = {**result.to_dict(), **extra, "run_dir": str(folder.target)}
     if written is not None:
-        out["design_written"] = {"name": args.write_design, "model": str(design_file)}
+        out["design_written"] = {"name": args.write_design, "model": str(design_file.path)}
     if args.json:
         print(json_text(out))
     else:

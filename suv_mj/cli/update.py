@@ -74,7 +74,7 @@ def cmd_update(args) -> int:
     model = _load(args)
     model_path = Path(args.model) if args.model is not None else DEFAULT_MODEL_PATH
     file_model = load(model_path) if args.overrides else model
-    text = read_text(model_path, str(model_path), UpdateError, strip_bom=True)
+    text = read_text(model_path, str(model_path), UpdateError)
     sys_ = assemble(model)
     ps = ParametricSystem.build(model, sys_, keys=())  # the keys and present values: what the options are checked by
     space = up.variables(ps, args.vars, args.setup)

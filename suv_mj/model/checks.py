@@ -13,7 +13,9 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from . import schema1
+from types import MappingProxyType
+
+from . import plausibility, restraint, schema1
 from .errors import ModelError
 from .drive_parts import drive_parts_of
 from .geometry import BodyPlace, arm_squares
@@ -22,7 +24,7 @@ from .schema import GAS_TORQUE_KEYS
 from .structure import TRANSLATIONS, Structure, axis_vector
 
 __all__ = ["FREQUENCY_TOLERANCE", "MAX_TIME_STEPS", "PART_FREQUENCY_BAND", "check_inertia", "check_part_frequencies",
-           "check_study", "excitation_of", "inertia_tensor", "part_frequencies", "solver_of"]
+           "check_study", "check_zero_stiffness", "excitation_of", "inertia_tensor", "part_frequencies", "solver_of"]
 
 #: excitation.frequency may differ from order × engine_speed by this fraction (the paper rounds 27.67 Hz to
 #: 27.7 Hz, 0.12 %); more is an inconsistent file or override, refused.
@@ -88,20 +90,24 @@ def part_frequencies(bodies: Mapping[str, Body], connectors: Iterable[Connector]
     return out
 
 
-def check_part_frequencies(bodies: Mapping[str, Body], connectors, joints, arms, where: str) -> None:
-    """Refuse a part whose own frequency shows a unit slip (``"11.5 g"``, ``"53.3 kN/mm"``), naming its keys,
-    before the time-step guard would blame ``solver.steps_per_period`` for it."""
-    lo, hi = PART_FREQUENCY_BAND
-    for name, freqs in part_frequencies(bodies, connectors, joints, arms=arms).items():
-        for motion, f in freqs.items():
-            if lo <= f <= hi:
-                continue
-            own = [c for c in connectors if name in (c.body_a, c.body_b)]
-            stiff = max(own, key=lambda c: c.stiffness).key + ".stiffness" if own else "its joints"
-            inert = f"{name}.mass" if motion in TRANSLATIONS else f"{name}.inertia"
-            raise ModelError(f"{where}: {inert} or {stiff}: the {name} alone on its connectors would vibrate at "
-                             f"{f:.4g} Hz in {motion}, outside the plausible {lo:g}-{hi:g} Hz; check their units "
-                             f"({name}.mass {bodies[name].mass:.4g} kg)")
+def check_part_frequencies(bodies: Mapping[str, Body], connectors, joints, arms, where: str,
+                           allowed: Mapping[str, str] = MappingProxyType({})) -> None:
+    """Refuse a part whose own frequency shows a unit slip (``"11.5 g"``, ``"53.3 kN/mm"``, a suspension in N/m),
+    naming its keys, before the time-step guard would blame ``solver.steps_per_period`` for it: bodies, connector
+    groups and hinges, both ways (:mod:`~suv_mj.model.plausibility`; ``[plausibility]`` accepts a real part); and a
+    stiffness of exactly zero that alone holds a motion (:func:`suv_mj.model.restraint.zero_stiffness`)."""
+    message = plausibility.part_message(part_frequencies(bodies, connectors, joints, arms=arms), bodies, connectors,
+                                        joints, allowed, PART_FREQUENCY_BAND)
+    if message:
+        raise ModelError(f"{where}: {message}")
+
+
+def check_zero_stiffness(structure: Structure, bodies: Mapping[str, Body], connectors, joints, where: str) -> None:
+    """Refuse a stiffness of exactly zero that alone holds a motion, naming its keys and the coordinate it frees
+    (:func:`suv_mj.model.restraint.zero_stiffness`)."""
+    message = restraint.zero_stiffness(structure, bodies, connectors, joints)
+    if message:
+        raise ModelError(f"{where}: {message}")
 
 
 def excitation_of(values: Mapping[str, Any], structure: Structure, where: str) -> Excitation:

@@ -12,6 +12,7 @@ every number. Every numeric leaf is ``{ value = "<number> <unit>", source = "...
 from __future__ import annotations
 
 import functools
+import json
 import math
 import pickle
 import tomllib
@@ -19,7 +20,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Iterable, Mapping
 
-from . import drive_tables, schema1
+from . import drive_tables, plausibility, schema1, shipped
 from .characteristic_file import parse_characteristics, parse_static, split_characteristics
 from .drive_tables import DRIVE_TABLES
 from .errors import ModelError
@@ -34,7 +35,7 @@ from .units import parse_leaf, parse_names
 
 __all__ = ["DEFAULT_MODEL_PATH", "load", "loads"]
 
-DEFAULT_MODEL_PATH = Path(__file__).resolve().parents[2] / "models" / "suv_idle.toml"
+DEFAULT_MODEL_PATH = shipped.models_dir() / f"{shipped.DEFAULT_NAME}.toml"  # package data, or the checkout's models/
 
 
 def _walk_table(table: Any, schema: Mapping[str, Any], prefix: str, where: str,
@@ -249,11 +250,9 @@ def _parse_tree(doc: dict, where: str, folder: Path | None = None) -> tuple[dict
     meta = doc.get("meta")
     if not isinstance(meta, dict):
         raise ModelError(f"{where}: meta: missing section")
-    if meta.get("schema") == 1:
+    if _schema(meta, where) == 1:
         doc = schema1.convert(doc)
         meta = doc["meta"]
-    elif meta.get("schema") != SCHEMA:
-        raise ModelError(f"{where}: meta.schema: this version reads schema {SCHEMA} (and converts schema 1)")
     for key, v in meta.items():
         if key not in ("name", "schema", "description"):
             raise ModelError(f"{where}: meta.{key}: unknown key")
@@ -294,9 +293,24 @@ def _parse_tree(doc: dict, where: str, folder: Path | None = None) -> tuple[dict
     variables, added, added_source = _parse_design(doc.get("design", {}), where)
     hints = _parse_hints(doc.get("mode_names", {}), where)
     designs = _parse_designs(doc.get("designs", {}), where)
+    allowed, bad = plausibility.parse_allowed(doc.get(plausibility.SECTION, {}))
+    if bad:
+        raise ModelError(f"{where}: {bad}")
     study = Study(tuple(variables), MappingProxyType(added), MappingProxyType(added_source), tuple(hints),
-                   meta.get("name", ""), meta.get("description", ""), MappingProxyType(designs))
+                  meta.get("name", ""), meta.get("description", ""), MappingProxyType(designs),
+                  MappingProxyType(allowed))
     return values, prov, dict(decisions), study
+
+
+def _schema(meta: Mapping[str, Any], where: str) -> int:
+    """``meta.schema``: the integer 2, or 1 (converted); ``true`` (which Python counts as 1), ``2.0`` or ``"2"`` is
+    no schema number, and is refused rather than read as one."""
+    schema = meta.get("schema")
+    if type(schema) is int and schema in (1, SCHEMA):
+        return schema
+    given = "missing" if schema is None else json.dumps(schema)
+    raise ModelError(f"{where}: meta.schema: {given}: this version reads schema {SCHEMA}, the integer (schema = "
+                     f"{SCHEMA}), and converts schema 1")
 
 
 @functools.lru_cache(maxsize=32)
@@ -341,4 +355,4 @@ def load(path: str | Path | None = None, overrides: Iterable[Override] = ()) -> 
 
     path = Path(path) if path is not None else DEFAULT_MODEL_PATH
     # A file name with bytes that are not UTF-8 is shown escaped (messages, MJCF comment, JSON stay printable).
-    return loads(read_text(path, str(path), ModelError, strip_bom=True), printable(str(path)), overrides, path.parent)
+    return loads(read_text(path, str(path), ModelError), printable(str(path)), overrides, path.parent)

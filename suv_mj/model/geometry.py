@@ -17,6 +17,8 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from .errors import ModelError
+from .placement import placement_message
+from .restraint import free_motion
 from .structure import AXES, GROUND, ROTATIONS, TRANSLATIONS, Structure, StructureError
 from .structure import build as build_structure
 from .units import frozen
@@ -161,6 +163,10 @@ class Geometry:
         geometry = cls(structure, MappingProxyType({n: places[n] for n in structure.bodies}), tuple(lines),
                        tuple(joints), _body_name(values["seat.body"], names, "seat.body", where, ground=False),
                        values["seat.point"])
+        message = placement_message(geometry.bodies, geometry.connectors, geometry.joints,
+                                    (geometry.seat_body, geometry.seat_point))
+        if message:
+            raise ModelError(f"{where}: {message}")
         geometry._check_restrained(where)
         geometry._check_duplicates(where)
         return geometry
@@ -215,17 +221,10 @@ class Geometry:
             raise ModelError(f"{where}: {self._free_motion(v[:, 0] / scale)}")
 
     def _free_motion(self, q: np.ndarray) -> str:
-        """'`body` can move along y' for the body and direction that move most in the free motion ``q``."""
-        best = (-1.0, "", "")
-        for name, b in self.bodies.items():
-            t = self.structure.point_jacobian(name, b.com) @ q
-            r = self.structure.rotation_jacobian(name) @ q * max(float(np.linalg.norm(b.size)), 1e-3)
-            for vec, kind in ((t, "move along"), (r, "turn about")):
-                i = int(np.argmax(np.abs(vec)))
-                if abs(vec[i]) > best[0] + 1e-12:
-                    best = (abs(vec[i]), name, f"{kind} {'xyz'[i]}")
-        _, name, motion = best
-        return f"{name} can {motion}: no connector or joint restrains it"
+        """The free motion ``q`` named by the coordinates that move in it (``frame_front.x is free: …``,
+        :func:`suv_mj.model.restraint.free_motion`): a body carried by a free parent moves as much as the parent, so
+        its name would point at the wrong table."""
+        return free_motion(self.structure, self.bodies, q)
 
     def _check_duplicates(self, where: str) -> None:
         """Refuse a connector group that repeats an earlier one under a new name (same kind and bodies, either way

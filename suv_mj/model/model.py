@@ -18,8 +18,8 @@ from typing import Any, Collection, Iterable, Mapping
 
 from . import schema1
 from .characteristic_parts import characteristic_of, static_of
-from .checks import (check_inertia, check_part_frequencies, check_study, excitation_of, inertia_tensor,
-                     solver_of)
+from .checks import (check_inertia, check_part_frequencies, check_study, check_zero_stiffness, excitation_of,
+                     inertia_tensor, solver_of)
 from .geometry import Geometry, bodies_of
 from .params import Override, ParamSet, ParamTable
 from .parts import (Body, Connector, DesignVariable, Excitation, Hinge, Joint, KeyMapping, ModeHint, NamedDesign,
@@ -179,7 +179,8 @@ def build(values: Mapping[str, Any], prov: Mapping[str, str], decisions: Mapping
     bodies = _bodies(values, geometry, where, base, changed)
     connectors = _connectors(values, geometry, base, changed, where)
     joints = _joints(values, geometry, base, changed)
-    check_part_frequencies(bodies, connectors, joints, geometry.arms, where)
+    check_zero_stiffness(geometry.structure, bodies, connectors, joints, where)
+    check_part_frequencies(bodies, connectors, joints, geometry.arms, where, study.allowed)
     keep = base is not None and not any(k.startswith(("excitation.", "solver.", "transients.")) for k in changed)
     ex = base.excitation if keep else excitation_of(values, geometry.structure, where)
     if base is None:

@@ -268,3 +268,4 @@ class Study:
     name: str = ""
     description: str = ""
     designs: Mapping[str, NamedDesign] = field(default_factory=dict)
+    allowed: Mapping[str, str] = field(default_factory=dict)  # [plausibility]: part → why it is real

@@ -29,7 +29,7 @@ CONNECTOR_KINDS = ("mount", "bushing", "hose", "suspension")
 DECISION_KEYS = ("suspension_stiffness", "products_of_inertia", "seat_segment", "level", "excitation_axis", "hoses")
 #: Top-level tables that are not bodies or connector groups.
 SECTIONS = ("meta", "decisions", "excitation", "seat", "solver", "joints", "design", "designs", "mode_names",
-            "static", "transients")
+            "static", "transients", "plausibility")
 #: The gas-torque inputs of the paper's eq. 6; a file gives these or ``excitation.amplitude``.
 GAS_TORQUE_KEYS = ("pressure", "piston_area", "crank_radius", "rod_length", "fraction")
 

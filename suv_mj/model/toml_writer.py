@@ -50,6 +50,8 @@ def dumps(model) -> str:
         doc["designs"] = {d.name: {**({"description": d.description} if d.description else {}),
                                    **{k: {"value": r, "unit": "", "source": d.sources[k]} for k, r in d.ratios.items()}}
                           for d in st.designs.values()}
+    if st.allowed:
+        doc["plausibility"] = dict(st.allowed)
     if st.mode_hints:
         doc["mode_names"] = {h.name: {k: v for k, v in (
             ("kinetic", list(h.kinetic)), ("strain", list(h.strain)), ("pattern", list(h.pattern)),

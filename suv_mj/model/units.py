@@ -134,6 +134,9 @@ def _cycles_factor(ureg, u, unit: str) -> float | str:
 
 def to_si(magnitude: Any, unit: str, spec: Num, where: str) -> np.ndarray:
     """``magnitude`` in ``unit`` converted to the descriptor's SI unit (not yet checked)."""
+    if not unit and spec.si:  # a number without its unit: say so, not "wrong dimension, dimensionless"
+        raise ModelError(f"{where}: no unit: give the value with its unit ('<number> <unit>' in {spec.si} or any unit "
+                         "of that dimension)")
     factor = _unit_factor(unit, spec.si)
     if isinstance(factor, str):
         raise ModelError(f"{where}: {factor}")

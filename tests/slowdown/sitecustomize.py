@@ -17,3 +17,17 @@ if _DELAY:
         return _call(self, X)
 
     runner.Kernel.__call__ = _slow
+
+_SAVE_DELAY = float(os.environ.get("SUV_MJ_TEST_SAVE_DELAY") or 0.0)
+if _SAVE_DELAY:  # a run folder's figures take this much longer: a signal lands while the folder is being written
+    import time
+
+    from suv_mj.util import figures
+
+    _save = figures.save_figure
+
+    def _slow_save(*args, **kwargs):
+        time.sleep(_SAVE_DELAY)
+        return _save(*args, **kwargs)
+
+    figures.save_figure = _slow_save
