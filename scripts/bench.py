@@ -626,8 +626,6 @@ def engine_orders(model, repeat):
     on the same linear equations at the same accuracy (every order and axis within 0.1 dB of the exact solution),
     the single tone and every order, as the model's MJCF compiles and with its spatial tendons replaced by fixed ones
     on their linearised rows (the same K and C) and the unused sites removed."""
-    import copy
-    import math
     from pathlib import Path
 
     import mujoco
@@ -639,7 +637,7 @@ def engine_orders(model, repeat):
 
     from suv_mj.analyses.context import AnalysisContext
     from suv_mj.dynamics import drive, linear, mjcf, order_run, simulate
-    from suv_mj.model import ParamSet, loads
+    from suv_mj.model import loads
     from suv_mj.model.excitation import gas_torque_amplitude
 
     root = Path(__file__).resolve().parent.parent
@@ -817,7 +815,7 @@ def update(model, repeat):
     from suv_mj.dynamics.parametric import ParametricSystem
     from suv_mj.lab import hammer, uff
     from suv_mj.model import Override
-    from suv_mj.paper.paper_test import TEST_FILE
+    from suv_mj.paper.experiment import TEST_FILE
     from suv_mj.paper.tables import TABLE4_RATIOS
 
     root = Path(__file__).resolve().parent.parent

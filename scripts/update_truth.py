@@ -26,7 +26,6 @@ from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: one BLAS thread a process (see README)
 
-import numpy as np  # noqa: E402
 
 BEGIN, END = "<!-- update-truth:begin -->", "<!-- update-truth:end -->"
 ROOT = Path(__file__).resolve().parent.parent

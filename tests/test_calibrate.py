@@ -10,7 +10,6 @@ import pytest
 from suv_mj.calibration import calibrate as cal
 from suv_mj.paper import tables as paper
 from suv_mj.paper.targets import optimal_design, paper_targets
-from suv_mj.model import ModelError
 
 
 @pytest.fixture(scope="module")
@@ -144,7 +143,7 @@ def test_uncertainty_states_the_model_beside_its_alternatives(model, calib, targ
     assert res.to_dict()["seat_level_db"]["below_model"] == res.rows()[0]["below"]
 
 
-def _reduced_calibration(tmp_path) -> "Path":
+def _reduced_calibration(tmp_path):
     """The shipped calibration file with two of its parameters (roll_mount.z, c2.x) and one start."""
     from suv_mj.model import DEFAULT_MODEL_PATH
 

@@ -13,7 +13,7 @@ from helpers import small_search
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf
 from suv_mj.analyses.context import AnalysisContext
-from suv_mj.model import Override, load
+from suv_mj.model import Override
 
 
 @pytest.fixture

@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from suv_mj.model.combustion import WiebeCombustion
-from suv_mj.model.crank import gas_torque, inline_engine, mean_gas_torque, piston_motion
+from suv_mj.model.crank import gas_torque, inline_engine, mean_gas_torque
 from suv_mj.model.crank_speed import constant_speed, crank_motion, cyclic_speed, speed_table, wander
 
 A, R, L = 5728e-6, 0.048, 0.145

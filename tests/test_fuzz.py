@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from suv_mj.cli import app as cli
-from suv_mj.model import DEFAULT_MODEL_PATH, ModelError, Override, dumps, loads, parse_override, toml_dumps
+from suv_mj.model import DEFAULT_MODEL_PATH, ModelError, dumps, loads, parse_override, toml_dumps
 
 DOC = tomllib.loads(DEFAULT_MODEL_PATH.read_text())
 FAST = settings(suppress_health_check=[HealthCheck.function_scoped_fixture])  # the profile's examples (conftest.py)

@@ -22,7 +22,7 @@ from suv_mj.analyses.context import AnalysisContext
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
 from suv_mj.lab import hammer, uff
-from suv_mj.model import ModelError, load, loads, parse_override
+from suv_mj.model import ModelError, loads, parse_override
 from suv_mj.util import io, runs
 
 ROOT = Path(__file__).resolve().parent.parent

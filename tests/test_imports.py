@@ -141,3 +141,40 @@ def test_only_the_command_line_and_the_face_import_paper():
                    and (mod, dep) not in KNOWN_UPWARD)
     assert not users, "paper/ imported below the command line:\n" + "\n".join(users)
     assert any(_folder(dep) == "paper" for mod, deps in graph.items() if _folder(mod) == "cli" for dep in deps)
+
+
+def _private_crossings(path: Path, nodes=None) -> list[str]:
+    """Where ``path`` (its AST ``nodes``, default its source's) takes a private name (``_x``) from another module of
+    the package: ``from m import _x``, or ``m._x`` of a module ``m`` it imported."""
+    nodes = list(source_nodes(path) if nodes is None else nodes)
+    parts = _module_name(path).split(".")
+    pkg = ".".join(parts if path.name == "__init__.py" else parts[:-1])
+    modules, out = set(), []
+    for node in nodes:
+        if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("suv_mj")):
+            base = pkg.split(".")[: len(pkg.split(".")) - node.level + 1] if node.level else []
+            target = ".".join(base + ([node.module] if node.module else [])) if node.level else node.module
+            for alias in node.names:
+                if alias.name.startswith("_") and not alias.name.startswith("__"):
+                    out.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno}: from {target} import {alias.name}")
+                elif _exists(f"{target}.{alias.name}"):
+                    modules.add(alias.asname or alias.name)
+    for node in nodes:
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in modules
+                and node.attr.startswith("_") and not node.attr.startswith("__")):
+            out.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno}: {node.value.id}.{node.attr}")
+    return out
+
+
+def test_no_private_name_crosses_a_module():
+    """A module's private names (``_x``) are its own: another module of the package takes only public names,
+    whether by ``from m import _x`` or as ``m._x``."""
+    crossings = [c for path in sorted(PACKAGE.rglob("*.py")) for c in _private_crossings(path)]
+    assert not crossings, "private names taken from other modules:\n" + "\n".join(crossings)
+
+
+def test_the_private_name_check_finds_a_planted_crossing():
+    planted = PACKAGE / "dynamics" / "planted.py"  # never written: its source is given
+    text = "from .linear import _tendon_jacobian, linearize\nfrom . import mjcf\nx = mjcf._f(1.0) + mjcf.SEAT_POS\n"
+    found = _private_crossings(planted, ast.walk(ast.parse(text)))
+    assert [f.split(": ", 1)[1] for f in found] == ["from suv_mj.dynamics.linear import _tendon_jacobian", "mjcf._f"]

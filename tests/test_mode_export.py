@@ -10,7 +10,7 @@ import pytest
 from helpers import PAPER_MODE_IDS, TABLE3_SIMULATION_HZ, assert_paper_modes_named_by_their_shapes
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf
-from suv_mj.analyses import mode_export, modeid
+from suv_mj.analyses import mode_export
 from suv_mj.util.figures import pyplot
 
 plt = pyplot()

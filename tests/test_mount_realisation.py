@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 from mount_rig import BLOCK_AT, db, harmonic_response, rig, settle_periods
 from suv_mj.dynamics.connector_mjcf import NODE_MASS, force_curve_elements, network_elements
 from suv_mj.dynamics.equilibrium import static_equilibrium
-from suv_mj.dynamics.network import Link, Network, Node
+from suv_mj.dynamics.network import Network
 from suv_mj.dynamics.realisation import RealisationError, fit_network, hydromount_network, realise
 from suv_mj.model.characteristics import ForceCurve, StiffnessTable
 from suv_mj.model.hydromount import Hydromount

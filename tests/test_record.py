@@ -10,7 +10,6 @@ from rerun.chunk import RrdReader
 
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear, mjcf, simulate, spectrum
-from suv_mj.analyses import modeid
 from suv_mj.paper.vehicle import mode_references
 from suv_mj.recording import record
 from helpers import PAPER_BODIES as BODY_NAMES, PAPER_MODE_IDS, blueprint_columns

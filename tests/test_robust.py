@@ -2,7 +2,6 @@
 
 import contextlib
 import io
-import json
 
 import numpy as np
 import pytest
@@ -10,7 +9,6 @@ import pytest
 from helpers import shipped_search_shared, small_search
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear
-from suv_mj.analyses import sweep
 from suv_mj.dynamics.parametric import ParametricSystem
 from suv_mj.paper.vehicle import paper_optimum
 from suv_mj.studies import optimize, robust

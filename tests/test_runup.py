@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from suv_mj.cli import app as cli
-from suv_mj.analyses import runup, sweep
+from suv_mj.analyses import runup
 from suv_mj.dynamics import linear
 
 

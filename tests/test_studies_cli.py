@@ -1,7 +1,6 @@
 """``suv-mj whatif`` and ``suv-mj study``: JSON keys, run folders, bad input, kill and resume, workers, Dask."""
 
 import json
-import os
 import signal
 import sqlite3
 import subprocess

@@ -19,7 +19,7 @@ from suv_mj.analyses import modeid
 from suv_mj.calibration import update as up
 from suv_mj.calibration.correlate import correlate, model_modes
 from suv_mj.calibration.update_fit import FitSettings, fit
-from suv_mj.calibration.modal_test import ModalTest, TestMode
+from suv_mj.calibration.measured_modes import ModalTest, TestMode
 from suv_mj.calibration.read import read_test
 from suv_mj.cli import app as cli
 from suv_mj.dynamics import linear

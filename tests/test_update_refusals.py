@@ -7,9 +7,7 @@ plausible range, tolerances that are no percentage, signs that are not ±1.
 
 from __future__ import annotations
 
-import math
 
-import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 

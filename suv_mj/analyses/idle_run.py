@@ -20,7 +20,6 @@ from .reference import ReferenceColumn
 from ..model import Model
 from ..dynamics.simulate import HarmonicRun
 from ..util.numbers import fixed, shortest, signed, significant
-from ..util.results import Output
 
 __all__ = ["IdleResult", "idle", "mode_rows"]
 

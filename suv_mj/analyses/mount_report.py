@@ -70,7 +70,7 @@ class MountReport:
 
         keys = list(self.realisations)
         if ax is not None:
-            fig, axes = ax.figure, None
+            fig = ax.figure
         else:
             fig, grid = subplots(nrows=2, ncols=max(1, len(keys)), figsize=(4.2 * max(1, len(keys)), 5.5), layout="constrained",
                                  squeeze=False)

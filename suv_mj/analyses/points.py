@@ -201,7 +201,6 @@ def levels(model: Model, points, frequency_hz: float | None = None, *,
     The steady-state response q̂ = (K − ω²M + iωC)⁻¹ B M_t (eq. 6; :func:`suv_mj.analyses.ods.response`) once,
     then a = −ω² (row · q̂) per point. ``context``: ``model``'s analyses (its linear system), if already built.
     """
-    from .ods import response
 
     sys = context_of(model, context).system
     f = model.excitation.frequency if frequency_hz is None else float(frequency_hz)

@@ -1,6 +1,6 @@
 """Test against model: the model's modes as a test sees them, and the pairs of test and model modes.
 
-A model mode's frequency is of the test's kind (:attr:`~suv_mj.calibration.modal_test.ModalTest.frequency`): |λ|/2π
+A model mode's frequency is of the test's kind (:attr:`~suv_mj.calibration.measured_modes.ModalTest.frequency`): |λ|/2π
 of the damped pole that belongs to it for a test's identified poles (as the hammer compares), the undamped natural
 frequency for a test that gives those (an FE solver's, ``modes --uff``). Its shape at the test's channels is the
 real (undamped, mass-normalised) shape for a test with real shapes, the damped system's complex shape for one with
@@ -19,7 +19,7 @@ import numpy as np
 
 from ..lab.pairing import FREQUENCY_WINDOW, MIN_MAC, pair_modes, window_text
 from ..util.mac import mac
-from .modal_test import ModalTest, UpdateError
+from .measured_modes import ModalTest, UpdateError
 
 __all__ = ["FULL_EIGEN", "MIN_MAC", "FREQUENCY_WINDOW", "Correlation", "ModelModes", "Pair", "correlate",
            "model_modes", "no_pairs", "shape_mac", "test_band_modes"]

@@ -23,7 +23,7 @@ import re
 import tomllib
 from pathlib import Path
 
-from .modal_test import FREQUENCY_KINDS, ModalTest, TestMode, UpdateError
+from .measured_modes import FREQUENCY_KINDS, ModalTest, TestMode, UpdateError
 
 __all__ = ["read_table"]
 
@@ -33,7 +33,7 @@ _TEST_KEYS = ("description", "source", "tolerance", "frequency")
 
 
 def read_table(path: Path, ids, *, label: str | None = None) -> ModalTest:
-    """The frequency table in ``path`` as a :class:`~suv_mj.calibration.modal_test.ModalTest` of kind ``frequencies``.
+    """The frequency table in ``path`` as a :class:`~suv_mj.calibration.measured_modes.ModalTest` of kind ``frequencies``.
 
     Parameters
     ----------

@@ -34,7 +34,7 @@ def truth_model(model, factors: Mapping[str, float]):
 
 def hammer_truth(model, factors: Mapping[str, float], *, noise: float, seed: int, hits: int | None = None,
                  duration_s: float = 8.0):
-    """The test (:class:`~suv_mj.calibration.modal_test.ModalTest`, kind ``frfs``) of a virtual hammer test at the
+    """The test (:class:`~suv_mj.calibration.measured_modes.ModalTest`, kind ``frfs``) of a virtual hammer test at the
     driver seat of the truth, read through UFF against ``model``; ``hits`` default 1 without noise, else 4."""
     from ..analyses import modeid
     from ..analyses.points import seat_point
@@ -60,7 +60,7 @@ def synthetic_truth(model, factors: Mapping[str, float], *, noise: float, seed: 
     from ..dynamics import linear
     from ..dynamics.assembly import assemble
     from ..dynamics.kinematics import point_jacobian
-    from .modal_test import ModalTest, TestMode
+    from .measured_modes import ModalTest, TestMode
 
     truth = truth_model(model, factors)
     sys_ = assemble(truth)

@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from .frequency_table import read_table
-from .modal_test import ModalTest, UpdateError
-from .uff_test import read_uff_test
+from .measured_modes import ModalTest, UpdateError
+from .uff_modes import read_uff_test
 
 __all__ = ["PLAUSIBLE_FACTOR", "check_against_model", "file_digest", "read_test"]
 

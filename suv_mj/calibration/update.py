@@ -17,7 +17,7 @@ import numpy as np
 
 from .checkpoint import Checkpoint, key
 from .update_fit import FitSettings, fit
-from .modal_test import ModalTest, UpdateError
+from .measured_modes import ModalTest, UpdateError
 
 __all__ = ["Variables", "correlation_of", "update", "variables"]
 
@@ -78,7 +78,6 @@ def variables(ps, specs: Sequence[str], setup: Sequence[str] = ()) -> Variables:
 def correlation_of(model, test: ModalTest, *, min_mac: float, window: float | None = None, sys=None):
     """The correlation of ``model`` (fast numpy assembly) with ``test``, its modes named by id."""
     from ..analyses import modeid
-    from ..dynamics import linear
     from ..dynamics.assembly import assemble
     from .correlate import correlate, model_modes
 

@@ -46,12 +46,11 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..dynamics import linear
 from ..lab.pairing import FREQUENCY_WINDOW
 from ..util.numbers import significant
 from .checkpoint import Checkpoint, key
 from .correlate import MIN_MAC, correlate, model_modes, no_pairs, test_band_modes
-from .modal_test import ModalTest, UpdateError
+from .measured_modes import ModalTest, UpdateError
 
 __all__ = ["CONFIDENCE", "IDENTIFIED_SHARE", "WEAK_SHARE", "FitSettings", "UpdateFit", "fit"]
 

@@ -16,7 +16,7 @@ import numpy as np
 from ..util.numbers import fixed, signed, significant
 from .correlate import Correlation
 from .update_fit import UpdateFit
-from .modal_test import ModalTest
+from .measured_modes import ModalTest
 from .predictions import NULL_DB, DesignPrediction
 
 __all__ = ["UpdateResult", "unit_of"]

@@ -10,13 +10,13 @@ from pathlib import Path
 
 __all__ = ["entry", "main"]
 
-from .common import _SEEN, UsageError, _load, _Parser, _progress  # shared with cli_studies, which imports nothing here
+from .common import OPTIONS_GIVEN, UsageError, load_model, Parser, progress_line  # shared with cli_studies, which imports nothing here
 from .common import add_design_option, apply_design, override_words, report_mounts
 from ..util.numbers import fixed, shortest, signed
 
 
 def _common() -> argparse.ArgumentParser:
-    p = _Parser(add_help=False)
+    p = Parser(add_help=False)
     p.add_argument("--model", type=Path, default=None, metavar="FILE_OR_NAME",
                    help="a model file, or a shipped model by name (suv-mj models lists them); default: the shipped "
                         "suv_idle")
@@ -54,9 +54,9 @@ def _parser() -> argparse.ArgumentParser:
     much as a quick command's work, and parsing leaves it as it was (a namespace of its own each time, list
     defaults copied by :func:`main`)."""
     common = _common()
-    p = _Parser(prog="suv-mj", description=DESCRIPTION)
+    p = Parser(prog="suv-mj", description=DESCRIPTION)
     p.add_argument("--version", action=_Version, help="print the version and exit")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
     from . import shipped as cli_shipped  # models, init: the shipped models, for a package installed anywhere
 
     COMMANDS.update(cli_shipped.add_parsers(sub))
@@ -119,16 +119,16 @@ def _parser() -> argparse.ArgumentParser:
                       help="--web: the HTTP port of the web viewer (default: 9090, or a free one when that is taken)")
     from .studies import add_parsers  # whatif and the studies: their own module keeps this one small
 
-    add_parsers(sub, common, _Parser)
+    studies = add_parsers(sub, common, Parser)
     from .sweep import add_parser as add_sweep
 
     add_sweep(sub, common)
     from .options import add_options  # --point, --vars, --uff on the commands above
 
-    add_options(sub)
+    add_options(sub, studies)
     from . import lab as cli_lab  # hammer, compare-test, compare: the NVH lab's commands
 
-    cli_lab.add_parsers(sub, common, _Parser)
+    cli_lab.add_parsers(sub, common, Parser)
     COMMANDS.update(cli_lab.COMMANDS)
     from . import update as cli_update  # suv-mj update: the model against a modal test
     COMMANDS.update(cli_update.add_parser(sub, common))
@@ -144,7 +144,7 @@ def cmd_idle(args) -> int:
 
     from . import options
 
-    model = _load(args)
+    model = load_model(args)
     folder = RunFolder(args.out)  # refuses a non-empty folder, or one another run is writing, before anything runs
     uff = options.check_uff_destination(args)
     pts = options.points_from(args, model)
@@ -155,7 +155,7 @@ def cmd_idle(args) -> int:
         from ..analyses.idle_axes import idle_axes
         from ..recording.axes import save_axes_recording as recorder
 
-        result = idle_axes(model, overrides=override_words(args), progress=None if args.json else _progress,
+        result = idle_axes(model, overrides=override_words(args), progress=None if args.json else progress_line,
                            references=mode_references(model), points=pts)
         points = {"points": [p.to_dict() for p in result.points]} if result.points else {}
     else:
@@ -163,7 +163,7 @@ def cmd_idle(args) -> int:
         from ..recording.record import save_idle_recording as recorder
 
         result = idle(model, overrides=override_words(args),
-                      progress=None if args.json else _progress, references=mode_references(model))
+                      progress=None if args.json else progress_line, references=mode_references(model))
         points = options.point_summary(model, result.context, pts, result.run)
         check = linearity(model, context=result.context, run=result.run)
         points["linearity"] = check.to_dict()
@@ -206,7 +206,7 @@ def cmd_export_mjcf(args) -> int:
     if inside and not args.force:
         raise UsageError(f"--out {args.out}: models/ holds the committed MJCF; add --force to refresh it")
     check_output_path(args.out, "--out", "file", force=args.force, allow=(models,) if inside else ())
-    model = _load(args)
+    model = load_model(args)
     path = mjcf.write(model, args.out)
     if args.json:
         print(_json({"path": str(path), "digest": model.digest}))
@@ -221,7 +221,7 @@ def cmd_modes(args) -> int:
 
     from . import options
 
-    model = _load(args)
+    model = load_model(args)
     folder = RunFolder(args.out) if args.out is not None else None  # checked and claimed before the work
     uff = options.check_uff_destination(args)
     shapes_file = options.check_output_file(args.shapes, "--shapes") if getattr(args, "shapes", None) else None
@@ -229,7 +229,7 @@ def cmd_modes(args) -> int:
 
     result = mode_table(model, energy=args.energy, references=mode_references(model))
     if folder is not None:  # shapes outside the viewer: mode_export.py says what each file holds
-        _progress(f"mode shapes, AutoMAC and figures: {result.save(folder)}")
+        progress_line(f"mode shapes, AutoMAC and figures: {result.save(folder)}")
     if uff is not None:
         ctx = result.context
         uff = _write_uff(uff, "modes_datasets", model, ctx.system, ctx.modes, ctx.mode_ids)
@@ -252,7 +252,7 @@ def cmd_frf(args) -> int:
 
     from . import options
 
-    variant = _load(args)
+    variant = load_model(args)
     base = at_engine_speed(load(args.model), args.rpm) if args.overrides else variant
     if not 10 <= args.points <= 10**6:
         raise UsageError(f"--points {args.points}: choose between 10 and 1000000")
@@ -291,11 +291,11 @@ def cmd_ods(args) -> int:
 
     from ..util.runs import RunFolder
 
-    model = _load(args)
+    model = load_model(args)
     folder = RunFolder(args.out) if args.out is not None else None  # checked and claimed before the work
     result = operating_deflection(model)
     if folder is not None:
-        _progress(f"operating deflection shape and figures: {result.save(folder)}")
+        progress_line(f"operating deflection shape and figures: {result.save(folder)}")
     print(_json(result.to_dict()) if args.json else result.table())
     return 0
 
@@ -328,7 +328,7 @@ def cmd_view(args) -> int:
         else:
             port = default if port_is_free(default) else free_port()
         extra += [flag, str(port)]
-    _progress(f"opening {path} in the Rerun {'web ' if args.web else ''}viewer (port {extra[1]}) ...")
+    progress_line(f"opening {path} in the Rerun {'web ' if args.web else ''}viewer (port {extra[1]}) ...")
     return record.open_viewer(path, web=args.web, extra_args=tuple(extra))
 
 
@@ -390,7 +390,7 @@ def cmd_reproduce(args) -> int:
         except report.ReportError as exc:
             if args.readme is not None:
                 raise UsageError(str(exc)) from None
-            _progress(f"suv-mj: {exc}; README left alone")
+            progress_line(f"suv-mj: {exc}; README left alone")
             readme = None
     if args.update:
         out_dir, folder = checkout / "reports", None
@@ -399,7 +399,7 @@ def cmd_reproduce(args) -> int:
     else:  # a new run folder, checked before anything runs; reports/ is written only with --update
         folder = RunFolder(args.out)
         out_dir = folder.target
-    model = _load(args)
+    model = load_model(args)
     from ..paper.vehicle import is_paper_vehicle
 
     if not is_paper_vehicle(model):  # the paper's tables describe its own 13-coordinate model only
@@ -408,7 +408,7 @@ def cmd_reproduce(args) -> int:
     if model.excitation.has_orders:  # issue 34: the paper's tables are of its single drive
         raise UsageError(f"--model {args.model}: reproduce renders the paper's tables of its single 2nd-order drive; "
                          f"{model.source} declares an engine's orders (run suv-mj idle on it)")
-    rep = report.build(model, quick=args.quick, progress=None if args.json else lambda m: _progress(f"  {m}"))
+    rep = report.build(model, quick=args.quick, progress=None if args.json else lambda m: progress_line(f"  {m}"))
     try:
         if folder is None:
             path = rep.write(out_dir)
@@ -476,7 +476,7 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         args = _parser().parse_args(argv)
-        vars(args).pop(_SEEN, None)  # what the single-valued options were given (common._StoreOnce): checked
+        vars(args).pop(OPTIONS_GIVEN, None)  # what the single-valued options were given (common._StoreOnce): checked
         for key, value in vars(args).items():  # a list default (--set, --point, --vars) is the parser's own object
             if isinstance(value, list):
                 setattr(args, key, list(value))

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..util.io import json_text
-from .common import UsageError, _load, _progress, refuse_installed
+from .common import UsageError, load_model, progress_line, refuse_installed
 
 __all__ = ["DEFAULT_WORKERS", "PARETO_MAX_EVALS", "add_parser", "cmd_calibrate"]
 
@@ -102,7 +102,7 @@ def cmd_calibrate(args) -> int:
     from ..util.runs import RunFolder, RunLock
 
     _check_options(args)
-    model = _load(args)
+    model = load_model(args)
     calib = _calibration(args, model)
     targets = paper_targets(calib)
     folder = RunFolder(args.out)
@@ -111,9 +111,9 @@ def cmd_calibrate(args) -> int:
         _check_rewrites(args, calib, model)
     if args.uncertainty is not None:
         return _uncertainty(args, model, calib, targets, folder)
-    from .studies import _staging
+    from .studies import staging_folder
 
-    staging = _staging(folder.target)
+    staging = staging_folder(folder.target)
     kind = "pareto" if args.pareto else "calibrate"
     if args.resume and not staging.is_dir():
         raise UsageError(f"--resume: --out {folder.target} holds no interrupted calibration (nothing to resume); "
@@ -130,7 +130,7 @@ def cmd_calibrate(args) -> int:
     with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
         staging.mkdir(parents=True, exist_ok=True)
         (staging / "command").write_text(kind + "\n")
-        say = (lambda m: None) if args.json else (lambda m: _progress(f"  {m}"))
+        say = (lambda m: None) if args.json else (lambda m: progress_line(f"  {m}"))
         say(f"each finished fit is kept: if interrupted, `calibrate{' --pareto' if args.pareto else ''} "
             f"--out {folder.target} --resume` continues")
         if args.pareto:
@@ -162,7 +162,7 @@ def _uncertainty(args, model, calib, targets, folder) -> int:
     from ..calibration import calibrate as cal
 
     res = cal.uncertainty(model, calib, args.uncertainty, targets=targets,
-                          progress=None if args.json else lambda i, n: _progress(f"  sample {i}/{n}"))
+                          progress=None if args.json else lambda i, n: progress_line(f"  sample {i}/{n}"))
     summary = {**res.to_dict(), "run_dir": str(folder.target)}
     json_text(summary)  # a spread that is not finite is refused before anything is written
     res.save(folder)

@@ -10,7 +10,8 @@ import sys
 
 from ..util.errors import SuvMjError
 
-__all__ = ["UsageError", "add_design_option", "apply_design", "check_overrides", "override_words", "refuse_installed",
+__all__ = ["OPTIONS_GIVEN", "Parser", "UsageError", "add_design_option", "apply_design", "check_overrides", "load_model",
+           "override_words", "progress_line", "refuse_installed",
            "report_mounts"]
 
 
@@ -24,7 +25,7 @@ class _StoreOnce(argparse._StoreAction):
     is the same request."""
 
     def __call__(self, parser, namespace, values, option_string=None):
-        seen = namespace.__dict__.setdefault(_SEEN, {})
+        seen = namespace.__dict__.setdefault(OPTIONS_GIVEN, {})
         if self.dest in seen and seen[self.dest][1] != values:
             first, _ = seen[self.dest]
             raise argparse.ArgumentError(self, f"given twice ({first} {_shown(seen[self.dest][1])}, then "
@@ -34,7 +35,7 @@ class _StoreOnce(argparse._StoreAction):
 
 
 #: Where :class:`_StoreOnce` notes what each option was given while one command line is parsed (removed after).
-_SEEN = "_options_given"
+OPTIONS_GIVEN = "_options_given"
 
 
 def _shown(value) -> str:
@@ -43,7 +44,9 @@ def _shown(value) -> str:
     return printable(str(value))
 
 
-class _Parser(argparse.ArgumentParser):
+class Parser(argparse.ArgumentParser):
+    """The command line's parser: a usage error exits 2 in one line (module docstring), as every refusal does."""
+
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self.register("action", None, _StoreOnce)  # every single-valued option of every command
@@ -131,7 +134,7 @@ def refuse_installed(path, job: str, instead: str) -> None:
                          f"source checkout; {instead}")
 
 
-def _load(args):
+def load_model(args):
     """The model of ``--model`` with the ``--set``/``--scale`` overrides of ``args`` applied, validated, at ``--rpm``.
 
     A model the overrides make implausible (a part's frequency, a point, a zero stiffness) is refused naming them,
@@ -169,9 +172,10 @@ def report_mounts(model, *, quiet: bool = False):
     if report is not None and not quiet and model.digest not in _REPORTED:
         _REPORTED.add(model.digest)
         for line in report.table().splitlines():
-            _progress(f"suv-mj: {line}")
+            progress_line(f"suv-mj: {line}")
     return report
 
 
-def _progress(msg: str) -> None:
+def progress_line(msg: str) -> None:
+    """One line of progress on stderr (stdout stays the command's answer: ``--json`` prints nothing else there)."""
     print(msg, file=sys.stderr, flush=True)

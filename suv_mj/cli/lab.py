@@ -6,8 +6,9 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+
+from .common import progress_line
 
 __all__ = ["COMMANDS", "add_parsers", "cmd_compare", "cmd_compare_test", "cmd_hammer"]
 
@@ -64,11 +65,11 @@ def _check_pairing(args) -> tuple[float, float]:
 def cmd_compare_test(args) -> int:
     """``suv-mj compare-test PATH.uff``: measured FRFs or modes against the model at the matching points."""
     from ..lab import labtest, uff
-    from .common import _load
+    from .common import load_model
     from ..util.runs import RunFolder
 
     window, min_mac = _check_pairing(args)
-    model = _load(args)
+    model = load_model(args)
     folder = RunFolder(args.out)  # the output is checked (and claimed) before the file is read and compared
     content = uff.read(args.uff_file)
     return _save_and_print(args, folder, labtest.compare(model, content, source=str(args.uff_file), window=window,
@@ -80,13 +81,13 @@ def cmd_hammer(args) -> int:
     CSV and ``--uff``."""
     from ..lab import hammer, uff
     from ..dynamics import linear
-    from .common import _load
+    from .common import load_model
     from .options import check_uff_destination
     from ..analyses.points import parse_point, seat_point
     from ..util.runs import RunFolder
 
     window, min_mac = _check_pairing(args)
-    model = _load(args)
+    model = load_model(args)
     point = parse_point(args.at, model, option="--at") if args.at else seat_point(model)
     settings = hammer.HammerSettings(contact_s=args.contact * 1e-3, hits=args.hits, noise=args.noise, seed=args.seed,
                                      window=window, min_mac=min_mac)
@@ -94,7 +95,7 @@ def cmd_hammer(args) -> int:
     folder = RunFolder(args.out)
     dest = check_uff_destination(args)
     if not args.json:
-        _progress(f"hammer at {point.label}: {settings.hits} hits of {args.contact:g} ms, simulating and identifying ...")
+        progress_line(f"hammer at {point.label}: {settings.hits} hits of {args.contact:g} ms, simulating and identifying ...")
     from ..paper.vehicle import test_reference  # Table 3's experiment column, on the paper's vehicle only
 
     result = hammer.hammer_test(model, point, settings, sys=linear.linearize(model), reference=test_reference(model))
@@ -134,10 +135,6 @@ def _print(args, folder, result, extra: dict | None = None) -> int:
         print(result.table())
         print(f"  run folder: {folder.target}" + (f"; UFF {extra['uff']}" if "uff" in extra else ""))
     return 0
-
-
-def _progress(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
 
 
 COMMANDS: dict = {"compare-test": cmd_compare_test, "hammer": cmd_hammer, "compare": cmd_compare}

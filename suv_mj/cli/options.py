@@ -33,16 +33,15 @@ def uff_option(p, what: str) -> None:
                    help=f"also write {what} as a universal file (UFF); PATH must not exist")
 
 
-def add_options(sub) -> None:
-    """Add ``--point``, ``--uff`` and ``--vars`` to the existing subcommands of ``sub``."""
+def add_options(sub, studies: dict) -> None:
+    """Add ``--point``, ``--uff`` and ``--vars`` to the existing subcommands of ``sub`` and to the study
+    subcommands ``studies`` (name → parser, as :func:`suv_mj.cli.studies.add_parsers` returns them)."""
     choices = sub.choices
     for name in POINT_COMMANDS:
         _point_option(choices[name])
     uff_option(choices["modes"], "the measurement points (dataset 15) and the mode shapes (dataset 55)")
     uff_option(choices["frf"], "the seat (and --point) FRFs (dataset 58)")
     uff_option(choices["idle"], "the seat time history (dataset 58)")
-    study = choices["study"]
-    studies = next(a for a in study._actions if a.dest == "study").choices
     for name, p in studies.items():
         p.add_argument("--point", dest="response_points", action="append", default=[], metavar="BODY:x,y,z[:DIR]",
                        help="the objective: level at this point and direction instead of the driver seat (vertical)")

@@ -14,7 +14,7 @@ from pathlib import Path
 from ..util.io import json_text
 from ..util.numbers import fixed, signed
 
-__all__ = ["STUDIES", "add_parsers", "cmd_study", "cmd_whatif"]
+__all__ = ["STUDIES", "add_parsers", "cmd_study", "cmd_whatif", "staging_folder"]
 
 #: study name → (module under suv_mj.studies, help)
 STUDIES = {
@@ -28,8 +28,9 @@ STUDIES = {
 }
 
 
-def add_parsers(sub, common, parser_class) -> None:
-    """Add ``whatif`` and ``study`` to the subparsers ``sub`` of the main parser."""
+def add_parsers(sub, common, parser_class) -> dict:
+    """Add ``whatif`` and ``study`` to the subparsers ``sub`` of the main parser; returns the study subcommands'
+    parsers by name (the shared options go on them: :func:`suv_mj.cli.options.add_options`)."""
     w = sub.add_parser(
         "whatif",
         parents=[common],
@@ -95,6 +96,7 @@ def add_parsers(sub, common, parser_class) -> None:
     parsers["optimize"].add_argument(
         "--band-objective", choices=("max", "mean"), default="max",
         help="with --rpm-band: minimise the worst case (max, default) or the mean level over the band")
+    return parsers
 
 
 _OBJECTIVE_HELP = ("seat (default: the main order's vertical seat level), order:K (engine order K at the seat) or "
@@ -106,7 +108,7 @@ MAX_TIME_DOMAIN_DESIGNS = 20000
 # ------------------------------------------------------------------------------------------ whatif
 def cmd_whatif(args) -> int:
     """``suv-mj whatif``: one variant (``--set``/``--scale``) or a ``--cases`` file against the baseline."""
-    from .common import UsageError, _load
+    from .common import UsageError, load_model
     from ..util.io import atomic_write_json
     from ..model import load, parse_override
     from ..util.runs import RunFolder
@@ -132,7 +134,7 @@ def cmd_whatif(args) -> int:
         from .options import point_lines, points_from, whatif_points
 
         overrides = [parse_override(op, text) for op, text in args.overrides]
-        variant = _load(args)  # validates every override before anything runs
+        variant = load_model(args)  # validates every override before anything runs
         folder = RunFolder(args.out) if args.out is not None else None
         base = at_engine_speed(load(args.model), args.rpm)
         pts = points_from(args, base)
@@ -218,13 +220,14 @@ SOBOL_MIN, SOBOL_MAX = 64, 2**16
 MAX_POINTS = 10001
 
 
-def _staging(target: Path) -> Path:
+def staging_folder(target: Path) -> Path:
+    """Where a study writing the run folder ``target`` keeps its store until it finishes (what ``--resume`` reads)."""
     return target.parent / f".{target.name}.store"
 
 
 def cmd_study(args) -> int:
     """``suv-mj study NAME``: run one design study into a run folder, resumable from its store."""
-    from .common import UsageError, _load
+    from .common import UsageError, load_model
     from ..util.runs import RunFolder, RunLock
     from ..studies import StudyError, sizes
 
@@ -247,14 +250,14 @@ def cmd_study(args) -> int:
         raise UsageError(f"--sobol-n {n}: Saltelli's estimator needs a power of two from {SOBOL_MIN} to {SOBOL_MAX} "
                          f"(smaller samples give first-order indices outside [0, 1]); e.g. --sobol-n 1024")
     design_file = _check_write_design(args)
-    model = _load(args)
+    model = load_model(args)
     if design_file is not None:  # the file it rewrites: writable, its [designs] replaceable in place
         from ..model.designs import check_target
 
         design_file = check_target(design_file, args.write_design)
     folder = RunFolder(args.out)  # refuses a non-empty folder before anything runs
-    if args.resume and not _staging(folder.target).exists():
-        raise UsageError(f"--resume: --out {folder.target} holds no interrupted study (no {_staging(folder.target).name} "
+    if args.resume and not staging_folder(folder.target).exists():
+        raise UsageError(f"--resume: --out {folder.target} holds no interrupted study (no {staging_folder(folder.target).name} "
                          "beside it: nothing to resume); drop --resume")
     with RunLock(folder.target):  # a second run of the same --out (a --resume too) is refused while this one runs
         try:
@@ -379,7 +382,7 @@ def _study_locked(args, model, folder, plan, design_file=None) -> int:
     from ..studies.cluster import ClusterError
     from ..studies.store import Store
 
-    staging = _staging(folder.target)
+    staging = staging_folder(folder.target)
     if staging.exists() and not args.resume:
         raise UsageError(
             f"--out {folder.target}: an interrupted study left its results in {staging}; "

@@ -12,14 +12,14 @@ DEFAULT_RPM = "650:1100"
 
 def add_parser(sub, common) -> None:
     """Add ``sweep`` to the subparsers ``sub`` of the main parser (``common``: --model/--set/--scale/--json)."""
-    from ..model.speed import _range_type
+    from ..model.speed import rpm_range_type
 
     p = sub.add_parser("sweep", parents=[common],
                        help="seat level vs engine speed (order frequency), band marked; CSV, PNG, JSON, Campbell view")
-    p.add_argument("--rpm", dest="sweep_rpm", type=_range_type("--rpm"), default=None, metavar="LOW:HIGH",
+    p.add_argument("--rpm", dest="sweep_rpm", type=rpm_range_type("--rpm"), default=None, metavar="LOW:HIGH",
                    help=f"engine speeds to sweep (default {DEFAULT_RPM})")
     p.add_argument("--points", type=int, default=451, metavar="N", help="number of speeds (default 451: 1 rpm steps)")
-    p.add_argument("--rpm-band", type=_range_type("--rpm-band"), default=None, metavar="LOW:HIGH",
+    p.add_argument("--rpm-band", type=rpm_range_type("--rpm-band"), default=None, metavar="LOW:HIGH",
                    help="the idle-speed band to mark and summarise (default: the model's idle speed ± 50 rpm)")
     p.add_argument("--time-domain", action="store_true",
                    help="also run the engine up through the speeds in MuJoCo and track the order")
@@ -38,7 +38,7 @@ def add_parser(sub, common) -> None:
 
 def cmd_sweep(args) -> int:
     """``suv-mj sweep``: validate, sweep, write the folder, print."""
-    from .common import UsageError, _load, override_words
+    from .common import UsageError, load_model, override_words
     from ..model import load
     from ..util.io import json_text
     from ..util.runs import RunFolder
@@ -51,7 +51,7 @@ def cmd_sweep(args) -> int:
         raise UsageError("--duration: only with --time-domain")
     if args.no_record and not args.time_domain:
         raise UsageError("--no-record: only with --time-domain (the frequency-domain sweep writes no recording)")
-    variant = _load(args)
+    variant = load_model(args)
     base = load(args.model) if args.overrides else variant
     plan = None
     if args.time_domain:  # the run-up's size, given or derived from --rpm, is bounded before any work

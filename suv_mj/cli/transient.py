@@ -29,12 +29,12 @@ def cmd_transient(args) -> int:
     run folder can be written), then the run, chunk by chunk, its checkpoint beside the run folder."""
     import sys
 
-    from .common import UsageError, _load, override_words
+    from .common import UsageError, load_model, override_words
     from ..analyses import transient as tr
     from ..util.io import json_text
     from ..util.runs import RunFolder
 
-    model = _load(args)
+    model = load_model(args)
     profile = tr.transient_of(model, args.name)  # no engine, an unknown name: one line, before any work
     if args.resume and args.out is None:
         raise UsageError("--resume: give the --out of the run to resume")

@@ -51,7 +51,7 @@ def cmd_update(args) -> int:
     from ..calibration import update as up
     from ..calibration.correlate import no_pairs
     from ..calibration.update_fit import FitSettings
-    from ..calibration.modal_test import UpdateError
+    from ..calibration.measured_modes import UpdateError
     from ..calibration.read import read_test
     from ..dynamics import linear
     from ..dynamics.assembly import assemble
@@ -59,7 +59,7 @@ def cmd_update(args) -> int:
     from ..model import DEFAULT_MODEL_PATH, load
     from ..util.io import atomic_write_bytes, read_text
     from ..util.runs import RunFolder
-    from .common import UsageError, _load
+    from .common import UsageError, load_model
 
     import math
 
@@ -71,7 +71,7 @@ def cmd_update(args) -> int:
         raise UsageError(f"--min-mac {args.min_mac:g}: choose 0 < MAC <= 1")
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out DIR: the run folder of the interrupted update")
-    model = _load(args)
+    model = load_model(args)
     model_path = Path(args.model) if args.model is not None else DEFAULT_MODEL_PATH
     file_model = load(model_path) if args.overrides else model
     text = read_text(model_path, str(model_path), UpdateError)
@@ -79,9 +79,9 @@ def cmd_update(args) -> int:
     ps = ParametricSystem.build(model, sys_, keys=())  # the keys and present values: what the options are checked by
     space = up.variables(ps, args.vars, args.setup)
     folder = RunFolder(args.out)  # refuses an existing, non-empty folder or a protected place before any work
-    from .studies import _staging
+    from .studies import staging_folder
 
-    staging = _staging(folder.target)
+    staging = staging_folder(folder.target)
     if staging.exists() and not args.resume:
         raise UsageError(f"--out {folder.target}: an interrupted update is kept in {staging}; add --resume")
     md = linear.modes(sys_)
@@ -132,9 +132,9 @@ def cmd_update(args) -> int:
 
 
 def _say(msg: str) -> None:
-    from .common import _progress
+    from .common import progress_line
 
-    _progress(f"  {msg}")
+    progress_line(f"  {msg}")
 
 
 COMMANDS = {"update": cmd_update}

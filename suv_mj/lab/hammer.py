@@ -29,6 +29,7 @@ pairs with it, or one that blends it with an overlapping neighbour the test did 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from dataclasses import dataclass
 
 import numpy as np
@@ -306,7 +307,7 @@ class HammerTest:
 
         return head + "\n" + csv_lines(np.column_stack(cols), 7) + "\n"
 
-    def save(self, folder) -> "Path":
+    def save(self, folder) -> Path:
         """Write ``hammer.json``, ``hammer.txt``, ``hammer.png`` and ``hammer_frf.csv`` into ``folder`` (a path or
         a run folder; :func:`suv_mj.util.results.save_result`), each atomically. Returns the folder."""
         from ..util.results import save_result

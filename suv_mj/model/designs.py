@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Mapping
 
 from .errors import ModelError
-from .file import load, loads
+from .file import loads
 from .toml_writer import toml_dumps
 
 __all__ = ["DesignTarget", "check_target", "design_table", "replace_design", "write_design"]

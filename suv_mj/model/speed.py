@@ -16,7 +16,7 @@ import numpy as np
 from . import Model
 
 __all__ = ["IDLE_BAND_HALF_WIDTH_RPM", "RPM_RANGE", "add_rpm_option", "at_engine_speed", "default_band",
-           "order_frequency", "parse_rpm", "parse_rpm_range", "rpm_for_frequency"]
+           "order_frequency", "parse_rpm", "parse_rpm_range", "rpm_for_frequency", "rpm_range_type"]
 
 #: Engine speeds the commands accept (rpm): below 100 rpm the FFT windows outgrow ``solver.max_duration``.
 RPM_RANGE = (100.0, 10000.0)
@@ -83,7 +83,8 @@ def parse_rpm_range(text: str, option: str = "--rpm") -> tuple[float, float]:
     return a, b
 
 
-def _range_type(option: str):
+def rpm_range_type(option: str):
+    """An argparse ``type`` for ``LOW:HIGH`` in rpm whose messages name ``option`` (:func:`parse_rpm_range`)."""
     def parse(text: str) -> tuple[float, float]:
         return parse_rpm_range(text, option)
 
@@ -99,5 +100,5 @@ def add_rpm_option(parser: argparse.ArgumentParser, *, band: bool = False) -> No
     parser.add_argument("--rpm", type=parse_rpm, default=None, metavar="N",
                         help="idle at N rpm: the excitation at order × N / 60 Hz (default: the model's excitation.engine_speed)")
     if band:
-        parser.add_argument("--rpm-band", type=_range_type("--rpm-band"), default=None, metavar="LOW:HIGH",
+        parser.add_argument("--rpm-band", type=rpm_range_type("--rpm-band"), default=None, metavar="LOW:HIGH",
                             help="also evaluate over this idle-speed band (rpm), LOW:HIGH around the model's idle speed")

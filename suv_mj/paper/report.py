@@ -5,7 +5,7 @@
 formulation), Tables 4 and 5 (the paper's optimum and ours, the level change each achieves in this model), the gas torque of eq. 6, the
 added-mass, parametric, ANOVA and FRF studies (Figs. 18–21 analogues), the operating deflection shape at the
 idle frequency, the transfer paths, the paper's figure claims one by one (:mod:`suv_mj.paper.figure_claims`), the
-model updated against the paper's own modal test (Table 3's experiment column, :mod:`suv_mj.paper.paper_test`), and
+model updated against the paper's own modal test (Table 3's experiment column, :mod:`suv_mj.paper.experiment`), and
 every erratum, decision and assumption with its provenance.
 Nothing in the report is typed here: the paper's numbers come from :mod:`suv_mj.paper.tables` and the model file,
 ours from the analyses. Titles and sentences are text; every number is formatted from a computed value.
@@ -894,7 +894,7 @@ def _design_claim(r: _Results) -> Section:
 
 
 def _paper_test(r: _Results) -> Section:
-    from .paper_test import report_section
+    from .experiment import report_section
 
     return Section("paper_test", report_section(r.model))
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .modal_test import ModalTest, TestMode, UpdateError
+from .measured_modes import ModalTest, TestMode, UpdateError
 
 __all__ = ["read_uff_test"]
 
@@ -131,7 +131,7 @@ def _unique_names(modes: list) -> list:
 
 
 def _from_frfs(label, frfs, nodes, model, sys, md, ids, notes) -> ModalTest:
-    from ..lab import hammer, uff
+    from ..lab import uff
     from ..util.numbers import fixed
 
     usable = [f for f in frfs if f.rsp[0] in nodes and abs(f.rsp[1]) in (1, 2, 3)]

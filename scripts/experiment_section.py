@@ -1,10 +1,10 @@
 """The reproduction report's section on the paper's modal test, rendered alone and put in place.
 
-    uv run python scripts/paper_test_section.py            # print the section
-    uv run python scripts/paper_test_section.py --write    # replace it in reports/REPRODUCTION.md
+    uv run python scripts/experiment_section.py            # print the section
+    uv run python scripts/experiment_section.py --write    # replace it in reports/REPRODUCTION.md
 
 ``suv-mj reproduce --update`` renders the whole report, this section included
-(:func:`suv_mj.paper.paper_test.report_section`, the update of the shipped model against Table 3's experiment
+(:func:`suv_mj.paper.experiment.report_section`, the update of the shipped model against Table 3's experiment
 column); this script renders the one section, as that command renders it, and replaces only the text between its
 markers (``<!-- section:paper_test -->``), for a change to that section alone.
 """
@@ -28,7 +28,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     from suv_mj.model import load
     from suv_mj.paper import report
-    from suv_mj.paper.paper_test import report_section
+    from suv_mj.paper.experiment import report_section
     from suv_mj.util.io import atomic_write_text
 
     section = report.Section("paper_test", report_section(load())).render()

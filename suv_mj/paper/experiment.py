@@ -121,7 +121,7 @@ def report_section(model: Model) -> str:
         seen = any(r[2] == text for r in rows)  # a reason shared by several variables is written once
         rows.append((f"`{key}`" + (" (test set-up)" if key in dict((s[0], s) for s in SETUP) else ""),
                      f"{lo:g}-{hi:g}", text if not seen else "as above"))
-    sb, sa = res.before.summary(), res.after.summary()
+    sb = res.before.summary()
     before_suspects = explaining_parameters(ParametricSystem.build(model, assemble(model)), res.test, res.before)
     pb, pa = res.prediction_before, res.prediction_after
     c0, c1 = claim(model), claim(res.model)
