@@ -47,7 +47,7 @@ def test_a_pressure_table_as_a_csv_beside_the_file_is_the_same_model(tmp_path, f
     deg = np.degrees(curve.angle[::40])
     bar = curve.pressure[::40] / 1e5
     rows = "\n".join(f"{float(a)!r},{float(p)!r}" for a, p in zip(deg, bar))
-    (tmp_path / "p.csv").write_text("crank angle (deg),pressure (bar)\n" + rows + "\n")
+    (tmp_path / "p.csv").write_text("angle (deg),pressure [bar]\n" + rows + "\n")
     start = full_text.index("compression_ratio = ")
     end = full_text.index("[excitation.speed]")
     typed = full_text[:start] + (f"angle = {{ value = {deg.tolist()}, unit = \"deg\", source = \"t\" }}\n"
@@ -58,7 +58,7 @@ def test_a_pressure_table_as_a_csv_beside_the_file_is_the_same_model(tmp_path, f
     (tmp_path / "csv.toml").write_text(csv)
     a, b = load(tmp_path / "typed.toml"), load(tmp_path / "csv.toml")
     assert a.digest == b.digest
-    assert b.provenance["excitation.engine.pressure.angle"] == "file p.csv: t"
+    assert b.provenance["excitation.engine.pressure.angle"] == "t (file p.csv)"
 
 
 def _refused(capsys, tmp_path, text: str, *argv) -> str:
@@ -114,7 +114,7 @@ BAD = {
         "0.5)"),
     "a missing pressure file": (
         WIEBE, 'file = { value = "nope.csv", source = "t" }\n',
-        "excitation.engine.pressure.file nope.csv: no such file"),
+        "excitation.engine.pressure.file: nope.csv: no such file"),
     "a transient's times that do not rise": (
         "time = { value = [0, 0.3, 0.5, 1, 1.4, 2.5]", "time = { value = [0, 0.3, 0.3, 1, 1.4, 2.5]",
         "transients.stop.time: the times must increase strictly (at least two)"),

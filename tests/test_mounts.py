@@ -113,17 +113,17 @@ def _displacement(run) -> complex:
 # ---------------------------------------------------------------------------------------------- the model file
 def test_a_data_sheet_from_a_csv_file_is_the_same_leaves_and_writes_back_to_the_same_digest(tmp_path):
     k = HYDRO.complex_stiffness(ROWS)
-    lines = ["# supplier sheet 42", "loss_angle [deg], frequency [Hz], magnitude [N/mm]"]
+    lines = ["# supplier sheet 42", "loss_angle [deg], frequency [Hz], magnitude (N/mm)"]
     lines += [f"{d!r}, {f!r}, {m!r}" for f, m, d in zip(ROWS.tolist(), (np.abs(k) / 1e3).tolist(),
                                                          np.degrees(np.angle(k)).tolist())]
     (tmp_path / "sheet.csv").write_text("\n".join(lines) + "\n")
     path = tmp_path / "block.toml"
-    path.write_text(block('[block.mount.dynamic_stiffness]\nfile = "sheet.csv"\nsource = "supplier sheet 42"\n'))
+    path.write_text(block('[block.mount.dynamic_stiffness]\nfile = { value = "sheet.csv", source = "supplier sheet 42" }\n'))
     from suv_mj.model import load
 
     from_file, inline = load(path), loads(block(sheet()))
     assert from_file.digest == inline.digest  # the same leaves, in SI
-    assert from_file.provenance["block.mount.dynamic_stiffness.magnitude"] == "supplier sheet 42 (sheet.csv)"
+    assert from_file.provenance["block.mount.dynamic_stiffness.magnitude"] == "supplier sheet 42 (file sheet.csv)"
     assert from_file.params["block.mount.dynamic_stiffness.loss_angle"].role == "characteristic"
     again = loads(dumps(from_file))
     assert again.digest == from_file.digest and again.connectors[0].characteristic.table == "dynamic_stiffness"

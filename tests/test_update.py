@@ -191,7 +191,11 @@ def test_one_frequency_pins_one_combination_the_stiffness_over_the_mass(model):
     assert sv[0] > 1 > sv[1] == 0.0
     v = res.combinations[0] * np.sign(res.combinations[0][0])
     assert v[1] < 0 < v[0]  # the stiffness and the mass with opposite signs
-    assert res.pinned == () or len(res.pinned) <= 2
+    # one frequency fixes one combination: at most one of the two variables can be called identified, and the other
+    # is left where the prior holds it (its ratio within 1 % of 1)
+    assert len(res.pinned) <= 1 and sum(lab != "not identified" for lab in res.labels) <= 1
+    left = [k for k, lab in zip(res.keys, res.labels) if lab == "not identified"]
+    assert len(left) == 1 and res.ratios[res.keys.index(left[0])] == pytest.approx(1.0, abs=0.01)
     # The mode is mostly the radiator on its bushings: its frequency moves by about √(k/m).
     assert math.sqrt(k / m) == pytest.approx(1.05, rel=0.02)
 

@@ -65,7 +65,7 @@ def _check_nodes(label: str, content, nodes) -> None:
 
 
 def _row(model, sys, node, direction: int) -> np.ndarray:
-    """The model's displacement at ``node`` along the UFF ``direction`` per coordinate (13,)."""
+    """The model's displacement at ``node`` along the UFF ``direction`` per coordinate (n,)."""
     from ..dynamics.kinematics import point_jacobian
     from ..lab import uff
 

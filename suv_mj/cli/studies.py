@@ -216,7 +216,7 @@ def _provenance(args, model) -> dict:
 #: Bounds of ``--sobol-n``: Saltelli's sampling is balanced at powers of two; below 64 base samples the
 #: first-order estimates of eight inputs scatter outside [0, 1] (1.19 and 1.57 at N = 3).
 SOBOL_MIN, SOBOL_MAX = 64, 2**16
-#: Values per parametric sweep: 8 variables × 2 ranges × points designs, each a 13-DOF solve.
+#: Values per parametric sweep: 8 variables × 2 ranges × points designs, each one solve of the model.
 MAX_POINTS = 10001
 
 

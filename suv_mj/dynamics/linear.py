@@ -551,7 +551,7 @@ def own_frequency_modes(sys):
         for g in groups:
             corr = complex(g.correction(f)[0])
             K, C = K + corr.real * g.unit, C + corr.imag / w * g.unit
-        ss = StateSpaceModes.of(_state_matrix(sys.M, K, C))
+        ss = sys.with_matrices(sys.M, K, C).modal
         keep = ss.poles.imag >= 0
         lam, vec = ss.poles[keep], ss.vectors[:n, keep]
         pick = int(np.argmax(mass_mac(own.shapes[:, j], vec, sys.M)[0]))
@@ -560,12 +560,3 @@ def own_frequency_modes(sys):
     order = np.argsort(own.frequency_hz)
     return Modes(own.frequency_hz[order], own.shapes[:, order], zeta[order], damped_hz[order], damped[:, order],
                  APPROXIMATION)
-
-
-def _state_matrix(M, K, C):
-    n = len(M)
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:, :n] = -np.linalg.solve(M, K)
-    A[n:, n:] = -np.linalg.solve(M, C)
-    return A

@@ -239,7 +239,7 @@ class UffContent:
     dropped: tuple = ()
 
 
-#: Frequencies a UFF file may give (Hz): a 13-DOF vehicle model answers below 100 Hz, a lab measures to kHz.
+#: Frequencies a UFF file may give (Hz): a lumped vehicle model answers below a few hundred Hz, a lab measures to kHz.
 MAX_FREQUENCY_HZ = 1e6
 #: The largest FRF magnitude a file may give (m/s² per N or N·m): pyuff writes an infinity as 1.8e308.
 MAX_FRF_MAGNITUDE = 1e20

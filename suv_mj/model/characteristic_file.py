@@ -16,15 +16,14 @@ line naming the file and the key.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 from .errors import ModelError
 from .schema import CHARACTERISTICS, STATIC, Flag, Num, Str, spec_for
-from .units import check_number, parse_leaf, to_si
+from .csv_columns import file_leaf, read_columns
+from .units import parse_leaf
 
 __all__ = ["COLUMNS", "parse_characteristics", "parse_static", "split_characteristics"]
 
@@ -34,7 +33,6 @@ COLUMNS = {"dynamic_stiffness": ("frequency", "magnitude", "loss_angle"), "force
 REQUIRED = {"dynamic_stiffness": COLUMNS["dynamic_stiffness"], "force_curve": COLUMNS["force_curve"],
             "hydromount": ("rubber_stiffness", "rubber_damping", "chamber_stiffness", "bellows_stiffness",
                            "fluid_mass", "track_damping")}
-_HEADER = re.compile(r"^\s*([a-z_]+)\s*\[(.*)\]\s*$")
 
 
 def split_characteristics(table: Any) -> tuple[Any, dict]:
@@ -45,19 +43,20 @@ def split_characteristics(table: Any) -> tuple[Any, dict]:
     return {k: v for k, v in table.items() if k not in subs}, subs
 
 
-def parse_characteristics(subs: dict, prefix: str, where: str, values: dict, prov: dict) -> None:
-    """Each characteristic sub-table of the connector group ``prefix`` into ``values`` and ``prov``."""
+def parse_characteristics(subs: dict, prefix: str, where: str, values: dict, prov: dict,
+                          folder: Path | None = None) -> None:
+    """Each characteristic sub-table of the connector group ``prefix`` into ``values`` and ``prov`` (a table's
+    ``file`` read from ``folder``, the model file's)."""
     for name, table in subs.items():
         p = f"{prefix}.{name}"
         if not isinstance(table, dict):
             raise ModelError(f"{where}: {p}: expected a table [{p}]")
         spec = CHARACTERISTICS[name]
         table = dict(table)
-        if "file" in table or "source" in table:
+        if "file" in table:
             if name not in COLUMNS:
-                key = "file" if "file" in table else "source"
-                raise ModelError(f"{where}: {p}.{key}: unknown key (a hydromount's parameters are given inline)")
-            _read_file(table, name, p, where, values, prov)
+                raise ModelError(f"{where}: {p}.file: unknown key (a hydromount's parameters are given inline)")
+            _read_file(table, name, p, where, values, prov, folder)
         for key, raw in table.items():
             if key not in spec:
                 known = ", ".join([*spec, *(("file", "source") if name in COLUMNS else ())])
@@ -69,60 +68,18 @@ def parse_characteristics(subs: dict, prefix: str, where: str, values: dict, pro
                 raise ModelError(f"{where}: {p}.{key}: missing{how}")
 
 
-def _read_file(table: dict, name: str, p: str, where: str, values: dict, prov: dict) -> None:
-    """``file`` (a CSV beside the model file) and ``source`` of table ``p``: its columns into the leaves."""
-    from ..util.io import read_text
-
-    file, source = table.pop("file", None), table.pop("source", None)
-    if not isinstance(file, str) or not file.strip():
-        raise ModelError(f"{where}: {p}.file: expected the name of a CSV file beside the model file"
-                         + (" (source is given)" if file is None else ""))
-    if not isinstance(source, str) or not source.strip():
-        raise ModelError(f"{where}: {p}.source: missing (the provenance of the numbers in {file})")
+def _read_file(table: dict, name: str, p: str, where: str, values: dict, prov: dict, folder: Path | None) -> None:
+    """``file = { value = "<name>.csv", source = "..." }`` of table ``p``: its columns into the leaves
+    (:func:`suv_mj.model.csv_columns.read_columns`)."""
+    file, source = file_leaf(table.pop("file"), f"{where}: {p}.file")
     given = [c for c in COLUMNS[name] if c in table]
     if given:
-        raise ModelError(f"{where}: {p}.{given[0]}: give the columns inline or in file = \"{file}\", not both")
-    base = Path(where).parent if where and not where.startswith("<") else Path(".")
-    path = base / file
-    text = read_text(path, f"{where}: {p}.file", ModelError)
-    label = f"{where}: {p}.file: {file}"
-    lines = [(i + 1, ln) for i, ln in enumerate(text.splitlines()) if ln.strip() and not ln.lstrip().startswith("#")]
-    if not lines:
-        raise ModelError(f"{label}: no header line")
-    header = [c.strip() for c in lines[0][1].split(",")]
-    units = {}
-    for cell in header:
-        m = _HEADER.match(cell)
-        if not m:
-            raise ModelError(f"{label}: line {lines[0][0]}: column {cell!r} is not '<name> [<unit>]' "
-                             f"(the columns: {', '.join(f'{c} [unit]' for c in COLUMNS[name])})")
-        if m.group(1) not in COLUMNS[name]:
-            raise ModelError(f"{label}: line {lines[0][0]}: unknown column {m.group(1)!r} (the columns: "
-                             f"{', '.join(COLUMNS[name])})")
-        if m.group(1) in units:
-            raise ModelError(f"{label}: line {lines[0][0]}: column {m.group(1)!r} is given twice")
-        units[m.group(1)] = m.group(2).strip()
-    missing = [c for c in COLUMNS[name] if c not in units]
-    if missing:
-        raise ModelError(f"{label}: line {lines[0][0]}: no column {missing[0]!r}")
-    rows = []
-    for number, line in lines[1:]:
-        cells = [c.strip() for c in line.split(",")]
-        if len(cells) != len(header):
-            raise ModelError(f"{label}: line {number}: {len(cells)} values for {len(header)} columns")
-        try:
-            rows.append([float(c) for c in cells])
-        except ValueError:
-            raise ModelError(f"{label}: line {number}: {line.strip()!r} is not numbers") from None
-    if not rows:
-        raise ModelError(f"{label}: no rows after the header")
-    data = np.array(rows, dtype=float)
-    for j, column in enumerate(c.split("[")[0].strip() for c in header):
-        spec = CHARACTERISTICS[name][column]
-        key = f"{p}.{column}"
-        si = to_si(data[:, j], units[column], spec, f"{label}: column {column}")
-        values[key] = check_number(si, spec, f"{where}: {key} (from {file})")
-        prov[key] = f"{source} ({file})"
+        raise ModelError(f"{where}: {p}.{given[0]}: give the columns inline or in file = {{ value = \"{file}\", "
+                         "... }, not both")
+    read, sources = read_columns(file, folder, f"{where}: {p}.file", {c: CHARACTERISTICS[name][c] for c in COLUMNS[name]},
+                                 source)
+    for column, v in read.items():
+        values[f"{p}.{column}"], prov[f"{p}.{column}"] = v, sources[column]
 
 
 def parse_static(table: Any, where: str, values: dict, prov: dict) -> None:

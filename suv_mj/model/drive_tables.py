@@ -14,11 +14,12 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from .errors import ModelError
-from .schema import AMPLITUDE, BALANCE_SHAFT, COMPONENT, ENGINE, PRESSURE, SPEED, TRANSIENT, TRANSIENT_NAME, Num
+from .schema import AMPLITUDE, BALANCE_SHAFT, COMPONENT, ENGINE, PRESSURE, SPEED, TRANSIENT, TRANSIENT_NAME
 from .structure import TRANSLATIONS
-from .units import check_number, parse_leaf, to_si
+from .csv_columns import file_leaf, read_columns
+from .units import parse_leaf
 
-__all__ = ["DRIVE_TABLES", "ORDER_KEYS", "optional_keys", "parse", "parse_transients", "read_columns"]
+__all__ = ["DRIVE_TABLES", "ORDER_KEYS", "optional_keys", "parse", "parse_transients"]
 
 #: The sub-tables of ``[excitation]`` (issue 34); ``engine`` or ``components`` make the excitation the orders'.
 DRIVE_TABLES = ("components", "engine", "speed")
@@ -118,50 +119,12 @@ def _walk_file(table: Any, schema: Mapping[str, Any], prefix: str, columns: tupl
     given = [c for c in columns if c in table]
     if given:
         raise ModelError(f"{where}: {prefix}.file: give the table in the file or in {prefix}.{given[0]}, not both")
-    raw = table["file"]
-    if not isinstance(raw, dict) or set(raw) != {"value", "source"} or not isinstance(raw["value"], str) \
-            or not isinstance(raw["source"], str) or not raw["source"].strip():
-        raise ModelError(f"{where}: {prefix}.file: expected {{ value = \"<name>.csv\", source = \"...\" }} "
-                         "(every number needs a provenance)")
+    name, source = file_leaf(table["file"], f"{where}: {prefix}.file")
     want = [c for c in columns if c != "torque" or prefix.startswith("transients.")]
-    read = read_columns(raw["value"], folder, f"{where}: {prefix}.file", [(c, schema[c]) for c in want])
+    read, sources = read_columns(name, folder, f"{where}: {prefix}.file", {c: schema[c] for c in want}, source,
+                                 optional=[c for c in want if c == "torque"])
     for c, v in read.items():
         values[f"{prefix}.{c}"] = v
-        prov[f"{prefix}.{c}"] = f"file {raw['value']}: {raw['source']}"
+        prov[f"{prefix}.{c}"] = sources[c]
     rest = {k: v for k, v in table.items() if k != "file"}
     _walk(rest, schema, prefix, where, values, prov, [k for k in required if k not in read])
-
-
-def read_columns(name: str, folder: Path | None, where: str, columns: list[tuple[str, Num]]) -> dict:
-    """The CSV file ``name`` (relative to ``folder``) as SI arrays: column i is ``columns[i]`` (leaf, descriptor),
-    its header cell ``<name> (<unit>)`` giving its unit; the first columns must be there, a last ``torque``
-    column may be left out."""
-    import csv
-    import io
-
-    from ..util.io import read_text
-
-    path = Path(name) if Path(name).is_absolute() or folder is None else Path(folder) / name
-    text = read_text(path, f"{where} {name}", ModelError)
-    rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)]
-    if len(rows) < 3:
-        raise ModelError(f"{where}: {name}: expected a header row and at least two rows of numbers")
-    header = rows[0]
-    if len(header) < min(2, len(columns)) or len(header) > len(columns):
-        raise ModelError(f"{where}: {name}: expected the columns {', '.join(c for c, _ in columns)} "
-                         f"(a header cell 'name (unit)' each), got {len(header)}")
-    out = {}
-    for i, cell in enumerate(header):
-        leaf, spec = columns[i]
-        unit = cell[cell.find("(") + 1: cell.rfind(")")].strip() if "(" in cell and ")" in cell else None
-        if unit is None:
-            raise ModelError(f"{where}: {name}: header {cell.strip()!r}: give the column's unit in parentheses, "
-                             f"e.g. '{leaf} ({spec.si or '1'})'")
-        try:
-            numbers = [float(r[i]) for r in rows[1:]]
-        except (ValueError, IndexError):
-            raise ModelError(f"{where}: {name}: column {cell.strip()!r}: every row needs a number") from None
-        unit = "" if unit == "1" else unit
-        out[leaf] = check_number(to_si(numbers, unit, spec, f"{where}: {name}: {leaf}"), spec,
-                                 f"{where}: {name}: {leaf}")
-    return out

@@ -57,11 +57,12 @@ def _walk_table(table: Any, schema: Mapping[str, Any], prefix: str, where: str,
         prov[f"{prefix}.{key}"] = source
 
 
-def _walk_connector(table: Any, prefix: str, where: str, values: dict, prov: dict) -> None:
-    """A connector table: its leaves, then its characteristic sub-tables (:mod:`~suv_mj.model.characteristic_file`)."""
+def _walk_connector(table: Any, prefix: str, where: str, values: dict, prov: dict, folder: Path | None) -> None:
+    """A connector table: its leaves, then its characteristic sub-tables (:mod:`~suv_mj.model.characteristic_file`;
+    a data sheet's CSV read from ``folder``)."""
     plain, subs = split_characteristics(table)
     _walk_table(plain, CONNECTOR, prefix, where, values, prov)
-    parse_characteristics(subs, prefix, where, values, prov)
+    parse_characteristics(subs, prefix, where, values, prov, folder)
 
 
 def _is_connector(key: str, v: Any) -> bool:
@@ -284,10 +285,10 @@ def _parse_tree(doc: dict, where: str, folder: Path | None = None) -> tuple[dict
         _walk_table({k: v for k, v in table.items() if not _is_connector(k, v)}, BODY, name, where, values, prov)
         for group, sub in table.items():
             if _is_connector(group, sub):
-                _walk_connector(sub, f"{name}.{group}", where, values, prov)
+                _walk_connector(sub, f"{name}.{group}", where, values, prov, folder)
     for name in groups:
         for group, sub in doc[name].items():
-            _walk_connector(sub, f"{name}.{group}", where, values, prov)
+            _walk_connector(sub, f"{name}.{group}", where, values, prov, folder)
     _parse_joints(doc.get("joints", {}), bodies, where, values, prov)
     drive_tables.parse_transients(doc.get("transients", {}), where, values, prov, folder)
     variables, added, added_source = _parse_design(doc.get("design", {}), where)
