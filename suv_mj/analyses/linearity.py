@@ -16,6 +16,8 @@ from typing import Sequence
 
 import numpy as np
 
+from ..util.numbers import fixed, signed
+
 from .context import AnalysisContext, context_of
 from ..model import Model
 
@@ -55,9 +57,9 @@ class LinearityCheck:
 
     def table(self) -> str:
         """The line ``suv-mj idle`` prints."""
-        levels = ", ".join(f"{lv:.2f}" for lv in self.levels_db)
+        levels = ", ".join(fixed(lv) for lv in self.levels_db)
         factors = ", ".join(f"{a:g}x" for a in self.factors)
-        departures = ", ".join(f"{d:+.3f}" for a, d in zip(self.factors, self.departure_db) if a != 1.0)
+        departures = ", ".join(signed(d, 3) for a, d in zip(self.factors, self.departure_db) if a != 1.0)
         verdict = "linear" if self.linear else "NOT linear: the mounts' characteristics depend on amplitude"
         return (f"  linearity: seat level at {factors} drive {levels} dB; departure from linear scaling "
                 f"{departures} dB ({verdict})")
